@@ -1,0 +1,33 @@
+# The two commands a new user types: `make demo` and `make test`.
+PYTHON ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.installed
+DEVSTAMP := $(VENV)/.installed-dev
+
+.PHONY: demo test lint check-kernel clean
+
+$(BIN)/python:
+	$(PYTHON) -m venv $(VENV)
+
+$(STAMP): $(BIN)/python requirements.lock pyproject.toml
+	$(BIN)/pip install --quiet --disable-pip-version-check -r requirements.lock
+	$(BIN)/pip install --quiet --disable-pip-version-check --no-deps --no-build-isolation -e .
+	touch $@
+
+$(DEVSTAMP): $(STAMP) requirements-dev.lock
+	$(BIN)/pip install --quiet --disable-pip-version-check -r requirements-dev.lock
+	touch $@
+
+## demo: install, then certify every system in systems/ (writes proofs/ and reports/)
+demo: $(STAMP)
+	$(BIN)/certify check systems/
+
+## test: install with test tools, lint, type-check the kernel, run the test suite
+test: $(DEVSTAMP)
+	$(BIN)/ruff check certify tests bench
+	$(BIN)/mypy certify/kernel
+	$(BIN)/python -m pytest
+
+clean:
+	rm -rf $(VENV) build *.egg-info
