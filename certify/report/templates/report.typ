@@ -1,0 +1,211 @@
+// certify report, PDF. The view of certify/report/model.py arrives as JSON in sys.inputs.report:
+// user text is only ever data (placed as strings), never parsed as typst markup.
+#let data = json(bytes(sys.inputs.report))
+#let system = data.system
+
+#let palette = (
+  verified: (fg: rgb("#1a7f37"), bg: rgb("#dafbe1")),
+  rejected: (fg: rgb("#cf222e"), bg: rgb("#ffebe9")),
+  inconclusive: (fg: rgb("#9a6700"), bg: rgb("#fff8c5")),
+  unknown: (fg: rgb("#59636e"), bg: rgb("#eff2f5")),
+)
+#let ink = rgb("#1f2328")
+#let muted = rgb("#59636e")
+#let rule = rgb("#d1d9e0")
+#let soft = rgb("#f6f8fa")
+
+#set document(title: system.title, author: "certify", date: none)
+#set page(
+  paper: "a4",
+  margin: (x: 18mm, top: 18mm, bottom: 20mm),
+  footer: context {
+    set text(size: 7.5pt, fill: muted)
+    grid(columns: (1fr, auto), system.name + " — certify report",
+      counter(page).display("1 / 1", both: true))
+  },
+)
+#set text(font: "Libertinus Serif", size: 10pt, hyphenate: false, lang: "en", fill: ink)
+#set par(justify: false, leading: 0.55em)
+#set table(inset: (x: 5pt, y: 3.5pt))
+#show heading.where(level: 1): it => block(above: 1.4em, below: 0.7em, width: 100%,
+  stroke: (bottom: 0.6pt + rule), inset: (bottom: 3pt), text(size: 13pt, it.body))
+#show heading.where(level: 3): it => block(above: 1em, below: 0.45em, sticky: true,
+  text(size: 7.5pt, fill: muted, weight: "bold", tracking: 0.06em, upper(it.body)))
+
+#let mono(s) = text(font: "DejaVu Sans Mono", size: 0.85em, s)
+#let nothing(s: "none") = text(fill: muted, style: "italic", s)
+
+#let badge(verdict, class, big: false) = {
+  let c = palette.at(class)
+  box(
+    fill: c.bg, stroke: (if big { 1.5pt } else { 0.6pt }) + c.fg, radius: if big { 5pt } else { 8pt },
+    inset: if big { (x: 12pt, y: 7pt) } else { (x: 5pt, y: 2pt) }, baseline: if big { 0pt } else { 2pt },
+    text(fill: c.fg, weight: "bold", size: if big { 15pt } else { 7pt }, tracking: 0.04em, upper(verdict)),
+  )
+}
+
+// Expression segments: {"text": s} or {"sup": [segments]}.
+#let expr(segs) = segs.map(s => if "sup" in s { super(expr(s.sup)) } else { s.text }).join()
+#let assignments(pairs) = if pairs.len() == 0 { nothing() } else {
+  pairs.map(((name, segs)) => mono(name + " = " + expr(segs))).join(", ")
+}
+
+// Generic values: scalar, matrix, list, mapping (see model.py).
+#let value(v) = {
+  if v.type == "matrix" {
+    let cols = v.rows.at(0).len()
+    let matrix = math.mat(delim: "[", align: right, column-gap: 1.2em, row-gap: 0.4em,
+      ..v.rows.map(r => r.map(mono)))
+    let shown = grid(columns: 2, column-gutter: 5pt, align: horizon, inset: (y: 2pt),
+      math.equation(math.display(matrix)), text(size: 7pt, fill: muted, str(v.rows.len()) + " × " + str(cols)))
+    // A matrix wider than its cell is scaled down to fit rather than running off the page.
+    layout(room => {
+      let width = measure(shown).width
+      if width <= room.width { shown } else { scale(room.width / width * 100%, reflow: true, shown) }
+    })
+  } else if v.type == "list" {
+    let items = v.at("items")
+    if items.len() == 0 { nothing() }
+    else if v.inline { mono("[" + items.map(i => i.text).join(", ") + "]") }
+    else { list(..items.map(value)) }
+  } else if v.type == "mapping" {
+    if v.rows.len() == 0 { nothing() } else {
+      grid(columns: 2, column-gutter: 8pt, row-gutter: 4pt,
+        ..v.rows.map(((k, x)) => (text(fill: muted, k), value(x))).flatten())
+    }
+  } else { mono(v.text) }
+}
+
+#let kv-table(rows, key-mono: false) = table(
+  columns: (auto, 1fr),
+  stroke: (x, y) => (bottom: 0.4pt + rule),
+  align: (left + horizon, left + horizon),
+  ..rows.map(((k, v)) => (if key-mono { mono(k) } else { text(fill: muted, k) }, value(v))).flatten(),
+)
+
+// ---------------------------------------------------------------- header
+#grid(
+  columns: (1fr, auto), column-gutter: 14pt, align: (left + top, center + top),
+  [
+    #text(size: 7.5pt, fill: muted, tracking: 0.08em, "CERTIFY REPORT")
+    #v(-2pt)
+    #block(text(size: 20pt, weight: "bold", system.title))
+    #v(-2pt)
+    #text(fill: muted, {
+      mono(system.name)
+      if system.source != "" { " · " + system.source }
+      if system.file != "" { [ · ] + mono(system.file) }
+    })
+  ],
+  [
+    #badge(data.verdict, data.class, big: true)
+    #v(2pt)
+    #text(size: 7.5pt, fill: muted, data.summary)
+  ],
+)
+#line(length: 100%, stroke: 1.5pt + ink)
+
+// ---------------------------------------------------------------- model
+= Model
+#table(
+  columns: (auto, 1fr),
+  stroke: (x, y) => (bottom: 0.4pt + rule),
+  text(fill: muted, "states"),
+  if system.states.len() == 0 { nothing() } else { system.states.map(mono).join(", ") },
+  text(fill: muted, "inputs"),
+  if system.inputs.len() == 0 { nothing() } else { system.inputs.map(mono).join(", ") },
+  text(fill: muted, "parameters"), assignments(system.parameters),
+  ..if system.hash != "" { (text(fill: muted, "system hash"), mono(system.hash)) },
+)
+
+=== Dynamics
+#if system.equations.len() == 0 { nothing(s: "no equations") } else {
+  block(inset: (left: 8pt), stack(spacing: 6pt,
+    ..system.equations.map(((state, rhs)) => mono("d/dt " + state + " = " + expr(rhs)))))
+}
+
+=== Equilibria
+#if system.equilibria.len() == 0 { nothing(s: "none declared") } else {
+  table(
+    columns: (auto, 1fr, 1fr),
+    stroke: (x, y) => (bottom: if y == 0 { 0.6pt + muted } else { 0.4pt + rule }),
+    fill: (x, y) => if y == 0 { soft },
+    table.header(..("name", "state", "input").map(h => text(weight: "bold", h))),
+    ..system.equilibria.map(eq => (mono(eq.name), assignments(eq.state), assignments(eq.input))).flatten(),
+  )
+}
+
+// ---------------------------------------------------------------- certificates
+= Certificates
+#if data.certificates.len() == 0 { nothing(s: "No certificates for this system.") }
+#for c in data.certificates {
+  let colour = palette.at(c.class)
+  block(
+    width: 100%, breakable: true, radius: 3pt, inset: (left: 10pt, rest: 9pt), above: 10pt, below: 12pt,
+    stroke: (left: 3.5pt + colour.fg, rest: 0.5pt + rule),
+    {
+      block(sticky: true, {
+        grid(columns: (1fr, auto), align: (left + horizon, right + horizon),
+          text(size: 11.5pt, weight: "bold", mono(c.id)) + h(6pt) + text(fill: muted, c.kind),
+          badge(c.verdict, c.class))
+        if c.theorem != "" or c.citation != "" {
+          v(2pt)
+          text(weight: "bold", c.theorem)
+          if c.citation != "" { linebreak(); text(size: 8.5pt, fill: muted, c.citation) }
+        }
+      })
+
+      heading(level: 3, "Instantiation")
+      if c.instantiation.len() == 0 { nothing() } else { kv-table(c.instantiation, key-mono: true) }
+
+      heading(level: 3, "Claims")
+      if c.claims.len() == 0 { nothing() } else { kv-table(c.claims, key-mono: true) }
+
+      heading(level: 3, "Obligations — checked by the kernel")
+      if c.obligations.len() == 0 { nothing() } else {
+        table(
+          columns: (auto, auto, auto, 1fr),
+          stroke: (x, y) => (bottom: if y == 0 { 0.6pt + muted } else { 0.4pt + rule }),
+          fill: (x, y) => if y == 0 { soft },
+          align: left + horizon,
+          table.header(..("name", "method", "verdict", "detail").map(h => text(weight: "bold", h))),
+          ..c.obligations.map(ob => (mono(ob.name), ob.method, badge(ob.verdict, ob.class),
+            text(size: 8.5pt, ob.detail))).flatten(),
+        )
+      }
+
+      if c.evidence.len() > 0 or c.warnings.len() > 0 {
+        v(6pt)
+        block(width: 100%, fill: soft, radius: 3pt, inset: 8pt,
+          stroke: (paint: muted, thickness: 0.5pt, dash: "dashed"), {
+            text(size: 7.5pt, fill: muted, weight: "bold", tracking: 0.06em,
+              upper("Evidence — observed, not proved"))
+            if c.evidence.len() > 0 { kv-table(c.evidence) }
+            if c.warnings.len() > 0 {
+              text(weight: "bold", "warnings")
+              list(..c.warnings)
+            }
+          })
+      }
+
+      if c.trusted != "" {
+        v(6pt)
+        block(width: 100%, inset: (left: 8pt, y: 5pt), stroke: (left: 1.5pt + ink), fill: soft,
+          [#text(weight: "bold", "Trusted, not checked:") #c.trusted])
+      }
+    },
+  )
+}
+
+// ---------------------------------------------------------------- provenance
+= Provenance
+#if data.provenance.len() == 0 { nothing(s: "none recorded") } else {
+  table(
+    columns: (auto, 1fr),
+    stroke: (x, y) => (bottom: 0.4pt + rule),
+    ..data.provenance.map(((k, v)) => (text(fill: muted, k), value(v))).flatten(),
+  )
+}
+#v(1fr)
+#text(size: 7.5pt, fill: muted, "Generated by certify " + data.version
+  + ". Verdicts come from the trusted kernel; evidence is numerical observation only.")

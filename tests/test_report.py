@@ -1,0 +1,434 @@
+"""Tests of certify.report: HTML structure, PDF text, escaping and atomic writing."""
+
+from __future__ import annotations
+
+import copy
+import re
+import zlib
+from collections.abc import Iterator
+from html.parser import HTMLParser
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+import certify.report
+from certify.report import render_html, render_pdf, write_reports
+from certify.report.model import build_view, expression_segments, report_name, value_view
+
+HOSTILE_TYPST = 'Evil #set text(red) $x^2$ *bold* _em_ ] [ \\ `raw` @ref <lbl> // c /* d'
+
+
+def kalman_report() -> dict[str, Any]:
+    """The double integrator, controllable at the origin."""
+    return {
+        "system": {
+            "name": "double_integrator", "title": "Double integrator", "source": "seed 000, Example 2.10",
+            "file": "systems/double_integrator.sys", "hash": "sha256:" + "ab" * 32,
+            "states": ["q", "v"], "inputs": ["u"],
+            "parameters": [["g", "981/100"]],
+            "equations": [["q", "v"], ["v", "u-g*q^2"]],
+            "equilibria": [{"name": "origin", "state": [["q", "0"], ["v", "0"]], "input": [["u", "0"]]}],
+        },
+        "verdict": "verified",
+        "certificates": [{
+            "id": "kalman@origin", "kind": "kalman", "theorem": "Kalman rank condition",
+            "citation": "R. E. Kalman, Y. C. Ho, K. S. Narendra (1963); seed 000, Theorem 2.5",
+            "verdict": "verified",
+            "instantiation": {"equilibrium": "origin", "A": [["0", "1"], ["0", "0"]], "B": [["0"], ["1"]]},
+            "claims": {"n": 2, "rank": 2, "controllable": True, "uncontrollable_modes": []},
+            "obligations": [
+                {"name": "equilibrium", "method": "exact", "verdict": "verified", "detail": "f(x*, u*) = 0"},
+                {"name": "linearization", "method": "exact", "verdict": "verified", "detail": "A, B match"},
+                {"name": "rank_lower_bound", "method": "exact", "verdict": "verified",
+                 "detail": "minor rows [0, 1] cols [0, 1] = -1"},
+            ],
+            "evidence": {"float_rank": 2, "singular_values": [1.0, 1.0], "condition_number": 1.0,
+                         "warnings": []},
+            "trusted": "The Kalman rank condition (theorem, cited).",
+        }],
+        "provenance": {
+            "certify_version": "0.1.0", "python": "3.11.7",
+            "dependencies": {"python-flint": "0.9.0", "sympy": "1.14.0"},
+            "certificate_file": "proofs/double_integrator.cert.json",
+            "certificate_hash": "sha256:" + "cd" * 32,
+            "system_hash": "sha256:" + "ab" * 32, "generated": "2026-12-14T17:30:00Z",
+            "timings": {"parse": 0.01, "generate": 0.2, "kernel": 0.01},
+        },
+    }
+
+
+def uncontrollable_report() -> dict[str, Any]:
+    """A system with an uncontrollable mode 2, an interval entry and a rejected obligation."""
+    report = kalman_report()
+    report["system"].update(name="decoupled", title="Decoupled pair")
+    report["verdict"] = "rejected"
+    report["certificates"] = [{
+        "id": "kalman@origin", "kind": "kalman", "theorem": "Kalman rank condition",
+        "citation": "seed 000, Theorem 2.5", "verdict": "rejected",
+        "instantiation": {"equilibrium": None, "A": [["2", "0"], [["1414/1000", "1415/1000"], "-1"]],
+                          "B": [["0"], ["1"]]},
+        "claims": {"n": 2, "rank": 1, "controllable": False, "uncontrollable_modes": ["2"]},
+        "obligations": [
+            {"name": "rank_lower_bound", "method": "exact", "verdict": "verified", "detail": "minor = 1"},
+            {"name": "uncontrollable_modes", "method": "exact", "verdict": "rejected",
+             "detail": "w^T B != 0 for mode 2"},
+        ],
+        "evidence": {"float_rank": 1, "singular_values": [1.0, 3.1e-17],
+                     "warnings": ["rank is tolerance-dependent"]},
+        "trusted": "The PBH test (theorem, cited).",
+    }]
+    return report
+
+
+# ---------------------------------------------------------------- a small DOM over html.parser
+
+class Node:
+    """One element: tag, attributes, children (nodes and text)."""
+
+    def __init__(self, tag: str, attrs: dict[str, str]) -> None:
+        self.tag, self.attrs = tag, attrs
+        self.children: list[Node | str] = []
+
+    def classes(self) -> set[str]:
+        return set(self.attrs.get("class", "").split())
+
+    def text(self) -> str:
+        return "".join(c if isinstance(c, str) else c.text() for c in self.children)
+
+    def iter(self) -> Iterator[Node]:
+        for c in self.children:
+            if isinstance(c, Node):
+                yield c
+                yield from c.iter()
+
+    def find_all(self, tag: str, cls: str | None = None, **attrs: str) -> list[Node]:
+        return [n for n in self.iter() if n.tag == tag and (cls is None or cls in n.classes())
+                and all(n.attrs.get(k.replace("_", "-")) == v for k, v in attrs.items())]
+
+    def find(self, tag: str, cls: str | None = None, **attrs: str) -> Node:
+        found = self.find_all(tag, cls, **attrs)
+        assert found, f"no <{tag} class={cls} {attrs}>"
+        return found[0]
+
+
+class TreeBuilder(HTMLParser):
+    VOID = {"meta", "br", "hr", "img", "input", "link"}
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.root = Node("#root", {})
+        self.stack = [self.root]
+
+    def handle_starttag(self, tag: str, attrs: list[tuple[str, str | None]]) -> None:
+        node = Node(tag, {k: v or "" for k, v in attrs})
+        self.stack[-1].children.append(node)
+        if tag not in self.VOID:
+            self.stack.append(node)
+
+    def handle_endtag(self, tag: str) -> None:
+        assert self.stack[-1].tag == tag, f"</{tag}> closes <{self.stack[-1].tag}>"
+        self.stack.pop()
+
+    def handle_data(self, data: str) -> None:
+        self.stack[-1].children.append(data)
+
+
+def parse(html: str) -> Node:
+    builder = TreeBuilder()
+    builder.feed(html)
+    builder.close()
+    assert builder.stack == [builder.root], "unclosed elements"
+    return builder.root
+
+
+def matrix_cells(card: Node, name: str) -> list[list[str]]:
+    table = card.find("table", "matrix", data_name=name)
+    return [[td.text() for td in tr.find_all("td")] for tr in table.find_all("tr")]
+
+
+def claims(card: Node) -> dict[str, str]:
+    return {tr.attrs["data-claim"]: tr.find("td").text() for tr in card.find_all("tr", "claim")}
+
+
+# ---------------------------------------------------------------- PDF text, from the stdlib alone
+
+def _search(pattern: bytes, data: bytes) -> re.Match[bytes]:
+    match = re.search(pattern, data, re.S)
+    assert match, pattern
+    return match
+
+
+def _stream(body: bytes) -> bytes:
+    head, _, rest = body.partition(b"stream")
+    rest = rest[2:] if rest.startswith(b"\r\n") else rest[1:]
+    data = rest[: int(_search(rb"/Length (\d+)", head)[1])]
+    return zlib.decompress(data) if b"/FlateDecode" in head else data
+
+
+def _cmap(data: bytes) -> dict[bytes, str]:
+    table: dict[bytes, str] = {}
+    for block in re.findall(rb"beginbfchar(.*?)endbfchar", data, re.S):
+        for src, dst in re.findall(rb"<([0-9A-Fa-f]+)>\s*<([0-9A-Fa-f]+)>", block):
+            table[bytes.fromhex(src.decode())] = bytes.fromhex(dst.decode()).decode("utf-16-be")
+    for block in re.findall(rb"beginbfrange(.*?)endbfrange", data, re.S):
+        for lo, hi, dst in re.findall(rb"<([0-9A-Fa-f]+)>\s*<([0-9A-Fa-f]+)>\s*<([0-9A-Fa-f]+)>", block):
+            width, start = len(lo) // 2, int(dst, 16)
+            for i, code in enumerate(range(int(lo, 16), int(hi, 16) + 1)):
+                table[code.to_bytes(width, "big")] = chr(start + i)
+    return table
+
+
+_ESCAPES = {b"n": b"\n", b"r": b"\r", b"t": b"\t", b"b": b"\b", b"f": b"\f"}
+_CONTENT = re.compile(rb"/([^\s/\[\]()<>]+)\s+[\d.]+\s+Tf|\((?:\\.|[^\\)])*\)|<[0-9A-Fa-f]*>|\bET\b", re.S)
+
+
+def _literal(token: bytes) -> bytes:
+    return re.sub(rb"\\([0-7]{1,3}|.)", lambda m: bytes([int(m[1], 8)]) if m[1][:1].isdigit()
+                  else _ESCAPES.get(m[1], m[1]), token[1:-1], flags=re.S)
+
+
+def pdf_text(pdf: bytes) -> str:
+    """Text of a typst PDF: each page's content decoded through its fonts' ToUnicode maps.
+
+    typst subsets fonts and writes glyph ids, so the text is only readable through the maps.
+    """
+    objects = {int(m[1]): m[2] for m in re.finditer(rb"(\d+) 0 obj(.*?)endobj", pdf, re.S)}
+    out: list[str] = []
+    for body in objects.values():
+        if not re.search(rb"/Type\s*/Page\b", body):
+            continue
+        resources = objects[int(_search(rb"/Resources (\d+) 0 R", body)[1])]
+        fonts: dict[bytes, dict[bytes, str]] = {}
+        for name, ref in re.findall(rb"/(\w+) (\d+) 0 R", _search(rb"/Font\s*<<(.*?)>>", resources)[1]):
+            to_unicode = re.search(rb"/ToUnicode (\d+) 0 R", objects[int(ref)])
+            fonts[name] = _cmap(_stream(objects[int(to_unicode[1])])) if to_unicode else {}
+        cmap: dict[bytes, str] = {}
+        for ref in re.findall(rb"(\d+) 0 R", _search(rb"/Contents\s*(\[[^\]]*\]|\d+ 0 R)", body)[1]):
+            for m in _CONTENT.finditer(_stream(objects[int(ref)])):
+                token = m[0]
+                if m[1]:
+                    cmap = fonts.get(m[1], {})
+                elif token == b"ET":
+                    out.append("\n")
+                else:
+                    raw = _literal(token) if token[:1] == b"(" else bytes.fromhex(token[1:-1].decode())
+                    if len(raw) % 2 or not cmap:
+                        out.append(raw.decode("latin-1"))
+                    else:
+                        out.append("".join(cmap.get(raw[i:i + 2], "?") for i in range(0, len(raw), 2)))
+    return "".join(out)
+
+
+def squeeze(text: str) -> str:
+    """``text`` without any whitespace: line breaks and run splits do not matter then."""
+    return "".join(text.split())
+
+
+# ---------------------------------------------------------------- model
+
+def test_expression_segments_superscripts_and_spacing() -> None:
+    assert expression_segments("u-g*q^2") == [{"text": "u - g*q"}, {"sup": [{"text": "2"}]}]
+    assert expression_segments("x^(n-1)+y^-1") == [
+        {"text": "x"}, {"sup": [{"text": "n - 1"}]}, {"text": " + y"}, {"sup": [{"text": "-1"}]}]
+    assert expression_segments("a^b^c") == [{"text": "a"}, {"sup": [{"text": "b"}, {"sup": [{"text": "c"}]}]}]
+    assert expression_segments("sin(q)^2") == [{"text": "sin(q)"}, {"sup": [{"text": "2"}]}]
+    assert expression_segments("-3/4") == [{"text": "-3/4"}]
+    assert expression_segments("x^") == [{"text": "x^"}]
+
+
+def test_value_view_classifies_generic_values() -> None:
+    assert value_view([["0", "1"], ["2", "3"]]) == {"type": "matrix", "rows": [["0", "1"], ["2", "3"]]}
+    assert value_view([[["1/2", "3/4"]]]) == {"type": "matrix", "rows": [["[1/2, 3/4]"]]}
+    assert value_view([]) == {"type": "list", "items": [], "inline": True}
+    items = [{"type": "scalar", "text": "2"}, {"type": "scalar", "text": "0.5"}]
+    assert value_view(["2", 0.5]) == {"type": "list", "items": items, "inline": True}
+    assert value_view([{"a": 1}])["inline"] is False
+    assert value_view({"k": True}) == {"type": "mapping", "rows": [["k", {"type": "scalar", "text": "true"}]]}
+    assert value_view(None) == {"type": "scalar", "text": "null"}
+    assert value_view(float("inf")) == {"type": "scalar", "text": "inf"}
+
+
+def test_report_name_rejects_paths() -> None:
+    assert report_name(kalman_report()) == "double_integrator"
+    for bad in ("../evil", "a/b", ".hidden", "", None):
+        with pytest.raises(ValueError):
+            report_name({"system": {"name": bad}})
+
+
+def test_view_tolerates_missing_parts() -> None:
+    view = build_view({"system": {"name": "bare"}, "certificates": [{}]})
+    assert view["class"] == "unknown"
+    assert view["system"]["title"] == "bare"
+    assert view["certificates"][0]["class"] == "unknown"
+    assert view["summary"] == "1 certificate: 1 unknown"
+
+
+# ---------------------------------------------------------------- HTML
+
+def test_html_header_model_and_provenance() -> None:
+    html = render_html(kalman_report())
+    root = parse(html)
+    assert root.find("h1").text() == "Double integrator"
+    badge = root.find("div", "badge", id="verdict")
+    assert badge.text() == "verified" and "verdict-verified" in badge.classes()
+    assert "seed 000, Example 2.10" in root.find("p", "meta").text()
+    equations = [li.text() for li in root.find("ul", "equations").find_all("li")]
+    assert equations == ["d/dt q = v", "d/dt v = u - g*q2"]
+    assert root.find("ul", "equations").find("sup").text() == "2"
+    rows = root.find("table", "equilibria").find("tbody").find_all("tr")
+    assert [[td.text() for td in tr.find_all("td")] for tr in rows] == [["origin", "q = 0, v = 0", "u = 0"]]
+    table = root.find("table", "provenance")
+    provenance = {tr.find("th").text(): tr.find("td").text() for tr in table.children if isinstance(tr, Node)}
+    assert provenance["certify version"] == "0.1.0"
+    assert provenance["system hash"] == "sha256:" + "ab" * 32
+    assert provenance["dependencies"] == "python-flint0.9.0sympy1.14.0"
+    assert list(provenance)[-1] == "timings (s)"
+
+
+def test_html_is_self_contained() -> None:
+    html = render_html(kalman_report())
+    assert "<style>" in html
+    assert not re.search(r"<script|<link|https?://|@import|url\(", html)
+
+
+def test_html_certificate_card() -> None:
+    root = parse(render_html(kalman_report()))
+    cards = root.find_all("article", "cert")
+    assert [c.attrs["data-id"] for c in cards] == ["kalman@origin"]
+    card = cards[0]
+    assert card.attrs["data-verdict"] == "verified" and "verdict-verified" in card.classes()
+    assert card.find("p", "theorem").find("strong").text() == "Kalman rank condition"
+    assert "Theorem 2.5" in card.find("span", "citation").text()
+    assert matrix_cells(card, "A") == [["0", "1"], ["0", "0"]]
+    assert matrix_cells(card, "B") == [["0"], ["1"]]
+    assert card.find("table", "matrix", data_name="A").attrs["data-shape"] == "2x2"
+    assert claims(card) == {"n": "2", "rank": "2", "controllable": "true", "uncontrollable_modes": "none"}
+    rows = card.find("table", "obligations").find("tbody").find_all("tr", "obligation")
+    assert [[td.text() for td in tr.find_all("td")] for tr in rows] == [
+        ["equilibrium", "exact", "verified", "f(x*, u*) = 0"],
+        ["linearization", "exact", "verified", "A, B match"],
+        ["rank_lower_bound", "exact", "verified", "minor rows [0, 1] cols [0, 1] = -1"],
+    ]
+    evidence = card.find("div", "evidence")
+    assert evidence.find("h4").text() == "Evidence — observed, not proved"
+    assert "[1, 1]" in evidence.text()
+    assert "The Kalman rank condition (theorem, cited)." in card.find("p", "trusted").text()
+
+
+def test_html_uncontrollable_rejected() -> None:
+    root = parse(render_html(uncontrollable_report()))
+    assert "verdict-rejected" in root.find("div", "badge", id="verdict").classes()
+    card = root.find("article", "cert")
+    assert card.attrs["data-verdict"] == "rejected"
+    assert matrix_cells(card, "A") == [["2", "0"], ["[1414/1000, 1415/1000]", "-1"]]
+    assert claims(card) == {"n": "2", "rank": "1", "controllable": "false", "uncontrollable_modes": "[2]"}
+    assert [tr.attrs["data-verdict"] for tr in card.find_all("tr", "obligation")] == ["verified", "rejected"]
+    rejected = card.find("tr", "obligation", data_verdict="rejected")
+    assert "verdict-rejected" in rejected.find("span", "badge").classes()
+    assert [li.text() for li in card.find("ul", "warnings").find_all("li")] == ["rank is tolerance-dependent"]
+    instantiation = {tr.find("th").text(): tr.find("td").text() for tr in card.find("table", "instantiation")
+                     .find_all("tr") if tr.find_all("th")}
+    assert instantiation["equilibrium"] == "null"
+
+
+def test_html_generic_instantiation_values() -> None:
+    report = kalman_report()
+    report["certificates"][0]["instantiation"] = {
+        "P": [["2", "-1/2"], ["-1/2", "1"]], "x0": ["1/2", "0"], "c": "7/5",
+        "region": {"box": [["-1", "1"]], "depth": 3}, "cover": [{"lo": "0"}],
+    }
+    card = parse(render_html(report)).find("article", "cert")
+    assert matrix_cells(card, "P") == [["2", "-1/2"], ["-1/2", "1"]]
+    assert matrix_cells(card, "box") == [["-1", "1"]]
+    text = card.find("table", "instantiation").text()
+    assert "[1/2, 0]" in text and "7/5" in text and "depth" in text
+    assert card.find("table", "instantiation").find("ul", "values").find("table", "mapping").text() == "lo0"
+
+
+def test_html_escapes_hostile_text() -> None:
+    report = kalman_report()
+    report["system"]["title"] = '<script>alert("x")</script><b onclick=1>'
+    report["certificates"][0]["obligations"][0]["detail"] = "<img src=x onerror=alert(1)>"
+    report["certificates"][0]["id"] = 'a" onmouseover="x'
+    html = render_html(report)
+    root = parse(html)
+    assert not root.find_all("script") and not root.find_all("img") and not root.find_all("b")
+    assert root.find("h1").text() == '<script>alert("x")</script><b onclick=1>'
+    assert "&lt;script&gt;" in html
+    assert root.find("article", "cert").attrs["data-id"] == 'a" onmouseover="x'
+
+
+def test_html_without_certificates_or_equilibria() -> None:
+    report = kalman_report()
+    report.update(certificates=[], provenance={})
+    report["system"]["equilibria"] = []
+    root = parse(render_html(report))
+    assert not root.find_all("article")
+    assert "No certificates" in root.find("section", id="certificates").text()
+    assert "none declared" in root.find("section", id="model").text()
+
+
+# ---------------------------------------------------------------- PDF
+
+def test_pdf_text() -> None:
+    pdf = render_pdf(kalman_report())
+    assert pdf.startswith(b"%PDF")
+    text = squeeze(pdf_text(pdf))
+    expected_texts = ("Double integrator", "double_integrator", "kalman@origin", "Kalman rank condition",
+                      "rank_lower_bound", "d/dt q = v", "evidence — observed, not proved",
+                      "sha256:" + "ab" * 32)
+    for expected in expected_texts:
+        assert squeeze(expected).lower() in text.lower(), expected
+    assert text.count("VERIFIED") == 5  # the report, the certificate, three obligations
+
+
+def test_pdf_rejected_verdicts() -> None:
+    text = squeeze(pdf_text(render_pdf(uncontrollable_report())))
+    assert "decoupled" in text and "kalman@origin" in text
+    assert text.count("REJECTED") == 3  # the report, the certificate, one obligation
+    assert text.count("VERIFIED") == 1
+    assert "[1414/1000,1415/1000]" in text
+
+
+def test_pdf_hostile_title_is_data_not_markup() -> None:
+    report = kalman_report()
+    report["system"]["title"] = HOSTILE_TYPST
+    report["certificates"][0]["obligations"][0]["detail"] = '#panic("boom")'
+    text = squeeze(pdf_text(render_pdf(report)))
+    assert squeeze(HOSTILE_TYPST) in text
+    assert '#panic("boom")' in text
+
+
+# ---------------------------------------------------------------- writing
+
+def test_write_reports(tmp_path: Path) -> None:
+    html_path, pdf_path = write_reports(kalman_report(), tmp_path / "reports")
+    assert html_path == tmp_path / "reports" / "double_integrator.html"
+    assert pdf_path == tmp_path / "reports" / "double_integrator.pdf"
+    assert html_path.read_text(encoding="utf-8") == render_html(kalman_report())
+    assert pdf_path.read_bytes().startswith(b"%PDF")
+    assert sorted(p.name for p in (tmp_path / "reports").iterdir()) == ["double_integrator.html",
+                                                                        "double_integrator.pdf"]
+
+
+def test_write_reports_failure_writes_nothing(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    old_html = tmp_path / "double_integrator.html"
+    old_html.write_text("old report", encoding="utf-8")
+
+    def boom(report: dict[str, Any]) -> bytes:
+        raise RuntimeError("typst failed")
+
+    monkeypatch.setattr(certify.report, "render_pdf", boom)
+    with pytest.raises(RuntimeError, match="typst failed"):
+        write_reports(kalman_report(), tmp_path)
+    assert old_html.read_text(encoding="utf-8") == "old report"
+    assert [p.name for p in tmp_path.iterdir()] == ["double_integrator.html"]
+
+
+def test_write_reports_rejects_unsafe_name(tmp_path: Path) -> None:
+    report = copy.deepcopy(kalman_report())
+    report["system"]["name"] = "../escape"
+    with pytest.raises(ValueError):
+        write_reports(report, tmp_path / "out")
+    assert not (tmp_path / "out").exists() and not (tmp_path / "escape.html").exists()
