@@ -1,0 +1,183 @@
+"""Typed model of a parsed system file: what the DSL front end hands to generators and the pipeline.
+
+All expressions are exact sympy objects. States, inputs and parameters are ``Symbol(name, real=True)``;
+parameters stay symbolic in dynamics, outputs and equilibria, and :meth:`System.parameter_values`
+gives their exact values.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import sympy
+
+from certify.dsl.printer import to_kernel
+
+#: Certificate kinds a ``certificate`` line may request, with a one-line description. Extend here.
+CERTIFICATE_KINDS: dict[str, str] = {
+    "kalman": "Kalman rank condition on the linearization (A, B)",
+    "lyapunov_lmi": "quadratic Lyapunov function from a linear matrix inequality",
+    "sos_lyapunov": "polynomial Lyapunov function by sum-of-squares decomposition",
+    "region_of_attraction": "Lyapunov sublevel set inside a region, estimating the domain of attraction",
+    "lasalle": "LaSalle's invariance principle",
+}
+
+#: Size limits: a file beyond them is rejected with a message naming the limit.
+MAX_FILE_BYTES = 1_000_000
+MAX_STATES = 200
+MAX_INPUTS = 50
+MAX_DIMENSION = 200
+
+
+@dataclass(frozen=True)
+class Location:
+    """A 1-based position in a system file."""
+
+    file: str
+    line: int
+    column: int
+
+
+@dataclass
+class Parameter:
+    """A named constant: ``expr`` uses earlier parameters, ``value`` is exact and finite."""
+
+    name: str
+    symbol: sympy.Symbol
+    expr: sympy.Expr
+    value: sympy.Expr
+    loc: Location
+
+
+@dataclass
+class Equilibrium:
+    """A named operating point; values are expressions of parameters, keyed by state/input name."""
+
+    name: str
+    state: dict[str, sympy.Expr]
+    input: dict[str, sympy.Expr]
+    loc: Location
+
+
+@dataclass
+class Region:
+    """A named box: ``bounds[name] = (lower, upper)`` for some states or inputs."""
+
+    name: str
+    bounds: dict[str, tuple[sympy.Expr, sympy.Expr]]
+    loc: Location
+
+
+@dataclass
+class CertificateRequest:
+    """A ``certificate`` line: the kind, the equilibrium it is taken at (``None``: origin), options.
+
+    Option values are sympy expressions or matrices, or ``str`` for quoted strings.
+    """
+
+    kind: str
+    at: str | None
+    options: dict[str, object]
+    loc: Location
+
+
+@dataclass
+class Scenario:
+    """A ``simulate`` line: initial state, horizon, and constant inputs (others: feedback, else 0)."""
+
+    name: str
+    initial: dict[str, sympy.Expr]
+    horizon: sympy.Expr
+    inputs: dict[str, sympy.Expr]
+    loc: Location
+
+
+@dataclass
+class System:
+    """A parsed system file.
+
+    ``dynamics`` has one open-loop right-hand side per state, in state order, with ``let``
+    definitions inlined and parameters symbolic. A vector output ``y`` is flattened to ``y1``,
+    ``y2``, ... (1-based component names). ``lets`` keeps every ``let`` value (scalar or matrix).
+    """
+
+    name: str
+    title: str
+    source: str
+    file: str
+    text: str
+    parameters: list[Parameter]
+    states: list[sympy.Symbol]
+    inputs: list[sympy.Symbol]
+    outputs: list[tuple[str, sympy.Expr]]
+    dynamics: list[sympy.Expr]
+    feedback: dict[str, sympy.Expr]
+    equilibria: dict[str, Equilibrium]
+    regions: dict[str, Region]
+    certificates: list[CertificateRequest]
+    scenarios: list[Scenario]
+    lets: dict[str, sympy.Basic] = field(default_factory=dict)
+
+    def parameter_values(self) -> dict[sympy.Symbol, sympy.Expr]:
+        """Map each parameter symbol to its exact value."""
+        return {p.symbol: p.value for p in self.parameters}
+
+    def f(self) -> sympy.Matrix:
+        """The n×1 open-loop right-hand side, parameters symbolic."""
+        return sympy.Matrix(len(self.dynamics), 1, self.dynamics)
+
+    def equilibrium_point(
+        self, name: str
+    ) -> tuple[dict[sympy.Symbol, sympy.Expr], dict[sympy.Symbol, sympy.Expr]]:
+        """Exact state and input values of equilibrium ``name``, parameters substituted.
+
+        Raises
+        ------
+        KeyError
+            If there is no equilibrium of that name.
+        """
+        eq = self.equilibria[name]
+        values = self.parameter_values()
+        state = {s: eq.state[s.name].xreplace(values) for s in self.states}
+        inputs = {u: eq.input[u.name].xreplace(values) for u in self.inputs}
+        return state, inputs
+
+    def canonical(self) -> dict:
+        """The canonical system of ``docs/formats.md``, expressions printed by :func:`to_kernel`."""
+        return {
+            "name": self.name,
+            "parameters": [[p.name, to_kernel(p.expr)] for p in self.parameters],
+            "states": [s.name for s in self.states],
+            "inputs": [u.name for u in self.inputs],
+            "outputs": [[name, to_kernel(expr)] for name, expr in self.outputs],
+            "dynamics": [[s.name, to_kernel(f)] for s, f in zip(self.states, self.dynamics, strict=True)],
+            "equilibria": [
+                {"name": eq.name,
+                 "state": [[s.name, to_kernel(eq.state[s.name])] for s in self.states],
+                 "input": [[u.name, to_kernel(eq.input[u.name])] for u in self.inputs]}
+                for eq in self.equilibria.values()
+            ],
+        }
+
+    def is_linear(self) -> bool:
+        """Whether every right-hand side is linear in states and inputs with zero constant term.
+
+        Coefficients may depend on parameters; the constant term is tested at the parameter values.
+        A right-hand side that is linear only after simplification (``x*(sin(x)^2 + cos(x)^2)``)
+        counts as nonlinear.
+        """
+        variables = [*self.states, *self.inputs]
+        values = self.parameter_values()
+        for rhs in self.dynamics:
+            free = rhs.free_symbols
+            used = [v for v in variables if v in free]
+            if not used:
+                constant = rhs
+            else:
+                poly = rhs.as_poly(*used)
+                if poly is None or poly.total_degree() > 1:
+                    return False
+                constant = poly.coeff_monomial(1)
+            if sympy.simplify(constant.xreplace(values)) != 0:
+                return False
+        return True

@@ -1,0 +1,172 @@
+"""Read and parse system files: lark (LALR) builds the tree, errors become :class:`InputError`.
+
+Statements end at a newline. A small post-lexer drops newlines (and comments) inside ``(...)`` and
+``[...]`` and after a comma, so long expressions, matrices and lists may span lines.
+"""
+
+from __future__ import annotations
+
+import functools
+import os
+from collections.abc import Iterator
+from importlib import resources
+
+from lark import Lark, Token, Tree
+from lark.exceptions import UnexpectedCharacters, UnexpectedInput, UnexpectedToken
+from lark.lark import PostLex
+
+from certify.dsl.model import MAX_FILE_BYTES, System
+from certify.dsl.transformer import build_system
+from certify.errors import InputError
+
+MAX_NESTING = 100
+_OPEN = {"LPAR": "(", "LSQB": "["}
+_CLOSE = {"RPAR", "RSQB"}
+_DESCRIBE = {"NAME": "a name", "NUMBER": "a number", "STRING": "a string", "_NL": "end of line",
+             "$END": "end of file"}
+
+
+class _BracketError(Exception):
+    """Raised by the post-lexer: an unclosed or too deeply nested bracket."""
+
+    def __init__(self, message: str, token: Token) -> None:
+        super().__init__(message)
+        self.message = message
+        self.token = token
+
+
+class _Lines(PostLex):
+    """Drop newlines inside brackets and after commas; report unclosed and too deeply nested brackets."""
+
+    always_accept = ("_NL",)
+
+    def process(self, stream: Iterator[Token]) -> Iterator[Token]:
+        opened: list[Token] = []
+        previous = ""
+        for token in stream:
+            if token.type in _OPEN:
+                opened.append(token)
+                if len(opened) > MAX_NESTING:
+                    raise _BracketError(f"brackets nested too deeply (more than {MAX_NESTING} levels)", token)
+            elif token.type in _CLOSE and opened:
+                opened.pop()
+            elif token.type == "_NL" and (opened or previous == "COMMA"):
+                continue
+            previous = token.type
+            yield token
+        if opened:
+            raise _BracketError(f"'{_OPEN[opened[-1].type]}' is never closed", opened[-1])
+
+
+@functools.cache
+def _lark() -> Lark:
+    grammar = resources.files("certify.dsl").joinpath("grammar.lark").read_text(encoding="utf-8")
+    return Lark(grammar, parser="lalr", propagate_positions=True, maybe_placeholders=True, postlex=_Lines())
+
+
+def _terminal(name: str) -> str:
+    """How a terminal is shown in 'expected ...': ``'='``, ``a name``, ``end of line``."""
+    if name in _DESCRIBE:
+        return _DESCRIBE[name]
+    pattern = _lark().get_terminal(name).pattern
+    return f"'{pattern.value}'" if pattern.type == "str" else name
+
+
+def _token(token: Token) -> str:
+    """How an unexpected token is shown: ``'foo'``, ``end of line``."""
+    return _DESCRIBE[token.type] if token.type in ("_NL", "$END") else f"'{token}'"
+
+
+def _expected(exc: UnexpectedInput, fallback: set[str] | frozenset[str]) -> str:
+    """The terminals the parser accepts at the error, as words.
+
+    Errors raised by the contextual lexer carry its terminal set, which always contains the
+    newline; the parser state, when lark exposes it, gives the exact set.
+    """
+    state = getattr(exc, "state", None)
+    table = getattr(getattr(state, "parse_conf", None), "states", None)
+    if table is None:
+        names = set(fallback)
+    else:
+        terminals = {t.name for t in _lark().terminals} | {"$END"}
+        names = {n for n in table[state.position] if n in terminals}
+    shown = sorted({_terminal(n) for n in names})
+    return shown[0] if len(shown) == 1 else "one of: " + ", ".join(shown)
+
+
+def parse_tree(text: str, filename: str) -> Tree:
+    """Parse ``text`` into a lark tree.
+
+    Raises
+    ------
+    InputError
+        For a syntax error, at the offending character or token.
+    """
+    try:
+        return _lark().parse(text if text.endswith("\n") else text + "\n")
+    except _BracketError as exc:
+        raise InputError(exc.message, filename, exc.token.line, exc.token.column) from None
+    except UnexpectedCharacters as exc:
+        message = f"unexpected character {exc.char!r}"
+        if exc.allowed:
+            message += f"; expected {_expected(exc, exc.allowed)}"
+        raise InputError(message, filename, exc.line, exc.column) from None
+    except UnexpectedToken as exc:
+        message = f"unexpected {_token(exc.token)}; expected {_expected(exc, exc.expected)}"
+        raise InputError(message, filename, exc.token.line or 1, exc.token.column or 1) from None
+    except UnexpectedInput as exc:
+        raise InputError(f"syntax error: {exc}", filename, max(exc.line, 1), max(exc.column, 1)) from None
+
+
+def parse(text: str, filename: str = "<string>") -> System:
+    """Parse the text of a system file.
+
+    Parameters
+    ----------
+    text : str
+        The file's content.
+    filename : str
+        Used in error positions and stored as ``System.file``.
+
+    Returns
+    -------
+    System
+
+    Raises
+    ------
+    InputError
+        For any problem, as ``file:line:col: message``.
+    """
+    size = len(text.encode("utf-8"))
+    if size > MAX_FILE_BYTES:
+        raise InputError(f"file too large: {size} bytes (the limit is {MAX_FILE_BYTES})", filename, 1, 1)
+    return build_system(parse_tree(text, filename), text, filename)
+
+
+def load(path: str | os.PathLike[str]) -> System:
+    """Read and parse a system file (UTF-8, at most ``MAX_FILE_BYTES``).
+
+    Raises
+    ------
+    InputError
+        If the file is missing, unreadable, too large, not UTF-8, or not a valid system.
+    """
+    name = os.fspath(path)
+    try:
+        with open(name, "rb") as handle:
+            data = handle.read(MAX_FILE_BYTES + 1)
+    except FileNotFoundError:
+        raise InputError("no such file", name) from None
+    except IsADirectoryError:
+        raise InputError("is a folder, not a system file", name) from None
+    except OSError as exc:
+        raise InputError(f"cannot read: {exc.strerror or exc}", name) from None
+    if len(data) > MAX_FILE_BYTES:
+        raise InputError(f"file too large: more than {MAX_FILE_BYTES} bytes", name, 1, 1)
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = data.count(b"\n", 0, exc.start) + 1
+        column = exc.start - (data.rfind(b"\n", 0, exc.start) + 1) + 1
+        raise InputError("not valid UTF-8 text", name, line, column) from None
+    return parse(text, name)

@@ -1,0 +1,135 @@
+"""Print sympy expressions in the kernel's expression grammar (docs/formats.md, "Expressions").
+
+The output uses only integers, names, ``pi``, the functions ``sin cos tan exp log sqrt abs sign``,
+``+ - * / ^`` and parentheses. Add and Mul arguments are sorted with sympy's ``default_sort_key``
+so the same expression prints the same way in every run; re-parsing the output (by the DSL or the
+kernel) gives back the same expression.
+"""
+
+from __future__ import annotations
+
+import re
+
+import sympy
+from sympy.core.sorting import default_sort_key
+
+# Precedence levels of printed forms: a form may stand where its level is at least the level needed.
+_ADD, _MUL, _UNARY, _POW, _ATOM = range(1, 6)
+
+_FUNCTIONS: dict[type, str] = {
+    sympy.sin: "sin", sympy.cos: "cos", sympy.tan: "tan", sympy.exp: "exp",
+    sympy.log: "log", sympy.Abs: "abs", sympy.sign: "sign",
+}
+_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
+_HALF = sympy.Rational(1, 2)
+
+
+def to_kernel(expr: sympy.Basic) -> str:
+    """Print ``expr`` in the kernel grammar.
+
+    Parameters
+    ----------
+    expr : sympy.Expr
+        An exact scalar expression.
+
+    Returns
+    -------
+    str
+        The expression, e.g. ``-3*x/4 + sqrt(g)``.
+
+    Raises
+    ------
+    ValueError
+        For anything the grammar cannot express: floats, complex numbers, infinities, matrices,
+        unknown functions or constants, symbol names that are not grammar names.
+    """
+    return _print(expr)[0]
+
+
+def _at(expr: sympy.Basic, level: int) -> str:
+    """Print ``expr`` where a form of at least ``level`` is needed, parenthesising if necessary."""
+    text, own = _print(expr)
+    return text if own >= level else f"({text})"
+
+
+def _print(expr: sympy.Basic) -> tuple[str, int]:
+    """Return the printed form of ``expr`` and its precedence level."""
+    if isinstance(expr, sympy.Integer):
+        return str(expr), _ATOM if expr >= 0 else _UNARY
+    if isinstance(expr, sympy.Rational):
+        return f"{expr.p}/{expr.q}", _MUL
+    if expr is sympy.pi:
+        return "pi", _ATOM
+    if expr is sympy.E:
+        return "exp(1)", _ATOM
+    if isinstance(expr, sympy.Symbol):
+        if not _NAME.match(expr.name):
+            raise ValueError(f"cannot print symbol name {expr.name!r}")
+        return expr.name, _ATOM
+    if isinstance(expr, sympy.Add):
+        return _print_add(expr), _ADD
+    if isinstance(expr, sympy.Mul):
+        return _print_mul(expr)
+    if isinstance(expr, sympy.Pow):
+        return _print_pow(expr)
+    name = _FUNCTIONS.get(type(expr))
+    if name is not None and len(expr.args) == 1:
+        return f"{name}({_print(expr.args[0])[0]})", _ATOM
+    raise ValueError(f"cannot print {type(expr).__name__} {expr} in the kernel grammar")
+
+
+def _print_add(expr: sympy.Add) -> str:
+    """Terms in ``default_sort_key`` order, a negative term written as ``- t``."""
+    parts: list[str] = []
+    for k, term in enumerate(sorted(expr.args, key=default_sort_key)):
+        if k and term.could_extract_minus_sign():
+            parts.append(f"- {_at(-term, _MUL)}")
+        elif k:
+            parts.append(f"+ {_at(term, _MUL)}")
+        else:
+            parts.append(_at(term, _MUL) if not term.could_extract_minus_sign() else _print(term)[0])
+    return " ".join(parts)
+
+
+def _print_mul(expr: sympy.Mul) -> tuple[str, int]:
+    """``[-]num1*num2/den`` with the rational coefficient split between numerator and denominator."""
+    coeff, rest = expr.as_coeff_Mul()
+    if not isinstance(coeff, sympy.Rational):
+        raise ValueError(f"cannot print the coefficient {coeff} in the kernel grammar")
+    numer: list[sympy.Basic] = []
+    denom: list[sympy.Basic] = []
+    for factor in sympy.Mul.make_args(rest):
+        base, power = factor.as_base_exp() if isinstance(factor, sympy.Pow) else (factor, sympy.S.One)
+        if isinstance(power, sympy.Rational) and power < 0:
+            denom.append(_power(base, -power))
+        else:
+            numer.append(factor)
+    numer.sort(key=default_sort_key)
+    denom.sort(key=default_sort_key)
+    p, q = abs(coeff.p), coeff.q
+    num_parts = ([str(p)] if p != 1 or not numer else []) + [_at(f, _UNARY) for f in numer]
+    if q != 1:
+        denom.insert(0, sympy.Integer(q))
+    text = "*".join(num_parts)
+    if len(denom) == 1:
+        text += "/" + _at(denom[0], _UNARY)
+    elif denom:
+        text += "/(" + "*".join(_at(f, _UNARY) for f in denom) + ")"
+    if coeff < 0:
+        return "-" + text, _UNARY if len(num_parts) == 1 and not denom else _MUL
+    return text, _MUL
+
+
+def _print_pow(expr: sympy.Pow) -> tuple[str, int]:
+    """``sqrt(b)``, ``1/b^k`` for negative rational exponents, else ``b^e`` (right-associative)."""
+    base, power = expr.args
+    if power == _HALF:
+        return f"sqrt({_print(base)[0]})", _ATOM
+    if isinstance(power, sympy.Rational) and power < 0:
+        return "1/" + _at(_power(base, -power), _UNARY), _MUL
+    return f"{_at(base, _ATOM)}^{_at(power, _UNARY)}", _POW
+
+
+def _power(base: sympy.Basic, power: sympy.Rational) -> sympy.Basic:
+    """``base^power`` for a positive rational power, unevaluated so that printing keeps its shape."""
+    return base if power == 1 else sympy.Pow(base, power, evaluate=False)

@@ -1,0 +1,660 @@
+"""Turn the lark tree of a system file into a :class:`~certify.dsl.model.System`.
+
+Statements are processed in file order, so a name must be declared before it is used. Expressions
+are built with sympy constructors (``Integer``, ``Rational``, ``Symbol``, ``Add``, ``Mul``, ``Pow``,
+``sin``, ...): user text never reaches ``eval``, ``sympify`` or ``parse_expr``. Every construct of the
+grammar has one method of the same name; matrix functions have one ``fn_<name>`` method each.
+
+Values are sympy scalars or ``ImmutableMatrix`` (vectors are n×1). A matrix product whose result is
+1×1 is a scalar, so ``transpose(x)*P*x`` is a quadratic form.
+"""
+
+from __future__ import annotations
+
+import difflib
+from collections.abc import Callable
+from fractions import Fraction
+from typing import NoReturn, TypeAlias
+
+import sympy
+from lark import Token, Tree
+from sympy.matrices.exceptions import MatrixError, NonInvertibleMatrixError
+from sympy.polys.polyerrors import PolynomialError
+
+from certify.dsl.model import (
+    CERTIFICATE_KINDS,
+    MAX_DIMENSION,
+    MAX_INPUTS,
+    MAX_STATES,
+    CertificateRequest,
+    Equilibrium,
+    Location,
+    Parameter,
+    Region,
+    Scenario,
+    System,
+)
+from certify.errors import InputError
+
+Value: TypeAlias = "sympy.Expr | sympy.ImmutableMatrix"
+Node: TypeAlias = "Tree | Token"
+Assigned: TypeAlias = "tuple[sympy.Expr, Token]"
+
+KEYWORDS = frozenset({
+    "system", "title", "source", "parameter", "state", "input", "output", "let", "der", "feedback",
+    "equilibrium", "region", "certificate", "simulate", "at", "with", "from", "for", "in",
+})
+SCALAR_FUNCTIONS: dict[str, Callable[[sympy.Expr], sympy.Expr]] = {
+    "sin": sympy.sin, "cos": sympy.cos, "tan": sympy.tan, "exp": sympy.exp, "log": sympy.log,
+    "sqrt": sympy.sqrt, "abs": sympy.Abs, "sign": sympy.sign,
+}
+MATRIX_FUNCTIONS = ("transpose", "inverse", "jacobian", "det", "identity", "zeros", "diag")
+CONSTANTS: dict[str, sympy.Expr] = {"pi": sympy.pi}
+RESERVED = KEYWORDS | set(SCALAR_FUNCTIONS) | set(MATRIX_FUNCTIONS) | set(CONSTANTS)
+
+# Which kinds of names each kind of expression may use.
+PARAMETERS_ONLY = frozenset({"parameter"})
+STATE_FEEDBACK = frozenset({"parameter", "state"})
+ANY_VARIABLE = frozenset({"parameter", "state", "input"})
+
+_NOT_FINITE = (sympy.zoo, sympy.nan, sympy.oo, -sympy.oo)
+_MAX_NUMBER_DIGITS = 1000
+_MAX_POWER_BITS = 100_000
+_ARTICLE = {"parameter": "a parameter", "state": "a state", "input": "an input", "let": "a let",
+            "output": "an output"}
+
+
+def build_system(tree: Tree, text: str, filename: str) -> System:
+    """Build the system of a parsed file; errors raise :class:`InputError` at the offending token."""
+    return Builder(text, filename).start(tree)
+
+
+def _shape(value: Value) -> str:
+    """Describe a value's shape for messages: ``a scalar``, ``a vector of length 3``, ``a 2x2 matrix``."""
+    if not isinstance(value, sympy.MatrixBase):
+        return "a scalar"
+    if value.cols == 1:
+        return f"a vector of length {value.rows}"
+    return f"a {value.rows}x{value.cols} matrix"
+
+
+def _is_matrix(value: Value) -> bool:
+    return isinstance(value, sympy.MatrixBase)
+
+
+def _finite(value: Value) -> bool:
+    return not value.has(*_NOT_FINITE)
+
+
+class Builder:
+    """Interpret the statements of one file, accumulating the pieces of a :class:`System`."""
+
+    def __init__(self, text: str, filename: str) -> None:
+        self.text = text
+        self.file = filename
+        self.system_name: str | None = None
+        self.title: str | None = None
+        self.source: str | None = None
+        self.header: dict[str, Location] = {}
+        self.names: dict[str, tuple[str, Location]] = {}
+        self.parameters: list[Parameter] = []
+        self.values: dict[sympy.Symbol, sympy.Expr] = {}
+        self.states: list[sympy.Symbol] = []
+        self.state_tokens: dict[str, Token] = {}
+        self.inputs: list[sympy.Symbol] = []
+        self.outputs: list[tuple[str, sympy.Expr]] = []
+        self.lets: dict[str, Value] = {}
+        self.dynamics: dict[str, tuple[sympy.Expr, Location]] = {}
+        self.feedback: dict[str, sympy.Expr] = {}
+        self.equilibria: dict[str, Equilibrium] = {}
+        self.regions: dict[str, Region] = {}
+        self.certificates: list[CertificateRequest] = []
+        self.scenarios: dict[str, Scenario] = {}
+        self.scope = ANY_VARIABLE
+        self.where = ""
+
+    # ----------------------------------------------------------------- helpers
+
+    def loc(self, node: Node) -> Location:
+        """The 1-based position of a token or tree."""
+        if isinstance(node, Token):
+            return Location(self.file, node.line or 1, node.column or 1)
+        return Location(self.file, getattr(node.meta, "line", 1), getattr(node.meta, "column", 1))
+
+    def fail(self, message: str, node: Node | Location) -> NoReturn:
+        """Raise :class:`InputError` at ``node``."""
+        where = node if isinstance(node, Location) else self.loc(node)
+        raise InputError(message, where.file, where.line, where.column)
+
+    def visit(self, node: Tree) -> Value:
+        """Evaluate an expression node with the method named after its rule."""
+        return getattr(self, node.data)(node)
+
+    def expression(self, node: Node, where: str, scope: frozenset[str]) -> Value:
+        """Evaluate ``node`` where only names of the kinds in ``scope`` may appear."""
+        self.scope, self.where = scope, where
+        return self.visit(node)
+
+    def scalar(self, node: Node, where: str, scope: frozenset[str]) -> sympy.Expr:
+        """Evaluate ``node``, which must be a scalar defined at the parameter values."""
+        value = self.expression(node, where, scope)
+        if _is_matrix(value):
+            self.fail(f"{where} must be a scalar, not {_shape(value)}", node)
+        self.defined(value, node, where)
+        return value
+
+    def defined(self, value: Value, node: Node, where: str) -> None:
+        """Reject a value that is infinite or undefined once parameter values are substituted."""
+        if not _finite(value.xreplace(self.values)):
+            self.fail(f"{where} is not finite at the parameter values (division by zero?)", node)
+
+    def new_name(self, token: Token) -> str:
+        """Check that ``token`` may name a new parameter, state, input, output or let."""
+        name = str(token)
+        if name in RESERVED:
+            self.fail(f"'{name}' is a reserved word and cannot be used as a name", token)
+        if name in self.names:
+            kind, first = self.names[name]
+            self.fail(f"duplicate name '{name}': already declared as {_ARTICLE[kind]} at line {first.line}",
+                      token)
+        return name
+
+    def declare(self, token: Token, kind: str) -> sympy.Symbol:
+        """Register a new name of ``kind``; return its real symbol."""
+        name = self.new_name(token)
+        self.names[name] = (kind, self.loc(token))
+        return sympy.Symbol(name, real=True)
+
+    def variable(self, token: Token, kinds: tuple[str, ...]) -> str:
+        """Check that ``token`` names an existing state or input (of one of ``kinds``)."""
+        name = str(token)
+        kind = self.names.get(name, ("", None))[0]
+        if kind not in kinds:
+            wanted = " or ".join(kinds)
+            if not kind:
+                self.fail(f"unknown {wanted} '{name}'{self.suggest(name)}", token)
+            self.fail(f"'{name}' is {_ARTICLE[kind]}, not {' or '.join(_ARTICLE[k] for k in kinds)}", token)
+        return name
+
+    def suggest(self, name: str) -> str:
+        """A ``; did you mean 'x'?`` hint, or nothing."""
+        close = difflib.get_close_matches(name, list(self.names), n=1)
+        return f"; did you mean '{close[0]}'?" if close else ""
+
+    def integer(self, value: Value, node: Node, what: str) -> int:
+        """The value of a constant integer expression."""
+        number = value.xreplace(self.values) if not _is_matrix(value) else None
+        if not isinstance(number, sympy.Integer):
+            self.fail(f"{what} must be a constant integer", node)
+        return int(number)
+
+    def dimension(self, value: Value, node: Node, what: str) -> int:
+        """A matrix dimension: an integer from 1 to ``MAX_DIMENSION``."""
+        n = self.integer(value, node, what)
+        if not 1 <= n <= MAX_DIMENSION:
+            self.fail(f"{what} must be between 1 and {MAX_DIMENSION}, not {n}", node)
+        return n
+
+    def assignments(self, tree: Tree, kinds: tuple[str, ...], where: str) -> dict[str, Assigned]:
+        """``name = value`` pairs of parameter-only scalars, names of ``kinds``, each at most once."""
+        result: dict[str, Assigned] = {}
+        for assignment in tree.children:
+            token, node = assignment.children
+            name = self.variable(token, kinds)
+            if name in result:
+                self.fail(f"'{name}' is given twice", token)
+            result[name] = (self.scalar(node, f"the value of '{name}' in {where}", PARAMETERS_ONLY), token)
+        return result
+
+    def require_all(self, given: dict[str, Assigned], kind: str, symbols: list[sympy.Symbol], where: str,
+                    token: Token) -> None:
+        """Fail at ``token`` unless ``given`` has a value for every one of ``symbols``."""
+        for symbol in symbols:
+            if symbol.name not in given:
+                self.fail(f"{where} gives no value for {kind} '{symbol.name}'", token)
+
+    # -------------------------------------------------------------- statements
+
+    def start(self, tree: Tree) -> System:
+        """Process every statement in order, then check the whole system."""
+        for statement in tree.children:
+            try:
+                getattr(self, statement.data)(statement)
+            except RecursionError:
+                self.fail("expression is nested too deeply", statement)
+            except (ArithmeticError, ValueError, MatrixError, PolynomialError) as exc:
+                self.fail(f"cannot evaluate this statement: {exc}", statement)
+        return self.finish()
+
+    def finish(self) -> System:
+        """Check completeness (a name, states, one ``der`` per state) and assemble the system."""
+        if self.system_name is None:
+            self.fail("missing 'system NAME' line", Location(self.file, 1, 1))
+        if not self.states:
+            self.fail("no states: declare them with 'state x, y'", self.header["system"])
+        for state in self.states:
+            if state.name not in self.dynamics:
+                self.fail(f"state '{state.name}' has no 'der {state.name} = ...' equation",
+                          self.state_tokens[state.name])
+        return System(
+            name=self.system_name, title=self.title or "", source=self.source or "", file=self.file,
+            text=self.text, parameters=self.parameters, states=self.states, inputs=self.inputs,
+            outputs=self.outputs, dynamics=[self.dynamics[s.name][0] for s in self.states],
+            feedback=self.feedback, equilibria=self.equilibria, regions=self.regions,
+            certificates=self.certificates, scenarios=list(self.scenarios.values()), lets=dict(self.lets),
+        )
+
+    def header_line(self, tree: Tree, key: str) -> str:
+        """The value of a ``system``/``title``/``source`` line, which may appear once."""
+        if key in self.header:
+            self.fail(f"duplicate '{key}' line (first at line {self.header[key].line})", tree)
+        self.header[key] = self.loc(tree)
+        token = tree.children[0]
+        return str(token)[1:-1] if token.type == "STRING" else str(token)
+
+    def system_stmt(self, tree: Tree) -> None:
+        """``system NAME``."""
+        self.system_name = self.header_line(tree, "system")
+
+    def title_stmt(self, tree: Tree) -> None:
+        """``title "text"``."""
+        self.title = self.header_line(tree, "title")
+
+    def source_stmt(self, tree: Tree) -> None:
+        """``source "text"``."""
+        self.source = self.header_line(tree, "source")
+
+    def parameter_stmt(self, tree: Tree) -> None:
+        """``parameter NAME = expr``: a finite constant of earlier parameters."""
+        token, node = tree.children
+        name = self.new_name(token)
+        expr = self.expression(node, f"parameter '{name}'", PARAMETERS_ONLY)
+        if _is_matrix(expr):
+            self.fail(f"parameter '{name}' must be a scalar, not {_shape(expr)}", node)
+        value = expr.xreplace(self.values)
+        if not _finite(value):
+            self.fail(f"parameter '{name}' has no finite value (division by zero?)", node)
+        if value.has(sympy.I) or value.is_real is False:
+            self.fail(f"parameter '{name}' is not real: {value}", node)
+        symbol = self.declare(token, "parameter")
+        self.parameters.append(Parameter(name, symbol, expr, value, self.loc(token)))
+        self.values[symbol] = value
+
+    def state_stmt(self, tree: Tree) -> None:
+        """``state x, y, ...``."""
+        for token in tree.children[0].children:
+            if len(self.states) >= MAX_STATES:
+                self.fail(f"too many states: at most {MAX_STATES} are allowed", token)
+            self.states.append(self.declare(token, "state"))
+            self.state_tokens[str(token)] = token
+
+    def input_stmt(self, tree: Tree) -> None:
+        """``input u, v, ...``."""
+        for token in tree.children[0].children:
+            if len(self.inputs) >= MAX_INPUTS:
+                self.fail(f"too many inputs: at most {MAX_INPUTS} are allowed", token)
+            self.inputs.append(self.declare(token, "input"))
+
+    def output_stmt(self, tree: Tree) -> None:
+        """``output NAME = expr``: a scalar, or a vector flattened to ``NAME1``, ``NAME2``, ..."""
+        token, node = tree.children
+        name = self.new_name(token)
+        value = self.expression(node, f"output '{name}'", ANY_VARIABLE)
+        self.defined(value, node, f"output '{name}'")
+        if not _is_matrix(value):
+            self.outputs.append((name, value))
+        elif value.cols == 1:
+            for k, entry in enumerate(value, start=1):
+                component = Token.new_borrow_pos("NAME", f"{name}{k}", token)
+                self.declare(component, "output")
+                self.outputs.append((str(component), entry))
+        else:
+            self.fail(f"output '{name}' must be a scalar or a vector, not {_shape(value)}", node)
+        self.declare(token, "output")
+
+    def let_stmt(self, tree: Tree) -> None:
+        """``let NAME = expr``: a definition inlined wherever NAME is used."""
+        token, node = tree.children
+        name = self.new_name(token)
+        self.lets[name] = self.expression(node, f"let '{name}'", ANY_VARIABLE)
+        self.declare(token, "let")
+
+    def set_dynamics(self, token: Token, rhs: sympy.Expr) -> None:
+        """Record ``der state = rhs`` once per state (``token`` already checked to be a state)."""
+        name = str(token)
+        if name in self.dynamics:
+            first = self.dynamics[name][1].line
+            self.fail(f"duplicate 'der' for state '{name}' (first at line {first})", token)
+        self.dynamics[name] = (rhs, self.loc(token))
+
+    def der_one(self, tree: Tree) -> None:
+        """``der x = expr``."""
+        token, node = tree.children
+        self.variable(token, ("state",))
+        self.set_dynamics(token, self.scalar(node, f"der {token}", ANY_VARIABLE))
+
+    def der_many(self, tree: Tree) -> None:
+        """``der [x, y] = vector``: one state per entry."""
+        names, node = tree.children
+        tokens = names.children
+        for token in tokens:
+            self.variable(token, ("state",))
+        value = self.expression(node, "the right-hand side", ANY_VARIABLE)
+        entries = [value] if not _is_matrix(value) else list(value) if value.cols == 1 else []
+        if len(entries) != len(tokens):
+            self.fail(f"der of {len(tokens)} states needs a vector of length {len(tokens)}, "
+                      f"not {_shape(value)}", node)
+        self.defined(value, node, "the right-hand side")
+        for token, entry in zip(tokens, entries, strict=True):
+            self.set_dynamics(token, entry)
+
+    def feedback_stmt(self, tree: Tree) -> None:
+        """``feedback u = expr``: a state-feedback law for an input, kept apart from the dynamics."""
+        token, node = tree.children
+        name = self.variable(token, ("input",))
+        if name in self.feedback:
+            self.fail(f"duplicate feedback law for input '{name}'", token)
+        self.feedback[name] = self.scalar(node, f"feedback '{name}'", STATE_FEEDBACK)
+
+    def equilibrium_stmt(self, tree: Tree) -> None:
+        """``equilibrium NAME: x = v, ..., u = w``: every state and input, parameter-only values."""
+        token, assignments = tree.children
+        name = str(token)
+        if name in self.equilibria:
+            self.fail(f"duplicate equilibrium '{name}'", token)
+        where = f"equilibrium '{name}'"
+        given = self.assignments(assignments, ("state", "input"), where)
+        self.require_all(given, "state", self.states, where, token)
+        self.require_all(given, "input", self.inputs, where, token)
+        state = {s.name: given[s.name][0] for s in self.states}
+        inputs = {u.name: given[u.name][0] for u in self.inputs}
+        self.equilibria[name] = Equilibrium(name, state, inputs, self.loc(token))
+
+    def region_stmt(self, tree: Tree) -> None:
+        """``region NAME: x in [lo, hi], ...``: a box over some states and inputs."""
+        token, *bounds = tree.children
+        name = str(token)
+        if name in self.regions:
+            self.fail(f"duplicate region '{name}'", token)
+        result: dict[str, tuple[sympy.Expr, sympy.Expr]] = {}
+        for bound in bounds:
+            var, lo_node, hi_node = bound.children
+            var_name = self.variable(var, ("state", "input"))
+            if var_name in result:
+                self.fail(f"'{var_name}' is bounded twice in region '{name}'", var)
+            lo = self.scalar(lo_node, f"the lower bound of '{var_name}'", PARAMETERS_ONLY)
+            hi = self.scalar(hi_node, f"the upper bound of '{var_name}'", PARAMETERS_ONLY)
+            if (hi - lo).xreplace(self.values).is_negative:
+                self.fail(f"empty interval for '{var_name}': the lower bound exceeds the upper one", lo_node)
+            result[var_name] = (lo, hi)
+        self.regions[name] = Region(name, result, self.loc(token))
+
+    def certificate_stmt(self, tree: Tree) -> None:
+        """``certificate KIND [at EQUILIBRIUM] [with name = value, ...]``."""
+        kind, at, *options = tree.children
+        if str(kind) not in CERTIFICATE_KINDS:
+            self.fail(f"unknown certificate kind '{kind}'; known kinds: {', '.join(CERTIFICATE_KINDS)}", kind)
+        if at is not None and str(at) not in self.equilibria:
+            self.fail(f"unknown equilibrium '{at}' (declare it before the certificate)", at)
+        values: dict[str, object] = {}
+        for option in filter(None, options):
+            key, node = option.children
+            if str(key) in values:
+                self.fail(f"option '{key}' is given twice", key)
+            if isinstance(node, Token):
+                values[str(key)] = str(node)[1:-1]
+            else:
+                value = self.expression(node, f"option '{key}'", ANY_VARIABLE)
+                self.defined(value, node, f"option '{key}'")
+                values[str(key)] = value
+        self.certificates.append(CertificateRequest(str(kind), None if at is None else str(at), values,
+                                                    self.loc(kind)))
+
+    def simulate_stmt(self, tree: Tree) -> None:
+        """``simulate NAME: from x = v, ... for T [with u = w, ...]``."""
+        token, initial, horizon_node, inputs = tree.children
+        name = str(token)
+        if name in self.scenarios:
+            self.fail(f"duplicate scenario '{name}'", token)
+        where = f"scenario '{name}'"
+        start = self.assignments(initial, ("state",), where)
+        self.require_all(start, "state", self.states, where, token)
+        horizon = self.scalar(horizon_node, "the horizon", PARAMETERS_ONLY)
+        if not horizon.xreplace(self.values).is_positive:
+            self.fail("the horizon must be positive", horizon_node)
+        given = self.assignments(inputs, ("input",), where) if inputs is not None else {}
+        self.scenarios[name] = Scenario(name, {k: v for k, (v, _) in start.items()}, horizon,
+                                        {k: v for k, (v, _) in given.items()}, self.loc(token))
+
+    # ------------------------------------------------------------- expressions
+
+    def number(self, tree: Tree) -> sympy.Expr:
+        """An integer, decimal or scientific literal, as an exact rational."""
+        token = tree.children[0]
+        text = str(token)
+        mantissa, _, exponent = text.lower().partition("e")
+        if len(mantissa) > _MAX_NUMBER_DIGITS or (exponent and abs(int(exponent)) > _MAX_NUMBER_DIGITS):
+            self.fail(f"number too large: at most {_MAX_NUMBER_DIGITS} digits and exponents up to "
+                      f"{_MAX_NUMBER_DIGITS}", token)
+        fraction = Fraction(text)
+        return sympy.Rational(fraction.numerator, fraction.denominator)
+
+    def name(self, tree: Tree) -> Value:
+        """A constant, parameter, state, input or let; lets are inlined."""
+        token = tree.children[0]
+        name = str(token)
+        if name in CONSTANTS:
+            return CONSTANTS[name]
+        if name in SCALAR_FUNCTIONS or name in MATRIX_FUNCTIONS:
+            self.fail(f"'{name}' is a function: write {name}(...)", token)
+        if name not in self.names:
+            self.fail(f"unknown name '{name}'{self.suggest(name)}", token)
+        kind = self.names[name][0]
+        if kind == "output":
+            self.fail(f"'{name}' is an output and cannot be used in expressions", token)
+        if kind == "let":
+            value = self.lets[name]
+            for symbol in sorted(value.free_symbols, key=lambda s: s.name):
+                used = self.names[symbol.name][0]
+                if used not in self.scope:
+                    self.fail(f"{self.where} cannot use '{name}', which depends on {_ARTICLE[used]} "
+                              f"'{symbol.name}'", token)
+            return value
+        if kind not in self.scope:
+            kinds = [k + "s" for k in ("parameter", "state", "input") if k in self.scope]
+            allowed = kinds[0] if len(kinds) == 1 else ", ".join(kinds[:-1]) + " and " + kinds[-1]
+            self.fail(f"{self.where} may use only {allowed}; '{name}' is {_ARTICLE[kind]}", token)
+        return sympy.Symbol(name, real=True)
+
+    def sum(self, tree: Tree) -> Value:
+        """``a + b - c``: scalars, or matrices of one shape."""
+        operands = [self.visit(child) for child in tree.children[::2]]
+        operators = tree.children[1::2]
+        if not any(_is_matrix(v) for v in operands):
+            pairs = zip(operators, operands[1:], strict=True)
+            signed = [operands[0]] + [-v if op == "-" else v for op, v in pairs]
+            return sympy.Add(*signed)
+        total = operands[0]
+        for op, value in zip(operators, operands[1:], strict=True):
+            if _is_matrix(total) != _is_matrix(value) or (_is_matrix(total) and total.shape != value.shape):
+                verb = "add" if op == "+" else "subtract"
+                self.fail(f"cannot {verb} {_shape(total)} and {_shape(value)}", op)
+            total = total + value if op == "+" else total - value
+        return total
+
+    def product(self, tree: Tree) -> Value:
+        """``a * b / c``: scalar and matrix products; division by non-zero scalars only."""
+        operands = [self.visit(child) for child in tree.children[::2]]
+        operators = tree.children[1::2]
+        for op, value in zip(operators, operands[1:], strict=True):
+            if op == "/" and not _is_matrix(value) and value == 0:
+                self.fail("division by zero", op)
+        if not any(_is_matrix(v) for v in operands):
+            factors = [operands[0]] + [sympy.Pow(v, -1) if op == "/" else v
+                                       for op, v in zip(operators, operands[1:], strict=True)]
+            return sympy.Mul(*factors)
+        result = operands[0]
+        for op, value in zip(operators, operands[1:], strict=True):
+            result = self.multiply(result, value, op) if op == "*" else self.divide(result, value, op)
+        return result
+
+    def multiply(self, left: Value, right: Value, op: Token) -> Value:
+        """Matrix product (a 1×1 result is a scalar), or scaling by a scalar."""
+        if _is_matrix(left) and _is_matrix(right):
+            if left.cols != right.rows:
+                self.fail(f"cannot multiply {_shape(left)} by {_shape(right)}: inner dimensions "
+                          f"{left.cols} and {right.rows} differ", op)
+            result = left * right
+            return result[0, 0] if result.shape == (1, 1) else result
+        return left * right
+
+    def divide(self, left: Value, right: Value, op: Token) -> Value:
+        """``value / scalar``."""
+        if _is_matrix(right):
+            self.fail(f"cannot divide by {_shape(right)}; use inverse(M)", op)
+        return left * sympy.Pow(right, -1)
+
+    def neg(self, tree: Tree) -> Value:
+        """``-a``."""
+        return -self.visit(tree.children[1])
+
+    def power(self, tree: Tree) -> sympy.Expr:
+        """``a ^ b`` for scalars, right-associative."""
+        base_node, op, exp_node = tree.children
+        base, exponent = self.visit(base_node), self.visit(exp_node)
+        for value, node in ((base, base_node), (exponent, exp_node)):
+            if _is_matrix(value):
+                self.fail(f"'^' needs scalars, not {_shape(value)}", node)
+        if isinstance(exponent, sympy.Rational) and not base.free_symbols:
+            bits = sum(max(abs(r.p).bit_length(), r.q.bit_length()) for r in base.atoms(sympy.Rational))
+            if max(bits, 1) * abs(exponent.p) > _MAX_POWER_BITS:
+                self.fail("power too large to compute exactly", op)
+        if exponent.is_Rational and not exponent.is_integer and base.is_negative:
+            self.fail("a negative number to a fractional power is not real", op)
+        result = sympy.Pow(base, exponent)
+        if not _finite(result):
+            self.fail("undefined power (division by zero?)", op)
+        return result
+
+    def index(self, tree: Tree) -> Value:
+        """``v[i]`` (entry of a vector, row of a matrix as a vector) or ``M[i, j]``; 0-based."""
+        target_node, args = tree.children
+        target = self.visit(target_node)
+        if not _is_matrix(target):
+            self.fail("cannot index a scalar", args)
+        if len(args.children) > 2:
+            self.fail("at most two indices: M[i, j]", args)
+        idx = [self.integer(self.visit(n), n, "an index") for n in args.children]
+        for k, (i, size) in enumerate(zip(idx, target.shape, strict=False)):
+            if not 0 <= i < size:
+                self.fail(f"index {i} is out of range for {_shape(target)}", args.children[k])
+        if len(idx) == 2:
+            return target[idx[0], idx[1]]
+        if target.cols == 1:
+            return target[idx[0], 0]
+        return sympy.ImmutableMatrix(target.row(idx[0]).T)
+
+    def brackets(self, tree: Tree) -> sympy.ImmutableMatrix:
+        """``[a, b]`` is a column vector; ``[[a, b], [c, d]]`` (a list of vectors) is a matrix by rows."""
+        nodes = tree.children[0].children
+        values = [self.visit(n) for n in nodes]
+        if len(values) > MAX_DIMENSION:
+            self.fail(f"too many entries: at most {MAX_DIMENSION}", nodes[MAX_DIMENSION])
+        if not _is_matrix(values[0]):
+            for value, node in zip(values, nodes, strict=True):
+                if _is_matrix(value):
+                    self.fail(f"a vector's entries must be scalars, not {_shape(value)}", node)
+            return sympy.ImmutableMatrix(len(values), 1, values)
+        width = values[0].rows
+        for value, node in zip(values, nodes, strict=True):
+            if not _is_matrix(value) or value.cols != 1 or value.rows != width:
+                self.fail(f"each row must be a vector of length {width}, not {_shape(value)}", node)
+        return sympy.ImmutableMatrix([list(v) for v in values])
+
+    def call(self, tree: Tree) -> Value:
+        """A scalar function (``sin``, ``sqrt``, ...) or a matrix function (``fn_<name>``)."""
+        token, args = tree.children
+        name = str(token)
+        nodes = list(args.children)
+        if name in SCALAR_FUNCTIONS:
+            if len(nodes) != 1:
+                self.fail(f"{name} takes one argument, not {len(nodes)}", token)
+            value = self.visit(nodes[0])
+            if _is_matrix(value):
+                self.fail(f"{name} needs a scalar, not {_shape(value)}", nodes[0])
+            result = SCALAR_FUNCTIONS[name](value)
+            if not _finite(result):
+                self.fail(f"{name} is undefined here (its value is {result})", token)
+            if result.has(sympy.I):
+                self.fail(f"{name} is not real here (its value is {result})", token)
+            return result
+        if name not in MATRIX_FUNCTIONS:
+            known = ", ".join([*SCALAR_FUNCTIONS, *MATRIX_FUNCTIONS])
+            self.fail(f"unknown function '{name}'; known functions: {known}", token)
+        return getattr(self, f"fn_{name}")(token, [self.visit(n) for n in nodes], nodes)
+
+    def arity(self, token: Token, values: list[Value], count: int) -> None:
+        """Fail unless a function got ``count`` arguments."""
+        if len(values) != count:
+            self.fail(f"{token} takes {count} argument{'s' if count > 1 else ''}, not {len(values)}", token)
+
+    def matrix_arg(self, value: Value, node: Node, token: Token, square: bool = False) -> Value:
+        """A matrix argument, optionally square."""
+        if not _is_matrix(value) or (square and value.rows != value.cols):
+            self.fail(f"{token} needs a {'square ' if square else ''}matrix, not {_shape(value)}", node)
+        return value
+
+    def fn_transpose(self, token: Token, values: list[Value], nodes: list[Node]) -> Value:
+        """``transpose(M)``."""
+        self.arity(token, values, 1)
+        return sympy.ImmutableMatrix(self.matrix_arg(values[0], nodes[0], token).T)
+
+    def fn_inverse(self, token: Token, values: list[Value], nodes: list[Node]) -> Value:
+        """``inverse(M)`` of a non-singular square matrix."""
+        self.arity(token, values, 1)
+        matrix = self.matrix_arg(values[0], nodes[0], token, square=True)
+        try:
+            return sympy.ImmutableMatrix(matrix.inv())
+        except NonInvertibleMatrixError:
+            self.fail("inverse of a singular matrix", nodes[0])
+
+    def fn_det(self, token: Token, values: list[Value], nodes: list[Node]) -> Value:
+        """``det(M)`` of a square matrix."""
+        self.arity(token, values, 1)
+        return self.matrix_arg(values[0], nodes[0], token, square=True).det()
+
+    def fn_identity(self, token: Token, values: list[Value], nodes: list[Node]) -> Value:
+        """``identity(n)``."""
+        self.arity(token, values, 1)
+        return sympy.ImmutableMatrix(sympy.eye(self.dimension(values[0], nodes[0], "the size")))
+
+    def fn_zeros(self, token: Token, values: list[Value], nodes: list[Node]) -> Value:
+        """``zeros(rows, cols)``."""
+        self.arity(token, values, 2)
+        rows = self.dimension(values[0], nodes[0], "the number of rows")
+        cols = self.dimension(values[1], nodes[1], "the number of columns")
+        return sympy.ImmutableMatrix(sympy.zeros(rows, cols))
+
+    def fn_diag(self, token: Token, values: list[Value], nodes: list[Node]) -> Value:
+        """``diag(a, b, ...)`` of scalars."""
+        if len(values) > MAX_DIMENSION:
+            self.fail(f"diag takes at most {MAX_DIMENSION} entries", token)
+        for value, node in zip(values, nodes, strict=True):
+            if _is_matrix(value):
+                self.fail(f"diag needs scalars, not {_shape(value)}", node)
+        return sympy.ImmutableMatrix(sympy.diag(*values))
+
+    def fn_jacobian(self, token: Token, values: list[Value], nodes: list[Node]) -> Value:
+        """``jacobian(f, [x1, x2, ...])``: rows for the entries of f (one row if f is a scalar)."""
+        self.arity(token, values, 2)
+        f, variables = values
+        if _is_matrix(f) and f.cols != 1:
+            self.fail(f"jacobian needs a scalar or a vector to differentiate, not {_shape(f)}", nodes[0])
+        if not _is_matrix(variables) or variables.cols != 1:
+            self.fail(f"jacobian needs a vector of variables, not {_shape(variables)}", nodes[1])
+        entries = list(variables)
+        if not all(isinstance(v, sympy.Symbol) for v in entries) or len(set(entries)) != len(entries):
+            self.fail("jacobian needs distinct names (states, inputs or parameters) to differentiate by",
+                      nodes[1])
+        column = f if _is_matrix(f) else sympy.ImmutableMatrix([f])
+        return sympy.ImmutableMatrix(column.jacobian(entries))
