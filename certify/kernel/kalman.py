@@ -1,0 +1,325 @@
+"""Kalman rank certificates (docs/formats.md, "Kalman certificate"): obligations, then claims.
+
+The kernel recomputes A and B itself (forward-mode Jacobian at the point) and builds the controllability
+matrix C = [B AB … A^{n−1}B] from them; the certificate's A, B are only compared, its hints only checked.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from functools import partial
+
+from flint import fmpq, fmpq_mat
+
+from certify.kernel import schema as sc
+from certify.kernel.errors import DomainError, FormatError, Undecidable
+from certify.kernel.evaluate import evaluate, evaluate_parameters, jacobian_at
+from certify.kernel.expr import degree
+from certify.kernel.linalg import Matrix, controllability, matrices, minor, rank
+from certify.kernel.numbers import PiMultiple, Value, contained_in, is_zero, show, sub
+from certify.kernel.schema import Number, System, array, fields, integer, join, rational, string
+from certify.kernel.verdict import VERIFIED, CertificateVerdict, ObligationVerdict, certificate, obligation
+
+THEOREM = "Kalman rank condition"
+ORDER = ("equilibrium", "linearization", "rank_lower_bound", "rank_upper_bound", "uncontrollable_modes")
+HINTS = {"equilibrium": (), "linearization": (), "rank_lower_bound": ("rows", "cols"),
+         "rank_upper_bound": ("left_null_vectors",), "uncontrollable_modes": ("modes",)}
+
+
+class _Outcome(Exception):
+    """An obligation that is not verified: its verdict, detail and method."""
+
+    def __init__(self, verdict: str, detail: str, method: str) -> None:
+        super().__init__(detail)
+        self.verdict, self.detail, self.method = verdict, detail, method
+
+
+def _reject(detail: str, method: str = "exact") -> _Outcome:
+    return _Outcome("rejected", detail, method)
+
+
+def _undecided(detail: str, method: str = "rigorous") -> _Outcome:
+    return _Outcome("inconclusive", detail, method)
+
+
+@dataclass
+class _State:
+    """What the obligations establish, in order, for the ones after them."""
+
+    system: System
+    equilibrium: str | None
+    a_cert: list[list[Number]]
+    b_cert: list[list[Number]]
+    present: list[str] = field(default_factory=list)
+    env: dict[str, Value] | None = None
+    a: Matrix | None = None
+    b: Matrix | None = None
+    r_lo: int | None = None
+    r_hi: int | None = None
+    modes: list[fmpq] | None = None
+
+    @property
+    def n(self) -> int:
+        return len(self.system.states)
+
+
+def point(system: System, equilibrium: str | None) -> dict[str, Value]:
+    """Parameters, then states and inputs bound to the equilibrium (the origin when ``None``)."""
+    env = evaluate_parameters(system.parameters)
+    if equilibrium is not None and equilibrium not in system.equilibria:
+        raise FormatError(f"the system has no equilibrium '{equilibrium}'")
+    xs, us = system.equilibria[equilibrium] if equilibrium is not None else ((), ())
+    values = [evaluate(e, env) for e in xs + us] or [fmpq(0)] * (len(system.states) + len(system.inputs))
+    env.update(zip(system.states + system.inputs, values, strict=True))
+    return env
+
+
+def linearize(system: Mapping[str, object],
+              equilibrium: str | None) -> tuple[list[list[Value]], list[list[Value]]]:
+    """The kernel's A = ∂f/∂x and B = ∂f/∂u of a canonical system at an equilibrium (or the origin)."""
+    s = sc.read_system(system)
+    jac = jacobian_at(s.dynamics, point(s, equilibrium), s.states + s.inputs)
+    return [row[:len(s.states)] for row in jac], [row[len(s.states):] for row in jac]
+
+
+def _equilibrium(st: _State, hint: dict[str, object], path: str) -> tuple[str, str]:
+    s = st.system
+    for name, f in zip(s.states, s.dynamics, strict=True):
+        if st.equilibrium is None and degree(f, frozenset(s.states + s.inputs)) > 1:
+            raise _reject(f"equilibrium null needs dynamics affine in the states and inputs, but f_{name} is "
+                          "not (syntactically)")
+    where = "the origin" if st.equilibrium is None else f"equilibrium '{st.equilibrium}'"
+    st.env = point(s, st.equilibrium)
+    values = [evaluate(f, st.env) for f in s.dynamics]
+    for name, v in zip(s.states, values, strict=True):
+        z = is_zero(v)
+        if z is None:
+            raise _undecided(f"cannot decide whether f_{name} = {show(v)} is 0 at {where}")
+        if not z:
+            raise _reject(f"f_{name} = {show(v)} ≠ 0 at {where}")
+    method = "exact" if all(isinstance(v, fmpq) for v in values) else "rigorous"
+    if st.equilibrium is None:
+        return method, ("the dynamics are affine in the states and inputs and f(0, 0) = 0 exactly, "
+                        "so (A, B) is the system itself")
+    at = ", ".join(f"{x} = {show(st.env[x])}" for x in s.states + s.inputs)
+    return method, f"f(x*, u*) = 0 at {where} ({at}); the theorem concerns the linearization there"
+
+
+def _linearization(st: _State, hint: dict[str, object], path: str) -> tuple[str, str]:
+    s, n = st.system, st.n
+    if st.env is None:
+        raise _undecided("not checked: the point of the equilibrium obligation is undefined", "exact")
+    jac = jacobian_at(s.dynamics, st.env, s.states + s.inputs)
+    a, b = [row[:n] for row in jac], [row[n:] for row in jac]
+    st.a, st.b = matrices(a, b)
+    method = "exact" if isinstance(st.a, fmpq_mat) else "rigorous"
+    undecided = None
+    for label, mine, theirs in (("A", a, st.a_cert), ("B", b, st.b_cert)):
+        for i, row in enumerate(mine):
+            for j, v in enumerate(row):
+                c, at = theirs[i][j], f"{label}[{i}][{j}] = {show(v)}"
+                if isinstance(c, tuple):
+                    ok, claim = contained_in(v, *c), f"lies in [{c[0]}, {c[1]}]"
+                else:
+                    ok, claim = False if isinstance(v, PiMultiple) else is_zero(sub(v, c)), f"equals {c}"
+                if ok is False:
+                    raise _reject(f"{at} by the kernel, but the certificate says it {claim}", method)
+                if ok is None and undecided is None:
+                    undecided = f"cannot decide whether {at} {claim}"
+    if undecided is not None:
+        raise _undecided(undecided)
+    return method, ("∂f/∂x and ∂f/∂u at the point, recomputed by forward-mode differentiation, match A and B "
+                    "(exact entries equal; interval entries contain the kernel's enclosure)")
+
+
+def _indices(x: object, path: str, bound: int) -> list[int]:
+    values = [integer(v, join(path, i), 0, bound - 1) for i, v in enumerate(array(x, path, bound))]
+    if len(set(values)) < len(values):
+        raise _reject(f"{path}: repeated index in {values}")
+    return values
+
+
+def _rank_lower_bound(st: _State, hint: dict[str, object], path: str) -> tuple[str, str]:
+    m = len(st.system.inputs)
+    rows = _indices(hint["rows"], join(path, "rows"), st.n)
+    cols = _indices(hint["cols"], join(path, "cols"), st.n * m)
+    if len(rows) != len(cols):
+        raise _reject(f"rows {rows} and cols {cols} have different lengths")
+    if st.a is None or st.b is None:
+        raise _undecided("not checked: the linearization could not be computed", "exact")
+    method = "exact" if isinstance(st.a, fmpq_mat) else "rigorous"
+    det = minor(controllability(st.a, st.b, max(cols) // m + 1 if cols else 0), rows, cols)
+    z = is_zero(det)
+    what = f"minor rows {rows} cols {cols} of the controllability matrix"
+    if z:
+        raise _reject(f"{what} is 0", method)
+    if z is None:
+        raise _undecided(f"the enclosure {show(det)} of the {what} contains 0", method)
+    st.r_lo = len(rows)
+    return method, f"{what} C = [B AB … A^(n−1)B] is {show(det)} ≠ 0, so rank C ≥ {len(rows)}"
+
+
+def _exact_ab(st: _State) -> tuple[fmpq_mat, fmpq_mat]:
+    if st.a is None or st.b is None:
+        raise _undecided("not checked: the linearization could not be computed", "exact")
+    if not isinstance(st.a, fmpq_mat) or not isinstance(st.b, fmpq_mat):
+        raise _undecided("needs exact A and B, but the linearization has irrational entries")
+    return st.a, st.b
+
+
+def _vector(x: object, path: str, n: int) -> list[fmpq]:
+    return [rational(v, join(path, j)) for j, v in enumerate(array(x, path, n, n))]
+
+
+def _stack(rows: list[list[fmpq]], n: int) -> fmpq_mat:
+    return fmpq_mat(len(rows), n, [v for row in rows for v in row])
+
+
+def _rank_upper_bound(st: _State, hint: dict[str, object], path: str) -> tuple[str, str]:
+    n = st.n
+    p = join(path, "left_null_vectors")
+    ws = _stack([_vector(w, join(p, i), n) for i, w in enumerate(array(hint["left_null_vectors"], p, n))], n)
+    a, b = _exact_ab(st)
+    block, k = ws, ws.nrows()
+    for power in range(n):  # wᵀ A^power B = 0 for every power < n
+        product = block * b
+        for i in range(k):
+            if any(product[i, j] != 0 for j in range(b.ncols())):
+                raise _reject(f"left null vector {i}: wᵀA^{power}B ≠ 0, so wᵀC ≠ 0")
+        block = block * a
+    if rank(ws) < k:
+        raise _reject("the left null vectors are linearly dependent")
+    st.r_hi = n - k
+    return "exact", f"{k} independent rational vectors w with wᵀC = 0 exactly, so rank C ≤ {n} − {k}"
+
+
+def _uncontrollable_modes(st: _State, hint: dict[str, object], path: str) -> tuple[str, str]:
+    n, p = st.n, join(path, "modes")
+    eigenvalues, vectors = [], []
+    for i, x in enumerate(array(hint["modes"], p, n)):
+        f = fields(x, join(p, i), ("eigenvalue", "left_eigenvector"))
+        eigenvalues.append(rational(f["eigenvalue"], join(join(p, i), "eigenvalue")))
+        vectors.append(_vector(f["left_eigenvector"], join(join(p, i), "left_eigenvector"), n))
+    a, b = _exact_ab(st)
+    for i, lam in enumerate(eigenvalues):
+        w = _stack([vectors[i]], n)
+        if w == fmpq_mat(1, n):
+            raise _reject(f"mode {i}: the left eigenvector is 0")
+        if w * a != w * lam:
+            raise _reject(f"mode {i}: wᵀ(A − λI) ≠ 0 for λ = {lam}")
+        if w * b != fmpq_mat(1, b.ncols()):
+            raise _reject(f"mode {i}: wᵀB ≠ 0, so λ = {lam} is not shown uncontrollable")
+    if rank(_stack(vectors, n)) < len(eigenvalues):
+        raise _reject("the left eigenvectors are linearly dependent")
+    st.modes = sorted(eigenvalues)
+    detail = (f"PBH: each λ in {[str(x) for x in eigenvalues]} has a left eigenvector w ≠ 0 with "
+              "wᵀ(A − λI) = 0 and wᵀB = 0")
+    if st.r_lo is not None and len(eigenvalues) == n - st.r_lo:
+        return "exact", detail + (f"; these {len(eigenvalues)} = n − rank independent eigenvectors span the "
+                                  "left null space of C, so these are all the uncontrollable modes")
+    return "exact", detail + "; fewer than n − rank independent eigenvectors, so the list may be incomplete"
+
+
+_CHECKS: dict[str, Callable[[_State, dict[str, object], str], tuple[str, str]]] = {  # by obligation name
+    "equilibrium": _equilibrium, "linearization": _linearization, "rank_lower_bound": _rank_lower_bound,
+    "rank_upper_bound": _rank_upper_bound, "uncontrollable_modes": _uncontrollable_modes}
+
+
+def _run(name: str, check: Callable[[], tuple[str, str]]) -> ObligationVerdict:
+    try:
+        method, detail = check()
+        return obligation(name, method, VERIFIED, detail)
+    except _Outcome as o:
+        return obligation(name, o.method, o.verdict, o.detail if name == "claims" else f"{name}: {o.detail}")
+    except (FormatError, DomainError) as e:
+        return obligation(name, "exact", "rejected", f"{name}: {e}")
+    except Undecidable as e:
+        return obligation(name, "rigorous", "inconclusive", f"{name}: cannot decide: {e}")
+
+
+def _claims(c: dict[str, object], st: _State, path: str) -> tuple[str, str]:
+    n = st.n
+    claimed_n = integer(c["n"], join(path, "n"), 0, sc.MAX_STATES)
+    r = integer(c["rank"], join(path, "rank"), 0, sc.MAX_STATES)
+    controllable = sc.boolean(c["controllable"], join(path, "controllable"))
+    p = join(path, "uncontrollable_modes")
+    modes = [rational(x, join(p, i)) for i, x in enumerate(array(c["uncontrollable_modes"], p, n))]
+    shown = [str(x) for x in modes]
+    if claimed_n != n:
+        raise _reject(f"claims.n: claimed {claimed_n}, but the system has {n} states")
+    r_hi = st.r_hi if "rank_upper_bound" in st.present else n
+    if st.r_lo is None or r_hi is None:
+        raise _undecided("claims.rank: not established (a rank obligation is not verified)", "exact")
+    if not st.r_lo == r == r_hi:
+        raise _reject(f"claims.rank: claimed {r}, but the obligations prove {st.r_lo} ≤ rank ≤ {r_hi}")
+    if controllable != (r == n):
+        raise _reject(f"claims.controllable: claimed {str(controllable).lower()}, but rank {r} "
+                      f"{'=' if r == n else '<'} n = {n}")
+    if r == n and modes:
+        raise _reject(f"claims.uncontrollable_modes: claimed {shown}, but (A, B) is controllable")
+    if r < n and "uncontrollable_modes" not in st.present:
+        raise _reject("claims.uncontrollable_modes: rank < n needs the uncontrollable_modes obligation")
+    if r < n and st.modes is None:
+        raise _undecided("claims.uncontrollable_modes: not established (its obligation is not verified)",
+                         "exact")
+    if r < n and sorted(modes) != st.modes:
+        raise _reject(f"claims.uncontrollable_modes: claimed {shown}, but the obligation shows "
+                      f"{[str(x) for x in st.modes or []]}")
+    return "exact", (f"n = {n}, rank = {r}, controllable = {str(controllable).lower()} and "
+                     f"uncontrollable_modes = {shown} follow from the obligations")
+
+
+def _read(cert: Mapping[str, object], system: System,
+          path: str) -> tuple[_State, list[tuple[str, dict[str, object], str]]]:
+    """Schema of a Kalman certificate: the state to check and the (name, hint, path) of each obligation."""
+    d = fields(cert, path, ("id", "kind", "theorem", "instantiation", "claims", "obligations"))
+    tp, ip, op = join(path, "theorem"), join(path, "instantiation"), join(path, "obligations")
+    th = fields(d["theorem"], tp, ("name", "citation"))
+    string(th["citation"], join(tp, "citation"))
+    if not string(th["name"], join(tp, "name")).startswith(THEOREM):
+        raise FormatError(f"{tp}.name: a kalman certificate instantiates the {THEOREM}")
+    inst = fields(d["instantiation"], ip, ("equilibrium", "A", "B"))
+    eq = None if inst["equilibrium"] is None else string(inst["equilibrium"], join(ip, "equilibrium"))
+    n, m = len(system.states), len(system.inputs)
+    a, b = sc.matrix(inst["A"], join(ip, "A"), n, n), sc.matrix(inst["B"], join(ip, "B"), n, m)
+    st = _State(system, eq, a, b)
+    fields(d["claims"], join(path, "claims"), ("n", "rank", "controllable", "uncontrollable_modes"))
+    todo = []
+    for i, o in enumerate(array(d["obligations"], op, len(ORDER))):
+        oi = join(op, i)
+        f = fields(o, oi, ("name", "method", "hint"))
+        name, method = string(f["name"], join(oi, "name")), f["method"]
+        if name not in ORDER or method not in ("exact", "rigorous"):
+            raise FormatError(f"{oi}: unknown obligation '{name}' or method {sc.describe(method)}")
+        todo.append((name, fields(f["hint"], join(oi, "hint"), HINTS[name]), join(oi, "hint")))
+    st.present = [t[0] for t in todo]
+    indices = [ORDER.index(x) for x in st.present]
+    if st.present[:3] != list(ORDER[:3]) or indices != sorted(set(indices)):
+        raise FormatError(f"{op}: expected {list(ORDER[:3])}, then optionally {list(ORDER[3:])}, in this "
+                          f"order; found {st.present}")
+    return st, todo
+
+
+def check(cert: Mapping[str, object], system: System, path: str) -> CertificateVerdict:
+    """Check one ``kind: "kalman"`` certificate found at JSON ``path`` against the embedded system.
+
+    Returns
+    -------
+    CertificateVerdict
+        One verdict per obligation (named as in docs/formats.md), then one named ``claims``; a
+        certificate that does not follow the format gets a single rejected ``schema`` verdict.
+    """
+    raw, theorem = cert.get("claims"), cert.get("theorem")
+    claims = dict(raw) if isinstance(raw, dict) else {}
+    name = theorem.get("name") if isinstance(theorem, dict) else None
+    name = name if isinstance(name, str) else ""
+    cid, kind = str(cert["id"]), str(cert["kind"])
+    try:
+        st, todo = _read(cert, system, path)
+    except FormatError as e:
+        return certificate(cid, kind, name, claims,
+                           [obligation("schema", "exact", "rejected", f"schema: {e}")])
+    verdicts = [_run(o, partial(_CHECKS[o], st, hint, hp)) for o, hint, hp in todo]
+    verdicts.append(_run("claims", partial(_claims, claims, st, join(path, "claims"))))
+    return certificate(cid, kind, name, claims, verdicts)

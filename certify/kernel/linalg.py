@@ -1,0 +1,67 @@
+"""Exact rational (``fmpq_mat``) and rigorous ball (``arb_mat``) matrices for the kernel's obligations."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+from flint import arb_mat, fmpq, fmpq_mat
+
+from certify.kernel.numbers import Value, to_arb
+
+Matrix = fmpq_mat | arb_mat
+
+
+def _new(exact: bool, nrows: int, ncols: int, entries: Sequence[Any]) -> Matrix:
+    return fmpq_mat(nrows, ncols, entries) if exact else arb_mat(nrows, ncols, entries)
+
+
+def matrices(*blocks: Sequence[Sequence[Value]]) -> list[Matrix]:
+    """Row lists as ``fmpq_mat`` if all entries of all blocks are rational, else as ``arb_mat``."""
+    exact = all(isinstance(x, fmpq) for rows in blocks for row in rows for x in row)
+    out: list[Matrix] = []
+    for rows in blocks:
+        flat = [x if exact else to_arb(x) for row in rows for x in row]
+        out.append(_new(exact, len(rows), len(rows[0]) if rows else 0, flat))
+    return out
+
+
+def controllability(a: Matrix, b: Matrix, blocks: int) -> Matrix:
+    """The first ``blocks`` column blocks of C = [B AB … A^{n−1}B], of the same type as ``b``."""
+    n, m = b.nrows(), b.ncols()
+    powers = [b]
+    while len(powers) < blocks:
+        powers.append(a * powers[-1])
+    entries = [powers[k][i, j] for i in range(n) for k in range(blocks) for j in range(m)]
+    return _new(isinstance(b, fmpq_mat), n, blocks * m, entries)
+
+
+def minor(m: Matrix, rows: Sequence[int], cols: Sequence[int]) -> Value:
+    """det of ``m`` restricted to ``rows`` × ``cols`` (1 for the empty minor): exact or an enclosure."""
+    if not rows:
+        return fmpq(1)
+    return _new(isinstance(m, fmpq_mat), len(rows), len(cols), [m[i, j] for i in rows for j in cols]).det()
+
+
+def rank(m: fmpq_mat) -> int:
+    """Exact rank of a rational matrix."""
+    return int(m.rank())
+
+
+def ldlt_failing_pivot(m: fmpq_mat) -> int | None:
+    """Exact LDLᵀ of a symmetric rational ``m``: ``None`` when every pivot is > 0 (m ≻ 0), else the index
+    of the first pivot ≤ 0. Raises ValueError if ``m`` is not symmetric."""
+    n = m.nrows()
+    if m.ncols() != n or m.transpose() != m:
+        raise ValueError("LDLᵀ needs a symmetric matrix")
+    a = [[m[i, j] for j in range(i + 1)] for i in range(n)]  # lower triangle
+    for k in range(n):
+        d = a[k][k]
+        if d <= 0:
+            return k
+        for i in range(k + 1, n):
+            f = a[i][k] / d
+            if f != 0:
+                for j in range(k + 1, i + 1):
+                    a[i][j] -= f * a[j][k]
+    return None

@@ -1,0 +1,240 @@
+"""The kernel's value domain: exact rationals, exact rational multiples of π, else ``arb`` balls.
+
+A value is an ``fmpq``, a :class:`PiMultiple` (``q·π``, so ``-pi/2`` stays exact) or a finite ``arb``
+ball enclosing the real number. Operations stay exact whenever the result is provably rational (or a
+rational multiple of π). A question a ball cannot settle raises :class:`Undecidable`; a provably
+undefined value raises :class:`DomainError`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass
+from typing import TypeAlias
+
+from flint import arb, ctx, fmpq
+
+from certify.kernel.errors import DomainError, FormatError, Undecidable
+
+PREC = 128  # bits, for every ball computation
+MAX_BITS = 1 << 20  # largest exact rational an integer power may build, and largest exponent of a bound
+# cos(kπ/6) for the k (mod 12) where it is rational (Niven: only 0, ±1/2, ±1 occur at rational multiples)
+_COS_SIXTHS = {0: (1, 1), 2: (1, 2), 3: (0, 1), 4: (-1, 2), 6: (-1, 1), 8: (-1, 2), 9: (0, 1), 10: (1, 2)}
+
+
+@dataclass(frozen=True)
+class PiMultiple:
+    """The exact real number ``coef·π``, ``coef`` a non-zero ``fmpq``."""
+
+    coef: fmpq
+
+
+Value: TypeAlias = "fmpq | PiMultiple | arb"
+
+
+@contextmanager
+def working_precision() -> Iterator[None]:
+    """Set ``flint.ctx.prec`` to :data:`PREC` for the block, restoring the caller's precision after."""
+    old, ctx.prec = ctx.prec, PREC
+    try:
+        yield
+    finally:
+        ctx.prec = old
+
+
+def _is(v: Value, q: int | fmpq) -> bool:
+    return isinstance(v, fmpq) and v == q
+
+
+def _finite(x: arb) -> arb:
+    if not x.is_finite():
+        raise Undecidable("an enclosure is not finite at the working precision")
+    return x
+
+
+def to_arb(v: Value) -> arb:
+    """A ball enclosing ``v`` at the current precision."""
+    if isinstance(v, PiMultiple):
+        return arb.pi() * arb(v.coef)
+    return arb(v) if isinstance(v, fmpq) else v
+
+
+def show(v: Value) -> str:
+    """``"3/4"``, ``"-1/2*pi"`` or the ball's text."""
+    return f"{v.coef}*pi" if isinstance(v, PiMultiple) else str(v)
+
+
+def sign(v: Value) -> int | None:
+    """-1, 0 or 1; ``None`` when a ball contains 0 but is not exactly 0."""
+    if isinstance(v, PiMultiple):
+        v = v.coef
+    if isinstance(v, fmpq):
+        return (v > 0) - (v < 0)
+    return 0 if v.is_zero() else 1 if v > 0 else -1 if v < 0 else None
+
+
+def is_zero(v: Value) -> bool | None:
+    """Whether ``v`` is 0; ``None`` when it cannot be decided (a ball containing 0)."""
+    s = sign(v)
+    return None if s is None else s == 0
+
+
+def neg(a: Value) -> Value:
+    """``-a``."""
+    return PiMultiple(-a.coef) if isinstance(a, PiMultiple) else -a
+
+
+def add(a: Value, b: Value) -> Value:
+    """``a + b``."""
+    if isinstance(a, fmpq) and isinstance(b, fmpq):
+        return a + b
+    if isinstance(a, PiMultiple) and isinstance(b, PiMultiple):
+        return PiMultiple(a.coef + b.coef) if a.coef + b.coef != 0 else fmpq(0)
+    if _is(a, 0) or _is(b, 0):
+        return b if _is(a, 0) else a
+    return _finite(to_arb(a) + to_arb(b))
+
+
+def sub(a: Value, b: Value) -> Value:
+    """``a - b``."""
+    return add(a, neg(b))
+
+
+def mul(a: Value, b: Value) -> Value:
+    """``a * b``; an exact factor 0 or 1 keeps the result exact."""
+    if _is(a, 0) or _is(b, 0):
+        return fmpq(0)
+    if _is(a, 1) or _is(b, 1):
+        return b if _is(a, 1) else a
+    if isinstance(a, fmpq) and isinstance(b, fmpq):
+        return a * b
+    if isinstance(a, PiMultiple) and isinstance(b, fmpq):
+        return PiMultiple(a.coef * b)
+    if isinstance(a, fmpq) and isinstance(b, PiMultiple):
+        return PiMultiple(a * b.coef)
+    return _finite(to_arb(a) * to_arb(b))
+
+
+def div(a: Value, b: Value) -> Value:
+    """``a / b``; DomainError for an exact 0 divisor, Undecidable for a ball containing 0."""
+    z = is_zero(b)
+    if z or z is None:
+        raise DomainError("division by zero") if z else Undecidable("division by a ball containing 0")
+    if isinstance(b, fmpq):
+        return mul(a, 1 / b)
+    if isinstance(a, PiMultiple) and isinstance(b, PiMultiple):
+        return a.coef / b.coef
+    return fmpq(0) if _is(a, 0) else _finite(to_arb(a) / to_arb(b))
+
+
+def power(b: Value, e: Value) -> Value:
+    """``b ^ e``: exact for rational ``b`` and integer ``e``; a non-integer power needs ``b ≥ 0``."""
+    if isinstance(e, fmpq) and e.q == 1:
+        k = int(e.p)
+        if k in (0, 1):
+            return fmpq(1) if k == 0 else b
+        if _is(b, 0) and k < 0:
+            raise DomainError("0 raised to a negative power")
+        if isinstance(b, fmpq) and b.height_bits() * abs(k) > MAX_BITS:
+            raise DomainError("an exact power too large to compute")
+        if isinstance(b, fmpq):
+            return b**k
+        if k < 0 and to_arb(b).contains(0):
+            raise Undecidable("a negative power of a ball containing 0")
+        return _finite(to_arb(b) ** k)
+    if _is(e, fmpq(1, 2)):
+        return apply("sqrt", b)
+    s, se = sign(b), sign(e)
+    if s is None or (s == 0 and se is None) or (s < 0 and isinstance(e, arb)):
+        raise Undecidable("a real power whose base or exponent has an undecided sign")
+    if s < 0 or (s == 0 and se is not None and se <= 0):
+        raise DomainError("a real power of a negative number, or 0 to a non-positive power")
+    return fmpq(0) if s == 0 else _finite((to_arb(e) * to_arb(b).log()).exp())
+
+
+def _cos_pi(q: fmpq) -> Value:
+    k = q * 6
+    if k.q == 1 and int(k.p) % 12 in _COS_SIXTHS:
+        return fmpq(*_COS_SIXTHS[int(k.p) % 12])
+    return _finite(arb.cos_pi_fmpq(q))
+
+
+def _tan_pi(q: fmpq) -> Value:
+    k = q * 4
+    if k.q == 1 and int(k.p) % 4 == 2:
+        raise DomainError("tan at a pole")
+    if k.q == 1:
+        return fmpq((0, 1, 0, -1)[int(k.p) % 4])
+    return _finite(arb.sin_pi_fmpq(q) / arb.cos_pi_fmpq(q))
+
+
+def apply(func: str, v: Value) -> Value:
+    """``func(v)`` for ``func`` in sin cos tan exp log sqrt abs sign.
+
+    Exact results: sin, cos, tan of ``qπ`` wherever the value is rational; ``sqrt`` of a rational square;
+    ``exp(0) = 1``; ``log(1) = 0``; ``abs`` and ``sign`` of exact values.
+    """
+    if func in ("sin", "cos", "tan"):
+        q = v.coef if isinstance(v, PiMultiple) else fmpq(0) if _is(v, 0) else None
+        if q is None:
+            return _finite(getattr(to_arb(v), func)())
+        return _cos_pi(fmpq(1, 2) - q) if func == "sin" else _cos_pi(q) if func == "cos" else _tan_pi(q)
+    if func == "exp":
+        return fmpq(1) if _is(v, 0) else _finite(to_arb(v).exp())
+    s = sign(v)
+    if func == "abs":
+        return neg(v) if s == -1 else v if s is not None else abs(to_arb(v))
+    if s is None:
+        raise Undecidable(f"{func} of a ball containing 0")
+    if func == "sign":
+        return fmpq(s)
+    if func not in ("log", "sqrt"):
+        raise FormatError(f"unknown function '{func}'")
+    if s < 0 or (s == 0 and func == "log"):
+        raise DomainError(f"{func} of {'a negative number' if s < 0 else '0'}")
+    if func == "log":
+        return fmpq(0) if _is(v, 1) else _finite(to_arb(v).log())
+    if isinstance(v, fmpq) and math.isqrt(int(v.p)) ** 2 == v.p and math.isqrt(int(v.q)) ** 2 == v.q:
+        return fmpq(math.isqrt(int(v.p)), math.isqrt(int(v.q)))
+    return fmpq(0) if s == 0 else _finite(to_arb(v).sqrt())
+
+
+def _dyadic(x: arb) -> fmpq:
+    m, e = (int(t) for t in x.man_exp())
+    if abs(e) > MAX_BITS:
+        raise Undecidable("an enclosure too large to bound exactly")
+    return fmpq(m * 2**e) if e >= 0 else fmpq(m, 2**-e)
+
+
+def bounds(v: Value) -> tuple[fmpq, fmpq]:
+    """Exact rationals ``(lo, hi)`` with ``lo ≤ v ≤ hi`` (from the ball at :data:`PREC`)."""
+    if isinstance(v, fmpq):
+        return v, v
+    with working_precision():
+        x = _finite(to_arb(v))
+        return _dyadic(x.lower()), _dyadic(x.upper())
+
+
+def contained_in(v: Value, lo: fmpq, hi: fmpq) -> bool | None:
+    """True if ``v`` is provably in ``[lo, hi]``, False if provably outside, None if undecided."""
+    a, b = bounds(v)
+    return True if lo <= a and b <= hi else False if b < lo or a > hi else None
+
+
+def enclosure_to_interval(v: Value) -> list[str]:
+    """``["lo", "hi"]`` with decimal-rational ends and ``lo < v < hi`` strictly, for a certificate entry.
+
+    The ends are the ball's bounds rounded outward to a power of ten no larger than the ball's width (at
+    least ``2^-100·max(1, |v|)``), then moved out by one more such unit.
+    """
+    a, b = bounds(v)
+    width = max(b - a, fmpq(1, 2**100) * max(fmpq(1), abs(a), abs(b)))
+    unit = fmpq(1, 10 ** next(d for d in range(10**6) if fmpq(1, 10**d) <= width))
+    return [str(((a / unit).floor() - 1) * unit), str(((b / unit).ceil() + 1) * unit)]
+
+
+def certificate_number(v: Value) -> str | list[str]:
+    """``"p/q"`` for an exact rational, else :func:`enclosure_to_interval`."""
+    return str(v) if isinstance(v, fmpq) else enclosure_to_interval(v)

@@ -1,0 +1,229 @@
+"""Strict reading of certificate JSON, and the canonical serialisation that the system hash is taken of.
+
+Every reader takes the JSON path of its value (``certificates[0].instantiation.A[1][0]``) so that a
+message says where the document is wrong.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import re
+from collections.abc import Collection, Mapping
+from dataclasses import dataclass
+from decimal import Decimal
+
+from flint import fmpq
+
+from certify.kernel.errors import FormatError
+from certify.kernel.expr import CONSTANTS, FUNCTIONS, Expr, names, parse_expression
+
+MAX_STATES, MAX_INPUTS, MAX_ITEMS, MAX_NESTING, MAX_STRING = 200, 200, 1000, 64, 100_000
+_RATIONAL = re.compile(r"-?[0-9]{1,4000}(/[0-9]{1,4000})?")
+_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]{0,99}")
+Number = fmpq | tuple[fmpq, fmpq]  # a rational, or an interval [lo, hi]
+
+
+def canonical_json(obj: object) -> str:
+    """``json.dumps(obj, sort_keys=True, separators=(",", ":"), ensure_ascii=True)``."""
+    return json.dumps(obj, sort_keys=True, separators=(",", ":"), ensure_ascii=True)
+
+
+def system_hash(system: Mapping[str, object]) -> str:
+    """``"sha256:"`` + the hex sha256 of ``canonical_json(system)``."""
+    return "sha256:" + hashlib.sha256(canonical_json(system).encode("ascii")).hexdigest()
+
+
+def join(path: str, key: str | int) -> str:
+    """The JSON path of a member (``a.b``) or of an element (``a[0]``)."""
+    return f"{path}[{key}]" if isinstance(key, int) else f"{path}.{key}" if path else key
+
+
+def describe(x: object) -> str:
+    """How a JSON value is named in messages."""
+    if isinstance(x, bool) or x is None:
+        return "null" if x is None else f"the boolean {str(x).lower()}"
+    if isinstance(x, float | Decimal):
+        return f"the float {x}"
+    if isinstance(x, int | str):
+        return f"the {'integer' if isinstance(x, int) else 'string'} {x!r}"[:80]
+    return "a list" if isinstance(x, list) else "an object" if isinstance(x, dict) else type(x).__name__
+
+
+def _fail(path: str, message: str) -> FormatError:
+    return FormatError(f"{path or 'document'}: {message}")
+
+
+def reject_floats(doc: object) -> None:
+    """Raise at the first float (or non-JSON value) in ``doc``, in document order, naming its path."""
+    stack: list[tuple[object, str, int]] = [(doc, "", 0)]
+    while stack:
+        x, path, depth = stack.pop()
+        if isinstance(x, float | Decimal):
+            raise _fail(path, f"expected an exact rational string, found {describe(x)}")
+        if depth > MAX_NESTING or not isinstance(x, dict | list | str | int | None):
+            raise _fail(path, f"nested deeper than {MAX_NESTING} levels" if depth > MAX_NESTING
+                        else f"not a JSON value ({describe(x)})")
+        if isinstance(x, dict) and not all(isinstance(k, str) for k in x):
+            raise _fail(path, "object keys must be strings")
+        items = x.items() if isinstance(x, dict) else enumerate(x) if isinstance(x, list) else []
+        stack.extend((v, join(path, k), depth + 1) for k, v in reversed(list(items)))
+
+
+def fields(x: object, path: str, required: Collection[str],
+           optional: Collection[str] = ()) -> dict[str, object]:
+    """An object with all the ``required`` keys and otherwise only ``optional`` ones."""
+    if not isinstance(x, dict):
+        raise _fail(path, f"expected an object, found {describe(x)}")
+    missing = [k for k in required if k not in x]
+    unknown = [k for k in x if k not in required and k not in optional]
+    if missing or unknown:
+        raise _fail(path, f"missing key '{missing[0]}'" if missing else f"unknown key '{unknown[0]}'")
+    return x
+
+
+def array(x: object, path: str, max_len: int, length: int | None = None) -> list[object]:
+    """A list of at most ``max_len`` elements (exactly ``length`` when given)."""
+    if not isinstance(x, list):
+        raise _fail(path, f"expected a list, found {describe(x)}")
+    if length is not None and len(x) != length:
+        raise _fail(path, f"expected {length} elements, found {len(x)}")
+    if len(x) > max_len:
+        raise _fail(path, f"more than {max_len} elements")
+    return x
+
+
+def string(x: object, path: str) -> str:
+    """A string of at most ``MAX_STRING`` characters."""
+    if not isinstance(x, str) or len(x) > MAX_STRING:
+        raise _fail(path, f"expected a string of at most {MAX_STRING} characters, found {describe(x)}")
+    return x
+
+
+def integer(x: object, path: str, lo: int, hi: int) -> int:
+    """A JSON integer (not a boolean) in ``[lo, hi]``."""
+    if type(x) is not int:
+        raise _fail(path, f"expected an integer, found {describe(x)}")
+    if not lo <= x <= hi:
+        raise _fail(path, f"{x} is not in [{lo}, {hi}]")
+    return x
+
+
+def boolean(x: object, path: str) -> bool:
+    """A JSON boolean."""
+    if not isinstance(x, bool):
+        raise _fail(path, f"expected a boolean, found {describe(x)}")
+    return x
+
+
+def rational(x: object, path: str) -> fmpq:
+    """An exact rational string ``-?[0-9]+(/[0-9]+)?`` with a non-zero denominator."""
+    if not isinstance(x, str) or not _RATIONAL.fullmatch(x):
+        raise _fail(path, f"expected an exact rational string, found {describe(x)}")
+    num, _, den = x.partition("/")
+    if den and int(den) == 0:
+        raise _fail(path, f"zero denominator in '{x}'")
+    return fmpq(int(num), int(den or 1))
+
+
+def number(x: object, path: str) -> Number:
+    """A rational string, or an interval ``["lo", "hi"]`` of rational strings with lo ≤ hi."""
+    if not isinstance(x, list):
+        return rational(x, path)
+    lo, hi = (rational(v, join(path, i)) for i, v in enumerate(array(x, path, 2, 2)))
+    if lo > hi:
+        raise _fail(path, f"interval with lo {lo} > hi {hi}")
+    return lo, hi
+
+
+def matrix(x: object, path: str, nrows: int, ncols: int) -> list[list[Number]]:
+    """An ``nrows`` × ``ncols`` matrix (a list of rows) of numbers."""
+    rows = [array(row, join(path, i), ncols, ncols) for i, row in enumerate(array(x, path, nrows, nrows))]
+    return [[number(v, join(join(path, i), j)) for j, v in enumerate(row)] for i, row in enumerate(rows)]
+
+
+def identifier(x: object, path: str) -> str:
+    """A NAME of the grammar that is not a function or constant."""
+    s = string(x, path)
+    if not _NAME.fullmatch(s) or s in FUNCTIONS or s in CONSTANTS:
+        raise _fail(path, f"'{s[:80]}' is not a valid name")
+    return s
+
+
+def expression(x: object, path: str, allowed: Collection[str]) -> Expr:
+    """An expression of the kernel grammar that uses only ``allowed`` names."""
+    try:
+        node = parse_expression(string(x, path))
+    except FormatError as e:
+        raise _fail(path, e.message) from None
+    unknown = sorted(names(node) - set(allowed))
+    if unknown:
+        raise _fail(path, f"unknown name '{unknown[0]}'")
+    return node
+
+
+@dataclass(frozen=True)
+class System:
+    """A canonical system, validated and parsed; ``equilibria`` maps a name to (state, input) values."""
+
+    name: str
+    parameters: tuple[tuple[str, Expr], ...]
+    states: tuple[str, ...]
+    inputs: tuple[str, ...]
+    dynamics: tuple[Expr, ...]
+    equilibria: Mapping[str, tuple[tuple[Expr, ...], tuple[Expr, ...]]]
+
+
+def _pairs(x: object, path: str, max_len: int) -> list[tuple[str, object, str]]:
+    """``[[name, value], …]`` as (name, value, path of the value)."""
+    items = [(array(it, join(path, i), 2, 2), join(path, i)) for i, it in enumerate(array(x, path, max_len))]
+    return [(identifier(pair[0], join(p, 0)), pair[1], join(p, 1)) for pair, p in items]
+
+
+def _assignment(x: object, path: str, expected: tuple[str, ...],
+                allowed: Collection[str]) -> tuple[Expr, ...]:
+    """``[[name, expression], …]`` naming exactly ``expected``, in order."""
+    pairs = _pairs(x, path, len(expected))
+    if [p[0] for p in pairs] != list(expected):
+        raise _fail(path, f"expected the names {list(expected)} in this order")
+    return tuple(expression(v, p, allowed) for _, v, p in pairs)
+
+
+def read_system(x: object, path: str = "system") -> System:
+    """Validate and parse a canonical system (docs/formats.md); FormatError names the first problem."""
+    d = fields(x, path, ("name", "parameters", "states", "inputs", "outputs", "dynamics", "equilibria"))
+    declared: list[str] = []
+
+    def declare(name: str, p: str) -> str:
+        if name in declared:
+            raise _fail(p, f"'{name}' is declared twice")
+        declared.append(name)
+        return name
+
+    parameters = []
+    for name, v, p in _pairs(d["parameters"], join(path, "parameters"), MAX_ITEMS):
+        node = expression(v, p, declared)  # only earlier parameters
+        parameters.append((declare(name, p[:-3] + "[0]"), node))
+    params = list(declared)
+    variables = []
+    for key, limit in (("states", MAX_STATES), ("inputs", MAX_INPUTS)):
+        p = join(path, key)
+        variables.append(tuple(declare(identifier(s, join(p, i)), join(p, i))
+                               for i, s in enumerate(array(d[key], p, limit))))
+    states, inputs = variables
+    if not states:
+        raise _fail(join(path, "states"), "a system needs at least one state")
+    for _, v, p in _pairs(d["outputs"], join(path, "outputs"), MAX_ITEMS):
+        expression(v, p, declared)
+    equilibria: dict[str, tuple[tuple[Expr, ...], tuple[Expr, ...]]] = {}
+    for i, e in enumerate(array(d["equilibria"], join(path, "equilibria"), MAX_ITEMS)):
+        p = join(join(path, "equilibria"), i)
+        eq = fields(e, p, ("name", "state", "input"))
+        name = string(eq["name"], join(p, "name"))
+        if name in equilibria:
+            raise _fail(join(p, "name"), f"equilibrium '{name}' is declared twice")
+        equilibria[name] = (_assignment(eq["state"], join(p, "state"), states, params),
+                            _assignment(eq["input"], join(p, "input"), inputs, params))
+    dynamics = _assignment(d["dynamics"], join(path, "dynamics"), states, declared)
+    return System(string(d["name"], join(path, "name")), tuple(parameters), states, inputs, dynamics,
+                  equilibria)

@@ -1,0 +1,97 @@
+"""Verdicts of obligations, certificates and documents.
+
+Only the kernel constructs a ``"verified"`` verdict: its constructors below pass a private seal that
+``__post_init__`` checks.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+from dataclasses import fields as _fields
+
+VERIFIED, REJECTED, INCONCLUSIVE = "verified", "rejected", "inconclusive"
+_SEAL = object()
+
+
+def combine(verdicts: Iterable[str]) -> str:
+    """Rejected if any part is; verified only if there are parts and all are verified; else inconclusive."""
+    vs = list(verdicts)
+    if REJECTED in vs:
+        return REJECTED
+    return VERIFIED if vs and all(v == VERIFIED for v in vs) else INCONCLUSIVE
+
+
+class _Verdict:
+    verdict: str
+    _seal: object
+
+    def __post_init__(self) -> None:
+        if self.verdict not in (VERIFIED, REJECTED, INCONCLUSIVE):
+            raise ValueError(f"unknown verdict '{self.verdict}'")
+        if self.verdict == VERIFIED and self._seal is not _SEAL:
+            raise ValueError("only the kernel constructs a verified verdict")
+
+    def to_dict(self) -> dict[str, object]:
+        """JSON form (docs/formats.md, summary; without ``evidence``)."""
+        out: dict[str, object] = {}
+        for f in _fields(self):  # type: ignore[arg-type]
+            x = getattr(self, f.name)
+            if f.name != "_seal":
+                out[f.name] = [y.to_dict() for y in x] if isinstance(x, list) else dict(x) \
+                    if isinstance(x, dict) else x
+        return out
+
+
+@dataclass(frozen=True)
+class ObligationVerdict(_Verdict):
+    """One obligation: its name, the method used (``exact`` or ``rigorous``), the verdict and why."""
+
+    name: str
+    method: str
+    verdict: str
+    detail: str
+    _seal: object = field(default=None, repr=False, compare=False, kw_only=True)
+
+
+@dataclass(frozen=True)
+class CertificateVerdict(_Verdict):
+    """One certificate: verified only if every obligation is and the claims follow from them."""
+
+    id: str
+    kind: str
+    theorem: str
+    verdict: str
+    claims: dict[str, object]
+    obligations: list[ObligationVerdict]
+    _seal: object = field(default=None, repr=False, compare=False, kw_only=True)
+
+
+@dataclass(frozen=True)
+class DocumentVerdict(_Verdict):
+    """A certificate document; ``error`` names the failing step when the document itself is rejected."""
+
+    system: str
+    verdict: str
+    certificates: list[CertificateVerdict]
+    error: str | None
+    _seal: object = field(default=None, repr=False, compare=False, kw_only=True)
+
+
+def obligation(name: str, method: str, verdict: str, detail: str) -> ObligationVerdict:
+    """Kernel-side constructor of an obligation verdict."""
+    return ObligationVerdict(name, method, verdict, detail, _seal=_SEAL)
+
+
+def certificate(id: str, kind: str, theorem: str, claims: dict[str, object],
+                obligations: list[ObligationVerdict]) -> CertificateVerdict:
+    """Kernel-side constructor; the verdict is combined from the obligations."""
+    verdict = combine(o.verdict for o in obligations)
+    return CertificateVerdict(id, kind, theorem, verdict, claims, obligations, _seal=_SEAL)
+
+
+def document(system: str, certificates: list[CertificateVerdict],
+             error: str | None = None) -> DocumentVerdict:
+    """Kernel-side constructor; rejected when ``error`` is set, else combined from the certificates."""
+    verdict = REJECTED if error is not None else combine(c.verdict for c in certificates)
+    return DocumentVerdict(system, verdict, certificates, error, _seal=_SEAL)

@@ -1,0 +1,101 @@
+"""Result objects of ``certify.check``: what was proved, what was observed, and how to show it."""
+
+from __future__ import annotations
+
+import html
+from dataclasses import dataclass, field
+from typing import Any
+
+VERIFIED, REJECTED, INCONCLUSIVE = "verified", "rejected", "inconclusive"
+
+
+def combine(verdicts: list[str]) -> str:
+    """The verdict of a whole: rejected if any part is, verified only if every part is."""
+    if REJECTED in verdicts:
+        return REJECTED
+    return VERIFIED if verdicts and all(v == VERIFIED for v in verdicts) else INCONCLUSIVE
+
+
+@dataclass
+class CertificateResult:
+    """One certificate with the kernel's verdict on it and the floating-point evidence beside it."""
+
+    id: str
+    kind: str
+    theorem: str
+    citation: str
+    verdict: str
+    claims: dict[str, Any]
+    obligations: list[dict[str, str]]
+    instantiation: dict[str, Any]
+    evidence: dict[str, Any] = field(default_factory=dict)
+
+    def summary(self) -> dict[str, Any]:
+        """The entry of the ``--json`` summary."""
+        return {"id": self.id, "kind": self.kind, "theorem": self.theorem, "verdict": self.verdict,
+                "claims": self.claims, "obligations": self.obligations, "evidence": self.evidence}
+
+    def __repr__(self) -> str:
+        claims = ", ".join(f"{k}={v!r}" for k, v in self.claims.items())
+        return f"<{self.id}: {self.verdict} — {claims}>"
+
+    def _repr_html_(self) -> str:
+        rows = "".join(
+            f"<tr><td>{html.escape(o['name'])}</td><td>{html.escape(o['method'])}</td>"
+            f"<td>{html.escape(o['verdict'])}</td><td>{html.escape(o['detail'])}</td></tr>"
+            for o in self.obligations)
+        claims = "".join(f"<tr><td>{html.escape(k)}</td><td>{html.escape(str(v))}</td></tr>"
+                         for k, v in self.claims.items())
+        return (f"<div><b>{html.escape(self.id)}</b> ({html.escape(self.theorem)}): "
+                f"<b>{html.escape(self.verdict)}</b><table>{claims}</table>"
+                f"<table><tr><th>obligation</th><th>method</th><th>verdict</th><th>detail</th></tr>"
+                f"{rows}</table></div>")
+
+
+@dataclass
+class CheckResult:
+    """The outcome of checking one system: its certificate document and a verdict per certificate.
+
+    Attributes
+    ----------
+    name, file : str
+        The system's name and source file.
+    document : dict
+        The certificate file's content (what ``write`` saves to ``proofs/NAME.cert.json``).
+    certificates : list of CertificateResult
+    timings : dict
+        Seconds spent parsing, generating and in the kernel.
+    report : dict
+        The data the HTML and PDF reports are rendered from.
+    """
+
+    name: str
+    file: str
+    document: dict[str, Any]
+    certificates: list[CertificateResult]
+    timings: dict[str, float]
+    report: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def verdict(self) -> str:
+        """``verified`` when every certificate is, ``rejected`` when one is, else ``inconclusive``."""
+        return combine([c.verdict for c in self.certificates])
+
+    @property
+    def warnings(self) -> list[str]:
+        """Every warning of the evidence (e.g. float and exact ranks that disagree)."""
+        return [f"{c.id}: {w}" for c in self.certificates for w in c.evidence.get("warnings", [])]
+
+    def summary(self) -> dict[str, Any]:
+        """The entry of the ``--json`` summary."""
+        return {"name": self.name, "file": self.file, "verdict": self.verdict,
+                "certificates": [c.summary() for c in self.certificates]}
+
+    def __repr__(self) -> str:
+        inner = "\n  ".join(repr(c) for c in self.certificates)
+        return f"<CheckResult {self.name}: {self.verdict}\n  {inner}>"
+
+    def _repr_html_(self) -> str:
+        cards = "".join(c._repr_html_() for c in self.certificates)
+        return (f"<div><h3>{html.escape(self.name)}: {html.escape(self.verdict)}</h3>"
+                f"<p>{html.escape(self.file)}</p>{cards}</div>")

@@ -1,0 +1,217 @@
+"""End-to-end tests of the ``certify`` command: check, verify, reproduce, exit codes, outputs."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import sympy
+
+import certify
+from certify.cli import main
+
+ROOT = Path(__file__).resolve().parents[1]
+SYSTEMS = ROOT / "systems"
+
+
+def run(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
+    """Run the certify command in a subprocess, as a user would."""
+    return subprocess.run([sys.executable, "-m", "certify.cli", *args], cwd=cwd, capture_output=True,
+                          text=True, timeout=600)
+
+
+@pytest.fixture(scope="module")
+def checked(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict]:
+    """`certify check systems/ --json` once, in a scratch folder."""
+    work = tmp_path_factory.mktemp("work")
+    shutil.copytree(SYSTEMS, work / "systems")
+    proc = run("check", "systems", "--json", cwd=work)
+    assert proc.returncode == 0, proc.stderr
+    return work, json.loads(proc.stdout)
+
+
+def by_name(summary: dict, name: str) -> dict:
+    return next(s for s in summary["systems"] if s["name"] == name)
+
+
+def test_double_integrator_is_controllable(checked):
+    _, summary = checked
+    cert = by_name(summary, "double_integrator")["certificates"][0]
+    # Hand derivation: C = [B, AB] = [[0, 1], [1, 0]], det C = -1, so rank 2.
+    assert cert["kind"] == "kalman" and cert["verdict"] == "verified"
+    assert cert["claims"]["rank"] == 2 and cert["claims"]["controllable"] is True
+    assert all(o["verdict"] == "verified" for o in cert["obligations"])
+
+
+def test_uncontrollable_names_mode_two(checked):
+    _, summary = checked
+    cert = by_name(summary, "uncontrollable")["certificates"][0]
+    # Hand derivation: A = diag(1, 2), B = e1: C = [[1, 1], [0, 0]], x2 obeys x2' = 2 x2 whatever u is.
+    assert cert["verdict"] == "verified"
+    assert cert["claims"]["rank"] == 1 and cert["claims"]["controllable"] is False
+    assert cert["claims"]["uncontrollable_modes"] == ["2"]
+
+
+def _float_rank_by_finite_differences(system: certify.dsl.System, equilibrium: str) -> int:
+    """A second method: central differences of the numerically evaluated dynamics, then an SVD rank."""
+    state, inputs = system.equilibrium_point(equilibrium)
+    variables = [*system.states, *system.inputs]
+    f = sympy.lambdify(variables, system.f().subs(system.parameter_values()), "numpy")
+    point = np.array([float(state.get(v, inputs.get(v, 0))) for v in variables])
+    h = 1e-6
+    columns = []
+    for k in range(len(variables)):
+        step = np.zeros(len(variables))
+        step[k] = h
+        columns.append((np.array(f(*(point + step)), dtype=float).ravel()
+                        - np.array(f(*(point - step)), dtype=float).ravel()) / (2 * h))
+    jac = np.array(columns).T
+    n = len(system.states)
+    a, b = jac[:, :n], jac[:, n:]
+    c = np.hstack([np.linalg.matrix_power(a, k) @ b for k in range(n)])
+    return int(np.linalg.matrix_rank(c / np.abs(c).max(axis=0, initial=1.0), tol=1e-6))
+
+
+@pytest.mark.parametrize("name", ["crane", "two_link_arm"])
+def test_linearizations_report_exact_ranks(checked, name):
+    _, summary = checked
+    system = certify.load(str(SYSTEMS / f"{name}.sys"))
+    cert = by_name(summary, system.name)["certificates"][0]
+    assert cert["verdict"] == "verified"
+    assert cert["claims"]["n"] == len(system.states)
+    assert cert["claims"]["rank"] == _float_rank_by_finite_differences(system, system.certificates[0].at)
+
+
+def test_outputs_written_and_deterministic(checked, tmp_path):
+    work, summary = checked
+    for system in summary["systems"]:
+        for suffix in (".html", ".pdf"):
+            assert (work / "reports" / f"{system['name']}{suffix}").stat().st_size > 0
+    first = {p.name: p.read_bytes() for p in (work / "proofs").glob("*.cert.json")}
+    assert len(first) == len(summary["systems"])
+    again = tmp_path / "again"
+    assert main(["check", str(work / "systems"), "--proofs", str(again), "--no-reports"]) == 0
+    assert {p.name: p.read_bytes() for p in again.glob("*.cert.json")} == first
+
+
+def test_verify_loads_no_numerical_library(checked):
+    work, _ = checked
+    code = (
+        "import sys\n"
+        "from certify.cli import main\n"
+        "import glob\n"
+        "rc = main(['verify', *sorted(glob.glob('proofs/*.cert.json')), '--json'])\n"
+        "loaded = [m for m in ('numpy', 'scipy', 'sympy', 'cvxpy') if m in sys.modules]\n"
+        "sys.stderr.write('LOADED=' + ','.join(loaded) + '\\n')\n"
+        "sys.exit(rc)\n"
+    )
+    proc = subprocess.run([sys.executable, "-c", code], cwd=work, capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    assert "LOADED=\n" in proc.stderr
+    verdicts = json.loads(proc.stdout)
+    assert {s["verdict"] for s in verdicts["systems"]} == {"verified"}
+
+
+def _tampered(work: Path, edit) -> subprocess.CompletedProcess[str]:
+    doc = json.loads((work / "proofs" / "double_integrator.cert.json").read_text())
+    edit(doc)
+    path = work / "tampered.cert.json"
+    path.write_text(json.dumps(doc))
+    return run("verify", str(path), cwd=work)
+
+
+def test_tampered_number_rejected(checked):
+    work, _ = checked
+
+    def edit(doc):
+        doc["certificates"][0]["instantiation"]["A"][0][1] = "2"
+
+    proc = _tampered(work, edit)
+    assert proc.returncode == 1
+    assert "linearization" in proc.stdout + proc.stderr
+
+
+def test_float_rejected(checked):
+    work, _ = checked
+
+    def edit(doc):
+        doc["certificates"][0]["instantiation"]["A"][0][1] = 1.0
+
+    proc = _tampered(work, edit)
+    assert proc.returncode == 1
+    assert "float" in proc.stdout + proc.stderr
+
+
+def test_wrong_system_hash_rejected(checked):
+    work, _ = checked
+
+    def edit(doc):
+        doc["system_hash"] = "sha256:" + "0" * 64
+
+    proc = _tampered(work, edit)
+    assert proc.returncode == 1
+    assert "system_hash" in proc.stdout + proc.stderr
+
+
+def test_verify_missing_file_is_bad_input(tmp_path):
+    proc = run("verify", "nope.cert.json", cwd=tmp_path)
+    assert proc.returncode == 2
+    assert proc.stderr.strip() == "nope.cert.json: no such file"
+
+
+def test_verify_not_json_is_bad_input(tmp_path):
+    (tmp_path / "bad.cert.json").write_text("{not json")
+    proc = run("verify", "bad.cert.json", cwd=tmp_path)
+    assert proc.returncode == 2
+    assert len(proc.stderr.strip().splitlines()) == 1 and "Traceback" not in proc.stderr
+
+
+MALFORMED = {
+    "syntax": "system s\nstate x\nder x = (x +\n",
+    "unknown_name": "system s\nstate x\nder x = y\n",
+    "duplicate": "system s\nstate x, x\nder x = x\n",
+    "dimension": "system s\nstate x\nlet M = [[1, 2], [3, 4]]\nder x = M*[x, x, x]\n",
+    "divide_by_zero": "system s\nparameter a = 1/(2 - 2)\nstate x\nder x = a*x\n",
+}
+
+
+@pytest.mark.parametrize("kind", sorted(MALFORMED))
+def test_malformed_system_one_line_exit_2_nothing_written(tmp_path, kind):
+    (tmp_path / "systems").mkdir()
+    shutil.copy(SYSTEMS / "double_integrator.sys", tmp_path / "systems")
+    (tmp_path / "systems" / "zz_bad.sys").write_text(MALFORMED[kind])
+    proc = run("check", "systems", cwd=tmp_path)
+    assert proc.returncode == 2
+    line = proc.stderr.strip()
+    assert len(line.splitlines()) == 1 and "Traceback" not in line
+    path, row, col, message = line.split(":", 3)
+    assert path.endswith("zz_bad.sys") and int(row) >= 1 and int(col) >= 1 and message.strip()
+    assert not (tmp_path / "proofs").exists() and not (tmp_path / "reports").exists()
+
+
+def test_missing_path_is_bad_input(tmp_path):
+    proc = run("check", "does/not/exist.sys", cwd=tmp_path)
+    assert proc.returncode == 2
+    assert proc.stderr.strip() == "does/not/exist.sys: no such file or folder"
+
+
+def test_usage_error_exit_2(tmp_path):
+    proc = run("frobnicate", cwd=tmp_path)
+    assert proc.returncode == 2 and len(proc.stderr.strip().splitlines()) == 1
+
+
+def test_version():
+    proc = run("--version", cwd=ROOT)
+    assert proc.returncode == 0 and proc.stdout.strip() == f"certify {certify.__version__}"
+
+
+def test_python_api_repr():
+    result = certify.check(certify.load(str(SYSTEMS / "uncontrollable.sys")))
+    assert result.verdict == "verified"
+    assert "rank=1" in repr(result) and "verified" in repr(result)
+    assert "<table>" in result._repr_html_()

@@ -1,0 +1,38 @@
+"""The kernel loads only the standard library and python-flint."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+CODE = """
+import sys
+sys.path.insert(0, {tests!r})
+import certify.kernel
+from test_kernel_kalman import double_integrator, ex211, irrational, pendulum
+for build in (double_integrator, ex211, irrational, pendulum):
+    assert certify.kernel.verify_document(build()).verdict == "verified"
+heavy = {{"numpy", "scipy", "sympy", "cvxpy", "lark"}}
+print(sorted(m for m in sys.modules if m.split(".")[0] in heavy))
+"""
+
+
+def test_kernel_imports_no_heavy_module() -> None:
+    tests = str(Path(__file__).parent)
+    out = subprocess.run([sys.executable, "-c", CODE.format(tests=tests)], capture_output=True, text=True,
+                         check=True, cwd=Path(__file__).parent.parent)
+    assert out.stdout.strip() == "[]", out.stdout + out.stderr
+
+
+def test_kernel_sources_import_only_stdlib_and_flint() -> None:
+    kernel = Path(__file__).parent.parent / "certify" / "kernel"
+    allowed = set(sys.stdlib_module_names) | {"flint", "certify"}
+    for source in kernel.glob("*.py"):
+        for line in source.read_text().splitlines():
+            words = line.split()
+            if words[:1] in (["import"], ["from"]):
+                top = words[1].split(".")[0]
+                assert top in allowed, f"{source.name}: {line}"
+                if top == "certify":
+                    assert words[1].startswith("certify.kernel"), f"{source.name}: {line}"

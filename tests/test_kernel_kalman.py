@@ -1,0 +1,382 @@
+"""Kalman certificates written by hand: each verified, and each tampering rejected at the right step."""
+
+from __future__ import annotations
+
+import copy
+import json
+import re
+from collections.abc import Callable
+from typing import Any
+
+import pytest
+from flint import fmpq
+
+from certify.kernel import (
+    FormatError,
+    ObligationVerdict,
+    certificate_number,
+    linearize,
+    system_hash,
+    verify_document,
+    verify_file,
+)
+
+Doc = dict[str, Any]
+
+
+def system(name: str, dynamics: list[list[str]], states: list[str], inputs: list[str],
+           parameters: list[list[str]] | None = None, equilibria: list[Doc] | None = None) -> Doc:
+    return {"name": name, "parameters": parameters or [], "states": states, "inputs": inputs, "outputs": [],
+            "dynamics": dynamics, "equilibria": equilibria or []}
+
+
+def kalman(a: list[list[Any]], b: list[list[Any]], rows: list[int], cols: list[int], n: int,
+           equilibrium: str | None = None, null: list[list[str]] | None = None,
+           modes: list[Doc] | None = None) -> Doc:
+    obligations: list[Doc] = [
+        {"name": "equilibrium", "method": "exact", "hint": {}},
+        {"name": "linearization", "method": "exact", "hint": {}},
+        {"name": "rank_lower_bound", "method": "exact", "hint": {"rows": rows, "cols": cols}}]
+    if null is not None:
+        obligations.append({"name": "rank_upper_bound", "method": "exact",
+                            "hint": {"left_null_vectors": null}})
+    if modes is not None:
+        obligations.append({"name": "uncontrollable_modes", "method": "exact", "hint": {"modes": modes}})
+    return {"id": f"kalman@{equilibrium}" if equilibrium else "kalman", "kind": "kalman",
+            "theorem": {"name": "Kalman rank condition", "citation": "Kalman, Ho, Narendra 1963"},
+            "instantiation": {"equilibrium": equilibrium, "A": a, "B": b},
+            "claims": {"n": n, "rank": len(rows), "controllable": len(rows) == n,
+                       "uncontrollable_modes": [m["eigenvalue"] for m in modes or []]},
+            "obligations": obligations}
+
+
+def document(sys: Doc, *certs: Doc) -> Doc:
+    return {"format": "certify-certificate", "version": 1, "system_hash": system_hash(sys), "system": sys,
+            "certificates": list(certs)}
+
+
+ORIGIN = {"name": "origin", "state": [["q", "0"], ["v", "0"]], "input": [["u", "0"]]}
+
+
+def double_integrator() -> Doc:
+    sys = system("double_integrator", [["q", "v"], ["v", "u"]], ["q", "v"], ["u"], equilibria=[ORIGIN])
+    return document(sys, kalman([["0", "1"], ["0", "0"]], [["0"], ["1"]], [0, 1], [0, 1], 2))
+
+
+def ex211() -> Doc:
+    sys = system("ex211", [["x1", "x1 + u"], ["x2", "2*x2"]], ["x1", "x2"], ["u"])
+    return document(sys, kalman([["1", "0"], ["0", "2"]], [["1"], ["0"]], [0], [0], 2, null=[["0", "1"]],
+                                modes=[{"eigenvalue": "2", "left_eigenvector": ["0", "1"]}]))
+
+
+def pendulum() -> Doc:
+    up = {"name": "up", "state": [["th", "pi"], ["w", "0"]], "input": [["u", "0"]]}
+    sys = system("pendulum", [["th", "w"], ["w", "-(g/l)*sin(th) + u"]], ["th", "w"], ["u"],
+                 [["g", "981/100"], ["l", "1"]], [up])
+    return document(sys, kalman([["0", "1"], ["981/100", "0"]], [["0"], ["1"]], [0, 1], [0, 1], 2, "up"))
+
+
+SQRT2 = ["1414213562/1000000000", "1414213563/1000000000"]
+
+
+def irrational(k: str = "sqrt(2)", entry: Any = SQRT2) -> Doc:
+    sys = system("irrational", [["q", "v"], ["v", "k*u"]], ["q", "v"], ["u"], [["k", k]])
+    return document(sys, kalman([["0", "1"], ["0", "0"]], [["0"], [entry]], [0, 1], [0, 1], 2))
+
+
+def tamper(doc: Doc, change: Callable[[Doc], object], rehash: bool = True) -> Doc:
+    out = copy.deepcopy(doc)
+    change(out)
+    if rehash:
+        out["system_hash"] = system_hash(out["system"])
+    return out
+
+
+def cert(doc: Doc) -> Doc:
+    return doc["certificates"][0]  # type: ignore[no-any-return]
+
+
+def failing(doc: Doc) -> tuple[str, list[ObligationVerdict]]:
+    verdict = verify_document(doc)
+    assert verdict.error is None
+    c = verdict.certificates[0]
+    return c.verdict, [o for o in c.obligations if o.verdict != "verified"]
+
+
+def assert_rejected(doc: Doc, step: str, *words: str) -> None:
+    verdict, bad = failing(doc)
+    assert verdict == "rejected"
+    assert bad[0].verdict == "rejected" and bad[0].name == re.split("[.:]", step)[0]
+    assert bad[0].detail.startswith(step), bad[0].detail
+    for w in words:
+        assert w in bad[0].detail, bad[0].detail
+
+
+@pytest.mark.parametrize("build", [double_integrator, ex211, pendulum, irrational])
+def test_hand_written_certificates_verify(build: Callable[[], Doc]) -> None:
+    verdict = verify_document(build())
+    assert verdict.verdict == "verified", verdict.to_dict()
+    assert all(o.verdict == "verified" for c in verdict.certificates for o in c.obligations)
+    assert verdict.certificates[0].obligations[-1].name == "claims"
+    assert json.loads(json.dumps(verdict.to_dict()))["verdict"] == "verified"
+
+
+def test_methods_and_details() -> None:
+    obligations = {o.name: o for o in verify_document(irrational()).certificates[0].obligations}
+    assert obligations["linearization"].method == "rigorous"
+    assert obligations["rank_lower_bound"].method == "rigorous"
+    assert "≠ 0" in obligations["rank_lower_bound"].detail
+    di = {o.name: o for o in verify_document(double_integrator()).certificates[0].obligations}
+    assert di["rank_lower_bound"].method == "exact" and "is -1" in di["rank_lower_bound"].detail
+    assert "system itself" in di["equilibrium"].detail
+    pend = {o.name: o for o in verify_document(pendulum()).certificates[0].obligations}
+    assert "linearization there" in pend["equilibrium"].detail
+    modes = {o.name: o for o in verify_document(ex211()).certificates[0].obligations}["uncontrollable_modes"]
+    assert "all the uncontrollable modes" in modes.detail
+
+
+def test_equilibrium_named_on_linear_system() -> None:
+    doc = tamper(double_integrator(), lambda d: cert(d)["instantiation"].update(equilibrium="origin"))
+    assert verify_document(doc).verdict == "verified"
+
+
+def test_changed_number_in_a() -> None:
+    doc = tamper(double_integrator(), lambda d: cert(d)["instantiation"]["A"][0].__setitem__(1, "2"))
+    assert_rejected(doc, "linearization", "A[0][1]", "the certificate says it equals 2")
+
+
+def test_zero_minor_is_rejected() -> None:
+    doc = tamper(ex211(), lambda d: cert(d)["obligations"][2]["hint"].update(rows=[1]))
+    assert_rejected(doc, "rank_lower_bound: minor rows [1] cols [0] of the controllability matrix is 0")
+    doc = tamper(double_integrator(), lambda d: cert(d)["obligations"][2]["hint"].update(cols=[0, 0]))
+    assert_rejected(doc, "rank_lower_bound", "repeated index")
+
+
+def test_float_where_a_rational_belongs(tmp_path: Any) -> None:
+    doc = tamper(double_integrator(), lambda d: cert(d)["instantiation"]["A"][1].__setitem__(0, 0.5))
+    verdict = verify_document(doc)
+    assert verdict.verdict == "rejected" and verdict.certificates == []
+    assert verdict.error == ("schema: certificates[0].instantiation.A[1][0]: expected an exact rational "
+                             "string, found the float 0.5")
+    path = tmp_path / "float.cert.json"
+    path.write_text(json.dumps(doc).replace("0.5", "0.50"))
+    assert "found the float 0.50" in str(verify_file(path).error)
+    good = tmp_path / "good.cert.json"
+    good.write_text(json.dumps(double_integrator(), indent=1, sort_keys=True) + "\n")
+    assert verify_file(good).verdict == "verified"
+
+
+def test_wrong_system_hash() -> None:
+    doc = tamper(double_integrator(), lambda d: d.update(system_hash="sha256:" + "12ab" * 16), rehash=False)
+    verdict = verify_document(doc)
+    assert verdict.verdict == "rejected"
+    assert str(verdict.error).startswith("system_hash: recorded sha256:12ab")
+    assert system_hash(doc["system"]) in str(verdict.error)
+
+
+def test_modified_dynamics_with_the_old_hash() -> None:
+    def change(d: Doc) -> None:
+        d["system"]["dynamics"][1][1] = "2*u"
+    doc = tamper(double_integrator(), change, rehash=False)
+    assert str(verify_document(doc).error).startswith("system_hash:")
+    rehashed = tamper(double_integrator(), change)
+    assert_rejected(rehashed, "linearization", "B[1][0]")
+
+
+def test_claim_rank_two_on_ex211() -> None:
+    doc = tamper(ex211(), lambda d: cert(d)["claims"].update(rank=2))
+    assert_rejected(doc, "claims.rank", "claimed 2", "1 ≤ rank ≤ 1")
+    doc = tamper(ex211(), lambda d: cert(d)["claims"].update(controllable=True))
+    assert_rejected(doc, "claims.controllable")
+    doc = tamper(ex211(), lambda d: cert(d)["claims"].update(uncontrollable_modes=["1"]))
+    assert_rejected(doc, "claims.uncontrollable_modes")
+    doc = tamper(ex211(), lambda d: cert(d)["claims"].update(n=3))
+    assert_rejected(doc, "claims.n")
+
+
+def test_rank_below_n_needs_the_upper_bound() -> None:
+    doc = tamper(ex211(), lambda d: cert(d)["obligations"].pop(3))
+    assert_rejected(doc, "claims.rank", "1 ≤ rank ≤ 2")
+
+
+def test_fake_left_null_vector() -> None:
+    doc = tamper(ex211(), lambda d: cert(d)["obligations"][3]["hint"].update(left_null_vectors=[["1", "0"]]))
+    assert_rejected(doc, "rank_upper_bound", "left null vector 0")
+    doc = tamper(ex211(), lambda d: cert(d)["obligations"][3]["hint"].update(
+        left_null_vectors=[["0", "1"], ["0", "2"]]))
+    assert_rejected(doc, "rank_upper_bound", "linearly dependent")
+
+
+def test_wrong_eigenvalue() -> None:
+    def change(d: Doc) -> None:
+        cert(d)["obligations"][4]["hint"]["modes"][0]["eigenvalue"] = "1"
+        cert(d)["claims"]["uncontrollable_modes"] = ["1"]
+    assert_rejected(tamper(ex211(), change), "uncontrollable_modes", "λ = 1")
+
+
+def test_zero_eigenvector() -> None:
+    doc = tamper(ex211(), lambda d: cert(d)["obligations"][4]["hint"]["modes"][0].update(
+        left_eigenvector=["0", "0"]))
+    assert_rejected(doc, "uncontrollable_modes", "left eigenvector is 0")
+
+
+def test_controllable_eigenvector_is_rejected() -> None:
+    # A = diag(1, 2), w = [1, 0]: a left eigenvector for 1, but wᵀB ≠ 0
+    def change(d: Doc) -> None:
+        cert(d)["obligations"][4]["hint"]["modes"][0].update(eigenvalue="1", left_eigenvector=["1", "0"])
+        cert(d)["claims"]["uncontrollable_modes"] = ["1"]
+    assert_rejected(tamper(ex211(), change), "uncontrollable_modes", "wᵀB ≠ 0")
+
+
+def test_non_equilibrium_point() -> None:
+    def change(d: Doc) -> None:
+        d["system"]["equilibria"][0]["state"][1][1] = "1"
+        cert(d)["instantiation"]["equilibrium"] = "origin"
+    assert_rejected(tamper(double_integrator(), change), "equilibrium", "f_q = 1 ≠ 0")
+    doc = tamper(double_integrator(), lambda d: cert(d)["instantiation"].update(equilibrium="nowhere"))
+    assert_rejected(doc, "equilibrium", "no equilibrium 'nowhere'")
+
+
+def test_null_equilibrium_needs_affine_dynamics() -> None:
+    doc = tamper(pendulum(), lambda d: cert(d)["instantiation"].update(equilibrium=None))
+    assert_rejected(doc, "equilibrium", "affine", "f_w")
+
+
+def test_unknown_kind() -> None:
+    verdict = verify_document(tamper(double_integrator(), lambda d: cert(d).update(kind="lyapunov")))
+    assert verdict.verdict == "rejected"
+    detail = verdict.certificates[0].obligations[0].detail
+    assert detail.startswith("kind: unknown certificate kind 'lyapunov'")
+
+
+def test_interval_not_containing_the_true_value() -> None:
+    assert_rejected(irrational(entry=["1", "14/10"]), "linearization", "B[1][0]")
+    above = irrational(entry=["1415/1000", "1416/1000"])
+    assert_rejected(above, "linearization", "says it lies in [283/200, 177/125]", "B[1][0]")
+
+
+def test_overlapping_interval_is_inconclusive() -> None:
+    lo = "1414213562373095048801688724209698078569671/" + "1" + "0" * 42  # inside the kernel's ball
+    verdict, bad = failing(irrational(entry=[lo, "2"]))
+    assert verdict == "inconclusive" and bad[0].name == "linearization"
+    assert "cannot decide" in bad[0].detail
+
+
+def test_exact_entry_for_irrational_value() -> None:
+    assert_rejected(irrational(entry="1"), "linearization", "the certificate says it equals 1")
+    assert verify_document(irrational(k="sqrt(9/4)", entry="3/2")).verdict == "verified"
+
+
+def test_minor_enclosure_containing_zero_is_inconclusive() -> None:
+    verdict, bad = failing(irrational(k="sqrt(2)^2 - 2", entry=["-1/1000", "1/1000"]))
+    assert verdict == "inconclusive"
+    assert bad[0].name == "rank_lower_bound" and "contains 0" in bad[0].detail
+
+
+def test_upper_bound_needs_exact_matrices() -> None:
+    doc = tamper(irrational(), lambda d: d["system"]["dynamics"][1].__setitem__(1, "k*q"))
+    c = cert(doc)
+    c["instantiation"].update(A=[["0", "1"], [SQRT2, "0"]], B=[["0"], ["0"]])
+    assert verify_document(doc).certificates[0].verdict == "rejected"  # B = 0: the minor is 0
+    c["claims"].update(rank=0, controllable=False)
+    c["obligations"][2]["hint"] = {"rows": [], "cols": []}
+    c["obligations"] += [{"name": "rank_upper_bound", "method": "exact",
+                          "hint": {"left_null_vectors": [["1", "0"], ["0", "1"]]}},
+                         {"name": "uncontrollable_modes", "method": "exact", "hint": {"modes": []}}]
+    verdict, bad = failing(doc)
+    assert verdict == "inconclusive" and bad[0].name == "rank_upper_bound" and "irrational" in bad[0].detail
+
+
+def test_missing_keys() -> None:
+    doc = tamper(double_integrator(), lambda d: cert(d).pop("claims"))
+    assert_rejected(doc, "schema", "missing key 'claims'")
+    doc = tamper(double_integrator(), lambda d: d["system"].pop("outputs"))
+    assert str(verify_document(doc).error) == "schema: system: missing key 'outputs'"
+    doc = tamper(double_integrator(), lambda d: d.pop("system_hash"), rehash=False)
+    assert "missing key 'system_hash'" in str(verify_document(doc).error)
+    doc = tamper(double_integrator(), lambda d: cert(d)["obligations"][2]["hint"].pop("cols"))
+    assert_rejected(doc, "schema", "missing key 'cols'")
+
+
+def test_obligation_order_and_names() -> None:
+    doc = tamper(double_integrator(), lambda d: cert(d)["obligations"].reverse())
+    assert_rejected(doc, "schema", "in this order")
+    doc = tamper(double_integrator(), lambda d: cert(d)["obligations"][0].update(name="trust_me"))
+    assert_rejected(doc, "schema", "unknown obligation 'trust_me'")
+
+
+def test_theorem_name_must_be_kalman() -> None:
+    doc = tamper(double_integrator(), lambda d: cert(d)["theorem"].update(name="Lyapunov's direct method"))
+    assert_rejected(doc, "schema", "Kalman rank condition")
+    doc = tamper(pendulum(), lambda d: cert(d)["theorem"].update(
+        name="Kalman rank condition for the linearization at an equilibrium"))
+    assert verify_document(doc).verdict == "verified"
+
+
+def test_wrong_version_and_format() -> None:
+    doc = tamper(double_integrator(), lambda d: d.update(version=2), rehash=False)
+    assert str(verify_document(doc).error).startswith("version: this kernel reads version 1, found")
+    doc = tamper(double_integrator(), lambda d: d.update(version=True), rehash=False)
+    assert verify_document(doc).verdict == "rejected"
+    doc = tamper(double_integrator(), lambda d: d.update(format="other"), rehash=False)
+    assert str(verify_document(doc).error).startswith("format:")
+    assert verify_document([1, 2]).verdict == "rejected"
+
+
+def test_duplicate_certificate_ids() -> None:
+    doc = double_integrator()
+    doc["certificates"].append(copy.deepcopy(cert(doc)))
+    assert "duplicate id" in str(verify_document(doc).error)
+
+
+def test_verify_file_errors(tmp_path: Any) -> None:
+    bad = tmp_path / "bad.json"
+    bad.write_text('{"format": \n  "x",,}')
+    with pytest.raises(FormatError) as e:
+        verify_file(bad)
+    assert e.value.line == 2 and "invalid JSON" in e.value.message
+    bad.write_text('{"a": NaN}')
+    with pytest.raises(FormatError, match="NaN"):
+        verify_file(bad)
+    bad.write_text('{"a": 1, "a": 2}')
+    with pytest.raises(FormatError, match="duplicate key"):
+        verify_file(bad)
+    with pytest.raises(FormatError, match="cannot read"):
+        verify_file(tmp_path / "missing.json")
+
+
+def test_only_the_kernel_constructs_verified() -> None:
+    with pytest.raises(ValueError, match="only the kernel"):
+        ObligationVerdict("x", "exact", "verified", "")
+    assert ObligationVerdict("x", "exact", "rejected", "no").to_dict()["verdict"] == "rejected"
+    with pytest.raises(ValueError):
+        ObligationVerdict("x", "exact", "maybe", "")
+
+
+def test_hint_indices() -> None:
+    doc = tamper(double_integrator(), lambda d: cert(d)["obligations"][2]["hint"].update(rows=[0, 2]))
+    assert_rejected(doc, "rank_lower_bound", "rows[1]: 2 is not in [0, 1]")
+    doc = tamper(double_integrator(), lambda d: cert(d)["obligations"][2]["hint"].update(rows=[0]))
+    assert_rejected(doc, "rank_lower_bound", "different lengths")
+
+
+def test_unknown_keys_and_methods() -> None:
+    doc = tamper(double_integrator(), lambda d: cert(d).update(note="trust me"))
+    assert_rejected(doc, "schema", "unknown key 'note'")
+    doc = tamper(double_integrator(), lambda d: cert(d)["obligations"][1].update(method="numeric"))
+    assert_rejected(doc, "schema", "method")
+
+
+def test_generator_helpers_round_trip() -> None:
+    """A generator may take A and B from the kernel's own helpers; the result then verifies."""
+    doc = irrational()
+    a, b = linearize(doc["system"], None)
+    assert a == [[0, 1], [0, 0]] and b[0] == [0]
+    entries = [[certificate_number(v) for v in row] for row in b]
+    assert isinstance(entries[1][0], list)
+    doc["certificates"][0]["instantiation"]["B"] = entries
+    assert verify_document(doc).verdict == "verified"
+    a, _ = linearize(pendulum()["system"], "up")
+    assert a == [[0, 1], [fmpq(981, 100), 0]]
+    with pytest.raises(FormatError, match="no equilibrium"):
+        linearize(pendulum()["system"], "down")
