@@ -180,7 +180,11 @@ def _cmap(data: bytes) -> dict[bytes, str]:
 
 
 _ESCAPES = {b"n": b"\n", b"r": b"\r", b"t": b"\t", b"b": b"\b", b"f": b"\f"}
-_CONTENT = re.compile(rb"/([^\s/\[\]()<>]+)\s+[\d.]+\s+Tf|\((?:\\.|[^\\)])*\)|<[0-9A-Fa-f]*>|\bET\b", re.S)
+# A literal string may hold balanced unescaped parentheses (glyph ids 0x28, 0x29): two levels here.
+_LEVEL0 = rb"(?:\\.|[^\\()])*"
+_LEVEL1 = rb"(?:\\.|[^\\()]|\(" + _LEVEL0 + rb"\))*"
+_LITERAL = rb"\((?:\\.|[^\\()]|\(" + _LEVEL1 + rb"\))*\)"
+_CONTENT = re.compile(rb"/([^\s/\[\]()<>]+)\s+[\d.]+\s+Tf|" + _LITERAL + rb"|<[0-9A-Fa-f]*>|\bET\b", re.S)
 
 
 def _literal(token: bytes) -> bytes:
@@ -432,3 +436,185 @@ def test_write_reports_rejects_unsafe_name(tmp_path: Path) -> None:
     with pytest.raises(ValueError):
         write_reports(report, tmp_path / "out")
     assert not (tmp_path / "out").exists() and not (tmp_path / "escape.html").exists()
+
+
+# ---------------------------------------------------------------- simulation evidence and plots
+
+PLOT_SVG = """<?xml version="1.0" encoding="utf-8" standalone="no"?>
+<!DOCTYPE svg PUBLIC "-//W3C//DTD SVG 1.1//EN"
+  "http://www.w3.org/Graphics/SVG/1.1/DTD/svg11.dtd">
+<svg xmlns:xlink="http://www.w3.org/1999/xlink" width="120pt" height="90pt" viewBox="0 0 120 90" \
+xmlns="http://www.w3.org/2000/svg" version="1.1">
+ <defs>
+  <style type="text/css">*{stroke-linejoin: round; stroke-linecap: butt}</style>
+  <clipPath id="p1"><rect x="10" y="5" width="100" height="80"/></clipPath>
+  <path id="m1" d="M 0 0 L 0 3" style="stroke: #000000"/>
+ </defs>
+ <g id="figure_1">
+  <path d="M 10 80 L 40 30 L 110 10" clip-path="url(#p1)" style="fill: none; stroke: #2f6db5"/>
+  <use xlink:href="#m1" x="10" y="80"/>
+ </g>
+</svg>
+"""
+
+
+def simulation_report(counterexamples: int = 0) -> dict[str, Any]:
+    """The Kalman report with simulation evidence, two plots and a scenario."""
+    report = kalman_report()
+    cert = report["certificates"][0]
+    cert["simulation"] = {
+        "samples": 48, "horizon": 20.0, "method": "LSODA, analytic Jacobian",
+        "max_relative_V_increase": 0.0, "left_set": 0, "converged": 48 - counterexamples,
+        "counterexamples": [{"index": k, "x0": [1.25 + k, -0.5], "reason": f"V increases (case {k})",
+                             "t": 0.125} for k in range(counterexamples)],
+        "seconds": 0.5,
+    }
+    cert["plots"] = [{"title": "q, v: phase plane, level curve V = c", "svg": PLOT_SVG},
+                     {"title": "V(x(t))/V(x(0)) along 48 sampled trajectories", "svg": PLOT_SVG}]
+    report["scenarios"] = [{"title": "scenario step: from q = 1, v = 0 for 10", "svg": PLOT_SVG}]
+    return report
+
+
+def test_html_simulation_section_in_card() -> None:
+    html = render_html(simulation_report())
+    card = parse(html).find("article", "cert")
+    section = card.find("div", "simulation")
+    assert section.find("h4").text() == "Simulation — evidence, not proof"
+    assert "contradicted" not in section.classes()
+    rows = {tr.find("th").text(): tr.find("td").text() for tr in section.find("table", "simulation-evidence")
+            .find_all("tr")}
+    assert rows["samples"] == "48" and rows["horizon"] == "20"
+    assert rows["method"] == "LSODA, analytic Jacobian"
+    assert "counterexamples" not in rows
+    assert section.find("p", "no-counterexample").text() == "No counterexample in 48 sampled trajectories."
+    figures = section.find_all("figure", "plot")
+    assert [f.find("figcaption").text() for f in figures] == [
+        "q, v: phase plane, level curve V = c", "V(x(t))/V(x(0)) along 48 sampled trajectories"]
+    for figure in figures:
+        svg = figure.find("svg")
+        assert svg.find_all("path") and svg.find("use")
+    assert not parse(html).find_all("p", "alarm")
+    assert "<?xml" not in html and "<!DOCTYPE svg" not in html
+
+
+def test_html_counterexamples_in_red() -> None:
+    report = simulation_report(counterexamples=3)
+    report["certificates"][0]["verdict"] = "rejected"
+    root = parse(render_html(report))
+    section = root.find("article", "cert").find("div", "simulation")
+    assert "contradicted" in section.classes()
+    rows = section.find("table", "counterexamples").find("tbody").find_all("tr", "counterexample")
+    assert [[td.text() for td in tr.find_all("td")] for tr in rows] == [
+        [str(k), f"[{1.25 + k:g}, -0.5]", "0.125", f"V increases (case {k})"] for k in range(3)]
+    assert "3 counterexamples" in section.text()
+    assert not section.find_all("p", "no-counterexample")
+    assert "region" not in root.find("p", "alarm", id="contradicted").text()
+    assert "kalman@origin" in root.find("p", "alarm", id="contradicted").text()
+    assert not section.find_all("p", "alarm")  # the kernel rejected it too: no contradiction between them
+
+
+def test_html_kernel_verified_but_simulation_contradicts_is_loud() -> None:
+    section = parse(render_html(simulation_report(counterexamples=1))).find("div", "simulation")
+    assert "this is a bug to report" in section.find("p", "alarm").text()
+    assert "1 counterexample" in section.text() and "1 counterexamples" not in section.text()
+
+
+def test_html_counterexample_list_is_capped() -> None:
+    section = parse(render_html(simulation_report(counterexamples=25))).find("div", "simulation")
+    assert len(section.find_all("tr", "counterexample")) == 20
+    assert "and 5 more" in section.text() and "25 counterexamples" in section.text()
+
+
+def test_html_scenarios_section_and_unique_ids() -> None:
+    html = render_html(simulation_report())
+    root = parse(html)
+    scenarios = root.find("section", id="scenarios")
+    assert scenarios.find("h2").text() == "Scenarios — simulated, not proved"
+    figure = scenarios.find("figure", "plot")
+    assert figure.find("figcaption").text() == "scenario step: from q = 1, v = 0 for 10"
+    assert figure.find("svg").find_all("path")
+    ids = re.findall(r'\sid="([^"]+)"', html)
+    assert len(ids) == len(set(ids))  # three copies of one SVG, ids prefixed per plot
+    for ref in re.findall(r'(?:href="#|url\(#)([^")]+)', html):
+        assert ref in ids
+    assert not re.search(r"<script|<link|@import|url\((?!#)|(?:src|href)=\"(?!#)", html)
+
+
+def test_html_without_simulation_has_no_section() -> None:
+    root = parse(render_html(kalman_report()))
+    assert not root.find_all("div", "simulation") and not root.find_all("section", id="scenarios")
+    assert not root.find_all("svg")
+
+
+HOSTILE_SVGS = [
+    '<svg xmlns="http://www.w3.org/2000/svg"><script>alert(1)</script></svg>',
+    '<svg xmlns="http://www.w3.org/2000/svg" onload="alert(1)"><path d="M 0 0"/></svg>',
+    '<svg xmlns="http://www.w3.org/2000/svg"><path d="M 0 0" onclick="alert(1)"/></svg>',
+    '<svg xmlns="http://www.w3.org/2000/svg" xmlns:xlink="http://www.w3.org/1999/xlink">'
+    '<use xlink:href="http://evil.example/x.svg#a"/></svg>',
+    '<svg xmlns="http://www.w3.org/2000/svg"><foreignObject><div>x</div></foreignObject></svg>',
+    '<svg xmlns="http://www.w3.org/2000/svg"><style>.verdict-rejected{display:none}</style></svg>',
+    '<svg xmlns="http://www.w3.org/2000/svg"><path style="fill: url(http://evil.example/)" d="M 0 0"/></svg>',
+    '<svg xmlns="http://www.w3.org/2000/svg" style="position: fixed"><path d="M 0 0"/></svg>',
+    '<!DOCTYPE svg [<!ENTITY a "b">]><svg xmlns="http://www.w3.org/2000/svg">&a;</svg>',
+    '<svg xmlns="http://www.w3.org/2000/svg"><path d="M 0 0">',
+    "<html><body>not svg</body></html>",
+    None,
+]
+
+
+@pytest.mark.parametrize("svg", HOSTILE_SVGS)
+def test_unsafe_svg_is_not_inlined(svg: str | None) -> None:
+    report = kalman_report()
+    report["certificates"][0]["plots"] = [{"title": "<b>plot</b>", "svg": svg}]
+    html = render_html(report)
+    figure = parse(html).find("article", "cert").find("figure", "plot")
+    assert not figure.find_all("svg")
+    assert "plot omitted" in figure.text()
+    assert figure.find("figcaption").text() == "<b>plot</b>"
+    assert "alert(" not in html and "evil.example" not in html and "foreignObject" not in html
+
+
+def test_view_of_plots_and_simulation() -> None:
+    view = build_view(simulation_report(counterexamples=2))
+    cert = view["certificates"][0]
+    assert [p["ok"] for p in cert["plots"]] == [True, True]
+    assert cert["plots"][0]["svg"].startswith("<svg") and 'id="c0p0-p1"' in cert["plots"][0]["svg"]
+    assert 'url(#c0p1-p1)' in cert["plots"][1]["svg"]
+    assert cert["simulation"]["count"] == "2" and cert["simulation"]["alarm"] is True
+    assert view["contradicted"] == ["kalman@origin"]
+    assert view["scenarios"][0]["svg"].count('id="s0-') == 3
+    assert build_view(kalman_report())["certificates"][0]["simulation"] is None
+
+
+def page_streams(pdf: bytes) -> bytes:
+    """Every page's content streams, decompressed and joined."""
+    objects = {int(m[1]): m[2] for m in re.finditer(rb"(\d+) 0 obj(.*?)endobj", pdf, re.S)}
+    out = []
+    for body in objects.values():
+        if re.search(rb"/Type\s*/Page\b", body):
+            for ref in re.findall(rb"(\d+) 0 R", _search(rb"/Contents\s*(\[[^\]]*\]|\d+ 0 R)", body)[1]):
+                out.append(_stream(objects[int(ref)]))
+    return b"\n".join(out)
+
+
+def test_pdf_with_plots_and_simulation() -> None:
+    pdf = render_pdf(simulation_report(counterexamples=2))
+    assert pdf.startswith(b"%PDF")
+    text = squeeze(pdf_text(pdf))
+    for expected in ("Simulation — evidence, not proof", "q, v: phase plane, level curve V = c",
+                     "V(x(t))/V(x(0)) along 48 sampled trajectories", "2 counterexamples",
+                     "V increases (case 1)", "[2.25, -0.5]", "Scenarios — simulated, not proved",
+                     "scenario step: from q = 1, v = 0 for 10", "this is a bug to report"):
+        assert squeeze(expected).lower() in text.lower(), expected
+    # The SVG is drawn as vector graphics: its stroke colour #2f6db5 is set in the page content.
+    assert b"0.18431373 0.42745098 0.70980394" in page_streams(pdf)
+    assert b"0.18431373 0.42745098 0.70980394" not in page_streams(render_pdf(kalman_report()))
+
+
+def test_pdf_without_counterexample_and_rejected_plot() -> None:
+    report = simulation_report()
+    report["certificates"][0]["plots"].append({"title": "hostile", "svg": HOSTILE_SVGS[0]})
+    text = squeeze(pdf_text(render_pdf(report)))
+    assert squeeze("No counterexample in 48 sampled trajectories.") in text
+    assert squeeze("plot omitted") in text and "alert" not in text

@@ -15,12 +15,18 @@ Generic values (instantiation entries, claims, evidence, provenance) become tagg
 
 A list of two rational strings reads ``[a, b]`` whether it is an interval or a vector, so the
 interval/vector ambiguity of the formats never changes what is shown.
+
+Plots (``{"title", "svg"}``, from certify.simulate) are the one place where markup passes
+through: `clean_svg` admits only a well-formed SVG made of drawing elements, with no scripts,
+event handlers, foreign content or external references, and prefixes its ids so several plots
+can share a page. A plot that fails is shown as a note instead.
 """
 
 from __future__ import annotations
 
 import math
 import re
+import xml.etree.ElementTree as ET
 from typing import Any
 
 VERDICTS = ("verified", "rejected", "inconclusive")
@@ -29,6 +35,22 @@ _TOKEN = re.compile(r"\d+|[A-Za-z_][A-Za-z0-9_]*|\S")
 _ADDITIVE = {"+", "-"}
 _BEFORE_UNARY = {"+", "-", "*", "/", "^", "("}
 _SAFE_NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.-]*")
+
+#: Elements a plot may contain (SVG drawing elements; matplotlib uses a subset).
+_SVG_ELEMENTS = frozenset({
+    "svg", "g", "defs", "path", "use", "clipPath", "rect", "circle", "ellipse", "line", "polyline",
+    "polygon", "text", "tspan", "style", "title", "desc", "linearGradient", "radialGradient", "stop",
+    "pattern", "mask", "symbol", "marker",
+})
+_SVG_NS = "{http://www.w3.org/2000/svg}"
+_SVG_PROLOG = re.compile(r'\A\s*(<\?xml[^>]*\?>\s*)?(<!DOCTYPE svg PUBLIC "[^"<>]*"\s*"[^"<>]*"\s*>\s*)?')
+_SVG_ROOT_ATTRIBUTES = frozenset({"width", "height", "viewBox", "version", "preserveAspectRatio"})
+#: The only style sheet a plot may carry (matplotlib's): stroke defaults for every element.
+_SVG_STYLE = re.compile(r"\s*\*\s*\{\s*(stroke-[a-z]+\s*:\s*[a-z]+\s*;?\s*)*\}\s*")
+_SVG_BAD_TEXT = re.compile(r"@import|url\((?!#)|expression\(|javascript:|<!(?!--)", re.I)
+MAX_SVG_CHARS = 4_000_000
+#: At most this many counterexamples are listed in a card (the count says how many there are).
+MAX_COUNTEREXAMPLES = 20
 
 _PROVENANCE_LABELS = {
     "certify_version": "certify version",
@@ -218,7 +240,7 @@ def _system_view(system: dict[str, Any]) -> dict[str, Any]:
     }
 
 
-def _certificate_view(cert: dict[str, Any]) -> dict[str, Any]:
+def _certificate_view(cert: dict[str, Any], index: int = 0) -> dict[str, Any]:
     """One certificate card; ``theorem`` may be a name or the file's ``{"name", "citation"}``."""
     theorem = cert.get("theorem")
     citation = cert.get("citation")
@@ -246,6 +268,89 @@ def _certificate_view(cert: dict[str, Any]) -> dict[str, Any]:
         "evidence": [[str(k), value_view(v)] for k, v in evidence.items()],
         "warnings": [scalar_text(w) for w in warnings],
         "trusted": str(cert.get("trusted") or ""),
+        "simulation": _simulation_view(cert.get("simulation"), cert.get("verdict")),
+        "plots": _plots_view(cert.get("plots"), f"c{index}p"),
+    }
+
+
+def clean_svg(svg: Any, prefix: str) -> str | None:
+    """Return ``svg`` ready to inline (prolog removed, ids prefixed), or ``None`` if it is unsafe.
+
+    Admitted: a well-formed document whose root is ``<svg>`` (size attributes only), whose
+    elements are all in `_SVG_ELEMENTS`, with no ``on*`` attribute, no reference that is not a
+    local ``#id``, no style sheet but matplotlib's stroke defaults (an inline ``<style>`` would
+    restyle the whole page), and no ``@import``, ``javascript:``, non-local ``url(...)`` or
+    ``<!`` declaration anywhere in it.
+
+    Parameters
+    ----------
+    svg : str
+        The SVG text (matplotlib's output, XML prolog and DOCTYPE allowed).
+    prefix : str
+        Prepended to every ``id`` and local reference; letters, digits and ``-`` only.
+    """
+    if not isinstance(svg, str) or len(svg) > MAX_SVG_CHARS:
+        return None
+    body = _SVG_PROLOG.sub("", svg, count=1)
+    if _SVG_BAD_TEXT.search(body):
+        return None
+    try:
+        root = ET.fromstring(body)
+    except ET.ParseError:
+        return None
+    for element in root.iter():
+        tag = element.tag if isinstance(element.tag, str) else ""
+        local = tag.removeprefix(_SVG_NS)
+        if local not in _SVG_ELEMENTS or (tag.startswith("{") and not tag.startswith(_SVG_NS)):
+            return None
+        if local == "style" and (len(element) or not _SVG_STYLE.fullmatch(element.text or "")):
+            return None
+        for name, value in element.attrib.items():
+            local_name = name.rsplit("}", 1)[-1].lower()
+            if local_name.startswith("on") or (local_name == "href" and not value.startswith("#")):
+                return None
+    if root.tag not in ("svg", _SVG_NS + "svg") or not set(root.attrib) <= _SVG_ROOT_ATTRIBUTES:
+        return None
+    body = re.sub(r'(\sid=")', rf"\g<1>{prefix}", body)
+    body = re.sub(r'(href="#|url\(#)', rf"\g<1>{prefix}", body)
+    return body.strip()
+
+
+def _plots_view(plots: Any, prefix: str) -> list[dict[str, Any]]:
+    """``[{"title", "svg", "ok"}, ...]``: ``svg`` is the cleaned image, or ``""`` if rejected."""
+    out = []
+    for k, plot in enumerate(plots or []):
+        plot = plot if isinstance(plot, dict) else {}
+        svg = clean_svg(plot.get("svg"), f"{prefix}{k}-")
+        out.append({"title": str(plot.get("title") or ""), "svg": svg or "", "ok": svg is not None})
+    return out
+
+
+def _simulation_view(simulation: Any, verdict: Any) -> dict[str, Any] | None:
+    """The simulation section of a card: evidence rows, counterexamples, and the alarm flag.
+
+    ``alarm`` is set when the kernel said verified and a simulation contradicts it: that is a bug.
+    """
+    if not isinstance(simulation, dict):
+        return None
+    sim = dict(simulation)
+    found = [c if isinstance(c, dict) else {"reason": c} for c in sim.pop("counterexamples", None) or []]
+    warnings = sim.pop("warnings", None) or []
+    contradicts = bool(found) or bool(sim.pop("contradicts", False))
+    counterexamples = [
+        {"index": scalar_text(c.get("index", "")), "x0": scalar_text(c.get("x0", "")),
+         "t": scalar_text(c.get("t", "")), "reason": str(c.get("reason") or "")}
+        for c in found[:MAX_COUNTEREXAMPLES]
+    ]
+    return {
+        "rows": [[str(k), value_view(v)] for k, v in sim.items()],
+        "samples": scalar_text(sim.get("samples", "")),
+        "counterexamples": counterexamples,
+        "count": str(len(found)),
+        "more": str(max(len(found) - MAX_COUNTEREXAMPLES, 0)),
+        "warnings": [scalar_text(w) for w in warnings],
+        "contradicts": contradicts,
+        "alarm": contradicts and verdict == "verified",
     }
 
 
@@ -262,17 +367,19 @@ def build_view(report: dict[str, Any]) -> dict[str, Any]:
     Parameters
     ----------
     report : dict
-        The CLI's report dict (``system``, ``verdict``, ``certificates``, ``provenance``); any
-        part may be missing or empty.
+        The CLI's report dict (``system``, ``verdict``, ``certificates``, ``scenarios``,
+        ``provenance``); any part may be missing or empty. A certificate may carry ``plots``
+        (``[{"title", "svg"}]``) and ``simulation`` (the evidence of certify.simulate).
 
     Returns
     -------
     dict
         ``system``, ``verdict``, ``class`` (its style class), ``summary`` (certificates per
-        verdict, in words), ``certificates``, ``provenance`` rows and ``version``; all of it
-        JSON-serialisable, with strings and flags as the only scalars.
+        verdict, in words), ``certificates``, ``scenarios`` (plots), ``contradicted`` (ids of
+        the certificates a simulation contradicts), ``provenance`` rows and ``version``; all of
+        it JSON-serialisable, with strings and flags as the only scalars.
     """
-    certificates = [_certificate_view(c) for c in report.get("certificates") or []]
+    certificates = [_certificate_view(c, k) for k, c in enumerate(report.get("certificates") or [])]
     counts = {v: sum(c["class"] == v for c in certificates) for v in (*VERDICTS, "unknown")}
     summary = ", ".join(f"{n} {v}" for v, n in counts.items() if n)
     plural = "" if len(certificates) == 1 else "s"
@@ -282,6 +389,8 @@ def build_view(report: dict[str, Any]) -> dict[str, Any]:
         "class": verdict_class(report.get("verdict")),
         "summary": f"{len(certificates)} certificate{plural}" + (f": {summary}" if summary else ""),
         "certificates": certificates,
+        "scenarios": _plots_view(report.get("scenarios"), "s"),
+        "contradicted": [c["id"] for c in certificates if c["simulation"] and c["simulation"]["contradicts"]],
         "provenance": _provenance_rows(report.get("provenance") or {}),
         "version": str((report.get("provenance") or {}).get("certify_version") or ""),
     }

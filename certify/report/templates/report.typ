@@ -76,6 +76,18 @@
   } else { mono(v.text) }
 }
 
+// Plots: cleaned SVG text (model.py's clean_svg) rendered as an image; the title is typst text.
+#let plot-cell(p) = block(breakable: false, width: 100%, {
+  if p.ok { image(bytes(p.svg), format: "svg", width: 100%) } else {
+    nothing(s: "plot omitted: not an admissible SVG image")
+  }
+  align(center, text(size: 7.5pt, fill: muted, p.title))
+})
+#let figures(plots, columns: 2) = grid(columns: (1fr,) * columns, column-gutter: 8pt, row-gutter: 8pt,
+  ..plots.map(plot-cell))
+#let alarm(body) = block(width: 100%, fill: palette.rejected.fg, radius: 3pt, inset: 6pt,
+  text(fill: white, weight: "bold", body))
+
 #let kv-table(rows, key-mono: false) = table(
   columns: (auto, 1fr),
   stroke: (x, y) => (bottom: 0.4pt + rule),
@@ -104,6 +116,9 @@
   ],
 )
 #line(length: 100%, stroke: 1.5pt + ink)
+#if data.contradicted.len() > 0 {
+  alarm("A simulation found counterexamples to: " + data.contradicted.join(", ") + ".")
+}
 
 // ---------------------------------------------------------------- model
 = Model
@@ -188,6 +203,51 @@
           })
       }
 
+      if c.simulation != none or c.plots.len() > 0 {
+        let sim = c.simulation
+        let contradicted = sim != none and sim.contradicts
+        let red = palette.rejected.fg
+        v(6pt)
+        block(width: 100%, radius: 3pt, inset: 8pt,
+          stroke: if contradicted { 1.2pt + red } else { (paint: muted, thickness: 0.5pt, dash: "dashed") }, {
+            text(size: 7.5pt, fill: muted, weight: "bold", tracking: 0.06em,
+              upper("Simulation — evidence, not proof"))
+            if sim != none {
+              if sim.alarm {
+                alarm("The kernel verified this certificate, yet a simulation contradicts it. "
+                  + "One of them is wrong: this is a bug to report.")
+              }
+              if sim.rows.len() > 0 {
+                let half = calc.ceil(sim.rows.len() / 2)
+                grid(columns: (1fr, 1fr), column-gutter: 10pt,
+                  kv-table(sim.rows.slice(0, half)), kv-table(sim.rows.slice(half)))
+              }
+              if sim.counterexamples.len() > 0 {
+                v(4pt)
+                text(weight: "bold", fill: red,
+                  sim.count + if sim.count == "1" { " counterexample" } else { " counterexamples" })
+                table(
+                  columns: (auto, auto, auto, 1fr),
+                  stroke: (x, y) => (bottom: if y == 0 { 0.6pt + muted } else { 0.4pt + rule }),
+                  fill: (x, y) => if y == 0 { soft },
+                  align: left + horizon,
+                  table.header(..("sample", "x0", "t", "reason").map(h => text(weight: "bold", h))),
+                  ..sim.counterexamples.map(ce => (ce.index, mono(ce.x0), ce.t, ce.reason)
+                    .map(x => text(size: 8.5pt, fill: red, x))).flatten(),
+                )
+                if sim.more != "0" { nothing(s: "and " + sim.more + " more") }
+              } else if sim.contradicts {
+                alarm("The simulation reports a contradiction.")
+              } else {
+                text(fill: palette.verified.fg, "No counterexample"
+                  + if sim.samples != "" { " in " + sim.samples + " sampled trajectories" } + ".")
+              }
+              if sim.warnings.len() > 0 { list(..sim.warnings) }
+            }
+            if c.plots.len() > 0 { v(4pt); figures(c.plots) }
+          })
+      }
+
       if c.trusted != "" {
         v(6pt)
         block(width: 100%, inset: (left: 8pt, y: 5pt), stroke: (left: 1.5pt + ink), fill: soft,
@@ -195,6 +255,12 @@
       }
     },
   )
+}
+
+// ---------------------------------------------------------------- scenarios
+#if data.scenarios.len() > 0 {
+  heading(level: 1, "Scenarios — simulated, not proved")
+  figures(data.scenarios)
 }
 
 // ---------------------------------------------------------------- provenance

@@ -1,0 +1,224 @@
+"""Deterministic SVG plots (matplotlib, no pyplot): level sets, trajectories, V ratios, scenarios.
+
+Titles are returned beside each SVG (reports set them as text), not drawn in it. Text is drawn
+as paths (no font needed by the viewer). Labels are plain text: `_plain` escapes
+mathtext's ``$``, so only tick labels use mathtext. ``svg.hashsalt`` and ``Date: None`` make the
+same data give the same bytes.
+"""
+
+from __future__ import annotations
+
+import io
+import warnings
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import matplotlib
+import numpy as np
+from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
+
+RC: Any = {
+    "svg.hashsalt": "certify",
+    "svg.fonttype": "path",
+    "text.usetex": False,
+    "font.family": "DejaVu Sans",
+    "font.size": 8.5,
+    "axes.titlesize": 9,
+    "axes.labelsize": 8.5,
+    "legend.fontsize": 7.5,
+    "path.simplify": True,
+    "savefig.bbox": None,
+}
+_METADATA = {"Date": None, "Creator": None, "Format": None, "Type": None}
+GOOD = "#2f6db5"
+BAD = "#cf222e"
+#: At most this many trajectories are drawn per plot (all are checked).
+MAX_DRAWN = 64
+
+
+def to_svg(fig: Figure) -> str:
+    """The SVG text of ``fig``, deterministic for equal inputs."""
+    buffer = io.StringIO()
+    with matplotlib.rc_context(RC):
+        fig.savefig(buffer, format="svg", metadata=_METADATA)
+    return buffer.getvalue()
+
+
+def _figure(size: tuple[float, float] = (5.0, 4.0)) -> Figure:
+    with matplotlib.rc_context(RC):
+        return Figure(figsize=size, layout="constrained")
+
+
+def _plain(text: str) -> str:
+    """``text`` with mathtext's ``$`` escaped, so it is drawn as it reads."""
+    return text.replace("$", r"\$")
+
+
+def _pairs(n: int) -> list[tuple[int, int]]:
+    """The state pairs shown: (x1, x2), and (x3, x4) or, for n = 3, (x2, x3)."""
+    if n == 2:
+        return [(0, 1)]
+    if n == 3:
+        return [(0, 1), (1, 2)]
+    return [(0, 1), (2, 3)]
+
+
+def _window(edges: np.ndarray, data: Sequence[np.ndarray]) -> tuple[float, float]:
+    """Axis limits around ``edges = [lo, hi]``, widened for the initial states, 10% margin."""
+    lo, hi = float(edges[0]), float(edges[1])
+    for d in data:
+        if d.size:
+            lo, hi = min(lo, float(d.min())), max(hi, float(d.max()))
+    if not np.isfinite(lo) or not np.isfinite(hi):
+        lo, hi = -1.0, 1.0
+    pad = 0.1 * (hi - lo) if hi > lo else max(abs(lo), 1.0) * 0.1
+    return lo - pad, hi + pad
+
+
+def _draw_order(bad: Sequence[bool]) -> list[int]:
+    """Indices drawn: counterexamples first, then good ones up to `MAX_DRAWN` in all."""
+    worst = [k for k, b in enumerate(bad) if b]
+    good = [k for k, b in enumerate(bad) if not b]
+    return (worst + good)[:max(MAX_DRAWN, len(worst))]
+
+
+def campaign_plots(names: Sequence[str], V: Callable[[np.ndarray], np.ndarray], xstar: np.ndarray,
+                   level: float | None, bounds: np.ndarray, results: Sequence[dict[str, Any]],
+                   bad: Sequence[bool]) -> list[dict[str, str]]:
+    """Phase plots (or slices through x*) with the level set, and V(t)/V(0) over time.
+
+    Parameters
+    ----------
+    names : sequence of str
+        State names (axis labels).
+    V : callable
+        Vectorised V, ``(n, ...)`` points to values.
+    xstar : ndarray
+        The equilibrium.
+    level : float or None
+        The level c of ``{V <= c}``; ``None`` for a global claim (``bounds`` is then the box).
+    bounds : ndarray
+        Rows ``[lo, hi]`` per state: the set's bounding box, or the sampling box.
+    results : sequence of dict
+        Per trajectory: ``x0`` and ``plot`` (``t``, ``x``, ``ratio``), as from
+        :func:`certify.simulate.numeric.trajectory`.
+    bad : sequence of bool
+        Which trajectories are counterexamples (drawn in red).
+
+    Returns
+    -------
+    list of dict
+        ``{"title", "svg"}`` per plot.
+    """
+    n = len(names)
+    order = _draw_order(bad)
+    plots = []
+    if n == 1:
+        plots.append(_time_plot(names[0], xstar[0], level, bounds[0], results, bad, order))
+    else:
+        for i, j in _pairs(n):
+            plots.append(_phase_plot(names, i, j, V, xstar, level, bounds, results, bad, order))
+    plots.append(_ratio_plot(results, bad, order))
+    return plots
+
+
+def _phase_plot(names: Sequence[str], i: int, j: int, V: Callable[[np.ndarray], np.ndarray],
+                xstar: np.ndarray, level: float | None, bounds: np.ndarray,
+                results: Sequence[dict[str, Any]], bad: Sequence[bool], order: list[int]) -> dict[str, str]:
+    x0 = np.array([r["x0"] for r in results]).reshape(len(results), -1)
+    xlim = _window(bounds[i], [x0[:, i]])
+    ylim = _window(bounds[j], [x0[:, j]])
+    fig = _figure()
+    ax = fig.add_subplot()
+    handles: list[Line2D] = []
+    if level is not None:
+        gx, gy = np.meshgrid(np.linspace(*xlim, 181), np.linspace(*ylim, 181))
+        pts = np.broadcast_to(xstar[:, None, None], (len(xstar), *gx.shape)).copy()
+        pts[i], pts[j] = gx, gy
+        Z = V(pts)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            ax.contour(gx, gy, Z, levels=[level], colors="#1f2328", linewidths=1.3)
+        handles.append(Line2D([], [], color="#1f2328", lw=1.3, label=f"V = c = {level:.6g}"))
+    else:
+        (a, b), (c, d) = bounds[i], bounds[j]
+        ax.plot([a, b, b, a, a], [c, c, d, d, c], color="#59636e", ls="--", lw=1)
+        handles.append(Line2D([], [], color="#59636e", ls="--", lw=1, label="sampling box"))
+    for k in reversed(order):
+        xs = results[k]["plot"]["x"]
+        colour, width, alpha = (BAD, 1.2, 0.95) if bad[k] else (GOOD, 0.7, 0.55)
+        ax.plot(xs[i], xs[j], color=colour, lw=width, alpha=alpha)
+        ax.plot([x0[k, i]], [x0[k, j]], marker="x" if bad[k] else "o", ms=4 if bad[k] else 2.2,
+                color=colour, ls="none")
+    ax.plot([xstar[i]], [xstar[j]], marker="+", ms=11, mew=1.6, color="#1f2328", ls="none")
+    handles.append(Line2D([], [], color=GOOD, lw=0.9, marker="o", ms=2.2, label="sampled trajectories"))
+    if any(bad):
+        handles.append(Line2D([], [], color=BAD, lw=1.2, marker="x", ms=4, label="counterexamples"))
+    handles.append(Line2D([], [], color="#1f2328", marker="+", ms=9, ls="none", label="x*"))
+    ax.set_xlim(*xlim)
+    ax.set_ylim(*ylim)
+    ax.set_xlabel(_plain(names[i]))
+    ax.set_ylabel(_plain(names[j]))
+    ax.legend(handles=handles, loc="best", framealpha=0.85)
+    where = "phase plane" if len(names) == 2 else "slice through x* (trajectories projected)"
+    title = (f"{names[i]}, {names[j]}: {where}, "
+             + (f"level curve V = c = {level:.6g}" if level is not None else "sampling box")
+             + f", {len(results)} trajectories" + ("; red: counterexamples" if any(bad) else ""))
+    return {"title": title, "svg": to_svg(fig)}
+
+
+def _time_plot(name: str, xstar: float, level: float | None, bounds: np.ndarray,
+               results: Sequence[dict[str, Any]], bad: Sequence[bool], order: list[int]) -> dict[str, str]:
+    fig = _figure()
+    ax = fig.add_subplot()
+    for edge in bounds:
+        ax.axhline(edge, color="#1f2328" if level is not None else "#59636e", ls="--", lw=1)
+    for k in reversed(order):
+        plot = results[k]["plot"]
+        ax.plot(plot["t"], plot["x"][0], color=BAD if bad[k] else GOOD, lw=1.2 if bad[k] else 0.7,
+                alpha=0.95 if bad[k] else 0.55)
+    ax.axhline(xstar, color="#1f2328", lw=0.6)
+    x0 = np.array([r["x0"][0] for r in results])
+    ax.set_ylim(*_window(bounds, [x0]))
+    ax.set_xlabel("t")
+    ax.set_ylabel(_plain(name))
+    title = (f"{name} over time, {len(results)} trajectories; dashed: edges of the "
+             + ("set {V <= c}" if level is not None else "box")
+             + ("; red: counterexamples" if any(bad) else ""))
+    return {"title": title, "svg": to_svg(fig)}
+
+
+def _ratio_plot(results: Sequence[dict[str, Any]], bad: Sequence[bool], order: list[int]) -> dict[str, str]:
+    fig = _figure()
+    ax = fig.add_subplot()
+    for k in reversed(order):
+        plot = results[k]["plot"]
+        ratio = np.clip(np.nan_to_num(plot["ratio"], nan=1e-16, posinf=1e16), 1e-16, 1e16)
+        ax.plot(plot["t"], ratio, color=BAD if bad[k] else GOOD, lw=1.2 if bad[k] else 0.7,
+                alpha=0.95 if bad[k] else 0.5)
+    ax.axhline(1.0, color="#1f2328", ls="--", lw=0.9)
+    ax.set_yscale("log")
+    ax.set_xlabel("t")
+    ax.set_ylabel("V(x(t)) / V(x(0))")
+    title = (f"V(x(t))/V(x(0)) along {len(results)} sampled trajectories, log scale"
+             + ("; red: counterexamples" if any(bad) else ""))
+    return {"title": title, "svg": to_svg(fig)}
+
+
+def scenario_plot(title: str, names: Sequence[str], t: np.ndarray, X: np.ndarray,
+                  note: str = "") -> dict[str, str]:
+    """States over time for one scenario (at most 10 states drawn, the rest listed as omitted)."""
+    fig = _figure((6.0, 3.6))
+    ax = fig.add_subplot()
+    shown = min(len(names), 10)
+    for k in range(shown):
+        ax.plot(t, X[k], lw=1.2, label=_plain(names[k]))
+    ax.set_xlabel("t")
+    ax.set_ylabel("state")
+    ax.grid(True, lw=0.4, alpha=0.5)
+    if shown:
+        ax.legend(loc="best", ncols=2 if shown > 5 else 1)
+    full = title + (f" ({len(names) - shown} states not drawn)" if shown < len(names) else "")
+    full += f"; {note}" if note else ""
+    return {"title": full, "svg": to_svg(fig)}
