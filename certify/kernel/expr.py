@@ -9,6 +9,7 @@ is limited to ``MAX_DEPTH`` so that no input can exhaust the stack.
 from __future__ import annotations
 
 import re
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
 
 from certify.kernel.errors import FormatError
@@ -165,14 +166,33 @@ def _children(node: Expr) -> list[Expr]:
     return [node.operand] if isinstance(node, Neg) else [node.arg] if isinstance(node, Call) else []
 
 
-def names(node: Expr) -> set[str]:
-    """The names an expression refers to (``pi`` excluded)."""
-    found, stack = set(), [node]
+def nodes(node: Expr) -> Iterator[Expr]:
+    """Every node of an expression, in preorder."""
+    stack = [node]
     while stack:
         n = stack.pop()
-        found |= {n.id} if isinstance(n, Name) else set()
-        stack += _children(n)
-    return found - CONSTANTS
+        yield n
+        stack += reversed(_children(n))
+
+
+def names(node: Expr) -> set[str]:
+    """The names an expression refers to (``pi`` excluded)."""
+    return {n.id for n in nodes(node) if isinstance(n, Name)} - CONSTANTS
+
+
+def substitute(node: Expr, values: Mapping[str, Expr]) -> Expr:
+    """``node`` with every name in ``values`` replaced by its expression."""
+    if isinstance(node, Name):
+        return values.get(node.id, node)
+    if isinstance(node, Neg):
+        return Neg(substitute(node.operand, values))
+    if isinstance(node, Sum):
+        return Sum(tuple((op, substitute(e, values)) for op, e in node.terms))
+    if isinstance(node, Prod):
+        return Prod(tuple((op, substitute(e, values)) for op, e in node.factors))
+    if isinstance(node, Pow):
+        return Pow(substitute(node.base, values), substitute(node.exponent, values))
+    return Call(node.func, substitute(node.arg, values)) if isinstance(node, Call) else node
 
 
 def degree(node: Expr, variables: frozenset[str]) -> int:

@@ -12,35 +12,22 @@ from functools import partial
 
 from flint import fmpq, fmpq_mat
 
+from certify.kernel import obligations as ob
 from certify.kernel import schema as sc
-from certify.kernel.errors import DomainError, FormatError, Undecidable
+from certify.kernel.errors import FormatError
 from certify.kernel.evaluate import evaluate, evaluate_parameters, jacobian_at
 from certify.kernel.expr import degree
 from certify.kernel.linalg import Matrix, controllability, matrices, minor, rank
-from certify.kernel.numbers import PiMultiple, Value, contained_in, is_zero, show, sub
-from certify.kernel.schema import Number, System, array, fields, integer, join, rational, string
-from certify.kernel.verdict import VERIFIED, CertificateVerdict, ObligationVerdict, certificate, obligation
+from certify.kernel.numbers import Value, is_zero, show
+from certify.kernel.obligations import reject as _reject
+from certify.kernel.obligations import undecided as _undecided
+from certify.kernel.schema import Number, System, array, fields, integer, join, rational
+from certify.kernel.verdict import CertificateVerdict
 
 THEOREM = "Kalman rank condition"
 ORDER = ("equilibrium", "linearization", "rank_lower_bound", "rank_upper_bound", "uncontrollable_modes")
 HINTS = {"equilibrium": (), "linearization": (), "rank_lower_bound": ("rows", "cols"),
          "rank_upper_bound": ("left_null_vectors",), "uncontrollable_modes": ("modes",)}
-
-
-class _Outcome(Exception):
-    """An obligation that is not verified: its verdict, detail and method."""
-
-    def __init__(self, verdict: str, detail: str, method: str) -> None:
-        super().__init__(detail)
-        self.verdict, self.detail, self.method = verdict, detail, method
-
-
-def _reject(detail: str, method: str = "exact") -> _Outcome:
-    return _Outcome("rejected", detail, method)
-
-
-def _undecided(detail: str, method: str = "rigorous") -> _Outcome:
-    return _Outcome("inconclusive", detail, method)
 
 
 @dataclass
@@ -91,14 +78,7 @@ def _equilibrium(st: _State, hint: dict[str, object], path: str) -> tuple[str, s
                           "not (syntactically)")
     where = "the origin" if st.equilibrium is None else f"equilibrium '{st.equilibrium}'"
     st.env = point(s, st.equilibrium)
-    values = [evaluate(f, st.env) for f in s.dynamics]
-    for name, v in zip(s.states, values, strict=True):
-        z = is_zero(v)
-        if z is None:
-            raise _undecided(f"cannot decide whether f_{name} = {show(v)} is 0 at {where}")
-        if not z:
-            raise _reject(f"f_{name} = {show(v)} ≠ 0 at {where}")
-    method = "exact" if all(isinstance(v, fmpq) for v in values) else "rigorous"
+    method = ob.vanish([f"f_{x}" for x in s.states], [evaluate(f, st.env) for f in s.dynamics], where)
     if st.equilibrium is None:
         return method, ("the dynamics are affine in the states and inputs and f(0, 0) = 0 exactly, "
                         "so (A, B) is the system itself")
@@ -113,22 +93,9 @@ def _linearization(st: _State, hint: dict[str, object], path: str) -> tuple[str,
     jac = jacobian_at(s.dynamics, st.env, s.states + s.inputs)
     a, b = [row[:n] for row in jac], [row[n:] for row in jac]
     st.a, st.b = matrices(a, b)
+    ob.compare("A", a, st.a_cert)
+    ob.compare("B", b, st.b_cert)
     method = "exact" if isinstance(st.a, fmpq_mat) else "rigorous"
-    undecided = None
-    for label, mine, theirs in (("A", a, st.a_cert), ("B", b, st.b_cert)):
-        for i, row in enumerate(mine):
-            for j, v in enumerate(row):
-                c, at = theirs[i][j], f"{label}[{i}][{j}] = {show(v)}"
-                if isinstance(c, tuple):
-                    ok, claim = contained_in(v, *c), f"lies in [{c[0]}, {c[1]}]"
-                else:
-                    ok, claim = False if isinstance(v, PiMultiple) else is_zero(sub(v, c)), f"equals {c}"
-                if ok is False:
-                    raise _reject(f"{at} by the kernel, but the certificate says it {claim}", method)
-                if ok is None and undecided is None:
-                    undecided = f"cannot decide whether {at} {claim}"
-    if undecided is not None:
-        raise _undecided(undecided)
     return method, ("∂f/∂x and ∂f/∂u at the point, recomputed by forward-mode differentiation, match A and B "
                     "(exact entries equal; interval entries contain the kernel's enclosure)")
 
@@ -226,18 +193,6 @@ _CHECKS: dict[str, Callable[[_State, dict[str, object], str], tuple[str, str]]] 
     "rank_upper_bound": _rank_upper_bound, "uncontrollable_modes": _uncontrollable_modes}
 
 
-def _run(name: str, check: Callable[[], tuple[str, str]]) -> ObligationVerdict:
-    try:
-        method, detail = check()
-        return obligation(name, method, VERIFIED, detail)
-    except _Outcome as o:
-        return obligation(name, o.method, o.verdict, o.detail if name == "claims" else f"{name}: {o.detail}")
-    except (FormatError, DomainError) as e:
-        return obligation(name, "exact", "rejected", f"{name}: {e}")
-    except Undecidable as e:
-        return obligation(name, "rigorous", "inconclusive", f"{name}: cannot decide: {e}")
-
-
 def _claims(c: dict[str, object], st: _State, path: str) -> tuple[str, str]:
     n = st.n
     claimed_n = integer(c["n"], join(path, "n"), 0, sc.MAX_STATES)
@@ -271,34 +226,19 @@ def _claims(c: dict[str, object], st: _State, path: str) -> tuple[str, str]:
 
 
 def _read(cert: Mapping[str, object], system: System,
-          path: str) -> tuple[_State, list[tuple[str, dict[str, object], str]]]:
-    """Schema of a Kalman certificate: the state to check and the (name, hint, path) of each obligation."""
-    d = fields(cert, path, ("id", "kind", "theorem", "instantiation", "claims", "obligations"))
-    tp, ip, op = join(path, "theorem"), join(path, "instantiation"), join(path, "obligations")
-    th = fields(d["theorem"], tp, ("name", "citation"))
-    string(th["citation"], join(tp, "citation"))
-    if not string(th["name"], join(tp, "name")).startswith(THEOREM):
-        raise FormatError(f"{tp}.name: a kalman certificate instantiates the {THEOREM}")
-    inst = fields(d["instantiation"], ip, ("equilibrium", "A", "B"))
-    eq = None if inst["equilibrium"] is None else string(inst["equilibrium"], join(ip, "equilibrium"))
+          path: str) -> tuple[list[tuple[str, ob.Check]], ob.Check]:
+    """Schema of a Kalman certificate: its obligations and its claims check."""
+    inst, claims, _ = ob.read(cert, path, (THEOREM,), ("equilibrium", "A", "B"),
+                              ("n", "rank", "controllable", "uncontrollable_modes"))
+    ip = join(path, "instantiation")
+    eq = None if inst["equilibrium"] is None else sc.string(inst["equilibrium"], join(ip, "equilibrium"))
     n, m = len(system.states), len(system.inputs)
     a, b = sc.matrix(inst["A"], join(ip, "A"), n, n), sc.matrix(inst["B"], join(ip, "B"), n, m)
     st = _State(system, eq, a, b)
-    fields(d["claims"], join(path, "claims"), ("n", "rank", "controllable", "uncontrollable_modes"))
-    todo = []
-    for i, o in enumerate(array(d["obligations"], op, len(ORDER))):
-        oi = join(op, i)
-        f = fields(o, oi, ("name", "method", "hint"))
-        name, method = string(f["name"], join(oi, "name")), f["method"]
-        if name not in ORDER or method not in ("exact", "rigorous"):
-            raise FormatError(f"{oi}: unknown obligation '{name}' or method {sc.describe(method)}")
-        todo.append((name, fields(f["hint"], join(oi, "hint"), HINTS[name]), join(oi, "hint")))
+    todo = ob.sequence(cert["obligations"], join(path, "obligations"), ORDER, 3, HINTS)
     st.present = [t[0] for t in todo]
-    indices = [ORDER.index(x) for x in st.present]
-    if st.present[:3] != list(ORDER[:3]) or indices != sorted(set(indices)):
-        raise FormatError(f"{op}: expected {list(ORDER[:3])}, then optionally {list(ORDER[3:])}, in this "
-                          f"order; found {st.present}")
-    return st, todo
+    return ([(o, partial(_CHECKS[o], st, hint, hp)) for o, hint, hp in todo],
+            partial(_claims, claims, st, join(path, "claims")))
 
 
 def check(cert: Mapping[str, object], system: System, path: str) -> CertificateVerdict:
@@ -310,16 +250,4 @@ def check(cert: Mapping[str, object], system: System, path: str) -> CertificateV
         One verdict per obligation (named as in docs/formats.md), then one named ``claims``; a
         certificate that does not follow the format gets a single rejected ``schema`` verdict.
     """
-    raw, theorem = cert.get("claims"), cert.get("theorem")
-    claims = dict(raw) if isinstance(raw, dict) else {}
-    name = theorem.get("name") if isinstance(theorem, dict) else None
-    name = name if isinstance(name, str) else ""
-    cid, kind = str(cert["id"]), str(cert["kind"])
-    try:
-        st, todo = _read(cert, system, path)
-    except FormatError as e:
-        return certificate(cid, kind, name, claims,
-                           [obligation("schema", "exact", "rejected", f"schema: {e}")])
-    verdicts = [_run(o, partial(_CHECKS[o], st, hint, hp)) for o, hint, hp in todo]
-    verdicts.append(_run("claims", partial(_claims, claims, st, join(path, "claims"))))
-    return certificate(cid, kind, name, claims, verdicts)
+    return ob.check(cert, partial(_read, cert, system, path))

@@ -7,6 +7,7 @@ from typing import Any
 
 from flint import arb_mat, fmpq, fmpq_mat
 
+from certify.kernel.errors import Undecidable
 from certify.kernel.numbers import Value, to_arb
 
 Matrix = fmpq_mat | arb_mat
@@ -48,20 +49,27 @@ def rank(m: fmpq_mat) -> int:
     return int(m.rank())
 
 
-def ldlt_failing_pivot(m: fmpq_mat) -> int | None:
-    """Exact LDLᵀ of a symmetric rational ``m``: ``None`` when every pivot is > 0 (m ≻ 0), else the index
-    of the first pivot ≤ 0. Raises ValueError if ``m`` is not symmetric."""
-    n = m.nrows()
-    if m.ncols() != n or m.transpose() != m:
+def ldlt_failing_pivot(m: Matrix, semidefinite: bool = False) -> tuple[int, Value] | None:
+    """LDLᵀ of a symmetric ``m`` (read from its lower triangle): ``None`` when every pivot is > 0 (m ≻ 0)
+    or, with ``semidefinite``, = 0 with the rest of its column 0 (the zero-pivot rule: m ⪰ 0); else the
+    index and value of the first pivot that fails. An ``arb_mat`` stands for every matrix in its balls: a
+    pivot ball neither > 0 nor ≤ 0 raises Undecidable. ValueError if an ``fmpq_mat`` is not symmetric."""
+    n, exact = m.nrows(), isinstance(m, fmpq_mat)
+    if m.ncols() != n or (exact and m.transpose() != m):
         raise ValueError("LDLᵀ needs a symmetric matrix")
     a = [[m[i, j] for j in range(i + 1)] for i in range(n)]  # lower triangle
     for k in range(n):
         d = a[k][k]
-        if d <= 0:
-            return k
+        if semidefinite and exact and d == 0 and all(a[i][k] == 0 for i in range(k + 1, n)):
+            continue
+        if not d > 0:
+            if exact or d <= 0:
+                return k, d
+            raise Undecidable(f"pivot {k} is the ball {d}, which contains 0")
         for i in range(k + 1, n):
             f = a[i][k] / d
-            if f != 0:
-                for j in range(k + 1, i + 1):
-                    a[i][j] -= f * a[j][k]
+            if exact and f == 0:
+                continue
+            for j in range(k + 1, i + 1):
+                a[i][j] -= f * a[j][k]
     return None

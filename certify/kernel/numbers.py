@@ -141,9 +141,13 @@ def power(b: Value, e: Value) -> Value:
             raise DomainError("an exact power too large to compute")
         if isinstance(b, fmpq):
             return b**k
-        if k < 0 and to_arb(b).contains(0):
+        x = to_arb(b)
+        if k < 0 and x.contains(0):
             raise Undecidable("a negative power of a ball containing 0")
-        return _finite(to_arb(b) ** k)
+        ends = x.lower() ** abs(k), x.upper() ** abs(k)  # x^k is monotone, or |x|^k is for even k
+        hull = ends[0].union(ends[1])
+        hull = hull.union(arb(0)) if k % 2 == 0 and x.contains(0) else hull
+        return _finite(hull if k > 0 else 1 / hull)
     if _is(e, fmpq(1, 2)):
         return apply("sqrt", b)
     s, se = sign(b), sign(e)

@@ -164,7 +164,8 @@ def expression(x: object, path: str, allowed: Collection[str]) -> Expr:
 
 @dataclass(frozen=True)
 class System:
-    """A canonical system, validated and parsed; ``equilibria`` maps a name to (state, input) values."""
+    """A canonical system, validated and parsed; ``equilibria`` maps a name to (state, input) values,
+    ``feedback`` an input to its law, ``regions`` a name to its ``(state, lo, hi)`` bounds."""
 
     name: str
     parameters: tuple[tuple[str, Expr], ...]
@@ -172,6 +173,8 @@ class System:
     inputs: tuple[str, ...]
     dynamics: tuple[Expr, ...]
     equilibria: Mapping[str, tuple[tuple[Expr, ...], tuple[Expr, ...]]]
+    feedback: Mapping[str, Expr]
+    regions: Mapping[str, tuple[tuple[str, Expr, Expr], ...]]
 
 
 def _pairs(x: object, path: str, max_len: int) -> list[tuple[str, object, str]]:
@@ -191,7 +194,8 @@ def _assignment(x: object, path: str, expected: tuple[str, ...],
 
 def read_system(x: object, path: str = "system") -> System:
     """Validate and parse a canonical system (docs/formats.md); FormatError names the first problem."""
-    d = fields(x, path, ("name", "parameters", "states", "inputs", "outputs", "dynamics", "equilibria"))
+    d = fields(x, path, ("name", "parameters", "states", "inputs", "outputs", "dynamics", "equilibria",
+                         "feedback", "regions"))
     declared: list[str] = []
 
     def declare(name: str, p: str) -> str:
@@ -225,5 +229,22 @@ def read_system(x: object, path: str = "system") -> System:
         equilibria[name] = (_assignment(eq["state"], join(p, "state"), states, params),
                             _assignment(eq["input"], join(p, "input"), inputs, params))
     dynamics = _assignment(d["dynamics"], join(path, "dynamics"), states, declared)
+    fp = join(path, "feedback")
+    pairs = _pairs(d["feedback"], fp, len(inputs))
+    laws = {name: expression(v, p, params + list(states)) for name, v, p in pairs}
+    if [u for u in inputs if u in laws] != [name for name, _, _ in pairs]:
+        raise _fail(fp, f"expected laws for some of the inputs {list(inputs)}, once each and in this order")
+    regions: dict[str, tuple[tuple[str, Expr, Expr], ...]] = {}
+    for i, r in enumerate(array(d["regions"], join(path, "regions"), MAX_ITEMS)):
+        p = join(join(path, "regions"), i)
+        reg, bp = fields(r, p, ("name", "bounds")), join(p, "bounds")
+        bounds = [array(b, join(bp, j), 3, 3) for j, b in enumerate(array(reg["bounds"], bp, len(states)))]
+        names = [string(b[0], join(join(bp, j), 0)) for j, b in enumerate(bounds)]
+        name = string(reg["name"], join(p, "name"))
+        if name in regions or not set(names) <= set(states) or len(set(names)) < len(names):
+            raise _fail(p, f"region '{name}' is declared twice, or bounds a state twice or a non-state")
+        regions[name] = tuple((v, expression(b[1], join(join(bp, j), 1), params),
+                               expression(b[2], join(join(bp, j), 2), params))
+                              for j, (v, b) in enumerate(zip(names, bounds, strict=True)))
     return System(string(d["name"], join(path, "name")), tuple(parameters), states, inputs, dynamics,
-                  equilibria)
+                  equilibria, laws, regions)

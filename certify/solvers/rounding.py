@@ -120,3 +120,22 @@ def rational_gram(
         if is_psd_exact(r):
             return r
     return None
+
+
+def project_to_nullspace(values: Sequence[Fraction], rows: Sequence[Sequence[Fraction]]) -> list[Fraction]:
+    """The exact orthogonal projection of ``values`` onto {v : R v = 0} (R given by its rows).
+
+    Used to make rounded coefficients of a free polynomial satisfy the linear conditions an SOS
+    decomposition imposes exactly (e.g. coefficients of monomials no basis product can produce).
+    """
+    if not rows:
+        return list(values)
+    from flint import fmpq_mat
+
+    r = fmpq_mat([[fmpq(x.numerator, x.denominator) for x in map(Fraction, row)] for row in rows])
+    rref, rank = r.rref()
+    r = fmpq_mat([[rref[i, j] for j in range(r.ncols())] for i in range(rank)])
+    v = fmpq_mat([[fmpq(x.numerator, x.denominator)] for x in map(Fraction, values)])
+    correction = r.transpose() * (r * r.transpose()).solve(r * v)
+    out = v - correction
+    return [Fraction(int(out[i, 0].p), int(out[i, 0].q)) for i in range(out.nrows())]

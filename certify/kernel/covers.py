@@ -1,0 +1,145 @@
+"""Covers (docs/formats.md, "Covers"): bisection trees walked, never searched; the interval checks of
+``interval_lyapunov`` on their leaf boxes."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Collection, Mapping, Sequence
+
+from flint import arb, arb_mat, fmpq, fmpq_mat
+
+from certify.kernel import numbers as nb
+from certify.kernel.errors import FormatError, Undecidable
+from certify.kernel.evaluate import evaluate, jacobian_at
+from certify.kernel.expr import Expr
+from certify.kernel.linalg import ldlt_failing_pivot
+from certify.kernel.numbers import Value
+from certify.kernel.obligations import Outcome, reject, undecided
+from certify.kernel.obligations import method_of as ob_method
+from certify.kernel.schema import join
+
+MAX_DEPTH, MAX_LEAVES = 40, 200_000
+Box = list[tuple[Value, Value]]
+
+
+def walk(tree: object, path: str, box: Box, labels: Collection[str],
+         leaf: Callable[[str, Box, str], None]) -> int:
+    """Run ``leaf(label, box, path)`` on every leaf of a cover of ``box``, depth first, left first; the
+    number of leaves. A leaf that is rejected stops the walk; one that is undecided (Undecidable or an
+    inconclusive Outcome) is remembered and the walk goes on, so that a later rejection still counts."""
+    stack, leaves, first = [(tree, box, 0, path)], 0, None
+    while stack:
+        node, b, depth, p = stack.pop()
+        if isinstance(node, str):
+            if node not in labels:
+                raise FormatError(f"{p}: unknown leaf label '{node[:40]}' (expected one of {sorted(labels)})")
+            leaves += 1
+            if leaves > MAX_LEAVES:
+                raise FormatError(f"{path}: more than {MAX_LEAVES} leaves")
+            try:
+                leaf(node, b, p)
+            except Undecidable as e:
+                first = first or f"{p}: cannot decide: {e}"
+            except Outcome as o:
+                if o.verdict == "rejected":
+                    raise
+                first = first or o.detail
+            continue
+        if not (isinstance(node, list) and len(node) == 3 and type(node[0]) is int and 0 <= node[0] < len(b)):
+            raise FormatError(f"{p}: expected a leaf label or [d, left, right] with 0 ≤ d < {len(b)}")
+        if depth == MAX_DEPTH:
+            raise FormatError(f"{p}: the cover is deeper than {MAX_DEPTH}")
+        d = node[0]
+        lo, hi = b[d]
+        mid = nb.div(nb.add(lo, hi), fmpq(2))
+        stack.append((node[2], b[:d] + [(mid, hi)] + b[d + 1:], depth + 1, join(p, 2)))
+        stack.append((node[1], b[:d] + [(lo, mid)] + b[d + 1:], depth + 1, join(p, 1)))
+    if first is not None:
+        raise undecided(first)
+    return leaves
+
+
+def balls(box: Box) -> list[arb]:
+    """One ball per coordinate that contains its interval."""
+    return [nb.to_arb(lo).union(nb.to_arb(hi)) for lo, hi in box]
+
+
+def show_box(box: Box) -> str:
+    return " × ".join(f"[{nb.show(lo)}, {nb.show(hi)}]" for lo, hi in box)
+
+
+def at_most(a: Value, b: Value, what: str) -> None:
+    """Raise unless a ≤ b (exact or rigorous)."""
+    s = nb.sign(nb.sub(b, a))
+    if s is None:
+        raise undecided(f"cannot decide whether {what}")
+    if s < 0:
+        raise reject(f"{what} fails ({nb.show(a)} > {nb.show(b)})", ob_method([a, b]))
+
+
+def positive_definite(m: fmpq_mat | arb_mat, what: str) -> str:
+    """Raise unless ``m`` ≻ 0 (exact, or for every matrix in the balls); the method used."""
+    method = "exact" if isinstance(m, fmpq_mat) else "rigorous"
+    failed = ldlt_failing_pivot(m)
+    if failed is not None:
+        raise reject(f"{what} is not positive definite: pivot {failed[0]} of its LDLᵀ is "
+                     f"{nb.show(failed[1])} ≤ 0", method)
+    return method
+
+
+def squares(p: fmpq_mat) -> list[tuple[fmpq, list[fmpq]]]:
+    """P = UᵀDU (U unit upper triangular), so that wᵀPw = Σₖ dₖ·(Uw)ₖ²: the terms (dₖ, row k of U)."""
+    n, a, out = p.nrows(), [[p[i, j] for j in range(p.ncols())] for i in range(p.nrows())], []
+    for k in range(n):
+        d = a[k][k]
+        out.append((d, [fmpq(0)] * k + [a[k][j] / d for j in range(k, n)]))
+        for i in range(k + 1, n):
+            for j in range(k + 1, n):
+                a[i][j] -= a[i][k] * a[k][j] / d
+    return out
+
+
+def _dot(u: Sequence[Value], v: Sequence[Value]) -> Value:
+    acc: Value = fmpq(0)
+    for x, y in zip(u, v, strict=True):
+        acc = nb.add(acc, nb.mul(x, y))
+    return acc
+
+
+def interval_leaf(label: str, box: Box, path: str, f: Sequence[Expr], states: Sequence[str],
+                  params: Mapping[str, Value], xstar: Sequence[Value], p: fmpq_mat, level: fmpq) -> None:
+    """The check of one leaf of an ``interval_lyapunov`` cover; V = (x − x*)ᵀP(x − x*) is enclosed as the
+    sum of squares Σ dₖ(Uw)ₖ², V̇ = 2wᵀP·f both directly and in the centered (mean-value) form
+    V̇(m) + ∇V̇(box)·(box − m), m the midpoint of the box's balls, with ∇V̇ = 2P·f + 2JᵀP·w."""
+    xs = balls(box)
+    env = {**params, **dict(zip(states, xs, strict=True))}
+    w = [nb.sub(x, x0) for x, x0 in zip(xs, xstar, strict=True)]
+    n, where = len(states), f"{path}: on the box {show_box(box)}"
+    if label == "outside":
+        v: Value = fmpq(0)
+        for d, row in squares(p):
+            v = nb.add(v, nb.mul(d, nb.power(_dot(row, w), fmpq(2))))
+        s = nb.sign(nb.sub(v, level))
+        if s is None or s <= 0:
+            raise undecided(f"{where} V ∈ {nb.show(v)} is not proved > {level}") if s is None else \
+                reject(f"{where} V ≤ {level} everywhere, so the box is not outside", "rigorous")
+    elif label == "decrease":  # enclosures of V̇/2 = wᵀP·f, and of ∇V̇/2 = P·f + JᵀP·w for the centered form
+        rows, mids = [[p[i, j] for j in range(n)] for i in range(n)], [arb(x.mid()) for x in xs]
+        fm = [evaluate(e, {**params, **dict(zip(states, mids, strict=True))}) for e in f]
+        pm = [_dot(row, [nb.sub(m, x0) for m, x0 in zip(mids, xstar, strict=True)]) for row in rows]
+        df, fx = jacobian_at(f, env, states), [evaluate(e, env) for e in f]
+        pw = [_dot(row, w) for row in rows]
+        grad = [nb.add(_dot(rows[j], fx), _dot([df[i][j] for i in range(n)], pw)) for j in range(n)]
+        offsets = [nb.sub(x, m) for x, m in zip(xs, mids, strict=True)]
+        enclosures = [_dot(pw, fx), nb.add(_dot(pm, fm), _dot(grad, offsets))]
+        signs = [nb.sign(e) for e in enclosures]
+        if any(s is not None and s >= 0 for s in signs):
+            raise reject(f"{where} V̇ ≥ 0 everywhere", "rigorous")
+        if not any(s is not None and s < 0 for s in signs):
+            raise undecided(f"{where} V̇/2 ∈ {nb.show(enclosures[1])} is not proved < 0")
+    else:  # linear: x* in the box and J(box)ᵀP + P·J(box) ≺ 0
+        for i, (lo, hi) in enumerate(box):
+            at_most(lo, xstar[i], f"{where} lo ≤ x*_{states[i]}")
+            at_most(xstar[i], hi, f"{where} x*_{states[i]} ≤ hi")
+        jac = arb_mat([[nb.to_arb(v) for v in row] for row in jacobian_at(f, env, states)])
+        pa = arb_mat(p)
+        positive_definite(-(jac.transpose() * pa + pa * jac), f"{where} −(JᵀP + PJ) (J on the box)")

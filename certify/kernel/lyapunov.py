@@ -1,0 +1,522 @@
+"""The Lyapunov kinds (docs/formats.md): ``lyapunov_lmi``, ``sos_lyapunov``, ``region_of_attraction``,
+``lyapunov_identity``, ``lasalle`` and ``interval_lyapunov``: obligations in order, then claims.
+
+Every kind is about the closed loop f_cl (the dynamics with each input replaced by its feedback law) at
+x*. The kernel recomputes f_cl, its Jacobian, V̇ and every identity itself; the certificate's matrices,
+Gram matrices and covers are only checked.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from functools import partial
+from typing import Any
+
+from flint import arb as arb_type
+from flint import arb_mat, fmpq, fmpq_mat, fmpq_mpoly
+
+from certify.kernel import covers
+from certify.kernel import numbers as nb
+from certify.kernel import obligations as ob
+from certify.kernel import schema as sc
+from certify.kernel.algebra import MAX_DEGREE, Algebra, Quo
+from certify.kernel.errors import FormatError, Undecidable
+from certify.kernel.evaluate import evaluate, jacobian_at
+from certify.kernel.expr import Call, Expr, Num, degree, substitute
+from certify.kernel.kalman import point
+from certify.kernel.linalg import ldlt_failing_pivot, matrices, rank
+from certify.kernel.numbers import Value, show
+from certify.kernel.obligations import reject, undecided
+from certify.kernel.schema import System, join
+from certify.kernel.verdict import CertificateVerdict
+
+ROA = "Lyapunov sublevel-set estimate of the region of attraction"
+_IDENTITY = ("equilibrium", "V_form", "S_positive_definite", "derivative_identity", "D_definite")
+SPEC: dict[str, tuple[tuple[str, ...], tuple[str, ...], tuple[str, ...], tuple[str, ...]]] = {
+    # kind: theorem names, instantiation keys (in reading order), claims keys, obligations
+    "lyapunov_lmi": (("Lyapunov theorem for linear systems", "Lyapunov indirect method"),
+                     ("equilibrium", "A", "P", "decay_rate"), ("P", "decay_rate", "exponentially_stable"),
+                     ("equilibrium", "linearization", "P_positive_definite", "lyapunov_decrease")),
+    "sos_lyapunov": (("Lyapunov direct method",), ("equilibrium", "V", "epsilon", "positivity", "decrease"),
+                     ("V", "degree", "globally_asymptotically_stable"),
+                     ("equilibrium", "polynomial", "V_positive", "V_decreasing")),
+    "region_of_attraction": ((ROA,), ("equilibrium", "V", "level", "epsilon", "positivity", "multiplier",
+                                      "decrease"), ("V", "level", "degree"),
+                             ("equilibrium", "polynomial", "V_positive", "multiplier_sos", "level_decrease")),
+    "lyapunov_identity": (("Lyapunov direct method",), ("equilibrium", "V", "V_form", "S_atoms", "S_cover",
+                                                        "decrease"),
+                          ("V", "Vdot", "method"), _IDENTITY),
+    "lasalle": (("LaSalle invariance principle", "Barbashin–Krasovskii–LaSalle"),
+                ("equilibrium", "V", "V_form", "S_atoms", "S_cover", "decrease", "invariance"),
+                ("V", "Vdot", "method"),
+                _IDENTITY + ("invariance",)),
+    "interval_lyapunov": ((ROA,), ("equilibrium", "P", "level", "region", "cover"), ("P", "level", "region"),
+                          ("equilibrium", "P_positive_definite", "level_in_region", "cover")),
+}
+
+
+def closed_loop(system: System) -> tuple[Expr, ...]:
+    """f_cl: the dynamics with every input that has a feedback law replaced by it."""
+    return tuple(substitute(f, dict(system.feedback)) for f in system.dynamics)
+
+
+@dataclass
+class _C:
+    """One Lyapunov certificate: its parsed instantiation and what the obligations compute once."""
+
+    kind: str
+    system: System
+    linear: bool  # f_cl must be (syntactically) affine: the claim is about the system itself
+    d: dict[str, Any]
+    f: tuple[Expr, ...] = ()
+    cache: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def n(self) -> int:
+        return len(self.system.states)
+
+    def env(self) -> dict[str, Value]:
+        """Parameters, and the states (and inputs) at x*."""
+        if "env" not in self.cache:
+            self.cache["env"] = point(self.system, self.d["equilibrium"])
+        return dict(self.cache["env"])
+
+    def params(self) -> dict[str, Value]:
+        env = self.env()
+        return {name: env[name] for name, _ in self.system.parameters}
+
+    def xstar(self) -> list[Value]:
+        env = self.env()
+        return [env[x] for x in self.system.states]
+
+    def substituted(self, x: Expr) -> Expr:
+        """``x`` with w = x_w − x*_w = 0 for the states of ``decrease``."""
+        eq = self.d["equilibrium"]
+        values = self.system.equilibria[eq][0] if eq is not None else (Num(0),) * self.n
+        return substitute(x, {s: values[self.system.states.index(s)] for s in self.d["decrease"][0]})
+
+    def algebra(self) -> Algebra:
+        if "algebra" not in self.cache:
+            exprs = list(self.f) + [e for k in ("V", "Vdot") if k in self.d for e in [self.d[k]]]
+            exprs += [e for row in self.d.get("V_form", []) for e in row] + list(self.d.get("S_atoms", []))
+            if "invariance" in self.d:
+                exprs += [self.substituted(e) for row in self.d["invariance"][0] for e in row]
+                exprs += [self.substituted(f) for f, x in zip(self.f, self.system.states, strict=True)
+                          if x in self.d["decrease"][0]]
+            self.cache["algebra"] = Algebra(self.system.states, self.params(), exprs)
+        alg: Algebra = self.cache["algebra"]
+        return alg
+
+    def quo(self, e: Expr) -> Quo:
+        return self.algebra().convert(e)
+
+    def shift(self, x: str) -> Quo:
+        """x − x* of one state, in the algebra."""
+        alg, j = self.algebra(), self.system.states.index(x)
+        return alg.q(alg.x(j) - alg.const(self.xstar()[j]))
+
+    def quadratic(self, states: Sequence[str], m: Callable[[int, int], Quo]) -> Quo:
+        """Σ m(i, j)·wᵢ·wⱼ with w = x − x* over ``states``."""
+        alg, w = self.algebra(), [self.shift(s) for s in states]
+        return alg.sum(alg.mul(m(i, j), alg.mul(wi, wj)) for i, wi in enumerate(w) for j, wj in enumerate(w))
+
+
+def _is(v: Value, q: int) -> bool:
+    return isinstance(v, fmpq) and v == q
+
+
+def _identity(alg: Algebra, residual: Quo, what: str) -> None:
+    z = alg.zero(residual)
+    if z is not True:
+        nf = alg.nf(residual[0])
+        method = "rigorous" if alg.uses(nf, slice(0, 2 * alg.k)) else "exact"  # a witness point decided
+        raise undecided(f"{what}: the residual's normal form {alg.show(nf)} is not 0, but no witness point "
+                        "proves it non-zero", "exact") if z is None else \
+            reject(f"{what} fails: the residual is {alg.show(nf)}", method)
+
+
+def _equilibrium(c: _C) -> tuple[str, str]:
+    s = c.system
+    missing = [u for u in s.inputs if u not in s.feedback]
+    if missing:
+        raise reject(f"input(s) {missing} have no feedback law, so there is no closed loop")
+    eq, xs = c.d["equilibrium"], c.xstar()
+    where = "the origin" if eq is None else f"equilibrium '{eq}'"
+    if c.kind in ("sos_lyapunov", "region_of_attraction") and any(not _is(v, 0) for v in xs):
+        raise reject(f"{c.kind} needs x* at the origin, but {where} is not")
+    for x, f in zip(s.states, c.f, strict=True):
+        if c.linear and degree(f, frozenset(s.states)) > 1:
+            raise reject(f"f_cl,{x} is not (syntactically) affine in the states, as equilibrium null and the "
+                         "theorem for linear systems need (name the equilibrium, cite the indirect method)")
+    values = [_exactly(c, evaluate(f, c.env()), partial(c.quo, f)) for f in c.f]
+    method = ob.vanish([f"f_cl,{x}" for x in s.states], values, where)
+    at = ", ".join(f"{x} = {show(v)}" for x, v in zip(s.states, xs, strict=True))
+    linear = "; f_cl is affine, so f_cl(x) = A(x − x*) exactly: the claim is about the closed loop itself"
+    return method, f"f_cl(x*) = 0 at {where} ({at})" + (linear if c.linear else "")
+
+
+def _exactly(c: _C, v: Value, q: Callable[[], Quo]) -> Value:
+    """A ball ``v`` replaced by the exact value at x* of the quotient ``q()`` when, with the states set to
+    x* and reduced to normal form, no atom is left (e.g. −sin q + sin q at q = 1/2)."""
+    if not isinstance(v, arb_type):
+        return v
+    try:
+        alg, (num, den) = c.algebra(), q()
+        images = list(alg.gens[:2 * alg.k]) + [alg.const(x) for x in c.xstar()] + [alg.gens[-1]]
+        num, den = (alg.nf(p.compose(*images)) for p in (num, den))
+    except Undecidable:
+        return v
+    if num.is_zero() or (num.is_constant() and den.is_constant() and not den.is_zero()):
+        return fmpq(0) if num.is_zero() else num.leading_coefficient() / den.leading_coefficient()
+    return v
+
+
+def _jacobian(c: _C) -> list[list[Value]]:
+    if "jacobian" not in c.cache:
+        def derivative(i: int, j: int) -> Quo:
+            return c.algebra().derivative(c.quo(c.f[i]), j)
+        c.cache["jacobian"] = [[_exactly(c, v, partial(derivative, i, j)) for j, v in enumerate(row)]
+                               for i, row in enumerate(jacobian_at(c.f, c.env(), c.system.states))]
+    jac: list[list[Value]] = c.cache["jacobian"]
+    return jac
+
+
+def _linearization(c: _C) -> tuple[str, str]:
+    return ob.compare("A", _jacobian(c), c.d["A"]), ("∂f_cl/∂x at x*, recomputed by forward-mode "
+        "differentiation, matches A (exact entries equal; interval entries contain the kernel's enclosure)")
+
+
+def _p_positive_definite(c: _C) -> tuple[str, str]:
+    return covers.positive_definite(c.d["P"], "P"), "exact LDLᵀ of P: every pivot > 0, so P ≻ 0"
+
+
+def _lyapunov_decrease(c: _C) -> tuple[str, str]:
+    a, p, alpha = matrices(_jacobian(c))[0], c.d["P"], c.d["decay_rate"]
+    p, q = (p, p * (2 * alpha)) if isinstance(a, fmpq_mat) else (arb_mat(p), arb_mat(p * (2 * alpha)))
+    method = covers.positive_definite(-(a.transpose() * p + p * a + q), "−(AᵀP + PA + 2αP)")
+    return method, (f"LDLᵀ of −(AᵀP + PA + 2αP) for the kernel's A and α = {alpha}: every pivot > 0, so "
+                    f"V = (x − x*)ᵀP(x − x*) obeys V̇ ≤ −2αV along ẋ = A(x − x*)")
+
+
+def _polynomials(c: _C) -> tuple[fmpq_mpoly, list[fmpq_mpoly]]:
+    """V and f_cl as polynomials with rational coefficients in the states."""
+    if "polynomials" not in c.cache:
+        alg, polys = c.algebra(), []
+        labels = ["V"] + [f"f_cl,{s}" for s in c.system.states]
+        for label, x in zip(labels, (c.d["V"],) + c.f, strict=True):
+            start = len(alg.dens)
+            num, den = alg.convert(x)
+            if len(alg.dens) > start or alg.uses(num, slice(0, 2 * alg.k)) or alg.uses(num, slice(-1, None)):
+                raise reject(f"{label} is not a polynomial with rational coefficients in the states")
+            polys.append(num)
+        c.cache["polynomials"] = polys[0], polys[1:]
+    v, fs = c.cache["polynomials"]
+    return v, fs
+
+
+def _polynomial(c: _C) -> tuple[str, str]:
+    v, _ = _polynomials(c)
+    v0 = c.algebra().value(v, [fmpq(0)] * len(c.algebra().gens))
+    if v0 != 0:
+        raise reject(f"V(0) = {show(v0)} ≠ 0")
+    for key in ("epsilon", "level"):
+        if key in c.d and c.d[key] <= 0:
+            raise reject(f"{key} = {c.d[key]} is not > 0")
+    return "exact", "f_cl and V are polynomials with rational coefficients, V(0) = 0, and ε (and c) > 0"
+
+
+def _sos(c: _C, key: str, target: fmpq_mpoly, what: str) -> str:
+    """Raise unless target = zᵀQz for the basis and Gram matrix of ``key``, with Q ⪰ 0."""
+    alg, (basis, q) = c.algebra(), c.d[key]
+    residual = target - alg.gram(basis, q)
+    if not residual.is_zero():
+        raise reject(f"{key}: {what} − zᵀQz = {alg.show(residual)} ≠ 0 (compared coefficient by coefficient)")
+    return f"{what} = zᵀQz exactly over {len(basis)} monomials and {_psd(c, key)}"
+
+
+def _psd(c: _C, key: str) -> str:
+    failed = ldlt_failing_pivot(c.d[key][1], semidefinite=True)
+    if failed is not None:
+        raise reject(f"{key}.gram is not positive semidefinite: pivot {failed[0]} of its LDLᵀ is {failed[1]}"
+                     + (" and the rest of its column is not 0" if failed[1] == 0 else ""))
+    return "its Gram matrix is ⪰ 0 (exact LDLᵀ, zero-pivot rule)"
+
+
+def _norm(c: _C) -> fmpq_mpoly:
+    alg, eps = c.algebra(), fmpq(c.d["epsilon"])
+    return sum((alg.x(j) ** 2 * eps for j in range(c.n)), alg.ctx.constant(0))
+
+
+def _vdot(c: _C) -> fmpq_mpoly:
+    v, fs = _polynomials(c)
+    alg = c.algebra()
+    vdot: fmpq_mpoly = alg.lie(alg.q(v), [alg.q(f) for f in fs])[0]
+    return vdot
+
+
+def _v_positive(c: _C) -> tuple[str, str]:
+    return "exact", _sos(c, "positivity", _polynomials(c)[0] - _norm(c), "V − ε‖x‖²")
+
+
+def _v_decreasing(c: _C) -> tuple[str, str]:
+    return "exact", _sos(c, "decrease", -_vdot(c) - _norm(c), "−∇V·f_cl − ε‖x‖²")
+
+
+def _multiplier_sos(c: _C) -> tuple[str, str]:
+    return "exact", f"σ = wᵀSw over {len(c.d['multiplier'][0])} monomials and {_psd(c, 'multiplier')}"
+
+
+def _level_decrease(c: _C) -> tuple[str, str]:
+    alg = c.algebra()
+    sigma = alg.gram(*c.d["multiplier"])
+    target = -_vdot(c) - _norm(c) - sigma * (c.d["level"] - _polynomials(c)[0])
+    return "exact", _sos(c, "decrease", target, "−∇V·f_cl − ε‖x‖² − σ·(c − V)")
+
+
+def _v_form(c: _C) -> tuple[str, str]:
+    alg, s = c.algebra(), c.d["V_form"]
+    form = c.quadratic(c.system.states, lambda i, j: alg.convert(s[i][j]))
+    _identity(alg, alg.add(alg.convert(c.d["V"]), alg.neg(form)), "V ≡ (x − x*)ᵀS(x)(x − x*)")
+    return "exact", "V ≡ (x − x*)ᵀS(x)(x − x*) exactly (normal form modulo sin² + cos² = 1)"
+
+
+def _s_positive_definite(c: _C) -> tuple[str, str]:
+    alg = c.algebra()
+    s = [[alg.convert(e) for e in row] for row in c.d["V_form"]]
+    polys = [p for row in s for q in row for p in q]
+    if any(alg.uses_states(p) for p in polys):
+        raise reject("S depends on a state outside sin/cos, so it is not bounded by its atoms")
+    listed = [alg.convert(e) for e in c.d["S_atoms"]]
+    atoms = [next((g for g in range(2 * alg.k) if q == alg.q(alg.gens[g])), -1) for q in listed]
+    if -1 in atoms or len(set(atoms)) < len(atoms):
+        raise reject("S_atoms must list distinct sin/cos atoms of expressions in the states")
+    if any(alg.uses(p, slice(g, g + 1)) for g in range(2 * alg.k) if g not in atoms for p in polys):
+        raise reject("S has an atom that S_atoms does not list")
+
+    def leaf(label: str, box: covers.Box, path: str) -> None:
+        vals: list[Value] = [fmpq(0)] * len(alg.gens)
+        vals[-1] = nb.PiMultiple(fmpq(1))
+        for g, ball in zip(atoms, covers.balls(box), strict=True):
+            vals[g] = ball
+        entries = [nb.div(alg.value(q[0], vals), alg.value(q[1], vals)) for row in s for q in row]
+        m = matrices([entries[i * c.n:(i + 1) * c.n] for i in range(c.n)])[0]
+        c.cache.setdefault("S_methods", set()).add(covers.positive_definite(m, f"{path}: S on the box "
+                                                                                  f"{covers.show_box(box)}"))
+
+    leaves = covers.walk(c.d["S_cover"], "S_cover", [(fmpq(-1), fmpq(1))] * len(atoms), ("positive",), leaf)
+    method = "rigorous" if "rigorous" in c.cache.get("S_methods", ()) else "exact"
+    return method, (f"S(x) ≻ 0 by LDLᵀ on each of the {leaves} boxes of S_cover over the {len(atoms)} atoms "
+                    "of S_atoms (each in [−1, 1]), so m‖x − x*‖² ≤ V ≤ M‖x − x*‖²")
+
+
+def _wdw(c: _C) -> Quo:
+    alg, (states, dm) = c.algebra(), c.d["decrease"]
+    return c.quadratic(states, lambda i, j: alg.num(dm[i, j]))
+
+
+def _derivative_identity(c: _C) -> tuple[str, str]:
+    alg, start = c.algebra(), len(c.algebra().dens)
+    v, fs = alg.convert(c.d["V"]), [alg.convert(f) for f in c.f]
+    alg.defined(alg.dens[start:])
+    _identity(alg, alg.add(alg.lie(v, fs), _wdw(c)), "∇V·f_cl ≡ −wᵀDw")
+    return "exact", (f"∇V·f_cl ≡ −wᵀDw exactly for w = x − x* over {list(c.d['decrease'][0])} (chain rule, "
+                     "normal form), and f_cl and V are defined everywhere")
+
+
+def _d_definite(c: _C) -> tuple[str, str]:
+    states, dm = c.d["decrease"]
+    if c.kind == "lyapunov_identity" and len(states) < c.n:
+        raise reject(f"lyapunov_identity needs all the states in decrease.states, not {list(states)}")
+    covers.positive_definite(dm, "D")
+    return "exact", "D ≻ 0 (exact LDLᵀ), so V̇ ≤ −λ‖w‖² and V̇ = 0 only where w = 0"
+
+
+def _invariance(c: _C) -> tuple[str, str]:
+    alg, start = c.algebra(), len(c.algebra().dens)
+    (ls, km), (states, _) = c.d["invariance"], c.d["decrease"]
+    others = [x for x in c.system.states if x not in states]
+    wdot = [alg.convert(c.substituted(c.f[c.system.states.index(x)])) for x in states]
+    lq = [[alg.convert(c.substituted(e)) for e in row] for row in ls]
+    alg.defined(alg.dens[start:])
+    z = [c.shift(x) for x in others]
+    for i, row in enumerate(lq):
+        terms = [alg.mul(lij, wj) for lij, wj in zip(row, wdot, strict=True)]
+        residual = alg.sum(terms + [alg.mul(alg.num(km[i, j]), zj) for j, zj in enumerate(z)])
+        _identity(alg, residual, f"row {i} of L·ẇ ≡ −K·z at w = 0")
+    if rank(km) < len(others):
+        raise reject(f"K has rank {rank(km)} < {len(others)} = n − k")
+    return "exact", (f"at w = 0, L(x)·ẇ ≡ −K·z exactly for z = x − x* over {others}, and K has full column "
+                     "rank: an invariant set in {V̇ = 0} = {w = 0} has ẇ = 0, so K·z = 0 and z = 0")
+
+
+def _box(c: _C) -> covers.Box:
+    name = c.d["region"]
+    if name not in c.system.regions:
+        raise FormatError(f"the system has no region '{name}'")
+    bounds, params = {x: (lo, hi) for x, lo, hi in c.system.regions[name]}, c.params()
+    missing = [x for x in c.system.states if x not in bounds]
+    if missing:
+        raise reject(f"region '{name}' does not bound the state(s) {missing}")
+    return [(evaluate(bounds[x][0], params), evaluate(bounds[x][1], params)) for x in c.system.states]
+
+
+def _level_in_region(c: _C) -> tuple[str, str]:
+    level, pinv, xs, box = c.d["level"], c.d["P"].inv(), c.xstar(), _box(c)
+    if level <= 0:
+        raise reject(f"level = {level} is not > 0")
+    for i, (x, (lo, hi)) in enumerate(zip(c.system.states, box, strict=True)):
+        covers.at_most(lo, xs[i], f"lo ≤ x*_{x}")
+        covers.at_most(xs[i], hi, f"x*_{x} ≤ hi")
+        for gap in (nb.sub(hi, xs[i]), nb.sub(xs[i], lo)):
+            covers.at_most(level * pinv[i, i], nb.power(gap, fmpq(2)), f"c·(P⁻¹)_{x}{x} ≤ (distance to the "
+                           f"bound of {x})²")
+    return ob.method_of(xs + [v for b in box for v in b]), (
+        f"x* is in region '{c.d['region']}' and the ellipsoid {{V ≤ {level}}}, whose half-width along xᵢ is "
+        "√(c·(P⁻¹)ᵢᵢ), lies inside it")
+
+
+def _cover(c: _C) -> tuple[str, str]:
+    leaf = partial(covers.interval_leaf, f=c.f, states=c.system.states, params=c.params(), xstar=c.xstar(),
+                   p=c.d["P"], level=c.d["level"])
+    leaves = covers.walk(c.d["cover"], "cover", _box(c), ("outside", "decrease", "linear"), leaf)
+    return "rigorous", (f"each of the {leaves} leaf boxes is outside {{V ≤ {c.d['level']}}}, has V̇ < 0, or "
+                        "contains x* with J(box)ᵀP + P·J(box) ≺ 0 (arb): V̇ < 0 on {V ≤ c} minus x*")
+
+
+CHECKS: dict[str, Callable[[_C], tuple[str, str]]] = {
+    "equilibrium": _equilibrium, "linearization": _linearization, "P_positive_definite": _p_positive_definite,
+    "lyapunov_decrease": _lyapunov_decrease, "polynomial": _polynomial, "V_positive": _v_positive,
+    "V_decreasing": _v_decreasing, "multiplier_sos": _multiplier_sos, "level_decrease": _level_decrease,
+    "V_form": _v_form, "S_positive_definite": _s_positive_definite,
+    "derivative_identity": _derivative_identity, "D_definite": _d_definite, "invariance": _invariance,
+    "level_in_region": _level_in_region, "cover": _cover}
+
+
+def _claims(c: _C, claims: dict[str, object], path: str) -> tuple[str, str]:
+    fixed = {"exponentially_stable": True, "globally_asymptotically_stable": True,
+             "method": "exact identity" if c.kind == "lyapunov_identity" else "LaSalle"}
+    for key, raw in claims.items():
+        p = join(path, key)
+        if key in fixed and (type(raw) is not type(fixed[key]) or raw != fixed[key]):
+            raise reject(f"claims.{key}: claimed {sc.describe(raw)}, but the obligations show {fixed[key]!r}")
+        if key in ("P", "decay_rate", "level", "V", "region"):
+            if _reader(c, key)(raw, p) != c.d[key]:
+                raise reject(f"claims.{key} differs from the instantiation's {key}")
+        if key == "degree":
+            claimed, actual = sc.integer(raw, p, 0, 10**6), _polynomials(c)[0].total_degree()
+            if claimed != actual:
+                raise reject(f"claims.degree: claimed {claimed}, but V has degree {actual}")
+        if key == "Vdot":
+            _identity(c.algebra(), c.algebra().add(c.algebra().convert(c.d["Vdot"]), _wdw(c)),
+                      "claims.Vdot ≡ −wᵀDw")
+    return "exact", f"the claims {sorted(claims)} follow from the instantiation and the obligations"
+
+
+def _grid(x: object, path: str, rows: int | None, cols: int, read: Callable[[object, str], Any]) -> list[Any]:
+    """A list of ``rows`` (any number when None) lists of ``cols`` entries read by ``read``."""
+    r = sc.array(x, path, sc.MAX_ITEMS if rows is None else rows, rows)
+    return [[read(v, join(join(path, i), j)) for j, v in enumerate(sc.array(row, join(path, i), cols, cols))]
+            for i, row in enumerate(r)]
+
+
+def _rationals(x: object, path: str, rows: int, cols: int) -> fmpq_mat:
+    return fmpq_mat(rows, cols, [v for row in _grid(x, path, rows, cols, sc.rational) for v in row])
+
+
+def _symmetric(x: object, path: str, n: int) -> fmpq_mat:
+    m = _rationals(x, path, n, n)
+    if m.transpose() != m:
+        raise FormatError(f"{path}: the matrix is not symmetric")
+    return m
+
+
+def _gram(x: object, path: str, n: int) -> tuple[list[tuple[int, ...]], fmpq_mat]:
+    g, bp = sc.fields(x, path, ("basis", "gram")), join(path, "basis")
+    basis = [tuple(m) for m in _grid(g["basis"], bp, None, n, lambda e, p: sc.integer(e, p, 0, MAX_DEGREE))]
+    return basis, _symmetric(g["gram"], join(path, "gram"), len(basis))
+
+
+def _expressions(x: object, path: str, rows: int, cols: int, allowed: list[str]) -> list[list[Expr]]:
+    return _grid(x, path, rows, cols, lambda v, p: sc.expression(v, p, allowed))
+
+
+def _reader(c: _C, key: str) -> Callable[[object, str], Any]:
+    """The reader of one instantiation (or claims) key."""
+    n, states = c.n, list(c.system.states)
+    allowed = [name for name, _ in c.system.parameters] + states
+
+    def decrease(x: object, p: str) -> tuple[tuple[str, ...], fmpq_mat]:
+        if c.kind not in ("lyapunov_identity", "lasalle"):
+            return _gram(x, p, n)  # type: ignore[return-value]
+        d, sp = sc.fields(x, p, ("states", "D")), join(p, "states")
+        listed = tuple(sc.string(s, join(sp, i)) for i, s in enumerate(sc.array(d["states"], sp, n)))
+        if not listed or not set(listed) <= set(states) or len(set(listed)) < len(listed):
+            raise FormatError(f"{sp}: expected distinct states of the system, at least one")
+        return listed, _symmetric(d["D"], join(p, "D"), len(listed))
+
+    def invariance(x: object, p: str) -> tuple[list[list[Expr]], fmpq_mat]:
+        d, k = sc.fields(x, p, ("L", "K")), len(c.d["decrease"][0])
+        return _expressions(d["L"], join(p, "L"), k, k, allowed), _rationals(d["K"], join(p, "K"), k, n - k)
+
+    def atoms(x: object, p: str) -> list[Expr]:
+        out = [sc.expression(e, join(p, i), allowed) for i, e in enumerate(sc.array(x, p, sc.MAX_ITEMS))]
+        if any(not (isinstance(e, Call) and e.func in ("sin", "cos")) for e in out):
+            raise FormatError(f"{p}: expected sin(…) and cos(…) calls only")
+        return out
+
+    def v_form(x: object, p: str) -> list[list[Expr]]:
+        s = _expressions(x, p, n, n, allowed)
+        if any(s[i][j] != s[j][i] for i in range(n) for j in range(i)):
+            raise FormatError(f"{p}: S is not symmetric (entries [i][j] and [j][i] must be one expression)")
+        return s
+
+    readers: dict[str, Callable[[object, str], Any]] = {
+        "equilibrium": lambda x, p: None if x is None else sc.string(x, p),
+        "A": lambda x, p: sc.matrix(x, p, n, n), "P": lambda x, p: _symmetric(x, p, n),
+        "decay_rate": sc.rational, "epsilon": sc.rational, "level": sc.rational, "region": sc.string,
+        "V": lambda x, p: sc.expression(x, p, allowed), "Vdot": lambda x, p: sc.expression(x, p, allowed),
+        "positivity": lambda x, p: _gram(x, p, n), "multiplier": lambda x, p: _gram(x, p, n),
+        "decrease": decrease, "invariance": invariance, "V_form": v_form,
+        "S_atoms": atoms, "S_cover": lambda x, p: x, "cover": lambda x, p: x}
+    return readers[key]
+
+
+def _read(cert: Mapping[str, object], system: System,
+          path: str) -> tuple[list[tuple[str, ob.Check]], ob.Check]:
+    kind = str(cert["kind"])
+    theorems, keys, claim_keys, order = SPEC[kind]
+    inst, claims, theorem = ob.read(cert, path, theorems, keys, claim_keys)
+    eq = inst["equilibrium"]
+    c = _C(kind, system, kind == "lyapunov_lmi" and (eq is None or theorem.startswith(theorems[0])), {},
+           closed_loop(system))
+    ip = join(path, "instantiation")
+    for key in keys:
+        c.d[key] = _reader(c, key)(inst[key], join(ip, key))
+    if "Vdot" in claims:
+        c.d["Vdot"] = _reader(c, "Vdot")(claims["Vdot"], join(join(path, "claims"), "Vdot"))
+    todo = ob.sequence(cert["obligations"], join(path, "obligations"), order, len(order), {})
+    return [(o, partial(CHECKS[o], c)) for o, _, _ in todo], partial(_claims, c, claims, join(path, "claims"))
+
+
+def check(cert: Mapping[str, object], system: System, path: str) -> CertificateVerdict:
+    """Check one certificate of a Lyapunov kind (``SPEC``) found at JSON ``path``.
+
+    Returns
+    -------
+    CertificateVerdict
+        One verdict per obligation (named as in docs/formats.md), then ``claims``; a certificate that
+        does not follow the format gets a single rejected ``schema`` verdict.
+    """
+    return ob.check(cert, partial(_read, cert, system, path))
+
+
+def lie_derivative(system: Mapping[str, object], v: str) -> Quo:
+    """The kernel's exact V̇ = ∇V·f_cl of a canonical system, as a quotient of polynomials (a generator
+    may compare its own V̇ with it); raises Undecidable outside the exact algebra."""
+    s = sc.read_system(system)
+    c = _C("sos_lyapunov", s, False, {"equilibrium": None, "V": sc.expression(v, "V", [
+        name for name, _ in s.parameters] + list(s.states))}, closed_loop(s))
+    alg = c.algebra()
+    return alg.lie(alg.convert(c.d["V"]), [alg.convert(f) for f in c.f])
+

@@ -1,0 +1,131 @@
+"""What every certificate kind shares: obligation outcomes, the schema of a certificate, the run loop."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Collection, Mapping, Sequence
+
+from flint import fmpq
+
+from certify.kernel.errors import DomainError, FormatError, Undecidable
+from certify.kernel.numbers import PiMultiple, Value, contained_in, is_zero, show, sub
+from certify.kernel.schema import Number, array, describe, fields, join, string
+from certify.kernel.verdict import VERIFIED, CertificateVerdict, ObligationVerdict, certificate, obligation
+
+Check = Callable[[], tuple[str, str]]  # an obligation: returns (method, detail) or raises
+
+
+class Outcome(Exception):
+    """An obligation that is not verified: its verdict, detail and method."""
+
+    def __init__(self, verdict: str, detail: str, method: str) -> None:
+        super().__init__(detail)
+        self.verdict, self.detail, self.method = verdict, detail, method
+
+
+def reject(detail: str, method: str = "exact") -> Outcome:
+    return Outcome("rejected", detail, method)
+
+
+def undecided(detail: str, method: str = "rigorous") -> Outcome:
+    return Outcome("inconclusive", detail, method)
+
+
+def run(name: str, check: Check) -> ObligationVerdict:
+    """The verdict of one obligation; its detail starts with its name (claims details name the claim)."""
+    try:
+        method, detail = check()
+        return obligation(name, method, VERIFIED, detail)
+    except Outcome as o:
+        return obligation(name, o.method, o.verdict, o.detail if name == "claims" else f"{name}: {o.detail}")
+    except (FormatError, DomainError) as e:
+        return obligation(name, "exact", "rejected", f"{name}: {e}")
+    except Undecidable as e:
+        return obligation(name, "rigorous", "inconclusive", f"{name}: cannot decide: {e}")
+
+
+def method_of(values: Sequence[Value]) -> str:
+    return "exact" if all(isinstance(v, fmpq) for v in values) else "rigorous"
+
+
+def vanish(labels: Sequence[str], values: Sequence[Value], where: str) -> str:
+    """Raise unless every value is 0; the method used."""
+    for label, v in zip(labels, values, strict=True):
+        z = is_zero(v)
+        if z is None:
+            raise undecided(f"cannot decide whether {label} = {show(v)} is 0 at {where}")
+        if not z:
+            raise reject(f"{label} = {show(v)} ≠ 0 at {where}")
+    return method_of(values)
+
+
+def compare(label: str, mine: Sequence[Sequence[Value]], theirs: Sequence[Sequence[Number]]) -> str:
+    """Raise unless the certificate's matrix matches the kernel's (exact entries equal, intervals contain
+    the kernel's enclosure); the method used."""
+    method, undecidable = method_of([v for row in mine for v in row]), None
+    for i, row in enumerate(mine):
+        for j, v in enumerate(row):
+            c, at = theirs[i][j], f"{label}[{i}][{j}] = {show(v)}"
+            if isinstance(c, tuple):
+                ok, claim = contained_in(v, *c), f"lies in [{c[0]}, {c[1]}]"
+            else:
+                ok, claim = False if isinstance(v, PiMultiple) else is_zero(sub(v, c)), f"equals {c}"
+            if ok is False:
+                raise reject(f"{at} by the kernel, but the certificate says it {claim}", method)
+            undecidable = undecidable or (f"cannot decide whether {at} {claim}" if ok is None else None)
+    if undecidable is not None:
+        raise undecided(undecidable)
+    return method
+
+
+def read(cert: Mapping[str, object], path: str, theorems: Sequence[str], instantiation: Collection[str],
+         claims: Collection[str]) -> tuple[dict[str, object], dict[str, object], str]:
+    """The instantiation and claims (with exactly the given keys) and the theorem name, which must start
+    with one of ``theorems``."""
+    d = fields(cert, path, ("id", "kind", "theorem", "instantiation", "claims", "obligations"))
+    tp = join(path, "theorem")
+    th = fields(d["theorem"], tp, ("name", "citation"))
+    string(th["citation"], join(tp, "citation"))
+    name = string(th["name"], join(tp, "name"))
+    if not name.startswith(tuple(theorems)):
+        raise FormatError(f"{tp}.name: a {d['kind']} certificate instantiates the "
+                          + " or the ".join(theorems))
+    return (fields(d["instantiation"], join(path, "instantiation"), instantiation),
+            fields(d["claims"], join(path, "claims"), claims), name)
+
+
+def sequence(x: object, path: str, order: Sequence[str], required: int,
+             hints: Mapping[str, Collection[str]]) -> list[tuple[str, dict[str, object], str]]:
+    """The obligations' ``(name, hint, hint path)``: the first ``required`` names of ``order``, then
+    optionally more of them, in this order; ``hints`` gives the keys of each hint (none when absent)."""
+    todo = []
+    for i, o in enumerate(array(x, path, len(order))):
+        oi = join(path, i)
+        f = fields(o, oi, ("name", "method", "hint"))
+        name, method = string(f["name"], join(oi, "name")), f["method"]
+        if name not in order or method not in ("exact", "rigorous"):
+            raise FormatError(f"{oi}: unknown obligation '{name}' or method {describe(method)}")
+        todo.append((name, fields(f["hint"], join(oi, "hint"), hints.get(name, ())), join(oi, "hint")))
+    present = [t[0] for t in todo]
+    indices = [order.index(x) for x in present]
+    if present[:required] != list(order[:required]) or indices != sorted(set(indices)):
+        optional = f", then optionally {list(order[required:])}" if required < len(order) else ""
+        raise FormatError(f"{path}: expected {list(order[:required])}{optional}, in this order; "
+                          f"found {present}")
+    return todo
+
+
+def check(cert: Mapping[str, object], read_kind: Callable[[], tuple[list[tuple[str, Check]], Check]]
+          ) -> CertificateVerdict:
+    """Run a certificate: ``read_kind`` reads its schema (a FormatError gives one rejected ``schema``
+    verdict) and returns its named obligations and its claims check, run in this order."""
+    raw, theorem = cert.get("claims"), cert.get("theorem")
+    claims = dict(raw) if isinstance(raw, dict) else {}
+    name = theorem.get("name") if isinstance(theorem, dict) else None
+    name = name if isinstance(name, str) else ""
+    cid, kind = str(cert["id"]), str(cert["kind"])
+    try:
+        todo, claims_check = read_kind()
+    except FormatError as e:
+        return certificate(cid, kind, name, claims,
+                           [obligation("schema", "exact", "rejected", f"schema: {e}")])
+    return certificate(cid, kind, name, claims, [run(o, c) for o, c in todo] + [run("claims", claims_check)])
