@@ -99,7 +99,7 @@ def cmd_check(args: argparse.Namespace, err: Console) -> int:
         task = progress.add_task("certifying", total=len(systems))
         for system in systems:
             progress.update(task, description=f"certifying {system.name}")
-            result = check(system)
+            result = check(system, samples=args.samples)
             write_outputs(result, Path(args.proofs), None if args.no_reports else Path(args.reports))
             results.append(result)
             warnings.extend(result.warnings)
@@ -108,7 +108,8 @@ def cmd_check(args: argparse.Namespace, err: Console) -> int:
         err.print(f"[yellow]warning:[/] {warning}")
     summary = [r.summary() for r in results]
     _emit(args, {"systems": summary}, lambda: _print_systems(Console(), summary))
-    return EXIT_OK if all(r.verdict == "verified" for r in results) else EXIT_NOT_VERIFIED
+    ok = all(r.verdict == "verified" and not r.contradicted for r in results)
+    return EXIT_OK if ok else EXIT_NOT_VERIFIED
 
 
 def cmd_verify(args: argparse.Namespace, err: Console) -> int:
@@ -166,6 +167,8 @@ def build_parser() -> argparse.ArgumentParser:
     check.add_argument("--proofs", default="proofs", help="folder for certificates (default: proofs)")
     check.add_argument("--reports", default="reports", help="folder for reports (default: reports)")
     check.add_argument("--no-reports", action="store_true", help="write certificates only")
+    check.add_argument("--samples", type=int, default=48, metavar="N",
+                       help="initial conditions simulated per certified set (0: no simulation; default 48)")
     check.set_defaults(run=cmd_check)
 
     verify = sub.add_parser("verify", help="re-check certificate files with the kernel alone")

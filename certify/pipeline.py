@@ -13,46 +13,84 @@ from typing import Any
 from certify import __version__
 from certify.atomic import write_atomic
 from certify.document import build_document, serialize
-from certify.dsl import System
-from certify.generators import GENERATORS, Generated
+from certify.dsl import CertificateRequest, System
+from certify.generators import GENERATORS, Generated, GenerationFailed
 from certify.kernel import verify_document
-from certify.results import INCONCLUSIVE, CertificateResult, CheckResult
+from certify.results import INCONCLUSIVE, VERIFIED, CertificateResult, CheckResult
+from certify.simulate import double_check, scenario_plots
 
 #: What the reports say is trusted rather than checked, per certificate kind.
 TRUSTED = {
     "kalman": "Trusted: the Kalman rank theorem (and, at an equilibrium, the linearization principle), "
               "as cited. Checked by the kernel: the equilibrium, the Jacobians, and the rank of the "
               "controllability matrix, exactly or with rigorous intervals.",
+    "lyapunov_lmi": "Trusted: Lyapunov's theorem for linear systems (and, at an equilibrium of a "
+                    "nonlinear system, the indirect method), as cited. Checked by the kernel: the "
+                    "equilibrium, the Jacobian A, P ≻ 0 and −(AᵀP + PA + 2αP) ≻ 0 by exact LDLᵀ.",
+    "sos_lyapunov": "Trusted: Lyapunov's direct method, as cited. Checked by the kernel: V(0) = 0, both "
+                    "polynomial identities coefficient by coefficient, and both Gram matrices ⪰ 0 exactly.",
+    "region_of_attraction": "Trusted: the sublevel-set estimate of the region of attraction, as cited. "
+                            "Checked by the kernel: both SOS identities with the multiplier, and every "
+                            "Gram matrix ⪰ 0, in exact rational arithmetic.",
+    "lyapunov_identity": "Trusted: Lyapunov's direct method, as cited. Checked by the kernel: V as a "
+                         "quadratic form with S ≻ 0, and V̇ = −wᵀDw as an exact identity (trigonometric "
+                         "terms handled exactly).",
+    "lasalle": "Trusted: LaSalle's invariance principle, as cited. Checked by the kernel: V as a quadratic "
+               "form with S(x) ≻ 0 (rigorous intervals on a cover), V̇ = −wᵀDw ≤ 0 exactly, and the "
+               "invariance identity on {V̇ = 0}.",
 }
 
-DEPENDENCIES = ("python-flint", "sympy", "numpy", "lark", "Jinja2", "typst", "rich")
+DEPENDENCIES = ("python-flint", "sympy", "numpy", "scipy", "cvxpy", "clarabel", "scs", "lark", "Jinja2",
+                "typst", "rich", "matplotlib")
 
 
-def _unimplemented(kind: str, request_id: str) -> CertificateResult:
-    detail = f"certify has no generator for '{kind}' certificates yet"
-    return CertificateResult(id=request_id, kind=kind, theorem="", citation="", verdict=INCONCLUSIVE,
-                             claims={}, obligations=[{"name": "generate", "method": "none",
-                                                      "verdict": INCONCLUSIVE, "detail": detail}],
+def _not_generated(request: CertificateRequest, detail: str) -> CertificateResult:
+    """An inconclusive result for a certificate certify could not produce: nothing was proved."""
+    return CertificateResult(id=f"{request.kind}@{request.at}" if request.at else request.kind,
+                             kind=request.kind, theorem="", citation="", verdict=INCONCLUSIVE, claims={},
+                             obligations=[{"name": "generate", "method": "none", "verdict": INCONCLUSIVE,
+                                           "detail": detail}],
                              instantiation={}, evidence={"warnings": [detail]})
 
 
-def check(system: System) -> CheckResult:
-    """Generate every certificate ``system`` asks for and have the kernel check them.
+def _generate(system: System, request: CertificateRequest) -> Generated | CertificateResult:
+    generator = GENERATORS.get(request.kind)
+    if generator is None:
+        return _not_generated(request, f"certify has no generator for '{request.kind}' certificates yet")
+    try:
+        return generator(system, request)
+    except GenerationFailed as failure:
+        return _not_generated(request, f"no certificate found: {failure}")
 
-    Nothing is written; see :func:`write_outputs`.
+
+def _double_check(system: System, g: Generated, result: CertificateResult, samples: int) -> None:
+    """Simulate the certified set; record the evidence, and flag a contradiction of a verified claim."""
+    if g.certified_set is None or samples <= 0:
+        return
+    sim = double_check(system, g.certified_set, samples=samples)
+    result.evidence["simulation"] = sim.evidence
+    result.plots = sim.plots
+    if sim.contradicts:
+        if result.verdict == VERIFIED:
+            result.contradicted = True
+            result.evidence.setdefault("warnings", []).append(
+                "BUG: the kernel verified this certificate but simulation found counterexamples; "
+                "please report it")
+        else:
+            result.evidence.setdefault("warnings", []).append(
+                "simulation found counterexamples to this (unverified) claim")
+
+
+def check(system: System, samples: int = 48) -> CheckResult:
+    """Generate every certificate ``system`` asks for, have the kernel check them, then simulate.
+
+    ``samples`` initial conditions are simulated per certified set (0: no simulation). Nothing is
+    written; see :func:`write_outputs`.
     """
     start = time.perf_counter()
-    generated: list[Generated] = []
-    missing: list[CertificateResult] = []
-    for request in system.certificates:
-        generator = GENERATORS.get(request.kind)
-        if generator is None:
-            missing.append(_unimplemented(request.kind, f"{request.kind}@{request.at}" if request.at
-                                          else request.kind))
-        else:
-            generated.append(generator(system, request))
-    canonical = system.canonical()
-    document = build_document(canonical, [g.certificate for g in generated])
+    outcomes = [_generate(system, request) for request in system.certificates]
+    generated = [o for o in outcomes if isinstance(o, Generated)]
+    document = build_document(system.canonical(), [g.certificate for g in generated])
     generate_time = time.perf_counter() - start
 
     start = time.perf_counter()
@@ -61,17 +99,28 @@ def check(system: System) -> CheckResult:
     if verdict.error is not None:
         raise RuntimeError(f"the kernel rejected a freshly generated document: {verdict.error}")
 
-    results = [
-        CertificateResult(id=cv.id, kind=cv.kind, theorem=cv.theorem,
-                          citation=g.certificate["theorem"]["citation"], verdict=cv.verdict,
-                          claims=g.certificate["claims"],
-                          obligations=[o.to_dict() for o in cv.obligations],
-                          instantiation=g.certificate["instantiation"], evidence=g.evidence)
-        for g, cv in zip(generated, verdict.certificates, strict=True)
-    ] + missing
+    start = time.perf_counter()
+    checked = iter(zip(generated, verdict.certificates, strict=True))
+    results = []
+    for outcome in outcomes:
+        if isinstance(outcome, CertificateResult):
+            results.append(outcome)
+            continue
+        g, cv = next(checked)
+        result = CertificateResult(id=cv.id, kind=cv.kind, theorem=cv.theorem,
+                                   citation=g.certificate["theorem"]["citation"], verdict=cv.verdict,
+                                   claims=g.certificate["claims"],
+                                   obligations=[o.to_dict() for o in cv.obligations],
+                                   instantiation=g.certificate["instantiation"], evidence=dict(g.evidence))
+        _double_check(system, g, result, samples)
+        results.append(result)
+    scenarios = scenario_plots(system) if samples > 0 else []
+    simulate_time = time.perf_counter() - start
+    timings = {"generate": generate_time, "kernel": kernel_time, "simulate": simulate_time}
     result = CheckResult(name=system.name, file=system.file, document=document, certificates=results,
-                         timings={"generate": generate_time, "kernel": kernel_time})
+                         timings=timings)
     result.report = report_data(system, result)
+    result.report["scenarios"] = scenarios
     return result
 
 
@@ -97,7 +146,9 @@ def report_data(system: System, result: CheckResult) -> dict[str, Any]:
                    "equilibria": canonical["equilibria"]},
         "verdict": result.verdict,
         "certificates": [{**c.summary(), "citation": c.citation, "instantiation": c.instantiation,
-                          "trusted": TRUSTED.get(c.kind, "")} for c in result.certificates],
+                          "evidence": {k: v for k, v in c.evidence.items() if k != "simulation"},
+                          "trusted": TRUSTED.get(c.kind, ""), "plots": c.plots,
+                          "simulation": c.evidence.get("simulation", {})} for c in result.certificates],
         "provenance": {
             "certify_version": __version__, "python": platform.python_version(),
             "dependencies": _versions(), "certificate_file": f"proofs/{system.name}.cert.json",

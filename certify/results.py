@@ -29,11 +29,14 @@ class CertificateResult:
     obligations: list[dict[str, str]]
     instantiation: dict[str, Any]
     evidence: dict[str, Any] = field(default_factory=dict)
+    plots: list[dict[str, str]] = field(default_factory=list)
+    contradicted: bool = False
 
     def summary(self) -> dict[str, Any]:
-        """The entry of the ``--json`` summary."""
+        """The entry of the ``--json`` summary (``contradicted``: simulation refuted a verified claim)."""
         return {"id": self.id, "kind": self.kind, "theorem": self.theorem, "verdict": self.verdict,
-                "claims": self.claims, "obligations": self.obligations, "evidence": self.evidence}
+                "claims": self.claims, "obligations": self.obligations, "evidence": self.evidence,
+                "contradicted": self.contradicted}
 
     def __repr__(self) -> str:
         claims = ", ".join(f"{k}={v!r}" for k, v in self.claims.items())
@@ -80,6 +83,11 @@ class CheckResult:
     def verdict(self) -> str:
         """``verified`` when every certificate is, ``rejected`` when one is, else ``inconclusive``."""
         return combine([c.verdict for c in self.certificates])
+
+    @property
+    def contradicted(self) -> bool:
+        """Whether simulation contradicted a certificate the kernel verified (a bug in certify)."""
+        return any(c.contradicted for c in self.certificates)
 
     @property
     def warnings(self) -> list[str]:

@@ -66,6 +66,8 @@ def test_double_integrator_dynamics_and_canonical():
         "outputs": [["y", "q"]],
         "dynamics": [["q", "v"], ["v", "u"]],
         "equilibria": [{"name": "origin", "state": [["q", "0"], ["v", "0"]], "input": [["u", "0"]]}],
+        "feedback": [],
+        "regions": [],
     }
     [request] = system.certificates
     assert (request.kind, request.at, request.options) == ("kalman", None, {})

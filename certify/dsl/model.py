@@ -19,7 +19,9 @@ CERTIFICATE_KINDS: dict[str, str] = {
     "lyapunov_lmi": "quadratic Lyapunov function from a linear matrix inequality",
     "sos_lyapunov": "polynomial Lyapunov function by sum-of-squares decomposition",
     "region_of_attraction": "Lyapunov sublevel set inside a region, estimating the domain of attraction",
+    "lyapunov_identity": "Lyapunov function whose derivative is an exact identity (sin/cos allowed)",
     "lasalle": "LaSalle's invariance principle",
+    "interval_lyapunov": "Lyapunov sublevel set of a non-polynomial system by interval branch and bound",
 }
 
 #: Size limits: a file beyond them is rejected with a message naming the limit.
@@ -156,6 +158,14 @@ class System:
                  "state": [[s.name, to_kernel(eq.state[s.name])] for s in self.states],
                  "input": [[u.name, to_kernel(eq.input[u.name])] for u in self.inputs]}
                 for eq in self.equilibria.values()
+            ],
+            "feedback": [[u.name, to_kernel(self.feedback[u.name])] for u in self.inputs
+                         if u.name in self.feedback],
+            "regions": [
+                {"name": r.name,
+                 "bounds": [[s.name, to_kernel(r.bounds[s.name][0]), to_kernel(r.bounds[s.name][1])]
+                            for s in self.states if s.name in r.bounds]}
+                for r in self.regions.values()
             ],
         }
 

@@ -9,13 +9,19 @@ from __future__ import annotations
 from collections.abc import Callable
 
 from certify.dsl import CertificateRequest, System
-from certify.generators import kalman
-from certify.generators.kalman import Generated
+from certify.generators import identity, interval, kalman, lmi, roa, sos_lyapunov
+from certify.generators.base import Generated, GenerationFailed
 
 Generator = Callable[[System, CertificateRequest], Generated]
 
 GENERATORS: dict[str, Generator] = {
     "kalman": kalman.generate,
+    "lyapunov_lmi": lmi.generate,
+    "sos_lyapunov": sos_lyapunov.generate,
+    "region_of_attraction": roa.generate,
+    "lyapunov_identity": identity.generate,
+    "lasalle": identity.generate,
+    "interval_lyapunov": interval.generate,
 }
 
-__all__ = ["GENERATORS", "Generated", "Generator"]
+__all__ = ["GENERATORS", "GenerationFailed", "Generated", "Generator"]

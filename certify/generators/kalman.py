@@ -7,7 +7,6 @@ sympy's exact arithmetic and measures the floating-point picture with numpy; the
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -15,6 +14,7 @@ import sympy
 
 from certify.dsl import CertificateRequest, System
 from certify.errors import InputError
+from certify.generators.base import Generated
 from certify.generators.exact import integer_vector, matrix_entries, rational_string
 
 THEOREM_LINEAR = {
@@ -31,14 +31,6 @@ THEOREM_LINEARIZED = {
 
 #: Floating-point condition number above which the evidence carries a warning.
 ILL_CONDITIONED = 1e8
-
-
-@dataclass
-class Generated:
-    """A certificate (pure data, exact numbers) and the floating-point evidence found beside it."""
-
-    certificate: dict[str, Any]
-    evidence: dict[str, Any] = field(default_factory=dict)
 
 
 def linearization(system: System, equilibrium: str | None) -> tuple[sympy.Matrix, sympy.Matrix]:

@@ -1,0 +1,34 @@
+"""What every generator returns, and how it says that it found nothing."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+from certify.simulate import CertifiedSet
+
+
+class GenerationFailed(Exception):
+    """The generator found no certificate (an infeasible SDP, a rounding that never became exact).
+
+    The certificate's verdict is then *inconclusive*: failing to find a proof proves nothing.
+    """
+
+
+@dataclass
+class Generated:
+    """A certificate (pure data, exact numbers), the evidence found beside it, and the set it certifies.
+
+    Attributes
+    ----------
+    certificate : dict
+        The certificate of docs/formats.md.
+    evidence : dict
+        Floating-point observations (solver status, float rank, …): evidence, never proof.
+    certified_set : CertifiedSet, optional
+        The set whose trajectories the simulation double-check samples.
+    """
+
+    certificate: dict[str, Any]
+    evidence: dict[str, Any] = field(default_factory=dict)
+    certified_set: CertifiedSet | None = None

@@ -1,0 +1,120 @@
+"""Quadratic Lyapunov certificates from a linear matrix inequality (linear systems, linearizations).
+
+Find P with P ⪰ δI and AᵀP + PA ⪯ −δI (cvxpy + Clarabel, SCS second), round P to small-denominator
+rationals until both inequalities hold exactly, then claim the largest decay rate α (rounded down)
+with −(AᵀP + PA + 2αP) ≻ 0. The kernel re-checks all of it by exact LDLᵀ.
+"""
+
+from __future__ import annotations
+
+from fractions import Fraction
+
+import numpy as np
+import sympy
+
+from certify.dsl import CertificateRequest, System
+from certify.generators.base import Generated, GenerationFailed
+from certify.generators.closed_loop import (
+    closed_loop,
+    equilibrium_state,
+    exact_jacobian,
+    fraction_matrix,
+    option,
+    request_error,
+)
+from certify.generators.exact import matrix_entries, rational_string
+from certify.simulate import CertifiedSet
+from certify.solvers.lmi import lyapunov_lmi, max_decay_rate
+from certify.solvers.rounding import FractionMatrix, is_psd_exact, round_matrix
+
+THEOREM_LINEAR = {
+    "name": "Lyapunov theorem for linear systems",
+    "citation": "A is Hurwitz iff AᵀP + PA ≺ 0 has a solution P ≻ 0 (A. M. Lyapunov 1892; H. K. Khalil, "
+    "Nonlinear Systems, 3rd ed., Theorem 4.6); V = xᵀPx decays at least like e^{−2αt}",
+}
+THEOREM_INDIRECT = {
+    "name": "Lyapunov indirect method",
+    "citation": "An equilibrium whose linearization A is Hurwitz is locally exponentially stable "
+    "(H. K. Khalil, Nonlinear Systems, 3rd ed., Theorem 4.7)",
+}
+
+#: Denominators tried when rounding P, smallest first (small denominators make short certificates).
+DENOMINATORS = tuple(2**k for k in range(2, 41, 2))
+
+
+def _fractions(m: sympy.Matrix) -> FractionMatrix:
+    return [[Fraction(int(m[i, j].p), int(m[i, j].q)) for j in range(m.cols)] for i in range(m.rows)]
+
+
+def _decrease(a: FractionMatrix, p: FractionMatrix, alpha: Fraction) -> FractionMatrix:
+    """−(AᵀP + PA + 2αP), exactly."""
+    n = len(a)
+    return [[-(sum(a[k][i] * p[k][j] + p[i][k] * a[k][j] for k in range(n)) + 2 * alpha * p[i][j])
+             for j in range(n)] for i in range(n)]
+
+
+def _round_p(p_float: np.ndarray, a: FractionMatrix | None) -> FractionMatrix:
+    """The first rounding of P (smallest denominator) that keeps both inequalities exactly."""
+    for denominator in DENOMINATORS:
+        p = round_matrix(p_float, denominator)
+        if a is None:  # irrational A: the kernel decides with intervals; keep a safe float margin
+            if np.linalg.eigvalsh(np.array(p, dtype=float)).min() > 0:
+                return p
+        elif is_psd_exact(p, strict=True) and is_psd_exact(_decrease(a, p, Fraction(0)), strict=True):
+            return p
+    raise GenerationFailed("no rounding of the LMI solution P keeps P ≻ 0 and AᵀP + PA ≺ 0 exactly")
+
+
+def _decay_rate(a: FractionMatrix | None, a_float: np.ndarray, p: FractionMatrix) -> Fraction:
+    """The largest 'round' α ≤ the float decay rate for which the exact inequality still holds."""
+    rate = max_decay_rate(a_float, np.array(p, dtype=float))
+    for denominator in (10, 100, 1000, 10**4, 10**6):
+        alpha = Fraction(int(rate * 0.999 * denominator), denominator)
+        if alpha > 0 and (a is None or is_psd_exact(_decrease(a, p, alpha), strict=True)):
+            return alpha
+    return Fraction(0)
+
+
+def generate(system: System, request: CertificateRequest) -> Generated:
+    """A quadratic Lyapunov certificate for the closed loop at the requested equilibrium."""
+    if request.at is None and not system.is_linear():
+        raise request_error(request, "'certificate lyapunov_lmi' on a nonlinear system needs "
+                                     "'at EQUILIBRIUM'")
+    f = closed_loop(system, request)
+    states = list(system.states)
+    x_star = equilibrium_state(system, request)
+    a = exact_jacobian(f, states, x_star)
+    a_float = np.array(a.evalf(), dtype=float)
+    a_exact = _fractions(a) if all(e.is_Rational for e in a) else None
+    delta = float(option(request, "delta", Fraction(1, 1000)))
+    backend = option(request, "solver", "clarabel")
+    p_float = lyapunov_lmi(a_float, delta, backend)
+    if p_float is None:
+        raise GenerationFailed(f"the LMI is infeasible on {backend}: the linearization is not Hurwitz "
+                               f"(eigenvalues {np.round(np.linalg.eigvals(a_float), 6).tolist()})")
+    p = _round_p(p_float, a_exact)
+    alpha = _decay_rate(a_exact, a_float, p)
+    p_strings = fraction_matrix(p)
+    at = request.at
+    certificate = {
+        "id": f"lyapunov_lmi@{at}" if at else "lyapunov_lmi",
+        "kind": "lyapunov_lmi",
+        "theorem": THEOREM_INDIRECT if at and not system.is_linear() else THEOREM_LINEAR,
+        "instantiation": {"equilibrium": at, "A": matrix_entries(a), "P": p_strings,
+                          "decay_rate": rational_string(alpha)},
+        "claims": {"P": p_strings, "decay_rate": rational_string(alpha), "exponentially_stable": True},
+        "obligations": [
+            {"name": "equilibrium", "method": "exact", "hint": {}},
+            {"name": "linearization", "method": "exact", "hint": {}},
+            {"name": "P_positive_definite", "method": "exact", "hint": {}},
+            {"name": "lyapunov_decrease", "method": "exact" if a_exact else "rigorous", "hint": {}},
+        ],
+    }
+    eigenvalues = np.linalg.eigvals(a_float)
+    evidence = {"solver": backend, "eigenvalues_real_parts": sorted(float(x) for x in eigenvalues.real),
+                "float_decay_rate": max_decay_rate(a_float, np.array(p, dtype=float))}
+    shift = sympy.Matrix([s - x_star[s] for s in states])
+    v = (shift.T * sympy.Matrix(p) * shift)[0, 0]
+    radius = 1.0 if system.is_linear() else 0.05  # a linear claim is global, a linearization's local
+    box = {s: (float(x_star[s]) - radius, float(x_star[s]) + radius) for s in states}
+    return Generated(certificate, evidence, CertifiedSet(V=v, equilibrium=x_star, level=None, box=box))

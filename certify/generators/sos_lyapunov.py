@@ -1,0 +1,169 @@
+"""Global polynomial Lyapunov functions by sums of squares.
+
+Search V (a free polynomial of the requested even degree, no constant or linear terms) with
+V − ε‖x‖² = z₁ᵀQ₁z₁ and −∇V·f − ε‖x‖² = z₂ᵀQ₂z₂ (Q₁, Q₂ ⪰ 0) in one SDP; round V's coefficients
+to rationals, compute the exact V̇, and project both Gram matrices to exact ones (Peyrl–Parrilo). If no
+rounding gives exact PSD Gram matrices the generator reports failure: never a verified certificate.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from fractions import Fraction
+
+import numpy as np
+
+from certify.dsl import CertificateRequest, System
+from certify.generators.base import Generated, GenerationFailed
+from certify.generators.closed_loop import (
+    closed_loop,
+    equilibrium_state,
+    fraction_matrix,
+    option,
+    poly_expr,
+    poly_string,
+    polys_of,
+    request_error,
+)
+from certify.simulate import CertifiedSet
+from certify.solvers.newton import reduce_basis
+from certify.solvers.polynomials import (
+    basis_products,
+    grlex_key,
+    lie_derivative,
+    monomials,
+    poly_add,
+    poly_scale,
+    squared_norm,
+)
+from certify.solvers.rounding import project_to_nullspace, rational_gram, round_poly
+from certify.solvers.sos import SOSProgram, lie_derivative_map
+
+#: Margins Q ⪰ margin·I tried in turn on the reduced program (the first feasible one is kept).
+MARGINS = (1e-3, 1e-5, 1e-7)
+#: Relative sizes below which a float coefficient is taken for one forced to vanish.
+THRESHOLDS = (1e-2, 1e-3, 1e-5)
+
+THEOREM = {
+    "name": "Lyapunov direct method (global)",
+    "citation": "V ≥ ε‖x‖² and V̇ ≤ −ε‖x‖² on ℝⁿ make the origin globally asymptotically stable "
+    "(H. K. Khalil, Nonlinear Systems, 3rd ed., Theorem 4.2); SOS relaxation (P. A. Parrilo 2000); exact "
+    "rounding (H. Peyrl, P. A. Parrilo 2008)",
+}
+
+
+def _support(p: dict[tuple[int, ...], float], threshold: float) -> set[tuple[int, ...]]:
+    """The monomials whose coefficients are not negligible (relative to the largest)."""
+    scale = max((abs(c) for c in p.values()), default=0.0)
+    return {m for m, c in p.items() if abs(c) > threshold * scale}
+
+Solved = tuple[dict, dict, tuple[list, np.ndarray], tuple[list, np.ndarray]]
+
+
+def _solve(n: int, backend: str, fpolys: list, eps: Fraction, v_monomials: list, pos_basis: list,
+           dec_basis: list, margin: float) -> Solved | None:
+    """One SDP: V free, V − ε‖x‖² and −V̇ − ε‖x‖² SOS over the given bases with Gram ⪰ margin·I."""
+    norm = {m: float(eps) * c for m, c in squared_norm(n).items()}
+    prog = SOSProgram(n, backend)
+    v = prog.free_poly(v_monomials)
+    q_pos, q_dec = prog.sos(pos_basis, margin), prog.sos(dec_basis, margin)
+    fmap = lie_derivative_map(v.monomials, [{m: float(c) for m, c in p.items()} for p in fpolys])
+    prog.equal([(v, 1), (q_pos, -1)], norm)
+    prog.equal([(v, fmap, -1), (q_dec, -1)], norm)
+    sol = prog.solve()
+    if sol is None:
+        return None
+    return sol[v], fmap.apply(sol[v]), (pos_basis, sol[q_pos]), (dec_basis, sol[q_dec])
+
+
+def _exact(solved: Solved, fpolys: list, eps: Fraction, v_monomials: list):
+    """Round V, project it so V̇ stays producible by the decrease basis, project both Grams exactly."""
+    v_float, _, (pos_basis, q_pos), (dec_basis, q_dec) = solved
+    minus_norm = {m: -eps * c for m, c in squared_norm(len(pos_basis[0])).items()}
+    images = [lie_derivative({m: Fraction(1)}, fpolys) for m in v_monomials]
+    unproducible = [set().union(*images) - set(basis_products(dec_basis)),
+                    set(v_monomials) - set(basis_products(pos_basis))]
+    rows = [[image.get(m, Fraction(0)) for image in images] for m in sorted(unproducible[0], key=grlex_key)]
+    rows += [[Fraction(int(m == mono)) for mono in v_monomials]
+             for m in sorted(unproducible[1], key=grlex_key)]
+    for bits in range(8, 41, 4):
+        rounded = round_poly(v_float, 2**bits)
+        coefficients = project_to_nullspace([rounded.get(m, Fraction(0)) for m in v_monomials], rows)
+        v_exact = {m: c for m, c in zip(v_monomials, coefficients, strict=True) if c}
+        vdot = lie_derivative(v_exact, fpolys)
+        q1 = rational_gram(q_pos, pos_basis, poly_add(v_exact, minus_norm), min_bits=bits)
+        q2 = rational_gram(q_dec, dec_basis, poly_add(poly_scale(vdot, -1), minus_norm), min_bits=bits)
+        if q1 is not None and q2 is not None:
+            return v_exact, (pos_basis, q1), (dec_basis, q2), bits
+    return None
+
+
+
+def generate(system: System, request: CertificateRequest) -> Generated:
+    """A global SOS Lyapunov certificate for the polynomial closed loop at the origin."""
+    states = list(system.states)
+    n = len(states)
+    x_star = equilibrium_state(system, request)
+    if any(v != 0 for v in x_star.values()):
+        raise request_error(request, "'sos_lyapunov' needs its equilibrium at the origin")
+    degree = int(option(request, "degree", 2))
+    if degree < 2 or degree % 2:
+        raise request_error(request, "option degree must be an even number ≥ 2")
+    fpolys = polys_of(closed_loop(system, request), states, request)
+    eps = Fraction(option(request, "epsilon", Fraction(1, 10**3)))
+    backend = option(request, "solver", "clarabel")
+    f_degree = max(sum(m) for p in fpolys for m in p) if any(fpolys) else 1
+
+    start = time.perf_counter()
+    v_monomials = monomials(n, 2, degree)
+    pos_full = monomials(n, 1, degree // 2)
+    # The support V̇ can have whatever V's coefficients are: the Newton polytope of its union.
+    dec_support = {m for mono in v_monomials for m in lie_derivative({mono: Fraction(1)}, fpolys)}
+    dec_full = reduce_basis(dec_support | set(squared_norm(n)),
+                            monomials(n, 1, math.ceil((degree - 1 + f_degree) / 2)))
+    first = _solve(n, backend, fpolys, eps, v_monomials, pos_full, dec_full, 0.0)
+    if first is None:
+        raise GenerationFailed(f"the SOS program for a degree-{degree} V is infeasible on {backend}")
+    found = _exact(first, fpolys, eps, v_monomials)
+    # Peyrl–Parrilo needs Gram matrices strictly inside the PSD cone. An interior-point solution sits
+    # near the centre of the face it must lie on, with tiny coefficients where they are forced to
+    # vanish: cut both bases to the Newton polytopes of what is left, then ask for a margin.
+    for threshold in THRESHOLDS:
+        if found is not None:
+            break
+        v_float, vdot_float = first[0], first[1]
+        pos = reduce_basis(_support(v_float, threshold) | set(squared_norm(n)), pos_full)
+        dec = reduce_basis(_support(vdot_float, threshold) | set(squared_norm(n)), dec_full)
+        for margin in MARGINS:
+            trial = _solve(n, backend, fpolys, eps, v_monomials, pos, dec, margin)
+            found = _exact(trial, fpolys, eps, v_monomials) if trial is not None else None
+            if found is not None:
+                break
+    if found is None:
+        raise GenerationFailed("the SOS solution did not round to exact PSD Gram matrices")
+    v_exact, (pos_basis, q1), (dec_basis, q2), bits = found
+    seconds = time.perf_counter() - start
+
+    v_string = poly_string(v_exact, states)
+    at = request.at
+    certificate = {
+        "id": f"sos_lyapunov@{at}" if at else "sos_lyapunov",
+        "kind": "sos_lyapunov",
+        "theorem": THEOREM,
+        "instantiation": {
+            "equilibrium": at, "V": v_string, "epsilon": str(eps),
+            "positivity": {"basis": [list(m) for m in pos_basis], "gram": fraction_matrix(q1)},
+            "decrease": {"basis": [list(m) for m in dec_basis], "gram": fraction_matrix(q2)},
+        },
+        "claims": {"V": v_string, "degree": max(sum(m) for m in v_exact),
+                   "globally_asymptotically_stable": True},
+        "obligations": [{"name": name, "method": "exact", "hint": {}}
+                        for name in ("equilibrium", "polynomial", "V_positive", "V_decreasing")],
+    }
+    evidence = {"solver": backend, "search_seconds": round(seconds, 3), "rounding_bits": bits,
+                "gram_min_eigenvalues": [float(np.linalg.eigvalsh(np.array(q, dtype=float)).min())
+                                         for q in (q1, q2)]}
+    box = {s: (-2.0, 2.0) for s in states}
+    return Generated(certificate, evidence,
+                     CertifiedSet(V=poly_expr(v_exact, states), equilibrium=x_star, level=None, box=box))
