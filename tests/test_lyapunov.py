@@ -1,0 +1,199 @@
+"""Lyapunov certificates end to end: LMI, SOS, region of attraction, exact identities, LaSalle, intervals.
+
+Expected values come from independent methods (closed forms, hand derivations, a ray-wise minimisation,
+Monte Carlo sampling), never from the generators' output.
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+from fractions import Fraction
+from pathlib import Path
+
+import numpy as np
+import pytest
+import sympy
+from scipy.optimize import minimize_scalar
+
+import certify
+from certify.dsl import parse
+from certify.kernel import verify_document
+from certify.pipeline import check
+
+SYSTEMS = Path(__file__).resolve().parents[1] / "systems"
+
+
+@pytest.fixture(scope="module")
+def results() -> dict[str, certify.results.CheckResult]:
+    """Each Lyapunov system checked once (simulation off: it has tests of its own)."""
+    names = ["vanderpol", "cubic_roa", "duffing", "single_link", "arm_pd_gravity", "pendulum"]
+    return {n: check(certify.load(str(SYSTEMS / f"{n}.sys")), samples=0) for n in names}
+
+
+def cert(results, system: str, kind: str):
+    return next(c for c in results[system].certificates if c.kind == kind)
+
+
+def level(results, system: str) -> Fraction:
+    return Fraction(cert(results, system, "region_of_attraction").claims["level"])
+
+
+def vanderpol_supremum() -> float:
+    """min V on {V̇ = 0, x ≠ 0} for V = xᵀPx, AᵀP + PA = −I: along each ray x = r·d, V̇ = q2 r² + q4 r⁴."""
+    x1, x2, r, t = sympy.symbols("x1 x2 r t", real=True)
+    p = sympy.Matrix([[sympy.Rational(3, 2), -sympy.Rational(1, 2)], [-sympy.Rational(1, 2), 1]])
+    # Hand check of P: A = [[0, -1], [1, -1]] gives AᵀP + PA = −I.
+    a = sympy.Matrix([[0, -1], [1, -1]])
+    assert a.T * p + p * a == -sympy.eye(2)
+    x = sympy.Matrix([x1, x2])
+    v = (x.T * p * x)[0, 0]
+    f = sympy.Matrix([-x2, x1 + (x1**2 - 1) * x2])
+    vdot = sympy.expand((sympy.Matrix([v]).jacobian(x) * f)[0, 0])
+    on_ray = sympy.Poly(vdot.subs({x1: r * sympy.cos(t), x2: r * sympy.sin(t)}), r)
+    q2, q4 = (sympy.lambdify(t, on_ray.coeff_monomial(r**k)) for k in (2, 4))
+    v_dir = sympy.lambdify(t, v.subs({x1: sympy.cos(t), x2: sympy.sin(t)}))
+
+    def level_on_ray(theta: float) -> float:
+        return v_dir(theta) * -q2(theta) / q4(theta) if q4(theta) > 1e-12 else np.inf
+
+    grid = np.linspace(0, np.pi, 2001)
+    best = grid[np.argmin([level_on_ray(th) for th in grid])]
+    res = minimize_scalar(level_on_ray, bracket=(best - 1e-3, best, best + 1e-3))
+    return float(res.fun)
+
+
+def test_vanderpol_level_is_sound_and_within_one_percent(results):
+    c = level(results, "vanderpol")
+    assert cert(results, "vanderpol", "region_of_attraction").verdict == "verified"
+    supremum = vanderpol_supremum()
+    assert c <= supremum
+    assert c >= 0.99 * supremum
+
+
+def test_cubic_level_matches_the_closed_form(results):
+    # Hand derivation: V̇ = −2x1²(1 − x1²) − 2x2² < 0 on {V < 1} \ {0}, = 0 at (1, 0): supremum 1.
+    c = level(results, "cubic_roa")
+    assert cert(results, "cubic_roa", "region_of_attraction").verdict == "verified"
+    assert Fraction(99, 100) <= c <= 1
+
+
+def test_lmi_certificates_verify_and_claim_a_positive_rate(results):
+    for system in ("vanderpol", "single_link", "pendulum"):
+        c = cert(results, system, "lyapunov_lmi")
+        assert c.verdict == "verified", (system, c.obligations)
+        # Any decay rate of V is at most −max Re λ(A) for the quadratic V (here 1/2 or 1).
+        assert 0 < Fraction(c.claims["decay_rate"]) <= 1
+
+
+def test_duffing_quartic_certificate(results):
+    c = cert(results, "duffing", "sos_lyapunov")
+    assert c.verdict == "verified" and c.claims["degree"] == 4
+    # Second method: V̇ < 0 at random points, from V parsed back (our own grammar, no sympify).
+    system = parse("system s\nstate x1, x2\nder x1 = x2\nder x2 = -x1 - x1^3 - x2\n"
+                   f"let V = {c.claims['V']}\noutput y = V\n", "v.sys")
+    v = system.outputs[0][1]
+    vdot = sympy.lambdify(system.states, sum(sympy.diff(v, s) * fs for s, fs in zip(system.states, system.f())))
+    points = np.random.default_rng(0).uniform(-5, 5, size=(2000, 2))
+    assert all(vdot(*p) < 0 for p in points)
+
+
+def test_exact_identity_and_lasalle_routes(results):
+    single = cert(results, "single_link", "lyapunov_identity")
+    assert single.verdict == "verified" and single.claims["method"] == "exact identity"
+    arm = cert(results, "arm_pd_gravity", "lasalle")
+    assert arm.verdict == "verified" and arm.claims["method"] == "LaSalle"
+    # Hand derivation (seed 000, Theorem 4.5): V̇ = −q̇ᵀ Kd q̇ with Kd = diag(4, 4).
+    assert arm.instantiation["decrease"] == {"states": ["theta2", "theta4"], "D": [["4", "0"], ["0", "4"]]}
+
+
+def test_interval_route_level_is_consistent_with_sampling(results):
+    c = cert(results, "pendulum", "interval_lyapunov")
+    assert c.verdict == "verified", c.obligations
+    # Second method: sampled points of {V ≤ c} have V̇ < 0 (away from the equilibrium).
+    p = np.array([[float(Fraction(x)) for x in row] for row in c.claims["P"]])
+    lvl = float(Fraction(c.claims["level"]))
+    pts = np.random.default_rng(1).uniform(-3, 3, size=(20000, 2))
+    inside = pts[np.einsum("ni,ij,nj->n", pts, p, pts) <= lvl]
+    f = np.stack([inside[:, 1], -np.sin(inside[:, 0]) - inside[:, 1]], axis=1)
+    vdot = 2 * np.einsum("ni,ij,nj->n", inside, p, f)
+    assert len(inside) > 1000 and np.all(vdot[np.linalg.norm(inside, axis=1) > 1e-3] < 0)
+
+
+def tampered(result, kind: str, edit) -> dict:
+    doc = copy.deepcopy(result.document)
+    index = next(i for i, c in enumerate(doc["certificates"]) if c["kind"] == kind)
+    edit(doc["certificates"][index])
+    return next(c for c in verify_document(doc).to_dict()["certificates"] if c["kind"] == kind)
+
+
+def failing(verdict: dict) -> str:
+    return " ".join(o["name"] + ": " + o["detail"] for o in verdict["obligations"] if o["verdict"] != "verified")
+
+
+def test_tampered_level_is_rejected(results):
+    def edit(c):
+        c["instantiation"]["level"] = c["claims"]["level"] = "3/2"
+
+    v = tampered(results["cubic_roa"], "region_of_attraction", edit)
+    assert v["verdict"] == "rejected" and "level_decrease" in failing(v)
+
+
+def test_tampered_gram_is_rejected(results):
+    def edit(c):
+        gram = c["instantiation"]["decrease"]["gram"]
+        gram[0][0] = str(Fraction(gram[0][0]) + 1)
+
+    v = tampered(results["vanderpol"], "region_of_attraction", edit)
+    assert v["verdict"] == "rejected" and "level_decrease" in failing(v)
+
+
+def test_tampered_v_coefficient_is_rejected(results):
+    def edit(c):
+        c["instantiation"]["V"] = c["claims"]["V"] = c["instantiation"]["V"].replace("x1^4", "x1^4/2", 1)
+
+    v = tampered(results["duffing"], "sos_lyapunov", edit)
+    assert v["verdict"] == "rejected" and "V_" in failing(v)
+
+
+def test_tampered_lasalle_gain_is_rejected(results):
+    def edit(c):
+        c["instantiation"]["invariance"]["K"][0][0] = "11"
+
+    v = tampered(results["arm_pd_gravity"], "lasalle", edit)
+    assert v["verdict"] == "rejected" and "invariance" in failing(v)
+
+
+UNSTABLE = """
+system unstable
+state x, y
+der x = x + y^3
+der y = -y
+equilibrium origin: x = 0, y = 0
+certificate lyapunov_lmi at origin
+certificate sos_lyapunov at origin with degree = 4
+certificate region_of_attraction at origin with V = x^2 + y^2
+"""
+
+
+def test_unstable_system_is_never_verified():
+    result = check(parse(UNSTABLE, "unstable.sys"), samples=0)
+    assert [c.verdict for c in result.certificates] == ["inconclusive"] * 3
+    assert result.verdict != "verified"
+
+
+@pytest.mark.parametrize("backend", ["clarabel", "scs"])
+def test_region_of_attraction_on_every_backend(backend):
+    text = (SYSTEMS / "cubic_roa.sys").read_text().replace("multiplier_degree = 2",
+                                                          f'multiplier_degree = 2, solver = "{backend}"')
+    result = check(parse(text, "cubic_roa.sys"), samples=0)
+    c = result.certificates[0]
+    # A backend may find a lower level, never an unsound one: the kernel decides.
+    assert c.verdict in ("verified", "inconclusive")
+    if c.verdict == "verified":
+        assert Fraction(c.claims["level"]) <= 1
+
+
+def test_certificates_are_deterministic(results):
+    again = check(certify.load(str(SYSTEMS / "vanderpol.sys")), samples=0)
+    assert json.dumps(again.document, sort_keys=True) == json.dumps(results["vanderpol"].document, sort_keys=True)
