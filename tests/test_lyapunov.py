@@ -93,7 +93,8 @@ def test_duffing_quartic_certificate(results):
     system = parse("system s\nstate x1, x2\nder x1 = x2\nder x2 = -x1 - x1^3 - x2\n"
                    f"let V = {c.claims['V']}\noutput y = V\n", "v.sys")
     v = system.outputs[0][1]
-    vdot = sympy.lambdify(system.states, sum(sympy.diff(v, s) * fs for s, fs in zip(system.states, system.f())))
+    rates = zip(system.states, system.f(), strict=True)
+    vdot = sympy.lambdify(system.states, sum(sympy.diff(v, s) * fs for s, fs in rates))
     points = np.random.default_rng(0).uniform(-5, 5, size=(2000, 2))
     assert all(vdot(*p) < 0 for p in points)
 
@@ -128,7 +129,8 @@ def tampered(result, kind: str, edit) -> dict:
 
 
 def failing(verdict: dict) -> str:
-    return " ".join(o["name"] + ": " + o["detail"] for o in verdict["obligations"] if o["verdict"] != "verified")
+    return " ".join(o["name"] + ": " + o["detail"] for o in verdict["obligations"]
+                    if o["verdict"] != "verified")
 
 
 def test_tampered_level_is_rejected(results):
@@ -196,4 +198,5 @@ def test_region_of_attraction_on_every_backend(backend):
 
 def test_certificates_are_deterministic(results):
     again = check(certify.load(str(SYSTEMS / "vanderpol.sys")), samples=0)
-    assert json.dumps(again.document, sort_keys=True) == json.dumps(results["vanderpol"].document, sort_keys=True)
+    first = results["vanderpol"].document
+    assert json.dumps(again.document, sort_keys=True) == json.dumps(first, sort_keys=True)

@@ -17,7 +17,7 @@ import sympy
 from flint import arb
 
 from certify.dsl import CertificateRequest, System, to_kernel
-from certify.generators.base import GenerationFailed, Generated
+from certify.generators.base import Generated, GenerationFailed
 from certify.generators.closed_loop import (
     closed_loop,
     equilibrium_state,
@@ -101,7 +101,8 @@ def generate(system: System, request: CertificateRequest) -> Generated:
     """The largest level set of V certified by an interval cover of the requested region."""
     region_name = option(request, "region", None)
     if region_name not in system.regions:
-        raise request_error(request, "'interval_lyapunov' needs option region = \"NAME\" of a declared region")
+        raise request_error(request, "'interval_lyapunov' needs option region = \"NAME\" of a declared "
+                                     "region")
     states = list(system.states)
     values = system.parameter_values()
     region = system.regions[region_name]
@@ -159,9 +160,9 @@ def generate(system: System, request: CertificateRequest) -> Generated:
     shift = sympy.Matrix([s - x_star[s] for s in states])
     v = (shift.T * p_matrix * shift)[0, 0]
     evidence = {"level_upper_bound_from_region": c_max, "leaves": _count(cover)}
-    return Generated(certificate, evidence,
-                     CertifiedSet(V=v, equilibrium=x_star, level=sympy.Rational(level.numerator,
-                                                                                 level.denominator), box=None))
+    certified = CertifiedSet(V=v, equilibrium=x_star, box=None,
+                             level=sympy.Rational(level.numerator, level.denominator))
+    return Generated(certificate, evidence, certified)
 
 
 def _round_down(x: float) -> Fraction:
