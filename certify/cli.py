@@ -60,13 +60,22 @@ def _styled(verdict: str) -> str:
     return f"[{VERDICT_STYLE.get(verdict, 'white')}]{verdict}[/]"
 
 
+def _show(value: Any, width: int = 48) -> str:
+    """A claim's value on one short line: matrices as nested brackets, long text cut."""
+    if isinstance(value, list):
+        text = "[" + ", ".join(_show(v, width) for v in value) + "]"
+    else:
+        text = str(value)
+    return text if len(text) <= width else text[: width - 1] + "…"
+
+
 def _print_systems(console: Console, systems: list[dict[str, Any]]) -> None:
     table = Table(title="certify")
     for column in ("system", "certificate", "verdict", "claims"):
         table.add_column(column)
     for system in systems:
         for cert in system["certificates"]:
-            claims = ", ".join(f"{k}={v}" for k, v in cert["claims"].items())
+            claims = "\n".join(f"{k} = {_show(v)}" for k, v in cert["claims"].items())
             table.add_row(system["name"], cert["id"], _styled(cert["verdict"]), claims)
             for obligation in cert["obligations"]:
                 if obligation["verdict"] != "verified":
@@ -87,9 +96,12 @@ def _emit(args: argparse.Namespace, payload: dict[str, Any], human: Any) -> None
 def cmd_check(args: argparse.Namespace, err: Console) -> int:
     """Parse every system first (bad input writes nothing), then certify and write each."""
     from certify.dsl import load
+    from certify.generators import validate
     from certify.pipeline import check, write_outputs
 
     systems = [load(path) for path in _system_files(args.paths or ["systems"])]
+    for system in systems:
+        validate(system)
     names = [s.name for s in systems]
     duplicate = next((n for n in names if names.count(n) > 1), None)
     if duplicate is not None:

@@ -14,7 +14,7 @@ from certify import __version__
 from certify.atomic import write_atomic
 from certify.document import build_document, serialize
 from certify.dsl import CertificateRequest, System
-from certify.generators import GENERATORS, Generated, GenerationFailed
+from certify.generators import GENERATORS, Generated, GenerationFailed, validate
 from certify.kernel import verify_document
 from certify.results import INCONCLUSIVE, VERIFIED, CertificateResult, CheckResult
 from certify.simulate import double_check, scenario_plots
@@ -87,6 +87,7 @@ def check(system: System, samples: int = 48) -> CheckResult:
     ``samples`` initial conditions are simulated per certified set (0: no simulation). Nothing is
     written; see :func:`write_outputs`.
     """
+    validate(system)
     start = time.perf_counter()
     outcomes = [_generate(system, request) for request in system.certificates]
     generated = [o for o in outcomes if isinstance(o, Generated)]

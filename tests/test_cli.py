@@ -177,6 +177,7 @@ MALFORMED = {
     "duplicate": "system s\nstate x, x\nder x = x\n",
     "dimension": "system s\nstate x\nlet M = [[1, 2], [3, 4]]\nder x = M*[x, x, x]\n",
     "divide_by_zero": "system s\nparameter a = 1/(2 - 2)\nstate x\nder x = a*x\n",
+    "unknown_option": "system s\nstate x\nder x = -x\ncertificate kalman with foo = 1\n",
 }
 
 

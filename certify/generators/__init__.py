@@ -9,10 +9,22 @@ from __future__ import annotations
 from collections.abc import Callable
 
 from certify.dsl import CertificateRequest, System
+from certify.errors import InputError
 from certify.generators import identity, interval, kalman, lmi, roa, sos_lyapunov
 from certify.generators.base import Generated, GenerationFailed
 
 Generator = Callable[[System, CertificateRequest], Generated]
+
+#: The options each kind understands (``certificate KIND ... with NAME = VALUE``); see docs/dsl.md.
+OPTIONS: dict[str, frozenset[str]] = {
+    "kalman": frozenset(),
+    "lyapunov_lmi": frozenset({"delta", "solver"}),
+    "sos_lyapunov": frozenset({"degree", "epsilon", "solver"}),
+    "region_of_attraction": frozenset({"V", "multiplier_degree", "epsilon", "solver"}),
+    "lyapunov_identity": frozenset({"V"}),
+    "lasalle": frozenset({"V", "L", "K"}),
+    "interval_lyapunov": frozenset({"region", "bisections"}),
+}
 
 GENERATORS: dict[str, Generator] = {
     "kalman": kalman.generate,
@@ -24,4 +36,24 @@ GENERATORS: dict[str, Generator] = {
     "interval_lyapunov": interval.generate,
 }
 
-__all__ = ["GENERATORS", "GenerationFailed", "Generated", "Generator"]
+
+
+def validate(system: System) -> None:
+    """Reject, before anything runs, a certificate line whose options its kind does not know.
+
+    Raises
+    ------
+    InputError
+        Pointing at the ``certificate`` line.
+    """
+    for request in system.certificates:
+        known = OPTIONS.get(request.kind, frozenset())
+        unknown = sorted(set(request.options) - known)
+        if unknown:
+            hint = f"; '{request.kind}' takes {', '.join(sorted(known))}" if known else \
+                f"; '{request.kind}' takes no options"
+            raise InputError(f"unknown option '{unknown[0]}'{hint}", request.loc.file, request.loc.line,
+                             request.loc.column)
+
+
+__all__ = ["GENERATORS", "OPTIONS", "GenerationFailed", "Generated", "Generator", "validate"]
