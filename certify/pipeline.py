@@ -15,6 +15,7 @@ from certify.atomic import write_atomic
 from certify.document import build_document, serialize
 from certify.dsl import CertificateRequest, System
 from certify.generators import GENERATORS, Generated, GenerationFailed, validate
+from certify.generators.base import certificate_id
 from certify.kernel import verify_document
 from certify.results import INCONCLUSIVE, VERIFIED, CertificateResult, CheckResult
 from certify.simulate import double_check, scenario_plots
@@ -46,7 +47,7 @@ DEPENDENCIES = ("python-flint", "sympy", "numpy", "scipy", "cvxpy", "clarabel", 
 
 def _not_generated(request: CertificateRequest, detail: str) -> CertificateResult:
     """An inconclusive result for a certificate certify could not produce: nothing was proved."""
-    return CertificateResult(id=f"{request.kind}@{request.at}" if request.at else request.kind,
+    return CertificateResult(id=certificate_id(request),
                              kind=request.kind, theorem="", citation="", verdict=INCONCLUSIVE, claims={},
                              obligations=[{"name": "generate", "method": "none", "verdict": INCONCLUSIVE,
                                            "detail": detail}],

@@ -5,7 +5,13 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
+from certify.dsl import CertificateRequest
 from certify.simulate import CertifiedSet
+
+
+def certificate_id(request: CertificateRequest) -> str:
+    """``KIND@EQUILIBRIUM``, or ``KIND`` for a certificate about the origin."""
+    return f"{request.kind}@{request.at}" if request.at else request.kind
 
 
 class GenerationFailed(Exception):

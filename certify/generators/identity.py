@@ -15,7 +15,7 @@ import sympy
 from flint import arb, arb_mat
 
 from certify.dsl import CertificateRequest, System, to_kernel
-from certify.generators.base import Generated, GenerationFailed
+from certify.generators.base import Generated, GenerationFailed, certificate_id
 from certify.generators.closed_loop import closed_loop, equilibrium_state, request_error
 from certify.generators.exact import rational_string
 from certify.simulate import CertifiedSet
@@ -152,9 +152,8 @@ def generate(system: System, request: CertificateRequest) -> Generated:
         obligations.append("invariance")
     vdot_claim = to_kernel(-(sympy.Matrix([x - x_star[x] for x in used]).T * d
                              * sympy.Matrix([x - x_star[x] for x in used]))[0, 0]) if used else "0"
-    at = request.at
     certificate = {
-        "id": f"{request.kind}@{at}" if at else request.kind,
+        "id": certificate_id(request),
         "kind": request.kind,
         "theorem": THEOREMS[request.kind],
         "instantiation": instantiation,

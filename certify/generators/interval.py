@@ -17,7 +17,7 @@ import sympy
 from flint import arb
 
 from certify.dsl import CertificateRequest, System, to_kernel
-from certify.generators.base import Generated, GenerationFailed
+from certify.generators.base import Generated, GenerationFailed, certificate_id
 from certify.generators.closed_loop import (
     closed_loop,
     equilibrium_state,
@@ -147,7 +147,7 @@ def generate(system: System, request: CertificateRequest) -> Generated:
     p_strings = fraction_matrix(p)
     at = request.at
     certificate = {
-        "id": f"interval_lyapunov@{at}" if at else "interval_lyapunov",
+        "id": certificate_id(request),
         "kind": "interval_lyapunov",
         "theorem": THEOREM,
         "instantiation": {"equilibrium": at, "P": p_strings, "level": str(level), "region": region_name,

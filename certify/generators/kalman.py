@@ -14,7 +14,7 @@ import sympy
 
 from certify.dsl import CertificateRequest, System
 from certify.errors import InputError
-from certify.generators.base import Generated
+from certify.generators.base import Generated, certificate_id
 from certify.generators.exact import integer_vector, matrix_entries, rational_string
 
 THEOREM_LINEAR = {
@@ -128,7 +128,7 @@ def generate(system: System, request: CertificateRequest) -> Generated:
         obligations.append({"name": "uncontrollable_modes", "method": "exact", "hint": {"modes": modes}})
     at = request.at
     certificate = {
-        "id": f"kalman@{at}" if at else "kalman",
+        "id": certificate_id(request),
         "kind": "kalman",
         "theorem": THEOREM_LINEARIZED if at else THEOREM_LINEAR,
         "instantiation": {"equilibrium": at, "A": matrix_entries(a), "B": matrix_entries(b)},

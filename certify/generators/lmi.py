@@ -13,7 +13,7 @@ import numpy as np
 import sympy
 
 from certify.dsl import CertificateRequest, System
-from certify.generators.base import Generated, GenerationFailed
+from certify.generators.base import Generated, GenerationFailed, certificate_id
 from certify.generators.closed_loop import (
     closed_loop,
     equilibrium_state,
@@ -97,7 +97,7 @@ def generate(system: System, request: CertificateRequest) -> Generated:
     p_strings = fraction_matrix(p)
     at = request.at
     certificate = {
-        "id": f"lyapunov_lmi@{at}" if at else "lyapunov_lmi",
+        "id": certificate_id(request),
         "kind": "lyapunov_lmi",
         "theorem": THEOREM_INDIRECT if at and not system.is_linear() else THEOREM_LINEAR,
         "instantiation": {"equilibrium": at, "A": matrix_entries(a), "P": p_strings,

@@ -19,7 +19,7 @@ from fractions import Fraction
 import sympy
 
 from certify.dsl import CertificateRequest, System
-from certify.generators.base import Generated, GenerationFailed
+from certify.generators.base import Generated, GenerationFailed, certificate_id
 from certify.generators.closed_loop import (
     ExactPoly,
     closed_loop,
@@ -176,7 +176,7 @@ def generate(system: System, request: CertificateRequest) -> Generated:
     v_string = poly_string(v, states)
     at = request.at
     certificate = {
-        "id": f"region_of_attraction@{at}" if at else "region_of_attraction",
+        "id": certificate_id(request),
         "kind": "region_of_attraction",
         "theorem": THEOREM,
         "instantiation": {"equilibrium": at, "V": v_string, "level": str(c), "epsilon": str(eps),

@@ -15,7 +15,7 @@ from fractions import Fraction
 import numpy as np
 
 from certify.dsl import CertificateRequest, System
-from certify.generators.base import Generated, GenerationFailed
+from certify.generators.base import Generated, GenerationFailed, certificate_id
 from certify.generators.closed_loop import (
     closed_loop,
     equilibrium_state,
@@ -148,7 +148,7 @@ def generate(system: System, request: CertificateRequest) -> Generated:
     v_string = poly_string(v_exact, states)
     at = request.at
     certificate = {
-        "id": f"sos_lyapunov@{at}" if at else "sos_lyapunov",
+        "id": certificate_id(request),
         "kind": "sos_lyapunov",
         "theorem": THEOREM,
         "instantiation": {
