@@ -25,7 +25,7 @@ demo: $(STAMP)
 
 ## test: install with test tools, lint, type-check the kernel, run the test suite
 test: $(DEVSTAMP)
-	$(BIN)/ruff check certify tests bench
+	$(BIN)/ruff check .
 	$(BIN)/mypy certify/kernel
 	$(BIN)/python -m pytest -q
 
