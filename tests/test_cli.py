@@ -6,6 +6,7 @@ import json
 import shutil
 import subprocess
 import sys
+from html.parser import HTMLParser
 from pathlib import Path
 
 import numpy as np
@@ -97,6 +98,51 @@ def test_outputs_written_and_deterministic(checked, tmp_path):
     again = tmp_path / "again"
     assert main(["check", str(work / "systems"), "--proofs", str(again), "--no-reports"]) == 0
     assert {p.name: p.read_bytes() for p in again.glob("*.cert.json")} == first
+
+
+class _Cards(HTMLParser):
+    """Collects the certificate cards of a report page: their verdict class and their text."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.cards: list[dict] = []
+        self.depth = 0
+
+    VOID = {"br", "hr", "img", "meta", "link", "input", "wbr", "col"}
+
+    def handle_starttag(self, tag, attrs):
+        classes = (dict(attrs).get("class") or "").split()
+        if tag in self.VOID:
+            return
+        if self.depth:
+            self.depth += 1
+        elif "cert" in classes:
+            verdict = next(c.removeprefix("verdict-") for c in classes if c.startswith("verdict-"))
+            self.cards.append({"verdict": verdict, "text": ""})
+            self.depth = 1
+
+    def handle_endtag(self, tag):
+        if self.depth:
+            self.depth -= 1
+
+    def handle_data(self, data):
+        if self.depth:
+            self.cards[-1]["text"] += data
+
+
+def test_reports_show_every_certificate(checked):
+    work, summary = checked
+    for system in summary["systems"]:
+        page = (work / "reports" / f"{system['name']}.html").read_text()
+        parser = _Cards()
+        parser.feed(page)
+        assert [c["verdict"] for c in parser.cards] == [c["verdict"] for c in system["certificates"]]
+        for card, cert in zip(parser.cards, system["certificates"], strict=True):
+            assert cert["id"] in card["text"] and cert["theorem"] in card["text"]
+            if "method" in cert["claims"]:  # the route (exact identity, LaSalle) is labelled
+                assert cert["claims"]["method"] in card["text"]
+        pdf = (work / "reports" / f"{system['name']}.pdf").read_bytes()
+        assert pdf.startswith(b"%PDF") and b"%%EOF" in pdf[-1024:]
 
 
 def test_verify_loads_no_numerical_library(checked):
