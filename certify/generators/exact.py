@@ -7,7 +7,7 @@ from fractions import Fraction
 import sympy
 
 #: Decimal digits used to enclose an irrational number between two rationals.
-ENCLOSURE_DIGITS = 40
+ENCLOSURE_DIGITS = 30  # well above the kernel's 128-bit balls (about 38 digits)
 
 
 def rational_string(value: sympy.Rational | Fraction | int) -> str:

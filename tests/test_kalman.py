@@ -1,0 +1,50 @@
+"""Kalman generator facts beyond the demo systems: float and exact ranks that disagree, irrational entries."""
+
+from __future__ import annotations
+
+from certify.dsl import parse
+from certify.pipeline import check
+
+NEARLY_UNCONTROLLABLE = """
+system nearly
+parameter d = 1/100000000000000000000
+state x1, x2
+input u
+der x1 = x1 + u
+der x2 = (1 + d)*x2 + u
+certificate kalman
+"""
+
+IRRATIONAL = """
+system irrational
+parameter k = sqrt(2)
+state q, v
+input u
+der q = v
+der v = k*u
+certificate kalman
+"""
+
+
+def test_float_rank_disagreement_is_a_warning_not_a_verdict():
+    # Hand derivation: C = [[1, 1], [1, 1 + d]], det C = d = 1e-20 ≠ 0, so rank 2 exactly;
+    # in double precision 1 + d == 1 and the SVD sees rank 1.
+    [cert] = check(parse(NEARLY_UNCONTROLLABLE, "nearly.sys"), samples=0).certificates
+    assert cert.verdict == "verified" and cert.claims["rank"] == 2
+    assert cert.evidence["float_rank"] == 1
+    assert any("disagrees" in w for w in cert.evidence["warnings"])
+
+
+def test_irrational_entries_are_checked_with_balls():
+    # C = [[0, √2], [√2, 0]], det C = −2: the minor is proved non-zero by arb, not by rationals.
+    [cert] = check(parse(IRRATIONAL, "irrational.sys"), samples=0).certificates
+    assert cert.verdict == "verified" and cert.claims["rank"] == 2
+    minor = next(o for o in cert.obligations if o["name"] == "rank_lower_bound")
+    assert minor["method"] == "rigorous"
+    b = cert.instantiation["B"][1][0]
+    assert isinstance(b, list) and float(eval_fraction(b[0])) < 2**0.5 < float(eval_fraction(b[1]))
+
+
+def eval_fraction(text: str) -> float:
+    num, _, den = text.partition("/")
+    return int(num) / int(den or 1)
