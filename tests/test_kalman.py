@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from fractions import Fraction
+
 from certify.dsl import parse
 from certify.pipeline import check
 
@@ -42,9 +44,4 @@ def test_irrational_entries_are_checked_with_balls():
     minor = next(o for o in cert.obligations if o["name"] == "rank_lower_bound")
     assert minor["method"] == "rigorous"
     b = cert.instantiation["B"][1][0]
-    assert isinstance(b, list) and float(eval_fraction(b[0])) < 2**0.5 < float(eval_fraction(b[1]))
-
-
-def eval_fraction(text: str) -> float:
-    num, _, den = text.partition("/")
-    return int(num) / int(den or 1)
+    assert isinstance(b, list) and 0 < Fraction(b[0]) and Fraction(b[0]) ** 2 < 2 < Fraction(b[1]) ** 2
