@@ -5,7 +5,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 DEVSTAMP := $(VENV)/.installed-dev
 
-.PHONY: demo test lint check-kernel clean
+.PHONY: demo test bench clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -28,6 +28,11 @@ test: $(DEVSTAMP)
 	$(BIN)/ruff check .
 	$(BIN)/mypy certify/kernel
 	$(BIN)/python -m pytest -q
+
+## bench: certify against SumOfSquares.py on the same SOS problems, side by side (see bench/README.md)
+bench: $(STAMP)
+	$(BIN)/pip install --quiet --disable-pip-version-check -r bench/requirements.lock
+	$(BIN)/python bench/sos_vs_sumofsquares.py
 
 clean:
 	rm -rf $(VENV) build *.egg-info

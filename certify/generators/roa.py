@@ -49,6 +49,8 @@ THEOREM = {
 
 #: Relative back-off steps below the float supremum tried for an exact certificate.
 BACKOFF = (1e-4, 1e-3, 3e-3, 1e-2, 3e-2, 1e-1, 3e-1)
+#: Relative width at which the bisection stops: a tenth of the first back-off, finer is wasted.
+BISECTION_RTOL = 1e-5
 
 
 def lyapunov_candidate(system: System, request: CertificateRequest, f: sympy.Matrix) -> ExactPoly:
@@ -134,18 +136,19 @@ def generate(system: System, request: CertificateRequest) -> Generated:
     v_float = {m: float(c) for m, c in v.items()}
     prog.equal([(s_gram, v_float), (s_gram, -1, level), (q_gram, -1)], rhs)
 
+    solves = 0
+
     def feasible(c: float):
+        nonlocal solves
+        solves += 1
         level.value = c
         return prog.solve()
 
-    solves = 0
     lo, hi = 0.0, 1.0
     while feasible(hi) is not None and hi < 1e12:
         lo, hi = hi, 2 * hi
-        solves += 1
-    while hi - lo > 1e-6 * hi:
+    while hi - lo > BISECTION_RTOL * hi:
         mid = 0.5 * (lo + hi)
-        solves += 1
         lo, hi = (mid, hi) if feasible(mid) is not None else (lo, mid)
     if lo == 0.0:
         raise GenerationFailed(f"no positive level is feasible ({solves} SDP solves on {backend})")
@@ -155,7 +158,6 @@ def generate(system: System, request: CertificateRequest) -> Generated:
     for backoff in BACKOFF:
         c = _round_down(lo * (1 - backoff))
         sol = feasible(float(c))
-        solves += 1
         if sol is None:
             continue
         s_exact = round_matrix(sol[s_gram], 2**24)

@@ -92,8 +92,9 @@ def _exact(solved: Solved, fpolys: list, eps: Fraction, v_monomials: list):
         coefficients = project_to_nullspace([rounded.get(m, Fraction(0)) for m in v_monomials], rows)
         v_exact = {m: c for m, c in zip(v_monomials, coefficients, strict=True) if c}
         vdot = lie_derivative(v_exact, fpolys)
-        q1 = rational_gram(q_pos, pos_basis, poly_add(v_exact, minus_norm), min_bits=bits)
-        q2 = rational_gram(q_dec, dec_basis, poly_add(poly_scale(vdot, -1), minus_norm), min_bits=bits)
+        depth = {"min_bits": bits, "max_bits": bits + 8}  # Gram denominators near V's
+        q1 = rational_gram(q_pos, pos_basis, poly_add(v_exact, minus_norm), **depth)
+        q2 = rational_gram(q_dec, dec_basis, poly_add(poly_scale(vdot, -1), minus_norm), **depth)
         if q1 is not None and q2 is not None:
             return v_exact, (pos_basis, q1), (dec_basis, q2), bits
     return None

@@ -15,12 +15,14 @@ import cvxpy as cp
 #: Backend names, default first.
 BACKENDS = ("clarabel", "scs")
 
-#: Solver name and options per backend. Clarabel's interior point reaches 1e-9 cheaply; SCS is a
-#: first-order method, so it gets a looser target and more iterations.
+#: Solver name and options per backend. Clarabel's interior point reaches 1e-9 cheaply (15-30
+#: iterations on our problems); a problem that needs more is nearly degenerate (a bisection step at the
+#: supremum), and giving up after 60 costs nothing but that step; SCS is a first-order method, so it
+#: gets a looser target and more iterations.
 _OPTIONS: dict[str, tuple[str, dict[str, Any]]] = {
     "clarabel": (
         cp.CLARABEL,
-        {"tol_gap_abs": 1e-9, "tol_gap_rel": 1e-9, "tol_feas": 1e-9, "max_iter": 200},
+        {"tol_gap_abs": 1e-9, "tol_gap_rel": 1e-9, "tol_feas": 1e-9, "max_iter": 60},
     ),
     "scs": (cp.SCS, {"eps_abs": 1e-7, "eps_rel": 1e-7, "eps_infeas": 1e-9, "max_iters": 20_000}),
 }
