@@ -6,6 +6,10 @@ argument's own reduced quotient, so ``sin(x*2)`` and ``sin(2*x)`` are one atom).
 before sinᵢ the leading terms cosᵢ² of cosᵢ² + sinᵢ² − 1 are pairwise coprime, so these polynomials are
 a Gröbner basis and the remainder by each in turn is the unique normal form: an identity holds iff the
 residual's numerator reduces to 0 (modulo atoms that are related in other ways, see :meth:`zero`).
+
+Every product is charged to the work budget (:func:`~certify.kernel.numbers.charge`) before it is
+computed, and refused when it could have more than ``MAX_TERMS`` terms: polynomial arithmetic can grow
+exponentially in the size of its input (``(x1 + … + x9 + 1)^40``).
 """
 
 from __future__ import annotations
@@ -21,7 +25,7 @@ from certify.kernel.expr import Call, Expr, Name, Neg, Num, Pow, Prod, Sum, name
 from certify.kernel.numbers import PiMultiple, Value
 
 Quo = tuple[fmpq_mpoly, fmpq_mpoly]  # numerator, denominator (non-zero; 1 for a polynomial)
-MAX_ATOMS, MAX_DEGREE = 500, 1000
+MAX_ATOMS, MAX_DEGREE, MAX_TERMS = 500, 1000, 10**6
 WITNESSES = (fmpq(1, 3), fmpq(-7, 5), fmpq(5, 2))  # x_j = t + j/7: the points where residuals are probed
 
 
@@ -35,7 +39,7 @@ class Algebra:
         self.ctx = fmpq_mpoly_ctx.get(tuple(f"{t}{i}" for i in range(k) for t in "cs") +
                                       tuple(f"x{j}" for j in range(len(states))) + ("pi",), "lex")
         self.gens, self.k, self.states, self.params = self.ctx.gens(), k, tuple(states), params
-        self.one = self.ctx.constant(1)
+        self.one, self.words = self.ctx.constant(1), 1 + len(self.gens) // 8  # machine words of a monomial
         self.args: list[Quo] = []  # the argument of atom i: cos = gens[2i], sin = gens[2i + 1]
         self.keys: dict[tuple[str, str], int] = {}
         self.dens: list[fmpq_mpoly] = []  # every non-constant denominator divided by, in order
@@ -55,6 +59,7 @@ class Algebra:
         """n/d reduced: common factors cancelled, the denominator monic (1 when constant)."""
         d = self.one if d is None else d
         if not d.is_constant():
+            self.charge(n, d)
             g = n.gcd(d)
             n, d = (n, d) if g.is_one() else (n / g, d / g)
         c = d.leading_coefficient()
@@ -69,11 +74,31 @@ class Algebra:
             acc = self.add(acc, t)
         return acc
 
+    def charge(self, p: fmpq_mpoly, q: fmpq_mpoly) -> None:
+        """Charge an operation whose cost is that of p·q (len(p)·len(q) products of monomials and of
+        coefficients); Undecidable when p·q could have more than MAX_TERMS terms."""
+        if len(p) * len(q) > MAX_TERMS:
+            raise Undecidable(f"a polynomial product that may have more than {MAX_TERMS} terms")
+        nb.charge(len(p) * len(q) * (self.words + (self.bits(p) + self.bits(q)) // 64))
+
+    @staticmethod
+    def bits(p: fmpq_mpoly) -> int:
+        """The largest height in bits of a coefficient of p."""
+        return max((c.height_bits() for c in p.coeffs()), default=0)
+
+    def times(self, p: fmpq_mpoly, q: fmpq_mpoly) -> fmpq_mpoly:
+        """p·q, charged first."""
+        self.charge(p, q)
+        return p * q
+
     def add(self, a: Quo, b: Quo) -> Quo:
-        return self.q(a[0] + b[0], a[1]) if a[1] == b[1] else self.q(a[0] * b[1] + b[0] * a[1], a[1] * b[1])
+        if a[1] == b[1]:
+            nb.charge((len(a[0]) + len(b[0])) * self.words)
+            return self.q(a[0] + b[0], a[1])
+        return self.q(self.times(a[0], b[1]) + self.times(b[0], a[1]), self.times(a[1], b[1]))
 
     def mul(self, a: Quo, b: Quo) -> Quo:
-        return self.q(a[0] * b[0], a[1] * b[1])
+        return self.q(self.times(a[0], b[0]), self.times(a[1], b[1]))
 
     def neg(self, a: Quo) -> Quo:
         return -a[0], a[1]
@@ -83,7 +108,7 @@ class Algebra:
             raise DomainError("division by an expression that is identically 0")
         if not b[0].is_constant():
             self.dens.append(b[0])
-        return self.q(a[0] * b[1], a[1] * b[0])
+        return self.q(self.times(a[0], b[1]), self.times(a[1], b[0]))
 
     def convert(self, node: Expr) -> Quo:
         """The quotient of an expression in states and parameters (Undecidable outside the algebra)."""
@@ -109,10 +134,10 @@ class Algebra:
             e = evaluate(node.exponent, self.params) if not names(node.exponent) & set(self.states) else None
             if not isinstance(e, fmpq) or e.q != 1 or abs(int(e.p)) > MAX_DEGREE:
                 raise Undecidable("a power whose exponent is not a (small) integer constant")
-            b = self.convert(node.base)
-            if max(b[0].total_degree(), b[1].total_degree()) * abs(int(e.p)) > MAX_DEGREE:
+            b, k = self.convert(node.base), abs(int(e.p))
+            if max(b[0].total_degree(), b[1].total_degree()) * k > MAX_DEGREE:
                 raise Undecidable(f"a power of degree above {MAX_DEGREE}")
-            power = self.q(b[0] ** abs(int(e.p)), b[1] ** abs(int(e.p)))
+            power = self.q(self.power(b[0], k), self.power(b[1], k))
             return power if e >= 0 else self.div(self.q(self.one), power)
         assert isinstance(node, Call)
         if not names(node.arg) & set(self.states):
@@ -129,13 +154,26 @@ class Algebra:
             self.args.append(arg)
         return self.q(self.gens[2 * i + (node.func == "sin")])
 
+    def power(self, p: fmpq_mpoly, k: int) -> fmpq_mpoly:
+        """p^k by repeated squaring, every product charged."""
+        out, square = self.one, p
+        while True:
+            if k & 1:
+                out = self.times(out, square)
+            k >>= 1
+            if not k:
+                return out
+            square = self.times(square, square)
+
     def nf(self, p: fmpq_mpoly) -> fmpq_mpoly:
         """The normal form of ``p`` modulo cosᵢ² + sinᵢ² − 1 for every atom."""
+        nb.charge(len(p) * self.words * (1 + len(self.args)))
         for i in range(len(self.args)):
             p = divmod(p, self.gens[2 * i] ** 2 + self.gens[2 * i + 1] ** 2 - 1)[1]
         return p
 
     def _dpoly(self, p: fmpq_mpoly, j: int) -> Quo:
+        nb.charge(len(p) * self.words * (1 + 2 * len(self.args)))
         out = self.q(p.derivative(2 * self.k + j))
         for i in range(len(self.args)):  # d cos a = −sin a·a′, d sin a = cos a·a′
             inner = p.derivative(2 * i + 1) * self.gens[2 * i] - p.derivative(2 * i) * self.gens[2 * i + 1]
@@ -149,7 +187,7 @@ class Algebra:
         """∂a/∂x_j by the chain rule."""
         dn, dd = self._dpoly(a[0], j), self._dpoly(a[1], j)
         num = self.add(self.mul(dn, self.q(a[1])), self.neg(self.mul(self.q(a[0]), dd)))
-        return self.q(num[0], num[1] * a[1] ** 2)
+        return self.q(num[0], self.times(num[1], self.times(a[1], a[1])))
 
     def lie(self, v: Quo, f: Sequence[Quo]) -> Quo:
         """∇v·f."""
@@ -157,6 +195,7 @@ class Algebra:
 
     def gram(self, basis: Sequence[Sequence[int]], gram: fmpq_mat) -> fmpq_mpoly:
         """zᵀQz for the monomials z of ``basis`` (exponents over the states)."""
+        nb.charge(nb.STEP * len(basis) ** 2)
         terms: dict[tuple[int, ...], fmpq] = {}
         pad = (0,) * (2 * self.k)
         for i, a in enumerate(basis):
@@ -167,11 +206,13 @@ class Algebra:
 
     def value(self, p: fmpq_mpoly, point: Sequence[Value]) -> Value:
         """p at ``point`` (one value per generator) in the number domain."""
+        used = [g for g, d in enumerate(p.degrees()) if d > 0]
+        nb.charge(nb.STEP * len(p) * (1 + len(used)))
         acc: Value = fmpq(0)
         for exps, c in p.terms():
             t: Value = c
-            for v, e in zip(point, exps, strict=True):
-                t = nb.mul(t, nb.power(v, fmpq(e))) if e else t
+            for g in used:
+                t = nb.mul(t, nb.power(point[g], fmpq(exps[g]))) if exps[g] else t
             acc = nb.add(acc, t)
         return acc
 
@@ -186,9 +227,6 @@ class Algebra:
     def uses(self, p: fmpq_mpoly, gens: slice) -> bool:
         """Whether ``p`` has a positive degree in one of the generators ``gens``."""
         return any(d > 0 for d in p.degrees()[gens])
-
-    def uses_states(self, p: fmpq_mpoly) -> bool:
-        return self.uses(p, slice(2 * self.k, -1))
 
     def zero(self, a: Quo) -> bool | None:
         """Whether a ≡ 0: True when its numerator's normal form is 0; False when that normal form has no
@@ -215,7 +253,7 @@ class Algebra:
         box = [arb(0, 1)] * (2 * self.k) + [fmpq(0)] * len(self.states) + [PiMultiple(fmpq(1))]
         with nb.working_precision():
             for d in dens:
-                if self.uses_states(d) or nb.is_zero(self.value(d, box)) is not False:
+                if self.uses(d, slice(2 * self.k, -1)) or nb.is_zero(self.value(d, box)) is not False:
                     raise Undecidable(f"the denominator {self.show(d)} may vanish (only denominators in "
                                       "sin/cos atoms whose enclosure on [−1, 1] excludes 0 are accepted)")
 

@@ -11,7 +11,7 @@ from certify.kernel import numbers as nb
 from certify.kernel.errors import FormatError, Undecidable
 from certify.kernel.evaluate import evaluate, jacobian_at
 from certify.kernel.expr import Expr
-from certify.kernel.linalg import ldlt_failing_pivot
+from certify.kernel.linalg import charge_product, ldlt_failing_pivot
 from certify.kernel.numbers import Value
 from certify.kernel.obligations import Outcome, reject, undecided
 from certify.kernel.obligations import method_of as ob_method
@@ -21,20 +21,37 @@ MAX_DEPTH, MAX_LEAVES = 40, 200_000
 Box = list[tuple[Value, Value]]
 
 
-def walk(tree: object, path: str, box: Box, labels: Collection[str],
-         leaf: Callable[[str, Box, str], None]) -> int:
-    """Run ``leaf(label, box, path)`` on every leaf of a cover of ``box``, depth first, left first; the
-    number of leaves. A leaf that is rejected stops the walk; one that is undecided (Undecidable or an
-    inconclusive Outcome) is remembered and the walk goes on, so that a later rejection still counts."""
-    stack, leaves, first = [(tree, box, 0, path)], 0, None
+def _leaves(tree: object, path: str, dim: int, labels: Collection[str]) -> int:
+    """The number of leaves of a well-formed cover (FormatError naming the first malformed node, in walk
+    order, or the excess of leaves or depth), found before any leaf is evaluated."""
+    stack, leaves = [(tree, 0, path)], 0
     while stack:
-        node, b, depth, p = stack.pop()
+        node, depth, p = stack.pop()
         if isinstance(node, str):
             if node not in labels:
                 raise FormatError(f"{p}: unknown leaf label '{node[:40]}' (expected one of {sorted(labels)})")
             leaves += 1
             if leaves > MAX_LEAVES:
                 raise FormatError(f"{path}: more than {MAX_LEAVES} leaves")
+        elif not (isinstance(node, list) and len(node) == 3 and type(node[0]) is int and 0 <= node[0] < dim):
+            raise FormatError(f"{p}: expected a leaf label or [d, left, right] with 0 ≤ d < {dim}")
+        elif depth == MAX_DEPTH:
+            raise FormatError(f"{p}: the cover is deeper than {MAX_DEPTH}")
+        else:
+            stack += [(node[2], depth + 1, join(p, 2)), (node[1], depth + 1, join(p, 1))]
+    return leaves
+
+
+def walk(tree: object, path: str, box: Box, labels: Collection[str],
+         leaf: Callable[[str, Box, str], None]) -> int:
+    """Run ``leaf(label, box, path)`` on every leaf of a cover of ``box``, depth first, left first; the
+    number of leaves. A leaf that is rejected stops the walk; one that is undecided (Undecidable or an
+    inconclusive Outcome) is remembered and the walk goes on, so that a later rejection still counts."""
+    leaves = _leaves(tree, path, len(box), labels)
+    stack, first = [(tree, box, path)], None
+    while stack:
+        node, b, p = stack.pop()
+        if isinstance(node, str):
             try:
                 leaf(node, b, p)
             except Undecidable as e:
@@ -44,15 +61,12 @@ def walk(tree: object, path: str, box: Box, labels: Collection[str],
                     raise
                 first = first or o.detail
             continue
-        if not (isinstance(node, list) and len(node) == 3 and type(node[0]) is int and 0 <= node[0] < len(b)):
-            raise FormatError(f"{p}: expected a leaf label or [d, left, right] with 0 ≤ d < {len(b)}")
-        if depth == MAX_DEPTH:
-            raise FormatError(f"{p}: the cover is deeper than {MAX_DEPTH}")
+        assert isinstance(node, list)
         d = node[0]
         lo, hi = b[d]
         mid = nb.div(nb.add(lo, hi), fmpq(2))
-        stack.append((node[2], b[:d] + [(mid, hi)] + b[d + 1:], depth + 1, join(p, 2)))
-        stack.append((node[1], b[:d] + [(lo, mid)] + b[d + 1:], depth + 1, join(p, 1)))
+        stack.append((node[2], b[:d] + [(mid, hi)] + b[d + 1:], join(p, 2)))
+        stack.append((node[1], b[:d] + [(lo, mid)] + b[d + 1:], join(p, 1)))
     if first is not None:
         raise undecided(first)
     return leaves
@@ -89,6 +103,7 @@ def positive_definite(m: fmpq_mat | arb_mat, what: str) -> str:
 def squares(p: fmpq_mat) -> list[tuple[fmpq, list[fmpq]]]:
     """P = UᵀDU (U unit upper triangular), so that wᵀPw = Σₖ dₖ·(Uw)ₖ²: the terms (dₖ, row k of U)."""
     n, a, out = p.nrows(), [[p[i, j] for j in range(p.ncols())] for i in range(p.nrows())], []
+    nb.charge(nb.STEP * n**3)
     for k in range(n):
         d = a[k][k]
         out.append((d, [fmpq(0)] * k + [a[k][j] / d for j in range(k, n)]))
@@ -142,4 +157,5 @@ def interval_leaf(label: str, box: Box, path: str, f: Sequence[Expr], states: Se
             at_most(xstar[i], hi, f"{where} x*_{states[i]} ≤ hi")
         jac = arb_mat([[nb.to_arb(v) for v in row] for row in jacobian_at(f, env, states)])
         pa = arb_mat(p)
+        charge_product(jac, jac)
         positive_definite(-(jac.transpose() * pa + pa * jac), f"{where} −(JᵀP + PJ) (J on the box)")

@@ -28,6 +28,7 @@ def _lin(*terms: tuple[Value, Grad]) -> Grad:
     out: list[Value] | None = None
     for c, g in terms:
         if g:
+            nb.charge(nb.STEP * len(g))
             scaled = [mul(c, x) for x in g]
             out = scaled if out is None else [add(x, y) for x, y in zip(out, scaled, strict=True)]
     return () if out is None else tuple(out)
@@ -52,6 +53,7 @@ def _derivative(func: str, x: Value, fx: Value) -> Value:
 
 
 def _eval(node: Expr, env: Mapping[str, Dual]) -> Dual:
+    nb.charge(nb.STEP)
     if isinstance(node, Num):
         return Dual(fmpq(node.value))
     if isinstance(node, Name):
@@ -83,6 +85,9 @@ def _eval(node: Expr, env: Mapping[str, Dual]) -> Dual:
     if isinstance(node, Pow):  # (b^e)' = e·b^(e−1)·b' + b^e·log(b)·e'
         b, e = _eval(node.base, env), _eval(node.exponent, env)
         value = nb.power(b.value, e.value)
+        if b.grad and nb.sign(b.value) == 0 and not (isinstance(e.value, fmpq) and e.value.q == 1):
+            raise DomainError("a non-integer power is not differentiable where its base is 0 (it is not "
+                              "defined on one side)")
         db = mul(e.value, nb.power(b.value, add(e.value, fmpq(-1)))) if b.grad else fmpq(0)
         de = mul(value, apply("log", b.value)) if e.grad else fmpq(0)
         return Dual(value, _lin((db, b.grad), (de, e.grad)))

@@ -13,10 +13,11 @@ from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
 
 from certify.kernel.errors import FormatError
+from certify.kernel.numbers import STEP, charge
 
 FUNCTIONS = frozenset({"sin", "cos", "tan", "exp", "log", "sqrt", "abs", "sign"})
 CONSTANTS = frozenset({"pi"})
-MAX_LENGTH, MAX_DEPTH, MAX_DIGITS = 100_000, 100, 1000
+MAX_LENGTH, MAX_DEPTH, MAX_DIGITS, MAX_NODES = 100_000, 100, 1000, 1_000_000
 
 
 @dataclass(frozen=True)
@@ -152,6 +153,7 @@ def parse_expression(text: str) -> Expr:
     if len(text) > MAX_LENGTH:
         raise FormatError(f"expression longer than {MAX_LENGTH} characters")
     parser = _Parser(text)
+    charge(3 * STEP * len(parser.tokens))  # parsing costs about three interpreted steps a token
     node = parser.expr(0)
     if parser.tokens[parser.i][0] != "end":
         raise parser.error(parser.tokens[parser.i])
@@ -180,19 +182,37 @@ def names(node: Expr) -> set[str]:
     return {n.id for n in nodes(node) if isinstance(n, Name)} - CONSTANTS
 
 
-def substitute(node: Expr, values: Mapping[str, Expr]) -> Expr:
-    """``node`` with every name in ``values`` replaced by its expression."""
+def substitute(node: Expr, values: Mapping[str, Expr], sizes: dict[str, int] | None = None) -> Expr:
+    """``node`` with every name in ``values`` replaced by its expression (shared, not copied).
+
+    Raises FormatError when the result, read as a tree (as the kernel reads it), has more than
+    ``MAX_NODES`` nodes; its size is charged to the work budget, since every later pass reads it whole.
+    ``sizes`` caches the node counts of the ``values`` across calls.
+    """
+    sizes = {} if sizes is None else sizes
+    total = 0
+    for n in nodes(node):
+        if isinstance(n, Name) and n.id in values and n.id not in sizes:
+            sizes[n.id] = sum(1 for _ in nodes(values[n.id]))
+        total += sizes[n.id] if isinstance(n, Name) and n.id in values else 1
+        if total > MAX_NODES:
+            raise FormatError(f"an expression with more than {MAX_NODES} nodes once names are substituted")
+    charge(STEP * total)
+    return _substitute(node, values)
+
+
+def _substitute(node: Expr, values: Mapping[str, Expr]) -> Expr:
     if isinstance(node, Name):
         return values.get(node.id, node)
     if isinstance(node, Neg):
-        return Neg(substitute(node.operand, values))
+        return Neg(_substitute(node.operand, values))
     if isinstance(node, Sum):
-        return Sum(tuple((op, substitute(e, values)) for op, e in node.terms))
+        return Sum(tuple((op, _substitute(e, values)) for op, e in node.terms))
     if isinstance(node, Prod):
-        return Prod(tuple((op, substitute(e, values)) for op, e in node.factors))
+        return Prod(tuple((op, _substitute(e, values)) for op, e in node.factors))
     if isinstance(node, Pow):
-        return Pow(substitute(node.base, values), substitute(node.exponent, values))
-    return Call(node.func, substitute(node.arg, values)) if isinstance(node, Call) else node
+        return Pow(_substitute(node.base, values), _substitute(node.exponent, values))
+    return Call(node.func, _substitute(node.arg, values)) if isinstance(node, Call) else node
 
 
 def degree(node: Expr, variables: frozenset[str]) -> int:

@@ -17,7 +17,7 @@ from certify.kernel import schema as sc
 from certify.kernel.errors import FormatError
 from certify.kernel.evaluate import evaluate, evaluate_parameters, jacobian_at
 from certify.kernel.expr import degree
-from certify.kernel.linalg import Matrix, controllability, matrices, minor, rank
+from certify.kernel.linalg import Matrix, charge_product, controllability, matrices, minor, rank
 from certify.kernel.numbers import Value, is_zero, show
 from certify.kernel.obligations import reject as _reject
 from certify.kernel.obligations import undecided as _undecided
@@ -113,10 +113,9 @@ def _rank_lower_bound(st: _State, hint: dict[str, object], path: str) -> tuple[s
     cols = _indices(hint["cols"], join(path, "cols"), st.n * m)
     if len(rows) != len(cols):
         raise _reject(f"rows {rows} and cols {cols} have different lengths")
-    if st.a is None or st.b is None:
-        raise _undecided("not checked: the linearization could not be computed", "exact")
-    method = "exact" if isinstance(st.a, fmpq_mat) else "rigorous"
-    det = minor(controllability(st.a, st.b, max(cols) // m + 1 if cols else 0), rows, cols)
+    a, b = _ab(st)
+    method = "exact" if isinstance(a, fmpq_mat) else "rigorous"
+    det = minor(controllability(a, b, max(cols) // m + 1 if cols else 0), rows, cols)
     z = is_zero(det)
     what = f"minor rows {rows} cols {cols} of the controllability matrix"
     if z:
@@ -127,12 +126,17 @@ def _rank_lower_bound(st: _State, hint: dict[str, object], path: str) -> tuple[s
     return method, f"{what} C = [B AB … A^(n−1)B] is {show(det)} ≠ 0, so rank C ≥ {len(rows)}"
 
 
-def _exact_ab(st: _State) -> tuple[fmpq_mat, fmpq_mat]:
+def _ab(st: _State) -> tuple[Matrix, Matrix]:
     if st.a is None or st.b is None:
         raise _undecided("not checked: the linearization could not be computed", "exact")
-    if not isinstance(st.a, fmpq_mat) or not isinstance(st.b, fmpq_mat):
-        raise _undecided("needs exact A and B, but the linearization has irrational entries")
     return st.a, st.b
+
+
+def _exact_ab(st: _State) -> tuple[fmpq_mat, fmpq_mat]:
+    a, b = _ab(st)
+    if not isinstance(a, fmpq_mat) or not isinstance(b, fmpq_mat):
+        raise _undecided("needs exact A and B, but the linearization has irrational entries")
+    return a, b
 
 
 def _vector(x: object, path: str, n: int) -> list[fmpq]:
@@ -150,6 +154,7 @@ def _rank_upper_bound(st: _State, hint: dict[str, object], path: str) -> tuple[s
     a, b = _exact_ab(st)
     block, k = ws, ws.nrows()
     for power in range(n):  # wᵀ A^power B = 0 for every power < n
+        charge_product(block, a)
         product = block * b
         for i in range(k):
             if any(product[i, j] != 0 for j in range(b.ncols())):
@@ -171,6 +176,7 @@ def _uncontrollable_modes(st: _State, hint: dict[str, object], path: str) -> tup
     a, b = _exact_ab(st)
     for i, lam in enumerate(eigenvalues):
         w = _stack([vectors[i]], n)
+        charge_product(w, a)
         if w == fmpq_mat(1, n):
             raise _reject(f"mode {i}: the left eigenvector is 0")
         if w * a != w * lam:

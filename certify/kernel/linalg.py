@@ -7,6 +7,7 @@ from typing import Any
 
 from flint import arb_mat, fmpq, fmpq_mat
 
+from certify.kernel import numbers as nb
 from certify.kernel.errors import Undecidable
 from certify.kernel.numbers import Value, to_arb
 
@@ -15,6 +16,23 @@ Matrix = fmpq_mat | arb_mat
 
 def _new(exact: bool, nrows: int, ncols: int, entries: Sequence[Any]) -> Matrix:
     return fmpq_mat(nrows, ncols, entries) if exact else arb_mat(nrows, ncols, entries)
+
+
+def _words(m: Matrix) -> int:
+    """Machine words of m's largest entry (a ball at 128 bits counts as 8)."""
+    return 8 if isinstance(m, arb_mat) else 1 + max((x.height_bits() for x in m.entries()), default=0) // 64
+
+
+def charge_product(a: Matrix, b: Matrix) -> None:
+    """Charge the product a·b to the work budget."""
+    nb.charge(5 * a.nrows() * a.ncols() * b.ncols() * (_words(a) + _words(b)))
+
+
+def charge_elimination(m: Matrix) -> None:
+    """Charge a Gaussian elimination of m (det, rank, inverse): n³ operations on entries that grow to n
+    times their size when exact."""
+    n = max(m.nrows(), m.ncols())
+    nb.charge(5 * n**3 * _words(m) * (1 if isinstance(m, arb_mat) else n))
 
 
 def matrices(*blocks: Sequence[Sequence[Value]]) -> list[Matrix]:
@@ -32,6 +50,7 @@ def controllability(a: Matrix, b: Matrix, blocks: int) -> Matrix:
     n, m = b.nrows(), b.ncols()
     powers = [b]
     while len(powers) < blocks:
+        charge_product(a, powers[-1])
         powers.append(a * powers[-1])
     entries = [powers[k][i, j] for i in range(n) for k in range(blocks) for j in range(m)]
     return _new(isinstance(b, fmpq_mat), n, blocks * m, entries)
@@ -41,11 +60,14 @@ def minor(m: Matrix, rows: Sequence[int], cols: Sequence[int]) -> Value:
     """det of ``m`` restricted to ``rows`` × ``cols`` (1 for the empty minor): exact or an enclosure."""
     if not rows:
         return fmpq(1)
-    return _new(isinstance(m, fmpq_mat), len(rows), len(cols), [m[i, j] for i in rows for j in cols]).det()
+    sub = _new(isinstance(m, fmpq_mat), len(rows), len(cols), [m[i, j] for i in rows for j in cols])
+    charge_elimination(sub)
+    return sub.det()
 
 
 def rank(m: fmpq_mat) -> int:
     """Exact rank of a rational matrix."""
+    charge_elimination(m)
     return int(m.rank())
 
 
@@ -60,6 +82,7 @@ def ldlt_failing_pivot(m: Matrix, semidefinite: bool = False) -> tuple[int, Valu
     a = [[m[i, j] for j in range(i + 1)] for i in range(n)]  # lower triangle
     for k in range(n):
         d = a[k][k]
+        nb.charge(nb.STEP * (n - k) ** 2 * (1 + d.height_bits() // 64 if isinstance(d, fmpq) else 2))
         if semidefinite and exact and d == 0 and all(a[i][k] == 0 for i in range(k + 1, n)):
             continue
         if not d > 0:

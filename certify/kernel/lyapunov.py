@@ -25,7 +25,7 @@ from certify.kernel.errors import FormatError, Undecidable
 from certify.kernel.evaluate import evaluate, jacobian_at
 from certify.kernel.expr import Call, Expr, Num, degree, substitute
 from certify.kernel.kalman import point
-from certify.kernel.linalg import ldlt_failing_pivot, matrices, rank
+from certify.kernel.linalg import charge_elimination, charge_product, ldlt_failing_pivot, matrices, rank
 from certify.kernel.numbers import Value, show
 from certify.kernel.obligations import reject, undecided
 from certify.kernel.schema import System, join
@@ -58,7 +58,8 @@ SPEC: dict[str, tuple[tuple[str, ...], tuple[str, ...], tuple[str, ...], tuple[s
 
 def closed_loop(system: System) -> tuple[Expr, ...]:
     """f_cl: the dynamics with every input that has a feedback law replaced by it."""
-    return tuple(substitute(f, dict(system.feedback)) for f in system.dynamics)
+    sizes: dict[str, int] = {}
+    return tuple(substitute(f, dict(system.feedback), sizes) for f in system.dynamics)
 
 
 @dataclass
@@ -94,17 +95,19 @@ class _C:
         """``x`` with w = x_w − x*_w = 0 for the states of ``decrease``."""
         eq = self.d["equilibrium"]
         values = self.system.equilibria[eq][0] if eq is not None else (Num(0),) * self.n
-        return substitute(x, {s: values[self.system.states.index(s)] for s in self.d["decrease"][0]})
+        return substitute(x, {s: values[self.system.states.index(s)] for s in self.d["decrease"][0]},
+                          self.cache.setdefault("sizes", {}))
 
     def algebra(self) -> Algebra:
         if "algebra" not in self.cache:
+            params = self.params()  # first: an unknown equilibrium is a FormatError there
             exprs = list(self.f) + [e for k in ("V", "Vdot") if k in self.d for e in [self.d[k]]]
             exprs += [e for row in self.d.get("V_form", []) for e in row] + list(self.d.get("S_atoms", []))
             if "invariance" in self.d:
                 exprs += [self.substituted(e) for row in self.d["invariance"][0] for e in row]
                 exprs += [self.substituted(f) for f, x in zip(self.f, self.system.states, strict=True)
                           if x in self.d["decrease"][0]]
-            self.cache["algebra"] = Algebra(self.system.states, self.params(), exprs)
+            self.cache["algebra"] = Algebra(self.system.states, params, exprs)
         alg: Algebra = self.cache["algebra"]
         return alg
 
@@ -120,10 +123,6 @@ class _C:
         """Σ m(i, j)·wᵢ·wⱼ with w = x − x* over ``states``."""
         alg, w = self.algebra(), [self.shift(s) for s in states]
         return alg.sum(alg.mul(m(i, j), alg.mul(wi, wj)) for i, wi in enumerate(w) for j, wj in enumerate(w))
-
-
-def _is(v: Value, q: int) -> bool:
-    return isinstance(v, fmpq) and v == q
 
 
 def _identity(alg: Algebra, residual: Quo, what: str) -> None:
@@ -143,7 +142,8 @@ def _equilibrium(c: _C) -> tuple[str, str]:
         raise reject(f"input(s) {missing} have no feedback law, so there is no closed loop")
     eq, xs = c.d["equilibrium"], c.xstar()
     where = "the origin" if eq is None else f"equilibrium '{eq}'"
-    if c.kind in ("sos_lyapunov", "region_of_attraction") and any(not _is(v, 0) for v in xs):
+    at_origin = all(isinstance(v, fmpq) and v == 0 for v in xs)
+    if c.kind in ("sos_lyapunov", "region_of_attraction") and not at_origin:
         raise reject(f"{c.kind} needs x* at the origin, but {where} is not")
     for x, f in zip(s.states, c.f, strict=True):
         if c.linear and degree(f, frozenset(s.states)) > 1:
@@ -164,6 +164,8 @@ def _exactly(c: _C, v: Value, q: Callable[[], Quo]) -> Value:
     try:
         alg, (num, den) = c.algebra(), q()
         images = list(alg.gens[:2 * alg.k]) + [alg.const(x) for x in c.xstar()] + [alg.gens[-1]]
+        bits = max(alg.bits(x) for x in images[2 * alg.k:-1])  # compose raises x* to powers ≤ the degree
+        nb.charge(sum(len(p) * (alg.words + p.total_degree() * bits // 64) for p in (num, den)))
         num, den = (alg.nf(p.compose(*images)) for p in (num, den))
     except Undecidable:
         return v
@@ -193,7 +195,10 @@ def _p_positive_definite(c: _C) -> tuple[str, str]:
 
 def _lyapunov_decrease(c: _C) -> tuple[str, str]:
     a, p, alpha = matrices(_jacobian(c))[0], c.d["P"], c.d["decay_rate"]
+    if alpha < 0:  # AᵀP + PA ≺ 2|α|P allows growth: exponential stability needs α ≥ 0
+        raise reject(f"decay_rate = {alpha} is not ≥ 0")
     p, q = (p, p * (2 * alpha)) if isinstance(a, fmpq_mat) else (arb_mat(p), arb_mat(p * (2 * alpha)))
+    charge_product(a, a)
     method = covers.positive_definite(-(a.transpose() * p + p * a + q), "−(AᵀP + PA + 2αP)")
     return method, (f"LDLᵀ of −(AᵀP + PA + 2αP) for the kernel's A and α = {alpha}: every pivot > 0, so "
                     f"V = (x − x*)ᵀP(x − x*) obeys V̇ ≤ −2αV along ẋ = A(x − x*)")
@@ -270,7 +275,7 @@ def _multiplier_sos(c: _C) -> tuple[str, str]:
 def _level_decrease(c: _C) -> tuple[str, str]:
     alg = c.algebra()
     sigma = alg.gram(*c.d["multiplier"])
-    target = -_vdot(c) - _norm(c) - sigma * (c.d["level"] - _polynomials(c)[0])
+    target = -_vdot(c) - _norm(c) - alg.times(sigma, c.d["level"] - _polynomials(c)[0])
     return "exact", _sos(c, "decrease", target, "−∇V·f_cl − ε‖x‖² − σ·(c − V)")
 
 
@@ -284,14 +289,15 @@ def _v_form(c: _C) -> tuple[str, str]:
 def _s_positive_definite(c: _C) -> tuple[str, str]:
     alg = c.algebra()
     s = [[alg.convert(e) for e in row] for row in c.d["V_form"]]
-    polys = [p for row in s for q in row for p in q]
-    if any(alg.uses_states(p) for p in polys):
+    nb.charge(nb.STEP * len(alg.gens) * 2 * c.n**2)
+    used = {g for row in s for q in row for p in q for g, d in enumerate(p.degrees()) if d > 0}  # in S
+    if used & set(range(2 * alg.k, len(alg.gens) - 1)):
         raise reject("S depends on a state outside sin/cos, so it is not bounded by its atoms")
-    listed = [alg.convert(e) for e in c.d["S_atoms"]]
-    atoms = [next((g for g in range(2 * alg.k) if q == alg.q(alg.gens[g])), -1) for q in listed]
+    gens = {str(g): i for i, g in enumerate(alg.gens[:2 * alg.k])}
+    atoms = [gens.get(str(q[0]), -1) if q[1].is_one() else -1 for q in map(alg.convert, c.d["S_atoms"])]
     if -1 in atoms or len(set(atoms)) < len(atoms):
         raise reject("S_atoms must list distinct sin/cos atoms of expressions in the states")
-    if any(alg.uses(p, slice(g, g + 1)) for g in range(2 * alg.k) if g not in atoms for p in polys):
+    if used - set(atoms) - {len(alg.gens) - 1}:
         raise reject("S has an atom that S_atoms does not list")
 
     def leaf(label: str, box: covers.Box, path: str) -> None:
@@ -361,10 +367,20 @@ def _box(c: _C) -> covers.Box:
     return [(evaluate(bounds[x][0], params), evaluate(bounds[x][1], params)) for x in c.system.states]
 
 
+def _definite_p(c: _C) -> fmpq_mat:
+    """P, which the obligations after P_positive_definite factor and invert: not checked unless P ≻ 0."""
+    if ldlt_failing_pivot(c.d["P"]) is not None:
+        raise undecided("not checked: P is not positive definite", "exact")
+    p: fmpq_mat = c.d["P"]
+    return p
+
+
 def _level_in_region(c: _C) -> tuple[str, str]:
-    level, pinv, xs, box = c.d["level"], c.d["P"].inv(), c.xstar(), _box(c)
+    level, xs, box = c.d["level"], c.xstar(), _box(c)
     if level <= 0:
         raise reject(f"level = {level} is not > 0")
+    charge_elimination(_definite_p(c))
+    pinv = c.d["P"].inv()
     for i, (x, (lo, hi)) in enumerate(zip(c.system.states, box, strict=True)):
         covers.at_most(lo, xs[i], f"lo ≤ x*_{x}")
         covers.at_most(xs[i], hi, f"x*_{x} ≤ hi")
@@ -378,7 +394,7 @@ def _level_in_region(c: _C) -> tuple[str, str]:
 
 def _cover(c: _C) -> tuple[str, str]:
     leaf = partial(covers.interval_leaf, f=c.f, states=c.system.states, params=c.params(), xstar=c.xstar(),
-                   p=c.d["P"], level=c.d["level"])
+                   p=_definite_p(c), level=c.d["level"])
     leaves = covers.walk(c.d["cover"], "cover", _box(c), ("outside", "decrease", "linear"), leaf)
     return "rigorous", (f"each of the {leaves} leaf boxes is outside {{V ≤ {c.d['level']}}}, has V̇ < 0, or "
                         "contains x* with J(box)ᵀP + P·J(box) ≺ 0 (arb): V̇ < 0 on {V ≤ c} minus x*")
@@ -407,21 +423,16 @@ def _claims(c: _C, claims: dict[str, object], path: str) -> tuple[str, str]:
             claimed, actual = sc.integer(raw, p, 0, 10**6), _polynomials(c)[0].total_degree()
             if claimed != actual:
                 raise reject(f"claims.degree: claimed {claimed}, but V has degree {actual}")
-        if key == "Vdot":
-            _identity(c.algebra(), c.algebra().add(c.algebra().convert(c.d["Vdot"]), _wdw(c)),
-                      "claims.Vdot ≡ −wᵀDw")
+        if key == "Vdot":  # an expression equal to −wᵀDw wherever it is defined, and defined everywhere
+            alg = c.algebra()
+            start, vdot = len(alg.dens), alg.convert(c.d["Vdot"])
+            alg.defined(alg.dens[start:])
+            _identity(alg, alg.add(vdot, _wdw(c)), "claims.Vdot ≡ −wᵀDw")
     return "exact", f"the claims {sorted(claims)} follow from the instantiation and the obligations"
 
 
-def _grid(x: object, path: str, rows: int | None, cols: int, read: Callable[[object, str], Any]) -> list[Any]:
-    """A list of ``rows`` (any number when None) lists of ``cols`` entries read by ``read``."""
-    r = sc.array(x, path, sc.MAX_ITEMS if rows is None else rows, rows)
-    return [[read(v, join(join(path, i), j)) for j, v in enumerate(sc.array(row, join(path, i), cols, cols))]
-            for i, row in enumerate(r)]
-
-
 def _rationals(x: object, path: str, rows: int, cols: int) -> fmpq_mat:
-    return fmpq_mat(rows, cols, [v for row in _grid(x, path, rows, cols, sc.rational) for v in row])
+    return fmpq_mat(rows, cols, [v for row in sc.grid(x, path, rows, cols, sc.rational) for v in row])
 
 
 def _symmetric(x: object, path: str, n: int) -> fmpq_mat:
@@ -433,12 +444,12 @@ def _symmetric(x: object, path: str, n: int) -> fmpq_mat:
 
 def _gram(x: object, path: str, n: int) -> tuple[list[tuple[int, ...]], fmpq_mat]:
     g, bp = sc.fields(x, path, ("basis", "gram")), join(path, "basis")
-    basis = [tuple(m) for m in _grid(g["basis"], bp, None, n, lambda e, p: sc.integer(e, p, 0, MAX_DEGREE))]
+    basis = [tuple(m) for m in sc.grid(g["basis"], bp, None, n, lambda e, p: sc.integer(e, p, 0, MAX_DEGREE))]
     return basis, _symmetric(g["gram"], join(path, "gram"), len(basis))
 
 
 def _expressions(x: object, path: str, rows: int, cols: int, allowed: list[str]) -> list[list[Expr]]:
-    return _grid(x, path, rows, cols, lambda v, p: sc.expression(v, p, allowed))
+    return sc.grid(x, path, rows, cols, lambda v, p: sc.expression(v, p, allowed))
 
 
 def _reader(c: _C, key: str) -> Callable[[object, str], Any]:

@@ -4,6 +4,11 @@ A value is an ``fmpq``, a :class:`PiMultiple` (``q·π``, so ``-pi/2`` stays exa
 ball enclosing the real number. Operations stay exact whenever the result is provably rational (or a
 rational multiple of π). A question a ball cannot settle raises :class:`Undecidable`; a provably
 undefined value raises :class:`DomainError`.
+
+Work is counted: inside :func:`budget` (one per document), every costly step of the kernel calls
+:func:`charge` before doing it, and the step is refused (Undecidable) once the document has spent
+``MAX_WORK`` units (about 10 s), so no input, however it is built, makes a check run for long or exhaust
+memory; an exact rational above ``MAX_BITS`` bits is refused too.
 """
 
 from __future__ import annotations
@@ -19,7 +24,9 @@ from flint import arb, ctx, fmpq
 from certify.kernel.errors import DomainError, FormatError, Undecidable
 
 PREC = 128  # bits, for every ball computation
-MAX_BITS = 1 << 20  # largest exact rational an integer power may build, and largest exponent of a bound
+MAX_BITS = 1 << 20  # largest exact rational an operation may build, and largest exponent of a bound
+MAX_WORK = 10**9  # work units one document may spend: a unit is about 10 ns of compiled arithmetic,
+STEP = 100  # and an interpreted step of the kernel (one node evaluated, one entry updated) is STEP units
 # cos(kπ/6) for the k (mod 12) where it is rational (Niven: only 0, ±1/2, ±1 occur at rational multiples)
 _COS_SIXTHS = {0: (1, 1), 2: (1, 2), 3: (0, 1), 4: (-1, 2), 6: (-1, 1), 8: (-1, 2), 9: (0, 1), 10: (1, 2)}
 
@@ -42,6 +49,38 @@ def working_precision() -> Iterator[None]:
         yield
     finally:
         ctx.prec = old
+
+
+class _Budget:
+    left: int | None = None  # None: outside a document check, nothing is counted (process-global, as
+    # flint's precision is: one check at a time per process)
+
+
+@contextmanager
+def budget(units: int = MAX_WORK) -> Iterator[None]:
+    """Count :func:`charge` against ``units`` for the block (the check of one document)."""
+    old, _Budget.left = _Budget.left, units
+    try:
+        yield
+    finally:
+        _Budget.left = old
+
+
+def charge(units: int) -> None:
+    """Spend ``units`` of work; Undecidable once the budget of the current :func:`budget` block is spent
+    (every later charge fails too, so the verdict does not depend on the machine)."""
+    if _Budget.left is not None:
+        _Budget.left -= int(units)
+        if _Budget.left < 0:
+            raise Undecidable(f"the document needs more work than the kernel's budget of {MAX_WORK} units")
+
+
+def _exact(a: fmpq, b: fmpq) -> None:
+    """Charge an exact operation on a and b, and refuse it when the result could exceed MAX_BITS."""
+    bits = a.height_bits() + b.height_bits()
+    charge(STEP + bits // 16)
+    if bits > MAX_BITS:
+        raise Undecidable(f"an exact rational of more than {MAX_BITS} bits")
 
 
 def _is(v: Value, q: int | fmpq) -> bool:
@@ -89,8 +128,10 @@ def neg(a: Value) -> Value:
 def add(a: Value, b: Value) -> Value:
     """``a + b``."""
     if isinstance(a, fmpq) and isinstance(b, fmpq):
+        _exact(a, b)
         return a + b
     if isinstance(a, PiMultiple) and isinstance(b, PiMultiple):
+        _exact(a.coef, b.coef)
         return PiMultiple(a.coef + b.coef) if a.coef + b.coef != 0 else fmpq(0)
     if _is(a, 0) or _is(b, 0):
         return b if _is(a, 0) else a
@@ -108,6 +149,9 @@ def mul(a: Value, b: Value) -> Value:
         return fmpq(0)
     if _is(a, 1) or _is(b, 1):
         return b if _is(a, 1) else a
+    x, y = (v.coef if isinstance(v, PiMultiple) else v for v in (a, b))
+    if isinstance(x, fmpq) and isinstance(y, fmpq):
+        _exact(x, y)
     if isinstance(a, fmpq) and isinstance(b, fmpq):
         return a * b
     if isinstance(a, PiMultiple) and isinstance(b, fmpq):
@@ -125,6 +169,7 @@ def div(a: Value, b: Value) -> Value:
     if isinstance(b, fmpq):
         return mul(a, 1 / b)
     if isinstance(a, PiMultiple) and isinstance(b, PiMultiple):
+        _exact(a.coef, b.coef)
         return a.coef / b.coef
     return fmpq(0) if _is(a, 0) else _finite(to_arb(a) / to_arb(b))
 
@@ -140,6 +185,7 @@ def power(b: Value, e: Value) -> Value:
         if isinstance(b, fmpq) and b.height_bits() * abs(k) > MAX_BITS:
             raise DomainError("an exact power too large to compute")
         if isinstance(b, fmpq):
+            charge(STEP + b.height_bits() * abs(k) // 16)
             return b**k
         x = to_arb(b)
         if k < 0 and x.contains(0):

@@ -125,7 +125,7 @@ def check(cert: Mapping[str, object], read_kind: Callable[[], tuple[list[tuple[s
     cid, kind = str(cert["id"]), str(cert["kind"])
     try:
         todo, claims_check = read_kind()
-    except FormatError as e:
-        return certificate(cid, kind, name, claims,
-                           [obligation("schema", "exact", "rejected", f"schema: {e}")])
+    except (FormatError, Undecidable) as e:  # Undecidable: the work budget is spent reading it
+        verdict = "rejected" if isinstance(e, FormatError) else "inconclusive"
+        return certificate(cid, kind, name, claims, [obligation("schema", "exact", verdict, f"schema: {e}")])
     return certificate(cid, kind, name, claims, [run(o, c) for o, c in todo] + [run("claims", claims_check)])

@@ -9,9 +9,11 @@ from __future__ import annotations
 import hashlib
 import json
 import re
-from collections.abc import Collection, Mapping
+from collections.abc import Callable, Collection, Mapping
 from dataclasses import dataclass
 from decimal import Decimal
+from itertools import repeat
+from typing import Any
 
 from flint import fmpq
 
@@ -19,6 +21,8 @@ from certify.kernel.errors import FormatError
 from certify.kernel.expr import CONSTANTS, FUNCTIONS, Expr, names, parse_expression
 
 MAX_STATES, MAX_INPUTS, MAX_ITEMS, MAX_NESTING, MAX_STRING = 200, 200, 1000, 64, 100_000
+MAX_VALUES = 1_000_000  # JSON values in a document (strings, numbers, lists, objects…)
+_SCALARS = (str, int, type(None))  # JSON scalars (bool is an int; float and Decimal are neither)
 _RATIONAL = re.compile(r"-?[0-9]{1,4000}(/[0-9]{1,4000})?")
 _NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]{0,99}")
 Number = fmpq | tuple[fmpq, fmpq]  # a rational, or an interval [lo, hi]
@@ -45,6 +49,8 @@ def describe(x: object) -> str:
         return "null" if x is None else f"the boolean {str(x).lower()}"
     if isinstance(x, float | Decimal):
         return f"the float {x}"
+    if isinstance(x, int) and x.bit_length() > 64:
+        return f"an integer of {x.bit_length()} bits"
     if isinstance(x, int | str):
         return f"the {'integer' if isinstance(x, int) else 'string'} {x!r}"[:80]
     return "a list" if isinstance(x, list) else "an object" if isinstance(x, dict) else type(x).__name__
@@ -55,19 +61,44 @@ def _fail(path: str, message: str) -> FormatError:
 
 
 def reject_floats(doc: object) -> None:
-    """Raise at the first float (or non-JSON value) in ``doc``, in document order, naming its path."""
-    stack: list[tuple[object, str, int]] = [(doc, "", 0)]
+    """Raise at the first float (or non-JSON value) in ``doc``, in document order, naming its path; or when
+    ``doc`` has more than MAX_VALUES values or is nested deeper than MAX_NESTING.
+
+    A fast pass counts and checks; only a document that fails it is walked again, in order, for the path.
+    """
+    stack, count, clean = [(doc, 0)], 1, True
     while stack:
-        x, path, depth = stack.pop()
+        x, depth = stack.pop()
+        if isinstance(x, _SCALARS):  # a tuple, not a union: this loop is the hot path of a large document
+            continue
+        if not isinstance(x, dict | list) or depth >= MAX_NESTING or (
+                isinstance(x, dict) and not all(isinstance(k, str) for k in x)):
+            clean = False
+            continue
+        count += len(x)
+        if count > MAX_VALUES:
+            raise _fail("", f"more than {MAX_VALUES} JSON values")
+        stack.extend(zip(x.values() if isinstance(x, dict) else x, repeat(depth + 1)))
+    if not clean:
+        _first_problem(doc)
+
+
+def _first_problem(doc: object) -> None:
+    stack: list[tuple[object, str, str | int | None, int]] = [(doc, "", None, 0)]  # value, parent, key, depth
+    while stack:
+        x, parent, key, depth = stack.pop()
+        if isinstance(x, _SCALARS):
+            continue
+        path = parent if key is None else join(parent, key)
         if isinstance(x, float | Decimal):
             raise _fail(path, f"expected an exact rational string, found {describe(x)}")
-        if depth > MAX_NESTING or not isinstance(x, dict | list | str | int | None):
+        if depth > MAX_NESTING or not isinstance(x, dict | list):
             raise _fail(path, f"nested deeper than {MAX_NESTING} levels" if depth > MAX_NESTING
                         else f"not a JSON value ({describe(x)})")
         if isinstance(x, dict) and not all(isinstance(k, str) for k in x):
             raise _fail(path, "object keys must be strings")
-        items = x.items() if isinstance(x, dict) else enumerate(x) if isinstance(x, list) else []
-        stack.extend((v, join(path, k), depth + 1) for k, v in reversed(list(items)))
+        items = x.items() if isinstance(x, dict) else enumerate(x)
+        stack.extend((v, path, k, depth + 1) for k, v in reversed(list(items)))
 
 
 def fields(x: object, path: str, required: Collection[str],
@@ -105,7 +136,7 @@ def integer(x: object, path: str, lo: int, hi: int) -> int:
     if type(x) is not int:
         raise _fail(path, f"expected an integer, found {describe(x)}")
     if not lo <= x <= hi:
-        raise _fail(path, f"{x} is not in [{lo}, {hi}]")
+        raise _fail(path, f"{x if x.bit_length() <= 64 else describe(x)} is not in [{lo}, {hi}]")
     return x
 
 
@@ -136,10 +167,16 @@ def number(x: object, path: str) -> Number:
     return lo, hi
 
 
+def grid(x: object, path: str, rows: int | None, cols: int, read: Callable[[object, str], Any]) -> list[Any]:
+    """A list of ``rows`` (up to MAX_ITEMS when None) lists of ``cols`` entries read by ``read``."""
+    r = array(x, path, MAX_ITEMS if rows is None else rows, rows)
+    return [[read(v, join(join(path, i), j)) for j, v in enumerate(array(row, join(path, i), cols, cols))]
+            for i, row in enumerate(r)]
+
+
 def matrix(x: object, path: str, nrows: int, ncols: int) -> list[list[Number]]:
     """An ``nrows`` × ``ncols`` matrix (a list of rows) of numbers."""
-    rows = [array(row, join(path, i), ncols, ncols) for i, row in enumerate(array(x, path, nrows, nrows))]
-    return [[number(v, join(join(path, i), j)) for j, v in enumerate(row)] for i, row in enumerate(rows)]
+    return grid(x, path, nrows, ncols, number)
 
 
 def identifier(x: object, path: str) -> str:

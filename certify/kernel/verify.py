@@ -10,8 +10,8 @@ from pathlib import Path
 
 from certify.kernel import kalman, lyapunov
 from certify.kernel import schema as sc
-from certify.kernel.errors import FormatError
-from certify.kernel.numbers import working_precision
+from certify.kernel.errors import FormatError, Undecidable
+from certify.kernel.numbers import budget, working_precision
 from certify.kernel.verdict import CertificateVerdict, DocumentVerdict, certificate, document, obligation
 
 FORMAT, VERSION, MAX_FILE_BYTES = "certify-certificate", 1, 64 << 20
@@ -42,7 +42,7 @@ def _envelope(doc: object) -> tuple[sc.System, list[dict[str, object]]]:
             sc.string(f["kind"], sc.join(p, "kind"))
             if ids[-1] in ids[:-1]:
                 raise FormatError(f"{p}.id: duplicate id '{ids[-1]}'")
-    except FormatError as e:
+    except (FormatError, Undecidable) as e:  # Undecidable: the work budget is spent reading the system
         raise FormatError(f"schema: {e}") from None
     actual = sc.system_hash(d["system"])  # type: ignore[arg-type]
     if recorded != actual:
@@ -66,7 +66,7 @@ def verify_document(doc: object) -> DocumentVerdict:
     """
     raw = doc.get("system") if isinstance(doc, dict) else None
     name = raw.get("name") if isinstance(raw, dict) else None
-    with working_precision():
+    with working_precision(), budget():  # the work of one document is bounded (numbers.MAX_WORK)
         try:
             system, certs = _envelope(doc)
         except FormatError as e:
