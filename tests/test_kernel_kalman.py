@@ -9,13 +9,10 @@ from collections.abc import Callable
 from typing import Any
 
 import pytest
-from flint import fmpq
 
 from certify.kernel import (
     FormatError,
     ObligationVerdict,
-    certificate_number,
-    linearize,
     system_hash,
     verify_document,
     verify_file,
@@ -367,16 +364,3 @@ def test_unknown_keys_and_methods() -> None:
     assert_rejected(doc, "schema", "method")
 
 
-def test_generator_helpers_round_trip() -> None:
-    """A generator may take A and B from the kernel's own helpers; the result then verifies."""
-    doc = irrational()
-    a, b = linearize(doc["system"], None)
-    assert a == [[0, 1], [0, 0]] and b[0] == [0]
-    entries = [[certificate_number(v) for v in row] for row in b]
-    assert isinstance(entries[1][0], list)
-    doc["certificates"][0]["instantiation"]["B"] = entries
-    assert verify_document(doc).verdict == "verified"
-    a, _ = linearize(pendulum()["system"], "up")
-    assert a == [[0, 1], [fmpq(981, 100), 0]]
-    with pytest.raises(FormatError, match="no equilibrium"):
-        linearize(pendulum()["system"], "down")

@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 from flint import arb, fmpq
 
-from certify.kernel import DomainError, PiMultiple, Undecidable, enclosure_to_interval, is_zero
+from certify.kernel import DomainError, PiMultiple, Undecidable, is_zero
 from certify.kernel import numbers as nb
 from certify.kernel.numbers import add, apply, bounds, div, mul, power, sign, sub
 
@@ -98,11 +98,6 @@ def test_bounds_and_intervals() -> None:
         r = apply("sqrt", fmpq(2))
     lo, hi = bounds(r)
     assert lo < hi and lo * lo < 2 < hi * hi
-    a, b = (fmpq(*map(int, s.split("/"))) for s in enclosure_to_interval(r))
-    assert a < lo and hi < b and b - a < fmpq(1, 10**29)
-    assert nb.contained_in(r, a, b) is True
+    assert nb.contained_in(r, lo - fmpq(1, 10**30), hi + fmpq(1, 10**30)) is True
     assert nb.contained_in(r, fmpq(0), fmpq(1)) is False
     assert nb.contained_in(r, lo + (hi - lo) / 2, fmpq(2)) is None
-    a, b = (fmpq(*map(int, s.split("/"))) for s in enclosure_to_interval(fmpq(1, 3)))
-    assert a < fmpq(1, 3) < b
-    assert nb.certificate_number(fmpq(-3, 4)) == "-3/4" and isinstance(nb.certificate_number(r), list)

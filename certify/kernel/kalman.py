@@ -62,14 +62,6 @@ def point(system: System, equilibrium: str | None) -> dict[str, Value]:
     return env
 
 
-def linearize(system: Mapping[str, object],
-              equilibrium: str | None) -> tuple[list[list[Value]], list[list[Value]]]:
-    """The kernel's A = ∂f/∂x and B = ∂f/∂u of a canonical system at an equilibrium (or the origin)."""
-    s = sc.read_system(system)
-    jac = jacobian_at(s.dynamics, point(s, equilibrium), s.states + s.inputs)
-    return [row[:len(s.states)] for row in jac], [row[len(s.states):] for row in jac]
-
-
 def _equilibrium(st: _State, hint: dict[str, object], path: str) -> tuple[str, str]:
     s = st.system
     for name, f in zip(s.states, s.dynamics, strict=True):

@@ -271,20 +271,3 @@ def contained_in(v: Value, lo: fmpq, hi: fmpq) -> bool | None:
     """True if ``v`` is provably in ``[lo, hi]``, False if provably outside, None if undecided."""
     a, b = bounds(v)
     return True if lo <= a and b <= hi else False if b < lo or a > hi else None
-
-
-def enclosure_to_interval(v: Value) -> list[str]:
-    """``["lo", "hi"]`` with decimal-rational ends and ``lo < v < hi`` strictly, for a certificate entry.
-
-    The ends are the ball's bounds rounded outward to a power of ten no larger than the ball's width (at
-    least ``2^-100·max(1, |v|)``), then moved out by one more such unit.
-    """
-    a, b = bounds(v)
-    width = max(b - a, fmpq(1, 2**100) * max(fmpq(1), abs(a), abs(b)))
-    unit = fmpq(1, 10 ** next(d for d in range(10**6) if fmpq(1, 10**d) <= width))
-    return [str(((a / unit).floor() - 1) * unit), str(((b / unit).ceil() + 1) * unit)]
-
-
-def certificate_number(v: Value) -> str | list[str]:
-    """``"p/q"`` for an exact rational, else :func:`enclosure_to_interval`."""
-    return str(v) if isinstance(v, fmpq) else enclosure_to_interval(v)
