@@ -9,6 +9,7 @@ from fractions import Fraction
 from typing import Any
 
 import sympy
+from flint import arb
 
 from certify.dsl import CertificateRequest, System, to_kernel
 from certify.errors import InputError
@@ -119,3 +120,20 @@ def option(request: CertificateRequest, name: str, default: Any) -> Any:
     if isinstance(value, sympy.Rational):
         return int(value) if value.q == 1 else Fraction(int(value.p), int(value.q))
     return value
+
+
+def balls_positive_definite(m: list[list[arb]], margin: float = 0.0) -> bool:
+    """Whether an LDLᵀ in ball arithmetic proves every matrix in the balls positive definite.
+
+    Every pivot must exceed ``margin`` (a small margin leaves room for the kernel's own rounding).
+    """
+    a = [list(row) for row in m]
+    n = len(a)
+    for k in range(n):
+        if not a[k][k] > margin:
+            return False
+        for i in range(k + 1, n):
+            factor = a[i][k] / a[k][k]
+            for j in range(k + 1, n):
+                a[i][j] -= factor * a[k][j]
+    return True

@@ -12,11 +12,16 @@ from __future__ import annotations
 from typing import Any
 
 import sympy
-from flint import arb, arb_mat
+from flint import arb
 
 from certify.dsl import CertificateRequest, System, to_kernel
 from certify.generators.base import Generated, GenerationFailed, certificate_id
-from certify.generators.closed_loop import closed_loop, equilibrium_state, request_error
+from certify.generators.closed_loop import (
+    balls_positive_definite,
+    closed_loop,
+    equilibrium_state,
+    request_error,
+)
 from certify.generators.exact import rational_string
 from certify.simulate import CertifiedSet
 
@@ -81,17 +86,7 @@ def _arb(expr: sympy.Expr, env: dict[sympy.Symbol, arb]) -> arb:
 def _positive_on(s: sympy.Matrix, atoms: list[sympy.Symbol], box: list[tuple[arb, arb]]) -> bool:
     """Whether an arb LDLᵀ proves S ≻ 0 for every atom value in the box."""
     env = {a: arb((lo + hi) / 2, (hi - lo) / 2) for a, (lo, hi) in zip(atoms, box, strict=True)}
-    m = arb_mat([[_arb(s[i, j], env) for j in range(s.cols)] for i in range(s.rows)])
-    n = s.rows
-    a = [[m[i, j] for j in range(n)] for i in range(n)]
-    for k in range(n):
-        if not a[k][k] > 0:
-            return False
-        for i in range(k + 1, n):
-            factor = a[i][k] / a[k][k]
-            for j in range(k + 1, n):
-                a[i][j] -= factor * a[k][j]
-    return True
+    return balls_positive_definite([[_arb(s[i, j], env) for j in range(s.cols)] for i in range(s.rows)])
 
 
 def _cover(s: sympy.Matrix, atoms: list[sympy.Symbol], box: list[tuple[arb, arb]], depth: int = 0) -> Any:

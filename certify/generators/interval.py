@@ -19,6 +19,7 @@ from flint import arb
 from certify.dsl import CertificateRequest, System, to_kernel
 from certify.generators.base import Generated, GenerationFailed, certificate_id
 from certify.generators.closed_loop import (
+    balls_positive_definite,
     closed_loop,
     equilibrium_state,
     exact_jacobian,
@@ -70,14 +71,7 @@ class _Search:
         n = len(y)
         m = [[-sum((jac[k][i] * self.p[k][j] + self.p[i][k] * jac[k][j] for k in range(n)), arb(0))
               for j in range(n)] for i in range(n)]
-        for k in range(n):  # LDLᵀ of −(JᵀP + PJ) in balls: every pivot must be positive
-            if not m[k][k] > 1e-12:
-                return None
-            for i in range(k + 1, n):
-                factor = m[i][k] / m[k][k]
-                for j in range(k + 1, n):
-                    m[i][j] -= factor * m[k][j]
-        return "linear"
+        return "linear" if balls_positive_definite(m, margin=1e-12) else None
 
     def cover(self, box: Box, depth: int = 0) -> Any:
         """A bisection tree whose leaves all carry labels, or None when the search gives up."""
