@@ -31,12 +31,22 @@ class CertificateResult:
     evidence: dict[str, Any] = field(default_factory=dict)
     plots: list[dict[str, str]] = field(default_factory=list)
     contradicted: bool = False
+    statement: str = ""
 
     def summary(self) -> dict[str, Any]:
         """The entry of the ``--json`` summary (``contradicted``: simulation refuted a verified claim)."""
         return {"id": self.id, "kind": self.kind, "theorem": self.theorem, "verdict": self.verdict,
+                "statement": self.statement, "headline": self.headline,
                 "claims": self.claims, "obligations": self.obligations, "evidence": self.evidence,
                 "contradicted": self.contradicted}
+
+    @property
+    def headline(self) -> str:
+        """What a reader sees first: ``proved: STATEMENT`` when verified, else what was not proved."""
+        if self.verdict == VERIFIED:
+            return f"proved: {self.statement}"
+        return f"not proved ({self.verdict}): {self.statement}" if self.statement else \
+            f"nothing proved ({self.verdict})"
 
     def __repr__(self) -> str:
         claims = ", ".join(f"{k}={v!r}" for k, v in self.claims.items())

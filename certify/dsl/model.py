@@ -74,13 +74,15 @@ class Region:
 class CertificateRequest:
     """A ``certificate`` line: the kind, the equilibrium it is taken at (``None``: origin), options.
 
-    Option values are sympy expressions or matrices, or ``str`` for quoted strings.
+    Option values are sympy expressions or matrices, or ``str`` for quoted strings. ``name`` tells
+    several requests of one kind at one equilibrium apart (``None``: the only one).
     """
 
     kind: str
     at: str | None
     options: dict[str, object]
     loc: Location
+    name: str | None = None
 
 
 @dataclass

@@ -10,8 +10,9 @@ from certify.simulate import CertifiedSet
 
 
 def certificate_id(request: CertificateRequest) -> str:
-    """``KIND@EQUILIBRIUM``, or ``KIND`` for a certificate about the origin."""
-    return f"{request.kind}@{request.at}" if request.at else request.kind
+    """``KIND[@EQUILIBRIUM][:NAME]``: the id the kernel derives from the certificate (docs/formats.md)."""
+    at, name = f"@{request.at}" if request.at else "", f":{request.name}" if request.name else ""
+    return request.kind + at + name
 
 
 class GenerationFailed(Exception):
