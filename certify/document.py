@@ -6,16 +6,17 @@ import json
 from typing import Any
 
 from certify.kernel import system_hash
-
-FORMAT = "certify-certificate"
-VERSION = 1
+from certify.kernel.verify import FORMAT, VERSION
 
 
-def build_document(canonical_system: dict[str, Any], certificates: list[dict[str, Any]]) -> dict[str, Any]:
-    """The certificate document of docs/formats.md for one system and its certificates."""
+def build_document(canonical_system: dict[str, Any], certificates: list[dict[str, Any]],
+                   source: dict[str, str] | None = None) -> dict[str, Any]:
+    """The certificate document of docs/formats.md for one system and its certificates; ``source`` is
+    ``{"file": BASENAME, "sha256": "sha256:…"}`` of the system file it was checked from (None: none)."""
     return {
         "format": FORMAT,
         "version": VERSION,
+        "source": source,
         "system_hash": system_hash(canonical_system),
         "system": canonical_system,
         "certificates": certificates,

@@ -2,15 +2,21 @@
 
 from __future__ import annotations
 
+import hashlib
 import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 from certify.atomic import write_atomic
 from certify.document import build_document, serialize
 from certify.dsl import CertificateRequest, System
+from certify.errors import InputError
 from certify.generators import GENERATORS, Generated, GenerationFailed, validate
 from certify.generators.base import certificate_id
 from certify.kernel import verify_document
+from certify.kernel.verdict import CertificateVerdict
 from certify.report.data import report_data
 from certify.results import INCONCLUSIVE, VERIFIED, CertificateResult, CheckResult
 from certify.simulate import double_check, scenario_plots
@@ -26,13 +32,23 @@ def _not_generated(request: CertificateRequest, detail: str) -> CertificateResul
 
 
 def _generate(system: System, request: CertificateRequest) -> Generated | CertificateResult:
+    """Run the request's generator under a guard: whatever goes wrong becomes an inconclusive result
+    that names it (one bad request never costs the others), never a traceback."""
     generator = GENERATORS.get(request.kind)
     if generator is None:
         return _not_generated(request, f"certify has no generator for '{request.kind}' certificates yet")
     try:
-        return generator(system, request)
+        generated = generator(system, request)
     except GenerationFailed as failure:
         return _not_generated(request, f"no certificate found: {failure}")
+    except InputError as error:
+        return _not_generated(request, f"bad request: {error}")
+    except Exception as error:  # noqa: BLE001 — the guard: an unexpected failure is named, not raised
+        return _not_generated(request, f"the generator failed ({type(error).__name__}: {error}); "
+                                       "nothing was proved; please report it")
+    theorem = dict(generated.certificate["theorem"])  # a copy: generators share their theorem constants
+    generated.certificate.update(id=certificate_id(request), name=request.name, theorem=theorem)
+    return generated
 
 
 def _double_check(system: System, g: Generated, result: CertificateResult, samples: int) -> None:
@@ -53,38 +69,75 @@ def _double_check(system: System, g: Generated, result: CertificateResult, sampl
                 "simulation found counterexamples to this (unverified) claim")
 
 
-def check(system: System, samples: int = 48) -> CheckResult:
+def _source(system: System) -> dict[str, str] | None:
+    """The file the system was read from: its base name and the sha256 of its text (docs/formats.md)."""
+    if not system.file:
+        return None
+    digest = hashlib.sha256(system.text.encode("utf-8")).hexdigest()
+    return {"file": Path(system.file).name, "sha256": f"sha256:{digest}"}
+
+
+def _kernel(document: dict[str, Any]) -> tuple[list[CertificateVerdict | None], str | None]:
+    """The kernel's verdict per certificate, or None for all with the reason when the kernel could not
+    read the document (a bug in certify's front end or generators: nothing is proved then)."""
+    try:
+        verdict = verify_document(document)
+    except Exception as error:  # noqa: BLE001 — named in every certificate, never a traceback
+        return [None] * len(document["certificates"]), f"the kernel failed ({type(error).__name__}: {error})"
+    if verdict.error is not None:
+        return [None] * len(document["certificates"]), f"the kernel rejected the document: {verdict.error}"
+    return list(verdict.certificates), None
+
+
+def check(system: System, samples: int = 48,
+          on_certificate: Callable[[str], None] | None = None) -> CheckResult:
     """Generate every certificate ``system`` asks for, have the kernel check them, then simulate.
 
-    ``samples`` initial conditions are simulated per certified set (0: no simulation). Nothing is
-    written; see :func:`write_outputs`.
+    Parameters
+    ----------
+    system : System
+        A parsed system file (:func:`certify.load`).
+    samples : int
+        Initial conditions simulated per certified set (0: no simulation).
+    on_certificate : callable, optional
+        Called with each requested certificate's id as its generation starts (progress bars).
+
+    Nothing is written; see :func:`write_outputs`.
     """
     validate(system)
+    if samples < 0:
+        raise ValueError(f"samples must be ≥ 0, not {samples}")
     start = time.perf_counter()
-    outcomes = [_generate(system, request) for request in system.certificates]
-    generated = [o for o in outcomes if isinstance(o, Generated)]
-    document = build_document(system.canonical(), [g.certificate for g in generated])
+    outcomes = []
+    for request in system.certificates:
+        if on_certificate is not None:
+            on_certificate(certificate_id(request))
+        outcomes.append((request, _generate(system, request)))
+    generated = [o for _, o in outcomes if isinstance(o, Generated)]
+    document = build_document(system.canonical(), [g.certificate for g in generated], _source(system))
     generate_time = time.perf_counter() - start
 
     start = time.perf_counter()
-    verdict = verify_document(document)
+    verdicts, failure = _kernel(document)
     kernel_time = time.perf_counter() - start
-    if verdict.error is not None:
-        raise RuntimeError(f"the kernel rejected a freshly generated document: {verdict.error}")
 
     start = time.perf_counter()
-    checked = iter(zip(generated, verdict.certificates, strict=True))
+    checked = iter(zip(generated, verdicts, strict=True))
     results = []
-    for outcome in outcomes:
+    for request, outcome in outcomes:
         if isinstance(outcome, CertificateResult):
             results.append(outcome)
             continue
         g, cv = next(checked)
+        if cv is None:
+            results.append(_not_generated(request, str(failure)))
+            continue
         result = CertificateResult(id=cv.id, kind=cv.kind, theorem=cv.theorem,
                                    citation=g.certificate["theorem"]["citation"], verdict=cv.verdict,
                                    claims=g.certificate["claims"],
                                    obligations=[o.to_dict() for o in cv.obligations],
-                                   instantiation=g.certificate["instantiation"], evidence=dict(g.evidence))
+                                   instantiation=g.certificate["instantiation"], evidence=dict(g.evidence),
+                                   statement=cv.statement)
         _double_check(system, g, result, samples)
         results.append(result)
     scenarios = scenario_plots(system) if samples > 0 else []
@@ -97,15 +150,31 @@ def check(system: System, samples: int = 48) -> CheckResult:
     return result
 
 
-def write_outputs(result: CheckResult, proofs_dir: Path, reports_dir: Path | None) -> list[Path]:
-    """Write ``proofs/NAME.cert.json`` and, unless ``reports_dir`` is None, the HTML and PDF reports.
+@dataclass
+class Written:
+    """What :func:`write_outputs` wrote: the proof always, the reports unless they failed."""
 
-    Every file is written atomically; reports are rendered in full before any is written.
+    proof: Path
+    reports: list[Path] = field(default_factory=list)
+    report_error: str | None = None
+
+
+def write_outputs(result: CheckResult, proofs_dir: Path, reports_dir: Path | None) -> Written:
+    """Write ``proofs_dir/NAME.cert.json`` first, then (unless ``reports_dir`` is None) the HTML and PDF
+    reports.
+
+    Every file is written atomically. A report that cannot be rendered never costs the proof: the error
+    is returned in ``report_error`` (one line) and the earlier reports are left as they were.
     """
     from certify.report import write_reports
 
-    written = []
+    proof = write_atomic(Path(proofs_dir) / f"{result.name}.cert.json", serialize(result.document))
+    written = Written(proof)
     if reports_dir is not None:
-        written.extend(write_reports(result.report, reports_dir))
-    written.append(write_atomic(proofs_dir / f"{result.name}.cert.json", serialize(result.document)))
+        try:
+            reports = write_reports(result.report, Path(reports_dir), certificate_file=str(proof))
+            written.reports = list(reports)
+        except Exception as error:  # noqa: BLE001 — reported as one line; the proof is already safe
+            first = str(error).strip().splitlines()[0] if str(error).strip() else ""
+            written.report_error = f"the report of {result.name} failed ({type(error).__name__}: {first})"
     return written

@@ -85,7 +85,8 @@ def test_non_integer_power_at_zero_has_no_jacobian(f: str) -> None:
     assert_rejected(one_state_lmi(f, "-1"), "linearization", "not differentiable where its base is 0")
     up = {"name": "o", "state": [["x", "0"], ["y", "0"]], "input": [["u", "0"]]}
     sys = kalman_system("k", [["x", "y + x^(3/2)"], ["y", "u"]], ["x", "y"], ["u"], equilibria=[up])
-    doc = {"format": "certify-certificate", "version": 1, "system_hash": system_hash(sys), "system": sys,
+    doc = {"format": "certify-certificate", "version": 2, "source": None, "system_hash": system_hash(sys),
+           "system": sys,
            "certificates": [kalman([["0", "1"], ["0", "0"]], [["0"], ["1"]], [0, 1], [0, 1], 2, "o")]}
     assert_rejected(doc, "linearization", "not differentiable")
     assert_verified(one_state_lmi("-x + x^2", "-1"))  # an integer power is fine
@@ -260,7 +261,8 @@ def test_identity_and_lasalle_data() -> None:
 
 def test_kalman_claims_follow_the_kernels_own_matrices() -> None:
     sys = kalman_system("k", [["x", "y"], ["y", "0*u"]], ["x", "y"], ["u"])
-    doc = {"format": "certify-certificate", "version": 1, "system_hash": system_hash(sys), "system": sys,
+    doc = {"format": "certify-certificate", "version": 2, "source": None, "system_hash": system_hash(sys),
+           "system": sys,
            "certificates": [kalman([["0", "1"], ["0", "0"]], [["0"], ["1"]], [0, 1], [0, 1], 2)]}
     verdict, bad = failing(doc)
     assert verdict == "rejected" and bad[0].name == "linearization"
@@ -301,7 +303,7 @@ def test_exact_rationals_that_grow_are_refused() -> None:
     for v in ("x^1000000000", "x^(10^900)", "x^2 + y^2 + 0^(10^900)"):
         assert_not_verified(tamper(sos(), lambda d, v=v: inst(d).update(V=v)), "polynomial")
     doc = tamper(lmi(), lambda d: d["system"].update(parameters=[["k", "9" * 1000 + "^" + "9" * 1000]]))
-    assert_rejected(doc, "equilibrium", "too large")
+    assert assert_not_verified(doc, "equilibrium") == "inconclusive"  # a limit, not a refutation
 
 
 def test_huge_documents_are_refused_before_any_work() -> None:

@@ -39,17 +39,19 @@ def kalman(a: list[list[Any]], b: list[list[Any]], rows: list[int], cols: list[i
                             "hint": {"left_null_vectors": null}})
     if modes is not None:
         obligations.append({"name": "uncontrollable_modes", "method": "exact", "hint": {"modes": modes}})
-    return {"id": f"kalman@{equilibrium}" if equilibrium else "kalman", "kind": "kalman",
-            "theorem": {"name": "Kalman rank condition", "citation": "Kalman, Ho, Narendra 1963"},
+    theorem = "Kalman rank condition" + (" for the linearization at an equilibrium" if equilibrium else "")
+    return {"id": f"kalman@{equilibrium}" if equilibrium else "kalman", "kind": "kalman", "name": None,
+            "theorem": {"name": theorem, "citation": "Kalman, Ho, Narendra 1963"},
             "instantiation": {"equilibrium": equilibrium, "A": a, "B": b},
             "claims": {"n": n, "rank": len(rows), "controllable": len(rows) == n,
-                       "uncontrollable_modes": [m["eigenvalue"] for m in modes or []]},
+                       "uncontrollable_modes": [m["eigenvalue"] for m in modes or []],
+                       "modes_complete": len(modes or []) == n - len(rows)},
             "obligations": obligations}
 
 
 def document(sys: Doc, *certs: Doc) -> Doc:
-    return {"format": "certify-certificate", "version": 1, "system_hash": system_hash(sys), "system": sys,
-            "certificates": list(certs)}
+    return {"format": "certify-certificate", "version": 2, "source": None, "system_hash": system_hash(sys),
+            "system": sys, "certificates": list(certs)}
 
 
 ORIGIN = {"name": "origin", "state": [["q", "0"], ["v", "0"]], "input": [["u", "0"]]}
@@ -82,11 +84,26 @@ def irrational(k: str = "sqrt(2)", entry: Any = SQRT2) -> Doc:
 
 
 def tamper(doc: Doc, change: Callable[[Doc], object], rehash: bool = True) -> Doc:
+    """``doc`` changed; the attacker rehashes the system and keeps ids consistent with the equilibria (so
+    that the obligation under test, not the schema, decides)."""
     out = copy.deepcopy(doc)
     change(out)
     if rehash:
         out["system_hash"] = system_hash(out["system"])
+    for c in out.get("certificates", []):
+        eq = c.get("instantiation", {}).get("equilibrium") if isinstance(c, dict) else None
+        if isinstance(c, dict) and c.get("kind") == "kalman" and c.get("id", "").startswith("kalman"):
+            c["id"] = f"kalman@{eq}" if eq else "kalman"
     return out
+
+
+def at(equilibrium: str | None) -> Callable[[Doc], None]:
+    """Move the first certificate to ``equilibrium``, with the theorem that goes with it."""
+    def change(d: Doc) -> None:
+        cert(d)["instantiation"]["equilibrium"] = equilibrium
+        cert(d)["theorem"]["name"] = "Kalman rank condition" + (
+            " for the linearization at an equilibrium" if equilibrium else "")
+    return change
 
 
 def cert(doc: Doc) -> Doc:
@@ -133,7 +150,7 @@ def test_methods_and_details() -> None:
 
 
 def test_equilibrium_named_on_linear_system() -> None:
-    doc = tamper(double_integrator(), lambda d: cert(d)["instantiation"].update(equilibrium="origin"))
+    doc = tamper(double_integrator(), at("origin"))
     assert verify_document(doc).verdict == "verified"
 
 
@@ -228,14 +245,14 @@ def test_controllable_eigenvector_is_rejected() -> None:
 def test_non_equilibrium_point() -> None:
     def change(d: Doc) -> None:
         d["system"]["equilibria"][0]["state"][1][1] = "1"
-        cert(d)["instantiation"]["equilibrium"] = "origin"
+        at("origin")(d)
     assert_rejected(tamper(double_integrator(), change), "equilibrium", "f_q = 1 ≠ 0")
-    doc = tamper(double_integrator(), lambda d: cert(d)["instantiation"].update(equilibrium="nowhere"))
+    doc = tamper(double_integrator(), at("nowhere"))
     assert_rejected(doc, "equilibrium", "no equilibrium 'nowhere'")
 
 
 def test_null_equilibrium_needs_affine_dynamics() -> None:
-    doc = tamper(pendulum(), lambda d: cert(d)["instantiation"].update(equilibrium=None))
+    doc = tamper(pendulum(), at(None))
     assert_rejected(doc, "equilibrium", "affine", "f_w")
 
 
@@ -311,8 +328,8 @@ def test_theorem_name_must_be_kalman() -> None:
 
 
 def test_wrong_version_and_format() -> None:
-    doc = tamper(double_integrator(), lambda d: d.update(version=2), rehash=False)
-    assert str(verify_document(doc).error).startswith("version: this kernel reads version 1, found")
+    doc = tamper(double_integrator(), lambda d: d.update(version=1), rehash=False)
+    assert str(verify_document(doc).error).startswith("version: this kernel reads version 2, found")
     doc = tamper(double_integrator(), lambda d: d.update(version=True), rehash=False)
     assert verify_document(doc).verdict == "rejected"
     doc = tamper(double_integrator(), lambda d: d.update(format="other"), rehash=False)

@@ -32,7 +32,7 @@ OBLIGATIONS = {
 THEOREMS = {"lyapunov_lmi": "Lyapunov theorem for linear systems",
             "sos_lyapunov": "Lyapunov direct method (global)",
             "region_of_attraction": "Lyapunov sublevel-set estimate of the region of attraction",
-            "lyapunov_identity": "Lyapunov direct method (global exponential stability)",
+            "lyapunov_identity": "Lyapunov direct method (exact identity)",
             "lasalle": "LaSalle invariance principle",
             "interval_lyapunov": "Lyapunov sublevel-set estimate of the region of attraction"}
 
@@ -47,17 +47,23 @@ def system(states: list[str], dynamics: list[str], inputs: tuple[str, ...] = (),
 
 
 def document(sys: Doc, kind: str, inst: Doc, claims: Doc, equilibrium: str | None = None) -> Doc:
-    cert = {"id": kind, "kind": kind, "theorem": {"name": THEOREMS[kind], "citation": "Khalil 2002"},
+    cert = {"id": kind + (f"@{equilibrium}" if equilibrium else ""), "kind": kind, "name": None,
+            "theorem": {"name": THEOREMS[kind], "citation": "Khalil 2002"},
             "instantiation": {"equilibrium": equilibrium, **inst}, "claims": claims,
             "obligations": [{"name": o, "method": "exact", "hint": {}} for o in OBLIGATIONS[kind]]}
-    return {"format": "certify-certificate", "version": 1, "system_hash": system_hash(sys), "system": sys,
-            "certificates": [cert]}
+    return {"format": "certify-certificate", "version": 2, "source": None, "system_hash": system_hash(sys),
+            "system": sys, "certificates": [cert]}
 
 
 def tamper(doc: Doc, change: Callable[[Doc], object]) -> Doc:
+    """``doc`` changed; the attacker rehashes the system and keeps the id consistent with the
+    equilibrium (so that the obligation under test, not the schema, decides)."""
     out = copy.deepcopy(doc)
     change(out)
     out["system_hash"] = system_hash(out["system"])
+    for c in out["certificates"]:
+        eq = c["instantiation"].get("equilibrium")
+        c["id"] = c["kind"] + (f"@{eq}" if eq else "") + (f":{c['name']}" if c.get("name") else "")
     return out
 
 

@@ -89,7 +89,7 @@ def test_power() -> None:
         power(fmpq(0), fmpq(-1))
     with pytest.raises(DomainError):
         power(fmpq(-2), fmpq(1, 3))
-    with pytest.raises(DomainError, match="too large"):
+    with pytest.raises(Undecidable, match="too large"):  # a resource limit: undecided, not false
         power(fmpq(3), fmpq(10**9))
 
 

@@ -133,7 +133,8 @@ def generate(system: System, request: CertificateRequest) -> Generated:
         "theorem": THEOREM_LINEARIZED if at else THEOREM_LINEAR,
         "instantiation": {"equilibrium": at, "A": matrix_entries(a), "B": matrix_entries(b)},
         "claims": {"n": n, "rank": rank, "controllable": rank == n,
-                   "uncontrollable_modes": [m["eigenvalue"] for m in modes]},
+                   "uncontrollable_modes": [m["eigenvalue"] for m in modes],
+                   "modes_complete": len(modes) == n - rank},
         "obligations": obligations,
     }
     return Generated(certificate, _evidence(c, rank))

@@ -22,9 +22,10 @@ from certify.kernel.numbers import Value, is_zero, show
 from certify.kernel.obligations import reject as _reject
 from certify.kernel.obligations import undecided as _undecided
 from certify.kernel.schema import Number, System, array, fields, integer, join, rational
+from certify.kernel.statements import THEOREMS, equilibrium, fill, modes
 from certify.kernel.verdict import CertificateVerdict
 
-THEOREM = "Kalman rank condition"
+LINEAR, LINEARIZED = THEOREMS["kalman"]  # equilibrium null: the system itself; named: its linearization
 ORDER = ("equilibrium", "linearization", "rank_lower_bound", "rank_upper_bound", "uncontrollable_modes")
 HINTS = {"equilibrium": (), "linearization": (), "rank_lower_bound": ("rows", "cols"),
          "rank_upper_bound": ("left_null_vectors",), "uncontrollable_modes": ("modes",)}
@@ -49,6 +50,13 @@ class _State:
     @property
     def n(self) -> int:
         return len(self.system.states)
+
+    @property
+    def complete(self) -> bool:
+        """Whether the proved modes are all the uncontrollable ones: n − rank independent PBH vectors."""
+        if self.r_lo is not None and self.r_lo == self.n:
+            return True
+        return self.modes is not None and self.r_lo is not None and len(self.modes) == self.n - self.r_lo
 
 
 def point(system: System, equilibrium: str | None) -> dict[str, Value]:
@@ -196,6 +204,7 @@ def _claims(c: dict[str, object], st: _State, path: str) -> tuple[str, str]:
     claimed_n = integer(c["n"], join(path, "n"), 0, sc.MAX_STATES)
     r = integer(c["rank"], join(path, "rank"), 0, sc.MAX_STATES)
     controllable = sc.boolean(c["controllable"], join(path, "controllable"))
+    complete = sc.boolean(c["modes_complete"], join(path, "modes_complete"))
     p = join(path, "uncontrollable_modes")
     modes = [rational(x, join(p, i)) for i, x in enumerate(array(c["uncontrollable_modes"], p, n))]
     shown = [str(x) for x in modes]
@@ -219,24 +228,50 @@ def _claims(c: dict[str, object], st: _State, path: str) -> tuple[str, str]:
     if r < n and sorted(modes) != st.modes:
         raise _reject(f"claims.uncontrollable_modes: claimed {shown}, but the obligation shows "
                       f"{[str(x) for x in st.modes or []]}")
-    return "exact", (f"n = {n}, rank = {r}, controllable = {str(controllable).lower()} and "
-                     f"uncontrollable_modes = {shown} follow from the obligations")
+    if complete != st.complete:
+        raise _reject(f"claims.modes_complete: claimed {str(complete).lower()}, but the obligations show "
+                      f"{len(st.modes or [])} independent PBH vectors for n − rank = {n - r} modes")
+    return "exact", (f"n = {n}, rank = {r}, controllable = {str(controllable).lower()}, "
+                     f"uncontrollable_modes = {shown} and modes_complete = {str(complete).lower()} follow "
+                     "from the obligations")
+
+
+def _statement(c: dict[str, object], st: _State, theorem: str, path: str) -> str:
+    """What the certificate says, from its claims (checked by ``_claims``) and its equilibrium."""
+    n, r = st.n, integer(c["rank"], join(path, "rank"), 0, sc.MAX_STATES)
+    p = join(path, "uncontrollable_modes")
+    listed = [rational(x, join(p, i)) for i, x in enumerate(array(c["uncontrollable_modes"], p, n))]
+    at = equilibrium(st.system, st.equilibrium)
+    if r == n:
+        prop = f"is controllable (rank {r} of {n})"
+        prop += f", so the plant is locally controllable at {at}" if theorem == LINEARIZED else ""
+    else:
+        prop = f"is not controllable (rank {r} of {n}); " + modes(
+            listed, sc.boolean(c["modes_complete"], join(path, "modes_complete")))
+        prop += ": this says nothing about the plant's controllability" if theorem == LINEARIZED else ""
+    return fill("kalman", theorem, {"at": at, "property": prop})
 
 
 def _read(cert: Mapping[str, object], system: System,
-          path: str) -> tuple[list[tuple[str, ob.Check]], ob.Check]:
+          path: str) -> tuple[list[tuple[str, ob.Check]], ob.Check, Callable[[], str]]:
     """Schema of a Kalman certificate: its obligations and its claims check."""
-    inst, claims, _ = ob.read(cert, path, (THEOREM,), ("equilibrium", "A", "B"),
-                              ("n", "rank", "controllable", "uncontrollable_modes"))
+    inst, claims, theorem = ob.read(cert, path, ("equilibrium", "A", "B"),
+                                    ("n", "rank", "controllable", "uncontrollable_modes", "modes_complete"))
     ip = join(path, "instantiation")
     eq = None if inst["equilibrium"] is None else sc.string(inst["equilibrium"], join(ip, "equilibrium"))
+    expected = LINEAR if eq is None else LINEARIZED
+    if theorem != expected:
+        where = "null" if eq is None else repr(eq)
+        raise FormatError(f"{join(path, 'theorem.name')}: with equilibrium {where} the theorem is "
+                          f"'{expected}'")
     n, m = len(system.states), len(system.inputs)
     a, b = sc.matrix(inst["A"], join(ip, "A"), n, n), sc.matrix(inst["B"], join(ip, "B"), n, m)
     st = _State(system, eq, a, b)
     todo = ob.sequence(cert["obligations"], join(path, "obligations"), ORDER, 3, HINTS)
     st.present = [t[0] for t in todo]
+    cp = join(path, "claims")
     return ([(o, partial(_CHECKS[o], st, hint, hp)) for o, hint, hp in todo],
-            partial(_claims, claims, st, join(path, "claims")))
+            partial(_claims, claims, st, cp), partial(_statement, claims, st, theorem, cp))
 
 
 def check(cert: Mapping[str, object], system: System, path: str) -> CertificateVerdict:

@@ -29,31 +29,28 @@ from certify.kernel.linalg import charge_elimination, charge_product, ldlt_faili
 from certify.kernel.numbers import Value, show
 from certify.kernel.obligations import reject, undecided
 from certify.kernel.schema import System, join
+from certify.kernel.statements import THEOREMS, equilibrium, fill, number
 from certify.kernel.verdict import CertificateVerdict
 
-ROA = "Lyapunov sublevel-set estimate of the region of attraction"
 _IDENTITY = ("equilibrium", "V_form", "S_positive_definite", "derivative_identity", "D_definite")
-SPEC: dict[str, tuple[tuple[str, ...], tuple[str, ...], tuple[str, ...], tuple[str, ...]]] = {
-    # kind: theorem names, instantiation keys (in reading order), claims keys, obligations
-    "lyapunov_lmi": (("Lyapunov theorem for linear systems", "Lyapunov indirect method"),
-                     ("equilibrium", "A", "P", "decay_rate"), ("P", "decay_rate", "exponentially_stable"),
+SPEC: dict[str, tuple[tuple[str, ...], tuple[str, ...], tuple[str, ...]]] = {
+    # kind: instantiation keys (in reading order), claims keys, obligations (theorems: statements.THEOREMS)
+    "lyapunov_lmi": (("equilibrium", "A", "P", "decay_rate"), ("P", "decay_rate", "exponentially_stable"),
                      ("equilibrium", "linearization", "P_positive_definite", "lyapunov_decrease")),
-    "sos_lyapunov": (("Lyapunov direct method",), ("equilibrium", "V", "epsilon", "positivity", "decrease"),
+    "sos_lyapunov": (("equilibrium", "V", "epsilon", "positivity", "decrease"),
                      ("V", "degree", "globally_asymptotically_stable"),
                      ("equilibrium", "polynomial", "V_positive", "V_decreasing")),
-    "region_of_attraction": ((ROA,), ("equilibrium", "V", "level", "epsilon", "positivity", "multiplier",
-                                      "decrease"), ("V", "level", "degree"),
+    "region_of_attraction": (("equilibrium", "V", "level", "epsilon", "positivity", "multiplier", "decrease"),
+                             ("V", "level", "degree"),
                              ("equilibrium", "polynomial", "V_positive", "multiplier_sos", "level_decrease")),
-    "lyapunov_identity": (("Lyapunov direct method",), ("equilibrium", "V", "V_form", "S_atoms", "S_cover",
-                                                        "decrease"),
+    "lyapunov_identity": (("equilibrium", "V", "V_form", "S_atoms", "S_cover", "decrease"),
                           ("V", "Vdot", "method"), _IDENTITY),
-    "lasalle": (("LaSalle invariance principle", "Barbashin–Krasovskii–LaSalle"),
-                ("equilibrium", "V", "V_form", "S_atoms", "S_cover", "decrease", "invariance"),
-                ("V", "Vdot", "method"),
-                _IDENTITY + ("invariance",)),
-    "interval_lyapunov": ((ROA,), ("equilibrium", "P", "level", "region", "cover"), ("P", "level", "region"),
+    "lasalle": (("equilibrium", "V", "V_form", "S_atoms", "S_cover", "decrease", "invariance"),
+                ("V", "Vdot", "method"), _IDENTITY + ("invariance",)),
+    "interval_lyapunov": (("equilibrium", "P", "level", "region", "cover"), ("P", "level", "region"),
                           ("equilibrium", "P_positive_definite", "level_in_region", "cover")),
 }
+LMI_LINEAR, LMI_INDIRECT = THEOREMS["lyapunov_lmi"]
 
 
 def closed_loop(system: System) -> tuple[Expr, ...]:
@@ -493,21 +490,33 @@ def _reader(c: _C, key: str) -> Callable[[object, str], Any]:
     return readers[key]
 
 
+def _statement(c: _C, theorem: str, inst: Mapping[str, object]) -> str:
+    """What the certificate says, from its instantiation as the kernel read it."""
+    values = {"at": equilibrium(c.system, c.d["equilibrium"]), "V": str(inst.get("V", "")),
+              "region": str(c.d.get("region", ""))}
+    values.update((k, number(c.d[k])) for k in ("level", "decay_rate") if k in c.d)
+    values["alpha"] = values.pop("decay_rate", "")
+    return fill(c.kind, theorem, values)
+
+
 def _read(cert: Mapping[str, object], system: System,
-          path: str) -> tuple[list[tuple[str, ob.Check]], ob.Check]:
+          path: str) -> tuple[list[tuple[str, ob.Check]], ob.Check, Callable[[], str]]:
     kind = str(cert["kind"])
-    theorems, keys, claim_keys, order = SPEC[kind]
-    inst, claims, theorem = ob.read(cert, path, theorems, keys, claim_keys)
+    keys, claim_keys, order = SPEC[kind]
+    inst, claims, theorem = ob.read(cert, path, keys, claim_keys)
     eq = inst["equilibrium"]
-    c = _C(kind, system, kind == "lyapunov_lmi" and (eq is None or theorem.startswith(theorems[0])), {},
-           closed_loop(system))
+    if kind == "lyapunov_lmi" and eq is None and theorem != LMI_LINEAR:
+        raise FormatError(f"{join(path, 'theorem.name')}: with equilibrium null the theorem is "
+                          f"'{LMI_LINEAR}'")
+    c = _C(kind, system, kind == "lyapunov_lmi" and theorem == LMI_LINEAR, {}, closed_loop(system))
     ip = join(path, "instantiation")
     for key in keys:
         c.d[key] = _reader(c, key)(inst[key], join(ip, key))
     if "Vdot" in claims:
         c.d["Vdot"] = _reader(c, "Vdot")(claims["Vdot"], join(join(path, "claims"), "Vdot"))
     todo = ob.sequence(cert["obligations"], join(path, "obligations"), order, len(order), {})
-    return [(o, partial(CHECKS[o], c)) for o, _, _ in todo], partial(_claims, c, claims, join(path, "claims"))
+    return ([(o, partial(CHECKS[o], c)) for o, _, _ in todo],
+            partial(_claims, c, claims, join(path, "claims")), partial(_statement, c, theorem, inst))
 
 
 def check(cert: Mapping[str, object], system: System, path: str) -> CertificateVerdict:

@@ -183,7 +183,7 @@ def power(b: Value, e: Value) -> Value:
         if _is(b, 0) and k < 0:
             raise DomainError("0 raised to a negative power")
         if isinstance(b, fmpq) and b.height_bits() * abs(k) > MAX_BITS:
-            raise DomainError("an exact power too large to compute")
+            raise Undecidable("an exact power too large to compute")
         if isinstance(b, fmpq):
             charge(STEP + b.height_bits() * abs(k) // 16)
             return b**k

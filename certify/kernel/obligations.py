@@ -8,7 +8,8 @@ from flint import fmpq
 
 from certify.kernel.errors import DomainError, FormatError, Undecidable
 from certify.kernel.numbers import PiMultiple, Value, contained_in, is_zero, show, sub
-from certify.kernel.schema import Number, array, describe, fields, join, string
+from certify.kernel.schema import Number, array, describe, fields, identifier, join, string
+from certify.kernel.statements import THEOREMS
 from certify.kernel.verdict import VERIFIED, CertificateVerdict, ObligationVerdict, certificate, obligation
 
 Check = Callable[[], tuple[str, str]]  # an obligation: returns (method, detail) or raises
@@ -77,20 +78,33 @@ def compare(label: str, mine: Sequence[Sequence[Value]], theirs: Sequence[Sequen
     return method
 
 
-def read(cert: Mapping[str, object], path: str, theorems: Sequence[str], instantiation: Collection[str],
+def certificate_id(kind: str, equilibrium: str | None, name: str | None) -> str:
+    """The id a certificate must carry: ``KIND[@EQUILIBRIUM][:NAME]`` (docs/formats.md)."""
+    return kind + (f"@{equilibrium}" if equilibrium is not None else "") + (f":{name}" if name else "")
+
+
+def read(cert: Mapping[str, object], path: str, instantiation: Collection[str],
          claims: Collection[str]) -> tuple[dict[str, object], dict[str, object], str]:
-    """The instantiation and claims (with exactly the given keys) and the theorem name, which must start
-    with one of ``theorems``."""
-    d = fields(cert, path, ("id", "kind", "theorem", "instantiation", "claims", "obligations"))
-    tp = join(path, "theorem")
+    """The instantiation and claims (with exactly the given keys) and the theorem name, which must be one
+    of ``statements.THEOREMS[kind]`` exactly; the id must be the one derived from the kind, the
+    instantiation's equilibrium and the certificate's name."""
+    d = fields(cert, path, ("id", "kind", "name", "theorem", "instantiation", "claims", "obligations"))
+    kind, tp = str(d["kind"]), join(path, "theorem")
     th = fields(d["theorem"], tp, ("name", "citation"))
     string(th["citation"], join(tp, "citation"))
-    name = string(th["name"], join(tp, "name"))
-    if not name.startswith(tuple(theorems)):
-        raise FormatError(f"{tp}.name: a {d['kind']} certificate instantiates the "
-                          + " or the ".join(theorems))
-    return (fields(d["instantiation"], join(path, "instantiation"), instantiation),
-            fields(d["claims"], join(path, "claims"), claims), name)
+    theorem = string(th["name"], join(tp, "name"))
+    if theorem not in THEOREMS[kind]:
+        raise FormatError(f"{tp}.name: a {kind} certificate instantiates exactly "
+                          + " or ".join(f"'{t}'" for t in THEOREMS[kind]))
+    inst = fields(d["instantiation"], join(path, "instantiation"), instantiation)
+    eq = inst.get("equilibrium")
+    eq = None if eq is None else string(eq, join(path, "instantiation.equilibrium"))
+    name = None if d["name"] is None else identifier(d["name"], join(path, "name"))
+    expected = certificate_id(kind, eq, name)
+    if d["id"] != expected:
+        raise FormatError(f"{join(path, 'id')}: the id of this certificate is '{expected}' (from its kind, "
+                          f"equilibrium and name), not {describe(d['id'])}")
+    return inst, fields(d["claims"], join(path, "claims"), claims), theorem
 
 
 def sequence(x: object, path: str, order: Sequence[str], required: int,
@@ -114,18 +128,27 @@ def sequence(x: object, path: str, order: Sequence[str], required: int,
     return todo
 
 
-def check(cert: Mapping[str, object], read_kind: Callable[[], tuple[list[tuple[str, Check]], Check]]
-          ) -> CertificateVerdict:
+Reader = Callable[[], tuple[list[tuple[str, Check]], Check, Callable[[], str]]]
+
+
+def check(cert: Mapping[str, object], read_kind: Reader) -> CertificateVerdict:
     """Run a certificate: ``read_kind`` reads its schema (a FormatError gives one rejected ``schema``
-    verdict) and returns its named obligations and its claims check, run in this order."""
+    verdict) and returns its named obligations, its claims check, run in this order, and the writer of
+    its statement (called after them; empty when what it needs cannot be read)."""
     raw, theorem = cert.get("claims"), cert.get("theorem")
     claims = dict(raw) if isinstance(raw, dict) else {}
     name = theorem.get("name") if isinstance(theorem, dict) else None
     name = name if isinstance(name, str) else ""
     cid, kind = str(cert["id"]), str(cert["kind"])
     try:
-        todo, claims_check = read_kind()
+        todo, claims_check, statement = read_kind()
     except (FormatError, Undecidable) as e:  # Undecidable: the work budget is spent reading it
         verdict = "rejected" if isinstance(e, FormatError) else "inconclusive"
-        return certificate(cid, kind, name, claims, [obligation("schema", "exact", verdict, f"schema: {e}")])
-    return certificate(cid, kind, name, claims, [run(o, c) for o, c in todo] + [run("claims", claims_check)])
+        return certificate(cid, kind, name, "", claims,
+                           [obligation("schema", "exact", verdict, f"schema: {e}")])
+    verdicts = [run(o, c) for o, c in todo] + [run("claims", claims_check)]
+    try:
+        words = statement()
+    except (FormatError, DomainError, Undecidable, Outcome):
+        words = ""
+    return certificate(cid, kind, name, words, claims, verdicts)

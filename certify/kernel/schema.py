@@ -202,7 +202,9 @@ def expression(x: object, path: str, allowed: Collection[str]) -> Expr:
 @dataclass(frozen=True)
 class System:
     """A canonical system, validated and parsed; ``equilibria`` maps a name to (state, input) values,
-    ``feedback`` an input to its law, ``regions`` a name to its ``(state, lo, hi)`` bounds."""
+    ``feedback`` an input to its law, ``regions`` a name to its ``(state, lo, hi)`` bounds; the texts keep
+    the document's own words for statements: the right-hand sides in state order, and an equilibrium's
+    name → ``"x = 0, y = 1"``."""
 
     name: str
     parameters: tuple[tuple[str, Expr], ...]
@@ -212,6 +214,8 @@ class System:
     equilibria: Mapping[str, tuple[tuple[Expr, ...], tuple[Expr, ...]]]
     feedback: Mapping[str, Expr]
     regions: Mapping[str, tuple[tuple[str, Expr, Expr], ...]]
+    dynamics_text: tuple[str, ...]
+    equilibrium_text: Mapping[str, str]
 
 
 def _pairs(x: object, path: str, max_len: int) -> list[tuple[str, object, str]]:
@@ -257,6 +261,7 @@ def read_system(x: object, path: str = "system") -> System:
     for _, v, p in _pairs(d["outputs"], join(path, "outputs"), MAX_ITEMS):
         expression(v, p, declared)
     equilibria: dict[str, tuple[tuple[Expr, ...], tuple[Expr, ...]]] = {}
+    texts: dict[str, str] = {}
     for i, e in enumerate(array(d["equilibria"], join(path, "equilibria"), MAX_ITEMS)):
         p = join(join(path, "equilibria"), i)
         eq = fields(e, p, ("name", "state", "input"))
@@ -265,6 +270,7 @@ def read_system(x: object, path: str = "system") -> System:
             raise _fail(join(p, "name"), f"equilibrium '{name}' is declared twice")
         equilibria[name] = (_assignment(eq["state"], join(p, "state"), states, params),
                             _assignment(eq["input"], join(p, "input"), inputs, params))
+        texts[name] = ", ".join(f"{x} = {v}" for x, v in eq["state"])  # type: ignore[attr-defined]
     dynamics = _assignment(d["dynamics"], join(path, "dynamics"), states, declared)
     fp = join(path, "feedback")
     pairs = _pairs(d["feedback"], fp, len(inputs))
@@ -283,5 +289,6 @@ def read_system(x: object, path: str = "system") -> System:
         regions[name] = tuple((v, expression(b[1], join(join(bp, j), 1), params),
                                expression(b[2], join(join(bp, j), 2), params))
                               for j, (v, b) in enumerate(zip(names, bounds, strict=True)))
+    words = tuple(str(v) for _, v in d["dynamics"])  # type: ignore[attr-defined]
     return System(string(d["name"], join(path, "name")), tuple(parameters), states, inputs, dynamics,
-                  equilibria, laws, regions)
+                  equilibria, laws, regions, words, texts)

@@ -38,8 +38,8 @@ class _Verdict:
         for f in _fields(self):  # type: ignore[arg-type]
             x = getattr(self, f.name)
             if f.name != "_seal":
-                out[f.name] = [y.to_dict() for y in x] if isinstance(x, list) else dict(x) \
-                    if isinstance(x, dict) else x
+                out[f.name] = [y.to_dict() if isinstance(y, _Verdict) else y for y in x] \
+                    if isinstance(x, list) else dict(x) if isinstance(x, dict) else x
         return out
 
 
@@ -56,12 +56,17 @@ class ObligationVerdict(_Verdict):
 
 @dataclass(frozen=True)
 class CertificateVerdict(_Verdict):
-    """One certificate: verified only if every obligation is and the claims follow from them."""
+    """One certificate: verified only if every obligation is and the claims follow from them.
+
+    ``statement`` is what the certificate says, written by the kernel from what it read and checked
+    (``certify.kernel.statements``); it is proved only when ``verdict`` is ``verified``.
+    """
 
     id: str
     kind: str
     theorem: str
     verdict: str
+    statement: str
     claims: dict[str, object]
     obligations: list[ObligationVerdict]
     _seal: object = field(default=None, repr=False, compare=False, kw_only=True)
@@ -69,12 +74,18 @@ class CertificateVerdict(_Verdict):
 
 @dataclass(frozen=True)
 class DocumentVerdict(_Verdict):
-    """A certificate document; ``error`` names the failing step when the document itself is rejected."""
+    """A certificate document; ``error`` names the failing step when the document itself is rejected.
+
+    ``system_hash`` and ``dynamics`` (``"der x = …"`` lines) show which system was checked, so that a
+    swapped system is visible; both are empty when the document could not be read.
+    """
 
     system: str
     verdict: str
     certificates: list[CertificateVerdict]
     error: str | None
+    system_hash: str = ""
+    dynamics: list[str] = field(default_factory=list)
     _seal: object = field(default=None, repr=False, compare=False, kw_only=True)
 
 
@@ -83,15 +94,15 @@ def obligation(name: str, method: str, verdict: str, detail: str) -> ObligationV
     return ObligationVerdict(name, method, verdict, detail, _seal=_SEAL)
 
 
-def certificate(id: str, kind: str, theorem: str, claims: dict[str, object],
+def certificate(id: str, kind: str, theorem: str, statement: str, claims: dict[str, object],
                 obligations: list[ObligationVerdict]) -> CertificateVerdict:
     """Kernel-side constructor; the verdict is combined from the obligations."""
     verdict = combine(o.verdict for o in obligations)
-    return CertificateVerdict(id, kind, theorem, verdict, claims, obligations, _seal=_SEAL)
+    return CertificateVerdict(id, kind, theorem, verdict, statement, claims, obligations, _seal=_SEAL)
 
 
-def document(system: str, certificates: list[CertificateVerdict],
-             error: str | None = None) -> DocumentVerdict:
+def document(system: str, certificates: list[CertificateVerdict], error: str | None = None,
+             system_hash: str = "", dynamics: list[str] | None = None) -> DocumentVerdict:
     """Kernel-side constructor; rejected when ``error`` is set, else combined from the certificates."""
     verdict = REJECTED if error is not None else combine(c.verdict for c in certificates)
-    return DocumentVerdict(system, verdict, certificates, error, _seal=_SEAL)
+    return DocumentVerdict(system, verdict, certificates, error, system_hash, dynamics or [], _seal=_SEAL)

@@ -14,7 +14,7 @@ from certify.kernel.errors import FormatError, Undecidable
 from certify.kernel.numbers import budget, working_precision
 from certify.kernel.verdict import CertificateVerdict, DocumentVerdict, certificate, document, obligation
 
-FORMAT, VERSION, MAX_FILE_BYTES = "certify-certificate", 1, 64 << 20
+FORMAT, VERSION, MAX_FILE_BYTES = "certify-certificate", 2, 64 << 20
 CHECKERS: dict[str, Callable[[Mapping[str, object], sc.System, str], CertificateVerdict]] = {
     "kalman": kalman.check, **{kind: lyapunov.check for kind in lyapunov.SPEC}}
 
@@ -22,7 +22,7 @@ CHECKERS: dict[str, Callable[[Mapping[str, object], sc.System, str], Certificate
 def _envelope(doc: object) -> tuple[sc.System, list[dict[str, object]]]:
     """The parsed system and the certificates; FormatError messages start with the failing step."""
     try:
-        d = sc.fields(doc, "", ("format", "version", "system_hash", "system", "certificates"))
+        d = sc.fields(doc, "", ("format", "version", "source", "system_hash", "system", "certificates"))
     except FormatError as e:
         raise FormatError(f"schema: {e}") from None
     if d["format"] != FORMAT:
@@ -31,6 +31,9 @@ def _envelope(doc: object) -> tuple[sc.System, list[dict[str, object]]]:
         raise FormatError(f"version: this kernel reads version {VERSION}, found {sc.describe(d['version'])}")
     try:
         sc.reject_floats(doc)
+        if d["source"] is not None:  # where the system was read from: shown, not checked (docs/formats.md)
+            src = sc.fields(d["source"], "source", ("file", "sha256"))
+            sc.string(src["file"], "source.file"), sc.string(src["sha256"], "source.sha256")
         system = sc.read_system(d["system"], "system")
         recorded = sc.string(d["system_hash"], "system_hash")
         certs = sc.array(d["certificates"], "certificates", sc.MAX_ITEMS)
@@ -78,9 +81,10 @@ def verify_document(doc: object) -> DocumentVerdict:
                 verdicts.append(CHECKERS[kind](c, system, sc.join("certificates", i)))
             else:
                 detail = f"kind: unknown certificate kind '{kind}' (this kernel checks {', '.join(CHECKERS)})"
-                verdicts.append(certificate(cid, kind, "", {},
+                verdicts.append(certificate(cid, kind, "", "", {},
                                             [obligation("kind", "exact", "rejected", detail)]))
-    return document(system.name, verdicts)
+    dynamics = [f"der {x} = {f}" for x, f in zip(system.states, system.dynamics_text, strict=True)]
+    return document(system.name, verdicts, None, str(doc["system_hash"]), dynamics)  # type: ignore[index]
 
 
 def _unique(pairs: list[tuple[str, object]]) -> dict[str, object]:

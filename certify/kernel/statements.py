@@ -1,0 +1,101 @@
+"""What a certificate says, in words the kernel writes: per kind, the closed table of exact theorem names
+and, per theorem, the template of its statement.
+
+A statement is filled only from what the kernel read and checked — the equilibrium by name and value, the
+set (global, a sublevel set, the linearization), the conclusion — never from generator text: the
+theorem's citation is a reference, not the proof's words. A certificate whose theorem name is not in
+``THEOREMS[kind]`` exactly is rejected at ``schema``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+
+from flint import fmpq
+
+from certify.kernel.schema import System
+
+ROA = "Lyapunov sublevel-set estimate of the region of attraction"
+
+#: kind → exact theorem name → statement template. Placeholders: {at} the equilibrium ("the origin" or
+#: "equilibrium 'down' (th = 0, w = 0)"), {V}, {level}, {alpha}, {region}; for Kalman {property}
+#: (controllable or not, with rank and modes).
+THEOREMS: dict[str, dict[str, str]] = {
+    "kalman": {
+        "Kalman rank condition": "the linear system {property}",
+        "Kalman rank condition for the linearization at an equilibrium":
+            "the linearization at {at} {property}",
+    },
+    "lyapunov_lmi": {
+        "Lyapunov theorem for linear systems":
+            "{at} of the closed loop is globally exponentially stable (f_cl is affine; P ≻ 0 and "
+            "AᵀP + PA + 2αP ≺ 0 with α = {alpha})",
+        "Lyapunov indirect method":
+            "{at} of the closed loop is locally exponentially stable (its linearization A has P ≻ 0 with "
+            "AᵀP + PA + 2αP ≺ 0, α = {alpha}); the size of its region of attraction is not estimated",
+    },
+    "sos_lyapunov": {
+        "Lyapunov direct method (global)":
+            "{at} of the closed loop is globally asymptotically stable, with the polynomial Lyapunov "
+            "function V = {V}",
+    },
+    "region_of_attraction": {
+        ROA: "{{V ≤ {level}}} is positively invariant and lies in the region of attraction of {at}, for "
+             "V = {V}",
+    },
+    "lyapunov_identity": {
+        "Lyapunov direct method (exact identity)":
+            "{at} of the closed loop is globally exponentially stable, with V = {V} and V̇ = −wᵀDw (D ≻ 0) "
+            "exactly",
+    },
+    "lasalle": {
+        "LaSalle invariance principle":
+            "{at} of the closed loop is globally asymptotically stable (LaSalle: V = {V} is radially "
+            "unbounded, V̇ = −wᵀDw ≤ 0, and only x* stays in {{V̇ = 0}})",
+    },
+    "interval_lyapunov": {
+        ROA: "{{V ≤ {level}}} for V = (x − x*)ᵀP(x − x*) lies in region '{region}' and in the region of "
+             "attraction of {at}",
+    },
+}
+
+
+def equilibrium(system: System, name: str | None) -> str:
+    """``the origin``, or ``equilibrium 'NAME' (x = …, …)`` in the document's words."""
+    if name is None or name not in system.equilibrium_text:
+        return "the origin" if name is None else f"equilibrium '{name}'"
+    return f"equilibrium '{name}' ({system.equilibrium_text[name]})"
+
+
+def number(q: fmpq) -> str:
+    """An exact rational, written as a decimal when that is exact and short: ``230401/100000`` prints
+    ``2.30401``; else ``p/q``, with an approximation for a reader: ``1/3`` prints ``1/3 (≈ 0.333333)``."""
+    p, d = int(q.p), int(q.q)
+    if d == 1:
+        return str(p)
+    powers = []
+    for f in (2, 5):
+        k = 0
+        while d % f ** (k + 1) == 0:
+            k += 1
+        powers.append(k)
+    digits = max(powers)
+    if 2 ** powers[0] * 5 ** powers[1] == d and digits <= 12 and abs(p) < 10 ** 24:
+        scaled = abs(p) * 10 ** digits // d
+        return ("-" if p < 0 else "") + f"{scaled // 10 ** digits}.{scaled % 10 ** digits:0{digits}d}"
+    return f"{p}/{d}" + (f" (≈ {p / d:.6g})" if abs(p) < 10 ** 300 and d < 10 ** 300 else "")
+
+
+def modes(values: Sequence[fmpq], complete: bool) -> str:
+    """The uncontrollable modes as proved: all of them, or a sub-list."""
+    shown = ", ".join(f"λ = {number(v)}" for v in values)
+    if complete:
+        return f"its uncontrollable modes are {shown}" if values else "it has no uncontrollable mode"
+    return f"its uncontrollable modes include {shown} (the list may be incomplete)" if values else \
+        "its uncontrollable modes were not identified"
+
+
+def fill(kind: str, theorem: str, values: Mapping[str, str]) -> str:
+    """The statement of ``theorem`` for ``kind`` with its placeholders filled; the first letter raised."""
+    text = THEOREMS[kind][theorem].format(**values)
+    return text[:1].upper() + text[1:]
