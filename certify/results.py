@@ -100,13 +100,26 @@ class CheckResult:
         return any(c.contradicted for c in self.certificates)
 
     @property
+    def headline(self) -> str:
+        """The system at a glance: how many certificates the kernel verified, and what they proved, e.g.
+        ``1 certificate verified; proved: The linear system is not controllable (rank 1 of 2); …``."""
+        n, proved = len(self.certificates), [c.statement for c in self.certificates if c.verdict == VERIFIED]
+        if n == 0:
+            return "no certificate requested"
+        count = f"{n} certificate{'s' * (n > 1)} verified" if len(proved) == n else \
+            f"{len(proved)} of {n} certificates verified" + "".join(
+                f", {k} {v}" for v in (REJECTED, INCONCLUSIVE)
+                for k in [sum(c.verdict == v for c in self.certificates)] if k)
+        return count + (f"; proved: {'; '.join(proved)}" if proved else "; nothing proved")
+
+    @property
     def warnings(self) -> list[str]:
         """Every warning of the evidence (e.g. float and exact ranks that disagree)."""
         return [f"{c.id}: {w}" for c in self.certificates for w in c.evidence.get("warnings", [])]
 
     def summary(self) -> dict[str, Any]:
         """The entry of the ``--json`` summary."""
-        return {"name": self.name, "file": self.file, "verdict": self.verdict,
+        return {"name": self.name, "file": self.file, "verdict": self.verdict, "headline": self.headline,
                 "certificates": [c.summary() for c in self.certificates]}
 
     def __repr__(self) -> str:
