@@ -1,0 +1,92 @@
+"""The pipeline's promises: a proof is never lost to a report, one bad request never costs the others, and
+no generator failure reaches the user as a traceback."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from pathlib import Path
+
+import pytest
+
+import certify
+import certify.generators
+import certify.report
+from certify.dsl import parse
+from certify.kernel import verify_file
+from certify.pipeline import check, write_outputs
+
+TWO = """system two
+state x1, x2
+input u
+der x1 = u
+der x2 = -x2
+equilibrium origin: x1 = 0, x2 = 0, u = 0
+certificate kalman at origin
+certificate kalman
+"""
+
+
+def test_a_failing_generator_is_an_inconclusive_entry_naming_the_exception(monkeypatch) -> None:
+    def broken(system, request):
+        raise ZeroDivisionError("division by zero")
+
+    generators = dict(certify.generators.GENERATORS, kalman=broken)
+    monkeypatch.setattr("certify.pipeline.GENERATORS", generators)
+    result = check(parse(TWO, "two.sys"), samples=0)
+    assert [c.verdict for c in result.certificates] == ["inconclusive", "inconclusive"]
+    detail = result.certificates[0].obligations[0]["detail"]
+    assert "ZeroDivisionError: division by zero" in detail
+    assert result.certificates[0].headline == "nothing proved (inconclusive)"
+
+
+def test_one_bad_request_keeps_the_others(monkeypatch) -> None:
+    # x2' = −x2 is not driven by u: rank 1 of 2 (the second row of [B AB] = [[1, 0], [0, 0]] is zero)
+    real = certify.generators.GENERATORS["kalman"]
+    calls = []
+
+    def first_fails(system, request):
+        calls.append(request.at)
+        if request.at is not None:
+            raise RuntimeError("boom")
+        return real(system, request)
+
+    generators = dict(certify.generators.GENERATORS, kalman=first_fails)
+    monkeypatch.setattr("certify.pipeline.GENERATORS", generators)
+    result = check(parse(TWO, "two.sys"), samples=0)
+    assert calls == ["origin", None]
+    failed, kept = result.certificates
+    assert failed.verdict == "inconclusive" and "RuntimeError: boom" in failed.obligations[0]["detail"]
+    assert kept.verdict == "verified" and kept.claims["rank"] == 1
+    assert "not controllable (rank 1 of 2)" in kept.statement and kept.headline.startswith("proved: ")
+    assert result.headline.startswith("1 of 2 certificates verified, 1 inconclusive; proved: ")
+
+
+def test_a_report_failure_never_costs_the_proof(tmp_path: Path, monkeypatch) -> None:
+    result = check(parse(TWO, "two.sys"), samples=0)
+
+    def render_fails(*args, **kwargs):
+        raise RuntimeError("typst: maximum show rule depth exceeded\n(details)")
+
+    monkeypatch.setattr(certify.report, "write_reports", render_fails)
+    written = write_outputs(result, tmp_path / "proofs", tmp_path / "reports")
+    assert written.proof == tmp_path / "proofs" / "two.cert.json" and written.reports == []
+    assert written.report_error == ("the report of two failed (RuntimeError: typst: maximum show rule depth "
+                                    "exceeded)")
+    assert verify_file(written.proof).verdict == "verified"
+    document = json.loads(written.proof.read_text())
+    assert [c["id"] for c in document["certificates"]] == ["kalman@origin", "kalman"]
+    assert not (tmp_path / "reports").exists()
+
+
+def test_source_file_is_recorded(tmp_path: Path) -> None:
+    path = tmp_path / "two.sys"
+    path.write_text(TWO)
+    result = check(certify.load(str(path)), samples=0)
+    assert result.document["source"] == {"file": "two.sys",
+                                         "sha256": "sha256:" + hashlib.sha256(TWO.encode()).hexdigest()}
+
+
+def test_negative_samples_are_refused() -> None:
+    with pytest.raises(ValueError, match="samples"):
+        check(parse(TWO, "two.sys"), samples=-1)
