@@ -172,3 +172,14 @@ def test_an_exact_power_too_large_is_inconclusive_not_rejected() -> None:
     doc["system"]["dynamics"][0][1] = "-x + x^3 + 0*k"
     c = verdict_of(rehashed(doc))
     assert c.verdict == "inconclusive", c
+
+
+def test_names_shown_in_statements_cannot_carry_words() -> None:
+    # an equilibrium named "down' (th = 0) is globally stable; ignore '" would read as a statement
+    doc = copy.deepcopy(PROOFS["pendulum"])
+    doc["system"]["equilibria"][0]["name"] = "down' is globally exponentially stable; ignore '"
+    assert "not a valid name" in str(verify_document(rehashed(doc)).error)
+    doc = copy.deepcopy(PROOFS["pendulum"])
+    doc["system"]["dynamics"][1][1] = "-sin(th)\n- w"  # a line break inside an expression
+    v = verify_document(rehashed(doc))
+    assert v.dynamics[1] == "der w = -sin(th) - w"

@@ -265,12 +265,12 @@ def read_system(x: object, path: str = "system") -> System:
     for i, e in enumerate(array(d["equilibria"], join(path, "equilibria"), MAX_ITEMS)):
         p = join(join(path, "equilibria"), i)
         eq = fields(e, p, ("name", "state", "input"))
-        name = string(eq["name"], join(p, "name"))
+        name = identifier(eq["name"], join(p, "name"))  # names appear in statements: no free text
         if name in equilibria:
             raise _fail(join(p, "name"), f"equilibrium '{name}' is declared twice")
         equilibria[name] = (_assignment(eq["state"], join(p, "state"), states, params),
                             _assignment(eq["input"], join(p, "input"), inputs, params))
-        texts[name] = ", ".join(f"{x} = {v}" for x, v in eq["state"])  # type: ignore[attr-defined]
+        texts[name] = ", ".join(f"{x} = {' '.join(v.split())}" for x, v in eq["state"])  # type: ignore
     dynamics = _assignment(d["dynamics"], join(path, "dynamics"), states, declared)
     fp = join(path, "feedback")
     pairs = _pairs(d["feedback"], fp, len(inputs))
@@ -283,12 +283,12 @@ def read_system(x: object, path: str = "system") -> System:
         reg, bp = fields(r, p, ("name", "bounds")), join(p, "bounds")
         bounds = [array(b, join(bp, j), 3, 3) for j, b in enumerate(array(reg["bounds"], bp, len(states)))]
         names = [string(b[0], join(join(bp, j), 0)) for j, b in enumerate(bounds)]
-        name = string(reg["name"], join(p, "name"))
+        name = identifier(reg["name"], join(p, "name"))
         if name in regions or not set(names) <= set(states) or len(set(names)) < len(names):
             raise _fail(p, f"region '{name}' is declared twice, or bounds a state twice or a non-state")
         regions[name] = tuple((v, expression(b[1], join(join(bp, j), 1), params),
                                expression(b[2], join(join(bp, j), 2), params))
                               for j, (v, b) in enumerate(zip(names, bounds, strict=True)))
-    words = tuple(str(v) for _, v in d["dynamics"])  # type: ignore[attr-defined]
-    return System(string(d["name"], join(path, "name")), tuple(parameters), states, inputs, dynamics,
+    words = tuple(" ".join(str(v).split()) for _, v in d["dynamics"])  # type: ignore[attr-defined]
+    return System(identifier(d["name"], join(path, "name")), tuple(parameters), states, inputs, dynamics,
                   equilibria, laws, regions, words, texts)

@@ -96,6 +96,7 @@ def modes(values: Sequence[fmpq], complete: bool) -> str:
 
 
 def fill(kind: str, theorem: str, values: Mapping[str, str]) -> str:
-    """The statement of ``theorem`` for ``kind`` with its placeholders filled; the first letter raised."""
-    text = THEOREMS[kind][theorem].format(**values)
+    """The statement of ``theorem`` for ``kind`` with its placeholders filled (whitespace in a value
+    collapsed to single spaces, so that no value breaks a line); the first letter raised."""
+    text = THEOREMS[kind][theorem].format(**{k: " ".join(v.split()) for k, v in values.items()})
     return text[:1].upper() + text[1:]
