@@ -1,10 +1,34 @@
 """Simulation double-check: evidence for a certified claim, never proof.
 
-:func:`double_check` samples initial states inside a certified set ``{V <= c}`` (or a box, for a
-global claim), integrates the closed loop with LSODA and the analytic Jacobian, and checks along
-each trajectory that V does not increase beyond integration error, that the set stays invariant
-and that the state converges to x*. Any violation is a counterexample. :func:`scenario_plots`
-draws the system file's ``simulate`` scenarios.
+:func:`double_check` samples initial states where the certificate's statement applies, integrates
+the closed loop with LSODA and the analytic Jacobian, and tests only what the statement says.
+:func:`scenario_plots` draws the system file's ``simulate`` scenarios.
+
+What is tested is derived from :attr:`CertifiedSet.claim` alone (the table is `RULES`):
+
+============  ==============================  ==================================  ==============
+claim         initial states                  tested along each trajectory        a failure is
+============  ==============================  ==================================  ==============
+``global``    the box (default x* ± 1)        V non-increasing; x → x*            counterexample
+``sublevel``  ``{V ≤ c}`` (∩ box), a quarter  stays in ``{V ≤ c}``; V             counterexample
+              at V − V(x*) = 0.99 (c − V(x*))  non-increasing; x → x*
+``lasalle``   the box (default x* ± 1)        V non-increasing (convergence is    counterexample
+                                              not required at a finite horizon)
+``local``     the ball ``|x − x*| ≤ r``, a    x → x* by the horizon (V(t) → 0);   observation
+              quarter on its sphere (rule      V may rise first
+              below)
+============  ==============================  ==================================  ==============
+
+A ``local`` claim (exponential stability from the linearization, Lyapunov's indirect method)
+holds in *some* neighbourhood of x* of unknown size, so no finite simulation at a positive radius
+can refute it: its failures are recorded as ``observations``, never as counterexamples, and a
+local campaign never ``contradicts``. Its starts lie within ``r = 10^-k · max(1, |x*|_∞)`` for
+the smallest ``k`` in 3..6 at which ``|f(x0) − J(x0 − x*)| ≤ 1 % · |J(x0 − x*)|`` at every
+start (J the Jacobian at x*): close enough that the linear rate dominates. "x → x*" means
+``|x(T) − x*| ≤ 10^-3 · max|x0 − x*|``; a trajectory not there yet whose V is still falling
+(V(T) < 0.9 V(T/2)) is a warning, not a failure. V is compared along a trajectory beyond
+integration error only (see :class:`certify.simulate.numeric.Check`), so round-off near x* is
+never a counterexample.
 
 Numeric code is generated once per expression (``sympy.lambdify`` with ``cse=True``) and cached
 by a hash of the expression; tasks for a process pool carry that source, so ``workers > 1`` gives
@@ -14,9 +38,10 @@ results identical to ``workers = 1``.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 import sympy
@@ -24,15 +49,48 @@ import sympy
 from certify.dsl.model import System
 from certify.simulate import numeric, plots
 from certify.simulate.numeric import ATOL, METHOD, RTOL, Check
-from certify.simulate.sampling import Samples, quadratic, sample
+from certify.simulate.sampling import Quadratic, Samples, ball, quadratic, sample
 
-__all__ = ["CertifiedSet", "SimulationEvidence", "double_check", "sample_set", "scenario_plots"]
+__all__ = ["RULES", "CertifiedSet", "Claim", "SimulationEvidence", "double_check", "sample_set",
+           "scenario_plots"]
 
 #: Default horizon: this many time constants of the slowest linearised mode, capped.
 HORIZON_TIME_CONSTANTS = 20.0
 HORIZON_CAP = 200.0
 #: A box half-width used for a global claim without a box.
 DEFAULT_HALF_WIDTH = 1.0
+#: Local claims: start radii tried, times max(1, |x*|), and how linear f must be at the starts.
+LOCAL_RADII = tuple(10.0 ** -k for k in range(3, 7))
+LOCAL_LINEARITY = 0.01
+#: At most this many observations of a local campaign are listed (the warning gives the count).
+MAX_OBSERVATIONS = 8
+
+Claim = Literal["global", "sublevel", "lasalle", "local"]
+Field = Callable[[np.ndarray], np.ndarray]
+
+
+@dataclass(frozen=True)
+class Rule:
+    """What a simulation may test of one kind of claim (see the module docstring's table)."""
+
+    monotone: bool
+    invariant: bool
+    converge: bool
+    binding: bool
+    tested: str
+
+
+RULES: dict[str, Rule] = {
+    "global": Rule(monotone=True, invariant=False, converge=True, binding=True,
+                   tested="V non-increasing along every trajectory, x -> x*"),
+    "sublevel": Rule(monotone=True, invariant=True, converge=True, binding=True,
+                     tested="{V <= c} invariant, V non-increasing, x -> x*"),
+    "lasalle": Rule(monotone=True, invariant=False, converge=False, binding=True,
+                    tested="V non-increasing (LaSalle: convergence is not required at a finite horizon)"),
+    "local": Rule(monotone=False, invariant=False, converge=True, binding=False,
+                  tested="x -> x* from starts near x* (observation only: a finite simulation cannot "
+                         "refute a local claim, and V may rise before it decays)"),
+}
 
 
 @dataclass
@@ -46,20 +104,44 @@ class CertifiedSet:
     equilibrium : dict
         Exact x*, state symbol to expression (parameters may appear).
     level : sympy.Rational or None
-        The claim is about ``{V <= level}``; ``None`` means a global claim.
+        The level c of a ``"sublevel"`` claim about ``{V <= c}``; ``None`` for every other claim.
     box : dict or None
-        State symbol to ``(lo, hi)``: the sampling and plot box when ``level`` is None (default
-        x* ± 1 per state), otherwise an optional bound intersected with the set.
-    strict : bool
-        True: V decreases and trajectories converge (asymptotic stability); False: V is only
-        non-increasing (LaSalle), and a trajectory that has not converged is not a counterexample.
+        State symbol to ``(lo, hi)``: the sampling and plot box of a ``"global"`` or ``"lasalle"``
+        claim (default x* ± 1 per state), an optional bound intersected with ``{V <= c}`` for a
+        ``"sublevel"`` one; a ``"local"`` claim has none (its starts follow the module's rule).
+    strict : bool or None
+        Legacy spelling of the claim, read only when ``claim`` is not given: ``False`` means
+        ``"lasalle"``.
+    claim : {"global", "sublevel", "lasalle", "local"} or None
+        What the kernel's statement says (module docstring). ``None``: ``"sublevel"`` when
+        ``level`` is given, else ``"lasalle"`` if ``strict is False``, else ``"global"``.
+
+    Raises
+    ------
+    ValueError
+        If the claim is unknown or disagrees with ``level``, ``box`` or ``strict``.
     """
 
     V: sympy.Expr
     equilibrium: dict[sympy.Symbol, sympy.Expr]
-    level: sympy.Rational | None
-    box: dict[sympy.Symbol, tuple[float, float]] | None
-    strict: bool = True
+    level: sympy.Rational | None = None
+    box: dict[sympy.Symbol, tuple[float, float]] | None = None
+    strict: bool | None = None
+    claim: Claim | None = None
+
+    def __post_init__(self) -> None:
+        if self.claim is None:
+            self.claim = ("sublevel" if self.level is not None
+                          else "lasalle" if self.strict is False else "global")
+        if self.claim not in RULES:
+            raise ValueError(f"simulate: unknown claim {self.claim!r} (one of {', '.join(RULES)})")
+        if (self.level is not None) != (self.claim == "sublevel"):
+            needs = "needs" if self.claim == "sublevel" else "has no"
+            raise ValueError(f"simulate: a {self.claim} claim {needs} level")
+        if self.claim == "local" and self.box is not None:
+            raise ValueError("simulate: a local claim has no box (its starts are chosen near x*)")
+        if self.strict is not None and self.strict != (self.claim != "lasalle"):
+            raise ValueError(f"simulate: strict = {self.strict} contradicts the {self.claim} claim")
 
 
 @dataclass
@@ -69,14 +151,15 @@ class SimulationEvidence:
     Attributes
     ----------
     evidence : dict
-        JSON-able numbers and strings: ``samples``, ``horizon``, ``method``,
-        ``max_relative_V_increase``, ``left_set``, ``converged``, ``counterexamples``
-        (``[{"index", "x0", "reason", "t"}, ...]``), ``seconds``, ... Everything but ``seconds``
+        JSON-able numbers and strings: ``claim``, ``set``, ``tested``, ``samples``, ``horizon``,
+        ``method``, ``max_relative_V_increase``, ``left_set``, ``converged``, ``counterexamples``
+        (``[{"index", "x0", "reason", "t"}, ...]``), for a local claim ``observations`` (the
+        same entries, at most `MAX_OBSERVATIONS`), ``seconds``, ... Everything but ``seconds``
         is a deterministic function of the inputs and the seed.
     plots : list of dict
         ``{"title", "svg"}`` per plot.
     contradicts : bool
-        Whether any counterexample was found.
+        Whether any counterexample was found (never for a local claim).
     """
 
     evidence: dict[str, Any]
@@ -90,11 +173,13 @@ class _Campaign:
 
     dyn: numeric.Dynamics
     v_code: numeric.Code
-    V: Any
+    grad_code: numeric.Code
+    V: Field
     xstar: np.ndarray
     v_star: float
     level: float | None
     samples: Samples
+    where: str
     warnings: list[str]
 
 
@@ -113,30 +198,77 @@ def _box_array(system: System, cset: CertifiedSet, xstar: np.ndarray) -> np.ndar
     return box
 
 
+def _box_text(system: System, box: np.ndarray) -> str:
+    """``x1 in [lo, hi], ...`` (bounded states only)."""
+    rows = zip(system.states, box, strict=True)
+    return ", ".join(f"{s.name} in [{lo:.6g}, {hi:.6g}]" for s, (lo, hi) in rows
+                     if np.isfinite(lo) or np.isfinite(hi))
+
+
+def _about(field: Field, xstar: np.ndarray) -> Field:
+    """``x -> field(x - x*)`` for ``(n, ...)`` points."""
+    def shifted(points: np.ndarray) -> np.ndarray:
+        points = np.asarray(points, dtype=float)
+        return field(points - xstar.reshape((-1,) + (1,) * (points.ndim - 1)))
+    return shifted
+
+
+def _local_starts(dyn: numeric.Dynamics, xstar: np.ndarray, count: int, seed: int) -> tuple[Samples, str]:
+    """Starts of a local campaign by the module's rule: the largest radius where f is nearly linear."""
+    rhs, jac = dyn.functions()
+    J, f_star = jac(0.0, xstar), rhs(0.0, xstar)
+    scale = max(1.0, float(np.abs(xstar).max(initial=0.0)))
+    for radius in LOCAL_RADII:
+        drawn = ball(xstar, radius * scale, count, seed)
+        linear = (drawn.x0 - xstar) @ J.T
+        remainder = np.array([rhs(0.0, x) for x in drawn.x0]) - f_star - linear
+        if np.all(np.linalg.norm(remainder, axis=1) <= LOCAL_LINEARITY * np.linalg.norm(linear, axis=1)):
+            break
+    else:
+        drawn.warnings.append(f"f is not within {LOCAL_LINEARITY:.0%} of its linearization even "
+                              f"{radius * scale:.3g} from x*")
+    where = (f"local: {count} starts within {radius * scale:.3g} of x* (the largest 10^-k max(1, |x*|), "
+             f"k = 3..6, at which f is within {LOCAL_LINEARITY:.0%} of its linearization at every start)")
+    return drawn, where
+
+
 def _prepare(system: System, cset: CertifiedSet, samples: int, seed: int,
              inputs: dict[str, sympy.Expr] | None) -> _Campaign:
     """Generate the numeric code, evaluate x* and draw the initial states."""
     values = system.parameter_values()
     states = list(system.states)
     try:
-        xstar = np.array([float(sympy.sympify(cset.equilibrium[s]).xreplace(values)) for s in states])
+        exact = {s: sympy.sympify(cset.equilibrium[s]).xreplace(values) for s in states}
     except KeyError as missing:
         raise ValueError(f"simulate: the equilibrium gives no value for state {missing}") from None
+    xstar = np.array([float(exact[s]) for s in states])
     dyn = numeric.dynamics(system, inputs)
-    V_expr = sympy.sympify(cset.V).xreplace(values)
-    v_code = numeric.generate(states, V_expr)
-    V = numeric.scalar_field(v_code)
-    v_star = float(V(xstar[:, None])[0])
-    level = None if cset.level is None else float(cset.level)
-    box = _box_array(system, cset, xstar)
-    drawn = sample(V, quadratic(V_expr, states), xstar, level, box, samples, seed)
+    offsets, dV, v_star_exact = numeric.centred(sympy.sympify(cset.V).xreplace(values), states, exact)
+    v_code = numeric.generate(offsets, dV)
+    grad_code = numeric.generate(offsets, [sympy.diff(dV, y) for y in offsets])
+    V = _about(numeric.scalar_field(v_code), xstar)
+    v_star = float(v_star_exact)
+    level = None if cset.level is None else float(cset.level) - v_star
+    if level is not None and level < 0:
+        raise ValueError(f"simulate: x* is not in the set: V(x*) = {v_star:.6g} > c = "
+                         f"{float(cset.level):.6g}")
+    if cset.claim == "local":
+        drawn, where = _local_starts(dyn, xstar, samples, seed)
+    else:
+        box = _box_array(system, cset, xstar)
+        q = quadratic(dV, offsets)
+        quad = None if q is None else Quadratic(P=q.P, centre=q.centre + xstar, minimum=q.minimum)
+        drawn = sample(V, quad, xstar, level, box, samples, seed)
+        where = (f"V <= {cset.level}" if cset.level is not None else f"{cset.claim}: sampled in a box")
+        if box is not None and _box_text(system, box):
+            where += (" within " if cset.level is not None else " ") + _box_text(system, box)
     warnings = list(drawn.warnings)
     rhs, _ = dyn.functions()
     residual = float(np.linalg.norm(rhs(0.0, xstar)))
     if residual > 1e-8 * (1 + float(np.linalg.norm(xstar))):
         warnings.append(f"x* is not an equilibrium of the simulated closed loop: |f(x*)| = {residual:.6g}")
-    return _Campaign(dyn=dyn, v_code=v_code, V=V, xstar=xstar, v_star=v_star, level=level,
-                     samples=drawn, warnings=warnings)
+    return _Campaign(dyn=dyn, v_code=v_code, grad_code=grad_code, V=V, xstar=xstar, v_star=v_star,
+                     level=level, samples=drawn, where=where, warnings=warnings)
 
 
 def sample_set(system: System, cset: CertifiedSet, *, samples: int = 48, seed: int = 0) -> np.ndarray:
@@ -154,10 +286,21 @@ def _default_horizon(camp: _Campaign) -> float:
     return HORIZON_CAP if decay <= HORIZON_TIME_CONSTANTS / HORIZON_CAP else HORIZON_TIME_CONSTANTS / decay
 
 
+def _region(camp: _Campaign, cset: CertifiedSet) -> plots.Region:
+    """How the plots draw the sampled region."""
+    bounds = camp.samples.bounds
+    if cset.claim == "sublevel":
+        return plots.Region("level", bounds, f"V = c = {float(cset.level):.6g}", camp.level)
+    if cset.claim == "local":
+        return plots.Region("ball", bounds, f"starts within {(bounds[0, 1] - bounds[0, 0]) / 2:.3g} of x* "
+                                            "(local claim)")
+    return plots.Region("box", bounds, f"sampling box ({cset.claim} claim)")
+
+
 def double_check(system: System, cset: CertifiedSet, *, samples: int = 48, horizon: float | None = None,
                  seed: int = 0, workers: int = 1,
                  inputs: dict[str, sympy.Expr] | None = None) -> SimulationEvidence:
-    """Sample initial states in the certified set and check V, invariance and convergence.
+    """Sample initial states where the claim applies and test what it says (module docstring).
 
     Parameters
     ----------
@@ -166,8 +309,8 @@ def double_check(system: System, cset: CertifiedSet, *, samples: int = 48, horiz
     cset : CertifiedSet
         The certified set and claim.
     samples : int
-        Number of initial states; a quarter of them near the boundary (V = 0.99 c) or, for a
-        global claim, on the faces of the box.
+        Number of initial states; a quarter of them near the boundary (V = 0.99 c), on the faces
+        of the box or on the sphere of a local claim's ball.
     horizon : float or None
         Integration time; default 20 time constants of the linearisation at x*, at most 200.
     seed : int
@@ -182,15 +325,17 @@ def double_check(system: System, cset: CertifiedSet, *, samples: int = 48, horiz
     SimulationEvidence
     """
     start = time.perf_counter()
+    rule = RULES[str(cset.claim)]
     camp = _prepare(system, cset, samples, seed, inputs)
     T = float(horizon) if horizon is not None else _default_horizon(camp)
     x0s = camp.samples.x0
     radius = float(np.max(np.linalg.norm(x0s - camp.xstar, axis=1), initial=0.0))
-    check = Check(horizon=T, xstar=tuple(float(v) for v in camp.xstar), v_star=camp.v_star,
-                  level=None if camp.level is None else camp.level - camp.v_star, strict=cset.strict,
-                  radius=radius)
+    check = Check(horizon=T, xstar=tuple(float(v) for v in camp.xstar),
+                  level=camp.level if rule.invariant else None, monotone=rule.monotone,
+                  converge=rule.converge, radius=radius, v_star_abs=abs(camp.v_star))
     chunk = max(1, -(-len(x0s) // (4 * max(workers, 1))))
-    tasks = [(camp.dyn, camp.v_code, check, x0s[i:i + chunk]) for i in range(0, len(x0s), chunk)]
+    tasks = [(camp.dyn, camp.v_code, camp.grad_code, check, x0s[i:i + chunk])
+             for i in range(0, len(x0s), chunk)]
     if workers > 1 and len(tasks) > 1:
         with ProcessPoolExecutor(max_workers=workers) as pool:
             chunks = list(pool.map(numeric.run_chunk, tasks))
@@ -198,18 +343,16 @@ def double_check(system: System, cset: CertifiedSet, *, samples: int = 48, horiz
         chunks = [numeric.run_chunk(task) for task in tasks]
     results = [r for part in chunks for r in part]
 
-    counterexamples = []
-    for k, r in enumerate(results):
-        if r["violations"]:
-            reasons = "; ".join(v[0] for v in r["violations"])
-            counterexamples.append({"index": k, "x0": r["x0"], "reason": reasons,
-                                    "t": min(v[1] for v in r["violations"])})
+    failed = [{"index": k, "x0": r["x0"], "reason": "; ".join(v[0] for v in r["violations"]),
+               "t": min(v[1] for v in r["violations"])} for k, r in enumerate(results) if r["violations"]]
+    counterexamples = failed if rule.binding else []
     failures = [f"sample {k}: {r['failure']}" for k, r in enumerate(results) if r["failure"]]
     evidence: dict[str, Any] = {
+        "claim": cset.claim,
+        "set": camp.where,
+        "tested": rule.tested,
         "samples": len(results),
         "boundary_samples": camp.samples.boundary,
-        "set": "global: sampled in a box" if camp.level is None else f"V <= {cset.level}",
-        "claim": "V decreases, x -> x*" if cset.strict else "V non-increasing (LaSalle)",
         "method": f"{METHOD}, analytic Jacobian",
         "rtol": RTOL,
         "atol": ATOL,
@@ -225,6 +368,12 @@ def double_check(system: System, cset: CertifiedSet, *, samples: int = 48, horiz
         "counterexamples": counterexamples,
     }
     warnings = camp.warnings + failures
+    if not rule.binding:
+        evidence["observations"] = failed[:MAX_OBSERVATIONS]
+        if failed:
+            warnings.append(f"{len(failed)} of {len(results)} trajectories started near x* did not reach x* "
+                            "by the horizon: an observation, not a counterexample (a finite simulation "
+                            "cannot refute a local claim)")
     slow = sum(r["slow"] for r in results)
     if slow:
         warnings.append(f"{slow} trajectories are not within the convergence tolerance at the horizon "
@@ -232,8 +381,8 @@ def double_check(system: System, cset: CertifiedSet, *, samples: int = 48, horiz
     if warnings:
         evidence["warnings"] = warnings
     bad = [bool(r["violations"]) for r in results]
-    figures = plots.campaign_plots([s.name for s in system.states], camp.V, camp.xstar, camp.level,
-                                   camp.samples.bounds, results, bad)
+    figures = plots.campaign_plots([s.name for s in system.states], camp.V, camp.xstar, _region(camp, cset),
+                                   results, bad, observed=not rule.binding)
     evidence["seconds"] = round(time.perf_counter() - start, 3)
     return SimulationEvidence(evidence=evidence, plots=figures, contradicts=bool(counterexamples))
 

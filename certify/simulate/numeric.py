@@ -85,6 +85,25 @@ def generate(states: list[sympy.Symbol], expr: sympy.Basic | list[sympy.Expr]) -
     return Code(key=key, source=_SOURCES[key])
 
 
+def centred(V: sympy.Expr, states: list[sympy.Symbol], xstar: dict[sympy.Symbol, sympy.Expr]
+            ) -> tuple[list[sympy.Symbol], sympy.Expr, sympy.Expr]:
+    """``ΔV(y) = V(x* + y) - V(x*)`` in new symbols ``y`` (one per state), and ``V(x*)``.
+
+    A polynomial V is expanded in powers of y with its constant term dropped exactly, so floats
+    near x* see no cancellation of ``V(x) - V(x*)``; any other V is shifted by substitution.
+    """
+    ys = [sympy.Dummy(f"d{s.name}", real=True) for s in states]
+    shifted = V.xreplace({s: xstar[s] + y for s, y in zip(states, ys, strict=True)})
+    v_star = V.xreplace(xstar)
+    try:
+        poly = sympy.Poly(shifted, *ys) if ys else None
+    except sympy.PolynomialError:
+        poly = None
+    if poly is not None and all(c.is_number for c in poly.coeffs()):
+        return ys, poly.as_expr() - poly.coeff_monomial(1), v_star
+    return ys, shifted - v_star, v_star
+
+
 def load(code: Code) -> Callable[..., Any]:
     """Execute ``code`` once per process and return the function (cached by ``code.key``)."""
     fn = _LOADED.get(code.key)
@@ -170,21 +189,45 @@ def dynamics(system: Any, overrides: dict[str, sympy.Expr] | None = None) -> Dyn
 class Check:
     """What one trajectory is checked against (all plain floats, so it pickles small).
 
-    ``level`` is the shifted level ``c - V(x*)`` (``None`` for a global claim); ``v_star`` is
-    ``V(x*)``; ``radius`` is the largest initial distance ``|x0 - x*|`` of the campaign.
+    V is evaluated as ``ΔV(x - x*) = V(x) - V(x*)`` (see :func:`certify.simulate.centred`).
+    ``level`` is the shifted level ``c - V(x*)`` (``None``: no set to stay in); ``monotone``: V
+    must not increase; ``converge``: x must reach x* by the horizon (unless V is still falling);
+    ``radius`` is the largest initial distance ``|x0 - x*|`` of the campaign; ``v_star_abs`` is
+    ``|V(x*)|``, the scale of the rounding error of ``V(x) - V(x*)`` when V is not a polynomial.
+
+    The state is integrated as ``y = x - x*``. An increase of V counts only beyond ``v_rtol`` of
+    the running minimum, ``v_atol`` of V(x0), and ``noise_factor`` times the effect on V of the
+    integrator's error control at both ends: ``Σ |∂V/∂y_i| δ_i`` at y and at ``y = δ`` (second
+    order near x*), ``δ_i = ATOL + RTOL |y_i| + 4 eps |x*_i|``. Round-off near x* is never a
+    violation.
     """
 
     horizon: float
     xstar: tuple[float, ...]
-    v_star: float
     level: float | None
-    strict: bool
+    monotone: bool
+    converge: bool
     radius: float
+    v_star_abs: float = 0.0
     v_rtol: float = 1e-6
     v_atol: float = 1e-8
+    noise_factor: float = 100.0
     converge_rtol: float = 1e-3
     grid: int = 1001
     plot_points: int = 241
+
+
+def vector_field(code: Code, n: int) -> Callable[[np.ndarray], np.ndarray]:
+    """A vectorised list of ``n`` functions: ``(k, m)`` points to values of shape ``(n, m)``."""
+    fn = load(code)
+
+    def field(points: np.ndarray) -> np.ndarray:
+        points = np.asarray(points, dtype=float)
+        values = fn(*points)
+        return np.stack([np.broadcast_to(np.asarray(v, dtype=float), points.shape[1:]) for v in values]
+                        ) if n else np.zeros((0, *points.shape[1:]))
+
+    return field
 
 
 def _first(mask: np.ndarray) -> int | None:
@@ -193,8 +236,19 @@ def _first(mask: np.ndarray) -> int | None:
     return int(hits[0]) if hits.size else None
 
 
-def trajectory(dyn: Dynamics, v_code: Code, check: Check, x0: np.ndarray) -> dict[str, Any]:
-    """Integrate from ``x0`` and check V, invariance and convergence along the dense output.
+def _noise(grad: Callable[[np.ndarray], np.ndarray], Y: np.ndarray, dV: np.ndarray, check: Check
+           ) -> np.ndarray:
+    """How far V may be off at each grid point because of integration and rounding error."""
+    eps = np.finfo(float).eps
+    delta = ATOL + RTOL * np.abs(Y) + 4 * eps * np.abs(np.asarray(check.xstar))[:, None]
+    integration = np.sum((np.abs(grad(Y)) + np.abs(grad(delta))) * delta, axis=0)
+    return np.asarray(check.noise_factor * integration + 8 * eps * (np.abs(dV) + check.v_star_abs))
+
+
+def trajectory(dyn: Dynamics, v_code: Code, grad_code: Code, check: Check, x0: np.ndarray) -> dict[str, Any]:
+    """Integrate from ``x0`` and check what ``check`` asks along the dense output.
+
+    ``v_code`` is ``ΔV`` and ``grad_code`` its gradient, both as functions of ``x - x*``.
 
     Returns
     -------
@@ -205,51 +259,62 @@ def trajectory(dyn: Dynamics, v_code: Code, check: Check, x0: np.ndarray) -> dic
         ``nfev``, ``failure`` (solver message or ``""``) and ``plot`` (``t``, ``x``, ``ratio``).
     """
     rhs, jac = dyn.functions()
-    V = scalar_field(v_code)
+    dV = scalar_field(v_code)
+    grad = vector_field(grad_code, dyn.n)
     xstar = np.asarray(check.xstar)
     x0 = np.asarray(x0, dtype=float)
-    v0 = float(V(x0[:, None])[0]) - check.v_star
+    y0 = x0 - xstar
+    v0 = float(dV(y0[:, None])[0])
     scale = max(v0, 0.0)
     floor = v0 if v0 > 0 else 1.0
 
-    def distance(t: float, x: np.ndarray) -> float:
-        return 1e4 * max(check.radius, 1e-12) - float(np.linalg.norm(x - xstar))
+    def offset_rhs(t: float, y: np.ndarray) -> np.ndarray:
+        return rhs(t, xstar + y)
+
+    def offset_jac(t: float, y: np.ndarray) -> np.ndarray:
+        return jac(t, xstar + y)
+
+    def distance(t: float, y: np.ndarray) -> float:
+        return 1e4 * max(check.radius, 1e-12) - float(np.linalg.norm(y))
 
     distance.terminal = True  # type: ignore[attr-defined]
     events: list[Callable[[float, np.ndarray], float]] = [distance]
     if check.level is not None:
         level = check.level
 
-        def escape(t: float, x: np.ndarray) -> float:
-            return 4.0 * level - (float(V(x[:, None])[0]) - check.v_star)
+        def escape(t: float, y: np.ndarray) -> float:
+            return 4.0 * level - float(dV(y[:, None])[0])
 
         escape.terminal = True  # type: ignore[attr-defined]
         events.append(escape)
 
-    sol = solve_ivp(rhs, (0.0, check.horizon), x0, method=METHOD, jac=jac, rtol=RTOL, atol=ATOL,
-                    dense_output=True, events=events)
+    sol = solve_ivp(offset_rhs, (0.0, check.horizon), y0, method=METHOD, jac=offset_jac, rtol=RTOL,
+                    atol=ATOL, dense_output=True, events=events)
     t_end = float(sol.t[-1])
     reached = sol.status == 0
     failure = "" if sol.status >= 0 else f"integration failed at t = {t_end:.6g}: {sol.message}"
     if t_end > 0:
         grid = np.unique(np.concatenate([np.linspace(0.0, t_end, check.grid), sol.t,
                                          np.geomspace(t_end * 1e-6, t_end, 200)]))
-        X = sol.sol(grid)
+        Y = sol.sol(grid)
     else:
-        grid, X = np.zeros(1), x0[:, None]
-    Vt = V(X) - check.v_star
+        grid, Y = np.zeros(1), y0[:, None]
+    Vt = dV(Y)
+    noise = _noise(grad, Y, Vt, check)
 
     violations: list[list[Any]] = []
     runmin = np.minimum.accumulate(Vt)
+    at_min = np.maximum.accumulate(np.where(Vt <= runmin, np.arange(len(Vt)), 0))
     increase = Vt - runmin
-    tol = check.v_rtol * np.maximum(runmin, 0.0) + check.v_atol * scale + 1e-14
-    k = _first(increase > tol)
-    if k is not None:
-        violations.append([f"V increases: from {runmin[k]:.9g} to {Vt[k]:.9g} (by {increase[k] / floor:.3g} "
-                           "of V(x0))", float(grid[k])])
+    if check.monotone:
+        tol = check.v_rtol * np.maximum(runmin, 0.0) + check.v_atol * scale + noise + noise[at_min]
+        k = _first(increase > tol)
+        if k is not None:
+            violations.append([f"V increases: from {runmin[k]:.9g} to {Vt[k]:.9g} (by "
+                               f"{increase[k] / floor:.3g} of V(x0))", float(grid[k])])
     left = False
     if check.level is not None:
-        k = _first(Vt > check.level * (1 + check.v_rtol) + 1e-14)
+        k = _first(Vt > check.level * (1 + check.v_rtol) + noise)
         if k is not None:
             left = True
             violations.append([f"leaves the set: V - V(x*) = {Vt[k]:.6g} > {check.level:.6g}",
@@ -259,19 +324,19 @@ def trajectory(dyn: Dynamics, v_code: Code, check: Check, x0: np.ndarray) -> dic
                   if sol.t_events[0].size else "escapes: V exceeds 4 times the level")
         violations.append([reason, t_end])
 
-    dist = float(np.linalg.norm(X[:, -1] - xstar))
+    dist = float(np.linalg.norm(Y[:, -1]))
     converged = reached and dist <= check.converge_rtol * max(check.radius, 1e-12)
     slow = False
     if reached and not converged:
         half = _first(grid >= t_end / 2)
         v_half = float(Vt[half]) if half is not None else float(Vt[0])
         slow = bool(Vt[-1] < 0.9 * v_half)
-        if check.strict and not slow:
+        if check.converge and not slow:
             violations.append([f"does not converge to x*: |x(T) - x*| = {dist:.6g} and V stalls at "
                                f"{Vt[-1]:.6g}", t_end])
 
     ts = np.linspace(0.0, t_end, check.plot_points) if t_end > 0 else np.zeros(1)
-    xs = sol.sol(ts) if t_end > 0 else x0[:, None]
+    ys = sol.sol(ts) if t_end > 0 else y0[:, None]
     return {
         "x0": [float(v) for v in x0],
         "violations": violations,
@@ -283,14 +348,14 @@ def trajectory(dyn: Dynamics, v_code: Code, check: Check, x0: np.ndarray) -> dic
         "v0_fraction": float(v0 / check.level) if check.level else 0.0,
         "nfev": int(sol.nfev + sol.njev),
         "failure": failure,
-        "plot": {"t": ts, "x": xs, "ratio": (V(xs) - check.v_star) / floor},
+        "plot": {"t": ts, "x": ys + xstar[:, None], "ratio": dV(ys) / floor},
     }
 
 
-def run_chunk(task: tuple[Dynamics, Code, Check, np.ndarray]) -> list[dict[str, Any]]:
+def run_chunk(task: tuple[Dynamics, Code, Code, Check, np.ndarray]) -> list[dict[str, Any]]:
     """Integrate every initial state of one task (a process-pool unit of work)."""
-    dyn, v_code, check, x0s = task
-    return [trajectory(dyn, v_code, check, x0) for x0 in x0s]
+    dyn, v_code, grad_code, check, x0s = task
+    return [trajectory(dyn, v_code, grad_code, check, x0) for x0 in x0s]
 
 
 def integrate(dyn: Dynamics, x0: np.ndarray, horizon: float, points: int = 601

@@ -11,12 +11,14 @@ from __future__ import annotations
 import io
 import warnings
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import matplotlib
 import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
+from matplotlib.patches import Circle
 
 RC: Any = {
     "svg.hashsalt": "certify",
@@ -33,8 +35,25 @@ RC: Any = {
 _METADATA = {"Date": None, "Creator": None, "Format": None, "Type": None}
 GOOD = "#2f6db5"
 BAD = "#cf222e"
+#: Trajectories of a local claim that did not settle: observations, not counterexamples.
+OBSERVED = "#bf8700"
 #: At most this many trajectories are drawn per plot (all are checked).
 MAX_DRAWN = 64
+
+
+@dataclass(frozen=True)
+class Region:
+    """The sampled region as drawn.
+
+    ``kind`` is ``"level"`` (the curve ``V = level``), ``"box"`` (the sampling box) or ``"ball"``
+    (the ball of starts of a local claim, centred at x*); ``bounds`` are rows ``[lo, hi]`` per
+    state (the set's bounding box, the box, or x* ± r); ``label`` is the legend and title text.
+    """
+
+    kind: str
+    bounds: np.ndarray
+    label: str
+    level: float | None = None
 
 
 def to_svg(fig: Figure) -> str:
@@ -84,27 +103,27 @@ def _draw_order(bad: Sequence[bool]) -> list[int]:
 
 
 def campaign_plots(names: Sequence[str], V: Callable[[np.ndarray], np.ndarray], xstar: np.ndarray,
-                   level: float | None, bounds: np.ndarray, results: Sequence[dict[str, Any]],
-                   bad: Sequence[bool]) -> list[dict[str, str]]:
-    """Phase plots (or slices through x*) with the level set, and V(t)/V(0) over time.
+                   region: Region, results: Sequence[dict[str, Any]], bad: Sequence[bool],
+                   observed: bool = False) -> list[dict[str, str]]:
+    """Phase plots (or slices through x*) with the sampled region, and V(t)/V(0) over time.
 
     Parameters
     ----------
     names : sequence of str
         State names (axis labels).
     V : callable
-        Vectorised V, ``(n, ...)`` points to values.
+        Vectorised V, ``(n, ...)`` points to values (``region.level`` is a value of it).
     xstar : ndarray
         The equilibrium.
-    level : float or None
-        The level c of ``{V <= c}``; ``None`` for a global claim (``bounds`` is then the box).
-    bounds : ndarray
-        Rows ``[lo, hi]`` per state: the set's bounding box, or the sampling box.
+    region : Region
+        The sampled region.
     results : sequence of dict
         Per trajectory: ``x0`` and ``plot`` (``t``, ``x``, ``ratio``), as from
         :func:`certify.simulate.numeric.trajectory`.
     bad : sequence of bool
-        Which trajectories are counterexamples (drawn in red).
+        Which trajectories failed a test (drawn in red, or amber when ``observed``).
+    observed : bool
+        The failures are observations of a local claim, not counterexamples.
 
     Returns
     -------
@@ -113,48 +132,74 @@ def campaign_plots(names: Sequence[str], V: Callable[[np.ndarray], np.ndarray], 
     """
     n = len(names)
     order = _draw_order(bad)
+    mark = _Mark(observed)
     plots = []
     if n == 1:
-        plots.append(_time_plot(names[0], xstar[0], level, bounds[0], results, bad, order))
+        plots.append(_time_plot(names[0], xstar[0], region, results, bad, order, mark))
     else:
         for i, j in _pairs(n):
-            plots.append(_phase_plot(names, i, j, V, xstar, level, bounds, results, bad, order))
-    plots.append(_ratio_plot(results, bad, order))
+            plots.append(_phase_plot(names, i, j, V, xstar, region, results, bad, order, mark))
+    plots.append(_ratio_plot(results, bad, order, mark))
     return plots
 
 
+@dataclass(frozen=True)
+class _Mark:
+    """Colour and wording of failed trajectories."""
+
+    observed: bool
+
+    @property
+    def colour(self) -> str:
+        return OBSERVED if self.observed else BAD
+
+    @property
+    def label(self) -> str:
+        return "did not settle (observation)" if self.observed else "counterexamples"
+
+    def note(self, bad: Sequence[bool]) -> str:
+        """The title's suffix naming the failed trajectories, if any."""
+        return f"; {'amber' if self.observed else 'red'}: {self.label}" if any(bad) else ""
+
+
 def _phase_plot(names: Sequence[str], i: int, j: int, V: Callable[[np.ndarray], np.ndarray],
-                xstar: np.ndarray, level: float | None, bounds: np.ndarray,
-                results: Sequence[dict[str, Any]], bad: Sequence[bool], order: list[int]) -> dict[str, str]:
+                xstar: np.ndarray, region: Region, results: Sequence[dict[str, Any]], bad: Sequence[bool],
+                order: list[int], mark: _Mark) -> dict[str, str]:
     x0 = np.array([r["x0"] for r in results]).reshape(len(results), -1)
+    bounds = region.bounds
     xlim = _window(bounds[i], [x0[:, i]])
     ylim = _window(bounds[j], [x0[:, j]])
     fig = _figure()
     ax = fig.add_subplot()
     handles: list[Line2D] = []
-    if level is not None:
+    if region.kind == "level":
         gx, gy = np.meshgrid(np.linspace(*xlim, 181), np.linspace(*ylim, 181))
         pts = np.broadcast_to(xstar[:, None, None], (len(xstar), *gx.shape)).copy()
         pts[i], pts[j] = gx, gy
         Z = V(pts)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            ax.contour(gx, gy, Z, levels=[level], colors="#1f2328", linewidths=1.3)
-        handles.append(Line2D([], [], color="#1f2328", lw=1.3, label=f"V = c = {level:.6g}"))
+            ax.contour(gx, gy, Z, levels=[region.level], colors="#1f2328", linewidths=1.3)
+        handles.append(Line2D([], [], color="#1f2328", lw=1.3, label=region.label))
+    elif region.kind == "ball":
+        r = (bounds[i, 1] - bounds[i, 0]) / 2
+        ax.add_patch(Circle((xstar[i], xstar[j]), r, fill=False, color="#59636e", ls="--", lw=1))
+        ax.set_aspect("equal", adjustable="box")
+        handles.append(Line2D([], [], color="#59636e", ls="--", lw=1, label=region.label))
     else:
         (a, b), (c, d) = bounds[i], bounds[j]
         ax.plot([a, b, b, a, a], [c, c, d, d, c], color="#59636e", ls="--", lw=1)
-        handles.append(Line2D([], [], color="#59636e", ls="--", lw=1, label="sampling box"))
+        handles.append(Line2D([], [], color="#59636e", ls="--", lw=1, label=region.label))
     for k in reversed(order):
         xs = results[k]["plot"]["x"]
-        colour, width, alpha = (BAD, 1.2, 0.95) if bad[k] else (GOOD, 0.7, 0.55)
+        colour, width, alpha = (mark.colour, 1.2, 0.95) if bad[k] else (GOOD, 0.7, 0.55)
         ax.plot(xs[i], xs[j], color=colour, lw=width, alpha=alpha)
         ax.plot([x0[k, i]], [x0[k, j]], marker="x" if bad[k] else "o", ms=4 if bad[k] else 2.2,
                 color=colour, ls="none")
     ax.plot([xstar[i]], [xstar[j]], marker="+", ms=11, mew=1.6, color="#1f2328", ls="none")
     handles.append(Line2D([], [], color=GOOD, lw=0.9, marker="o", ms=2.2, label="sampled trajectories"))
     if any(bad):
-        handles.append(Line2D([], [], color=BAD, lw=1.2, marker="x", ms=4, label="counterexamples"))
+        handles.append(Line2D([], [], color=mark.colour, lw=1.2, marker="x", ms=4, label=mark.label))
     handles.append(Line2D([], [], color="#1f2328", marker="+", ms=9, ls="none", label="x*"))
     ax.set_xlim(*xlim)
     ax.set_ylim(*ylim)
@@ -162,47 +207,47 @@ def _phase_plot(names: Sequence[str], i: int, j: int, V: Callable[[np.ndarray], 
     ax.set_ylabel(_plain(names[j]))
     ax.legend(handles=handles, loc="best", framealpha=0.85)
     where = "phase plane" if len(names) == 2 else "slice through x* (trajectories projected)"
-    title = (f"{names[i]}, {names[j]}: {where}, "
-             + (f"level curve V = c = {level:.6g}" if level is not None else "sampling box")
-             + f", {len(results)} trajectories" + ("; red: counterexamples" if any(bad) else ""))
+    title = f"{names[i]}, {names[j]}: {where}, {region.label}, {len(results)} trajectories{mark.note(bad)}"
     return {"title": title, "svg": to_svg(fig)}
 
 
-def _time_plot(name: str, xstar: float, level: float | None, bounds: np.ndarray,
-               results: Sequence[dict[str, Any]], bad: Sequence[bool], order: list[int]) -> dict[str, str]:
+_EDGES = {"level": "set {V <= c}", "box": "sampling box", "ball": "interval of starts about x* (local claim)"}
+
+
+def _time_plot(name: str, xstar: float, region: Region, results: Sequence[dict[str, Any]],
+               bad: Sequence[bool], order: list[int], mark: _Mark) -> dict[str, str]:
     fig = _figure()
     ax = fig.add_subplot()
-    for edge in bounds:
-        ax.axhline(edge, color="#1f2328" if level is not None else "#59636e", ls="--", lw=1)
+    for edge in region.bounds[0]:
+        ax.axhline(edge, color="#1f2328" if region.kind == "level" else "#59636e", ls="--", lw=1)
     for k in reversed(order):
         plot = results[k]["plot"]
-        ax.plot(plot["t"], plot["x"][0], color=BAD if bad[k] else GOOD, lw=1.2 if bad[k] else 0.7,
+        ax.plot(plot["t"], plot["x"][0], color=mark.colour if bad[k] else GOOD, lw=1.2 if bad[k] else 0.7,
                 alpha=0.95 if bad[k] else 0.55)
     ax.axhline(xstar, color="#1f2328", lw=0.6)
     x0 = np.array([r["x0"][0] for r in results])
-    ax.set_ylim(*_window(bounds, [x0]))
+    ax.set_ylim(*_window(region.bounds[0], [x0]))
     ax.set_xlabel("t")
     ax.set_ylabel(_plain(name))
-    title = (f"{name} over time, {len(results)} trajectories; dashed: edges of the "
-             + ("set {V <= c}" if level is not None else "box")
-             + ("; red: counterexamples" if any(bad) else ""))
+    title = (f"{name} over time, {len(results)} trajectories; dashed: edges of the {_EDGES[region.kind]}"
+             + mark.note(bad))
     return {"title": title, "svg": to_svg(fig)}
 
 
-def _ratio_plot(results: Sequence[dict[str, Any]], bad: Sequence[bool], order: list[int]) -> dict[str, str]:
+def _ratio_plot(results: Sequence[dict[str, Any]], bad: Sequence[bool], order: list[int],
+                mark: _Mark) -> dict[str, str]:
     fig = _figure()
     ax = fig.add_subplot()
     for k in reversed(order):
         plot = results[k]["plot"]
         ratio = np.clip(np.nan_to_num(plot["ratio"], nan=1e-16, posinf=1e16), 1e-16, 1e16)
-        ax.plot(plot["t"], ratio, color=BAD if bad[k] else GOOD, lw=1.2 if bad[k] else 0.7,
+        ax.plot(plot["t"], ratio, color=mark.colour if bad[k] else GOOD, lw=1.2 if bad[k] else 0.7,
                 alpha=0.95 if bad[k] else 0.5)
     ax.axhline(1.0, color="#1f2328", ls="--", lw=0.9)
     ax.set_yscale("log")
     ax.set_xlabel("t")
     ax.set_ylabel("V(x(t)) / V(x(0))")
-    title = (f"V(x(t))/V(x(0)) along {len(results)} sampled trajectories, log scale"
-             + ("; red: counterexamples" if any(bad) else ""))
+    title = f"V(x(t))/V(x(0)) along {len(results)} sampled trajectories, log scale{mark.note(bad)}"
     return {"title": title, "svg": to_svg(fig)}
 
 

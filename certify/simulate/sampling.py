@@ -5,7 +5,8 @@
 - any other V: along random rays from x* (the part of the set star-shaped about x*, so a point in
   another connected component of ``{V <= c}`` is never drawn), radius ``r(d) * U^(1/n)``, boundary
   samples at ``V = 0.99 c`` by bisection on the ray; a box, if given, caps the rays;
-- a global claim (no level): uniform in the box, a quarter of the samples on its faces.
+- a global claim (no level): uniform in the box, a quarter of the samples on its faces;
+- a local claim (:func:`ball`): uniform in a small ball about x*, a quarter on its sphere.
 """
 
 from __future__ import annotations
@@ -81,6 +82,18 @@ def _box_cap(xstar: np.ndarray, box: np.ndarray | None, dirs: np.ndarray) -> np.
         hi = np.where(dirs > 0, (box[:, 1] - xstar) / dirs, np.inf)
         lo = np.where(dirs < 0, (box[:, 0] - xstar) / dirs, np.inf)
     return np.asarray(np.nan_to_num(np.minimum(hi, lo).min(axis=1), nan=np.inf, posinf=np.inf))
+
+
+def ball(xstar: np.ndarray, radius: float, count: int, seed: int) -> Samples:
+    """``count`` states uniform in the ball ``|x - x*| <= radius``, a quarter on its sphere."""
+    rng = np.random.default_rng(seed)
+    n = len(xstar)
+    boundary = int(round(count * BOUNDARY_FRACTION)) if count > 1 else 0
+    interior = count - boundary
+    dirs = _directions(rng, n, count)
+    radii = radius * np.concatenate([rng.random(interior) ** (1 / n), np.ones(boundary)])
+    return Samples(x0=xstar + dirs * radii[:, None], boundary=boundary,
+                   bounds=np.stack([xstar - radius, xstar + radius], axis=1))
 
 
 def ray_radii(V: Field, xstar: np.ndarray, dirs: np.ndarray, level: float,
