@@ -2,9 +2,12 @@
 
 >>> import certify
 >>> system = certify.load("systems/double_integrator.sys")
->>> result = certify.check(system)       # generators find, the kernel checks
+>>> result = certify.check(system, samples=0)    # generators find, the kernel checks
 >>> result.verdict
 'verified'
+>>> written = certify.write(result, proofs="proofs", reports=None)
+>>> str(written.proof)
+'proofs/double_integrator.cert.json'
 
 Heavy modules (sympy, numpy) are imported on first use, so that ``certify verify`` and
 ``import certify.kernel`` load only the standard library and python-flint.
@@ -12,27 +15,74 @@ Heavy modules (sympy, numpy) are imported on first use, so that ``certify verify
 
 from __future__ import annotations
 
+import os
 from typing import TYPE_CHECKING
 
 __version__ = "0.1.0"
 
 if TYPE_CHECKING:
     from certify.dsl import System
+    from certify.pipeline import Written
     from certify.results import CheckResult
 
 
-def load(path: str) -> System:
-    """Parse a system file; bad input raises :class:`certify.errors.InputError`."""
+def load(path: str | os.PathLike[str]) -> System:
+    """Parse a system file.
+
+    Parameters
+    ----------
+    path : str or PathLike
+        A system file (docs/dsl.md).
+
+    Raises
+    ------
+    certify.errors.InputError
+        For bad input, as ``file:line:col: message``.
+    """
     from certify.dsl import load as _load
 
     return _load(path)
 
 
-def check(system: System) -> CheckResult:
-    """Generate and kernel-check every certificate the system asks for (nothing is written)."""
+def check(system: System, samples: int = 48) -> CheckResult:
+    """Generate and kernel-check every certificate the system asks for; nothing is written.
+
+    Parameters
+    ----------
+    system : System
+        From :func:`load`.
+    samples : int
+        Initial conditions simulated per certified set as a double-check (0: no simulation).
+    """
     from certify.pipeline import check as _check
 
-    return _check(system)
+    return _check(system, samples=samples)
 
 
-__all__ = ["__version__", "check", "load"]
+def write(result: CheckResult, proofs: str | os.PathLike[str] = "proofs",
+          reports: str | os.PathLike[str] | None = "reports") -> Written:
+    """Write what ``certify check`` writes: ``proofs/NAME.cert.json``, then the HTML and PDF reports.
+
+    Parameters
+    ----------
+    result : CheckResult
+        From :func:`check`.
+    proofs : str or PathLike
+        Folder of the certificate file.
+    reports : str or PathLike or None
+        Folder of the reports; None writes the certificate only.
+
+    Returns
+    -------
+    certify.pipeline.Written
+        ``.proof`` (the certificate's path), ``.reports`` (paths) and ``.report_error`` (None, or why the
+        reports could not be written: the certificate is written first and kept).
+    """
+    from pathlib import Path
+
+    from certify.pipeline import write_outputs
+
+    return write_outputs(result, Path(proofs), None if reports is None else Path(reports))
+
+
+__all__ = ["__version__", "check", "load", "write"]

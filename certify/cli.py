@@ -1,9 +1,15 @@
 """The ``certify`` command line: ``check``, ``verify``, ``reproduce``.
 
 Exit codes: 0 everything verified (or reproduced) and the evidence agrees; 1 something not verified,
-rejected or contradicted; 2 bad input or usage, reported as one line on stderr.
+rejected or contradicted, or a report that could not be written; 2 bad input or usage, reported as
+one line on stderr.
 
-``verify`` imports the kernel alone: numpy, scipy, sympy and cvxpy are never loaded by it.
+``verify`` imports the kernel alone: numpy, scipy, sympy and cvxpy are never loaded by it (with
+``--system`` it also loads the DSL front end, to re-read the system file).
+
+Everything shown on a terminal passes through :func:`printable`: names, ids and messages come from
+files a user may have been handed, and a bidi override or a lone surrogate in them must neither
+reorder what the user reads nor crash the command.
 """
 
 from __future__ import annotations
@@ -11,27 +17,64 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any, NoReturn
 
 from rich.console import Console
-from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+from rich.progress import BarColumn, Progress, TaskID, TextColumn, TimeElapsedColumn
 from rich.table import Table
+from rich.text import Text
 
 from certify import __version__
 from certify.errors import InputError
 
 EXIT_OK, EXIT_NOT_VERIFIED, EXIT_BAD_INPUT = 0, 1, 2
+EXIT_CODES = ("Exit codes: 0 everything verified (reproduced) and the evidence agrees; 1 something "
+              "not verified (rejected, inconclusive, contradicted by simulation, a number that "
+              "differs) or a report not written; 2 bad input or usage (one line on stderr).")
 VERDICT_STYLE = {"verified": "green", "reproduced": "green", "rejected": "red", "differs": "red",
                  "inconclusive": "yellow", "not_reproduced": "yellow"}
+
+
+def printable(text: object, newlines: bool = False) -> str:
+    """``text`` with every character a terminal would not show as itself escaped (``\\u202e``).
+
+    Escaped: what ``str.isprintable`` rejects — C0 and C1 controls, format characters (every bidi
+    control: U+200E/F, U+202A–E, U+2066–9), lone surrogates, line separators, unassigned code
+    points. ``newlines`` keeps ``\\n`` where a line break is meaningful (multi-line details).
+    """
+    text = str(text)
+    if text.isprintable():
+        return text
+    return "".join(c if c.isprintable() or (newlines and c == "\n") else ascii(c)[1:-1] for c in text)
+
+
+def _plain(text: object, style: str = "") -> Text:
+    """A table cell or message: printable text, never read as rich markup."""
+    return Text(printable(text, newlines=True), style=style)
+
+
+def _styled(verdict: str) -> Text:
+    return _plain(verdict, VERDICT_STYLE.get(verdict, ""))
 
 
 class _Parser(argparse.ArgumentParser):
     """An argument parser whose usage errors are one line and exit code 2."""
 
     def error(self, message: str) -> NoReturn:
-        self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message}\n")
+        self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {printable(message)}\n")
+
+
+def _count(text: str) -> int:
+    """A count given on the command line: a non-negative integer."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got '{text}'") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be 0 or more, got {value}")
+    return value
 
 
 def _system_files(paths: Sequence[str]) -> list[Path]:
@@ -51,46 +94,69 @@ def _system_files(paths: Sequence[str]) -> list[Path]:
 
 
 def _progress(console: Console) -> Progress:
+    """A transient progress bar on a terminal; nothing at all (not even a blank line) elsewhere."""
     return Progress(TextColumn("{task.description}"), BarColumn(),
                     TextColumn("{task.completed}/{task.total}"), TimeElapsedColumn(),
-                    console=console, transient=True)
+                    console=console, transient=True, disable=not console.is_terminal)
 
 
-def _styled(verdict: str) -> str:
-    return f"[{VERDICT_STYLE.get(verdict, 'white')}]{verdict}[/]"
+def _show(value: Any) -> str:
+    """A claim's value as text: matrices as nested brackets of their entries."""
+    return "[" + ", ".join(_show(v) for v in value) + "]" if isinstance(value, list) else str(value)
 
 
-def _show(value: Any, width: int = 48) -> str:
-    """A claim's value on one short line: matrices as nested brackets, long text cut."""
-    if isinstance(value, list):
-        text = "[" + ", ".join(_show(v, width) for v in value) + "]"
-    else:
-        text = str(value)
-    return text if len(text) <= width else text[: width - 1] + "…"
+def _system_table(system: dict[str, Any]) -> Table:
+    """One row per certificate: what was proved first, the kernel's verdict beside it, then claims."""
+    table = Table(show_header=True, expand=False)
+    table.add_column("certificate", overflow="fold", no_wrap=True)
+    table.add_column("headline", overflow="fold")
+    table.add_column("verdict", overflow="fold", no_wrap=True)
+    table.add_column("claims", overflow="fold")
+    for cert in system["certificates"]:
+        table.add_row(_plain(cert["id"]), _plain(cert["headline"]), _styled(cert["verdict"]),
+                      _plain("\n".join(f"{k} = {_show(v)}" for k, v in cert["claims"].items())))
+        for obligation in cert["obligations"]:
+            if obligation["verdict"] != "verified":
+                table.add_row(_plain(f"  {obligation['name']}"), _plain(obligation["detail"]),
+                              _styled(obligation["verdict"]), Text(""))
+    return table
 
 
 def _print_systems(console: Console, systems: list[dict[str, Any]]) -> None:
-    table = Table(title="certify")
-    for column in ("system", "certificate", "verdict", "claims"):
-        table.add_column(column)
+    """Per system: a line ``NAME (FILE): HEADLINE``, the source binding for ``verify``, the table."""
     for system in systems:
-        for cert in system["certificates"]:
-            claims = "\n".join(f"{k} = {_show(v)}" for k, v in cert["claims"].items())
-            table.add_row(system["name"], cert["id"], _styled(cert["verdict"]), claims)
-            for obligation in cert["obligations"]:
-                if obligation["verdict"] != "verified":
-                    table.add_row("", f"  {obligation['name']}", _styled(obligation["verdict"]),
-                                  obligation["detail"])
-        if not system["certificates"]:
-            table.add_row(system["name"], "(none requested)", _styled(system["verdict"]), "")
-    console.print(table)
+        line = Text.assemble(_plain(system["name"], "bold"), _plain(f" ({system['file']}): "),
+                             _plain(system["headline"], VERDICT_STYLE.get(system["verdict"], "")))
+        console.print(line)
+        if "system_hash" in system:
+            console.print(_plain(f"  system {system['system_hash']}"))
+            console.print(_plain(f"  dynamics: {system['dynamics']}"))
+        if system["certificates"]:
+            console.print(_system_table(system))
 
 
-def _emit(args: argparse.Namespace, payload: dict[str, Any], human: Any) -> None:
-    if args.json:
-        sys.stdout.write(json.dumps(payload, indent=2) + "\n")
+def _emit(args: argparse.Namespace, payload: dict[str, Any], human: Callable[[], None]) -> None:
+    if args.json:  # ensure_ascii: any text becomes a valid JSON escape, never a raw control character
+        sys.stdout.write(json.dumps(payload, indent=2, ensure_ascii=True) + "\n")
     else:
         human()
+
+
+class _CertificateTicker:
+    """Moves a progress bar one step as each certificate of a system starts, and names it."""
+
+    def __init__(self, progress: Progress, task: TaskID, system: str, done: int) -> None:
+        self.progress, self.task, self.system, self.done = progress, task, system, done
+        self.started = 0
+
+    def __call__(self, cert_id: str) -> None:
+        self.progress.update(self.task, completed=self.done + self.started,
+                             description=printable(f"{self.system}: {cert_id}"))
+        self.started += 1
+
+
+def _written(paths: Sequence[Path]) -> str:
+    return "wrote " + ", ".join(str(p) for p in paths)
 
 
 def cmd_check(args: argparse.Namespace, err: Console) -> int:
@@ -106,43 +172,143 @@ def cmd_check(args: argparse.Namespace, err: Console) -> int:
     duplicate = next((n for n in names if names.count(n) > 1), None)
     if duplicate is not None:
         raise InputError(f"two system files declare the system '{duplicate}'")
-    results, warnings = [], []
+    reports_dir = None if args.no_reports else Path(args.reports)
+    summaries, messages, failed = [], [], False
     with _progress(err) as progress:
-        task = progress.add_task("certifying", total=len(systems))
+        done = 0
+        task = progress.add_task("certifying", total=sum(len(s.certificates) for s in systems))
         for system in systems:
-            progress.update(task, description=f"certifying {system.name}")
-            result = check(system, samples=args.samples)
-            write_outputs(result, Path(args.proofs), None if args.no_reports else Path(args.reports))
-            results.append(result)
-            warnings.extend(result.warnings)
-            progress.advance(task)
-    for warning in warnings:
-        err.print(f"[yellow]warning:[/] {warning}")
-    summary = [r.summary() for r in results]
-    _emit(args, {"systems": summary}, lambda: _print_systems(Console(), summary))
-    ok = all(r.verdict == "verified" and not r.contradicted for r in results)
-    return EXIT_OK if ok else EXIT_NOT_VERIFIED
+            ticker = _CertificateTicker(progress, task, system.name, done)
+            result = check(system, samples=args.samples, on_certificate=ticker)
+            done += len(system.certificates)
+            progress.update(task, completed=done, description=printable(f"{system.name}: writing"))
+            outputs = write_outputs(result, Path(args.proofs), reports_dir)
+            messages.extend(f"warning: {w}" for w in result.warnings)
+            messages.append(_written([outputs.proof, *outputs.reports]))
+            if outputs.report_error is not None:
+                messages.append(f"{system.name}: report not written: {outputs.report_error}")
+            failed = failed or result.verdict != "verified" or result.contradicted \
+                or outputs.report_error is not None
+            summaries.append({**result.summary(), "report_error": outputs.report_error})
+    if reports_dir is not None and len(summaries) > 1:
+        index_message = _write_index(summaries, reports_dir)
+        failed = failed or not index_message.startswith("wrote ")
+        messages.append(index_message)
+    _emit(args, {"systems": summaries}, lambda: _print_systems(Console(), summaries))
+    sys.stdout.flush()  # the table first, then what was written (stderr), on a shared terminal too
+    for message in messages:
+        err.print(_plain(message, "yellow" if message.startswith("warning:") else ""), soft_wrap=True)
+    return EXIT_NOT_VERIFIED if failed else EXIT_OK
+
+
+def _write_index(summaries: list[dict[str, Any]], reports_dir: Path) -> str:
+    """Write ``reports/index.html`` linking every report of this run; one line saying what happened."""
+    from certify import report
+
+    if not hasattr(report, "write_index"):  # TODO(reports engineer): remove once write_index lands
+        return "index not written: this certify has no certify.report.write_index yet"
+    try:
+        return _written([report.write_index(summaries, reports_dir)])
+    except Exception as error:  # a report failure is one line and exit 1, never a traceback
+        return f"index not written: {type(error).__name__}: {error}"
+
+
+def _source_hashes(paths: Sequence[str]) -> dict[str, tuple[str, dict[str, Any]]]:
+    """System name → (file, canonical system) for each ``--system`` file, read by the DSL front end."""
+    from certify.dsl import load
+
+    sources: dict[str, tuple[str, dict[str, Any]]] = {}
+    for path in paths:
+        canonical = load(path).canonical()
+        if canonical["name"] in sources:
+            raise InputError(f"two --system files declare the system '{canonical['name']}'", path)
+        sources[canonical["name"]] = (path, canonical)
+    return sources
+
+
+def _differences(embedded: dict[str, Any], source: dict[str, Any]) -> str:
+    """Which parts of two canonical systems differ: ``dynamics (w), parameters (g)``."""
+    parts = []
+    for key in sorted(embedded.keys() | source.keys()):
+        mine, theirs = embedded.get(key), source.get(key)
+        if mine == theirs:
+            continue
+        if isinstance(mine, list) and isinstance(theirs, list) and \
+                all(isinstance(p, list) and len(p) >= 2 for p in mine + theirs):
+            a, b = dict((str(p[0]), p[1:]) for p in mine), dict((str(p[0]), p[1:]) for p in theirs)
+            named = [n for n in [*a, *(n for n in b if n not in a)] if a.get(n) != b.get(n)]
+            parts.append(f"{key} ({', '.join(named)})" if named else f"{key} (order)")
+        else:
+            parts.append(key)
+    return ", ".join(parts)
+
+
+def _binding_error(path: str, verdict: Any, sources: dict[str, tuple[str, dict[str, Any]]]) -> str | None:
+    """Why a kernel-accepted certificate file is not about its ``--system`` file, or None.
+
+    The decision compares the system hash the kernel checked with the hash of the system the front
+    end reads from the file; the file is read again only to name the parts that differ.
+    """
+    from certify.kernel import system_hash
+
+    if len(sources) == 1:
+        source, canonical = next(iter(sources.values()))
+    elif verdict.system in sources:
+        source, canonical = sources[verdict.system]
+    else:
+        return f"system: no --system file declares the system '{verdict.system}'"
+    expected = system_hash(canonical)
+    if verdict.system_hash == expected:
+        return None
+    embedded = json.loads(Path(path).read_text(encoding="utf-8"))["system"]
+    return (f"system: the certificate is about another system than {source}: its embedded system "
+            f"hashes to {verdict.system_hash}, {source} to {expected}; they differ in "
+            f"{_differences(embedded, canonical)}")
+
+
+def _verified_entry(path: str, sources: dict[str, tuple[str, dict[str, Any]]]) -> dict[str, Any]:
+    """The summary entry of one certificate file, checked by the kernel (and bound to ``sources``).
+
+    A certificate whose document is rejected (by the kernel, or as being about another system than
+    its ``--system`` file) is shown rejected, with the reason as a failed ``system`` obligation.
+    """
+    from certify.kernel import FormatError, verify_file
+    from certify.results import REJECTED, CertificateResult, CheckResult
+
+    try:
+        verdict = verify_file(path)
+    except FormatError as error:
+        raise InputError(error.message, path, error.line, error.column) from None
+    error = verdict.error
+    if error is None and sources:
+        error = _binding_error(path, verdict, sources)
+    failed = [] if error is None else [{"name": "system", "method": "exact", "verdict": REJECTED,
+                                         "detail": error}]
+    certificates = [CertificateResult(id=c.id, kind=c.kind, theorem=c.theorem, citation="",
+                                      verdict=REJECTED if failed else c.verdict, claims=dict(c.claims),
+                                      obligations=[*failed, *(o.to_dict() for o in c.obligations)],
+                                      instantiation={}, statement=c.statement)
+                    for c in verdict.certificates]
+    summary = CheckResult(name=verdict.system, file=path, document={}, certificates=certificates,
+                          timings={}).summary()
+    if verdict.error is None:
+        summary.update(system_hash=verdict.system_hash, dynamics="; ".join(verdict.dynamics))
+    if error is not None:
+        summary.update(verdict=REJECTED, headline=f"rejected: {error}", error=error)
+    return summary
 
 
 def cmd_verify(args: argparse.Namespace, err: Console) -> int:
-    """Re-check certificate files with the kernel alone."""
-    from certify.kernel import FormatError, verify_file
-
-    systems = []
+    """Re-check certificate files with the kernel alone (and, with ``--system``, against the source)."""
     for path in args.certificates:
         if not Path(path).is_file():
             raise InputError("no such file", path)
-    for path in args.certificates:
-        try:
-            verdict = verify_file(path)
-        except FormatError as error:
-            raise InputError(error.message, path, error.line, error.column) from None
-        entry = {"name": verdict.system, "file": path, "verdict": verdict.verdict,
-                 "certificates": [{**c.to_dict(), "evidence": {}} for c in verdict.certificates]}
-        if verdict.error is not None:
-            entry["error"] = verdict.error
-            err.print(f"{path}: [red]rejected[/]: {verdict.error}", markup=True, highlight=False)
-        systems.append(entry)
+    sources = _source_hashes(args.system) if args.system else {}
+    systems = [_verified_entry(path, sources) for path in args.certificates]
+    for system in systems:
+        if "error" in system:
+            err.print(Text.assemble(_plain(f"{system['file']}: "), _styled("rejected"),
+                                    _plain(f": {system['error']}")), soft_wrap=True)
     _emit(args, {"systems": systems}, lambda: _print_systems(Console(), systems))
     return EXIT_OK if all(s["verdict"] == "verified" for s in systems) else EXIT_NOT_VERIFIED
 
@@ -157,9 +323,10 @@ def cmd_reproduce(args: argparse.Namespace, err: Console) -> int:
     def human() -> None:
         table = Table(title="published results of the seeds, recomputed by certify")
         for column in ("source", "quantity", "published", "recomputed", "verdict"):
-            table.add_column(column)
+            table.add_column(column, overflow="fold")
         for c in claims:
-            table.add_row(c["source"], c["quantity"], c["published"], c["recomputed"], _styled(c["verdict"]))
+            table.add_row(*(_plain(c[k]) for k in ("source", "quantity", "published", "recomputed")),
+                          _styled(c["verdict"]))
         Console().print(table)
 
     _emit(args, {"claims": claims}, human)
@@ -169,25 +336,37 @@ def cmd_reproduce(args: argparse.Namespace, err: Console) -> int:
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``certify`` command."""
     parser = _Parser(prog="certify", description="Machine-checked certificates for control systems.",
-                     epilog="Exit codes: 0 all verified; 1 something not verified, rejected or "
-                            "contradicted; 2 bad input or usage.")
+                     epilog=EXIT_CODES)
     parser.add_argument("--version", action="version", version=f"certify {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
-    check = sub.add_parser("check", help="certify system files (default: systems/)")
+    check = sub.add_parser("check", help="certify system files (default: systems/)", epilog=EXIT_CODES,
+                           description="Generate every requested certificate, have the kernel check "
+                                       "it, simulate the certified sets, and write proofs/NAME.cert.json "
+                                       "and reports/NAME.html, reports/NAME.pdf (and reports/index.html "
+                                       "when several systems are checked).")
     check.add_argument("paths", nargs="*", metavar="PATH", help="system files or folders of them")
     check.add_argument("--proofs", default="proofs", help="folder for certificates (default: proofs)")
     check.add_argument("--reports", default="reports", help="folder for reports (default: reports)")
     check.add_argument("--no-reports", action="store_true", help="write certificates only")
-    check.add_argument("--samples", type=int, default=48, metavar="N",
+    check.add_argument("--samples", type=_count, default=48, metavar="N",
                        help="initial conditions simulated per certified set (0: no simulation; default 48)")
     check.set_defaults(run=cmd_check)
 
-    verify = sub.add_parser("verify", help="re-check certificate files with the kernel alone")
-    verify.add_argument("certificates", nargs="+", metavar="CERT")
+    verify = sub.add_parser("verify", help="re-check certificate files with the kernel alone",
+                            epilog=EXIT_CODES,
+                            description="Re-check certificate files with the trusted kernel alone (no "
+                                        "solver, numpy or sympy is loaded). Shows each file's system "
+                                        "hash and dynamics, so that a certificate about another system "
+                                        "is visible; --system checks that binding.")
+    verify.add_argument("certificates", nargs="+", metavar="CERT",
+                        help="certificate file written by 'certify check' (proofs/NAME.cert.json)")
+    verify.add_argument("--system", action="append", metavar="FILE.sys",
+                        help="the system file the certificate must be about: re-read by the front end "
+                             "and compared by hash (repeatable: matched by system name)")
     verify.set_defaults(run=cmd_verify)
 
-    reproduce = sub.add_parser("reproduce", help="recompute the seeds' published results")
+    reproduce = sub.add_parser("reproduce", help="recompute the seeds' published results", epilog=EXIT_CODES)
     reproduce.set_defaults(run=cmd_reproduce)
 
     for command in (check, verify, reproduce):
@@ -195,14 +374,23 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _survive_any_text() -> None:
+    """Whatever a file contains, writing it to stdout or stderr never raises UnicodeEncodeError."""
+    for stream in (sys.stdout, sys.stderr):
+        reconfigure = getattr(stream, "reconfigure", None)
+        if reconfigure is not None:
+            reconfigure(errors="backslashreplace")
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the ``certify`` command; returns the exit code."""
+    _survive_any_text()
     args = build_parser().parse_args(argv)
     err = Console(stderr=True)
     try:
         return int(args.run(args, err))
     except InputError as error:
-        sys.stderr.write(f"{error}\n")
+        sys.stderr.write(f"{printable(error)}\n")
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         sys.stderr.write("certify: interrupted; files written so far are complete, none is partial\n")

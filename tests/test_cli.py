@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import shutil
 import subprocess
 import sys
@@ -20,10 +21,11 @@ ROOT = Path(__file__).resolve().parents[1]
 SYSTEMS = ROOT / "systems"
 
 
-def run(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
-    """Run the certify command in a subprocess, as a user would."""
+def run(*args: str, cwd: Path, env: dict[str, str] | None = None) -> subprocess.CompletedProcess[str]:
+    """Run the certify command in a subprocess, as a user would (``env``: extra variables)."""
     return subprocess.run([sys.executable, "-m", "certify.cli", *args], cwd=cwd, capture_output=True,
-                          text=True, timeout=600)
+                          text=True, errors="backslashreplace", timeout=600,
+                          env={**os.environ, **(env or {})})
 
 
 @pytest.fixture(scope="module")
