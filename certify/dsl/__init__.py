@@ -23,6 +23,7 @@ from certify.dsl.model import (
     Region,
     Scenario,
     System,
+    Written,
 )
 from certify.dsl.parser import load, parse
 from certify.dsl.printer import to_kernel
@@ -40,6 +41,7 @@ __all__ = [
     "Region",
     "Scenario",
     "System",
+    "Written",
     "load",
     "parse",
     "to_kernel",

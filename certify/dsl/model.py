@@ -11,8 +11,6 @@ from dataclasses import dataclass, field
 
 import sympy
 
-from certify.dsl.printer import to_kernel
-
 #: Certificate kinds a ``certificate`` line may request, with a one-line description. Extend here.
 CERTIFICATE_KINDS: dict[str, str] = {
     "kalman": "Kalman rank condition on the linearization (A, B)",
@@ -97,12 +95,33 @@ class Scenario:
 
 
 @dataclass
+class Written:
+    """The kernel-grammar text of every expression of the canonical system, as the file wrote it.
+
+    Built by the front end from the parse tree (:mod:`certify.dsl.written`), not from the evaluated
+    sympy values: ``x^2/x`` stays ``x^2/x``. Keyed by parameter, output, state (dynamics) and input
+    (feedback) names; equilibria and regions by their name, then by variable.
+    """
+
+    parameters: dict[str, str] = field(default_factory=dict)
+    outputs: dict[str, str] = field(default_factory=dict)
+    dynamics: dict[str, str] = field(default_factory=dict)
+    feedback: dict[str, str] = field(default_factory=dict)
+    equilibria: dict[str, dict[str, str]] = field(default_factory=dict)
+    regions: dict[str, dict[str, tuple[str, str]]] = field(default_factory=dict)
+
+
+@dataclass
 class System:
     """A parsed system file.
 
     ``dynamics`` has one open-loop right-hand side per state, in state order, with ``let``
     definitions inlined and parameters symbolic. A vector output ``y`` is flattened to ``y1``,
     ``y2``, ... (1-based component names). ``lets`` keeps every ``let`` value (scalar or matrix).
+
+    These expressions are sympy-evaluated (``x^2/x`` is ``x``), for generators' numerics. What the
+    kernel checks is :meth:`canonical`, printed from ``written``: the expressions as the file wrote
+    them.
     """
 
     name: str
@@ -120,6 +139,7 @@ class System:
     regions: dict[str, Region]
     certificates: list[CertificateRequest]
     scenarios: list[Scenario]
+    written: Written
     lets: dict[str, sympy.Basic] = field(default_factory=dict)
 
     def parameter_values(self) -> dict[sympy.Symbol, sympy.Expr]:
@@ -147,26 +167,25 @@ class System:
         return state, inputs
 
     def canonical(self) -> dict:
-        """The canonical system of ``docs/formats.md``, expressions printed by :func:`to_kernel`."""
+        """The canonical system of ``docs/formats.md``: every expression as the file wrote it."""
+        w = self.written
         return {
             "name": self.name,
-            "parameters": [[p.name, to_kernel(p.expr)] for p in self.parameters],
+            "parameters": [[p.name, w.parameters[p.name]] for p in self.parameters],
             "states": [s.name for s in self.states],
             "inputs": [u.name for u in self.inputs],
-            "outputs": [[name, to_kernel(expr)] for name, expr in self.outputs],
-            "dynamics": [[s.name, to_kernel(f)] for s, f in zip(self.states, self.dynamics, strict=True)],
+            "outputs": [[name, w.outputs[name]] for name, _ in self.outputs],
+            "dynamics": [[s.name, w.dynamics[s.name]] for s in self.states],
             "equilibria": [
                 {"name": eq.name,
-                 "state": [[s.name, to_kernel(eq.state[s.name])] for s in self.states],
-                 "input": [[u.name, to_kernel(eq.input[u.name])] for u in self.inputs]}
+                 "state": [[s.name, w.equilibria[eq.name][s.name]] for s in self.states],
+                 "input": [[u.name, w.equilibria[eq.name][u.name]] for u in self.inputs]}
                 for eq in self.equilibria.values()
             ],
-            "feedback": [[u.name, to_kernel(self.feedback[u.name])] for u in self.inputs
-                         if u.name in self.feedback],
+            "feedback": [[u.name, w.feedback[u.name]] for u in self.inputs if u.name in self.feedback],
             "regions": [
                 {"name": r.name,
-                 "bounds": [[s.name, to_kernel(r.bounds[s.name][0]), to_kernel(r.bounds[s.name][1])]
-                            for s in self.states if s.name in r.bounds]}
+                 "bounds": [[s.name, *w.regions[r.name][s.name]] for s in self.states if s.name in r.bounds]}
                 for r in self.regions.values()
             ],
         }

@@ -13,8 +13,8 @@ import re
 import sympy
 from sympy.core.sorting import default_sort_key
 
-# Precedence levels of printed forms: a form may stand where its level is at least the level needed.
-_ADD, _MUL, _UNARY, _POW, _ATOM = range(1, 6)
+#: Precedence levels of printed forms: a form may stand where its level is at least the level needed.
+ADD, MUL, UNARY, POW, ATOM = range(1, 6)
 
 _FUNCTIONS: dict[type, str] = {
     sympy.sin: "sin", sympy.cos: "cos", sympy.tan: "tan", sympy.exp: "exp",
@@ -43,38 +43,38 @@ def to_kernel(expr: sympy.Basic) -> str:
         For anything the grammar cannot express: floats, complex numbers, infinities, matrices,
         unknown functions or constants, symbol names that are not grammar names.
     """
-    return _print(expr)[0]
+    return printed(expr)[0]
 
 
 def _at(expr: sympy.Basic, level: int) -> str:
     """Print ``expr`` where a form of at least ``level`` is needed, parenthesising if necessary."""
-    text, own = _print(expr)
+    text, own = printed(expr)
     return text if own >= level else f"({text})"
 
 
-def _print(expr: sympy.Basic) -> tuple[str, int]:
-    """Return the printed form of ``expr`` and its precedence level."""
+def printed(expr: sympy.Basic) -> tuple[str, int]:
+    """``expr`` in the kernel grammar (as :func:`to_kernel`) and the precedence level of that form."""
     if isinstance(expr, sympy.Integer):
-        return str(expr), _ATOM if expr >= 0 else _UNARY
+        return str(expr), ATOM if expr >= 0 else UNARY
     if isinstance(expr, sympy.Rational):
-        return f"{expr.p}/{expr.q}", _MUL
+        return f"{expr.p}/{expr.q}", MUL
     if expr is sympy.pi:
-        return "pi", _ATOM
+        return "pi", ATOM
     if expr is sympy.E:
-        return "exp(1)", _ATOM
+        return "exp(1)", ATOM
     if isinstance(expr, sympy.Symbol):
         if not _NAME.match(expr.name):
             raise ValueError(f"cannot print symbol name {expr.name!r}")
-        return expr.name, _ATOM
+        return expr.name, ATOM
     if isinstance(expr, sympy.Add):
-        return _print_add(expr), _ADD
+        return _print_add(expr), ADD
     if isinstance(expr, sympy.Mul):
         return _print_mul(expr)
     if isinstance(expr, sympy.Pow):
         return _print_pow(expr)
     name = _FUNCTIONS.get(type(expr))
     if name is not None and len(expr.args) == 1:
-        return f"{name}({_print(expr.args[0])[0]})", _ATOM
+        return f"{name}({printed(expr.args[0])[0]})", ATOM
     raise ValueError(f"cannot print {type(expr).__name__} {expr} in the kernel grammar")
 
 
@@ -83,11 +83,11 @@ def _print_add(expr: sympy.Add) -> str:
     parts: list[str] = []
     for k, term in enumerate(sorted(expr.args, key=default_sort_key)):
         if k and term.could_extract_minus_sign():
-            parts.append(f"- {_at(-term, _MUL)}")
+            parts.append(f"- {_at(-term, MUL)}")
         elif k:
-            parts.append(f"+ {_at(term, _MUL)}")
+            parts.append(f"+ {_at(term, MUL)}")
         else:
-            parts.append(_at(term, _MUL) if not term.could_extract_minus_sign() else _print(term)[0])
+            parts.append(_at(term, MUL) if not term.could_extract_minus_sign() else printed(term)[0])
     return " ".join(parts)
 
 
@@ -107,27 +107,27 @@ def _print_mul(expr: sympy.Mul) -> tuple[str, int]:
     numer.sort(key=default_sort_key)
     denom.sort(key=default_sort_key)
     p, q = abs(coeff.p), coeff.q
-    num_parts = ([str(p)] if p != 1 or not numer else []) + [_at(f, _UNARY) for f in numer]
+    num_parts = ([str(p)] if p != 1 or not numer else []) + [_at(f, UNARY) for f in numer]
     if q != 1:
         denom.insert(0, sympy.Integer(q))
     text = "*".join(num_parts)
     if len(denom) == 1:
-        text += "/" + _at(denom[0], _UNARY)
+        text += "/" + _at(denom[0], UNARY)
     elif denom:
-        text += "/(" + "*".join(_at(f, _UNARY) for f in denom) + ")"
+        text += "/(" + "*".join(_at(f, UNARY) for f in denom) + ")"
     if coeff < 0:
-        return "-" + text, _UNARY if len(num_parts) == 1 and not denom else _MUL
-    return text, _MUL
+        return "-" + text, UNARY if len(num_parts) == 1 and not denom else MUL
+    return text, MUL
 
 
 def _print_pow(expr: sympy.Pow) -> tuple[str, int]:
     """``sqrt(b)``, ``1/b^k`` for negative rational exponents, else ``b^e`` (right-associative)."""
     base, power = expr.args
     if power == _HALF:
-        return f"sqrt({_print(base)[0]})", _ATOM
+        return f"sqrt({printed(base)[0]})", ATOM
     if isinstance(power, sympy.Rational) and power < 0:
-        return "1/" + _at(_power(base, -power), _UNARY), _MUL
-    return f"{_at(base, _ATOM)}^{_at(power, _UNARY)}", _POW
+        return "1/" + _at(_power(base, -power), UNARY), MUL
+    return f"{_at(base, ATOM)}^{_at(power, UNARY)}", POW
 
 
 def _power(base: sympy.Basic, power: sympy.Rational) -> sympy.Basic:

@@ -7,6 +7,10 @@ grammar has one method of the same name; matrix functions have one ``fn_<name>``
 
 Values are sympy scalars or ``ImmutableMatrix`` (vectors are n×1). A matrix product whose result is
 1×1 is a scalar, so ``transpose(x)*P*x`` is a quadratic form.
+
+sympy evaluates as it builds (``x^2/x`` is ``x``), which is fine for generators but not for the
+canonical system: every expression that goes into it is read a second time by :class:`Writer` into
+the tree of what the user wrote (:mod:`certify.dsl.written`), and that is what the kernel checks.
 """
 
 from __future__ import annotations
@@ -21,6 +25,7 @@ from lark import Token, Tree
 from sympy.matrices.exceptions import MatrixError, NonInvertibleMatrixError
 from sympy.polys.polyerrors import PolynomialError
 
+from certify.dsl import written
 from certify.dsl.model import (
     CERTIFICATE_KINDS,
     MAX_DIMENSION,
@@ -33,8 +38,11 @@ from certify.dsl.model import (
     Region,
     Scenario,
     System,
+    Written,
 )
 from certify.errors import InputError
+from certify.kernel.errors import FormatError
+from certify.kernel.expr import MAX_LENGTH, parse_expression
 
 Value: TypeAlias = "sympy.Expr | sympy.ImmutableMatrix"
 Node: TypeAlias = "Tree | Token"
@@ -104,6 +112,9 @@ class Builder:
         self.inputs: list[sympy.Symbol] = []
         self.outputs: list[tuple[str, sympy.Expr]] = []
         self.lets: dict[str, Value] = {}
+        self.let_nodes: dict[str, Node] = {}
+        self.written = Written()
+        self.writer = Writer(self)
         self.dynamics: dict[str, tuple[sympy.Expr, Location]] = {}
         self.feedback: dict[str, sympy.Expr] = {}
         self.equilibria: dict[str, Equilibrium] = {}
@@ -241,7 +252,8 @@ class Builder:
             text=self.text, parameters=self.parameters, states=self.states, inputs=self.inputs,
             outputs=self.outputs, dynamics=[self.dynamics[s.name][0] for s in self.states],
             feedback=self.feedback, equilibria=self.equilibria, regions=self.regions,
-            certificates=self.certificates, scenarios=list(self.scenarios.values()), lets=dict(self.lets),
+            certificates=self.certificates, scenarios=list(self.scenarios.values()), written=self.written,
+            lets=dict(self.lets),
         )
 
     def header_line(self, tree: Tree, key: str) -> str:
@@ -276,6 +288,7 @@ class Builder:
             self.fail(f"parameter '{name}' has no finite value (division by zero?)", node)
         if value.has(sympy.I) or value.is_real is False:
             self.fail(f"parameter '{name}' is not real: {value}", node)
+        self.written.parameters[name] = self.writer.text(node, f"parameter '{name}'")
         symbol = self.declare(token, "parameter")
         self.parameters.append(Parameter(name, symbol, expr, value, self.loc(token)))
         self.values[symbol] = value
@@ -301,15 +314,18 @@ class Builder:
         name = self.new_name(token)
         value = self.expression(node, f"output '{name}'", ANY_VARIABLE)
         self.defined(value, node, f"output '{name}'")
+        if _is_matrix(value) and value.cols != 1:
+            self.fail(f"output '{name}' must be a scalar or a vector, not {_shape(value)}", node)
+        texts = self.writer.texts(node, f"output '{name}'")
         if not _is_matrix(value):
             self.outputs.append((name, value))
-        elif value.cols == 1:
-            for k, entry in enumerate(value, start=1):
+            self.written.outputs[name] = texts[0]
+        else:
+            for k, (entry, text) in enumerate(zip(value, texts, strict=True), start=1):
                 component = Token.new_borrow_pos("NAME", f"{name}{k}", token)
                 self.declare(component, "output")
                 self.outputs.append((str(component), entry))
-        else:
-            self.fail(f"output '{name}' must be a scalar or a vector, not {_shape(value)}", node)
+                self.written.outputs[str(component)] = text
         self.declare(token, "output")
 
     def let_stmt(self, tree: Tree) -> None:
@@ -317,21 +333,24 @@ class Builder:
         token, node = tree.children
         name = self.new_name(token)
         self.lets[name] = self.expression(node, f"let '{name}'", ANY_VARIABLE)
+        self.let_nodes[name] = node
         self.declare(token, "let")
 
-    def set_dynamics(self, token: Token, rhs: sympy.Expr) -> None:
-        """Record ``der state = rhs`` once per state (``token`` already checked to be a state)."""
+    def set_dynamics(self, token: Token, rhs: sympy.Expr, text: str) -> None:
+        """Record ``der state = rhs`` (written ``text``) once per state (``token`` is a state)."""
         name = str(token)
         if name in self.dynamics:
             first = self.dynamics[name][1].line
             self.fail(f"duplicate 'der' for state '{name}' (first at line {first})", token)
         self.dynamics[name] = (rhs, self.loc(token))
+        self.written.dynamics[name] = text
 
     def der_one(self, tree: Tree) -> None:
         """``der x = expr``."""
         token, node = tree.children
         self.variable(token, ("state",))
-        self.set_dynamics(token, self.scalar(node, f"der {token}", ANY_VARIABLE))
+        rhs = self.scalar(node, f"der {token}", ANY_VARIABLE)
+        self.set_dynamics(token, rhs, self.writer.text(node, f"der {token}"))
 
     def der_many(self, tree: Tree) -> None:
         """``der [x, y] = vector``: one state per entry."""
@@ -345,8 +364,9 @@ class Builder:
             self.fail(f"der of {len(tokens)} states needs a vector of length {len(tokens)}, "
                       f"not {_shape(value)}", node)
         self.defined(value, node, "the right-hand side")
-        for token, entry in zip(tokens, entries, strict=True):
-            self.set_dynamics(token, entry)
+        texts = self.writer.texts(node, "the right-hand side")
+        for token, entry, text in zip(tokens, entries, texts, strict=True):
+            self.set_dynamics(token, entry, text)
 
     def feedback_stmt(self, tree: Tree) -> None:
         """``feedback u = expr``: a state-feedback law for an input, kept apart from the dynamics."""
@@ -355,6 +375,7 @@ class Builder:
         if name in self.feedback:
             self.fail(f"duplicate feedback law for input '{name}'", token)
         self.feedback[name] = self.scalar(node, f"feedback '{name}'", STATE_FEEDBACK)
+        self.written.feedback[name] = self.writer.text(node, f"feedback '{name}'")
 
     def equilibrium_stmt(self, tree: Tree) -> None:
         """``equilibrium NAME: x = v, ..., u = w``: every state and input, parameter-only values."""
@@ -369,6 +390,8 @@ class Builder:
         state = {s.name: given[s.name][0] for s in self.states}
         inputs = {u.name: given[u.name][0] for u in self.inputs}
         self.equilibria[name] = Equilibrium(name, state, inputs, self.loc(token))
+        self.written.equilibria[name] = {str(var): self.writer.text(node, f"the value of '{var}' in {where}")
+                                         for var, node in (a.children for a in assignments.children)}
 
     def region_stmt(self, tree: Tree) -> None:
         """``region NAME: x in [lo, hi], ...``: a box over some states and inputs."""
@@ -387,6 +410,9 @@ class Builder:
             if (hi - lo).xreplace(self.values).is_negative:
                 self.fail(f"empty interval for '{var_name}': the lower bound exceeds the upper one", lo_node)
             result[var_name] = (lo, hi)
+            self.written.regions.setdefault(name, {})[var_name] = (
+                self.writer.text(lo_node, f"the lower bound of '{var_name}'"),
+                self.writer.text(hi_node, f"the upper bound of '{var_name}'"))
         self.regions[name] = Region(name, result, self.loc(token))
 
     def certificate_stmt(self, tree: Tree) -> None:
@@ -658,3 +684,158 @@ class Builder:
                       nodes[1])
         column = f if _is_matrix(f) else sympy.ImmutableMatrix([f])
         return sympy.ImmutableMatrix(column.jacobian(entries))
+
+
+class Writer:
+    """Read expression nodes a second time, into the tree of what the user wrote.
+
+    Runs after the :class:`Builder` has checked a statement, so names, shapes and indices are known to
+    be valid. It asks the builder for constant integers (indices, sizes), for the sympy value of
+    ``det``/``inverse`` of a matrix free of states and inputs, and for ``let`` definitions, which it
+    writes on first use.
+    """
+
+    def __init__(self, builder: Builder) -> None:
+        self.builder = builder
+        self.lets: dict[str, written.Value] = {}
+
+    def text(self, node: Node, where: str) -> str:
+        """The kernel-grammar text of a scalar expression, as written."""
+        return self.texts(node, where)[0]
+
+    def texts(self, node: Node, where: str) -> list[str]:
+        """The kernel-grammar texts of a scalar (one) or of a vector's entries, as written.
+
+        Each text is read back by the kernel's parser, so a canonical system the front end accepts
+        is one the kernel can read.
+        """
+        try:
+            value = self.visit(node)
+        except written.TooLarge as exc:
+            self.builder.fail(f"{where} is too large once written out ({exc}): the kernel reads at most "
+                              f"{MAX_LENGTH} characters an expression", node)
+        texts = []
+        for entry in written.entries(value):
+            text = written.to_text(entry)
+            try:
+                parse_expression(text)
+            except FormatError as exc:
+                self.builder.fail(f"the kernel cannot read {where} as written: {exc}", node)
+            texts.append(text)
+        return texts
+
+    def visit(self, node: Tree) -> written.Value:
+        return getattr(self, node.data)(node)
+
+    def constant_integer(self, node: Node, what: str) -> int:
+        builder = self.builder
+        return builder.integer(builder.expression(node, what, ANY_VARIABLE), node, what)
+
+    def number(self, tree: Tree) -> written.Value:
+        return written.number(Fraction(str(tree.children[0])))
+
+    def name(self, tree: Tree) -> written.Value:
+        name = str(tree.children[0])
+        if name in self.builder.let_nodes:
+            if name not in self.lets:
+                self.lets[name] = self.visit(self.builder.let_nodes[name])
+            return self.lets[name]
+        return written.Name(name)
+
+    def sum(self, tree: Tree) -> written.Value:
+        first, *rest = [self.visit(child) for child in tree.children[::2]]
+        operators = [str(op) for op in tree.children[1::2]]
+        if not written.is_matrix(first):
+            return written.add(first, zip(operators, rest, strict=True))
+        for op, value in zip(operators, rest, strict=True):
+            first = written.entrywise(lambda a, b, op=op: written.add(a, [(op, b)]), first, value)
+        return first
+
+    def product(self, tree: Tree) -> written.Value:
+        operands = [self.visit(child) for child in tree.children[::2]]
+        operators = [str(op) for op in tree.children[1::2]]
+        if not any(written.is_matrix(v) for v in operands):
+            return written.mul(operands[0], zip(operators, operands[1:], strict=True))
+        result = operands[0]
+        for op, value in zip(operators, operands[1:], strict=True):
+            result = written.times(result, value) if op == "*" else written.over(result, value)
+        return result
+
+    def neg(self, tree: Tree) -> written.Value:
+        value = self.visit(tree.children[1])
+        return written.entrywise(written.neg, value) if written.is_matrix(value) else written.neg(value)
+
+    def power(self, tree: Tree) -> written.Value:
+        base, _, exponent = tree.children
+        return written.power(self.visit(base), self.visit(exponent))
+
+    def index(self, tree: Tree) -> written.Value:
+        target_node, args = tree.children
+        target = self.visit(target_node)
+        idx = [self.constant_integer(n, "an index") for n in args.children]
+        if len(idx) == 2:
+            return target[idx[0]][idx[1]]
+        if len(target[0]) == 1:
+            return target[idx[0]][0]
+        return written.column(target[idx[0]])
+
+    def brackets(self, tree: Tree) -> written.Value:
+        values = [self.visit(n) for n in tree.children[0].children]
+        if not written.is_matrix(values[0]):
+            return written.column(values)
+        return tuple(tuple(written.entries(v)) for v in values)
+
+    def call(self, tree: Tree) -> written.Value:
+        token, args = tree.children
+        name = str(token)
+        if name in SCALAR_FUNCTIONS:
+            return written.call(name, self.visit(args.children[0]))
+        return getattr(self, f"fn_{name}")(tree, list(args.children))
+
+    def fn_transpose(self, tree: Tree, nodes: list[Node]) -> written.Value:
+        return written.transpose(self.visit(nodes[0]))
+
+    def fn_det(self, tree: Tree, nodes: list[Node]) -> written.Value:
+        return self.expanded(tree, nodes[0], written.det)
+
+    def fn_inverse(self, tree: Tree, nodes: list[Node]) -> written.Value:
+        return self.expanded(tree, nodes[0], written.inverse)
+
+    def expanded(self, tree: Tree, node: Node,
+                 expand: Callable[[written.Matrix], written.Value]) -> written.Value:
+        """``det``/``inverse``: by cofactors when the matrix depends on states or inputs (so no factor
+        of the determinant is cancelled), else the exact value sympy computes."""
+        matrix = self.visit(node)
+        kinds = {self.builder.names.get(n, ("parameter",))[0] for n in written.names(matrix)}
+        if kinds & {"state", "input"}:
+            n, most = len(matrix), written.MAX_EXPANDED
+            if n > most:
+                self.builder.fail(f"det and inverse of a matrix that depends on states or inputs are written "
+                                  f"out by cofactors, so up to {most}x{most}, not {n}x{n}", node)
+            return expand(matrix)
+        value = self.builder.expression(tree, "this matrix function", ANY_VARIABLE)
+        if not _is_matrix(value):
+            return written.constant(value)
+        return tuple(tuple(written.constant(e) for e in value.row(i)) for i in range(value.rows))
+
+    def fn_identity(self, tree: Tree, nodes: list[Node]) -> written.Value:
+        n = self.constant_integer(nodes[0], "the size")
+        return tuple(tuple(written.ONE if i == j else written.ZERO for j in range(n)) for i in range(n))
+
+    def fn_zeros(self, tree: Tree, nodes: list[Node]) -> written.Value:
+        rows = self.constant_integer(nodes[0], "the number of rows")
+        cols = self.constant_integer(nodes[1], "the number of columns")
+        return tuple(tuple(written.ZERO for _ in range(cols)) for _ in range(rows))
+
+    def fn_diag(self, tree: Tree, nodes: list[Node]) -> written.Value:
+        values = [self.visit(n) for n in nodes]
+        return tuple(tuple(v if i == j else written.ZERO for j in range(len(values)))
+                     for i, v in enumerate(values))
+
+    def fn_jacobian(self, tree: Tree, nodes: list[Node]) -> written.Value:
+        f, variables = self.visit(nodes[0]), self.visit(nodes[1])
+        names = [v.id if isinstance(v, written.Name) else None for v in written.entries(variables)]
+        if None in names:
+            self.builder.fail("jacobian needs names to differentiate by, as written (not expressions)",
+                              nodes[1])
+        return tuple(tuple(written.derivative(entry, v) for v in names) for entry in written.entries(f))
