@@ -31,8 +31,9 @@ from certify.errors import InputError
 
 EXIT_OK, EXIT_NOT_VERIFIED, EXIT_BAD_INPUT = 0, 1, 2
 EXIT_CODES = ("Exit codes: 0 everything verified (reproduced) and the evidence agrees; 1 something "
-              "not verified (rejected, inconclusive, contradicted by simulation, a number that "
-              "differs) or a report not written; 2 bad input or usage (one line on stderr).")
+              "not verified (rejected, inconclusive, contradicted by simulation, about another system "
+              "than --system, a number that differs) or a report not written; 2 bad input or usage "
+              "(one line on stderr).")
 VERDICT_STYLE = {"verified": "green", "reproduced": "green", "rejected": "red", "differs": "red",
                  "inconclusive": "yellow", "not_reproduced": "yellow"}
 
@@ -191,9 +192,10 @@ def cmd_check(args: argparse.Namespace, err: Console) -> int:
                 or outputs.report_error is not None
             summaries.append({**result.summary(), "report_error": outputs.report_error})
     if reports_dir is not None and len(summaries) > 1:
-        index_message = _write_index(summaries, reports_dir)
-        failed = failed or not index_message.startswith("wrote ")
-        messages.append(index_message)
+        index_error = _write_index(summaries, reports_dir)
+        failed = failed or index_error is not None
+        messages.append(_written([reports_dir / "index.html"]) if index_error is None else
+                        f"index not written: {index_error}")
     _emit(args, {"systems": summaries}, lambda: _print_systems(Console(), summaries))
     sys.stdout.flush()  # the table first, then what was written (stderr), on a shared terminal too
     for message in messages:
@@ -201,19 +203,18 @@ def cmd_check(args: argparse.Namespace, err: Console) -> int:
     return EXIT_NOT_VERIFIED if failed else EXIT_OK
 
 
-def _write_index(summaries: list[dict[str, Any]], reports_dir: Path) -> str:
-    """Write ``reports/index.html`` linking every report of this run; one line saying what happened."""
-    from certify import report
+def _write_index(summaries: list[dict[str, Any]], reports_dir: Path) -> str | None:
+    """Write ``reports/index.html`` linking every report of this run; None, or why it failed."""
+    from certify.report import write_index
 
-    if not hasattr(report, "write_index"):  # TODO(reports engineer): remove once write_index lands
-        return "index not written: this certify has no certify.report.write_index yet"
     try:
-        return _written([report.write_index(summaries, reports_dir)])
-    except Exception as error:  # a report failure is one line and exit 1, never a traceback
-        return f"index not written: {type(error).__name__}: {error}"
+        write_index(summaries, reports_dir)
+    except Exception as error:  # like a report's: one line and exit code 1, never a traceback
+        return f"{type(error).__name__}: {error}"
+    return None
 
 
-def _source_hashes(paths: Sequence[str]) -> dict[str, tuple[str, dict[str, Any]]]:
+def _source_systems(paths: Sequence[str]) -> dict[str, tuple[str, dict[str, Any]]]:
     """System name → (file, canonical system) for each ``--system`` file, read by the DSL front end."""
     from certify.dsl import load
 
@@ -303,7 +304,7 @@ def cmd_verify(args: argparse.Namespace, err: Console) -> int:
     for path in args.certificates:
         if not Path(path).is_file():
             raise InputError("no such file", path)
-    sources = _source_hashes(args.system) if args.system else {}
+    sources = _source_systems(args.system) if args.system else {}
     systems = [_verified_entry(path, sources) for path in args.certificates]
     for system in systems:
         if "error" in system:
@@ -355,10 +356,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     verify = sub.add_parser("verify", help="re-check certificate files with the kernel alone",
                             epilog=EXIT_CODES,
-                            description="Re-check certificate files with the trusted kernel alone (no "
-                                        "solver, numpy or sympy is loaded). Shows each file's system "
-                                        "hash and dynamics, so that a certificate about another system "
-                                        "is visible; --system checks that binding.")
+                            description="Re-check certificate files with the trusted kernel alone (without "
+                                        "--system, no solver, numpy or sympy is loaded). Shows each "
+                                        "file's system hash and dynamics, so that a certificate about "
+                                        "another system is visible; --system checks that binding.")
     verify.add_argument("certificates", nargs="+", metavar="CERT",
                         help="certificate file written by 'certify check' (proofs/NAME.cert.json)")
     verify.add_argument("--system", action="append", metavar="FILE.sys",
