@@ -38,22 +38,22 @@ VERDICT_STYLE = {"verified": "green", "reproduced": "green", "rejected": "red", 
                  "inconclusive": "yellow", "not_reproduced": "yellow"}
 
 
-def printable(text: object, newlines: bool = False) -> str:
-    """``text`` with every character a terminal would not show as itself escaped (``\\u202e``).
+def printable(text: object) -> str:
+    """``text`` on one line with every character a terminal would not show as itself escaped.
 
-    Escaped: what ``str.isprintable`` rejects — C0 and C1 controls, format characters (every bidi
-    control: U+200E/F, U+202A–E, U+2066–9), lone surrogates, line separators, unassigned code
-    points. ``newlines`` keeps ``\\n`` where a line break is meaningful (multi-line details).
+    Escaped as Python does (``\\u202e``, ``\\x1b``, ``\\n``): what ``str.isprintable`` rejects — C0
+    and C1 controls, newlines included, format characters (every bidi control: U+200E/F, U+202A–E,
+    U+2066–9), lone surrogates, line separators, unassigned code points.
     """
     text = str(text)
     if text.isprintable():
         return text
-    return "".join(c if c.isprintable() or (newlines and c == "\n") else ascii(c)[1:-1] for c in text)
+    return "".join(c if c.isprintable() else ascii(c)[1:-1] for c in text)
 
 
 def _plain(text: object, style: str = "") -> Text:
     """A table cell or message: printable text, never read as rich markup."""
-    return Text(printable(text, newlines=True), style=style)
+    return Text(printable(text), style=style)
 
 
 def _styled(verdict: str) -> Text:
@@ -115,7 +115,7 @@ def _system_table(system: dict[str, Any]) -> Table:
     table.add_column("claims", overflow="fold")
     for cert in system["certificates"]:
         table.add_row(_plain(cert["id"]), _plain(cert["headline"]), _styled(cert["verdict"]),
-                      _plain("\n".join(f"{k} = {_show(v)}" for k, v in cert["claims"].items())))
+                      Text("\n").join(_plain(f"{k} = {_show(v)}") for k, v in cert["claims"].items()))
         for obligation in cert["obligations"]:
             if obligation["verdict"] != "verified":
                 table.add_row(_plain(f"  {obligation['name']}"), _plain(obligation["detail"]),

@@ -140,10 +140,6 @@ def test_printable(text, shown):
     assert printable(text) == shown
 
 
-def test_printable_keeps_meaningful_newlines():
-    assert printable("a\nb\u202e", newlines=True) == "a\nb\\u202e"
-
-
 EVIL = "evil\u202eoops\ud800"
 
 
