@@ -9,9 +9,9 @@ from __future__ import annotations
 from collections.abc import Callable
 
 from certify.dsl import CertificateRequest, System
-from certify.errors import InputError
 from certify.generators import identity, interval, kalman, lmi, roa, sos_lyapunov
 from certify.generators.base import Generated, GenerationFailed
+from certify.generators.closed_loop import request_error
 
 Generator = Callable[[System, CertificateRequest], Generated]
 
@@ -37,14 +37,16 @@ GENERATORS: dict[str, Generator] = {
 }
 
 
-
 def validate(system: System) -> None:
-    """Reject, before anything runs, a certificate line whose options its kind does not know.
+    """Reject, before anything runs, a certificate line that cannot be answered as written.
+
+    Checks: every option is one its kind knows; ``kalman`` has an input to control with and a known
+    equilibrium; ``interval_lyapunov`` names a declared region that bounds every state.
 
     Raises
     ------
     InputError
-        Pointing at the ``certificate`` line.
+        Pointing at the ``certificate`` line, or at the ``region`` line for a region that falls short.
     """
     for request in system.certificates:
         known = OPTIONS.get(request.kind, frozenset())
@@ -52,8 +54,11 @@ def validate(system: System) -> None:
         if unknown:
             hint = f"; '{request.kind}' takes {', '.join(sorted(known))}" if known else \
                 f"; '{request.kind}' takes no options"
-            raise InputError(f"unknown option '{unknown[0]}'{hint}", request.loc.file, request.loc.line,
-                             request.loc.column)
+            raise request_error(request, f"unknown option '{unknown[0]}'{hint}")
+        if request.kind == "kalman":
+            kalman.check_request(system, request)
+        if request.kind == "interval_lyapunov":
+            interval.requested_region(system, request)
 
 
 __all__ = ["GENERATORS", "OPTIONS", "GenerationFailed", "Generated", "Generator", "validate"]

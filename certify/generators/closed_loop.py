@@ -8,12 +8,15 @@ from __future__ import annotations
 from fractions import Fraction
 from typing import Any
 
+import numpy as np
 import sympy
-from flint import arb
+from flint import arb, fmpq, fmpq_mat
 
 from certify.dsl import CertificateRequest, System, to_kernel
 from certify.errors import InputError
+from certify.generators.base import GenerationFailed
 from certify.solvers.polynomials import Polynomial
+from certify.solvers.rounding import is_psd_exact
 
 ExactPoly = dict[tuple[int, ...], Fraction]
 
@@ -55,21 +58,70 @@ def exact_jacobian(f: sympy.Matrix, states: list[sympy.Symbol], point: dict[symp
     return jac.applyfunc(lambda e: e if e.is_Rational else sympy.simplify(e))
 
 
-def lyapunov_equation(a: sympy.Matrix) -> sympy.Matrix:
-    """The exact solution P of AᵀP + PA = −I (unique when A is Hurwitz)."""
+def where(request: CertificateRequest) -> str:
+    """The equilibrium a request is about, as a message names it: ``'up'`` or ``the origin``."""
+    return f"'{request.at}'" if request.at else "the origin"
+
+
+def eigenvalue_text(a: np.ndarray) -> str:
+    """Float eigenvalues of ``a`` for a message, 4 significant digits, a complex pair once: ``−2, 1 ± 3i``."""
+    shown: list[str] = []
+    for lam in sorted(np.linalg.eigvals(np.asarray(a, dtype=float)), key=lambda z: (z.real, z.imag)):
+        if lam.imag < -1e-12 * max(1.0, abs(lam)):
+            continue
+        real = f"{lam.real:.4g}" if abs(lam.real) > 1e-12 * max(1.0, abs(lam)) else "0"
+        if abs(lam.imag) <= 1e-12 * max(1.0, abs(lam)):
+            text = real
+        else:
+            text = f"±{lam.imag:.4g}i" if real == "0" else f"{real} ± {lam.imag:.4g}i"
+        if text not in shown:
+            shown.append(text)
+    return ", ".join(shown).replace("-", "−")
+
+
+def lyapunov_matrix(a: sympy.Matrix, request: CertificateRequest) -> sympy.Matrix:
+    """The exact P ≻ 0 with AᵀP + PA = −I, for a rational A at the request's equilibrium.
+
+    Such a P exists (and is unique) if and only if A is Hurwitz (Lyapunov), so its absence is the
+    reason no quadratic V comes from the linearization. Solved over the rationals (python-flint).
+
+    Raises
+    ------
+    GenerationFailed
+        If A is not rational, or not Hurwitz (the message gives its float eigenvalues).
+    """
+    if not all(e.is_Rational for e in a):
+        raise GenerationFailed(f"the linearization at {where(request)} is not rational, so there is no "
+                               "exact Lyapunov equation AᵀP + PA = −I to solve for a quadratic V")
     n = a.rows
-    symbols = sympy.symbols(f"p0:{n * (n + 1) // 2}")
-    p = sympy.zeros(n, n)
-    k = 0
-    for i in range(n):
-        for j in range(i, n):
-            p[i, j] = p[j, i] = symbols[k]
-            k += 1
-    equations = a.T * p + p * a + sympy.eye(n)
-    solution = sympy.solve([equations[i, j] for i in range(n) for j in range(i, n)], symbols, dict=True)
-    if not solution:
-        raise ValueError("the Lyapunov equation has no unique solution (A has eigenvalues summing to 0)")
-    return p.xreplace(solution[0])
+    pairs = [(i, j) for i in range(n) for j in range(i, n)]
+    unknown = {pair: k for k, pair in enumerate(pairs)}
+
+    def index(i: int, j: int) -> int:
+        return unknown[(min(i, j), max(i, j))]
+
+    # Entry (i, j) of AᵀP + PA is Σₖ a_ki·p_kj + p_ik·a_kj: one linear equation per i ≤ j.
+    system = fmpq_mat(len(pairs), len(pairs))
+    for row, (i, j) in enumerate(pairs):
+        for k in range(n):
+            system[row, index(k, j)] += fmpq(int(a[k, i].p), int(a[k, i].q))
+            system[row, index(i, k)] += fmpq(int(a[k, j].p), int(a[k, j].q))
+    rhs = fmpq_mat(len(pairs), 1, [-1 if i == j else 0 for i, j in pairs])
+    reason = None
+    try:
+        solution = system.solve(rhs)
+    except ZeroDivisionError:
+        reason = "two eigenvalues sum to 0, so AᵀP + PA = −I has no unique solution"
+    else:
+        p = [[Fraction(int(solution[index(i, j), 0].p), int(solution[index(i, j), 0].q)) for j in range(n)]
+             for i in range(n)]
+        if is_psd_exact(p, strict=True):
+            return sympy.Matrix(n, n, lambda i, j: sympy.Rational(p[i][j].numerator, p[i][j].denominator))
+        reason = "the solution P of AᵀP + PA = −I is not positive definite"
+    raise GenerationFailed(
+        f"the linearization at {where(request)} is not Hurwitz (eigenvalues "
+        f"{eigenvalue_text(np.array(a.evalf(), dtype=float))}; {reason}): no quadratic V with "
+        f"AᵀP + PA ≺ 0 exists, which '{request.kind}' needs")
 
 
 def to_poly(expr: sympy.Expr, states: list[sympy.Symbol]) -> ExactPoly:
@@ -91,10 +143,29 @@ def to_poly(expr: sympy.Expr, states: list[sympy.Symbol]) -> ExactPoly:
 
 def polys_of(f: sympy.Matrix, states: list[sympy.Symbol], request: CertificateRequest) -> list[ExactPoly]:
     """The closed loop as exact polynomials, or an input error naming the certificate line."""
-    try:
-        return [to_poly(fi, states) for fi in f]
-    except (ValueError, sympy.PolynomialError) as error:
-        raise request_error(request, f"'{request.kind}' needs polynomial dynamics ({error})") from None
+    polys = []
+    for state, fi in zip(states, f, strict=True):
+        try:
+            polys.append(to_poly(fi, states))
+        except (ValueError, sympy.PolynomialError):
+            raise request_error(request, f"'{request.kind}' needs polynomial dynamics with rational "
+                                         f"coefficients, but the closed loop has der {state} = "
+                                         f"{to_kernel(fi)}") from None
+    return polys
+
+
+def require_origin_equilibrium(fpolys: list[ExactPoly]) -> None:
+    """Fail unless the polynomial closed loop vanishes at the origin (no constant terms).
+
+    Raises
+    ------
+    GenerationFailed
+        Naming f(0): no Lyapunov certificate about the origin exists then.
+    """
+    offset = [next((c for m, c in fi.items() if not any(m)), Fraction(0)) for fi in fpolys]
+    if any(offset):
+        raise GenerationFailed("the origin is not an equilibrium of the closed loop: f(0) = "
+                               f"({', '.join(str(o) for o in offset)})")
 
 
 def poly_expr(poly: Polynomial, states: list[sympy.Symbol]) -> sympy.Expr:

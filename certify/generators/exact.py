@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from fractions import Fraction
 
 import sympy
@@ -46,8 +47,8 @@ def matrix_entries(matrix: sympy.Matrix) -> list[list[str | list[str]]]:
 def integer_vector(vector: sympy.Matrix) -> list[sympy.Rational]:
     """Scale a rational vector to coprime integers with a positive first non-zero entry."""
     entries = [sympy.Rational(v) for v in vector]
-    scale = sympy.ilcm(*[e.q for e in entries]) if entries else 1
+    scale = math.lcm(*[int(e.q) for e in entries])
     ints = [int(e * scale) for e in entries]
-    divisor = sympy.igcd(*ints) or 1
+    divisor = math.gcd(*ints) or 1
     sign = next((-1 if i < 0 else 1 for i in ints if i != 0), 1)
     return [sympy.Rational(sign * i, divisor) for i in ints]

@@ -13,8 +13,8 @@ import numpy as np
 import sympy
 
 from certify.dsl import CertificateRequest, System
-from certify.errors import InputError
 from certify.generators.base import Generated, certificate_id
+from certify.generators.closed_loop import request_error
 from certify.generators.exact import integer_vector, matrix_entries, rational_string
 
 THEOREM_LINEAR = {
@@ -78,35 +78,54 @@ def _modes(a: sympy.Matrix, b: sympy.Matrix) -> list[dict[str, Any]]:
 
 
 def _evidence(c: sympy.Matrix, rank: int) -> dict[str, Any]:
-    """Float SVD rank and conditioning of C, with a warning when they disagree with the exact rank."""
+    """Float SVD rank and conditioning of C, with a warning when they disagree with the exact rank.
+
+    C (n × nm) has n singular values σ₁ ≥ … ≥ σₙ. Its condition number σ₁/σₙ is infinite when the exact
+    rank r is below n, so it is then reported as such, beside σ₁/σ_r: the conditioning of the r
+    non-zero singular values, i.e. of the controllable part.
+    """
     numeric = np.array(c.evalf(), dtype=float)
     sv = np.linalg.svd(numeric, compute_uv=False)
+    n = c.rows
     float_rank = int(np.linalg.matrix_rank(numeric))
-    kept = sv[:rank] if rank else sv[:1]
-    condition = float(kept[0] / kept[-1]) if rank and kept[-1] > 0 else float("inf")
+    nonzero = float(sv[0] / sv[rank - 1]) if rank else None
+    evidence: dict[str, Any] = {"float_rank": float_rank, "singular_values": [float(s) for s in sv]}
     warnings = []
     if float_rank != rank:
         warnings.append(f"floating-point SVD rank {float_rank} disagrees with the exact rank {rank}")
-    if condition > ILL_CONDITIONED:
-        warnings.append(f"controllability matrix is ill-conditioned (condition number {condition:.3g})")
-    return {"float_rank": float_rank, "singular_values": [float(s) for s in sv],
-            "condition_number": condition, "warnings": warnings}
+    if rank == n:
+        evidence["condition_number"] = nonzero
+    else:
+        evidence["condition_number"] = f"infinite (exact rank {rank} < {n})"
+        if rank:
+            evidence["condition_number_over_nonzero_singular_values"] = nonzero
+    if nonzero is not None and nonzero > ILL_CONDITIONED:
+        warnings.append(f"controllability matrix is ill-conditioned (σ₁/σ_{rank} = {nonzero:.3g})")
+    evidence["warnings"] = warnings
+    return evidence
 
 
-def generate(system: System, request: CertificateRequest) -> Generated:
-    """Build the Kalman certificate requested for ``system``.
+def check_request(system: System, request: CertificateRequest) -> None:
+    """Reject a Kalman request that cannot be answered (checked before anything runs).
 
     Raises
     ------
     InputError
-        If the request names an unknown equilibrium, or asks for the origin of a nonlinear system.
+        Pointing at the ``certificate`` line: the system has no input, the request names an unknown
+        equilibrium, or it asks for the origin of a nonlinear system.
     """
+    if not system.inputs:
+        raise request_error(request, "kalman needs at least one input (declare it with 'input u'): "
+                                     "controllability is about what the inputs can steer")
     if request.at is not None and request.at not in system.equilibria:
-        raise InputError(f"unknown equilibrium '{request.at}'", request.loc.file, request.loc.line,
-                         request.loc.column)
+        raise request_error(request, f"unknown equilibrium '{request.at}'")
     if request.at is None and not system.is_linear():
-        raise InputError("'certificate kalman' on a nonlinear system needs 'at EQUILIBRIUM'",
-                         request.loc.file, request.loc.line, request.loc.column)
+        raise request_error(request, "'certificate kalman' on a nonlinear system needs 'at EQUILIBRIUM'")
+
+
+def generate(system: System, request: CertificateRequest) -> Generated:
+    """Build the Kalman certificate requested for ``system`` (see :func:`check_request`)."""
+    check_request(system, request)
     a, b = linearization(system, request.at)
     n = a.rows
     c = controllability_matrix(a, b)

@@ -7,20 +7,24 @@ with −(AᵀP + PA + 2αP) ≻ 0. The kernel re-checks all of it by exact LDL�
 
 from __future__ import annotations
 
+import math
 from fractions import Fraction
 
 import numpy as np
+import scipy.linalg
 import sympy
 
 from certify.dsl import CertificateRequest, System
 from certify.generators.base import Generated, GenerationFailed, certificate_id
 from certify.generators.closed_loop import (
     closed_loop,
+    eigenvalue_text,
     equilibrium_state,
     exact_jacobian,
     fraction_matrix,
     option,
     request_error,
+    where,
 )
 from certify.generators.exact import matrix_entries, rational_string
 from certify.simulate import CertifiedSet
@@ -38,6 +42,9 @@ THEOREM_INDIRECT = {
     "(H. K. Khalil, Nonlinear Systems, 3rd ed., Theorem 4.7)",
 }
 
+#: LMI margins δ tried in turn when the request does not fix ``delta``: a stiff spread of eigenvalues
+#: (−1/1000 … −1000) leaves room only for a tiny margin with trace(P) = n.
+MARGINS = (Fraction(1, 10**3), Fraction(1, 10**5), Fraction(1, 10**7))
 #: Denominators tried when rounding P, smallest first (small denominators make short certificates).
 DENOMINATORS = tuple(2**k for k in range(2, 41, 2))
 
@@ -67,12 +74,54 @@ def _round_p(p_float: np.ndarray, a: FractionMatrix | None) -> FractionMatrix:
 
 def _decay_rate(a: FractionMatrix | None, a_float: np.ndarray, p: FractionMatrix) -> Fraction:
     """The largest 'round' α ≤ the float decay rate for which the exact inequality still holds."""
-    rate = max_decay_rate(a_float, np.array(p, dtype=float))
-    for denominator in (10, 100, 1000, 10**4, 10**6):
-        alpha = Fraction(int(rate * 0.999 * denominator), denominator)
+    rate = max_decay_rate(a_float, np.array(p, dtype=float)) * 0.999
+    if not rate > 0:
+        return Fraction(0)
+    for digits in (1, 2, 3, 6):  # significant digits: a short number first
+        scale = Fraction(10) ** (digits - 1 - math.floor(math.log10(rate)))
+        alpha = Fraction(math.floor(rate * scale)) / scale
         if alpha > 0 and (a is None or is_psd_exact(_decrease(a, p, alpha), strict=True)):
             return alpha
     return Fraction(0)
+
+
+def _find_p(a_float: np.ndarray, a_exact: FractionMatrix | None, request: CertificateRequest,
+            backend: str) -> tuple[FractionMatrix, str, list[str]]:
+    """An exact P proving A Hurwitz, what it came from, and the LMI margins tried.
+
+    The LMI is solved with the requested margin δ, else with each of :data:`MARGINS` in turn; if none
+    is feasible but A looks Hurwitz in floats, the Lyapunov equation AᵀP + PA = −I (Bartels–Stewart)
+    gives the candidate. Every candidate is rounded and checked exactly.
+
+    Raises
+    ------
+    GenerationFailed
+        With the reason: A is not Hurwitz (float eigenvalues), or the margins were too large.
+    """
+    fixed = "delta" in request.options
+    margins = (Fraction(option(request, "delta", MARGINS[0])),) if fixed else MARGINS
+    tried = []
+    for margin in margins:
+        tried.append(str(margin))
+        p_float = lyapunov_lmi(a_float, float(margin), backend)
+        if p_float is not None:
+            return _round_p(p_float, a_exact), f"LMI with margin {margin}", tried
+    eigenvalues = f"eigenvalues {eigenvalue_text(a_float)}"
+    if np.linalg.eigvals(a_float).real.max() >= 0:
+        raise GenerationFailed(f"the linearization at {where(request)} is not Hurwitz ({eigenvalues}, in "
+                               "floating point): no P ≻ 0 with AᵀP + PA ≺ 0 exists")
+    if fixed:
+        raise GenerationFailed(f"the LMI is infeasible on {backend} with delta = {margins[0]} although the "
+                               f"{eigenvalues} all have negative real parts: the margin is too large for "
+                               "this system; lower delta, or omit it to let smaller margins be tried")
+    p_float = scipy.linalg.solve_continuous_lyapunov(a_float.T, -np.eye(len(a_float)))
+    try:
+        return _round_p(p_float, a_exact), "Lyapunov equation AᵀP + PA = −I", tried
+    except GenerationFailed:
+        raise GenerationFailed(f"the LMI is infeasible on {backend} at every margin tried "
+                               f"({', '.join(tried)}) although the {eigenvalues} all have negative real "
+                               "parts: the margins were too large for this system, and the solution of "
+                               "AᵀP + PA = −I did not round to an exact certificate") from None
 
 
 def generate(system: System, request: CertificateRequest) -> Generated:
@@ -86,13 +135,8 @@ def generate(system: System, request: CertificateRequest) -> Generated:
     a = exact_jacobian(f, states, x_star)
     a_float = np.array(a.evalf(), dtype=float)
     a_exact = _fractions(a) if all(e.is_Rational for e in a) else None
-    delta = float(option(request, "delta", Fraction(1, 1000)))
     backend = option(request, "solver", "clarabel")
-    p_float = lyapunov_lmi(a_float, delta, backend)
-    if p_float is None:
-        raise GenerationFailed(f"the LMI is infeasible on {backend}: the linearization is not Hurwitz "
-                               f"(eigenvalues {np.round(np.linalg.eigvals(a_float), 6).tolist()})")
-    p = _round_p(p_float, a_exact)
+    p, margin, tried = _find_p(a_float, a_exact, request, backend)
     alpha = _decay_rate(a_exact, a_float, p)
     p_strings = fraction_matrix(p)
     at = request.at
@@ -112,6 +156,7 @@ def generate(system: System, request: CertificateRequest) -> Generated:
     }
     eigenvalues = np.linalg.eigvals(a_float)
     evidence = {"solver": backend, "eigenvalues_real_parts": sorted(float(x) for x in eigenvalues.real),
+                "P_from": margin, "margins_tried": tried,
                 "float_decay_rate": max_decay_rate(a_float, np.array(p, dtype=float))}
     shift = sympy.Matrix([s - x_star[s] for s in states])
     v = (shift.T * sympy.Matrix(p) * shift)[0, 0]

@@ -14,11 +14,12 @@ from __future__ import annotations
 
 import math
 import time
+from dataclasses import dataclass
 from fractions import Fraction
 
 import sympy
 
-from certify.dsl import CertificateRequest, System
+from certify.dsl import CertificateRequest, System, to_kernel
 from certify.generators.base import Generated, GenerationFailed, certificate_id
 from certify.generators.closed_loop import (
     ExactPoly,
@@ -26,12 +27,13 @@ from certify.generators.closed_loop import (
     equilibrium_state,
     exact_jacobian,
     fraction_matrix,
-    lyapunov_equation,
+    lyapunov_matrix,
     option,
     poly_expr,
     poly_string,
     polys_of,
     request_error,
+    require_origin_equilibrium,
     to_poly,
 )
 from certify.simulate import CertifiedSet
@@ -51,6 +53,11 @@ THEOREM = {
 BACKOFF = (1e-4, 1e-3, 3e-3, 1e-2, 3e-2, 1e-1, 3e-1)
 #: Relative width at which the bisection stops: a tenth of the first back-off, finer is wasted.
 BISECTION_RTOL = 1e-5
+#: Levels searched: below MIN_LEVEL a level is solver noise, above MAX_LEVEL the search stops doubling.
+MIN_LEVEL, MAX_LEVEL = 1e-9, 1e12
+#: Multiplier degrees tried in turn when the request does not fix ``multiplier_degree``: a degree-2
+#: σ cannot balance a V̇ of degree above deg V + 2 (quintic dynamics and a quadratic V), degree 4 can.
+MULTIPLIER_DEGREES = (2, 4)
 
 
 def lyapunov_candidate(system: System, request: CertificateRequest, f: sympy.Matrix) -> ExactPoly:
@@ -60,16 +67,19 @@ def lyapunov_candidate(system: System, request: CertificateRequest, f: sympy.Mat
     if isinstance(given, str):
         raise request_error(request, "option V must be an expression, not a string")
     if given is not None:
+        v = given.xreplace(system.parameter_values())
         try:
-            return to_poly(given.xreplace(system.parameter_values()), states)
-        except (ValueError, sympy.PolynomialError) as error:
-            raise request_error(request, f"option V must be a polynomial in the states ({error})") from None
+            return to_poly(v, states)
+        except (ValueError, sympy.PolynomialError):
+            raise request_error(request, f"option V must be a polynomial in the states with rational "
+                                         f"coefficients, not {to_kernel(v)}") from None
     a = exact_jacobian(f, states, {s: sympy.Integer(0) for s in states})
-    if not all(e.is_Rational for e in a) or max(complex(ev).real for ev in a.eigenvals()) >= 0:
-        raise GenerationFailed("the linearization at the origin is not a rational Hurwitz matrix, so it "
-                               "gives no quadratic V; pass one with 'with V = …'")
+    try:
+        p = lyapunov_matrix(a, request)
+    except GenerationFailed as failure:
+        raise GenerationFailed(f"{failure}; pass a V with 'with V = …'") from None
     x = sympy.Matrix(states)
-    return to_poly((x.T * lyapunov_equation(a) * x)[0, 0], states)
+    return to_poly((x.T * p * x)[0, 0], states)
 
 
 def _round_down(x: float) -> Fraction:
@@ -87,13 +97,19 @@ def _homogeneous_basis(n: int, degree: int) -> list[tuple[int, ...]]:
     return monomials(n, 1, max(1, math.ceil(degree / 2)))
 
 
+def _quadratic_gram(p: ExactPoly, n: int) -> list[list[Fraction]]:
+    """The symmetric matrix of the quadratic part of p (in the basis x₁, …, xₙ)."""
+    basis = monomials(n, 1, 1)
+    return [[Fraction(p.get(tuple(a + b for a, b in zip(basis[i], basis[j], strict=True)), 0))
+             / (1 if i == j else 2) for j in range(n)] for i in range(n)]
+
+
 def _positivity(v: ExactPoly, n: int, eps: Fraction) -> tuple[list, list[list[Fraction]]]:
     """An exact Gram matrix of V − ε‖x‖² (an SOS solve unless V is quadratic)."""
     target = poly_add(v, {m: -eps * c for m, c in squared_norm(n).items()})
     basis = _homogeneous_basis(n, _degree(v))
     if _degree(v) == 2:
-        gram = [[Fraction(target.get(tuple(a + b for a, b in zip(basis[i], basis[j], strict=True)), 0))
-                 / (1 if i == j else 2) for j in range(n)] for i in range(n)]
+        gram = _quadratic_gram(target, n)
         if is_psd_exact(gram):
             return basis, gram
         raise GenerationFailed("V − ε‖x‖² is not positive semidefinite: lower epsilon")
@@ -107,24 +123,64 @@ def _positivity(v: ExactPoly, n: int, eps: Fraction) -> tuple[list, list[list[Fr
     return basis, gram
 
 
-def generate(system: System, request: CertificateRequest) -> Generated:
-    """The largest certified level set of V for the closed loop at the origin."""
-    states = list(system.states)
-    n = len(states)
-    x_star = equilibrium_state(system, request)
-    if any(v != 0 for v in x_star.values()):
-        raise request_error(request, "'region_of_attraction' needs its equilibrium at the origin "
-                                     "(shift the coordinates)")
-    f = closed_loop(system, request)
-    fpolys = polys_of(f, states, request)
-    v = lyapunov_candidate(system, request, f)
-    vdot = lie_derivative(v, fpolys)
-    eps = Fraction(option(request, "epsilon", Fraction(1, 10**4)))
-    backend = option(request, "solver", "clarabel")
-    multiplier_degree = int(option(request, "multiplier_degree", 2))
-    pos_basis, pos_gram = _positivity(v, n, eps)
+def _check_near_equilibrium(vdot: ExactPoly, n: int, eps: Fraction, v_given: bool) -> None:
+    """Fail early, exactly, when V̇ ≤ −ε‖x‖² cannot hold near the origin.
 
-    start = time.perf_counter()
+    The multiplier σ vanishes at the origin to second order, so the quadratic part of the decrease
+    identity is −V̇₂ − ε‖x‖² − c·σ₂ and must be positive semidefinite: −V̇₂ − ε‖x‖² ⪰ 0 is necessary
+    at every level c, and without it no SDP is worth solving.
+    """
+    target = poly_add({m: -c for m, c in vdot.items() if sum(m) == 2},
+                      {m: -eps * c for m, c in squared_norm(n).items()})
+    if not is_psd_exact(_quadratic_gram(target, n)):
+        hint = "; the linearization's V (omit V) works when the linearization is Hurwitz" if v_given else ""
+        raise GenerationFailed(f"V is not a Lyapunov function near the equilibrium: V̇ ≤ −ε‖x‖² "
+                               f"(ε = {eps}) fails arbitrarily close to the origin (the quadratic part of "
+                               f"V̇ is not ≤ −ε‖x‖²), so no level c > 0 can be certified{hint}")
+
+
+def _top_degree_obstruction(v: ExactPoly, vdot: ExactPoly, multiplier_degree: int,
+                            states: list[sympy.Symbol]) -> str | None:
+    """Why a multiplier of this degree cannot work, found exactly before any SDP (else ``None``).
+
+    When deg V̇ > deg σ + deg V, the top-degree part of −V̇ must be a sum of squares on its own: it
+    cannot be if its degree is odd or if it is negative along a coordinate axis.
+    """
+    top = _degree(vdot)
+    if top <= multiplier_degree + _degree(v):
+        return None
+    axis = next((x for i, x in enumerate(states)
+                 if vdot.get(tuple(top if j == i else 0 for j in range(len(states))), 0) > 0), None)
+    if top % 2 == 0 and axis is None:
+        return None
+    why = f"has odd degree {top}" if top % 2 else f"is negative along {axis}"
+    return (f"with multiplier degree {multiplier_degree}, σ·V has degree {multiplier_degree + _degree(v)} "
+            f"< {top} = deg V̇, so the degree-{top} part of −V̇ would have to be a sum of squares by itself, "
+            f"and it {why}")
+
+
+@dataclass
+class _Found:
+    """An exact certificate for one level: c, σ = wᵀSw, the decrease Gram matrix, the float search."""
+
+    level: Fraction
+    sigma_basis: list[tuple[int, ...]]
+    sigma_gram: list[list[Fraction]]
+    q_basis: list[tuple[int, ...]]
+    q_gram: list[list[Fraction]]
+    float_level: float
+    solves: int
+
+
+def _search(v: ExactPoly, vdot: ExactPoly, eps: Fraction, multiplier_degree: int, backend: str) -> _Found:
+    """Bisect on c for one multiplier degree, then round to an exact certificate.
+
+    Raises
+    ------
+    GenerationFailed
+        With the reason: no positive level, or no exact certificate below the float supremum.
+    """
+    n = len(next(iter(v)))
     sigma_basis = _homogeneous_basis(n, multiplier_degree)
     q_degree = max(_degree(vdot), multiplier_degree + _degree(v))
     q_basis = _homogeneous_basis(n, q_degree)
@@ -145,13 +201,14 @@ def generate(system: System, request: CertificateRequest) -> Generated:
         return prog.solve()
 
     lo, hi = 0.0, 1.0
-    while feasible(hi) is not None and hi < 1e12:
+    while feasible(hi) is not None and hi < MAX_LEVEL:
         lo, hi = hi, 2 * hi
-    while hi - lo > BISECTION_RTOL * hi:
+    while hi - lo > BISECTION_RTOL * hi and hi > MIN_LEVEL:
         mid = 0.5 * (lo + hi)
         lo, hi = (mid, hi) if feasible(mid) is not None else (lo, mid)
     if lo == 0.0:
-        raise GenerationFailed(f"no positive level is feasible ({solves} SDP solves on {backend})")
+        raise GenerationFailed(f"no level c > {MIN_LEVEL:g} is feasible with multiplier degree "
+                               f"{multiplier_degree} ({solves} SDP solves on {backend})")
 
     minus_norm = {m: -eps * c for m, c in squared_norm(n).items()}
     target_base = poly_add({m: -c for m, c in vdot.items()}, minus_norm)
@@ -167,10 +224,55 @@ def generate(system: System, request: CertificateRequest) -> Generated:
         target = poly_add(target_base, poly_mul(sigma, poly_add(v, {(0,) * n: -c})))
         q_exact = rational_gram(sol[q_gram], q_basis, target, min_bits=8)
         if q_exact is not None:
+            return _Found(c, sigma_basis, s_exact, q_basis, q_exact, lo, solves)
+    raise GenerationFailed(f"the float search reached level {lo:.6g} with multiplier degree "
+                           f"{multiplier_degree}, but no exact certificate was found below it (every "
+                           f"back-off down to {BACKOFF[-1]:.0%} failed to round)")
+
+
+def generate(system: System, request: CertificateRequest) -> Generated:
+    """The largest certified level set of V for the closed loop at the origin.
+
+    Without ``multiplier_degree``, the degrees of :data:`MULTIPLIER_DEGREES` are tried in turn until
+    one gives a certificate.
+    """
+    states = list(system.states)
+    n = len(states)
+    x_star = equilibrium_state(system, request)
+    if any(v != 0 for v in x_star.values()):
+        raise request_error(request, "'region_of_attraction' needs its equilibrium at the origin "
+                                     "(shift the coordinates)")
+    f = closed_loop(system, request)
+    fpolys = polys_of(f, states, request)
+    require_origin_equilibrium(fpolys)
+    v = lyapunov_candidate(system, request, f)
+    vdot = lie_derivative(v, fpolys)
+    eps = Fraction(option(request, "epsilon", Fraction(1, 10**4)))
+    backend = option(request, "solver", "clarabel")
+    fixed = request.options.get("multiplier_degree")
+    degrees = (int(option(request, "multiplier_degree", 2)),) if fixed is not None else MULTIPLIER_DEGREES
+    pos_basis, pos_gram = _positivity(v, n, eps)
+    _check_near_equilibrium(vdot, n, eps, "V" in request.options)
+
+    start = time.perf_counter()
+    failures = []
+    for multiplier_degree in degrees:
+        obstruction = _top_degree_obstruction(v, vdot, multiplier_degree, states)
+        if obstruction is not None:
+            failures.append(obstruction)
+            continue
+        try:
+            found = _search(v, vdot, eps, multiplier_degree, backend)
             break
+        except GenerationFailed as failure:
+            failures.append(str(failure))
     else:
-        raise GenerationFailed(f"float supremum {lo:.6g} found, but no exact certificate below it")
+        hint = ("; a higher multiplier_degree may work (omit it to let certify try "
+                f"{', '.join(map(str, MULTIPLIER_DEGREES))})" if fixed is not None else
+                f" (multiplier degrees {', '.join(map(str, degrees))} tried)")
+        raise GenerationFailed("; ".join(failures) + hint)
     seconds = time.perf_counter() - start
+    c = found.level
 
     def gram(basis, matrix):
         return {"basis": [list(m) for m in basis], "gram": fraction_matrix(matrix)}
@@ -183,14 +285,16 @@ def generate(system: System, request: CertificateRequest) -> Generated:
         "theorem": THEOREM,
         "instantiation": {"equilibrium": at, "V": v_string, "level": str(c), "epsilon": str(eps),
                           "positivity": gram(pos_basis, pos_gram),
-                          "multiplier": gram(sigma_basis, s_exact),
-                          "decrease": gram(q_basis, q_exact)},
+                          "multiplier": gram(found.sigma_basis, found.sigma_gram),
+                          "decrease": gram(found.q_basis, found.q_gram)},
         "claims": {"V": v_string, "level": str(c), "degree": _degree(v)},
         "obligations": [{"name": name, "method": "exact", "hint": {}} for name in
                         ("equilibrium", "polynomial", "V_positive", "multiplier_sos", "level_decrease")],
     }
-    evidence = {"solver": backend, "float_level": lo, "certified_level": float(c), "sdp_solves": solves,
-                "search_seconds": round(seconds, 3), "multiplier_degree": multiplier_degree}
+    evidence = {"solver": backend, "float_level": found.float_level, "certified_level": float(c),
+                "sdp_solves": found.solves,
+                "search_seconds": round(seconds, 3), "multiplier_degree": multiplier_degree,
+                "multiplier_degrees_failed": failures}
     v_expr = poly_expr(v, states)
     return Generated(certificate, evidence,
                      CertifiedSet(V=v_expr, equilibrium=x_star,

@@ -19,12 +19,15 @@ from certify.generators.base import Generated, GenerationFailed, certificate_id
 from certify.generators.closed_loop import (
     closed_loop,
     equilibrium_state,
+    exact_jacobian,
     fraction_matrix,
+    lyapunov_matrix,
     option,
     poly_expr,
     poly_string,
     polys_of,
     request_error,
+    require_origin_equilibrium,
 )
 from certify.simulate import CertifiedSet
 from certify.solvers.newton import reduce_basis
@@ -111,7 +114,12 @@ def generate(system: System, request: CertificateRequest) -> Generated:
     degree = int(option(request, "degree", 2))
     if degree < 2 or degree % 2:
         raise request_error(request, "option degree must be an even number ≥ 2")
-    fpolys = polys_of(closed_loop(system, request), states, request)
+    f = closed_loop(system, request)
+    fpolys = polys_of(f, states, request)
+    require_origin_equilibrium(fpolys)
+    # V − ε‖x‖² and −V̇ − ε‖x‖² SOS make V's quadratic part a strict Lyapunov function of the
+    # linearization: without a Hurwitz linearization no SDP is worth solving.
+    lyapunov_matrix(exact_jacobian(f, states, x_star), request)
     eps = Fraction(option(request, "epsilon", Fraction(1, 10**3)))
     backend = option(request, "solver", "clarabel")
     f_degree = max(sum(m) for p in fpolys for m in p) if any(fpolys) else 1
