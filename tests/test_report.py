@@ -52,8 +52,7 @@ def kalman_report() -> dict[str, Any]:
             "dependencies": {"python-flint": "0.9.0", "sympy": "1.14.0"},
             "certificate_file": "proofs/double_integrator.cert.json",
             "certificate_hash": "sha256:" + "cd" * 32,
-            "system_hash": "sha256:" + "ab" * 32, "generated": "2026-12-14T17:30:00Z",
-            "timings": {"parse": 0.01, "generate": 0.2, "kernel": 0.01},
+            "system_hash": "sha256:" + "ab" * 32,
         },
     }
 
@@ -242,13 +241,16 @@ def test_expression_segments_superscripts_and_spacing() -> None:
 
 
 def test_value_view_classifies_generic_values() -> None:
-    assert value_view([["0", "1"], ["2", "3"]]) == {"type": "matrix", "rows": [["0", "1"], ["2", "3"]]}
-    assert value_view([[["1/2", "3/4"]]]) == {"type": "matrix", "rows": [["[1/2, 3/4]"]]}
-    assert value_view([]) == {"type": "list", "items": [], "inline": True}
+    assert value_view([["0", "1"], ["2", "3"]]) == {"type": "matrix", "mode": "exact", "shape": "2 × 2",
+                                                    "rows": [["0", "1"], ["2", "3"]], "note": ""}
+    assert value_view([[["1/2", "3/4"]]])["rows"] == [["[1/2, 3/4]"]]
+    assert value_view([]) == {"type": "list", "items": [], "inline": True, "more": "0"}
     items = [{"type": "scalar", "text": "2"}, {"type": "scalar", "text": "0.5"}]
-    assert value_view(["2", 0.5]) == {"type": "list", "items": items, "inline": True}
+    assert value_view(["2", 0.5]) == {"type": "list", "items": items, "inline": True, "more": "0"}
     assert value_view([{"a": 1}])["inline"] is False
-    assert value_view({"k": True}) == {"type": "mapping", "rows": [["k", {"type": "scalar", "text": "true"}]]}
+    assert value_view({"k": True}) == {"type": "mapping", "rows": [["k", {"type": "scalar", "text": "true"}]],
+                                       "more": "0", "inline": True}
+    assert value_view({"k": [1, [2]]})["inline"] is False
     assert value_view(None) == {"type": "scalar", "text": "null"}
     assert value_view(float("inf")) == {"type": "scalar", "text": "inf"}
 
@@ -286,8 +288,8 @@ def test_html_header_model_and_provenance() -> None:
     provenance = {tr.find("th").text(): tr.find("td").text() for tr in table.children if isinstance(tr, Node)}
     assert provenance["certify version"] == "0.1.0"
     assert provenance["system hash"] == "sha256:" + "ab" * 32
-    assert provenance["dependencies"] == "python-flint0.9.0sympy1.14.0"
-    assert list(provenance)[-1] == "timings (s)"
+    assert provenance["dependencies"] == "python-flint 0.9.0, sympy 1.14.0"
+    assert list(provenance)[-1] == "system hash"
 
 
 def test_html_is_self_contained() -> None:
@@ -317,7 +319,7 @@ def test_html_certificate_card() -> None:
     evidence = card.find("div", "evidence")
     assert evidence.find("h4").text() == "Evidence — observed, not proved"
     assert "[1, 1]" in evidence.text()
-    assert "The Kalman rank condition (theorem, cited)." in card.find("p", "trusted").text()
+    assert "The Kalman rank condition (theorem, cited)." in card.find("div", "trusted").text()
 
 
 def test_html_uncontrollable_rejected() -> None:
@@ -340,14 +342,16 @@ def test_html_generic_instantiation_values() -> None:
     report = kalman_report()
     report["certificates"][0]["instantiation"] = {
         "P": [["2", "-1/2"], ["-1/2", "1"]], "x0": ["1/2", "0"], "c": "7/5",
-        "region": {"box": [["-1", "1"]], "depth": 3}, "cover": [{"lo": "0"}],
+        "region": {"box": [["-1", "1"]], "depth": 3}, "pieces": [{"lo": "0"}],
     }
     card = parse(render_html(report)).find("article", "cert")
     assert matrix_cells(card, "P") == [["2", "-1/2"], ["-1/2", "1"]]
     assert matrix_cells(card, "box") == [["-1", "1"]]
     text = card.find("table", "instantiation").text()
     assert "[1/2, 0]" in text and "7/5" in text and "depth" in text
-    assert card.find("table", "instantiation").find("ul", "values").find("table", "mapping").text() == "lo0"
+    listed = card.find("table", "instantiation").find("ul", "values")
+    assert listed.find("span", "inline-mapping").text() == "lo 0"
+    assert card.find("table", "mapping").find("th").text() == "box"
 
 
 def test_html_escapes_hostile_text() -> None:
@@ -407,10 +411,16 @@ def test_pdf_hostile_title_is_data_not_markup() -> None:
 # ---------------------------------------------------------------- writing
 
 def test_write_reports(tmp_path: Path) -> None:
-    html_path, pdf_path = write_reports(kalman_report(), tmp_path / "reports")
+    certificate = str(tmp_path / "elsewhere" / "di.cert.json")
+    html_path, pdf_path = write_reports(kalman_report(), tmp_path / "reports", certificate)
     assert html_path == tmp_path / "reports" / "double_integrator.html"
     assert pdf_path == tmp_path / "reports" / "double_integrator.pdf"
-    assert html_path.read_text(encoding="utf-8") == render_html(kalman_report())
+    root = parse(html_path.read_text(encoding="utf-8"))
+    row = next(tr for tr in root.find("table", "provenance").find_all("tr")
+               if tr.find("th").text() == "certificate file")
+    assert row.find("td").text() == certificate
+    assert row.find("a").attrs["href"] == "../elsewhere/di.cert.json"
+    assert squeeze(certificate) in squeeze(pdf_text(pdf_path.read_bytes()))
     assert pdf_path.read_bytes().startswith(b"%PDF")
     assert sorted(p.name for p in (tmp_path / "reports").iterdir()) == ["double_integrator.html",
                                                                         "double_integrator.pdf"]
@@ -425,7 +435,7 @@ def test_write_reports_failure_writes_nothing(tmp_path: Path, monkeypatch: pytes
 
     monkeypatch.setattr(certify.report, "render_pdf", boom)
     with pytest.raises(RuntimeError, match="typst failed"):
-        write_reports(kalman_report(), tmp_path)
+        write_reports(kalman_report(), tmp_path, "proofs/double_integrator.cert.json")
     assert old_html.read_text(encoding="utf-8") == "old report"
     assert [p.name for p in tmp_path.iterdir()] == ["double_integrator.html"]
 
@@ -434,7 +444,7 @@ def test_write_reports_rejects_unsafe_name(tmp_path: Path) -> None:
     report = copy.deepcopy(kalman_report())
     report["system"]["name"] = "../escape"
     with pytest.raises(ValueError):
-        write_reports(report, tmp_path / "out")
+        write_reports(report, tmp_path / "out", "proofs/escape.cert.json")
     assert not (tmp_path / "out").exists() and not (tmp_path / "escape.html").exists()
 
 
@@ -481,13 +491,13 @@ def test_html_simulation_section_in_card() -> None:
     section = card.find("div", "simulation")
     assert section.find("h4").text() == "Simulation — evidence, not proof"
     assert "contradicted" not in section.classes()
-    rows = {tr.find("th").text(): tr.find("td").text() for tr in section.find("table", "simulation-evidence")
-            .find_all("tr")}
+    pairs = section.find("dl", "simulation-evidence").find_all("div", "pair")
+    rows = {pair.find("dt").text(): pair.find("dd").text() for pair in pairs}
     assert rows["samples"] == "48" and rows["horizon"] == "20"
     assert rows["method"] == "LSODA, analytic Jacobian"
     assert "counterexamples" not in rows
     assert section.find("p", "no-counterexample").text() == "No counterexample in 48 sampled trajectories."
-    figures = section.find_all("figure", "plot")
+    figures = card.find("div", "observed").find_all("figure", "plot")
     assert [f.find("figcaption").text() for f in figures] == [
         "q, v: phase plane, level curve V = c", "V(x(t))/V(x(0)) along 48 sampled trajectories"]
     for figure in figures:

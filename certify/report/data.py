@@ -1,37 +1,64 @@
-"""The data the HTML and PDF reports are rendered from: built once per checked system."""
+"""The data the HTML and PDF reports are rendered from: built once per checked system.
+
+Reports are committed next to the proofs, so they hold nothing that changes from run to run on the
+same inputs: no dates and no timings (those stay in ``CheckResult.timings``). The certificate
+file's path is added by `certify.report.write_reports`, which knows where it was written.
+"""
 
 from __future__ import annotations
 
 import hashlib
 import platform
-from datetime import UTC, datetime
+from fractions import Fraction
 from importlib import metadata
 from typing import Any
+
+import sympy
 
 from certify import __version__
 from certify.document import serialize
 from certify.dsl import System
-from certify.results import CheckResult
+from certify.results import CertificateResult, CheckResult
 
-#: What the reports say is trusted rather than checked, per certificate kind.
-TRUSTED = {
-    "kalman": "Trusted: the Kalman rank theorem (and, at an equilibrium, the linearization principle), "
-              "as cited. Checked by the kernel: the equilibrium, the Jacobians, and the rank of the "
-              "controllability matrix, exactly or with rigorous intervals.",
-    "lyapunov_lmi": "Trusted: Lyapunov's theorem for linear systems (and, at an equilibrium of a "
-                    "nonlinear system, the indirect method), as cited. Checked by the kernel: the "
-                    "equilibrium, the Jacobian A, P ≻ 0 and −(AᵀP + PA + 2αP) ≻ 0 by exact LDLᵀ.",
-    "sos_lyapunov": "Trusted: Lyapunov's direct method, as cited. Checked by the kernel: V(0) = 0, both "
-                    "polynomial identities coefficient by coefficient, and both Gram matrices ⪰ 0 exactly.",
-    "region_of_attraction": "Trusted: the sublevel-set estimate of the region of attraction, as cited. "
-                            "Checked by the kernel: both SOS identities with the multiplier, and every "
-                            "Gram matrix ⪰ 0, in exact rational arithmetic.",
-    "lyapunov_identity": "Trusted: Lyapunov's direct method, as cited. Checked by the kernel: V as a "
-                         "quadratic form with S ≻ 0, and V̇ = −wᵀDw as an exact identity (trigonometric "
-                         "terms handled exactly).",
-    "lasalle": "Trusted: LaSalle's invariance principle, as cited. Checked by the kernel: V as a quadratic "
-               "form with S(x) ≻ 0 (rigorous intervals on a cover), V̇ = −wᵀDw ≤ 0 exactly, and the "
-               "invariance identity on {V̇ = 0}.",
+#: Per certificate kind: what the reports say is trusted rather than checked, and what the kernel
+#: checked, in words (the obligations table gives the detail).
+TRUSTED: dict[str, tuple[str, str]] = {
+    "kalman": (
+        "the Kalman rank theorem (and, at an equilibrium, the linearization principle), as cited.",
+        "the equilibrium, the Jacobians, and the rank of the controllability matrix, exactly or with "
+        "rigorous intervals."),
+    "lyapunov_lmi": (
+        "Lyapunov's theorem for linear systems (and, at an equilibrium of a nonlinear system, the "
+        "indirect method), as cited.",
+        "the equilibrium, the Jacobian A, P ≻ 0 and −(AᵀP + PA + 2αP) ≻ 0 by exact LDLᵀ."),
+    "sos_lyapunov": (
+        "Lyapunov's direct method, as cited.",
+        "V(0) = 0, both polynomial identities coefficient by coefficient, and both Gram matrices ⪰ 0 "
+        "exactly."),
+    "region_of_attraction": (
+        "the sublevel-set estimate of the region of attraction, as cited.",
+        "both SOS identities with the multiplier, and every Gram matrix ⪰ 0, in exact rational "
+        "arithmetic."),
+    "lyapunov_identity": (
+        "Lyapunov's direct method, as cited.",
+        "V as a quadratic form with S ≻ 0, and V̇ = −wᵀDw as an exact identity (trigonometric terms "
+        "handled exactly)."),
+    "lasalle": (
+        "LaSalle's invariance principle, as cited.",
+        "V as a quadratic form with S(x) ≻ 0 (rigorous intervals on a cover), V̇ = −wᵀDw ≤ 0 exactly, "
+        "and the invariance identity on {V̇ = 0}."),
+    "interval_lyapunov": (
+        "the sublevel-set estimate of the region of attraction (V̇ < 0 on the compact set {V ≤ c} "
+        "minus the equilibrium makes it positively invariant and attracted to the equilibrium), as "
+        "cited.",
+        "the equilibrium, P ≻ 0 by exact LDLᵀ, the ellipsoid {V ≤ c} inside the region's box, and "
+        "every leaf of the interval branch-and-bound cover of the box with ball arithmetic (V > c, "
+        "V̇ < 0, or the Lyapunov inequality of the interval Jacobian on the leaf)."),
+}
+
+#: Why a certificate of a kind without a certified set was not simulated.
+NOT_SIMULATED = {
+    "kalman": "a rank condition certifies no set of states to sample trajectories from",
 }
 
 DEPENDENCIES = ("python-flint", "sympy", "numpy", "scipy", "cvxpy", "clarabel", "scs", "lark", "Jinja2",
@@ -48,6 +75,58 @@ def _versions() -> dict[str, str]:
     return versions
 
 
+def _simulation(c: CertificateResult) -> dict[str, Any]:
+    """The simulation evidence without its timings, or ``{"skipped": reason}``."""
+    sim = c.evidence.get("simulation")
+    if not sim:
+        return {"skipped": NOT_SIMULATED.get(c.kind, "no simulation was run (no certified set, or "
+                                                      "simulation turned off)")}
+    return {k: v for k, v in sim.items() if k != "seconds" and not k.endswith("_seconds")}
+
+
+def _value(expr: sympy.Expr, system: System) -> float:
+    """A region bound or equilibrium coordinate as a float, parameters substituted (for plots)."""
+    return float(expr.xreplace(system.parameter_values()))
+
+
+def _rational(text: Any) -> float:
+    """A certificate number ``"p/q"`` as a float (for plots only)."""
+    return float(Fraction(str(text)))
+
+
+def _cover_frames(system: System, c: CertificateResult) -> dict[str, Any]:
+    """The box each cover of ``c`` covers, for the report's plot (docs/formats.md, *Covers*).
+
+    Empty when the box cannot be told (an unknown region, a bound that is not a number).
+    """
+    try:
+        return _frames(system, c)
+    except (TypeError, ValueError, ZeroDivisionError):
+        return {}
+
+
+def _frames(system: System, c: CertificateResult) -> dict[str, Any]:
+    inst = c.instantiation
+    if c.kind == "interval_lyapunov" and isinstance(inst.get("region"), str):
+        region = system.regions.get(inst["region"])
+        if region is None or not all(s.name in region.bounds for s in system.states):
+            return {}
+        names = [s.name for s in system.states]
+        box = [[_value(region.bounds[n][0], system), _value(region.bounds[n][1], system)] for n in names]
+        frame: dict[str, Any] = {"names": names, "box": box}
+        at = inst.get("equilibrium")
+        if at in system.equilibria and "P" in inst and "level" in inst:
+            state = system.equilibria[at].state
+            frame["ellipsoid"] = {"center": [_value(state[n], system) for n in names],
+                                  "P": [[_rational(x) for x in row] for row in inst["P"]],
+                                  "level": _rational(inst["level"])}
+        return {"cover": frame}
+    if c.kind in ("lyapunov_identity", "lasalle") and isinstance(inst.get("S_atoms"), list):
+        atoms = [str(a) for a in inst["S_atoms"]]
+        return {"S_cover": {"names": atoms, "box": [[-1.0, 1.0]] * len(atoms)}}
+    return {}
+
+
 def report_data(system: System, result: CheckResult) -> dict[str, Any]:
     """The data the HTML and PDF reports are rendered from (see certify.report)."""
     canonical = result.document["system"]
@@ -59,18 +138,18 @@ def report_data(system: System, result: CheckResult) -> dict[str, Any]:
                    "parameters": canonical["parameters"], "equations": canonical["dynamics"],
                    "equilibria": canonical["equilibria"]},
         "verdict": result.verdict,
+        "headline": result.summary().get("headline", ""),
         "certificates": [{**c.summary(), "citation": c.citation, "instantiation": c.instantiation,
                           "evidence": {k: v for k, v in c.evidence.items() if k != "simulation"},
-                          "trusted": TRUSTED.get(c.kind, ""), "plots": c.plots,
-                          "simulation": c.evidence.get("simulation", {})} for c in result.certificates],
+                          "trusted": TRUSTED.get(c.kind, ("", ""))[0],
+                          "checked": TRUSTED.get(c.kind, ("", ""))[1],
+                          "cover_frames": _cover_frames(system, c), "plots": c.plots,
+                          "simulation": _simulation(c)} for c in result.certificates],
         "provenance": {
-            "certify_version": __version__, "python": platform.python_version(),
-            "dependencies": _versions(), "certificate_file": f"proofs/{system.name}.cert.json",
+            "certify_version": __version__,
+            "python": ".".join(platform.python_version_tuple()[:2]),
+            "dependencies": _versions(),
             "certificate_hash": "sha256:" + hashlib.sha256(text.encode()).hexdigest(),
             "system_hash": result.document["system_hash"],
-            "generated": datetime.now(UTC).strftime("%Y-%m-%dT%H:%M:%SZ"),
-            "timings": {k: round(v, 4) for k, v in result.timings.items()},
         },
     }
-
-

@@ -11,7 +11,7 @@ from certify.report.model import build_view
 
 
 @cache
-def _environment() -> jinja2.Environment:
+def environment() -> jinja2.Environment:
     """The Jinja2 environment for the package's templates, autoescaping everything."""
     return jinja2.Environment(
         loader=jinja2.PackageLoader("certify.report", "templates"),
@@ -34,4 +34,4 @@ def render_html(report: dict[str, Any]) -> str:
     str
         A complete HTML document that works offline.
     """
-    return _environment().get_template("report.html.j2").render(**build_view(report))
+    return environment().get_template("report.html.j2").render(**build_view(report))

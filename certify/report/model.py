@@ -7,14 +7,24 @@ view serialises to JSON that typst reads as data (never as markup).
 Generic values (instantiation entries, claims, evidence, provenance) become tagged dicts:
 
 - ``{"type": "scalar", "text": str}``
-- ``{"type": "matrix", "rows": [[str, ...], ...]}``: a non-empty list of equally long non-empty
-  lists whose entries are scalars or ``["lo", "hi"]`` intervals (shown as ``[lo, hi]``)
-- ``{"type": "list", "items": [value, ...], "inline": bool}``: any other list; ``inline`` when
-  every item is a scalar (shown as ``[a, b]`` rather than as a bulleted list)
-- ``{"type": "mapping", "rows": [[key, value], ...]}``: a dict
+- ``{"type": "matrix", "mode", "rows", "shape", "note"}``: a non-empty list of equally long non-empty
+  lists whose entries are scalars or ``["lo", "hi"]`` intervals (shown as ``[lo, hi]``); ``mode`` is
+  ``exact`` (every entry as written), ``approx`` (too wide for a page: 4 significant digits), ``rows``
+  (too wide, not numeric: one wrapping line per row) or ``summary`` (too big: ``note`` only)
+- ``{"type": "list", "items": [value, ...], "inline": bool, "more": str}``: any other list; ``inline``
+  when every item is a scalar (shown as ``[a, b]`` rather than as a bulleted list); ``more`` counts
+  the items left out
+- ``{"type": "mapping", "rows": [[key, value], ...], "more": str, "inline": bool}``: a dict;
+  ``inline`` when every value is a scalar (shown on one wrapping line)
+- ``{"type": "cover", ...}``: an interval cover, summarised and plotted (`certify.report.cover`)
 
 A list of two rational strings reads ``[a, b]`` whether it is an interval or a vector, so the
 interval/vector ambiguity of the formats never changes what is shown.
+
+Large data is for machines: a report shows at most `MAX_ITEMS` items of a list, matrices that fit
+a page, values nested at most `MAX_NESTING` deep and texts of at most `MAX_TEXT` characters, and says
+what it left out (the certificate file has everything). So no template recursion, and no page count,
+grows with the size of a certificate.
 
 Plots (``{"title", "svg"}``, from certify.simulate) are the one place where markup passes
 through: `clean_svg` admits only a well-formed SVG made of drawing elements, with no scripts,
@@ -27,7 +37,10 @@ from __future__ import annotations
 import math
 import re
 import xml.etree.ElementTree as ET
+from fractions import Fraction
 from typing import Any
+
+from certify.report.cover import cover_view, is_cover_key
 
 VERDICTS = ("verified", "rejected", "inconclusive")
 
@@ -51,6 +64,10 @@ _SVG_BAD_TEXT = re.compile(r"@import|url\((?!#)|expression\(|javascript:|<!(?!--
 MAX_SVG_CHARS = 4_000_000
 #: At most this many counterexamples are listed in a card (the count says how many there are).
 MAX_COUNTEREXAMPLES = 20
+#: Limits of what a page shows of generic data (the certificate file has all of it).
+MAX_ITEMS, MAX_INLINE_ITEMS, MAX_NESTING, MAX_TEXT = 12, 24, 4, 1500
+#: The largest matrix shown entry by entry: rows, columns, characters in its widest row.
+MAX_MATRIX_ROWS, MAX_MATRIX_COLUMNS, MAX_MATRIX_CHARS = 8, 8, 60
 
 _PROVENANCE_LABELS = {
     "certify_version": "certify version",
@@ -59,8 +76,6 @@ _PROVENANCE_LABELS = {
     "certificate_file": "certificate file",
     "certificate_hash": "certificate hash",
     "system_hash": "system hash",
-    "generated": "generated",
-    "timings": "timings (s)",
 }
 
 
@@ -116,19 +131,75 @@ def _is_entry(value: Any) -> bool:
     return not isinstance(value, dict)
 
 
-def value_view(value: Any) -> dict[str, Any]:
-    """Classify ``value`` as a scalar, matrix, list or mapping view (see the module docstring)."""
+def _number(entry: Any) -> float | None:
+    """A matrix entry as a float (an interval by its midpoint), or None if it is not a number.
+
+    Strings are read with `fractions.Fraction` (``"p/q"``, decimals), never evaluated.
+    """
+    if isinstance(entry, list | tuple):
+        lo, hi = (_number(e) for e in entry)
+        return None if lo is None or hi is None else (lo + hi) / 2
+    if isinstance(entry, bool) or entry is None:
+        return None
+    if isinstance(entry, int | float):
+        return float(entry) if math.isfinite(entry) else None
+    try:
+        return float(Fraction(str(entry).strip()))
+    except (ValueError, ZeroDivisionError, OverflowError):
+        return None
+
+
+def _matrix_view(rows: list[list[Any]]) -> dict[str, Any]:
+    """A matrix as it fits a page: exact, approximated, one line per row, or a summary."""
+    text = [[scalar_text(e) for e in r] for r in rows]
+    n, m = len(rows), len(rows[0])
+    shape = f"{n} × {m}"
+    widest = max(sum(len(t) for t in r) + 3 * (m - 1) for r in text)
+    if n <= MAX_MATRIX_ROWS and m <= MAX_MATRIX_COLUMNS and widest <= MAX_MATRIX_CHARS:
+        return {"type": "matrix", "mode": "exact", "rows": text, "shape": shape, "note": ""}
+    numbers = [[_number(e) for e in r] for r in rows]
+    symmetric = n == m and all(text[i][j] == text[j][i] for i in range(n) for j in range(i))
+    facts = [shape] + (["symmetric"] if symmetric else [])
+    if all(x is not None for r in numbers for x in r):
+        flat = [x for r in numbers for x in r if x is not None]
+        facts.append(f"entries from {min(flat):.4g} to {max(flat):.4g}")
+        facts.append(f"{sum(x != 0 for x in flat)} nonzero")
+        if n <= MAX_MATRIX_ROWS and m <= MAX_MATRIX_COLUMNS:
+            approx = [[f"{x:.4g}" for x in r if x is not None] for r in numbers]
+            note = "; ".join(facts) + "; shown to 4 significant digits, exact in the certificate file"
+            return {"type": "matrix", "mode": "approx", "rows": approx, "shape": shape, "note": note}
+    elif n <= MAX_MATRIX_ROWS and m <= MAX_MATRIX_COLUMNS:
+        return {"type": "matrix", "mode": "rows", "rows": text, "shape": shape, "note": ""}
+    note = "; ".join(facts) + "; too large to show, every entry is in the certificate file"
+    return {"type": "matrix", "mode": "summary", "rows": [], "shape": shape, "note": note}
+
+
+def value_view(value: Any, depth: int = 0) -> dict[str, Any]:
+    """Classify ``value`` as a scalar, matrix, list or mapping view (see the module docstring).
+
+    Lists and mappings keep at most `MAX_ITEMS` items (`MAX_INLINE_ITEMS` for a list of scalars);
+    below `MAX_NESTING` levels a value is replaced by a note; long texts are cut at `MAX_TEXT`.
+    """
+    if isinstance(value, dict | list | tuple) and depth >= MAX_NESTING:
+        return {"type": "scalar", "text": f"(nested {MAX_NESTING} levels deep: see the certificate file)"}
     if isinstance(value, dict):
-        return {"type": "mapping", "rows": [[str(k), value_view(v)] for k, v in value.items()]}
+        rows = [[str(k), value_view(v, depth + 1)] for k, v in list(value.items())[:MAX_ITEMS]]
+        return {"type": "mapping", "rows": rows, "more": str(max(len(value) - MAX_ITEMS, 0)),
+                "inline": all(v["type"] == "scalar" for _, v in rows)}
     if isinstance(value, list | tuple):
         rows = list(value)
         if rows and all(isinstance(r, list | tuple) and r for r in rows):
             width = len(rows[0])
             if all(len(r) == width and all(_is_entry(e) for e in r) for r in rows):
-                return {"type": "matrix", "rows": [[scalar_text(e) for e in r] for r in rows]}
-        items = [value_view(v) for v in rows]
-        return {"type": "list", "items": items, "inline": all(i["type"] == "scalar" for i in items)}
-    return {"type": "scalar", "text": scalar_text(value)}
+                return _matrix_view(rows)
+        inline = not any(isinstance(v, list | tuple | dict) for v in rows)
+        keep = MAX_INLINE_ITEMS if inline else MAX_ITEMS
+        items = [value_view(v, depth + 1) for v in rows[:keep]]
+        return {"type": "list", "items": items, "inline": inline, "more": str(max(len(rows) - keep, 0))}
+    text = scalar_text(value)
+    if len(text) > MAX_TEXT:
+        text = text[:MAX_TEXT] + f"… ({len(text)} characters: see the certificate file)"
+    return {"type": "scalar", "text": text}
 
 
 def expression_segments(expr: str) -> list[dict[str, Any]]:
@@ -240,8 +311,27 @@ def _system_view(system: dict[str, Any]) -> dict[str, Any]:
     }
 
 
+def certificate_headline(verdict: str, statement: str) -> str:
+    """What a certificate proved, as results.CertificateResult.headline words it."""
+    if verdict == "verified":
+        return f"proved: {statement}" if statement else "verified (no statement recorded)"
+    return f"not proved ({verdict}): {statement}" if statement else f"nothing proved ({verdict})"
+
+
+def _instantiation_entry(key: str, value: Any, frames: dict[str, Any]) -> dict[str, Any]:
+    """An instantiation value's view: covers are summarised and plotted over their frame."""
+    if is_cover_key(key) and isinstance(value, list | str):
+        return cover_view(value, frames.get(key))
+    return value_view(value)
+
+
 def _certificate_view(cert: dict[str, Any], index: int = 0) -> dict[str, Any]:
-    """One certificate card; ``theorem`` may be a name or the file's ``{"name", "citation"}``."""
+    """One certificate card; ``theorem`` may be a name or the file's ``{"name", "citation"}``.
+
+    ``cert["cover_frames"]`` (optional) maps an instantiation key holding a cover to the box it
+    covers (see `certify.report.cover.cover_view`). A claim equal to the instantiation's entry of
+    the same name is listed in ``claims_as_instantiated`` rather than shown twice.
+    """
     theorem = cert.get("theorem")
     citation = cert.get("citation")
     if isinstance(theorem, dict):
@@ -255,19 +345,30 @@ def _certificate_view(cert: dict[str, Any], index: int = 0) -> dict[str, Any]:
          "detail": str(ob.get("detail") or "")}
         for ob in cert.get("obligations") or []
     ]
+    verdict = str(cert.get("verdict") or "unknown")
+    statement = str(cert.get("statement") or "")
+    frames = cert.get("cover_frames") or {}
+    instantiation = cert.get("instantiation") or {}
+    claims = cert.get("claims") or {}
+    as_instantiated = [str(k) for k, v in claims.items() if k in instantiation and instantiation[k] == v]
     return {
         "id": str(cert.get("id") or ""),
         "kind": str(cert.get("kind") or ""),
         "theorem": str(theorem or ""),
         "citation": str(citation or ""),
-        "verdict": str(cert.get("verdict") or "unknown"),
-        "class": verdict_class(cert.get("verdict")),
-        "instantiation": [[str(k), value_view(v)] for k, v in (cert.get("instantiation") or {}).items()],
-        "claims": [[str(k), value_view(v)] for k, v in (cert.get("claims") or {}).items()],
+        "verdict": verdict,
+        "class": verdict_class(verdict),
+        "statement": statement,
+        "headline": str(cert.get("headline") or certificate_headline(verdict, statement)),
+        "instantiation": [[str(k), _instantiation_entry(str(k), v, frames)]
+                          for k, v in instantiation.items()],
+        "claims": [[str(k), value_view(v)] for k, v in claims.items() if k not in as_instantiated],
+        "claims_as_instantiated": as_instantiated,
         "obligations": obligations,
         "evidence": [[str(k), value_view(v)] for k, v in evidence.items()],
         "warnings": [scalar_text(w) for w in warnings],
         "trusted": str(cert.get("trusted") or ""),
+        "checked": str(cert.get("checked") or ""),
         "simulation": _simulation_view(cert.get("simulation"), cert.get("verdict")),
         "plots": _plots_view(cert.get("plots"), f"c{index}p"),
     }
@@ -330,10 +431,17 @@ def _simulation_view(simulation: Any, verdict: Any) -> dict[str, Any] | None:
     """The simulation section of a card: evidence rows, counterexamples, and the alarm flag.
 
     ``alarm`` is set when the kernel said verified and a simulation contradicts it: that is a bug.
+    An empty dict, or one with only ``skipped`` (the reason), means nothing was simulated: then
+    ``skipped`` holds the reason and nothing else is shown.
     """
     if not isinstance(simulation, dict):
         return None
     sim = dict(simulation)
+    skipped = str(sim.pop("skipped", "") or "")
+    if not sim:
+        return {"skipped": skipped or "no simulation was run", "rows": [], "samples": "", "set": "",
+                "counterexamples": [], "count": "0", "more": "0", "warnings": [], "contradicts": False,
+                "alarm": False}
     found = [c if isinstance(c, dict) else {"reason": c} for c in sim.pop("counterexamples", None) or []]
     warnings = sim.pop("warnings", None) or []
     contradicts = bool(found) or bool(sim.pop("contradicts", False))
@@ -343,8 +451,10 @@ def _simulation_view(simulation: Any, verdict: Any) -> dict[str, Any] | None:
         for c in found[:MAX_COUNTEREXAMPLES]
     ]
     return {
+        "skipped": "",
         "rows": [[str(k), value_view(v)] for k, v in sim.items()],
         "samples": scalar_text(sim.get("samples", "")),
+        "set": scalar_text(sim.get("set", "")),
         "counterexamples": counterexamples,
         "count": str(len(found)),
         "more": str(max(len(found) - MAX_COUNTEREXAMPLES, 0)),
@@ -368,29 +478,44 @@ def build_view(report: dict[str, Any]) -> dict[str, Any]:
     ----------
     report : dict
         The CLI's report dict (``system``, ``verdict``, ``certificates``, ``scenarios``,
-        ``provenance``); any part may be missing or empty. A certificate may carry ``plots``
-        (``[{"title", "svg"}]``) and ``simulation`` (the evidence of certify.simulate).
+        ``provenance``, optionally ``headline`` and ``certificate_href``); any part may be missing
+        or empty. A certificate may carry ``statement``, ``headline``, ``plots`` (``[{"title",
+        "svg"}]``), ``simulation`` (the evidence of certify.simulate, or ``{"skipped": reason}``)
+        and ``cover_frames``.
 
     Returns
     -------
     dict
         ``system``, ``verdict``, ``class`` (its style class), ``summary`` (certificates per
-        verdict, in words), ``certificates``, ``scenarios`` (plots), ``contradicted`` (ids of
-        the certificates a simulation contradicts), ``provenance`` rows and ``version``; all of
-        it JSON-serialisable, with strings and flags as the only scalars.
+        verdict, in words), ``headline`` (``report["headline"]``, else the summary and what was
+        proved), ``certificate_file`` and ``certificate_href`` (a link to it), ``certificates``,
+        ``scenarios`` (plots), ``contradicted`` (ids of the certificates a simulation contradicts),
+        ``provenance`` rows and ``version``; all of it JSON-serialisable, with strings and flags
+        as the only scalars.
     """
     certificates = [_certificate_view(c, k) for k, c in enumerate(report.get("certificates") or [])]
     counts = {v: sum(c["class"] == v for c in certificates) for v in (*VERDICTS, "unknown")}
     summary = ", ".join(f"{n} {v}" for v, n in counts.items() if n)
     plural = "" if len(certificates) == 1 else "s"
+    summary = f"{len(certificates)} certificate{plural}" + (f": {summary}" if summary else "")
+    provenance = report.get("provenance") or {}
     return {
         "system": _system_view(report.get("system") or {}),
         "verdict": str(report.get("verdict") or "unknown"),
         "class": verdict_class(report.get("verdict")),
-        "summary": f"{len(certificates)} certificate{plural}" + (f": {summary}" if summary else ""),
+        "summary": summary,
+        "headline": str(report.get("headline") or _system_headline(summary, certificates)),
+        "certificate_file": str(provenance.get("certificate_file") or ""),
+        "certificate_href": str(report.get("certificate_href") or ""),
         "certificates": certificates,
         "scenarios": _plots_view(report.get("scenarios"), "s"),
         "contradicted": [c["id"] for c in certificates if c["simulation"] and c["simulation"]["contradicts"]],
-        "provenance": _provenance_rows(report.get("provenance") or {}),
-        "version": str((report.get("provenance") or {}).get("certify_version") or ""),
+        "provenance": _provenance_rows(provenance),
+        "version": str(provenance.get("certify_version") or ""),
     }
+
+
+def _system_headline(summary: str, certificates: list[dict[str, Any]]) -> str:
+    """The system's summary line when the report has none: the counts, then what was proved."""
+    proved = [c["statement"] for c in certificates if c["verdict"] == "verified" and c["statement"]]
+    return summary + (f"; proved: {'; '.join(proved)}" if proved else "")

@@ -50,28 +50,62 @@
   pairs.map(((name, segs)) => mono(name + " = " + expr(segs))).join(", ")
 }
 
-// Generic values: scalar, matrix, list, mapping (see model.py).
-#let value(v) = {
-  if v.type == "matrix" {
-    let cols = v.rows.at(0).len()
+// Generic values: scalar, matrix, list, mapping, cover (see model.py). Their nesting is bounded by
+// model.py (MAX_NESTING), so no recursion here grows with the data.
+#let more(n, what: "items") = if n != "0" { nothing(s: " … and " + n + " more " + what + " in the certificate file") }
+#let note(s) = text(size: 7.5pt, fill: muted, s)
+#let matrix(v) = {
+  if v.mode == "exact" or v.mode == "approx" {
     let matrix = math.mat(delim: "[", align: right, column-gap: 1.2em, row-gap: 0.4em,
       ..v.rows.map(r => r.map(mono)))
-    let shown = grid(columns: 2, column-gutter: 5pt, align: horizon, inset: (y: 2pt),
-      math.equation(math.display(matrix)), text(size: 7pt, fill: muted, str(v.rows.len()) + " × " + str(cols)))
+    let shown = grid(columns: 3, column-gutter: 5pt, align: horizon, inset: (y: 2pt),
+      if v.mode == "approx" { "≈" }, math.equation(math.display(matrix)), text(size: 7pt, fill: muted, v.shape))
     // A matrix wider than its cell is scaled down to fit rather than running off the page.
     layout(room => {
       let width = measure(shown).width
       if width <= room.width { shown } else { scale(room.width / width * 100%, reflow: true, shown) }
     })
-  } else if v.type == "list" {
+  } else if v.mode == "rows" {
+    stack(spacing: 3pt, ..v.rows.map(r => mono("[" + r.join(", ") + "]")), text(size: 7pt, fill: muted, v.shape))
+  }
+  if v.note != "" { note(v.note) }
+}
+#let cover(cv) = grid(
+  columns: if cv.svg != "" { (6.2cm, 1fr) } else { (1fr,) }, column-gutter: 10pt, align: top,
+  ..if cv.svg != "" { (block(breakable: false, {
+    image(bytes(cv.svg), format: "svg", width: 100%)
+    align(center, note("the leaves over the box" + if cv.projection != "" { ", " + cv.projection }
+      + if cv.ellipse { "; dashed: the certified set" }))
+  }),) },
+  {
+    grid(columns: 2, column-gutter: 8pt, row-gutter: 4pt,
+      text(fill: muted, "leaves"), cv.leaves,
+      ..cv.kinds.map(((kind, count, colour)) => (
+        box(width: 0.7em, height: 0.7em, fill: rgb(colour), radius: 1pt) + h(3pt) + text(fill: muted, kind), count,
+      )).flatten(),
+      text(fill: muted, "depth"), cv.depth + " bisections at most",
+      text(fill: muted, "smallest box"), cv.smallest,
+    )
+    v(3pt)
+    note("Every box of the tree is in the certificate file; the kernel checked each one.")
+  },
+)
+#let value(v) = {
+  if v.type == "matrix" { matrix(v) }
+  else if v.type == "cover" { cover(v) }
+  else if v.type == "list" {
     let items = v.at("items")
     if items.len() == 0 { nothing() }
-    else if v.inline { mono("[" + items.map(i => i.text).join(", ") + "]") }
-    else { list(..items.map(value)) }
+    else if v.inline { mono("[" + items.map(i => i.text).join(", ") + if v.more != "0" { ", …" } + "]"); more(v.more) }
+    else { list(..items.map(value)); more(v.more) }
   } else if v.type == "mapping" {
-    if v.rows.len() == 0 { nothing() } else {
+    if v.rows.len() == 0 { nothing() } else if v.inline {
+      v.rows.map(((k, x)) => k + " " + mono(x.text)).join(", ")
+      more(v.more, what: "entries")
+    } else {
       grid(columns: 2, column-gutter: 8pt, row-gutter: 4pt,
         ..v.rows.map(((k, x)) => (text(fill: muted, k), value(x))).flatten())
+      more(v.more, what: "entries")
     }
   } else { mono(v.text) }
 }
@@ -88,10 +122,11 @@
 #let alarm(body) = block(width: 100%, fill: palette.rejected.fg, radius: 3pt, inset: 6pt,
   text(fill: white, weight: "bold", body))
 
-#let kv-table(rows, key-mono: false) = table(
+#let kv-table(rows, key-mono: false, head: ()) = table(
   columns: (auto, 1fr),
   stroke: (x, y) => (bottom: 0.4pt + rule),
   align: (left + horizon, left + horizon),
+  ..head,
   ..rows.map(((k, v)) => (if key-mono { mono(k) } else { text(fill: muted, k) }, value(v))).flatten(),
 )
 
@@ -108,6 +143,8 @@
       if system.source != "" { " · " + system.source }
       if system.file != "" { [ · ] + mono(system.file) }
     })
+    #v(2pt)
+    #text(size: 11.5pt, weight: "bold", data.headline)
   ],
   [
     #badge(data.verdict, data.class, big: true)
@@ -161,12 +198,14 @@
     {
       block(sticky: true, {
         grid(columns: (1fr, auto), align: (left + horizon, right + horizon),
-          text(size: 11.5pt, weight: "bold", mono(c.id)) + h(6pt) + text(fill: muted, c.kind),
-          badge(c.verdict, c.class))
+          mono(c.id) + h(6pt) + text(fill: muted, c.kind),
+          badge("kernel: " + c.verdict, c.class))
+        v(2pt)
+        text(size: 11.5pt, weight: "bold", c.headline)
         if c.theorem != "" or c.citation != "" {
           v(2pt)
-          text(weight: "bold", c.theorem)
-          if c.citation != "" { linebreak(); text(size: 8.5pt, fill: muted, c.citation) }
+          if c.theorem != "" { text(fill: muted, "Theorem: ") + text(weight: "bold", c.theorem) }
+          if c.citation != "" { linebreak(); text(size: 8.5pt, fill: muted, "Reference: " + c.citation) }
         }
       })
 
@@ -174,7 +213,12 @@
       if c.instantiation.len() == 0 { nothing() } else { kv-table(c.instantiation, key-mono: true) }
 
       heading(level: 3, "Claims")
-      if c.claims.len() == 0 { nothing() } else { kv-table(c.claims, key-mono: true) }
+      if c.claims.len() == 0 and c.claims_as_instantiated.len() == 0 { nothing() } else {
+        let same = if c.claims_as_instantiated.len() > 0 {
+          (text(fill: muted, "as instantiated"), c.claims_as_instantiated.map(mono).join(", "))
+        } else { () }
+        kv-table(c.claims, key-mono: true, head: same)
+      }
 
       heading(level: 3, "Obligations — checked by the kernel")
       if c.obligations.len() == 0 { nothing() } else {
@@ -212,7 +256,10 @@
           stroke: if contradicted { 1.2pt + red } else { (paint: muted, thickness: 0.5pt, dash: "dashed") }, {
             text(size: 7.5pt, fill: muted, weight: "bold", tracking: 0.06em,
               upper("Simulation — evidence, not proof"))
-            if sim != none {
+            if sim != none and sim.skipped != "" {
+              linebreak()
+              text(fill: muted, "Not simulated: " + sim.skipped + ".")
+            } else if sim != none {
               if sim.alarm {
                 alarm("The kernel verified this certificate, yet a simulation contradicts it. "
                   + "One of them is wrong: this is a bug to report.")
@@ -244,14 +291,17 @@
               }
               if sim.warnings.len() > 0 { list(..sim.warnings) }
             }
-            if c.plots.len() > 0 { v(4pt); figures(c.plots) }
+            if c.plots.len() > 0 { v(4pt); figures(c.plots, columns: 3) }
           })
       }
 
-      if c.trusted != "" {
+      if c.trusted != "" or c.checked != "" {
         v(6pt)
-        block(width: 100%, inset: (left: 8pt, y: 5pt), stroke: (left: 1.5pt + ink), fill: soft,
-          [#text(weight: "bold", "Trusted, not checked:") #c.trusted])
+        block(width: 100%, inset: (left: 8pt, y: 5pt), stroke: (left: 1.5pt + ink), fill: soft, {
+          if c.trusted != "" { [#text(weight: "bold", "Trusted, not checked:") #c.trusted] }
+          if c.trusted != "" and c.checked != "" { parbreak() }
+          if c.checked != "" { [#text(weight: "bold", "Checked by the kernel:") #c.checked] }
+        })
       }
     },
   )
