@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -106,6 +107,13 @@ def _show(value: Any) -> str:
     return "[" + ", ".join(_show(v) for v in value) + "]" if isinstance(value, list) else str(value)
 
 
+def _id_cell(cert_id: str, width: int = 20) -> Text:
+    """A certificate id; a long one broken before its ``@EQUILIBRIUM`` and ``:NAME`` parts."""
+    if len(cert_id) <= width:
+        return _plain(cert_id)
+    return Text("\n").join(_plain(part) for part in re.split(r"(?=[@:])", cert_id))
+
+
 def _system_table(system: dict[str, Any]) -> Table:
     """One row per certificate: what was proved first, the kernel's verdict beside it, then claims."""
     table = Table(show_header=True, expand=False)
@@ -114,7 +122,7 @@ def _system_table(system: dict[str, Any]) -> Table:
     table.add_column("verdict", overflow="fold", no_wrap=True)
     table.add_column("claims", overflow="fold")
     for cert in system["certificates"]:
-        table.add_row(_plain(cert["id"]), _plain(cert["headline"]), _styled(cert["verdict"]),
+        table.add_row(_id_cell(cert["id"]), _plain(cert["headline"]), _styled(cert["verdict"]),
                       Text("\n").join(_plain(f"{k} = {_show(v)}") for k, v in cert["claims"].items()))
         for obligation in cert["obligations"]:
             if obligation["verdict"] != "verified":
