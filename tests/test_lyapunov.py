@@ -27,7 +27,8 @@ SYSTEMS = Path(__file__).resolve().parents[1] / "systems"
 @pytest.fixture(scope="module")
 def results() -> dict[str, certify.results.CheckResult]:
     """Each Lyapunov system checked once (simulation off: it has tests of its own)."""
-    names = ["vanderpol", "cubic_roa", "duffing", "single_link", "arm_pd_gravity", "pendulum"]
+    names = ["vanderpol", "cubic_roa", "duffing", "single_link", "arm_pd_gravity", "pendulum", "linear8",
+             "pendulum_upright"]
     return {n: check(certify.load(str(SYSTEMS / f"{n}.sys")), samples=0) for n in names}
 
 
@@ -119,6 +120,45 @@ def test_interval_route_level_is_consistent_with_sampling(results):
     f = np.stack([inside[:, 1], -np.sin(inside[:, 0]) - inside[:, 1]], axis=1)
     vdot = 2 * np.einsum("ni,ij,nj->n", inside, p, f)
     assert len(inside) > 1000 and np.all(vdot[np.linalg.norm(inside, axis=1) > 1e-3] < 0)
+
+
+def test_stiff_linear_chain_verifies_with_the_default_options(results):
+    system = certify.load(str(SYSTEMS / "linear8.sys"))
+    a = system.f().jacobian(system.states).xreplace(system.parameter_values())
+    # Independently of the generator: the exact characteristic polynomial's roots are all negative.
+    roots = sympy.Poly(a.charpoly().as_expr(), sympy.Symbol("lambda")).all_roots()
+    assert len(roots) == 8 and all(r.is_real and r < 0 for r in roots)
+    c = cert(results, "linear8", "lyapunov_lmi")
+    assert c.verdict == "verified", c.obligations
+    assert len(c.evidence["margins_tried"]) > 1  # the first margin was too large: retried, not "not Hurwitz"
+    # V decays no faster than the slowest mode, λ = −1/10.
+    assert 0 < Fraction(c.claims["decay_rate"]) <= Fraction(1, 10)
+
+
+def test_upright_pendulum_region_with_pi_bounds(results):
+    lmi, cover = cert(results, "pendulum_upright", "lyapunov_lmi"), cert(results, "pendulum_upright",
+                                                                          "interval_lyapunov")
+    assert lmi.verdict == "verified" and cover.verdict == "verified", (lmi.obligations, cover.obligations)
+    # Hand derivation: the closed-loop linearization at (π, 0) is A = [[0, 1], [−1, −2]]; AᵀP + PA = −I
+    # gives P = [[3/2, 1/2], [1/2, 1/2]], P⁻¹ = [[1, −1], [−1, 3]], and {V ≤ c} fits in the box
+    # [π − 1, π + 1] × [−2, 2] iff c ≤ min(1²/1, 2²/3) = 1.
+    assert cover.claims["P"] == [["3/2", "1/2"], ["1/2", "1/2"]]
+    level = Fraction(cover.claims["level"])
+    assert Fraction(99, 100) <= level <= 1
+
+    def cuts(tree) -> set[int]:
+        return set() if isinstance(tree, str) else {tree[0]} | cuts(tree[1]) | cuts(tree[2])
+
+    assert cuts(cover.instantiation["cover"]) == {0, 1}  # boxes with irrational th bounds were cut
+    # Second method: sampled points of {V ≤ c} have V̇ < 0 away from the equilibrium.
+    p = np.array([[1.5, 0.5], [0.5, 0.5]])
+    pts = np.random.default_rng(2).uniform([np.pi - 1, -2], [np.pi + 1, 2], size=(20000, 2))
+    y = pts - [np.pi, 0]
+    keep = np.einsum("ni,ij,nj->n", y, p, y) <= float(level)
+    th, w, y = pts[keep, 0], pts[keep, 1], y[keep]
+    f = np.stack([w, -np.sin(th) - 2 * (th - np.pi) - 2 * np.sin(w)], axis=1)
+    vdot = 2 * np.einsum("ni,ij,nj->n", y, p, f)
+    assert len(y) > 1000 and np.all(vdot[np.linalg.norm(y, axis=1) > 1e-3] < 0)
 
 
 def tampered(result, kind: str, edit) -> dict:
