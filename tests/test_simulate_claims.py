@@ -113,6 +113,19 @@ def test_no_round_off_alarm_far_from_the_origin(claim: str) -> None:
     assert not ev.contradicts and ev.evidence["converged"] == 12
 
 
+def test_slow_convergence_beyond_the_horizon_is_an_observation() -> None:
+    # x1' = -x1/10000, x2' = -x2 with V = x1^2 + x2^2 is a true global claim (V' = -x1^2/5000 - 2 x2^2),
+    # but the horizon is capped at 200 < 1/10000's time constant: x1(200) = 0.98 x1(0). Convergence is
+    # asymptotic, so not being at x* by then is recorded, not a counterexample (as for linear8.sys).
+    s = system("system slow\nstate x1, x2\nder x1 = -x1/10000\nder x2 = -x2\n")
+    x1, x2 = s.states
+    ev = double_check(s, CertifiedSet(V=x1**2 + x2**2, equilibrium=at(s)), samples=8)
+    assert ev.evidence["horizon"] == 200.0
+    assert not ev.contradicts and ev.evidence["converged"] == 0
+    assert len(ev.evidence["observations"]) == 8
+    assert all(o["reason"].startswith("not at x* by the horizon") for o in ev.evidence["observations"])
+
+
 # --- (b), (c) wrong claims are still caught ----------------------------------------------------------
 
 

@@ -6,29 +6,33 @@ the closed loop with LSODA and the analytic Jacobian, and tests only what the st
 
 What is tested is derived from :attr:`CertifiedSet.claim` alone (the table is `RULES`):
 
-============  ==============================  ==================================  ==============
-claim         initial states                  tested along each trajectory        a failure is
-============  ==============================  ==================================  ==============
-``global``    the box (default x* ± 1)        V non-increasing; x → x*            counterexample
-``sublevel``  ``{V ≤ c}`` (∩ box), a quarter  stays in ``{V ≤ c}``; V             counterexample
-              at V − V(x*) = 0.99 (c − V(x*))  non-increasing; x → x*
-``lasalle``   the box (default x* ± 1)        V non-increasing (convergence is    counterexample
-                                              not required at a finite horizon)
-``local``     the ball ``|x − x*| ≤ r``, a    x → x* by the horizon (V(t) → 0);   observation
-              quarter on its sphere (rule      V may rise first
-              below)
-============  ==============================  ==================================  ==============
+============  ===============================  ==============================  ===================
+claim         initial states                   counterexample                  observation
+============  ===============================  ==============================  ===================
+``global``    the box (default x* ± 1)         V rises                         not at x* by T
+``sublevel``  ``{V ≤ c}`` (∩ box), a quarter   V rises; x leaves ``{V ≤ c}``   not at x* by T
+              at V − V(x*) = 0.99 (c − V(x*))
+``lasalle``   the box (default x* ± 1)         V rises                         (none)
+``local``     the ball ``|x − x*| ≤ r``, a     (none)                          not at x* by T
+              quarter on its sphere
+============  ===============================  ==============================  ===================
+
+A counterexample is a measured event that contradicts the statement at a finite time: V rising
+beyond integration error along a trajectory where the statement says V̇ ≤ 0, or a trajectory
+leaving a set it says is invariant. Only counterexamples make a campaign ``contradict``.
+Convergence is asymptotic, so a trajectory not at x* by the horizon T (``|x(T) − x*| >
+10^-3 · max|x0 − x*|``), or leaving the sampled neighbourhood without V rising, contradicts
+nothing: it is an ``observation``, reported with its count.
 
 A ``local`` claim (exponential stability from the linearization, Lyapunov's indirect method)
-holds in *some* neighbourhood of x* of unknown size, so no finite simulation at a positive radius
-can refute it: its failures are recorded as ``observations``, never as counterexamples, and a
-local campaign never ``contradicts``. Its starts lie within ``r = 10^-k · max(1, |x*|_∞)`` for
-the smallest ``k`` in 3..6 at which ``|f(x0) − J(x0 − x*)| ≤ 1 % · |J(x0 − x*)|`` at every
-start (J the Jacobian at x*): close enough that the linear rate dominates. "x → x*" means
-``|x(T) − x*| ≤ 10^-3 · max|x0 − x*|``; a trajectory not there yet whose V is still falling
-(V(T) < 0.9 V(T/2)) is a warning, not a failure. V is compared along a trajectory beyond
-integration error only (see :class:`certify.simulate.numeric.Check`), so round-off near x* is
-never a counterexample.
+holds in *some* neighbourhood of x* of unknown size and says nothing about V at any fixed
+radius, so nothing is a counterexample to it: a local campaign never ``contradicts``. Its
+starts lie within ``r = 10^-k · max(1, |x*|_∞)`` for the smallest ``k`` in 3..6 at which
+``|f(x0) − J(x0 − x*)| ≤ 1 % · |J(x0 − x*)|`` at every start (J the Jacobian at x*): close
+enough that the linear rate dominates; the claimed property observed is x(t) → x*.
+
+V is compared along a trajectory beyond integration error only (see
+:class:`certify.simulate.numeric.Check`), so round-off near x* is never a counterexample.
 
 Numeric code is generated once per expression (``sympy.lambdify`` with ``cse=True``) and cached
 by a hash of the expression; tasks for a process pool carry that source, so ``workers > 1`` gives
@@ -62,7 +66,7 @@ DEFAULT_HALF_WIDTH = 1.0
 #: Local claims: start radii tried, times max(1, |x*|), and how linear f must be at the starts.
 LOCAL_RADII = tuple(10.0 ** -k for k in range(3, 7))
 LOCAL_LINEARITY = 0.01
-#: At most this many observations of a local campaign are listed (the warning gives the count).
+#: At most this many observations are listed (a warning gives the count).
 MAX_OBSERVATIONS = 8
 
 Claim = Literal["global", "sublevel", "lasalle", "local"]
@@ -76,20 +80,20 @@ class Rule:
     monotone: bool
     invariant: bool
     converge: bool
-    binding: bool
     tested: str
 
 
 RULES: dict[str, Rule] = {
-    "global": Rule(monotone=True, invariant=False, converge=True, binding=True,
-                   tested="V non-increasing along every trajectory, x -> x*"),
-    "sublevel": Rule(monotone=True, invariant=True, converge=True, binding=True,
-                     tested="{V <= c} invariant, V non-increasing, x -> x*"),
-    "lasalle": Rule(monotone=True, invariant=False, converge=False, binding=True,
-                    tested="V non-increasing (LaSalle: convergence is not required at a finite horizon)"),
-    "local": Rule(monotone=False, invariant=False, converge=True, binding=False,
-                  tested="x -> x* from starts near x* (observation only: a finite simulation cannot "
-                         "refute a local claim, and V may rise before it decays)"),
+    "global": Rule(monotone=True, invariant=False, converge=True,
+                   tested="counterexample: V rises; observed: x -> x* by the horizon"),
+    "sublevel": Rule(monotone=True, invariant=True, converge=True,
+                     tested="counterexample: V rises or x leaves {V <= c}; observed: x -> x* by the horizon"),
+    "lasalle": Rule(monotone=True, invariant=False, converge=False,
+                    tested="counterexample: V rises (LaSalle: convergence is not claimed at a finite "
+                           "horizon)"),
+    "local": Rule(monotone=False, invariant=False, converge=True,
+                  tested="observed only: x -> x* from starts near x* (a finite simulation cannot refute a "
+                         "local claim, and V may rise before it decays)"),
 }
 
 
@@ -153,9 +157,9 @@ class SimulationEvidence:
     evidence : dict
         JSON-able numbers and strings: ``claim``, ``set``, ``tested``, ``samples``, ``horizon``,
         ``method``, ``max_relative_V_increase``, ``left_set``, ``converged``, ``counterexamples``
-        (``[{"index", "x0", "reason", "t"}, ...]``), for a local claim ``observations`` (the
-        same entries, at most `MAX_OBSERVATIONS`), ``seconds``, ... Everything but ``seconds``
-        is a deterministic function of the inputs and the seed.
+        (``[{"index", "x0", "reason", "t"}, ...]``), ``observations`` (the same entries, at most
+        `MAX_OBSERVATIONS`; ``warnings`` gives the count), ``seconds``, ... Everything but
+        ``seconds`` is a deterministic function of the inputs and the seed.
     plots : list of dict
         ``{"title", "svg"}`` per plot.
     contradicts : bool
@@ -343,9 +347,11 @@ def double_check(system: System, cset: CertifiedSet, *, samples: int = 48, horiz
         chunks = [numeric.run_chunk(task) for task in tasks]
     results = [r for part in chunks for r in part]
 
-    failed = [{"index": k, "x0": r["x0"], "reason": "; ".join(v[0] for v in r["violations"]),
-               "t": min(v[1] for v in r["violations"])} for k, r in enumerate(results) if r["violations"]]
-    counterexamples = failed if rule.binding else []
+    def entries(key: str) -> list[dict[str, Any]]:
+        return [{"index": k, "x0": r["x0"], "reason": "; ".join(v[0] for v in r[key]),
+                 "t": min(v[1] for v in r[key])} for k, r in enumerate(results) if r[key]]
+
+    counterexamples, observed = entries("violations"), entries("observations")
     failures = [f"sample {k}: {r['failure']}" for k, r in enumerate(results) if r["failure"]]
     evidence: dict[str, Any] = {
         "claim": cset.claim,
@@ -366,23 +372,18 @@ def double_check(system: System, cset: CertifiedSet, *, samples: int = 48, horiz
         "convergence_tol": check.converge_rtol * max(radius, 1e-12),
         "rhs_evaluations": sum(r["nfev"] for r in results),
         "counterexamples": counterexamples,
+        "observations": observed[:MAX_OBSERVATIONS],
     }
     warnings = camp.warnings + failures
-    if not rule.binding:
-        evidence["observations"] = failed[:MAX_OBSERVATIONS]
-        if failed:
-            warnings.append(f"{len(failed)} of {len(results)} trajectories started near x* did not reach x* "
-                            "by the horizon: an observation, not a counterexample (a finite simulation "
-                            "cannot refute a local claim)")
-    slow = sum(r["slow"] for r in results)
-    if slow:
-        warnings.append(f"{slow} trajectories are not within the convergence tolerance at the horizon "
-                        "but V is still falling (V(T) < 0.9 V(T/2)); a longer horizon may settle them")
+    if observed:
+        why = ("a finite simulation cannot refute a local claim" if cset.claim == "local"
+               else "convergence is asymptotic; a longer horizon may settle them")
+        warnings.append(f"{len(observed)} of {len(results)} trajectories did not settle at x* by the horizon "
+                        f"{T:.6g}: an observation, not a counterexample ({why})")
     if warnings:
         evidence["warnings"] = warnings
-    bad = [bool(r["violations"]) for r in results]
     figures = plots.campaign_plots([s.name for s in system.states], camp.V, camp.xstar, _region(camp, cset),
-                                   results, bad, observed=not rule.binding)
+                                   results)
     evidence["seconds"] = round(time.perf_counter() - start, 3)
     return SimulationEvidence(evidence=evidence, plots=figures, contradicts=bool(counterexamples))
 

@@ -189,11 +189,12 @@ def dynamics(system: Any, overrides: dict[str, sympy.Expr] | None = None) -> Dyn
 class Check:
     """What one trajectory is checked against (all plain floats, so it pickles small).
 
-    V is evaluated as ``ΔV(x - x*) = V(x) - V(x*)`` (see :func:`certify.simulate.centred`).
-    ``level`` is the shifted level ``c - V(x*)`` (``None``: no set to stay in); ``monotone``: V
-    must not increase; ``converge``: x must reach x* by the horizon (unless V is still falling);
-    ``radius`` is the largest initial distance ``|x0 - x*|`` of the campaign; ``v_star_abs`` is
-    ``|V(x*)|``, the scale of the rounding error of ``V(x) - V(x*)`` when V is not a polynomial.
+    V is evaluated as ``ΔV(x - x*) = V(x) - V(x*)`` (see :func:`centred`). ``level`` is the
+    shifted level ``c - V(x*)`` (``None``: no set to stay in); ``monotone``: V must not
+    increase; ``converge``: record a trajectory that has not reached x* by the horizon (an
+    observation, never a violation: convergence is asymptotic); ``radius`` is the largest initial
+    distance ``|x0 - x*|`` of the campaign; ``v_star_abs`` is ``|V(x*)|``, the scale of the
+    rounding error of ``V(x) - V(x*)`` when V is not a polynomial.
 
     The state is integrated as ``y = x - x*``. An increase of V counts only beyond ``v_rtol`` of
     the running minimum, ``v_atol`` of V(x0), and ``noise_factor`` times the effect on V of the
@@ -253,8 +254,9 @@ def trajectory(dyn: Dynamics, v_code: Code, grad_code: Code, check: Check, x0: n
     Returns
     -------
     dict
-        ``x0``, ``violations`` (``[[reason, t], ...]``), ``converged``, ``slow`` (not converged
-        at T but V still falling: V(T) < 0.9 V(T/2)), ``left``,
+        ``x0``, ``violations`` (``[[reason, t], ...]``: measured events that contradict the claim),
+        ``observations`` (same form: not at x* by T, or leaving the sampled neighbourhood without
+        V rising), ``converged``, ``left``,
         ``max_V_ratio``, ``max_rel_increase``, ``v0_fraction`` (V(x0) over the level),
         ``nfev``, ``failure`` (solver message or ``""``) and ``plot`` (``t``, ``x``, ``ratio``).
     """
@@ -319,29 +321,23 @@ def trajectory(dyn: Dynamics, v_code: Code, grad_code: Code, check: Check, x0: n
             left = True
             violations.append([f"leaves the set: V - V(x*) = {Vt[k]:.6g} > {check.level:.6g}",
                                float(grid[k])])
-    if sol.status == 1 and not violations:
-        reason = ("escapes: |x - x*| grows beyond 1e4 times the sampled radius"
-                  if sol.t_events[0].size else "escapes: V exceeds 4 times the level")
-        violations.append([reason, t_end])
-
+    observations: list[list[Any]] = []
     dist = float(np.linalg.norm(Y[:, -1]))
     converged = reached and dist <= check.converge_rtol * max(check.radius, 1e-12)
-    slow = False
-    if reached and not converged:
-        half = _first(grid >= t_end / 2)
-        v_half = float(Vt[half]) if half is not None else float(Vt[0])
-        slow = bool(Vt[-1] < 0.9 * v_half)
-        if check.converge and not slow:
-            violations.append([f"does not converge to x*: |x(T) - x*| = {dist:.6g} and V stalls at "
-                               f"{Vt[-1]:.6g}", t_end])
+    if sol.status == 1 and not violations:
+        observations.append(["leaves the sampled neighbourhood: |x - x*| > 1e4 times the sampled radius"
+                             if sol.t_events[0].size else "V exceeds 4 times the level", t_end])
+    elif reached and not converged and check.converge:
+        observations.append([f"not at x* by the horizon: |x(T) - x*| = {dist:.6g}, V(T)/V(x0) = "
+                             f"{Vt[-1] / floor:.3g}", t_end])
 
     ts = np.linspace(0.0, t_end, check.plot_points) if t_end > 0 else np.zeros(1)
     ys = sol.sol(ts) if t_end > 0 else y0[:, None]
     return {
         "x0": [float(v) for v in x0],
         "violations": violations,
+        "observations": observations,
         "converged": bool(converged),
-        "slow": slow,
         "left": left,
         "max_V_ratio": float(np.max(Vt) / floor),
         "max_rel_increase": float(np.max(increase) / floor),

@@ -95,16 +95,30 @@ def _window(edges: np.ndarray, data: Sequence[np.ndarray]) -> tuple[float, float
     return lo - pad, hi + pad
 
 
-def _draw_order(bad: Sequence[bool]) -> list[int]:
-    """Indices drawn: counterexamples first, then good ones up to `MAX_DRAWN` in all."""
-    worst = [k for k, b in enumerate(bad) if b]
-    good = [k for k, b in enumerate(bad) if not b]
-    return (worst + good)[:max(MAX_DRAWN, len(worst))]
+def _status(results: Sequence[dict[str, Any]]) -> list[str]:
+    """Per trajectory: ``"bad"`` (a counterexample), ``"observed"`` (an observation) or ``"good"``."""
+    return ["bad" if r["violations"] else "observed" if r["observations"] else "good" for r in results]
+
+
+def _draw_order(status: Sequence[str]) -> list[int]:
+    """Indices drawn: counterexamples, then observations, then good ones up to `MAX_DRAWN` in all."""
+    ranked = sorted(range(len(status)), key=lambda k: ("bad", "observed", "good").index(status[k]))
+    flagged = sum(s != "good" for s in status)
+    return ranked[:max(MAX_DRAWN, flagged)]
+
+
+_STYLE = {"bad": (BAD, 1.2, 0.95), "observed": (OBSERVED, 1.0, 0.9), "good": (GOOD, 0.7, 0.55)}
+_LABEL = {"bad": "counterexamples", "observed": "not settled by the horizon (observation)"}
+
+
+def _note(status: Sequence[str]) -> str:
+    """The title's suffix naming the flagged trajectories, if any."""
+    parts = [f"{colour}: {_LABEL[s]}" for s, colour in (("bad", "red"), ("observed", "amber")) if s in status]
+    return "".join(f"; {p}" for p in parts)
 
 
 def campaign_plots(names: Sequence[str], V: Callable[[np.ndarray], np.ndarray], xstar: np.ndarray,
-                   region: Region, results: Sequence[dict[str, Any]], bad: Sequence[bool],
-                   observed: bool = False) -> list[dict[str, str]]:
+                   region: Region, results: Sequence[dict[str, Any]]) -> list[dict[str, str]]:
     """Phase plots (or slices through x*) with the sampled region, and V(t)/V(0) over time.
 
     Parameters
@@ -118,12 +132,9 @@ def campaign_plots(names: Sequence[str], V: Callable[[np.ndarray], np.ndarray], 
     region : Region
         The sampled region.
     results : sequence of dict
-        Per trajectory: ``x0`` and ``plot`` (``t``, ``x``, ``ratio``), as from
-        :func:`certify.simulate.numeric.trajectory`.
-    bad : sequence of bool
-        Which trajectories failed a test (drawn in red, or amber when ``observed``).
-    observed : bool
-        The failures are observations of a local claim, not counterexamples.
+        Per trajectory: ``x0``, ``violations``, ``observations`` and ``plot`` (``t``, ``x``,
+        ``ratio``), as from :func:`certify.simulate.numeric.trajectory`. Counterexamples are drawn
+        in red, observations in amber.
 
     Returns
     -------
@@ -131,40 +142,21 @@ def campaign_plots(names: Sequence[str], V: Callable[[np.ndarray], np.ndarray], 
         ``{"title", "svg"}`` per plot.
     """
     n = len(names)
-    order = _draw_order(bad)
-    mark = _Mark(observed)
+    status = _status(results)
+    order = _draw_order(status)
     plots = []
     if n == 1:
-        plots.append(_time_plot(names[0], xstar[0], region, results, bad, order, mark))
+        plots.append(_time_plot(names[0], xstar[0], region, results, status, order))
     else:
         for i, j in _pairs(n):
-            plots.append(_phase_plot(names, i, j, V, xstar, region, results, bad, order, mark))
-    plots.append(_ratio_plot(results, bad, order, mark))
+            plots.append(_phase_plot(names, i, j, V, xstar, region, results, status, order))
+    plots.append(_ratio_plot(results, status, order))
     return plots
 
 
-@dataclass(frozen=True)
-class _Mark:
-    """Colour and wording of failed trajectories."""
-
-    observed: bool
-
-    @property
-    def colour(self) -> str:
-        return OBSERVED if self.observed else BAD
-
-    @property
-    def label(self) -> str:
-        return "did not settle (observation)" if self.observed else "counterexamples"
-
-    def note(self, bad: Sequence[bool]) -> str:
-        """The title's suffix naming the failed trajectories, if any."""
-        return f"; {'amber' if self.observed else 'red'}: {self.label}" if any(bad) else ""
-
-
 def _phase_plot(names: Sequence[str], i: int, j: int, V: Callable[[np.ndarray], np.ndarray],
-                xstar: np.ndarray, region: Region, results: Sequence[dict[str, Any]], bad: Sequence[bool],
-                order: list[int], mark: _Mark) -> dict[str, str]:
+                xstar: np.ndarray, region: Region, results: Sequence[dict[str, Any]], status: Sequence[str],
+                order: list[int]) -> dict[str, str]:
     x0 = np.array([r["x0"] for r in results]).reshape(len(results), -1)
     bounds = region.bounds
     xlim = _window(bounds[i], [x0[:, i]])
@@ -192,14 +184,16 @@ def _phase_plot(names: Sequence[str], i: int, j: int, V: Callable[[np.ndarray], 
         handles.append(Line2D([], [], color="#59636e", ls="--", lw=1, label=region.label))
     for k in reversed(order):
         xs = results[k]["plot"]["x"]
-        colour, width, alpha = (mark.colour, 1.2, 0.95) if bad[k] else (GOOD, 0.7, 0.55)
+        colour, width, alpha = _STYLE[status[k]]
         ax.plot(xs[i], xs[j], color=colour, lw=width, alpha=alpha)
-        ax.plot([x0[k, i]], [x0[k, j]], marker="x" if bad[k] else "o", ms=4 if bad[k] else 2.2,
-                color=colour, ls="none")
+        ax.plot([x0[k, i]], [x0[k, j]], marker="o" if status[k] == "good" else "x",
+                ms=2.2 if status[k] == "good" else 4, color=colour, ls="none")
     ax.plot([xstar[i]], [xstar[j]], marker="+", ms=11, mew=1.6, color="#1f2328", ls="none")
     handles.append(Line2D([], [], color=GOOD, lw=0.9, marker="o", ms=2.2, label="sampled trajectories"))
-    if any(bad):
-        handles.append(Line2D([], [], color=mark.colour, lw=1.2, marker="x", ms=4, label=mark.label))
+    for kind in ("bad", "observed"):
+        if kind in status:
+            handles.append(Line2D([], [], color=_STYLE[kind][0], lw=1.2, marker="x", ms=4,
+                                  label=_LABEL[kind]))
     handles.append(Line2D([], [], color="#1f2328", marker="+", ms=9, ls="none", label="x*"))
     ax.set_xlim(*xlim)
     ax.set_ylim(*ylim)
@@ -207,7 +201,7 @@ def _phase_plot(names: Sequence[str], i: int, j: int, V: Callable[[np.ndarray], 
     ax.set_ylabel(_plain(names[j]))
     ax.legend(handles=handles, loc="best", framealpha=0.85)
     where = "phase plane" if len(names) == 2 else "slice through x* (trajectories projected)"
-    title = f"{names[i]}, {names[j]}: {where}, {region.label}, {len(results)} trajectories{mark.note(bad)}"
+    title = f"{names[i]}, {names[j]}: {where}, {region.label}, {len(results)} trajectories{_note(status)}"
     return {"title": title, "svg": to_svg(fig)}
 
 
@@ -215,39 +209,38 @@ _EDGES = {"level": "set {V <= c}", "box": "sampling box", "ball": "interval of s
 
 
 def _time_plot(name: str, xstar: float, region: Region, results: Sequence[dict[str, Any]],
-               bad: Sequence[bool], order: list[int], mark: _Mark) -> dict[str, str]:
+               status: Sequence[str], order: list[int]) -> dict[str, str]:
     fig = _figure()
     ax = fig.add_subplot()
     for edge in region.bounds[0]:
         ax.axhline(edge, color="#1f2328" if region.kind == "level" else "#59636e", ls="--", lw=1)
     for k in reversed(order):
         plot = results[k]["plot"]
-        ax.plot(plot["t"], plot["x"][0], color=mark.colour if bad[k] else GOOD, lw=1.2 if bad[k] else 0.7,
-                alpha=0.95 if bad[k] else 0.55)
+        colour, width, alpha = _STYLE[status[k]]
+        ax.plot(plot["t"], plot["x"][0], color=colour, lw=width, alpha=alpha)
     ax.axhline(xstar, color="#1f2328", lw=0.6)
     x0 = np.array([r["x0"][0] for r in results])
     ax.set_ylim(*_window(region.bounds[0], [x0]))
     ax.set_xlabel("t")
     ax.set_ylabel(_plain(name))
     title = (f"{name} over time, {len(results)} trajectories; dashed: edges of the {_EDGES[region.kind]}"
-             + mark.note(bad))
+             + _note(status))
     return {"title": title, "svg": to_svg(fig)}
 
 
-def _ratio_plot(results: Sequence[dict[str, Any]], bad: Sequence[bool], order: list[int],
-                mark: _Mark) -> dict[str, str]:
+def _ratio_plot(results: Sequence[dict[str, Any]], status: Sequence[str], order: list[int]) -> dict[str, str]:
     fig = _figure()
     ax = fig.add_subplot()
     for k in reversed(order):
         plot = results[k]["plot"]
         ratio = np.clip(np.nan_to_num(plot["ratio"], nan=1e-16, posinf=1e16), 1e-16, 1e16)
-        ax.plot(plot["t"], ratio, color=mark.colour if bad[k] else GOOD, lw=1.2 if bad[k] else 0.7,
-                alpha=0.95 if bad[k] else 0.5)
+        colour, width, alpha = _STYLE[status[k]]
+        ax.plot(plot["t"], ratio, color=colour, lw=width, alpha=alpha)
     ax.axhline(1.0, color="#1f2328", ls="--", lw=0.9)
     ax.set_yscale("log")
     ax.set_xlabel("t")
     ax.set_ylabel("V(x(t)) / V(x(0))")
-    title = f"V(x(t))/V(x(0)) along {len(results)} sampled trajectories, log scale{mark.note(bad)}"
+    title = f"V(x(t))/V(x(0)) along {len(results)} sampled trajectories, log scale{_note(status)}"
     return {"title": title, "svg": to_svg(fig)}
 
 
