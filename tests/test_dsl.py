@@ -406,12 +406,14 @@ def test_syntax_error_unexpected_character():
 
 def test_syntax_error_statement_keyword():
     exc = error("system s\nx = 3\n")
-    assert at(exc) == ("bad.sys", 2, 1) and "unexpected 'x'" in exc.message and "'state'" in exc.message
+    assert at(exc) == ("bad.sys", 2, 1) and "a statement starts with a keyword" in exc.message
+    exc = error("system s\nfoo x\n")
+    assert at(exc) == ("bad.sys", 2, 1) and "unexpected 'foo'" in exc.message and "'state'" in exc.message
 
 
 def test_syntax_error_double_star_is_not_power():
     exc = error("system s\nstate x\nder x = x**2\n")
-    assert at(exc) == ("bad.sys", 3, 11) and "unexpected '*'" in exc.message
+    assert at(exc) == ("bad.sys", 3, 10) and exc.message == "unexpected '**': use ^ for powers, as in x^2"
 
 
 def test_unknown_name():
@@ -515,7 +517,7 @@ def test_undefined_values(expr, column, message):
 def test_unknown_certificate_kind():
     exc = error("system s\nstate x\nder x = -x\ncertificate magic\n")
     assert at(exc) == ("bad.sys", 4, 13)
-    assert exc.message.startswith("unknown certificate kind 'magic'; known kinds: kalman,")
+    assert exc.message.startswith("unknown certificate kind 'magic' (known kinds: kalman,")
 
 
 def test_certificate_at_unknown_equilibrium():

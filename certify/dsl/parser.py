@@ -15,6 +15,7 @@ from lark import Lark, Token, Tree
 from lark.exceptions import UnexpectedCharacters, UnexpectedInput, UnexpectedToken
 from lark.lark import PostLex
 
+from certify.dsl import hints
 from certify.dsl.model import MAX_FILE_BYTES, System
 from certify.dsl.transformer import build_system
 from certify.errors import InputError
@@ -38,7 +39,7 @@ class _BracketError(Exception):
 class _Lines(PostLex):
     """Drop newlines inside brackets and after commas; report unclosed and too deeply nested brackets."""
 
-    always_accept = ("_NL",)
+    always_accept = ("_NL", "NAME")
 
     def process(self, stream: Iterator[Token]) -> Iterator[Token]:
         opened: list[Token] = []
@@ -77,8 +78,8 @@ def _token(token: Token) -> str:
     return _DESCRIBE[token.type] if token.type in ("_NL", "$END") else f"'{token}'"
 
 
-def _expected(exc: UnexpectedInput, fallback: set[str] | frozenset[str]) -> str:
-    """The terminals the parser accepts at the error, as words.
+def _accepted(exc: UnexpectedInput, fallback: set[str] | frozenset[str]) -> set[str]:
+    """The names of the terminals the parser accepts at the error.
 
     Errors raised by the contextual lexer carry its terminal set, which always contains the
     newline; the parser state, when lark exposes it, gives the exact set.
@@ -86,12 +87,54 @@ def _expected(exc: UnexpectedInput, fallback: set[str] | frozenset[str]) -> str:
     state = getattr(exc, "state", None)
     table = getattr(getattr(state, "parse_conf", None), "states", None)
     if table is None:
-        names = set(fallback)
-    else:
-        terminals = {t.name for t in _lark().terminals} | {"$END"}
-        names = {n for n in table[state.position] if n in terminals}
+        return set(fallback)
+    terminals = {t.name for t in _lark().terminals} | {"$END"}
+    return {n for n in table[state.position] if n in terminals}
+
+
+def _expected(names: set[str]) -> str:
+    """Accepted terminals as words: ``'='`` or ``one of: ')', '*', ...``."""
     shown = sorted({_terminal(n) for n in names})
     return shown[0] if len(shown) == 1 else "one of: " + ", ".join(shown)
+
+
+def _keywords(names: set[str]) -> list[str]:
+    """The keywords among accepted terminals (``state``, ``at``, ...)."""
+    words = []
+    for name in names - set(_DESCRIBE):
+        pattern = _lark().get_terminal(name).pattern
+        if pattern.type == "str" and pattern.value.isalpha():
+            words.append(pattern.value)
+    return sorted(words)
+
+
+def _token_help(token: Token, accepted: set[str], text: str) -> tuple[str, int] | None:
+    """A message for a recognised mistake at an unexpected token, and the column it points at.
+
+    ``**`` and ``==`` point at their first character; a keyword typo suggests the closest keyword;
+    a name at the start of a line followed by ``=`` is a statement without its keyword; an operand
+    written right against an operand (``2x``, ``(a)(b)``) is a missing ``*``.
+    """
+    start, column = token.start_pos or 0, token.column or 1
+    previous = text[start - 1] if start else ""
+    if token == "*" and previous == "*":
+        return "unexpected '**': use ^ for powers, as in x^2", column - 1
+    if token == "=" and previous == "=":
+        return "unexpected '==': write '=' once, as in 'x = 0' (there is no comparison)", column - 1
+    before = text[text.rfind("\n", 0, start) + 1:start].strip()
+    keywords = _keywords(accepted)
+    if token.type == "NAME" and keywords:
+        alias = hints.STATEMENT_ALIASES.get(token.lower()) if not before else None
+        hint = f"; did you mean '{alias}'?" if alias else hints.did_you_mean(token, keywords)
+        if hint:
+            return f"{'unexpected' if before else 'unknown statement'} '{token}'{hint}", column
+        if not before and text[token.end_pos:].lstrip(" \t").startswith("="):
+            return (f"a statement starts with a keyword: 'der {token} = ...' for the derivative of a state, "
+                    f"'let {token} = ...' for a definition, 'parameter {token} = ...' for a constant"), column
+    adjacent = previous.isalnum() or previous in (")", "]") or previous == "." and before[-2:-1].isdigit()
+    if "STAR" in accepted and token.type in ("NAME", "NUMBER", "LPAR", "LSQB") and adjacent:
+        return f"unexpected {_token(token)}: write '*' for a product, as in 2*x", column
+    return None
 
 
 def parse_tree(text: str, filename: str) -> Tree:
@@ -100,20 +143,30 @@ def parse_tree(text: str, filename: str) -> Tree:
     Raises
     ------
     InputError
-        For a syntax error, at the offending character or token.
+        For a syntax error, at the offending character or token, with advice for common mistakes
+        (:mod:`certify.dsl.hints`).
     """
     try:
         return _lark().parse(text if text.endswith("\n") else text + "\n")
     except _BracketError as exc:
         raise InputError(exc.message, filename, exc.token.line, exc.token.column) from None
     except UnexpectedCharacters as exc:
+        accepted = _accepted(exc, exc.allowed or set())
         message = f"unexpected character {exc.char!r}"
-        if exc.allowed:
-            message += f"; expected {_expected(exc, exc.allowed)}"
+        hint = hints.character(exc.char, accepted)
+        if hint:
+            message += hint
+        elif accepted:
+            message += f"; expected {_expected(accepted)}"
         raise InputError(message, filename, exc.line, exc.column) from None
     except UnexpectedToken as exc:
-        message = f"unexpected {_token(exc.token)}; expected {_expected(exc, exc.expected)}"
-        raise InputError(message, filename, exc.token.line or 1, exc.token.column or 1) from None
+        accepted = _accepted(exc, exc.expected)
+        line = exc.token.line or 1
+        helped = _token_help(exc.token, accepted, text)
+        if helped is not None:
+            raise InputError(helped[0], filename, line, helped[1]) from None
+        message = f"unexpected {_token(exc.token)}; expected {_expected(accepted)}"
+        raise InputError(message, filename, line, exc.token.column or 1) from None
     except UnexpectedInput as exc:
         raise InputError(f"syntax error: {exc}", filename, max(exc.line, 1), max(exc.column, 1)) from None
 
@@ -140,6 +193,7 @@ def parse(text: str, filename: str = "<string>") -> System:
     size = len(text.encode("utf-8"))
     if size > MAX_FILE_BYTES:
         raise InputError(f"file too large: {size} bytes (the limit is {MAX_FILE_BYTES})", filename, 1, 1)
+    text = text.removeprefix("\ufeff")  # a UTF-8 byte order mark, as some editors write
     return build_system(parse_tree(text, filename), text, filename)
 
 

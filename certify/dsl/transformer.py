@@ -15,7 +15,6 @@ the tree of what the user wrote (:mod:`certify.dsl.written`), and that is what t
 
 from __future__ import annotations
 
-import difflib
 from collections.abc import Callable
 from fractions import Fraction
 from typing import NoReturn, TypeAlias
@@ -26,6 +25,7 @@ from sympy.matrices.exceptions import MatrixError, NonInvertibleMatrixError
 from sympy.polys.polyerrors import PolynomialError
 
 from certify.dsl import written
+from certify.dsl.hints import FUNCTION_ALIASES, did_you_mean
 from certify.dsl.model import (
     CERTIFICATE_KINDS,
     MAX_DIMENSION,
@@ -50,7 +50,7 @@ Assigned: TypeAlias = "tuple[sympy.Expr, Token]"
 
 KEYWORDS = frozenset({
     "system", "title", "source", "parameter", "state", "input", "output", "let", "der", "feedback",
-    "equilibrium", "region", "certificate", "simulate", "at", "with", "from", "for", "in",
+    "equilibrium", "region", "certificate", "simulate", "at", "with", "as", "from", "for", "in",
 })
 SCALAR_FUNCTIONS: dict[str, Callable[[sympy.Expr], sympy.Expr]] = {
     "sin": sympy.sin, "cos": sympy.cos, "tan": sympy.tan, "exp": sympy.exp, "log": sympy.log,
@@ -183,14 +183,10 @@ class Builder:
         if kind not in kinds:
             wanted = " or ".join(kinds)
             if not kind:
-                self.fail(f"unknown {wanted} '{name}'{self.suggest(name)}", token)
+                same_kind = [n for n, (k, _) in self.names.items() if k in kinds]
+                self.fail(f"unknown {wanted} '{name}'{did_you_mean(name, same_kind)}", token)
             self.fail(f"'{name}' is {_ARTICLE[kind]}, not {' or '.join(_ARTICLE[k] for k in kinds)}", token)
         return name
-
-    def suggest(self, name: str) -> str:
-        """A ``; did you mean 'x'?`` hint, or nothing."""
-        close = difflib.get_close_matches(name, list(self.names), n=1)
-        return f"; did you mean '{close[0]}'?" if close else ""
 
     def integer(self, value: Value, node: Node, what: str) -> int:
         """The value of a constant integer expression."""
@@ -416,14 +412,16 @@ class Builder:
         self.regions[name] = Region(name, result, self.loc(token))
 
     def certificate_stmt(self, tree: Tree) -> None:
-        """``certificate KIND [at EQUILIBRIUM] [with name = value, ...]``."""
-        kind, at, *options = tree.children
+        """``certificate KIND [at EQUILIBRIUM] [with name = value, ...] [as NAME]``."""
+        kind, at, options, name = tree.children
         if str(kind) not in CERTIFICATE_KINDS:
-            self.fail(f"unknown certificate kind '{kind}'; known kinds: {', '.join(CERTIFICATE_KINDS)}", kind)
+            self.fail(f"unknown certificate kind '{kind}'{did_you_mean(str(kind), CERTIFICATE_KINDS)} "
+                      f"(known kinds: {', '.join(CERTIFICATE_KINDS)})", kind)
         if at is not None and str(at) not in self.equilibria:
-            self.fail(f"unknown equilibrium '{at}' (declare it before the certificate)", at)
+            hint = did_you_mean(str(at), self.equilibria) or " (declare it before the certificate)"
+            self.fail(f"unknown equilibrium '{at}'{hint}", at)
         values: dict[str, object] = {}
-        for option in filter(None, options):
+        for option in options.children if options is not None else []:
             key, node = option.children
             if str(key) in values:
                 self.fail(f"option '{key}' is given twice", key)
@@ -433,8 +431,31 @@ class Builder:
                 value = self.expression(node, f"option '{key}'", ANY_VARIABLE)
                 self.defined(value, node, f"option '{key}'")
                 values[str(key)] = value
-        self.certificates.append(CertificateRequest(str(kind), None if at is None else str(at), values,
-                                                    self.loc(kind)))
+        request = CertificateRequest(str(kind), None if at is None else str(at), values, self.loc(kind))
+        request.name = self.request_name(request, name)
+        self.certificates.append(request)
+
+    def request_name(self, request: CertificateRequest, token: Token | None) -> str | None:
+        """The name that tells ``request`` apart from earlier ones of its kind at its equilibrium.
+
+        An explicit ``as NAME`` must be new there; without one, the first request keeps no name and
+        later ones are named "2", "3", ... in order, unless an earlier unnamed one has the same options.
+        (Explicit names are identifiers, so they never look like these numbers.)
+        """
+        what = request.kind + (f" at {request.at}" if request.at else "")
+        same = [r for r in self.certificates if (r.kind, r.at) == (request.kind, request.at)]
+        if token is not None:
+            for earlier in same:
+                if earlier.name == str(token):
+                    self.fail(f"duplicate certificate: {what} is already named '{token}' at line "
+                              f"{earlier.loc.line}", token)
+            return str(token)
+        unnamed = [r for r in same if r.name is None or r.name.isdigit()]
+        for earlier in unnamed:
+            if earlier.options == request.options:
+                self.fail(f"duplicate certificate: {what} with the same options is already requested at "
+                          f"line {earlier.loc.line}; to compare variants, give each 'as NAME'", request.loc)
+        return str(len(unnamed) + 1) if unnamed else None
 
     def simulate_stmt(self, tree: Tree) -> None:
         """``simulate NAME: from x = v, ... for T [with u = w, ...]``."""
@@ -474,7 +495,9 @@ class Builder:
         if name in SCALAR_FUNCTIONS or name in MATRIX_FUNCTIONS:
             self.fail(f"'{name}' is a function: write {name}(...)", token)
         if name not in self.names:
-            self.fail(f"unknown name '{name}'{self.suggest(name)}", token)
+            if name == "e":
+                self.fail("unknown name 'e'; for Euler's number write exp(1)", token)
+            self.fail(f"unknown name '{name}'{did_you_mean(name, [*self.names, *CONSTANTS])}", token)
         kind = self.names[name][0]
         if kind == "output":
             self.fail(f"'{name}' is an output and cannot be used in expressions", token)
@@ -616,7 +639,10 @@ class Builder:
             return result
         if name not in MATRIX_FUNCTIONS:
             known = ", ".join([*SCALAR_FUNCTIONS, *MATRIX_FUNCTIONS])
-            self.fail(f"unknown function '{name}'; known functions: {known}", token)
+            alias = FUNCTION_ALIASES.get(name)
+            hint = ("; use ^ for powers, as in x^2" if alias == "^" else f"; did you mean '{alias}'?" if alias
+                    else did_you_mean(name, [*SCALAR_FUNCTIONS, *MATRIX_FUNCTIONS]))
+            self.fail(f"unknown function '{name}'{hint} (known functions: {known})", token)
         return getattr(self, f"fn_{name}")(token, [self.visit(n) for n in nodes], nodes)
 
     def arity(self, token: Token, values: list[Value], count: int) -> None:
