@@ -75,13 +75,18 @@ def _versions() -> dict[str, str]:
     return versions
 
 
+def _untimed(evidence: dict[str, Any]) -> dict[str, Any]:
+    """``evidence`` without timings (``seconds``, ``..._seconds``): they differ from run to run."""
+    return {k: v for k, v in evidence.items() if k != "seconds" and not k.endswith("_seconds")}
+
+
 def _simulation(c: CertificateResult) -> dict[str, Any]:
     """The simulation evidence without its timings, or ``{"skipped": reason}``."""
     sim = c.evidence.get("simulation")
     if not sim:
         return {"skipped": NOT_SIMULATED.get(c.kind, "no simulation was run (no certified set, or "
                                                       "simulation turned off)")}
-    return {k: v for k, v in sim.items() if k != "seconds" and not k.endswith("_seconds")}
+    return _untimed(sim)
 
 
 def _value(expr: sympy.Expr, system: System) -> float:
@@ -140,7 +145,7 @@ def report_data(system: System, result: CheckResult) -> dict[str, Any]:
         "verdict": result.verdict,
         "headline": result.summary().get("headline", ""),
         "certificates": [{**c.summary(), "citation": c.citation, "instantiation": c.instantiation,
-                          "evidence": {k: v for k, v in c.evidence.items() if k != "simulation"},
+                          "evidence": _untimed({k: v for k, v in c.evidence.items() if k != "simulation"}),
                           "trusted": TRUSTED.get(c.kind, ("", ""))[0],
                           "checked": TRUSTED.get(c.kind, ("", ""))[1],
                           "cover_frames": _cover_frames(system, c), "plots": c.plots,

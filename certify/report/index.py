@@ -13,7 +13,7 @@ from certify.report.model import certificate_headline, report_name, verdict_clas
 def _entry_view(entry: dict[str, Any]) -> dict[str, Any]:
     """One row: the system, its links (unless its report failed), verdict and headlines."""
     try:
-        name = report_name(entry)
+        name = report_name({"system": {"name": entry.get("name")}})
     except ValueError:
         name = ""
     error = str(entry.get("report_error") or "")
