@@ -147,7 +147,12 @@ def matrix_cells(card: Node, name: str) -> list[list[str]]:
 
 
 def claims(card: Node) -> dict[str, str]:
-    return {tr.attrs["data-claim"]: tr.find("td").text() for tr in card.find_all("tr", "claim")}
+    return {field.attrs["data-claim"]: field.find("dd").text() for field in card.find_all("div", "claim")}
+
+
+def fields(card: Node, cls: str = "instantiation") -> dict[str, str]:
+    """A card's ``dl.fields`` as ``{key: text}``."""
+    return {f.find("dt").text(): f.find("dd").text() for f in card.find("dl", cls).find_all("div", "field")}
 
 
 # ---------------------------------------------------------------- PDF text, from the stdlib alone
@@ -333,9 +338,7 @@ def test_html_uncontrollable_rejected() -> None:
     rejected = card.find("tr", "obligation", data_verdict="rejected")
     assert "verdict-rejected" in rejected.find("span", "badge").classes()
     assert [li.text() for li in card.find("ul", "warnings").find_all("li")] == ["rank is tolerance-dependent"]
-    instantiation = {tr.find("th").text(): tr.find("td").text() for tr in card.find("table", "instantiation")
-                     .find_all("tr") if tr.find_all("th")}
-    assert instantiation["equilibrium"] == "null"
+    assert fields(card)["equilibrium"] == "null"
 
 
 def test_html_generic_instantiation_values() -> None:
@@ -347,9 +350,9 @@ def test_html_generic_instantiation_values() -> None:
     card = parse(render_html(report)).find("article", "cert")
     assert matrix_cells(card, "P") == [["2", "-1/2"], ["-1/2", "1"]]
     assert matrix_cells(card, "box") == [["-1", "1"]]
-    text = card.find("table", "instantiation").text()
-    assert "[1/2, 0]" in text and "7/5" in text and "depth" in text
-    listed = card.find("table", "instantiation").find("ul", "values")
+    given = fields(card)
+    assert given["x0"] == "[1/2, 0]" and given["c"] == "7/5" and "depth" in given["region"]
+    listed = card.find("dl", "instantiation").find("ul", "values")
     assert listed.find("span", "inline-mapping").text() == "lo 0"
     assert card.find("table", "mapping").find("th").text() == "box"
 
