@@ -14,7 +14,10 @@ everywhere (``node.total``: numbers, names, ``+ - *``, constant non-negative int
 ``inverse`` of a matrix that depends on states or inputs by cofactor expansion (adjugate over
 determinant), ``jacobian`` by the textbook rules.
 
-A matrix is a tuple of rows, each a tuple of nodes; a vector is n×1.
+Every node carries ``size`` (its size as a tree, shared subtrees counted each time they occur:
+what printing it costs) and ``total`` (defined for every real value of its names). Build nodes with
+the functions below, which fold the neutral elements and keep both up to date. A matrix is a tuple
+of rows, each a tuple of nodes; a vector is n×1.
 """
 
 from __future__ import annotations
@@ -123,7 +126,7 @@ ZERO, ONE = Num(Fraction(0)), Num(Fraction(1))
 
 def _sized(size: int) -> int:
     if size > MAX_NODES:
-        raise TooLarge(f"more than {MAX_NODES} terms")
+        raise TooLarge(f"more than {MAX_NODES} nodes")
     return size
 
 
@@ -292,7 +295,10 @@ class _Derivative:
     def mentions(self, node: Node) -> bool:
         key = id(node)
         if key not in self.mentioned:
-            self.mentioned[key] = self.var in names(node)
+            if isinstance(node, Name | Const):
+                self.mentioned[key] = self.var in names(node)
+            else:
+                self.mentioned[key] = any(self.mentions(child) for child in _children(node))
         return self.mentioned[key]
 
     def of(self, node: Node) -> Node:
@@ -358,6 +364,16 @@ def _outer_derivative(node: Call) -> Node:
     return rules[node.fn]()
 
 
+def _children(node: Node) -> list[Node]:
+    if isinstance(node, Neg | Call):
+        return [node.arg]
+    if isinstance(node, Pow):
+        return [node.base, node.exp]
+    if isinstance(node, Sum | Product):
+        return [node.first, *(n for _, n in node.rest)]
+    return []
+
+
 def names(value: Value) -> set[str]:
     """Every name in a written scalar or matrix (each shared node visited once)."""
     seen: set[int] = set()
@@ -372,12 +388,7 @@ def names(value: Value) -> set[str]:
             found.add(node.id)
         elif isinstance(node, Const):
             found.update(s.name for s in node.value.free_symbols)
-        elif isinstance(node, Neg | Call):
-            stack.append(node.arg)
-        elif isinstance(node, Pow):
-            stack += [node.base, node.exp]
-        elif isinstance(node, Sum | Product):
-            stack += [node.first, *(n for _, n in node.rest)]
+        stack += _children(node)
     return found
 
 
