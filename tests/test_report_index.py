@@ -37,7 +37,7 @@ def test_index_links_reports_with_verdicts_and_headlines(tmp_path: Path) -> None
     first, second = rows
     assert [a.attrs["href"] for a in first.find_all("a")] == ["uncontrollable.html", "uncontrollable.pdf"]
     assert first.find("span", "badge").text() == "verified"
-    assert "proved: not controllable" in first.find("td", "headlines").find("strong").text()
+    assert "proved: not controllable" in first.find("span", "system-headline").text()
     assert first.find("li", "certificate", data_id="kalman").text().endswith(
         "kalman: proved: the pair is not controllable (rank 1 of 2)")
     assert not second.find_all("a")
@@ -53,5 +53,5 @@ def test_index_is_deterministic_and_escapes_names() -> None:
     root = parse(render_index(hostile))
     row = root.find("tr", "system")
     assert not row.find_all("a") and not root.find_all("script") and not root.find_all("b")
-    assert row.find("strong").text() == "<b>bold</b>"
+    assert row.find("span", "system-headline").text() == "<b>bold</b>"
     assert "No systems were checked." in parse(render_index([])).text()
