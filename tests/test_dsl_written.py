@@ -122,3 +122,12 @@ def test_det_of_a_large_state_dependent_matrix_is_refused():
     with pytest.raises(InputError) as info:
         parse("system t\nstate x\nder x = -x*det(diag(x, x, x, x, x, x, x))\n", "big.sys")
     assert info.value.line == 3 and "up to 6x6, not 7x7" in info.value.message
+
+
+def test_a_rewrite_that_keeps_the_origin_in_the_domain_still_gives_the_true_local_claim():
+    # -x*(x - 1)/(x - 1) is -x wherever x ≠ 1, so the origin is locally exponentially stable; it is
+    # not linear as written, so the certificate is about the linearization at origin, not global.
+    system = _system("der x = -x*(x - 1)/(x - 1)", [LOCAL])
+    assert not system.is_linear()
+    [certificate] = check(system, samples=0).certificates
+    assert certificate.verdict == VERIFIED and certificate.id == "lyapunov_lmi@origin"

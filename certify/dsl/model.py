@@ -11,6 +11,8 @@ from dataclasses import dataclass, field
 
 import sympy
 
+from certify.kernel.expr import degree, parse_expression
+
 #: Certificate kinds a ``certificate`` line may request, with a one-line description. Extend here.
 CERTIFICATE_KINDS: dict[str, str] = {
     "kalman": "Kalman rank condition on the linearization (A, B)",
@@ -195,9 +197,13 @@ class System:
 
         Coefficients may depend on parameters; the constant term is tested at the parameter values.
         A right-hand side that is linear only after simplification (``x*(sin(x)^2 + cos(x)^2)``)
-        counts as nonlinear.
+        counts as nonlinear, and so does one whose written form is not syntactically affine
+        (``-x*(x - 1)/(x - 1)``, which sympy makes ``-x``): the kernel checks the written form.
         """
         variables = [*self.states, *self.inputs]
+        names = frozenset(v.name for v in variables)
+        if any(degree(parse_expression(text), names) > 1 for text in self.written.dynamics.values()):
+            return False
         values = self.parameter_values()
         for rhs in self.dynamics:
             free = rhs.free_symbols
