@@ -171,10 +171,11 @@ def _written(paths: Sequence[Path]) -> str:
 def cmd_check(args: argparse.Namespace, err: Console) -> int:
     """Parse every system first (bad input writes nothing), then certify and write each."""
     from certify.dsl import load
-    from certify.generators import validate
-    from certify.pipeline import check, write_outputs
 
     systems = [load(path) for path in _system_files(args.paths or ["systems"])]
+    from certify.generators import validate  # after parsing: a bad file is told before the solvers load
+    from certify.pipeline import check, write_outputs
+
     for system in systems:
         validate(system)
     names = [s.name for s in systems]
