@@ -63,7 +63,8 @@ def _walk(tree: Any, dim: int) -> list[tuple[str, list[float], list[float], int]
     Raises
     ------
     MalformedCover
-        For a node that is neither a label nor ``[d, left, right]`` with an integer ``d``.
+        For a node that is neither a label nor ``[d, left, right]`` with an integer ``d``, or that
+        lies deeper than `MAX_COVER_DEPTH`.
     """
     leaves = []
     stack: list[tuple[Any, list[float], list[float], int, str]] = [(tree, [0.0] * dim, [1.0] * dim, 0, "")]
@@ -74,7 +75,8 @@ def _walk(tree: Any, dim: int) -> list[tuple[str, list[float], list[float], int]
             continue
         if not (isinstance(node, list) and len(node) == 3 and type(node[0]) is int
                 and 0 <= node[0] < dim and depth < MAX_COVER_DEPTH):
-            raise MalformedCover(f"cover{path} is not a label or [d, left, right] with 0 <= d < {dim}")
+            raise MalformedCover(f"cover{path} is not a label or [d, left, right] with 0 <= d < {dim} "
+                                 f"(or lies deeper than {MAX_COVER_DEPTH})")
         d = node[0]
         mid = (lo[d] + hi[d]) / 2
         right_lo, left_hi = [*lo], [*hi]
@@ -127,8 +129,10 @@ def cover_view(tree: Any, frame: dict[str, Any] | None) -> dict[str, Any]:
     except MalformedCover as bad:
         return {"type": "scalar", "text": f"malformed cover (the kernel rejects it): {bad}"}
     counts = Counter(label for label, *_ in leaves)
-    label, lo, hi, _depth = min(leaves, key=lambda leaf: math.prod(h - lw for lw, h in zip(*leaf[1:3],
-                                                                                          strict=True)))
+    def volume(leaf: tuple[str, list[float], list[float], int]) -> float:
+        return math.prod(h - lw for lw, h in zip(leaf[1], leaf[2], strict=True))
+
+    _, lo, hi, _ = min(leaves, key=volume)
     widths = [(h - lw) * (b - a) for lw, h, (a, b) in zip(lo, hi, box, strict=True)]
     smallest = " × ".join(f"{_label(w)} in {n}" for n, w in zip(names, widths, strict=True))
     return {
