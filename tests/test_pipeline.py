@@ -90,3 +90,17 @@ def test_source_file_is_recorded(tmp_path: Path) -> None:
 def test_negative_samples_are_refused() -> None:
     with pytest.raises(ValueError, match="samples"):
         check(parse(TWO, "two.sys"), samples=-1)
+
+
+def test_a_local_claim_is_never_called_a_bug() -> None:
+    # Vannelli–Vidyasagar type: ẋ1 = −x1 + 20000·x1²·x2, ẋ2 = −x2 is locally exponentially stable at 0
+    # (A = −I), but V = |x|² rises on parts of a ±0.05 box (V̇ = −2|x|² + 80000·x1³x2 > 0 at x = (0.05,
+    # 0.05)): the old fixed-box campaign called the verified certificate a BUG
+    system = parse("system vv\nstate x1, x2\nder x1 = -x1 + 20000*x1^2*x2\nder x2 = -x2\n"
+                   "equilibrium origin: x1 = 0, x2 = 0\ncertificate lyapunov_lmi at origin\n", "vv.sys")
+    result = check(system, samples=16)
+    (cert,) = result.certificates
+    assert cert.verdict == "verified" and not cert.contradicted
+    assert "locally exponentially stable" in cert.statement
+    assert not any("BUG" in w for w in result.warnings)
+    assert cert.evidence["simulation"]["claim"] == "local"

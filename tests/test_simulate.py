@@ -123,7 +123,7 @@ def test_global_lasalle_claim() -> None:
     s = system("system osc\nstate x, v\nder x = v\nder v = -x - v\n")
     x, v = s.states
     cset = CertifiedSet(V=x**2 + v**2, equilibrium=at_origin(s), level=None,
-                        box={x: (-2.0, 2.0), v: (-3.0, 3.0)}, strict=False)
+                        box={x: (-2.0, 2.0), v: (-3.0, 3.0)}, claim="lasalle")
     ev = double_check(s, cset, samples=16)
     assert not ev.contradicts
     assert ev.evidence["left_set"] == 0 and ev.evidence["converged"] == 16

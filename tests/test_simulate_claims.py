@@ -171,20 +171,17 @@ def test_a_failed_local_claim_is_an_observation_never_a_contradiction() -> None:
 # --- the claim field, and truthful labels (issue 7.7) -------------------------------------------------
 
 
-def test_claim_defaults_keep_the_generators_calls_working() -> None:
+def test_claim_defaults() -> None:
     s = system("system lin\nstate x\nder x = -x\n")
     V, eq = s.states[0] ** 2, at(s)
     assert CertifiedSet(V=V, equilibrium=eq, level=sympy.Integer(1), box=None).claim == "sublevel"
     assert CertifiedSet(V=V, equilibrium=eq, level=None, box=None).claim == "global"
-    assert CertifiedSet(V=V, equilibrium=eq, level=None, box=None, strict=False).claim == "lasalle"
-    assert CertifiedSet(V=V, equilibrium=eq, level=None, box=None, strict=True).claim == "global"
 
 
 @pytest.mark.parametrize(("kwargs", "message"), [
     ({"claim": "sublevel"}, "needs level"),
     ({"claim": "global", "level": sympy.Integer(1)}, "has no level"),
     ({"claim": "local", "box": {}}, "has no box"),
-    ({"claim": "lasalle", "strict": True}, "contradicts"),
     ({"claim": "somewhere"}, "unknown claim"),
 ])
 def test_inconsistent_claims_are_refused(kwargs: dict[str, object], message: str) -> None:

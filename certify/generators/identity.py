@@ -160,5 +160,5 @@ def generate(system: System, request: CertificateRequest) -> Generated:
     box = {x: (float(x_star[x]) - 1.0, float(x_star[x]) + 1.0) for x in states}
     evidence = {"atoms": [to_kernel(inverse[t]) for t in s_atoms], "trig_atoms_in_Vdot": len(atom_map)}
     return Generated(certificate, evidence,
-                     CertifiedSet(V=v, equilibrium=x_star, level=None, box=box,
-                                  strict=request.kind == "lyapunov_identity"))
+                     CertifiedSet(V=v, equilibrium=x_star, box=box,
+                                  claim="global" if request.kind == "lyapunov_identity" else "lasalle"))

@@ -227,7 +227,7 @@ def generate(system: System, request: CertificateRequest) -> Generated:
     shift = sympy.Matrix([s - x_star[s] for s in states])
     v = (shift.T * p_matrix * shift)[0, 0]
     evidence = {"level_upper_bound_from_region": c_max, "leaves": _count(cover)}
-    certified = CertifiedSet(V=v, equilibrium=x_star, box=None,
+    certified = CertifiedSet(V=v, equilibrium=x_star, claim="sublevel",
                              level=sympy.Rational(level.numerator, level.denominator))
     return Generated(certificate, evidence, certified)
 

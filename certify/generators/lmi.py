@@ -160,6 +160,6 @@ def generate(system: System, request: CertificateRequest) -> Generated:
                 "float_decay_rate": max_decay_rate(a_float, np.array(p, dtype=float))}
     shift = sympy.Matrix([s - x_star[s] for s in states])
     v = (shift.T * sympy.Matrix(p) * shift)[0, 0]
-    radius = 1.0 if system.is_linear() else 0.05  # a linear claim is global, a linearization's local
-    box = {s: (float(x_star[s]) - radius, float(x_star[s]) + radius) for s in states}
-    return Generated(certificate, evidence, CertifiedSet(V=v, equilibrium=x_star, level=None, box=box))
+    local = certificate["theorem"] is THEOREM_INDIRECT  # what the kernel's statement says: local or global
+    return Generated(certificate, evidence,
+                     CertifiedSet(V=v, equilibrium=x_star, claim="local" if local else "global"))

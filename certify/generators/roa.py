@@ -297,6 +297,5 @@ def generate(system: System, request: CertificateRequest) -> Generated:
                 "multiplier_degrees_failed": failures}
     v_expr = poly_expr(v, states)
     return Generated(certificate, evidence,
-                     CertifiedSet(V=v_expr, equilibrium=x_star,
-                                  level=sympy.Rational(c.numerator, c.denominator),
-                                  box=None))
+                     CertifiedSet(V=v_expr, equilibrium=x_star, claim="sublevel",
+                                  level=sympy.Rational(c.numerator, c.denominator)))

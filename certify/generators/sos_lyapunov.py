@@ -175,4 +175,4 @@ def generate(system: System, request: CertificateRequest) -> Generated:
                                          for q in (q1, q2)]}
     box = {s: (-2.0, 2.0) for s in states}
     return Generated(certificate, evidence,
-                     CertifiedSet(V=poly_expr(v_exact, states), equilibrium=x_star, level=None, box=box))
+                     CertifiedSet(V=poly_expr(v_exact, states), equilibrium=x_star, box=box, claim="global"))

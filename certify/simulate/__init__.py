@@ -113,30 +113,25 @@ class CertifiedSet:
         State symbol to ``(lo, hi)``: the sampling and plot box of a ``"global"`` or ``"lasalle"``
         claim (default x* ± 1 per state), an optional bound intersected with ``{V <= c}`` for a
         ``"sublevel"`` one; a ``"local"`` claim has none (its starts follow the module's rule).
-    strict : bool or None
-        Legacy spelling of the claim, read only when ``claim`` is not given: ``False`` means
-        ``"lasalle"``.
     claim : {"global", "sublevel", "lasalle", "local"} or None
         What the kernel's statement says (module docstring). ``None``: ``"sublevel"`` when
-        ``level`` is given, else ``"lasalle"`` if ``strict is False``, else ``"global"``.
+        ``level`` is given, else ``"global"``.
 
     Raises
     ------
     ValueError
-        If the claim is unknown or disagrees with ``level``, ``box`` or ``strict``.
+        If the claim is unknown or disagrees with ``level`` or ``box``.
     """
 
     V: sympy.Expr
     equilibrium: dict[sympy.Symbol, sympy.Expr]
     level: sympy.Rational | None = None
     box: dict[sympy.Symbol, tuple[float, float]] | None = None
-    strict: bool | None = None
     claim: Claim | None = None
 
     def __post_init__(self) -> None:
         if self.claim is None:
-            self.claim = ("sublevel" if self.level is not None
-                          else "lasalle" if self.strict is False else "global")
+            self.claim = "sublevel" if self.level is not None else "global"
         if self.claim not in RULES:
             raise ValueError(f"simulate: unknown claim {self.claim!r} (one of {', '.join(RULES)})")
         if (self.level is not None) != (self.claim == "sublevel"):
@@ -144,8 +139,6 @@ class CertifiedSet:
             raise ValueError(f"simulate: a {self.claim} claim {needs} level")
         if self.claim == "local" and self.box is not None:
             raise ValueError("simulate: a local claim has no box (its starts are chosen near x*)")
-        if self.strict is not None and self.strict != (self.claim != "lasalle"):
-            raise ValueError(f"simulate: strict = {self.strict} contradicts the {self.claim} claim")
 
 
 @dataclass
