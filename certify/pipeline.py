@@ -53,7 +53,10 @@ def _generate(system: System, request: CertificateRequest) -> Generated | Certif
 
 def _double_check(system: System, g: Generated, result: CertificateResult, samples: int) -> None:
     """Simulate the certified set; record the evidence, and flag a contradiction of a verified claim."""
-    if g.certified_set is None or samples <= 0:
+    if g.certified_set is None:
+        return
+    if samples <= 0:
+        result.evidence["simulation"] = {"skipped": "simulation turned off (samples = 0)"}
         return
     sim = double_check(system, g.certified_set, samples=samples)
     result.evidence["simulation"] = sim.evidence
