@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+from fractions import Fraction
 from pathlib import Path
 
 import pytest
@@ -104,3 +105,18 @@ def test_a_local_claim_is_never_called_a_bug() -> None:
     assert "locally exponentially stable" in cert.statement
     assert not any("BUG" in w for w in result.warnings)
     assert cert.evidence["simulation"]["claim"] == "local"
+
+
+def test_several_requests_of_one_kind_all_verify() -> None:
+    # ẋ1 = −x1 + x1³, ẋ2 = −x2: x1² + x2² ≤ c lies in the region of attraction for every c < 1
+    # (|x1| < 1 there, so ẋ1·x1 = −x1²(1 − x1²) < 0); V = x1² + 2x2² for c < 1 likewise
+    text = ("system two_v\nstate x1, x2\nder x1 = -x1 + x1^3\nder x2 = -x2\n"
+            "equilibrium origin: x1 = 0, x2 = 0\n"
+            "certificate region_of_attraction at origin\n"
+            "certificate region_of_attraction at origin with V = x1^2 + x2^2\n"
+            "certificate region_of_attraction at origin with V = x1^2 + 2*x2^2 as wide\n")
+    result = check(parse(text, "two_v.sys"), samples=0)
+    assert [c.id for c in result.certificates] == [
+        "region_of_attraction@origin", "region_of_attraction@origin:2", "region_of_attraction@origin:wide"]
+    assert [c.verdict for c in result.certificates] == ["verified"] * 3
+    assert all(0.99 < float(Fraction(c.claims["level"])) <= 1 for c in result.certificates[1:])

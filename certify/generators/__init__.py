@@ -26,6 +26,9 @@ OPTIONS: dict[str, frozenset[str]] = {
     "interval_lyapunov": frozenset({"region", "bisections"}),
 }
 
+#: Options whose value is a quoted string; every other option's value is an expression.
+STRING_OPTIONS = frozenset({"solver", "region"})
+
 GENERATORS: dict[str, Generator] = {
     "kalman": kalman.generate,
     "lyapunov_lmi": lmi.generate,
@@ -40,7 +43,8 @@ GENERATORS: dict[str, Generator] = {
 def validate(system: System) -> None:
     """Reject, before anything runs, a certificate line that cannot be answered as written.
 
-    Checks: every option is one its kind knows; ``kalman`` has an input to control with and a known
+    Checks: every option is one its kind knows, with a value of its type (a quoted string or an
+    expression, ``STRING_OPTIONS``); ``kalman`` has an input to control with and a known
     equilibrium; ``interval_lyapunov`` names a declared region that bounds every state.
 
     Raises
@@ -55,6 +59,11 @@ def validate(system: System) -> None:
             hint = f"; '{request.kind}' takes {', '.join(sorted(known))}" if known else \
                 f"; '{request.kind}' takes no options"
             raise request_error(request, f"unknown option '{unknown[0]}'{hint}")
+        for name, value in request.options.items():
+            if (name in STRING_OPTIONS) != isinstance(value, str):
+                wanted = "a quoted string" if name in STRING_OPTIONS else \
+                    f"an expression, not a quoted string (write {name} = {value}, without quotes)"
+                raise request_error(request, f"option {name} must be {wanted}")
         if request.kind == "kalman":
             kalman.check_request(system, request)
         if request.kind == "interval_lyapunov":

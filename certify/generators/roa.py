@@ -63,9 +63,7 @@ MULTIPLIER_DEGREES = (2, 4)
 def lyapunov_candidate(system: System, request: CertificateRequest, f: sympy.Matrix) -> ExactPoly:
     """V from the ``V`` option, else xᵀPx with AᵀP + PA = −I for the linearization A at the origin."""
     states = list(system.states)
-    given = request.options.get("V")
-    if isinstance(given, str):
-        raise request_error(request, "option V must be an expression, not a string")
+    given = request.options.get("V")  # an expression: validate() refused a quoted string
     if given is not None:
         v = given.xreplace(system.parameter_values())
         try:

@@ -2,16 +2,18 @@
 
 from __future__ import annotations
 
+import re
 from collections.abc import Callable, Collection, Mapping, Sequence
 
 from flint import fmpq
 
 from certify.kernel.errors import DomainError, FormatError, Undecidable
 from certify.kernel.numbers import PiMultiple, Value, contained_in, is_zero, show, sub
-from certify.kernel.schema import Number, array, describe, fields, identifier, join, string
+from certify.kernel.schema import Number, array, describe, fields, join, string
 from certify.kernel.statements import THEOREMS
 from certify.kernel.verdict import VERIFIED, CertificateVerdict, ObligationVerdict, certificate, obligation
 
+_LABEL = re.compile(r"[A-Za-z0-9_]{1,64}")  # a request's name: 'wide', or '2' for a second unnamed one
 Check = Callable[[], tuple[str, str]]  # an obligation: returns (method, detail) or raises
 
 
@@ -99,7 +101,10 @@ def read(cert: Mapping[str, object], path: str, instantiation: Collection[str],
     inst = fields(d["instantiation"], join(path, "instantiation"), instantiation)
     eq = inst.get("equilibrium")
     eq = None if eq is None else string(eq, join(path, "instantiation.equilibrium"))
-    name = None if d["name"] is None else identifier(d["name"], join(path, "name"))
+    name = None if d["name"] is None else string(d["name"], join(path, "name"))
+    if name is not None and not _LABEL.fullmatch(name):
+        raise FormatError(f"{join(path, 'name')}: expected null or 1 to 64 letters, digits and '_', found "
+                          f"{describe(name)}")
     expected = certificate_id(kind, eq, name)
     if d["id"] != expected:
         raise FormatError(f"{join(path, 'id')}: the id of this certificate is '{expected}' (from its kind, "
