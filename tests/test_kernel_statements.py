@@ -183,3 +183,12 @@ def test_names_shown_in_statements_cannot_carry_words() -> None:
     doc["system"]["dynamics"][1][1] = "-sin(th)\n- w"  # a line break inside an expression
     v = verify_document(rehashed(doc))
     assert v.dynamics[1] == "der w = -sin(th) - w"
+
+
+def test_request_names_are_labels() -> None:
+    doc = copy.deepcopy(PROOFS["pendulum"])
+    cert = doc["certificates"][0]
+    cert["name"], cert["id"] = "2", cert["id"] + ":2"
+    assert verdict_of(doc).verdict == "verified"
+    cert["name"], cert["id"] = "a b", cert["id"][:-2] + ":a b"
+    assert "letters, digits" in schema_detail(doc)
