@@ -297,7 +297,7 @@ def _verified_entry(path: str, sources: dict[str, tuple[str, dict[str, Any]]]) -
     certificates = [CertificateResult(id=c.id, kind=c.kind, theorem=c.theorem, citation="",
                                       verdict=REJECTED if failed else c.verdict, claims=dict(c.claims),
                                       obligations=[*failed, *(o.to_dict() for o in c.obligations)],
-                                      instantiation={}, statement=c.statement)
+                                      instantiation={}, statement=c.statement, conclusion=c.conclusion)
                     for c in verdict.certificates]
     summary = CheckResult(name=verdict.system, file=path, document={}, certificates=certificates,
                           timings={}).summary()

@@ -140,7 +140,7 @@ def check(system: System, samples: int = 48,
                                    claims=g.certificate["claims"],
                                    obligations=[o.to_dict() for o in cv.obligations],
                                    instantiation=g.certificate["instantiation"], evidence=dict(g.evidence),
-                                   statement=cv.statement)
+                                   statement=cv.statement, conclusion=cv.conclusion)
         _double_check(system, g, result, samples)
         results.append(result)
     scenarios = scenario_plots(system) if samples > 0 else []

@@ -32,11 +32,12 @@ class CertificateResult:
     plots: list[dict[str, str]] = field(default_factory=list)
     contradicted: bool = False
     statement: str = ""
+    conclusion: str = ""
 
     def summary(self) -> dict[str, Any]:
         """The entry of the ``--json`` summary (``contradicted``: simulation refuted a verified claim)."""
         return {"id": self.id, "kind": self.kind, "theorem": self.theorem, "verdict": self.verdict,
-                "statement": self.statement, "headline": self.headline,
+                "statement": self.statement, "conclusion": self.conclusion, "headline": self.headline,
                 "claims": self.claims, "obligations": self.obligations, "evidence": self.evidence,
                 "contradicted": self.contradicted}
 
@@ -101,16 +102,17 @@ class CheckResult:
 
     @property
     def headline(self) -> str:
-        """The system at a glance: how many certificates the kernel verified, and what they proved, e.g.
-        ``1 certificate verified; proved: The linear system is not controllable (rank 1 of 2); …``."""
-        n, proved = len(self.certificates), [c.statement for c in self.certificates if c.verdict == VERIFIED]
+        """The system at a glance: how many certificates the kernel verified, and what they proved in the
+        kernel's short words, e.g. ``1 certificate verified; proved: not controllable``."""
+        n = len(self.certificates)
+        proved = [c.conclusion or c.statement for c in self.certificates if c.verdict == VERIFIED]
         if n == 0:
             return "no certificate requested"
         count = f"{n} certificate{'s' * (n > 1)} verified" if len(proved) == n else \
             f"{len(proved)} of {n} certificates verified" + "".join(
                 f", {k} {v}" for v in (REJECTED, INCONCLUSIVE)
                 for k in [sum(c.verdict == v for c in self.certificates)] if k)
-        return count + (f"; proved: {'; '.join(proved)}" if proved else "; nothing proved")
+        return count + (f"; proved: {', '.join(proved)}" if proved else "; nothing proved")
 
     @property
     def warnings(self) -> list[str]:

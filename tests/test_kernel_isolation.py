@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import ast
 import subprocess
 import sys
 from pathlib import Path
@@ -30,10 +31,11 @@ def test_kernel_sources_import_only_stdlib_and_flint() -> None:
     kernel = Path(__file__).parent.parent / "certify" / "kernel"
     allowed = set(sys.stdlib_module_names) | {"flint", "certify"}
     for source in kernel.glob("*.py"):
-        for line in source.read_text().splitlines():
-            words = line.split()
-            if words[:1] in (["import"], ["from"]):
-                top = words[1].split(".")[0]
-                assert top in allowed, f"{source.name}: {line}"
+        for node in ast.walk(ast.parse(source.read_text())):
+            names = [a.name for a in node.names] if isinstance(node, ast.Import) else \
+                [node.module or ""] if isinstance(node, ast.ImportFrom) and not node.level else []
+            for name in names:
+                top = name.split(".")[0]
+                assert top in allowed, f"{source.name}:{node.lineno}: import {name}"
                 if top == "certify":
-                    assert words[1].startswith("certify.kernel"), f"{source.name}: {line}"
+                    assert name.startswith("certify.kernel"), f"{source.name}:{node.lineno}: import {name}"

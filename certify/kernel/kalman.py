@@ -236,24 +236,27 @@ def _claims(c: dict[str, object], st: _State, path: str) -> tuple[str, str]:
                      "from the obligations")
 
 
-def _statement(c: dict[str, object], st: _State, theorem: str, path: str) -> str:
+def _statement(c: dict[str, object], st: _State, theorem: str, path: str) -> tuple[str, str]:
     """What the certificate says, from its claims (checked by ``_claims``) and its equilibrium."""
     n, r = st.n, integer(c["rank"], join(path, "rank"), 0, sc.MAX_STATES)
     p = join(path, "uncontrollable_modes")
     listed = [rational(x, join(p, i)) for i, x in enumerate(array(c["uncontrollable_modes"], p, n))]
-    at = equilibrium(st.system, st.equilibrium)
+    linearized = theorem == LINEARIZED
     if r == n:
-        prop = f"is controllable (rank {r} of {n})"
-        prop += f", so the plant is locally controllable at {at}" if theorem == LINEARIZED else ""
+        prop = f"is controllable (rank {r} of {n})" + (", so the plant is locally controllable there"
+                                                        if linearized else "")
+        short = "locally controllable" if linearized else "controllable"
     else:
         prop = f"is not controllable (rank {r} of {n}); " + modes(
             listed, sc.boolean(c["modes_complete"], join(path, "modes_complete")))
-        prop += ": this says nothing about the plant's controllability" if theorem == LINEARIZED else ""
-    return fill("kalman", theorem, {"at": at, "property": prop})
+        prop += ": this says nothing about the plant's controllability" if linearized else ""
+        short = "linearization not controllable" if linearized else "not controllable"
+    return fill("kalman", theorem, {**equilibrium(st.system, st.equilibrium), "property": prop,
+                                    "short": short})
 
 
 def _read(cert: Mapping[str, object], system: System,
-          path: str) -> tuple[list[tuple[str, ob.Check]], ob.Check, Callable[[], str]]:
+          path: str) -> tuple[list[tuple[str, ob.Check]], ob.Check, Callable[[], tuple[str, str]]]:
     """Schema of a Kalman certificate: its obligations and its claims check."""
     inst, claims, theorem = ob.read(cert, path, ("equilibrium", "A", "B"),
                                     ("n", "rank", "controllable", "uncontrollable_modes", "modes_complete"))

@@ -490,9 +490,9 @@ def _reader(c: _C, key: str) -> Callable[[object, str], Any]:
     return readers[key]
 
 
-def _statement(c: _C, theorem: str, inst: Mapping[str, object]) -> str:
-    """What the certificate says, from its instantiation as the kernel read it."""
-    values = {"at": equilibrium(c.system, c.d["equilibrium"]), "V": str(inst.get("V", "")),
+def _statement(c: _C, theorem: str, inst: Mapping[str, object]) -> tuple[str, str]:
+    """The conclusion and statement of the certificate, from its instantiation as the kernel read it."""
+    values = {**equilibrium(c.system, c.d["equilibrium"]), "V": str(inst.get("V", "")),
               "region": str(c.d.get("region", ""))}
     values.update((k, number(c.d[k])) for k in ("level", "decay_rate") if k in c.d)
     values["alpha"] = values.pop("decay_rate", "")
@@ -500,7 +500,7 @@ def _statement(c: _C, theorem: str, inst: Mapping[str, object]) -> str:
 
 
 def _read(cert: Mapping[str, object], system: System,
-          path: str) -> tuple[list[tuple[str, ob.Check]], ob.Check, Callable[[], str]]:
+          path: str) -> tuple[list[tuple[str, ob.Check]], ob.Check, Callable[[], tuple[str, str]]]:
     kind = str(cert["kind"])
     keys, claim_keys, order = SPEC[kind]
     inst, claims, theorem = ob.read(cert, path, keys, claim_keys)

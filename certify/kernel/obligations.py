@@ -133,13 +133,13 @@ def sequence(x: object, path: str, order: Sequence[str], required: int,
     return todo
 
 
-Reader = Callable[[], tuple[list[tuple[str, Check]], Check, Callable[[], str]]]
+Reader = Callable[[], tuple[list[tuple[str, Check]], Check, Callable[[], tuple[str, str]]]]
 
 
 def check(cert: Mapping[str, object], read_kind: Reader) -> CertificateVerdict:
     """Run a certificate: ``read_kind`` reads its schema (a FormatError gives one rejected ``schema``
     verdict) and returns its named obligations, its claims check, run in this order, and the writer of
-    its statement (called after them; empty when what it needs cannot be read)."""
+    its conclusion and statement (called after them; empty when what they need cannot be read)."""
     raw, theorem = cert.get("claims"), cert.get("theorem")
     claims = dict(raw) if isinstance(raw, dict) else {}
     name = theorem.get("name") if isinstance(theorem, dict) else None
@@ -149,11 +149,11 @@ def check(cert: Mapping[str, object], read_kind: Reader) -> CertificateVerdict:
         todo, claims_check, statement = read_kind()
     except (FormatError, Undecidable) as e:  # Undecidable: the work budget is spent reading it
         verdict = "rejected" if isinstance(e, FormatError) else "inconclusive"
-        return certificate(cid, kind, name, "", claims,
+        return certificate(cid, kind, name, ("", ""), claims,
                            [obligation("schema", "exact", verdict, f"schema: {e}")])
     verdicts = [run(o, c) for o, c in todo] + [run("claims", claims_check)]
     try:
         words = statement()
     except (FormatError, DomainError, Undecidable, Outcome):
-        words = ""
+        words = ("", "")
     return certificate(cid, kind, name, words, claims, verdicts)

@@ -17,54 +17,65 @@ from certify.kernel.schema import System
 
 ROA = "Lyapunov sublevel-set estimate of the region of attraction"
 
-#: kind → exact theorem name → statement template. Placeholders: {at} the equilibrium ("the origin" or
-#: "equilibrium 'down' (th = 0, w = 0)"), {V}, {level}, {alpha}, {region}; for Kalman {property}
-#: (controllable or not, with rank and modes).
-THEOREMS: dict[str, dict[str, str]] = {
+#: kind → exact theorem name → (conclusion, statement) templates: the conclusion is the few words of a
+#: summary line, the statement says in full what was proved. Placeholders: {at} the equilibrium ("the
+#: origin" or "equilibrium 'down' (th = 0, w = 0)"), {eq} its short form ("the origin", "'down'"), {V},
+#: {level}, {alpha}, {region}; for Kalman {property} (controllable or not, with rank and modes) and
+#: {short} ("controllable", "not controllable").
+THEOREMS: dict[str, dict[str, tuple[str, str]]] = {
     "kalman": {
-        "Kalman rank condition": "the linear system {property}",
+        "Kalman rank condition": ("{short}", "the linear system {property}"),
         "Kalman rank condition for the linearization at an equilibrium":
-            "the linearization at {at} {property}",
+            ("{short} at {eq}", "the linearization at {at} {property}"),
     },
     "lyapunov_lmi": {
-        "Lyapunov theorem for linear systems":
+        "Lyapunov theorem for linear systems": (
+            "{eq} globally exponentially stable",
             "{at} of the closed loop is globally exponentially stable (f_cl is affine; P ≻ 0 and "
-            "AᵀP + PA + 2αP ≺ 0 with α = {alpha})",
-        "Lyapunov indirect method":
+            "AᵀP + PA + 2αP ≺ 0 with α = {alpha})"),
+        "Lyapunov indirect method": (
+            "{eq} locally exponentially stable",
             "{at} of the closed loop is locally exponentially stable (its linearization A has P ≻ 0 with "
-            "AᵀP + PA + 2αP ≺ 0, α = {alpha}); the size of its region of attraction is not estimated",
+            "AᵀP + PA + 2αP ≺ 0, α = {alpha}); the size of its region of attraction is not estimated"),
     },
     "sos_lyapunov": {
-        "Lyapunov direct method (global)":
+        "Lyapunov direct method (global)": (
+            "{eq} globally asymptotically stable",
             "{at} of the closed loop is globally asymptotically stable, with the polynomial Lyapunov "
-            "function V = {V}",
+            "function V = {V}"),
     },
     "region_of_attraction": {
-        ROA: "{{V ≤ {level}}} is positively invariant and lies in the region of attraction of {at}, for "
-             "V = {V}",
+        ROA: ("{{V ≤ {level}}} in the region of attraction of {eq}",
+              "{{V ≤ {level}}} is positively invariant and lies in the region of attraction of {at}, for "
+              "V = {V}"),
     },
     "lyapunov_identity": {
-        "Lyapunov direct method (exact identity)":
+        "Lyapunov direct method (exact identity)": (
+            "{eq} globally exponentially stable",
             "{at} of the closed loop is globally exponentially stable, with V = {V} and V̇ = −wᵀDw (D ≻ 0) "
-            "exactly",
+            "exactly"),
     },
     "lasalle": {
-        "LaSalle invariance principle":
+        "LaSalle invariance principle": (
+            "{eq} globally asymptotically stable",
             "{at} of the closed loop is globally asymptotically stable (LaSalle: V = {V} is radially "
-            "unbounded, V̇ = −wᵀDw ≤ 0, and only x* stays in {{V̇ = 0}})",
+            "unbounded, V̇ = −wᵀDw ≤ 0, and only x* stays in {{V̇ = 0}})"),
     },
     "interval_lyapunov": {
-        ROA: "{{V ≤ {level}}} for V = (x − x*)ᵀP(x − x*) lies in region '{region}' and in the region of "
-             "attraction of {at}",
+        ROA: ("{{V ≤ {level}}} in the region of attraction of {eq}",
+              "{{V ≤ {level}}} for V = (x − x*)ᵀP(x − x*) lies in region '{region}' and in the region of "
+              "attraction of {at}"),
     },
 }
 
 
-def equilibrium(system: System, name: str | None) -> str:
-    """``the origin``, or ``equilibrium 'NAME' (x = …, …)`` in the document's words."""
-    if name is None or name not in system.equilibrium_text:
-        return "the origin" if name is None else f"equilibrium '{name}'"
-    return f"equilibrium '{name}' ({system.equilibrium_text[name]})"
+def equilibrium(system: System, name: str | None) -> dict[str, str]:
+    """``{at}`` and ``{eq}``: ``the origin``, or ``equilibrium 'NAME' (x = …, …)`` in the document's words
+    and ``'NAME'``."""
+    if name is None:
+        return {"at": "the origin", "eq": "the origin"}
+    values = f" ({system.equilibrium_text[name]})" if name in system.equilibrium_text else ""
+    return {"at": f"equilibrium '{name}'{values}", "eq": f"'{name}'"}
 
 
 def number(q: fmpq) -> str:
@@ -95,8 +106,10 @@ def modes(values: Sequence[fmpq], complete: bool) -> str:
         "its uncontrollable modes were not identified"
 
 
-def fill(kind: str, theorem: str, values: Mapping[str, str]) -> str:
-    """The statement of ``theorem`` for ``kind`` with its placeholders filled (whitespace in a value
-    collapsed to single spaces, so that no value breaks a line); the first letter raised."""
-    text = THEOREMS[kind][theorem].format(**{k: " ".join(v.split()) for k, v in values.items()})
-    return text[:1].upper() + text[1:]
+def fill(kind: str, theorem: str, values: Mapping[str, str]) -> tuple[str, str]:
+    """The conclusion and the statement of ``theorem`` for ``kind``, placeholders filled (whitespace in a
+    value collapsed to single spaces, so that no value breaks a line), the statement's first letter
+    raised."""
+    words = {k: " ".join(v.split()) for k, v in values.items()}
+    conclusion, statement = (t.format(**words) for t in THEOREMS[kind][theorem])
+    return conclusion, statement[:1].upper() + statement[1:]

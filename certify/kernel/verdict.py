@@ -59,13 +59,15 @@ class CertificateVerdict(_Verdict):
     """One certificate: verified only if every obligation is and the claims follow from them.
 
     ``statement`` is what the certificate says, written by the kernel from what it read and checked
-    (``certify.kernel.statements``); it is proved only when ``verdict`` is ``verified``.
+    (``certify.kernel.statements``), and ``conclusion`` the same in a few words for summary lines; they
+    are proved only when ``verdict`` is ``verified``.
     """
 
     id: str
     kind: str
     theorem: str
     verdict: str
+    conclusion: str
     statement: str
     claims: dict[str, object]
     obligations: list[ObligationVerdict]
@@ -94,11 +96,12 @@ def obligation(name: str, method: str, verdict: str, detail: str) -> ObligationV
     return ObligationVerdict(name, method, verdict, detail, _seal=_SEAL)
 
 
-def certificate(id: str, kind: str, theorem: str, statement: str, claims: dict[str, object],
+def certificate(id: str, kind: str, theorem: str, words: tuple[str, str], claims: dict[str, object],
                 obligations: list[ObligationVerdict]) -> CertificateVerdict:
-    """Kernel-side constructor; the verdict is combined from the obligations."""
+    """Kernel-side constructor; ``words`` are the conclusion and the statement; the verdict is combined
+    from the obligations."""
     verdict = combine(o.verdict for o in obligations)
-    return CertificateVerdict(id, kind, theorem, verdict, statement, claims, obligations, _seal=_SEAL)
+    return CertificateVerdict(id, kind, theorem, verdict, *words, claims, obligations, _seal=_SEAL)
 
 
 def document(system: str, certificates: list[CertificateVerdict], error: str | None = None,

@@ -81,7 +81,7 @@ def verify_document(doc: object) -> DocumentVerdict:
                 verdicts.append(CHECKERS[kind](c, system, sc.join("certificates", i)))
             else:
                 detail = f"kind: unknown certificate kind '{kind}' (this kernel checks {', '.join(CHECKERS)})"
-                verdicts.append(certificate(cid, kind, "", "", {},
+                verdicts.append(certificate(cid, kind, "", ("", ""), {},
                                             [obligation("kind", "exact", "rejected", detail)]))
     dynamics = [f"der {x} = {f}" for x, f in zip(system.states, system.dynamics_text, strict=True)]
     return document(system.name, verdicts, None, str(doc["system_hash"]), dynamics)  # type: ignore[index]
