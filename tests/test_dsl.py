@@ -65,6 +65,8 @@ def test_double_integrator_dynamics_and_canonical():
         "inputs": ["u"],
         "outputs": [["y", "q"]],
         "dynamics": [["q", "v"], ["v", "u"]],
+        "fast": [],
+        "perturbation": None,
         "equilibria": [{"name": "origin", "state": [["q", "0"], ["v", "0"]], "input": [["u", "0"]]}],
         "feedback": [],
         "regions": [],

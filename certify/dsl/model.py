@@ -87,13 +87,18 @@ class CertificateRequest:
 
 @dataclass
 class Scenario:
-    """A ``simulate`` line: initial state, horizon, and constant inputs (others: feedback, else 0)."""
+    """A ``simulate`` line: initial state, horizon, and constant inputs (others: feedback, else 0).
+
+    ``epsilon`` is the value of the perturbation ε (``with eps = 1/100``) on a singularly perturbed
+    system, where every scenario gives one; ``None`` on any other system.
+    """
 
     name: str
     initial: dict[str, sympy.Expr]
     horizon: sympy.Expr
     inputs: dict[str, sympy.Expr]
     loc: Location
+    epsilon: sympy.Expr | None = None
 
 
 @dataclass
@@ -124,6 +129,11 @@ class System:
     These expressions are sympy-evaluated (``x^2/x`` is ``x``), for generators' numerics. What the
     kernel checks is :meth:`canonical`, printed from ``written``: the expressions as the file wrote
     them.
+
+    A singularly perturbed system ẋ = f(x, z), ε ż = g(x, z) has its fast states z in ``fast`` (they
+    are states too, in ``states`` in declaration order) and the name of ε in ``perturbation``. The
+    dynamics entry of a fast state is g, the right-hand side of ``ε·der z = g``, not ż; ε appears in
+    no expression. An ordinary system has ``fast == []`` and ``perturbation is None``.
     """
 
     name: str
@@ -143,13 +153,15 @@ class System:
     scenarios: list[Scenario]
     written: Written
     lets: dict[str, sympy.Basic] = field(default_factory=dict)
+    fast: list[sympy.Symbol] = field(default_factory=list)
+    perturbation: sympy.Symbol | None = None
 
     def parameter_values(self) -> dict[sympy.Symbol, sympy.Expr]:
         """Map each parameter symbol to its exact value."""
         return {p.symbol: p.value for p in self.parameters}
 
     def f(self) -> sympy.Matrix:
-        """The n×1 open-loop right-hand side, parameters symbolic."""
+        """The n×1 open-loop right-hand side, parameters symbolic (g for a fast state: ε ż = g)."""
         return sympy.Matrix(len(self.dynamics), 1, self.dynamics)
 
     def equilibrium_point(
@@ -178,6 +190,8 @@ class System:
             "inputs": [u.name for u in self.inputs],
             "outputs": [[name, w.outputs[name]] for name, _ in self.outputs],
             "dynamics": [[s.name, w.dynamics[s.name]] for s in self.states],
+            "fast": [s.name for s in self.states if s in self.fast],
+            "perturbation": None if self.perturbation is None else self.perturbation.name,
             "equilibria": [
                 {"name": eq.name,
                  "state": [[s.name, w.equilibria[eq.name][s.name]] for s in self.states],

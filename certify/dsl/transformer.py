@@ -49,8 +49,9 @@ Node: TypeAlias = "Tree | Token"
 Assigned: TypeAlias = "tuple[sympy.Expr, Token]"
 
 KEYWORDS = frozenset({
-    "system", "title", "source", "parameter", "state", "input", "output", "let", "der", "feedback",
-    "equilibrium", "region", "certificate", "simulate", "at", "with", "as", "from", "for", "in",
+    "system", "title", "source", "parameter", "state", "fast", "perturbation", "input", "output", "let",
+    "der", "feedback", "equilibrium", "region", "certificate", "simulate", "at", "with", "as", "from",
+    "for", "in",
 })
 SCALAR_FUNCTIONS: dict[str, Callable[[sympy.Expr], sympy.Expr]] = {
     "sin": sympy.sin, "cos": sympy.cos, "tan": sympy.tan, "exp": sympy.exp, "log": sympy.log,
@@ -69,7 +70,7 @@ _NOT_FINITE = (sympy.zoo, sympy.nan, sympy.oo, -sympy.oo)
 _MAX_NUMBER_DIGITS = 1000
 _MAX_POWER_BITS = 100_000
 _ARTICLE = {"parameter": "a parameter", "state": "a state", "input": "an input", "let": "a let",
-            "output": "an output"}
+            "output": "an output", "perturbation": "the perturbation"}
 
 
 def build_system(tree: Tree, text: str, filename: str) -> System:
@@ -109,6 +110,8 @@ class Builder:
         self.values: dict[sympy.Symbol, sympy.Expr] = {}
         self.states: list[sympy.Symbol] = []
         self.state_tokens: dict[str, Token] = {}
+        self.fast: list[sympy.Symbol] = []
+        self.perturbation: tuple[sympy.Symbol, Token] | None = None
         self.inputs: list[sympy.Symbol] = []
         self.outputs: list[tuple[str, sympy.Expr]] = []
         self.lets: dict[str, Value] = {}
@@ -243,14 +246,34 @@ class Builder:
             if state.name not in self.dynamics:
                 self.fail(f"state '{state.name}' has no 'der {state.name} = ...' equation",
                           self.state_tokens[state.name])
+        self.check_perturbation()
         return System(
             name=self.system_name, title=self.title or "", source=self.source or "", file=self.file,
             text=self.text, parameters=self.parameters, states=self.states, inputs=self.inputs,
             outputs=self.outputs, dynamics=[self.dynamics[s.name][0] for s in self.states],
             feedback=self.feedback, equilibria=self.equilibria, regions=self.regions,
             certificates=self.certificates, scenarios=list(self.scenarios.values()), written=self.written,
-            lets=dict(self.lets),
+            lets=dict(self.lets), fast=self.fast,
+            perturbation=None if self.perturbation is None else self.perturbation[0],
         )
+
+    def check_perturbation(self) -> None:
+        """A singularly perturbed system: fast states and one perturbation, each needing the other, and
+        a value of the perturbation in every scenario."""
+        if self.fast and self.perturbation is None:
+            first = self.fast[0].name
+            self.fail(f"fast state '{first}' needs the small parameter: declare it with 'perturbation eps' "
+                      f"('der {first} = g' then means eps*der {first} = g)", self.state_tokens[first])
+        if self.perturbation is None:
+            return
+        symbol, token = self.perturbation
+        if not self.fast:
+            self.fail(f"'perturbation {symbol.name}' needs at least one fast state: declare it with "
+                      f"'fast z' (its equation then means {symbol.name}*der z = g)", token)
+        for scenario in self.scenarios.values():
+            if scenario.epsilon is None:
+                self.fail(f"scenario '{scenario.name}' gives no value for the perturbation '{symbol.name}' "
+                          f"(add 'with {symbol.name} = 1/100', say)", scenario.loc)
 
     def header_line(self, tree: Tree, key: str) -> str:
         """The value of a ``system``/``title``/``source`` line, which may appear once."""
@@ -289,13 +312,29 @@ class Builder:
         self.parameters.append(Parameter(name, symbol, expr, value, self.loc(token)))
         self.values[symbol] = value
 
-    def state_stmt(self, tree: Tree) -> None:
-        """``state x, y, ...``."""
+    def state_stmt(self, tree: Tree) -> list[sympy.Symbol]:
+        """``state x, y, ...``; returns the new states."""
+        added = []
         for token in tree.children[0].children:
-            if len(self.states) >= MAX_STATES:
+            if len(self.states) + len(added) >= MAX_STATES:
                 self.fail(f"too many states: at most {MAX_STATES} are allowed", token)
-            self.states.append(self.declare(token, "state"))
+            added.append(self.declare(token, "state"))
             self.state_tokens[str(token)] = token
+        self.states.extend(added)
+        return added
+
+    def fast_stmt(self, tree: Tree) -> None:
+        """``fast z, ...``: states whose ``der z = g`` means ε·ż = g (ε: the ``perturbation``)."""
+        self.fast.extend(self.state_stmt(tree))
+
+    def perturbation_stmt(self, tree: Tree) -> None:
+        """``perturbation eps``: the name of the small parameter ε > 0 of the fast states (no value)."""
+        token = tree.children[0]
+        if self.perturbation is not None:
+            first = self.perturbation[1]
+            self.fail(f"a second perturbation: '{first}' (line {first.line}) is already the small "
+                      "parameter, and a system has exactly one", token)
+        self.perturbation = (self.declare(token, "perturbation"), token)
 
     def input_stmt(self, tree: Tree) -> None:
         """``input u, v, ...``."""
@@ -469,9 +508,15 @@ class Builder:
         horizon = self.scalar(horizon_node, "the horizon", PARAMETERS_ONLY)
         if not horizon.xreplace(self.values).is_positive:
             self.fail("the horizon must be positive", horizon_node)
-        given = self.assignments(inputs, ("input",), where) if inputs is not None else {}
+        kinds = ("input", "perturbation") if self.perturbation is not None else ("input",)
+        given = self.assignments(inputs, kinds, where) if inputs is not None else {}
+        epsilon = None
+        if self.perturbation is not None and self.perturbation[0].name in given:
+            epsilon, eps_token = given.pop(self.perturbation[0].name)
+            if not epsilon.xreplace(self.values).is_positive:
+                self.fail(f"the perturbation '{eps_token}' must be positive", eps_token)
         self.scenarios[name] = Scenario(name, {k: v for k, (v, _) in start.items()}, horizon,
-                                        {k: v for k, (v, _) in given.items()}, self.loc(token))
+                                        {k: v for k, (v, _) in given.items()}, self.loc(token), epsilon)
 
     # ------------------------------------------------------------- expressions
 
@@ -501,6 +546,9 @@ class Builder:
         kind = self.names[name][0]
         if kind == "output":
             self.fail(f"'{name}' is an output and cannot be used in expressions", token)
+        if kind == "perturbation":
+            self.fail(f"{self.where} cannot use the perturbation '{name}': it appears in no expression "
+                      f"(the equation 'der z = g' of a fast state z means {name}*der z = g)", token)
         if kind == "let":
             value = self.lets[name]
             for symbol in sorted(value.free_symbols, key=lambda s: s.name):

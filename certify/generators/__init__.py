@@ -12,6 +12,8 @@ from certify.dsl import CertificateRequest, System
 from certify.generators import identity, interval, kalman, lmi, roa, sos_lyapunov
 from certify.generators.base import Generated, GenerationFailed
 from certify.generators.closed_loop import request_error
+from certify.kernel.kalman import singular_refusal
+from certify.kernel.lyapunov import SPEC
 
 Generator = Callable[[System, CertificateRequest], Generated]
 
@@ -25,6 +27,9 @@ OPTIONS: dict[str, frozenset[str]] = {
     "lasalle": frozenset({"V", "L", "K"}),
     "interval_lyapunov": frozenset({"region", "bisections"}),
 }
+
+#: The kinds the kernel checks about ẋ = f(x, u): refused on a singularly perturbed system.
+ORDINARY_KINDS = frozenset({"kalman", *SPEC})
 
 #: Options whose value is a quoted string; every other option's value is an expression.
 STRING_OPTIONS = frozenset({"solver", "region"})
@@ -43,9 +48,10 @@ GENERATORS: dict[str, Generator] = {
 def validate(system: System) -> None:
     """Reject, before anything runs, a certificate line that cannot be answered as written.
 
-    Checks: every option is one its kind knows, with a value of its type (a quoted string or an
-    expression, ``STRING_OPTIONS``); ``kalman`` has an input to control with and a known
-    equilibrium; ``interval_lyapunov`` names a declared region that bounds every state.
+    Checks: a kind about ẋ = f(x, u) (``ORDINARY_KINDS``) is not asked of a singularly perturbed
+    system, as the kernel would refuse it; every option is one its kind knows, with a value of its type
+    (a quoted string or an expression, ``STRING_OPTIONS``); ``kalman`` has an input to control with and
+    a known equilibrium; ``interval_lyapunov`` names a declared region that bounds every state.
 
     Raises
     ------
@@ -53,6 +59,9 @@ def validate(system: System) -> None:
         Pointing at the ``certificate`` line, or at the ``region`` line for a region that falls short.
     """
     for request in system.certificates:
+        if system.fast and request.kind in ORDINARY_KINDS:
+            raise request_error(request, singular_refusal(request.kind, [z.name for z in system.fast],
+                                                          str(system.perturbation)))
         known = OPTIONS.get(request.kind, frozenset())
         unknown = sorted(set(request.options) - known)
         if unknown:
@@ -70,4 +79,5 @@ def validate(system: System) -> None:
             interval.requested_region(system, request)
 
 
-__all__ = ["GENERATORS", "OPTIONS", "GenerationFailed", "Generated", "Generator", "validate"]
+__all__ = ["GENERATORS", "OPTIONS", "ORDINARY_KINDS", "GenerationFailed", "Generated", "Generator",
+           "validate"]

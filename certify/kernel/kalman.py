@@ -6,7 +6,7 @@ matrix C = [B AB … A^{n−1}B] from them; the certificate's A, B are only comp
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import partial
 
@@ -57,6 +57,19 @@ class _State:
         if self.r_lo is not None and self.r_lo == self.n:
             return True
         return self.modes is not None and self.r_lo is not None and len(self.modes) == self.n - self.r_lo
+
+
+def singular_refusal(kind: str, fast: Sequence[str], perturbation: str | None) -> str:
+    """Why a kind about ẋ = f(x, u) (Kalman, the Lyapunov kinds) says nothing about a singularly perturbed
+    system ẋ = f(x, z), ε ż = g(x, z), whose fast states' dynamics are g, not ż."""
+    return (f"the system is singularly perturbed ({perturbation}·der {', '.join(fast)} = g): {kind} is about "
+            "ẋ = f(x, u); use the singular_perturbation kinds")
+
+
+def require_ordinary(system: System, kind: str) -> None:
+    """Raise FormatError (a schema rejection) when ``system`` has fast states (see ``singular_refusal``)."""
+    if system.fast:
+        raise FormatError(singular_refusal(kind, system.fast, system.perturbation))
 
 
 def point(system: System, equilibrium: str | None) -> dict[str, Value]:
@@ -258,6 +271,7 @@ def _statement(c: dict[str, object], st: _State, theorem: str, path: str) -> tup
 def _read(cert: Mapping[str, object], system: System,
           path: str) -> tuple[list[tuple[str, ob.Check]], ob.Check, Callable[[], tuple[str, str]]]:
     """Schema of a Kalman certificate: its obligations and its claims check."""
+    require_ordinary(system, "kalman")
     inst, claims, theorem = ob.read(cert, path, ("equilibrium", "A", "B"),
                                     ("n", "rank", "controllable", "uncontrollable_modes", "modes_complete"))
     ip = join(path, "instantiation")

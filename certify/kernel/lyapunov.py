@@ -24,7 +24,7 @@ from certify.kernel.algebra import MAX_DEGREE, Algebra, Quo
 from certify.kernel.errors import FormatError, Undecidable
 from certify.kernel.evaluate import evaluate, jacobian_at
 from certify.kernel.expr import Call, Expr, Num, degree, substitute
-from certify.kernel.kalman import point
+from certify.kernel.kalman import point, require_ordinary
 from certify.kernel.linalg import charge_elimination, charge_product, ldlt_failing_pivot, matrices, rank
 from certify.kernel.numbers import Value, show
 from certify.kernel.obligations import reject, undecided
@@ -502,6 +502,7 @@ def _statement(c: _C, theorem: str, inst: Mapping[str, object]) -> tuple[str, st
 def _read(cert: Mapping[str, object], system: System,
           path: str) -> tuple[list[tuple[str, ob.Check]], ob.Check, Callable[[], tuple[str, str]]]:
     kind = str(cert["kind"])
+    require_ordinary(system, kind)
     keys, claim_keys, order = SPEC[kind]
     inst, claims, theorem = ob.read(cert, path, keys, claim_keys)
     eq = inst["equilibrium"]

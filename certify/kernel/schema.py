@@ -204,7 +204,9 @@ class System:
     """A canonical system, validated and parsed; ``equilibria`` maps a name to (state, input) values,
     ``feedback`` an input to its law, ``regions`` a name to its ``(state, lo, hi)`` bounds; the texts keep
     the document's own words for statements: the right-hand sides in state order, and an equilibrium's
-    name → ``"x = 0, y = 1"``."""
+    name → ``"x = 0, y = 1"``. A singularly perturbed system (ẋ = f, ε ż = g) lists its fast states z in
+    ``fast`` (in state order; their dynamics are g) and names ε in ``perturbation``; an ordinary one has
+    ``fast == ()`` and ``perturbation is None``."""
 
     name: str
     parameters: tuple[tuple[str, Expr], ...]
@@ -216,6 +218,8 @@ class System:
     regions: Mapping[str, tuple[tuple[str, Expr, Expr], ...]]
     dynamics_text: tuple[str, ...]
     equilibrium_text: Mapping[str, str]
+    fast: tuple[str, ...] = ()
+    perturbation: str | None = None
 
 
 def _pairs(x: object, path: str, max_len: int) -> list[tuple[str, object, str]]:
@@ -233,10 +237,30 @@ def _assignment(x: object, path: str, expected: tuple[str, ...],
     return tuple(expression(v, p, allowed) for _, v, p in pairs)
 
 
+def _fast(d: Mapping[str, object], path: str, states: tuple[str, ...],
+          declared: Collection[str]) -> tuple[tuple[str, ...], str | None]:
+    """The fast states (some states, in state order) and the perturbation's name: null exactly when there
+    are no fast states, else an identifier that names no parameter, state or input."""
+    fp, pp = join(path, "fast"), join(path, "perturbation")
+    fast = tuple(string(z, join(fp, i)) for i, z in enumerate(array(d["fast"], fp, len(states))))
+    if list(fast) != [s for s in states if s in fast]:
+        raise _fail(fp, f"expected some of the states {list(states)}, once each and in this order")
+    if d["perturbation"] is None:
+        if fast:
+            raise _fail(pp, "a system with fast states needs the name of its perturbation, not null")
+        return fast, None
+    name = identifier(d["perturbation"], pp)
+    if not fast:
+        raise _fail(pp, f"'{name}' perturbs no state: it must be null when 'fast' is []")
+    if name in declared:
+        raise _fail(pp, f"'{name}' is already the name of a parameter, state or input")
+    return fast, name
+
+
 def read_system(x: object, path: str = "system") -> System:
     """Validate and parse a canonical system (docs/formats.md); FormatError names the first problem."""
-    d = fields(x, path, ("name", "parameters", "states", "inputs", "outputs", "dynamics", "equilibria",
-                         "feedback", "regions"))
+    d = fields(x, path, ("name", "parameters", "states", "inputs", "outputs", "dynamics", "fast",
+                         "perturbation", "equilibria", "feedback", "regions"))
     declared: list[str] = []
 
     def declare(name: str, p: str) -> str:
@@ -258,6 +282,7 @@ def read_system(x: object, path: str = "system") -> System:
     states, inputs = variables
     if not states:
         raise _fail(join(path, "states"), "a system needs at least one state")
+    fast, perturbation = _fast(d, path, states, declared)  # expressions never use it: it is not declared
     for _, v, p in _pairs(d["outputs"], join(path, "outputs"), MAX_ITEMS):
         expression(v, p, declared)
     equilibria: dict[str, tuple[tuple[Expr, ...], tuple[Expr, ...]]] = {}
@@ -291,4 +316,4 @@ def read_system(x: object, path: str = "system") -> System:
                               for j, (v, b) in enumerate(zip(names, bounds, strict=True)))
     words = tuple(" ".join(str(v).split()) for _, v in d["dynamics"])  # type: ignore[attr-defined]
     return System(identifier(d["name"], join(path, "name")), tuple(parameters), states, inputs, dynamics,
-                  equilibria, laws, regions, words, texts)
+                  equilibria, laws, regions, words, texts, fast, perturbation)

@@ -230,7 +230,7 @@ def _local_starts(dyn: numeric.Dynamics, xstar: np.ndarray, count: int, seed: in
 
 
 def _prepare(system: System, cset: CertifiedSet, samples: int, seed: int,
-             inputs: dict[str, sympy.Expr] | None) -> _Campaign:
+             inputs: dict[str, sympy.Expr] | None, epsilon: sympy.Expr | None) -> _Campaign:
     """Generate the numeric code, evaluate x* and draw the initial states."""
     values = system.parameter_values()
     states = list(system.states)
@@ -239,7 +239,7 @@ def _prepare(system: System, cset: CertifiedSet, samples: int, seed: int,
     except KeyError as missing:
         raise ValueError(f"simulate: the equilibrium gives no value for state {missing}") from None
     xstar = np.array([float(exact[s]) for s in states])
-    dyn = numeric.dynamics(system, inputs)
+    dyn = numeric.dynamics(system, inputs, epsilon)
     offsets, dV, v_star_exact = numeric.centred(sympy.sympify(cset.V).xreplace(values), states, exact)
     v_code = numeric.generate(offsets, dV)
     grad_code = numeric.generate(offsets, [sympy.diff(dV, y) for y in offsets])
@@ -268,9 +268,10 @@ def _prepare(system: System, cset: CertifiedSet, samples: int, seed: int,
                      level=level, samples=drawn, where=where, warnings=warnings)
 
 
-def sample_set(system: System, cset: CertifiedSet, *, samples: int = 48, seed: int = 0) -> np.ndarray:
-    """The initial states :func:`double_check` uses, one per row (same ``samples`` and ``seed``)."""
-    return _prepare(system, cset, samples, seed, None).samples.x0
+def sample_set(system: System, cset: CertifiedSet, *, samples: int = 48, seed: int = 0,
+               epsilon: sympy.Expr | None = None) -> np.ndarray:
+    """The initial states :func:`double_check` uses, one per row (same ``samples``, ``seed``, ``epsilon``)."""
+    return _prepare(system, cset, samples, seed, None, epsilon).samples.x0
 
 
 def _default_horizon(camp: _Campaign) -> float:
@@ -295,8 +296,8 @@ def _region(camp: _Campaign, cset: CertifiedSet) -> plots.Region:
 
 
 def double_check(system: System, cset: CertifiedSet, *, samples: int = 48, horizon: float | None = None,
-                 seed: int = 0, workers: int = 1,
-                 inputs: dict[str, sympy.Expr] | None = None) -> SimulationEvidence:
+                 seed: int = 0, workers: int = 1, inputs: dict[str, sympy.Expr] | None = None,
+                 epsilon: sympy.Expr | None = None) -> SimulationEvidence:
     """Sample initial states where the claim applies and test what it says (module docstring).
 
     Parameters
@@ -316,14 +317,23 @@ def double_check(system: System, cset: CertifiedSet, *, samples: int = 48, horiz
         Processes; ``> 1`` uses a process pool, with results identical to ``workers = 1``.
     inputs : dict or None
         Constant values for inputs by name (e.g. the equilibrium's u* for an open-loop claim).
+    epsilon : sympy expression or None
+        The value of ε of a singularly perturbed system (ẋ = f, ε ż = g), which is integrated with
+        ż = g/ε. Without one such a system is not simulated: the evidence is only ``skipped``, with
+        the reason, and contradicts nothing.
 
     Returns
     -------
     SimulationEvidence
     """
+    if system.fast and epsilon is None:
+        reason = (f"the system is singularly perturbed ({system.perturbation}·der "
+                  f"{', '.join(z.name for z in system.fast)} = g): a campaign needs a value of "
+                  f"{system.perturbation}, and none was given")
+        return SimulationEvidence(evidence={"skipped": reason}, plots=[], contradicts=False)
     start = time.perf_counter()
     rule = RULES[str(cset.claim)]
-    camp = _prepare(system, cset, samples, seed, inputs)
+    camp = _prepare(system, cset, samples, seed, inputs, epsilon)
     T = float(horizon) if horizon is not None else _default_horizon(camp)
     x0s = camp.samples.x0
     radius = float(np.max(np.linalg.norm(x0s - camp.xstar, axis=1), initial=0.0))
@@ -385,19 +395,19 @@ def scenario_plots(system: System) -> list[dict[str, str]]:
     """One plot of the states over time per ``simulate`` scenario of ``system``.
 
     Inputs the scenario lists are held at its constants; the others follow their feedback law,
-    else 0 (docs/dsl.md).
+    else 0 (docs/dsl.md). A singularly perturbed system is integrated at the scenario's ε.
     """
     values = system.parameter_values()
     names = [s.name for s in system.states]
     out = []
     for sc in system.scenarios:
-        dyn = numeric.dynamics(system, sc.inputs)
+        dyn = numeric.dynamics(system, sc.inputs, sc.epsilon)
         x0 = np.array([float(sympy.sympify(sc.initial[n]).xreplace(values)) for n in names])
         T = float(sympy.sympify(sc.horizon).xreplace(values))
         t, X, note = numeric.integrate(dyn, x0, T)
         start = ", ".join(f"{n} = {v:.6g}" for n, v in zip(names, x0, strict=True))
-        held = ", ".join(f"{u} = {float(sympy.sympify(v).xreplace(values)):.6g}"
-                         for u, v in sc.inputs.items())
+        given = {**sc.inputs, **({str(system.perturbation): sc.epsilon} if sc.epsilon is not None else {})}
+        held = ", ".join(f"{u} = {float(sympy.sympify(v).xreplace(values)):.6g}" for u, v in given.items())
         title = f"scenario {sc.name}: from {start} for {T:.6g}" + (f" with {held}" if held else "")
         out.append(plots.scenario_plot(title, names, t, X, note))
     return out

@@ -150,12 +150,24 @@ class Dynamics:
         return rhs, jac
 
 
-def closed_loop(system: Any, overrides: dict[str, sympy.Expr] | None = None) -> list[sympy.Expr]:
-    """The right-hand side with inputs substituted and parameter values in.
+def closed_loop(system: Any, overrides: dict[str, sympy.Expr] | None = None,
+                epsilon: sympy.Expr | None = None) -> list[sympy.Expr]:
+    """The time derivative of the state with inputs substituted and parameter values in.
 
     An input takes its value from ``overrides`` (a scenario's constant inputs), else its feedback
-    law, else 0.
+    law, else 0. On a singularly perturbed system (ẋ = f, ε ż = g) the derivative of a fast state
+    is g/ε for the given value ``epsilon`` of ε.
+
+    Raises
+    ------
+    ValueError
+        If the system has fast states and ``epsilon`` is not a positive number.
     """
+    fast = set(system.fast)
+    if fast and not (epsilon is not None and sympy.sympify(epsilon).xreplace(system.parameter_values())
+                     .is_positive):
+        raise ValueError(f"simulate: the system is singularly perturbed: a value {system.perturbation} > 0 "
+                         f"is needed to integrate it, not {epsilon}")
     overrides = overrides or {}
     values = system.parameter_values()
     inputs = {}
@@ -166,16 +178,20 @@ def closed_loop(system: Any, overrides: dict[str, sympy.Expr] | None = None) -> 
             inputs[u] = system.feedback[u.name]
         else:
             inputs[u] = sympy.Integer(0)
-    return [rhs.xreplace(inputs).xreplace(values) for rhs in system.dynamics]
+    rates = [rhs / epsilon if s in fast else rhs
+             for s, rhs in zip(system.states, system.dynamics, strict=True)]
+    return [rate.xreplace(inputs).xreplace(values) for rate in rates]
 
 
-def dynamics(system: Any, overrides: dict[str, sympy.Expr] | None = None) -> Dynamics:
+def dynamics(system: Any, overrides: dict[str, sympy.Expr] | None = None,
+             epsilon: sympy.Expr | None = None) -> Dynamics:
     """The closed-loop right-hand side and its analytic Jacobian as code (see :func:`closed_loop`).
 
-    Cached by a hash of the closed loop, so each system is differentiated and compiled once.
+    Cached by a hash of the closed loop, so each system (and value of ε) is differentiated and
+    compiled once.
     """
     states = list(system.states)
-    f = closed_loop(system, overrides)
+    f = closed_loop(system, overrides, epsilon)
     key = hashlib.sha256(sympy.srepr((states, f)).encode()).hexdigest()
     if key not in _DYNAMICS:
         jac = sympy.Matrix(f).jacobian(states)
