@@ -16,12 +16,15 @@ from flint import fmpq
 from certify.kernel.schema import System
 
 ROA = "Lyapunov sublevel-set estimate of the region of attraction"
+SINGULAR = "Linear singular perturbation theorem"
+DELAY = "Delay margin by imaginary-axis crossings"
 
 #: kind → exact theorem name → (conclusion, statement) templates: the conclusion is the few words of a
 #: summary line, the statement says in full what was proved. Placeholders: {at} the equilibrium ("the
 #: origin" or "equilibrium 'down' (th = 0, w = 0)"), {eq} its short form ("the origin", "'down'"), {V},
 #: {level}, {alpha}, {region}; for Kalman {property} (controllable or not, with rank and modes) and
-#: {short} ("controllable", "not controllable").
+#: {short} ("controllable", "not controllable"); for singular_perturbation {range} ("every ε in (0, 1/3]"),
+#: {fast}, {stability}, {bound}; for delay_margin {delays} ("every delay T in [0, 0.6)"), {input}, {crossing}.
 THEOREMS: dict[str, dict[str, tuple[str, str]]] = {
     "kalman": {
         "Kalman rank condition": ("{short}", "the linear system {property}"),
@@ -65,6 +68,16 @@ THEOREMS: dict[str, dict[str, tuple[str, str]]] = {
         ROA: ("{{V ≤ {level}}} in the region of attraction of {eq}",
               "{{V ≤ {level}}} for V = (x − x*)ᵀP(x − x*) lies in region '{region}' and in the region of "
               "attraction of {at}"),
+    },
+    "singular_perturbation": {
+        SINGULAR: ("{eq} exponentially stable for {range}",
+                   "for {range} the linearization at {at} of the singularly perturbed system ({fast}) is "
+                   "Hurwitz, so {eq} is {stability}{bound}; A22 and A0 = A11 − A12·A22⁻¹·A21 are Hurwitz"),
+    },
+    "delay_margin": {
+        DELAY: ("{eq} stable for {delays}",
+                "for {delays} in the feedback law of {input} the linearization at {at} is exponentially "
+                "stable{crossing}"),
     },
 }
 

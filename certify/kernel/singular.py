@@ -1,0 +1,237 @@
+"""Linear singular-perturbation certificates (docs/formats.md, ``singular_perturbation``).
+
+Slow states x, fast states z: ẋ = f(x, z), ε ż = g(x, z), inputs replaced by their feedback laws. At x*
+the kernel recomputes the Jacobian (blocks A11 = ∂f/∂x, A12 = ∂f/∂z, A21 = ∂g/∂x, A22 = ∂g/∂z) and
+checks, exactly: A22 invertible, A22 and A0 = A11 − A12·A22⁻¹·A21 Hurwitz, and an enclosure [a, b] of
+ε* = sup{ē : A(ε) = [[A11, A12], [A21/ε, A22/ε]] is Hurwitz for every ε in (0, ē)}. With m fast states,
+ε^m·det(sI − A(ε)) = det([[sI − A11, −A12], [−A21, εsI − A22]]) has leading coefficient ε^m > 0, so A(ε)
+is Hurwitz iff its Hurwitz determinants Δ₁(ε), …, Δ_N(ε), polynomials in ε, are all > 0.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from functools import partial
+
+from flint import fmpq, fmpq_mat, fmpq_poly
+
+from certify.kernel import obligations as ob
+from certify.kernel import schema as sc
+from certify.kernel.errors import FormatError
+from certify.kernel.linalg import charge_elimination, charge_product, matrices
+from certify.kernel.lyapunov import _C, _equilibrium, _jacobian, closed_loop
+from certify.kernel.numbers import Value
+from certify.kernel.obligations import reject, undecided
+from certify.kernel.roots import (
+    count_roots,
+    hurwitz_determinants,
+    hurwitz_failure,
+    interpolate,
+    positive_part,
+)
+from certify.kernel.schema import System, join
+from certify.kernel.statements import SINGULAR, equilibrium, fill, number
+from certify.kernel.verdict import CertificateVerdict
+
+KEYS = ("equilibrium", "A11", "A12", "A21", "A22", "eps_star")
+ORDER = ("equilibrium", "linearization", "A22_invertible", "A22_hurwitz", "reduced_hurwitz", "eps_star")
+_CONDITION = re.compile(r"Delta_([1-9][0-9]{0,2})")
+
+
+def hurwitz_conditions(j: fmpq_mat, fast: Sequence[bool]) -> list[fmpq_poly]:
+    """Δ₁(ε), …, Δ_N(ε) of ε^m·det(sI − A(ε)), A(ε) the Jacobian ``j`` with its ``fast`` rows divided by ε,
+    each divided by its largest power of ε (which keeps its sign on ε > 0).
+
+    Δ_k has degree ≤ N·m in ε, so it is interpolated exactly from its values at ε = 1, …, N·m + 1 (the
+    Hurwitz determinants of the rational characteristic polynomial there).
+    """
+    n, m = j.nrows(), sum(fast)
+    samples = []
+    for e in range(1, n * m + 2):
+        eps = fmpq(e)
+        a = fmpq_mat(n, n, [j[r, c] / eps if fast[r] else j[r, c] for r in range(n) for c in range(n)])
+        charge_elimination(a)
+        samples.append((eps, hurwitz_determinants([c * eps**m for c in a.charpoly().coeffs()[::-1]])))
+    return [positive_part(interpolate([(e, d[k]) for e, d in samples])) for k in range(n)]
+
+
+@dataclass
+class _S:
+    """One certificate: the closed loop at x* (shared with the Lyapunov kinds), the slow and fast state
+    indices, the certificate's blocks and its bracket of ε* (``None``: +∞)."""
+
+    c: _C
+    slow: list[int]
+    fast: list[int]
+    blocks: dict[str, list[list[sc.Number]]]
+    bracket: tuple[fmpq, fmpq, str] | None
+
+    def jacobian(self) -> list[list[Value]]:
+        return _jacobian(self.c)
+
+    def exact(self) -> dict[str, fmpq_mat]:
+        """The kernel's J, A11, A12, A21, A22 as rational matrices (inconclusive when irrational)."""
+        j = matrices(self.jacobian())[0]
+        if not isinstance(j, fmpq_mat):
+            raise undecided("needs a rational linearization, but the Jacobian at x* has irrational entries")
+        out = {"J": j}
+        for label, (rows, cols) in self.parts().items():
+            out[label] = fmpq_mat(len(rows), len(cols), [j[r, c] for r in rows for c in cols])
+        return out
+
+    def parts(self) -> dict[str, tuple[list[int], list[int]]]:
+        s, z = self.slow, self.fast
+        return {"A11": (s, s), "A12": (s, z), "A21": (z, s), "A22": (z, z)}
+
+
+def _linearization(st: _S) -> tuple[str, str]:
+    jac, methods = st.jacobian(), []
+    for label, (rows, cols) in st.parts().items():
+        methods.append(ob.compare(label, [[jac[r][c] for c in cols] for r in rows], st.blocks[label]))
+    return ("exact" if set(methods) == {"exact"} else "rigorous"), (
+        "∂f/∂x, ∂f/∂z, ∂g/∂x, ∂g/∂z of the closed loop at x*, recomputed by forward-mode differentiation, "
+        "match A11, A12, A21, A22 (exact entries equal; interval entries contain the kernel's enclosure)")
+
+
+def _a22_invertible(st: _S) -> tuple[str, str]:
+    a22 = st.exact()["A22"]
+    charge_elimination(a22)
+    det = a22.det()
+    if det == 0:
+        raise reject("det A22 = 0: the boundary layer has no isolated root z = h(x)")
+    return "exact", f"det A22 = {number(det)} ≠ 0 (exact)"
+
+
+def _hurwitz(label: str, m: fmpq_mat) -> tuple[str, str]:
+    charge_elimination(m)
+    p = m.charpoly()
+    failure = hurwitz_failure(p)
+    if failure is not None:
+        raise reject(f"{label} is not Hurwitz: its characteristic polynomial {p.str(var='s')} has the "
+                     f"Hurwitz determinant Δ_{failure[0]} = {number(failure[1])} ≤ 0")
+    return "exact", (f"the characteristic polynomial {p.str(var='s')} of {label} has every Hurwitz "
+                     "determinant > 0 (exact Routh–Hurwitz), so every eigenvalue has Re λ < 0")
+
+
+def _a22_hurwitz(st: _S) -> tuple[str, str]:
+    return _hurwitz("A22", st.exact()["A22"])
+
+
+def _reduced_hurwitz(st: _S) -> tuple[str, str]:
+    e = st.exact()
+    a22 = e["A22"]
+    charge_elimination(a22)
+    if a22.det() == 0:
+        raise undecided("not checked: A22 is singular, so A0 is undefined", "exact")
+    charge_product(e["A12"], a22)
+    return _hurwitz("A0 = A11 − A12·A22⁻¹·A21", e["A11"] - e["A12"] * a22.inv() * e["A21"])
+
+
+def _eps_star(st: _S) -> tuple[str, str]:
+    e = st.exact()
+    fast = [i in st.fast for i in range(e["J"].nrows())]
+    conditions = hurwitz_conditions(e["J"], fast)
+    for k, c in enumerate(conditions, 1):
+        if c.is_zero():
+            raise reject(f"Δ_{k}(ε) ≡ 0: the linearization is Hurwitz for no ε")
+    upper = None if st.bracket is None else st.bracket[0]
+    for k, c in enumerate(conditions, 1):
+        roots, at = count_roots(c, fmpq(0), upper), upper if upper is not None else fmpq(1)
+        if roots or not c(at) > 0:
+            where = f"(0, {upper}]" if upper is not None else "(0, ∞)"
+            raise reject(f"Δ_{k}(ε) = {c.str(var='ε')} has {roots} root(s) in {where} and the value "
+                         f"{number(c(at))} at ε = {at}, so it is not > 0 on all of {where}")
+    if st.bracket is None:
+        return "exact", (f"none of Δ_1 … Δ_{len(conditions)} has a root in (0, ∞) (Sturm) and each is > 0 at "
+                         "ε = 1: the linearization is Hurwitz for every ε > 0, ε* = +∞")
+    a, b, name = st.bracket
+    match = _CONDITION.fullmatch(name)
+    if match is None or not 1 <= int(match.group(1)) <= len(conditions):
+        raise reject(f"the failing condition must be one of Delta_1 … Delta_{len(conditions)}, not '{name}'")
+    c = conditions[int(match.group(1)) - 1]
+    if c(b) > 0:
+        raise reject(f"{name}(ε) = {c.str(var='ε')} is {number(c(b))} > 0 at ε = {b}, so it does not show "
+                     "the linearization unstable there")
+    return "exact", (f"Δ_1 … Δ_{len(conditions)} have no root in (0, {a}] (Sturm) and are > 0 at ε = {a}: "
+                     f"the linearization is Hurwitz for every ε in (0, {a}]; {name}({b}) = {number(c(b))} "
+                     f"≤ 0, so it is not Hurwitz at ε = {b}: {a} ≤ ε* ≤ {b}")
+
+
+_CHECKS: dict[str, Callable[[_S], tuple[str, str]]] = {
+    "equilibrium": lambda st: _equilibrium(st.c), "linearization": _linearization,
+    "A22_invertible": _a22_invertible, "A22_hurwitz": _a22_hurwitz, "reduced_hurwitz": _reduced_hurwitz,
+    "eps_star": _eps_star}
+
+
+def _claim(x: object, path: str) -> tuple[fmpq, fmpq] | None:
+    if x == "inf":
+        return None
+    lo, hi = (sc.rational(v, join(path, i)) for i, v in enumerate(sc.array(x, path, 2, 2)))
+    return lo, hi
+
+
+def _claims(st: _S, claims: dict[str, object], path: str) -> tuple[str, str]:
+    claimed = _claim(claims["eps_star"], join(path, "eps_star"))
+    mine = None if st.bracket is None else st.bracket[:2]
+    if claimed != mine:
+        raise reject(f"claims.eps_star: claimed {claims['eps_star']!r}, but the instantiation's bracket is "
+                     f"{'inf' if mine is None else [str(v) for v in mine]}")
+    return "exact", "the claim eps_star is the bracket that the eps_star obligation checks"
+
+
+def _bracket(x: object, path: str) -> tuple[fmpq, fmpq, str] | None:
+    if x is None:
+        return None
+    d = sc.fields(x, path, ("interval", "condition"))
+    lo, hi = (sc.rational(v, join(join(path, "interval"), i))
+              for i, v in enumerate(sc.array(d["interval"], join(path, "interval"), 2, 2)))
+    if not 0 < lo < hi:
+        raise FormatError(f"{join(path, 'interval')}: expected 0 < a < b, found [{lo}, {hi}]")
+    return lo, hi, sc.string(d["condition"], join(path, "condition"))
+
+
+def _statement(st: _S, system: System) -> tuple[str, str]:
+    eq = st.c.d["equilibrium"]
+    fast = ", ".join(system.states[i] for i in st.fast)
+    values = {**equilibrium(system, eq), "fast": f"{system.perturbation}·der {fast} = g",
+              "stability": "locally exponentially stable" if eq is not None else
+              "globally exponentially stable (the system is linear as written)"}
+    if st.bracket is None:
+        values.update(range="every ε > 0", bound=": ε* = +∞")
+    else:
+        a, b, name = st.bracket
+        values.update(range=f"every ε in (0, {number(a)}]", bound=f"; it is not Hurwitz at ε = {number(b)} "
+                      f"({name.replace('Delta_', 'Δ_')} ≤ 0 there): ε* ∈ [{number(a)}, {number(b)}]")
+    return fill("singular_perturbation", SINGULAR, values)
+
+
+def _read(cert: Mapping[str, object], system: System,
+          path: str) -> tuple[list[tuple[str, ob.Check]], ob.Check, Callable[[], tuple[str, str]]]:
+    inst, claims, _ = ob.read(cert, path, KEYS, ("eps_star",))
+    slow = [i for i, x in enumerate(system.states) if x not in system.fast]
+    fast = [i for i, x in enumerate(system.states) if x in system.fast]
+    if not fast or not slow:
+        raise FormatError("singular_perturbation needs slow states and fast states (declared 'fast')")
+    ip = join(path, "instantiation")
+    eq = None if inst["equilibrium"] is None else sc.string(inst["equilibrium"], join(ip, "equilibrium"))
+    c = _C("singular_perturbation", system, eq is None, {"equilibrium": eq}, closed_loop(system))
+    sizes = {"A11": (slow, slow), "A12": (slow, fast), "A21": (fast, slow), "A22": (fast, fast)}
+    blocks = {k: sc.matrix(inst[k], join(ip, k), len(r), len(cl)) for k, (r, cl) in sizes.items()}
+    st = _S(c, slow, fast, blocks, _bracket(inst["eps_star"], join(ip, "eps_star")))
+    todo = ob.sequence(cert["obligations"], join(path, "obligations"), ORDER, len(ORDER), {})
+    return ([(o, partial(_CHECKS[o], st)) for o, _, _ in todo],
+            partial(_claims, st, claims, join(path, "claims")), partial(_statement, st, system))
+
+
+def check(cert: Mapping[str, object], system: System, path: str) -> CertificateVerdict:
+    """Check one ``singular_perturbation`` certificate found at JSON ``path``.
+
+    Returns
+    -------
+    CertificateVerdict
+        One verdict per obligation of ``ORDER``, then ``claims``; a certificate that does not follow the
+        format gets a single rejected ``schema`` verdict.
+    """
+    return ob.check(cert, partial(_read, cert, system, path))
