@@ -22,6 +22,9 @@ CERTIFICATE_KINDS: dict[str, str] = {
     "lyapunov_identity": "Lyapunov function whose derivative is an exact identity (sin/cos allowed)",
     "lasalle": "LaSalle's invariance principle",
     "interval_lyapunov": "Lyapunov sublevel set of a non-polynomial system by interval branch and bound",
+    "singular_perturbation": "the supremum ε* of the ε for which a linearized singularly perturbed system "
+                             "is Hurwitz",
+    "delay_margin": "the largest delay of a single-input feedback law keeping the linearization stable",
 }
 
 #: Size limits: a file beyond them is rejected with a message naming the limit.

@@ -9,7 +9,7 @@ from __future__ import annotations
 from collections.abc import Callable
 
 from certify.dsl import CertificateRequest, System
-from certify.generators import identity, interval, kalman, lmi, roa, sos_lyapunov
+from certify.generators import delay, identity, interval, kalman, lmi, roa, singular, sos_lyapunov
 from certify.generators.base import Generated, GenerationFailed
 from certify.generators.closed_loop import request_error
 from certify.kernel.kalman import singular_refusal
@@ -26,6 +26,8 @@ OPTIONS: dict[str, frozenset[str]] = {
     "lyapunov_identity": frozenset({"V"}),
     "lasalle": frozenset({"V", "L", "K"}),
     "interval_lyapunov": frozenset({"region", "bisections"}),
+    "singular_perturbation": frozenset(),
+    "delay_margin": frozenset(),
 }
 
 #: The kinds the kernel checks about ẋ = f(x, u): refused on a singularly perturbed system.
@@ -42,6 +44,8 @@ GENERATORS: dict[str, Generator] = {
     "lyapunov_identity": identity.generate,
     "lasalle": identity.generate,
     "interval_lyapunov": interval.generate,
+    "singular_perturbation": singular.generate,
+    "delay_margin": delay.generate,
 }
 
 
