@@ -24,7 +24,8 @@ Doc = dict[str, Any]
 def system(name: str, dynamics: list[list[str]], states: list[str], inputs: list[str],
            parameters: list[list[str]] | None = None, equilibria: list[Doc] | None = None) -> Doc:
     return {"name": name, "parameters": parameters or [], "states": states, "inputs": inputs, "outputs": [],
-            "dynamics": dynamics, "equilibria": equilibria or [], "feedback": [], "regions": []}
+            "dynamics": dynamics, "fast": [], "perturbation": None, "equilibria": equilibria or [],
+            "feedback": [], "regions": []}
 
 
 def kalman(a: list[list[Any]], b: list[list[Any]], rows: list[int], cols: list[int], n: int,

@@ -42,7 +42,7 @@ def system(states: list[str], dynamics: list[str], inputs: tuple[str, ...] = (),
            equilibria: list[Doc] | None = None, regions: list[Doc] | None = None) -> Doc:
     return {"name": "s", "parameters": parameters or [], "states": states, "inputs": list(inputs),
             "outputs": [], "dynamics": [[x, f] for x, f in zip(states, dynamics, strict=True)],
-            "equilibria": equilibria or [], "regions": regions or [],
+            "fast": [], "perturbation": None, "equilibria": equilibria or [], "regions": regions or [],
             "feedback": [[u, k] for u, k in zip(inputs, feedback, strict=True)]}
 
 

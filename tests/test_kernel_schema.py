@@ -72,6 +72,7 @@ def test_canonical_json_and_hash() -> None:
 def base() -> dict[str, Any]:
     return {"name": "s", "parameters": [["g", "981/100"], ["w", "sqrt(g)"]], "states": ["q", "v"],
             "inputs": ["u"], "outputs": [["y", "q"]], "dynamics": [["q", "v"], ["v", "-w^2*q + u"]],
+            "fast": [], "perturbation": None,
             "equilibria": [{"name": "origin", "state": [["q", "0"], ["v", "0"]], "input": [["u", "0"]]}],
             "feedback": [["u", "-g*q - v"]], "regions": [{"name": "box", "bounds": [["q", "-1", "1"]]}]}
 

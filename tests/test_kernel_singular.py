@@ -105,7 +105,7 @@ def test_example_1_at_the_origin_is_verified_with_eps_star_1() -> None:
     assert v.verdict == "verified", [o.detail for o in v.obligations]
     assert "ε* ∈ [0.999, 1]" in v.statement and "locally exponentially stable" in v.statement
     assert "Δ_1 ≤ 0" in v.statement
-    assert v.conclusion == "'origin' exponentially stable for every ε in (0, 0.999]"
+    assert v.conclusion == "'origin' locally exponentially stable for every ε in (0, 0.999]"
 
 
 def test_half_bracket_verified_and_tampered_brackets_rejected_at_eps_star() -> None:

@@ -60,8 +60,9 @@ def closed_loop(system: System) -> tuple[Expr, ...]:
 
 
 @dataclass
-class _C:
-    """One Lyapunov certificate: its parsed instantiation and what the obligations compute once."""
+class ClosedLoop:
+    """One certificate about the closed loop f_cl at x* (the Lyapunov kinds, and singular_perturbation):
+    its parsed instantiation and what the obligations compute once."""
 
     kind: str
     system: System
@@ -132,7 +133,7 @@ def _identity(alg: Algebra, residual: Quo, what: str) -> None:
             reject(f"{what} fails: the residual is {alg.show(nf)}", method)
 
 
-def _equilibrium(c: _C) -> tuple[str, str]:
+def check_equilibrium(c: ClosedLoop) -> tuple[str, str]:
     s = c.system
     missing = [u for u in s.inputs if u not in s.feedback]
     if missing:
@@ -153,7 +154,7 @@ def _equilibrium(c: _C) -> tuple[str, str]:
     return method, f"f_cl(x*) = 0 at {where} ({at})" + (linear if c.linear else "")
 
 
-def _exactly(c: _C, v: Value, q: Callable[[], Quo]) -> Value:
+def _exactly(c: ClosedLoop, v: Value, q: Callable[[], Quo]) -> Value:
     """A ball ``v`` replaced by the exact value at x* of the quotient ``q()`` when, with the states set to
     x* and reduced to normal form, no atom is left (e.g. −sin q + sin q at q = 1/2)."""
     if not isinstance(v, arb_type):
@@ -171,7 +172,7 @@ def _exactly(c: _C, v: Value, q: Callable[[], Quo]) -> Value:
     return v
 
 
-def _jacobian(c: _C) -> list[list[Value]]:
+def jacobian(c: ClosedLoop) -> list[list[Value]]:
     if "jacobian" not in c.cache:
         def derivative(i: int, j: int) -> Quo:
             return c.algebra().derivative(c.quo(c.f[i]), j)
@@ -181,17 +182,17 @@ def _jacobian(c: _C) -> list[list[Value]]:
     return jac
 
 
-def _linearization(c: _C) -> tuple[str, str]:
-    return ob.compare("A", _jacobian(c), c.d["A"]), ("∂f_cl/∂x at x*, recomputed by forward-mode "
+def _linearization(c: ClosedLoop) -> tuple[str, str]:
+    return ob.compare("A", jacobian(c), c.d["A"]), ("∂f_cl/∂x at x*, recomputed by forward-mode "
         "differentiation, matches A (exact entries equal; interval entries contain the kernel's enclosure)")
 
 
-def _p_positive_definite(c: _C) -> tuple[str, str]:
+def _p_positive_definite(c: ClosedLoop) -> tuple[str, str]:
     return covers.positive_definite(c.d["P"], "P"), "exact LDLᵀ of P: every pivot > 0, so P ≻ 0"
 
 
-def _lyapunov_decrease(c: _C) -> tuple[str, str]:
-    a, p, alpha = matrices(_jacobian(c))[0], c.d["P"], c.d["decay_rate"]
+def _lyapunov_decrease(c: ClosedLoop) -> tuple[str, str]:
+    a, p, alpha = matrices(jacobian(c))[0], c.d["P"], c.d["decay_rate"]
     if alpha < 0:  # AᵀP + PA ≺ 2|α|P allows growth: exponential stability needs α ≥ 0
         raise reject(f"decay_rate = {alpha} is not ≥ 0")
     p, q = (p, p * (2 * alpha)) if isinstance(a, fmpq_mat) else (arb_mat(p), arb_mat(p * (2 * alpha)))
@@ -201,7 +202,7 @@ def _lyapunov_decrease(c: _C) -> tuple[str, str]:
                     f"V = (x − x*)ᵀP(x − x*) obeys V̇ ≤ −2αV along ẋ = A(x − x*)")
 
 
-def _polynomials(c: _C) -> tuple[fmpq_mpoly, list[fmpq_mpoly]]:
+def _polynomials(c: ClosedLoop) -> tuple[fmpq_mpoly, list[fmpq_mpoly]]:
     """V and f_cl as polynomials with rational coefficients in the states."""
     if "polynomials" not in c.cache:
         alg, polys = c.algebra(), []
@@ -217,7 +218,7 @@ def _polynomials(c: _C) -> tuple[fmpq_mpoly, list[fmpq_mpoly]]:
     return v, fs
 
 
-def _polynomial(c: _C) -> tuple[str, str]:
+def _polynomial(c: ClosedLoop) -> tuple[str, str]:
     v, _ = _polynomials(c)
     v0 = c.algebra().value(v, [fmpq(0)] * len(c.algebra().gens))
     if v0 != 0:
@@ -228,7 +229,7 @@ def _polynomial(c: _C) -> tuple[str, str]:
     return "exact", "f_cl and V are polynomials with rational coefficients, V(0) = 0, and ε (and c) > 0"
 
 
-def _sos(c: _C, key: str, target: fmpq_mpoly, what: str) -> str:
+def _sos(c: ClosedLoop, key: str, target: fmpq_mpoly, what: str) -> str:
     """Raise unless target = zᵀQz for the basis and Gram matrix of ``key``, with Q ⪰ 0."""
     alg, (basis, q) = c.algebra(), c.d[key]
     residual = target - alg.gram(basis, q)
@@ -237,7 +238,7 @@ def _sos(c: _C, key: str, target: fmpq_mpoly, what: str) -> str:
     return f"{what} = zᵀQz exactly over {len(basis)} monomials and {_psd(c, key)}"
 
 
-def _psd(c: _C, key: str) -> str:
+def _psd(c: ClosedLoop, key: str) -> str:
     failed = ldlt_failing_pivot(c.d[key][1], semidefinite=True)
     if failed is not None:
         raise reject(f"{key}.gram is not positive semidefinite: pivot {failed[0]} of its LDLᵀ is {failed[1]}"
@@ -245,45 +246,45 @@ def _psd(c: _C, key: str) -> str:
     return "its Gram matrix is ⪰ 0 (exact LDLᵀ, zero-pivot rule)"
 
 
-def _norm(c: _C) -> fmpq_mpoly:
+def _norm(c: ClosedLoop) -> fmpq_mpoly:
     alg, eps = c.algebra(), fmpq(c.d["epsilon"])
     return sum((alg.x(j) ** 2 * eps for j in range(c.n)), alg.ctx.constant(0))
 
 
-def _vdot(c: _C) -> fmpq_mpoly:
+def _vdot(c: ClosedLoop) -> fmpq_mpoly:
     v, fs = _polynomials(c)
     alg = c.algebra()
     vdot: fmpq_mpoly = alg.lie(alg.q(v), [alg.q(f) for f in fs])[0]
     return vdot
 
 
-def _v_positive(c: _C) -> tuple[str, str]:
+def _v_positive(c: ClosedLoop) -> tuple[str, str]:
     return "exact", _sos(c, "positivity", _polynomials(c)[0] - _norm(c), "V − ε‖x‖²")
 
 
-def _v_decreasing(c: _C) -> tuple[str, str]:
+def _v_decreasing(c: ClosedLoop) -> tuple[str, str]:
     return "exact", _sos(c, "decrease", -_vdot(c) - _norm(c), "−∇V·f_cl − ε‖x‖²")
 
 
-def _multiplier_sos(c: _C) -> tuple[str, str]:
+def _multiplier_sos(c: ClosedLoop) -> tuple[str, str]:
     return "exact", f"σ = wᵀSw over {len(c.d['multiplier'][0])} monomials and {_psd(c, 'multiplier')}"
 
 
-def _level_decrease(c: _C) -> tuple[str, str]:
+def _level_decrease(c: ClosedLoop) -> tuple[str, str]:
     alg = c.algebra()
     sigma = alg.gram(*c.d["multiplier"])
     target = -_vdot(c) - _norm(c) - alg.times(sigma, c.d["level"] - _polynomials(c)[0])
     return "exact", _sos(c, "decrease", target, "−∇V·f_cl − ε‖x‖² − σ·(c − V)")
 
 
-def _v_form(c: _C) -> tuple[str, str]:
+def _v_form(c: ClosedLoop) -> tuple[str, str]:
     alg, s = c.algebra(), c.d["V_form"]
     form = c.quadratic(c.system.states, lambda i, j: alg.convert(s[i][j]))
     _identity(alg, alg.add(alg.convert(c.d["V"]), alg.neg(form)), "V ≡ (x − x*)ᵀS(x)(x − x*)")
     return "exact", "V ≡ (x − x*)ᵀS(x)(x − x*) exactly (normal form modulo sin² + cos² = 1)"
 
 
-def _s_positive_definite(c: _C) -> tuple[str, str]:
+def _s_positive_definite(c: ClosedLoop) -> tuple[str, str]:
     alg = c.algebra()
     s = [[alg.convert(e) for e in row] for row in c.d["V_form"]]
     nb.charge(nb.STEP * len(alg.gens) * 2 * c.n**2)
@@ -313,12 +314,12 @@ def _s_positive_definite(c: _C) -> tuple[str, str]:
                     "of S_atoms (each in [−1, 1]), so m‖x − x*‖² ≤ V ≤ M‖x − x*‖²")
 
 
-def _wdw(c: _C) -> Quo:
+def _wdw(c: ClosedLoop) -> Quo:
     alg, (states, dm) = c.algebra(), c.d["decrease"]
     return c.quadratic(states, lambda i, j: alg.num(dm[i, j]))
 
 
-def _derivative_identity(c: _C) -> tuple[str, str]:
+def _derivative_identity(c: ClosedLoop) -> tuple[str, str]:
     alg, start = c.algebra(), len(c.algebra().dens)
     v, fs = alg.convert(c.d["V"]), [alg.convert(f) for f in c.f]
     alg.defined(alg.dens[start:])
@@ -327,7 +328,7 @@ def _derivative_identity(c: _C) -> tuple[str, str]:
                      "normal form), and f_cl and V are defined everywhere")
 
 
-def _d_definite(c: _C) -> tuple[str, str]:
+def _d_definite(c: ClosedLoop) -> tuple[str, str]:
     states, dm = c.d["decrease"]
     if c.kind == "lyapunov_identity" and len(states) < c.n:
         raise reject(f"lyapunov_identity needs all the states in decrease.states, not {list(states)}")
@@ -335,7 +336,7 @@ def _d_definite(c: _C) -> tuple[str, str]:
     return "exact", "D ≻ 0 (exact LDLᵀ), so V̇ ≤ −λ‖w‖² and V̇ = 0 only where w = 0"
 
 
-def _invariance(c: _C) -> tuple[str, str]:
+def _invariance(c: ClosedLoop) -> tuple[str, str]:
     alg, start = c.algebra(), len(c.algebra().dens)
     (ls, km), (states, _) = c.d["invariance"], c.d["decrease"]
     others = [x for x in c.system.states if x not in states]
@@ -353,7 +354,7 @@ def _invariance(c: _C) -> tuple[str, str]:
                      "rank: an invariant set in {V̇ = 0} = {w = 0} has ẇ = 0, so K·z = 0 and z = 0")
 
 
-def _box(c: _C) -> covers.Box:
+def _box(c: ClosedLoop) -> covers.Box:
     name = c.d["region"]
     if name not in c.system.regions:
         raise FormatError(f"the system has no region '{name}'")
@@ -364,7 +365,7 @@ def _box(c: _C) -> covers.Box:
     return [(evaluate(bounds[x][0], params), evaluate(bounds[x][1], params)) for x in c.system.states]
 
 
-def _definite_p(c: _C) -> fmpq_mat:
+def _definite_p(c: ClosedLoop) -> fmpq_mat:
     """P, which the obligations after P_positive_definite factor and invert: not checked unless P ≻ 0."""
     if ldlt_failing_pivot(c.d["P"]) is not None:
         raise undecided("not checked: P is not positive definite", "exact")
@@ -372,7 +373,7 @@ def _definite_p(c: _C) -> fmpq_mat:
     return p
 
 
-def _level_in_region(c: _C) -> tuple[str, str]:
+def _level_in_region(c: ClosedLoop) -> tuple[str, str]:
     level, xs, box = c.d["level"], c.xstar(), _box(c)
     if level <= 0:
         raise reject(f"level = {level} is not > 0")
@@ -389,7 +390,7 @@ def _level_in_region(c: _C) -> tuple[str, str]:
         "√(c·(P⁻¹)ᵢᵢ), lies inside it")
 
 
-def _cover(c: _C) -> tuple[str, str]:
+def _cover(c: ClosedLoop) -> tuple[str, str]:
     leaf = partial(covers.interval_leaf, f=c.f, states=c.system.states, params=c.params(), xstar=c.xstar(),
                    p=_definite_p(c), level=c.d["level"])
     leaves = covers.walk(c.d["cover"], "cover", _box(c), ("outside", "decrease", "linear"), leaf)
@@ -397,16 +398,17 @@ def _cover(c: _C) -> tuple[str, str]:
                         "contains x* with J(box)ᵀP + P·J(box) ≺ 0 (arb): V̇ < 0 on {V ≤ c} minus x*")
 
 
-CHECKS: dict[str, Callable[[_C], tuple[str, str]]] = {
-    "equilibrium": _equilibrium, "linearization": _linearization, "P_positive_definite": _p_positive_definite,
-    "lyapunov_decrease": _lyapunov_decrease, "polynomial": _polynomial, "V_positive": _v_positive,
+CHECKS: dict[str, Callable[[ClosedLoop], tuple[str, str]]] = {
+    "equilibrium": check_equilibrium, "linearization": _linearization,
+    "P_positive_definite": _p_positive_definite, "lyapunov_decrease": _lyapunov_decrease,
+    "polynomial": _polynomial, "V_positive": _v_positive,
     "V_decreasing": _v_decreasing, "multiplier_sos": _multiplier_sos, "level_decrease": _level_decrease,
     "V_form": _v_form, "S_positive_definite": _s_positive_definite,
     "derivative_identity": _derivative_identity, "D_definite": _d_definite, "invariance": _invariance,
     "level_in_region": _level_in_region, "cover": _cover}
 
 
-def _claims(c: _C, claims: dict[str, object], path: str) -> tuple[str, str]:
+def _claims(c: ClosedLoop, claims: dict[str, object], path: str) -> tuple[str, str]:
     fixed = {"exponentially_stable": True, "globally_asymptotically_stable": True,
              "method": "exact identity" if c.kind == "lyapunov_identity" else "LaSalle"}
     for key, raw in claims.items():
@@ -449,7 +451,7 @@ def _expressions(x: object, path: str, rows: int, cols: int, allowed: list[str])
     return sc.grid(x, path, rows, cols, lambda v, p: sc.expression(v, p, allowed))
 
 
-def _reader(c: _C, key: str) -> Callable[[object, str], Any]:
+def _reader(c: ClosedLoop, key: str) -> Callable[[object, str], Any]:
     """The reader of one instantiation (or claims) key."""
     n, states = c.n, list(c.system.states)
     allowed = [name for name, _ in c.system.parameters] + states
@@ -490,7 +492,7 @@ def _reader(c: _C, key: str) -> Callable[[object, str], Any]:
     return readers[key]
 
 
-def _statement(c: _C, theorem: str, inst: Mapping[str, object]) -> tuple[str, str]:
+def _statement(c: ClosedLoop, theorem: str, inst: Mapping[str, object]) -> tuple[str, str]:
     """The conclusion and statement of the certificate, from its instantiation as the kernel read it."""
     values = {**equilibrium(c.system, c.d["equilibrium"]), "V": str(inst.get("V", "")),
               "region": str(c.d.get("region", ""))}
@@ -509,7 +511,7 @@ def _read(cert: Mapping[str, object], system: System,
     if kind == "lyapunov_lmi" and eq is None and theorem != LMI_LINEAR:
         raise FormatError(f"{join(path, 'theorem.name')}: with equilibrium null the theorem is "
                           f"'{LMI_LINEAR}'")
-    c = _C(kind, system, kind == "lyapunov_lmi" and theorem == LMI_LINEAR, {}, closed_loop(system))
+    c = ClosedLoop(kind, system, kind == "lyapunov_lmi" and theorem == LMI_LINEAR, {}, closed_loop(system))
     ip = join(path, "instantiation")
     for key in keys:
         c.d[key] = _reader(c, key)(inst[key], join(ip, key))
@@ -536,7 +538,7 @@ def lie_derivative(system: Mapping[str, object], v: str) -> Quo:
     """The kernel's exact V̇ = ∇V·f_cl of a canonical system, as a quotient of polynomials (a generator
     may compare its own V̇ with it); raises Undecidable outside the exact algebra."""
     s = sc.read_system(system)
-    c = _C("sos_lyapunov", s, False, {"equilibrium": None, "V": sc.expression(v, "V", [
+    c = ClosedLoop("sos_lyapunov", s, False, {"equilibrium": None, "V": sc.expression(v, "V", [
         name for name, _ in s.parameters] + list(s.states))}, closed_loop(s))
     alg = c.algebra()
     return alg.lie(alg.convert(c.d["V"]), [alg.convert(f) for f in c.f])

@@ -21,7 +21,7 @@ from certify.kernel import obligations as ob
 from certify.kernel import schema as sc
 from certify.kernel.errors import FormatError
 from certify.kernel.linalg import charge_elimination, charge_product, matrices
-from certify.kernel.lyapunov import _C, _equilibrium, _jacobian, closed_loop
+from certify.kernel.lyapunov import ClosedLoop, check_equilibrium, closed_loop, jacobian
 from certify.kernel.numbers import Value
 from certify.kernel.obligations import reject, undecided
 from certify.kernel.roots import (
@@ -62,14 +62,14 @@ class _S:
     """One certificate: the closed loop at x* (shared with the Lyapunov kinds), the slow and fast state
     indices, the certificate's blocks and its bracket of ε* (``None``: +∞)."""
 
-    c: _C
+    c: ClosedLoop
     slow: list[int]
     fast: list[int]
     blocks: dict[str, list[list[sc.Number]]]
     bracket: tuple[fmpq, fmpq, str] | None
 
     def jacobian(self) -> list[list[Value]]:
-        return _jacobian(self.c)
+        return jacobian(self.c)
 
     def exact(self) -> dict[str, fmpq_mat]:
         """The kernel's J, A11, A12, A21, A22 as rational matrices (inconclusive when irrational)."""
@@ -160,7 +160,7 @@ def _eps_star(st: _S) -> tuple[str, str]:
 
 
 _CHECKS: dict[str, Callable[[_S], tuple[str, str]]] = {
-    "equilibrium": lambda st: _equilibrium(st.c), "linearization": _linearization,
+    "equilibrium": lambda st: check_equilibrium(st.c), "linearization": _linearization,
     "A22_invertible": _a22_invertible, "A22_hurwitz": _a22_hurwitz, "reduced_hurwitz": _reduced_hurwitz,
     "eps_star": _eps_star}
 
@@ -216,7 +216,7 @@ def _read(cert: Mapping[str, object], system: System,
         raise FormatError("singular_perturbation needs slow states and fast states (declared 'fast')")
     ip = join(path, "instantiation")
     eq = None if inst["equilibrium"] is None else sc.string(inst["equilibrium"], join(ip, "equilibrium"))
-    c = _C("singular_perturbation", system, eq is None, {"equilibrium": eq}, closed_loop(system))
+    c = ClosedLoop("singular_perturbation", system, eq is None, {"equilibrium": eq}, closed_loop(system))
     sizes = {"A11": (slow, slow), "A12": (slow, fast), "A21": (fast, slow), "A22": (fast, fast)}
     blocks = {k: sc.matrix(inst[k], join(ip, k), len(r), len(cl)) for k, (r, cl) in sizes.items()}
     st = _S(c, slow, fast, blocks, _bracket(inst["eps_star"], join(ip, "eps_star")))

@@ -70,12 +70,12 @@ THEOREMS: dict[str, dict[str, tuple[str, str]]] = {
               "attraction of {at}"),
     },
     "singular_perturbation": {
-        SINGULAR: ("{eq} exponentially stable for {range}",
+        SINGULAR: ("{eq} {stability} for {range}",
                    "for {range} the linearization at {at} of the singularly perturbed system ({fast}) is "
                    "Hurwitz, so {eq} is {stability}{bound}; A22 and A0 = A11 − A12·A22⁻¹·A21 are Hurwitz"),
     },
     "delay_margin": {
-        DELAY: ("{eq} stable for {delays}",
+        DELAY: ("linearization at {eq} exponentially stable for {delays}",
                 "for {delays} in the feedback law of {input} the linearization at {at} is exponentially "
                 "stable{crossing}"),
     },
