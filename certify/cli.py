@@ -332,11 +332,11 @@ def cmd_reproduce(args: argparse.Namespace, err: Console) -> int:
 
     def human() -> None:
         table = Table(title="published results of the seeds, recomputed by certify")
-        for column in ("source", "quantity", "published", "recomputed", "verdict"):
+        for column in ("source", "quantity", "published", "recomputed", "verdict", "why"):
             table.add_column(column, overflow="fold")
         for c in claims:
             table.add_row(*(_plain(c[k]) for k in ("source", "quantity", "published", "recomputed")),
-                          _styled(c["verdict"]))
+                          _styled(c["verdict"]), _plain(c["note"]))
         Console().print(table)
 
     _emit(args, {"claims": claims}, human)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import subprocess
 import sys
 
@@ -28,7 +29,7 @@ def test_a_wrong_published_number_is_reported_as_differing(monkeypatch):
     import certify.reproduce as reproduce
 
     wrong = reproduce.Claim(reproduce.SEED_000, "Ex. 2.10", "det(C)", "1",
-                            lambda c: str(reproduce._controllability(c).det()))
+                            reproduce.equal(lambda c: str(reproduce._controllability(c).det()), "1"))
     monkeypatch.setattr(reproduce, "CLAIMS", [wrong])
     assert reproduce.reproduce_all()[0]["verdict"] == "differs"
 
@@ -36,6 +37,20 @@ def test_a_wrong_published_number_is_reported_as_differing(monkeypatch):
 def test_cli_json_is_only_json():
     proc = subprocess.run([sys.executable, "-m", "certify.cli", "reproduce", "--json"],
                           capture_output=True, text=True, timeout=300)
-    assert proc.returncode == 0, proc.stderr
+    assert proc.returncode == 1, proc.stderr  # seed 001 publishes a critical delay that differs
     claims = json.loads(proc.stdout)["claims"]
-    assert all(set(c) == {"source", "quantity", "published", "recomputed", "verdict"} for c in claims)
+    assert all(set(c) == {"source", "quantity", "published", "recomputed", "verdict", "note"} for c in claims)
+    assert all(c["note"] for c in claims if c["verdict"] == "differs")
+
+
+def test_seed_001_example_1_against_hand_derivations():
+    rows = {r["quantity"]: r for r in reproduce_all() if r["source"].startswith("seed 001")}
+    # ε*: the linearization ẋ = x + u, εu̇ = −2x − u has trace 1 − 1/ε and determinant 1/ε > 0, so it is
+    # Hurwitz exactly for ε < 1: the published bound holds
+    eps = next(r for q, r in rows.items() if q.startswith("ε*"))
+    assert eps["verdict"] == "reproduced"
+    # the delay loop s − 1 + 2e^{−sT}: |jω − 1|² = 4 at ω = √3, e^{−jωT} = (1 − j√3)/2, so T* = π/(3√3)
+    delay = next(r for q, r in rows.items() if q.startswith("critical delay"))
+    lo, hi = (float(x) for x in delay["recomputed"].strip("[]").split(","))
+    assert lo <= math.pi / (3 * math.sqrt(3)) <= hi and hi - lo < 1e-5
+    assert delay["verdict"] == "differs" and "π/(3√3)" in delay["note"]
