@@ -27,7 +27,7 @@ def kalman_report() -> dict[str, Any]:
             "file": "systems/double_integrator.sys", "hash": "sha256:" + "ab" * 32,
             "states": ["q", "v"], "inputs": ["u"],
             "parameters": [["g", "981/100"]],
-            "equations": [["q", "v"], ["v", "u-g*q^2"]],
+            "equations": [["d/dt q", "v"], ["d/dt v", "u-g*q^2"]],
             "equilibria": [{"name": "origin", "state": [["q", "0"], ["v", "0"]], "input": [["u", "0"]]}],
         },
         "verdict": "verified",

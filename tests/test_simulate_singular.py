@@ -28,7 +28,7 @@ import sympy
 from certify.dsl import load, parse
 from certify.simulate import CertifiedSet, double_check, numeric, scenario_plots
 
-EXAMPLE_1 = Path(__file__).resolve().parents[1] / "tests" / "data" / "implicit_scalar.sys"
+EXAMPLE_1 = Path(__file__).resolve().parents[1] / "systems" / "implicit_scalar.sys"
 BOX_X, BOX_U = 0.338, 0.88
 M = (2 + BOX_U**4) * (BOX_U + (1 + BOX_U**4) * BOX_X)
 H0 = 0.8 + (2 + 0.8**4) * 0.3

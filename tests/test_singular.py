@@ -15,7 +15,7 @@ from certify.errors import InputError
 from certify.generators import singular
 from certify.pipeline import check
 
-EXAMPLE_1 = (Path(__file__).parent / "data" / "implicit_scalar.sys").read_text()
+EXAMPLE_1 = (Path(__file__).parents[1] / "systems" / "implicit_scalar.sys").read_text()
 GOLDEN = """system golden
 perturbation eps
 state x

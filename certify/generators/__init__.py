@@ -31,7 +31,7 @@ OPTIONS: dict[str, frozenset[str]] = {
 }
 
 #: The kinds the kernel checks about ẋ = f(x, u): refused on a singularly perturbed system.
-ORDINARY_KINDS = frozenset({"kalman", *SPEC})
+ORDINARY_KINDS = frozenset({"kalman", "delay_margin", *SPEC})
 
 #: Options whose value is a quoted string; every other option's value is an expression.
 STRING_OPTIONS = frozenset({"solver", "region"})
@@ -66,6 +66,10 @@ def validate(system: System) -> None:
         if system.fast and request.kind in ORDINARY_KINDS:
             raise request_error(request, singular_refusal(request.kind, [z.name for z in system.fast],
                                                           str(system.perturbation)))
+        if request.kind == "singular_perturbation" and not system.fast:
+            raise request_error(request, "singular_perturbation is about ẋ = f(x, z), ε·ż = g(x, z), but "
+                                         "the system has no fast state (declare 'perturbation eps' and "
+                                         "'fast z')")
         known = OPTIONS.get(request.kind, frozenset())
         unknown = sorted(set(request.options) - known)
         if unknown:

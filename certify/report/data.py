@@ -54,6 +54,18 @@ TRUSTED: dict[str, tuple[str, str]] = {
         "the equilibrium, P ≻ 0 by exact LDLᵀ, the ellipsoid {V ≤ c} inside the region's box, and "
         "every leaf of the interval branch-and-bound cover of the box with ball arithmetic (V > c, "
         "V̇ < 0, or the Lyapunov inequality of the interval Jacobian on the leaf)."),
+    "singular_perturbation": (
+        "the linear singular-perturbation theorem, Lyapunov's indirect method and the Hurwitz criterion "
+        "(a polynomial with a positive leading coefficient has all its roots in Re s < 0 iff its Hurwitz "
+        "determinants are > 0), as cited.",
+        "the equilibrium, the four Jacobian blocks recomputed by the kernel, det A22 ≠ 0, A22 and A0 "
+        "Hurwitz by exact Routh–Hurwitz, and the bracket of ε* by exact Sturm counts on the Hurwitz "
+        "determinants of ε^m·det(sI − A(ε))."),
+    "delay_margin": (
+        "the crossing theorem for retarded delay equations (stable at T = 0, roots reach Re s ≥ 0 only "
+        "through the imaginary axis, where |p(jω)| = |q(jω)|), as cited.",
+        "the equilibrium, A, B and K recomputed by the kernel, p + q Hurwitz by exact Routh–Hurwitz, "
+        "every crossing isolated by exact Sturm counts, and T* = min θ/ω in ball arithmetic."),
 }
 
 #: Why a certificate of a kind without a certified set was not simulated.
@@ -132,6 +144,12 @@ def _frames(system: System, c: CertificateResult) -> dict[str, Any]:
     return {}
 
 
+def _equations(canonical: dict[str, Any]) -> list[list[str]]:
+    """``[left-hand side, right-hand side]`` per state: ``d/dt x``, or ``eps·d/dt z`` for a fast state."""
+    fast, eps = set(canonical["fast"]), canonical["perturbation"]
+    return [[f"{eps}·d/dt {x}" if x in fast else f"d/dt {x}", rhs] for x, rhs in canonical["dynamics"]]
+
+
 def report_data(system: System, result: CheckResult) -> dict[str, Any]:
     """The data the HTML and PDF reports are rendered from (see certify.report)."""
     canonical = result.document["system"]
@@ -140,7 +158,7 @@ def report_data(system: System, result: CheckResult) -> dict[str, Any]:
         "system": {"name": system.name, "title": system.title, "source": system.source,
                    "file": system.file, "hash": result.document["system_hash"],
                    "states": canonical["states"], "inputs": canonical["inputs"],
-                   "parameters": canonical["parameters"], "equations": canonical["dynamics"],
+                   "parameters": canonical["parameters"], "equations": _equations(canonical),
                    "equilibria": canonical["equilibria"]},
         "verdict": result.verdict,
         "headline": result.summary().get("headline", ""),

@@ -173,7 +173,7 @@
 === Dynamics
 #if system.equations.len() == 0 { nothing(s: "no equations") } else {
   block(inset: (left: 8pt), stack(spacing: 6pt,
-    ..system.equations.map(((state, rhs)) => mono("d/dt " + state + " = " + expr(rhs)))))
+    ..system.equations.map(((state, rhs)) => mono(state + " = " + expr(rhs)))))
 }
 
 === Equilibria
