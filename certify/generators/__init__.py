@@ -33,6 +33,14 @@ OPTIONS: dict[str, frozenset[str]] = {
 #: The kinds the kernel checks about ẋ = f(x, u): refused on a singularly perturbed system.
 ORDINARY_KINDS = frozenset({"kalman", "delay_margin", *SPEC})
 
+#: Options a kind cannot do without.
+REQUIRED: dict[str, frozenset[str]] = {"lyapunov_identity": frozenset({"V"}),
+                                       "lasalle": frozenset({"V", "L", "K"}),
+                                       "interval_lyapunov": frozenset({"region"})}
+
+#: The kinds about the closed loop: every input needs a feedback law.
+CLOSED_LOOP_KINDS = frozenset({*SPEC, "singular_perturbation", "delay_margin"})
+
 #: Options whose value is a quoted string; every other option's value is an expression.
 STRING_OPTIONS = frozenset({"solver", "region"})
 
@@ -54,8 +62,10 @@ def validate(system: System) -> None:
 
     Checks: a kind about ẋ = f(x, u) (``ORDINARY_KINDS``) is not asked of a singularly perturbed
     system, as the kernel would refuse it; every option is one its kind knows, with a value of its type
-    (a quoted string or an expression, ``STRING_OPTIONS``); ``kalman`` has an input to control with and
-    a known equilibrium; ``interval_lyapunov`` names a declared region that bounds every state.
+    (a quoted string or an expression, ``STRING_OPTIONS``) and the ones it needs (``REQUIRED``); a kind
+    about the closed loop (``CLOSED_LOOP_KINDS``) has a feedback law for every input; ``kalman`` has an
+    input to control with and a known equilibrium; ``interval_lyapunov`` names a declared region that
+    bounds every state.
 
     Raises
     ------
@@ -76,6 +86,14 @@ def validate(system: System) -> None:
             hint = f"; '{request.kind}' takes {', '.join(sorted(known))}" if known else \
                 f"; '{request.kind}' takes no options"
             raise request_error(request, f"unknown option '{unknown[0]}'{hint}")
+        missing = sorted(REQUIRED.get(request.kind, frozenset()) - set(request.options))
+        if missing:
+            raise request_error(request, f"'{request.kind}' needs the option(s) {', '.join(missing)} "
+                                         f"(with {missing[0]} = ...)")
+        open_inputs = [u.name for u in system.inputs if u.name not in system.feedback]
+        if request.kind in CLOSED_LOOP_KINDS and open_inputs:
+            raise request_error(request, f"'{request.kind}' is about the closed loop: give input(s) "
+                                         f"{', '.join(open_inputs)} a law (feedback {open_inputs[0]} = ...)")
         for name, value in request.options.items():
             if (name in STRING_OPTIONS) != isinstance(value, str):
                 wanted = "a quoted string" if name in STRING_OPTIONS else \
