@@ -15,6 +15,11 @@ with M a bound of |h_x ẋ| = (2 + u⁴)|u + (1 + u⁴)x| along the trajectory. 
 about 0.053 at ε = 1/100: the reduced flow ẋ = −x after a boundary layer of width O(ε). The bound is loose
 (the trajectory does better) but it is a theorem about the exact solution, so a simulation that broke it
 would be wrong; integration error (rtol 1e-8) is far below it.
+
+For large ε the Newton flow is too slow to track the root and the trajectory reaches the singular manifold
+1 + 4u³x = 0 (h_u = 0): there u̇ = −h/(ε h_u) is undefined, and the integration must stop and say so. The
+hit is checked on the recorded states alone (1 + 4u³x positive along the run, ≈ 0 at its end), and its
+time against scipy's own event location (solve_ivp with a terminal event, a second root finder).
 """
 
 from __future__ import annotations
@@ -24,6 +29,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import sympy
+from scipy.integrate import solve_ivp
 
 from certify.dsl import load, parse
 from certify.simulate import CertifiedSet, double_check, numeric, scenario_plots
@@ -41,9 +47,9 @@ def example():
 
 def trajectory(system, epsilon: sympy.Rational, horizon: float = 10.0):
     dyn = numeric.dynamics(system, None, epsilon)
-    t, X, note = numeric.integrate(dyn, np.array([0.3, 0.8]), horizon, points=4001)
-    assert note == ""
-    return t, X
+    run = numeric.integrate(dyn, np.array([0.3, 0.8]), horizon, points=4001)
+    assert run.note == "" and run.singular == "" and run.t_end == horizon
+    return run.t, run.X
 
 
 @pytest.mark.parametrize("epsilon", [sympy.Rational(1, 10**k) for k in (2, 3, 6)])
@@ -96,3 +102,64 @@ def test_the_scenarios_are_a_sweep_over_epsilon(example):
     plots = scenario_plots(example)
     assert [p["title"] for p in plots] == [
         f"scenario eps_1e_{k}: from x = 0.3, u = 0.8 for 10 with eps = {10.0 ** -k:.6g}" for k in (1, 2, 3)]
+
+
+def test_scenarios_record_their_evidence_and_no_hit_below_the_critical_eps(example):
+    for plot in scenario_plots(example):  # ε = 1/10, 1/100, 1/1000: all reach the horizon
+        ev = plot["evidence"]
+        assert ev["stopped"] == "" and ev["singular_manifold"] == "" and ev["t_end"] == 10.0
+        assert abs(ev["final_state"]["x"]) < 1e-3 and abs(ev["final_state"]["u"]) < 1e-3
+        assert ev["rhs_evaluations"] > 0
+
+
+def test_the_denominators_of_the_right_hand_side_are_found_as_written(example):
+    dyn = numeric.dynamics(example, None, sympy.Rational(1, 10))
+    assert dyn.denominator_text == ("1 + 4*u^3*x",)
+    s = parse("system d\nstate x, y\nder x = 1/(1 + y^2) + x/(x - 2)\nder y = -y/sqrt(x + 3)\n", "d.sys")
+    # 1 + y² depends on the state but never vanishes: still a denominator as written, harmless
+    assert set(numeric.dynamics(s).denominator_text) == {"1 + y^2", "-2 + x", "3 + x"}
+
+
+@pytest.mark.parametrize("epsilon", [sympy.Rational(1, 5), sympy.Rational(3, 10)])
+def test_example_1_stops_where_it_hits_the_singular_manifold(example, epsilon):
+    dyn = numeric.dynamics(example, None, epsilon)
+    run = numeric.integrate(dyn, np.array([0.3, 0.8]), 10.0, points=4001)
+    assert run.singular == "1 + 4*u^3*x"
+    assert run.note == f"hit the singular manifold 1 + 4*u^3*x = 0 at t = {run.t_end:.6g}"
+    x, u = run.X
+    d = 1 + 4 * u**3 * x  # recomputed from the recorded states, not by certify's code
+    assert d[0] == pytest.approx(1 + 4 * 0.8**3 * 0.3) and np.all(d[:-1] > 0) and abs(d[-1]) < 1e-6
+    # a second root finder: scipy's terminal event on the same denominator
+    rhs, jac = dyn.functions()
+
+    def manifold(t, y):
+        return 1 + 4 * y[1] ** 3 * y[0]
+
+    manifold.terminal = True
+    sol = solve_ivp(rhs, (0, 10), [0.3, 0.8], method="LSODA", jac=jac, rtol=1e-8, atol=1e-10, events=manifold)
+    assert sol.status == 1 and run.t_end == pytest.approx(sol.t_events[0][0], rel=1e-6)
+
+
+def test_a_scenario_that_hits_the_manifold_says_so_in_its_title_and_evidence():
+    scenario = "simulate slow: from x = 3/10, u = 4/5 for 10 with eps = 3/10\n"
+    text = EXAMPLE_1.read_text().split("# Figure 3")[0] + scenario
+    (plot,) = scenario_plots(parse(text, "slow.sys"))
+    ev = plot["evidence"]
+    assert ev["singular_manifold"] == "1 + 4*u^3*x = 0" and 0 < ev["t_end"] < 1
+    assert ev["stopped"] == f"hit the singular manifold 1 + 4*u^3*x = 0 at t = {ev['t_end']:.6g}"
+    assert plot["title"].endswith("; " + ev["stopped"])
+
+
+def test_a_finite_time_hit_of_a_denominator_is_located():
+    """ẋ = 1/(2 − x), x(0) = 0: (2 − x)² = 4 − 2t by hand, so x reaches 2 (where 2 − x = 0) at t = 2."""
+    run = numeric.integrate(numeric.dynamics(parse("system a\nstate x\nder x = 1/(2 - x)\n", "a.sys")),
+                            np.array([0.0]), 5.0)
+    assert run.singular == "2 - x" and run.t_end == pytest.approx(2.0, abs=1e-5)
+    k = run.t < 1.9
+    assert np.allclose(run.X[0, k], 2 - np.sqrt(4 - 2 * run.t[k]), atol=1e-6)
+
+
+def test_a_start_on_the_manifold_is_not_integrated():
+    s = parse("system a\nstate x\nder x = 1/(2 - x)\n", "a.sys")
+    run = numeric.integrate(numeric.dynamics(s), np.array([2.0]), 5.0)
+    assert run.t_end == 0.0 and run.note == "hit the singular manifold 2 - x = 0 at t = 0"

@@ -391,11 +391,20 @@ def double_check(system: System, cset: CertifiedSet, *, samples: int = 48, horiz
     return SimulationEvidence(evidence=evidence, plots=figures, contradicts=bool(counterexamples))
 
 
-def scenario_plots(system: System) -> list[dict[str, str]]:
-    """One plot of the states over time per ``simulate`` scenario of ``system``.
+def scenario_plots(system: System) -> list[dict[str, Any]]:
+    """One plot of the states over time per ``simulate`` scenario of ``system``, with its evidence.
 
     Inputs the scenario lists are held at its constants; the others follow their feedback law,
-    else 0 (docs/dsl.md). A singularly perturbed system is integrated at the scenario's ε.
+    else 0 (docs/dsl.md). A singularly perturbed system is integrated at the scenario's ε. A
+    trajectory stops where a denominator of the right-hand side reaches 0 (the singular manifold,
+    :func:`certify.simulate.numeric.integrate`); the plot marks it and ``evidence`` says where.
+
+    Returns
+    -------
+    list of dict
+        ``title``, ``svg`` and ``evidence`` (``method``, ``rtol``, ``atol``, ``t_end``,
+        ``final_state``, ``stopped`` (``""`` or why), ``singular_manifold`` (``"1 + 4*u^3*x = 0"``
+        or ``""``), ``rhs_evaluations``, ``jacobian_evaluations``).
     """
     values = system.parameter_values()
     names = [s.name for s in system.states]
@@ -404,10 +413,18 @@ def scenario_plots(system: System) -> list[dict[str, str]]:
         dyn = numeric.dynamics(system, sc.inputs, sc.epsilon)
         x0 = np.array([float(sympy.sympify(sc.initial[n]).xreplace(values)) for n in names])
         T = float(sympy.sympify(sc.horizon).xreplace(values))
-        t, X, note = numeric.integrate(dyn, x0, T)
+        run = numeric.integrate(dyn, x0, T)
         start = ", ".join(f"{n} = {v:.6g}" for n, v in zip(names, x0, strict=True))
         given = {**sc.inputs, **({str(system.perturbation): sc.epsilon} if sc.epsilon is not None else {})}
         held = ", ".join(f"{u} = {float(sympy.sympify(v).xreplace(values)):.6g}" for u, v in given.items())
         title = f"scenario {sc.name}: from {start} for {T:.6g}" + (f" with {held}" if held else "")
-        out.append(plots.scenario_plot(title, names, t, X, note))
+        plot = plots.scenario_plot(title, names, run.t, run.X, run.note,
+                                   stop=run.t_end if run.note else None)
+        plot["evidence"] = {
+            "method": f"{METHOD}, analytic Jacobian", "rtol": RTOL, "atol": ATOL, "t_end": run.t_end,
+            "final_state": dict(zip(names, (float(v) for v in run.X[:, -1]), strict=True)),
+            "stopped": run.note, "singular_manifold": f"{run.singular} = 0" if run.singular else "",
+            "rhs_evaluations": run.nfev, "jacobian_evaluations": run.njev,
+        }
+        out.append(plot)
     return out

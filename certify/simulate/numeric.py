@@ -17,7 +17,8 @@ from typing import Any
 
 import numpy as np
 import sympy
-from scipy.integrate import solve_ivp
+from scipy.integrate import LSODA, OdeSolution, solve_ivp
+from scipy.optimize import brentq
 
 #: What lambdify's "numpy" module set puts in the namespace of generated code.
 _NAMESPACE_IMPORTS = "import numpy\nfrom numpy import *\nfrom numpy.linalg import *\n"
@@ -130,11 +131,18 @@ def scalar_field(code: Code) -> Callable[[np.ndarray], np.ndarray]:
 
 @dataclass(frozen=True)
 class Dynamics:
-    """Closed-loop right-hand side and its Jacobian as generated code, with the state dimension."""
+    """Closed-loop right-hand side and its Jacobian as generated code, with the state dimension.
+
+    ``denominators`` are the denominators of the right-hand side, as written, that depend on the
+    state (each as code, with its text in ``denominator_text``): where one is 0 the right-hand
+    side is undefined (for a Newton flow, the singular manifold of the Jacobian it inverts).
+    """
 
     n: int
     f: Code
     jac: Code
+    denominators: tuple[Code, ...] = ()
+    denominator_text: tuple[str, ...] = ()
 
     def functions(self) -> tuple[Callable[[float, np.ndarray], np.ndarray],
                                  Callable[[float, np.ndarray], np.ndarray]]:
@@ -148,6 +156,26 @@ class Dynamics:
             return np.asarray(j(*x), dtype=float).reshape(n, n)
 
         return rhs, jac
+
+
+def expression_text(expr: sympy.Expr) -> str:
+    """``expr`` in the system-file notation, constant term first: ``1 + 4*u^3*x``."""
+    return sympy.sstr(expr, order="rev-lex").replace("**", "^")
+
+
+def denominators(states: list[sympy.Symbol], rates: list[sympy.Expr]) -> list[sympy.Expr]:
+    """The distinct bases ``b`` of every ``b^(-k)`` in ``rates`` that depend on ``states``.
+
+    These are the denominators as written (no cancellation is attempted): the right-hand side is
+    undefined where one of them is 0.
+    """
+    found: list[sympy.Expr] = []
+    for rate in rates:
+        for node in sympy.preorder_traversal(rate):
+            if (isinstance(node, sympy.Pow) and node.exp.is_negative and node.base.free_symbols & set(states)
+                    and node.base not in found):
+                found.append(node.base)
+    return found
 
 
 def closed_loop(system: Any, overrides: dict[str, sympy.Expr] | None = None,
@@ -185,7 +213,8 @@ def closed_loop(system: Any, overrides: dict[str, sympy.Expr] | None = None,
 
 def dynamics(system: Any, overrides: dict[str, sympy.Expr] | None = None,
              epsilon: sympy.Expr | None = None) -> Dynamics:
-    """The closed-loop right-hand side and its analytic Jacobian as code (see :func:`closed_loop`).
+    """The closed-loop right-hand side, its analytic Jacobian and its state-dependent denominators
+    as code (see :func:`closed_loop` and :func:`denominators`).
 
     Cached by a hash of the closed loop, so each system (and value of ε) is differentiated and
     compiled once.
@@ -197,7 +226,10 @@ def dynamics(system: Any, overrides: dict[str, sympy.Expr] | None = None,
         jac = sympy.Matrix(f).jacobian(states)
         # d/dx sign(x) is 2*DiracDelta(x): zero wherever the Jacobian is evaluated in practice.
         jac = jac.replace(sympy.DiracDelta, lambda *args: sympy.Integer(0))
-        _DYNAMICS[key] = Dynamics(n=len(states), f=generate(states, f), jac=generate(states, jac))
+        dens = denominators(states, f)
+        _DYNAMICS[key] = Dynamics(n=len(states), f=generate(states, f), jac=generate(states, jac),
+                                  denominators=tuple(generate(states, d) for d in dens),
+                                  denominator_text=tuple(expression_text(d) for d in dens))
     return _DYNAMICS[key]
 
 
@@ -370,30 +402,94 @@ def run_chunk(task: tuple[Dynamics, Code, Code, Check, np.ndarray]) -> list[dict
     return [trajectory(dyn, v_code, grad_code, check, x0) for x0 in x0s]
 
 
-def integrate(dyn: Dynamics, x0: np.ndarray, horizon: float, points: int = 601
-              ) -> tuple[np.ndarray, np.ndarray, str]:
-    """Integrate a scenario; stop early if the state grows beyond 1e8.
+#: A scenario stops where ``|x|`` exceeds this.
+BLOWUP = 1e8
 
-    Returns
-    -------
-    tuple
-        Times ``(m,)``, states ``(n, m)`` and a note (empty, or why integration stopped early).
+
+@dataclass(frozen=True)
+class Integration:
+    """One scenario integrated: the trajectory, why it stopped early, and the solver's work.
+
+    ``t`` ``(m,)`` and ``X`` ``(n, m)`` sample the trajectory up to ``t_end``; ``note`` is empty
+    when it reached the horizon, else why not; ``singular`` is the text of the denominator that
+    reached 0 at ``t_end`` (``""`` if none); ``nfev`` and ``njev`` count right-hand-side and
+    Jacobian evaluations.
+    """
+
+    t: np.ndarray
+    X: np.ndarray
+    note: str
+    t_end: float
+    singular: str
+    nfev: int
+    njev: int
+
+
+def _crossing(g: Callable[[np.ndarray], float], dense: Callable[[float], np.ndarray], t_old: float,
+              t_new: float) -> float:
+    """Where ``g`` changes sign on one step: by root finding on the step's interpolant when it
+    brackets the change (it may not: it need not reproduce the step's end values exactly),
+    else the step's end."""
+    a, b = g(dense(t_old)), g(dense(t_new))
+    if np.isfinite(a) and np.isfinite(b) and a * b < 0:
+        t = float(brentq(lambda t: g(dense(t)), t_old, t_new, xtol=1e-14 * max(1.0, abs(t_new))))
+        return max(t, float(np.nextafter(t_old, t_new)))
+    return t_new
+
+
+def integrate(dyn: Dynamics, x0: np.ndarray, horizon: float, points: int = 601) -> Integration:
+    """Integrate a scenario step by step; stop where a denominator of the right-hand side (see
+    :attr:`Dynamics.denominators`) changes sign or vanishes, or where ``|x|`` exceeds ``BLOWUP``.
+
+    A denominator crossing 0 means the trajectory hit the set where the dynamics are undefined;
+    the integrator may step across it, so the sign is tested at every step, and the crossing
+    located on the step's interpolant.
     """
     rhs, jac = dyn.functions()
+    x0 = np.asarray(x0, dtype=float)
+    stops = [(f"hit the singular manifold {text} = 0", load(code))
+             for text, code in zip(dyn.denominator_text, dyn.denominators, strict=True)]
 
-    def blowup(t: float, x: np.ndarray) -> float:
-        return 1e8 - float(np.max(np.abs(x)))
+    def margins(x: np.ndarray) -> np.ndarray:
+        return np.array([float(g(*x)) for _, g in stops])
 
-    blowup.terminal = True  # type: ignore[attr-defined]
-    sol = solve_ivp(rhs, (0.0, horizon), np.asarray(x0, dtype=float), method=METHOD, jac=jac,
-                    rtol=RTOL, atol=ATOL, dense_output=True, events=[blowup])
-    t_end = float(sol.t[-1])
-    note = ""
-    if sol.status == 1:
-        note = f"stopped at t = {t_end:.6g}: |x| exceeds 1e8"
-    elif sol.status < 0:
-        note = f"integration failed at t = {t_end:.6g}: {sol.message}"
-    if t_end <= 0:
-        return np.zeros(1), np.asarray(x0, dtype=float)[:, None], note
+    before = margins(x0)
+    undefined = np.flatnonzero(~(before != 0))  # 0 or nan: the start is on the manifold
+    if undefined.size:
+        k = int(undefined[0])
+        return Integration(np.zeros(1), x0[:, None], f"{stops[k][0]} at t = 0", 0.0,
+                           dyn.denominator_text[k], 0, 0)
+    solver = LSODA(rhs, 0.0, x0, horizon, rtol=RTOL, atol=ATOL, jac=jac)
+    times, pieces, note, singular = [0.0], [], "", ""
+    while solver.status == "running":
+        t_old = solver.t
+        message = solver.step()
+        if solver.status == "failed":
+            note = f"integration failed at t = {solver.t:.6g}: {message}"
+            break
+        if solver.t <= t_old:  # a step too small to move t in floating point
+            continue
+        dense = solver.dense_output()
+        times.append(solver.t)
+        pieces.append(dense)
+        after = margins(solver.y)
+        same_sign = before * after > 0
+        if not same_sign.all():
+            hits = [(_crossing(lambda x, g=stops[k][1]: float(g(*x)), dense, t_old, solver.t), k)
+                    for k in np.flatnonzero(~same_sign)]
+            t_hit, k = min(hits)
+            times[-1] = t_hit
+            singular = dyn.denominator_text[k]
+            note = f"{stops[k][0]} at t = {t_hit:.6g}"
+            break
+        if np.abs(solver.y).max() > BLOWUP:
+            t_hit = _crossing(lambda x: BLOWUP - float(np.max(np.abs(x))), dense, t_old, solver.t)
+            times[-1] = t_hit
+            note = f"stopped at t = {t_hit:.6g}: |x| exceeds {BLOWUP:.0e}"
+            break
+        before = after
+    t_end = float(times[-1])
+    if not pieces or t_end <= 0:
+        return Integration(np.zeros(1), x0[:, None], note, 0.0, singular, solver.nfev, solver.njev)
     ts = np.linspace(0.0, t_end, points)
-    return ts, sol.sol(ts), note
+    return Integration(ts, OdeSolution(times, pieces)(ts), note, t_end, singular, solver.nfev, solver.njev)

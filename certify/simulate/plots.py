@@ -245,13 +245,18 @@ def _ratio_plot(results: Sequence[dict[str, Any]], status: Sequence[str], order:
 
 
 def scenario_plot(title: str, names: Sequence[str], t: np.ndarray, X: np.ndarray,
-                  note: str = "") -> dict[str, str]:
-    """States over time for one scenario (at most 10 states drawn, the rest listed as omitted)."""
+                  note: str = "", stop: float | None = None) -> dict[str, Any]:
+    """States over time for one scenario (at most 10 states drawn, the rest listed as omitted).
+
+    ``stop``: the time the integration stopped early (``note`` says why), marked by a dashed line.
+    """
     fig = _figure((6.0, 3.6))
     ax = fig.add_subplot()
     shown = min(len(names), 10)
     for k in range(shown):
         ax.plot(t, X[k], lw=1.2, label=_plain(names[k]))
+    if stop is not None:
+        ax.axvline(stop, color=BAD, lw=0.9, ls="--", label=_plain(f"stopped: t = {stop:.6g}"))
     ax.set_xlabel("t")
     ax.set_ylabel("state")
     ax.grid(True, lw=0.4, alpha=0.5)
