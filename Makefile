@@ -33,6 +33,7 @@ test: $(DEVSTAMP)
 bench: $(STAMP)
 	$(BIN)/pip install --quiet --disable-pip-version-check -r bench/requirements.lock
 	$(BIN)/python bench/sos_vs_sumofsquares.py
+	$(BIN)/python bench/stiff_sim.py
 
 clean:
 	rm -rf $(VENV) build *.egg-info

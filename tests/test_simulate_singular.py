@@ -24,6 +24,7 @@ time against scipy's own event location (solve_ivp with a terminal event, a seco
 
 from __future__ import annotations
 
+import importlib.util
 from pathlib import Path
 
 import numpy as np
@@ -163,3 +164,14 @@ def test_a_start_on_the_manifold_is_not_integrated():
     s = parse("system a\nstate x\nder x = 1/(2 - x)\n", "a.sys")
     run = numeric.integrate(numeric.dynamics(s), np.array([2.0]), 5.0)
     assert run.t_end == 0.0 and run.note == "hit the singular manifold 2 - x = 0 at t = 0"
+
+
+def test_the_stiff_benchmark_agrees_with_rk45(capsys):
+    """bench/stiff_sim.py (no timing asserted): certify's path and RK45 reach the same final state."""
+    path = EXAMPLE_1.parents[1] / "bench" / "stiff_sim.py"
+    spec = importlib.util.spec_from_file_location("stiff_sim", path)
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    assert bench.main(["--epsilon", "1/1000", "--repeats", "1"]) == 0
+    out = capsys.readouterr().out
+    assert "ratio RK45 / certify" in out and "DISAGREE" not in out
