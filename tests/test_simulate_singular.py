@@ -175,3 +175,31 @@ def test_the_stiff_benchmark_agrees_with_rk45(capsys):
     assert bench.main(["--epsilon", "1/1000", "--repeats", "1"]) == 0
     out = capsys.readouterr().out
     assert "ratio RK45 / certify" in out and "DISAGREE" not in out
+
+
+def test_the_epsilon_sweep_finds_the_empirical_critical_eps_of_example_1(example):
+    """Second method: Example 1 written out by hand; scipy LSODA (numeric Jacobian), event on 1 + 4u³x."""
+
+    def hand(eps):
+        def rhs(t, y):
+            x, u = y
+            return [u + (1 + u**4) * x, -(u + (2 + u**4) * x) / (eps * (1 + 4 * u**3 * x))]
+
+        def manifold(t, y):
+            return 1 + 4 * y[1] ** 3 * y[0]
+
+        manifold.terminal = True
+        return solve_ivp(rhs, (0, 10), [0.3, 0.8], method="LSODA", rtol=1e-8, atol=1e-10, events=manifold)
+
+    evidence = scenario_plots(example)[0]["evidence"]["epsilon_sweep"]
+    assert evidence["grid"][0] == 1e-3 and evidence["grid"][-1] == 10.0
+    assert evidence["critical_epsilon"] == 0.1
+    assert evidence["first_failure"]["epsilon"] == 0.2 and evidence["first_failure"]["outcome"] == "singular"
+    for eps in (e for e in evidence["grid"] if e <= 0.1):
+        sol = hand(eps)
+        assert sol.status == 0 and np.linalg.norm(sol.y[:, -1]) < 1e-3 * np.hypot(0.3, 0.8)
+    sol = hand(0.2)
+    assert sol.status == 1 and sol.t_events[0][0] == pytest.approx(evidence["runs"][7]["t_end"], rel=1e-5)
+    assert all(r["outcome"] == "singular" for r in evidence["runs"][7:])  # every larger ε hits it too
+    # the same sweep is shared by the three scenarios (same start, horizon and inputs)
+    assert all(p["evidence"]["epsilon_sweep"] == evidence for p in scenario_plots(example))

@@ -2,7 +2,8 @@
 
 :func:`double_check` samples initial states where the certificate's statement applies, integrates
 the closed loop with LSODA and the analytic Jacobian, and tests only what the statement says.
-:func:`scenario_plots` draws the system file's ``simulate`` scenarios.
+:func:`scenario_plots` draws the system file's ``simulate`` scenarios (on a singularly perturbed system
+with the empirical critical ε of :mod:`certify.simulate.sweep`).
 
 What is tested is derived from :attr:`CertifiedSet.claim` alone (the table is `RULES`):
 
@@ -51,7 +52,7 @@ import numpy as np
 import sympy
 
 from certify.dsl.model import System
-from certify.simulate import numeric, plots
+from certify.simulate import numeric, plots, sweep
 from certify.simulate.numeric import ATOL, METHOD, RTOL, Check
 from certify.simulate.sampling import Quadratic, Samples, ball, quadratic, sample
 
@@ -404,10 +405,13 @@ def scenario_plots(system: System) -> list[dict[str, Any]]:
     list of dict
         ``title``, ``svg`` and ``evidence`` (``method``, ``rtol``, ``atol``, ``t_end``,
         ``final_state``, ``stopped`` (``""`` or why), ``singular_manifold`` (``"1 + 4*u^3*x = 0"``
-        or ``""``), ``rhs_evaluations``, ``jacobian_evaluations``).
+        or ``""``), ``rhs_evaluations``, ``jacobian_evaluations``; on a singularly perturbed system
+        with an equilibrium also ``epsilon_sweep``, the empirical critical ε from the scenario's start,
+        :func:`certify.simulate.sweep.epsilon_sweep`, run once per start, horizon and inputs).
     """
     values = system.parameter_values()
     names = [s.name for s in system.states]
+    sweeps: dict[tuple[Any, ...], dict[str, Any]] = {}
     out = []
     for sc in system.scenarios:
         dyn = numeric.dynamics(system, sc.inputs, sc.epsilon)
@@ -426,5 +430,10 @@ def scenario_plots(system: System) -> list[dict[str, Any]]:
             "stopped": run.note, "singular_manifold": f"{run.singular} = 0" if run.singular else "",
             "rhs_evaluations": run.nfev, "jacobian_evaluations": run.njev,
         }
+        if system.fast and system.equilibria:
+            key = (tuple(x0), T, tuple(sorted((u, str(v)) for u, v in sc.inputs.items())))
+            if key not in sweeps:
+                sweeps[key] = sweep.epsilon_sweep(system, x0, T, sc.inputs)
+            plot["evidence"]["epsilon_sweep"] = sweeps[key]
         out.append(plot)
     return out
