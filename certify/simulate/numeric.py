@@ -160,7 +160,7 @@ class Dynamics:
 
 def expression_text(expr: sympy.Expr) -> str:
     """``expr`` in the system-file notation, constant term first: ``1 + 4*u^3*x``."""
-    return sympy.sstr(expr, order="rev-lex").replace("**", "^")
+    return str(sympy.sstr(expr, order="rev-lex")).replace("**", "^")
 
 
 def denominators(states: list[sympy.Symbol], rates: list[sympy.Expr]) -> list[sympy.Expr]:
@@ -425,6 +425,11 @@ class Integration:
     njev: int
 
 
+def _pointwise(fn: Callable[..., Any]) -> Callable[[np.ndarray], float]:
+    """A generated scalar function of the states as a function of one state vector."""
+    return lambda x: float(fn(*x))
+
+
 def _crossing(g: Callable[[np.ndarray], float], dense: Callable[[float], np.ndarray], t_old: float,
               t_new: float) -> float:
     """Where ``g`` changes sign on one step: by root finding on the step's interpolant when it
@@ -447,18 +452,19 @@ def integrate(dyn: Dynamics, x0: np.ndarray, horizon: float, points: int = 601) 
     """
     rhs, jac = dyn.functions()
     x0 = np.asarray(x0, dtype=float)
-    stops = [(f"hit the singular manifold {text} = 0", load(code))
-             for text, code in zip(dyn.denominator_text, dyn.denominators, strict=True)]
+    denominators = [_pointwise(load(code)) for code in dyn.denominators]
 
     def margins(x: np.ndarray) -> np.ndarray:
-        return np.array([float(g(*x)) for _, g in stops])
+        return np.array([d(x) for d in denominators])
+
+    def hit(k: int, t: float) -> str:
+        return f"hit the singular manifold {dyn.denominator_text[k]} = 0 at t = {t:.6g}"
 
     before = margins(x0)
     undefined = np.flatnonzero(~(before != 0))  # 0 or nan: the start is on the manifold
     if undefined.size:
         k = int(undefined[0])
-        return Integration(np.zeros(1), x0[:, None], f"{stops[k][0]} at t = 0", 0.0,
-                           dyn.denominator_text[k], 0, 0)
+        return Integration(np.zeros(1), x0[:, None], hit(k, 0.0), 0.0, dyn.denominator_text[k], 0, 0)
     solver = LSODA(rhs, 0.0, x0, horizon, rtol=RTOL, atol=ATOL, jac=jac)
     times, pieces, note, singular = [0.0], [], "", ""
     while solver.status == "running":
@@ -475,12 +481,11 @@ def integrate(dyn: Dynamics, x0: np.ndarray, horizon: float, points: int = 601) 
         after = margins(solver.y)
         same_sign = before * after > 0
         if not same_sign.all():
-            hits = [(_crossing(lambda x, g=stops[k][1]: float(g(*x)), dense, t_old, solver.t), k)
-                    for k in np.flatnonzero(~same_sign)]
-            t_hit, k = min(hits)
+            t_hit, k = min((_crossing(denominators[j], dense, t_old, solver.t), j)
+                           for j in map(int, np.flatnonzero(~same_sign)))
             times[-1] = t_hit
             singular = dyn.denominator_text[k]
-            note = f"{stops[k][0]} at t = {t_hit:.6g}"
+            note = hit(k, t_hit)
             break
         if np.abs(solver.y).max() > BLOWUP:
             t_hit = _crossing(lambda x: BLOWUP - float(np.max(np.abs(x))), dense, t_old, solver.t)
