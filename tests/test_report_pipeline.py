@@ -108,3 +108,14 @@ def test_pendulum_pdf_has_few_pages_and_summarises_its_cover(tmp_path: Path) -> 
     leaves = result.certificates[1].evidence["leaves"]
     text = squeeze(pdf_text(pdf))
     assert f"leaves{leaves}" in text and "outside" in text and "bisectionsatmost" in text
+
+
+def test_a_scenario_sweep_is_shown_as_evidence() -> None:
+    from certify.report.model import _sweep_note
+
+    evidence = {"epsilon_sweep": {"critical_epsilon": 0.1, "first_failure": {
+        "epsilon": 0.2, "outcome": "singular", "stopped": "hit the singular manifold 1 + 4*u^3*x = 0"}}}
+    assert _sweep_note(evidence) == ("ε sweep (evidence, not proof): converged for every grid ε ≤ 0.1; at "
+                                     "ε = 0.2: hit the singular manifold 1 + 4*u^3*x = 0")
+    assert _sweep_note({}) == "" and _sweep_note({"epsilon_sweep": {"critical_epsilon": None}}).endswith(
+        "no grid ε converged")

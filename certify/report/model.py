@@ -417,13 +417,29 @@ def clean_svg(svg: Any, prefix: str) -> str | None:
     return body.strip()
 
 
+def _sweep_note(evidence: Any) -> str:
+    """One line on a scenario's ε sweep (singularly perturbed systems), or ``""`` when there is none."""
+    sweep = evidence.get("epsilon_sweep") if isinstance(evidence, dict) else None
+    if not isinstance(sweep, dict) or "critical_epsilon" not in sweep:
+        return ""
+    critical, failure = sweep.get("critical_epsilon"), sweep.get("first_failure")
+    text = (f"ε sweep (evidence, not proof): converged for every grid ε ≤ {critical:g}"
+            if isinstance(critical, int | float) else "ε sweep (evidence, not proof): no grid ε converged")
+    if isinstance(failure, dict) and isinstance(failure.get("epsilon"), int | float):
+        what = failure.get("stopped") or failure.get("outcome")
+        text += f"; at ε = {failure['epsilon']:g}: {what}"
+    return text
+
+
 def _plots_view(plots: Any, prefix: str) -> list[dict[str, Any]]:
-    """``[{"title", "svg", "ok"}, ...]``: ``svg`` is the cleaned image, or ``""`` if rejected."""
+    """``[{"title", "svg", "ok", "note"}, ...]``: ``svg`` is the cleaned image, or ``""`` if rejected;
+    ``note`` a line of evidence under the plot (an ε sweep), or ``""``."""
     out = []
     for k, plot in enumerate(plots or []):
         plot = plot if isinstance(plot, dict) else {}
         svg = clean_svg(plot.get("svg"), f"{prefix}{k}-")
-        out.append({"title": str(plot.get("title") or ""), "svg": svg or "", "ok": svg is not None})
+        out.append({"title": str(plot.get("title") or ""), "svg": svg or "", "ok": svg is not None,
+                    "note": _sweep_note(plot.get("evidence"))})
     return out
 
 

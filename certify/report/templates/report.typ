@@ -116,6 +116,7 @@
     nothing(s: "plot omitted: not an admissible SVG image")
   }
   align(center, text(size: 7.5pt, fill: muted, p.title))
+  if p.note != "" { align(center, text(size: 7pt, fill: muted, p.note)) }
 })
 #let figures(plots, columns: 2) = grid(columns: (1fr,) * columns, column-gutter: 8pt, row-gutter: 8pt,
   ..plots.map(plot-cell))
