@@ -162,8 +162,8 @@ CLAIMS = [
     Claim(SEED_001, "Example 1, delay model (28)", "critical delay T* (Nyquist: T > ln 2 ≈ 0.7)",
           "ln 2 ≈ 0.693", within("delay_margin", Fraction(693147, 10**6), Fraction(1, 2000),
                                  "s − 1 + 2e^{−sT} has its imaginary-axis crossing at |jω − 1| = 2, so "
-                                 "ω = √3 and ωT = π/3: T* = π/(3√3) ≈ 0.6046, not ln 2 (ln 2 solves "
-                                 "e^{T} = 2, a real-root condition that does not apply)")),
+                                 "ω = √3 and ωT = π/3: T* = π/(3√3) ≈ 0.6046 < ln 2 ≈ 0.693, so the loop "
+                                 "is already unstable for delays between the two")),
 ]
 
 
