@@ -3,13 +3,12 @@ comments, each certificate verified, each tampering rejected at the obligation t
 
 from __future__ import annotations
 
-import copy
 import math
-from collections.abc import Callable
 from fractions import Fraction
 from typing import Any
 
 from flint import fmpq, fmpq_mat
+from test_kernel_lyapunov import inst, tamper
 
 from certify.kernel import system_hash, verify_document
 from certify.kernel.delay import crossing_polynomial, quasi_polynomial
@@ -44,15 +43,6 @@ def document(sys: Doc, a: list[list[str]], b: list[list[str]], k: list[list[str]
             "system": sys, "certificates": [cert]}
 
 
-def tamper(doc: Doc, change: Callable[[Doc], object]) -> Doc:
-    out = copy.deepcopy(doc)
-    change(out)
-    out["system_hash"] = system_hash(out["system"])
-    return out
-
-
-def inst(doc: Doc) -> Doc:
-    return doc["certificates"][0]["instantiation"]  # type: ignore[no-any-return]
 
 
 def verdicts(doc: Doc) -> tuple[str, dict[str, tuple[str, str]], str]:

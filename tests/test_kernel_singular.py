@@ -4,14 +4,13 @@ numpy's eigenvalues of A(ε) as a second method."""
 
 from __future__ import annotations
 
-import copy
 import math
-from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 import pytest
 from flint import fmpq, fmpq_mat, fmpq_poly
+from test_kernel_lyapunov import inst, tamper
 
 from certify.kernel import system_hash, verify_document
 from certify.kernel.roots import hurwitz_determinants, hurwitz_failure, interpolate, positive_part
@@ -42,15 +41,6 @@ def document(sys: Doc, blocks: dict[str, list[list[Any]]], bracket: tuple[str, s
             "system": sys, "certificates": [cert]}
 
 
-def tamper(doc: Doc, change: Callable[[Doc], object]) -> Doc:
-    out = copy.deepcopy(doc)
-    change(out)
-    out["system_hash"] = system_hash(out["system"])
-    return out
-
-
-def inst(doc: Doc) -> Doc:
-    return doc["certificates"][0]["instantiation"]  # type: ignore[no-any-return]
 
 
 def verdicts(doc: Doc) -> tuple[str, dict[str, tuple[str, str]]]:
