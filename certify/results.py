@@ -16,6 +16,14 @@ def combine(verdicts: list[str]) -> str:
     return VERIFIED if verdicts and all(v == VERIFIED for v in verdicts) else INCONCLUSIVE
 
 
+def headline(verdict: str, statement: str) -> str:
+    """What a reader sees first of a certificate: ``proved: STATEMENT`` when the kernel verified it, else
+    what was not proved (the reports word report dicts the same way)."""
+    if verdict == VERIFIED:
+        return f"proved: {statement}" if statement else "verified (no statement recorded)"
+    return f"not proved ({verdict}): {statement}" if statement else f"nothing proved ({verdict})"
+
+
 @dataclass
 class CertificateResult:
     """One certificate with the kernel's verdict on it and the floating-point evidence beside it."""
@@ -44,10 +52,7 @@ class CertificateResult:
     @property
     def headline(self) -> str:
         """What a reader sees first: ``proved: STATEMENT`` when verified, else what was not proved."""
-        if self.verdict == VERIFIED:
-            return f"proved: {self.statement}"
-        return f"not proved ({self.verdict}): {self.statement}" if self.statement else \
-            f"nothing proved ({self.verdict})"
+        return headline(self.verdict, self.statement)
 
     def __repr__(self) -> str:
         claims = ", ".join(f"{k}={v!r}" for k, v in self.claims.items())

@@ -6,13 +6,13 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from certify.dsl import CertificateRequest
+from certify.kernel.obligations import certificate_id as kernel_certificate_id
 from certify.simulate import CertifiedSet
 
 
 def certificate_id(request: CertificateRequest) -> str:
     """``KIND[@EQUILIBRIUM][:NAME]``: the id the kernel derives from the certificate (docs/formats.md)."""
-    at, name = f"@{request.at}" if request.at else "", f":{request.name}" if request.name else ""
-    return request.kind + at + name
+    return kernel_certificate_id(request.kind, request.at, request.name)
 
 
 class GenerationFailed(Exception):

@@ -212,7 +212,7 @@ _CHECKS: dict[str, Callable[[_D], tuple[str, str]]] = {
 
 
 def _interval(x: object, path: str) -> tuple[fmpq, fmpq]:
-    lo, hi = (sc.rational(v, join(path, i)) for i, v in enumerate(sc.array(x, path, 2, 2)))
+    lo, hi = sc.pair(x, path)
     if not 0 < lo <= hi:
         raise FormatError(f"{path}: expected 0 < lo ≤ hi, found [{lo}, {hi}]")
     return lo, hi
@@ -254,7 +254,7 @@ def _read(cert: Mapping[str, object], system: System,
     cp = join(ip, "crossings")
     crossings = []
     for i, x in enumerate(sc.array(inst["crossings"], cp, 2 * sc.MAX_STATES)):
-        lo, hi = (sc.rational(v, join(join(cp, i), j)) for j, v in enumerate(sc.array(x, join(cp, i), 2, 2)))
+        lo, hi = sc.pair(x, join(cp, i))
         if not 0 <= lo < hi:
             raise FormatError(f"{join(cp, i)}: expected 0 ≤ lo < hi, found [{lo}, {hi}]")
         crossings.append((lo, hi))

@@ -157,11 +157,17 @@ def rational(x: object, path: str) -> fmpq:
     return fmpq(int(num), int(den or 1))
 
 
+def pair(x: object, path: str) -> tuple[fmpq, fmpq]:
+    """``["lo", "hi"]``: two rational strings (their order is the reader's to check)."""
+    lo, hi = (rational(v, join(path, i)) for i, v in enumerate(array(x, path, 2, 2)))
+    return lo, hi
+
+
 def number(x: object, path: str) -> Number:
     """A rational string, or an interval ``["lo", "hi"]`` of rational strings with lo ≤ hi."""
     if not isinstance(x, list):
         return rational(x, path)
-    lo, hi = (rational(v, join(path, i)) for i, v in enumerate(array(x, path, 2, 2)))
+    lo, hi = pair(x, path)
     if lo > hi:
         raise _fail(path, f"interval with lo {lo} > hi {hi}")
     return lo, hi

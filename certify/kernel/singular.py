@@ -166,10 +166,7 @@ _CHECKS: dict[str, Callable[[_S], tuple[str, str]]] = {
 
 
 def _claim(x: object, path: str) -> tuple[fmpq, fmpq] | None:
-    if x == "inf":
-        return None
-    lo, hi = (sc.rational(v, join(path, i)) for i, v in enumerate(sc.array(x, path, 2, 2)))
-    return lo, hi
+    return None if x == "inf" else sc.pair(x, path)
 
 
 def _claims(st: _S, claims: dict[str, object], path: str) -> tuple[str, str]:
@@ -185,8 +182,7 @@ def _bracket(x: object, path: str) -> tuple[fmpq, fmpq, str] | None:
     if x is None:
         return None
     d = sc.fields(x, path, ("interval", "condition"))
-    lo, hi = (sc.rational(v, join(join(path, "interval"), i))
-              for i, v in enumerate(sc.array(d["interval"], join(path, "interval"), 2, 2)))
+    lo, hi = sc.pair(d["interval"], join(path, "interval"))
     if not 0 < lo < hi:
         raise FormatError(f"{join(path, 'interval')}: expected 0 < a < b, found [{lo}, {hi}]")
     return lo, hi, sc.string(d["condition"], join(path, "condition"))

@@ -7,7 +7,8 @@ from typing import Any
 
 from certify.atomic import write_atomic
 from certify.report.html import environment
-from certify.report.model import certificate_headline, report_name, verdict_class
+from certify.report.model import report_name, verdict_class
+from certify.results import headline
 
 
 def _entry_view(entry: dict[str, Any]) -> dict[str, Any]:
@@ -20,7 +21,7 @@ def _entry_view(entry: dict[str, Any]) -> dict[str, Any]:
     certificates = [
         {"id": str(c.get("id") or ""), "verdict": str(c.get("verdict") or "unknown"),
          "class": verdict_class(c.get("verdict")),
-         "headline": str(c.get("headline") or certificate_headline(str(c.get("verdict") or "unknown"),
+         "headline": str(c.get("headline") or headline(str(c.get("verdict") or "unknown"),
                                                                    str(c.get("statement") or "")))}
         for c in entry.get("certificates") or []
     ]

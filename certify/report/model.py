@@ -41,6 +41,7 @@ from fractions import Fraction
 from typing import Any
 
 from certify.report.cover import cover_view, is_cover_key
+from certify.results import headline
 
 VERDICTS = ("verified", "rejected", "inconclusive")
 
@@ -311,13 +312,6 @@ def _system_view(system: dict[str, Any]) -> dict[str, Any]:
     }
 
 
-def certificate_headline(verdict: str, statement: str) -> str:
-    """What a certificate proved, as results.CertificateResult.headline words it."""
-    if verdict == "verified":
-        return f"proved: {statement}" if statement else "verified (no statement recorded)"
-    return f"not proved ({verdict}): {statement}" if statement else f"nothing proved ({verdict})"
-
-
 def _instantiation_entry(key: str, value: Any, frames: dict[str, Any]) -> dict[str, Any]:
     """An instantiation value's view: covers are summarised and plotted over their frame."""
     if is_cover_key(key) and isinstance(value, list | str):
@@ -359,7 +353,7 @@ def _certificate_view(cert: dict[str, Any], index: int = 0) -> dict[str, Any]:
         "verdict": verdict,
         "class": verdict_class(verdict),
         "statement": statement,
-        "headline": str(cert.get("headline") or certificate_headline(verdict, statement)),
+        "headline": str(cert.get("headline") or headline(verdict, statement)),
         "instantiation": [[str(k), _instantiation_entry(str(k), v, frames)]
                           for k, v in instantiation.items()],
         "claims": [[str(k), value_view(v)] for k, v in claims.items() if k not in as_instantiated],
