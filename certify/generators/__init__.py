@@ -9,7 +9,7 @@ from __future__ import annotations
 from collections.abc import Callable
 
 from certify.dsl import CertificateRequest, System
-from certify.generators import delay, identity, interval, kalman, lmi, roa, singular, sos_lyapunov
+from certify.generators import composite, delay, identity, interval, kalman, lmi, roa, singular, sos_lyapunov
 from certify.generators.base import Generated, GenerationFailed
 from certify.generators.closed_loop import request_error
 from certify.kernel.kalman import singular_refusal
@@ -28,6 +28,7 @@ OPTIONS: dict[str, frozenset[str]] = {
     "interval_lyapunov": frozenset({"region", "bisections"}),
     "singular_perturbation": frozenset(),
     "delay_margin": frozenset(),
+    "singular_perturbation_lyapunov": composite.OPTIONS,
 }
 
 #: The kinds the kernel checks about ẋ = f(x, u): refused on a singularly perturbed system.
@@ -36,10 +37,15 @@ ORDINARY_KINDS = frozenset({"kalman", "delay_margin", *SPEC})
 #: Options a kind cannot do without.
 REQUIRED: dict[str, frozenset[str]] = {"lyapunov_identity": frozenset({"V"}),
                                        "lasalle": frozenset({"V", "L", "K"}),
-                                       "interval_lyapunov": frozenset({"region"})}
+                                       "interval_lyapunov": frozenset({"region"}),
+                                       "singular_perturbation_lyapunov": frozenset({"region"})}
 
 #: The kinds about the closed loop: every input needs a feedback law.
-CLOSED_LOOP_KINDS = frozenset({*SPEC, "singular_perturbation", "delay_margin"})
+CLOSED_LOOP_KINDS = frozenset({*SPEC, "singular_perturbation", "singular_perturbation_lyapunov",
+                               "delay_margin"})
+
+#: The kinds about ẋ = f(x, z), ε·ż = g(x, z): refused on a system without fast states.
+SINGULAR_KINDS = frozenset({"singular_perturbation", "singular_perturbation_lyapunov"})
 
 #: Options whose value is a quoted string; every other option's value is an expression.
 STRING_OPTIONS = frozenset({"solver", "region"})
@@ -54,6 +60,7 @@ GENERATORS: dict[str, Generator] = {
     "interval_lyapunov": interval.generate,
     "singular_perturbation": singular.generate,
     "delay_margin": delay.generate,
+    "singular_perturbation_lyapunov": composite.generate,
 }
 
 
@@ -76,8 +83,8 @@ def validate(system: System) -> None:
         if system.fast and request.kind in ORDINARY_KINDS:
             raise request_error(request, singular_refusal(request.kind, [z.name for z in system.fast],
                                                           str(system.perturbation)))
-        if request.kind == "singular_perturbation" and not system.fast:
-            raise request_error(request, "singular_perturbation is about ẋ = f(x, z), ε·ż = g(x, z), but "
+        if request.kind in SINGULAR_KINDS and not system.fast:
+            raise request_error(request, f"{request.kind} is about ẋ = f(x, z), ε·ż = g(x, z), but "
                                          "the system has no fast state (declare 'perturbation eps' and "
                                          "'fast z')")
         known = OPTIONS.get(request.kind, frozenset())

@@ -113,7 +113,7 @@ def squares(p: fmpq_mat) -> list[tuple[fmpq, list[fmpq]]]:
     return out
 
 
-def _dot(u: Sequence[Value], v: Sequence[Value]) -> Value:
+def dot(u: Sequence[Value], v: Sequence[Value]) -> Value:
     acc: Value = fmpq(0)
     for x, y in zip(u, v, strict=True):
         acc = nb.add(acc, nb.mul(x, y))
@@ -132,7 +132,7 @@ def interval_leaf(label: str, box: Box, path: str, f: Sequence[Expr], states: Se
     if label == "outside":
         v: Value = fmpq(0)
         for d, row in squares(p):
-            v = nb.add(v, nb.mul(d, nb.power(_dot(row, w), fmpq(2))))
+            v = nb.add(v, nb.mul(d, nb.power(dot(row, w), fmpq(2))))
         s = nb.sign(nb.sub(v, level))
         if s is None or s <= 0:
             raise undecided(f"{where} V ∈ {nb.show(v)} is not proved > {level}") if s is None else \
@@ -140,12 +140,12 @@ def interval_leaf(label: str, box: Box, path: str, f: Sequence[Expr], states: Se
     elif label == "decrease":  # enclosures of V̇/2 = wᵀP·f, and of ∇V̇/2 = P·f + JᵀP·w for the centered form
         rows, mids = [[p[i, j] for j in range(n)] for i in range(n)], [arb(x.mid()) for x in xs]
         fm = [evaluate(e, {**params, **dict(zip(states, mids, strict=True))}) for e in f]
-        pm = [_dot(row, [nb.sub(m, x0) for m, x0 in zip(mids, xstar, strict=True)]) for row in rows]
+        pm = [dot(row, [nb.sub(m, x0) for m, x0 in zip(mids, xstar, strict=True)]) for row in rows]
         df, fx = jacobian_at(f, env, states), [evaluate(e, env) for e in f]
-        pw = [_dot(row, w) for row in rows]
-        grad = [nb.add(_dot(rows[j], fx), _dot([df[i][j] for i in range(n)], pw)) for j in range(n)]
+        pw = [dot(row, w) for row in rows]
+        grad = [nb.add(dot(rows[j], fx), dot([df[i][j] for i in range(n)], pw)) for j in range(n)]
         offsets = [nb.sub(x, m) for x, m in zip(xs, mids, strict=True)]
-        enclosures = [_dot(pw, fx), nb.add(_dot(pm, fm), _dot(grad, offsets))]
+        enclosures = [dot(pw, fx), nb.add(dot(pm, fm), dot(grad, offsets))]
         signs = [nb.sign(e) for e in enclosures]
         if any(s is not None and s >= 0 for s in signs):
             raise reject(f"{where} V̇ ≥ 0 everywhere", "rigorous")

@@ -123,7 +123,7 @@ class ClosedLoop:
         return alg.sum(alg.mul(m(i, j), alg.mul(wi, wj)) for i, wi in enumerate(w) for j, wj in enumerate(w))
 
 
-def _identity(alg: Algebra, residual: Quo, what: str) -> None:
+def identity(alg: Algebra, residual: Quo, what: str) -> None:
     z = alg.zero(residual)
     if z is not True:
         nf = alg.nf(residual[0])
@@ -280,7 +280,7 @@ def _level_decrease(c: ClosedLoop) -> tuple[str, str]:
 def _v_form(c: ClosedLoop) -> tuple[str, str]:
     alg, s = c.algebra(), c.d["V_form"]
     form = c.quadratic(c.system.states, lambda i, j: alg.convert(s[i][j]))
-    _identity(alg, alg.add(alg.convert(c.d["V"]), alg.neg(form)), "V ≡ (x − x*)ᵀS(x)(x − x*)")
+    identity(alg, alg.add(alg.convert(c.d["V"]), alg.neg(form)), "V ≡ (x − x*)ᵀS(x)(x − x*)")
     return "exact", "V ≡ (x − x*)ᵀS(x)(x − x*) exactly (normal form modulo sin² + cos² = 1)"
 
 
@@ -323,7 +323,7 @@ def _derivative_identity(c: ClosedLoop) -> tuple[str, str]:
     alg, start = c.algebra(), len(c.algebra().dens)
     v, fs = alg.convert(c.d["V"]), [alg.convert(f) for f in c.f]
     alg.defined(alg.dens[start:])
-    _identity(alg, alg.add(alg.lie(v, fs), _wdw(c)), "∇V·f_cl ≡ −wᵀDw")
+    identity(alg, alg.add(alg.lie(v, fs), _wdw(c)), "∇V·f_cl ≡ −wᵀDw")
     return "exact", (f"∇V·f_cl ≡ −wᵀDw exactly for w = x − x* over {list(c.d['decrease'][0])} (chain rule, "
                      "normal form), and f_cl and V are defined everywhere")
 
@@ -347,7 +347,7 @@ def _invariance(c: ClosedLoop) -> tuple[str, str]:
     for i, row in enumerate(lq):
         terms = [alg.mul(lij, wj) for lij, wj in zip(row, wdot, strict=True)]
         residual = alg.sum(terms + [alg.mul(alg.num(km[i, j]), zj) for j, zj in enumerate(z)])
-        _identity(alg, residual, f"row {i} of L·ẇ ≡ −K·z at w = 0")
+        identity(alg, residual, f"row {i} of L·ẇ ≡ −K·z at w = 0")
     if rank(km) < len(others):
         raise reject(f"K has rank {rank(km)} < {len(others)} = n − k")
     return "exact", (f"at w = 0, L(x)·ẇ ≡ −K·z exactly for z = x − x* over {others}, and K has full column "
@@ -426,7 +426,7 @@ def _claims(c: ClosedLoop, claims: dict[str, object], path: str) -> tuple[str, s
             alg = c.algebra()
             start, vdot = len(alg.dens), alg.convert(c.d["Vdot"])
             alg.defined(alg.dens[start:])
-            _identity(alg, alg.add(vdot, _wdw(c)), "claims.Vdot ≡ −wᵀDw")
+            identity(alg, alg.add(vdot, _wdw(c)), "claims.Vdot ≡ −wᵀDw")
     return "exact", f"the claims {sorted(claims)} follow from the instantiation and the obligations"
 
 

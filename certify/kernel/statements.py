@@ -18,6 +18,7 @@ from certify.kernel.schema import System
 ROA = "Lyapunov sublevel-set estimate of the region of attraction"
 SINGULAR = "Linear singular perturbation theorem"
 DELAY = "Delay margin by imaginary-axis crossings"
+COMPOSITE = "Singular perturbation theorem with a composite Lyapunov function"
 
 #: kind → exact theorem name → (conclusion, statement) templates: the conclusion is the few words of a
 #: summary line, the statement says in full what was proved. Placeholders: {at} the equilibrium ("the
@@ -73,6 +74,16 @@ THEOREMS: dict[str, dict[str, tuple[str, str]]] = {
         SINGULAR: ("{eq} {stability} for {range}",
                    "for {range} the linearization at {at} of the singularly perturbed system ({fast}) is "
                    "Hurwitz, so {eq} is {stability}{bound}; A22 and A0 = A11 − A12·A22⁻¹·A21 are Hurwitz"),
+    },
+    "singular_perturbation_lyapunov": {
+        COMPOSITE: (
+            "{eq} asymptotically stable for every ε in (0, {eps_d}), {{ν ≤ {level}}} in its region of "
+            "attraction",
+            "for every ε in (0, {eps_d}) {at} of the singularly perturbed system ({fast}) is asymptotically "
+            "stable, and the connected component of {{ν ≤ {level}}} that holds it lies in region '{region}' "
+            "and in its region of attraction, where ν = (1 − {weight})·V + {weight}·W, V = pᵀPp with "
+            "p = ({slow}) − x* and P = {P}, and W = |q|² with q = ({error}); the constants {constants} hold "
+            "on the region, and ε* = {eps_star} is the theorem's bound at the weight p* = {p_star}"),
     },
     "delay_margin": {
         DELAY: ("linearization at {eq} exponentially stable for {delays}",

@@ -114,6 +114,8 @@ class CertifiedSet:
         State symbol to ``(lo, hi)``: the sampling and plot box of a ``"global"`` or ``"lasalle"``
         claim (default x* ± 1 per state), an optional bound intersected with ``{V <= c}`` for a
         ``"sublevel"`` one; a ``"local"`` claim has none (its starts follow the module's rule).
+    epsilon : sympy.Rational or None
+        For a singularly perturbed system, the ε at which a claim that holds for a range of ε is tested.
     claim : {"global", "sublevel", "lasalle", "local"} or None
         What the kernel's statement says (module docstring). ``None``: ``"sublevel"`` when
         ``level`` is given, else ``"global"``.
@@ -129,6 +131,7 @@ class CertifiedSet:
     level: sympy.Rational | None = None
     box: dict[sympy.Symbol, tuple[float, float]] | None = None
     claim: Claim | None = None
+    epsilon: sympy.Expr | None = None
 
     def __post_init__(self) -> None:
         if self.claim is None:
@@ -327,6 +330,7 @@ def double_check(system: System, cset: CertifiedSet, *, samples: int = 48, horiz
     -------
     SimulationEvidence
     """
+    epsilon = cset.epsilon if epsilon is None else epsilon
     if system.fast and epsilon is None:
         reason = (f"the system is singularly perturbed ({system.perturbation}·der "
                   f"{', '.join(z.name for z in system.fast)} = g): a campaign needs a value of "

@@ -1,0 +1,371 @@
+"""Nonlinear singular-perturbation certificates (docs/formats.md, ``singular_perturbation_lyapunov``):
+the composite Lyapunov function of Saberi and Khalil (Khalil, *Nonlinear Systems*, Theorem 11.3; seed 001,
+Theorem 2), with constants checked over a box and the ε bounds computed exactly from them.
+
+Slow states x, fast states z: ẋ = f(x, z), ε ż = g(x, z), inputs replaced by their feedback laws. The
+certificate names an error q(x, z) (M expressions, 0 on the slow manifold: z − h(x), or the residual h of
+a Newton flow), V = pᵀPp with p = x − x*, W = |q|², and matrices of expressions F, R, S with, as exact
+identities of rational-trigonometric functions,
+
+    f ≡ F·p + R·q        (slow identity)        ∇_z q · g ≡ S·q        (fast identity).
+
+Then ∇V·f = pᵀ(PF + FᵀP)p + 2pᵀPRq, ∇_z W·g = qᵀ(S + Sᵀ)q and ∇_x W·f = qᵀ(2∇_x q F)p + qᵀ(U + Uᵀ)q
+with U = ∇_x q·R, so the theorem's conditions with ψ = |p| and φ = |q| follow from five matrix bounds that
+a cover of the region B checks on every leaf box, in ball arithmetic (f and g evaluated there too, so B
+holds no point of a singular manifold):
+
+    −(PF + FᵀP) ⪰ α1·I,   ‖2PR‖ ≤ β1,   −(S + Sᵀ) ⪰ α2·I,   ‖2∇_x q·F‖ ≤ β2,   U + Uᵀ ⪯ γ·I.
+
+For ν = (1 − d)V + dW and ε > 0 they give ν̇ ≤ −(ψ, φ)Λ(ψ, φ)ᵀ with Λ = [[(1 − d)α1, −k], [−k,
+d(α2/ε − γ)]], k = ((1 − d)β1 + dβ2)/2, and Λ ≻ 0 exactly when ε < ε_d = α1α2/(α1γ + k²/(d(1 − d))); ε_d is
+largest at d = p* = β1/(β1 + β2), where it is ε* = α1α2/(α1γ + β1β2). With ∇_z q(x*, ·) regular on the
+box's z-range, q(x*, z) = 0 only at z*, so ν > 0 and ν̇ < 0 on B except at (x*, z*). With ν > c on every
+face of B (covers of the faces), the connected component of {ν ≤ c} that holds (x*, z*) stays in B: it is
+compact, positively invariant and in the region of attraction, for every ε in (0, ε_d).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from functools import partial
+from typing import Any
+
+from flint import arb_mat, fmpq, fmpq_mat
+
+from certify.kernel import covers
+from certify.kernel import numbers as nb
+from certify.kernel import obligations as ob
+from certify.kernel import schema as sc
+from certify.kernel.algebra import Algebra, Quo
+from certify.kernel.errors import FormatError
+from certify.kernel.evaluate import evaluate, jacobian_at
+from certify.kernel.expr import Expr
+from certify.kernel.linalg import Matrix, charge_elimination, charge_product, ldlt_failing_pivot, matrices
+from certify.kernel.lyapunov import ClosedLoop, check_equilibrium, closed_loop, identity
+from certify.kernel.numbers import Value
+from certify.kernel.obligations import reject, undecided
+from certify.kernel.schema import System, join
+from certify.kernel.statements import COMPOSITE, equilibrium, fill, number
+from certify.kernel.verdict import CertificateVerdict
+
+CONSTANTS = ("alpha1", "alpha2", "beta1", "beta2", "gamma")
+KEYS = ("equilibrium", "region", "error", "P", "F", "R", "S", "constants", "weight", "level", "cover",
+        "faces")
+CLAIMS = (*CONSTANTS, "p_star", "eps_star", "weight", "eps_d", "level")
+ORDER = ("equilibrium", "error_vanishes", "P_positive_definite", "slow_identity", "fast_identity",
+         "root_unique", "constants", "composite", "level_in_region")
+
+
+@dataclass
+class Instance:
+    """One certificate as read: the closed loop, slow/fast indices and the instantiation."""
+
+    c: ClosedLoop
+    slow: list[int]
+    fast: list[int]
+    d: dict[str, Any]
+    cache: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def states(self) -> tuple[str, ...]:
+        return self.c.system.states
+
+    def names(self, indices: Sequence[int]) -> list[str]:
+        return [self.states[i] for i in indices]
+
+    def algebra(self) -> Algebra:
+        if "algebra" not in self.cache:
+            exprs = list(self.c.f) + self.d["error"] + [e for k in "FRS" for row in self.d[k] for e in row]
+            self.cache["algebra"] = Algebra(self.states, self.c.params(), exprs)
+        alg: Algebra = self.cache["algebra"]
+        return alg
+
+    def box(self) -> covers.Box:
+        name, system = self.d["region"], self.c.system
+        if name not in system.regions:
+            raise FormatError(f"the system has no region '{name}'")
+        bounds, params = {x: (lo, hi) for x, lo, hi in system.regions[name]}, self.c.params()
+        missing = [x for x in self.states if x not in bounds]
+        if missing:
+            raise reject(f"region '{name}' does not bound the state(s) {missing}")
+        return [(evaluate(bounds[x][0], params), evaluate(bounds[x][1], params)) for x in self.states]
+
+
+def _equilibrium(st: Instance) -> tuple[str, str]:
+    method, detail = check_equilibrium(st.c)
+    box, xs = st.box(), st.c.xstar()
+    for x, v, (lo, hi) in zip(st.states, xs, box, strict=True):
+        covers.at_most(lo, v, f"lo ≤ {x}*")
+        covers.at_most(v, hi, f"{x}* ≤ hi")
+    return method, detail + f"; x* is in region '{st.d['region']}'"
+
+
+def _error_vanishes(st: Instance) -> tuple[str, str]:
+    env = st.c.env()
+    values = [evaluate(e, env) for e in st.d["error"]]
+    return ob.vanish([f"q_{i + 1}" for i in range(len(values))], values, "x*"), \
+        "q(x*, z*) = 0: the equilibrium is on the slow manifold"
+
+
+def _p_positive_definite(st: Instance) -> tuple[str, str]:
+    return covers.positive_definite(st.d["P"], "P"), "exact LDLᵀ of P: every pivot > 0, so P ≻ 0"
+
+
+def _quos(st: Instance, rows: list[list[Expr]]) -> list[list[Quo]]:
+    alg = st.algebra()
+    return [[alg.convert(e) for e in row] for row in rows]
+
+
+def _combination(alg: Algebra, m: list[list[Quo]], v: list[Quo]) -> list[Quo]:
+    return [alg.sum(alg.mul(a, b) for a, b in zip(row, v, strict=True)) for row in m]
+
+
+def _slow_identity(st: Instance) -> tuple[str, str]:
+    alg, xs = st.algebra(), st.c.xstar()
+    p = [alg.q(alg.x(j) - alg.const(xs[j])) for j in st.slow]
+    q = [alg.convert(e) for e in st.d["error"]]
+    fp, rq = _combination(alg, _quos(st, st.d["F"]), p), _combination(alg, _quos(st, st.d["R"]), q)
+    for i, j in enumerate(st.slow):
+        residual = alg.add(alg.convert(st.c.f[j]), alg.neg(alg.add(fp[i], rq[i])))
+        identity(alg, residual, f"f_{st.states[j]} ≡ (F·p + R·q)_{i + 1}")
+    return "exact", "f ≡ F·(x − x*) + R·q as rational-trigonometric functions (exact normal forms)"
+
+
+def _fast_identity(st: Instance) -> tuple[str, str]:
+    alg = st.algebra()
+    q = [alg.convert(e) for e in st.d["error"]]
+    g = [alg.convert(st.c.f[j]) for j in st.fast]
+    sq = _combination(alg, _quos(st, st.d["S"]), q)
+    for k, qk in enumerate(q):
+        dq = [alg.derivative(qk, j) for j in st.fast]
+        lhs = alg.sum(alg.mul(a, b) for a, b in zip(dq, g, strict=True))
+        identity(alg, alg.add(lhs, alg.neg(sq[k])), f"(∇_z q·g)_{k + 1} ≡ (S·q)_{k + 1}")
+    return "exact", "∇_z q·g ≡ S·q as rational-trigonometric functions (exact normal forms)"
+
+
+def _root_unique(st: Instance) -> tuple[str, str]:
+    box, env = st.box(), st.c.env()
+    balls = covers.balls(box)
+    env.update({st.states[j]: balls[j] for j in st.fast})
+    jz = matrices(jacobian_at(st.d["error"], env, st.names(st.fast)))[0]
+    charge_elimination(jz)
+    det = jz.det()
+    if nb.sign(det) is None:
+        raise undecided(f"det ∇_z q(x*, B_z) ∈ {nb.show(det)} is not proved ≠ 0")
+    if nb.sign(det) == 0:
+        raise reject("det ∇_z q(x*, z) = 0 on all of B_z")
+    return ob.method_of([det]), (f"det ∇_z q(x*, z) ∈ {nb.show(det)} ≠ 0 for every z in the box's z-range "
+                                 "(every mean-value Jacobian is regular), so q(x*, ·) vanishes only at z*")
+
+
+def _semidefinite(m: Matrix, what: str, where: str) -> None:
+    """Raise unless m ⪰ 0 (exact, zero pivots allowed) or m ≻ 0 for every matrix in its balls."""
+    failed = ldlt_failing_pivot(m, semidefinite=isinstance(m, fmpq_mat))
+    if failed is not None:
+        raise reject(f"{where}: {what} fails: pivot {failed[0]} of its LDLᵀ is {nb.show(failed[1])}",
+                     ob.method_of([failed[1]]))
+
+
+def _scaled_identity(n: int, k: fmpq, like: Matrix) -> Matrix:
+    m = fmpq_mat(n, n, [k if i == j else 0 for i in range(n) for j in range(n)])
+    return m if isinstance(like, fmpq_mat) else arb_mat(m)
+
+
+def _same(a: Matrix, b: Matrix) -> tuple[Matrix, Matrix]:
+    """Both exact, or both balls."""
+    if isinstance(a, fmpq_mat) and isinstance(b, fmpq_mat):
+        return a, b
+    return (a if isinstance(a, arb_mat) else arb_mat(a)), (b if isinstance(b, arb_mat) else arb_mat(b))
+
+
+def _product(a: Matrix, b: Matrix) -> Matrix:
+    a, b = _same(a, b)
+    charge_product(a, b)
+    return a * b
+
+
+def _sym(a: Matrix) -> Matrix:
+    return a + a.transpose()
+
+
+def bounds_leaf(st: Instance, label: str, box: covers.Box, path: str) -> None:
+    """The check of one leaf of the ``constants`` cover (label ``bounds``)."""
+    k = st.d["constants"]
+    xs, env = covers.balls(box), dict(st.c.params())
+    env.update(zip(st.states, xs, strict=True))
+    where = f"{path}: on the box {covers.show_box(box)}"
+    for f in st.c.f:
+        evaluate(f, env)  # defined on the box: no singular manifold meets it
+    fm, rm, sm = (matrices([[evaluate(e, env) for e in row] for row in st.d[key]])[0] for key in "FRS")
+    jqx = matrices(jacobian_at(st.d["error"], env, st.names(st.slow)))[0]
+    p = st.d["P"]
+    n, m = len(st.slow), len(st.fast)
+    pf = _product(p, fm)
+    two_pr = _product(p * 2, rm)
+    t = _product(jqx * 2, fm)
+    u = _product(jqx, rm)
+    checks: list[tuple[Matrix, Matrix, str]] = [
+        (-_sym(pf), _scaled_identity(n, k["alpha1"], pf), "−(PF + FᵀP) ⪰ α1·I"),
+        (_scaled_identity(m, k["beta1"] ** 2, two_pr), _product(two_pr.transpose(), two_pr),
+         "(2PR)ᵀ(2PR) ⪯ β1²·I"),
+        (-_sym(sm), _scaled_identity(m, k["alpha2"], sm), "−(S + Sᵀ) ⪰ α2·I"),
+        (_scaled_identity(n, k["beta2"] ** 2, t), _product(t.transpose(), t),
+         "(2∇_x q·F)ᵀ(2∇_x q·F) ⪯ β2²·I"),
+        (_scaled_identity(m, k["gamma"], u), _sym(u), "U + Uᵀ ⪯ γ·I (U = ∇_x q·R)")]
+    for big, small, what in checks:
+        a, b = _same(big, small)
+        _semidefinite(a - b, what, where)
+
+
+def _constants(st: Instance) -> tuple[str, str]:
+    leaves = covers.walk(st.d["cover"], "cover", st.box(), ("bounds",), partial(bounds_leaf, st))
+    return "rigorous", (f"on each of the {leaves} leaf boxes of region '{st.d['region']}' f and g are "
+                        "defined and −(PF + FᵀP) ⪰ α1·I, ‖2PR‖ ≤ β1, −(S + Sᵀ) ⪰ α2·I, ‖2∇_x q·F‖ ≤ β2, "
+                        "U + Uᵀ ⪯ γ·I (arb): the theorem's conditions hold on the region with ψ = |x − x*|, "
+                        "φ = |q|")
+
+
+def bounds_of(st: Instance) -> dict[str, fmpq]:
+    """The exact ε bounds of the constants: p*, ε*, ε_d at the weight d (FormatError if out of range)."""
+    k, d = st.d["constants"], st.d["weight"]
+    if "bounds" not in st.cache:
+        for key in ("alpha1", "alpha2", "beta1", "beta2"):
+            if not k[key] > 0:
+                raise reject(f"{key} = {k[key]} is not > 0")
+        if k["gamma"] < 0 or not 0 < d < 1:
+            raise reject(f"expected γ ≥ 0 and 0 < d < 1, found γ = {k['gamma']}, d = {d}")
+        a1, a2, b1, b2, g = (k[c] for c in CONSTANTS)
+        half = ((1 - d) * b1 + d * b2) / 2
+        st.cache["bounds"] = {"p_star": b1 / (b1 + b2), "eps_star": a1 * a2 / (a1 * g + b1 * b2),
+                              "eps_d": a1 * a2 / (a1 * g + half**2 / (d * (1 - d)))}
+    out: dict[str, fmpq] = st.cache["bounds"]
+    return out
+
+
+def _composite(st: Instance) -> tuple[str, str]:
+    b, d = bounds_of(st), st.d["weight"]
+    return "exact", (f"with d = {number(d)}, Λ(ε) ≻ 0 exactly when ε < ε_d = α1α2/(α1γ + ((1 − d)β1 + dβ2)²/"
+                     f"(4d(1 − d))) = {number(b['eps_d'])}, so ν̇ ≤ −(ψ, φ)Λ(ψ, φ)ᵀ < 0 off x*; the "
+                     f"largest bound, at d = p* = {number(b['p_star'])}, is ε* = {number(b['eps_star'])}")
+
+
+def face_leaf(st: Instance, label: str, box: covers.Box, path: str) -> None:
+    """The check of one leaf of a face cover (label ``above``): ν > c on the box."""
+    xs, env = covers.balls(box), dict(st.c.params())
+    env.update(zip(st.states, xs, strict=True))
+    xstar, d = st.c.xstar(), st.d["weight"]
+    w = [nb.sub(xs[j], xstar[j]) for j in st.slow]
+    v: Value = fmpq(0)
+    for pivot, row in covers.squares(st.d["P"]):
+        v = nb.add(v, nb.mul(pivot, nb.power(covers.dot(row, w), fmpq(2))))
+    wq: Value = fmpq(0)
+    for e in st.d["error"]:
+        wq = nb.add(wq, nb.power(evaluate(e, env), fmpq(2)))
+    nu = nb.add(nb.mul(1 - d, v), nb.mul(d, wq))
+    s = nb.sign(nb.sub(nu, st.d["level"]))
+    where = f"{path}: on the box {covers.show_box(box)}"
+    if s is None:
+        raise undecided(f"{where} ν ∈ {nb.show(nu)} is not proved > {st.d['level']}")
+    if s <= 0:
+        raise reject(f"{where} ν ≤ {st.d['level']} everywhere", "rigorous")
+
+
+def _level_in_region(st: Instance) -> tuple[str, str]:
+    c, box = st.d["level"], st.box()
+    if not c > 0:
+        raise reject(f"level = {c} is not > 0")
+    faces, total = sc.array(st.d["faces"], "faces", 2 * len(box), 2 * len(box)), 0
+    for i, tree in enumerate(faces):
+        s, end = divmod(i, 2)
+        fixed = box[s][end]
+        face = box[:s] + [(fixed, fixed)] + box[s + 1:]
+        total += covers.walk(tree, f"faces[{i}]", face, ("above",), partial(face_leaf, st))
+    return "rigorous", (f"ν > {number(c)} on all {len(faces)} faces of region '{st.d['region']}' ({total} "
+                        f"leaf boxes, arb), and ν(x*, z*) = 0: the component of {{ν ≤ {number(c)}}} holding "
+                        "x* lies inside the region")
+
+
+_CHECKS: dict[str, Callable[[Instance], tuple[str, str]]] = {
+    "equilibrium": _equilibrium, "error_vanishes": _error_vanishes,
+    "P_positive_definite": _p_positive_definite, "slow_identity": _slow_identity,
+    "fast_identity": _fast_identity, "root_unique": _root_unique, "constants": _constants,
+    "composite": _composite, "level_in_region": _level_in_region}
+
+
+def _claims(st: Instance, claims: dict[str, object], path: str) -> tuple[str, str]:
+    mine = {**st.d["constants"], **bounds_of(st), "weight": st.d["weight"], "level": st.d["level"]}
+    for key in CLAIMS:
+        claimed = sc.rational(claims[key], join(path, key))
+        if claimed != mine[key]:
+            raise reject(f"claims.{key}: claimed {claimed}, but the instantiation gives {mine[key]}")
+    return "exact", f"the claims {list(CLAIMS)} are the instantiation's constants and their exact ε bounds"
+
+
+def _statement(st: Instance) -> tuple[str, str]:
+    system, b = st.c.system, bounds_of(st)
+    fast = ", ".join(st.names(st.fast))
+    p = st.d["P"]
+    rows = "; ".join(", ".join(str(p[i, j]) for j in range(p.ncols())) for i in range(p.nrows()))
+    values = {**equilibrium(system, st.d["equilibrium"]), "fast": f"{system.perturbation}·der {fast} = g",
+              "eps_d": number(b["eps_d"]), "weight": number(st.d["weight"]), "level": number(st.d["level"]),
+              "region": st.d["region"], "slow": ", ".join(st.names(st.slow)), "P": f"[{rows}]",
+              "error": ", ".join(st.d["error_text"]), "eps_star": number(b["eps_star"]),
+              "p_star": number(b["p_star"]),
+              "constants": ", ".join(f"{c} = {number(st.d['constants'][c])}" for c in CONSTANTS)}
+    return fill("singular_perturbation_lyapunov", COMPOSITE, values)
+
+
+def instantiate(cert: Mapping[str, object], system: System, path: str) -> Instance:
+    """The certificate's instantiation as read (FormatError names the first problem)."""
+    inst = sc.fields(cert["instantiation"], join(path, "instantiation"), KEYS)
+    slow = [i for i, x in enumerate(system.states) if x not in system.fast]
+    fast = [i for i, x in enumerate(system.states) if x in system.fast]
+    if not fast or not slow:
+        raise FormatError("singular_perturbation_lyapunov needs slow states and fast states (declared "
+                          "'fast')")
+    ip = join(path, "instantiation")
+    eq = sc.identifier(inst["equilibrium"], join(ip, "equilibrium"))
+    c = ClosedLoop("singular_perturbation_lyapunov", system, False, {"equilibrium": eq}, closed_loop(system))
+    n, m = len(slow), len(fast)
+    allowed = [name for name, _ in system.parameters] + list(system.states)
+
+    def exprs(key: str, rows: int, cols: int) -> list[list[Expr]]:
+        return sc.grid(inst[key], join(ip, key), rows, cols, lambda v, p: sc.expression(v, p, allowed))
+
+    ep = join(ip, "error")
+    error_text = [sc.string(e, join(ep, i)) for i, e in enumerate(sc.array(inst["error"], ep, m, m))]
+    kp = join(ip, "constants")
+    constants = sc.fields(inst["constants"], kp, CONSTANTS)
+    pm = fmpq_mat(n, n, [v for row in sc.grid(inst["P"], join(ip, "P"), n, n, sc.rational) for v in row])
+    if pm.transpose() != pm:
+        raise FormatError(f"{join(ip, 'P')}: the matrix is not symmetric")
+    d = {"equilibrium": eq, "region": sc.identifier(inst["region"], join(ip, "region")), "P": pm,
+         "error": [sc.expression(e, join(ep, i), allowed) for i, e in enumerate(error_text)],
+         "error_text": error_text, "F": exprs("F", n, n), "R": exprs("R", n, m), "S": exprs("S", m, m),
+         "constants": {k: sc.rational(constants[k], join(kp, k)) for k in CONSTANTS},
+         "weight": sc.rational(inst["weight"], join(ip, "weight")),
+         "level": sc.rational(inst["level"], join(ip, "level")), "cover": inst["cover"],
+         "faces": inst["faces"]}
+    return Instance(c, slow, fast, d)
+
+
+def _read(cert: Mapping[str, object], system: System,
+          path: str) -> tuple[list[tuple[str, ob.Check]], ob.Check, Callable[[], tuple[str, str]]]:
+    _, claims, _ = ob.read(cert, path, KEYS, CLAIMS)
+    st = instantiate(cert, system, path)
+    todo = ob.sequence(cert["obligations"], join(path, "obligations"), ORDER, len(ORDER), {})
+    return ([(o, partial(_CHECKS[o], st)) for o, _, _ in todo],
+            partial(_claims, st, claims, join(path, "claims")), partial(_statement, st))
+
+
+def check(cert: Mapping[str, object], system: System, path: str) -> CertificateVerdict:
+    """Check one ``singular_perturbation_lyapunov`` certificate found at JSON ``path``.
+
+    Returns
+    -------
+    CertificateVerdict
+        One verdict per obligation of ``ORDER``, then ``claims``; a certificate that does not follow the
+        format gets a single rejected ``schema`` verdict.
+    """
+    return ob.check(cert, partial(_read, cert, system, path))
