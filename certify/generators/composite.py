@@ -244,6 +244,10 @@ def generate(system: System, request: CertificateRequest) -> Generated:
         if not quadratic or not all(e.is_Rational for e in p_mat):
             raise request_error(request, "V must be a quadratic form (x − x*)ᵀP(x − x*) in the slow states "
                                          "with rational P")
+    weight = request.options.get("weight")
+    if weight is not None and not (isinstance(weight, sympy.Rational) and 0 < weight < 1):
+        raise request_error(request, "option weight must be a rational number d with 0 < d < 1 (the weight "
+                                     "of W in ν = (1 − d)V + dW; default p*, which makes ε_d = ε*)")
     f_mat, r_mat, s_mat = factors(f, x, z, star, q, red)
     canonical = sc.read_system(system.canonical())
     kernel_order = list(canonical.states)
@@ -276,7 +280,7 @@ def generate(system: System, request: CertificateRequest) -> Generated:
         constants = _widened(est, margin)
         p_star = constants["beta1"] / (constants["beta1"] + constants["beta2"])
         inst.update(constants={k: rational_string(v) for k, v in constants.items()},
-                    weight=rational_string(_rational(float(p_star), up=False)), level="1",
+                    weight=rational_string(p_star if weight is None else weight), level="1",
                     cover="bounds", faces=["above"] * (2 * len(states)))
         st = _state(cert, canonical)
         box = st.box()

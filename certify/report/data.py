@@ -13,12 +13,14 @@ from fractions import Fraction
 from importlib import metadata
 from typing import Any
 
+import numpy as np
 import sympy
 
 from certify import __version__
 from certify.document import serialize
 from certify.dsl import System
 from certify.results import CertificateResult, CheckResult
+from certify.simulate.plots import bound_plot
 
 #: Per certificate kind: what the reports say is trusted rather than checked, and what the kernel
 #: checked, in words (the obligations table gives the detail).
@@ -61,6 +63,14 @@ TRUSTED: dict[str, tuple[str, str]] = {
         "the equilibrium, the four Jacobian blocks recomputed by the kernel, det A22 ≠ 0, A22 and A0 "
         "Hurwitz by exact Routh–Hurwitz, and the bracket of ε* by exact Sturm counts on the Hurwitz "
         "determinants of ε^m·det(sI − A(ε))."),
+    "singular_perturbation_lyapunov": (
+        "the composite-Lyapunov singular-perturbation theorem (Saberi–Khalil; Khalil Thm 11.3) with "
+        "ψ = |x − x*|, φ = |q|, W = |q|², the mean-value theorem for the root's uniqueness, and the "
+        "sublevel-set argument for the region of attraction, as cited.",
+        "the equilibrium in the region with q(x*, z*) = 0, P ≻ 0, the identities f ≡ F·p + R·q and "
+        "∇_z q·g ≡ S·q exactly, det ∇_z q(x*, ·) ≠ 0 on the region's z-range, the five constants on "
+        "every leaf of a cover of the region (ball arithmetic, f and g defined there), p*, ε*, ε_d "
+        "exactly from them, and ν > c on every face of the region by face covers."),
     "delay_margin": (
         "the crossing theorem for retarded delay equations (stable at T = 0, roots reach Re s ≥ 0 only "
         "through the imaginary axis, where |p(jω)| = |q(jω)|), as cited.",
@@ -144,6 +154,21 @@ def _frames(system: System, c: CertificateResult) -> dict[str, Any]:
     return {}
 
 
+def _plots(c: CertificateResult) -> list[dict[str, str]]:
+    """The certificate's plots: for ``singular_perturbation_lyapunov`` first ε*(α2) = α1α2/(α1γ + β1β2)
+    over 0 < α2 ≤ the certified α2 (every smaller α2 satisfies the boundary-layer condition too), then the
+    simulation's."""
+    if c.kind != "singular_perturbation_lyapunov" or c.verdict != "verified":
+        return c.plots
+    k = {key: _rational(c.claims[key]) for key in ("alpha1", "alpha2", "beta1", "beta2", "gamma")}
+    alpha2 = np.linspace(0.0, k["alpha2"], 101)
+    eps = k["alpha1"] * alpha2 / (k["alpha1"] * k["gamma"] + k["beta1"] * k["beta2"])
+    curve = bound_plot("ε* as a function of α2 (the other constants as certified); the dot is the "
+                       "certificate's α2", "α2", "ε*(α2)", alpha2, eps,
+                       (k["alpha2"], float(eps[-1])), f"certified: ε* = {float(eps[-1]):.6g}")
+    return [curve, *c.plots]
+
+
 def _equations(canonical: dict[str, Any]) -> list[list[str]]:
     """``[left-hand side, right-hand side]`` per state: ``d/dt x``, or ``eps·d/dt z`` for a fast state."""
     fast, eps = set(canonical["fast"]), canonical["perturbation"]
@@ -166,7 +191,7 @@ def report_data(system: System, result: CheckResult) -> dict[str, Any]:
                           "evidence": _untimed({k: v for k, v in c.evidence.items() if k != "simulation"}),
                           "trusted": TRUSTED.get(c.kind, ("", ""))[0],
                           "checked": TRUSTED.get(c.kind, ("", ""))[1],
-                          "cover_frames": _cover_frames(system, c), "plots": c.plots,
+                          "cover_frames": _cover_frames(system, c), "plots": _plots(c),
                           "simulation": _simulation(c)} for c in result.certificates],
         "provenance": {
             "certify_version": __version__,

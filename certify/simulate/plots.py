@@ -265,3 +265,19 @@ def scenario_plot(title: str, names: Sequence[str], t: np.ndarray, X: np.ndarray
     full = title + (f" ({len(names) - shown} states not drawn)" if shown < len(names) else "")
     full += f"; {note}" if note else ""
     return {"title": full, "svg": to_svg(fig)}
+
+
+def bound_plot(title: str, x_label: str, y_label: str, xs: np.ndarray, ys: np.ndarray,
+               point: tuple[float, float], point_label: str) -> dict[str, Any]:
+    """A bound as a function of one constant (e.g. ε*(α2)), with the certificate's own point marked."""
+    fig = _figure((5.0, 3.2))
+    ax = fig.add_subplot()
+    ax.plot(xs, ys, color=GOOD, lw=1.4, label=_plain(y_label))
+    ax.plot([point[0]], [point[1]], "o", color=GOOD, ms=4, label=_plain(point_label))
+    ax.set_xlabel(_plain(x_label))
+    ax.set_ylabel(_plain(y_label))
+    ax.set_xlim(0, float(xs.max()) * 1.05)
+    ax.set_ylim(0, float(ys.max()) * 1.1)
+    ax.grid(True, lw=0.4, alpha=0.5)
+    ax.legend(loc="upper left")
+    return {"title": title, "svg": to_svg(fig)}
