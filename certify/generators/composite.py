@@ -1,12 +1,18 @@
 """Nonlinear singular-perturbation certificates (``singular_perturbation_lyapunov``): the composite
 Lyapunov function ν = (1 − d)V + d|q|² of Theorem 2 of seed 001 (Khalil, Theorem 11.3).
 
-The generator finds, with sympy, the exact factors the kernel re-checks as identities — f ≡ F·p + R·q and
-∇_z q·g ≡ S·q, p = x − x* — then estimates the five constants by sampling the region in floating point
-(evidence, as the seed's local nonlinear programming was), widens them by a small margin and bisects the
-region until the kernel's own leaf test (:func:`certify.kernel.composite.bounds_leaf`) accepts every box;
-a rejected box widens the constants and starts again. The level c is the sampled minimum of ν over the
-region's faces, shrunk until covers of the faces close (:func:`certify.kernel.composite.face_leaf`).
+Two modes, as the kernel has (:mod:`certify.kernel.composite`). For rational models sympy finds the exact
+factors the kernel re-checks as identities, f ≡ F·p + R·q and ∇_z q·g ≡ S·q (p = x − x*). For models with
+sin/cos and an explicit error q = z − h(x), only f(x, h(x)) ≡ F·p is exact and R, S are the kernel's
+mean-value enclosures of ∇_z f, ∇_z g on each box ("mean_value").
+
+The constants come from the kernel's own enclosures (:func:`certify.kernel.composite.leaf_matrices`) on
+a uniform partition of the region — bounds on the eigenvalues and norms of interval matrices (Weyl:
+midpoint ± the radius's Frobenius norm) — rounded outwards, then accepted only when the kernel's leaf
+test (:func:`~certify.kernel.composite.bounds_leaf`) passes on every box; else a margin, then a finer
+partition, is tried. Sampled point values (as the seed's local nonlinear programming gave its constants)
+are kept as evidence beside them. The level c starts at the sampled minimum of ν on the region's faces and
+shrinks until covers of the faces close (:func:`~certify.kernel.composite.nu_enclosure`).
 """
 
 from __future__ import annotations
@@ -19,7 +25,7 @@ from typing import Any
 
 import numpy as np
 import sympy
-from flint import fmpq
+from flint import arb_mat, fmpq, fmpq_mat
 
 from certify.dsl import CertificateRequest, System, to_kernel
 from certify.generators.base import Generated, GenerationFailed, certificate_id
@@ -42,11 +48,13 @@ THEOREM = {
     "TAC 29(6), 1984; H. K. Khalil, Nonlinear Systems, 3rd ed., Theorem 11.3; seed 001, Theorem 2); here "
     "ψ = |x − x*|, φ = |q|, W = |q|², and the constants are proved box by box by interval arithmetic",
 }
-OPTIONS = frozenset({"region", "V", "error", "reduced", "weight"})
-#: Relative margins tried in turn on the sampled constants (0: the samples rounded outwards).
-MARGINS = (0.0, 1e-4, 1e-3, 1e-2, 1e-1, 1.0)
-MAX_DEPTH, MAX_LEAVES = 24, 4000
+OPTIONS = frozenset({"region", "V", "error", "reduced", "weight", "bisections"})
+#: Relative margins tried in turn on the constants (0: the enclosures rounded outwards).
+MARGINS = (0.0, 1e-4, 1e-3, 1e-2, 1e-1)
+#: Partition levels tried (each halves every box once more), and the limits of a face cover.
+MAX_LEVELS, MAX_FACE_DEPTH, MAX_FACE_LEAVES = 12, 40, 20_000
 DIGITS = 6
+TRANSCENDENTAL = (sympy.sin, sympy.cos, sympy.tan, sympy.exp, sympy.log)
 
 
 def _vector(value: object, what: str, request: CertificateRequest) -> list[sympy.Expr]:
@@ -75,26 +83,54 @@ def _integral_jacobian(f: sympy.Matrix, variables: list[sympy.Symbol], base: dic
     return jac.applyfunc(lambda e: sympy.expand(sympy.integrate(sympy.expand(e.xreplace(point)), (s, 0, 1))))
 
 
+def explicit(q: sympy.Matrix, z: list[sympy.Symbol]) -> bool:
+    """Whether q = z − h(x): ∇_z q = I and z − q free of z."""
+    h = [zi - qi for zi, qi in zip(z, q, strict=True)]
+    return q.jacobian(z) == sympy.eye(len(z)) and not any(e.has(*z) for e in h)
+
+
+def _linear_factor(fr: sympy.Matrix, x: list[sympy.Symbol], xstar: dict[sympy.Symbol, Any]) -> sympy.Matrix:
+    """F with f_r ≡ F·(x − x*): by division (one slow state), the integral of the Jacobian (polynomial),
+    or the constant Jacobian of an f_r that is affine once simplified (trigonometric models)."""
+    p = sympy.Matrix([xi - xstar[xi] for xi in x])
+    if len(x) == 1:
+        return sympy.Matrix([[sympy.cancel(fr[0] / p[0])]])
+    if not any(e.has(*TRANSCENDENTAL) for e in fr):
+        return _integral_jacobian(fr, x, xstar)
+    simple = fr.applyfunc(lambda e: sympy.cancel(sympy.expand(e)))
+    jac = simple.jacobian(x)
+    if any(e.free_symbols & set(x) for e in jac) or any(sympy.simplify(e) != 0 for e in simple - jac * p):
+        raise GenerationFailed("the reduced system f(x, h(x)) is not affine in x: no exact factor F with "
+                               "f(x, h(x)) ≡ F·(x − x*) was found")
+    return jac
+
+
 def factors(f: sympy.Matrix, x: list[sympy.Symbol], z: list[sympy.Symbol], xstar: dict[sympy.Symbol, Any],
-            q: sympy.Matrix, reduced: sympy.Matrix | None) -> tuple[sympy.Matrix, sympy.Matrix, sympy.Matrix]:
-    """F, R, S with f_x ≡ F·(x − x*) + R·q and ∇_z q·g ≡ S·q (g = f_z), or GenerationFailed."""
+            q: sympy.Matrix, reduced: sympy.Matrix | None) -> tuple[sympy.Matrix, Any, Any]:
+    """F, R, S for the kernel: R = S = "mean_value" for a model with sin/cos and q = z − h(x), else exact
+    matrices with f_x ≡ F·(x − x*) + R·q and ∇_z q·g ≡ S·q; GenerationFailed when none is found."""
     n, m = len(x), len(z)
     fx, g = f[:n, :], f[n:, :]
+    h = {zi: zi - qi for zi, qi in zip(z, q, strict=True)}
+    if any(e.has(*TRANSCENDENTAL) for e in list(f) + list(q)):
+        if not explicit(q, z):
+            raise GenerationFailed("a model with sin/cos needs an error of the form z − h(x) (the kernel "
+                                   "then bounds R and S by mean-value enclosures)")
+        return _linear_factor(fx.xreplace(h) if reduced is None else reduced, x, xstar), "mean_value", \
+            "mean_value"
     jz = q.jacobian(z)
     jg = (jz * g).applyfunc(sympy.cancel)
     if all(sympy.cancel(e) == 0 for e in jg + q):
         s_mat = -sympy.eye(m)
     elif m == 1:
         s_mat = sympy.Matrix([[sympy.cancel(jg[0] / q[0])]])
-    else:
-        h = {zi: zi - qi for zi, qi in zip(z, q, strict=True)}
-        if jz != sympy.eye(m) or any(e.has(*z) for e in h.values()):
-            raise GenerationFailed("no exact factor S with ∇_z q·g ≡ S·q: for several fast states the error "
-                                   "must be z − h(x) or the residual of a Newton flow")
+    elif explicit(q, z):
         s_mat = _integral_jacobian(g, z, h)
-    explicit = jz == sympy.eye(m) and not any((zi - qi).has(*z) for zi, qi in zip(z, q, strict=True))
-    if reduced is None and explicit:
-        reduced = fx.xreplace({zi: zi - qi for zi, qi in zip(z, q, strict=True)})
+    else:
+        raise GenerationFailed("no exact factor S with ∇_z q·g ≡ S·q: for several fast states the error "
+                               "must be z − h(x) or the residual of a Newton flow")
+    if reduced is None and explicit(q, z):
+        reduced = fx.xreplace(h)
     elif reduced is None:  # f − ∇_z f·(∇_z q)⁻¹·q, when it does not depend on z (a residual of f − f_r)
         guess = (fx - fx.jacobian(z) * jz.inv() * q).applyfunc(sympy.cancel)
         if any(e.has(*z) for e in guess):
@@ -103,14 +139,11 @@ def factors(f: sympy.Matrix, x: list[sympy.Symbol], z: list[sympy.Symbol], xstar
         reduced = guess
     if m == 1:
         r_mat = (fx - reduced).applyfunc(lambda e: sympy.cancel(e / q[0]))
-    elif explicit:
-        r_mat = _integral_jacobian(fx, z, {zi: zi - qi for zi, qi in zip(z, q, strict=True)})
+    elif explicit(q, z):
+        r_mat = _integral_jacobian(fx, z, h)
     else:
         raise GenerationFailed("no exact factor R with f − f_r ≡ R·q for a vector residual")
-    if n == 1:
-        f_mat = sympy.Matrix([[sympy.cancel(reduced[0] / (x[0] - xstar[x[0]]))]])
-    else:
-        f_mat = _integral_jacobian(reduced, x, xstar)
+    f_mat = _linear_factor(reduced, x, xstar)
     if any(e.has(sympy.zoo, sympy.nan) for e in list(f_mat) + list(r_mat) + list(s_mat)):
         raise GenerationFailed("a factor F, R or S is undefined")
     return f_mat, r_mat, s_mat
@@ -124,77 +157,191 @@ def _samples(box: list[tuple[float, float]], count: int = 4000) -> np.ndarray:
     grid = np.array(list(itertools.product(*axes))) if per**dims <= 4 * count else np.empty((0, dims))
     rng = np.random.default_rng(0)
     lows, widths = np.array([lo for lo, _ in box]), np.array([hi - lo for lo, hi in box])
-    random = lows + rng.random((count, dims)) * widths
-    return np.vstack([grid, random])
+    return np.vstack([grid, lows + rng.random((count, dims)) * widths])
 
 
-def _estimates(fn: Any, rn: Any, sn: Any, jn: Any, p: np.ndarray, points: np.ndarray) -> dict[str, float]:
-    """The five constants over the sample points (floating point, evidence)."""
-    a1, b1, a2, b2, g = math.inf, 0.0, math.inf, 0.0, -math.inf
+def _sampled(matrices: list[Any], p: np.ndarray, points: np.ndarray) -> dict[str, float]:
+    """The five constants at sample points (floating point, evidence): ``matrices`` evaluate F, R, S and
+    ∇_x q at a point."""
+    out = {"alpha1": math.inf, "beta1": 0.0, "alpha2": math.inf, "beta2": 0.0, "gamma": 0.0}
     for pt in points:
-        fm, rm, sm, jq = (np.atleast_2d(np.array(h(*pt), dtype=float)) for h in (fn, rn, sn, jn))
-        pf = p @ fm
-        a1 = min(a1, float(np.linalg.eigvalsh(-(pf + pf.T)).min()))
-        b1 = max(b1, float(np.linalg.norm(2 * p @ rm, 2)))
-        a2 = min(a2, float(np.linalg.eigvalsh(-(sm + sm.T)).min()))
-        b2 = max(b2, float(np.linalg.norm(2 * jq @ fm, 2)))
-        u = jq @ rm
-        g = max(g, float(np.linalg.eigvalsh(u + u.T).max()))
-    return {"alpha1": a1, "alpha2": a2, "beta1": b1, "beta2": b2, "gamma": max(g, 0.0)}
-
-
-def _widened(est: dict[str, float], margin: float) -> dict[str, Fraction]:
-    out = {}
-    for k, v in est.items():
-        if k.startswith("alpha"):
-            out[k] = _rational(v * (1 - margin), up=False)
-        else:
-            out[k] = _rational(max(v, 1e-9) * (1 + margin), up=True)
+        fm, rm, sm, jq = (np.atleast_2d(np.array(h(*pt), dtype=float)) for h in matrices)
+        pf, u = p @ fm, jq @ rm
+        out["alpha1"] = min(out["alpha1"], float(np.linalg.eigvalsh(-(pf + pf.T)).min()))
+        out["beta1"] = max(out["beta1"], float(np.linalg.norm(2 * p @ rm, 2)))
+        out["alpha2"] = min(out["alpha2"], float(np.linalg.eigvalsh(-(sm + sm.T)).min()))
+        out["beta2"] = max(out["beta2"], float(np.linalg.norm(2 * jq @ fm, 2)))
+        out["gamma"] = max(out["gamma"], float(np.linalg.eigvalsh(u + u.T).max()))
     return out
 
 
-def _cover(test: Any, box: list[tuple[Any, Any]], widths: list[float], depth: int = 0,
-           count: list[int] | None = None) -> Any:
-    """A bisection tree over ``box`` whose leaves ``test`` accepts ("ok"), None when it gives up, or raises
-    Outcome (rejected) when a box fails outright."""
+def _mid_rad(m: fmpq_mat | arb_mat) -> tuple[np.ndarray, float]:
+    """The midpoint matrix and the Frobenius norm of the radii (0 for an exact matrix)."""
+    rows, cols = m.nrows(), m.ncols()
+    if isinstance(m, fmpq_mat):
+        return np.array([[float(m[i, j]) for j in range(cols)] for i in range(rows)]), 0.0
+    mid = np.array([[float(m[i, j].mid()) for j in range(cols)] for i in range(rows)])
+    rad = math.sqrt(sum(float(m[i, j].rad()) ** 2 for i in range(rows) for j in range(cols)))
+    return mid, rad
+
+
+def _enclosed(st: composite.Instance, boxes: list[Any]) -> dict[str, float]:
+    """Bounds of the constants from the kernel's enclosures on ``boxes`` (Weyl: an eigenvalue or norm of
+    a matrix in the balls is within the radii's Frobenius norm of the midpoint's)."""
+    out = {"alpha1": math.inf, "beta1": 0.0, "alpha2": math.inf, "beta2": 0.0, "gamma": 0.0}
+    for box in boxes:
+        with nb.working_precision():
+            mats = composite.leaf_matrices(st, box)
+        for key, m in mats.items():
+            mid, rad = _mid_rad(m)
+            if key.startswith("alpha"):
+                out[key] = min(out[key], float(np.linalg.eigvalsh(mid).min()) - rad)
+            elif key == "gamma":
+                out[key] = max(out[key], float(np.linalg.eigvalsh(mid).max()) + rad)
+            else:
+                out[key] = max(out[key], float(np.linalg.norm(mid, 2)) + rad)
+    return out
+
+
+def _widened(est: dict[str, float], margin: float) -> dict[str, Fraction]:
+    """α's rounded down, β's and γ rounded up (β > 0 as the kernel requires), with a relative margin."""
+    return {k: _rational(v * (1 - margin), up=False) if k.startswith("alpha") else
+            _rational(max(v, 1e-9) * (1 + margin), up=True) for k, v in est.items()}
+
+
+def _partition(box: list[tuple[Any, Any]], levels: int) -> tuple[Any, list[Any]]:
+    """A cover of ``box`` cut ``levels`` times, every leaf along the same coordinate at each level (the
+    widest relative to the region), and its leaves in walk order."""
+    widths = [float(nb.to_arb(nb.sub(hi, lo)).mid()) for lo, hi in box]
+    cuts, current = [], list(widths)
+    for _ in range(levels):
+        d = max(range(len(box)), key=lambda i: current[i] / widths[i] if widths[i] > 0 else -1.0)
+        if widths[d] == 0:
+            break
+        cuts.append(d)
+        current[d] /= 2
+
+    def build(b: list[tuple[Any, Any]], level: int) -> tuple[Any, list[Any]]:
+        if level == len(cuts):
+            return "bounds", [b]
+        d = cuts[level]
+        lo, hi = b[d]
+        mid = nb.div(nb.add(lo, hi), fmpq(2))
+        left, right = build(b[:d] + [(lo, mid)] + b[d + 1:], level + 1), \
+            build(b[:d] + [(mid, hi)] + b[d + 1:], level + 1)
+        return [d, left[0], right[0]], left[1] + right[1]
+
+    return build(box, 0)
+
+
+def _passes(check: Any) -> bool:
+    """Whether a kernel leaf check accepts (a rejection or an undecided box: no)."""
+    try:
+        with nb.working_precision():
+            check()
+        return True
+    except (Outcome, Undecidable, DomainError):
+        return False
+
+
+def _face_cover(st: composite.Instance, face: list[tuple[Any, Any]], depth: int = 0,
+                count: list[int] | None = None) -> Any:
+    """A cover of one face with ν > c on every leaf, cutting where the worse half gains most; None when
+    it gives up."""
     count = [0] if count is None else count
-    verdict = test(box)
-    if verdict:
-        count[0] += 1
-        return "leaf" if count[0] <= MAX_LEAVES else None
-    if depth >= MAX_DEPTH:
-        return None
-    rel = [float(nb.to_arb(nb.sub(hi, lo)).mid()) / w if w > 0 else 0.0
-           for (lo, hi), w in zip(box, widths, strict=True)]
-    d = max(range(len(box)), key=lambda i: rel[i])
-    if rel[d] == 0:
-        return None
-    lo, hi = box[d]
-    mid = nb.div(nb.add(lo, hi), fmpq(2))
-    left = _cover(test, box[:d] + [(lo, mid)] + box[d + 1:], widths, depth + 1, count)
-    if left is None:
-        return None
-    right = _cover(test, box[:d] + [(mid, hi)] + box[d + 1:], widths, depth + 1, count)
-    return None if right is None else [d, left, right]
+    level = st.d["level"]
 
-
-def _labelled(tree: Any, label: str) -> Any:
-    return label if isinstance(tree, str) else [tree[0], _labelled(tree[1], label), _labelled(tree[2], label)]
-
-
-def _accepts(leaf: Any) -> Any:
-    def test(box: list[tuple[Any, Any]]) -> bool:
+    def lower(b: list[tuple[Any, Any]]) -> float:
         try:
             with nb.working_precision():
-                leaf(box)
-            return True
-        except Outcome as o:
-            if o.verdict == "rejected":
-                raise
-            return False
+                return float(nb.to_arb(nb.sub(composite.nu_enclosure(st, b), level)).lower())
         except (Undecidable, DomainError):
-            return False
-    return test
+            return -math.inf
+
+    if lower(face) > 0:
+        count[0] += 1
+        return "above" if count[0] <= MAX_FACE_LEAVES else None
+    if depth >= MAX_FACE_DEPTH:
+        return None
+    best, chosen = -math.inf, None
+    for d, (lo, hi) in enumerate(face):
+        if nb.sign(nb.sub(hi, lo)) != 1:
+            continue
+        mid = nb.div(nb.add(lo, hi), fmpq(2))
+        halves = (face[:d] + [(lo, mid)] + face[d + 1:], face[:d] + [(mid, hi)] + face[d + 1:])
+        worst = min(lower(h) for h in halves)
+        if worst > best:
+            best, chosen = worst, (d, halves)
+    if chosen is None:
+        return None
+    d, (left, right) = chosen
+    first = _face_cover(st, left, depth + 1, count)
+    second = None if first is None else _face_cover(st, right, depth + 1, count)
+    return None if second is None else [d, first, second]
+
+
+def _faces(box: list[tuple[Any, Any]]) -> list[list[tuple[Any, Any]]]:
+    """The region's 2n faces in the kernel's order: each state's lower face, then its upper face."""
+    return [box[:s] + [(box[s][end], box[s][end])] + box[s + 1:] for s in range(len(box)) for end in (0, 1)]
+
+
+def _level(st: composite.Instance, states: list[Any], nu: sympy.Expr) -> tuple[Fraction, list[Any]]:
+    """The level c (sampled minimum of ν on the faces, shrunk until the face covers close) and the
+    covers."""
+    box = st.box()
+    nu_f = sympy.lambdify(list(states), nu, "numpy")
+    fbox = [(float(nb.to_arb(lo).mid()), float(nb.to_arb(hi).mid())) for lo, hi in box]
+    lowest = min(float(np.min(nu_f(*_samples(face, 2000).T))) for face in _faces(fbox))
+    level = _rational(lowest * (1 - 1e-3), up=False)
+    for _ in range(8):
+        st.d["level"] = fmpq(level.numerator, level.denominator)
+        faces = []
+        for face in _faces(box):
+            tree = _face_cover(st, face)
+            if tree is None:
+                break
+            faces.append(tree)
+        if len(faces) == 2 * len(box):
+            return level, faces
+        level = _rational(float(level) * 0.8, up=False)
+    raise GenerationFailed("no level c with ν > c on every face of the region could be proved")
+
+
+def _state(cert: dict[str, Any], canonical: sc.System) -> composite.Instance:
+    """The kernel's reading of the certificate (its leaf checks are the generator's tests)."""
+    try:
+        return composite.instantiate(cert, canonical, "certificate")
+    except FormatError as e:
+        raise GenerationFailed(f"the certificate does not read back: {e}") from None
+
+
+def _constants(cert: dict[str, Any], canonical: sc.System, levels: int, weight: Any
+               ) -> tuple[composite.Instance, dict[str, float], float, int]:
+    """Constants that the kernel's leaf test accepts on a partition of the region, and the partition:
+    the instance, the enclosure bounds, the margin and the number of levels used."""
+    inst = cert["instantiation"]
+    inst.update(constants={k: "1" for k in composite.CONSTANTS}, weight="1/2", level="1", cover="bounds",
+                faces=["above"] * (2 * len(canonical.states)))
+    st = _state(cert, canonical)
+    for level in range(levels, MAX_LEVELS + 1):
+        tree, boxes = _partition(st.box(), level)
+        try:
+            est = _enclosed(st, boxes)
+        except (Undecidable, DomainError):
+            continue  # a box where f, g or a factor cannot be evaluated (too wide, or a singular manifold)
+        if est["alpha1"] <= 0 or est["alpha2"] <= 0:
+            continue
+        for margin in MARGINS:
+            k = _widened(est, margin)
+            d = k["beta1"] / (k["beta1"] + k["beta2"]) if weight is None else Fraction(str(weight))
+            inst.update(constants={c: rational_string(v) for c, v in k.items()}, weight=rational_string(d),
+                        cover=tree)
+            st = _state(cert, canonical)
+            if all(_passes(partial(composite.bounds_leaf, st, "bounds", b, "cover")) for b in boxes):
+                return st, est, margin, level
+    raise GenerationFailed(f"the theorem's constants could not be proved on region '{inst['region']}' "
+                           f"with α1, α2 > 0, on partitions of up to 2^{MAX_LEVELS} boxes: the region may be "
+                           "too large for the boundary layer or the reduced system to contract on all of it")
 
 
 def generate(system: System, request: CertificateRequest) -> Generated:
@@ -205,20 +352,22 @@ def generate(system: System, request: CertificateRequest) -> Generated:
     if not isinstance(region_name, str) or region_name not in system.regions:
         raise request_error(request, "'singular_perturbation_lyapunov' needs region = \"NAME\" of a declared "
                                      "region bounding every state")
+    region = system.regions[region_name]
+    missing = [s.name for s in system.states if s.name not in region.bounds]
+    if missing:
+        raise request_error(request, f"region '{region_name}' must bound every state (missing: "
+                                     f"{', '.join(missing)})")
     states = list(system.states)
     fast_names = {s.name for s in system.fast}
     x = [s for s in states if s.name not in fast_names]
     z = [s for s in states if s.name in fast_names]
     values = system.parameter_values()
     f_all = closed_loop(system, request)
-    order = [states.index(s) for s in states if s.name not in fast_names] + \
-        [states.index(s) for s in states if s.name in fast_names]
-    f = sympy.Matrix([f_all[i] for i in order])
+    f = sympy.Matrix([f_all[states.index(s)] for s in x + z])
     star = equilibrium_state(system, request)
     error = request.options.get("error")
-    newton = list(system.newton)
-    if error is None and newton:
-        q = sympy.Matrix([e for b in newton for e in b.residual]).xreplace(values)
+    if error is None and system.newton:
+        q = sympy.Matrix([e for b in system.newton for e in b.residual]).xreplace(values)
     elif error is None:
         raise request_error(request, "'singular_perturbation_lyapunov' needs error = … (0 on the slow "
                                      "manifold: z − h(x), or the residual a Newton flow solves), or a "
@@ -233,129 +382,64 @@ def generate(system: System, request: CertificateRequest) -> Generated:
     if red is not None and len(red) != len(x):
         raise request_error(request, f"reduced has {len(red)} component(s), but there are {len(x)} slow "
                                      "states")
-    v_opt = request.options.get("V")
     p_shift = sympy.Matrix([xi - star[xi] for xi in x])
-    if v_opt is None:
-        p_mat = sympy.eye(len(x))
-    else:
-        v = sympy.expand(sympy.sympify(v_opt).xreplace(values))
-        p_mat = sympy.hessian(v, x).xreplace({xi: star[xi] for xi in x}) / 2
-        quadratic = sympy.expand(v - (p_shift.T * p_mat * p_shift)[0, 0]) == 0
-        if not quadratic or not all(e.is_Rational for e in p_mat):
-            raise request_error(request, "V must be a quadratic form (x − x*)ᵀP(x − x*) in the slow states "
-                                         "with rational P")
+    p_mat = _quadratic_form(request, x, star, p_shift, values)
     weight = request.options.get("weight")
     if weight is not None and not (isinstance(weight, sympy.Rational) and 0 < weight < 1):
         raise request_error(request, "option weight must be a rational number d with 0 < d < 1 (the weight "
                                      "of W in ν = (1 − d)V + dW; default p*, which makes ε_d = ε*)")
     f_mat, r_mat, s_mat = factors(f, x, z, star, q, red)
+    mean_value = r_mat == "mean_value"
     canonical = sc.read_system(system.canonical())
-    kernel_order = list(canonical.states)
-    region = system.regions[region_name]
-    missing = [s.name for s in states if s.name not in region.bounds]
-    if missing:
-        raise request_error(request, f"region '{region_name}' must bound every state (missing: "
-                                     f"{', '.join(missing)})")
 
-    def text(m: sympy.Matrix) -> list[list[str]]:
+    def text(m: Any) -> Any:
+        if isinstance(m, str):
+            return m
         return [[to_kernel(m[i, j]) for j in range(m.cols)] for i in range(m.rows)]
 
     inst: dict[str, Any] = {
         "equilibrium": request.at, "region": region_name, "error": [to_kernel(e) for e in q],
         "P": [[rational_string(e) for e in row] for row in p_mat.tolist()],
         "F": text(f_mat), "R": text(r_mat), "S": text(s_mat)}
-    lam = [sympy.lambdify(x + z, m.xreplace(values), "numpy") for m in (f_mat, r_mat, s_mat, q.jacobian(x))]
-    bounds_f = [(float(sympy.N(region.bounds[s.name][0].xreplace(values))),
-                 float(sympy.N(region.bounds[s.name][1].xreplace(values)))) for s in states]
-    box_f = [bounds_f[i] for i in order]
-    est = _estimates(*lam, np.array(p_mat.evalf(), dtype=float), _samples(box_f))
-    if est["alpha1"] <= 0 or est["alpha2"] <= 0:
-        raise GenerationFailed(f"on region '{region_name}' α1 ≈ {est['alpha1']:.4g} and α2 ≈ "
-                               f"{est['alpha2']:.4g} (sampled): both must be > 0 for the theorem")
     cert = {"id": certificate_id(request), "kind": "singular_perturbation_lyapunov", "name": request.name,
             "theorem": THEOREM, "instantiation": inst, "claims": {},
             "obligations": [{"name": o, "method": "rigorous", "hint": {}} for o in composite.ORDER]}
-    st, cover = None, None
-    for margin in MARGINS:
-        constants = _widened(est, margin)
-        p_star = constants["beta1"] / (constants["beta1"] + constants["beta2"])
-        inst.update(constants={k: rational_string(v) for k, v in constants.items()},
-                    weight=rational_string(p_star if weight is None else weight), level="1",
-                    cover="bounds", faces=["above"] * (2 * len(states)))
-        st = _state(cert, canonical)
-        box = st.box()
-        widths = [float(nb.to_arb(nb.sub(hi, lo)).mid()) for lo, hi in box]
-        leaf = partial(composite.bounds_leaf, st, "bounds", path="cover")
-        try:
-            cover = _cover(_accepts(lambda b, leaf=leaf: leaf(b)), box, widths)
-        except Outcome:
-            cover = None
-        if cover is not None:
-            break
-    if cover is None or st is None:
-        raise GenerationFailed(f"the constants could not be proved on region '{region_name}' by a cover of "
-                               f"≤ {MAX_LEAVES} boxes, depth ≤ {MAX_DEPTH}")
-    inst["cover"] = _labelled(cover, "bounds")
+    st, enclosed, margin, levels = _constants(cert, canonical, int(option(request, "bisections", 0)), weight)
     d = Fraction(inst["weight"])
     nu = (1 - d) * (p_shift.T * p_mat * p_shift)[0, 0] + d * sum(e**2 for e in q)
-    level, faces = _level(st, states, box, nu)
+    level, faces = _level(st, states, nu)
     inst.update(level=rational_string(level), faces=faces)
-    st = _state(cert, canonical)
-    exact = composite.bounds_of(st)
+    exact = composite.bounds_of(_state(cert, canonical))
     claims = {k: inst["constants"][k] for k in composite.CONSTANTS}
-    claims.update({k: str(exact[k]) for k in ("p_star", "eps_star", "eps_d")},
-                  weight=inst["weight"], level=inst["level"])
+    claims.update({k: str(exact[k]) for k in ("p_star", "eps_star", "eps_d")}, weight=inst["weight"],
+                  level=inst["level"])
     cert["claims"] = claims
+    r_point = f[:len(x), :].jacobian(z) if mean_value else r_mat
+    s_point = f[len(x):, :].jacobian(z) if mean_value else s_mat
+    f_point = f_mat.xreplace({zi: zi - qi for zi, qi in zip(z, q, strict=True)}) if mean_value else f_mat
+    points = [sympy.lambdify(x + z, m.xreplace(values), "numpy") for m in (f_point, r_point, s_point,
+                                                                             q.jacobian(x))]
+    box_f = [(float(sympy.N(region.bounds[s.name][0].xreplace(values))),
+              float(sympy.N(region.bounds[s.name][1].xreplace(values)))) for s in x + z]
+    evidence = {"sampled_constants": _sampled(points, np.array(p_mat.evalf(), dtype=float), _samples(box_f)),
+                "enclosed_constants": enclosed, "partition_boxes": 2**levels, "margin": margin,
+                "mode": "mean_value" if mean_value else "identity"}
     eps_d = Fraction(int(exact["eps_d"].p), int(exact["eps_d"].q))
-    evidence = {"sampled_constants": est, "leaves": _count(inst["cover"]), "margin": margin,
-                "kernel_state_order": kernel_order}
     certified = CertifiedSet(V=nu, equilibrium=star, claim="sublevel",
                              level=sympy.Rational(level.numerator, level.denominator),
                              epsilon=sympy.Rational(eps_d.numerator, eps_d.denominator) / 2)
     return Generated(cert, evidence, certified)
 
 
-def _state(cert: dict[str, Any], canonical: sc.System) -> composite.Instance:
-    """The kernel's reading of the certificate (its leaf checks are the generator's tests)."""
-    try:
-        return composite.instantiate(cert, canonical, "certificate")
-    except FormatError as e:
-        raise GenerationFailed(f"the certificate does not read back: {e}") from None
-
-
-def _level(st: composite.Instance, states: list[Any], box: list[tuple[Any, Any]], nu: sympy.Expr
-           ) -> tuple[Fraction, list[Any]]:
-    """The level c (sampled minimum of ν on the faces, shrunk until the face covers close)."""
-    nu_f = sympy.lambdify(list(states), nu, "numpy")
-    fbox = [(float(nb.to_arb(lo).mid()), float(nb.to_arb(hi).mid())) for lo, hi in box]
-    lowest = math.inf
-    for i in range(2 * len(box)):
-        s, end = divmod(i, 2)
-        face = [(fbox[s][end], fbox[s][end]) if j == s else fbox[j] for j in range(len(box))]
-        pts = _samples(face, 2000)
-        lowest = min(lowest, float(np.min(nu_f(*pts.T))))
-    level = _rational(lowest * (1 - 1e-3), up=False)
-    widths = [float(nb.to_arb(nb.sub(hi, lo)).mid()) for lo, hi in box]
-    for _ in range(8):
-        st.d["level"] = fmpq(level.numerator, level.denominator)
-        faces = []
-        for i in range(2 * len(box)):
-            s, end = divmod(i, 2)
-            fixed = box[s][end]
-            face = box[:s] + [(fixed, fixed)] + box[s + 1:]
-            try:
-                tree = _cover(_accepts(lambda b: composite.face_leaf(st, "above", b, "faces")), face, widths)
-            except Outcome:
-                tree = None
-            if tree is None:
-                break
-            faces.append(_labelled(tree, "above"))
-        if len(faces) == 2 * len(box):
-            return level, faces
-        level = _rational(float(level) * 0.8, up=False)
-    raise GenerationFailed("no level c with ν > c on every face of the region could be proved")
-
-
-def _count(tree: Any) -> int:
-    return 1 if isinstance(tree, str) else _count(tree[1]) + _count(tree[2])
-
+def _quadratic_form(request: CertificateRequest, x: list[sympy.Symbol], star: dict[sympy.Symbol, Any],
+                    p_shift: sympy.Matrix, values: dict[Any, Any]) -> sympy.Matrix:
+    """P of the option V = (x − x*)ᵀP(x − x*) (default I)."""
+    v_opt = request.options.get("V")
+    if v_opt is None:
+        return sympy.eye(len(x))
+    v = sympy.expand(sympy.sympify(v_opt).xreplace(values))
+    p_mat = sympy.hessian(v, x).xreplace({xi: star[xi] for xi in x}) / 2
+    if sympy.expand(v - (p_shift.T * p_mat * p_shift)[0, 0]) != 0 or not all(e.is_Rational for e in p_mat):
+        raise request_error(request, "V must be a quadratic form (x − x*)ᵀP(x − x*) in the slow states with "
+                                     "rational P")
+    return p_mat

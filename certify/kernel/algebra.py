@@ -147,6 +147,11 @@ class Algebra:
         if node.func not in ("sin", "cos"):
             raise Undecidable(f"{node.func} of an expression in the states is outside the exact algebra")
         arg = self.convert(node.arg)
+        if arg[0].is_constant() and arg[1].is_constant():  # sin(z − z) once a state is substituted
+            c = fmpq(0) if arg[0].is_zero() else arg[0].leading_coefficient()  # the denominator is 1
+            v = nb.apply(node.func, c)
+            if isinstance(v, fmpq):
+                return self.num(v)
         i = self.keys.setdefault((str(arg[0]), str(arg[1])), len(self.keys))
         if i >= self.k:
             raise Undecidable("an expression outside those the algebra was built for")

@@ -9,6 +9,12 @@ identities of rational-trigonometric functions,
 
     f ≡ F·p + R·q        (slow identity)        ∇_z q · g ≡ S·q        (fast identity).
 
+With ``"R": "mean_value", "S": "mean_value"`` the error must be z − h(x) (∇_z q ≡ I exactly, so
+h = z − q), the identities are f(x, h(x)) ≡ F·p and g(x, h(x)) ≡ 0 (z replaced by h), and on a leaf box
+X × Z the mean-value theorem gives f(x, z) − f(x, h(x)) = R·q and g(x, z) = S·q with R and S in the
+enclosures of ∇_z f and ∇_z g over X × hull(Z ∪ h(X)) (for trigonometric models, where no exact factor
+exists).
+
 Then ∇V·f = pᵀ(PF + FᵀP)p + 2pᵀPRq, ∇_z W·g = qᵀ(S + Sᵀ)q and ∇_x W·f = qᵀ(2∇_x q F)p + qᵀ(U + Uᵀ)q
 with U = ∇_x q·R, so the theorem's conditions with ψ = |p| and φ = |q| follow from five matrix bounds that
 a cover of the region B checks on every leaf box, in ball arithmetic (f and g evaluated there too, so B
@@ -40,7 +46,7 @@ from certify.kernel import schema as sc
 from certify.kernel.algebra import Algebra, Quo
 from certify.kernel.errors import FormatError
 from certify.kernel.evaluate import evaluate, jacobian_at
-from certify.kernel.expr import Expr
+from certify.kernel.expr import Expr, Name, Sum, substitute
 from certify.kernel.linalg import Matrix, charge_elimination, charge_product, ldlt_failing_pivot, matrices
 from certify.kernel.lyapunov import ClosedLoop, check_equilibrium, closed_loop, identity
 from certify.kernel.numbers import Value
@@ -74,9 +80,29 @@ class Instance:
     def names(self, indices: Sequence[int]) -> list[str]:
         return [self.states[i] for i in indices]
 
+    @property
+    def mean_value(self) -> bool:
+        return bool(self.d["R"] == "mean_value")
+
+    def on_manifold(self, e: Expr) -> Expr:
+        """``e`` with each fast state z_k replaced by h_k = z_k − q_k (mean-value mode)."""
+        h = {self.states[j]: Sum((("+", Name(self.states[j])), ("-", q)))
+             for j, q in zip(self.fast, self.d["error"], strict=True)}
+        return substitute(e, h, self.cache.setdefault("sizes", {}))
+
+    def factor(self, key: str) -> list[list[Expr]]:
+        """F, R or S as expressions; in mean-value mode F on the manifold (R and S are enclosures)."""
+        rows: list[list[Expr]] = self.d[key]
+        return [[self.on_manifold(e) for e in row] for row in rows] if self.mean_value else rows
+
     def algebra(self) -> Algebra:
         if "algebra" not in self.cache:
-            exprs = list(self.c.f) + self.d["error"] + [e for k in "FRS" for row in self.d[k] for e in row]
+            exprs = list(self.c.f) + self.d["error"]
+            if self.mean_value:
+                exprs += [self.on_manifold(f) for f in self.c.f]
+                exprs += [e for row in self.factor("F") for e in row]
+            else:
+                exprs += [e for k in "FRS" for row in self.d[k] for e in row]
             self.cache["algebra"] = Algebra(self.states, self.c.params(), exprs)
         alg: Algebra = self.cache["algebra"]
         return alg
@@ -124,8 +150,15 @@ def _combination(alg: Algebra, m: list[list[Quo]], v: list[Quo]) -> list[Quo]:
 def _slow_identity(st: Instance) -> tuple[str, str]:
     alg, xs = st.algebra(), st.c.xstar()
     p = [alg.q(alg.x(j) - alg.const(xs[j])) for j in st.slow]
+    fp = _combination(alg, _quos(st, st.factor("F")), p)
+    if st.mean_value:
+        for i, j in enumerate(st.slow):
+            residual = alg.add(alg.convert(st.on_manifold(st.c.f[j])), alg.neg(fp[i]))
+            identity(alg, residual, f"f_{st.states[j]}(x, h(x)) ≡ (F·p)_{i + 1}")
+        return "exact", ("f(x, h(x)) ≡ F·(x − x*) with h = z − q, as rational-trigonometric functions (exact "
+                         "normal forms)")
     q = [alg.convert(e) for e in st.d["error"]]
-    fp, rq = _combination(alg, _quos(st, st.d["F"]), p), _combination(alg, _quos(st, st.d["R"]), q)
+    rq = _combination(alg, _quos(st, st.d["R"]), q)
     for i, j in enumerate(st.slow):
         residual = alg.add(alg.convert(st.c.f[j]), alg.neg(alg.add(fp[i], rq[i])))
         identity(alg, residual, f"f_{st.states[j]} ≡ (F·p + R·q)_{i + 1}")
@@ -135,6 +168,14 @@ def _slow_identity(st: Instance) -> tuple[str, str]:
 def _fast_identity(st: Instance) -> tuple[str, str]:
     alg = st.algebra()
     q = [alg.convert(e) for e in st.d["error"]]
+    if st.mean_value:
+        for k, qk in enumerate(q):
+            for i, j in enumerate(st.fast):
+                delta = alg.add(alg.derivative(qk, j), alg.neg(alg.num(fmpq(int(i == k)))))
+                identity(alg, delta, f"∂q_{k + 1}/∂{st.states[j]} ≡ {int(i == k)}")
+        for j in st.fast:
+            identity(alg, alg.convert(st.on_manifold(st.c.f[j])), f"g_{st.states[j]}(x, h(x)) ≡ 0")
+        return "exact", "∇_z q ≡ I, so q = z − h(x), and g(x, h(x)) ≡ 0 (exact normal forms)"
     g = [alg.convert(st.c.f[j]) for j in st.fast]
     sq = _combination(alg, _quos(st, st.d["S"]), q)
     for k, qk in enumerate(q):
@@ -167,9 +208,8 @@ def _semidefinite(m: Matrix, what: str, where: str) -> None:
                      ob.method_of([failed[1]]))
 
 
-def _scaled_identity(n: int, k: fmpq, like: Matrix) -> Matrix:
-    m = fmpq_mat(n, n, [k if i == j else 0 for i in range(n) for j in range(n)])
-    return m if isinstance(like, fmpq_mat) else arb_mat(m)
+def _scaled_identity(n: int, k: fmpq) -> fmpq_mat:
+    return fmpq_mat(n, n, [k if i == j else 0 for i in range(n) for j in range(n)])
 
 
 def _same(a: Matrix, b: Matrix) -> tuple[Matrix, Matrix]:
@@ -189,30 +229,44 @@ def _sym(a: Matrix) -> Matrix:
     return a + a.transpose()
 
 
-def bounds_leaf(st: Instance, label: str, box: covers.Box, path: str) -> None:
-    """The check of one leaf of the ``constants`` cover (label ``bounds``)."""
-    k = st.d["constants"]
+def leaf_matrices(st: Instance, box: covers.Box) -> dict[str, Matrix]:
+    """On one box: −(PF + FᵀP), 2PR, −(S + Sᵀ), 2∇_x q·F and U + Uᵀ (U = ∇_x q·R), exact or balls that
+    hold every value on the box (f and g are evaluated there first: no singular manifold meets it)."""
     xs, env = covers.balls(box), dict(st.c.params())
     env.update(zip(st.states, xs, strict=True))
-    where = f"{path}: on the box {covers.show_box(box)}"
     for f in st.c.f:
-        evaluate(f, env)  # defined on the box: no singular manifold meets it
-    fm, rm, sm = (matrices([[evaluate(e, env) for e in row] for row in st.d[key]])[0] for key in "FRS")
+        evaluate(f, env)
+    fm = matrices([[evaluate(e, env) for e in row] for row in st.factor("F")])[0]
+    if st.mean_value:  # R, S: ∇_z f, ∇_z g over X × hull(Z ∪ h(X))
+        hull = dict(env)
+        for j, q in zip(st.fast, st.d["error"], strict=True):
+            h = nb.sub(xs[j], evaluate(q, env))
+            hull[st.states[j]] = nb.to_arb(xs[j]).union(nb.to_arb(h))
+        fast = st.names(st.fast)
+        rm = matrices(jacobian_at([st.c.f[j] for j in st.slow], hull, fast))[0]
+        sm = matrices(jacobian_at([st.c.f[j] for j in st.fast], hull, fast))[0]
+    else:
+        rm, sm = (matrices([[evaluate(e, env) for e in row] for row in st.d[key]])[0] for key in "RS")
     jqx = matrices(jacobian_at(st.d["error"], env, st.names(st.slow)))[0]
     p = st.d["P"]
-    n, m = len(st.slow), len(st.fast)
-    pf = _product(p, fm)
-    two_pr = _product(p * 2, rm)
-    t = _product(jqx * 2, fm)
     u = _product(jqx, rm)
+    return {"alpha1": -_sym(_product(p, fm)), "beta1": _product(p * 2, rm), "alpha2": -_sym(sm),
+            "beta2": _product(jqx * 2, fm), "gamma": _sym(u)}
+
+
+def bounds_leaf(st: Instance, label: str, box: covers.Box, path: str) -> None:
+    """The check of one leaf of the ``constants`` cover (label ``bounds``)."""
+    k, mats = st.d["constants"], leaf_matrices(st, box)
+    where = f"{path}: on the box {covers.show_box(box)}"
+    n, m = len(st.slow), len(st.fast)
+    b1, b2 = mats["beta1"], mats["beta2"]
     checks: list[tuple[Matrix, Matrix, str]] = [
-        (-_sym(pf), _scaled_identity(n, k["alpha1"], pf), "−(PF + FᵀP) ⪰ α1·I"),
-        (_scaled_identity(m, k["beta1"] ** 2, two_pr), _product(two_pr.transpose(), two_pr),
-         "(2PR)ᵀ(2PR) ⪯ β1²·I"),
-        (-_sym(sm), _scaled_identity(m, k["alpha2"], sm), "−(S + Sᵀ) ⪰ α2·I"),
-        (_scaled_identity(n, k["beta2"] ** 2, t), _product(t.transpose(), t),
+        (mats["alpha1"], _scaled_identity(n, k["alpha1"]), "−(PF + FᵀP) ⪰ α1·I"),
+        (_scaled_identity(m, k["beta1"] ** 2), _product(b1.transpose(), b1), "(2PR)ᵀ(2PR) ⪯ β1²·I"),
+        (mats["alpha2"], _scaled_identity(m, k["alpha2"]), "−(S + Sᵀ) ⪰ α2·I"),
+        (_scaled_identity(n, k["beta2"] ** 2), _product(b2.transpose(), b2),
          "(2∇_x q·F)ᵀ(2∇_x q·F) ⪯ β2²·I"),
-        (_scaled_identity(m, k["gamma"], u), _sym(u), "U + Uᵀ ⪯ γ·I (U = ∇_x q·R)")]
+        (_scaled_identity(m, k["gamma"]), mats["gamma"], "U + Uᵀ ⪯ γ·I (U = ∇_x q·R)")]
     for big, small, what in checks:
         a, b = _same(big, small)
         _semidefinite(a - b, what, where)
@@ -250,8 +304,8 @@ def _composite(st: Instance) -> tuple[str, str]:
                      f"largest bound, at d = p* = {number(b['p_star'])}, is ε* = {number(b['eps_star'])}")
 
 
-def face_leaf(st: Instance, label: str, box: covers.Box, path: str) -> None:
-    """The check of one leaf of a face cover (label ``above``): ν > c on the box."""
+def nu_enclosure(st: Instance, box: covers.Box) -> Value:
+    """ν = (1 − d)·pᵀPp + d·|q|² on a box (pᵀPp as the sum of squares Σ dₖ(Up)ₖ²)."""
     xs, env = covers.balls(box), dict(st.c.params())
     env.update(zip(st.states, xs, strict=True))
     xstar, d = st.c.xstar(), st.d["weight"]
@@ -262,7 +316,12 @@ def face_leaf(st: Instance, label: str, box: covers.Box, path: str) -> None:
     wq: Value = fmpq(0)
     for e in st.d["error"]:
         wq = nb.add(wq, nb.power(evaluate(e, env), fmpq(2)))
-    nu = nb.add(nb.mul(1 - d, v), nb.mul(d, wq))
+    return nb.add(nb.mul(1 - d, v), nb.mul(d, wq))
+
+
+def face_leaf(st: Instance, label: str, box: covers.Box, path: str) -> None:
+    """The check of one leaf of a face cover (label ``above``): ν > c on the box."""
+    nu = nu_enclosure(st, box)
     s = nb.sign(nb.sub(nu, st.d["level"]))
     where = f"{path}: on the box {covers.show_box(box)}"
     if s is None:
@@ -330,7 +389,11 @@ def instantiate(cert: Mapping[str, object], system: System, path: str) -> Instan
     n, m = len(slow), len(fast)
     allowed = [name for name, _ in system.parameters] + list(system.states)
 
-    def exprs(key: str, rows: int, cols: int) -> list[list[Expr]]:
+    def exprs(key: str, rows: int, cols: int) -> list[list[Expr]] | str:
+        if key in "RS" and inst[key] == "mean_value":
+            if inst["R"] != inst["S"]:
+                raise FormatError(f"{join(ip, key)}: R and S are both 'mean_value' or both matrices")
+            return "mean_value"
         return sc.grid(inst[key], join(ip, key), rows, cols, lambda v, p: sc.expression(v, p, allowed))
 
     ep = join(ip, "error")
