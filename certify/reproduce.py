@@ -1,13 +1,17 @@
 """``certify reproduce``: recompute the published results of the source documents, number by number.
 
 Each :class:`Claim` is a number a seed prints (transcribed here as the claim to test, never as an
-expected value) and a way to recompute it from kernel-verified certificates. The verdict is
-``reproduced`` when the recomputed value is certified and equal to the published one, ``differs``
-when it is certified and different, and ``not_reproduced`` when certify could not certify it.
+expected value) and a way to recompute it: from a kernel-verified certificate, or, for the internal
+consistency of a published table, from the other numbers the seed prints beside it, in exact rational
+arithmetic. The verdict is ``reproduced`` when the recomputed value equals the published one (to the
+printed digits), ``differs`` when it does not, and ``not_reproduced`` when certify could not
+recompute it (not certified, not computed yet, or not defined by the text); every verdict but
+``reproduced`` comes with the reason.
 """
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -68,37 +72,50 @@ certificate delay_margin
 }
 
 
+#: What a claim's evaluation returns: the recomputed value as text, the verdict, and why (empty when
+#: there is nothing to add to ``reproduced``).
+Outcome = tuple[str, str, str]
+Evaluate = Callable[[CertificateResult | None], Outcome]
+
+
 @dataclass(frozen=True)
 class Claim:
-    """A published number and how certify recomputes it from a verified certificate.
+    """A published number and how certify recomputes it.
 
-    ``evaluate`` returns the recomputed value as text, the verdict (``reproduced`` or ``differs``) and
-    a note saying why when they differ.
+    ``evaluate`` receives the verified certificate of ``SYSTEMS[example]``, or ``None`` when the
+    example has no system there: then the claim is recomputed from published numbers alone (internal
+    consistency, :func:`follows`) or not recomputed yet (:func:`pending`). To recompute a pending claim
+    from a certificate, add its system under the same ``example`` and make ``evaluate`` a
+    :func:`within`.
     """
 
     source: str
     example: str
     quantity: str
     published: str
-    evaluate: Callable[[CertificateResult], tuple[str, str, str]]
+    evaluate: Evaluate
 
 
-def equal(recompute: Callable[[CertificateResult], str], published: str) -> Callable[
-        [CertificateResult], tuple[str, str, str]]:
+def _certified(cert: CertificateResult | None) -> CertificateResult:
+    if cert is None:
+        raise LookupError("a claim recomputed from a certificate needs its example in SYSTEMS")
+    return cert
+
+
+def equal(recompute: Callable[[CertificateResult], str], published: str) -> Evaluate:
     """An exact claim: reproduced when the recomputed text is the published one."""
-    def evaluate(cert: CertificateResult) -> tuple[str, str, str]:
-        value = recompute(cert)
+    def evaluate(cert: CertificateResult | None) -> Outcome:
+        value = recompute(_certified(cert))
         return value, "reproduced" if value == published else "differs", ""
     return evaluate
 
 
-def within(key: str, published: Fraction, slack: Fraction, why: str) -> Callable[
-        [CertificateResult], tuple[str, str, str]]:
+def within(key: str, published: Fraction, slack: Fraction, why: str) -> Evaluate:
     """A published number: reproduced when it lies in the certified enclosure ``claims[key]`` (an
     interval of rationals) widened by ``slack`` (0 for an exact value, half a unit of the last printed
     digit for a decimal); ``why`` explains a difference (derived by hand, see the tests)."""
-    def evaluate(cert: CertificateResult) -> tuple[str, str, str]:
-        claim = cert.claims[key]
+    def evaluate(cert: CertificateResult | None) -> Outcome:
+        claim = _certified(cert).claims[key]
         if claim == "inf":
             return "+inf", "differs", why
         lo, hi = (Fraction(x) for x in claim)
@@ -108,12 +125,84 @@ def within(key: str, published: Fraction, slack: Fraction, why: str) -> Callable
     return evaluate
 
 
+def _decimal(units: int, digits: int) -> str:
+    """The decimal text of ``units · 10^-digits``."""
+    sign, units = "-" if units < 0 else "", abs(units)
+    return f"{sign}{units // 10**digits}.{units % 10**digits:0{digits}d}"
+
+
 def _outward(lo: Fraction, hi: Fraction, digits: int = 8) -> str:
-    """``[lo, hi]`` in decimals rounded outward, so that the text still encloses the value."""
-    def text(units: int) -> str:
-        sign, units = "-" if units < 0 else "", abs(units)
-        return f"{sign}{units // 10**digits}.{units % 10**digits:0{digits}d}"
-    return f"[{text(math.floor(lo * 10**digits))}, {text(math.ceil(hi * 10**digits))}]"
+    """``[lo, hi]`` in decimals rounded outward, so that the text still encloses the value; a single
+    value with a terminating decimal expansion of at most ``digits`` digits is shown exactly."""
+    if lo == hi and (lo * 10**digits).denominator == 1:
+        return _decimal(int(lo * 10**digits), digits).rstrip("0").rstrip(".")
+    low, high = math.floor(lo * 10**digits), math.ceil(hi * 10**digits)
+    return f"[{_decimal(low, digits)}, {_decimal(high, digits)}]"
+
+
+@dataclass(frozen=True)
+class Printed:
+    """A decimal as a seed prints it; it stands for the interval of half a unit of its last digit."""
+
+    text: str
+
+    @property
+    def digits(self) -> int:
+        return len(self.text.partition(".")[2])
+
+    @property
+    def interval(self) -> tuple[Fraction, Fraction]:
+        value, half = Fraction(self.text), Fraction(1, 2 * 10**self.digits)
+        return value - half, value + half
+
+
+def _range(formula: Callable[..., Fraction], inputs: tuple[Printed, ...]) -> tuple[Fraction, Fraction]:
+    """The exact range of ``formula`` over the box of its inputs' intervals.
+
+    ``formula`` must be monotone in each argument over the box (each one used here is, for positive
+    arguments), so that its extremes are at corners of the box, all of which are evaluated exactly.
+    """
+    values = [formula(*corner) for corner in itertools.product(*(x.interval for x in inputs))]
+    return min(values), max(values)
+
+
+def follows(formula: Callable[..., Fraction], inputs: tuple[Printed, ...], published: Printed) -> Evaluate:
+    """Internal consistency: does ``formula`` of the printed ``inputs`` give the printed ``published``?
+
+    The tolerance rule: reproduced when the exact range of ``formula`` over the inputs' intervals
+    (:func:`_range`; a single value when there are no inputs) meets the interval of ``published``, that
+    is, they agree within half a unit of its last digit plus the propagated rounding of the inputs.
+    """
+    def evaluate(_: CertificateResult | None) -> Outcome:
+        lo, hi = _range(formula, inputs)
+        shown = _outward(lo, hi, published.digits + 3)
+        p_lo, p_hi = published.interval
+        if lo <= p_hi and p_lo <= hi:
+            return shown, "reproduced", ""
+        source = "the printed inputs" if inputs else "exact inputs"
+        return shown, "differs", _mismatch(lo, hi, published, source)
+    return evaluate
+
+
+def _mismatch(lo: Fraction, hi: Fraction, published: Printed, inputs: str) -> str:
+    """Why a recomputed range ``[lo, hi]`` (positive) and a printed decimal disagree, in facts."""
+    scale, digits = 10**published.digits, published.digits
+    what = (f"from {inputs} the formula gives {_outward(lo, hi, digits + 3)}, which the printed "
+            f"{published.text} ± {_decimal(5, digits + 1)} does not meet")
+    truncated = {math.floor(lo * scale), math.floor(hi * scale)}
+    rounded = {math.floor(lo * scale + Fraction(1, 2)), math.floor(hi * scale + Fraction(1, 2))}
+    if truncated == {Fraction(published.text) * scale} and len(rounded) == 1:
+        return (f"{what}: the printed value is the recomputed one truncated to {digits} decimals; rounded "
+                f"it is {_decimal(rounded.pop(), digits)}")
+    ratio = Fraction(published.text) * 2 / (lo + hi)
+    return f"{what}: the printed value is {float(ratio):.3g} times the recomputed one"
+
+
+def pending(why: str) -> Evaluate:
+    """A published number certify does not recompute (yet): ``not_reproduced``, and ``why``."""
+    def evaluate(_: CertificateResult | None) -> Outcome:
+        return "(not computed)", "not_reproduced", why
+    return evaluate
 
 
 def _matrix(entries: list[list[Any]]) -> fmpq_mat:
@@ -144,6 +233,145 @@ def _controllable(c: CertificateResult) -> str:
     return "yes" if c.claims["controllable"] else "no"
 
 
+#: Example 2's two regions of study (seed 001 §5, Tables 1 and 2; θ1 free, the estimate in the same box).
+REGION_1 = "region 1: |θ2|, |θ4| ≤ 0.5, 0.3π ≤ θ3 ≤ 0.7π"
+REGION_2 = "region 2: |θ2|, |θ4| ≤ 1, 0.2π ≤ θ3 ≤ 0.8π"
+#: Table 1 of seed 001 as printed: Theorem 2's constants and p*, ε* per region of study (the authors'
+#: local nonlinear programming), keyed by the claim names of the nonlinear certificate.
+TABLE_1 = {
+    REGION_1: {
+        "alpha1": "0.4030772", "alpha2": "0.1532493", "beta1": "37.0494662", "beta2": "13.8329242",
+        "gamma": "512.5024606", "p_star": "0.7281392", "eps_star": "0.0002399"},
+    REGION_2: {
+        "alpha1": "0.1740433", "alpha2": "0.0237532", "beta1": "87.7230993", "beta2": "33.4230647",
+        "gamma": "2931.9748298", "p_star": "0.72410959", "eps_star": "0.0000012"},
+}
+#: Table 2 of seed 001 as printed: the level c per region of study and range of θ3R (−π/4 < θ1R < π/4).
+TABLE_2 = {
+    REGION_1: {"0.35π < θ3R < 0.65π": "0.0014541", "0.45π < θ3R < 0.55π": "0.0160932"},
+    REGION_2: {"0.35π < θ3R < 0.65π": "0.0097079", "0.45π < θ3R < 0.55π": "0.0347817"},
+}
+SYMBOLS = {"alpha1": "α1", "alpha2": "α2", "beta1": "β1", "beta2": "β2", "gamma": "γ", "p_star": "p*",
+           "eps_star": "ε*"}
+
+NOT_CERTIFIED_YET = ("not recomputed yet: it needs rigorous bounds of Theorem 2's conditions over the region "
+                     "(Example 2's nonlinear certificate, being built); the paper's definitions through "
+                     "singular values (§5) are not used, their mean-value step is not valid as written")
+FROM_CERTIFIED = ("not recomputed yet: it needs this region's certified α1 … γ (those rows); its consistency "
+                  "with the published constants is the row 'of the printed …'")
+LEVEL_NOT_YET = ("not recomputed yet: the level is the minimum of ν = (1 − p*)V + p*W on the boundary of the "
+                 "region, over the tracking references; it needs the certified p* and a rigorous lower bound "
+                 "of that minimum (being built)")
+
+
+def p_star(beta1: Fraction, beta2: Fraction) -> Fraction:
+    """Theorem 2's p* = β1/(β1 + β2): the weight on W in ν = (1 − p)V + pW (seed 001 (8)) that maximises
+    ε_p (with the weight on V, as in the seed's §4, it would be β2/(β1 + β2))."""
+    return beta1 / (beta1 + beta2)
+
+
+def eps_star(alpha1: Fraction, alpha2: Fraction, beta1: Fraction, beta2: Fraction,
+             gamma: Fraction) -> Fraction:
+    """Theorem 2's ε* = α1α2/(α1γ + β1β2) (increasing in α1, α2, decreasing in β1, β2, γ)."""
+    return alpha1 * alpha2 / (alpha1 * gamma + beta1 * beta2)
+
+
+def _gamma_against_product(printed: dict[str, Printed]) -> str:
+    """What the printed γ is beside β1·β2 of the printed β1, β2 (an observation, not a claim)."""
+    lo, hi = _range(lambda b1, b2: b1 * b2, (printed["beta1"], printed["beta2"]))
+    g_lo, g_hi = printed["gamma"].interval
+    if lo <= g_hi and g_lo <= hi:
+        return "; observed: the printed γ equals β1·β2 of the printed β1, β2 to the printed digits"
+    gamma = Fraction(printed["gamma"].text)
+    gap = gamma - (lo + hi) / 2
+    return (f"; observed: the printed γ − β1·β2 of the printed β1, β2 is {float(gap):.2g} "
+            f"({float(gap / gamma):.0e} relative), more than their rounding allows (β1·β2 lies in "
+            f"{_outward(lo, hi, 9)})")
+
+
+def _table_1(region: str, table: dict[str, str]) -> list[Claim]:
+    """Table 1's rows for one region: p* and ε* from the printed constants, then every printed number as
+    the claim a certificate of the region is to recompute."""
+    example, printed = f"Example 2, Table 1, {region}", {k: Printed(v) for k, v in table.items()}
+    constants = ("alpha1", "alpha2", "beta1", "beta2", "gamma")
+    consistency = [
+        Claim(SEED_001, example, "p* = β1/(β1 + β2) of the printed β1, β2 (the weight on W in (8))",
+              table["p_star"], follows(p_star, (printed["beta1"], printed["beta2"]), printed["p_star"])),
+        Claim(SEED_001, example, "ε* = α1α2/(α1γ + β1β2) of the printed α1, α2, β1, β2, γ", table["eps_star"],
+              follows(eps_star, tuple(printed[k] for k in constants), printed["eps_star"])),
+    ]
+    why = {k: NOT_CERTIFIED_YET for k in constants} | {"p_star": FROM_CERTIFIED, "eps_star": FROM_CERTIFIED}
+    why["gamma"] += _gamma_against_product(printed)
+    return consistency + [Claim(SEED_001, example, f"{SYMBOLS[k]}, certified over the region", value,
+                                pending(why[k])) for k, value in table.items()]
+
+
+def _table_2(region: str, levels: dict[str, str]) -> list[Claim]:
+    return [Claim(SEED_001, f"Example 2, Table 2, {region}", f"level c for −π/4 < θ1R < π/4, {references}",
+                  value, pending(LEVEL_NOT_YET)) for references, value in levels.items()]
+
+
+#: Seed 001 §4.3.2 (Example 1): the bound of the region on u, |u| ≤ 0.88, and the paper's 2 + 0.88².
+U_BOUND = Fraction(88, 100)
+K = 2 + U_BOUND**2
+EXAMPLE_1 = "Example 1, constants (§4.3.2)"
+
+
+def _coefficient_bound(symbol: str) -> Evaluate:
+    """Whether the paper's ``symbol`` = 2(2 + 0.88²) bounds 2∂h/∂x = 2(2 + u⁴) over |u| ≤ 0.88, the
+    coefficient it stands for in ∇ₓW·f = 2(2 + u⁴)h² − 2(2 + u⁴)xh (W = h², f = u + (1 + u⁴)x = h − x)."""
+    def evaluate(_: CertificateResult | None) -> Outcome:
+        # 2(2 + u⁴) has the one critical point u = 0 (its derivative is 8u³): the supremum is at an end
+        sup = max(2 * (2 + u**4) for u in (-U_BOUND, Fraction(0), U_BOUND))
+        shown = f"sup 2(2 + u⁴) = 2(2 + 0.88⁴) = {_outward(sup, sup)}"
+        paper = f"{symbol} = 2(2 + 0.88²) = {_outward(2 * K, 2 * K)}"
+        if 2 * K < sup:
+            return shown, "differs", f"{paper} is below the supremum: not a bound"
+        return shown, "reproduced", f"valid, not tight: {paper} exceeds the supremum, since 0.88² > 0.88⁴"
+    return evaluate
+
+
+def _example_1_eps_star(_: CertificateResult | None) -> Outcome:
+    """Theorem 2's ε* with the printed β1 = 2, β2 = γ = 2(2 + 0.88²), beside the printed
+    α2/(4(2 + 0.88²)); α1 is not legible in the seed's text."""
+    beta1, beta2 = Fraction(2), 2 * K
+    gamma, coefficient = beta2, 1 / (4 * K)
+    # ε*/α2 = α1/(α1γ + β1β2) increases strictly with α1: one α1 gives the printed coefficient
+    alpha1 = beta1 * beta2 * coefficient / (1 - gamma * coefficient)
+    formula = f"α1·α2/({_outward(gamma, gamma)}·α1 + {_outward(beta1 * beta2, beta1 * beta2)})"
+    return (formula, "not_reproduced",
+            "α1 is not legible in the OCR text (the lines after β1 = 2 read '= 5.55 2 -' and '= 5.55 2'); "
+            "with the printed β1, β2, γ, Theorem 2's ε* = α1α2/(α1γ + β1β2) is the printed α2/(4(2 + 0.88²)) "
+            f"exactly when α1 = {alpha1}")
+
+
+SEED_001_PUBLISHED = [
+    Claim(SEED_001, EXAMPLE_1, "γ = 2(2 + 0.88²) as a decimal", "5.55",
+          follows(lambda: 2 * K, (), Printed("5.55"))),
+    Claim(SEED_001, EXAMPLE_1, "β2 = 2(2 + 0.88²) as a decimal", "5.55",
+          follows(lambda: 2 * K, (), Printed("5.55"))),
+    Claim(SEED_001, EXAMPLE_1, "4(2 + 0.88²) in ε*(α2) = α2/(4(2 + 0.88²)) ≈ α2/11.09", "11.09",
+          follows(lambda: 4 * K, (), Printed("11.09"))),
+    Claim(SEED_001, EXAMPLE_1, "ε*(α2) from Theorem 2's formula and the printed constants",
+          "α2/(4(2 + 0.88²))", _example_1_eps_star),
+    Claim(SEED_001, EXAMPLE_1, "γ bounds 2∂h/∂x = 2(2 + u⁴), the coefficient of h² in ∇ₓW·f, over |u| ≤ 0.88",
+          "2(2 + 0.88²)", _coefficient_bound("γ")),
+    Claim(SEED_001, EXAMPLE_1, "β2 bounds 2∂h/∂x = 2(2 + u⁴), the coefficient of |x||h| in ∇ₓW·f, over "
+          "|u| ≤ 0.88", "2(2 + 0.88²)", _coefficient_bound("β2")),
+    Claim(SEED_001, EXAMPLE_1, "the number printed after ε*(α2)", "0.2649",
+          pending("the OCR text has lost the left-hand side of its line, so the seed does not say what "
+                  "0.2649 is: there is no definition to recompute, and none is fitted to the number")),
+    *(claim for region, table in TABLE_1.items() for claim in _table_1(region, table)),
+    *(claim for region, levels in TABLE_2.items() for claim in _table_2(region, levels)),
+    *(Claim(SEED_001, "Example 2, §5 text", f"ε* of {name} in {unit} (Table 1: {table['eps_star']} s per "
+            "logical time unit)", f"{text} {unit}",
+            follows(lambda e, scale=scale: scale * e, (Printed(table["eps_star"]),), Printed(text)))
+      for (name, unit, scale, text), table in zip((("region 1", "ms", 1000, "0.23"),
+                                                   ("region 2", "µs", 10**6, "1.2")), TABLE_1.values(),
+                                                  strict=True)),
+]
+
+
 CLAIMS = [
     Claim(SEED_000, "Ex. 2.10", "controllability matrix C = [B AB]", "[[0, 1], [1, 0]]",
           equal(lambda c: _show(_controllability(c)), "[[0, 1], [1, 0]]")),
@@ -164,6 +392,7 @@ CLAIMS = [
                                  "s − 1 + 2e^{−sT} has its imaginary-axis crossing at |jω − 1| = 2, so "
                                  "ω = √3 and ωT = π/3: T* = π/(3√3) ≈ 0.6046 < ln 2 ≈ 0.693, so the loop "
                                  "is already unstable for delays between the two")),
+    *SEED_001_PUBLISHED,
 ]
 
 
@@ -178,8 +407,8 @@ def reproduce_all(progress: Any = None) -> list[dict[str, str]]:
             progress.advance(task)
     rows = []
     for claim in CLAIMS:
-        cert = certificates[claim.example]
-        if cert.verdict != VERIFIED:
+        cert = certificates.get(claim.example)
+        if cert is not None and cert.verdict != VERIFIED:
             recomputed, verdict, note = f"({cert.verdict})", "not_reproduced", "the kernel did not verify it"
         else:
             recomputed, verdict, note = claim.evaluate(cert)
