@@ -31,8 +31,8 @@ THEOREM = {"name": "Singular perturbation theorem with a composite Lyapunov func
 def document(sys: Doc, equilibrium: str, blocks: Doc, constants: dict[str, str], derived: dict[str, str],
              weight: str, level: str, cover: Any = "bounds", faces: list[Any] | None = None) -> Doc:
     """A certificate of ``sys`` whose claims are the hand-derived ``derived`` (p_star, eps_star, eps_d)."""
-    instantiation = {"equilibrium": equilibrium, "region": "box", **blocks, "constants": constants,
-                     "weight": weight, "level": level, "cover": cover,
+    instantiation = {"equilibrium": equilibrium, "region": "box", "manifold": None, **blocks,
+                     "constants": constants, "weight": weight, "level": level, "cover": cover,
                      "faces": faces or ["above"] * (2 * len(sys["states"]))}
     cert = {"id": f"singular_perturbation_lyapunov@{equilibrium}", "kind": "singular_perturbation_lyapunov",
             "name": None, "theorem": THEOREM, "instantiation": instantiation,
@@ -245,10 +245,6 @@ def test_identities_and_the_equilibrium_tampered() -> None:
     assert_rejected(no_fast, "schema")
 
 
-@pytest.mark.xfail(strict=True, raises=ZeroDivisionError,
-                   reason="kernel bug: with a singular P (here P = 0) level_in_region still runs and "
-                   "covers.squares divides by the zero pivot, so verify_document raises ZeroDivisionError "
-                   "(`certify verify` prints a traceback) instead of rejecting at P_positive_definite")
 def test_singular_p_rejected_without_a_crash() -> None:
     assert_rejected(tamper(example_1(), lambda d: inst(d).update(P=[["0"]])), "P_positive_definite",
                     "P is not positive definite")
@@ -305,10 +301,6 @@ def test_parabola_verified_with_a_positive_gamma() -> None:
     assert_verified(parabola("1/1000", {"eps_star": "2000/1501", "eps_d": "2000/2001"}))
 
 
-@pytest.mark.xfail(strict=True, reason="kernel bug: composite._semidefinite rejects a ball matrix whose LDLᵀ "
-                   "pivot is the exact ball 0 (ldlt_failing_pivot's d ≤ 0), though ⪰ 0 holds: here U = "
-                   "∇_x q·R is ball(−2x)·0 = 0, so U + Uᵀ ⪯ 0·I is true, yet 'constants' is rejected with "
-                   "'U + Uᵀ ⪯ γ·I (U = ∇_x q·R) fails: pivot 0 of its LDLᵀ is 0'")
 def test_true_zero_gamma_is_never_rejected() -> None:
     doc = parabola("0", {"eps_star": "4/3", "eps_d": "1"})
     assert obligation(doc, "constants")[0] != "rejected"

@@ -52,7 +52,10 @@ OPTIONS = frozenset({"region", "V", "error", "reduced", "weight", "bisections"})
 #: Relative margins tried in turn on the constants (0: the enclosures rounded outwards).
 MARGINS = (0.0, 1e-4, 1e-3, 1e-2, 1e-1)
 #: Partition levels tried (each halves every box once more), and the limits of a face cover.
-MAX_LEVELS, MAX_FACE_DEPTH, MAX_FACE_LEAVES = 12, 40, 20_000
+MAX_LEVELS, MAX_FACE_DEPTH, MAX_FACE_LEAVES = 12, 40, 4000
+#: The levels tried, as fractions of the sampled minimum of ν on the faces (a face cover closes faster
+#: with a wider margin).
+LEVEL_FRACTIONS = (0.999, 0.9, 0.5, 0.25, 0.1, 0.01)
 DIGITS = 6
 TRANSCENDENTAL = (sympy.sin, sympy.cos, sympy.tan, sympy.exp, sympy.log)
 
@@ -106,18 +109,24 @@ def _linear_factor(fr: sympy.Matrix, x: list[sympy.Symbol], xstar: dict[sympy.Sy
 
 
 def factors(f: sympy.Matrix, x: list[sympy.Symbol], z: list[sympy.Symbol], xstar: dict[sympy.Symbol, Any],
-            q: sympy.Matrix, reduced: sympy.Matrix | None) -> tuple[sympy.Matrix, Any, Any]:
-    """F, R, S for the kernel: R = S = "mean_value" for a model with sin/cos and q = z − h(x), else exact
-    matrices with f_x ≡ F·(x − x*) + R·q and ∇_z q·g ≡ S·q; GenerationFailed when none is found."""
+            q: sympy.Matrix, reduced: sympy.Matrix | None, estimates: list[sympy.Symbol] | None = None
+            ) -> tuple[sympy.Matrix, Any, Any, list[sympy.Expr] | None]:
+    """F, R, S and the manifold h for the kernel. For a model with sin/cos: R = "mean_value" (and S too,
+    unless q is the residual of the system's Newton flow, where ∇_z q·g ≡ −q), with h = z − q or, for a
+    Newton flow that estimates slow states (``estimates``), h = those states. Else exact matrices with
+    f_x ≡ F·(x − x*) + R·q and ∇_z q·g ≡ S·q, and no manifold. GenerationFailed when none is found."""
     n, m = len(x), len(z)
     fx, g = f[:n, :], f[n:, :]
     h = {zi: zi - qi for zi, qi in zip(z, q, strict=True)}
     if any(e.has(*TRANSCENDENTAL) for e in list(f) + list(q)):
+        if not explicit(q, z) and estimates is None:
+            raise GenerationFailed("a model with sin/cos needs an error z − h(x), or the residual "
+                                   "of a Newton flow that estimates slow states (the kernel then bounds R by "
+                                   "mean-value enclosures)")
         if not explicit(q, z):
-            raise GenerationFailed("a model with sin/cos needs an error of the form z − h(x) (the kernel "
-                                   "then bounds R and S by mean-value enclosures)")
-        return _linear_factor(fx.xreplace(h) if reduced is None else reduced, x, xstar), "mean_value", \
-            "mean_value"
+            h = dict(zip(z, estimates, strict=True))
+        f_mat = _linear_factor(fx.xreplace(h) if reduced is None else reduced, x, xstar)
+        return f_mat, "mean_value", "mean_value" if estimates is None else -sympy.eye(m), list(h.values())
     jz = q.jacobian(z)
     jg = (jz * g).applyfunc(sympy.cancel)
     if all(sympy.cancel(e) == 0 for e in jg + q):
@@ -146,7 +155,7 @@ def factors(f: sympy.Matrix, x: list[sympy.Symbol], z: list[sympy.Symbol], xstar
     f_mat = _linear_factor(reduced, x, xstar)
     if any(e.has(sympy.zoo, sympy.nan) for e in list(f_mat) + list(r_mat) + list(s_mat)):
         raise GenerationFailed("a factor F, R or S is undefined")
-    return f_mat, r_mat, s_mat
+    return f_mat, r_mat, s_mat, None
 
 
 def _samples(box: list[tuple[float, float]], count: int = 4000) -> np.ndarray:
@@ -292,8 +301,8 @@ def _level(st: composite.Instance, states: list[Any], nu: sympy.Expr) -> tuple[F
     nu_f = sympy.lambdify(list(states), nu, "numpy")
     fbox = [(float(nb.to_arb(lo).mid()), float(nb.to_arb(hi).mid())) for lo, hi in box]
     lowest = min(float(np.min(nu_f(*_samples(face, 2000).T))) for face in _faces(fbox))
-    level = _rational(lowest * (1 - 1e-3), up=False)
-    for _ in range(8):
+    for shrink in LEVEL_FRACTIONS:
+        level = _rational(lowest * shrink, up=False)
         st.d["level"] = fmpq(level.numerator, level.denominator)
         faces = []
         for face in _faces(box):
@@ -303,7 +312,6 @@ def _level(st: composite.Instance, states: list[Any], nu: sympy.Expr) -> tuple[F
             faces.append(tree)
         if len(faces) == 2 * len(box):
             return level, faces
-        level = _rational(float(level) * 0.8, up=False)
     raise GenerationFailed("no level c with ν > c on every face of the region could be proved")
 
 
@@ -365,9 +373,12 @@ def generate(system: System, request: CertificateRequest) -> Generated:
     f_all = closed_loop(system, request)
     f = sympy.Matrix([f_all[states.index(s)] for s in x + z])
     star = equilibrium_state(system, request)
-    error = request.options.get("error")
+    error, estimates = request.options.get("error"), None
     if error is None and system.newton:
         q = sympy.Matrix([e for b in system.newton for e in b.residual]).xreplace(values)
+        if all(b.estimates is not None for b in system.newton) and \
+                [s for b in system.newton for s in b.states] == z:
+            estimates = [s for b in system.newton for s in b.estimates]
     elif error is None:
         raise request_error(request, "'singular_perturbation_lyapunov' needs error = … (0 on the slow "
                                      "manifold: z − h(x), or the residual a Newton flow solves), or a "
@@ -388,7 +399,7 @@ def generate(system: System, request: CertificateRequest) -> Generated:
     if weight is not None and not (isinstance(weight, sympy.Rational) and 0 < weight < 1):
         raise request_error(request, "option weight must be a rational number d with 0 < d < 1 (the weight "
                                      "of W in ν = (1 − d)V + dW; default p*, which makes ε_d = ε*)")
-    f_mat, r_mat, s_mat = factors(f, x, z, star, q, red)
+    f_mat, r_mat, s_mat, manifold = factors(f, x, z, star, q, red, estimates)
     mean_value = r_mat == "mean_value"
     canonical = sc.read_system(system.canonical())
 
@@ -399,6 +410,7 @@ def generate(system: System, request: CertificateRequest) -> Generated:
 
     inst: dict[str, Any] = {
         "equilibrium": request.at, "region": region_name, "error": [to_kernel(e) for e in q],
+        "manifold": None if manifold is None else [to_kernel(e) for e in manifold],
         "P": [[rational_string(e) for e in row] for row in p_mat.tolist()],
         "F": text(f_mat), "R": text(r_mat), "S": text(s_mat)}
     cert = {"id": certificate_id(request), "kind": "singular_perturbation_lyapunov", "name": request.name,
@@ -414,9 +426,12 @@ def generate(system: System, request: CertificateRequest) -> Generated:
     claims.update({k: str(exact[k]) for k in ("p_star", "eps_star", "eps_d")}, weight=inst["weight"],
                   level=inst["level"])
     cert["claims"] = claims
-    r_point = f[:len(x), :].jacobian(z) if mean_value else r_mat
-    s_point = f[len(x):, :].jacobian(z) if mean_value else s_mat
-    f_point = f_mat.xreplace({zi: zi - qi for zi, qi in zip(z, q, strict=True)}) if mean_value else f_mat
+    to_h = {} if manifold is None else dict(zip(z, manifold, strict=True))
+    jq_inv = q.jacobian(z).inv() if mean_value and manifold is not None and not explicit(q, z) else \
+        sympy.eye(len(z))
+    r_point = f[:len(x), :].jacobian(z) * jq_inv if mean_value else r_mat
+    s_point = q.jacobian(z) * f[len(x):, :].jacobian(z) * jq_inv if s_mat == "mean_value" else s_mat
+    f_point = f_mat.xreplace(to_h) if mean_value else f_mat
     points = [sympy.lambdify(x + z, m.xreplace(values), "numpy") for m in (f_point, r_point, s_point,
                                                                              q.jacobian(x))]
     box_f = [(float(sympy.N(region.bounds[s.name][0].xreplace(values))),

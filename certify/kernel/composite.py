@@ -9,11 +9,12 @@ identities of rational-trigonometric functions,
 
     f ≡ F·p + R·q        (slow identity)        ∇_z q · g ≡ S·q        (fast identity).
 
-With ``"R": "mean_value", "S": "mean_value"`` the error must be z − h(x) (∇_z q ≡ I exactly, so
-h = z − q), the identities are f(x, h(x)) ≡ F·p and g(x, h(x)) ≡ 0 (z replaced by h), and on a leaf box
-X × Z the mean-value theorem gives f(x, z) − f(x, h(x)) = R·q and g(x, z) = S·q with R and S in the
-enclosures of ∇_z f and ∇_z g over X × hull(Z ∪ h(X)) (for trigonometric models, where no exact factor
-exists).
+For trigonometric models, where no exact factor exists, R or S may be ``"mean_value"``: the certificate
+then declares the slow manifold z = h(x) (``manifold``, with q(x, h(x)) ≡ 0 exactly), the identities
+become f(x, h(x)) ≡ F·p and g(x, h(x)) ≡ 0 (z replaced by h), and on a leaf box X × Z the mean-value
+theorem gives q = Q̄·(z − h), f(x, z) − f(x, h(x)) = D̄·(z − h) and g = Ḡ·(z − h), with Q̄, D̄, Ḡ in the
+enclosures of ∇_z q, ∇_z f, ∇_z g over X × hull(Z ∪ h(X)); so R = D̄·Q̄⁻¹ and S = ∇_z q·Ḡ·Q̄⁻¹ are
+enclosed by ball arithmetic (Q̄ regular on the box, or the box is undecided).
 
 Then ∇V·f = pᵀ(PF + FᵀP)p + 2pᵀPRq, ∇_z W·g = qᵀ(S + Sᵀ)q and ∇_x W·f = qᵀ(2∇_x q F)p + qᵀ(U + Uᵀ)q
 with U = ∇_x q·R, so the theorem's conditions with ψ = |p| and φ = |q| follow from five matrix bounds that
@@ -44,9 +45,9 @@ from certify.kernel import numbers as nb
 from certify.kernel import obligations as ob
 from certify.kernel import schema as sc
 from certify.kernel.algebra import Algebra, Quo
-from certify.kernel.errors import FormatError
+from certify.kernel.errors import FormatError, Undecidable
 from certify.kernel.evaluate import evaluate, jacobian_at
-from certify.kernel.expr import Expr, Name, Sum, substitute
+from certify.kernel.expr import Expr, substitute
 from certify.kernel.linalg import Matrix, charge_elimination, charge_product, ldlt_failing_pivot, matrices
 from certify.kernel.lyapunov import ClosedLoop, check_equilibrium, closed_loop, identity
 from certify.kernel.numbers import Value
@@ -56,8 +57,8 @@ from certify.kernel.statements import COMPOSITE, equilibrium, fill, number
 from certify.kernel.verdict import CertificateVerdict
 
 CONSTANTS = ("alpha1", "alpha2", "beta1", "beta2", "gamma")
-KEYS = ("equilibrium", "region", "error", "P", "F", "R", "S", "constants", "weight", "level", "cover",
-        "faces")
+KEYS = ("equilibrium", "region", "error", "manifold", "P", "F", "R", "S", "constants", "weight", "level",
+        "cover", "faces")
 CLAIMS = (*CONSTANTS, "p_star", "eps_star", "weight", "eps_d", "level")
 ORDER = ("equilibrium", "error_vanishes", "P_positive_definite", "slow_identity", "fast_identity",
          "root_unique", "constants", "composite", "level_in_region")
@@ -80,29 +81,27 @@ class Instance:
     def names(self, indices: Sequence[int]) -> list[str]:
         return [self.states[i] for i in indices]
 
-    @property
-    def mean_value(self) -> bool:
-        return bool(self.d["R"] == "mean_value")
+    def mean_value(self, key: str) -> bool:
+        """Whether R or S is enclosed on each box rather than given."""
+        return bool(self.d[key] == "mean_value")
 
     def on_manifold(self, e: Expr) -> Expr:
-        """``e`` with each fast state z_k replaced by h_k = z_k − q_k (mean-value mode)."""
-        h = {self.states[j]: Sum((("+", Name(self.states[j])), ("-", q)))
-             for j, q in zip(self.fast, self.d["error"], strict=True)}
+        """``e`` with each fast state z_k replaced by h_k(x) of the declared manifold."""
+        h = dict(zip(self.names(self.fast), self.d["manifold"], strict=True))
         return substitute(e, h, self.cache.setdefault("sizes", {}))
 
     def factor(self, key: str) -> list[list[Expr]]:
-        """F, R or S as expressions; in mean-value mode F on the manifold (R and S are enclosures)."""
+        """F, R or S as expressions; F on the manifold when R is enclosed."""
         rows: list[list[Expr]] = self.d[key]
-        return [[self.on_manifold(e) for e in row] for row in rows] if self.mean_value else rows
+        return [[self.on_manifold(e) for e in row] for row in rows] if self.mean_value("R") and key == "F" \
+            else rows
 
     def algebra(self) -> Algebra:
         if "algebra" not in self.cache:
-            exprs = list(self.c.f) + self.d["error"]
-            if self.mean_value:
-                exprs += [self.on_manifold(f) for f in self.c.f]
-                exprs += [e for row in self.factor("F") for e in row]
-            else:
-                exprs += [e for k in "FRS" for row in self.d[k] for e in row]
+            exprs = list(self.c.f) + self.d["error"] + [e for row in self.d["F"] for e in row]
+            exprs += [e for k in "RS" if not self.mean_value(k) for row in self.d[k] for e in row]
+            if self.d["manifold"] is not None:
+                exprs = exprs + [self.on_manifold(e) for e in exprs]
             self.cache["algebra"] = Algebra(self.states, self.c.params(), exprs)
         alg: Algebra = self.cache["algebra"]
         return alg
@@ -130,8 +129,13 @@ def _equilibrium(st: Instance) -> tuple[str, str]:
 def _error_vanishes(st: Instance) -> tuple[str, str]:
     env = st.c.env()
     values = [evaluate(e, env) for e in st.d["error"]]
-    return ob.vanish([f"q_{i + 1}" for i in range(len(values))], values, "x*"), \
-        "q(x*, z*) = 0: the equilibrium is on the slow manifold"
+    method = ob.vanish([f"q_{i + 1}" for i in range(len(values))], values, "x*")
+    if st.d["manifold"] is None:
+        return method, "q(x*, z*) = 0: the equilibrium is on the slow manifold"
+    alg = st.algebra()
+    for k, e in enumerate(st.d["error"]):
+        identity(alg, alg.convert(st.on_manifold(e)), f"q_{k + 1}(x, h(x)) ≡ 0")
+    return method, "q(x*, z*) = 0, and q(x, h(x)) ≡ 0 on the declared manifold z = h(x) (exact)"
 
 
 def _p_positive_definite(st: Instance) -> tuple[str, str]:
@@ -151,12 +155,12 @@ def _slow_identity(st: Instance) -> tuple[str, str]:
     alg, xs = st.algebra(), st.c.xstar()
     p = [alg.q(alg.x(j) - alg.const(xs[j])) for j in st.slow]
     fp = _combination(alg, _quos(st, st.factor("F")), p)
-    if st.mean_value:
+    if st.mean_value("R"):
         for i, j in enumerate(st.slow):
             residual = alg.add(alg.convert(st.on_manifold(st.c.f[j])), alg.neg(fp[i]))
             identity(alg, residual, f"f_{st.states[j]}(x, h(x)) ≡ (F·p)_{i + 1}")
-        return "exact", ("f(x, h(x)) ≡ F·(x − x*) with h = z − q, as rational-trigonometric functions (exact "
-                         "normal forms)")
+        return "exact", ("f(x, h(x)) ≡ F·(x − x*) on the declared manifold, as rational-trigonometric "
+                         "functions (exact normal forms)")
     q = [alg.convert(e) for e in st.d["error"]]
     rq = _combination(alg, _quos(st, st.d["R"]), q)
     for i, j in enumerate(st.slow):
@@ -168,14 +172,10 @@ def _slow_identity(st: Instance) -> tuple[str, str]:
 def _fast_identity(st: Instance) -> tuple[str, str]:
     alg = st.algebra()
     q = [alg.convert(e) for e in st.d["error"]]
-    if st.mean_value:
-        for k, qk in enumerate(q):
-            for i, j in enumerate(st.fast):
-                delta = alg.add(alg.derivative(qk, j), alg.neg(alg.num(fmpq(int(i == k)))))
-                identity(alg, delta, f"∂q_{k + 1}/∂{st.states[j]} ≡ {int(i == k)}")
+    if st.mean_value("S"):
         for j in st.fast:
             identity(alg, alg.convert(st.on_manifold(st.c.f[j])), f"g_{st.states[j]}(x, h(x)) ≡ 0")
-        return "exact", "∇_z q ≡ I, so q = z − h(x), and g(x, h(x)) ≡ 0 (exact normal forms)"
+        return "exact", "g(x, h(x)) ≡ 0 on the declared manifold (exact normal forms)"
     g = [alg.convert(st.c.f[j]) for j in st.fast]
     sq = _combination(alg, _quos(st, st.d["S"]), q)
     for k, qk in enumerate(q):
@@ -201,11 +201,16 @@ def _root_unique(st: Instance) -> tuple[str, str]:
 
 
 def _semidefinite(m: Matrix, what: str, where: str) -> None:
-    """Raise unless m ⪰ 0 (exact, zero pivots allowed) or m ≻ 0 for every matrix in its balls."""
-    failed = ldlt_failing_pivot(m, semidefinite=isinstance(m, fmpq_mat))
-    if failed is not None:
-        raise reject(f"{where}: {what} fails: pivot {failed[0]} of its LDLᵀ is {nb.show(failed[1])}",
-                     ob.method_of([failed[1]]))
+    """Raise unless m ⪰ 0 (exact, zero pivots allowed) or m ≻ 0 for every matrix in its balls; a failing
+    ball pivot rejects only when it is < 0 (it is then < 0 for every matrix in the balls)."""
+    exact = isinstance(m, fmpq_mat)
+    failed = ldlt_failing_pivot(m, semidefinite=exact)
+    if failed is None:
+        return
+    detail = f"{where}: {what} fails: pivot {failed[0]} of its LDLᵀ is {nb.show(failed[1])}"
+    if exact or nb.sign(failed[1]) == -1:
+        raise reject(detail, ob.method_of([failed[1]]))
+    raise undecided(detail.replace(" fails:", " is not proved:"))
 
 
 def _scaled_identity(n: int, k: fmpq) -> fmpq_mat:
@@ -225,6 +230,19 @@ def _product(a: Matrix, b: Matrix) -> Matrix:
     return a * b
 
 
+def _inverse(m: Matrix) -> Matrix:
+    """m⁻¹, exact, or enclosing the inverse of every matrix in the balls (Undecidable if one may be
+    singular)."""
+    charge_elimination(m)
+    try:
+        inverse: Matrix = m.inv()
+    except ZeroDivisionError:
+        if isinstance(m, fmpq_mat):
+            raise reject("∇_z q is singular on a box") from None
+        raise Undecidable("∇_z q may be singular on the box (its enclosure is not regular)") from None
+    return inverse
+
+
 def _sym(a: Matrix) -> Matrix:
     return a + a.transpose()
 
@@ -237,16 +255,18 @@ def leaf_matrices(st: Instance, box: covers.Box) -> dict[str, Matrix]:
     for f in st.c.f:
         evaluate(f, env)
     fm = matrices([[evaluate(e, env) for e in row] for row in st.factor("F")])[0]
-    if st.mean_value:  # R, S: ∇_z f, ∇_z g over X × hull(Z ∪ h(X))
-        hull = dict(env)
-        for j, q in zip(st.fast, st.d["error"], strict=True):
-            h = nb.sub(xs[j], evaluate(q, env))
-            hull[st.states[j]] = nb.to_arb(xs[j]).union(nb.to_arb(h))
-        fast = st.names(st.fast)
-        rm = matrices(jacobian_at([st.c.f[j] for j in st.slow], hull, fast))[0]
-        sm = matrices(jacobian_at([st.c.f[j] for j in st.fast], hull, fast))[0]
-    else:
-        rm, sm = (matrices([[evaluate(e, env) for e in row] for row in st.d[key]])[0] for key in "RS")
+    rm, sm = (None if st.mean_value(key) else
+              matrices([[evaluate(e, env) for e in row] for row in st.d[key]])[0] for key in "RS")
+    if rm is None or sm is None:  # the mean-value enclosures over X × hull(Z ∪ h(X))
+        hull, fast = dict(env), st.names(st.fast)
+        for z, h in zip(fast, st.d["manifold"], strict=True):
+            hull[z] = nb.to_arb(env[z]).union(nb.to_arb(evaluate(h, env)))
+        qbar = _inverse(matrices(jacobian_at(st.d["error"], hull, fast))[0])
+        if rm is None:
+            rm = _product(matrices(jacobian_at([st.c.f[j] for j in st.slow], hull, fast))[0], qbar)
+        if sm is None:
+            gbar = matrices(jacobian_at([st.c.f[j] for j in st.fast], hull, fast))[0]
+            sm = _product(_product(matrices(jacobian_at(st.d["error"], env, fast))[0], gbar), qbar)
     jqx = matrices(jacobian_at(st.d["error"], env, st.names(st.slow)))[0]
     p = st.d["P"]
     u = _product(jqx, rm)
@@ -334,6 +354,8 @@ def _level_in_region(st: Instance) -> tuple[str, str]:
     c, box = st.d["level"], st.box()
     if not c > 0:
         raise reject(f"level = {c} is not > 0")
+    if ldlt_failing_pivot(st.d["P"]) is not None:
+        raise undecided("not checked: P is not positive definite", "exact")
     faces, total = sc.array(st.d["faces"], "faces", 2 * len(box), 2 * len(box)), 0
     for i, tree in enumerate(faces):
         s, end = divmod(i, 2)
@@ -389,10 +411,15 @@ def instantiate(cert: Mapping[str, object], system: System, path: str) -> Instan
     n, m = len(slow), len(fast)
     allowed = [name for name, _ in system.parameters] + list(system.states)
 
+    mp = join(ip, "manifold")
+    slow_names = [name for name, _ in system.parameters] + [system.states[j] for j in slow]
+    manifold = None if inst["manifold"] is None else [
+        sc.expression(e, join(mp, i), slow_names) for i, e in enumerate(sc.array(inst["manifold"], mp, m, m))]
+
     def exprs(key: str, rows: int, cols: int) -> list[list[Expr]] | str:
         if key in "RS" and inst[key] == "mean_value":
-            if inst["R"] != inst["S"]:
-                raise FormatError(f"{join(ip, key)}: R and S are both 'mean_value' or both matrices")
+            if manifold is None:
+                raise FormatError(f"{join(ip, key)}: 'mean_value' needs the manifold z = h(x) declared")
             return "mean_value"
         return sc.grid(inst[key], join(ip, key), rows, cols, lambda v, p: sc.expression(v, p, allowed))
 
@@ -405,7 +432,8 @@ def instantiate(cert: Mapping[str, object], system: System, path: str) -> Instan
         raise FormatError(f"{join(ip, 'P')}: the matrix is not symmetric")
     d = {"equilibrium": eq, "region": sc.identifier(inst["region"], join(ip, "region")), "P": pm,
          "error": [sc.expression(e, join(ep, i), allowed) for i, e in enumerate(error_text)],
-         "error_text": error_text, "F": exprs("F", n, n), "R": exprs("R", n, m), "S": exprs("S", m, m),
+         "error_text": error_text, "manifold": manifold, "F": exprs("F", n, n), "R": exprs("R", n, m),
+         "S": exprs("S", m, m),
          "constants": {k: sc.rational(constants[k], join(kp, k)) for k in CONSTANTS},
          "weight": sc.rational(inst["weight"], join(ip, "weight")),
          "level": sc.rational(inst["level"], join(ip, "level")), "cover": inst["cover"],
