@@ -18,7 +18,7 @@ from dataclasses import dataclass
 from fractions import Fraction
 from typing import Any
 
-from flint import fmpq, fmpq_mat
+from flint import arb, ctx, fmpq, fmpq_mat
 
 from certify.dsl import parse
 from certify.pipeline import check
@@ -254,14 +254,16 @@ TABLE_2 = {
 SYMBOLS = {"alpha1": "α1", "alpha2": "α2", "beta1": "β1", "beta2": "β2", "gamma": "γ", "p_star": "p*",
            "eps_star": "ε*"}
 
-NOT_CERTIFIED_YET = ("not recomputed yet: it needs rigorous bounds of Theorem 2's conditions over the region "
-                     "(Example 2's nonlinear certificate, being built); the paper's definitions through "
-                     "singular values (§5) are not used, their mean-value step is not valid as written")
+NOT_CERTIFIED_YET = ("not recomputed: Theorem 2's conditions as the seed states them, (37)–(39) with "
+                     "φ = |θ̂ − θ|, fail on this region (the row 'α2 in condition (37)' gives a point), so no "
+                     "constants of them can be certified there; systems/arm_ik.sys certifies Theorem 2 for "
+                     "the arm on smaller regions around the reference, with W = |A(θ̂) − A(θ)|² and "
+                     "φ = |A(θ̂) − A(θ)|, whose constants are not comparable with these")
 FROM_CERTIFIED = ("not recomputed yet: it needs this region's certified α1 … γ (those rows); its consistency "
                   "with the published constants is the row 'of the printed …'")
-LEVEL_NOT_YET = ("not recomputed yet: the level is the minimum of ν = (1 − p*)V + p*W on the boundary of the "
-                 "region, over the tracking references; it needs the certified p* and a rigorous lower bound "
-                 "of that minimum (being built)")
+LEVEL_NOT_YET = ("not recomputed: the level is the minimum of ν = (1 − p*)V + p*W on the boundary of the "
+                 "region, over the tracking references, and rests on Table 1's constants, which do not hold "
+                 "on the region (the row 'α2 in condition (37)')")
 
 
 def p_star(beta1: Fraction, beta2: Fraction) -> Fraction:
@@ -289,6 +291,43 @@ def _gamma_against_product(printed: dict[str, Printed]) -> str:
             f"{_outward(lo, hi, 9)})")
 
 
+#: The witness of :func:`_alpha2_bound`: θ1 = −π + δ and θ̂1 = π − δ, both inside the region (−π < θ1 < π).
+DELTA = Fraction(1, 1000)
+
+
+def _alpha2_bound(published: str) -> Evaluate:
+    """Condition (37) of seed 001, −2|A(θ̂) − A(θ)|² ≤ −α2|θ̂ − θ|² on B_θ × B_θ̂, at the pair θ = (−π + δ,
+    0, π/2, 0), θ̂ = (π − δ, 0, π/2, 0) of both regions (l1 = l2 = 1): A(θ̂) ≈ A(θ) while |θ̂ − θ| ≈ 2π, so
+    every valid α2 is at most 2|A(θ̂) − A(θ)|²/|θ̂ − θ|² there, computed in ball arithmetic."""
+    def evaluate(_: CertificateResult | None) -> Outcome:
+        old, ctx.prec = ctx.prec, 128
+        try:
+            d = arb(DELTA.numerator) / DELTA.denominator
+            half_pi = arb.pi() / 2
+            t, th = [-arb.pi() + d, arb(0), half_pi, arb(0)], [arb.pi() - d, arb(0), half_pi, arb(0)]
+
+            def a(q: list[arb]) -> list[arb]:  # seed 001 (51), l1 = l2 = 1
+                c1, s1, c13, s13 = q[0].cos(), q[0].sin(), (q[0] + q[2]).cos(), (q[0] + q[2]).sin()
+                return [c1 + c13, -q[1] * s1 - (q[1] + q[3]) * s13, s1 + s13, q[1] * c1 + (q[1] + q[3]) * c13]
+            gap = sum(((u - v) * (u - v) for u, v in zip(a(th), a(t), strict=True)), arb(0))
+            ratio = 2 * gap / sum(((u - v) * (u - v) for u, v in zip(th, t, strict=True)), arb(0))
+            bound = Fraction(ratio.upper().str(12, radius=False))
+        finally:
+            ctx.prec = old
+        exponent = math.floor(math.log10(bound)) - 3  # four significant digits, rounded up
+        digits = str(math.ceil(bound / Fraction(10) ** exponent))
+        shown = f"α2 ≤ {digits[0]}.{digits[1:]}e{exponent + 3}"
+        if Fraction(published) <= bound:
+            return shown, "reproduced", ""
+        return shown, "differs", (
+            f"at θ = (−π + {DELTA}, 0, π/2, 0), θ̂ = (π − {DELTA}, 0, π/2, 0), both in the region (θ1 free in "
+            "(−π, π)), the arm's end effector is at almost the same place, |A(θ̂) − A(θ)|² = 8 sin² δ, while "
+            "|θ̂ − θ| = 2(π − δ): (37) holds only for α2 ≤ 4 sin² δ/(π − δ)², and as δ → 0 for no α2 > 0 at "
+            "all. The seed's α2 = 2 min σ²_min(∇A) rests on a mean-value step that needs A to be one-to-one "
+            "on the segment from θ to θ̂, which fails once θ1 wraps around")
+    return evaluate
+
+
 def _table_1(region: str, table: dict[str, str]) -> list[Claim]:
     """Table 1's rows for one region: p* and ε* from the printed constants, then every printed number as
     the claim a certificate of the region is to recompute."""
@@ -299,6 +338,8 @@ def _table_1(region: str, table: dict[str, str]) -> list[Claim]:
               table["p_star"], follows(p_star, (printed["beta1"], printed["beta2"]), printed["p_star"])),
         Claim(SEED_001, example, "ε* = α1α2/(α1γ + β1β2) of the printed α1, α2, β1, β2, γ", table["eps_star"],
               follows(eps_star, tuple(printed[k] for k in constants), printed["eps_star"])),
+        Claim(SEED_001, example, "α2 in condition (37), −2|A(θ̂) − A(θ)|² ≤ −α2|θ̂ − θ|², on the region",
+              table["alpha2"], _alpha2_bound(table["alpha2"])),
     ]
     why = {k: NOT_CERTIFIED_YET for k in constants} | {"p_star": FROM_CERTIFIED, "eps_star": FROM_CERTIFIED}
     why["gamma"] += _gamma_against_product(printed)

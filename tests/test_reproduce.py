@@ -204,3 +204,17 @@ def test_section_5_text_against_table_1():
     row = _row("Example 2, §5 text", "ε* of region 1")
     assert row["verdict"] == "differs" and "0.24" in row["note"]
     assert _row("Example 2, §5 text", "ε* of region 2")["verdict"] == "reproduced"
+
+
+def test_table_1_alpha2_fails_condition_37_where_theta1_wraps_around() -> None:
+    # By hand (l1 = l2 = 1, θ3 = π/2, rates 0): the position is (cos θ1 − sin θ1, sin θ1 + cos θ1), so at
+    # θ1 = −π + δ and θ̂1 = π − δ, A(θ̂) − A(θ) = (−2 sin δ, 0, 2 sin δ, 0) while θ̂ − θ = (2π − 2δ, 0, 0, 0):
+    # (37) needs α2 ≤ 2·8 sin²δ/(2π − 2δ)² = 4 sin²δ/(π − δ)².
+    delta = 1e-3
+    bound = 4 * math.sin(delta) ** 2 / (math.pi - delta) ** 2
+    for region, values in TABLE_1.items():
+        row = _row(f"Example 2, Table 1, {region}", "α2 in condition (37)")
+        assert row["published"] == values[1] and float(values[1]) > bound
+        assert row["verdict"] == "differs" and "wraps around" in row["note"]
+        recomputed = float(row["recomputed"].removeprefix("α2 ≤ "))
+        assert bound <= recomputed <= bound * (1 + 1e-3)
