@@ -5,6 +5,7 @@ never verified) at the obligation that fails; and systems whose error q(x*, ·) 
 from __future__ import annotations
 
 import json
+import math
 from fractions import Fraction
 from pathlib import Path
 from typing import Any
@@ -33,7 +34,7 @@ def document(sys: Doc, equilibrium: str, blocks: Doc, constants: dict[str, str],
     """A certificate of ``sys`` whose claims are the hand-derived ``derived`` (p_star, eps_star, eps_d)."""
     instantiation = {"equilibrium": equilibrium, "region": "box", "manifold": None, **blocks,
                      "constants": constants, "weight": weight, "level": level, "cover": cover,
-                     "faces": faces or ["above"] * (2 * len(sys["states"]))}
+                     "faces": faces or ["above"] * (2 * len(sys["fast"]))}
     cert = {"id": f"singular_perturbation_lyapunov@{equilibrium}", "kind": "singular_perturbation_lyapunov",
             "name": None, "theorem": THEOREM, "instantiation": instantiation,
             "claims": {**constants, **derived, "weight": weight, "level": level},
@@ -78,11 +79,10 @@ def adaptive(doc: Doc, label: str, box: list[tuple[Any, Any]], depth: int = 0) -
 
 
 def face_covers(doc: Doc) -> list[Any]:
-    """Covers of the 2n faces of the region (state i at its lower, then upper bound), by ``adaptive``."""
+    """Covers, by ``adaptive``, of the 2m faces the kernel checks (a fast state at its lower, then upper
+    bound; the slow states over the range of {(1 − d)V ≤ c})."""
     st = composite.instantiate(doc["certificates"][0], read_system(doc["system"]), "certificate")
-    box = st.box()
-    return [adaptive(doc, "above", box[:i // 2] + [(box[i // 2][i % 2],) * 2] + box[i // 2 + 1:])
-            for i in range(2 * len(box))]
+    return [adaptive(doc, "above", face) for face in composite.fast_faces(st, composite.level_box(st))]
 
 
 # ---- Example 1 of seed 001 at the origin, by hand ------------------------------------------------------
@@ -151,6 +151,10 @@ def test_example_1_level_just_below_and_just_above_the_minimum_of_nu_on_the_face
                              for t in (-0.338, 0.338)))
     assert abs(sampled - float(NU_MIN)) < 1e-9 and 0.0597 < float(NU_MIN) < 0.0598
     assert -0.338 < -d * k * 0.88 / ((1 - d) + d * k**2) < 0.338
+    # the kernel checks ν > c only where u is at a bound with x² ≤ c/(1 − d), and needs that x-range strictly
+    # inside |x| ≤ 0.338: the minimiser above is in that range, and (1 − d)·0.338² > NU_MIN
+    assert abs(-d * k * 0.88 / ((1 - d) + d * k**2)) < math.sqrt(float(NU_MIN) / (1 - d))
+    assert (1 - d) * 0.338**2 > float(NU_MIN)
     below = example_1("59/1000")  # < NU_MIN
     faces = face_covers(below)
     doc = example_1("59/1000", faces)
@@ -207,12 +211,12 @@ def test_malformed_covers_and_faces() -> None:
     assert_rejected(tamper(doc, lambda d: inst(d).update(cover=[2, "bounds", "bounds"])), "constants",
                     "0 ≤ d < 2")
     assert_rejected(tamper(doc, lambda d: inst(d).update(cover="above")), "constants", "unknown leaf label")
-    assert_rejected(tamper(doc, lambda d: inst(d)["faces"].__setitem__(2, "bounds")), "level_in_region",
-                    "faces[2]: unknown leaf label 'bounds'")
+    assert_rejected(tamper(doc, lambda d: inst(d)["faces"].__setitem__(1, "bounds")), "level_in_region",
+                    "faces[1]: unknown leaf label 'bounds'")
     assert_rejected(tamper(doc, lambda d: inst(d)["faces"].pop()), "level_in_region",
-                    "expected 4 elements, found 3")
-    assert_rejected(tamper(doc, lambda d: inst(d)["faces"].__setitem__(3, [2, "above", "above"])),
-                    "level_in_region", "faces[3]: expected a leaf label or [d, left, right] with 0 ≤ d < 2")
+                    "expected 2 elements, found 1")
+    assert_rejected(tamper(doc, lambda d: inst(d)["faces"].__setitem__(1, [2, "above", "above"])),
+                    "level_in_region", "faces[1]: expected a leaf label or [d, left, right] with 0 ≤ d < 2")
     assert_rejected(tamper(doc, lambda d: inst(d).pop("cover")), "schema", "missing key 'cover'")
     assert_rejected(tamper(doc, lambda d: inst(d).update(F=[["-1", "0"]])), "schema")
     assert_rejected(tamper(doc, lambda d: claims(d).pop("eps_d")), "schema")

@@ -263,7 +263,7 @@ def _face_cover(st: composite.Instance, face: list[tuple[Any, Any]], depth: int 
     def lower(b: list[tuple[Any, Any]]) -> float:
         try:
             with nb.working_precision():
-                return float(nb.to_arb(nb.sub(composite.nu_enclosure(st, b), level)).lower())
+                return max(float(nb.to_arb(nb.sub(e, level)).lower()) for e in composite.nu_enclosures(st, b))
         except (Undecidable, DomainError):
             return -math.inf
 
@@ -289,30 +289,33 @@ def _face_cover(st: composite.Instance, face: list[tuple[Any, Any]], depth: int 
     return None if second is None else [d, first, second]
 
 
-def _faces(box: list[tuple[Any, Any]]) -> list[list[tuple[Any, Any]]]:
-    """The region's 2n faces in the kernel's order: each state's lower face, then its upper face."""
-    return [box[:s] + [(box[s][end], box[s][end])] + box[s + 1:] for s in range(len(box)) for end in (0, 1)]
-
-
 def _level(st: composite.Instance, states: list[Any], nu: sympy.Expr) -> tuple[Fraction, list[Any]]:
-    """The level c (sampled minimum of ν on the faces, shrunk until the face covers close) and the
-    covers."""
-    box = st.box()
-    nu_f = sympy.lambdify(list(states), nu, "numpy")
+    """The level c and the covers of the fast faces: c starts below both the largest level whose
+    {(1 − d)V ≤ c} fits in the region and the sampled minimum of ν where a fast state is at a bound, and
+    shrinks until the kernel's checks pass."""
+    box, n = st.box(), len(st.slow)
+    p = np.array([[float(st.d["P"][i, j]) for j in range(n)] for i in range(n)])
     fbox = [(float(nb.to_arb(lo).mid()), float(nb.to_arb(hi).mid())) for lo, hi in box]
-    lowest = min(float(np.min(nu_f(*_samples(face, 2000).T))) for face in _faces(fbox))
+    xstar = [float(nb.to_arb(v).mid()) for v in st.c.xstar()]
+    pinv, d = np.linalg.inv(p), float(Fraction(str(st.d["weight"])))
+    fits = min(min(xstar[j] - fbox[j][0], fbox[j][1] - xstar[j]) ** 2 / pinv[i, i]
+               for i, j in enumerate(st.slow)) * (1 - d)
+    nu_f = sympy.lambdify(list(states), nu, "numpy")
+    faces_f = [fbox[:j] + [(fbox[j][end], fbox[j][end])] + fbox[j + 1:] for j in st.fast for end in (0, 1)]
+    lowest = min([fits] + [float(np.min(nu_f(*_samples(face, 2000).T))) for face in faces_f])
     for shrink in LEVEL_FRACTIONS:
         level = _rational(lowest * shrink, up=False)
         st.d["level"] = fmpq(level.numerator, level.denominator)
-        faces = []
-        for face in _faces(box):
-            tree = _face_cover(st, face)
-            if tree is None:
-                break
-            faces.append(tree)
-        if len(faces) == 2 * len(box):
-            return level, faces
-    raise GenerationFailed("no level c with ν > c on every face of the region could be proved")
+        try:
+            with nb.working_precision():
+                faces = composite.fast_faces(st, composite.level_box(st))
+        except (Outcome, Undecidable):
+            continue
+        trees = [_face_cover(st, face) for face in faces]
+        if all(t is not None for t in trees):
+            return level, trees
+    raise GenerationFailed("no level c could be proved: {(1 − d)V ≤ c} inside the region and ν > c where a "
+                           "fast state is at a bound of the region")
 
 
 def _state(cert: dict[str, Any], canonical: sc.System) -> composite.Instance:
@@ -329,7 +332,7 @@ def _constants(cert: dict[str, Any], canonical: sc.System, levels: int, weight: 
     the instance, the enclosure bounds, the margin and the number of levels used."""
     inst = cert["instantiation"]
     inst.update(constants={k: "1" for k in composite.CONSTANTS}, weight="1/2", level="1", cover="bounds",
-                faces=["above"] * (2 * len(canonical.states)))
+                faces=["above"] * (2 * len(canonical.fast)))
     st = _state(cert, canonical)
     for level in range(levels, MAX_LEVELS + 1):
         tree, boxes = _partition(st.box(), level)

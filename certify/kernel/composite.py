@@ -26,9 +26,11 @@ holds no point of a singular manifold):
 For ν = (1 − d)V + dW and ε > 0 they give ν̇ ≤ −(ψ, φ)Λ(ψ, φ)ᵀ with Λ = [[(1 − d)α1, −k], [−k,
 d(α2/ε − γ)]], k = ((1 − d)β1 + dβ2)/2, and Λ ≻ 0 exactly when ε < ε_d = α1α2/(α1γ + k²/(d(1 − d))); ε_d is
 largest at d = p* = β1/(β1 + β2), where it is ε* = α1α2/(α1γ + β1β2). With ∇_z q(x*, ·) regular on the
-box's z-range, q(x*, z) = 0 only at z*, so ν > 0 and ν̇ < 0 on B except at (x*, z*). With ν > c on every
-face of B (covers of the faces), the connected component of {ν ≤ c} that holds (x*, z*) stays in B: it is
-compact, positively invariant and in the region of attraction, for every ε in (0, ε_d).
+box's z-range, q(x*, z) = 0 only at z*, so ν > 0 and ν̇ < 0 on B except at (x*, z*). On {ν ≤ c} the slow
+states lie in E = {(1 − d)V ≤ c}; with E strictly inside B's x-range (exact bounds of the ellipsoid) and
+ν > c where a fast state is at a bound of B and x in E's range (covers of those faces), the connected
+component of {ν ≤ c} that holds (x*, z*) does not meet ∂B: it is compact, positively invariant and in the
+region of attraction, for every ε in (0, ε_d).
 """
 
 from __future__ import annotations
@@ -38,7 +40,7 @@ from dataclasses import dataclass, field
 from functools import partial
 from typing import Any
 
-from flint import arb_mat, fmpq, fmpq_mat
+from flint import arb, arb_mat, fmpq, fmpq_mat
 
 from certify.kernel import covers
 from certify.kernel import numbers as nb
@@ -324,11 +326,9 @@ def _composite(st: Instance) -> tuple[str, str]:
                      f"largest bound, at d = p* = {number(b['p_star'])}, is ε* = {number(b['eps_star'])}")
 
 
-def nu_enclosure(st: Instance, box: covers.Box) -> Value:
-    """ν = (1 − d)·pᵀPp + d·|q|² on a box (pᵀPp as the sum of squares Σ dₖ(Up)ₖ²)."""
-    xs, env = covers.balls(box), dict(st.c.params())
-    env.update(zip(st.states, xs, strict=True))
-    xstar, d = st.c.xstar(), st.d["weight"]
+def _nu(st: Instance, xs: Sequence[Value]) -> Value:
+    """ν = (1 − d)·pᵀPp + d·|q|² at the states ``xs`` (pᵀPp as the sum of squares Σ dₖ(Up)ₖ²)."""
+    env, xstar, d = {**st.c.params(), **dict(zip(st.states, xs, strict=True))}, st.c.xstar(), st.d["weight"]
     w = [nb.sub(xs[j], xstar[j]) for j in st.slow]
     v: Value = fmpq(0)
     for pivot, row in covers.squares(st.d["P"]):
@@ -339,32 +339,77 @@ def nu_enclosure(st: Instance, box: covers.Box) -> Value:
     return nb.add(nb.mul(1 - d, v), nb.mul(d, wq))
 
 
+def nu_enclosures(st: Instance, box: covers.Box) -> tuple[Value, Value]:
+    """Two enclosures of ν on a box: direct, and the centered (mean-value) form ν(m) + ∇ν(box)·(box − m),
+    m the midpoint, with ∇ν = (2(1 − d)·Pp, 0) + 2d·∇qᵀq (tight where θ and θ̂ of q = A(θ̂) − A(θ) vary
+    together)."""
+    xs, d = covers.balls(box), st.d["weight"]
+    env = {**st.c.params(), **dict(zip(st.states, xs, strict=True))}
+    mids: list[Value] = [arb(x.mid()) for x in xs]
+    q = [evaluate(e, env) for e in st.d["error"]]
+    jq = jacobian_at(st.d["error"], env, st.states)
+    p, xstar = st.d["P"], st.c.xstar()
+    w = [nb.sub(xs[j], xstar[j]) for j in st.slow]
+    grad = [nb.mul(2 * d, covers.dot([row[k] for row in jq], q)) for k in range(len(xs))]
+    for i, j in enumerate(st.slow):
+        pw = covers.dot([p[i, c] for c in range(p.ncols())], w)
+        grad[j] = nb.add(grad[j], nb.mul(2 * (1 - d), pw))
+    offsets = [nb.sub(x, m) for x, m in zip(xs, mids, strict=True)]
+    return _nu(st, xs), nb.add(_nu(st, mids), covers.dot(grad, offsets))
+
+
 def face_leaf(st: Instance, label: str, box: covers.Box, path: str) -> None:
-    """The check of one leaf of a face cover (label ``above``): ν > c on the box."""
-    nu = nu_enclosure(st, box)
-    s = nb.sign(nb.sub(nu, st.d["level"]))
+    """The check of one leaf of a face cover (label ``above``): ν > c on the box, by either enclosure."""
+    enclosures = nu_enclosures(st, box)
+    signs = [nb.sign(nb.sub(nu, st.d["level"])) for nu in enclosures]
     where = f"{path}: on the box {covers.show_box(box)}"
-    if s is None:
-        raise undecided(f"{where} ν ∈ {nb.show(nu)} is not proved > {st.d['level']}")
-    if s <= 0:
+    if any(s is not None and s <= 0 for s in signs):
         raise reject(f"{where} ν ≤ {st.d['level']} everywhere", "rigorous")
+    if 1 not in signs:
+        raise undecided(f"{where} ν ∈ {nb.show(enclosures[0])} is not proved > {st.d['level']}")
+
+
+def level_box(st: Instance) -> covers.Box:
+    """The box around {ν ≤ c}: each slow coordinate its range on E = {(1 − d)·V ≤ c}, x*_i ± √(c·(P⁻¹)ᵢᵢ/
+    (1 − d)), which must lie strictly inside the region's; each fast coordinate the region's range."""
+    box, xstar, p = st.box(), st.c.xstar(), st.d["P"]
+    if ldlt_failing_pivot(p) is not None or not 0 < st.d["weight"] < 1:
+        raise undecided("not checked: P is not positive definite, or the weight is not in (0, 1)", "exact")
+    charge_elimination(p)
+    pinv, scale = p.inv(), st.d["level"] / (1 - st.d["weight"])
+    for i, j in enumerate(st.slow):
+        r = nb.apply("sqrt", scale * pinv[i, i])
+        lo, hi = nb.sub(xstar[j], r), nb.add(xstar[j], r)
+        gaps = ((nb.sub(lo, box[j][0]), "above the lower"), (nb.sub(box[j][1], hi), "below the upper"))
+        for gap, what in gaps:
+            s = nb.sign(gap)
+            if s != 1:
+                message = (f"the range of {st.states[j]} on {{(1 − d)·V ≤ c}}, {nb.show(lo)} … "
+                           f"{nb.show(hi)}, is not strictly {what} bound of region '{st.d['region']}'")
+                raise undecided(message) if s is None else reject(message, "rigorous")
+        box[j] = (lo, hi)
+    return box
+
+
+def fast_faces(st: Instance, box: covers.Box) -> list[covers.Box]:
+    """The 2m faces of ``box`` where a fast state is at a bound: entry 2k is the k-th fast state at its lower
+    bound, 2k + 1 at its upper bound."""
+    return [box[:j] + [(box[j][end], box[j][end])] + box[j + 1:] for j in st.fast for end in (0, 1)]
 
 
 def _level_in_region(st: Instance) -> tuple[str, str]:
-    c, box = st.d["level"], st.box()
+    c = st.d["level"]
     if not c > 0:
         raise reject(f"level = {c} is not > 0")
-    if ldlt_failing_pivot(st.d["P"]) is not None:
-        raise undecided("not checked: P is not positive definite", "exact")
-    faces, total = sc.array(st.d["faces"], "faces", 2 * len(box), 2 * len(box)), 0
-    for i, tree in enumerate(faces):
-        s, end = divmod(i, 2)
-        fixed = box[s][end]
-        face = box[:s] + [(fixed, fixed)] + box[s + 1:]
+    faces = fast_faces(st, level_box(st))
+    trees, total = sc.array(st.d["faces"], "faces", len(faces), len(faces)), 0
+    for i, (tree, face) in enumerate(zip(trees, faces, strict=True)):
         total += covers.walk(tree, f"faces[{i}]", face, ("above",), partial(face_leaf, st))
-    return "rigorous", (f"ν > {number(c)} on all {len(faces)} faces of region '{st.d['region']}' ({total} "
-                        f"leaf boxes, arb), and ν(x*, z*) = 0: the component of {{ν ≤ {number(c)}}} holding "
-                        "x* lies inside the region")
+    return "rigorous", (
+        f"on {{ν ≤ {number(c)}}} the slow states lie in {{(1 − d)·V ≤ {number(c)}}}, strictly inside region "
+        f"'{st.d['region']}', and ν > {number(c)} on the {len(faces)} faces where a fast state is at a bound "
+        f"(slow states over that set's range; {total} leaf boxes, arb): the component of {{ν ≤ {number(c)}}} "
+        "holding x* does not meet the region's boundary")
 
 
 _CHECKS: dict[str, Callable[[Instance], tuple[str, str]]] = {
