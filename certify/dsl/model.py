@@ -104,6 +104,33 @@ class Scenario:
     epsilon: sympy.Expr | None = None
 
 
+@dataclass(frozen=True)
+class NewtonBlock:
+    """A ``newton`` line: fast states z computed by the Newton flow ε ż = −(∂h/∂z)⁻¹ h(x, z).
+
+    Attributes
+    ----------
+    states : tuple of Symbol
+        The fast states z, in the line's order.
+    residual : tuple of sympy.Expr
+        h, one entry per state (lets inlined, parameters symbolic).
+    determinant : sympy.Expr
+        det ∂h/∂z, lightly simplified; the singular manifold is ``determinant = 0``.
+    loc : Location
+        The ``newton`` keyword.
+    estimates : tuple of Symbol or None
+        The slow states x the fast states estimate one-to-one (z_k ≈ x_k), when the residual vanishes
+        identically at z = x, as h = A(z) − A(x) does: the slow states in h, in declaration order,
+        paired with ``states`` in order. ``None`` otherwise.
+    """
+
+    states: tuple[sympy.Symbol, ...]
+    residual: tuple[sympy.Expr, ...]
+    determinant: sympy.Expr
+    loc: Location
+    estimates: tuple[sympy.Symbol, ...] | None = None
+
+
 @dataclass
 class Written:
     """The kernel-grammar text of every expression of the canonical system, as the file wrote it.
@@ -137,6 +164,10 @@ class System:
     are states too, in ``states`` in declaration order) and the name of ε in ``perturbation``. The
     dynamics entry of a fast state is g, the right-hand side of ``ε·der z = g``, not ż; ε appears in
     no expression. An ordinary system has ``fast == []`` and ``perturbation is None``.
+
+    Fast states given by a ``newton`` line have the explicit Newton step as their dynamics entry (and
+    in :meth:`canonical`, so the kernel sees ordinary expressions); ``newton`` keeps one
+    :class:`NewtonBlock` per line, with the residual and the Jacobian determinant.
     """
 
     name: str
@@ -158,6 +189,7 @@ class System:
     lets: dict[str, sympy.Basic] = field(default_factory=dict)
     fast: list[sympy.Symbol] = field(default_factory=list)
     perturbation: sympy.Symbol | None = None
+    newton: tuple[NewtonBlock, ...] = ()
 
     def parameter_values(self) -> dict[sympy.Symbol, sympy.Expr]:
         """Map each parameter symbol to its exact value."""

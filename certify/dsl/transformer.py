@@ -34,6 +34,7 @@ from certify.dsl.model import (
     CertificateRequest,
     Equilibrium,
     Location,
+    NewtonBlock,
     Parameter,
     Region,
     Scenario,
@@ -50,8 +51,8 @@ Assigned: TypeAlias = "tuple[sympy.Expr, Token]"
 
 KEYWORDS = frozenset({
     "system", "title", "source", "parameter", "state", "fast", "perturbation", "input", "output", "let",
-    "der", "feedback", "equilibrium", "region", "certificate", "simulate", "at", "with", "as", "from",
-    "for", "in",
+    "der", "newton", "feedback", "equilibrium", "region", "certificate", "simulate", "at", "with", "as",
+    "from", "for", "in",
 })
 SCALAR_FUNCTIONS: dict[str, Callable[[sympy.Expr], sympy.Expr]] = {
     "sin": sympy.sin, "cos": sympy.cos, "tan": sympy.tan, "exp": sympy.exp, "log": sympy.log,
@@ -69,6 +70,11 @@ ANY_VARIABLE = frozenset({"parameter", "state", "input"})
 _NOT_FINITE = (sympy.zoo, sympy.nan, sympy.oo, -sympy.oo)
 _MAX_NUMBER_DIGITS = 1000
 _MAX_POWER_BITS = 100_000
+#: The determinant a ``newton`` block records is passed through trigsimp up to this many operations (the
+#: dynamics keep it as computed, a polynomial in the Jacobian's entries like the written cofactor form).
+_SIMPLIFY_OPS = 100
+#: Points at which an expression is evaluated to show that it is not identically 0.
+_PROBES = 5
 _ARTICLE = {"parameter": "a parameter", "state": "a state", "input": "an input", "let": "a let",
             "output": "an output", "perturbation": "the perturbation"}
 
@@ -95,6 +101,23 @@ def _finite(value: Value) -> bool:
     return not value.has(*_NOT_FINITE)
 
 
+def _vanishes(expr: sympy.Expr) -> bool:
+    """Whether ``expr`` (free of parameters) is identically 0.
+
+    It is not when it has a clearly non-zero value (30 digits) at one of a few fixed probe points; when
+    it has none, sympy's ``simplify`` decides.
+    """
+    if expr == 0:
+        return True
+    free = sorted(expr.free_symbols, key=lambda s: s.name)
+    for k in range(_PROBES):
+        point = {s: sympy.Rational(3 + 7 * i + 11 * k, 13 + 5 * k) for i, s in enumerate(free)}
+        value = sympy.N(expr, 30, subs=point)
+        if value.is_Number and value.is_finite and value.is_real and abs(value) > 1e-15:
+            return False
+    return sympy.simplify(expr) == 0
+
+
 class Builder:
     """Interpret the statements of one file, accumulating the pieces of a :class:`System`."""
 
@@ -118,7 +141,8 @@ class Builder:
         self.let_nodes: dict[str, Node] = {}
         self.written = Written()
         self.writer = Writer(self)
-        self.dynamics: dict[str, tuple[sympy.Expr, Location]] = {}
+        self.dynamics: dict[str, tuple[sympy.Expr, Location, str]] = {}
+        self.newton_blocks: list[NewtonBlock] = []
         self.feedback: dict[str, sympy.Expr] = {}
         self.equilibria: dict[str, Equilibrium] = {}
         self.regions: dict[str, Region] = {}
@@ -244,7 +268,8 @@ class Builder:
             self.fail("no states: declare them with 'state x, y'", self.header["system"])
         for state in self.states:
             if state.name not in self.dynamics:
-                self.fail(f"state '{state.name}' has no 'der {state.name} = ...' equation",
+                newton = f" or 'newton {state.name}: h'" if state in self.fast else ""
+                self.fail(f"state '{state.name}' has no 'der {state.name} = ...' equation{newton}",
                           self.state_tokens[state.name])
         self.check_perturbation()
         return System(
@@ -255,6 +280,7 @@ class Builder:
             certificates=self.certificates, scenarios=list(self.scenarios.values()), written=self.written,
             lets=dict(self.lets), fast=self.fast,
             perturbation=None if self.perturbation is None else self.perturbation[0],
+            newton=tuple(self.newton_blocks),
         )
 
     def check_perturbation(self) -> None:
@@ -371,13 +397,17 @@ class Builder:
         self.let_nodes[name] = node
         self.declare(token, "let")
 
-    def set_dynamics(self, token: Token, rhs: sympy.Expr, text: str) -> None:
-        """Record ``der state = rhs`` (written ``text``) once per state (``token`` is a state)."""
+    def set_dynamics(self, token: Token, rhs: sympy.Expr, text: str, statement: str = "der") -> None:
+        """Record the right-hand side ``rhs`` (written ``text``) of a state once (``token`` is a state),
+        from a ``der`` or a ``newton`` line (``statement``)."""
         name = str(token)
         if name in self.dynamics:
-            first = self.dynamics[name][1].line
-            self.fail(f"duplicate 'der' for state '{name}' (first at line {first})", token)
-        self.dynamics[name] = (rhs, self.loc(token))
+            _, first, earlier = self.dynamics[name]
+            if earlier != statement:
+                self.fail(f"state '{name}' has both a 'der' and a 'newton' line ('{earlier}' at line "
+                          f"{first.line}): give its dynamics once", token)
+            self.fail(f"duplicate '{statement}' for state '{name}' (first at line {first.line})", token)
+        self.dynamics[name] = (rhs, self.loc(token), statement)
         self.written.dynamics[name] = text
 
     def der_one(self, tree: Tree) -> None:
@@ -402,6 +432,64 @@ class Builder:
         texts = self.writer.texts(node, "the right-hand side")
         for token, entry, text in zip(tokens, entries, texts, strict=True):
             self.set_dynamics(token, entry, text)
+
+    def newton_one(self, tree: Tree) -> None:
+        """``newton z: h``."""
+        token, node = tree.children
+        self.newton(tree, [token], node)
+
+    def newton_many(self, tree: Tree) -> None:
+        """``newton [z1, z2]: [h1, h2]``."""
+        names, node = tree.children
+        self.newton(tree, list(names.children), node)
+
+    def newton(self, tree: Tree, tokens: list[Token], node: Node) -> None:
+        """Fast states z computed by the Newton flow ε ż = −(∂h/∂z)⁻¹ h: their dynamics are that step,
+        −adj(J)·h/det(J) with J = ∂h/∂z, and the line is kept as a :class:`NewtonBlock`."""
+        states: list[sympy.Symbol] = []
+        for token in tokens:
+            name = self.variable(token, ("state",))
+            symbol = sympy.Symbol(name, real=True)
+            if symbol not in self.fast:
+                self.fail(f"'{name}' is not a fast state: a newton line gives eps*der {name}, so declare it "
+                          f"with 'fast {name}'", token)
+            if symbol in states:
+                self.fail(f"'{name}' is listed twice", token)
+            states.append(symbol)
+        where = "the newton residual"
+        value = self.expression(node, where, ANY_VARIABLE)
+        residual = [value] if not _is_matrix(value) else list(value) if value.cols == 1 else []
+        if len(residual) != len(states):
+            wanted = "a scalar" if len(states) == 1 else f"a vector of length {len(states)}"
+            self.fail(f"newton for {len(states)} state{'s' if len(states) > 1 else ''} needs a residual "
+                      f"of {len(states)} entr{'ies' if len(states) > 1 else 'y'} ({wanted}), not "
+                      f"{_shape(value)}", node)
+        self.defined(value, node, where)
+        jacobian = sympy.Matrix(residual).jacobian(states)
+        determinant = jacobian.det(method="berkowitz")
+        if _vanishes(determinant.xreplace(self.values)):
+            self.fail(f"the Jacobian of the newton residual by {', '.join(map(str, tokens))} is singular "
+                      "everywhere (its determinant is identically 0): the Newton step is undefined", node)
+        numerators = jacobian.adjugate(method="berkowitz") * sympy.Matrix(residual)
+        texts = self.writer.texts(node, where, lambda h: written.newton_step(h, [s.name for s in states]))
+        for token, numerator, text in zip(tokens, numerators, texts, strict=True):
+            self.set_dynamics(token, -numerator / determinant, text, "newton")
+        if sympy.count_ops(determinant) <= _SIMPLIFY_OPS:
+            determinant = sympy.trigsimp(determinant)
+        self.newton_blocks.append(NewtonBlock(tuple(states), tuple(residual), determinant, self.loc(tree),
+                                              self.estimated(states, residual)))
+
+    def estimated(self, states: list[sympy.Symbol], residual: list[sympy.Expr]
+                  ) -> tuple[sympy.Symbol, ...] | None:
+        """The slow states that fast ``states`` estimate one-to-one (:attr:`NewtonBlock.estimates`)."""
+        used = set().union(*(h.free_symbols for h in residual))
+        slow = [s for s in self.states if s in used and s not in self.fast]
+        if len(slow) != len(states):
+            return None
+        at_truth = dict(zip(states, slow, strict=True))
+        if all(_vanishes(h.xreplace(at_truth).xreplace(self.values)) for h in residual):
+            return tuple(slow)
+        return None
 
     def feedback_stmt(self, tree: Tree) -> None:
         """``feedback u = expr``: a state-feedback law for an input, kept apart from the dynamics."""
@@ -777,14 +865,18 @@ class Writer:
         """The kernel-grammar text of a scalar expression, as written."""
         return self.texts(node, where)[0]
 
-    def texts(self, node: Node, where: str) -> list[str]:
-        """The kernel-grammar texts of a scalar (one) or of a vector's entries, as written.
+    def texts(self, node: Node, where: str,
+              then: Callable[[written.Value], written.Value] | None = None) -> list[str]:
+        """The kernel-grammar texts of a scalar (one) or of a vector's entries, as written (and passed
+        through ``then``, if given: the Newton step of a residual).
 
         Each text is read back by the kernel's parser, so a canonical system the front end accepts
         is one the kernel can read.
         """
         try:
             value = self.visit(node)
+            if then is not None:
+                value = then(value)
         except written.TooLarge as exc:
             self.builder.fail(f"{where} is too large once written out ({exc}): the kernel reads at most "
                               f"{MAX_LENGTH} characters an expression", node)

@@ -12,7 +12,8 @@ become ``-e``; ``a + -b`` becomes ``a - b``; and ``0*e`` becomes ``0`` when ever
 everywhere (``node.total``: numbers, names, ``+ - *``, constant non-negative integer powers and
 ``sin cos exp abs sign`` of such). Matrix arithmetic is spelled out entry by entry; ``det`` and
 ``inverse`` of a matrix that depends on states or inputs by cofactor expansion (adjugate over
-determinant), ``jacobian`` by the textbook rules.
+determinant), ``jacobian`` by the textbook rules, and the Newton step of a ``newton`` line from
+those.
 
 Every node carries ``size`` (its size as a tree, shared subtrees counted each time they occur:
 what printing it costs) and ``total`` (defined for every real value of its names). Build nodes with
@@ -259,16 +260,32 @@ def det(m: Matrix) -> Node:
     return add(head if j0 % 2 == 0 else neg(head), [("+" if j % 2 == 0 else "-", t) for j, t in rest])
 
 
+def _cofactor(m: Matrix, i: int, j: int) -> Node:
+    minor = det(_minor(m, i, j))
+    return minor if (i + j) % 2 == 0 else neg(minor)
+
+
 def inverse(m: Matrix) -> Matrix:
     """The adjugate over the determinant: defined exactly where det(m) ≠ 0 and the entries are."""
     d = det(m)
     n = len(m)
+    return tuple(tuple(mul(_cofactor(m, j, i), [("/", d)]) for j in range(n)) for i in range(n))
 
-    def cofactor(i: int, j: int) -> Node:
-        minor = det(_minor(m, i, j))
-        return minor if (i + j) % 2 == 0 else neg(minor)
 
-    return tuple(tuple(mul(cofactor(j, i), [("/", d)]) for j in range(n)) for i in range(n))
+def newton_step(residual: Value, states: list[str]) -> Matrix:
+    """The Newton step −(∂h/∂z)⁻¹ h for the residual h (a scalar or a vector) and the names z.
+
+    Entry i is ``-(Σ_j adj(J)_ij h_j)/det(J)`` with J = ∂h/∂z by :func:`derivative` and the adjugate
+    and determinant by cofactors, as :func:`inverse`: defined exactly where h is and det(J) ≠ 0.
+    """
+    h = entries(residual)
+    jac = tuple(tuple(derivative(e, z) for z in states) for e in h)
+    d = det(jac)
+    step = []
+    for i in range(len(h)):
+        terms = [mul(_cofactor(jac, j, i), [("*", e)]) for j, e in enumerate(h)]
+        step.append(mul(neg(add(terms[0], [("+", t) for t in terms[1:]])), [("/", d)]))
+    return column(step)
 
 
 # ----------------------------------------------------------------- derivatives

@@ -425,15 +425,24 @@ def _sweep_note(evidence: Any) -> str:
     return text
 
 
+def _newton_note(evidence: Any) -> str:
+    """Where a scenario's Newton estimators ended (systems with ``newton`` lines), or ``""``."""
+    blocks = evidence.get("newton") if isinstance(evidence, dict) else None
+    if not isinstance(blocks, list):
+        return ""
+    return "; ".join(str(b["note"]) for b in blocks if isinstance(b, dict) and isinstance(b.get("note"), str))
+
+
 def _plots_view(plots: Any, prefix: str) -> list[dict[str, Any]]:
     """``[{"title", "svg", "ok", "note"}, ...]``: ``svg`` is the cleaned image, or ``""`` if rejected;
-    ``note`` a line of evidence under the plot (an ε sweep), or ``""``."""
+    ``note`` a line of evidence under the plot (an ε sweep, where Newton estimators ended), or ``""``."""
     out = []
     for k, plot in enumerate(plots or []):
         plot = plot if isinstance(plot, dict) else {}
         svg = clean_svg(plot.get("svg"), f"{prefix}{k}-")
         out.append({"title": str(plot.get("title") or ""), "svg": svg or "", "ok": svg is not None,
-                    "note": _sweep_note(plot.get("evidence"))})
+                    "note": ". ".join(n for n in (_sweep_note(plot.get("evidence")),
+                                                  _newton_note(plot.get("evidence"))) if n)})
     return out
 
 

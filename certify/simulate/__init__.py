@@ -52,7 +52,7 @@ import numpy as np
 import sympy
 
 from certify.dsl.model import System
-from certify.simulate import numeric, plots, sweep
+from certify.simulate import newton, numeric, plots, sweep
 from certify.simulate.numeric import ATOL, METHOD, RTOL, Check
 from certify.simulate.sampling import Quadratic, Samples, ball, quadratic, sample
 
@@ -411,7 +411,9 @@ def scenario_plots(system: System) -> list[dict[str, Any]]:
         ``final_state``, ``stopped`` (``""`` or why), ``singular_manifold`` (``"1 + 4*u^3*x = 0"``
         or ``""``), ``rhs_evaluations``, ``jacobian_evaluations``; on a singularly perturbed system
         with an equilibrium also ``epsilon_sweep``, the empirical critical ε from the scenario's start,
-        :func:`certify.simulate.sweep.epsilon_sweep`, run once per start, horizon and inputs).
+        :func:`certify.simulate.sweep.epsilon_sweep`, run once per start, horizon and inputs; on a system
+        with ``newton`` lines also ``newton``, where each estimator ended,
+        :func:`certify.simulate.newton.final`).
     """
     values = system.parameter_values()
     names = [s.name for s in system.states]
@@ -434,6 +436,8 @@ def scenario_plots(system: System) -> list[dict[str, Any]]:
             "stopped": run.note, "singular_manifold": f"{run.singular} = 0" if run.singular else "",
             "rhs_evaluations": run.nfev, "jacobian_evaluations": run.njev,
         }
+        if system.newton:
+            plot["evidence"]["newton"] = newton.final(system, run.X[:, -1], run.t_end)
         if system.fast and system.equilibria:
             key = (tuple(x0), T, tuple(sorted((u, str(v)) for u, v in sc.inputs.items())))
             if key not in sweeps:
