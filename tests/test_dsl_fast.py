@@ -82,8 +82,8 @@ def test_example_1_reads_as_the_seed_writes_it():
     assert sympy.simplify(s.dynamics[1] + (u + (2 + u**4) * x) / (1 + 4 * u**3 * x)) == 0
     assert s.regions["box"].bounds == {"x": (sympy.Rational(-338, 1000), sympy.Rational(338, 1000)),
                                        "u": (sympy.Rational(-88, 100), sympy.Rational(88, 100))}
-    assert [sc.epsilon for sc in s.scenarios] == [sympy.Rational(1, 10), sympy.Rational(1, 100),
-                                                  sympy.Rational(1, 1000)]
+    figure_3 = [sc.epsilon for sc in s.scenarios if sc.name.startswith("eps_1e_")]
+    assert figure_3 == [sympy.Rational(1, 10), sympy.Rational(1, 100), sympy.Rational(1, 1000)]
     assert read_system(s.canonical()).fast == ("u",)
 
 

@@ -46,6 +46,11 @@ def example():
     return load(EXAMPLE_1)
 
 
+def figure_3(system) -> list:
+    """The scenarios of Figure 3 (from (0.3, 0.8)); the file has others, from inside the level set."""
+    return [p for p in scenario_plots(system) if p["title"].startswith("scenario eps_1e_")]
+
+
 def trajectory(system, epsilon: sympy.Rational, horizon: float = 10.0):
     dyn = numeric.dynamics(system, None, epsilon)
     run = numeric.integrate(dyn, np.array([0.3, 0.8]), horizon, points=4001)
@@ -100,13 +105,13 @@ def test_without_an_epsilon_the_integration_refuses_and_a_campaign_is_skipped(ex
 
 
 def test_the_scenarios_are_a_sweep_over_epsilon(example):
-    plots = scenario_plots(example)
+    plots = figure_3(example)
     assert [p["title"] for p in plots] == [
         f"scenario eps_1e_{k}: from x = 0.3, u = 0.8 for 10 with eps = {10.0 ** -k:.6g}" for k in (1, 2, 3)]
 
 
 def test_scenarios_record_their_evidence_and_no_hit_below_the_critical_eps(example):
-    for plot in scenario_plots(example):  # ε = 1/10, 1/100, 1/1000: all reach the horizon
+    for plot in figure_3(example):  # ε = 1/10, 1/100, 1/1000: all reach the horizon
         ev = plot["evidence"]
         assert ev["stopped"] == "" and ev["singular_manifold"] == "" and ev["t_end"] == 10.0
         assert abs(ev["final_state"]["x"]) < 1e-3 and abs(ev["final_state"]["u"]) < 1e-3
@@ -202,4 +207,4 @@ def test_the_epsilon_sweep_finds_the_empirical_critical_eps_of_example_1(example
     assert sol.status == 1 and sol.t_events[0][0] == pytest.approx(evidence["runs"][7]["t_end"], rel=1e-5)
     assert all(r["outcome"] == "singular" for r in evidence["runs"][7:])  # every larger ε hits it too
     # the same sweep is shared by the three scenarios (same start, horizon and inputs)
-    assert all(p["evidence"]["epsilon_sweep"] == evidence for p in scenario_plots(example))
+    assert all(p["evidence"]["epsilon_sweep"] == evidence for p in figure_3(example))

@@ -42,7 +42,7 @@ def rightmost(a: np.ndarray, fast: list[bool], eps: float) -> float:
 
 def test_example_1_eps_star_is_1() -> None:
     # by hand (tests/test_kernel_singular.py): Δ₁ = Δ₂ = 1 − ε at the origin, so ε* = 1 exactly
-    (c,) = certificates(EXAMPLE_1)
+    (c,) = [c for c in certificates(EXAMPLE_1) if c.kind == "singular_perturbation"]
     assert c.verdict == "verified", c.obligations
     lo, hi = bracket(c)
     assert lo < 1 == hi and 1 - lo < Fraction(1, 10**8)

@@ -25,6 +25,9 @@ CERTIFICATE_KINDS: dict[str, str] = {
     "singular_perturbation": "the supremum ε* of the ε for which a linearized singularly perturbed system "
                              "is Hurwitz",
     "delay_margin": "the largest delay of a single-input feedback law keeping the linearization stable",
+    "singular_perturbation_lyapunov": "composite Lyapunov function of a nonlinear singularly perturbed "
+                                      "system: constants on a region, ε* and a level set (seed 001, "
+                                      "Theorem 2)",
 }
 
 #: Size limits: a file beyond them is rejected with a message naming the limit.
