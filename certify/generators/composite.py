@@ -52,10 +52,10 @@ OPTIONS = frozenset({"region", "V", "error", "reduced", "weight", "bisections"})
 #: Relative margins tried in turn on the constants (0: the enclosures rounded outwards).
 MARGINS = (0.0, 1e-4, 1e-3, 1e-2, 1e-1)
 #: Partition levels tried (each halves every box once more), and the limits of a face cover.
-MAX_LEVELS, MAX_FACE_DEPTH, MAX_FACE_LEAVES = 12, 40, 4000
-#: The levels tried, as fractions of the sampled minimum of ν on the faces (a face cover closes faster
-#: with a wider margin).
-LEVEL_FRACTIONS = (0.999, 0.9, 0.5, 0.25, 0.1, 0.01)
+MAX_LEVELS, MAX_FACE_DEPTH, MAX_FACE_LEAVES = 12, 40, 600
+#: The levels tried, as fractions of the largest the region and the sampled faces allow: from the first,
+#: up while the face covers close, else down (a cover closes faster with a wider margin).
+LEVELS_UP, LEVELS_DOWN = (0.25, 0.6, 0.9, 0.999), (0.1, 0.01, 0.001)
 DIGITS = 6
 TRANSCENDENTAL = (sympy.sin, sympy.cos, sympy.tan, sympy.exp, sympy.log)
 
@@ -303,17 +303,36 @@ def _level(st: composite.Instance, states: list[Any], nu: sympy.Expr) -> tuple[F
     nu_f = sympy.lambdify(list(states), nu, "numpy")
     faces_f = [fbox[:j] + [(fbox[j][end], fbox[j][end])] + fbox[j + 1:] for j in st.fast for end in (0, 1)]
     lowest = min([fits] + [float(np.min(nu_f(*_samples(face, 2000).T))) for face in faces_f])
-    for shrink in LEVEL_FRACTIONS:
-        level = _rational(lowest * shrink, up=False)
+
+    def attempt(fraction: float) -> tuple[Fraction, list[Any]] | None:
+        level = _rational(lowest * fraction, up=False)
         st.d["level"] = fmpq(level.numerator, level.denominator)
         try:
             with nb.working_precision():
                 faces = composite.fast_faces(st, composite.level_box(st))
         except (Outcome, Undecidable):
-            continue
-        trees = [_face_cover(st, face) for face in faces]
-        if all(t is not None for t in trees):
-            return level, trees
+            return None
+        trees = []
+        for face in faces:
+            tree = _face_cover(st, face)
+            if tree is None:
+                return None
+            trees.append(tree)
+        return level, trees
+
+    best = None
+    for fraction in LEVELS_UP:
+        found = attempt(fraction)
+        if found is None:
+            break
+        best = found
+    for fraction in () if best is not None else LEVELS_DOWN:
+        best = attempt(fraction)
+        if best is not None:
+            break
+    if best is not None:
+        st.d["level"] = fmpq(best[0].numerator, best[0].denominator)
+        return best
     raise GenerationFailed("no level c could be proved: {(1 − d)V ≤ c} inside the region and ν > c where a "
                            "fast state is at a bound of the region")
 

@@ -33,9 +33,10 @@ class Algebra:
     """Quotients over the atoms that ``exprs`` may need (``params`` maps parameters to their values)."""
 
     def __init__(self, states: Sequence[str], params: Mapping[str, Value], exprs: Iterable[Expr]) -> None:
-        k = sum(isinstance(x, Call) and x.func in ("sin", "cos") for e in exprs for x in nodes(e))
+        # one atom per distinct argument (sin a and cos a share it): at most one per distinct written one
+        k = len({x.arg for e in exprs for x in nodes(e) if isinstance(x, Call) and x.func in ("sin", "cos")})
         if k > MAX_ATOMS:
-            raise Undecidable(f"more than {MAX_ATOMS} sin/cos calls")
+            raise Undecidable(f"more than {MAX_ATOMS} distinct arguments of sin/cos")
         self.ctx = fmpq_mpoly_ctx.get(tuple(f"{t}{i}" for i in range(k) for t in "cs") +
                                       tuple(f"x{j}" for j in range(len(states))) + ("pi",), "lex")
         self.gens, self.k, self.states, self.params = self.ctx.gens(), k, tuple(states), params

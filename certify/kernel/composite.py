@@ -194,12 +194,25 @@ def _root_unique(st: Instance) -> tuple[str, str]:
     jz = matrices(jacobian_at(st.d["error"], env, st.names(st.fast)))[0]
     charge_elimination(jz)
     det = jz.det()
-    if nb.sign(det) is None:
-        raise undecided(f"det ∇_z q(x*, B_z) ∈ {nb.show(det)} is not proved ≠ 0")
     if nb.sign(det) == 0:
         raise reject("det ∇_z q(x*, z) = 0 on all of B_z")
-    return ob.method_of([det]), (f"det ∇_z q(x*, z) ∈ {nb.show(det)} ≠ 0 for every z in the box's z-range "
-                                 "(every mean-value Jacobian is regular), so q(x*, ·) vanishes only at z*")
+    why = ("every mean-value Jacobian of q(x*, ·) on the box's z-range is regular, so q(x*, ·) vanishes only "
+           "at z*")
+    if nb.sign(det) is not None:
+        return ob.method_of([det]), f"det ∇_z q(x*, z) ∈ {nb.show(det)} ≠ 0 for every z there: {why}"
+    assert isinstance(jz, arb_mat)  # an exact determinant has a sign
+    mid = arb_mat([[arb(jz[i, j].mid()) for j in range(jz.ncols())] for i in range(jz.nrows())])
+    try:
+        c = mid.inv()  # a preconditioner: ‖I − C·J‖∞ < 1 for every J in the balls makes every J regular
+    except ZeroDivisionError:
+        raise undecided(f"det ∇_z q(x*, B_z) ∈ {nb.show(det)} is not proved ≠ 0") from None
+    charge_product(c, jz)
+    e = arb_mat(_scaled_identity(jz.nrows(), fmpq(1))) - c * jz
+    norm = max(sum((abs(e[i, j]) for j in range(e.ncols())), arb(0)) for i in range(e.nrows()))
+    if not norm < 1:
+        raise undecided(f"det ∇_z q(x*, B_z) ∈ {nb.show(det)} is not proved ≠ 0, and ‖I − C·∇_z q‖∞ ∈ "
+                        f"{nb.show(norm)} (C the inverse of the midpoint) is not proved < 1")
+    return "rigorous", f"‖I − C·∇_z q(x*, B_z)‖∞ ∈ {nb.show(norm)} < 1 with C the midpoint's inverse: {why}"
 
 
 def _semidefinite(m: Matrix, what: str, where: str) -> None:
