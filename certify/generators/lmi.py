@@ -22,6 +22,7 @@ from certify.generators.closed_loop import (
     equilibrium_state,
     exact_jacobian,
     fraction_matrix,
+    lyapunov_matrix,
     option,
     request_error,
     where,
@@ -90,8 +91,8 @@ def _find_p(a_float: np.ndarray, a_exact: FractionMatrix | None, request: Certif
     """An exact P proving A Hurwitz, what it came from, and the LMI margins tried.
 
     The LMI is solved with the requested margin δ, else with each of :data:`MARGINS` in turn; if none
-    is feasible but A looks Hurwitz in floats, the Lyapunov equation AᵀP + PA = −I (Bartels–Stewart)
-    gives the candidate. Every candidate is rounded and checked exactly.
+    is feasible but A looks Hurwitz in floats, the Lyapunov equation AᵀP + PA = −I gives P: solved exactly
+    for a rational A, else by Bartels–Stewart and rounded. Every candidate is checked exactly.
 
     Raises
     ------
@@ -105,15 +106,24 @@ def _find_p(a_float: np.ndarray, a_exact: FractionMatrix | None, request: Certif
         tried.append(str(margin))
         p_float = lyapunov_lmi(a_float, float(margin), backend)
         if p_float is not None:
-            return _round_p(p_float, a_exact), f"LMI with margin {margin}", tried
+            try:
+                return _round_p(p_float, a_exact), f"LMI with margin {margin}", tried
+            except GenerationFailed:  # a solution too close to the boundary to round: try the next
+                continue
     eigenvalues = f"eigenvalues {eigenvalue_text(a_float)}"
     if np.linalg.eigvals(a_float).real.max() >= 0:
         raise GenerationFailed(f"the linearization at {where(request)} is not Hurwitz ({eigenvalues}, in "
                                "floating point): no P ≻ 0 with AᵀP + PA ≺ 0 exists")
     if fixed:
-        raise GenerationFailed(f"the LMI is infeasible on {backend} with delta = {margins[0]} although the "
+        raise GenerationFailed(f"the LMI is infeasible on {backend} with delta = {margins[0]} (or its "
+                               "solution does not round to an exact certificate) although the "
                                f"{eigenvalues} all have negative real parts: the margin is too large for "
                                "this system; lower delta, or omit it to let smaller margins be tried")
+    if a_exact is not None:  # exact over the rationals: no rounding to fail on a stiff A
+        a = sympy.Matrix([[sympy.Rational(x.numerator, x.denominator) for x in row] for row in a_exact])
+        p = lyapunov_matrix(a, request)
+        return [[Fraction(int(e.p), int(e.q)) for e in row] for row in p.tolist()], \
+            "Lyapunov equation AᵀP + PA = −I", tried
     p_float = scipy.linalg.solve_continuous_lyapunov(a_float.T, -np.eye(len(a_float)))
     try:
         return _round_p(p_float, a_exact), "Lyapunov equation AᵀP + PA = −I", tried
