@@ -52,7 +52,7 @@ OPTIONS = frozenset({"region", "V", "error", "reduced", "weight", "bisections"})
 #: Relative margins tried in turn on the constants (0: the enclosures rounded outwards).
 MARGINS = (0.0, 1e-4, 1e-3, 1e-2, 1e-1)
 #: Partition levels tried (each halves every box once more), and the limits of a face cover.
-MAX_LEVELS, MAX_FACE_DEPTH, MAX_FACE_LEAVES = 12, 40, 600
+MAX_LEVELS, MAX_FACE_DEPTH, MAX_FACE_LEAVES = 12, 40, 200
 #: The levels tried, as fractions of the largest the region and the sampled faces allow: from the first,
 #: up while the face covers close, else down (a cover closes faster with a wider margin).
 LEVELS_UP, LEVELS_DOWN = (0.25, 0.6, 0.9, 0.999), (0.1, 0.01, 0.001)
@@ -448,14 +448,9 @@ def generate(system: System, request: CertificateRequest) -> Generated:
     claims.update({k: str(exact[k]) for k in ("p_star", "eps_star", "eps_d")}, weight=inst["weight"],
                   level=inst["level"])
     cert["claims"] = claims
-    to_h = {} if manifold is None else dict(zip(z, manifold, strict=True))
-    jq_inv = q.jacobian(z).inv() if mean_value and manifold is not None and not explicit(q, z) else \
-        sympy.eye(len(z))
-    r_point = f[:len(x), :].jacobian(z) * jq_inv if mean_value else r_mat
-    s_point = q.jacobian(z) * f[len(x):, :].jacobian(z) * jq_inv if s_mat == "mean_value" else s_mat
-    f_point = f_mat.xreplace(to_h) if mean_value else f_mat
-    points = [sympy.lambdify(x + z, m.xreplace(values), "numpy") for m in (f_point, r_point, s_point,
-                                                                             q.jacobian(x))]
+    box_f = [(float(sympy.N(region.bounds[s.name][0].xreplace(values))),
+              float(sympy.N(region.bounds[s.name][1].xreplace(values)))) for s in x + z]
+    points = _point_factors(f, x, z, q, values, f_mat, (r_mat, s_mat), manifold)
     box_f = [(float(sympy.N(region.bounds[s.name][0].xreplace(values))),
               float(sympy.N(region.bounds[s.name][1].xreplace(values)))) for s in x + z]
     evidence = {"sampled_constants": _sampled(points, np.array(p_mat.evalf(), dtype=float), _samples(box_f)),
@@ -466,6 +461,32 @@ def generate(system: System, request: CertificateRequest) -> Generated:
                              level=sympy.Rational(level.numerator, level.denominator),
                              epsilon=sympy.Rational(eps_d.numerator, eps_d.denominator) / 2)
     return Generated(cert, evidence, certified)
+
+
+def _point_factors(f: sympy.Matrix, x: list[sympy.Symbol], z: list[sympy.Symbol], q: sympy.Matrix,
+                   values: dict[Any, Any], f_mat: sympy.Matrix, rs: tuple[Any, Any],
+                   manifold: list[sympy.Expr] | None) -> list[Any]:
+    """F, R, S and ∇_x q as functions of a point, for the sampled evidence: R and S in mean-value mode
+    are their pointwise values ∇_z f·(∇_z q)⁻¹ and ∇_z q·∇_z g·(∇_z q)⁻¹ (numerically, per point)."""
+    def numeric(m: sympy.Matrix) -> Any:
+        return sympy.lambdify(x + z, m.xreplace(values), "numpy")
+
+    n = len(x)
+    jq, dz, gz = (numeric(m) for m in (q.jacobian(z), f[:n, :].jacobian(z), f[n:, :].jacobian(z)))
+
+    def at(h: Any, *pt: float) -> np.ndarray:
+        return np.atleast_2d(np.array(h(*pt), dtype=float))
+
+    def r_at(*pt: float) -> np.ndarray:
+        return at(dz, *pt) @ np.linalg.inv(at(jq, *pt))
+
+    def s_at(*pt: float) -> np.ndarray:
+        return at(jq, *pt) @ at(gz, *pt) @ np.linalg.inv(at(jq, *pt))
+
+    r_mat, s_mat = rs
+    to_h = {} if manifold is None else dict(zip(z, manifold, strict=True))
+    return [numeric(f_mat.xreplace(to_h)), r_at if isinstance(r_mat, str) else numeric(r_mat),
+            s_at if isinstance(s_mat, str) else numeric(s_mat), numeric(q.jacobian(x))]
 
 
 def _quadratic_form(request: CertificateRequest, x: list[sympy.Symbol], star: dict[sympy.Symbol, Any],
