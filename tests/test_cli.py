@@ -98,7 +98,9 @@ def test_outputs_written_and_deterministic(checked, tmp_path):
     first = {p.name: p.read_bytes() for p in (work / "proofs").glob("*.cert.json")}
     assert len(first) == len(summary["systems"])
     again = tmp_path / "again"
-    assert main(["check", str(work / "systems"), "--proofs", str(again), "--no-reports"]) == 0
+    # proofs hold no simulation evidence: the second run need not simulate
+    assert main(["check", str(work / "systems"), "--proofs", str(again), "--no-reports", "--samples",
+                 "0"]) == 0
     assert {p.name: p.read_bytes() for p in again.glob("*.cert.json")} == first
 
 
