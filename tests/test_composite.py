@@ -4,6 +4,7 @@ from the generator; ν̇ evaluated directly along the vector field is the second
 
 from __future__ import annotations
 
+import json
 from fractions import Fraction
 
 import numpy as np
@@ -12,6 +13,7 @@ import pytest
 from certify.dsl import parse
 from certify.errors import InputError
 from certify.generators import composite
+from certify.kernel import verify_document
 from certify.pipeline import check
 
 EX1 = """system ex1
@@ -158,3 +160,61 @@ def test_requests_that_cannot_be_answered(change: tuple[str, str], message: str)
     system = parse(EX1.replace(*change))
     with pytest.raises(InputError, match=message.replace("(", r"\(").replace(")", r"\)")):
         composite.generate(system, system.certificates[0])
+
+
+# A trigonometric model with an explicit slow manifold z = h(x) = x (no exact factor R exists: sin(z − x)
+# over z − x is not an expression): ẋ = −x + sin(z − x), εż = −(z − x)(1 + cos(z)/10). By hand with
+# V = x², q = z − x: f(x, h(x)) = −x, so F = −1 and α1 = 2 exactly; R = ∂f/∂z = cos(z − x) has sup 1 (at
+# z = x), so any valid β1 ≥ 2·1; ∂g/∂z = −(1 + cos z/10) + (z − x)·sin(z)/10 is −1.1 at the origin.
+TRIG = """system trig
+perturbation eps
+state x
+fast z
+der x = -x + sin(z - x)
+der z = -(z - x)*(1 + cos(z)/10)
+equilibrium origin: x = 0, z = 0
+region box: x in [-1/2, 1/2], z in [-1/2, 1/2]
+certificate singular_perturbation_lyapunov at origin with region = "box", V = x^2, error = z - x
+"""
+
+
+@pytest.fixture(scope="module")
+def trig():
+    return check(parse(TRIG), samples=0)
+
+
+def test_a_trigonometric_model_is_certified_by_mean_value_enclosures(trig):
+    (c,) = trig.certificates
+    assert c.verdict == "verified", c.obligations
+    assert c.instantiation["R"] == c.instantiation["S"] == "mean_value"
+    assert c.instantiation["manifold"] == ["x"]
+    k = {key: Fraction(c.claims[key]) for key in ("alpha1", "alpha2", "beta1", "beta2", "gamma")}
+    assert k["alpha1"] == 2 and k["beta1"] >= 2 and 0 < k["alpha2"] <= Fraction(22, 10)
+    eps = k["alpha1"] * k["alpha2"] / (k["alpha1"] * k["gamma"] + k["beta1"] * k["beta2"])
+    assert Fraction(c.claims["eps_star"]) == eps
+
+
+@pytest.mark.parametrize(("change", "step"), [
+    (lambda i: i.update(manifold=["x + 1/10"]), "error_vanishes"),  # q(x, h(x)) = −1/10 ≢ 0
+    (lambda i: i.update(manifold=None), "schema"),  # mean_value without a manifold
+    (lambda i: i.update(F=[["-2"]]), "slow_identity"),  # f(x, x) = −x ≢ −2x
+    (lambda i: i.update(manifold=["2*x"]), "error_vanishes"),
+])
+def test_tampered_mean_value_certificates_are_rejected(trig, change, step):
+    doc = json.loads(json.dumps(trig.document))
+    change(doc["certificates"][0]["instantiation"])
+    verdict = verify_document(doc).certificates[0]
+    assert verdict.verdict == "rejected"
+    first = next(o for o in verdict.obligations if o.verdict == "rejected")
+    assert first.name == step, first.detail
+
+
+def test_mean_value_constants_beyond_their_bounds_are_never_verified(trig):
+    doc = json.loads(json.dumps(trig.document))
+    inst = doc["certificates"][0]["instantiation"]
+    inst["constants"]["alpha2"] = "3"  # −(S + Sᵀ) ≈ 2.2 at the origin: α2 = 3 is false there
+    doc["certificates"][0]["claims"]["alpha2"] = "3"
+    verdict = verify_document(doc).certificates[0]
+    assert verdict.verdict != "verified"
+    constants = next(o for o in verdict.obligations if o.name == "constants")
+    assert constants.verdict in ("rejected", "inconclusive")
