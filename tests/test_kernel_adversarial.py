@@ -417,12 +417,16 @@ def _still_true(original: Doc, p: tuple[Any, ...], mutated: Doc) -> bool:
     """Whether a verified mutant may be genuinely true: the change is outside the claims and the
     instantiation (the system is checked, not trusted; a dropped certificate leaves fewer claims), in a
     hint (a cover tree, the order of a Gram basis or of the states of w: other hints can be as good),
-    without a change of meaning (``"10/8"`` for ``"5/4"``), or an equilibrium named for the origin
-    replaced by null (the same point)."""
+    without a change of meaning (``"10/8"`` for ``"5/4"``), an equilibrium named for the origin
+    replaced by null (the same point), or the components of a composite certificate's error permuted (W,
+    ψ and φ are the same)."""
     if p[0] != "certificates" or len(p) < 3 or p[2] not in ("claims", "instantiation") or set(p) & set(HINTS):
         return True
     if _meaning(_at(original, p)) == _meaning(_at(mutated, p)):
         return True
+    if p[2:] == ("instantiation", "error") and isinstance(_at(mutated, p), list) and \
+            sorted(map(str, _at(mutated, p))) == sorted(map(str, _at(original, p))):
+        return True  # W = |q|² and ψ, φ do not change when the error's components are permuted
     if p[2:] == ("instantiation", "equilibrium") and _at(mutated, p) is None:
         eq = next(e for e in original["system"]["equilibria"] if e["name"] == _at(original, p))
         return all(x == "0" for _, x in eq["state"])
