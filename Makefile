@@ -19,9 +19,11 @@ $(DEVSTAMP): $(STAMP) requirements-dev.lock
 	$(BIN)/pip install --quiet --disable-pip-version-check -r requirements-dev.lock
 	touch $@
 
-## demo: install, then certify every system in systems/ (writes proofs/ and reports/)
+## demo: install, then certify every system in systems/ (writes proofs/ and reports/); those in
+## systems/expected_failures/ must not verify (one run, so that reports/index.html lists them all)
+EXPECTED_FAILURES := $(wildcard systems/expected_failures/*.sys)
 demo: $(STAMP)
-	$(BIN)/certify check systems/
+	$(BIN)/certify check systems/ $(if $(EXPECTED_FAILURES),--expect-failure systems/expected_failures/)
 
 ## test: install with test tools, lint, type-check the kernel, run the test suite
 test: $(DEVSTAMP)

@@ -2,7 +2,8 @@
 
 Exit codes: 0 everything verified (or reproduced) and the evidence agrees; 1 something not verified,
 rejected or contradicted, or a report that could not be written; 2 bad input or usage, reported as
-one line on stderr.
+one line on stderr. ``check --expect-failure PATH`` turns the first two around for the systems there
+(``systems/expected_failures/`` by convention): each must *not* verify, and one that does exits 1.
 
 ``verify`` imports the kernel alone: numpy, scipy, sympy and cvxpy are never loaded by it (with
 ``--system`` it also loads the DSL front end, to re-read the system file).
@@ -29,12 +30,13 @@ from rich.text import Text
 
 from certify import __version__
 from certify.errors import InputError
+from certify.results import VERIFIED
 
 EXIT_OK, EXIT_NOT_VERIFIED, EXIT_BAD_INPUT = 0, 1, 2
 EXIT_CODES = ("Exit codes: 0 everything verified (reproduced) and the evidence agrees; 1 something "
               "not verified (rejected, inconclusive, contradicted by simulation, about another system "
-              "than --system, a number that differs) or a report not written; 2 bad input or usage "
-              "(one line on stderr).")
+              "than --system, a number that differs), an --expect-failure system that verified, or a "
+              "report not written; 2 bad input or usage (one line on stderr).")
 VERDICT_STYLE = {"verified": "green", "reproduced": "green", "rejected": "red", "differs": "red",
                  "inconclusive": "yellow", "not_reproduced": "yellow"}
 
@@ -80,6 +82,7 @@ def _count(text: str) -> int:
 
 
 def _system_files(paths: Sequence[str]) -> list[Path]:
+    """The ``.sys`` files named, and those directly in the folders named (not in their subfolders)."""
     files: list[Path] = []
     for raw in paths:
         path = Path(raw)
@@ -131,11 +134,18 @@ def _system_table(system: dict[str, Any]) -> Table:
     return table
 
 
+def _headline_style(system: dict[str, Any]) -> str:
+    """A system's headline colour: its verdict's, or for an expected failure whether it failed as expected."""
+    if system.get("expected_failure"):
+        return "red" if system["verdict"] == VERIFIED else "green"
+    return VERDICT_STYLE.get(system["verdict"], "")
+
+
 def _print_systems(console: Console, systems: list[dict[str, Any]]) -> None:
     """Per system: a line ``NAME (FILE): HEADLINE``, the source binding for ``verify``, the table."""
     for system in systems:
         line = Text.assemble(_plain(system["name"], "bold"), _plain(f" ({system['file']}): "),
-                             _plain(system["headline"], VERDICT_STYLE.get(system["verdict"], "")))
+                             _plain(system["headline"], _headline_style(system)))
         console.print(line)
         if "system_hash" in system:
             console.print(_plain(f"  system {system['system_hash']}"))
@@ -168,11 +178,24 @@ def _written(paths: Sequence[Path]) -> str:
     return "wrote " + ", ".join(str(p) for p in paths)
 
 
+def _expected_failure(summary: dict[str, Any]) -> dict[str, Any]:
+    """A system's summary marked as an expected failure, its headline saying whether it failed as expected."""
+    verdict = "but verified" if summary["verdict"] == VERIFIED else "not verified (as expected)"
+    return {**summary, "expected_failure": True,
+            "headline": f"expected failure, {verdict}: {summary['headline']}"}
+
+
 def cmd_check(args: argparse.Namespace, err: Console) -> int:
-    """Parse every system first (bad input writes nothing), then certify and write each."""
+    """Parse every system first (bad input writes nothing), then certify and write each.
+
+    The systems of ``--expect-failure`` are checked and written alike, but must not verify.
+    """
     from certify.dsl import load
 
-    systems = [load(path) for path in _system_files(args.paths or ["systems"])]
+    ordinary = _system_files(args.paths or ([] if args.expect_failure else ["systems"]))
+    expected = _system_files(args.expect_failure)
+    systems = [load(path) for path in [*ordinary, *expected]]
+    expected_names = {s.name for s in systems[len(ordinary):]}
     from certify.generators import validate  # after parsing: a bad file is told before the solvers load
     from certify.pipeline import check, write_outputs
 
@@ -197,9 +220,16 @@ def cmd_check(args: argparse.Namespace, err: Console) -> int:
             messages.append(_written([outputs.proof, *outputs.reports]))
             if outputs.report_error is not None:
                 messages.append(f"{system.name}: report not written: {outputs.report_error}")
-            failed = failed or result.verdict != "verified" or result.contradicted \
-                or outputs.report_error is not None
-            summaries.append({**result.summary(), "report_error": outputs.report_error})
+            summary = {**result.summary(), "report_error": outputs.report_error}
+            if system.name in expected_names:
+                summary = _expected_failure(summary)
+                unexpected = result.verdict == VERIFIED
+                if unexpected:
+                    messages.append(f"{system.file}: verified, but it is an expected failure")
+            else:
+                unexpected = result.verdict != VERIFIED
+            failed = failed or unexpected or result.contradicted or outputs.report_error is not None
+            summaries.append(summary)
     if reports_dir is not None and len(summaries) > 1:
         index_error = _write_index(summaries, reports_dir)
         failed = failed or index_error is not None
@@ -356,6 +386,9 @@ def build_parser() -> argparse.ArgumentParser:
                                        "and reports/NAME.html, reports/NAME.pdf (and reports/index.html "
                                        "when several systems are checked).")
     check.add_argument("paths", nargs="*", metavar="PATH", help="system files or folders of them")
+    check.add_argument("--expect-failure", nargs="+", action="extend", default=[], metavar="PATH",
+                       help="system files or folders of them that must not verify (checked and written "
+                            "as usual; exit code 1 if one verifies): systems/expected_failures/")
     check.add_argument("--proofs", default="proofs", help="folder for certificates (default: proofs)")
     check.add_argument("--reports", default="reports", help="folder for reports (default: reports)")
     check.add_argument("--no-reports", action="store_true", help="write certificates only")
