@@ -407,7 +407,9 @@ def scenario_plots(system: System) -> list[dict[str, Any]]:
     Returns
     -------
     list of dict
-        ``title``, ``svg`` and ``evidence`` (``method``, ``rtol``, ``atol``, ``t_end``,
+        ``title``, ``svg`` and ``evidence`` (``method``, ``rtol`` and ``atol`` (LSODA) or ``step``
+        (fixed-step RK4 on a right-hand side with ``sign``,
+        :func:`certify.simulate.numeric.integrate_fixed`), ``t_end``,
         ``final_state``, ``stopped`` (``""`` or why), ``singular_manifold`` (``"1 + 4*u^3*x = 0"``
         or ``""``), ``rhs_evaluations``, ``jacobian_evaluations``; on a singularly perturbed system
         with an equilibrium also ``epsilon_sweep``, the empirical critical ε from the scenario's start,
@@ -431,7 +433,8 @@ def scenario_plots(system: System) -> list[dict[str, Any]]:
         plot = plots.scenario_plot(title, names, run.t, run.X, run.note,
                                    stop=run.t_end if run.note else None)
         plot["evidence"] = {
-            "method": f"{METHOD}, analytic Jacobian", "rtol": RTOL, "atol": ATOL, "t_end": run.t_end,
+            "method": run.method,
+            **({"rtol": RTOL, "atol": ATOL} if run.step is None else {"step": run.step}), "t_end": run.t_end,
             "final_state": dict(zip(names, (float(v) for v in run.X[:, -1]), strict=True)),
             "stopped": run.note, "singular_manifold": f"{run.singular} = 0" if run.singular else "",
             "rhs_evaluations": run.nfev, "jacobian_evaluations": run.njev,

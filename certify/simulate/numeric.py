@@ -28,6 +28,14 @@ _NAMESPACE_IMPORTS = "import numpy\nfrom numpy import *\nfrom numpy.linalg impor
 METHOD = "LSODA"
 RTOL = 1e-8
 ATOL = 1e-10
+#: How the evidence names the LSODA path.
+SMOOTH_METHOD = f"{METHOD}, analytic Jacobian"
+
+#: Fixed-step RK4 for a right-hand side with ``sign``: ``N = max(STEPS_MIN, ⌈T / STEP_MAX⌉)``
+#: steps of ``h = T / N`` over the horizon T; more than ``STEPS_CAP`` steps (T > 200) is refused.
+STEP_MAX = 1e-3
+STEPS_MIN = 10_000
+STEPS_CAP = 200_000
 
 _SOURCES: dict[str, str] = {}
 _LOADED: dict[str, Callable[..., Any]] = {}
@@ -136,6 +144,8 @@ class Dynamics:
     ``denominators`` are the denominators of the right-hand side, as written, that depend on the
     state (each as code, with its text in ``denominator_text``): where one is 0 the right-hand
     side is undefined (for a Newton flow, the singular manifold of the Jacobian it inverts).
+    ``discontinuous``: the right-hand side contains ``sign`` (:func:`discontinuous`); a scenario
+    is then integrated by :func:`integrate` with fixed steps, not LSODA.
     """
 
     n: int
@@ -143,6 +153,7 @@ class Dynamics:
     jac: Code
     denominators: tuple[Code, ...] = ()
     denominator_text: tuple[str, ...] = ()
+    discontinuous: bool = False
 
     def functions(self) -> tuple[Callable[[float, np.ndarray], np.ndarray],
                                  Callable[[float, np.ndarray], np.ndarray]]:
@@ -176,6 +187,11 @@ def denominators(states: list[sympy.Symbol], rates: list[sympy.Expr]) -> list[sy
                     and node.base not in found):
                 found.append(node.base)
     return found
+
+
+def discontinuous(rates: list[sympy.Expr]) -> bool:
+    """Whether ``sign`` occurs in ``rates`` (structurally, after inputs and parameters are substituted)."""
+    return any(rate.has(sympy.sign) for rate in rates)
 
 
 def closed_loop(system: Any, overrides: dict[str, sympy.Expr] | None = None,
@@ -229,7 +245,8 @@ def dynamics(system: Any, overrides: dict[str, sympy.Expr] | None = None,
         dens = denominators(states, f)
         _DYNAMICS[key] = Dynamics(n=len(states), f=generate(states, f), jac=generate(states, jac),
                                   denominators=tuple(generate(states, d) for d in dens),
-                                  denominator_text=tuple(expression_text(d) for d in dens))
+                                  denominator_text=tuple(expression_text(d) for d in dens),
+                                  discontinuous=discontinuous(f))
     return _DYNAMICS[key]
 
 
@@ -413,7 +430,8 @@ class Integration:
     ``t`` ``(m,)`` and ``X`` ``(n, m)`` sample the trajectory up to ``t_end``; ``note`` is empty
     when it reached the horizon, else why not; ``singular`` is the text of the denominator that
     reached 0 at ``t_end`` (``""`` if none); ``nfev`` and ``njev`` count right-hand-side and
-    Jacobian evaluations.
+    Jacobian evaluations; ``method`` names the scheme and ``step`` is its fixed step (``None``:
+    LSODA, adaptive).
     """
 
     t: np.ndarray
@@ -423,6 +441,8 @@ class Integration:
     singular: str
     nfev: int
     njev: int
+    method: str = SMOOTH_METHOD
+    step: float | None = None
 
 
 def _pointwise(fn: Callable[..., Any]) -> Callable[[np.ndarray], float]:
@@ -448,8 +468,11 @@ def integrate(dyn: Dynamics, x0: np.ndarray, horizon: float, points: int = 601) 
 
     A denominator crossing 0 means the trajectory hit the set where the dynamics are undefined;
     the integrator may step across it, so the sign is tested at every step, and the crossing
-    located on the step's interpolant.
+    located on the step's interpolant. A discontinuous right-hand side is integrated by
+    :func:`integrate_fixed` instead.
     """
+    if dyn.discontinuous:
+        return integrate_fixed(dyn, x0, horizon, points)
     rhs, jac = dyn.functions()
     x0 = np.asarray(x0, dtype=float)
     denominators = [_pointwise(load(code)) for code in dyn.denominators]
@@ -498,3 +521,78 @@ def integrate(dyn: Dynamics, x0: np.ndarray, horizon: float, points: int = 601) 
         return Integration(np.zeros(1), x0[:, None], note, 0.0, singular, solver.nfev, solver.njev)
     ts = np.linspace(0.0, t_end, points)
     return Integration(ts, OdeSolution(times, pieces)(ts), note, t_end, singular, solver.nfev, solver.njev)
+
+
+def fixed_steps(horizon: float) -> int:
+    """The number of RK4 steps over ``horizon``: ``max(STEPS_MIN, ⌈horizon / STEP_MAX⌉)``."""
+    return max(STEPS_MIN, int(np.ceil(horizon / STEP_MAX)))
+
+
+def fixed_method(h: float) -> str:
+    """The evidence's name of the fixed-step scheme with step ``h``."""
+    return f"fixed-step RK4, h = {h:.6g}, sign evaluated per stage (discontinuous right-hand side)"
+
+
+def integrate_fixed(dyn: Dynamics, x0: np.ndarray, horizon: float, points: int = 601) -> Integration:
+    """Integrate a scenario whose right-hand side contains ``sign`` by classical RK4 with a fixed step.
+
+    LSODA's error control cannot settle where ``sign`` switches (it chatters and its step collapses
+    on a sliding surface); a fixed step evaluates ``sign`` at each of the four stages, so a sliding
+    trajectory chatters about the surface within a band set by h, and ends at the horizon. The step
+    is ``h = T / N`` with ``N`` from :func:`fixed_steps` (``h ≤ 10⁻³``, at least ``10⁴`` steps); a
+    horizon needing more than ``STEPS_CAP`` steps is not integrated, and ``note`` says why. The run
+    stops after the last step before a denominator changes sign or vanishes (``note``: at the time
+    of the step that crossed it, so within h), or where ``|x|`` exceeds ``BLOWUP`` or is not finite.
+    ``t`` and ``X`` are ``points`` samples interpolated linearly between steps.
+    """
+    x0 = np.asarray(x0, dtype=float)
+    steps = fixed_steps(horizon)
+    h = horizon / steps
+    method = fixed_method(h)
+    if steps > STEPS_CAP:
+        note = (f"not integrated: the fixed step h = {STEP_MAX:.0e} of a discontinuous right-hand side "
+                f"needs {steps} steps to the horizon {horizon:.6g}, more than the cap {STEPS_CAP}")
+        return Integration(np.zeros(1), x0[:, None], note, 0.0, "", 0, 0, method, h)
+    rhs, _ = dyn.functions()
+    denominators = [_pointwise(load(code)) for code in dyn.denominators]
+
+    def margins(x: np.ndarray) -> np.ndarray:
+        return np.array([d(x) for d in denominators])
+
+    def hit(k: int, t: float) -> str:
+        return f"hit the singular manifold {dyn.denominator_text[k]} = 0 at t = {t:.6g}"
+
+    before = margins(x0)
+    undefined = np.flatnonzero(~(before != 0))
+    if undefined.size:
+        k = int(undefined[0])
+        return Integration(np.zeros(1), x0[:, None], hit(k, 0.0), 0.0, dyn.denominator_text[k], 0, 0,
+                           method, h)
+    X = np.empty((x0.size, steps + 1))
+    X[:, 0] = x0
+    note, singular, done = "", "", steps
+    for k in range(steps):
+        x, t = X[:, k], k * h
+        k1 = rhs(t, x)
+        k2 = rhs(t + h / 2, x + h / 2 * k1)
+        k3 = rhs(t + h / 2, x + h / 2 * k2)
+        k4 = rhs(t + h, x + h * k3)
+        new = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        if not (np.all(np.isfinite(new)) and np.abs(new).max(initial=0.0) <= BLOWUP):
+            note, done = f"stopped at t = {(k + 1) * h:.6g}: |x| exceeds {BLOWUP:.0e}", k
+            break
+        if denominators:
+            after = margins(new)
+            crossed = np.flatnonzero(~(before * after > 0))
+            if crossed.size:
+                singular, done = dyn.denominator_text[int(crossed[0])], k
+                note = hit(int(crossed[0]), (k + 1) * h)
+                break
+            before = after
+        X[:, k + 1] = new
+    t_end = done * h if done < steps else float(horizon)
+    grid = np.arange(done + 1) * h
+    grid[-1] = t_end
+    ts = np.linspace(0.0, t_end, points) if t_end > 0 else np.zeros(1)
+    samples = np.array([np.interp(ts, grid, row) for row in X[:, :done + 1]])
+    return Integration(ts, samples, note, t_end, singular, 4 * done, 0, method, h)
