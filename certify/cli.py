@@ -215,7 +215,8 @@ def cmd_check(args: argparse.Namespace, err: Console) -> int:
             result = check(system, samples=args.samples, on_certificate=ticker)
             done += len(system.certificates)
             progress.update(task, completed=done, description=printable(f"{system.name}: writing"))
-            outputs = write_outputs(result, Path(args.proofs), reports_dir)
+            proofs = Path(args.proofs) / ("expected_failures" if system.name in expected_names else "")
+            outputs = write_outputs(result, proofs, reports_dir)
             messages.extend(f"warning: {w}" for w in result.warnings)
             messages.append(_written([outputs.proof, *outputs.reports]))
             if outputs.report_error is not None:

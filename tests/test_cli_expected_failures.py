@@ -39,7 +39,7 @@ def test_saddle_is_an_expected_failure(tmp_path):
     assert "saddle" in proc.stdout and "expected failure, not verified (as expected)" in proc.stdout
     assert "verified, but" not in proc.stderr
     # written like any other, and the kernel alone agrees that nothing is verified
-    assert verify_file(tmp_path / "proofs" / "saddle.cert.json").verdict != "verified"
+    assert verify_file(tmp_path / "proofs" / "expected_failures" / "saddle.cert.json").verdict != "verified"
 
 
 def test_a_verifying_system_passed_as_expected_failure_exits_1_naming_it(tmp_path):
@@ -68,6 +68,7 @@ def test_a_folder_is_not_read_into_its_expected_failures(work):
     assert proc.returncode == 0, proc.stderr  # the saddle would make it 1
     assert [s["name"] for s in json.loads(proc.stdout)["systems"]] == ["double_integrator"]
     assert not (work / "proofs" / "saddle.cert.json").exists()
+    assert not (work / "proofs" / "expected_failures").exists()
 
 
 def test_an_expected_failure_among_ordinary_systems_is_in_the_index(work):
@@ -76,7 +77,7 @@ def test_an_expected_failure_among_ordinary_systems_is_in_the_index(work):
     assert proc.returncode == 0, proc.stderr
     index = (work / "reports" / "index.html").read_text()
     assert "saddle.html" in index and "double_integrator.html" in index
-    assert (work / "proofs" / "saddle.cert.json").is_file()
+    assert (work / "proofs" / "expected_failures" / "saddle.cert.json").is_file()
 
 
 def test_an_ordinary_failure_still_fails_beside_expected_ones(work):
