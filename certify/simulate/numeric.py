@@ -462,6 +462,21 @@ def _crossing(g: Callable[[np.ndarray], float], dense: Callable[[float], np.ndar
     return t_new
 
 
+def _guard(dyn: Dynamics) -> tuple[list[Callable[[np.ndarray], float]], Callable[[np.ndarray], np.ndarray],
+                                     Callable[[int, float], str]]:
+    """The state-dependent denominators as functions, their values at a state, and the note for the k-th
+    one reached at time t (shared by both integrators)."""
+    denominators = [_pointwise(load(code)) for code in dyn.denominators]
+
+    def margins(x: np.ndarray) -> np.ndarray:
+        return np.array([d(x) for d in denominators])
+
+    def hit(k: int, t: float) -> str:
+        return f"hit the singular manifold {dyn.denominator_text[k]} = 0 at t = {t:.6g}"
+
+    return denominators, margins, hit
+
+
 def integrate(dyn: Dynamics, x0: np.ndarray, horizon: float, points: int = 601) -> Integration:
     """Integrate a scenario step by step; stop where a denominator of the right-hand side (see
     :attr:`Dynamics.denominators`) changes sign or vanishes, or where ``|x|`` exceeds ``BLOWUP``.
@@ -475,14 +490,7 @@ def integrate(dyn: Dynamics, x0: np.ndarray, horizon: float, points: int = 601) 
         return integrate_fixed(dyn, x0, horizon, points)
     rhs, jac = dyn.functions()
     x0 = np.asarray(x0, dtype=float)
-    denominators = [_pointwise(load(code)) for code in dyn.denominators]
-
-    def margins(x: np.ndarray) -> np.ndarray:
-        return np.array([d(x) for d in denominators])
-
-    def hit(k: int, t: float) -> str:
-        return f"hit the singular manifold {dyn.denominator_text[k]} = 0 at t = {t:.6g}"
-
+    denominators, margins, hit = _guard(dyn)
     before = margins(x0)
     undefined = np.flatnonzero(~(before != 0))  # 0 or nan: the start is on the manifold
     if undefined.size:
@@ -554,14 +562,7 @@ def integrate_fixed(dyn: Dynamics, x0: np.ndarray, horizon: float, points: int =
                 f"needs {steps} steps to the horizon {horizon:.6g}, more than the cap {STEPS_CAP}")
         return Integration(np.zeros(1), x0[:, None], note, 0.0, "", 0, 0, method, h)
     rhs, _ = dyn.functions()
-    denominators = [_pointwise(load(code)) for code in dyn.denominators]
-
-    def margins(x: np.ndarray) -> np.ndarray:
-        return np.array([d(x) for d in denominators])
-
-    def hit(k: int, t: float) -> str:
-        return f"hit the singular manifold {dyn.denominator_text[k]} = 0 at t = {t:.6g}"
-
+    denominators, margins, hit = _guard(dyn)
     before = margins(x0)
     undefined = np.flatnonzero(~(before != 0))
     if undefined.size:
