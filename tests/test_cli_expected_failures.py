@@ -101,6 +101,8 @@ def test_every_expected_failure_is_documented_and_in_the_demo():
     readme = (ROOT / "README.md").read_text()
     rows = set(re.findall(r"^\| `systems/expected_failures/(\w+)\.sys` \|", readme, flags=re.MULTILINE))
     assert rows == {p.stem for p in EXPECTED.glob("*.sys")} and "saddle" in rows
-    demo = subprocess.run(["make", "-n", "demo"], cwd=ROOT, capture_output=True, text=True, check=True)
-    command = demo.stdout.strip().splitlines()[-1]
+    # --no-print-directory: under `make test` this make is a sub-make, which would print its directory
+    demo = subprocess.run(["make", "-n", "--no-print-directory", "demo"], cwd=ROOT, capture_output=True,
+                          text=True, check=True)
+    (command,) = [line for line in demo.stdout.splitlines() if "certify check" in line]
     assert command.endswith("certify check systems/ --expect-failure systems/expected_failures/")
