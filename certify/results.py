@@ -112,7 +112,7 @@ class CheckResult:
         n = len(self.certificates)
         proved = [c.conclusion or c.statement for c in self.certificates if c.verdict == VERIFIED]
         if n == 0:
-            return "no certificate requested"
+            return "no certificate: nothing proved"
         count = f"{n} certificate{'s' * (n > 1)} verified" if len(proved) == n else \
             f"{len(proved)} of {n} certificates verified" + "".join(
                 f", {k} {v}" for v in (REJECTED, INCONCLUSIVE)
