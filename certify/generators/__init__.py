@@ -11,7 +11,7 @@ from collections.abc import Callable
 from certify.dsl import CertificateRequest, System
 from certify.generators import composite, delay, identity, interval, kalman, lmi, roa, singular, sos_lyapunov
 from certify.generators.base import Generated, GenerationFailed
-from certify.generators.closed_loop import request_error
+from certify.generators.closed_loop import request_error, requested_region
 from certify.kernel.kalman import singular_refusal
 from certify.kernel.lyapunov import SPEC
 
@@ -71,8 +71,8 @@ def validate(system: System) -> None:
     system, as the kernel would refuse it; every option is one its kind knows, with a value of its type
     (a quoted string or an expression, ``STRING_OPTIONS``) and the ones it needs (``REQUIRED``); a kind
     about the closed loop (``CLOSED_LOOP_KINDS``) has a feedback law for every input; ``kalman`` has an
-    input to control with and a known equilibrium; ``interval_lyapunov`` names a declared region that
-    bounds every state.
+    input to control with and a known equilibrium; a kind that needs a region names a declared
+    region that bounds every state.
 
     Raises
     ------
@@ -108,8 +108,8 @@ def validate(system: System) -> None:
                 raise request_error(request, f"option {name} must be {wanted}")
         if request.kind == "kalman":
             kalman.check_request(system, request)
-        if request.kind == "interval_lyapunov":
-            interval.requested_region(system, request)
+        if "region" in REQUIRED.get(request.kind, frozenset()):
+            requested_region(system, request)
 
 
 __all__ = ["GENERATORS", "OPTIONS", "ORDINARY_KINDS", "GenerationFailed", "Generated", "Generator",

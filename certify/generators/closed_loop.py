@@ -12,7 +12,7 @@ import numpy as np
 import sympy
 from flint import arb, fmpq, fmpq_mat
 
-from certify.dsl import CertificateRequest, System, to_kernel
+from certify.dsl import CertificateRequest, Region, System, to_kernel
 from certify.errors import InputError
 from certify.generators.base import GenerationFailed
 from certify.solvers.polynomials import Polynomial
@@ -208,3 +208,25 @@ def balls_positive_definite(m: list[list[arb]], margin: float = 0.0) -> bool:
             for j in range(k + 1, n):
                 a[i][j] -= factor * a[k][j]
     return True
+
+
+def requested_region(system: System, request: CertificateRequest) -> Region:
+    """The declared region a request names with ``region = "NAME"``, bounding every state (checked before
+    anything runs, for every kind that takes a region).
+
+    Raises
+    ------
+    InputError
+        Pointing at the ``certificate`` line (no such region) or at the ``region`` line (a state unbounded).
+    """
+    name = request.options.get("region")
+    if not isinstance(name, str) or name not in system.regions:
+        declared = ", ".join(f"'{r}'" for r in system.regions) or "none is declared"
+        raise request_error(request, f"'{request.kind}' needs region = \"NAME\" of a declared region "
+                                     f"({declared})")
+    region = system.regions[name]
+    missing = [s.name for s in system.states if s.name not in region.bounds]
+    if missing:
+        raise InputError(f"region '{name}' must bound every state for '{request.kind}' (missing: "
+                         f"{', '.join(missing)})", region.loc.file, region.loc.line, region.loc.column)
+    return region

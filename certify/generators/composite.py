@@ -29,7 +29,13 @@ from flint import arb_mat, fmpq, fmpq_mat
 
 from certify.dsl import CertificateRequest, System, to_kernel
 from certify.generators.base import Generated, GenerationFailed, certificate_id
-from certify.generators.closed_loop import closed_loop, equilibrium_state, option, request_error
+from certify.generators.closed_loop import (
+    closed_loop,
+    equilibrium_state,
+    option,
+    request_error,
+    requested_region,
+)
 from certify.generators.exact import rational_string
 from certify.kernel import composite
 from certify.kernel import numbers as nb
@@ -378,15 +384,8 @@ def generate(system: System, request: CertificateRequest) -> Generated:
     """The ``singular_perturbation_lyapunov`` certificate at the requested equilibrium on a region."""
     if request.at is None:
         raise request_error(request, "'singular_perturbation_lyapunov' needs 'at EQUILIBRIUM'")
-    region_name = option(request, "region", None)
-    if not isinstance(region_name, str) or region_name not in system.regions:
-        raise request_error(request, "'singular_perturbation_lyapunov' needs region = \"NAME\" of a declared "
-                                     "region bounding every state")
-    region = system.regions[region_name]
-    missing = [s.name for s in system.states if s.name not in region.bounds]
-    if missing:
-        raise request_error(request, f"region '{region_name}' must bound every state (missing: "
-                                     f"{', '.join(missing)})")
+    region = requested_region(system, request)
+    region_name = region.name
     states = list(system.states)
     fast_names = {s.name for s in system.fast}
     x = [s for s in states if s.name not in fast_names]

@@ -23,8 +23,7 @@ import numpy as np
 import sympy
 from flint import arb, fmpq
 
-from certify.dsl import CertificateRequest, Region, System, to_kernel
-from certify.errors import InputError
+from certify.dsl import CertificateRequest, System, to_kernel
 from certify.generators.base import Generated, GenerationFailed, certificate_id
 from certify.generators.closed_loop import (
     balls_positive_definite,
@@ -34,7 +33,7 @@ from certify.generators.closed_loop import (
     fraction_matrix,
     lyapunov_matrix,
     option,
-    request_error,
+    requested_region,
 )
 from certify.generators.roa import THEOREM as ROA_THEOREM
 from certify.kernel import PiMultiple, Value, evaluate, jacobian_at, parse_expression
@@ -139,27 +138,6 @@ class _Search:
 def _value(expr: sympy.Expr) -> Value:
     """An exact real number (parameters substituted) in the kernel's numbers."""
     return evaluate(parse_expression(to_kernel(expr)), {})
-
-
-def requested_region(system: System, request: CertificateRequest) -> Region:
-    """The declared region the request names, bounding every state (checked before anything runs).
-
-    Raises
-    ------
-    InputError
-        Pointing at the ``certificate`` line (no such region) or at the ``region`` line (a state unbounded).
-    """
-    name = request.options.get("region")
-    if not isinstance(name, str) or name not in system.regions:
-        declared = ", ".join(f"'{r}'" for r in system.regions) or "none is declared"
-        raise request_error(request, f"'interval_lyapunov' needs option region = \"NAME\" of a declared "
-                                     f"region ({declared})")
-    region = system.regions[name]
-    missing = [s.name for s in system.states if s.name not in region.bounds]
-    if missing:
-        raise InputError(f"region '{name}' must bound every state for 'interval_lyapunov' (missing: "
-                         f"{', '.join(missing)})", region.loc.file, region.loc.line, region.loc.column)
-    return region
 
 
 def generate(system: System, request: CertificateRequest) -> Generated:
