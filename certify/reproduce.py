@@ -18,9 +18,10 @@ from dataclasses import dataclass
 from fractions import Fraction
 from typing import Any
 
-from flint import arb, ctx, fmpq, fmpq_mat
+from flint import arb, fmpq, fmpq_mat
 
 from certify.dsl import parse
+from certify.kernel import numbers as nb
 from certify.pipeline import check
 from certify.results import VERIFIED, CertificateResult
 
@@ -300,8 +301,7 @@ def _alpha2_bound(published: str) -> Evaluate:
     0, π/2, 0), θ̂ = (π − δ, 0, π/2, 0) of both regions (l1 = l2 = 1): A(θ̂) ≈ A(θ) while |θ̂ − θ| ≈ 2π, so
     every valid α2 is at most 2|A(θ̂) − A(θ)|²/|θ̂ − θ|² there, computed in ball arithmetic."""
     def evaluate(_: CertificateResult | None) -> Outcome:
-        old, ctx.prec = ctx.prec, 128
-        try:
+        with nb.working_precision():
             d = arb(DELTA.numerator) / DELTA.denominator
             half_pi = arb.pi() / 2
             t, th = [-arb.pi() + d, arb(0), half_pi, arb(0)], [arb.pi() - d, arb(0), half_pi, arb(0)]
@@ -311,9 +311,8 @@ def _alpha2_bound(published: str) -> Evaluate:
                 return [c1 + c13, -q[1] * s1 - (q[1] + q[3]) * s13, s1 + s13, q[1] * c1 + (q[1] + q[3]) * c13]
             gap = sum(((u - v) * (u - v) for u, v in zip(a(th), a(t), strict=True)), arb(0))
             ratio = 2 * gap / sum(((u - v) * (u - v) for u, v in zip(th, t, strict=True)), arb(0))
-            bound = Fraction(ratio.upper().str(12, radius=False))
-        finally:
-            ctx.prec = old
+            upper = nb.bounds(ratio)[1]  # a rational ≥ every value of the ball
+        bound = Fraction(int(upper.p), int(upper.q))
         exponent = math.floor(math.log10(bound)) - 3  # four significant digits, rounded up
         digits = str(math.ceil(bound / Fraction(10) ** exponent))
         shown = f"α2 ≤ {digits[0]}.{digits[1:]}e{exponent + 3}"

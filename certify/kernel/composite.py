@@ -316,7 +316,7 @@ def _constants(st: Instance) -> tuple[str, str]:
 
 
 def bounds_of(st: Instance) -> dict[str, fmpq]:
-    """The exact ε bounds of the constants: p*, ε*, ε_d at the weight d (FormatError if out of range)."""
+    """The exact ε bounds of the constants: p*, ε*, ε_d at the weight d (rejected if out of range)."""
     k, d = st.d["constants"], st.d["weight"]
     if "bounds" not in st.cache:
         for key in ("alpha1", "alpha2", "beta1", "beta2"):
@@ -342,10 +342,7 @@ def _composite(st: Instance) -> tuple[str, str]:
 def _nu(st: Instance, xs: Sequence[Value]) -> Value:
     """ν = (1 − d)·pᵀPp + d·|q|² at the states ``xs`` (pᵀPp as the sum of squares Σ dₖ(Up)ₖ²)."""
     env, xstar, d = {**st.c.params(), **dict(zip(st.states, xs, strict=True))}, st.c.xstar(), st.d["weight"]
-    w = [nb.sub(xs[j], xstar[j]) for j in st.slow]
-    v: Value = fmpq(0)
-    for pivot, row in covers.squares(st.d["P"]):
-        v = nb.add(v, nb.mul(pivot, nb.power(covers.dot(row, w), fmpq(2))))
+    v = covers.quadratic(st.d["P"], [nb.sub(xs[j], xstar[j]) for j in st.slow])
     wq: Value = fmpq(0)
     for e in st.d["error"]:
         wq = nb.add(wq, nb.power(evaluate(e, env), fmpq(2)))

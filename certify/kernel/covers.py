@@ -113,6 +113,14 @@ def squares(p: fmpq_mat) -> list[tuple[fmpq, list[fmpq]]]:
     return out
 
 
+def quadratic(p: fmpq_mat, w: Sequence[Value]) -> Value:
+    """wᵀPw (P ≻ 0) enclosed as the sum of squares Σ dₖ(Uw)ₖ² (:func:`squares`): never below 0."""
+    v: Value = fmpq(0)
+    for d, row in squares(p):
+        v = nb.add(v, nb.mul(d, nb.power(dot(row, w), fmpq(2))))
+    return v
+
+
 def dot(u: Sequence[Value], v: Sequence[Value]) -> Value:
     acc: Value = fmpq(0)
     for x, y in zip(u, v, strict=True):
@@ -130,9 +138,7 @@ def interval_leaf(label: str, box: Box, path: str, f: Sequence[Expr], states: Se
     w = [nb.sub(x, x0) for x, x0 in zip(xs, xstar, strict=True)]
     n, where = len(states), f"{path}: on the box {show_box(box)}"
     if label == "outside":
-        v: Value = fmpq(0)
-        for d, row in squares(p):
-            v = nb.add(v, nb.mul(d, nb.power(dot(row, w), fmpq(2))))
+        v = quadratic(p, w)
         s = nb.sign(nb.sub(v, level))
         if s is None or s <= 0:
             raise undecided(f"{where} V ∈ {nb.show(v)} is not proved > {level}") if s is None else \
