@@ -61,17 +61,13 @@ def continued_root(h: Vector, jac: Vector, z0: np.ndarray) -> np.ndarray | None:
     """
     h0 = h(z0)
 
-    def velocity(z: np.ndarray) -> np.ndarray:
+    def velocity(_: float, z: np.ndarray) -> np.ndarray:
         return -np.linalg.solve(jac(z), h0)
 
     z, ds = np.asarray(z0, dtype=float).copy(), 1.0 / CONTINUATION_STEPS
     try:
-        for _ in range(CONTINUATION_STEPS):
-            k1 = velocity(z)
-            k2 = velocity(z + ds / 2 * k1)
-            k3 = velocity(z + ds / 2 * k2)
-            k4 = velocity(z + ds * k3)
-            z = z + ds / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        for k in range(CONTINUATION_STEPS):
+            z = numeric.rk4_step(velocity, k * ds, z, ds)
         for _ in range(POLISH_STEPS):
             z = z - np.linalg.solve(jac(z), h(z))
     except np.linalg.LinAlgError:

@@ -531,6 +531,15 @@ def integrate(dyn: Dynamics, x0: np.ndarray, horizon: float, points: int = 601) 
     return Integration(ts, OdeSolution(times, pieces)(ts), note, t_end, singular, solver.nfev, solver.njev)
 
 
+def rk4_step(f: Callable[[float, np.ndarray], np.ndarray], t: float, x: np.ndarray, h: float) -> np.ndarray:
+    """One classical Runge–Kutta step of ẋ = f(t, x) from (t, x) with step h."""
+    k1 = f(t, x)
+    k2 = f(t + h / 2, x + h / 2 * k1)
+    k3 = f(t + h / 2, x + h / 2 * k2)
+    k4 = f(t + h, x + h * k3)
+    return x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+
+
 def fixed_steps(horizon: float) -> int:
     """The number of RK4 steps over ``horizon``: ``max(STEPS_MIN, ⌈horizon / STEP_MAX⌉)``."""
     return max(STEPS_MIN, int(np.ceil(horizon / STEP_MAX)))
@@ -573,12 +582,7 @@ def integrate_fixed(dyn: Dynamics, x0: np.ndarray, horizon: float, points: int =
     X[:, 0] = x0
     note, singular, done = "", "", steps
     for k in range(steps):
-        x, t = X[:, k], k * h
-        k1 = rhs(t, x)
-        k2 = rhs(t + h / 2, x + h / 2 * k1)
-        k3 = rhs(t + h / 2, x + h / 2 * k2)
-        k4 = rhs(t + h, x + h * k3)
-        new = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        new = rk4_step(rhs, k * h, X[:, k], h)
         if not (np.all(np.isfinite(new)) and np.abs(new).max(initial=0.0) <= BLOWUP):
             note, done = f"stopped at t = {(k + 1) * h:.6g}: |x| exceeds {BLOWUP:.0e}", k
             break
