@@ -36,7 +36,7 @@ from certify.generators.closed_loop import (
     request_error,
     requested_region,
 )
-from certify.generators.exact import rational_string
+from certify.generators.exact import rational_string, rounded
 from certify.kernel import composite
 from certify.kernel import numbers as nb
 from certify.kernel import schema as sc
@@ -72,15 +72,6 @@ def _vector(value: object, what: str, request: CertificateRequest) -> list[sympy
     if isinstance(value, sympy.Basic):
         return [value]
     raise request_error(request, f"option {what} must be an expression or a vector [e1, e2, …]")
-
-
-def _rational(x: float, up: bool) -> Fraction:
-    """A rational with ``DIGITS`` significant digits, rounded up or down."""
-    if x == 0:
-        return Fraction(0)
-    scale = Fraction(10) ** (DIGITS - 1 - math.floor(math.log10(abs(x))))
-    y = Fraction(x) * scale
-    return Fraction(math.ceil(y) if up else math.floor(y)) / scale
 
 
 def _integral_jacobian(f: sympy.Matrix, variables: list[sympy.Symbol], base: dict[sympy.Symbol, sympy.Expr]
@@ -220,11 +211,11 @@ def _enclosed(st: composite.Instance, boxes: list[Any]) -> dict[str, float]:
 
 def _widened(est: dict[str, float], margin: float) -> dict[str, Fraction]:
     """α's rounded down, β's and γ rounded up (β > 0 as the kernel requires), with a relative margin."""
-    return {k: _rational(v * (1 - margin), up=False) if k.startswith("alpha") else
-            _rational(max(v, 1e-9) * (1 + margin), up=True) for k, v in est.items()}
+    return {k: rounded(v * (1 - margin), up=False) if k.startswith("alpha") else
+            rounded(max(v, 1e-9) * (1 + margin), up=True) for k, v in est.items()}
 
 
-def _partition(box: list[tuple[Any, Any]], levels: int) -> tuple[Any, list[Any]]:
+def uniform_cover(box: list[tuple[Any, Any]], levels: int) -> tuple[Any, list[Any]]:
     """A cover of ``box`` cut ``levels`` times, every leaf along the same coordinate at each level (the
     widest relative to the region), and its leaves in walk order."""
     widths = [float(nb.to_arb(nb.sub(hi, lo)).mid()) for lo, hi in box]
@@ -311,7 +302,7 @@ def _level(st: composite.Instance, states: list[Any], nu: sympy.Expr) -> tuple[F
     lowest = min([fits] + [float(np.min(nu_f(*_samples(face, 2000).T))) for face in faces_f])
 
     def attempt(fraction: float) -> tuple[Fraction, list[Any]] | None:
-        level = _rational(lowest * fraction, up=False)
+        level = rounded(lowest * fraction, up=False)
         st.d["level"] = fmpq(level.numerator, level.denominator)
         try:
             with nb.working_precision():
@@ -360,7 +351,7 @@ def _constants(cert: dict[str, Any], canonical: sc.System, levels: int, weight: 
                 faces=["above"] * (2 * len(canonical.fast)))
     st = _state(cert, canonical)
     for level in range(levels, MAX_LEVELS + 1):
-        tree, boxes = _partition(st.box(), level)
+        tree, boxes = uniform_cover(st.box(), level)
         try:
             est = _enclosed(st, boxes)
         except (Undecidable, DomainError):
@@ -447,8 +438,6 @@ def generate(system: System, request: CertificateRequest) -> Generated:
     claims.update({k: str(exact[k]) for k in ("p_star", "eps_star", "eps_d")}, weight=inst["weight"],
                   level=inst["level"])
     cert["claims"] = claims
-    box_f = [(float(sympy.N(region.bounds[s.name][0].xreplace(values))),
-              float(sympy.N(region.bounds[s.name][1].xreplace(values)))) for s in x + z]
     points = _point_factors(f, x, z, q, values, f_mat, (r_mat, s_mat), manifold)
     box_f = [(float(sympy.N(region.bounds[s.name][0].xreplace(values))),
               float(sympy.N(region.bounds[s.name][1].xreplace(values)))) for s in x + z]

@@ -52,3 +52,12 @@ def integer_vector(vector: sympy.Matrix) -> list[sympy.Rational]:
     divisor = math.gcd(*ints) or 1
     sign = next((-1 if i < 0 else 1 for i in ints if i != 0), 1)
     return [sympy.Rational(sign * i, divisor) for i in ints]
+
+
+def rounded(x: float, up: bool, digits: int = 6) -> Fraction:
+    """A rational with ``digits`` significant digits, rounded up or down from ``x``."""
+    if x == 0:
+        return Fraction(0)
+    scale = Fraction(10) ** (digits - 1 - math.floor(math.log10(abs(x))))
+    y = Fraction(x) * scale
+    return Fraction(math.ceil(y) if up else math.floor(y)) / scale

@@ -19,6 +19,8 @@ ROA = "Lyapunov sublevel-set estimate of the region of attraction"
 SINGULAR = "Linear singular perturbation theorem"
 DELAY = "Delay margin by imaginary-axis crossings"
 COMPOSITE = "Singular perturbation theorem with a composite Lyapunov function"
+FIRST_ORDER = "Sliding mode with a dynamic sliding variable"
+SUPER_TWISTING = "Super-twisting with gain scaling"
 
 #: kind → exact theorem name → (conclusion, statement) templates: the conclusion is the few words of a
 #: summary line, the statement says in full what was proved. Placeholders: {at} the equilibrium ("the
@@ -84,6 +86,20 @@ THEOREMS: dict[str, dict[str, tuple[str, str]]] = {
             "and in its region of attraction, where ν = (1 − {weight})·V + {weight}·W, V = pᵀPp with "
             "p = ({slow}) − x* and P = {P}, and W = |q|² with q = ({error}); the constants {constants} hold "
             "on the region, and ε* = {eps_star} is the theorem's bound at the weight p* = {p_star}"),
+    },
+    "sliding_mode": {
+        FIRST_ORDER: (
+            "s = {s} reaches 0 within {T}",
+            "from every initial state in Λ = {set}, where s = {s}, the closed loop's Filippov solutions "
+            "stay in Λ, s reaches 0 within the time {T} and stays there, and {converging} "
+            "(ṡ = −ρ·sign(s) + Δ exactly, with |Δ| ≤ {delta} < ρ = {rho} on Λ, Δ = {Delta})"),
+        SUPER_TWISTING: (
+            "s = {s} and {beta}{v} + Δ reach 0 in finite time, for every μ in (0, {mu_max}]",
+            "for every gain scale μ in (0, {mu_max}] (the system's μ = {mu}; {alphas}) and every initial "
+            "state in Λ = {set}, the closed loop's Filippov solutions stay in Λ, s = {s} and "
+            "w = {beta}{v} + Δ reach 0 (within the time {T} at μ = {mu}) and stay there, so that "
+            "{v} = −Δ{over_beta}, and {converging}; V_μ = ζᵀP_sζ with ζ = (|s|^(1/2)·sign(s), μ·w) and "
+            "P_s = {P_s}; on Λ, |s| ≤ {c}, |w| ≤ {v_max} and |Δ| ≤ {delta} (Δ = {Delta})"),
     },
     "delay_margin": {
         DELAY: ("linearization at {eq} exponentially stable for {delays}",
