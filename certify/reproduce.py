@@ -16,16 +16,18 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from fractions import Fraction
+from functools import partial
 from typing import Any
 
 from flint import arb, fmpq, fmpq_mat
 
+from certify import reproduce_sliding as sliding
 from certify.dsl import parse
 from certify.kernel import numbers as nb
 from certify.pipeline import check
 from certify.results import VERIFIED, CertificateResult
 
-SEED_000, SEED_001 = "seed 000", "seed 001"
+SEED_000, SEED_001, SEED_002 = "seed 000", "seed 001", "seed 002"
 
 #: The systems the claims are recomputed on: the two linear examples of seed 000 §2.5 as the seed states
 #: them (A, B), and Example 1 of seed 001 (24)–(26) with its classical computation-delay loop (28).
@@ -412,6 +414,48 @@ SEED_001_PUBLISHED = [
 ]
 
 
+#: Seed 002 §4 and its appendices C and D: the formulas of the sliding-mode theorems, recomputed from their
+#: definitions by :mod:`certify.reproduce_sliding` on systems/smc_dynamic.sys and systems/sta.sys.
+SEED_002_PUBLISHED = [
+    Claim(SEED_002, "§4.2.3, (4.29)", "P_s solves A_sᵀP_s + P_sA_s = −I with p12 = −1, α1, α2 > 0",
+          "p12 = −1", sliding.row(sliding.p_s_row)),
+    Claim(SEED_002, "§4.2.3, (4.32)–(4.33), sta.sys", "max |s| over Γ_{c,μ} = {V_μ ≤ k(c)}, "
+          "k(c) = (p11p22 − p12²)c/p22, c = 1", "|s| ≤ c",
+          sliding.row(lambda: sliding.s_max_row(Fraction(1)))),
+    *(Claim(SEED_002, "§4.2.3, (4.33), sta.sys", f"|v| over Γ_{{c,μ}} at c = {c}, μ = {mu}",
+            "|v| ≤ (1/μ)·sqrt(p11/p22)·c", sliding.row(partial(sliding.v_bound, c, mu)))
+      for c in (Fraction(1, 4), Fraction(1), Fraction(4)) for mu in (Fraction(1, 4), Fraction(1))),
+    Claim(SEED_002, "§4.2.2, (4.23), smc_dynamic.sys", "{V ≤ (ac)²} invariant while |s| ≤ c, (z1, ω) block",
+          "a = 2λmin(P)‖PB‖", sliding.row(sliding.a_min_row)),
+    Claim(SEED_002, "§4.2.3, (4.34), smc_dynamic.sys", "{V ≤ (ac)²} invariant while |s| ≤ c, (z1, ω) block",
+          "a = 2λmax^(1/2)(P)‖PB‖", sliding.row(sliding.a_max_row)),
+    Claim(SEED_002, "appendix D, (D.7)–(D.8), smc_dynamic.sys", "‖z1‖ ≤ 2‖PB‖|s| = λmax^(−1/2)(P)·a|s|",
+          "2‖PB‖ = λmax^(−1/2)(P)·a, a = 2λmin(P)‖PB‖", sliding.row(sliding.d7_row)),
+    Claim(SEED_002, "§4.2.3, (4.38), sta.sys", "U_max ≥ ‖Az1 + Bz2‖ + |u0| on Φ_{c,c_ω}, independent of μ",
+          "∃ U_max", sliding.row(sliding.u_max_row)),
+    Claim(SEED_002, "§4.2.3, (4.43), sta.sys", "μ0 = (δ‖P0B0‖)⁻¹(k(c)/λmin(P_s))^(1/2), c = 1",
+          "μ0", sliding.row(sliding.mu0_row)),
+    Claim(SEED_002, "§4.2.3, Theorem 4, (4.44), sta.sys", "every μ < min(μ0, μ1) makes Λ invariant, s → 0 "
+          "in finite time", "μ < min(μ0, μ1)", sliding.row(sliding.theorem_4_row)),
+    Claim(SEED_002, "appendix C, (C.9)", "the terms of Ẇ from −A·z_r·ξ",
+          "−A·k_p·u0·ξ + A·k_I·ξ·∂_rV1 − A·k_I·ξ²/2", sliding.row(sliding.c9_row)),
+    Claim(SEED_002, "appendix C, (C.14)", "Young: −A k_p u0 ξ − A k_I ξ² ≤ A k_p² u0²/k_I − ½A k_I ξ²",
+          "true", sliding.row(sliding.c14_row)),
+    Claim(SEED_002, "appendix C, (C.22)", "A (and so d = A·k_I/4) explicitly", "A ≤ min(V_m/(2Z_m), "
+          "c·k_I·V_m^1/(2(k_p²Z_m^2 + k_I²Z_m^2)), c/(2k_I))",
+          pending("needs an explicit u0 and V1 (Proposition 1 only asserts they exist), whose extrema V_m, "
+                  "Z_m, Z_m^1, Z_m^2, V_m^1 the seed does not give. Also as printed: the second bound has "
+                  "Z_m^2 twice where (C.28)–(C.29) need k_I²·Z_m^1 for the |z_r∂_rV1| term, and V_m, "
+                  "V_m^1 are minima over unit balls, which contain the origin (so they are 0): they must be "
+                  "over the unit spheres")),
+    Claim(SEED_002, "appendix C, (C.48)", "the step (3/2)^(1/(2−α)) < 3/2 ⟹ (3/2)V ≤ (3/2)^(1/(2−α))V",
+          "(3/2)V ≤ (3/2)^(2/3)V", sliding.row(sliding.c48_row)),
+    Claim(SEED_002, "appendix C, (C.50)", "d in Ẇ ≤ −d·W^(1/(2−α)), α = 1/2", "d = 2A·k_I/3",
+          sliding.row(lambda: sliding.rate(Fraction(2, 3), "(C.50)'s d"))),
+    Claim(SEED_002, "appendix C, (C.46), (C.52)", "d in Ẇ ≤ −d·W^(1/(2−α)), α = 1/2", "d = A·k_I/4",
+          sliding.row(lambda: sliding.rate(Fraction(1, 4), "(C.52)'s d"))),
+]
+
 CLAIMS = [
     Claim(SEED_000, "Ex. 2.10", "controllability matrix C = [B AB]", "[[0, 1], [1, 0]]",
           equal(lambda c: _show(_controllability(c)), "[[0, 1], [1, 0]]")),
@@ -433,6 +477,7 @@ CLAIMS = [
                                  "ω = √3 and ωT = π/3: T* = π/(3√3) ≈ 0.6046 < ln 2 ≈ 0.693, so the loop "
                                  "is already unstable for delays between the two")),
     *SEED_001_PUBLISHED,
+    *SEED_002_PUBLISHED,
 ]
 
 

@@ -7,6 +7,7 @@ import math
 import subprocess
 import sys
 from fractions import Fraction
+from pathlib import Path
 
 import pytest
 
@@ -218,3 +219,216 @@ def test_table_1_alpha2_fails_condition_37_where_theta1_wraps_around() -> None:
         assert row["verdict"] == "differs" and "wraps around" in row["note"]
         recomputed = float(row["recomputed"].removeprefix("α2 ≤ "))
         assert bound <= recomputed <= bound * (1 + 1e-3)
+
+
+# Seed 002 §4 and appendices C–D. Hand facts for sta.sys's gains α1 = 3, α2 = 2 and smc_dynamic.sys's
+# (z1, ω) block A = [[−1, −1], [1, −2]], B = (1, 0).
+SEED_002_ROWS = [r for r in reproduce_all() if r["source"].startswith("seed 002")]
+
+
+def _row_002(source: str, quantity_starts: str = "") -> dict[str, str]:
+    (row,) = [r for r in SEED_002_ROWS if r["source"] == f"seed 002, {source}"
+              and r["quantity"].startswith(quantity_starts)]
+    return row
+
+
+def _lyapunov_residual(a: list[list[Fraction]], p: list[list[Fraction]]) -> list[list[Fraction]]:
+    """AᵀP + PA + I, by hand-written loops over Fractions."""
+    n = len(a)
+    return [[sum(a[k][i] * p[k][j] + p[i][k] * a[k][j] for k in range(n)) + (i == j) for j in range(n)]
+            for i in range(n)]
+
+
+def _p_s_closed_form(a1: Fraction, a2: Fraction) -> list[list[Fraction]]:
+    return [[(a2 + 1) / a1, Fraction(-1)], [Fraction(-1), (a1**2 + a2 + 1) / (a1 * a2)]]
+
+
+@pytest.mark.parametrize("a1, a2", [(3, 2), (1, 1), (Fraction(1, 3), 7), (5, Fraction(1, 2))])
+def test_seed_002_p_s_closed_form_solves_the_lyapunov_equation(a1, a2):
+    a1, a2 = Fraction(a1), Fraction(a2)
+    a_s = [[-a1 / 2, Fraction(1, 2)], [-a2 / 2, Fraction(0)]]
+    p = _p_s_closed_form(a1, a2)
+    assert _lyapunov_residual(a_s, p) == [[0, 0], [0, 0]]
+    assert p[0][0] > 0 and p[0][0] * p[1][1] - 1 > 0
+    from certify.reproduce_sliding import ALPHA1, ALPHA2, p_s
+    assert p_s().subs({ALPHA1: a1, ALPHA2: a2}).tolist() == p
+
+
+def test_seed_002_p_s_row():
+    row = _row_002("§4.2.3, (4.29)")
+    assert row["verdict"] == "reproduced" and "p12 = -1" in row["recomputed"]
+    assert "p11 = (α2 + 1)/α1" in row["recomputed"] and "p22 = (α1^2 + α2 + 1)/(α1*α2)" in row["recomputed"]
+
+
+def test_seed_002_s_max_is_c():
+    # P_s = [[1, −1], [−1, 2]] at (3, 2): det 1, k(1) = 1/2, P_s⁻¹ = [[2, 1], [1, 1]], max ζ1² = k·2 = 1
+    row = _row_002("§4.2.3, (4.32)–(4.33), sta.sys")
+    assert row["verdict"] == "reproduced" and row["recomputed"] == "k = 1/2, max |s| = k·(P_s⁻¹)_11 = 1"
+
+
+@pytest.mark.parametrize("c, mu", [(Fraction(1, 4), Fraction(1, 4)), (Fraction(1, 4), Fraction(1)),
+                                   (Fraction(1), Fraction(1, 4)), (Fraction(1), Fraction(1)),
+                                   (Fraction(4), Fraction(1, 4)), (Fraction(4), Fraction(1))])
+def test_seed_002_printed_v_bound_against_the_ellipse(c, mu):
+    # p11/p22 = 1/2: the printed bound is sqrt(1/2)·c/μ; the true max of ζ2 on ζᵀP_sζ = k = c/2 is
+    # sqrt(k·(P_s⁻¹)_22) = sqrt(c/2), so max |v| = sqrt(c/2)/μ: at c = 1/4, sqrt(1/2)/4 < sqrt(1/8)
+    printed, true = math.sqrt(0.5) * float(c) / float(mu), math.sqrt(float(c) / 2) / float(mu)
+    # a second method: sample the boundary ζ = sqrt(k)·L⁻ᵀ(cos θ, sin θ), P_s = LLᵀ (Cholesky by hand)
+    k = float(c) / 2
+    l11, l21, l22 = 1.0, -1.0, 1.0  # [[1, −1], [−1, 2]] = [[1, 0], [−1, 1]]·[[1, −1], [0, 1]]
+    sampled = 0.0
+    for i in range(20000):
+        u, w = math.cos(2 * math.pi * i / 20000), math.sin(2 * math.pi * i / 20000)
+        z2 = w / l22
+        z1 = (u - l21 * z2) / l11
+        assert abs(z1 * z1 - 2 * z1 * z2 + 2 * z2 * z2 - 1) < 1e-12
+        sampled = max(sampled, math.sqrt(k) * abs(z2) / float(mu))
+    assert abs(sampled - true) < 1e-6 * true
+    (row,) = [r for r in SEED_002_ROWS if r["quantity"] == f"|v| over Γ_{{c,μ}} at c = {c}, μ = {mu}"]
+    lo, hi = _enclosure(row["recomputed"].split(" ∈ ")[1].split(";")[0])
+    assert lo <= true <= hi
+    if c < 1:
+        assert printed < true and row["verdict"] == "differs" and "not an upper bound" in row["note"]
+    elif c == 1:
+        assert row["verdict"] == "reproduced" and abs(printed - true) < 1e-15
+    else:
+        assert printed > true and row["verdict"] == "reproduced"
+        assert row["note"].startswith("valid, not tight")
+
+
+# (z1, ω) block: AᵀP + PA = −I gives P = [[4/9, −1/18], [−1/18, 5/18]] (solved by hand: the (2, 2) entry
+# reads −2b... the three equations −2a + 2b = −1, −a − 3b + d = 0 ... checked below by the residual)
+P_SMC = [[Fraction(4, 9), Fraction(-1, 18)], [Fraction(-1, 18), Fraction(5, 18)]]
+A_SMC = [[Fraction(-1), Fraction(-1)], [Fraction(1), Fraction(-2)]]
+
+
+def _smc_numbers() -> tuple[float, float, list[float]]:
+    p = [[float(x) for x in row] for row in P_SMC]
+    tr, det = p[0][0] + p[1][1], p[0][0] * p[1][1] - p[0][1] ** 2
+    lam_min, lam_max = (tr - math.sqrt(tr * tr - 4 * det)) / 2, (tr + math.sqrt(tr * tr - 4 * det)) / 2
+    return lam_min, lam_max, [p[0][0], p[1][0]]  # PB = first column
+
+
+def _max_vdot_on_level(level: float, c: float) -> float:
+    """max of V̇ = −|y|² + 2yᵀPB·s over the ellipse yᵀPy = level and s = ±c, by sampling."""
+    _, _, pb = _smc_numbers()
+    p = [[float(x) for x in row] for row in P_SMC]
+    best = -math.inf
+    for i in range(20000):
+        th = 2 * math.pi * i / 20000
+        d = (math.cos(th), math.sin(th))
+        t = math.sqrt(level / (p[0][0] * d[0] ** 2 + 2 * p[0][1] * d[0] * d[1] + p[1][1] * d[1] ** 2))
+        y = (t * d[0], t * d[1])
+        best = max(best, -(y[0] ** 2 + y[1] ** 2) + 2 * abs(y[0] * pb[0] + y[1] * pb[1]) * c)
+    return best
+
+
+def test_seed_002_smc_block_p():
+    assert _lyapunov_residual(A_SMC, P_SMC) == [[0, 0], [0, 0]]
+    from certify.reproduce_sliding import iss_block
+    assert iss_block()[2].tolist() == P_SMC
+
+
+@pytest.mark.parametrize("c", [Fraction(1, 4), Fraction(1), Fraction(4)])
+def test_seed_002_a_of_4_23_is_too_small_and_4_34_suffices(c):
+    lam_min, lam_max, pb = _smc_numbers()
+    norm = math.hypot(*pb)
+    a_23, a_34 = 2 * lam_min * norm, 2 * math.sqrt(lam_max) * norm
+    assert _max_vdot_on_level((a_23 * float(c)) ** 2, float(c)) > 0.01 * float(c) ** 2  # V̇ > 0 somewhere
+    assert _max_vdot_on_level((a_34 * float(c)) ** 2, float(c)) < 0  # V̇ < 0 on the whole boundary
+    row = _row_002("§4.2.2, (4.23), smc_dynamic.sys")
+    assert row["verdict"] == "differs"
+    lo, hi = _enclosure(row["recomputed"].split(";")[0].removeprefix("a = "))
+    assert lo <= a_23 <= hi
+    # the witness y = t·PB, s = c: V̇ = t(2c − t)|PB|² > 0 for t < 2c, t = a·c/sqrt(PBᵀP·PB)
+    p = [[float(x) for x in r] for r in P_SMC]
+    ppb = [p[0][0] * pb[0] + p[0][1] * pb[1], p[1][0] * pb[0] + p[1][1] * pb[1]]
+    t = a_23 / math.sqrt(pb[0] * ppb[0] + pb[1] * ppb[1])
+    assert 0 < t < 2
+    lo, hi = _enclosure(row["recomputed"].split("t = ")[1].split("·c")[0])
+    assert lo <= t <= hi
+    row = _row_002("§4.2.3, (4.34), smc_dynamic.sys")
+    assert row["verdict"] == "reproduced"
+    lo, hi = _enclosure(row["recomputed"].split(" (")[0].removeprefix("a = "))
+    assert lo <= a_34 <= hi
+
+
+def test_seed_002_d7_needs_the_a_of_4_34():
+    lam_min, lam_max, pb = _smc_numbers()
+    # λmin ≈ 0.261 < λmax^(1/2) ≈ 0.679: λmax^(−1/2)·2λmin‖PB‖ < 2‖PB‖
+    assert lam_min < math.sqrt(lam_max)
+    row = _row_002("appendix D, (D.7)–(D.8), smc_dynamic.sys")
+    assert row["verdict"] == "differs"
+    lo, hi = _enclosure(row["recomputed"].split("= ")[-1])
+    assert lo <= 2 * lam_min * math.hypot(*pb) / math.sqrt(lam_max) <= hi
+
+
+def test_seed_002_mu_conditions_with_the_stand_in_constants():
+    # By hand: P_s = [[1, −1], [−1, 2]], ‖P_sB_s‖ = √5, λmin(P_s) = (3 − √5)/2, k = 1/2, p11/p22 = 1/2;
+    # δ = 4/5, δ_t = 1/2, δ_z = 1/5 (|e1|, |e2| ≤ 1, |cos| ≤ 1). c_ω² = 4λmax(P)‖PB‖².
+    lam_min, lam_max, pb = _smc_numbers()
+    level = 4 * lam_max * (pb[0] ** 2 + pb[1] ** 2)
+    # U_max = max |s − z1 − ω| + |−s + 3ω| over |s| ≤ 1, yᵀPy ≤ level: sample the boundary (s = ±1)
+    p = [[float(x) for x in r] for r in P_SMC]
+    u_max = 0.0
+    for i in range(20000):
+        th = 2 * math.pi * i / 20000
+        d = (math.cos(th), math.sin(th))
+        t = math.sqrt(level / (p[0][0] * d[0] ** 2 + 2 * p[0][1] * d[0] * d[1] + p[1][1] * d[1] ** 2))
+        z1, w = t * d[0], t * d[1]
+        for s in (-1.0, 1.0):
+            u_max = max(u_max, abs(s - z1 - w) + abs(-s + 3 * w))
+    row = _row_002("§4.2.3, (4.38), sta.sys")
+    lo, hi = _enclosure(row["recomputed"].split(" at ")[0].removeprefix("U_max = "))
+    assert lo - 1e-6 <= hi and abs(u_max - (lo + hi) / 2) < 1e-4 and row["verdict"] == "reproduced"
+    mu0 = math.sqrt(0.5 / ((3 - math.sqrt(5)) / 2)) / (0.8 * math.sqrt(5))
+    gamma = mu0 * (0.5 + 0.2 * u_max + 0.2 * 0.8) + 0.2 * (3 + math.sqrt(0.5))
+    mu1 = 1 / (2 * gamma * math.sqrt(5))
+    row = _row_002("§4.2.3, (4.43), sta.sys")
+    assert row["verdict"] == "not_reproduced" and "P0B0 is not defined" in row["note"]
+    lo, hi = _enclosure(row["recomputed"].split(" with")[0].removeprefix("μ0 = "))
+    assert lo <= mu0 <= hi
+    row = _row_002("§4.2.3, Theorem 4, (4.44), sta.sys")
+    lo, hi = _enclosure(row["recomputed"].split(" (")[0].removeprefix("min(μ0, μ1) = "))
+    assert abs(min(mu0, mu1) - (lo + hi) / 2) < 1e-4 and mu1 < mu0
+    text = (Path(__file__).resolve().parents[1] / "systems" / "sta.sys").read_text()
+    (line,) = [ln for ln in text.splitlines() if ln.startswith("parameter mu = ")]
+    mu = Fraction(line.removeprefix("parameter mu = "))
+    assert (f"μ = {mu} is above this bound" in row["note"]) == (min(mu0, mu1) < mu)
+
+
+def test_seed_002_appendix_c_against_hand_facts():
+    # (C.9): d/dt(−A z_r ξ) = −A(ż_r ξ + z_r ξ̇); at A = k_p = k_I = 1, u0 = z_r = ∂_rV1 = 0, ξ = 1 it is −1,
+    # the printed terms give −1/2
+    assert _row_002("appendix C, (C.9)")["verdict"] == "differs"
+    # (C.14): x² + xy + ½y² = (x + y/2)² + y²/4 ≥ 0 (true); ½x² + xy + ½y² = ½(x + y)² is the sharp form
+    # (C = 1/2), and x² + xy + ¼y² = (x + y/2)² (ξ² coefficient −3/4)
+    row = _row_002("appendix C, (C.14)")
+    assert row["verdict"] == "reproduced" and "can be 1/2" in row["note"] and "−3/4·A·k_I·ξ²" in row["note"]
+    assert (0.49 - 1 + 0.5) < 0  # C = 0.49 fails at x = 1, y = −1: 1/2 is sharp
+    # (C.48): (3/2)^(2/3) ≈ 1.31 < 3/2, so (3/2)V ≤ (3/2)^(2/3)V is false for V > 0
+    assert 1.5 ** (2 / 3) < 1.5 and _row_002("appendix C, (C.48)")["verdict"] == "differs"
+    # (C.50), (C.52): best d/(A k_I) = (2/3)^(2/3) ≈ 0.7631; 2/3 and 1/4 are below it
+    best = (2 / 3) ** (2 / 3)
+    for source, d in (("appendix C, (C.50)", 2 / 3), ("appendix C, (C.46), (C.52)", 1 / 4)):
+        row = _row_002(source)
+        assert row["verdict"] == "reproduced" and row["note"].startswith("valid, not tight")
+        lo, hi = _enclosure(row["recomputed"].split(" ∈ ")[1].split("·")[0])
+        assert lo <= best <= hi
+        lo, hi = _enclosure(row["note"].split("which is ")[1].split(" times")[0])
+        assert lo <= best / d <= hi
+    assert _row_002("appendix C, (C.22)")["verdict"] == "not_reproduced"
+
+
+def test_seed_002_rows_say_when_a_system_file_does_not_load(tmp_path, monkeypatch):
+    import certify.reproduce_sliding as sliding
+
+    (tmp_path / "sta.sys").write_text("system sta\nstate x,\n")
+    monkeypatch.setattr(sliding, "SYSTEMS_DIR", tmp_path)
+    sliding.parameters.cache_clear()
+    try:
+        rows = [c.evaluate(None) for c in CLAIMS if c.source == "seed 002" and "sta.sys" in c.example]
+    finally:
+        sliding.parameters.cache_clear()
+    assert rows and all(v == "not_reproduced" for _, v, _ in rows)
+    assert all("sta.sys" in note and "\n" not in note for _, _, note in rows)

@@ -1,0 +1,363 @@
+"""Seed 002 §4 (sliding modes with a state-dependent perturbation) and its appendices C and D, recomputed.
+
+The rows follow :mod:`certify.reproduce`: each printed formula is a claim, recomputed from its
+definitions in exact arithmetic (sympy over symbolic gains, rationals, and ``arb`` balls only for the
+square roots and eigenvalues that are irrational), with a verdict and the reason. The numbers are those
+of ``systems/smc_dynamic.sys`` and ``systems/sta.sys``, read from their parameters: the seed's (4.19)–(4.21)
+with s = L·z1 + z2 + H·ω, ω' = G·z1 + F·ω, and the super-twisting gains α1, α2, μ.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from fractions import Fraction
+from functools import cache
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import sympy
+from flint import arb
+
+from certify.dsl import load
+from certify.errors import InputError
+from certify.kernel import numbers as nb
+
+if TYPE_CHECKING:
+    from certify.reproduce import Evaluate, Outcome
+
+SYSTEMS_DIR = Path(__file__).resolve().parents[1] / "systems"
+#: Stand-ins for the constants of sta.sys's certificate (not generated yet): bounds of Δ = e1/2 + sin(z1)/5
+#: + sin(z2)/10 valid everywhere on the oscillator's unit circle, |e1|, |e2| ≤ 1.
+STAND_IN = {"delta": Fraction(4, 5), "delta_t": Fraction(1, 2), "delta_z": Fraction(1, 5)}
+ALPHA1, ALPHA2 = sympy.symbols("alpha1 alpha2", positive=True)
+
+
+@cache
+def parameters(name: str) -> dict[str, Fraction]:
+    """The exact parameters of ``systems/NAME.sys``."""
+    system = load(SYSTEMS_DIR / f"{name}.sys")
+    return {str(k): _rational(v) for k, v in system.parameter_values().items()}
+
+
+def row(evaluate: Callable[[], Outcome]) -> Evaluate:
+    """A claim's evaluation from one of the functions below; a row computed from the system files is
+    ``not_reproduced``, with the one-line reason, if one does not load."""
+    def run(_: object) -> Outcome:
+        try:
+            return evaluate()
+        except InputError as e:
+            return "(not computed)", "not_reproduced", f"a system file does not load: {e}"
+    return run
+
+
+def _rational(x: sympy.Expr) -> Fraction:
+    return Fraction(int(x.p), int(x.q))
+
+
+def _ball(x: Fraction) -> arb:
+    return arb(x.numerator) / x.denominator
+
+
+def _enclose(x: arb, digits: int = 6) -> str:
+    """An outward-rounded decimal enclosure of the ball ``x`` (computed at the kernel's precision)."""
+    from certify.reproduce import _outward  # the rows' decimal format; certify.reproduce imports this module
+
+    lo, hi = nb.bounds(x)
+    return _outward(Fraction(int(lo.p), int(lo.q)), Fraction(int(hi.p), int(hi.q)), digits)
+
+
+def lyapunov(a: sympy.Matrix) -> sympy.Matrix:
+    """The symmetric P with AᵀP + PA = −I, solved exactly (entries may be symbolic)."""
+    n = a.rows
+    names = sympy.symbols(f"p0:{n * n}")
+    p = sympy.Matrix(n, n, lambda i, j: names[min(i, j) * n + max(i, j)])
+    unknowns = sorted(p.free_symbols, key=str)
+    (solution,) = sympy.solve(list(a.T * p + p * a + sympy.eye(n)), unknowns, dict=True)
+    return sympy.simplify(p.subs(solution))
+
+
+def sta_matrix() -> sympy.Matrix:
+    """A_s of (4.29): ½[[−α1, 1], [−α2, 0]] (the STA in ζ = (⌈s⌋^{1/2}, μv))."""
+    return sympy.Rational(1, 2) * sympy.Matrix([[-ALPHA1, 1], [-ALPHA2, 0]])
+
+
+def p_s(alpha1: Fraction | None = None, alpha2: Fraction | None = None) -> sympy.Matrix:
+    """P_s of (4.29), symbolic in α1, α2 > 0 or at the given gains."""
+    p = lyapunov(sta_matrix())
+    return p if alpha1 is None else p.subs({ALPHA1: alpha1, ALPHA2: alpha2})
+
+
+def p_s_row() -> Outcome:
+    p = p_s()
+    det = sympy.factor(sympy.simplify(p.det()))
+    shown = (f"p11 = {sympy.factor(p[0, 0])}, p12 = {p[0, 1]}, p22 = {sympy.factor(p[1, 1])}; "
+             f"det P_s = {det}").replace("alpha", "α").replace("**", "^")
+    positive = bool(p[0, 0].is_positive and det.is_positive)
+    if p[0, 1] != -1 or not positive:
+        return shown, "differs", "the Lyapunov equation does not give p12 = −1 with P_s ≻ 0"
+    return shown, "reproduced", ("p12 = −1 is not a choice: entry (2, 2) of A_sᵀP_s + P_sA_s = −I reads "
+                                 "p12 = −1; P_s ≻ 0 for every α1, α2 > 0 (p11 > 0, det P_s > 0)")
+
+
+def _level_set(c: Fraction) -> tuple[Fraction, sympy.Matrix]:
+    """k(c) of (4.32) and P_s⁻¹ at sta.sys's gains."""
+    gains = parameters("sta")
+    p = p_s(gains["alpha1"], gains["alpha2"])
+    return _rational(p.det() / p[1, 1]) * c, p.inv()
+
+
+def s_max_row(c: Fraction) -> Outcome:
+    """(4.32)–(4.33): max |s| = max ζ1² over ζᵀP_sζ ≤ k is k·(P_s⁻¹)_11."""
+    k, inverse = _level_set(c)
+    s_max = k * _rational(inverse[0, 0])
+    shown = f"k = {k}, max |s| = k·(P_s⁻¹)_11 = {s_max}"
+    if s_max != c:
+        return shown, "differs", f"max |s| over Γ is {s_max}, not c = {c}"
+    return shown, "reproduced", ("(P_s⁻¹)_11 = p22/det P_s, so max ζ1² = c exactly for every α1, α2; and "
+                                 "s = ζ1|ζ1| takes every value of [−c, c] on Γ, which is (4.33)")
+
+
+def v_bound(c: Fraction, mu: Fraction) -> Outcome:
+    """The printed |v| ≤ (1/μ)·sqrt(p11/p22)·c of (4.33) against max |v| = sqrt(k·(P_s⁻¹)_22)/μ on Γ."""
+    gains = parameters("sta")
+    p = p_s(gains["alpha1"], gains["alpha2"])
+    k, inverse = _level_set(c)
+    ratio = _rational(p[0, 0] / p[1, 1])
+    printed_sq, true_sq = ratio * c**2 / mu**2, k * _rational(inverse[1, 1]) / mu**2  # both squared, exact
+    with nb.working_precision():
+        printed, true = _ball(printed_sq).sqrt(), _ball(true_sq).sqrt()
+        shown = f"max |v| = ({true_sq})^(1/2) ∈ {_enclose(true)}; printed bound ∈ {_enclose(printed)}"
+    if printed_sq == true_sq:
+        return shown, "reproduced", "at c = 1 the printed bound is the maximum"
+    if printed_sq > true_sq:
+        return shown, "reproduced", (f"valid, not tight: the true maximum is sqrt(c·p11/p22)/μ, the printed "
+                                     f"bound is sqrt(c) = {c}^(1/2) times it")
+    zeta1_sq = k * _rational(inverse[0, 1]) ** 2 / _rational(inverse[1, 1])  # ζ* = (k/(P⁻¹)_22)^½·P⁻¹e2
+    return shown, "differs", (
+        f"not an upper bound for c < 1: the point ζ* = (k/(P_s⁻¹)_22)^(1/2)·P_s⁻¹e2 of ∂Γ is s = {zeta1_sq}, "
+        f"v = ({true_sq})^(1/2) > ({printed_sq})^(1/2); the maximum is sqrt(c·p11/p22)/μ, the printed "
+        "bound sqrt(p11/p22)·c/μ is sqrt(c) times it")
+
+
+def iss_block(name: str = "smc_dynamic") -> tuple[sympy.Matrix, sympy.Matrix, sympy.Matrix]:
+    """A, B of (4.21)'s (z1, ω) block for systems/NAME.sys (ż1 = z2 = s − L·z1 − H·ω), and P of (4.22)."""
+    q = parameters(name)
+    a = sympy.Matrix([[-q["L"], -q["H"]], [q["G"], q["F"]]])
+    b = sympy.Matrix([1, 0])
+    return a, b, lyapunov(a)
+
+
+def _eigen(p: sympy.Matrix) -> tuple[arb, arb]:
+    """λmin, λmax of a rational symmetric 2×2 matrix, as balls (call at working precision)."""
+    tr, det = _ball(_rational(p.trace())), _ball(_rational(p.det()))
+    root = (tr * tr - 4 * det).sqrt()
+    return (tr - root) / 2, (tr + root) / 2
+
+
+def _a_values(name: str = "smc_dynamic") -> tuple[arb, arb, Fraction, Fraction, Fraction]:
+    """(4.23)'s and (4.34)'s a, ‖PB‖², det P and BᵀP³B (call at working precision)."""
+    _, b, p = iss_block(name)
+    pb_sq, det, p3 = (_rational(x) for x in ((b.T * p * p * b)[0], p.det(), (b.T * p**3 * b)[0]))
+    lam_min, lam_max = _eigen(p)
+    norm = _ball(pb_sq).sqrt()
+    return 2 * lam_min * norm, 2 * lam_max.sqrt() * norm, pb_sq, det, p3
+
+
+def a_min_row() -> Outcome:
+    """(4.23): is {V ≤ (ac)²} invariant while |s| ≤ c with a = 2λmin(P)‖PB‖? A witness on its boundary.
+
+    At y = t·PB, s = c: V̇ = −|y|² + 2yᵀPB·s = t(2c − t)‖PB‖², positive for 0 < t < 2c, and V(y) =
+    t²·BᵀP³B; on the boundary t² = a²c²/BᵀP³B = 4λmin²‖PB‖²c²/BᵀP³B ≤ 4·det(P)·‖PB‖²c²/BᵀP³B (since
+    λmin² ≤ λminλmax), a rational bound below 4c².
+    """
+    with nb.working_precision():
+        a, _, pb_sq, det, p3 = _a_values()
+        t_bound = det * pb_sq / p3  # (t/2c)² ≤ this, exactly
+        t = a / _ball(p3).sqrt()  # t/c on the boundary
+        shown = f"a = {_enclose(a)}; witness y = t·PB, s = c, t = {_enclose(t)}·c: V̇ > 0"
+    if t_bound >= 1:
+        return shown, "not_reproduced", "the witness y = t·PB does not apply here (t ≥ 2c)"
+    return shown, "differs", (
+        f"with this a the set is not invariant: P = {iss_block()[2].tolist()} (AᵀP + PA = −I), and at "
+        f"y = t·PB, s = c on the boundary V = (ac)², V̇ = t(2c − t)‖PB‖² > 0, because (t/2c)² = "
+        f"λmin²‖PB‖²/BᵀP³B ≤ det P·‖PB‖²/BᵀP³B = {t_bound} < 1. (4.23) has λmin where (4.34) has "
+        "λmax^(1/2)")
+
+
+def a_max_row() -> Outcome:
+    """(4.34): a = 2λmax^{1/2}(P)‖PB‖ suffices: on V = (ac)², |y|² ≥ V/λmax = 4‖PB‖²c², so |y| ≥ 2‖PB‖|s|
+    and V̇ ≤ −|y|(|y| − 2‖PB‖|s|) ≤ 0."""
+    with nb.working_precision():
+        a_min, a_max, *_ = _a_values()
+        shown = f"a = {_enclose(a_max)} (the a of (4.23) is {_enclose(a_min)})"
+    return shown, "reproduced", ("on the boundary V = (ac)², |y|² ≥ V/λmax(P) = 4‖PB‖²c², so |y| ≥ 2‖PB‖|s| "
+                                 "and V̇ = −|y|² + 2yᵀPB·s ≤ −|y|(|y| − 2‖PB‖|s|) ≤ 0 while |s| ≤ c: "
+                                 "{V ≤ c_ω²} is invariant for every c_ω ≥ ac")
+
+
+def d7_row() -> Outcome:
+    """(D.7): 2‖PB‖ = λmax^{−1/2}(P)·a holds for (4.34)'s a; (D.8) defines a as in (4.23)."""
+    with nb.working_precision():
+        a_min, _, pb_sq, _, _ = _a_values()
+        lam_max = _eigen(iss_block()[2])[1]
+        two_pb, scaled = 2 * _ball(pb_sq).sqrt(), a_min / lam_max.sqrt()
+        shown = f"2‖PB‖ = {_enclose(two_pb)}; λmax^(−1/2)·a with (D.8)'s a = {_enclose(scaled)}"
+        smaller = bool(scaled < two_pb)
+    if not smaller:
+        return shown, "not_reproduced", "the two sides are not provably different at the kernel's precision"
+    return shown, "differs", ("(D.7) is the identity a = 2λmax^(1/2)‖PB‖ of (4.34), which the argument (D.9) "
+                              "needs; (D.8) then defines a = 2λmin(P)‖PB‖ as (4.23) does, and with that a "
+                              "λmax^(−1/2)·a = 2‖PB‖·λmin/λmax^(1/2) is smaller than 2‖PB‖")
+
+
+#: Appendix C (Theorem 1's proof) with α = 1/2: the facts recomputed symbolically.
+K_P, K_I, A_, U0, XI, ZR, DV1 = sympy.symbols("k_p k_I A u0 xi z_r dV1", real=True)
+
+
+def c9_row() -> Outcome:
+    """(C.9): the terms of Ẇ from −A·z_r·ξ, with ż_r = k_p·u0 + k_I·ξ and ξ̇ = −k_I·∂_rV1."""
+    terms = sympy.expand(-A_ * ((K_P * U0 + K_I * XI) * XI + ZR * (-K_I * DV1)))
+    printed = -A_ * K_P * U0 * XI + A_ * K_I * XI * DV1 - A_ * K_I * XI**2 / 2
+    shown = str(terms).replace("xi", "ξ").replace("**", "^").replace("dV1", "∂_rV1")
+    if sympy.expand(terms - printed) == 0:
+        return shown, "reproduced", ""
+    return shown, "differs", ("the derivative of −A·z_r·ξ is −A·k_p·u0·ξ − A·k_I·ξ² + A·k_I·z_r·∂_rV1: the "
+                              "printed (C.9) has ξ·∂_rV1 for z_r·∂_rV1 and ξ²/2 for ξ²; (C.13) has the "
+                              "recomputed terms (bounded by their absolute value), so the proof goes on "
+                              "from the right expression")
+
+
+def _gram_pivots(m: sympy.Matrix) -> list[sympy.Expr]:
+    """The LDLᵀ pivots of a symmetric 2×2 matrix."""
+    return [m[0, 0], m[1, 1] - m[0, 1] ** 2 / m[0, 0]]
+
+
+def c14_row() -> Outcome:
+    """(C.14): −A k_p u0 ξ − A k_I ξ² ≤ A k_p² u0²/k_I − ½ A k_I ξ² for A, k_I > 0.
+
+    RHS − LHS = (A/k_I)·(x² + xy + ½y²) in x = k_p·u0, y = k_I·ξ: true iff the Gram matrix is ⪰ 0;
+    with a free coefficient C of x² (or 1 − β of y²) the sharp constants are where its determinant is 0.
+    """
+    x, y, c, beta = sympy.symbols("x y C beta", real=True)
+    gap = sympy.expand((A_ * K_P**2 * U0**2 / K_I - A_ * K_I * XI**2 / 2)
+                       - (-A_ * K_P * U0 * XI - A_ * K_I * XI**2))
+    form = sympy.expand(gap * K_I / A_).subs({U0: x / K_P, XI: y / K_I})
+    gram = sympy.Matrix([[form.coeff(x, 2), form.coeff(x, 1).coeff(y, 1) / 2],
+                         [form.coeff(x, 1).coeff(y, 1) / 2, form.coeff(y, 2)]])
+    pivots = _gram_pivots(gram)
+    best_c = sympy.solve(sympy.Matrix([[c, gram[0, 1]], [gram[0, 1], gram[1, 1]]]).det(), c)[0]
+    best_beta = sympy.solve(sympy.Matrix([[gram[0, 0], gram[0, 1]], [gram[0, 1], 1 - beta]]).det(), beta)[0]
+    shown = f"RHS − LHS = (A/k_I)·({form}) with x = k_p·u0, y = k_I·ξ; LDLᵀ pivots {pivots}"
+    if not all(p > 0 for p in pivots):
+        return shown, "differs", "the Gram matrix of RHS − LHS is not positive semidefinite"
+    return shown, "reproduced", (
+        f"true (x² + xy + ½y² = (x + y/2)² + y²/4), and loose: the Gram matrix is positive definite, so "
+        f"the coefficient 1 of A·k_p²·u0²/k_I can be {best_c} (keeping −½A·k_I·ξ²), or −½A·k_I·ξ² can be "
+        f"−{best_beta}·A·k_I·ξ² (keeping 1)")
+
+
+def c48_row() -> Outcome:
+    """(C.48)'s step '(3/2)^{1/(2−α)} < 3/2 ⟹ (3/2)V ≤ (3/2)^{1/(2−α)}V' (α = 1/2, V > 0): compare cubes."""
+    lhs_cubed, rhs_cubed = Fraction(3, 2) ** 3, Fraction(3, 2) ** 2  # ((3/2)^(2/3))³ = 9/4
+    shown = f"(3/2)³ = {lhs_cubed} > ((3/2)^(2/3))³ = {rhs_cubed}: (3/2)V > (3/2)^(2/3)V"
+    if lhs_cubed <= rhs_cubed:
+        return shown, "reproduced", ""
+    return shown, "differs", ("the step is reversed: (3/2)^(2/3) < 3/2 gives (3/2)^(2/3)V ≤ (3/2)V, which is "
+                              "what the conclusion W^(2/3) ≤ (3/2)V of (C.48) needs, so the conclusion holds")
+
+
+def rate(published: Fraction, name: str) -> Outcome:
+    """(C.46)–(C.52): the best d with Ẇ ≤ −d·W^{2/3} from W ≤ (3/2)V^{3/2} and Ẇ ≤ −A·k_I·V (α = 1/2).
+
+    V ≥ ((2/3)W)^{2/3}, so Ẇ ≤ −A·k_I·(2/3)^{2/3}·W^{2/3}, and equality in both inequalities shows no
+    larger d follows from them: d/(A·k_I) = (4/9)^{1/3}, compared through cubes.
+    """
+    best_cubed = Fraction(4, 9)
+    with nb.working_precision():
+        shown = f"best d = (2/3)^(2/3)·A·k_I ∈ {_enclose(_ball(best_cubed).root(3), 4)}·A·k_I"
+    if published**3 > best_cubed:
+        return shown, "differs", f"{name} is larger than the two inequalities give"
+    with nb.working_precision():
+        factor = _enclose(_ball(best_cubed).root(3) / _ball(published), 3)
+    return shown, "reproduced", (f"valid, not tight: {name} = {published}·A·k_I is below the best d, "
+                                 f"which is {factor} times larger")
+
+
+def _u_max(level: arb, c: Fraction) -> arb:
+    """(4.38)'s U_max: max of |z2| + |u0| (‖Az1 + Bz2‖ = |ż1| = |z2| for the double integrator) over
+    Φ = {|s| ≤ c, yᵀPy ≤ level}, y = (z1, ω), with z2 = s − L·z1 − H·ω and u0 = −L·z2 − H(G·z1 + F·ω).
+
+    |z2| + |u0| is the largest of σ1·z2 + σ2·u0 over signs σ; each is linear, (q_s, g)·(s, y), and its
+    maximum over Φ is |q_s|·c + (level·gᵀP⁻¹g)^{1/2} (call at working precision).
+    """
+    lv, h, g_, f = (parameters("sta")[k] for k in ("L", "H", "G", "F"))
+    z2 = sympy.Matrix([1, -lv, -h])  # coefficients of (s, z1, ω)
+    u0 = -lv * z2 + sympy.Matrix([0, -h * g_, -h * f])
+    inverse = iss_block("sta")[2].inv()
+    values = []
+    for form in (z2 + u0, z2 - u0):  # the signs σ and −σ give the same maximum
+        g = form[1:, 0]
+        reach = (level * _ball(_rational((g.T * inverse * g)[0]))).sqrt()
+        values.append(_ball(abs(_rational(form[0])) * c) + reach)
+    return values[0].max(values[1])
+
+
+def _sta_constants() -> tuple[dict[str, Fraction], Fraction | None, str]:
+    """δ, δ_t, δ_z, the certified μ_max and where they come from (for now the stand-in :data:`STAND_IN`)."""
+    return STAND_IN, None, "stand-in bounds valid on the whole unit circle of the oscillator"
+
+
+def _gains(c: Fraction) -> dict[str, arb]:
+    """U_max, μ0, γ and μ1 of (4.38), (4.43)–(4.44) for sta.sys, c_ω² at its infimum (ac)² (call at working
+    precision); P0B0 of (4.43), which the seed does not define, read as P_sB_s."""
+    constants, _, _ = _sta_constants()
+    delta, delta_t, delta_z = (_ball(constants[k]) for k in ("delta", "delta_t", "delta_z"))
+    alpha1 = parameters("sta")["alpha1"]
+    p = p_s(alpha1, parameters("sta")["alpha2"])
+    k = _level_set(c)[0]
+    _, a_max, *_ = _a_values("sta")
+    level = (a_max * _ball(c)) ** 2
+    u_max = _u_max(level, c)
+    psbs = _ball(_rational(p[0, 1] ** 2 + p[1, 1] ** 2)).sqrt()
+    lam_min = _eigen(p)[0]
+    mu0 = (_ball(k) / lam_min).sqrt() / (delta * psbs)
+    gamma = (mu0 * (delta_t + delta_z * u_max + delta_z * delta)
+             + delta_z * (_ball(alpha1) + _ball(_rational(p[0, 0] / p[1, 1])).sqrt()) * _ball(c).sqrt())
+    mu1 = 1 / (2 * gamma * psbs)
+    return {"level": level, "u_max": u_max, "mu0": mu0, "gamma": gamma, "mu1": mu1}
+
+
+def u_max_row() -> Outcome:
+    with nb.working_precision():
+        g = _gains(Fraction(1))
+        shown = f"U_max = {_enclose(g['u_max'], 4)} at c = 1, c_ω² = (ac)² ∈ {_enclose(g['level'], 4)}"
+    return shown, "reproduced", ("Φ = {|s| ≤ c, V(z1, ω) ≤ c_ω²} does not involve μ (Lemma 1, by (4.33)), "
+                                 "and |z2| + |u0| is a maximum of linear forms of (s, z1, ω) on it; c_ω² at "
+                                 "the infimum (4.34) allows")
+
+
+def mu0_row() -> Outcome:
+    with nb.working_precision():
+        shown = f"μ0 = {_enclose(_gains(Fraction(1))['mu0'], 4)} with P0B0 read as P_sB_s"
+    constants, _, origin = _sta_constants()
+    return shown, "not_reproduced", (f"P0B0 is not defined in the seed; read as P_sB_s, ‖P_sB_s‖ = "
+                                     f"(p12² + p22²)^(1/2), with δ = {constants['delta']} ({origin})")
+
+
+def theorem_4_row() -> Outcome:
+    constants, mu_max, origin = _sta_constants()
+    with nb.working_precision():
+        g = _gains(Fraction(1))
+        bound = g["mu0"].min(g["mu1"])
+        shown = (f"min(μ0, μ1) = {_enclose(bound, 4)} (μ0 = {_enclose(g['mu0'], 4)}, γ = "
+                 f"{_enclose(g['gamma'], 4)}, μ1 = {_enclose(g['mu1'], 4)})")
+        mu = parameters("sta")["mu"]
+        below = bool(bound < _ball(mu))
+    used = (f"δ = {constants['delta']}, δ_t = {constants['delta_t']}, δ_z = {constants['delta_z']} "
+            f"({origin}), P0B0 read as P_sB_s, c_ω² = (ac)²")
+    if mu_max is None:
+        return shown, "not_reproduced", (
+            f"sta.sys has no verified certificate yet, so no μ_max to compare with; {used}. "
+            + (f"sta.sys's μ = {mu} is above this bound: the seed's condition does not cover it"
+               if below else f"sta.sys's μ = {mu} satisfies the seed's condition"))
+    return shown, "not_reproduced", used
