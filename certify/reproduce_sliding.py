@@ -9,11 +9,13 @@ with s = L·z1 + z2 + H·ω, ω' = G·z1 + F·ω, and the super-twisting gains �
 
 from __future__ import annotations
 
+import json
 from collections.abc import Callable
+from dataclasses import dataclass
 from fractions import Fraction
 from functools import cache
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import sympy
 from flint import arb
@@ -21,12 +23,14 @@ from flint import arb
 from certify.dsl import load
 from certify.errors import InputError
 from certify.kernel import numbers as nb
+from certify.kernel.errors import FormatError
+from certify.results import VERIFIED
 
 if TYPE_CHECKING:
     from certify.reproduce import Evaluate, Outcome
 
 SYSTEMS_DIR = Path(__file__).resolve().parents[1] / "systems"
-#: Stand-ins for the constants of sta.sys's certificate (not generated yet): bounds of Δ = e1/2 + sin(z1)/5
+#: Stand-ins for the constants of sta.sys's certificate while there is none: bounds of Δ = e1/2 + sin(z1)/5
 #: + sin(z2)/10 valid everywhere on the oscillator's unit circle, |e1|, |e2| ≤ 1.
 STAND_IN = {"delta": Fraction(4, 5), "delta_t": Fraction(1, 2), "delta_z": Fraction(1, 5)}
 ALPHA1, ALPHA2 = sympy.symbols("alpha1 alpha2", positive=True)
@@ -283,7 +287,7 @@ def rate(published: Fraction, name: str) -> Outcome:
                                  f"which is {factor} times larger")
 
 
-def _u_max(level: arb, c: Fraction) -> arb:
+def _u_max(level: arb, c: Fraction, p: sympy.Matrix) -> arb:
     """(4.38)'s U_max: max of |z2| + |u0| (‖Az1 + Bz2‖ = |ż1| = |z2| for the double integrator) over
     Φ = {|s| ≤ c, yᵀPy ≤ level}, y = (z1, ω), with z2 = s − L·z1 − H·ω and u0 = −L·z2 − H(G·z1 + F·ω).
 
@@ -293,71 +297,128 @@ def _u_max(level: arb, c: Fraction) -> arb:
     lv, h, g_, f = (parameters("sta")[k] for k in ("L", "H", "G", "F"))
     z2 = sympy.Matrix([1, -lv, -h])  # coefficients of (s, z1, ω)
     u0 = -lv * z2 + sympy.Matrix([0, -h * g_, -h * f])
-    inverse = iss_block("sta")[2].inv()
     values = []
     for form in (z2 + u0, z2 - u0):  # the signs σ and −σ give the same maximum
         g = form[1:, 0]
-        reach = (level * _ball(_rational((g.T * inverse * g)[0]))).sqrt()
+        reach = (level * _ball(_rational((g.T * p.inv() * g)[0]))).sqrt()
         values.append(_ball(abs(_rational(form[0])) * c) + reach)
     return values[0].max(values[1])
 
 
-def _sta_constants() -> tuple[dict[str, Fraction], Fraction | None, str]:
-    """δ, δ_t, δ_z, the certified μ_max and where they come from (for now the stand-in :data:`STAND_IN`)."""
-    return STAND_IN, None, "stand-in bounds valid on the whole unit circle of the oscillator"
+@dataclass(frozen=True)
+class StaData:
+    """What Theorem 4's gains are evaluated with: the gains, level c, ISS set {yᵀPy ≤ level} (``None``: the
+    infimum (ac)² of (4.34)), the bounds δ, δ_t, δ_z of Assumption 2 and the certified μ_max."""
+
+    alpha1: Fraction
+    alpha2: Fraction
+    mu: Fraction
+    c: Fraction
+    p: sympy.Matrix
+    level: Fraction | None
+    constants: dict[str, Fraction]
+    mu_max: Fraction | None
+    origin: str
 
 
-def _gains(c: Fraction) -> dict[str, arb]:
-    """U_max, μ0, γ and μ1 of (4.38), (4.43)–(4.44) for sta.sys, c_ω² at its infimum (ac)² (call at working
-    precision); P0B0 of (4.43), which the seed does not define, read as P_sB_s."""
-    constants, _, _ = _sta_constants()
-    delta, delta_t, delta_z = (_ball(constants[k]) for k in ("delta", "delta_t", "delta_z"))
-    alpha1 = parameters("sta")["alpha1"]
-    p = p_s(alpha1, parameters("sta")["alpha2"])
-    k = _level_set(c)[0]
-    _, a_max, *_ = _a_values("sta")
-    level = (a_max * _ball(c)) ** 2
-    u_max = _u_max(level, c)
+def _verified(path: Path) -> tuple[dict[str, Any] | None, str]:
+    """The first kernel-verified ``sliding_mode`` certificate of the proof file ``path``, or why there is
+    none."""
+    from certify.kernel.verify import verify_file  # the kernel only, as certify verify
+
+    if not path.is_file():
+        return None, f"{path.name} is not generated yet"
+    try:
+        verdict = verify_file(path)
+    except FormatError as e:
+        return None, f"{path.name}: {e}"
+    certificates = json.loads(path.read_text()).get("certificates", [])
+    for raw, checked in zip(certificates, verdict.certificates, strict=False):
+        if raw.get("kind") == "sliding_mode" and checked.verdict == VERIFIED:
+            return raw, f"{path.name}, verified by the kernel"
+    return None, f"{path.name} has no verified sliding_mode certificate"
+
+
+@cache
+def sta_data() -> StaData:
+    """sta.sys's certificate (proofs/sta.cert.json) when the kernel verifies it, else the file's parameters
+    with the stand-ins :data:`STAND_IN` and c = 1."""
+    cert, origin = _verified(SYSTEMS_DIR.parent / "proofs" / "sta.cert.json")
+    if cert is None:
+        q = parameters("sta")
+        return StaData(q["alpha1"], q["alpha2"], q["mu"], Fraction(1), iss_block("sta")[2], None, STAND_IN,
+                       None, f"{origin}: stand-in bounds valid on the whole unit circle of the oscillator")
+    inst, claims = cert["instantiation"], cert["claims"]
+    gains = {k: Fraction(v) for k, v in inst["gains"].items()}
+    (block,) = inst["iss"]
+    p = sympy.Matrix([[sympy.Rational(x) for x in r] for r in block["P"]])
+    return StaData(gains["alpha1"], gains["alpha2"], gains["mu"], Fraction(inst["level"]), p,
+                   Fraction(block["level"]), {k: Fraction(claims[k]) for k in STAND_IN},
+                   Fraction(claims["mu_max"]), origin)
+
+
+def _gains(d: StaData) -> dict[str, arb]:
+    """U_max, μ0, γ and μ1 of (4.38), (4.43)–(4.44) (call at working precision); P0B0 of (4.43), which the
+    seed does not define, read as P_sB_s."""
+    delta, delta_t, delta_z = (_ball(d.constants[k]) for k in ("delta", "delta_t", "delta_z"))
+    p = p_s(d.alpha1, d.alpha2)
+    k = _rational(p.det() / p[1, 1]) * d.c
+    if d.level is None:
+        _, a_max, *_ = _a_values("sta")
+        level = (a_max * _ball(d.c)) ** 2
+    else:
+        level = _ball(d.level)
+    u_max = _u_max(level, d.c, d.p)
     psbs = _ball(_rational(p[0, 1] ** 2 + p[1, 1] ** 2)).sqrt()
-    lam_min = _eigen(p)[0]
-    mu0 = (_ball(k) / lam_min).sqrt() / (delta * psbs)
+    mu0 = (_ball(k) / _eigen(p)[0]).sqrt() / (delta * psbs)
     gamma = (mu0 * (delta_t + delta_z * u_max + delta_z * delta)
-             + delta_z * (_ball(alpha1) + _ball(_rational(p[0, 0] / p[1, 1])).sqrt()) * _ball(c).sqrt())
+             + delta_z * (_ball(d.alpha1) + _ball(_rational(p[0, 0] / p[1, 1])).sqrt()) * _ball(d.c).sqrt())
     mu1 = 1 / (2 * gamma * psbs)
     return {"level": level, "u_max": u_max, "mu0": mu0, "gamma": gamma, "mu1": mu1}
 
 
+def _used(d: StaData) -> str:
+    level = "c_ω² = (ac)², the infimum (4.34) allows" if d.level is None else f"c_ω² = {d.level}"
+    return (f"c = {d.c}, {level}, δ = {d.constants['delta']}, δ_t = {d.constants['delta_t']}, δ_z = "
+            f"{d.constants['delta_z']} ({d.origin})")
+
+
 def u_max_row() -> Outcome:
+    d = sta_data()
     with nb.working_precision():
-        g = _gains(Fraction(1))
-        shown = f"U_max = {_enclose(g['u_max'], 4)} at c = 1, c_ω² = (ac)² ∈ {_enclose(g['level'], 4)}"
+        g = _gains(d)
+        shown = f"U_max = {_enclose(g['u_max'], 4)} with c_ω² ∈ {_enclose(g['level'], 4)}"
     return shown, "reproduced", ("Φ = {|s| ≤ c, V(z1, ω) ≤ c_ω²} does not involve μ (Lemma 1, by (4.33)), "
-                                 "and |z2| + |u0| is a maximum of linear forms of (s, z1, ω) on it; c_ω² at "
-                                 "the infimum (4.34) allows")
+                                 "and |z2| + |u0| is a maximum of linear forms of (s, z1, ω) on it; "
+                                 f"{_used(d)}")
 
 
 def mu0_row() -> Outcome:
+    d = sta_data()
     with nb.working_precision():
-        shown = f"μ0 = {_enclose(_gains(Fraction(1))['mu0'], 4)} with P0B0 read as P_sB_s"
-    constants, _, origin = _sta_constants()
-    return shown, "not_reproduced", (f"P0B0 is not defined in the seed; read as P_sB_s, ‖P_sB_s‖ = "
-                                     f"(p12² + p22²)^(1/2), with δ = {constants['delta']} ({origin})")
+        shown = f"μ0 = {_enclose(_gains(d)['mu0'], 4)} with P0B0 read as P_sB_s"
+    return shown, "not_reproduced", ("P0B0 is not defined in the seed; read as P_sB_s, ‖P_sB_s‖ = "
+                                     f"(p12² + p22²)^(1/2); {_used(d)}")
 
 
 def theorem_4_row() -> Outcome:
-    constants, mu_max, origin = _sta_constants()
+    """Theorem 4's μ < min(μ0, μ1) beside the certified μ_max (the kernel proves every μ ≤ μ_max)."""
+    d = sta_data()
     with nb.working_precision():
-        g = _gains(Fraction(1))
+        g = _gains(d)
         bound = g["mu0"].min(g["mu1"])
         shown = (f"min(μ0, μ1) = {_enclose(bound, 4)} (μ0 = {_enclose(g['mu0'], 4)}, γ = "
                  f"{_enclose(g['gamma'], 4)}, μ1 = {_enclose(g['mu1'], 4)})")
-        mu = parameters("sta")["mu"]
-        below = bool(bound < _ball(mu))
-    used = (f"δ = {constants['delta']}, δ_t = {constants['delta_t']}, δ_z = {constants['delta_z']} "
-            f"({origin}), P0B0 read as P_sB_s, c_ω² = (ac)²")
-    if mu_max is None:
-        return shown, "not_reproduced", (
-            f"sta.sys has no verified certificate yet, so no μ_max to compare with; {used}. "
-            + (f"sta.sys's μ = {mu} is above this bound: the seed's condition does not cover it"
-               if below else f"sta.sys's μ = {mu} satisfies the seed's condition"))
-    return shown, "not_reproduced", used
+        covers_mu = bool(_ball(d.mu) < bound)
+        inside = None if d.mu_max is None else bool(bound <= _ball(d.mu_max))
+        outside = d.mu_max is not None and bool(bound > _ball(d.mu_max))
+    used = (f"P0B0 read as P_sB_s, {_used(d)}. sta.sys's μ = {d.mu} "
+            + ("satisfies the seed's condition" if covers_mu else "does not satisfy the seed's condition"))
+    if d.mu_max is None:
+        return shown, "not_reproduced", f"no certificate of sta.sys, so no μ_max to compare with; {used}"
+    if inside:
+        return shown, "reproduced", (f"every μ < min(μ0, μ1) is at most the certified μ_max = {d.mu_max}, "
+                                     f"for which the kernel proves the super-twisting inequality; {used}")
+    gap = f"the μ in (μ_max, min(μ0, μ1)) = ({d.mu_max}, …)" if outside else "some μ < min(μ0, μ1)"
+    return shown, "not_reproduced", (f"the kernel certifies μ ≤ μ_max = {d.mu_max} only: {gap} are claimed "
+                                     f"by the seed and not certified; {used}")

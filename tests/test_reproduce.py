@@ -7,7 +7,6 @@ import math
 import subprocess
 import sys
 from fractions import Fraction
-from pathlib import Path
 
 import pytest
 
@@ -363,10 +362,20 @@ def test_seed_002_d7_needs_the_a_of_4_34():
     assert lo <= 2 * lam_min * math.hypot(*pb) / math.sqrt(lam_max) <= hi
 
 
-def test_seed_002_mu_conditions_with_the_stand_in_constants():
-    # By hand: P_s = [[1, −1], [−1, 2]], ‖P_sB_s‖ = √5, λmin(P_s) = (3 − √5)/2, k = 1/2, p11/p22 = 1/2;
-    # δ = 4/5, δ_t = 1/2, δ_z = 1/5 (|e1|, |e2| ≤ 1, |cos| ≤ 1). c_ω² = 4λmax(P)‖PB‖².
-    lam_min, lam_max, pb = _smc_numbers()
+def _stand_in(mu_max: Fraction | None = None):
+    import sympy
+
+    from certify.reproduce_sliding import StaData
+    # |Δ| ≤ 1/2 + 1/5 + 1/10, |∂_eΔ·f_e| = |e2|/2 ≤ 1/2, |∂_zΔ| ≤ 1/5 on the oscillator's unit circle
+    constants = {"delta": Fraction(4, 5), "delta_t": Fraction(1, 2), "delta_z": Fraction(1, 5)}
+    return StaData(Fraction(3), Fraction(2), Fraction(1, 5), Fraction(1), sympy.Matrix(P_SMC), None,
+                   constants, mu_max, "test")
+
+
+def _hand_gains() -> tuple[float, float, float]:
+    """U_max, μ0 and μ1 by hand for α = (3, 2), c = 1, δ = 4/5, δ_t = 1/2, δ_z = 1/5, c_ω² = 4λmax(P)‖PB‖²."""
+    # P_s = [[1, −1], [−1, 2]], ‖P_sB_s‖ = √5, λmin(P_s) = (3 − √5)/2, k = 1/2, p11/p22 = 1/2
+    _, lam_max, pb = _smc_numbers()
     level = 4 * lam_max * (pb[0] ** 2 + pb[1] ** 2)
     # U_max = max |s − z1 − ω| + |−s + 3ω| over |s| ≤ 1, yᵀPy ≤ level: sample the boundary (s = ±1)
     p = [[float(x) for x in r] for r in P_SMC]
@@ -378,23 +387,42 @@ def test_seed_002_mu_conditions_with_the_stand_in_constants():
         z1, w = t * d[0], t * d[1]
         for s in (-1.0, 1.0):
             u_max = max(u_max, abs(s - z1 - w) + abs(-s + 3 * w))
-    row = _row_002("§4.2.3, (4.38), sta.sys")
-    lo, hi = _enclosure(row["recomputed"].split(" at ")[0].removeprefix("U_max = "))
-    assert lo - 1e-6 <= hi and abs(u_max - (lo + hi) / 2) < 1e-4 and row["verdict"] == "reproduced"
     mu0 = math.sqrt(0.5 / ((3 - math.sqrt(5)) / 2)) / (0.8 * math.sqrt(5))
     gamma = mu0 * (0.5 + 0.2 * u_max + 0.2 * 0.8) + 0.2 * (3 + math.sqrt(0.5))
-    mu1 = 1 / (2 * gamma * math.sqrt(5))
-    row = _row_002("§4.2.3, (4.43), sta.sys")
-    assert row["verdict"] == "not_reproduced" and "P0B0 is not defined" in row["note"]
-    lo, hi = _enclosure(row["recomputed"].split(" with")[0].removeprefix("μ0 = "))
+    return u_max, mu0, 1 / (2 * gamma * math.sqrt(5))
+
+
+def test_seed_002_mu_conditions_against_hand_arithmetic(monkeypatch):
+    import certify.reproduce_sliding as sliding
+
+    monkeypatch.setattr(sliding, "sta_data", _stand_in)
+    u_max, mu0, mu1 = _hand_gains()
+    shown, verdict, _ = sliding.u_max_row()
+    lo, hi = _enclosure(shown.split(" with ")[0].removeprefix("U_max = "))
+    assert abs(u_max - (lo + hi) / 2) < 1e-4 and verdict == "reproduced"
+    shown, verdict, note = sliding.mu0_row()
+    assert verdict == "not_reproduced" and "P0B0 is not defined" in note
+    lo, hi = _enclosure(shown.split(" with")[0].removeprefix("μ0 = "))
     assert lo <= mu0 <= hi
-    row = _row_002("§4.2.3, Theorem 4, (4.44), sta.sys")
-    lo, hi = _enclosure(row["recomputed"].split(" (")[0].removeprefix("min(μ0, μ1) = "))
+    shown, verdict, note = sliding.theorem_4_row()
+    lo, hi = _enclosure(shown.split(" (")[0].removeprefix("min(μ0, μ1) = "))
     assert abs(min(mu0, mu1) - (lo + hi) / 2) < 1e-4 and mu1 < mu0
-    text = (Path(__file__).resolve().parents[1] / "systems" / "sta.sys").read_text()
-    (line,) = [ln for ln in text.splitlines() if ln.startswith("parameter mu = ")]
-    mu = Fraction(line.removeprefix("parameter mu = "))
-    assert (f"μ = {mu} is above this bound" in row["note"]) == (min(mu0, mu1) < mu)
+    assert verdict == "not_reproduced" and "no μ_max" in note
+    # μ1 ≈ 0.109 < 1/5: sta.sys's μ is outside the seed's condition
+    assert min(mu0, mu1) < 0.2 and "μ = 1/5 does not satisfy" in note
+
+
+@pytest.mark.parametrize("mu_max, verdict",
+                         [(Fraction(1, 20), "not_reproduced"), (Fraction(1, 5), "reproduced")])
+def test_seed_002_theorem_4_beside_the_certified_mu_max(monkeypatch, mu_max, verdict):
+    import certify.reproduce_sliding as sliding
+
+    monkeypatch.setattr(sliding, "sta_data", lambda: _stand_in(mu_max))
+    _, _, mu1 = _hand_gains()  # ≈ 0.109: above 1/20, below 1/5
+    assert mu_max < mu1 if verdict == "not_reproduced" else mu1 < mu_max
+    _, got, note = sliding.theorem_4_row()
+    assert got == verdict
+    assert ("not certified" in note) == (verdict == "not_reproduced")
 
 
 def test_seed_002_appendix_c_against_hand_facts():
