@@ -16,7 +16,13 @@ claim         initial states                   counterexample                  o
 ``lasalle``   the box (default x* ± 1)         V rises                         (none)
 ``local``     the ball ``|x − x*| ≤ r``, a     (none)                          not at x* by T
               quarter on its sphere
+``sliding``   ``{V ≤ c}`` ∩ constraints in     x leaves the set; s (and w)     converging states
+              the box, a quarter at 0.99 of    not at 0 by the reaching time;  not at 0 by T
+              its boundary                     s leaves the sliding band
 ============  ===============================  ==============================  ===================
+
+A ``sliding`` claim (a sliding-mode certificate) is integrated by fixed-step RK4 and tested by
+:mod:`certify.simulate.sliding`, whose docstring derives its allowances from the step.
 
 A counterexample is a measured event that contradicts the statement at a finite time: V rising
 beyond integration error along a trajectory where the statement says V̇ ≤ 0, or a trajectory
@@ -52,12 +58,12 @@ import numpy as np
 import sympy
 
 from certify.dsl.model import System
-from certify.simulate import newton, numeric, plots, sweep
+from certify.simulate import newton, numeric, plots, sliding, sweep
 from certify.simulate.numeric import ATOL, METHOD, RTOL, Check
 from certify.simulate.sampling import Quadratic, Samples, ball, quadratic, sample
 
-__all__ = ["RULES", "CertifiedSet", "Claim", "SimulationEvidence", "double_check", "sample_set",
-           "scenario_plots"]
+__all__ = ["RULES", "CertifiedSet", "Claim", "SimulationEvidence", "SlidingClaim", "double_check",
+           "sample_set", "scenario_plots"]
 
 #: Default horizon: this many time constants of the slowest linearised mode, capped.
 HORIZON_TIME_CONSTANTS = 20.0
@@ -70,7 +76,7 @@ LOCAL_LINEARITY = 0.01
 #: At most this many observations are listed (a warning gives the count).
 MAX_OBSERVATIONS = 8
 
-Claim = Literal["global", "sublevel", "lasalle", "local"]
+Claim = Literal["global", "sublevel", "lasalle", "local", "sliding"]
 Field = Callable[[np.ndarray], np.ndarray]
 
 
@@ -95,7 +101,43 @@ RULES: dict[str, Rule] = {
     "local": Rule(monotone=False, invariant=False, converge=True,
                   tested="observed only: x -> x* from starts near x* (a finite simulation cannot refute a "
                          "local claim, and V may rise before it decays)"),
+    "sliding": Rule(monotone=False, invariant=True, converge=True,
+                    tested="counterexample: x leaves the set beyond the chattering allowance, s (and w) not "
+                           "in the sliding band by the certified reaching time, or s leaving the band after "
+                           "reaching it; observed: the converging states at 0 by the horizon"),
 }
+
+#: Claims whose set is a sublevel set ``{V <= level}`` (they need ``level``).
+LEVEL_CLAIMS = ("sublevel", "sliding")
+
+
+@dataclass(frozen=True)
+class SlidingClaim:
+    """What a sliding-mode certificate claims beyond its set ``{V <= level}``.
+
+    Attributes
+    ----------
+    s : sympy.Expr
+        The sliding variable, in the system's state symbols.
+    w : sympy.Expr or None
+        Super-twisting: ``beta*v + Delta``, which reaches 0 with s; ``None`` for the first-order law.
+    constraints : tuple of (sympy.Expr, sympy.Rational)
+        The other sets of the claim (ISS and exogenous blocks): ``expr <= level`` each.
+    reaching_time : sympy.Rational
+        Certified bound on the time for s (and w) to reach 0 from anywhere in the set.
+    control : sympy.Expr
+        The discontinuous part of the law (``-rho*sign(s)``, or ``-(alpha1/mu)*sqrt|s|*sign(s) +
+        beta*v``), drawn along the trajectories.
+    converging : tuple of sympy.Symbol
+        States claimed to tend to 0 (the ISS blocks' states and s).
+    """
+
+    s: sympy.Expr
+    w: sympy.Expr | None
+    constraints: tuple[tuple[sympy.Expr, sympy.Rational], ...]
+    reaching_time: sympy.Rational
+    control: sympy.Expr
+    converging: tuple[sympy.Symbol, ...]
 
 
 @dataclass
@@ -109,21 +151,25 @@ class CertifiedSet:
     equilibrium : dict
         Exact x*, state symbol to expression (parameters may appear).
     level : sympy.Rational or None
-        The level c of a ``"sublevel"`` claim about ``{V <= c}``; ``None`` for every other claim.
+        The level c of a ``"sublevel"`` or ``"sliding"`` claim about ``{V <= c}``; ``None`` for every
+        other claim.
     box : dict or None
         State symbol to ``(lo, hi)``: the sampling and plot box of a ``"global"`` or ``"lasalle"``
         claim (default x* ± 1 per state), an optional bound intersected with ``{V <= c}`` for a
-        ``"sublevel"`` one; a ``"local"`` claim has none (its starts follow the module's rule).
+        ``"sublevel"`` one, the sampling box over every state of a ``"sliding"`` one; a ``"local"``
+        claim has none (its starts follow the module's rule).
     epsilon : sympy.Rational or None
         For a singularly perturbed system, the ε at which a claim that holds for a range of ε is tested.
-    claim : {"global", "sublevel", "lasalle", "local"} or None
-        What the kernel's statement says (module docstring). ``None``: ``"sublevel"`` when
-        ``level`` is given, else ``"global"``.
+    claim : {"global", "sublevel", "lasalle", "local", "sliding"} or None
+        What the kernel's statement says (module docstring). ``None``: ``"sliding"`` when
+        ``sliding`` is given, else ``"sublevel"`` when ``level`` is given, else ``"global"``.
+    sliding : SlidingClaim or None
+        What a ``"sliding"`` claim says besides its set (required by it, refused by the others).
 
     Raises
     ------
     ValueError
-        If the claim is unknown or disagrees with ``level`` or ``box``.
+        If the claim is unknown or disagrees with ``level``, ``box`` or ``sliding``.
     """
 
     V: sympy.Expr
@@ -132,15 +178,22 @@ class CertifiedSet:
     box: dict[sympy.Symbol, tuple[float, float]] | None = None
     claim: Claim | None = None
     epsilon: sympy.Expr | None = None
+    sliding: SlidingClaim | None = None
 
     def __post_init__(self) -> None:
         if self.claim is None:
-            self.claim = "sublevel" if self.level is not None else "global"
+            self.claim = ("sliding" if self.sliding is not None else
+                          "sublevel" if self.level is not None else "global")
         if self.claim not in RULES:
             raise ValueError(f"simulate: unknown claim {self.claim!r} (one of {', '.join(RULES)})")
-        if (self.level is not None) != (self.claim == "sublevel"):
-            needs = "needs" if self.claim == "sublevel" else "has no"
+        if (self.level is not None) != (self.claim in LEVEL_CLAIMS):
+            needs = "needs" if self.claim in LEVEL_CLAIMS else "has no"
             raise ValueError(f"simulate: a {self.claim} claim {needs} level")
+        if (self.sliding is not None) != (self.claim == "sliding"):
+            needs = "needs" if self.claim == "sliding" else "has no"
+            raise ValueError(f"simulate: a {self.claim} claim {needs} sliding (a SlidingClaim)")
+        if self.claim == "sliding" and self.box is None:
+            raise ValueError("simulate: a sliding claim needs a box (its sampling box over every state)")
         if self.claim == "local" and self.box is not None:
             raise ValueError("simulate: a local claim has no box (its starts are chosen near x*)")
 
@@ -275,6 +328,8 @@ def _prepare(system: System, cset: CertifiedSet, samples: int, seed: int,
 def sample_set(system: System, cset: CertifiedSet, *, samples: int = 48, seed: int = 0,
                epsilon: sympy.Expr | None = None) -> np.ndarray:
     """The initial states :func:`double_check` uses, one per row (same ``samples``, ``seed``, ``epsilon``)."""
+    if cset.claim == "sliding":
+        return sliding.starts(system, cset, samples, seed).x0
     return _prepare(system, cset, samples, seed, None, epsilon).samples.x0
 
 
@@ -318,7 +373,8 @@ def double_check(system: System, cset: CertifiedSet, *, samples: int = 48, horiz
     seed : int
         Seed of the sampler; equal seeds give equal evidence (``seconds`` aside).
     workers : int
-        Processes; ``> 1`` uses a process pool, with results identical to ``workers = 1``.
+        Processes; ``> 1`` uses a process pool, with results identical to ``workers = 1`` (a sliding
+        claim's campaign is one vectorised fixed-step integration of every start and ignores it).
     inputs : dict or None
         Constant values for inputs by name (e.g. the equilibrium's u* for an open-loop claim).
     epsilon : sympy expression or None
@@ -336,6 +392,10 @@ def double_check(system: System, cset: CertifiedSet, *, samples: int = 48, horiz
                   f"{', '.join(z.name for z in system.fast)} = g): a campaign needs a value of "
                   f"{system.perturbation}, and none was given")
         return SimulationEvidence(evidence={"skipped": reason}, plots=[], contradicts=False)
+    if cset.claim == "sliding":
+        found, drawn, contradicts = sliding.campaign(system, cset, samples=samples, horizon=horizon,
+                                                     seed=seed, inputs=inputs)
+        return SimulationEvidence(evidence=found, plots=drawn, contradicts=contradicts)
     start = time.perf_counter()
     rule = RULES[str(cset.claim)]
     camp = _prepare(system, cset, samples, seed, inputs, epsilon)

@@ -281,3 +281,158 @@ def bound_plot(title: str, x_label: str, y_label: str, xs: np.ndarray, ys: np.nd
     ax.grid(True, lw=0.4, alpha=0.5)
     ax.legend(loc="upper left")
     return {"title": title, "svg": to_svg(fig)}
+
+
+@dataclass(frozen=True)
+class SlidingTraces:
+    """Signals of a sliding campaign at the plot times ``t`` ``(P,)``: ``s``, ``w`` (``None`` for the
+    first-order law), ``V`` and the discontinuous ``control``, each ``(m, P)``, one row per start."""
+
+    t: np.ndarray
+    s: np.ndarray
+    w: np.ndarray | None
+    V: np.ndarray
+    control: np.ndarray
+
+
+@dataclass(frozen=True)
+class SlidingSet:
+    """The claimed set Γ = {V ≤ level}, V = a|s| + b·w|s|^(1/2)sign(s) + c·w² with ``form = (a, b, c)``
+    (b = c = 0: first order), the sliding band ``{V ≤ band}`` and its stay bound, and the reaching
+    deadline."""
+
+    level: float
+    form: tuple[float, float, float]
+    band: float
+    stay: float
+    deadline: float
+
+    def extent(self) -> tuple[float, float]:
+        """max |s| and max |w| on Γ: ``level (P⁻¹)_11`` and ``sqrt(level (P⁻¹)_22)`` in ζ = (⌈s⌋^(1/2), w),
+        P = [[a, b/2], [b/2, c]]; ``(level/a, 0)`` at first order."""
+        a, b, c = self.form
+        if c == 0:
+            return self.level / a, 0.0
+        det = a * c - b * b / 4
+        return self.level * c / det, float(np.sqrt(self.level * a / det))
+
+
+#: At most this many trajectories are drawn in the control plot (chattering fills the axes).
+CONTROL_DRAWN = 6
+
+
+def sliding_plots(traces: SlidingTraces, region: SlidingSet, results: Sequence[dict[str, Any]]
+                  ) -> list[dict[str, str]]:
+    """Plots of a sliding campaign: (s, w) with the boundary of Γ (super-twisting), s(t), w(t), V(t)
+    against the band and the level (log scale), and the control along a few trajectories.
+
+    ``results`` give each start's ``violations`` and ``observations`` (its colour, as in
+    :func:`campaign_plots`).
+    """
+    status = _status(results)
+    order = _draw_order(status)
+    s_max, w_max = region.extent()
+    out = []
+    if traces.w is not None:
+        out.append(_gamma_plot(traces, region, status, order))
+    out.append(_signal_plot(traces.t, traces.s, "s", (-s_max, s_max), status, order,
+                            f"sliding variable s(t), {len(results)} trajectories; dashed: max |s| on the set "
+                            f"= {s_max:.6g}{_note(status)}"))
+    if traces.w is not None:
+        out.append(_signal_plot(traces.t, traces.w, "w = beta*v + Delta", (-w_max, w_max), status, order,
+                                f"w(t) = beta*v(t) + Delta(t) (v tracks -Delta/beta once w = 0), "
+                                f"{len(results)} trajectories; dashed: max |w| on the set = {w_max:.6g}"
+                                + _note(status)))
+    out.append(_band_plot(traces, region, status, order, len(results)))
+    out.append(_control_plot(traces, status, order))
+    return out
+
+
+def _gamma_plot(traces: SlidingTraces, region: SlidingSet, status: Sequence[str], order: list[int]
+                ) -> dict[str, str]:
+    assert traces.w is not None
+    a, b, c = region.form
+    s_max, w_max = region.extent()
+    xlim = _window(np.array([-s_max, s_max]), [traces.s[:, 0]])
+    ylim = _window(np.array([-w_max, w_max]), [traces.w[:, 0]])
+    fig = _figure()
+    ax = fig.add_subplot()
+    gs, gw = np.meshgrid(np.linspace(*xlim, 241), np.linspace(*ylim, 241))
+    Z = a * np.abs(gs) + b * gw * np.sqrt(np.abs(gs)) * np.sign(gs) + c * gw**2
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        ax.contour(gs, gw, Z, levels=[region.level], colors="#1f2328", linewidths=1.3)
+    for k in reversed(order):
+        colour, width, alpha = _STYLE[status[k]]
+        ax.plot(traces.s[k], traces.w[k], color=colour, lw=width, alpha=alpha)
+        ax.plot([traces.s[k, 0]], [traces.w[k, 0]], marker="o" if status[k] == "good" else "x",
+                ms=2.2 if status[k] == "good" else 4, color=colour, ls="none")
+    ax.plot([0.0], [0.0], marker="+", ms=11, mew=1.6, color="#1f2328", ls="none")
+    boundary = _plain(f"boundary of the set: V = {region.level:.6g}")
+    handles = [Line2D([], [], color="#1f2328", lw=1.3, label=boundary),
+               Line2D([], [], color=GOOD, lw=0.9, marker="o", ms=2.2, label="sampled trajectories")]
+    handles += [Line2D([], [], color=_STYLE[kind][0], lw=1.2, marker="x", ms=4, label=_LABEL[kind])
+                for kind in ("bad", "observed") if kind in status]
+    ax.set_xlim(*xlim)
+    ax.set_ylim(*ylim)
+    ax.set_xlabel("s")
+    ax.set_ylabel(_plain("w = beta*v + Delta"))
+    ax.legend(handles=handles, loc="best", framealpha=0.85)
+    title = (f"s, w: phase plane of the super-twisting variables with the boundary of the set "
+             f"V = a|s| + b w |s|^(1/2) sign(s) + c w^2 = {region.level:.6g} (a = {a:.6g}, b = {b:.6g}, "
+             f"c = {c:.6g}), {len(status)} trajectories{_note(status)}")
+    return {"title": title, "svg": to_svg(fig)}
+
+
+def _signal_plot(t: np.ndarray, Y: np.ndarray, name: str, edges: tuple[float, float], status: Sequence[str],
+                 order: list[int], title: str) -> dict[str, str]:
+    fig = _figure((6.0, 3.4))
+    ax = fig.add_subplot()
+    for edge in edges:
+        ax.axhline(edge, color="#1f2328", ls="--", lw=1)
+    for k in reversed(order):
+        colour, width, alpha = _STYLE[status[k]]
+        ax.plot(t, Y[k], color=colour, lw=width, alpha=alpha)
+    ax.axhline(0.0, color="#1f2328", lw=0.6)
+    ax.set_ylim(*_window(np.array(edges), [Y[:, 0]]))
+    ax.set_xlabel("t")
+    ax.set_ylabel(_plain(name))
+    return {"title": title, "svg": to_svg(fig)}
+
+
+def _band_plot(traces: SlidingTraces, region: SlidingSet, status: Sequence[str], order: list[int],
+               count: int) -> dict[str, str]:
+    fig = _figure((6.0, 3.4))
+    ax = fig.add_subplot()
+    floor = region.band * 1e-3
+    for k in reversed(order):
+        colour, width, alpha = _STYLE[status[k]]
+        ax.plot(traces.t, np.clip(np.nan_to_num(traces.V[k], nan=floor), floor, None), color=colour, lw=width,
+                alpha=alpha)
+    ax.axhline(region.level, color="#1f2328", ls="--", lw=1, label=_plain(f"level {region.level:.6g}"))
+    ax.axhline(region.band, color=GOOD, ls=":", lw=1, label=_plain(f"sliding band {region.band:.3g}"))
+    ax.axhline(region.stay, color=BAD, ls=":", lw=1, label=_plain(f"stay bound {region.stay:.3g}"))
+    ax.axvline(region.deadline, color="#59636e", ls="--", lw=0.9,
+               label=_plain(f"reaching deadline {region.deadline:.6g}"))
+    ax.set_yscale("log")
+    ax.set_xlabel("t")
+    ax.set_ylabel("V(x(t))")
+    ax.legend(loc="best", framealpha=0.85)
+    title = (f"V(x(t)) along {count} trajectories, log scale: each must enter the sliding band by the "
+             f"reaching deadline and stay below the stay bound{_note(status)}")
+    return {"title": title, "svg": to_svg(fig)}
+
+
+def _control_plot(traces: SlidingTraces, status: Sequence[str], order: list[int]) -> dict[str, str]:
+    fig = _figure((6.0, 3.4))
+    ax = fig.add_subplot()
+    shown = order[:CONTROL_DRAWN]
+    for k in reversed(shown):
+        colour, width, alpha = _STYLE[status[k]]
+        ax.plot(traces.t, traces.control[k], color=colour, lw=0.6, alpha=alpha)
+    ax.set_xlabel("t")
+    ax.set_ylabel("discontinuous part of the control")
+    title = (f"the discontinuous part of the control along {len(shown)} of {len(status)} trajectories "
+             f"(sampled every {traces.t[1] - traces.t[0] if len(traces.t) > 1 else 0:.3g}; it chatters once "
+             f"s = 0){_note(status)}")
+    return {"title": title, "svg": to_svg(fig)}
