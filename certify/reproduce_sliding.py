@@ -422,3 +422,82 @@ def theorem_4_row() -> Outcome:
     gap = f"the μ in (μ_max, min(μ0, μ1)) = ({d.mu_max}, …)" if outside else "some μ < min(μ0, μ1)"
     return shown, "not_reproduced", (f"the kernel certifies μ ≤ μ_max = {d.mu_max} only: {gap} are claimed "
                                      f"by the seed and not certified; {used}")
+
+
+#: §4.2.1's homogeneity: weights p_i = p + (i − 1)κ of the dilations, and the standing assumption
+#: p + (r + 1)κ = 0 of Theorem 2 onwards.
+P_0, KAPPA, R = sympy.symbols("p kappa r")
+
+
+def weight(i: sympy.Expr) -> sympy.Expr:
+    """p_i = p + (i − 1)κ."""
+    return P_0 + (i - 1) * KAPPA
+
+
+def degrees(lhs: sympy.Expr, rhs: sympy.Expr, assumed: bool, note: str = "") -> Outcome:
+    """Whether ``lhs = rhs`` in p, κ, r, identically or (``assumed``) when p + (r + 1)κ = 0; ``note`` is
+    said when they are equal."""
+    gap = sympy.simplify(lhs - rhs)
+    if assumed:
+        gap = sympy.simplify(gap.subs(P_0, -(R + 1) * KAPPA))
+    shown = (f"{sympy.simplify(lhs)} − ({sympy.simplify(rhs)}) = {gap}"
+             + (" when p = −(r + 1)κ" if assumed else " identically"))
+    shown = shown.replace("kappa", "κ").replace("**", "^")
+    if gap == 0:
+        return shown, "reproduced", note
+    return shown, "differs", f"the two sides differ by {gap}".replace("kappa", "κ")
+
+
+def _scaled_chain(shift: int) -> tuple[list[sympy.Expr], list[sympy.Expr]]:
+    """ẏ and (J_r y + (u_λ + Δ_λ)e_r) for y(t) = diag(λ^{r−1+shift}, …, λ^{shift})·z(t/λ), r = 3, along
+    ż = J_r z + (u + Δ)e_r, with u_λ(t) = u(t/λ), Δ_λ(t) = Δ(t/λ)."""
+    t, lam = sympy.symbols("t lambda", positive=True)
+    r, tau = 3, t / lam
+    z = [sympy.Function(f"z{i + 1}") for i in range(r)]
+    drive = sympy.Function("u")(tau) + sympy.Function("Delta")(tau)  # u_λ + Δ_λ
+    rates = {z[i]: z[i + 1](tau) for i in range(r - 1)} | {z[-1]: drive}  # ż_i at τ, by (4.1)
+    y = [lam ** (r - 1 - i + shift) * z[i](tau) for i in range(r)]
+
+    def rate(e: sympy.Expr) -> sympy.Expr:  # the chain rule's z_i'(t/λ) replaced by the right-hand side
+        return e.replace(lambda x: isinstance(x, sympy.Subs), lambda x: rates[x.expr.expr.func])
+
+    return [sympy.simplify(rate(sympy.diff(yi, t))) for yi in y], [*y[1:], drive]
+
+
+def time_scaling_row() -> Outcome:
+    """(4.12): does y(t) = D_λ z(t/λ), D_λ = diag(λ^{r−1}, …, λ, 1), give ẏ = J_r y + (u_λ + Δ_λ)e_r?"""
+    dy, printed = _scaled_chain(0)
+    last = str(sympy.factor(dy[-1]))
+    for name, short in {"Delta(t/lambda)": "Δ_λ", "u(t/lambda)": "u_λ", "lambda": "λ"}.items():
+        last = last.replace(name, short)
+    shown = f"ẏ_i = y_(i+1) for i < r = 3; ẏ_r = {last}"
+    if all(sympy.simplify(a - b) == 0 for a, b in zip(dy, printed, strict=True)):
+        return shown, "reproduced", ""
+    shifted = all(sympy.simplify(a - b) == 0 for a, b in zip(*_scaled_chain(1), strict=True))
+    return shown, "differs", (
+        "ẏ_r(t) = ż_r(t/λ)/λ = (u_λ + Δ_λ)/λ: the printed (4.12) loses the factor 1/λ"
+        + ("; with D_λ = diag(λ^r, …, λ) instead, (4.12) holds as printed (and |Δ̇_λ| ≤ δ_t/λ)" if shifted
+           else ""))
+
+
+def alpha_row() -> Outcome:
+    """§4.3.1's α = 1 + κ/(2p_{r+1}) = 1/2 when p + (r + 1)κ = 0."""
+    return degrees(1 + KAPPA / (2 * weight(R + 1)), sympy.Rational(1, 2), True,
+                   "§4.2.1 prints 1 + κ/(2p_r + 1), read as 2p_(r+1) (the OCR of a subscript): literally it "
+                   "is 1/2 only at κ = 1/2, which κ < 0 excludes")
+
+
+def dv1_degree_row() -> Outcome:
+    """§4.2.1: ∂_rV1 has degree deg V1 − p_r = 2p_{r+1} − p_r, printed as p + (r + 1)κ."""
+    return degrees(2 * weight(R + 1) - weight(R), P_0 + (R + 1) * KAPPA, False)
+
+
+def xi_degree_row() -> Outcome:
+    """(4.16): deg |∂_ξW| = deg W − p_{r+1} = 3p_{r+1} − p_{r+1} against deg W^{2/3} = (2/3)·3p_{r+1}."""
+    return degrees(3 * weight(R + 1) - weight(R + 1), sympy.Rational(2, 3) * 3 * weight(R + 1), False)
+
+
+def c8_row() -> Outcome:
+    """(C.8): deg W = 2(2 − α)p_{r+1} (α = 1/2) against deg(z_r·ξ) = p_r + p_{r+1}."""
+    return degrees(3 * weight(R + 1), weight(R) + weight(R + 1), True,
+                   "only when p + (r + 1)κ = 0: then z_r·ξ has the degree of V^(3/2), so W is homogeneous")

@@ -460,3 +460,21 @@ def test_seed_002_rows_say_when_a_system_file_does_not_load(tmp_path, monkeypatc
         sliding.parameters.cache_clear()
     assert rows and all(v == "not_reproduced" for _, v, _ in rows)
     assert all("sta.sys" in note and "\n" not in note for _, _, note in rows)
+
+
+def test_seed_002_time_scaling_and_homogeneity_degrees():
+    # (4.12) by hand: y_r(t) = z_r(t/λ) (D_λ's last entry is 1), so ẏ_r = ż_r(t/λ)/λ = (u_λ + Δ_λ)/λ; with
+    # D_λ = diag(λ^r, …, λ), y_r = λz_r(t/λ) and ẏ_r = u_λ + Δ_λ
+    row = _row_002("§4.2.1, (4.12)")
+    assert row["verdict"] == "differs" and row["recomputed"].endswith("ẏ_r = (Δ_λ + u_λ)/λ")
+    assert "diag(λ^r, …, λ) instead, (4.12) holds" in row["note"]
+    # p + (r + 1)κ = 0: p_(r+1) = p + rκ = −κ, p_r = −2κ. α = 1 + κ/(−2κ) = 1/2; deg ∂_rV1 = 2p_(r+1) − p_r
+    # = p + (r + 1)κ identically; deg W = 3p_(r+1) = −3κ = p_r + p_(r+1), but not identically: at p = 1,
+    # κ = −1/4, r = 2, 3(1 − 1/2) = 3/2 ≠ (1 − 1/4) + (1 − 1/2) = 5/4
+    assert _row_002("§4.2.1, §4.3.1")["verdict"] == "reproduced"
+    assert _row_002("§4.2.1", "degree of ∂_rV1")["recomputed"].endswith("identically")
+    assert _row_002("§4.2.1, (4.16)")["verdict"] == "reproduced"
+    row = _row_002("appendix C, (C.8)")
+    assert row["verdict"] == "reproduced" and row["recomputed"].endswith("when p = −(r + 1)κ")
+    from certify.reproduce_sliding import R, degrees, weight
+    assert degrees(weight(R), weight(R + 1), True)[1] == "differs"  # p_r ≠ p_(r+1) since κ ≠ 0
