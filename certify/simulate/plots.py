@@ -377,7 +377,7 @@ def _gamma_plot(traces: SlidingTraces, region: SlidingSet, status: Sequence[str]
     ax.set_ylim(*ylim)
     ax.set_xlabel("s")
     ax.set_ylabel(_plain("w = beta*v + Delta"))
-    ax.legend(handles=handles, loc="best", framealpha=0.85)
+    ax.legend(handles=handles, loc="upper right", framealpha=0.85)
     title = (f"s, w: phase plane of the super-twisting variables with the boundary of the set "
              f"V = a|s| + b w |s|^(1/2) sign(s) + c w^2 = {region.level:.6g} (a = {a:.6g}, b = {b:.6g}, "
              f"c = {c:.6g}), {len(status)} trajectories{_note(status)}")
@@ -417,7 +417,7 @@ def _band_plot(traces: SlidingTraces, region: SlidingSet, status: Sequence[str],
     ax.set_yscale("log")
     ax.set_xlabel("t")
     ax.set_ylabel("V(x(t))")
-    ax.legend(loc="best", framealpha=0.85)
+    ax.legend(loc="upper right", framealpha=0.85)
     title = (f"V(x(t)) along {count} trajectories, log scale: each must enter the sliding band by the "
              f"reaching deadline and stay below the stay bound{_note(status)}")
     return {"title": title, "svg": to_svg(fig)}

@@ -35,7 +35,7 @@ time T_r and stay there, and the converging states tend to 0. :func:`campaign` d
      λ_w ≤ 0.56·(K + k1√K) with K = k2 + sup|Δ̇|. The band takes 4 times that at least:
      S = h²(k1² + K), W = 2h(K + k1√K), with k1² = max ṡ1²/|s| and K = max(|ẇ0| + |ẇ1|) over the
      step points, and ε = aS + |b|W√S + cW², the largest V on |s| ≤ S, |w| ≤ W. a, b, c are fitted
-     to V at the step points (least squares, checked to 10⁻⁸: V must have this form).
+     to V at 256 points of the box (least squares, checked to 10⁻⁸: V must have this form).
 3. **Staying.** After its first step with V ≤ ε a start must keep V ≤ 2ε (V̇ < 0 holds only outside
    the discrete attractor, so V may overshoot ε once inside).
 
@@ -83,7 +83,8 @@ SET_RTOL = 1e-6
 SETTLE = 5.0
 #: A converging state is at 0 by the horizon within this fraction of the campaign's largest start.
 CONVERGE_RTOL = 1e-2
-#: V must equal its fitted form in (s, w) to this relative accuracy.
+#: V must equal its form in (s, w), fitted at this many points of the box, to this relative accuracy.
+FIT_POINTS = 256
 FIT_RTOL = 1e-8
 #: Rejection sampling: points drawn per batch, and at most this many in all.
 DRAW_BATCH = 4096
@@ -253,7 +254,7 @@ def _integrate(model: _Model, x0s: np.ndarray, horizon: float) -> _Run:
     steps = numeric.fixed_steps(horizon)
     h = horizon / steps
     n, m, ng = len(model.names), len(x0s), len(model.levels) - 1
-    f = numeric.vector_field(model.dyn.f, n)
+    f = numeric.load(model.dyn.f)
     diag = numeric.vector_field(model.diag, len(_ROWS) + 2 * ng)
     stride = max(1, steps // PLOT_POINTS)
     plot_index = np.unique(np.append(np.arange(0, steps + 1, stride), steps))
@@ -284,7 +285,10 @@ def _integrate(model: _Model, x0s: np.ndarray, horizon: float) -> _Run:
         plot_control[:, slot] = control[here - first].T
 
     def rhs(t: float, x: np.ndarray) -> np.ndarray:
-        return f(x)
+        out = np.empty_like(x)
+        for i, value in enumerate(f(*x)):
+            out[i] = value  # broadcasts a constant entry
+        return out
 
     X = x0s.T.astype(float)
     fill, first = 0, 0
@@ -443,10 +447,14 @@ def campaign(system: System, cset: CertifiedSet, *, samples: int, horizon: float
         reason = (f"the horizon {T:.6g} needs {numeric.fixed_steps(T)} fixed steps of a discontinuous "
                   f"right-hand side, more than the cap {numeric.STEPS_CAP}")
         return {"skipped": reason}, [], False
+    lo, hi = model.box[:, 0], model.box[:, 1]
+    probe = lo + (hi - lo) * np.random.default_rng(seed).random((FIT_POINTS, len(model.names)))
+    with np.errstate(all="ignore"):
+        s, w, V = numeric.vector_field(model.diag, len(_ROWS) + 2 * (len(model.levels) - 1))(probe.T)[:3]
+    form = _form(s, w, V, model.sta)
     run = _integrate(model, x0s, T)
     deadline = steps_deadline + run.h
     sampled = run.series[:, :, run.plot_index]
-    form = _form(sampled[0].ravel(), sampled[1].ravel(), sampled[2].ravel(), model.sta)
     band = _band(model, run, form)
     jumps = np.array([run.maxima["V_jump"], *(run.maxima[f"g{i}_jump"] for i in range(len(model.levels) - 1))
                       ])
