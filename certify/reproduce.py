@@ -431,6 +431,8 @@ SEED_002_PUBLISHED = [
           "a = 2λmax^(1/2)(P)‖PB‖", sliding.row(sliding.a_max_row)),
     Claim(SEED_002, "appendix D, (D.7)–(D.8), smc_dynamic.sys", "‖z1‖ ≤ 2‖PB‖|s| = λmax^(−1/2)(P)·a|s|",
           "2‖PB‖ = λmax^(−1/2)(P)·a, a = 2λmin(P)‖PB‖", sliding.row(sliding.d7_row)),
+    Claim(SEED_002, "appendix D, (D.3)", "V̇0 for V0 = s²/2, ṡ = −ρ·sign(s) + Δ",
+          "V̇0 = −ρ|s| + Δ ≤ −(ρ − δ)|s|", sliding.row(sliding.d3_row)),
     Claim(SEED_002, "§4.2.3, (4.38), sta.sys", "U_max ≥ ‖Az1 + Bz2‖ + |u0| on Φ_{c,c_ω}, independent of μ",
           "∃ U_max", sliding.row(sliding.u_max_row)),
     Claim(SEED_002, "§4.2.3, (4.43), sta.sys", "μ0 = (δ‖P0B0‖)⁻¹(k(c)/λmin(P_s))^(1/2), c = 1",

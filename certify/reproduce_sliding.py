@@ -167,6 +167,33 @@ def _a_values(name: str = "smc_dynamic") -> tuple[arb, arb, Fraction, Fraction, 
     return 2 * lam_min * norm, 2 * lam_max.sqrt() * norm, pb_sq, det, p3
 
 
+def least_a() -> arb | None:
+    """The least a for which V̇ = −|y|² + 2yᵀPB·s ≤ 0 on all of {V = (ac)²} for every |s| ≤ c (call at
+    working precision); ``None`` if the root below is not provably above λmax(P).
+
+    V̇ > 0 exactly on the open disks |y ∓ c·PB| < c‖PB‖, so the least level is the maximum of V = yᵀPy
+    over the closed disk: at its maximiser Py = ν(y − c·PB) with ν > λmax(P) (the trust-region condition
+    of a global maximum), i.e. y = cν(νI − P)⁻¹PB with |P(νI − P)⁻¹PB| = ‖PB‖; cleared of the determinant
+    this is a quartic in ν, whose largest real root is isolated in rationals.
+    """
+    _, b, p = iss_block()
+    pb, nu = p * b, sympy.Symbol("nu")
+    m = nu * sympy.eye(2) - p
+    gap = p * m.adjugate() * pb
+    poly = sympy.Poly(sympy.expand((gap.T * gap)[0] - (pb.T * pb)[0] * m.det() ** 2), nu)
+    (lo, hi), _ = max(poly.intervals(eps=sympy.Rational(1, 10**40)), key=lambda root: root[0][0])
+    root = _ball(_rational(lo)).union(_ball(_rational(hi)))
+    if not root > _eigen(p)[1]:
+        return None
+    q = [[_ball(_rational(x)) for x in row] for row in p.tolist()]
+    v = [_ball(_rational(x)) for x in pb]
+    m11, m12, m22 = root - q[0][0], -q[0][1], root - q[1][1]
+    scale = root / (m11 * m22 - m12 * m12)
+    y = [scale * (m22 * v[0] - m12 * v[1]), scale * (m11 * v[1] - m12 * v[0])]
+    level = q[0][0] * y[0] * y[0] + 2 * q[0][1] * y[0] * y[1] + q[1][1] * y[1] * y[1]
+    return level.sqrt()
+
+
 def a_min_row() -> Outcome:
     """(4.23): is {V ≤ (ac)²} invariant while |s| ≤ c with a = 2λmin(P)‖PB‖? A witness on its boundary.
 
@@ -193,10 +220,13 @@ def a_max_row() -> Outcome:
     and V̇ ≤ −|y|(|y| − 2‖PB‖|s|) ≤ 0."""
     with nb.working_precision():
         a_min, a_max, *_ = _a_values()
+        least = least_a()
         shown = f"a = {_enclose(a_max)} (the a of (4.23) is {_enclose(a_min)})"
+        sharp = "" if least is None else ("; sufficient, not the least: V̇ ≤ 0 on all of {V = (ac)²} for "
+                                          f"every |s| ≤ c exactly when a ≥ {_enclose(least)}")
     return shown, "reproduced", ("on the boundary V = (ac)², |y|² ≥ V/λmax(P) = 4‖PB‖²c², so |y| ≥ 2‖PB‖|s| "
                                  "and V̇ = −|y|² + 2yᵀPB·s ≤ −|y|(|y| − 2‖PB‖|s|) ≤ 0 while |s| ≤ c: "
-                                 "{V ≤ c_ω²} is invariant for every c_ω ≥ ac")
+                                 "{V ≤ c_ω²} is invariant for every c_ω ≥ ac" + sharp)
 
 
 def d7_row() -> Outcome:
@@ -212,6 +242,24 @@ def d7_row() -> Outcome:
     return shown, "differs", ("(D.7) is the identity a = 2λmax^(1/2)‖PB‖ of (4.34), which the argument (D.9) "
                               "needs; (D.8) then defines a = 2λmin(P)‖PB‖ as (4.23) does, and with that a "
                               "λmax^(−1/2)·a = 2‖PB‖·λmin/λmax^(1/2) is smaller than 2‖PB‖")
+
+
+def d3_row() -> Outcome:
+    """(D.3): the derivative of V0 = s²/2 along ṡ = −ρ·sign(s) + Δ, printed as −ρ|s| + Δ ≤ −(ρ − δ)|s| < 0."""
+    s, rho, delta = sympy.symbols("s rho delta", real=True)
+    perturbation = sympy.Symbol("Delta", real=True)
+    rate = sympy.expand(s * (-rho * sympy.sign(s) + perturbation)).subs(s * sympy.sign(s), sympy.Abs(s))
+    printed = -rho * sympy.Abs(s) + perturbation
+    shown = str(rate).replace("rho", "ρ").replace("Delta", "Δ")
+    if sympy.simplify(rate - printed) == 0:
+        return shown, "reproduced", ""
+    # the printed right-hand side at |s| = 1/2, Δ = δ, against its bound −(ρ − δ)|s|
+    excess = sympy.simplify((printed - (-(rho - delta) * sympy.Abs(s))).subs({s: sympy.Rational(1, 2),
+                                                                            perturbation: delta}))
+    return shown, "differs", ("V̇0 = s·ṡ = −ρ|s| + sΔ: the printed −ρ|s| + Δ lacks the factor s, and its "
+                              f"bound fails (at s = 1/2, Δ = δ it exceeds −(ρ − δ)|s| by "
+                              f"{str(excess).replace('delta', 'δ')}); with sΔ the bound −(ρ − δ)|s| holds, "
+                              "as |sΔ| ≤ δ|s|")
 
 
 #: Appendix C (Theorem 1's proof) with α = 1/2: the facts recomputed symbolically.

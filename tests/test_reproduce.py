@@ -7,6 +7,7 @@ import math
 import subprocess
 import sys
 from fractions import Fraction
+from pathlib import Path
 
 import pytest
 
@@ -478,3 +479,42 @@ def test_seed_002_time_scaling_and_homogeneity_degrees():
     assert row["verdict"] == "reproduced" and row["recomputed"].endswith("when p = −(r + 1)κ")
     from certify.reproduce_sliding import R, degrees, weight
     assert degrees(weight(R), weight(R + 1), True)[1] == "differs"  # p_r ≠ p_(r+1) since κ ≠ 0
+
+
+def test_seed_002_least_a_of_the_iss_block_by_sampling():
+    # V̇ > 0 exactly inside the disks |y ∓ PB| < ‖PB‖ (c = 1): the least level is the maximum of yᵀPy on
+    # their boundary, sampled here; it lies between (4.23)'s a² and (4.34)'s a²
+    lam_min, lam_max, pb = _smc_numbers()
+    p = [[float(x) for x in r] for r in P_SMC]
+    radius = math.hypot(*pb)
+    best = 0.0
+    for i in range(200000):
+        th = 2 * math.pi * i / 200000
+        y = (pb[0] + radius * math.cos(th), pb[1] + radius * math.sin(th))
+        best = max(best, p[0][0] * y[0] ** 2 + 2 * p[0][1] * y[0] * y[1] + p[1][1] * y[1] ** 2)
+    least = math.sqrt(best)
+    assert 2 * lam_min * radius < least < 2 * math.sqrt(lam_max) * radius
+    # just below the least level, the sampled boundary has V̇ > 0; at it, V̇ ≤ 0 (to sampling accuracy)
+    assert _max_vdot_on_level(0.99 * best, 1.0) > 0 and _max_vdot_on_level(1.01 * best, 1.0) < 0
+    note = _row_002("§4.2.3, (4.34), smc_dynamic.sys")["note"]
+    lo, hi = _enclosure(note.split("exactly when a ≥ ")[1])
+    assert lo - 1e-9 <= least <= hi + 1e-9 and hi - lo < 1e-5
+
+
+def test_seed_002_d3_lacks_the_factor_s():
+    # d/dt s²/2 = s·ṡ = −ρ|s| + sΔ; the printed −ρ|s| + Δ at s = 1/2, Δ = δ is −ρ/2 + δ > −(ρ − δ)/2
+    row = _row_002("appendix D, (D.3)")
+    assert row["verdict"] == "differs" and "by δ/2" in row["note"]
+
+
+def test_seed_002_reads_only_a_verified_sliding_mode_certificate(tmp_path):
+    from certify.reproduce_sliding import _verified
+
+    assert _verified(tmp_path / "sta.cert.json") == (None, "sta.cert.json is not generated yet")
+    (tmp_path / "bad.cert.json").write_text("{")
+    cert, why = _verified(tmp_path / "bad.cert.json")
+    assert cert is None and why.startswith("bad.cert.json: ") and "\n" not in why
+    proofs = Path(__file__).resolve().parents[1] / "proofs"
+    (tmp_path / "other.cert.json").write_text((proofs / "double_integrator.cert.json").read_text())
+    assert _verified(tmp_path / "other.cert.json") == (None, "other.cert.json has no verified sliding_mode "
+                                                              "certificate")
