@@ -1,0 +1,348 @@
+"""sliding_mode certificates generated from the systems of seed 002 §4 (smc_dynamic, sta, host_r1) and
+from small systems written here: each verified by the kernel, each claim recomputed by another route (the
+closed form of P_s, numpy on the ellipse Γ, sympy on the closed loops, samples of Δ and of its derivative),
+the expected failures refused, and a malformed ``sliding_mode`` line named in the file's words."""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+from fractions import Fraction
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+import sympy
+
+from certify.document import build_document
+from certify.dsl import System, parse
+from certify.errors import InputError
+from certify.generators import GenerationFailed, validate
+from certify.generators.base import Generated
+from certify.generators.sliding import generate
+from certify.kernel import verify_document
+
+Doc = dict[str, Any]
+SYSTEMS = Path(__file__).resolve().parents[1] / "systems"
+#: docs/formats.md, `sliding_mode`: the obligations of each law, in order, and the theorem it names.
+ORDER = {"first_order": ["partition", "sliding_identity", "exogenous", "iss", "bounds", "gain"],
+         "super_twisting": ["partition", "sliding_identity", "integral_identity", "exogenous", "iss", "P_s",
+                            "bounds", "gain"]}
+THEOREM = {"first_order": "Sliding mode with a dynamic sliding variable",
+           "super_twisting": "Super-twisting with gain scaling"}
+
+
+def fast_text(path: str, bisections: int = 4) -> str:
+    """The text of ``systems/PATH`` with ``bisections = N`` on its certificate line (a cover of 2ᴺ
+    leaves instead of 2¹⁰: the same theorem, cheaper bounds)."""
+    text = (SYSTEMS / path).read_text()
+    out, count = re.subn(r"^(certificate sliding_mode with .*)$", rf"\1, bisections = {bisections}", text,
+                         flags=re.M)
+    assert count == 1
+    return out
+
+
+def generated(text: str, name: str) -> tuple[System, Generated]:
+    system = parse(text, name)
+    validate(system)
+    return system, generate(system, system.certificates[0])
+
+
+def document(system: System, certificate: Doc) -> Doc:
+    """The document certify.pipeline writes for ``certificate``, after a round trip through JSON."""
+    return json.loads(json.dumps(build_document(system.canonical(), [certificate])))  # type: ignore[no-any-return]
+
+
+def made(path: str, bisections: int = 4) -> tuple[System, Generated, Doc]:
+    system, g = generated(fast_text(path, bisections), path)
+    return system, g, document(system, g.certificate)
+
+
+@pytest.fixture(scope="module")
+def smc() -> tuple[System, Generated, Doc]:
+    return made("smc_dynamic.sys")
+
+
+@pytest.fixture(scope="module")
+def sta() -> tuple[System, Generated, Doc]:
+    return made("sta.sys")
+
+
+@pytest.fixture(scope="module")
+def host() -> tuple[System, Generated, Doc]:
+    return made("host_r1.sys", 7)  # 7 cuts: tight enough for the gain scale μ = 1/2 (kP = kI = 2)
+
+
+def q(x: Any) -> Fraction:
+    return Fraction(str(x))
+
+
+def matrix(rows: list[list[str]]) -> np.ndarray:
+    return np.array([[float(q(x)) for x in row] for row in rows])
+
+
+def closed_form_p_s(alpha1: Fraction, alpha2: Fraction) -> list[list[Fraction]]:
+    """The solution of A_sᵀP + PA_s = −I, A_s = ½[[−α1, 1], [−α2, 0]] (seed 002 (4.29))."""
+    p12 = Fraction(-1)
+    return [[(alpha2 + 1) / alpha1, p12], [p12, (alpha1 ** 2 + alpha2 + 1) / (alpha1 * alpha2)]]
+
+
+def k_of(p: list[list[Fraction]], c: Fraction) -> Fraction:
+    return c * (p[0][0] * p[1][1] - p[0][1] ** 2) / p[1][1]
+
+
+def gain_margin(p: list[list[Fraction]], eta: Fraction, theta: float) -> float:
+    """The least eigenvalue of (1 − η)I + Θ·M and of (1 − η)I − Θ·M, M = [[2p12, p22], [p22, 0]] (numpy)."""
+    m = np.array([[2 * float(p[0][1]), float(p[1][1])], [float(p[1][1]), 0.0]])
+    eye = np.eye(2) * float(1 - eta)
+    return float(min(np.linalg.eigvalsh(eye + theta * m).min(), np.linalg.eigvalsh(eye - theta * m).min()))
+
+
+def inst(doc: Doc) -> Doc:
+    return doc["certificates"][0]["instantiation"]  # type: ignore[no-any-return]
+
+
+def claims(doc: Doc) -> Doc:
+    return doc["certificates"][0]["claims"]  # type: ignore[no-any-return]
+
+
+# ---- each generated certificate verifies, with the obligations and theorem of its law ---------------------
+
+@pytest.mark.parametrize("fixture", ["smc", "sta", "host"])
+def test_generated_certificates_verify_with_their_laws_obligations(fixture: str,
+                                                                    request: pytest.FixtureRequest):
+    _, _, doc = request.getfixturevalue(fixture)
+    verdict = verify_document(doc)
+    assert verdict.verdict == "verified", verdict.to_dict()
+    law = inst(doc)["law"]
+    assert law == ("first_order" if fixture == "smc" else "super_twisting")
+    c = verdict.certificates[0]
+    assert [o.name for o in c.obligations] == ORDER[law] + ["claims"]
+    assert doc["certificates"][0]["theorem"]["name"] == THEOREM[law]
+
+
+# ---- hand facts ------------------------------------------------------------------------------------------
+
+def test_p_s_closed_form_solves_the_lyapunov_equation_for_every_gain():
+    a1, a2 = sympy.symbols("alpha1 alpha2", positive=True)
+    a_s = sympy.Matrix([[-a1, 1], [-a2, 0]]) / 2
+    p = sympy.Matrix([[(a2 + 1) / a1, -1], [-1, (a1 ** 2 + a2 + 1) / (a1 * a2)]])
+    assert sympy.simplify(a_s.T * p + p * a_s + sympy.eye(2)) == sympy.zeros(2, 2)
+    # α1 = 3, α2 = 2: p11 = 3/3, p22 = (9 + 2 + 1)/6.
+    assert closed_form_p_s(Fraction(3), Fraction(2)) == [[1, -1], [-1, 2]]
+
+
+def test_sta_p_s_and_k_are_the_closed_forms(sta):
+    _, _, doc = sta
+    g = inst(doc)["gains"]
+    assert (q(g["alpha1"]), q(g["alpha2"]), q(g["mu"]), q(g["beta"])) == (3, 2, Fraction(1, 5), 1)
+    p = closed_form_p_s(Fraction(3), Fraction(2))
+    assert [[q(x) for x in row] for row in claims(doc)["P_s"]] == p
+    # k = c·det P_s/p22 = 1·(2 − 1)/2.
+    assert q(claims(doc)["k"]) == k_of(p, Fraction(1)) == Fraction(1, 2)
+
+
+def test_the_ellipse_gamma_reaches_s_max_and_the_bound_of_mu_w(sta):
+    _, _, doc = sta
+    c, k = q(claims(doc)["s_max"]), q(claims(doc)["k"])
+    p = [[q(x) for x in row] for row in claims(doc)["P_s"]]
+    det = p[0][0] * p[1][1] - p[0][1] ** 2
+    assert k * p[1][1] / det == c == 1  # k·(P_s⁻¹)₁₁
+    # The boundary ζᵀP_sζ = k is ζ = √k·P_s^(−1/2)·(cos t, sin t); |s| = ζ1².
+    w, u = np.linalg.eigh(matrix(claims(doc)["P_s"]))
+    t = np.linspace(0, 2 * np.pi, 200001)
+    zeta = math.sqrt(k) * (u @ np.diag(w ** -0.5) @ u.T) @ np.vstack([np.cos(t), np.sin(t)])
+    assert np.max(zeta[0] ** 2) == pytest.approx(float(c), rel=1e-8)
+    mu_w = float(np.max(np.abs(zeta[1])))
+    bound = float(q(inst(doc)["zeta_bound"]))
+    assert mu_w <= bound <= mu_w * (1 + 1e-5)
+    assert q(claims(doc)["v_max"]) == q(inst(doc)["zeta_bound"]) / Fraction(1, 5)
+
+
+def test_first_order_reaching_time_is_c_over_rho_minus_delta(smc):
+    _, _, doc = smc
+    rho, delta = q(inst(doc)["gains"]["rho"]), q(claims(doc)["delta"])
+    assert rho == 1  # parameter rho = 1 of smc_dynamic.sys
+    assert q(claims(doc)["reaching_time"]) == Fraction(1) / (rho - delta)
+    assert q(claims(doc)["s_max"]) == 1
+
+
+def test_smc_delta_is_at_least_the_supremum_of_delta_on_the_box(smc):
+    # |Δ| = |e1/2 + sin(z1)/5| is largest at e1 = b_e1, z1 = b_z1 (sin increases on [0, b_z1], b_z1 < π/2).
+    _, _, doc = smc
+    (exo,), (iss,) = inst(doc)["exogenous"], inst(doc)["iss"]
+    b_e1, b_z1 = q(exo["bounds"][exo["states"].index("e1")]), q(iss["bounds"][iss["states"].index("z1")])
+    assert 1 <= b_e1 and 0 < b_z1 < math.pi / 2
+    supremum = float(b_e1) / 2 + math.sin(float(b_z1)) / 5
+    assert supremum <= float(q(claims(doc)["delta"])) <= supremum + 1e-4 < 1
+
+
+def sta_model() -> tuple[list[sympy.Symbol], dict[str, sympy.Expr]]:
+    """sta.sys written out again (L = H = G = 1, F = −2, α1 = 3, α2 = 2, μ = 1/5), and the quantities the
+    constants bound, derived from docs/formats.md with sympy: Δ, R0, R1, Σ_e ∂_eΔ·f_e and ∂Δ/∂z1, ∂Δ/∂z2,
+    ∂Δ/∂om, as functions of (z1, om, e1, e2, s, ζ2) with z2 = s − z1 − om."""
+    z1, z2, om, e1, e2, s, zeta2 = sympy.symbols("z1 z2 om e1 e2 s zeta2", real=True)
+    delta = e1 / 2 + sympy.sin(z1) / 5 + sympy.sin(z2) / 10
+    rates = {z1: z2, om: z1 - 2 * om, e1: e2, e2: -e1}  # the states other than z_s = z2 and v
+    a = {z1: 1, om: 1, e1: 0, e2: 0}  # s = z1 + z2 + om: a_z2 = 1
+    r0 = sum((sympy.diff(delta, x) - sympy.diff(delta, z2) * a[x]) * f for x, f in rates.items())
+    r1 = sympy.diff(delta, z2) * (-3 * sympy.sqrt(sympy.Abs(s)) * sympy.sign(s) + zeta2)
+    out = {"delta": delta, "drift": r0, "loop": r1,
+           "delta_t": sympy.diff(delta, e1) * e2 + sympy.diff(delta, e2) * (-e1),
+           **{f"delta_z {x}": sympy.diff(delta, x) for x in (z1, z2, om)}}
+    return [z1, om, e1, e2, s, zeta2], {k: v.subs(z2, s - z1 - om) for k, v in out.items()}
+
+
+def test_sta_constants_bound_samples_of_delta_and_of_its_derivative(sta):
+    _, _, doc = sta
+    coords, quantities = sta_model()
+    i = inst(doc)
+    bounds = {x: float(q(b)) for blk in i["exogenous"] + i["iss"] for x, b in zip(blk["states"], blk["bounds"],
+                                                                                  strict=True)}
+    box = [bounds["z1"], bounds["om"], bounds["e1"], bounds["e2"], 1.0, float(q(i["zeta_bound"]))]
+    rng = np.random.default_rng(7)
+    points = rng.uniform(-1, 1, (200000, 6)) * np.array(box)
+    points = np.vstack([points, np.array(box) * np.sign(rng.uniform(-1, 1, (4096, 6)))])  # corners
+    for key, expr in quantities.items():
+        values = np.abs(sympy.lambdify(coords, expr, "numpy")(*points.T) * np.ones(len(points)))
+        constant = float(q(claims(doc)[key.split(" ")[0]]))
+        assert values.max() <= constant, key
+    # Hand values at points of the box, which the constants must reach (kernel tamper tests use them).
+    assert float(q(claims(doc)["delta_t"])) >= 1 / 2 and float(q(claims(doc)["delta_z"])) >= 1 / 5
+
+
+def test_sta_mu_max_satisfies_the_gain_inequality_and_the_true_root_bounds_it(sta):
+    _, _, doc = sta
+    c = claims(doc)
+    mu_max, eta = q(c["mu_max"]), q(c["eta"])
+    assert Fraction(1, 5) <= mu_max and 0 < eta < 1
+    p = [[q(x) for x in row] for row in c["P_s"]]
+    r0, r1 = float(q(c["drift"])), float(q(c["loop"]))
+    theta = float(mu_max) ** 2 * r0 + float(mu_max) * r1
+    assert gain_margin(p, eta, theta) >= 0
+    # (1 − η)I ± ΘM ⪰ 0 ⟺ Θ·ρ(M) ≤ 1 − η, and M's eigenvalues are p12 ± (p12² + p22²)^(1/2): with
+    # p12 = −1, p22 = 2, ρ(M) = 1 + √5. Θ(μ) = μ²R̄0 + μR̄1 = (1 − η)/ρ(M) at the positive root μ*.
+    limit = float(1 - eta) / (1 + math.sqrt(5))
+    root = (-r1 + math.sqrt(r1 * r1 + 4 * r0 * limit)) / (2 * r0)
+    assert float(mu_max) <= root
+    assert gain_margin(p, eta, (1.01 * root) ** 2 * r0 + 1.01 * root * r1) < 0
+    assert gain_margin(p, eta, root ** 2 * r0 + root * r1) == pytest.approx(0, abs=1e-12)
+
+
+def test_sta_reaching_time_bounds_the_hand_formula(sta):
+    _, _, doc = sta
+    c, i = claims(doc), inst(doc)
+    # T = 2μ(λ̄_s·k)^(1/2)/η with λ̄_s ≥ λmax(P_s) = (3 + √5)/2.
+    lam = q(i["lambda_max"])
+    assert (3 + math.sqrt(5)) / 2 <= lam <= (3 + math.sqrt(5)) / 2 * (1 + 1e-5)
+    t = 2 * (1 / 5) * math.sqrt(float(lam) * 0.5) / 0.5
+    assert t <= float(q(c["reaching_time"])) <= t * (1 + 1e-5)
+
+
+# ---- host_r1 is the super-twisting algorithm --------------------------------------------------------------
+
+STA_OF_HOST = """
+system sta_of_host
+# The super-twisting algorithm with alpha1 = mu*kP, alpha2 = 2*mu^2*kI^2, kP = kI = 2, mu = 1/2.
+parameter alpha1 = 1
+parameter alpha2 = 2
+parameter mu = 1/2
+state z, v, e1, e2
+let Delta = e1/5 + sin(z)/10
+der z = -alpha1/mu*sqrt(abs(z))*sign(z) + v + Delta
+der v = -alpha2/(2*mu^2)*sign(z)
+der e1 = e2
+der e2 = -e1
+certificate sliding_mode with sliding = z, integral = v, perturbation = Delta, mu = mu, level = 1, bisections = 7
+"""
+
+
+def test_host_r1_is_the_super_twisting_algorithm_under_v_equal_ki_xi(host):
+    z, xi, v, e1, e2 = sympy.symbols("z xi v e1 e2", real=True)
+    k_p = k_i = 2  # host_r1.sys
+    mu = sympy.Rational(1, 2)
+    alpha1, alpha2 = mu * k_p, 2 * mu ** 2 * k_i ** 2
+    assert (alpha1, alpha2) == (1, 2)
+    delta = e1 / 5 + sympy.sin(z) / 10
+    host_f = [k_p * -sympy.sqrt(sympy.Abs(z)) * sympy.sign(z) + k_i * xi + delta, -k_i * sympy.sign(z)]
+    sta_f = [-alpha1 / mu * sympy.sqrt(sympy.Abs(z)) * sympy.sign(z) + v + delta,
+             -alpha2 / (2 * mu ** 2) * sympy.sign(z)]
+    # v = kI·xi: ż agrees, and v̇ = kI·ξ̇.
+    assert sympy.expand(sta_f[0].subs(v, k_i * xi) - host_f[0]) == 0
+    assert sympy.expand(sta_f[1] - k_i * host_f[1]) == 0
+    # The same, read off the parsed systems (the oscillator e1' = e2, e2' = −e1 is common).
+    system, g = generated(STA_OF_HOST, "sta_of_host.sys")
+    doc = document(system, g.certificate)
+    assert verify_document(doc).verdict == "verified"
+    _, _, host_doc = host
+    assert verify_document(host_doc).verdict == "verified"
+    p = closed_form_p_s(Fraction(1), Fraction(2))
+    assert p == [[3, -1], [-1, 2]]
+    for d in (doc, host_doc):
+        assert [[q(x) for x in row] for row in claims(d)["P_s"]] == p
+        assert q(claims(d)["k"]) == k_of(p, Fraction(1)) == Fraction(5, 2)
+    assert inst(host_doc)["gains"] == {"alpha1": "1", "alpha2": "2", "mu": "1/2", "beta": "2"}
+    assert inst(doc)["gains"] == {"alpha1": "1", "alpha2": "2", "mu": "1/2", "beta": "1"}
+
+
+# ---- expected failures ------------------------------------------------------------------------------------
+
+def test_sta_mu_too_large_is_not_generated_and_names_mu_max():
+    with pytest.raises(GenerationFailed, match=r"μ = 4 is above μ_max"):
+        generated(fast_text("expected_failures/sta_mu_too_large.sys"), "sta_mu_too_large.sys")
+
+
+def test_smc_too_strong_is_not_generated_and_names_rho_not_above_delta():
+    with pytest.raises(GenerationFailed, match=r"ρ = 1/2 is not above δ"):
+        generated(fast_text("expected_failures/smc_too_strong.sys"), "smc_too_strong.sys")
+
+
+def test_smc_too_strong_perturbation_exceeds_rho_at_a_point_of_lambda():
+    # Λ = {|s| ≤ 1} ∩ {e1² + e2² ≤ r} ∩ {yᵀPy ≤ r'}: the point s = 0, z1 = om = 0, e = (1, 0) is in it for
+    # r ≥ 1 (the oscillator's unit circle), and there Δ = e1/2 + sin(z1)/5 + 1/5 = 7/10 > ρ = 1/2.
+    z1, e1 = sympy.symbols("z1 e1")
+    delta = e1 / 2 + sympy.sin(z1) / 5 + sympy.Rational(1, 5)
+    value = delta.subs({z1: 0, e1: 1})
+    assert value == sympy.Rational(7, 10) > sympy.Rational(1, 2)
+    text = (SYSTEMS / "expected_failures" / "smc_too_strong.sys").read_text()
+    assert "parameter rho = 1/2" in text and "let Delta = e1/2 + sin(z1)/5 + 1/5" in text
+
+
+# ---- a malformed sliding_mode line: one file:line:col message ----------------------------------------------
+
+PLAIN = """system s
+parameter k = 2
+state z, xi
+der z = -2*sqrt(abs(z))*sign(z) + xi + sin(z)/10
+der xi = -sign(z)
+certificate sliding_mode with {options}
+"""
+
+
+@pytest.mark.parametrize(("options", "words"), [
+    ("sliding = z^2, integral = xi, perturbation = sin(z)/10", "option sliding must be linear"),
+    ("sliding = z, integral = xi", "perturbation"),
+    ("sliding = z, integral = k, perturbation = sin(z)/10", "option integral must name a state"),
+    ("sliding = z, integral = q, perturbation = sin(z)/10", "unknown name 'q'"),
+    ("sliding = z, integral = xi, perturbation = xi/10", "must not depend on the integral state"),
+    ("sliding = z, integral = xi, perturbation = sin(z)/10, level = -1", "option level must be a positive"),
+])
+def test_a_malformed_sliding_option_is_one_located_line(options: str, words: str):
+    with pytest.raises(InputError) as error:
+        generated(PLAIN.format(options=options), "s.sys")
+    message = str(error.value)
+    assert re.match(r"^s\.sys:6:\d+: ", message) and "\n" not in message, message
+    assert words in message, message
+
+
+@pytest.mark.xfail(strict=True, reason="generator: μ_max = (−R̄1 + √(R̄1² + 4R̄0Θ))/(2R̄0) cancels to 0 when "
+                                       "R̄0 = 10⁻³⁰⁰ (no block state), so no certificate is ever found")
+def test_a_super_twisting_loop_without_blocks_is_certified():
+    # ṡ = −2|s|^(1/2)sign(s) + ξ + sin(s)/10, ξ' = −sign(s), read at μ = 1/2: α1 = 1, α2 = 1/2, so
+    # P_s = [[3/2, −1], [−1, 5]] (closed form), k = 13/10, W̄ = (k·p11/det)^(1/2) = (3/10)^(1/2); R0 ≡ 0,
+    # |R1| ≤ (1 + W̄)/10 < 0.155 and ρ(M) = 1 + √26, so μ_max ≥ (1/2)/((1 + √26)·0.155) > 0.52 > 1/2.
+    system, g = generated(PLAIN.format(options="sliding = z, integral = xi, perturbation = sin(z)/10, "
+                                               "mu = 1/2"), "s.sys")
+    assert verify_document(document(system, g.certificate)).verdict == "verified"
