@@ -449,6 +449,8 @@ SEED_002_PUBLISHED = [
           "3p_(r+1) − p_(r+1) = 2p_(r+1)", sliding.row(sliding.xi_degree_row)),
     Claim(SEED_002, "appendix C, (C.8)", "degree of W = V^(2−α) − A·z_r·ξ, α = 1/2",
           "2(2 − α)p_(r+1) = p_r + p_(r+1)", sliding.row(sliding.c8_row)),
+    Claim(SEED_002, "§4.3.1, Theorem 5, (4.60)", "k_P ≥ 1 ensures a positive bound μ ≤ 1 + ξ_max·δ̄/((k_p − 1)"
+          "V_Umax), V_Umax = −max|∂_rV1·u0|", "k_P ≥ 1", sliding.row(sliding.host_gain_row)),
     Claim(SEED_002, "appendix C, (C.9)", "the terms of Ẇ from −A·z_r·ξ",
           "−A·k_p·u0·ξ + A·k_I·ξ·∂_rV1 − A·k_I·ξ²/2", sliding.row(sliding.c9_row)),
     Claim(SEED_002, "appendix C, (C.14)", "Young: −A k_p u0 ξ − A k_I ξ² ≤ A k_p² u0²/k_I − ½A k_I ξ²",

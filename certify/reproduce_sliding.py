@@ -92,12 +92,14 @@ def p_s(alpha1: Fraction | None = None, alpha2: Fraction | None = None) -> sympy
 
 
 def p_s_row() -> Outcome:
+    """(4.29): P_s solved exactly for symbolic α1, α2 > 0, its residual re-checked, and P_s ≻ 0."""
     p = p_s()
+    residual = sympy.simplify(sta_matrix().T * p + p * sta_matrix() + sympy.eye(2))
     det = sympy.factor(sympy.simplify(p.det()))
     shown = (f"p11 = {sympy.factor(p[0, 0])}, p12 = {p[0, 1]}, p22 = {sympy.factor(p[1, 1])}; "
              f"det P_s = {det}").replace("alpha", "α").replace("**", "^")
     positive = bool(p[0, 0].is_positive and det.is_positive)
-    if p[0, 1] != -1 or not positive:
+    if residual != sympy.zeros(2, 2) or p[0, 1] != -1 or not positive:
         return shown, "differs", "the Lyapunov equation does not give p12 = −1 with P_s ≻ 0"
     return shown, "reproduced", ("p12 = −1 is not a choice: entry (2, 2) of A_sᵀP_s + P_sA_s = −I reads "
                                  "p12 = −1; P_s ≻ 0 for every α1, α2 > 0 (p11 > 0, det P_s > 0)")
@@ -470,6 +472,22 @@ def theorem_4_row() -> Outcome:
     gap = f"the μ in (μ_max, min(μ0, μ1)) = ({d.mu_max}, …)" if outside else "some μ < min(μ0, μ1)"
     return shown, "not_reproduced", (f"the kernel certifies μ ≤ μ_max = {d.mu_max} only: {gap} are claimed "
                                      f"by the seed and not certified; {used}")
+
+
+def host_gain_row() -> Outcome:
+    """Theorem 5, (4.58)/(4.60): μ ≤ 1 + ξ_max·δ̄/((k_p − 1)·V_Umax) with V_Umax = −max|∂_rV1·u0| < 0; the
+    theorem says k_P ≥ 1 ensures that this bound is positive."""
+    k_p = sympy.Symbol("k_p", positive=True)
+    x, m = sympy.symbols("X M", positive=True)  # X = ξ_max·δ̄ > 0, M = max|∂_rV1·u0| > 0
+    bound = 1 + x / ((k_p - 1) * (-m))
+    (threshold,) = sympy.solve(sympy.Eq(bound, 0), k_p)
+    shown = f"for k_p > 1, bound = {sympy.simplify(bound)} > 0 iff k_p > {threshold}".replace("X", "ξ_max·δ̄")
+    shown = shown.replace("M", "|V_Umax|")
+    if sympy.simplify(threshold - 1) == 0:
+        return shown, "reproduced", ""
+    return shown, "differs", ("k_P ≥ 1 does not make the bound positive: it is 1 − ξ_max·δ̄/((k_p − 1)"
+                              "|V_Umax|), undefined at k_p = 1 and positive only for k_p > 1 + "
+                              "ξ_max·δ̄/|V_Umax| (as the remark after (4.58) says, k_p must be large enough)")
 
 
 #: §4.2.1's homogeneity: weights p_i = p + (i − 1)κ of the dilations, and the standing assumption

@@ -518,3 +518,10 @@ def test_seed_002_reads_only_a_verified_sliding_mode_certificate(tmp_path):
     (tmp_path / "other.cert.json").write_text((proofs / "double_integrator.cert.json").read_text())
     assert _verified(tmp_path / "other.cert.json") == (None, "other.cert.json has no verified sliding_mode "
                                                               "certificate")
+
+
+def test_seed_002_theorem_5_gain_needs_more_than_k_p_at_least_1():
+    # ξ_max·δ̄ = 1, |V_Umax| = 1: the bound 1 − 1/(k_p − 1) is −1 at k_p = 3/2 ≥ 1, positive only for k_p > 2
+    assert 1 - 1 / (1.5 - 1) < 0 and 1 - 1 / (2.5 - 1) > 0
+    row = _row_002("§4.3.1, Theorem 5, (4.60)")
+    assert row["verdict"] == "differs" and "k_p > 1 + ξ_max·δ̄/|V_Umax|" in row["note"]
