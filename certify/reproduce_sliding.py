@@ -85,9 +85,14 @@ def sta_matrix() -> sympy.Matrix:
     return sympy.Rational(1, 2) * sympy.Matrix([[-ALPHA1, 1], [-ALPHA2, 0]])
 
 
+@cache
+def _p_s_symbolic() -> sympy.ImmutableMatrix:
+    return sympy.ImmutableMatrix(lyapunov(sta_matrix()))
+
+
 def p_s(alpha1: Fraction | None = None, alpha2: Fraction | None = None) -> sympy.Matrix:
     """P_s of (4.29), symbolic in α1, α2 > 0 or at the given gains."""
-    p = lyapunov(sta_matrix())
+    p = sympy.Matrix(_p_s_symbolic())
     return p if alpha1 is None else p.subs({ALPHA1: alpha1, ALPHA2: alpha2})
 
 
@@ -112,13 +117,26 @@ def _level_set(c: Fraction) -> tuple[Fraction, sympy.Matrix]:
     return _rational(p.det() / p[1, 1]) * c, p.inv()
 
 
+#: The level c of Γ_{c,μ}, symbolic.
+C_LEVEL = sympy.Symbol("c", positive=True)
+
+
+@cache
+def _symbolic_maxima() -> tuple[sympy.Expr, sympy.Expr]:
+    """max |s| = k(c)·(P_s⁻¹)_11 and (μ·max |v|)² = k(c)·(P_s⁻¹)_22 on Γ_{c,μ}, for symbolic α1, α2, c."""
+    p = p_s()
+    k = p.det() / p[1, 1] * C_LEVEL
+    return sympy.simplify(k * p.inv()[0, 0]), sympy.simplify(k * p.inv()[1, 1])
+
+
 def s_max_row(c: Fraction) -> Outcome:
-    """(4.32)–(4.33): max |s| = max ζ1² over ζᵀP_sζ ≤ k is k·(P_s⁻¹)_11."""
+    """(4.32)–(4.33): max |s| = max ζ1² over ζᵀP_sζ ≤ k is k·(P_s⁻¹)_11 (for all gains, and at sta.sys's)."""
+    general = _symbolic_maxima()[0]
     k, inverse = _level_set(c)
     s_max = k * _rational(inverse[0, 0])
     shown = f"k = {k}, max |s| = k·(P_s⁻¹)_11 = {s_max}"
-    if s_max != c:
-        return shown, "differs", f"max |s| over Γ is {s_max}, not c = {c}"
+    if general != C_LEVEL or s_max != c:
+        return shown, "differs", f"max |s| over Γ is {general}, not c"
     return shown, "reproduced", ("(P_s⁻¹)_11 = p22/det P_s, so max ζ1² = c exactly for every α1, α2; and "
                                  "s = ζ1|ζ1| takes every value of [−c, c] on Γ, which is (4.33)")
 
@@ -133,6 +151,10 @@ def v_bound(c: Fraction, mu: Fraction) -> Outcome:
     with nb.working_precision():
         printed, true = _ball(printed_sq).sqrt(), _ball(true_sq).sqrt()
         shown = f"max |v| = ({true_sq})^(1/2) ∈ {_enclose(true)}; printed bound ∈ {_enclose(printed)}"
+    p11, p22 = p_s()[0, 0], p_s()[1, 1]
+    ratio_sq = sympy.simplify(p11 / p22 * C_LEVEL**2 / _symbolic_maxima()[1])  # (printed/max)², all gains
+    if ratio_sq != C_LEVEL:
+        return shown, "not_reproduced", f"(printed/max)² = {ratio_sq}, not c: the notes below do not apply"
     if printed_sq == true_sq:
         return shown, "reproduced", "at c = 1 the printed bound is the maximum"
     if printed_sq > true_sq:
@@ -145,12 +167,12 @@ def v_bound(c: Fraction, mu: Fraction) -> Outcome:
         "bound sqrt(p11/p22)·c/μ is sqrt(c) times it")
 
 
-def iss_block(name: str = "smc_dynamic") -> tuple[sympy.Matrix, sympy.Matrix, sympy.Matrix]:
+@cache
+def iss_block(name: str = "smc_dynamic") -> tuple[sympy.ImmutableMatrix, ...]:
     """A, B of (4.21)'s (z1, ω) block for systems/NAME.sys (ż1 = z2 = s − L·z1 − H·ω), and P of (4.22)."""
     q = parameters(name)
     a = sympy.Matrix([[-q["L"], -q["H"]], [q["G"], q["F"]]])
-    b = sympy.Matrix([1, 0])
-    return a, b, lyapunov(a)
+    return sympy.ImmutableMatrix(a), sympy.ImmutableMatrix([1, 0]), sympy.ImmutableMatrix(lyapunov(a))
 
 
 def _eigen(p: sympy.Matrix) -> tuple[arb, arb]:

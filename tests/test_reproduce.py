@@ -454,11 +454,14 @@ def test_seed_002_rows_say_when_a_system_file_does_not_load(tmp_path, monkeypatc
 
     (tmp_path / "sta.sys").write_text("system sta\nstate x,\n")
     monkeypatch.setattr(sliding, "SYSTEMS_DIR", tmp_path)
-    sliding.parameters.cache_clear()
+    caches = (sliding.parameters, sliding.iss_block, sliding.sta_data)
+    for cached in caches:
+        cached.cache_clear()
     try:
         rows = [c.evaluate(None) for c in CLAIMS if c.source == "seed 002" and "sta.sys" in c.example]
     finally:
-        sliding.parameters.cache_clear()
+        for cached in caches:
+            cached.cache_clear()
     assert rows and all(v == "not_reproduced" for _, v, _ in rows)
     assert all("sta.sys" in note and "\n" not in note for _, _, note in rows)
 
