@@ -432,7 +432,8 @@ def _control_plot(traces: SlidingTraces, status: Sequence[str], order: list[int]
         ax.plot(traces.t, traces.control[k], color=colour, lw=0.6, alpha=alpha)
     ax.set_xlabel("t")
     ax.set_ylabel("discontinuous part of the control")
-    title = (f"the discontinuous part of the control along {len(shown)} of {len(status)} trajectories "
-             f"(sampled every {traces.t[1] - traces.t[0] if len(traces.t) > 1 else 0:.3g}; it chatters once "
-             f"s = 0){_note(status)}")
+    step = traces.t[1] - traces.t[0] if len(traces.t) > 1 else 0.0
+    title = (f"the discontinuous part of the control along {len(shown)} of {len(status)} trajectories, at "
+             f"states every {step:.3g} (once s = 0 it chatters; RK4 evaluates sign at each stage, so what "
+             f"acts within a step is not this sample){_note(status)}")
     return {"title": title, "svg": to_svg(fig)}

@@ -40,7 +40,7 @@ time T_r and stay there, and the converging states tend to 0. :func:`campaign` d
    the discrete attractor, so V may overshoot ε once inside).
 
 Observed only (asymptotic): the converging states within 10⁻² of their largest initial size over
-the campaign at the horizon T (default T_r·(1 + 1 %) + h + max(T_r, 5)).
+the campaign at the horizon T (default T_r·(1 + 1 %) + max(T_r, 5)).
 """
 
 from __future__ import annotations
@@ -235,8 +235,9 @@ def _finite_max(values: np.ndarray) -> float:
 
 @dataclass
 class _Run:
-    """Every start integrated: per-step series ``s, w, V, g_i`` (rows, start, step), the campaign maxima,
-    the states at the end, the plot samples, and the first non-finite step per start (-1: none)."""
+    """Every start integrated: per-step series ``s, w, V, g_i`` (rows, start, step; float32, whose
+    relative rounding 6e-8 is below every allowance), the campaign maxima, the states at the end, the
+    control at the plot steps, and the first non-finite step per start (-1: none)."""
 
     h: float
     steps: int
@@ -244,7 +245,6 @@ class _Run:
     maxima: dict[str, float]
     end: np.ndarray
     plot_index: np.ndarray
-    plot_x: np.ndarray
     plot_control: np.ndarray
     blown: np.ndarray
 
@@ -258,8 +258,7 @@ def _integrate(model: _Model, x0s: np.ndarray, horizon: float) -> _Run:
     diag = numeric.vector_field(model.diag, len(_ROWS) + 2 * ng)
     stride = max(1, steps // PLOT_POINTS)
     plot_index = np.unique(np.append(np.arange(0, steps + 1, stride), steps))
-    series = np.empty((3 + ng, m, steps + 1))
-    plot_x = np.empty((n, m, len(plot_index)))
+    series = np.empty((3 + ng, m, steps + 1), dtype=np.float32)
     plot_control = np.empty((m, len(plot_index)))
     maxima = dict.fromkeys(("A1", "k1sq", "K", "V_jump", *(f"g{i}_jump" for i in range(ng))), 0.0)
     blown = np.full(m, -1)
@@ -280,9 +279,7 @@ def _integrate(model: _Model, x0s: np.ndarray, horizon: float) -> _Run:
         rows = np.concatenate([np.stack([s, w, V]), g])
         series[:, :, first:first + count] = rows.transpose(0, 2, 1)
         here = plot_index[(plot_index >= first) & (plot_index < first + count)]
-        slot = np.searchsorted(plot_index, here)
-        plot_x[:, :, slot] = pts[:, here - first].transpose(0, 2, 1)
-        plot_control[:, slot] = control[here - first].T
+        plot_control[:, np.searchsorted(plot_index, here)] = control[here - first].T
 
     def rhs(t: float, x: np.ndarray) -> np.ndarray:
         out = np.empty_like(x)
@@ -305,7 +302,7 @@ def _integrate(model: _Model, x0s: np.ndarray, horizon: float) -> _Run:
         if fill == BLOCK or k == steps:
             flush(first, fill)
             first, fill = first + fill, 0
-    return _Run(h=h, steps=steps, series=series, maxima=maxima, end=X, plot_index=plot_index, plot_x=plot_x,
+    return _Run(h=h, steps=steps, series=series, maxima=maxima, end=X, plot_index=plot_index,
                 plot_control=plot_control, blown=blown)
 
 
@@ -334,13 +331,13 @@ def _band(model: _Model, run: _Run, form: tuple[float, float, float]) -> dict[st
     a, b, c = form
     h, mx = run.h, run.maxima
     if not model.sta:
-        S = RELAY_BAND * h * mx["A1"]
+        S = float(RELAY_BAND * h * mx["A1"])
         return {"V": a * S, "s": S, "w": None, "stay": STAY_FACTOR * a * S,
                 "rule": f"|s| <= {RELAY_BAND:g} h max|s'| (first-order law)"}
     k1sq, K = mx["k1sq"], mx["K"]
-    S = STA_S * h**2 * (k1sq + K)
-    W = STA_W * h * (K + np.sqrt(k1sq * K))
-    eps = a * S + abs(b) * W * np.sqrt(S) + c * W**2
+    S = float(STA_S * h**2 * (k1sq + K))
+    W = float(STA_W * h * (K + np.sqrt(k1sq * K)))
+    eps = float(a * S + abs(b) * W * np.sqrt(S) + c * W**2)
     return {"V": eps, "s": S, "w": W, "stay": STAY_FACTOR * eps,
             "rule": f"|s| <= {STA_S:g} h^2 (k1^2 + K), |w| <= {STA_W:g} h (K + k1 sqrt K), "
                     f"k1^2 = {k1sq:.6g}, K = {K:.6g} (super-twisting)"}
@@ -379,7 +376,7 @@ def _verdicts(model: _Model, run: _Run, x0s: np.ndarray, band: dict[str, Any], a
         k_r = _first(V <= band["V"])
         reach = None if k_r is None else float(t_of[k_r])
         if reach is None or reach > deadline:
-            when = "never" if reach is None else f"only at t = {reach:.6g}"
+            when = "not by the horizon" if reach is None else f"only at t = {reach:.6g}"
             reason = (f"s{' and w' if model.sta else ''} not in the sliding band V <= {band['V']:.3g} by the "
                       f"certified reaching time: {when}, deadline {deadline:.6g}")
             (violations if horizon >= deadline else observations).append(
@@ -441,8 +438,8 @@ def campaign(system: System, cset: CertifiedSet, *, samples: int, horizon: float
     drawn = _starts(model, samples, seed)
     x0s = drawn.x0
     T_r = model.reaching_time
-    steps_deadline = T_r * (1 + REACH_MARGIN)
-    T = float(horizon) if horizon is not None else steps_deadline + max(T_r, SETTLE)
+    late_by = T_r * (1 + REACH_MARGIN)
+    T = float(horizon) if horizon is not None else late_by + max(T_r, SETTLE)
     if numeric.fixed_steps(T) > numeric.STEPS_CAP:
         reason = (f"the horizon {T:.6g} needs {numeric.fixed_steps(T)} fixed steps of a discontinuous "
                   f"right-hand side, more than the cap {numeric.STEPS_CAP}")
@@ -453,7 +450,7 @@ def campaign(system: System, cset: CertifiedSet, *, samples: int, horizon: float
         s, w, V = numeric.vector_field(model.diag, len(_ROWS) + 2 * (len(model.levels) - 1))(probe.T)[:3]
     form = _form(s, w, V, model.sta)
     run = _integrate(model, x0s, T)
-    deadline = steps_deadline + run.h
+    deadline = late_by + run.h
     sampled = run.series[:, :, run.plot_index]
     band = _band(model, run, form)
     jumps = np.array([run.maxima["V_jump"], *(run.maxima[f"g{i}_jump"] for i in range(len(model.levels) - 1))
