@@ -30,6 +30,8 @@ if TYPE_CHECKING:
     from certify.reproduce import Evaluate, Outcome
 
 SYSTEMS_DIR = Path(__file__).resolve().parents[1] / "systems"
+#: sta.sys's certificate, read (and re-checked by the kernel) for Theorem 4's constants once generated.
+STA_PROOF = SYSTEMS_DIR.parent / "proofs" / "sta.cert.json"
 #: Stand-ins for the constants of sta.sys's certificate while there is none: bounds of Δ = e1/2 + sin(z1)/5
 #: + sin(z2)/10 valid everywhere on the oscillator's unit circle, |e1|, |e2| ≤ 1.
 STAND_IN = {"delta": Fraction(4, 5), "delta_t": Fraction(1, 2), "delta_z": Fraction(1, 5)}
@@ -359,14 +361,15 @@ def rate(published: Fraction, name: str) -> Outcome:
                                  f"which is {factor} times larger")
 
 
-def _u_max(level: arb, c: Fraction, p: sympy.Matrix) -> arb:
+def _u_max(level: arb, c: Fraction, a: sympy.Matrix, p: sympy.Matrix) -> arb:
     """(4.38)'s U_max: max of |z2| + |u0| (‖Az1 + Bz2‖ = |ż1| = |z2| for the double integrator) over
-    Φ = {|s| ≤ c, yᵀPy ≤ level}, y = (z1, ω), with z2 = s − L·z1 − H·ω and u0 = −L·z2 − H(G·z1 + F·ω).
+    Φ = {|s| ≤ c, yᵀPy ≤ level}, y = (z1, ω), with z2 = s − L·z1 − H·ω and u0 = −L·z2 − H(G·z1 + F·ω),
+    where A = [[−L, −H], [G, F]] is the (z1, ω) block's matrix.
 
     |z2| + |u0| is the largest of σ1·z2 + σ2·u0 over signs σ; each is linear, (q_s, g)·(s, y), and its
     maximum over Φ is |q_s|·c + (level·gᵀP⁻¹g)^{1/2} (call at working precision).
     """
-    lv, h, g_, f = (parameters("sta")[k] for k in ("L", "H", "G", "F"))
+    lv, h, g_, f = -a[0, 0], -a[0, 1], a[1, 0], a[1, 1]
     z2 = sympy.Matrix([1, -lv, -h])  # coefficients of (s, z1, ω)
     u0 = -lv * z2 + sympy.Matrix([0, -h * g_, -h * f])
     values = []
@@ -379,13 +382,15 @@ def _u_max(level: arb, c: Fraction, p: sympy.Matrix) -> arb:
 
 @dataclass(frozen=True)
 class StaData:
-    """What Theorem 4's gains are evaluated with: the gains, level c, ISS set {yᵀPy ≤ level} (``None``: the
-    infimum (ac)² of (4.34)), the bounds δ, δ_t, δ_z of Assumption 2 and the certified μ_max."""
+    """What Theorem 4's gains are evaluated with: the gains, level c, the (z1, ω) block's A and ISS set
+    {yᵀPy ≤ level} (``None``: the infimum (ac)² of (4.34)), the bounds δ, δ_t, δ_z of Assumption 2 and the
+    certified μ_max."""
 
     alpha1: Fraction
     alpha2: Fraction
     mu: Fraction
     c: Fraction
+    a: sympy.Matrix
     p: sympy.Matrix
     level: Fraction | None
     constants: dict[str, Fraction]
@@ -415,16 +420,17 @@ def _verified(path: Path) -> tuple[dict[str, Any] | None, str]:
 def sta_data() -> StaData:
     """sta.sys's certificate (proofs/sta.cert.json) when the kernel verifies it, else the file's parameters
     with the stand-ins :data:`STAND_IN` and c = 1."""
-    cert, origin = _verified(SYSTEMS_DIR.parent / "proofs" / "sta.cert.json")
+    cert, origin = _verified(STA_PROOF)
     if cert is None:
         q = parameters("sta")
-        return StaData(q["alpha1"], q["alpha2"], q["mu"], Fraction(1), iss_block("sta")[2], None, STAND_IN,
-                       None, f"{origin}: stand-in bounds valid on the whole unit circle of the oscillator")
+        a, _, p = iss_block("sta")
+        return StaData(q["alpha1"], q["alpha2"], q["mu"], Fraction(1), a, p, None, STAND_IN, None,
+                       f"{origin}: stand-in bounds valid on the whole unit circle of the oscillator")
     inst, claims = cert["instantiation"], cert["claims"]
     gains = {k: Fraction(v) for k, v in inst["gains"].items()}
     (block,) = inst["iss"]
-    p = sympy.Matrix([[sympy.Rational(x) for x in r] for r in block["P"]])
-    return StaData(gains["alpha1"], gains["alpha2"], gains["mu"], Fraction(inst["level"]), p,
+    a, p = (sympy.Matrix([[sympy.Rational(x) for x in r] for r in block[k]]) for k in ("A", "P"))
+    return StaData(gains["alpha1"], gains["alpha2"], gains["mu"], Fraction(inst["level"]), a, p,
                    Fraction(block["level"]), {k: Fraction(claims[k]) for k in STAND_IN},
                    Fraction(claims["mu_max"]), origin)
 
@@ -440,7 +446,7 @@ def _gains(d: StaData) -> dict[str, arb]:
         level = (a_max * _ball(d.c)) ** 2
     else:
         level = _ball(d.level)
-    u_max = _u_max(level, d.c, d.p)
+    u_max = _u_max(level, d.c, d.a, d.p)
     psbs = _ball(_rational(p[0, 1] ** 2 + p[1, 1] ** 2)).sqrt()
     mu0 = (_ball(k) / _eigen(p)[0]).sqrt() / (delta * psbs)
     gamma = (mu0 * (delta_t + delta_z * u_max + delta_z * delta)
@@ -484,8 +490,10 @@ def theorem_4_row() -> Outcome:
         covers_mu = bool(_ball(d.mu) < bound)
         inside = None if d.mu_max is None else bool(bound <= _ball(d.mu_max))
         outside = d.mu_max is not None and bool(bound > _ball(d.mu_max))
+    certified = d.mu_max is not None and d.mu <= d.mu_max
     used = (f"P0B0 read as P_sB_s, {_used(d)}. sta.sys's μ = {d.mu} "
-            + ("satisfies the seed's condition" if covers_mu else "does not satisfy the seed's condition"))
+            + ("satisfies the seed's condition" if covers_mu else "does not satisfy the seed's condition")
+            + (", and is certified (μ ≤ μ_max)" if certified else ""))
     if d.mu_max is None:
         return shown, "not_reproduced", f"no certificate of sta.sys, so no μ_max to compare with; {used}"
     if inside:

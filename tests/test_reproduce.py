@@ -369,8 +369,8 @@ def _stand_in(mu_max: Fraction | None = None):
     from certify.reproduce_sliding import StaData
     # |Δ| ≤ 1/2 + 1/5 + 1/10, |∂_eΔ·f_e| = |e2|/2 ≤ 1/2, |∂_zΔ| ≤ 1/5 on the oscillator's unit circle
     constants = {"delta": Fraction(4, 5), "delta_t": Fraction(1, 2), "delta_z": Fraction(1, 5)}
-    return StaData(Fraction(3), Fraction(2), Fraction(1, 5), Fraction(1), sympy.Matrix(P_SMC), None,
-                   constants, mu_max, "test")
+    return StaData(Fraction(3), Fraction(2), Fraction(1, 5), Fraction(1), sympy.Matrix(A_SMC),
+                   sympy.Matrix(P_SMC), None, constants, mu_max, "test")
 
 
 def _hand_gains() -> tuple[float, float, float]:
@@ -528,3 +528,53 @@ def test_seed_002_theorem_5_gain_needs_more_than_k_p_at_least_1():
     assert 1 - 1 / (1.5 - 1) < 0 and 1 - 1 / (2.5 - 1) > 0
     row = _row_002("§4.3.1, Theorem 5, (4.60)")
     assert row["verdict"] == "differs" and "k_p > 1 + ξ_max·δ̄/|V_Umax|" in row["note"]
+
+
+def _hand_gains_from(constants: dict[str, float], level: float) -> tuple[float, float]:
+    """μ0 and μ1 by hand (floats) for α = (3, 2), c = 1 and the (z1, ω) set {yᵀP_SMC y ≤ level}."""
+    p = [[float(x) for x in r] for r in P_SMC]
+    u_max = 0.0  # |s − z1 − ω| + |−s + 3ω| on |s| = 1 and the ellipse's boundary, sampled
+    for i in range(20000):
+        th = 2 * math.pi * i / 20000
+        d = (math.cos(th), math.sin(th))
+        t = math.sqrt(level / (p[0][0] * d[0] ** 2 + 2 * p[0][1] * d[0] * d[1] + p[1][1] * d[1] ** 2))
+        for s in (-1.0, 1.0):
+            u_max = max(u_max, abs(s - t * d[0] - t * d[1]) + abs(-s + 3 * t * d[1]))
+    delta, delta_t, delta_z = constants["delta"], constants["delta_t"], constants["delta_z"]
+    mu0 = math.sqrt(0.5 / ((3 - math.sqrt(5)) / 2)) / (delta * math.sqrt(5))
+    gamma = mu0 * (delta_t + delta_z * u_max + delta_z * delta) + delta_z * (3 + math.sqrt(0.5))
+    return mu0, 1 / (2 * gamma * math.sqrt(5))
+
+
+def test_seed_002_theorem_4_with_sta_s_verified_certificate(tmp_path, monkeypatch):
+    import certify.reproduce_sliding as sliding
+
+    root = Path(__file__).resolve().parents[1]
+    proc = subprocess.run([sys.executable, "-m", "certify.cli", "check", str(root / "systems" / "sta.sys"),
+                           "--proofs", str(tmp_path), "--no-reports", "--samples", "0", "--json"],
+                          capture_output=True, text=True, timeout=300, cwd=root)
+    assert proc.returncode == 0, proc.stderr
+    proof = tmp_path / "sta.cert.json"
+    (cert,) = json.loads(proof.read_text())["certificates"]
+    inst, claims = cert["instantiation"], cert["claims"]
+    assert inst["gains"]["alpha1"] == "3" and inst["gains"]["alpha2"] == "2" and inst["level"] == "1"
+    assert inst["iss"][0]["P"] == [[str(x) for x in r] for r in P_SMC]
+    constants = {k: float(Fraction(claims[k])) for k in ("delta", "delta_t", "delta_z")}
+    mu0, mu1 = _hand_gains_from(constants, float(Fraction(inst["iss"][0]["level"])))
+    mu_max = float(Fraction(claims["mu_max"]))
+    assert abs(min(mu0, mu1) - mu_max) > 1e-3  # the data decide the verdict
+    monkeypatch.setattr(sliding, "STA_PROOF", proof)
+    sliding.sta_data.cache_clear()
+    try:
+        shown, verdict, note = sliding.theorem_4_row()
+        assert verdict == ("reproduced" if min(mu0, mu1) < mu_max else "not_reproduced")
+        assert "verified by the kernel" in note
+        lo, hi = _enclosure(shown.split(" (")[0].removeprefix("min(μ0, μ1) = "))
+        assert abs(min(mu0, mu1) - (lo + hi) / 2) < 1e-4
+        # a tampered claim is rejected by the kernel, and the row falls back to the stand-ins
+        claims["mu_max"] = "1/2"
+        proof.write_text(json.dumps({**json.loads(proof.read_text()), "certificates": [cert]}))
+        sliding.sta_data.cache_clear()
+        assert "has no verified sliding_mode certificate" in sliding.theorem_4_row()[2]
+    finally:
+        sliding.sta_data.cache_clear()
