@@ -4,7 +4,9 @@ The rows follow :mod:`certify.reproduce`: each printed formula is a claim, recom
 definitions in exact arithmetic (sympy over symbolic gains, rationals, and ``arb`` balls only for the
 square roots and eigenvalues that are irrational), with a verdict and the reason. The numbers are those
 of ``systems/smc_dynamic.sys`` and ``systems/sta.sys``, read from their parameters: the seed's (4.19)–(4.21)
-with s = L·z1 + z2 + H·ω, ω' = G·z1 + F·ω, and the super-twisting gains α1, α2, μ.
+with s = L·z1 + z2 + H·ω, ω' = G·z1 + F·ω, and the super-twisting gains α1, α2, μ; Theorem 4's gain
+bounds take δ, δ_t, δ_z, μ_max and the invariant set from sta.sys's certificate once the kernel verifies
+it (:func:`sta_data`). :mod:`certify.reproduce` lists the rows.
 """
 
 from __future__ import annotations
@@ -499,9 +501,10 @@ def theorem_4_row() -> Outcome:
     if inside:
         return shown, "reproduced", (f"every μ < min(μ0, μ1) is at most the certified μ_max = {d.mu_max}, "
                                      f"for which the kernel proves the super-twisting inequality; {used}")
-    gap = f"the μ in (μ_max, min(μ0, μ1)) = ({d.mu_max}, …)" if outside else "some μ < min(μ0, μ1)"
-    return shown, "not_reproduced", (f"the kernel certifies μ ≤ μ_max = {d.mu_max} only: {gap} are claimed "
-                                     f"by the seed and not certified; {used}")
+    if not outside:
+        return shown, "not_reproduced", f"min(μ0, μ1) and μ_max = {d.mu_max} are not told apart; {used}"
+    return shown, "not_reproduced", (f"the kernel certifies μ ≤ μ_max = {d.mu_max} only: the μ in (μ_max, "
+                                     f"min(μ0, μ1)) are claimed by the seed and not certified; {used}")
 
 
 def host_gain_row() -> Outcome:
