@@ -108,6 +108,12 @@ def claims(doc: Doc) -> Doc:
     return doc["certificates"][0]["claims"]  # type: ignore[no-any-return]
 
 
+def block_bounds(doc: Doc) -> dict[str, Fraction]:
+    """The box bound bᵢ of each block state."""
+    blocks = inst(doc)["exogenous"] + inst(doc)["iss"]
+    return {x: q(b) for blk in blocks for x, b in zip(blk["states"], blk["bounds"], strict=True)}
+
+
 # ---- each generated certificate verifies, with the obligations and theorem of its law ---------------------
 
 @pytest.mark.parametrize("fixture", ["smc", "sta", "host"])
@@ -172,8 +178,7 @@ def test_first_order_reaching_time_is_c_over_rho_minus_delta(smc):
 def test_smc_delta_is_at_least_the_supremum_of_delta_on_the_box(smc):
     # |Δ| = |e1/2 + sin(z1)/5| is largest at e1 = b_e1, z1 = b_z1 (sin increases on [0, b_z1], b_z1 < π/2).
     _, _, doc = smc
-    (exo,), (iss,) = inst(doc)["exogenous"], inst(doc)["iss"]
-    b_e1, b_z1 = q(exo["bounds"][exo["states"].index("e1")]), q(iss["bounds"][iss["states"].index("z1")])
+    b_e1, b_z1 = block_bounds(doc)["e1"], block_bounds(doc)["z1"]
     assert 1 <= b_e1 and 0 < b_z1 < math.pi / 2
     supremum = float(b_e1) / 2 + math.sin(float(b_z1)) / 5
     assert supremum <= float(q(claims(doc)["delta"])) <= supremum + 1e-4 < 1
@@ -198,10 +203,8 @@ def sta_model() -> tuple[list[sympy.Symbol], dict[str, sympy.Expr]]:
 def test_sta_constants_bound_samples_of_delta_and_of_its_derivative(sta):
     _, _, doc = sta
     coords, quantities = sta_model()
-    i = inst(doc)
-    bounds = {x: float(q(b)) for blk in i["exogenous"] + i["iss"] for x, b in zip(blk["states"], blk["bounds"],
-                                                                                  strict=True)}
-    box = [bounds["z1"], bounds["om"], bounds["e1"], bounds["e2"], 1.0, float(q(i["zeta_bound"]))]
+    b = block_bounds(doc)
+    box = [float(b[x]) for x in ("z1", "om", "e1", "e2")] + [1.0, float(q(inst(doc)["zeta_bound"]))]
     rng = np.random.default_rng(7)
     points = rng.uniform(-1, 1, (200000, 6)) * np.array(box)
     points = np.vstack([points, np.array(box) * np.sign(rng.uniform(-1, 1, (4096, 6)))])  # corners
@@ -255,7 +258,7 @@ der z = -alpha1/mu*sqrt(abs(z))*sign(z) + v + Delta
 der v = -alpha2/(2*mu^2)*sign(z)
 der e1 = e2
 der e2 = -e1
-certificate sliding_mode with sliding = z, integral = v, perturbation = Delta, mu = mu, level = 1, bisections = 7
+certificate sliding_mode with sliding = z, integral = v, perturbation = Delta, mu = mu, bisections = 7
 """
 
 
@@ -299,9 +302,13 @@ def test_smc_too_strong_is_not_generated_and_names_rho_not_above_delta():
         generated(fast_text("expected_failures/smc_too_strong.sys"), "smc_too_strong.sys")
 
 
-def test_smc_too_strong_perturbation_exceeds_rho_at_a_point_of_lambda():
-    # Λ = {|s| ≤ 1} ∩ {e1² + e2² ≤ r} ∩ {yᵀPy ≤ r'}: the point s = 0, z1 = om = 0, e = (1, 0) is in it for
-    # r ≥ 1 (the oscillator's unit circle), and there Δ = e1/2 + sin(z1)/5 + 1/5 = 7/10 > ρ = 1/2.
+def test_smc_too_strong_perturbation_exceeds_rho_at_a_point_of_lambda(smc):
+    # smc_too_strong.sys is smc_dynamic.sys with ρ = 1/2 and Δ + 1/5: the same blocks, so the same
+    # Λ = {|s| ≤ 1} ∩ {eᵀe ≤ r} ∩ {yᵀPy ≤ r'}. The point s = 0, y = (z1, om) = 0, e = (1, 0) is in it, and
+    # there Δ = e1/2 + sin(z1)/5 + 1/5 = 7/10 > ρ = 1/2.
+    _, _, doc = smc
+    (exo,) = inst(doc)["exogenous"]
+    assert exo["states"] == ["e1", "e2"] and exo["P"] == [["1", "0"], ["0", "1"]] and q(exo["level"]) >= 1
     z1, e1 = sympy.symbols("z1 e1")
     delta = e1 / 2 + sympy.sin(z1) / 5 + sympy.Rational(1, 5)
     value = delta.subs({z1: 0, e1: 1})
