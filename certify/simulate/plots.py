@@ -286,7 +286,8 @@ def bound_plot(title: str, x_label: str, y_label: str, xs: np.ndarray, ys: np.nd
 @dataclass(frozen=True)
 class SlidingTraces:
     """Signals of a sliding campaign at the plot times ``t`` ``(P,)``: ``s``, ``w`` (``None`` for the
-    first-order law), ``V`` and the discontinuous ``control``, each ``(m, P)``, one row per start."""
+    first-order law), ``V`` (its largest value at any step from each plot time to the next) and the
+    discontinuous ``control``, each ``(m, P)``, one row per start."""
 
     t: np.ndarray
     s: np.ndarray
@@ -317,7 +318,9 @@ class SlidingSet:
         return self.level * c / det, float(np.sqrt(self.level * a / det))
 
 
-#: At most this many trajectories are drawn in the control plot (chattering fills the axes).
+#: At most this many trajectories are drawn over time (chattering fills the axes and the file); all
+#: flagged ones first. The control plot draws fewer.
+SIGNALS_DRAWN = 16
 CONTROL_DRAWN = 6
 
 
@@ -335,15 +338,16 @@ def sliding_plots(traces: SlidingTraces, region: SlidingSet, results: Sequence[d
     out = []
     if traces.w is not None:
         out.append(_gamma_plot(traces, region, status, order))
+    order = order[:max(SIGNALS_DRAWN, sum(s != "good" for s in status))]
+    drawn = f"{len(order)} of {len(results)} trajectories"
     out.append(_signal_plot(traces.t, traces.s, "s", (-s_max, s_max), status, order,
-                            f"sliding variable s(t), {len(results)} trajectories; dashed: max |s| on the set "
-                            f"= {s_max:.6g}{_note(status)}"))
+                            f"sliding variable s(t), {drawn}; dashed: max |s| on the set = {s_max:.6g}"
+                            + _note(status)))
     if traces.w is not None:
         out.append(_signal_plot(traces.t, traces.w, "w = beta*v + Delta", (-w_max, w_max), status, order,
-                                f"w(t) = beta*v(t) + Delta(t) (v tracks -Delta/beta once w = 0), "
-                                f"{len(results)} trajectories; dashed: max |w| on the set = {w_max:.6g}"
-                                + _note(status)))
-    out.append(_band_plot(traces, region, status, order, len(results)))
+                                f"w(t) = beta*v(t) + Delta(t) (v tracks -Delta/beta once w = 0), {drawn}; "
+                                f"dashed: max |w| on the set = {w_max:.6g}{_note(status)}"))
+    out.append(_band_plot(traces, region, status, order, drawn))
     out.append(_control_plot(traces, status, order))
     return out
 
@@ -401,7 +405,7 @@ def _signal_plot(t: np.ndarray, Y: np.ndarray, name: str, edges: tuple[float, fl
 
 
 def _band_plot(traces: SlidingTraces, region: SlidingSet, status: Sequence[str], order: list[int],
-               count: int) -> dict[str, str]:
+               drawn: str) -> dict[str, str]:
     fig = _figure((6.0, 3.4))
     ax = fig.add_subplot()
     floor = region.band * 1e-3
@@ -418,8 +422,9 @@ def _band_plot(traces: SlidingTraces, region: SlidingSet, status: Sequence[str],
     ax.set_xlabel("t")
     ax.set_ylabel("V(x(t))")
     ax.legend(loc="upper right", framealpha=0.85)
-    title = (f"V(x(t)) along {count} trajectories, log scale: each must enter the sliding band by the "
-             f"reaching deadline and stay below the stay bound{_note(status)}")
+    title = (f"V(x(t)) along {drawn} (the largest value at any step of each sampling interval), log scale: "
+             f"each must enter the sliding band by the reaching deadline and stay below the stay bound"
+             + _note(status))
     return {"title": title, "svg": to_svg(fig)}
 
 

@@ -30,12 +30,14 @@ time T_r and stay there, and the converging states tend to 0. :func:`campaign` d
      ṡ = −sign(s) RK4 is exact until the band: s = s0 − t, reaching |s| = 2h at |s0| − 2h.
    - Super-twisting (V = a|s| + b·w|s|^(1/2)sign(s) + c·w², ṡ = −k1|s|^(1/2)sign(s) + w,
      ẇ = −k2·sign(s) + Δ̇): the dilation (s, w, t, h) → (κ²s, κw, κt, κh) maps the discrete system
-     to itself, so its attractor is |s| ≤ λ_s·h², |w| ≤ λ_w·h with λ's set by the gains. Measured
-     (RK4, h = 10⁻³ and 5·10⁻⁴, k1²/k2 from 0.2 to 25, |Δ̇| up to 0.9·k2): λ_s ≤ 0.25·(k1² + K),
-     λ_w ≤ 0.56·(K + k1√K) with K = k2 + sup|Δ̇|. The band takes 4 times that at least:
-     S = h²(k1² + K), W = 2h(K + k1√K), with k1² = max ṡ1²/|s| and K = max(|ẇ0| + |ẇ1|) over the
-     step points, and ε = aS + |b|W√S + cW², the largest V on |s| ≤ S, |w| ≤ W. a, b, c are fitted
-     to V at 256 points of the box (least squares, checked to 10⁻⁸: V must have this form).
+     to itself, so its attractor is |s| ≤ λ_s·h², |w| ≤ λ_w·h with λ's set by the gains (and by the
+     ratio k1²/k2, which the dilation keeps). The band is S = h²(k1² + K), W = 2h(K + k1√K), with
+     k1² = max ṡ1²/|s| and K = max(|ẇ0| + |ẇ1|) ≥ k2 + |Δ̇| over the step points, and
+     ε = aS + |b|W√S + cW², the largest V on |s| ≤ S, |w| ≤ W; a, b, c are fitted to V at 256 points
+     of the box (least squares, checked to 10⁻⁸: V must have this form). These constants are
+     measured, not derived: past the deadline (RK4, h from 3·10⁻⁴ to 1.6·10⁻³, |Δ̇| up to 0.9 k2)
+     |s| ≤ 0.26 S for k1²/k2 from 1/8 to 900, |w| ≤ 0.17 W for k1²/k2 ≤ 9, 0.51 W at 100 and 0.73 W at
+     900. A stay bound above 1/10 of the level (there the attractor fills the set) is warned about.
 3. **Staying.** After its first step with V ≤ ε a start must keep V ≤ 2ε (V̇ < 0 holds only outside
    the discrete attractor, so V may overshoot ε once inside).
 
@@ -70,8 +72,10 @@ if TYPE_CHECKING:
 
 #: The reaching time is tested at ``T_r (1 + REACH_MARGIN) + h``.
 REACH_MARGIN = 0.01
-#: After reaching ``V <= eps`` a trajectory must keep ``V <= STAY_FACTOR * eps``.
+#: After reaching ``V <= eps`` a trajectory must keep ``V <= STAY_FACTOR * eps``; a stay bound above
+#: ``COARSE`` times the level is warned about (the band is then no test).
 STAY_FACTOR = 2.0
+COARSE = 0.1
 #: First-order band ``|s| <= RELAY_BAND * h * A1``; super-twisting ``S = STA_S h^2 (k1^2 + K)``,
 #: ``W = STA_W h (K + k1 sqrt K)`` (module docstring).
 RELAY_BAND = 2.0
@@ -500,13 +504,18 @@ def campaign(system: System, cset: CertifiedSet, *, samples: int, horizon: float
     }
     warnings = [f"sample {j}: the integration diverged at t = {k * run.h:.6g}"
                 for j, k in enumerate(run.blown) if k >= 0]
+    if band["stay"] > COARSE * model.levels[0]:
+        warnings.append(f"the step h = {run.h:.3g} is coarse for these gains: the sliding band's stay bound "
+                        f"{band['stay']:.3g} exceeds {COARSE:g} of the level {model.levels[0]:.6g}, so "
+                        "reaching and staying are hardly tested (a shorter horizon gives a smaller step)")
     if observed:
         warnings.append(f"{len(observed)} of {len(results)} trajectories: an observation, not a "
                         "counterexample (convergence is asymptotic, or the horizon ends before the deadline)")
     if warnings:
         evidence["warnings"] = warnings
     t = run.plot_index * run.h
-    traces = plots.SlidingTraces(t=t, s=sampled[0], w=sampled[1] if model.sta else None, V=sampled[2],
+    envelope = np.maximum.reduceat(run.series[2], run.plot_index, axis=1)  # max of V from each plot step on
+    traces = plots.SlidingTraces(t=t, s=sampled[0], w=sampled[1] if model.sta else None, V=envelope,
                                  control=run.plot_control)
     drawn_set = plots.SlidingSet(level=float(model.levels[0]), form=form, band=band["V"], stay=band["stay"],
                                  deadline=deadline)
