@@ -28,6 +28,8 @@ CERTIFICATE_KINDS: dict[str, str] = {
     "singular_perturbation_lyapunov": "composite Lyapunov function of a nonlinear singularly perturbed "
                                       "system: constants on a region, ε* and a level set (seed 001, "
                                       "Theorem 2)",
+    "sliding_mode": "first-order sliding mode or super-twisting with gain scaling under a time- and "
+                    "state-dependent perturbation: invariant set, reaching time (seed 002, Theorems 3 and 4)",
 }
 
 #: Size limits: a file beyond them is rejected with a message naming the limit.

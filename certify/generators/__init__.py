@@ -9,7 +9,18 @@ from __future__ import annotations
 from collections.abc import Callable
 
 from certify.dsl import CertificateRequest, System
-from certify.generators import composite, delay, identity, interval, kalman, lmi, roa, singular, sos_lyapunov
+from certify.generators import (
+    composite,
+    delay,
+    identity,
+    interval,
+    kalman,
+    lmi,
+    roa,
+    singular,
+    sliding,
+    sos_lyapunov,
+)
 from certify.generators.base import Generated, GenerationFailed
 from certify.generators.closed_loop import request_error, requested_region
 from certify.kernel.kalman import singular_refusal
@@ -29,20 +40,22 @@ OPTIONS: dict[str, frozenset[str]] = {
     "singular_perturbation": frozenset(),
     "delay_margin": frozenset(),
     "singular_perturbation_lyapunov": composite.OPTIONS,
+    "sliding_mode": sliding.OPTIONS,
 }
 
 #: The kinds the kernel checks about ẋ = f(x, u): refused on a singularly perturbed system.
-ORDINARY_KINDS = frozenset({"kalman", "delay_margin", *SPEC})
+ORDINARY_KINDS = frozenset({"kalman", "delay_margin", "sliding_mode", *SPEC})
 
 #: Options a kind cannot do without.
 REQUIRED: dict[str, frozenset[str]] = {"lyapunov_identity": frozenset({"V"}),
                                        "lasalle": frozenset({"V", "L", "K"}),
                                        "interval_lyapunov": frozenset({"region"}),
-                                       "singular_perturbation_lyapunov": frozenset({"region"})}
+                                       "singular_perturbation_lyapunov": frozenset({"region"}),
+                                       "sliding_mode": frozenset({"sliding", "perturbation"})}
 
 #: The kinds about the closed loop: every input needs a feedback law.
 CLOSED_LOOP_KINDS = frozenset({*SPEC, "singular_perturbation", "singular_perturbation_lyapunov",
-                               "delay_margin"})
+                               "delay_margin", "sliding_mode"})
 
 #: The kinds about ẋ = f(x, z), ε·ż = g(x, z): refused on a system without fast states.
 SINGULAR_KINDS = frozenset({"singular_perturbation", "singular_perturbation_lyapunov"})
@@ -61,6 +74,7 @@ GENERATORS: dict[str, Generator] = {
     "singular_perturbation": singular.generate,
     "delay_margin": delay.generate,
     "singular_perturbation_lyapunov": composite.generate,
+    "sliding_mode": sliding.generate,
 }
 
 
