@@ -50,6 +50,8 @@ ETA = Fraction(1, 2)
 #: The gain scales tried, in turn, when the system's law gives no μ (the law is the same at every μ; the
 #: kernel's sufficient condition is not).
 SCALES = tuple(Fraction(2) ** k for k in (0, -1, 1, -2, 2, -3, 3, -4, 4))
+#: The μ_max claimed when Δ̇ has no bound that grows with μ (Δ constant): any μ up to this one.
+MU_CAP = 1e6
 #: Default number of cuts of the uniform cover (each halves every leaf along one coordinate).
 BISECTIONS = 10
 
@@ -172,7 +174,8 @@ def _lyapunov(a: sympy.Matrix) -> sympy.Matrix:
 
 
 def _up(x: float) -> Fraction:
-    return rounded(x * (1 + 1e-9) + 1e-300, up=True)
+    """A rational above ``x`` (0 stays 0), with room for the float's rounding."""
+    return rounded(x * (1 + 1e-9), up=True)
 
 
 def _sqrt_up(q: Any) -> Fraction:
@@ -351,7 +354,8 @@ def _super_twisting(inst: dict[str, Any], gains: dict[str, Fraction], constants:
     m = np.array([[2 * ps[0][1], ps[1][1]], [ps[1][1], 0]], dtype=float)
     theta = float(1 - ETA) / max(abs(np.linalg.eigvalsh(m)))
     r0, r1 = float(constants["drift"]), float(constants["loop"])
-    root = theta / r1 if r0 == 0 else (-r1 + math.sqrt(r1 * r1 + 4 * r0 * theta)) / (2 * r0)
+    denominator = r1 + math.sqrt(r1 * r1 + 4 * r0 * theta)  # the root of r0·μ² + r1·μ = θ, no cancellation
+    root = min(2 * theta / denominator, MU_CAP) if denominator > 0 else MU_CAP
     mu_max = rounded(root * (1 - 1e-6), up=False)
     evidence["mu_max_float"] = root
     if gains["mu"] > mu_max:

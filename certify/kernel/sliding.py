@@ -197,12 +197,6 @@ def _partition(st: Instance) -> tuple[str, str]:
     zs, v = d["state"], d["integral"]
     if a[s.states.index(zs)] == 0:
         raise reject(f"the sliding variable does not depend on '{zs}', so it cannot be solved for it")
-    seen = [zs, *([v] if v is not None else []), *(x for b in st.blocks() for x in b.states)]
-    twice = sorted({x for x in seen if seen.count(x) > 1})
-    left = [x for x in s.states if x not in seen]
-    if twice or left or len(seen) != len(set(seen)):
-        raise reject(f"each state must be the sliding state, the integral state or in one block: "
-                     f"{'in two places: ' + str(twice) if twice else 'in none: ' + str(left)}")
     if v is not None:
         if a[s.states.index(v)] != 0:
             raise reject(f"the sliding variable depends on the integral state '{v}'")
@@ -212,7 +206,7 @@ def _partition(st: Instance) -> tuple[str, str]:
             raise reject(f"the integral state '{v}' appears in {where}: bounds on Λ must not depend on it")
     integral = "the integral state, " if v else ""
     return "exact", (f"s = σ(x) is linear with coefficient {number(a[s.states.index(zs)])} on '{zs}'; "
-                     f"every state is the sliding state, {integral}or in one block")
+                     f"every state is the sliding state, {integral}or in one block (read at schema)")
 
 
 def _law(st: Instance) -> Quo:
@@ -566,6 +560,13 @@ def instantiate(cert: Mapping[str, object], system: System, path: str) -> Instan
         d[key] = _matrix(inst[key], kp, 2) if key == "P_s" else sc.rational(inst[key], kp)
     if law == "super_twisting" and d["P_s"].transpose() != d["P_s"]:
         raise FormatError(f"{join(ip, 'P_s')}: the matrix is not symmetric")
+    seen = [d["state"], *([d["integral"]] if d["integral"] is not None else []),
+            *(x for b in d["exogenous"] + d["iss"] for x in b.states)]
+    twice = sorted({x for x in seen if seen.count(x) > 1})
+    left = [x for x in system.states if x not in seen]
+    if twice or left:
+        raise FormatError(f"{ip}: each state must be the sliding state, the integral state or in one block: "
+                          f"{'in two places: ' + str(twice) if twice else 'in none: ' + str(left)}")
     return Instance(system, closed_loop(system), d)
 
 
