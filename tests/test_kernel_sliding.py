@@ -95,31 +95,44 @@ def add_z1_block(d: Doc) -> None:
 @pytest.mark.parametrize(("name", "change", "words"), [
     ("smc", lambda d: inst(d).update(sliding="om + z1 + z2 + z1^2"), "σ(x) ≡ Σ aⱼxⱼ"),
     ("sta", lambda d: inst(d).update(sliding="om + z1 + z2 + z1*e1"), "σ(x) ≡ Σ aⱼxⱼ"),
-    ("smc", lambda d: inst(d).update(state="e1"), "does not depend on 'e1'"),
-    ("host", lambda d: inst(d).update(state="e2"), "does not depend on 'e2'"),
-    ("smc", lambda d: inst(d).update(exogenous=[]), "in none: ['e1', 'e2']"),
-    ("host", lambda d: inst(d).update(exogenous=[]), "in none: ['e1', 'e2']"),
-    ("smc", add_z1_block, "in two places: ['z1']"),
-    ("sta", add_z1_block, "in two places: ['z1']"),
+    ("smc", lambda d: inst(d).update(sliding="om + z1"), "does not depend on 'z2'"),
+    ("host", lambda d: inst(d).update(integral="z", state="xi"), "does not depend on 'xi'"),
     ("sta", lambda d: inst(d).update(perturbation=inst(d)["perturbation"] + " + v/100"),
      "integral state 'v' appears in Δ"),
     ("host", lambda d: inst(d).update(perturbation=inst(d)["perturbation"] + " + xi^2/100"),
      "integral state 'xi' appears in Δ"),
     ("sta", lambda d: inst(d).update(sliding="om + z1 + z2 + v"), "depends on the integral state 'v'"),
-    ("host", lambda d: inst(d).update(integral="z", state="xi"), "does not depend on 'xi'"),
 ])
 def test_partition_rejects(docs, name, change, words):
     assert_rejected(tamper(docs[name], change), "partition", words)
 
 
-@pytest.mark.xfail(strict=True, reason="kernel: bounds still runs after partition rejects, and jacobian_at "
-                                       "raises KeyError for a state in no block that Δ does not name")
-@pytest.mark.parametrize(("name", "change"), [
-    ("sta", lambda d: inst(d)["iss"][0].update(states=["z1", "z1"])),  # om in no block
-    ("host", lambda d: inst(d).update(integral="e1")),  # xi in no block
+# Each state is z_s, v or in exactly one block: read with the instantiation (a state in no block has no
+# coordinate in the cover, so the later obligations could not even be evaluated).
+@pytest.mark.parametrize(("name", "change", "words"), [
+    ("smc", lambda d: inst(d).update(exogenous=[]), "in none: ['e1', 'e2']"),
+    ("host", lambda d: inst(d).update(exogenous=[]), "in none: ['e1', 'e2']"),
+    ("smc", add_z1_block, "in two places: ['z1']"),
+    ("sta", add_z1_block, "in two places: ['z1']"),
+    ("sta", lambda d: inst(d)["iss"][0].update(states=["z1", "z1"]), "in two places: ['z1']"),
+    ("smc", lambda d: inst(d).update(state="e1"), "in two places: ['e1']"),
+    ("host", lambda d: inst(d).update(integral="e1"), "in two places: ['e1']"),
 ])
-def test_a_state_in_no_block_is_a_verdict_not_an_exception(docs, name, change):
-    assert_rejected(tamper(docs[name], change), "partition")
+def test_a_state_in_no_block_or_in_two_is_rejected_at_schema(docs, name, change, words):
+    assert_rejected(tamper(docs[name], change), "schema", "each state must be", words)
+
+
+@pytest.mark.parametrize(("name", "change", "step"), [
+    # p22 = 0: P_s is not positive definite, but claims (k = c·det P_s/p22) divides by it.
+    pytest.param("sta", lambda d: inst(d)["P_s"][1].__setitem__(1, "0"), "P_s",
+                 marks=pytest.mark.xfail(strict=True, reason="kernel: _claims computes k = c·det/p22 and "
+                                                             "raises ZeroDivisionError when p22 = 0")),
+    pytest.param("smc", lambda d: inst(d).update(law=["first_order"]), "schema",
+                 marks=pytest.mark.xfail(strict=True, reason="kernel: _read tests `law not in LAWS` on an "
+                                                             "unhashable JSON value (TypeError)")),
+])
+def test_a_malformed_certificate_is_a_verdict_not_an_exception(docs, name, change, step):
+    assert_rejected(tamper(docs[name], change), step)
 
 
 def test_a_sliding_variable_that_the_law_does_not_use_is_not_verified(docs):

@@ -344,9 +344,8 @@ def test_a_malformed_sliding_option_is_one_located_line(options: str, words: str
     assert words in message, message
 
 
-@pytest.mark.xfail(strict=True, reason="generator: μ_max = (−R̄1 + √(R̄1² + 4R̄0Θ))/(2R̄0) cancels to 0 when "
-                                       "R̄0 = 10⁻³⁰⁰ (no block state), so no certificate is ever found")
 def test_a_super_twisting_loop_without_blocks_is_certified():
+    # (A regression: with R̄0 = 0, μ_max = (−R̄1 + √(R̄1² + 4R̄0Θ))/(2R̄0) once cancelled to 0.)
     # ṡ = −2|s|^(1/2)sign(s) + ξ + sin(s)/10, ξ' = −sign(s), read at μ = 1/2: α1 = 1, α2 = 1/2, so
     # P_s = [[3/2, −1], [−1, 5]] (closed form), k = 13/10, W̄ = (k·p11/det)^(1/2) = (3/10)^(1/2); R0 ≡ 0,
     # |R1| ≤ (1 + W̄)/10 < 0.155 and ρ(M) = 1 + √26, so μ_max ≥ (1/2)/((1 + √26)·0.155) > 0.52 > 1/2.
