@@ -12,6 +12,7 @@
 
 from __future__ import annotations
 
+import functools
 import math
 import xml.etree.ElementTree as ET
 from pathlib import Path
@@ -22,7 +23,7 @@ import sympy
 
 from certify.dsl import System, load, parse
 from certify.report.model import clean_svg
-from certify.simulate import CertifiedSet, SlidingClaim, double_check, sample_set
+from certify.simulate import CertifiedSet, SimulationEvidence, SlidingClaim, double_check, sample_set
 
 SYSTEMS = Path(__file__).resolve().parent.parent / "systems"
 HALF = sympy.Rational(1, 2)
@@ -48,13 +49,19 @@ def hand_reach(s0: np.ndarray, rho: float, d: float, eps: float) -> np.ndarray:
     return np.maximum(np.abs(s0) - eps, 0.0) / rate
 
 
+@functools.cache
+def relay_campaign(d: str) -> tuple[System, CertifiedSet, SimulationEvidence]:
+    """The true claim on the relay with d: reaching time c/(rho - |d|)."""
+    system = relay(d)
+    cset = first_order(system, sympy.Rational(1) / (1 - sympy.Rational(d)))
+    return system, cset, double_check(system, cset, samples=12)
+
+
 @pytest.mark.parametrize("d", ["0", "1/2"])
 def test_relay_reaches_the_band_when_the_hand_solution_does(d: str) -> None:
-    system = relay(d)
+    system, cset, ev = relay_campaign(d)
     delta = float(sympy.Rational(d))
     bound = 1 / (1 - delta)  # c/(rho - delta), c = 1
-    cset = first_order(system, sympy.Rational(1) / (1 - sympy.Rational(d)))
-    ev = double_check(system, cset, samples=12)
     e = ev.evidence
     h = e["step"]
     assert not ev.contradicts and e["counterexamples"] == [] and e["left_set"] == 0 and e["reached"] == 12
@@ -257,3 +264,12 @@ def test_a_V_not_of_the_law_form_is_refused(sta: System) -> None:
                          sliding=cset.sliding)
     with pytest.raises(ValueError, match="V is not p11"):
         double_check(sta, wrong, samples=4)
+
+
+def test_equal_seeds_give_equal_evidence_and_plots() -> None:
+    system, cset, one = relay_campaign("1/2")
+    two = double_check(system, cset, samples=12)
+    assert {k: v for k, v in one.evidence.items() if k != "seconds"} == \
+        {k: v for k, v in two.evidence.items() if k != "seconds"}
+    assert [p["svg"] for p in one.plots] == [p["svg"] for p in two.plots]
+    assert len(sample_set(system, cset, samples=1)) == 1  # one start, none on the boundary

@@ -220,9 +220,11 @@ def _starts(model: _Model, count: int, seed: int) -> Samples:
         raise ValueError(f"simulate: only {kept} of {drawn} points drawn in the box lie in the sliding "
                          f"claim's set ({interior} needed)")
     origin = np.zeros(n)
-    dirs = _directions(rng, n, boundary)
-    radii, _ = ray_radii(F, origin, dirs, 1.0, _box_cap(origin, model.box, dirs))
-    x_b = _level_point(F, origin, dirs, radii, BOUNDARY_LEVEL)
+    x_b = np.zeros((0, n))
+    if boundary:
+        dirs = _directions(rng, n, boundary)
+        radii, _ = ray_radii(F, origin, dirs, 1.0, _box_cap(origin, model.box, dirs))
+        x_b = _level_point(F, origin, dirs, radii, BOUNDARY_LEVEL)
     return Samples(x0=np.concatenate([np.concatenate(found)[:interior], x_b]), boundary=boundary,
                    bounds=model.box.copy())
 
