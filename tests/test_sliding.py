@@ -9,12 +9,12 @@ import json
 import math
 import re
 from fractions import Fraction
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
 import sympy
+from test_generators_messages import SYSTEMS, only, reason
 
 from certify.document import build_document
 from certify.dsl import System, parse
@@ -25,7 +25,6 @@ from certify.generators.sliding import generate
 from certify.kernel import verify_document
 
 Doc = dict[str, Any]
-SYSTEMS = Path(__file__).resolve().parents[1] / "systems"
 #: docs/formats.md, `sliding_mode`: the obligations of each law, in order, and the theorem it names.
 ORDER = {"first_order": ["partition", "sliding_identity", "exogenous", "iss", "bounds", "gain"],
          "super_twisting": ["partition", "sliding_identity", "integral_identity", "exogenous", "iss", "P_s",
@@ -291,6 +290,21 @@ def test_host_r1_is_the_super_twisting_algorithm_under_v_equal_ki_xi(host):
 
 
 # ---- expected failures ------------------------------------------------------------------------------------
+
+@pytest.mark.parametrize(("path", "words"), [
+    ("expected_failures/sta_mu_too_large.sys", "no certificate found: μ = 4 is above μ_max"),
+    ("expected_failures/smc_too_strong.sys", "no certificate found: ρ = 1/2 is not above δ"),
+])
+def test_the_pipeline_proves_nothing_for_the_expected_failures(path: str, words: str):
+    cert = only(fast_text(path), path)
+    assert cert.verdict == "inconclusive" and words in reason(cert), reason(cert)
+
+
+def test_the_pipeline_verifies_sta():
+    cert = only(fast_text("sta.sys"), "sta.sys")
+    assert cert.verdict == "verified", reason(cert)
+    assert [o["name"] for o in cert.obligations] == ORDER["super_twisting"] + ["claims"]
+
 
 def test_sta_mu_too_large_is_not_generated_and_names_mu_max():
     with pytest.raises(GenerationFailed, match=r"μ = 4 is above μ_max"):
