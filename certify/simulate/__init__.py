@@ -22,7 +22,8 @@ claim         initial states                   counterexample                  o
 ============  ===============================  ==============================  ===================
 
 A ``sliding`` claim (a sliding-mode certificate) is integrated by fixed-step RK4 and tested by
-:mod:`certify.simulate.sliding`, whose docstring derives its allowances from the step.
+:mod:`certify.simulate.sliding`, whose docstring derives its allowances from the step and the gains
+(and says which constants are measured).
 
 A counterexample is a measured event that contradicts the statement at a finite time: V rising
 beyond integration error along a trajectory where the statement says V̇ ≤ 0, or a trajectory
