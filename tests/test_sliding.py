@@ -149,21 +149,38 @@ def test_sta_p_s_and_k_are_the_closed_forms(sta):
     assert q(claims(doc)["k"]) == k_of(p, Fraction(1)) == Fraction(1, 2)
 
 
+def extent(p_s: list[list[str]], k: Fraction) -> tuple[float, float]:
+    """max |s| = max ζ1² and max |ζ2| on the boundary ζᵀP_sζ = k, ζ = √k·P_s^(−1/2)·(cos t, sin t) (numpy)."""
+    w, u = np.linalg.eigh(matrix(p_s))
+    t = np.linspace(0, 2 * np.pi, 200001)
+    zeta = math.sqrt(k) * (u @ np.diag(w ** -0.5) @ u.T) @ np.vstack([np.cos(t), np.sin(t)])
+    return float(np.max(zeta[0] ** 2)), float(np.max(np.abs(zeta[1])))
+
+
 def test_the_ellipse_gamma_reaches_s_max_and_the_bound_of_mu_w(sta):
     _, _, doc = sta
     c, k = q(claims(doc)["s_max"]), q(claims(doc)["k"])
     p = [[q(x) for x in row] for row in claims(doc)["P_s"]]
     det = p[0][0] * p[1][1] - p[0][1] ** 2
     assert k * p[1][1] / det == c == 1  # k·(P_s⁻¹)₁₁
-    # The boundary ζᵀP_sζ = k is ζ = √k·P_s^(−1/2)·(cos t, sin t); |s| = ζ1².
-    w, u = np.linalg.eigh(matrix(claims(doc)["P_s"]))
-    t = np.linspace(0, 2 * np.pi, 200001)
-    zeta = math.sqrt(k) * (u @ np.diag(w ** -0.5) @ u.T) @ np.vstack([np.cos(t), np.sin(t)])
-    assert np.max(zeta[0] ** 2) == pytest.approx(float(c), rel=1e-8)
-    mu_w = float(np.max(np.abs(zeta[1])))
+    s_max, mu_w = extent(claims(doc)["P_s"], k)
+    assert s_max == pytest.approx(float(c), rel=1e-8)
     bound = float(q(inst(doc)["zeta_bound"]))
     assert mu_w <= bound <= mu_w * (1 + 1e-5)
     assert q(claims(doc)["v_max"]) == q(inst(doc)["zeta_bound"]) / Fraction(1, 5)
+
+
+def test_at_a_level_below_1_the_bound_of_mu_w_is_not_the_seeds():
+    # c = 1/4 with P_s = [[3, −1], [−1, 2]] (α1 = 1, α2 = 2): k = c·5/2 = 5/8, max |μw| = (c·p11/p22)^(1/2)
+    # = (3/8)^(1/2) ≈ 0.612, twice the (p11/p22)^(1/2)·c ≈ 0.306 of seed 002 (4.33).
+    system, g = generated(STA_OF_HOST.replace("mu = mu,", "mu = mu, level = 1/4,"), "sta_of_host.sys")
+    doc = document(system, g.certificate)
+    assert verify_document(doc).verdict == "verified"
+    assert q(claims(doc)["s_max"]) == Fraction(1, 4) and q(claims(doc)["k"]) == Fraction(5, 8)
+    s_max, mu_w = extent(claims(doc)["P_s"], Fraction(5, 8))
+    assert s_max == pytest.approx(1 / 4, rel=1e-8) and mu_w == pytest.approx(math.sqrt(3 / 8), rel=1e-8)
+    assert mu_w <= float(q(inst(doc)["zeta_bound"])) <= mu_w * (1 + 1e-5)
+    assert mu_w > 1.9 * math.sqrt(3 / 2) / 4
 
 
 def test_first_order_reaching_time_is_c_over_rho_minus_delta(smc):
@@ -172,6 +189,15 @@ def test_first_order_reaching_time_is_c_over_rho_minus_delta(smc):
     assert rho == 1  # parameter rho = 1 of smc_dynamic.sys
     assert q(claims(doc)["reaching_time"]) == Fraction(1) / (rho - delta)
     assert q(claims(doc)["s_max"]) == 1
+    # At c = 1/2 the ISS set needs r > 4·λ̄·|PB|²·c²: a quarter of the threshold at c = 1.
+    system, g = generated(fast_text("smc_dynamic.sys").replace("level = 1,", "level = 1/2,"), "smc.sys")
+    half = document(system, g.certificate)
+    assert verify_document(half).verdict == "verified"
+    delta = q(claims(half)["delta"])
+    assert q(claims(half)["s_max"]) == Fraction(1, 2)
+    assert q(claims(half)["reaching_time"]) == Fraction(1, 2) / (1 - delta)
+    (iss,) = inst(half)["iss"]
+    assert q(iss["level"]) * q(iss["q"]) ** 2 > 4 * q(iss["lambda_max"]) * Fraction(65, 324) / 4
 
 
 def test_smc_delta_is_at_least_the_supremum_of_delta_on_the_box(smc):
