@@ -149,11 +149,22 @@ def test_sta_p_s_and_k_are_the_closed_forms(sta):
     assert q(claims(doc)["k"]) == k_of(p, Fraction(1)) == Fraction(1, 2)
 
 
+def on_ellipse(p: np.ndarray, level: float, angles: np.ndarray) -> np.ndarray:
+    """Points just inside {xᵀPx = level}, one per angle."""
+    w, u = np.linalg.eigh(p)
+    root = u @ np.diag(w ** -0.5) @ u.T
+    return math.sqrt(level) * (1 - 1e-9) * root @ np.vstack([np.cos(angles), np.sin(angles)])
+
+
+def v_mu(p: np.ndarray, mu: float, s: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """V_μ = ζᵀP_sζ with ζ = (⌈s⌋^(1/2), μw)."""
+    a, b = np.sign(s) * np.sqrt(np.abs(s)), mu * w
+    return p[0, 0] * a * a + 2 * p[0, 1] * a * b + p[1, 1] * b * b  # type: ignore[no-any-return]
+
+
 def extent(p_s: list[list[str]], k: Fraction) -> tuple[float, float]:
     """max |s| = max ζ1² and max |ζ2| on the boundary ζᵀP_sζ = k, ζ = √k·P_s^(−1/2)·(cos t, sin t) (numpy)."""
-    w, u = np.linalg.eigh(matrix(p_s))
-    t = np.linspace(0, 2 * np.pi, 200001)
-    zeta = math.sqrt(k) * (u @ np.diag(w ** -0.5) @ u.T) @ np.vstack([np.cos(t), np.sin(t)])
+    zeta = on_ellipse(matrix(p_s), float(k), np.linspace(0, 2 * np.pi, 200001))
     return float(np.max(zeta[0] ** 2)), float(np.max(np.abs(zeta[1])))
 
 
@@ -267,6 +278,66 @@ def test_sta_reaching_time_bounds_the_hand_formula(sta):
     assert (3 + math.sqrt(5)) / 2 <= lam <= (3 + math.sqrt(5)) / 2 * (1 + 1e-5)
     t = 2 * (1 / 5) * math.sqrt(float(lam) * 0.5) / 0.5
     assert t <= float(q(c["reaching_time"])) <= t * (1 + 1e-5)
+
+
+# ---- simulated: Euler steps from the boundary of Λ stay in Λ, and s is 0 by the time T ------------------
+
+def gamma(doc: Doc) -> tuple[np.ndarray, float, float]:
+    """P_s, k and the claimed reaching time T."""
+    c = claims(doc)
+    return matrix(c["P_s"]), float(q(c["k"])), float(q(c["reaching_time"]))
+
+
+def test_simulated_sta_solutions_stay_in_lambda_and_slide_by_time_t(sta):
+    # sta.sys: ż1 = z2, ż2 = −z2 − (z1 − 2om) − 15⌈s⌋^(1/2) + v + Δ, ȯm = z1 − 2om, v̇ = −25 sign(s)
+    # (α1/μ = 15, α2/(2μ²) = 25), Δ = e1/2 + sin(z1)/5 + sin(z2)/10; from ∂Γ × ∂{yᵀPy ≤ r} × the unit circle.
+    _, _, doc = sta
+    rng, n = np.random.default_rng(3), 200
+    p, k, t_end = gamma(doc)
+    (block,) = inst(doc)["iss"]
+    p_y, r = matrix(block["P"]), float(q(block["level"]))
+    zeta = on_ellipse(p, k, rng.uniform(0, 2 * np.pi, n))
+    s = np.sign(zeta[0]) * zeta[0] ** 2
+    z1, om = on_ellipse(p_y, r, rng.uniform(0, 2 * np.pi, n))
+    phase = rng.uniform(0, 2 * np.pi, n)
+    e1, e2, z2 = np.cos(phase), np.sin(phase), s - z1 - om
+
+    def delta(z1: Any, z2: Any, e1: Any) -> Any:
+        return e1 / 2 + np.sin(z1) / 5 + np.sin(z2) / 10
+    v = zeta[1] / 0.2 - delta(z1, z2, e1)
+    dt, v_max, y_max = 5e-5, 0.0, 0.0
+    for i in range(int(t_end / dt) + 1):
+        s = z1 + z2 + om
+        sign = np.sign(s)
+        ds = -15 * np.sqrt(np.abs(s)) * sign + v + delta(z1, z2, e1)
+        rates = (z2, -z2 - (z1 - 2 * om) + ds, z1 - 2 * om, -25 * sign, e2, -e1)
+        z1, z2, om, v, e1, e2 = (x + dt * f for x, f in zip((z1, z2, om, v, e1, e2), rates, strict=True))
+        if i % 20 == 0:
+            y = np.vstack([z1, om])
+            v_max = max(v_max, float(v_mu(p, 0.2, z1 + z2 + om, v + delta(z1, z2, e1)).max()))
+            y_max = max(y_max, float(np.einsum("in,ij,jn->n", y, p_y, y).max()))
+    assert v_max <= k * (1 + 1e-4) and y_max <= r * (1 + 1e-4)
+    assert float(np.abs(z1 + z2 + om).max()) < 1e-4
+
+
+def test_simulated_host_solutions_stay_in_gamma_and_slide_by_time_t(host):
+    # host_r1.sys: ż = −2|z|^(1/2)sign(z) + 2ξ + e1/5 + sin(z)/10, ξ' = −2 sign(z); w = 2ξ + Δ, μ = 1/2.
+    _, _, doc = host
+    rng, n = np.random.default_rng(4), 200
+    p, k, t_end = gamma(doc)
+    zeta = on_ellipse(p, k, rng.uniform(0, 2 * np.pi, n))
+    z = np.sign(zeta[0]) * zeta[0] ** 2
+    phase = rng.uniform(0, 2 * np.pi, n)
+    e1, e2 = np.cos(phase), np.sin(phase)
+    xi = (zeta[1] / 0.5 - e1 / 5 - np.sin(z) / 10) / 2
+    dt, v_max = 2e-4, 0.0
+    for i in range(int(t_end / dt) + 1):
+        sign = np.sign(z)
+        rates = (-2 * np.sqrt(np.abs(z)) * sign + 2 * xi + e1 / 5 + np.sin(z) / 10, -2 * sign, e2, -e1)
+        z, xi, e1, e2 = (x + dt * f for x, f in zip((z, xi, e1, e2), rates, strict=True))
+        if i % 20 == 0:
+            v_max = max(v_max, float(v_mu(p, 0.5, z, 2 * xi + e1 / 5 + np.sin(z) / 10).max()))
+    assert v_max <= k * (1 + 1e-4) and float(np.abs(z).max()) < 1e-4
 
 
 # ---- host_r1 is the super-twisting algorithm --------------------------------------------------------------
