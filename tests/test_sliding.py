@@ -9,6 +9,7 @@ import json
 import math
 import re
 from fractions import Fraction
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -16,6 +17,7 @@ import pytest
 import sympy
 from test_generators_messages import SYSTEMS, only, reason
 
+from certify import cli
 from certify.document import build_document
 from certify.dsl import System, parse
 from certify.errors import InputError
@@ -453,6 +455,16 @@ def test_a_malformed_sliding_option_is_one_located_line(options: str, words: str
     message = str(error.value)
     assert re.match(r"^s\.sys:6:\d+: ", message) and "\n" not in message, message
     assert words in message, message
+
+
+def test_certify_check_says_a_missing_perturbation_in_one_line(tmp_path: Path,
+                                                               monkeypatch: pytest.MonkeyPatch,
+                                                               capsys: pytest.CaptureFixture[str]) -> None:
+    (tmp_path / "s.sys").write_text(PLAIN.format(options="sliding = z, integral = xi"))
+    monkeypatch.chdir(tmp_path)
+    assert cli.main(["check", "s.sys", "--no-reports", "--proofs", "p", "--samples", "0"]) == 2
+    (line,) = capsys.readouterr().err.strip().splitlines()
+    assert line.startswith("s.sys:6:") and "perturbation" in line, line
 
 
 def test_a_super_twisting_loop_without_blocks_is_certified():
