@@ -360,25 +360,35 @@ certificate sliding_mode with sliding = z, integral = v, perturbation = Delta, m
 """
 
 
+def vector_field(doc: Doc) -> dict[str, sympy.Expr]:
+    """The closed loop of a document's embedded system, in sympy, parameters substituted."""
+    functions = {"abs": sympy.Abs, "sign": sympy.sign, "sqrt": sympy.sqrt, "sin": sympy.sin}
+    values: dict[sympy.Symbol, sympy.Expr] = {}
+    for name, value in doc["system"]["parameters"]:
+        values[sympy.Symbol(name)] = sympy.sympify(value.replace("^", "**"), locals=functions).subs(values)
+    return {x: sympy.sympify(f.replace("^", "**"), locals=functions).subs(values)
+            for x, f in doc["system"]["dynamics"]}
+
+
 def test_host_r1_is_the_super_twisting_algorithm_under_v_equal_ki_xi(host):
-    z, xi, v, e1, e2 = sympy.symbols("z xi v e1 e2", real=True)
     k_p = k_i = 2  # host_r1.sys
     mu = sympy.Rational(1, 2)
     alpha1, alpha2 = mu * k_p, 2 * mu ** 2 * k_i ** 2
     assert (alpha1, alpha2) == (1, 2)
-    delta = e1 / 5 + sympy.sin(z) / 10
-    host_f = [k_p * -sympy.sqrt(sympy.Abs(z)) * sympy.sign(z) + k_i * xi + delta, -k_i * sympy.sign(z)]
-    sta_f = [-alpha1 / mu * sympy.sqrt(sympy.Abs(z)) * sympy.sign(z) + v + delta,
-             -alpha2 / (2 * mu ** 2) * sympy.sign(z)]
-    # v = kI·xi: ż agrees, and v̇ = kI·ξ̇.
-    assert sympy.expand(sta_f[0].subs(v, k_i * xi) - host_f[0]) == 0
-    assert sympy.expand(sta_f[1] - k_i * host_f[1]) == 0
-    # The same, read off the parsed systems (the oscillator e1' = e2, e2' = −e1 is common).
     system, g = generated(STA_OF_HOST, "sta_of_host.sys")
     doc = document(system, g.certificate)
-    assert verify_document(doc).verdict == "verified"
     _, _, host_doc = host
-    assert verify_document(host_doc).verdict == "verified"
+    # The two closed loops as embedded in the documents: with v = kI·ξ, ż agrees and v̇ = kI·ξ̇; the
+    # oscillator is common.
+    sta_f, host_f = vector_field(doc), vector_field(host_doc)
+    xi, v = sympy.symbols("xi v")
+    assert sympy.expand(sta_f["z"].subs(v, k_i * xi) - host_f["z"]) == 0
+    assert sympy.expand(sta_f["v"] - k_i * host_f["xi"]) == 0
+    assert (sta_f["e1"], sta_f["e2"]) == (host_f["e1"], host_f["e2"])
+    assert sympy.expand(sta_f["v"] + 4 * sympy.sign(sympy.Symbol("z"))) == 0  # α2/(2μ²) = kI² = 4
+    # Both certificates verify, with the closed-form P_s of α1 = 1, α2 = 2 and k = c·det P_s/p22.
+    for d in (doc, host_doc):
+        assert verify_document(d).verdict == "verified"
     p = closed_form_p_s(Fraction(1), Fraction(2))
     assert p == [[3, -1], [-1, 2]]
     for d in (doc, host_doc):
