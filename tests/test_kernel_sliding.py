@@ -124,12 +124,8 @@ def test_a_state_in_no_block_or_in_two_is_rejected_at_schema(docs, name, change,
 
 @pytest.mark.parametrize(("name", "change", "step"), [
     # p22 = 0: P_s is not positive definite, but claims (k = c·det P_s/p22) divides by it.
-    pytest.param("sta", lambda d: inst(d)["P_s"][1].__setitem__(1, "0"), "P_s",
-                 marks=pytest.mark.xfail(strict=True, reason="kernel: _claims computes k = c·det/p22 and "
-                                                             "raises ZeroDivisionError when p22 = 0")),
-    pytest.param("smc", lambda d: inst(d).update(law=["first_order"]), "schema",
-                 marks=pytest.mark.xfail(strict=True, reason="kernel: _read tests `law not in LAWS` on an "
-                                                             "unhashable JSON value (TypeError)")),
+    pytest.param("sta", lambda d: inst(d)["P_s"][1].__setitem__(1, "0"), "P_s"),
+    pytest.param("smc", lambda d: inst(d).update(law=["first_order"]), "schema"),
 ])
 def test_a_malformed_certificate_is_a_verdict_not_an_exception(docs, name, change, step):
     assert_rejected(tamper(docs[name], change), step)

@@ -402,7 +402,7 @@ def test_host_r1_is_the_super_twisting_algorithm_under_v_equal_ki_xi(host):
 
 @pytest.mark.parametrize(("path", "words"), [
     ("expected_failures/sta_mu_too_large.sys", "no certificate found: μ = 4 is above μ_max"),
-    ("expected_failures/smc_too_strong.sys", "no certificate found: ρ = 1/2 is not above δ"),
+    ("expected_failures/smc_too_strong.sys", "no certificate found: ρ = 1/2 is not above |Δ|"),
 ])
 def test_the_pipeline_proves_nothing_for_the_expected_failures(path: str, words: str):
     cert = only(fast_text(path), path)
@@ -421,7 +421,7 @@ def test_sta_mu_too_large_is_not_generated_and_names_mu_max():
 
 
 def test_smc_too_strong_is_not_generated_and_names_rho_not_above_delta():
-    with pytest.raises(GenerationFailed, match=r"ρ = 1/2 is not above δ"):
+    with pytest.raises(GenerationFailed, match=r"ρ = 1/2 is not above \|Δ\|: at the point .* of Λ, \|Δ\| = 0\.[5-9]"):
         generated(fast_text("expected_failures/smc_too_strong.sys"), "smc_too_strong.sys")
 
 

@@ -122,6 +122,8 @@ def validate(system: System) -> None:
                 raise request_error(request, f"option {name} must be {wanted}")
         if request.kind == "kalman":
             kalman.check_request(system, request)
+        if request.kind == "sliding_mode":
+            sliding.check_request(system, request)
         if "region" in REQUIRED.get(request.kind, frozenset()):
             requested_region(system, request)
 

@@ -20,6 +20,7 @@ from typing import Any
 
 import numpy as np
 import sympy
+from flint import fmpq
 
 from certify.dsl import CertificateRequest, System, to_kernel
 from certify.generators.base import Generated, GenerationFailed, certificate_id
@@ -238,8 +239,16 @@ def _enclosures(st: sliding.Instance, boxes: list[Any]) -> dict[str, float]:
     return out
 
 
-def generate(system: System, request: CertificateRequest) -> Generated:
-    """The ``sliding_mode`` certificate of the law the system's dynamics implement."""
+def check_request(system: System, request: CertificateRequest) -> tuple[Any, ...]:
+    """Read a ``sliding_mode`` request (checked before anything runs): s, Δ, v, the gains, z_s, c.
+
+    Raises
+    ------
+    InputError
+        Pointing at the ``certificate`` line: an ``at``, a missing or non-linear ``sliding``, a missing
+        ``perturbation`` or one using the integral state, an ``integral`` that is not a state, dynamics
+        that do not implement the law, or a ``mu`` or ``level`` that is not a positive rational.
+    """
     if request.at is not None:
         raise request_error(request, "'sliding_mode' is about s = 0, not an equilibrium: drop 'at'")
     for key in ("sliding", "perturbation"):
@@ -256,11 +265,19 @@ def generate(system: System, request: CertificateRequest) -> Generated:
         raise request_error(request, "the perturbation must not depend on the integral state")
     gains = _gains(system, request, f, sigma, delta, v)
     a = _coefficients(sigma, states, request)
-    acting = [x for x, c in zip(states, a, strict=False) if c != 0 and f[states.index(x)].has(sympy.sign)]
-    zs = acting[0] if acting else [x for x, c in zip(states, a, strict=False) if c != 0][-1]
-    level = Fraction(option(request, "level", 1))
-    if level <= 0:
+    acting = [x for x, c in zip(states, a, strict=True) if c != 0 and f[states.index(x)].has(sympy.sign)]
+    zs = acting[0] if acting else [x for x, c in zip(states, a, strict=True) if c != 0][-1]
+    level = sympy.sympify(request.options.get("level", 1)).xreplace(values)
+    if not (level.is_Rational and level > 0):
         raise request_error(request, "option level must be a positive rational (the bound c of |s|)")
+    return f, sigma, delta, v, gains, a, zs, Fraction(int(level.p), int(level.q))
+
+
+def generate(system: System, request: CertificateRequest) -> Generated:
+    """The ``sliding_mode`` certificate of the law the system's dynamics implement (see
+    :func:`check_request`)."""
+    f, sigma, delta, v, gains, a, zs, level = check_request(system, request)
+    states = list(system.states)
     c = sympy.Rational(level.numerator, level.denominator)
     others = [x for x in states if x not in (zs, v)]
     exo = _exogenous(f, states, [x for x in others if a[states.index(x)] == 0])
@@ -331,17 +348,38 @@ def _certificate(system: System, request: CertificateRequest, inst: dict[str, An
     constants = {key: _up(est[key]) for key in sliding.LAWS[law][2]}
     inst.update(constants={key: rational_string(q) for key, q in constants.items()}, cover=tree)
     evidence.update(enclosures=est, leaves=len(boxes))
+    if law == "first_order" and gains["rho"] <= constants["delta"]:
+        raise GenerationFailed(_too_strong(st, boxes, gains["rho"], constants["delta"]))
     cert["claims"] = _first_order(inst, gains, constants) if law == "first_order" else \
         _super_twisting(inst, gains, constants, evidence)
     return cert
 
 
+def _too_strong(st: sliding.Instance, boxes: list[Any], rho: Fraction, delta: Fraction) -> str:
+    """Why ρ > δ was not proved: a point of Λ (a leaf's midpoint inside every block's set) where |Δ| ≥ ρ
+    if there is one, else the bound that the cover found."""
+    inside = st.block_states()
+    best: tuple[float, dict[str, float]] = (-1.0, {})
+    for box in boxes:
+        mid = [nb.div(nb.add(lo, hi), fmpq(2)) for lo, hi in box[:len(inside) + 1]]
+        point = dict(zip(inside, mid, strict=False))
+        if any(sum(b.P[i, j] * point[x] * point[y] for i, x in enumerate(b.states)
+                   for j, y in enumerate(b.states)) > b.level for b in st.blocks()):
+            continue
+        value = float(abs(nb.to_arb(sliding.leaf_values(st, [(m, m) for m in mid])["delta"]).mid()))
+        if value > best[0]:
+            best = (value, {**{x: float(m) for x, m in point.items()}, "s": float(mid[-1])})
+    if best[0] >= rho:
+        where = ", ".join(f"{x} = {v:.4g}" for x, v in best[1].items())
+        return (f"ρ = {rho} is not above |Δ|: at the point {where} of Λ, |Δ| = {best[0]:.6g}, so the "
+                "hypothesis ρ > δ of the theorem fails")
+    return (f"ρ = {rho} is not above δ = {float(delta):.6g}, the bound of |Δ| on Λ found by the cover (the "
+            f"largest |Δ| at the cover's points is {best[0]:.6g}): a finer cover (option bisections) may "
+            "lower δ")
+
+
 def _first_order(inst: dict[str, Any], gains: dict[str, Fraction], constants: dict[str, Fraction]
                  ) -> dict[str, str]:
-    if gains["rho"] <= constants["delta"]:
-        raise GenerationFailed(f"ρ = {gains['rho']} is not above δ = {float(constants['delta']):.6g}, the "
-                               "bound of |Δ| on Λ found by the cover: the hypothesis ρ > δ of the theorem "
-                               "fails (a finer cover, option bisections, may lower δ if it is loose)")
     c = Fraction(inst["level"])
     t = c / (gains["rho"] - constants["delta"])
     return {"s_max": rational_string(c), "delta": rational_string(constants["delta"]),

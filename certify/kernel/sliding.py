@@ -310,6 +310,8 @@ def _a_s(st: Instance) -> fmpq_mat:
 
 def _k(st: Instance) -> fmpq:
     p = st.d["P_s"]
+    if p[1, 1] == 0:
+        raise reject("P_s has p22 = 0, so k = c·det P_s/p22 is undefined (P_s is not positive definite)")
     k: fmpq = st.d["level"] * p.det() / p[1, 1]
     return k
 
@@ -579,7 +581,7 @@ def _read(cert: Mapping[str, object], system: System,
           path: str) -> tuple[list[tuple[str, ob.Check]], ob.Check, Callable[[], tuple[str, str]]]:
     inst = cert.get("instantiation")
     law = inst.get("law") if isinstance(inst, dict) else None
-    if law not in LAWS:
+    if not isinstance(law, str) or law not in LAWS:
         raise FormatError(f"{join(path, 'instantiation.law')}: expected one of {list(LAWS)}, found "
                           f"{sc.describe(law)}")
     theorem, _, _, order, claim_keys = LAWS[str(law)]
