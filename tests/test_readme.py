@@ -58,13 +58,28 @@ def test_uncontrollable_modes(name):
     assert [m.strip() for m in stated.split(",")] == _claims(name, "uncontrollable_modes")[0]
 
 
-@pytest.mark.parametrize("name", sorted(n for n, text in ROWS.items() if "≤" in text))
+@pytest.mark.parametrize("name", sorted(n for n, text in ROWS.items() if re.search(r"≤ [\d.]+\}", text)))
 def test_levels(name):
     stated = re.findall(r"≤ (\d+(?:\.\d+)?)\}", ROWS[name])
     levels = _claims(name, "level")
     assert stated and len(stated) == len(levels)
     for shown, exact in zip(stated, levels, strict=True):
         assert _rounds_to(shown, exact), f"README says {shown}, proofs/{name}.cert.json has {exact}"
+
+
+SLIDING = {"mu_max": r"μ_max = (\d+\.\d+)", "reaching_time": r"within (\d+\.\d+)",
+           "delta": r"\\\|Δ\\\| ≤ (\d+\.\d+)", "v_max": r"\\\|v \+ Δ\\\| ≤ (\d+\.\d+)"}
+
+
+@pytest.mark.parametrize("name", sorted(n for n in ROWS
+                                        if "sliding_mode" in {c["kind"] for c in _certificates(n)}))
+def test_sliding_mode_numbers(name):
+    """μ_max, the reaching time, δ and the bound of |v + Δ| as the README states them are the claims."""
+    stated = {key: re.findall(pattern, ROWS[name]) for key, pattern in SLIDING.items()}
+    assert stated["reaching_time"], f"the README row of {name} gives no reaching time"
+    for key, shown in stated.items():
+        for value in shown:
+            assert any(_rounds_to(value, exact) for exact in _claims(name, key)), (name, key, value)
 
 
 def test_rounding_rule_catches_the_old_mistake():

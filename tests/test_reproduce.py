@@ -454,6 +454,7 @@ def test_seed_002_rows_say_when_a_system_file_does_not_load(tmp_path, monkeypatc
 
     (tmp_path / "sta.sys").write_text("system sta\nstate x,\n")
     monkeypatch.setattr(sliding, "SYSTEMS_DIR", tmp_path)
+    monkeypatch.setattr(sliding, "STA_PROOF", tmp_path / "sta.cert.json")  # no proof: the file decides
     caches = (sliding.parameters, sliding.iss_block, sliding.sta_data)
     for cached in caches:
         cached.cache_clear()

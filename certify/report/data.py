@@ -71,6 +71,17 @@ TRUSTED: dict[str, tuple[str, str]] = {
         "∇_z q·g ≡ S·q exactly, det ∇_z q(x*, ·) ≠ 0 on the region's z-range, the five constants on "
         "every leaf of a cover of the region (ball arithmetic, f and g defined there), p*, ε*, ε_d "
         "exactly from them, and ν > c on every face of the region by face covers."),
+    "sliding_mode": (
+        "the sliding-mode reaching argument (first-order law: d|s|/dt ≤ −(ρ − δ)) and, for the "
+        "super-twisting law, Moreno and Osorio's Lyapunov theorem for V_μ = ζᵀP_sζ with "
+        "ζ = (|s|^(1/2)·sign(s), μ(βv + Δ)), continuous and differentiable off {s = 0}, which Filippov "
+        "solutions cross; the invariance of the blocks' ellipsoids from the strict decrease on their "
+        "boundaries, as cited.",
+        "the law exactly (ṡ and v̇ as identities with sign(s) and |s|^(1/2) as free generators), the "
+        "partition of the states into exogenous blocks (eᵀPe conserved exactly) and ISS blocks "
+        "(ẏ ≡ A·y + B·s, −(AᵀP + PA) ⪰ q·I, the level above 4λ̄|PB|²c²/q²), P_s from the Lyapunov "
+        "equation, the bounds of Δ, Δ̇'s parts and ∂Δ on every leaf of a cover of Λ's box (ball "
+        "arithmetic), and ρ > δ or (1 − η)·I ± Θ̄·M ⪰ 0 for every μ ≤ μ_max exactly."),
     "delay_margin": (
         "the crossing theorem for retarded delay equations (stable at T = 0, roots reach Re s ≥ 0 only "
         "through the imaginary axis, where |p(jω)| = |q(jω)|), as cited.",
