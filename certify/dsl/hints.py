@@ -22,7 +22,8 @@ FUNCTION_ALIASES = {"ln": "log", "sgn": "sign", "fabs": "abs", "pow": "^", "powe
                     "eye": "identity", "trans": "transpose"}
 #: Statement keywords from other languages.
 STATEMENT_ALIASES = {"param": "parameter", "params": "parameter", "const": "parameter",
-                     "constant": "parameter", "var": "state", "def": "let", "define": "let"}
+                     "constant": "parameter", "var": "state", "def": "let", "define": "let",
+                     "include": "use", "import": "use"}
 
 
 def did_you_mean(word: str, candidates: Iterable[str]) -> str:

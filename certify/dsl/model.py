@@ -7,6 +7,7 @@ gives their exact values.
 
 from __future__ import annotations
 
+import hashlib
 from dataclasses import dataclass, field
 
 import sympy
@@ -28,6 +29,8 @@ CERTIFICATE_KINDS: dict[str, str] = {
     "singular_perturbation_lyapunov": "composite Lyapunov function of a nonlinear singularly perturbed "
                                       "system: constants on a region, ε* and a level set (seed 001, "
                                       "Theorem 2)",
+    "host": "higher-order super-twisting with an explicit homogeneous pair (u0, V1): finite-time stability "
+            "with W = (V1 + ξ²/2)^(3/2) − A·z_r·ξ (seed 002, Theorem 1 of Laghrouche et al.)",
     "sliding_mode": "first-order sliding mode or super-twisting with gain scaling under a time- and "
                     "state-dependent perturbation: invariant set, reaching time (seed 002, Theorems 3 and 4)",
 }
@@ -173,6 +176,10 @@ class System:
     Fast states given by a ``newton`` line have the explicit Newton step as their dynamics entry (and
     in :meth:`canonical`, so the kernel sees ordinary expressions); ``newton`` keeps one
     :class:`NewtonBlock` per line, with the residual and the Jacobian determinant.
+
+    ``text`` is the system file's text; ``plants`` holds ``(path, text)`` of every plant file it uses
+    (``use``), in the order they were read. Their statements are part of the system as if written at
+    the ``use`` line, so :meth:`canonical` needs none of these files.
     """
 
     name: str
@@ -195,6 +202,16 @@ class System:
     fast: list[sympy.Symbol] = field(default_factory=list)
     perturbation: sympy.Symbol | None = None
     newton: tuple[NewtonBlock, ...] = ()
+    plants: list[tuple[str, str]] = field(default_factory=list)
+
+    def source_sha256(self) -> str:
+        """``"sha256:"`` + the hex sha256 of the UTF-8 text of the system file followed by the texts of
+        its plants in order (the bytes ``cat NAME.sys PLANT.plant ...`` prints, without a byte order
+        mark): for a system without ``use``, the sha256 of its file."""
+        digest = hashlib.sha256(self.text.encode("utf-8"))
+        for _, text in self.plants:
+            digest.update(text.encode("utf-8"))
+        return "sha256:" + digest.hexdigest()
 
     def parameter_values(self) -> dict[sympy.Symbol, sympy.Expr]:
         """Map each parameter symbol to its exact value."""

@@ -194,11 +194,11 @@ def parse(text: str, filename: str = "<string>") -> System:
     if size > MAX_FILE_BYTES:
         raise InputError(f"file too large: {size} bytes (the limit is {MAX_FILE_BYTES})", filename, 1, 1)
     text = text.removeprefix("\ufeff")  # a UTF-8 byte order mark, as some editors write
-    return build_system(parse_tree(text, filename), text, filename)
+    return build_system(parse_tree(text, filename), text, filename, _plant)
 
 
 def load(path: str | os.PathLike[str]) -> System:
-    """Read and parse a system file (UTF-8, at most ``MAX_FILE_BYTES``).
+    """Read and parse a system file (UTF-8, at most ``MAX_FILE_BYTES``), and the plants it uses.
 
     Raises
     ------
@@ -206,21 +206,37 @@ def load(path: str | os.PathLike[str]) -> System:
         If the file is missing, unreadable, too large, not UTF-8, or not a valid system.
     """
     name = os.fspath(path)
+    return parse(_read(name), name)
+
+
+def _read(name: str) -> str:
+    """The text of file ``name``.
+
+    Raises
+    ------
+    InputError
+        If the file is missing, unreadable (no position), too large or not UTF-8 (at a position).
+    """
     try:
         with open(name, "rb") as handle:
             data = handle.read(MAX_FILE_BYTES + 1)
     except FileNotFoundError:
         raise InputError("no such file", name) from None
     except IsADirectoryError:
-        raise InputError("is a folder, not a system file", name) from None
+        raise InputError("is a folder, not a file", name) from None
     except OSError as exc:
         raise InputError(f"cannot read: {exc.strerror or exc}", name) from None
     if len(data) > MAX_FILE_BYTES:
         raise InputError(f"file too large: more than {MAX_FILE_BYTES} bytes", name, 1, 1)
     try:
-        text = data.decode("utf-8")
+        return data.decode("utf-8")
     except UnicodeDecodeError as exc:
         line = data.count(b"\n", 0, exc.start) + 1
         column = exc.start - (data.rfind(b"\n", 0, exc.start) + 1) + 1
         raise InputError("not valid UTF-8 text", name, line, column) from None
-    return parse(text, name)
+
+
+def _plant(name: str) -> tuple[str, Tree]:
+    """The text and the parse tree of plant file ``name`` (a ``use`` line's target)."""
+    text = _read(name).removeprefix("\ufeff")
+    return text, parse_tree(text, name)

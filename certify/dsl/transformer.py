@@ -15,6 +15,7 @@ the tree of what the user wrote (:mod:`certify.dsl.written`), and that is what t
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable
 from fractions import Fraction
 from typing import NoReturn, TypeAlias
@@ -48,11 +49,13 @@ from certify.kernel.expr import MAX_LENGTH, parse_expression
 Value: TypeAlias = "sympy.Expr | sympy.ImmutableMatrix"
 Node: TypeAlias = "Tree | Token"
 Assigned: TypeAlias = "tuple[sympy.Expr, Token]"
+#: Reads a plant file: its text and parse tree (:func:`certify.dsl.parser._plant`).
+Include: TypeAlias = "Callable[[str], tuple[str, Tree]]"
 
 KEYWORDS = frozenset({
-    "system", "title", "source", "parameter", "state", "fast", "perturbation", "input", "output", "let",
-    "der", "newton", "feedback", "equilibrium", "region", "certificate", "simulate", "at", "with", "as",
-    "from", "for", "in",
+    "system", "use", "title", "source", "parameter", "state", "fast", "perturbation", "input", "output",
+    "let", "der", "newton", "feedback", "equilibrium", "region", "certificate", "simulate", "at", "with",
+    "as", "from", "for", "in",
 })
 SCALAR_FUNCTIONS: dict[str, Callable[[sympy.Expr], sympy.Expr]] = {
     "sin": sympy.sin, "cos": sympy.cos, "tan": sympy.tan, "exp": sympy.exp, "log": sympy.log,
@@ -75,13 +78,19 @@ _MAX_POWER_BITS = 100_000
 _SIMPLIFY_OPS = 100
 #: Points at which an expression is evaluated to show that it is not identically 0.
 _PROBES = 5
+#: The statements a plant file may hold (rules of grammar.lark): the model, not what is asked of it.
+PLANT_STATEMENTS = frozenset({"use_stmt", "parameter_stmt", "state_stmt", "input_stmt", "let_stmt",
+                              "der_one", "der_many", "output_stmt"})
+#: How deeply plants may use plants.
+MAX_PLANT_DEPTH = 16
 _ARTICLE = {"parameter": "a parameter", "state": "a state", "input": "an input", "let": "a let",
             "output": "an output", "perturbation": "the perturbation"}
 
 
-def build_system(tree: Tree, text: str, filename: str) -> System:
-    """Build the system of a parsed file; errors raise :class:`InputError` at the offending token."""
-    return Builder(text, filename).start(tree)
+def build_system(tree: Tree, text: str, filename: str, include: Include) -> System:
+    """Build the system of a parsed file, reading the plants it uses with ``include``; errors raise
+    :class:`InputError` at the offending token."""
+    return Builder(text, filename, include).start(tree)
 
 
 def _shape(value: Value) -> str:
@@ -121,9 +130,13 @@ def _vanishes(expr: sympy.Expr) -> bool:
 class Builder:
     """Interpret the statements of one file, accumulating the pieces of a :class:`System`."""
 
-    def __init__(self, text: str, filename: str) -> None:
+    def __init__(self, text: str, filename: str, include: Include) -> None:
         self.text = text
         self.file = filename
+        self.include = include
+        self.plants: list[tuple[str, str]] = []
+        self.reading: list[tuple[str, str]] = [(os.path.realpath(filename), filename)]
+        self.used: dict[str, Location] = {}
         self.system_name: str | None = None
         self.title: str | None = None
         self.source: str | None = None
@@ -132,7 +145,7 @@ class Builder:
         self.parameters: list[Parameter] = []
         self.values: dict[sympy.Symbol, sympy.Expr] = {}
         self.states: list[sympy.Symbol] = []
-        self.state_tokens: dict[str, Token] = {}
+        self.state_locs: dict[str, Location] = {}
         self.fast: list[sympy.Symbol] = []
         self.perturbation: tuple[sympy.Symbol, Token] | None = None
         self.inputs: list[sympy.Symbol] = []
@@ -186,6 +199,10 @@ class Builder:
         if not _finite(value.xreplace(self.values)):
             self.fail(f"{where} is not finite at the parameter values (division by zero?)", node)
 
+    def at(self, loc: Location) -> str:
+        """Where an earlier statement is: ``at line 3`` of this file, ``in FILE:3:7`` of another one."""
+        return f"at line {loc.line}" if loc.file == self.file else f"in {loc.file}:{loc.line}:{loc.column}"
+
     def new_name(self, token: Token) -> str:
         """Check that ``token`` may name a new parameter, state, input, output or let."""
         name = str(token)
@@ -193,7 +210,7 @@ class Builder:
             self.fail(f"'{name}' is a reserved word and cannot be used as a name", token)
         if name in self.names:
             kind, first = self.names[name]
-            self.fail(f"duplicate name '{name}': already declared as {_ARTICLE[kind]} at line {first.line}",
+            self.fail(f"duplicate name '{name}': already declared as {_ARTICLE[kind]} {self.at(first)}",
                       token)
         return name
 
@@ -251,26 +268,35 @@ class Builder:
 
     def start(self, tree: Tree) -> System:
         """Process every statement in order, then check the whole system."""
+        self.statements(tree)
+        return self.finish()
+
+    def statements(self, tree: Tree, plant: bool = False) -> None:
+        """Process the statements of one file in order (of a plant file: only ``PLANT_STATEMENTS``)."""
         for statement in tree.children:
+            if plant and statement.data not in PLANT_STATEMENTS:
+                keyword = statement.data.split("_")[0]
+                self.fail(f"a plant file cannot hold a '{keyword}' line (only parameter, state, input, let, "
+                          "der, output and use): write it in the system file that uses the plant", statement)
             try:
                 getattr(self, statement.data)(statement)
             except RecursionError:
                 self.fail("expression is nested too deeply", statement)
             except (ArithmeticError, ValueError, MatrixError, PolynomialError) as exc:
                 self.fail(f"cannot evaluate this statement: {exc}", statement)
-        return self.finish()
 
     def finish(self) -> System:
         """Check completeness (a name, states, one ``der`` per state) and assemble the system."""
         if self.system_name is None:
-            self.fail("missing 'system NAME' line", Location(self.file, 1, 1))
+            plant = "; a .plant file is not a system: 'use' it in one" if self.file.endswith(".plant") else ""
+            self.fail(f"missing 'system NAME' line{plant}", Location(self.file, 1, 1))
         if not self.states:
             self.fail("no states: declare them with 'state x, y'", self.header["system"])
         for state in self.states:
             if state.name not in self.dynamics:
                 newton = f" or 'newton {state.name}: h'" if state in self.fast else ""
                 self.fail(f"state '{state.name}' has no 'der {state.name} = ...' equation{newton}",
-                          self.state_tokens[state.name])
+                          self.state_locs[state.name])
         self.check_perturbation()
         return System(
             name=self.system_name, title=self.title or "", source=self.source or "", file=self.file,
@@ -278,7 +304,7 @@ class Builder:
             outputs=self.outputs, dynamics=[self.dynamics[s.name][0] for s in self.states],
             feedback=self.feedback, equilibria=self.equilibria, regions=self.regions,
             certificates=self.certificates, scenarios=list(self.scenarios.values()), written=self.written,
-            lets=dict(self.lets), fast=self.fast,
+            lets=dict(self.lets), fast=self.fast, plants=self.plants,
             perturbation=None if self.perturbation is None else self.perturbation[0],
             newton=tuple(self.newton_blocks),
         )
@@ -289,7 +315,7 @@ class Builder:
         if self.fast and self.perturbation is None:
             first = self.fast[0].name
             self.fail(f"fast state '{first}' needs the small parameter: declare it with 'perturbation eps' "
-                      f"('der {first} = g' then means eps*der {first} = g)", self.state_tokens[first])
+                      f"('der {first} = g' then means eps*der {first} = g)", self.state_locs[first])
         if self.perturbation is None:
             return
         symbol, token = self.perturbation
@@ -312,6 +338,45 @@ class Builder:
     def system_stmt(self, tree: Tree) -> None:
         """``system NAME``."""
         self.system_name = self.header_line(tree, "system")
+
+    def use_stmt(self, tree: Tree) -> None:
+        """``use "PATH.plant"``: the statements of a plant file, as if written here.
+
+        The path is relative to this file's folder; a plant may use plants, each is used once, and the
+        plants' texts are kept in order (``System.plants``). Errors in a plant are at its own lines.
+        """
+        token = tree.children[0]
+        written = str(token)[1:-1]
+        if not written.endswith(".plant"):
+            self.fail(f"a plant file's name ends in '.plant': use \"{written}\" names no plant file", token)
+        path = os.path.normpath(os.path.join(os.path.dirname(self.file), written))
+        key = os.path.realpath(path)
+        files = [k for k, _ in self.reading]
+        if key in files:
+            chain = [p for _, p in self.reading[files.index(key):]]
+            self.fail(f"plants used in a cycle: {' uses '.join([*chain, path])}", token)
+        if key in self.used:
+            first = self.used[key]
+            self.fail(f"'{path}' is already used in {first.file}:{first.line}:{first.column}: a plant is "
+                      "used once", token)
+        if len(self.reading) > MAX_PLANT_DEPTH:
+            self.fail(f"plants used too deeply: more than {MAX_PLANT_DEPTH} levels", token)
+        try:
+            text, plant = self.include(path)
+        except InputError as exc:
+            if exc.line is not None:  # in the plant's text: at its own line
+                raise
+            self.fail(f"cannot use '{path}': {exc.message}", token)
+        self.used[key] = self.loc(token)
+        self.plants.append((path, text))
+        outer = self.file
+        self.reading.append((key, path))
+        self.file = path
+        try:
+            self.statements(plant, plant=True)
+        finally:
+            self.file = outer
+            self.reading.pop()
 
     def title_stmt(self, tree: Tree) -> None:
         """``title "text"``."""
@@ -345,7 +410,7 @@ class Builder:
             if len(self.states) + len(added) >= MAX_STATES:
                 self.fail(f"too many states: at most {MAX_STATES} are allowed", token)
             added.append(self.declare(token, "state"))
-            self.state_tokens[str(token)] = token
+            self.state_locs[str(token)] = self.loc(token)
         self.states.extend(added)
         return added
 
@@ -404,9 +469,9 @@ class Builder:
         if name in self.dynamics:
             _, first, earlier = self.dynamics[name]
             if earlier != statement:
-                self.fail(f"state '{name}' has both a 'der' and a 'newton' line ('{earlier}' at line "
-                          f"{first.line}): give its dynamics once", token)
-            self.fail(f"duplicate '{statement}' for state '{name}' (first at line {first.line})", token)
+                self.fail(f"state '{name}' has both a 'der' and a 'newton' line ('{earlier}' "
+                          f"{self.at(first)}): give its dynamics once", token)
+            self.fail(f"duplicate '{statement}' for state '{name}' (first {self.at(first)})", token)
         self.dynamics[name] = (rhs, self.loc(token), statement)
         self.written.dynamics[name] = text
 
