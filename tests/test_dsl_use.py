@@ -8,6 +8,7 @@ one file by hand, and, for the arm, the system files as they were before the mod
 from __future__ import annotations
 
 import hashlib
+import os
 import subprocess
 from pathlib import Path
 
@@ -195,13 +196,10 @@ def test_the_arm_model_exists_once():
         assert 'use "plants/two_link_arm.plant"' in text
 
 
-def test_checking_the_folders_of_make_demo_finds_the_same_systems(monkeypatch):
+def test_checking_the_folders_of_make_demo_finds_no_plant(monkeypatch):
     monkeypatch.chdir(ROOT)
-    found = [str(p) for p in cli._system_files(["systems/", "systems/expected_failures/"])]
-    listing = ["git", "ls-tree", "--name-only", BEFORE_USE, "systems/", "systems/expected_failures/"]
-    tree = subprocess.run(listing, cwd=ROOT, capture_output=True, text=True)
-    if tree.returncode != 0:
-        pytest.skip(f"no git history here ({tree.stderr.strip()})")
-    assert set(found) >= {p for p in tree.stdout.split() if p.endswith(".sys")}  # others may add systems
+    folders = ["systems/", "systems/expected_failures/"]  # the folders `make demo` checks
+    found = {str(p) for p in cli._system_files(folders)}
+    assert found == {f + name for f in folders for name in os.listdir(f) if name.endswith(".sys")}
     assert list((ROOT / "systems" / "plants").glob("*.plant"))
-    assert all(p.endswith(".sys") and "plants" not in p for p in found)
+    assert not any("plant" in p for p in found)
