@@ -1,4 +1,4 @@
-"""sliding_mode certificates generated from the systems of seed 002 §4 (smc_dynamic, sta, host_r1) and
+"""sliding_mode certificates generated from the systems of seed 002 §4 (smc_dynamic, sta, host_r1_perturbed) and
 from small systems written here: each verified by the kernel, each claim recomputed by another route (the
 closed form of P_s, numpy on the ellipse Γ, sympy on the closed loops, samples of Δ and of its derivative),
 the expected failures refused, and a malformed ``sliding_mode`` line named in the file's words."""
@@ -73,7 +73,7 @@ def sta() -> tuple[System, Generated, Doc]:
 
 @pytest.fixture(scope="module")
 def host() -> tuple[System, Generated, Doc]:
-    return made("host_r1.sys", 7)  # 7 cuts: tight enough for the gain scale μ = 1/2 (kP = kI = 2)
+    return made("host_r1_perturbed.sys", 7)  # 7 cuts: tight enough for the gain scale μ = 1/2 (kP = kI = 2)
 
 
 def q(x: Any) -> Fraction:
@@ -323,7 +323,7 @@ def test_simulated_sta_solutions_stay_in_lambda_and_slide_by_time_t(sta):
 
 
 def test_simulated_host_solutions_stay_in_gamma_and_slide_by_time_t(host):
-    # host_r1.sys: ż = −2|z|^(1/2)sign(z) + 2ξ + e1/5 + sin(z)/10, ξ' = −2 sign(z); w = 2ξ + Δ, μ = 1/2.
+    # host_r1_perturbed.sys: ż = −2|z|^(1/2)sign(z) + 2ξ + e1/5 + sin(z)/10, ξ' = −2 sign(z); w = 2ξ + Δ, μ = 1/2.
     _, _, doc = host
     rng, n = np.random.default_rng(4), 200
     p, k, t_end = gamma(doc)
@@ -371,7 +371,7 @@ def vector_field(doc: Doc) -> dict[str, sympy.Expr]:
 
 
 def test_host_r1_is_the_super_twisting_algorithm_under_v_equal_ki_xi(host):
-    k_p = k_i = 2  # host_r1.sys
+    k_p = k_i = 2  # host_r1_perturbed.sys
     mu = sympy.Rational(1, 2)
     alpha1, alpha2 = mu * k_p, 2 * mu ** 2 * k_i ** 2
     assert (alpha1, alpha2) == (1, 2)
@@ -421,7 +421,8 @@ def test_sta_mu_too_large_is_not_generated_and_names_mu_max():
 
 
 def test_smc_too_strong_is_not_generated_and_names_rho_not_above_delta():
-    with pytest.raises(GenerationFailed, match=r"ρ = 1/2 is not above \|Δ\|: at the point .* of Λ, \|Δ\| = 0\.[5-9]"):
+    witness = r"ρ = 1/2 is not above \|Δ\|: at the point .* of Λ, \|Δ\| = 0\.[5-9]"
+    with pytest.raises(GenerationFailed, match=witness):
         generated(fast_text("expected_failures/smc_too_strong.sys"), "smc_too_strong.sys")
 
 

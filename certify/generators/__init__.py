@@ -12,6 +12,7 @@ from certify.dsl import CertificateRequest, System
 from certify.generators import (
     composite,
     delay,
+    host,
     identity,
     interval,
     kalman,
@@ -41,21 +42,23 @@ OPTIONS: dict[str, frozenset[str]] = {
     "delay_margin": frozenset(),
     "singular_perturbation_lyapunov": composite.OPTIONS,
     "sliding_mode": sliding.OPTIONS,
+    "host": host.OPTIONS,
 }
 
 #: The kinds the kernel checks about ẋ = f(x, u): refused on a singularly perturbed system.
-ORDINARY_KINDS = frozenset({"kalman", "delay_margin", "sliding_mode", *SPEC})
+ORDINARY_KINDS = frozenset({"kalman", "delay_margin", "sliding_mode", "host", *SPEC})
 
 #: Options a kind cannot do without.
 REQUIRED: dict[str, frozenset[str]] = {"lyapunov_identity": frozenset({"V"}),
                                        "lasalle": frozenset({"V", "L", "K"}),
                                        "interval_lyapunov": frozenset({"region"}),
                                        "singular_perturbation_lyapunov": frozenset({"region"}),
-                                       "sliding_mode": frozenset({"sliding", "perturbation"})}
+                                       "sliding_mode": frozenset({"sliding", "perturbation"}),
+                                       "host": frozenset({"inner", "root", "u0", "integral", "weights"})}
 
 #: The kinds about the closed loop: every input needs a feedback law.
 CLOSED_LOOP_KINDS = frozenset({*SPEC, "singular_perturbation", "singular_perturbation_lyapunov",
-                               "delay_margin", "sliding_mode"})
+                               "delay_margin", "sliding_mode", "host"})
 
 #: The kinds about ẋ = f(x, z), ε·ż = g(x, z): refused on a system without fast states.
 SINGULAR_KINDS = frozenset({"singular_perturbation", "singular_perturbation_lyapunov"})
@@ -75,6 +78,7 @@ GENERATORS: dict[str, Generator] = {
     "delay_margin": delay.generate,
     "singular_perturbation_lyapunov": composite.generate,
     "sliding_mode": sliding.generate,
+    "host": host.generate,
 }
 
 
@@ -124,6 +128,8 @@ def validate(system: System) -> None:
             kalman.check_request(system, request)
         if request.kind == "sliding_mode":
             sliding.check_request(system, request)
+        if request.kind == "host":
+            host.check_request(system, request)
         if "region" in REQUIRED.get(request.kind, frozenset()):
             requested_region(system, request)
 

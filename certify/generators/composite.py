@@ -218,6 +218,8 @@ def _widened(est: dict[str, float], margin: float) -> dict[str, Fraction]:
 def uniform_cover(box: list[tuple[Any, Any]], levels: int) -> tuple[Any, list[Any]]:
     """A cover of ``box`` cut ``levels`` times, every leaf along the same coordinate at each level (the
     widest relative to the region), and its leaves in walk order."""
+    if not box:  # a point (a face of a 1-D sphere): one leaf
+        return "bounds", [box]
     widths = [float(nb.to_arb(nb.sub(hi, lo)).mid()) for lo, hi in box]
     cuts, current = [], list(widths)
     for _ in range(levels):

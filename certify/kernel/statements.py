@@ -21,6 +21,7 @@ DELAY = "Delay margin by imaginary-axis crossings"
 COMPOSITE = "Singular perturbation theorem with a composite Lyapunov function"
 FIRST_ORDER = "Sliding mode with a dynamic sliding variable"
 SUPER_TWISTING = "Super-twisting with gain scaling"
+HOST = "Higher-order super-twisting with a homogeneous Lyapunov function"
 
 #: kind → exact theorem name → (conclusion, statement) templates: the conclusion is the few words of a
 #: summary line, the statement says in full what was proved. Placeholders: {at} the equilibrium ("the
@@ -100,6 +101,17 @@ THEOREMS: dict[str, dict[str, tuple[str, str]]] = {
             "w = {beta}{v} + Δ reach 0 (within the time {T} at μ = {mu}) and stay there, so that "
             "{v} = −Δ{over_beta}, and {converging}; V_μ = ζᵀP_sζ with ζ = (|s|^(1/2)·sign(s), μ·w) and "
             "P_s = {P_s}; on Λ, |s| ≤ {c}, |w| ≤ {v_max} and |Δ| ≤ {delta} (Δ = {Delta})"),
+    },
+    "host": {
+        HOST: (
+            "the origin globally finite-time stable, W decreasing as −{d}·W^(2/3)",
+            "the origin of the HOST closed loop (chain {chain}, integral state {xi}; u0 = {u0}, V1 = {V1}; "
+            "weights {weights}) is globally finite-time stable: W = (V1 + {xi}²/2)^(3/2) − {A}·z_r·{xi} lies "
+            "between V^(3/2)/2 and 3V^(3/2)/2 (V = V1 + {xi}²/2) and Ẇ ≤ −{d}·W^(2/3), so every trajectory "
+            "reaches the origin within 3·W(0)^(1/3)/{d}; V1 decreases along the chain as −{c}·V1^(1/2); with "
+            "the rate of {xi} perturbed by any |ρ(t)| ≤ {delta_star}, Ẇ ≤ −({d}/2)·W^(2/3) still "
+            "(Theorem 2: a time scaling λ ≥ δ_t/{delta_star} tolerates |Δ̇_t| ≤ δ_t); the rate of {xi} need "
+            "not be defined on z = 0, which trajectories cross at isolated times"),
     },
     "delay_margin": {
         DELAY: ("linearization at {eq} exponentially stable for {delays}",

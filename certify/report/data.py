@@ -82,6 +82,15 @@ TRUSTED: dict[str, tuple[str, str]] = {
         "(ẏ ≡ A·y + B·s, −(AᵀP + PA) ⪰ q·I, the level above 4λ̄|PB|²c²/q²), P_s from the Lyapunov "
         "equation, the bounds of Δ, Δ̇'s parts and ∂Δ on every leaf of a cover of Λ's box (ball "
         "arithmetic), and ρ > δ or (1 − η)·I ± Θ̄·M ⪰ 0 for every μ ≤ μ_max exactly."),
+    "host": (
+        "Theorem 1 of Laghrouche, Harmouche and Chitour with appendix C re-derived (V = V1 + ξ²/2, "
+        "W = V^(3/2) − A·z_r·ξ, Young's inequality, ½V^(3/2) ≤ W ≤ (3/2)V^(3/2)), homogeneity (an inequality "
+        "on the unit sphere holds everywhere), and that trajectories cross {z = 0}, where W is not C¹ and "
+        "the rate of ξ is not written, at isolated times, as cited.",
+        "the chain, ż_r ≡ k_P·u0 + k_I·ξ and ξ̇ ≡ −k_I·∂_rV1 exactly in every orthant (|z_j| and sign(z_j) "
+        "as t_j^D_j and ±1, non-integer powers as generators), the weights and every degree, I C¹, the "
+        "decrease of V1 and the bounds Z1, Z2 on covers of the z-sphere, Zm and Zξ on covers of the "
+        "(z, ξ)-sphere (ball arithmetic), and A, d, δ* exactly from them."),
     "delay_margin": (
         "the crossing theorem for retarded delay equations (stable at T = 0, roots reach Re s ≥ 0 only "
         "through the imaginary axis, where |p(jω)| = |q(jω)|), as cited.",
@@ -92,6 +101,9 @@ TRUSTED: dict[str, tuple[str, str]] = {
 #: Why a certificate of a kind without a certified set was not simulated.
 NOT_SIMULATED = {
     "kalman": "a rank condition certifies no set of states to sample trajectories from",
+    "host": "the claim is global finite-time convergence with a time bound 3·W(0)^(1/3)/d far beyond what a "
+            "fixed-step campaign over the sphere can integrate here, and the rate of ξ is written with "
+            "I^(e−1), undefined on z = 0; the system's own scenarios are simulated below",
 }
 
 DEPENDENCIES = ("python-flint", "sympy", "numpy", "scipy", "cvxpy", "clarabel", "scs", "lark", "Jinja2",

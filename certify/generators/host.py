@@ -1,0 +1,175 @@
+"""Higher-order super-twisting certificates (``host``): Theorem 1 of Laghrouche et al. (seed 002, §4.2.1,
+appendix C re-derived) for the homogeneous pair (u0, V1) named by the options, as the kernel states it
+(:mod:`certify.kernel.host`).
+
+The gains k_P, k_I are read off ż_r = k_P·u0 + k_I·ξ; the constants c, Z1, Z2, Zm and Zξ are the extreme
+values of the kernel's own enclosures (:func:`certify.kernel.host.z_enclosures`,
+:func:`~certify.kernel.host.zxi_enclosures`) over uniform covers of the homogeneous unit sphere's faces,
+rounded outwards, with finer covers tried until c > 0; then A = min(c/(2(k_P²Z2/(2k_I) + k_I·Z1)),
+1/(2Zm)), d = min(c, A·k_I)·(2/3)^(2/3) and δ* = d/(2^(5/3)·Zξ), each rounded down.
+"""
+
+from __future__ import annotations
+
+import math
+import random
+from fractions import Fraction
+from typing import Any
+
+import sympy
+from flint import fmpq
+
+from certify.dsl import CertificateRequest, System, to_kernel
+from certify.generators.base import Generated, GenerationFailed, certificate_id
+from certify.generators.closed_loop import closed_loop, option, request_error
+from certify.generators.composite import uniform_cover
+from certify.generators.exact import rational_string, rounded
+from certify.kernel import host
+from certify.kernel import numbers as nb
+from certify.kernel import schema as sc
+from certify.kernel.errors import DomainError, FormatError, Undecidable
+from certify.kernel.statements import HOST
+
+OPTIONS = frozenset({"inner", "root", "u0", "integral", "weights", "bisections"})
+CITATION = ("S. Laghrouche, M. Harmouche, Y. Chitour, 'Higher order super-twisting for perturbed chains of "
+            "integrators', IEEE TAC 62(7), 2017, Theorem 1 (seed 002, §4.2.1 and appendix C): with "
+            "V = V1 + ξ²/2 and W = V^(3/2) − A·z_r·ξ, Ẇ ≤ −d·W^(2/3); the constants A and d re-derived here "
+            "from bounds on the homogeneous unit sphere (appendix C's (C.14)–(C.52) do not hold as printed)")
+#: Cuts of each face's uniform cover tried in turn.
+LEVELS = (4, 6, 8, 10)
+
+
+def check_request(system: System, request: CertificateRequest) -> tuple[Any, ...]:
+    """Read a ``host`` request (checked before anything runs): the chain, ξ, the weights, I, e, u0, k_P, k_I.
+
+    Raises
+    ------
+    InputError
+        Pointing at the ``certificate`` line: a missing option, a root that is not a positive rational, an
+        integral that is not a state, weights that are not rationals, or dynamics that are not the HOST
+        loop.
+    """
+    for key in ("inner", "root", "u0", "integral", "weights"):
+        if key not in request.options or isinstance(request.options[key], str):
+            raise request_error(request, f"'host' needs {key} = … (an expression)")
+    values = system.parameter_values()
+    states = list(system.states)
+    xi = request.options["integral"]
+    if xi not in states:
+        raise request_error(request, "option integral must name a state (the HOST integral state ξ)")
+    chain = [x for x in states if x != xi]
+    f = list(closed_loop(system, request))
+    for z, z_next in zip(chain, chain[1:], strict=False):
+        if sympy.expand(f[states.index(z)] - z_next) != 0:
+            raise request_error(request, f"'host' needs a chain of integrators: der {z} = {z_next}")
+    inner = sympy.sympify(request.options["inner"]).xreplace(values)
+    root = sympy.sympify(request.options["root"]).xreplace(values)
+    if not (root.is_Rational and root > 0):
+        raise request_error(request, "option root must be a positive rational e (V1 = inner^e)")
+    u0 = sympy.sympify(request.options["u0"]).xreplace(values)
+    weights = request.options["weights"]
+    if not isinstance(weights, sympy.MatrixBase) or len(weights) != len(chain) + 1 or \
+            not all(sympy.sympify(w).xreplace(values).is_Rational for w in weights):
+        raise request_error(request, f"option weights must be a vector of {len(chain) + 1} rationals "
+                                     "(p_1, …, p_(r+1))")
+    rate = sympy.expand(f[states.index(chain[-1])])
+    k_i = sympy.diff(rate, xi)
+    k_p = _ratio(rate - k_i * xi, u0, chain)
+    if not (k_i.is_Rational and k_i > 0) or k_p is None:
+        raise request_error(request, f"'host' needs der {chain[-1]} = kP*u0 + kI*{xi} with rational "
+                                     "kP, kI > 0")
+    return chain, xi, [Fraction(str(sympy.sympify(w).xreplace(values))) for w in weights], inner, \
+        Fraction(str(root)), u0, Fraction(str(k_p)), Fraction(str(k_i))
+
+
+def _ratio(a: sympy.Expr, b: sympy.Expr, chain: list[sympy.Symbol]) -> sympy.Rational | None:
+    """The rational constant a/b, from sampled points (the kernel checks the identity exactly)."""
+    fa, fb = sympy.lambdify(chain, a, "math"), sympy.lambdify(chain, b, "math")
+    rng = random.Random(0)
+    ratios = []
+    for _ in range(8):
+        point = [rng.uniform(-2, 2) for _ in chain]
+        den = fb(*point)
+        if abs(den) > 1e-6:
+            ratios.append(fa(*point) / den)
+    if not ratios or max(ratios) - min(ratios) > 1e-9 * max(1.0, abs(ratios[0])):
+        return None
+    return sympy.nsimplify(ratios[0], tolerance=1e-12, rational=True)
+
+
+def _state(cert: dict[str, Any], canonical: sc.System) -> host.Instance:
+    try:
+        return host.instantiate(cert, canonical, "certificate")
+    except FormatError as e:
+        raise GenerationFailed(f"the certificate does not read back: {e}") from None
+
+
+def _extremes(st: host.Instance, with_xi: bool, levels: int, a: fmpq) -> tuple[list[Any], dict[str, float]]:
+    """Uniform covers of every face and, per constant, the value the kernel's leaf comparison allows:
+    the least −V̇1/V1^(1/2) for c, the largest left/right ratio for the Z's."""
+    trees, out = [], {}
+    for face in host.faces(st, with_xi):
+        tree, boxes = uniform_cover(host.face_box(face[1], face[3], with_xi), levels)
+        trees.append(tree)
+        for box in boxes:
+            with nb.working_precision():
+                pairs = host.zxi_enclosures(st, face, box, a) if with_xi else host.z_enclosures(st, face, box)
+            for key, (left, right) in pairs.items():
+                lo_r, hi_r = nb.bounds(right)
+                lo_l, hi_l = nb.bounds(left)
+                if key == "c":  # left + c·right ≤ 0 needs c ≤ −hi(left)/hi(right)
+                    value = float(-hi_l / hi_r) if hi_r > 0 else -math.inf
+                    out[key] = min(out.get(key, math.inf), value)
+                else:  # left ≤ Z·right needs Z ≥ hi(left)/lo(right)
+                    value = float(hi_l / lo_r) if lo_r > 0 else math.inf
+                    out[key] = max(out.get(key, 0.0), value)
+    return trees, out
+
+
+def generate(system: System, request: CertificateRequest) -> Generated:
+    """The ``host`` certificate of Theorem 1 for the pair (u0, V1 = I^e) of the options."""
+    chain, xi, weights, inner, root, u0, k_p, k_i = check_request(system, request)
+    inst: dict[str, Any] = {
+        "chain": [z.name for z in chain], "integral": xi.name,
+        "weights": [rational_string(w) for w in weights],
+        "gains": {"kP": rational_string(k_p), "kI": rational_string(k_i)}, "inner": to_kernel(inner),
+        "root": rational_string(root), "u0": to_kernel(u0),
+        "constants": {k: "1" for k in host.CONSTANTS}, "z_covers": [], "zxi_covers": []}
+    cert = {"id": certificate_id(request), "kind": "host", "name": request.name,
+            "theorem": {"name": HOST, "citation": CITATION}, "instantiation": inst, "claims": {},
+            "obligations": [{"name": o, "method": "rigorous", "hint": {}} for o in host.ORDER]}
+    canonical = sc.read_system(system.canonical())
+    st = _state(cert, canonical)
+    start = int(option(request, "bisections", 0))
+    evidence: dict[str, Any] = {}
+    for levels in [lv for lv in LEVELS if lv >= start] or [start]:
+        try:
+            z_trees, z = _extremes(st, False, levels, fmpq(0))
+        except (Undecidable, DomainError) as e:
+            raise GenerationFailed(f"the pair cannot be enclosed on the z-sphere: {e}") from None
+        if z["c"] > 0:
+            break
+    else:
+        raise GenerationFailed(f"V̇1 ≤ −c·V1^(1/2) with c > 0 is not proved on the z-sphere (least "
+                               f"−V̇1/V1^(1/2) found: {z['c']:.6g}): u0 does not make V1 decrease fast enough")
+    c = rounded(z["c"] * (1 - 1e-6), up=False)
+    z1, z2 = (rounded(z[k] * (1 + 1e-6), up=True) for k in ("Z1", "Z2"))
+    for zxi_levels in [lv for lv in LEVELS if lv >= levels] or [levels]:
+        zxi_trees, zm_only = _extremes(st, True, zxi_levels, fmpq(0))
+        if math.isfinite(zm_only["Zm"]) and math.isfinite(zm_only["Zxi"]):
+            break
+    else:
+        raise GenerationFailed("V = V1 + ξ²/2 is not bounded away from 0 on the (z, ξ)-sphere's covers")
+    zm = rounded(zm_only["Zm"] * (1 + 1e-6), up=True)
+    a = rounded(min(float(c) / (2 * float(k_p ** 2 * z2 / (2 * k_i) + k_i * z1)), 1 / (2 * float(zm)))
+                * (1 - 1e-6), up=False)
+    _, zx = _extremes(st, True, zxi_levels, fmpq(a.numerator, a.denominator))
+    zeta = rounded(zx["Zxi"] * (1 + 1e-6), up=True)
+    d = rounded(float(min(c, a * k_i)) * (2 / 3) ** (2 / 3) * (1 - 1e-6), up=False)
+    delta_star = rounded(float(d) / (2 ** (5 / 3) * float(zeta)) * (1 - 1e-6), up=False)
+    constants = {"c": c, "Z1": z1, "Z2": z2, "Zm": zm, "Zxi": zeta, "A": a, "d": d, "delta_star": delta_star}
+    inst.update(constants={k: rational_string(v) for k, v in constants.items()}, z_covers=z_trees,
+                zxi_covers=zxi_trees)
+    cert["claims"] = dict(inst["constants"])
+    evidence.update(z_cuts=levels, zxi_cuts=zxi_levels, extremes={**z, **zx})
+    return Generated(cert, evidence, None)  # not simulated: report/data.py NOT_SIMULATED["host"]
