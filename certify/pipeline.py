@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import hashlib
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -73,11 +72,11 @@ def _double_check(system: System, g: Generated, result: CertificateResult, sampl
 
 
 def _source(system: System) -> dict[str, str] | None:
-    """The file the system was read from: its base name and the sha256 of its text (docs/formats.md)."""
+    """The file the system was read from: its base name and the sha256 of its text followed by the texts of
+    the plants it uses (docs/formats.md)."""
     if not system.file:
         return None
-    digest = hashlib.sha256(system.text.encode("utf-8")).hexdigest()
-    return {"file": Path(system.file).name, "sha256": f"sha256:{digest}"}
+    return {"file": Path(system.file).name, "sha256": system.source_sha256()}
 
 
 def _kernel(document: dict[str, Any]) -> tuple[list[CertificateVerdict | None], str | None]:
