@@ -1,5 +1,5 @@
-"""sliding_mode certificates tampered with: the generated certificates of smc_dynamic (first-order law),
-sta and host_r1_perturbed (super-twisting law), each changed as an attacker would (the system rehashed, the claims
+"""sliding_mode certificates tampered with: the generated certificates of smc_dynamic (first-order law), sta
+and host_r1_perturbed (super-twisting law), each changed as an attacker would (the system rehashed, the claims
 kept consistent where the change is not about them) and rejected at the obligation docs/formats.md names
 for it; the expected failures forced past the generator are rejected too.
 
@@ -26,7 +26,8 @@ Doc = dict[str, Any]
 
 @pytest.fixture(scope="module")
 def docs() -> dict[str, Doc]:
-    return {"smc": made("smc_dynamic.sys")[2], "sta": made("sta.sys")[2], "host": made("host_r1_perturbed.sys", 7)[2]}
+    return {"smc": made("smc_dynamic.sys")[2], "sta": made("sta.sys")[2],
+            "host": made("host_r1_perturbed.sys", 7)[2]}
 
 
 def coordinates(doc: Doc) -> list[str]:

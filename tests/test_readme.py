@@ -82,6 +82,19 @@ def test_sliding_mode_numbers(name):
             assert any(_rounds_to(value, exact) for exact in _claims(name, key)), (name, key, value)
 
 
+HOST = {"c": r"V̇1 ≤ −(\d+\.\d+)·V1", "d": r"Ẇ ≤ −(\d+\.\d+)·W", "A": r"A = (\d+\.\d+)"}
+
+
+@pytest.mark.parametrize("name", sorted(n for n in ROWS if "host" in {c["kind"] for c in _certificates(n)}))
+def test_host_numbers(name):
+    """c, d and A of a HOST certificate as the README states them are the claims."""
+    for key, pattern in HOST.items():
+        shown = re.findall(pattern, ROWS[name])
+        assert shown, f"the README row of {name} gives no {key}"
+        for value in shown:
+            assert any(_rounds_to(value, exact) for exact in _claims(name, key)), (name, key, value)
+
+
 def test_rounding_rule_catches_the_old_mistake():
     assert not _rounds_to("0.999849", "499923/500000")  # the README once had this (issue 7.7)
     assert _rounds_to("0.999846", "499923/500000") and _rounds_to("2.304", "230401/100000")

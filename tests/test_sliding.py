@@ -1,7 +1,8 @@
-"""sliding_mode certificates generated from the systems of seed 002 §4 (smc_dynamic, sta, host_r1_perturbed) and
-from small systems written here: each verified by the kernel, each claim recomputed by another route (the
-closed form of P_s, numpy on the ellipse Γ, sympy on the closed loops, samples of Δ and of its derivative),
-the expected failures refused, and a malformed ``sliding_mode`` line named in the file's words."""
+"""sliding_mode certificates generated from the systems of seed 002 §4 (smc_dynamic, sta,
+host_r1_perturbed) and from small systems written here: each verified by the kernel, each claim
+recomputed by another route (the closed form of P_s, numpy on the ellipse Γ, sympy on the closed loops,
+samples of Δ and of its derivative), the expected failures refused, and a malformed ``sliding_mode`` line
+named in the file's words."""
 
 from __future__ import annotations
 
@@ -323,7 +324,8 @@ def test_simulated_sta_solutions_stay_in_lambda_and_slide_by_time_t(sta):
 
 
 def test_simulated_host_solutions_stay_in_gamma_and_slide_by_time_t(host):
-    # host_r1_perturbed.sys: ż = −2|z|^(1/2)sign(z) + 2ξ + e1/5 + sin(z)/10, ξ' = −2 sign(z); w = 2ξ + Δ, μ = 1/2.
+    # host_r1_perturbed.sys: ż = −2|z|^(1/2)sign(z) + 2ξ + e1/5 + sin(z)/10, ξ' = −2 sign(z);
+    # w = 2ξ + Δ, μ = 1/2.
     _, _, doc = host
     rng, n = np.random.default_rng(4), 200
     p, k, t_end = gamma(doc)
