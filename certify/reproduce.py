@@ -462,6 +462,9 @@ SEED_002_PUBLISHED = [
                   "Z_m^2 twice where (C.28)–(C.29) need k_I²·Z_m^1 for the |z_r∂_rV1| term, and V_m, "
                   "V_m^1 are minima over unit balls, which contain the origin (so they are 0): they must be "
                   "over the unit spheres")),
+    Claim(SEED_002, "§4.2.1, Theorem 1, host_r2.sys", "W = (V1 + ξ²/2)^(2−α) − A·z_r·ξ with "
+          "Ẇ ≤ −d·W^(1/(2−α)) for a pair (u0, V1) of Proposition 1, r = 2", "A, d > 0 exist",
+          sliding.row(sliding.host_row)),
     Claim(SEED_002, "appendix C, (C.48)", "the step (3/2)^(1/(2−α)) < 3/2 ⟹ (3/2)V ≤ (3/2)^(1/(2−α))V",
           "(3/2)V ≤ (3/2)^(2/3)V", sliding.row(sliding.c48_row)),
     Claim(SEED_002, "appendix C, (C.50)", "d in Ẇ ≤ −d·W^(1/(2−α)), α = 1/2", "d = 2A·k_I/3",

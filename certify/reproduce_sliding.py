@@ -34,6 +34,7 @@ if TYPE_CHECKING:
 SYSTEMS_DIR = Path(__file__).resolve().parents[1] / "systems"
 #: sta.sys's certificate, read (and re-checked by the kernel) for Theorem 4's constants once generated.
 STA_PROOF = SYSTEMS_DIR.parent / "proofs" / "sta.cert.json"
+HOST_PROOF = SYSTEMS_DIR.parent / "proofs" / "host_r2.cert.json"
 #: Stand-ins for the constants of sta.sys's certificate while there is none: bounds of Δ = e1/2 + sin(z1)/5
 #: + sin(z2)/10 valid everywhere on the oscillator's unit circle, |e1|, |e2| ≤ 1.
 STAND_IN = {"delta": Fraction(4, 5), "delta_t": Fraction(1, 2), "delta_z": Fraction(1, 5)}
@@ -400,9 +401,8 @@ class StaData:
     origin: str
 
 
-def _verified(path: Path) -> tuple[dict[str, Any] | None, str]:
-    """The first kernel-verified ``sliding_mode`` certificate of the proof file ``path``, or why there is
-    none."""
+def _verified(path: Path, kind: str = "sliding_mode") -> tuple[dict[str, Any] | None, str]:
+    """The first kernel-verified certificate of ``kind`` in the proof file ``path``, or why there is none."""
     from certify.kernel.verify import verify_file  # the kernel only, as certify verify
 
     if not path.is_file():
@@ -413,9 +413,9 @@ def _verified(path: Path) -> tuple[dict[str, Any] | None, str]:
         return None, f"{path.name}: {e}"
     certificates = json.loads(path.read_text()).get("certificates", [])
     for raw, checked in zip(certificates, verdict.certificates, strict=False):
-        if raw.get("kind") == "sliding_mode" and checked.verdict == VERIFIED:
+        if raw.get("kind") == kind and checked.verdict == VERIFIED:
             return raw, f"{path.name}, verified by the kernel"
-    return None, f"{path.name} has no verified sliding_mode certificate"
+    return None, f"{path.name} has no verified {kind} certificate"
 
 
 @cache
@@ -600,3 +600,23 @@ def c8_row() -> Outcome:
     """(C.8): deg W = 2(2 − α)p_{r+1} (α = 1/2) against deg(z_r·ξ) = p_r + p_{r+1}."""
     return degrees(3 * weight(R + 1), weight(R) + weight(R + 1), True,
                    "only when p + (r + 1)κ = 0: then z_r·ξ has the degree of V^(3/2), so W is homogeneous")
+
+
+def host_row() -> Outcome:
+    """Theorem 1 for r = 2 with the explicit pair of host_r2.sys: the constants A and d the kernel verified
+    (appendix C re-derived, docs/formats.md), against (C.52)'s d = A·k_I/4."""
+    cert, origin = _verified(HOST_PROOF, "host")
+    if cert is None:
+        return "(not computed)", "not_reproduced", f"{origin}: the HOST certificate of host_r2.sys is needed"
+    k = {key: Fraction(v) for key, v in cert["claims"].items()}
+    k_i = Fraction(cert["instantiation"]["gains"]["kI"])
+    shown = (f"A = {float(k['A']):.6g}, d = {float(k['d']):.6g}, c = {float(k['c']):.6g} "
+             f"(V̇1 ≤ −c·V1^(1/2) on the unit sphere), δ* = {float(k['delta_star']):.6g}")
+    note = (f"{origin}: for r = 2 the explicit C¹ pair I = 3z1² + 3sign(z1)|z1|^(4/3)z2 + |z2|³, "
+            "V1 = I^(1/3), u0 = −3⌈∂I/∂z2⌋^(1/4) has V1's decrease of Proposition 1 (item 2 holds by "
+            "construction, ∂_2V1·u0 = −I^(−2/3)|∂I/∂z2|^(5/4) ≤ 0, and the re-derived proof does not need "
+            "it), "
+            "and Theorem 1 holds with these A and d (d = min(c, A·k_I)·(2/3)^(2/3), appendix C re-derived); "
+            "(C.52)'s A·k_I/4 = "
+            f"{float(k['A'] * k_i / 4):.6g} is valid too, but smaller")
+    return shown, "reproduced", note

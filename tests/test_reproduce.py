@@ -579,3 +579,14 @@ def test_seed_002_theorem_4_with_sta_s_verified_certificate(tmp_path, monkeypatc
         assert "has no verified sliding_mode certificate" in sliding.theorem_4_row()[2]
     finally:
         sliding.sta_data.cache_clear()
+
+
+def test_seed_002_host_theorem_1_row_reads_the_verified_r2_certificate():
+    row = _row_002("§4.2.1, Theorem 1, host_r2.sys")
+    proof = Path(__file__).parent.parent / "proofs" / "host_r2.cert.json"
+    claims = json.loads(proof.read_text())["certificates"][0]["claims"]
+    a, d, c = (Fraction(claims[k]) for k in ("A", "d", "c"))
+    # the re-derived rate: d ≤ min(c, A·k_I)·(2/3)^(2/3) with k_I = 1 (host_r2.sys), compared through cubes
+    assert 9 * d ** 3 <= 4 * min(c, a) ** 3
+    assert row["verdict"] == "reproduced" and f"A = {float(a):.6g}" in row["recomputed"]
+    assert f"A·k_I/4 = {float(a / 4):.6g}" in row["note"]
