@@ -26,6 +26,8 @@ from certify.kernel import verify_document
 Doc = dict[str, Any]
 #: docs/formats.md, ``host``: the obligations in order, then the claims.
 ORDER = ["weights", "structure", "homogeneity", "smooth", "z_sphere", "zxi_sphere", "constants", "claims"]
+#: docs/formats.md, ``host``: the claims, the eight constants.
+CLAIMS = ["c", "Z1", "Z2", "Zm", "Zxi", "A", "d", "delta_star"]
 
 
 @functools.cache
@@ -73,6 +75,7 @@ def test_both_systems_verify_with_the_obligations_in_order(fixture: str, request
 
 def test_r1_constants_are_the_hand_values(r1):
     k = constants(r1)
+    assert sorted(k) == sorted(CLAIMS)
     assert Fraction(199, 100) <= k["c"] <= 2
     assert 1 <= k["Z2"] <= Fraction(101, 100) and 1 <= k["Z1"] <= Fraction(101, 100)
     assert float(k["Zm"]) >= (2 / 3) ** 1.5 and float(k["Zxi"]) >= 3 / 2 ** 0.5

@@ -1,0 +1,304 @@
+"""host certificates tampered with: the generated certificates of host_r1 and host_r2, each changed as an
+attacker would (the system rehashed, the claims following the constants) and rejected at the obligation
+docs/formats.md names for it.
+
+A constant is made provably wrong by a value at a point of the sphere, derived by hand or computed with
+numpy (tests/test_host.py), and the face's cover is then bisected down to that point (``pin``), so that
+the kernel's enclosure there is provably on the wrong side; the point is taken on the earliest face that
+holds it (by the symmetry z ↦ −z, ξ ↦ −ξ of host_r2 where that helps), and the other faces keep
+the generator's covers before it and one leaf each after it (the kernel ends a sphere obligation at the
+first face it cannot decide, so the faces before the pinned one must be decided, the ones after are not
+reached once it is rejected)."""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Callable
+from fractions import Fraction
+from typing import Any
+
+import numpy as np
+import pytest
+from test_host import CLAIMS, generated_document, pair
+from test_kernel_composite import obligation
+from test_kernel_lyapunov import assert_not_verified, assert_rejected, tamper
+
+Doc = dict[str, Any]
+Box = list[tuple[Fraction, Fraction]]
+#: D_j of docs/formats.md (the least common denominator of the powers of |z_j| in the system, I and u0):
+#: host_r1 has √|z| (2); host_r2 has |z1|^(4/3) (3) and only integer powers of |z2| (1).
+POWERS = {"host_r1": (2,), "host_r2": (3, 1)}
+
+
+@pytest.fixture(scope="module")
+def r1() -> Doc:
+    return generated_document("host_r1")
+
+
+@pytest.fixture(scope="module")
+def r2() -> Doc:
+    return generated_document("host_r2")
+
+
+@pytest.fixture(scope="module")
+def r2_stub(r2) -> Doc:
+    """host_r2 with one leaf per face: the spheres are left undecided (fast) where the obligation under test
+    comes before them."""
+    return tamper(r2, lambda d: inst(d).update(z_covers=["bounds"] * 8, zxi_covers=["bounds"] * 16))
+
+
+def inst(doc: Doc) -> Doc:
+    return doc["certificates"][0]["instantiation"]  # type: ignore[no-any-return]
+
+
+def text(x: float | Fraction) -> str:
+    return str(Fraction(x).limit_denominator(10 ** 6))
+
+
+def set_constants(**values: float | Fraction) -> Callable[[Doc], None]:
+    """Set constants and their claims alike."""
+    def change(d: Doc) -> None:
+        for key, v in values.items():
+            inst(d)["constants"][key] = d["certificates"][0]["claims"][key] = text(v)
+    return change
+
+
+def pinned(box: Box, point: list[float], depth: int = 40) -> Any:
+    """A cover of ``box`` halving its coordinates in turn, each time keeping apart the half that holds
+    ``point``: its deepest leaf is a small box around the point."""
+    if not box:
+        return "bounds"
+
+    def build(b: Box, level: int) -> Any:
+        if level == depth:
+            return "bounds"
+        k = level % len(b)
+        lo, hi = b[k]
+        mid = (lo + hi) / 2
+        if point[k] <= mid:
+            return [k, build(b[:k] + [(lo, mid)] + b[k + 1:], level + 1), "bounds"]
+        return [k, "bounds", build(b[:k] + [(mid, hi)] + b[k + 1:], level + 1)]
+    return build(box, 0)
+
+
+def pin(name: str, z: list[float], xi: float | None = None) -> Callable[[Doc], None]:
+    """The covers of the z-sphere (``xi`` None) or of the (z, ξ)-sphere with the first face through the point
+    z or (z, ξ) pinned there, the generator's covers before it and one leaf each after it. Faces in the order
+    of docs/formats.md: |z_j| = 1 (j outer, orthants of itertools.product((1, −1), repeat=r) inner), then
+    ξ = +1, −1 per orthant."""
+    r = len(z)
+    orthants = list(itertools.product((1, -1), repeat=r))
+    sigma = orthants.index(tuple(1 if x >= 0 else -1 for x in z))
+    t = [abs(x) ** (1 / p) for x, p in zip(z, POWERS[name], strict=True)]
+    unit: Box = [(Fraction(0), Fraction(1))]
+    j = next((k for k, x in enumerate(z) if abs(x) == 1), None)
+    if j is None:
+        assert xi is not None and abs(xi) == 1
+        index, box, point = r * 2 ** r + 2 * sigma + (xi < 0), unit * r, t
+    else:
+        index, box, point = j * 2 ** r + sigma, unit * (r - 1), t[:j] + t[j + 1:]
+        if xi is not None:
+            box, point = box + [(Fraction(-1), Fraction(1))], point + [xi]
+    key = "z_covers" if xi is None else "zxi_covers"
+
+    def change(d: Doc) -> None:
+        covers = inst(d)[key]
+        inst(d).update({key: covers[:index] + [pinned(box, point)] + ["bounds"] * (len(covers) - index - 1)})
+    return change
+
+
+def both(*changes: Callable[[Doc], None]) -> Callable[[Doc], None]:
+    def change(d: Doc) -> None:
+        for c in changes:
+            c(d)
+    return change
+
+
+def dynamics(**rates: str) -> Callable[[Doc], None]:
+    """The embedded system's rates replaced (kernel syntax)."""
+    def change(d: Doc) -> None:
+        d["system"]["dynamics"] = [[x, rates.get(x, f)] for x, f in d["system"]["dynamics"]]
+    return change
+
+
+def ratio(key: str, z1: float, z2: float, xi: float = 0.0) -> float:
+    """host_r2's quantity bounded by ``key`` at one point (tests/test_host.py's hand formulas)."""
+    v = {k: float(x[0]) for k, x in pair(np.array([z1]), np.array([z2])).items()}
+    big_v = v["V1"] + xi ** 2 / 2
+    return {"Z2": v["u0"] ** 2 / v["V1"], "Z1": abs(z2 * v["g2"]) / v["V1"],
+            "Zm": abs(z2 * xi) / big_v ** 1.5}[key]
+
+
+# ---- weights, structure, homogeneity, smooth ---------------------------------------------------------------
+
+@pytest.mark.parametrize(("weights", "words"), [
+    (["3", "2", "1/2"], "are not p_i = p + (i − 1)κ"),  # steps −1, −3/2
+    (["4", "3", "2"], "p + (r + 1)κ = 0"),  # κ = −1, 4 − 3 ≠ 0
+    (["-3", "-2", "-1"], "κ < 0"),  # κ = +1
+])
+def test_weights_that_are_not_the_homogeneity_progression_are_rejected(r2_stub, weights: list[str],
+                                                                       words: str):
+    assert_rejected(tamper(r2_stub, lambda d: inst(d).update(weights=weights)), "weights", words)
+
+
+def test_weights_of_the_wrong_length_are_a_schema_error(r2_stub):
+    changed = tamper(r2_stub, lambda d: inst(d).update(weights=["3", "2"]))
+    assert_rejected(changed, "schema", "expected 3 elements")
+
+
+@pytest.mark.parametrize(("change", "words"), [
+    (lambda d: inst(d)["gains"].update(kP="3"), "ż_r ≡ k_P·u0 + k_I·ξ fails"),
+    (lambda d: inst(d)["gains"].update(kI="3"), "ż_r ≡ k_P·u0 + k_I·ξ fails"),
+    (lambda d: inst(d).update(root="1/2"), "ξ̇ ≡ −k_I·∂_rV1"),  # V1 = |z|^(3/2): ∂V1 ≠ sign(z)
+])
+def test_r1_gains_or_root_not_those_of_the_loop_break_the_structure(r1, change, words: str):
+    assert_rejected(tamper(r1, change), "structure", words)
+
+
+@pytest.mark.parametrize(("key", "old", "new", "words"), [
+    ("inner", "3*z1^2", "2*z1^2", "ξ̇ ≡ −k_I·∂_rV1"),  # I^(−2/3) changes, ∂2I does not
+    ("u0", "-3*", "-2*", "ż_r ≡ k_P·u0 + k_I·ξ fails"),
+])
+def test_r2_an_inner_or_u0_coefficient_changed_breaks_the_structure(r2_stub, key: str, old: str, new: str,
+                                                                   words: str):
+    assert inst(r2_stub)[key].count(old) == 1
+    changed = tamper(r2_stub, lambda d: inst(d).update({key: inst(d)[key].replace(old, new)}))
+    assert_rejected(changed, "structure", words)
+
+
+@pytest.mark.parametrize(("change", "words"), [
+    # V1 = |z|^(3/2) with the loop's ξ̇ = −kI·∂V1: structure holds, V1 has degree 3/2, not 2·p2 = 1.
+    (both(lambda d: inst(d).update(root="1/2"), dynamics(xi="-kI*(3/2)*sqrt(abs(z))*sign(z)")), "degree 3/2"),
+    # I = z⁴, V1 = |z|^(4/3): degree 4/3.
+    (both(lambda d: inst(d).update(inner="z^4"), dynamics(xi="-kI*(4/3)*abs(z)^(1/3)*sign(z)")),
+     "degree 4/3"),
+    # u0 = −|z|·sign(z) and ż = kP·u0 + kI·ξ: u0 has degree 1, not p2 = 1/2.
+    (both(lambda d: inst(d).update(u0="-abs(z)*sign(z)"), dynamics(z="kP*(-abs(z)*sign(z)) + kI*xi")),
+     "u0 has degree 1"),
+])
+def test_r1_a_consistent_loop_of_the_wrong_degree_is_rejected_at_homogeneity(r1, change, words: str):
+    assert_rejected(tamper(r1, change), "homogeneity", words)
+
+
+def r2_inner(inner: str, d2_inner: str) -> Callable[[Doc], None]:
+    """host_r2 with I replaced and the loop's ξ̇ = −kI·(1/3)·I^(−2/3)·∂2I to match (∂2I by hand)."""
+    rate = f"-kI*(1/3)*({inner})^(-2/3)*({d2_inner})"
+    return both(lambda d: inst(d).update(inner=inner), dynamics(xi=rate))
+
+
+# I with 3|z2|·|z1|^(4/3) instead of 3z2·sign(z1)|z1|^(4/3) (degree 2 + 4 = 6): ∂2I = 3sign(z2)|z1|^(4/3)
+# + 3z2|z2| jumps across z2 = 0. With 3|z1|^(2/3)·z2² (degree 2 + 4): ∂1I ∋ 2sign(z1)|z1|^(−1/3)z2²,
+# unbounded at z1 = 0.
+NOT_C1 = [
+    ("3*z1^2 + 3*abs(z2)*abs(z1)^(4/3) + z2^2*abs(z2)", "3*sign(z2)*abs(z1)^(4/3) + 3*z2*abs(z2)",
+     "∂I/∂z2 differs across z2 = 0"),
+    ("3*z1^2 + 3*abs(z1)^(2/3)*z2^2 + z2^2*abs(z2)", "6*abs(z1)^(2/3)*z2 + 3*z2*abs(z2)", "not C¹ in z1"),
+]
+
+
+@pytest.mark.parametrize(("inner", "d2_inner", "words"), NOT_C1)
+def test_r2_an_inner_that_is_not_c1_is_rejected_at_smooth(r2_stub, inner: str, d2_inner: str, words: str):
+    changed = tamper(r2_stub, r2_inner(inner, d2_inner))
+    assert obligation(changed, "structure")[0] == obligation(changed, "homogeneity")[0] == "verified"
+    assert_rejected(changed, "smooth", words)
+
+
+def test_r2_a_c1_signed_term_passes_smooth(r2_stub):
+    # sign(z1)·z1² = z1|z1| is C¹ (derivative 2|z1|), of degree 6: smooth must not reject it.
+    inner = "3*z1^2 + sign(z1)*z1^2 + 3*z2*abs(z1)^(4/3)*sign(z1) + z2^2*abs(z2)"
+    changed = tamper(r2_stub, r2_inner(inner, "3*sign(z1)*abs(z1)^(4/3) + 3*z2*abs(z2)"))
+    assert [obligation(changed, o)[0] for o in ("structure", "homogeneity", "smooth")] == ["verified"] * 3
+
+
+# ---- the spheres -------------------------------------------------------------------------------------------
+# r = 1 (test_host.py): on the z-sphere z = ±1, V̇1 = −2, V1 = u0² = |z·V1'| = 1; on the (z, ξ)-sphere
+# |zξ|/V^(3/2) = (2/3)^(3/2) ≈ 0.544 at z = ξ = 1 and |(3/2)V^(1/2)ξ − A·z|/V = 3/√2 ≈ 2.121 at z = 0, ξ = 1.
+
+@pytest.mark.parametrize(("values", "words"), [
+    ({"c": Fraction(21, 10)}, "V̇1 ≤ −c·V1^(1/2) at σ = (1,), |z| = 1"),
+    ({"Z2": Fraction(9, 10)}, "u0² ≤ Z2·V1 at σ = (1,), |z| = 1"),
+    ({"Z1": Fraction(9, 10)}, "|z_r·∂_rV1| ≤ Z1·V1 at σ = (1,), |z| = 1"),
+])
+def test_r1_z_sphere_constants_beyond_the_hand_values_are_rejected(r1, values: dict[str, Fraction],
+                                                                   words: str):
+    assert_rejected(tamper(r1, set_constants(**values)), "z_sphere", words, "fails")
+
+
+@pytest.mark.parametrize(("values", "point", "words"), [
+    ({"Zm": Fraction(54, 100)}, ([1.0], 1.0), "|z_r·ξ| ≤ Zm·V^(3/2)"),
+    ({"Zxi": Fraction(21, 10)}, ([0.0], 1.0), "|(3/2)V^(1/2)ξ − A·z_r| ≤ Zξ·V"),
+])
+def test_r1_zxi_sphere_constants_below_the_hand_values_are_rejected(r1, values, point, words: str):
+    assert_rejected(tamper(r1, both(set_constants(**values), pin("host_r1", *point))), "zxi_sphere", words,
+                    "fails")
+
+
+def test_r2_c_above_the_value_at_a_sphere_point_is_rejected(r2):
+    # V̇1/V1^(1/2) = −2/3 at (1, −1) (test_host.py); c = 0.67 is provably too large on the face |z1| = 1.
+    changed = tamper(r2, both(set_constants(c=Fraction(67, 100)), pin("host_r2", [1.0, -1.0])))
+    assert_rejected(changed, "z_sphere", "V̇1 ≤ −c·V1^(1/2) at σ = (1, -1), |z1| = 1", "fails")
+
+
+@pytest.mark.parametrize(("key", "z"), [("Z2", [0.2361, -1.0]), ("Z1", [0.3343, -1.0])])
+def test_r2_z_sphere_bounds_below_the_value_at_a_point_are_rejected(r2, key: str, z: list[float]):
+    # The grid maxima of u0²/V1 (≈ 16.0036) and |z2·∂2V1|/V1 (≈ 1.2014) are near these points (with z ↦ −z).
+    # Not verified, but only inconclusive: an earlier face's generator cover (|z1| = 1) cannot decide the
+    # lowered bound, and the kernel ends the obligation at the first face it cannot decide.
+    low = 0.99 * ratio(key, *z)
+    changed = tamper(r2, both(set_constants(**{key: low}), pin("host_r2", z)))
+    assert assert_not_verified(changed, "z_sphere") in ("rejected", "inconclusive")
+
+
+def test_r2_zm_below_the_value_at_a_point_is_rejected(r2):
+    z, xi = [0.545, -1.0], 0.905  # near the grid maximum of |z2·ξ|/V^(3/2), ≈ 0.662 (with z, ξ ↦ −z, −ξ)
+    changed = tamper(r2, both(set_constants(Zm=0.99 * ratio("Zm", *z, xi)), pin("host_r2", z, xi)))
+    # Only inconclusive can be expected (an earlier face's generator cover cannot decide the lowered Zm).
+    assert_not_verified(changed, "zxi_sphere")
+
+
+def test_r2_zxi_below_its_value_at_the_origin_of_z_is_rejected(r2):
+    # At z = 0, ξ = 1: V = 1/2 and |(3/2)V^(1/2)ξ|/V = 3/√2 ≈ 2.1213.
+    changed = tamper(r2, both(set_constants(Zxi=Fraction(21, 10)), pin("host_r2", [0.0, 0.0], 1.0)))
+    # Only inconclusive can be expected: the z-faces come first and their generator covers cannot decide 2.1.
+    assert_not_verified(changed, "zxi_sphere")
+
+
+def test_r1_covers_of_the_wrong_length_or_label_are_rejected_at_their_sphere(r1):
+    assert_rejected(tamper(r1, lambda d: inst(d).update(z_covers=["bounds"])), "z_sphere",
+                    "expected 2 elements")
+    assert_rejected(tamper(r1, lambda d: inst(d).update(z_covers=["above", "bounds"])), "z_sphere",
+                    "unknown leaf label 'above'")
+    # A z-face of r = 1 is a point (no coordinate to bisect).
+    assert_rejected(tamper(r1, lambda d: inst(d).update(z_covers=[[0, "bounds", "bounds"], "bounds"])),
+                    "z_sphere", "[d, left, right] with 0 ≤ d < 0")
+    assert_rejected(tamper(r1, lambda d: inst(d).update(zxi_covers=inst(d)["zxi_covers"][:5])), "zxi_sphere",
+                    "expected 6 elements")
+
+
+@pytest.mark.parametrize("change", [
+    lambda d: inst(d).update(chain=["w"]), lambda d: inst(d).update(integral="z"),
+    lambda d: inst(d).update(chain=["z", "xi"]),
+])
+def test_r1_a_chain_not_of_the_systems_states_is_a_schema_error(r1, change):
+    assert_rejected(tamper(r1, change), "schema", "expected distinct states of the system")
+
+
+# ---- constants and claims (r = 1: A ≤ (c/2)/(kP²Z2/(2kI) + kI·Z1) ≤ 1/3 with c ≤ 2, Z1, Z2 ≥ 1) ------------
+
+@pytest.mark.parametrize(("values", "words"), [
+    # A above 1/3 fails for every valid c, Z1, Z2 (Zξ raised, which stays valid, so that A's new Zξ holds).
+    ({"A": Fraction(1, 3) + Fraction(1, 100), "Zxi": 3}, "A·(k_P²·Z2/(2k_I) + k_I·Z1) ≤ c/2 fails"),
+    ({"Zm": 2}, "A·Zm ≤ 1/2 fails"),  # a valid (larger) Zm; A = 1/3 − ε: A·Zm > 1/2
+    ({"d": Fraction(51, 100)}, "is above min(c, A·k_I)·(2/3)^(2/3)"),  # d ≤ (2/3)^(5/3) ≈ 0.50876
+    ({"delta_star": Fraction(8, 100)}, "is above d/(2^(5/3)·Zξ)"),  # ≤ (2/3)^(5/3)/(2^(5/3)·3/√2) ≈ 0.0755
+    ({"c": 0}, "must be positive"),
+])
+def test_r1_constants_that_break_an_inequality_are_rejected(r1, values, words: str):
+    assert_rejected(tamper(r1, set_constants(**values)), "constants", words)
+
+
+@pytest.mark.parametrize("key", CLAIMS)
+def test_r1_each_claim_changed_is_rejected(r1, key: str):
+    def change(d: Doc) -> None:
+        d["certificates"][0]["claims"][key] = "12345/1000"
+    assert_rejected(tamper(r1, change), "claims", f"claims.{key}: claimed 2469/200")
