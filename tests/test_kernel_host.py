@@ -242,24 +242,25 @@ def test_r2_c_above_the_value_at_a_sphere_point_is_rejected(r2):
 @pytest.mark.parametrize(("key", "z"), [("Z2", [0.2361, -1.0]), ("Z1", [0.3343, -1.0])])
 def test_r2_z_sphere_bounds_below_the_value_at_a_point_are_rejected(r2, key: str, z: list[float]):
     # The grid maxima of u0²/V1 (≈ 16.0036) and |z2·∂2V1|/V1 (≈ 1.2014) are near these points (with z ↦ −z).
-    # Not verified, but only inconclusive: an earlier face's generator cover (|z1| = 1) cannot decide the
-    # lowered bound, and the kernel ends the obligation at the first face it cannot decide.
     low = 0.99 * ratio(key, *z)
     changed = tamper(r2, both(set_constants(**{key: low}), pin("host_r2", z)))
-    assert assert_not_verified(changed, "z_sphere") in ("rejected", "inconclusive")
+    assert_rejected(changed, "z_sphere", "σ = (1, -1), |z2| = 1", "fails")
 
 
-def test_r2_zm_below_the_value_at_a_point_is_rejected(r2):
+def test_r2_zm_below_the_value_at_a_point_is_not_verified(r2):
     z, xi = [0.545, -1.0], 0.905  # near the grid maximum of |z2·ξ|/V^(3/2), ≈ 0.662 (with z, ξ ↦ −z, −ξ)
     changed = tamper(r2, both(set_constants(Zm=0.99 * ratio("Zm", *z, xi)), pin("host_r2", z, xi)))
-    # Only inconclusive can be expected (an earlier face's generator cover cannot decide the lowered Zm).
+    # Only "not verified" can be expected: on the earlier faces |z1| = 1 the ratio is at most ≈ 0.544 (grid),
+    # but their generator covers (boxes 1/16 × 1/8) cannot decide even 0.6, and the kernel ends the obligation
+    # at the first face it cannot decide.
     assert_not_verified(changed, "zxi_sphere")
 
 
-def test_r2_zxi_below_its_value_at_the_origin_of_z_is_rejected(r2):
+def test_r2_zxi_below_its_value_at_the_origin_of_z_is_not_verified(r2):
     # At z = 0, ξ = 1: V = 1/2 and |(3/2)V^(1/2)ξ|/V = 3/√2 ≈ 2.1213.
     changed = tamper(r2, both(set_constants(Zxi=Fraction(21, 10)), pin("host_r2", [0.0, 0.0], 1.0)))
-    # Only inconclusive can be expected: the z-faces come first and their generator covers cannot decide 2.1.
+    # Only "not verified" can be expected: the z-faces come first (their ratio ≤ ≈ 1.32 on the grid) and
+    # their generator covers cannot decide 2.1.
     assert_not_verified(changed, "zxi_sphere")
 
 
