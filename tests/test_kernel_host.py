@@ -6,9 +6,9 @@ A constant is made provably wrong by a value at a point of the sphere, derived b
 numpy (tests/test_host.py), and the face's cover is then bisected down to that point (``pin``), so that
 the kernel's enclosure there is provably on the wrong side; the point is taken on the earliest face that
 holds it (by the symmetry z ↦ −z, ξ ↦ −ξ of host_r2 where that helps), and the other faces keep
-the generator's covers before it and one leaf each after it (the kernel ends a sphere obligation at the
-first face it cannot decide, so the faces before the pinned one must be decided, the ones after are not
-reached once it is rejected)."""
+the generator's covers before it (``refined`` where those no longer decide the lowered constant) and one
+leaf each after it: the kernel ends a sphere obligation at the first face it cannot decide, so the faces
+before the pinned one must be decided, and the ones after are not reached once it is rejected."""
 
 from __future__ import annotations
 
@@ -21,7 +21,12 @@ import numpy as np
 import pytest
 from test_host import CLAIMS, generated_document, pair
 from test_kernel_composite import obligation
-from test_kernel_lyapunov import assert_not_verified, assert_rejected, tamper
+from test_kernel_lyapunov import assert_rejected, tamper
+
+from certify.kernel import host
+from certify.kernel.errors import Undecidable
+from certify.kernel.obligations import Outcome
+from certify.kernel.schema import read_system
 
 Doc = dict[str, Any]
 Box = list[tuple[Fraction, Fraction]]
@@ -247,21 +252,46 @@ def test_r2_z_sphere_bounds_below_the_value_at_a_point_are_rejected(r2, key: str
     assert_rejected(changed, "z_sphere", "σ = (1, -1), |z2| = 1", "fails")
 
 
-def test_r2_zm_below_the_value_at_a_point_is_not_verified(r2):
+def refined(faces: int) -> Callable[[Doc], None]:
+    """The first ``faces`` covers of the (z, ξ)-sphere rebuilt as a generator would, bisecting (the widest
+    side, to depth 14) each leaf that the kernel's own leaf check leaves undecided: with a constant lowered,
+    the generator's covers of the faces before the pinned one no longer decide it."""
+    def change(d: Doc) -> None:
+        st = host.instantiate(d["certificates"][0], read_system(d["system"]), "certificate")
+        all_faces = host.faces(st, True)
+
+        def build(face: host.Face, box: Any, depth: int) -> Any:
+            try:
+                host._leaf(st, face, True, "bounds", box, "")  # the kernel's leaf check (private)
+                return "bounds"
+            except (Undecidable, Outcome) as e:
+                if depth == 14 or isinstance(e, Outcome) and e.verdict == "rejected":
+                    return "bounds"
+            k = max(range(len(box)), key=lambda i: box[i][1] - box[i][0])
+            lo, hi = box[k]
+            mid = (lo + hi) / 2
+            return [k, build(face, box[:k] + [(lo, mid)] + box[k + 1:], depth + 1),
+                    build(face, box[:k] + [(mid, hi)] + box[k + 1:], depth + 1)]
+        for i, face in enumerate(all_faces[:faces]):
+            inst(d)["zxi_covers"][i] = build(face, host.face_box(face[1], face[3], True), 0)
+    return change
+
+
+def test_r2_zm_below_the_value_at_a_point_is_rejected(r2):
     z, xi = [0.545, -1.0], 0.905  # near the grid maximum of |z2·ξ|/V^(3/2), ≈ 0.662 (with z, ξ ↦ −z, −ξ)
-    changed = tamper(r2, both(set_constants(Zm=0.99 * ratio("Zm", *z, xi)), pin("host_r2", z, xi)))
-    # Only "not verified" can be expected: on the earlier faces |z1| = 1 the ratio is at most ≈ 0.544 (grid),
-    # but their generator covers (boxes 1/16 × 1/8) cannot decide even 0.6, and the kernel ends the obligation
-    # at the first face it cannot decide.
-    assert_not_verified(changed, "zxi_sphere")
+    # The faces before the pinned one (|z2| = 1, σ = (1, −1)): |z1| = 1 (ratio ≤ ≈ 0.544 on the grid) and
+    # |z2| = 1, σ = (1, 1), refined so that they are decided.
+    low = 0.99 * ratio("Zm", *z, xi)
+    changed = tamper(r2, both(set_constants(Zm=low), pin("host_r2", z, xi), refined(5)))
+    assert_rejected(changed, "zxi_sphere", "|z_r·ξ| ≤ Zm·V^(3/2) at σ = (1, -1), |z2| = 1", "fails")
 
 
-def test_r2_zxi_below_its_value_at_the_origin_of_z_is_not_verified(r2):
-    # At z = 0, ξ = 1: V = 1/2 and |(3/2)V^(1/2)ξ|/V = 3/√2 ≈ 2.1213.
-    changed = tamper(r2, both(set_constants(Zxi=Fraction(21, 10)), pin("host_r2", [0.0, 0.0], 1.0)))
-    # Only "not verified" can be expected: the z-faces come first (their ratio ≤ ≈ 1.32 on the grid) and
-    # their generator covers cannot decide 2.1.
-    assert_not_verified(changed, "zxi_sphere")
+def test_r2_zxi_below_its_value_at_the_origin_of_z_is_rejected(r2):
+    # At z = 0, ξ = 1: V = 1/2 and |(3/2)V^(1/2)ξ|/V = 3/√2 ≈ 2.1213; the z-faces before it (ratio ≤ ≈ 1.32
+    # on the grid) refined.
+    pinned_change = pin("host_r2", [0.0, 0.0], 1.0)
+    changed = tamper(r2, both(set_constants(Zxi=Fraction(21, 10)), pinned_change, refined(8)))
+    assert_rejected(changed, "zxi_sphere", "|(3/2)V^(1/2)ξ − A·z_r| ≤ Zξ·V at σ = (1, 1), ξ = 1", "fails")
 
 
 def test_r1_covers_of_the_wrong_length_or_label_are_rejected_at_their_sphere(r1):
