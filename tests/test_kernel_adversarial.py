@@ -345,7 +345,9 @@ def test_every_document_has_a_work_budget(monkeypatch: pytest.MonkeyPatch) -> No
 # ---- randomized mutations of the real certificates -------------------------------------------------------
 PROOFS = {p.name: json.loads(p.read_text()) for p in sorted((Path(__file__).parent.parent / "proofs").glob(
     "*.cert.json"))}
-HINTS = ("cover", "S_cover", "basis", "states")  # hints, whose changes may leave a certificate true
+#: Hints, whose changes may leave a certificate true (covers, a Gram basis, the order of states, root
+#: brackets).
+HINTS = ("cover", "S_cover", "basis", "states", "faces", "z_covers", "zxi_covers", "crossings")
 
 
 def _paths(x: Any, p: tuple[Any, ...] = ()) -> list[tuple[Any, ...]]:
@@ -416,7 +418,8 @@ def _meaning(v: Any) -> Any:
 def _still_true(original: Doc, p: tuple[Any, ...], mutated: Doc) -> bool:
     """Whether a verified mutant may be genuinely true: the change is outside the claims and the
     instantiation (the system is checked, not trusted; a dropped certificate leaves fewer claims), in a
-    hint (a cover tree, the order of a Gram basis or of the states of w: other hints can be as good),
+    hint (a cover tree, the order of a Gram basis or of the states of w, a bracket of a root: other hints
+    can be as good),
     without a change of meaning (``"10/8"`` for ``"5/4"``), an equilibrium named for the origin
     replaced by null (the same point), or the components of a composite certificate's error permuted (W,
     ψ and φ are the same)."""
