@@ -287,17 +287,14 @@ def test_a_chain_that_is_not_z1_dot_equal_z2_is_one_located_line(rate: str):
     assert "'host' needs a chain of integrators: der z1 = z2" in located(R2.format(rate=rate))
 
 
-@pytest.mark.xfail(strict=True, raises=TypeError, reason="check_request lambdifies over a wrong chain")
 def test_the_chain_state_named_as_integral_is_one_located_line():
     located(R1.format(rate=RATE, options=OPTIONS.replace("integral = xi", "integral = z")))
 
 
-@pytest.mark.xfail(strict=True, raises=IndexError, reason="check_request indexes chain[-1] of an empty chain")
 def test_a_system_with_only_the_integral_state_is_one_located_line():
     located("system s\nstate xi\nder xi = -sign(xi)\n"
             "certificate host with inner = xi^2, root = 1/2, u0 = 0, integral = xi, weights = [1]\n")
 
 
-@pytest.mark.xfail(strict=True, reason="_ratio nsimplifies pi to a rational kP; the kernel then rejects")
 def test_an_irrational_gain_is_one_located_line():
     assert "rational kP" in located(R1.format(rate=RATE.replace("-kP*", "-pi*"), options=OPTIONS))

@@ -58,6 +58,8 @@ def check_request(system: System, request: CertificateRequest) -> tuple[Any, ...
     if xi not in states:
         raise request_error(request, "option integral must name a state (the HOST integral state ξ)")
     chain = [x for x in states if x != xi]
+    if not chain:
+        raise request_error(request, "'host' needs a chain of integrators besides the integral state")
     f = list(closed_loop(system, request))
     for z, z_next in zip(chain, chain[1:], strict=False):
         if sympy.expand(f[states.index(z)] - z_next) != 0:
@@ -74,8 +76,8 @@ def check_request(system: System, request: CertificateRequest) -> tuple[Any, ...
                                      "(p_1, …, p_(r+1))")
     rate = sympy.expand(f[states.index(chain[-1])])
     k_i = sympy.diff(rate, xi)
-    k_p = _ratio(rate - k_i * xi, u0, chain)
-    if not (k_i.is_Rational and k_i > 0) or k_p is None:
+    k_p = _ratio(rate - k_i * xi, u0, chain) if k_i.is_Rational and k_i > 0 else None
+    if k_p is None or sympy.expand(rate - k_i * xi - k_p * u0) != 0:
         raise request_error(request, f"'host' needs der {chain[-1]} = kP*u0 + kI*{xi} with rational "
                                      "kP, kI > 0")
     return chain, xi, [Fraction(str(sympy.sympify(w).xreplace(values))) for w in weights], inner, \
@@ -84,14 +86,19 @@ def check_request(system: System, request: CertificateRequest) -> tuple[Any, ...
 
 def _ratio(a: sympy.Expr, b: sympy.Expr, chain: list[sympy.Symbol]) -> sympy.Rational | None:
     """The rational constant a/b, from sampled points (the kernel checks the identity exactly)."""
+    if (a.free_symbols | b.free_symbols) - set(chain):
+        return None  # a or b depends on something else than the chain: not the HOST loop
     fa, fb = sympy.lambdify(chain, a, "math"), sympy.lambdify(chain, b, "math")
     rng = random.Random(0)
     ratios = []
     for _ in range(8):
         point = [rng.uniform(-2, 2) for _ in chain]
-        den = fb(*point)
-        if abs(den) > 1e-6:
-            ratios.append(fa(*point) / den)
+        try:
+            den = fb(*point)
+            if abs(den) > 1e-6:
+                ratios.append(fa(*point) / den)
+        except (ArithmeticError, TypeError, ValueError):
+            return None
     if not ratios or max(ratios) - min(ratios) > 1e-9 * max(1.0, abs(ratios[0])):
         return None
     return sympy.nsimplify(ratios[0], tolerance=1e-12, rational=True)
