@@ -496,15 +496,6 @@ def instantiate(cert: Mapping[str, object], system: System, path: str) -> Instan
     return Instance(c, slow, fast, d)
 
 
-def _read(cert: Mapping[str, object], system: System,
-          path: str) -> tuple[list[tuple[str, ob.Check]], ob.Check, Callable[[], tuple[str, str]]]:
-    _, claims, _ = ob.read(cert, path, KEYS, CLAIMS)
-    st = instantiate(cert, system, path)
-    todo = ob.sequence(cert["obligations"], join(path, "obligations"), ORDER, len(ORDER), {})
-    return ([(o, partial(_CHECKS[o], st)) for o, _, _ in todo],
-            partial(_claims, st, claims, join(path, "claims")), partial(_statement, st))
-
-
 def check(cert: Mapping[str, object], system: System, path: str) -> CertificateVerdict:
     """Check one ``singular_perturbation_lyapunov`` certificate found at JSON ``path``.
 
@@ -514,4 +505,5 @@ def check(cert: Mapping[str, object], system: System, path: str) -> CertificateV
         One verdict per obligation of ``ORDER``, then ``claims``; a certificate that does not follow the
         format gets a single rejected ``schema`` verdict.
     """
-    return ob.check(cert, partial(_read, cert, system, path))
+    return ob.check_kind(cert, path, (KEYS, CLAIMS, ORDER), partial(instantiate, cert, system, path), _CHECKS,
+                         _claims, _statement)

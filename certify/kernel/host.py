@@ -601,16 +601,8 @@ def instantiate(cert: Mapping[str, object], system: System, path: str) -> Instan
     return Instance(system, closed_loop(system), d)
 
 
-def _read(cert: Mapping[str, object], system: System,
-          path: str) -> tuple[list[tuple[str, ob.Check]], ob.Check, Callable[[], tuple[str, str]]]:
-    _, claims, _ = ob.read(cert, path, KEYS, CLAIMS)
-    st = instantiate(cert, system, path)
-    todo = ob.sequence(cert["obligations"], join(path, "obligations"), ORDER, len(ORDER), {})
-    return ([(o, partial(_CHECKS[o], st)) for o, _, _ in todo],
-            partial(_claims, st, claims, join(path, "claims")), partial(_statement, st))
-
-
 def check(cert: Mapping[str, object], system: System, path: str) -> CertificateVerdict:
     """Check one ``host`` certificate found at JSON ``path``: one verdict per obligation of ``ORDER``, then
     ``claims``; a certificate that does not follow the format gets a single rejected ``schema`` verdict."""
-    return ob.check(cert, partial(_read, cert, system, path))
+    return ob.check_kind(cert, path, (KEYS, CLAIMS, ORDER), partial(instantiate, cert, system, path), _CHECKS,
+                         _claims, _statement)

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import re
 from collections.abc import Callable, Collection, Mapping, Sequence
+from functools import partial
+from typing import Any
 
 from flint import fmpq
 
@@ -157,3 +159,24 @@ def check(cert: Mapping[str, object], read_kind: Reader) -> CertificateVerdict:
     except (FormatError, DomainError, Undecidable, Outcome):
         words = ("", "")
     return certificate(cid, kind, name, words, claims, verdicts)
+
+
+Spec = tuple[Collection[str], Sequence[str], Sequence[str]]
+
+
+def check_kind(cert: Mapping[str, object], path: str, spec: Spec, make: Callable[[], Any],
+               checks: Mapping[str, Callable[[Any], tuple[str, str]]],
+               claims_check: Callable[[Any, dict[str, object], str], tuple[str, str]],
+               statement: Callable[[Any], tuple[str, str]]) -> CertificateVerdict:
+    """:func:`check` for a kind whose obligations are all required: ``spec`` is (instantiation keys, claim
+    keys, obligations in order), ``make`` reads the instantiation, and ``checks[name](instance)``,
+    ``claims_check(instance, claims, path)`` and ``statement(instance)`` do the rest."""
+    keys, claim_keys, order = spec
+
+    def read_kind() -> tuple[list[tuple[str, Check]], Check, Callable[[], tuple[str, str]]]:
+        _, claims, _ = read(cert, path, keys, claim_keys)
+        st = make()
+        todo = sequence(cert["obligations"], join(path, "obligations"), order, len(order), {})
+        return ([(o, partial(checks[o], st)) for o, _, _ in todo],
+                partial(claims_check, st, claims, join(path, "claims")), partial(statement, st))
+    return check(cert, read_kind)
