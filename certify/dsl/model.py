@@ -29,6 +29,8 @@ CERTIFICATE_KINDS: dict[str, str] = {
     "singular_perturbation_lyapunov": "composite Lyapunov function of a nonlinear singularly perturbed "
                                       "system: constants on a region, ε* and a level set (seed 001, "
                                       "Theorem 2)",
+    "relative_degree": "vector relative degree of the outputs by exact Lie derivatives, and the rank (or "
+                       "determinant) of the decoupling matrix",
     "host": "higher-order super-twisting with an explicit homogeneous pair (u0, V1): finite-time stability "
             "with W = (V1 + ξ²/2)^(3/2) − A·z_r·ξ (seed 002, Theorem 1 of Laghrouche et al.)",
     "sliding_mode": "first-order sliding mode or super-twisting with gain scaling under a time- and "

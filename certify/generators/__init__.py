@@ -17,6 +17,7 @@ from certify.generators import (
     interval,
     kalman,
     lmi,
+    relative_degree,
     roa,
     singular,
     sliding,
@@ -43,10 +44,11 @@ OPTIONS: dict[str, frozenset[str]] = {
     "singular_perturbation_lyapunov": composite.OPTIONS,
     "sliding_mode": sliding.OPTIONS,
     "host": host.OPTIONS,
+    "relative_degree": relative_degree.OPTIONS,
 }
 
 #: The kinds the kernel checks about ẋ = f(x, u): refused on a singularly perturbed system.
-ORDINARY_KINDS = frozenset({"kalman", "delay_margin", "sliding_mode", "host", *SPEC})
+ORDINARY_KINDS = frozenset({"kalman", "delay_margin", "sliding_mode", "host", "relative_degree", *SPEC})
 
 #: Options a kind cannot do without.
 REQUIRED: dict[str, frozenset[str]] = {"lyapunov_identity": frozenset({"V"}),
@@ -79,6 +81,7 @@ GENERATORS: dict[str, Generator] = {
     "singular_perturbation_lyapunov": composite.generate,
     "sliding_mode": sliding.generate,
     "host": host.generate,
+    "relative_degree": relative_degree.generate,
 }
 
 

@@ -22,6 +22,7 @@ COMPOSITE = "Singular perturbation theorem with a composite Lyapunov function"
 FIRST_ORDER = "Sliding mode with a dynamic sliding variable"
 SUPER_TWISTING = "Super-twisting with gain scaling"
 HOST = "Higher-order super-twisting with a homogeneous Lyapunov function"
+RELATIVE_DEGREE = "Vector relative degree by Lie derivatives"
 
 #: kind → exact theorem name → (conclusion, statement) templates: the conclusion is the few words of a
 #: summary line, the statement says in full what was proved. Placeholders: {at} the equilibrium ("the
@@ -112,6 +113,14 @@ THEOREMS: dict[str, dict[str, tuple[str, str]]] = {
             "the rate of {xi} perturbed by any |ρ(t)| ≤ {delta_star}, Ẇ ≤ −({d}/2)·W^(2/3) still "
             "(Theorem 2: a time scaling λ ≥ δ_t/{delta_star} tolerates |Δ̇_t| ≤ δ_t); the rate of {xi} need "
             "not be defined on z = 0, which trajectories cross at isolated times"),
+    },
+    "relative_degree": {
+        RELATIVE_DEGREE: (
+            "relative degree ({r}), decoupling matrix of rank {rank}",
+            "for the outputs y = ({outputs}) of the control-affine system ẋ = f0(x) + Σ g_j(x)u_j, "
+            "L_g L_f0^k h_i ≡ 0 for k < r_i − 1, so y_i^(k) = L_f0^k h_i for k < r_i and "
+            "y_i^(r_i) = L_f0^(r_i) h_i + Σ_j A_ij(x)·u_j with r = ({r}); this is the vector relative degree "
+            "{extent}"),
     },
     "delay_margin": {
         DELAY: ("linearization at {eq} exponentially stable for {delays}",

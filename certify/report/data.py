@@ -91,6 +91,12 @@ TRUSTED: dict[str, tuple[str, str]] = {
         "as t_j^D_j and ±1, non-integer powers as generators), the weights and every degree, I C¹, the "
         "decrease of V1 and the bounds Z1, Z2 on covers of the z-sphere, Zm and Zξ on covers of the "
         "(z, ξ)-sphere (ball arithmetic), and A, d, δ* exactly from them."),
+    "relative_degree": (
+        "the definition of the vector relative degree (y_i^(r_i) = L_f0^(r_i) h_i + Σ_j A_ij(x)·u_j), as "
+        "cited.",
+        "f affine in the inputs exactly, L_g L_f0^k h ≡ 0 for k < r_i − 1 as identities in the exact "
+        "algebra, a minor of A non-zero at the point (exact or ball), every larger minor ≡ 0, and "
+        "det A ≡ the claimed expression."),
     "delay_margin": (
         "the crossing theorem for retarded delay equations (stable at T = 0, roots reach Re s ≥ 0 only "
         "through the imaginary axis, where |p(jω)| = |q(jω)|), as cited.",
@@ -101,6 +107,8 @@ TRUSTED: dict[str, tuple[str, str]] = {
 #: Why a certificate of a kind without a certified set was not simulated.
 NOT_SIMULATED = {
     "kalman": "a rank condition certifies no set of states to sample trajectories from",
+    "relative_degree": "a relative degree is an identity between Lie derivatives: no set of states to "
+                       "sample trajectories from",
     "host": "the claim is global finite-time convergence with a time bound 3·W(0)^(1/3)/d far beyond what a "
             "fixed-step campaign over the sphere can integrate here, and the rate of ξ is written with "
             "I^(e−1), undefined on z = 0; the system's own scenarios are simulated below",
