@@ -346,8 +346,8 @@ def test_every_document_has_a_work_budget(monkeypatch: pytest.MonkeyPatch) -> No
 PROOFS = {p.name: json.loads(p.read_text()) for p in sorted((Path(__file__).parent.parent / "proofs").glob(
     "*.cert.json"))}
 #: Hints, whose changes may leave a certificate true (covers, a Gram basis, the order of states, root
-#: brackets).
-HINTS = ("cover", "S_cover", "basis", "states", "faces", "z_covers", "zxi_covers", "crossings")
+#: brackets, the witness point of a rank).
+HINTS = ("cover", "S_cover", "basis", "states", "faces", "z_covers", "zxi_covers", "crossings", "point")
 
 
 def _paths(x: Any, p: tuple[Any, ...] = ()) -> list[tuple[Any, ...]]:
