@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, TypeVar
 
 from certify.dsl import CertificateRequest
+from certify.kernel.errors import FormatError
 from certify.kernel.obligations import certificate_id as kernel_certificate_id
 from certify.simulate import CertifiedSet
 
@@ -39,3 +41,16 @@ class Generated:
     certificate: dict[str, Any]
     evidence: dict[str, Any] = field(default_factory=dict)
     certified_set: CertifiedSet | None = None
+
+
+T = TypeVar("T")
+
+
+def read_back(instantiate: Callable[[Mapping[str, object], Any, str], T], cert: dict[str, Any],
+              canonical: Any) -> T:
+    """The kernel's reading of a certificate the generator is building (``instantiate`` of its kernel module):
+    its leaf checks are the generator's tests; a certificate that does not read back is a GenerationFailed."""
+    try:
+        return instantiate(cert, canonical, "certificate")
+    except FormatError as e:
+        raise GenerationFailed(f"the certificate does not read back: {e}") from None

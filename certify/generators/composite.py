@@ -28,7 +28,7 @@ import sympy
 from flint import arb_mat, fmpq, fmpq_mat
 
 from certify.dsl import CertificateRequest, System, to_kernel
-from certify.generators.base import Generated, GenerationFailed, certificate_id
+from certify.generators.base import Generated, GenerationFailed, certificate_id, read_back
 from certify.generators.closed_loop import (
     closed_loop,
     equilibrium_state,
@@ -40,7 +40,7 @@ from certify.generators.exact import rational_string, rounded
 from certify.kernel import composite
 from certify.kernel import numbers as nb
 from certify.kernel import schema as sc
-from certify.kernel.errors import DomainError, FormatError, Undecidable
+from certify.kernel.errors import DomainError, Undecidable
 from certify.kernel.obligations import Outcome
 from certify.kernel.statements import COMPOSITE
 from certify.simulate import CertifiedSet
@@ -336,14 +336,6 @@ def _level(st: composite.Instance, states: list[Any], nu: sympy.Expr) -> tuple[F
                            "fast state is at a bound of the region")
 
 
-def _state(cert: dict[str, Any], canonical: sc.System) -> composite.Instance:
-    """The kernel's reading of the certificate (its leaf checks are the generator's tests)."""
-    try:
-        return composite.instantiate(cert, canonical, "certificate")
-    except FormatError as e:
-        raise GenerationFailed(f"the certificate does not read back: {e}") from None
-
-
 def _constants(cert: dict[str, Any], canonical: sc.System, levels: int, weight: Any
                ) -> tuple[composite.Instance, dict[str, float], float, int]:
     """Constants that the kernel's leaf test accepts on a partition of the region, and the partition:
@@ -351,7 +343,7 @@ def _constants(cert: dict[str, Any], canonical: sc.System, levels: int, weight: 
     inst = cert["instantiation"]
     inst.update(constants={k: "1" for k in composite.CONSTANTS}, weight="1/2", level="1", cover="bounds",
                 faces=["above"] * (2 * len(canonical.fast)))
-    st = _state(cert, canonical)
+    st = read_back(composite.instantiate, cert, canonical)
     for level in range(levels, MAX_LEVELS + 1):
         tree, boxes = uniform_cover(st.box(), level)
         try:
@@ -365,7 +357,7 @@ def _constants(cert: dict[str, Any], canonical: sc.System, levels: int, weight: 
             d = k["beta1"] / (k["beta1"] + k["beta2"]) if weight is None else Fraction(str(weight))
             inst.update(constants={c: rational_string(v) for c, v in k.items()}, weight=rational_string(d),
                         cover=tree)
-            st = _state(cert, canonical)
+            st = read_back(composite.instantiate, cert, canonical)
             if all(_passes(partial(composite.bounds_leaf, st, "bounds", b, "cover")) for b in boxes):
                 return st, est, margin, level
     raise GenerationFailed(f"the theorem's constants could not be proved on region '{inst['region']}' "
@@ -435,7 +427,7 @@ def generate(system: System, request: CertificateRequest) -> Generated:
     nu = (1 - d) * (p_shift.T * p_mat * p_shift)[0, 0] + d * sum(e**2 for e in q)
     level, faces = _level(st, states, nu)
     inst.update(level=rational_string(level), faces=faces)
-    exact = composite.bounds_of(_state(cert, canonical))
+    exact = composite.bounds_of(read_back(composite.instantiate, cert, canonical))
     claims = {k: inst["constants"][k] for k in composite.CONSTANTS}
     claims.update({k: str(exact[k]) for k in ("p_star", "eps_star", "eps_d")}, weight=inst["weight"],
                   level=inst["level"])

@@ -20,14 +20,14 @@ import sympy
 from flint import fmpq
 
 from certify.dsl import CertificateRequest, System, to_kernel
-from certify.generators.base import Generated, GenerationFailed, certificate_id
+from certify.generators.base import Generated, GenerationFailed, certificate_id, read_back
 from certify.generators.closed_loop import closed_loop, option, request_error
 from certify.generators.composite import uniform_cover
 from certify.generators.exact import rational_string, rounded
 from certify.kernel import host
 from certify.kernel import numbers as nb
 from certify.kernel import schema as sc
-from certify.kernel.errors import DomainError, FormatError, Undecidable
+from certify.kernel.errors import DomainError, Undecidable
 from certify.kernel.statements import HOST
 
 OPTIONS = frozenset({"inner", "root", "u0", "integral", "weights", "bisections"})
@@ -104,13 +104,6 @@ def _ratio(a: sympy.Expr, b: sympy.Expr, chain: list[sympy.Symbol]) -> sympy.Rat
     return sympy.nsimplify(ratios[0], tolerance=1e-12, rational=True)
 
 
-def _state(cert: dict[str, Any], canonical: sc.System) -> host.Instance:
-    try:
-        return host.instantiate(cert, canonical, "certificate")
-    except FormatError as e:
-        raise GenerationFailed(f"the certificate does not read back: {e}") from None
-
-
 def _extremes(st: host.Instance, with_xi: bool, levels: int, a: fmpq) -> tuple[list[Any], dict[str, float]]:
     """Uniform covers of every face and, per constant, the value the kernel's leaf comparison allows:
     the least −V̇1/V1^(1/2) for c, the largest left/right ratio for the Z's."""
@@ -146,7 +139,7 @@ def generate(system: System, request: CertificateRequest) -> Generated:
             "theorem": {"name": HOST, "citation": CITATION}, "instantiation": inst, "claims": {},
             "obligations": [{"name": o, "method": "rigorous", "hint": {}} for o in host.ORDER]}
     canonical = sc.read_system(system.canonical())
-    st = _state(cert, canonical)
+    st = read_back(host.instantiate, cert, canonical)
     start = int(option(request, "bisections", 0))
     evidence: dict[str, Any] = {}
     for levels in [lv for lv in LEVELS if lv >= start] or [start]:

@@ -23,14 +23,14 @@ import sympy
 from flint import fmpq
 
 from certify.dsl import CertificateRequest, System, to_kernel
-from certify.generators.base import Generated, GenerationFailed, certificate_id
+from certify.generators.base import Generated, GenerationFailed, certificate_id, read_back
 from certify.generators.closed_loop import closed_loop, option, request_error
 from certify.generators.composite import uniform_cover
 from certify.generators.exact import rational_string, rounded
 from certify.kernel import numbers as nb
 from certify.kernel import schema as sc
 from certify.kernel import sliding
-from certify.kernel.errors import DomainError, FormatError, Undecidable
+from certify.kernel.errors import DomainError, Undecidable
 from certify.kernel.statements import FIRST_ORDER, SUPER_TWISTING
 from certify.simulate import CertifiedSet, SlidingClaim
 
@@ -216,13 +216,6 @@ def _block(states: list[sympy.Symbol], p: sympy.Matrix, level: Any, extra: dict[
             "bounds": bounds, **extra}
 
 
-def _state(cert: dict[str, Any], canonical: sc.System) -> sliding.Instance:
-    try:
-        return sliding.instantiate(cert, canonical, "certificate")
-    except FormatError as e:
-        raise GenerationFailed(f"the certificate does not read back: {e}") from None
-
-
 def _enclosures(st: sliding.Instance, boxes: list[Any]) -> dict[str, float]:
     """The largest upper bound of each enclosure over the boxes."""
     out: dict[str, float] = {}
@@ -342,7 +335,7 @@ def _certificate(system: System, request: CertificateRequest, inst: dict[str, An
     cert = {"id": certificate_id(request), "kind": "sliding_mode", "name": request.name,
             "theorem": {"name": theorem, "citation": CITATIONS[theorem]}, "instantiation": inst, "claims": {},
             "obligations": [{"name": o, "method": "rigorous", "hint": {}} for o in sliding.LAWS[law][3]]}
-    st = _state(cert, sc.read_system(system.canonical()))
+    st = read_back(sliding.instantiate, cert, sc.read_system(system.canonical()))
     tree, boxes = uniform_cover(sliding.box(st), int(option(request, "bisections", BISECTIONS)))
     est = _enclosures(st, boxes)
     constants = {key: _up(est[key]) for key in sliding.LAWS[law][2]}

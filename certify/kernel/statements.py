@@ -109,10 +109,9 @@ THEOREMS: dict[str, dict[str, tuple[str, str]]] = {
             "the origin of the HOST closed loop (chain {chain}, integral state {xi}; u0 = {u0}, V1 = {V1}; "
             "weights {weights}) is globally finite-time stable: W = (V1 + {xi}²/2)^(3/2) − {A}·z_r·{xi} lies "
             "between V^(3/2)/2 and 3V^(3/2)/2 (V = V1 + {xi}²/2) and Ẇ ≤ −{d}·W^(2/3), so every trajectory "
-            "reaches the origin within 3·W(0)^(1/3)/{d}; V1 decreases along the chain as −{c}·V1^(1/2); with "
-            "the rate of {xi} perturbed by any |ρ(t)| ≤ {delta_star}, Ẇ ≤ −({d}/2)·W^(2/3) still "
-            "(Theorem 2: a time scaling λ ≥ δ_t/{delta_star} tolerates |Δ̇_t| ≤ δ_t); the rate of {xi} need "
-            "not be defined on z = 0, which trajectories cross at isolated times"),
+            "reaches the origin within 3·W(0)^(1/3)/{d}; along ż = (z_2, …, k_P·u0), V̇1 ≤ −{c}·V1^(1/2); "
+            "with the rate of {xi} perturbed by any |ρ(t)| ≤ {delta_star}, Ẇ ≤ −({d}/2)·W^(2/3) still; the "
+            "rate of {xi} need not be defined on z = 0, which trajectories cross at isolated times"),
     },
     "relative_degree": {
         RELATIVE_DEGREE: (
