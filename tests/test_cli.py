@@ -30,10 +30,11 @@ def run(*args: str, cwd: Path, env: dict[str, str] | None = None) -> subprocess.
 
 @pytest.fixture(scope="module")
 def checked(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict]:
-    """`certify check systems/ --json` once, in a scratch folder."""
+    """`certify check systems/ --json` once, in a scratch folder (8 simulated starts per set, not 48: the
+    campaigns have their own tests, and the proofs do not depend on them)."""
     work = tmp_path_factory.mktemp("work")
     shutil.copytree(SYSTEMS, work / "systems")
-    proc = run("check", "systems", "--json", cwd=work)
+    proc = run("check", "systems", "--json", "--samples", "8", cwd=work)
     assert proc.returncode == 0, proc.stderr
     return work, json.loads(proc.stdout)
 

@@ -452,9 +452,10 @@ def mutation_fuzz(count: int, seed: int) -> dict[str, int]:
 
 
 def test_mutation_fuzz_of_the_proofs() -> None:
-    """500 seeded mutations; ``mutation_fuzz(20_000, seed)`` by hand is the larger run."""
+    """200 seeded mutations (about 0.4 s each, most of it re-verifying); ``mutation_fuzz(20_000, seed)`` by
+    hand is the larger run."""
     assert PROOFS, "no certificates in proofs/"
-    tally = mutation_fuzz(500, seed=2026)
+    tally = mutation_fuzz(200, seed=2026)
     assert tally["rejected"] > tally["verified"] > 0
 
 
