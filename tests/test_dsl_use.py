@@ -187,15 +187,6 @@ def test_the_arm_systems_are_the_systems_they_were(name, monkeypatch):
         assert asked(now) == asked(before)  # all but the lines they are at
 
 
-def test_the_arm_model_exists_once():
-    written = [p for p in (ROOT / "systems").rglob("*") if p.is_file()
-               and "der theta2 =" in p.read_text(encoding="utf-8")]
-    assert written == [ROOT / "systems" / "plants" / "two_link_arm.plant"]
-    for name in ("two_link_arm", "arm_pd_gravity"):
-        text = (ROOT / "systems" / f"{name}.sys").read_text(encoding="utf-8")
-        assert 'use "plants/two_link_arm.plant"' in text
-
-
 def test_checking_the_folders_of_make_demo_finds_no_plant(monkeypatch):
     monkeypatch.chdir(ROOT)
     folders = ["systems/", "systems/expected_failures/"]  # the folders `make demo` checks

@@ -111,7 +111,8 @@ def _keywords(names: set[str]) -> list[str]:
 def _token_help(token: Token, accepted: set[str], text: str) -> tuple[str, int] | None:
     """A message for a recognised mistake at an unexpected token, and the column it points at.
 
-    ``**`` and ``==`` point at their first character; a keyword typo suggests the closest keyword;
+    ``**`` and ``==`` point at their first character; a substitution's ``with`` outside a let says
+    where it goes; a keyword typo suggests the closest keyword;
     a name at the start of a line followed by ``=`` is a statement without its keyword; an operand
     written right against an operand (``2x``, ``(a)(b)``) is a missing ``*``.
     """
@@ -122,6 +123,11 @@ def _token_help(token: Token, accepted: set[str], text: str) -> tuple[str, int] 
     if token == "=" and previous == "=":
         return "unexpected '==': write '=' once, as in 'x = 0' (there is no comparison)", column - 1
     before = text[text.rfind("\n", 0, start) + 1:start].strip()
+    if token == "with" and token.type != "NAME":
+        if before.split()[:1] == ["let"]:
+            return "a let has one 'with': list every replacement after it, as in 'with x = a, y = b'", column
+        return ("'with' replaces names only in a let: write 'let NAME = expr with x = a' and use NAME "
+                "here"), column
     keywords = _keywords(accepted)
     if token.type == "NAME" and keywords:
         alias = hints.STATEMENT_ALIASES.get(token.lower()) if not before else None

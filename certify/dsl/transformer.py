@@ -163,6 +163,7 @@ class Builder:
         self.scenarios: dict[str, Scenario] = {}
         self.scope = ANY_VARIABLE
         self.where = ""
+        self.defining: str | None = None
 
     # ----------------------------------------------------------------- helpers
 
@@ -455,10 +456,12 @@ class Builder:
         self.declare(token, "output")
 
     def let_stmt(self, tree: Tree) -> None:
-        """``let NAME = expr``: a definition inlined wherever NAME is used."""
+        """``let NAME = expr`` (or ``expr with x = a, ...``): a definition inlined wherever NAME is used."""
         token, node = tree.children
         name = self.new_name(token)
+        self.defining = name
         self.lets[name] = self.expression(node, f"let '{name}'", ANY_VARIABLE)
+        self.defining = None
         self.let_nodes[name] = node
         self.declare(token, "let")
 
@@ -693,6 +696,8 @@ class Builder:
         if name in SCALAR_FUNCTIONS or name in MATRIX_FUNCTIONS:
             self.fail(f"'{name}' is a function: write {name}(...)", token)
         if name not in self.names:
+            if name == self.defining:
+                self.fail(f"let '{name}' cannot use itself: a let uses only the lets above it", token)
             if name == "e":
                 self.fail("unknown name 'e'; for Euler's number write exp(1)", token)
             self.fail(f"unknown name '{name}'{did_you_mean(name, [*self.names, *CONSTANTS])}", token)
@@ -715,6 +720,35 @@ class Builder:
             allowed = kinds[0] if len(kinds) == 1 else ", ".join(kinds[:-1]) + " and " + kinds[-1]
             self.fail(f"{self.where} may use only {allowed}; '{name}' is {_ARTICLE[kind]}", token)
         return sympy.Symbol(name, real=True)
+
+    def substitution(self, tree: Tree) -> Value:
+        """``expr with x = a, y = b``: ``expr`` with states and parameters replaced, all at once (so
+        ``with x = y, y = x`` swaps them); a parameter by an expression of parameters only."""
+        node, assignments = tree.children
+        value = self.visit(node)
+        replaced: dict[sympy.Symbol, sympy.Expr] = {}
+        for assignment in assignments.children:
+            token, replacement = assignment.children
+            name = self.variable(token, ("state", "parameter"))
+            symbol = sympy.Symbol(name, real=True)
+            if symbol in replaced:
+                self.fail(f"'{name}' is replaced twice", token)
+            new = self.visit(replacement)
+            if _is_matrix(new):
+                self.fail(f"'{name}' must be replaced by a scalar, not {_shape(new)}", replacement)
+            if self.names[name][0] == "parameter":
+                for used in sorted(new.free_symbols, key=lambda s: s.name):
+                    kind = self.names[used.name][0]
+                    if kind != "parameter":
+                        self.fail(f"parameter '{name}' can be replaced only by an expression of parameters "
+                                  f"and numbers, not of {_ARTICLE[kind]} '{used}'", replacement)
+            replaced[symbol] = new
+        result = value.xreplace(replaced)
+        if not _finite(result) or result.has(sympy.I):
+            with_ = ", ".join(f"{s} = {v}" for s, v in replaced.items())
+            self.fail(f"{self.where} is undefined with {with_} (division by zero or a root of a negative "
+                      "number?)", tree)
+        return result
 
     def sum(self, tree: Tree) -> Value:
         """``a + b - c``: scalars, or matrices of one shape."""
@@ -972,6 +1006,15 @@ class Writer:
                 self.lets[name] = self.visit(self.builder.let_nodes[name])
             return self.lets[name]
         return written.Name(name)
+
+    def substitution(self, tree: Tree) -> written.Value:
+        """The written expression with the written replacements in place (:func:`written.substitute`)."""
+        node, assignments = tree.children
+        pairs = [(str(a.children[0]), a.children[1]) for a in assignments.children]
+        by = {name: self.visit(replacement) for name, replacement in pairs}
+        values = {sympy.Symbol(name, real=True): self.builder.expression(replacement, "", ANY_VARIABLE)
+                  for name, replacement in pairs}
+        return written.substitute(self.visit(node), by, values)
 
     def sum(self, tree: Tree) -> written.Value:
         first, *rest = [self.visit(child) for child in tree.children[::2]]

@@ -13,7 +13,7 @@ everywhere (``node.total``: numbers, names, ``+ - *``, constant non-negative int
 ``sin cos exp abs sign`` of such). Matrix arithmetic is spelled out entry by entry; ``det`` and
 ``inverse`` of a matrix that depends on states or inputs by cofactor expansion (adjugate over
 determinant), ``jacobian`` by the textbook rules, and the Newton step of a ``newton`` line from
-those.
+those; a ``let ... with x = a`` substitution puts the written replacements in place.
 
 Every node carries ``size`` (its size as a tree, shared subtrees counted each time they occur:
 what printing it costs) and ``total`` (defined for every real value of its names). Build nodes with
@@ -286,6 +286,57 @@ def newton_step(residual: Value, states: list[str]) -> Matrix:
         terms = [mul(_cofactor(jac, j, i), [("*", e)]) for j, e in enumerate(h)]
         step.append(mul(neg(add(terms[0], [("+", t) for t in terms[1:]])), [("/", d)]))
     return column(step)
+
+
+# ----------------------------------------------------------------- substitution
+
+
+def substitute(value: Value, by: dict[str, Node], values: dict[sympy.Symbol, sympy.Expr]) -> Value:
+    """``value`` with each name of ``by`` replaced by its node, all at once.
+
+    The nodes are rebuilt with the constructors above, so the result is what writing the replacements
+    in place gives. A :class:`Const` holding a replaced parameter is recomputed from the replacements'
+    sympy ``values``; a replacement there that is not defined everywhere is kept beside it as ``+ 0*r``,
+    so the result is defined exactly where the written replacements are.
+    """
+    replace = _Substitution(by, values).of
+    return tuple(tuple(replace(e) for e in row) for row in value) if is_matrix(value) else replace(value)
+
+
+class _Substitution:
+    """The replacement of names by nodes, with a memo by node identity (shared subtrees are rebuilt once)."""
+
+    def __init__(self, by: dict[str, Node], values: dict[sympy.Symbol, sympy.Expr]) -> None:
+        self.by = by
+        self.values = values
+        self.done: dict[int, Node] = {}
+
+    def of(self, node: Node) -> Node:
+        key = id(node)
+        if key not in self.done:
+            self.done[key] = self.rule(node)
+        return self.done[key]
+
+    def rule(self, node: Node) -> Node:
+        if isinstance(node, Name):
+            return self.by.get(node.id, node)
+        if isinstance(node, Const):
+            used = sorted(names(node) & self.by.keys())
+            if not used:
+                return node
+            partial = [("+", mul(ZERO, [("*", self.by[n])])) for n in used if not self.by[n].total]
+            return add(constant(node.value.xreplace(self.values)), partial)
+        if isinstance(node, Neg):
+            return neg(self.of(node.arg))
+        if isinstance(node, Sum):
+            return add(self.of(node.first), [(op, self.of(t)) for op, t in node.rest])
+        if isinstance(node, Product):
+            return mul(self.of(node.first), [(op, self.of(f)) for op, f in node.rest])
+        if isinstance(node, Pow):
+            return power(self.of(node.base), self.of(node.exp))
+        if isinstance(node, Call):
+            return call(node.fn, self.of(node.arg))
+        return node
 
 
 # ----------------------------------------------------------------- derivatives
