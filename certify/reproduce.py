@@ -21,6 +21,7 @@ from typing import Any
 
 from flint import arb, fmpq, fmpq_mat
 
+from certify import reproduce_crane as crane
 from certify import reproduce_sliding as sliding
 from certify.dsl import parse
 from certify.kernel import numbers as nb
@@ -414,6 +415,25 @@ SEED_001_PUBLISHED = [
 ]
 
 
+#: Seed 002 §3.3 and its MATLAB script: the crane's relative degree, dynamic extension and linear designs,
+#: from systems/crane.sys's certificates and the model (:mod:`certify.reproduce_crane`).
+SEED_002_CRANE = [
+    Claim(SEED_002, "§3.3.2, script (3.2), crane.sys", "vector relative degree of the load position y",
+          "[2, 2, 2]", sliding.row(crane.relative_degree_row)),
+    Claim(SEED_002, "script (3.2), crane.sys", "decoupling matrix α(x) = L_g L_f h", "singular ∀x",
+          sliding.row(crane.singular_row)),
+    Claim(SEED_002, "(3.32)–(3.33), crane.sys", "rope direction Q = (r_t − r_l)/‖r_t − r_l‖, QᵀJ_l = 0",
+          "Q = [Sβ, CβSα, CβCα]", sliding.row(crane.rope_direction_row)),
+    Claim(SEED_002, "(3.36)–(3.37), crane.sys", "u3 solving ÿ3 − ν = 0", "u3 = ψ(x, ν)",
+          sliding.row(crane.psi_row)),
+    Claim(SEED_002, "script (3.3), first step, crane.sys", "one integrator ν̇ = w3", "not enough",
+          sliding.row(crane.one_integrator_row)),
+    Claim(SEED_002, "§3.3.2, script (3.3), crane.sys", "relative degree after ν̈ = w3", "[4, 4, 4]",
+          sliding.row(crane.extended_row)),
+    Claim(SEED_002, "§3.2.6, script (HIGH GAIN), crane.sys", "error dynamics under K̃ = K·D⁻¹ε⁻¹, ε = 0.4",
+          "eigenvalues × 1/ε", sliding.row(crane.high_gain_row)),
+]
+
 #: Seed 002 §4 and its appendices C and D: the formulas of the sliding-mode theorems, recomputed from their
 #: definitions by :mod:`certify.reproduce_sliding` on systems/smc_dynamic.sys and systems/sta.sys.
 SEED_002_PUBLISHED = [
@@ -494,6 +514,7 @@ CLAIMS = [
                                  "ω = √3 and ωT = π/3: T* = π/(3√3) ≈ 0.6046 < ln 2 ≈ 0.693, so the loop "
                                  "is already unstable for delays between the two")),
     *SEED_001_PUBLISHED,
+    *SEED_002_CRANE,
     *SEED_002_PUBLISHED,
 ]
 

@@ -109,7 +109,8 @@ def test_crane_matches_the_matlab_dyn():
     at_rest = system.f().subs(system.parameter_values()).subs({**state, **inputs})
     assert at_rest == sympy.zeros(10, 1)
     assert not system.is_linear()
-    assert [(c.kind, c.at) for c in system.certificates] == [("kalman", "hanging"), ("relative_degree", None)]
+    assert [(c.kind, c.at) for c in system.certificates] == [("kalman", "hanging"), ("relative_degree", None),
+                                                             ("linearizing_law", "hanging")]
 
 
 def _arm_symbols():

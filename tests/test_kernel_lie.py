@@ -13,19 +13,16 @@ import numpy as np
 import pytest
 import sympy
 
+from certify.document import build_document
 from certify.dsl import load, parse
 from certify.generators import relative_degree
-from certify.kernel import schema as sc
 from certify.kernel.verify import verify_document
 
 SYSTEMS = Path(__file__).resolve().parent.parent / "systems"
 
 
 def _document(system: Any, cert: dict[str, Any]) -> dict[str, Any]:
-    doc = {"format": "certify-certificate", "version": 2, "source": None,
-           "system_hash": sc.system_hash(system.canonical()), "system": system.canonical(),
-           "certificates": [cert]}
-    return json.loads(json.dumps(doc))
+    return json.loads(json.dumps(build_document(system.canonical(), [cert])))
 
 
 def _generated(system: Any) -> dict[str, Any]:

@@ -31,6 +31,12 @@ CERTIFICATE_KINDS: dict[str, str] = {
                                       "Theorem 2)",
     "relative_degree": "vector relative degree of the outputs by exact Lie derivatives, and the rank (or "
                        "determinant) of the decoupling matrix",
+    "linearizing_law": "a feedback (after an optional dynamic extension) that makes the outputs chains of "
+                       "integrators, exactly, and LQR / high-gain designs of the chains with certified "
+                       "decay rates",
+    "feedback_linearizable": "full-state feedback linearizability of a single-input control-affine system: "
+                             "the rank of [g, ad_f g, …] and the involutivity of span{g, …, ad_f^(n−2) g}, "
+                             "with a linearizing output or a witness bracket (Khalil Thm 13.2)",
     "host": "higher-order super-twisting with an explicit homogeneous pair (u0, V1): finite-time stability "
             "with W = (V1 + ξ²/2)^(3/2) − A·z_r·ξ (seed 002, Theorem 1 of Laghrouche et al.)",
     "sliding_mode": "first-order sliding mode or super-twisting with gain scaling under a time- and "

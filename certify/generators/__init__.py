@@ -12,10 +12,12 @@ from certify.dsl import CertificateRequest, System
 from certify.generators import (
     composite,
     delay,
+    feedback_linearizable,
     host,
     identity,
     interval,
     kalman,
+    linearizing_law,
     lmi,
     relative_degree,
     roa,
@@ -45,10 +47,13 @@ OPTIONS: dict[str, frozenset[str]] = {
     "sliding_mode": sliding.OPTIONS,
     "host": host.OPTIONS,
     "relative_degree": relative_degree.OPTIONS,
+    "feedback_linearizable": feedback_linearizable.OPTIONS,
+    "linearizing_law": linearizing_law.OPTIONS,
 }
 
 #: The kinds the kernel checks about ẋ = f(x, u): refused on a singularly perturbed system.
-ORDINARY_KINDS = frozenset({"kalman", "delay_margin", "sliding_mode", "host", "relative_degree", *SPEC})
+ORDINARY_KINDS = frozenset({"kalman", "delay_margin", "sliding_mode", "host", "relative_degree",
+                           "feedback_linearizable", "linearizing_law", *SPEC})
 
 #: Options a kind cannot do without.
 REQUIRED: dict[str, frozenset[str]] = {"lyapunov_identity": frozenset({"V"}),
@@ -66,7 +71,7 @@ CLOSED_LOOP_KINDS = frozenset({*SPEC, "singular_perturbation", "singular_perturb
 SINGULAR_KINDS = frozenset({"singular_perturbation", "singular_perturbation_lyapunov"})
 
 #: Options whose value is a quoted string; every other option's value is an expression.
-STRING_OPTIONS = frozenset({"solver", "region"})
+STRING_OPTIONS = frozenset({"solver", "region", "extend"})
 
 GENERATORS: dict[str, Generator] = {
     "kalman": kalman.generate,
@@ -82,6 +87,8 @@ GENERATORS: dict[str, Generator] = {
     "sliding_mode": sliding.generate,
     "host": host.generate,
     "relative_degree": relative_degree.generate,
+    "linearizing_law": linearizing_law.generate,
+    "feedback_linearizable": feedback_linearizable.generate,
 }
 
 

@@ -54,7 +54,7 @@ def _fractions(m: sympy.Matrix) -> FractionMatrix:
     return [[Fraction(int(m[i, j].p), int(m[i, j].q)) for j in range(m.cols)] for i in range(m.rows)]
 
 
-def _decrease(a: FractionMatrix, p: FractionMatrix, alpha: Fraction) -> FractionMatrix:
+def decrease(a: FractionMatrix, p: FractionMatrix, alpha: Fraction) -> FractionMatrix:
     """−(AᵀP + PA + 2αP), exactly."""
     n = len(a)
     return [[-(sum(a[k][i] * p[k][j] + p[i][k] * a[k][j] for k in range(n)) + 2 * alpha * p[i][j])
@@ -68,7 +68,7 @@ def _round_p(p_float: np.ndarray, a: FractionMatrix | None) -> FractionMatrix:
         if a is None:  # irrational A: the kernel decides with intervals; keep a safe float margin
             if np.linalg.eigvalsh(np.array(p, dtype=float)).min() > 0:
                 return p
-        elif is_psd_exact(p, strict=True) and is_psd_exact(_decrease(a, p, Fraction(0)), strict=True):
+        elif is_psd_exact(p, strict=True) and is_psd_exact(decrease(a, p, Fraction(0)), strict=True):
             return p
     raise GenerationFailed("no rounding of the LMI solution P keeps P ≻ 0 and AᵀP + PA ≺ 0 exactly")
 
@@ -81,7 +81,7 @@ def _decay_rate(a: FractionMatrix | None, a_float: np.ndarray, p: FractionMatrix
     for digits in (1, 2, 3, 6):  # significant digits: a short number first
         scale = Fraction(10) ** (digits - 1 - math.floor(math.log10(rate)))
         alpha = Fraction(math.floor(rate * scale)) / scale
-        if alpha > 0 and (a is None or is_psd_exact(_decrease(a, p, alpha), strict=True)):
+        if alpha > 0 and (a is None or is_psd_exact(decrease(a, p, alpha), strict=True)):
             return alpha
     return Fraction(0)
 

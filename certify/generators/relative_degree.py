@@ -1,6 +1,6 @@
 """Relative-degree certificates (``relative_degree``): the orders r_i, the generic rank of the decoupling
 matrix and, when it is square and regular, its determinant, found with the kernel's own exact Lie
-derivatives (:mod:`certify.kernel.lie`) and sympy for the determinant's text.
+derivatives (:mod:`certify.kernel.lie`), the determinant written by :mod:`certify.generators.render`.
 
 r_i is the first k + 1 at which some L_{g_j}L_{f0}^k h_i is not identically 0; the rank ρ is the largest
 rank of the decoupling matrix at a few rational points (the equilibrium of ``at`` first), and every
@@ -20,6 +20,7 @@ from certify.dsl import CertificateRequest, System, to_kernel
 from certify.generators.base import Generated, GenerationFailed, certificate_id
 from certify.generators.closed_loop import request_error
 from certify.generators.exact import rational_string
+from certify.generators.render import quotient_text
 from certify.kernel import lie
 from certify.kernel import numbers as nb
 from certify.kernel import schema as sc
@@ -32,7 +33,7 @@ CITATION = ("A. Isidori, Nonlinear Control Systems, 3rd ed., §5.1 (vector relat
 POINTS = 6
 
 
-def _outputs(system: System, request: CertificateRequest) -> list[sympy.Expr]:
+def outputs(system: System, request: CertificateRequest) -> list[sympy.Expr]:
     value = request.options.get("outputs")
     if value is None:
         if not system.outputs:
@@ -46,7 +47,7 @@ def _outputs(system: System, request: CertificateRequest) -> list[sympy.Expr]:
     return [sympy.sympify(value)]
 
 
-def _points(system: System, request: CertificateRequest) -> list[dict[str, fmpq]]:
+def points(system: System, request: CertificateRequest) -> list[dict[str, fmpq]]:
     """The equilibrium of ``at`` (when given), then rational points with small non-zero coordinates."""
     out = []
     if request.at is not None:
@@ -65,6 +66,19 @@ def _points(system: System, request: CertificateRequest) -> list[dict[str, fmpq]
 def _draft(outputs: list[str], r: list[int], point: dict[str, fmpq], rank: int) -> dict[str, Any]:
     return {"outputs": outputs, "relative_degree": r, "point": {k: str(v) for k, v in point.items()},
             "rank": rank, "determinant": None}
+
+
+def orders(st: lie.Instance) -> list[int]:
+    """Each output's relative degree: the first k + 1 at which some L_{g_j}L_{f0}^k h_i is not ≡ 0."""
+    alg, n, m, r = st.algebra(), st.n, len(st.system.inputs), []
+    for i in range(len(st.d["outputs"])):
+        k = 0
+        while all(alg.zero(st.lie_g(i, j, k)) is True for j in range(m)):
+            k += 1
+            if k >= n:
+                raise GenerationFailed(f"output {i + 1} has no relative degree: L_g L_f0^k h ≡ 0 for k < {n}")
+        r.append(k + 1)
+    return r
 
 
 def _rank_at(st: lie.Instance, point: dict[str, fmpq]) -> int:
@@ -86,46 +100,23 @@ def generate(system: System, request: CertificateRequest) -> Generated:
         raise request_error(request, "'relative_degree' is about an ordinary system")
     if not system.inputs:
         raise request_error(request, "'relative_degree' needs at least one input")
-    values = system.parameter_values()
-    outputs = [to_kernel(e) for e in _outputs(system, request)]
+    texts = [to_kernel(e) for e in outputs(system, request)]
     canonical = sc.read_system(system.canonical())
-    points = _points(system, request)
-    cert_inst = _draft(outputs, [1] * len(outputs), points[0], 0)
+    candidates = points(system, request)
+    cert_inst = _draft(texts, [1] * len(texts), candidates[0], 0)
     try:
         st = lie.instantiate({"instantiation": cert_inst}, canonical, "certificate")
-        alg, n, m = st.algebra(), len(system.states), len(system.inputs)
-        r = []
-        for i in range(len(outputs)):
-            k = 0
-            while all(alg.zero(st.lie_g(i, j, k)) is True for j in range(m)):
-                k += 1
-                if k >= n:
-                    raise GenerationFailed(f"output {i + 1} has no relative degree: L_g L_f0^k h ≡ 0 for "
-                                           f"k < {n}")
-            r.append(k + 1)
+        r = orders(st)
         st.d["relative_degree"] = r
         st.cache.pop("A", None)
-        ranks = [(_rank_at(st, p), p) for p in points]
+        ranks = [(_rank_at(st, p), p) for p in candidates]
     except (FormatError, Undecidable, DomainError) as e:
         raise GenerationFailed(f"the Lie derivatives cannot be computed exactly: {e}") from None
     rank, point = max(ranks, key=lambda t: t[0])
-    inst = _draft(outputs, r, point, rank)
-    if rank == len(outputs) == m:
-        x = [s for s in system.states]
-        f = [e.xreplace(values) for e in system.dynamics]
-        u = list(system.inputs)
-        f0 = [e.xreplace({v: 0 for v in u}) for e in f]
-        g = [[sympy.diff(e, v) for e in f] for v in u]
-
-        def lie_d(h: sympy.Expr, field: list[sympy.Expr]) -> sympy.Expr:
-            return sum((sympy.diff(h, xi) * fi for xi, fi in zip(x, field, strict=True)), sympy.Integer(0))
-        rows = []
-        for h, ri in zip(_outputs(system, request), r, strict=True):
-            h = h.xreplace(values)
-            for _ in range(ri - 1):
-                h = lie_d(h, f0)
-            rows.append([sympy.cancel(lie_d(h, gj)) for gj in g])
-        inst["determinant"] = to_kernel(sympy.factor(sympy.Matrix(rows).det(method="berkowitz")))
+    inst = _draft(texts, r, point, rank)
+    if rank == len(texts) == len(system.inputs):
+        st.d["point"] = point
+        inst["determinant"] = quotient_text(st.algebra(), lie._det(st.algebra(), st.decoupling()))
     cert = {"id": certificate_id(request), "kind": "relative_degree", "name": request.name,
             "theorem": {"name": RELATIVE_DEGREE, "citation": CITATION}, "instantiation": inst,
             "claims": {"relative_degree": r, "rank": rank},

@@ -55,13 +55,15 @@ class Instance:
         return len(self.system.states)
 
     def algebra(self) -> Algebra:
-        """The exact algebra over the states and the inputs."""
+        """The exact algebra over the states, the inputs and ``d["variables"]`` (names a kind adds, with
+        ``d["expressions"]`` the expressions it converts)."""
         if "algebra" not in self.cache:
-            exprs = [*self.system.dynamics, *self.d["outputs"]]
+            exprs = [*self.system.dynamics, *self.d["outputs"], *self.d.get("expressions", ())]
             if self.d["determinant"] is not None:
                 exprs.append(self.d["determinant"])
             params = evaluate_parameters(self.system.parameters)
-            self.cache["algebra"] = Algebra((*self.system.states, *self.system.inputs), params, exprs)
+            names = (*self.system.states, *self.system.inputs, *self.d.get("variables", ()))
+            self.cache["algebra"] = Algebra(names, params, exprs)
         alg: Algebra = self.cache["algebra"]
         return alg
 
@@ -141,7 +143,7 @@ def _lower_orders(st: Instance) -> tuple[str, str]:
 
 def _point(st: Instance) -> list[Any]:
     alg = st.algebra()
-    values = [st.d["point"][x] for x in st.system.states] + [fmpq(0)] * len(st.system.inputs)
+    values = [st.d["point"][x] for x in st.system.states] + [fmpq(0)] * (len(alg.states) - st.n)
     return alg.point(values)
 
 

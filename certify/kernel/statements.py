@@ -23,6 +23,8 @@ FIRST_ORDER = "Sliding mode with a dynamic sliding variable"
 SUPER_TWISTING = "Super-twisting with gain scaling"
 HOST = "Higher-order super-twisting with a homogeneous Lyapunov function"
 RELATIVE_DEGREE = "Vector relative degree by Lie derivatives"
+FEEDBACK_LINEARIZATION = "Full-state feedback linearization by the rank and involutivity test"
+LINEARIZING_LAW = "Exact linearization by feedback, then a quadratic Lyapunov function"
 
 #: kind → exact theorem name → (conclusion, statement) templates: the conclusion is the few words of a
 #: summary line, the statement says in full what was proved. Placeholders: {at} the equilibrium ("the
@@ -120,6 +122,23 @@ THEOREMS: dict[str, dict[str, tuple[str, str]]] = {
             "L_g L_f0^k h_i ≡ 0 for k < r_i − 1, so y_i^(k) = L_f0^k h_i for k < r_i and "
             "y_i^(r_i) = L_f0^(r_i) h_i + Σ_j A_ij(x)·u_j with r = ({r}); this is the vector relative degree "
             "{extent}"),
+    },
+    "linearizing_law": {
+        LINEARIZING_LAW: (
+            "chains of integrators ({r}) by feedback; decay rates {rates}",
+            "{subject} y = ({outputs}) have vector relative degree ({r}), Σ r_i = n = {n}, at "
+            "every state where det A(x) = {det} is not 0, and ξ = (y_i, …, y_i^(r_i−1)) is a chart near "
+            "{where}; {law}: along every solution, while it stays where the dynamics and the law are "
+            "defined, ξ̇_(i,k) = ξ_(i,k+1) and ξ̇_(i,r_i−1) = v_i, {m} chains of integrators; with "
+            "v = −K(ξ − ξ*), ξ* the outputs at {at} with zero derivatives: {designs}"),
+    },
+    "feedback_linearizable": {
+        FEEDBACK_LINEARIZATION: (
+            "{short}",
+            "for the single-input control-affine system ẋ = f0(x) + g(x)u with {n} states, "
+            "G = [g, ad_f0 g, …, ad_f0^(n−1) g] where ad_f0 v = [f0, v] = (∂v/∂x)·f0 − (∂f0/∂x)·v: "
+            "{property} (Khalil, Nonlinear Systems, 3rd ed., Theorem 13.2; Isidori, Nonlinear Control "
+            "Systems, Theorem 4.2.3)"),
     },
     "delay_margin": {
         DELAY: ("linearization at {eq} exponentially stable for {delays}",

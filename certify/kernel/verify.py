@@ -8,7 +8,18 @@ from collections.abc import Callable, Mapping
 from decimal import Decimal
 from pathlib import Path
 
-from certify.kernel import composite, delay, host, kalman, lie, lyapunov, singular, sliding
+from certify.kernel import (
+    composite,
+    delay,
+    host,
+    involutive,
+    kalman,
+    lie,
+    linearization,
+    lyapunov,
+    singular,
+    sliding,
+)
 from certify.kernel import schema as sc
 from certify.kernel.errors import FormatError, Undecidable
 from certify.kernel.numbers import budget, working_precision
@@ -19,7 +30,8 @@ CHECKERS: dict[str, Callable[[Mapping[str, object], sc.System, str], Certificate
     "kalman": kalman.check, **{kind: lyapunov.check for kind in lyapunov.SPEC},
     "singular_perturbation": singular.check, "delay_margin": delay.check,
     "singular_perturbation_lyapunov": composite.check, "sliding_mode": sliding.check,
-    "host": host.check, "relative_degree": lie.check}
+    "host": host.check, "relative_degree": lie.check, "linearizing_law": linearization.check,
+    "feedback_linearizable": involutive.check}
 
 
 def _envelope(doc: object) -> tuple[sc.System, list[dict[str, object]]]:

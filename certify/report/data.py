@@ -97,6 +97,22 @@ TRUSTED: dict[str, tuple[str, str]] = {
         "f affine in the inputs exactly, L_g L_f0^k h ≡ 0 for k < r_i − 1 as identities in the exact "
         "algebra, a minor of A non-zero at the point (exact or ball), every larger minor ≡ 0, and "
         "det A ≡ the claimed expression."),
+    "feedback_linearizable": (
+        "Khalil's Theorem 13.2 (Isidori, Theorem 4.2.3): near a state where G = [g, …, ad_f0^(n−1) g] has "
+        "rank n, the system is feedback linearizable iff span{g, …, ad_f0^(n−2) g} is involutive there "
+        "(Frobenius), and an output of relative degree n gives the linearizing coordinates, as cited.",
+        "f affine in its one input exactly, the brackets ad_f0^k g in the exact algebra, det G ≡ the claimed "
+        "D, D at the point non-zero (exact or ball) or D ≡ 0, and either every det[g, …, ad_f0^(n−2) g, "
+        "[ad^i g, ad^j g]] ≡ 0 (with L_g L_f0^k h ≡ 0 for k < n − 1 and L_g L_f0^(n−1) h non-zero at the "
+        "point for an output h) or the witness bracket ≡ the kernel's with that determinant non-zero at the "
+        "point."),
+    "linearizing_law": (
+        "the chain rule (along a solution, d/dt L_f0^k h = L_f0^(k+1) h + Σ_j L_gj L_f0^k h·u_j) and the "
+        "inverse function theorem (ξ is a chart where its Jacobian is non-singular), as cited.",
+        "the extension's y^(order) ≡ ν, f affine in the inputs, L_g L_f0^k h ≡ 0 below r_i − 1, det A ≡ D "
+        "exactly and D non-zero at the point, the law's identities y_i^(r_i) ≡ v_i (or ≡ −K(ξ − ξ*) under "
+        "the system's feedback), Σ r_i = n with the Jacobian of ξ non-singular at the point (ball), and, "
+        "per design, P ≻ 0 and −((A − BK)ᵀP + P(A − BK) + 2λP) ≻ 0 by exact LDLᵀ."),
     "delay_margin": (
         "the crossing theorem for retarded delay equations (stable at T = 0, roots reach Re s ≥ 0 only "
         "through the imaginary axis, where |p(jω)| = |q(jω)|), as cited.",
@@ -109,6 +125,10 @@ NOT_SIMULATED = {
     "kalman": "a rank condition certifies no set of states to sample trajectories from",
     "relative_degree": "a relative degree is an identity between Lie derivatives: no set of states to "
                        "sample trajectories from",
+    "linearizing_law": "the chains and the error dynamics are exact identities; a solution leaves the "
+                       "certified statement only where the law is undefined, which no sample shows",
+    "feedback_linearizable": "feedback linearizability is a property of the open-loop vector fields: no set "
+                             "of states to sample trajectories from",
     "host": "the claim is global finite-time convergence with a time bound 3·W(0)^(1/3)/d far beyond what a "
             "fixed-step campaign over the sphere can integrate here, and the rate of ξ is written with "
             "I^(e−1), undefined on z = 0; the system's own scenarios are simulated below",

@@ -1,0 +1,267 @@
+"""Linearizing-law certificates (``linearizing_law``): the feedback that turns the plant into chains of
+integrators, generated from the model with the kernel's own exact Lie derivatives, then an LQR (and
+high-gain) design for the chains with its decay rate.
+
+- ``extend = "u3"``: the dynamic extension of the seed's crane. The output i whose entry A_ik at the point
+  is largest is solved for u_k: ψ = (ν − L_f0^{r_i} h_i − Σ_{j≠k} A_ij u_j)/A_ik, so that y_i^(r_i) = ν;
+  chains ν' = dν, …, = w_k of length 1, 2, 3 are tried until the extended outputs have full relative degree
+  (Σ r_i = n) and a decoupling matrix that is not singular everywhere.
+- The law u = α(x, v) solves A(x)α = v − b(x) by Cramer's rule, b_i = L_f0^{r_i} h_i, and is written
+  factored; for a system whose ``feedback`` gives every input, the feedback is the law and its gain K is
+  read off at the equilibrium instead.
+- Designs: K of each chain from scipy's Riccati solver (``Q``: the weights of one chain, or of every
+  coordinate; ``R``: per input), rounded to 6 digits; ``high_gain = ε`` adds K_ε with entries
+  K_{i,k}/ε^(r_i−k). For each, λ is 0.99 of the float decay rate, rounded down to 3 digits, and P solves
+  (A − BK + λI)ᵀP + P(A − BK + λI) = −I, rounded until the kernel's inequalities hold exactly.
+"""
+
+from __future__ import annotations
+
+import math
+from fractions import Fraction
+from typing import Any
+
+import numpy as np
+import scipy.linalg
+import sympy
+from flint import fmpq
+
+from certify.dsl import CertificateRequest, System, to_kernel
+from certify.generators.base import Generated, GenerationFailed, certificate_id, read_back
+from certify.generators.closed_loop import option, request_error
+from certify.generators.exact import rational_string, rounded
+from certify.generators.lmi import DENOMINATORS, decrease
+from certify.generators.relative_degree import orders, outputs, points
+from certify.generators.render import quotient_text, zero_set
+from certify.kernel import lie, linearization
+from certify.kernel import numbers as nb
+from certify.kernel import schema as sc
+from certify.kernel.algebra import Quo
+from certify.kernel.errors import DomainError, FormatError, Undecidable
+from certify.kernel.statements import LINEARIZING_LAW
+from certify.solvers.rounding import is_psd_exact, round_matrix
+
+OPTIONS = frozenset({"outputs", "extend", "Q", "R", "high_gain"})
+CITATION = ("A. Isidori, Nonlinear Control Systems, 3rd ed., §5.2 (input-output linearization, the "
+            "dynamic extension algorithm) and Lemma 4.1.1; seed 002 §3.3.2 and its MATLAB script (3.3)-(3.5)")
+CHAIN_NAMES = ("nu", "dnu", "ddnu")
+
+
+def _fresh(name: str, taken: set[str]) -> str:
+    while name in taken:
+        name += "_"
+    taken.add(name)
+    return name
+
+
+def _draft(texts: list[str], ext: dict[str, Any] | None, law_inputs: list[str] | None,
+           point: dict[str, fmpq], eq: str) -> dict[str, Any]:
+    """The instantiation before the orders, the law and the designs are known (with the system's feedback,
+    a placeholder for the one design whose gain it fixes)."""
+    law = None if law_inputs is None else {"inputs": law_inputs, "u": ["0"] * len(law_inputs)}
+    n = len(texts)  # Σ r_i while every r_i is 1
+    placeholder = {"name": "feedback", "gain": [["0"] * n] * len(texts), "decay_rate": "0",
+                   "P": [["1" if i == j else "0" for j in range(n)] for i in range(n)]}
+    return {"outputs": texts, "relative_degree": [1] * len(texts), "extension": ext, "law": law,
+            "point": {k: str(v) for k, v in point.items()}, "determinant": "1", "equilibrium": eq,
+            "designs": [] if law is not None else [placeholder]}
+
+
+def _ball(st: lie.Instance, q: Quo, point: dict[str, fmpq]) -> Any:
+    st.d["point"] = point
+    with nb.working_precision():
+        return lie._value(st, q, lie._point(st))
+
+
+def _extension(canonical: sc.System, texts: list[str], name: str, point: dict[str, fmpq],
+               taken: set[str]) -> list[dict[str, Any]]:
+    """The candidate extensions of input ``name``, shortest chain first."""
+    k, m = canonical.inputs.index(name), len(canonical.inputs)
+    chain = [_fresh(c, taken) for c in CHAIN_NAMES]
+    allowed = [*(p for p, _ in canonical.parameters), *canonical.states]
+    st = lie.Instance(canonical, {
+        "outputs": [sc.expression(t, "outputs", allowed) for t in texts], "outputs_text": texts,
+        "relative_degree": [1] * len(texts), "point": point, "rank": len(texts), "determinant": None,
+        "determinant_text": None, "variables": chain})
+    r = orders(st)
+    st.d["relative_degree"] = r
+    a = st.decoupling()
+    sizes = [abs(float(nb.to_arb(_ball(st, row[k], point)).mid())) for row in a]
+    i = max(range(len(a)), key=lambda j: sizes[j])
+    if not sizes[i] > 0:
+        raise GenerationFailed(f"no output's decoupling row involves {name} at the point: nothing to extend")
+    alg, n = st.algebra(), st.n
+    rest = alg.sum(alg.mul(a[i][j], alg.q(alg.x(n + j))) for j in range(m) if j != k)
+    psi = alg.div(alg.add(alg.q(alg.x(n + m)), alg.neg(alg.add(st.lie_f0(i, r[i]), rest))), a[i][k])
+    text, new = quotient_text(alg, psi), _fresh(f"w{k + 1}", taken)
+    return [{"input": name, "law": text, "states": chain[:q], "input_name": new, "output": i + 1,
+             "order": r[i]} for q in (1, 2, 3)]
+
+
+def _cramer(st: linearization.Instance) -> list[Quo]:
+    """α with A(x)α = v − b(x), b_i = L_f0^{r_i} h_i, by Cramer's rule."""
+    alg, a, r = st.algebra(), st.decoupling(), st.d["relative_degree"]
+    base = st.n + len(st.system.inputs)
+    rhs = [alg.add(alg.q(alg.x(base + i)), alg.neg(st.lie_f0(i, ri))) for i, ri in enumerate(r)]
+    det = lie._det(alg, a)
+    return [alg.div(lie._det(alg, [row[:j] + [rhs[i]] + row[j + 1:] for i, row in enumerate(a)]), det)
+            for j in range(len(a))]
+
+
+def _linearized(canonical: sc.System, inst: dict[str, Any]) -> linearization.Instance:
+    st = read_back(linearization.instantiate, {"instantiation": inst}, canonical)
+    st.d["relative_degree"] = orders(st)
+    return st
+
+
+def _chains(r: list[int]) -> tuple[np.ndarray, np.ndarray]:
+    n, m = sum(r), len(r)
+    a, b, row = np.zeros((n, n)), np.zeros((n, m)), 0
+    for i, ri in enumerate(r):
+        for k in range(ri):
+            if k + 1 < ri:
+                a[row, row + 1] = 1
+            else:
+                b[row, i] = 1
+            row += 1
+    return a, b
+
+
+def _lqr(r: list[int], request: CertificateRequest) -> list[list[Fraction]]:
+    """K (m × n) of the chains, one Riccati equation per chain, rounded."""
+    weights = request.options.get("Q")
+    w = [Fraction(1)] * max(r) if weights is None else [option_value(x) for x in list(weights)]
+    rho = Fraction(option(request, "R", 1))
+    if not rho > 0 or any(not x > 0 for x in w):
+        raise request_error(request, "Q's weights and R must be positive")
+    per_chain = len(w) != sum(r)
+    if per_chain and any(len(w) != ri for ri in r):
+        raise request_error(request, f"Q needs {sum(r)} weights, or one per derivative of a chain ({r})")
+    k_rows, offset = [], 0
+    for ri in r:
+        a, b = _chains([ri])
+        q = np.diag([float(x) for x in (w if per_chain else w[offset:offset + ri])])
+        x = scipy.linalg.solve_continuous_are(a, b, q, np.array([[float(rho)]]))
+        gains = (b.T @ x / float(rho))[0]
+        row = [Fraction(0)] * sum(r)
+        for kk in range(ri):
+            row[offset + kk] = rounded(float(gains[kk]), up=True)
+        k_rows.append(row)
+        offset += ri
+    return k_rows
+
+
+def option_value(x: Any) -> Fraction:
+    v = sympy.nsimplify(x)
+    if not v.is_Rational:
+        raise GenerationFailed(f"the weight {x} is not a rational number")
+    return Fraction(int(v.p), int(v.q))
+
+
+def _design(name: str, gain: list[list[Fraction]], r: list[int]) -> dict[str, Any]:
+    """P and λ for ė = (A − BK)e."""
+    a, b = _chains(r)
+    k = np.array([[float(x) for x in row] for row in gain])
+    acl = a - b @ k
+    rate = -max(np.linalg.eigvals(acl).real)
+    if not rate > 0:
+        raise GenerationFailed(f"design {name}: A − BK is not Hurwitz (float eigenvalues)")
+    scale = Fraction(10) ** (2 - math.floor(math.log10(0.99 * rate)))
+    lam = Fraction(math.floor(0.99 * rate * scale)) / scale
+    exact = [[Fraction(int(a[i, j])) - sum(Fraction(int(b[i, t])) * gain[t][j] for t in range(len(r)))
+              for j in range(len(a))] for i in range(len(a))]
+    p_float = scipy.linalg.solve_continuous_lyapunov((acl + float(lam) * np.eye(len(a))).T, -np.eye(len(a)))
+    for denominator in DENOMINATORS:
+        p = round_matrix(p_float, denominator)
+        if is_psd_exact(p, strict=True) and is_psd_exact(decrease(exact, p, lam), strict=True):
+            return {"name": name, "gain": [[rational_string(x) for x in row] for row in gain],
+                    "P": [[rational_string(x) for x in row] for row in p], "decay_rate": rational_string(lam)}
+    raise GenerationFailed(f"design {name}: no rounding of P proves the decay rate {lam} exactly")
+
+
+def _feedback_gain(st: linearization.Instance) -> list[list[Fraction]]:
+    """K with y^(r) ≡ −K(ξ − ξ*) under the system's feedback, read from the Jacobians at the point."""
+    alg, a, r = st.algebra(), st.decoupling(), st.d["relative_degree"]
+    u = [alg.convert(st.system.feedback[x]) for x in st.system.inputs]
+    drive = [alg.add(st.lie_f0(i, ri), alg.sum(alg.mul(a[i][j], u[j]) for j in range(len(u))))
+             for i, ri in enumerate(r)]
+    coords = [st.lie_f0(i, k) for i, k in st.chains()]
+    point = st.d["point"]
+
+    def jacobian(qs: list[Quo]) -> np.ndarray:
+        return np.array([[float(nb.to_arb(_ball(st, alg.derivative(q, s), point)).mid()) for s in range(st.n)]
+                         for q in qs])
+    k = -np.linalg.solve(jacobian(coords).T, jacobian(drive).T).T
+    return [[Fraction(x).limit_denominator(10**6) for x in row] for row in k]
+
+
+def generate(system: System, request: CertificateRequest) -> Generated:
+    """The ``linearizing_law`` certificate of the system's outputs (or the option ``outputs``)."""
+    if system.fast or not system.inputs:
+        raise request_error(request, "'linearizing_law' is about an ordinary system with inputs")
+    if request.at is None:
+        raise request_error(request, "'linearizing_law' needs 'at EQUILIBRIUM': the set point of the chains")
+    canonical = sc.read_system(system.canonical())
+    texts = [to_kernel(e) for e in outputs(system, request)]
+    if len(texts) != len(system.inputs):
+        raise request_error(request, f"{len(texts)} outputs for {len(system.inputs)} inputs: the decoupling "
+                                     "matrix must be square")
+    taken = {*canonical.states, *canonical.inputs, *(p for p, _ in canonical.parameters), "pi"}
+    feedback = set(system.feedback) == {u.name for u in system.inputs}
+    extend = request.options.get("extend")
+    if extend is not None and (feedback or extend not in canonical.inputs):
+        raise request_error(request, f"extend = '{extend}' must name an input of a system without feedback")
+    law_inputs = None if feedback else [_fresh(f"v{i + 1}", taken) for i in range(len(texts))]
+    base = points(system, request)
+    try:
+        candidates = [None] if extend is None else _extension(canonical, texts, extend, base[0], set(taken))
+        for ext in candidates:
+            extra = {} if ext is None else {s: fmpq(0) for s in ext["states"]}
+            pts = [dict(p, **extra) for p in base]
+            st = _linearized(canonical, _draft(texts, ext, law_inputs, pts[0], request.at))
+            alg, a = st.algebra(), st.decoupling()
+            det = lie._det(alg, a)
+            if sum(st.d["relative_degree"]) == st.n and alg.zero(det) is False:
+                break
+        else:
+            raise GenerationFailed("no extension of length ≤ 3 gives full relative degree with a regular "
+                                   "decoupling matrix")
+        point = next((p for p in pts if nb.sign(_ball(st, det, p)) not in (0, None)), None)
+        if point is None:
+            raise GenerationFailed("the decoupling determinant is 0 at every point tried")
+        st.d["point"] = point
+        inst = _draft(texts, ext, law_inputs, point, request.at)
+        inst["relative_degree"] = st.d["relative_degree"]
+        inst["determinant"] = quotient_text(alg, det)
+        zeros, poles = zero_set(alg, det)
+        r = st.d["relative_degree"]
+        if feedback:
+            gains = [("feedback", _feedback_gain(st))]
+        else:
+            inst["law"]["u"] = [quotient_text(alg, q) for q in _cramer(st)]
+            gains = [("lqr", _lqr(r, request))]
+            eps = request.options.get("high_gain")
+            if eps is not None:
+                e = option_value(eps)
+                if not 0 < e < 1:
+                    raise request_error(request, "high_gain = ε needs 0 < ε < 1")
+                offsets = [sum(r[:i]) for i in range(len(r))]
+                lqr = gains[0][1]
+                gains.append(("high_gain", [[x / e ** (r[i] - (c - offsets[i])) if x else x
+                                              for c, x in enumerate(row)] for i, row in enumerate(lqr)]))
+    except (FormatError, Undecidable, DomainError) as e:
+        raise GenerationFailed(f"the Lie derivatives cannot be computed exactly: {e}") from None
+    inst["designs"] = [_design(name, k, r) for name, k in gains]
+    cert = {"id": certificate_id(request), "kind": "linearizing_law", "name": request.name,
+            "theorem": {"name": LINEARIZING_LAW, "citation": CITATION}, "instantiation": inst,
+            "claims": {"relative_degree": r,
+                       "decay_rates": {d["name"]: d["decay_rate"] for d in inst["designs"]}},
+            "obligations": [{"name": o, "method": "exact", "hint": {}} for o in linearization.ORDER]}
+    read_back(linearization.instantiate, cert, canonical)
+    evidence = {"determinant_zero_set": zeros, "determinant_poles": poles,
+                "law_characters": sum(len(u) for u in inst["law"]["u"]) if inst["law"] else 0,
+                "designs": {d["name"]: {"closed_loop_eigenvalues": sorted(
+                    complex(z).real for z in np.linalg.eigvals(_chains(r)[0] - _chains(r)[1] @ np.array(
+                        [[float(Fraction(x)) for x in row] for row in d["gain"]])))}
+                    for d in inst["designs"]}}
+    return Generated(cert, evidence, None)

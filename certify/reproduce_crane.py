@@ -1,0 +1,147 @@
+"""Seed 002 §3.3 (the crane's feedback linearization and dynamic extension) and its MATLAB script (3.2)–(3.5),
+recomputed from systems/crane.sys.
+
+The relative degrees, the decoupling matrix's rank and the extension's orders come from the crane's
+certificates (proofs/crane.cert.json) once the kernel verifies them; the one-integrator extension the script
+rejects and the rope direction (3.32) are recomputed here, the first with the kernel's exact Lie derivatives,
+the second with sympy from the model's load position. :mod:`certify.reproduce` lists the rows.
+"""
+
+from __future__ import annotations
+
+import json
+from fractions import Fraction
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import sympy
+
+from certify.dsl import load
+from certify.generators.relative_degree import orders
+from certify.kernel import lie, linearization
+from certify.kernel import schema as sc
+from certify.reproduce_sliding import SYSTEMS_DIR, _verified
+
+if TYPE_CHECKING:
+    from certify.reproduce import Outcome
+
+CRANE_PROOF = SYSTEMS_DIR.parent / "proofs" / "crane.cert.json"
+
+
+def _proof(kind: str) -> tuple[dict[str, Any] | None, str]:
+    return _verified(Path(CRANE_PROOF), kind)
+
+
+def _missing(origin: str) -> Outcome:
+    return "(not computed)", "not_reproduced", f"{origin}: the crane's verified certificate is needed"
+
+
+def relative_degree_row() -> Outcome:
+    """(3.2): the load position's vector relative degree."""
+    cert, origin = _proof("relative_degree")
+    if cert is None:
+        return _missing(origin)
+    r = cert["claims"]["relative_degree"]
+    return f"[{', '.join(map(str, r))}]", "reproduced" if r == [2, 2, 2] else "differs", origin
+
+
+def singular_row() -> Outcome:
+    """(3.2): the decoupling matrix α(x) = L_g L_f h is singular at every x."""
+    cert, origin = _proof("relative_degree")
+    if cert is None:
+        return _missing(origin)
+    rank = cert["claims"]["rank"]
+    note = (f"{origin}: every 2×2 minor of α(x) is identically 0 and one entry is not, so α(x) has rank 1 "
+            "at every state: the trolley and rope accelerations move the load only along the rope at first")
+    return f"rank {rank} at every x", "reproduced" if rank < 3 else "differs", note
+
+
+def one_integrator_row() -> Outcome:
+    """(3.3), first step: u3 from ÿ3 = ν with ν̇ = w3 does not give full relative degree."""
+    cert, origin = _proof("linearizing_law")
+    if cert is None:
+        return _missing(origin)
+    inst = json.loads(json.dumps(cert["instantiation"]))
+    inst["extension"]["states"] = inst["extension"]["states"][:1]
+    inst["point"].pop(cert["instantiation"]["extension"]["states"][1])
+    inst["relative_degree"], inst["designs"] = [1, 1, 1], []
+    inst["law"]["u"] = ["0"] * len(inst["law"]["u"])  # the law of the longer extension is not needed
+    canonical = sc.read_system(load(SYSTEMS_DIR / "crane.sys").canonical())
+    st = linearization.instantiate({"instantiation": inst}, canonical, "one integrator")
+    r = orders(st)
+    st.d["relative_degree"] = r
+    alg, a = st.algebra(), st.decoupling()
+    zero_columns = [st.system.inputs[j] for j in range(3) if all(alg.zero(row[j]) is True for row in a)]
+    singular = alg.zero(lie._det(alg, a)) is True
+    shown = f"r = ({', '.join(map(str, r))}), Σ r_i = {sum(r)} < n = {st.n}" + (
+        f"; the decoupling matrix has zero columns {', '.join(zero_columns)}" if zero_columns else "")
+    note = ("with one integrator the inputs u1, u2 drop out of y''' (their columns of the decoupling matrix "
+            "are identically 0), so it is singular: the script's second integrator ν̈ = w3 is needed; "
+            f"recomputed with the kernel's exact Lie derivatives from {origin}'s ψ")
+    return shown, "reproduced" if singular and sum(r) < st.n else "differs", note
+
+
+def extended_row() -> Outcome:
+    """(3.3)–(3.4): after the second integrator the relative degree is (4, 4, 4)."""
+    cert, origin = _proof("linearizing_law")
+    if cert is None:
+        return _missing(origin)
+    r = cert["claims"]["relative_degree"]
+    det = cert["instantiation"]["determinant"]
+    note = (f"{origin}: det of the decoupling matrix ≡ {det}, zero only where "
+            "ν = −g (a slack rope: the load falls freely), and y_i'''' = v_i exactly under the generated law")
+    return f"[{', '.join(map(str, r))}]", "reproduced" if r == [4, 4, 4] else "differs", note
+
+
+def psi_row() -> Outcome:
+    """(3.37): u3 = ψ(x, ν)."""
+    cert, origin = _proof("linearizing_law")
+    if cert is None:
+        return _missing(origin)
+    law = cert["instantiation"]["extension"]["law"]
+    uses = [u for u in ("u1", "u2") if u in law]
+    if not uses:
+        return "ψ(x, ν)", "reproduced", origin
+    return (f"ψ(x, ν, {', '.join(uses)})", "differs",
+            f"{origin}: solving ÿ3 = ν for u3 leaves {' and '.join(uses)} in ψ (ÿ3 depends on every input "
+            "through the rope direction), as the script's own ext_control takes u1, u2 as arguments; "
+            "(3.37)'s ψ(x, ν) omits them")
+
+
+def rope_direction_row() -> Outcome:
+    """(3.32): Q = (r_t − r_l)/‖r_t − r_l‖ = [Sβ, CβSα, CβCα], and Qᵀ J_l = 0 (3.33)."""
+    system = load(SYSTEMS_DIR / "crane.sys")
+    x = {s.name: s for s in system.states}
+    a, b, al, be = x["a"], x["b"], x["alpha"], x["beta"]
+    load_position = sympy.Matrix([e for _, e in system.outputs])
+    rope = sympy.Matrix([a, b, 0]) - load_position
+    unit = (rope / x["l"]).applyfunc(sympy.simplify)
+    printed = sympy.Matrix([sympy.sin(be), sympy.cos(be) * sympy.sin(al), sympy.cos(be) * sympy.cos(al)])
+    jacobian = load_position.jacobian([al, be])
+    residual = (printed.T * jacobian).applyfunc(sympy.simplify)
+    at = {al: sympy.pi / 6, be: sympy.pi / 6, x["l"]: 1}
+    shown = f"Q = {list(unit)}"
+    if sympy.simplify(unit - printed) == sympy.zeros(3, 1):
+        return shown, "reproduced", ""
+    note = ("from the model's load position y = (a + l·Sβ, b + l·CβSα, −l·CβCα) (the MATLAB h), the unit "
+            "vector from the load to the trolley is (−Sβ, −CβSα, CβCα): the printed Q has the first two "
+            "components of the opposite vector and the third of this one, so it is not along the rope, and "
+            f"(3.33)'s Qᵀ·J_l = 0 fails for it: Qᵀ·∂y/∂α = {sympy.simplify(residual[0])} = "
+            f"{sympy.nsimplify(residual[0].subs(at))} at α = β = π/6, l = 1 (0 for the true Q)")
+    return shown, "differs", note
+
+
+def high_gain_row() -> Outcome:
+    """§3.2.6 and the script's high gain: K̃ = K·D⁻¹ε⁻¹ moves the error dynamics' eigenvalues by 1/ε."""
+    cert, origin = _proof("linearizing_law")
+    if cert is None:
+        return _missing(origin)
+    rates = {k: Fraction(v) for k, v in cert["claims"]["decay_rates"].items()}
+    lqr, high = rates["lqr"], rates["high_gain"]
+    ratio = high / lqr
+    shown = (f"certified decay rates {float(lqr):.3g} (LQR) and {float(high):.3g} (ε = 2/5): ratio "
+             f"{float(ratio):.4g}")
+    note = (f"{origin}: per chain A − BK_ε = ε⁻¹·D(A − BK)D⁻¹ with D = diag(ε⁴, …, ε) (hand), so the "
+            "eigenvalues scale by 1/ε = 5/2; both decay rates are 0.99 of the float ones, rounded down, and "
+            "certified by exact LDLᵀ")
+    return shown, "reproduced" if abs(ratio - Fraction(5, 2)) < Fraction(1, 100) else "differs", note
