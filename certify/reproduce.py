@@ -422,6 +422,11 @@ SEED_002_CRANE = [
           "[2, 2, 2]", sliding.row(crane.relative_degree_row)),
     Claim(SEED_002, "script (3.2), crane.sys", "decoupling matrix α(x) = L_g L_f h", "singular ∀x",
           sliding.row(crane.singular_row)),
+    Claim(SEED_002, "(3.28), crane.sys", "Jacobian of the load position over θ = (α, β)",
+          "J_l = [[0, lCβ], [lCβCα, −lSβSα], [lCβSα, lSβCα]]", sliding.row(crane.jacobian_row)),
+    Claim(SEED_002, "(3.33)–(3.35), crane.sys", "the model's accelerations against Newton–Euler with the "
+          "rope force eliminated", "m·J_lᵀJ_l·θ̈ = −m·J_lᵀ·ÿ(t) + m·J_lᵀ·g",
+          sliding.row(crane.newton_euler_row)),
     Claim(SEED_002, "(3.32)–(3.33), crane.sys", "rope direction Q = (r_t − r_l)/‖r_t − r_l‖, QᵀJ_l = 0",
           "Q = [Sβ, CβSα, CβCα]", sliding.row(crane.rope_direction_row)),
     Claim(SEED_002, "(3.36)–(3.37), crane.sys", "u3 solving ÿ3 − ν = 0", "u3 = ψ(x, ν)",

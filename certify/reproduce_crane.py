@@ -15,8 +15,9 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import sympy
+from flint import fmpq
 
-from certify.dsl import load
+from certify.dsl import load, to_kernel
 from certify.generators.relative_degree import orders
 from certify.kernel import lie, linearization
 from certify.kernel import schema as sc
@@ -145,3 +146,51 @@ def high_gain_row() -> Outcome:
             "eigenvalues scale by 1/ε = 5/2; both decay rates are 0.99 of the float ones, rounded down, and "
             "certified by exact LDLᵀ")
     return shown, "reproduced" if abs(ratio - Fraction(5, 2)) < Fraction(1, 100) else "differs", note
+
+
+def _crane_instance(path: Path) -> tuple[lie.Instance, list[Any]]:
+    """The crane's kernel Lie-derivative instance (outputs y) and its full dynamics f(x, u) as quotients."""
+    system = load(path)
+    canonical = sc.read_system(system.canonical())
+    allowed = [*(p for p, _ in canonical.parameters), *canonical.states]
+    texts = [to_kernel(e) for _, e in system.outputs]
+    st = lie.Instance(canonical, {
+        "outputs": [sc.expression(t, "outputs", allowed) for t in texts], "outputs_text": texts,
+        "relative_degree": [2, 2, 2], "point": {}, "rank": 1, "determinant": None, "determinant_text": None})
+    alg = st.algebra()
+    return st, [alg.convert(e) for e in canonical.dynamics]
+
+
+def jacobian_row(path: Path = SYSTEMS_DIR / "crane.sys") -> Outcome:
+    """(3.28): J_l = ∂y/∂θ, θ = (α, β)."""
+    st, _ = _crane_instance(path)
+    alg, states = st.algebra(), list(st.system.states)
+    printed = [["0", "l*cos(beta)"], ["l*cos(beta)*cos(alpha)", "-l*sin(beta)*sin(alpha)"],
+               ["l*cos(beta)*sin(alpha)", "l*sin(beta)*cos(alpha)"]]
+    allowed = [*(p for p, _ in st.system.parameters), *states]
+    for i, row in enumerate(printed):
+        for j, angle in enumerate(("alpha", "beta")):
+            entry = alg.convert(sc.expression(row[j], "J_l", allowed))
+            diff = alg.add(alg.derivative(st.lie_f0(i, 0), states.index(angle)), alg.neg(entry))
+            if alg.zero(diff) is not True:
+                return (f"∂y_{i + 1}/∂{angle} ≠ {row[j]}", "differs",
+                        "recomputed from the model's load position (the MATLAB h) in the exact algebra")
+    return "J_l as printed", "reproduced", "every entry equals ∂y/∂θ of the model's load position, exactly"
+
+
+def newton_euler_row(path: Path = SYSTEMS_DIR / "crane.sys") -> Outcome:
+    """(3.33)–(3.35): the model's accelerations obey J_lᵀ(ÿ − g) = 0 (the rope force along the rope only)."""
+    st, f = _crane_instance(path)
+    alg, states = st.algebra(), list(st.system.states)
+    zero = alg.num(fmpq(0))
+    gravity = [zero, zero, alg.neg(alg.convert(sc.expression("g0", "g", ["g0"])))]
+    accel = [alg.lie(alg.lie(st.lie_f0(i, 0), f), f) for i in range(3)]
+    for angle in ("alpha", "beta"):
+        column = [alg.derivative(st.lie_f0(i, 0), states.index(angle)) for i in range(3)]
+        residual = alg.sum(alg.mul(column[i], alg.add(accel[i], alg.neg(gravity[i]))) for i in range(3))
+        if alg.zero(residual) is not True:
+            return f"J_lᵀ(ÿ − g) ≠ 0 (∂/∂{angle})", "differs", "the model's ÿ, in the exact algebra"
+    return ("J_lᵀ(ÿ − g) ≡ 0", "reproduced",
+            "along the model's dynamics (3.35) with every input symbolic, both components of J_lᵀ(ÿ − g) "
+            "are identically 0 in the exact algebra: the only force besides gravity is along the rope, i.e. "
+            "along the true rope direction (−Sβ, −CβSα, CβCα) (the printed (3.32) is not orthogonal to J_l)")

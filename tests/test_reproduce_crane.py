@@ -1,0 +1,68 @@
+"""Seed 002 §3.3 rows of ``certify reproduce`` (certify.reproduce_crane): each verdict against a hand
+derivation, and the exact checks shown to fail on a model or a formula that is wrong."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import sympy
+
+from certify import reproduce_crane as crane
+
+SYSTEMS = Path(__file__).resolve().parent.parent / "systems"
+PROOF = SYSTEMS.parent / "proofs" / "crane.cert.json"
+
+
+def test_the_printed_rope_direction_is_not_along_the_rope():
+    shown, verdict, note = crane.rope_direction_row()
+    assert verdict == "differs"
+    # Hand: r_t − r_l = (−l Sβ, −l CβSα, l CβCα), so Q = (−Sβ, −CβSα, CβCα); the printed (Sβ, CβSα, CβCα)
+    # has Qᵀ ∂y/∂α = CβSα·l CβCα + CβCα·l CβSα = 2 l Sα Cα Cβ², which is 3√3/8 at α = β = π/6, l = 1.
+    assert "-sin(beta)" in shown and "-sin(alpha)*cos(beta)" in shown
+    assert "3*sqrt(3)/8" in note
+
+
+def test_the_jacobian_is_the_model_s_and_a_wrong_entry_is_caught(tmp_path, monkeypatch):
+    assert crane.jacobian_row()[1] == "reproduced"
+    # the same output with a wrong sign in y2: the printed J_l no longer matches it
+    text = (SYSTEMS / "crane.sys").read_text().replace("b + l*cos(beta)*sin(alpha)",
+                                                       "b - l*cos(beta)*sin(alpha)")
+    (tmp_path / "crane.sys").write_text(text)
+    assert crane.jacobian_row(tmp_path / "crane.sys")[1] == "differs"
+
+
+def test_the_model_obeys_newton_euler_and_a_tampered_model_does_not(tmp_path):
+    assert crane.newton_euler_row()[1] == "reproduced"
+    # a wrong Coriolis coefficient in beta'' (3 instead of 2): J_lᵀ(ÿ − g) is no longer 0
+    text = (SYSTEMS / "crane.sys").read_text().replace("- 2*dl*dbeta", "- 3*dl*dbeta")
+    assert text != (SYSTEMS / "crane.sys").read_text()
+    (tmp_path / "crane.sys").write_text(text)
+    assert crane.newton_euler_row(tmp_path / "crane.sys")[1] == "differs"
+
+
+def test_one_integrator_is_not_enough_and_two_give_4_4_4():
+    shown, verdict, _ = crane.one_integrator_row()
+    # Hand: with u3 from ÿ3 = ν and ν' = w3, y3''' = w3, and u1, u2 cancel out of every ÿ_i (the rows of the
+    # rank-1 decoupling matrix are proportional), so every y_i''' has w3 only: r = (3, 3, 3), a singular
+    # decoupling matrix, 9 < 11 states.
+    assert verdict == "reproduced" and "r = (3, 3, 3)" in shown and "u1, u2" in shown
+    assert crane.extended_row()[:2] == ("[4, 4, 4]", "reproduced")
+    assert crane.relative_degree_row()[:2] == ("[2, 2, 2]", "reproduced")
+
+
+def test_psi_depends_on_u1_and_u2_as_the_script_s_own_function_does():
+    shown, verdict, _ = crane.psi_row()
+    cert = next(c for c in json.loads(PROOF.read_text())["certificates"] if c["kind"] == "linearizing_law")
+    names = {n: sympy.Symbol(n) for n in ("alpha", "beta", "dalpha", "dbeta", "l", "nu", "u1", "u2")}
+    u1, u2, beta = names["u1"], names["u2"], names["beta"]
+    law = sympy.sympify(cert["instantiation"]["extension"]["law"].replace("^", "**"), locals=names)
+    # ∂ψ/∂u1 = −sin(beta)·cos(alpha)·cos(beta)/(cos(alpha)·cos(beta)) = −sin(beta) ≢ 0 (and likewise u2)
+    assert sympy.simplify(sympy.diff(law, u1) + sympy.sin(beta)) == 0
+    assert sympy.diff(law, u2) != 0
+    assert verdict == "differs" and shown == "ψ(x, ν, u1, u2)"
+
+
+def test_high_gain_rates_scale_by_one_over_epsilon():
+    shown, verdict, _ = crane.high_gain_row()
+    assert verdict == "reproduced" and "ratio 2.5" in shown
