@@ -228,13 +228,26 @@ def _claims(st: Instance, claims: dict[str, object], path: str) -> tuple[str, st
     return "exact", "the claims are the instantiation's relative degree and rank"
 
 
+def _constant_determinant(st: Instance) -> bool:
+    n, d = st.algebra().convert(st.d["determinant"])
+    return bool(n.is_constant() and d.is_constant())
+
+
+def regular_set(st: Instance) -> str:
+    """Where the verified det A ≡ D is not 0, in words: every state when D is a (non-zero) constant."""
+    if _constant_determinant(st):
+        return f"at every state (det A(x) ≡ {st.d['determinant_text']})"
+    return f"at every state where det A(x) = {st.d['determinant_text']} is not 0"
+
+
 def _statement(st: Instance) -> tuple[str, str]:
     d = st.d
     m = len(d["outputs"])
     where = ", ".join(f"{x} = {number(d['point'][x])}" for x in st.system.states)
     if d["rank"] == m and d["determinant_text"] is not None:
-        extent = (f"at every state where det A(x) = {d['determinant_text']} is not 0 (an open set holding "
-                  f"the point {where}), and at no state of its zero set")
+        extent = regular_set(st)
+        if not _constant_determinant(st):
+            extent += f" (an open set holding the point {where}), and at no state of its zero set"
     elif d["rank"] == m:
         extent = f"at every state where A(x) has rank {m} (an open set holding the point {where})"
     else:

@@ -192,7 +192,7 @@ def _statement(st: Instance) -> tuple[str, str]:
     designs = "; ".join(f"with {x['name']}'s gain, e = ξ − ξ* obeys ė = (A − BK)e and eᵀPe ≤ "
                         f"e^(−2·{number(x['decay_rate'])}·t)·e(0)ᵀPe(0)" for x in d["designs"])
     values = {"outputs": ", ".join(d["outputs_text"]), "r": ", ".join(str(x) for x in d["relative_degree"]),
-              "subject": subject, "det": d["determinant_text"], "where": where, "law": law,
+              "subject": subject, "extent": lie.regular_set(st), "where": where, "law": law,
               "m": str(len(d["relative_degree"])), "designs": designs or "no linear design is claimed",
               "at": equilibrium(st.system, d["equilibrium"])["at"], "n": str(st.n),
               "rates": ", ".join(f"{x['name']} λ = {number(x['decay_rate'])}" for x in d["designs"])

@@ -126,8 +126,8 @@ THEOREMS: dict[str, dict[str, tuple[str, str]]] = {
     "linearizing_law": {
         LINEARIZING_LAW: (
             "chains of integrators ({r}) by feedback; decay rates {rates}",
-            "{subject} y = ({outputs}) have vector relative degree ({r}), Σ r_i = n = {n}, at "
-            "every state where det A(x) = {det} is not 0, and ξ = (y_i, …, y_i^(r_i−1)) is a chart near "
+            "{subject} y = ({outputs}) have vector relative degree ({r}), Σ r_i = n = {n}, {extent}, "
+            "and ξ = (y_i, …, y_i^(r_i−1)) is a chart near "
             "{where}; {law}: along every solution, while it stays where the dynamics and the law are "
             "defined, ξ̇_(i,k) = ξ_(i,k+1) and ξ̇_(i,r_i−1) = v_i, {m} chains of integrators; with "
             "v = −K(ξ − ξ*), ξ* the outputs at {at} with zero derivatives: {designs}"),
