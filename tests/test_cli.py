@@ -15,7 +15,6 @@ import pytest
 import sympy
 
 import certify
-from certify.cli import main
 
 ROOT = Path(__file__).resolve().parents[1]
 SYSTEMS = ROOT / "systems"
@@ -91,18 +90,17 @@ def test_linearizations_report_exact_ranks(checked, name):
     assert cert["claims"]["rank"] == _float_rank_by_finite_differences(system, system.certificates[0].at)
 
 
-def test_outputs_written_and_deterministic(checked, tmp_path):
+def test_outputs_written_and_deterministic(checked):
     work, summary = checked
     for system in summary["systems"]:
         for suffix in (".html", ".pdf"):
             assert (work / "reports" / f"{system['name']}{suffix}").stat().st_size > 0
     first = {p.name: p.read_bytes() for p in (work / "proofs").glob("*.cert.json")}
     assert len(first) == len(summary["systems"])
-    again = tmp_path / "again"
-    # proofs hold no simulation evidence: the second run need not simulate
-    assert main(["check", str(work / "systems"), "--proofs", str(again), "--no-reports", "--samples",
-                 "0"]) == 0
-    assert {p.name: p.read_bytes() for p in again.glob("*.cert.json")} == first
+    # Determinism across runs and processes: byte for byte the committed proofs, written by `make demo`
+    # in another process with 48 simulated starts per set (proofs hold no simulation evidence).
+    committed = {p.name: p.read_bytes() for p in (ROOT / "proofs").glob("*.cert.json")}
+    assert committed == first
 
 
 class _Cards(HTMLParser):
