@@ -19,7 +19,7 @@ import sympy
 from certify.document import build_document
 from certify.dsl import load, parse
 from certify.errors import InputError
-from certify.generators import linearizing_law
+from certify.generators import linearizing_law, validate
 from certify.generators.base import GenerationFailed
 from certify.kernel import schema as sc
 from certify.kernel.verify import verify_document
@@ -364,10 +364,31 @@ def test_claims_must_be_the_instantiation_s(crane):
 @pytest.mark.parametrize(("line", "message"), [
     ('certificate linearizing_law at down with extend = "u9"', "extend"),
     ("certificate linearizing_law", "needs 'at"),
+    ("certificate linearizing_law at down with high_gain = 2", "0 < ε < 1"),
+    ("certificate linearizing_law at down with R = 0", "R must be a positive"),
+    ("certificate linearizing_law at down with Q = [1, -1]", "Q must be positive"),
+    ("certificate linearizing_law at down with outputs = [q, w]", "2 outputs for 1 inputs"),
 ])
 def test_bad_requests_are_input_errors_on_the_certificate_line(line, message):
+    """Refused by validate before any work (the CLI's exit 2), and by the generator called directly."""
     text = PENDULUM.replace("certificate linearizing_law at down", line)
     system = parse(text, "p.sys")
-    with pytest.raises(InputError, match=message) as info:
-        linearizing_law.generate(system, system.certificates[0])
-    assert info.value.line == text.splitlines().index(line) + 1
+    for call in (lambda: validate(system), lambda: linearizing_law.generate(system, system.certificates[0])):
+        with pytest.raises(InputError, match=message) as info:
+            call()
+        assert info.value.line == text.splitlines().index(line) + 1
+
+
+def test_a_feedback_law_for_some_inputs_only_is_refused():
+    text = """system two
+state x1, x2
+input u1, u2
+der x1 = u1
+der x2 = u2
+feedback u1 = -x1
+output y = [x1, x2]
+equilibrium origin: x1 = 0, x2 = 0, u1 = 0, u2 = 0
+certificate linearizing_law at origin
+"""
+    with pytest.raises(InputError, match="for every input .* or for none"):
+        validate(parse(text, "two.sys"))

@@ -92,15 +92,22 @@ GENERATORS: dict[str, Generator] = {
 }
 
 
+#: Per-kind checks of a request before any work (an InputError on the certificate line).
+CHECK_REQUEST: dict[str, Callable[[System, CertificateRequest], None]] = {
+    "kalman": kalman.check_request, "sliding_mode": sliding.check_request, "host": host.check_request,
+    "feedback_linearizable": feedback_linearizable.check_request,
+    "linearizing_law": linearizing_law.check_request}
+
+
 def validate(system: System) -> None:
     """Reject, before anything runs, a certificate line that cannot be answered as written.
 
     Checks: a kind about ẋ = f(x, u) (``ORDINARY_KINDS``) is not asked of a singularly perturbed
     system, as the kernel would refuse it; every option is one its kind knows, with a value of its type
     (a quoted string or an expression, ``STRING_OPTIONS``) and the ones it needs (``REQUIRED``); a kind
-    about the closed loop (``CLOSED_LOOP_KINDS``) has a feedback law for every input; ``kalman`` has an
-    input to control with and a known equilibrium; a kind that needs a region names a declared
-    region that bounds every state.
+    about the closed loop (``CLOSED_LOOP_KINDS``) has a feedback law for every input; the kind's own
+    ``CHECK_REQUEST`` passes (``kalman`` has an input to control with and a known equilibrium, …); a kind
+    that needs a region names a declared region that bounds every state.
 
     Raises
     ------
@@ -134,12 +141,8 @@ def validate(system: System) -> None:
                 wanted = "a quoted string" if name in STRING_OPTIONS else \
                     f"an expression, not a quoted string (write {name} = {value}, without quotes)"
                 raise request_error(request, f"option {name} must be {wanted}")
-        if request.kind == "kalman":
-            kalman.check_request(system, request)
-        if request.kind == "sliding_mode":
-            sliding.check_request(system, request)
-        if request.kind == "host":
-            host.check_request(system, request)
+        if request.kind in CHECK_REQUEST:
+            CHECK_REQUEST[request.kind](system, request)
         if "region" in REQUIRED.get(request.kind, frozenset()):
             requested_region(system, request)
 

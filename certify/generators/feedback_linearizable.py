@@ -75,15 +75,20 @@ def _output(canonical: sc.System, system: System, inst: dict[str, Any]) -> str |
     return None
 
 
+def check_request(system: System, request: CertificateRequest) -> None:
+    """Refuse, before any work, a request that cannot be answered as written (an InputError on its line)."""
+    if len(system.inputs) != 1:
+        raise request_error(request, "'feedback_linearizable' is about a system with exactly one input")
+    if len(system.states) > involutive.MAX_STATES:
+        raise request_error(request, f"'feedback_linearizable' checks at most {involutive.MAX_STATES} states")
+
+
 def generate(system: System, request: CertificateRequest) -> Generated:
     """The ``feedback_linearizable`` certificate of a single-input control-affine system."""
     if system.fast:
         raise request_error(request, "'feedback_linearizable' is about an ordinary system")
-    if len(system.inputs) != 1:
-        raise request_error(request, "'feedback_linearizable' is about a system with exactly one input")
+    check_request(system, request)
     n = len(system.states)
-    if n > involutive.MAX_STATES:
-        raise request_error(request, f"'feedback_linearizable' checks at most {involutive.MAX_STATES} states")
     canonical = sc.read_system(system.canonical())
     points = candidate_points(system, request)
     try:

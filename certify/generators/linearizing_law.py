@@ -132,11 +132,10 @@ def _lqr(r: list[int], request: CertificateRequest) -> list[list[Fraction]]:
     weights = request.options.get("Q")
     w = [Fraction(1)] * max(r) if weights is None else [option_value(x) for x in list(weights)]
     rho = Fraction(option(request, "R", 1))
-    if not rho > 0 or any(not x > 0 for x in w):
-        raise request_error(request, "Q's weights and R must be positive")
     per_chain = len(w) != sum(r)
     if per_chain and any(len(w) != ri for ri in r):
-        raise request_error(request, f"Q needs {sum(r)} weights, or one per derivative of a chain ({r})")
+        raise GenerationFailed(f"Q has {len(w)} weights: it needs {sum(r)}, or one per derivative of each "
+                               f"chain (the relative degrees are {r})")
     k_rows, offset = [], 0
     for ri in r:
         a, b = _chains([ri])
@@ -195,22 +194,46 @@ def _feedback_gain(st: linearization.Instance) -> list[list[Fraction]]:
     return [[Fraction(x).limit_denominator(10**6) for x in row] for row in k]
 
 
-def generate(system: System, request: CertificateRequest) -> Generated:
-    """The ``linearizing_law`` certificate of the system's outputs (or the option ``outputs``)."""
-    if system.fast or not system.inputs:
-        raise request_error(request, "'linearizing_law' is about an ordinary system with inputs")
+def check_request(system: System, request: CertificateRequest) -> None:
+    """Refuse, before any work, a request that cannot be answered as written (an InputError on its line)."""
+    if not system.inputs:
+        raise request_error(request, "'linearizing_law' needs at least one input")
     if request.at is None:
         raise request_error(request, "'linearizing_law' needs 'at EQUILIBRIUM': the set point of the chains")
+    inputs = {u.name for u in system.inputs}
+    if set(system.feedback) not in (set(), inputs):
+        raise request_error(request, "'linearizing_law' needs a feedback law for every input (the law to "
+                                     "check) or for none (certify generates it)")
+    m = len(outputs(system, request))
+    if m != len(inputs):
+        raise request_error(request, f"{m} outputs for {len(inputs)} inputs: the decoupling matrix must be "
+                                     "square")
+    extend = request.options.get("extend")
+    if extend is not None and (system.feedback or extend not in inputs):
+        raise request_error(request, f"extend = \"{extend}\" must name an input of a system without feedback "
+                                     f"laws ({', '.join(sorted(inputs))})")
+    if system.feedback and set(request.options) & {"extend", "Q", "R", "high_gain"}:
+        raise request_error(request, "with the system's feedback laws the gain is read off them: extend, Q, "
+                                     "R and high_gain do not apply")
+    for name in ("Q", "R", "high_gain"):
+        value = request.options.get(name)
+        values = [] if value is None else list(value) if isinstance(value, sympy.MatrixBase) else [value]
+        if any(not (sympy.sympify(v).is_Rational and sympy.sympify(v) > 0) for v in values):
+            what = "positive rational numbers" if name == "Q" else "a positive rational number"
+            raise request_error(request, f"option {name} must be {what}")
+    eps = request.options.get("high_gain")
+    if eps is not None and not sympy.sympify(eps) < 1:
+        raise request_error(request, "high_gain = ε needs 0 < ε < 1")
+
+
+def generate(system: System, request: CertificateRequest) -> Generated:
+    """The ``linearizing_law`` certificate of the system's outputs (or the option ``outputs``)."""
+    check_request(system, request)
     canonical = sc.read_system(system.canonical())
     texts = [to_kernel(e) for e in outputs(system, request)]
-    if len(texts) != len(system.inputs):
-        raise request_error(request, f"{len(texts)} outputs for {len(system.inputs)} inputs: the decoupling "
-                                     "matrix must be square")
     taken = {*canonical.states, *canonical.inputs, *(p for p, _ in canonical.parameters), "pi"}
-    feedback = set(system.feedback) == {u.name for u in system.inputs}
+    feedback = bool(system.feedback)
     extend = request.options.get("extend")
-    if extend is not None and (feedback or extend not in canonical.inputs):
-        raise request_error(request, f"extend = '{extend}' must name an input of a system without feedback")
     law_inputs = None if feedback else [_fresh(f"v{i + 1}", taken) for i in range(len(texts))]
     base = points(system, request)
     try:
@@ -224,8 +247,14 @@ def generate(system: System, request: CertificateRequest) -> Generated:
             if sum(st.d["relative_degree"]) == st.n and alg.zero(det) is False:
                 break
         else:
-            raise GenerationFailed("no extension of length ≤ 3 gives full relative degree with a regular "
-                                   "decoupling matrix")
+            if extend is None:
+                raise GenerationFailed(
+                    f"the outputs have relative degree ({', '.join(map(str, st.d['relative_degree']))}) on "
+                    f"{st.n} states{' and a singular decoupling matrix' if alg.zero(det) else ''}: no static "
+                    "law makes them chains of integrators with nothing left over; a dynamic extension "
+                    "(extend = \"INPUT\") may")
+            raise GenerationFailed(f"no extension of {extend} by 1, 2 or 3 integrators gives full relative "
+                                   "degree with a regular decoupling matrix")
         point = next((p for p in pts if nb.sign(_ball(st, det, p)) not in (0, None)), None)
         if point is None:
             raise GenerationFailed("the decoupling determinant is 0 at every point tried")
@@ -243,8 +272,6 @@ def generate(system: System, request: CertificateRequest) -> Generated:
             eps = request.options.get("high_gain")
             if eps is not None:
                 e = option_value(eps)
-                if not 0 < e < 1:
-                    raise request_error(request, "high_gain = ε needs 0 < ε < 1")
                 offsets = [sum(r[:i]) for i in range(len(r))]
                 lqr = gains[0][1]
                 gains.append(("high_gain", [[x / e ** (r[i] - (c - offsets[i])) if x else x
