@@ -288,6 +288,17 @@ def test_a_point_where_the_determinant_vanishes_is_not_verified(crane):
     assert verdict != "verified" and name == "rank_at_point"
 
 
+def test_an_output_of_the_extension_s_states_is_refused(crane):
+    """ξ* (the outputs at the equilibrium) must be a constant: an output may not use ν, whose value at the
+    set point the plant's equilibrium does not fix."""
+    _, doc = crane
+
+    def edit(c: dict[str, Any]) -> None:
+        c["instantiation"]["outputs"][0] = "a + l*sin(beta) + nu"
+    c = _verdict(_tamper(doc, edit))
+    assert c.verdict == "rejected" and "unknown name 'nu'" in c.obligations[0].detail
+
+
 def test_a_tampered_law_is_rejected_at_law(crane):
     _, doc = crane
 

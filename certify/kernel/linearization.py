@@ -255,6 +255,7 @@ def instantiate(cert: Mapping[str, object], system: System, path: str) -> Instan
         raise FormatError("linearizing_law is about an ordinary system, not a singularly perturbed one")
     params = [name for name, _ in system.parameters]
     ext = _read_extension(inst["extension"], join(ip, "extension"), system, params)
+    plant = [*params, *system.states]  # the outputs' names: not the extension's states (ξ* is constant)
     system = system if ext is None else _extended(system, ext)
     op = join(ip, "outputs")
     texts = [sc.string(e, join(op, i)) for i, e in enumerate(sc.array(inst["outputs"], op, lie.MAX_OUTPUTS))]
@@ -298,7 +299,7 @@ def instantiate(cert: Mapping[str, object], system: System, path: str) -> Instan
         law = {"inputs": variables, "u": expressions, "u_text": law_texts}
     det_text = sc.string(inst["determinant"], join(ip, "determinant"))
     d: dict[str, Any] = {
-        "outputs": [sc.expression(t, join(op, i), allowed) for i, t in enumerate(texts)],
+        "outputs": [sc.expression(t, join(op, i), plant) for i, t in enumerate(texts)],
         "outputs_text": texts, "relative_degree": r, "point": point, "rank": m, "determinant_text": det_text,
         "determinant": sc.expression(det_text, join(ip, "determinant"), allowed), "extension": ext,
         "law": law, "equilibrium": eq, "designs": designs, "variables": variables, "expressions": expressions}
