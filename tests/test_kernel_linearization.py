@@ -403,3 +403,21 @@ certificate linearizing_law at origin
 """
     with pytest.raises(InputError, match="for every input .* or for none"):
         validate(parse(text, "two.sys"))
+
+
+def test_the_feedback_law_s_campaign_tests_the_error_lyapunov_function(link):
+    """single_link's law is the system's own feedback, so its campaign samples the box and tests
+    V = eᵀPe (no rise, every start converges); a P that is not a Lyapunov matrix of e'' + 2e' + e = 0 is
+    contradicted by the same campaign (hand: V = e1² + e2²/100 has V̇ = 1.98·e1·e2 − 0.04·e2², indefinite)."""
+    from certify.simulate import CertifiedSet, double_check
+
+    system, _ = link
+    request = next(r for r in system.certificates if r.kind == "linearizing_law")
+    certified = linearizing_law.generate(system, request).certified_set
+    assert certified is not None and certified.claim == "global"
+    evidence = double_check(system, certified, samples=12)
+    assert not evidence.contradicts and evidence.evidence["converged"] == 12
+    q, w = system.states
+    wrong = CertifiedSet(V=(q - sympy.Rational(1, 2)) ** 2 + w**2 / 100, equilibrium=certified.equilibrium,
+                         claim="global")
+    assert double_check(system, wrong, samples=12).contradicts

@@ -28,7 +28,7 @@ from flint import fmpq
 
 from certify.dsl import CertificateRequest, System, to_kernel
 from certify.generators.base import Generated, GenerationFailed, certificate_id, read_back
-from certify.generators.closed_loop import option, request_error
+from certify.generators.closed_loop import equilibrium_state, option, request_error
 from certify.generators.exact import rational_string, rounded
 from certify.generators.lmi import DENOMINATORS, decrease
 from certify.generators.relative_degree import orders, outputs, points
@@ -39,6 +39,7 @@ from certify.kernel import schema as sc
 from certify.kernel.algebra import Quo
 from certify.kernel.errors import DomainError, FormatError, Undecidable
 from certify.kernel.statements import LINEARIZING_LAW
+from certify.simulate import CertifiedSet
 from certify.solvers.rounding import is_psd_exact, round_matrix
 
 OPTIONS = frozenset({"outputs", "extend", "Q", "R", "high_gain"})
@@ -285,10 +286,31 @@ def generate(system: System, request: CertificateRequest) -> Generated:
                        "decay_rates": {d["name"]: d["decay_rate"] for d in inst["designs"]}},
             "obligations": [{"name": o, "method": "exact", "hint": {}} for o in linearization.ORDER]}
     read_back(linearization.instantiate, cert, canonical)
+    certified = _error_lyapunov(system, request, r, inst["designs"][0]["P"]) if feedback else None
     evidence = {"determinant_zero_set": zeros, "determinant_poles": poles,
                 "law_characters": sum(len(u) for u in inst["law"]["u"]) if inst["law"] else 0,
                 "designs": {d["name"]: {"closed_loop_eigenvalues": sorted(
                     complex(z).real for z in np.linalg.eigvals(_chains(r)[0] - _chains(r)[1] @ np.array(
                         [[float(Fraction(x)) for x in row] for row in d["gain"]])))}
                     for d in inst["designs"]}}
-    return Generated(cert, evidence, None)
+    return Generated(cert, evidence, certified)
+
+
+def _error_lyapunov(system: System, request: CertificateRequest, r: list[int],
+                    p: list[list[str]]) -> CertifiedSet:
+    """V = eᵀPe, e = ξ(x) − ξ*, in the system's symbols, for the campaign of a system whose own feedback is
+    the law: the statement says V̇ ≤ −2λV along every solution, so V rising contradicts it (``global``)."""
+    values = system.parameter_values()
+    x = list(system.states)
+    f0 = sympy.Matrix([e.xreplace(values).xreplace({u: 0 for u in system.inputs}) for e in system.dynamics])
+    x_star = equilibrium_state(system, request)
+    errors = []
+    for h, ri in zip(outputs(system, request), r, strict=True):
+        h = h.xreplace(values)
+        errors.append(h - h.xreplace(x_star))
+        for _ in range(ri - 1):
+            h = (sympy.Matrix([h]).jacobian(x) * f0)[0]
+            errors.append(h)
+    e = sympy.Matrix(errors)
+    v = (e.T * sympy.Matrix([[sympy.Rational(q) for q in row] for row in p]) * e)[0, 0]
+    return CertifiedSet(V=v, equilibrium=x_star, claim="global")

@@ -125,8 +125,9 @@ NOT_SIMULATED = {
     "kalman": "a rank condition certifies no set of states to sample trajectories from",
     "relative_degree": "a relative degree is an identity between Lie derivatives: no set of states to "
                        "sample trajectories from",
-    "linearizing_law": "the chains and the error dynamics are exact identities; a solution leaves the "
-                       "certified statement only where the law is undefined, which no sample shows",
+    "linearizing_law": "the closed loop of a generated law (new inputs v and, after an extension, new "
+                       "states) is not a system of the file: it is checked by its exact identities only; a "
+                       "system whose own feedback is the law gets a campaign on eᵀPe",
     "feedback_linearizable": "feedback linearizability is a property of the open-loop vector fields: no set "
                              "of states to sample trajectories from",
     "host": "the claim is global finite-time convergence with a time bound 3·W(0)^(1/3)/d far beyond what a "
