@@ -421,3 +421,11 @@ def test_the_feedback_law_s_campaign_tests_the_error_lyapunov_function(link):
     wrong = CertifiedSet(V=(q - sympy.Rational(1, 2)) ** 2 + w**2 / 100, equilibrium=certified.equilibrium,
                          claim="global")
     assert double_check(system, wrong, samples=12).contradicts
+
+
+def test_a_feedback_that_does_not_linearize_is_refused_with_the_residual():
+    """u = −q − 2w keeps the gravity term: ÿ + K(ξ − ξ*) = −g(sin q − q) with K = [1 + g, 2] at q = 0."""
+    text = PENDULUM.replace("equilibrium down", "feedback u = -q - 2*w\nequilibrium down")
+    system = parse(text, "pd.sys")
+    with pytest.raises(GenerationFailed, match=r"does not make y_1\^\(2\) linear.*sin\(q\) - q"):
+        linearizing_law.generate(system, system.certificates[0])

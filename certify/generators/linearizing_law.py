@@ -191,8 +191,18 @@ def _feedback_gain(st: linearization.Instance) -> list[list[Fraction]]:
     def jacobian(qs: list[Quo]) -> np.ndarray:
         return np.array([[float(nb.to_arb(_ball(st, alg.derivative(q, s), point)).mid()) for s in range(st.n)]
                          for q in qs])
-    k = -np.linalg.solve(jacobian(coords).T, jacobian(drive).T).T
-    return [[Fraction(x).limit_denominator(10**6) for x in row] for row in k]
+    k = [[Fraction(x).limit_denominator(10**6) for x in row]
+         for row in -np.linalg.solve(jacobian(coords).T, jacobian(drive).T).T]
+    ref = st.reference()
+    for i, row in enumerate(k):  # the kernel's ``law`` identity, tried first for a clear reason
+        linear = alg.sum(alg.mul(alg.num(fmpq(c.numerator, c.denominator)),
+                                 alg.add(coords[j], alg.neg(ref[j]))) for j, c in enumerate(row) if c)
+        residual = alg.add(drive[i], linear)
+        if alg.zero(residual) is not True:
+            raise GenerationFailed(f"the system's feedback does not make y_{i + 1}^({r[i]}) linear in the "
+                                   f"chains: y_{i + 1}^({r[i]}) + K(ξ − ξ*) = {quotient_text(alg, residual)} "
+                                   f"with K read off at the point ({[str(c) for c in row]})")
+    return k
 
 
 def check_request(system: System, request: CertificateRequest) -> None:
