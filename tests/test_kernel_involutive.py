@@ -177,7 +177,7 @@ def test_a_wrong_linearizing_output_is_rejected(khalil, output, words):
 
 def test_two_inputs_are_rejected():
     body = "state x1, x2\ninput u, v\nder x1 = v\nder x2 = u\n"
-    _rejected_at(_doc(body, "yes", "1", ORIGIN2), "control_affine", "one input")
+    _rejected_at(_doc(body, "yes", "1", ORIGIN2), "schema", "one input")
 
 
 def test_an_input_entering_nonlinearly_is_rejected():
@@ -193,3 +193,13 @@ def test_an_unknown_equilibrium_or_answer_is_a_schema_error(khalil):
             doc["certificates"][0]["id"] = "feedback_linearizable@nowhere"
         (o,) = _verdict(doc).obligations
         assert o.name == "schema" and key in o.detail, o.detail
+
+
+@pytest.mark.parametrize(("rhs", "determinant"), [
+    ("1/x1 + u", "1"),                                   # x° = (0, 0) is a pole of f
+    ("u + 0/(sin(2*x1) - 2*sin(x1)*cos(x1))", "1"),      # f is defined nowhere (the atoms hide it)
+    ("u", "x1/x1"),                                      # D written with a removable 0/0 at x°
+])
+def test_expressions_undefined_at_the_point_are_rejected_at_rank(rhs, determinant):
+    body = f"state x1, x2\ninput u\nder x1 = x2\nder x2 = {rhs}\n"
+    _rejected_at(_doc(body, "yes", determinant, ORIGIN2), "rank", "denominator")

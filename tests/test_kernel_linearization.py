@@ -21,6 +21,7 @@ from certify.dsl import load, parse
 from certify.errors import InputError
 from certify.generators import linearizing_law, validate
 from certify.generators.base import GenerationFailed
+from certify.kernel import linearization
 from certify.kernel import schema as sc
 from certify.kernel.verify import verify_document
 
@@ -429,3 +430,43 @@ def test_a_feedback_that_does_not_linearize_is_refused_with_the_residual():
     system = parse(text, "pd.sys")
     with pytest.raises(GenerationFailed, match=r"does not make y_1\^\(2\) linear.*sin\(q\) - q"):
         linearizing_law.generate(system, system.certificates[0])
+
+
+@pytest.mark.parametrize(("rhs", "point", "verdict"), [
+    ("1/q + u", {"q": "0", "w": "0"}, "rejected"),                       # x° on a pole of f
+    ("u + 0/(sin(2*q) - 2*sin(q)*cos(q))", {"q": "0", "w": "0"}, "rejected"),  # f defined nowhere
+    ("u + 0/(sin(2*q) - 2*sin(q)*cos(q))", {"q": "1", "w": "0"}, "inconclusive"),
+])
+def test_expressions_undefined_at_the_point_are_not_verified(rhs, point, verdict):
+    """The written denominators are evaluated at x°, not the reduced quotients: 0/d reduces to 0 and
+    sin(2q) and sin(q) are independent atoms, yet sin(2q) − 2 sin(q) cos(q) is 0 at every q (hand)."""
+    system = parse(f"""system undefined
+state q, w
+input u
+der q = w
+der w = {rhs}
+output y = q
+equilibrium e: q = 1, w = 0, u = 0
+""", "undefined.sys")
+    law = "v1 - 1/q" if "1/q" in rhs else "v1"
+    cert = {"id": "linearizing_law@e", "kind": "linearizing_law", "name": None,
+            "theorem": {"name": "Exact linearization by feedback, then a quadratic Lyapunov function",
+                        "citation": "test"},
+            "instantiation": {"outputs": ["q"], "relative_degree": [2], "extension": None,
+                              "law": {"inputs": ["v1"], "u": [law]}, "point": point, "determinant": "1",
+                              "equilibrium": "e", "designs": []},
+            "claims": {"relative_degree": [2], "decay_rates": {}},
+            "obligations": [{"name": o, "method": "exact", "hint": {}} for o in linearization.ORDER]}
+    got, name, detail = _failing(_document(system, cert))
+    assert got == verdict and name == "rank_at_point" and "denominator" in detail
+
+
+def test_a_defined_system_with_a_pole_says_where_it_holds(tmp_path):
+    """With 1/q in f (x° = (1, 0)), the relative degree holds where the expressions are defined, not at every
+    state."""
+    text = PENDULUM.replace("der w = -g*sin(q) - w/10 + u", "der w = 1/q + u").replace(
+        "equilibrium down: q = 0", "equilibrium down: q = 1")
+    system = parse(text, "pole.sys")
+    doc = _generated(system)
+    c = _verdict(doc)
+    assert c.verdict == "verified" and "where the expressions are defined" in c.statement

@@ -105,12 +105,6 @@ def _non_zero(st: Instance, q: Quo, what: str) -> tuple[str, str]:
     return ob.method_of([v]), f"{what} = {nb.show(v)} ≠ 0 at {_where(st)}"
 
 
-def _control_affine(st: Instance) -> tuple[str, str]:
-    if len(st.system.inputs) != 1:
-        raise reject(f"feedback_linearizable is about one input; the system has {len(st.system.inputs)}")
-    return lie._control_affine(st)
-
-
 def _determinant(st: Instance) -> tuple[str, str]:
     alg = st.algebra()
     columns = [st.ad(k) for k in range(st.n)]  # det Gᵀ = det G: the fields as rows
@@ -123,6 +117,7 @@ def _determinant(st: Instance) -> tuple[str, str]:
 def _rank(st: Instance) -> tuple[str, str]:
     alg, text = st.algebra(), st.d["determinant_text"]
     if st.yes or st.d["witness"] is not None:
+        lie.defined_at_point(st)
         method, words = _non_zero(st, alg.convert(st.d["determinant"]), "D(x°)")
         return method, f"{words}: G(x) has rank {st.n} on the open set {{D ≠ 0}}, which holds x°"
     z = alg.zero(alg.convert(st.d["determinant"]))
@@ -173,8 +168,8 @@ def _output(st: Instance) -> tuple[str, str]:
 
 
 _CHECKS: dict[str, Callable[[Instance], tuple[str, str]]] = {
-    "control_affine": _control_affine, "determinant": _determinant, "rank": _rank, "involutive": _involutive,
-    "output": _output}
+    "control_affine": lie._control_affine, "determinant": _determinant, "rank": _rank,
+    "involutive": _involutive, "output": _output}
 
 
 def _claims(st: Instance, claims: dict[str, object], path: str) -> tuple[str, str]:
@@ -229,6 +224,8 @@ def instantiate(cert: Mapping[str, object], system: System, path: str) -> Instan
     if system.fast:
         raise FormatError("feedback_linearizable is about an ordinary system, not a singularly perturbed one")
     n = len(system.states)
+    if len(system.inputs) != 1:
+        raise FormatError(f"feedback_linearizable is about one input; the system has {len(system.inputs)}")
     if n > MAX_STATES:
         raise FormatError(f"feedback_linearizable checks systems of at most {MAX_STATES} states, not {n}")
     eq = None if inst["equilibrium"] is None else sc.string(inst["equilibrium"], join(ip, "equilibrium"))

@@ -173,7 +173,27 @@ def _sub(a: list[list[Quo]], rows: tuple[int, ...], cols: tuple[int, ...]) -> li
     return [[a[i][j] for j in cols] for i in rows]
 
 
+def defined_at_point(st: Instance) -> None:
+    """Reject (exactly 0) or leave undecided (a ball holding 0) unless every denominator written in f, the
+    outputs, D and the kind's expressions is non-zero at the point: the written expressions, not their
+    reduced quotients (x/x is undefined at 0, and sin(2x) − 2·sin(x)·cos(x) is 0 everywhere)."""
+    alg = st.algebra()
+    determinant = [] if st.d["determinant"] is None else [st.d["determinant"]]
+    for e in [*st.system.dynamics, *st.d["outputs"], *determinant, *st.d.get("expressions", ())]:
+        alg.convert(e)
+    point = _point(st)
+    for den in alg.dens:
+        v = alg.value(den, point)
+        if nb.sign(v) == 0:
+            raise reject(f"the denominator {alg.show(den)} is 0 at the point: the expressions are not "
+                         "defined there")
+        if nb.sign(v) is None:
+            raise undecided(f"the denominator {alg.show(den)} is not proved non-zero at the point "
+                            f"({nb.show(v)})")
+
+
 def _rank_at_point(st: Instance) -> tuple[str, str]:
+    defined_at_point(st)
     alg, a, rank = st.algebra(), st.decoupling(), st.d["rank"]
     if not 0 <= rank <= min(len(a), len(a[0])):
         raise reject(f"rank {rank} is not between 0 and {min(len(a), len(a[0]))}")
@@ -234,10 +254,12 @@ def _constant_determinant(st: Instance) -> bool:
 
 
 def regular_set(st: Instance) -> str:
-    """Where the verified det A ≡ D is not 0, in words: every state when D is a (non-zero) constant."""
+    """Where the verified det A ≡ D is not 0, in words: every state when D is a (non-zero) constant, and only
+    where the expressions are defined when one has a denominator that is not a constant."""
+    text, defined = st.d["determinant_text"], "the expressions are defined" if st.algebra().dens else ""
     if _constant_determinant(st):
-        return f"at every state (det A(x) ≡ {st.d['determinant_text']})"
-    return f"at every state where det A(x) = {st.d['determinant_text']} is not 0"
+        return f"at every state{' where ' + defined if defined else ''} (det A(x) ≡ {text})"
+    return f"at every state where det A(x) = {text} is not 0{' and ' + defined if defined else ''}"
 
 
 def _statement(st: Instance) -> tuple[str, str]:
@@ -266,6 +288,8 @@ def instantiate(cert: Mapping[str, object], system: System, path: str) -> Instan
     allowed = [name for name, _ in system.parameters] + list(system.states)
     op = join(ip, "outputs")
     texts = [sc.string(e, join(op, i)) for i, e in enumerate(sc.array(inst["outputs"], op, MAX_OUTPUTS))]
+    if not texts or not system.inputs:
+        raise FormatError(f"{op}: relative_degree needs at least one output and one input")
     rp = join(ip, "relative_degree")
     r = [sc.integer(x, join(rp, i), 1, MAX_ORDER)
          for i, x in enumerate(sc.array(inst["relative_degree"], rp, MAX_OUTPUTS, len(texts)))]

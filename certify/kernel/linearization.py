@@ -259,6 +259,8 @@ def instantiate(cert: Mapping[str, object], system: System, path: str) -> Instan
     system = system if ext is None else _extended(system, ext)
     op = join(ip, "outputs")
     texts = [sc.string(e, join(op, i)) for i, e in enumerate(sc.array(inst["outputs"], op, lie.MAX_OUTPUTS))]
+    if not texts:
+        raise FormatError(f"{op}: linearizing_law needs at least one output and one input")
     if len(texts) != len(system.inputs):
         raise FormatError(f"{op}: {len(texts)} outputs for {len(system.inputs)} inputs (the decoupling "
                           "matrix must be square)")
