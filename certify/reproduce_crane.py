@@ -18,7 +18,7 @@ import sympy
 from flint import fmpq
 
 from certify.dsl import load, to_kernel
-from certify.generators.relative_degree import orders
+from certify.generators.relative_degree import orders, output_instance
 from certify.kernel import lie, linearization
 from certify.kernel import schema as sc
 from certify.reproduce_sliding import SYSTEMS_DIR, _verified
@@ -152,11 +152,7 @@ def _crane_instance(path: Path) -> tuple[lie.Instance, list[Any]]:
     """The crane's kernel Lie-derivative instance (outputs y) and its full dynamics f(x, u) as quotients."""
     system = load(path)
     canonical = sc.read_system(system.canonical())
-    allowed = [*(p for p, _ in canonical.parameters), *canonical.states]
-    texts = [to_kernel(e) for _, e in system.outputs]
-    st = lie.Instance(canonical, {
-        "outputs": [sc.expression(t, "outputs", allowed) for t in texts], "outputs_text": texts,
-        "relative_degree": [2, 2, 2], "point": {}, "rank": 1, "determinant": None, "determinant_text": None})
+    st = output_instance(canonical, [to_kernel(e) for _, e in system.outputs], [2, 2, 2], {})
     alg = st.algebra()
     return st, [alg.convert(e) for e in canonical.dynamics]
 

@@ -19,6 +19,7 @@ from certify.dsl import CertificateRequest, System, to_kernel
 from certify.generators.base import Generated, GenerationFailed, certificate_id
 from certify.generators.closed_loop import request_error
 from certify.generators.relative_degree import points as candidate_points
+from certify.generators.relative_degree import value_at
 from certify.generators.render import quotient_text
 from certify.kernel import involutive, lie
 from certify.kernel import numbers as nb
@@ -45,11 +46,8 @@ def _instance(canonical: sc.System, inst: dict[str, Any]) -> involutive.Instance
 
 def _non_zero_at(st: involutive.Instance, qs: list[Quo], point: dict[str, fmpq]) -> bool:
     """Whether every q is proved non-zero at ``point``."""
-    st.d["point"] = point
     try:
-        with nb.working_precision():
-            values = lie._point(st)
-            return all(nb.sign(lie._value(st, q, values)) not in (0, None) for q in qs)
+        return all(nb.sign(value_at(st, q, point)) not in (0, None) for q in qs)
     except (DomainError, Undecidable):
         return False
 

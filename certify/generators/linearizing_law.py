@@ -31,7 +31,7 @@ from certify.generators.base import Generated, GenerationFailed, certificate_id,
 from certify.generators.closed_loop import equilibrium_state, option, request_error
 from certify.generators.exact import rational_string, rounded
 from certify.generators.lmi import DENOMINATORS, decrease
-from certify.generators.relative_degree import orders, outputs, points
+from certify.generators.relative_degree import orders, output_instance, outputs, points, value_at
 from certify.generators.render import quotient_text, zero_set
 from certify.kernel import lie, linearization
 from certify.kernel import numbers as nb
@@ -68,26 +68,16 @@ def _draft(texts: list[str], ext: dict[str, Any] | None, law_inputs: list[str] |
             "designs": [] if law is not None else [placeholder]}
 
 
-def _ball(st: lie.Instance, q: Quo, point: dict[str, fmpq]) -> Any:
-    st.d["point"] = point
-    with nb.working_precision():
-        return lie._value(st, q, lie._point(st))
-
-
 def _extension(canonical: sc.System, texts: list[str], name: str, point: dict[str, fmpq],
                taken: set[str]) -> list[dict[str, Any]]:
     """The candidate extensions of input ``name``, shortest chain first."""
     k, m = canonical.inputs.index(name), len(canonical.inputs)
     chain = [_fresh(c, taken) for c in CHAIN_NAMES]
-    allowed = [*(p for p, _ in canonical.parameters), *canonical.states]
-    st = lie.Instance(canonical, {
-        "outputs": [sc.expression(t, "outputs", allowed) for t in texts], "outputs_text": texts,
-        "relative_degree": [1] * len(texts), "point": point, "rank": len(texts), "determinant": None,
-        "determinant_text": None, "variables": chain})
+    st = output_instance(canonical, texts, [1] * len(texts), point, tuple(chain))
     r = orders(st)
     st.d["relative_degree"] = r
     a = st.decoupling()
-    sizes = [abs(float(nb.to_arb(_ball(st, row[k], point)).mid())) for row in a]
+    sizes = [abs(float(nb.to_arb(value_at(st, row[k], point)).mid())) for row in a]
     i = max(range(len(a)), key=lambda j: sizes[j])
     if not sizes[i] > 0:
         raise GenerationFailed(f"no output's decoupling row involves {name} at the point: nothing to extend")
@@ -116,22 +106,15 @@ def _linearized(canonical: sc.System, inst: dict[str, Any]) -> linearization.Ins
 
 
 def _chains(r: list[int]) -> tuple[np.ndarray, np.ndarray]:
-    n, m = sum(r), len(r)
-    a, b, row = np.zeros((n, n)), np.zeros((n, m)), 0
-    for i, ri in enumerate(r):
-        for k in range(ri):
-            if k + 1 < ri:
-                a[row, row + 1] = 1
-            else:
-                b[row, i] = 1
-            row += 1
-    return a, b
+    """The kernel's (A, B) of the chains, in floats."""
+    a, b = linearization.brunovsky(r)
+    return np.array(a.tolist(), dtype=float), np.array(b.tolist(), dtype=float)
 
 
 def _lqr(r: list[int], request: CertificateRequest) -> list[list[Fraction]]:
     """K (m × n) of the chains, one Riccati equation per chain, rounded."""
     weights = request.options.get("Q")
-    w = [Fraction(1)] * max(r) if weights is None else [option_value(x) for x in list(weights)]
+    w = [Fraction(1)] * max(r) if weights is None else [_fraction(x) for x in list(weights)]
     rho = Fraction(option(request, "R", 1))
     per_chain = len(w) != sum(r)
     if per_chain and any(len(w) != ri for ri in r):
@@ -151,19 +134,19 @@ def _lqr(r: list[int], request: CertificateRequest) -> list[list[Fraction]]:
     return k_rows
 
 
-def option_value(x: Any) -> Fraction:
-    v = sympy.nsimplify(x)
-    if not v.is_Rational:
-        raise GenerationFailed(f"the weight {x} is not a rational number")
+def _fraction(x: Any) -> Fraction:
+    """An option's rational value (check_request made sure it is one)."""
+    v = sympy.sympify(x)
     return Fraction(int(v.p), int(v.q))
 
 
-def _design(name: str, gain: list[list[Fraction]], r: list[int]) -> dict[str, Any]:
-    """P and λ for ė = (A − BK)e."""
+def _design(name: str, gain: list[list[Fraction]], r: list[int]) -> tuple[dict[str, Any], list[float]]:
+    """P and λ for ė = (A − BK)e, and the real parts of A − BK's float eigenvalues (evidence)."""
     a, b = _chains(r)
     k = np.array([[float(x) for x in row] for row in gain])
     acl = a - b @ k
-    rate = -max(np.linalg.eigvals(acl).real)
+    real_parts = sorted(float(z.real) for z in np.linalg.eigvals(acl))
+    rate = -real_parts[-1]
     if not rate > 0:
         raise GenerationFailed(f"design {name}: A − BK is not Hurwitz (float eigenvalues)")
     scale = Fraction(10) ** (2 - math.floor(math.log10(0.99 * rate)))
@@ -174,8 +157,10 @@ def _design(name: str, gain: list[list[Fraction]], r: list[int]) -> dict[str, An
     for denominator in DENOMINATORS:
         p = round_matrix(p_float, denominator)
         if is_psd_exact(p, strict=True) and is_psd_exact(decrease(exact, p, lam), strict=True):
-            return {"name": name, "gain": [[rational_string(x) for x in row] for row in gain],
-                    "P": [[rational_string(x) for x in row] for row in p], "decay_rate": rational_string(lam)}
+            design = {"name": name, "gain": [[rational_string(x) for x in row] for row in gain],
+                      "P": [[rational_string(x) for x in row] for row in p],
+                      "decay_rate": rational_string(lam)}
+            return design, real_parts
     raise GenerationFailed(f"design {name}: no rounding of P proves the decay rate {lam} exactly")
 
 
@@ -189,8 +174,8 @@ def _feedback_gain(st: linearization.Instance) -> list[list[Fraction]]:
     point = st.d["point"]
 
     def jacobian(qs: list[Quo]) -> np.ndarray:
-        return np.array([[float(nb.to_arb(_ball(st, alg.derivative(q, s), point)).mid()) for s in range(st.n)]
-                         for q in qs])
+        return np.array([[float(nb.to_arb(value_at(st, alg.derivative(q, s), point)).mid())
+                          for s in range(st.n)] for q in qs])
     k = [[Fraction(x).limit_denominator(10**6) for x in row]
          for row in -np.linalg.solve(jacobian(coords).T, jacobian(drive).T).T]
     ref = st.reference()
@@ -266,7 +251,7 @@ def generate(system: System, request: CertificateRequest) -> Generated:
                     "(extend = \"INPUT\") may")
             raise GenerationFailed(f"no extension of {extend} by 1, 2 or 3 integrators gives full relative "
                                    "degree with a regular decoupling matrix")
-        point = next((p for p in pts if nb.sign(_ball(st, det, p)) not in (0, None)), None)
+        point = next((p for p in pts if nb.sign(value_at(st, det, p)) not in (0, None)), None)
         if point is None:
             raise GenerationFailed("the decoupling determinant is 0 at every point tried")
         st.d["point"] = point
@@ -282,14 +267,15 @@ def generate(system: System, request: CertificateRequest) -> Generated:
             gains = [("lqr", _lqr(r, request))]
             eps = request.options.get("high_gain")
             if eps is not None:
-                e = option_value(eps)
+                e = _fraction(eps)
                 offsets = [sum(r[:i]) for i in range(len(r))]
                 lqr = gains[0][1]
                 gains.append(("high_gain", [[x / e ** (r[i] - (c - offsets[i])) if x else x
                                               for c, x in enumerate(row)] for i, row in enumerate(lqr)]))
     except (FormatError, Undecidable, DomainError) as e:
         raise GenerationFailed(f"the Lie derivatives cannot be computed exactly: {e}") from None
-    inst["designs"] = [_design(name, k, r) for name, k in gains]
+    designs = [_design(name, k, r) for name, k in gains]
+    inst["designs"] = [d for d, _ in designs]
     cert = {"id": certificate_id(request), "kind": "linearizing_law", "name": request.name,
             "theorem": {"name": LINEARIZING_LAW, "citation": CITATION}, "instantiation": inst,
             "claims": {"relative_degree": r,
@@ -299,10 +285,7 @@ def generate(system: System, request: CertificateRequest) -> Generated:
     certified = _error_lyapunov(system, request, r, inst["designs"][0]["P"]) if feedback else None
     evidence = {"determinant_zero_set": zeros, "determinant_poles": poles,
                 "law_characters": sum(len(u) for u in inst["law"]["u"]) if inst["law"] else 0,
-                "designs": {d["name"]: {"closed_loop_eigenvalues": sorted(
-                    complex(z).real for z in np.linalg.eigvals(_chains(r)[0] - _chains(r)[1] @ np.array(
-                        [[float(Fraction(x)) for x in row] for row in d["gain"]])))}
-                    for d in inst["designs"]}}
+                "designs": {d["name"]: {"closed_loop_eigenvalues": eig} for d, eig in designs}}
     return Generated(cert, evidence, certified)
 
 

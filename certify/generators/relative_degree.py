@@ -24,6 +24,7 @@ from certify.generators.render import quotient_text
 from certify.kernel import lie
 from certify.kernel import numbers as nb
 from certify.kernel import schema as sc
+from certify.kernel.algebra import Quo
 from certify.kernel.errors import DomainError, FormatError, Undecidable
 from certify.kernel.statements import RELATIVE_DEGREE
 
@@ -81,16 +82,31 @@ def orders(st: lie.Instance) -> list[int]:
     return r
 
 
+def output_instance(canonical: sc.System, texts: list[str], r: list[int], point: dict[str, fmpq],
+                    variables: tuple[str, ...] = ()) -> lie.Instance:
+    """The kernel's Lie-derivative instance of the outputs ``texts`` (no rank or determinant claimed), with
+    ``variables`` added to its algebra after the inputs."""
+    allowed = [*(p for p, _ in canonical.parameters), *canonical.states]
+    return lie.Instance(canonical, {
+        "outputs": [sc.expression(t, "outputs", allowed) for t in texts], "outputs_text": texts,
+        "relative_degree": r, "point": point, "rank": len(texts), "determinant": None,
+        "determinant_text": None, "variables": list(variables)})
+
+
+def value_at(st: lie.Instance, q: Quo, point: dict[str, fmpq]) -> Any:
+    """q at ``point`` (exact or a ball at the kernel's working precision); the point becomes st's."""
+    st.d["point"] = point
+    with nb.working_precision():
+        return lie._value(st, q, lie._point(st))
+
+
 def _rank_at(st: lie.Instance, point: dict[str, fmpq]) -> int:
     """The largest size of a minor of A proved non-zero at ``point``."""
-    st.d["point"] = point
-    a, best = st.decoupling(), 0
-    with nb.working_precision():
-        values = lie._point(st)
-        for size in range(1, min(len(a), len(a[0])) + 1):
-            if any(nb.sign(lie._value(st, lie._det(st.algebra(), lie._sub(a, r, c)), values)) not in (0, None)
-                   for r, c in lie._minors(a, size)):
-                best = size
+    a, alg, best = st.decoupling(), st.algebra(), 0
+    for size in range(1, min(len(a), len(a[0])) + 1):
+        if any(nb.sign(value_at(st, lie._det(alg, lie._sub(a, r, c)), point)) not in (0, None)
+               for r, c in lie._minors(a, size)):
+            best = size
     return best
 
 

@@ -24,7 +24,7 @@ derivatives, e = ξ − ξ* obeys ė = (A − BK)e, so eᵀPe ≤ e^(−2λt)·e
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from functools import partial
 from typing import Any
 
@@ -52,23 +52,26 @@ DESIGN = ("name", "gain", "P", "decay_rate")
 MAX_CHAIN, MAX_DESIGNS, MAX_STATES = 4, 4, 16
 
 
+def brunovsky(r: Sequence[int]) -> tuple[fmpq_mat, fmpq_mat]:
+    """(A, B) of the chains of integrators of lengths r: ξ̇_{i,k} = ξ_{i,k+1}, ξ̇_{i,r_i−1} = v_i."""
+    n = sum(r)
+    a, b, row = fmpq_mat(n, n), fmpq_mat(n, len(r)), 0
+    for i, ri in enumerate(r):
+        for k in range(ri):
+            if k + 1 < ri:
+                a[row, row + 1] = 1
+            else:
+                b[row, i] = 1
+            row += 1
+    return a, b
+
+
 class Instance(lie.Instance):
     """:class:`lie.Instance` of the (extended) system, with the chains' coordinates."""
 
     def chains(self) -> list[tuple[int, int]]:
         """ξ's coordinates in order: (output i, derivative k) for k < r_i."""
         return [(i, k) for i, r in enumerate(self.d["relative_degree"]) for k in range(r)]
-
-    def brunovsky(self) -> tuple[fmpq_mat, fmpq_mat]:
-        """(A, B) of the chains of integrators ξ̇_{i,k} = ξ_{i,k+1}, ξ̇_{i,r_i−1} = v_i."""
-        coords, m = self.chains(), len(self.d["relative_degree"])
-        a, b = fmpq_mat(len(coords), len(coords)), fmpq_mat(len(coords), m)
-        for row, (i, k) in enumerate(coords):
-            if k + 1 < self.d["relative_degree"][i]:
-                a[row, row + 1] = 1
-            else:
-                b[row, i] = 1
-        return a, b
 
     def reference(self) -> list[Quo]:
         """ξ*: each output at the equilibrium's state, its derivatives 0."""
@@ -142,7 +145,7 @@ def _gain(st: Instance, d: Mapping[str, Any]) -> fmpq_mat:
 
 
 def _designs(st: Instance) -> tuple[str, str]:
-    a, b = st.brunovsky()
+    a, b = brunovsky(st.d["relative_degree"])
     out = []
     for d in st.d["designs"]:
         k, p, rate = _gain(st, d), fmpq_mat(d["P"]), d["decay_rate"]
