@@ -446,7 +446,7 @@ input u
 der q = w
 der w = {rhs}
 output y = q
-equilibrium e: q = 1, w = 0, u = 0
+equilibrium e: q = 1, w = 0, u = {-1 if "1/q" in rhs else 0}
 """, "undefined.sys")
     law = "v1 - 1/q" if "1/q" in rhs else "v1"
     cert = {"id": "linearizing_law@e", "kind": "linearizing_law", "name": None,
@@ -457,15 +457,16 @@ equilibrium e: q = 1, w = 0, u = 0
                               "equilibrium": "e", "designs": []},
             "claims": {"relative_degree": [2], "decay_rates": {}},
             "obligations": [{"name": o, "method": "exact", "hint": {}} for o in linearization.ORDER]}
-    got, name, detail = _failing(_document(system, cert))
-    assert got == verdict and name == "rank_at_point" and "denominator" in detail
+    c = _verdict(_document(system, cert))  # the equilibrium of a system defined nowhere is not checked either
+    rank = next(o for o in c.obligations if o.name == "rank_at_point")
+    assert (c.verdict, rank.verdict) == (verdict, verdict) and "denominator" in rank.detail, rank.detail
 
 
 def test_a_defined_system_with_a_pole_says_where_it_holds(tmp_path):
     """With 1/q in f (x° = (1, 0)), the relative degree holds where the expressions are defined, not at every
     state."""
     text = PENDULUM.replace("der w = -g*sin(q) - w/10 + u", "der w = 1/q + u").replace(
-        "equilibrium down: q = 0", "equilibrium down: q = 1")
+        "equilibrium down: q = 0, w = 0, u = 0", "equilibrium down: q = 1, w = 0, u = -1")
     system = parse(text, "pole.sys")
     doc = _generated(system)
     c = _verdict(doc)

@@ -32,10 +32,11 @@ from certify.kernel import numbers as nb
 from certify.kernel import obligations as ob
 from certify.kernel import schema as sc
 from certify.kernel.algebra import Algebra, Quo
-from certify.kernel.errors import FormatError
+from certify.kernel.equilibrium import at_rest
+from certify.kernel.errors import DomainError, FormatError, Undecidable
 from certify.kernel.evaluate import evaluate, evaluate_parameters
-from certify.kernel.lyapunov import identity
-from certify.kernel.obligations import reject, undecided
+from certify.kernel.lyapunov import closed_loop, identity
+from certify.kernel.obligations import Outcome, reject, undecided
 from certify.kernel.schema import System, join
 from certify.kernel.statements import FEEDBACK_LINEARIZATION, fill, number
 from certify.kernel.verdict import CertificateVerdict
@@ -83,14 +84,19 @@ def _span_text(n: int) -> str:
 
 
 def _where(st: Instance) -> str:
-    """x° in words, naming the instantiation's equilibrium when x° is it."""
+    """x° in words, naming the instantiation's equilibrium when x° is its state and f(x°, u*) = 0 exactly
+    (:func:`~certify.kernel.equilibrium.at_rest`): the word is said only when it is checked."""
     d, s = st.d, st.system
     where = "x° = (" + ", ".join(f"{x} = {number(d['point'][x])}" for x in s.states) + ")"
     if d["equilibrium"] is not None:
         params = evaluate_parameters(s.parameters)
         values = [evaluate(e, params) for e in s.equilibria[d["equilibrium"]][0]]
         if all(isinstance(v, fmpq) and v == d["point"][x] for v, x in zip(values, s.states, strict=True)):
-            where += f", equilibrium '{d['equilibrium']}'"
+            try:
+                at_rest(s, d["equilibrium"], closed_loop(s))
+                where += f", equilibrium '{d['equilibrium']}'"
+            except (Outcome, DomainError, Undecidable):
+                pass
     return where
 
 

@@ -14,8 +14,9 @@ from flint import fmpq, fmpq_mat
 
 from certify.kernel import obligations as ob
 from certify.kernel import schema as sc
+from certify.kernel.equilibrium import at_rest, point
 from certify.kernel.errors import FormatError
-from certify.kernel.evaluate import evaluate, evaluate_parameters, jacobian_at
+from certify.kernel.evaluate import jacobian_at
 from certify.kernel.expr import degree
 from certify.kernel.linalg import Matrix, charge_product, controllability, matrices, minor, rank
 from certify.kernel.numbers import Value, is_zero, show
@@ -72,31 +73,18 @@ def require_ordinary(system: System, kind: str) -> None:
         raise FormatError(singular_refusal(kind, system.fast, system.perturbation))
 
 
-def point(system: System, equilibrium: str | None) -> dict[str, Value]:
-    """Parameters, then states and inputs bound to the equilibrium (the origin when ``None``)."""
-    env = evaluate_parameters(system.parameters)
-    if equilibrium is not None and equilibrium not in system.equilibria:
-        raise FormatError(f"the system has no equilibrium '{equilibrium}'")
-    xs, us = system.equilibria[equilibrium] if equilibrium is not None else ((), ())
-    values = [evaluate(e, env) for e in xs + us] or [fmpq(0)] * (len(system.states) + len(system.inputs))
-    env.update(zip(system.states + system.inputs, values, strict=True))
-    return env
-
-
 def _equilibrium(st: _State, hint: dict[str, object], path: str) -> tuple[str, str]:
     s = st.system
     for name, f in zip(s.states, s.dynamics, strict=True):
         if st.equilibrium is None and degree(f, frozenset(s.states + s.inputs)) > 1:
             raise _reject(f"equilibrium null needs dynamics affine in the states and inputs, but f_{name} is "
                           "not (syntactically)")
-    where = "the origin" if st.equilibrium is None else f"equilibrium '{st.equilibrium}'"
     st.env = point(s, st.equilibrium)
-    method = ob.vanish([f"f_{x}" for x in s.states], [evaluate(f, st.env) for f in s.dynamics], where)
+    method, words = at_rest(s, st.equilibrium, s.dynamics)
     if st.equilibrium is None:
         return method, ("the dynamics are affine in the states and inputs and f(0, 0) = 0 exactly, "
                         "so (A, B) is the system itself")
-    at = ", ".join(f"{x} = {show(st.env[x])}" for x in s.states + s.inputs)
-    return method, f"f(x*, u*) = 0 at {where} ({at}); the theorem concerns the linearization there"
+    return method, f"{words}; the theorem concerns the linearization there"
 
 
 def _linearization(st: _State, hint: dict[str, object], path: str) -> tuple[str, str]:

@@ -3,7 +3,8 @@ chains of integrators, exactly, then the linear error dynamics certified by an L
 
 The plant ẋ = f(x, u) may first be extended dynamically: one input u_k is replaced by a law ψ(x, ν, u_−k)
 and ν gets a chain of integrators ν^(q) = w_k, a new input (``extension``; the crane's u3 with ÿ3 = ν,
-ν̈ = w3). On that (extended) system the kernel checks, composing :mod:`certify.kernel.lie`:
+ν̈ = w3). The named equilibrium is one of the plant as written, f(x*, u*) = 0 exactly (``equilibrium``). On
+that (extended) system the kernel checks, composing :mod:`certify.kernel.lie`:
 
 - the vector relative degree (r_1, …, r_m) of the outputs, det A(x) ≡ D(x) for the square decoupling
   matrix and D(x°) ≠ 0 at the certificate's point (``control_affine``, ``lower_orders``, ``determinant``,
@@ -35,9 +36,10 @@ from certify.kernel import numbers as nb
 from certify.kernel import obligations as ob
 from certify.kernel import schema as sc
 from certify.kernel.algebra import Quo
+from certify.kernel.equilibrium import at_rest
 from certify.kernel.errors import FormatError
 from certify.kernel.expr import Name, substitute
-from certify.kernel.lyapunov import identity
+from certify.kernel.lyapunov import closed_loop, identity
 from certify.kernel.obligations import reject, undecided
 from certify.kernel.schema import System, join
 from certify.kernel.statements import LINEARIZING_LAW, equilibrium, fill, number
@@ -45,8 +47,8 @@ from certify.kernel.verdict import CertificateVerdict
 
 KEYS = ("outputs", "relative_degree", "extension", "law", "point", "determinant", "equilibrium", "designs")
 CLAIMS = ("relative_degree", "decay_rates")
-ORDER = ("extension", "control_affine", "lower_orders", "determinant", "rank_at_point", "law", "chart",
-         "designs")
+ORDER = ("equilibrium", "extension", "control_affine", "lower_orders", "determinant", "rank_at_point", "law",
+         "chart", "designs")
 EXTENSION = ("input", "law", "states", "input_name", "output", "order")
 DESIGN = ("name", "gain", "P", "decay_rate")
 MAX_CHAIN, MAX_DESIGNS, MAX_STATES = 4, 4, 16
@@ -79,6 +81,13 @@ class Instance(lie.Instance):
         at = dict(zip(self.system.states, state, strict=False))
         return [alg.convert(substitute(self.d["outputs"][i], at)) if k == 0 else alg.num(fmpq(0))
                 for i, k in self.chains()]
+
+
+def _equilibrium(st: Instance) -> tuple[str, str]:
+    """The named equilibrium is one of the plant as written (before any extension): f(x*, u*) = 0, each
+    input given by the system's feedback law where it has one."""
+    plant = st.d["plant"]
+    return at_rest(plant, st.d["equilibrium"], closed_loop(plant))
 
 
 def _extension(st: Instance) -> tuple[str, str]:
@@ -161,7 +170,8 @@ def _designs(st: Instance) -> tuple[str, str]:
                      if out else "no design")
 
 
-_CHECKS = {"extension": _extension, "control_affine": lie._control_affine, "lower_orders": lie._lower_orders,
+_CHECKS = {"equilibrium": _equilibrium, "extension": _extension, "control_affine": lie._control_affine,
+           "lower_orders": lie._lower_orders,
            "determinant": lie._determinant, "rank_at_point": lie._rank_at_point, "law": _law, "chart": _chart,
            "designs": _designs}
 
@@ -258,7 +268,7 @@ def instantiate(cert: Mapping[str, object], system: System, path: str) -> Instan
         raise FormatError("linearizing_law is about an ordinary system, not a singularly perturbed one")
     params = [name for name, _ in system.parameters]
     ext = _read_extension(inst["extension"], join(ip, "extension"), system, params)
-    plant = [*params, *system.states]  # the outputs' names: not the extension's states (ξ* is constant)
+    plant, names = system, [*params, *system.states]  # the outputs' names: not the extension's (ξ* constant)
     system = system if ext is None else _extended(system, ext)
     op = join(ip, "outputs")
     texts = [sc.string(e, join(op, i)) for i, e in enumerate(sc.array(inst["outputs"], op, lie.MAX_OUTPUTS))]
@@ -304,7 +314,7 @@ def instantiate(cert: Mapping[str, object], system: System, path: str) -> Instan
         law = {"inputs": variables, "u": expressions, "u_text": law_texts}
     det_text = sc.string(inst["determinant"], join(ip, "determinant"))
     d: dict[str, Any] = {
-        "outputs": [sc.expression(t, join(op, i), plant) for i, t in enumerate(texts)],
+        "outputs": [sc.expression(t, join(op, i), names) for i, t in enumerate(texts)], "plant": plant,
         "outputs_text": texts, "relative_degree": r, "point": point, "rank": m, "determinant_text": det_text,
         "determinant": sc.expression(det_text, join(ip, "determinant"), allowed), "extension": ext,
         "law": law, "equilibrium": eq, "designs": designs, "variables": variables, "expressions": expressions}

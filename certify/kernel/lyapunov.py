@@ -13,7 +13,6 @@ from dataclasses import dataclass, field
 from functools import partial
 from typing import Any
 
-from flint import arb as arb_type
 from flint import arb_mat, fmpq, fmpq_mat, fmpq_mpoly
 
 from certify.kernel import covers
@@ -21,10 +20,11 @@ from certify.kernel import numbers as nb
 from certify.kernel import obligations as ob
 from certify.kernel import schema as sc
 from certify.kernel.algebra import MAX_DEGREE, Algebra, Quo
-from certify.kernel.errors import FormatError, Undecidable
+from certify.kernel.equilibrium import exactly, point
+from certify.kernel.errors import FormatError
 from certify.kernel.evaluate import evaluate, jacobian_at
 from certify.kernel.expr import Call, Expr, Num, degree, substitute
-from certify.kernel.kalman import point, require_ordinary
+from certify.kernel.kalman import require_ordinary
 from certify.kernel.linalg import charge_elimination, charge_product, ldlt_failing_pivot, matrices, rank
 from certify.kernel.numbers import Value, show
 from certify.kernel.obligations import reject, undecided
@@ -155,21 +155,8 @@ def check_equilibrium(c: ClosedLoop) -> tuple[str, str]:
 
 
 def _exactly(c: ClosedLoop, v: Value, q: Callable[[], Quo]) -> Value:
-    """A ball ``v`` replaced by the exact value at x* of the quotient ``q()`` when, with the states set to
-    x* and reduced to normal form, no atom is left (e.g. −sin q + sin q at q = 1/2)."""
-    if not isinstance(v, arb_type):
-        return v
-    try:
-        alg, (num, den) = c.algebra(), q()
-        images = list(alg.gens[:2 * alg.k]) + [alg.const(x) for x in c.xstar()] + [alg.gens[-1]]
-        bits = max(alg.bits(x) for x in images[2 * alg.k:-1])  # compose raises x* to powers ≤ the degree
-        nb.charge(sum(len(p) * (alg.words + p.total_degree() * bits // 64) for p in (num, den)))
-        num, den = (alg.nf(p.compose(*images)) for p in (num, den))
-    except Undecidable:
-        return v
-    if num.is_zero() or (num.is_constant() and den.is_constant() and not den.is_zero()):
-        return fmpq(0) if num.is_zero() else num.leading_coefficient() / den.leading_coefficient()
-    return v
+    """:func:`~certify.kernel.equilibrium.exactly` at x*."""
+    return exactly(c.algebra(), c.xstar(), v, q)
 
 
 def jacobian(c: ClosedLoop) -> list[list[Value]]:

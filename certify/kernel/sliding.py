@@ -40,7 +40,7 @@ from typing import Any
 
 from flint import fmpq, fmpq_mat
 
-from certify.kernel import covers
+from certify.kernel import covers, domain
 from certify.kernel import numbers as nb
 from certify.kernel import obligations as ob
 from certify.kernel import schema as sc
@@ -346,18 +346,47 @@ def _root(s: Value) -> Value:
     return nb.neg(r) if nb.sign(s) == -1 else r
 
 
+def leaf_env(st: Instance, box: covers.Box) -> dict[str, Value]:
+    """The parameters and every state but the integral one as balls on one box of the cover: the block
+    states from their coordinates, z_s = (s − Σ_{j ≠ z_s} aⱼxⱼ)/a_{z_s}."""
+    s, a, inside = st.system, st.coefficients(), st.block_states()
+    env: dict[str, Value] = {**st.params(), **dict(zip(inside, covers.balls(box), strict=False))}
+    sball = covers.balls(box[len(inside):len(inside) + 1])[0]
+    rest = nb.sub(sball, covers.dot([a[s.states.index(x)] for x in inside], [env[x] for x in inside]))
+    env[st.d["state"]] = nb.div(rest, a[s.states.index(st.d["state"])])
+    return env
+
+
+def _written(st: Instance) -> dict[str, Expr]:
+    """Every expression of the closed loop as written (the laws substituted), keyed by its words."""
+    if "written" not in st.cache:
+        rates = {f"the rate of {x}": f for x, f in zip(st.system.states, st.f, strict=True)}
+        st.cache["written"] = {**rates, "Δ": st.d["perturbation"], "the sliding variable": st.d["sliding"]}
+    written: dict[str, Expr] = st.cache["written"]
+    return written
+
+
+def _defined(st: Instance, box: covers.Box) -> None:
+    """Inconclusive unless every written expression is defined on the whole box (see
+    :mod:`~certify.kernel.domain`): the identities were checked on reduced quotients, the bounds on Δ alone.
+    For the super-twisting law the integral state is v = (ζ2/μ − Δ)/β there."""
+    env = leaf_env(st, box)
+    if st.sta:
+        g, zeta2 = st.d["gains"], covers.balls(box[-1:])[0]
+        delta = domain.enclosure(st.d["perturbation"], env)
+        env[st.d["integral"]] = nb.div(nb.sub(nb.div(zeta2, g["mu"]), delta), g["beta"])
+    domain.defined_on(_written(st), env, f"the box {covers.show_box(box)}")
+
+
 def leaf_values(st: Instance, box: covers.Box) -> dict[str, Value]:
     """The enclosures on one box of the cover of what the constants bound: Δ, and for the super-twisting
     law R0, R1, the exogenous part of Δ̇ (``delta_t``) and each plant partial derivative of Δ
     (``delta_z <x>``)."""
     s, d = st.system, st.d
     inside, a = st.block_states(), st.coefficients()
-    env: dict[str, Value] = {**st.params(), **dict(zip(inside, covers.balls(box), strict=False))}
+    env = leaf_env(st, box)
     zs, v = d["state"], d["integral"]
     j_s = s.states.index(zs)
-    sball = covers.balls(box[len(inside):len(inside) + 1])[0]
-    rest = nb.sub(sball, covers.dot([a[s.states.index(x)] for x in inside], [env[x] for x in inside]))
-    env[zs] = nb.div(rest, a[j_s])
     out = {"delta": evaluate(d["perturbation"], env)}
     if not st.sta:
         return out
@@ -378,7 +407,9 @@ def leaf_values(st: Instance, box: covers.Box) -> dict[str, Value]:
 
 
 def _leaf(st: Instance, label: str, box: covers.Box, path: str) -> None:
-    """The check of one leaf: each enclosure of :func:`leaf_values` is at most its constant in size."""
+    """The check of one leaf: the written expressions are defined on it, and each enclosure of
+    :func:`leaf_values` is at most its constant in size."""
+    _defined(st, box)
     for key, value in leaf_values(st, box).items():
         name = key.split(" ")[0]
         what = f"|∂Δ/∂{key.split(' ')[1]}| ≤ δ_z" if " " in key else f"|{_NAMES[name]}| ≤ {name}"
@@ -392,7 +423,8 @@ def _bounds(st: Instance) -> tuple[str, str]:
     leaves = covers.walk(st.d["cover"], "cover", box(st), ("bounds",),
                          lambda label, box, path: _leaf(st, label, box, path))
     what = "|Δ| ≤ δ" if not st.sta else "|Δ| ≤ δ, |R0| ≤ R̄0, |R1| ≤ R̄1, δ_t and δ_z"
-    return "rigorous", f"{what} on every one of {leaves} leaf boxes covering Λ's box (arb)"
+    return "rigorous", (f"every written expression is defined and {what} on every one of {leaves} leaf boxes "
+                        "covering Λ's box (arb)")
 
 
 def _theta(st: Instance) -> fmpq:
