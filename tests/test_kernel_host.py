@@ -13,8 +13,10 @@ before the pinned one must be decided, and the ones after are not reached once i
 from __future__ import annotations
 
 import itertools
+import json
 from collections.abc import Callable
 from fractions import Fraction
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -23,8 +25,9 @@ from test_host import CLAIMS, generated_document, pair
 from test_kernel_composite import obligation
 from test_kernel_lyapunov import assert_rejected, tamper
 
-from certify.kernel import host
+from certify.kernel import host, verify_document
 from certify.kernel.errors import Undecidable
+from certify.kernel.expr import parse_expression
 from certify.kernel.obligations import Outcome
 from certify.kernel.schema import read_system
 
@@ -33,6 +36,7 @@ Box = list[tuple[Fraction, Fraction]]
 #: D_j of docs/formats.md (the least common denominator of the powers of |z_j| in the system, I and u0):
 #: host_r1 has √|z| (2); host_r2 has |z1|^(4/3) (3) and only integer powers of |z2| (1).
 POWERS = {"host_r1": (2,), "host_r2": (3, 1)}
+PROOFS = Path(__file__).resolve().parents[1] / "proofs"
 
 
 @pytest.fixture(scope="module")
@@ -43,6 +47,12 @@ def r1() -> Doc:
 @pytest.fixture(scope="module")
 def r2() -> Doc:
     return generated_document("host_r2")
+
+
+@pytest.fixture(scope="module")
+def r1_proof() -> Doc:
+    """The committed proofs/host_r1.cert.json (the host certificate first, then sliding_mode)."""
+    return json.loads((PROOFS / "host_r1.cert.json").read_text())  # type: ignore[no-any-return]
 
 
 @pytest.fixture(scope="module")
@@ -333,3 +343,123 @@ def test_r1_each_claim_changed_is_rejected(r1, key: str):
     def change(d: Doc) -> None:
         d["certificates"][0]["claims"][key] = "12345/1000"
     assert_rejected(tamper(r1, change), "claims", f"claims.{key}: claimed 2469/200")
+
+
+# ---- transcendental factors (issue 24.2) ------------------------------------------------------------------
+# Built from the committed proof: u0 and the rate of z changed together (ż = kP·u0 + kI·ξ), so that
+# `structure` still holds and `homogeneity` is the obligation that decides.
+
+COS_U0 = "-sqrt(abs(z))*sign(z)*cos(pi*(1 - abs(z)))"
+
+
+def loop_u0(u0: str) -> Callable[[Doc], None]:
+    """host_r1 with u0 replaced and the rate of z = kP*u0 + kI*xi to match."""
+    return both(lambda d: inst(d).update(u0=u0), dynamics(z=f"kP*({u0}) + kI*xi"))
+
+
+def test_the_committed_host_proofs_verify():
+    for name in ("host_r1", "host_r2", "host_r1_perturbed"):
+        doc = json.loads((PROOFS / f"{name}.cert.json").read_text())
+        assert verify_document(doc).verdict == "verified", name
+
+
+def test_r1_a_cos_factor_in_u0_is_rejected_at_homogeneity(r1_proof):
+    # By hand, with ξ = 0 and V1 = |z|: V̇1 = sign(z)·kP·u0 = 2·(−√0.1·cos(0.9π)) ≈ +0.60 at z = 0.1, where the
+    # certificate would claim V̇1 ≤ −c·V1^(1/2) < 0; at |z| = 1, cos(0) = 1, so u0 is host_r1's own on the
+    # sphere and only the degree check can see it.
+    z = 0.1
+    assert np.sign(z) * 2 * (-np.sqrt(z) * np.cos(np.pi * (1 - z))) > 0.6
+    changed = tamper(r1_proof, loop_u0(COS_U0))
+    assert obligation(changed, "structure")[0] == obligation(changed, "z_sphere")[0] == "verified"
+    assert_rejected(changed, "homogeneity", "u0", "cos(pi*(1 - abs(z)))", "not homogeneous")
+
+
+@pytest.mark.parametrize(("u0", "factor", "structure"), [
+    ("-sqrt(abs(z))*sign(z)*(1 + sin(z)/10)", "sin(z)", "verified"),
+    # exp is outside the exact algebra: structure cannot decide, homogeneity still names the factor
+    ("-sqrt(abs(z))*sign(z)*exp(z)", "exp(z)", "inconclusive"),
+])
+def test_r1_a_transcendental_factor_in_u0_is_rejected_at_homogeneity(r1_proof, u0: str, factor: str,
+                                                                      structure: str):
+    changed = tamper(r1_proof, loop_u0(u0))
+    assert obligation(changed, "structure")[0] == structure
+    assert_rejected(changed, "homogeneity", "u0 holds the transcendental factor", factor)
+
+
+def test_r1_a_sin_term_in_inner_is_rejected_at_homogeneity(r1_proof):
+    # ∂I is read from I's monomials, so structure cannot decide; the degree check names the factor.
+    changed = tamper(r1_proof, lambda d: inst(d).update(inner="z^2*abs(z)*(1 + sin(z)/10)"))
+    assert obligation(changed, "structure")[0] == "inconclusive"
+    assert_rejected(changed, "homogeneity", "I holds the transcendental factor", "sin(z)")
+
+
+def test_r1_a_sin_in_the_base_of_a_power_of_a_rate_is_rejected_at_homogeneity(r1_proof):
+    # (2 + sin(z))^(1/2) − (2 + sin(z))^(1/2) = 0: the rate is host_r1's, but the power's base has no degree.
+    rate = "kP*(-sqrt(abs(z))*sign(z)) + kI*xi + (2 + sin(z))^(1/2) - (2 + sin(z))^(1/2)"
+    changed = tamper(r1_proof, dynamics(z=rate))
+    assert obligation(changed, "structure")[0] == "verified"
+    assert_rejected(changed, "homogeneity", "the base", "sin/cos", "not homogeneous")
+
+
+def test_r1_a_cos_of_a_constant_argument_has_degree_0(r1_proof):
+    # cos(π·sign(z))² = 1 for z ≠ 0: u0 is host_r1's own as a function, and the certificate still verifies.
+    changed = tamper(r1_proof, loop_u0("-sqrt(abs(z))*sign(z)*cos(pi*sign(z))^2"))
+    assert verify_document(changed).certificates[0].verdict == "verified"
+
+
+@pytest.mark.parametrize("text", [COS_U0, "-(a + b)^2/(c*d) - -e", "2^(1/2)*x^-1", "(x*y)^(z - 1)",
+                                  "-3*sign(3*z2*abs(z2) + 3*abs(z1)^(4/3)*sign(z1))*abs(z1)^(1/4)"])
+def test_show_writes_an_expression_the_grammar_reads_back(text: str):
+    assert parse_expression(host.show(parse_expression(text))) == parse_expression(text)
+
+
+# ---- the domain of the written expressions (issue 17.2) ---------------------------------------------------
+# The exact algebra cancels (ξ − 1)/(ξ − 1) and z/z, so the identities hold while the written rate is
+# undefined on ξ = 1 or z = 0; in the orthant σ, z = σ·t_z² (D = 2, POWERS), so z/z divides by ±t_z².
+
+R1_Z = "kP*(-sqrt(abs(z))*sign(z)) + kI*xi"
+
+
+@pytest.mark.parametrize(("change", "where", "denominator"), [
+    (dynamics(xi="-kI*sign(z)*(xi - 1)/(xi - 1)"), "the rate of xi", "xi"),
+    (dynamics(z=f"({R1_Z})*z/z"), "the rate of z", "t_z^2"),
+    # a denominator inside a power's base, cancelled before the power is read (no power of |z| itself is
+    # written now, so D = 1 and z = σ·t_z)
+    (loop_u0("-sqrt(abs(z)*z/z)*sign(z)"), "u0", "t_z"),
+])
+def test_r1_a_cancelling_denominator_is_not_verified_at_structure(r1_proof, change, where: str,
+                                                                  denominator: str):
+    verdict, detail = obligation(tamper(r1_proof, change), "structure")
+    assert verdict == "inconclusive", detail
+    assert where in detail and denominator in detail.split("the denominator")[1], detail
+
+
+def test_r1_a_denominator_that_vanishes_nowhere_verifies(r1_proof):
+    # 2 + cos(ξ) ≥ 1: the written rate is defined everywhere.
+    changed = tamper(r1_proof, dynamics(z=f"({R1_Z})*(2 + cos(xi))/(2 + cos(xi))"))
+    assert verify_document(changed).certificates[0].verdict == "verified"
+
+
+@pytest.mark.parametrize(("extra", "words"), [
+    # z² − ξ⁴ (homogeneous: both of degree 2) is −1 at (0, 1): the square root is undefined there, while the
+    # z-sphere (ξ = 0) sees z² − ξ⁴ = 1
+    ("sqrt(z^2 - xi^4) - sqrt(z^2 - xi^4)", ["the rate of z", "xi"]),
+    # (2z²)^(−1/2) is undefined at z = 0, where the theorem reads ż = kI·ξ
+    ("(2*z^2)^(-1/2) - (2*z^2)^(-1/2)", ["the rate of z", "-1/2"]),
+    # sign(E)·|E|^(−1/2) is undefined at E = 0
+    ("sign(2*z)*abs(2*z)^(-1/2) - sign(2*z)*abs(2*z)^(-1/2)", ["the rate of z", "≤ 0"]),
+])
+def test_r1_a_cancelling_power_undefined_somewhere_is_not_verified_at_structure(r1_proof, extra: str,
+                                                                                words: list[str]):
+    verdict, detail = obligation(tamper(r1_proof, dynamics(z=f"{R1_Z} + {extra}")), "structure")
+    assert verdict == "inconclusive", detail
+    assert all(w in detail for w in words), detail
+
+
+@pytest.mark.xfail(strict=True, reason="open: sign(z_j) is read as σ_j on the closed orthant, so the value a "
+                                       "written expression takes on z_j = 0 (sign 0) is not checked")
+def test_r1_a_rate_that_differs_on_z_equal_0_is_not_verified(r1_proof):
+    # sign(z)² − 1 is 0 off z = 0 and −1 on it: the written loop has the equilibrium z = 0, ξ = 1/kI = 1/2
+    # (ż = kI·ξ − 1 = 0, ξ̇ = −kI·sign(0) = 0), so it is not globally finite-time stable.
+    changed = tamper(r1_proof, dynamics(z=f"{R1_Z} + sign(z)^2 - 1"))
+    assert verify_document(changed).certificates[0].verdict != "verified"

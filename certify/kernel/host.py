@@ -10,7 +10,9 @@ Exact part, per orthant σ of the z-signs: with z_j = σ_j·t_j^{D_j} (t_j ≥ 0
 of the powers of |z_j|), |z_j| = t_j^{D_j} and sign(z_j) = σ_j, every expression becomes a polynomial in the
 t_j, ξ and atoms (a non-integer power of a polynomial, or sign(P)·|P|^a); the kernel checks the three rates as
 identities there, with ∂_rI computed from I's monomials (C¹: every exponent of t_j is 0 or at least D_j, and
-∂_jI agrees across t_j = 0 between the two orthants), and the degrees monomial by monomial.
+∂_jI agrees across t_j = 0 between the two orthants), and the degrees monomial by monomial (a sin, cos, tan,
+exp or log of a non-constant argument has none). The written expressions are read with their domain: no
+denominator may vanish (z/z is not 1 at z = 0), and every power's base is > 0 off z = 0 (see _defined).
 
 Interval part (homogeneity extends each inequality from the unit sphere N = 1 of the homogeneous norm
 N = max_i |x_i|^{1/p_i} to every point but the origin), on covers of the faces |z_j| = 1 (z-sphere) and of
@@ -48,7 +50,7 @@ from certify.kernel.evaluate import evaluate, evaluate_parameters
 from certify.kernel.expr import Call, Expr, Name, Neg, Num, Pow, Prod, Sum, names, nodes
 from certify.kernel.lyapunov import closed_loop, identity
 from certify.kernel.numbers import Value
-from certify.kernel.obligations import reject
+from certify.kernel.obligations import reject, undecided
 from certify.kernel.schema import System, join
 from certify.kernel.statements import HOST, fill, number
 from certify.kernel.verdict import CertificateVerdict
@@ -155,7 +157,14 @@ class _Rewriter:
     def atom(self, base: Expr, q: fmpq, signed: bool) -> Expr:
         """The atom base^q (or sign(base)·|base|^q), one per distinct base polynomial, q and kind."""
         base = self(base)
-        n, d = Algebra([*self.st.t_names(), self.st.d["integral"]], self.params, [base]).convert(base)
+        xi = self.st.d["integral"]
+        if xi in names(base):
+            raise Undecidable(f"the power {q} of {show(base)}: a base in {xi} is checked at {xi} = 0 only")
+        if signed and q <= 0:
+            raise Undecidable(f"sign(E)·|E|^{q}, E = {show(base)}: an exponent ≤ 0 is undefined at E = 0")
+        alg = Algebra([*self.st.t_names(), self.st.d["integral"]], self.params, [base])
+        n, d = alg.convert(base)
+        alg.defined(alg.dens)  # a denominator inside the base, even one that cancels
         key = (f"{n}/{d}", str(q), signed)
         if key not in self.o.keys:
             self.o.keys[key] = len(self.o.atoms)
@@ -215,7 +224,9 @@ class _Rewriter:
         """(c·Π t_j^mⱼ)^q = c^q·Π t_j^(q·mⱼ) (the t_j are ≥ 0) when every q·mⱼ is an integer, c > 0 and c^q is
         rational; else None (ξ, which may be negative, is left to an atom)."""
         variables = [*self.st.t_names(), self.st.d["integral"]]
-        n, d = Algebra(variables, self.params, [base]).convert(base)
+        alg = Algebra(variables, self.params, [base])
+        n, d = alg.convert(base)
+        alg.defined(alg.dens)
         if len(n) != 1 or not d.is_constant():
             return None
         (exps,), (coef,) = n.monoms(), n.coeffs()
@@ -246,7 +257,10 @@ def _orthants(st: Instance) -> list[Orthant]:
 def _rewritten(st: Instance, o: Orthant, key: str, e: Expr) -> Expr:
     k = f"rw {o.sigma} {key}"
     if k not in st.cache:
-        st.cache[k] = _Rewriter(st, o)(e)
+        try:
+            st.cache[k] = _Rewriter(st, o)(e)
+        except Undecidable as err:
+            raise Undecidable(f"σ = {o.sigma}, {key}: {err}") from None
     out: Expr = st.cache[k]
     return out
 
@@ -258,13 +272,16 @@ def _algebra(st: Instance, o: Orthant, exprs: Sequence[Expr]) -> Algebra:
 
 def _rewrite_all(st: Instance, o: Orthant) -> dict[str, Expr]:
     exprs = {"inner": st.d["inner"], "u0": st.d["u0"],
-             **{f"rate {x}": st.rate(x) for x in (*st.d["chain"], st.d["integral"])}}
+             **{f"the rate of {x}": st.rate(x) for x in (*st.d["chain"], st.d["integral"])}}
     return {k: _rewritten(st, o, k, e) for k, e in exprs.items()}
 
 
 def _inner_poly(st: Instance, o: Orthant, alg: Algebra) -> fmpq_mpoly:
     n, dd = alg.convert(_rewritten(st, o, "inner", st.d["inner"]))
-    if not dd.is_constant() or alg.uses(n, slice(st.r + 1, None)) or alg.uses(n, slice(st.r, st.r + 1)):
+    # the generators: 2k of sin/cos, the t_j, ξ, the atoms, π
+    if alg.uses(n, slice(0, 2 * alg.k)) or alg.uses(dd, slice(0, 2 * alg.k)):
+        raise undecided("I holds a sin or cos: ∂I is read from I's monomials in the t_j only", "exact")
+    if not dd.is_constant() or alg.uses(n, slice(2 * alg.k + st.r, None)):
         raise reject("I must be a polynomial in |z_j| powers and signs of the chain states only")
     return n * (1 / dd.leading_coefficient())
 
@@ -299,42 +316,100 @@ def _weights(st: Instance) -> tuple[str, str]:
     return "exact", f"p = {[str(x) for x in p]}: κ = {number(kappa)}, p + (r + 1)κ = 0, α = 1/2"
 
 
+def _defined(st: Instance, o: Orthant, alg: Algebra, key: str, e: Expr) -> Quo:
+    """``e`` (the orthant's form of a written expression) converted, defined where the theorem reads it (the
+    domain of the written expression is part of ``structure``: the algebra cancels (ξ − 1)/(ξ − 1) and z/z):
+    every denominator met on the way vanishes nowhere (Algebra.defined), and outside ξ̇ every power
+    base^q has q > 0. That suffices for the powers: a base holds no ξ and a signed one has q > 0 (the
+    rewriter), every base is homogeneous (``homogeneity``) and > 0 on the z-sphere (``z_sphere`` evaluates
+    every power of the orthant), so it is > 0 at every z ≠ 0 of the orthant, and at z = 0 it is 0 or a
+    positive constant; ξ̇ alone may be undefined on z = 0 (docs/formats.md, host: the argument's S)."""
+    start = len(alg.dens)
+    out = alg.convert(e)
+    try:
+        alg.defined(alg.dens[start:])
+    except Undecidable as err:
+        raise undecided(f"σ = {o.sigma}, {key}: {err}", "exact") from None
+    negative = [a.q for i, a in enumerate(o.atoms)
+                if f"atom{i}_" in names(e) and a.q < 0 and names(a.base) & set(st.t_names())]
+    if negative and key != f"the rate of {st.d['integral']}":
+        raise undecided(f"σ = {o.sigma}, {key}: a power {negative[0]} < 0 of a base that is 0 at z = 0 (only "
+                        f"the rate of {st.d['integral']} may be undefined there)", "exact")
+    return out
+
+
 def _structure(st: Instance) -> tuple[str, str]:
     chain, xi, g = st.d["chain"], st.d["integral"], st.d["gains"]
     for o in _orthants(st):
         rw = _rewrite_all(st, o)
-        alg = _algebra(st, o, list(rw.values()))
-        zs = [alg.mul(alg.num(fmpq(o.sigma[j])), alg.q(alg.x(j) ** st.powers()[j])) for j in range(st.r)]
-        for i in range(st.r - 1):
-            identity(alg, alg.add(alg.convert(rw[f"rate {chain[i]}"]), alg.neg(zs[i + 1])),
-                     f"σ = {o.sigma}: ż_{i + 1} ≡ z_{i + 2}")
-        xiq = alg.q(alg.x(st.r))
-        target = alg.add(alg.mul(alg.num(g["kP"]), alg.convert(rw["u0"])), alg.mul(alg.num(g["kI"]), xiq))
-        identity(alg, alg.add(alg.convert(rw[f"rate {chain[-1]}"]), alg.neg(target)),
-                 f"σ = {o.sigma}: ż_r ≡ k_P·u0 + k_I·ξ")
         power = _inner_power(st, o)
         alg = _algebra(st, o, [*rw.values(), power])
+        f = {k: _defined(st, o, alg, k, e) for k, e in rw.items()}
+        zs = [alg.mul(alg.num(fmpq(o.sigma[j])), alg.q(alg.x(j) ** st.powers()[j])) for j in range(st.r)]
+        for i in range(st.r - 1):
+            identity(alg, alg.add(f[f"the rate of {chain[i]}"], alg.neg(zs[i + 1])),
+                     f"σ = {o.sigma}: ż_{i + 1} ≡ z_{i + 2}")
+        xiq = alg.q(alg.x(st.r))
+        target = alg.add(alg.mul(alg.num(g["kP"]), f["u0"]), alg.mul(alg.num(g["kI"]), xiq))
+        identity(alg, alg.add(f[f"the rate of {chain[-1]}"], alg.neg(target)),
+                 f"σ = {o.sigma}: ż_r ≡ k_P·u0 + k_I·ξ")
         dv = alg.mul(alg.mul(alg.num(st.d["root"]), alg.convert(power)), _d_inner(st, o, alg, st.r - 1))
-        identity(alg, alg.add(alg.convert(rw[f"rate {xi}"]), alg.mul(alg.num(g["kI"]), dv)),
+        identity(alg, alg.add(f[f"the rate of {xi}"], alg.mul(alg.num(g["kI"]), dv)),
                  f"σ = {o.sigma}: ξ̇ ≡ −k_I·∂_rV1 with ∂_rV1 = e·I^(e−1)·∂_rI")
     return "exact", (f"in each of the {2 ** st.r} orthants: ż_i ≡ z_(i+1), ż_r ≡ k_P·u0 + k_I·ξ, "
-                     "ξ̇ ≡ −k_I·∂_rV1 (V1 = I^e, ∂_rI from I's monomials)")
+                     "ξ̇ ≡ −k_I·∂_rV1 (V1 = I^e, ∂_rI from I's monomials); no denominator of I, u0 or a rate "
+                     "as written vanishes, and outside ξ̇ every power has an exponent > 0")
 
 
-def _degree(st: Instance, o: Orthant, alg: Algebra, q: Quo, what: str, atoms: bool = True) -> fmpq:
-    """The weighted degree of ``q`` (a polynomial, every monomial of one degree); an atom's degree is its
-    exponent times its base's (a base holds no atom)."""
+def show(e: Expr, tight: int = 0) -> str:
+    """``e`` in the kernel grammar, parenthesised where a looser operation (0 sum, 1 product or negation,
+    2 power) sits where a tighter one is read."""
+    if isinstance(e, Num | Name | Call):
+        text, level = (str(e.value) if isinstance(e, Num) else e.id if isinstance(e, Name)
+                       else f"{e.func}({show(e.arg)})"), 3
+    elif isinstance(e, Pow):
+        text, level = f"{show(e.base, 3)}^{show(e.exponent, 3)}", 2
+    elif isinstance(e, Neg):
+        text, level = f"-{show(e.operand, 2)}", 1
+    elif isinstance(e, Prod):
+        text, level = show(e.factors[0][1], 1) + "".join(op + show(f, 2) for op, f in e.factors[1:]), 1
+    else:
+        text, level = show(e.terms[0][1]) + "".join(f" {op} {show(t, 1)}" for op, t in e.terms[1:]), 0
+    return f"({text})" if level < tight else text
+
+
+def _transcendental(st: Instance, o: Orthant, what: str, e: Expr) -> None:
+    """Reject a sin, cos, tan, exp or log in ``e`` (as written) whose argument is not constant in orthant σ
+    (a polynomial argument that is not constant varies along the rays of the dilation, so the factor is
+    homogeneous of no degree); a sin/cos of a constant one (cos(π·sign(z))) is a constant, of degree 0.
+    Innermost first, so that exp(exp(z)) names exp(z)."""
+    for node in reversed(list(nodes(e))):
+        if isinstance(node, Call) and node.func not in ("abs", "sign", "sqrt") \
+                and names(node.arg) & set(st.d["chain"]):
+            arg = _Rewriter(st, o)(node.arg)
+            alg = _algebra(st, o, [arg])
+            if any(alg.uses(p, slice(0, -1)) for p in alg.convert(arg)):
+                raise reject(f"{what} holds the transcendental factor {show(node)}: it is not homogeneous "
+                             "(degrees are read factor by factor)")
+
+
+def _degree(st: Instance, alg: Algebra, q: Quo, what: str, atoms: Sequence[fmpq] | None = None) -> fmpq:
+    """The weighted degree of ``q`` (a polynomial, every monomial of one degree), ``atoms`` the degrees of
+    the orthant's powers (None: ``q`` is a base, which holds none); a sin/cos generator has degree 0 when
+    its argument is constant (only π), and no degree otherwise."""
+    for i in range(alg.k):
+        if any(alg.uses(p, slice(2 * i, 2 * i + 2)) for p in q) and any(alg.uses(p, slice(0, -1))
+                                                                      for p in alg.args[i]):
+            raise reject(f"{what} holds a sin/cos of {alg.show(alg.args[i][0])}: it is not homogeneous")
     if not q[1].is_constant():
         raise reject(f"{what} is not a polynomial in the orthant's coordinates")
     degrees = [st.d["weights"][j] / st.powers()[j] for j in range(st.r)] + [st.d["weights"][-1]]
-    if atoms:
-        degrees += [a.q * _degree(st, o, alg, alg.convert(a.base), f"the base of an atom of {what}", False)
-                    for a in o.atoms]
+    degrees += atoms or []
     found = set()
     for m in q[0].monoms():
         exps = m[2 * alg.k:2 * alg.k + len(degrees)]
-        if not atoms and any(m[2 * alg.k + len(degrees):-1]):
-            raise reject(f"{what} holds an atom: nested powers are not read")
+        if atoms is None and any(m[2 * alg.k + len(degrees):-1]):
+            raise reject(f"{what} holds a power: nested powers are not read")
         found.add(sum((e * w for e, w in zip(exps, degrees, strict=True)), fmpq(0)))
     if len(found) > 1:
         raise reject(f"{what} is not homogeneous: its terms have the degrees {sorted(str(x) for x in found)}")
@@ -345,15 +420,20 @@ def _homogeneity(st: Instance) -> tuple[str, str]:
     q = st.d["weights"][-1]
     for o in _orthants(st):
         rw = _rewrite_all(st, o)
-        alg = _algebra(st, o, list(rw.values()))
-        m = _degree(st, o, alg, alg.convert(rw["inner"]), "I")
+        for what, e in (("I", st.d["inner"]), ("u0", st.d["u0"])):
+            _transcendental(st, o, what, e)
+        alg = _algebra(st, o, [*rw.values(), *(a.base for a in o.atoms)])
+        atoms = [a.q * _degree(st, alg, alg.convert(a.base), f"the base {show(a.base)} of a power {a.q}")
+                 for a in o.atoms]  # every power of the orthant, the rates' too (see _defined)
+        m = _degree(st, alg, alg.convert(rw["inner"]), "I", atoms)
         if m * st.d["root"] != 2 * q:
             raise reject(f"V1 = I^{st.d['root']} has degree {m * st.d['root']}, not 2·p_(r+1) = {2 * q}")
-        du = _degree(st, o, alg, alg.convert(rw["u0"]), "u0")
+        du = _degree(st, alg, alg.convert(rw["u0"]), "u0", atoms)
         if du != q:
             raise reject(f"u0 has degree {du}, not p_r + κ = {q}")
     return "exact", (f"I is homogeneous of degree {number(2 * q / st.d['root'])} (V1 of degree "
-                     f"{number(2 * q)}) and u0 of degree {number(q)}, monomial by monomial in every orthant")
+                     f"{number(2 * q)}) and u0 of degree {number(q)}, monomial by monomial in every orthant, "
+                     "and every power's base is homogeneous")
 
 
 def _restricted(p: fmpq_mpoly, alg: Algebra, j: int) -> fmpq_mpoly:
