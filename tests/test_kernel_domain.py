@@ -120,7 +120,7 @@ def test_written_dynamics_undefined_in_the_set_do_not_verify(name: str, state: s
     assert f"the rate of {state} (as written) is not proved defined on the box [" in bad[0].detail
 
 
-#: the attacks the kernel verified before the check (the others already met an evaluation of the rate on a box)
+#: the attacks the kernel verified before the check (the others met an evaluation of the rate on a box)
 BEFORE = {("smc_dynamic", "e1"), ("smc_dynamic", "z2"), ("smc_dynamic", "z1"), ("sta", "v"),
           ("host_r1_perturbed", "xi"), ("host_r1_perturbed", "z")}
 
@@ -186,3 +186,33 @@ def test_feedback_linearizable_names_an_equilibrium_only_when_it_is_one() -> Non
     rest, moving = at("0"), at("6")
     assert rest.verdict == "verified" and "equilibrium 'target'" in rest.statement, rest.statement
     assert moving.verdict == "verified" and "equilibrium" not in moving.statement, moving.statement
+
+
+# ---- every interval/cover and global kind: a cancelled factor whose surface crosses the set ----------------
+# (proof, kind, state, factor, obligation, words): the factor vanishes at a point of the certificate's set off
+# its equilibrium (by hand: pendulum V = wᵀPw at th = 1/4, w = 0 is 3/32 < 7.499; upright at th = 3, w = 0:
+# 3/2·(π − 3)² < 0.9999; implicit_scalar's box has |u| ≤ 22/25; vanderpol V(0, 1/4) = 1/16 < 2.3; the global
+# kinds hold every point).
+ACROSS = [("pendulum", "interval_lyapunov", "w", "(th - 1/4)/(th - 1/4)", "cover", "on the box"),
+          ("pendulum_upright", "interval_lyapunov", "w", "(th - 3)/(th - 3)", "cover", "on the box"),
+          ("implicit_scalar", "singular_perturbation_lyapunov", "x", "(u - 1/10)/(u - 1/10)", "constants",
+           "the rate of x (as written) is not proved defined on the box"),
+          ("arm_pd_gravity", "lasalle", "theta2", "(theta4 - 1/4)/(theta4 - 1/4)", "derivative_identity",
+           "the denominator 1*theta4 + -1/4 may vanish"),
+          ("single_link", "lyapunov_identity", "w", "(w - 1/4)/(w - 1/4)", "derivative_identity",
+           "the denominator 1*w + -1/4 may vanish"),
+          ("vanderpol", "region_of_attraction", "x1", "(x2 - 1/4)/(x2 - 1/4)", "polynomial",
+           "not a polynomial"),
+          ("duffing", "sos_lyapunov", "x1", "(x2 - 1)/(x2 - 1)", "polynomial", "not a polynomial")]
+
+
+@pytest.mark.parametrize("name, kind, state, factor, step, words", ACROSS,
+                         ids=[f"{a[0]}-{a[1]}" for a in ACROSS])
+def test_a_cancelled_factor_crossing_the_set_does_not_verify(name: str, kind: str, state: str, factor: str,
+                                                            step: str, words: str) -> None:
+    doc = proof(name)
+    assert by_kind(doc, kind).verdict == "verified"
+    c = by_kind(rate(doc, state, f"({written(doc, state)})*{factor}"), kind)
+    bad = [o for o in c.obligations if o.verdict != "verified"]
+    assert c.verdict in ("rejected", "inconclusive") and bad[0].name == step and words in bad[0].detail, \
+        [(o.name, o.detail) for o in bad]

@@ -42,7 +42,7 @@ from typing import Any
 
 from flint import arb, arb_mat, fmpq, fmpq_mat
 
-from certify.kernel import covers
+from certify.kernel import covers, domain
 from certify.kernel import numbers as nb
 from certify.kernel import obligations as ob
 from certify.kernel import schema as sc
@@ -267,8 +267,8 @@ def leaf_matrices(st: Instance, box: covers.Box) -> dict[str, Matrix]:
     hold every value on the box (f and g are evaluated there first: no singular manifold meets it)."""
     xs, env = covers.balls(box), dict(st.c.params())
     env.update(zip(st.states, xs, strict=True))
-    for f in st.c.f:
-        evaluate(f, env)
+    domain.defined_on({f"the rate of {x}": f for x, f in zip(st.states, st.c.f, strict=True)}, env,
+                      f"the box {covers.show_box(box)}")
     fm = matrices([[evaluate(e, env) for e in row] for row in st.factor("F")])[0]
     rm, sm = (None if st.mean_value(key) else
               matrices([[evaluate(e, env) for e in row] for row in st.d[key]])[0] for key in "RS")
