@@ -188,6 +188,7 @@ def _claims(st: Instance, claims: dict[str, object], path: str) -> tuple[str, st
 def _statement(st: Instance) -> tuple[str, str]:
     d, n, where = st.d, st.n, _where(st)
     span, det = _span_text(n), f"det G(x) ≡ D(x) = {d['determinant_text']}"
+    defined = lie.where_defined(st, " and")[1]
     if st.yes:
         short = "feedback linearizable near x°"
         law = ""
@@ -197,8 +198,8 @@ def _statement(st: Instance) -> tuple[str, str]:
                    "a linearizing feedback near x°")
         prop = (f"{det} and {span} is involutive wherever D(x) ≠ 0, so the system is feedback linearizable "
                 "(local coordinates z = T(x) and a feedback u = α(x) + β(x)v give ż = Az + Bv with (A, B) in "
-                f"Brunovsky form) on a neighbourhood of every state where D(x) ≠ 0 and f is defined, an open "
-                f"set holding {where}{law}")
+                f"Brunovsky form) on a neighbourhood of every state where D(x) ≠ 0{defined}, an open set "
+                f"holding {where}{law}")
     elif d["witness"] is not None:
         i, j = d["witness"]["i"], d["witness"]["j"]
         short = "not feedback linearizable near x°"
@@ -207,9 +208,10 @@ def _statement(st: Instance) -> tuple[str, str]:
                 "that distribution is not involutive on any neighbourhood of x°, so the system is not "
                 "feedback linearizable on any neighbourhood of x°")
     else:
-        short = "not feedback linearizable on any open set"
-        prop = (f"det G(x) ≡ 0: G(x) has rank < {n} at every x, so the system is not feedback linearizable "
-                "on any open set")
+        where_defined = lie.where_defined(st, " where")
+        short = f"not feedback linearizable on any open set{where_defined[0]}"
+        prop = (f"det G(x) ≡ 0: G(x) has rank < {n} at every x{where_defined[1]}, so the system is not "
+                f"feedback linearizable on any open set{where_defined[1]}")
     values = {"short": short, "n": str(n), "property": prop}
     return fill("feedback_linearizable", FEEDBACK_LINEARIZATION, values)
 

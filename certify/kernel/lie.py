@@ -35,7 +35,7 @@ from certify.kernel.evaluate import evaluate_parameters
 from certify.kernel.lyapunov import identity
 from certify.kernel.obligations import reject, undecided
 from certify.kernel.schema import System, join
-from certify.kernel.statements import RELATIVE_DEGREE, fill, number
+from certify.kernel.statements import DEFINED, RELATIVE_DEGREE, fill, number
 from certify.kernel.verdict import CertificateVerdict
 
 KEYS = ("outputs", "relative_degree", "point", "rank", "determinant")
@@ -253,13 +253,33 @@ def _constant_determinant(st: Instance) -> bool:
     return bool(n.is_constant() and d.is_constant())
 
 
-def regular_set(st: Instance) -> str:
-    """Where the verified det A ≡ D is not 0, in words: every state when D is a (non-zero) constant, and only
-    where the expressions are defined when one has a denominator that is not a constant."""
-    text, defined = st.d["determinant_text"], "the expressions are defined" if st.algebra().dens else ""
+def has_poles(st: Instance) -> bool:
+    """Whether an expression as written (f, the outputs, D, and a kind's own: a law, ψ, a witness) divides by
+    a non-constant denominator, so that a statement over the states holds only where they are defined
+    (each is converted here: the statement does not depend on which obligations ran)."""
+    alg = st.algebra()
+    determinant = [] if st.d["determinant"] is None else [st.d["determinant"]]
+    for e in [*st.system.dynamics, *st.d["outputs"], *determinant, *st.d.get("expressions", ())]:
+        alg.convert(e)
+    return bool(alg.dens)
+
+
+def where_defined(st: Instance, joiner: str) -> tuple[str, str]:
+    """``joiner`` + "(the expressions are) defined" as a (short, long) pair when the expressions have a pole,
+    else empty: "at every state" + where_defined(st, " where")."""
+    return (f"{joiner} {DEFINED.short}", f"{joiner} {DEFINED.long}") if has_poles(st) else ("", "")
+
+
+def regular_set(st: Instance) -> tuple[str, str]:
+    """Where the verified det A ≡ D is not 0, as a scope (short, long): every state when D is a (non-zero)
+    constant, and only where the expressions are defined when one has a denominator that is not a
+    constant."""
+    text = st.d["determinant_text"]
     if _constant_determinant(st):
-        return f"at every state{' where ' + defined if defined else ''} (det A(x) ≡ {text})"
-    return f"at every state where det A(x) = {text} is not 0{' and ' + defined if defined else ''}"
+        short, long = where_defined(st, " where")
+        return f"at every state{short}", f"at every state{long} (det A(x) ≡ {text})"
+    short, long = where_defined(st, " and")
+    return f"where det A(x) ≠ 0{short}", f"at every state where det A(x) = {text} is not 0{long}"
 
 
 def _statement(st: Instance) -> tuple[str, str]:
@@ -267,16 +287,21 @@ def _statement(st: Instance) -> tuple[str, str]:
     m = len(d["outputs"])
     where = ", ".join(f"{x} = {number(d['point'][x])}" for x in st.system.states)
     if d["rank"] == m and d["determinant_text"] is not None:
-        extent = regular_set(st)
+        short, long = regular_set(st)
         if not _constant_determinant(st):
-            extent += f" (an open set holding the point {where}), and at no state of its zero set"
+            long += f" (an open set holding the point {where}), and at no state of its zero set"
     elif d["rank"] == m:
-        extent = f"at every state where A(x) has rank {m} (an open set holding the point {where})"
+        defined = where_defined(st, " and")
+        short = f"where A(x) has rank {m}{defined[0]}"
+        long = f"at every state where A(x) has rank {m}{defined[1]} (an open set holding the point {where})"
     else:
-        extent = (f"nowhere: A(x) has rank at most {d['rank']} at every x (rank {d['rank']} at {where}), so "
-                  "the decoupling matrix is singular and a dynamic extension is needed")
-    values = {"outputs": ", ".join(d["outputs_text"]), "r": ", ".join(str(x) for x in d["relative_degree"]),
-              "extent": extent, "rank": str(d["rank"])}
+        defined = where_defined(st, " where")
+        short = f"nowhere: decoupling matrix of rank at most {d['rank']} at every x{defined[0]}"
+        long = (f"nowhere: A(x) has rank at most {d['rank']} at every x{defined[1]} (rank {d['rank']} at "
+                f"{where}), so the decoupling matrix is singular and a dynamic extension is needed")
+    values: dict[str, str | tuple[str, str]] = {
+        "outputs": ", ".join(d["outputs_text"]), "r": ", ".join(str(x) for x in d["relative_degree"]),
+        "extent": (short, long), "rank": str(d["rank"])}
     return fill("relative_degree", RELATIVE_DEGREE, values)
 
 

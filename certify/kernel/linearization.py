@@ -196,20 +196,23 @@ def _claims(st: Instance, claims: dict[str, object], path: str) -> tuple[str, st
 def _statement(st: Instance) -> tuple[str, str]:
     d, ext = st.d, st.d["extension"]
     where = ", ".join(f"{x} = {number(d['point'][x])}" for x in st.system.states)
-    subject = "the outputs" if ext is None else (
+    subject = ("", "the outputs") if ext is None else (
+        f"after the dynamic extension {ext['input']} = ψ, ",
         f"after the dynamic extension {ext['input']} = ψ (so that y_{ext['output'] + 1}^({ext['order']}) = "
         f"{ext['states'][0]}) with {ext['states'][0]}^({len(ext['states'])}) = {ext['input_name']} a new "
         "input, the outputs")
+    along = (", along solutions while defined", "along every solution, while it stays where the dynamics and "
+             "the law are defined") if lie.has_poles(st) else ("", "along every solution")
     law = ("the system's feedback gives v = −K(ξ − ξ*)" if d["law"] is None else
            f"under the generated law u = α(x, v) (new inputs {', '.join(d['law']['inputs'])})")
     designs = "; ".join(f"with {x['name']}'s gain, e = ξ − ξ* obeys ė = (A − BK)e and eᵀPe ≤ "
                         f"e^(−2·{number(x['decay_rate'])}·t)·e(0)ᵀPe(0)" for x in d["designs"])
-    values = {"outputs": ", ".join(d["outputs_text"]), "r": ", ".join(str(x) for x in d["relative_degree"]),
-              "subject": subject, "extent": lie.regular_set(st), "where": where, "law": law,
-              "m": str(len(d["relative_degree"])), "designs": designs or "no linear design is claimed",
-              "at": equilibrium(st.system, d["equilibrium"])["at"], "n": str(st.n),
-              "rates": ", ".join(f"{x['name']} λ = {number(x['decay_rate'])}" for x in d["designs"])
-              or "none"}
+    values: dict[str, str | tuple[str, str]] = {
+        "outputs": ", ".join(d["outputs_text"]), "r": ", ".join(str(x) for x in d["relative_degree"]),
+        "subject": subject, "extent": lie.regular_set(st), "where": where, "law": law, "along": along,
+        "m": str(len(d["relative_degree"])), "designs": designs or "no linear design is claimed",
+        **equilibrium(st.system, d["equilibrium"]), "n": str(st.n),
+        "rates": ", ".join(f"λ = {number(x['decay_rate'])} ({x['name']})" for x in d["designs"]) or "none"}
     return fill("linearizing_law", LINEARIZING_LAW, values)
 
 

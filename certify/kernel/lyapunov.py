@@ -485,6 +485,14 @@ def _statement(c: ClosedLoop, theorem: str, inst: Mapping[str, object]) -> tuple
               "region": str(c.d.get("region", ""))}
     values.update((k, number(c.d[k])) for k in ("level", "decay_rate") if k in c.d)
     values["alpha"] = values.pop("decay_rate", "")
+    values["defined"] = ""
+    if c.kind in ("lyapunov_identity", "lasalle"):  # global: say that f_cl has no pole (derivative_identity)
+        alg = c.algebra()
+        start = len(alg.dens)
+        for e in (c.d["V"], *c.f):
+            alg.convert(e)
+        if len(alg.dens) > start:
+            values["defined"] = "; f_cl and V are defined at every state (no denominator of theirs vanishes)"
     return fill(c.kind, theorem, values)
 
 

@@ -5,11 +5,26 @@ A statement is filled only from what the kernel read and checked — the equilib
 set (global, a sublevel set, the linearization), the conclusion — never from generator text: the
 theorem's citation is a reference, not the proof's words. A certificate whose theorem name is not in
 ``THEOREMS[kind]`` exactly is rejected at ``schema``.
+
+A conclusion is a shortening of its statement, never a strengthening: every quantifier and every set the
+statement's claim is restricted to survives in it. So the restrictions are structured parts, a
+:class:`Scope` rendered twice: ``{NAME.short}`` in the conclusion ("from Λ", "near x°", "for every μ in
+(0, 0.2]"), ``{NAME.long}`` in the statement, which defines every name the short form uses ("from every
+initial state in Λ = {|s| ≤ 1} ∩ …"). A scope's words are in ``SCOPES`` when they are fixed, else the kind
+passes the pair (the relative degree's extent, by cases). tests/test_kernel_statements.py checks every
+template: each scope and each of "globally", "locally", "near", … of a statement is in its conclusion.
+
+A statement over every state of a system whose expressions divide by a non-constant denominator says where
+it holds: "where the expressions are defined" (``DEFINED``), or that they are defined at every state when
+the kernel proved that no denominator vanishes.
 """
 
 from __future__ import annotations
 
+import re
+import string
 from collections.abc import Mapping, Sequence
+from typing import NamedTuple
 
 from flint import fmpq
 
@@ -26,12 +41,46 @@ RELATIVE_DEGREE = "Vector relative degree by Lie derivatives"
 FEEDBACK_LINEARIZATION = "Full-state feedback linearization by the rank and involutivity test"
 LINEARIZING_LAW = "Exact linearization by feedback, then a quadratic Lyapunov function"
 
+
+class Scope(NamedTuple):
+    """Where, or for which parameters, a claim holds, in the two forms of a certificate's words: ``short``
+    in the conclusion, ``long`` in the statement (which defines every name ``short`` uses)."""
+
+    short: str
+    long: str
+
+
+#: Where a claim over the states of a system with poles holds: "where det A(x) ≠ 0 and defined" in a
+#: conclusion, "… and the expressions are defined" in a statement.
+DEFINED = Scope("defined", "the expressions are defined")
+
+#: kind → scope name → (short, long) templates of the scopes whose words are fixed, filled from the same
+#: values as the theorem's templates (only the scopes a theorem's templates use are filled).
+SCOPES: dict[str, dict[str, tuple[str, str]]] = {
+    "singular_perturbation": {"epsilon": ("for {range}", "for {range}")},
+    "singular_perturbation_lyapunov": {
+        "eps": ("for every ε in (0, {eps_d})", "for every ε in (0, {eps_d})"),
+        "component": ("the component of {{ν ≤ {level}}} holding it",
+                      "the connected component of {{ν ≤ {level}}} that holds it")},
+    "sliding_mode": {
+        "initial": ("from Λ", "from every initial state in Λ = {set}"),
+        "gains": ("for every μ in (0, {mu_max}]",
+                  "for every gain scale μ in (0, {mu_max}] (the system's μ = {mu}; {alphas})")},
+    "host": {"smooth": ("off z = 0", "the rate of {xi} need not be defined on z = 0, which trajectories "
+                                     "cross at isolated times")},
+    "linearizing_law": {"chart": ("near x°", "near x° = ({where})")},
+    "delay_margin": {"delay": ("for {delays} in the law of {input}",
+                               "for {delays} in the feedback law of {input}")},
+}
+
 #: kind → exact theorem name → (conclusion, statement) templates: the conclusion is the few words of a
 #: summary line, the statement says in full what was proved. Placeholders: {at} the equilibrium ("the
 #: origin" or "equilibrium 'down' (th = 0, w = 0)"), {eq} its short form ("the origin", "'down'"), {V},
-#: {level}, {alpha}, {region}; for Kalman {property} (controllable or not, with rank and modes) and
-#: {short} ("controllable", "not controllable"); for singular_perturbation {range} ("every ε in (0, 1/3]"),
-#: {fast}, {stability}, {bound}; for delay_margin {delays} ("every delay T in [0, 0.6)"), {input}, {crossing}.
+#: {level}, {alpha}, {region}, {defined} ("", or that f_cl is defined at every state); for Kalman
+#: {property} (controllable or not, with rank and modes) and {short} ("controllable", "not controllable");
+#: for singular_perturbation {range} ("every ε in (0, 1/3]"), {fast}, {stability}, {bound}; for
+#: delay_margin {delays} ("every delay T in [0, 0.6)"), {input}, {crossing}. ``{NAME.short}`` and
+#: ``{NAME.long}`` are the two forms of a scope (``SCOPES``, or a pair the kind passes: {extent}, by cases).
 THEOREMS: dict[str, dict[str, tuple[str, str]]] = {
     "kalman": {
         "Kalman rank condition": ("{short}", "the linear system {property}"),
@@ -63,13 +112,13 @@ THEOREMS: dict[str, dict[str, tuple[str, str]]] = {
         "Lyapunov direct method (exact identity)": (
             "{eq} globally exponentially stable",
             "{at} of the closed loop is globally exponentially stable, with V = {V} and V̇ = −wᵀDw (D ≻ 0) "
-            "exactly"),
+            "exactly{defined}"),
     },
     "lasalle": {
         "LaSalle invariance principle": (
             "{eq} globally asymptotically stable",
             "{at} of the closed loop is globally asymptotically stable (LaSalle: V = {V} is radially "
-            "unbounded, V̇ = −wᵀDw ≤ 0, and only x* stays in {{V̇ = 0}})"),
+            "unbounded, V̇ = −wᵀDw ≤ 0, and only x* stays in {{V̇ = 0}}){defined}"),
     },
     "interval_lyapunov": {
         ROA: ("{{V ≤ {level}}} in the region of attraction of {eq}",
@@ -77,59 +126,57 @@ THEOREMS: dict[str, dict[str, tuple[str, str]]] = {
               "attraction of {at}"),
     },
     "singular_perturbation": {
-        SINGULAR: ("{eq} {stability} for {range}",
-                   "for {range} the linearization at {at} of the singularly perturbed system ({fast}) is "
+        SINGULAR: ("{eq} {stability} {epsilon.short}",
+                   "{epsilon.long} the linearization at {at} of the singularly perturbed system ({fast}) is "
                    "Hurwitz, so {eq} is {stability}{bound}; A22 and A0 = A11 − A12·A22⁻¹·A21 are Hurwitz"),
     },
     "singular_perturbation_lyapunov": {
         COMPOSITE: (
-            "{eq} asymptotically stable for every ε in (0, {eps_d}), {{ν ≤ {level}}} in its region of "
-            "attraction",
-            "for every ε in (0, {eps_d}) {at} of the singularly perturbed system ({fast}) is asymptotically "
-            "stable, and the connected component of {{ν ≤ {level}}} that holds it lies in region '{region}' "
-            "and in its region of attraction, where ν = (1 − {weight})·V + {weight}·W, V = pᵀPp with "
-            "p = ({slow}) − x* and P = {P}, and W = |q|² with q = ({error}); the constants {constants} hold "
-            "on the region, and ε* = {eps_star} is the theorem's bound at the weight p* = {p_star}"),
+            "{eq} asymptotically stable {eps.short}, {component.short} in its region of attraction",
+            "{eps.long} {at} of the singularly perturbed system ({fast}) is asymptotically stable, and "
+            "{component.long} lies in region '{region}' and in its region of attraction, where "
+            "ν = (1 − {weight})·V + {weight}·W, V = pᵀPp with p = ({slow}) − x* and P = {P}, and W = |q|² "
+            "with q = ({error}); the constants {constants} hold on the region, and ε* = {eps_star} is the "
+            "theorem's bound at the weight p* = {p_star}"),
     },
     "sliding_mode": {
         FIRST_ORDER: (
-            "s = {s} reaches 0 within {T}",
-            "from every initial state in Λ = {set}, where s = {s}, the closed loop's Filippov solutions "
-            "stay in Λ, s reaches 0 within the time {T} and stays there, and {converging} "
-            "(ṡ = −ρ·sign(s) + Δ exactly, with |Δ| ≤ {delta} < ρ = {rho} on Λ, Δ = {Delta})"),
+            "{initial.short}, s = {s} reaches 0 within {T}",
+            "{initial.long}, where s = {s}, the closed loop's Filippov solutions stay in Λ, s reaches 0 "
+            "within the time {T} and stays there, and {converging} (ṡ = −ρ·sign(s) + Δ exactly, with "
+            "|Δ| ≤ {delta} < ρ = {rho} on Λ, Δ = {Delta})"),
         SUPER_TWISTING: (
-            "s = {s} and {beta}{v} + Δ reach 0 in finite time, for every μ in (0, {mu_max}]",
-            "for every gain scale μ in (0, {mu_max}] (the system's μ = {mu}; {alphas}) and every initial "
-            "state in Λ = {set}, the closed loop's Filippov solutions stay in Λ, s = {s} and "
+            "{gains.short} and {initial.short}: s = {s} and {beta}{v} + Δ reach 0 in finite time",
+            "{gains.long}, {initial.long}, the closed loop's Filippov solutions stay in Λ, s = {s} and "
             "w = {beta}{v} + Δ reach 0 (within the time {T} at μ = {mu}) and stay there, so that "
             "{v} = −Δ{over_beta}, and {converging}; V_μ = ζᵀP_sζ with ζ = (|s|^(1/2)·sign(s), μ·w) and "
             "P_s = {P_s}; on Λ, |s| ≤ {c}, |w| ≤ {v_max} and |Δ| ≤ {delta} (Δ = {Delta})"),
     },
     "host": {
         HOST: (
-            "the origin globally finite-time stable, W decreasing as −{d}·W^(2/3)",
+            "the origin globally finite-time stable, W decreasing as −{d}·W^(2/3) {smooth.short}",
             "the origin of the HOST closed loop (chain {chain}, integral state {xi}; u0 = {u0}, V1 = {V1}; "
             "weights {weights}) is globally finite-time stable: W = (V1 + {xi}²/2)^(3/2) − {A}·z_r·{xi} lies "
             "between V^(3/2)/2 and 3V^(3/2)/2 (V = V1 + {xi}²/2) and Ẇ ≤ −{d}·W^(2/3), so every trajectory "
             "reaches the origin within 3·W(0)^(1/3)/{d}; along ż = (z_2, …, k_P·u0), V̇1 ≤ −{c}·V1^(1/2); "
-            "with the rate of {xi} perturbed by any |ρ(t)| ≤ {delta_star}, Ẇ ≤ −({d}/2)·W^(2/3) still; the "
-            "rate of {xi} need not be defined on z = 0, which trajectories cross at isolated times"),
+            "with the rate of {xi} perturbed by any |ρ(t)| ≤ {delta_star}, Ẇ ≤ −({d}/2)·W^(2/3) still; "
+            "{smooth.long}"),
     },
     "relative_degree": {
         RELATIVE_DEGREE: (
-            "relative degree ({r}), decoupling matrix of rank {rank}",
+            "relative degree ({r}) {extent.short}",
             "for the outputs y = ({outputs}) of the control-affine system ẋ = f0(x) + Σ g_j(x)u_j, "
             "L_g L_f0^k h_i ≡ 0 for k < r_i − 1, so y_i^(k) = L_f0^k h_i for k < r_i and "
             "y_i^(r_i) = L_f0^(r_i) h_i + Σ_j A_ij(x)·u_j with r = ({r}); this is the vector relative degree "
-            "{extent}"),
+            "{extent.long}"),
     },
     "linearizing_law": {
         LINEARIZING_LAW: (
-            "chains of integrators ({r}) by feedback; decay rates {rates}",
-            "{subject} y = ({outputs}) have vector relative degree ({r}), Σ r_i = n = {n}, {extent}, "
-            "and ξ = (y_i, …, y_i^(r_i−1)) is a chart near "
-            "{where}; {law}: along every solution, while it stays where the dynamics and the law are "
-            "defined, ξ̇_(i,k) = ξ_(i,k+1) and ξ̇_(i,r_i−1) = v_i, {m} chains of integrators; with "
+            "{subject.short}chains of integrators ({r}) by feedback {extent.short}{along.short}, ξ a chart "
+            "{chart.short}, decay rates toward {eq}: {rates}",
+            "{subject.long} y = ({outputs}) have vector relative degree ({r}), Σ r_i = n = {n}, "
+            "{extent.long}, and ξ = (y_i, …, y_i^(r_i−1)) is a chart {chart.long}; {law}: {along.long}, "
+            "ξ̇_(i,k) = ξ_(i,k+1) and ξ̇_(i,r_i−1) = v_i, {m} chains of integrators; with "
             "v = −K(ξ − ξ*), ξ* the outputs at {at} with zero derivatives: {designs}"),
     },
     "feedback_linearizable": {
@@ -141,9 +188,8 @@ THEOREMS: dict[str, dict[str, tuple[str, str]]] = {
             "Systems, Theorem 4.2.3)"),
     },
     "delay_margin": {
-        DELAY: ("linearization at {eq} exponentially stable for {delays}",
-                "for {delays} in the feedback law of {input} the linearization at {at} is exponentially "
-                "stable{crossing}"),
+        DELAY: ("linearization at {eq} exponentially stable {delay.short}",
+                "{delay.long} the linearization at {at} is exponentially stable{crossing}"),
     },
 }
 
@@ -185,10 +231,29 @@ def modes(values: Sequence[fmpq], complete: bool) -> str:
         "its uncontrollable modes were not identified"
 
 
-def fill(kind: str, theorem: str, values: Mapping[str, str]) -> tuple[str, str]:
+def fields(template: str) -> list[str]:
+    """The placeholders of a template as written: ``at``, ``initial.short``."""
+    return [name for _, name, _, _ in string.Formatter().parse(template) if name is not None]
+
+
+def fill(kind: str, theorem: str, values: Mapping[str, str | tuple[str, str]]) -> tuple[str, str]:
     """The conclusion and the statement of ``theorem`` for ``kind``, placeholders filled (whitespace in a
     value collapsed to single spaces, so that no value breaks a line), the statement's first letter
-    raised."""
-    words = {k: " ".join(v.split()) for k, v in values.items()}
-    conclusion, statement = (t.format(**words) for t in THEOREMS[kind][theorem])
+    raised. A value that is a pair (short, long) is a scope (whitespace collapsed but kept at its ends: a
+    scope may be empty or lead with a space); the scopes of ``SCOPES[kind]`` that the templates use are
+    filled from the other values."""
+    def scope(forms: Sequence[str]) -> Scope:
+        short, long = (re.sub(r"\s+", " ", f) for f in forms)
+        return Scope(short, long)
+
+    words: dict[str, object] = {k: " ".join(v.split()) if isinstance(v, str) else scope(v)
+                                for k, v in values.items()}
+    templates = THEOREMS[kind][theorem]
+    used = {name.partition(".")[0] for t in templates for name in fields(t)}
+    for name, forms in SCOPES.get(kind, {}).items():
+        if name in words:
+            raise ValueError(f"{kind}: the scope '{name}' has the name of a value")
+        if name in used:
+            words[name] = scope([f.format(**words) for f in forms])
+    conclusion, statement = (t.format(**words) for t in templates)
     return conclusion, statement[:1].upper() + statement[1:]
