@@ -271,8 +271,10 @@ def test_singular_manifold_inside_the_region_never_verified() -> None:
     # however fine the cover, the leaf holding (−1/4, 1) is never proved: g is not defined on it
     st = composite.instantiate(big["certificates"][0], read_system(big["system"]), "certificate")
     delta = fmpq(1, 2**20)
-    with pytest.raises(Undecidable):
+    with pytest.raises(Outcome) as e:
         composite.bounds_leaf(st, "bounds", [(fmpq(-1, 4) - delta, fmpq(-1, 4)), (fmpq(1), 1 + delta)], "")
+    assert e.value.verdict == "inconclusive" and "the rate of u (as written) is not proved defined" in \
+        e.value.detail
 
 
 def test_verify_command_rejects_a_tampered_file(tmp_path: Path) -> None:
