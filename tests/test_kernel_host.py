@@ -202,20 +202,27 @@ def r2_inner(inner: str, d2_inner: str) -> Callable[[Doc], None]:
 
 
 # I with 3|z2|·|z1|^(4/3) instead of 3z2·sign(z1)|z1|^(4/3) (degree 2 + 4 = 6): ∂2I = 3sign(z2)|z1|^(4/3)
-# + 3z2|z2| jumps across z2 = 0. With 3|z1|^(2/3)·z2² (degree 2 + 4): ∂1I ∋ 2sign(z1)|z1|^(−1/3)z2²,
-# unbounded at z1 = 0.
+# + 3z2|z2| jumps across z2 = 0 (±3|z1|^(4/3) in the orthants σ2 = ±1); the rate of ξ written with it has
+# sign(0) = 0 on z2 = 0, which is neither orthant's form there, so `structure` (its faces) rejects it too.
+# With 3|z1|^(2/3)·z2² (degree 2 + 4): ∂1I ∋ 2sign(z1)|z1|^(−1/3)z2², unbounded at z1 = 0 (∂2I is C⁰ and
+# ξ̇ agrees on the faces: only `smooth` sees it).
 NOT_C1 = [
     ("3*z1^2 + 3*abs(z2)*abs(z1)^(4/3) + z2^2*abs(z2)", "3*sign(z2)*abs(z1)^(4/3) + 3*z2*abs(z2)",
-     "∂I/∂z2 differs across z2 = 0"),
-    ("3*z1^2 + 3*abs(z1)^(2/3)*z2^2 + z2^2*abs(z2)", "6*abs(z1)^(2/3)*z2 + 3*z2*abs(z2)", "not C¹ in z1"),
+     "∂I/∂z2 differs across z2 = 0", "rejected"),
+    ("3*z1^2 + 3*abs(z1)^(2/3)*z2^2 + z2^2*abs(z2)", "6*abs(z1)^(2/3)*z2 + 3*z2*abs(z2)", "not C¹ in z1",
+     "verified"),
 ]
 
 
-@pytest.mark.parametrize(("inner", "d2_inner", "words"), NOT_C1)
-def test_r2_an_inner_that_is_not_c1_is_rejected_at_smooth(r2_stub, inner: str, d2_inner: str, words: str):
+@pytest.mark.parametrize(("inner", "d2_inner", "words", "structure"), NOT_C1)
+def test_r2_an_inner_that_is_not_c1_is_rejected_at_smooth(r2_stub, inner: str, d2_inner: str, words: str,
+                                                          structure: str):
     changed = tamper(r2_stub, r2_inner(inner, d2_inner))
-    assert obligation(changed, "structure")[0] == obligation(changed, "homogeneity")[0] == "verified"
-    assert_rejected(changed, "smooth", words)
+    assert obligation(changed, "homogeneity")[0] == "verified"
+    verdict, detail = obligation(changed, "structure")
+    assert verdict == structure and (structure == "verified" or "on z2 = 0: the rate of xi" in detail), detail
+    verdict, detail = obligation(changed, "smooth")
+    assert verdict == "rejected" and detail.startswith("smooth") and words in detail, detail
 
 
 def test_r2_a_c1_signed_term_passes_smooth(r2_stub):
@@ -407,6 +414,22 @@ def test_r1_a_cos_of_a_constant_argument_has_degree_0(r1_proof):
     assert verify_document(changed).certificates[0].verdict == "verified"
 
 
+@pytest.mark.parametrize(("extra", "verdict"), [
+    # √(2 + sin 1) − √(2 + sin 2) ≈ 1.68567 − 1.70567 ≈ −0.0200: ż(0, 0) ≠ 0, the origin is no equilibrium;
+    # the two bases are one polynomial in the generator sin(a), but of different arguments a (two atoms)
+    ("(2 + sin(1))^(1/2) - (2 + sin(2))^(1/2)", "rejected"),
+    # the same base written in another order is one atom: the rate is host_r1's
+    ("(2 + sin(1))^(1/2) - (sin(1) + 2)^(1/2)", "verified"),
+])
+def test_r1_powers_of_bases_with_sin_of_different_arguments_are_different_atoms(r1_proof, extra: str,
+                                                                                verdict: str):
+    assert abs(np.sqrt(2 + np.sin(1)) - np.sqrt(2 + np.sin(2)) + 0.0200) < 1e-4
+    changed = tamper(r1_proof, dynamics(z=f"{R1_Z} + {extra}"))
+    got, detail = obligation(changed, "structure")
+    assert got == verdict and (verdict == "verified" or "ż_r ≡ k_P·u0 + k_I·ξ fails" in detail), detail
+    assert verify_document(changed).certificates[0].verdict == verdict
+
+
 @pytest.mark.parametrize("text", [COS_U0, "-(a + b)^2/(c*d) - -e", "2^(1/2)*x^-1", "(x*y)^(z - 1)",
                                   "-3*sign(3*z2*abs(z2) + 3*abs(z1)^(4/3)*sign(z1))*abs(z1)^(1/4)"])
 def test_show_writes_an_expression_the_grammar_reads_back(text: str):
@@ -456,10 +479,105 @@ def test_r1_a_cancelling_power_undefined_somewhere_is_not_verified_at_structure(
     assert all(w in detail for w in words), detail
 
 
-@pytest.mark.xfail(strict=True, reason="open: sign(z_j) is read as σ_j on the closed orthant, so the value a "
-                                       "written expression takes on z_j = 0 (sign 0) is not checked")
-def test_r1_a_rate_that_differs_on_z_equal_0_is_not_verified(r1_proof):
+# ---- the faces z_j = 0 (sign(z_j) = 0 there, not σ_j) -----------------------------------------------------
+# In the orthant σ the rewriter reads sign(z_j) as σ_j, so an expression may differ from its orthant form on
+# z_j = 0 only: sign(z)² − 1 is σ² − 1 = 0 in both orthants and −1 at z = 0. `structure` compares, on every
+# face z_S = 0, the written form (z_j, |z_j|, sign(z_j) = 0) with the orthant form at t_S = 0.
+
+def test_r1_a_rate_that_differs_on_z_equal_0_is_rejected_at_structure(r1_proof):
     # sign(z)² − 1 is 0 off z = 0 and −1 on it: the written loop has the equilibrium z = 0, ξ = 1/kI = 1/2
-    # (ż = kI·ξ − 1 = 0, ξ̇ = −kI·sign(0) = 0), so it is not globally finite-time stable.
+    # (ż = kI·ξ − 1 = 0, ξ̇ = −kI·sign(0) = 0), so it is not globally finite-time stable. The written rate
+    # minus its orthant form at t_z = 0 is (0 + kI·ξ − 1) − (0 + kI·ξ) = −1.
+    z, xi, kp, ki = 0.0, 0.5, 2.0, 2.0
+    assert kp * (-np.sqrt(abs(z)) * np.sign(z)) + ki * xi + np.sign(z) ** 2 - 1 == 0 == -ki * np.sign(z)
     changed = tamper(r1_proof, dynamics(z=f"{R1_Z} + sign(z)^2 - 1"))
-    assert verify_document(changed).certificates[0].verdict != "verified"
+    assert_rejected(changed, "structure: σ = (1,), on z = 0: the rate of z as written", "fails",
+                    "the residual is -1")
+
+
+@pytest.mark.parametrize(("change", "what", "residual"), [
+    # u0 + 1 − sign(z)² and ż = kP·u0 + kI·ξ to match: u0(0) = 1 as written, 0 in the orthant form; the
+    # written loop has the equilibrium (0, −kP/kI) = (0, −1) (ż = 2 + 2ξ, ξ̇ = −2·sign(0) = 0).
+    (loop_u0("-sqrt(abs(z))*sign(z) + 1 - sign(z)^2"), "u0", "1"),
+    # I + 1 − sign(z)²: I(0) = 1 as written, so V1 = I^(1/3) is 1 at the origin, not 0.
+    (lambda d: inst(d).update(inner="z^2*abs(z) + 1 - sign(z)^2"), "inner", "1"),
+])
+def test_r1_u0_or_inner_that_differ_on_z_equal_0_are_rejected_at_structure(r1_proof, change, what: str,
+                                                                          residual: str):
+    assert_rejected(tamper(r1_proof, change), f"structure: σ = (1,), on z = 0: {what} as written", "fails",
+                    f"the residual is {residual}")
+
+
+@pytest.mark.parametrize("rate", [
+    # |z|·sign(z) − z: written differently on z = 0 but 0 there too (and σt² − σt² = 0 off it)
+    f"{R1_Z} + abs(z)*sign(z) - z",
+    # √|z|·|z|·sign(z) (written) against z·√|z| (the orthant's σt³ both): equal everywhere
+    f"{R1_Z} + sqrt(abs(z))*abs(z)*sign(z) - z*sqrt(abs(z))",
+])
+def test_r1_a_rate_written_differently_on_z_equal_0_but_equal_there_verifies(r1_proof, rate: str):
+    changed = tamper(r1_proof, dynamics(z=rate))
+    assert verify_document(changed).certificates[0].verdict == "verified"
+
+
+@pytest.mark.parametrize(("extra", "verdict", "words"), [
+    # sign(z)²/sign(z)² is 1 off z = 0 and 0/0 on it
+    ("*sign(z)^2/sign(z)^2", "rejected", "undefined there: division by an expression that is identically 0"),
+    # z² − 1 + sign(z)² is z² ≥ 0 off z = 0 and −1 on it, where its square root is undefined (the base
+    # named as the face reads it, z and sign(z) replaced by 0)
+    (" + sqrt(z^2 - 1 + sign(z)^2) - sqrt(z^2 - 1 + sign(z)^2)", "inconclusive",
+     "the power 1/2 of (-0)^2 - 1 + 0^2: not the orthant's there"),
+])
+def test_r1_a_rate_undefined_on_z_equal_0_is_not_verified_at_structure(r1_proof, extra: str, verdict: str,
+                                                                      words: str):
+    rate = f"({R1_Z}){extra}" if extra.startswith("*") else f"{R1_Z}{extra}"
+    got, detail = obligation(tamper(r1_proof, dynamics(z=rate)), "structure")
+    assert got == verdict and "σ = (1,), on z = 0: the rate of z as written" in detail and words in detail, \
+        detail
+
+
+@pytest.fixture(scope="module")
+def r2_proof() -> Doc:
+    return json.loads((PROOFS / "host_r2.cert.json").read_text())  # type: ignore[no-any-return]
+
+
+def r2_rate(x: str, doc: Doc) -> str:
+    return dict(doc["system"]["dynamics"])[x]  # type: ignore[no-any-return]
+
+
+def test_r2_a_rate_of_xi_that_vanishes_on_z2_equal_0_is_rejected_at_structure(r2_proof):
+    # ξ̇·sign(z2)²: the orthant forms are unchanged, but on z2 = 0 (z1 ≠ 0) ξ̇ = 0, so with kP = kI = 1 every
+    # (z1, 0, −u0(z1, 0)) is an equilibrium: at z1 = 1, u0 = −3·|3|^(1/4)·sign(3) and ξ = 3·3^(1/4) ≈ 3.948
+    # (ż1 = z2 = 0, ż2 = u0 + ξ = 0). The theorem lets ξ̇ be undefined on z = 0 only (docs/formats.md).
+    z1, z2 = 1.0, 0.0
+    e = 3 * np.sign(z1) * abs(z1) ** (4 / 3) + 3 * z2 * abs(z2)
+    u0 = -3 * np.sign(e) * abs(e) ** 0.25
+    assert abs(u0 + 3 * 3 ** 0.25) < 1e-12 and np.sign(z2) ** 2 == 0
+    changed = tamper(r2_proof, dynamics(xi=f"({r2_rate('xi', r2_proof)})*sign(z2)^2"))
+    assert_rejected(changed, "structure: σ = (1, 1), on z2 = 0: the rate of xi as written", "fails")
+
+
+def test_r2_a_rate_of_xi_changed_on_z_equal_0_only_verifies(r2_proof):
+    # sign(z1)² + sign(z2)² − sign(z1)²·sign(z2)² is 1 unless z1 = z2 = 0: ξ̇ changes on S = {z = 0} only,
+    # where the theorem lets it be undefined (trajectories cross S at isolated times, ż2 = kI·ξ ≠ 0 there).
+    factor = "(sign(z1)^2 + sign(z2)^2 - sign(z1)^2*sign(z2)^2)"
+    changed = tamper(r2_proof, dynamics(xi=f"({r2_rate('xi', r2_proof)})*{factor}"))
+    assert verify_document(changed).certificates[0].verdict == "verified"
+
+
+def test_r2_a_rate_that_differs_where_both_z_are_0_is_rejected_at_structure(r2_proof):
+    # (1 − sign(z1)²)(1 − sign(z2)²) is 0 on every single face z1 = 0 or z2 = 0 away from the other, and 1 at
+    # z1 = z2 = 0: ż1 = 1 at the origin, which is then no equilibrium.
+    changed = tamper(r2_proof, dynamics(z1="z2 + (1 - sign(z1)^2)*(1 - sign(z2)^2)"))
+    assert_rejected(changed, "structure: σ = (1, 1), on z1 = 0, z2 = 0: the rate of z1 as written", "fails",
+                    "the residual is 1")
+
+
+def test_r2_u0_written_with_sign_times_square_on_the_faces_verifies(r2_proof):
+    # z2·|z2| = sign(z2)·z2² everywhere (0 at z2 = 0 either way): u0 and ż2 changed alike still verify, the
+    # faces' forms sharing the orthant's signed power sign(E)·|E|^(1/4).
+    def change(d: Doc) -> None:
+        inst(d)["u0"] = inst(d)["u0"].replace("z2*abs(z2)", "sign(z2)*z2^2")
+        dynamics(z2=r2_rate("z2", d).replace("z2*abs(z2)", "sign(z2)*z2^2"))(d)
+    changed = tamper(r2_proof, change)
+    assert "sign(z2)*z2^2" in inst(changed)["u0"]
+    assert verify_document(changed).certificates[0].verdict == "verified"

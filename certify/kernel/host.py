@@ -12,7 +12,9 @@ t_j, ξ and atoms (a non-integer power of a polynomial, or sign(P)·|P|^a); the 
 identities there, with ∂_rI computed from I's monomials (C¹: every exponent of t_j is 0 or at least D_j, and
 ∂_jI agrees across t_j = 0 between the two orthants), and the degrees monomial by monomial (a sin, cos, tan,
 exp or log of a non-constant argument has none). The written expressions are read with their domain: no
-denominator may vanish (z/z is not 1 at z = 0), and every power's base is > 0 off z = 0 (see _defined).
+denominator may vanish (z/z is not 1 at z = 0), and every power's base is > 0 off z = 0 (see _defined). On
+each face z_S = 0 (sign(z_j) = 0 there, not σ_j) the written expressions must be the orthant's at t_S = 0
+(_faces): sign(z)² − 1 is 0 in every orthant but −1 on z = 0.
 
 Interval part (homogeneity extends each inequality from the unit sphere N = 1 of the homogeneous norm
 N = max_i |x_i|^{1/p_i} to every point but the origin), on covers of the faces |z_j| = 1 (z-sphere) and of
@@ -45,7 +47,7 @@ from certify.kernel import numbers as nb
 from certify.kernel import obligations as ob
 from certify.kernel import schema as sc
 from certify.kernel.algebra import Algebra, Quo
-from certify.kernel.errors import FormatError, Undecidable
+from certify.kernel.errors import DomainError, FormatError, Undecidable
 from certify.kernel.evaluate import evaluate, evaluate_parameters
 from certify.kernel.expr import Call, Expr, Name, Neg, Num, Pow, Prod, Sum, names, nodes
 from certify.kernel.lyapunov import closed_loop, identity
@@ -144,14 +146,19 @@ def _exponent(node: Pow, params: Mapping[str, Value]) -> fmpq:
 
 
 class _Rewriter:
-    """z_j = σ_j·t_j^{D_j} in one orthant (docs/formats.md, ``host``)."""
+    """z_j = σ_j·t_j^{D_j} in one orthant (docs/formats.md, ``host``); on a face, t_j = 0 for the chain states
+    ``zero`` (the atoms are then ``o``'s, and ``sigma``, when given, replaces ``o.sigma``: a σ_j may be 0)."""
 
-    def __init__(self, st: Instance, o: Orthant) -> None:
-        self.st, self.o, self.params = st, o, st.params()
-        self.z = {z: (o.sigma[i], st.t_names()[i], st.powers()[i]) for i, z in enumerate(st.d["chain"])}
+    def __init__(self, st: Instance, o: Orthant, zero: Sequence[int] = (),
+                 sigma: tuple[int, ...] | None = None) -> None:
+        self.st, self.o, self.params, self.zero = st, o, st.params(), {st.d["chain"][j] for j in zero}
+        s = o.sigma if sigma is None else sigma
+        self.z = {z: (s[i], st.t_names()[i], st.powers()[i]) for i, z in enumerate(st.d["chain"])}
 
     def t_power(self, z: str, k: int) -> Expr:
         _, t, _ = self.z[z]
+        if z in self.zero:
+            return Num(0 ** k)  # t_j^k at t_j = 0 (k ≥ 0)
         return Pow(Name(t), Num(k)) if k != 1 else Name(t)
 
     def atom(self, base: Expr, q: fmpq, signed: bool) -> Expr:
@@ -165,7 +172,8 @@ class _Rewriter:
         alg = Algebra([*self.st.t_names(), self.st.d["integral"]], self.params, [base])
         n, d = alg.convert(base)
         alg.defined(alg.dens)  # a denominator inside the base, even one that cancels
-        key = (f"{n}/{d}", str(q), signed)
+        # the base and the arguments of its sin/cos (c_i, s_i are cos, sin of args[i]: sin(1), sin(2) differ)
+        key = (f"{n}/{d} " + ";".join(f"{a}/{b}" for a, b in alg.args), str(q), signed)
         if key not in self.o.keys:
             self.o.keys[key] = len(self.o.atoms)
             self.o.atoms.append(Atom(base, q, signed))
@@ -322,8 +330,9 @@ def _defined(st: Instance, o: Orthant, alg: Algebra, key: str, e: Expr) -> Quo:
     every denominator met on the way vanishes nowhere (Algebra.defined), and outside ξ̇ every power
     base^q has q > 0. That suffices for the powers: a base holds no ξ and a signed one has q > 0 (the
     rewriter), every base is homogeneous (``homogeneity``) and > 0 on the z-sphere (``z_sphere`` evaluates
-    every power of the orthant), so it is > 0 at every z ≠ 0 of the orthant, and at z = 0 it is 0 or a
-    positive constant; ξ̇ alone may be undefined on z = 0 (docs/formats.md, host: the argument's S)."""
+    every power of the orthant), so it is > 0 at every z ≠ 0 of the closed orthant, and at z = 0 it is 0 or a
+    positive constant: on the faces z_j = 0 as the orthant form reads it, which _faces checks against the
+    written form; ξ̇ alone may be undefined on z = 0 (docs/formats.md, host: the argument's S)."""
     start = len(alg.dens)
     out = alg.convert(e)
     try:
@@ -336,6 +345,36 @@ def _defined(st: Instance, o: Orthant, alg: Algebra, key: str, e: Expr) -> Quo:
         raise undecided(f"σ = {o.sigma}, {key}: a power {negative[0]} < 0 of a base that is 0 at z = 0 (only "
                         f"the rate of {st.d['integral']} may be undefined there)", "exact")
     return out
+
+
+def _faces(st: Instance, o: Orthant) -> None:
+    """On each face z_S = 0 of orthant σ (S a non-empty set of chain indices): I, u0 and the rates as written,
+    z_j, |z_j| and sign(z_j) = 0 for j in S, ≡ their orthant forms at t_S = 0 (whose values the identities
+    of ``structure`` then give, by continuity); ξ̇ only where some z_k ≠ 0 (it may be undefined on z = 0).
+    Every power of the written form is one of the orthant form's (bases ≥ 0 there) or signed, and only in ξ̇
+    may a denominator be a monomial in the free t_k (> 0 inside the face)."""
+    chain, dxi = st.d["chain"], f"the rate of {st.d['integral']}"
+    exprs = {"inner": st.d["inner"], "u0": st.d["u0"],
+             **{f"the rate of {x}": st.rate(x) for x in (*chain, st.d["integral"])}}
+    for s in (c for n in range(1, st.r + 1) for c in itertools.combinations(range(st.r), n)):
+        face = Orthant(tuple(0 if j in s else x for j, x in enumerate(o.sigma)))
+        where = f"σ = {o.sigma}, on " + ", ".join(f"{chain[j]} = 0" for j in s)
+        for key, e in ((k, e) for k, e in exprs.items() if k != dxi or len(s) < st.r):
+            try:
+                mine, known = _Rewriter(st, face, s, o.sigma)(e), len(face.atoms)
+                written = _Rewriter(st, face, s)(e)
+                if new := [a for a in face.atoms[known:] if not a.signed]:
+                    raise Undecidable(f"the power {new[0].q} of {show(new[0].base)}: not the orthant's there")
+                alg = _algebra(st, face, [mine, written])
+                residual, start = alg.convert(mine), len(alg.dens)
+                residual = alg.add(alg.convert(written), alg.neg(residual))
+                alg.defined(d for d in alg.dens[start:] if key != dxi or len(d) != 1
+                            or any(d.degrees()[:2 * alg.k] + d.degrees()[2 * alg.k + st.r:]))
+            except DomainError as err:
+                raise reject(f"{where}: {key} as written is undefined there: {err}") from None
+            except Undecidable as err:
+                raise undecided(f"{where}: {key} as written: {err}", "exact") from None
+            identity(alg, residual, f"{where}: {key} as written (sign = 0 there) ≡ its orthant form")
 
 
 def _structure(st: Instance) -> tuple[str, str]:
@@ -356,9 +395,12 @@ def _structure(st: Instance) -> tuple[str, str]:
         dv = alg.mul(alg.mul(alg.num(st.d["root"]), alg.convert(power)), _d_inner(st, o, alg, st.r - 1))
         identity(alg, alg.add(f[f"the rate of {xi}"], alg.mul(alg.num(g["kI"]), dv)),
                  f"σ = {o.sigma}: ξ̇ ≡ −k_I·∂_rV1 with ∂_rV1 = e·I^(e−1)·∂_rI")
+        _faces(st, o)
     return "exact", (f"in each of the {2 ** st.r} orthants: ż_i ≡ z_(i+1), ż_r ≡ k_P·u0 + k_I·ξ, "
                      "ξ̇ ≡ −k_I·∂_rV1 (V1 = I^e, ∂_rI from I's monomials); no denominator of I, u0 or a rate "
-                     "as written vanishes, and outside ξ̇ every power has an exponent > 0")
+                     "as written vanishes, and outside ξ̇ every power has an exponent > 0; on every face "
+                     "z_S = 0 (sign(z_j) = 0 there) I, u0 and the rates as written are the orthant forms at "
+                     "t_S = 0 (ξ̇ off z = 0)")
 
 
 def show(e: Expr, tight: int = 0) -> str:
