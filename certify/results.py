@@ -16,11 +16,16 @@ def combine(verdicts: list[str]) -> str:
     return VERIFIED if verdicts and all(v == VERIFIED for v in verdicts) else INCONCLUSIVE
 
 
-def headline(verdict: str, statement: str) -> str:
+def headline(verdict: str, statement: str, obligations: list[dict[str, str]] | None = None) -> str:
     """What a reader sees first of a certificate: ``proved: STATEMENT`` when the kernel verified it, else
-    what was not proved (the reports word report dicts the same way)."""
+    the first failing hypothesis — the first obligation with the certificate's verdict, whose detail names
+    it (``not proved (rejected): equilibrium: f_v = -1 ≠ 0 at …``) — or, without one, what was not proved
+    (the reports word report dicts the same way)."""
     if verdict == VERIFIED:
         return f"proved: {statement}" if statement else "verified (no statement recorded)"
+    first = next((o for o in obligations or [] if o.get("verdict") == verdict), None)
+    if first is not None:
+        return f"not proved ({verdict}): {first['detail']}"
     return f"not proved ({verdict}): {statement}" if statement else f"nothing proved ({verdict})"
 
 
@@ -52,7 +57,7 @@ class CertificateResult:
     @property
     def headline(self) -> str:
         """What a reader sees first: ``proved: STATEMENT`` when verified, else what was not proved."""
-        return headline(self.verdict, self.statement)
+        return headline(self.verdict, self.statement, self.obligations)
 
     def __repr__(self) -> str:
         claims = ", ".join(f"{k}={v!r}" for k, v in self.claims.items())
