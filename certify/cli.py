@@ -70,14 +70,18 @@ class _Parser(argparse.ArgumentParser):
         self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {printable(message)}\n")
 
 
+#: The most initial conditions ``check --samples`` simulates per certified set.
+MAX_SAMPLES = 10_000
+
+
 def _count(text: str) -> int:
-    """A count given on the command line: a non-negative integer."""
+    """A count given on the command line: an integer from 0 to :data:`MAX_SAMPLES`."""
     try:
         value = int(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected a whole number, got '{text}'") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"must be 0 or more, got {value}")
+    if not 0 <= value <= MAX_SAMPLES:
+        raise argparse.ArgumentTypeError(f"must be from 0 to {MAX_SAMPLES}, got {value}")
     return value
 
 
@@ -191,11 +195,14 @@ def cmd_check(args: argparse.Namespace, err: Console) -> int:
     The systems of ``--expect-failure`` are checked and written alike, but must not verify.
     """
     from certify.dsl import load
+    from certify.dsl.requests import check_requests
 
     ordinary = _system_files(args.paths or ([] if args.expect_failure else ["systems"]))
     expected = _system_files(args.expect_failure)
     systems = [load(path) for path in [*ordinary, *expected]]
     expected_names = {s.name for s in systems[len(ordinary):]}
+    for system in systems:  # the request table (options, their types and ranges) before the solvers load
+        check_requests(system)
     from certify.generators import validate  # after parsing: a bad file is told before the solvers load
     from certify.pipeline import check, write_outputs
 
@@ -394,7 +401,8 @@ def build_parser() -> argparse.ArgumentParser:
     check.add_argument("--reports", default="reports", help="folder for reports (default: reports)")
     check.add_argument("--no-reports", action="store_true", help="write certificates only")
     check.add_argument("--samples", type=_count, default=48, metavar="N",
-                       help="initial conditions simulated per certified set (0: no simulation; default 48)")
+                       help=f"initial conditions simulated per certified set (0: no simulation; at most "
+                            f"{MAX_SAMPLES}; default 48)")
     check.set_defaults(run=cmd_check)
 
     verify = sub.add_parser("verify", help="re-check certificate files with the kernel alone",

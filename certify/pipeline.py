@@ -11,6 +11,7 @@ from typing import Any
 from certify.atomic import write_atomic
 from certify.document import build_document, serialize
 from certify.dsl import CertificateRequest, System
+from certify.dsl.model import MAX_SYSTEM_NAME, is_system_name
 from certify.errors import InputError
 from certify.generators import GENERATORS, Generated, GenerationFailed, validate
 from certify.generators.base import certificate_id
@@ -167,9 +168,18 @@ def write_outputs(result: CheckResult, proofs_dir: Path, reports_dir: Path | Non
 
     Every file is written atomically. A report that cannot be rendered never costs the proof: the error
     is returned in ``report_error`` (one line) and the earlier reports are left as they were.
+
+    Raises
+    ------
+    InputError
+        Before anything is written, when the system's name cannot name a file (see
+        :func:`certify.dsl.model.is_system_name`; a parsed system's name always can).
     """
     from certify.report import write_reports
 
+    if not is_system_name(result.name):
+        raise InputError(f"the system name '{result.name}' cannot name its files: at most {MAX_SYSTEM_NAME} "
+                         "ASCII letters, digits and '_', not starting with a digit")
     proof = write_atomic(Path(proofs_dir) / f"{result.name}.cert.json", serialize(result.document))
     written = Written(proof)
     if reports_dir is not None:

@@ -8,6 +8,7 @@ gives their exact values.
 from __future__ import annotations
 
 import hashlib
+import re
 from dataclasses import dataclass, field
 
 import sympy
@@ -48,6 +49,15 @@ MAX_FILE_BYTES = 1_000_000
 MAX_STATES = 200
 MAX_INPUTS = 50
 MAX_DIMENSION = 200
+#: A system's name names its files (``proofs/NAME.cert.json``, ``reports/NAME.html``): at most this many
+#: characters, all of them ASCII letters, digits and ``_`` (the grammar's names), not starting with a digit.
+MAX_SYSTEM_NAME = 64
+_SYSTEM_NAME = re.compile(rf"[A-Za-z_][A-Za-z0-9_]{{0,{MAX_SYSTEM_NAME - 1}}}")
+
+
+def is_system_name(name: object) -> bool:
+    """Whether ``name`` may name a system, and so its files: see :data:`MAX_SYSTEM_NAME`."""
+    return isinstance(name, str) and _SYSTEM_NAME.fullmatch(name) is not None
 
 
 @dataclass(frozen=True)
@@ -94,7 +104,9 @@ class CertificateRequest:
     """A ``certificate`` line: the kind, the equilibrium it is taken at (``None``: origin), options.
 
     Option values are sympy expressions or matrices, or ``str`` for quoted strings. ``name`` tells
-    several requests of one kind at one equilibrium apart (``None``: the only one).
+    several requests of one kind at one equilibrium apart (``None``: the only one). ``option_locs``
+    gives the position of each option's value (errors about one option point there; without an
+    entry, at ``loc``, the kind).
     """
 
     kind: str
@@ -102,6 +114,7 @@ class CertificateRequest:
     options: dict[str, object]
     loc: Location
     name: str | None = None
+    option_locs: dict[str, Location] = field(default_factory=dict, compare=False)
 
 
 @dataclass

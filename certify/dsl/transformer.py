@@ -32,6 +32,7 @@ from certify.dsl.model import (
     MAX_DIMENSION,
     MAX_INPUTS,
     MAX_STATES,
+    MAX_SYSTEM_NAME,
     CertificateRequest,
     Equilibrium,
     Location,
@@ -41,7 +42,9 @@ from certify.dsl.model import (
     Scenario,
     System,
     Written,
+    is_system_name,
 )
+from certify.dsl.requests import SCENARIO, Number
 from certify.errors import InputError
 from certify.kernel.errors import FormatError
 from certify.kernel.expr import MAX_LENGTH, parse_expression
@@ -72,6 +75,7 @@ ANY_VARIABLE = frozenset({"parameter", "state", "input"})
 
 _NOT_FINITE = (sympy.zoo, sympy.nan, sympy.oo, -sympy.oo)
 _MAX_NUMBER_DIGITS = 1000
+#: The most bits :func:`_bits` may estimate for the numbers of a power or a substitution.
 _MAX_POWER_BITS = 100_000
 #: The determinant a ``newton`` block records is passed through trigsimp up to this many operations (the
 #: dynamics keep it as computed, a polynomial in the Jacobian's entries like the written cofactor form).
@@ -110,6 +114,39 @@ def _finite(value: Value) -> bool:
     return not value.has(*_NOT_FINITE)
 
 
+def _bits(expr: sympy.Basic, leaves: dict[sympy.Symbol, int], values: dict[sympy.Symbol, sympy.Expr],
+          memo: dict[sympy.Basic, int]) -> int:
+    """An upper bound on the bits of the numbers sympy may build when it evaluates ``expr`` with each
+    symbol of ``leaves`` standing for numbers of that many bits (others: 1), exponents at ``values``.
+
+    A product adds its factors' bits, a sum adds one bit per doubling of its terms, and an integer power
+    multiplies its base's bits by the exponent: ``(2*x)^(10^9)`` is 2·10⁹ bits, however small its tree.
+    """
+    if expr in memo:
+        return memo[expr]
+    if isinstance(expr, sympy.MatrixBase):
+        bits = max((_bits(e, leaves, values, memo) for e in expr), default=1)
+    elif isinstance(expr, sympy.Rational):
+        bits = max(int(expr.p).bit_length(), int(expr.q).bit_length(), 1)
+    elif isinstance(expr, sympy.Symbol):
+        bits = leaves.get(expr, 1)
+    elif isinstance(expr, sympy.Pow):
+        base, exponent = (_bits(a, leaves, values, memo) for a in expr.args)
+        bits = _power_bits(base, expr.exp.xreplace(values)) + exponent
+    elif isinstance(expr, sympy.Add):
+        bits = max(_bits(a, leaves, values, memo) for a in expr.args) + len(expr.args).bit_length()
+    else:  # products, functions, matrices: the sum of the parts (1 for a constant such as pi)
+        bits = max(1, sum(_bits(a, leaves, values, memo) for a in expr.args))
+    memo[expr] = bits
+    return bits
+
+
+def _power_bits(base: int, exponent: sympy.Expr) -> int:
+    """:func:`_bits` of a power of a base of ``base`` bits: times the exponent's numerator when it is a
+    rational number (sympy raises the base's numbers to it), else the base's."""
+    return base * max(abs(int(exponent.p)), 1) if isinstance(exponent, sympy.Rational) else base
+
+
 def _vanishes(expr: sympy.Expr) -> bool:
     """Whether ``expr`` (free of parameters) is identically 0.
 
@@ -144,6 +181,9 @@ class Builder:
         self.names: dict[str, tuple[str, Location]] = {}
         self.parameters: list[Parameter] = []
         self.values: dict[sympy.Symbol, sympy.Expr] = {}
+        #: :func:`_bits` of each parameter's value.
+        self.bits: dict[sympy.Symbol, int] = {}
+        self.bits_memo: dict[sympy.Basic, int] = {}
         self.states: list[sympy.Symbol] = []
         self.state_locs: dict[str, Location] = {}
         self.fast: list[sympy.Symbol] = []
@@ -258,6 +298,26 @@ class Builder:
             result[name] = (self.scalar(node, f"the value of '{name}' in {where}", PARAMETERS_ONLY), token)
         return result
 
+    def number_bits(self, expr: Value, replaced: dict[sympy.Symbol, sympy.Expr] | None = None) -> int:
+        """:func:`_bits` of ``expr`` at the parameters' values (with each symbol of ``replaced`` standing
+        for its replacement)."""
+        if not replaced:
+            return _bits(expr, self.bits, self.values, self.bits_memo)
+        leaves = {**self.bits, **{s: self.number_bits(r) for s, r in replaced.items()}}
+        return _bits(expr, leaves, self.values, {})
+
+    def computable(self, bits: int, what: str, node: Node) -> None:
+        """Fail at ``node`` when sympy's numbers could reach ``bits`` > ``_MAX_POWER_BITS`` bits."""
+        if bits > _MAX_POWER_BITS:
+            self.fail(f"{what} to compute exactly: its numbers could reach {bits} bits, more than "
+                      f"{_MAX_POWER_BITS}", node)
+
+    def in_range(self, value: sympy.Expr, spec: Number, what: str, symbol: str, node: Node) -> None:
+        """Fail at ``node`` unless ``value`` (parameters substituted) is a number ``spec`` allows."""
+        problem = spec.problem(value.xreplace(self.values), what, symbol)
+        if problem is not None:
+            self.fail(problem, node)
+
     def require_all(self, given: dict[str, Assigned], kind: str, symbols: list[sympy.Symbol], where: str,
                     token: Token) -> None:
         """Fail at ``token`` unless ``given`` has a value for every one of ``symbols``."""
@@ -337,8 +397,12 @@ class Builder:
         return str(token)[1:-1] if token.type == "STRING" else str(token)
 
     def system_stmt(self, tree: Tree) -> None:
-        """``system NAME``."""
-        self.system_name = self.header_line(tree, "system")
+        """``system NAME``: at most ``MAX_SYSTEM_NAME`` characters, since it names the system's files."""
+        name = self.header_line(tree, "system")
+        if not is_system_name(name):
+            self.fail(f"a system name is at most {MAX_SYSTEM_NAME} characters, not {len(name)}: it names "
+                      f"the files proofs/NAME.cert.json and reports/NAME.html", tree.children[0])
+        self.system_name = name
 
     def use_stmt(self, tree: Tree) -> None:
         """``use "PATH.plant"``: the statements of a plant file, as if written here.
@@ -403,6 +467,7 @@ class Builder:
         symbol = self.declare(token, "parameter")
         self.parameters.append(Parameter(name, symbol, expr, value, self.loc(token)))
         self.values[symbol] = value
+        self.bits[symbol] = _bits(value, self.bits, self.values, self.bits_memo)
 
     def state_stmt(self, tree: Tree) -> list[sympy.Symbol]:
         """``state x, y, ...``; returns the new states."""
@@ -616,17 +681,20 @@ class Builder:
             hint = did_you_mean(str(at), self.equilibria) or " (declare it before the certificate)"
             self.fail(f"unknown equilibrium '{at}'{hint}", at)
         values: dict[str, object] = {}
+        locs: dict[str, Location] = {}
         for option in options.children if options is not None else []:
             key, node = option.children
             if str(key) in values:
                 self.fail(f"option '{key}' is given twice", key)
+            locs[str(key)] = self.loc(node)
             if isinstance(node, Token):
                 values[str(key)] = str(node)[1:-1]
             else:
                 value = self.expression(node, f"option '{key}'", ANY_VARIABLE)
                 self.defined(value, node, f"option '{key}'")
                 values[str(key)] = value
-        request = CertificateRequest(str(kind), None if at is None else str(at), values, self.loc(kind))
+        request = CertificateRequest(str(kind), None if at is None else str(at), values, self.loc(kind),
+                                     option_locs=locs)
         request.name = self.request_name(request, name)
         self.certificates.append(request)
 
@@ -662,15 +730,14 @@ class Builder:
         start = self.assignments(initial, ("state",), where)
         self.require_all(start, "state", self.states, where, token)
         horizon = self.scalar(horizon_node, "the horizon", PARAMETERS_ONLY)
-        if not horizon.xreplace(self.values).is_positive:
-            self.fail("the horizon must be positive", horizon_node)
+        self.in_range(horizon, SCENARIO["horizon"], "the horizon", "T", horizon_node)
         kinds = ("input", "perturbation") if self.perturbation is not None else ("input",)
         given = self.assignments(inputs, kinds, where) if inputs is not None else {}
         epsilon = None
         if self.perturbation is not None and self.perturbation[0].name in given:
             epsilon, eps_token = given.pop(self.perturbation[0].name)
-            if not epsilon.xreplace(self.values).is_positive:
-                self.fail(f"the perturbation '{eps_token}' must be positive", eps_token)
+            self.in_range(epsilon, SCENARIO["perturbation"], f"the perturbation '{eps_token}'",
+                          str(eps_token), eps_token)
         self.scenarios[name] = Scenario(name, {k: v for k, (v, _) in start.items()}, horizon,
                                         {k: v for k, (v, _) in given.items()}, self.loc(token), epsilon)
 
@@ -743,12 +810,33 @@ class Builder:
                         self.fail(f"parameter '{name}' can be replaced only by an expression of parameters "
                                   f"and numbers, not of {_ARTICLE[kind]} '{used}'", replacement)
             replaced[symbol] = new
+        self.written_first(tree, replaced)
+        self.computable(self.number_bits(value, replaced), f"{self.where} is too large", tree)
         result = value.xreplace(replaced)
         if not _finite(result) or result.has(sympy.I):
             with_ = ", ".join(f"{s} = {v}" for s, v in replaced.items())
             self.fail(f"{self.where} is undefined with {with_} (division by zero or a root of a negative "
                       "number?)", tree)
         return result
+
+    def written_first(self, tree: Tree, replaced: dict[sympy.Symbol, sympy.Expr]) -> None:
+        """Write the ``let ... with`` of ``tree`` out before sympy substitutes (and keep it for the let).
+
+        sympy's tree of a substitution can stay small while its numbers grow without bound (six
+        nested ``let f2 = f1*f1 with x = f1, y = f1`` raise integers to powers beyond 2^(2^30)), so the
+        written tree, whose size counts every occurrence, is built first and a substitution larger than
+        the kernel could read is refused at its let before sympy sees it.
+        """
+        scope, where = self.scope, self.where
+        try:
+            value = self.writer.substitution(tree, replaced)
+            if self.defining is not None:  # always, as the grammar allows 'with' only in a let
+                self.writer.lets[self.defining] = value
+        except written.TooLarge as exc:
+            self.fail(f"{where} is too large once written out ({exc}): the kernel reads at most "
+                      f"{MAX_LENGTH} characters an expression", tree)
+        finally:
+            self.scope, self.where = scope, where
 
     def sum(self, tree: Tree) -> Value:
         """``a + b - c``: scalars, or matrices of one shape."""
@@ -809,10 +897,8 @@ class Builder:
         for value, node in ((base, base_node), (exponent, exp_node)):
             if _is_matrix(value):
                 self.fail(f"'^' needs scalars, not {_shape(value)}", node)
-        if isinstance(exponent, sympy.Rational) and not base.free_symbols:
-            bits = sum(max(abs(r.p).bit_length(), r.q.bit_length()) for r in base.atoms(sympy.Rational))
-            if max(bits, 1) * abs(exponent.p) > _MAX_POWER_BITS:
-                self.fail("power too large to compute exactly", op)
+        at = exponent.xreplace(self.values)
+        self.computable(_power_bits(self.number_bits(base), at), "power too large", op)
         if exponent.is_Rational and not exponent.is_integer and base.is_negative:
             self.fail("a negative number to a fractional power is not real", op)
         result = sympy.Pow(base, exponent)
@@ -1007,13 +1093,15 @@ class Writer:
             return self.lets[name]
         return written.Name(name)
 
-    def substitution(self, tree: Tree) -> written.Value:
-        """The written expression with the written replacements in place (:func:`written.substitute`)."""
+    def substitution(self, tree: Tree, values: dict[sympy.Symbol, sympy.Expr] | None = None) -> written.Value:
+        """The written expression with the written replacements in place (:func:`written.substitute`);
+        ``values`` are the replacements' sympy values, when the builder has them."""
         node, assignments = tree.children
         pairs = [(str(a.children[0]), a.children[1]) for a in assignments.children]
         by = {name: self.visit(replacement) for name, replacement in pairs}
-        values = {sympy.Symbol(name, real=True): self.builder.expression(replacement, "", ANY_VARIABLE)
-                  for name, replacement in pairs}
+        if values is None:
+            values = {sympy.Symbol(name, real=True): self.builder.expression(replacement, "", ANY_VARIABLE)
+                      for name, replacement in pairs}
         return written.substitute(self.visit(node), by, values)
 
     def sum(self, tree: Tree) -> written.Value:

@@ -13,17 +13,13 @@ import sympy
 from flint import arb, fmpq, fmpq_mat
 
 from certify.dsl import CertificateRequest, Region, System, to_kernel
+from certify.dsl.requests import request_error
 from certify.errors import InputError
 from certify.generators.base import GenerationFailed
 from certify.solvers.polynomials import Polynomial
 from certify.solvers.rounding import is_psd_exact
 
 ExactPoly = dict[tuple[int, ...], Fraction]
-
-
-def request_error(request: CertificateRequest, message: str) -> InputError:
-    """An input error pointing at the ``certificate`` line."""
-    return InputError(message, request.loc.file, request.loc.line, request.loc.column)
 
 
 def closed_loop(system: System, request: CertificateRequest) -> sympy.Matrix:

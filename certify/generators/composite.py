@@ -28,11 +28,11 @@ import sympy
 from flint import arb_mat, fmpq, fmpq_mat
 
 from certify.dsl import CertificateRequest, System, to_kernel
+from certify.dsl.requests import NUMBERS, number
 from certify.generators.base import Generated, GenerationFailed, certificate_id, read_back
 from certify.generators.closed_loop import (
     closed_loop,
     equilibrium_state,
-    option,
     request_error,
     requested_region,
 )
@@ -54,11 +54,12 @@ THEOREM = {
     "TAC 29(6), 1984; H. K. Khalil, Nonlinear Systems, 3rd ed., Theorem 11.3; seed 001, Theorem 2); here "
     "ψ = |x − x*|, φ = |q|, W = |q|², and the constants are proved box by box by interval arithmetic",
 }
-OPTIONS = frozenset({"region", "V", "error", "reduced", "weight", "bisections"})
 #: Relative margins tried in turn on the constants (0: the enclosures rounded outwards).
 MARGINS = (0.0, 1e-4, 1e-3, 1e-2, 1e-1)
 #: Partition levels tried (each halves every box once more), and the limits of a face cover.
-MAX_LEVELS, MAX_FACE_DEPTH, MAX_FACE_LEAVES = 12, 40, 200
+#: The most cuts of the region's partition (the range of the option bisections, in the request table).
+MAX_LEVELS = int(NUMBERS["singular_perturbation_lyapunov"]["bisections"].high)
+MAX_FACE_DEPTH, MAX_FACE_LEAVES = 40, 200
 #: The levels tried, as fractions of the largest the region and the sampled faces allow: from the first,
 #: up while the face covers close, else down (a cover closes faster with a wider margin).
 LEVELS_UP, LEVELS_DOWN = (0.25, 0.6, 0.9, 0.999), (0.1, 0.01, 0.001)
@@ -401,10 +402,7 @@ def generate(system: System, request: CertificateRequest) -> Generated:
                                      "states")
     p_shift = sympy.Matrix([xi - star[xi] for xi in x])
     p_mat = _quadratic_form(request, x, star, p_shift, values)
-    weight = request.options.get("weight")
-    if weight is not None and not (isinstance(weight, sympy.Rational) and 0 < weight < 1):
-        raise request_error(request, "option weight must be a rational number d with 0 < d < 1 (the weight "
-                                     "of W in ν = (1 − d)V + dW; default p*, which makes ε_d = ε*)")
+    weight = number(system, request, "weight", None)
     f_mat, r_mat, s_mat, manifold = factors(f, x, z, star, q, red, estimates)
     mean_value = r_mat == "mean_value"
     canonical = sc.read_system(system.canonical())
@@ -422,7 +420,8 @@ def generate(system: System, request: CertificateRequest) -> Generated:
     cert = {"id": certificate_id(request), "kind": "singular_perturbation_lyapunov", "name": request.name,
             "theorem": THEOREM, "instantiation": inst, "claims": {},
             "obligations": [{"name": o, "method": "rigorous", "hint": {}} for o in composite.ORDER]}
-    st, enclosed, margin, levels = _constants(cert, canonical, int(option(request, "bisections", 0)), weight)
+    start = int(number(system, request, "bisections", 0))
+    st, enclosed, margin, levels = _constants(cert, canonical, start, weight)
     d = Fraction(inst["weight"])
     nu = (1 - d) * (p_shift.T * p_mat * p_shift)[0, 0] + d * sum(e**2 for e in q)
     level, faces = _level(st, states, nu)

@@ -29,7 +29,6 @@ from certify.kernel.errors import DomainError, FormatError, Undecidable
 from certify.kernel.obligations import Outcome
 from certify.kernel.statements import FEEDBACK_LINEARIZATION
 
-OPTIONS: frozenset[str] = frozenset()
 CITATION = ("H. K. Khalil, Nonlinear Systems, 3rd ed., Theorem 13.2; A. Isidori, Nonlinear Control Systems, "
             "3rd ed., Theorem 4.2.3; seed 000, Theorem 5.7 (its condition 2 read as the involutivity of "
             "span{g, …, ad_f^(n−2) g}, not of all n fields)")

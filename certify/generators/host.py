@@ -20,8 +20,9 @@ import sympy
 from flint import fmpq
 
 from certify.dsl import CertificateRequest, System, to_kernel
+from certify.dsl.requests import number
 from certify.generators.base import Generated, GenerationFailed, certificate_id, read_back
-from certify.generators.closed_loop import closed_loop, option, request_error
+from certify.generators.closed_loop import closed_loop, request_error
 from certify.generators.composite import uniform_cover
 from certify.generators.exact import rational_string, rounded
 from certify.kernel import host
@@ -30,7 +31,6 @@ from certify.kernel import schema as sc
 from certify.kernel.errors import DomainError, Undecidable
 from certify.kernel.statements import HOST
 
-OPTIONS = frozenset({"inner", "root", "u0", "integral", "weights", "bisections"})
 CITATION = ("S. Laghrouche, M. Harmouche, Y. Chitour, 'Higher order super-twisting for perturbed chains of "
             "integrators', IEEE TAC 62(7), 2017, Theorem 1 (seed 002, §4.2.1 and appendix C): with "
             "V = V1 + ξ²/2 and W = V^(3/2) − A·z_r·ξ, Ẇ ≤ −d·W^(2/3); the constants A and d re-derived here "
@@ -140,7 +140,7 @@ def generate(system: System, request: CertificateRequest) -> Generated:
             "obligations": [{"name": o, "method": "rigorous", "hint": {}} for o in host.ORDER]}
     canonical = sc.read_system(system.canonical())
     st = read_back(host.instantiate, cert, canonical)
-    start = int(option(request, "bisections", 0))
+    start = int(number(system, request, "bisections", 0))
     evidence: dict[str, Any] = {}
     for levels in [lv for lv in LEVELS if lv >= start] or [start]:
         try:

@@ -24,6 +24,7 @@ import sympy
 from flint import arb, fmpq
 
 from certify.dsl import CertificateRequest, System, to_kernel
+from certify.dsl.requests import number
 from certify.generators.base import Generated, GenerationFailed, certificate_id
 from certify.generators.closed_loop import (
     balls_positive_definite,
@@ -32,7 +33,6 @@ from certify.generators.closed_loop import (
     exact_jacobian,
     fraction_matrix,
     lyapunov_matrix,
-    option,
     requested_region,
 )
 from certify.generators.roa import THEOREM as ROA_THEOREM
@@ -173,7 +173,7 @@ def generate(system: System, request: CertificateRequest) -> Generated:
 
         best = None
         lo_c, hi_c = 0.0, c_max
-        for step in range(int(option(request, "bisections", 12))):
+        for step in range(int(number(system, request, "bisections", 12))):
             trial = _round_down(hi_c * (1 - 1e-6) if step == 0 else 0.5 * (lo_c + hi_c))
             cover = attempt(trial)
             if cover is not None:

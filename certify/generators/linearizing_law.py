@@ -27,8 +27,9 @@ import sympy
 from flint import fmpq
 
 from certify.dsl import CertificateRequest, System, to_kernel
+from certify.dsl.requests import check_numbers, number, numbers
 from certify.generators.base import Generated, GenerationFailed, certificate_id, read_back
-from certify.generators.closed_loop import equilibrium_state, option, request_error
+from certify.generators.closed_loop import equilibrium_state, request_error
 from certify.generators.exact import rational_string, rounded
 from certify.generators.lmi import DENOMINATORS, decrease
 from certify.generators.relative_degree import orders, output_instance, outputs, points, value_at
@@ -42,7 +43,6 @@ from certify.kernel.statements import LINEARIZING_LAW
 from certify.simulate import CertifiedSet
 from certify.solvers.rounding import is_psd_exact, round_matrix
 
-OPTIONS = frozenset({"outputs", "extend", "Q", "R", "high_gain"})
 CITATION = ("A. Isidori, Nonlinear Control Systems, 3rd ed., §5.2 (input-output linearization, the "
             "dynamic extension algorithm) and Lemma 4.1.1; seed 002 §3.3.2 and its MATLAB script (3.3)-(3.5)")
 CHAIN_NAMES = ("nu", "dnu", "ddnu")
@@ -111,11 +111,10 @@ def _chains(r: list[int]) -> tuple[np.ndarray, np.ndarray]:
     return np.array(a.tolist(), dtype=float), np.array(b.tolist(), dtype=float)
 
 
-def _lqr(r: list[int], request: CertificateRequest) -> list[list[Fraction]]:
+def _lqr(r: list[int], system: System, request: CertificateRequest) -> list[list[Fraction]]:
     """K (m × n) of the chains, one Riccati equation per chain, rounded."""
-    weights = request.options.get("Q")
-    w = [Fraction(1)] * max(r) if weights is None else [_fraction(x) for x in list(weights)]
-    rho = Fraction(option(request, "R", 1))
+    w = numbers(system, request, "Q") or [Fraction(1)] * max(r)
+    rho = number(system, request, "R", Fraction(1))
     per_chain = len(w) != sum(r)
     if per_chain and any(len(w) != ri for ri in r):
         raise GenerationFailed(f"Q has {len(w)} weights: it needs {sum(r)}, or one per derivative of each "
@@ -132,12 +131,6 @@ def _lqr(r: list[int], request: CertificateRequest) -> list[list[Fraction]]:
         k_rows.append(row)
         offset += ri
     return k_rows
-
-
-def _fraction(x: Any) -> Fraction:
-    """An option's rational value (check_request made sure it is one)."""
-    v = sympy.sympify(x)
-    return Fraction(int(v.p), int(v.q))
 
 
 def _design(name: str, gain: list[list[Fraction]], r: list[int]) -> tuple[dict[str, Any], list[float]]:
@@ -211,15 +204,7 @@ def check_request(system: System, request: CertificateRequest) -> None:
     if system.feedback and set(request.options) & {"extend", "Q", "R", "high_gain"}:
         raise request_error(request, "with the system's feedback laws the gain is read off them: extend, Q, "
                                      "R and high_gain do not apply")
-    for name in ("Q", "R", "high_gain"):
-        value = request.options.get(name)
-        values = [] if value is None else list(value) if isinstance(value, sympy.MatrixBase) else [value]
-        if any(not (sympy.sympify(v).is_Rational and sympy.sympify(v) > 0) for v in values):
-            what = "positive rational numbers" if name == "Q" else "a positive rational number"
-            raise request_error(request, f"option {name} must be {what}")
-    eps = request.options.get("high_gain")
-    if eps is not None and not sympy.sympify(eps) < 1:
-        raise request_error(request, "high_gain = ε needs 0 < ε < 1")
+    check_numbers(system, request)  # Q, R and high_gain in their ranges (also when called directly)
 
 
 def generate(system: System, request: CertificateRequest) -> Generated:
@@ -264,10 +249,9 @@ def generate(system: System, request: CertificateRequest) -> Generated:
             gains = [("feedback", _feedback_gain(st))]
         else:
             inst["law"]["u"] = [quotient_text(alg, q) for q in _cramer(st)]
-            gains = [("lqr", _lqr(r, request))]
-            eps = request.options.get("high_gain")
-            if eps is not None:
-                e = _fraction(eps)
+            gains = [("lqr", _lqr(r, system, request))]
+            e = number(system, request, "high_gain", None)
+            if e is not None:
                 offsets = [sum(r[:i]) for i in range(len(r))]
                 lqr = gains[0][1]
                 gains.append(("high_gain", [[x / e ** (r[i] - (c - offsets[i])) if x else x

@@ -15,6 +15,7 @@ import scipy.linalg
 import sympy
 
 from certify.dsl import CertificateRequest, System
+from certify.dsl.requests import number
 from certify.generators.base import Generated, GenerationFailed, certificate_id
 from certify.generators.closed_loop import (
     closed_loop,
@@ -87,7 +88,7 @@ def _decay_rate(a: FractionMatrix | None, a_float: np.ndarray, p: FractionMatrix
 
 
 def _find_p(a_float: np.ndarray, a_exact: FractionMatrix | None, request: CertificateRequest,
-            backend: str) -> tuple[FractionMatrix, str, list[str]]:
+            backend: str, delta: Fraction | None) -> tuple[FractionMatrix, str, list[str]]:
     """An exact P proving A Hurwitz, what it came from, and the LMI margins tried.
 
     The LMI is solved with the requested margin δ, else with each of :data:`MARGINS` in turn; if none
@@ -99,8 +100,8 @@ def _find_p(a_float: np.ndarray, a_exact: FractionMatrix | None, request: Certif
     GenerationFailed
         With the reason: A is not Hurwitz (float eigenvalues), or the margins were too large.
     """
-    fixed = "delta" in request.options
-    margins = (Fraction(option(request, "delta", MARGINS[0])),) if fixed else MARGINS
+    fixed = delta is not None
+    margins = (delta,) if delta is not None else MARGINS
     tried = []
     for margin in margins:
         tried.append(str(margin))
@@ -146,7 +147,7 @@ def generate(system: System, request: CertificateRequest) -> Generated:
     a_float = np.array(a.evalf(), dtype=float)
     a_exact = _fractions(a) if all(e.is_Rational for e in a) else None
     backend = option(request, "solver", "clarabel")
-    p, margin, tried = _find_p(a_float, a_exact, request, backend)
+    p, margin, tried = _find_p(a_float, a_exact, request, backend, number(system, request, "delta", None))
     alpha = _decay_rate(a_exact, a_float, p)
     p_strings = fraction_matrix(p)
     at = request.at

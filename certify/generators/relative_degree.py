@@ -28,7 +28,6 @@ from certify.kernel.algebra import Quo
 from certify.kernel.errors import DomainError, FormatError, Undecidable
 from certify.kernel.statements import RELATIVE_DEGREE
 
-OPTIONS = frozenset({"outputs"})
 CITATION = ("A. Isidori, Nonlinear Control Systems, 3rd ed., §5.1 (vector relative degree, the decoupling "
             "matrix); seed 000 §5 and seed 002 (3.35): y^(r) = L_f^r h + L_g L_f^(r−1) h·u")
 POINTS = 6

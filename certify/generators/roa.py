@@ -20,6 +20,7 @@ from fractions import Fraction
 import sympy
 
 from certify.dsl import CertificateRequest, System, to_kernel
+from certify.dsl.requests import number
 from certify.generators.base import Generated, GenerationFailed, certificate_id
 from certify.generators.closed_loop import (
     ExactPoly,
@@ -245,10 +246,11 @@ def generate(system: System, request: CertificateRequest) -> Generated:
     require_origin_equilibrium(fpolys)
     v = lyapunov_candidate(system, request, f)
     vdot = lie_derivative(v, fpolys)
-    eps = Fraction(option(request, "epsilon", Fraction(1, 10**4)))
+    eps = number(system, request, "epsilon", Fraction(1, 10**4))
     backend = option(request, "solver", "clarabel")
     fixed = request.options.get("multiplier_degree")
-    degrees = (int(option(request, "multiplier_degree", 2)),) if fixed is not None else MULTIPLIER_DEGREES
+    degrees = (int(number(system, request, "multiplier_degree", 2)),) if fixed is not None else \
+        MULTIPLIER_DEGREES
     pos_basis, pos_gram = _positivity(v, n, eps)
     _check_near_equilibrium(vdot, n, eps, "V" in request.options)
 

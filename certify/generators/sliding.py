@@ -23,8 +23,9 @@ import sympy
 from flint import fmpq
 
 from certify.dsl import CertificateRequest, System, to_kernel
+from certify.dsl.requests import number
 from certify.generators.base import Generated, GenerationFailed, certificate_id, read_back
-from certify.generators.closed_loop import closed_loop, option, request_error
+from certify.generators.closed_loop import closed_loop, request_error
 from certify.generators.composite import uniform_cover
 from certify.generators.exact import rational_string, rounded
 from certify.kernel import numbers as nb
@@ -34,7 +35,6 @@ from certify.kernel.errors import DomainError, Undecidable
 from certify.kernel.statements import FIRST_ORDER, SUPER_TWISTING
 from certify.simulate import CertifiedSet, SlidingClaim
 
-OPTIONS = frozenset({"sliding", "perturbation", "integral", "mu", "level", "exogenous_level", "bisections"})
 CITATIONS = {
     FIRST_ORDER: "If ṡ = −ρ·sign(s) + Δ with |Δ| ≤ δ < ρ on a set Λ = {|s| ≤ c} ∩ Ω whose other parts are "
                  "invariant while |s| ≤ c, then Λ is invariant and s reaches 0 within c/(ρ − δ) (seed 002, "
@@ -106,19 +106,9 @@ def _gains(system: System, request: CertificateRequest, f: list[sympy.Expr], sig
             not all(c.is_Rational and c > 0 for c in (k1, beta, kappa)):
         raise request_error(request, "the super-twisting law needs ṡ = −k1·sqrt(|s|)·sign(s) + β·v + Δ and "
                                      "v̇ = −k2·sign(s) with rational k1, β, k2 > 0 (s as the option sliding)")
-    mu = _mu(request, system)
+    mu = number(system, request, "mu", Fraction(1))  # without mu, generate() tries smaller ones too
     k1f, betaf, kappaf = (Fraction(str(c)) for c in (k1, beta, kappa))
     return {"alpha1": mu * k1f, "alpha2": 2 * mu * mu * betaf * kappaf, "mu": mu, "beta": betaf}
-
-
-def _mu(request: CertificateRequest, system: System) -> Fraction:
-    """The requested gain scale μ (1 when not given: then :func:`generate` tries smaller ones)."""
-    if "mu" not in request.options:
-        return Fraction(1)
-    mu = sympy.sympify(request.options["mu"]).xreplace(system.parameter_values())
-    if not (mu.is_Rational and mu > 0):
-        raise request_error(request, "option mu must be a positive rational (the gain scale)")
-    return Fraction(int(mu.p), int(mu.q))
 
 
 def _rescaled(gains: dict[str, Fraction], mu: Fraction) -> dict[str, Fraction]:
@@ -260,10 +250,7 @@ def check_request(system: System, request: CertificateRequest) -> tuple[Any, ...
     a = _coefficients(sigma, states, request)
     acting = [x for x, c in zip(states, a, strict=True) if c != 0 and f[states.index(x)].has(sympy.sign)]
     zs = acting[0] if acting else [x for x, c in zip(states, a, strict=True) if c != 0][-1]
-    level = sympy.sympify(request.options.get("level", 1)).xreplace(values)
-    if not (level.is_Rational and level > 0):
-        raise request_error(request, "option level must be a positive rational (the bound c of |s|)")
-    return f, sigma, delta, v, gains, a, zs, Fraction(int(level.p), int(level.q))
+    return f, sigma, delta, v, gains, a, zs, number(system, request, "level", Fraction(1))
 
 
 def generate(system: System, request: CertificateRequest) -> Generated:
@@ -278,8 +265,9 @@ def generate(system: System, request: CertificateRequest) -> Generated:
     blocks_exo, blocks_iss, constraints = [], [], []
     if exo:
         p = _conserved(_jacobian([f[states.index(x)] for x in exo], exo), request)
-        r = option(request, "exogenous_level", None)
-        r = sympy.Rational(str(r)) if r is not None else max([sympy.Integer(1), *_starts(system, exo, p)])
+        given = number(system, request, "exogenous_level", None)
+        r = sympy.Rational(given.numerator, given.denominator) if given is not None else \
+            max([sympy.Integer(1), *_starts(system, exo, p)])
         blocks_exo.append(_block(exo, p, r, {}))
         constraints.append((sympy.expand((sympy.Matrix(exo).T * p * sympy.Matrix(exo))[0, 0]), r))
     if iss:
@@ -336,7 +324,7 @@ def _certificate(system: System, request: CertificateRequest, inst: dict[str, An
             "theorem": {"name": theorem, "citation": CITATIONS[theorem]}, "instantiation": inst, "claims": {},
             "obligations": [{"name": o, "method": "rigorous", "hint": {}} for o in sliding.LAWS[law][3]]}
     st = read_back(sliding.instantiate, cert, sc.read_system(system.canonical()))
-    tree, boxes = uniform_cover(sliding.box(st), int(option(request, "bisections", BISECTIONS)))
+    tree, boxes = uniform_cover(sliding.box(st), int(number(system, request, "bisections", BISECTIONS)))
     est = _enclosures(st, boxes)
     constants = {key: _up(est[key]) for key in sliding.LAWS[law][2]}
     inst.update(constants={key: rational_string(q) for key, q in constants.items()}, cover=tree)

@@ -15,6 +15,7 @@ from fractions import Fraction
 import numpy as np
 
 from certify.dsl import CertificateRequest, System
+from certify.dsl.requests import number
 from certify.generators.base import Generated, GenerationFailed, certificate_id
 from certify.generators.closed_loop import (
     closed_loop,
@@ -111,16 +112,14 @@ def generate(system: System, request: CertificateRequest) -> Generated:
     x_star = equilibrium_state(system, request)
     if any(v != 0 for v in x_star.values()):
         raise request_error(request, "'sos_lyapunov' needs its equilibrium at the origin")
-    degree = int(option(request, "degree", 2))
-    if degree < 2 or degree % 2:
-        raise request_error(request, "option degree must be an even number ≥ 2")
+    degree = int(number(system, request, "degree", 2))
     f = closed_loop(system, request)
     fpolys = polys_of(f, states, request)
     require_origin_equilibrium(fpolys)
     # V − ε‖x‖² and −V̇ − ε‖x‖² SOS make V's quadratic part a strict Lyapunov function of the
     # linearization: without a Hurwitz linearization no SDP is worth solving.
     lyapunov_matrix(exact_jacobian(f, states, x_star), request)
-    eps = Fraction(option(request, "epsilon", Fraction(1, 10**3)))
+    eps = number(system, request, "epsilon", Fraction(1, 10**3))
     backend = option(request, "solver", "clarabel")
     f_degree = max(sum(m) for p in fpolys for m in p) if any(fpolys) else 1
 

@@ -1,0 +1,368 @@
+"""The request table: what a ``certificate`` line of each kind may say, and the range of every number.
+
+One table, read in two places: :func:`check_requests` checks every request of a system against it
+before any work (``certify check`` runs it right after parsing, before the solvers load, and
+:func:`certify.generators.validate` runs it first), and the generators read their numeric options
+through :func:`number` and :func:`numbers`, so an option is never used outside the range it was
+checked against. ``simulate`` lines are checked as they are read, against :data:`SCENARIO`.
+
+Every number a file gives has a range: a cover cut 100 000 times, a margin of 10⁻³⁰⁰ or a horizon
+of 10⁸ would each make certify work for hours (or overflow its stack) instead of saying no, so they
+are bad input, reported at the option's value as one line ``file:line:col: message``.
+
+This module needs sympy and the kernel's tables only (no numpy, scipy or cvxpy).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from fractions import Fraction
+from typing import TypeVar
+
+import sympy
+
+from certify.dsl.model import CertificateRequest, Location, System
+from certify.errors import InputError
+from certify.kernel.kalman import singular_refusal
+from certify.kernel.lyapunov import SPEC
+
+T = TypeVar("T")
+
+#: The options each kind understands (``certificate KIND ... with NAME = VALUE``); see docs/dsl.md.
+OPTIONS: dict[str, frozenset[str]] = {
+    "kalman": frozenset(),
+    "lyapunov_lmi": frozenset({"delta", "solver"}),
+    "sos_lyapunov": frozenset({"degree", "epsilon", "solver"}),
+    "region_of_attraction": frozenset({"V", "multiplier_degree", "epsilon", "solver"}),
+    "lyapunov_identity": frozenset({"V"}),
+    "lasalle": frozenset({"V", "L", "K"}),
+    "interval_lyapunov": frozenset({"region", "bisections"}),
+    "singular_perturbation": frozenset(),
+    "delay_margin": frozenset(),
+    "singular_perturbation_lyapunov": frozenset({"region", "V", "error", "reduced", "weight", "bisections"}),
+    "sliding_mode": frozenset({"sliding", "perturbation", "integral", "mu", "level", "exogenous_level",
+                               "bisections"}),
+    "host": frozenset({"inner", "root", "u0", "integral", "weights", "bisections"}),
+    "relative_degree": frozenset({"outputs"}),
+    "feedback_linearizable": frozenset(),
+    "linearizing_law": frozenset({"outputs", "extend", "Q", "R", "high_gain"}),
+}
+
+#: Options a kind cannot do without.
+REQUIRED: dict[str, frozenset[str]] = {"lyapunov_identity": frozenset({"V"}),
+                                       "lasalle": frozenset({"V", "L", "K"}),
+                                       "interval_lyapunov": frozenset({"region"}),
+                                       "singular_perturbation_lyapunov": frozenset({"region"}),
+                                       "sliding_mode": frozenset({"sliding", "perturbation"}),
+                                       "host": frozenset({"inner", "root", "u0", "integral", "weights"})}
+
+#: The kinds the kernel checks about ẋ = f(x, u): refused on a singularly perturbed system.
+ORDINARY_KINDS = frozenset({"kalman", "delay_margin", "sliding_mode", "host", "relative_degree",
+                           "feedback_linearizable", "linearizing_law", *SPEC})
+
+#: The kinds about the closed loop: every input needs a feedback law.
+CLOSED_LOOP_KINDS = frozenset({*SPEC, "singular_perturbation", "singular_perturbation_lyapunov",
+                               "delay_margin", "sliding_mode", "host"})
+
+#: The kinds about ẋ = f(x, z), ε·ż = g(x, z): refused on a system without fast states.
+SINGULAR_KINDS = frozenset({"singular_perturbation", "singular_perturbation_lyapunov"})
+
+#: Options whose value is a quoted string; every other option's value is an expression.
+STRING_OPTIONS = frozenset({"solver", "region", "extend"})
+
+
+def _show(q: Fraction) -> str:
+    """A bound as a reader writes it: ``1000``, ``1/2``, ``10^-12``."""
+    if q > 0 and q.numerator == 1 and str(q.denominator).rstrip("0") == "1" and q.denominator >= 10**4:
+        return f"10^-{len(str(q.denominator)) - 1}"
+    if q.denominator == 1 and q.numerator >= 10**4 and str(q.numerator).rstrip("0") == "1":
+        return f"10^{len(str(q.numerator)) - 1}"
+    return str(q)
+
+
+def _given(value: sympy.Expr) -> str:
+    """A value in a message: exact when short, else to three digits (``≈ 1.00e-300``)."""
+    text = str(value)
+    return text if len(text) <= 24 else "≈ " + str(sympy.N(value, 3)).replace("E", "e")
+
+
+@dataclass(frozen=True)
+class Number:
+    """The values a number of a file may take: ``low ≤ x ≤ high`` (``<`` at an open end), and ``x ≥ floor``.
+
+    Attributes
+    ----------
+    low, high : Fraction
+        The ends of the range.
+    floor : Fraction or None
+        A least value inside an open ``low`` end (the domain is ``0 < ε < 1``, but ε = 10⁻³⁰⁰ would make
+        numbers no check should build): said as ``…, at least 1/1000``.
+    meaning : str
+        What the number is, shown in the message.
+    kind : str
+        ``"rational"`` (an exact rational), ``"whole"`` (an integer), ``"even"`` (an even integer) or
+        ``"real"`` (any real constant, such as ``2*pi``).
+    low_open, high_open : bool
+        Whether ``low`` (``high``) itself is excluded.
+    symbol : str or None
+        The letter the message uses (default: the option's name).
+    lead : str
+        Words before the range in the message (``"positive, "``).
+    entries : bool
+        A vector of such numbers (every entry in range), rather than one.
+    """
+
+    low: Fraction
+    high: Fraction
+    meaning: str
+    kind: str = "rational"
+    low_open: bool = False
+    high_open: bool = False
+    symbol: str | None = None
+    lead: str = ""
+    entries: bool = False
+    floor: Fraction | None = None
+
+    def describe(self, name: str) -> str:
+        """``a rational number d with 0 < d < 1``: what a value must be, in words (a vector option's
+        entries: ``positive rational numbers q with …``)."""
+        noun = {"rational": "rational number", "whole": "whole number", "even": "even whole number",
+                "real": "number"}[self.kind]
+        if self.low > 0 and self.kind != "real":
+            noun = "positive " + noun
+        noun = f"{noun}s" if self.entries else ("an " if noun[0] in "aeiou" else "a ") + noun
+        s = self.symbol or name
+        low, high = ("<" if self.low_open else "≤"), ("<" if self.high_open else "≤")
+        floor = "" if self.floor is None else f", at least {_show(self.floor)}"
+        return f"{self.lead}{noun} {s} with {_show(self.low)} {low} {s} {high} {_show(self.high)}{floor}"
+
+    def problem(self, value: object, what: str, name: str) -> str | None:
+        """Why ``value`` (parameters substituted) is not one of these numbers, or None.
+
+        ``what`` names it in the message (``option bisections``, ``the horizon``).
+        """
+        wanted = f"{what} must be {self.describe(name)} ({self.meaning})"
+        if isinstance(value, sympy.MatrixBase) and (not self.entries or value.cols != 1):
+            shape = f"a vector of length {value.rows}" if value.cols == 1 else \
+                f"a {value.rows}x{value.cols} matrix"
+            return f"{wanted}, not {shape}"
+        if self.entries and not isinstance(value, sympy.MatrixBase):
+            return f"{wanted}, not a scalar"
+        values = list(value) if isinstance(value, sympy.MatrixBase) else [value]
+        for v in values:
+            why = self._one(v)
+            if why is not None:
+                return f"{wanted}, not {why}"
+        return None
+
+    def _one(self, v: object) -> str | None:
+        """Why one value is not in the range (its text), or None."""
+        if not isinstance(v, sympy.Expr) or not (v.is_number and v.is_real and v.is_finite):
+            free = isinstance(v, sympy.Basic) and v.free_symbols
+            return f"{v} (a constant of parameters and numbers is needed)" if free else f"{v}"
+        if self.kind != "real" and not v.is_Rational:
+            return _given(v)
+        if self.kind in ("whole", "even") and not v.is_Integer:
+            return _given(v)
+        if self.kind == "even" and int(v) % 2:
+            return _given(v)
+        x = v if v.is_Rational else sympy.N(v, 30)
+        low, high = sympy.Rational(self.low.numerator, self.low.denominator), \
+            sympy.Rational(self.high.numerator, self.high.denominator)
+        below = (x <= low if self.low_open else x < low) or (self.floor is not None and x < self.floor)
+        above = x >= high if self.high_open else x > high
+        return _given(v) if below or above else None
+
+
+_TINY = Fraction(1, 10**12)
+_HUGE = Fraction(10**6)
+#: Cuts of a uniform cover: 2^16 = 65 536 boxes, below the kernel's 200 000 leaves of a cover.
+_CUTS = Fraction(16)
+
+#: The range of every numeric option, by kind; defaults are in docs/dsl.md and the generators.
+NUMBERS: dict[str, dict[str, Number]] = {
+    "lyapunov_lmi": {"delta": Number(_TINY, Fraction(1), "the margin of P ⪰ δI and AᵀP + PA ⪯ −δI with "
+                                                            "trace P = n")},
+    "sos_lyapunov": {"degree": Number(Fraction(2), Fraction(10), "the degree of V", "even"),
+                     "epsilon": Number(_TINY, Fraction(1), "the margin of the sums of squares")},
+    "region_of_attraction": {
+        "multiplier_degree": Number(Fraction(2), Fraction(10), "the degree of the multiplier σ", "even"),
+        "epsilon": Number(_TINY, Fraction(1), "the margin of the sums of squares")},
+    "interval_lyapunov": {"bisections": Number(Fraction(1), Fraction(40), "steps of the bisection on the "
+                                                                           "level of V", "whole")},
+    "singular_perturbation_lyapunov": {
+        "weight": Number(Fraction(0), Fraction(1), "the weight of W in ν = (1 − d)V + dW; default p*, which "
+                         "makes ε_d = ε*", low_open=True, high_open=True, symbol="d"),
+        "bisections": Number(Fraction(0), Fraction(12), "cuts of the region's first partition", "whole")},
+    "sliding_mode": {
+        "mu": Number(Fraction(1, 10**6), _HUGE, "the gain scale at which the law is read"),
+        "level": Number(Fraction(1, 10**6), _HUGE, "the bound c of |s|"),
+        "exogenous_level": Number(Fraction(1, 10**6), _HUGE, "the r of {eᵀPe ≤ r}"),
+        "bisections": Number(Fraction(0), _CUTS, "cuts of the cover of Λ's box", "whole")},
+    "host": {"bisections": Number(Fraction(0), _CUTS, "the first number of cuts of each face's cover",
+                                  "whole")},
+    "linearizing_law": {
+        "Q": Number(Fraction(1, 10**6), _HUGE, "the LQR weights", entries=True, symbol="q"),
+        "R": Number(Fraction(1, 10**6), _HUGE, "the LQR input weight"),
+        "high_gain": Number(Fraction(0), Fraction(1), "the high-gain design K·diag(ε^−r, …, ε^−1)",
+                            low_open=True, high_open=True, symbol="ε", floor=Fraction(1, 1000))},
+}
+
+#: The numbers of a ``simulate`` line: the horizon and the value of the perturbation ε.
+SCENARIO: dict[str, Number] = {
+    "horizon": Number(Fraction(0), Fraction(1000), "the time simulated", "real", low_open=True, symbol="T",
+                      lead="positive, "),
+    "perturbation": Number(_TINY, Fraction(1000), "the value of the small parameter simulated", "real",
+                           lead="positive, "),
+}
+
+
+def request_error(request: CertificateRequest, message: str, option: str | None = None) -> InputError:
+    """An input error pointing at the ``certificate`` line (at ``option``'s value when it is given and
+    its position is known)."""
+    loc: Location = request.option_locs.get(option, request.loc) if option is not None else request.loc
+    return InputError(message, loc.file, loc.line, loc.column)
+
+
+def _checked(system: System, request: CertificateRequest, name: str) -> object:
+    """Option ``name``'s value with the parameters' values substituted, checked against its range."""
+    spec = NUMBERS[request.kind][name]
+    value = request.options[name]
+    if isinstance(value, sympy.Basic):
+        value = value.xreplace(system.parameter_values())
+    problem = spec.problem(value, f"option {name}", name)
+    if problem is not None:
+        raise request_error(request, problem, name)
+    return value
+
+
+def _fraction(value: object) -> Fraction:
+    """A value :meth:`Number.problem` accepted as rational, as a Fraction."""
+    if not isinstance(value, sympy.Rational):
+        raise TypeError(f"not a rational: {value}")
+    return Fraction(int(value.p), int(value.q))
+
+
+def number(system: System, request: CertificateRequest, name: str, default: T) -> Fraction | T:
+    """The value of the numeric option ``name`` (a whole number as a Fraction of denominator 1), or
+    ``default`` when the request does not give it.
+
+    Raises
+    ------
+    InputError
+        At the option's value, when it is outside its range in :data:`NUMBERS`.
+    """
+    if name not in request.options:
+        return default
+    return _fraction(_checked(system, request, name))
+
+
+def numbers(system: System, request: CertificateRequest, name: str) -> list[Fraction] | None:
+    """The entries of the numeric vector option ``name``, or None when the request does not give it.
+
+    Raises
+    ------
+    InputError
+        At the option's value, when an entry is outside its range in :data:`NUMBERS`.
+    """
+    if name not in request.options:
+        return None
+    value = _checked(system, request, name)
+    return [_fraction(v) for v in (value if isinstance(value, sympy.MatrixBase) else [value])]
+
+
+def check_numbers(system: System, request: CertificateRequest) -> None:
+    """Check every numeric option ``request`` gives against its range in :data:`NUMBERS`.
+
+    Raises
+    ------
+    InputError
+        At the first option's value that is out of range.
+    """
+    for name in NUMBERS.get(request.kind, {}):
+        if name in request.options:
+            _checked(system, request, name)
+
+
+def _error_defines_the_manifold(system: System, request: CertificateRequest) -> str | None:
+    """``singular_perturbation_lyapunov``'s ``error = q``: zero on the slow manifold, so ∂q/∂z must be
+    regular somewhere (``error = 0`` or an error without the fast states defines no manifold)."""
+    value = request.options.get("error")
+    if not isinstance(value, sympy.Basic):
+        return None
+    q = list(value) if isinstance(value, sympy.MatrixBase) else [value]
+    z = list(system.fast)
+    if len(q) != len(z):
+        return None  # the generator names the count (the error has 2 component(s), ...)
+    jacobian = sympy.Matrix(q).xreplace(system.parameter_values()).jacobian(z)
+    if sympy.expand(jacobian.det(method="berkowitz")) != 0:
+        return None
+    return (f"option error must vanish exactly on the slow manifold and depend on the fast state(s) "
+            f"{', '.join(s.name for s in z)}, but ∂q/∂z is singular everywhere (write z − h(x), or the "
+            "residual a Newton flow solves)")
+
+
+#: Further checks of an option's value: why it cannot be used (None: it can), by kind and option.
+EXPRESSIONS: dict[str, dict[str, Callable[[System, CertificateRequest], str | None]]] = {
+    "singular_perturbation_lyapunov": {"error": _error_defines_the_manifold},
+}
+
+
+def check_request(system: System, request: CertificateRequest) -> None:
+    """Check one request against the table (see :func:`check_requests`).
+
+    Raises
+    ------
+    InputError
+        At the certificate line, or at the offending option's value.
+    """
+    if system.fast and request.kind in ORDINARY_KINDS:
+        raise request_error(request, singular_refusal(request.kind, [z.name for z in system.fast],
+                                                      str(system.perturbation)))
+    if request.kind in SINGULAR_KINDS and not system.fast:
+        raise request_error(request, f"{request.kind} is about ẋ = f(x, z), ε·ż = g(x, z), but the system "
+                                     "has no fast state (declare 'perturbation eps' and 'fast z')")
+    known = OPTIONS.get(request.kind, frozenset())
+    unknown = sorted(set(request.options) - known)
+    if unknown:
+        hint = f"; '{request.kind}' takes {', '.join(sorted(known))}" if known else \
+            f"; '{request.kind}' takes no options"
+        raise request_error(request, f"unknown option '{unknown[0]}'{hint}")
+    missing = sorted(REQUIRED.get(request.kind, frozenset()) - set(request.options))
+    if missing:
+        raise request_error(request, f"'{request.kind}' needs the option(s) {', '.join(missing)} "
+                                     f"(with {missing[0]} = ...)")
+    open_inputs = [u.name for u in system.inputs if u.name not in system.feedback]
+    if request.kind in CLOSED_LOOP_KINDS and open_inputs:
+        raise request_error(request, f"'{request.kind}' is about the closed loop: give input(s) "
+                                     f"{', '.join(open_inputs)} a law (feedback {open_inputs[0]} = ...)")
+    for name, value in request.options.items():
+        if (name in STRING_OPTIONS) != isinstance(value, str):
+            wanted = "a quoted string" if name in STRING_OPTIONS else \
+                f"an expression, not a quoted string (write {name} = {value}, without quotes)"
+            raise request_error(request, f"option {name} must be {wanted}", name)
+    check_numbers(system, request)
+    for name, check in EXPRESSIONS.get(request.kind, {}).items():
+        problem = check(system, request) if name in request.options else None
+        if problem is not None:
+            raise request_error(request, problem, name)
+
+
+def check_requests(system: System) -> None:
+    """Reject, before any work, a ``certificate`` line that the table says cannot be answered.
+
+    Checks, in order: a kind about ẋ = f(x, u) (:data:`ORDINARY_KINDS`) is not asked of a singularly
+    perturbed system, and one about ε (:data:`SINGULAR_KINDS`) is; every option is one its kind knows
+    (:data:`OPTIONS`), with the ones it needs (:data:`REQUIRED`); a kind about the closed loop
+    (:data:`CLOSED_LOOP_KINDS`) has a feedback law for every input; every option's value has its type (a
+    quoted string or an expression, :data:`STRING_OPTIONS`); every numeric option is in its range
+    (:data:`NUMBERS`), and the options of :data:`EXPRESSIONS` pass their checks.
+
+    Raises
+    ------
+    InputError
+        At the certificate line, or at the offending option's value.
+    """
+    for request in system.certificates:
+        check_request(system, request)
