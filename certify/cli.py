@@ -5,8 +5,9 @@ rejected or contradicted, or a report that could not be written; 2 bad input or 
 one line on stderr. ``check --expect-failure PATH`` turns the first two around for the systems there
 (``systems/expected_failures/`` by convention): each must *not* verify, and one that does exits 1.
 
-``verify`` imports the kernel alone: numpy, scipy, sympy and cvxpy are never loaded by it (with
-``--system`` it also loads the DSL front end, to re-read the system file).
+``verify`` imports the kernel alone: numpy, scipy and cvxpy are never loaded by it, and sympy only
+with the DSL front end, when a system file is compared (``--system FILE.sys``, or by default the
+project's ``systems/NAME.sys``, see :func:`project_system_files`; ``--no-system-check`` compares none).
 
 Everything shown on a terminal passes through :func:`printable`: names, ids and messages come from
 files a user may have been handed, and a bidi override or a lone surrogate in them must neither
@@ -35,7 +36,7 @@ from certify.results import VERIFIED
 EXIT_OK, EXIT_NOT_VERIFIED, EXIT_BAD_INPUT = 0, 1, 2
 EXIT_CODES = ("Exit codes: 0 everything verified (reproduced) and the evidence agrees; 1 something "
               "not verified (rejected, inconclusive, contradicted by simulation, about another system "
-              "than --system, a number that differs), an --expect-failure system that verified, or a "
+              "than its system file, a number that differs), an --expect-failure system that verified, or a "
               "report not written; 2 bad input or usage (one line on stderr).")
 VERDICT_STYLE = {"verified": "green", "reproduced": "green", "rejected": "red", "differs": "red",
                  "inconclusive": "yellow", "not_reproduced": "yellow"}
@@ -154,6 +155,7 @@ def _print_systems(console: Console, systems: list[dict[str, Any]]) -> None:
         if "system_hash" in system:
             console.print(_plain(f"  system {system['system_hash']}"))
             console.print(_plain(f"  dynamics: {system['dynamics']}"))
+            console.print(_plain(f"  {system['system_check']}"))
         if system["certificates"]:
             console.print(_system_table(system))
 
@@ -261,17 +263,52 @@ def _write_index(summaries: list[dict[str, Any]], reports_dir: Path) -> str | No
     return None
 
 
-def _source_systems(paths: Sequence[str]) -> dict[str, tuple[str, dict[str, Any]]]:
-    """System name → (file, canonical system) for each ``--system`` file, read by the DSL front end."""
+def _canonical(path: str | Path) -> dict[str, Any]:
+    """The canonical system of a system file, read by the DSL front end (imported only now)."""
     from certify.dsl import load
 
+    return load(path).canonical()
+
+
+def _source_systems(paths: Sequence[str]) -> dict[str, tuple[str, dict[str, Any]]]:
+    """System name → (file, canonical system) for each ``--system`` file, read by the DSL front end."""
     sources: dict[str, tuple[str, dict[str, Any]]] = {}
     for path in paths:
-        canonical = load(path).canonical()
+        canonical = _canonical(path)
         if canonical["name"] in sources:
             raise InputError(f"two --system files declare the system '{canonical['name']}'", path)
         sources[canonical["name"]] = (path, canonical)
     return sources
+
+
+def _shown(path: Path) -> str:
+    """A path as short as it is clear: relative to the current folder when inside it."""
+    try:
+        return str(path.resolve().relative_to(Path.cwd().resolve()))
+    except ValueError:
+        return str(path.resolve())
+
+
+def project_system_files(cert: str | Path, name: str) -> list[Path]:
+    """The system files ``certify verify`` compares a certificate about the system ``name`` with by default.
+
+    ``systems/NAME.sys`` of the current folder and, for a certificate in a project's ``proofs/`` (or in a
+    folder of it, as ``proofs/expected_failures/``), the file at the same place under that project's
+    ``systems/``: those that exist, each once. ``name`` comes from the certificate, so it is looked for
+    among the names of the files there, never joined into a path.
+    """
+    folder = Path(cert).resolve().parent
+    places = [Path("systems")]
+    for proofs in (folder, folder.parent):
+        if proofs.name == "proofs":
+            places.append(proofs.parent / "systems" / Path(*folder.parts[len(proofs.parts):]))
+    found: dict[Path, Path] = {}
+    for place in places:
+        if place.is_dir():
+            for path in sorted(place.glob("*.sys")):
+                if path.stem == name and path.is_file():
+                    found.setdefault(path.resolve(), path)
+    return list(found.values())
 
 
 def _differences(embedded: dict[str, Any], source: dict[str, Any]) -> str:
@@ -291,20 +328,14 @@ def _differences(embedded: dict[str, Any], source: dict[str, Any]) -> str:
     return ", ".join(parts)
 
 
-def _binding_error(path: str, verdict: Any, sources: dict[str, tuple[str, dict[str, Any]]]) -> str | None:
-    """Why a kernel-accepted certificate file is not about its ``--system`` file, or None.
+def _binding_error(path: str, verdict: Any, source: str, canonical: dict[str, Any]) -> str | None:
+    """Why a kernel-accepted certificate file is not about the system file ``source``, or None.
 
     The decision compares the system hash the kernel checked with the hash of the system the front
     end reads from the file; the file is read again only to name the parts that differ.
     """
     from certify.kernel import system_hash
 
-    if len(sources) == 1:
-        source, canonical = next(iter(sources.values()))
-    elif verdict.system in sources:
-        source, canonical = sources[verdict.system]
-    else:
-        return f"system: no --system file declares the system '{verdict.system}'"
     expected = system_hash(canonical)
     if verdict.system_hash == expected:
         return None
@@ -314,11 +345,54 @@ def _binding_error(path: str, verdict: Any, sources: dict[str, tuple[str, dict[s
             f"{_differences(embedded, canonical)}")
 
 
-def _verified_entry(path: str, sources: dict[str, tuple[str, dict[str, Any]]]) -> dict[str, Any]:
-    """The summary entry of one certificate file, checked by the kernel (and bound to ``sources``).
+class _Binding:
+    """Which system files ``verify`` compares each certificate with, and the comparison.
+
+    With ``--system`` files, those (matched by system name when there are several); with
+    ``--no-system-check``, none; else the files :func:`project_system_files` finds. Each file is read
+    once, by the DSL front end, which is imported only when there is a file to read.
+    """
+
+    def __init__(self, args: argparse.Namespace) -> None:
+        self.sources = _source_systems(args.system) if args.system else {}
+        self.off = bool(args.no_system_check)
+        self.read: dict[Path, dict[str, Any]] = {}
+
+    def files(self, path: str, name: str) -> list[tuple[str, dict[str, Any]]] | str:
+        """The (shown path, canonical system) pairs to compare with, or why none is (a note)."""
+        if self.off:
+            return "system not compared with a system file (--no-system-check)"
+        if self.sources:
+            if len(self.sources) == 1:
+                return [next(iter(self.sources.values()))]
+            return [self.sources[name]] if name in self.sources else []
+        found = project_system_files(path, name)
+        if not found:
+            return (f"system not compared: no systems/{name}.sys here or in the certificate's project "
+                    "(--system FILE.sys names one)")
+        for file in found:
+            if file.resolve() not in self.read:
+                self.read[file.resolve()] = _canonical(file)
+        return [(_shown(file), self.read[file.resolve()]) for file in found]
+
+    def check(self, path: str, verdict: Any) -> tuple[str | None, str]:
+        """Why the kernel-accepted ``verdict`` of ``path`` is not about its system file(s) (None: it is),
+        and the line that says what was compared."""
+        files = self.files(path, verdict.system)
+        if isinstance(files, str):
+            return None, files
+        if not files:
+            return f"system: no --system file declares the system '{verdict.system}'", "system not compared"
+        errors = [_binding_error(path, verdict, source, canonical) for source, canonical in files]
+        note = "system checked against " + " and ".join(source for source, _ in files)
+        return next((e for e in errors if e is not None), None), note
+
+
+def _verified_entry(path: str, binding: _Binding) -> dict[str, Any]:
+    """The summary entry of one certificate file, checked by the kernel (and bound to its system file).
 
     A certificate whose document is rejected (by the kernel, or as being about another system than
-    its ``--system`` file) is shown rejected, with the reason as a failed ``system`` obligation.
+    its system file) is shown rejected, with the reason as a failed ``system`` obligation.
     """
     from certify.kernel import FormatError, verify_file
     from certify.results import REJECTED, CertificateResult, CheckResult
@@ -327,9 +401,9 @@ def _verified_entry(path: str, sources: dict[str, tuple[str, dict[str, Any]]]) -
         verdict = verify_file(path)
     except FormatError as error:
         raise InputError(error.message, path, error.line, error.column) from None
-    error = verdict.error
-    if error is None and sources:
-        error = _binding_error(path, verdict, sources)
+    error, note = verdict.error, ""
+    if error is None:
+        error, note = binding.check(path, verdict)
     failed = [] if error is None else [{"name": "system", "method": "exact", "verdict": REJECTED,
                                          "detail": error}]
     certificates = [CertificateResult(id=c.id, kind=c.kind, theorem=c.theorem, citation="",
@@ -340,19 +414,21 @@ def _verified_entry(path: str, sources: dict[str, tuple[str, dict[str, Any]]]) -
     summary = CheckResult(name=verdict.system, file=path, document={}, certificates=certificates,
                           timings={}).summary()
     if verdict.error is None:
-        summary.update(system_hash=verdict.system_hash, dynamics="; ".join(verdict.dynamics))
+        summary.update(system_hash=verdict.system_hash, dynamics="; ".join(verdict.dynamics),
+                       system_check=note)
     if error is not None:
         summary.update(verdict=REJECTED, headline=f"rejected: {error}", error=error)
     return summary
 
 
 def cmd_verify(args: argparse.Namespace, err: Console) -> int:
-    """Re-check certificate files with the kernel alone (and, with ``--system``, against the source)."""
+    """Re-check certificate files with the kernel alone, and compare each with its system file (see
+    :class:`_Binding`)."""
     for path in args.certificates:
         if not Path(path).is_file():
             raise InputError("no such file", path)
-    sources = _source_systems(args.system) if args.system else {}
-    systems = [_verified_entry(path, sources) for path in args.certificates]
+    binding = _Binding(args)
+    systems = [_verified_entry(path, binding) for path in args.certificates]
     for system in systems:
         if "error" in system:
             err.print(Text.assemble(_plain(f"{system['file']}: "), _styled("rejected"),
@@ -407,15 +483,23 @@ def build_parser() -> argparse.ArgumentParser:
 
     verify = sub.add_parser("verify", help="re-check certificate files with the kernel alone",
                             epilog=EXIT_CODES,
-                            description="Re-check certificate files with the trusted kernel alone (without "
-                                        "--system, no solver, numpy or sympy is loaded). Shows each "
-                                        "file's system hash and dynamics, so that a certificate about "
-                                        "another system is visible; --system checks that binding.")
+                            description="Re-check certificate files with the trusted kernel alone. Shows "
+                                        "each file's system hash and dynamics, and compares the system "
+                                        "with its system file: by default systems/NAME.sys of the current "
+                                        "folder and of the certificate's project (beside its proofs/), "
+                                        "when there is one; a certificate about another system than that "
+                                        "file is rejected, naming both hashes. Only when a system file is "
+                                        "read is the front end (sympy) loaded; no solver or numpy ever is.")
     verify.add_argument("certificates", nargs="+", metavar="CERT",
                         help="certificate file written by 'certify check' (proofs/NAME.cert.json)")
-    verify.add_argument("--system", action="append", metavar="FILE.sys",
-                        help="the system file the certificate must be about: re-read by the front end "
-                             "and compared by hash (repeatable: matched by system name)")
+    binding = verify.add_mutually_exclusive_group()
+    binding.add_argument("--system", action="append", metavar="FILE.sys",
+                         help="the system file the certificate must be about, instead of systems/NAME.sys: "
+                              "re-read by the front end and compared by hash (repeatable: matched by "
+                              "system name)")
+    binding.add_argument("--no-system-check", action="store_true",
+                         help="compare with no system file (the kernel alone; the output says the system "
+                              "was not compared)")
     verify.set_defaults(run=cmd_verify)
 
     reproduce = sub.add_parser("reproduce", help="recompute the seeds' published results", epilog=EXIT_CODES)

@@ -154,7 +154,7 @@ def test_verify_loads_no_numerical_library(checked):
         "import sys\n"
         "from certify.cli import main\n"
         "import glob\n"
-        "rc = main(['verify', *sorted(glob.glob('proofs/*.cert.json')), '--json'])\n"
+        "rc = main(['verify', *sorted(glob.glob('proofs/*.cert.json')), '--json', '--no-system-check'])\n"
         "loaded = [m for m in ('numpy', 'scipy', 'sympy', 'cvxpy') if m in sys.modules]\n"
         "sys.stderr.write('LOADED=' + ','.join(loaded) + '\\n')\n"
         "sys.exit(rc)\n"

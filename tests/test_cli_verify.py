@@ -49,10 +49,20 @@ def swapped(proofs: Path) -> tuple[str, dict, dict]:
 
 def test_swap_is_visible_without_system(swapped):
     path, _, doc = swapped
-    proc = run("verify", path, cwd=ROOT)
-    assert "Traceback" not in proc.stderr
+    proc = run("verify", path, "--no-system-check", cwd=ROOT)
+    assert "Traceback" not in proc.stderr and proc.returncode == 0
+    assert "system not compared with a system file" in proc.stdout
     assert doc["system_hash"] in proc.stdout
     assert "der w = -th - w" in proc.stdout
+
+
+def test_swap_rejected_by_default_against_systems_of_the_current_folder(swapped):
+    path, original, doc = swapped  # systems/pendulum.sys of ROOT, without --system
+    proc = run("verify", path, cwd=ROOT)
+    assert proc.returncode == 1
+    line, = [x for x in proc.stderr.splitlines() if "rejected" in x]
+    assert doc["system_hash"] in line and sha256_of_system(original["system"]) in line
+    assert "system checked against systems/pendulum.sys" in proc.stdout
 
 
 def test_swap_rejected_against_the_source_file(swapped):

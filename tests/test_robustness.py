@@ -9,12 +9,16 @@ start-up (each input used to run for 30 s or more, or to end in a traceback).
 
 from __future__ import annotations
 
+import json
 import re
+import subprocess
+import sys
 import time
 from pathlib import Path
 
 import pytest
 from test_cli import ROOT, run
+from test_cli_verify import sha256_of_system
 
 from certify.cli import main
 from certify.dsl import parse
@@ -145,3 +149,90 @@ def test_an_option_of_parameters_is_checked_at_their_values() -> None:
     text = text.replace("\ncertificate host", "\nparameter k = 17\ncertificate host", 1)
     with pytest.raises(InputError, match=r"0 ≤ bisections ≤ 16 \(.*\), not 17"):
         validate(parse(text, "s.sys"))
+
+
+# ------------------------------------------------------- B: verify compares with systems/NAME.sys
+
+
+@pytest.fixture()
+def project(tmp_path: Path) -> Path:
+    """A project with the pendulum's system file and, in proofs/, its committed certificate (about that
+    file) and a rehashed one about the pendulum's linearization under the pendulum's name."""
+    (tmp_path / "systems").mkdir()
+    (tmp_path / "proofs").mkdir()
+    (tmp_path / "systems" / "pendulum.sys").write_text((SYSTEMS / "pendulum.sys").read_text())
+    committed = (ROOT / "proofs" / "pendulum.cert.json").read_text()
+    (tmp_path / "proofs" / "pendulum.cert.json").write_text(committed)
+    doc = json.loads(committed)
+    doc["system"]["dynamics"] = [["th", "w"], ["w", "-th - w"]]
+    doc["system_hash"] = sha256_of_system(doc["system"])
+    (tmp_path / "proofs" / "swapped.cert.json").write_text(json.dumps(doc))
+    return tmp_path
+
+
+def _hashes(project: Path) -> tuple[str, str]:
+    """The hash of the swapped certificate's system and of the pendulum's own, by hashlib alone."""
+    swapped = json.loads((project / "proofs" / "swapped.cert.json").read_text())
+    own = json.loads((project / "proofs" / "pendulum.cert.json").read_text())
+    return sha256_of_system(swapped["system"]), sha256_of_system(own["system"])
+
+
+def test_a_rehashed_swap_is_rejected_by_default(project: Path) -> None:
+    swapped, own = _hashes(project)
+    proc = run("verify", "proofs/swapped.cert.json", cwd=project)
+    assert proc.returncode == 1, proc.stdout + proc.stderr
+    line, = [x for x in proc.stderr.splitlines() if "rejected" in x]
+    assert swapped in line and own in line and "systems/pendulum.sys" in line
+    assert "system checked against systems/pendulum.sys" in proc.stdout
+
+
+def test_the_certificate_s_own_project_is_found_from_elsewhere(project: Path, tmp_path_factory) -> None:
+    elsewhere = tmp_path_factory.mktemp("elsewhere")  # no systems/ here: the proofs' sibling is used
+    proc = run("verify", str(project / "proofs" / "swapped.cert.json"), "--json", cwd=elsewhere)
+    assert proc.returncode == 1
+    system, = json.loads(proc.stdout)["systems"]
+    assert system["verdict"] == "rejected" and "another system" in system["error"]
+    assert str(project / "systems" / "pendulum.sys") in system["system_check"]
+
+
+def test_no_system_check_accepts_with_a_note_and_loads_no_front_end(project: Path) -> None:
+    code = ("import sys\nfrom certify.cli import main\n"
+            "rc = main(['verify', 'proofs/swapped.cert.json', '--no-system-check'])\n"
+            "loaded = [m for m in ('numpy', 'scipy', 'sympy', 'cvxpy') if m in sys.modules]\n"
+            "sys.stderr.write('LOADED=' + ','.join(loaded) + '\\n')\nsys.exit(rc)\n")
+    proc = subprocess.run([sys.executable, "-c", code], cwd=project, capture_output=True, text=True,
+                          timeout=300)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert "system not compared with a system file" in proc.stdout
+    assert "LOADED=\n" in proc.stderr
+
+
+def test_without_a_system_file_the_kernel_alone_runs_and_says_so(project: Path, tmp_path_factory) -> None:
+    alone = tmp_path_factory.mktemp("alone")
+    (alone / "pendulum.cert.json").write_text((project / "proofs" / "swapped.cert.json").read_text())
+    proc = run("verify", "pendulum.cert.json", cwd=alone)
+    assert proc.returncode == 0
+    assert "system not compared: no systems/pendulum.sys" in proc.stdout
+
+
+def test_the_unmodified_certificate_is_bound_to_its_file(project: Path) -> None:
+    proc = run("verify", "proofs/pendulum.cert.json", cwd=project)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert "system checked against systems/pendulum.sys" in proc.stdout
+
+
+def test_system_and_no_system_check_exclude_each_other(project: Path) -> None:
+    proc = run("verify", "proofs/pendulum.cert.json", "--no-system-check", "--system", "systems/pendulum.sys",
+               cwd=project)
+    assert proc.returncode == 2 and len(proc.stderr.splitlines()) == 1
+
+
+def test_the_committed_proofs_verify_against_their_files() -> None:
+    proofs = sorted(str(p.relative_to(ROOT)) for p in (ROOT / "proofs").glob("*.cert.json"))
+    proc = run("verify", *proofs, "--json", cwd=ROOT)
+    assert proc.returncode == 0, proc.stderr
+    systems = json.loads(proc.stdout)["systems"]
+    assert len(systems) == len(proofs)
+    for system in systems:
+        assert system["verdict"] == "verified"
+        assert system["system_check"] == f"system checked against systems/{system['name']}.sys"
