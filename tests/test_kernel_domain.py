@@ -216,3 +216,23 @@ def test_a_cancelled_factor_crossing_the_set_does_not_verify(name: str, kind: st
     bad = [o for o in c.obligations if o.verdict != "verified"]
     assert c.verdict in ("rejected", "inconclusive") and bad[0].name == step and words in bad[0].detail, \
         [(o.name, o.detail) for o in bad]
+
+
+# ---- the super-twisting gain scales: the system's own μ first, no sentinel ------------------------------
+def test_a_perturbation_whose_derivative_vanishes_holds_for_every_mu() -> None:
+    """host_r1_perturbed with Δ constant (1/10): Δ̇ = 0, so R̄0 = R̄1 = 0 bound it and the super-twisting
+    inequality holds for every μ > 0: the words say (0, ∞), not the μ_max the certificate had to carry."""
+    doc = proof("host_r1_perturbed")
+    i = next(k for k, c in enumerate(doc["certificates"]) if c["kind"] == "sliding_mode")
+
+    def change(d: Doc) -> None:
+        d["system"]["dynamics"] = [[x, f.replace("(e1/5 + sin(z)/10)", "(1/10)")] for x, f in
+                                   d["system"]["dynamics"]]
+        c = d["certificates"][i]
+        c["instantiation"]["perturbation"] = "1/10"
+        for key in ("drift", "loop", "delta_t", "delta_z"):
+            c["instantiation"]["constants"][key] = c["claims"][key] = "0"
+        c["instantiation"]["constants"]["delta"] = c["claims"]["delta"] = "1/10"
+    c = by_kind(tamper(doc, change), "sliding_mode")
+    assert c.verdict == "verified", [(o.name, o.detail) for o in c.obligations if o.verdict != "verified"]
+    assert c.conclusion.startswith("for the system's μ = 0.5 and every μ in (0, ∞) and from Λ"), c.conclusion

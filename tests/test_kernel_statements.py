@@ -300,8 +300,11 @@ def test_the_sliding_conclusions_name_their_set() -> None:
     for name, i in (("sta", 0), ("host_r1", 1), ("host_r1_perturbed", 0)):
         c = verdict_of(PROOFS[name], i)
         assert c.kind == "sliding_mode" and "from every initial state in Λ = {V_μ ≤ " in c.statement
-        mu = re.search(r"for every gain scale μ in (\(0, [^\]]+\])", c.statement, flags=re.IGNORECASE)
-        assert mu and c.conclusion.startswith(f"for every μ in {mu[1]} and from Λ: "), (name, c.conclusion)
+        mu = re.search(r"for the system's gain scale μ = ([^ ]+) and every gain scale μ in "
+                       r"(\(0, (∞\)|[^\]]+\]))", c.statement, flags=re.IGNORECASE)
+        assert mu, c.statement
+        expected = f"for the system's μ = {mu[1]} and every μ in {mu[2]} and from Λ: "
+        assert c.conclusion.startswith(expected), (name, c.conclusion)
 
 
 # Issue 24.3: over a model with poles (1/l, 1/cos β in the crane; the inverse mass matrix of the arms) a claim

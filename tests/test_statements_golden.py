@@ -82,7 +82,7 @@ def test_the_golden_files_say_what_issue_24_requires() -> None:
         text = (GOLDEN / f"{name}.txt").read_text(encoding="utf-8")
         sliding = text.partition("(sliding_mode, verified)")[2]
         conclusion = sliding.partition("conclusion: ")[2].partition("\n")[0]
-        assert conclusion.startswith(("from Λ, ", "for every μ in (0, ")) and "from Λ" in conclusion, name
+        assert conclusion.startswith(("from Λ, ", "for the system's μ = ")) and "from Λ" in conclusion, name
         assert "from every initial state in λ = {" in sliding.lower(), name
         headline = text.partition("headline: ")[2].partition("\n")[0]
         assert "from Λ" in headline, name

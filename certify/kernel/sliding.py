@@ -507,7 +507,7 @@ def _statement(st: Instance, claims: Mapping[str, object]) -> tuple[str, str]:
         return fill("sliding_mode", FIRST_ORDER, values)
     p = d["P_s"]
     values.update({"set": _set_text(st, f"{{V_μ ≤ {number(_k(st))}}}"), "mu": number(g["mu"]),
-                   "mu_max": number(d["mu_max"]),
+                   "mu_range": "(0, ∞)" if _theta(st) == 0 else f"(0, {number(d['mu_max'])}]",
                    "v": d["integral"], "beta": "" if g["beta"] == 1 else f"{number(g['beta'])}·",
                    "over_beta": "" if g["beta"] == 1 else f"/{number(g['beta'])}",
                    "v_max": number(d["zeta_bound"] / g["mu"]),

@@ -64,8 +64,8 @@ SCOPES: dict[str, dict[str, tuple[str, str]]] = {
                       "the connected component of {{ν ≤ {level}}} that holds it")},
     "sliding_mode": {
         "initial": ("from Λ", "from every initial state in Λ = {set}"),
-        "gains": ("for every μ in (0, {mu_max}]",
-                  "for every gain scale μ in (0, {mu_max}] (the system's μ = {mu}; {alphas})")},
+        "gains": ("for the system's μ = {mu} and every μ in {mu_range}",
+                  "for the system's gain scale μ = {mu} and every gain scale μ in {mu_range} ({alphas})")},
     "host": {"smooth": ("off z = 0", "the rate of {xi} need not be defined on z = 0, which trajectories "
                                      "cross at isolated times")},
     "linearizing_law": {"chart": ("near x°", "near x° = ({where})")},
