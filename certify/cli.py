@@ -9,6 +9,10 @@ one line on stderr. ``check --expect-failure PATH`` turns the first two around f
 with the DSL front end, when a system file is compared (``--system FILE.sys``, or by default the
 project's ``systems/NAME.sys``, see :func:`project_system_files`; ``--no-system-check`` compares none).
 
+By default every command prints one unbroken line per system (or certificate file, or claim), a line
+per certificate that is not verified, and a summary line counting them by verdict (:func:`tally`);
+``--verbose`` adds the tables, whose columns are named by the ``--json`` keys they show.
+
 Everything shown on a terminal passes through :func:`printable`: names, ids and messages come from
 files a user may have been handed, and a bidi override or a lone surrogate in them must neither
 reorder what the user reads nor crash the command.
@@ -123,9 +127,13 @@ def _id_cell(cert_id: str, width: int = 20) -> Text:
 
 
 def _system_table(system: dict[str, Any]) -> Table:
-    """One row per certificate: what was proved first, the kernel's verdict beside it, then claims."""
+    """One row per certificate: what was proved first, the kernel's verdict beside it, then claims.
+
+    The columns are named by the ``--json`` keys they show (``id``, ``headline``, ``verdict``,
+    ``claims``).
+    """
     table = Table(show_header=True, expand=False)
-    table.add_column("certificate", overflow="fold", no_wrap=True)
+    table.add_column("id", overflow="fold", no_wrap=True)
     table.add_column("headline", overflow="fold")
     table.add_column("verdict", overflow="fold", no_wrap=True)
     table.add_column("claims", overflow="fold")
@@ -146,18 +154,75 @@ def _headline_style(system: dict[str, Any]) -> str:
     return VERDICT_STYLE.get(system["verdict"], "")
 
 
-def _print_systems(console: Console, systems: list[dict[str, Any]]) -> None:
-    """Per system: a line ``NAME (FILE): HEADLINE``, the source binding for ``verify``, the table."""
+#: The start of ``verify``'s line saying that a certificate's system was compared with a system file.
+CHECKED_AGAINST = "system checked against "
+
+
+def _line(console: Console, *parts: Text | str) -> None:
+    """Print one line, never broken: a terminal wraps it on screen, a pipe or a file gets it whole."""
+    console.print(Text.assemble(*parts), soft_wrap=True)
+
+
+def _print_systems(console: Console, systems: list[dict[str, Any]], verbose: bool) -> None:
+    """Per system (or certificate file): a line ``NAME (FILE): HEADLINE``, then what it needs.
+
+    ``verify`` adds a line with the system hash and which system file it was compared with, and the
+    dynamics when it was compared with none (the reader must then see what the proof is about).
+    By default a certificate that is not verified gets one line ``ID: HEADLINE`` (its first failing
+    hypothesis); ``verbose`` prints the dynamics and the table of every certificate instead.
+    """
     for system in systems:
-        line = Text.assemble(_plain(system["name"], "bold"), _plain(f" ({system['file']}): "),
-                             _plain(system["headline"], _headline_style(system)))
-        console.print(line)
+        _line(console, _plain(system["name"], "bold"), _plain(f" ({system['file']}): "),
+              _plain(system["headline"], _headline_style(system)))
         if "system_hash" in system:
-            console.print(_plain(f"  system {system['system_hash']}"))
-            console.print(_plain(f"  dynamics: {system['dynamics']}"))
-            console.print(_plain(f"  {system['system_check']}"))
-        if system["certificates"]:
-            console.print(_system_table(system))
+            _line(console, _plain(f"  system {system['system_hash']}; {system['system_check']}"))
+            if verbose or not system["system_check"].startswith(CHECKED_AGAINST):
+                _line(console, _plain(f"  dynamics: {system['dynamics']}"))
+        if verbose:
+            if system["certificates"]:
+                console.print(_system_table(system))
+            continue
+        for cert in system["certificates"]:
+            if cert["verdict"] != VERIFIED:
+                _line(console, _plain(f"  {cert['id']}: "), _plain(cert["headline"], VERDICT_STYLE.get(
+                    cert["verdict"], "")))
+
+
+#: The order verdicts are counted in.
+_VERDICTS = ("verified", "reproduced", "rejected", "differs", "inconclusive", "not_reproduced")
+
+
+def tally(noun: str, labels: Sequence[str], extra: Sequence[str] = ()) -> str:
+    """The summary line: ``NOUNS: COUNT LABEL, ...`` (``22 systems: 21 verified, 1 rejected``).
+
+    Parameters
+    ----------
+    noun : str
+        What is counted, singular (``system``); an ``s`` is added unless there is one.
+    labels : sequence of str
+        One label per item (its verdict, or an expected failure's outcome); counted in the order of
+        :data:`_VERDICTS`, then in order of first appearance.
+    extra : sequence of str
+        Further counts, already worded (``1 contradicted by simulation``), appended as they are.
+    """
+    counts: dict[str, int] = {}
+    for label in sorted(labels, key=lambda k: _VERDICTS.index(k) if k in _VERDICTS else len(_VERDICTS)):
+        counts[label] = counts.get(label, 0) + 1
+    parts = [f"{n} {label}" for label, n in counts.items()] + list(extra)
+    return f"{len(labels)} {noun}{'s' * (len(labels) != 1)}: " + (", ".join(parts) or "none")
+
+
+def _outcome(system: dict[str, Any]) -> str:
+    """What a system counts as in the summary line: its verdict, or how an expected failure went."""
+    if system.get("expected_failure"):
+        return "verified although expected to fail" if system["verdict"] == VERIFIED else \
+            "not verified, as expected"
+    return str(system["verdict"])
+
+
+def _print_tally(console: Console, line: str, ok: bool) -> None:
+    """The summary line, in green when the command exits 0, else in red (on a terminal)."""
+    _line(console, _plain(line, "bold green" if ok else "bold red"))
 
 
 def _emit(args: argparse.Namespace, payload: dict[str, Any], human: Callable[[], None]) -> None:
@@ -196,12 +261,13 @@ def cmd_check(args: argparse.Namespace, err: Console) -> int:
 
     The systems of ``--expect-failure`` are checked and written alike, but must not verify.
     """
-    from certify.dsl import load
-    from certify.dsl.requests import check_requests
+    from certify.dsl import load_all  # lark first: a syntax error is told before sympy loads
 
     ordinary = _system_files(args.paths or ([] if args.expect_failure else ["systems"]))
     expected = _system_files(args.expect_failure)
-    systems = [load(path) for path in [*ordinary, *expected]]
+    systems = load_all([*ordinary, *expected])
+    from certify.dsl.requests import check_requests
+
     expected_names = {s.name for s in systems[len(ordinary):]}
     for system in systems:  # the request table (options, their types and ranges) before the solvers load
         check_requests(system)
@@ -226,7 +292,7 @@ def cmd_check(args: argparse.Namespace, err: Console) -> int:
             progress.update(task, completed=done, description=printable(f"{system.name}: writing"))
             proofs = Path(args.proofs) / ("expected_failures" if system.name in expected_names else "")
             outputs = write_outputs(result, proofs, reports_dir)
-            messages.extend(f"warning: {w}" for w in result.warnings)
+            messages.extend(f"warning: {w}" for w in _unsaid_warnings(result))
             messages.append(_written([outputs.proof, *outputs.reports]))
             if outputs.report_error is not None:
                 messages.append(f"{system.name}: report not written: {outputs.report_error}")
@@ -245,11 +311,30 @@ def cmd_check(args: argparse.Namespace, err: Console) -> int:
         failed = failed or index_error is not None
         messages.append(_written([reports_dir / "index.html"]) if index_error is None else
                         f"index not written: {index_error}")
-    _emit(args, {"systems": summaries}, lambda: _print_systems(Console(), summaries))
+    _emit(args, {"systems": summaries}, lambda: _print_checked(summaries, args.verbose, not failed))
     sys.stdout.flush()  # the table first, then what was written (stderr), on a shared terminal too
     for message in messages:
         err.print(_plain(message, "yellow" if message.startswith("warning:") else ""), soft_wrap=True)
     return EXIT_NOT_VERIFIED if failed else EXIT_OK
+
+
+def _unsaid_warnings(result: Any) -> list[str]:
+    """The warnings of a checked system (``CERT_ID: TEXT``) that its output does not already say: a
+    certificate that is not verified is headed by the same words when they are why it failed."""
+    return [f"{c.id}: {w}" for c in result.certificates for w in c.evidence.get("warnings", [])
+            if c.verdict == VERIFIED or not c.headline.endswith(w)]
+
+
+def _print_checked(summaries: list[dict[str, Any]], verbose: bool, ok: bool) -> None:
+    """``check``'s output: each system, then the summary line (contradictions and unwritten reports
+    counted beside the verdicts)."""
+    console = Console()
+    _print_systems(console, summaries, verbose)
+    contradicted = sum(any(c.get("contradicted") for c in s["certificates"]) for s in summaries)
+    unwritten = sum(s.get("report_error") is not None for s in summaries)
+    extra = [f"{contradicted} contradicted by simulation"] * bool(contradicted) + \
+        [f"{unwritten} without report"] * bool(unwritten)
+    _print_tally(console, tally("system", [_outcome(s) for s in summaries], extra), ok)
 
 
 def _write_index(summaries: list[dict[str, Any]], reports_dir: Path) -> str | None:
@@ -384,7 +469,7 @@ class _Binding:
         if not files:
             return f"system: no --system file declares the system '{verdict.system}'", "system not compared"
         errors = [_binding_error(path, verdict, source, canonical) for source, canonical in files]
-        note = "system checked against " + " and ".join(source for source, _ in files)
+        note = CHECKED_AGAINST + " and ".join(source for source, _ in files)
         return next((e for e in errors if e is not None), None), note
 
 
@@ -433,8 +518,15 @@ def cmd_verify(args: argparse.Namespace, err: Console) -> int:
         if "error" in system:
             err.print(Text.assemble(_plain(f"{system['file']}: "), _styled("rejected"),
                                     _plain(f": {system['error']}")), soft_wrap=True)
-    _emit(args, {"systems": systems}, lambda: _print_systems(Console(), systems))
-    return EXIT_OK if all(s["verdict"] == "verified" for s in systems) else EXIT_NOT_VERIFIED
+    ok = all(s["verdict"] == VERIFIED for s in systems)
+
+    def human() -> None:
+        console = Console()
+        _print_systems(console, systems, args.verbose)
+        _print_tally(console, tally("certificate file", [s["verdict"] for s in systems]), ok)
+
+    _emit(args, {"systems": systems}, human)
+    return EXIT_OK if ok else EXIT_NOT_VERIFIED
 
 
 def cmd_reproduce(args: argparse.Namespace, err: Console) -> int:
@@ -444,17 +536,33 @@ def cmd_reproduce(args: argparse.Namespace, err: Console) -> int:
     with _progress(err) as progress:
         claims = reproduce_all(progress)
 
+    ok = all(c["verdict"] == "reproduced" for c in claims)
+
     def human() -> None:
-        table = Table(title="published results of the seeds, recomputed by certify")
-        for column in ("source", "quantity", "published", "recomputed", "verdict", "why"):
-            table.add_column(column, overflow="fold")
-        for c in claims:
-            table.add_row(*(_plain(c[k]) for k in ("source", "quantity", "published", "recomputed")),
-                          _styled(c["verdict"]), _plain(c["note"]))
-        Console().print(table)
+        console = Console()
+        if args.verbose:
+            console.print(_claims_table(claims))
+        else:
+            for c in claims:
+                _line(console, _styled(c["verdict"]), _plain(
+                    f"  {c['source']}: {c['quantity']}: published {c['published']}, recomputed "
+                    f"{c['recomputed']}" + (f"; {c['note']}" if c["note"] and c["verdict"] != "reproduced"
+                                            else "")))
+        _print_tally(console, tally("claim", [c["verdict"] for c in claims]), ok)
 
     _emit(args, {"claims": claims}, human)
-    return EXIT_OK if all(c["verdict"] == "reproduced" for c in claims) else EXIT_NOT_VERIFIED
+    return EXIT_OK if ok else EXIT_NOT_VERIFIED
+
+
+def _claims_table(claims: list[dict[str, str]]) -> Table:
+    """``reproduce --verbose``: one row per claim, the columns named by its ``--json`` keys."""
+    table = Table(title="published results of the seeds, recomputed by certify")
+    columns = ("source", "quantity", "published", "recomputed", "verdict", "note")
+    for column in columns:
+        table.add_column(column, overflow="fold")
+    for c in claims:
+        table.add_row(*(_styled(c[k]) if k == "verdict" else _plain(c[k]) for k in columns))
+    return table
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -505,8 +613,13 @@ def build_parser() -> argparse.ArgumentParser:
     reproduce = sub.add_parser("reproduce", help="recompute the seeds' published results", epilog=EXIT_CODES)
     reproduce.set_defaults(run=cmd_reproduce)
 
-    for command in (check, verify, reproduce):
+    details = {check: "each system's table of certificates (claims, failed obligations)",
+               verify: "each file's dynamics and table of certificates (claims, failed obligations)",
+               reproduce: "the table of every claim, with its note"}
+    for command, detail in details.items():
         command.add_argument("--json", action="store_true", help="print a JSON summary on stdout only")
+        command.add_argument("-v", "--verbose", action="store_true",
+                             help=f"print {detail}; by default one line each and a summary line")
     return parser
 
 

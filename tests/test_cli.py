@@ -27,15 +27,55 @@ def run(*args: str, cwd: Path, env: dict[str, str] | None = None) -> subprocess.
                           env={**os.environ, **(env or {})})
 
 
+#: What `make demo` runs (8 simulated starts per set rather than 48: the campaigns have their own tests,
+#: and the proofs do not depend on them).
+DEMO = ("check", "systems", "--expect-failure", "systems/expected_failures", "--samples", "8")
+
+
 @pytest.fixture(scope="module")
-def checked(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict]:
-    """`certify check systems/ --json` once, in a scratch folder (8 simulated starts per set, not 48: the
-    campaigns have their own tests, and the proofs do not depend on them)."""
+def demo(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, subprocess.CompletedProcess[str]]:
+    """`make demo`'s command once, in a scratch folder, its stdout and stderr pipes (not a terminal)."""
     work = tmp_path_factory.mktemp("work")
     shutil.copytree(SYSTEMS, work / "systems")
-    proc = run("check", "systems", "--json", "--samples", "8", cwd=work)
+    proc = run(*DEMO, cwd=work)
+    assert proc.returncode == 0, proc.stderr
+    return work, proc
+
+
+@pytest.fixture(scope="module")
+def checked(demo: tuple[Path, subprocess.CompletedProcess[str]]) -> tuple[Path, dict]:
+    """The scratch folder of :func:`demo` and the JSON summary of the proofs it wrote in proofs/ (not the
+    expected failures'), as `certify verify --json` reads them back: the kernel's verdicts, claims and
+    obligations, which are check's (its human output is what `demo` keeps)."""
+    work, _ = demo
+    proc = run("verify", *sorted(str(p.relative_to(work)) for p in (work / "proofs").glob("*.cert.json")),
+               "--json", cwd=work)
     assert proc.returncode == 0, proc.stderr
     return work, json.loads(proc.stdout)
+
+
+def test_make_demo_prints_a_line_or_two_per_system(demo, checked):
+    """Outside a terminal: per system its line on stdout (and one per certificate that is not verified)
+    and what it wrote on stderr, then the summary line and the index: at most 3 lines per system."""
+    work, proc = demo
+    _, summary = checked
+    ordinary = sorted((work / "systems").glob("*.sys"))
+    expected = sorted((work / "systems" / "expected_failures").glob("*.sys"))
+    out, err = proc.stdout.splitlines(), proc.stderr.splitlines()
+    assert len(out) + len(err) <= 3 * len(ordinary + expected), proc.stdout + proc.stderr
+    headlines = {s["name"]: s["headline"] for s in summary["systems"]}  # the kernel's, read back
+    for path in ordinary + expected:
+        shown, name = str(path.relative_to(work)), path.stem
+        line, = [x for x in out if x.startswith(f"{name} ({shown}): ")]
+        if path in expected:
+            assert "expected failure, not verified (as expected): " in line
+        else:
+            assert line == f"{name} ({shown}): {headlines[name]}"
+        proof = f"proofs/expected_failures/{name}" if path in expected else f"proofs/{name}"
+        assert f"wrote {proof}.cert.json, reports/{name}.html, reports/{name}.pdf" in err
+    total = len(ordinary) + len(expected)
+    assert out[-1] == f"{total} systems: {len(ordinary)} verified, {len(expected)} not verified, as expected"
+    assert err[-1] == "wrote reports/index.html"
 
 
 def by_name(summary: dict, name: str) -> dict:

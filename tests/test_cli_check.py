@@ -81,11 +81,13 @@ def test_json_summary_says_what_was_proved(tmp_path):
 
 
 def test_table_wraps_long_claims_instead_of_cutting_them(tmp_path):
-    proc = run("check", str(SYSTEMS / "duffing.sys"), "--no-reports", "--samples", "0", cwd=tmp_path,
-               env={"COLUMNS": "80"})
+    proc = run("check", str(SYSTEMS / "duffing.sys"), "--verbose", "--no-reports", "--samples", "0",
+               cwd=tmp_path, env={"COLUMNS": "80"})
     assert proc.returncode == 0, proc.stderr
     assert "…" not in proc.stdout
-    assert max(len(line) for line in proc.stdout.splitlines()) <= 80
+    lines = proc.stdout.splitlines()  # the system's line, the table, the summary line
+    assert lines[0].startswith("duffing (") and lines[-1] == "1 system: 1 verified"
+    assert max(len(line) for line in lines[1:-1]) <= 80
     claims = "".join(line.split("│")[4].strip() for line in proc.stdout.splitlines() if line.count("│") == 5)
     assert "globally_asymptotically_stable = True" in claims  # folded across lines, not cut
 

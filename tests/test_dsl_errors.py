@@ -41,6 +41,15 @@ MISTAKES = [
     ("system s\ntitle 'pendulum'\nstate x\nder x = -x\n", 2, 7, "strings are written in double quotes"),
     (H + "der x = yy\nder y = u\n", 4, 9, "unknown name 'yy'; did you mean 'y'?"),
     (H + "der x = Pi*y\nder y = u\n", 4, 9, "unknown name 'Pi'; did you mean 'pi'?"),
+    # one keystroke from a short name: a substitution, a deletion, a swap (difflib's ratio misses them)
+    ("system s\nparameter kp = 2\n" + H[9:] + "der x = y\nder y = -kq*x + u\n", 6, 10,
+     "unknown name 'kq'; did you mean 'kp'?"),
+    ("system s\nparameter kp = 2\n" + H[9:] + "der x = y\nder y = -k_p*x + u\n", 6, 10,
+     "unknown name 'k_p'; did you mean 'kp'?"),
+    ("system s\nstate x1, x2\nder x1 = x2\nder x2 = -xi\n", 4, 11, "unknown name 'xi'; did you mean 'x1'?"),
+    # the names usable there first: in a parameter, the parameter ka rather than the state kb declared before
+    ("system s\nstate kb\nparameter ka = 1\nparameter c = 2*kc\nder kb = -kb\n", 4, 17,
+     "unknown name 'kc'; did you mean 'ka'?"),
     (H + "der x = e^y\nder y = u\n", 4, 9, "for Euler's number write exp(1)"),
     (H + "der x = sinn(y)\nder y = u\n", 4, 9, "unknown function 'sinn'; did you mean 'sin'?"),
     (H + "der x = ln(y)\nder y = u\n", 4, 9, "unknown function 'ln'; did you mean 'log'?"),

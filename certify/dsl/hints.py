@@ -26,10 +26,40 @@ STATEMENT_ALIASES = {"param": "parameter", "params": "parameter", "const": "para
                      "include": "use", "import": "use"}
 
 
+def edits(a: str, b: str) -> int:
+    """The number of single-character insertions, deletions, substitutions and swaps of two neighbours
+    that turn ``a`` into ``b`` (optimal string alignment distance)."""
+    previous2: list[int] = []
+    previous = list(range(len(b) + 1))
+    for i, ca in enumerate(a, 1):
+        current = [i]
+        for j, cb in enumerate(b, 1):
+            best = min(previous[j] + 1, current[j - 1] + 1, previous[j - 1] + (ca != cb))
+            if i > 1 and j > 1 and ca == b[j - 2] and a[i - 2] == cb:
+                best = min(best, previous2[j - 2] + 1)
+            current.append(best)
+        previous2, previous = previous, current
+    return previous[-1]
+
+
 def did_you_mean(word: str, candidates: Iterable[str]) -> str:
-    """``; did you mean 'x'?`` for the candidate closest to ``word`` (case aside), or ``""``."""
+    """``; did you mean 'x'?`` for the candidate closest to ``word`` (case aside), or ``""``.
+
+    A typo of a short name is one keystroke (``kq`` for ``kp``, ``k_p`` for ``kp``, ``xi`` for ``x1``),
+    which difflib's ratio does not see (``kq`` and ``kp`` share only half their letters): a candidate one
+    edit away (:func:`edits`; two for words of six letters or more) is suggested first, the closest by
+    difflib's ratio among them; else difflib's closest above 0.6. A one-letter word gets no suggestion
+    from edits (every one-letter name is one edit away).
+    """
     by_lower = {c.lower(): c for c in candidates}
-    close = difflib.get_close_matches(word.lower(), list(by_lower), n=1, cutoff=0.6)
+    key = word.lower()
+    if len(key) >= 2:
+        limit = 2 if len(key) >= 6 else 1
+        near = [c for c in by_lower if c != key and edits(key, c) <= limit]
+        if near:
+            best = min(near, key=lambda c: (edits(key, c), -difflib.SequenceMatcher(None, key, c).ratio()))
+            return f"; did you mean '{by_lower[best]}'?"
+    close = difflib.get_close_matches(key, list(by_lower), n=1, cutoff=0.6)
     return f"; did you mean '{by_lower[close[0]]}'?" if close else ""
 
 

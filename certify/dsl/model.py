@@ -8,11 +8,16 @@ gives their exact values.
 from __future__ import annotations
 
 import hashlib
-import re
 from dataclasses import dataclass, field
 
 import sympy
 
+from certify.dsl.limits import MAX_DIMENSION as MAX_DIMENSION
+from certify.dsl.limits import MAX_FILE_BYTES as MAX_FILE_BYTES
+from certify.dsl.limits import MAX_INPUTS as MAX_INPUTS
+from certify.dsl.limits import MAX_STATES as MAX_STATES
+from certify.dsl.limits import MAX_SYSTEM_NAME as MAX_SYSTEM_NAME
+from certify.dsl.limits import is_system_name as is_system_name
 from certify.kernel.expr import degree, parse_expression
 
 #: Certificate kinds a ``certificate`` line may request, with a one-line description. Extend here.
@@ -43,22 +48,6 @@ CERTIFICATE_KINDS: dict[str, str] = {
     "sliding_mode": "first-order sliding mode or super-twisting with gain scaling under a time- and "
                     "state-dependent perturbation: invariant set, reaching time (seed 002, Theorems 3 and 4)",
 }
-
-#: Size limits: a file beyond them is rejected with a message naming the limit.
-MAX_FILE_BYTES = 1_000_000
-MAX_STATES = 200
-MAX_INPUTS = 50
-MAX_DIMENSION = 200
-#: A system's name names its files (``proofs/NAME.cert.json``, ``reports/NAME.html``): at most this many
-#: characters, all of them ASCII letters, digits and ``_`` (the grammar's names), not starting with a digit.
-MAX_SYSTEM_NAME = 64
-_SYSTEM_NAME = re.compile(rf"[A-Za-z_][A-Za-z0-9_]{{0,{MAX_SYSTEM_NAME - 1}}}")
-
-
-def is_system_name(name: object) -> bool:
-    """Whether ``name`` may name a system, and so its files: see :data:`MAX_SYSTEM_NAME`."""
-    return isinstance(name, str) and _SYSTEM_NAME.fullmatch(name) is not None
-
 
 @dataclass(frozen=True)
 class Location:

@@ -1,5 +1,8 @@
 """Read and parse system files: lark (LALR) builds the tree, errors become :class:`InputError`.
 
+A file is parsed by lark alone before the tree is turned into a :class:`System` (with sympy, imported
+only then): a syntax error is reported without loading any numerics, in a fraction of a second.
+
 Statements end at a newline. A small post-lexer drops newlines (and comments) inside ``(...)`` and
 ``[...]`` and after a comma, so long expressions, matrices and lists may span lines.
 """
@@ -8,17 +11,20 @@ from __future__ import annotations
 
 import functools
 import os
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator
 from importlib import resources
+from typing import TYPE_CHECKING
 
 from lark import Lark, Token, Tree
 from lark.exceptions import UnexpectedCharacters, UnexpectedInput, UnexpectedToken
 from lark.lark import PostLex
 
 from certify.dsl import hints
-from certify.dsl.model import MAX_FILE_BYTES, System
-from certify.dsl.transformer import build_system
+from certify.dsl.limits import MAX_FILE_BYTES
 from certify.errors import InputError
+
+if TYPE_CHECKING:
+    from certify.dsl.model import System
 
 MAX_NESTING = 100
 _OPEN = {"LPAR": "(", "LSQB": "["}
@@ -196,11 +202,24 @@ def parse(text: str, filename: str = "<string>") -> System:
     InputError
         For any problem, as ``file:line:col: message``.
     """
+    text, tree = _syntax(text, filename)
+    return _build(text, tree, filename)
+
+
+def _syntax(text: str, filename: str) -> tuple[str, Tree]:
+    """The text (without a byte order mark) and its lark tree: the checks that need no sympy."""
     size = len(text.encode("utf-8"))
     if size > MAX_FILE_BYTES:
         raise InputError(f"file too large: {size} bytes (the limit is {MAX_FILE_BYTES})", filename, 1, 1)
     text = text.removeprefix("\ufeff")  # a UTF-8 byte order mark, as some editors write
-    return build_system(parse_tree(text, filename), text, filename, _plant)
+    return text, parse_tree(text, filename)
+
+
+def _build(text: str, tree: Tree, filename: str) -> System:
+    """The system of a parsed file; sympy and the transformer are imported here, on first use."""
+    from certify.dsl.transformer import build_system
+
+    return build_system(tree, text, filename, _plant)
 
 
 def load(path: str | os.PathLike[str]) -> System:
@@ -213,6 +232,31 @@ def load(path: str | os.PathLike[str]) -> System:
     """
     name = os.fspath(path)
     return parse(_read(name), name)
+
+
+def load_all(paths: Iterable[str | os.PathLike[str]]) -> list[System]:
+    """Read and parse every file, then build each system: a syntax error in any file is reported before
+    sympy is imported.
+
+    Parameters
+    ----------
+    paths : iterable of str or PathLike
+        System files.
+
+    Returns
+    -------
+    list of System
+        In the order of ``paths``.
+
+    Raises
+    ------
+    InputError
+        For the first file (in order) that cannot be read or parsed, else the first that is not a valid
+        system.
+    """
+    names = [os.fspath(path) for path in paths]
+    parsed = [_syntax(_read(name), name) for name in names]
+    return [_build(text, tree, name) for name, (text, tree) in zip(names, parsed, strict=True)]
 
 
 def _read(name: str) -> str:

@@ -137,12 +137,17 @@ class Number:
         floor = "" if self.floor is None else f", at least {_show(self.floor)}"
         return f"{self.lead}{noun} {s} with {_show(self.low)} {low} {s} {high} {_show(self.high)}{floor}"
 
+    def wanted(self, what: str, name: str) -> str:
+        """``option delta must be a positive rational number δ with … (its meaning)``: the start of every
+        message about a value that is not one of these numbers."""
+        return f"{what} must be {self.describe(name)} ({self.meaning})"
+
     def problem(self, value: object, what: str, name: str) -> str | None:
         """Why ``value`` (parameters substituted) is not one of these numbers, or None.
 
         ``what`` names it in the message (``option bisections``, ``the horizon``).
         """
-        wanted = f"{what} must be {self.describe(name)} ({self.meaning})"
+        wanted = self.wanted(what, name)
         if isinstance(value, sympy.MatrixBase) and (not self.entries or value.cols != 1):
             shape = f"a vector of length {value.rows}" if value.cols == 1 else \
                 f"a {value.rows}x{value.cols} matrix"
@@ -309,6 +314,29 @@ EXPRESSIONS: dict[str, dict[str, Callable[[System, CertificateRequest], str | No
 }
 
 
+#: The values a string option may take, when they are a fixed list (``solver``: the backends of
+#: :mod:`certify.solvers.backends`, which this module does not import: it loads cvxpy).
+STRING_CHOICES: dict[str, tuple[str, ...]] = {"solver": ("clarabel", "scs")}
+
+#: What each string option names, for the message when it is given an expression.
+STRING_MEANINGS = {"solver": "the solver, one of " + ", ".join(f'"{c}"' for c in STRING_CHOICES["solver"]),
+                   "region": 'a declared region, as in region = "box"',
+                   "extend": 'the input to extend by an integrator, as in extend = "u1"'}
+
+
+def type_error(kind: str, name: str, value: object) -> str:
+    """Why option ``name`` of ``kind`` cannot take ``value`` (a quoted string, or for a string option an
+    expression: not shown) as its type, saying what a valid value is: a quoted string for
+    :data:`STRING_OPTIONS`, a number in its range for :data:`NUMBERS`, else an expression."""
+    if name in STRING_OPTIONS:
+        return f"option {name} must be a quoted string naming {STRING_MEANINGS[name]}"
+    given = f"not the quoted string \"{value}\""
+    spec = NUMBERS.get(kind, {}).get(name)
+    if spec is not None:
+        return f"{spec.wanted(f'option {name}', name)}, {given}"
+    return f"option {name} must be an expression of the system's names and numbers (unquoted), {given}"
+
+
 def check_request(system: System, request: CertificateRequest) -> None:
     """Check one request against the table (see :func:`check_requests`).
 
@@ -339,9 +367,11 @@ def check_request(system: System, request: CertificateRequest) -> None:
                                      f"{', '.join(open_inputs)} a law (feedback {open_inputs[0]} = ...)")
     for name, value in request.options.items():
         if (name in STRING_OPTIONS) != isinstance(value, str):
-            wanted = "a quoted string" if name in STRING_OPTIONS else \
-                f"an expression, not a quoted string (write {name} = {value}, without quotes)"
-            raise request_error(request, f"option {name} must be {wanted}", name)
+            raise request_error(request, type_error(request.kind, name, value), name)
+        choices = STRING_CHOICES.get(name)
+        if choices is not None and value not in choices:
+            raise request_error(request, f"option {name} must name {STRING_MEANINGS[name]}, not \"{value}\"",
+                                name)
     check_numbers(system, request)
     for name, check in EXPRESSIONS.get(request.kind, {}).items():
         problem = check(system, request) if name in request.options else None

@@ -44,7 +44,7 @@ from certify.dsl.model import (
     Written,
     is_system_name,
 )
-from certify.dsl.requests import SCENARIO, Number
+from certify.dsl.requests import OPTIONS, SCENARIO, STRING_OPTIONS, Number, type_error
 from certify.errors import InputError
 from certify.kernel.errors import FormatError
 from certify.kernel.expr import MAX_LENGTH, parse_expression
@@ -689,6 +689,9 @@ class Builder:
             locs[str(key)] = self.loc(node)
             if isinstance(node, Token):
                 values[str(key)] = str(node)[1:-1]
+            elif str(key) in STRING_OPTIONS & OPTIONS.get(str(kind), frozenset()):
+                # said before its words are read as names (solver = clarabel: not "unknown name")
+                self.fail(type_error(str(kind), str(key), None), node)
             else:
                 value = self.expression(node, f"option '{key}'", ANY_VARIABLE)
                 self.defined(value, node, f"option '{key}'")
@@ -767,7 +770,9 @@ class Builder:
                 self.fail(f"let '{name}' cannot use itself: a let uses only the lets above it", token)
             if name == "e":
                 self.fail("unknown name 'e'; for Euler's number write exp(1)", token)
-            self.fail(f"unknown name '{name}'{did_you_mean(name, [*self.names, *CONSTANTS])}", token)
+            usable = [n for n, (kind, _) in self.names.items() if kind in self.scope or kind == "let"]
+            hint = did_you_mean(name, [*usable, *CONSTANTS]) or did_you_mean(name, self.names)
+            self.fail(f"unknown name '{name}'{hint}", token)
         kind = self.names[name][0]
         if kind == "output":
             self.fail(f"'{name}' is an output and cannot be used in expressions", token)

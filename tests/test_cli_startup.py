@@ -1,0 +1,71 @@
+"""Start-up (issue 18.12): a file that does not parse is reported before any numerics load.
+
+lark parses every file given before the front end builds a system with sympy, and the solvers, numpy
+and matplotlib load only after every file is valid; so ``certify check bad.sys`` with a syntax error
+answers in a fraction of a second (it took about 3 s when sympy, numpy and cvxpy loaded first).
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from test_cli import SYSTEMS, run
+
+#: The issue's demand: a syntax error is reported in under a second, Python's start-up included.
+LIMIT = 1.0
+HEAVY = ("sympy", "numpy", "scipy", "cvxpy", "matplotlib")
+#: ``der x = -x +``: the expression ends at the end of line 3, column 13.
+BAD = "system bad\nstate x\nder x = -x +\n"
+
+
+def _loaded_after(args: list[str], cwd: Path) -> tuple[int, str, list[str]]:
+    """Run ``certify.cli.main(args)`` in a fresh interpreter: its exit code, its stderr and the heavy
+    modules it imported."""
+    code = ("import sys\nfrom certify.cli import main\n"
+            f"rc = main({args!r})\n"
+            f"print(','.join(m for m in {HEAVY!r} if m in sys.modules))\n"
+            "sys.exit(rc)\n")
+    proc = subprocess.run([sys.executable, "-c", code], cwd=cwd, capture_output=True, text=True, timeout=120)
+    return proc.returncode, proc.stderr, [m for m in proc.stdout.strip().split(",") if m]
+
+
+@pytest.fixture
+def bad(tmp_path: Path) -> Path:
+    (tmp_path / "bad.sys").write_text(BAD, encoding="utf-8")
+    return tmp_path
+
+
+def test_a_syntax_error_loads_no_numerics(bad: Path) -> None:
+    code, err, loaded = _loaded_after(["check", "bad.sys"], bad)
+    assert code == 2 and err.startswith("bad.sys:3:13: "), err
+    assert loaded == []
+
+
+def test_a_syntax_error_in_a_later_file_is_told_before_sympy_loads(bad: Path) -> None:
+    code, err, loaded = _loaded_after(["check", str(SYSTEMS / "pendulum.sys"), "bad.sys"], bad)
+    assert code == 2 and err.startswith("bad.sys:3:13: "), err
+    assert loaded == []
+
+
+def test_a_valid_file_with_a_bad_option_loads_no_solver(tmp_path: Path) -> None:
+    (tmp_path / "opt.sys").write_text("system s\nstate x\nder x = -x\nequilibrium o: x = 0\n"
+                                      "certificate sos_lyapunov at o with degree = 3\n", encoding="utf-8")
+    code, err, loaded = _loaded_after(["check", "opt.sys"], tmp_path)
+    assert code == 2 and err.startswith("opt.sys:5:"), err
+    assert loaded == ["sympy"]  # the front end's own; no numpy, cvxpy or matplotlib
+
+
+def test_a_syntax_error_answers_within_a_second(bad: Path) -> None:
+    """The best of three runs, so that a machine busy with other work does not decide the test."""
+    times = []
+    for _ in range(3):
+        start = time.monotonic()
+        proc = run("check", "bad.sys", cwd=bad)
+        times.append(time.monotonic() - start)
+        assert proc.returncode == 2 and proc.stderr.startswith("bad.sys:3:13: "), proc.stderr
+    assert sorted(p.name for p in bad.iterdir()) == ["bad.sys"]
+    assert min(times) < LIMIT, ", ".join(f"{t:.2f} s" for t in times)
