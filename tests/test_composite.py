@@ -5,11 +5,15 @@ from the generator; ν̇ evaluated directly along the vector field is the second
 from __future__ import annotations
 
 import json
+import math
 from fractions import Fraction
+from pathlib import Path
 
 import numpy as np
 import pytest
+from test_cli import ROOT
 
+from certify.cli import main
 from certify.dsl import parse
 from certify.errors import InputError
 from certify.generators import composite
@@ -218,3 +222,137 @@ def test_mean_value_constants_beyond_their_bounds_are_never_verified(trig):
     assert verdict.verdict != "verified"
     constants = next(o for o in verdict.obligations if o.name == "constants")
     assert constants.verdict in ("rejected", "inconclusive")
+
+
+# ---- Issue 18.7: a trigonometric slow manifold declared with manifold = [h(x)] ----------------------------
+# ẋ = f = x − z, εż = g = −z + 2 sin x (systems/slow_manifold_trig.sys): g(x, h(x)) = 0 on z = h(x) = 2 sin x.
+# The example is meaningful as the issue states it: frozen at z = 0 the slow state would grow (ẋ = x), but
+# the reduced system ẋ = x − 2 sin x has the slope 1 − 2cos x = −1 at x* = 0 (exponentially stable), and
+# no other equilibrium while |x| < 1.8955 (x = 2 sin x); not "any box", then. (The variants ẋ = −x + z and
+# ẋ = z − 2x reduce to −x + 2 sin x, slope +1, unstable, and 2 sin x − 2x ≈ −x³/3, slope 0: α1 = 0 at x*.)
+# By hand on B: |x| ≤ 1/2, |z| ≤ 2, with V = x², q = z − 2 sin x (W = q²):
+#   f = (x − 2 sin x) − q, so F = 1 − 2 sin(x)/x and R = −1; g = −q, so S = −1; ∂q/∂x = −2 cos x;
+#   α1 = min −2F = min 4 sin(x)/x − 2 = 8 sin(1/2) − 2 ≈ 1.835404 (sin(x)/x decreases in |x|);
+#   α2 = −2S = 2; β1 = |2R| = 2;
+#   β2 = max |2(∂q/∂x)F| = max 4 cos(x)(2 sin(x)/x − 1) = 4, at x = 0 (both factors decrease in |x|);
+#   γ = max 2(∂q/∂x)R = max 4 cos x = 4, at x = 0;
+#   p* = β1/(β1 + β2) = 1/3 and ε* = α1α2/(α1γ + β1β2) = α1/(2α1 + 4) ≈ 0.239271.
+# The level: {(1 − d)x² ≤ c} must lie strictly inside |x| < 1/2, so c < (1 − d)/4, while on the faces z = ±2
+# ν ≥ d(2 − 2 sin(1/2))² ≈ 1.084d > (1 − d)/4 at d ≈ 1/3: the supremum is (1 − d)/4.
+# Tolerance (as for Example 1 above): certified α's at most, β's and γ at least the hand values (the safe
+# side), each within 10⁻³ of them; the level within 1 % below its supremum.
+A1 = 8 * math.sin(0.5) - 2
+SMT_EPS = A1 / (2 * A1 + 4)
+SMT = (ROOT / "systems" / "slow_manifold_trig.sys").read_text(encoding="utf-8")
+
+
+@pytest.fixture(scope="module")
+def smt():
+    result = check(parse(SMT, "systems/slow_manifold_trig.sys"), samples=0)
+    c = next(c for c in result.certificates if c.kind == "singular_perturbation_lyapunov")
+    assert c.verdict == "verified", c.obligations
+    return result, c
+
+
+def assert_smt_constants(c, alpha1: float = A1, eps_star: float = SMT_EPS) -> None:
+    k = {key: Fraction(c.claims[key]) for key in ("alpha1", "alpha2", "beta1", "beta2", "gamma")}
+    assert (1 - 1e-3) * alpha1 <= k["alpha1"] <= alpha1
+    assert k["alpha2"] == 2 and k["beta1"] == 2
+    for key in ("beta2", "gamma"):
+        assert 4 <= k[key] <= 4 * (1 + 1e-3)
+    assert (1 - 1e-3) * eps_star <= claim(c, "eps_star") <= eps_star
+    assert (1 - 1e-3) / 3 <= claim(c, "p_star") <= Fraction(1, 3)
+    d = claim(c, "weight")
+    assert d == claim(c, "p_star") and claim(c, "eps_d") == claim(c, "eps_star")
+    assert Fraction(99, 100) * (1 - d) / 4 <= claim(c, "level") < (1 - d) / 4
+
+
+def test_trigonometric_slow_manifold_verified_with_the_hand_constants(smt) -> None:
+    result, c = smt
+    assert c.instantiation["manifold"] == ["2*sin(x)"] and c.instantiation["error"] == ["z - 2*sin(x)"]
+    assert c.instantiation["R"] == c.instantiation["S"] == "mean_value"
+    assert_smt_constants(c)
+    # the linearization's characteristic polynomial s² + (1/ε − 1)s + 1/ε: Hurwitz exactly when ε < 1
+    (lin,) = (c for c in result.certificates if c.kind == "singular_perturbation")
+    assert lin.verdict == "verified" and Fraction(lin.claims["eps_star"][1]) == 1
+    # the committed proof is this document, and the kernel alone verifies it
+    committed = json.loads((ROOT / "proofs" / "slow_manifold_trig.cert.json").read_text(encoding="utf-8"))
+    assert committed["certificates"] == json.loads(json.dumps(result.document))["certificates"]
+    assert verify_document(committed).verdict == "verified"
+
+
+def test_trigonometric_slow_manifold_nu_decreases_below_eps_d(smt) -> None:
+    """Second method: ν̇ = (1 − d)·2x·f + d·2q·(∂q/∂x·f + g/ε) on a grid of the box."""
+    _, c = smt
+    d, eps_d = float(claim(c, "weight")), float(claim(c, "eps_d"))
+    x, z = np.meshgrid(np.linspace(-0.5, 0.5, 301), np.linspace(-2, 2, 301))
+    f, g, q = x - z, -z + 2 * np.sin(x), z - 2 * np.sin(x)
+
+    def nudot(eps: float) -> np.ndarray:
+        return (1 - d) * 2 * x * f + d * 2 * q * (-2 * np.cos(x) * f + g / eps)
+
+    off = (x**2 + q**2) > 1e-12
+    assert np.all(nudot(0.999 * eps_d)[off] < 0)
+    # on the manifold (q = 0) ν̇ = (1 − d)·2x(x − 2 sin x) < 0, for every ε; off it, for ε = 2 (> 1, where
+    # the linearization is unstable) ν̇ > 0 somewhere: the bound on ε is not vacuous
+    assert np.max(nudot(2.0)) > 0
+
+
+def test_an_error_not_of_the_form_z_minus_h_with_a_manifold() -> None:
+    # q = 2 sin x − z = −(z − h): W and ν are the same; f = F·x + q (R = +1), ∇_z q·g = −g = −q (S = −1),
+    # ∂q/∂x = 2 cos x: the same constants by hand. Without the manifold such an error was refused.
+    text = SMT.replace("manifold = [2*sin(x)]", "manifold = [2*sin(x)], error = 2*sin(x) - z")
+    (c,) = (c for c in check(parse(text), samples=0).certificates
+            if c.kind == "singular_perturbation_lyapunov")
+    assert c.verdict == "verified", c.obligations
+    assert c.instantiation["manifold"] == ["2*sin(x)"] and c.instantiation["error"] == ["-z + 2*sin(x)"]
+    assert_smt_constants(c)
+
+
+RATIONAL = """system rat
+perturbation eps
+state x
+fast z
+der x = -x + z
+der z = -(z - x^2)
+equilibrium origin: x = 0, z = 0
+region box: x in [-1/2, 1/2], z in [-1, 1]
+certificate singular_perturbation_lyapunov at origin with region = "box", V = x^2, manifold = [x^2]
+"""
+
+
+def test_a_manifold_of_a_rational_model_gives_exact_factors() -> None:
+    # q = z − x²: f = −x + z = (x − 1)x + q, so F = x − 1, R = 1; g = −q, S = −1; ∂q/∂x = −2x. On |x| ≤ 1/2:
+    # α1 = min 2(1 − x) = 1, α2 = 2, β1 = 2, β2 = max 4|x||x − 1| = 3 and γ = max −4x = 2 (at x = −1/2)
+    c = certificate(RATIONAL)
+    assert c.verdict == "verified", c.obligations
+    assert c.instantiation["manifold"] == ["x^2"] and c.instantiation["R"] == [["1"]]
+    hand = {"alpha1": 1, "alpha2": 2, "beta1": 2, "beta2": 3, "gamma": 2}
+    for key, v in hand.items():
+        got = claim(c, key)
+        assert ((1 - Fraction(1, 1000)) * v <= got <= v) if key.startswith("alpha") else \
+            (v <= got <= (1 + Fraction(1, 1000)) * v), (key, got)
+
+
+@pytest.mark.parametrize(("option", "message"), [
+    ("manifold = [2*sin(x), x]", "option manifold has 2 component(s), but there are 1 fast state(s) (z)"),
+    ("manifold = [z]", "it uses z (a fast state)"),
+    ("manifold = [[2*sin(x), 0]]", "must be a vector [h_1, …] of expressions, not a 1x2 matrix"),
+    # g(x, sin x) = sin x: not 0 (at x = −1/2 + 1/7 = −5/14, sin(−5/14) ≈ −0.350)
+    ("manifold = [sin(x)]", "option manifold is not the slow manifold z = h(x): the rate g of z"),
+    ("manifold = [2*sin(x)], error = z - sin(x)", "option error must vanish on the declared manifold"),
+])
+def test_a_bad_manifold_exits_2_at_its_value(option: str, message: str, tmp_path: Path,
+                                             capsys: pytest.CaptureFixture[str]) -> None:
+    text = SMT.replace("manifold = [2*sin(x)]", option)
+    path = tmp_path / "bad.sys"
+    path.write_text(text, encoding="utf-8")
+    code = main(["check", str(path), "--proofs", str(tmp_path / "p"), "--reports", str(tmp_path / "r"),
+                 "--samples", "0"])
+    out, err = capsys.readouterr()
+    assert code == 2 and out == "" and err.count("\n") == 1, err
+    name = "error" if "error must" in message else "manifold"
+    line = next(i for i, row in enumerate(text.splitlines(), 1) if option in row)
+    column = text.splitlines()[line - 1].index(f"{name} = ") + len(f"{name} = ") + 1
+    assert err.startswith(f"{path}:{line}:{column}: "), err
+    assert message in err, err

@@ -398,3 +398,58 @@ def test_two_isolated_roots_only_root_unique_fails() -> None:
     not_verified = {n: v for n, (v, _) in verdicts.items() if v != "verified"}
     assert not_verified == {"root_unique": "inconclusive"}, verdicts
     assert verify_document(doc).certificates[0].verdict == "inconclusive"
+
+
+# ---- A trigonometric slow manifold (issue 18.7): F with a removable singularity at x* -----------------
+# ẋ = f = x − z, εż = g = −z + 2 sin x, slow manifold z = h(x) = 2 sin x, q = z − 2 sin x, V = x², on
+# B: |x| ≤ 1/2, |z| ≤ 2. The slow identity f(x, h(x)) = x − 2 sin x ≡ F·x has only F = (x − 2 sin x)/x, which
+# no ball holding 0 evaluates. On a box whose x-range holds x* = 0 the kernel encloses F by the slope of the
+# reduced system, d/dx (x − 2 sin x) = 1 − 2 cos x, over the box (mean value from x*: f(0, h(0)) = 0). With
+# the whole box as the one leaf, X = [−1/2, 1/2]: 1 − 2cos X ∈ [−1, 1 − 2cos(1/2)], so −2F is enclosed by
+# [2(2cos(1/2) − 1), 2] ≈ [1.510330, 2]: α1 = 3/2 is proved, α1 = 21/10 (above 2, its value at x*) is false
+# on the box, and α1 = 152/100 is true (the true minimum is 8 sin(1/2) − 2 ≈ 1.8354, at x = ±1/2) but not
+# provable from that enclosure. R = ∂f/∂z·(∂q/∂z)⁻¹ = −1 and S = ∂q/∂z·∂g/∂z·(∂q/∂z)⁻¹ = −1 exactly: β1 = 2,
+# α2 = 2. ∂q/∂x = −2cos x: 2∇_x q·F is enclosed by −4cos X·(1 − 2cos X) ⊂ [2.6, 4] and U + Uᵀ = 4cos X ≤ 4,
+# so β2 = γ = 401/100 hold with room (at x* both are 4). p* = 2/(2 + 401/100) = 200/601 and
+# ε* = ε_d = α1α2/(α1γ + β1β2). The level 1/10: (1 − d)x² ≤ 1/10 gives |x| ≤ 0.388 < 1/2, and on the faces
+# z = ±2 there ν ≥ d(2 − 2 sin 0.388)² ≈ 0.52 > 1/10.
+TRIG = boxed(system(["x", "z"], ["z"], ["x - z", "-z + 2*sin(x)"],
+                    [{"name": "origin", "state": [["x", "0"], ["z", "0"]], "input": []}]),
+             [["x", "-1/2", "1/2"], ["z", "-2", "2"]])
+TRIG_BLOCKS = {"error": ["z - 2*sin(x)"], "manifold": ["2*sin(x)"], "P": [["1"]], "F": [["(x - 2*sin(x))/x"]],
+               "R": "mean_value", "S": "mean_value"}
+
+
+def trig(alpha1: str = "3/2", blocks: Doc | None = None) -> Doc:
+    a1, a2, b1, b2, g = Fraction(alpha1), Fraction(2), Fraction(2), Fraction(401, 100), Fraction(401, 100)
+    k = {"alpha1": alpha1, "alpha2": "2", "beta1": "2", "beta2": "401/100", "gamma": "401/100"}
+    eps = str(a1 * a2 / (a1 * g + b1 * b2))
+    derived = {"p_star": "200/601", "eps_star": eps, "eps_d": eps}
+    doc = document(TRIG, "origin", blocks or TRIG_BLOCKS, k, derived, "200/601", "1/10")
+    return tamper(doc, lambda d: inst(d).update(faces=face_covers(doc)))
+
+
+def test_trig_manifold_f_enclosed_by_the_slope_on_the_box_holding_x_star() -> None:
+    assert 2 * (2 * math.cos(0.5) - 1) > 1.5103 and 8 * math.sin(0.5) - 2 > 1.8354
+    doc = trig()
+    assert_verified(doc)
+    assert claims(doc)["eps_star"] == "600/2807"  # 3/((3/2)(401/100) + 2(401/100)) = 600/(7·401)
+    # false on the box (at x* itself −2F = 2 < 21/10): rejected where the enclosure is below it everywhere
+    assert_rejected(trig("21/10"), "constants", "−(PF + FᵀP) ⪰ α1·I")
+    # true but beyond the one leaf's enclosure: never verified, never rejected
+    assert obligation(trig("152/100"), "constants")[0] == "inconclusive"
+
+
+def test_trig_manifold_slope_only_with_mean_value_r_and_f_at_x_star_zero() -> None:
+    # the same F with exact R = S = −1 (f = F·x + R·q and ∇_z q·g = −q hold exactly): F·p is then
+    # f − R·q, not f(x, h(x)), so the slope of the reduced system does not enclose it: undecided
+    exact = {**TRIG_BLOCKS, "R": [["-1"]], "S": [["-1"]]}
+    assert obligation(trig(blocks=exact), "constants")[0] == "inconclusive"
+    # a manifold through z = 1 at x*: f(0, h(0)) = −1 ≠ 0, so the slope would enclose f(x, h(x)) −
+    # f(x*, h(x*)), not F·p; the leaf is undecided (and the certificate is rejected at error_vanishes:
+    # q(x, h(x)) = −1)
+    shifted = tamper(trig(), lambda d: inst(d).update(manifold=["2*sin(x) + 1"]))
+    st = composite.instantiate(shifted["certificates"][0], read_system(TRIG), "certificate")
+    with pytest.raises(Undecidable, match=r"f\(x\*, h\(x\*\)\) is not proved 0"):
+        composite.leaf_matrices(st, st.box())
+    assert_rejected(shifted, "error_vanishes")

@@ -40,7 +40,8 @@ OPTIONS: dict[str, frozenset[str]] = {
     "interval_lyapunov": frozenset({"region", "bisections"}),
     "singular_perturbation": frozenset(),
     "delay_margin": frozenset(),
-    "singular_perturbation_lyapunov": frozenset({"region", "V", "error", "reduced", "weight", "bisections"}),
+    "singular_perturbation_lyapunov": frozenset({"region", "V", "error", "manifold", "reduced", "weight",
+                                                 "bisections"}),
     "sliding_mode": frozenset({"sliding", "perturbation", "integral", "mu", "level", "exogenous_level",
                                "bisections"}),
     "host": frozenset({"inner", "root", "u0", "integral", "weights", "bisections"}),
@@ -292,7 +293,8 @@ def check_numbers(system: System, request: CertificateRequest) -> None:
 
 def _error_defines_the_manifold(system: System, request: CertificateRequest) -> str | None:
     """``singular_perturbation_lyapunov``'s ``error = q``: zero on the slow manifold, so ∂q/∂z must be
-    regular somewhere (``error = 0`` or an error without the fast states defines no manifold)."""
+    regular somewhere (``error = 0`` or an error without the fast states defines no manifold), and, with a
+    declared ``manifold`` that is the slow manifold, q(x, h(x)) must vanish (where it is tried)."""
     value = request.options.get("error")
     if not isinstance(value, sympy.Basic):
         return None
@@ -301,16 +303,89 @@ def _error_defines_the_manifold(system: System, request: CertificateRequest) -> 
     if len(q) != len(z):
         return None  # the generator names the count (the error has 2 component(s), ...)
     jacobian = sympy.Matrix(q).xreplace(system.parameter_values()).jacobian(z)
-    if sympy.expand(jacobian.det(method="berkowitz")) != 0:
+    if sympy.expand(jacobian.det(method="berkowitz")) == 0:
+        return (f"option error must vanish exactly on the slow manifold and depend on the fast state(s) "
+                f"{', '.join(s.name for s in z)}, but ∂q/∂z is singular everywhere (write z − h(x), or the "
+                "residual a Newton flow solves)")
+    if "manifold" not in request.options or _manifold_of_the_slow_states(system, request) is not None:
+        return None  # the manifold's own check speaks
+    off = _off_the_manifold(system, request, [(f"q_{i + 1}", e) for i, e in enumerate(q)])
+    return None if off is None else f"option error must vanish on the declared manifold z = h(x), but {off}"
+
+
+def _manifold_of_the_slow_states(system: System, request: CertificateRequest) -> str | None:
+    """``singular_perturbation_lyapunov``'s ``manifold = [h_1, …]``: the slow manifold z = h(x), one
+    expression per fast state, of the slow states and parameters only, where the fast rates g vanish."""
+    value = request.options.get("manifold")
+    if not isinstance(value, sympy.Basic):
         return None
-    return (f"option error must vanish exactly on the slow manifold and depend on the fast state(s) "
-            f"{', '.join(s.name for s in z)}, but ∂q/∂z is singular everywhere (write z − h(x), or the "
-            "residual a Newton flow solves)")
+    if isinstance(value, sympy.MatrixBase) and value.cols != 1:
+        return (f"option manifold must be a vector [h_1, …] of expressions, not a {value.rows}x{value.cols} "
+                "matrix")
+    h = list(value) if isinstance(value, sympy.MatrixBase) else [value]
+    z = list(system.fast)
+    if len(h) != len(z):
+        return (f"option manifold has {len(h)} component(s), but there are {len(z)} fast state(s) "
+                f"({', '.join(s.name for s in z)}): give z = h(x) as [h_1, …], one per fast state")
+    other = sorted({s.name for e in h for s in e.free_symbols} - {s.name for s in _slow(system)} -
+                   {p.name for p in system.parameter_values()})
+    if other:
+        kind = "a fast state" if any(s.name == other[0] for s in z) else "not a slow state or a parameter"
+        return (f"option manifold must be an expression of the slow states and parameters (z = h(x)), but "
+                f"it uses {other[0]} ({kind})")
+    laws = {u: system.feedback[u.name] for u in system.inputs if u.name in system.feedback}
+    rates = [(f"the rate g of {s.name} (ε·der {s.name} = g)",
+              system.dynamics[system.states.index(s)].xreplace(laws)) for s in z]
+    off = _off_the_manifold(system, request, rates)
+    return None if off is None else f"option manifold is not the slow manifold z = h(x): {off}"
+
+
+def _slow(system: System) -> list[sympy.Symbol]:
+    fast = set(system.fast)
+    return [s for s in system.states if s not in fast]
+
+
+#: Where a declared slow manifold is tried: fractions of the way across each slow state's range.
+_TRIED = (Fraction(1, 2), Fraction(1, 7), Fraction(6, 7), Fraction(2, 5), Fraction(3, 4), Fraction(1, 3))
+
+
+def _off_the_manifold(system: System, request: CertificateRequest, checked: list[tuple[str, sympy.Expr]]
+                      ) -> str | None:
+    """Where an expression of ``checked`` is clearly not 0 on the declared manifold z = h(x) (the option
+    manifold, already checked to be one expression of the slow states per fast state): not 0 to 30
+    digits at a rational point of the region's slow box (or of [x* − 1, x* + 1]); points where it is
+    undefined are skipped. The kernel proves the identities exactly (``error_vanishes``,
+    ``fast_identity``); this only turns a manifold that is clearly wrong into bad input."""
+    value = request.options["manifold"]
+    assert isinstance(value, sympy.Basic)
+    h = list(value) if isinstance(value, sympy.MatrixBase) else [value]
+    values, slow = system.parameter_values(), _slow(system)
+    name = request.options.get("region")
+    region = system.regions.get(name) if isinstance(name, str) else None
+    star = dict(system.equilibrium_point(request.at)[0]) if request.at in system.equilibria else {}
+    box = []
+    for s in slow:
+        bounds = None if region is None else region.bounds.get(s.name)
+        centre = star.get(s, sympy.Integer(0))
+        lo, hi = (centre - 1, centre + 1) if bounds is None else bounds
+        box.append((lo.xreplace(values), hi.xreplace(values)))
+    to_h = dict(zip(system.fast, h, strict=True))
+    for k in range(len(_TRIED)):
+        fractions = [_TRIED[(k + i) % len(_TRIED)] for i in range(len(slow))]
+        point = {s: lo + sympy.Rational(t.numerator, t.denominator) * (hi - lo)
+                 for s, t, (lo, hi) in zip(slow, fractions, box, strict=True)}
+        for what, e in checked:
+            v = e.xreplace(to_h).xreplace(values).xreplace(point).evalf(30)
+            if v.is_number and v.is_finite and abs(v) > sympy.Float("1e-15", 30):
+                at = ", ".join(f"{s.name} = {x}" for s, x in point.items())
+                return f"{what} is {sympy.N(v, 3)} ≠ 0 at z = h(x), {at}"
+    return None
 
 
 #: Further checks of an option's value: why it cannot be used (None: it can), by kind and option.
 EXPRESSIONS: dict[str, dict[str, Callable[[System, CertificateRequest], str | None]]] = {
-    "singular_perturbation_lyapunov": {"error": _error_defines_the_manifold},
+    "singular_perturbation_lyapunov": {"error": _error_defines_the_manifold,
+                                       "manifold": _manifold_of_the_slow_states},
 }
 
 

@@ -3,16 +3,20 @@ Lyapunov function ν = (1 − d)V + d|q|² of Theorem 2 of seed 001 (Khalil, The
 
 Two modes, as the kernel has (:mod:`certify.kernel.composite`). For rational models sympy finds the exact
 factors the kernel re-checks as identities, f ≡ F·p + R·q and ∇_z q·g ≡ S·q (p = x − x*). For models with
-sin/cos and an explicit error q = z − h(x), only f(x, h(x)) ≡ F·p is exact and R, S are the kernel's
-mean-value enclosures of ∇_z f, ∇_z g on each box ("mean_value").
+sin/cos and an explicit error q = z − h(x), or a declared slow manifold (the option ``manifold = [h_1, …]``,
+used as given: the error is then z − h(x) unless one is given), only f(x, h(x)) ≡ F·p is exact and R, S
+are the kernel's mean-value enclosures of ∇_z f, ∇_z g on each box ("mean_value").
 
 The constants come from the kernel's own enclosures (:func:`certify.kernel.composite.leaf_matrices`) on
 a uniform partition of the region — bounds on the eigenvalues and norms of interval matrices (Weyl:
 midpoint ± the radius's Frobenius norm) — rounded outwards, then accepted only when the kernel's leaf
 test (:func:`~certify.kernel.composite.bounds_leaf`) passes on every box; else a margin, then a finer
 partition, is tried. Sampled point values (as the seed's local nonlinear programming gave its constants)
-are kept as evidence beside them. The level c starts at the sampled minimum of ν on the region's faces and
-shrinks until covers of the faces close (:func:`~certify.kernel.composite.nu_enclosure`).
+are kept as evidence beside them. When F depends on the state (a nonlinear reduced system, such as
+F = 1 − 2·sin(x)/x), its enclosures lose most on a coarse partition, and the constants are then tightened
+to within 10⁻⁴ (else 10⁻³, 10⁻²) of the sampled ones, each no worse than the uniform partition's, on a
+cover refined where the kernel's leaf test fails. The level c starts at the sampled minimum of ν on the
+region's faces and shrinks until covers of the faces close (:func:`~certify.kernel.composite.nu_enclosure`).
 """
 
 from __future__ import annotations
@@ -60,6 +64,9 @@ MARGINS = (0.0, 1e-4, 1e-3, 1e-2, 1e-1)
 #: The most cuts of the region's partition (the range of the option bisections, in the request table).
 MAX_LEVELS = int(NUMBERS["singular_perturbation_lyapunov"]["bisections"].high)
 MAX_FACE_DEPTH, MAX_FACE_LEAVES = 40, 200
+#: For a factor F that depends on the state (a nonlinear reduced system): the relative distances from the
+#: sampled constants tried in turn on an adaptive cover, and the most leaves it may have.
+TOLERANCES, MAX_REFINED_LEAVES = (1e-4, 1e-3, 1e-2), 2000
 #: The levels tried, as fractions of the largest the region and the sampled faces allow: from the first,
 #: up while the face covers close, else down (a cover closes faster with a wider margin).
 LEVELS_UP, LEVELS_DOWN = (0.25, 0.6, 0.9, 0.999), (0.1, 0.01, 0.001)
@@ -107,24 +114,54 @@ def _linear_factor(fr: sympy.Matrix, x: list[sympy.Symbol], xstar: dict[sympy.Sy
 
 
 def factors(f: sympy.Matrix, x: list[sympy.Symbol], z: list[sympy.Symbol], xstar: dict[sympy.Symbol, Any],
-            q: sympy.Matrix, reduced: sympy.Matrix | None, estimates: list[sympy.Symbol] | None = None
+            q: sympy.Matrix, reduced: sympy.Matrix | None, estimates: list[sympy.Symbol] | None = None,
+            manifold: list[sympy.Expr] | None = None
             ) -> tuple[sympy.Matrix, Any, Any, list[sympy.Expr] | None]:
     """F, R, S and the manifold h for the kernel. For a model with sin/cos: R = "mean_value" (and S too,
-    unless q is the residual of the system's Newton flow, where ∇_z q·g ≡ −q), with h = z − q or, for a
-    Newton flow that estimates slow states (``estimates``), h = those states. Else exact matrices with
-    f_x ≡ F·(x − x*) + R·q and ∇_z q·g ≡ S·q, and no manifold. GenerationFailed when none is found."""
+    unless q is the residual of the system's Newton flow, where ∇_z q·g ≡ −q), with h the declared
+    ``manifold``, else z − q or, for a Newton flow that estimates slow states (``estimates``), h = those
+    states. Else exact matrices with f_x ≡ F·(x − x*) + R·q and ∇_z q·g ≡ S·q, and the declared manifold
+    (None when there is none); with a declared manifold and no exact factor, the mean-value enclosures
+    too. GenerationFailed when none is found."""
+    fx = f[:len(x), :]
+    h = {zi: zi - qi for zi, qi in zip(z, q, strict=True)}
+    if manifold is not None:
+        h = dict(zip(z, manifold, strict=True))
+    elif estimates is not None and not explicit(q, z):
+        h = dict(zip(z, estimates, strict=True))
+    if any(e.has(*TRANSCENDENTAL) for e in list(f) + list(q)):
+        if not explicit(q, z) and estimates is None and manifold is None:
+            raise GenerationFailed("a model with sin/cos needs an error z − h(x), a manifold = [h(x)], or "
+                                   "the residual of a Newton flow that estimates slow states (the kernel "
+                                   "then bounds R by mean-value enclosures)")
+        return _mean_value_factors(fx, x, xstar, h, reduced, estimates is not None)
+    try:
+        f_mat, r_mat, s_mat = _exact_factors(f, x, z, xstar, q, reduced, None if manifold is None else h)
+    except GenerationFailed:
+        if manifold is None:
+            raise
+        return _mean_value_factors(fx, x, xstar, h, reduced, estimates is not None)
+    return f_mat, r_mat, s_mat, manifold
+
+
+def _mean_value_factors(fx: sympy.Matrix, x: list[sympy.Symbol], xstar: dict[sympy.Symbol, Any],
+                        h: dict[sympy.Symbol, sympy.Expr], reduced: sympy.Matrix | None, newton: bool
+                        ) -> tuple[sympy.Matrix, Any, Any, list[sympy.Expr]]:
+    """F with f(x, h(x)) ≡ F·(x − x*), R = "mean_value", and S = −I for the residual of a Newton flow
+    that estimates slow states (∇_z q·g ≡ −q), else "mean_value"."""
+    f_mat = _linear_factor(fx.xreplace(h) if reduced is None else reduced, x, xstar)
+    return f_mat, "mean_value", -sympy.eye(len(h)) if newton else "mean_value", list(h.values())
+
+
+def _exact_factors(f: sympy.Matrix, x: list[sympy.Symbol], z: list[sympy.Symbol],
+                   xstar: dict[sympy.Symbol, Any], q: sympy.Matrix, reduced: sympy.Matrix | None,
+                   manifold: dict[sympy.Symbol, sympy.Expr] | None
+                   ) -> tuple[sympy.Matrix, sympy.Matrix, sympy.Matrix]:
+    """Exact F, R, S with f_x ≡ F·(x − x*) + R·q and ∇_z q·g ≡ S·q (GenerationFailed when none is found);
+    the reduced system is f_x on the declared ``manifold`` when there is one."""
     n, m = len(x), len(z)
     fx, g = f[:n, :], f[n:, :]
     h = {zi: zi - qi for zi, qi in zip(z, q, strict=True)}
-    if any(e.has(*TRANSCENDENTAL) for e in list(f) + list(q)):
-        if not explicit(q, z) and estimates is None:
-            raise GenerationFailed("a model with sin/cos needs an error z − h(x), or the residual "
-                                   "of a Newton flow that estimates slow states (the kernel then bounds R by "
-                                   "mean-value enclosures)")
-        if not explicit(q, z):
-            h = dict(zip(z, estimates, strict=True))
-        f_mat = _linear_factor(fx.xreplace(h) if reduced is None else reduced, x, xstar)
-        return f_mat, "mean_value", "mean_value" if estimates is None else -sympy.eye(m), list(h.values())
     jz = q.jacobian(z)
     jg = (jz * g).applyfunc(sympy.cancel)
     if all(sympy.cancel(e) == 0 for e in jg + q):
@@ -136,7 +173,9 @@ def factors(f: sympy.Matrix, x: list[sympy.Symbol], z: list[sympy.Symbol], xstar
     else:
         raise GenerationFailed("no exact factor S with ∇_z q·g ≡ S·q: for several fast states the error "
                                "must be z − h(x) or the residual of a Newton flow")
-    if reduced is None and explicit(q, z):
+    if reduced is None and manifold is not None:
+        reduced = fx.xreplace(manifold)
+    elif reduced is None and explicit(q, z):
         reduced = fx.xreplace(h)
     elif reduced is None:  # f − ∇_z f·(∇_z q)⁻¹·q, when it does not depend on z (a residual of f − f_r)
         guess = (fx - fx.jacobian(z) * jz.inv() * q).applyfunc(sympy.cancel)
@@ -153,7 +192,7 @@ def factors(f: sympy.Matrix, x: list[sympy.Symbol], z: list[sympy.Symbol], xstar
     f_mat = _linear_factor(reduced, x, xstar)
     if any(e.has(sympy.zoo, sympy.nan) for e in list(f_mat) + list(r_mat) + list(s_mat)):
         raise GenerationFailed("a factor F, R or S is undefined")
-    return f_mat, r_mat, s_mat, None
+    return f_mat, r_mat, s_mat
 
 
 def _samples(box: list[tuple[float, float]], count: int = 4000) -> np.ndarray:
@@ -172,7 +211,10 @@ def _sampled(matrices: list[Any], p: np.ndarray, points: np.ndarray) -> dict[str
     ∇_x q at a point."""
     out = {"alpha1": math.inf, "beta1": 0.0, "alpha2": math.inf, "beta2": 0.0, "gamma": 0.0}
     for pt in points:
-        fm, rm, sm, jq = (np.atleast_2d(np.array(h(*pt), dtype=float)) for h in matrices)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            fm, rm, sm, jq = (np.atleast_2d(np.array(h(*pt), dtype=float)) for h in matrices)
+        if not all(np.all(np.isfinite(m)) for m in (fm, rm, sm, jq)):
+            continue  # a removable singularity of a factor (F = 1 − 2·sin(x)/x at x = 0)
         pf, u = p @ fm, jq @ rm
         out["alpha1"] = min(out["alpha1"], float(np.linalg.eigvalsh(-(pf + pf.T)).min()))
         out["beta1"] = max(out["beta1"], float(np.linalg.norm(2 * p @ rm, 2)))
@@ -349,7 +391,7 @@ def _constants(cert: dict[str, Any], canonical: sc.System, levels: int, weight: 
         tree, boxes = uniform_cover(st.box(), level)
         try:
             est = _enclosed(st, boxes)
-        except (Undecidable, DomainError):
+        except (Outcome, Undecidable, DomainError):
             continue  # a box where f, g or a factor cannot be evaluated (too wide, or a singular manifold)
         if est["alpha1"] <= 0 or est["alpha2"] <= 0:
             continue
@@ -366,6 +408,79 @@ def _constants(cert: dict[str, Any], canonical: sc.System, levels: int, weight: 
                            "too large for the boundary layer or the reduced system to contract on all of it")
 
 
+def _slack(st: composite.Instance, box: list[Any]) -> float:
+    """How far the kernel's enclosures on ``box`` are inside the instance's constants, relatively (the
+    least over the five; < 0 where a constant is not met, −∞ where the box cannot be evaluated)."""
+    try:
+        est = _enclosed(st, [box])
+    except (Outcome, Undecidable, DomainError):
+        return -math.inf
+    k = {c: float(Fraction(str(v))) for c, v in st.d["constants"].items()}
+    return min((est[c] - k[c]) / k[c] if c.startswith("alpha") else (k[c] - est[c]) / max(k[c], 1e-9)
+               for c in composite.CONSTANTS)
+
+
+def _adaptive_cover(st: composite.Instance, box: list[Any], count: list[int], depth: int = 0) -> Any:
+    """A cover of ``box`` whose every leaf passes the kernel's leaf test for the instance's constants,
+    cutting a failing box where the better half gains most (then the worse: a cut along a coordinate the
+    bounds do not depend on gains nothing), or, when no cut gains, along the coordinate cut least; None
+    beyond ``MAX_REFINED_LEAVES`` leaves or ``MAX_FACE_DEPTH`` cuts."""
+    if _passes(partial(composite.bounds_leaf, st, "bounds", box, "cover")):
+        count[0] += 1
+        return "bounds" if count[0] <= MAX_REFINED_LEAVES else None
+    if depth >= MAX_FACE_DEPTH:
+        return None
+    region, here = st.box(), _slack(st, box)
+    best, chosen = (-math.inf, -math.inf), None
+    for d, (lo, hi) in enumerate(box):
+        if nb.sign(nb.sub(hi, lo)) != 1:
+            continue
+        mid = nb.div(nb.add(lo, hi), fmpq(2))
+        halves = (box[:d] + [(lo, mid)] + box[d + 1:], box[:d] + [(mid, hi)] + box[d + 1:])
+        slacks = [_slack(st, h) for h in halves]
+        score = (max(slacks), min(slacks))
+        if score[0] <= here:  # no gain: the coordinate least cut so far, relative to the region
+            score = (-math.inf, -float(nb.to_arb(nb.sub(region[d][1], region[d][0])).mid()) /
+                     float(nb.to_arb(nb.sub(hi, lo)).mid()))
+        if chosen is None or score > best:
+            best, chosen = score, (d, halves)
+    if chosen is None:
+        return None
+    d, (left, right) = chosen
+    first = _adaptive_cover(st, left, count, depth + 1)
+    second = None if first is None else _adaptive_cover(st, right, count, depth + 1)
+    return None if second is None else [d, first, second]
+
+
+def _refined(cert: dict[str, Any], canonical: sc.System, st: composite.Instance, sampled: dict[str, float],
+             weight: Any) -> tuple[composite.Instance, float] | None:
+    """Constants within a relative tolerance of the sampled ones (each no worse than the instance's), on
+    an adaptive cover of the region, for the first tolerance of ``TOLERANCES`` that closes; None when
+    none does (the instantiation is then as it was)."""
+    inst = cert["instantiation"]
+    before = {key: inst[key] for key in ("constants", "weight", "cover")}
+    current = {c: Fraction(str(v)) for c, v in st.d["constants"].items()}
+    for tol in TOLERANCES:
+        k = _widened(sampled, tol)
+        k = {c: max(k[c], current[c]) if c.startswith("alpha") else min(k[c], current[c]) for c in k}
+        if k == current:
+            break
+        d = k["beta1"] / (k["beta1"] + k["beta2"]) if weight is None else Fraction(str(weight))
+        inst.update(constants={c: rational_string(v) for c, v in k.items()}, weight=rational_string(d),
+                    cover="bounds")
+        trial = read_back(composite.instantiate, cert, canonical)
+        tree = _adaptive_cover(trial, trial.box(), [0])
+        if tree is not None:
+            inst.update(cover=tree)
+            return read_back(composite.instantiate, cert, canonical), tol
+    inst.update(before)
+    return None
+
+
+def _leaf_count(tree: Any) -> int:
+    return 1 if isinstance(tree, str) else _leaf_count(tree[1]) + _leaf_count(tree[2])
+
+
 def generate(system: System, request: CertificateRequest) -> Generated:
     """The ``singular_perturbation_lyapunov`` certificate at the requested equilibrium on a region."""
     if request.at is None:
@@ -380,16 +495,19 @@ def generate(system: System, request: CertificateRequest) -> Generated:
     f_all = closed_loop(system, request)
     f = sympy.Matrix([f_all[states.index(s)] for s in x + z])
     star = equilibrium_state(system, request)
+    declared = _declared_manifold(request, z, values)
     error, estimates = request.options.get("error"), None
     if error is None and system.newton:
         q = sympy.Matrix([e for b in system.newton for e in b.residual]).xreplace(values)
         if all(b.estimates is not None for b in system.newton) and \
                 [s for b in system.newton for s in b.states] == z:
             estimates = [s for b in system.newton for s in b.estimates]
+    elif error is None and declared is not None:
+        q = sympy.Matrix([zi - hi for zi, hi in zip(z, declared, strict=True)])
     elif error is None:
         raise request_error(request, "'singular_perturbation_lyapunov' needs error = … (0 on the slow "
-                                     "manifold: z − h(x), or the residual a Newton flow solves), or a "
-                                     "'newton' block")
+                                     "manifold: z − h(x), or the residual a Newton flow solves), "
+                                     "manifold = [h(x)] (then the error is z − h(x)), or a 'newton' block")
     else:
         q = sympy.Matrix(_vector(error, "error", request)).xreplace(values)
     if len(q) != len(z):
@@ -403,7 +521,7 @@ def generate(system: System, request: CertificateRequest) -> Generated:
     p_shift = sympy.Matrix([xi - star[xi] for xi in x])
     p_mat = _quadratic_form(request, x, star, p_shift, values)
     weight = number(system, request, "weight", None)
-    f_mat, r_mat, s_mat, manifold = factors(f, x, z, star, q, red, estimates)
+    f_mat, r_mat, s_mat, manifold = factors(f, x, z, star, q, red, estimates, declared)
     mean_value = r_mat == "mean_value"
     canonical = sc.read_system(system.canonical())
 
@@ -422,6 +540,15 @@ def generate(system: System, request: CertificateRequest) -> Generated:
             "obligations": [{"name": o, "method": "rigorous", "hint": {}} for o in composite.ORDER]}
     start = int(number(system, request, "bisections", 0))
     st, enclosed, margin, levels = _constants(cert, canonical, start, weight)
+    points = _point_factors(f, x, z, q, values, f_mat, (r_mat, s_mat), manifold)
+    box_f = [(float(sympy.N(region.bounds[s.name][0].xreplace(values))),
+              float(sympy.N(region.bounds[s.name][1].xreplace(values)))) for s in x + z]
+    sampled = _sampled(points, np.array(p_mat.evalf(), dtype=float), _samples(box_f))
+    refined = None
+    if any(e.free_symbols & set(x) for e in f_mat):  # a nonlinear reduced system: tighten α1 and β2
+        refined = _refined(cert, canonical, st, sampled, weight)
+        if refined is not None:
+            st = refined[0]
     d = Fraction(inst["weight"])
     nu = (1 - d) * (p_shift.T * p_mat * p_shift)[0, 0] + d * sum(e**2 for e in q)
     level, faces = _level(st, states, nu)
@@ -431,12 +558,11 @@ def generate(system: System, request: CertificateRequest) -> Generated:
     claims.update({k: str(exact[k]) for k in ("p_star", "eps_star", "eps_d")}, weight=inst["weight"],
                   level=inst["level"])
     cert["claims"] = claims
-    points = _point_factors(f, x, z, q, values, f_mat, (r_mat, s_mat), manifold)
-    box_f = [(float(sympy.N(region.bounds[s.name][0].xreplace(values))),
-              float(sympy.N(region.bounds[s.name][1].xreplace(values)))) for s in x + z]
-    evidence = {"sampled_constants": _sampled(points, np.array(p_mat.evalf(), dtype=float), _samples(box_f)),
-                "enclosed_constants": enclosed, "partition_boxes": 2**levels, "margin": margin,
-                "mode": "mean_value" if mean_value else "identity"}
+    evidence = {"sampled_constants": sampled, "enclosed_constants": enclosed,
+                "partition_boxes": 2**levels if refined is None else _leaf_count(inst["cover"]),
+                "margin": margin, "mode": "mean_value" if mean_value else "identity"}
+    if refined is not None:
+        evidence["refined"] = {"tolerance": refined[1], "uniform_boxes": 2**levels}
     eps_d = Fraction(int(exact["eps_d"].p), int(exact["eps_d"].q))
     certified = CertifiedSet(V=nu, equilibrium=star, claim="sublevel",
                              level=sympy.Rational(level.numerator, level.denominator),
@@ -468,6 +594,21 @@ def _point_factors(f: sympy.Matrix, x: list[sympy.Symbol], z: list[sympy.Symbol]
     to_h = {} if manifold is None else dict(zip(z, manifold, strict=True))
     return [numeric(f_mat.xreplace(to_h)), r_at if isinstance(r_mat, str) else numeric(r_mat),
             s_at if isinstance(s_mat, str) else numeric(s_mat), numeric(q.jacobian(x))]
+
+
+def _declared_manifold(request: CertificateRequest, z: list[sympy.Symbol], values: dict[Any, Any]
+                       ) -> list[sympy.Expr] | None:
+    """The option manifold = [h_1, …] (z = h(x), parameters substituted), or None; the request table
+    (:mod:`certify.dsl.requests`) has checked that it has one expression of the slow states and parameters
+    per fast state, and that g(x, h(x)) vanishes where it tried."""
+    value = request.options.get("manifold")
+    if value is None:
+        return None
+    h = [e.xreplace(values) for e in _vector(value, "manifold", request)]
+    if len(h) != len(z):
+        raise request_error(request, f"option manifold has {len(h)} component(s), but there are {len(z)} "
+                                     "fast state(s)", "manifold")
+    return h
 
 
 def _quadratic_form(request: CertificateRequest, x: list[sympy.Symbol], star: dict[sympy.Symbol, Any],

@@ -14,7 +14,9 @@ then declares the slow manifold z = h(x) (``manifold``, with q(x, h(x)) ≡ 0 ex
 become f(x, h(x)) ≡ F·p and g(x, h(x)) ≡ 0 (z replaced by h), and on a leaf box X × Z the mean-value
 theorem gives q = Q̄·(z − h), f(x, z) − f(x, h(x)) = D̄·(z − h) and g = Ḡ·(z − h), with Q̄, D̄, Ḡ in the
 enclosures of ∇_z q, ∇_z f, ∇_z g over X × hull(Z ∪ h(X)); so R = D̄·Q̄⁻¹ and S = ∇_z q·Ḡ·Q̄⁻¹ are
-enclosed by ball arithmetic (Q̄ regular on the box, or the box is undecided).
+enclosed by ball arithmetic (Q̄ regular on the box, or the box is undecided). F·p ≡ f(x, h(x)) may then
+have no F defined at x* (F = 1 − 2·sin(x)/x): on a box holding x* where F is not defined, F is enclosed
+by ∇_x f(x, h(x)) over the box instead (mean value along the segment from x*, with f(x*, h(x*)) = 0).
 
 Then ∇V·f = pᵀ(PF + FᵀP)p + 2pᵀPRq, ∇_z W·g = qᵀ(S + Sᵀ)q and ∇_x W·f = qᵀ(2∇_x q F)p + qᵀ(U + Uᵀ)q
 with U = ∇_x q·R, so the theorem's conditions with ψ = |p| and φ = |q| follow from five matrix bounds that
@@ -47,7 +49,7 @@ from certify.kernel import numbers as nb
 from certify.kernel import obligations as ob
 from certify.kernel import schema as sc
 from certify.kernel.algebra import Algebra, Quo
-from certify.kernel.errors import FormatError, Undecidable
+from certify.kernel.errors import DomainError, FormatError, Undecidable
 from certify.kernel.evaluate import evaluate, jacobian_at
 from certify.kernel.expr import Expr, substitute
 from certify.kernel.linalg import Matrix, charge_elimination, charge_product, ldlt_failing_pivot, matrices
@@ -262,6 +264,27 @@ def _sym(a: Matrix) -> Matrix:
     return a + a.transpose()
 
 
+def _slow_factor(st: Instance, box: covers.Box, env: dict[str, Value]) -> Matrix:
+    """F on the box. With R enclosed, where F is not defined on a box holding x* (a removable singularity
+    at x*, as in F = 1 − 2·sin(x)/x), the enclosure of ∇_x f(x, h(x)) over the box instead: with f(x*, h(x*))
+    = 0, for x in the box the segment from x* to x is in it, so f(x, h(x)) = J·p row by row with J in that
+    enclosure (mean value), and the checks use F only through F·p = f(x, h(x))."""
+    try:
+        return matrices([[evaluate(e, env) for e in row] for row in st.factor("F")])[0]
+    except (Undecidable, DomainError):
+        xs = st.c.xstar()
+        if not st.mean_value("R") or any(nb.sign(nb.sub(xs[j], box[j][0])) not in (0, 1) or
+                                         nb.sign(nb.sub(box[j][1], xs[j])) not in (0, 1) for j in st.slow):
+            raise
+    reduced = [st.on_manifold(st.c.f[j]) for j in st.slow]
+    try:
+        if any(nb.sign(evaluate(e, st.c.env())) != 0 for e in reduced):
+            raise Undecidable("F is not defined on a box holding x*, and f(x*, h(x*)) is not proved 0")
+        return matrices(jacobian_at(reduced, env, st.names(st.slow)))[0]
+    except DomainError as e:  # a fallback that fails leaves the box undecided, as F did
+        raise Undecidable(f"F is not defined on a box holding x*, nor ∇_x f(x, h(x)): {e}") from e
+
+
 def leaf_matrices(st: Instance, box: covers.Box) -> dict[str, Matrix]:
     """On one box: −(PF + FᵀP), 2PR, −(S + Sᵀ), 2∇_x q·F and U + Uᵀ (U = ∇_x q·R), exact or balls that
     hold every value on the box (f and g are evaluated there first: no singular manifold meets it)."""
@@ -269,7 +292,7 @@ def leaf_matrices(st: Instance, box: covers.Box) -> dict[str, Matrix]:
     env.update(zip(st.states, xs, strict=True))
     domain.defined_on({f"the rate of {x}": f for x, f in zip(st.states, st.c.f, strict=True)}, env,
                       f"the box {covers.show_box(box)}")
-    fm = matrices([[evaluate(e, env) for e in row] for row in st.factor("F")])[0]
+    fm = _slow_factor(st, box, env)
     rm, sm = (None if st.mean_value(key) else
               matrices([[evaluate(e, env) for e in row] for row in st.d[key]])[0] for key in "RS")
     if rm is None or sm is None:  # the mean-value enclosures over X × hull(Z ∪ h(X))
