@@ -38,7 +38,8 @@ def test_a_failing_generator_is_an_inconclusive_entry_naming_the_exception(monke
     assert [c.verdict for c in result.certificates] == ["inconclusive", "inconclusive"]
     detail = result.certificates[0].obligations[0]["detail"]
     assert "ZeroDivisionError: division by zero" in detail
-    assert result.certificates[0].headline == "nothing proved (inconclusive)"
+    assert result.certificates[0].headline.startswith(  # the first failing hypothesis heads it
+        "not proved (inconclusive): the generator failed (ZeroDivisionError: division by zero)")
 
 
 def test_one_bad_request_keeps_the_others(monkeypatch) -> None:
