@@ -112,7 +112,7 @@ class Node:
 
 
 class TreeBuilder(HTMLParser):
-    VOID = {"meta", "br", "hr", "img", "input", "link"}
+    VOID = {"meta", "br", "hr", "img", "input", "link", "wbr"}
 
     def __init__(self) -> None:
         super().__init__()
@@ -252,9 +252,10 @@ def test_value_view_classifies_generic_values() -> None:
     assert value_view([]) == {"type": "list", "items": [], "inline": True, "more": "0"}
     items = [{"type": "scalar", "text": "2"}, {"type": "scalar", "text": "0.5"}]
     assert value_view(["2", 0.5]) == {"type": "list", "items": items, "inline": True, "more": "0"}
-    assert value_view([{"a": 1}])["inline"] is False
+    assert value_view([{"a": 1}]) == {"type": "records", "columns": ["a"], "more": "0",
+                                      "rows": [[{"type": "scalar", "text": "1"}]]}
     assert value_view({"k": True}) == {"type": "mapping", "rows": [["k", {"type": "scalar", "text": "true"}]],
-                                       "more": "0", "inline": True}
+                                       "more": "0", "inline": True, "collapsed": ""}
     assert value_view({"k": [1, [2]]})["inline"] is False
     assert value_view(None) == {"type": "scalar", "text": "null"}
     assert value_view(float("inf")) == {"type": "scalar", "text": "inf"}
@@ -352,8 +353,8 @@ def test_html_generic_instantiation_values() -> None:
     assert matrix_cells(card, "box") == [["-1", "1"]]
     given = fields(card)
     assert given["x0"] == "[1/2, 0]" and given["c"] == "7/5" and "depth" in given["region"]
-    listed = card.find("dl", "instantiation").find("ul", "values")
-    assert listed.find("span", "inline-mapping").text() == "lo 0"
+    pieces = card.find("dl", "instantiation").find("table", "records")
+    assert [th.text() for th in pieces.find_all("th")] == ["lo"] and pieces.find("td").text() == "0"
     assert card.find("table", "mapping").find("th").text() == "box"
 
 

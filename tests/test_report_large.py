@@ -119,8 +119,11 @@ def test_deep_nesting_is_cut_not_recursed() -> None:
     report["certificates"][0]["instantiation"]["nested"] = deep
     report["certificates"][0]["evidence"]["nested"] = {"a": {"b": {"c": {"d": {"e": 1}}}}}
     html = render_html(report)
-    assert "deepest-leaf" not in html and "nested 4 levels deep" in html
-    assert "nested4levelsdeep" in squeeze(pdf_text(render_pdf(report)))
+    # One line each, saying what the value is, never a tree of bullets.
+    assert "deepest-leaf" not in html and "a list of 2 entries, more than 63 levels deep" in html
+    assert "a mapping of 1 mappings, 5 levels deep" in html
+    assert parse(html).find("article", "cert").find_all("li") == []
+    assert "morethan63levelsdeep" in squeeze(pdf_text(render_pdf(report)))
 
 
 # ---------------------------------------------------------------- matrices and lists

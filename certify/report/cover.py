@@ -2,8 +2,10 @@
 
 A cover of a box (docs/formats.md, *Covers*) is a leaf label, or ``[d, left, right]``: the box split at
 the midpoint of coordinate ``d``. The kernel checks every leaf; a report only needs what a reader can
-take in: how many leaves of each kind, how deep the bisection went, the smallest box, and a picture
-of the leaves over the box (the full tree stays in the certificate file, for machines).
+take in: how many leaves of each kind, how deep the bisection went, the smallest box, how often each
+coordinate was halved, and a picture of the leaves over the box where it shows something (the full tree
+stays in the certificate file, for machines). A list of covers (one per face of a box or a sphere, per
+orthant) is one table row per cover (`family_view`).
 
 Everything here walks the tree with an explicit stack, so the work is linear in its size and no
 recursion depth (Python's, Jinja's or typst's) grows with the data.
@@ -44,6 +46,11 @@ class MalformedCover(ValueError):
 def is_cover_key(key: str) -> bool:
     """Whether an instantiation entry holds a cover (``cover``, ``S_cover``, ``..._cover``)."""
     return key == "cover" or key.endswith("_cover")
+
+
+def is_family_key(key: str) -> bool:
+    """Whether an instantiation entry holds a list of covers (``faces``, ``..._covers``)."""
+    return key == "faces" or key.endswith("_covers")
 
 
 def _fmt(x: float) -> str:
@@ -97,6 +104,61 @@ def _dimension(tree: Any) -> int:
     return dim
 
 
+def _frame(tree: Any, frame: dict[str, Any] | None) -> tuple[list[str], list[tuple[float, float]], bool]:
+    """The coordinates' names and the box of a cover (the unit box and x1, x2, ... when unknown).
+
+    The third value says whether the box is the real one. A degenerate coordinate (lo = hi: a face of
+    a box) is allowed.
+    """
+    frame = frame or {}
+    names = [str(n) for n in frame.get("names") or []]
+    box = [(float(lo), float(hi)) for lo, hi in frame.get("box") or []]
+    dim = len(box) if box and len(box) == len(names) else _dimension(tree)
+    known = len(box) == dim and all(math.isfinite(lo) and math.isfinite(hi) and lo <= hi for lo, hi in box)
+    if not known:
+        box = [(0.0, 1.0)] * dim
+    if len(names) != dim:
+        names = [f"x{k + 1}" for k in range(dim)]
+    return names, box, known
+
+
+def _stats(leaves: list[tuple[str, list[float], list[float], int]], names: list[str],
+           box: list[tuple[float, float]]) -> dict[str, Any]:
+    """Leaf counts per label, depth, the smallest box (widths in the box's units) and, per coordinate,
+    how often a leaf's side was halved (fewest to most)."""
+    counts = Counter(label for label, *_ in leaves)
+
+    def volume(leaf: tuple[str, list[float], list[float], int]) -> float:
+        return math.prod(max(h - lw, 0.0) for lw, h in zip(leaf[1], leaf[2], strict=True))
+
+    _, lo, hi, _ = min(leaves, key=volume)
+    widths = [(h - lw) * (b - a) for lw, h, (a, b) in zip(lo, hi, box, strict=True)]
+    # The smallest box by its sides that were halved; a side of the whole range (or a face's fixed
+    # coordinate) goes without saying when others were halved.
+    split = [(n, w) for n, w, lw, h, (a, b) in zip(names, widths, lo, hi, box, strict=True)
+             if b > a and h - lw < 1]
+    whole = len(split) < sum(b > a for a, b in box)
+    smallest = " × ".join(f"{_label(w)} in {n}" for n, w in split) or "the whole box"
+    if split and whole:
+        smallest += " (the other sides whole)"
+    halvings = []
+    for k in range(len(box)):
+        ks = [round(-math.log2(max(hi[k] - lo[k], 2.0 ** -MAX_COVER_DEPTH))) for _, lo, hi, _ in leaves]
+        halvings.append((min(ks), max(ks)))
+    return {
+        "leaves": str(len(leaves)),
+        "depth": str(max(depth for *_, depth in leaves)),
+        "kinds": [[k, str(n), LEAF_COLOURS.get(k, OTHER_COLOUR)] for k, n in sorted(counts.items())],
+        "smallest": smallest,
+        "halvings": halvings,
+    }
+
+
+def _halved(low: int, high: int) -> str:
+    """``2`` or ``1 to 3``: how often a leaf's side along one coordinate was halved."""
+    return str(low) if low == high else f"{low} to {high}"
+
+
 def cover_view(tree: Any, frame: dict[str, Any] | None) -> dict[str, Any]:
     """Summarise a cover and plot its leaves.
 
@@ -113,38 +175,73 @@ def cover_view(tree: Any, frame: dict[str, Any] | None) -> dict[str, Any]:
     -------
     dict
         ``{"type": "cover", "leaves", "depth", "kinds": [[label, count, colour], ...], "smallest",
-        "projection", "ellipse", "svg"}`` (strings and a flag; no plot for a single leaf), or a
-        scalar view naming the malformed node.
+        "coordinates": [[name, range, halvings], ...], "projection", "ellipse", "svg"}`` (strings and
+        a flag), or a scalar view naming the malformed node. The plot is drawn only where it shows
+        something: a cover of one or two coordinates, or one whose leaves have several labels or
+        carry the certified ellipse; a cover of more coordinates with one label would project onto a
+        uniform square, so its coordinates table says how it was split instead.
     """
-    frame = frame or {}
-    names = [str(n) for n in frame.get("names") or []]
-    box = [(float(lo), float(hi)) for lo, hi in frame.get("box") or []]
-    dim = len(box) if box and len(box) == len(names) else _dimension(tree)
-    if len(box) != dim or not all(math.isfinite(lo) and math.isfinite(hi) and lo < hi for lo, hi in box):
-        box = [(0.0, 1.0)] * dim
-    if len(names) != dim:
-        names = [f"x{k + 1}" for k in range(dim)]
+    names, box, known = _frame(tree, frame)
     try:
-        leaves = _walk(tree, dim)
+        leaves = _walk(tree, len(box))
     except MalformedCover as bad:
         return {"type": "scalar", "text": f"malformed cover (the kernel rejects it): {bad}"}
-    counts = Counter(label for label, *_ in leaves)
-    def volume(leaf: tuple[str, list[float], list[float], int]) -> float:
-        return math.prod(h - lw for lw, h in zip(leaf[1], leaf[2], strict=True))
-
-    _, lo, hi, _ = min(leaves, key=volume)
-    widths = [(h - lw) * (b - a) for lw, h, (a, b) in zip(lo, hi, box, strict=True)]
-    smallest = " × ".join(f"{_label(w)} in {n}" for n, w in zip(names, widths, strict=True))
+    stats = _stats(leaves, names, box)
+    dim = len(box)
+    ellipse = bool((frame or {}).get("ellipsoid")) and dim >= 2 and len(leaves) > 1
+    telling = dim <= 2 or len(stats["kinds"]) > 1 or ellipse
+    draw = len(leaves) > 1 and telling and all(b > a for a, b in box[:2])
+    coordinates = [[n, f"[{_label(a)}, {_label(b)}]" if known else "unknown", _halved(*h)]
+                   for n, (a, b), h in zip(names, box, stats["halvings"], strict=True)]
     return {
         "type": "cover",
-        "leaves": str(len(leaves)),
-        "depth": str(max(depth for *_, depth in leaves)),
-        "kinds": [[k, str(n), LEAF_COLOURS.get(k, OTHER_COLOUR)] for k, n in sorted(counts.items())],
-        "smallest": smallest,
-        "projection": "" if dim <= 2 else f"projected onto ({names[0]}, {names[1]})",
-        "ellipse": bool(frame.get("ellipsoid")) and dim >= 2 and len(leaves) > 1,
-        "svg": _plot(leaves, names, box, frame.get("ellipsoid")) if len(leaves) > 1 else "",
+        "leaves": stats["leaves"],
+        "depth": stats["depth"],
+        "kinds": stats["kinds"],
+        "smallest": stats["smallest"],
+        "coordinates": coordinates if dim > 1 else [],
+        "projection": "" if dim <= 2 or not draw else f"projected onto ({names[0]}, {names[1]})",
+        "ellipse": ellipse and draw,
+        "svg": _plot(leaves, names, box, (frame or {}).get("ellipsoid")) if draw else "",
     }
+
+
+def family_view(trees: Any, frames: list[dict[str, Any]] | None, what: str) -> dict[str, Any]:
+    """Summarise a list of covers (one per face, orthant, ...) as one table row each.
+
+    Parameters
+    ----------
+    trees : list
+        The covers, as in the certificate file.
+    frames : list of dict, optional
+        Per cover: ``label`` (which face it covers), ``names`` and ``box`` (as for `cover_view`).
+        Missing frames read ``cover 1``, ``cover 2``, ... over the unit box.
+    what : str
+        One sentence on what the covers cover, shown above the table (may be empty).
+
+    Returns
+    -------
+    dict
+        ``{"type": "cover_family", "rows": [[label, leaves, depth, kinds, smallest], ...], "count",
+        "leaves", "kinds", "note"}``, or a scalar view naming the first malformed cover.
+    """
+    if not isinstance(trees, list):
+        return {"type": "scalar", "text": "malformed list of covers (the kernel rejects it): not a list"}
+    frames = frames if isinstance(frames, list) and len(frames) == len(trees) else [{} for _ in trees]
+    rows, total = [], Counter[str]()
+    for k, (tree, frame) in enumerate(zip(trees, frames, strict=True)):
+        names, box, _ = _frame(tree, frame)
+        try:
+            leaves = _walk(tree, len(box))
+        except MalformedCover as bad:
+            return {"type": "scalar", "text": f"malformed cover [{k}] (the kernel rejects it): {bad}"}
+        stats = _stats(leaves, names, box)
+        total.update({kind: int(n) for kind, n, _ in stats["kinds"]})
+        kinds = ", ".join(f"{n} {kind}" for kind, n, _ in stats["kinds"])
+        rows.append([str(frame.get("label") or f"cover {k + 1}"), stats["leaves"], stats["depth"], kinds,
+                     stats["smallest"]])
+    return {"type": "cover_family", "rows": rows, "count": str(len(rows)), "leaves": str(sum(total.values())),
+            "kinds": ", ".join(f"{n} {kind}" for kind, n in sorted(total.items())), "note": what}
 
 
 def _text(x: float, y: float, content: str, anchor: str = "start") -> str:
@@ -241,4 +338,4 @@ def _ellipse(ellipsoid: dict[str, Any], box: list[tuple[float, float]], px: Any,
             'stroke-dasharray="4 2"/>')
 
 
-__all__ = ["LEAF_COLOURS", "MalformedCover", "cover_view", "is_cover_key"]
+__all__ = ["LEAF_COLOURS", "MalformedCover", "cover_view", "family_view", "is_cover_key", "is_family_key"]

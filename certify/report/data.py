@@ -8,6 +8,7 @@ file's path is added by `certify.report.write_reports`, which knows where it was
 from __future__ import annotations
 
 import hashlib
+import itertools
 import platform
 from fractions import Fraction
 from importlib import metadata
@@ -19,6 +20,7 @@ import sympy
 from certify import __version__
 from certify.document import serialize
 from certify.dsl import System
+from certify.report.source import statements
 from certify.results import CertificateResult, CheckResult
 from certify.simulate.plots import bound_plot
 
@@ -154,6 +156,14 @@ def _untimed(evidence: dict[str, Any]) -> dict[str, Any]:
     return {k: v for k, v in evidence.items() if k != "seconds" and not k.endswith("_seconds")}
 
 
+def _statements(system: System) -> list[dict[str, Any]]:
+    """The ``der``, ``newton``, ``feedback``, ``output`` and ``let`` lines of the system file and its
+    plants."""
+    files = [(system.file, system.text), *system.plants]
+    return [{"keyword": s.keyword, "names": list(s.names), "rhs": s.rhs, "text": s.text, "where": s.where}
+            for file, text in files for s in statements(str(file), text)]
+
+
 def _simulation(c: CertificateResult) -> dict[str, Any]:
     """The simulation evidence without its timings, or ``{"skipped": reason}``."""
     sim = c.evidence.get("simulation")
@@ -180,20 +190,24 @@ def _cover_frames(system: System, c: CertificateResult) -> dict[str, Any]:
     """
     try:
         return _frames(system, c)
-    except (TypeError, ValueError, ZeroDivisionError):
+    except (TypeError, ValueError, ZeroDivisionError, KeyError, IndexError, AttributeError,
+            np.linalg.LinAlgError):
         return {}
 
 
 def _frames(system: System, c: CertificateResult) -> dict[str, Any]:
     inst = c.instantiation
-    if c.kind == "interval_lyapunov" and isinstance(inst.get("region"), str):
+    names = [s.name for s in system.states]
+    boxed = c.kind in ("interval_lyapunov", "singular_perturbation_lyapunov")
+    if boxed and isinstance(inst.get("region"), str):
         region = system.regions.get(inst["region"])
-        if region is None or not all(s.name in region.bounds for s in system.states):
+        if region is None or not all(n in region.bounds for n in names):
             return {}
-        names = [s.name for s in system.states]
         box = [[_value(region.bounds[n][0], system), _value(region.bounds[n][1], system)] for n in names]
         frame: dict[str, Any] = {"names": names, "box": box}
         at = inst.get("equilibrium")
+        if c.kind == "singular_perturbation_lyapunov":
+            return {"cover": frame, "faces": _fast_faces(system, inst, box)}
         if at in system.equilibria and "P" in inst and "level" in inst:
             state = system.equilibria[at].state
             frame["ellipsoid"] = {"center": [_value(state[n], system) for n in names],
@@ -203,7 +217,84 @@ def _frames(system: System, c: CertificateResult) -> dict[str, Any]:
     if c.kind in ("lyapunov_identity", "lasalle") and isinstance(inst.get("S_atoms"), list):
         atoms = [str(a) for a in inst["S_atoms"]]
         return {"S_cover": {"names": atoms, "box": [[-1.0, 1.0]] * len(atoms)}}
+    if c.kind == "sliding_mode":
+        return {"cover": _sliding_frame(names, inst)}
+    if c.kind == "host" and isinstance(inst.get("chain"), list):
+        return _host_frames([str(z) for z in inst["chain"]], str(inst.get("integral") or "xi"))
     return {}
+
+
+def _sliding_frame(names: list[str], inst: dict[str, Any]) -> dict[str, Any]:
+    """The box of a sliding-mode cover: every block state in state order, then s, then ζ2
+    (docs/formats.md)."""
+    bounds: dict[str, Any] = {}
+    for block in [*(inst.get("exogenous") or []), *(inst.get("iss") or [])]:
+        bounds.update(zip(block["states"], block["bounds"], strict=True))
+    coords = [n for n in names if n in bounds]
+    box = [[-_rational(bounds[n]), _rational(bounds[n])] for n in coords]
+    box.append([-_rational(inst["level"]), _rational(inst["level"])])
+    coords.append("s")
+    if inst.get("law") == "super_twisting":
+        box.append([-_rational(inst["zeta_bound"]), _rational(inst["zeta_bound"])])
+        coords.append("ζ2")
+    return {"names": coords, "box": box}
+
+
+def _signs(sigma: tuple[int, ...], chain: list[str]) -> str:
+    return ", ".join(f"{z} {'≥' if s > 0 else '≤'} 0" for z, s in zip(chain, sigma, strict=True))
+
+
+def _host_frames(chain: list[str], xi: str) -> dict[str, Any]:
+    """The faces the HOST covers cover, in the certificate's order (docs/formats.md, ``host``): each face
+    |z_j| = 1 of the homogeneous unit sphere per orthant (the other t_k in [0, 1]), and for the (z, ξ)-sphere
+    the same with ξ in [−1, 1], then ξ = ±1 per orthant (every t in [0, 1])."""
+    r = len(chain)
+    orthants = list(itertools.product((1, -1), repeat=r))
+    t = [f"t({z})" for z in chain]
+    z_faces, zxi_faces = [], []
+    for j in range(r):
+        for sigma in orthants:
+            free = [t[k] for k in range(r) if k != j]
+            label = f"|{chain[j]}| = 1; {_signs(sigma, chain)}"
+            z_faces.append({"label": label, "names": free, "box": [[0.0, 1.0]] * len(free)})
+            zxi_faces.append({"label": label, "names": [*free, xi],
+                              "box": [[0.0, 1.0]] * len(free) + [[-1.0, 1.0]]})
+    for sigma in orthants:
+        for side in (1, -1):
+            zxi_faces.append({"label": f"{xi} = {side}; {_signs(sigma, chain)}", "names": t,
+                              "box": [[0.0, 1.0]] * r})
+    note = (f"t(z) = |z|^(1/D) for the least common denominator D of the exponents of |z|; "
+            f"the orthant fixes the signs of {', '.join(chain)}")
+    sphere = "One cover per face of the homogeneous unit sphere of"
+    return {"z_covers": {"family": z_faces, "what": f"{sphere} z, per orthant; {note}."},
+            "zxi_covers": {"family": zxi_faces, "what": f"{sphere} (z, {xi}), per orthant; {note}."}}
+
+
+def _fast_faces(system: System, inst: dict[str, Any], box: list[list[float]]) -> dict[str, Any]:
+    """The faces of the box around {ν ≤ c} where a fast state is at a bound, in the certificate's order:
+    slow states over E = {(1 − d)·V ≤ c}, x*_i ± √(c·(P⁻¹)ᵢᵢ/(1 − d)), fast ones over the region."""
+    names = [s.name for s in system.states]
+    fast = [k for k, s in enumerate(system.states) if s in system.fast]
+    slow = [k for k in range(len(names)) if k not in fast]
+    at = system.equilibria.get(str(inst.get("equilibrium")))
+    level_box = [list(b) for b in box]
+    if at is not None:
+        p = np.array([[_rational(x) for x in row] for row in inst["P"]], dtype=float)
+        scale = _rational(inst["level"]) / (1 - _rational(inst["weight"]))
+        pinv = np.linalg.inv(p)
+        for i, k in enumerate(slow):
+            centre, half = _value(at.state[names[k]], system), float(np.sqrt(scale * pinv[i, i]))
+            level_box[k] = [centre - half, centre + half]
+    faces = []
+    for k in fast:
+        for end, word in ((0, "lower"), (1, "upper")):
+            face = [list(b) for b in level_box]
+            face[k] = [box[k][end], box[k][end]]
+            faces.append({"label": f"{names[k]} at its {word} bound {box[k][end]:.4g}", "names": names,
+                          "box": face})
+    return {"family": faces, "what": "One cover per face where a fast state is at a bound of the region; the "
+                                     "slow states range over {(1 − d)·V ≤ c}, the other fast states over the "
+                                     "region."}
 
 
 def _plots(c: CertificateResult) -> list[dict[str, str]]:
@@ -227,16 +318,24 @@ def _equations(canonical: dict[str, Any]) -> list[list[str]]:
     return [[f"{eps}·d/dt {x}" if x in fast else f"d/dt {x}", rhs] for x, rhs in canonical["dynamics"]]
 
 
+def system_data(system: System, canonical: dict[str, Any], system_hash: str = "") -> dict[str, Any]:
+    """The report's ``system`` part: the canonical system (what the kernel checks) beside the lines of the
+    file it came from (``statements``: its ``der``, ``newton``, ``feedback``, ``output`` and ``let``
+    lines)."""
+    return {"name": system.name, "title": system.title, "source": system.source,
+            "file": system.file, "hash": system_hash,
+            "states": canonical["states"], "inputs": canonical["inputs"],
+            "parameters": canonical["parameters"], "equations": _equations(canonical),
+            "perturbation": canonical["perturbation"], "feedback": canonical["feedback"],
+            "statements": _statements(system), "equilibria": canonical["equilibria"]}
+
+
 def report_data(system: System, result: CheckResult) -> dict[str, Any]:
     """The data the HTML and PDF reports are rendered from (see certify.report)."""
     canonical = result.document["system"]
     text = serialize(result.document)
     return {
-        "system": {"name": system.name, "title": system.title, "source": system.source,
-                   "file": system.file, "hash": result.document["system_hash"],
-                   "states": canonical["states"], "inputs": canonical["inputs"],
-                   "parameters": canonical["parameters"], "equations": _equations(canonical),
-                   "equilibria": canonical["equilibria"]},
+        "system": system_data(system, canonical, result.document["system_hash"]),
         "verdict": result.verdict,
         "headline": result.summary().get("headline", ""),
         "certificates": [{**c.summary(), "citation": c.citation, "instantiation": c.instantiation,

@@ -11,18 +11,28 @@ Generic values (instantiation entries, claims, evidence, provenance) become tagg
   lists whose entries are scalars or ``["lo", "hi"]`` intervals (shown as ``[lo, hi]``); ``mode`` is
   ``exact`` (every entry as written), ``approx`` (too wide for a page: 4 significant digits), ``rows``
   (too wide, not numeric: one wrapping line per row) or ``summary`` (too big: ``note`` only)
-- ``{"type": "list", "items": [value, ...], "inline": bool, "more": str}``: any other list; ``inline``
-  when every item is a scalar (shown as ``[a, b]`` rather than as a bulleted list); ``more`` counts
-  the items left out
-- ``{"type": "mapping", "rows": [[key, value], ...], "more": str, "inline": bool}``: a dict;
-  ``inline`` when every value is a scalar (shown on one wrapping line)
-- ``{"type": "cover", ...}``: an interval cover, summarised and plotted (`certify.report.cover`)
+- ``{"type": "list", "items": [value, ...], "inline": bool, "more": str}``: any other list of flat
+  values; ``inline`` when every item is a scalar (shown as ``[a, b]`` rather than as a bulleted list);
+  ``more`` counts the items left out
+- ``{"type": "mapping", "rows": [[key, value], ...], "more": str, "inline": bool}``: a dict whose values
+  are flat (or mappings of flat values); ``inline`` when every value is a scalar (one wrapping line)
+- ``{"type": "records", "columns": [key, ...], "rows": [[value, ...], ...], "more"}``: a list of dicts
+  (the blocks of a sliding mode, the designs of a linearizing law) as one table
+- ``{"type": "summary", "text"}``: anything nested deeper, as one line saying what it is (the
+  certificate file has it); never a generic tree
+- ``{"type": "cover", ...}`` and ``{"type": "cover_family", ...}``: an interval cover, or a list of
+  covers (one per face or orthant), summarised (`certify.report.cover`)
+- ``{"type": "gram", "monomials", "gram"}``: a sum-of-squares hint, its basis as monomials of the states
+- ``{"type": "link", "text", "href"}``: an entry shown elsewhere in the report (a generated law under
+  *Closed loop*)
+
+"Flat" is a scalar, a matrix, or an inline list or mapping.
 
 A list of two rational strings reads ``[a, b]`` whether it is an interval or a vector, so the
 interval/vector ambiguity of the formats never changes what is shown.
 
 Large data is for machines: a report shows at most `MAX_ITEMS` items of a list, matrices that fit
-a page, values nested at most `MAX_NESTING` deep and texts of at most `MAX_TEXT` characters, and says
+a page, structure two levels deep and texts of at most `MAX_TEXT` characters, and says
 what it left out (the certificate file has everything). So no template recursion, and no page count,
 grows with the size of a certificate.
 
@@ -40,14 +50,11 @@ import xml.etree.ElementTree as ET
 from fractions import Fraction
 from typing import Any
 
-from certify.report.cover import cover_view, is_cover_key
+from certify.report.closed_loop import closed_loop_view, dynamics_view
+from certify.report.cover import cover_view, family_view, is_cover_key, is_family_key
+from certify.report.text import VERDICTS, expression_segments, shorten, verdict_class
 from certify.results import headline
 
-VERDICTS = ("verified", "rejected", "inconclusive")
-
-_TOKEN = re.compile(r"\d+|[A-Za-z_][A-Za-z0-9_]*|\S")
-_ADDITIVE = {"+", "-"}
-_BEFORE_UNARY = {"+", "-", "*", "/", "^", "("}
 _SAFE_NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.-]*")
 
 #: Elements a plot may contain (SVG drawing elements; matplotlib uses a subset).
@@ -67,6 +74,10 @@ MAX_SVG_CHARS = 4_000_000
 MAX_COUNTEREXAMPLES = 20
 #: Limits of what a page shows of generic data (the certificate file has all of it).
 MAX_ITEMS, MAX_INLINE_ITEMS, MAX_NESTING, MAX_TEXT = 12, 24, 4, 1500
+#: An inline mapping longer than this (keys and texts) is collapsed to one line in HTML, cut short in the PDF.
+MAX_INLINE_CHARS = 500
+#: A headline of a certificate that is not verified is cut to this many characters.
+MAX_HEADLINE = 320
 #: The largest matrix shown entry by entry: rows, columns, characters in its widest row.
 MAX_MATRIX_ROWS, MAX_MATRIX_COLUMNS, MAX_MATRIX_CHARS = 8, 8, 60
 
@@ -102,11 +113,6 @@ def report_name(report: dict[str, Any]) -> str:
     if not _SAFE_NAME.fullmatch(name):
         raise ValueError(f"report: system name {name!r} is not a safe file name")
     return name
-
-
-def verdict_class(verdict: Any) -> str:
-    """Return the style class of a verdict: one of `VERDICTS`, or ``"unknown"``."""
-    return verdict if verdict in VERDICTS else "unknown"
 
 
 def scalar_text(value: Any) -> str:
@@ -175,115 +181,99 @@ def _matrix_view(rows: list[list[Any]]) -> dict[str, Any]:
     return {"type": "matrix", "mode": "summary", "rows": [], "shape": shape, "note": note}
 
 
-def value_view(value: Any, depth: int = 0) -> dict[str, Any]:
-    """Classify ``value`` as a scalar, matrix, list or mapping view (see the module docstring).
+def _flat(view: dict[str, Any]) -> bool:
+    """Whether a view reads on one line or as one small block: a scalar, a matrix, an inline list or
+    mapping."""
+    return view["type"] in ("scalar", "matrix") or (view["type"] in ("list", "mapping") and view["inline"])
 
-    Lists and mappings keep at most `MAX_ITEMS` items (`MAX_INLINE_ITEMS` for a list of scalars);
-    below `MAX_NESTING` levels a value is replaced by a note; long texts are cut at `MAX_TEXT`.
+
+def _shape_words(value: Any) -> str:
+    """What a nested value is, in a few words: ``a list of 16 lists, 9 levels deep``."""
+    levels, stack = 0, [(value, 0)]
+    while stack:
+        v, d = stack.pop()
+        levels = max(levels, d)
+        if d < 64 and isinstance(v, dict):
+            stack += [(x, d + 1) for x in v.values()]
+        elif d < 64 and isinstance(v, list | tuple):
+            stack += [(x, d + 1) for x in v]
+    kind = "mapping" if isinstance(value, dict) else "list"
+    items = list(value.values()) if isinstance(value, dict) else list(value)
+    inner = {("mappings" if isinstance(x, dict) else "lists" if isinstance(x, list | tuple) else "values")
+             for x in items}
+    what = f"{len(items)} {inner.pop()}" if len(inner) == 1 else f"{len(items)} entries"
+    deep = f"more than {levels - 1}" if levels >= 64 else str(levels)
+    return f"a {kind} of {what}, {deep} levels deep"
+
+
+def _records(rows: list[Any], depth: int) -> dict[str, Any] | None:
+    """A list of mappings as one table (a column per key, a row per mapping), or None when a cell
+    would not be flat."""
+    if not rows or not all(isinstance(r, dict) and r for r in rows):
+        return None
+    columns: list[str] = []
+    for r in rows:
+        columns += [str(k) for k in r if str(k) not in columns]
+    shown = rows[:MAX_ITEMS]
+    cells = [[value_view(r[c], depth + 2) if c in r else {"type": "scalar", "text": "—"} for c in columns]
+             for r in shown]
+    if not all(_flat(v) for row in cells for v in row):
+        return None
+    return {"type": "records", "columns": columns, "rows": cells, "more": str(max(len(rows) - MAX_ITEMS, 0))}
+
+
+def value_view(value: Any, depth: int = 0) -> dict[str, Any]:
+    """Classify ``value`` as a scalar, matrix, list, mapping or records view (see the module docstring).
+
+    Structure is shown two levels deep at most and never as a generic tree: a list of scalars or a
+    mapping of scalars reads on one line, a list of mappings with the same keys is a table
+    (``records``), a mapping is a table of its entries (each flat, or a mapping of flat values), a list
+    a bulleted list of flat items; anything deeper is one line saying what it is (``summary``), since
+    the certificate file has it all. Lists and mappings keep at most `MAX_ITEMS` items
+    (`MAX_INLINE_ITEMS` for a list of scalars); long texts are cut at `MAX_TEXT`.
     """
+    nested = isinstance(value, dict | list | tuple)
+    summary = {"type": "summary", "text": _shape_words(value) if nested else ""}
     if isinstance(value, dict | list | tuple) and depth >= MAX_NESTING:
-        return {"type": "scalar", "text": f"(nested {MAX_NESTING} levels deep: see the certificate file)"}
+        return summary
     if isinstance(value, dict):
-        rows = [[str(k), value_view(v, depth + 1)] for k, v in list(value.items())[:MAX_ITEMS]]
-        return {"type": "mapping", "rows": rows, "more": str(max(len(value) - MAX_ITEMS, 0)),
-                "inline": all(v["type"] == "scalar" for _, v in rows)}
+        rows: list[list[Any]] = [[str(k), value_view(v, depth + 1)]
+                                 for k, v in list(value.items())[:MAX_ITEMS]]
+        inline = all(v["type"] == "scalar" for _, v in rows)
+        ok = all(_flat(v) or v["type"] in ("list", "records")
+                 or (v["type"] == "mapping" and all(_flat(x) for _, x in v["rows"])) for _, v in rows)
+        if not ok:
+            return summary
+        view = {"type": "mapping", "rows": rows, "more": str(max(len(value) - MAX_ITEMS, 0)),
+                "inline": inline, "collapsed": ""}
+        chars = sum(len(k) + len(v.get("text", "")) for k, v in rows)
+        if inline and chars > MAX_INLINE_CHARS:
+            # Long texts side by side (the Hurwitz determinants of an ε sweep): one line until opened; the
+            # PDF shows each cut short.
+            keys = ", ".join(k for k, _ in rows[:4]) + (", …" if len(rows) > 4 else "")
+            count = f"{chars:,}".replace(",", " ")
+            view["collapsed"] = f"{len(value)} entries ({keys}), {count} characters"
+            view["short"] = [[k, {"type": "scalar", "text": shorten(v["text"], 90)}] for k, v in rows]
+        return view
     if isinstance(value, list | tuple):
-        rows = list(value)
-        if rows and all(isinstance(r, list | tuple) and r for r in rows):
-            width = len(rows[0])
-            if all(len(r) == width and all(_is_entry(e) for e in r) for r in rows):
-                return _matrix_view(rows)
-        inline = not any(isinstance(v, list | tuple | dict) for v in rows)
+        elements = list(value)
+        if elements and all(isinstance(r, list | tuple) and r for r in elements):
+            width = len(elements[0])
+            if all(len(r) == width and all(_is_entry(e) for e in r) for r in elements):
+                return _matrix_view(elements)
+        records = _records(elements, depth)
+        if records is not None:
+            return records
+        inline = not any(isinstance(v, list | tuple | dict) for v in elements)
         keep = MAX_INLINE_ITEMS if inline else MAX_ITEMS
-        items = [value_view(v, depth + 1) for v in rows[:keep]]
-        return {"type": "list", "items": items, "inline": inline, "more": str(max(len(rows) - keep, 0))}
+        items = [value_view(v, depth + 1) for v in elements[:keep]]
+        if not all(_flat(v) for v in items):
+            return summary
+        return {"type": "list", "items": items, "inline": inline, "more": str(max(len(elements) - keep, 0))}
     text = scalar_text(value)
     if len(text) > MAX_TEXT:
         text = text[:MAX_TEXT] + f"… ({len(text)} characters: see the certificate file)"
     return {"type": "scalar", "text": text}
-
-
-def expression_segments(expr: str) -> list[dict[str, Any]]:
-    """Split a kernel-grammar expression into text and superscript segments for display.
-
-    ``x^2`` becomes ``[{"text": "x"}, {"sup": [{"text": "2"}]}]``; the exponent is the grammar's
-    ``unary`` (signs, then one atom; a parenthesised exponent loses its parentheses) and is split
-    recursively. Binary ``+`` and ``-`` get spaces around them. Text outside the grammar is kept
-    as it is.
-
-    Parameters
-    ----------
-    expr : str
-        An expression string.
-
-    Returns
-    -------
-    list of dict
-        Each segment is ``{"text": str}`` or ``{"sup": [segment, ...]}``.
-    """
-    tokens = _TOKEN.findall(expr)
-    segments, end = _segments(tokens, 0, len(tokens))
-    return segments if end == len(tokens) else [{"text": expr}]
-
-
-def _atom_end(tokens: list[str], i: int, stop: int) -> int:
-    """Index after the atom starting at ``tokens[i]`` (a name with its call, or a parenthesis)."""
-    if i >= stop:
-        return i
-    j = i + 1
-    opens = tokens[i] == "("
-    if tokens[i][0].isalpha() or tokens[i][0] == "_":
-        opens = j < stop and tokens[j] == "("
-        j += opens
-    if not opens:
-        return j
-    depth = 1
-    while j < stop and depth:
-        depth += {"(": 1, ")": -1}.get(tokens[j], 0)
-        j += 1
-    return j
-
-
-def _unary_end(tokens: list[str], i: int, stop: int) -> int:
-    """Index after the grammar's ``unary`` starting at ``tokens[i]`` (signs, atom, ``^ unary``)."""
-    start = i
-    while i < stop and tokens[i] == "-":
-        i += 1
-    end = _atom_end(tokens, i, stop)
-    if end == i:
-        return start
-    return _unary_end(tokens, end + 1, stop) if end < stop and tokens[end] == "^" else end
-
-
-def _segments(tokens: list[str], start: int, stop: int) -> tuple[list[dict[str, Any]], int]:
-    """Segments for ``tokens[start:stop]``; also returns the index where splitting stopped."""
-    out: list[dict[str, Any]] = []
-    text = ""
-    i = start
-    while i < stop:
-        tok = tokens[i]
-        if tok == "^":
-            lo, end = i + 1, _unary_end(tokens, i + 1, stop)
-            if end <= lo or end > stop:
-                return out, i
-            hi = end
-            if tokens[lo] == "(" and _atom_end(tokens, lo, stop) == end:
-                lo, hi = lo + 1, hi - 1
-            sup, reached = _segments(tokens, lo, hi)
-            if reached != hi:
-                return out, i
-            if text:
-                out.append({"text": text})
-                text = ""
-            out.append({"sup": sup})
-            i = end
-            continue
-        binary = tok in _ADDITIVE and i > start and tokens[i - 1] not in _BEFORE_UNARY
-        text += f" {tok} " if binary else tok
-        i += 1
-    if text:
-        out.append({"text": text})
-    return out, i
 
 
 def _pairs(items: Any) -> list[list[Any]]:
@@ -291,13 +281,14 @@ def _pairs(items: Any) -> list[list[Any]]:
     return [[str(name), expression_segments(str(expr))] for name, expr in items or []]
 
 
-def _system_view(system: dict[str, Any]) -> dict[str, Any]:
-    """The model section: identification, variables, parameters, equations, equilibria."""
+def _system_view(system: dict[str, Any], certificates: list[dict[str, Any]]) -> dict[str, Any]:
+    """The model section: identification, variables, parameters, equations, closed loop, equilibria."""
     equilibria = [
         {"name": str(eq.get("name") or "—"), "state": _pairs(eq.get("state")),
          "input": _pairs(eq.get("input"))}
         for eq in system.get("equilibria") or []
     ]
+    dynamics = dynamics_view(system)
     return {
         "name": str(system.get("name") or ""),
         "title": str(system.get("title") or system.get("name") or "untitled system"),
@@ -308,18 +299,52 @@ def _system_view(system: dict[str, Any]) -> dict[str, Any]:
         "inputs": [str(u) for u in system.get("inputs") or []],
         "parameters": _pairs(system.get("parameters")),
         "equations": _pairs(system.get("equations")),
+        "dynamics": dynamics["entries"],
+        "lets": dynamics["lets"],
+        "closed_loop": closed_loop_view(system, certificates),
         "equilibria": equilibria,
     }
 
 
-def _instantiation_entry(key: str, value: Any, frames: dict[str, Any]) -> dict[str, Any]:
-    """An instantiation value's view: covers are summarised and plotted over their frame."""
+def _monomial(exponents: Any, names: list[str]) -> str:
+    """A basis monomial ``[2, 1]`` over the states as ``x1^2*x2`` (``1`` for the constant)."""
+    factors = [n if e == 1 else f"{n}^{e}" for n, e in zip(names, exponents, strict=False)
+               if isinstance(e, int) and e > 0]
+    return "*".join(factors) or "1"
+
+
+def _instantiation_entry(key: str, value: Any, frames: dict[str, Any], kind: str, index: int,
+                         states: list[str]) -> dict[str, Any]:
+    """An instantiation value's view: covers are summarised (one, or a list of them, over their frames),
+    a Gram hint names its monomials, a generated law points to the closed loop where it is shown."""
+    frame = frames.get(key)
     if is_cover_key(key) and isinstance(value, list | str):
-        return cover_view(value, frames.get(key))
+        return cover_view(value, frame)
+    if is_family_key(key) and isinstance(value, list):
+        family = frame if isinstance(frame, dict) else {}
+        return family_view(value, family.get("family"), str(family.get("what") or ""))
+    if kind == "linearizing_law" and key in ("law", "extension") and isinstance(value, dict):
+        if key == "law":
+            chars = sum(len(str(u)) for u in value.get("u") or [])
+            count = f"{chars:,}".replace(",", " ")
+            text = (f"u = α(x, v) with new inputs {', '.join(str(v) for v in value.get('inputs') or [])} "
+                    f"({count} characters): shown in its factored form under Closed loop")
+            return {"type": "link", "text": text, "href": f"#law-{index + 1}-1"}
+        states = [str(x) for x in value.get("states") or []] or ["ν"]
+        text = (f"{value.get('input')} = ψ, solved from y{value.get('output')}^({value.get('order')}) = "
+                f"{states[0]}, with the chain {', '.join(states)} → {value.get('input_name')} (a new input): "
+                "shown under Closed loop")
+        return {"type": "link", "text": text, "href": f"#law-{index + 1}-psi"}
+    if isinstance(value, dict) and set(value) == {"basis", "gram"} and isinstance(value["basis"], list):
+        monomials = [expression_segments(_monomial(e, states)) for e in value["basis"][:MAX_INLINE_ITEMS]]
+        left = max(len(value["basis"]) - MAX_INLINE_ITEMS, 0)
+        return {"type": "gram", "monomials": monomials, "more": str(left),
+                "gram": value_view(value["gram"], 1)}
     return value_view(value)
 
 
-def _certificate_view(cert: dict[str, Any], index: int = 0) -> dict[str, Any]:
+def _certificate_view(cert: dict[str, Any], index: int = 0,
+                      states: list[str] | None = None) -> dict[str, Any]:
     """One certificate card; ``theorem`` may be a name or the file's ``{"name", "citation"}``.
 
     ``cert["cover_frames"]`` (optional) maps an instantiation key holding a cover to the box it
@@ -353,8 +378,9 @@ def _certificate_view(cert: dict[str, Any], index: int = 0) -> dict[str, Any]:
         "verdict": verdict,
         "class": verdict_class(verdict),
         "statement": statement,
-        "headline": str(cert.get("headline") or headline(verdict, statement)),
-        "instantiation": [[str(k), _instantiation_entry(str(k), v, frames)]
+        "headline": _card_headline(cert, verdict, statement),
+        "instantiation": [[str(k), _instantiation_entry(str(k), v, frames, str(cert.get("kind") or ""), index,
+                                                         states or [])]
                           for k, v in instantiation.items()],
         "claims": [[str(k), value_view(v)] for k, v in claims.items() if k not in as_instantiated],
         "claims_as_instantiated": as_instantiated,
@@ -366,6 +392,15 @@ def _certificate_view(cert: dict[str, Any], index: int = 0) -> dict[str, Any]:
         "simulation": _simulation_view(cert.get("simulation"), cert.get("verdict")),
         "plots": _plots_view(cert.get("plots"), f"c{index}p"),
     }
+
+
+def _card_headline(cert: dict[str, Any], verdict: str, statement: str) -> str:
+    """The card's headline; when not verified, the first failing hypothesis cut to `MAX_HEADLINE` characters
+    (the obligations table below has its whole detail)."""
+    text = str(cert.get("headline") or headline(verdict, statement, cert.get("obligations") or []))
+    if verdict == "verified":
+        return text
+    return shorten(text, MAX_HEADLINE, " (the obligations below have it all)")
 
 
 def clean_svg(svg: Any, prefix: str) -> str | None:
@@ -505,21 +540,25 @@ def build_view(report: dict[str, Any]) -> dict[str, Any]:
     Returns
     -------
     dict
-        ``system``, ``verdict``, ``class`` (its style class), ``summary`` (certificates per
+        ``system`` (with ``dynamics``, ``lets`` and ``closed_loop``: `certify.report.closed_loop`),
+        ``verdict``, ``class`` (its style class), ``summary`` (certificates per
         verdict, in words), ``headline`` (``report["headline"]``, else the summary and what was
         proved), ``certificate_file`` and ``certificate_href`` (a link to it), ``certificates``,
         ``scenarios`` (plots), ``contradicted`` (ids of the certificates a simulation contradicts),
         ``provenance`` rows and ``version``; all of it JSON-serialisable, with strings and flags
         as the only scalars.
     """
-    certificates = [_certificate_view(c, k) for k, c in enumerate(report.get("certificates") or [])]
+    system = report.get("system") or {}
+    states = [str(x) for x in system.get("states") or []]
+    raw = [c if isinstance(c, dict) else {} for c in report.get("certificates") or []]
+    certificates = [_certificate_view(c, k, states) for k, c in enumerate(raw)]
     counts = {v: sum(c["class"] == v for c in certificates) for v in (*VERDICTS, "unknown")}
     summary = ", ".join(f"{n} {v}" for v, n in counts.items() if n)
     plural = "" if len(certificates) == 1 else "s"
     summary = f"{len(certificates)} certificate{plural}" + (f": {summary}" if summary else "")
     provenance = report.get("provenance") or {}
     return {
-        "system": _system_view(report.get("system") or {}),
+        "system": _system_view(system, raw),
         "verdict": str(report.get("verdict") or "unknown"),
         "class": verdict_class(report.get("verdict")),
         "summary": summary,

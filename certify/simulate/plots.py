@@ -19,16 +19,17 @@ import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Circle
+from matplotlib.ticker import MaxNLocator, ScalarFormatter
 
 RC: Any = {
     "svg.hashsalt": "certify",
     "svg.fonttype": "path",
     "text.usetex": False,
     "font.family": "DejaVu Sans",
-    "font.size": 8.5,
-    "axes.titlesize": 9,
-    "axes.labelsize": 8.5,
-    "legend.fontsize": 7.5,
+    "font.size": 9,
+    "axes.titlesize": 9.5,
+    "axes.labelsize": 9,
+    "legend.fontsize": 8,
     "path.simplify": True,
     "savefig.bbox": None,
 }
@@ -56,10 +57,24 @@ class Region:
     level: float | None = None
 
 
+def _tidy(fig: Figure) -> None:
+    """Tick labels that never overlap: at most 5 ticks along x and 6 along y on linear axes, and numbers
+    below 10⁻² or above 10⁴ written as a mantissa with one ×10ⁿ offset (not ``−0.0075`` at every tick)."""
+    for ax in fig.axes:
+        for axis, scale, bins in ((ax.xaxis, ax.get_xscale(), 5), (ax.yaxis, ax.get_yscale(), 6)):
+            if scale != "linear":
+                continue
+            axis.set_major_locator(MaxNLocator(nbins=bins, steps=[1, 2, 2.5, 5, 10]))
+            formatter = ScalarFormatter(useMathText=True)
+            formatter.set_powerlimits((-2, 4))
+            axis.set_major_formatter(formatter)
+
+
 def to_svg(fig: Figure) -> str:
-    """The SVG text of ``fig``, deterministic for equal inputs."""
+    """The SVG text of ``fig``, deterministic for equal inputs (ticks tidied by `_tidy`)."""
     buffer = io.StringIO()
     with matplotlib.rc_context(RC):
+        _tidy(fig)
         fig.savefig(buffer, format="svg", metadata=_METADATA)
     return buffer.getvalue()
 
@@ -260,8 +275,10 @@ def scenario_plot(title: str, names: Sequence[str], t: np.ndarray, X: np.ndarray
     ax.set_xlabel("t")
     ax.set_ylabel("state")
     ax.grid(True, lw=0.4, alpha=0.5)
-    if shown:
-        ax.legend(loc="best", ncols=2 if shown > 5 else 1)
+    if shown > 5:  # many states: the legend beside the axes, where it hides no curve
+        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0, framealpha=0.85)
+    elif shown:
+        ax.legend(loc="best")
     full = title + (f" ({len(names) - shown} states not drawn)" if shown < len(names) else "")
     full += f"; {note}" if note else ""
     return {"title": full, "svg": to_svg(fig)}
