@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Collection, Mapping, Sequence
 
-from flint import arb, arb_mat, fmpq, fmpq_mat
+from flint import arb, arb_mat, ctx, fmpq, fmpq_mat
 
 from certify.kernel import numbers as nb
 from certify.kernel.errors import FormatError, Undecidable
@@ -73,12 +73,37 @@ def walk(tree: object, path: str, box: Box, labels: Collection[str],
 
 
 def balls(box: Box) -> list[arb]:
-    """One ball per coordinate that contains its interval."""
-    return [nb.to_arb(lo).union(nb.to_arb(hi)) for lo, hi in box]
+    """One ball per coordinate that contains its interval. The balls of the last pairs asked for are kept
+    (a leaf's checks ask for those of their box several times): a pair held by the cache, at the same
+    precision, has the same ball."""
+    out = []
+    for pair in box:
+        hit = _balls.get(id(pair))
+        if hit is None or hit[0] is not pair or hit[1] != ctx.prec:
+            hit = (pair, ctx.prec, nb.to_arb(pair[0]).union(nb.to_arb(pair[1])))
+            if type(pair) is tuple:  # immutable, as its values are
+                if len(_balls) >= 256:
+                    _balls.clear()
+                _balls[id(pair)] = hit
+        out.append(hit[2])
+    return out
+
+
+_balls: dict[int, tuple[tuple[Value, Value], int, arb]] = {}
 
 
 def show_box(box: Box) -> str:
-    return " × ".join(f"[{nb.show(lo)}, {nb.show(hi)}]" for lo, hi in box)
+    """``[lo, hi] × …``. The text of the last box is kept (a leaf's checks name their box each time): a box
+    made of the same (immutable) pairs, held by the cache, has the same text."""
+    global _shown
+    pairs, text = _shown
+    if len(pairs) != len(box) or any(p is not q for p, q in zip(pairs, box, strict=True)):
+        text = " × ".join(f"[{nb.show(lo)}, {nb.show(hi)}]" for lo, hi in box)
+        _shown = (tuple(box), text)
+    return text
+
+
+_shown: tuple[tuple[tuple[Value, Value], ...], str] = ((), "")
 
 
 def at_most(a: Value, b: Value, what: str) -> None:

@@ -5,7 +5,7 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
-from flint import fmpq
+from flint import arb, fmpq
 
 from certify.kernel import numbers as nb
 from certify.kernel.errors import DomainError, FormatError, Undecidable
@@ -52,29 +52,70 @@ def _derivative(func: str, x: Value, fx: Value) -> Value:
     return fmpq(s) if func == "abs" else fmpq(0)
 
 
-def _eval(node: Expr, env: Mapping[str, Dual]) -> Dual:
+def _name(name: str, env: Mapping[str, Value]) -> Value:
+    v = env.get(name)
+    if v is None and name != "pi":
+        raise FormatError(f"unknown name '{name}'")
+    return PiMultiple(fmpq(1)) if v is None else v
+
+
+def _value(node: Expr, env: Mapping[str, Value]) -> Value:
+    """``_eval(node, env, {}).value`` without the dual numbers: the same operations on the values in the same
+    order, so the same value, error and work charged (where ``_eval`` multiplies a quotient by the divisor's
+    inverse for its derivative term, an exact product is charged even when there is no derivative: so it
+    is here)."""
+    nb.charge(nb.STEP)
+    if isinstance(node, Name):
+        return _name(node.id, env)
+    if isinstance(node, Prod):
+        acc = _value(node.factors[0][1], env)
+        for op, f in node.factors[1:]:
+            v = _value(f, env)
+            if op == "*":
+                acc = mul(acc, v)
+            else:
+                inv = nb.div(fmpq(1), v)
+                acc = mul(acc, inv)
+                if not isinstance(acc, arb) and not isinstance(inv, arb):  # a product of balls is free
+                    mul(acc, inv)
+        return acc
+    if isinstance(node, Sum):
+        value: Value = fmpq(0)
+        for op, term in node.terms:
+            v = _value(term, env)
+            value = add(value, v if op == "+" else neg(v))
+        return value
+    if isinstance(node, Num):
+        return fmpq(node.value)
+    if isinstance(node, Neg):
+        return neg(_value(node.operand, env))
+    if isinstance(node, Pow):
+        return nb.power(_value(node.base, env), _value(node.exponent, env))
+    return apply(node.func, _value(node.arg, env))
+
+
+def _eval(node: Expr, env: Mapping[str, Value], seeds: Mapping[str, Dual]) -> Dual:
+    """The value of ``node`` and its derivatives along the variables that ``seeds`` binds."""
     nb.charge(nb.STEP)
     if isinstance(node, Num):
         return Dual(fmpq(node.value))
     if isinstance(node, Name):
-        if node.id not in env and node.id != "pi":
-            raise FormatError(f"unknown name '{node.id}'")
-        return env[node.id] if node.id in env else Dual(PiMultiple(fmpq(1)))
+        return seeds.get(node.id) or Dual(_name(node.id, env))
     if isinstance(node, Neg):
-        d = _eval(node.operand, env)
+        d = _eval(node.operand, env, seeds)
         return Dual(neg(d.value), _lin((fmpq(-1), d.grad)))
     if isinstance(node, Sum):
         value: Value = fmpq(0)
         terms = []
         for op, t in node.terms:
-            d = _eval(t, env)
+            d = _eval(t, env, seeds)
             value = add(value, d.value if op == "+" else neg(d.value))
             terms.append((fmpq(1 if op == "+" else -1), d.grad))
         return Dual(value, _lin(*terms))
     if isinstance(node, Prod):
-        acc = _eval(node.factors[0][1], env)
+        acc = _eval(node.factors[0][1], env, seeds)
         for op, f in node.factors[1:]:
-            d = _eval(f, env)
+            d = _eval(f, env, seeds)
             if op == "*":
                 acc = Dual(mul(acc.value, d.value), _lin((d.value, acc.grad), (acc.value, d.grad)))
             else:  # (a/b)' = a'/b − (a/b)·b'/b
@@ -83,7 +124,7 @@ def _eval(node: Expr, env: Mapping[str, Dual]) -> Dual:
                 acc = Dual(q, _lin((inv, acc.grad), (neg(mul(q, inv)), d.grad)))
         return acc
     if isinstance(node, Pow):  # (b^e)' = e·b^(e−1)·b' + b^e·log(b)·e'
-        b, e = _eval(node.base, env), _eval(node.exponent, env)
+        b, e = _eval(node.base, env, seeds), _eval(node.exponent, env, seeds)
         value = nb.power(b.value, e.value)
         if b.grad and nb.sign(b.value) == 0 and not (isinstance(e.value, fmpq) and e.value.q == 1):
             raise DomainError("a non-integer power is not differentiable where its base is 0 (it is not "
@@ -92,7 +133,7 @@ def _eval(node: Expr, env: Mapping[str, Dual]) -> Dual:
         de = mul(value, apply("log", b.value)) if e.grad else fmpq(0)
         return Dual(value, _lin((db, b.grad), (de, e.grad)))
     assert isinstance(node, Call)
-    a = _eval(node.arg, env)
+    a = _eval(node.arg, env, seeds)
     value = apply(node.func, a.value)
     return Dual(value, _lin((_derivative(node.func, a.value, value), a.grad)) if a.grad else ())
 
@@ -114,7 +155,7 @@ def evaluate(expr: Expr | str, env: Mapping[str, Value]) -> Value:
         A ball cannot settle a question the evaluation needs (e.g. division by a ball around 0).
     """
     with nb.working_precision():
-        return _eval(_node(expr), {k: Dual(v) for k, v in env.items()}).value
+        return _value(_node(expr), env)
 
 
 def evaluate_parameters(parameters: Sequence[tuple[str, Expr | str]]) -> dict[str, Value]:
@@ -131,9 +172,9 @@ def jacobian_at(exprs: Sequence[Expr | str], env: Mapping[str, Value],
 
     Forward mode: one evaluation per expression carries all the partial derivatives along.
     """
-    denv = {name: Dual(v) for name, v in env.items()}
-    for j, name in enumerate(variables):
-        denv[name] = Dual(env[name], tuple(fmpq(int(i == j)) for i in range(len(variables))))
+    units = [fmpq(0), fmpq(1)]
+    seeds = {name: Dual(env[name], tuple(units[i == j] for i in range(len(variables))))
+             for j, name in enumerate(variables)}
     with nb.working_precision():
-        grads = [_eval(_node(e), denv).grad for e in exprs]
+        grads = [_eval(_node(e), env, seeds).grad for e in exprs]
     return [list(g) if g else [fmpq(0)] * len(variables) for g in grads]

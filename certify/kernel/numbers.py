@@ -7,8 +7,11 @@ undefined value raises :class:`DomainError`.
 
 Work is counted: inside :func:`budget` (one per document), every costly step of the kernel calls
 :func:`charge` before doing it, and the step is refused (Undecidable) once the document has spent
-``MAX_WORK`` units (about 10 s), so no input, however it is built, makes a check run for long or exhaust
-memory; an exact rational above ``MAX_BITS`` bits is refused too.
+``MAX_WORK`` units, so no input, however it is built, makes a check run for long or exhaust memory; an
+exact rational above ``MAX_BITS`` bits is refused too. The charges depend on the input only, never on the
+machine or the code's speed (the fast paths below charge what the general ones do). How long the budget
+lasts depends on how much uncharged interpretation a unit carries: 20–45 ns a unit for the leaf checks of
+covers on the development container, about 90 for host's (docs/formats.md, Limits; bench/large_covers.py).
 """
 
 from __future__ import annotations
@@ -25,8 +28,9 @@ from certify.kernel.errors import DomainError, FormatError, Undecidable
 
 PREC = 128  # bits, for every ball computation
 MAX_BITS = 1 << 20  # largest exact rational an operation may build, and largest exponent of a bound
-MAX_WORK = 10**9  # work units one document may spend: a unit is about 10 ns of compiled arithmetic,
+MAX_WORK = 10**9  # work units one document may spend: a unit stands for about 10 ns of compiled arithmetic,
 STEP = 100  # and an interpreted step of the kernel (one node evaluated, one entry updated) is STEP units
+_ZERO = arb(0)
 # cos(kπ/6) for the k (mod 12) where it is rational (Niven: only 0, ±1/2, ±1 occur at rational multiples)
 _COS_SIXTHS = {0: (1, 1), 2: (1, 2), 3: (0, 1), 4: (-1, 2), 6: (-1, 1), 8: (-1, 2), 9: (0, 1), 10: (1, 2)}
 
@@ -41,14 +45,15 @@ class PiMultiple:
 Value: TypeAlias = "fmpq | PiMultiple | arb"
 
 
-@contextmanager
-def working_precision() -> Iterator[None]:
-    """Set ``flint.ctx.prec`` to :data:`PREC` for the block, restoring the caller's precision after."""
-    old, ctx.prec = ctx.prec, PREC
-    try:
-        yield
-    finally:
-        ctx.prec = old
+class working_precision:  # a class, not a @contextmanager generator: it enters and leaves ten times faster
+    """``with working_precision():`` sets ``flint.ctx.prec`` to :data:`PREC` for the block, restoring the
+    caller's precision after."""
+
+    def __enter__(self) -> None:
+        self.old, ctx.prec = ctx.prec, PREC
+
+    def __exit__(self, *exc: object) -> None:
+        ctx.prec = self.old
 
 
 class _Budget:
@@ -95,9 +100,11 @@ def _finite(x: arb) -> arb:
 
 def to_arb(v: Value) -> arb:
     """A ball enclosing ``v`` at the current precision."""
-    if isinstance(v, PiMultiple):
-        return arb.pi() * arb(v.coef)
-    return arb(v) if isinstance(v, fmpq) else v
+    if type(v) is arb:
+        return v
+    if isinstance(v, fmpq):
+        return arb(v)
+    return arb.pi() * arb(v.coef) if isinstance(v, PiMultiple) else v
 
 
 def show(v: Value) -> str:
@@ -107,6 +114,8 @@ def show(v: Value) -> str:
 
 def sign(v: Value) -> int | None:
     """-1, 0 or 1; ``None`` when a ball contains 0 but is not exactly 0."""
+    if type(v) is arb:
+        return 0 if v.is_zero() else 1 if v > _ZERO else -1 if v < _ZERO else None
     if isinstance(v, PiMultiple):
         v = v.coef
     if isinstance(v, fmpq):
@@ -127,6 +136,8 @@ def neg(a: Value) -> Value:
 
 def add(a: Value, b: Value) -> Value:
     """``a + b``."""
+    if type(a) is arb and type(b) is arb:  # balls: the common case in a cover's leaf
+        return _finite(a + b)
     if isinstance(a, fmpq) and isinstance(b, fmpq):
         _exact(a, b)
         return a + b
@@ -145,13 +156,17 @@ def sub(a: Value, b: Value) -> Value:
 
 def mul(a: Value, b: Value) -> Value:
     """``a * b``; an exact factor 0 or 1 keeps the result exact."""
-    if _is(a, 0) or _is(b, 0):
+    if type(a) is arb and type(b) is arb:  # balls: the common case in a cover's leaf
+        return _finite(a * b)
+    qa, qb = type(a) is fmpq, type(b) is fmpq
+    if (qa and a == 0) or (qb and b == 0):
         return fmpq(0)
-    if _is(a, 1) or _is(b, 1):
-        return b if _is(a, 1) else a
-    x, y = (v.coef if isinstance(v, PiMultiple) else v for v in (a, b))
-    if isinstance(x, fmpq) and isinstance(y, fmpq):
-        _exact(x, y)
+    if (qa and a == 1) or (qb and b == 1):
+        return b if qa and a == 1 else a
+    if isinstance(a, arb) or isinstance(b, arb):
+        return _finite(to_arb(a) * to_arb(b))
+    x, y = a.coef if isinstance(a, PiMultiple) else a, b.coef if isinstance(b, PiMultiple) else b
+    _exact(x, y)
     if isinstance(a, fmpq) and isinstance(b, fmpq):
         return a * b
     if isinstance(a, PiMultiple) and isinstance(b, fmpq):
@@ -188,11 +203,11 @@ def power(b: Value, e: Value) -> Value:
             charge(STEP + b.height_bits() * abs(k) // 16)
             return b**k
         x = to_arb(b)
-        if k < 0 and x.contains(0):
+        if k < 0 and x.contains(_ZERO):
             raise Undecidable("a negative power of a ball containing 0")
         ends = x.lower() ** abs(k), x.upper() ** abs(k)  # x^k is monotone, or |x|^k is for even k
         hull = ends[0].union(ends[1])
-        hull = hull.union(arb(0)) if k % 2 == 0 and x.contains(0) else hull
+        hull = hull.union(_ZERO) if k % 2 == 0 and x.contains(_ZERO) else hull
         return _finite(hull if k > 0 else 1 / hull)
     if _is(e, fmpq(1, 2)):
         return apply("sqrt", b)
