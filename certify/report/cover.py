@@ -181,12 +181,10 @@ def cover_view(tree: Any, frame: dict[str, Any] | None) -> dict[str, Any]:
         carry the certified ellipse; a cover of more coordinates with one label would project onto a
         uniform square, so its coordinates table says how it was split instead.
     """
-    names, box, known = _frame(tree, frame)
-    try:
-        leaves = _walk(tree, len(box))
-    except MalformedCover as bad:
-        return {"type": "scalar", "text": f"malformed cover (the kernel rejects it): {bad}"}
-    stats = _stats(leaves, names, box)
+    read = _read(tree, frame, "")
+    if isinstance(read, dict):
+        return read
+    names, box, known, leaves, stats = read
     dim = len(box)
     ellipse = bool((frame or {}).get("ellipsoid")) and dim >= 2 and len(leaves) > 1
     telling = dim <= 2 or len(stats["kinds"]) > 1 or ellipse
@@ -204,6 +202,20 @@ def cover_view(tree: Any, frame: dict[str, Any] | None) -> dict[str, Any]:
         "ellipse": ellipse and draw,
         "svg": _plot(leaves, names, box, (frame or {}).get("ellipsoid")) if draw else "",
     }
+
+
+Read = tuple[list[str], list[tuple[float, float]], bool, Any, dict[str, Any]]
+
+
+def _read(tree: Any, frame: dict[str, Any] | None, where: str) -> Read | dict[str, str]:
+    """A cover's coordinate names, box, whether the box is known, leaves and statistics; or the scalar view
+    naming why it is malformed (``where`` says which cover of a list)."""
+    names, box, known = _frame(tree, frame)
+    try:
+        leaves = _walk(tree, len(box))
+    except MalformedCover as bad:
+        return {"type": "scalar", "text": f"malformed cover{where} (the kernel rejects it): {bad}"}
+    return names, box, known, leaves, _stats(leaves, names, box)
 
 
 def family_view(trees: Any, frames: list[dict[str, Any]] | None, what: str) -> dict[str, Any]:
@@ -230,12 +242,10 @@ def family_view(trees: Any, frames: list[dict[str, Any]] | None, what: str) -> d
     frames = frames if isinstance(frames, list) and len(frames) == len(trees) else [{} for _ in trees]
     rows, total = [], Counter[str]()
     for k, (tree, frame) in enumerate(zip(trees, frames, strict=True)):
-        names, box, _ = _frame(tree, frame)
-        try:
-            leaves = _walk(tree, len(box))
-        except MalformedCover as bad:
-            return {"type": "scalar", "text": f"malformed cover [{k}] (the kernel rejects it): {bad}"}
-        stats = _stats(leaves, names, box)
+        read = _read(tree, frame, f" [{k}]")
+        if isinstance(read, dict):
+            return read
+        stats = read[4]
         total.update({kind: int(n) for kind, n, _ in stats["kinds"]})
         kinds = ", ".join(f"{n} {kind}" for kind, n, _ in stats["kinds"])
         rows.append([str(frame.get("label") or f"cover {k + 1}"), stats["leaves"], stats["depth"], kinds,
