@@ -240,3 +240,69 @@ def test_certificates_are_deterministic(results):
     again = check(certify.load(str(SYSTEMS / "vanderpol.sys")), samples=0)
     first = results["vanderpol"].document
     assert json.dumps(again.document, sort_keys=True) == json.dumps(first, sort_keys=True)
+
+
+GLOBALLY_STABLE = """
+system globally_stable
+state x1, x2
+der x1 = -x1 - x1^3 + x2
+der x2 = -x1 - x2
+equilibrium origin: x1 = 0, x2 = 0
+certificate region_of_attraction at origin with V = x1^2 + x2^2
+"""
+LINEAR = """
+system linear
+state x1, x2
+der x1 = x2
+der x2 = -3*x1 - 3*x2
+equilibrium origin: x1 = 0, x2 = 0
+certificate region_of_attraction at origin
+"""
+
+
+@pytest.mark.parametrize("text", [GLOBALLY_STABLE, LINEAR], ids=["cubic", "linear"])
+def test_a_globally_stable_system_gets_the_whole_state_space(text):
+    """By hand: V = x1² + x2² gives V̇ = −2x1² − 2x1⁴ − 2x2² ≤ −2‖x‖² on ℝ² (the cross terms cancel); a
+    linear Hurwitz system (eigenvalues of [[0, 1], [−3, −3]] have real part −3/2) is globally stable.
+    No level set can say more than "the whole state space", so none is the headline."""
+    c = check(parse(text, "g.sys"), samples=0).certificates[0]
+    assert c.verdict == "verified"
+    assert c.claims["globally_asymptotically_stable"] is True and "level" not in c.claims
+    assert c.conclusion == "'origin' globally asymptotically stable: its region of attraction is the whole " \
+                           "state space"
+    assert "{V ≤" not in c.headline
+
+
+def test_a_global_certificate_for_a_local_system_is_rejected(results):
+    """cubic_roa has a second equilibrium at x1 = 1, so no V proves global stability: relabelling its
+    sublevel certificate as global (dropping the level and the multiplier) fails at V_decreasing."""
+    def edit(c):
+        c["theorem"]["name"] = "Lyapunov direct method (global)"
+        for key in ("level", "multiplier"):
+            del c["instantiation"][key]
+        del c["claims"]["level"]
+        c["claims"]["globally_asymptotically_stable"] = True
+        c["obligations"] = [o for o in c["obligations"]
+                            if o["name"] not in ("multiplier_sos", "level_decrease")]
+        c["obligations"].append({"name": "V_decreasing", "method": "exact", "hint": {}})
+
+    v = tampered(results["cubic_roa"], "region_of_attraction", edit)
+    assert v["verdict"] == "rejected" and failing(v).startswith("V_decreasing:") \
+        and "decrease: −∇V·f_cl − ε‖x‖² − zᵀQz" in failing(v)
+
+
+def test_a_tampered_global_certificate_is_rejected():
+    result = check(parse(GLOBALLY_STABLE, "g.sys"), samples=0)
+
+    def edit(c):
+        gram = c["instantiation"]["decrease"]["gram"]
+        gram[0][0] = str(Fraction(gram[0][0]) + 1)
+
+    v = tampered(result, "region_of_attraction", edit)
+    assert v["verdict"] == "rejected" and failing(v).startswith("V_decreasing")
+
+    def mislabel(c):  # the sublevel theorem needs a level: the global shape is not its shape
+        c["theorem"]["name"] = "Lyapunov sublevel-set estimate of the region of attraction"
+
+    v = tampered(result, "region_of_attraction", mislabel)
+    assert v["verdict"] == "rejected" and "schema" in failing(v)

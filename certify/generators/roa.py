@@ -37,6 +37,7 @@ from certify.generators.closed_loop import (
     require_origin_equilibrium,
     to_poly,
 )
+from certify.generators.sos_lyapunov import global_certificate
 from certify.simulate import CertifiedSet
 from certify.solvers.polynomials import gram_poly, lie_derivative, monomials, poly_add, poly_mul, squared_norm
 from certify.solvers.rounding import is_psd_exact, rational_gram, round_matrix
@@ -103,23 +104,35 @@ def _quadratic_gram(p: ExactPoly, n: int) -> list[list[Fraction]]:
              / (1 if i == j else 2) for j in range(n)] for i in range(n)]
 
 
-def _positivity(v: ExactPoly, n: int, eps: Fraction) -> tuple[list, list[list[Fraction]]]:
-    """An exact Gram matrix of V − ε‖x‖² (an SOS solve unless V is quadratic)."""
-    target = poly_add(v, {m: -eps * c for m, c in squared_norm(n).items()})
-    basis = _homogeneous_basis(n, _degree(v))
-    if _degree(v) == 2:
+def _exact_sos(target: ExactPoly, n: int, backend: str) -> tuple[list, list[list[Fraction]]] | None:
+    """An exact (basis, Gram matrix) of ``target`` (vanishing at the origin), or ``None``: the quadratic
+    case exactly, else one SOS solve and a Peyrl–Parrilo projection."""
+    degree = _degree(target)
+    if degree % 2:
+        return None
+    basis = _homogeneous_basis(n, degree)
+    if degree == 2:
         gram = _quadratic_gram(target, n)
-        if is_psd_exact(gram):
-            return basis, gram
-        raise GenerationFailed("V − ε‖x‖² is not positive semidefinite: lower epsilon")
-    prog = SOSProgram(n)
+        return (basis, gram) if is_psd_exact(gram) else None
+    prog = SOSProgram(n, backend)
     q = prog.sos(basis)
     prog.equal([(q, 1)], {m: float(c) for m, c in target.items()})
     sol = prog.solve()
     gram = rational_gram(sol[q], basis, target) if sol else None
-    if gram is None:
-        raise GenerationFailed("no exact SOS decomposition of V − ε‖x‖² was found")
-    return basis, gram
+    return None if gram is None else (basis, gram)
+
+
+def _minus_norm(n: int, eps: Fraction) -> ExactPoly:
+    return {m: -eps * c for m, c in squared_norm(n).items()}
+
+
+def _positivity(v: ExactPoly, n: int, eps: Fraction, backend: str) -> tuple[list, list[list[Fraction]]]:
+    """An exact Gram matrix of V − ε‖x‖²."""
+    found = _exact_sos(poly_add(v, _minus_norm(n, eps)), n, backend)
+    if found is None:
+        raise GenerationFailed("V − ε‖x‖² is not positive semidefinite: lower epsilon" if _degree(v) == 2
+                               else "no exact SOS decomposition of V − ε‖x‖² was found")
+    return found
 
 
 def _check_near_equilibrium(vdot: ExactPoly, n: int, eps: Fraction, v_given: bool) -> None:
@@ -129,8 +142,7 @@ def _check_near_equilibrium(vdot: ExactPoly, n: int, eps: Fraction, v_given: boo
     identity is −V̇₂ − ε‖x‖² − c·σ₂ and must be positive semidefinite: −V̇₂ − ε‖x‖² ⪰ 0 is necessary
     at every level c, and without it no SDP is worth solving.
     """
-    target = poly_add({m: -c for m, c in vdot.items() if sum(m) == 2},
-                      {m: -eps * c for m, c in squared_norm(n).items()})
+    target = poly_add({m: -c for m, c in vdot.items() if sum(m) == 2}, _minus_norm(n, eps))
     if not is_psd_exact(_quadratic_gram(target, n)):
         hint = "; the linearization's V (omit V) works when the linearization is Hurwitz" if v_given else ""
         raise GenerationFailed(f"V is not a Lyapunov function near the equilibrium: V̇ ≤ −ε‖x‖² "
@@ -209,8 +221,7 @@ def _search(v: ExactPoly, vdot: ExactPoly, eps: Fraction, multiplier_degree: int
         raise GenerationFailed(f"no level c > {MIN_LEVEL:g} is feasible with multiplier degree "
                                f"{multiplier_degree} ({solves} SDP solves on {backend})")
 
-    minus_norm = {m: -eps * c for m, c in squared_norm(n).items()}
-    target_base = poly_add({m: -c for m, c in vdot.items()}, minus_norm)
+    target_base = poly_add({m: -c for m, c in vdot.items()}, _minus_norm(n, eps))
     for backoff in BACKOFF:
         c = _round_down(lo * (1 - backoff))
         sol = feasible(float(c))
@@ -251,8 +262,13 @@ def generate(system: System, request: CertificateRequest) -> Generated:
     fixed = request.options.get("multiplier_degree")
     degrees = (int(number(system, request, "multiplier_degree", 2)),) if fixed is not None else \
         MULTIPLIER_DEGREES
-    pos_basis, pos_gram = _positivity(v, n, eps)
+    positivity = _positivity(v, n, eps, backend)
     _check_near_equilibrium(vdot, n, eps, "V" in request.options)
+    # V̇ ≤ −ε‖x‖² everywhere: the region of attraction is the whole state space, and no level says more.
+    decrease = _exact_sos(poly_add({m: -c for m, c in vdot.items()}, _minus_norm(n, eps)), n, backend)
+    if decrease is not None:
+        return global_certificate(request, states, x_star, v, eps, positivity, decrease,
+                                  {"solver": backend, "global": "V̇ ≤ −ε‖x‖² on the whole state space"})
 
     start = time.perf_counter()
     failures = []
@@ -284,7 +300,7 @@ def generate(system: System, request: CertificateRequest) -> Generated:
         "kind": "region_of_attraction",
         "theorem": THEOREM,
         "instantiation": {"equilibrium": at, "V": v_string, "level": str(c), "epsilon": str(eps),
-                          "positivity": gram(pos_basis, pos_gram),
+                          "positivity": gram(*positivity),
                           "multiplier": gram(found.sigma_basis, found.sigma_gram),
                           "decrease": gram(found.q_basis, found.q_gram)},
         "claims": {"V": v_string, "level": str(c), "degree": _degree(v)},

@@ -153,25 +153,34 @@ def generate(system: System, request: CertificateRequest) -> Generated:
     v_exact, (pos_basis, q1), (dec_basis, q2), bits = found
     seconds = time.perf_counter() - start
 
-    v_string = poly_string(v_exact, states)
-    at = request.at
-    certificate = {
-        "id": certificate_id(request),
-        "kind": "sos_lyapunov",
-        "theorem": THEOREM,
-        "instantiation": {
-            "equilibrium": at, "V": v_string, "epsilon": str(eps),
-            "positivity": {"basis": [list(m) for m in pos_basis], "gram": fraction_matrix(q1)},
-            "decrease": {"basis": [list(m) for m in dec_basis], "gram": fraction_matrix(q2)},
-        },
-        "claims": {"V": v_string, "degree": max(sum(m) for m in v_exact),
-                   "globally_asymptotically_stable": True},
-        "obligations": [{"name": name, "method": "exact", "hint": {}}
-                        for name in ("equilibrium", "polynomial", "V_positive", "V_decreasing")],
-    }
     evidence = {"solver": backend, "search_seconds": round(seconds, 3), "rounding_bits": bits,
                 "gram_min_eigenvalues": [float(np.linalg.eigvalsh(np.array(q, dtype=float)).min())
                                          for q in (q1, q2)]}
+    return global_certificate(request, states, x_star, v_exact, eps, (pos_basis, q1), (dec_basis, q2),
+                              evidence)
+
+
+def global_certificate(request: CertificateRequest, states: list, x_star: dict,
+                       v: dict[tuple[int, ...], Fraction], eps: Fraction, positivity: tuple[list, list],
+                       decrease: tuple[list, list], evidence: dict) -> Generated:
+    """The certificate of :data:`THEOREM` for the request's kind (``sos_lyapunov``, or a
+    ``region_of_attraction`` whose level set is the whole state space): V − ε‖x‖² and −V̇ − ε‖x‖² given
+    as exact ``(basis, Gram)`` pairs."""
+    v_string = poly_string(v, states)
+
+    def gram(basis: list, matrix: list) -> dict:
+        return {"basis": [list(m) for m in basis], "gram": fraction_matrix(matrix)}
+
+    certificate = {
+        "id": certificate_id(request),
+        "kind": request.kind,
+        "theorem": THEOREM,
+        "instantiation": {"equilibrium": request.at, "V": v_string, "epsilon": str(eps),
+                          "positivity": gram(*positivity), "decrease": gram(*decrease)},
+        "claims": {"V": v_string, "degree": max(sum(m) for m in v), "globally_asymptotically_stable": True},
+        "obligations": [{"name": name, "method": "exact", "hint": {}}
+                        for name in ("equilibrium", "polynomial", "V_positive", "V_decreasing")],
+    }
     box = {s: (-2.0, 2.0) for s in states}
     return Generated(certificate, evidence,
-                     CertifiedSet(V=poly_expr(v_exact, states), equilibrium=x_star, box=box, claim="global"))
+                     CertifiedSet(V=poly_expr(v, states), equilibrium=x_star, box=box, claim="global"))

@@ -29,7 +29,7 @@ from certify.kernel.linalg import charge_elimination, charge_product, ldlt_faili
 from certify.kernel.numbers import Value, show
 from certify.kernel.obligations import reject, undecided
 from certify.kernel.schema import System, join
-from certify.kernel.statements import THEOREMS, equilibrium, fill, number
+from certify.kernel.statements import GLOBAL_SOS, THEOREMS, equilibrium, fill, number
 from certify.kernel.verdict import CertificateVerdict
 
 _IDENTITY = ("equilibrium", "V_form", "S_positive_definite", "derivative_identity", "D_definite")
@@ -50,6 +50,9 @@ SPEC: dict[str, tuple[tuple[str, ...], tuple[str, ...], tuple[str, ...]]] = {
     "interval_lyapunov": (("equilibrium", "P", "level", "region", "cover"), ("P", "level", "region"),
                           ("equilibrium", "P_positive_definite", "level_in_region", "cover")),
 }
+#: A region_of_attraction certificate whose theorem is the global direct method has sos_lyapunov's shape:
+#: the level set it was asked for is the whole state space.
+THEOREM_SPEC = {("region_of_attraction", GLOBAL_SOS): SPEC["sos_lyapunov"]}
 LMI_LINEAR, LMI_INDIRECT = THEOREMS["lyapunov_lmi"]
 
 
@@ -500,7 +503,8 @@ def _read(cert: Mapping[str, object], system: System,
           path: str) -> tuple[list[tuple[str, ob.Check]], ob.Check, Callable[[], tuple[str, str]]]:
     kind = str(cert["kind"])
     require_ordinary(system, kind)
-    keys, claim_keys, order = SPEC[kind]
+    theorem_name = sc.fields(cert.get("theorem"), join(path, "theorem"), ("name", "citation")).get("name")
+    keys, claim_keys, order = THEOREM_SPEC.get((kind, str(theorem_name)), SPEC[kind])
     inst, claims, theorem = ob.read(cert, path, keys, claim_keys)
     eq = inst["equilibrium"]
     if kind == "lyapunov_lmi" and eq is None and theorem != LMI_LINEAR:

@@ -31,6 +31,7 @@ from flint import fmpq
 from certify.kernel.schema import System
 
 ROA = "Lyapunov sublevel-set estimate of the region of attraction"
+GLOBAL_SOS = "Lyapunov direct method (global)"
 SINGULAR = "Linear singular perturbation theorem"
 DELAY = "Delay margin by imaginary-axis crossings"
 COMPOSITE = "Singular perturbation theorem with a composite Lyapunov function"
@@ -98,7 +99,7 @@ THEOREMS: dict[str, dict[str, tuple[str, str]]] = {
             "AᵀP + PA + 2αP ≺ 0, α = {alpha}); the size of its region of attraction is not estimated"),
     },
     "sos_lyapunov": {
-        "Lyapunov direct method (global)": (
+        GLOBAL_SOS: (
             "{eq} globally asymptotically stable",
             "{at} of the closed loop is globally asymptotically stable, with the polynomial Lyapunov "
             "function V = {V}"),
@@ -107,6 +108,9 @@ THEOREMS: dict[str, dict[str, tuple[str, str]]] = {
         ROA: ("{{V ≤ {level}}} in the region of attraction of {eq}",
               "{{V ≤ {level}}} is positively invariant and lies in the region of attraction of {at}, for "
               "V = {V}"),
+        GLOBAL_SOS: ("{eq} globally asymptotically stable: its region of attraction is the whole state space",
+                     "{at} of the closed loop is globally asymptotically stable, so its region of attraction "
+                     "is the whole state space, with the polynomial Lyapunov function V = {V}"),
     },
     "lyapunov_identity": {
         "Lyapunov direct method (exact identity)": (
