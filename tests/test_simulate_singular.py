@@ -208,3 +208,34 @@ def test_the_epsilon_sweep_finds_the_empirical_critical_eps_of_example_1(example
     assert all(r["outcome"] == "singular" for r in evidence["runs"][7:])  # every larger ε hits it too
     # the same sweep is shared by the three scenarios (same start, horizon and inputs)
     assert all(p["evidence"]["epsilon_sweep"] == evidence for p in figure_3(example))
+
+
+SLOW = """
+system slow
+state x
+fast z
+perturbation eps
+der x = -x/50 + z
+der z = -z
+equilibrium origin: x = 0, z = 0
+"""
+
+
+def test_a_slow_mode_is_reported_as_observed_not_as_a_counterexample() -> None:
+    """By hand: z = e^(−t/ε) and x' = −x/50 + z give, with k = 1/ε − 1/50,
+    x(t) = e^(−t/50)(1 + (1 − e^(−kt))/k), so from (1, 1) the run is still at about 0.47 of its start's
+    distance at t = 20 (the slow mode −1/50)."""
+    from certify.report.model import _sweep_note
+    from certify.simulate.sweep import epsilon_sweep
+
+    evidence = epsilon_sweep(parse(SLOW, "slow.sys"), np.array([1.0, 1.0]), 20.0, {})
+    eps = evidence["first_failure"]["epsilon"]
+    k = 1 / eps - 1 / 50
+    x20 = np.exp(-20 / 50) * (1 + (1 - np.exp(-20 * k)) / k)
+    ratio = np.hypot(x20, np.exp(-20 / eps)) / np.hypot(1, 1)
+    assert evidence["critical_epsilon"] is None and evidence["first_failure"]["outcome"] == "not converged"
+    observed = evidence["first_failure"]["observed"]
+    assert f"fell to {ratio:.2g} of the start's" in observed
+    assert f"e^(−{-np.log(ratio) / 20:.2g}·t)" in observed
+    assert _sweep_note({"epsilon_sweep": evidence}).endswith("(one start and a finite horizon: not a "
+                                                             "counterexample)")

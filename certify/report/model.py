@@ -455,8 +455,10 @@ def _sweep_note(evidence: Any) -> str:
     text = (f"ε sweep (evidence, not proof): converged for every grid ε ≤ {critical:g}"
             if isinstance(critical, int | float) else "ε sweep (evidence, not proof): no grid ε converged")
     if isinstance(failure, dict) and isinstance(failure.get("epsilon"), int | float):
-        what = failure.get("stopped") or failure.get("outcome")
+        what = failure.get("stopped") or failure.get("observed") or failure.get("outcome")
         text += f"; at ε = {failure['epsilon']:g}: {what}"
+        if failure.get("outcome") == "not converged":
+            text += " (one start and a finite horizon: not a counterexample)"
     return text
 
 

@@ -4,12 +4,15 @@
 decade) and classifies each run: ``converged`` (reached the horizon within ``CONVERGE_RTOL`` of a
 declared equilibrium, relative to the start's distance from it), ``singular`` (a denominator of the
 right-hand side reached 0: :func:`certify.simulate.numeric.integrate`), ``stopped`` (blow-up or solver
-failure) or ``not converged``. The empirical critical ε is the largest grid value up to which every run
-converged. It says what these runs did, nothing about ε between grid points or from other starts.
+failure) or ``not converged``; a run that did not converge says what was observed (still approaching at
+the horizon, at what rate, or not approaching). The empirical critical ε is the largest grid value up to
+which every run converged. It says what these runs did, nothing about ε between grid points or from
+other starts; a run that did not converge by a finite horizon is not a counterexample to anything.
 """
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -24,16 +27,25 @@ GRID = tuple(m * sympy.Rational(10) ** k for k in range(-3, 2) for m in (1, 2, 5
 CONVERGE_RTOL = 1e-3
 
 
-def _outcome(run: numeric.Integration, equilibria: list[np.ndarray], x0: np.ndarray) -> str:
-    """``converged``, ``singular``, ``stopped`` or ``not converged`` (module docstring)."""
+def _outcome(run: numeric.Integration, equilibria: list[np.ndarray], x0: np.ndarray) -> tuple[str, str]:
+    """``converged``, ``singular``, ``stopped`` or ``not converged`` (module docstring), and for a run that
+    reached the horizon without converging, what it did there (else ``""``)."""
     if run.singular:
-        return "singular"
+        return "singular", ""
     if run.note:
-        return "stopped"
+        return "stopped", ""
     end = run.X[:, -1]
-    near = any(np.linalg.norm(end - xs) <= CONVERGE_RTOL * max(float(np.linalg.norm(x0 - xs)), 1e-12)
-               for xs in equilibria)
-    return "converged" if near else "not converged"
+    ratio = min(float(np.linalg.norm(end - xs)) / max(float(np.linalg.norm(x0 - xs)), 1e-12)
+                for xs in equilibria)
+    if ratio <= CONVERGE_RTOL:
+        return "converged", ""
+    if ratio >= 1:
+        return "not converged", (f"not closer to an equilibrium at the horizon t = {run.t_end:.3g} than at "
+                                 f"the start ({ratio:.3g} times the start's distance)")
+    rate = -math.log(ratio) / run.t_end
+    return "not converged", (f"still approaching an equilibrium at the horizon t = {run.t_end:.3g}: its "
+                             f"distance fell to {ratio:.2g} of the start's, about e^(−{rate:.2g}·t), a slow "
+                             f"mode that would need t ≈ {math.log(1 / CONVERGE_RTOL) / rate:.3g}")
 
 
 def epsilon_sweep(system: System, x0: np.ndarray, horizon: float, inputs: dict[str, sympy.Expr],
@@ -43,7 +55,7 @@ def epsilon_sweep(system: System, x0: np.ndarray, horizon: float, inputs: dict[s
     Returns
     -------
     dict
-        ``grid`` (floats), ``runs`` (``[{"epsilon", "outcome", "t_end", "stopped"}, ...]``),
+        ``grid`` (floats), ``runs`` (``[{"epsilon", "outcome", "t_end", "stopped", "observed"}, ...]``),
         ``critical_epsilon`` (the largest ε up to which every run converged; ``None`` if the first did
         not), ``first_failure`` (the next ε of the grid and its outcome, ``None`` if all converged)
         and ``meaning`` (what the number is evidence of).
@@ -54,8 +66,9 @@ def epsilon_sweep(system: System, x0: np.ndarray, horizon: float, inputs: dict[s
     runs = []
     for eps in grid:
         run = numeric.integrate(numeric.dynamics(system, inputs, eps), x0, horizon, points=2)
-        runs.append({"epsilon": float(eps), "outcome": _outcome(run, equilibria, x0), "t_end": run.t_end,
-                     "stopped": run.note})
+        outcome, observed = _outcome(run, equilibria, x0)
+        runs.append({"epsilon": float(eps), "outcome": outcome, "t_end": run.t_end, "stopped": run.note,
+                     "observed": observed})
     failed = next((k for k, r in enumerate(runs) if r["outcome"] != "converged"), None)
     good = runs if failed is None else runs[:failed]
     start = ", ".join(f"{n} = {v:.6g}" for n, v in zip(names, x0, strict=True))
@@ -66,7 +79,7 @@ def epsilon_sweep(system: System, x0: np.ndarray, horizon: float, inputs: dict[s
         "runs": runs,
         "critical_epsilon": good[-1]["epsilon"] if good else None,
         "first_failure": None if failed is None else {k: runs[failed][k] for k in ("epsilon", "outcome",
-                                                                                     "stopped")},
+                                                                                     "stopped", "observed")},
         "meaning": (f"evidence, not proof: from {start}, every grid value of {system.perturbation} up to "
                     f"critical_epsilon converged to an equilibrium by t = {horizon:.6g} without hitting a "
                     "singular manifold; nothing is said between grid points or from other starts"),
