@@ -20,7 +20,8 @@ from typing import Any
 #: The public names, by the module that defines each.
 _MODULES = {
     "certify.dsl.limits": ("MAX_DIMENSION", "MAX_FILE_BYTES", "MAX_INPUTS", "MAX_STATES"),
-    "certify.dsl.model": ("CERTIFICATE_KINDS", "CertificateRequest", "Equilibrium", "Location", "Parameter",
+    "certify.dsl.kinds": ("CERTIFICATE_KINDS",),
+    "certify.dsl.model": ("CertificateRequest", "Equilibrium", "Location", "Parameter",
                           "Region", "Scenario", "System", "Written"),
     "certify.dsl.parser": ("load", "load_all", "parse"),
     "certify.dsl.printer": ("to_kernel",),

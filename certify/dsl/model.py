@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 
 import sympy
 
+from certify.dsl.kinds import CERTIFICATE_KINDS as CERTIFICATE_KINDS
 from certify.dsl.limits import MAX_DIMENSION as MAX_DIMENSION
 from certify.dsl.limits import MAX_FILE_BYTES as MAX_FILE_BYTES
 from certify.dsl.limits import MAX_INPUTS as MAX_INPUTS
@@ -20,34 +21,6 @@ from certify.dsl.limits import MAX_SYSTEM_NAME as MAX_SYSTEM_NAME
 from certify.dsl.limits import is_system_name as is_system_name
 from certify.kernel.expr import degree, parse_expression
 
-#: Certificate kinds a ``certificate`` line may request, with a one-line description. Extend here.
-CERTIFICATE_KINDS: dict[str, str] = {
-    "kalman": "Kalman rank condition on the linearization (A, B)",
-    "lyapunov_lmi": "quadratic Lyapunov function from a linear matrix inequality",
-    "sos_lyapunov": "polynomial Lyapunov function by sum-of-squares decomposition",
-    "region_of_attraction": "Lyapunov sublevel set inside a region, estimating the domain of attraction",
-    "lyapunov_identity": "Lyapunov function whose derivative is an exact identity (sin/cos allowed)",
-    "lasalle": "LaSalle's invariance principle",
-    "interval_lyapunov": "Lyapunov sublevel set of a non-polynomial system by interval branch and bound",
-    "singular_perturbation": "the supremum ε* of the ε for which a linearized singularly perturbed system "
-                             "is Hurwitz",
-    "delay_margin": "the largest delay of a single-input feedback law keeping the linearization stable",
-    "singular_perturbation_lyapunov": "composite Lyapunov function of a nonlinear singularly perturbed "
-                                      "system: constants on a region, ε* and a level set (seed 001, "
-                                      "Theorem 2)",
-    "relative_degree": "vector relative degree of the outputs by exact Lie derivatives, and the rank (or "
-                       "determinant) of the decoupling matrix",
-    "linearizing_law": "a feedback (after an optional dynamic extension) that makes the outputs chains of "
-                       "integrators, exactly, and LQR / high-gain designs of the chains with certified "
-                       "decay rates",
-    "feedback_linearizable": "full-state feedback linearizability of a single-input control-affine system: "
-                             "the rank of [g, ad_f g, …] and the involutivity of span{g, …, ad_f^(n−2) g}, "
-                             "with a linearizing output or a witness bracket (Khalil Thm 13.2)",
-    "host": "higher-order super-twisting with an explicit homogeneous pair (u0, V1): finite-time stability "
-            "with W = (V1 + ξ²/2)^(3/2) − A·z_r·ξ (seed 002, Theorem 1 of Laghrouche et al.)",
-    "sliding_mode": "first-order sliding mode or super-twisting with gain scaling under a time- and "
-                    "state-dependent perturbation: invariant set, reaching time (seed 002, Theorems 3 and 4)",
-}
 
 @dataclass(frozen=True)
 class Location:

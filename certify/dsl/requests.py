@@ -16,204 +16,37 @@ This module needs sympy and the kernel's tables only (no numpy, scipy or cvxpy).
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
 from fractions import Fraction
-from typing import TypeVar
 
 import sympy
 
+from certify.dsl.kinds import KINDS, STRING
 from certify.dsl.model import CertificateRequest, Location, System
+from certify.dsl.ranges import Number
 from certify.errors import InputError
 from certify.kernel.kalman import singular_refusal
-from certify.kernel.lyapunov import SPEC
 
-T = TypeVar("T")
-
-#: The options each kind understands (``certificate KIND ... with NAME = VALUE``); see docs/dsl.md.
-OPTIONS: dict[str, frozenset[str]] = {
-    "kalman": frozenset(),
-    "lyapunov_lmi": frozenset({"delta", "solver"}),
-    "sos_lyapunov": frozenset({"degree", "epsilon", "solver"}),
-    "region_of_attraction": frozenset({"V", "multiplier_degree", "epsilon", "solver"}),
-    "lyapunov_identity": frozenset({"V"}),
-    "lasalle": frozenset({"V", "L", "K"}),
-    "interval_lyapunov": frozenset({"region", "bisections"}),
-    "singular_perturbation": frozenset(),
-    "delay_margin": frozenset(),
-    "singular_perturbation_lyapunov": frozenset({"region", "V", "error", "manifold", "reduced", "weight",
-                                                 "bisections"}),
-    "sliding_mode": frozenset({"sliding", "perturbation", "integral", "mu", "level", "exogenous_level",
-                               "bisections"}),
-    "host": frozenset({"inner", "root", "u0", "integral", "weights", "bisections"}),
-    "relative_degree": frozenset({"outputs"}),
-    "feedback_linearizable": frozenset(),
-    "linearizing_law": frozenset({"outputs", "extend", "Q", "R", "high_gain"}),
-}
-
-#: Options a kind cannot do without.
-REQUIRED: dict[str, frozenset[str]] = {"lyapunov_identity": frozenset({"V"}),
-                                       "lasalle": frozenset({"V", "L", "K"}),
-                                       "interval_lyapunov": frozenset({"region"}),
-                                       "singular_perturbation_lyapunov": frozenset({"region"}),
-                                       "sliding_mode": frozenset({"sliding", "perturbation"}),
-                                       "host": frozenset({"inner", "root", "u0", "integral", "weights"})}
-
-#: The kinds the kernel checks about ẋ = f(x, u): refused on a singularly perturbed system.
-ORDINARY_KINDS = frozenset({"kalman", "delay_margin", "sliding_mode", "host", "relative_degree",
-                           "feedback_linearizable", "linearizing_law", *SPEC})
-
-#: The kinds about the closed loop: every input needs a feedback law.
-CLOSED_LOOP_KINDS = frozenset({*SPEC, "singular_perturbation", "singular_perturbation_lyapunov",
-                               "delay_margin", "sliding_mode", "host"})
-
-#: The kinds about ẋ = f(x, z), ε·ż = g(x, z): refused on a system without fast states.
-SINGULAR_KINDS = frozenset({"singular_perturbation", "singular_perturbation_lyapunov"})
-
-#: Options whose value is a quoted string; every other option's value is an expression.
-STRING_OPTIONS = frozenset({"solver", "region", "extend"})
+#: Views of :data:`certify.dsl.kinds.KINDS`, the one table: the options each kind understands
+#: (``certificate KIND ... with NAME = VALUE``, docs/dsl.md), the ones it cannot do without, the kinds about
+#: ẋ = f(x, u) (refused on a singularly perturbed system), about ε·ż = g (refused without fast states), and
+#: about the closed loop (every input needs a feedback law).
+OPTIONS: dict[str, frozenset[str]] = {name: frozenset(kind.options) for name, kind in KINDS.items()}
+REQUIRED: dict[str, frozenset[str]] = {name: frozenset(o for o, spec in kind.options.items() if spec.required)
+                                       for name, kind in KINDS.items()}
+ORDINARY_KINDS = frozenset(name for name, kind in KINDS.items() if kind.about == "ordinary")
+SINGULAR_KINDS = frozenset(name for name, kind in KINDS.items() if kind.about == "singular")
+CLOSED_LOOP_KINDS = frozenset(name for name, kind in KINDS.items() if kind.closed_loop)
+#: Options whose value is a quoted string; every other option's value is an expression or a number.
+STRING_OPTIONS = frozenset(o for kind in KINDS.values() for o, spec in kind.options.items()
+                           if spec.value == STRING)
 
 
-def _show(q: Fraction) -> str:
-    """A bound as a reader writes it: ``1000``, ``1/2``, ``10^-12``."""
-    if q > 0 and q.numerator == 1 and str(q.denominator).rstrip("0") == "1" and q.denominator >= 10**4:
-        return f"10^-{len(str(q.denominator)) - 1}"
-    if q.denominator == 1 and q.numerator >= 10**4 and str(q.numerator).rstrip("0") == "1":
-        return f"10^{len(str(q.numerator)) - 1}"
-    return str(q)
-
-
-def _given(value: sympy.Expr) -> str:
-    """A value in a message: exact when short, else to three digits (``≈ 1.00e-300``)."""
-    text = str(value)
-    return text if len(text) <= 24 else "≈ " + str(sympy.N(value, 3)).replace("E", "e")
-
-
-@dataclass(frozen=True)
-class Number:
-    """The values a number of a file may take: ``low ≤ x ≤ high`` (``<`` at an open end), and ``x ≥ floor``.
-
-    Attributes
-    ----------
-    low, high : Fraction
-        The ends of the range.
-    floor : Fraction or None
-        A least value inside an open ``low`` end (the domain is ``0 < ε < 1``, but ε = 10⁻³⁰⁰ would make
-        numbers no check should build): said as ``…, at least 1/1000``.
-    meaning : str
-        What the number is, shown in the message.
-    kind : str
-        ``"rational"`` (an exact rational), ``"whole"`` (an integer), ``"even"`` (an even integer) or
-        ``"real"`` (any real constant, such as ``2*pi``).
-    low_open, high_open : bool
-        Whether ``low`` (``high``) itself is excluded.
-    symbol : str or None
-        The letter the message uses (default: the option's name).
-    lead : str
-        Words before the range in the message (``"positive, "``).
-    entries : bool
-        A vector of such numbers (every entry in range), rather than one.
-    """
-
-    low: Fraction
-    high: Fraction
-    meaning: str
-    kind: str = "rational"
-    low_open: bool = False
-    high_open: bool = False
-    symbol: str | None = None
-    lead: str = ""
-    entries: bool = False
-    floor: Fraction | None = None
-
-    def describe(self, name: str) -> str:
-        """``a rational number d with 0 < d < 1``: what a value must be, in words (a vector option's
-        entries: ``positive rational numbers q with …``)."""
-        noun = {"rational": "rational number", "whole": "whole number", "even": "even whole number",
-                "real": "number"}[self.kind]
-        if self.low > 0 and self.kind != "real":
-            noun = "positive " + noun
-        noun = f"{noun}s" if self.entries else ("an " if noun[0] in "aeiou" else "a ") + noun
-        s = self.symbol or name
-        low, high = ("<" if self.low_open else "≤"), ("<" if self.high_open else "≤")
-        floor = "" if self.floor is None else f", at least {_show(self.floor)}"
-        return f"{self.lead}{noun} {s} with {_show(self.low)} {low} {s} {high} {_show(self.high)}{floor}"
-
-    def wanted(self, what: str, name: str) -> str:
-        """``option delta must be a positive rational number δ with … (its meaning)``: the start of every
-        message about a value that is not one of these numbers."""
-        return f"{what} must be {self.describe(name)} ({self.meaning})"
-
-    def problem(self, value: object, what: str, name: str) -> str | None:
-        """Why ``value`` (parameters substituted) is not one of these numbers, or None.
-
-        ``what`` names it in the message (``option bisections``, ``the horizon``).
-        """
-        wanted = self.wanted(what, name)
-        if isinstance(value, sympy.MatrixBase) and (not self.entries or value.cols != 1):
-            shape = f"a vector of length {value.rows}" if value.cols == 1 else \
-                f"a {value.rows}x{value.cols} matrix"
-            return f"{wanted}, not {shape}"
-        if self.entries and not isinstance(value, sympy.MatrixBase):
-            return f"{wanted}, not a scalar"
-        values = list(value) if isinstance(value, sympy.MatrixBase) else [value]
-        for v in values:
-            why = self._one(v)
-            if why is not None:
-                return f"{wanted}, not {why}"
-        return None
-
-    def _one(self, v: object) -> str | None:
-        """Why one value is not in the range (its text), or None."""
-        if not isinstance(v, sympy.Expr) or not (v.is_number and v.is_real and v.is_finite):
-            free = isinstance(v, sympy.Basic) and v.free_symbols
-            return f"{v} (a constant of parameters and numbers is needed)" if free else f"{v}"
-        if self.kind != "real" and not v.is_Rational:
-            return _given(v)
-        if self.kind in ("whole", "even") and not v.is_Integer:
-            return _given(v)
-        if self.kind == "even" and int(v) % 2:
-            return _given(v)
-        x = v if v.is_Rational else sympy.N(v, 30)
-        low, high = sympy.Rational(self.low.numerator, self.low.denominator), \
-            sympy.Rational(self.high.numerator, self.high.denominator)
-        below = (x <= low if self.low_open else x < low) or (self.floor is not None and x < self.floor)
-        above = x >= high if self.high_open else x > high
-        return _given(v) if below or above else None
-
+#: The range of every numeric option, by kind (a view of :data:`KINDS`).
+NUMBERS: dict[str, dict[str, Number]] = {
+    name: {o: spec.value for o, spec in kind.options.items() if isinstance(spec.value, Number)}
+    for name, kind in KINDS.items() if any(isinstance(spec.value, Number) for spec in kind.options.values())}
 
 _TINY = Fraction(1, 10**12)
-_HUGE = Fraction(10**6)
-#: Cuts of a uniform cover: 2^16 = 65 536 boxes, below the kernel's 200 000 leaves of a cover.
-_CUTS = Fraction(16)
-
-#: The range of every numeric option, by kind; defaults are in docs/dsl.md and the generators.
-NUMBERS: dict[str, dict[str, Number]] = {
-    "lyapunov_lmi": {"delta": Number(_TINY, Fraction(1), "the margin of P ⪰ δI and AᵀP + PA ⪯ −δI with "
-                                                            "trace P = n")},
-    "sos_lyapunov": {"degree": Number(Fraction(2), Fraction(10), "the degree of V", "even"),
-                     "epsilon": Number(_TINY, Fraction(1), "the margin of the sums of squares")},
-    "region_of_attraction": {
-        "multiplier_degree": Number(Fraction(2), Fraction(10), "the degree of the multiplier σ", "even"),
-        "epsilon": Number(_TINY, Fraction(1), "the margin of the sums of squares")},
-    "interval_lyapunov": {"bisections": Number(Fraction(1), Fraction(40), "steps of the bisection on the "
-                                                                           "level of V", "whole")},
-    "singular_perturbation_lyapunov": {
-        "weight": Number(Fraction(0), Fraction(1), "the weight of W in ν = (1 − d)V + dW; default p*, which "
-                         "makes ε_d = ε*", low_open=True, high_open=True, symbol="d"),
-        "bisections": Number(Fraction(0), Fraction(12), "cuts of the region's first partition", "whole")},
-    "sliding_mode": {
-        "mu": Number(Fraction(1, 10**6), _HUGE, "the gain scale at which the law is read"),
-        "level": Number(Fraction(1, 10**6), _HUGE, "the bound c of |s|"),
-        "exogenous_level": Number(Fraction(1, 10**6), _HUGE, "the r of {eᵀPe ≤ r}"),
-        "bisections": Number(Fraction(0), _CUTS, "cuts of the cover of Λ's box", "whole")},
-    "host": {"bisections": Number(Fraction(0), _CUTS, "the first number of cuts of each face's cover",
-                                  "whole")},
-    "linearizing_law": {
-        "Q": Number(Fraction(1, 10**6), _HUGE, "the LQR weights", entries=True, symbol="q"),
-        "R": Number(Fraction(1, 10**6), _HUGE, "the LQR input weight"),
-        "high_gain": Number(Fraction(0), Fraction(1), "the high-gain design K·diag(ε^−r, …, ε^−1)",
-                            low_open=True, high_open=True, symbol="ε", floor=Fraction(1, 1000))},
-}
 
 #: The numbers of a ``simulate`` line: the horizon and the value of the perturbation ε.
 SCENARIO: dict[str, Number] = {
@@ -250,9 +83,9 @@ def _fraction(value: object) -> Fraction:
     return Fraction(int(value.p), int(value.q))
 
 
-def number(system: System, request: CertificateRequest, name: str, default: T) -> Fraction | T:
-    """The value of the numeric option ``name`` (a whole number as a Fraction of denominator 1), or
-    ``default`` when the request does not give it.
+def number(system: System, request: CertificateRequest, name: str) -> Fraction | None:
+    """The value of the numeric option ``name`` (a whole number as a Fraction of denominator 1), or its
+    default in :data:`~certify.dsl.kinds.KINDS` when the request does not give it (``None``: none).
 
     Raises
     ------
@@ -260,8 +93,17 @@ def number(system: System, request: CertificateRequest, name: str, default: T) -
         At the option's value, when it is outside its range in :data:`NUMBERS`.
     """
     if name not in request.options:
+        default = KINDS[request.kind].options[name].default
+        assert not isinstance(default, str), f"{request.kind}.{name} is a string option"
         return default
     return _fraction(_checked(system, request, name))
+
+
+def string_option(request: CertificateRequest, name: str) -> str | None:
+    """The text of the string option ``name``, or its default in :data:`~certify.dsl.kinds.KINDS`."""
+    value = request.options.get(name, KINDS[request.kind].options[name].default)
+    assert value is None or isinstance(value, str), f"{request.kind}.{name} is not a string option"
+    return value
 
 
 def numbers(system: System, request: CertificateRequest, name: str) -> list[Fraction] | None:

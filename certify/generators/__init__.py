@@ -1,60 +1,31 @@
 """Certificate generators: untrusted code that finds certificates for the kernel to check.
 
-Each module exposes ``generate(system, request) -> Generated``; :data:`GENERATORS` maps a certificate
-kind, as written after ``certificate`` in a system file, to its generator.
+Each module exposes ``generate(system, request) -> Generated`` (and may expose ``check_request``);
+:data:`GENERATORS` maps a certificate kind, as written after ``certificate`` in a system file, to the
+generator of the module its row in :data:`certify.dsl.kinds.KINDS` names.
 """
 
 from __future__ import annotations
 
+import importlib
 from collections.abc import Callable
 
 from certify.dsl import CertificateRequest, System
+from certify.dsl.kinds import KINDS
 from certify.dsl.requests import OPTIONS, ORDINARY_KINDS, REQUIRED, check_request
-from certify.generators import (
-    composite,
-    delay,
-    feedback_linearizable,
-    host,
-    identity,
-    interval,
-    kalman,
-    linearizing_law,
-    lmi,
-    relative_degree,
-    roa,
-    singular,
-    sliding,
-    sos_lyapunov,
-)
 from certify.generators.base import Generated, GenerationFailed
 from certify.generators.closed_loop import requested_region
 
 Generator = Callable[[System, CertificateRequest], Generated]
 
-GENERATORS: dict[str, Generator] = {
-    "kalman": kalman.generate,
-    "lyapunov_lmi": lmi.generate,
-    "sos_lyapunov": sos_lyapunov.generate,
-    "region_of_attraction": roa.generate,
-    "lyapunov_identity": identity.generate,
-    "lasalle": identity.generate,
-    "interval_lyapunov": interval.generate,
-    "singular_perturbation": singular.generate,
-    "delay_margin": delay.generate,
-    "singular_perturbation_lyapunov": composite.generate,
-    "sliding_mode": sliding.generate,
-    "host": host.generate,
-    "relative_degree": relative_degree.generate,
-    "linearizing_law": linearizing_law.generate,
-    "feedback_linearizable": feedback_linearizable.generate,
-}
-
-
-#: Per-kind checks of a request before any work (an InputError on the certificate line).
-CHECK_REQUEST: dict[str, Callable[[System, CertificateRequest], None]] = {
-    "kalman": kalman.check_request, "sliding_mode": sliding.check_request, "host": host.check_request,
-    "feedback_linearizable": feedback_linearizable.check_request,
-    "linearizing_law": linearizing_law.check_request}
+_MODULES = {name: importlib.import_module(f"certify.generators.{kind.generator}")
+            for name, kind in KINDS.items()}
+#: Each kind's generator: ``generate`` of the module its row in :data:`~certify.dsl.kinds.KINDS` names.
+GENERATORS: dict[str, Generator] = {name: module.generate for name, module in _MODULES.items()}
+#: Per-kind checks of a request before any work (an InputError on the certificate line): the module's
+#: ``check_request``, where it has one.
+CHECK_REQUEST: dict[str, Callable[[System, CertificateRequest], object]] = {
+    name: module.check_request for name, module in _MODULES.items() if hasattr(module, "check_request")}
 
 
 def validate(system: System) -> None:

@@ -6,7 +6,6 @@ Untrusted like every generator: the kernel recomputes the closed loop and every 
 from __future__ import annotations
 
 from fractions import Fraction
-from typing import Any
 
 import numpy as np
 import sympy
@@ -179,14 +178,6 @@ def fraction_matrix(rows: list[list[Fraction]]) -> list[list[str]]:
     """A rational matrix as certificate strings."""
     return [[str(x.numerator) if x.denominator == 1 else f"{x.numerator}/{x.denominator}" for x in row]
             for row in rows]
-
-
-def option(request: CertificateRequest, name: str, default: Any) -> Any:
-    """An option of the ``certificate`` line (exact sympy values become Fractions or ints)."""
-    value = request.options.get(name, default)
-    if isinstance(value, sympy.Rational):
-        return int(value) if value.q == 1 else Fraction(int(value.p), int(value.q))
-    return value
 
 
 def balls_positive_definite(m: list[list[arb]], margin: float = 0.0) -> bool:

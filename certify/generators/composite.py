@@ -47,7 +47,7 @@ from certify.kernel import schema as sc
 from certify.kernel.errors import DomainError, Undecidable
 from certify.kernel.obligations import Outcome
 from certify.kernel.statements import COMPOSITE
-from certify.simulate import CertifiedSet
+from certify.certified_sets import CertifiedSet
 
 THEOREM = {
     "name": COMPOSITE,
@@ -520,7 +520,7 @@ def generate(system: System, request: CertificateRequest) -> Generated:
                                      "states")
     p_shift = sympy.Matrix([xi - star[xi] for xi in x])
     p_mat = _quadratic_form(request, x, star, p_shift, values)
-    weight = number(system, request, "weight", None)
+    weight = number(system, request, "weight")
     f_mat, r_mat, s_mat, manifold = factors(f, x, z, star, q, red, estimates, declared)
     mean_value = r_mat == "mean_value"
     canonical = sc.read_system(system.canonical())
@@ -538,7 +538,7 @@ def generate(system: System, request: CertificateRequest) -> Generated:
     cert = {"id": certificate_id(request), "kind": "singular_perturbation_lyapunov", "name": request.name,
             "theorem": THEOREM, "instantiation": inst, "claims": {},
             "obligations": [{"name": o, "method": "rigorous", "hint": {}} for o in composite.ORDER]}
-    start = int(number(system, request, "bisections", 0))
+    start = int(number(system, request, "bisections"))
     st, enclosed, margin, levels = _constants(cert, canonical, start, weight)
     points = _point_factors(f, x, z, q, values, f_mat, (r_mat, s_mat), manifold)
     box_f = [(float(sympy.N(region.bounds[s.name][0].xreplace(values))),

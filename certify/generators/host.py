@@ -140,7 +140,7 @@ def generate(system: System, request: CertificateRequest) -> Generated:
             "obligations": [{"name": o, "method": "rigorous", "hint": {}} for o in host.ORDER]}
     canonical = sc.read_system(system.canonical())
     st = read_back(host.instantiate, cert, canonical)
-    start = int(number(system, request, "bisections", 0))
+    start = int(number(system, request, "bisections"))
     evidence: dict[str, Any] = {}
     for levels in [lv for lv in LEVELS if lv >= start] or [start]:
         try:

@@ -38,7 +38,7 @@ from certify.generators.closed_loop import (
 from certify.generators.roa import THEOREM as ROA_THEOREM
 from certify.kernel import PiMultiple, Value, evaluate, jacobian_at, parse_expression
 from certify.kernel import numbers as nb
-from certify.simulate import CertifiedSet
+from certify.certified_sets import CertifiedSet
 
 THEOREM = {
     "name": ROA_THEOREM["name"],
@@ -173,7 +173,7 @@ def generate(system: System, request: CertificateRequest) -> Generated:
 
         best = None
         lo_c, hi_c = 0.0, c_max
-        for step in range(int(number(system, request, "bisections", 12))):
+        for step in range(int(number(system, request, "bisections"))):
             trial = _round_down(hi_c * (1 - 1e-6) if step == 0 else 0.5 * (lo_c + hi_c))
             cover = attempt(trial)
             if cover is not None:

@@ -40,7 +40,7 @@ from certify.kernel import schema as sc
 from certify.kernel.algebra import Quo
 from certify.kernel.errors import DomainError, FormatError, Undecidable
 from certify.kernel.statements import LINEARIZING_LAW
-from certify.simulate import CertifiedSet
+from certify.certified_sets import CertifiedSet
 from certify.solvers.rounding import is_psd_exact, round_matrix
 
 CITATION = ("A. Isidori, Nonlinear Control Systems, 3rd ed., §5.2 (input-output linearization, the "
@@ -114,7 +114,7 @@ def _chains(r: list[int]) -> tuple[np.ndarray, np.ndarray]:
 def _lqr(r: list[int], system: System, request: CertificateRequest) -> list[list[Fraction]]:
     """K (m × n) of the chains, one Riccati equation per chain, rounded."""
     w = numbers(system, request, "Q") or [Fraction(1)] * max(r)
-    rho = number(system, request, "R", Fraction(1))
+    rho = number(system, request, "R")
     per_chain = len(w) != sum(r)
     if per_chain and any(len(w) != ri for ri in r):
         raise GenerationFailed(f"Q has {len(w)} weights: it needs {sum(r)}, or one per derivative of each "
@@ -250,7 +250,7 @@ def generate(system: System, request: CertificateRequest) -> Generated:
         else:
             inst["law"]["u"] = [quotient_text(alg, q) for q in _cramer(st)]
             gains = [("lqr", _lqr(r, system, request))]
-            e = number(system, request, "high_gain", None)
+            e = number(system, request, "high_gain")
             if e is not None:
                 offsets = [sum(r[:i]) for i in range(len(r))]
                 lqr = gains[0][1]

@@ -15,7 +15,7 @@ import scipy.linalg
 import sympy
 
 from certify.dsl import CertificateRequest, System
-from certify.dsl.requests import number
+from certify.dsl.requests import number, string_option
 from certify.generators.base import Generated, GenerationFailed, certificate_id
 from certify.generators.closed_loop import (
     closed_loop,
@@ -24,12 +24,11 @@ from certify.generators.closed_loop import (
     exact_jacobian,
     fraction_matrix,
     lyapunov_matrix,
-    option,
     request_error,
     where,
 )
 from certify.generators.exact import matrix_entries, rational_string
-from certify.simulate import CertifiedSet
+from certify.certified_sets import CertifiedSet
 from certify.solvers.lmi import lyapunov_lmi, max_decay_rate
 from certify.solvers.rounding import FractionMatrix, is_psd_exact, round_matrix
 
@@ -146,8 +145,8 @@ def generate(system: System, request: CertificateRequest) -> Generated:
     a = exact_jacobian(f, states, x_star)
     a_float = np.array(a.evalf(), dtype=float)
     a_exact = _fractions(a) if all(e.is_Rational for e in a) else None
-    backend = option(request, "solver", "clarabel")
-    p, margin, tried = _find_p(a_float, a_exact, request, backend, number(system, request, "delta", None))
+    backend = string_option(request, "solver")
+    p, margin, tried = _find_p(a_float, a_exact, request, backend, number(system, request, "delta"))
     alpha = _decay_rate(a_exact, a_float, p)
     p_strings = fraction_matrix(p)
     at = request.at

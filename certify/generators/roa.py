@@ -20,7 +20,7 @@ from fractions import Fraction
 import sympy
 
 from certify.dsl import CertificateRequest, System, to_kernel
-from certify.dsl.requests import number
+from certify.dsl.requests import number, string_option
 from certify.generators.base import Generated, GenerationFailed, certificate_id
 from certify.generators.closed_loop import (
     ExactPoly,
@@ -29,7 +29,6 @@ from certify.generators.closed_loop import (
     exact_jacobian,
     fraction_matrix,
     lyapunov_matrix,
-    option,
     poly_expr,
     poly_string,
     polys_of,
@@ -38,7 +37,7 @@ from certify.generators.closed_loop import (
     to_poly,
 )
 from certify.generators.sos_lyapunov import global_certificate
-from certify.simulate import CertifiedSet
+from certify.certified_sets import CertifiedSet
 from certify.solvers.polynomials import gram_poly, lie_derivative, monomials, poly_add, poly_mul, squared_norm
 from certify.solvers.rounding import is_psd_exact, rational_gram, round_matrix
 from certify.solvers.sos import SOSProgram
@@ -257,10 +256,10 @@ def generate(system: System, request: CertificateRequest) -> Generated:
     require_origin_equilibrium(fpolys)
     v = lyapunov_candidate(system, request, f)
     vdot = lie_derivative(v, fpolys)
-    eps = number(system, request, "epsilon", Fraction(1, 10**4))
-    backend = option(request, "solver", "clarabel")
+    eps = number(system, request, "epsilon")
+    backend = string_option(request, "solver")
     fixed = request.options.get("multiplier_degree")
-    degrees = (int(number(system, request, "multiplier_degree", 2)),) if fixed is not None else \
+    degrees = (int(number(system, request, "multiplier_degree")),) if fixed is not None else \
         MULTIPLIER_DEGREES
     positivity = _positivity(v, n, eps, backend)
     _check_near_equilibrium(vdot, n, eps, "V" in request.options)

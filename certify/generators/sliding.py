@@ -33,7 +33,7 @@ from certify.kernel import schema as sc
 from certify.kernel import sliding
 from certify.kernel.errors import DomainError, Undecidable
 from certify.kernel.statements import FIRST_ORDER, SUPER_TWISTING
-from certify.simulate import CertifiedSet, SlidingClaim
+from certify.certified_sets import CertifiedSet, SlidingClaim
 
 CITATIONS = {
     FIRST_ORDER: "If ṡ = −ρ·sign(s) + Δ with |Δ| ≤ δ < ρ on a set Λ = {|s| ≤ c} ∩ Ω whose other parts are "
@@ -53,8 +53,6 @@ ETA = Fraction(1, 2)
 SCALES = tuple(Fraction(2) ** k for k in (0, -1, 1, -2, 2, -3, 3, -4, 4))
 #: The μ_max claimed when Δ̇ has no bound that grows with μ (Δ constant): any μ up to this one.
 MU_CAP = 1e6
-#: Default number of cuts of the uniform cover (each halves every leaf along one coordinate).
-BISECTIONS = 10
 
 
 def _symbol(system: System, value: object, what: str, request: CertificateRequest) -> sympy.Symbol:
@@ -106,7 +104,7 @@ def _gains(system: System, request: CertificateRequest, f: list[sympy.Expr], sig
             not all(c.is_Rational and c > 0 for c in (k1, beta, kappa)):
         raise request_error(request, "the super-twisting law needs ṡ = −k1·sqrt(|s|)·sign(s) + β·v + Δ and "
                                      "v̇ = −k2·sign(s) with rational k1, β, k2 > 0 (s as the option sliding)")
-    mu = number(system, request, "mu", Fraction(1))  # without mu, generate() tries smaller ones too
+    mu = number(system, request, "mu")  # without mu, generate() tries smaller ones too
     k1f, betaf, kappaf = (Fraction(str(c)) for c in (k1, beta, kappa))
     return {"alpha1": mu * k1f, "alpha2": 2 * mu * mu * betaf * kappaf, "mu": mu, "beta": betaf}
 
@@ -250,7 +248,7 @@ def check_request(system: System, request: CertificateRequest) -> tuple[Any, ...
     a = _coefficients(sigma, states, request)
     acting = [x for x, c in zip(states, a, strict=True) if c != 0 and f[states.index(x)].has(sympy.sign)]
     zs = acting[0] if acting else [x for x, c in zip(states, a, strict=True) if c != 0][-1]
-    return f, sigma, delta, v, gains, a, zs, number(system, request, "level", Fraction(1))
+    return f, sigma, delta, v, gains, a, zs, number(system, request, "level")
 
 
 def generate(system: System, request: CertificateRequest) -> Generated:
@@ -265,7 +263,7 @@ def generate(system: System, request: CertificateRequest) -> Generated:
     blocks_exo, blocks_iss, constraints = [], [], []
     if exo:
         p = _conserved(_jacobian([f[states.index(x)] for x in exo], exo), request)
-        given = number(system, request, "exogenous_level", None)
+        given = number(system, request, "exogenous_level")
         r = sympy.Rational(given.numerator, given.denominator) if given is not None else \
             max([sympy.Integer(1), *_starts(system, exo, p)])
         blocks_exo.append(_block(exo, p, r, {}))
@@ -324,7 +322,7 @@ def _certificate(system: System, request: CertificateRequest, inst: dict[str, An
             "theorem": {"name": theorem, "citation": CITATIONS[theorem]}, "instantiation": inst, "claims": {},
             "obligations": [{"name": o, "method": "rigorous", "hint": {}} for o in sliding.LAWS[law][3]]}
     st = read_back(sliding.instantiate, cert, sc.read_system(system.canonical()))
-    tree, boxes = uniform_cover(sliding.box(st), int(number(system, request, "bisections", BISECTIONS)))
+    tree, boxes = uniform_cover(sliding.box(st), int(number(system, request, "bisections")))
     est = _enclosures(st, boxes)
     constants = {key: _up(est[key]) for key in sliding.LAWS[law][2]}
     inst.update(constants={key: rational_string(q) for key, q in constants.items()}, cover=tree)

@@ -15,7 +15,7 @@ from fractions import Fraction
 import numpy as np
 
 from certify.dsl import CertificateRequest, System
-from certify.dsl.requests import number
+from certify.dsl.requests import number, string_option
 from certify.generators.base import Generated, GenerationFailed, certificate_id
 from certify.generators.closed_loop import (
     closed_loop,
@@ -23,14 +23,13 @@ from certify.generators.closed_loop import (
     exact_jacobian,
     fraction_matrix,
     lyapunov_matrix,
-    option,
     poly_expr,
     poly_string,
     polys_of,
     request_error,
     require_origin_equilibrium,
 )
-from certify.simulate import CertifiedSet
+from certify.certified_sets import CertifiedSet
 from certify.solvers.newton import reduce_basis
 from certify.solvers.polynomials import (
     basis_products,
@@ -112,15 +111,15 @@ def generate(system: System, request: CertificateRequest) -> Generated:
     x_star = equilibrium_state(system, request)
     if any(v != 0 for v in x_star.values()):
         raise request_error(request, "'sos_lyapunov' needs its equilibrium at the origin")
-    degree = int(number(system, request, "degree", 2))
+    degree = int(number(system, request, "degree"))
     f = closed_loop(system, request)
     fpolys = polys_of(f, states, request)
     require_origin_equilibrium(fpolys)
     # V − ε‖x‖² and −V̇ − ε‖x‖² SOS make V's quadratic part a strict Lyapunov function of the
     # linearization: without a Hurwitz linearization no SDP is worth solving.
     lyapunov_matrix(exact_jacobian(f, states, x_star), request)
-    eps = number(system, request, "epsilon", Fraction(1, 10**3))
-    backend = option(request, "solver", "clarabel")
+    eps = number(system, request, "epsilon")
+    backend = string_option(request, "solver")
     f_degree = max(sum(m) for p in fpolys for m in p) if any(fpolys) else 1
 
     start = time.perf_counter()
