@@ -13,9 +13,10 @@ from flint import fmpq, fmpq_mat
 
 from certify.kernel import Undecidable, covers, system_hash, verify_document
 from certify.kernel.algebra import Algebra
+from certify.kernel.closedloop import closed_loop
 from certify.kernel.expr import parse_expression
 from certify.kernel.linalg import ldlt_failing_pivot
-from certify.kernel.lyapunov import closed_loop, lie_derivative
+from certify.kernel.lyapunov import lie_derivative
 from certify.kernel.obligations import Outcome
 from certify.kernel.schema import read_system
 

@@ -49,11 +49,11 @@ from certify.kernel import numbers as nb
 from certify.kernel import obligations as ob
 from certify.kernel import schema as sc
 from certify.kernel.algebra import Algebra, Quo
+from certify.kernel.closedloop import ClosedLoop, check_equilibrium, closed_loop, identity
 from certify.kernel.errors import DomainError, FormatError, Undecidable
 from certify.kernel.evaluate import evaluate, jacobian_at
 from certify.kernel.expr import Expr, substitute
 from certify.kernel.linalg import Matrix, charge_elimination, charge_product, ldlt_failing_pivot, matrices
-from certify.kernel.lyapunov import ClosedLoop, check_equilibrium, closed_loop, identity
 from certify.kernel.numbers import Value
 from certify.kernel.obligations import reject, undecided
 from certify.kernel.schema import System, join

@@ -22,11 +22,11 @@ from flint import acb, arb, fmpq, fmpq_mat, fmpq_poly
 from certify.kernel import numbers as nb
 from certify.kernel import obligations as ob
 from certify.kernel import schema as sc
+from certify.kernel.closedloop import require_ordinary
 from certify.kernel.equilibrium import point
 from certify.kernel.errors import FormatError, Undecidable
 from certify.kernel.evaluate import evaluate, jacobian_at
 from certify.kernel.expr import degree
-from certify.kernel.kalman import require_ordinary
 from certify.kernel.linalg import charge_elimination, charge_product, matrices
 from certify.kernel.obligations import Outcome, reject, undecided
 from certify.kernel.roots import count_roots, hurwitz_failure, positive_part

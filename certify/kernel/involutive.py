@@ -32,10 +32,10 @@ from certify.kernel import numbers as nb
 from certify.kernel import obligations as ob
 from certify.kernel import schema as sc
 from certify.kernel.algebra import Algebra, Quo
+from certify.kernel.closedloop import closed_loop, identity
 from certify.kernel.equilibrium import at_rest
 from certify.kernel.errors import DomainError, FormatError, Undecidable
 from certify.kernel.evaluate import evaluate, evaluate_parameters
-from certify.kernel.lyapunov import closed_loop, identity
 from certify.kernel.obligations import Outcome, reject, undecided
 from certify.kernel.schema import System, join
 from certify.kernel.statements import FEEDBACK_LINEARIZATION, fill, number

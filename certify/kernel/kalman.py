@@ -6,7 +6,7 @@ matrix C = [B AB … A^{n−1}B] from them; the certificate's A, B are only comp
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from functools import partial
 
@@ -14,6 +14,7 @@ from flint import fmpq, fmpq_mat
 
 from certify.kernel import obligations as ob
 from certify.kernel import schema as sc
+from certify.kernel.closedloop import require_ordinary
 from certify.kernel.equilibrium import at_rest, point
 from certify.kernel.errors import FormatError
 from certify.kernel.evaluate import jacobian_at
@@ -58,19 +59,6 @@ class _State:
         if self.r_lo is not None and self.r_lo == self.n:
             return True
         return self.modes is not None and self.r_lo is not None and len(self.modes) == self.n - self.r_lo
-
-
-def singular_refusal(kind: str, fast: Sequence[str], perturbation: str | None) -> str:
-    """Why a kind about ẋ = f(x, u) (Kalman, the Lyapunov kinds) says nothing about a singularly perturbed
-    system ẋ = f(x, z), ε ż = g(x, z), whose fast states' dynamics are g, not ż."""
-    return (f"the system is singularly perturbed ({perturbation}·der {', '.join(fast)} = g): {kind} is about "
-            "ẋ = f(x, u); use the singular_perturbation kinds")
-
-
-def require_ordinary(system: System, kind: str) -> None:
-    """Raise FormatError (a schema rejection) when ``system`` has fast states (see ``singular_refusal``)."""
-    if system.fast:
-        raise FormatError(singular_refusal(kind, system.fast, system.perturbation))
 
 
 def _equilibrium(st: _State, hint: dict[str, object], path: str) -> tuple[str, str]:
@@ -289,3 +277,7 @@ def check(cert: Mapping[str, object], system: System, path: str) -> CertificateV
         certificate that does not follow the format gets a single rejected ``schema`` verdict.
     """
     return ob.check(cert, partial(_read, cert, system, path))
+
+
+# TODO(issue 19): callers outside the kernel (certify/dsl/requests.py) — now closedloop.singular_refusal
+from certify.kernel.closedloop import singular_refusal as singular_refusal  # noqa: E402

@@ -30,9 +30,9 @@ from certify.kernel import numbers as nb
 from certify.kernel import obligations as ob
 from certify.kernel import schema as sc
 from certify.kernel.algebra import Algebra, Quo
+from certify.kernel.closedloop import identity
 from certify.kernel.errors import FormatError
 from certify.kernel.evaluate import evaluate_parameters
-from certify.kernel.lyapunov import identity
 from certify.kernel.obligations import reject, undecided
 from certify.kernel.schema import System, join
 from certify.kernel.statements import DEFINED, RELATIVE_DEGREE, fill, number

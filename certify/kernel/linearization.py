@@ -36,10 +36,10 @@ from certify.kernel import numbers as nb
 from certify.kernel import obligations as ob
 from certify.kernel import schema as sc
 from certify.kernel.algebra import Quo
+from certify.kernel.closedloop import closed_loop, identity
 from certify.kernel.equilibrium import at_rest
 from certify.kernel.errors import FormatError
 from certify.kernel.expr import Name, substitute
-from certify.kernel.lyapunov import closed_loop, identity
 from certify.kernel.obligations import reject, undecided
 from certify.kernel.schema import System, join
 from certify.kernel.statements import LINEARIZING_LAW, equilibrium, fill, number

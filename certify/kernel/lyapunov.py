@@ -8,8 +8,7 @@ Gram matrices and covers are only checked.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, field
+from collections.abc import Callable, Mapping
 from functools import partial
 from typing import Any
 
@@ -19,12 +18,18 @@ from certify.kernel import covers
 from certify.kernel import numbers as nb
 from certify.kernel import obligations as ob
 from certify.kernel import schema as sc
-from certify.kernel.algebra import MAX_DEGREE, Algebra, Quo
-from certify.kernel.equilibrium import exactly, point
+from certify.kernel.algebra import MAX_DEGREE, Quo
+from certify.kernel.closedloop import (
+    ClosedLoop,
+    check_equilibrium,
+    closed_loop,
+    identity,
+    jacobian,
+    require_ordinary,
+)
 from certify.kernel.errors import FormatError
-from certify.kernel.evaluate import evaluate, jacobian_at
-from certify.kernel.expr import Call, Expr, Num, degree, substitute
-from certify.kernel.kalman import require_ordinary
+from certify.kernel.evaluate import evaluate
+from certify.kernel.expr import Call, Expr
 from certify.kernel.linalg import charge_elimination, charge_product, ldlt_failing_pivot, matrices, rank
 from certify.kernel.numbers import Value, show
 from certify.kernel.obligations import reject, undecided
@@ -54,122 +59,6 @@ SPEC: dict[str, tuple[tuple[str, ...], tuple[str, ...], tuple[str, ...]]] = {
 #: the level set it was asked for is the whole state space.
 THEOREM_SPEC = {("region_of_attraction", GLOBAL_SOS): SPEC["sos_lyapunov"]}
 LMI_LINEAR, LMI_INDIRECT = THEOREMS["lyapunov_lmi"]
-
-
-def closed_loop(system: System) -> tuple[Expr, ...]:
-    """f_cl: the dynamics with every input that has a feedback law replaced by it."""
-    sizes: dict[str, int] = {}
-    return tuple(substitute(f, dict(system.feedback), sizes) for f in system.dynamics)
-
-
-@dataclass
-class ClosedLoop:
-    """One certificate about the closed loop f_cl at x* (the Lyapunov kinds, and singular_perturbation):
-    its parsed instantiation and what the obligations compute once."""
-
-    kind: str
-    system: System
-    linear: bool  # f_cl must be (syntactically) affine: the claim is about the system itself
-    d: dict[str, Any]
-    f: tuple[Expr, ...] = ()
-    cache: dict[str, Any] = field(default_factory=dict)
-
-    @property
-    def n(self) -> int:
-        return len(self.system.states)
-
-    def env(self) -> dict[str, Value]:
-        """Parameters, and the states (and inputs) at x*."""
-        if "env" not in self.cache:
-            self.cache["env"] = point(self.system, self.d["equilibrium"])
-        return dict(self.cache["env"])
-
-    def params(self) -> dict[str, Value]:
-        env = self.env()
-        return {name: env[name] for name, _ in self.system.parameters}
-
-    def xstar(self) -> list[Value]:
-        env = self.env()
-        return [env[x] for x in self.system.states]
-
-    def substituted(self, x: Expr) -> Expr:
-        """``x`` with w = x_w − x*_w = 0 for the states of ``decrease``."""
-        eq = self.d["equilibrium"]
-        values = self.system.equilibria[eq][0] if eq is not None else (Num(0),) * self.n
-        return substitute(x, {s: values[self.system.states.index(s)] for s in self.d["decrease"][0]},
-                          self.cache.setdefault("sizes", {}))
-
-    def algebra(self) -> Algebra:
-        if "algebra" not in self.cache:
-            params = self.params()  # first: an unknown equilibrium is a FormatError there
-            exprs = list(self.f) + [e for k in ("V", "Vdot") if k in self.d for e in [self.d[k]]]
-            exprs += [e for row in self.d.get("V_form", []) for e in row] + list(self.d.get("S_atoms", []))
-            if "invariance" in self.d:
-                exprs += [self.substituted(e) for row in self.d["invariance"][0] for e in row]
-                exprs += [self.substituted(f) for f, x in zip(self.f, self.system.states, strict=True)
-                          if x in self.d["decrease"][0]]
-            self.cache["algebra"] = Algebra(self.system.states, params, exprs)
-        alg: Algebra = self.cache["algebra"]
-        return alg
-
-    def quo(self, e: Expr) -> Quo:
-        return self.algebra().convert(e)
-
-    def shift(self, x: str) -> Quo:
-        """x − x* of one state, in the algebra."""
-        alg, j = self.algebra(), self.system.states.index(x)
-        return alg.q(alg.x(j) - alg.const(self.xstar()[j]))
-
-    def quadratic(self, states: Sequence[str], m: Callable[[int, int], Quo]) -> Quo:
-        """Σ m(i, j)·wᵢ·wⱼ with w = x − x* over ``states``."""
-        alg, w = self.algebra(), [self.shift(s) for s in states]
-        return alg.sum(alg.mul(m(i, j), alg.mul(wi, wj)) for i, wi in enumerate(w) for j, wj in enumerate(w))
-
-
-def identity(alg: Algebra, residual: Quo, what: str) -> None:
-    z = alg.zero(residual)
-    if z is not True:
-        nf = alg.nf(residual[0])
-        method = "rigorous" if alg.uses(nf, slice(0, 2 * alg.k)) else "exact"  # a witness point decided
-        raise undecided(f"{what}: the residual's normal form {alg.show(nf)} is not 0, but no witness point "
-                        "proves it non-zero", "exact") if z is None else \
-            reject(f"{what} fails: the residual is {alg.show(nf)}", method)
-
-
-def check_equilibrium(c: ClosedLoop) -> tuple[str, str]:
-    s = c.system
-    missing = [u for u in s.inputs if u not in s.feedback]
-    if missing:
-        raise reject(f"input(s) {missing} have no feedback law, so there is no closed loop")
-    eq, xs = c.d["equilibrium"], c.xstar()
-    where = "the origin" if eq is None else f"equilibrium '{eq}'"
-    at_origin = all(isinstance(v, fmpq) and v == 0 for v in xs)
-    if c.kind in ("sos_lyapunov", "region_of_attraction") and not at_origin:
-        raise reject(f"{c.kind} needs x* at the origin, but {where} is not")
-    for x, f in zip(s.states, c.f, strict=True):
-        if c.linear and degree(f, frozenset(s.states)) > 1:
-            raise reject(f"f_cl,{x} is not (syntactically) affine in the states, as equilibrium null and the "
-                         "theorem for linear systems need (name the equilibrium, cite the indirect method)")
-    values = [_exactly(c, evaluate(f, c.env()), partial(c.quo, f)) for f in c.f]
-    method = ob.vanish([f"f_cl,{x}" for x in s.states], values, where)
-    at = ", ".join(f"{x} = {show(v)}" for x, v in zip(s.states, xs, strict=True))
-    linear = "; f_cl is affine, so f_cl(x) = A(x − x*) exactly: the claim is about the closed loop itself"
-    return method, f"f_cl(x*) = 0 at {where} ({at})" + (linear if c.linear else "")
-
-
-def _exactly(c: ClosedLoop, v: Value, q: Callable[[], Quo]) -> Value:
-    """:func:`~certify.kernel.equilibrium.exactly` at x*."""
-    return exactly(c.algebra(), c.xstar(), v, q)
-
-
-def jacobian(c: ClosedLoop) -> list[list[Value]]:
-    if "jacobian" not in c.cache:
-        def derivative(i: int, j: int) -> Quo:
-            return c.algebra().derivative(c.quo(c.f[i]), j)
-        c.cache["jacobian"] = [[_exactly(c, v, partial(derivative, i, j)) for j, v in enumerate(row)]
-                               for i, row in enumerate(jacobian_at(c.f, c.env(), c.system.states))]
-    jac: list[list[Value]] = c.cache["jacobian"]
-    return jac
 
 
 def _linearization(c: ClosedLoop) -> tuple[str, str]:

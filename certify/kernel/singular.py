@@ -19,9 +19,9 @@ from flint import fmpq, fmpq_mat, fmpq_poly
 
 from certify.kernel import obligations as ob
 from certify.kernel import schema as sc
+from certify.kernel.closedloop import ClosedLoop, check_equilibrium, closed_loop, jacobian
 from certify.kernel.errors import FormatError
 from certify.kernel.linalg import charge_elimination, charge_product, matrices
-from certify.kernel.lyapunov import ClosedLoop, check_equilibrium, closed_loop, jacobian
 from certify.kernel.numbers import Value
 from certify.kernel.obligations import reject, undecided
 from certify.kernel.roots import (

@@ -45,11 +45,11 @@ from certify.kernel import numbers as nb
 from certify.kernel import obligations as ob
 from certify.kernel import schema as sc
 from certify.kernel.algebra import Algebra, Quo
+from certify.kernel.closedloop import closed_loop, identity
 from certify.kernel.errors import FormatError, Undecidable
 from certify.kernel.evaluate import evaluate, evaluate_parameters, jacobian_at
 from certify.kernel.expr import Call, Expr, Name, Neg, Pow, Prod, Sum, names
 from certify.kernel.linalg import ldlt_failing_pivot
-from certify.kernel.lyapunov import closed_loop, identity
 from certify.kernel.numbers import Value
 from certify.kernel.obligations import reject
 from certify.kernel.schema import System, join
