@@ -53,3 +53,10 @@ def test_every_default_is_a_value_the_request_table_accepts(kind, option):
     else:
         assert spec.value == "string" and isinstance(spec.default, str)
     assert not spec.required  # a required option has no default
+
+
+def test_every_kind_says_what_is_trusted_and_what_was_checked():
+    from certify.dsl.kinds import TRUSTED
+
+    assert set(TRUSTED) == set(KINDS)
+    assert all(trusted.endswith(".") and checked.endswith(".") for trusted, checked in TRUSTED.values())

@@ -20,107 +20,10 @@ import sympy
 from certify import __version__
 from certify.document import serialize
 from certify.dsl import System
+from certify.dsl.kinds import TRUSTED
 from certify.report.source import statements
 from certify.results import CertificateResult, CheckResult
 from certify.simulate.plots import bound_plot
-
-#: Per certificate kind: what the reports say is trusted rather than checked, and what the kernel
-#: checked, in words (the obligations table gives the detail).
-TRUSTED: dict[str, tuple[str, str]] = {
-    "kalman": (
-        "the Kalman rank theorem (and, at an equilibrium, the linearization principle), as cited.",
-        "the equilibrium, the Jacobians, and the rank of the controllability matrix, exactly or with "
-        "rigorous intervals."),
-    "lyapunov_lmi": (
-        "Lyapunov's theorem for linear systems (and, at an equilibrium of a nonlinear system, the "
-        "indirect method), as cited.",
-        "the equilibrium, the Jacobian A, P ≻ 0 and −(AᵀP + PA + 2αP) ≻ 0 by exact LDLᵀ."),
-    "sos_lyapunov": (
-        "Lyapunov's direct method, as cited.",
-        "V(0) = 0, both polynomial identities coefficient by coefficient, and both Gram matrices ⪰ 0 "
-        "exactly."),
-    "region_of_attraction": (
-        "the sublevel-set estimate of the region of attraction, as cited.",
-        "both SOS identities with the multiplier, and every Gram matrix ⪰ 0, in exact rational "
-        "arithmetic."),
-    "lyapunov_identity": (
-        "Lyapunov's direct method, as cited.",
-        "V as a quadratic form with S ≻ 0, and V̇ = −wᵀDw as an exact identity (trigonometric terms "
-        "handled exactly)."),
-    "lasalle": (
-        "LaSalle's invariance principle, as cited.",
-        "V as a quadratic form with S(x) ≻ 0 (rigorous intervals on a cover), V̇ = −wᵀDw ≤ 0 exactly, "
-        "and the invariance identity on {V̇ = 0}."),
-    "interval_lyapunov": (
-        "the sublevel-set estimate of the region of attraction (V̇ < 0 on the compact set {V ≤ c} "
-        "minus the equilibrium makes it positively invariant and attracted to the equilibrium), as "
-        "cited.",
-        "the equilibrium, P ≻ 0 by exact LDLᵀ, the ellipsoid {V ≤ c} inside the region's box, and "
-        "every leaf of the interval branch-and-bound cover of the box with ball arithmetic (V > c, "
-        "V̇ < 0, or the Lyapunov inequality of the interval Jacobian on the leaf)."),
-    "singular_perturbation": (
-        "the linear singular-perturbation theorem, Lyapunov's indirect method and the Hurwitz criterion "
-        "(a polynomial with a positive leading coefficient has all its roots in Re s < 0 iff its Hurwitz "
-        "determinants are > 0), as cited.",
-        "the equilibrium, the four Jacobian blocks recomputed by the kernel, det A22 ≠ 0, A22 and A0 "
-        "Hurwitz by exact Routh–Hurwitz, and the bracket of ε* by exact Sturm counts on the Hurwitz "
-        "determinants of ε^m·det(sI − A(ε))."),
-    "singular_perturbation_lyapunov": (
-        "the composite-Lyapunov singular-perturbation theorem (Saberi–Khalil; Khalil Thm 11.3) with "
-        "ψ = |x − x*|, φ = |q|, W = |q|², the mean-value theorem for the root's uniqueness, and the "
-        "sublevel-set argument for the region of attraction, as cited.",
-        "the equilibrium in the region with q(x*, z*) = 0, P ≻ 0, the identities f ≡ F·p + R·q and "
-        "∇_z q·g ≡ S·q exactly, det ∇_z q(x*, ·) ≠ 0 on the region's z-range, the five constants on "
-        "every leaf of a cover of the region (ball arithmetic, f and g defined there), p*, ε*, ε_d "
-        "exactly from them, and ν > c on every face of the region by face covers."),
-    "sliding_mode": (
-        "the sliding-mode reaching argument (first-order law: d|s|/dt ≤ −(ρ − δ)) and, for the "
-        "super-twisting law, Moreno and Osorio's Lyapunov theorem for V_μ = ζᵀP_sζ with "
-        "ζ = (|s|^(1/2)·sign(s), μ(βv + Δ)), continuous and differentiable off {s = 0}, which Filippov "
-        "solutions cross; the invariance of the blocks' ellipsoids from the strict decrease on their "
-        "boundaries, as cited.",
-        "the law exactly (ṡ and v̇ as identities with sign(s) and |s|^(1/2) as free generators), the "
-        "partition of the states into exogenous blocks (eᵀPe conserved exactly) and ISS blocks "
-        "(ẏ ≡ A·y + B·s, −(AᵀP + PA) ⪰ q·I, the level above 4λ̄|PB|²c²/q²), P_s from the Lyapunov "
-        "equation, the bounds of Δ, Δ̇'s parts and ∂Δ on every leaf of a cover of Λ's box (ball "
-        "arithmetic), and ρ > δ or (1 − η)·I ± Θ̄·M ⪰ 0 for every μ ≤ μ_max exactly."),
-    "host": (
-        "Theorem 1 of Laghrouche, Harmouche and Chitour with appendix C re-derived (V = V1 + ξ²/2, "
-        "W = V^(3/2) − A·z_r·ξ, Young's inequality, ½V^(3/2) ≤ W ≤ (3/2)V^(3/2)), homogeneity (an inequality "
-        "on the unit sphere holds everywhere), and that trajectories cross {z = 0}, where W is not C¹ and "
-        "the rate of ξ is not written, at isolated times, as cited.",
-        "the chain, ż_r ≡ k_P·u0 + k_I·ξ and ξ̇ ≡ −k_I·∂_rV1 exactly in every orthant (|z_j| and sign(z_j) "
-        "as t_j^D_j and ±1, non-integer powers as generators), the weights and every degree, I C¹, the "
-        "decrease of V1 and the bounds Z1, Z2 on covers of the z-sphere, Zm and Zξ on covers of the "
-        "(z, ξ)-sphere (ball arithmetic), and A, d, δ* exactly from them."),
-    "relative_degree": (
-        "the definition of the vector relative degree (y_i^(r_i) = L_f0^(r_i) h_i + Σ_j A_ij(x)·u_j), as "
-        "cited.",
-        "f affine in the inputs exactly, L_g L_f0^k h ≡ 0 for k < r_i − 1 as identities in the exact "
-        "algebra, a minor of A non-zero at the point (exact or ball), every larger minor ≡ 0, and "
-        "det A ≡ the claimed expression."),
-    "feedback_linearizable": (
-        "Khalil's Theorem 13.2 (Isidori, Theorem 4.2.3): near a state where G = [g, …, ad_f0^(n−1) g] has "
-        "rank n, the system is feedback linearizable iff span{g, …, ad_f0^(n−2) g} is involutive there "
-        "(Frobenius), and an output of relative degree n gives the linearizing coordinates, as cited.",
-        "f affine in its one input exactly, the brackets ad_f0^k g in the exact algebra, det G ≡ the claimed "
-        "D, D at the point non-zero (exact or ball) or D ≡ 0, and either every det[g, …, ad_f0^(n−2) g, "
-        "[ad^i g, ad^j g]] ≡ 0 (with L_g L_f0^k h ≡ 0 for k < n − 1 and L_g L_f0^(n−1) h non-zero at the "
-        "point for an output h) or the witness bracket ≡ the kernel's with that determinant non-zero at the "
-        "point."),
-    "linearizing_law": (
-        "the chain rule (along a solution, d/dt L_f0^k h = L_f0^(k+1) h + Σ_j L_gj L_f0^k h·u_j) and the "
-        "inverse function theorem (ξ is a chart where its Jacobian is non-singular), as cited.",
-        "the extension's y^(order) ≡ ν, f affine in the inputs, L_g L_f0^k h ≡ 0 below r_i − 1, det A ≡ D "
-        "exactly and D non-zero at the point, the law's identities y_i^(r_i) ≡ v_i (or ≡ −K(ξ − ξ*) under "
-        "the system's feedback), Σ r_i = n with the Jacobian of ξ non-singular at the point (ball), and, "
-        "per design, P ≻ 0 and −((A − BK)ᵀP + P(A − BK) + 2λP) ≻ 0 by exact LDLᵀ."),
-    "delay_margin": (
-        "the crossing theorem for retarded delay equations (stable at T = 0, roots reach Re s ≥ 0 only "
-        "through the imaginary axis, where |p(jω)| = |q(jω)|), as cited.",
-        "the equilibrium, A, B and K recomputed by the kernel, p + q Hurwitz by exact Routh–Hurwitz, "
-        "every crossing isolated by exact Sturm counts, and T* = min θ/ω in ball arithmetic."),
-}
 
 #: Why a certificate of a kind without a certified set was not simulated.
 NOT_SIMULATED = {
