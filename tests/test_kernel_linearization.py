@@ -410,7 +410,8 @@ def test_the_feedback_law_s_campaign_tests_the_error_lyapunov_function(link):
     """single_link's law is the system's own feedback, so its campaign samples the box and tests
     V = eᵀPe (no rise, every start converges); a P that is not a Lyapunov matrix of e'' + 2e' + e = 0 is
     contradicted by the same campaign (hand: V = e1² + e2²/100 has V̇ = 1.98·e1·e2 − 0.04·e2², indefinite)."""
-    from certify.simulate import CertifiedSet, double_check
+    from certify.certified_sets import CertifiedSet
+    from certify.simulate import double_check
 
     system, _ = link
     request = next(r for r in system.certificates if r.kind == "linearizing_law")

@@ -10,8 +10,9 @@ import pytest
 import scipy.linalg
 import sympy
 
+from certify.certified_sets import CertifiedSet, SimulationEvidence
 from certify.dsl import System, parse
-from certify.simulate import CertifiedSet, SimulationEvidence, double_check, sample_set, scenario_plots
+from certify.simulate import double_check, sample_set, scenario_plots
 
 SVG = "{http://www.w3.org/2000/svg}"
 

@@ -9,8 +9,9 @@ import numpy as np
 import pytest
 import sympy
 
+from certify.certified_sets import CertifiedSet
 from certify.dsl import System, parse
-from certify.simulate import CertifiedSet, double_check, sample_set
+from certify.simulate import double_check, sample_set
 
 
 def system(text: str) -> System:

@@ -32,8 +32,9 @@ import pytest
 import sympy
 from scipy.integrate import solve_ivp
 
+from certify.certified_sets import CertifiedSet
 from certify.dsl import load, parse
-from certify.simulate import CertifiedSet, double_check, numeric, scenario_plots
+from certify.simulate import double_check, numeric, scenario_plots
 
 EXAMPLE_1 = Path(__file__).resolve().parents[1] / "systems" / "implicit_scalar.sys"
 BOX_X, BOX_U = 0.338, 0.88

@@ -21,9 +21,10 @@ import numpy as np
 import pytest
 import sympy
 
+from certify.certified_sets import CertifiedSet, SimulationEvidence, SlidingClaim
 from certify.dsl import System, load, parse
 from certify.report.model import clean_svg
-from certify.simulate import CertifiedSet, SimulationEvidence, SlidingClaim, double_check, sample_set
+from certify.simulate import double_check, sample_set
 
 SYSTEMS = Path(__file__).resolve().parent.parent / "systems"
 HALF = sympy.Rational(1, 2)

@@ -6,10 +6,10 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any, TypeVar
 
+from certify.certified_sets import CertifiedSet
 from certify.dsl import CertificateRequest
 from certify.kernel.errors import FormatError
 from certify.kernel.obligations import certificate_id as kernel_certificate_id
-from certify.simulate import CertifiedSet
 
 
 def certificate_id(request: CertificateRequest) -> str:

@@ -14,6 +14,7 @@ from typing import Any
 import sympy
 from flint import arb
 
+from certify.certified_sets import CertifiedSet
 from certify.dsl import CertificateRequest, System, to_kernel
 from certify.generators.base import Generated, GenerationFailed, certificate_id
 from certify.generators.closed_loop import (
@@ -23,7 +24,6 @@ from certify.generators.closed_loop import (
     request_error,
 )
 from certify.generators.exact import rational_string
-from certify.simulate import CertifiedSet
 
 THEOREMS = {
     "lyapunov_identity": {

@@ -5,7 +5,8 @@ the closed loop with LSODA and the analytic Jacobian, and tests only what the st
 :func:`scenario_plots` draws the system file's ``simulate`` scenarios (on a singularly perturbed system
 with the empirical critical ε of :mod:`certify.simulate.sweep`).
 
-What is tested is derived from :attr:`CertifiedSet.claim` alone (the table is `RULES`):
+What is tested is derived from :attr:`certify.certified_sets.CertifiedSet.claim` alone (the table is
+:data:`certify.certified_sets.RULES`):
 
 ============  ===============================  ==============================  ===================
 claim         initial states                   counterexample                  observation
@@ -53,18 +54,18 @@ import time
 from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
-from typing import Any, Literal
+from typing import Any
 
 import numpy as np
 import sympy
 
+from certify.certified_sets import MAX_OBSERVATIONS, RULES, CertifiedSet, SimulationEvidence
 from certify.dsl.model import System
 from certify.simulate import newton, numeric, plots, sliding, sweep
 from certify.simulate.numeric import ATOL, METHOD, RTOL, Check
 from certify.simulate.sampling import Quadratic, Samples, ball, quadratic, sample
 
-__all__ = ["RULES", "CertifiedSet", "Claim", "SimulationEvidence", "SlidingClaim", "double_check",
-           "sample_set", "scenario_plots"]
+__all__ = ["double_check", "sample_set", "scenario_plots"]
 
 #: Default horizon: this many time constants of the slowest linearised mode, capped.
 HORIZON_TIME_CONSTANTS = 20.0
@@ -74,152 +75,7 @@ DEFAULT_HALF_WIDTH = 1.0
 #: Local claims: start radii tried, times max(1, |x*|), and how linear f must be at the starts.
 LOCAL_RADII = tuple(10.0 ** -k for k in range(3, 7))
 LOCAL_LINEARITY = 0.01
-#: At most this many observations are listed (a warning gives the count).
-MAX_OBSERVATIONS = 8
-
-Claim = Literal["global", "sublevel", "lasalle", "local", "sliding"]
 Field = Callable[[np.ndarray], np.ndarray]
-
-
-@dataclass(frozen=True)
-class Rule:
-    """What a simulation may test of one kind of claim (see the module docstring's table)."""
-
-    monotone: bool
-    invariant: bool
-    converge: bool
-    tested: str
-
-
-RULES: dict[str, Rule] = {
-    "global": Rule(monotone=True, invariant=False, converge=True,
-                   tested="counterexample: V rises; observed: x -> x* by the horizon"),
-    "sublevel": Rule(monotone=True, invariant=True, converge=True,
-                     tested="counterexample: V rises or x leaves {V <= c}; observed: x -> x* by the horizon"),
-    "lasalle": Rule(monotone=True, invariant=False, converge=False,
-                    tested="counterexample: V rises (LaSalle: convergence is not claimed at a finite "
-                           "horizon)"),
-    "local": Rule(monotone=False, invariant=False, converge=True,
-                  tested="observed only: x -> x* from starts near x* (a finite simulation cannot refute a "
-                         "local claim, and V may rise before it decays)"),
-    "sliding": Rule(monotone=False, invariant=True, converge=True,
-                    tested="counterexample: x leaves the set beyond the chattering allowance, s (and w) not "
-                           "in the sliding band by the certified reaching time, or s leaving the band after "
-                           "reaching it; observed: the converging states at 0 by the horizon"),
-}
-
-#: Claims whose set is a sublevel set ``{V <= level}`` (they need ``level``).
-LEVEL_CLAIMS = ("sublevel", "sliding")
-
-
-@dataclass(frozen=True)
-class SlidingClaim:
-    """What a sliding-mode certificate claims beyond its set ``{V <= level}``.
-
-    Attributes
-    ----------
-    s : sympy.Expr
-        The sliding variable, in the system's state symbols.
-    w : sympy.Expr or None
-        Super-twisting: ``beta*v + Delta``, which reaches 0 with s; ``None`` for the first-order law.
-    constraints : tuple of (sympy.Expr, sympy.Rational)
-        The other sets of the claim (ISS and exogenous blocks): ``expr <= level`` each.
-    reaching_time : sympy.Rational
-        Certified bound on the time for s (and w) to reach 0 from anywhere in the set.
-    control : sympy.Expr
-        The discontinuous part of the law (``-rho*sign(s)``, or ``-(alpha1/mu)*sqrt|s|*sign(s) +
-        beta*v``), drawn along the trajectories.
-    converging : tuple of sympy.Symbol
-        States claimed to tend to 0 (the ISS blocks' states and s).
-    """
-
-    s: sympy.Expr
-    w: sympy.Expr | None
-    constraints: tuple[tuple[sympy.Expr, sympy.Rational], ...]
-    reaching_time: sympy.Rational
-    control: sympy.Expr
-    converging: tuple[sympy.Symbol, ...]
-
-
-@dataclass
-class CertifiedSet:
-    """The set a certificate speaks about, and what it claims there.
-
-    Attributes
-    ----------
-    V : sympy.Expr
-        Lyapunov function in the system's state symbols (parameters may appear).
-    equilibrium : dict
-        Exact x*, state symbol to expression (parameters may appear).
-    level : sympy.Rational or None
-        The level c of a ``"sublevel"`` or ``"sliding"`` claim about ``{V <= c}``; ``None`` for every
-        other claim.
-    box : dict or None
-        State symbol to ``(lo, hi)``: the sampling and plot box of a ``"global"`` or ``"lasalle"``
-        claim (default x* ± 1 per state), an optional bound intersected with ``{V <= c}`` for a
-        ``"sublevel"`` one, the sampling box over every state of a ``"sliding"`` one; a ``"local"``
-        claim has none (its starts follow the module's rule).
-    epsilon : sympy.Rational or None
-        For a singularly perturbed system, the ε at which a claim that holds for a range of ε is tested.
-    claim : {"global", "sublevel", "lasalle", "local", "sliding"} or None
-        What the kernel's statement says (module docstring). ``None``: ``"sliding"`` when
-        ``sliding`` is given, else ``"sublevel"`` when ``level`` is given, else ``"global"``.
-    sliding : SlidingClaim or None
-        What a ``"sliding"`` claim says besides its set (required by it, refused by the others).
-
-    Raises
-    ------
-    ValueError
-        If the claim is unknown or disagrees with ``level``, ``box`` or ``sliding``.
-    """
-
-    V: sympy.Expr
-    equilibrium: dict[sympy.Symbol, sympy.Expr]
-    level: sympy.Rational | None = None
-    box: dict[sympy.Symbol, tuple[float, float]] | None = None
-    claim: Claim | None = None
-    epsilon: sympy.Expr | None = None
-    sliding: SlidingClaim | None = None
-
-    def __post_init__(self) -> None:
-        if self.claim is None:
-            self.claim = ("sliding" if self.sliding is not None else
-                          "sublevel" if self.level is not None else "global")
-        if self.claim not in RULES:
-            raise ValueError(f"simulate: unknown claim {self.claim!r} (one of {', '.join(RULES)})")
-        if (self.level is not None) != (self.claim in LEVEL_CLAIMS):
-            needs = "needs" if self.claim in LEVEL_CLAIMS else "has no"
-            raise ValueError(f"simulate: a {self.claim} claim {needs} level")
-        if (self.sliding is not None) != (self.claim == "sliding"):
-            needs = "needs" if self.claim == "sliding" else "has no"
-            raise ValueError(f"simulate: a {self.claim} claim {needs} sliding (a SlidingClaim)")
-        if self.claim == "sliding" and self.box is None:
-            raise ValueError("simulate: a sliding claim needs a box (its sampling box over every state)")
-        if self.claim == "local" and self.box is not None:
-            raise ValueError("simulate: a local claim has no box (its starts are chosen near x*)")
-
-
-@dataclass
-class SimulationEvidence:
-    """What a simulation campaign observed.
-
-    Attributes
-    ----------
-    evidence : dict
-        JSON-able numbers and strings: ``claim``, ``set``, ``tested``, ``samples``, ``horizon``,
-        ``method``, ``max_relative_V_increase``, ``left_set``, ``converged``, ``counterexamples``
-        (``[{"index", "x0", "reason", "t"}, ...]``), ``observations`` (the same entries, at most
-        `MAX_OBSERVATIONS`; ``warnings`` gives the count), ``seconds``, ... Everything but
-        ``seconds`` is a deterministic function of the inputs and the seed.
-    plots : list of dict
-        ``{"title", "svg"}`` per plot.
-    contradicts : bool
-        Whether any counterexample was found (never for a local claim).
-    """
-
-    evidence: dict[str, Any]
-    plots: list[dict[str, str]]
-    contradicts: bool
 
 
 @dataclass

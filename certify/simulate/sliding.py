@@ -55,6 +55,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import sympy
 
+from certify.certified_sets import MAX_OBSERVATIONS, RULES
 from certify.dsl.model import System
 from certify.simulate import numeric, plots
 from certify.simulate.sampling import (
@@ -68,7 +69,7 @@ from certify.simulate.sampling import (
 )
 
 if TYPE_CHECKING:
-    from certify.simulate import CertifiedSet
+    from certify.certified_sets import CertifiedSet
 
 #: The reaching time is tested at ``T_r (1 + REACH_MARGIN) + h``.
 REACH_MARGIN = 0.01
@@ -437,8 +438,6 @@ def campaign(system: System, cset: CertifiedSet, *, samples: int, horizon: float
     ValueError
         If the claim cannot be tested (a sign not of s, V not of the law's form, an empty set).
     """
-    from certify.simulate import MAX_OBSERVATIONS, RULES
-
     start = time.perf_counter()
     model = _model(system, cset, inputs)
     drawn = _starts(model, samples, seed)
