@@ -14,6 +14,7 @@ exponentially in the size of its input (``(x1 + … + x9 + 1)^40``).
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Iterable, Mapping, Sequence
 
 from flint import arb, fmpq, fmpq_mat, fmpq_mpoly, fmpq_mpoly_ctx
@@ -269,3 +270,26 @@ class Algebra:
         terms = [str(c) + "".join(f"*{v}^{e}" if e > 1 else f"*{v}"
                                   for v, e in zip(names, m, strict=True) if e) for m, c in p.terms()]
         return " + ".join(terms[:limit]) + (" + …" if len(terms) > limit else "") if terms else "0"
+
+
+def det(alg: Algebra, m: Sequence[Sequence[Quo]]) -> Quo:
+    """The determinant of a square matrix of quotients, by cofactors (matrices up to 6×6)."""
+    if len(m) == 1:
+        return m[0][0]
+    terms = []
+    for c in range(len(m)):
+        rest = [[*row[:c], *row[c + 1:]] for row in m[1:]]
+        term = alg.mul(m[0][c], det(alg, rest))
+        terms.append(term if c % 2 == 0 else alg.neg(term))
+    return alg.sum(terms)
+
+
+def minors(a: Sequence[Sequence[Quo]], size: int) -> list[tuple[tuple[int, ...], tuple[int, ...]]]:
+    """The (rows, columns) of every ``size``×``size`` minor of ``a``."""
+    return [(rows, cols) for rows in itertools.combinations(range(len(a)), size)
+            for cols in itertools.combinations(range(len(a[0])), size)]
+
+
+def submatrix(a: Sequence[Sequence[Quo]], rows: Sequence[int], cols: Sequence[int]) -> list[list[Quo]]:
+    """``a`` restricted to ``rows`` × ``cols``."""
+    return [[a[i][j] for j in cols] for i in rows]

@@ -2,7 +2,7 @@
 involutivity test of full-state feedback linearization, recomputed exactly.
 
 For ẋ = f0(x) + g(x)u with one input and n states (f0, g and the affine check from
-:mod:`certify.kernel.lie`), ad_f0^0 g = g, ad_f0^k g = [f0, ad_f0^(k−1) g] with
+:mod:`certify.kernel.controlaffine`), ad_f0^0 g = g, ad_f0^k g = [f0, ad_f0^(k−1) g] with
 [a, b] = (∂b/∂x)a − (∂a/∂x)b, G = [g, ad_f0 g, …, ad_f0^(n−1) g] and D_(n−1) = span{g, …, ad_f0^(n−2) g},
 all in the exact algebra. The kernel checks det G ≡ D (the certificate's expression) and then:
 
@@ -27,11 +27,11 @@ from typing import Any
 
 from flint import fmpq
 
-from certify.kernel import lie
+from certify.kernel import controlaffine as ca
 from certify.kernel import numbers as nb
 from certify.kernel import obligations as ob
 from certify.kernel import schema as sc
-from certify.kernel.algebra import Algebra, Quo
+from certify.kernel.algebra import Algebra, Quo, det
 from certify.kernel.closedloop import closed_loop, identity
 from certify.kernel.equilibrium import at_rest
 from certify.kernel.errors import DomainError, FormatError, Undecidable
@@ -44,7 +44,7 @@ from certify.kernel.verdict import CertificateVerdict
 KEYS = ("equilibrium", "linearizable", "point", "determinant", "output", "witness")
 CLAIMS = ("linearizable",)
 ORDER = ("control_affine", "determinant", "rank", "involutive", "output")
-MAX_STATES = 6  # lie._det expands by cofactors
+MAX_STATES = 6  # algebra.det expands by cofactors
 
 
 def bracket(alg: Algebra, a: list[Quo], b: list[Quo]) -> list[Quo]:
@@ -52,8 +52,8 @@ def bracket(alg: Algebra, a: list[Quo], b: list[Quo]) -> list[Quo]:
     return [alg.add(alg.lie(bi, a), alg.neg(alg.lie(ai, b))) for ai, bi in zip(a, b, strict=True)]
 
 
-class Instance(lie.Instance):
-    """A :class:`lie.Instance` (``outputs`` is [h] or [], ``expressions`` the witness bracket) with the
+class Instance(ca.Instance):
+    """A :class:`ca.Instance` (``outputs`` is [h] or [], ``expressions`` the witness bracket) with the
     fields ad_f0^k g."""
 
     def ad(self, k: int) -> list[Quo]:
@@ -102,7 +102,7 @@ def _where(st: Instance) -> str:
 
 def _non_zero(st: Instance, q: Quo, what: str) -> tuple[str, str]:
     """Raise unless q(x°) ≠ 0 (exact, or a ball excluding 0); the method and the value's words."""
-    v = lie._value(st, q, lie._point(st))
+    v = st.value(q, st.point())
     sign = nb.sign(v)
     if sign == 0:
         raise reject(f"{what} = 0 at {_where(st)}")
@@ -114,7 +114,7 @@ def _non_zero(st: Instance, q: Quo, what: str) -> tuple[str, str]:
 def _determinant(st: Instance) -> tuple[str, str]:
     alg = st.algebra()
     columns = [st.ad(k) for k in range(st.n)]  # det Gᵀ = det G: the fields as rows
-    residual = alg.add(lie._det(alg, columns), alg.neg(alg.convert(st.d["determinant"])))
+    residual = alg.add(det(alg, columns), alg.neg(alg.convert(st.d["determinant"])))
     identity(alg, residual, "det G(x) ≡ D(x)")
     return "exact", (f"det G(x) ≡ D(x) = {st.d['determinant_text']}, G = [{_fields_text(st.n)}] "
                      "(exact identity)")
@@ -123,7 +123,7 @@ def _determinant(st: Instance) -> tuple[str, str]:
 def _rank(st: Instance) -> tuple[str, str]:
     alg, text = st.algebra(), st.d["determinant_text"]
     if st.yes or st.d["witness"] is not None:
-        lie.defined_at_point(st)
+        ca.defined_at_point(st)
         method, words = _non_zero(st, alg.convert(st.d["determinant"]), "D(x°)")
         return method, f"{words}: G(x) has rank {st.n} on the open set {{D ≠ 0}}, which holds x°"
     z = alg.zero(alg.convert(st.d["determinant"]))
@@ -142,7 +142,7 @@ def _involutive(st: Instance) -> tuple[str, str]:
         if n <= 2:
             return "exact", f"{span} has dimension at most 1: it is involutive (nothing to check)"
         for i, j in itertools.combinations(range(n - 1), 2):
-            identity(alg, lie._det(alg, [*st.span(), bracket(alg, st.ad(i), st.ad(j))]),
+            identity(alg, det(alg, [*st.span(), bracket(alg, st.ad(i), st.ad(j))]),
                      f"det[{_fields_text(n - 1)}, [ad^{i} g, ad^{j} g]] ≡ 0")
         return "exact", (f"det[{_fields_text(n - 1)}, [ad^i g, ad^j g]] ≡ 0 for every 0 ≤ i < j ≤ {n - 2} "
                          f"(exact identities): {span} is involutive wherever D ≠ 0")
@@ -154,7 +154,7 @@ def _involutive(st: Instance) -> tuple[str, str]:
     mine, claimed = bracket(alg, st.ad(i), st.ad(j)), [alg.convert(e) for e in w["bracket"]]
     for k, (a, b) in enumerate(zip(mine, claimed, strict=True)):
         identity(alg, alg.add(a, alg.neg(b)), f"component {k + 1} of [ad^{i} g, ad^{j} g] ≡ the witness's")
-    method, words = _non_zero(st, lie._det(alg, [*st.span(), claimed]),
+    method, words = _non_zero(st, det(alg, [*st.span(), claimed]),
                               f"det[{_fields_text(n - 1)}, [ad^{i} g, ad^{j} g]](x°)")
     return method, (f"[ad^{i} g, ad^{j} g] = ({', '.join(w['bracket_text'])}) exactly, and {words}: the "
                     f"bracket is not in {span} at x°")
@@ -174,7 +174,7 @@ def _output(st: Instance) -> tuple[str, str]:
 
 
 _CHECKS: dict[str, Callable[[Instance], tuple[str, str]]] = {
-    "control_affine": lie._control_affine, "determinant": _determinant, "rank": _rank,
+    "control_affine": ca.control_affine, "determinant": _determinant, "rank": _rank,
     "involutive": _involutive, "output": _output}
 
 
@@ -188,7 +188,7 @@ def _claims(st: Instance, claims: dict[str, object], path: str) -> tuple[str, st
 def _statement(st: Instance) -> tuple[str, str]:
     d, n, where = st.d, st.n, _where(st)
     span, det = _span_text(n), f"det G(x) ≡ D(x) = {d['determinant_text']}"
-    defined = lie.where_defined(st, " and")[1]
+    defined = ca.where_defined(st, " and")[1]
     if st.yes:
         short = "feedback linearizable near x°"
         law = ""
@@ -208,7 +208,7 @@ def _statement(st: Instance) -> tuple[str, str]:
                 "that distribution is not involutive on any neighbourhood of x°, so the system is not "
                 "feedback linearizable on any neighbourhood of x°")
     else:
-        where_defined = lie.where_defined(st, " where")
+        where_defined = ca.where_defined(st, " where")
         short = f"not feedback linearizable on any open set{where_defined[0]}"
         prop = (f"det G(x) ≡ 0: G(x) has rank < {n} at every x{where_defined[1]}, so the system is not "
                 f"feedback linearizable on any open set{where_defined[1]}")

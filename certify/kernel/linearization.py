@@ -4,7 +4,7 @@ chains of integrators, exactly, then the linear error dynamics certified by an L
 The plant ẋ = f(x, u) may first be extended dynamically: one input u_k is replaced by a law ψ(x, ν, u_−k)
 and ν gets a chain of integrators ν^(q) = w_k, a new input (``extension``; the crane's u3 with ÿ3 = ν,
 ν̈ = w3). The named equilibrium is one of the plant as written, f(x*, u*) = 0 exactly (``equilibrium``). On
-that (extended) system the kernel checks, composing :mod:`certify.kernel.lie`:
+that (extended) system the kernel checks, composing :mod:`certify.kernel.controlaffine`:
 
 - the vector relative degree (r_1, …, r_m) of the outputs, det A(x) ≡ D(x) for the square decoupling
   matrix and D(x°) ≠ 0 at the certificate's point (``control_affine``, ``lower_orders``, ``determinant``,
@@ -31,7 +31,8 @@ from typing import Any
 
 from flint import fmpq, fmpq_mat
 
-from certify.kernel import covers, lie, linalg
+from certify.kernel import controlaffine as ca
+from certify.kernel import covers, linalg
 from certify.kernel import numbers as nb
 from certify.kernel import obligations as ob
 from certify.kernel import schema as sc
@@ -68,8 +69,8 @@ def brunovsky(r: Sequence[int]) -> tuple[fmpq_mat, fmpq_mat]:
     return a, b
 
 
-class Instance(lie.Instance):
-    """:class:`lie.Instance` of the (extended) system, with the chains' coordinates."""
+class Instance(ca.Instance):
+    """:class:`ca.Instance` of the (extended) system, with the chains' coordinates."""
 
     def chains(self) -> list[tuple[int, int]]:
         """ξ's coordinates in order: (output i, derivative k) for k < r_i."""
@@ -133,8 +134,8 @@ def _chart(st: Instance) -> tuple[str, str]:
     alg, coords = st.algebra(), st.chains()
     if len(coords) != st.n:
         raise reject(f"Σ r_i = {len(coords)} ≠ n = {st.n}: the outputs leave internal dynamics")
-    point = lie._point(st)
-    rows = [[lie._value(st, alg.derivative(st.lie_f0(i, k), s), point) for s in range(st.n)]
+    point = st.point()
+    rows = [[st.value(alg.derivative(st.lie_f0(i, k), s), point) for s in range(st.n)]
             for i, k in coords]
     (jac,) = linalg.matrices(rows)
     det = linalg.minor(jac, range(st.n), range(st.n))
@@ -170,16 +171,16 @@ def _designs(st: Instance) -> tuple[str, str]:
                      if out else "no design")
 
 
-_CHECKS = {"equilibrium": _equilibrium, "extension": _extension, "control_affine": lie._control_affine,
-           "lower_orders": lie._lower_orders,
-           "determinant": lie._determinant, "rank_at_point": lie._rank_at_point, "law": _law, "chart": _chart,
+_CHECKS = {"equilibrium": _equilibrium, "extension": _extension, "control_affine": ca.control_affine,
+           "lower_orders": ca.lower_orders,
+           "determinant": ca.determinant, "rank_at_point": ca.rank_at_point, "law": _law, "chart": _chart,
            "designs": _designs}
 
 
 def _claims(st: Instance, claims: dict[str, object], path: str) -> tuple[str, str]:
     rp = join(path, "relative_degree")
-    r = [sc.integer(x, join(rp, i), 1, lie.MAX_ORDER)
-         for i, x in enumerate(sc.array(claims["relative_degree"], rp, lie.MAX_OUTPUTS))]
+    r = [sc.integer(x, join(rp, i), 1, ca.MAX_ORDER)
+         for i, x in enumerate(sc.array(claims["relative_degree"], rp, ca.MAX_OUTPUTS))]
     if r != st.d["relative_degree"]:
         raise reject(f"claims.relative_degree: claimed {r}, but the instantiation gives "
                      f"{st.d['relative_degree']}")
@@ -202,14 +203,14 @@ def _statement(st: Instance) -> tuple[str, str]:
         f"{ext['states'][0]}) with {ext['states'][0]}^({len(ext['states'])}) = {ext['input_name']} a new "
         "input, the outputs")
     along = (", along solutions while defined", "along every solution, while it stays where the dynamics and "
-             "the law are defined") if lie.has_poles(st) else ("", "along every solution")
+             "the law are defined") if ca.has_poles(st) else ("", "along every solution")
     law = ("the system's feedback gives v = −K(ξ − ξ*)" if d["law"] is None else
            f"under the generated law u = α(x, v) (new inputs {', '.join(d['law']['inputs'])})")
     designs = "; ".join(f"with {x['name']}'s gain, e = ξ − ξ* obeys ė = (A − BK)e and eᵀPe ≤ "
                         f"e^(−2·{number(x['decay_rate'])}·t)·e(0)ᵀPe(0)" for x in d["designs"])
     values: dict[str, str | tuple[str, str]] = {
         "outputs": ", ".join(d["outputs_text"]), "r": ", ".join(str(x) for x in d["relative_degree"]),
-        "subject": subject, "extent": lie.regular_set(st), "where": where, "law": law, "along": along,
+        "subject": subject, "extent": ca.regular_set(st), "where": where, "law": law, "along": along,
         "m": str(len(d["relative_degree"])), "designs": designs or "no linear design is claimed",
         **equilibrium(st.system, d["equilibrium"]), "n": str(st.n),
         "rates": ", ".join(f"λ = {number(x['decay_rate'])} ({x['name']})" for x in d["designs"]) or "none"}
@@ -248,8 +249,8 @@ def _read_extension(x: object, path: str, system: System, params: list[str]) -> 
     text = sc.string(e["law"], join(path, "law"))
     return {"input": u, "states": states, "input_name": new, "law_text": text,
             "law": sc.expression(text, join(path, "law"), allowed),
-            "output": sc.integer(e["output"], join(path, "output"), 1, lie.MAX_OUTPUTS) - 1,
-            "order": sc.integer(e["order"], join(path, "order"), 1, lie.MAX_ORDER)}
+            "output": sc.integer(e["output"], join(path, "output"), 1, ca.MAX_OUTPUTS) - 1,
+            "order": sc.integer(e["order"], join(path, "order"), 1, ca.MAX_ORDER)}
 
 
 def _read_design(x: object, path: str, m: int) -> dict[str, Any]:
@@ -274,7 +275,7 @@ def instantiate(cert: Mapping[str, object], system: System, path: str) -> Instan
     plant, names = system, [*params, *system.states]  # the outputs' names: not the extension's (ξ* constant)
     system = system if ext is None else _extended(system, ext)
     op = join(ip, "outputs")
-    texts = [sc.string(e, join(op, i)) for i, e in enumerate(sc.array(inst["outputs"], op, lie.MAX_OUTPUTS))]
+    texts = [sc.string(e, join(op, i)) for i, e in enumerate(sc.array(inst["outputs"], op, ca.MAX_OUTPUTS))]
     if not texts:
         raise FormatError(f"{op}: linearizing_law needs at least one output and one input")
     if len(texts) != len(system.inputs):
@@ -285,8 +286,8 @@ def instantiate(cert: Mapping[str, object], system: System, path: str) -> Instan
     if len(system.states) > MAX_STATES:
         raise FormatError(f"{ip}: more than {MAX_STATES} states")
     rp = join(ip, "relative_degree")
-    r = [sc.integer(x, join(rp, i), 1, lie.MAX_ORDER)
-         for i, x in enumerate(sc.array(inst["relative_degree"], rp, lie.MAX_OUTPUTS, len(texts)))]
+    r = [sc.integer(x, join(rp, i), 1, ca.MAX_ORDER)
+         for i, x in enumerate(sc.array(inst["relative_degree"], rp, ca.MAX_OUTPUTS, len(texts)))]
     pp = join(ip, "point")
     point = {x: sc.rational(v, join(pp, x)) for x, v in sc.fields(inst["point"], pp, system.states).items()}
     eq = sc.identifier(inst["equilibrium"], join(ip, "equilibrium"))

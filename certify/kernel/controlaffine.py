@@ -1,0 +1,218 @@
+"""Control-affine systems ẋ = f0(x) + Σ_j g_j(x)·u_j with outputs h_i: the Lie derivatives L_{f0}^k h_i and
+L_{g_j}L_{f0}^k h_i and the decoupling matrix A_ij = L_{g_j}L_{f0}^{r_i−1}h_i in the exact algebra, and the
+obligations about them that the relative-degree, linearizing-law and feedback-linearizability kinds share
+(docs/formats.md, ``relative_degree``)."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+from flint import fmpq
+
+from certify.kernel import numbers as nb
+from certify.kernel import obligations as ob
+from certify.kernel.algebra import Algebra, Quo, det, minors, submatrix
+from certify.kernel.closedloop import identity
+from certify.kernel.evaluate import evaluate_parameters
+from certify.kernel.numbers import Value
+from certify.kernel.obligations import reject, undecided
+from certify.kernel.schema import System
+from certify.kernel.statements import DEFINED, number
+
+MAX_OUTPUTS, MAX_ORDER = 6, 8
+
+
+@dataclass
+class Instance:
+    """A control-affine system with outputs: ``d`` holds ``outputs``, ``relative_degree``, ``point``,
+    ``rank`` and ``determinant`` as read by a kind, and the Lie derivatives it computes once."""
+
+    system: System
+    d: dict[str, Any]
+    cache: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def n(self) -> int:
+        return len(self.system.states)
+
+    def algebra(self) -> Algebra:
+        """The exact algebra over the states, the inputs and ``d["variables"]`` (names a kind adds, with
+        ``d["expressions"]`` the expressions it converts)."""
+        if "algebra" not in self.cache:
+            exprs = [*self.system.dynamics, *self.d["outputs"], *self.d.get("expressions", ())]
+            if self.d["determinant"] is not None:
+                exprs.append(self.d["determinant"])
+            params = evaluate_parameters(self.system.parameters)
+            names = (*self.system.states, *self.system.inputs, *self.d.get("variables", ()))
+            self.cache["algebra"] = Algebra(names, params, exprs)
+        alg: Algebra = self.cache["algebra"]
+        return alg
+
+    def fields(self) -> tuple[list[Quo], list[list[Quo]]]:
+        """f0 = f at u = 0 and g_j = ∂f/∂u_j (checked constant in u by ``control_affine``)."""
+        if "fields" not in self.cache:
+            alg, n = self.algebra(), self.n
+            f = [alg.convert(e) for e in self.system.dynamics]
+            g = [[alg.derivative(fi, n + j) for fi in f] for j in range(len(self.system.inputs))]
+            us = [alg.q(alg.x(n + j)) for j in range(len(self.system.inputs))]
+            f0 = [alg.add(fi, alg.neg(alg.sum(alg.mul(g[j][i], u) for j, u in enumerate(us))))
+                  for i, fi in enumerate(f)]
+            self.cache["fields"] = (f0, g)
+        out: tuple[list[Quo], list[list[Quo]]] = self.cache["fields"]
+        return out
+
+    def lie_f0(self, i: int, k: int) -> Quo:
+        """L_{f0}^k h_i."""
+        key = f"L {i} {k}"
+        if key not in self.cache:
+            alg = self.algebra()
+            if k == 0:
+                self.cache[key] = alg.convert(self.d["outputs"][i])
+            else:
+                f0 = self.fields()[0]
+                self.cache[key] = alg.sum(alg.mul(alg.derivative(self.lie_f0(i, k - 1), s), f0[s])
+                                          for s in range(self.n))
+        q: Quo = self.cache[key]
+        return q
+
+    def lie_g(self, i: int, j: int, k: int) -> Quo:
+        """L_{g_j}L_{f0}^k h_i."""
+        alg, g = self.algebra(), self.fields()[1]
+        h = self.lie_f0(i, k)
+        return alg.sum(alg.mul(alg.derivative(h, s), g[j][s]) for s in range(self.n))
+
+    def decoupling(self) -> list[list[Quo]]:
+        if "A" not in self.cache:
+            r = self.d["relative_degree"]
+            self.cache["A"] = [[self.lie_g(i, j, r[i] - 1) for j in range(len(self.system.inputs))]
+                               for i in range(len(r))]
+        a: list[list[Quo]] = self.cache["A"]
+        return a
+
+    def point(self) -> list[Value]:
+        """The algebra's generators at the instantiation's point (every other variable 0)."""
+        alg = self.algebra()
+        values = [self.d["point"][x] for x in self.system.states] + [fmpq(0)] * (len(alg.states) - self.n)
+        return alg.point(values)
+
+    def value(self, q: Quo, point: Sequence[Value]) -> Value:
+        """q at ``point`` (from :meth:`point`): exact, or a ball."""
+        alg = self.algebra()
+        return nb.div(alg.value(q[0], point), alg.value(q[1], point))
+
+
+def control_affine(st: Instance) -> tuple[str, str]:
+    alg, n, m = st.algebra(), st.n, len(st.system.inputs)
+    if not m:
+        raise reject("the system has no input")
+    g = st.fields()[1]
+    for j in range(m):
+        for k in range(m):
+            for i in range(n):
+                identity(alg, alg.derivative(g[j][i], n + k), f"∂²f_{i + 1}/∂u_{j + 1}∂u_{k + 1} ≡ 0")
+    for i, h in enumerate(st.d["outputs"]):
+        q = alg.convert(h)
+        for k in range(m):
+            identity(alg, alg.derivative(q, n + k), f"∂h_{i + 1}/∂u_{k + 1} ≡ 0")
+    return "exact", f"f = f0(x) + Σ g_j(x)·u_j exactly ({m} input(s)), and the outputs do not depend on u"
+
+
+def lower_orders(st: Instance) -> tuple[str, str]:
+    alg, r = st.algebra(), st.d["relative_degree"]
+    for i, ri in enumerate(r):
+        for k in range(ri - 1):
+            for j in range(len(st.system.inputs)):
+                identity(alg, st.lie_g(i, j, k), f"L_g{j + 1} L_f0^{k} h_{i + 1} ≡ 0")
+        zero = [alg.zero(q) for q in st.decoupling()[i]]
+        if all(z is True for z in zero):
+            raise reject(f"row {i + 1} of A (L_g L_f0^{ri - 1} h_{i + 1}) is identically 0: r_{i + 1} = {ri} "
+                         "is not the relative degree of that output")
+        if False not in zero:
+            raise undecided(f"row {i + 1} of A is not proved not identically 0")
+    return "exact", ("L_{g_j} L_{f0}^k h_i ≡ 0 for every j and k < r_i − 1 (exact identities), and no row "
+                     "of A is identically 0")
+
+
+def defined_at_point(st: Instance) -> None:
+    """Reject (exactly 0) or leave undecided (a ball holding 0) unless every denominator written in f, the
+    outputs, D and the kind's expressions is non-zero at the point: the written expressions, not their
+    reduced quotients (x/x is undefined at 0, and sin(2x) − 2·sin(x)·cos(x) is 0 everywhere)."""
+    alg = st.algebra()
+    determinant = [] if st.d["determinant"] is None else [st.d["determinant"]]
+    for e in [*st.system.dynamics, *st.d["outputs"], *determinant, *st.d.get("expressions", ())]:
+        alg.convert(e)
+    point = st.point()
+    for den in alg.dens:
+        v = alg.value(den, point)
+        if nb.sign(v) == 0:
+            raise reject(f"the denominator {alg.show(den)} is 0 at the point: the expressions are not "
+                         "defined there")
+        if nb.sign(v) is None:
+            raise undecided(f"the denominator {alg.show(den)} is not proved non-zero at the point "
+                            f"({nb.show(v)})")
+
+
+def rank_at_point(st: Instance) -> tuple[str, str]:
+    defined_at_point(st)
+    alg, a, rank = st.algebra(), st.decoupling(), st.d["rank"]
+    if not 0 <= rank <= min(len(a), len(a[0])):
+        raise reject(f"rank {rank} is not between 0 and {min(len(a), len(a[0]))}")
+    if rank == 0:
+        return "exact", "rank ≥ 0 at the point (nothing to show)"
+    point = st.point()
+    for rows, cols in minors(a, rank):
+        v = st.value(det(alg, submatrix(a, rows, cols)), point)
+        if nb.sign(v) not in (0, None):
+            where = ", ".join(f"{x} = {number(st.d['point'][x])}" for x in st.system.states)
+            return ob.method_of([v]), (f"the minor of rows {[i + 1 for i in rows]}, columns "
+                                       f"{[j + 1 for j in cols]} of A is {nb.show(v)} ≠ 0 at {where}")
+    raise undecided(f"no {rank}×{rank} minor of A is proved non-zero at the point")
+
+
+def determinant(st: Instance) -> tuple[str, str]:
+    alg, a, d = st.algebra(), st.decoupling(), st.d["determinant"]
+    if d is None:
+        if len(a) == len(a[0]) and st.d["rank"] == len(a):
+            raise reject("A is square and of full rank at the point: its determinant must be given")
+        return "exact", "no determinant claimed (A is not square or not of full rank)"
+    if len(a) != len(a[0]):
+        raise reject("a determinant is claimed, but A is not square")
+    identity(alg, alg.add(det(alg, a), alg.neg(alg.convert(d))), "det A(x) ≡ D(x)")
+    return "exact", f"det A(x) ≡ D(x) = {st.d['determinant_text']} (exact identity)"
+
+
+def constant_determinant(st: Instance) -> bool:
+    """Whether the instantiation's D is a constant."""
+    n, d = st.algebra().convert(st.d["determinant"])
+    return bool(n.is_constant() and d.is_constant())
+
+
+def has_poles(st: Instance) -> bool:
+    """Whether an expression as written (f, the outputs, D, and a kind's own: a law, ψ, a witness) divides by
+    a non-constant denominator, so that a statement over the states holds only where they are defined
+    (each is converted here: the statement does not depend on which obligations ran)."""
+    alg = st.algebra()
+    determinant = [] if st.d["determinant"] is None else [st.d["determinant"]]
+    for e in [*st.system.dynamics, *st.d["outputs"], *determinant, *st.d.get("expressions", ())]:
+        alg.convert(e)
+    return bool(alg.dens)
+
+
+def where_defined(st: Instance, joiner: str) -> tuple[str, str]:
+    """``joiner`` + "(the expressions are) defined" as a (short, long) pair when the expressions have a pole,
+    else empty: "at every state" + where_defined(st, " where")."""
+    return (f"{joiner} {DEFINED.short}", f"{joiner} {DEFINED.long}") if has_poles(st) else ("", "")
+
+
+def regular_set(st: Instance) -> tuple[str, str]:
+    """Where the verified det A ≡ D is not 0, as a scope (short, long): every state when D is a (non-zero)
+    constant, and only where the expressions are defined when one has a denominator that is not a
+    constant."""
+    text = st.d["determinant_text"]
+    if constant_determinant(st):
+        short, long = where_defined(st, " where")
+        return f"at every state{short}", f"at every state{long} (det A(x) ≡ {text})"
+    short, long = where_defined(st, " and")
+    return f"where det A(x) ≠ 0{short}", f"at every state where det A(x) = {text} is not 0{long}"
