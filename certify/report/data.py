@@ -17,13 +17,13 @@ from typing import Any
 import numpy as np
 import sympy
 
-from certify import __version__
 from certify.document import serialize
 from certify.dsl import System
 from certify.dsl.kinds import TRUSTED
 from certify.report.source import statements
 from certify.results import CertificateResult, CheckResult
 from certify.simulate.plots import bound_plot
+from certify.version import __version__
 
 #: Why a certificate of a kind without a certified set was not simulated.
 NOT_SIMULATED = {
