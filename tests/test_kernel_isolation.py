@@ -39,3 +39,34 @@ def test_kernel_sources_import_only_stdlib_and_flint() -> None:
                 assert top in allowed, f"{source.name}:{node.lineno}: import {name}"
                 if top == "certify":
                     assert name.startswith("certify.kernel"), f"{source.name}:{node.lineno}: import {name}"
+
+
+KINDS = {"kalman", "lyapunov", "delay", "singular", "composite", "sliding", "host", "lie", "involutive",
+         "linearization"}
+REGISTRY = {"__init__", "verify"}  # the modules that dispatch to the kinds
+
+
+def _kernel_modules(node: ast.AST) -> list[str]:
+    """The kernel modules an import statement names (``certify.kernel.lie``, ``from certify.kernel import
+    lie``)."""
+    if isinstance(node, ast.Import):
+        names = [a.name for a in node.names]
+    elif isinstance(node, ast.ImportFrom) and node.module == "certify.kernel" and not node.level:
+        names = [f"certify.kernel.{a.name}" for a in node.names]
+    elif isinstance(node, ast.ImportFrom) and not node.level:
+        names = [node.module or ""]
+    else:
+        names = []
+    return [n.split(".")[2] for n in names if n.startswith("certify.kernel.")]
+
+
+def test_no_kind_imports_another_kind() -> None:
+    """A kind is built on the kernel's primitives (closedloop, controlaffine, …), never on another kind;
+    only the registry imports the kinds."""
+    kernel = Path(__file__).parent.parent / "certify" / "kernel"
+    found = [f"{source.stem} imports {module} (line {node.lineno})"
+             for source in kernel.glob("*.py") if source.stem not in REGISTRY
+             for node in ast.walk(ast.parse(source.read_text()))
+             for module in _kernel_modules(node) if module in KINDS and module != source.stem]
+    assert found == []
+    assert KINDS <= {p.stem for p in kernel.glob("*.py")}
