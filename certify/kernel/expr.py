@@ -9,7 +9,7 @@ is limited to ``MAX_DEPTH`` so that no input can exhaust the stack.
 from __future__ import annotations
 
 import re
-from collections.abc import Iterator, Mapping
+from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass
 
 from certify.kernel.errors import FormatError
@@ -204,15 +204,20 @@ def substitute(node: Expr, values: Mapping[str, Expr], sizes: dict[str, int] | N
 def _substitute(node: Expr, values: Mapping[str, Expr]) -> Expr:
     if isinstance(node, Name):
         return values.get(node.id, node)
+    return map_children(node, lambda child: _substitute(child, values))
+
+
+def map_children(node: Expr, fn: Callable[[Expr], Expr]) -> Expr:
+    """``node`` with ``fn`` applied to each direct child (a leaf is returned as it is)."""
     if isinstance(node, Neg):
-        return Neg(_substitute(node.operand, values))
+        return Neg(fn(node.operand))
     if isinstance(node, Sum):
-        return Sum(tuple((op, _substitute(e, values)) for op, e in node.terms))
+        return Sum(tuple((op, fn(e)) for op, e in node.terms))
     if isinstance(node, Prod):
-        return Prod(tuple((op, _substitute(e, values)) for op, e in node.factors))
+        return Prod(tuple((op, fn(e)) for op, e in node.factors))
     if isinstance(node, Pow):
-        return Pow(_substitute(node.base, values), _substitute(node.exponent, values))
-    return Call(node.func, _substitute(node.arg, values)) if isinstance(node, Call) else node
+        return Pow(fn(node.base), fn(node.exponent))
+    return Call(node.func, fn(node.arg)) if isinstance(node, Call) else node
 
 
 def degree(node: Expr, variables: frozenset[str]) -> int:

@@ -48,7 +48,7 @@ from certify.kernel.algebra import Algebra, Quo
 from certify.kernel.closedloop import closed_loop, identity
 from certify.kernel.errors import FormatError, Undecidable
 from certify.kernel.evaluate import evaluate, evaluate_parameters, jacobian_at
-from certify.kernel.expr import Call, Expr, Name, Neg, Pow, Prod, Sum, names
+from certify.kernel.expr import Call, Expr, Name, map_children, names
 from certify.kernel.linalg import ldlt_failing_pivot
 from certify.kernel.numbers import Value
 from certify.kernel.obligations import reject
@@ -161,7 +161,7 @@ class Instance:
                 if node.func == "sqrt" and isinstance(inner, Call) and inner.func == "abs" \
                         and self.same_as_sliding(inner.arg):
                     return Name(rt)
-            return _map(node, walk)
+            return map_children(node, walk)
         return walk(e)
 
     def rate(self, x: str) -> Quo:
@@ -171,19 +171,6 @@ class Instance:
             self.cache[key] = self.quo(self.rewritten(self.f[self.system.states.index(x)]))
         q: Quo = self.cache[key]
         return q
-
-
-def _map(node: Expr, fn: Callable[[Expr], Expr]) -> Expr:
-    """``node`` with ``fn`` applied to each direct child (the rest of the tree shared)."""
-    if isinstance(node, Neg):
-        return Neg(fn(node.operand))
-    if isinstance(node, Sum):
-        return Sum(tuple((op, fn(e)) for op, e in node.terms))
-    if isinstance(node, Prod):
-        return Prod(tuple((op, fn(e)) for op, e in node.factors))
-    if isinstance(node, Pow):
-        return Pow(fn(node.base), fn(node.exponent))
-    return Call(node.func, fn(node.arg)) if isinstance(node, Call) else node
 
 
 def _partition(st: Instance) -> tuple[str, str]:
