@@ -250,7 +250,7 @@ def test_seed_002_p_s_closed_form_solves_the_lyapunov_equation(a1, a2):
     p = _p_s_closed_form(a1, a2)
     assert _lyapunov_residual(a_s, p) == [[0, 0], [0, 0]]
     assert p[0][0] > 0 and p[0][0] * p[1][1] - 1 > 0
-    from certify.reproduce_sliding import ALPHA1, ALPHA2, p_s
+    from certify.reproduce.sliding import ALPHA1, ALPHA2, p_s
     assert p_s().subs({ALPHA1: a1, ALPHA2: a2}).tolist() == p
 
 
@@ -325,7 +325,7 @@ def _max_vdot_on_level(level: float, c: float) -> float:
 
 def test_seed_002_smc_block_p():
     assert _lyapunov_residual(A_SMC, P_SMC) == [[0, 0], [0, 0]]
-    from certify.reproduce_sliding import iss_block
+    from certify.reproduce.sliding import iss_block
     assert iss_block()[2].tolist() == P_SMC
 
 
@@ -366,7 +366,7 @@ def test_seed_002_d7_needs_the_a_of_4_34():
 def _stand_in(mu_max: Fraction | None = None):
     import sympy
 
-    from certify.reproduce_sliding import StaData
+    from certify.reproduce.sliding import StaData
     # |Δ| ≤ 1/2 + 1/5 + 1/10, |∂_eΔ·f_e| = |e2|/2 ≤ 1/2, |∂_zΔ| ≤ 1/5 on the oscillator's unit circle
     constants = {"delta": Fraction(4, 5), "delta_t": Fraction(1, 2), "delta_z": Fraction(1, 5)}
     return StaData(Fraction(3), Fraction(2), Fraction(1, 5), Fraction(1), sympy.Matrix(A_SMC),
@@ -394,7 +394,7 @@ def _hand_gains() -> tuple[float, float, float]:
 
 
 def test_seed_002_mu_conditions_against_hand_arithmetic(monkeypatch):
-    import certify.reproduce_sliding as sliding
+    import certify.reproduce.sliding as sliding
 
     monkeypatch.setattr(sliding, "sta_data", _stand_in)
     u_max, mu0, mu1 = _hand_gains()
@@ -416,7 +416,7 @@ def test_seed_002_mu_conditions_against_hand_arithmetic(monkeypatch):
 @pytest.mark.parametrize("mu_max, verdict",
                          [(Fraction(1, 20), "not_reproduced"), (Fraction(1, 5), "reproduced")])
 def test_seed_002_theorem_4_beside_the_certified_mu_max(monkeypatch, mu_max, verdict):
-    import certify.reproduce_sliding as sliding
+    import certify.reproduce.sliding as sliding
 
     monkeypatch.setattr(sliding, "sta_data", lambda: _stand_in(mu_max))
     _, _, mu1 = _hand_gains()  # ≈ 0.109: above 1/20, below 1/5
@@ -450,7 +450,7 @@ def test_seed_002_appendix_c_against_hand_facts():
 
 
 def test_seed_002_rows_say_when_a_system_file_does_not_load(tmp_path, monkeypatch):
-    import certify.reproduce_sliding as sliding
+    import certify.reproduce.sliding as sliding
 
     (tmp_path / "sta.sys").write_text("system sta\nstate x,\n")
     monkeypatch.setattr(sliding, "SYSTEMS_DIR", tmp_path)
@@ -481,7 +481,7 @@ def test_seed_002_time_scaling_and_homogeneity_degrees():
     assert _row_002("§4.2.1, (4.16)")["verdict"] == "reproduced"
     row = _row_002("appendix C, (C.8)")
     assert row["verdict"] == "reproduced" and row["recomputed"].endswith("when p = −(r + 1)κ")
-    from certify.reproduce_sliding import R, degrees, weight
+    from certify.reproduce.sliding import R, degrees, weight
     assert degrees(weight(R), weight(R + 1), True)[1] == "differs"  # p_r ≠ p_(r+1) since κ ≠ 0
 
 
@@ -512,7 +512,7 @@ def test_seed_002_d3_lacks_the_factor_s():
 
 
 def test_seed_002_reads_only_a_verified_sliding_mode_certificate(tmp_path):
-    from certify.reproduce_sliding import _verified
+    from certify.reproduce.sliding import _verified
 
     assert _verified(tmp_path / "sta.cert.json") == (None, "sta.cert.json is not generated yet")
     (tmp_path / "bad.cert.json").write_text("{")
@@ -548,7 +548,7 @@ def _hand_gains_from(constants: dict[str, float], level: float) -> tuple[float, 
 
 
 def test_seed_002_theorem_4_with_sta_s_verified_certificate(tmp_path, monkeypatch):
-    import certify.reproduce_sliding as sliding
+    import certify.reproduce.sliding as sliding
 
     root = Path(__file__).resolve().parents[1]
     proc = subprocess.run([sys.executable, "-m", "certify.cli", "check", str(root / "systems" / "sta.sys"),

@@ -1,4 +1,4 @@
-"""Seed 002 §3.3 rows of ``certify reproduce`` (certify.reproduce_crane): each verdict against a hand
+"""Seed 002 §3.3 rows of ``certify reproduce`` (certify.reproduce.crane): each verdict against a hand
 derivation, and the exact checks shown to fail on a model or a formula that is wrong."""
 
 from __future__ import annotations
@@ -8,7 +8,7 @@ from pathlib import Path
 
 import sympy
 
-from certify import reproduce_crane as crane
+from certify.reproduce import crane
 
 SYSTEMS = Path(__file__).resolve().parent.parent / "systems"
 PROOF = SYSTEMS.parent / "proofs" / "crane.cert.json"

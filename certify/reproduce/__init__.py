@@ -21,11 +21,10 @@ from typing import Any
 
 from flint import arb, fmpq, fmpq_mat
 
-from certify import reproduce_crane as crane
-from certify import reproduce_sliding as sliding
 from certify.dsl import parse
 from certify.kernel import numbers as nb
 from certify.pipeline import check
+from certify.reproduce import crane, sliding
 from certify.results import VERIFIED, CertificateResult
 
 SEED_000, SEED_001, SEED_002 = "seed 000", "seed 001", "seed 002"
@@ -416,7 +415,7 @@ SEED_001_PUBLISHED = [
 
 
 #: Seed 002 §3.3 and its MATLAB script: the crane's relative degree, dynamic extension and linear designs,
-#: from systems/crane.sys's certificates and the model (:mod:`certify.reproduce_crane`).
+#: from systems/crane.sys's certificates and the model (:mod:`certify.reproduce.crane`).
 SEED_002_CRANE = [
     Claim(SEED_002, "§3.3.2, script (3.2), crane.sys", "vector relative degree of the load position y",
           "[2, 2, 2]", sliding.row(crane.relative_degree_row)),
@@ -440,7 +439,7 @@ SEED_002_CRANE = [
 ]
 
 #: Seed 002 §4 and its appendices C and D: the formulas of the sliding-mode theorems, recomputed from their
-#: definitions by :mod:`certify.reproduce_sliding` on systems/smc_dynamic.sys and systems/sta.sys.
+#: definitions by :mod:`certify.reproduce.sliding` on systems/smc_dynamic.sys and systems/sta.sys.
 SEED_002_PUBLISHED = [
     Claim(SEED_002, "§4.2.3, (4.29)", "P_s solves A_sᵀP_s + P_sA_s = −I with p12 = −1, α1, α2 > 0",
           "p12 = −1", sliding.row(sliding.p_s_row)),

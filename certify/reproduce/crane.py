@@ -21,7 +21,7 @@ from certify.dsl import load, to_kernel
 from certify.generators.relative_degree import orders, output_instance
 from certify.kernel import lie, linearization
 from certify.kernel import schema as sc
-from certify.reproduce_sliding import SYSTEMS_DIR, _verified
+from certify.reproduce.sliding import SYSTEMS_DIR, _verified
 
 if TYPE_CHECKING:
     from certify.reproduce import Outcome

@@ -31,7 +31,7 @@ from certify.results import VERIFIED
 if TYPE_CHECKING:
     from certify.reproduce import Evaluate, Outcome
 
-SYSTEMS_DIR = Path(__file__).resolve().parents[1] / "systems"
+SYSTEMS_DIR = Path(__file__).resolve().parents[2] / "systems"
 #: sta.sys's certificate, read (and re-checked by the kernel) for Theorem 4's constants once generated.
 STA_PROOF = SYSTEMS_DIR.parent / "proofs" / "sta.cert.json"
 HOST_PROOF = SYSTEMS_DIR.parent / "proofs" / "host_r2.cert.json"
