@@ -14,7 +14,9 @@ import pytest
 
 import certify.report
 from certify.report import render_html, render_pdf, write_reports
-from certify.report.model import build_view, expression_segments, report_name, value_view
+from certify.report.model import build_view, report_name
+from certify.report.text import expression_segments
+from certify.report.values import value_view
 
 HOSTILE_TYPST = 'Evil #set text(red) $x^2$ *bold* _em_ ] [ \\ `raw` @ref <lbl> // c /* d'
 

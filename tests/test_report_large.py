@@ -10,7 +10,7 @@ from test_report import kalman_report, parse, pdf_text, squeeze
 
 from certify.report import render_html, render_pdf
 from certify.report.cover import LEAF_COLOURS, cover_view
-from certify.report.model import MAX_INLINE_ITEMS, value_view
+from certify.report.values import MAX_INLINE_ITEMS, value_view
 
 
 def full_tree(depth: int, labels: tuple[str, ...] = ("decrease", "outside", "linear")) -> Any:

@@ -50,8 +50,8 @@
   pairs.map(((name, segs)) => mono(name + " = " + expr(segs))).join(", ")
 }
 
-// Generic values: scalar, matrix, list, mapping, cover (see model.py). Their nesting is bounded by
-// model.py (MAX_NESTING), so no recursion here grows with the data.
+// Generic values: scalar, matrix, list, mapping, cover (see values.py). Their nesting is bounded by
+// values.py (MAX_NESTING), so no recursion here grows with the data.
 #let more(n, what: "items") = if n != "0" { nothing(s: " … and " + n + " more " + what + " in the certificate file") }
 #let note(s) = text(size: 7.5pt, fill: muted, s)
 #let matrix(v) = {
@@ -152,7 +152,7 @@
   } else { mono(v.text) }
 }
 
-// Plots: cleaned SVG text (model.py's clean_svg) rendered as an image; the title is typst text.
+// Plots: cleaned SVG text (svg.py's clean_svg) rendered as an image; the title is typst text.
 #let plot-cell(p) = block(breakable: false, width: 100%, {
   if p.ok { image(bytes(p.svg), format: "svg", width: 100%) } else {
     nothing(s: "plot omitted: not an admissible SVG image")
