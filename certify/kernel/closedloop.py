@@ -6,7 +6,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from functools import partial
+from functools import cached_property, partial
 from typing import Any
 
 from flint import fmpq
@@ -57,11 +57,13 @@ class ClosedLoop:
     def n(self) -> int:
         return len(self.system.states)
 
+    @cached_property
+    def _point(self) -> dict[str, Value]:
+        return point(self.system, self.d["equilibrium"])
+
     def env(self) -> dict[str, Value]:
         """Parameters, and the states (and inputs) at x*."""
-        if "env" not in self.cache:
-            self.cache["env"] = point(self.system, self.d["equilibrium"])
-        return dict(self.cache["env"])
+        return dict(self._point)
 
     def params(self) -> dict[str, Value]:
         env = self.env()
@@ -78,31 +80,38 @@ class ClosedLoop:
         return substitute(x, {s: values[self.system.states.index(s)] for s in self.d["decrease"][0]},
                           self.cache.setdefault("sizes", {}))
 
+    @cached_property
     def algebra(self) -> Algebra:
-        if "algebra" not in self.cache:
-            params = self.params()  # first: an unknown equilibrium is a FormatError there
-            exprs = list(self.f) + [e for k in ("V", "Vdot") if k in self.d for e in [self.d[k]]]
-            exprs += [e for row in self.d.get("V_form", []) for e in row] + list(self.d.get("S_atoms", []))
-            if "invariance" in self.d:
-                exprs += [self.substituted(e) for row in self.d["invariance"][0] for e in row]
-                exprs += [self.substituted(f) for f, x in zip(self.f, self.system.states, strict=True)
-                          if x in self.d["decrease"][0]]
-            self.cache["algebra"] = Algebra(self.system.states, params, exprs)
-        alg: Algebra = self.cache["algebra"]
-        return alg
+        """The exact algebra of f_cl and the instantiation's expressions."""
+        params = self.params()  # first: an unknown equilibrium is a FormatError there
+        exprs = list(self.f) + [e for k in ("V", "Vdot") if k in self.d for e in [self.d[k]]]
+        exprs += [e for row in self.d.get("V_form", []) for e in row] + list(self.d.get("S_atoms", []))
+        if "invariance" in self.d:
+            exprs += [self.substituted(e) for row in self.d["invariance"][0] for e in row]
+            exprs += [self.substituted(f) for f, x in zip(self.f, self.system.states, strict=True)
+                      if x in self.d["decrease"][0]]
+        return Algebra(self.system.states, params, exprs)
 
     def quo(self, e: Expr) -> Quo:
-        return self.algebra().convert(e)
+        return self.algebra.convert(e)
 
     def shift(self, x: str) -> Quo:
         """x − x* of one state, in the algebra."""
-        alg, j = self.algebra(), self.system.states.index(x)
+        alg, j = self.algebra, self.system.states.index(x)
         return alg.q(alg.x(j) - alg.const(self.xstar()[j]))
 
     def quadratic(self, states: Sequence[str], m: Callable[[int, int], Quo]) -> Quo:
         """Σ m(i, j)·wᵢ·wⱼ with w = x − x* over ``states``."""
-        alg, w = self.algebra(), [self.shift(s) for s in states]
+        alg, w = self.algebra, [self.shift(s) for s in states]
         return alg.sum(alg.mul(m(i, j), alg.mul(wi, wj)) for i, wi in enumerate(w) for j, wj in enumerate(w))
+
+    @cached_property
+    def jacobian(self) -> list[list[Value]]:
+        """∂f_cl/∂x at x* (forward mode), a ball made exact where its atoms cancel."""
+        def derivative(i: int, j: int) -> Quo:
+            return self.algebra.derivative(self.quo(self.f[i]), j)
+        return [[exactly_at_xstar(self, v, partial(derivative, i, j)) for j, v in enumerate(row)]
+                for i, row in enumerate(jacobian_at(self.f, self.env(), self.system.states))]
 
 
 def identity(alg: Algebra, residual: Quo, what: str) -> None:
@@ -140,15 +149,4 @@ def check_equilibrium(c: ClosedLoop) -> tuple[str, str]:
 
 def exactly_at_xstar(c: ClosedLoop, v: Value, q: Callable[[], Quo]) -> Value:
     """:func:`~certify.kernel.equilibrium.exactly` at x*."""
-    return exactly(c.algebra(), c.xstar(), v, q)
-
-
-def jacobian(c: ClosedLoop) -> list[list[Value]]:
-    """∂f_cl/∂x at x* (forward mode), a ball made exact where its atoms cancel."""
-    if "jacobian" not in c.cache:
-        def derivative(i: int, j: int) -> Quo:
-            return c.algebra().derivative(c.quo(c.f[i]), j)
-        c.cache["jacobian"] = [[exactly_at_xstar(c, v, partial(derivative, i, j)) for j, v in enumerate(row)]
-                               for i, row in enumerate(jacobian_at(c.f, c.env(), c.system.states))]
-    jac: list[list[Value]] = c.cache["jacobian"]
-    return jac
+    return exactly(c.algebra, c.xstar(), v, q)

@@ -39,7 +39,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
-from functools import partial
+from functools import cached_property, partial
 from typing import Any
 
 from flint import arb, arb_mat, fmpq, fmpq_mat
@@ -100,15 +100,13 @@ class Instance:
         return [[self.on_manifold(e) for e in row] for row in rows] if self.mean_value("R") and key == "F" \
             else rows
 
+    @cached_property
     def algebra(self) -> Algebra:
-        if "algebra" not in self.cache:
-            exprs = list(self.c.f) + self.d["error"] + [e for row in self.d["F"] for e in row]
-            exprs += [e for k in "RS" if not self.mean_value(k) for row in self.d[k] for e in row]
-            if self.d["manifold"] is not None:
-                exprs = exprs + [self.on_manifold(e) for e in exprs]
-            self.cache["algebra"] = Algebra(self.states, self.c.params(), exprs)
-        alg: Algebra = self.cache["algebra"]
-        return alg
+        exprs = list(self.c.f) + self.d["error"] + [e for row in self.d["F"] for e in row]
+        exprs += [e for k in "RS" if not self.mean_value(k) for row in self.d[k] for e in row]
+        if self.d["manifold"] is not None:
+            exprs = exprs + [self.on_manifold(e) for e in exprs]
+        return Algebra(self.states, self.c.params(), exprs)
 
     def box(self) -> covers.Box:
         name, system = self.d["region"], self.c.system
@@ -136,7 +134,7 @@ def _error_vanishes(st: Instance) -> tuple[str, str]:
     method = ob.vanish([f"q_{i + 1}" for i in range(len(values))], values, "x*")
     if st.d["manifold"] is None:
         return method, "q(x*, z*) = 0: the equilibrium is on the slow manifold"
-    alg = st.algebra()
+    alg = st.algebra
     for k, e in enumerate(st.d["error"]):
         identity(alg, alg.convert(st.on_manifold(e)), f"q_{k + 1}(x, h(x)) ≡ 0")
     return method, "q(x*, z*) = 0, and q(x, h(x)) ≡ 0 on the declared manifold z = h(x) (exact)"
@@ -147,7 +145,7 @@ def _p_positive_definite(st: Instance) -> tuple[str, str]:
 
 
 def _quos(st: Instance, rows: list[list[Expr]]) -> list[list[Quo]]:
-    alg = st.algebra()
+    alg = st.algebra
     return [[alg.convert(e) for e in row] for row in rows]
 
 
@@ -156,7 +154,7 @@ def _combination(alg: Algebra, m: list[list[Quo]], v: list[Quo]) -> list[Quo]:
 
 
 def _slow_identity(st: Instance) -> tuple[str, str]:
-    alg, xs = st.algebra(), st.c.xstar()
+    alg, xs = st.algebra, st.c.xstar()
     p = [alg.q(alg.x(j) - alg.const(xs[j])) for j in st.slow]
     fp = _combination(alg, _quos(st, st.factor("F")), p)
     if st.mean_value("R"):
@@ -174,7 +172,7 @@ def _slow_identity(st: Instance) -> tuple[str, str]:
 
 
 def _fast_identity(st: Instance) -> tuple[str, str]:
-    alg = st.algebra()
+    alg = st.algebra
     q = [alg.convert(e) for e in st.d["error"]]
     if st.mean_value("S"):
         for j in st.fast:

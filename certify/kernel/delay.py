@@ -14,7 +14,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from functools import partial
+from functools import cached_property, partial
 from typing import Any
 
 from flint import acb, arb, fmpq, fmpq_mat, fmpq_poly
@@ -102,20 +102,18 @@ class _D:
     margin: tuple[fmpq, fmpq] | None
     cache: dict[str, Any] = field(default_factory=dict)
 
+    @cached_property
     def linear(self) -> dict[str, list[list[nb.Value]]]:
         """The kernel's A, B, K at x*."""
-        if "linear" not in self.cache:
-            s, n = self.system, len(self.system.states)
-            env = point(s, self.eq)
-            jac = jacobian_at(s.dynamics, env, s.states + s.inputs)
-            k = jacobian_at([s.feedback[s.inputs[0]]], env, s.states)
-            self.cache["linear"] = {"A": [r[:n] for r in jac], "B": [r[n:] for r in jac], "K": k}
-        out: dict[str, list[list[nb.Value]]] = self.cache["linear"]
-        return out
+        s, n = self.system, len(self.system.states)
+        env = point(s, self.eq)
+        jac = jacobian_at(s.dynamics, env, s.states + s.inputs)
+        k = jacobian_at([s.feedback[s.inputs[0]]], env, s.states)
+        return {"A": [r[:n] for r in jac], "B": [r[n:] for r in jac], "K": k}
 
     def polynomials(self) -> tuple[fmpq_poly, fmpq_poly]:
         """p and q (inconclusive when A, B or K is irrational)."""
-        mats = matrices(*self.linear().values())
+        mats = matrices(*self.linear.values())
         if not all(isinstance(m, fmpq_mat) for m in mats):
             raise undecided("needs rational A, B and K, but the linearization has irrational entries")
         a, b, k = mats
@@ -137,7 +135,7 @@ def _equilibrium(st: _D) -> tuple[str, str]:
 
 
 def _linearization(st: _D) -> tuple[str, str]:
-    methods = {ob.compare(label, mine, st.given[label]) for label, mine in st.linear().items()}
+    methods = {ob.compare(label, mine, st.given[label]) for label, mine in st.linear.items()}
     return ("exact" if methods == {"exact"} else "rigorous"), (
         "∂f/∂x, ∂f/∂u and ∂k/∂x at x*, recomputed by forward-mode differentiation, match A, B and K")
 

@@ -37,7 +37,7 @@ import itertools
 import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
-from functools import partial
+from functools import cached_property, partial
 from typing import Any
 
 from flint import fmpq, fmpq_mpoly
@@ -94,11 +94,9 @@ class Instance:
     def r(self) -> int:
         return len(self.d["chain"])
 
+    @cached_property
     def params(self) -> dict[str, Value]:
-        if "params" not in self.cache:
-            self.cache["params"] = evaluate_parameters(self.system.parameters)
-        params: dict[str, Value] = self.cache["params"]
-        return params
+        return evaluate_parameters(self.system.parameters)
 
     def rate(self, x: str) -> Expr:
         return self.f[self.system.states.index(x)]
@@ -113,7 +111,7 @@ class Instance:
                 for e in exprs:
                     for node in nodes(e):
                         if isinstance(node, Pow) and _is_abs_of(node.base, z):
-                            dens.append(int(_exponent(node, self.params()).q))
+                            dens.append(int(_exponent(node, self.params).q))
                         elif isinstance(node, Call) and node.func == "sqrt" and _is_abs_of(node.arg, z):
                             dens.append(2)
                 out.append(math.lcm(*dens))
@@ -151,7 +149,7 @@ class _Rewriter:
 
     def __init__(self, st: Instance, o: Orthant, zero: Sequence[int] = (),
                  sigma: tuple[int, ...] | None = None) -> None:
-        self.st, self.o, self.params, self.zero = st, o, st.params(), {st.d["chain"][j] for j in zero}
+        self.st, self.o, self.params, self.zero = st, o, st.params, {st.d["chain"][j] for j in zero}
         s = o.sigma if sigma is None else sigma
         self.z = {z: (s[i], st.t_names()[i], st.powers()[i]) for i, z in enumerate(st.d["chain"])}
 
@@ -275,7 +273,7 @@ def _rewritten(st: Instance, o: Orthant, key: str, e: Expr) -> Expr:
 
 def _algebra(st: Instance, o: Orthant, exprs: Sequence[Expr]) -> Algebra:
     variables = [*st.t_names(), st.d["integral"], *(f"atom{i}_" for i in range(len(o.atoms)))]
-    return Algebra(variables, st.params(), list(exprs))
+    return Algebra(variables, st.params, list(exprs))
 
 
 def _rewrite_all(st: Instance, o: Orthant) -> dict[str, Expr]:
@@ -544,7 +542,7 @@ def _monotone(v: Value, q: fmpq) -> Value:
 
 
 def _point_env(st: Instance, t: Sequence[Value]) -> dict[str, Value]:
-    return {**st.params(), **dict(zip(st.t_names(), t, strict=True)), st.d["integral"]: fmpq(0)}
+    return {**st.params, **dict(zip(st.t_names(), t, strict=True)), st.d["integral"]: fmpq(0)}
 
 
 def _v1_ball(st: Instance, o: Orthant, t: Sequence[Value]) -> Value:

@@ -24,7 +24,6 @@ from certify.kernel.closedloop import (
     check_equilibrium,
     closed_loop,
     identity,
-    jacobian,
     require_ordinary,
 )
 from certify.kernel.errors import FormatError
@@ -62,7 +61,7 @@ LMI_LINEAR, LMI_INDIRECT = THEOREMS["lyapunov_lmi"]
 
 
 def _linearization(c: ClosedLoop) -> tuple[str, str]:
-    return ob.compare("A", jacobian(c), c.d["A"]), ("∂f_cl/∂x at x*, recomputed by forward-mode "
+    return ob.compare("A", c.jacobian, c.d["A"]), ("∂f_cl/∂x at x*, recomputed by forward-mode "
         "differentiation, matches A (exact entries equal; interval entries contain the kernel's enclosure)")
 
 
@@ -71,7 +70,7 @@ def _p_positive_definite(c: ClosedLoop) -> tuple[str, str]:
 
 
 def _lyapunov_decrease(c: ClosedLoop) -> tuple[str, str]:
-    a, p, alpha = matrices(jacobian(c))[0], c.d["P"], c.d["decay_rate"]
+    a, p, alpha = matrices(c.jacobian)[0], c.d["P"], c.d["decay_rate"]
     if alpha < 0:  # AᵀP + PA ≺ 2|α|P allows growth: exponential stability needs α ≥ 0
         raise reject(f"decay_rate = {alpha} is not ≥ 0")
     p, q = (p, p * (2 * alpha)) if isinstance(a, fmpq_mat) else (arb_mat(p), arb_mat(p * (2 * alpha)))
@@ -84,7 +83,7 @@ def _lyapunov_decrease(c: ClosedLoop) -> tuple[str, str]:
 def _polynomials(c: ClosedLoop) -> tuple[fmpq_mpoly, list[fmpq_mpoly]]:
     """V and f_cl as polynomials with rational coefficients in the states."""
     if "polynomials" not in c.cache:
-        alg, polys = c.algebra(), []
+        alg, polys = c.algebra, []
         labels = ["V"] + [f"f_cl,{s}" for s in c.system.states]
         for label, x in zip(labels, (c.d["V"],) + c.f, strict=True):
             start = len(alg.dens)
@@ -99,7 +98,7 @@ def _polynomials(c: ClosedLoop) -> tuple[fmpq_mpoly, list[fmpq_mpoly]]:
 
 def _polynomial(c: ClosedLoop) -> tuple[str, str]:
     v, _ = _polynomials(c)
-    v0 = c.algebra().value(v, [fmpq(0)] * len(c.algebra().gens))
+    v0 = c.algebra.value(v, [fmpq(0)] * len(c.algebra.gens))
     if v0 != 0:
         raise reject(f"V(0) = {show(v0)} ≠ 0")
     for key in ("epsilon", "level"):
@@ -110,7 +109,7 @@ def _polynomial(c: ClosedLoop) -> tuple[str, str]:
 
 def _sos(c: ClosedLoop, key: str, target: fmpq_mpoly, what: str) -> str:
     """Raise unless target = zᵀQz for the basis and Gram matrix of ``key``, with Q ⪰ 0."""
-    alg, (basis, q) = c.algebra(), c.d[key]
+    alg, (basis, q) = c.algebra, c.d[key]
     residual = target - alg.gram(basis, q)
     if not residual.is_zero():
         raise reject(f"{key}: {what} − zᵀQz = {alg.show(residual)} ≠ 0 (compared coefficient by coefficient)")
@@ -126,13 +125,13 @@ def _psd(c: ClosedLoop, key: str) -> str:
 
 
 def _norm(c: ClosedLoop) -> fmpq_mpoly:
-    alg, eps = c.algebra(), fmpq(c.d["epsilon"])
+    alg, eps = c.algebra, fmpq(c.d["epsilon"])
     return sum((alg.x(j) ** 2 * eps for j in range(c.n)), alg.ctx.constant(0))
 
 
 def _vdot(c: ClosedLoop) -> fmpq_mpoly:
     v, fs = _polynomials(c)
-    alg = c.algebra()
+    alg = c.algebra
     vdot: fmpq_mpoly = alg.lie(alg.q(v), [alg.q(f) for f in fs])[0]
     return vdot
 
@@ -150,21 +149,21 @@ def _multiplier_sos(c: ClosedLoop) -> tuple[str, str]:
 
 
 def _level_decrease(c: ClosedLoop) -> tuple[str, str]:
-    alg = c.algebra()
+    alg = c.algebra
     sigma = alg.gram(*c.d["multiplier"])
     target = -_vdot(c) - _norm(c) - alg.times(sigma, c.d["level"] - _polynomials(c)[0])
     return "exact", _sos(c, "decrease", target, "−∇V·f_cl − ε‖x‖² − σ·(c − V)")
 
 
 def _v_form(c: ClosedLoop) -> tuple[str, str]:
-    alg, s = c.algebra(), c.d["V_form"]
+    alg, s = c.algebra, c.d["V_form"]
     form = c.quadratic(c.system.states, lambda i, j: alg.convert(s[i][j]))
     identity(alg, alg.add(alg.convert(c.d["V"]), alg.neg(form)), "V ≡ (x − x*)ᵀS(x)(x − x*)")
     return "exact", "V ≡ (x − x*)ᵀS(x)(x − x*) exactly (normal form modulo sin² + cos² = 1)"
 
 
 def _s_positive_definite(c: ClosedLoop) -> tuple[str, str]:
-    alg = c.algebra()
+    alg = c.algebra
     s = [[alg.convert(e) for e in row] for row in c.d["V_form"]]
     nb.charge(nb.STEP * len(alg.gens) * 2 * c.n**2)
     used = {g for row in s for q in row for p in q for g, d in enumerate(p.degrees()) if d > 0}  # in S
@@ -194,12 +193,12 @@ def _s_positive_definite(c: ClosedLoop) -> tuple[str, str]:
 
 
 def _wdw(c: ClosedLoop) -> Quo:
-    alg, (states, dm) = c.algebra(), c.d["decrease"]
+    alg, (states, dm) = c.algebra, c.d["decrease"]
     return c.quadratic(states, lambda i, j: alg.num(dm[i, j]))
 
 
 def _derivative_identity(c: ClosedLoop) -> tuple[str, str]:
-    alg, start = c.algebra(), len(c.algebra().dens)
+    alg, start = c.algebra, len(c.algebra.dens)
     v, fs = alg.convert(c.d["V"]), [alg.convert(f) for f in c.f]
     alg.defined(alg.dens[start:])
     identity(alg, alg.add(alg.lie(v, fs), _wdw(c)), "∇V·f_cl ≡ −wᵀDw")
@@ -216,7 +215,7 @@ def _d_definite(c: ClosedLoop) -> tuple[str, str]:
 
 
 def _invariance(c: ClosedLoop) -> tuple[str, str]:
-    alg, start = c.algebra(), len(c.algebra().dens)
+    alg, start = c.algebra, len(c.algebra.dens)
     (ls, km), (states, _) = c.d["invariance"], c.d["decrease"]
     others = [x for x in c.system.states if x not in states]
     wdot = [alg.convert(c.substituted(c.f[c.system.states.index(x)])) for x in states]
@@ -302,7 +301,7 @@ def _claims(c: ClosedLoop, claims: dict[str, object], path: str) -> tuple[str, s
             if claimed != actual:
                 raise reject(f"claims.degree: claimed {claimed}, but V has degree {actual}")
         if key == "Vdot":  # an expression equal to −wᵀDw wherever it is defined, and defined everywhere
-            alg = c.algebra()
+            alg = c.algebra
             start, vdot = len(alg.dens), alg.convert(c.d["Vdot"])
             alg.defined(alg.dens[start:])
             identity(alg, alg.add(vdot, _wdw(c)), "claims.Vdot ≡ −wᵀDw")
@@ -379,7 +378,7 @@ def _statement(c: ClosedLoop, theorem: str, inst: Mapping[str, object]) -> tuple
     values["alpha"] = values.pop("decay_rate", "")
     values["defined"] = ""
     if c.kind in ("lyapunov_identity", "lasalle"):  # global: say that f_cl has no pole (derivative_identity)
-        alg = c.algebra()
+        alg = c.algebra
         start = len(alg.dens)
         for e in (c.d["V"], *c.f):
             alg.convert(e)
@@ -428,6 +427,6 @@ def lie_derivative(system: Mapping[str, object], v: str) -> Quo:
     s = sc.read_system(system)
     c = ClosedLoop("sos_lyapunov", s, False, {"equilibrium": None, "V": sc.expression(v, "V", [
         name for name, _ in s.parameters] + list(s.states))}, closed_loop(s))
-    alg = c.algebra()
+    alg = c.algebra
     return alg.lie(alg.convert(c.d["V"]), [alg.convert(f) for f in c.f])
 

@@ -19,10 +19,9 @@ from flint import fmpq, fmpq_mat, fmpq_poly
 
 from certify.kernel import obligations as ob
 from certify.kernel import schema as sc
-from certify.kernel.closedloop import ClosedLoop, check_equilibrium, closed_loop, jacobian
+from certify.kernel.closedloop import ClosedLoop, check_equilibrium, closed_loop
 from certify.kernel.errors import FormatError
 from certify.kernel.linalg import charge_elimination, charge_product, matrices
-from certify.kernel.numbers import Value
 from certify.kernel.obligations import reject, undecided
 from certify.kernel.roots import (
     count_roots,
@@ -68,12 +67,9 @@ class _S:
     blocks: dict[str, list[list[sc.Number]]]
     bracket: tuple[fmpq, fmpq, str] | None
 
-    def jacobian(self) -> list[list[Value]]:
-        return jacobian(self.c)
-
     def exact(self) -> dict[str, fmpq_mat]:
         """The kernel's J, A11, A12, A21, A22 as rational matrices (inconclusive when irrational)."""
-        j = matrices(self.jacobian())[0]
+        j = matrices(self.c.jacobian)[0]
         if not isinstance(j, fmpq_mat):
             raise undecided("needs a rational linearization, but the Jacobian at x* has irrational entries")
         out = {"J": j}
@@ -87,7 +83,7 @@ class _S:
 
 
 def _linearization(st: _S) -> tuple[str, str]:
-    jac, methods = st.jacobian(), []
+    jac, methods = st.c.jacobian, []
     for label, (rows, cols) in st.parts().items():
         methods.append(ob.compare(label, [[jac[r][c] for c in cols] for r in rows], st.blocks[label]))
     return ("exact" if set(methods) == {"exact"} else "rigorous"), (

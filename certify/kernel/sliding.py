@@ -35,7 +35,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
-from functools import partial
+from functools import cached_property, partial
 from typing import Any
 
 from flint import fmpq, fmpq_mat
@@ -100,11 +100,9 @@ class Instance:
     def sta(self) -> bool:
         return bool(self.d["law"] == "super_twisting")
 
+    @cached_property
     def params(self) -> dict[str, Value]:
-        if "params" not in self.cache:
-            self.cache["params"] = evaluate_parameters(self.system.parameters)
-        params: dict[str, Value] = self.cache["params"]
-        return params
+        return evaluate_parameters(self.system.parameters)
 
     def blocks(self) -> list[Block]:
         return [*self.d["exogenous"], *self.d["iss"]]
@@ -122,29 +120,25 @@ class Instance:
             sg, rt = sg + "_", rt + "_"
         return sg, rt
 
+    @cached_property
     def algebra(self) -> Algebra:
-        if "algebra" not in self.cache:
-            self.cache["algebra"] = Algebra((*self.system.states, *self.atoms()), self.params(),
-                                            [*self.f, self.d["sliding"], self.d["perturbation"]])
-        alg: Algebra = self.cache["algebra"]
-        return alg
+        return Algebra((*self.system.states, *self.atoms()), self.params,
+                       [*self.f, self.d["sliding"], self.d["perturbation"]])
 
     def quo(self, e: Expr) -> Quo:
-        return self.algebra().convert(e)
+        return self.algebra.convert(e)
 
+    @cached_property
     def coefficients(self) -> list[fmpq]:
         """aⱼ = ∂σ/∂xⱼ, exact (σ is checked linear by ``partition``)."""
-        if "a" not in self.cache:
-            env = {**self.params(), **{x: fmpq(0) for x in self.system.states}}
-            row = jacobian_at([self.d["sliding"]], env, self.system.states)[0]
-            if not all(isinstance(a, fmpq) for a in row):
-                raise Undecidable("the coefficients of the sliding variable are not rational")
-            self.cache["a"] = row
-        a: list[fmpq] = self.cache["a"]
-        return a
+        env = {**self.params, **{x: fmpq(0) for x in self.system.states}}
+        row = jacobian_at([self.d["sliding"]], env, self.system.states)[0]
+        if not all(isinstance(a, fmpq) for a in row):
+            raise Undecidable("the coefficients of the sliding variable are not rational")
+        return [a for a in row if isinstance(a, fmpq)]
 
     def same_as_sliding(self, e: Expr) -> bool:
-        alg = self.algebra()
+        alg = self.algebra
         return alg.zero(alg.add(alg.convert(e), alg.neg(self.quo(self.d["sliding"])))) is True
 
     def rewritten(self, e: Expr) -> Expr:
@@ -178,7 +172,7 @@ def _partition(st: Instance) -> tuple[str, str]:
     missing = [u for u in s.inputs if u not in s.feedback]
     if missing:
         raise reject(f"input(s) {missing} have no feedback law, so there is no closed loop")
-    alg, a = st.algebra(), st.coefficients()
+    alg, a = st.algebra, st.coefficients
     linear = alg.sum(alg.mul(alg.num(aj), alg.q(alg.x(j))) for j, aj in enumerate(a))
     identity(alg, alg.add(st.quo(d["sliding"]), alg.neg(linear)), "σ(x) ≡ Σ aⱼxⱼ (a linear sliding variable)")
     zs, v = d["state"], d["integral"]
@@ -198,7 +192,7 @@ def _partition(st: Instance) -> tuple[str, str]:
 
 def _law(st: Instance) -> Quo:
     """The right-hand side the law must give ṡ: −ρ·sign(s) + Δ, or −(α1/μ)·|s|^{1/2}sign(s) + βv + Δ."""
-    alg, g = st.algebra(), st.d["gains"]
+    alg, g = st.algebra, st.d["gains"]
     sg, rt = (alg.q(alg.x(len(st.system.states) + i)) for i in range(2))
     delta = st.quo(st.d["perturbation"])
     if not st.sta:
@@ -209,7 +203,7 @@ def _law(st: Instance) -> Quo:
 
 
 def _sliding_identity(st: Instance) -> tuple[str, str]:
-    alg, a = st.algebra(), st.coefficients()
+    alg, a = st.algebra, st.coefficients
     sdot = alg.sum(alg.mul(alg.num(aj), st.rate(x)) for x, aj in zip(st.system.states, a, strict=True) if aj)
     what = "ṡ ≡ −ρ·sign(s) + Δ" if not st.sta else "ṡ ≡ −(α1/μ)·|s|^{1/2}·sign(s) + β·v + Δ"
     identity(alg, alg.add(sdot, alg.neg(_law(st))), what)
@@ -217,7 +211,7 @@ def _sliding_identity(st: Instance) -> tuple[str, str]:
 
 
 def _integral_identity(st: Instance) -> tuple[str, str]:
-    alg, g = st.algebra(), st.d["gains"]
+    alg, g = st.algebra, st.d["gains"]
     sg = alg.q(alg.x(len(st.system.states)))
     target = alg.mul(alg.num(-g["alpha2"] / (2 * g["mu"] ** 2 * g["beta"])), sg)
     identity(alg, alg.add(st.rate(st.d["integral"]), alg.neg(target)), "v̇ ≡ −(α2/(2μ²β))·sign(s)")
@@ -244,7 +238,7 @@ def _block_set(st: Instance, b: Block, label: str) -> None:
 
 def _quadratic_rate(st: Instance, b: Block) -> Quo:
     """∇(yᵀPy)·f = 2·yᵀP·f_y in the algebra."""
-    alg, n = st.algebra(), len(b.states)
+    alg, n = st.algebra, len(b.states)
     ys = [alg.q(alg.x(st.system.states.index(x))) for x in b.states]
     rates = [st.rate(x) for x in b.states]
     return alg.sum(alg.mul(alg.num(2 * b.P[i, j]), alg.mul(ys[i], rates[j]))
@@ -255,12 +249,12 @@ def _exogenous(st: Instance) -> tuple[str, str]:
     for i, b in enumerate(st.d["exogenous"]):
         label = f"exogenous block {i} ({', '.join(b.states)})"
         _block_set(st, b, label)
-        identity(st.algebra(), _quadratic_rate(st, b), f"{label}: d/dt (eᵀPe) ≡ 0")
+        identity(st.algebra, _quadratic_rate(st, b), f"{label}: d/dt (eᵀPe) ≡ 0")
     return "exact", f"{len(st.d['exogenous'])} exogenous block(s): eᵀPe is conserved exactly, its set boxed"
 
 
 def _iss(st: Instance) -> tuple[str, str]:
-    alg, c = st.algebra(), st.d["level"]
+    alg, c = st.algebra, st.d["level"]
     sigma = st.quo(st.d["sliding"])
     for i, b in enumerate(st.d["iss"]):
         label = f"ISS block {i} ({', '.join(b.states)})"
@@ -336,8 +330,8 @@ def _root(s: Value) -> Value:
 def leaf_env(st: Instance, box: covers.Box) -> dict[str, Value]:
     """The parameters and every state but the integral one as balls on one box of the cover: the block
     states from their coordinates, z_s = (s − Σ_{j ≠ z_s} aⱼxⱼ)/a_{z_s}."""
-    s, a, inside = st.system, st.coefficients(), st.block_states()
-    env: dict[str, Value] = {**st.params(), **dict(zip(inside, covers.balls(box), strict=False))}
+    s, a, inside = st.system, st.coefficients, st.block_states()
+    env: dict[str, Value] = {**st.params, **dict(zip(inside, covers.balls(box), strict=False))}
     sball = covers.balls(box[len(inside):len(inside) + 1])[0]
     rest = nb.sub(sball, covers.dot([a[s.states.index(x)] for x in inside], [env[x] for x in inside]))
     env[st.d["state"]] = nb.div(rest, a[s.states.index(st.d["state"])])
@@ -346,11 +340,8 @@ def leaf_env(st: Instance, box: covers.Box) -> dict[str, Value]:
 
 def _written(st: Instance) -> dict[str, Expr]:
     """Every expression of the closed loop as written (the laws substituted), keyed by its words."""
-    if "written" not in st.cache:
-        rates = {f"the rate of {x}": f for x, f in zip(st.system.states, st.f, strict=True)}
-        st.cache["written"] = {**rates, "Δ": st.d["perturbation"], "the sliding variable": st.d["sliding"]}
-    written: dict[str, Expr] = st.cache["written"]
-    return written
+    rates = {f"the rate of {x}": f for x, f in zip(st.system.states, st.f, strict=True)}
+    return {**rates, "Δ": st.d["perturbation"], "the sliding variable": st.d["sliding"]}
 
 
 def _defined(st: Instance, box: covers.Box) -> None:
@@ -370,7 +361,7 @@ def leaf_values(st: Instance, box: covers.Box) -> dict[str, Value]:
     law R0, R1, the exogenous part of Δ̇ (``delta_t``) and each plant partial derivative of Δ
     (``delta_z <x>``)."""
     s, d = st.system, st.d
-    inside, a = st.block_states(), st.coefficients()
+    inside, a = st.block_states(), st.coefficients
     env = leaf_env(st, box)
     zs, v = d["state"], d["integral"]
     j_s = s.states.index(zs)
