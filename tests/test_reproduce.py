@@ -11,7 +11,8 @@ from pathlib import Path
 
 import pytest
 
-from certify.reproduce import CLAIMS, Printed, follows, reproduce_all
+from certify.reproduce import CLAIMS, reproduce_all
+from certify.reproduce.claim import Printed, follows
 
 SEED_001_ROWS = [r for r in reproduce_all() if r["source"].startswith("seed 001")]
 
@@ -33,9 +34,10 @@ def test_seed_000_values_match_hand_derivations():
 
 def test_a_wrong_published_number_is_reported_as_differing(monkeypatch):
     import certify.reproduce as reproduce
+    from certify.reproduce.claim import SEED_000, Claim, equal
+    from certify.reproduce.seed_000 import controllability
 
-    wrong = reproduce.Claim(reproduce.SEED_000, "Ex. 2.10", "det(C)", "1",
-                            reproduce.equal(lambda c: str(reproduce._controllability(c).det()), "1"))
+    wrong = Claim(SEED_000, "Ex. 2.10", "det(C)", "1", equal(lambda c: str(controllability(c).det()), "1"))
     monkeypatch.setattr(reproduce, "CLAIMS", [wrong])
     assert reproduce.reproduce_all()[0]["verdict"] == "differs"
 
@@ -84,7 +86,7 @@ def test_the_tolerance_rule_propagates_the_inputs_rounding():
     assert follows(lambda x: 3 * x, (Printed("0.1"),), Printed("0.6"))(None)[1] == "differs"
 
 
-# Seed 001 Table 1 (lines ~1000–1030), transcribed here independently of certify/reproduce.py:
+# Seed 001 Table 1 (lines ~1000–1030), transcribed here independently of certify/reproduce/seed_001.py:
 # α1, α2, β1, β2, γ, p*, ε*
 TABLE_1 = {
     "region 1": ("0.4030772", "0.1532493", "37.0494662", "13.8329242", "512.5024606", "0.7281392",
@@ -512,15 +514,15 @@ def test_seed_002_d3_lacks_the_factor_s():
 
 
 def test_seed_002_reads_only_a_verified_sliding_mode_certificate(tmp_path):
-    from certify.reproduce.sliding import _verified
+    from certify.reproduce.claim import verified
 
-    assert _verified(tmp_path / "sta.cert.json") == (None, "sta.cert.json is not generated yet")
+    assert verified(tmp_path / "sta.cert.json") == (None, "sta.cert.json is not generated yet")
     (tmp_path / "bad.cert.json").write_text("{")
-    cert, why = _verified(tmp_path / "bad.cert.json")
+    cert, why = verified(tmp_path / "bad.cert.json")
     assert cert is None and why.startswith("bad.cert.json: ") and "\n" not in why
     proofs = Path(__file__).resolve().parents[1] / "proofs"
     (tmp_path / "other.cert.json").write_text((proofs / "double_integrator.cert.json").read_text())
-    assert _verified(tmp_path / "other.cert.json") == (None, "other.cert.json has no verified sliding_mode "
+    assert verified(tmp_path / "other.cert.json") == (None, "other.cert.json has no verified sliding_mode "
                                                               "certificate")
 
 

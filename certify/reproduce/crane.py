@@ -4,7 +4,7 @@ recomputed from systems/crane.sys.
 The relative degrees, the decoupling matrix's rank and the extension's orders come from the crane's
 certificates (proofs/crane.cert.json) once the kernel verifies them; the one-integrator extension the script
 rejects and the rope direction (3.32) are recomputed here, the first with the kernel's exact Lie derivatives,
-the second with sympy from the model's load position. :mod:`certify.reproduce` lists the rows.
+the second with sympy from the model's load position. `CLAIMS` lists the rows.
 """
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ from __future__ import annotations
 import json
 from fractions import Fraction
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import sympy
 from flint import fmpq
@@ -21,16 +21,13 @@ from certify.dsl import load, to_kernel
 from certify.generators.relative_degree import orders, output_instance
 from certify.kernel import lie, linearization
 from certify.kernel import schema as sc
-from certify.reproduce.sliding import SYSTEMS_DIR, _verified
-
-if TYPE_CHECKING:
-    from certify.reproduce import Outcome
+from certify.reproduce.claim import SEED_002, SYSTEMS_DIR, Claim, Outcome, row, verified
 
 CRANE_PROOF = SYSTEMS_DIR.parent / "proofs" / "crane.cert.json"
 
 
 def _proof(kind: str) -> tuple[dict[str, Any] | None, str]:
-    return _verified(Path(CRANE_PROOF), kind)
+    return verified(Path(CRANE_PROOF), kind)
 
 
 def _missing(origin: str) -> Outcome:
@@ -164,12 +161,12 @@ def jacobian_row(path: Path = SYSTEMS_DIR / "crane.sys") -> Outcome:
     printed = [["0", "l*cos(beta)"], ["l*cos(beta)*cos(alpha)", "-l*sin(beta)*sin(alpha)"],
                ["l*cos(beta)*sin(alpha)", "l*sin(beta)*cos(alpha)"]]
     allowed = [*(p for p, _ in st.system.parameters), *states]
-    for i, row in enumerate(printed):
+    for i, entries in enumerate(printed):
         for j, angle in enumerate(("alpha", "beta")):
-            entry = alg.convert(sc.expression(row[j], "J_l", allowed))
+            entry = alg.convert(sc.expression(entries[j], "J_l", allowed))
             diff = alg.add(alg.derivative(st.lie_f0(i, 0), states.index(angle)), alg.neg(entry))
             if alg.zero(diff) is not True:
-                return (f"∂y_{i + 1}/∂{angle} ≠ {row[j]}", "differs",
+                return (f"∂y_{i + 1}/∂{angle} ≠ {entries[j]}", "differs",
                         "recomputed from the model's load position (the MATLAB h) in the exact algebra")
     return "J_l as printed", "reproduced", "every entry equals ∂y/∂θ of the model's load position, exactly"
 
@@ -190,3 +187,27 @@ def newton_euler_row(path: Path = SYSTEMS_DIR / "crane.sys") -> Outcome:
             "along the model's dynamics (3.35) with every input symbolic, both components of J_lᵀ(ÿ − g) "
             "are identically 0 in the exact algebra: the only force besides gravity is along the rope, i.e. "
             "along the true rope direction (−Sβ, −CβSα, CβCα) (the printed (3.32) is not orthogonal to J_l)")
+
+
+#: Seed 002 §3.3 and its MATLAB script: the crane's relative degree, dynamic extension and linear designs.
+CLAIMS = [
+    Claim(SEED_002, "§3.3.2, script (3.2), crane.sys", "vector relative degree of the load position y",
+          "[2, 2, 2]", row(relative_degree_row)),
+    Claim(SEED_002, "script (3.2), crane.sys", "decoupling matrix α(x) = L_g L_f h", "singular ∀x",
+          row(singular_row)),
+    Claim(SEED_002, "(3.28), crane.sys", "Jacobian of the load position over θ = (α, β)",
+          "J_l = [[0, lCβ], [lCβCα, −lSβSα], [lCβSα, lSβCα]]", row(jacobian_row)),
+    Claim(SEED_002, "(3.33)–(3.35), crane.sys", "the model's accelerations against Newton–Euler with the "
+          "rope force eliminated", "m·J_lᵀJ_l·θ̈ = −m·J_lᵀ·ÿ(t) + m·J_lᵀ·g",
+          row(newton_euler_row)),
+    Claim(SEED_002, "(3.32)–(3.33), crane.sys", "rope direction Q = (r_t − r_l)/‖r_t − r_l‖, QᵀJ_l = 0",
+          "Q = [Sβ, CβSα, CβCα]", row(rope_direction_row)),
+    Claim(SEED_002, "(3.36)–(3.37), crane.sys", "u3 solving ÿ3 − ν = 0", "u3 = ψ(x, ν)",
+          row(psi_row)),
+    Claim(SEED_002, "script (3.3), first step, crane.sys", "one integrator ν̇ = w3", "not enough",
+          row(one_integrator_row)),
+    Claim(SEED_002, "§3.3.2, script (3.3), crane.sys", "relative degree after ν̈ = w3", "[4, 4, 4]",
+          row(extended_row)),
+    Claim(SEED_002, "§3.2.6, script (HIGH GAIN), crane.sys", "error dynamics under K̃ = K·D⁻¹ε⁻¹, ε = 0.4",
+          "eigenvalues × 1/ε", row(high_gain_row)),
+]

@@ -1,37 +1,27 @@
 """Seed 002 §4 (sliding modes with a state-dependent perturbation) and its appendices C and D, recomputed.
 
-The rows follow :mod:`certify.reproduce`: each printed formula is a claim, recomputed from its
+The rows follow :mod:`certify.reproduce.claim`: each printed formula is a claim, recomputed from its
 definitions in exact arithmetic (sympy over symbolic gains, rationals, and ``arb`` balls only for the
 square roots and eigenvalues that are irrational), with a verdict and the reason. The numbers are those
 of ``systems/smc_dynamic.sys`` and ``systems/sta.sys``, read from their parameters: the seed's (4.19)–(4.21)
 with s = L·z1 + z2 + H·ω, ω' = G·z1 + F·ω, and the super-twisting gains α1, α2, μ; Theorem 4's gain
 bounds take δ, δ_t, δ_z, μ_max and the invariant set from sta.sys's certificate once the kernel verifies
-it (:func:`sta_data`). :mod:`certify.reproduce` lists the rows.
+it (:func:`sta_data`). `CLAIMS` lists the rows.
 """
 
 from __future__ import annotations
 
-import json
-from collections.abc import Callable
 from dataclasses import dataclass
 from fractions import Fraction
-from functools import cache
-from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from functools import cache, partial
 
 import sympy
 from flint import arb
 
 from certify.dsl import load
-from certify.errors import InputError
 from certify.kernel import numbers as nb
-from certify.kernel.errors import FormatError
-from certify.results import VERIFIED
+from certify.reproduce.claim import SEED_002, SYSTEMS_DIR, Claim, Outcome, outward, pending, row, verified
 
-if TYPE_CHECKING:
-    from certify.reproduce import Evaluate, Outcome
-
-SYSTEMS_DIR = Path(__file__).resolve().parents[2] / "systems"
 #: sta.sys's certificate, read (and re-checked by the kernel) for Theorem 4's constants once generated.
 STA_PROOF = SYSTEMS_DIR.parent / "proofs" / "sta.cert.json"
 HOST_PROOF = SYSTEMS_DIR.parent / "proofs" / "host_r2.cert.json"
@@ -48,17 +38,6 @@ def parameters(name: str) -> dict[str, Fraction]:
     return {str(k): _rational(v) for k, v in system.parameter_values().items()}
 
 
-def row(evaluate: Callable[[], Outcome]) -> Evaluate:
-    """A claim's evaluation from one of the functions below; a row computed from the system files is
-    ``not_reproduced``, with the one-line reason, if one does not load."""
-    def run(_: object) -> Outcome:
-        try:
-            return evaluate()
-        except InputError as e:
-            return "(not computed)", "not_reproduced", f"a system file does not load: {e}"
-    return run
-
-
 def _rational(x: sympy.Expr) -> Fraction:
     return Fraction(int(x.p), int(x.q))
 
@@ -69,10 +48,8 @@ def _ball(x: Fraction) -> arb:
 
 def _enclose(x: arb, digits: int = 6) -> str:
     """An outward-rounded decimal enclosure of the ball ``x`` (computed at the kernel's precision)."""
-    from certify.reproduce import _outward  # the rows' decimal format; certify.reproduce imports this module
-
     lo, hi = nb.bounds(x)
-    return _outward(Fraction(int(lo.p), int(lo.q)), Fraction(int(hi.p), int(hi.q)), digits)
+    return outward(Fraction(int(lo.p), int(lo.q)), Fraction(int(hi.p), int(hi.q)), digits)
 
 
 def lyapunov(a: sympy.Matrix) -> sympy.Matrix:
@@ -401,28 +378,11 @@ class StaData:
     origin: str
 
 
-def _verified(path: Path, kind: str = "sliding_mode") -> tuple[dict[str, Any] | None, str]:
-    """The first kernel-verified certificate of ``kind`` in the proof file ``path``, or why there is none."""
-    from certify.kernel.verify import verify_file  # the kernel only, as certify verify
-
-    if not path.is_file():
-        return None, f"{path.name} is not generated yet"
-    try:
-        verdict = verify_file(path)
-    except FormatError as e:
-        return None, f"{path.name}: {e}"
-    certificates = json.loads(path.read_text()).get("certificates", [])
-    for raw, checked in zip(certificates, verdict.certificates, strict=False):
-        if raw.get("kind") == kind and checked.verdict == VERIFIED:
-            return raw, f"{path.name}, verified by the kernel"
-    return None, f"{path.name} has no verified {kind} certificate"
-
-
 @cache
 def sta_data() -> StaData:
     """sta.sys's certificate (proofs/sta.cert.json) when the kernel verifies it, else the file's parameters
     with the stand-ins :data:`STAND_IN` and c = 1."""
-    cert, origin = _verified(STA_PROOF)
+    cert, origin = verified(STA_PROOF)
     if cert is None:
         q = parameters("sta")
         a, _, p = iss_block("sta")
@@ -605,7 +565,7 @@ def c8_row() -> Outcome:
 def host_row() -> Outcome:
     """Theorem 1 for r = 2 with the explicit pair of host_r2.sys: the constants A and d the kernel verified
     (appendix C re-derived, docs/formats.md), against (C.52)'s d = A·k_I/4."""
-    cert, origin = _verified(HOST_PROOF, "host")
+    cert, origin = verified(HOST_PROOF, "host")
     if cert is None:
         return "(not computed)", "not_reproduced", f"{origin}: the HOST certificate of host_r2.sys is needed"
     k = {key: Fraction(v) for key, v in cert["claims"].items()}
@@ -620,3 +580,62 @@ def host_row() -> Outcome:
             "(C.52)'s A·k_I/4 = "
             f"{float(k['A'] * k_i / 4):.6g} is valid too, but smaller")
     return shown, "reproduced", note
+
+
+#: Seed 002 §4 and its appendices C and D: the formulas of the sliding-mode theorems.
+CLAIMS = [
+    Claim(SEED_002, "§4.2.3, (4.29)", "P_s solves A_sᵀP_s + P_sA_s = −I with p12 = −1, α1, α2 > 0",
+          "p12 = −1", row(p_s_row)),
+    Claim(SEED_002, "§4.2.3, (4.32)–(4.33), sta.sys", "max |s| over Γ_{c,μ} = {V_μ ≤ k(c)}, "
+          "k(c) = (p11p22 − p12²)c/p22, c = 1", "|s| ≤ c",
+          row(lambda: s_max_row(Fraction(1)))),
+    *(Claim(SEED_002, "§4.2.3, (4.33), sta.sys", f"|v| over Γ_{{c,μ}} at c = {c}, μ = {mu}",
+            "|v| ≤ (1/μ)·sqrt(p11/p22)·c", row(partial(v_bound, c, mu)))
+      for c in (Fraction(1, 4), Fraction(1), Fraction(4)) for mu in (Fraction(1, 4), Fraction(1))),
+    Claim(SEED_002, "§4.2.2, (4.23), smc_dynamic.sys", "{V ≤ (ac)²} invariant while |s| ≤ c, (z1, ω) block",
+          "a = 2λmin(P)‖PB‖", row(a_min_row)),
+    Claim(SEED_002, "§4.2.3, (4.34), smc_dynamic.sys", "{V ≤ (ac)²} invariant while |s| ≤ c, (z1, ω) block",
+          "a = 2λmax^(1/2)(P)‖PB‖", row(a_max_row)),
+    Claim(SEED_002, "appendix D, (D.7)–(D.8), smc_dynamic.sys", "‖z1‖ ≤ 2‖PB‖|s| = λmax^(−1/2)(P)·a|s|",
+          "2‖PB‖ = λmax^(−1/2)(P)·a, a = 2λmin(P)‖PB‖", row(d7_row)),
+    Claim(SEED_002, "appendix D, (D.3)", "V̇0 for V0 = s²/2, ṡ = −ρ·sign(s) + Δ",
+          "V̇0 = −ρ|s| + Δ ≤ −(ρ − δ)|s|", row(d3_row)),
+    Claim(SEED_002, "§4.2.3, (4.38), sta.sys", "U_max ≥ ‖Az1 + Bz2‖ + |u0| on Φ_{c,c_ω}, independent of μ",
+          "∃ U_max", row(u_max_row)),
+    Claim(SEED_002, "§4.2.3, (4.43), sta.sys", "μ0 = (δ‖P0B0‖)⁻¹(k(c)/λmin(P_s))^(1/2), c = 1",
+          "μ0", row(mu0_row)),
+    Claim(SEED_002, "§4.2.3, Theorem 4, (4.44), sta.sys", "every μ < min(μ0, μ1) makes Λ invariant, s → 0 "
+          "in finite time", "μ < min(μ0, μ1)", row(theorem_4_row)),
+    Claim(SEED_002, "§4.2.1, (4.12)", "ẏ for y(t) = D_λz(t/λ), u_λ(t) = u(t/λ), Δ_λ(t) = Δ(t/λ), r = 3",
+          "ẏ = J_r y + (u_λ + Δ_λ)e_r", row(time_scaling_row)),
+    Claim(SEED_002, "§4.2.1, §4.3.1", "α when p + (r + 1)κ = 0, p_i = p + (i − 1)κ",
+          "α = 1 + κ/(2p_(r+1)) = 1/2", row(alpha_row)),
+    Claim(SEED_002, "§4.2.1", "degree of ∂_rV1 (V1 of degree 2p_(r+1))", "p + (r + 1)κ",
+          row(dv1_degree_row)),
+    Claim(SEED_002, "§4.2.1, (4.16)", "degree of |∂_ξW| beside that of W^(2/3) (W of degree 3p_(r+1))",
+          "3p_(r+1) − p_(r+1) = 2p_(r+1)", row(xi_degree_row)),
+    Claim(SEED_002, "appendix C, (C.8)", "degree of W = V^(2−α) − A·z_r·ξ, α = 1/2",
+          "2(2 − α)p_(r+1) = p_r + p_(r+1)", row(c8_row)),
+    Claim(SEED_002, "§4.3.1, Theorem 5, (4.60)", "k_P ≥ 1 ensures a positive bound μ ≤ 1 + ξ_max·δ̄/((k_p − 1)"
+          "V_Umax), V_Umax = −max|∂_rV1·u0|", "k_P ≥ 1", row(host_gain_row)),
+    Claim(SEED_002, "appendix C, (C.9)", "the terms of Ẇ from −A·z_r·ξ",
+          "−A·k_p·u0·ξ + A·k_I·ξ·∂_rV1 − A·k_I·ξ²/2", row(c9_row)),
+    Claim(SEED_002, "appendix C, (C.14)", "Young: −A k_p u0 ξ − A k_I ξ² ≤ A k_p² u0²/k_I − ½A k_I ξ²",
+          "true", row(c14_row)),
+    Claim(SEED_002, "appendix C, (C.22)", "A (and so d = A·k_I/4) explicitly", "A ≤ min(V_m/(2Z_m), "
+          "c·k_I·V_m^1/(2(k_p²Z_m^2 + k_I²Z_m^2)), c/(2k_I))",
+          pending("needs an explicit u0 and V1 (Proposition 1 only asserts they exist), whose extrema V_m, "
+                  "Z_m, Z_m^1, Z_m^2, V_m^1 the seed does not give. Also as printed: the second bound has "
+                  "Z_m^2 twice where (C.28)–(C.29) need k_I²·Z_m^1 for the |z_r∂_rV1| term, and V_m, "
+                  "V_m^1 are minima over unit balls, which contain the origin (so they are 0): they must be "
+                  "over the unit spheres")),
+    Claim(SEED_002, "§4.2.1, Theorem 1, host_r2.sys", "W = (V1 + ξ²/2)^(2−α) − A·z_r·ξ with "
+          "Ẇ ≤ −d·W^(1/(2−α)) for a pair (u0, V1) of Proposition 1, r = 2", "A, d > 0 exist",
+          row(host_row)),
+    Claim(SEED_002, "appendix C, (C.48)", "the step (3/2)^(1/(2−α)) < 3/2 ⟹ (3/2)V ≤ (3/2)^(1/(2−α))V",
+          "(3/2)V ≤ (3/2)^(2/3)V", row(c48_row)),
+    Claim(SEED_002, "appendix C, (C.50)", "d in Ẇ ≤ −d·W^(1/(2−α)), α = 1/2", "d = 2A·k_I/3",
+          row(lambda: rate(Fraction(2, 3), "(C.50)'s d"))),
+    Claim(SEED_002, "appendix C, (C.46), (C.52)", "d in Ẇ ≤ −d·W^(1/(2−α)), α = 1/2", "d = A·k_I/4",
+          row(lambda: rate(Fraction(1, 4), "(C.52)'s d"))),
+]
