@@ -11,12 +11,12 @@ from typing import Any
 import pytest
 from flint import fmpq, fmpq_mat
 
-from certify.kernel import Undecidable, covers, system_hash, verify_document
+from certify.kernel import Undecidable, system_hash, verify_document
 from certify.kernel.algebra import Algebra
 from certify.kernel.closedloop import closed_loop
 from certify.kernel.expr import parse_expression
 from certify.kernel.linalg import ldlt_failing_pivot
-from certify.kernel.lyapunov import lie_derivative
+from certify.kernel.lyapunov import interval_leaf, lie_derivative
 from certify.kernel.obligations import Outcome
 from certify.kernel.schema import read_system
 
@@ -437,8 +437,8 @@ def adaptive_cover(doc: Doc, box: list[tuple[fmpq, fmpq]], depth: int = 0) -> An
     p = fmpq_mat([[fmpq(*map(int, (x + "/1").split("/")[:2])) for x in row] for row in cert["P"]])
     for label in ("outside", "decrease") + (("linear",) if box[0][1] - box[0][0] <= fmpq(1, 4) else ()):
         try:
-            covers.interval_leaf(label, list(box), "", closed_loop(sys), sys.states, {}, [fmpq(0)] * 2, p,
-                                 fmpq(1, 10))
+            interval_leaf(label, list(box), "", closed_loop(sys), sys.states, {}, [fmpq(0)] * 2, p,
+                          fmpq(1, 10))
             return label
         except (Outcome, Undecidable):
             pass

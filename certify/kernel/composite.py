@@ -109,14 +109,7 @@ class Instance:
         return Algebra(self.states, self.c.params(), exprs)
 
     def box(self) -> covers.Box:
-        name, system = self.d["region"], self.c.system
-        if name not in system.regions:
-            raise FormatError(f"the system has no region '{name}'")
-        bounds, params = {x: (lo, hi) for x, lo, hi in system.regions[name]}, self.c.params()
-        missing = [x for x in self.states if x not in bounds]
-        if missing:
-            raise reject(f"region '{name}' does not bound the state(s) {missing}")
-        return [(evaluate(bounds[x][0], params), evaluate(bounds[x][1], params)) for x in self.states]
+        return covers.region_box(self.c.system, self.d["region"], self.states, self.c.params())
 
 
 def _equilibrium(st: Instance) -> tuple[str, str]:
@@ -376,7 +369,6 @@ def nu_enclosures(st: Instance, box: covers.Box) -> tuple[Value, Value]:
     together)."""
     xs, d = covers.balls(box), st.d["weight"]
     env = {**st.c.params(), **dict(zip(st.states, xs, strict=True))}
-    mids: list[Value] = [arb(x.mid()) for x in xs]
     q = [evaluate(e, env) for e in st.d["error"]]
     jq = jacobian_at(st.d["error"], env, st.states)
     p, xstar = st.d["P"], st.c.xstar()
@@ -385,8 +377,7 @@ def nu_enclosures(st: Instance, box: covers.Box) -> tuple[Value, Value]:
     for i, j in enumerate(st.slow):
         pw = covers.dot([p[i, c] for c in range(p.ncols())], w)
         grad[j] = nb.add(grad[j], nb.mul(2 * (1 - d), pw))
-    offsets = [nb.sub(x, m) for x, m in zip(xs, mids, strict=True)]
-    return _nu(st, xs), nb.add(_nu(st, mids), covers.dot(grad, offsets))
+    return _nu(st, xs), covers.centred(partial(_nu, st), grad, xs)
 
 
 def face_leaf(st: Instance, label: str, box: covers.Box, path: str) -> None:
@@ -406,10 +397,9 @@ def level_box(st: Instance) -> covers.Box:
     box, xstar, p = st.box(), st.c.xstar(), st.d["P"]
     if ldlt_failing_pivot(p) is not None or not 0 < st.d["weight"] < 1:
         raise undecided("not checked: P is not positive definite, or the weight is not in (0, 1)", "exact")
-    charge_elimination(p)
-    pinv, scale = p.inv(), st.d["level"] / (1 - st.d["weight"])
+    squares = covers.extents(p, st.d["level"] / (1 - st.d["weight"]))
     for i, j in enumerate(st.slow):
-        r = nb.apply("sqrt", scale * pinv[i, i])
+        r = nb.apply("sqrt", squares[i])
         lo, hi = nb.sub(xstar[j], r), nb.add(xstar[j], r)
         gaps = ((nb.sub(lo, box[j][0]), "above the lower"), (nb.sub(box[j][1], hi), "below the upper"))
         for gap, what in gaps:

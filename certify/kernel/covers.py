@@ -1,5 +1,5 @@
-"""Covers (docs/formats.md, "Covers"): bisection trees walked, never searched; the interval checks of
-``interval_lyapunov`` on their leaf boxes."""
+"""Covers (docs/formats.md, "Covers"): bisection trees walked, never searched; the boxes they cover and the
+enclosures their leaf checks share."""
 
 from __future__ import annotations
 
@@ -9,13 +9,12 @@ from flint import arb, arb_mat, ctx, fmpq, fmpq_mat
 
 from certify.kernel import numbers as nb
 from certify.kernel.errors import FormatError, Undecidable
-from certify.kernel.evaluate import evaluate, jacobian_at
-from certify.kernel.expr import Expr
-from certify.kernel.linalg import charge_product, ldlt_failing_pivot
+from certify.kernel.evaluate import evaluate
+from certify.kernel.linalg import charge_elimination, ldlt_failing_pivot
 from certify.kernel.numbers import Value
 from certify.kernel.obligations import Outcome, reject, undecided
 from certify.kernel.obligations import method_of as ob_method
-from certify.kernel.schema import join
+from certify.kernel.schema import System, join
 
 MAX_DEPTH, MAX_LEAVES = 40, 200_000
 Box = list[tuple[Value, Value]]
@@ -153,40 +152,26 @@ def dot(u: Sequence[Value], v: Sequence[Value]) -> Value:
     return acc
 
 
-def interval_leaf(label: str, box: Box, path: str, f: Sequence[Expr], states: Sequence[str],
-                  params: Mapping[str, Value], xstar: Sequence[Value], p: fmpq_mat, level: fmpq) -> None:
-    """The check of one leaf of an ``interval_lyapunov`` cover; V = (x − x*)ᵀP(x − x*) is enclosed as the
-    sum of squares Σ dₖ(Uw)ₖ², V̇ = 2wᵀP·f both directly and in the centered (mean-value) form
-    V̇(m) + ∇V̇(box)·(box − m), m the midpoint of the box's balls, with ∇V̇ = 2P·f + 2JᵀP·w."""
-    xs = balls(box)
-    env = {**params, **dict(zip(states, xs, strict=True))}
-    w = [nb.sub(x, x0) for x, x0 in zip(xs, xstar, strict=True)]
-    n, where = len(states), f"{path}: on the box {show_box(box)}"
-    if label == "outside":
-        v = quadratic(p, w)
-        s = nb.sign(nb.sub(v, level))
-        if s is None or s <= 0:
-            raise undecided(f"{where} V ∈ {nb.show(v)} is not proved > {level}") if s is None else \
-                reject(f"{where} V ≤ {level} everywhere, so the box is not outside", "rigorous")
-    elif label == "decrease":  # enclosures of V̇/2 = wᵀP·f, and of ∇V̇/2 = P·f + JᵀP·w for the centered form
-        rows, mids = [[p[i, j] for j in range(n)] for i in range(n)], [arb(x.mid()) for x in xs]
-        fm = [evaluate(e, {**params, **dict(zip(states, mids, strict=True))}) for e in f]
-        pm = [dot(row, [nb.sub(m, x0) for m, x0 in zip(mids, xstar, strict=True)]) for row in rows]
-        df, fx = jacobian_at(f, env, states), [evaluate(e, env) for e in f]
-        pw = [dot(row, w) for row in rows]
-        grad = [nb.add(dot(rows[j], fx), dot([df[i][j] for i in range(n)], pw)) for j in range(n)]
-        offsets = [nb.sub(x, m) for x, m in zip(xs, mids, strict=True)]
-        enclosures = [dot(pw, fx), nb.add(dot(pm, fm), dot(grad, offsets))]
-        signs = [nb.sign(e) for e in enclosures]
-        if any(s is not None and s >= 0 for s in signs):
-            raise reject(f"{where} V̇ ≥ 0 everywhere", "rigorous")
-        if not any(s is not None and s < 0 for s in signs):
-            raise undecided(f"{where} V̇/2 ∈ {nb.show(enclosures[1])} is not proved < 0")
-    else:  # linear: x* in the box and J(box)ᵀP + P·J(box) ≺ 0
-        for i, (lo, hi) in enumerate(box):
-            at_most(lo, xstar[i], f"{where} lo ≤ x*_{states[i]}")
-            at_most(xstar[i], hi, f"{where} x*_{states[i]} ≤ hi")
-        jac = arb_mat([[nb.to_arb(v) for v in row] for row in jacobian_at(f, env, states)])
-        pa = arb_mat(p)
-        charge_product(jac, jac)
-        positive_definite(-(jac.transpose() * pa + pa * jac), f"{where} −(JᵀP + PJ) (J on the box)")
+def centred(at: Callable[[Sequence[Value]], Value], grad: Sequence[Value], xs: Sequence[arb]) -> Value:
+    """The centred (mean-value) form f(m) + ∇f(box)·(box − m) of f on the box of balls ``xs``, m their
+    midpoint: ``at`` evaluates f at a point, ``grad`` encloses ∇f on the box."""
+    mids: list[Value] = [arb(x.mid()) for x in xs]
+    return nb.add(at(mids), dot(grad, [nb.sub(x, m) for x, m in zip(xs, mids, strict=True)]))
+
+
+def region_box(system: System, name: str, states: Sequence[str], params: Mapping[str, Value]) -> Box:
+    """The box of the system's region ``name`` over ``states``, its bounds evaluated with ``params``."""
+    if name not in system.regions:
+        raise FormatError(f"the system has no region '{name}'")
+    bounds = {x: (lo, hi) for x, lo, hi in system.regions[name]}
+    missing = [x for x in states if x not in bounds]
+    if missing:
+        raise reject(f"region '{name}' does not bound the state(s) {missing}")
+    return [(evaluate(bounds[x][0], params), evaluate(bounds[x][1], params)) for x in states]
+
+
+def extents(p: fmpq_mat, level: fmpq) -> list[fmpq]:
+    """c·(P⁻¹)ᵢᵢ for P ≻ 0: the squared half-width of the ellipsoid {wᵀPw ≤ c} along each coordinate."""
+    charge_elimination(p)
+    inverse = p.inv()
+    return [level * inverse[i, i] for i in range(p.nrows())]

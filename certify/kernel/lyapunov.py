@@ -8,7 +8,7 @@ Gram matrices and covers are only checked.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from functools import partial
 from typing import Any
 
@@ -27,9 +27,9 @@ from certify.kernel.closedloop import (
     require_ordinary,
 )
 from certify.kernel.errors import FormatError
-from certify.kernel.evaluate import evaluate
+from certify.kernel.evaluate import evaluate, jacobian_at
 from certify.kernel.expr import Call, Expr
-from certify.kernel.linalg import charge_elimination, charge_product, ldlt_failing_pivot, matrices, rank
+from certify.kernel.linalg import charge_product, ldlt_failing_pivot, matrices, rank
 from certify.kernel.numbers import Value, show
 from certify.kernel.obligations import reject, undecided
 from certify.kernel.schema import System, join
@@ -233,14 +233,7 @@ def _invariance(c: ClosedLoop) -> tuple[str, str]:
 
 
 def _box(c: ClosedLoop) -> covers.Box:
-    name = c.d["region"]
-    if name not in c.system.regions:
-        raise FormatError(f"the system has no region '{name}'")
-    bounds, params = {x: (lo, hi) for x, lo, hi in c.system.regions[name]}, c.params()
-    missing = [x for x in c.system.states if x not in bounds]
-    if missing:
-        raise reject(f"region '{name}' does not bound the state(s) {missing}")
-    return [(evaluate(bounds[x][0], params), evaluate(bounds[x][1], params)) for x in c.system.states]
+    return covers.region_box(c.system, c.d["region"], c.system.states, c.params())
 
 
 def _definite_p(c: ClosedLoop) -> fmpq_mat:
@@ -255,13 +248,12 @@ def _level_in_region(c: ClosedLoop) -> tuple[str, str]:
     level, xs, box = c.d["level"], c.xstar(), _box(c)
     if level <= 0:
         raise reject(f"level = {level} is not > 0")
-    charge_elimination(_definite_p(c))
-    pinv = c.d["P"].inv()
+    squares = covers.extents(_definite_p(c), level)
     for i, (x, (lo, hi)) in enumerate(zip(c.system.states, box, strict=True)):
         covers.at_most(lo, xs[i], f"lo ≤ x*_{x}")
         covers.at_most(xs[i], hi, f"x*_{x} ≤ hi")
         for gap in (nb.sub(hi, xs[i]), nb.sub(xs[i], lo)):
-            covers.at_most(level * pinv[i, i], nb.power(gap, fmpq(2)), f"c·(P⁻¹)_{x}{x} ≤ (distance to the "
+            covers.at_most(squares[i], nb.power(gap, fmpq(2)), f"c·(P⁻¹)_{x}{x} ≤ (distance to the "
                            f"bound of {x})²")
     return ob.method_of(xs + [v for b in box for v in b]), (
         f"x* is in region '{c.d['region']}' and the ellipsoid {{V ≤ {level}}}, whose half-width along xᵢ is "
@@ -269,11 +261,53 @@ def _level_in_region(c: ClosedLoop) -> tuple[str, str]:
 
 
 def _cover(c: ClosedLoop) -> tuple[str, str]:
-    leaf = partial(covers.interval_leaf, f=c.f, states=c.system.states, params=c.params(), xstar=c.xstar(),
+    leaf = partial(interval_leaf, f=c.f, states=c.system.states, params=c.params(), xstar=c.xstar(),
                    p=_definite_p(c), level=c.d["level"])
     leaves = covers.walk(c.d["cover"], "cover", _box(c), ("outside", "decrease", "linear"), leaf)
     return "rigorous", (f"each of the {leaves} leaf boxes is outside {{V ≤ {c.d['level']}}}, has V̇ < 0, or "
                         "contains x* with J(box)ᵀP + P·J(box) ≺ 0 (arb): V̇ < 0 on {V ≤ c} minus x*")
+
+
+def interval_leaf(label: str, box: covers.Box, path: str, f: Sequence[Expr], states: Sequence[str],
+                  params: Mapping[str, Value], xstar: Sequence[Value], p: fmpq_mat, level: fmpq) -> None:
+    """The check of one leaf of an ``interval_lyapunov`` cover; V = (x − x*)ᵀP(x − x*) is enclosed as the
+    sum of squares Σ dₖ(Uw)ₖ², V̇ = 2wᵀP·f both directly and in the centered (mean-value) form
+    V̇(m) + ∇V̇(box)·(box − m), m the midpoint of the box's balls, with ∇V̇ = 2P·f + 2JᵀP·w."""
+    xs = covers.balls(box)
+    env = {**params, **dict(zip(states, xs, strict=True))}
+    w = [nb.sub(x, x0) for x, x0 in zip(xs, xstar, strict=True)]
+    n, where = len(states), f"{path}: on the box {covers.show_box(box)}"
+    if label == "outside":
+        v = covers.quadratic(p, w)
+        s = nb.sign(nb.sub(v, level))
+        if s is None or s <= 0:
+            raise undecided(f"{where} V ∈ {nb.show(v)} is not proved > {level}") if s is None else \
+                reject(f"{where} V ≤ {level} everywhere, so the box is not outside", "rigorous")
+    elif label == "decrease":  # enclosures of V̇/2 = wᵀP·f, and of ∇V̇/2 = P·f + JᵀP·w for the centered form
+        rows = [[p[i, j] for j in range(n)] for i in range(n)]
+
+        def half_rate(at: Sequence[Value]) -> Value:
+            fm = [evaluate(e, {**params, **dict(zip(states, at, strict=True))}) for e in f]
+            shift = [nb.sub(m, x0) for m, x0 in zip(at, xstar, strict=True)]
+            return covers.dot([covers.dot(row, shift) for row in rows], fm)
+        df, fx = jacobian_at(f, env, states), [evaluate(e, env) for e in f]
+        pw = [covers.dot(row, w) for row in rows]
+        grad = [nb.add(covers.dot(rows[j], fx), covers.dot([df[i][j] for i in range(n)], pw))
+                for j in range(n)]
+        enclosures = [covers.dot(pw, fx), covers.centred(half_rate, grad, xs)]
+        signs = [nb.sign(e) for e in enclosures]
+        if any(s is not None and s >= 0 for s in signs):
+            raise reject(f"{where} V̇ ≥ 0 everywhere", "rigorous")
+        if not any(s is not None and s < 0 for s in signs):
+            raise undecided(f"{where} V̇/2 ∈ {nb.show(enclosures[1])} is not proved < 0")
+    else:  # linear: x* in the box and J(box)ᵀP + P·J(box) ≺ 0
+        for i, (lo, hi) in enumerate(box):
+            covers.at_most(lo, xstar[i], f"{where} lo ≤ x*_{states[i]}")
+            covers.at_most(xstar[i], hi, f"{where} x*_{states[i]} ≤ hi")
+        jac = arb_mat([[nb.to_arb(v) for v in row] for row in jacobian_at(f, env, states)])
+        pa = arb_mat(p)
+        charge_product(jac, jac)
+        covers.positive_definite(-(jac.transpose() * pa + pa * jac), f"{where} −(JᵀP + PJ) (J on the box)")
 
 
 CHECKS: dict[str, Callable[[ClosedLoop], tuple[str, str]]] = {

@@ -229,11 +229,10 @@ def _block_set(st: Instance, b: Block, label: str) -> None:
     _positive(b.P, f"{label}: P is not positive definite")
     if b.level <= 0:
         raise reject(f"{label}: the level {b.level} is not positive")
-    inverse = b.P.inv()
-    for i, (x, bound) in enumerate(zip(b.states, b.bounds, strict=True)):
-        if bound < 0 or bound ** 2 < b.level * inverse[i, i]:
+    for x, bound, square in zip(b.states, b.bounds, covers.extents(b.P, b.level), strict=True):
+        if bound < 0 or bound ** 2 < square:
             raise reject(f"{label}: the bound {bound} of {x} is below max |{x}| = (r·(P⁻¹)ᵢᵢ)^(1/2) = "
-                         f"({b.level * inverse[i, i]})^(1/2) on {{V ≤ {b.level}}}")
+                         f"({square})^(1/2) on {{V ≤ {b.level}}}")
 
 
 def _quadratic_rate(st: Instance, b: Block) -> Quo:
