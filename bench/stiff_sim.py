@@ -28,7 +28,7 @@ import sympy
 from scipy.integrate import RK45
 
 import certify
-from certify.simulate import numeric
+from certify.simulate import codegen, numeric
 
 SYSTEM = Path(__file__).resolve().parents[1] / "systems" / "implicit_scalar.sys"
 START = np.array([0.3, 0.8])
@@ -38,13 +38,13 @@ HORIZON = 10.0
 AGREEMENT = 100.0
 
 
-def certify_run(dyn: numeric.Dynamics) -> tuple[np.ndarray, int, int, str]:
+def certify_run(dyn: codegen.Dynamics) -> tuple[np.ndarray, int, int, str]:
     """certify's scenario integration: final state, rhs and Jacobian evaluations, early-stop note."""
     run = numeric.integrate(dyn, START, HORIZON)
     return run.X[:, -1], run.nfev, run.njev, run.note
 
 
-def rk45_run(dyn: numeric.Dynamics, limit: float) -> tuple[np.ndarray, int, float]:
+def rk45_run(dyn: codegen.Dynamics, limit: float) -> tuple[np.ndarray, int, float]:
     """RK45 on the same right-hand side and tolerances: final state, rhs evaluations, time reached."""
     rhs, _ = dyn.functions()
     solver = RK45(rhs, 0.0, START, HORIZON, rtol=numeric.RTOL, atol=numeric.ATOL)
@@ -76,7 +76,7 @@ def main(argv: list[str] | None = None) -> int:
 
     system = certify.load(SYSTEM)
     start = time.perf_counter()
-    dyn = numeric.dynamics(system, None, epsilon)
+    dyn = codegen.dynamics(system, None, epsilon)
     numeric.integrate(dyn, START, 1e-9)  # compiles the generated code once (not timed below)
     setup = time.perf_counter() - start
 

@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from certify.dsl import parse
-from certify.simulate import numeric, scenario_plots
+from certify.simulate import codegen, numeric, scenario_plots
 
 SIGN = "system relay\nstate x\nder x = -sign(x)\nsimulate one: from x = 1 for 2\n"
 STA = """system sta
@@ -36,7 +36,7 @@ K2 = 1.1
 
 
 def run_at_every_step(system, x0, horizon):
-    dyn = numeric.dynamics(system)
+    dyn = codegen.dynamics(system)
     steps = numeric.fixed_steps(horizon)
     run = numeric.integrate(dyn, np.asarray(x0, dtype=float), horizon, points=steps + 1)
     assert run.note == "" and run.t_end == horizon
@@ -50,7 +50,7 @@ def test_the_step_rule():
 
 def test_relay_reaches_zero_at_t_1_and_chatters_within_the_step():
     system = parse(SIGN, "relay.sys")
-    assert numeric.dynamics(system).discontinuous
+    assert codegen.dynamics(system).discontinuous
     run = run_at_every_step(system, [1.0], 2.0)
     h, (x,), t = run.step, run.X, run.t
     assert h == pytest.approx(2e-4)
@@ -112,7 +112,7 @@ def test_a_horizon_beyond_the_step_cap_is_refused_with_a_note():
 
 def test_a_smooth_system_keeps_lsoda():
     system = parse("system decay\nstate x\nder x = -x + x^2\nsimulate one: from x = 1/2 for 2\n", "d.sys")
-    assert not numeric.dynamics(system).discontinuous
+    assert not codegen.dynamics(system).discontinuous
     (plot,) = scenario_plots(system)
     ev = plot["evidence"]
     assert ev["method"] == "LSODA, analytic Jacobian"

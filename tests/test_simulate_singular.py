@@ -34,7 +34,7 @@ from scipy.integrate import solve_ivp
 
 from certify.certified_sets import CertifiedSet
 from certify.dsl import load, parse
-from certify.simulate import double_check, numeric, scenario_plots
+from certify.simulate import codegen, double_check, numeric, scenario_plots
 
 EXAMPLE_1 = Path(__file__).resolve().parents[1] / "systems" / "implicit_scalar.sys"
 BOX_X, BOX_U = 0.338, 0.88
@@ -53,7 +53,7 @@ def figure_3(system) -> list:
 
 
 def trajectory(system, epsilon: sympy.Rational, horizon: float = 10.0):
-    dyn = numeric.dynamics(system, None, epsilon)
+    dyn = codegen.dynamics(system, None, epsilon)
     run = numeric.integrate(dyn, np.array([0.3, 0.8]), horizon, points=4001)
     assert run.note == "" and run.singular == "" and run.t_end == horizon
     return run.t, run.X
@@ -82,7 +82,7 @@ def test_the_boundary_layer_is_fast(example):
 
 def test_the_analytic_jacobian_matches_central_differences():
     s = parse("system sp\nperturbation eps\nstate x\nfast z\nder x = z + x^2\nder z = -z - sin(x)\n", "s.sys")
-    rhs, jac = numeric.dynamics(s, None, sympy.Rational(1, 1000)).functions()
+    rhs, jac = codegen.dynamics(s, None, sympy.Rational(1, 1000)).functions()
     point, step = np.array([0.3, -0.2]), 1e-6
     columns = [(rhs(0.0, point + step * e) - rhs(0.0, point - step * e)) / (2 * step) for e in np.eye(2)]
     assert np.allclose(jac(0.0, point), np.array(columns).T, rtol=1e-6)
@@ -92,7 +92,7 @@ def test_the_analytic_jacobian_matches_central_differences():
 
 def test_without_an_epsilon_the_integration_refuses_and_a_campaign_is_skipped(example):
     with pytest.raises(ValueError, match="singularly perturbed: a value eps > 0 is needed"):
-        numeric.dynamics(example, None)
+        codegen.dynamics(example, None)
     x, u = example.states
     cset = CertifiedSet(V=x**2 + (u + 2 * x) ** 2, equilibrium={x: sympy.Integer(0), u: sympy.Integer(0)},
                         claim="local")
@@ -120,16 +120,16 @@ def test_scenarios_record_their_evidence_and_no_hit_below_the_critical_eps(examp
 
 
 def test_the_denominators_of_the_right_hand_side_are_found_as_written(example):
-    dyn = numeric.dynamics(example, None, sympy.Rational(1, 10))
+    dyn = codegen.dynamics(example, None, sympy.Rational(1, 10))
     assert dyn.denominator_text == ("1 + 4*u^3*x",)
     s = parse("system d\nstate x, y\nder x = 1/(1 + y^2) + x/(x - 2)\nder y = -y/sqrt(x + 3)\n", "d.sys")
     # 1 + y² depends on the state but never vanishes: still a denominator as written, harmless
-    assert set(numeric.dynamics(s).denominator_text) == {"1 + y^2", "-2 + x", "3 + x"}
+    assert set(codegen.dynamics(s).denominator_text) == {"1 + y^2", "-2 + x", "3 + x"}
 
 
 @pytest.mark.parametrize("epsilon", [sympy.Rational(1, 5), sympy.Rational(3, 10)])
 def test_example_1_stops_where_it_hits_the_singular_manifold(example, epsilon):
-    dyn = numeric.dynamics(example, None, epsilon)
+    dyn = codegen.dynamics(example, None, epsilon)
     run = numeric.integrate(dyn, np.array([0.3, 0.8]), 10.0, points=4001)
     assert run.singular == "1 + 4*u^3*x"
     assert run.note == f"hit the singular manifold 1 + 4*u^3*x = 0 at t = {run.t_end:.6g}"
@@ -159,7 +159,7 @@ def test_a_scenario_that_hits_the_manifold_says_so_in_its_title_and_evidence():
 
 def test_a_finite_time_hit_of_a_denominator_is_located():
     """ẋ = 1/(2 − x), x(0) = 0: (2 − x)² = 4 − 2t by hand, so x reaches 2 (where 2 − x = 0) at t = 2."""
-    run = numeric.integrate(numeric.dynamics(parse("system a\nstate x\nder x = 1/(2 - x)\n", "a.sys")),
+    run = numeric.integrate(codegen.dynamics(parse("system a\nstate x\nder x = 1/(2 - x)\n", "a.sys")),
                             np.array([0.0]), 5.0)
     assert run.singular == "2 - x" and run.t_end == pytest.approx(2.0, abs=1e-5)
     k = run.t < 1.9
@@ -168,7 +168,7 @@ def test_a_finite_time_hit_of_a_denominator_is_located():
 
 def test_a_start_on_the_manifold_is_not_integrated():
     s = parse("system a\nstate x\nder x = 1/(2 - x)\n", "a.sys")
-    run = numeric.integrate(numeric.dynamics(s), np.array([2.0]), 5.0)
+    run = numeric.integrate(codegen.dynamics(s), np.array([2.0]), 5.0)
     assert run.t_end == 0.0 and run.note == "hit the singular manifold 2 - x = 0 at t = 0"
 
 

@@ -21,7 +21,7 @@ import numpy as np
 import sympy
 
 from certify.dsl.model import NewtonBlock, System
-from certify.simulate import numeric
+from certify.simulate import codegen, numeric
 
 #: The continued flow reached a root when |h| (2-norm) is at most this there.
 ROOT_TOL = 1e-9
@@ -39,8 +39,8 @@ def _functions(system: System, block: NewtonBlock, state: np.ndarray) -> tuple[V
     values = system.parameter_values()
     states = list(system.states)
     residual = sympy.Matrix([h.xreplace(values) for h in block.residual])
-    h_fn = numeric.load(numeric.generate(states, residual))
-    j_fn = numeric.load(numeric.generate(states, residual.jacobian(list(block.states))))
+    h_fn = codegen.load(codegen.generate(states, residual))
+    j_fn = codegen.load(codegen.generate(states, residual.jacobian(list(block.states))))
     where = [states.index(z) for z in block.states]
     m = len(where)
 

@@ -57,7 +57,7 @@ import sympy
 
 from certify.certified_sets import MAX_OBSERVATIONS, RULES
 from certify.dsl.model import System
-from certify.simulate import numeric, plots
+from certify.simulate import codegen, numeric, plots
 from certify.simulate.sampling import (
     BOUNDARY_FRACTION,
     BOUNDARY_LEVEL,
@@ -106,10 +106,10 @@ class _Model:
     """The claim's expressions as code, parameters substituted (see `_ROWS` for ``diag``)."""
 
     names: list[str]
-    dyn: numeric.Dynamics
-    diag: numeric.Code
-    sets: numeric.Code
-    converging: numeric.Code
+    dyn: codegen.Dynamics
+    diag: codegen.Code
+    sets: codegen.Code
+    converging: codegen.Code
     n_converging: int
     levels: np.ndarray
     set_text: list[str]
@@ -174,7 +174,7 @@ def _model(system: System, cset: CertifiedSet, inputs: dict[str, sympy.Expr] | N
     levels = np.array([float(cset.level)] + [float(level) for _, level in claim.constraints])
     if np.any(levels <= 0):
         raise ValueError("simulate: the levels of a sliding claim's set must be positive")
-    rates = numeric.closed_loop(system, inputs)
+    rates = codegen.closed_loop(system, inputs)
     sigma = sympy.Dummy("sigma")
     f0, f1 = zip(*(_split(rate, s, sigma) for rate in rates), strict=True) if rates else ((), ())
     grad_s, grad_w = _gradient(s, states), _gradient(w, states)
@@ -183,18 +183,18 @@ def _model(system: System, cset: CertifiedSet, inputs: dict[str, sympy.Expr] | N
             _dot(_gradient(V, states), list(f1))]
     rows += constraints + [_dot(_gradient(g, states), list(f1)) for g in constraints]
     converging = [sympy.sympify(x).xreplace(values) for x in claim.converging]
-    set_text = [f"V <= {cset.level}"] + [f"{numeric.expression_text(g)} <= {level}" for g, (_, level)
+    set_text = [f"V <= {cset.level}"] + [f"{codegen.expression_text(g)} <= {level}" for g, (_, level)
                                          in zip(constraints, claim.constraints, strict=True)]
-    return _Model(names=[x.name for x in states], dyn=numeric.dynamics(system, inputs),
-                  diag=numeric.generate(states, rows), sets=numeric.generate(states, [V, *constraints]),
-                  converging=numeric.generate(states, converging), n_converging=len(converging),
+    return _Model(names=[x.name for x in states], dyn=codegen.dynamics(system, inputs),
+                  diag=codegen.generate(states, rows), sets=codegen.generate(states, [V, *constraints]),
+                  converging=codegen.generate(states, converging), n_converging=len(converging),
                   levels=levels, set_text=set_text, box=box, reaching_time=float(claim.reaching_time),
                   sta=claim.w is not None)
 
 
 def _set_field(model: _Model) -> Field:
     """``x -> max(V/c, g_i/l_i)``: at most 1 exactly on the claimed set."""
-    values = numeric.vector_field(model.sets, len(model.levels))
+    values = codegen.vector_field(model.sets, len(model.levels))
 
     def field(points: np.ndarray) -> np.ndarray:
         with np.errstate(all="ignore"):
@@ -261,8 +261,8 @@ def _integrate(model: _Model, x0s: np.ndarray, horizon: float) -> _Run:
     steps = numeric.fixed_steps(horizon)
     h = horizon / steps
     n, m, ng = len(model.names), len(x0s), len(model.levels) - 1
-    f = numeric.load(model.dyn.f)
-    diag = numeric.vector_field(model.diag, len(_ROWS) + 2 * ng)
+    f = codegen.load(model.dyn.f)
+    diag = codegen.vector_field(model.diag, len(_ROWS) + 2 * ng)
     stride = max(1, steps // PLOT_POINTS)
     plot_index = np.unique(np.append(np.arange(0, steps + 1, stride), steps))
     series = np.empty((3 + ng, m, steps + 1), dtype=np.float32)
@@ -362,8 +362,8 @@ def _verdicts(model: _Model, run: _Run, x0s: np.ndarray, band: dict[str, Any], a
     h = run.h
     t_of = np.arange(run.steps + 1) * h
     with np.errstate(all="ignore"):
-        ends = numeric.vector_field(model.converging, model.n_converging)(run.end)
-        starts_c = numeric.vector_field(model.converging, model.n_converging)(x0s.T)
+        ends = codegen.vector_field(model.converging, model.n_converging)(run.end)
+        starts_c = codegen.vector_field(model.converging, model.n_converging)(x0s.T)
     scale = max(_finite_max(np.abs(starts_c)), 1e-12)
     out = []
     for j in range(len(x0s)):
@@ -452,7 +452,7 @@ def campaign(system: System, cset: CertifiedSet, *, samples: int, horizon: float
     lo, hi = model.box[:, 0], model.box[:, 1]
     probe = lo + (hi - lo) * np.random.default_rng(seed).random((FIT_POINTS, len(model.names)))
     with np.errstate(all="ignore"):
-        s, w, V = numeric.vector_field(model.diag, len(_ROWS) + 2 * (len(model.levels) - 1))(probe.T)[:3]
+        s, w, V = codegen.vector_field(model.diag, len(_ROWS) + 2 * (len(model.levels) - 1))(probe.T)[:3]
     form = _form(s, w, V, model.sta)
     run = _integrate(model, x0s, T)
     deadline = late_by + run.h

@@ -19,7 +19,7 @@ import numpy as np
 import sympy
 
 from certify.dsl.model import System
-from certify.simulate import numeric
+from certify.simulate import codegen, numeric
 
 #: The ε grid: 1, 2, 5 per decade, from 1e-3 to 10.
 GRID = tuple(m * sympy.Rational(10) ** k for k in range(-3, 2) for m in (1, 2, 5) if m * 10.0 ** k <= 10)
@@ -65,7 +65,7 @@ def epsilon_sweep(system: System, x0: np.ndarray, horizon: float, inputs: dict[s
                   for name in system.equilibria]
     runs = []
     for eps in grid:
-        run = numeric.integrate(numeric.dynamics(system, inputs, eps), x0, horizon, points=2)
+        run = numeric.integrate(codegen.dynamics(system, inputs, eps), x0, horizon, points=2)
         outcome, observed = _outcome(run, equilibria, x0)
         runs.append({"epsilon": float(eps), "outcome": outcome, "t_end": run.t_end, "stopped": run.note,
                      "observed": observed})

@@ -1,0 +1,67 @@
+"""The system file's ``simulate`` scenarios, integrated and drawn (with the empirical critical ε of
+:mod:`certify.simulate.sweep` on a singularly perturbed system, and the Newton estimators' ends)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import sympy
+
+from certify.dsl.model import System
+from certify.simulate import codegen, newton, numeric, plots, sweep
+from certify.simulate.numeric import ATOL, RTOL
+
+
+def scenario_plots(system: System) -> list[dict[str, Any]]:
+    """One plot of the states over time per ``simulate`` scenario of ``system``, with its evidence.
+
+    Inputs the scenario lists are held at its constants; the others follow their feedback law,
+    else 0 (docs/dsl.md). A singularly perturbed system is integrated at the scenario's ε. A
+    trajectory stops where a denominator of the right-hand side reaches 0 (the singular manifold,
+    :func:`certify.simulate.numeric.integrate`); the plot marks it and ``evidence`` says where.
+
+    Returns
+    -------
+    list of dict
+        ``title``, ``svg`` and ``evidence`` (``method``, ``rtol`` and ``atol`` (LSODA) or ``step``
+        (fixed-step RK4 on a right-hand side with ``sign``,
+        :func:`certify.simulate.numeric.integrate_fixed`), ``t_end``,
+        ``final_state``, ``stopped`` (``""`` or why), ``singular_manifold`` (``"1 + 4*u^3*x = 0"``
+        or ``""``), ``rhs_evaluations``, ``jacobian_evaluations``; on a singularly perturbed system
+        with an equilibrium also ``epsilon_sweep``, the empirical critical ε from the scenario's start,
+        :func:`certify.simulate.sweep.epsilon_sweep`, run once per start, horizon and inputs; on a system
+        with ``newton`` lines also ``newton``, where each estimator ended,
+        :func:`certify.simulate.newton.final`).
+    """
+    values = system.parameter_values()
+    names = [s.name for s in system.states]
+    sweeps: dict[tuple[Any, ...], dict[str, Any]] = {}
+    out = []
+    for sc in system.scenarios:
+        dyn = codegen.dynamics(system, sc.inputs, sc.epsilon)
+        x0 = np.array([float(sympy.sympify(sc.initial[n]).xreplace(values)) for n in names])
+        T = float(sympy.sympify(sc.horizon).xreplace(values))
+        run = numeric.integrate(dyn, x0, T)
+        start = ", ".join(f"{n} = {v:.6g}" for n, v in zip(names, x0, strict=True))
+        given = {**sc.inputs, **({str(system.perturbation): sc.epsilon} if sc.epsilon is not None else {})}
+        held = ", ".join(f"{u} = {float(sympy.sympify(v).xreplace(values)):.6g}" for u, v in given.items())
+        title = f"scenario {sc.name}: from {start} for {T:.6g}" + (f" with {held}" if held else "")
+        plot = plots.scenario_plot(title, names, run.t, run.X, run.note,
+                                   stop=run.t_end if run.note else None)
+        plot["evidence"] = {
+            "method": run.method,
+            **({"rtol": RTOL, "atol": ATOL} if run.step is None else {"step": run.step}), "t_end": run.t_end,
+            "final_state": dict(zip(names, (float(v) for v in run.X[:, -1]), strict=True)),
+            "stopped": run.note, "singular_manifold": f"{run.singular} = 0" if run.singular else "",
+            "rhs_evaluations": run.nfev, "jacobian_evaluations": run.njev,
+        }
+        if system.newton:
+            plot["evidence"]["newton"] = newton.final(system, run.X[:, -1], run.t_end)
+        if system.fast and system.equilibria:
+            key = (tuple(x0), T, tuple(sorted((u, str(v)) for u, v in sc.inputs.items())))
+            if key not in sweeps:
+                sweeps[key] = sweep.epsilon_sweep(system, x0, T, sc.inputs)
+            plot["evidence"]["epsilon_sweep"] = sweeps[key]
+        out.append(plot)
+    return out
