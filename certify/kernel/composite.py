@@ -440,13 +440,9 @@ _CHECKS: dict[str, Callable[[Instance], tuple[str, str]]] = {
     "composite": _composite, "level_in_region": _level_in_region}
 
 
-def _claims(st: Instance, claims: dict[str, object], path: str) -> tuple[str, str]:
-    mine = {**st.d["constants"], **bounds_of(st), "weight": st.d["weight"], "level": st.d["level"]}
-    for key in CLAIMS:
-        claimed = sc.rational(claims[key], join(path, key))
-        if claimed != mine[key]:
-            raise reject(f"claims.{key}: claimed {claimed}, but the instantiation gives {mine[key]}")
-    return "exact", f"the claims {list(CLAIMS)} are the instantiation's constants and their exact ε bounds"
+_CLAIMS = ob.Claims(lambda st: {**st.d["constants"], **bounds_of(st), "weight": st.d["weight"],
+                                 "level": st.d["level"]}, dict.fromkeys(CLAIMS, sc.rational),
+                     f"the claims {list(CLAIMS)} are the instantiation's constants and their exact ε bounds")
 
 
 def _statement(st: Instance) -> tuple[str, str]:
@@ -516,5 +512,5 @@ def check(cert: Mapping[str, object], system: System, path: str) -> CertificateV
         One verdict per obligation of ``ORDER``, then ``claims``; a certificate that does not follow the
         format gets a single rejected ``schema`` verdict.
     """
-    return ob.check_kind(cert, path, (KEYS, CLAIMS, ORDER), partial(instantiate, cert, system, path), _CHECKS,
-                         _claims, _statement)
+    return ob.check_kind(cert, path, (KEYS, CLAIMS, ORDER), lambda *_: instantiate(cert, system, path),
+                         _CHECKS, _CLAIMS, _statement)

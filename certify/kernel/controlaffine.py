@@ -13,6 +13,7 @@ from flint import fmpq
 
 from certify.kernel import numbers as nb
 from certify.kernel import obligations as ob
+from certify.kernel import schema as sc
 from certify.kernel.algebra import Algebra, Quo, det, minors, submatrix
 from certify.kernel.closedloop import identity
 from certify.kernel.evaluate import evaluate_parameters
@@ -22,6 +23,12 @@ from certify.kernel.schema import System
 from certify.kernel.statements import DEFINED, number
 
 MAX_OUTPUTS, MAX_ORDER = 6, 8
+
+
+def orders(x: object, path: str, count: int | None = None) -> list[int]:
+    """Relative degrees r_i in 1 … MAX_ORDER, at most MAX_OUTPUTS of them (exactly ``count`` when given)."""
+    return [sc.integer(r, sc.join(path, i), 1, MAX_ORDER) for i, r in enumerate(sc.array(x, path, MAX_OUTPUTS,
+                                                                                          count))]
 
 
 @dataclass

@@ -668,13 +668,8 @@ _CHECKS: dict[str, Callable[[Instance], tuple[str, str]]] = {
     "z_sphere": _z_sphere, "zxi_sphere": _zxi_sphere, "constants": _constants}
 
 
-def _claims(st: Instance, claims: dict[str, object], path: str) -> tuple[str, str]:
-    for key in CLAIMS:
-        claimed = sc.rational(claims[key], join(path, key))
-        if claimed != st.d["constants"][key]:
-            raise reject(f"claims.{key}: claimed {claimed}, but the instantiation gives "
-                         f"{st.d['constants'][key]}")
-    return "exact", f"the claims {list(CLAIMS)} are the instantiation's constants"
+_CLAIMS = ob.Claims(lambda st: st.d["constants"], dict.fromkeys(CLAIMS, sc.rational),
+                     f"the claims {list(CLAIMS)} are the instantiation's constants")
 
 
 def _statement(st: Instance) -> tuple[str, str]:
@@ -724,5 +719,5 @@ def instantiate(cert: Mapping[str, object], system: System, path: str) -> Instan
 def check(cert: Mapping[str, object], system: System, path: str) -> CertificateVerdict:
     """Check one ``host`` certificate found at JSON ``path``: one verdict per obligation of ``ORDER``, then
     ``claims``; a certificate that does not follow the format gets a single rejected ``schema`` verdict."""
-    return ob.check_kind(cert, path, (KEYS, CLAIMS, ORDER), partial(instantiate, cert, system, path), _CHECKS,
-                         _claims, _statement)
+    return ob.check_kind(cert, path, (KEYS, CLAIMS, ORDER), lambda *_: instantiate(cert, system, path),
+                         _CHECKS, _CLAIMS, _statement)

@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import itertools
 from collections.abc import Callable, Mapping
-from functools import partial
 from typing import Any
 
 from flint import fmpq
@@ -178,11 +177,10 @@ _CHECKS: dict[str, Callable[[Instance], tuple[str, str]]] = {
     "involutive": _involutive, "output": _output}
 
 
-def _claims(st: Instance, claims: dict[str, object], path: str) -> tuple[str, str]:
-    if claims["linearizable"] != st.d["linearizable"]:
-        raise reject(f"claims.linearizable: claimed {sc.describe(claims['linearizable'])}, but the "
-                     f"instantiation says '{st.d['linearizable']}'")
-    return "exact", "the claim is the instantiation's answer"
+_CLAIMS = ob.Claims(lambda st: st.d, {"linearizable": lambda raw, path: raw},
+                     "the claim is the instantiation's answer",
+                     {"linearizable": "claims.linearizable: claimed {shown}, but the instantiation says "
+                                      "'{mine}'"})
 
 
 def _statement(st: Instance) -> tuple[str, str]:
@@ -258,5 +256,5 @@ def instantiate(cert: Mapping[str, object], system: System, path: str) -> Instan
 
 def check(cert: Mapping[str, object], system: System, path: str) -> CertificateVerdict:
     """Check one ``feedback_linearizable`` certificate found at JSON ``path``."""
-    return ob.check_kind(cert, path, (KEYS, CLAIMS, ORDER), partial(instantiate, cert, system, path), _CHECKS,
-                         _claims, _statement)
+    return ob.check_kind(cert, path, (KEYS, CLAIMS, ORDER), lambda *_: instantiate(cert, system, path),
+                         _CHECKS, _CLAIMS, _statement)

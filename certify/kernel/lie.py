@@ -19,7 +19,6 @@ x° — the witness that a dynamic extension is needed.
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
-from functools import partial
 from typing import Any
 
 from certify.kernel import obligations as ob
@@ -27,19 +26,18 @@ from certify.kernel import schema as sc
 from certify.kernel.algebra import det, minors, submatrix
 from certify.kernel.closedloop import identity
 from certify.kernel.controlaffine import (
-    MAX_ORDER,
     MAX_OUTPUTS,
     Instance,
     constant_determinant,
     control_affine,
     determinant,
     lower_orders,
+    orders,
     rank_at_point,
     regular_set,
     where_defined,
 )
 from certify.kernel.errors import FormatError
-from certify.kernel.obligations import reject
 from certify.kernel.schema import System, join
 from certify.kernel.statements import RELATIVE_DEGREE, fill, number
 from certify.kernel.verdict import CertificateVerdict
@@ -64,16 +62,10 @@ _CHECKS: dict[str, Callable[[Instance], tuple[str, str]]] = {
     "rank_everywhere": _rank_everywhere, "determinant": determinant}
 
 
-def _claims(st: Instance, claims: dict[str, object], path: str) -> tuple[str, str]:
-    rp = join(path, "relative_degree")
-    r = [sc.integer(x, join(rp, i), 1, MAX_ORDER)
-         for i, x in enumerate(sc.array(claims["relative_degree"], rp, MAX_OUTPUTS))]
-    if r != st.d["relative_degree"]:
-        raise reject(f"claims.relative_degree: claimed {r}, but the instantiation gives "
-                     f"{st.d['relative_degree']}")
-    if sc.integer(claims["rank"], join(path, "rank"), 0, MAX_OUTPUTS) != st.d["rank"]:
-        raise reject(f"claims.rank: not the instantiation's {st.d['rank']}")
-    return "exact", "the claims are the instantiation's relative degree and rank"
+_CLAIMS = ob.Claims(lambda st: st.d, {"relative_degree": orders,
+                                      "rank": lambda raw, path: sc.integer(raw, path, 0, MAX_OUTPUTS)},
+                     "the claims are the instantiation's relative degree and rank",
+                     {"rank": "claims.rank: not the instantiation's {mine}"})
 
 
 def _statement(st: Instance) -> tuple[str, str]:
@@ -109,9 +101,7 @@ def instantiate(cert: Mapping[str, object], system: System, path: str) -> Instan
     texts = [sc.string(e, join(op, i)) for i, e in enumerate(sc.array(inst["outputs"], op, MAX_OUTPUTS))]
     if not texts or not system.inputs:
         raise FormatError(f"{op}: relative_degree needs at least one output and one input")
-    rp = join(ip, "relative_degree")
-    r = [sc.integer(x, join(rp, i), 1, MAX_ORDER)
-         for i, x in enumerate(sc.array(inst["relative_degree"], rp, MAX_OUTPUTS, len(texts)))]
+    r = orders(inst["relative_degree"], join(ip, "relative_degree"), len(texts))
     pp = join(ip, "point")
     point = {x: sc.rational(v, join(pp, x)) for x, v in sc.fields(inst["point"], pp, system.states).items()}
     dp = join(ip, "determinant")
@@ -126,8 +116,8 @@ def instantiate(cert: Mapping[str, object], system: System, path: str) -> Instan
 
 def check(cert: Mapping[str, object], system: System, path: str) -> CertificateVerdict:
     """Check one ``relative_degree`` certificate found at JSON ``path``."""
-    return ob.check_kind(cert, path, (KEYS, CLAIMS, ORDER), partial(instantiate, cert, system, path), _CHECKS,
-                         _claims, _statement)
+    return ob.check_kind(cert, path, (KEYS, CLAIMS, ORDER), lambda *_: instantiate(cert, system, path),
+                         _CHECKS, _CLAIMS, _statement)
 
 
 # TODO(issue 19): callers outside the kernel (certify/generators/relative_degree.py, feedback_linearizable.py,

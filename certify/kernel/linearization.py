@@ -26,7 +26,6 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Mapping, Sequence
-from functools import partial
 from typing import Any
 
 from flint import fmpq, fmpq_mat
@@ -178,9 +177,7 @@ _CHECKS = {"equilibrium": _equilibrium, "extension": _extension, "control_affine
 
 
 def _claims(st: Instance, claims: dict[str, object], path: str) -> tuple[str, str]:
-    rp = join(path, "relative_degree")
-    r = [sc.integer(x, join(rp, i), 1, ca.MAX_ORDER)
-         for i, x in enumerate(sc.array(claims["relative_degree"], rp, ca.MAX_OUTPUTS))]
+    r = ca.orders(claims["relative_degree"], join(path, "relative_degree"))
     if r != st.d["relative_degree"]:
         raise reject(f"claims.relative_degree: claimed {r}, but the instantiation gives "
                      f"{st.d['relative_degree']}")
@@ -285,9 +282,7 @@ def instantiate(cert: Mapping[str, object], system: System, path: str) -> Instan
         raise FormatError(f"{join(join(ip, 'extension'), 'output')}: there are {len(texts)} outputs")
     if len(system.states) > MAX_STATES:
         raise FormatError(f"{ip}: more than {MAX_STATES} states")
-    rp = join(ip, "relative_degree")
-    r = [sc.integer(x, join(rp, i), 1, ca.MAX_ORDER)
-         for i, x in enumerate(sc.array(inst["relative_degree"], rp, ca.MAX_OUTPUTS, len(texts)))]
+    r = ca.orders(inst["relative_degree"], join(ip, "relative_degree"), len(texts))
     pp = join(ip, "point")
     point = {x: sc.rational(v, join(pp, x)) for x, v in sc.fields(inst["point"], pp, system.states).items()}
     eq = sc.identifier(inst["equilibrium"], join(ip, "equilibrium"))
@@ -327,6 +322,6 @@ def instantiate(cert: Mapping[str, object], system: System, path: str) -> Instan
 
 def check(cert: Mapping[str, object], system: System, path: str) -> CertificateVerdict:
     """Check one ``linearizing_law`` certificate found at JSON ``path``."""
-    return ob.check_kind(cert, path, (KEYS, CLAIMS, ORDER), partial(instantiate, cert, system, path), _CHECKS,
-                         _claims, _statement)
+    return ob.check_kind(cert, path, (KEYS, CLAIMS, ORDER), lambda *_: instantiate(cert, system, path),
+                         _CHECKS, _claims, _statement)
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import re
 from collections.abc import Callable, Collection, Mapping, Sequence
+from dataclasses import dataclass, field
 from functools import partial
 from typing import Any
 
@@ -162,21 +163,57 @@ def check(cert: Mapping[str, object], read_kind: Reader) -> CertificateVerdict:
 
 
 Spec = tuple[Collection[str], Sequence[str], Sequence[str]]
+DIFFERS = "claims.{key}: claimed {claimed}, but the instantiation gives {mine}"
 
 
-def check_kind(cert: Mapping[str, object], path: str, spec: Spec, make: Callable[[], Any],
-               checks: Mapping[str, Callable[[Any], tuple[str, str]]],
-               claims_check: Callable[[Any, dict[str, object], str], tuple[str, str]],
-               statement: Callable[[Any], tuple[str, str]]) -> CertificateVerdict:
-    """:func:`check` for a kind whose obligations are all required: ``spec`` is (instantiation keys, claim
-    keys, obligations in order), ``make`` reads the instantiation, and ``checks[name](instance)``,
-    ``claims_check(instance, claims, path)`` and ``statement(instance)`` do the rest."""
-    keys, claim_keys, order = spec
+@dataclass(frozen=True)
+class Claims:
+    """How a kind's claims follow from its instance: ``values(instance)[key]`` is what the instance gives,
+    and the claim read by ``readers[key]`` (in this order) must equal it; ``messages[key]`` replaces
+    :data:`DIFFERS` (fields ``key``, ``claimed``, ``mine``, ``raw``, ``shown`` = the raw claim described);
+    ``words`` is the detail when every claim matches."""
+
+    values: Callable[[Any], Mapping[str, object]]
+    readers: Mapping[str, Callable[[object, str], object]]
+    words: str
+    messages: Mapping[str, str] = field(default_factory=dict)
+
+
+def claims_match(table: Claims, instance: Any, claims: Mapping[str, object], path: str) -> tuple[str, str]:
+    """Raise unless every claim of ``table`` equals what the instance gives; the method and words."""
+    mine = table.values(instance)
+    for key, read in table.readers.items():
+        raw = claims[key]
+        claimed = read(raw, join(path, key))
+        if claimed != mine[key]:
+            raise reject(table.messages.get(key, DIFFERS).format(key=key, claimed=claimed, mine=mine[key],
+                                                                 raw=raw, shown=describe(raw)))
+    return "exact", table.words
+
+
+def check_kind(cert: Mapping[str, object], path: str, spec: Spec | Callable[[], Spec],
+               make: Callable[[str, dict[str, object]], Any],
+               checks: Mapping[str, Callable[..., tuple[str, str]]],
+               claims: Claims | Callable[[Any, dict[str, object], str], tuple[str, str]],
+               statement: Callable[[Any], tuple[str, str]],
+               hints: Mapping[str, Collection[str]] | None = None, required: int | None = None
+               ) -> CertificateVerdict:
+    """:func:`check` for one kind: ``spec`` is (instantiation keys, claim keys, obligations in order), or
+    its selector (a theorem or a law may have its own shape; a FormatError there is a schema rejection);
+    ``make(theorem, claims)`` reads the instantiation; ``checks[name](instance)`` (``(instance, hint, hint
+    path)`` when the kind has ``hints``), the claims (a :class:`Claims` table, or a check ``(instance,
+    claims, path)``) and ``statement(instance)`` do the rest. The first ``required`` obligations (all when
+    ``None``) must be there, in order; the others may follow."""
 
     def read_kind() -> tuple[list[tuple[str, Check]], Check, Callable[[], tuple[str, str]]]:
-        _, claims, _ = read(cert, path, keys, claim_keys)
-        st = make()
-        todo = sequence(cert["obligations"], join(path, "obligations"), order, len(order), {})
-        return ([(o, partial(checks[o], st)) for o, _, _ in todo],
-                partial(claims_check, st, claims, join(path, "claims")), partial(statement, st))
+        keys, claim_keys, order = spec() if callable(spec) else spec
+        _, raw, theorem = read(cert, path, keys, claim_keys)
+        st = make(theorem, raw)
+        todo = sequence(cert["obligations"], join(path, "obligations"), order,
+                        len(order) if required is None else required, hints or {})
+        cp = join(path, "claims")
+        claims_check = partial(claims_match, claims, st, raw, cp) if isinstance(claims, Claims) else \
+            partial(claims, st, raw, cp)
+        return ([(o, partial(checks[o], st, hint, hp) if hints is not None else partial(checks[o], st))
+                 for o, hint, hp in todo], claims_check, partial(statement, st))
     return check(cert, read_kind)
