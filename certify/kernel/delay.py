@@ -14,7 +14,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from functools import cached_property, partial
+from functools import cached_property
 from typing import Any
 
 from flint import acb, arb, fmpq, fmpq_mat, fmpq_poly
@@ -92,7 +92,7 @@ def crossing(f: fmpq_poly, lo: fmpq, hi: fmpq, p: fmpq_poly, q: fmpq_poly) -> tu
 
 
 @dataclass
-class _D:
+class Instance:
     """One certificate: what it says and what the obligations compute once."""
 
     system: System
@@ -121,7 +121,7 @@ class _D:
         return quasi_polynomial(a, b, k)
 
 
-def _equilibrium(st: _D) -> tuple[str, str]:
+def _equilibrium(st: Instance) -> tuple[str, str]:
     s = st.system
     u, law = s.inputs[0], s.feedback[s.inputs[0]]
     if st.eq is None and any(degree(e, frozenset(s.states + s.inputs)) > 1 for e in s.dynamics + (law,)):
@@ -134,13 +134,13 @@ def _equilibrium(st: _D) -> tuple[str, str]:
     return method, f"f(x*, u*) = 0 and the feedback law gives u* = k(x*) at {where}"
 
 
-def _linearization(st: _D) -> tuple[str, str]:
+def _linearization(st: Instance) -> tuple[str, str]:
     methods = {ob.compare(label, mine, st.given[label]) for label, mine in st.linear.items()}
     return ("exact" if methods == {"exact"} else "rigorous"), (
         "∂f/∂x, ∂f/∂u and ∂k/∂x at x*, recomputed by forward-mode differentiation, match A, B and K")
 
 
-def _stable_without_delay(st: _D) -> tuple[str, str]:
+def _stable_without_delay(st: Instance) -> tuple[str, str]:
     p, q = st.polynomials()
     failure = hurwitz_failure(p + q)
     if failure is not None:
@@ -150,7 +150,7 @@ def _stable_without_delay(st: _D) -> tuple[str, str]:
                      f"and deg q = {q.degree()} < deg p = {p.degree()} (retarded type)")
 
 
-def _located(st: _D) -> tuple[fmpq_poly, fmpq_poly, fmpq_poly]:
+def _located(st: Instance) -> tuple[fmpq_poly, fmpq_poly, fmpq_poly]:
     """p, q and F, after checking that the intervals isolate every positive root of F."""
     p, q = st.polynomials()
     f = crossing_polynomial(p, q)
@@ -168,13 +168,13 @@ def _located(st: _D) -> tuple[fmpq_poly, fmpq_poly, fmpq_poly]:
     return p, q, f
 
 
-def _crossings(st: _D) -> tuple[str, str]:
+def _crossings(st: Instance) -> tuple[str, str]:
     _, _, f = _located(st)
     return "exact", (f"F(w) = |p(j√w)|² − |q(j√w)|² (square-free part) = {f.str(var='w')} has exactly "
                      f"{len(st.crossings)} root(s) w = ω² > 0, one in each interval (Sturm)")
 
 
-def _times(st: _D) -> list[tuple[arb, arb]]:
+def _times(st: Instance) -> list[tuple[arb, arb]]:
     if "times" not in st.cache:
         try:
             p, q, f = _located(st)
@@ -185,12 +185,12 @@ def _times(st: _D) -> list[tuple[arb, arb]]:
     return out
 
 
-def _enclosure(st: _D) -> tuple[fmpq, fmpq]:
+def _enclosure(st: Instance) -> tuple[fmpq, fmpq]:
     ends = [nb.bounds(t) for _, t in _times(st)]
     return min(lo for lo, _ in ends), min(hi for _, hi in ends)
 
 
-def _delay_margin(st: _D) -> tuple[str, str]:
+def _delay_margin(st: Instance) -> tuple[str, str]:
     if not st.crossings or st.margin is None:
         if st.crossings or st.margin is not None:
             raise reject("delay_margin is null (+∞) exactly when there is no crossing")
@@ -205,7 +205,7 @@ def _delay_margin(st: _D) -> tuple[str, str]:
     return "rigorous", f"{found} lies in the claimed [{mlo}, {mhi}]"
 
 
-_CHECKS: dict[str, Callable[[_D], tuple[str, str]]] = {
+_CHECKS: dict[str, Callable[[Instance], tuple[str, str]]] = {
     "equilibrium": _equilibrium, "linearization": _linearization,
     "stable_without_delay": _stable_without_delay, "crossings": _crossings, "delay_margin": _delay_margin}
 
@@ -217,7 +217,7 @@ def _interval(x: object, path: str) -> tuple[fmpq, fmpq]:
     return lo, hi
 
 
-def _claims(st: _D, claims: dict[str, object], path: str) -> tuple[str, str]:
+def _claims(st: Instance, claims: dict[str, object], path: str) -> tuple[str, str]:
     raw = claims["delay_margin"]
     if (None if raw == "inf" else _interval(raw, join(path, "delay_margin"))) != st.margin:
         raise reject(f"claims.delay_margin: claimed {raw!r}, but the instantiation's is "
@@ -225,7 +225,7 @@ def _claims(st: _D, claims: dict[str, object], path: str) -> tuple[str, str]:
     return "exact", "the claim delay_margin is the enclosure that the delay_margin obligation checks"
 
 
-def _statement(st: _D) -> tuple[str, str]:
+def _statement(st: Instance) -> tuple[str, str]:
     values = {**equilibrium(st.system, st.eq), "input": st.system.inputs[0]}
     if st.margin is None:
         values.update(delays="every delay T ≥ 0", crossing=": no root ever reaches the imaginary axis")
@@ -239,9 +239,8 @@ def _statement(st: _D) -> tuple[str, str]:
     return fill("delay_margin", DELAY, values)
 
 
-def _read(cert: Mapping[str, object], system: System,
-          path: str) -> tuple[list[tuple[str, ob.Check]], ob.Check, Callable[[], tuple[str, str]]]:
-    inst, claims, _ = ob.read(cert, path, KEYS, ("delay_margin",))
+def instantiate(cert: Mapping[str, object], system: System, path: str) -> Instance:
+    inst = sc.fields(cert["instantiation"], join(path, "instantiation"), KEYS)
     require_ordinary(system, "delay_margin")
     if len(system.inputs) != 1 or system.inputs[0] not in system.feedback:
         raise FormatError(f"delay_margin needs exactly one input, with a feedback law; the system has inputs "
@@ -259,10 +258,7 @@ def _read(cert: Mapping[str, object], system: System,
         crossings.append((lo, hi))
     raw, mp = inst["delay_margin"], join(ip, "delay_margin")
     margin = None if raw is None else _interval(raw, mp)
-    st = _D(system, eq, given, crossings, margin)
-    todo = ob.sequence(cert["obligations"], join(path, "obligations"), ORDER, len(ORDER), {})
-    return ([(o, partial(_CHECKS[o], st)) for o, _, _ in todo],
-            partial(_claims, st, claims, join(path, "claims")), partial(_statement, st))
+    return Instance(system, eq, given, crossings, margin)
 
 
 def check(cert: Mapping[str, object], system: System, path: str) -> CertificateVerdict:
@@ -274,4 +270,5 @@ def check(cert: Mapping[str, object], system: System, path: str) -> CertificateV
         One verdict per obligation of ``ORDER``, then ``claims``; a certificate that does not follow the
         format gets a single rejected ``schema`` verdict.
     """
-    return ob.check(cert, partial(_read, cert, system, path))
+    return ob.check_kind(cert, path, (KEYS, ("delay_margin",), ORDER),
+                         lambda *_: instantiate(cert, system, path), _CHECKS, _claims, _statement)

@@ -13,7 +13,6 @@ from __future__ import annotations
 import re
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
-from functools import partial
 
 from flint import fmpq, fmpq_mat, fmpq_poly
 
@@ -57,7 +56,7 @@ def hurwitz_conditions(j: fmpq_mat, fast: Sequence[bool]) -> list[fmpq_poly]:
 
 
 @dataclass
-class _S:
+class Instance:
     """One certificate: the closed loop at x* (shared with the Lyapunov kinds), the slow and fast state
     indices, the certificate's blocks and its bracket of ε* (``None``: +∞)."""
 
@@ -82,7 +81,7 @@ class _S:
         return {"A11": (s, s), "A12": (s, z), "A21": (z, s), "A22": (z, z)}
 
 
-def _linearization(st: _S) -> tuple[str, str]:
+def _linearization(st: Instance) -> tuple[str, str]:
     jac, methods = st.c.jacobian, []
     for label, (rows, cols) in st.parts().items():
         methods.append(ob.compare(label, [[jac[r][c] for c in cols] for r in rows], st.blocks[label]))
@@ -91,7 +90,7 @@ def _linearization(st: _S) -> tuple[str, str]:
         "match A11, A12, A21, A22 (exact entries equal; interval entries contain the kernel's enclosure)")
 
 
-def _a22_invertible(st: _S) -> tuple[str, str]:
+def _a22_invertible(st: Instance) -> tuple[str, str]:
     a22 = st.exact()["A22"]
     charge_elimination(a22)
     det = a22.det()
@@ -111,11 +110,11 @@ def _hurwitz(label: str, m: fmpq_mat) -> tuple[str, str]:
                      "determinant > 0 (exact Routh–Hurwitz), so every eigenvalue has Re λ < 0")
 
 
-def _a22_hurwitz(st: _S) -> tuple[str, str]:
+def _a22_hurwitz(st: Instance) -> tuple[str, str]:
     return _hurwitz("A22", st.exact()["A22"])
 
 
-def _reduced_hurwitz(st: _S) -> tuple[str, str]:
+def _reduced_hurwitz(st: Instance) -> tuple[str, str]:
     e = st.exact()
     a22 = e["A22"]
     charge_elimination(a22)
@@ -125,7 +124,7 @@ def _reduced_hurwitz(st: _S) -> tuple[str, str]:
     return _hurwitz("A0 = A11 − A12·A22⁻¹·A21", e["A11"] - e["A12"] * a22.inv() * e["A21"])
 
 
-def _eps_star(st: _S) -> tuple[str, str]:
+def _eps_star(st: Instance) -> tuple[str, str]:
     e = st.exact()
     fast = [i in st.fast for i in range(e["J"].nrows())]
     conditions = hurwitz_conditions(e["J"], fast)
@@ -155,7 +154,7 @@ def _eps_star(st: _S) -> tuple[str, str]:
                      f"≤ 0, so it is not Hurwitz at ε = {b}: {a} ≤ ε* ≤ {b}")
 
 
-_CHECKS: dict[str, Callable[[_S], tuple[str, str]]] = {
+_CHECKS: dict[str, Callable[[Instance], tuple[str, str]]] = {
     "equilibrium": lambda st: check_equilibrium(st.c), "linearization": _linearization,
     "A22_invertible": _a22_invertible, "A22_hurwitz": _a22_hurwitz, "reduced_hurwitz": _reduced_hurwitz,
     "eps_star": _eps_star}
@@ -165,7 +164,7 @@ def _claim(x: object, path: str) -> tuple[fmpq, fmpq] | None:
     return None if x == "inf" else sc.pair(x, path)
 
 
-def _claims(st: _S, claims: dict[str, object], path: str) -> tuple[str, str]:
+def _claims(st: Instance, claims: dict[str, object], path: str) -> tuple[str, str]:
     claimed = _claim(claims["eps_star"], join(path, "eps_star"))
     mine = None if st.bracket is None else st.bracket[:2]
     if claimed != mine:
@@ -184,7 +183,8 @@ def _bracket(x: object, path: str) -> tuple[fmpq, fmpq, str] | None:
     return lo, hi, sc.string(d["condition"], join(path, "condition"))
 
 
-def _statement(st: _S, system: System) -> tuple[str, str]:
+def _statement(st: Instance) -> tuple[str, str]:
+    system = st.c.system
     eq = st.c.d["equilibrium"]
     fast = ", ".join(system.states[i] for i in st.fast)
     values = {**equilibrium(system, eq), "fast": f"{system.perturbation}·der {fast} = g",
@@ -199,9 +199,8 @@ def _statement(st: _S, system: System) -> tuple[str, str]:
     return fill("singular_perturbation", SINGULAR, values)
 
 
-def _read(cert: Mapping[str, object], system: System,
-          path: str) -> tuple[list[tuple[str, ob.Check]], ob.Check, Callable[[], tuple[str, str]]]:
-    inst, claims, _ = ob.read(cert, path, KEYS, ("eps_star",))
+def instantiate(cert: Mapping[str, object], system: System, path: str) -> Instance:
+    inst = sc.fields(cert["instantiation"], join(path, "instantiation"), KEYS)
     slow = [i for i, x in enumerate(system.states) if x not in system.fast]
     fast = [i for i, x in enumerate(system.states) if x in system.fast]
     if not fast or not slow:
@@ -211,10 +210,7 @@ def _read(cert: Mapping[str, object], system: System,
     c = ClosedLoop("singular_perturbation", system, eq is None, {"equilibrium": eq}, closed_loop(system))
     sizes = {"A11": (slow, slow), "A12": (slow, fast), "A21": (fast, slow), "A22": (fast, fast)}
     blocks = {k: sc.matrix(inst[k], join(ip, k), len(r), len(cl)) for k, (r, cl) in sizes.items()}
-    st = _S(c, slow, fast, blocks, _bracket(inst["eps_star"], join(ip, "eps_star")))
-    todo = ob.sequence(cert["obligations"], join(path, "obligations"), ORDER, len(ORDER), {})
-    return ([(o, partial(_CHECKS[o], st)) for o, _, _ in todo],
-            partial(_claims, st, claims, join(path, "claims")), partial(_statement, st, system))
+    return Instance(c, slow, fast, blocks, _bracket(inst["eps_star"], join(ip, "eps_star")))
 
 
 def check(cert: Mapping[str, object], system: System, path: str) -> CertificateVerdict:
@@ -226,4 +222,5 @@ def check(cert: Mapping[str, object], system: System, path: str) -> CertificateV
         One verdict per obligation of ``ORDER``, then ``claims``; a certificate that does not follow the
         format gets a single rejected ``schema`` verdict.
     """
-    return ob.check(cert, partial(_read, cert, system, path))
+    return ob.check_kind(cert, path, (KEYS, ("eps_star",), ORDER), lambda *_: instantiate(cert, system, path),
+                         _CHECKS, _claims, _statement)
