@@ -94,6 +94,7 @@ class Instance:
     system: System
     f: tuple[Expr, ...]
     d: dict[str, Any]
+    claims: dict[str, object] = field(default_factory=dict)  # the statement quotes the claimed reaching time
     cache: dict[str, Any] = field(default_factory=dict)
 
     @property
@@ -470,8 +471,8 @@ def _set_text(st: Instance, first: str) -> str:
     return " ∩ ".join(parts)
 
 
-def _statement(st: Instance, claims: Mapping[str, object]) -> tuple[str, str]:
-    d, g = st.d, st.d["gains"]
+def _statement(st: Instance) -> tuple[str, str]:
+    d, g, claims = st.d, st.d["gains"], st.claims
     converging = [x for b in d["iss"] for x in b.states]
     tend = (", ".join(converging) + (" tends" if len(converging) == 1 else " tend") + " to 0") if converging \
         else "no other state is claimed to converge"
@@ -586,21 +587,24 @@ _CHECKS: dict[str, Callable[[Instance], tuple[str, str]]] = {
     "exogenous": _exogenous, "iss": _iss, "P_s": _p_s, "bounds": _bounds, "gain": _gain}
 
 
-def _read(cert: Mapping[str, object], system: System,
-          path: str) -> tuple[list[tuple[str, ob.Check]], ob.Check, Callable[[], tuple[str, str]]]:
+def _law_name(cert: Mapping[str, object], path: str) -> str:
+    """The certificate's law, which selects its theorem, obligations and claims (``LAWS``)."""
     inst = cert.get("instantiation")
     law = inst.get("law") if isinstance(inst, dict) else None
     if not isinstance(law, str) or law not in LAWS:
         raise FormatError(f"{join(path, 'instantiation.law')}: expected one of {list(LAWS)}, found "
                           f"{sc.describe(law)}")
-    theorem, _, _, order, claim_keys = LAWS[str(law)]
-    _, claims, named = ob.read(cert, path, KEYS, claim_keys)
-    if named != theorem:
-        raise FormatError(f"{join(path, 'theorem.name')}: the {law} law instantiates '{theorem}'")
+    return law
+
+
+def _make(cert: Mapping[str, object], system: System, path: str, theorem: str,
+          claims: dict[str, object]) -> Instance:
+    law = _law_name(cert, path)
+    if theorem != LAWS[law][0]:
+        raise FormatError(f"{join(path, 'theorem.name')}: the {law} law instantiates '{LAWS[law][0]}'")
     st = instantiate(cert, system, path)
-    todo = ob.sequence(cert["obligations"], join(path, "obligations"), order, len(order), {})
-    return ([(o, partial(_CHECKS[o], st)) for o, _, _ in todo],
-            partial(_claims, st, claims, join(path, "claims")), partial(_statement, st, claims))
+    st.claims = claims
+    return st
 
 
 def check(cert: Mapping[str, object], system: System, path: str) -> CertificateVerdict:
@@ -612,4 +616,7 @@ def check(cert: Mapping[str, object], system: System, path: str) -> CertificateV
         One verdict per obligation of the law, then ``claims``; a certificate that does not follow the
         format gets a single rejected ``schema`` verdict.
     """
-    return ob.check(cert, partial(_read, cert, system, path))
+    def spec() -> ob.Spec:
+        _, _, _, order, claim_keys = LAWS[_law_name(cert, path)]
+        return KEYS, claim_keys, order
+    return ob.check_kind(cert, path, spec, partial(_make, cert, system, path), _CHECKS, _claims, _statement)
