@@ -5,25 +5,34 @@
 >>> result = certify.check(system, samples=0)    # generators find, the kernel checks
 >>> result.verdict
 'verified'
+>>> result.certificates[0].values["rank"]
+2
 >>> written = certify.write(result, proofs="proofs", reports=None)
 >>> str(written.proof)
 'proofs/double_integrator.cert.json'
 
-Heavy modules (sympy, numpy) are imported on first use, so that ``certify verify`` and
-``import certify.kernel`` load only the standard library and python-flint.
+The public API is ``load``, ``check`` and ``write``, the result types ``CheckResult`` and
+``CertificateResult`` (claims as the certificate's text in ``.claims``, as Python values —
+``Fraction``, ``int``, ``bool``, :class:`Interval` — in ``.values``), and ``__version__``.
+Heavy modules (sympy, numpy) are imported on first use, so that ``import certify``, ``certify
+verify`` and ``import certify.kernel`` load only the standard library and python-flint.
 """
 
 from __future__ import annotations
 
-import os
-from typing import TYPE_CHECKING
+import typing as _typing
 
 __version__ = "0.1.0"
 
-if TYPE_CHECKING:
+if _typing.TYPE_CHECKING:  # for type checkers only: at run time the names below load on first use
+    import os
+
     from certify.dsl import System
     from certify.pipeline import Written
-    from certify.results import CheckResult
+    from certify.results import CertificateResult, CheckResult, Interval
+
+#: Names imported from ``certify.results`` (standard library only) when first asked for.
+_RESULTS = ("CheckResult", "CertificateResult", "Interval")
 
 
 def load(path: str | os.PathLike[str]) -> System:
@@ -85,4 +94,17 @@ def write(result: CheckResult, proofs: str | os.PathLike[str] = "proofs",
     return write_outputs(result, Path(proofs), None if reports is None else Path(reports))
 
 
-__all__ = ["__version__", "check", "load", "write"]
+def __getattr__(name: str) -> _typing.Any:
+    if name in _RESULTS:
+        from certify import results
+
+        return getattr(results, name)
+    raise AttributeError(f"module 'certify' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    """The public API only (not ``annotations`` or the submodules loaded so far)."""
+    return sorted(__all__)
+
+
+__all__ = ["CertificateResult", "CheckResult", "Interval", "__version__", "check", "load", "write"]

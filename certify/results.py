@@ -3,10 +3,70 @@
 from __future__ import annotations
 
 import html
+import math
+import re
 from dataclasses import dataclass, field
-from typing import Any
+from fractions import Fraction
+from typing import Any, NamedTuple
 
 VERIFIED, REJECTED, INCONCLUSIVE = "verified", "rejected", "inconclusive"
+
+
+class Interval(NamedTuple):
+    """A closed interval [lo, hi] with rational ends: a claim the kernel encloses rather than states
+    exactly (ε* of ``singular_perturbation``, the delay margin T*). A pair, so ``lo, hi = interval``."""
+
+    lo: Fraction
+    hi: Fraction
+
+    def __str__(self) -> str:
+        return f"[{self.lo}, {self.hi}]"
+
+
+#: The claims that docs/formats.md defines as an interval ``["lo", "hi"]`` of rationals, or ``"inf"``
+#: for +∞, by certificate kind. Elsewhere a list of two numbers is a vector, as in ``P``'s rows.
+INTERVAL_CLAIMS: dict[str, frozenset[str]] = {
+    "singular_perturbation": frozenset({"eps_star"}),
+    "delay_margin": frozenset({"delay_margin"}),
+}
+
+_RATIONAL = re.compile(r"-?[0-9]+(?:/[0-9]+)?")
+
+
+def claim_value(text: Any, interval: bool = False) -> Any:
+    """A claim as the certificate writes it (docs/formats.md), as a Python value.
+
+    A rational ``"p/q"`` or ``"p"`` becomes a :class:`fractions.Fraction` (``"2"`` too: the format says
+    it is a rational, so its type does not depend on its value); a JSON integer (a count, a rank, a
+    degree) stays an ``int``, a boolean a ``bool``, ``null`` ``None``; lists (vectors, matrices) and
+    objects (``decay_rates``) are converted entry by entry. With ``interval``, ``["lo", "hi"]`` becomes
+    an :class:`Interval` and ``"inf"`` ``math.inf``. Anything else — an expression such as ``V``, a
+    word such as ``method`` — stays its text.
+    """
+    if isinstance(text, str):
+        if interval and text == "inf":
+            return math.inf
+        if _RATIONAL.fullmatch(text):
+            try:
+                return Fraction(text)
+            except ZeroDivisionError:
+                return text
+        return text
+    if isinstance(text, list):
+        if interval and len(text) == 2 and all(isinstance(t, str) and _RATIONAL.fullmatch(t) for t in text):
+            lo, hi = (claim_value(t) for t in text)
+            if isinstance(lo, Fraction) and isinstance(hi, Fraction):
+                return Interval(lo, hi)
+        return [claim_value(t) for t in text]
+    if isinstance(text, dict):
+        return {k: claim_value(v) for k, v in text.items()}
+    return text
+
+
+def claim_values(kind: str, claims: dict[str, Any]) -> dict[str, Any]:
+    """Every claim of a certificate of ``kind`` as a Python value (:func:`claim_value`)."""
+    intervals = INTERVAL_CLAIMS.get(kind, frozenset())
+    return {key: claim_value(text, key in intervals) for key, text in claims.items()}
 
 
 def combine(verdicts: list[str]) -> str:
@@ -31,7 +91,27 @@ def headline(verdict: str, statement: str, obligations: list[dict[str, str]] | N
 
 @dataclass
 class CertificateResult:
-    """One certificate with the kernel's verdict on it and the floating-point evidence beside it."""
+    """One certificate with the kernel's verdict on it and the floating-point evidence beside it.
+
+    Attributes
+    ----------
+    id, kind, theorem, citation : str
+        The certificate's id (``KIND[@EQUILIBRIUM][:NAME]``), kind, and the theorem it instantiates.
+    verdict : str
+        The kernel's: ``verified``, ``rejected`` or ``inconclusive``.
+    claims : dict
+        The claims as the certificate file and ``certify check --json`` write them: exact rationals as
+        text (``'3/2'``), counts as ``int``, booleans as ``bool`` (docs/formats.md).
+    values : dict
+        The same claims as Python values: ``Fraction('3/2')``, intervals as :class:`Interval`
+        (see :func:`claim_value`); expressions stay text.
+    statement, conclusion, headline : str
+        What the kernel proved, in its words, short, and with the verdict in front.
+    obligations : list of dict
+        Each obligation's ``name``, ``method``, ``verdict`` and ``detail``.
+    evidence : dict
+        The floating-point evidence (simulation, solver residuals, warnings): never proof.
+    """
 
     id: str
     kind: str
@@ -58,6 +138,13 @@ class CertificateResult:
     def headline(self) -> str:
         """What a reader sees first: ``proved: STATEMENT`` when verified, else what was not proved."""
         return headline(self.verdict, self.statement, self.obligations)
+
+    @property
+    def values(self) -> dict[str, Any]:
+        """The claims as Python values: ``Fraction`` for a rational, :class:`Interval` for an enclosure,
+        ``int``, ``bool``, nested lists and dicts of them; an expression stays its text. The text of
+        each is in :attr:`claims`, so ``Fraction(c.claims[k]) == c.values[k]`` for a rational claim."""
+        return claim_values(self.kind, self.claims)
 
     def __repr__(self) -> str:
         claims = ", ".join(f"{k}={v!r}" for k, v in self.claims.items())
