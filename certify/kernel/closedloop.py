@@ -4,7 +4,7 @@ the exact identity check every algebraic obligation uses."""
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property, partial
 from typing import Any
@@ -52,6 +52,8 @@ class ClosedLoop:
     d: dict[str, Any]
     f: tuple[Expr, ...] = ()
     cache: dict[str, Any] = field(default_factory=dict)
+    theorem: str = ""  # the theorem's name, and the instantiation as written: what the statement quotes
+    texts: Mapping[str, object] = field(default_factory=dict)
 
     @property
     def n(self) -> int:

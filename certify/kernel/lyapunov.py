@@ -404,9 +404,9 @@ def _reader(c: ClosedLoop, key: str) -> Callable[[object, str], Any]:
     return readers[key]
 
 
-def _statement(c: ClosedLoop, theorem: str, inst: Mapping[str, object]) -> tuple[str, str]:
+def _statement(c: ClosedLoop) -> tuple[str, str]:
     """The conclusion and statement of the certificate, from its instantiation as the kernel read it."""
-    values = {**equilibrium(c.system, c.d["equilibrium"]), "V": str(inst.get("V", "")),
+    values = {**equilibrium(c.system, c.d["equilibrium"]), "V": str(c.texts.get("V", "")),
               "region": str(c.d.get("region", ""))}
     values.update((k, number(c.d[k])) for k in ("level", "decay_rate") if k in c.d)
     values["alpha"] = values.pop("decay_rate", "")
@@ -418,29 +418,32 @@ def _statement(c: ClosedLoop, theorem: str, inst: Mapping[str, object]) -> tuple
             alg.convert(e)
         if len(alg.dens) > start:
             values["defined"] = "; f_cl and V are defined at every state (no denominator of theirs vanishes)"
-    return fill(c.kind, theorem, values)
+    return fill(c.kind, c.theorem, values)
 
 
-def _read(cert: Mapping[str, object], system: System,
-          path: str) -> tuple[list[tuple[str, ob.Check]], ob.Check, Callable[[], tuple[str, str]]]:
+def _spec(cert: Mapping[str, object], system: System, path: str) -> ob.Spec:
+    """The shape of the certificate: its kind's, or its theorem's (``THEOREM_SPEC``)."""
     kind = str(cert["kind"])
     require_ordinary(system, kind)
     theorem_name = sc.fields(cert.get("theorem"), join(path, "theorem"), ("name", "citation")).get("name")
-    keys, claim_keys, order = THEOREM_SPEC.get((kind, str(theorem_name)), SPEC[kind])
-    inst, claims, theorem = ob.read(cert, path, keys, claim_keys)
-    eq = inst["equilibrium"]
-    if kind == "lyapunov_lmi" and eq is None and theorem != LMI_LINEAR:
+    return THEOREM_SPEC.get((kind, str(theorem_name)), SPEC[kind])
+
+
+def _make(cert: Mapping[str, object], system: System, path: str, theorem: str,
+          claims: dict[str, object]) -> ClosedLoop:
+    kind, (keys, _, _) = str(cert["kind"]), _spec(cert, system, path)
+    ip = join(path, "instantiation")
+    inst = sc.fields(cert["instantiation"], ip, keys)
+    if kind == "lyapunov_lmi" and inst["equilibrium"] is None and theorem != LMI_LINEAR:
         raise FormatError(f"{join(path, 'theorem.name')}: with equilibrium null the theorem is "
                           f"'{LMI_LINEAR}'")
-    c = ClosedLoop(kind, system, kind == "lyapunov_lmi" and theorem == LMI_LINEAR, {}, closed_loop(system))
-    ip = join(path, "instantiation")
+    c = ClosedLoop(kind, system, kind == "lyapunov_lmi" and theorem == LMI_LINEAR, {}, closed_loop(system),
+                   theorem=theorem, texts=inst)
     for key in keys:
         c.d[key] = _reader(c, key)(inst[key], join(ip, key))
     if "Vdot" in claims:
         c.d["Vdot"] = _reader(c, "Vdot")(claims["Vdot"], join(join(path, "claims"), "Vdot"))
-    todo = ob.sequence(cert["obligations"], join(path, "obligations"), order, len(order), {})
-    return ([(o, partial(CHECKS[o], c)) for o, _, _ in todo],
-            partial(_claims, c, claims, join(path, "claims")), partial(_statement, c, theorem, inst))
+    return c
 
 
 def check(cert: Mapping[str, object], system: System, path: str) -> CertificateVerdict:
@@ -452,7 +455,8 @@ def check(cert: Mapping[str, object], system: System, path: str) -> CertificateV
         One verdict per obligation (named as in docs/formats.md), then ``claims``; a certificate that
         does not follow the format gets a single rejected ``schema`` verdict.
     """
-    return ob.check(cert, partial(_read, cert, system, path))
+    return ob.check_kind(cert, path, partial(_spec, cert, system, path), partial(_make, cert, system, path),
+                         CHECKS, _claims, _statement)
 
 
 def lie_derivative(system: Mapping[str, object], v: str) -> Quo:
