@@ -41,8 +41,8 @@ def test_kernel_sources_import_only_stdlib_and_flint() -> None:
                     assert name.startswith("certify.kernel"), f"{source.name}:{node.lineno}: import {name}"
 
 
-KINDS = {"kalman", "lyapunov", "delay", "singular", "composite", "sliding", "host", "lie", "involutive",
-         "linearization"}
+KIND_MODULES = {"kalman", "lyapunov", "delay", "singular", "composite", "sliding", "host", "lie",
+                "involutive", "linearization"}
 REGISTRY = {"__init__", "verify"}  # the modules that dispatch to the kinds
 
 
@@ -67,6 +67,16 @@ def test_no_kind_imports_another_kind() -> None:
     found = [f"{source.stem} imports {module} (line {node.lineno})"
              for source in kernel.glob("*.py") if source.stem not in REGISTRY
              for node in ast.walk(ast.parse(source.read_text()))
-             for module in _kernel_modules(node) if module in KINDS and module != source.stem]
+             for module in _kernel_modules(node) if module in KIND_MODULES and module != source.stem]
     assert found == []
-    assert KINDS <= {p.stem for p in kernel.glob("*.py")}
+    assert KIND_MODULES <= {p.stem for p in kernel.glob("*.py")}
+
+
+
+def test_every_registered_kind_has_theorems_and_a_kind_module() -> None:
+    """The kernel's table of kinds and its table of theorems name the same kinds, each checked by a kind
+    module."""
+    from certify.kernel.statements import THEOREMS
+    from certify.kernel.verify import KINDS
+    assert set(KINDS) == set(THEOREMS)
+    assert {kind.check.__module__.rsplit(".", 1)[1] for kind in KINDS.values()} == KIND_MODULES

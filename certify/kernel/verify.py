@@ -7,6 +7,7 @@ import os
 from collections.abc import Callable, Mapping
 from decimal import Decimal
 from pathlib import Path
+from typing import NamedTuple
 
 from certify.kernel import (
     composite,
@@ -26,12 +27,27 @@ from certify.kernel.numbers import budget, working_precision
 from certify.kernel.verdict import CertificateVerdict, DocumentVerdict, certificate, document, obligation
 
 FORMAT, VERSION, MAX_FILE_BYTES = "certify-certificate", 2, 64 << 20
-CHECKERS: dict[str, Callable[[Mapping[str, object], sc.System, str], CertificateVerdict]] = {
-    "kalman": kalman.check, **{kind: lyapunov.check for kind in lyapunov.SPEC},
-    "singular_perturbation": singular.check, "delay_margin": delay.check,
-    "singular_perturbation_lyapunov": composite.check, "sliding_mode": sliding.check,
-    "host": host.check, "relative_degree": lie.check, "linearizing_law": linearization.check,
-    "feedback_linearizable": involutive.check}
+
+
+class Kind(NamedTuple):
+    """One certificate kind: its checker (schema, obligations, claims, statement) and every obligation it
+    may list, in order. Its theorems and their statements' templates are ``statements.THEOREMS[kind]``."""
+
+    check: Callable[[Mapping[str, object], sc.System, str], CertificateVerdict]
+    obligations: tuple[str, ...]
+
+
+#: The kinds this kernel checks (docs/kinds.md: adding a kind is a row here and one in statements.THEOREMS).
+KINDS: dict[str, Kind] = {
+    "kalman": Kind(kalman.check, kalman.ORDER),
+    **{kind: Kind(lyapunov.check, order) for kind, (_, _, order) in lyapunov.SPEC.items()},
+    "singular_perturbation": Kind(singular.check, singular.ORDER),
+    "delay_margin": Kind(delay.check, delay.ORDER),
+    "singular_perturbation_lyapunov": Kind(composite.check, composite.ORDER),
+    "sliding_mode": Kind(sliding.check, sliding.LAWS["super_twisting"][3]),  # the first-order law's, and more
+    "host": Kind(host.check, host.ORDER), "relative_degree": Kind(lie.check, lie.ORDER),
+    "linearizing_law": Kind(linearization.check, linearization.ORDER),
+    "feedback_linearizable": Kind(involutive.check, involutive.ORDER)}
 
 
 def _envelope(doc: object) -> tuple[sc.System, list[dict[str, object]]]:
@@ -92,10 +108,10 @@ def verify_document(doc: object) -> DocumentVerdict:
         verdicts = []
         for i, c in enumerate(certs):
             cid, kind = str(c["id"]), str(c["kind"])
-            if kind in CHECKERS:
-                verdicts.append(CHECKERS[kind](c, system, sc.join("certificates", i)))
+            if kind in KINDS:
+                verdicts.append(KINDS[kind].check(c, system, sc.join("certificates", i)))
             else:
-                detail = f"kind: unknown certificate kind '{kind}' (this kernel checks {', '.join(CHECKERS)})"
+                detail = f"kind: unknown certificate kind '{kind}' (this kernel checks {', '.join(KINDS)})"
                 verdicts.append(certificate(cid, kind, "", ("", ""), {},
                                             [obligation("kind", "exact", "rejected", detail)]))
     dynamics = [f"{system.perturbation}*der {x} = {f}" if x in system.fast else f"der {x} = {f}"
