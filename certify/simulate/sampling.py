@@ -68,13 +68,13 @@ class Samples:
     warnings: list[str] = field(default_factory=list)
 
 
-def _directions(rng: np.random.Generator, n: int, m: int) -> np.ndarray:
+def directions(rng: np.random.Generator, n: int, m: int) -> np.ndarray:
     """``m`` directions uniform on the unit sphere in R^n (rows)."""
     d = rng.standard_normal((m, n))
     return np.asarray(d / np.linalg.norm(d, axis=1, keepdims=True))
 
 
-def _box_cap(xstar: np.ndarray, box: np.ndarray | None, dirs: np.ndarray) -> np.ndarray:
+def box_cap(xstar: np.ndarray, box: np.ndarray | None, dirs: np.ndarray) -> np.ndarray:
     """Distance from x* along each direction to the box boundary (``inf`` where unbounded)."""
     if box is None:
         return np.full(len(dirs), np.inf)
@@ -90,7 +90,7 @@ def ball(xstar: np.ndarray, radius: float, count: int, seed: int) -> Samples:
     n = len(xstar)
     boundary = int(round(count * BOUNDARY_FRACTION)) if count > 1 else 0
     interior = count - boundary
-    dirs = _directions(rng, n, count)
+    dirs = directions(rng, n, count)
     radii = radius * np.concatenate([rng.random(interior) ** (1 / n), np.ones(boundary)])
     return Samples(x0=xstar + dirs * radii[:, None], boundary=boundary,
                    bounds=np.stack([xstar - radius, xstar + radius], axis=1))
@@ -128,7 +128,7 @@ def ray_radii(V: Field, xstar: np.ndarray, dirs: np.ndarray, level: float,
     return lo, open_
 
 
-def _level_point(V: Field, xstar: np.ndarray, dirs: np.ndarray, radii: np.ndarray,
+def level_point(V: Field, xstar: np.ndarray, dirs: np.ndarray, radii: np.ndarray,
                  target: float) -> np.ndarray:
     """Points on each ray (within its radius) where V is ``target``, by bisection."""
     lo, hi = np.zeros(len(dirs)), radii.copy()
@@ -203,8 +203,8 @@ def sample(V: Field, quad: Quadratic | None, xstar: np.ndarray, level: float | N
     attempts = 0
     while sum(len(c) for c in chosen) < interior and attempts < 20:
         attempts += 1
-        dirs = _directions(rng, n, max(2 * interior, 8))
-        cap = np.minimum(_box_cap(xstar, box, dirs), cap_default)
+        dirs = directions(rng, n, max(2 * interior, 8))
+        cap = np.minimum(box_cap(xstar, box, dirs), cap_default)
         radii, open_ = ray_radii(V, xstar, dirs, level, cap)
         unbounded |= bool(np.any(open_ & (cap >= cap_default)))
         pts = xstar + dirs * (radii * rng.random(len(dirs)) ** (1 / n))[:, None]
@@ -212,15 +212,15 @@ def sample(V: Field, quad: Quadratic | None, xstar: np.ndarray, level: float | N
     x_in = np.concatenate(chosen)[:interior] if chosen else np.zeros((0, n))
     if len(x_in) < interior:
         raise ValueError("simulate: could not draw enough samples inside {V <= c}")
-    dirs = _directions(rng, n, boundary)
-    cap = np.minimum(_box_cap(xstar, box, dirs), cap_default)
+    dirs = directions(rng, n, boundary)
+    cap = np.minimum(box_cap(xstar, box, dirs), cap_default)
     radii, open_ = ray_radii(V, xstar, dirs, level, cap)
-    x_b = _level_point(V, xstar, dirs, radii, v_star + BOUNDARY_LEVEL * (level - v_star))
+    x_b = level_point(V, xstar, dirs, radii, v_star + BOUNDARY_LEVEL * (level - v_star))
     x0 = np.concatenate([x_in, x_b])
     if unbounded:
         warnings.append(f"the set {{V <= c}} reaches the search cap {cap_default:.6g} along some rays")
-    dirs = np.concatenate([np.eye(n), -np.eye(n), _directions(rng, n, min(64 * n, 256))])
-    radii, _ = ray_radii(V, xstar, dirs, level, np.minimum(_box_cap(xstar, box, dirs), cap_default))
+    dirs = np.concatenate([np.eye(n), -np.eye(n), directions(rng, n, min(64 * n, 256))])
+    radii, _ = ray_radii(V, xstar, dirs, level, np.minimum(box_cap(xstar, box, dirs), cap_default))
     ends = xstar + dirs * radii[:, None]
     bounds = np.stack([np.minimum(ends.min(axis=0), x0.min(axis=0)),
                        np.maximum(ends.max(axis=0), x0.max(axis=0))], axis=1)

@@ -62,9 +62,9 @@ from certify.simulate.sampling import (
     BOUNDARY_FRACTION,
     BOUNDARY_LEVEL,
     Samples,
-    _box_cap,
-    _directions,
-    _level_point,
+    box_cap,
+    directions,
+    level_point,
     ray_radii,
 )
 
@@ -223,9 +223,9 @@ def _starts(model: _Model, count: int, seed: int) -> Samples:
     origin = np.zeros(n)
     x_b = np.zeros((0, n))
     if boundary:
-        dirs = _directions(rng, n, boundary)
-        radii, _ = ray_radii(F, origin, dirs, 1.0, _box_cap(origin, model.box, dirs))
-        x_b = _level_point(F, origin, dirs, radii, BOUNDARY_LEVEL)
+        dirs = directions(rng, n, boundary)
+        radii, _ = ray_radii(F, origin, dirs, 1.0, box_cap(origin, model.box, dirs))
+        x_b = level_point(F, origin, dirs, radii, BOUNDARY_LEVEL)
     return Samples(x0=np.concatenate([np.concatenate(found)[:interior], x_b]), boundary=boundary,
                    bounds=model.box.copy())
 
