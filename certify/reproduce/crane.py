@@ -19,8 +19,9 @@ from flint import fmpq
 
 from certify.dsl import load, to_kernel
 from certify.generators.relative_degree import orders, output_instance
-from certify.kernel import lie, linearization
+from certify.kernel import algebra, linearization
 from certify.kernel import schema as sc
+from certify.kernel.controlaffine import Instance
 from certify.reproduce.claim import SEED_002, SYSTEMS_DIR, Claim, Outcome, row, verified
 
 CRANE_PROOF = SYSTEMS_DIR.parent / "proofs" / "crane.cert.json"
@@ -70,7 +71,7 @@ def one_integrator_row() -> Outcome:
     st.d["relative_degree"] = r
     alg, a = st.algebra(), st.decoupling()
     zero_columns = [st.system.inputs[j] for j in range(3) if all(alg.zero(row[j]) is True for row in a)]
-    singular = alg.zero(lie._det(alg, a)) is True
+    singular = alg.zero(algebra.det(alg, a)) is True
     shown = f"r = ({', '.join(map(str, r))}), Σ r_i = {sum(r)} < n = {st.n}" + (
         f"; the decoupling matrix has zero columns {', '.join(zero_columns)}" if zero_columns else "")
     note = ("with one integrator the inputs u1, u2 drop out of y''' (their columns of the decoupling matrix "
@@ -145,7 +146,7 @@ def high_gain_row() -> Outcome:
     return shown, "reproduced" if abs(ratio - Fraction(5, 2)) < Fraction(1, 100) else "differs", note
 
 
-def _crane_instance(path: Path) -> tuple[lie.Instance, list[Any]]:
+def _crane_instance(path: Path) -> tuple[Instance, list[Any]]:
     """The crane's kernel Lie-derivative instance (outputs y) and its full dynamics f(x, u) as quotients."""
     system = load(path)
     canonical = sc.read_system(system.canonical())
