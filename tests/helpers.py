@@ -1,17 +1,36 @@
-"""What several test modules share: where things are, running the CLI as a user would, and the few
-helpers that build or tamper with certificates. Plain functions and constants; shared fixtures are in
-``conftest.py``. Test modules import from here, never from each other."""
+"""What several test modules share: where things are, running the CLI as a user would, building
+certificates (cached, so that each is generated once per process) and reading them, and reading the
+reports. Plain functions and constants; shared fixtures are in ``conftest.py``. Test modules import from
+here, never from each other."""
 
 from __future__ import annotations
 
+import functools
+import hashlib
+import json
 import os
+import re
 import subprocess
 import sys
+import zlib
+from collections.abc import Iterator
+from fractions import Fraction
+from html.parser import HTMLParser
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
+if TYPE_CHECKING:  # numpy, sympy and the generators are imported where they are used: a module that needs
+    # only ROOT or run does not load them
+    import numpy as np
+    import sympy
+
+    from certify.dsl import System
+    from certify.generators.base import Generated
+    from certify.results import CertificateResult
+
+Doc = dict[str, Any]
 ROOT = Path(__file__).resolve().parents[1]
 SYSTEMS = ROOT / "systems"
-PROOFS = ROOT / "proofs"
 
 
 def run(*args: str, cwd: Path, env: dict[str, str] | None = None) -> subprocess.CompletedProcess[str]:
@@ -19,3 +38,369 @@ def run(*args: str, cwd: Path, env: dict[str, str] | None = None) -> subprocess.
     return subprocess.run([sys.executable, "-m", "certify.cli", *args], cwd=cwd, capture_output=True,
                           text=True, errors="backslashreplace", timeout=600,
                           env={**os.environ, **(env or {})})
+
+
+def sha256_of_system(system: dict) -> str:
+    """The system hash as docs/formats.md defines it, computed here with hashlib alone."""
+    text = json.dumps(system, sort_keys=True, separators=(",", ":"), ensure_ascii=True)
+    return "sha256:" + hashlib.sha256(text.encode("ascii")).hexdigest()
+
+
+# ---------------------------------------------------------------- certificates
+
+def only(text: str, name: str = "s.sys") -> CertificateResult:
+    """The one certificate of the system ``text``, checked without simulation."""
+    from certify import check
+    from certify.dsl import parse
+
+    (cert,) = check(parse(text, name), samples=0).certificates
+    return cert
+
+
+def reason(cert: CertificateResult) -> str:
+    """The details of the obligations of ``cert`` that are not verified, in one line."""
+    return " ".join(o["detail"] for o in cert.obligations if o["verdict"] != "verified")
+
+
+def document(system: System, certificate: Doc) -> Doc:
+    """The document certify.pipeline writes for ``certificate``, after a round trip through JSON."""
+    from certify.document import build_document
+
+    return json.loads(json.dumps(build_document(system.canonical(), [certificate])))  # type: ignore[no-any-return]
+
+
+@functools.cache
+def generated_document(name: str, kind: str = "host") -> Doc:
+    """The document certify.pipeline writes for the ``kind`` certificate of systems/NAME.sys (JSON round
+    trip); cached, so that each certificate is generated once per process."""
+    from certify.dsl import load
+    from certify.generators import GENERATORS, validate
+
+    system = load(SYSTEMS / f"{name}.sys")
+    validate(system)
+    request = next(r for r in system.certificates if r.kind == kind)
+    return document(system, GENERATORS[kind](system, request).certificate)
+
+
+def q(x: Any) -> Fraction:
+    """A number of a certificate (``"p/q"``, an int) as a Fraction."""
+    return Fraction(str(x))
+
+
+def inst(doc: Doc) -> Doc:
+    """The instantiation of a document's first certificate."""
+    return doc["certificates"][0]["instantiation"]  # type: ignore[no-any-return]
+
+
+def claims(doc: Doc) -> Doc:
+    """The claims of a document's first certificate."""
+    return doc["certificates"][0]["claims"]  # type: ignore[no-any-return]
+
+
+def matrix(rows: list[list[str]]) -> np.ndarray:
+    """A certificate's matrix of rationals in floats."""
+    import numpy as np
+
+    return np.array([[float(q(x)) for x in row] for row in rows])
+
+
+# ---------------------------------------------------------------- sliding modes (seed 002 §4)
+
+def fast_text(path: str, bisections: int = 4) -> str:
+    """The text of ``systems/PATH`` with ``bisections = N`` on its certificate line (a cover of 2ᴺ
+    leaves instead of 2¹⁰: the same theorem, cheaper bounds)."""
+    text = (SYSTEMS / path).read_text()
+    out, count = re.subn(r"^(certificate sliding_mode with .*)$", rf"\1, bisections = {bisections}", text,
+                         flags=re.M)
+    assert count == 1
+    return out
+
+
+def generated(text: str, name: str) -> tuple[System, Generated]:
+    """The system of ``text`` and its first certificate, generated by the sliding_mode generator."""
+    from certify.dsl import parse
+    from certify.generators import validate
+    from certify.generators.sliding import generate
+
+    system = parse(text, name)
+    validate(system)
+    return system, generate(system, system.certificates[0])
+
+
+@functools.cache
+def made(path: str, bisections: int = 4) -> tuple[System, Generated, Doc]:
+    """The system of systems/PATH, its sliding_mode certificate generated on a cover of 2ᴺ leaves
+    (:func:`fast_text`) and its document; cached, so that each is generated once per process."""
+    system, g = generated(fast_text(path, bisections), path)
+    return system, g, document(system, g.certificate)
+
+
+def block_bounds(doc: Doc) -> dict[str, Fraction]:
+    """The box bound bᵢ of each block state."""
+    blocks = inst(doc)["exogenous"] + inst(doc)["iss"]
+    return {x: q(b) for blk in blocks for x, b in zip(blk["states"], blk["bounds"], strict=True)}
+
+
+def gain_margin(p: list[list[Fraction]], eta: Fraction, theta: float) -> float:
+    """The least eigenvalue of (1 − η)I + Θ·M and of (1 − η)I − Θ·M, M = [[2p12, p22], [p22, 0]] (numpy)."""
+    import numpy as np
+
+    m = np.array([[2 * float(p[0][1]), float(p[1][1])], [float(p[1][1]), 0.0]])
+    eye = np.eye(2) * float(1 - eta)
+    return float(min(np.linalg.eigvalsh(eye + theta * m).min(), np.linalg.eigvalsh(eye - theta * m).min()))
+
+
+def sta_model() -> tuple[list[sympy.Symbol], dict[str, sympy.Expr]]:
+    """sta.sys written out again (L = H = G = 1, F = −2, α1 = 3, α2 = 2, μ = 1/5), and the quantities the
+    constants bound, derived from docs/formats.md with sympy: Δ, R0, R1, Σ_e ∂_eΔ·f_e and ∂Δ/∂z1, ∂Δ/∂z2,
+    ∂Δ/∂om, as functions of (z1, om, e1, e2, s, ζ2) with z2 = s − z1 − om."""
+    import sympy
+
+    z1, z2, om, e1, e2, s, zeta2 = sympy.symbols("z1 z2 om e1 e2 s zeta2", real=True)
+    delta = e1 / 2 + sympy.sin(z1) / 5 + sympy.sin(z2) / 10
+    rates = {z1: z2, om: z1 - 2 * om, e1: e2, e2: -e1}  # the states other than z_s = z2 and v
+    a = {z1: 1, om: 1, e1: 0, e2: 0}  # s = z1 + z2 + om: a_z2 = 1
+    r0 = sum((sympy.diff(delta, x) - sympy.diff(delta, z2) * a[x]) * f for x, f in rates.items())
+    r1 = sympy.diff(delta, z2) * (-3 * sympy.sqrt(sympy.Abs(s)) * sympy.sign(s) + zeta2)
+    out = {"delta": delta, "drift": r0, "loop": r1,
+           "delta_t": sympy.diff(delta, e1) * e2 + sympy.diff(delta, e2) * (-e1),
+           **{f"delta_z {x}": sympy.diff(delta, x) for x in (z1, z2, om)}}
+    return [z1, om, e1, e2, s, zeta2], {k: v.subs(z2, s - z1 - om) for k, v in out.items()}
+
+
+def vector_field(doc: Doc) -> dict[str, sympy.Expr]:
+    """The closed loop of a document's embedded system, in sympy, parameters substituted."""
+    import sympy
+
+    functions = {"abs": sympy.Abs, "sign": sympy.sign, "sqrt": sympy.sqrt, "sin": sympy.sin}
+    values: dict[sympy.Symbol, sympy.Expr] = {}
+    for name, value in doc["system"]["parameters"]:
+        values[sympy.Symbol(name)] = sympy.sympify(value.replace("^", "**"), locals=functions).subs(values)
+    return {x: sympy.sympify(f.replace("^", "**"), locals=functions).subs(values)
+            for x, f in doc["system"]["dynamics"]}
+
+
+# ---------------------------------------------------------------- host (higher-order super-twisting)
+
+#: docs/formats.md, ``host``: the claims, the eight constants.
+CLAIMS = ["c", "Z1", "Z2", "Zm", "Zxi", "A", "d", "delta_star"]
+
+
+def pair(z1: np.ndarray, z2: np.ndarray) -> dict[str, np.ndarray]:
+    """I, V1, ∂1V1, ∂2V1 and u0 of host_r2.sys by hand (∂V1 = 0 where I = 0).
+
+    kP = kI = 1: I = 3z1² + 3·sign(z1)|z1|^(4/3)·z2 + |z2|³, ∂1I = 6z1 + 4|z1|^(1/3)·z2,
+    ∂2I = P = 3·sign(z1)|z1|^(4/3) + 3z2|z2|, V1 = I^(1/3), ∂iV1 = I^(−2/3)·∂iI/3, u0 = −3·sign(P)|P|^(1/4).
+    """
+    import numpy as np
+
+    a1, s1 = np.abs(z1), np.sign(z1)
+    inner = 3 * z1 ** 2 + 3 * s1 * a1 ** (4 / 3) * z2 + np.abs(z2) ** 3
+    p = 3 * s1 * a1 ** (4 / 3) + 3 * z2 * np.abs(z2)
+    scale = np.divide(1, 3 * inner ** (2 / 3), out=np.zeros_like(inner), where=inner > 0)
+    return {"I": inner, "V1": inner ** (1 / 3), "g1": scale * (6 * z1 + 4 * a1 ** (1 / 3) * z2),
+            "g2": scale * p, "u0": -3 * np.sign(p) * np.abs(p) ** 0.25}
+
+
+# ---------------------------------------------------------------- reports: a kalman report, a DOM, PDF text
+
+def kalman_report() -> dict[str, Any]:
+    """The double integrator, controllable at the origin."""
+    return {
+        "system": {
+            "name": "double_integrator", "title": "Double integrator", "source": "seed 000, Example 2.10",
+            "file": "systems/double_integrator.sys", "hash": "sha256:" + "ab" * 32,
+            "states": ["q", "v"], "inputs": ["u"],
+            "parameters": [["g", "981/100"]],
+            "equations": [["d/dt q", "v"], ["d/dt v", "u-g*q^2"]],
+            "equilibria": [{"name": "origin", "state": [["q", "0"], ["v", "0"]], "input": [["u", "0"]]}],
+        },
+        "verdict": "verified",
+        "certificates": [{
+            "id": "kalman@origin", "kind": "kalman", "theorem": "Kalman rank condition",
+            "citation": "R. E. Kalman, Y. C. Ho, K. S. Narendra (1963); seed 000, Theorem 2.5",
+            "verdict": "verified",
+            "instantiation": {"equilibrium": "origin", "A": [["0", "1"], ["0", "0"]], "B": [["0"], ["1"]]},
+            "claims": {"n": 2, "rank": 2, "controllable": True, "uncontrollable_modes": []},
+            "obligations": [
+                {"name": "equilibrium", "method": "exact", "verdict": "verified", "detail": "f(x*, u*) = 0"},
+                {"name": "linearization", "method": "exact", "verdict": "verified", "detail": "A, B match"},
+                {"name": "rank_lower_bound", "method": "exact", "verdict": "verified",
+                 "detail": "minor rows [0, 1] cols [0, 1] = -1"},
+            ],
+            "evidence": {"float_rank": 2, "singular_values": [1.0, 1.0], "condition_number": 1.0,
+                         "warnings": []},
+            "trusted": "The Kalman rank condition (theorem, cited).",
+        }],
+        "provenance": {
+            "certify_version": "0.1.0", "python": "3.11.7",
+            "dependencies": {"python-flint": "0.9.0", "sympy": "1.14.0"},
+            "certificate_file": "proofs/double_integrator.cert.json",
+            "certificate_hash": "sha256:" + "cd" * 32,
+            "system_hash": "sha256:" + "ab" * 32,
+        },
+    }
+
+
+class Node:
+    """One element: tag, attributes, children (nodes and text)."""
+
+    def __init__(self, tag: str, attrs: dict[str, str]) -> None:
+        self.tag, self.attrs = tag, attrs
+        self.children: list[Node | str] = []
+
+    def classes(self) -> set[str]:
+        return set(self.attrs.get("class", "").split())
+
+    def text(self) -> str:
+        return "".join(c if isinstance(c, str) else c.text() for c in self.children)
+
+    def iter(self) -> Iterator[Node]:
+        for c in self.children:
+            if isinstance(c, Node):
+                yield c
+                yield from c.iter()
+
+    def find_all(self, tag: str, cls: str | None = None, **attrs: str) -> list[Node]:
+        return [n for n in self.iter() if n.tag == tag and (cls is None or cls in n.classes())
+                and all(n.attrs.get(k.replace("_", "-")) == v for k, v in attrs.items())]
+
+    def find(self, tag: str, cls: str | None = None, **attrs: str) -> Node:
+        found = self.find_all(tag, cls, **attrs)
+        assert found, f"no <{tag} class={cls} {attrs}>"
+        return found[0]
+
+
+class TreeBuilder(HTMLParser):
+    VOID = {"meta", "br", "hr", "img", "input", "link", "wbr"}
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.root = Node("#root", {})
+        self.stack = [self.root]
+
+    def handle_starttag(self, tag: str, attrs: list[tuple[str, str | None]]) -> None:
+        node = Node(tag, {k: v or "" for k, v in attrs})
+        self.stack[-1].children.append(node)
+        if tag not in self.VOID:
+            self.stack.append(node)
+
+    def handle_endtag(self, tag: str) -> None:
+        assert self.stack[-1].tag == tag, f"</{tag}> closes <{self.stack[-1].tag}>"
+        self.stack.pop()
+
+    def handle_data(self, data: str) -> None:
+        self.stack[-1].children.append(data)
+
+
+def parse_html(html: str) -> Node:
+    """The DOM of a page; every element closed."""
+    builder = TreeBuilder()
+    builder.feed(html)
+    builder.close()
+    assert builder.stack == [builder.root], "unclosed elements"
+    return builder.root
+
+
+def _search(pattern: bytes, data: bytes) -> re.Match[bytes]:
+    match = re.search(pattern, data, re.S)
+    assert match, pattern
+    return match
+
+
+def _stream(body: bytes) -> bytes:
+    head, _, rest = body.partition(b"stream")
+    rest = rest[2:] if rest.startswith(b"\r\n") else rest[1:]
+    data = rest[: int(_search(rb"/Length (\d+)", head)[1])]
+    return zlib.decompress(data) if b"/FlateDecode" in head else data
+
+
+def _cmap(data: bytes) -> dict[bytes, str]:
+    table: dict[bytes, str] = {}
+    for block in re.findall(rb"beginbfchar(.*?)endbfchar", data, re.S):
+        for src, dst in re.findall(rb"<([0-9A-Fa-f]+)>\s*<([0-9A-Fa-f]+)>", block):
+            table[bytes.fromhex(src.decode())] = bytes.fromhex(dst.decode()).decode("utf-16-be")
+    for block in re.findall(rb"beginbfrange(.*?)endbfrange", data, re.S):
+        for lo, hi, dst in re.findall(rb"<([0-9A-Fa-f]+)>\s*<([0-9A-Fa-f]+)>\s*<([0-9A-Fa-f]+)>", block):
+            width, start = len(lo) // 2, int(dst, 16)
+            for i, code in enumerate(range(int(lo, 16), int(hi, 16) + 1)):
+                table[code.to_bytes(width, "big")] = chr(start + i)
+    return table
+
+
+_ESCAPES = {b"n": b"\n", b"r": b"\r", b"t": b"\t", b"b": b"\b", b"f": b"\f"}
+
+
+# A literal string may hold balanced unescaped parentheses (glyph ids 0x28, 0x29): two levels here.
+_LEVEL0 = rb"(?:\\.|[^\\()])*"
+
+
+_LEVEL1 = rb"(?:\\.|[^\\()]|\(" + _LEVEL0 + rb"\))*"
+
+
+_LITERAL = rb"\((?:\\.|[^\\()]|\(" + _LEVEL1 + rb"\))*\)"
+
+
+_CONTENT = re.compile(rb"/([^\s/\[\]()<>]+)\s+[\d.]+\s+Tf|" + _LITERAL + rb"|<[0-9A-Fa-f]*>|\bET\b", re.S)
+
+
+def _literal(token: bytes) -> bytes:
+    return re.sub(rb"\\([0-7]{1,3}|.)", lambda m: bytes([int(m[1], 8)]) if m[1][:1].isdigit()
+                  else _ESCAPES.get(m[1], m[1]), token[1:-1], flags=re.S)
+
+
+def pdf_text(pdf: bytes) -> str:
+    """Text of a typst PDF: each page's content decoded through its fonts' ToUnicode maps.
+
+    typst subsets fonts and writes glyph ids, so the text is only readable through the maps.
+    """
+    objects = {int(m[1]): m[2] for m in re.finditer(rb"(\d+) 0 obj(.*?)endobj", pdf, re.S)}
+    out: list[str] = []
+    for body in objects.values():
+        if not re.search(rb"/Type\s*/Page\b", body):
+            continue
+        resources = objects[int(_search(rb"/Resources (\d+) 0 R", body)[1])]
+        fonts: dict[bytes, dict[bytes, str]] = {}
+        for name, ref in re.findall(rb"/(\w+) (\d+) 0 R", _search(rb"/Font\s*<<(.*?)>>", resources)[1]):
+            to_unicode = re.search(rb"/ToUnicode (\d+) 0 R", objects[int(ref)])
+            fonts[name] = _cmap(_stream(objects[int(to_unicode[1])])) if to_unicode else {}
+        cmap: dict[bytes, str] = {}
+        for ref in re.findall(rb"(\d+) 0 R", _search(rb"/Contents\s*(\[[^\]]*\]|\d+ 0 R)", body)[1]):
+            for m in _CONTENT.finditer(_stream(objects[int(ref)])):
+                token = m[0]
+                if m[1]:
+                    cmap = fonts.get(m[1], {})
+                elif token == b"ET":
+                    out.append("\n")
+                else:
+                    raw = _literal(token) if token[:1] == b"(" else bytes.fromhex(token[1:-1].decode())
+                    if len(raw) % 2 or not cmap:
+                        out.append(raw.decode("latin-1"))
+                    else:
+                        out.append("".join(cmap.get(raw[i:i + 2], "?") for i in range(0, len(raw), 2)))
+    return "".join(out)
+
+
+def page_streams(pdf: bytes) -> bytes:
+    """Every page's content streams, decompressed and joined."""
+    objects = {int(m[1]): m[2] for m in re.finditer(rb"(\d+) 0 obj(.*?)endobj", pdf, re.S)}
+    out = []
+    for body in objects.values():
+        if re.search(rb"/Type\s*/Page\b", body):
+            for ref in re.findall(rb"(\d+) 0 R", _search(rb"/Contents\s*(\[[^\]]*\]|\d+ 0 R)", body)[1]):
+                out.append(_stream(objects[int(ref)]))
+    return b"\n".join(out)
+
+
+def squeeze(text: str) -> str:
+    """``text`` without any whitespace: line breaks and run splits do not matter then."""
+    return "".join(text.split())
+
+
+VANDERPOL_GRAM = [
+    ["2818783387/209715200000", "9907243/671088640", "0", "0", "0"],
+    ["9907243/671088640", "27396291329/1677721600000", "0", "0", "0"],
+    ["0", "0", "2693679/4194304", "2317893/8388608", "-52453123/100663296"],
+    ["0", "0", "2317893/8388608", "12427517/100663296", "-7377111/33554432"],
+    ["0", "0", "-52453123/100663296", "-7377111/33554432", "7162111/16777216"],
+]

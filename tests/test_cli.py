@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import os
 import shutil
 import subprocess
 import sys
@@ -13,19 +12,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 import sympy
+from helpers import ROOT, SYSTEMS, run
 
 import certify
-
-ROOT = Path(__file__).resolve().parents[1]
-SYSTEMS = ROOT / "systems"
-
-
-def run(*args: str, cwd: Path, env: dict[str, str] | None = None) -> subprocess.CompletedProcess[str]:
-    """Run the certify command in a subprocess, as a user would (``env``: extra variables)."""
-    return subprocess.run([sys.executable, "-m", "certify.cli", *args], cwd=cwd, capture_output=True,
-                          text=True, errors="backslashreplace", timeout=600,
-                          env={**os.environ, **(env or {})})
-
 
 #: What `make demo` runs (8 simulated starts per set rather than 48: the campaigns have their own tests,
 #: and the proofs do not depend on them).

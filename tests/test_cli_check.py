@@ -6,9 +6,9 @@ import json
 import shutil
 
 import pytest
+from helpers import ROOT, SYSTEMS, run
 from rich.console import Console
 from rich.progress import Progress
-from test_cli import ROOT, SYSTEMS, run
 
 import certify
 from certify import cli

@@ -14,7 +14,7 @@ import subprocess
 from pathlib import Path
 
 import pytest
-from test_cli import ROOT, SYSTEMS, run
+from helpers import ROOT, SYSTEMS, run
 
 from certify.kernel import verify_file
 

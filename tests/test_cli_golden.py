@@ -11,7 +11,7 @@ import os
 from pathlib import Path
 
 import pytest
-from test_cli import ROOT, run
+from helpers import ROOT, run
 
 GOLDEN = Path(__file__).parent / "golden"
 #: ``check`` writes only a certificate, to a scratch folder, and simulates nothing.

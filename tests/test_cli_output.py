@@ -11,7 +11,7 @@ import json
 import re
 
 import pytest
-from test_cli import ROOT, run
+from helpers import ROOT, run
 
 from certify import cli
 

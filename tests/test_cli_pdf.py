@@ -14,7 +14,7 @@ import subprocess
 from pathlib import Path
 
 import pytest
-from test_cli import SYSTEMS, run
+from helpers import SYSTEMS, run
 
 QPDF = shutil.which("qpdf")
 pytestmark = pytest.mark.skipif(QPDF is None, reason="no qpdf found: install Debian's qpdf (.ci/run does)")

@@ -13,7 +13,7 @@ import time
 from pathlib import Path
 
 import pytest
-from test_cli import SYSTEMS, run
+from helpers import SYSTEMS, run
 
 #: The issue's demand: a syntax error is reported in under a second, Python's start-up included.
 LIMIT = 1.0

@@ -2,20 +2,13 @@
 
 from __future__ import annotations
 
-import hashlib
 import json
 from pathlib import Path
 
 import pytest
-from test_cli import ROOT, run
+from helpers import ROOT, run, sha256_of_system
 
 from certify.cli import printable
-
-
-def sha256_of_system(system: dict) -> str:
-    """The system hash as docs/formats.md defines it, computed here with hashlib alone."""
-    text = json.dumps(system, sort_keys=True, separators=(",", ":"), ensure_ascii=True)
-    return "sha256:" + hashlib.sha256(text.encode("ascii")).hexdigest()
 
 
 @pytest.fixture(scope="module")

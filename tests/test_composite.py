@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from test_cli import ROOT
+from helpers import ROOT
 
 from certify.cli import main
 from certify.dsl import parse

@@ -10,17 +10,14 @@ import json
 import os
 import subprocess
 import sys
-from pathlib import Path
 
 import pytest
 import sympy
+from helpers import ROOT, SYSTEMS
 
 from certify.dsl import MAX_FILE_BYTES, parse, to_kernel
 from certify.dsl import load as load_file
 from certify.errors import InputError
-
-ROOT = Path(__file__).resolve().parents[1]
-SYSTEMS = ROOT / "systems"
 
 
 def R(name: str) -> sympy.Symbol:

@@ -8,15 +8,14 @@ from __future__ import annotations
 
 import subprocess
 import sys
-from pathlib import Path
 
 import pytest
+from helpers import ROOT
 
 from certify.cli import main
 from certify.dsl import load, parse
 from certify.errors import InputError
 
-ROOT = Path(__file__).resolve().parents[1]
 H = "system s\nstate x, y\ninput u\n"
 T = "der x = y\nder y = -x + u\n"
 

@@ -11,11 +11,11 @@ from __future__ import annotations
 import copy
 import subprocess
 import sys
-from pathlib import Path
 from typing import Any
 
 import pytest
 import sympy
+from helpers import ROOT
 
 from certify.document import build_document
 from certify.dsl import load, parse
@@ -26,7 +26,6 @@ from certify.kernel.lyapunov import SPEC
 from certify.kernel.schema import read_system
 from certify.pipeline import check
 
-ROOT = Path(__file__).resolve().parents[1]
 EXAMPLE_1 = ROOT / "systems" / "implicit_scalar.sys"
 
 #: A linear singularly perturbed plant with an input: x' = z, eps*z' = -z - x + u.

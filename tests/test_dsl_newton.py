@@ -9,16 +9,15 @@ from __future__ import annotations
 
 import subprocess
 import sys
-from pathlib import Path
 
 import pytest
 import sympy
+from helpers import ROOT
 
 from certify.dsl import load, parse
 from certify.errors import InputError
 from certify.kernel.schema import read_system
 
-ROOT = Path(__file__).resolve().parents[1]
 x, u, z1, z2, a, b = (sympy.Symbol(n, real=True) for n in ("x", "u", "z1", "z2", "a", "b"))
 
 #: Example 1 of seed 001 with its control law as a newton line (six lines).

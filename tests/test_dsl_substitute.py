@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import pytest
 import sympy
-from test_cli import ROOT, run
+from helpers import ROOT, run
 
 from certify.dsl import parse
 from certify.errors import InputError

@@ -13,7 +13,7 @@ import subprocess
 from pathlib import Path
 
 import pytest
-from test_cli import ROOT, run
+from helpers import ROOT, run
 
 from certify import cli
 from certify.dsl import load, parse

@@ -8,10 +8,9 @@ the printing rules in certify/dsl/written.py.
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import pytest
 import sympy
+from helpers import SYSTEMS
 
 from certify.dsl import load, parse
 from certify.errors import InputError
@@ -19,7 +18,6 @@ from certify.kernel.expr import parse_expression
 from certify.pipeline import check
 from certify.results import VERIFIED
 
-SYSTEMS = Path(__file__).resolve().parents[1] / "systems"
 GLOBAL, LOCAL = "certificate sos_lyapunov", "certificate lyapunov_lmi at origin"
 x = sympy.Symbol("x", real=True)
 

@@ -12,22 +12,11 @@ from fractions import Fraction
 from pathlib import Path
 
 import pytest
+from helpers import SYSTEMS, only, reason
 
 from certify.dsl import parse
 from certify.errors import InputError
 from certify.generators import GENERATORS, validate
-from certify.pipeline import check
-
-SYSTEMS = Path(__file__).resolve().parents[1] / "systems"
-
-
-def only(text: str, name: str = "s.sys"):
-    (cert,) = check(parse(text, name), samples=0).certificates
-    return cert
-
-
-def reason(cert) -> str:
-    return " ".join(o["detail"] for o in cert.obligations if o["verdict"] != "verified")
 
 
 def test_kalman_without_inputs_is_bad_input_on_the_certificate_line(tmp_path: Path):

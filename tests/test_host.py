@@ -8,7 +8,6 @@ generator; the certificate's own constants are only what is being checked."""
 
 from __future__ import annotations
 
-import functools
 import re
 from fractions import Fraction
 from typing import Any
@@ -16,46 +15,23 @@ from typing import Any
 import numpy as np
 import pytest
 import sympy
-from test_sliding import SYSTEMS, document, q, vector_field
+from helpers import CLAIMS, generated_document, pair, q, vector_field
 
-from certify.dsl import load, parse
+from certify.dsl import parse
 from certify.errors import InputError
-from certify.generators import host, sliding, validate
+from certify.generators import validate
 from certify.kernel import verify_document
 
 Doc = dict[str, Any]
 #: docs/formats.md, ``host``: the obligations in order, then the claims.
 ORDER = ["weights", "structure", "homogeneity", "smooth", "z_sphere", "zxi_sphere", "constants", "claims"]
-#: docs/formats.md, ``host``: the claims, the eight constants.
-CLAIMS = ["c", "Z1", "Z2", "Zm", "Zxi", "A", "d", "delta_star"]
-
-
-@functools.cache
-def generated_document(name: str, kind: str = "host") -> Doc:
-    """The document certify.pipeline writes for the ``kind`` certificate of systems/NAME.sys (JSON round
-    trip); cached, so that each certificate is generated once per process."""
-    system = load(SYSTEMS / f"{name}.sys")
-    validate(system)
-    request = next(r for r in system.certificates if r.kind == kind)
-    generate = host.generate if kind == "host" else sliding.generate
-    return document(system, generate(system, request).certificate)
 
 
 def constants(doc: Doc) -> dict[str, Fraction]:
     return {k: q(v) for k, v in doc["certificates"][0]["claims"].items()}
 
 
-@pytest.fixture(scope="module")
-def r1() -> Doc:
-    return generated_document("host_r1")
-
-
-@pytest.fixture(scope="module")
-def r2() -> Doc:
-    return generated_document("host_r2")
-
-
-@pytest.mark.parametrize("fixture", ["r1", "r2"])
+@pytest.mark.parametrize("fixture", ["host_r1", "host_r2"])
 def test_both_systems_verify_with_the_obligations_in_order(fixture: str, request: pytest.FixtureRequest):
     doc = request.getfixturevalue(fixture)
     verdict = verify_document(doc)
@@ -73,16 +49,16 @@ def test_both_systems_verify_with_the_obligations_in_order(fixture: str, request
 # |ξ| = 1, |(3/2)V^(1/2)ξ − A·z|/V = (3/2)·2^(1/2) = 3/√2, so Zξ ≥ 3/√2.
 
 
-def test_r1_constants_are_the_hand_values(r1):
-    k = constants(r1)
+def test_r1_constants_are_the_hand_values(host_r1):
+    k = constants(host_r1)
     assert sorted(k) == sorted(CLAIMS)
     assert Fraction(199, 100) <= k["c"] <= 2
     assert 1 <= k["Z2"] <= Fraction(101, 100) and 1 <= k["Z1"] <= Fraction(101, 100)
     assert float(k["Zm"]) >= (2 / 3) ** 1.5 and float(k["Zxi"]) >= 3 / 2 ** 0.5
 
 
-def test_r1_constants_satisfy_the_theorems_inequalities(r1):
-    k, kp, ki = constants(r1), Fraction(2), Fraction(2)  # host_r1.sys
+def test_r1_constants_satisfy_the_theorems_inequalities(host_r1):
+    k, kp, ki = constants(host_r1), Fraction(2), Fraction(2)  # host_r1.sys
     assert k["A"] * (kp ** 2 * k["Z2"] / (2 * ki) + ki * k["Z1"]) <= k["c"] / 2
     assert k["A"] * k["Zm"] <= Fraction(1, 2)
     assert 9 * k["d"] ** 3 <= 4 * min(k["c"], k["A"] * ki) ** 3
@@ -98,16 +74,6 @@ def test_r1_constants_satisfy_the_theorems_inequalities(r1):
 # At z = 0, ξ = ±1: V = 1/2 and |(3/2)V^(1/2)ξ|/V = 3/√2, so Zξ ≥ 3/√2.
 
 KP = KI = 1.0
-
-
-def pair(z1: np.ndarray, z2: np.ndarray) -> dict[str, np.ndarray]:
-    """I, V1, ∂1V1, ∂2V1 and u0 of host_r2.sys (the hand formulas above; ∂V1 = 0 where I = 0)."""
-    a1, s1 = np.abs(z1), np.sign(z1)
-    inner = 3 * z1 ** 2 + 3 * s1 * a1 ** (4 / 3) * z2 + np.abs(z2) ** 3
-    p = 3 * s1 * a1 ** (4 / 3) + 3 * z2 * np.abs(z2)
-    scale = np.divide(1, 3 * inner ** (2 / 3), out=np.zeros_like(inner), where=inner > 0)
-    return {"I": inner, "V1": inner ** (1 / 3), "g1": scale * (6 * z1 + 4 * a1 ** (1 / 3) * z2),
-            "g2": scale * p, "u0": -3 * np.sign(p) * np.abs(p) ** 0.25}
 
 
 def z_sphere(n: int = 20001) -> tuple[np.ndarray, np.ndarray]:
@@ -133,8 +99,8 @@ def test_r2_hand_derivatives_agree_with_finite_differences():
     assert np.abs(d1 - v["g1"])[away].max() < 1e-6 and np.abs(d2 - v["g2"]).max() < 1e-6
 
 
-def test_r2_z_sphere_constants_bound_the_grid(r2):
-    k = constants(r2)
+def test_r2_z_sphere_constants_bound_the_grid(host_r2):
+    k = constants(host_r2)
     z1, z2 = z_sphere()
     v = pair(z1, z2)
     assert v["I"].min() > 0
@@ -145,8 +111,8 @@ def test_r2_z_sphere_constants_bound_the_grid(r2):
     assert float(k["Z1"]) >= (np.abs(z2 * v["g2"]) / v["V1"]).max()
 
 
-def test_r2_zxi_sphere_constants_bound_the_grid(r2):
-    k = constants(r2)
+def test_r2_zxi_sphere_constants_bound_the_grid(host_r2):
+    k = constants(host_r2)
     z1, z2, xi = zxi_sphere()
     big_v = pair(z1, z2)["V1"] + xi ** 2 / 2
     assert float(k["Zm"]) >= (np.abs(z2 * xi) / big_v ** 1.5).max()
@@ -154,22 +120,22 @@ def test_r2_zxi_sphere_constants_bound_the_grid(r2):
     assert float(k["Zxi"]) >= zeta.max() >= 3 / 2 ** 0.5
 
 
-def test_r2_constants_satisfy_the_theorems_inequalities(r2):
-    k, kp, ki = constants(r2), Fraction(1), Fraction(1)
+def test_r2_constants_satisfy_the_theorems_inequalities(host_r2):
+    k, kp, ki = constants(host_r2), Fraction(1), Fraction(1)
     assert k["A"] * (kp ** 2 * k["Z2"] / (2 * ki) + ki * k["Z1"]) <= k["c"] / 2
     assert k["A"] * k["Zm"] <= Fraction(1, 2)
     assert 9 * k["d"] ** 3 <= 4 * min(k["c"], k["A"] * ki) ** 3
     assert 32 * k["delta_star"] ** 3 * k["Zxi"] ** 3 <= k["d"] ** 3
 
 
-def test_r2_simulated_w_decreases_at_rate_d_and_reaches_the_origin_in_time(r2):
+def test_r2_simulated_w_decreases_at_rate_d_and_reaches_the_origin_in_time(host_r2):
     # RK4 with a fixed step (the vector field is continuous off z = 0 but not Lipschitz where P = 0),
     # from points of the (z, ξ)-sphere off S = {z = 0}. Each step is taken as two half steps; the tolerance of
     # a step is the step-doubling estimate |W(two h/2 steps) − W(one h step)|, about 15 times the local
     # error of the two half steps on smooth stretches and of the size of the error where the field is rough.
     # The rate is checked until the state enters the ball N ≤ 10⁻² (N the homogeneous norm): inside, a fixed
     # step chatters at the O(h) scale of a homogeneous loop of degree −1, and W is of order 10⁻⁶.
-    k = constants(r2)
+    k = constants(host_r2)
     a, d = float(k["A"]), float(k["d"])
 
     def field(x: np.ndarray) -> np.ndarray:
@@ -207,16 +173,16 @@ def test_r2_simulated_w_decreases_at_rate_d_and_reaches_the_origin_in_time(r2):
 
 # ---- r = 1 is the super-twisting algorithm ----------------------------------------------------------------
 
-def test_host_r1_is_the_super_twisting_law_and_both_certificates_verify(r1):
+def test_host_r1_is_the_super_twisting_law_and_both_certificates_verify(host_r1):
     sta = generated_document("host_r1", "sliding_mode")
-    assert verify_document(sta).verdict == "verified" and verify_document(r1).verdict == "verified"
+    assert verify_document(sta).verdict == "verified" and verify_document(host_r1).verdict == "verified"
     g = {key: q(v) for key, v in sta["certificates"][0]["instantiation"]["gains"].items()}
     k_p = k_i = Fraction(2)  # host_r1.sys
     # The STA ṡ = −(α1/μ)|s|^(1/2)sign(s) + β·v, v̇ = −(α2/(2μ²β))·sign(s) with β = kI: in v_STA = β·v = kI·ξ,
     # ż = −(α1/μ)|z|^(1/2)sign(z) + v_STA and v̇_STA = −(α2/(2μ²))·sign(z), so α1/μ = kP, α2/(2μ²) = kI².
     assert g["beta"] == k_i and g["alpha1"] / g["mu"] == k_p and g["alpha2"] / (2 * g["mu"] ** 2) == k_i ** 2
     z, xi, v = sympy.symbols("z xi v")
-    f = vector_field(r1)
+    f = vector_field(host_r1)
     alpha1, alpha2, mu = (sympy.Rational(g[key]) for key in ("alpha1", "alpha2", "mu"))
     sta_z = -(alpha1 / mu) * sympy.sqrt(sympy.Abs(z)) * sympy.sign(z) + v
     sta_v = -alpha2 / (2 * mu ** 2) * sympy.sign(z)

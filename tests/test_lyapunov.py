@@ -9,19 +9,17 @@ from __future__ import annotations
 import copy
 import json
 from fractions import Fraction
-from pathlib import Path
 
 import numpy as np
 import pytest
 import sympy
+from helpers import SYSTEMS
 from scipy.optimize import minimize_scalar
 
 import certify
 from certify.dsl import parse
 from certify.kernel import verify_document
 from certify.pipeline import check
-
-SYSTEMS = Path(__file__).resolve().parents[1] / "systems"
 
 
 @pytest.fixture(scope="module")

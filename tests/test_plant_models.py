@@ -22,7 +22,7 @@ from pathlib import Path
 
 import pytest
 import sympy
-from test_cli import ROOT
+from helpers import ROOT
 
 from certify.dsl import System, load, parse
 from certify.dsl.model import Location

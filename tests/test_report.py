@@ -4,13 +4,11 @@ from __future__ import annotations
 
 import copy
 import re
-import zlib
-from collections.abc import Iterator
-from html.parser import HTMLParser
 from pathlib import Path
 from typing import Any
 
 import pytest
+from helpers import Node, kalman_report, page_streams, parse_html, pdf_text, squeeze
 
 import certify.report
 from certify.report import render_html, render_pdf, write_reports
@@ -19,44 +17,6 @@ from certify.report.text import expression_segments
 from certify.report.values import value_view
 
 HOSTILE_TYPST = 'Evil #set text(red) $x^2$ *bold* _em_ ] [ \\ `raw` @ref <lbl> // c /* d'
-
-
-def kalman_report() -> dict[str, Any]:
-    """The double integrator, controllable at the origin."""
-    return {
-        "system": {
-            "name": "double_integrator", "title": "Double integrator", "source": "seed 000, Example 2.10",
-            "file": "systems/double_integrator.sys", "hash": "sha256:" + "ab" * 32,
-            "states": ["q", "v"], "inputs": ["u"],
-            "parameters": [["g", "981/100"]],
-            "equations": [["d/dt q", "v"], ["d/dt v", "u-g*q^2"]],
-            "equilibria": [{"name": "origin", "state": [["q", "0"], ["v", "0"]], "input": [["u", "0"]]}],
-        },
-        "verdict": "verified",
-        "certificates": [{
-            "id": "kalman@origin", "kind": "kalman", "theorem": "Kalman rank condition",
-            "citation": "R. E. Kalman, Y. C. Ho, K. S. Narendra (1963); seed 000, Theorem 2.5",
-            "verdict": "verified",
-            "instantiation": {"equilibrium": "origin", "A": [["0", "1"], ["0", "0"]], "B": [["0"], ["1"]]},
-            "claims": {"n": 2, "rank": 2, "controllable": True, "uncontrollable_modes": []},
-            "obligations": [
-                {"name": "equilibrium", "method": "exact", "verdict": "verified", "detail": "f(x*, u*) = 0"},
-                {"name": "linearization", "method": "exact", "verdict": "verified", "detail": "A, B match"},
-                {"name": "rank_lower_bound", "method": "exact", "verdict": "verified",
-                 "detail": "minor rows [0, 1] cols [0, 1] = -1"},
-            ],
-            "evidence": {"float_rank": 2, "singular_values": [1.0, 1.0], "condition_number": 1.0,
-                         "warnings": []},
-            "trusted": "The Kalman rank condition (theorem, cited).",
-        }],
-        "provenance": {
-            "certify_version": "0.1.0", "python": "3.11.7",
-            "dependencies": {"python-flint": "0.9.0", "sympy": "1.14.0"},
-            "certificate_file": "proofs/double_integrator.cert.json",
-            "certificate_hash": "sha256:" + "cd" * 32,
-            "system_hash": "sha256:" + "ab" * 32,
-        },
-    }
 
 
 def uncontrollable_report() -> dict[str, Any]:
@@ -82,66 +42,7 @@ def uncontrollable_report() -> dict[str, Any]:
     return report
 
 
-# ---------------------------------------------------------------- a small DOM over html.parser
-
-class Node:
-    """One element: tag, attributes, children (nodes and text)."""
-
-    def __init__(self, tag: str, attrs: dict[str, str]) -> None:
-        self.tag, self.attrs = tag, attrs
-        self.children: list[Node | str] = []
-
-    def classes(self) -> set[str]:
-        return set(self.attrs.get("class", "").split())
-
-    def text(self) -> str:
-        return "".join(c if isinstance(c, str) else c.text() for c in self.children)
-
-    def iter(self) -> Iterator[Node]:
-        for c in self.children:
-            if isinstance(c, Node):
-                yield c
-                yield from c.iter()
-
-    def find_all(self, tag: str, cls: str | None = None, **attrs: str) -> list[Node]:
-        return [n for n in self.iter() if n.tag == tag and (cls is None or cls in n.classes())
-                and all(n.attrs.get(k.replace("_", "-")) == v for k, v in attrs.items())]
-
-    def find(self, tag: str, cls: str | None = None, **attrs: str) -> Node:
-        found = self.find_all(tag, cls, **attrs)
-        assert found, f"no <{tag} class={cls} {attrs}>"
-        return found[0]
-
-
-class TreeBuilder(HTMLParser):
-    VOID = {"meta", "br", "hr", "img", "input", "link", "wbr"}
-
-    def __init__(self) -> None:
-        super().__init__()
-        self.root = Node("#root", {})
-        self.stack = [self.root]
-
-    def handle_starttag(self, tag: str, attrs: list[tuple[str, str | None]]) -> None:
-        node = Node(tag, {k: v or "" for k, v in attrs})
-        self.stack[-1].children.append(node)
-        if tag not in self.VOID:
-            self.stack.append(node)
-
-    def handle_endtag(self, tag: str) -> None:
-        assert self.stack[-1].tag == tag, f"</{tag}> closes <{self.stack[-1].tag}>"
-        self.stack.pop()
-
-    def handle_data(self, data: str) -> None:
-        self.stack[-1].children.append(data)
-
-
-def parse(html: str) -> Node:
-    builder = TreeBuilder()
-    builder.feed(html)
-    builder.close()
-    assert builder.stack == [builder.root], "unclosed elements"
-    return builder.root
-
+# ---------------------------------------------------------------- reading a card (helpers.parse_html)
 
 def matrix_cells(card: Node, name: str) -> list[list[str]]:
     table = card.find("table", "matrix", data_name=name)
@@ -155,84 +56,6 @@ def claims(card: Node) -> dict[str, str]:
 def fields(card: Node, cls: str = "instantiation") -> dict[str, str]:
     """A card's ``dl.fields`` as ``{key: text}``."""
     return {f.find("dt").text(): f.find("dd").text() for f in card.find("dl", cls).find_all("div", "field")}
-
-
-# ---------------------------------------------------------------- PDF text, from the stdlib alone
-
-def _search(pattern: bytes, data: bytes) -> re.Match[bytes]:
-    match = re.search(pattern, data, re.S)
-    assert match, pattern
-    return match
-
-
-def _stream(body: bytes) -> bytes:
-    head, _, rest = body.partition(b"stream")
-    rest = rest[2:] if rest.startswith(b"\r\n") else rest[1:]
-    data = rest[: int(_search(rb"/Length (\d+)", head)[1])]
-    return zlib.decompress(data) if b"/FlateDecode" in head else data
-
-
-def _cmap(data: bytes) -> dict[bytes, str]:
-    table: dict[bytes, str] = {}
-    for block in re.findall(rb"beginbfchar(.*?)endbfchar", data, re.S):
-        for src, dst in re.findall(rb"<([0-9A-Fa-f]+)>\s*<([0-9A-Fa-f]+)>", block):
-            table[bytes.fromhex(src.decode())] = bytes.fromhex(dst.decode()).decode("utf-16-be")
-    for block in re.findall(rb"beginbfrange(.*?)endbfrange", data, re.S):
-        for lo, hi, dst in re.findall(rb"<([0-9A-Fa-f]+)>\s*<([0-9A-Fa-f]+)>\s*<([0-9A-Fa-f]+)>", block):
-            width, start = len(lo) // 2, int(dst, 16)
-            for i, code in enumerate(range(int(lo, 16), int(hi, 16) + 1)):
-                table[code.to_bytes(width, "big")] = chr(start + i)
-    return table
-
-
-_ESCAPES = {b"n": b"\n", b"r": b"\r", b"t": b"\t", b"b": b"\b", b"f": b"\f"}
-# A literal string may hold balanced unescaped parentheses (glyph ids 0x28, 0x29): two levels here.
-_LEVEL0 = rb"(?:\\.|[^\\()])*"
-_LEVEL1 = rb"(?:\\.|[^\\()]|\(" + _LEVEL0 + rb"\))*"
-_LITERAL = rb"\((?:\\.|[^\\()]|\(" + _LEVEL1 + rb"\))*\)"
-_CONTENT = re.compile(rb"/([^\s/\[\]()<>]+)\s+[\d.]+\s+Tf|" + _LITERAL + rb"|<[0-9A-Fa-f]*>|\bET\b", re.S)
-
-
-def _literal(token: bytes) -> bytes:
-    return re.sub(rb"\\([0-7]{1,3}|.)", lambda m: bytes([int(m[1], 8)]) if m[1][:1].isdigit()
-                  else _ESCAPES.get(m[1], m[1]), token[1:-1], flags=re.S)
-
-
-def pdf_text(pdf: bytes) -> str:
-    """Text of a typst PDF: each page's content decoded through its fonts' ToUnicode maps.
-
-    typst subsets fonts and writes glyph ids, so the text is only readable through the maps.
-    """
-    objects = {int(m[1]): m[2] for m in re.finditer(rb"(\d+) 0 obj(.*?)endobj", pdf, re.S)}
-    out: list[str] = []
-    for body in objects.values():
-        if not re.search(rb"/Type\s*/Page\b", body):
-            continue
-        resources = objects[int(_search(rb"/Resources (\d+) 0 R", body)[1])]
-        fonts: dict[bytes, dict[bytes, str]] = {}
-        for name, ref in re.findall(rb"/(\w+) (\d+) 0 R", _search(rb"/Font\s*<<(.*?)>>", resources)[1]):
-            to_unicode = re.search(rb"/ToUnicode (\d+) 0 R", objects[int(ref)])
-            fonts[name] = _cmap(_stream(objects[int(to_unicode[1])])) if to_unicode else {}
-        cmap: dict[bytes, str] = {}
-        for ref in re.findall(rb"(\d+) 0 R", _search(rb"/Contents\s*(\[[^\]]*\]|\d+ 0 R)", body)[1]):
-            for m in _CONTENT.finditer(_stream(objects[int(ref)])):
-                token = m[0]
-                if m[1]:
-                    cmap = fonts.get(m[1], {})
-                elif token == b"ET":
-                    out.append("\n")
-                else:
-                    raw = _literal(token) if token[:1] == b"(" else bytes.fromhex(token[1:-1].decode())
-                    if len(raw) % 2 or not cmap:
-                        out.append(raw.decode("latin-1"))
-                    else:
-                        out.append("".join(cmap.get(raw[i:i + 2], "?") for i in range(0, len(raw), 2)))
-    return "".join(out)
-
-
-def squeeze(text: str) -> str:
-    """``text`` without any whitespace: line breaks and run splits do not matter then."""
-    return "".join(text.split())
 
 
 # ---------------------------------------------------------------- model
@@ -282,7 +105,7 @@ def test_view_tolerates_missing_parts() -> None:
 
 def test_html_header_model_and_provenance() -> None:
     html = render_html(kalman_report())
-    root = parse(html)
+    root = parse_html(html)
     assert root.find("h1").text() == "Double integrator"
     badge = root.find("div", "badge", id="verdict")
     assert badge.text() == "verified" and "verdict-verified" in badge.classes()
@@ -307,7 +130,7 @@ def test_html_is_self_contained() -> None:
 
 
 def test_html_certificate_card() -> None:
-    root = parse(render_html(kalman_report()))
+    root = parse_html(render_html(kalman_report()))
     cards = root.find_all("article", "cert")
     assert [c.attrs["data-id"] for c in cards] == ["kalman@origin"]
     card = cards[0]
@@ -331,7 +154,7 @@ def test_html_certificate_card() -> None:
 
 
 def test_html_uncontrollable_rejected() -> None:
-    root = parse(render_html(uncontrollable_report()))
+    root = parse_html(render_html(uncontrollable_report()))
     assert "verdict-rejected" in root.find("div", "badge", id="verdict").classes()
     card = root.find("article", "cert")
     assert card.attrs["data-verdict"] == "rejected"
@@ -350,7 +173,7 @@ def test_html_generic_instantiation_values() -> None:
         "P": [["2", "-1/2"], ["-1/2", "1"]], "x0": ["1/2", "0"], "c": "7/5",
         "region": {"box": [["-1", "1"]], "depth": 3}, "pieces": [{"lo": "0"}],
     }
-    card = parse(render_html(report)).find("article", "cert")
+    card = parse_html(render_html(report)).find("article", "cert")
     assert matrix_cells(card, "P") == [["2", "-1/2"], ["-1/2", "1"]]
     assert matrix_cells(card, "box") == [["-1", "1"]]
     given = fields(card)
@@ -366,7 +189,7 @@ def test_html_escapes_hostile_text() -> None:
     report["certificates"][0]["obligations"][0]["detail"] = "<img src=x onerror=alert(1)>"
     report["certificates"][0]["id"] = 'a" onmouseover="x'
     html = render_html(report)
-    root = parse(html)
+    root = parse_html(html)
     assert not root.find_all("script") and not root.find_all("img") and not root.find_all("b")
     assert root.find("h1").text() == '<script>alert("x")</script><b onclick=1>'
     assert "&lt;script&gt;" in html
@@ -377,7 +200,7 @@ def test_html_without_certificates_or_equilibria() -> None:
     report = kalman_report()
     report.update(certificates=[], provenance={})
     report["system"]["equilibria"] = []
-    root = parse(render_html(report))
+    root = parse_html(render_html(report))
     assert not root.find_all("article")
     assert "No certificates" in root.find("section", id="certificates").text()
     assert "none declared" in root.find("section", id="model").text()
@@ -421,7 +244,7 @@ def test_write_reports(tmp_path: Path) -> None:
     html_path, pdf_path = write_reports(kalman_report(), tmp_path / "reports", certificate)
     assert html_path == tmp_path / "reports" / "double_integrator.html"
     assert pdf_path == tmp_path / "reports" / "double_integrator.pdf"
-    root = parse(html_path.read_text(encoding="utf-8"))
+    root = parse_html(html_path.read_text(encoding="utf-8"))
     row = next(tr for tr in root.find("table", "provenance").find_all("tr")
                if tr.find("th").text() == "certificate file")
     assert row.find("td").text() == certificate
@@ -493,7 +316,7 @@ def simulation_report(counterexamples: int = 0) -> dict[str, Any]:
 
 def test_html_simulation_section_in_card() -> None:
     html = render_html(simulation_report())
-    card = parse(html).find("article", "cert")
+    card = parse_html(html).find("article", "cert")
     section = card.find("div", "simulation")
     assert section.find("h4").text() == "Simulation — evidence, not proof"
     assert "contradicted" not in section.classes()
@@ -509,14 +332,14 @@ def test_html_simulation_section_in_card() -> None:
     for figure in figures:
         svg = figure.find("svg")
         assert svg.find_all("path") and svg.find("use")
-    assert not parse(html).find_all("p", "alarm")
+    assert not parse_html(html).find_all("p", "alarm")
     assert "<?xml" not in html and "<!DOCTYPE svg" not in html
 
 
 def test_html_counterexamples_in_red() -> None:
     report = simulation_report(counterexamples=3)
     report["certificates"][0]["verdict"] = "rejected"
-    root = parse(render_html(report))
+    root = parse_html(render_html(report))
     section = root.find("article", "cert").find("div", "simulation")
     assert "contradicted" in section.classes()
     rows = section.find("table", "counterexamples").find("tbody").find_all("tr", "counterexample")
@@ -530,20 +353,20 @@ def test_html_counterexamples_in_red() -> None:
 
 
 def test_html_kernel_verified_but_simulation_contradicts_is_loud() -> None:
-    section = parse(render_html(simulation_report(counterexamples=1))).find("div", "simulation")
+    section = parse_html(render_html(simulation_report(counterexamples=1))).find("div", "simulation")
     assert "this is a bug to report" in section.find("p", "alarm").text()
     assert "1 counterexample" in section.text() and "1 counterexamples" not in section.text()
 
 
 def test_html_counterexample_list_is_capped() -> None:
-    section = parse(render_html(simulation_report(counterexamples=25))).find("div", "simulation")
+    section = parse_html(render_html(simulation_report(counterexamples=25))).find("div", "simulation")
     assert len(section.find_all("tr", "counterexample")) == 20
     assert "and 5 more" in section.text() and "25 counterexamples" in section.text()
 
 
 def test_html_scenarios_section_and_unique_ids() -> None:
     html = render_html(simulation_report())
-    root = parse(html)
+    root = parse_html(html)
     scenarios = root.find("section", id="scenarios")
     assert scenarios.find("h2").text() == "Scenarios — simulated, not proved"
     figure = scenarios.find("figure", "plot")
@@ -557,7 +380,7 @@ def test_html_scenarios_section_and_unique_ids() -> None:
 
 
 def test_html_without_simulation_has_no_section() -> None:
-    root = parse(render_html(kalman_report()))
+    root = parse_html(render_html(kalman_report()))
     assert not root.find_all("div", "simulation") and not root.find_all("section", id="scenarios")
     assert not root.find_all("svg")
 
@@ -584,7 +407,7 @@ def test_unsafe_svg_is_not_inlined(svg: str | None) -> None:
     report = kalman_report()
     report["certificates"][0]["plots"] = [{"title": "<b>plot</b>", "svg": svg}]
     html = render_html(report)
-    figure = parse(html).find("article", "cert").find("figure", "plot")
+    figure = parse_html(html).find("article", "cert").find("figure", "plot")
     assert not figure.find_all("svg")
     assert "plot omitted" in figure.text()
     assert figure.find("figcaption").text() == "<b>plot</b>"
@@ -601,17 +424,6 @@ def test_view_of_plots_and_simulation() -> None:
     assert view["contradicted"] == ["kalman@origin"]
     assert view["scenarios"][0]["svg"].count('id="s0-') == 3
     assert build_view(kalman_report())["certificates"][0]["simulation"] is None
-
-
-def page_streams(pdf: bytes) -> bytes:
-    """Every page's content streams, decompressed and joined."""
-    objects = {int(m[1]): m[2] for m in re.finditer(rb"(\d+) 0 obj(.*?)endobj", pdf, re.S)}
-    out = []
-    for body in objects.values():
-        if re.search(rb"/Type\s*/Page\b", body):
-            for ref in re.findall(rb"(\d+) 0 R", _search(rb"/Contents\s*(\[[^\]]*\]|\d+ 0 R)", body)[1]):
-                out.append(_stream(objects[int(ref)]))
-    return b"\n".join(out)
 
 
 def test_pdf_with_plots_and_simulation() -> None:

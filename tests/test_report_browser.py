@@ -20,14 +20,12 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-from test_report import kalman_report
-from test_report_large import VANDERPOL_GRAM
+from helpers import ROOT, VANDERPOL_GRAM, kalman_report
 
 from certify.dsl import load
 from certify.pipeline import check
 from certify.report import render_html, write_reports
 
-ROOT = Path(__file__).resolve().parents[1]
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 pytestmark = pytest.mark.skipif(CHROMIUM is None, reason="no chromium found: install Debian's chromium "
                                                          "(apt-get install chromium) to run the layout tests")

@@ -13,13 +13,12 @@ import json
 import random
 import re
 from fractions import Fraction
-from pathlib import Path
 from types import SimpleNamespace
 from typing import Any
 
 import pytest
 from flint import fmpq
-from test_report import parse, pdf_text, squeeze
+from helpers import ROOT, parse_html, pdf_text, squeeze
 
 from certify.dsl import load
 from certify.kernel import evaluate, parse_expression
@@ -29,7 +28,6 @@ from certify.report.law import factor, skeleton
 from certify.report.model import build_view
 from certify.report.source import statements
 
-ROOT = Path(__file__).resolve().parents[1]
 FEEDBACK = re.compile(r"^feedback\s+(\w+)\s*=\s*([^#\n]+)", re.M)
 WITH_FEEDBACK = sorted(p.name for p in (ROOT / "systems").glob("*.sys") if FEEDBACK.search(p.read_text()))
 
@@ -54,7 +52,7 @@ def test_every_system_with_feedback_has_some() -> None:
 def test_closed_loop_shows_the_laws_as_the_file_writes_them(name: str) -> None:
     report = system_report(name)
     laws = FEEDBACK.findall((ROOT / "systems" / name).read_text())
-    root = parse(render_html(report))
+    root = parse_html(render_html(report))
     section = root.find("div", "closed-loop")
     shown = {li.attrs["data-input"]: li for li in section.find_all("li", "law")}
     assert set(shown) == {u for u, _ in laws}
@@ -69,7 +67,7 @@ def test_closed_loop_shows_the_laws_as_the_file_writes_them(name: str) -> None:
 
 def test_a_law_built_from_lets_shows_them_and_the_expanded_form_collapsed() -> None:
     report = system_report("arm_ik.sys")
-    root = parse(render_html(report))
+    root = parse_html(render_html(report))
     u1 = root.find("li", "law", data_input="u1")
     expanded = u1.find("details", "expanded")
     assert "open" not in expanded.attrs
@@ -91,7 +89,7 @@ def test_newton_flow_is_its_line_not_a_page_of_formula() -> None:
     assert newton[0]["lhs"] == "eps·d/dt (theta1h, theta2h, theta3h, theta4h)"
     assert "".join(s.get("text", "") for s in newton[0]["written"]) == "Ah - A"
     html = render_html(system_report("arm_ik.sys"))
-    li = parse(html).find("li", "newton")
+    li = parse_html(html).find("li", "newton")
     assert "open" not in li.find("details", "expanded").attrs
 
 
@@ -140,7 +138,7 @@ def test_crane_report_shows_the_generated_law_collapsed_with_anchors() -> None:
     certs = [{**c, "verdict": "verified"} for c in doc["certificates"]]
     report = system_report("crane.sys", certs)
     html = render_html(report)
-    root = parse(html)
+    root = parse_html(html)
     section = root.find("div", "closed-loop")
     rows = {li.attrs["id"]: li for li in section.find_all("li", "law")}
     assert set(rows) == {"law-3-psi", "law-3-1", "law-3-2", "law-3-3"}
@@ -206,7 +204,7 @@ def test_sliding_cover_is_named_by_the_states_it_covers() -> None:
 
 
 def test_host_covers_are_one_row_per_face_and_orthant() -> None:
-    card = parse(render_html(proved("host_r2", "host"))).find("article", "cert")
+    card = parse_html(render_html(proved("host_r2", "host"))).find("article", "cert")
     z, zxi = (card.find("div", "field", data_key=key).find("table", "family")
               for key in ("z_covers", "zxi_covers"))
     z_rows = [tr.find_all("td")[0].text() for tr in z.find("tbody").find_all("tr")]
@@ -233,7 +231,7 @@ def test_index_says_why_an_expected_failure_failed() -> None:
                                    {"name": "generate", "method": "none", "verdict": "inconclusive",
                                     "detail": detail}]}],
              "report_error": None}
-    li = parse(render_index([entry])).find("li", "certificate")
+    li = parse_html(render_index([entry])).find("li", "certificate")
     text = li.text()
     assert "not proved (inconclusive)" in text and "generate: ρ = 1/2 is not above |Δ|" in text
     assert len(text) < 400 and text.rstrip().endswith("…")
@@ -246,5 +244,5 @@ def test_index_says_what_was_proved_in_the_kernels_short_words() -> None:
                                "statement": "the linearization at 'down' is Hurwitz: " + "P = … " * 80,
                                "conclusion": "'down' locally exponentially stable", "obligations": []}],
              "report_error": None}
-    li = parse(render_index([entry])).find("li", "certificate")
+    li = parse_html(render_index([entry])).find("li", "certificate")
     assert li.text().endswith("lyapunov_lmi@down: proved: 'down' locally exponentially stable")

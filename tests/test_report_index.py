@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from test_report import parse
+from helpers import parse_html
 
 from certify.report import render_index, write_index
 
@@ -31,7 +31,7 @@ def test_index_links_reports_with_verdicts_and_headlines(tmp_path: Path) -> None
     path = write_index(entries(), tmp_path / "reports")
     assert path == tmp_path / "reports" / "index.html"
     assert [p.name for p in path.parent.iterdir()] == ["index.html"]  # written atomically, no leftovers
-    root = parse(path.read_text(encoding="utf-8"))
+    root = parse_html(path.read_text(encoding="utf-8"))
     rows = root.find("table", "index").find("tbody").find_all("tr", "system")
     assert [r.attrs["data-name"] for r in rows] == ["uncontrollable", "bigcover"]
     first, second = rows
@@ -50,8 +50,8 @@ def test_index_is_deterministic_and_escapes_names() -> None:
     assert render_index(entries()) == render_index(entries())
     hostile = entries()[:1]
     hostile[0].update(name="../x<script>", headline="<b>bold</b>")
-    root = parse(render_index(hostile))
+    root = parse_html(render_index(hostile))
     row = root.find("tr", "system")
     assert not row.find_all("a") and not root.find_all("script") and not root.find_all("b")
     assert row.find("span", "system-headline").text() == "<b>bold</b>"
-    assert "No systems were checked." in parse(render_index([])).text()
+    assert "No systems were checked." in parse_html(render_index([])).text()

@@ -6,7 +6,7 @@ import copy
 import re
 from typing import Any
 
-from test_report import kalman_report, parse, pdf_text, squeeze
+from helpers import VANDERPOL_GRAM, kalman_report, parse_html, pdf_text, squeeze
 
 from certify.report import render_html, render_pdf
 from certify.report.cover import LEAF_COLOURS, cover_view
@@ -88,7 +88,7 @@ def test_cover_plot_draws_the_certified_ellipse_inside_the_box() -> None:
 
 def test_cover_in_html_is_a_plot_and_a_summary_not_a_tree() -> None:
     html = render_html(cover_report(full_tree(6)))
-    field = parse(html).find("div", "field", data_key="cover")
+    field = parse_html(html).find("div", "field", data_key="cover")
     assert field.find("td", "leaves").text() == "64"
     kinds = {tr.attrs["data-kind"]: tr.find("td").text() for tr in field.find_all("tr", "leaf-kind")}
     assert kinds == {"decrease": "22", "outside": "21", "linear": "21"}  # k mod 3 over 64 leaves
@@ -102,7 +102,7 @@ def test_ten_thousand_leaf_cover_renders_in_html_and_pdf() -> None:
     report = cover_report(cover)
     html = render_html(report)
     assert html.count("<li") < 20  # no leaf is a list item
-    field = parse(html).find("div", "field", data_key="cover")
+    field = parse_html(html).find("div", "field", data_key="cover")
     assert field.find("td", "leaves").text() == str(2 ** 13 + 2 ** 11)
     svg = field.find("figure", "cover-plot").find("svg")
     assert len(svg.find_all("rect")) < 2 ** 13 + 2 ** 11 + 10
@@ -122,19 +122,11 @@ def test_deep_nesting_is_cut_not_recursed() -> None:
     # One line each, saying what the value is, never a tree of bullets.
     assert "deepest-leaf" not in html and "a list of 2 entries, more than 63 levels deep" in html
     assert "a mapping of 1 mappings, 5 levels deep" in html
-    assert parse(html).find("article", "cert").find_all("li") == []
+    assert parse_html(html).find("article", "cert").find_all("li") == []
     assert "morethan63levelsdeep" in squeeze(pdf_text(render_pdf(report)))
 
 
 # ---------------------------------------------------------------- matrices and lists
-
-VANDERPOL_GRAM = [
-    ["2818783387/209715200000", "9907243/671088640", "0", "0", "0"],
-    ["9907243/671088640", "27396291329/1677721600000", "0", "0", "0"],
-    ["0", "0", "2693679/4194304", "2317893/8388608", "-52453123/100663296"],
-    ["0", "0", "2317893/8388608", "12427517/100663296", "-7377111/33554432"],
-    ["0", "0", "-52453123/100663296", "-7377111/33554432", "7162111/16777216"],
-]
 
 
 def test_wide_rational_matrix_is_approximated_with_its_range() -> None:

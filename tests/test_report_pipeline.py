@@ -8,7 +8,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-from test_report import kalman_report, parse, pdf_text, squeeze
+from helpers import ROOT, kalman_report, parse_html, pdf_text, squeeze
 
 from certify.dsl import load
 from certify.generators import OPTIONS
@@ -16,8 +16,6 @@ from certify.pipeline import check
 from certify.report import render_html, render_pdf, write_reports
 from certify.report.data import TRUSTED
 from certify.results import CheckResult
-
-ROOT = Path(__file__).resolve().parents[1]
 
 
 @pytest.fixture(scope="module")
@@ -30,7 +28,7 @@ def test_uncontrollable_headline_says_not_controllable(uncontrollable: CheckResu
     statement = uncontrollable.certificates[0].statement
     assert "not controllable" in statement  # the kernel's words (certify.kernel.statements)
     html_path, pdf_path = write_reports(uncontrollable.report, tmp_path, "proofs/uncontrollable.cert.json")
-    root = parse(html_path.read_text(encoding="utf-8"))
+    root = parse_html(html_path.read_text(encoding="utf-8"))
     assert "not controllable" in root.find("p", "headline", id="headline").text()
     card = root.find("article", "cert")
     assert card.find("h3", "headline").text() == f"proved: {statement}"
@@ -48,7 +46,7 @@ def test_headlines_are_composed_when_the_report_has_none() -> None:
     report["certificates"][0]["statement"] = "the pair (A, B) is controllable (rank 2 of 2)"
     report["certificates"].append({"id": "lyapunov_lmi", "kind": "lyapunov_lmi", "verdict": "inconclusive",
                                    "statement": "the LMI margin was too large"})
-    root = parse(render_html(report))
+    root = parse_html(render_html(report))
     assert root.find("p", "headline", id="headline").text() == (
         "2 certificates: 1 verified, 1 inconclusive; proved: the pair (A, B) is controllable (rank 2 of 2)")
     assert [h.text() for h in root.find_all("h3", "headline")] == [
@@ -68,7 +66,7 @@ def test_kalman_card_is_not_simulated_and_says_why(uncontrollable: CheckResult) 
     cert = uncontrollable.report["certificates"][0]
     assert cert["simulation"] == {"skipped": "a rank condition certifies no set of states to sample "
                                              "trajectories from"}
-    card = parse(render_html(uncontrollable.report)).find("article", "cert")
+    card = parse_html(render_html(uncontrollable.report)).find("article", "cert")
     section = card.find("div", "simulation")
     assert section.find("p", "not-simulated").text().startswith("Not simulated: a rank condition")
     assert "No counterexample" not in card.text()

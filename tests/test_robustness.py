@@ -17,14 +17,12 @@ import time
 from pathlib import Path
 
 import pytest
-from test_cli import ROOT, run
-from test_cli_verify import sha256_of_system
+from helpers import ROOT, SYSTEMS, run, sha256_of_system
 
 from certify.cli import main
 from certify.dsl import parse
 from certify.errors import InputError
 
-SYSTEMS = ROOT / "systems"
 #: The issue's demand: refused in under 2 s.
 LIMIT = 2.0
 

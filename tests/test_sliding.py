@@ -6,7 +6,6 @@ named in the file's words."""
 
 from __future__ import annotations
 
-import json
 import math
 import re
 from fractions import Fraction
@@ -16,15 +15,27 @@ from typing import Any
 import numpy as np
 import pytest
 import sympy
-from test_generators_messages import SYSTEMS, only, reason
+from helpers import (
+    SYSTEMS,
+    block_bounds,
+    claims,
+    document,
+    fast_text,
+    gain_margin,
+    generated,
+    inst,
+    made,  # noqa: F401  re-exported for tests/test_kernel_sliding.py until it imports helpers
+    matrix,
+    only,
+    q,
+    reason,
+    sta_model,
+    vector_field,
+)
 
 from certify import cli
-from certify.document import build_document
-from certify.dsl import System, parse
 from certify.errors import InputError
-from certify.generators import GenerationFailed, validate
-from certify.generators.base import Generated
-from certify.generators.sliding import generate
+from certify.generators import GenerationFailed
 from certify.kernel import verify_document
 
 Doc = dict[str, Any]
@@ -34,55 +45,6 @@ ORDER = {"first_order": ["partition", "sliding_identity", "exogenous", "iss", "b
                             "bounds", "gain"]}
 THEOREM = {"first_order": "Sliding mode with a dynamic sliding variable",
            "super_twisting": "Super-twisting with gain scaling"}
-
-
-def fast_text(path: str, bisections: int = 4) -> str:
-    """The text of ``systems/PATH`` with ``bisections = N`` on its certificate line (a cover of 2ᴺ
-    leaves instead of 2¹⁰: the same theorem, cheaper bounds)."""
-    text = (SYSTEMS / path).read_text()
-    out, count = re.subn(r"^(certificate sliding_mode with .*)$", rf"\1, bisections = {bisections}", text,
-                         flags=re.M)
-    assert count == 1
-    return out
-
-
-def generated(text: str, name: str) -> tuple[System, Generated]:
-    system = parse(text, name)
-    validate(system)
-    return system, generate(system, system.certificates[0])
-
-
-def document(system: System, certificate: Doc) -> Doc:
-    """The document certify.pipeline writes for ``certificate``, after a round trip through JSON."""
-    return json.loads(json.dumps(build_document(system.canonical(), [certificate])))  # type: ignore[no-any-return]
-
-
-def made(path: str, bisections: int = 4) -> tuple[System, Generated, Doc]:
-    system, g = generated(fast_text(path, bisections), path)
-    return system, g, document(system, g.certificate)
-
-
-@pytest.fixture(scope="module")
-def smc() -> tuple[System, Generated, Doc]:
-    return made("smc_dynamic.sys")
-
-
-@pytest.fixture(scope="module")
-def sta() -> tuple[System, Generated, Doc]:
-    return made("sta.sys")
-
-
-@pytest.fixture(scope="module")
-def host() -> tuple[System, Generated, Doc]:
-    return made("host_r1_perturbed.sys", 7)  # 7 cuts: tight enough for the gain scale μ = 1/2 (kP = kI = 2)
-
-
-def q(x: Any) -> Fraction:
-    return Fraction(str(x))
-
-
-def matrix(rows: list[list[str]]) -> np.ndarray:
-    return np.array([[float(q(x)) for x in row] for row in rows])
 
 
 def closed_form_p_s(alpha1: Fraction, alpha2: Fraction) -> list[list[Fraction]]:
@@ -95,37 +57,16 @@ def k_of(p: list[list[Fraction]], c: Fraction) -> Fraction:
     return c * (p[0][0] * p[1][1] - p[0][1] ** 2) / p[1][1]
 
 
-def gain_margin(p: list[list[Fraction]], eta: Fraction, theta: float) -> float:
-    """The least eigenvalue of (1 − η)I + Θ·M and of (1 − η)I − Θ·M, M = [[2p12, p22], [p22, 0]] (numpy)."""
-    m = np.array([[2 * float(p[0][1]), float(p[1][1])], [float(p[1][1]), 0.0]])
-    eye = np.eye(2) * float(1 - eta)
-    return float(min(np.linalg.eigvalsh(eye + theta * m).min(), np.linalg.eigvalsh(eye - theta * m).min()))
-
-
-def inst(doc: Doc) -> Doc:
-    return doc["certificates"][0]["instantiation"]  # type: ignore[no-any-return]
-
-
-def claims(doc: Doc) -> Doc:
-    return doc["certificates"][0]["claims"]  # type: ignore[no-any-return]
-
-
-def block_bounds(doc: Doc) -> dict[str, Fraction]:
-    """The box bound bᵢ of each block state."""
-    blocks = inst(doc)["exogenous"] + inst(doc)["iss"]
-    return {x: q(b) for blk in blocks for x, b in zip(blk["states"], blk["bounds"], strict=True)}
-
-
 # ---- each generated certificate verifies, with the obligations and theorem of its law ---------------------
 
-@pytest.mark.parametrize("fixture", ["smc", "sta", "host"])
+@pytest.mark.parametrize("fixture", ["smc_dynamic", "sta", "host_r1_perturbed"])
 def test_generated_certificates_verify_with_their_laws_obligations(fixture: str,
                                                                     request: pytest.FixtureRequest):
     _, _, doc = request.getfixturevalue(fixture)
     verdict = verify_document(doc)
     assert verdict.verdict == "verified", verdict.to_dict()
     law = inst(doc)["law"]
-    assert law == ("first_order" if fixture == "smc" else "super_twisting")
+    assert law == ("first_order" if fixture == "smc_dynamic" else "super_twisting")
     c = verdict.certificates[0]
     assert [o.name for o in c.obligations] == ORDER[law] + ["claims"]
     assert doc["certificates"][0]["theorem"]["name"] == THEOREM[law]
@@ -197,8 +138,8 @@ def test_at_a_level_below_1_the_bound_of_mu_w_is_not_the_seeds():
     assert mu_w > 1.9 * math.sqrt(3 / 2) / 4
 
 
-def test_first_order_reaching_time_is_c_over_rho_minus_delta(smc):
-    _, _, doc = smc
+def test_first_order_reaching_time_is_c_over_rho_minus_delta(smc_dynamic):
+    _, _, doc = smc_dynamic
     rho, delta = q(inst(doc)["gains"]["rho"]), q(claims(doc)["delta"])
     assert rho == 1  # parameter rho = 1 of smc_dynamic.sys
     assert q(claims(doc)["reaching_time"]) == Fraction(1) / (rho - delta)
@@ -214,29 +155,13 @@ def test_first_order_reaching_time_is_c_over_rho_minus_delta(smc):
     assert q(iss["level"]) * q(iss["q"]) ** 2 > 4 * q(iss["lambda_max"]) * Fraction(65, 324) / 4
 
 
-def test_smc_delta_is_at_least_the_supremum_of_delta_on_the_box(smc):
+def test_smc_delta_is_at_least_the_supremum_of_delta_on_the_box(smc_dynamic):
     # |Δ| = |e1/2 + sin(z1)/5| is largest at e1 = b_e1, z1 = b_z1 (sin increases on [0, b_z1], b_z1 < π/2).
-    _, _, doc = smc
+    _, _, doc = smc_dynamic
     b_e1, b_z1 = block_bounds(doc)["e1"], block_bounds(doc)["z1"]
     assert 1 <= b_e1 and 0 < b_z1 < math.pi / 2
     supremum = float(b_e1) / 2 + math.sin(float(b_z1)) / 5
     assert supremum <= float(q(claims(doc)["delta"])) <= supremum + 1e-4 < 1
-
-
-def sta_model() -> tuple[list[sympy.Symbol], dict[str, sympy.Expr]]:
-    """sta.sys written out again (L = H = G = 1, F = −2, α1 = 3, α2 = 2, μ = 1/5), and the quantities the
-    constants bound, derived from docs/formats.md with sympy: Δ, R0, R1, Σ_e ∂_eΔ·f_e and ∂Δ/∂z1, ∂Δ/∂z2,
-    ∂Δ/∂om, as functions of (z1, om, e1, e2, s, ζ2) with z2 = s − z1 − om."""
-    z1, z2, om, e1, e2, s, zeta2 = sympy.symbols("z1 z2 om e1 e2 s zeta2", real=True)
-    delta = e1 / 2 + sympy.sin(z1) / 5 + sympy.sin(z2) / 10
-    rates = {z1: z2, om: z1 - 2 * om, e1: e2, e2: -e1}  # the states other than z_s = z2 and v
-    a = {z1: 1, om: 1, e1: 0, e2: 0}  # s = z1 + z2 + om: a_z2 = 1
-    r0 = sum((sympy.diff(delta, x) - sympy.diff(delta, z2) * a[x]) * f for x, f in rates.items())
-    r1 = sympy.diff(delta, z2) * (-3 * sympy.sqrt(sympy.Abs(s)) * sympy.sign(s) + zeta2)
-    out = {"delta": delta, "drift": r0, "loop": r1,
-           "delta_t": sympy.diff(delta, e1) * e2 + sympy.diff(delta, e2) * (-e1),
-           **{f"delta_z {x}": sympy.diff(delta, x) for x in (z1, z2, om)}}
-    return [z1, om, e1, e2, s, zeta2], {k: v.subs(z2, s - z1 - om) for k, v in out.items()}
 
 
 def test_sta_constants_bound_samples_of_delta_and_of_its_derivative(sta):
@@ -323,10 +248,10 @@ def test_simulated_sta_solutions_stay_in_lambda_and_slide_by_time_t(sta):
     assert float(np.abs(z1 + z2 + om).max()) < 1e-4
 
 
-def test_simulated_host_solutions_stay_in_gamma_and_slide_by_time_t(host):
+def test_simulated_host_solutions_stay_in_gamma_and_slide_by_time_t(host_r1_perturbed):
     # host_r1_perturbed.sys: ż = −2|z|^(1/2)sign(z) + 2ξ + e1/5 + sin(z)/10, ξ' = −2 sign(z);
     # w = 2ξ + Δ, μ = 1/2.
-    _, _, doc = host
+    _, _, doc = host_r1_perturbed
     rng, n = np.random.default_rng(4), 200
     p, k, t_end = gamma(doc)
     zeta = on_ellipse(p, k, rng.uniform(0, 2 * np.pi, n))
@@ -362,24 +287,14 @@ certificate sliding_mode with sliding = z, integral = v, perturbation = Delta, m
 """
 
 
-def vector_field(doc: Doc) -> dict[str, sympy.Expr]:
-    """The closed loop of a document's embedded system, in sympy, parameters substituted."""
-    functions = {"abs": sympy.Abs, "sign": sympy.sign, "sqrt": sympy.sqrt, "sin": sympy.sin}
-    values: dict[sympy.Symbol, sympy.Expr] = {}
-    for name, value in doc["system"]["parameters"]:
-        values[sympy.Symbol(name)] = sympy.sympify(value.replace("^", "**"), locals=functions).subs(values)
-    return {x: sympy.sympify(f.replace("^", "**"), locals=functions).subs(values)
-            for x, f in doc["system"]["dynamics"]}
-
-
-def test_host_r1_is_the_super_twisting_algorithm_under_v_equal_ki_xi(host):
+def test_host_r1_is_the_super_twisting_algorithm_under_v_equal_ki_xi(host_r1_perturbed):
     k_p = k_i = 2  # host_r1_perturbed.sys
     mu = sympy.Rational(1, 2)
     alpha1, alpha2 = mu * k_p, 2 * mu ** 2 * k_i ** 2
     assert (alpha1, alpha2) == (1, 2)
     system, g = generated(STA_OF_HOST, "sta_of_host.sys")
     doc = document(system, g.certificate)
-    _, _, host_doc = host
+    _, _, host_doc = host_r1_perturbed
     # The two closed loops as embedded in the documents: with v = kI·ξ, ż agrees and v̇ = kI·ξ̇; the
     # oscillator is common.
     sta_f, host_f = vector_field(doc), vector_field(host_doc)
@@ -428,11 +343,11 @@ def test_smc_too_strong_is_not_generated_and_names_rho_not_above_delta():
         generated(fast_text("expected_failures/smc_too_strong.sys"), "smc_too_strong.sys")
 
 
-def test_smc_too_strong_perturbation_exceeds_rho_at_a_point_of_lambda(smc):
+def test_smc_too_strong_perturbation_exceeds_rho_at_a_point_of_lambda(smc_dynamic):
     # smc_too_strong.sys is smc_dynamic.sys with ρ = 1/2 and Δ + 1/5: the same blocks, so the same
     # Λ = {|s| ≤ 1} ∩ {eᵀe ≤ r} ∩ {yᵀPy ≤ r'}. The point s = 0, y = (z1, om) = 0, e = (1, 0) is in it, and
     # there Δ = e1/2 + sin(z1)/5 + 1/5 = 7/10 > ρ = 1/2.
-    _, _, doc = smc
+    _, _, doc = smc_dynamic
     (exo,) = inst(doc)["exogenous"]
     assert exo["states"] == ["e1", "e2"] and exo["P"] == [["1", "0"], ["0", "1"]] and q(exo["level"]) >= 1
     z1, e1 = sympy.symbols("z1 e1")
