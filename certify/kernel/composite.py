@@ -53,7 +53,14 @@ from certify.kernel.closedloop import ClosedLoop, check_equilibrium, closed_loop
 from certify.kernel.errors import DomainError, FormatError, Undecidable
 from certify.kernel.evaluate import evaluate, jacobian_at
 from certify.kernel.expr import Expr, substitute
-from certify.kernel.linalg import Matrix, charge_elimination, charge_product, ldlt_failing_pivot, matrices
+from certify.kernel.linalg import (
+    Matrix,
+    charge_elimination,
+    charge_product,
+    ldlt_failing_pivot,
+    matrices,
+    scaled_identity,
+)
 from certify.kernel.numbers import Value
 from certify.kernel.obligations import reject, undecided
 from certify.kernel.schema import System, join
@@ -200,7 +207,7 @@ def _root_unique(st: Instance) -> tuple[str, str]:
     except ZeroDivisionError:
         raise undecided(f"det ∇_z q(x*, B_z) ∈ {nb.show(det)} is not proved ≠ 0") from None
     charge_product(c, jz)
-    e = arb_mat(_scaled_identity(jz.nrows(), fmpq(1))) - c * jz
+    e = arb_mat(scaled_identity(jz.nrows(), fmpq(1))) - c * jz
     norm = max(sum((abs(e[i, j]) for j in range(e.ncols())), arb(0)) for i in range(e.nrows()))
     if not norm < 1:
         raise undecided(f"det ∇_z q(x*, B_z) ∈ {nb.show(det)} is not proved ≠ 0, and ‖I − C·∇_z q‖∞ ∈ "
@@ -219,10 +226,6 @@ def _semidefinite(m: Matrix, what: str, where: str) -> None:
     if exact or nb.sign(failed[1]) == -1:
         raise reject(detail, ob.method_of([failed[1]]))
     raise undecided(detail.replace(" fails:", " is not proved:"))
-
-
-def _scaled_identity(n: int, k: fmpq) -> fmpq_mat:
-    return fmpq_mat(n, n, [k if i == j else 0 for i in range(n) for j in range(n)])
 
 
 def _same(a: Matrix, b: Matrix) -> tuple[Matrix, Matrix]:
@@ -310,12 +313,12 @@ def bounds_leaf(st: Instance, label: str, box: covers.Box, path: str) -> None:
     n, m = len(st.slow), len(st.fast)
     b1, b2 = mats["beta1"], mats["beta2"]
     checks: list[tuple[Matrix, Matrix, str]] = [
-        (mats["alpha1"], _scaled_identity(n, k["alpha1"]), "−(PF + FᵀP) ⪰ α1·I"),
-        (_scaled_identity(m, k["beta1"] ** 2), _product(b1.transpose(), b1), "(2PR)ᵀ(2PR) ⪯ β1²·I"),
-        (mats["alpha2"], _scaled_identity(m, k["alpha2"]), "−(S + Sᵀ) ⪰ α2·I"),
-        (_scaled_identity(n, k["beta2"] ** 2), _product(b2.transpose(), b2),
+        (mats["alpha1"], scaled_identity(n, k["alpha1"]), "−(PF + FᵀP) ⪰ α1·I"),
+        (scaled_identity(m, k["beta1"] ** 2), _product(b1.transpose(), b1), "(2PR)ᵀ(2PR) ⪯ β1²·I"),
+        (mats["alpha2"], scaled_identity(m, k["alpha2"]), "−(S + Sᵀ) ⪰ α2·I"),
+        (scaled_identity(n, k["beta2"] ** 2), _product(b2.transpose(), b2),
          "(2∇_x q·F)ᵀ(2∇_x q·F) ⪯ β2²·I"),
-        (_scaled_identity(m, k["gamma"]), mats["gamma"], "U + Uᵀ ⪯ γ·I (U = ∇_x q·R)")]
+        (scaled_identity(m, k["gamma"]), mats["gamma"], "U + Uᵀ ⪯ γ·I (U = ∇_x q·R)")]
     for big, small, what in checks:
         a, b = _same(big, small)
         _semidefinite(a - b, what, where)
@@ -489,9 +492,7 @@ def instantiate(cert: Mapping[str, object], system: System, path: str) -> Instan
     error_text = [sc.string(e, join(ep, i)) for i, e in enumerate(sc.array(inst["error"], ep, m, m))]
     kp = join(ip, "constants")
     constants = sc.fields(inst["constants"], kp, CONSTANTS)
-    pm = fmpq_mat(n, n, [v for row in sc.grid(inst["P"], join(ip, "P"), n, n, sc.rational) for v in row])
-    if pm.transpose() != pm:
-        raise FormatError(f"{join(ip, 'P')}: the matrix is not symmetric")
+    pm = sc.symmetric(inst["P"], join(ip, "P"), n)
     d = {"equilibrium": eq, "region": sc.identifier(inst["region"], join(ip, "region")), "P": pm,
          "error": [sc.expression(e, join(ep, i), allowed) for i, e in enumerate(error_text)],
          "error_text": error_text, "manifold": manifold, "F": exprs("F", n, n), "R": exprs("R", n, m),

@@ -56,6 +56,11 @@ def controllability(a: Matrix, b: Matrix, blocks: int) -> Matrix:
     return _new(isinstance(b, fmpq_mat), n, blocks * m, entries)
 
 
+def scaled_identity(n: int, k: fmpq | int = 1) -> fmpq_mat:
+    """k·I, n × n."""
+    return fmpq_mat(n, n, [k if i == j else 0 for i in range(n) for j in range(n)])
+
+
 def minor(m: Matrix, rows: Sequence[int], cols: Sequence[int]) -> Value:
     """det of ``m`` restricted to ``rows`` × ``cols`` (1 for the empty minor): exact or an enclosure."""
     if not rows:

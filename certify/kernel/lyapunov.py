@@ -342,21 +342,10 @@ def _claims(c: ClosedLoop, claims: dict[str, object], path: str) -> tuple[str, s
     return "exact", f"the claims {sorted(claims)} follow from the instantiation and the obligations"
 
 
-def _rationals(x: object, path: str, rows: int, cols: int) -> fmpq_mat:
-    return fmpq_mat(rows, cols, [v for row in sc.grid(x, path, rows, cols, sc.rational) for v in row])
-
-
-def _symmetric(x: object, path: str, n: int) -> fmpq_mat:
-    m = _rationals(x, path, n, n)
-    if m.transpose() != m:
-        raise FormatError(f"{path}: the matrix is not symmetric")
-    return m
-
-
 def _gram(x: object, path: str, n: int) -> tuple[list[tuple[int, ...]], fmpq_mat]:
     g, bp = sc.fields(x, path, ("basis", "gram")), join(path, "basis")
     basis = [tuple(m) for m in sc.grid(g["basis"], bp, None, n, lambda e, p: sc.integer(e, p, 0, MAX_DEGREE))]
-    return basis, _symmetric(g["gram"], join(path, "gram"), len(basis))
+    return basis, sc.symmetric(g["gram"], join(path, "gram"), len(basis))
 
 
 def _expressions(x: object, path: str, rows: int, cols: int, allowed: list[str]) -> list[list[Expr]]:
@@ -375,11 +364,11 @@ def _reader(c: ClosedLoop, key: str) -> Callable[[object, str], Any]:
         listed = tuple(sc.string(s, join(sp, i)) for i, s in enumerate(sc.array(d["states"], sp, n)))
         if not listed or not set(listed) <= set(states) or len(set(listed)) < len(listed):
             raise FormatError(f"{sp}: expected distinct states of the system, at least one")
-        return listed, _symmetric(d["D"], join(p, "D"), len(listed))
+        return listed, sc.symmetric(d["D"], join(p, "D"), len(listed))
 
     def invariance(x: object, p: str) -> tuple[list[list[Expr]], fmpq_mat]:
         d, k = sc.fields(x, p, ("L", "K")), len(c.d["decrease"][0])
-        return _expressions(d["L"], join(p, "L"), k, k, allowed), _rationals(d["K"], join(p, "K"), k, n - k)
+        return _expressions(d["L"], join(p, "L"), k, k, allowed), sc.rationals(d["K"], join(p, "K"), k, n - k)
 
     def atoms(x: object, p: str) -> list[Expr]:
         out = [sc.expression(e, join(p, i), allowed) for i, e in enumerate(sc.array(x, p, sc.MAX_ITEMS))]
@@ -395,7 +384,7 @@ def _reader(c: ClosedLoop, key: str) -> Callable[[object, str], Any]:
 
     readers: dict[str, Callable[[object, str], Any]] = {
         "equilibrium": lambda x, p: None if x is None else sc.string(x, p),
-        "A": lambda x, p: sc.matrix(x, p, n, n), "P": lambda x, p: _symmetric(x, p, n),
+        "A": lambda x, p: sc.matrix(x, p, n, n), "P": lambda x, p: sc.symmetric(x, p, n),
         "decay_rate": sc.rational, "epsilon": sc.rational, "level": sc.rational, "region": sc.string,
         "V": lambda x, p: sc.expression(x, p, allowed), "Vdot": lambda x, p: sc.expression(x, p, allowed),
         "positivity": lambda x, p: _gram(x, p, n), "multiplier": lambda x, p: _gram(x, p, n),

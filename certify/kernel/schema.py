@@ -15,7 +15,7 @@ from decimal import Decimal
 from itertools import repeat
 from typing import Any
 
-from flint import fmpq
+from flint import fmpq, fmpq_mat
 
 from certify.kernel.errors import FormatError
 from certify.kernel.expr import CONSTANTS, FUNCTIONS, Expr, names, parse_expression
@@ -183,6 +183,19 @@ def grid(x: object, path: str, rows: int | None, cols: int, read: Callable[[obje
 def matrix(x: object, path: str, nrows: int, ncols: int) -> list[list[Number]]:
     """An ``nrows`` × ``ncols`` matrix (a list of rows) of numbers."""
     return grid(x, path, nrows, ncols, number)
+
+
+def rationals(x: object, path: str, nrows: int, ncols: int) -> fmpq_mat:
+    """An ``nrows`` × ``ncols`` matrix of rationals."""
+    return fmpq_mat(nrows, ncols, [v for row in grid(x, path, nrows, ncols, rational) for v in row])
+
+
+def symmetric(x: object, path: str, n: int) -> fmpq_mat:
+    """A symmetric ``n`` × ``n`` matrix of rationals."""
+    m = rationals(x, path, n, n)
+    if m.transpose() != m:
+        raise FormatError(f"{path}: the matrix is not symmetric")
+    return m
 
 
 def identifier(x: object, path: str) -> str:

@@ -49,7 +49,7 @@ from certify.kernel.closedloop import closed_loop, identity
 from certify.kernel.errors import FormatError, Undecidable
 from certify.kernel.evaluate import evaluate, evaluate_parameters, jacobian_at
 from certify.kernel.expr import Call, Expr, Name, map_children, names
-from certify.kernel.linalg import ldlt_failing_pivot
+from certify.kernel.linalg import ldlt_failing_pivot, scaled_identity
 from certify.kernel.numbers import Value
 from certify.kernel.obligations import reject
 from certify.kernel.schema import System, join
@@ -270,7 +270,7 @@ def _iss(st: Instance) -> tuple[str, str]:
         q_margin = -(b.A.transpose() * b.P + b.P * b.A) - b.q * fmpq_mat(n, n, [int(i == j) for i in range(n)
                                                                                 for j in range(n)])
         _positive(q_margin, f"{label}: −(AᵀP + PA) ⪰ q·I fails", semidefinite=True)
-        _positive(b.lambda_max * _eye(n) - b.P, f"{label}: λmax(P) ≤ λ̄ fails", semidefinite=True)
+        _positive(b.lambda_max * scaled_identity(n) - b.P, f"{label}: λmax(P) ≤ λ̄ fails", semidefinite=True)
         pb = b.P * fmpq_mat(n, 1, b.B)
         pb2 = sum((pb[j, 0] ** 2 for j in range(n)), fmpq(0))
         if not b.level * b.q ** 2 > 4 * b.lambda_max * pb2 * c ** 2:
@@ -278,10 +278,6 @@ def _iss(st: Instance) -> tuple[str, str]:
                          f"{4 * b.lambda_max * pb2 * c ** 2}: yᵀPy may grow on its boundary while |s| ≤ {c}")
     return "exact", (f"{len(st.d['iss'])} ISS block(s): ẏ ≡ A·y + B·s exactly, and yᵀPy decreases on "
                      f"{{yᵀPy = r}} while |s| ≤ {number(c)} (r·q² > 4·λ̄·|PB|²·c²)")
-
-
-def _eye(n: int) -> fmpq_mat:
-    return fmpq_mat(n, n, [int(i == j) for i in range(n) for j in range(n)])
 
 
 def _a_s(st: Instance) -> fmpq_mat:
@@ -299,10 +295,10 @@ def _k(st: Instance) -> fmpq:
 
 def _p_s(st: Instance) -> tuple[str, str]:
     p, a = st.d["P_s"], _a_s(st)
-    if a.transpose() * p + p * a != -_eye(2):
+    if a.transpose() * p + p * a != -scaled_identity(2):
         raise reject(f"A_sᵀP_s + P_sA_s = {a.transpose() * p + p * a}, not −I")
     _positive(p, "P_s is not positive definite")
-    _positive(st.d["lambda_max"] * _eye(2) - p, "λmax(P_s) ≤ λ̄_s fails", semidefinite=True)
+    _positive(st.d["lambda_max"] * scaled_identity(2) - p, "λmax(P_s) ≤ λ̄_s fails", semidefinite=True)
     wmax2 = _k(st) * p.inv()[1, 1]
     if st.d["zeta_bound"] < 0 or st.d["zeta_bound"] ** 2 < wmax2:
         raise reject(f"the bound W̄ = {st.d['zeta_bound']} of |μw| is below max |μw| on Γ = ({wmax2})^(1/2)")
@@ -424,7 +420,7 @@ def _gain(st: Instance) -> tuple[str, str]:
     p, theta = d["P_s"], _theta(st)
     m = fmpq_mat(2, 2, [2 * p[0, 1], p[1, 1], p[1, 1], 0])
     for sign in (1, -1):
-        _positive((1 - d["eta"]) * _eye(2) + sign * theta * m,
+        _positive((1 - d["eta"]) * scaled_identity(2) + sign * theta * m,
                   f"(1 − η)·I {'+' if sign > 0 else '−'} Θ̄·M ⪰ 0 fails (Θ̄ = μ_max²·R̄0 + μ_max·R̄1 = {theta})",
                   semidefinite=True)
     return "exact", (f"for every μ ≤ μ_max = {number(d['mu_max'])}: μ²|Δ̇| ≤ Θ̄ = {number(theta)} and "
@@ -494,11 +490,6 @@ def _statement(st: Instance) -> tuple[str, str]:
     return fill("sliding_mode", SUPER_TWISTING, values)
 
 
-def _matrix(x: object, path: str, n: int) -> fmpq_mat:
-    rows = sc.grid(x, path, n, n, sc.rational)
-    return fmpq_mat(n, n, [v for row in rows for v in row])
-
-
 def _block(x: object, path: str, states: Sequence[str], iss: bool) -> Block:
     keys = ("states", "P", "level", "bounds") + (("A", "B", "q", "lambda_max") if iss else ())
     f = sc.fields(x, path, keys)
@@ -508,14 +499,12 @@ def _block(x: object, path: str, states: Sequence[str], iss: bool) -> Block:
     if not names_ or unknown:
         raise FormatError(f"{join(path, 'states')}: expected states of the system, found {unknown or 'none'}")
     n = len(names_)
-    p = _matrix(f["P"], join(path, "P"), n)
-    if p.transpose() != p:
-        raise FormatError(f"{join(path, 'P')}: the matrix is not symmetric")
+    p = sc.symmetric(f["P"], join(path, "P"), n)
     bounds = [sc.rational(b, join(join(path, "bounds"), i))
               for i, b in enumerate(sc.array(f["bounds"], join(path, "bounds"), n, n))]
     block = Block(names_, p, sc.rational(f["level"], join(path, "level")), bounds)
     if iss:
-        block.A = _matrix(f["A"], join(path, "A"), n)
+        block.A = sc.rationals(f["A"], join(path, "A"), n, n)
         bp = join(path, "B")
         block.B = [sc.rational(b, join(bp, i)) for i, b in enumerate(sc.array(f["B"], bp, n, n))]
         block.q = sc.rational(f["q"], join(path, "q"))
@@ -569,7 +558,7 @@ def instantiate(cert: Mapping[str, object], system: System, path: str) -> Instan
                 raise FormatError(f"{join(ip, key)}: the first-order law has none (null)")
             continue
         kp = join(ip, key)
-        d[key] = _matrix(inst[key], kp, 2) if key == "P_s" else sc.rational(inst[key], kp)
+        d[key] = sc.rationals(inst[key], kp, 2, 2) if key == "P_s" else sc.rational(inst[key], kp)
     if law == "super_twisting" and d["P_s"].transpose() != d["P_s"]:
         raise FormatError(f"{join(ip, 'P_s')}: the matrix is not symmetric")
     seen = [d["state"], *([d["integral"]] if d["integral"] is not None else []),
