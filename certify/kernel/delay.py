@@ -13,9 +13,8 @@ the positive roots of F; at each, e^{−jωT} = −p(jω)/q(jω) gives the first
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from functools import cached_property
-from typing import Any
 
 from flint import acb, arb, fmpq, fmpq_mat, fmpq_poly
 
@@ -100,7 +99,6 @@ class Instance:
     given: dict[str, list[list[sc.Number]]]
     crossings: list[tuple[fmpq, fmpq]]
     margin: tuple[fmpq, fmpq] | None
-    cache: dict[str, Any] = field(default_factory=dict)
 
     @cached_property
     def linear(self) -> dict[str, list[list[nb.Value]]]:
@@ -119,6 +117,15 @@ class Instance:
         a, b, k = mats
         assert isinstance(a, fmpq_mat) and isinstance(b, fmpq_mat) and isinstance(k, fmpq_mat)
         return quasi_polynomial(a, b, k)
+
+    @cached_property
+    def times(self) -> list[tuple[arb, arb]]:
+        """(ω, T) of each crossing, once the crossings are located (inconclusive otherwise)."""
+        try:
+            p, q, f = _located(self)
+        except Outcome:
+            raise undecided("not checked: the crossings are not located", "exact") from None
+        return [crossing(f, lo, hi, p, q) for lo, hi in self.crossings]
 
 
 def _equilibrium(st: Instance) -> tuple[str, str]:
@@ -174,19 +181,8 @@ def _crossings(st: Instance) -> tuple[str, str]:
                      f"{len(st.crossings)} root(s) w = ω² > 0, one in each interval (Sturm)")
 
 
-def _times(st: Instance) -> list[tuple[arb, arb]]:
-    if "times" not in st.cache:
-        try:
-            p, q, f = _located(st)
-        except Outcome:
-            raise undecided("not checked: the crossings are not located", "exact") from None
-        st.cache["times"] = [crossing(f, lo, hi, p, q) for lo, hi in st.crossings]
-    out: list[tuple[arb, arb]] = st.cache["times"]
-    return out
-
-
 def _enclosure(st: Instance) -> tuple[fmpq, fmpq]:
-    ends = [nb.bounds(t) for _, t in _times(st)]
+    ends = [nb.bounds(t) for _, t in st.times]
     return min(lo for lo, _ in ends), min(hi for _, hi in ends)
 
 
@@ -194,7 +190,7 @@ def _delay_margin(st: Instance) -> tuple[str, str]:
     if not st.crossings or st.margin is None:
         if st.crossings or st.margin is not None:
             raise reject("delay_margin is null (+∞) exactly when there is no crossing")
-        _times(st)
+        _ = st.times  # inconclusive unless the (no) crossings are located
         return "exact", "no root reaches the imaginary axis for any delay: T* = +∞"
     (lo, hi), (mlo, mhi) = _enclosure(st), st.margin
     found = f"T* ∈ [{float(lo):.10g}, {float(hi):.10g}] (the least θ/ω over the crossings, in arb)"
@@ -231,7 +227,7 @@ def _statement(st: Instance) -> tuple[str, str]:
         values.update(delays="every delay T ≥ 0", crossing=": no root ever reaches the imaginary axis")
     else:
         lo, hi = st.margin
-        times = _times(st)
+        times = st.times
         first = min(times, key=lambda wt: nb.bounds(wt[1])[1])[0] if times else None
         at = "" if first is None else f" at ω ≈ {first.mid().str(6, radius=False)}"
         values.update(delays=f"every delay T in [0, {number(lo)})", crossing=f"; at T* ∈ [{number(lo)}, "

@@ -101,23 +101,24 @@ class Instance:
     def rate(self, x: str) -> Expr:
         return self.f[self.system.states.index(x)]
 
+    @cached_property
     def powers(self) -> list[int]:
         """D_j: the least common denominator of the exponents of |z_j| (1 when none)."""
-        if "D" not in self.cache:
-            exprs = [*self.f, self.d["inner"], self.d["u0"]]
-            out = []
-            for z in self.d["chain"]:
-                dens = [1]
-                for e in exprs:
-                    for node in nodes(e):
-                        if isinstance(node, Pow) and _is_abs_of(node.base, z):
-                            dens.append(int(_exponent(node, self.params).q))
-                        elif isinstance(node, Call) and node.func == "sqrt" and _is_abs_of(node.arg, z):
-                            dens.append(2)
-                out.append(math.lcm(*dens))
-            self.cache["D"] = out
-        d: list[int] = self.cache["D"]
-        return d
+        exprs, out = [*self.f, self.d["inner"], self.d["u0"]], []
+        for z in self.d["chain"]:
+            dens = [1]
+            for e in exprs:
+                for node in nodes(e):
+                    if isinstance(node, Pow) and _is_abs_of(node.base, z):
+                        dens.append(int(_exponent(node, self.params).q))
+                    elif isinstance(node, Call) and node.func == "sqrt" and _is_abs_of(node.arg, z):
+                        dens.append(2)
+            out.append(math.lcm(*dens))
+        return out
+
+    @cached_property
+    def orthants(self) -> list[Orthant]:
+        return [Orthant(s) for s in itertools.product((1, -1), repeat=self.r)]
 
     def t_names(self) -> list[str]:
         taken = set(self.system.states) | {p for p, _ in self.system.parameters}
@@ -151,7 +152,7 @@ class _Rewriter:
                  sigma: tuple[int, ...] | None = None) -> None:
         self.st, self.o, self.params, self.zero = st, o, st.params, {st.d["chain"][j] for j in zero}
         s = o.sigma if sigma is None else sigma
-        self.z = {z: (s[i], st.t_names()[i], st.powers()[i]) for i, z in enumerate(st.d["chain"])}
+        self.z = {z: (s[i], st.t_names()[i], st.powers[i]) for i, z in enumerate(st.d["chain"])}
 
     def t_power(self, z: str, k: int) -> Expr:
         _, t, _ = self.z[z]
@@ -253,13 +254,6 @@ def _inner_power(st: Instance, o: Orthant) -> Expr:
     return _Rewriter(st, o)(Pow(st.d["inner"], Neg(exponent) if q < 0 else exponent))
 
 
-def _orthants(st: Instance) -> list[Orthant]:
-    if "orthants" not in st.cache:
-        st.cache["orthants"] = [Orthant(s) for s in itertools.product((1, -1), repeat=st.r)]
-    o: list[Orthant] = st.cache["orthants"]
-    return o
-
-
 def _rewritten(st: Instance, o: Orthant, key: str, e: Expr) -> Expr:
     k = f"rw {o.sigma} {key}"
     if k not in st.cache:
@@ -294,7 +288,7 @@ def _inner_poly(st: Instance, o: Orthant, alg: Algebra) -> fmpq_mpoly:
 
 def _d_inner(st: Instance, o: Orthant, alg: Algebra, j: int) -> Quo:
     """∂I/∂z_j from I's monomials: c·t^m ↦ c·(m/D)·σ_j·t^{m − D} (exponents m < D are not C¹)."""
-    poly, d = _inner_poly(st, o, alg), st.powers()[j]
+    poly, d = _inner_poly(st, o, alg), st.powers[j]
     out = alg.ctx.constant(0)
     for exps, coef in zip(poly.monoms(), poly.coeffs(), strict=True):
         m = exps[alg.k * 2 + j]
@@ -377,12 +371,12 @@ def _faces(st: Instance, o: Orthant) -> None:
 
 def _structure(st: Instance) -> tuple[str, str]:
     chain, xi, g = st.d["chain"], st.d["integral"], st.d["gains"]
-    for o in _orthants(st):
+    for o in st.orthants:
         rw = _rewrite_all(st, o)
         power = _inner_power(st, o)
         alg = _algebra(st, o, [*rw.values(), power])
         f = {k: _defined(st, o, alg, k, e) for k, e in rw.items()}
-        zs = [alg.mul(alg.num(fmpq(o.sigma[j])), alg.q(alg.x(j) ** st.powers()[j])) for j in range(st.r)]
+        zs = [alg.mul(alg.num(fmpq(o.sigma[j])), alg.q(alg.x(j) ** st.powers[j])) for j in range(st.r)]
         for i in range(st.r - 1):
             identity(alg, alg.add(f[f"the rate of {chain[i]}"], alg.neg(zs[i + 1])),
                      f"σ = {o.sigma}: ż_{i + 1} ≡ z_{i + 2}")
@@ -443,7 +437,7 @@ def _degree(st: Instance, alg: Algebra, q: Quo, what: str, atoms: Sequence[fmpq]
             raise reject(f"{what} holds a sin/cos of {alg.show(alg.args[i][0])}: it is not homogeneous")
     if not q[1].is_constant():
         raise reject(f"{what} is not a polynomial in the orthant's coordinates")
-    degrees = [st.d["weights"][j] / st.powers()[j] for j in range(st.r)] + [st.d["weights"][-1]]
+    degrees = [st.d["weights"][j] / st.powers[j] for j in range(st.r)] + [st.d["weights"][-1]]
     degrees += atoms or []
     found = set()
     for m in q[0].monoms():
@@ -458,7 +452,7 @@ def _degree(st: Instance, alg: Algebra, q: Quo, what: str, atoms: Sequence[fmpq]
 
 def _homogeneity(st: Instance) -> tuple[str, str]:
     q = st.d["weights"][-1]
-    for o in _orthants(st):
+    for o in st.orthants:
         rw = _rewrite_all(st, o)
         for what, e in (("I", st.d["inner"]), ("u0", st.d["u0"])):
             _transcendental(st, o, what, e)
@@ -484,11 +478,11 @@ def _restricted(p: fmpq_mpoly, alg: Algebra, j: int) -> fmpq_mpoly:
 
 
 def _smooth(st: Instance) -> tuple[str, str]:
-    for o in _orthants(st):
+    for o in st.orthants:
         alg = _algebra(st, o, [_rewritten(st, o, "inner", st.d["inner"])])
         for j in range(st.r):
             flipped = tuple(-s if k == j else s for k, s in enumerate(o.sigma))
-            other = next(x for x in _orthants(st) if x.sigma == flipped)
+            other = next(x for x in st.orthants if x.sigma == flipped)
             alg2 = _algebra(st, other, [_rewritten(st, other, "inner", st.d["inner"])])
             for what, mine, theirs in (
                     ("I", _inner_poly(st, o, alg), _inner_poly(st, other, alg2)),
@@ -530,7 +524,7 @@ def _values(st: Instance, o: Orthant, t: Sequence[Value]) -> dict[str, Value]:
     for j in range(st.r):
         n, d = _d_inner(st, o, alg, j)
         out[f"g{j}"] = nb.mul(ie1, nb.div(alg.value(n, full), alg.value(d, full)))
-        out[f"z{j}"] = nb.mul(fmpq(o.sigma[j]), nb.power(t[j], fmpq(st.powers()[j])))
+        out[f"z{j}"] = nb.mul(fmpq(o.sigma[j]), nb.power(t[j], fmpq(st.powers[j])))
     return out
 
 
@@ -559,9 +553,9 @@ def faces(st: Instance, with_xi: bool) -> list[Face]:
     """The faces in the order of the covers: (orthant, the chain index at |z_j| = 1 or None for ξ = side,
     side, the free chain indices): |z_j| = 1 for each j and orthant, then (with ξ) ξ = ±1 for each orthant."""
     out: list[Face] = [(o, j, 1, [k for k in range(st.r) if k != j])
-                       for j in range(st.r) for o in _orthants(st)]
+                       for j in range(st.r) for o in st.orthants]
     if with_xi:
-        out += [(o, None, side, list(range(st.r))) for o in _orthants(st) for side in (1, -1)]
+        out += [(o, None, side, list(range(st.r))) for o in st.orthants for side in (1, -1)]
     return out
 
 
@@ -592,7 +586,7 @@ def zxi_enclosures(st: Instance, face: Face, box: covers.Box, a: fmpq) -> dict[s
     t = _point(st, fixed, free, box[:len(free)])
     big_v = nb.add(_v1_ball(st, o, t), nb.div(_monotone(nb.apply("abs", xi), fmpq(2)), fmpq(2)))
     j = st.r - 1
-    zr = nb.mul(fmpq(o.sigma[j]), nb.power(t[j], fmpq(st.powers()[j])))
+    zr = nb.mul(fmpq(o.sigma[j]), nb.power(t[j], fmpq(st.powers[j])))
     dxi = nb.sub(nb.mul(fmpq(3, 2), nb.mul(_monotone(big_v, fmpq(1, 2)), xi)), nb.mul(a, zr))
     return {"Zm": (nb.apply("abs", nb.mul(zr, xi)), _monotone(big_v, fmpq(3, 2))),
             "Zxi": (nb.apply("abs", dxi), big_v)}
