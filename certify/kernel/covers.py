@@ -114,14 +114,20 @@ def at_most(a: Value, b: Value, what: str) -> None:
         raise reject(f"{what} fails ({nb.show(a)} > {nb.show(b)})", ob_method([a, b]))
 
 
-def positive_definite(m: fmpq_mat | arb_mat, what: str) -> str:
-    """Raise unless ``m`` ≻ 0 (exact, or for every matrix in the balls); the method used."""
+def definite(m: fmpq_mat | arb_mat, what: str, semidefinite: bool = False, after: str = "") -> str:
+    """Raise unless ``m`` ≻ 0 (⪰ 0 by the zero-pivot rule with ``semidefinite``), exactly or for every matrix
+    in its balls (:func:`~certify.kernel.linalg.ldlt_failing_pivot`), rejecting with "``what``: pivot k of
+    its LDLᵀ is v" + ``after``; the method used."""
     method = "exact" if isinstance(m, fmpq_mat) else "rigorous"
-    failed = ldlt_failing_pivot(m)
+    failed = ldlt_failing_pivot(m, semidefinite)
     if failed is not None:
-        raise reject(f"{what} is not positive definite: pivot {failed[0]} of its LDLᵀ is "
-                     f"{nb.show(failed[1])} ≤ 0", method)
+        raise reject(f"{what}: pivot {failed[0]} of its LDLᵀ is {nb.show(failed[1])}{after}", method)
     return method
+
+
+def positive_definite(m: fmpq_mat | arb_mat, what: str) -> str:
+    """Raise unless ``m`` ≻ 0 (:func:`definite`); the method used."""
+    return definite(m, f"{what} is not positive definite", after=" ≤ 0")
 
 
 def squares(p: fmpq_mat) -> list[tuple[fmpq, list[fmpq]]]:

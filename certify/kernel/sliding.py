@@ -49,7 +49,7 @@ from certify.kernel.closedloop import closed_loop, identity
 from certify.kernel.errors import FormatError, Undecidable
 from certify.kernel.evaluate import evaluate, evaluate_parameters, jacobian_at
 from certify.kernel.expr import Call, Expr, Name, map_children, names
-from certify.kernel.linalg import ldlt_failing_pivot, scaled_identity
+from certify.kernel.linalg import scaled_identity
 from certify.kernel.numbers import Value
 from certify.kernel.obligations import reject
 from certify.kernel.schema import System, join
@@ -219,15 +219,9 @@ def _integral_identity(st: Instance) -> tuple[str, str]:
     return "exact", "v̇ ≡ −(α2/(2μ²β))·sign(s) (exact)"
 
 
-def _positive(m: fmpq_mat, what: str, semidefinite: bool = False) -> None:
-    failed = ldlt_failing_pivot(m, semidefinite)
-    if failed is not None:
-        raise reject(f"{what}: pivot {failed[0]} of its LDLᵀ is {nb.show(failed[1])}")
-
-
 def _block_set(st: Instance, b: Block, label: str) -> None:
     """P ≻ 0, r > 0 and the box bᵢ² ≥ r·(P⁻¹)ᵢᵢ that holds {yᵀPy ≤ r}."""
-    _positive(b.P, f"{label}: P is not positive definite")
+    covers.definite(b.P, f"{label}: P is not positive definite")
     if b.level <= 0:
         raise reject(f"{label}: the level {b.level} is not positive")
     for x, bound, square in zip(b.states, b.bounds, covers.extents(b.P, b.level), strict=True):
@@ -269,8 +263,9 @@ def _iss(st: Instance) -> tuple[str, str]:
             raise reject(f"{label}: q = {b.q} is not positive")
         q_margin = -(b.A.transpose() * b.P + b.P * b.A) - b.q * fmpq_mat(n, n, [int(i == j) for i in range(n)
                                                                                 for j in range(n)])
-        _positive(q_margin, f"{label}: −(AᵀP + PA) ⪰ q·I fails", semidefinite=True)
-        _positive(b.lambda_max * scaled_identity(n) - b.P, f"{label}: λmax(P) ≤ λ̄ fails", semidefinite=True)
+        covers.definite(q_margin, f"{label}: −(AᵀP + PA) ⪰ q·I fails", semidefinite=True)
+        covers.definite(b.lambda_max * scaled_identity(n) - b.P, f"{label}: λmax(P) ≤ λ̄ fails",
+                        semidefinite=True)
         pb = b.P * fmpq_mat(n, 1, b.B)
         pb2 = sum((pb[j, 0] ** 2 for j in range(n)), fmpq(0))
         if not b.level * b.q ** 2 > 4 * b.lambda_max * pb2 * c ** 2:
@@ -297,8 +292,8 @@ def _p_s(st: Instance) -> tuple[str, str]:
     p, a = st.d["P_s"], _a_s(st)
     if a.transpose() * p + p * a != -scaled_identity(2):
         raise reject(f"A_sᵀP_s + P_sA_s = {a.transpose() * p + p * a}, not −I")
-    _positive(p, "P_s is not positive definite")
-    _positive(st.d["lambda_max"] * scaled_identity(2) - p, "λmax(P_s) ≤ λ̄_s fails", semidefinite=True)
+    covers.definite(p, "P_s is not positive definite")
+    covers.definite(st.d["lambda_max"] * scaled_identity(2) - p, "λmax(P_s) ≤ λ̄_s fails", semidefinite=True)
     wmax2 = _k(st) * p.inv()[1, 1]
     if st.d["zeta_bound"] < 0 or st.d["zeta_bound"] ** 2 < wmax2:
         raise reject(f"the bound W̄ = {st.d['zeta_bound']} of |μw| is below max |μw| on Γ = ({wmax2})^(1/2)")
@@ -420,9 +415,9 @@ def _gain(st: Instance) -> tuple[str, str]:
     p, theta = d["P_s"], _theta(st)
     m = fmpq_mat(2, 2, [2 * p[0, 1], p[1, 1], p[1, 1], 0])
     for sign in (1, -1):
-        _positive((1 - d["eta"]) * scaled_identity(2) + sign * theta * m,
-                  f"(1 − η)·I {'+' if sign > 0 else '−'} Θ̄·M ⪰ 0 fails (Θ̄ = μ_max²·R̄0 + μ_max·R̄1 = {theta})",
-                  semidefinite=True)
+        covers.definite((1 - d["eta"]) * scaled_identity(2) + sign * theta * m,
+                        f"(1 − η)·I {'+' if sign > 0 else '−'} Θ̄·M ⪰ 0 fails (Θ̄ = μ_max²·R̄0 + μ_max·R̄1 = "
+                        f"{theta})", semidefinite=True)
     return "exact", (f"for every μ ≤ μ_max = {number(d['mu_max'])}: μ²|Δ̇| ≤ Θ̄ = {number(theta)} and "
                      f"(1 − η)·I ± Θ̄·M ⪰ 0 with η = {number(d['eta'])}: V̇_μ ≤ −η|ζ|²/(μ|ζ1|)")
 
