@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import typing as _typing
 
-__version__ = "0.1.0"
+from certify.version import __version__
 
 if _typing.TYPE_CHECKING:  # for type checkers only: at run time the names below load on first use
     import os
