@@ -121,5 +121,5 @@ def check(cert: Mapping[str, object], system: System, path: str) -> CertificateV
 
 
 # TODO(issue 19): callers outside the kernel (certify/generators/relative_degree.py, feedback_linearizable.py,
-# linearizing_law.py, certify/reproduce_crane.py) — now algebra.det/minors/submatrix, Instance.point/value
+# linearizing_law.py, certify/reproduce/crane.py) — now algebra.det/minors/submatrix, Instance.point/value
 _det, _minors, _sub, _point, _value = det, minors, submatrix, Instance.point, Instance.value
