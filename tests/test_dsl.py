@@ -6,6 +6,7 @@ never copied from the parser's own output.
 
 from __future__ import annotations
 
+import ast
 import json
 import os
 import subprocess
@@ -623,7 +624,12 @@ def test_python_code_is_a_syntax_error_and_never_runs(monkeypatch):
 
 
 def test_dsl_sources_never_evaluate_text():
+    # Calls, read with ast: a message's words such as "S(x) ≻ 0" are not a call of sympy.S.
+    banned = {"eval", "exec", "sympify", "parse_expr", "S"}
     for path in (ROOT / "certify" / "dsl").glob("*.py"):
-        source = path.read_text()
-        for banned in ("eval(", "exec(", "sympify(", "parse_expr(", "S("):
-            assert banned not in source, (path.name, banned)
+        for node in ast.walk(ast.parse(path.read_text(), path.name)):
+            if isinstance(node, ast.Call):
+                called = node.func.id if isinstance(node.func, ast.Name) else getattr(node.func, "attr", "")
+                assert called not in banned, (path.name, node.lineno, called)
+            if isinstance(node, ast.ImportFrom | ast.Import):
+                assert not {a.name for a in node.names} & banned, (path.name, node.lineno)
