@@ -24,7 +24,7 @@ from certify.dsl.kinds import KINDS, STRING
 from certify.dsl.model import CertificateRequest, Location, System
 from certify.dsl.ranges import Number
 from certify.errors import InputError
-from certify.kernel.kalman import singular_refusal
+from certify.kernel.closedloop import singular_refusal
 
 #: Views of :data:`certify.dsl.kinds.KINDS`, the one table: the options each kind understands
 #: (``certificate KIND ... with NAME = VALUE``, docs/dsl.md), the ones it cannot do without, the kinds about

@@ -21,7 +21,7 @@ from certify.generators.closed_loop import request_error
 from certify.generators.relative_degree import points as candidate_points
 from certify.generators.relative_degree import value_at
 from certify.generators.render import quotient_text
-from certify.kernel import involutive, lie
+from certify.kernel import algebra, involutive
 from certify.kernel import numbers as nb
 from certify.kernel import schema as sc
 from certify.kernel.algebra import Quo
@@ -65,7 +65,7 @@ def _output(canonical: sc.System, system: System, inst: dict[str, Any]) -> str |
         [f"{a} {op} {b}" for a, b in itertools.combinations(x, 2) for op in "+-"]
     for h in candidates:
         try:
-            involutive._output(_instance(canonical, dict(inst, output=h)))
+            involutive.CHECKS["output"](_instance(canonical, dict(inst, output=h)))
             return h
         except (Outcome, FormatError, Undecidable, DomainError):
             continue
@@ -91,12 +91,12 @@ def generate(system: System, request: CertificateRequest) -> Generated:
     try:
         st = _instance(canonical, _draft(request, points[0]))
         alg = st.algebra()
-        det = lie._det(alg, [st.ad(k) for k in range(n)])
+        det = algebra.det(alg, [st.ad(k) for k in range(n)])
         inst = _draft(request, points[0])
         if _zero(st, det, "det G"):
             inst.update(linearizable="no")
         else:
-            witnesses = [((i, j), lie._det(alg, [*st.span(), involutive.bracket(alg, st.ad(i), st.ad(j))]))
+            witnesses = [((i, j), algebra.det(alg, [*st.span(), involutive.bracket(alg, st.ad(i), st.ad(j))]))
                          for i, j in itertools.combinations(range(n - 1), 2)]
             needed: list[tuple[tuple[int, int] | None, list[Quo]]] = [
                 (ij, [det, w]) for ij, w in witnesses

@@ -26,6 +26,7 @@ import scipy.linalg
 import sympy
 from flint import fmpq
 
+from certify.certified_sets import CertifiedSet
 from certify.dsl import CertificateRequest, System, to_kernel
 from certify.dsl.requests import check_numbers, number, numbers
 from certify.generators.base import Generated, GenerationFailed, certificate_id, read_back
@@ -34,13 +35,12 @@ from certify.generators.exact import rational_string, rounded
 from certify.generators.lmi import DENOMINATORS, decrease
 from certify.generators.relative_degree import orders, output_instance, outputs, points, value_at
 from certify.generators.render import quotient_text, zero_set
-from certify.kernel import lie, linearization
+from certify.kernel import algebra, linearization
 from certify.kernel import numbers as nb
 from certify.kernel import schema as sc
 from certify.kernel.algebra import Quo
 from certify.kernel.errors import DomainError, FormatError, Undecidable
 from certify.kernel.statements import LINEARIZING_LAW
-from certify.certified_sets import CertifiedSet
 from certify.solvers.rounding import is_psd_exact, round_matrix
 
 CITATION = ("A. Isidori, Nonlinear Control Systems, 3rd ed., §5.2 (input-output linearization, the "
@@ -94,8 +94,8 @@ def _cramer(st: linearization.Instance) -> list[Quo]:
     alg, a, r = st.algebra(), st.decoupling(), st.d["relative_degree"]
     base = st.n + len(st.system.inputs)
     rhs = [alg.add(alg.q(alg.x(base + i)), alg.neg(st.lie_f0(i, ri))) for i, ri in enumerate(r)]
-    det = lie._det(alg, a)
-    return [alg.div(lie._det(alg, [row[:j] + [rhs[i]] + row[j + 1:] for i, row in enumerate(a)]), det)
+    det = algebra.det(alg, a)
+    return [alg.div(algebra.det(alg, [row[:j] + [rhs[i]] + row[j + 1:] for i, row in enumerate(a)]), det)
             for j in range(len(a))]
 
 
@@ -224,7 +224,7 @@ def generate(system: System, request: CertificateRequest) -> Generated:
             pts = [dict(p, **extra) for p in base]
             st = _linearized(canonical, _draft(texts, ext, law_inputs, pts[0], request.at))
             alg, a = st.algebra(), st.decoupling()
-            det = lie._det(alg, a)
+            det = algebra.det(alg, a)
             if sum(st.d["relative_degree"]) == st.n and alg.zero(det) is False:
                 break
         else:

@@ -21,10 +21,10 @@ from certify.generators.base import Generated, GenerationFailed, certificate_id
 from certify.generators.closed_loop import request_error
 from certify.generators.exact import rational_string
 from certify.generators.render import quotient_text
-from certify.kernel import lie
+from certify.kernel import controlaffine, lie
 from certify.kernel import numbers as nb
 from certify.kernel import schema as sc
-from certify.kernel.algebra import Quo
+from certify.kernel.algebra import Quo, det, minors, submatrix
 from certify.kernel.errors import DomainError, FormatError, Undecidable
 from certify.kernel.statements import RELATIVE_DEGREE
 
@@ -68,7 +68,7 @@ def _draft(outputs: list[str], r: list[int], point: dict[str, fmpq], rank: int) 
             "rank": rank, "determinant": None}
 
 
-def orders(st: lie.Instance) -> list[int]:
+def orders(st: controlaffine.Instance) -> list[int]:
     """Each output's relative degree: the first k + 1 at which some L_{g_j}L_{f0}^k h_i is not ≡ 0."""
     alg, n, m, r = st.algebra(), st.n, len(st.system.inputs), []
     for i in range(len(st.d["outputs"])):
@@ -82,29 +82,29 @@ def orders(st: lie.Instance) -> list[int]:
 
 
 def output_instance(canonical: sc.System, texts: list[str], r: list[int], point: dict[str, fmpq],
-                    variables: tuple[str, ...] = ()) -> lie.Instance:
+                    variables: tuple[str, ...] = ()) -> controlaffine.Instance:
     """The kernel's Lie-derivative instance of the outputs ``texts`` (no rank or determinant claimed), with
     ``variables`` added to its algebra after the inputs."""
     allowed = [*(p for p, _ in canonical.parameters), *canonical.states]
-    return lie.Instance(canonical, {
+    return controlaffine.Instance(canonical, {
         "outputs": [sc.expression(t, "outputs", allowed) for t in texts], "outputs_text": texts,
         "relative_degree": r, "point": point, "rank": len(texts), "determinant": None,
         "determinant_text": None, "variables": list(variables)})
 
 
-def value_at(st: lie.Instance, q: Quo, point: dict[str, fmpq]) -> Any:
+def value_at(st: controlaffine.Instance, q: Quo, point: dict[str, fmpq]) -> Any:
     """q at ``point`` (exact or a ball at the kernel's working precision); the point becomes st's."""
     st.d["point"] = point
     with nb.working_precision():
-        return lie._value(st, q, lie._point(st))
+        return st.value(q, st.point())
 
 
-def _rank_at(st: lie.Instance, point: dict[str, fmpq]) -> int:
+def _rank_at(st: controlaffine.Instance, point: dict[str, fmpq]) -> int:
     """The largest size of a minor of A proved non-zero at ``point``."""
     a, alg, best = st.decoupling(), st.algebra(), 0
     for size in range(1, min(len(a), len(a[0])) + 1):
-        if any(nb.sign(value_at(st, lie._det(alg, lie._sub(a, r, c)), point)) not in (0, None)
-               for r, c in lie._minors(a, size)):
+        if any(nb.sign(value_at(st, det(alg, submatrix(a, r, c)), point)) not in (0, None)
+               for r, c in minors(a, size)):
             best = size
     return best
 
@@ -131,7 +131,7 @@ def generate(system: System, request: CertificateRequest) -> Generated:
     inst = _draft(texts, r, point, rank)
     if rank == len(texts) == len(system.inputs):
         st.d["point"] = point
-        inst["determinant"] = quotient_text(st.algebra(), lie._det(st.algebra(), st.decoupling()))
+        inst["determinant"] = quotient_text(st.algebra(), det(st.algebra(), st.decoupling()))
     cert = {"id": certificate_id(request), "kind": "relative_degree", "name": request.name,
             "theorem": {"name": RELATIVE_DEGREE, "citation": CITATION}, "instantiation": inst,
             "claims": {"relative_degree": r, "rank": rank},

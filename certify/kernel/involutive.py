@@ -172,7 +172,8 @@ def _output(st: Instance) -> tuple[str, str]:
                     f"{st.d['outputs_text'][0]} has relative degree {n} at x°")
 
 
-_CHECKS: dict[str, Callable[[Instance], tuple[str, str]]] = {
+#: The obligations' checks, by name (the generator tries candidate outputs with ``CHECKS["output"]``).
+CHECKS: dict[str, Callable[[Instance], tuple[str, str]]] = {
     "control_affine": ca.control_affine, "determinant": _determinant, "rank": _rank,
     "involutive": _involutive, "output": _output}
 
@@ -257,4 +258,4 @@ def instantiate(cert: Mapping[str, object], system: System, path: str) -> Instan
 def check(cert: Mapping[str, object], system: System, path: str) -> CertificateVerdict:
     """Check one ``feedback_linearizable`` certificate found at JSON ``path``."""
     return ob.check_kind(cert, path, (KEYS, CLAIMS, ORDER), lambda *_: instantiate(cert, system, path),
-                         _CHECKS, _CLAIMS, _statement)
+                         CHECKS, _CLAIMS, _statement)

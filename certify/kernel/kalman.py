@@ -277,7 +277,3 @@ def check(cert: Mapping[str, object], system: System, path: str) -> CertificateV
         certificate that does not follow the format gets a single rejected ``schema`` verdict.
     """
     return ob.check(cert, partial(_read, cert, system, path))
-
-
-# TODO(issue 19): callers outside the kernel (certify/dsl/requests.py) — now closedloop.singular_refusal
-from certify.kernel.closedloop import singular_refusal as singular_refusal  # noqa: E402

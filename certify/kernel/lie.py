@@ -118,8 +118,3 @@ def check(cert: Mapping[str, object], system: System, path: str) -> CertificateV
     """Check one ``relative_degree`` certificate found at JSON ``path``."""
     return ob.check_kind(cert, path, (KEYS, CLAIMS, ORDER), lambda *_: instantiate(cert, system, path),
                          _CHECKS, _CLAIMS, _statement)
-
-
-# TODO(issue 19): callers outside the kernel (certify/generators/relative_degree.py, feedback_linearizable.py,
-# linearizing_law.py, certify/reproduce/crane.py) — now algebra.det/minors/submatrix, Instance.point/value
-_det, _minors, _sub, _point, _value = det, minors, submatrix, Instance.point, Instance.value
