@@ -109,11 +109,11 @@ def test_pendulum_pdf_has_few_pages_and_summarises_its_cover(tmp_path: Path) -> 
 
 
 def test_a_scenario_sweep_is_shown_as_evidence() -> None:
-    from certify.report.model import _sweep_note
+    from certify.report.simulation import sweep_note
 
     evidence = {"epsilon_sweep": {"critical_epsilon": 0.1, "first_failure": {
         "epsilon": 0.2, "outcome": "singular", "stopped": "hit the singular manifold 1 + 4*u^3*x = 0"}}}
-    assert _sweep_note(evidence) == ("ε sweep (evidence, not proof): converged for every grid ε ≤ 0.1; at "
+    assert sweep_note(evidence) == ("ε sweep (evidence, not proof): converged for every grid ε ≤ 0.1; at "
                                      "ε = 0.2: hit the singular manifold 1 + 4*u^3*x = 0")
-    assert _sweep_note({}) == "" and _sweep_note({"epsilon_sweep": {"critical_epsilon": None}}).endswith(
+    assert sweep_note({}) == "" and sweep_note({"epsilon_sweep": {"critical_epsilon": None}}).endswith(
         "no grid ε converged")

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from certify.dsl import parse
-from certify.report.model import _newton_note
+from certify.report.simulation import newton_note
 from certify.simulate import scenario_plots
 from certify.simulate.newton import continued_root
 
@@ -50,7 +50,7 @@ def test_a_start_below_zero_ends_at_the_wrong_root(evidence):
     assert report["root_error"] == pytest.approx(2 * X_T, abs=1e-6)  # |−x − x|
     assert report["estimate_error"] == pytest.approx(2 * X_T, abs=1e-6)
     assert "another root of h" in report["note"] and "wrong solution" in report["note"]
-    assert _newton_note(evidence["wrong"]) == report["note"]
+    assert newton_note(evidence["wrong"]) == report["note"]
 
 
 def test_a_start_above_zero_ends_at_the_plants_state(evidence):

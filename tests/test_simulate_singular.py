@@ -226,7 +226,7 @@ def test_a_slow_mode_is_reported_as_observed_not_as_a_counterexample() -> None:
     """By hand: z = e^(−t/ε) and x' = −x/50 + z give, with k = 1/ε − 1/50,
     x(t) = e^(−t/50)(1 + (1 − e^(−kt))/k), so from (1, 1) the run is still at about 0.47 of its start's
     distance at t = 20 (the slow mode −1/50)."""
-    from certify.report.model import _sweep_note
+    from certify.report.simulation import sweep_note
     from certify.simulate.sweep import epsilon_sweep
 
     evidence = epsilon_sweep(parse(SLOW, "slow.sys"), np.array([1.0, 1.0]), 20.0, {})
@@ -238,5 +238,5 @@ def test_a_slow_mode_is_reported_as_observed_not_as_a_counterexample() -> None:
     observed = evidence["first_failure"]["observed"]
     assert f"fell to {ratio:.2g} of the start's" in observed
     assert f"e^(−{-np.log(ratio) / 20:.2g}·t)" in observed
-    assert _sweep_note({"epsilon_sweep": evidence}).endswith("(one start and a finite horizon: not a "
+    assert sweep_note({"epsilon_sweep": evidence}).endswith("(one start and a finite horizon: not a "
                                                              "counterexample)")

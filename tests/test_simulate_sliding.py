@@ -23,7 +23,7 @@ import sympy
 
 from certify.certified_sets import CertifiedSet, SimulationEvidence, SlidingClaim
 from certify.dsl import System, load, parse
-from certify.report.model import clean_svg
+from certify.report.svg import clean_svg
 from certify.simulate import double_check, sample_set
 
 SYSTEMS = Path(__file__).resolve().parent.parent / "systems"

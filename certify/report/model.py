@@ -16,10 +16,7 @@ from typing import Any
 
 from certify.report.closed_loop import closed_loop_view, dynamics_view
 from certify.report.cover import cover_view, family_view, is_cover_key, is_family_key
-from certify.report.simulation import newton_note as _newton_note  # noqa: F401 re-export: test_simulate_newton
 from certify.report.simulation import plots_view, simulation_view
-from certify.report.simulation import sweep_note as _sweep_note  # noqa: F401 re-export: test_simulate_singular
-from certify.report.svg import clean_svg  # noqa: F401 re-export: test_simulate_sliding
 from certify.report.text import VERDICTS, expression_segments, shorten, verdict_class
 from certify.report.values import MAX_INLINE_ITEMS, scalar_text, value_view
 from certify.results import headline
