@@ -215,19 +215,6 @@ def _root_unique(st: Instance) -> tuple[str, str]:
     return "rigorous", f"‖I − C·∇_z q(x*, B_z)‖∞ ∈ {nb.show(norm)} < 1 with C the midpoint's inverse: {why}"
 
 
-def _semidefinite(m: Matrix, what: str, where: str) -> None:
-    """Raise unless m ⪰ 0 (exact, zero pivots allowed) or m ≻ 0 for every matrix in its balls; a failing
-    ball pivot rejects only when it is < 0 (it is then < 0 for every matrix in the balls)."""
-    exact = isinstance(m, fmpq_mat)
-    failed = ldlt_failing_pivot(m, semidefinite=exact)
-    if failed is None:
-        return
-    detail = f"{where}: {what} fails: pivot {failed[0]} of its LDLᵀ is {nb.show(failed[1])}"
-    if exact or nb.sign(failed[1]) == -1:
-        raise reject(detail, ob.method_of([failed[1]]))
-    raise undecided(detail.replace(" fails:", " is not proved:"))
-
-
 def _same(a: Matrix, b: Matrix) -> tuple[Matrix, Matrix]:
     """Both exact, or both balls."""
     if isinstance(a, fmpq_mat) and isinstance(b, fmpq_mat):
@@ -321,7 +308,7 @@ def bounds_leaf(st: Instance, label: str, box: covers.Box, path: str) -> None:
         (scaled_identity(m, k["gamma"]), mats["gamma"], "U + Uᵀ ⪯ γ·I (U = ∇_x q·R)")]
     for big, small, what in checks:
         a, b = _same(big, small)
-        _semidefinite(a - b, what, where)
+        covers.definite(a - b, f"{where}: {what} fails", semidefinite=True)
 
 
 def _constants(st: Instance) -> tuple[str, str]:

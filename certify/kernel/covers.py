@@ -117,11 +117,17 @@ def at_most(a: Value, b: Value, what: str) -> None:
 def definite(m: fmpq_mat | arb_mat, what: str, semidefinite: bool = False, after: str = "") -> str:
     """Raise unless ``m`` ≻ 0 (⪰ 0 by the zero-pivot rule with ``semidefinite``), exactly or for every matrix
     in its balls (:func:`~certify.kernel.linalg.ldlt_failing_pivot`), rejecting with "``what``: pivot k of
-    its LDLᵀ is v" + ``after``; the method used."""
+    its LDLᵀ is v" + ``after`` (+ that the rest of its column is not 0, for an exact zero pivot of a
+    semidefinite check); a ball pivot exactly 0 leaves a semidefinite check undecided; the method used."""
     method = "exact" if isinstance(m, fmpq_mat) else "rigorous"
     failed = ldlt_failing_pivot(m, semidefinite)
     if failed is not None:
-        raise reject(f"{what}: pivot {failed[0]} of its LDLᵀ is {nb.show(failed[1])}{after}", method)
+        detail = f"{what}: pivot {failed[0]} of its LDLᵀ is {nb.show(failed[1])}{after}"
+        if semidefinite and nb.sign(failed[1]) == 0:
+            if method == "rigorous":
+                raise undecided(f"{detail}: a ball that is exactly 0, so not proved < 0")
+            detail += " and the rest of its column is not 0"
+        raise reject(detail, method)
     return method
 
 

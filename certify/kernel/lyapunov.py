@@ -117,10 +117,7 @@ def _sos(c: ClosedLoop, key: str, target: fmpq_mpoly, what: str) -> str:
 
 
 def _psd(c: ClosedLoop, key: str) -> str:
-    failed = ldlt_failing_pivot(c.d[key][1], semidefinite=True)
-    if failed is not None:
-        raise reject(f"{key}.gram is not positive semidefinite: pivot {failed[0]} of its LDLᵀ is {failed[1]}"
-                     + (" and the rest of its column is not 0" if failed[1] == 0 else ""))
+    covers.definite(c.d[key][1], f"{key}.gram is not positive semidefinite", semidefinite=True)
     return "its Gram matrix is ⪰ 0 (exact LDLᵀ, zero-pivot rule)"
 
 
