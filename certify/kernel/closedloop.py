@@ -11,11 +11,10 @@ from typing import Any
 
 from flint import fmpq
 
-from certify.kernel import obligations as ob
 from certify.kernel.algebra import Algebra, Quo
-from certify.kernel.equilibrium import exactly, point
+from certify.kernel.equilibrium import at_rest, exactly, point
 from certify.kernel.errors import FormatError
-from certify.kernel.evaluate import evaluate, jacobian_at
+from certify.kernel.evaluate import jacobian_at
 from certify.kernel.expr import Expr, Num, degree, substitute
 from certify.kernel.numbers import Value, show
 from certify.kernel.obligations import reject, undecided
@@ -142,8 +141,7 @@ def check_equilibrium(c: ClosedLoop) -> tuple[str, str]:
         if c.linear and degree(f, frozenset(s.states)) > 1:
             raise reject(f"f_cl,{x} is not (syntactically) affine in the states, as equilibrium null and the "
                          "theorem for linear systems need (name the equilibrium, cite the indirect method)")
-    values = [exactly_at_xstar(c, evaluate(f, c.env()), partial(c.quo, f)) for f in c.f]
-    method = ob.vanish([f"f_cl,{x}" for x in s.states], values, where)
+    method, _ = at_rest(s, eq, c.f, [f"f_cl,{x}" for x in s.states])
     at = ", ".join(f"{x} = {show(v)}" for x, v in zip(s.states, xs, strict=True))
     linear = "; f_cl is affine, so f_cl(x) = A(x − x*) exactly: the claim is about the closed loop itself"
     return method, f"f_cl(x*) = 0 at {where} ({at})" + (linear if c.linear else "")

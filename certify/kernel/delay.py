@@ -22,10 +22,10 @@ from certify.kernel import numbers as nb
 from certify.kernel import obligations as ob
 from certify.kernel import schema as sc
 from certify.kernel.closedloop import require_ordinary
-from certify.kernel.equilibrium import point
+from certify.kernel.equilibrium import at_rest, point
 from certify.kernel.errors import FormatError, Undecidable
-from certify.kernel.evaluate import evaluate, jacobian_at
-from certify.kernel.expr import degree
+from certify.kernel.evaluate import jacobian_at
+from certify.kernel.expr import Name, Sum, degree
 from certify.kernel.linalg import charge_elimination, charge_product, matrices
 from certify.kernel.obligations import Outcome, reject, undecided
 from certify.kernel.roots import count_roots, hurwitz_failure, positive_part
@@ -134,10 +134,9 @@ def _equilibrium(st: Instance) -> tuple[str, str]:
     if st.eq is None and any(degree(e, frozenset(s.states + s.inputs)) > 1 for e in s.dynamics + (law,)):
         raise reject("equilibrium null needs dynamics and feedback law affine in the states and the input "
                      "(syntactically); name the equilibrium for a linearization")
-    env = point(s, st.eq)
+    method, _ = at_rest(s, st.eq, (*s.dynamics, Sum((("+", law), ("-", Name(u))))),
+                        [f"f_{x}" for x in s.states] + [f"k(x*) − {u}*"])
     where = "the origin" if st.eq is None else f"equilibrium '{st.eq}'"
-    values = [evaluate(f, env) for f in s.dynamics] + [nb.sub(evaluate(law, env), env[u])]
-    method = ob.vanish([f"f_{x}" for x in s.states] + [f"k(x*) − {u}*"], values, where)
     return method, f"f(x*, u*) = 0 and the feedback law gives u* = k(x*) at {where}"
 
 
@@ -213,12 +212,11 @@ def _interval(x: object, path: str) -> tuple[fmpq, fmpq]:
     return lo, hi
 
 
-def _claims(st: Instance, claims: dict[str, object], path: str) -> tuple[str, str]:
-    raw = claims["delay_margin"]
-    if (None if raw == "inf" else _interval(raw, join(path, "delay_margin"))) != st.margin:
-        raise reject(f"claims.delay_margin: claimed {raw!r}, but the instantiation's is "
-                     f"{'null (+∞)' if st.margin is None else [str(v) for v in st.margin]}")
-    return "exact", "the claim delay_margin is the enclosure that the delay_margin obligation checks"
+_CLAIMS = ob.Claims(lambda st: {"delay_margin": st.margin},
+                     {"delay_margin": lambda x, p: None if x == "inf" else _interval(x, p)},
+                     "the claim delay_margin is the enclosure that the delay_margin obligation checks",
+                     {"delay_margin": "claims.delay_margin: claimed {raw!r}, but the instantiation's is "
+                                      "{mine}"}, lambda v: "null (+∞)" if v is None else str(v))
 
 
 def _statement(st: Instance) -> tuple[str, str]:
@@ -267,4 +265,4 @@ def check(cert: Mapping[str, object], system: System, path: str) -> CertificateV
         format gets a single rejected ``schema`` verdict.
     """
     return ob.check_kind(cert, path, (KEYS, ("delay_margin",), ORDER),
-                         lambda *_: instantiate(cert, system, path), _CHECKS, _claims, _statement)
+                         lambda *_: instantiate(cert, system, path), _CHECKS, _CLAIMS, _statement)

@@ -51,10 +51,12 @@ def exactly(alg: Algebra, at: Sequence[Value], v: Value, q: Callable[[], Quo]) -
     return v
 
 
-def at_rest(system: System, equilibrium: str | None, rates: Sequence[Expr]) -> tuple[str, str]:
+def at_rest(system: System, equilibrium: str | None, rates: Sequence[Expr],
+            labels: Sequence[str] | None = None) -> tuple[str, str]:
     """Raise unless every rate (the system's, as written; with its feedback laws substituted where it has
-    them) is exactly 0 at the equilibrium, the inputs without a law at their declared values (a ball is
-    made exact by :func:`exactly` where the atoms cancel); the method and the words."""
+    them; ``labels`` names them, f_x by default) is exactly 0 at the equilibrium, the inputs without a law
+    at their declared values (a ball is made exact by :func:`exactly` where the atoms cancel); the method
+    and the words. The one check of f(x*) = 0 (closedloop.check_equilibrium and delay_margin use it)."""
     env = point(system, equilibrium)
     where = "the origin" if equilibrium is None else f"equilibrium '{equilibrium}'"
     values = [evaluate(f, env) for f in rates]
@@ -67,6 +69,6 @@ def at_rest(system: System, equilibrium: str | None, rates: Sequence[Expr]) -> t
                       for v, f in zip(values, rates, strict=True)]
         except Undecidable:
             pass
-    method = vanish([f"f_{x}" for x in system.states], values, where)
+    method = vanish(labels or [f"f_{x}" for x in system.states], values, where)
     at = ", ".join(f"{x} = {show(env[x])}" for x in system.states + system.inputs if x in env)
     return method, f"f(x*, u*) = 0 at {where} ({at})"

@@ -31,6 +31,8 @@ LINEAR, LINEARIZED = THEOREMS["kalman"]  # equilibrium null: the system itself; 
 ORDER = ("equilibrium", "linearization", "rank_lower_bound", "rank_upper_bound", "uncontrollable_modes")
 HINTS = {"equilibrium": (), "linearization": (), "rank_lower_bound": ("rows", "cols"),
          "rank_upper_bound": ("left_null_vectors",), "uncontrollable_modes": ("modes",)}
+KEYS = ("equilibrium", "A", "B")
+CLAIMS = ("n", "rank", "controllable", "uncontrollable_modes", "modes_complete")
 
 
 @dataclass
@@ -41,6 +43,9 @@ class _State:
     equilibrium: str | None
     a_cert: list[list[Number]]
     b_cert: list[list[Number]]
+    theorem: str = ""
+    claims: dict[str, object] = field(default_factory=dict)  # as written, read at ``path``
+    path: str = ""
     present: list[str] = field(default_factory=list)
     env: dict[str, Value] | None = None
     a: Matrix | None = None
@@ -188,7 +193,7 @@ _CHECKS: dict[str, Callable[[_State, dict[str, object], str], tuple[str, str]]] 
     "rank_upper_bound": _rank_upper_bound, "uncontrollable_modes": _uncontrollable_modes}
 
 
-def _claims(c: dict[str, object], st: _State, path: str) -> tuple[str, str]:
+def _claims(st: _State, c: dict[str, object], path: str) -> tuple[str, str]:
     n = st.n
     claimed_n = integer(c["n"], join(path, "n"), 0, sc.MAX_STATES)
     r = integer(c["rank"], join(path, "rank"), 0, sc.MAX_STATES)
@@ -225,8 +230,9 @@ def _claims(c: dict[str, object], st: _State, path: str) -> tuple[str, str]:
                      "from the obligations")
 
 
-def _statement(c: dict[str, object], st: _State, theorem: str, path: str) -> tuple[str, str]:
+def _statement(st: _State) -> tuple[str, str]:
     """What the certificate says, from its claims (checked by ``_claims``) and its equilibrium."""
+    c, theorem, path = st.claims, st.theorem, st.path
     n, r = st.n, integer(c["rank"], join(path, "rank"), 0, sc.MAX_STATES)
     p = join(path, "uncontrollable_modes")
     listed = [rational(x, join(p, i)) for i, x in enumerate(array(c["uncontrollable_modes"], p, n))]
@@ -244,13 +250,11 @@ def _statement(c: dict[str, object], st: _State, theorem: str, path: str) -> tup
                                     "short": short})
 
 
-def _read(cert: Mapping[str, object], system: System,
-          path: str) -> tuple[list[tuple[str, ob.Check]], ob.Check, Callable[[], tuple[str, str]]]:
-    """Schema of a Kalman certificate: its obligations and its claims check."""
+def instantiate(cert: Mapping[str, object], system: System, path: str, theorem: str,
+                claims: dict[str, object]) -> _State:
     require_ordinary(system, "kalman")
-    inst, claims, theorem = ob.read(cert, path, ("equilibrium", "A", "B"),
-                                    ("n", "rank", "controllable", "uncontrollable_modes", "modes_complete"))
     ip = join(path, "instantiation")
+    inst = fields(cert["instantiation"], ip, KEYS)
     eq = None if inst["equilibrium"] is None else sc.string(inst["equilibrium"], join(ip, "equilibrium"))
     expected = LINEAR if eq is None else LINEARIZED
     if theorem != expected:
@@ -259,12 +263,7 @@ def _read(cert: Mapping[str, object], system: System,
                           f"'{expected}'")
     n, m = len(system.states), len(system.inputs)
     a, b = sc.matrix(inst["A"], join(ip, "A"), n, n), sc.matrix(inst["B"], join(ip, "B"), n, m)
-    st = _State(system, eq, a, b)
-    todo = ob.sequence(cert["obligations"], join(path, "obligations"), ORDER, 3, HINTS)
-    st.present = [t[0] for t in todo]
-    cp = join(path, "claims")
-    return ([(o, partial(_CHECKS[o], st, hint, hp)) for o, hint, hp in todo],
-            partial(_claims, claims, st, cp), partial(_statement, claims, st, theorem, cp))
+    return _State(system, eq, a, b, theorem, claims, join(path, "claims"))
 
 
 def check(cert: Mapping[str, object], system: System, path: str) -> CertificateVerdict:
@@ -276,4 +275,5 @@ def check(cert: Mapping[str, object], system: System, path: str) -> CertificateV
         One verdict per obligation (named as in docs/formats.md), then one named ``claims``; a
         certificate that does not follow the format gets a single rejected ``schema`` verdict.
     """
-    return ob.check(cert, partial(_read, cert, system, path))
+    return ob.check_kind(cert, path, (KEYS, CLAIMS, ORDER), partial(instantiate, cert, system, path), _CHECKS,
+                         _claims, _statement, HINTS, 3, present=True)

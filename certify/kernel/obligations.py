@@ -170,13 +170,14 @@ DIFFERS = "claims.{key}: claimed {claimed}, but the instantiation gives {mine}"
 class Claims:
     """How a kind's claims follow from its instance: ``values(instance)[key]`` is what the instance gives,
     and the claim read by ``readers[key]`` (in this order) must equal it; ``messages[key]`` replaces
-    :data:`DIFFERS` (fields ``key``, ``claimed``, ``mine``, ``raw``, ``shown`` = the raw claim described);
-    ``words`` is the detail when every claim matches."""
+    :data:`DIFFERS` (fields ``key``, ``claimed``, ``mine`` = ``show`` of the instance's value, ``raw``,
+    ``shown`` = the raw claim described); ``words`` is the detail when every claim matches."""
 
     values: Callable[[Any], Mapping[str, object]]
     readers: Mapping[str, Callable[[object, str], object]]
     words: str
     messages: Mapping[str, str] = field(default_factory=dict)
+    show: Callable[[object], str] = str
 
 
 def claims_match(table: Claims, instance: Any, claims: Mapping[str, object], path: str) -> tuple[str, str]:
@@ -186,8 +187,9 @@ def claims_match(table: Claims, instance: Any, claims: Mapping[str, object], pat
         raw = claims[key]
         claimed = read(raw, join(path, key))
         if claimed != mine[key]:
-            raise reject(table.messages.get(key, DIFFERS).format(key=key, claimed=claimed, mine=mine[key],
-                                                                 raw=raw, shown=describe(raw)))
+            message = table.messages.get(key, DIFFERS)
+            raise reject(message.format(key=key, claimed=claimed, mine=table.show(mine[key]), raw=raw,
+                                        shown=describe(raw)))
     return "exact", table.words
 
 
@@ -196,14 +198,15 @@ def check_kind(cert: Mapping[str, object], path: str, spec: Spec | Callable[[], 
                checks: Mapping[str, Callable[..., tuple[str, str]]],
                claims: Claims | Callable[[Any, dict[str, object], str], tuple[str, str]],
                statement: Callable[[Any], tuple[str, str]],
-               hints: Mapping[str, Collection[str]] | None = None, required: int | None = None
-               ) -> CertificateVerdict:
+               hints: Mapping[str, Collection[str]] | None = None, required: int | None = None,
+               present: bool = False) -> CertificateVerdict:
     """:func:`check` for one kind: ``spec`` is (instantiation keys, claim keys, obligations in order), or
     its selector (a theorem or a law may have its own shape; a FormatError there is a schema rejection);
     ``make(theorem, claims)`` reads the instantiation; ``checks[name](instance)`` (``(instance, hint, hint
     path)`` when the kind has ``hints``), the claims (a :class:`Claims` table, or a check ``(instance,
     claims, path)``) and ``statement(instance)`` do the rest. The first ``required`` obligations (all when
-    ``None``) must be there, in order; the others may follow."""
+    ``None``) must be there, in order; the others may follow; with ``present``, the instance's ``present``
+    is set to the names of those listed."""
 
     def read_kind() -> tuple[list[tuple[str, Check]], Check, Callable[[], tuple[str, str]]]:
         keys, claim_keys, order = spec() if callable(spec) else spec
@@ -211,6 +214,8 @@ def check_kind(cert: Mapping[str, object], path: str, spec: Spec | Callable[[], 
         st = make(theorem, raw)
         todo = sequence(cert["obligations"], join(path, "obligations"), order,
                         len(order) if required is None else required, hints or {})
+        if present:
+            st.present = [t[0] for t in todo]
         cp = join(path, "claims")
         claims_check = partial(claims_match, claims, st, raw, cp) if isinstance(claims, Claims) else \
             partial(claims, st, raw, cp)

@@ -160,17 +160,11 @@ _CHECKS: dict[str, Callable[[Instance], tuple[str, str]]] = {
     "eps_star": _eps_star}
 
 
-def _claim(x: object, path: str) -> tuple[fmpq, fmpq] | None:
-    return None if x == "inf" else sc.pair(x, path)
-
-
-def _claims(st: Instance, claims: dict[str, object], path: str) -> tuple[str, str]:
-    claimed = _claim(claims["eps_star"], join(path, "eps_star"))
-    mine = None if st.bracket is None else st.bracket[:2]
-    if claimed != mine:
-        raise reject(f"claims.eps_star: claimed {claims['eps_star']!r}, but the instantiation's bracket is "
-                     f"{'inf' if mine is None else [str(v) for v in mine]}")
-    return "exact", "the claim eps_star is the bracket that the eps_star obligation checks"
+_CLAIMS = ob.Claims(lambda st: {"eps_star": None if st.bracket is None else st.bracket[:2]},
+                     {"eps_star": lambda x, p: None if x == "inf" else sc.pair(x, p)},
+                     "the claim eps_star is the bracket that the eps_star obligation checks",
+                     {"eps_star": "claims.eps_star: claimed {raw!r}, but the instantiation's bracket is "
+                                  "{mine}"}, lambda v: "inf" if v is None else str(v))
 
 
 def _bracket(x: object, path: str) -> tuple[fmpq, fmpq, str] | None:
@@ -223,4 +217,4 @@ def check(cert: Mapping[str, object], system: System, path: str) -> CertificateV
         format gets a single rejected ``schema`` verdict.
     """
     return ob.check_kind(cert, path, (KEYS, ("eps_star",), ORDER), lambda *_: instantiate(cert, system, path),
-                         _CHECKS, _claims, _statement)
+                         _CHECKS, _CLAIMS, _statement)
