@@ -492,13 +492,6 @@ def instantiate(cert: Mapping[str, object], system: System, path: str) -> Instan
 
 
 def check(cert: Mapping[str, object], system: System, path: str) -> CertificateVerdict:
-    """Check one ``singular_perturbation_lyapunov`` certificate found at JSON ``path``.
-
-    Returns
-    -------
-    CertificateVerdict
-        One verdict per obligation of ``ORDER``, then ``claims``; a certificate that does not follow the
-        format gets a single rejected ``schema`` verdict.
-    """
+    """Check one ``singular_perturbation_lyapunov`` certificate found at JSON ``path``."""
     return ob.check_kind(cert, path, (KEYS, CLAIMS, ORDER), lambda *_: instantiate(cert, system, path),
                          _CHECKS, _CLAIMS, _statement)

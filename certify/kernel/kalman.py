@@ -267,13 +267,6 @@ def instantiate(cert: Mapping[str, object], system: System, path: str, theorem: 
 
 
 def check(cert: Mapping[str, object], system: System, path: str) -> CertificateVerdict:
-    """Check one ``kind: "kalman"`` certificate found at JSON ``path`` against the embedded system.
-
-    Returns
-    -------
-    CertificateVerdict
-        One verdict per obligation (named as in docs/formats.md), then one named ``claims``; a
-        certificate that does not follow the format gets a single rejected ``schema`` verdict.
-    """
+    """Check one ``kalman`` certificate found at JSON ``path`` against the embedded system."""
     return ob.check_kind(cert, path, (KEYS, CLAIMS, ORDER), partial(instantiate, cert, system, path), _CHECKS,
                          _claims, _statement, HINTS, 3, present=True)

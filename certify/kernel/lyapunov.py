@@ -433,14 +433,7 @@ def _make(cert: Mapping[str, object], system: System, path: str, theorem: str,
 
 
 def check(cert: Mapping[str, object], system: System, path: str) -> CertificateVerdict:
-    """Check one certificate of a Lyapunov kind (``SPEC``) found at JSON ``path``.
-
-    Returns
-    -------
-    CertificateVerdict
-        One verdict per obligation (named as in docs/formats.md), then ``claims``; a certificate that
-        does not follow the format gets a single rejected ``schema`` verdict.
-    """
+    """Check one certificate of a Lyapunov kind (``SPEC``) found at JSON ``path``."""
     return ob.check_kind(cert, path, partial(_spec, cert, system, path), partial(_make, cert, system, path),
                          CHECKS, _claims, _statement)
 

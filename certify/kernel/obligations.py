@@ -206,7 +206,9 @@ def check_kind(cert: Mapping[str, object], path: str, spec: Spec | Callable[[], 
     path)`` when the kind has ``hints``), the claims (a :class:`Claims` table, or a check ``(instance,
     claims, path)``) and ``statement(instance)`` do the rest. The first ``required`` obligations (all when
     ``None``) must be there, in order; the others may follow; with ``present``, the instance's ``present``
-    is set to the names of those listed."""
+    is set to the names of those listed. The verdict has one verdict per obligation listed (named as in
+    docs/formats.md), then ``claims``; a certificate that does not follow the format gets a single rejected
+    ``schema`` verdict. Every kind's ``check(cert, system, path)`` is this call."""
 
     def read_kind() -> tuple[list[tuple[str, Check]], Check, Callable[[], tuple[str, str]]]:
         keys, claim_keys, order = spec() if callable(spec) else spec

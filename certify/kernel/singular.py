@@ -208,13 +208,6 @@ def instantiate(cert: Mapping[str, object], system: System, path: str) -> Instan
 
 
 def check(cert: Mapping[str, object], system: System, path: str) -> CertificateVerdict:
-    """Check one ``singular_perturbation`` certificate found at JSON ``path``.
-
-    Returns
-    -------
-    CertificateVerdict
-        One verdict per obligation of ``ORDER``, then ``claims``; a certificate that does not follow the
-        format gets a single rejected ``schema`` verdict.
-    """
+    """Check one ``singular_perturbation`` certificate found at JSON ``path``."""
     return ob.check_kind(cert, path, (KEYS, ("eps_star",), ORDER), lambda *_: instantiate(cert, system, path),
                          _CHECKS, _CLAIMS, _statement)

@@ -592,14 +592,7 @@ def _make(cert: Mapping[str, object], system: System, path: str, theorem: str,
 
 
 def check(cert: Mapping[str, object], system: System, path: str) -> CertificateVerdict:
-    """Check one ``sliding_mode`` certificate found at JSON ``path``.
-
-    Returns
-    -------
-    CertificateVerdict
-        One verdict per obligation of the law, then ``claims``; a certificate that does not follow the
-        format gets a single rejected ``schema`` verdict.
-    """
+    """Check one ``sliding_mode`` certificate found at JSON ``path`` (its law's obligations)."""
     def spec() -> ob.Spec:
         _, _, _, order, claim_keys = LAWS[_law_name(cert, path)]
         return KEYS, claim_keys, order
