@@ -123,7 +123,7 @@ def generate(system: System, request: CertificateRequest) -> Generated:
         st = lie.instantiate({"instantiation": cert_inst}, canonical, "certificate")
         r = orders(st)
         st.d["relative_degree"] = r
-        st.cache.pop("A", None)
+        st.cache.pop("decoupling", None)
         ranks = [(_rank_at(st, p), p) for p in candidates]
     except (FormatError, Undecidable, DomainError) as e:
         raise GenerationFailed(f"the Lie derivatives cannot be computed exactly: {e}") from None

@@ -319,21 +319,19 @@ def _constants(st: Instance) -> tuple[str, str]:
                         "φ = |q|")
 
 
+@ob.once
 def bounds_of(st: Instance) -> dict[str, fmpq]:
     """The exact ε bounds of the constants: p*, ε*, ε_d at the weight d (rejected if out of range)."""
     k, d = st.d["constants"], st.d["weight"]
-    if "bounds" not in st.cache:
-        for key in ("alpha1", "alpha2", "beta1", "beta2"):
-            if not k[key] > 0:
-                raise reject(f"{key} = {k[key]} is not > 0")
-        if k["gamma"] < 0 or not 0 < d < 1:
-            raise reject(f"expected γ ≥ 0 and 0 < d < 1, found γ = {k['gamma']}, d = {d}")
-        a1, a2, b1, b2, g = (k[c] for c in CONSTANTS)
-        half = ((1 - d) * b1 + d * b2) / 2
-        st.cache["bounds"] = {"p_star": b1 / (b1 + b2), "eps_star": a1 * a2 / (a1 * g + b1 * b2),
-                              "eps_d": a1 * a2 / (a1 * g + half**2 / (d * (1 - d)))}
-    out: dict[str, fmpq] = st.cache["bounds"]
-    return out
+    for key in ("alpha1", "alpha2", "beta1", "beta2"):
+        if not k[key] > 0:
+            raise reject(f"{key} = {k[key]} is not > 0")
+    if k["gamma"] < 0 or not 0 < d < 1:
+        raise reject(f"expected γ ≥ 0 and 0 < d < 1, found γ = {k['gamma']}, d = {d}")
+    a1, a2, b1, b2, g = (k[c] for c in CONSTANTS)
+    half = ((1 - d) * b1 + d * b2) / 2
+    return {"p_star": b1 / (b1 + b2), "eps_star": a1 * a2 / (a1 * g + b1 * b2),
+            "eps_d": a1 * a2 / (a1 * g + half**2 / (d * (1 - d)))}
 
 
 def _composite(st: Instance) -> tuple[str, str]:

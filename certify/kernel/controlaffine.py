@@ -44,45 +44,35 @@ class Instance:
     def n(self) -> int:
         return len(self.system.states)
 
+    @ob.once
     def algebra(self) -> Algebra:
         """The exact algebra over the states, the inputs and ``d["variables"]`` (names a kind adds, with
         ``d["expressions"]`` the expressions it converts)."""
-        if "algebra" not in self.cache:
-            exprs = [*self.system.dynamics, *self.d["outputs"], *self.d.get("expressions", ())]
-            if self.d["determinant"] is not None:
-                exprs.append(self.d["determinant"])
-            params = evaluate_parameters(self.system.parameters)
-            names = (*self.system.states, *self.system.inputs, *self.d.get("variables", ()))
-            self.cache["algebra"] = Algebra(names, params, exprs)
-        alg: Algebra = self.cache["algebra"]
-        return alg
+        exprs = [*self.system.dynamics, *self.d["outputs"], *self.d.get("expressions", ())]
+        if self.d["determinant"] is not None:
+            exprs.append(self.d["determinant"])
+        params = evaluate_parameters(self.system.parameters)
+        names = (*self.system.states, *self.system.inputs, *self.d.get("variables", ()))
+        return Algebra(names, params, exprs)
 
+    @ob.once
     def fields(self) -> tuple[list[Quo], list[list[Quo]]]:
         """f0 = f at u = 0 and g_j = ∂f/∂u_j (checked constant in u by ``control_affine``)."""
-        if "fields" not in self.cache:
-            alg, n = self.algebra(), self.n
-            f = [alg.convert(e) for e in self.system.dynamics]
-            g = [[alg.derivative(fi, n + j) for fi in f] for j in range(len(self.system.inputs))]
-            us = [alg.q(alg.x(n + j)) for j in range(len(self.system.inputs))]
-            f0 = [alg.add(fi, alg.neg(alg.sum(alg.mul(g[j][i], u) for j, u in enumerate(us))))
-                  for i, fi in enumerate(f)]
-            self.cache["fields"] = (f0, g)
-        out: tuple[list[Quo], list[list[Quo]]] = self.cache["fields"]
-        return out
+        alg, n = self.algebra(), self.n
+        f = [alg.convert(e) for e in self.system.dynamics]
+        g = [[alg.derivative(fi, n + j) for fi in f] for j in range(len(self.system.inputs))]
+        us = [alg.q(alg.x(n + j)) for j in range(len(self.system.inputs))]
+        return [alg.add(fi, alg.neg(alg.sum(alg.mul(g[j][i], u) for j, u in enumerate(us))))
+                for i, fi in enumerate(f)], g
 
+    @ob.once
     def lie_f0(self, i: int, k: int) -> Quo:
         """L_{f0}^k h_i."""
-        key = f"L {i} {k}"
-        if key not in self.cache:
-            alg = self.algebra()
-            if k == 0:
-                self.cache[key] = alg.convert(self.d["outputs"][i])
-            else:
-                f0 = self.fields()[0]
-                self.cache[key] = alg.sum(alg.mul(alg.derivative(self.lie_f0(i, k - 1), s), f0[s])
-                                          for s in range(self.n))
-        q: Quo = self.cache[key]
-        return q
+        alg = self.algebra()
+        if k == 0:
+            return alg.convert(self.d["outputs"][i])
+        f0 = self.fields()[0]
+        return alg.sum(alg.mul(alg.derivative(self.lie_f0(i, k - 1), s), f0[s]) for s in range(self.n))
 
     def lie_g(self, i: int, j: int, k: int) -> Quo:
         """L_{g_j}L_{f0}^k h_i."""
@@ -90,13 +80,10 @@ class Instance:
         h = self.lie_f0(i, k)
         return alg.sum(alg.mul(alg.derivative(h, s), g[j][s]) for s in range(self.n))
 
+    @ob.once
     def decoupling(self) -> list[list[Quo]]:
-        if "A" not in self.cache:
-            r = self.d["relative_degree"]
-            self.cache["A"] = [[self.lie_g(i, j, r[i] - 1) for j in range(len(self.system.inputs))]
-                               for i in range(len(r))]
-        a: list[list[Quo]] = self.cache["A"]
-        return a
+        r = self.d["relative_degree"]
+        return [[self.lie_g(i, j, r[i] - 1) for j in range(len(self.system.inputs))] for i in range(len(r))]
 
     def point(self) -> list[Value]:
         """The algebra's generators at the instantiation's point (every other variable 0)."""

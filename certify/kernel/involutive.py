@@ -55,14 +55,11 @@ class Instance(ca.Instance):
     """A :class:`ca.Instance` (``outputs`` is [h] or [], ``expressions`` the witness bracket) with the
     fields ad_f0^k g."""
 
+    @ob.once
     def ad(self, k: int) -> list[Quo]:
         """ad_f0^k g."""
-        key = f"ad {k}"
-        if key not in self.cache:
-            f0, g = self.fields()
-            self.cache[key] = g[0] if k == 0 else bracket(self.algebra(), f0, self.ad(k - 1))
-        v: list[Quo] = self.cache[key]
-        return v
+        f0, g = self.fields()
+        return g[0] if k == 0 else bracket(self.algebra(), f0, self.ad(k - 1))
 
     def span(self) -> list[list[Quo]]:
         """g, ad_f0 g, …, ad_f0^(n−2) g: the basis of D_(n−1)."""

@@ -80,20 +80,18 @@ def _lyapunov_decrease(c: ClosedLoop) -> tuple[str, str]:
                     f"V = (x − x*)ᵀP(x − x*) obeys V̇ ≤ −2αV along ẋ = A(x − x*)")
 
 
+@ob.once
 def _polynomials(c: ClosedLoop) -> tuple[fmpq_mpoly, list[fmpq_mpoly]]:
     """V and f_cl as polynomials with rational coefficients in the states."""
-    if "polynomials" not in c.cache:
-        alg, polys = c.algebra, []
-        labels = ["V"] + [f"f_cl,{s}" for s in c.system.states]
-        for label, x in zip(labels, (c.d["V"],) + c.f, strict=True):
-            start = len(alg.dens)
-            num, den = alg.convert(x)
-            if len(alg.dens) > start or alg.uses(num, slice(0, 2 * alg.k)) or alg.uses(num, slice(-1, None)):
-                raise reject(f"{label} is not a polynomial with rational coefficients in the states")
-            polys.append(num)
-        c.cache["polynomials"] = polys[0], polys[1:]
-    v, fs = c.cache["polynomials"]
-    return v, fs
+    alg, polys = c.algebra, []
+    labels = ["V"] + [f"f_cl,{s}" for s in c.system.states]
+    for label, x in zip(labels, (c.d["V"],) + c.f, strict=True):
+        start = len(alg.dens)
+        num, den = alg.convert(x)
+        if len(alg.dens) > start or alg.uses(num, slice(0, 2 * alg.k)) or alg.uses(num, slice(-1, None)):
+            raise reject(f"{label} is not a polynomial with rational coefficients in the states")
+        polys.append(num)
+    return polys[0], polys[1:]
 
 
 def _polynomial(c: ClosedLoop) -> tuple[str, str]:

@@ -5,8 +5,8 @@ from __future__ import annotations
 import re
 from collections.abc import Callable, Collection, Mapping, Sequence
 from dataclasses import dataclass, field
-from functools import partial
-from typing import Any
+from functools import partial, wraps
+from typing import Any, Concatenate, ParamSpec, Protocol, TypeVar
 
 from flint import fmpq
 
@@ -81,6 +81,29 @@ def compare(label: str, mine: Sequence[Sequence[Value]], theirs: Sequence[Sequen
     if undecidable is not None:
         raise undecided(undecidable)
     return method
+
+
+class Cached(Protocol):
+    cache: dict[Any, Any]
+
+
+_C = TypeVar("_C", bound=Cached)
+_P = ParamSpec("_P")
+_T = TypeVar("_T")
+
+
+def once(method: Callable[Concatenate[_C, _P], _T]) -> Callable[Concatenate[_C, _P], _T]:
+    """``method(instance, *args)`` computed once per instance and arguments and kept in ``instance.cache``
+    (under the method's name, with the arguments if any): what several obligations use. A failure is not
+    kept: the next call raises again."""
+    @wraps(method)
+    def cached(instance: _C, /, *args: _P.args, **kwargs: _P.kwargs) -> _T:
+        key = (method.__name__, *args) if args else method.__name__
+        if key not in instance.cache:
+            instance.cache[key] = method(instance, *args, **kwargs)
+        out: _T = instance.cache[key]
+        return out
+    return cached
 
 
 def certificate_id(kind: str, equilibrium: str | None, name: str | None) -> str:

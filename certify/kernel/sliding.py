@@ -159,13 +159,10 @@ class Instance:
             return map_children(node, walk)
         return walk(e)
 
+    @ob.once
     def rate(self, x: str) -> Quo:
         """f_x with the atoms of :meth:`rewritten`, in the algebra."""
-        key = f"rate {x}"
-        if key not in self.cache:
-            self.cache[key] = self.quo(self.rewritten(self.f[self.system.states.index(x)]))
-        q: Quo = self.cache[key]
-        return q
+        return self.quo(self.rewritten(self.f[self.system.states.index(x)]))
 
 
 def _partition(st: Instance) -> tuple[str, str]:
