@@ -31,6 +31,7 @@ import numpy as np
 import sympy
 from flint import arb_mat, fmpq, fmpq_mat
 
+from certify.certified_sets import CertifiedSet
 from certify.dsl import CertificateRequest, System, to_kernel
 from certify.dsl.requests import NUMBERS, number
 from certify.generators.base import Generated, GenerationFailed, certificate_id, read_back
@@ -47,7 +48,6 @@ from certify.kernel import schema as sc
 from certify.kernel.errors import DomainError, Undecidable
 from certify.kernel.obligations import Outcome
 from certify.kernel.statements import COMPOSITE
-from certify.certified_sets import CertifiedSet
 
 THEOREM = {
     "name": COMPOSITE,

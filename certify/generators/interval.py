@@ -23,6 +23,7 @@ import numpy as np
 import sympy
 from flint import arb, fmpq
 
+from certify.certified_sets import CertifiedSet
 from certify.dsl import CertificateRequest, System, to_kernel
 from certify.dsl.requests import number
 from certify.generators.base import Generated, GenerationFailed, certificate_id
@@ -38,7 +39,6 @@ from certify.generators.closed_loop import (
 from certify.generators.roa import THEOREM as ROA_THEOREM
 from certify.kernel import PiMultiple, Value, evaluate, jacobian_at, parse_expression
 from certify.kernel import numbers as nb
-from certify.certified_sets import CertifiedSet
 
 THEOREM = {
     "name": ROA_THEOREM["name"],

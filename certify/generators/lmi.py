@@ -14,6 +14,7 @@ import numpy as np
 import scipy.linalg
 import sympy
 
+from certify.certified_sets import CertifiedSet
 from certify.dsl import CertificateRequest, System
 from certify.dsl.requests import number, string_option
 from certify.generators.base import Generated, GenerationFailed, certificate_id
@@ -28,7 +29,6 @@ from certify.generators.closed_loop import (
     where,
 )
 from certify.generators.exact import matrix_entries, rational_string
-from certify.certified_sets import CertifiedSet
 from certify.solvers.lmi import lyapunov_lmi, max_decay_rate
 from certify.solvers.rounding import FractionMatrix, is_psd_exact, round_matrix
 

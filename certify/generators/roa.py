@@ -19,6 +19,7 @@ from fractions import Fraction
 
 import sympy
 
+from certify.certified_sets import CertifiedSet
 from certify.dsl import CertificateRequest, System, to_kernel
 from certify.dsl.requests import number, string_option
 from certify.generators.base import Generated, GenerationFailed, certificate_id
@@ -37,7 +38,6 @@ from certify.generators.closed_loop import (
     to_poly,
 )
 from certify.generators.sos_lyapunov import global_certificate
-from certify.certified_sets import CertifiedSet
 from certify.solvers.polynomials import gram_poly, lie_derivative, monomials, poly_add, poly_mul, squared_norm
 from certify.solvers.rounding import is_psd_exact, rational_gram, round_matrix
 from certify.solvers.sos import SOSProgram

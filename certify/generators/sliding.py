@@ -22,6 +22,7 @@ import numpy as np
 import sympy
 from flint import fmpq
 
+from certify.certified_sets import CertifiedSet, SlidingClaim
 from certify.dsl import CertificateRequest, System, to_kernel
 from certify.dsl.requests import number
 from certify.generators.base import Generated, GenerationFailed, certificate_id, read_back
@@ -33,7 +34,6 @@ from certify.kernel import schema as sc
 from certify.kernel import sliding
 from certify.kernel.errors import DomainError, Undecidable
 from certify.kernel.statements import FIRST_ORDER, SUPER_TWISTING
-from certify.certified_sets import CertifiedSet, SlidingClaim
 
 CITATIONS = {
     FIRST_ORDER: "If ṡ = −ρ·sign(s) + Δ with |Δ| ≤ δ < ρ on a set Λ = {|s| ≤ c} ∩ Ω whose other parts are "

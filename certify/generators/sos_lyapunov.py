@@ -14,6 +14,7 @@ from fractions import Fraction
 
 import numpy as np
 
+from certify.certified_sets import CertifiedSet
 from certify.dsl import CertificateRequest, System
 from certify.dsl.requests import number, string_option
 from certify.generators.base import Generated, GenerationFailed, certificate_id
@@ -29,7 +30,6 @@ from certify.generators.closed_loop import (
     request_error,
     require_origin_equilibrium,
 )
-from certify.certified_sets import CertifiedSet
 from certify.solvers.newton import reduce_basis
 from certify.solvers.polynomials import (
     basis_products,
