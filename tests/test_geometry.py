@@ -1,0 +1,293 @@
+"""Tests of certify.simulate.geometry against hand computations (closed-form distances), and that fcl
+stays behind that one module.
+
+fcl's GJK distance is a point-to-point distance of the two bodies, so it is an upper bound of the true
+distance; the module's separating-axis bound is a lower one. Each static case checks both sides against
+the closed form, and the value to within fcl's tolerance.
+"""
+
+from __future__ import annotations
+
+import ast
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+from scipy.spatial.transform import Rotation
+
+from certify.simulate.geometry import Box, Capsule, Clearance, Scene, Sphere, dense_motion
+
+PACKAGE = Path(__file__).resolve().parents[1] / "certify"
+#: fcl's GJK stops at a tolerance: how far its value may be above the true distance here.
+GJK = 2e-3
+ROUND = 1e-9
+
+
+def brackets(c: Clearance, exact: float, close: float = GJK) -> None:
+    """``lower ≤ exact ≤ value`` and ``value - exact ≤ close``."""
+    assert c.lower <= exact + ROUND, (c.lower, exact)
+    assert exact <= c.value + ROUND, (c.value, exact)
+    assert c.value - exact <= close, (c.value, exact)
+
+
+def static(moving: object, obstacle: object) -> Clearance:
+    return Scene([moving], [obstacle]).clearance()  # type: ignore[list-item]
+
+
+def box_distance(point: np.ndarray, rotation: np.ndarray, centre: np.ndarray, half: np.ndarray) -> float:
+    """Distance from a point to a posed box: clamp the point, in the box frame, into the box."""
+    local = rotation.T @ (point - centre)
+    return float(np.linalg.norm(local - np.clip(local, -half, half)))
+
+
+def segment_distance(point: np.ndarray, rotation: np.ndarray, centre: np.ndarray, length: float) -> float:
+    """Distance from a point to the segment along the local z axis of a posed capsule."""
+    local = rotation.T @ (point - centre)
+    z = np.clip(local[2], -length / 2, length / 2)
+    return float(np.linalg.norm(local - np.array([0.0, 0.0, z])))
+
+
+# --- one pose ------------------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("c1, r1, c2, r2", [
+    ((0, 0, 0), 0.5, (3, 0, 0), 1.0),
+    ((1, -2, 0.5), 0.25, (-1, 1, 2), 0.75),
+    ((0, 0, 0), 1e-3, (0, 0, 1e-2), 1e-3),
+])
+def test_sphere_sphere_is_centre_distance_minus_radii(c1, r1, c2, r2) -> None:
+    c1, c2 = np.array(c1, float), np.array(c2, float)
+    exact = float(np.linalg.norm(c1 - c2)) - r1 - r2
+    c = static(Sphere(r1, "a", translation=c1), Sphere(r2, "b", translation=c2))
+    brackets(c, exact, close=1e-9)
+    u = (c2 - c1) / np.linalg.norm(c2 - c1)
+    np.testing.assert_allclose(c.nearest, [c1 + r1 * u, c2 - r2 * u], atol=1e-6)
+    assert (c.body, c.obstacle) == ("a", "b") and not c.in_contact
+
+
+def test_overlapping_spheres_report_the_penetration_depth_at_the_contact() -> None:
+    c = static(Sphere(1.0, translation=(0, 0, 0)), Sphere(0.5, translation=(1.2, 0, 0)))
+    assert c.in_contact
+    assert c.value == pytest.approx(-(1.5 - 1.2), abs=1e-6)
+    assert 0.5 <= c.place[0] <= 1.0 and abs(c.place[1]) < 1e-9
+
+
+def test_sphere_box_is_the_clamped_centre_distance_minus_the_radius() -> None:
+    rng = np.random.default_rng(1)
+    half = np.array([0.4, 1.0, 0.25])
+    centre = np.array([0.5, -0.2, 1.0])
+    cases = 0
+    for _ in range(40):
+        point = centre + rng.uniform(-3, 3, 3)
+        r = float(rng.uniform(0.05, 0.3))
+        exact = box_distance(point, np.eye(3), centre, half) - r
+        if exact <= 0.01:
+            continue
+        brackets(static(Sphere(r, translation=point), Box(half, translation=centre)), exact)
+        cases += 1
+    assert cases >= 20
+    # the three closest-feature cases by hand: a face, an edge and a corner
+    box = Box((1, 1, 1))
+    brackets(static(Sphere(0.5, translation=(3, 0.2, -0.3)), box), 1.5, close=1e-9)
+    brackets(static(Sphere(0.5, translation=(2, 2, 0)), box), np.sqrt(2) - 0.5, close=1e-6)
+    brackets(static(Sphere(0.5, translation=(2, 2, 2)), box), np.sqrt(3) - 0.5, close=1e-6)
+
+
+def test_capsule_sphere_is_the_segment_point_distance_minus_the_radii() -> None:
+    rng = np.random.default_rng(2)
+    cases = 0
+    for k in range(40):
+        rotation = Rotation.random(random_state=k).as_matrix()
+        centre = rng.normal(size=3)
+        radius, length = float(rng.uniform(0.05, 0.3)), float(rng.uniform(0.5, 2.0))
+        point, r = centre + rng.uniform(-2.5, 2.5, 3), float(rng.uniform(0.05, 0.3))
+        exact = segment_distance(point, rotation, centre, length) - radius - r
+        if exact <= 0.01:
+            continue
+        capsule = Capsule(radius, length, "link", rotation=rotation, translation=centre)
+        brackets(static(capsule, Sphere(r, "post", translation=point)), exact)
+        cases += 1
+    assert cases >= 20
+    # beside the segment and beyond its end, by hand (axis along z, segment z in [-1, 1])
+    capsule = Capsule(0.1, 2.0)
+    brackets(static(capsule, Sphere(0.2, translation=(1, 0, 0.5))), 0.7, close=1e-6)
+    brackets(static(capsule, Sphere(0.2, translation=(0, 0, 2))), 0.7, close=1e-6)
+
+
+def test_rotated_boxes_match_the_closed_form_in_the_box_frame() -> None:
+    rng = np.random.default_rng(3)
+    half = np.array([0.3, 0.8, 0.5])
+    cases = 0
+    for k in range(40):
+        rotation = Rotation.random(random_state=100 + k).as_matrix()
+        centre = rng.normal(size=3)
+        point, r = centre + rng.uniform(-2.5, 2.5, 3), float(rng.uniform(0.05, 0.3))
+        exact = box_distance(point, rotation, centre, half) - r
+        if exact <= 0.01:
+            continue
+        # the box as an obstacle, and as a moving body posed by set_poses
+        obstacle = Box(half, rotation=rotation, translation=centre)
+        brackets(static(Sphere(r, translation=point), obstacle), exact)
+        scene = Scene([Box(half, "box")], [Sphere(r, "ball", translation=point)])
+        scene.set_poses(rotation[None], centre[None])
+        brackets(scene.clearance(), exact)
+        cases += 1
+    assert cases >= 20
+    # a box turned 45° about z: its edge is at sqrt(2) h from its centre along x
+    turn = Rotation.from_euler("z", 45, degrees=True).as_matrix()
+    c = static(Sphere(0.1, translation=(3, 0, 0)), Box((1, 1, 1), rotation=turn))
+    brackets(c, 3 - np.sqrt(2) - 0.1, close=1e-6)
+    np.testing.assert_allclose(c.nearest[1], [np.sqrt(2), 0, 0], atol=1e-5)
+
+
+def test_the_scene_minimum_is_the_nearest_pair_of_all() -> None:
+    rng = np.random.default_rng(4)
+    moving = [Sphere(0.2, "s"), Capsule(0.1, 1.0, "c"), Box((0.2, 0.3, 0.1), "b")]
+    obstacles = [Sphere(0.3, "post", translation=(3, 0, 0)),
+                 Box((0.1, 2, 2), "wall", translation=(-3, 0, 0)),
+                 Capsule(0.2, 3.0, "pipe", translation=(0, 3, 0)),
+                 Box((5, 5, 0.1), "floor", translation=(0, 0, -4))]
+    scene = Scene(moving, obstacles)
+    for k in range(20):
+        rotations = Rotation.random(3, random_state=k).as_matrix()
+        translations = rng.uniform(-2, 2, (3, 3))
+        scene.set_poses(rotations, translations)
+        every = scene.clearances()
+        best = min(every, key=lambda c: c.value)
+        c = scene.clearance()
+        assert (c.value, c.body, c.obstacle) == (best.value, best.body, best.obstacle)
+        assert min(e.lower for e in every) - ROUND <= c.lower <= best.value
+
+
+def test_bodies_and_scenes_refuse_what_is_not_a_body() -> None:
+    with pytest.raises(ValueError, match="radius must be a positive"):
+        Sphere(0.0)
+    with pytest.raises(ValueError, match="3 half extents"):
+        Box((1, 1))
+    with pytest.raises(ValueError, match="rotation matrix"):
+        Box((1, 1, 1), rotation=np.diag([1, 1, -1]))
+    with pytest.raises(ValueError, match="at least one moving body"):
+        Scene([], [Sphere(1.0)])
+    with pytest.raises(ValueError, match="distinct"):
+        Scene([Sphere(1.0, "x")], [Sphere(1.0, "x", translation=(3, 0, 0))])
+    scene = Scene([Sphere(1.0)], [Sphere(1.0, translation=(3, 0, 0))])
+    with pytest.raises(ValueError, match="rotations of shape"):
+        scene.set_poses(np.eye(3), np.zeros(3))
+
+
+# --- along a motion -------------------------------------------------------------------------------------
+
+def straight(velocity: np.ndarray, start: np.ndarray):
+    """One moving body translating at a constant velocity, unrotated."""
+    def motion(ts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        ts = np.asarray(ts, dtype=float)
+        rotations = np.broadcast_to(np.eye(3), (ts.size, 1, 3, 3))
+        return rotations, (start[None, :] + ts[:, None] * velocity[None, :])[:, None, :]
+    return motion
+
+
+def test_a_thin_wall_between_samples_is_hit_at_the_closed_form_time() -> None:
+    # a sphere of radius r at speed v along x towards a wall at x = d of thickness w: v Δt = 0.1 > 2r + w,
+    # so the ball passes through the wall between two samples; first contact at t = (d - r)/v
+    r, d, w, v, tol = 0.02, 1.0, 1e-3, 1.0, 1e-9
+    scene = Scene([Sphere(r, "ball")], [Box((w / 2, 1, 1), "wall", translation=(d + w / 2, 0, 0))])
+    motion = straight(np.array([v, 0, 0]), np.zeros(3))
+    grid = np.arange(0.0, 3.0 + 1e-12, 0.1) + 0.05   # the samples at 0.95 and 1.05 are on either side
+    for rot, vec in zip(*motion(grid), strict=True):
+        scene.set_poses(rot, vec)
+        assert not scene.clearance().in_contact
+    sweep = scene.sweep(motion, grid, v_max=v, tol=tol)
+    assert sweep.contact is not None and not sweep.clear
+    assert sweep.contact.time == pytest.approx((d - r) / v, abs=2 * tol)
+    assert sweep.contact.clear_before <= (d - r) / v + 1e-12
+    assert sweep.contact.time - sweep.contact.clear_before <= tol
+    assert (sweep.contact.body, sweep.contact.obstacle) == ("ball", "wall")
+    np.testing.assert_allclose(sweep.contact.place, [d, 0, 0], atol=1e-6)
+    assert sweep.end == sweep.contact.time and sweep.minimum.in_contact
+    assert sweep.lower_bound <= (d - r) - grid[0] * v
+
+
+def test_a_clear_pass_reports_the_closed_form_minimum_clearance() -> None:
+    # a ball of radius 0.1 along y = 0.5 past a post of radius 0.2 at the origin: closest at x = 0,
+    # clearance 0.5 - 0.3 = 0.2 at t = 1.3
+    scene = Scene([Sphere(0.1, "ball")], [Sphere(0.2, "post")])
+    motion = straight(np.array([1.0, 0, 0]), np.array([-1.3, 0.5, 0]))
+    sweep = scene.sweep(motion, np.linspace(0, 3, 31) + 0.013, v_max=1.0, accuracy=1e-4)
+    assert sweep.contact is None and sweep.clear and not sweep.unresolved
+    assert sweep.minimum.value == pytest.approx(0.2, abs=1e-9)
+    assert sweep.time == pytest.approx(1.3, abs=1e-4)
+    assert 0.2 - 1e-4 - ROUND <= sweep.lower_bound <= 0.2 + ROUND
+    # and past a box: the clamp gives the clearance 0.5 - 0.25 - 0.1 along the face
+    scene = Scene([Sphere(0.1, "ball")], [Box((0.3, 0.25, 0.3), "crate")])
+    sweep = scene.sweep(motion, np.linspace(0, 3, 31), v_max=1.0)
+    assert sweep.clear and sweep.minimum.value == pytest.approx(0.15, abs=1e-7)
+    assert 0.15 - 1e-4 - ROUND <= sweep.lower_bound <= 0.15 + ROUND
+
+
+def test_the_sweep_stops_at_the_first_of_two_contacts() -> None:
+    scene = Scene([Sphere(0.05, "ball")], [Box((0.01, 1, 1), "far", translation=(2.0, 0, 0)),
+                                           Box((0.01, 1, 1), "near", translation=(1.0, 0, 0))])
+    sweep = scene.sweep(straight(np.array([1.0, 0, 0]), np.zeros(3)), np.linspace(0, 3, 7), v_max=1.0)
+    assert sweep.contact is not None and sweep.contact.obstacle == "near"
+    assert sweep.contact.time == pytest.approx(0.94, abs=1e-8)
+
+
+def test_a_start_in_contact_is_a_contact_at_the_start() -> None:
+    scene = Scene([Sphere(0.5, "ball")], [Sphere(0.5, "post", translation=(0.8, 0, 0))])
+    sweep = scene.sweep(straight(np.array([1.0, 0, 0]), np.zeros(3)), [0.0, 1.0], v_max=1.0)
+    assert sweep.contact is not None and sweep.contact.time == 0.0 and sweep.contact.clearance < 0
+
+
+def test_a_speed_bound_that_the_motion_breaks_is_refused() -> None:
+    scene = Scene([Sphere(0.1, "ball")], [Sphere(0.1, "post", translation=(10, 0, 0))])
+    with pytest.raises(ValueError, match="not a speed bound"):
+        scene.sweep(straight(np.array([5.0, 0, 0]), np.zeros(3)), np.linspace(0, 1, 3), v_max=1.0)
+
+
+def test_a_rotating_link_from_an_integrators_dense_output() -> None:
+    # a capsule link of length 1 on a hinge at the origin turning at ω = 1 in the xy plane (θ' = ω,
+    # integrated); a post at distance 0.8 from the hinge at angle π/2: the link's tip first touches the post
+    # when the segment's distance to the post centre is r_link + r_post
+    radius, post_r, post_at = 0.05, 0.1, 0.8
+    sol = solve_ivp(lambda t, y: [1.0], (0, 3), [0.0], dense_output=True, rtol=1e-12, atol=1e-12)
+
+    def kinematics(states: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        theta = states[0]
+        c, s = np.cos(theta), np.sin(theta)
+        # local z (the capsule's axis) along (cos θ, sin θ, 0); columns x' = (0, 0, 1), y' = z' × x'
+        zero, one = np.zeros_like(c), np.ones_like(c)
+        rotations = np.stack([np.stack([zero, zero, one], axis=1), np.stack([s, -c, zero], axis=1),
+                              np.stack([c, s, zero], axis=1)], axis=2)[:, None]
+        translations = 0.5 * np.stack([c, s, np.zeros_like(c)], axis=1)[:, None, :]
+        return rotations, translations
+
+    scene = Scene([Capsule(radius, 1.0, "link")], [Sphere(post_r, "post", translation=(0, post_at, 0))])
+    sweep = scene.sweep(dense_motion(sol.sol, kinematics), np.linspace(0, 3, 4), v_max=1.0 * (1 + radius))
+    # the post's distance to the link's segment is post_at cos θ (its foot lies on the segment)
+    exact = np.arccos((radius + post_r) / post_at)
+    assert sweep.contact is not None and sweep.contact.time == pytest.approx(exact, abs=1e-6)
+
+
+# --- fcl behind one module ------------------------------------------------------------------------------
+
+def test_no_other_module_of_certify_imports_fcl() -> None:
+    importers = []
+    for path in sorted(PACKAGE.rglob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text(), str(path))):
+            names = ([a.name for a in node.names] if isinstance(node, ast.Import)
+                     else [node.module or ""] if isinstance(node, ast.ImportFrom) and node.level == 0 else [])
+            if any(n == "fcl" or n.startswith("fcl.") for n in names):
+                importers.append(path.relative_to(PACKAGE.parent).as_posix())
+    assert importers == ["certify/simulate/geometry.py"]
+
+
+def test_importing_certify_simulate_does_not_import_fcl() -> None:
+    code = ("import sys, certify.simulate\n"
+            "from certify.simulate import geometry as g\n"
+            "assert 'fcl' not in sys.modules, 'fcl imported'\n"
+            "g.Scene([g.Sphere(1.0)], [g.Sphere(1.0, translation=(3, 0, 0))])\n"
+            "assert 'fcl' in sys.modules\n")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
