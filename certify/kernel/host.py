@@ -47,7 +47,7 @@ from certify.kernel import numbers as nb
 from certify.kernel import obligations as ob
 from certify.kernel import schema as sc
 from certify.kernel.algebra import Algebra, Quo
-from certify.kernel.closedloop import closed_loop, identity
+from certify.kernel.closedloop import closed_loop, identity, require_ordinary
 from certify.kernel.errors import DomainError, FormatError, Undecidable
 from certify.kernel.evaluate import evaluate, evaluate_parameters
 from certify.kernel.expr import Call, Expr, Name, Neg, Num, Pow, Prod, Sum, names, nodes
@@ -121,14 +121,7 @@ class Instance:
         return [Orthant(s) for s in itertools.product((1, -1), repeat=self.r)]
 
     def t_names(self) -> list[str]:
-        taken = set(self.system.states) | {p for p, _ in self.system.parameters}
-        out = []
-        for z in self.d["chain"]:
-            t = f"t_{z}"
-            while t in taken:
-                t += "_"
-            out.append(t)
-        return out
+        return [self.system.fresh(f"t_{z}") for z in self.d["chain"]]
 
 
 def _is_abs_of(node: Expr, z: str) -> bool:
@@ -679,8 +672,7 @@ def instantiate(cert: Mapping[str, object], system: System, path: str) -> Instan
     """The certificate's instantiation as read (FormatError names the first problem)."""
     ip = join(path, "instantiation")
     inst = sc.fields(cert["instantiation"], ip, KEYS)
-    if system.fast:
-        raise FormatError("host is about an ordinary system, not a singularly perturbed one")
+    require_ordinary(system, "host")
     cp = join(ip, "chain")
     chain = [sc.identifier(x, join(cp, i)) for i, x in enumerate(sc.array(inst["chain"], cp, MAX_CHAIN))]
     xi = sc.identifier(inst["integral"], join(ip, "integral"))

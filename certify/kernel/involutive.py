@@ -31,7 +31,7 @@ from certify.kernel import numbers as nb
 from certify.kernel import obligations as ob
 from certify.kernel import schema as sc
 from certify.kernel.algebra import Algebra, Quo, det
-from certify.kernel.closedloop import closed_loop, identity
+from certify.kernel.closedloop import closed_loop, identity, require_ordinary
 from certify.kernel.equilibrium import at_rest
 from certify.kernel.errors import DomainError, FormatError, Undecidable
 from certify.kernel.evaluate import evaluate, evaluate_parameters
@@ -225,8 +225,7 @@ def _witness(x: object, path: str, n: int, allowed: list[str]) -> dict[str, Any]
 def instantiate(cert: Mapping[str, object], system: System, path: str) -> Instance:
     ip = join(path, "instantiation")
     inst = sc.fields(cert["instantiation"], ip, KEYS)
-    if system.fast:
-        raise FormatError("feedback_linearizable is about an ordinary system, not a singularly perturbed one")
+    require_ordinary(system, "feedback_linearizable")
     n = len(system.states)
     if len(system.inputs) != 1:
         raise FormatError(f"feedback_linearizable is about one input; the system has {len(system.inputs)}")

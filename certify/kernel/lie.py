@@ -24,7 +24,7 @@ from typing import Any
 from certify.kernel import obligations as ob
 from certify.kernel import schema as sc
 from certify.kernel.algebra import det, minors, submatrix
-from certify.kernel.closedloop import identity
+from certify.kernel.closedloop import identity, require_ordinary
 from certify.kernel.controlaffine import (
     MAX_OUTPUTS,
     Instance,
@@ -94,8 +94,7 @@ def _statement(st: Instance) -> tuple[str, str]:
 def instantiate(cert: Mapping[str, object], system: System, path: str) -> Instance:
     ip = join(path, "instantiation")
     inst = sc.fields(cert["instantiation"], ip, KEYS)
-    if system.fast:
-        raise FormatError("relative_degree is about an ordinary system, not a singularly perturbed one")
+    require_ordinary(system, "relative_degree")
     allowed = [name for name, _ in system.parameters] + list(system.states)
     op = join(ip, "outputs")
     texts = [sc.string(e, join(op, i)) for i, e in enumerate(sc.array(inst["outputs"], op, MAX_OUTPUTS))]

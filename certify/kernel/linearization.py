@@ -36,7 +36,7 @@ from certify.kernel import numbers as nb
 from certify.kernel import obligations as ob
 from certify.kernel import schema as sc
 from certify.kernel.algebra import Quo
-from certify.kernel.closedloop import closed_loop, identity
+from certify.kernel.closedloop import closed_loop, identity, require_ordinary
 from certify.kernel.equilibrium import at_rest
 from certify.kernel.errors import FormatError
 from certify.kernel.expr import Name, substitute
@@ -265,8 +265,7 @@ def _read_design(x: object, path: str, m: int) -> dict[str, Any]:
 def instantiate(cert: Mapping[str, object], system: System, path: str) -> Instance:
     ip = join(path, "instantiation")
     inst = sc.fields(cert["instantiation"], ip, KEYS)
-    if system.fast:
-        raise FormatError("linearizing_law is about an ordinary system, not a singularly perturbed one")
+    require_ordinary(system, "linearizing_law")
     params = [name for name, _ in system.parameters]
     ext = _read_extension(inst["extension"], join(ip, "extension"), system, params)
     plant, names = system, [*params, *system.states]  # the outputs' names: not the extension's (ξ* constant)

@@ -240,6 +240,14 @@ class System:
     fast: tuple[str, ...] = ()
     perturbation: str | None = None
 
+    def fresh(self, name: str) -> str:
+        """``name`` with ``_`` appended until it is neither a state nor a parameter: a variable the kernel
+        adds to the system's (an orthant coordinate, an atom)."""
+        taken = {*self.states, *(p for p, _ in self.parameters)}
+        while name in taken:
+            name += "_"
+        return name
+
 
 def _pairs(x: object, path: str, max_len: int) -> list[tuple[str, object, str]]:
     """``[[name, value], …]`` as (name, value, path of the value)."""

@@ -115,11 +115,7 @@ class Instance:
 
     def atoms(self) -> tuple[str, str]:
         """Fresh names for sign(s) and |s|^{1/2} in the exact algebra."""
-        taken = set(self.system.states) | {p for p, _ in self.system.parameters}
-        sg, rt = "sign_s", "root_s"
-        while sg in taken or rt in taken:
-            sg, rt = sg + "_", rt + "_"
-        return sg, rt
+        return self.system.fresh("sign_s"), self.system.fresh("root_s")
 
     @cached_property
     def algebra(self) -> Algebra:
