@@ -6,14 +6,18 @@ scenario is: ``certify.simulate.numeric.integrate`` (LSODA, analytic Jacobian, t
 at every step). Its links are capsules of radius ``RADIUS`` in the vertical xy plane (link 1 from the
 shoulder at the origin at angle θ1, link 2 from the elbow at θ1 + θ3); the obstacles are a table below
 the arm, a wall beside it and a lamp (a sphere) above it, all clear of this motion. The check is
-``certify.simulate.geometry.Scene.sweep`` on the integrator's step times, poses from its dense output
-(``solve_ivp(method="LSODA")`` with the same tolerances and Jacobian, which takes the same steps), with
-the speed bound ``(l1 + l2 + r) max|θ1'| + (l2 + r) max|θ3'|`` (times 1.1) of every point of the links.
+``certify.simulate.geometry.Scene.sweep``, poses from the integrator's dense output (``solve_ivp(method=
+"LSODA")`` with the same tolerances and Jacobian, which takes the same steps), with the speed bound
+``(l1 + l2 + r) max|θ1'| + (l2 + r) max|θ3'|`` of every point of the links (the rates' maxima over 20 001
+dense samples, times 1.1: a bench's bound, not a proved one).
 
-Two sweeps are timed: **contact** (``accuracy = inf``: only what proves no contact, conservative
-advancement) and **minimum** (``accuracy = 1e-4``: the minimum clearance too, to 1e-4 m). The script prints
-the integration's time per step, each sweep's time per step and clearance evaluations, and the ratio
-sweep / integration (the overhead of the clearance check on the scenario), best of ``--repeats`` runs.
+Four sweeps are timed: **contact** (``accuracy = inf``: only what proves no contact) and **minimum**
+(``accuracy = 1e-4``: the minimum clearance too, to 1e-4 m, then polished), each **on the steps** (the
+grid is the integrator's step times) and **from [0, T]** (the grid is the two ends: the step rule's
+bisection alone places the samples, at most v_max·Δt apart where the clearance is small, far apart where
+it is large). The script prints the integration's time per step, each sweep's time per step and
+clearance evaluations, and the ratio sweep / integration (the overhead of the clearance check on the
+scenario), best of ``--repeats`` runs; it exits 1 if a sweep is not clear.
 
     .venv/bin/python bench/geometry.py [--repeats 5]
 """
@@ -96,14 +100,16 @@ def main(argv: list[str] | None = None) -> int:
     t_build = time.perf_counter() - start
     motion = dense_motion(sol.sol, kinematics)
     rows = []
-    for label, accuracy in (("contact", np.inf), ("minimum", 1e-4)):
-        t_sweep, sweep = best(lambda a=accuracy: scene.sweep(motion, sol.t, v_max, accuracy=a), args.repeats)
-        rows.append((label, accuracy, t_sweep, sweep))
+    for grid_label, grid in (("on the steps", sol.t), ("from [0, T]", np.array([0.0, horizon]))):
+        for label, accuracy in (("contact", np.inf), ("minimum", 1e-4)):
+            t_sweep, sweep = best(lambda a=accuracy, g=grid: scene.sweep(motion, g, v_max, accuracy=a),
+                                  args.repeats)
+            rows.append((f"{label} {grid_label}", accuracy, t_sweep, sweep))
 
     print(f"{system.name} scenario {scenario.name}: {horizon:g} s, LSODA rtol = {numeric.RTOL:g}, "
           f"atol = {numeric.ATOL:g}; {steps} steps ({run.nfev} rhs, {run.njev} Jacobian evaluations); "
           f"best of {args.repeats}")
-    print(f"scene: 2 capsule links, {len(OBSTACLES)} obstacles (fcl objects built once in "
+    print(f"scene: 2 capsule links, {len(OBSTACLES)} obstacles (fcl imported and its objects built once: "
           f"{t_build * 1e3:.2f} ms); v_max = {v_max:.4g} m/s\n")
     table = [("", "wall time", "per step", "evaluations", "min clearance", "lower bound", "ratio")]
     table.append(("integration (numeric.integrate)", f"{t_int * 1e3:.2f} ms", f"{t_int / steps * 1e6:.1f} us",

@@ -226,6 +226,25 @@ def test_a_clear_pass_reports_the_closed_form_minimum_clearance() -> None:
     assert 0.15 - 1e-4 - ROUND <= sweep.lower_bound <= 0.15 + ROUND
 
 
+def test_from_the_two_ends_alone_the_bisection_places_the_samples() -> None:
+    # the grid need not resolve anything: [0, T] and the step rule find the thin wall and the clear minimum
+    r, d, w = 0.02, 1.0, 1e-3
+    wall = Scene([Sphere(r, "ball")], [Box((w / 2, 1, 1), "wall", translation=(d + w / 2, 0, 0))])
+    sweep = wall.sweep(straight(np.array([1.0, 0, 0]), np.zeros(3)), [0.0, 3.0], v_max=1.0)
+    assert sweep.contact is not None and sweep.contact.time == pytest.approx(d - r, abs=2e-9)
+    post = Scene([Sphere(0.1, "ball")], [Sphere(0.2, "post")])
+    sweep = post.sweep(straight(np.array([1.0, 0, 0]), np.array([-1.3, 0.5, 0])), [0.0, 3.0], v_max=1.0)
+    assert sweep.clear and sweep.minimum.value == pytest.approx(0.2, abs=1e-9)
+
+
+def test_a_budget_too_small_leaves_the_motion_unresolved_not_clear() -> None:
+    scene = Scene([Sphere(0.1, "ball")], [Sphere(0.2, "post")])
+    motion = straight(np.array([1.0, 0, 0]), np.array([-1.3, 0.31, 0]))   # passes 0.01 from the post
+    sweep = scene.sweep(motion, [0.0, 3.0], v_max=1.0, max_evaluations=4)
+    assert sweep.contact is None and sweep.unresolved and not sweep.clear
+    assert sweep.lower_bound <= 0
+
+
 def test_the_sweep_stops_at_the_first_of_two_contacts() -> None:
     scene = Scene([Sphere(0.05, "ball")], [Box((0.01, 1, 1), "far", translation=(2.0, 0, 0)),
                                            Box((0.01, 1, 1), "near", translation=(1.0, 0, 0))])

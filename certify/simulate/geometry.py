@@ -46,6 +46,10 @@ from scipy.optimize import minimize_scalar
 #: Relative slack on the separating-axis bound, far above its floating-point error (a few ulps).
 ROUNDING = 1e-12
 
+#: How far the clearances may contradict the speed bound before :meth:`Scene.sweep` refuses it: fcl's
+#: distance and collision tests agree only to their tolerances near touching.
+CONSISTENCY = 1e-6
+
 #: A motion: times ``(m,)`` → rotations ``(m, M, 3, 3)`` and translations ``(m, M, 3)`` of the M moving
 #: bodies (local to world).
 Motion = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
@@ -198,8 +202,8 @@ class Contact:
     """The first time a sweep found the clearance at most its margin (0: touching or penetrating).
 
     The clearance is proved above the margin on ``[start, clear_before]`` (given the speed bound) and is
-    at most the margin at ``time``, with ``time - clear_before ≤ tol``; ``clearance`` is that pair's at
-    ``time`` (negative: fcl's penetration depth).
+    at most the margin at ``time``, with ``time - clear_before ≤ tol`` (unless the sweep's evaluation
+    budget ran out first); ``clearance`` is that pair's at ``time`` (negative: fcl's penetration depth).
     """
 
     time: float
@@ -270,7 +274,7 @@ def _consistent(a: float, ca: Clearance, b: float, cb: Clearance, v_max: float) 
     span = v_max * (b - a)
     for (t, lo), (s, c) in (((a, ca.lower), (b, cb)), ((b, cb.lower), (a, ca))):
         top = max(c.value, 0.0)
-        if lo - span > top + 1e-9 * (1.0 + abs(lo) + abs(top)):
+        if lo - span > top + CONSISTENCY * (1.0 + abs(lo) + abs(top)):
             raise ValueError(f"v_max = {v_max:.6g} is not a speed bound of the motion: the clearance is at "
                              f"least {lo:.6g} at t = {t:.9g} and at most {top:.6g} at t = {s:.9g}")
 
