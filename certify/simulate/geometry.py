@@ -445,9 +445,11 @@ class Scene:
         only prove no contact: ``minimum`` is then the smallest sample, not polished);
         ``max_evaluations`` caps the bisection (intervals left when it runs out are ``unresolved``).
 
-        Bisection is breadth first: every interval not yet proved is halved in the same round, and an
-        interval after a sample already at or below the margin is dropped (it cannot hold the first
-        contact), so the first contact is the earliest contact leaf.
+        The grid need not resolve anything: ``[t0, T]`` alone is enough, the bisection places the samples
+        (at most about ``(clearance - margin)/v_max`` apart), and a coarse grid is usually cheaper than
+        the integrator's steps. Bisection is breadth first: every interval not yet proved is halved in
+        the same round, and an interval after a sample already at or below the margin is dropped (it
+        cannot hold the first contact), so the first contact is the earliest contact leaf.
         """
         grid = np.asarray(times, dtype=float)
         if grid.ndim != 1 or grid.size < 2 or not np.all(np.diff(grid) > 0) or not np.isfinite(grid).all():
