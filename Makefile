@@ -31,11 +31,12 @@ test: $(DEVSTAMP)
 	$(BIN)/mypy certify/kernel
 	$(BIN)/python -m pytest -q
 
-## bench: certify against SumOfSquares.py on the same SOS problems, and its stiff integration against RK45 (see bench/README.md)
+## bench: certify against SumOfSquares.py on the same SOS problems, its stiff integration against RK45, the clearance check against the integration (see bench/README.md)
 bench: $(STAMP)
 	$(BIN)/pip install --quiet --disable-pip-version-check -r bench/requirements.lock
 	$(BIN)/python bench/sos_vs_sumofsquares.py
 	$(BIN)/python bench/stiff_sim.py
+	$(BIN)/python bench/geometry.py
 
 clean:
 	rm -rf $(VENV) build *.egg-info
