@@ -475,14 +475,13 @@ def instantiate(cert: Mapping[str, object], system: System, path: str) -> Instan
 
     ep = join(ip, "error")
     error_text = [sc.string(e, join(ep, i)) for i, e in enumerate(sc.array(inst["error"], ep, m, m))]
-    kp = join(ip, "constants")
-    constants = sc.fields(inst["constants"], kp, CONSTANTS)
+    constants = sc.rational_fields(inst["constants"], join(ip, "constants"), CONSTANTS)
     pm = sc.symmetric(inst["P"], join(ip, "P"), n)
     d = {"equilibrium": eq, "region": sc.identifier(inst["region"], join(ip, "region")), "P": pm,
          "error": [sc.expression(e, join(ep, i), allowed) for i, e in enumerate(error_text)],
          "error_text": error_text, "manifold": manifold, "F": exprs("F", n, n), "R": exprs("R", n, m),
          "S": exprs("S", m, m),
-         "constants": {k: sc.rational(constants[k], join(kp, k)) for k in CONSTANTS},
+         "constants": {k: constants[k] for k in CONSTANTS},
          "weight": sc.rational(inst["weight"], join(ip, "weight")),
          "level": sc.rational(inst["level"], join(ip, "level")), "cover": inst["cover"],
          "faces": inst["faces"]}

@@ -39,8 +39,9 @@ def _hull(lo: Value, hi: Value) -> Value:
     return lo if lo == hi else nb.to_arb(lo).union(nb.to_arb(hi))
 
 
-def _nonnegative_power(v: Value, e: fmpq) -> Value:
-    """v^e for v ≥ 0 on the box and e > 0 not an integer: x ↦ x^e increases on [0, ∞)."""
+def nonnegative_power(v: Value, e: fmpq) -> Value:
+    """v^e for a quantity v ≥ 0 (e > 0) from its bounds, the lower one clipped at 0: x ↦ x^e increases on
+    [0, ∞)."""
     lo, hi = _clip(v)
     return _hull(nb.power(lo, e), nb.power(hi, e))
 
@@ -74,7 +75,7 @@ def _enclose(node: Expr, env: Mapping[str, Value]) -> Enclosure:
         b, known = _enclose(node.base, env)
         e, _ = _enclose(node.exponent, env)
         if isinstance(e, fmpq) and e.q != 1 and e > 0 and known:
-            return _nonnegative_power(b, e), True
+            return nonnegative_power(b, e), True
         v = nb.power(b, e)
         return v, nb.sign(v) in (0, 1) or (isinstance(e, fmpq) and e.q == 1 and int(e.p) % 2 == 0)
     assert isinstance(node, Call)
@@ -86,7 +87,7 @@ def _enclose(node: Expr, env: Mapping[str, Value]) -> Enclosure:
         lo, hi = nb.bounds(a)
         return _hull(fmpq(0), max(-lo, hi)), True
     if node.func == "sqrt" and s is None and known:
-        return _nonnegative_power(a, fmpq(1, 2)), True
+        return nonnegative_power(a, fmpq(1, 2)), True
     v = nb.apply(node.func, a)
     return v, node.func in ("abs", "sqrt", "exp") or nb.sign(v) in (0, 1)
 

@@ -48,6 +48,7 @@ from certify.kernel import obligations as ob
 from certify.kernel import schema as sc
 from certify.kernel.algebra import Algebra, Quo
 from certify.kernel.closedloop import closed_loop, identity, require_ordinary
+from certify.kernel.domain import nonnegative_power
 from certify.kernel.errors import DomainError, FormatError, Undecidable
 from certify.kernel.evaluate import evaluate, evaluate_parameters
 from certify.kernel.expr import Call, Expr, Name, Neg, Num, Pow, Prod, Sum, names, nodes
@@ -521,13 +522,6 @@ def _values(st: Instance, o: Orthant, t: Sequence[Value]) -> dict[str, Value]:
     return out
 
 
-def _monotone(v: Value, q: fmpq) -> Value:
-    """v^q for a quantity v ≥ 0 (q > 0) from its bounds, the lower one clipped at 0 (x ↦ x^q increases)."""
-    lo, hi = nb.bounds(v)
-    ends = [nb.power(max(x, fmpq(0)), q) for x in (lo, hi)]
-    return covers.balls([(ends[0], ends[1])])[0]
-
-
 def _point_env(st: Instance, t: Sequence[Value]) -> dict[str, Value]:
     return {**st.params, **dict(zip(st.t_names(), t, strict=True)), st.d["integral"]: fmpq(0)}
 
@@ -536,7 +530,7 @@ def _v1_ball(st: Instance, o: Orthant, t: Sequence[Value]) -> Value:
     """V1 = I^e on a box of the (z, ξ)-sphere, where z may be 0: I ≥ 0 everywhere (it is > 0 on the z-sphere,
     which ``z_sphere`` checks, and homogeneous), and t ↦ t^e is increasing."""
     env = _point_env(st, t)
-    return _monotone(evaluate(_rewritten(st, o, "inner", st.d["inner"]), env), st.d["root"])
+    return nonnegative_power(evaluate(_rewritten(st, o, "inner", st.d["inner"]), env), st.d["root"])
 
 
 Face = tuple[Orthant, int | None, int, list[int]]
@@ -568,7 +562,7 @@ def z_enclosures(st: Instance, face: Face, box: covers.Box) -> dict[str, tuple[V
     r, kp = st.r, st.d["gains"]["kP"]
     lie = covers.dot([v[f"g{i}"] for i in range(r - 1)], [v[f"z{i + 1}"] for i in range(r - 1)])
     lie = nb.add(lie, nb.mul(kp, nb.mul(v[f"g{r - 1}"], v["u0"])))
-    return {"c": (lie, _monotone(v["V1"], fmpq(1, 2))), "Z2": (nb.mul(v["u0"], v["u0"]), v["V1"]),
+    return {"c": (lie, nonnegative_power(v["V1"], fmpq(1, 2))), "Z2": (nb.mul(v["u0"], v["u0"]), v["V1"]),
             "Z1": (nb.apply("abs", nb.mul(v[f"z{r - 1}"], v[f"g{r - 1}"])), v["V1"])}
 
 
@@ -577,11 +571,11 @@ def zxi_enclosures(st: Instance, face: Face, box: covers.Box, a: fmpq) -> dict[s
     o, fixed, side, free = face
     xi = covers.balls(box[-1:])[0] if fixed is not None else fmpq(side)
     t = _point(st, fixed, free, box[:len(free)])
-    big_v = nb.add(_v1_ball(st, o, t), nb.div(_monotone(nb.apply("abs", xi), fmpq(2)), fmpq(2)))
+    big_v = nb.add(_v1_ball(st, o, t), nb.div(nonnegative_power(nb.apply("abs", xi), fmpq(2)), fmpq(2)))
     j = st.r - 1
     zr = nb.mul(fmpq(o.sigma[j]), nb.power(t[j], fmpq(st.powers[j])))
-    dxi = nb.sub(nb.mul(fmpq(3, 2), nb.mul(_monotone(big_v, fmpq(1, 2)), xi)), nb.mul(a, zr))
-    return {"Zm": (nb.apply("abs", nb.mul(zr, xi)), _monotone(big_v, fmpq(3, 2))),
+    dxi = nb.sub(nb.mul(fmpq(3, 2), nb.mul(nonnegative_power(big_v, fmpq(1, 2)), xi)), nb.mul(a, zr))
+    return {"Zm": (nb.apply("abs", nb.mul(zr, xi)), nonnegative_power(big_v, fmpq(3, 2))),
             "Zxi": (nb.apply("abs", dxi), big_v)}
 
 
@@ -683,11 +677,10 @@ def instantiate(cert: Mapping[str, object], system: System, path: str) -> Instan
     weights = [sc.rational(x, join(wp, i)) for i, x in enumerate(sc.array(inst["weights"], wp, len(chain) + 1,
                                                                        len(chain) + 1))]
     gp, kp = join(ip, "gains"), join(ip, "constants")
-    gains = {k: sc.rational(v, join(gp, k)) for k, v in sc.fields(inst["gains"], gp, ("kP", "kI")).items()}
+    gains = sc.rational_fields(inst["gains"], gp, ("kP", "kI"))
     if not all(v > 0 for v in gains.values()):
         raise FormatError(f"{gp}: k_P and k_I must be positive")
-    constants = {k: sc.rational(v, join(kp, k))
-                 for k, v in sc.fields(inst["constants"], kp, CONSTANTS).items()}
+    constants = sc.rational_fields(inst["constants"], kp, CONSTANTS)
     allowed = [name for name, _ in system.parameters] + chain
     texts = {k: sc.string(inst[k], join(ip, k)) for k in ("inner", "u0")}
     root = sc.rational(inst["root"], join(ip, "root"))

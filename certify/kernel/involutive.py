@@ -239,7 +239,7 @@ def instantiate(cert: Mapping[str, object], system: System, path: str) -> Instan
                           f"{sc.describe(inst['linearizable'])}")
     allowed = [name for name, _ in system.parameters] + list(system.states)
     pp, dp, op = join(ip, "point"), join(ip, "determinant"), join(ip, "output")
-    point = {x: sc.rational(v, join(pp, x)) for x, v in sc.fields(inst["point"], pp, system.states).items()}
+    point = sc.rational_fields(inst["point"], pp, system.states)
     det_text = sc.string(inst["determinant"], dp)
     out_texts = [] if inst["output"] is None else [sc.string(inst["output"], op)]
     d: dict[str, Any] = {

@@ -102,7 +102,7 @@ def instantiate(cert: Mapping[str, object], system: System, path: str) -> Instan
         raise FormatError(f"{op}: relative_degree needs at least one output and one input")
     r = orders(inst["relative_degree"], join(ip, "relative_degree"), len(texts))
     pp = join(ip, "point")
-    point = {x: sc.rational(v, join(pp, x)) for x, v in sc.fields(inst["point"], pp, system.states).items()}
+    point = sc.rational_fields(inst["point"], pp, system.states)
     dp = join(ip, "determinant")
     det_text = None if inst["determinant"] is None else sc.string(inst["determinant"], dp)
     d: dict[str, Any] = {

@@ -183,8 +183,7 @@ def _claims(st: Instance, claims: dict[str, object], path: str) -> tuple[str, st
                      f"{st.d['relative_degree']}")
     dp = join(path, "decay_rates")
     names = [d["name"] for d in st.d["designs"]]
-    given = sc.fields(claims["decay_rates"], dp, names)
-    rates = {name: sc.rational(v, join(dp, name)) for name, v in given.items()}
+    rates = sc.rational_fields(claims["decay_rates"], dp, names)
     for d in st.d["designs"]:
         if rates[d["name"]] != d["decay_rate"]:
             raise reject(f"claims.decay_rates.{d['name']}: not the instantiation's {number(d['decay_rate'])}")
@@ -283,7 +282,7 @@ def instantiate(cert: Mapping[str, object], system: System, path: str) -> Instan
         raise FormatError(f"{ip}: more than {MAX_STATES} states")
     r = ca.orders(inst["relative_degree"], join(ip, "relative_degree"), len(texts))
     pp = join(ip, "point")
-    point = {x: sc.rational(v, join(pp, x)) for x, v in sc.fields(inst["point"], pp, system.states).items()}
+    point = sc.rational_fields(inst["point"], pp, system.states)
     eq = sc.identifier(inst["equilibrium"], join(ip, "equilibrium"))
     if eq not in system.equilibria:
         raise FormatError(f"{join(ip, 'equilibrium')}: no equilibrium '{eq}'")

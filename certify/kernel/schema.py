@@ -147,6 +147,11 @@ def boolean(x: object, path: str) -> bool:
     return x
 
 
+def rational_fields(x: object, path: str, keys: Collection[str]) -> dict[str, fmpq]:
+    """An object with exactly the members ``keys``, each an exact rational (:func:`rational`)."""
+    return {k: rational(v, join(path, k)) for k, v in fields(x, path, keys).items()}
+
+
 def rational(x: object, path: str) -> fmpq:
     """An exact rational string ``-?[0-9]+(/[0-9]+)?`` with a non-zero denominator."""
     if not isinstance(x, str) or not _RATIONAL.fullmatch(x):

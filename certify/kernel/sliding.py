@@ -254,9 +254,8 @@ def _iss(st: Instance) -> tuple[str, str]:
         _block_set(st, b, label)
         if b.q <= 0:
             raise reject(f"{label}: q = {b.q} is not positive")
-        q_margin = -(b.A.transpose() * b.P + b.P * b.A) - b.q * fmpq_mat(n, n, [int(i == j) for i in range(n)
-                                                                                for j in range(n)])
-        covers.definite(q_margin, f"{label}: −(AᵀP + PA) ⪰ q·I fails", semidefinite=True)
+        covers.definite(-(b.A.transpose() * b.P + b.P * b.A) - scaled_identity(n, b.q),
+                        f"{label}: −(AᵀP + PA) ⪰ q·I fails", semidefinite=True)
         covers.definite(b.lambda_max * scaled_identity(n) - b.P, f"{label}: λmax(P) ≤ λ̄ fails",
                         semidefinite=True)
         pb = b.P * fmpq_mat(n, 1, b.B)
@@ -520,9 +519,8 @@ def instantiate(cert: Mapping[str, object], system: System, path: str) -> Instan
         return x
 
     gp, kp = join(ip, "gains"), join(ip, "constants")
-    gains = {k: sc.rational(v, join(gp, k)) for k, v in sc.fields(inst["gains"], gp, gain_keys).items()}
-    constants = {k: sc.rational(v, join(kp, k))
-                 for k, v in sc.fields(inst["constants"], kp, constant_keys).items()}
+    gains = sc.rational_fields(inst["gains"], gp, gain_keys)
+    constants = sc.rational_fields(inst["constants"], kp, constant_keys)
     bad = [k for k, v in gains.items() if v <= 0] + ([] if sc.rational(inst["level"], join(ip, "level")) > 0
                                                       else ["level"])
     if bad:
