@@ -15,7 +15,7 @@ from certify.kernel.algebra import Algebra, Quo
 from certify.kernel.equilibrium import at_rest, exactly, point
 from certify.kernel.errors import FormatError
 from certify.kernel.evaluate import jacobian_at
-from certify.kernel.expr import Expr, Num, degree, substitute
+from certify.kernel.expr import Expr, Num, substitute
 from certify.kernel.numbers import Value, show
 from certify.kernel.obligations import reject, undecided
 from certify.kernel.schema import System
@@ -137,11 +137,7 @@ def check_equilibrium(c: ClosedLoop) -> tuple[str, str]:
     at_origin = all(isinstance(v, fmpq) and v == 0 for v in xs)
     if c.kind in ("sos_lyapunov", "region_of_attraction") and not at_origin:
         raise reject(f"{c.kind} needs x* at the origin, but {where} is not")
-    for x, f in zip(s.states, c.f, strict=True):
-        if c.linear and degree(f, frozenset(s.states)) > 1:
-            raise reject(f"f_cl,{x} is not (syntactically) affine in the states, as equilibrium null and the "
-                         "theorem for linear systems need (name the equilibrium, cite the indirect method)")
-    method, _ = at_rest(s, eq, c.f, [f"f_cl,{x}" for x in s.states])
+    method, _ = at_rest(s, eq, c.f, [f"f_cl,{x}" for x in s.states], s.states if c.linear else ())
     at = ", ".join(f"{x} = {show(v)}" for x, v in zip(s.states, xs, strict=True))
     linear = "; f_cl is affine, so f_cl(x) = A(x − x*) exactly: the claim is about the closed loop itself"
     return method, f"f_cl(x*) = 0 at {where} ({at})" + (linear if c.linear else "")

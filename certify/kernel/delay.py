@@ -25,7 +25,7 @@ from certify.kernel.closedloop import require_ordinary
 from certify.kernel.equilibrium import at_rest, point
 from certify.kernel.errors import FormatError, Undecidable
 from certify.kernel.evaluate import jacobian_at
-from certify.kernel.expr import Name, Sum, degree
+from certify.kernel.expr import Name, Sum
 from certify.kernel.linalg import charge_elimination, charge_product, matrices
 from certify.kernel.obligations import Outcome, reject, undecided
 from certify.kernel.roots import count_roots, hurwitz_failure, positive_part
@@ -131,11 +131,9 @@ class Instance:
 def _equilibrium(st: Instance) -> tuple[str, str]:
     s = st.system
     u, law = s.inputs[0], s.feedback[s.inputs[0]]
-    if st.eq is None and any(degree(e, frozenset(s.states + s.inputs)) > 1 for e in s.dynamics + (law,)):
-        raise reject("equilibrium null needs dynamics and feedback law affine in the states and the input "
-                     "(syntactically); name the equilibrium for a linearization")
     method, _ = at_rest(s, st.eq, (*s.dynamics, Sum((("+", law), ("-", Name(u))))),
-                        [f"f_{x}" for x in s.states] + [f"k(x*) − {u}*"])
+                        [f"f_{x}" for x in s.states] + [f"k(x*) − {u}*"], s.states + s.inputs if st.eq is None
+                        else ())
     where = "the origin" if st.eq is None else f"equilibrium '{st.eq}'"
     return method, f"f(x*, u*) = 0 and the feedback law gives u* = k(x*) at {where}"
 

@@ -15,9 +15,9 @@ from certify.kernel import numbers as nb
 from certify.kernel.algebra import Algebra, Quo
 from certify.kernel.errors import FormatError, Undecidable
 from certify.kernel.evaluate import evaluate, evaluate_parameters
-from certify.kernel.expr import Expr, names
+from certify.kernel.expr import Expr, degree, names
 from certify.kernel.numbers import Value, show
-from certify.kernel.obligations import vanish
+from certify.kernel.obligations import reject, vanish
 from certify.kernel.schema import System
 
 
@@ -52,11 +52,19 @@ def exactly(alg: Algebra, at: Sequence[Value], v: Value, q: Callable[[], Quo]) -
 
 
 def at_rest(system: System, equilibrium: str | None, rates: Sequence[Expr],
-            labels: Sequence[str] | None = None) -> tuple[str, str]:
+            labels: Sequence[str] | None = None, affine: Sequence[str] = ()) -> tuple[str, str]:
     """Raise unless every rate (the system's, as written; with its feedback laws substituted where it has
-    them; ``labels`` names them, f_x by default) is exactly 0 at the equilibrium, the inputs without a law
-    at their declared values (a ball is made exact by :func:`exactly` where the atoms cancel); the method
-    and the words. The one check of f(x*) = 0 (closedloop.check_equilibrium and delay_margin use it)."""
+    them; ``labels`` names them, f_x by default) is (syntactically) affine in the names ``affine`` (when the
+    claim is about the system itself, not its linearization) and exactly 0 at the equilibrium, the inputs
+    without a law at their declared values (a ball is made exact by :func:`exactly` where the atoms cancel);
+    the method and the words. The one check of f(x*) = 0 (closedloop.check_equilibrium, kalman,
+    delay_margin and the Lie kinds use it)."""
+    labels = labels or [f"f_{x}" for x in system.states]
+    for label, f in zip(labels, rates, strict=True):
+        if affine and degree(f, frozenset(affine)) > 1:
+            raise reject(f"{label} is not (syntactically) affine in {', '.join(affine)}, as a claim about "
+                         "the system itself (equilibrium null, a theorem for linear systems) needs: name the "
+                         "equilibrium for its linearization")
     env = point(system, equilibrium)
     where = "the origin" if equilibrium is None else f"equilibrium '{equilibrium}'"
     values = [evaluate(f, env) for f in rates]
@@ -69,6 +77,6 @@ def at_rest(system: System, equilibrium: str | None, rates: Sequence[Expr],
                       for v, f in zip(values, rates, strict=True)]
         except Undecidable:
             pass
-    method = vanish(labels or [f"f_{x}" for x in system.states], values, where)
+    method = vanish(labels, values, where)
     at = ", ".join(f"{x} = {show(env[x])}" for x in system.states + system.inputs if x in env)
     return method, f"f(x*, u*) = 0 at {where} ({at})"

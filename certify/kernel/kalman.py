@@ -18,7 +18,6 @@ from certify.kernel.closedloop import require_ordinary
 from certify.kernel.equilibrium import at_rest, point
 from certify.kernel.errors import FormatError
 from certify.kernel.evaluate import jacobian_at
-from certify.kernel.expr import degree
 from certify.kernel.linalg import Matrix, charge_product, controllability, matrices, minor, rank
 from certify.kernel.numbers import Value, is_zero, show
 from certify.kernel.obligations import reject as _reject
@@ -68,12 +67,9 @@ class _State:
 
 def _equilibrium(st: _State, hint: dict[str, object], path: str) -> tuple[str, str]:
     s = st.system
-    for name, f in zip(s.states, s.dynamics, strict=True):
-        if st.equilibrium is None and degree(f, frozenset(s.states + s.inputs)) > 1:
-            raise _reject(f"equilibrium null needs dynamics affine in the states and inputs, but f_{name} is "
-                          "not (syntactically)")
     st.env = point(s, st.equilibrium)
-    method, words = at_rest(s, st.equilibrium, s.dynamics)
+    affine = s.states + s.inputs if st.equilibrium is None else ()
+    method, words = at_rest(s, st.equilibrium, s.dynamics, affine=affine)
     if st.equilibrium is None:
         return method, ("the dynamics are affine in the states and inputs and f(0, 0) = 0 exactly, "
                         "so (A, B) is the system itself")
