@@ -431,16 +431,13 @@ def _claims(st: Instance, claims: dict[str, object], path: str) -> tuple[str, st
         p = sc.grid(claims["P_s"], join(path, "P_s"), 2, 2, sc.rational)
         if fmpq_mat(2, 2, [x for row in p for x in row]) != d["P_s"]:
             raise reject("claims.P_s: not the instantiation's P_s")
-    for key in LAWS[d["law"]][4]:
-        if key == "P_s":
-            continue
-        claimed = sc.rational(claims[key], join(path, key))
-        if key == "reaching_time" and st.sta:
-            t2 = 4 * d["gains"]["mu"] ** 2 * d["lambda_max"] * _k(st)
-            if claimed < 0 or claimed ** 2 * d["eta"] ** 2 < t2:
-                raise reject(f"claims.reaching_time: {claimed} is below 2μ(λ̄_s·k)^(1/2)/η = ({t2})^(1/2)/η")
-        elif claimed != mine[key]:
-            raise reject(f"claims.{key}: claimed {claimed}, but the instantiation gives {mine[key]}")
+    exact = [k for k in LAWS[d["law"]][4] if k != "P_s" and not (st.sta and k == "reaching_time")]
+    ob.claims_match(ob.Claims(lambda _: mine, dict.fromkeys(exact, sc.rational), ""), st, claims, path)
+    if st.sta:  # reaching_time, last: an upper bound of the irrational 2μ(λ̄_s·k)^(1/2)/η
+        claimed, t2 = sc.rational(claims["reaching_time"], join(path, "reaching_time")), \
+            4 * d["gains"]["mu"] ** 2 * d["lambda_max"] * _k(st)
+        if claimed < 0 or claimed ** 2 * d["eta"] ** 2 < t2:
+            raise reject(f"claims.reaching_time: {claimed} is below 2μ(λ̄_s·k)^(1/2)/η = ({t2})^(1/2)/η")
     return "exact", f"the claims {list(LAWS[d['law']][4])} follow exactly from the instantiation"
 
 
