@@ -176,18 +176,11 @@ _CHECKS = {"equilibrium": _equilibrium, "extension": _extension, "control_affine
            "designs": _designs}
 
 
-def _claims(st: Instance, claims: dict[str, object], path: str) -> tuple[str, str]:
-    r = ca.orders(claims["relative_degree"], join(path, "relative_degree"))
-    if r != st.d["relative_degree"]:
-        raise reject(f"claims.relative_degree: claimed {r}, but the instantiation gives "
-                     f"{st.d['relative_degree']}")
-    dp = join(path, "decay_rates")
-    names = [d["name"] for d in st.d["designs"]]
-    rates = sc.rational_fields(claims["decay_rates"], dp, names)
-    for d in st.d["designs"]:
-        if rates[d["name"]] != d["decay_rate"]:
-            raise reject(f"claims.decay_rates.{d['name']}: not the instantiation's {number(d['decay_rate'])}")
-    return "exact", "the claims are the instantiation's relative degree and decay rates"
+_CLAIMS = ob.Claims(lambda st: {"relative_degree": st.d["relative_degree"],
+                                 "decay_rates": {d["name"]: d["decay_rate"] for d in st.d["designs"]}},
+                     {"relative_degree": ca.orders,  # decay_rates: rationals, named as the designs are
+                      "decay_rates": lambda x, p: sc.rational_fields(x, p, x if isinstance(x, dict) else ())},
+                     "the claims are the instantiation's relative degree and decay rates")
 
 
 def _statement(st: Instance) -> tuple[str, str]:
@@ -321,5 +314,5 @@ def instantiate(cert: Mapping[str, object], system: System, path: str) -> Instan
 def check(cert: Mapping[str, object], system: System, path: str) -> CertificateVerdict:
     """Check one ``linearizing_law`` certificate found at JSON ``path``."""
     return ob.check_kind(cert, path, (KEYS, CLAIMS, ORDER), lambda *_: instantiate(cert, system, path),
-                         _CHECKS, _claims, _statement)
+                         _CHECKS, _CLAIMS, _statement)
 
