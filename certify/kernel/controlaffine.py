@@ -71,14 +71,11 @@ class Instance:
         alg = self.algebra()
         if k == 0:
             return alg.convert(self.d["outputs"][i])
-        f0 = self.fields()[0]
-        return alg.sum(alg.mul(alg.derivative(self.lie_f0(i, k - 1), s), f0[s]) for s in range(self.n))
+        return alg.lie(self.lie_f0(i, k - 1), self.fields()[0])
 
     def lie_g(self, i: int, j: int, k: int) -> Quo:
         """L_{g_j}L_{f0}^k h_i."""
-        alg, g = self.algebra(), self.fields()[1]
-        h = self.lie_f0(i, k)
-        return alg.sum(alg.mul(alg.derivative(h, s), g[j][s]) for s in range(self.n))
+        return self.algebra().lie(self.lie_f0(i, k), self.fields()[1][j])
 
     @ob.once
     def decoupling(self) -> list[list[Quo]]:
