@@ -34,6 +34,16 @@ def require_ordinary(system: System, kind: str) -> None:
         raise FormatError(singular_refusal(kind, system.fast, system.perturbation))
 
 
+def time_scales(system: System, kind: str) -> tuple[list[int], list[int]]:
+    """The indices of the slow and of the fast states of a singularly perturbed system (FormatError unless it
+    has both): what the singular_perturbation kinds read first."""
+    slow = [i for i, x in enumerate(system.states) if x not in system.fast]
+    fast = [i for i, x in enumerate(system.states) if x in system.fast]
+    if not fast or not slow:
+        raise FormatError(f"{kind} needs slow states and fast states (declared 'fast')")
+    return slow, fast
+
+
 def closed_loop(system: System) -> tuple[Expr, ...]:
     """f_cl: the dynamics with every input that has a feedback law replaced by it."""
     sizes: dict[str, int] = {}

@@ -49,7 +49,7 @@ from certify.kernel import numbers as nb
 from certify.kernel import obligations as ob
 from certify.kernel import schema as sc
 from certify.kernel.algebra import Algebra, Quo
-from certify.kernel.closedloop import ClosedLoop, check_equilibrium, closed_loop, identity
+from certify.kernel.closedloop import ClosedLoop, check_equilibrium, closed_loop, identity, time_scales
 from certify.kernel.errors import DomainError, FormatError, Undecidable
 from certify.kernel.evaluate import evaluate, jacobian_at
 from certify.kernel.expr import Expr, substitute
@@ -450,11 +450,7 @@ def _statement(st: Instance) -> tuple[str, str]:
 def instantiate(cert: Mapping[str, object], system: System, path: str) -> Instance:
     """The certificate's instantiation as read (FormatError names the first problem)."""
     inst = sc.fields(cert["instantiation"], join(path, "instantiation"), KEYS)
-    slow = [i for i, x in enumerate(system.states) if x not in system.fast]
-    fast = [i for i, x in enumerate(system.states) if x in system.fast]
-    if not fast or not slow:
-        raise FormatError("singular_perturbation_lyapunov needs slow states and fast states (declared "
-                          "'fast')")
+    slow, fast = time_scales(system, "singular_perturbation_lyapunov")
     ip = join(path, "instantiation")
     eq = sc.identifier(inst["equilibrium"], join(ip, "equilibrium"))
     c = ClosedLoop("singular_perturbation_lyapunov", system, False, {"equilibrium": eq}, closed_loop(system))

@@ -18,7 +18,7 @@ from flint import fmpq, fmpq_mat, fmpq_poly
 
 from certify.kernel import obligations as ob
 from certify.kernel import schema as sc
-from certify.kernel.closedloop import ClosedLoop, check_equilibrium, closed_loop
+from certify.kernel.closedloop import ClosedLoop, check_equilibrium, closed_loop, time_scales
 from certify.kernel.errors import FormatError
 from certify.kernel.linalg import charge_elimination, charge_product, matrices
 from certify.kernel.obligations import reject, undecided
@@ -195,10 +195,7 @@ def _statement(st: Instance) -> tuple[str, str]:
 
 def instantiate(cert: Mapping[str, object], system: System, path: str) -> Instance:
     inst = sc.fields(cert["instantiation"], join(path, "instantiation"), KEYS)
-    slow = [i for i, x in enumerate(system.states) if x not in system.fast]
-    fast = [i for i, x in enumerate(system.states) if x in system.fast]
-    if not fast or not slow:
-        raise FormatError("singular_perturbation needs slow states and fast states (declared 'fast')")
+    slow, fast = time_scales(system, "singular_perturbation")
     ip = join(path, "instantiation")
     eq = None if inst["equilibrium"] is None else sc.string(inst["equilibrium"], join(ip, "equilibrium"))
     c = ClosedLoop("singular_perturbation", system, eq is None, {"equilibrium": eq}, closed_loop(system))
