@@ -5,6 +5,7 @@ here, never from each other."""
 
 from __future__ import annotations
 
+import copy
 import functools
 import hashlib
 import json
@@ -13,7 +14,7 @@ import re
 import subprocess
 import sys
 import zlib
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from fractions import Fraction
 from html.parser import HTMLParser
 from pathlib import Path
@@ -31,6 +32,7 @@ if TYPE_CHECKING:  # numpy, sympy and the generators are imported where they are
 Doc = dict[str, Any]
 ROOT = Path(__file__).resolve().parents[1]
 SYSTEMS = ROOT / "systems"
+PROOFS = ROOT / "proofs"
 
 
 def run(*args: str, cwd: Path, env: dict[str, str] | None = None) -> subprocess.CompletedProcess[str]:
@@ -102,6 +104,308 @@ def matrix(rows: list[list[str]]) -> np.ndarray:
     import numpy as np
 
     return np.array([[float(q(x)) for x in row] for row in rows])
+
+
+# ---------------------------------------------------------------- kernel: documents written by hand, verdicts
+
+# The kernel tests' certificates written by hand (lyapunov, kalman, singular_perturbation systems and the
+# example documents several modules verify), tampering as an attacker would, and reading the verdicts.
+
+def _system_hash(system: Doc) -> str:
+    from certify.kernel import system_hash
+
+    return system_hash(system)
+
+
+def _verify(doc: Doc) -> Any:
+    """``certify.kernel.verify_document`` (the kernel is imported where it is used)."""
+    from certify.kernel import verify_document
+
+    return verify_document(doc)
+
+
+IDENTITY = ["equilibrium", "V_form", "S_positive_definite", "derivative_identity", "D_definite"]
+
+
+LYAPUNOV_OBLIGATIONS = {
+    "lyapunov_lmi": ["equilibrium", "linearization", "P_positive_definite", "lyapunov_decrease"],
+    "sos_lyapunov": ["equilibrium", "polynomial", "V_positive", "V_decreasing"],
+    "region_of_attraction": ["equilibrium", "polynomial", "V_positive", "multiplier_sos", "level_decrease"],
+    "lyapunov_identity": IDENTITY,
+    "lasalle": IDENTITY + ["invariance"],
+    "interval_lyapunov": ["equilibrium", "P_positive_definite", "level_in_region", "cover"],
+}
+
+
+LYAPUNOV_THEOREMS = {"lyapunov_lmi": "Lyapunov theorem for linear systems",
+                     "sos_lyapunov": "Lyapunov direct method (global)",
+                     "region_of_attraction": "Lyapunov sublevel-set estimate of the region of attraction",
+                     "lyapunov_identity": "Lyapunov direct method (exact identity)",
+                     "lasalle": "LaSalle invariance principle",
+                     "interval_lyapunov": "Lyapunov sublevel-set estimate of the region of attraction"}
+
+
+def lyapunov_system(states: list[str], dynamics: list[str], inputs: tuple[str, ...] = (),
+                    feedback: tuple[str, ...] = (), parameters: list[list[str]] | None = None,
+                    equilibria: list[Doc] | None = None, regions: list[Doc] | None = None) -> Doc:
+    return {"name": "s", "parameters": parameters or [], "states": states, "inputs": list(inputs),
+            "outputs": [], "dynamics": [[x, f] for x, f in zip(states, dynamics, strict=True)],
+            "fast": [], "perturbation": None, "equilibria": equilibria or [], "regions": regions or [],
+            "feedback": [[u, k] for u, k in zip(inputs, feedback, strict=True)]}
+
+
+def lyapunov_document(sys: Doc, kind: str, inst: Doc, claims: Doc, equilibrium: str | None = None) -> Doc:
+    cert = {"id": kind + (f"@{equilibrium}" if equilibrium else ""), "kind": kind, "name": None,
+            "theorem": {"name": LYAPUNOV_THEOREMS[kind], "citation": "Khalil 2002"},
+            "instantiation": {"equilibrium": equilibrium, **inst}, "claims": claims,
+            "obligations": [{"name": o, "method": "exact", "hint": {}} for o in LYAPUNOV_OBLIGATIONS[kind]]}
+    return {"format": "certify-certificate", "version": 2, "source": None, "system_hash": _system_hash(sys),
+            "system": sys, "certificates": [cert]}
+
+
+def tamper(doc: Doc, change: Callable[[Doc], object]) -> Doc:
+    """``doc`` changed; the attacker rehashes the system and keeps the id consistent with the
+    equilibrium (so that the obligation under test, not the schema, decides)."""
+    out = copy.deepcopy(doc)
+    change(out)
+    out["system_hash"] = _system_hash(out["system"])
+    for c in out["certificates"]:
+        eq = c["instantiation"].get("equilibrium")
+        c["id"] = c["kind"] + (f"@{eq}" if eq else "") + (f":{c['name']}" if c.get("name") else "")
+    return out
+
+
+def failing(doc: Doc) -> tuple[str, list[Any]]:
+    verdict = _verify(doc)
+    assert verdict.error is None, verdict.error
+    c = verdict.certificates[0]
+    return c.verdict, [o for o in c.obligations if o.verdict != "verified"]
+
+
+def assert_verified(doc: Doc) -> None:
+    verdict = _verify(doc)
+    assert verdict.verdict == "verified", verdict.to_dict()
+    assert [o.name for o in verdict.certificates[0].obligations][-1] == "claims"
+
+
+def assert_rejected(doc: Doc, step: str, *words: str) -> None:
+    verdict, bad = failing(doc)
+    assert verdict == "rejected", [o.detail for o in bad]
+    first = next(o for o in bad if o.verdict == "rejected")
+    assert first.name == re.split("[.:]", step)[0] and first.detail.startswith(step), first.detail
+    for w in words:
+        assert w in first.detail, first.detail
+
+
+def assert_not_verified(doc: Doc, step: str) -> str:
+    verdict, bad = failing(doc)
+    assert verdict in ("rejected", "inconclusive") and bad[0].name == step, [o.detail for o in bad]
+    return verdict
+
+
+# P = [[5/4, 1/4], [1/4, 1/4]]: PA = [[-1/2, 1/2], [-1/2, -1/2]], AᵀP + PA = -I. P's pivots 5/4, 1/5.
+# α = 1/10: -(AᵀP + PA + 2αP) = I - P/5 = [[3/4, -1/20], [-1/20, 19/20]], pivots 3/4, 19/20 - 1/300 > 0.
+# α = 1/2: I - P = [[-1/4, -1/4], [-1/4, 3/4]], pivot 0 is -1/4: rejected. (λmax P = (3 + √5)/4.)
+P_LMI = [["5/4", "1/4"], ["1/4", "1/4"]]
+
+
+def lmi(alpha: str = "0", a: list[list[str]] | None = None, feedback: str = "-2*x - 3*v") -> Doc:
+    sys = lyapunov_system(["x", "v"], ["v", "u"], ("u",), (feedback,))
+    a = a or [["0", "1"], ["-2", "-3"]]
+    return lyapunov_document(sys, "lyapunov_lmi", {"A": a, "P": P_LMI, "decay_rate": alpha},
+                    {"P": P_LMI, "decay_rate": alpha, "exponentially_stable": True})
+
+
+# V̇ = 2x(-x + y - x³) + 2y(-x - y - y³) = -2x² - 2y² - 2x⁴ - 2y⁴. ε = 1:
+# V - ‖x‖² = 0 = zᵀ0z over [x, y]; -V̇ - ‖x‖² = x² + y² + 2x⁴ + 2y⁴ = zᵀ diag(1, 1, 2, 0, 2) z over
+# [x, y, x², xy, y²].
+BASIS = [[1, 0], [0, 1], [2, 0], [1, 1], [0, 2]]
+
+
+def diag(*d: str) -> list[list[str]]:
+    return [[d[i] if i == j else "0" for j in range(len(d))] for i in range(len(d))]
+
+
+def sos(v: str = "x^2 + y^2", f: tuple[str, str] = ("-x + y - x^3", "-x - y - y^3")) -> Doc:
+    sys = lyapunov_system(["x", "y"], list(f))
+    return lyapunov_document(sys, "sos_lyapunov", {
+        "V": v, "epsilon": "1", "positivity": {"basis": [[1, 0], [0, 1]], "gram": diag("0", "0")},
+        "decrease": {"basis": BASIS, "gram": diag("1", "1", "2", "0", "2")}},
+        {"V": v, "degree": 2, "globally_asymptotically_stable": True})
+
+
+# V̇ = -2x² + 2x⁴; with σ = 2x² (basis [x], S = [[2]]): -V̇ - εx² - σ(c - x²) = (2 - ε - 2c)x² + 0·x⁴.
+# c = 1/2: Q = [[9/10]] over [x]. (σ constant cannot work: the x⁴ coefficient would be -2.) For c = 2 the
+# same Grams leave the residual (2 - 1/10 - 4)x² - 9/10 x² ≠ 0, and no Q ⪰ 0 exists: (2 - ε - 2c) < 0.
+def roa(level: str = "1/2", q: str = "9/10") -> Doc:
+    sys = lyapunov_system(["x"], ["-x + x^3"])
+    return lyapunov_document(sys, "region_of_attraction", {
+        "V": "x^2", "level": level, "epsilon": "1/10", "positivity": {"basis": [[1]], "gram": [["9/10"]]},
+        "multiplier": {"basis": [[1]], "gram": [["2"]]}, "decrease": {"basis": [[1]], "gram": [[q]]}},
+        {"V": "x^2", "level": level, "degree": 2})
+
+
+# der th = w; der w = -sin(th) + u; u = sin(th) - th - w: f_cl = (w, -th - w), A = [[0, 1], [-1, -1]].
+# AᵀP + PA = -I gives P = [[3/2, 1/2], [1/2, 1]]: PA = [[-1/2, 1], [-1, -1/2]], PA + (PA)ᵀ = -I.
+# V = (3/2)th² + th·w + w², V̇ = -(th² + w²): D = I over [th, w].
+V_PEND = "3/2*th^2 + th*w + w^2"
+
+
+TRIG = ["cos(th)", "sin(th)"]
+
+
+def lyapunov_pendulum(v: str = V_PEND, s: list[list[str]] | None = None, d: list[list[str]] | None = None,
+                      cover: Any = "positive", atoms: list[str] | None = None) -> Doc:
+    sys = lyapunov_system(["th", "w"], ["w", "-sin(th) + u"], ("u",), ("sin(th) - th - w",))
+    s = s or [["3/2", "1/2"], ["1/2", "1"]]
+    return lyapunov_document(sys, "lyapunov_identity", {
+        "V": v, "V_form": s, "S_atoms": atoms or [], "S_cover": cover,
+        "decrease": {"states": ["th", "w"], "D": d or diag("1", "1")}},
+        {"V": v, "Vdot": "-(th^2 + w^2)", "method": "exact identity"})
+
+
+# double integrator with PD: q' = v, v' = u, u = -q - v. V = q²/2 + v²/2, V̇ = v(-q - v) + qv = -v².
+# w = [v], D = [[1]]; at v = 0, v' = -q: L = [[1]], K = [[1]] (L·v' = -q = -K·q).
+def lasalle(k: str = "1", l_: str = "1", feedback: str = "-q - v") -> Doc:
+    sys = lyapunov_system(["q", "v"], ["v", "u"], ("u",), (feedback,))
+    return lyapunov_document(sys, "lasalle", {
+        "V": "q^2/2 + v^2/2", "V_form": diag("1/2", "1/2"), "S_atoms": [], "S_cover": "positive",
+        "decrease": {"states": ["v"], "D": [["1"]]}, "invariance": {"L": [[l_]], "K": [[k]]}},
+        {"V": "q^2/2 + v^2/2", "Vdot": "-v^2", "method": "LaSalle"})
+
+
+# variable inertia: V = q²/2 + (2 + cos q)v²/2, S = diag(1/2, (2 + cos q)/2), and
+# v' = (-q - v + sin(q)v²/2)/(2 + cos q): V̇ = qv + (2 + cos q)v·v' - sin(q)v³/2 = qv - qv - v² = -v².
+# At v = 0, v' = -q/(2 + cos q): L = [[2 + cos q]], K = [[1]]. S_cover splits the atom cos q at 0.
+def inertia(l_: str = "2 + cos(q)", cover: Any = (0, "positive", "positive")) -> Doc:
+    sys = lyapunov_system(["q", "v"], ["v", "(-q - v + sin(q)*v^2/2)/(2 + cos(q))"])
+    return lyapunov_document(sys, "lasalle", {
+        "V": "q^2/2 + (2 + cos(q))*v^2/2", "V_form": [["1/2", "0"], ["0", "(2 + cos(q))/2"]],
+        "S_atoms": ["cos(q)"], "S_cover": list(cover) if isinstance(cover, tuple) else cover,
+        "decrease": {"states": ["v"], "D": [["1"]]}, "invariance": {"L": [[l_]], "K": [["1"]]}},
+        {"V": "q^2/2 + (2 + cos(q))*v^2/2", "Vdot": "-v^2", "method": "LaSalle"})
+
+
+# A = [[0, 1], [-1, -1]] at the origin: P = [[3/2, 1/2], [1/2, 1]] as above (AᵀP + PA = -I).
+# P⁻¹ = (1/(3/2 - 1/4))·[[1, -1/2], [-1/2, 3/2]] = [[4/5, -2/5], [-2/5, 6/5]].
+# level c = 1/10 in the box [-1, 1]²: c·(P⁻¹)₁₁ = 2/25 ≤ 1, c·(P⁻¹)₂₂ = 3/25 ≤ 1.
+REGION = [{"name": "box", "bounds": [["th", "-1", "1"], ["w", "-1", "1"]]}]
+
+
+P_PEND = [["3/2", "1/2"], ["1/2", "1"]]
+
+
+def interval(level: str = "1/10", cover: Any = None) -> Doc:
+    sys = lyapunov_system(["th", "w"], ["w", "-sin(th) - w"], regions=REGION)
+    return lyapunov_document(sys, "interval_lyapunov", {"P": P_PEND, "level": level, "region": "box",
+                                               "cover": hand_cover() if cover is None else cover},
+                    {"P": P_PEND, "level": level, "region": "box"})
+
+
+def hand_cover() -> Any:
+    """[-1, 1]² split twice each way (16 boxes of side 1/2). The 4 touching the origin are linear: they
+    contain x* (at a corner) and cos th ≥ cos(1/2) there, so JᵀP + PJ = -I + (1 - cos th)[[1, 1], [1, 0]]
+    ≺ 0. The 12 others are outside: V = (3/2)(th + w/3)² + (5/6)w², e.g. on [1/2, 1] × [-1/2, 0],
+    th + w/3 ≥ 1/3 so V ≥ 1/6 > 1/10; on [-1/2, 0] × [1/2, 1], V ≥ (5/6)/4 > 1/10."""
+    def quadrant(inner_th: int, inner_w: int) -> Any:  # the index (1 or 2) of the half next to 0
+        rows = ["outside", "outside"]
+        rows[inner_w - 1] = "linear"
+        inner = [1, *rows]
+        outer = [1, "outside", "outside"]
+        return [0, inner, outer] if inner_th == 1 else [0, outer, inner]
+    return [0, [1, quadrant(2, 2), quadrant(2, 1)], [1, quadrant(1, 2), quadrant(1, 1)]]
+
+
+def singular_system(states: list[str], fast: list[str], dynamics: list[str],
+                    equilibria: list[Doc] | None = None, parameters: list[list[str]] | None = None) -> Doc:
+    return {"name": "s", "parameters": parameters or [], "states": states, "inputs": [], "outputs": [],
+            "dynamics": [[x, f] for x, f in zip(states, dynamics, strict=True)], "fast": fast,
+            "perturbation": "eps" if fast else None, "equilibria": equilibria or [], "feedback": [],
+            "regions": []}
+
+
+def failing_obligation(doc: Doc, verdict: str = "rejected") -> tuple[str, str]:
+    """The first obligation of the first certificate that is not verified, as (name, detail); the
+    certificate's verdict and that obligation's are ``verdict``."""
+    c = _verify(doc).certificates[0]
+    obs = {o.name: (o.verdict, o.detail) for o in c.obligations}
+    bad = [(name, detail) for name, (v, detail) in obs.items() if v != "verified"]
+    assert c.verdict == verdict and bad and obs[bad[0][0]][0] == verdict, obs
+    return bad[0]
+
+
+def obligation(doc: Doc, name: str) -> tuple[str, str]:
+    """The verdict and detail of one obligation, and the certificate is not verified unless it is."""
+    c = _verify(doc).certificates[0]
+    o = next(o for o in c.obligations if o.name == name)
+    assert o.verdict == "verified" or c.verdict != "verified"
+    return o.verdict, o.detail
+
+
+def kalman_system(name: str, dynamics: list[list[str]], states: list[str], inputs: list[str],
+           parameters: list[list[str]] | None = None, equilibria: list[Doc] | None = None) -> Doc:
+    return {"name": name, "parameters": parameters or [], "states": states, "inputs": inputs, "outputs": [],
+            "dynamics": dynamics, "fast": [], "perturbation": None, "equilibria": equilibria or [],
+            "feedback": [], "regions": []}
+
+
+def kalman(a: list[list[Any]], b: list[list[Any]], rows: list[int], cols: list[int], n: int,
+           equilibrium: str | None = None, null: list[list[str]] | None = None,
+           modes: list[Doc] | None = None) -> Doc:
+    obligations: list[Doc] = [
+        {"name": "equilibrium", "method": "exact", "hint": {}},
+        {"name": "linearization", "method": "exact", "hint": {}},
+        {"name": "rank_lower_bound", "method": "exact", "hint": {"rows": rows, "cols": cols}}]
+    if null is not None:
+        obligations.append({"name": "rank_upper_bound", "method": "exact",
+                            "hint": {"left_null_vectors": null}})
+    if modes is not None:
+        obligations.append({"name": "uncontrollable_modes", "method": "exact", "hint": {"modes": modes}})
+    theorem = "Kalman rank condition" + (" for the linearization at an equilibrium" if equilibrium else "")
+    return {"id": f"kalman@{equilibrium}" if equilibrium else "kalman", "kind": "kalman", "name": None,
+            "theorem": {"name": theorem, "citation": "Kalman, Ho, Narendra 1963"},
+            "instantiation": {"equilibrium": equilibrium, "A": a, "B": b},
+            "claims": {"n": n, "rank": len(rows), "controllable": len(rows) == n,
+                       "uncontrollable_modes": [m["eigenvalue"] for m in modes or []],
+                       "modes_complete": len(modes or []) == n - len(rows)},
+            "obligations": obligations}
+
+
+def kalman_document(sys: Doc, *certs: Doc) -> Doc:
+    return {"format": "certify-certificate", "version": 2, "source": None, "system_hash": _system_hash(sys),
+            "system": sys, "certificates": list(certs)}
+
+
+KALMAN_ORIGIN = {"name": "origin", "state": [["q", "0"], ["v", "0"]], "input": [["u", "0"]]}
+
+
+def double_integrator() -> Doc:
+    sys = kalman_system("double_integrator", [["q", "v"], ["v", "u"]], ["q", "v"], ["u"],
+                        equilibria=[KALMAN_ORIGIN])
+    return kalman_document(sys, kalman([["0", "1"], ["0", "0"]], [["0"], ["1"]], [0, 1], [0, 1], 2))
+
+
+def ex211() -> Doc:
+    sys = kalman_system("ex211", [["x1", "x1 + u"], ["x2", "2*x2"]], ["x1", "x2"], ["u"])
+    return kalman_document(sys, kalman([["1", "0"], ["0", "2"]], [["1"], ["0"]], [0], [0], 2,
+                                       null=[["0", "1"]],
+                                       modes=[{"eigenvalue": "2", "left_eigenvector": ["0", "1"]}]))
+
+
+def kalman_pendulum() -> Doc:
+    up = {"name": "up", "state": [["th", "pi"], ["w", "0"]], "input": [["u", "0"]]}
+    sys = kalman_system("pendulum", [["th", "w"], ["w", "-(g/l)*sin(th) + u"]], ["th", "w"], ["u"],
+                        [["g", "981/100"], ["l", "1"]], [up])
+    return kalman_document(sys, kalman([["0", "1"], ["981/100", "0"]], [["0"], ["1"]], [0, 1], [0, 1], 2,
+                                       "up"))
+
+
+SQRT2 = ["1414213562/1000000000", "1414213563/1000000000"]
+
+
+def irrational(k: str = "sqrt(2)", entry: Any = SQRT2) -> Doc:
+    sys = kalman_system("irrational", [["q", "v"], ["v", "k*u"]], ["q", "v"], ["u"], [["k", k]])
+    return kalman_document(sys, kalman([["0", "1"], ["0", "0"]], [["0"], [entry]], [0, 1], [0, 1], 2))
 
 
 # ---------------------------------------------------------------- sliding modes (seed 002 §4)

@@ -13,17 +13,16 @@ import math
 import subprocess
 import sys
 from fractions import Fraction
-from pathlib import Path
 from typing import Any
 
 import pytest
+from helpers import PROOFS as PROOF_DIR
+from helpers import ROOT
 
 import certify
 from certify.results import INTERVAL_CLAIMS, CertificateResult, Interval, claim_value
 
-ROOT = Path(__file__).resolve().parents[1]
-PROOFS = sorted((ROOT / "proofs").glob("*.cert.json")) + sorted((ROOT / "proofs" / "expected_failures")
-                                                                .glob("*.cert.json"))
+PROOFS = sorted(PROOF_DIR.glob("*.cert.json")) + sorted((PROOF_DIR / "expected_failures").glob("*.cert.json"))
 HEAVY = ("numpy", "scipy", "sympy", "cvxpy", "matplotlib", "jinja2")
 PUBLIC = {"load", "check", "write", "__version__", "CheckResult", "CertificateResult", "Interval"}
 

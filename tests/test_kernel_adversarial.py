@@ -19,25 +19,25 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-from test_kernel_kalman import kalman
-from test_kernel_kalman import system as kalman_system
-from test_kernel_lyapunov import (
+from helpers import (
     assert_not_verified,
     assert_rejected,
     assert_verified,
     diag,
-    document,
     failing,
     inst,
     interval,
+    kalman,
+    kalman_system,
     lasalle,
     lmi,
-    pendulum,
     roa,
     sos,
-    system,
     tamper,
 )
+from helpers import lyapunov_document as document
+from helpers import lyapunov_pendulum as pendulum
+from helpers import lyapunov_system as system
 
 from certify.kernel import evaluate, parse_expression, system_hash, verify, verify_document
 from certify.kernel import numbers as nb

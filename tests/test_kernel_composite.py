@@ -13,9 +13,18 @@ from typing import Any
 import numpy as np
 import pytest
 from flint import fmpq
-from test_cli import ROOT, run
-from test_kernel_lyapunov import assert_not_verified, assert_rejected, assert_verified, inst, tamper
-from test_kernel_singular import system
+from helpers import (
+    ROOT,
+    assert_not_verified,
+    assert_rejected,
+    assert_verified,
+    claims,
+    inst,
+    obligation,
+    run,
+    tamper,
+)
+from helpers import singular_system as system
 
 from certify.kernel import Undecidable, composite, verify_document
 from certify.kernel.evaluate import evaluate
@@ -45,18 +54,6 @@ def document(sys: Doc, equilibrium: str, blocks: Doc, constants: dict[str, str],
 
 def boxed(sys: Doc, bounds: list[list[str]]) -> Doc:
     return {**sys, "regions": [{"name": "box", "bounds": bounds}]}
-
-
-def claims(doc: Doc) -> Doc:
-    return doc["certificates"][0]["claims"]  # type: ignore[no-any-return]
-
-
-def obligation(doc: Doc, name: str) -> tuple[str, str]:
-    """The verdict and detail of one obligation, and the certificate is not verified unless it is."""
-    c = verify_document(doc).certificates[0]
-    o = next(o for o in c.obligations if o.name == name)
-    assert o.verdict == "verified" or c.verdict != "verified"
-    return o.verdict, o.detail
 
 
 def adaptive(doc: Doc, label: str, box: list[tuple[Any, Any]], depth: int = 0) -> Any:

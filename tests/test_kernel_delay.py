@@ -8,7 +8,7 @@ from fractions import Fraction
 from typing import Any
 
 from flint import fmpq, fmpq_mat
-from test_kernel_lyapunov import inst, tamper
+from helpers import failing_obligation, inst, tamper
 
 from certify.kernel import system_hash, verify_document
 from certify.kernel.delay import crossing_polynomial, quasi_polynomial
@@ -43,20 +43,11 @@ def document(sys: Doc, a: list[list[str]], b: list[list[str]], k: list[list[str]
             "system": sys, "certificates": [cert]}
 
 
-
-
 def verdicts(doc: Doc) -> tuple[str, dict[str, tuple[str, str]], str]:
     v = verify_document(doc)
     assert v.error is None, v.error
     c = v.certificates[0]
     return c.verdict, {o.name: (o.verdict, o.detail) for o in c.obligations}, c.statement
-
-
-def failing(doc: Doc) -> tuple[str, str]:
-    overall, obs, _ = verdicts(doc)
-    bad = [(name, detail) for name, (v, detail) in obs.items() if v != "verified"]
-    assert overall == "rejected" and bad and obs[bad[0][0]][0] == "rejected", obs
-    return bad[0]
 
 
 def bracket(t: float, lo: float, hi: float) -> list[str]:
@@ -80,9 +71,9 @@ def test_scalar_loop_margin_matches_the_closed_form() -> None:
     overall, obs, _ = verdicts(scalar(bracket(SCALAR_STAR, -1e-12, 1e-12)))
     assert overall == "verified", obs
     # … and a bracket just beside it, excluding the closed form, is rejected
-    name, detail = failing(scalar(bracket(SCALAR_STAR, 2e-12, 4e-12)))
+    name, detail = failing_obligation(scalar(bracket(SCALAR_STAR, 2e-12, 4e-12)))
     assert name == "delay_margin" and "outside the claimed" in detail
-    name, _ = failing(scalar(bracket(SCALAR_STAR, -4e-12, -2e-12)))
+    name, _ = failing_obligation(scalar(bracket(SCALAR_STAR, -4e-12, -2e-12)))
     assert name == "delay_margin"
 
 
@@ -94,27 +85,27 @@ def test_polynomials_by_hand() -> None:
 
 def test_tampered_crossings_rejected() -> None:
     margin = ["6045/10000", "6047/10000"]
-    name, detail = failing(scalar(margin, [["4", "5"]]))
+    name, detail = failing_obligation(scalar(margin, [["4", "5"]]))
     assert name == "crossings" and "holds 0 roots" in detail
-    name, detail = failing(scalar(margin, [["2", "4"], ["4", "5"]]))
+    name, detail = failing_obligation(scalar(margin, [["2", "4"], ["4", "5"]]))
     assert name == "crossings" and "crossings[1]" in detail
-    name, detail = failing(scalar(margin, []))
+    name, detail = failing_obligation(scalar(margin, []))
     assert name == "crossings" and "1 positive root(s), but 0" in detail
-    name, detail = failing(scalar(margin, [["1", "4"], ["2", "3"]]))
+    name, detail = failing_obligation(scalar(margin, [["1", "4"], ["2", "3"]]))
     assert name == "crossings" and "begins before" in detail
     assert verdicts(scalar(margin, [["0", "100"]]))[0] == "verified"  # any isolating interval will do
 
 
 def test_tampered_margins_rejected() -> None:
-    name, _ = failing(scalar(["1/2", "6/10"]))
+    name, _ = failing_obligation(scalar(["1/2", "6/10"]))
     assert name == "delay_margin"
-    name, detail = failing(scalar(None))  # +∞ with a crossing
+    name, detail = failing_obligation(scalar(None))  # +∞ with a crossing
     assert name == "delay_margin" and "exactly when there is no crossing" in detail
     doc = tamper(scalar(["6045/10000", "6047/10000"]),
                  lambda d: d["certificates"][0]["claims"].update(delay_margin="inf"))
-    assert failing(doc)[0] == "claims"
+    assert failing_obligation(doc)[0] == "claims"
     doc = tamper(scalar(["6045/10000", "6047/10000"]), lambda d: inst(d).update(K=[["-3"]]))
-    name, detail = failing(doc)
+    name, detail = failing_obligation(doc)
     assert name == "linearization" and "K[0][0] = -2" in detail
 
 
@@ -124,7 +115,7 @@ def test_delay_independent_stability() -> None:
     overall, obs, statement = verdicts(document(sys, [["-2"]], [["1"]], [["-1"]], [], None))
     assert overall == "verified", obs
     assert "every delay T ≥ 0" in statement
-    name, detail = failing(document(sys, [["-2"]], [["1"]], [["-1"]], [], ["1", "2"]))
+    name, detail = failing_obligation(document(sys, [["-2"]], [["1"]], [["-1"]], [], ["1", "2"]))
     assert name == "delay_margin"
 
 
@@ -147,19 +138,19 @@ def test_second_order_margin_matches_the_closed_form() -> None:
 def test_unstable_without_delay_and_schema() -> None:
     # u = −x/2: p + q = s − 1/2 is not Hurwitz
     sys = system(["x"], ["x + u"], "-x/2")
-    name, detail = failing(document(sys, [["1"]], [["1"]], [["-1/2"]], [], None))
+    name, detail = failing_obligation(document(sys, [["1"]], [["1"]], [["-1/2"]], [], None))
     assert name == "stable_without_delay" and "not stable without delay" in detail
     two = system(["x"], ["x + u + v"], "-2*x", inputs=("u", "v"))
-    assert failing(document(two, [["1"]], [["1", "1"]], [["-2"]], [], None))[0] == "schema"
+    assert failing_obligation(document(two, [["1"]], [["1", "1"]], [["-2"]], [], None))[0] == "schema"
     bad = tamper(scalar(["6045/10000", "6047/10000"]), lambda d: inst(d).update(crossings=[["3", "2"]]))
-    assert failing(bad)[0] == "schema"
+    assert failing_obligation(bad)[0] == "schema"
     # an equilibrium away from the origin, with the law's value u* = k(x*) checked
     eq = [{"name": "one", "state": [["x", "1"]], "input": [["u", "-1"]]}]
     moved = system(["x"], ["x + u"], "1 - 2*x", equilibria=eq)
     doc = document(moved, [["1"]], [["1"]], [["-2"]], [["2", "4"]], ["6045/10000", "6047/10000"], "one")
     assert verdicts(doc)[0] == "verified"
     wrong = tamper(doc, lambda d: d["system"]["feedback"][0].__setitem__(1, "2 - 2*x"))
-    name, detail = failing(wrong)
+    name, detail = failing_obligation(wrong)
     assert name == "equilibrium" and "k(x*) − u*" in detail
 
 
@@ -168,5 +159,5 @@ def test_refused_on_a_singularly_perturbed_system() -> None:
                perturbation="eps")
     doc = document(sys, [["1", "0"], ["0", "-1"]], [["1"], ["0"]], [["-2", "0"]], [["2", "4"]],
                    ["6045/10000", "6047/10000"])
-    name, detail = failing(doc)
+    name, detail = failing_obligation(doc)
     assert name == "schema" and "singularly perturbed" in detail

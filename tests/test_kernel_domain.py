@@ -17,7 +17,7 @@ from typing import Any
 
 import pytest
 from flint import arb, fmpq
-from test_kernel_lyapunov import tamper
+from helpers import tamper
 
 from certify.kernel import domain, sliding
 from certify.kernel.errors import DomainError, Undecidable

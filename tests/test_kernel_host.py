@@ -16,14 +16,11 @@ import itertools
 import json
 from collections.abc import Callable
 from fractions import Fraction
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
-from test_host import CLAIMS, generated_document, pair
-from test_kernel_composite import obligation
-from test_kernel_lyapunov import assert_rejected, tamper
+from helpers import CLAIMS, PROOFS, assert_rejected, inst, obligation, pair, tamper
 
 from certify.kernel import host, verify_document
 from certify.kernel.errors import Undecidable
@@ -36,17 +33,6 @@ Box = list[tuple[Fraction, Fraction]]
 #: D_j of docs/formats.md (the least common denominator of the powers of |z_j| in the system, I and u0):
 #: host_r1 has √|z| (2); host_r2 has |z1|^(4/3) (3) and only integer powers of |z2| (1).
 POWERS = {"host_r1": (2,), "host_r2": (3, 1)}
-PROOFS = Path(__file__).resolve().parents[1] / "proofs"
-
-
-@pytest.fixture(scope="module")
-def r1() -> Doc:
-    return generated_document("host_r1")
-
-
-@pytest.fixture(scope="module")
-def r2() -> Doc:
-    return generated_document("host_r2")
 
 
 @pytest.fixture(scope="module")
@@ -56,14 +42,10 @@ def r1_proof() -> Doc:
 
 
 @pytest.fixture(scope="module")
-def r2_stub(r2) -> Doc:
+def r2_stub(host_r2) -> Doc:
     """host_r2 with one leaf per face: the spheres are left undecided (fast) where the obligation under test
     comes before them."""
-    return tamper(r2, lambda d: inst(d).update(z_covers=["bounds"] * 8, zxi_covers=["bounds"] * 16))
-
-
-def inst(doc: Doc) -> Doc:
-    return doc["certificates"][0]["instantiation"]  # type: ignore[no-any-return]
+    return tamper(host_r2, lambda d: inst(d).update(z_covers=["bounds"] * 8, zxi_covers=["bounds"] * 16))
 
 
 def text(x: float | Fraction) -> str:
@@ -166,8 +148,8 @@ def test_weights_of_the_wrong_length_are_a_schema_error(r2_stub):
     (lambda d: inst(d)["gains"].update(kI="3"), "ż_r ≡ k_P·u0 + k_I·ξ fails"),
     (lambda d: inst(d).update(root="1/2"), "ξ̇ ≡ −k_I·∂_rV1"),  # V1 = |z|^(3/2): ∂V1 ≠ sign(z)
 ])
-def test_r1_gains_or_root_not_those_of_the_loop_break_the_structure(r1, change, words: str):
-    assert_rejected(tamper(r1, change), "structure", words)
+def test_r1_gains_or_root_not_those_of_the_loop_break_the_structure(host_r1, change, words: str):
+    assert_rejected(tamper(host_r1, change), "structure", words)
 
 
 @pytest.mark.parametrize(("key", "old", "new", "words"), [
@@ -191,8 +173,8 @@ def test_r2_an_inner_or_u0_coefficient_changed_breaks_the_structure(r2_stub, key
     (both(lambda d: inst(d).update(u0="-abs(z)*sign(z)"), dynamics(z="kP*(-abs(z)*sign(z)) + kI*xi")),
      "u0 has degree 1"),
 ])
-def test_r1_a_consistent_loop_of_the_wrong_degree_is_rejected_at_homogeneity(r1, change, words: str):
-    assert_rejected(tamper(r1, change), "homogeneity", words)
+def test_r1_a_consistent_loop_of_the_wrong_degree_is_rejected_at_homogeneity(host_r1, change, words: str):
+    assert_rejected(tamper(host_r1, change), "homogeneity", words)
 
 
 def r2_inner(inner: str, d2_inner: str) -> Callable[[Doc], None]:
@@ -241,31 +223,31 @@ def test_r2_a_c1_signed_term_passes_smooth(r2_stub):
     ({"Z2": Fraction(9, 10)}, "u0² ≤ Z2·V1 at σ = (1,), |z| = 1"),
     ({"Z1": Fraction(9, 10)}, "|z_r·∂_rV1| ≤ Z1·V1 at σ = (1,), |z| = 1"),
 ])
-def test_r1_z_sphere_constants_beyond_the_hand_values_are_rejected(r1, values: dict[str, Fraction],
+def test_r1_z_sphere_constants_beyond_the_hand_values_are_rejected(host_r1, values: dict[str, Fraction],
                                                                    words: str):
-    assert_rejected(tamper(r1, set_constants(**values)), "z_sphere", words, "fails")
+    assert_rejected(tamper(host_r1, set_constants(**values)), "z_sphere", words, "fails")
 
 
 @pytest.mark.parametrize(("values", "point", "words"), [
     ({"Zm": Fraction(54, 100)}, ([1.0], 1.0), "|z_r·ξ| ≤ Zm·V^(3/2)"),
     ({"Zxi": Fraction(21, 10)}, ([0.0], 1.0), "|(3/2)V^(1/2)ξ − A·z_r| ≤ Zξ·V"),
 ])
-def test_r1_zxi_sphere_constants_below_the_hand_values_are_rejected(r1, values, point, words: str):
-    assert_rejected(tamper(r1, both(set_constants(**values), pin("host_r1", *point))), "zxi_sphere", words,
-                    "fails")
+def test_r1_zxi_sphere_constants_below_the_hand_values_are_rejected(host_r1, values, point, words: str):
+    assert_rejected(tamper(host_r1, both(set_constants(**values), pin("host_r1", *point))), "zxi_sphere",
+                    words, "fails")
 
 
-def test_r2_c_above_the_value_at_a_sphere_point_is_rejected(r2):
+def test_r2_c_above_the_value_at_a_sphere_point_is_rejected(host_r2):
     # V̇1/V1^(1/2) = −2/3 at (1, −1) (test_host.py); c = 0.67 is provably too large on the face |z1| = 1.
-    changed = tamper(r2, both(set_constants(c=Fraction(67, 100)), pin("host_r2", [1.0, -1.0])))
+    changed = tamper(host_r2, both(set_constants(c=Fraction(67, 100)), pin("host_r2", [1.0, -1.0])))
     assert_rejected(changed, "z_sphere", "V̇1 ≤ −c·V1^(1/2) at σ = (1, -1), |z1| = 1", "fails")
 
 
 @pytest.mark.parametrize(("key", "z"), [("Z2", [0.2361, -1.0]), ("Z1", [0.3343, -1.0])])
-def test_r2_z_sphere_bounds_below_the_value_at_a_point_are_rejected(r2, key: str, z: list[float]):
+def test_r2_z_sphere_bounds_below_the_value_at_a_point_are_rejected(host_r2, key: str, z: list[float]):
     # The grid maxima of u0²/V1 (≈ 16.0036) and |z2·∂2V1|/V1 (≈ 1.2014) are near these points (with z ↦ −z).
     low = 0.99 * ratio(key, *z)
-    changed = tamper(r2, both(set_constants(**{key: low}), pin("host_r2", z)))
+    changed = tamper(host_r2, both(set_constants(**{key: low}), pin("host_r2", z)))
     assert_rejected(changed, "z_sphere", "σ = (1, -1), |z2| = 1", "fails")
 
 
@@ -294,41 +276,41 @@ def refined(faces: int) -> Callable[[Doc], None]:
     return change
 
 
-def test_r2_zm_below_the_value_at_a_point_is_rejected(r2):
+def test_r2_zm_below_the_value_at_a_point_is_rejected(host_r2):
     z, xi = [0.545, -1.0], 0.905  # near the grid maximum of |z2·ξ|/V^(3/2), ≈ 0.662 (with z, ξ ↦ −z, −ξ)
     # The faces before the pinned one (|z2| = 1, σ = (1, −1)): |z1| = 1 (ratio ≤ ≈ 0.544 on the grid) and
     # |z2| = 1, σ = (1, 1), refined so that they are decided.
     low = 0.99 * ratio("Zm", *z, xi)
-    changed = tamper(r2, both(set_constants(Zm=low), pin("host_r2", z, xi), refined(5)))
+    changed = tamper(host_r2, both(set_constants(Zm=low), pin("host_r2", z, xi), refined(5)))
     assert_rejected(changed, "zxi_sphere", "|z_r·ξ| ≤ Zm·V^(3/2) at σ = (1, -1), |z2| = 1", "fails")
 
 
-def test_r2_zxi_below_its_value_at_the_origin_of_z_is_rejected(r2):
+def test_r2_zxi_below_its_value_at_the_origin_of_z_is_rejected(host_r2):
     # At z = 0, ξ = 1: V = 1/2 and |(3/2)V^(1/2)ξ|/V = 3/√2 ≈ 2.1213; the z-faces before it (ratio ≤ ≈ 1.32
     # on the grid) refined.
     pinned_change = pin("host_r2", [0.0, 0.0], 1.0)
-    changed = tamper(r2, both(set_constants(Zxi=Fraction(21, 10)), pinned_change, refined(8)))
+    changed = tamper(host_r2, both(set_constants(Zxi=Fraction(21, 10)), pinned_change, refined(8)))
     assert_rejected(changed, "zxi_sphere", "|(3/2)V^(1/2)ξ − A·z_r| ≤ Zξ·V at σ = (1, 1), ξ = 1", "fails")
 
 
-def test_r1_covers_of_the_wrong_length_or_label_are_rejected_at_their_sphere(r1):
-    assert_rejected(tamper(r1, lambda d: inst(d).update(z_covers=["bounds"])), "z_sphere",
+def test_r1_covers_of_the_wrong_length_or_label_are_rejected_at_their_sphere(host_r1):
+    assert_rejected(tamper(host_r1, lambda d: inst(d).update(z_covers=["bounds"])), "z_sphere",
                     "expected 2 elements")
-    assert_rejected(tamper(r1, lambda d: inst(d).update(z_covers=["above", "bounds"])), "z_sphere",
+    assert_rejected(tamper(host_r1, lambda d: inst(d).update(z_covers=["above", "bounds"])), "z_sphere",
                     "unknown leaf label 'above'")
     # A z-face of r = 1 is a point (no coordinate to bisect).
-    assert_rejected(tamper(r1, lambda d: inst(d).update(z_covers=[[0, "bounds", "bounds"], "bounds"])),
+    assert_rejected(tamper(host_r1, lambda d: inst(d).update(z_covers=[[0, "bounds", "bounds"], "bounds"])),
                     "z_sphere", "[d, left, right] with 0 ≤ d < 0")
-    assert_rejected(tamper(r1, lambda d: inst(d).update(zxi_covers=inst(d)["zxi_covers"][:5])), "zxi_sphere",
-                    "expected 6 elements")
+    assert_rejected(tamper(host_r1, lambda d: inst(d).update(zxi_covers=inst(d)["zxi_covers"][:5])),
+                    "zxi_sphere", "expected 6 elements")
 
 
 @pytest.mark.parametrize("change", [
     lambda d: inst(d).update(chain=["w"]), lambda d: inst(d).update(integral="z"),
     lambda d: inst(d).update(chain=["z", "xi"]),
 ])
-def test_r1_a_chain_not_of_the_systems_states_is_a_schema_error(r1, change):
-    assert_rejected(tamper(r1, change), "schema", "expected distinct states of the system")
+def test_r1_a_chain_not_of_the_systems_states_is_a_schema_error(host_r1, change):
+    assert_rejected(tamper(host_r1, change), "schema", "expected distinct states of the system")
 
 
 # ---- constants and claims (r = 1: A ≤ (c/2)/(kP²Z2/(2kI) + kI·Z1) ≤ 1/3 with c ≤ 2, Z1, Z2 ≥ 1) ------------
@@ -341,15 +323,15 @@ def test_r1_a_chain_not_of_the_systems_states_is_a_schema_error(r1, change):
     ({"delta_star": Fraction(8, 100)}, "is above d/(2^(5/3)·Zξ)"),  # ≤ (2/3)^(5/3)/(2^(5/3)·3/√2) ≈ 0.0755
     ({"c": 0}, "must be positive"),
 ])
-def test_r1_constants_that_break_an_inequality_are_rejected(r1, values, words: str):
-    assert_rejected(tamper(r1, set_constants(**values)), "constants", words)
+def test_r1_constants_that_break_an_inequality_are_rejected(host_r1, values, words: str):
+    assert_rejected(tamper(host_r1, set_constants(**values)), "constants", words)
 
 
 @pytest.mark.parametrize("key", CLAIMS)
-def test_r1_each_claim_changed_is_rejected(r1, key: str):
+def test_r1_each_claim_changed_is_rejected(host_r1, key: str):
     def change(d: Doc) -> None:
         d["certificates"][0]["claims"][key] = "12345/1000"
-    assert_rejected(tamper(r1, change), "claims", f"claims.{key}: claimed 2469/200")
+    assert_rejected(tamper(host_r1, change), "claims", f"claims.{key}: claimed 2469/200")
 
 
 # ---- transcendental factors (issue 24.2) ------------------------------------------------------------------

@@ -11,9 +11,8 @@ CODE = """
 import sys
 sys.path.insert(0, {tests!r})
 import certify.kernel
-from test_kernel_kalman import double_integrator, ex211, irrational, pendulum
-from test_kernel_lyapunov import inertia, interval, lmi, roa, sos
-for build in (double_integrator, ex211, irrational, pendulum, inertia, interval, lmi, roa, sos):
+from helpers import double_integrator, ex211, inertia, interval, irrational, kalman_pendulum, lmi, roa, sos
+for build in (double_integrator, ex211, irrational, kalman_pendulum, inertia, interval, lmi, roa, sos):
     assert certify.kernel.verify_document(build()).verdict == "verified"
 heavy = {{"numpy", "scipy", "sympy", "cvxpy", "lark"}}
 print(sorted(m for m in sys.modules if m.split(".")[0] in heavy))

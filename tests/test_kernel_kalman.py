@@ -9,6 +9,8 @@ from collections.abc import Callable
 from typing import Any
 
 import pytest
+from helpers import SQRT2, double_integrator, ex211, failing, irrational
+from helpers import kalman_pendulum as pendulum
 
 from certify.kernel import (
     FormatError,
@@ -19,69 +21,6 @@ from certify.kernel import (
 )
 
 Doc = dict[str, Any]
-
-
-def system(name: str, dynamics: list[list[str]], states: list[str], inputs: list[str],
-           parameters: list[list[str]] | None = None, equilibria: list[Doc] | None = None) -> Doc:
-    return {"name": name, "parameters": parameters or [], "states": states, "inputs": inputs, "outputs": [],
-            "dynamics": dynamics, "fast": [], "perturbation": None, "equilibria": equilibria or [],
-            "feedback": [], "regions": []}
-
-
-def kalman(a: list[list[Any]], b: list[list[Any]], rows: list[int], cols: list[int], n: int,
-           equilibrium: str | None = None, null: list[list[str]] | None = None,
-           modes: list[Doc] | None = None) -> Doc:
-    obligations: list[Doc] = [
-        {"name": "equilibrium", "method": "exact", "hint": {}},
-        {"name": "linearization", "method": "exact", "hint": {}},
-        {"name": "rank_lower_bound", "method": "exact", "hint": {"rows": rows, "cols": cols}}]
-    if null is not None:
-        obligations.append({"name": "rank_upper_bound", "method": "exact",
-                            "hint": {"left_null_vectors": null}})
-    if modes is not None:
-        obligations.append({"name": "uncontrollable_modes", "method": "exact", "hint": {"modes": modes}})
-    theorem = "Kalman rank condition" + (" for the linearization at an equilibrium" if equilibrium else "")
-    return {"id": f"kalman@{equilibrium}" if equilibrium else "kalman", "kind": "kalman", "name": None,
-            "theorem": {"name": theorem, "citation": "Kalman, Ho, Narendra 1963"},
-            "instantiation": {"equilibrium": equilibrium, "A": a, "B": b},
-            "claims": {"n": n, "rank": len(rows), "controllable": len(rows) == n,
-                       "uncontrollable_modes": [m["eigenvalue"] for m in modes or []],
-                       "modes_complete": len(modes or []) == n - len(rows)},
-            "obligations": obligations}
-
-
-def document(sys: Doc, *certs: Doc) -> Doc:
-    return {"format": "certify-certificate", "version": 2, "source": None, "system_hash": system_hash(sys),
-            "system": sys, "certificates": list(certs)}
-
-
-ORIGIN = {"name": "origin", "state": [["q", "0"], ["v", "0"]], "input": [["u", "0"]]}
-
-
-def double_integrator() -> Doc:
-    sys = system("double_integrator", [["q", "v"], ["v", "u"]], ["q", "v"], ["u"], equilibria=[ORIGIN])
-    return document(sys, kalman([["0", "1"], ["0", "0"]], [["0"], ["1"]], [0, 1], [0, 1], 2))
-
-
-def ex211() -> Doc:
-    sys = system("ex211", [["x1", "x1 + u"], ["x2", "2*x2"]], ["x1", "x2"], ["u"])
-    return document(sys, kalman([["1", "0"], ["0", "2"]], [["1"], ["0"]], [0], [0], 2, null=[["0", "1"]],
-                                modes=[{"eigenvalue": "2", "left_eigenvector": ["0", "1"]}]))
-
-
-def pendulum() -> Doc:
-    up = {"name": "up", "state": [["th", "pi"], ["w", "0"]], "input": [["u", "0"]]}
-    sys = system("pendulum", [["th", "w"], ["w", "-(g/l)*sin(th) + u"]], ["th", "w"], ["u"],
-                 [["g", "981/100"], ["l", "1"]], [up])
-    return document(sys, kalman([["0", "1"], ["981/100", "0"]], [["0"], ["1"]], [0, 1], [0, 1], 2, "up"))
-
-
-SQRT2 = ["1414213562/1000000000", "1414213563/1000000000"]
-
-
-def irrational(k: str = "sqrt(2)", entry: Any = SQRT2) -> Doc:
-    sys = system("irrational", [["q", "v"], ["v", "k*u"]], ["q", "v"], ["u"], [["k", k]])
-    return document(sys, kalman([["0", "1"], ["0", "0"]], [["0"], [entry]], [0, 1], [0, 1], 2))
 
 
 def tamper(doc: Doc, change: Callable[[Doc], object], rehash: bool = True) -> Doc:
@@ -109,13 +48,6 @@ def at(equilibrium: str | None) -> Callable[[Doc], None]:
 
 def cert(doc: Doc) -> Doc:
     return doc["certificates"][0]  # type: ignore[no-any-return]
-
-
-def failing(doc: Doc) -> tuple[str, list[ObligationVerdict]]:
-    verdict = verify_document(doc)
-    assert verdict.error is None
-    c = verdict.certificates[0]
-    return c.verdict, [o for o in c.obligations if o.verdict != "verified"]
 
 
 def assert_rejected(doc: Doc, step: str, *words: str) -> None:

@@ -5,29 +5,21 @@ at the obligation that fails."""
 from __future__ import annotations
 
 import copy
-import json
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
 import sympy
+from helpers import SYSTEMS, document
 
-from certify.document import build_document
 from certify.dsl import load, parse
 from certify.generators import relative_degree
 from certify.kernel.verify import verify_document
 
-SYSTEMS = Path(__file__).resolve().parent.parent / "systems"
-
-
-def _document(system: Any, cert: dict[str, Any]) -> dict[str, Any]:
-    return json.loads(json.dumps(build_document(system.canonical(), [cert])))
-
 
 def _generated(system: Any) -> dict[str, Any]:
     request = next(r for r in system.certificates if r.kind == "relative_degree")
-    return _document(system, relative_degree.generate(system, request).certificate)
+    return document(system, relative_degree.generate(system, request).certificate)
 
 
 @pytest.fixture(scope="module")
@@ -133,4 +125,4 @@ def test_a_system_not_affine_in_its_input_is_rejected():
     system = parse(text, "s.sys")
     cert = relative_degree.generate(system, system.certificates[0]).certificate
     cert["instantiation"]["relative_degree"] = cert["claims"]["relative_degree"] = [1]
-    _rejected_at(_document(system, cert), "control_affine", "∂²f_1/∂u_1∂u_1 ≡ 0 fails")
+    _rejected_at(document(system, cert), "control_affine", "∂²f_1/∂u_1∂u_1 ≡ 0 fails")

@@ -6,17 +6,15 @@ tampered certificates rejected at the obligation that fails."""
 from __future__ import annotations
 
 import copy
-import json
 import math
 from fractions import Fraction
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
 import sympy
+from helpers import SYSTEMS, document
 
-from certify.document import build_document
 from certify.dsl import load, parse
 from certify.errors import InputError
 from certify.generators import linearizing_law, validate
@@ -25,17 +23,12 @@ from certify.kernel import linearization
 from certify.kernel import schema as sc
 from certify.kernel.verify import verify_document
 
-SYSTEMS = Path(__file__).resolve().parent.parent / "systems"
 G0 = 9813 / 1000
-
-
-def _document(system: Any, cert: dict[str, Any]) -> dict[str, Any]:
-    return json.loads(json.dumps(build_document(system.canonical(), [cert])))
 
 
 def _generated(system: Any) -> dict[str, Any]:
     request = next(r for r in system.certificates if r.kind == "linearizing_law")
-    return _document(system, linearizing_law.generate(system, request).certificate)
+    return document(system, linearizing_law.generate(system, request).certificate)
 
 
 def _verdict(doc: dict[str, Any]) -> Any:
@@ -458,7 +451,7 @@ equilibrium e: q = 1, w = 0, u = {-1 if "1/q" in rhs else 0}
                               "equilibrium": "e", "designs": []},
             "claims": {"relative_degree": [2], "decay_rates": {}},
             "obligations": [{"name": o, "method": "exact", "hint": {}} for o in linearization.ORDER]}
-    c = _verdict(_document(system, cert))  # the equilibrium of a system defined nowhere is not checked either
+    c = _verdict(document(system, cert))  # the equilibrium of a system defined nowhere is not checked either
     rank = next(o for o in c.obligations if o.name == "rank_at_point")
     assert (c.verdict, rank.verdict) == (verdict, verdict) and "denominator" in rank.detail, rank.detail
 

@@ -3,15 +3,35 @@ and each tampering rejected (or left inconclusive, never verified) at the obliga
 
 from __future__ import annotations
 
-import copy
 import re
 from collections.abc import Callable
 from typing import Any
 
 import pytest
 from flint import fmpq, fmpq_mat
+from helpers import (
+    P_LMI,
+    TRIG,
+    V_PEND,
+    assert_not_verified,
+    assert_rejected,
+    assert_verified,
+    diag,
+    hand_cover,
+    inertia,
+    inst,
+    interval,
+    lasalle,
+    lmi,
+    roa,
+    sos,
+    tamper,
+)
+from helpers import lyapunov_document as document
+from helpers import lyapunov_pendulum as pendulum
+from helpers import lyapunov_system as system
 
-from certify.kernel import Undecidable, system_hash, verify_document
+from certify.kernel import Undecidable, verify_document
 from certify.kernel.algebra import Algebra
 from certify.kernel.closedloop import closed_loop
 from certify.kernel.expr import parse_expression
@@ -21,97 +41,10 @@ from certify.kernel.obligations import Outcome
 from certify.kernel.schema import read_system
 
 Doc = dict[str, Any]
-IDENTITY = ["equilibrium", "V_form", "S_positive_definite", "derivative_identity", "D_definite"]
-OBLIGATIONS = {
-    "lyapunov_lmi": ["equilibrium", "linearization", "P_positive_definite", "lyapunov_decrease"],
-    "sos_lyapunov": ["equilibrium", "polynomial", "V_positive", "V_decreasing"],
-    "region_of_attraction": ["equilibrium", "polynomial", "V_positive", "multiplier_sos", "level_decrease"],
-    "lyapunov_identity": IDENTITY,
-    "lasalle": IDENTITY + ["invariance"],
-    "interval_lyapunov": ["equilibrium", "P_positive_definite", "level_in_region", "cover"],
-}
-THEOREMS = {"lyapunov_lmi": "Lyapunov theorem for linear systems",
-            "sos_lyapunov": "Lyapunov direct method (global)",
-            "region_of_attraction": "Lyapunov sublevel-set estimate of the region of attraction",
-            "lyapunov_identity": "Lyapunov direct method (exact identity)",
-            "lasalle": "LaSalle invariance principle",
-            "interval_lyapunov": "Lyapunov sublevel-set estimate of the region of attraction"}
-
-
-def system(states: list[str], dynamics: list[str], inputs: tuple[str, ...] = (),
-           feedback: tuple[str, ...] = (), parameters: list[list[str]] | None = None,
-           equilibria: list[Doc] | None = None, regions: list[Doc] | None = None) -> Doc:
-    return {"name": "s", "parameters": parameters or [], "states": states, "inputs": list(inputs),
-            "outputs": [], "dynamics": [[x, f] for x, f in zip(states, dynamics, strict=True)],
-            "fast": [], "perturbation": None, "equilibria": equilibria or [], "regions": regions or [],
-            "feedback": [[u, k] for u, k in zip(inputs, feedback, strict=True)]}
-
-
-def document(sys: Doc, kind: str, inst: Doc, claims: Doc, equilibrium: str | None = None) -> Doc:
-    cert = {"id": kind + (f"@{equilibrium}" if equilibrium else ""), "kind": kind, "name": None,
-            "theorem": {"name": THEOREMS[kind], "citation": "Khalil 2002"},
-            "instantiation": {"equilibrium": equilibrium, **inst}, "claims": claims,
-            "obligations": [{"name": o, "method": "exact", "hint": {}} for o in OBLIGATIONS[kind]]}
-    return {"format": "certify-certificate", "version": 2, "source": None, "system_hash": system_hash(sys),
-            "system": sys, "certificates": [cert]}
-
-
-def tamper(doc: Doc, change: Callable[[Doc], object]) -> Doc:
-    """``doc`` changed; the attacker rehashes the system and keeps the id consistent with the
-    equilibrium (so that the obligation under test, not the schema, decides)."""
-    out = copy.deepcopy(doc)
-    change(out)
-    out["system_hash"] = system_hash(out["system"])
-    for c in out["certificates"]:
-        eq = c["instantiation"].get("equilibrium")
-        c["id"] = c["kind"] + (f"@{eq}" if eq else "") + (f":{c['name']}" if c.get("name") else "")
-    return out
-
-
-def inst(doc: Doc) -> Doc:
-    return doc["certificates"][0]["instantiation"]  # type: ignore[no-any-return]
-
-
-def failing(doc: Doc) -> tuple[str, list[Any]]:
-    verdict = verify_document(doc)
-    assert verdict.error is None, verdict.error
-    c = verdict.certificates[0]
-    return c.verdict, [o for o in c.obligations if o.verdict != "verified"]
-
-
-def assert_verified(doc: Doc) -> None:
-    verdict = verify_document(doc)
-    assert verdict.verdict == "verified", verdict.to_dict()
-    assert [o.name for o in verdict.certificates[0].obligations][-1] == "claims"
-
-
-def assert_rejected(doc: Doc, step: str, *words: str) -> None:
-    verdict, bad = failing(doc)
-    assert verdict == "rejected", [o.detail for o in bad]
-    first = next(o for o in bad if o.verdict == "rejected")
-    assert first.name == re.split("[.:]", step)[0] and first.detail.startswith(step), first.detail
-    for w in words:
-        assert w in first.detail, first.detail
-
-
-def assert_not_verified(doc: Doc, step: str) -> str:
-    verdict, bad = failing(doc)
-    assert verdict in ("rejected", "inconclusive") and bad[0].name == step, [o.detail for o in bad]
-    return verdict
 
 
 # ---- lyapunov_lmi: der x = v; der v = u; feedback u = -2x - 3v, so A = [[0, 1], [-2, -3]] -------------
-# P = [[5/4, 1/4], [1/4, 1/4]]: PA = [[-1/2, 1/2], [-1/2, -1/2]], AᵀP + PA = -I. P's pivots 5/4, 1/5.
-# α = 1/10: -(AᵀP + PA + 2αP) = I - P/5 = [[3/4, -1/20], [-1/20, 19/20]], pivots 3/4, 19/20 - 1/300 > 0.
-# α = 1/2: I - P = [[-1/4, -1/4], [-1/4, 3/4]], pivot 0 is -1/4: rejected. (λmax P = (3 + √5)/4.)
-P_LMI = [["5/4", "1/4"], ["1/4", "1/4"]]
-
-
-def lmi(alpha: str = "0", a: list[list[str]] | None = None, feedback: str = "-2*x - 3*v") -> Doc:
-    sys = system(["x", "v"], ["v", "u"], ("u",), (feedback,))
-    a = a or [["0", "1"], ["-2", "-3"]]
-    return document(sys, "lyapunov_lmi", {"A": a, "P": P_LMI, "decay_rate": alpha},
-                    {"P": P_LMI, "decay_rate": alpha, "exponentially_stable": True})
+# The document written by hand, derived in its comments: helpers.lmi.
 
 
 def test_lmi_verified() -> None:
@@ -171,22 +104,7 @@ def test_lmi_interval_jacobian() -> None:
 
 
 # ---- sos_lyapunov: f = (-x + y - x³, -x - y - y³), V = x² + y² ------------------------------------------
-# V̇ = 2x(-x + y - x³) + 2y(-x - y - y³) = -2x² - 2y² - 2x⁴ - 2y⁴. ε = 1:
-# V - ‖x‖² = 0 = zᵀ0z over [x, y]; -V̇ - ‖x‖² = x² + y² + 2x⁴ + 2y⁴ = zᵀ diag(1, 1, 2, 0, 2) z over
-# [x, y, x², xy, y²].
-BASIS = [[1, 0], [0, 1], [2, 0], [1, 1], [0, 2]]
-
-
-def diag(*d: str) -> list[list[str]]:
-    return [[d[i] if i == j else "0" for j in range(len(d))] for i in range(len(d))]
-
-
-def sos(v: str = "x^2 + y^2", f: tuple[str, str] = ("-x + y - x^3", "-x - y - y^3")) -> Doc:
-    sys = system(["x", "y"], list(f))
-    return document(sys, "sos_lyapunov", {
-        "V": v, "epsilon": "1", "positivity": {"basis": [[1, 0], [0, 1]], "gram": diag("0", "0")},
-        "decrease": {"basis": BASIS, "gram": diag("1", "1", "2", "0", "2")}},
-        {"V": v, "degree": 2, "globally_asymptotically_stable": True})
+# The document written by hand, derived in its comments: helpers.sos.
 
 
 def test_sos_verified() -> None:
@@ -245,15 +163,7 @@ def test_sos_needs_the_origin() -> None:
 
 
 # ---- region_of_attraction: x' = -x + x³, V = x², ε = 1/10 ---------------------------------------------
-# V̇ = -2x² + 2x⁴; with σ = 2x² (basis [x], S = [[2]]): -V̇ - εx² - σ(c - x²) = (2 - ε - 2c)x² + 0·x⁴.
-# c = 1/2: Q = [[9/10]] over [x]. (σ constant cannot work: the x⁴ coefficient would be -2.) For c = 2 the
-# same Grams leave the residual (2 - 1/10 - 4)x² - 9/10 x² ≠ 0, and no Q ⪰ 0 exists: (2 - ε - 2c) < 0.
-def roa(level: str = "1/2", q: str = "9/10") -> Doc:
-    sys = system(["x"], ["-x + x^3"])
-    return document(sys, "region_of_attraction", {
-        "V": "x^2", "level": level, "epsilon": "1/10", "positivity": {"basis": [[1]], "gram": [["9/10"]]},
-        "multiplier": {"basis": [[1]], "gram": [["2"]]}, "decrease": {"basis": [[1]], "gram": [[q]]}},
-        {"V": "x^2", "level": level, "degree": 2})
+# The document written by hand, derived in its comments: helpers.roa.
 
 
 def test_roa() -> None:
@@ -268,23 +178,7 @@ def test_roa() -> None:
 
 
 # ---- lyapunov_identity: pendulum with a linearizing law ------------------------------------------------
-# der th = w; der w = -sin(th) + u; u = sin(th) - th - w: f_cl = (w, -th - w), A = [[0, 1], [-1, -1]].
-# AᵀP + PA = -I gives P = [[3/2, 1/2], [1/2, 1]]: PA = [[-1/2, 1], [-1, -1/2]], PA + (PA)ᵀ = -I.
-# V = (3/2)th² + th·w + w², V̇ = -(th² + w²): D = I over [th, w].
-V_PEND = "3/2*th^2 + th*w + w^2"
-
-
-TRIG = ["cos(th)", "sin(th)"]
-
-
-def pendulum(v: str = V_PEND, s: list[list[str]] | None = None, d: list[list[str]] | None = None,
-             cover: Any = "positive", atoms: list[str] | None = None) -> Doc:
-    sys = system(["th", "w"], ["w", "-sin(th) + u"], ("u",), ("sin(th) - th - w",))
-    s = s or [["3/2", "1/2"], ["1/2", "1"]]
-    return document(sys, "lyapunov_identity", {
-        "V": v, "V_form": s, "S_atoms": atoms or [], "S_cover": cover,
-        "decrease": {"states": ["th", "w"], "D": d or diag("1", "1")}},
-        {"V": v, "Vdot": "-(th^2 + w^2)", "method": "exact identity"})
+# The document written by hand, derived in its comments: helpers.lyapunov_pendulum.
 
 
 def test_identity_pendulum() -> None:
@@ -353,26 +247,7 @@ def test_identity_undecided_atoms_are_inconclusive() -> None:
 
 
 # ---- lasalle -----------------------------------------------------------------------------------------
-# double integrator with PD: q' = v, v' = u, u = -q - v. V = q²/2 + v²/2, V̇ = v(-q - v) + qv = -v².
-# w = [v], D = [[1]]; at v = 0, v' = -q: L = [[1]], K = [[1]] (L·v' = -q = -K·q).
-def lasalle(k: str = "1", l_: str = "1", feedback: str = "-q - v") -> Doc:
-    sys = system(["q", "v"], ["v", "u"], ("u",), (feedback,))
-    return document(sys, "lasalle", {
-        "V": "q^2/2 + v^2/2", "V_form": diag("1/2", "1/2"), "S_atoms": [], "S_cover": "positive",
-        "decrease": {"states": ["v"], "D": [["1"]]}, "invariance": {"L": [[l_]], "K": [[k]]}},
-        {"V": "q^2/2 + v^2/2", "Vdot": "-v^2", "method": "LaSalle"})
-
-
-# variable inertia: V = q²/2 + (2 + cos q)v²/2, S = diag(1/2, (2 + cos q)/2), and
-# v' = (-q - v + sin(q)v²/2)/(2 + cos q): V̇ = qv + (2 + cos q)v·v' - sin(q)v³/2 = qv - qv - v² = -v².
-# At v = 0, v' = -q/(2 + cos q): L = [[2 + cos q]], K = [[1]]. S_cover splits the atom cos q at 0.
-def inertia(l_: str = "2 + cos(q)", cover: Any = (0, "positive", "positive")) -> Doc:
-    sys = system(["q", "v"], ["v", "(-q - v + sin(q)*v^2/2)/(2 + cos(q))"])
-    return document(sys, "lasalle", {
-        "V": "q^2/2 + (2 + cos(q))*v^2/2", "V_form": [["1/2", "0"], ["0", "(2 + cos(q))/2"]],
-        "S_atoms": ["cos(q)"], "S_cover": list(cover) if isinstance(cover, tuple) else cover,
-        "decrease": {"states": ["v"], "D": [["1"]]}, "invariance": {"L": [[l_]], "K": [["1"]]}},
-        {"V": "q^2/2 + (2 + cos(q))*v^2/2", "Vdot": "-v^2", "method": "LaSalle"})
+# The documents written by hand, derived in their comments: helpers.lasalle and helpers.inertia.
 
 
 def test_lasalle() -> None:
@@ -403,32 +278,7 @@ def test_lasalle_denominators_must_not_vanish() -> None:
 
 
 # ---- interval_lyapunov: damped pendulum th' = w, w' = -sin th - w (no input) ---------------------------
-# A = [[0, 1], [-1, -1]] at the origin: P = [[3/2, 1/2], [1/2, 1]] as above (AᵀP + PA = -I).
-# P⁻¹ = (1/(3/2 - 1/4))·[[1, -1/2], [-1/2, 3/2]] = [[4/5, -2/5], [-2/5, 6/5]].
-# level c = 1/10 in the box [-1, 1]²: c·(P⁻¹)₁₁ = 2/25 ≤ 1, c·(P⁻¹)₂₂ = 3/25 ≤ 1.
-REGION = [{"name": "box", "bounds": [["th", "-1", "1"], ["w", "-1", "1"]]}]
-P_PEND = [["3/2", "1/2"], ["1/2", "1"]]
-
-
-def interval(level: str = "1/10", cover: Any = None) -> Doc:
-    sys = system(["th", "w"], ["w", "-sin(th) - w"], regions=REGION)
-    return document(sys, "interval_lyapunov", {"P": P_PEND, "level": level, "region": "box",
-                                               "cover": hand_cover() if cover is None else cover},
-                    {"P": P_PEND, "level": level, "region": "box"})
-
-
-def hand_cover() -> Any:
-    """[-1, 1]² split twice each way (16 boxes of side 1/2). The 4 touching the origin are linear: they
-    contain x* (at a corner) and cos th ≥ cos(1/2) there, so JᵀP + PJ = -I + (1 - cos th)[[1, 1], [1, 0]]
-    ≺ 0. The 12 others are outside: V = (3/2)(th + w/3)² + (5/6)w², e.g. on [1/2, 1] × [-1/2, 0],
-    th + w/3 ≥ 1/3 so V ≥ 1/6 > 1/10; on [-1/2, 0] × [1/2, 1], V ≥ (5/6)/4 > 1/10."""
-    def quadrant(inner_th: int, inner_w: int) -> Any:  # the index (1 or 2) of the half next to 0
-        rows = ["outside", "outside"]
-        rows[inner_w - 1] = "linear"
-        inner = [1, *rows]
-        outer = [1, "outside", "outside"]
-        return [0, inner, outer] if inner_th == 1 else [0, outer, inner]
-    return [0, [1, quadrant(2, 2), quadrant(2, 1)], [1, quadrant(1, 2), quadrant(1, 1)]]
+# The document and its cover written by hand, derived in their comments: helpers.interval, helpers.hand_cover.
 
 
 def adaptive_cover(doc: Doc, box: list[tuple[fmpq, fmpq]], depth: int = 0) -> Any:

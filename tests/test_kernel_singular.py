@@ -10,7 +10,8 @@ from typing import Any
 import numpy as np
 import pytest
 from flint import fmpq, fmpq_mat, fmpq_poly
-from test_kernel_lyapunov import inst, tamper
+from helpers import failing_obligation, inst, tamper
+from helpers import singular_system as system
 
 from certify.kernel import system_hash, verify_document
 from certify.kernel.roots import hurwitz_determinants, hurwitz_failure, interpolate, positive_part
@@ -18,14 +19,6 @@ from certify.kernel.singular import hurwitz_conditions
 
 Doc = dict[str, Any]
 ORDER = ["equilibrium", "linearization", "A22_invertible", "A22_hurwitz", "reduced_hurwitz", "eps_star"]
-
-
-def system(states: list[str], fast: list[str], dynamics: list[str], equilibria: list[Doc] | None = None,
-           parameters: list[list[str]] | None = None) -> Doc:
-    return {"name": "s", "parameters": parameters or [], "states": states, "inputs": [], "outputs": [],
-            "dynamics": [[x, f] for x, f in zip(states, dynamics, strict=True)], "fast": fast,
-            "perturbation": "eps" if fast else None, "equilibria": equilibria or [], "feedback": [],
-            "regions": []}
 
 
 def document(sys: Doc, blocks: dict[str, list[list[Any]]], bracket: tuple[str, str, str] | None,
@@ -41,21 +34,11 @@ def document(sys: Doc, blocks: dict[str, list[list[Any]]], bracket: tuple[str, s
             "system": sys, "certificates": [cert]}
 
 
-
-
 def verdicts(doc: Doc) -> tuple[str, dict[str, tuple[str, str]]]:
     v = verify_document(doc)
     assert v.error is None, v.error
     c = v.certificates[0]
     return c.verdict, {o.name: (o.verdict, o.detail) for o in c.obligations}
-
-
-def failing(doc: Doc, verdict: str = "rejected") -> tuple[str, str]:
-    """The only obligation that is not verified: (name, detail)."""
-    overall, obs = verdicts(doc)
-    bad = [(name, detail) for name, (v, detail) in obs.items() if v != "verified"]
-    assert overall == verdict and bad and all(obs[n][0] == verdict for n, _ in bad[:1]), obs
-    return bad[0]
 
 
 # Example 1 of seed 001 at the origin (x = u = 0), by hand: f = u + (1 + u⁴)x has ∂f/∂x = 1 + u⁴ = 1 and
@@ -104,17 +87,20 @@ def test_half_bracket_verified_and_tampered_brackets_rejected_at_eps_star() -> N
     assert v.verdict == "verified", [o.detail for o in v.obligations]
     assert "globally exponentially stable" in v.statement and "ε* ∈ [0.49, 0.51]" in v.statement
     # a above ε* = 1/2: Δ₁ = 1 − 2ε has its root in (0, a]
-    name, detail = failing(tamper(doc, lambda d: inst(d)["eps_star"].update(interval=["51/100", "52/100"])))
+    name, detail = failing_obligation(
+        tamper(doc, lambda d: inst(d)["eps_star"].update(interval=["51/100", "52/100"])))
     assert name == "eps_star" and "root(s) in (0, 51/100]" in detail
     # b below ε*: Δ₁(b) > 0 does not show instability
-    name, detail = failing(tamper(doc, lambda d: inst(d)["eps_star"].update(interval=["48/100", "49/100"])))
+    name, detail = failing_obligation(
+        tamper(doc, lambda d: inst(d)["eps_star"].update(interval=["48/100", "49/100"])))
     assert name == "eps_star" and "> 0 at ε = 49/100" in detail
     # a condition that does not exist (N = 2), or is not a condition's name
     for bad in ("Delta_3", "Delta_0", "D1"):
-        name, detail = failing(tamper(doc, lambda d, bad=bad: inst(d)["eps_star"].update(condition=bad)))
+        name, detail = failing_obligation(
+            tamper(doc, lambda d, bad=bad: inst(d)["eps_star"].update(condition=bad)))
         assert name == "eps_star" and "Delta_1 … Delta_2" in detail
     # claiming ε* = +∞
-    name, detail = failing(tamper(doc, lambda d: inst(d).update(eps_star=None)))
+    name, detail = failing_obligation(tamper(doc, lambda d: inst(d).update(eps_star=None)))
     assert name == "eps_star" and "(0, ∞)" in detail
 
 
@@ -129,7 +115,7 @@ def test_two_fast_states_golden_eps_star_and_numpy_second_method() -> None:
     assert np.linalg.eigvals(full_matrix(GOLDEN_BLOCKS, a)).real.max() < 0
     assert np.linalg.eigvals(full_matrix(GOLDEN_BLOCKS, b)).real.max() > 0
     # Δ₁ = ε(ε + 1) never fails: naming it is rejected
-    name, detail = failing(tamper(doc, lambda d: inst(d)["eps_star"].update(condition="Delta_1")))
+    name, detail = failing_obligation(tamper(doc, lambda d: inst(d)["eps_star"].update(condition="Delta_1")))
     assert name == "eps_star" and "Delta_1(ε) = ε + 1" in detail
     # the ε-free forms of the hand derivation
     j = fmpq_mat(3, 3, [-1, 1, 0, 0, 0, 1, -4, -1, -1])
@@ -146,7 +132,7 @@ def test_eps_star_infinite() -> None:
     for eps in (1e-6, 1.0, 1e6):
         assert np.linalg.eigvals(full_matrix(blocks, eps)).real.max() < 0
     # a finite bracket cannot name a failing condition
-    name, detail = failing(document(sys, blocks, ("1", "2", "Delta_1")))
+    name, detail = failing_obligation(document(sys, blocks, ("1", "2", "Delta_1")))
     assert name == "eps_star" and "> 0 at ε = 2" in detail
 
 
@@ -178,19 +164,19 @@ def test_singular_a22_and_unstable_reduced_system() -> None:
 
 def test_tampered_linearization_equilibrium_claims_and_schema() -> None:
     doc = document(HALF, HALF_BLOCKS, ("49/100", "51/100", "Delta_1"))
-    name, detail = failing(tamper(doc, lambda d: inst(d).update(A21=[["-4"]])))
+    name, detail = failing_obligation(tamper(doc, lambda d: inst(d).update(A21=[["-4"]])))
     assert name == "linearization" and "A21[0][0] = -3" in detail
     moved = tamper(doc, lambda d: d["system"]["dynamics"][0].__setitem__(1, "2*x + z + 1"))
-    assert failing(moved)[0] == "equilibrium"
+    assert failing_obligation(moved)[0] == "equilibrium"
     claims = tamper(doc, lambda d: d["certificates"][0]["claims"].update(eps_star="inf"))
-    assert failing(claims)[0] == "claims"
+    assert failing_obligation(claims)[0] == "claims"
     no_fast = tamper(doc, lambda d: d["system"].update(fast=[], perturbation=None))
-    assert failing(no_fast)[0] == "schema"
+    assert failing_obligation(no_fast)[0] == "schema"
     reversed_bracket = tamper(doc, lambda d: inst(d)["eps_star"].update(interval=["1/2", "1/4"]))
-    assert "0 < a < b" in failing(reversed_bracket)[1]
+    assert "0 < a < b" in failing_obligation(reversed_bracket)[1]
     # equilibrium null needs the closed loop affine as written
     nonlinear = tamper(doc, lambda d: d["system"]["dynamics"][0].__setitem__(1, "2*x + z + x^2"))
-    assert failing(nonlinear)[0] == "equilibrium"
+    assert failing_obligation(nonlinear)[0] == "equilibrium"
 
 
 def test_irrational_linearization_is_inconclusive() -> None:

@@ -15,9 +15,22 @@ from typing import Any
 
 import numpy as np
 import pytest
-from test_kernel_composite import obligation
-from test_kernel_lyapunov import assert_not_verified, assert_rejected, assert_verified, tamper
-from test_sliding import SYSTEMS, block_bounds, claims, gain_margin, inst, made, matrix, q, sta_model
+from helpers import (
+    SYSTEMS,
+    assert_not_verified,
+    assert_rejected,
+    assert_verified,
+    block_bounds,
+    claims,
+    gain_margin,
+    inst,
+    made,
+    matrix,
+    obligation,
+    q,
+    sta_model,
+    tamper,
+)
 
 from certify.dsl import load
 

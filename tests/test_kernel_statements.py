@@ -14,11 +14,12 @@ import json
 import re
 import string
 from collections.abc import Callable
-from pathlib import Path
 from typing import Any
 
 import pytest
 import sympy
+from helpers import PROOFS as PROOF_DIR
+from helpers import SYSTEMS
 
 from certify.dsl import load, parse
 from certify.kernel import system_hash, verify_document
@@ -26,7 +27,7 @@ from certify.kernel.statements import SCOPES, THEOREMS, fields
 from certify.pipeline import check
 
 PROOFS = {p.stem.removesuffix(".cert"): json.loads(p.read_text())
-          for p in sorted((Path(__file__).resolve().parents[1] / "proofs").glob("*.cert.json"))}
+          for p in sorted(PROOF_DIR.glob("*.cert.json"))}
 Doc = dict[str, Any]
 
 
@@ -310,7 +311,6 @@ def test_the_sliding_conclusions_name_their_set() -> None:
 # Issue 24.3: over a model with poles (1/l, 1/cos β in the crane; the inverse mass matrix of the arms) a claim
 # about every state holds where the expressions are defined, and the statement says so.
 
-SYSTEMS = Path(__file__).resolve().parents[1] / "systems"
 GLOBAL = ("at every state", "at every x", "globally", "everywhere", "along every solution",
           "on a neighbourhood of every state", "on any open set")
 DEFINED = ("the expressions are defined", "are defined at every state",

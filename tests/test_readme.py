@@ -20,10 +20,10 @@ from fractions import Fraction
 from pathlib import Path
 
 import pytest
+from helpers import ROOT
 
 import certify
 
-ROOT = Path(__file__).resolve().parents[1]
 README = (ROOT / "README.md").read_text()
 SYSTEMS_DOC = (ROOT / "docs" / "systems.md").read_text()
 FIRST = ROOT / "docs" / "examples" / "first.sys"

@@ -4,14 +4,13 @@ derivation, and the exact checks shown to fail on a model or a formula that is w
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 import sympy
+from helpers import PROOFS, SYSTEMS
 
 from certify.reproduce import crane
 
-SYSTEMS = Path(__file__).resolve().parent.parent / "systems"
-PROOF = SYSTEMS.parent / "proofs" / "crane.cert.json"
+PROOF = PROOFS / "crane.cert.json"
 
 
 def test_the_printed_rope_direction_is_not_along_the_rope():

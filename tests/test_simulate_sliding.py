@@ -15,18 +15,17 @@ from __future__ import annotations
 import functools
 import math
 import xml.etree.ElementTree as ET
-from pathlib import Path
 
 import numpy as np
 import pytest
 import sympy
+from helpers import SYSTEMS
 
 from certify.certified_sets import CertifiedSet, SimulationEvidence, SlidingClaim
 from certify.dsl import System, load, parse
 from certify.report.svg import clean_svg
 from certify.simulate import double_check, sample_set
 
-SYSTEMS = Path(__file__).resolve().parent.parent / "systems"
 HALF = sympy.Rational(1, 2)
 
 

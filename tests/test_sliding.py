@@ -24,7 +24,6 @@ from helpers import (
     gain_margin,
     generated,
     inst,
-    made,  # noqa: F401  re-exported for tests/test_kernel_sliding.py until it imports helpers
     matrix,
     only,
     q,
