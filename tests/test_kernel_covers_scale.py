@@ -11,11 +11,11 @@ import random
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from functools import partial
-from pathlib import Path
 from typing import Any
 
 import pytest
 from flint import arb, ctx, fmpq
+from helpers import PROOFS
 
 from certify.kernel import covers, verify, verify_document
 from certify.kernel import numbers as nb
@@ -23,8 +23,6 @@ from certify.kernel.errors import DomainError, FormatError, Undecidable
 from certify.kernel.evaluate import _eval, evaluate, jacobian_at
 from certify.kernel.expr import Expr, parse_expression
 from certify.kernel.numbers import PiMultiple, Value
-
-PROOFS = Path(__file__).resolve().parents[1] / "proofs"
 
 
 def _values() -> list[Value]:

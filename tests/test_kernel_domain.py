@@ -12,12 +12,11 @@ from __future__ import annotations
 
 import json
 import math
-from pathlib import Path
 from typing import Any
 
 import pytest
 from flint import arb, fmpq
-from helpers import tamper
+from helpers import PROOFS, tamper
 
 from certify.kernel import domain, sliding
 from certify.kernel.errors import DomainError, Undecidable
@@ -26,7 +25,6 @@ from certify.kernel.obligations import Outcome
 from certify.kernel.verify import verify_document
 
 Doc = dict[str, Any]
-PROOFS = Path(__file__).parent.parent / "proofs"
 
 
 def proof(name: str) -> Doc:

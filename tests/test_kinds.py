@@ -4,16 +4,14 @@ generators, the kernel, and its own ranges."""
 from __future__ import annotations
 
 import re
-from pathlib import Path
 
 import pytest
 import sympy
+from helpers import ROOT
 
 from certify.dsl.kinds import KINDS
 from certify.dsl.ranges import Number
 from certify.kernel.statements import THEOREMS
-
-ROOT = Path(__file__).resolve().parents[1]
 
 
 def _dsl_rows() -> dict[str, str]:
