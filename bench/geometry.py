@@ -32,6 +32,7 @@ from pathlib import Path
 import numpy as np
 import sympy
 from scipy.integrate import solve_ivp
+from stiff_sim import best  # one timer for the benches (bench/ is on sys.path when a script runs)
 
 import certify
 from certify.simulate import codegen, numeric
@@ -61,16 +62,6 @@ def kinematics(states: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         rotations[:, k, 0, 2], rotations[:, k, 1, 2] = c, s    # z' along the link
         translations[:, k, :2] = base + length / 2 * np.stack([c, s], axis=1)
     return rotations, translations
-
-
-def best(fn, repeats: int) -> tuple[float, object]:
-    """Best wall time of ``repeats`` calls of ``fn`` and the last result."""
-    times, out = [], None
-    for _ in range(repeats):
-        start = time.perf_counter()
-        out = fn()
-        times.append(time.perf_counter() - start)
-    return min(times), out
 
 
 def main(argv: list[str] | None = None) -> int:
