@@ -236,14 +236,3 @@ TRUSTED: dict[str, tuple[str, str]] = {
 
 #: Each kind's one-line description, in the table's order (what ``certificate`` lines may ask for).
 CERTIFICATE_KINDS: dict[str, str] = {name: kind.description for name, kind in KINDS.items()}
-
-
-def option_spec(kind: str, name: str) -> Option | None:
-    """Option ``name`` of ``kind`` as the table declares it, or ``None`` when the kind has no such option."""
-    return KINDS[kind].options.get(name) if kind in KINDS else None
-
-
-def number_spec(kind: str, name: str) -> Number | None:
-    """The range of ``kind``'s numeric option ``name``, or ``None`` when it is not a number."""
-    spec = option_spec(kind, name)
-    return spec.value if spec is not None and isinstance(spec.value, Number) else None
