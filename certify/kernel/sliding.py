@@ -125,6 +125,10 @@ class Instance:
     def quo(self, e: Expr) -> Quo:
         return self.algebra.convert(e)
 
+    def var(self, x: str) -> Quo:
+        """A state, or an atom of :meth:`atoms`, in the algebra."""
+        return self.quo(Name(x))
+
     @cached_property
     def coefficients(self) -> list[fmpq]:
         """aⱼ = ∂σ/∂xⱼ, exact (σ is checked linear by ``partition``)."""
@@ -134,23 +138,22 @@ class Instance:
             raise Undecidable("the coefficients of the sliding variable are not rational")
         return [a for a in row if isinstance(a, fmpq)]
 
-    def same_as_sliding(self, e: Expr) -> bool:
-        alg = self.algebra
-        return alg.zero(alg.add(alg.convert(e), alg.neg(self.quo(self.d["sliding"])))) is True
-
     def rewritten(self, e: Expr) -> Expr:
         """``e`` with sign(σ) and sqrt(abs(σ)) replaced by the atoms of :meth:`atoms` (any argument equal
         to σ in the exact algebra): they are then free generators, so an identity proved is an identity
         for every value they take."""
-        sg, rt = self.atoms()
+        alg, (sg, rt) = self.algebra, self.atoms()
+
+        def sliding(e: Expr) -> bool:
+            return alg.zero(alg.add(alg.convert(e), alg.neg(self.quo(self.d["sliding"])))) is True
 
         def walk(node: Expr) -> Expr:
             if isinstance(node, Call) and names(node.arg) & set(self.system.states):
                 inner = node.arg
-                if node.func == "sign" and self.same_as_sliding(inner):
+                if node.func == "sign" and sliding(inner):
                     return Name(sg)
                 if node.func == "sqrt" and isinstance(inner, Call) and inner.func == "abs" \
-                        and self.same_as_sliding(inner.arg):
+                        and sliding(inner.arg):
                     return Name(rt)
             return map_children(node, walk)
         return walk(e)
@@ -184,30 +187,25 @@ def _partition(st: Instance) -> tuple[str, str]:
                      f"every state is the sliding state, {integral}or in one block (read at schema)")
 
 
-def _law(st: Instance) -> Quo:
-    """The right-hand side the law must give ṡ: −ρ·sign(s) + Δ, or −(α1/μ)·|s|^{1/2}sign(s) + βv + Δ."""
-    alg, g = st.algebra, st.d["gains"]
-    sg, rt = (alg.q(alg.x(len(st.system.states) + i)) for i in range(2))
+def _sliding_identity(st: Instance) -> tuple[str, str]:
+    """ṡ = Σ aⱼfⱼ is the law's right-hand side: −ρ·sign(s) + Δ, or −(α1/μ)·|s|^{1/2}sign(s) + βv + Δ."""
+    alg, a, g = st.algebra, st.coefficients, st.d["gains"]
+    sdot = alg.sum(alg.mul(alg.num(aj), st.rate(x)) for x, aj in zip(st.system.states, a, strict=True) if aj)
+    sg, rt = (st.var(x) for x in st.atoms())
     delta = st.quo(st.d["perturbation"])
     if not st.sta:
-        return alg.add(alg.mul(alg.num(-g["rho"]), sg), delta)
-    v = alg.q(alg.x(st.system.states.index(st.d["integral"])))
-    law = alg.mul(alg.num(-g["alpha1"] / g["mu"]), alg.mul(rt, sg))
-    return alg.sum([law, alg.mul(alg.num(g["beta"]), v), delta])
-
-
-def _sliding_identity(st: Instance) -> tuple[str, str]:
-    alg, a = st.algebra, st.coefficients
-    sdot = alg.sum(alg.mul(alg.num(aj), st.rate(x)) for x, aj in zip(st.system.states, a, strict=True) if aj)
-    what = "ṡ ≡ −ρ·sign(s) + Δ" if not st.sta else "ṡ ≡ −(α1/μ)·|s|^{1/2}·sign(s) + β·v + Δ"
-    identity(alg, alg.add(sdot, alg.neg(_law(st))), what)
+        what, law = "ṡ ≡ −ρ·sign(s) + Δ", alg.add(alg.mul(alg.num(-g["rho"]), sg), delta)
+    else:
+        what, v = "ṡ ≡ −(α1/μ)·|s|^{1/2}·sign(s) + β·v + Δ", st.var(st.d["integral"])
+        law = alg.mul(alg.num(-g["alpha1"] / g["mu"]), alg.mul(rt, sg))
+        law = alg.sum([law, alg.mul(alg.num(g["beta"]), v), delta])
+    identity(alg, alg.add(sdot, alg.neg(law)), what)
     return "exact", f"{what} (exact, sign(s) and |s|^{{1/2}} as free generators)"
 
 
 def _integral_identity(st: Instance) -> tuple[str, str]:
     alg, g = st.algebra, st.d["gains"]
-    sg = alg.q(alg.x(len(st.system.states)))
-    target = alg.mul(alg.num(-g["alpha2"] / (2 * g["mu"] ** 2 * g["beta"])), sg)
+    target = alg.mul(alg.num(-g["alpha2"] / (2 * g["mu"] ** 2 * g["beta"])), st.var(st.atoms()[0]))
     identity(alg, alg.add(st.rate(st.d["integral"]), alg.neg(target)), "v̇ ≡ −(α2/(2μ²β))·sign(s)")
     return "exact", "v̇ ≡ −(α2/(2μ²β))·sign(s) (exact)"
 
@@ -223,20 +221,14 @@ def _block_set(st: Instance, b: Block, label: str) -> None:
                          f"({square})^(1/2) on {{V ≤ {b.level}}}")
 
 
-def _quadratic_rate(st: Instance, b: Block) -> Quo:
-    """∇(yᵀPy)·f = 2·yᵀP·f_y in the algebra."""
-    alg, n = st.algebra, len(b.states)
-    ys = [alg.q(alg.x(st.system.states.index(x))) for x in b.states]
-    rates = [st.rate(x) for x in b.states]
-    return alg.sum(alg.mul(alg.num(2 * b.P[i, j]), alg.mul(ys[i], rates[j]))
-                   for i in range(n) for j in range(n))
-
-
 def _exogenous(st: Instance) -> tuple[str, str]:
-    for i, b in enumerate(st.d["exogenous"]):
-        label = f"exogenous block {i} ({', '.join(b.states)})"
+    for k, b in enumerate(st.d["exogenous"]):
+        label, n = f"exogenous block {k} ({', '.join(b.states)})", len(b.states)
         _block_set(st, b, label)
-        identity(st.algebra, _quadratic_rate(st, b), f"{label}: d/dt (eᵀPe) ≡ 0")
+        alg, ys, rates = st.algebra, [st.var(x) for x in b.states], [st.rate(x) for x in b.states]
+        rate = alg.sum(alg.mul(alg.num(2 * b.P[i, j]), alg.mul(ys[i], rates[j]))
+                       for i in range(n) for j in range(n))
+        identity(alg, rate, f"{label}: d/dt (eᵀPe) ≡ 0")  # ∇(eᵀPe)·f = 2·eᵀP·f_e
     return "exact", f"{len(st.d['exogenous'])} exogenous block(s): eᵀPe is conserved exactly, its set boxed"
 
 
@@ -248,8 +240,8 @@ def _iss(st: Instance) -> tuple[str, str]:
         assert b.A is not None and b.B is not None and b.q is not None and b.lambda_max is not None
         n = len(b.states)
         for r, x in enumerate(b.states):
-            target = alg.sum([*(alg.mul(alg.num(b.A[r, j]), alg.q(alg.x(st.system.states.index(y))))
-                                for j, y in enumerate(b.states)), alg.mul(alg.num(b.B[r]), sigma)])
+            target = alg.sum([*(alg.mul(alg.num(b.A[r, j]), st.var(y)) for j, y in enumerate(b.states)),
+                              alg.mul(alg.num(b.B[r]), sigma)])
             identity(alg, alg.add(st.rate(x), alg.neg(target)), f"{label}: ḟ_{x} ≡ (A·y + B·s)_{r}")
         _block_set(st, b, label)
         if b.q <= 0:
@@ -258,18 +250,12 @@ def _iss(st: Instance) -> tuple[str, str]:
                         f"{label}: −(AᵀP + PA) ⪰ q·I fails", semidefinite=True)
         covers.definite(b.lambda_max * scaled_identity(n) - b.P, f"{label}: λmax(P) ≤ λ̄ fails",
                         semidefinite=True)
-        pb = b.P * fmpq_mat(n, 1, b.B)
-        pb2 = sum((pb[j, 0] ** 2 for j in range(n)), fmpq(0))
+        pb2 = sum((y ** 2 for y in (b.P * fmpq_mat(n, 1, b.B)).entries()), fmpq(0))
         if not b.level * b.q ** 2 > 4 * b.lambda_max * pb2 * c ** 2:
             raise reject(f"{label}: r·q² = {b.level * b.q ** 2} is not above 4·λ̄·|PB|²·c² = "
                          f"{4 * b.lambda_max * pb2 * c ** 2}: yᵀPy may grow on its boundary while |s| ≤ {c}")
     return "exact", (f"{len(st.d['iss'])} ISS block(s): ẏ ≡ A·y + B·s exactly, and yᵀPy decreases on "
                      f"{{yᵀPy = r}} while |s| ≤ {number(c)} (r·q² > 4·λ̄·|PB|²·c²)")
-
-
-def _a_s(st: Instance) -> fmpq_mat:
-    g = st.d["gains"]
-    return fmpq_mat(2, 2, [-g["alpha1"] / 2, fmpq(1, 2), -g["alpha2"] / 2, 0])
 
 
 def _k(st: Instance) -> fmpq:
@@ -281,7 +267,8 @@ def _k(st: Instance) -> fmpq:
 
 
 def _p_s(st: Instance) -> tuple[str, str]:
-    p, a = st.d["P_s"], _a_s(st)
+    g, p = st.d["gains"], st.d["P_s"]
+    a = fmpq_mat(2, 2, [-g["alpha1"] / 2, fmpq(1, 2), -g["alpha2"] / 2, 0])  # A_s
     if a.transpose() * p + p * a != -scaled_identity(2):
         raise reject(f"A_sᵀP_s + P_sA_s = {a.transpose() * p + p * a}, not −I")
     covers.definite(p, "P_s is not positive definite")
@@ -295,13 +282,9 @@ def _p_s(st: Instance) -> tuple[str, str]:
 
 def box(st: Instance) -> covers.Box:
     """The box the cover covers: each block state's bounds, then s ∈ [−c, c] (then ζ2 ∈ [−W̄, W̄])."""
-    out: covers.Box = []
     bounds = {x: bd for b in st.blocks() for x, bd in zip(b.states, b.bounds, strict=True)}
-    out += [(-bounds[x], bounds[x]) for x in st.block_states()]
-    out.append((-st.d["level"], st.d["level"]))
-    if st.sta:
-        out.append((-st.d["zeta_bound"], st.d["zeta_bound"]))
-    return out
+    ends = [bounds[x] for x in st.block_states()] + [st.d["level"]] + ([st.d["zeta_bound"]] if st.sta else [])
+    return [(-e, e) for e in ends]
 
 
 def _root(s: Value) -> Value:
@@ -321,33 +304,27 @@ def leaf_env(st: Instance, box: covers.Box) -> dict[str, Value]:
     return env
 
 
-def _written(st: Instance) -> dict[str, Expr]:
-    """Every expression of the closed loop as written (the laws substituted), keyed by its words."""
-    rates = {f"the rate of {x}": f for x, f in zip(st.system.states, st.f, strict=True)}
-    return {**rates, "Δ": st.d["perturbation"], "the sliding variable": st.d["sliding"]}
-
-
 def _defined(st: Instance, box: covers.Box) -> None:
-    """Inconclusive unless every written expression is defined on the whole box (see
-    :mod:`~certify.kernel.domain`): the identities were checked on reduced quotients, the bounds on Δ alone.
-    For the super-twisting law the integral state is v = (ζ2/μ − Δ)/β there."""
+    """Inconclusive unless every expression of the closed loop as written (the laws substituted) is defined
+    on the whole box (see :mod:`~certify.kernel.domain`): the identities were checked on reduced quotients,
+    the bounds on Δ alone. For the super-twisting law the integral state is v = (ζ2/μ − Δ)/β there."""
     env = leaf_env(st, box)
     if st.sta:
         g, zeta2 = st.d["gains"], covers.balls(box[-1:])[0]
         delta = domain.enclosure(st.d["perturbation"], env)
         env[st.d["integral"]] = nb.div(nb.sub(nb.div(zeta2, g["mu"]), delta), g["beta"])
-    domain.defined_on(_written(st), env, f"the box {covers.show_box(box)}")
+    rates = {f"the rate of {x}": f for x, f in zip(st.system.states, st.f, strict=True)}
+    written = {**rates, "Δ": st.d["perturbation"], "the sliding variable": st.d["sliding"]}
+    domain.defined_on(written, env, f"the box {covers.show_box(box)}")
 
 
 def leaf_values(st: Instance, box: covers.Box) -> dict[str, Value]:
     """The enclosures on one box of the cover of what the constants bound: Δ, and for the super-twisting
     law R0, R1, the exogenous part of Δ̇ (``delta_t``) and each plant partial derivative of Δ
     (``delta_z <x>``)."""
-    s, d = st.system, st.d
-    inside, a = st.block_states(), st.coefficients
+    s, d, a = st.system, st.d, st.coefficients
     env = leaf_env(st, box)
     zs, v = d["state"], d["integral"]
-    j_s = s.states.index(zs)
     out = {"delta": evaluate(d["perturbation"], env)}
     if not st.sta:
         return out
@@ -356,33 +333,33 @@ def leaf_values(st: Instance, box: covers.Box) -> dict[str, Value]:
     others = [x for x in variables if x != zs]
     rates = {x: evaluate(st.f[s.states.index(x)], env) for x in others}
     exo = [x for b in d["exogenous"] for x in b.states]
-    weights = [nb.sub(grad[x], nb.mul(grad[zs], a[s.states.index(x)] / a[j_s])) for x in others]
+    a_s = a[s.states.index(zs)]
+    weights = [nb.sub(grad[x], nb.mul(grad[zs], a[s.states.index(x)] / a_s)) for x in others]
     out["drift"] = covers.dot(weights, [rates[x] for x in others])
-    lo, hi = box[len(inside)]
+    (lo, hi), zeta2 = box[-2], covers.balls(box[-1:])[0]  # s, then ζ2: the last two coordinates
     root = covers.balls([(_root(lo), _root(hi))])[0]
-    zeta2 = covers.balls(box[-1:])[0]
-    out["loop"] = nb.mul(nb.div(grad[zs], a[j_s]), nb.add(nb.mul(-d["gains"]["alpha1"], root), zeta2))
+    out["loop"] = nb.mul(nb.div(grad[zs], a_s), nb.add(nb.mul(-d["gains"]["alpha1"], root), zeta2))
     out["delta_t"] = covers.dot([grad[x] for x in exo], [rates[x] for x in exo])
     out.update({f"delta_z {x}": grad[x] for x in variables if x not in exo})
     return out
-
-
-def _leaf(st: Instance, label: str, box: covers.Box, path: str) -> None:
-    """The check of one leaf: the written expressions are defined on it, and each enclosure of
-    :func:`leaf_values` is at most its constant in size."""
-    _defined(st, box)
-    for key, value in leaf_values(st, box).items():
-        name = key.split(" ")[0]
-        what = f"|∂Δ/∂{key.split(' ')[1]}| ≤ δ_z" if " " in key else f"|{_NAMES[name]}| ≤ {name}"
-        covers.at_most(nb.apply("abs", value), st.d["constants"][name], f"{what} on {covers.show_box(box)}")
 
 
 _NAMES = {"delta": "Δ", "drift": "R0", "loop": "R1", "delta_t": "∇_eΔ·f_e"}
 
 
 def _bounds(st: Instance) -> tuple[str, str]:
-    leaves = covers.walk(st.d["cover"], "cover", box(st), ("bounds",),
-                         lambda label, box, path: _leaf(st, label, box, path))
+    constants = st.d["constants"]
+
+    def leaf(label: str, box: covers.Box, path: str) -> None:
+        """The written expressions are defined on the leaf, and each enclosure of :func:`leaf_values` is at
+        most its constant in size."""
+        _defined(st, box)
+        for key, value in leaf_values(st, box).items():
+            name, _, x = key.partition(" ")
+            what = f"|∂Δ/∂{x}| ≤ δ_z" if x else f"|{_NAMES[name]}| ≤ {name}"
+            covers.at_most(nb.apply("abs", value), constants[name], f"{what} on {covers.show_box(box)}")
+
+    leaves = covers.walk(st.d["cover"], "cover", box(st), ("bounds",), leaf)
     what = "|Δ| ≤ δ" if not st.sta else "|Δ| ≤ δ, |R0| ≤ R̄0, |R1| ≤ R̄1, δ_t and δ_z"
     return "rigorous", (f"every written expression is defined and {what} on every one of {leaves} leaf boxes "
                         "covering Λ's box (arb)")
@@ -414,28 +391,23 @@ def _gain(st: Instance) -> tuple[str, str]:
                      f"(1 − η)·I ± Θ̄·M ⪰ 0 with η = {number(d['eta'])}: V̇_μ ≤ −η|ζ|²/(μ|ζ1|)")
 
 
-def reaching_time(st: Instance) -> fmpq | None:
-    """The exact reaching-time bound of the first-order law, c/(ρ − δ); None for the super-twisting law
-    (whose bound 2μ(λ̄_s·k)^{1/2}/η is irrational: the claim is checked as an upper bound) and when
-    ρ ≤ δ."""
-    margin = None if st.sta else st.d["gains"]["rho"] - st.d["constants"]["delta"]
-    return None if margin is None or margin <= 0 else st.d["level"] / margin
-
-
 def _claims(st: Instance, claims: dict[str, object], path: str) -> tuple[str, str]:
-    d = st.d
-    mine: dict[str, object] = {"s_max": d["level"], **d["constants"], "reaching_time": reaching_time(st)}
-    if st.sta:
-        mine.update({"k": _k(st), "v_max": d["zeta_bound"] / d["gains"]["mu"], "mu_max": d["mu_max"],
+    d, g = st.d, st.d["gains"]
+    mine: dict[str, object] = {"s_max": d["level"], **d["constants"]}
+    if not st.sta:  # the exact reaching-time bound c/(ρ − δ) (none when ρ ≤ δ)
+        margin = g["rho"] - d["constants"]["delta"]
+        mine["reaching_time"] = None if margin <= 0 else d["level"] / margin
+    else:
+        mine.update({"P_s": d["P_s"], "k": _k(st), "v_max": d["zeta_bound"] / g["mu"], "mu_max": d["mu_max"],
                      "eta": d["eta"]})
-        p = sc.grid(claims["P_s"], join(path, "P_s"), 2, 2, sc.rational)
-        if fmpq_mat(2, 2, [x for row in p for x in row]) != d["P_s"]:
-            raise reject("claims.P_s: not the instantiation's P_s")
-    exact = [k for k in LAWS[d["law"]][4] if k != "P_s" and not (st.sta and k == "reaching_time")]
-    ob.claims_match(ob.Claims(lambda _: mine, dict.fromkeys(exact, sc.rational), ""), st, claims, path)
+    readers: dict[str, Callable[[object, str], object]] = {
+        k: partial(sc.rationals, nrows=2, ncols=2) if k == "P_s" else sc.rational
+        for k in LAWS[d["law"]][4] if not (st.sta and k == "reaching_time")}
+    table = ob.Claims(lambda _: mine, readers, "", {"P_s": "claims.P_s: not the instantiation's P_s"})
+    ob.claims_match(table, st, claims, path)
     if st.sta:  # reaching_time, last: an upper bound of the irrational 2μ(λ̄_s·k)^(1/2)/η
-        claimed, t2 = sc.rational(claims["reaching_time"], join(path, "reaching_time")), \
-            4 * d["gains"]["mu"] ** 2 * d["lambda_max"] * _k(st)
+        claimed = sc.rational(claims["reaching_time"], join(path, "reaching_time"))
+        t2 = 4 * g["mu"] ** 2 * d["lambda_max"] * _k(st)
         if claimed < 0 or claimed ** 2 * d["eta"] ** 2 < t2:
             raise reject(f"claims.reaching_time: {claimed} is below 2μ(λ̄_s·k)^(1/2)/η = ({t2})^(1/2)/η")
     return "exact", f"the claims {list(LAWS[d['law']][4])} follow exactly from the instantiation"
