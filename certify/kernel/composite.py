@@ -38,13 +38,13 @@ region of attraction, for every ε in (0, ε_d).
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from functools import cached_property, partial
 from typing import Any
 
 from flint import arb, arb_mat, fmpq, fmpq_mat
 
-from certify.kernel import covers, domain
+from certify.kernel import covers, domain, linalg
 from certify.kernel import numbers as nb
 from certify.kernel import obligations as ob
 from certify.kernel import schema as sc
@@ -53,14 +53,7 @@ from certify.kernel.closedloop import ClosedLoop, check_equilibrium, closed_loop
 from certify.kernel.errors import DomainError, FormatError, Undecidable
 from certify.kernel.evaluate import evaluate, jacobian_at
 from certify.kernel.expr import Expr, substitute
-from certify.kernel.linalg import (
-    Matrix,
-    charge_elimination,
-    charge_product,
-    ldlt_failing_pivot,
-    matrices,
-    scaled_identity,
-)
+from certify.kernel.linalg import Matrix, charge_elimination, charge_product, matrices, scaled_identity
 from certify.kernel.numbers import Value
 from certify.kernel.obligations import reject, undecided
 from certify.kernel.schema import System, join
@@ -83,7 +76,6 @@ class Instance:
     slow: list[int]
     fast: list[int]
     d: dict[str, Any]
-    cache: dict[str, Any] = field(default_factory=dict)
 
     @property
     def states(self) -> tuple[str, ...]:
@@ -99,7 +91,7 @@ class Instance:
     def on_manifold(self, e: Expr) -> Expr:
         """``e`` with each fast state z_k replaced by h_k(x) of the declared manifold."""
         h = dict(zip(self.names(self.fast), self.d["manifold"], strict=True))
-        return substitute(e, h, self.cache.setdefault("sizes", {}))
+        return substitute(e, h)
 
     def factor(self, key: str) -> list[list[Expr]]:
         """F, R or S as expressions; F on the manifold when R is enclosed."""
@@ -121,8 +113,7 @@ class Instance:
 
 def _equilibrium(st: Instance) -> tuple[str, str]:
     method, detail = check_equilibrium(st.c)
-    box, xs = st.box(), st.c.xstar()
-    for x, v, (lo, hi) in zip(st.states, xs, box, strict=True):
+    for x, v, (lo, hi) in zip(st.states, st.c.xstar(), st.box(), strict=True):
         covers.at_most(lo, v, f"lo ≤ {x}*")
         covers.at_most(v, hi, f"{x}* ≤ hi")
     return method, detail + f"; x* is in region '{st.d['region']}'"
@@ -144,19 +135,16 @@ def _p_positive_definite(st: Instance) -> tuple[str, str]:
     return covers.positive_definite(st.d["P"], "P"), "exact LDLᵀ of P: every pivot > 0, so P ≻ 0"
 
 
-def _quos(st: Instance, rows: list[list[Expr]]) -> list[list[Quo]]:
-    alg = st.algebra
-    return [[alg.convert(e) for e in row] for row in rows]
-
-
-def _combination(alg: Algebra, m: list[list[Quo]], v: list[Quo]) -> list[Quo]:
+def _combination(alg: Algebra, rows: list[list[Expr]], v: list[Quo]) -> list[Quo]:
+    """M·v in the algebra, M given as expressions."""
+    m = [[alg.convert(e) for e in row] for row in rows]
     return [alg.sum(alg.mul(a, b) for a, b in zip(row, v, strict=True)) for row in m]
 
 
 def _slow_identity(st: Instance) -> tuple[str, str]:
     alg, xs = st.algebra, st.c.xstar()
     p = [alg.q(alg.x(j) - alg.const(xs[j])) for j in st.slow]
-    fp = _combination(alg, _quos(st, st.factor("F")), p)
+    fp = _combination(alg, st.factor("F"), p)
     if st.mean_value("R"):
         for i, j in enumerate(st.slow):
             residual = alg.add(alg.convert(st.on_manifold(st.c.f[j])), alg.neg(fp[i]))
@@ -164,7 +152,7 @@ def _slow_identity(st: Instance) -> tuple[str, str]:
         return "exact", ("f(x, h(x)) ≡ F·(x − x*) on the declared manifold, as rational-trigonometric "
                          "functions (exact normal forms)")
     q = [alg.convert(e) for e in st.d["error"]]
-    rq = _combination(alg, _quos(st, st.d["R"]), q)
+    rq = _combination(alg, st.d["R"], q)
     for i, j in enumerate(st.slow):
         residual = alg.add(alg.convert(st.c.f[j]), alg.neg(alg.add(fp[i], rq[i])))
         identity(alg, residual, f"f_{st.states[j]} ≡ (F·p + R·q)_{i + 1}")
@@ -179,7 +167,7 @@ def _fast_identity(st: Instance) -> tuple[str, str]:
             identity(alg, alg.convert(st.on_manifold(st.c.f[j])), f"g_{st.states[j]}(x, h(x)) ≡ 0")
         return "exact", "g(x, h(x)) ≡ 0 on the declared manifold (exact normal forms)"
     g = [alg.convert(st.c.f[j]) for j in st.fast]
-    sq = _combination(alg, _quos(st, st.d["S"]), q)
+    sq = _combination(alg, st.d["S"], q)
     for k, qk in enumerate(q):
         dq = [alg.derivative(qk, j) for j in st.fast]
         lhs = alg.sum(alg.mul(a, b) for a, b in zip(dq, g, strict=True))
@@ -188,8 +176,7 @@ def _fast_identity(st: Instance) -> tuple[str, str]:
 
 
 def _root_unique(st: Instance) -> tuple[str, str]:
-    box, env = st.box(), st.c.env()
-    balls = covers.balls(box)
+    balls, env = covers.balls(st.box()), st.c.env()
     env.update({st.states[j]: balls[j] for j in st.fast})
     jz = matrices(jacobian_at(st.d["error"], env, st.names(st.fast)))[0]
     charge_elimination(jz)
@@ -229,8 +216,7 @@ def _product(a: Matrix, b: Matrix) -> Matrix:
 
 
 def _inverse(m: Matrix) -> Matrix:
-    """m⁻¹, exact, or enclosing the inverse of every matrix in the balls (Undecidable if one may be
-    singular)."""
+    """m⁻¹, exact, or holding the inverse of each matrix in the balls (Undecidable if one may be singular)."""
     charge_elimination(m)
     try:
         inverse: Matrix = m.inv()
@@ -246,10 +232,8 @@ def _sym(a: Matrix) -> Matrix:
 
 
 def _slow_factor(st: Instance, box: covers.Box, env: dict[str, Value]) -> Matrix:
-    """F on the box. With R enclosed, where F is not defined on a box holding x* (a removable singularity
-    at x*, as in F = 1 − 2·sin(x)/x), the enclosure of ∇_x f(x, h(x)) over the box instead: with f(x*, h(x*))
-    = 0, for x in the box the segment from x* to x is in it, so f(x, h(x)) = J·p row by row with J in that
-    enclosure (mean value), and the checks use F only through F·p = f(x, h(x))."""
+    """F on the box; with R enclosed, on a box holding x* where F is not defined (F = 1 − 2·sin(x)/x), the
+    enclosure of ∇_x f(x, h(x)) there instead (the module docstring: F is used only through F·p)."""
     try:
         return matrices([[evaluate(e, env) for e in row] for row in st.factor("F")])[0]
     except (Undecidable, DomainError):
@@ -269,8 +253,7 @@ def _slow_factor(st: Instance, box: covers.Box, env: dict[str, Value]) -> Matrix
 def leaf_matrices(st: Instance, box: covers.Box) -> dict[str, Matrix]:
     """On one box: −(PF + FᵀP), 2PR, −(S + Sᵀ), 2∇_x q·F and U + Uᵀ (U = ∇_x q·R), exact or balls that
     hold every value on the box (f and g are evaluated there first: no singular manifold meets it)."""
-    xs, env = covers.balls(box), dict(st.c.params())
-    env.update(zip(st.states, xs, strict=True))
+    env = {**st.c.params(), **dict(zip(st.states, covers.balls(box), strict=True))}
     domain.defined_on({f"the rate of {x}": f for x, f in zip(st.states, st.c.f, strict=True)}, env,
                       f"the box {covers.show_box(box)}")
     fm = _slow_factor(st, box, env)
@@ -319,7 +302,6 @@ def _constants(st: Instance) -> tuple[str, str]:
                         "φ = |q|")
 
 
-@ob.once
 def bounds_of(st: Instance) -> dict[str, fmpq]:
     """The exact ε bounds of the constants: p*, ε*, ε_d at the weight d (rejected if out of range)."""
     k, d = st.d["constants"], st.d["weight"]
@@ -355,16 +337,14 @@ def nu_enclosures(st: Instance, box: covers.Box) -> tuple[Value, Value]:
     """Two enclosures of ν on a box: direct, and the centered (mean-value) form ν(m) + ∇ν(box)·(box − m),
     m the midpoint, with ∇ν = (2(1 − d)·Pp, 0) + 2d·∇qᵀq (tight where θ and θ̂ of q = A(θ̂) − A(θ) vary
     together)."""
-    xs, d = covers.balls(box), st.d["weight"]
+    xs, d, p = covers.balls(box), st.d["weight"], st.d["P"]
     env = {**st.c.params(), **dict(zip(st.states, xs, strict=True))}
     q = [evaluate(e, env) for e in st.d["error"]]
     jq = jacobian_at(st.d["error"], env, st.states)
-    p, xstar = st.d["P"], st.c.xstar()
-    w = [nb.sub(xs[j], xstar[j]) for j in st.slow]
+    w = [nb.sub(xs[j], st.c.xstar()[j]) for j in st.slow]
     grad = [nb.mul(2 * d, covers.dot([row[k] for row in jq], q)) for k in range(len(xs))]
     for i, j in enumerate(st.slow):
-        pw = covers.dot([p[i, c] for c in range(p.ncols())], w)
-        grad[j] = nb.add(grad[j], nb.mul(2 * (1 - d), pw))
+        grad[j] = nb.add(grad[j], nb.mul(2 * (1 - d), covers.dot([p[i, c] for c in range(p.ncols())], w)))
     return _nu(st, xs), covers.centred(partial(_nu, st), grad, xs)
 
 
@@ -383,7 +363,7 @@ def level_box(st: Instance) -> covers.Box:
     """The box around {ν ≤ c}: each slow coordinate its range on E = {(1 − d)·V ≤ c}, x*_i ± √(c·(P⁻¹)ᵢᵢ/
     (1 − d)), which must lie strictly inside the region's; each fast coordinate the region's range."""
     box, xstar, p = st.box(), st.c.xstar(), st.d["P"]
-    if ldlt_failing_pivot(p) is not None or not 0 < st.d["weight"] < 1:
+    if linalg.ldlt_failing_pivot(p) is not None or not 0 < st.d["weight"] < 1:
         raise undecided("not checked: P is not positive definite, or the weight is not in (0, 1)", "exact")
     squares = covers.extents(p, st.d["level"] / (1 - st.d["weight"]))
     for i, j in enumerate(st.slow):
@@ -434,9 +414,8 @@ _CLAIMS = ob.Claims(lambda st: {**st.d["constants"], **bounds_of(st), "weight": 
 
 
 def _statement(st: Instance) -> tuple[str, str]:
-    system, b = st.c.system, bounds_of(st)
+    system, b, p = st.c.system, bounds_of(st), st.d["P"]
     fast = ", ".join(st.names(st.fast))
-    p = st.d["P"]
     rows = "; ".join(", ".join(str(p[i, j]) for j in range(p.ncols())) for i in range(p.nrows()))
     values = {**equilibrium(system, st.d["equilibrium"]), "fast": f"{system.perturbation}·der {fast} = g",
               "eps_d": number(b["eps_d"]), "weight": number(st.d["weight"]), "level": number(st.d["level"]),
@@ -454,11 +433,10 @@ def instantiate(cert: Mapping[str, object], system: System, path: str) -> Instan
     ip = join(path, "instantiation")
     eq = sc.identifier(inst["equilibrium"], join(ip, "equilibrium"))
     c = ClosedLoop("singular_perturbation_lyapunov", system, False, {"equilibrium": eq}, closed_loop(system))
-    n, m = len(slow), len(fast)
-    allowed = [name for name, _ in system.parameters] + list(system.states)
+    n, m, params = len(slow), len(fast), [name for name, _ in system.parameters]
+    allowed, slow_names = params + list(system.states), params + [system.states[j] for j in slow]
 
     mp = join(ip, "manifold")
-    slow_names = [name for name, _ in system.parameters] + [system.states[j] for j in slow]
     manifold = None if inst["manifold"] is None else [
         sc.expression(e, join(mp, i), slow_names) for i, e in enumerate(sc.array(inst["manifold"], mp, m, m))]
 
@@ -476,11 +454,9 @@ def instantiate(cert: Mapping[str, object], system: System, path: str) -> Instan
     d = {"equilibrium": eq, "region": sc.identifier(inst["region"], join(ip, "region")), "P": pm,
          "error": [sc.expression(e, join(ep, i), allowed) for i, e in enumerate(error_text)],
          "error_text": error_text, "manifold": manifold, "F": exprs("F", n, n), "R": exprs("R", n, m),
-         "S": exprs("S", m, m),
-         "constants": {k: constants[k] for k in CONSTANTS},
-         "weight": sc.rational(inst["weight"], join(ip, "weight")),
-         "level": sc.rational(inst["level"], join(ip, "level")), "cover": inst["cover"],
-         "faces": inst["faces"]}
+         "S": exprs("S", m, m), "constants": {k: constants[k] for k in CONSTANTS},
+         "weight": sc.rational(inst["weight"], join(ip, "weight")), "cover": inst["cover"],
+         "level": sc.rational(inst["level"], join(ip, "level")), "faces": inst["faces"]}
     return Instance(c, slow, fast, d)
 
 

@@ -111,11 +111,9 @@ class Instance:
 
     def polynomials(self) -> tuple[fmpq_poly, fmpq_poly]:
         """p and q (inconclusive when A, B or K is irrational)."""
-        mats = matrices(*self.linear.values())
-        if not all(isinstance(m, fmpq_mat) for m in mats):
+        a, b, k = matrices(*self.linear.values())
+        if not (isinstance(a, fmpq_mat) and isinstance(b, fmpq_mat) and isinstance(k, fmpq_mat)):
             raise undecided("needs rational A, B and K, but the linearization has irrational entries")
-        a, b, k = mats
-        assert isinstance(a, fmpq_mat) and isinstance(b, fmpq_mat) and isinstance(k, fmpq_mat)
         return quasi_polynomial(a, b, k)
 
     @cached_property
@@ -178,18 +176,14 @@ def _crossings(st: Instance) -> tuple[str, str]:
                      f"{len(st.crossings)} root(s) w = ω² > 0, one in each interval (Sturm)")
 
 
-def _enclosure(st: Instance) -> tuple[fmpq, fmpq]:
-    ends = [nb.bounds(t) for _, t in st.times]
-    return min(lo for lo, _ in ends), min(hi for _, hi in ends)
-
-
 def _delay_margin(st: Instance) -> tuple[str, str]:
     if not st.crossings or st.margin is None:
         if st.crossings or st.margin is not None:
             raise reject("delay_margin is null (+∞) exactly when there is no crossing")
         _ = st.times  # inconclusive unless the (no) crossings are located
         return "exact", "no root reaches the imaginary axis for any delay: T* = +∞"
-    (lo, hi), (mlo, mhi) = _enclosure(st), st.margin
+    ends, (mlo, mhi) = [nb.bounds(t) for _, t in st.times], st.margin
+    lo, hi = min(a for a, _ in ends), min(b for _, b in ends)
     found = f"T* ∈ [{float(lo):.10g}, {float(hi):.10g}] (the least θ/ω over the crossings, in arb)"
     if mhi < lo or mlo > hi:
         raise reject(f"{found} is outside the claimed [{mlo}, {mhi}]", "rigorous")
@@ -223,8 +217,7 @@ def _statement(st: Instance) -> tuple[str, str]:
         values.update(delays="every delay T ≥ 0", crossing=": no root ever reaches the imaginary axis")
     else:
         lo, hi = st.margin
-        times = st.times
-        first = min(times, key=lambda wt: nb.bounds(wt[1])[1])[0] if times else None
+        first = min(st.times, key=lambda wt: nb.bounds(wt[1])[1])[0] if st.times else None
         at = "" if first is None else f" at ω ≈ {first.mid().str(6, radius=False)}"
         values.update(delays=f"every delay T in [0, {number(lo)})", crossing=f"; at T* ∈ [{number(lo)}, "
                       f"{number(hi)}] a root reaches the imaginary axis{at}")
@@ -249,8 +242,7 @@ def instantiate(cert: Mapping[str, object], system: System, path: str) -> Instan
             raise FormatError(f"{join(cp, i)}: expected 0 ≤ lo < hi, found [{lo}, {hi}]")
         crossings.append((lo, hi))
     raw, mp = inst["delay_margin"], join(ip, "delay_margin")
-    margin = None if raw is None else _interval(raw, mp)
-    return Instance(system, eq, given, crossings, margin)
+    return Instance(system, eq, given, crossings, None if raw is None else _interval(raw, mp))
 
 
 def check(cert: Mapping[str, object], system: System, path: str) -> CertificateVerdict:
