@@ -34,7 +34,7 @@ convexification.
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import cached_property, partial
 from typing import Any
 
@@ -417,21 +417,19 @@ def _set_text(st: Instance, first: str) -> str:
     """Λ in words: ``first`` (the set of s, or of V_μ), then each block's {yᵀPy ≤ r}."""
     parts = [first]
     for b in st.blocks():
-        n = b.P.nrows()
-        rows = "; ".join(", ".join(str(b.P[i, j]) for j in range(n)) for i in range(n))
+        rows = "; ".join(", ".join(str(x) for x in row) for row in b.P.tolist())
         parts.append(f"{{yᵀPy ≤ {number(b.level)} for y = ({', '.join(b.states)}), P = [{rows}]}}")
     return " ∩ ".join(parts)
 
 
 def _statement(st: Instance) -> tuple[str, str]:
-    d, g, claims = st.d, st.d["gains"], st.claims
+    d, g = st.d, st.d["gains"]
     converging = [x for b in d["iss"] for x in b.states]
     tend = (", ".join(converging) + (" tends" if len(converging) == 1 else " tend") + " to 0") if converging \
         else "no other state is claimed to converge"
     values = {"s": d["sliding_text"], "c": number(d["level"]), "delta": number(d["constants"]["delta"]),
-              "Delta": d["perturbation_text"],
-              "converging": tend,
-              "T": number(sc.rational(claims["reaching_time"], "claims.reaching_time"))}
+              "Delta": d["perturbation_text"], "converging": tend,
+              "T": number(sc.rational(st.claims["reaching_time"], "claims.reaching_time"))}
     if not st.sta:
         values.update(rho=number(g["rho"]), set=_set_text(st, f"{{|s| ≤ {number(d['level'])}}}"))
         return fill("sliding_mode", FIRST_ORDER, values)
@@ -448,23 +446,22 @@ def _statement(st: Instance) -> tuple[str, str]:
 
 def _block(x: object, path: str, states: Sequence[str], iss: bool) -> Block:
     keys = ("states", "P", "level", "bounds") + (("A", "B", "q", "lambda_max") if iss else ())
-    f = sc.fields(x, path, keys)
-    names_ = [sc.identifier(y, join(join(path, "states"), i))
-              for i, y in enumerate(sc.array(f["states"], join(path, "states"), len(states)))]
+    f, sp = sc.fields(x, path, keys), join(path, "states")
+    names_ = [sc.identifier(y, join(sp, i)) for i, y in enumerate(sc.array(f["states"], sp, len(states)))]
     unknown = [y for y in names_ if y not in states]
     if not names_ or unknown:
-        raise FormatError(f"{join(path, 'states')}: expected states of the system, found {unknown or 'none'}")
+        raise FormatError(f"{sp}: expected states of the system, found {unknown or 'none'}")
     n = len(names_)
-    p = sc.symmetric(f["P"], join(path, "P"), n)
-    bounds = [sc.rational(b, join(join(path, "bounds"), i))
-              for i, b in enumerate(sc.array(f["bounds"], join(path, "bounds"), n, n))]
+
+    def vector(key: str) -> list[fmpq]:
+        vp = join(path, key)
+        return [sc.rational(v, join(vp, i)) for i, v in enumerate(sc.array(f[key], vp, n, n))]
+
+    p, bounds = sc.symmetric(f["P"], join(path, "P"), n), vector("bounds")
     block = Block(names_, p, sc.rational(f["level"], join(path, "level")), bounds)
     if iss:
-        block.A = sc.rationals(f["A"], join(path, "A"), n, n)
-        bp = join(path, "B")
-        block.B = [sc.rational(b, join(bp, i)) for i, b in enumerate(sc.array(f["B"], bp, n, n))]
-        block.q = sc.rational(f["q"], join(path, "q"))
-        block.lambda_max = sc.rational(f["lambda_max"], join(path, "lambda_max"))
+        block.A, block.B = sc.rationals(f["A"], join(path, "A"), n, n), vector("B")
+        block.q, block.lambda_max = (sc.rational(f[k], join(path, k)) for k in ("q", "lambda_max"))
     return block
 
 
@@ -472,10 +469,7 @@ def instantiate(cert: Mapping[str, object], system: System, path: str) -> Instan
     """The certificate's instantiation as read (FormatError names the first problem)."""
     ip = join(path, "instantiation")
     inst = sc.fields(cert["instantiation"], ip, KEYS)
-    law = sc.string(inst["law"], join(ip, "law"))
-    if law not in LAWS:
-        raise FormatError(f"{join(ip, 'law')}: expected one of {list(LAWS)}, found {sc.describe(law)}")
-    _, gain_keys, constant_keys, _, _ = LAWS[law]
+    law = _law_name(cert, path)
     if system.fast:
         raise FormatError("sliding_mode is about an ordinary system, not a singularly perturbed one")
     allowed = [name for name, _ in system.parameters] + list(system.states)
@@ -487,11 +481,10 @@ def instantiate(cert: Mapping[str, object], system: System, path: str) -> Instan
             raise FormatError(f"{join(ip, key)}: '{x}' is not a state of the system")
         return x
 
-    gp, kp = join(ip, "gains"), join(ip, "constants")
-    gains = sc.rational_fields(inst["gains"], gp, gain_keys)
-    constants = sc.rational_fields(inst["constants"], kp, constant_keys)
-    bad = [k for k, v in gains.items() if v <= 0] + ([] if sc.rational(inst["level"], join(ip, "level")) > 0
-                                                      else ["level"])
+    gains = sc.rational_fields(inst["gains"], join(ip, "gains"), LAWS[law][1])
+    constants = sc.rational_fields(inst["constants"], join(ip, "constants"), LAWS[law][2])
+    level = sc.rational(inst["level"], join(ip, "level"))
+    bad = [k for k, v in {**gains, "level": level}.items() if v <= 0]
     if bad:
         raise FormatError(f"{ip}: {bad} must be positive")
     d: dict[str, Any] = {
@@ -499,8 +492,7 @@ def instantiate(cert: Mapping[str, object], system: System, path: str) -> Instan
         "sliding_text": texts["sliding"], "perturbation_text": texts["perturbation"],
         "perturbation": sc.expression(texts["perturbation"], join(ip, "perturbation"), allowed),
         "state": state("state"), "integral": state("integral") if law == "super_twisting" else None,
-        "gains": gains, "constants": constants, "level": sc.rational(inst["level"], join(ip, "level")),
-        "cover": inst["cover"]}
+        "gains": gains, "constants": constants, "level": level, "cover": inst["cover"]}
     if law == "first_order" and inst["integral"] is not None:
         raise FormatError(f"{join(ip, 'integral')}: the first-order law has no integral state (null)")
     for key, iss in (("exogenous", False), ("iss", True)):
@@ -508,12 +500,11 @@ def instantiate(cert: Mapping[str, object], system: System, path: str) -> Instan
         d[key] = [_block(b, join(bp, i), system.states, iss)
                   for i, b in enumerate(sc.array(inst[key], bp, len(system.states)))]
     for key in _STA_ONLY:
-        if law == "first_order":
-            if inst[key] is not None:
-                raise FormatError(f"{join(ip, key)}: the first-order law has none (null)")
-            continue
         kp = join(ip, key)
-        d[key] = sc.rationals(inst[key], kp, 2, 2) if key == "P_s" else sc.rational(inst[key], kp)
+        if law == "first_order" and inst[key] is not None:
+            raise FormatError(f"{kp}: the first-order law has none (null)")
+        if law == "super_twisting":
+            d[key] = sc.rationals(inst[key], kp, 2, 2) if key == "P_s" else sc.rational(inst[key], kp)
     if law == "super_twisting" and d["P_s"].transpose() != d["P_s"]:
         raise FormatError(f"{join(ip, 'P_s')}: the matrix is not symmetric")
     seen = [d["state"], *([d["integral"]] if d["integral"] is not None else []),
@@ -541,19 +532,15 @@ def _law_name(cert: Mapping[str, object], path: str) -> str:
     return law
 
 
-def _make(cert: Mapping[str, object], system: System, path: str, theorem: str,
-          claims: dict[str, object]) -> Instance:
-    law = _law_name(cert, path)
-    if theorem != LAWS[law][0]:
-        raise FormatError(f"{join(path, 'theorem.name')}: the {law} law instantiates '{LAWS[law][0]}'")
-    st = instantiate(cert, system, path)
-    st.claims = claims
-    return st
-
-
 def check(cert: Mapping[str, object], system: System, path: str) -> CertificateVerdict:
     """Check one ``sliding_mode`` certificate found at JSON ``path`` (its law's obligations)."""
     def spec() -> ob.Spec:
         _, _, _, order, claim_keys = LAWS[_law_name(cert, path)]
         return KEYS, claim_keys, order
-    return ob.check_kind(cert, path, spec, partial(_make, cert, system, path), _CHECKS, _claims, _statement)
+
+    def make(theorem: str, claims: dict[str, object]) -> Instance:
+        law = _law_name(cert, path)
+        if theorem != LAWS[law][0]:
+            raise FormatError(f"{join(path, 'theorem.name')}: the {law} law instantiates '{LAWS[law][0]}'")
+        return replace(instantiate(cert, system, path), claims=claims)
+    return ob.check_kind(cert, path, spec, make, _CHECKS, _claims, _statement)
