@@ -90,14 +90,12 @@ class Instance:
 
     def on_manifold(self, e: Expr) -> Expr:
         """``e`` with each fast state z_k replaced by h_k(x) of the declared manifold."""
-        h = dict(zip(self.names(self.fast), self.d["manifold"], strict=True))
-        return substitute(e, h)
+        return substitute(e, dict(zip(self.names(self.fast), self.d["manifold"], strict=True)))
 
-    def factor(self, key: str) -> list[list[Expr]]:
-        """F, R or S as expressions; F on the manifold when R is enclosed."""
-        rows: list[list[Expr]] = self.d[key]
-        return [[self.on_manifold(e) for e in row] for row in rows] if self.mean_value("R") and key == "F" \
-            else rows
+    def factor(self) -> list[list[Expr]]:
+        """F as expressions, on the manifold when R is enclosed."""
+        rows: list[list[Expr]] = self.d["F"]
+        return [[self.on_manifold(e) for e in row] for row in rows] if self.mean_value("R") else rows
 
     @cached_property
     def algebra(self) -> Algebra:
@@ -144,7 +142,7 @@ def _combination(alg: Algebra, rows: list[list[Expr]], v: list[Quo]) -> list[Quo
 def _slow_identity(st: Instance) -> tuple[str, str]:
     alg, xs = st.algebra, st.c.xstar()
     p = [alg.q(alg.x(j) - alg.const(xs[j])) for j in st.slow]
-    fp = _combination(alg, st.factor("F"), p)
+    fp = _combination(alg, st.factor(), p)
     if st.mean_value("R"):
         for i, j in enumerate(st.slow):
             residual = alg.add(alg.convert(st.on_manifold(st.c.f[j])), alg.neg(fp[i]))
@@ -169,8 +167,7 @@ def _fast_identity(st: Instance) -> tuple[str, str]:
     g = [alg.convert(st.c.f[j]) for j in st.fast]
     sq = _combination(alg, st.d["S"], q)
     for k, qk in enumerate(q):
-        dq = [alg.derivative(qk, j) for j in st.fast]
-        lhs = alg.sum(alg.mul(a, b) for a, b in zip(dq, g, strict=True))
+        lhs = alg.sum(alg.mul(alg.derivative(qk, j), gj) for j, gj in zip(st.fast, g, strict=True))
         identity(alg, alg.add(lhs, alg.neg(sq[k])), f"(∇_z q·g)_{k + 1} ≡ (S·q)_{k + 1}")
     return "exact", "∇_z q·g ≡ S·q as rational-trigonometric functions (exact normal forms)"
 
@@ -204,9 +201,7 @@ def _root_unique(st: Instance) -> tuple[str, str]:
 
 def _same(a: Matrix, b: Matrix) -> tuple[Matrix, Matrix]:
     """Both exact, or both balls."""
-    if isinstance(a, fmpq_mat) and isinstance(b, fmpq_mat):
-        return a, b
-    return (a if isinstance(a, arb_mat) else arb_mat(a)), (b if isinstance(b, arb_mat) else arb_mat(b))
+    return (a, b) if isinstance(a, fmpq_mat) and isinstance(b, fmpq_mat) else (arb_mat(a), arb_mat(b))
 
 
 def _product(a: Matrix, b: Matrix) -> Matrix:
@@ -235,7 +230,7 @@ def _slow_factor(st: Instance, box: covers.Box, env: dict[str, Value]) -> Matrix
     """F on the box; with R enclosed, on a box holding x* where F is not defined (F = 1 − 2·sin(x)/x), the
     enclosure of ∇_x f(x, h(x)) there instead (the module docstring: F is used only through F·p)."""
     try:
-        return matrices([[evaluate(e, env) for e in row] for row in st.factor("F")])[0]
+        return matrices([[evaluate(e, env) for e in row] for row in st.factor()])[0]
     except (Undecidable, DomainError):
         xs = st.c.xstar()
         if not st.mean_value("R") or any(nb.sign(nb.sub(xs[j], box[j][0])) not in (0, 1) or
@@ -269,8 +264,7 @@ def leaf_matrices(st: Instance, box: covers.Box) -> dict[str, Matrix]:
         if sm is None:
             gbar = matrices(jacobian_at([st.c.f[j] for j in st.fast], hull, fast))[0]
             sm = _product(_product(matrices(jacobian_at(st.d["error"], env, fast))[0], gbar), qbar)
-    jqx = matrices(jacobian_at(st.d["error"], env, st.names(st.slow)))[0]
-    p = st.d["P"]
+    jqx, p = matrices(jacobian_at(st.d["error"], env, st.names(st.slow)))[0], st.d["P"]
     u = _product(jqx, rm)
     return {"alpha1": -_sym(_product(p, fm)), "beta1": _product(p * 2, rm), "alpha2": -_sym(sm),
             "beta2": _product(jqx * 2, fm), "gamma": _sym(u)}
@@ -279,7 +273,6 @@ def leaf_matrices(st: Instance, box: covers.Box) -> dict[str, Matrix]:
 def bounds_leaf(st: Instance, label: str, box: covers.Box, path: str) -> None:
     """The check of one leaf of the ``constants`` cover (label ``bounds``)."""
     k, mats = st.d["constants"], leaf_matrices(st, box)
-    where = f"{path}: on the box {covers.show_box(box)}"
     n, m = len(st.slow), len(st.fast)
     b1, b2 = mats["beta1"], mats["beta2"]
     checks: list[tuple[Matrix, Matrix, str]] = [
@@ -291,7 +284,7 @@ def bounds_leaf(st: Instance, label: str, box: covers.Box, path: str) -> None:
         (scaled_identity(m, k["gamma"]), mats["gamma"], "U + Uᵀ ⪯ γ·I (U = ∇_x q·R)")]
     for big, small, what in checks:
         a, b = _same(big, small)
-        covers.definite(a - b, f"{where}: {what} fails", semidefinite=True)
+        covers.definite(a - b, f"{path}: on the box {covers.show_box(box)}: {what} fails", semidefinite=True)
 
 
 def _constants(st: Instance) -> tuple[str, str]:
@@ -334,9 +327,8 @@ def _nu(st: Instance, xs: Sequence[Value]) -> Value:
 
 
 def nu_enclosures(st: Instance, box: covers.Box) -> tuple[Value, Value]:
-    """Two enclosures of ν on a box: direct, and the centered (mean-value) form ν(m) + ∇ν(box)·(box − m),
-    m the midpoint, with ∇ν = (2(1 − d)·Pp, 0) + 2d·∇qᵀq (tight where θ and θ̂ of q = A(θ̂) − A(θ) vary
-    together)."""
+    """Two enclosures of ν on a box: direct, and the centred form (:func:`covers.centred`) with
+    ∇ν = (2(1 − d)·Pp, 0) + 2d·∇qᵀq (tight where θ and θ̂ of q = A(θ̂) − A(θ) vary together)."""
     xs, d, p = covers.balls(box), st.d["weight"], st.d["P"]
     env = {**st.c.params(), **dict(zip(st.states, xs, strict=True))}
     q = [evaluate(e, env) for e in st.d["error"]]
@@ -418,10 +410,9 @@ def _statement(st: Instance) -> tuple[str, str]:
     fast = ", ".join(st.names(st.fast))
     rows = "; ".join(", ".join(str(p[i, j]) for j in range(p.ncols())) for i in range(p.nrows()))
     values = {**equilibrium(system, st.d["equilibrium"]), "fast": f"{system.perturbation}·der {fast} = g",
-              "eps_d": number(b["eps_d"]), "weight": number(st.d["weight"]), "level": number(st.d["level"]),
-              "region": st.d["region"], "slow": ", ".join(st.names(st.slow)), "P": f"[{rows}]",
-              "error": ", ".join(st.d["error_text"]), "eps_star": number(b["eps_star"]),
-              "p_star": number(b["p_star"]),
+              "eps_d": number(b["eps_d"]), "eps_star": number(b["eps_star"]), "p_star": number(b["p_star"]),
+              "weight": number(st.d["weight"]), "level": number(st.d["level"]), "region": st.d["region"],
+              "slow": ", ".join(st.names(st.slow)), "P": f"[{rows}]", "error": ", ".join(st.d["error_text"]),
               "constants": ", ".join(f"{c} = {number(st.d['constants'][c])}" for c in CONSTANTS)}
     return fill("singular_perturbation_lyapunov", COMPOSITE, values)
 

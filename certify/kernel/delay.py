@@ -127,9 +127,8 @@ class Instance:
 
 
 def _equilibrium(st: Instance) -> tuple[str, str]:
-    s = st.system
-    u, law = s.inputs[0], s.feedback[s.inputs[0]]
-    method, _ = at_rest(s, st.eq, (*s.dynamics, Sum((("+", law), ("-", Name(u))))),
+    s, u = st.system, st.system.inputs[0]
+    method, _ = at_rest(s, st.eq, (*s.dynamics, Sum((("+", s.feedback[u]), ("-", Name(u))))),
                         [f"f_{x}" for x in s.states] + [f"k(x*) − {u}*"], s.states + s.inputs if st.eq is None
                         else ())
     where = "the origin" if st.eq is None else f"equilibrium '{st.eq}'"
