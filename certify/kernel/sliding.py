@@ -144,8 +144,8 @@ class Instance:
         for every value they take."""
         alg, (sg, rt) = self.algebra, self.atoms()
 
-        def sliding(e: Expr) -> bool:
-            return alg.zero(alg.add(alg.convert(e), alg.neg(self.quo(self.d["sliding"])))) is True
+        def sliding(arg: Expr) -> bool:
+            return alg.zero(alg.add(alg.convert(arg), alg.neg(self.quo(self.d["sliding"])))) is True
 
         def walk(node: Expr) -> Expr:
             if isinstance(node, Call) and names(node.arg) & set(self.system.states):
