@@ -17,6 +17,7 @@ from certify.kernel import schema as sc
 from certify.kernel.algebra import Algebra, Quo, det, minors, submatrix
 from certify.kernel.closedloop import identity
 from certify.kernel.evaluate import evaluate_parameters
+from certify.kernel.expr import Expr
 from certify.kernel.numbers import Value
 from certify.kernel.obligations import reject, undecided
 from certify.kernel.schema import System
@@ -27,8 +28,8 @@ MAX_OUTPUTS, MAX_ORDER = 6, 8
 
 def orders(x: object, path: str, count: int | None = None) -> list[int]:
     """Relative degrees r_i in 1 … MAX_ORDER, at most MAX_OUTPUTS of them (exactly ``count`` when given)."""
-    return [sc.integer(r, sc.join(path, i), 1, MAX_ORDER) for i, r in enumerate(sc.array(x, path, MAX_OUTPUTS,
-                                                                                          count))]
+    rs = sc.array(x, path, MAX_OUTPUTS, count)
+    return [sc.integer(r, sc.join(path, i), 1, MAX_ORDER) for i, r in enumerate(rs)]
 
 
 @dataclass
@@ -44,16 +45,17 @@ class Instance:
     def n(self) -> int:
         return len(self.system.states)
 
+    def written(self) -> list[Expr]:
+        """f, the outputs, D and the kind's ``d["expressions"]`` (a law, ψ, a witness), as written."""
+        determinant = [] if self.d["determinant"] is None else [self.d["determinant"]]
+        return [*self.system.dynamics, *self.d["outputs"], *determinant, *self.d.get("expressions", ())]
+
     @ob.once
     def algebra(self) -> Algebra:
-        """The exact algebra over the states, the inputs and ``d["variables"]`` (names a kind adds, with
-        ``d["expressions"]`` the expressions it converts)."""
-        exprs = [*self.system.dynamics, *self.d["outputs"], *self.d.get("expressions", ())]
-        if self.d["determinant"] is not None:
-            exprs.append(self.d["determinant"])
-        params = evaluate_parameters(self.system.parameters)
+        """The exact algebra of :meth:`written` over the states, the inputs and ``d["variables"]`` (names a
+        kind adds)."""
         names = (*self.system.states, *self.system.inputs, *self.d.get("variables", ()))
-        return Algebra(names, params, exprs)
+        return Algebra(names, evaluate_parameters(self.system.parameters), self.written())
 
     @ob.once
     def fields(self) -> tuple[list[Quo], list[list[Quo]]]:
@@ -68,10 +70,9 @@ class Instance:
     @ob.once
     def lie_f0(self, i: int, k: int) -> Quo:
         """L_{f0}^k h_i."""
-        alg = self.algebra()
         if k == 0:
-            return alg.convert(self.d["outputs"][i])
-        return alg.lie(self.lie_f0(i, k - 1), self.fields()[0])
+            return self.algebra().convert(self.d["outputs"][i])
+        return self.algebra().lie(self.lie_f0(i, k - 1), self.fields()[0])
 
     def lie_g(self, i: int, j: int, k: int) -> Quo:
         """L_{g_j}L_{f0}^k h_i."""
@@ -131,8 +132,7 @@ def defined_at_point(st: Instance) -> None:
     outputs, D and the kind's expressions is non-zero at the point: the written expressions, not their
     reduced quotients (x/x is undefined at 0, and sin(2x) − 2·sin(x)·cos(x) is 0 everywhere)."""
     alg = st.algebra()
-    determinant = [] if st.d["determinant"] is None else [st.d["determinant"]]
-    for e in [*st.system.dynamics, *st.d["outputs"], *determinant, *st.d.get("expressions", ())]:
+    for e in st.written():
         alg.convert(e)
     point = st.point()
     for den in alg.dens:
@@ -181,12 +181,11 @@ def constant_determinant(st: Instance) -> bool:
 
 
 def has_poles(st: Instance) -> bool:
-    """Whether an expression as written (f, the outputs, D, and a kind's own: a law, ψ, a witness) divides by
-    a non-constant denominator, so that a statement over the states holds only where they are defined
-    (each is converted here: the statement does not depend on which obligations ran)."""
+    """Whether an expression as written divides by a non-constant denominator, so that a statement over the
+    states holds only where they are defined (each is converted here: the statement does not depend on
+    which obligations ran)."""
     alg = st.algebra()
-    determinant = [] if st.d["determinant"] is None else [st.d["determinant"]]
-    for e in [*st.system.dynamics, *st.d["outputs"], *determinant, *st.d.get("expressions", ())]:
+    for e in st.written():
         alg.convert(e)
     return bool(alg.dens)
 

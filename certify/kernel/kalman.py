@@ -20,8 +20,7 @@ from certify.kernel.errors import FormatError
 from certify.kernel.evaluate import jacobian_at
 from certify.kernel.linalg import Matrix, charge_product, controllability, matrices, minor, rank
 from certify.kernel.numbers import Value, is_zero, show
-from certify.kernel.obligations import reject as _reject
-from certify.kernel.obligations import undecided as _undecided
+from certify.kernel.obligations import reject, undecided
 from certify.kernel.schema import Number, System, array, fields, integer, join, rational
 from certify.kernel.statements import THEOREMS, equilibrium, fill, modes
 from certify.kernel.verdict import CertificateVerdict
@@ -57,13 +56,6 @@ class _State:
     def n(self) -> int:
         return len(self.system.states)
 
-    @property
-    def complete(self) -> bool:
-        """Whether the proved modes are all the uncontrollable ones: n − rank independent PBH vectors."""
-        if self.r_lo is not None and self.r_lo == self.n:
-            return True
-        return self.modes is not None and self.r_lo is not None and len(self.modes) == self.n - self.r_lo
-
 
 def _equilibrium(st: _State, hint: dict[str, object], path: str) -> tuple[str, str]:
     s = st.system
@@ -79,7 +71,7 @@ def _equilibrium(st: _State, hint: dict[str, object], path: str) -> tuple[str, s
 def _linearization(st: _State, hint: dict[str, object], path: str) -> tuple[str, str]:
     s, n = st.system, st.n
     if st.env is None:
-        raise _undecided("not checked: the point of the equilibrium obligation is undefined", "exact")
+        raise undecided("not checked: the point of the equilibrium obligation is undefined", "exact")
     jac = jacobian_at(s.dynamics, st.env, s.states + s.inputs)
     a, b = [row[:n] for row in jac], [row[n:] for row in jac]
     st.a, st.b = matrices(a, b)
@@ -93,7 +85,7 @@ def _linearization(st: _State, hint: dict[str, object], path: str) -> tuple[str,
 def _indices(x: object, path: str, bound: int) -> list[int]:
     values = [integer(v, join(path, i), 0, bound - 1) for i, v in enumerate(array(x, path, bound))]
     if len(set(values)) < len(values):
-        raise _reject(f"{path}: repeated index in {values}")
+        raise reject(f"{path}: repeated index in {values}")
     return values
 
 
@@ -102,30 +94,30 @@ def _rank_lower_bound(st: _State, hint: dict[str, object], path: str) -> tuple[s
     rows = _indices(hint["rows"], join(path, "rows"), st.n)
     cols = _indices(hint["cols"], join(path, "cols"), st.n * m)
     if len(rows) != len(cols):
-        raise _reject(f"rows {rows} and cols {cols} have different lengths")
+        raise reject(f"rows {rows} and cols {cols} have different lengths")
     a, b = _ab(st)
     method = "exact" if isinstance(a, fmpq_mat) else "rigorous"
     det = minor(controllability(a, b, max(cols) // m + 1 if cols else 0), rows, cols)
     z = is_zero(det)
     what = f"minor rows {rows} cols {cols} of the controllability matrix"
     if z:
-        raise _reject(f"{what} is 0", method)
+        raise reject(f"{what} is 0", method)
     if z is None:
-        raise _undecided(f"the enclosure {show(det)} of the {what} contains 0", method)
+        raise undecided(f"the enclosure {show(det)} of the {what} contains 0", method)
     st.r_lo = len(rows)
     return method, f"{what} C = [B AB … A^(n−1)B] is {show(det)} ≠ 0, so rank C ≥ {len(rows)}"
 
 
 def _ab(st: _State) -> tuple[Matrix, Matrix]:
     if st.a is None or st.b is None:
-        raise _undecided("not checked: the linearization could not be computed", "exact")
+        raise undecided("not checked: the linearization could not be computed", "exact")
     return st.a, st.b
 
 
 def _exact_ab(st: _State) -> tuple[fmpq_mat, fmpq_mat]:
     a, b = _ab(st)
     if not isinstance(a, fmpq_mat) or not isinstance(b, fmpq_mat):
-        raise _undecided("needs exact A and B, but the linearization has irrational entries")
+        raise undecided("needs exact A and B, but the linearization has irrational entries")
     return a, b
 
 
@@ -148,10 +140,10 @@ def _rank_upper_bound(st: _State, hint: dict[str, object], path: str) -> tuple[s
         product = block * b
         for i in range(k):
             if any(product[i, j] != 0 for j in range(b.ncols())):
-                raise _reject(f"left null vector {i}: wᵀA^{power}B ≠ 0, so wᵀC ≠ 0")
+                raise reject(f"left null vector {i}: wᵀA^{power}B ≠ 0, so wᵀC ≠ 0")
         block = block * a
     if rank(ws) < k:
-        raise _reject("the left null vectors are linearly dependent")
+        raise reject("the left null vectors are linearly dependent")
     st.r_hi = n - k
     return "exact", f"{k} independent rational vectors w with wᵀC = 0 exactly, so rank C ≤ {n} − {k}"
 
@@ -168,13 +160,13 @@ def _uncontrollable_modes(st: _State, hint: dict[str, object], path: str) -> tup
         w = _stack([vectors[i]], n)
         charge_product(w, a)
         if w == fmpq_mat(1, n):
-            raise _reject(f"mode {i}: the left eigenvector is 0")
+            raise reject(f"mode {i}: the left eigenvector is 0")
         if w * a != w * lam:
-            raise _reject(f"mode {i}: wᵀ(A − λI) ≠ 0 for λ = {lam}")
+            raise reject(f"mode {i}: wᵀ(A − λI) ≠ 0 for λ = {lam}")
         if w * b != fmpq_mat(1, b.ncols()):
-            raise _reject(f"mode {i}: wᵀB ≠ 0, so λ = {lam} is not shown uncontrollable")
+            raise reject(f"mode {i}: wᵀB ≠ 0, so λ = {lam} is not shown uncontrollable")
     if rank(_stack(vectors, n)) < len(eigenvalues):
-        raise _reject("the left eigenvectors are linearly dependent")
+        raise reject("the left eigenvectors are linearly dependent")
     st.modes = sorted(eigenvalues)
     detail = (f"PBH: each λ in {[str(x) for x in eigenvalues]} has a left eigenvector w ≠ 0 with "
               "wᵀ(A − λI) = 0 and wᵀB = 0")
@@ -199,27 +191,27 @@ def _claims(st: _State, c: dict[str, object], path: str) -> tuple[str, str]:
     modes = [rational(x, join(p, i)) for i, x in enumerate(array(c["uncontrollable_modes"], p, n))]
     shown = [str(x) for x in modes]
     if claimed_n != n:
-        raise _reject(f"claims.n: claimed {claimed_n}, but the system has {n} states")
+        raise reject(f"claims.n: claimed {claimed_n}, but the system has {n} states")
     r_hi = st.r_hi if "rank_upper_bound" in st.present else n
     if st.r_lo is None or r_hi is None:
-        raise _undecided("claims.rank: not established (a rank obligation is not verified)", "exact")
+        raise undecided("claims.rank: not established (a rank obligation is not verified)", "exact")
     if not st.r_lo == r == r_hi:
-        raise _reject(f"claims.rank: claimed {r}, but the obligations prove {st.r_lo} ≤ rank ≤ {r_hi}")
+        raise reject(f"claims.rank: claimed {r}, but the obligations prove {st.r_lo} ≤ rank ≤ {r_hi}")
     if controllable != (r == n):
-        raise _reject(f"claims.controllable: claimed {str(controllable).lower()}, but rank {r} "
+        raise reject(f"claims.controllable: claimed {str(controllable).lower()}, but rank {r} "
                       f"{'=' if r == n else '<'} n = {n}")
     if r == n and modes:
-        raise _reject(f"claims.uncontrollable_modes: claimed {shown}, but (A, B) is controllable")
+        raise reject(f"claims.uncontrollable_modes: claimed {shown}, but (A, B) is controllable")
     if r < n and "uncontrollable_modes" not in st.present:
-        raise _reject("claims.uncontrollable_modes: rank < n needs the uncontrollable_modes obligation")
+        raise reject("claims.uncontrollable_modes: rank < n needs the uncontrollable_modes obligation")
     if r < n and st.modes is None:
-        raise _undecided("claims.uncontrollable_modes: not established (its obligation is not verified)",
+        raise undecided("claims.uncontrollable_modes: not established (its obligation is not verified)",
                          "exact")
     if r < n and sorted(modes) != st.modes:
-        raise _reject(f"claims.uncontrollable_modes: claimed {shown}, but the obligation shows "
+        raise reject(f"claims.uncontrollable_modes: claimed {shown}, but the obligation shows "
                       f"{[str(x) for x in st.modes or []]}")
-    if complete != st.complete:
-        raise _reject(f"claims.modes_complete: claimed {str(complete).lower()}, but the obligations show "
+    if complete != (r == n or len(st.modes or []) == n - r):  # n − rank independent PBH vectors: all modes
+        raise reject(f"claims.modes_complete: claimed {str(complete).lower()}, but the obligations show "
                       f"{len(st.modes or [])} independent PBH vectors for n − rank = {n - r} modes")
     return "exact", (f"n = {n}, rank = {r}, controllable = {str(controllable).lower()}, "
                      f"uncontrollable_modes = {shown} and modes_complete = {str(complete).lower()} follow "

@@ -10,33 +10,21 @@ then has: rank ≥ ρ at the certificate's point x° (a ρ×ρ minor whose ball 
 
 Conclusion: y_i^{(k)} = L_{f0}^k h_i for k < r_i and y_i^{(r_i)} = L_{f0}^{r_i}h_i + Σ_j A_ij(x)u_j wherever
 f is defined, and no row of A is identically 0 (r_i is the least such order). When ρ = m = the number of
-outputs, the vector relative degree is (r_1, …, r_m) at every
-x with D(x) ≠ 0 (an open set holding x°), and nowhere on {D = 0}: it is not defined there. When ρ < m, the
-decoupling matrix is singular everywhere (the relative degree is not defined anywhere) and has rank ρ at
-x° — the witness that a dynamic extension is needed.
+outputs, the vector relative degree is (r_1, …, r_m) at every x with D(x) ≠ 0 (an open set holding x°),
+and nowhere on {D = 0}: it is not defined there. When ρ < m, the decoupling matrix is singular everywhere
+(the relative degree is not defined anywhere) and has rank ρ at x° — the witness that a dynamic extension
+is needed.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
-from typing import Any
 
+from certify.kernel import controlaffine as ca
 from certify.kernel import obligations as ob
 from certify.kernel import schema as sc
 from certify.kernel.algebra import det, minors, submatrix
 from certify.kernel.closedloop import identity, require_ordinary
-from certify.kernel.controlaffine import (
-    MAX_OUTPUTS,
-    Instance,
-    constant_determinant,
-    control_affine,
-    determinant,
-    lower_orders,
-    orders,
-    rank_at_point,
-    regular_set,
-    where_defined,
-)
 from certify.kernel.errors import FormatError
 from certify.kernel.schema import System, join
 from certify.kernel.statements import RELATIVE_DEGREE, fill, number
@@ -47,7 +35,7 @@ CLAIMS = ("relative_degree", "rank")
 ORDER = ("control_affine", "lower_orders", "rank_at_point", "rank_everywhere", "determinant")
 
 
-def _rank_everywhere(st: Instance) -> tuple[str, str]:
+def _rank_everywhere(st: ca.Instance) -> tuple[str, str]:
     alg, a, rank = st.algebra(), st.decoupling(), st.d["rank"]
     if rank == min(len(a), len(a[0])):
         return "exact", "A has full rank at the point: no upper bound is needed"
@@ -57,31 +45,31 @@ def _rank_everywhere(st: Instance) -> tuple[str, str]:
     return "exact", f"every {rank + 1}×{rank + 1} minor of A ≡ 0: rank A(x) ≤ {rank} at every x"
 
 
-_CHECKS: dict[str, Callable[[Instance], tuple[str, str]]] = {
-    "control_affine": control_affine, "lower_orders": lower_orders, "rank_at_point": rank_at_point,
-    "rank_everywhere": _rank_everywhere, "determinant": determinant}
+_CHECKS: dict[str, Callable[[ca.Instance], tuple[str, str]]] = {
+    "control_affine": ca.control_affine, "lower_orders": ca.lower_orders, "rank_at_point": ca.rank_at_point,
+    "rank_everywhere": _rank_everywhere, "determinant": ca.determinant}
 
 
-_CLAIMS = ob.Claims(lambda st: st.d, {"relative_degree": orders,
-                                      "rank": lambda raw, path: sc.integer(raw, path, 0, MAX_OUTPUTS)},
+_CLAIMS = ob.Claims(lambda st: st.d, {"relative_degree": ca.orders,
+                                      "rank": lambda raw, path: sc.integer(raw, path, 0, ca.MAX_OUTPUTS)},
                      "the claims are the instantiation's relative degree and rank",
                      {"rank": "claims.rank: not the instantiation's {mine}"})
 
 
-def _statement(st: Instance) -> tuple[str, str]:
+def _statement(st: ca.Instance) -> tuple[str, str]:
     d = st.d
     m = len(d["outputs"])
     where = ", ".join(f"{x} = {number(d['point'][x])}" for x in st.system.states)
     if d["rank"] == m and d["determinant_text"] is not None:
-        short, long = regular_set(st)
-        if not constant_determinant(st):
+        short, long = ca.regular_set(st)
+        if not ca.constant_determinant(st):
             long += f" (an open set holding the point {where}), and at no state of its zero set"
     elif d["rank"] == m:
-        defined = where_defined(st, " and")
+        defined = ca.where_defined(st, " and")
         short = f"where A(x) has rank {m}{defined[0]}"
         long = f"at every state where A(x) has rank {m}{defined[1]} (an open set holding the point {where})"
     else:
-        defined = where_defined(st, " where")
+        defined = ca.where_defined(st, " where")
         short = f"nowhere: decoupling matrix of rank at most {d['rank']} at every x{defined[0]}"
         long = (f"nowhere: A(x) has rank at most {d['rank']} at every x{defined[1]} (rank {d['rank']} at "
                 f"{where}), so the decoupling matrix is singular and a dynamic extension is needed")
@@ -91,26 +79,24 @@ def _statement(st: Instance) -> tuple[str, str]:
     return fill("relative_degree", RELATIVE_DEGREE, values)
 
 
-def instantiate(cert: Mapping[str, object], system: System, path: str) -> Instance:
+def instantiate(cert: Mapping[str, object], system: System, path: str) -> ca.Instance:
     ip = join(path, "instantiation")
     inst = sc.fields(cert["instantiation"], ip, KEYS)
     require_ordinary(system, "relative_degree")
     allowed = [name for name, _ in system.parameters] + list(system.states)
     op = join(ip, "outputs")
-    texts = [sc.string(e, join(op, i)) for i, e in enumerate(sc.array(inst["outputs"], op, MAX_OUTPUTS))]
+    texts = [sc.string(e, join(op, i)) for i, e in enumerate(sc.array(inst["outputs"], op, ca.MAX_OUTPUTS))]
     if not texts or not system.inputs:
         raise FormatError(f"{op}: relative_degree needs at least one output and one input")
-    r = orders(inst["relative_degree"], join(ip, "relative_degree"), len(texts))
-    pp = join(ip, "point")
-    point = sc.rational_fields(inst["point"], pp, system.states)
+    r = ca.orders(inst["relative_degree"], join(ip, "relative_degree"), len(texts))
+    point = sc.rational_fields(inst["point"], join(ip, "point"), system.states)
     dp = join(ip, "determinant")
     det_text = None if inst["determinant"] is None else sc.string(inst["determinant"], dp)
-    d: dict[str, Any] = {
+    return ca.Instance(system, {
         "outputs": [sc.expression(t, join(op, i), allowed) for i, t in enumerate(texts)],
         "outputs_text": texts, "relative_degree": r, "point": point,
-        "rank": sc.integer(inst["rank"], join(ip, "rank"), 0, MAX_OUTPUTS), "determinant_text": det_text,
-        "determinant": None if det_text is None else sc.expression(det_text, dp, allowed)}
-    return Instance(system, d)
+        "rank": sc.integer(inst["rank"], join(ip, "rank"), 0, ca.MAX_OUTPUTS), "determinant_text": det_text,
+        "determinant": None if det_text is None else sc.expression(det_text, dp, allowed)})
 
 
 def check(cert: Mapping[str, object], system: System, path: str) -> CertificateVerdict:

@@ -86,8 +86,7 @@ class Instance(ca.Instance):
 def _equilibrium(st: Instance) -> tuple[str, str]:
     """The named equilibrium is one of the plant as written (before any extension): f(x*, u*) = 0, each
     input given by the system's feedback law where it has one."""
-    plant = st.d["plant"]
-    return at_rest(plant, st.d["equilibrium"], closed_loop(plant))
+    return at_rest(st.d["plant"], st.d["equilibrium"], closed_loop(st.d["plant"]))
 
 
 def _extension(st: Instance) -> tuple[str, str]:
@@ -157,7 +156,7 @@ def _designs(st: Instance) -> tuple[str, str]:
     a, b = brunovsky(st.d["relative_degree"])
     out = []
     for d in st.d["designs"]:
-        k, p, rate = _gain(st, d), fmpq_mat(d["P"]), d["decay_rate"]
+        k, p, rate = _gain(st, d), d["P"], d["decay_rate"]
         if rate < 0:
             raise reject(f"design {d['name']}: decay_rate = {rate} is not ≥ 0")
         acl = a - b * k
@@ -246,9 +245,7 @@ def _read_design(x: object, path: str, m: int) -> dict[str, Any]:
     """A design; its size N (P is N × N, K is m × N) is checked against the chains by ``designs``."""
     d = sc.fields(x, path, DESIGN)
     n = len(sc.array(d["P"], join(path, "P"), MAX_STATES))
-    p = sc.grid(d["P"], join(path, "P"), n, n, sc.rational)
-    if any(p[i][j] != p[j][i] for i in range(n) for j in range(n)):
-        raise FormatError(f"{join(path, 'P')}: the matrix is not symmetric")
+    p = sc.symmetric(d["P"], join(path, "P"), n)
     return {"name": sc.identifier(d["name"], join(path, "name")), "P": p,
             "gain": sc.grid(d["gain"], join(path, "gain"), m, n, sc.rational),
             "decay_rate": sc.rational(d["decay_rate"], join(path, "decay_rate"))}
@@ -274,8 +271,7 @@ def instantiate(cert: Mapping[str, object], system: System, path: str) -> Instan
     if len(system.states) > MAX_STATES:
         raise FormatError(f"{ip}: more than {MAX_STATES} states")
     r = ca.orders(inst["relative_degree"], join(ip, "relative_degree"), len(texts))
-    pp = join(ip, "point")
-    point = sc.rational_fields(inst["point"], pp, system.states)
+    point = sc.rational_fields(inst["point"], join(ip, "point"), system.states)
     eq = sc.identifier(inst["equilibrium"], join(ip, "equilibrium"))
     if eq not in system.equilibria:
         raise FormatError(f"{join(ip, 'equilibrium')}: no equilibrium '{eq}'")

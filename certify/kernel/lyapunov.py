@@ -19,13 +19,7 @@ from certify.kernel import numbers as nb
 from certify.kernel import obligations as ob
 from certify.kernel import schema as sc
 from certify.kernel.algebra import MAX_DEGREE, Quo
-from certify.kernel.closedloop import (
-    ClosedLoop,
-    check_equilibrium,
-    closed_loop,
-    identity,
-    require_ordinary,
-)
+from certify.kernel.closedloop import ClosedLoop, check_equilibrium, closed_loop, identity, require_ordinary
 from certify.kernel.errors import FormatError
 from certify.kernel.evaluate import evaluate, jacobian_at
 from certify.kernel.expr import Call, Expr
@@ -125,10 +119,8 @@ def _norm(c: ClosedLoop) -> fmpq_mpoly:
 
 
 def _vdot(c: ClosedLoop) -> fmpq_mpoly:
-    v, fs = _polynomials(c)
-    alg = c.algebra
-    vdot: fmpq_mpoly = alg.lie(alg.q(v), [alg.q(f) for f in fs])[0]
-    return vdot
+    (v, fs), alg = _polynomials(c), c.algebra
+    return alg.lie(alg.q(v), [alg.q(f) for f in fs])[0]
 
 
 def _v_positive(c: ClosedLoop) -> tuple[str, str]:
@@ -170,19 +162,18 @@ def _s_positive_definite(c: ClosedLoop) -> tuple[str, str]:
         raise reject("S_atoms must list distinct sin/cos atoms of expressions in the states")
     if used - set(atoms) - {len(alg.gens) - 1}:
         raise reject("S has an atom that S_atoms does not list")
+    methods: set[str] = set()
 
     def leaf(label: str, box: covers.Box, path: str) -> None:
         vals: list[Value] = [fmpq(0)] * len(alg.gens)
         vals[-1] = nb.PiMultiple(fmpq(1))
         for g, ball in zip(atoms, covers.balls(box), strict=True):
             vals[g] = ball
-        entries = [nb.div(alg.value(q[0], vals), alg.value(q[1], vals)) for row in s for q in row]
-        m = matrices([entries[i * c.n:(i + 1) * c.n] for i in range(c.n)])[0]
-        c.cache.setdefault("S_methods", set()).add(covers.positive_definite(m, f"{path}: S on the box "
-                                                                                  f"{covers.show_box(box)}"))
+        m = matrices([[nb.div(alg.value(q[0], vals), alg.value(q[1], vals)) for q in row] for row in s])[0]
+        methods.add(covers.positive_definite(m, f"{path}: S on the box {covers.show_box(box)}"))
 
     leaves = covers.walk(c.d["S_cover"], "S_cover", [(fmpq(-1), fmpq(1))] * len(atoms), ("positive",), leaf)
-    method = "rigorous" if "rigorous" in c.cache.get("S_methods", ()) else "exact"
+    method = "rigorous" if "rigorous" in methods else "exact"
     return method, (f"S(x) ≻ 0 by LDLᵀ on each of the {leaves} boxes of S_cover over the {len(atoms)} atoms "
                     "of S_atoms (each in [−1, 1]), so m‖x − x*‖² ≤ V ≤ M‖x − x*‖²")
 
@@ -322,9 +313,8 @@ def _claims(c: ClosedLoop, claims: dict[str, object], path: str) -> tuple[str, s
         p = join(path, key)
         if key in fixed and (type(raw) is not type(fixed[key]) or raw != fixed[key]):
             raise reject(f"claims.{key}: claimed {sc.describe(raw)}, but the obligations show {fixed[key]!r}")
-        if key in ("P", "decay_rate", "level", "V", "region"):
-            if _reader(c, key)(raw, p) != c.d[key]:
-                raise reject(f"claims.{key} differs from the instantiation's {key}")
+        if key in ("P", "decay_rate", "level", "V", "region") and _reader(c, key)(raw, p) != c.d[key]:
+            raise reject(f"claims.{key} differs from the instantiation's {key}")
         if key == "degree":
             claimed, actual = sc.integer(raw, p, 0, 10**6), _polynomials(c)[0].total_degree()
             if claimed != actual:
@@ -396,8 +386,7 @@ def _statement(c: ClosedLoop) -> tuple[str, str]:
     values["alpha"] = values.pop("decay_rate", "")
     values["defined"] = ""
     if c.kind in ("lyapunov_identity", "lasalle"):  # global: say that f_cl has no pole (derivative_identity)
-        alg = c.algebra
-        start = len(alg.dens)
+        alg, start = c.algebra, len(c.algebra.dens)
         for e in (c.d["V"], *c.f):
             alg.convert(e)
         if len(alg.dens) > start:
