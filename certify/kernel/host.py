@@ -51,7 +51,7 @@ from certify.kernel.closedloop import closed_loop, identity, require_ordinary
 from certify.kernel.domain import nonnegative_power
 from certify.kernel.errors import DomainError, FormatError, Undecidable
 from certify.kernel.evaluate import evaluate, evaluate_parameters
-from certify.kernel.expr import Call, Expr, Name, Neg, Num, Pow, Prod, Sum, names, nodes
+from certify.kernel.expr import Call, Expr, Name, Neg, Num, Pow, Prod, Sum, map_children, names, nodes
 from certify.kernel.numbers import Value
 from certify.kernel.obligations import reject, undecided
 from certify.kernel.schema import System, join
@@ -65,7 +65,7 @@ CLAIMS = CONSTANTS
 MAX_CHAIN = 4
 
 
-@dataclass
+@dataclass(frozen=True)
 class Atom:
     """A non-polynomial factor of an orthant's expression: base^q (base > 0 where evaluated) or
     sign(base)·|base|^q (increasing in base), the base a polynomial in the t_j and ξ."""
@@ -75,40 +75,49 @@ class Atom:
     signed: bool
 
 
-@dataclass
-class Orthant:
-    """One orthant σ of the z-signs: its rewritten expressions and atoms."""
-
-    sigma: tuple[int, ...]
-    atoms: list[Atom] = field(default_factory=list)
-    keys: dict[tuple[str, str, bool], int] = field(default_factory=dict)
-
-
-@dataclass
+@dataclass(frozen=True)
 class Instance:
+    """A ``host`` instantiation as read, and what several obligations compute from it once."""
+
     system: System
-    f: tuple[Expr, ...]
-    d: dict[str, Any]
-    cache: dict[str, Any] = field(default_factory=dict)
+    f: tuple[Expr, ...]  # the closed loop
+    chain: list[str]
+    xi: str
+    weights: list[fmpq]
+    gains: dict[str, fmpq]
+    constants: dict[str, fmpq]
+    root: fmpq
+    texts: dict[str, str]  # I and u0 as written (the statement quotes them)
+    inner: Expr
+    u0: Expr
+    trees: dict[str, object]  # z_covers and zxi_covers
 
     @property
     def r(self) -> int:
-        return len(self.d["chain"])
+        return len(self.chain)
 
     @cached_property
     def params(self) -> dict[str, Value]:
         return evaluate_parameters(self.system.parameters)
 
-    def rate(self, x: str) -> Expr:
-        return self.f[self.system.states.index(x)]
+    @cached_property
+    def written(self) -> dict[str, Expr]:
+        """I, u0 and the rates as written, under the names the details give them."""
+        return {"inner": self.inner, "u0": self.u0,
+                **{f"the rate of {x}": self.f[self.system.states.index(x)] for x in (*self.chain, self.xi)}}
+
+    @cached_property
+    def t(self) -> list[str]:
+        """The names of the orthant coordinates t_j."""
+        return [self.system.fresh(f"t_{z}") for z in self.chain]
 
     @cached_property
     def powers(self) -> list[int]:
         """D_j: the least common denominator of the exponents of |z_j| (1 when none)."""
-        exprs, out = [*self.f, self.d["inner"], self.d["u0"]], []
-        for z in self.d["chain"]:
+        out = []
+        for z in self.chain:
             dens = [1]
-            for e in exprs:
+            for e in (*self.f, self.inner, self.u0):
                 for node in nodes(e):
                     if isinstance(node, Pow) and _is_abs_of(node.base, z):
                         dens.append(int(_exponent(node, self.params).q))
@@ -119,10 +128,11 @@ class Instance:
 
     @cached_property
     def orthants(self) -> list[Orthant]:
-        return [Orthant(s) for s in itertools.product((1, -1), repeat=self.r)]
+        return [Orthant(self, s) for s in itertools.product((1, -1), repeat=self.r)]
 
-    def t_names(self) -> list[str]:
-        return [self.system.fresh(f"t_{z}") for z in self.d["chain"]]
+    def env(self, t: Sequence[Value]) -> dict[str, Value]:
+        """The parameters, the t_j at ``t`` and ξ = 0."""
+        return {**self.params, **dict(zip(self.t, t, strict=True)), self.xi: fmpq(0)}
 
 
 def _is_abs_of(node: Expr, z: str) -> bool:
@@ -138,15 +148,161 @@ def _exponent(node: Pow, params: Mapping[str, Value]) -> fmpq:
     return e
 
 
+@dataclass
+class Orthant:
+    """One orthant σ of the z-signs (on a face z_S = 0, σ_j = 0 for j in S): its rewritten expressions and
+    atoms."""
+
+    st: Instance
+    sigma: tuple[int, ...]
+    atoms: list[Atom] = field(default_factory=list)
+    keys: dict[tuple[str, str, bool], int] = field(default_factory=dict)
+    cache: dict[Any, Any] = field(default_factory=dict)
+
+    @ob.once
+    def form(self, key: str) -> Expr:
+        """The written expression ``key`` (of ``Instance.written``) in the orthant's coordinates."""
+        try:
+            return _Rewriter(self)(self.st.written[key])
+        except Undecidable as err:
+            raise Undecidable(f"σ = {self.sigma}, {key}: {err}") from None
+
+    def forms(self) -> dict[str, Expr]:
+        return {k: self.form(k) for k in self.st.written}
+
+    def inner_power(self) -> Expr:
+        """I^(e−1) in the orthant (a monomial of the t_j, or an atom)."""
+        q = self.st.root - 1
+        exponent: Expr = Prod((("*", Num(abs(int(q.p)))), ("/", Num(int(q.q)))))
+        return _Rewriter(self)(Pow(self.st.inner, Neg(exponent) if q < 0 else exponent))
+
+    def algebra(self, exprs: Sequence[Expr]) -> Algebra:
+        variables = [*self.st.t, self.st.xi, *(f"atom{i}_" for i in range(len(self.atoms)))]
+        return Algebra(variables, self.st.params, list(exprs))
+
+    def inner_poly(self, alg: Algebra) -> fmpq_mpoly:
+        n, dd = alg.convert(self.form("inner"))
+        # the generators: 2k of sin/cos, the t_j, ξ, the atoms, π
+        if alg.uses(n, slice(0, 2 * alg.k)) or alg.uses(dd, slice(0, 2 * alg.k)):
+            raise undecided("I holds a sin or cos: ∂I is read from I's monomials in the t_j only", "exact")
+        if not dd.is_constant() or alg.uses(n, slice(2 * alg.k + self.st.r, None)):
+            raise reject("I must be a polynomial in |z_j| powers and signs of the chain states only")
+        return n * (1 / dd.leading_coefficient())
+
+    def d_inner(self, alg: Algebra, j: int) -> Quo:
+        """∂I/∂z_j from I's monomials: c·t^m ↦ c·(m/D)·σ_j·t^{m − D} (exponents m < D are not C¹)."""
+        poly, d, z = self.inner_poly(alg), self.st.powers[j], self.st.chain[j]
+        out = alg.ctx.constant(0)
+        for exps, coef in zip(poly.monoms(), poly.coeffs(), strict=True):
+            m = exps[alg.k * 2 + j]
+            if m == 0:
+                continue
+            if m < d:
+                raise reject(f"I is not C¹ in {z}: a term |{z}|^{fmpq(m, d)}")
+            rest = list(exps)
+            rest[alg.k * 2 + j] = m - d
+            out += alg.ctx.from_dict({tuple(rest): coef * fmpq(m, d) * self.sigma[j]})
+        return alg.q(out)
+
+    def defined(self, alg: Algebra, key: str, e: Expr) -> Quo:
+        """``e`` (an orthant form) converted, defined where the theorem reads it (the algebra cancels
+        (ξ − 1)/(ξ − 1) and z/z, so the domain is checked here): no denominator met on the way vanishes
+        (Algebra.defined), and outside ξ̇ every power base^q has q > 0. That suffices: a base holds no ξ and
+        a signed one has q > 0 (the rewriter), every base is homogeneous (``homogeneity``) and > 0 on the
+        z-sphere (``z_sphere`` evaluates every power of the orthant), so > 0 at every z ≠ 0 of the closed
+        orthant, and at z = 0 it is 0 or a positive constant, as on_faces checks against the written form;
+        ξ̇ alone may be undefined on z = 0 (docs/formats.md, host: the argument's S)."""
+        start = len(alg.dens)
+        out = alg.convert(e)
+        try:
+            alg.defined(alg.dens[start:])
+        except Undecidable as err:
+            raise undecided(f"σ = {self.sigma}, {key}: {err}", "exact") from None
+        negative = [a.q for i, a in enumerate(self.atoms)
+                    if f"atom{i}_" in names(e) and a.q < 0 and names(a.base) & set(self.st.t)]
+        if negative and key != f"the rate of {self.st.xi}":
+            raise undecided(f"σ = {self.sigma}, {key}: a power {negative[0]} < 0 of a base that is 0 at "
+                            f"z = 0 (only the rate of {self.st.xi} may be undefined there)", "exact")
+        return out
+
+    def on_faces(self) -> None:
+        """On each face z_S = 0 of the orthant (S a non-empty set of chain indices): I, u0 and the rates as
+        written, z_j, |z_j| and sign(z_j) = 0 for j in S, ≡ their orthant forms at t_S = 0 (whose values the
+        identities of ``structure`` then give, by continuity); ξ̇ only where some z_k ≠ 0 (it may be undefined
+        on z = 0). Every power of the written form is one of the orthant form's (bases ≥ 0 there) or signed,
+        and only in ξ̇ may a denominator be a monomial in the free t_k (> 0 inside the face)."""
+        st, dxi = self.st, f"the rate of {self.st.xi}"
+        for s in (c for n in range(1, st.r + 1) for c in itertools.combinations(range(st.r), n)):
+            face = Orthant(st, tuple(0 if j in s else x for j, x in enumerate(self.sigma)))
+            where = f"σ = {self.sigma}, on " + ", ".join(f"{st.chain[j]} = 0" for j in s)
+            for key, e in ((k, e) for k, e in st.written.items() if k != dxi or len(s) < st.r):
+                try:
+                    mine, known = _Rewriter(face, s, self.sigma)(e), len(face.atoms)
+                    written = _Rewriter(face, s)(e)
+                    if new := [a for a in face.atoms[known:] if not a.signed]:
+                        raise Undecidable(f"the power {new[0].q} of {show(new[0].base)}: not the orthant's "
+                                          "there")
+                    alg = face.algebra([mine, written])
+                    residual, start = alg.convert(mine), len(alg.dens)
+                    residual = alg.add(alg.convert(written), alg.neg(residual))
+                    alg.defined(d for d in alg.dens[start:] if key != dxi or len(d) != 1
+                                or any(d.degrees()[:2 * alg.k] + d.degrees()[2 * alg.k + st.r:]))
+                except DomainError as err:
+                    raise reject(f"{where}: {key} as written is undefined there: {err}") from None
+                except Undecidable as err:
+                    raise undecided(f"{where}: {key} as written: {err}", "exact") from None
+                identity(alg, residual, f"{where}: {key} as written (sign = 0 there) ≡ its orthant form")
+
+    def transcendental(self, what: str, e: Expr) -> None:
+        """Reject a sin, cos, tan, exp or log in ``e`` (as written) whose argument is not constant in the
+        orthant (it varies along the rays of the dilation: homogeneous of no degree); a sin/cos of a constant
+        one (cos(π·sign(z))) is a constant, of degree 0. Innermost first, so that exp(exp(z)) names exp(z)."""
+        for node in reversed(list(nodes(e))):
+            if isinstance(node, Call) and node.func not in ("abs", "sign", "sqrt") \
+                    and names(node.arg) & set(self.st.chain):
+                arg = _Rewriter(self)(node.arg)
+                alg = self.algebra([arg])
+                if any(alg.uses(p, slice(0, -1)) for p in alg.convert(arg)):
+                    raise reject(f"{what} holds the transcendental factor {show(node)}: it is not "
+                                 "homogeneous (degrees are read factor by factor)")
+
+    def values(self, t: Sequence[Value]) -> tuple[Value, Value, list[Value], list[Value]]:
+        """On the z-sphere, at the t balls (where I > 0): V1, u0, the ∂_jV1 = e·I^(e−1)·∂_jI and the z_j."""
+        st, rw, power = self.st, self.forms(), self.inner_power()
+        alg = self.algebra([*rw.values(), power])
+        env = st.env(t)
+        inner = evaluate(rw["inner"], env)
+        if nb.sign(inner) != 1:
+            raise Undecidable("I is not proved positive on this box")
+        for i, a in enumerate(self.atoms):
+            b = evaluate(a.base, env)
+            if a.signed:
+                lo, hi = nb.bounds(b)
+                ends = [nb.power(nb.apply("abs", x), a.q) for x in (lo, hi)]
+                ends = [e if x >= 0 else nb.neg(e) for e, x in zip(ends, (lo, hi), strict=True)]
+                env[f"atom{i}_"] = covers.balls([(ends[0], ends[1])])[0]
+            else:
+                if nb.sign(b) != 1:
+                    raise Undecidable(f"the base of a power {a.q} is not proved positive")
+                env[f"atom{i}_"] = nb.power(b, a.q)
+        full = alg.point([*t, fmpq(0), *(env[f"atom{i}_"] for i in range(len(self.atoms)))])
+        ie1 = nb.mul(st.root, nb.power(inner, st.root - 1))
+        v1, u0 = nb.power(inner, st.root), evaluate(rw["u0"], env)
+        g = [nb.mul(ie1, nb.div(alg.value(n, full), alg.value(d, full)))
+             for n, d in (self.d_inner(alg, j) for j in range(st.r))]
+        z = [nb.mul(fmpq(s), nb.power(x, fmpq(d))) for s, x, d in zip(self.sigma, t, st.powers, strict=True)]
+        return v1, u0, g, z
+
+
 class _Rewriter:
     """z_j = σ_j·t_j^{D_j} in one orthant (docs/formats.md, ``host``); on a face, t_j = 0 for the chain states
     ``zero`` (the atoms are then ``o``'s, and ``sigma``, when given, replaces ``o.sigma``: a σ_j may be 0)."""
 
-    def __init__(self, st: Instance, o: Orthant, zero: Sequence[int] = (),
-                 sigma: tuple[int, ...] | None = None) -> None:
-        self.st, self.o, self.params, self.zero = st, o, st.params, {st.d["chain"][j] for j in zero}
+    def __init__(self, o: Orthant, zero: Sequence[int] = (), sigma: tuple[int, ...] | None = None) -> None:
+        st = o.st
+        self.st, self.o, self.params, self.zero = st, o, st.params, {st.chain[j] for j in zero}
         s = o.sigma if sigma is None else sigma
-        self.z = {z: (s[i], st.t_names()[i], st.powers[i]) for i, z in enumerate(st.d["chain"])}
+        self.z = {z: (s[i], st.t[i], st.powers[i]) for i, z in enumerate(st.chain)}
 
     def t_power(self, z: str, k: int) -> Expr:
         _, t, _ = self.z[z]
@@ -157,12 +313,12 @@ class _Rewriter:
     def atom(self, base: Expr, q: fmpq, signed: bool) -> Expr:
         """The atom base^q (or sign(base)·|base|^q), one per distinct base polynomial, q and kind."""
         base = self(base)
-        xi = self.st.d["integral"]
+        xi = self.st.xi
         if xi in names(base):
             raise Undecidable(f"the power {q} of {show(base)}: a base in {xi} is checked at {xi} = 0 only")
         if signed and q <= 0:
             raise Undecidable(f"sign(E)·|E|^{q}, E = {show(base)}: an exponent ≤ 0 is undefined at E = 0")
-        alg = Algebra([*self.st.t_names(), self.st.d["integral"]], self.params, [base])
+        alg = Algebra([*self.st.t, self.st.xi], self.params, [base])
         n, d = alg.convert(base)
         alg.defined(alg.dens)  # a denominator inside the base, even one that cancels
         # the base and the arguments of its sin/cos (c_i, s_i are cos, sin of args[i]: sin(1), sin(2) differ)
@@ -190,15 +346,10 @@ class _Rewriter:
             sigma, _, d = self.z[node.id]
             power = self.t_power(node.id, d)
             return power if sigma > 0 else Neg(power)
-        if isinstance(node, Num | Name):
-            return node
-        if isinstance(node, Neg):
-            return Neg(self(node.operand))
-        if isinstance(node, Sum):
-            return Sum(tuple((op, self(e)) for op, e in node.terms))
-        if isinstance(node, Prod):
-            fused = self.signed_pair(node.factors)
-            return Prod(tuple(fused if fused is not None else ((op, self(e)) for op, e in node.factors)))
+        if isinstance(node, Prod) and (fused := self.signed_pair(node.factors)) is not None:
+            return Prod(tuple(fused))
+        if isinstance(node, Num | Name | Neg | Sum | Prod):
+            return map_children(node, self)
         if isinstance(node, Call):
             if isinstance(node.arg, Name) and node.arg.id in self.z and node.func in ("abs", "sign"):
                 sigma, _, d = self.z[node.arg.id]
@@ -224,7 +375,7 @@ class _Rewriter:
     def monomial_power(self, base: Expr, q: fmpq) -> Expr | None:
         """(c·Π t_j^mⱼ)^q = c^q·Π t_j^(q·mⱼ) (the t_j are ≥ 0) when every q·mⱼ is an integer, c > 0 and c^q is
         rational; else None (ξ, which may be negative, is left to an atom)."""
-        variables = [*self.st.t_names(), self.st.d["integral"]]
+        variables = [*self.st.t, self.st.xi]
         alg = Algebra(variables, self.params, [base])
         n, d = alg.convert(base)
         alg.defined(alg.dens)
@@ -241,135 +392,26 @@ class _Rewriter:
         return Prod((("*", Num(int(c.p))), ("/", Num(int(c.q))), *factors))
 
 
-def _inner_power(st: Instance, o: Orthant) -> Expr:
-    """I^(e−1) in orthant σ (a monomial of the t_j, or an atom)."""
-    q = st.d["root"] - 1
-    exponent: Expr = Prod((("*", Num(abs(int(q.p)))), ("/", Num(int(q.q)))))
-    return _Rewriter(st, o)(Pow(st.d["inner"], Neg(exponent) if q < 0 else exponent))
-
-
-def _rewritten(st: Instance, o: Orthant, key: str, e: Expr) -> Expr:
-    k = f"rw {o.sigma} {key}"
-    if k not in st.cache:
-        try:
-            st.cache[k] = _Rewriter(st, o)(e)
-        except Undecidable as err:
-            raise Undecidable(f"σ = {o.sigma}, {key}: {err}") from None
-    out: Expr = st.cache[k]
-    return out
-
-
-def _algebra(st: Instance, o: Orthant, exprs: Sequence[Expr]) -> Algebra:
-    variables = [*st.t_names(), st.d["integral"], *(f"atom{i}_" for i in range(len(o.atoms)))]
-    return Algebra(variables, st.params, list(exprs))
-
-
-def _rewrite_all(st: Instance, o: Orthant) -> dict[str, Expr]:
-    exprs = {"inner": st.d["inner"], "u0": st.d["u0"],
-             **{f"the rate of {x}": st.rate(x) for x in (*st.d["chain"], st.d["integral"])}}
-    return {k: _rewritten(st, o, k, e) for k, e in exprs.items()}
-
-
-def _inner_poly(st: Instance, o: Orthant, alg: Algebra) -> fmpq_mpoly:
-    n, dd = alg.convert(_rewritten(st, o, "inner", st.d["inner"]))
-    # the generators: 2k of sin/cos, the t_j, ξ, the atoms, π
-    if alg.uses(n, slice(0, 2 * alg.k)) or alg.uses(dd, slice(0, 2 * alg.k)):
-        raise undecided("I holds a sin or cos: ∂I is read from I's monomials in the t_j only", "exact")
-    if not dd.is_constant() or alg.uses(n, slice(2 * alg.k + st.r, None)):
-        raise reject("I must be a polynomial in |z_j| powers and signs of the chain states only")
-    return n * (1 / dd.leading_coefficient())
-
-
-def _d_inner(st: Instance, o: Orthant, alg: Algebra, j: int) -> Quo:
-    """∂I/∂z_j from I's monomials: c·t^m ↦ c·(m/D)·σ_j·t^{m − D} (exponents m < D are not C¹)."""
-    poly, d = _inner_poly(st, o, alg), st.powers[j]
-    out = alg.ctx.constant(0)
-    for exps, coef in zip(poly.monoms(), poly.coeffs(), strict=True):
-        m = exps[alg.k * 2 + j]
-        if m == 0:
-            continue
-        if m < d:
-            raise reject(f"I is not C¹ in {st.d['chain'][j]}: a term |{st.d['chain'][j]}|^{fmpq(m, d)}")
-        rest = list(exps)
-        rest[alg.k * 2 + j] = m - d
-        out += alg.ctx.from_dict({tuple(rest): coef * fmpq(m, d) * o.sigma[j]})
-    return alg.q(out)
-
-
 def _weights(st: Instance) -> tuple[str, str]:
-    p = st.d["weights"]
+    p = st.weights
     kappa = p[1] - p[0]
     if len(p) != st.r + 1 or any(p[i + 1] - p[i] != kappa for i in range(st.r)) or not kappa < 0 \
             or p[0] + (st.r + 1) * kappa != 0 or p[-1] <= 0:
         raise reject(f"the weights {[str(x) for x in p]} are not p_i = p + (i − 1)κ with κ < 0 and "
                      "p + (r + 1)κ = 0")
-    missing = [x for x in st.system.states if x not in (*st.d["chain"], st.d["integral"])]
+    missing = [x for x in st.system.states if x not in (*st.chain, st.xi)]
     if missing or st.system.inputs and any(u not in st.system.feedback for u in st.system.inputs):
         raise reject(f"every state must be in the chain or be the integral state (not {missing}), every "
                      "input must have a feedback law")
     return "exact", f"p = {[str(x) for x in p]}: κ = {number(kappa)}, p + (r + 1)κ = 0, α = 1/2"
 
 
-def _defined(st: Instance, o: Orthant, alg: Algebra, key: str, e: Expr) -> Quo:
-    """``e`` (the orthant's form of a written expression) converted, defined where the theorem reads it (the
-    domain of the written expression is part of ``structure``: the algebra cancels (ξ − 1)/(ξ − 1) and z/z):
-    every denominator met on the way vanishes nowhere (Algebra.defined), and outside ξ̇ every power
-    base^q has q > 0. That suffices for the powers: a base holds no ξ and a signed one has q > 0 (the
-    rewriter), every base is homogeneous (``homogeneity``) and > 0 on the z-sphere (``z_sphere`` evaluates
-    every power of the orthant), so it is > 0 at every z ≠ 0 of the closed orthant, and at z = 0 it is 0 or a
-    positive constant: on the faces z_j = 0 as the orthant form reads it, which _faces checks against the
-    written form; ξ̇ alone may be undefined on z = 0 (docs/formats.md, host: the argument's S)."""
-    start = len(alg.dens)
-    out = alg.convert(e)
-    try:
-        alg.defined(alg.dens[start:])
-    except Undecidable as err:
-        raise undecided(f"σ = {o.sigma}, {key}: {err}", "exact") from None
-    negative = [a.q for i, a in enumerate(o.atoms)
-                if f"atom{i}_" in names(e) and a.q < 0 and names(a.base) & set(st.t_names())]
-    if negative and key != f"the rate of {st.d['integral']}":
-        raise undecided(f"σ = {o.sigma}, {key}: a power {negative[0]} < 0 of a base that is 0 at z = 0 (only "
-                        f"the rate of {st.d['integral']} may be undefined there)", "exact")
-    return out
-
-
-def _faces(st: Instance, o: Orthant) -> None:
-    """On each face z_S = 0 of orthant σ (S a non-empty set of chain indices): I, u0 and the rates as written,
-    z_j, |z_j| and sign(z_j) = 0 for j in S, ≡ their orthant forms at t_S = 0 (whose values the identities
-    of ``structure`` then give, by continuity); ξ̇ only where some z_k ≠ 0 (it may be undefined on z = 0).
-    Every power of the written form is one of the orthant form's (bases ≥ 0 there) or signed, and only in ξ̇
-    may a denominator be a monomial in the free t_k (> 0 inside the face)."""
-    chain, dxi = st.d["chain"], f"the rate of {st.d['integral']}"
-    exprs = {"inner": st.d["inner"], "u0": st.d["u0"],
-             **{f"the rate of {x}": st.rate(x) for x in (*chain, st.d["integral"])}}
-    for s in (c for n in range(1, st.r + 1) for c in itertools.combinations(range(st.r), n)):
-        face = Orthant(tuple(0 if j in s else x for j, x in enumerate(o.sigma)))
-        where = f"σ = {o.sigma}, on " + ", ".join(f"{chain[j]} = 0" for j in s)
-        for key, e in ((k, e) for k, e in exprs.items() if k != dxi or len(s) < st.r):
-            try:
-                mine, known = _Rewriter(st, face, s, o.sigma)(e), len(face.atoms)
-                written = _Rewriter(st, face, s)(e)
-                if new := [a for a in face.atoms[known:] if not a.signed]:
-                    raise Undecidable(f"the power {new[0].q} of {show(new[0].base)}: not the orthant's there")
-                alg = _algebra(st, face, [mine, written])
-                residual, start = alg.convert(mine), len(alg.dens)
-                residual = alg.add(alg.convert(written), alg.neg(residual))
-                alg.defined(d for d in alg.dens[start:] if key != dxi or len(d) != 1
-                            or any(d.degrees()[:2 * alg.k] + d.degrees()[2 * alg.k + st.r:]))
-            except DomainError as err:
-                raise reject(f"{where}: {key} as written is undefined there: {err}") from None
-            except Undecidable as err:
-                raise undecided(f"{where}: {key} as written: {err}", "exact") from None
-            identity(alg, residual, f"{where}: {key} as written (sign = 0 there) ≡ its orthant form")
-
-
 def _structure(st: Instance) -> tuple[str, str]:
-    chain, xi, g = st.d["chain"], st.d["integral"], st.d["gains"]
+    chain, g = st.chain, st.gains
     for o in st.orthants:
-        rw = _rewrite_all(st, o)
-        power = _inner_power(st, o)
-        alg = _algebra(st, o, [*rw.values(), power])
-        f = {k: _defined(st, o, alg, k, e) for k, e in rw.items()}
+        rw, power = o.forms(), o.inner_power()
+        alg = o.algebra([*rw.values(), power])
+        f = {k: o.defined(alg, k, e) for k, e in rw.items()}
         zs = [alg.mul(alg.num(fmpq(o.sigma[j])), alg.q(alg.x(j) ** st.powers[j])) for j in range(st.r)]
         for i in range(st.r - 1):
             identity(alg, alg.add(f[f"the rate of {chain[i]}"], alg.neg(zs[i + 1])),
@@ -378,10 +420,10 @@ def _structure(st: Instance) -> tuple[str, str]:
         target = alg.add(alg.mul(alg.num(g["kP"]), f["u0"]), alg.mul(alg.num(g["kI"]), xiq))
         identity(alg, alg.add(f[f"the rate of {chain[-1]}"], alg.neg(target)),
                  f"σ = {o.sigma}: ż_r ≡ k_P·u0 + k_I·ξ")
-        dv = alg.mul(alg.mul(alg.num(st.d["root"]), alg.convert(power)), _d_inner(st, o, alg, st.r - 1))
-        identity(alg, alg.add(f[f"the rate of {xi}"], alg.mul(alg.num(g["kI"]), dv)),
+        dv = alg.mul(alg.mul(alg.num(st.root), alg.convert(power)), o.d_inner(alg, st.r - 1))
+        identity(alg, alg.add(f[f"the rate of {st.xi}"], alg.mul(alg.num(g["kI"]), dv)),
                  f"σ = {o.sigma}: ξ̇ ≡ −k_I·∂_rV1 with ∂_rV1 = e·I^(e−1)·∂_rI")
-        _faces(st, o)
+        o.on_faces()
     return "exact", (f"in each of the {2 ** st.r} orthants: ż_i ≡ z_(i+1), ż_r ≡ k_P·u0 + k_I·ξ, "
                      "ξ̇ ≡ −k_I·∂_rV1 (V1 = I^e, ∂_rI from I's monomials); no denominator of I, u0 or a rate "
                      "as written vanishes, and outside ξ̇ every power has an exponent > 0; on every face "
@@ -406,21 +448,6 @@ def show(e: Expr, tight: int = 0) -> str:
     return f"({text})" if level < tight else text
 
 
-def _transcendental(st: Instance, o: Orthant, what: str, e: Expr) -> None:
-    """Reject a sin, cos, tan, exp or log in ``e`` (as written) whose argument is not constant in orthant σ
-    (a polynomial argument that is not constant varies along the rays of the dilation, so the factor is
-    homogeneous of no degree); a sin/cos of a constant one (cos(π·sign(z))) is a constant, of degree 0.
-    Innermost first, so that exp(exp(z)) names exp(z)."""
-    for node in reversed(list(nodes(e))):
-        if isinstance(node, Call) and node.func not in ("abs", "sign", "sqrt") \
-                and names(node.arg) & set(st.d["chain"]):
-            arg = _Rewriter(st, o)(node.arg)
-            alg = _algebra(st, o, [arg])
-            if any(alg.uses(p, slice(0, -1)) for p in alg.convert(arg)):
-                raise reject(f"{what} holds the transcendental factor {show(node)}: it is not homogeneous "
-                             "(degrees are read factor by factor)")
-
-
 def _degree(st: Instance, alg: Algebra, q: Quo, what: str, atoms: Sequence[fmpq] | None = None) -> fmpq:
     """The weighted degree of ``q`` (a polynomial, every monomial of one degree), ``atoms`` the degrees of
     the orthant's powers (None: ``q`` is a base, which holds none); a sin/cos generator has degree 0 when
@@ -431,7 +458,7 @@ def _degree(st: Instance, alg: Algebra, q: Quo, what: str, atoms: Sequence[fmpq]
             raise reject(f"{what} holds a sin/cos of {alg.show(alg.args[i][0])}: it is not homogeneous")
     if not q[1].is_constant():
         raise reject(f"{what} is not a polynomial in the orthant's coordinates")
-    degrees = [st.d["weights"][j] / st.powers[j] for j in range(st.r)] + [st.d["weights"][-1]]
+    degrees = [st.weights[j] / st.powers[j] for j in range(st.r)] + [st.weights[-1]]
     degrees += atoms or []
     found = set()
     for m in q[0].monoms():
@@ -445,92 +472,40 @@ def _degree(st: Instance, alg: Algebra, q: Quo, what: str, atoms: Sequence[fmpq]
 
 
 def _homogeneity(st: Instance) -> tuple[str, str]:
-    q = st.d["weights"][-1]
+    q = st.weights[-1]
     for o in st.orthants:
-        rw = _rewrite_all(st, o)
-        for what, e in (("I", st.d["inner"]), ("u0", st.d["u0"])):
-            _transcendental(st, o, what, e)
-        alg = _algebra(st, o, [*rw.values(), *(a.base for a in o.atoms)])
+        rw = o.forms()
+        for what, e in (("I", st.inner), ("u0", st.u0)):
+            o.transcendental(what, e)
+        alg = o.algebra([*rw.values(), *(a.base for a in o.atoms)])
         atoms = [a.q * _degree(st, alg, alg.convert(a.base), f"the base {show(a.base)} of a power {a.q}")
-                 for a in o.atoms]  # every power of the orthant, the rates' too (see _defined)
+                 for a in o.atoms]  # every power of the orthant, the rates' too (see Orthant.defined)
         m = _degree(st, alg, alg.convert(rw["inner"]), "I", atoms)
-        if m * st.d["root"] != 2 * q:
-            raise reject(f"V1 = I^{st.d['root']} has degree {m * st.d['root']}, not 2·p_(r+1) = {2 * q}")
+        if m * st.root != 2 * q:
+            raise reject(f"V1 = I^{st.root} has degree {m * st.root}, not 2·p_(r+1) = {2 * q}")
         du = _degree(st, alg, alg.convert(rw["u0"]), "u0", atoms)
         if du != q:
             raise reject(f"u0 has degree {du}, not p_r + κ = {q}")
-    return "exact", (f"I is homogeneous of degree {number(2 * q / st.d['root'])} (V1 of degree "
+    return "exact", (f"I is homogeneous of degree {number(2 * q / st.root)} (V1 of degree "
                      f"{number(2 * q)}) and u0 of degree {number(q)}, monomial by monomial in every orthant, "
                      "and every power's base is homogeneous")
 
 
-def _restricted(p: fmpq_mpoly, alg: Algebra, j: int) -> fmpq_mpoly:
-    """``p`` at t_j = 0: its monomials without t_j."""
-    index = 2 * alg.k + j
-    terms = {m: c for m, c in zip(p.monoms(), p.coeffs(), strict=True) if m[index] == 0}
-    return alg.ctx.from_dict(terms) if terms else alg.ctx.constant(0)
-
-
 def _smooth(st: Instance) -> tuple[str, str]:
     for o in st.orthants:
-        alg = _algebra(st, o, [_rewritten(st, o, "inner", st.d["inner"])])
+        alg = o.algebra([o.form("inner")])
         for j in range(st.r):
             flipped = tuple(-s if k == j else s for k, s in enumerate(o.sigma))
             other = next(x for x in st.orthants if x.sigma == flipped)
-            alg2 = _algebra(st, other, [_rewritten(st, other, "inner", st.d["inner"])])
+            alg2 = other.algebra([other.form("inner")])
             for what, mine, theirs in (
-                    ("I", _inner_poly(st, o, alg), _inner_poly(st, other, alg2)),
-                    (f"∂I/∂{st.d['chain'][j]}", _d_inner(st, o, alg, j)[0], _d_inner(st, other, alg2, j)[0])):
-                if str(_restricted(mine, alg, j)) != str(_restricted(theirs, alg2, j)):
-                    raise reject(f"{what} differs across {st.d['chain'][j]} = 0 between the orthants "
+                    ("I", o.inner_poly(alg), other.inner_poly(alg2)),
+                    (f"∂I/∂{st.chain[j]}", o.d_inner(alg, j)[0], other.d_inner(alg2, j)[0])):
+                if str(mine.subs({2 * alg.k + j: 0})) != str(theirs.subs({2 * alg2.k + j: 0})):  # at t_j = 0
+                    raise reject(f"{what} differs across {st.chain[j]} = 0 between the orthants "
                                  f"{o.sigma} and {flipped}: I is not C¹")
     return "exact", ("I is C¹: every power of |z_j| in it is 0 or at least 1, and I and ∂_jI agree across "
                      "z_j = 0")
-
-
-def _atom_values(st: Instance, o: Orthant, env: dict[str, Value]) -> None:
-    for i, a in enumerate(o.atoms):
-        b = evaluate(a.base, env)
-        if a.signed:
-            lo, hi = nb.bounds(b)
-            ends = [nb.power(nb.apply("abs", x), a.q) for x in (lo, hi)]
-            ends = [e if x >= 0 else nb.neg(e) for e, x in zip(ends, (lo, hi), strict=True)]
-            env[f"atom{i}_"] = covers.balls([(ends[0], ends[1])])[0]
-        else:
-            if nb.sign(b) != 1:
-                raise Undecidable(f"the base of a power {a.q} is not proved positive")
-            env[f"atom{i}_"] = nb.power(b, a.q)
-
-
-def _values(st: Instance, o: Orthant, t: Sequence[Value]) -> dict[str, Value]:
-    """On the z-sphere, orthant σ, at the t balls: I (> 0), V1, the z_j, ∂_jV1 = e·I^(e−1)·∂_jI and u0."""
-    rw = _rewrite_all(st, o)
-    power = _inner_power(st, o)
-    alg = _algebra(st, o, [*rw.values(), power])
-    env = _point_env(st, t)
-    inner = evaluate(rw["inner"], env)
-    if nb.sign(inner) != 1:
-        raise Undecidable("I is not proved positive on this box")
-    _atom_values(st, o, env)
-    full = alg.point([*t, fmpq(0), *(env[f"atom{i}_"] for i in range(len(o.atoms)))])
-    ie1 = nb.mul(st.d["root"], nb.power(inner, st.d["root"] - 1))
-    out = {"I": inner, "V1": nb.power(inner, st.d["root"]), "u0": evaluate(rw["u0"], env)}
-    for j in range(st.r):
-        n, d = _d_inner(st, o, alg, j)
-        out[f"g{j}"] = nb.mul(ie1, nb.div(alg.value(n, full), alg.value(d, full)))
-        out[f"z{j}"] = nb.mul(fmpq(o.sigma[j]), nb.power(t[j], fmpq(st.powers[j])))
-    return out
-
-
-def _point_env(st: Instance, t: Sequence[Value]) -> dict[str, Value]:
-    return {**st.params, **dict(zip(st.t_names(), t, strict=True)), st.d["integral"]: fmpq(0)}
-
-
-def _v1_ball(st: Instance, o: Orthant, t: Sequence[Value]) -> Value:
-    """V1 = I^e on a box of the (z, ξ)-sphere, where z may be 0: I ≥ 0 everywhere (it is > 0 on the z-sphere,
-    which ``z_sphere`` checks, and homogeneous), and t ↦ t^e is increasing."""
-    env = _point_env(st, t)
-    return nonnegative_power(evaluate(_rewritten(st, o, "inner", st.d["inner"]), env), st.d["root"])
 
 
 Face = tuple[Orthant, int | None, int, list[int]]
@@ -546,32 +521,29 @@ def faces(st: Instance, with_xi: bool) -> list[Face]:
     return out
 
 
-def _point(st: Instance, fixed: int | None, free: list[int], box: covers.Box) -> list[Value]:
-    balls = covers.balls(box)
-    t: list[Value] = [fmpq(1)] * st.r
-    for k, b in zip(free, balls, strict=False):
-        t[k] = b
-    return t
+def _point(st: Instance, free: list[int], box: covers.Box) -> list[Value]:
+    """The t balls of a face's box (t_j = 1 at the face's |z_j| = 1, and on a ξ-face t is free)."""
+    balls = dict(zip(free, covers.balls(box), strict=False))
+    return [balls.get(k, fmpq(1)) for k in range(st.r)]
 
 
 def z_enclosures(st: Instance, face: Face, box: covers.Box) -> dict[str, tuple[Value, Value]]:
     """On one box of a z-sphere face, the pairs (left, right) that ``z_sphere`` compares: V̇1 against
     −c·V1^(1/2) (as (V̇1, V1^(1/2))), u0² against Z2·V1, |z_r·∂_rV1| against Z1·V1."""
-    o, fixed, _, free = face
-    v = _values(st, o, _point(st, fixed, free, box))
-    r, kp = st.r, st.d["gains"]["kP"]
-    lie = covers.dot([v[f"g{i}"] for i in range(r - 1)], [v[f"z{i + 1}"] for i in range(r - 1)])
-    lie = nb.add(lie, nb.mul(kp, nb.mul(v[f"g{r - 1}"], v["u0"])))
-    return {"c": (lie, nonnegative_power(v["V1"], fmpq(1, 2))), "Z2": (nb.mul(v["u0"], v["u0"]), v["V1"]),
-            "Z1": (nb.apply("abs", nb.mul(v[f"z{r - 1}"], v[f"g{r - 1}"])), v["V1"])}
+    v1, u0, g, z = face[0].values(_point(st, face[3], box))
+    lie = nb.add(covers.dot(g[:-1], z[1:]), nb.mul(st.gains["kP"], nb.mul(g[-1], u0)))
+    return {"c": (lie, nonnegative_power(v1, fmpq(1, 2))), "Z2": (nb.mul(u0, u0), v1),
+            "Z1": (nb.apply("abs", nb.mul(z[-1], g[-1])), v1)}
 
 
 def zxi_enclosures(st: Instance, face: Face, box: covers.Box, a: fmpq) -> dict[str, tuple[Value, Value]]:
     """On one box of a (z, ξ)-sphere face: (|z_r·ξ|, V^(3/2)) for Zm, (|(3/2)V^(1/2)ξ − A·z_r|, V) for Zξ."""
     o, fixed, side, free = face
     xi = covers.balls(box[-1:])[0] if fixed is not None else fmpq(side)
-    t = _point(st, fixed, free, box[:len(free)])
-    big_v = nb.add(_v1_ball(st, o, t), nb.div(nonnegative_power(nb.apply("abs", xi), fmpq(2)), fmpq(2)))
+    t = _point(st, free, box[:len(free)])
+    # V1 = I^e where z may be 0: I ≥ 0 everywhere (> 0 on the z-sphere, as z_sphere checks, and homogeneous)
+    v1 = nonnegative_power(evaluate(o.form("inner"), st.env(t)), st.root)
+    big_v = nb.add(v1, nb.div(nonnegative_power(nb.apply("abs", xi), fmpq(2)), fmpq(2)))
     j = st.r - 1
     zr = nb.mul(fmpq(o.sigma[j]), nb.power(t[j], fmpq(st.powers[j])))
     dxi = nb.sub(nb.mul(fmpq(3, 2), nb.mul(nonnegative_power(big_v, fmpq(1, 2)), xi)), nb.mul(a, zr))
@@ -579,24 +551,20 @@ def zxi_enclosures(st: Instance, face: Face, box: covers.Box, a: fmpq) -> dict[s
             "Zxi": (nb.apply("abs", dxi), big_v)}
 
 
-def _leaf(st: Instance, face: Face, with_xi: bool, label: str, box: covers.Box, path: str) -> None:
-    k = st.d["constants"]
-    o, fixed, side, _ = face
-    where = f"σ = {o.sigma}, " + (f"|{st.d['chain'][fixed]}| = 1" if fixed is not None else f"ξ = {side}") + \
-        f", box {covers.show_box(box)}"
-    if not with_xi:
-        for key, (left, right) in z_enclosures(st, face, box).items():
-            if key == "c":
-                covers.at_most(nb.add(left, nb.mul(k["c"], right)), fmpq(0), f"V̇1 ≤ −c·V1^(1/2) at {where}")
-            else:
-                covers.at_most(left, nb.mul(k[key], right), f"{_WHAT[key]} at {where}")
-        return
-    for key, (left, right) in zxi_enclosures(st, face, box, k["A"]).items():
-        covers.at_most(left, nb.mul(k[key], right), f"{_WHAT[key]} at {where}")
-
-
 _WHAT = {"Z2": "u0² ≤ Z2·V1", "Z1": "|z_r·∂_rV1| ≤ Z1·V1", "Zm": "|z_r·ξ| ≤ Zm·V^(3/2)",
          "Zxi": "|(3/2)V^(1/2)ξ − A·z_r| ≤ Zξ·V"}
+
+
+def _leaf(st: Instance, face: Face, with_xi: bool, label: str, box: covers.Box, path: str) -> None:
+    k, (o, fixed, side, _) = st.constants, face
+    where = f"σ = {o.sigma}, " + (f"|{st.chain[fixed]}| = 1" if fixed is not None else f"ξ = {side}") + \
+        f", box {covers.show_box(box)}"
+    pairs = zxi_enclosures(st, face, box, k["A"]) if with_xi else z_enclosures(st, face, box)
+    for key, (left, right) in pairs.items():
+        if key == "c":
+            covers.at_most(nb.add(left, nb.mul(k["c"], right)), fmpq(0), f"V̇1 ≤ −c·V1^(1/2) at {where}")
+        else:
+            covers.at_most(left, nb.mul(k[key], right), f"{_WHAT[key]} at {where}")
 
 
 def face_box(fixed: int | None, free: list[int], with_xi: bool) -> covers.Box:
@@ -605,30 +573,26 @@ def face_box(fixed: int | None, free: list[int], with_xi: bool) -> covers.Box:
     return box + [(fmpq(-1), fmpq(1))] if with_xi and fixed is not None else box
 
 
-def _walk_faces(st: Instance, key: str, with_xi: bool) -> int:
+_SPHERES = {  # obligation: its covers, whether ξ is a coordinate, its words
+    "z_sphere": ("z_covers", False, "on the z-sphere (every face |z_j| = 1, every orthant; {n} leaf boxes, "
+                 "arb): I > 0, V̇1 ≤ −c·V1^(1/2), u0² ≤ Z2·V1, |z_r·∂_rV1| ≤ Z1·V1"),
+    "zxi_sphere": ("zxi_covers", True, "on the (z, ξ)-sphere ({n} leaf boxes, arb): |z_r·ξ| ≤ Zm·V^(3/2) and "
+                   "|(3/2)V^(1/2)ξ − A·z_r| ≤ Zξ·V")}
+
+
+def _sphere(name: str, st: Instance) -> tuple[str, str]:
+    """Every leaf of the covers of the faces (in the order of ``faces``) checked by ``_leaf``."""
+    key, with_xi, words = _SPHERES[name]
     all_faces = faces(st, with_xi)
-    trees = sc.array(st.d[key], key, len(all_faces), len(all_faces))
-    total = 0
-    for i, (face, tree) in enumerate(zip(all_faces, trees, strict=True)):
-        total += covers.walk(tree, join(key, i), face_box(face[1], face[3], with_xi), ("bounds",),
-                             partial(_leaf, st, face, with_xi))
-    return total
-
-
-def _z_sphere(st: Instance) -> tuple[str, str]:
-    n = _walk_faces(st, "z_covers", False)
-    return "rigorous", (f"on the z-sphere (every face |z_j| = 1, every orthant; {n} leaf boxes, arb): I > 0, "
-                        "V̇1 ≤ −c·V1^(1/2), u0² ≤ Z2·V1, |z_r·∂_rV1| ≤ Z1·V1")
-
-
-def _zxi_sphere(st: Instance) -> tuple[str, str]:
-    n = _walk_faces(st, "zxi_covers", True)
-    return "rigorous", (f"on the (z, ξ)-sphere ({n} leaf boxes, arb): |z_r·ξ| ≤ Zm·V^(3/2) and "
-                        "|(3/2)V^(1/2)ξ − A·z_r| ≤ Zξ·V")
+    trees = sc.array(st.trees[key], key, len(all_faces), len(all_faces))
+    n = sum(covers.walk(tree, join(key, i), face_box(face[1], face[3], with_xi), ("bounds",),
+                        partial(_leaf, st, face, with_xi))
+            for i, (face, tree) in enumerate(zip(all_faces, trees, strict=True)))
+    return "rigorous", words.format(n=n)
 
 
 def _constants(st: Instance) -> tuple[str, str]:
-    k, g = st.d["constants"], st.d["gains"]
+    k, g = st.constants, st.gains
     if not all(k[x] > 0 for x in ("c", "A", "d", "delta_star")) or min(k.values()) < 0:
         raise reject("c, A, d and δ* must be positive and the bounds non-negative")
     if k["A"] * (g["kP"] ** 2 * k["Z2"] / (2 * g["kI"]) + g["kI"] * k["Z1"]) > k["c"] / 2:
@@ -646,19 +610,20 @@ def _constants(st: Instance) -> tuple[str, str]:
 
 _CHECKS: dict[str, Callable[[Instance], tuple[str, str]]] = {
     "weights": _weights, "structure": _structure, "homogeneity": _homogeneity, "smooth": _smooth,
-    "z_sphere": _z_sphere, "zxi_sphere": _zxi_sphere, "constants": _constants}
+    "z_sphere": partial(_sphere, "z_sphere"), "zxi_sphere": partial(_sphere, "zxi_sphere"),
+    "constants": _constants}
 
 
-_CLAIMS = ob.Claims(lambda st: st.d["constants"], dict.fromkeys(CLAIMS, sc.rational),
-                     f"the claims {list(CLAIMS)} are the instantiation's constants")
+_CLAIMS = ob.Claims(lambda st: st.constants, dict.fromkeys(CLAIMS, sc.rational),
+                    f"the claims {list(CLAIMS)} are the instantiation's constants")
 
 
 def _statement(st: Instance) -> tuple[str, str]:
-    k, d = st.d["constants"], st.d
-    values = {"r": str(st.r), "chain": ", ".join(d["chain"]), "xi": d["integral"], "u0": d["u0_text"],
-              "V1": f"({d['inner_text']})^({d['root']})", "A": number(k["A"]), "d": number(k["d"]),
+    k = st.constants
+    values = {"r": str(st.r), "chain": ", ".join(st.chain), "xi": st.xi, "u0": st.texts["u0"],
+              "V1": f"({st.texts['inner']})^({st.root})", "A": number(k["A"]), "d": number(k["d"]),
               "c": number(k["c"]), "delta_star": number(k["delta_star"]),
-              "weights": ", ".join(str(p) for p in d["weights"])}
+              "weights": ", ".join(str(p) for p in st.weights)}
     return fill("host", HOST, values)
 
 
@@ -667,32 +632,26 @@ def instantiate(cert: Mapping[str, object], system: System, path: str) -> Instan
     ip = join(path, "instantiation")
     inst = sc.fields(cert["instantiation"], ip, KEYS)
     require_ordinary(system, "host")
-    cp = join(ip, "chain")
+    cp, wp, gp = join(ip, "chain"), join(ip, "weights"), join(ip, "gains")
     chain = [sc.identifier(x, join(cp, i)) for i, x in enumerate(sc.array(inst["chain"], cp, MAX_CHAIN))]
     xi = sc.identifier(inst["integral"], join(ip, "integral"))
     if not chain or len({*chain, xi}) != len(chain) + 1 or any(x not in system.states for x in (*chain, xi)):
         raise FormatError(f"{cp}: expected distinct states of the system for the chain and the integral "
                           "state")
-    wp = join(ip, "weights")
-    weights = [sc.rational(x, join(wp, i)) for i, x in enumerate(sc.array(inst["weights"], wp, len(chain) + 1,
-                                                                       len(chain) + 1))]
-    gp, kp = join(ip, "gains"), join(ip, "constants")
+    n = len(chain) + 1
+    weights = [sc.rational(x, join(wp, i)) for i, x in enumerate(sc.array(inst["weights"], wp, n, n))]
     gains = sc.rational_fields(inst["gains"], gp, ("kP", "kI"))
     if not all(v > 0 for v in gains.values()):
         raise FormatError(f"{gp}: k_P and k_I must be positive")
-    constants = sc.rational_fields(inst["constants"], kp, CONSTANTS)
-    allowed = [name for name, _ in system.parameters] + chain
+    constants = sc.rational_fields(inst["constants"], join(ip, "constants"), CONSTANTS)
     texts = {k: sc.string(inst[k], join(ip, k)) for k in ("inner", "u0")}
     root = sc.rational(inst["root"], join(ip, "root"))
     if not 0 < root:
         raise FormatError(f"{join(ip, 'root')}: the exponent e of V1 = I^e must be positive")
-    d: dict[str, Any] = {
-        "chain": chain, "integral": xi, "weights": weights, "gains": gains, "constants": constants,
-        "root": root, "inner_text": texts["inner"], "u0_text": texts["u0"],
-        "inner": sc.expression(texts["inner"], join(ip, "inner"), allowed),
-        "u0": sc.expression(texts["u0"], join(ip, "u0"), allowed),
-        "z_covers": inst["z_covers"], "zxi_covers": inst["zxi_covers"]}
-    return Instance(system, closed_loop(system), d)
+    allowed = [name for name, _ in system.parameters] + chain
+    inner, u0 = (sc.expression(texts[k], join(ip, k), allowed) for k in ("inner", "u0"))
+    return Instance(system, closed_loop(system), chain, xi, weights, gains, constants, root, texts, inner, u0,
+                    {k: inst[k] for k in ("z_covers", "zxi_covers")})
 
 
 def check(cert: Mapping[str, object], system: System, path: str) -> CertificateVerdict:
