@@ -89,8 +89,7 @@ def _polynomials(c: ClosedLoop) -> tuple[fmpq_mpoly, list[fmpq_mpoly]]:
 
 
 def _polynomial(c: ClosedLoop) -> tuple[str, str]:
-    v, _ = _polynomials(c)
-    v0 = c.algebra.value(v, [fmpq(0)] * len(c.algebra.gens))
+    v0 = c.algebra.value(_polynomials(c)[0], [fmpq(0)] * len(c.algebra.gens))
     if v0 != 0:
         raise reject(f"V(0) = {show(v0)} ≠ 0")
     for key in ("epsilon", "level"):
@@ -136,8 +135,7 @@ def _multiplier_sos(c: ClosedLoop) -> tuple[str, str]:
 
 
 def _level_decrease(c: ClosedLoop) -> tuple[str, str]:
-    alg = c.algebra
-    sigma = alg.gram(*c.d["multiplier"])
+    alg, sigma = c.algebra, c.algebra.gram(*c.d["multiplier"])
     target = -_vdot(c) - _norm(c) - alg.times(sigma, c.d["level"] - _polynomials(c)[0])
     return "exact", _sos(c, "decrease", target, "−∇V·f_cl − ε‖x‖² − σ·(c − V)")
 
@@ -165,10 +163,8 @@ def _s_positive_definite(c: ClosedLoop) -> tuple[str, str]:
     methods: set[str] = set()
 
     def leaf(label: str, box: covers.Box, path: str) -> None:
-        vals: list[Value] = [fmpq(0)] * len(alg.gens)
-        vals[-1] = nb.PiMultiple(fmpq(1))
-        for g, ball in zip(atoms, covers.balls(box), strict=True):
-            vals[g] = ball
+        at = dict(zip(atoms, covers.balls(box), strict=True))
+        vals: list[Value] = [at.get(g, fmpq(0)) for g in range(len(alg.gens) - 1)] + [nb.PiMultiple(fmpq(1))]
         m = matrices([[nb.div(alg.value(q[0], vals), alg.value(q[1], vals)) for q in row] for row in s])[0]
         methods.add(covers.positive_definite(m, f"{path}: S on the box {covers.show_box(box)}"))
 
@@ -381,10 +377,9 @@ def _reader(c: ClosedLoop, key: str) -> Callable[[object, str], Any]:
 def _statement(c: ClosedLoop) -> tuple[str, str]:
     """The conclusion and statement of the certificate, from its instantiation as the kernel read it."""
     values = {**equilibrium(c.system, c.d["equilibrium"]), "V": str(c.texts.get("V", "")),
-              "region": str(c.d.get("region", ""))}
+              "region": str(c.d.get("region", "")), "defined": ""}
     values.update((k, number(c.d[k])) for k in ("level", "decay_rate") if k in c.d)
     values["alpha"] = values.pop("decay_rate", "")
-    values["defined"] = ""
     if c.kind in ("lyapunov_identity", "lasalle"):  # global: say that f_cl has no pole (derivative_identity)
         alg, start = c.algebra, len(c.algebra.dens)
         for e in (c.d["V"], *c.f):
