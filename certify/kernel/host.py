@@ -114,17 +114,12 @@ class Instance:
     @cached_property
     def powers(self) -> list[int]:
         """D_j: the least common denominator of the exponents of |z_j| (1 when none)."""
-        out = []
-        for z in self.chain:
-            dens = [1]
-            for e in (*self.f, self.inner, self.u0):
-                for node in nodes(e):
-                    if isinstance(node, Pow) and _is_abs_of(node.base, z):
-                        dens.append(int(_exponent(node, self.params).q))
-                    elif isinstance(node, Call) and node.func == "sqrt" and _is_abs_of(node.arg, z):
-                        dens.append(2)
-            out.append(math.lcm(*dens))
-        return out
+        def den(node: Expr, z: str) -> int:
+            if isinstance(node, Pow) and _is_abs_of(node.base, z):
+                return int(_exponent(node, self.params).q)
+            return 2 if isinstance(node, Call) and node.func == "sqrt" and _is_abs_of(node.arg, z) else 1
+        exprs = [*self.f, self.inner, self.u0]
+        return [math.lcm(*(den(node, z) for e in exprs for node in nodes(e))) for z in self.chain]
 
     @cached_property
     def orthants(self) -> list[Orthant]:
@@ -150,11 +145,12 @@ def _exponent(node: Pow, params: Mapping[str, Value]) -> fmpq:
 
 @dataclass
 class Orthant:
-    """One orthant σ of the z-signs (on a face z_S = 0, σ_j = 0 for j in S): its rewritten expressions and
-    atoms."""
+    """One orthant σ of the z-signs, z_j = σ_j·t_j^{D_j} (docs/formats.md, ``host``): its rewriter, its atoms
+    and the checks made in it. On a face, t_j = 0 for the chain indices j in ``zero`` (and a σ_j may be 0)."""
 
     st: Instance
     sigma: tuple[int, ...]
+    zero: frozenset[int] = frozenset()
     atoms: list[Atom] = field(default_factory=list)
     keys: dict[tuple[str, str, bool], int] = field(default_factory=dict)
     cache: dict[Any, Any] = field(default_factory=dict)
@@ -163,7 +159,7 @@ class Orthant:
     def form(self, key: str) -> Expr:
         """The written expression ``key`` (of ``Instance.written``) in the orthant's coordinates."""
         try:
-            return _Rewriter(self)(self.st.written[key])
+            return self.rewrite(self.st.written[key])
         except Undecidable as err:
             raise Undecidable(f"σ = {self.sigma}, {key}: {err}") from None
 
@@ -174,7 +170,7 @@ class Orthant:
         """I^(e−1) in the orthant (a monomial of the t_j, or an atom)."""
         q = self.st.root - 1
         exponent: Expr = Prod((("*", Num(abs(int(q.p)))), ("/", Num(int(q.q)))))
-        return _Rewriter(self)(Pow(self.st.inner, Neg(exponent) if q < 0 else exponent))
+        return self.rewrite(Pow(self.st.inner, Neg(exponent) if q < 0 else exponent))
 
     def algebra(self, exprs: Sequence[Expr]) -> Algebra:
         variables = [*self.st.t, self.st.xi, *(f"atom{i}_" for i in range(len(self.atoms)))]
@@ -191,18 +187,14 @@ class Orthant:
 
     def d_inner(self, alg: Algebra, j: int) -> Quo:
         """∂I/∂z_j from I's monomials: c·t^m ↦ c·(m/D)·σ_j·t^{m − D} (exponents m < D are not C¹)."""
-        poly, d, z = self.inner_poly(alg), self.st.powers[j], self.st.chain[j]
-        out = alg.ctx.constant(0)
+        poly, d, z, i = self.inner_poly(alg), self.st.powers[j], self.st.chain[j], 2 * alg.k + j
+        terms = {}
         for exps, coef in zip(poly.monoms(), poly.coeffs(), strict=True):
-            m = exps[alg.k * 2 + j]
-            if m == 0:
-                continue
-            if m < d:
-                raise reject(f"I is not C¹ in {z}: a term |{z}|^{fmpq(m, d)}")
-            rest = list(exps)
-            rest[alg.k * 2 + j] = m - d
-            out += alg.ctx.from_dict({tuple(rest): coef * fmpq(m, d) * self.sigma[j]})
-        return alg.q(out)
+            if 0 < exps[i] < d:
+                raise reject(f"I is not C¹ in {z}: a term |{z}|^{fmpq(exps[i], d)}")
+            if exps[i]:
+                terms[(*exps[:i], exps[i] - d, *exps[i + 1:])] = coef * fmpq(exps[i], d) * self.sigma[j]
+        return alg.q(alg.ctx.from_dict(terms))
 
     def defined(self, alg: Algebra, key: str, e: Expr) -> Quo:
         """``e`` (an orthant form) converted, defined where the theorem reads it (the algebra cancels
@@ -233,12 +225,13 @@ class Orthant:
         and only in ξ̇ may a denominator be a monomial in the free t_k (> 0 inside the face)."""
         st, dxi = self.st, f"the rate of {self.st.xi}"
         for s in (c for n in range(1, st.r + 1) for c in itertools.combinations(range(st.r), n)):
-            face = Orthant(st, tuple(0 if j in s else x for j, x in enumerate(self.sigma)))
+            face = Orthant(st, tuple(0 if j in s else x for j, x in enumerate(self.sigma)), frozenset(s))
+            mine_rw = Orthant(st, self.sigma, frozenset(s), face.atoms, face.keys)  # σ, the face's atoms
             where = f"σ = {self.sigma}, on " + ", ".join(f"{st.chain[j]} = 0" for j in s)
             for key, e in ((k, e) for k, e in st.written.items() if k != dxi or len(s) < st.r):
                 try:
-                    mine, known = _Rewriter(face, s, self.sigma)(e), len(face.atoms)
-                    written = _Rewriter(face, s)(e)
+                    mine, known = mine_rw.rewrite(e), len(face.atoms)
+                    written = face.rewrite(e)
                     if new := [a for a in face.atoms[known:] if not a.signed]:
                         raise Undecidable(f"the power {new[0].q} of {show(new[0].base)}: not the orthant's "
                                           "there")
@@ -260,73 +253,34 @@ class Orthant:
         for node in reversed(list(nodes(e))):
             if isinstance(node, Call) and node.func not in ("abs", "sign", "sqrt") \
                     and names(node.arg) & set(self.st.chain):
-                arg = _Rewriter(self)(node.arg)
+                arg = self.rewrite(node.arg)
                 alg = self.algebra([arg])
                 if any(alg.uses(p, slice(0, -1)) for p in alg.convert(arg)):
                     raise reject(f"{what} holds the transcendental factor {show(node)}: it is not "
                                  "homogeneous (degrees are read factor by factor)")
 
-    def values(self, t: Sequence[Value]) -> tuple[Value, Value, list[Value], list[Value]]:
-        """On the z-sphere, at the t balls (where I > 0): V1, u0, the ∂_jV1 = e·I^(e−1)·∂_jI and the z_j."""
-        st, rw, power = self.st, self.forms(), self.inner_power()
-        alg = self.algebra([*rw.values(), power])
-        env = st.env(t)
-        inner = evaluate(rw["inner"], env)
-        if nb.sign(inner) != 1:
-            raise Undecidable("I is not proved positive on this box")
-        for i, a in enumerate(self.atoms):
-            b = evaluate(a.base, env)
-            if a.signed:
-                lo, hi = nb.bounds(b)
-                ends = [nb.power(nb.apply("abs", x), a.q) for x in (lo, hi)]
-                ends = [e if x >= 0 else nb.neg(e) for e, x in zip(ends, (lo, hi), strict=True)]
-                env[f"atom{i}_"] = covers.balls([(ends[0], ends[1])])[0]
-            else:
-                if nb.sign(b) != 1:
-                    raise Undecidable(f"the base of a power {a.q} is not proved positive")
-                env[f"atom{i}_"] = nb.power(b, a.q)
-        full = alg.point([*t, fmpq(0), *(env[f"atom{i}_"] for i in range(len(self.atoms)))])
-        ie1 = nb.mul(st.root, nb.power(inner, st.root - 1))
-        v1, u0 = nb.power(inner, st.root), evaluate(rw["u0"], env)
-        g = [nb.mul(ie1, nb.div(alg.value(n, full), alg.value(d, full)))
-             for n, d in (self.d_inner(alg, j) for j in range(st.r))]
-        z = [nb.mul(fmpq(s), nb.power(x, fmpq(d))) for s, x, d in zip(self.sigma, t, st.powers, strict=True)]
-        return v1, u0, g, z
-
-
-class _Rewriter:
-    """z_j = σ_j·t_j^{D_j} in one orthant (docs/formats.md, ``host``); on a face, t_j = 0 for the chain states
-    ``zero`` (the atoms are then ``o``'s, and ``sigma``, when given, replaces ``o.sigma``: a σ_j may be 0)."""
-
-    def __init__(self, o: Orthant, zero: Sequence[int] = (), sigma: tuple[int, ...] | None = None) -> None:
-        st = o.st
-        self.st, self.o, self.params, self.zero = st, o, st.params, {st.chain[j] for j in zero}
-        s = o.sigma if sigma is None else sigma
-        self.z = {z: (s[i], st.t[i], st.powers[i]) for i, z in enumerate(st.chain)}
-
-    def t_power(self, z: str, k: int) -> Expr:
-        _, t, _ = self.z[z]
-        if z in self.zero:
+    def t_power(self, j: int, k: int) -> Expr:
+        if j in self.zero:
             return Num(0 ** k)  # t_j^k at t_j = 0 (k ≥ 0)
-        return Pow(Name(t), Num(k)) if k != 1 else Name(t)
+        return Pow(Name(self.st.t[j]), Num(k)) if k != 1 else Name(self.st.t[j])
 
     def atom(self, base: Expr, q: fmpq, signed: bool) -> Expr:
         """The atom base^q (or sign(base)·|base|^q), one per distinct base polynomial, q and kind."""
-        base = self(base)
+        base = self.rewrite(base)
         xi = self.st.xi
         if xi in names(base):
             raise Undecidable(f"the power {q} of {show(base)}: a base in {xi} is checked at {xi} = 0 only")
         if signed and q <= 0:
             raise Undecidable(f"sign(E)·|E|^{q}, E = {show(base)}: an exponent ≤ 0 is undefined at E = 0")
-        alg = Algebra([*self.st.t, self.st.xi], self.params, [base])
+        alg = Algebra([*self.st.t, self.st.xi], self.st.params, [base])
         n, d = alg.convert(base)
         alg.defined(alg.dens)  # a denominator inside the base, even one that cancels
         # the base and the arguments of its sin/cos (c_i, s_i are cos, sin of args[i]: sin(1), sin(2) differ)
         key = (f"{n}/{d} " + ";".join(f"{a}/{b}" for a, b in alg.args), str(q), signed)
-        if key not in self.o.keys:
-            self.o.keys[key] = len(self.o.atoms)
-            self.o.atoms.append(Atom(base, q, signed))
-        return Name(f"atom{self.o.keys[key]}_")
+        if key not in self.keys:
+            self.keys[key] = len(self.atoms)
+            self.atoms.append(Atom(base, q, signed))
+        return Name(f"atom{self.keys[key]}_")
 
     def signed_pair(self, factors: Sequence[tuple[str, Expr]]) -> list[tuple[str, Expr]] | None:
         """sign(E)·|E|^q (E not a chain state) fused into one atom, when both factors are there."""
@@ -336,47 +290,48 @@ class _Rewriter:
             for j, (op2, g) in enumerate(factors):
                 if op2 == "*" and isinstance(g, Pow) and isinstance(g.base, Call) and g.base.func == "abs" \
                         and g.base.arg == f.arg:
-                    fused = self.atom(f.arg, _exponent(g, self.params), True)
+                    fused = self.atom(f.arg, _exponent(g, self.st.params), True)
                     rest = [(o, h) for k, (o, h) in enumerate(factors) if k not in (i, j)]
-                    return [("*", fused), *[(o, self(h)) for o, h in rest]]
+                    return [("*", fused), *[(o, self.rewrite(h)) for o, h in rest]]
         return None
 
-    def __call__(self, node: Expr) -> Expr:
-        if isinstance(node, Name) and node.id in self.z:
-            sigma, _, d = self.z[node.id]
-            power = self.t_power(node.id, d)
-            return power if sigma > 0 else Neg(power)
+    def rewrite(self, node: Expr) -> Expr:
+        """``node`` in the orthant's coordinates."""
+        chain, powers = self.st.chain, self.st.powers  # the D_j first, as every rewriting needs them
+        if isinstance(node, Name) and node.id in chain:
+            j = chain.index(node.id)
+            power = self.t_power(j, powers[j])
+            return power if self.sigma[j] > 0 else Neg(power)
         if isinstance(node, Prod) and (fused := self.signed_pair(node.factors)) is not None:
             return Prod(tuple(fused))
         if isinstance(node, Num | Name | Neg | Sum | Prod):
-            return map_children(node, self)
+            return map_children(node, self.rewrite)
         if isinstance(node, Call):
-            if isinstance(node.arg, Name) and node.arg.id in self.z and node.func in ("abs", "sign"):
-                sigma, _, d = self.z[node.arg.id]
-                return self.t_power(node.arg.id, d) if node.func == "abs" else Num(sigma)
+            if isinstance(node.arg, Name) and node.arg.id in chain and node.func in ("abs", "sign"):
+                j = chain.index(node.arg.id)
+                return self.t_power(j, powers[j]) if node.func == "abs" else Num(self.sigma[j])
             if node.func == "sqrt":  # √E = E^(1/2)
-                return self(Pow(node.arg, Prod((("*", Num(1)), ("/", Num(2))))))
-            if names(node.arg) & (set(self.z) | set(self.st.system.states)) and node.func in ("abs", "sign"):
+                return self.rewrite(Pow(node.arg, Prod((("*", Num(1)), ("/", Num(2))))))
+            if names(node.arg) & set(self.st.system.states) and node.func in ("abs", "sign"):
                 raise Undecidable(f"{node.func} of an expression other than a chain state (write "
                                   "sign(E)*abs(E)^q for a signed power)")
-            return Call(node.func, self(node.arg))
+            return Call(node.func, self.rewrite(node.arg))
         assert isinstance(node, Pow)
-        q = _exponent(node, self.params)
-        for z in self.z:
+        q = _exponent(node, self.st.params)
+        for j, z in enumerate(chain):
             if _is_abs_of(node.base, z):
-                k = q * self.z[z][2]
+                k = q * powers[j]
                 if k.q != 1 or k < 0:
                     raise Undecidable(f"|{z}|^{q}: a negative or unexpected power of |{z}|")
-                return self.t_power(z, int(k.p))
+                return self.t_power(j, int(k.p))
         if q.q == 1:
-            return Pow(self(node.base), Num(int(q.p)))
-        return self.monomial_power(self(node.base), q) or self.atom(node.base, q, False)
+            return Pow(self.rewrite(node.base), Num(int(q.p)))
+        return self.monomial_power(self.rewrite(node.base), q) or self.atom(node.base, q, False)
 
     def monomial_power(self, base: Expr, q: fmpq) -> Expr | None:
         """(c·Π t_j^mⱼ)^q = c^q·Π t_j^(q·mⱼ) (the t_j are ≥ 0) when every q·mⱼ is an integer, c > 0 and c^q is
         rational; else None (ξ, which may be negative, is left to an atom)."""
-        variables = [*self.st.t, self.st.xi]
-        alg = Algebra(variables, self.params, [base])
+        alg = Algebra([*self.st.t, self.st.xi], self.st.params, [base])
         n, d = alg.convert(base)
         alg.defined(alg.dens)
         if len(n) != 1 or not d.is_constant():
@@ -387,8 +342,7 @@ class _Rewriter:
         powers = [q * m for m in exps[:self.st.r]]
         if not isinstance(c, fmpq) or any(k.q != 1 for k in powers) or any(exps[self.st.r:]):
             return None
-        factors = [("*", Pow(Name(v), Num(int(k.p))))
-                   for v, k in zip(variables, powers, strict=False) if k != 0]
+        factors = [("*", Pow(Name(t), Num(int(k.p)))) for t, k in zip(self.st.t, powers, strict=True) if k]
         return Prod((("*", Num(int(c.p))), ("/", Num(int(c.q))), *factors))
 
 
@@ -458,8 +412,7 @@ def _degree(st: Instance, alg: Algebra, q: Quo, what: str, atoms: Sequence[fmpq]
             raise reject(f"{what} holds a sin/cos of {alg.show(alg.args[i][0])}: it is not homogeneous")
     if not q[1].is_constant():
         raise reject(f"{what} is not a polynomial in the orthant's coordinates")
-    degrees = [st.weights[j] / st.powers[j] for j in range(st.r)] + [st.weights[-1]]
-    degrees += atoms or []
+    degrees = [w / d for w, d in zip(st.weights, st.powers, strict=False)] + [st.weights[-1], *(atoms or [])]
     found = set()
     for m in q[0].monoms():
         exps = m[2 * alg.k:2 * alg.k + len(degrees)]
@@ -516,9 +469,7 @@ def faces(st: Instance, with_xi: bool) -> list[Face]:
     side, the free chain indices): |z_j| = 1 for each j and orthant, then (with ξ) ξ = ±1 for each orthant."""
     out: list[Face] = [(o, j, 1, [k for k in range(st.r) if k != j])
                        for j in range(st.r) for o in st.orthants]
-    if with_xi:
-        out += [(o, None, side, list(range(st.r))) for o in st.orthants for side in (1, -1)]
-    return out
+    return out + [(o, None, side, list(range(st.r))) for o in st.orthants for side in (1, -1) if with_xi]
 
 
 def _point(st: Instance, free: list[int], box: covers.Box) -> list[Value]:
@@ -529,8 +480,32 @@ def _point(st: Instance, free: list[int], box: covers.Box) -> list[Value]:
 
 def z_enclosures(st: Instance, face: Face, box: covers.Box) -> dict[str, tuple[Value, Value]]:
     """On one box of a z-sphere face, the pairs (left, right) that ``z_sphere`` compares: V̇1 against
-    −c·V1^(1/2) (as (V̇1, V1^(1/2))), u0² against Z2·V1, |z_r·∂_rV1| against Z1·V1."""
-    v1, u0, g, z = face[0].values(_point(st, face[3], box))
+    −c·V1^(1/2) (as (V̇1, V1^(1/2))), u0² against Z2·V1, |z_r·∂_rV1| against Z1·V1, from I (> 0 there), the
+    orthant's atoms, ∂_jV1 = e·I^(e−1)·∂_jI and the z_j at the box's t balls."""
+    o, t = face[0], _point(st, face[3], box)
+    rw, power = o.forms(), o.inner_power()
+    alg = o.algebra([*rw.values(), power])
+    env = st.env(t)
+    inner = evaluate(rw["inner"], env)
+    if nb.sign(inner) != 1:
+        raise Undecidable("I is not proved positive on this box")
+    for i, a in enumerate(o.atoms):
+        b = evaluate(a.base, env)
+        if a.signed:
+            lo, hi = nb.bounds(b)
+            ends = [nb.power(nb.apply("abs", x), a.q) for x in (lo, hi)]
+            ends = [e if x >= 0 else nb.neg(e) for e, x in zip(ends, (lo, hi), strict=True)]
+            env[f"atom{i}_"] = covers.balls([(ends[0], ends[1])])[0]
+        else:
+            if nb.sign(b) != 1:
+                raise Undecidable(f"the base of a power {a.q} is not proved positive")
+            env[f"atom{i}_"] = nb.power(b, a.q)
+    full = alg.point([*t, fmpq(0), *(env[f"atom{i}_"] for i in range(len(o.atoms)))])
+    ie1 = nb.mul(st.root, nb.power(inner, st.root - 1))
+    v1, u0 = nb.power(inner, st.root), evaluate(rw["u0"], env)
+    g = [nb.mul(ie1, nb.div(alg.value(n, full), alg.value(d, full)))
+         for n, d in (o.d_inner(alg, j) for j in range(st.r))]
+    z = [nb.mul(fmpq(s), nb.power(x, fmpq(d))) for s, x, d in zip(o.sigma, t, st.powers, strict=True)]
     lie = nb.add(covers.dot(g[:-1], z[1:]), nb.mul(st.gains["kP"], nb.mul(g[-1], u0)))
     return {"c": (lie, nonnegative_power(v1, fmpq(1, 2))), "Z2": (nb.mul(u0, u0), v1),
             "Z1": (nb.apply("abs", nb.mul(z[-1], g[-1])), v1)}
@@ -544,8 +519,7 @@ def zxi_enclosures(st: Instance, face: Face, box: covers.Box, a: fmpq) -> dict[s
     # V1 = I^e where z may be 0: I ≥ 0 everywhere (> 0 on the z-sphere, as z_sphere checks, and homogeneous)
     v1 = nonnegative_power(evaluate(o.form("inner"), st.env(t)), st.root)
     big_v = nb.add(v1, nb.div(nonnegative_power(nb.apply("abs", xi), fmpq(2)), fmpq(2)))
-    j = st.r - 1
-    zr = nb.mul(fmpq(o.sigma[j]), nb.power(t[j], fmpq(st.powers[j])))
+    zr = nb.mul(fmpq(o.sigma[-1]), nb.power(t[-1], fmpq(st.powers[-1])))
     dxi = nb.sub(nb.mul(fmpq(3, 2), nb.mul(nonnegative_power(big_v, fmpq(1, 2)), xi)), nb.mul(a, zr))
     return {"Zm": (nb.apply("abs", nb.mul(zr, xi)), nonnegative_power(big_v, fmpq(3, 2))),
             "Zxi": (nb.apply("abs", dxi), big_v)}
@@ -619,10 +593,9 @@ _CLAIMS = ob.Claims(lambda st: st.constants, dict.fromkeys(CLAIMS, sc.rational),
 
 
 def _statement(st: Instance) -> tuple[str, str]:
-    k = st.constants
     values = {"r": str(st.r), "chain": ", ".join(st.chain), "xi": st.xi, "u0": st.texts["u0"],
-              "V1": f"({st.texts['inner']})^({st.root})", "A": number(k["A"]), "d": number(k["d"]),
-              "c": number(k["c"]), "delta_star": number(k["delta_star"]),
+              "V1": f"({st.texts['inner']})^({st.root})",
+              **{k: number(st.constants[k]) for k in ("A", "d", "c", "delta_star")},
               "weights": ", ".join(str(p) for p in st.weights)}
     return fill("host", HOST, values)
 
