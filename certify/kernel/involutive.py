@@ -110,8 +110,7 @@ def _non_zero(st: Instance, q: Quo, what: str) -> tuple[str, str]:
 def _determinant(st: Instance) -> tuple[str, str]:
     alg = st.algebra()
     columns = [st.ad(k) for k in range(st.n)]  # det Gᵀ = det G: the fields as rows
-    residual = alg.add(det(alg, columns), alg.neg(alg.convert(st.d["determinant"])))
-    identity(alg, residual, "det G(x) ≡ D(x)")
+    identity(alg, alg.add(det(alg, columns), alg.neg(alg.convert(st.d["determinant"]))), "det G(x) ≡ D(x)")
     return "exact", (f"det G(x) ≡ D(x) = {st.d['determinant_text']}, G = [{_fields_text(st.n)}] "
                      "(exact identity)")
 
@@ -186,8 +185,7 @@ def _statement(st: Instance) -> tuple[str, str]:
     span, det = _span_text(n), f"det G(x) ≡ D(x) = {d['determinant_text']}"
     defined = ca.where_defined(st, " and")[1]
     if st.yes:
-        short = "feedback linearizable near x°"
-        law = ""
+        short, law = "feedback linearizable near x°", ""
         if d["outputs"]:
             law = (f"; y = {d['outputs_text'][0]} has relative degree {n} at x°, so z = (h, L_f0 h, …, "
                    f"L_f0^{n - 1} h) are linearizing coordinates and u = (v − L_f0^{n} h)/L_g L_f0^{n - 1} h "

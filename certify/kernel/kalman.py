@@ -130,8 +130,7 @@ def _stack(rows: list[list[fmpq]], n: int) -> fmpq_mat:
 
 
 def _rank_upper_bound(st: _State, hint: dict[str, object], path: str) -> tuple[str, str]:
-    n = st.n
-    p = join(path, "left_null_vectors")
+    n, p = st.n, join(path, "left_null_vectors")
     ws = _stack([_vector(w, join(p, i), n) for i, w in enumerate(array(hint["left_null_vectors"], p, n))], n)
     a, b = _exact_ab(st)
     block, k = ws, ws.nrows()

@@ -108,8 +108,7 @@ def _extension(st: Instance) -> tuple[str, str]:
 
 
 def _law(st: Instance) -> tuple[str, str]:
-    alg, a, r = st.algebra(), st.decoupling(), st.d["relative_degree"]
-    law = st.d["law"]
+    alg, a, r, law = st.algebra(), st.decoupling(), st.d["relative_degree"], st.d["law"]
     if law is None:
         (k,) = [_gain(st, d) for d in st.d["designs"]]
         u = [alg.convert(st.system.feedback[x]) for x in st.system.inputs]
@@ -133,8 +132,7 @@ def _chart(st: Instance) -> tuple[str, str]:
     if len(coords) != st.n:
         raise reject(f"Σ r_i = {len(coords)} ≠ n = {st.n}: the outputs leave internal dynamics")
     point = st.point()
-    rows = [[st.value(alg.derivative(st.lie_f0(i, k), s), point) for s in range(st.n)]
-            for i, k in coords]
+    rows = [[st.value(alg.derivative(st.lie_f0(i, k), s), point) for s in range(st.n)] for i, k in coords]
     (jac,) = linalg.matrices(rows)
     det = linalg.minor(jac, range(st.n), range(st.n))
     if nb.sign(det) in (0, None):
@@ -170,9 +168,8 @@ def _designs(st: Instance) -> tuple[str, str]:
 
 
 _CHECKS = {"equilibrium": _equilibrium, "extension": _extension, "control_affine": ca.control_affine,
-           "lower_orders": ca.lower_orders,
-           "determinant": ca.determinant, "rank_at_point": ca.rank_at_point, "law": _law, "chart": _chart,
-           "designs": _designs}
+           "lower_orders": ca.lower_orders, "determinant": ca.determinant, "rank_at_point": ca.rank_at_point,
+           "law": _law, "chart": _chart, "designs": _designs}
 
 
 _CLAIMS = ob.Claims(lambda st: {"relative_degree": st.d["relative_degree"],
@@ -235,7 +232,7 @@ def _read_extension(x: object, path: str, system: System, params: list[str]) -> 
         raise FormatError(f"{sp}: the extension needs at least one state")
     allowed = [*params, *system.states, *states, *(v for v in system.inputs if v != u)]
     text = sc.string(e["law"], join(path, "law"))
-    return {"input": u, "states": states, "input_name": new, "law_text": text,
+    return {"input": u, "states": states, "input_name": new,
             "law": sc.expression(text, join(path, "law"), allowed),
             "output": sc.integer(e["output"], join(path, "output"), 1, ca.MAX_OUTPUTS) - 1,
             "order": sc.integer(e["order"], join(path, "order"), 1, ca.MAX_ORDER)}
@@ -297,7 +294,7 @@ def instantiate(cert: Mapping[str, object], system: System, path: str) -> Instan
             raise FormatError(f"{vp}: the law's new inputs must be fresh, distinct names")
         law_texts = [sc.string(e, join(up, i)) for i, e in enumerate(sc.array(g["u"], up, m, m))]
         expressions = [sc.expression(t, join(up, i), [*allowed, *variables]) for i, t in enumerate(law_texts)]
-        law = {"inputs": variables, "u": expressions, "u_text": law_texts}
+        law = {"inputs": variables, "u": expressions}
     det_text = sc.string(inst["determinant"], join(ip, "determinant"))
     d: dict[str, Any] = {
         "outputs": [sc.expression(t, join(op, i), names) for i, t in enumerate(texts)], "plant": plant,
