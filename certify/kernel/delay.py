@@ -196,10 +196,12 @@ _CHECKS: dict[str, Callable[[Instance], tuple[str, str]]] = {
     "stable_without_delay": _stable_without_delay, "crossings": _crossings, "delay_margin": _delay_margin}
 
 
-def _interval(x: object, path: str) -> tuple[fmpq, fmpq]:
+def _interval(x: object, path: str, crossing: bool = False) -> tuple[fmpq, fmpq]:
+    """A delay enclosure, 0 < lo ≤ hi, or with ``crossing`` an interval (lo, hi] of ω², 0 ≤ lo < hi."""
     lo, hi = sc.pair(x, path)
-    if not 0 < lo <= hi:
-        raise FormatError(f"{path}: expected 0 < lo ≤ hi, found [{lo}, {hi}]")
+    if not (0 <= lo < hi if crossing else 0 < lo <= hi):
+        raise FormatError(f"{path}: expected {'0 ≤ lo < hi' if crossing else '0 < lo ≤ hi'}, "
+                          f"found [{lo}, {hi}]")
     return lo, hi
 
 
@@ -234,12 +236,8 @@ def instantiate(cert: Mapping[str, object], system: System, path: str) -> Instan
     given = {"A": sc.matrix(inst["A"], join(ip, "A"), n, n), "B": sc.matrix(inst["B"], join(ip, "B"), n, 1),
              "K": sc.matrix(inst["K"], join(ip, "K"), 1, n)}
     cp = join(ip, "crossings")
-    crossings = []
-    for i, x in enumerate(sc.array(inst["crossings"], cp, 2 * sc.MAX_STATES)):
-        lo, hi = sc.pair(x, join(cp, i))
-        if not 0 <= lo < hi:
-            raise FormatError(f"{join(cp, i)}: expected 0 ≤ lo < hi, found [{lo}, {hi}]")
-        crossings.append((lo, hi))
+    crossings = [_interval(x, join(cp, i), crossing=True)
+                 for i, x in enumerate(sc.array(inst["crossings"], cp, 2 * sc.MAX_STATES))]
     raw, mp = inst["delay_margin"], join(ip, "delay_margin")
     return Instance(system, eq, given, crossings, None if raw is None else _interval(raw, mp))
 

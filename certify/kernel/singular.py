@@ -158,8 +158,7 @@ def _bracket(x: object, path: str) -> tuple[fmpq, fmpq, str] | None:
 
 
 def _statement(st: Instance) -> tuple[str, str]:
-    system = st.c.system
-    eq = st.c.d["equilibrium"]
+    system, eq = st.c.system, st.c.d["equilibrium"]
     fast = ", ".join(system.states[i] for i in st.fast)
     values = {**equilibrium(system, eq), "fast": f"{system.perturbation}·der {fast} = g",
               "stability": "locally exponentially stable" if eq is not None else
