@@ -48,9 +48,8 @@ def hurwitz_conditions(j: fmpq_mat, fast: Sequence[bool]) -> list[fmpq_poly]:
 
 @dataclass(frozen=True)
 class Instance:
-    """One certificate: the closed loop at x* (shared with the Lyapunov kinds), the fast state indices, the
-    rows and columns of A11, A12, A21, A22 in the Jacobian, the certificate's blocks and its bracket of ε*
-    (``None``: +∞)."""
+    """One certificate: the closed loop at x* (shared with the Lyapunov kinds), the fast states, the rows and
+    columns of A11 … A22 in the Jacobian, the certificate's blocks and its bracket of ε* (``None``: +∞)."""
 
     c: ClosedLoop
     fast: list[int]
