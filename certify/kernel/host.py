@@ -12,9 +12,9 @@ t_j, ξ and atoms (a non-integer power of a polynomial, or sign(P)·|P|^a); the 
 identities there, with ∂_rI computed from I's monomials (C¹: every exponent of t_j is 0 or at least D_j, and
 ∂_jI agrees across t_j = 0 between the two orthants), and the degrees monomial by monomial (a sin, cos, tan,
 exp or log of a non-constant argument has none). The written expressions are read with their domain: no
-denominator may vanish (z/z is not 1 at z = 0), and every power's base is > 0 off z = 0 (see _defined). On
-each face z_S = 0 (sign(z_j) = 0 there, not σ_j) the written expressions must be the orthant's at t_S = 0
-(_faces): sign(z)² − 1 is 0 in every orthant but −1 on z = 0.
+denominator may vanish (z/z is not 1 at z = 0), and every power's base is > 0 off z = 0 (Orthant.defined).
+On each face z_S = 0 (sign(z_j) = 0 there, not σ_j) the written expressions must be the orthant's at t_S = 0
+(Orthant.on_faces): sign(z)² − 1 is 0 in every orthant but −1 on z = 0.
 
 Interval part (homogeneity extends each inequality from the unit sphere N = 1 of the homogeneous norm
 N = max_i |x_i|^{1/p_i} to every point but the origin), on covers of the faces |z_j| = 1 (z-sphere) and of
@@ -125,10 +125,6 @@ class Instance:
     def orthants(self) -> list[Orthant]:
         return [Orthant(self, s) for s in itertools.product((1, -1), repeat=self.r)]
 
-    def env(self, t: Sequence[Value]) -> dict[str, Value]:
-        """The parameters, the t_j at ``t`` and ξ = 0."""
-        return {**self.params, **dict(zip(self.t, t, strict=True)), self.xi: fmpq(0)}
-
 
 def _is_abs_of(node: Expr, z: str) -> bool:
     return isinstance(node, Call) and node.func == "abs" and isinstance(node.arg, Name) and node.arg.id == z
@@ -197,13 +193,10 @@ class Orthant:
         return alg.q(alg.ctx.from_dict(terms))
 
     def defined(self, alg: Algebra, key: str, e: Expr) -> Quo:
-        """``e`` (an orthant form) converted, defined where the theorem reads it (the algebra cancels
-        (ξ − 1)/(ξ − 1) and z/z, so the domain is checked here): no denominator met on the way vanishes
-        (Algebra.defined), and outside ξ̇ every power base^q has q > 0. That suffices: a base holds no ξ and
-        a signed one has q > 0 (the rewriter), every base is homogeneous (``homogeneity``) and > 0 on the
-        z-sphere (``z_sphere`` evaluates every power of the orthant), so > 0 at every z ≠ 0 of the closed
-        orthant, and at z = 0 it is 0 or a positive constant, as on_faces checks against the written form;
-        ξ̇ alone may be undefined on z = 0 (docs/formats.md, host: the argument's S)."""
+        """``e`` (an orthant form) converted, defined where the theorem reads it (the algebra cancels z/z):
+        no denominator met on the way vanishes, and outside ξ̇ no power of a base in the t_j has q < 0. Then
+        every base (no ξ in it, homogeneous, > 0 on the z-sphere) is > 0 at every z ≠ 0 of the closed orthant,
+        and at z = 0 what on_faces checks; ξ̇ alone may be undefined on z = 0 (docs/formats.md, host: S)."""
         start = len(alg.dens)
         out = alg.convert(e)
         try:
@@ -370,8 +363,7 @@ def _structure(st: Instance) -> tuple[str, str]:
         for i in range(st.r - 1):
             identity(alg, alg.add(f[f"the rate of {chain[i]}"], alg.neg(zs[i + 1])),
                      f"σ = {o.sigma}: ż_{i + 1} ≡ z_{i + 2}")
-        xiq = alg.q(alg.x(st.r))
-        target = alg.add(alg.mul(alg.num(g["kP"]), f["u0"]), alg.mul(alg.num(g["kI"]), xiq))
+        target = alg.add(alg.mul(alg.num(g["kP"]), f["u0"]), alg.mul(alg.num(g["kI"]), alg.q(alg.x(st.r))))
         identity(alg, alg.add(f[f"the rate of {chain[-1]}"], alg.neg(target)),
                  f"σ = {o.sigma}: ż_r ≡ k_P·u0 + k_I·ξ")
         dv = alg.mul(alg.mul(alg.num(st.root), alg.convert(power)), o.d_inner(alg, st.r - 1))
@@ -472,30 +464,30 @@ def faces(st: Instance, with_xi: bool) -> list[Face]:
     return out + [(o, None, side, list(range(st.r))) for o in st.orthants for side in (1, -1) if with_xi]
 
 
-def _point(st: Instance, free: list[int], box: covers.Box) -> list[Value]:
-    """The t balls of a face's box (t_j = 1 at the face's |z_j| = 1, and on a ξ-face t is free)."""
+def _point(st: Instance, free: list[int], box: covers.Box) -> tuple[list[Value], dict[str, Value]]:
+    """The t balls of a face's box (t_j = 1 at the face's |z_j| = 1; on a ξ-face every t_k is free), and the
+    parameters with the t_j there and ξ = 0."""
     balls = dict(zip(free, covers.balls(box), strict=False))
-    return [balls.get(k, fmpq(1)) for k in range(st.r)]
+    t: list[Value] = [balls.get(k, fmpq(1)) for k in range(st.r)]
+    return t, {**st.params, **dict(zip(st.t, t, strict=True)), st.xi: fmpq(0)}
 
 
 def z_enclosures(st: Instance, face: Face, box: covers.Box) -> dict[str, tuple[Value, Value]]:
     """On one box of a z-sphere face, the pairs (left, right) that ``z_sphere`` compares: V̇1 against
     −c·V1^(1/2) (as (V̇1, V1^(1/2))), u0² against Z2·V1, |z_r·∂_rV1| against Z1·V1, from I (> 0 there), the
     orthant's atoms, ∂_jV1 = e·I^(e−1)·∂_jI and the z_j at the box's t balls."""
-    o, t = face[0], _point(st, face[3], box)
+    o, (t, env) = face[0], _point(st, face[3], box)
     rw, power = o.forms(), o.inner_power()
     alg = o.algebra([*rw.values(), power])
-    env = st.env(t)
     inner = evaluate(rw["inner"], env)
     if nb.sign(inner) != 1:
         raise Undecidable("I is not proved positive on this box")
     for i, a in enumerate(o.atoms):
         b = evaluate(a.base, env)
-        if a.signed:
-            lo, hi = nb.bounds(b)
-            ends = [nb.power(nb.apply("abs", x), a.q) for x in (lo, hi)]
-            ends = [e if x >= 0 else nb.neg(e) for e, x in zip(ends, (lo, hi), strict=True)]
-            env[f"atom{i}_"] = covers.balls([(ends[0], ends[1])])[0]
+        if a.signed:  # sign(b)·|b|^q, increasing in b
+            ends = [(x, nb.power(nb.apply("abs", x), a.q)) for x in nb.bounds(b)]
+            lo, hi = (e if x >= 0 else nb.neg(e) for x, e in ends)
+            env[f"atom{i}_"] = covers.balls([(lo, hi)])[0]
         else:
             if nb.sign(b) != 1:
                 raise Undecidable(f"the base of a power {a.q} is not proved positive")
@@ -515,9 +507,9 @@ def zxi_enclosures(st: Instance, face: Face, box: covers.Box, a: fmpq) -> dict[s
     """On one box of a (z, ξ)-sphere face: (|z_r·ξ|, V^(3/2)) for Zm, (|(3/2)V^(1/2)ξ − A·z_r|, V) for Zξ."""
     o, fixed, side, free = face
     xi = covers.balls(box[-1:])[0] if fixed is not None else fmpq(side)
-    t = _point(st, free, box[:len(free)])
+    t, env = _point(st, free, box[:len(free)])
     # V1 = I^e where z may be 0: I ≥ 0 everywhere (> 0 on the z-sphere, as z_sphere checks, and homogeneous)
-    v1 = nonnegative_power(evaluate(o.form("inner"), st.env(t)), st.root)
+    v1 = nonnegative_power(evaluate(o.form("inner"), env), st.root)
     big_v = nb.add(v1, nb.div(nonnegative_power(nb.apply("abs", xi), fmpq(2)), fmpq(2)))
     zr = nb.mul(fmpq(o.sigma[-1]), nb.power(t[-1], fmpq(st.powers[-1])))
     dxi = nb.sub(nb.mul(fmpq(3, 2), nb.mul(nonnegative_power(big_v, fmpq(1, 2)), xi)), nb.mul(a, zr))
@@ -525,8 +517,8 @@ def zxi_enclosures(st: Instance, face: Face, box: covers.Box, a: fmpq) -> dict[s
             "Zxi": (nb.apply("abs", dxi), big_v)}
 
 
-_WHAT = {"Z2": "u0² ≤ Z2·V1", "Z1": "|z_r·∂_rV1| ≤ Z1·V1", "Zm": "|z_r·ξ| ≤ Zm·V^(3/2)",
-         "Zxi": "|(3/2)V^(1/2)ξ − A·z_r| ≤ Zξ·V"}
+_WHAT = {"c": "V̇1 ≤ −c·V1^(1/2)", "Z2": "u0² ≤ Z2·V1", "Z1": "|z_r·∂_rV1| ≤ Z1·V1",
+         "Zm": "|z_r·ξ| ≤ Zm·V^(3/2)", "Zxi": "|(3/2)V^(1/2)ξ − A·z_r| ≤ Zξ·V"}
 
 
 def _leaf(st: Instance, face: Face, with_xi: bool, label: str, box: covers.Box, path: str) -> None:
@@ -534,11 +526,9 @@ def _leaf(st: Instance, face: Face, with_xi: bool, label: str, box: covers.Box, 
     where = f"σ = {o.sigma}, " + (f"|{st.chain[fixed]}| = 1" if fixed is not None else f"ξ = {side}") + \
         f", box {covers.show_box(box)}"
     pairs = zxi_enclosures(st, face, box, k["A"]) if with_xi else z_enclosures(st, face, box)
-    for key, (left, right) in pairs.items():
-        if key == "c":
-            covers.at_most(nb.add(left, nb.mul(k["c"], right)), fmpq(0), f"V̇1 ≤ −c·V1^(1/2) at {where}")
-        else:
-            covers.at_most(left, nb.mul(k[key], right), f"{_WHAT[key]} at {where}")
+    for key, (left, right) in pairs.items():  # left + c·right ≤ 0 for c, left ≤ Z·right for a Z
+        a, b = (nb.add(left, nb.mul(k[key], right)), fmpq(0)) if key == "c" else (left, nb.mul(k[key], right))
+        covers.at_most(a, b, f"{_WHAT[key]} at {where}")
 
 
 def face_box(fixed: int | None, free: list[int], with_xi: bool) -> covers.Box:
@@ -547,11 +537,10 @@ def face_box(fixed: int | None, free: list[int], with_xi: bool) -> covers.Box:
     return box + [(fmpq(-1), fmpq(1))] if with_xi and fixed is not None else box
 
 
-_SPHERES = {  # obligation: its covers, whether ξ is a coordinate, its words
-    "z_sphere": ("z_covers", False, "on the z-sphere (every face |z_j| = 1, every orthant; {n} leaf boxes, "
-                 "arb): I > 0, V̇1 ≤ −c·V1^(1/2), u0² ≤ Z2·V1, |z_r·∂_rV1| ≤ Z1·V1"),
-    "zxi_sphere": ("zxi_covers", True, "on the (z, ξ)-sphere ({n} leaf boxes, arb): |z_r·ξ| ≤ Zm·V^(3/2) and "
-                   "|(3/2)V^(1/2)ξ − A·z_r| ≤ Zξ·V")}
+_SPHERES = {"z_sphere": ("z_covers", False, "on the z-sphere (every face |z_j| = 1, every orthant; {n} leaf "
+                         "boxes, arb): I > 0, V̇1 ≤ −c·V1^(1/2), u0² ≤ Z2·V1, |z_r·∂_rV1| ≤ Z1·V1"),
+            "zxi_sphere": ("zxi_covers", True, "on the (z, ξ)-sphere ({n} leaf boxes, arb): |z_r·ξ| ≤ "
+                           "Zm·V^(3/2) and |(3/2)V^(1/2)ξ − A·z_r| ≤ Zξ·V")}
 
 
 def _sphere(name: str, st: Instance) -> tuple[str, str]:
@@ -584,8 +573,7 @@ def _constants(st: Instance) -> tuple[str, str]:
 
 _CHECKS: dict[str, Callable[[Instance], tuple[str, str]]] = {
     "weights": _weights, "structure": _structure, "homogeneity": _homogeneity, "smooth": _smooth,
-    "z_sphere": partial(_sphere, "z_sphere"), "zxi_sphere": partial(_sphere, "zxi_sphere"),
-    "constants": _constants}
+    **{name: partial(_sphere, name) for name in _SPHERES}, "constants": _constants}
 
 
 _CLAIMS = ob.Claims(lambda st: st.constants, dict.fromkeys(CLAIMS, sc.rational),
