@@ -5,6 +5,7 @@ obligations about them that the relative-degree, linearizing-law and feedback-li
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -52,8 +53,7 @@ class Instance:
 
     @ob.once
     def algebra(self) -> Algebra:
-        """The exact algebra of :meth:`written` over the states, the inputs and ``d["variables"]`` (names a
-        kind adds)."""
+        """The exact algebra of :meth:`written` over the states, inputs and a kind's ``d["variables"]``."""
         names = (*self.system.states, *self.system.inputs, *self.d.get("variables", ()))
         return Algebra(names, evaluate_parameters(self.system.parameters), self.written())
 
@@ -91,8 +91,7 @@ class Instance:
 
     def value(self, q: Quo, point: Sequence[Value]) -> Value:
         """q at ``point`` (from :meth:`point`): exact, or a ball."""
-        alg = self.algebra()
-        return nb.div(alg.value(q[0], point), alg.value(q[1], point))
+        return nb.div(self.algebra().value(q[0], point), self.algebra().value(q[1], point))
 
 
 def control_affine(st: Instance) -> tuple[str, str]:
@@ -100,10 +99,8 @@ def control_affine(st: Instance) -> tuple[str, str]:
     if not m:
         raise reject("the system has no input")
     g = st.fields()[1]
-    for j in range(m):
-        for k in range(m):
-            for i in range(n):
-                identity(alg, alg.derivative(g[j][i], n + k), f"∂²f_{i + 1}/∂u_{j + 1}∂u_{k + 1} ≡ 0")
+    for j, k, i in itertools.product(range(m), range(m), range(n)):
+        identity(alg, alg.derivative(g[j][i], n + k), f"∂²f_{i + 1}/∂u_{j + 1}∂u_{k + 1} ≡ 0")
     for i, h in enumerate(st.d["outputs"]):
         q = alg.convert(h)
         for k in range(m):
@@ -114,9 +111,8 @@ def control_affine(st: Instance) -> tuple[str, str]:
 def lower_orders(st: Instance) -> tuple[str, str]:
     alg, r = st.algebra(), st.d["relative_degree"]
     for i, ri in enumerate(r):
-        for k in range(ri - 1):
-            for j in range(len(st.system.inputs)):
-                identity(alg, st.lie_g(i, j, k), f"L_g{j + 1} L_f0^{k} h_{i + 1} ≡ 0")
+        for k, j in itertools.product(range(ri - 1), range(len(st.system.inputs))):
+            identity(alg, st.lie_g(i, j, k), f"L_g{j + 1} L_f0^{k} h_{i + 1} ≡ 0")
         zero = [alg.zero(q) for q in st.decoupling()[i]]
         if all(z is True for z in zero):
             raise reject(f"row {i + 1} of A (L_g L_f0^{ri - 1} h_{i + 1}) is identically 0: r_{i + 1} = {ri} "

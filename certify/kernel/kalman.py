@@ -181,8 +181,7 @@ _CHECKS: dict[str, Callable[[_State, dict[str, object], str], tuple[str, str]]] 
 
 
 def _claims(st: _State, c: dict[str, object], path: str) -> tuple[str, str]:
-    n = st.n
-    claimed_n = integer(c["n"], join(path, "n"), 0, sc.MAX_STATES)
+    n, claimed_n = st.n, integer(c["n"], join(path, "n"), 0, sc.MAX_STATES)
     r = integer(c["rank"], join(path, "rank"), 0, sc.MAX_STATES)
     controllable = sc.boolean(c["controllable"], join(path, "controllable"))
     complete = sc.boolean(c["modes_complete"], join(path, "modes_complete"))
