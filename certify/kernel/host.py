@@ -67,8 +67,7 @@ MAX_CHAIN = 4
 
 @dataclass(frozen=True)
 class Atom:
-    """A non-polynomial factor of an orthant's expression: base^q (base > 0 where evaluated) or
-    sign(base)·|base|^q (increasing in base), the base a polynomial in the t_j and ξ."""
+    """A non-polynomial factor of an orthant form: base^q (base > 0 where read) or sign(base)·|base|^q."""
 
     base: Expr
     q: fmpq
@@ -159,9 +158,6 @@ class Orthant:
         except Undecidable as err:
             raise Undecidable(f"σ = {self.sigma}, {key}: {err}") from None
 
-    def forms(self) -> dict[str, Expr]:
-        return {k: self.form(k) for k in self.st.written}
-
     def inner_power(self) -> Expr:
         """I^(e−1) in the orthant (a monomial of the t_j, or an atom)."""
         q = self.st.root - 1
@@ -197,8 +193,7 @@ class Orthant:
         no denominator met on the way vanishes, and outside ξ̇ no power of a base in the t_j has q < 0. Then
         every base (no ξ in it, homogeneous, > 0 on the z-sphere) is > 0 at every z ≠ 0 of the closed orthant,
         and at z = 0 what on_faces checks; ξ̇ alone may be undefined on z = 0 (docs/formats.md, host: S)."""
-        start = len(alg.dens)
-        out = alg.convert(e)
+        start, out = len(alg.dens), alg.convert(e)
         try:
             alg.defined(alg.dens[start:])
         except Undecidable as err:
@@ -211,11 +206,10 @@ class Orthant:
         return out
 
     def on_faces(self) -> None:
-        """On each face z_S = 0 of the orthant (S a non-empty set of chain indices): I, u0 and the rates as
-        written, z_j, |z_j| and sign(z_j) = 0 for j in S, ≡ their orthant forms at t_S = 0 (whose values the
-        identities of ``structure`` then give, by continuity); ξ̇ only where some z_k ≠ 0 (it may be undefined
-        on z = 0). Every power of the written form is one of the orthant form's (bases ≥ 0 there) or signed,
-        and only in ξ̇ may a denominator be a monomial in the free t_k (> 0 inside the face)."""
+        """On each face z_S = 0 (S a non-empty set of chain indices): I, u0 and the rates as written, with
+        z_j, |z_j| and sign(z_j) = 0 for j in S, ≡ the orthant forms at t_S = 0 (their values by continuity),
+        ξ̇ only off z = 0. A power of the written form must be the orthant form's (base ≥ 0) or signed, and
+        only in ξ̇ may a denominator be a monomial in the free t_k (> 0 inside the face)."""
         st, dxi = self.st, f"the rate of {self.st.xi}"
         for s in (c for n in range(1, st.r + 1) for c in itertools.combinations(range(st.r), n)):
             face = Orthant(st, tuple(0 if j in s else x for j, x in enumerate(self.sigma)), frozenset(s))
@@ -259,13 +253,12 @@ class Orthant:
 
     def atom(self, base: Expr, q: fmpq, signed: bool) -> Expr:
         """The atom base^q (or sign(base)·|base|^q), one per distinct base polynomial, q and kind."""
-        base = self.rewrite(base)
-        xi = self.st.xi
+        base, xi = self.rewrite(base), self.st.xi
         if xi in names(base):
             raise Undecidable(f"the power {q} of {show(base)}: a base in {xi} is checked at {xi} = 0 only")
         if signed and q <= 0:
             raise Undecidable(f"sign(E)·|E|^{q}, E = {show(base)}: an exponent ≤ 0 is undefined at E = 0")
-        alg = Algebra([*self.st.t, self.st.xi], self.st.params, [base])
+        alg = Algebra([*self.st.t, xi], self.st.params, [base])
         n, d = alg.convert(base)
         alg.defined(alg.dens)  # a denominator inside the base, even one that cancels
         # the base and the arguments of its sin/cos (c_i, s_i are cos, sin of args[i]: sin(1), sin(2) differ)
@@ -356,7 +349,7 @@ def _weights(st: Instance) -> tuple[str, str]:
 def _structure(st: Instance) -> tuple[str, str]:
     chain, g = st.chain, st.gains
     for o in st.orthants:
-        rw, power = o.forms(), o.inner_power()
+        rw, power = {k: o.form(k) for k in st.written}, o.inner_power()
         alg = o.algebra([*rw.values(), power])
         f = {k: o.defined(alg, k, e) for k, e in rw.items()}
         zs = [alg.mul(alg.num(fmpq(o.sigma[j])), alg.q(alg.x(j) ** st.powers[j])) for j in range(st.r)]
@@ -395,9 +388,8 @@ def show(e: Expr, tight: int = 0) -> str:
 
 
 def _degree(st: Instance, alg: Algebra, q: Quo, what: str, atoms: Sequence[fmpq] | None = None) -> fmpq:
-    """The weighted degree of ``q`` (a polynomial, every monomial of one degree), ``atoms`` the degrees of
-    the orthant's powers (None: ``q`` is a base, which holds none); a sin/cos generator has degree 0 when
-    its argument is constant (only π), and no degree otherwise."""
+    """The weighted degree of ``q`` (every monomial of one degree), ``atoms`` the degrees of the orthant's
+    powers (None for a base, which holds none); a sin/cos of a constant (π only) has degree 0, else none."""
     for i in range(alg.k):
         if any(alg.uses(p, slice(2 * i, 2 * i + 2)) for p in q) and any(alg.uses(p, slice(0, -1))
                                                                       for p in alg.args[i]):
@@ -419,7 +411,7 @@ def _degree(st: Instance, alg: Algebra, q: Quo, what: str, atoms: Sequence[fmpq]
 def _homogeneity(st: Instance) -> tuple[str, str]:
     q = st.weights[-1]
     for o in st.orthants:
-        rw = o.forms()
+        rw = {k: o.form(k) for k in st.written}
         for what, e in (("I", st.inner), ("u0", st.u0)):
             o.transcendental(what, e)
         alg = o.algebra([*rw.values(), *(a.base for a in o.atoms)])
@@ -465,19 +457,17 @@ def faces(st: Instance, with_xi: bool) -> list[Face]:
 
 
 def _point(st: Instance, free: list[int], box: covers.Box) -> tuple[list[Value], dict[str, Value]]:
-    """The t balls of a face's box (t_j = 1 at the face's |z_j| = 1; on a ξ-face every t_k is free), and the
-    parameters with the t_j there and ξ = 0."""
+    """The t balls of a face's box (1 at its |z_j| = 1) and the environment: parameters, the t_j, ξ = 0."""
     balls = dict(zip(free, covers.balls(box), strict=False))
     t: list[Value] = [balls.get(k, fmpq(1)) for k in range(st.r)]
     return t, {**st.params, **dict(zip(st.t, t, strict=True)), st.xi: fmpq(0)}
 
 
 def z_enclosures(st: Instance, face: Face, box: covers.Box) -> dict[str, tuple[Value, Value]]:
-    """On one box of a z-sphere face, the pairs (left, right) that ``z_sphere`` compares: V̇1 against
-    −c·V1^(1/2) (as (V̇1, V1^(1/2))), u0² against Z2·V1, |z_r·∂_rV1| against Z1·V1, from I (> 0 there), the
-    orthant's atoms, ∂_jV1 = e·I^(e−1)·∂_jI and the z_j at the box's t balls."""
+    """On one box of a z-sphere face (I > 0 there), the pairs (left, right) that ``z_sphere`` compares: V̇1
+    against −c·V1^(1/2) (as (V̇1, V1^(1/2))), u0² against Z2·V1, |z_r·∂_rV1| against Z1·V1."""
     o, (t, env) = face[0], _point(st, face[3], box)
-    rw, power = o.forms(), o.inner_power()
+    rw, power = {k: o.form(k) for k in st.written}, o.inner_power()
     alg = o.algebra([*rw.values(), power])
     inner = evaluate(rw["inner"], env)
     if nb.sign(inner) != 1:
@@ -562,8 +552,7 @@ def _constants(st: Instance) -> tuple[str, str]:
         raise reject("A·(k_P²·Z2/(2k_I) + k_I·Z1) ≤ c/2 fails")
     if k["A"] * k["Zm"] > fmpq(1, 2):
         raise reject("A·Zm ≤ 1/2 fails: W may not lie between V^(3/2)/2 and 3V^(3/2)/2")
-    m = min(k["c"], k["A"] * g["kI"])
-    if 9 * k["d"] ** 3 > 4 * m ** 3:
+    if 9 * k["d"] ** 3 > 4 * min(k["c"], k["A"] * g["kI"]) ** 3:
         raise reject(f"d = {k['d']} is above min(c, A·k_I)·(2/3)^(2/3)")
     if 32 * k["delta_star"] ** 3 * k["Zxi"] ** 3 > k["d"] ** 3:
         raise reject(f"δ* = {k['delta_star']} is above d/(2^(5/3)·Zξ)")
