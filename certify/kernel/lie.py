@@ -57,8 +57,7 @@ _CLAIMS = ob.Claims(lambda st: st.d, {"relative_degree": ca.orders,
 
 
 def _statement(st: ca.Instance) -> tuple[str, str]:
-    d = st.d
-    m = len(d["outputs"])
+    d, m = st.d, len(st.d["outputs"])
     where = ", ".join(f"{x} = {number(d['point'][x])}" for x in st.system.states)
     if d["rank"] == m and d["determinant_text"] is not None:
         short, long = ca.regular_set(st)

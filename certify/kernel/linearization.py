@@ -272,8 +272,7 @@ def instantiate(cert: Mapping[str, object], system: System, path: str) -> Instan
     eq = sc.identifier(inst["equilibrium"], join(ip, "equilibrium"))
     if eq not in system.equilibria:
         raise FormatError(f"{join(ip, 'equilibrium')}: no equilibrium '{eq}'")
-    m = len(texts)
-    dp = join(ip, "designs")
+    m, dp = len(texts), join(ip, "designs")
     designs = [_read_design(x, join(dp, i), m)
                for i, x in enumerate(sc.array(inst["designs"], dp, MAX_DESIGNS))]
     if len({d["name"] for d in designs}) != len(designs):
@@ -296,12 +295,11 @@ def instantiate(cert: Mapping[str, object], system: System, path: str) -> Instan
         expressions = [sc.expression(t, join(up, i), [*allowed, *variables]) for i, t in enumerate(law_texts)]
         law = {"inputs": variables, "u": expressions}
     det_text = sc.string(inst["determinant"], join(ip, "determinant"))
-    d: dict[str, Any] = {
+    return Instance(system, {
         "outputs": [sc.expression(t, join(op, i), names) for i, t in enumerate(texts)], "plant": plant,
-        "outputs_text": texts, "relative_degree": r, "point": point, "rank": m, "determinant_text": det_text,
+        "outputs_text": texts, "relative_degree": r, "point": point, "determinant_text": det_text, "law": law,
         "determinant": sc.expression(det_text, join(ip, "determinant"), allowed), "extension": ext,
-        "law": law, "equilibrium": eq, "designs": designs, "variables": variables, "expressions": expressions}
-    return Instance(system, d)
+        "rank": m, "equilibrium": eq, "designs": designs, "variables": variables, "expressions": expressions})
 
 
 def check(cert: Mapping[str, object], system: System, path: str) -> CertificateVerdict:
