@@ -78,4 +78,4 @@ def test_every_registered_kind_has_theorems_and_a_kind_module() -> None:
     from certify.kernel.statements import THEOREMS
     from certify.kernel.verify import KINDS
     assert set(KINDS) == set(THEOREMS)
-    assert {kind.check.__module__.rsplit(".", 1)[1] for kind in KINDS.values()} == KIND_MODULES
+    assert {kind.read.__module__.rsplit(".", 1)[1] for kind in KINDS.values()} == KIND_MODULES

@@ -58,7 +58,6 @@ from certify.kernel.numbers import Value
 from certify.kernel.obligations import reject, undecided
 from certify.kernel.schema import System, join
 from certify.kernel.statements import COMPOSITE, equilibrium, fill, number
-from certify.kernel.verdict import CertificateVerdict
 
 CONSTANTS = ("alpha1", "alpha2", "beta1", "beta2", "gamma")
 KEYS = ("equilibrium", "region", "error", "manifold", "P", "F", "R", "S", "constants", "weight", "level",
@@ -451,7 +450,4 @@ def instantiate(cert: Mapping[str, object], system: System, path: str) -> Instan
     return Instance(c, slow, fast, d)
 
 
-def check(cert: Mapping[str, object], system: System, path: str) -> CertificateVerdict:
-    """Check one ``singular_perturbation_lyapunov`` certificate found at JSON ``path``."""
-    return ob.check_kind(cert, path, (KEYS, CLAIMS, ORDER), lambda *_: instantiate(cert, system, path),
-                         _CHECKS, _CLAIMS, _statement)
+KIND = ob.Kind((KEYS, CLAIMS, ORDER), instantiate, _CHECKS, _CLAIMS, _statement)

@@ -31,7 +31,6 @@ from certify.kernel.obligations import Outcome, reject, undecided
 from certify.kernel.roots import count_roots, hurwitz_failure, positive_part
 from certify.kernel.schema import System, join
 from certify.kernel.statements import DELAY, equilibrium, fill, number
-from certify.kernel.verdict import CertificateVerdict
 
 KEYS = ("equilibrium", "A", "B", "K", "crossings", "delay_margin")
 ORDER = ("equilibrium", "linearization", "stable_without_delay", "crossings", "delay_margin")
@@ -242,7 +241,4 @@ def instantiate(cert: Mapping[str, object], system: System, path: str) -> Instan
     return Instance(system, eq, given, crossings, None if raw is None else _interval(raw, mp))
 
 
-def check(cert: Mapping[str, object], system: System, path: str) -> CertificateVerdict:
-    """Check one ``delay_margin`` certificate found at JSON ``path``."""
-    return ob.check_kind(cert, path, (KEYS, ("delay_margin",), ORDER),
-                         lambda *_: instantiate(cert, system, path), _CHECKS, _CLAIMS, _statement)
+KIND = ob.Kind((KEYS, ("delay_margin",), ORDER), instantiate, _CHECKS, _CLAIMS, _statement)

@@ -56,7 +56,6 @@ from certify.kernel.numbers import Value
 from certify.kernel.obligations import reject, undecided
 from certify.kernel.schema import System, join
 from certify.kernel.statements import HOST, fill, number
-from certify.kernel.verdict import CertificateVerdict
 
 KEYS = ("chain", "integral", "weights", "gains", "inner", "root", "u0", "constants", "z_covers", "zxi_covers")
 CONSTANTS = ("c", "Z1", "Z2", "Zm", "Zxi", "A", "d", "delta_star")
@@ -604,7 +603,4 @@ def instantiate(cert: Mapping[str, object], system: System, path: str) -> Instan
                     {k: inst[k] for k in ("z_covers", "zxi_covers")})
 
 
-def check(cert: Mapping[str, object], system: System, path: str) -> CertificateVerdict:
-    """Check one ``host`` certificate found at JSON ``path``."""
-    return ob.check_kind(cert, path, (KEYS, CLAIMS, ORDER), lambda *_: instantiate(cert, system, path),
-                         _CHECKS, _CLAIMS, _statement)
+KIND = ob.Kind((KEYS, CLAIMS, ORDER), instantiate, _CHECKS, _CLAIMS, _statement)

@@ -38,7 +38,6 @@ from certify.kernel.evaluate import evaluate, evaluate_parameters
 from certify.kernel.obligations import Outcome, reject, undecided
 from certify.kernel.schema import System, join
 from certify.kernel.statements import FEEDBACK_LINEARIZATION, fill, number
-from certify.kernel.verdict import CertificateVerdict
 
 KEYS = ("equilibrium", "linearizable", "point", "determinant", "output", "witness")
 CLAIMS = ("linearizable",)
@@ -249,7 +248,4 @@ def instantiate(cert: Mapping[str, object], system: System, path: str) -> Instan
     return Instance(system, d)
 
 
-def check(cert: Mapping[str, object], system: System, path: str) -> CertificateVerdict:
-    """Check one ``feedback_linearizable`` certificate found at JSON ``path``."""
-    return ob.check_kind(cert, path, (KEYS, CLAIMS, ORDER), lambda *_: instantiate(cert, system, path),
-                         CHECKS, _CLAIMS, _statement)
+KIND = ob.Kind((KEYS, CLAIMS, ORDER), instantiate, CHECKS, _CLAIMS, _statement)

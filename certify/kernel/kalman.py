@@ -8,7 +8,6 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from functools import partial
 
 from flint import fmpq, fmpq_mat
 
@@ -23,7 +22,6 @@ from certify.kernel.numbers import Value, is_zero, show
 from certify.kernel.obligations import reject, undecided
 from certify.kernel.schema import Number, System, array, fields, integer, join, rational
 from certify.kernel.statements import THEOREMS, equilibrium, fill, modes
-from certify.kernel.verdict import CertificateVerdict
 
 LINEAR, LINEARIZED = THEOREMS["kalman"]  # equilibrium null: the system itself; named: its linearization
 ORDER = ("equilibrium", "linearization", "rank_lower_bound", "rank_upper_bound", "uncontrollable_modes")
@@ -252,7 +250,5 @@ def instantiate(cert: Mapping[str, object], system: System, path: str, theorem: 
     return _State(system, eq, a, b, theorem, claims, join(path, "claims"))
 
 
-def check(cert: Mapping[str, object], system: System, path: str) -> CertificateVerdict:
-    """Check one ``kalman`` certificate found at JSON ``path`` against the embedded system."""
-    return ob.check_kind(cert, path, (KEYS, CLAIMS, ORDER), partial(instantiate, cert, system, path), _CHECKS,
-                         _claims, _statement, HINTS, 3, present=True)
+KIND = ob.Kind((KEYS, CLAIMS, ORDER), instantiate, _CHECKS, _claims, _statement, HINTS, 3, present=True,
+               theorem=True)

@@ -28,7 +28,6 @@ from certify.kernel.closedloop import identity, require_ordinary
 from certify.kernel.errors import FormatError
 from certify.kernel.schema import System, join
 from certify.kernel.statements import RELATIVE_DEGREE, fill, number
-from certify.kernel.verdict import CertificateVerdict
 
 KEYS = ("outputs", "relative_degree", "point", "rank", "determinant")
 CLAIMS = ("relative_degree", "rank")
@@ -98,7 +97,4 @@ def instantiate(cert: Mapping[str, object], system: System, path: str) -> ca.Ins
         "determinant": None if det_text is None else sc.expression(det_text, dp, allowed)})
 
 
-def check(cert: Mapping[str, object], system: System, path: str) -> CertificateVerdict:
-    """Check one ``relative_degree`` certificate found at JSON ``path``."""
-    return ob.check_kind(cert, path, (KEYS, CLAIMS, ORDER), lambda *_: instantiate(cert, system, path),
-                         _CHECKS, _CLAIMS, _statement)
+KIND = ob.Kind((KEYS, CLAIMS, ORDER), instantiate, _CHECKS, _CLAIMS, _statement)

@@ -43,7 +43,6 @@ from certify.kernel.expr import Name, substitute
 from certify.kernel.obligations import reject, undecided
 from certify.kernel.schema import System, join
 from certify.kernel.statements import LINEARIZING_LAW, equilibrium, fill, number
-from certify.kernel.verdict import CertificateVerdict
 
 KEYS = ("outputs", "relative_degree", "extension", "law", "point", "determinant", "equilibrium", "designs")
 CLAIMS = ("relative_degree", "decay_rates")
@@ -302,8 +301,4 @@ def instantiate(cert: Mapping[str, object], system: System, path: str) -> Instan
         "rank": m, "equilibrium": eq, "designs": designs, "variables": variables, "expressions": expressions})
 
 
-def check(cert: Mapping[str, object], system: System, path: str) -> CertificateVerdict:
-    """Check one ``linearizing_law`` certificate found at JSON ``path``."""
-    return ob.check_kind(cert, path, (KEYS, CLAIMS, ORDER), lambda *_: instantiate(cert, system, path),
-                         _CHECKS, _CLAIMS, _statement)
-
+KIND = ob.Kind((KEYS, CLAIMS, ORDER), instantiate, _CHECKS, _CLAIMS, _statement)

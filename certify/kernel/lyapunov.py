@@ -28,7 +28,6 @@ from certify.kernel.numbers import Value, show
 from certify.kernel.obligations import reject, undecided
 from certify.kernel.schema import System, join
 from certify.kernel.statements import GLOBAL_SOS, THEOREMS, equilibrium, fill, number
-from certify.kernel.verdict import CertificateVerdict
 
 _IDENTITY = ("equilibrium", "V_form", "S_positive_definite", "derivative_identity", "D_definite")
 SPEC: dict[str, tuple[tuple[str, ...], tuple[str, ...], tuple[str, ...]]] = {
@@ -414,10 +413,7 @@ def _make(cert: Mapping[str, object], system: System, path: str, theorem: str,
     return c
 
 
-def check(cert: Mapping[str, object], system: System, path: str) -> CertificateVerdict:
-    """Check one certificate of a Lyapunov kind (``SPEC``) found at JSON ``path``."""
-    return ob.check_kind(cert, path, partial(_spec, cert, system, path), partial(_make, cert, system, path),
-                         CHECKS, _claims, _statement)
+KIND = ob.Kind(_spec, _make, CHECKS, _claims, _statement, theorem=True)  # every kind of SPEC
 
 
 def lie_derivative(system: Mapping[str, object], v: str) -> Quo:

@@ -12,7 +12,7 @@ from flint import fmpq
 
 from certify.kernel.errors import DomainError, FormatError, Undecidable
 from certify.kernel.numbers import PiMultiple, Value, contained_in, is_zero, show, sub
-from certify.kernel.schema import Number, array, describe, fields, join, string
+from certify.kernel.schema import Number, System, array, describe, fields, join, string
 from certify.kernel.statements import THEOREMS
 from certify.kernel.verdict import VERIFIED, CertificateVerdict, ObligationVerdict, certificate, obligation
 
@@ -159,32 +159,6 @@ def sequence(x: object, path: str, order: Sequence[str], required: int,
     return todo
 
 
-Reader = Callable[[], tuple[list[tuple[str, Check]], Check, Callable[[], tuple[str, str]]]]
-
-
-def check(cert: Mapping[str, object], read_kind: Reader) -> CertificateVerdict:
-    """Run a certificate: ``read_kind`` reads its schema (a FormatError gives one rejected ``schema``
-    verdict) and returns its named obligations, its claims check, run in this order, and the writer of
-    its conclusion and statement (called after them; empty when what they need cannot be read)."""
-    raw, theorem = cert.get("claims"), cert.get("theorem")
-    claims = dict(raw) if isinstance(raw, dict) else {}
-    name = theorem.get("name") if isinstance(theorem, dict) else None
-    name = name if isinstance(name, str) else ""
-    cid, kind = str(cert["id"]), str(cert["kind"])
-    try:
-        todo, claims_check, statement = read_kind()
-    except (FormatError, Undecidable) as e:  # Undecidable: the work budget is spent reading it
-        verdict = "rejected" if isinstance(e, FormatError) else "inconclusive"
-        return certificate(cid, kind, name, ("", ""), claims,
-                           [obligation("schema", "exact", verdict, f"schema: {e}")])
-    verdicts = [run(o, c) for o, c in todo] + [run("claims", claims_check)]
-    try:
-        words = statement()
-    except (FormatError, DomainError, Undecidable, Outcome):
-        words = ("", "")
-    return certificate(cid, kind, name, words, claims, verdicts)
-
-
 Spec = tuple[Collection[str], Sequence[str], Sequence[str]]
 DIFFERS = "claims.{key}: claimed {claimed}, but the instantiation gives {mine}"
 
@@ -216,34 +190,56 @@ def claims_match(table: Claims, instance: Any, claims: Mapping[str, object], pat
     return "exact", table.words
 
 
-def check_kind(cert: Mapping[str, object], path: str, spec: Spec | Callable[[], Spec],
-               make: Callable[[str, dict[str, object]], Any],
-               checks: Mapping[str, Callable[..., tuple[str, str]]],
-               claims: Claims | Callable[[Any, dict[str, object], str], tuple[str, str]],
-               statement: Callable[[Any], tuple[str, str]],
-               hints: Mapping[str, Collection[str]] | None = None, required: int | None = None,
-               present: bool = False) -> CertificateVerdict:
-    """:func:`check` for one kind: ``spec`` is (instantiation keys, claim keys, obligations in order), or
-    its selector (a theorem or a law may have its own shape; a FormatError there is a schema rejection);
-    ``make(theorem, claims)`` reads the instantiation; ``checks[name](instance)`` (``(instance, hint, hint
-    path)`` when the kind has ``hints``), the claims (a :class:`Claims` table, or a check ``(instance,
-    claims, path)``) and ``statement(instance)`` do the rest. The first ``required`` obligations (all when
-    ``None``) must be there, in order; the others may follow; with ``present``, the instance's ``present``
-    is set to the names of those listed. The verdict has one verdict per obligation listed (named as in
-    docs/formats.md), then ``claims``; a certificate that does not follow the format gets a single rejected
-    ``schema`` verdict. Every kind's ``check(cert, system, path)`` is this call."""
+@dataclass(frozen=True)
+class Kind:
+    """One kind the kernel checks, a row of ``verify.KINDS`` (docs/kinds.md). ``spec`` is (instantiation
+    keys, claim keys, obligations in order), or its selector ``spec(cert, system, path)`` (a theorem or a law
+    may have its own shape; a FormatError there is a schema rejection); ``read(cert, system, path)`` reads
+    the instance (``read(cert, system, path, theorem, claims)`` with ``theorem``); ``checks[name](instance)``
+    (``(instance, hint, hint path)`` when the kind has ``hints``), the claims (a :class:`Claims` table, or a
+    check ``(instance, claims, path)``) and ``statement(instance)`` do the rest. The first ``required``
+    obligations (all when ``None``) must be there, in order; the others may follow; with ``present``, the
+    instance's ``present`` is set to the names of those listed."""
 
-    def read_kind() -> tuple[list[tuple[str, Check]], Check, Callable[[], tuple[str, str]]]:
-        keys, claim_keys, order = spec() if callable(spec) else spec
-        _, raw, theorem = read(cert, path, keys, claim_keys)
-        st = make(theorem, raw)
-        todo = sequence(cert["obligations"], join(path, "obligations"), order,
-                        len(order) if required is None else required, hints or {})
-        if present:
+    spec: Spec | Callable[[Mapping[str, object], System, str], Spec]
+    read: Callable[..., Any]
+    checks: Mapping[str, Callable[..., tuple[str, str]]]
+    claims: Claims | Callable[[Any, dict[str, object], str], tuple[str, str]]
+    statement: Callable[[Any], tuple[str, str]]
+    hints: Mapping[str, Collection[str]] | None = None
+    required: int | None = None
+    present: bool = False
+    theorem: bool = False
+
+    def check(self, cert: Mapping[str, object], system: System, path: str) -> CertificateVerdict:
+        """Run one certificate of this kind found at JSON ``path``: one verdict per obligation listed (named
+        as in docs/formats.md), then ``claims``, and the conclusion and statement (empty when what they need
+        cannot be read); a certificate that does not follow the format gets a single rejected ``schema``
+        verdict (inconclusive when the work budget is spent reading it)."""
+        raw, theorem = cert.get("claims"), cert.get("theorem")
+        claims = dict(raw) if isinstance(raw, dict) else {}
+        name = theorem.get("name") if isinstance(theorem, dict) else None
+        name = name if isinstance(name, str) else ""
+        cid, kind = str(cert["id"]), str(cert["kind"])
+        try:
+            keys, claim_keys, order = self.spec(cert, system, path) if callable(self.spec) else self.spec
+            _, read_claims, theorem_name = read(cert, path, keys, claim_keys)
+            st = self.read(cert, system, path, *((theorem_name, read_claims) if self.theorem else ()))
+            todo = sequence(cert["obligations"], join(path, "obligations"), order,
+                            len(order) if self.required is None else self.required, self.hints or {})
+        except (FormatError, Undecidable) as e:
+            verdict = "rejected" if isinstance(e, FormatError) else "inconclusive"
+            return certificate(cid, kind, name, ("", ""), claims,
+                               [obligation("schema", "exact", verdict, f"schema: {e}")])
+        if self.present:
             st.present = [t[0] for t in todo]
-        cp = join(path, "claims")
-        claims_check = partial(claims_match, claims, st, raw, cp) if isinstance(claims, Claims) else \
-            partial(claims, st, raw, cp)
-        return ([(o, partial(checks[o], st, hint, hp) if hints is not None else partial(checks[o], st))
-                 for o, hint, hp in todo], claims_check, partial(statement, st))
-    return check(cert, read_kind)
+        verdicts = [run(o, partial(self.checks[o], st, hint, hp) if self.hints is not None else
+                        partial(self.checks[o], st)) for o, hint, hp in todo]
+        cp, table = join(path, "claims"), self.claims
+        verdicts.append(run("claims", partial(claims_match, table, st, read_claims, cp)
+                            if isinstance(table, Claims) else partial(table, st, read_claims, cp)))
+        try:
+            words = self.statement(st)
+        except (FormatError, DomainError, Undecidable, Outcome):
+            words = ("", "")
+        return certificate(cid, kind, name, words, claims, verdicts)

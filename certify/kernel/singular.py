@@ -25,7 +25,6 @@ from certify.kernel.linalg import charge_elimination, charge_product, matrices
 from certify.kernel.obligations import reject, undecided
 from certify.kernel.schema import System, join
 from certify.kernel.statements import SINGULAR, equilibrium, fill, number
-from certify.kernel.verdict import CertificateVerdict
 
 KEYS = ("equilibrium", "A11", "A12", "A21", "A22", "eps_star")
 ORDER = ("equilibrium", "linearization", "A22_invertible", "A22_hurwitz", "reduced_hurwitz", "eps_star")
@@ -182,7 +181,4 @@ def instantiate(cert: Mapping[str, object], system: System, path: str) -> Instan
     return Instance(c, fast, sizes, blocks, _bracket(inst["eps_star"], join(ip, "eps_star")))
 
 
-def check(cert: Mapping[str, object], system: System, path: str) -> CertificateVerdict:
-    """Check one ``singular_perturbation`` certificate found at JSON ``path``."""
-    return ob.check_kind(cert, path, (KEYS, ("eps_star",), ORDER), lambda *_: instantiate(cert, system, path),
-                         _CHECKS, _CLAIMS, _statement)
+KIND = ob.Kind((KEYS, ("eps_star",), ORDER), instantiate, _CHECKS, _CLAIMS, _statement)

@@ -54,7 +54,6 @@ from certify.kernel.numbers import Value
 from certify.kernel.obligations import reject
 from certify.kernel.schema import System, join
 from certify.kernel.statements import FIRST_ORDER, SUPER_TWISTING, fill, number
-from certify.kernel.verdict import CertificateVerdict
 
 KEYS = ("law", "sliding", "state", "integral", "perturbation", "gains", "level", "exogenous", "iss",
         "constants", "P_s", "lambda_max", "zeta_bound", "eta", "mu_max", "cover")
@@ -532,15 +531,18 @@ def _law_name(cert: Mapping[str, object], path: str) -> str:
     return law
 
 
-def check(cert: Mapping[str, object], system: System, path: str) -> CertificateVerdict:
-    """Check one ``sliding_mode`` certificate found at JSON ``path`` (its law's obligations)."""
-    def spec() -> ob.Spec:
-        _, _, _, order, claim_keys = LAWS[_law_name(cert, path)]
-        return KEYS, claim_keys, order
+def _spec(cert: Mapping[str, object], system: System, path: str) -> ob.Spec:
+    """The shape of the certificate: its law's obligations and claims."""
+    _, _, _, order, claim_keys = LAWS[_law_name(cert, path)]
+    return KEYS, claim_keys, order
 
-    def make(theorem: str, claims: dict[str, object]) -> Instance:
-        law = _law_name(cert, path)
-        if theorem != LAWS[law][0]:
-            raise FormatError(f"{join(path, 'theorem.name')}: the {law} law instantiates '{LAWS[law][0]}'")
-        return replace(instantiate(cert, system, path), claims=claims)
-    return ob.check_kind(cert, path, spec, make, _CHECKS, _claims, _statement)
+
+def _make(cert: Mapping[str, object], system: System, path: str, theorem: str,
+          claims: dict[str, object]) -> Instance:
+    law = _law_name(cert, path)
+    if theorem != LAWS[law][0]:
+        raise FormatError(f"{join(path, 'theorem.name')}: the {law} law instantiates '{LAWS[law][0]}'")
+    return replace(instantiate(cert, system, path), claims=claims)
+
+
+KIND = ob.Kind(_spec, _make, _CHECKS, _claims, _statement, theorem=True)

@@ -4,10 +4,8 @@ from __future__ import annotations
 
 import json
 import os
-from collections.abc import Callable, Mapping
 from decimal import Decimal
 from pathlib import Path
-from typing import NamedTuple
 
 from certify.kernel import (
     composite,
@@ -24,30 +22,20 @@ from certify.kernel import (
 from certify.kernel import schema as sc
 from certify.kernel.errors import FormatError, Undecidable
 from certify.kernel.numbers import budget, working_precision
-from certify.kernel.verdict import CertificateVerdict, DocumentVerdict, certificate, document, obligation
+from certify.kernel.obligations import Kind
+from certify.kernel.verdict import DocumentVerdict, certificate, document, obligation
 
 FORMAT, VERSION, MAX_FILE_BYTES = "certify-certificate", 2, 64 << 20
 
 
-class Kind(NamedTuple):
-    """One certificate kind: its checker (schema, obligations, claims, statement) and every obligation it
-    may list, in order. Its theorems and their statements' templates are ``statements.THEOREMS[kind]``."""
-
-    check: Callable[[Mapping[str, object], sc.System, str], CertificateVerdict]
-    obligations: tuple[str, ...]
-
-
-#: The kinds this kernel checks (docs/kinds.md: adding a kind is a row here and one in statements.THEOREMS).
+#: The kinds this kernel checks, each a row of its kind module (docs/kinds.md: adding a kind is a row here and
+#: one in statements.THEOREMS).
 KINDS: dict[str, Kind] = {
-    "kalman": Kind(kalman.check, kalman.ORDER),
-    **{kind: Kind(lyapunov.check, order) for kind, (_, _, order) in lyapunov.SPEC.items()},
-    "singular_perturbation": Kind(singular.check, singular.ORDER),
-    "delay_margin": Kind(delay.check, delay.ORDER),
-    "singular_perturbation_lyapunov": Kind(composite.check, composite.ORDER),
-    "sliding_mode": Kind(sliding.check, sliding.LAWS["super_twisting"][3]),  # the first-order law's, and more
-    "host": Kind(host.check, host.ORDER), "relative_degree": Kind(lie.check, lie.ORDER),
-    "linearizing_law": Kind(linearization.check, linearization.ORDER),
-    "feedback_linearizable": Kind(involutive.check, involutive.ORDER)}
+    "kalman": kalman.KIND, **dict.fromkeys(lyapunov.SPEC, lyapunov.KIND),
+    "singular_perturbation": singular.KIND, "delay_margin": delay.KIND,
+    "singular_perturbation_lyapunov": composite.KIND, "sliding_mode": sliding.KIND, "host": host.KIND,
+    "relative_degree": lie.KIND, "linearizing_law": linearization.KIND,
+    "feedback_linearizable": involutive.KIND}
 
 
 def _envelope(doc: object) -> tuple[sc.System, list[dict[str, object]]]:
