@@ -103,9 +103,6 @@ class ClosedLoop:
                       if x in self.d["decrease"][0]]
         return Algebra(self.system.states, params, exprs)
 
-    def quo(self, e: Expr) -> Quo:
-        return self.algebra.convert(e)
-
     def shift(self, x: str) -> Quo:
         """x − x* of one state, in the algebra."""
         alg, j = self.algebra, self.system.states.index(x)
@@ -118,10 +115,10 @@ class ClosedLoop:
 
     @cached_property
     def jacobian(self) -> list[list[Value]]:
-        """∂f_cl/∂x at x* (forward mode), a ball made exact where its atoms cancel."""
+        """∂f_cl/∂x at x* (forward mode), a ball made exact where its atoms cancel (:func:`exactly`)."""
         def derivative(i: int, j: int) -> Quo:
-            return self.algebra.derivative(self.quo(self.f[i]), j)
-        return [[exactly_at_xstar(self, v, partial(derivative, i, j)) for j, v in enumerate(row)]
+            return self.algebra.derivative(self.algebra.convert(self.f[i]), j)
+        return [[exactly(self.algebra, self.xstar(), v, partial(derivative, i, j)) for j, v in enumerate(row)]
                 for i, row in enumerate(jacobian_at(self.f, self.env(), self.system.states))]
 
 
@@ -151,8 +148,3 @@ def check_equilibrium(c: ClosedLoop) -> tuple[str, str]:
     at = ", ".join(f"{x} = {show(v)}" for x, v in zip(s.states, xs, strict=True))
     linear = "; f_cl is affine, so f_cl(x) = A(x − x*) exactly: the claim is about the closed loop itself"
     return method, f"f_cl(x*) = 0 at {where} ({at})" + (linear if c.linear else "")
-
-
-def exactly_at_xstar(c: ClosedLoop, v: Value, q: Callable[[], Quo]) -> Value:
-    """:func:`~certify.kernel.equilibrium.exactly` at x*."""
-    return exactly(c.algebra, c.xstar(), v, q)

@@ -95,11 +95,9 @@ def show_box(box: Box) -> str:
     """``[lo, hi] × …``. The text of the last box is kept (a leaf's checks name their box each time): a box
     made of the same (immutable) pairs, held by the cache, has the same text."""
     global _shown
-    pairs, text = _shown
-    if len(pairs) != len(box) or any(p is not q for p, q in zip(pairs, box, strict=True)):
-        text = " × ".join(f"[{nb.show(lo)}, {nb.show(hi)}]" for lo, hi in box)
-        _shown = (tuple(box), text)
-    return text
+    if [id(p) for p in _shown[0]] != [id(p) for p in box]:  # the cache holds its pairs: their ids are theirs
+        _shown = (tuple(box), " × ".join(f"[{nb.show(lo)}, {nb.show(hi)}]" for lo, hi in box))
+    return _shown[1]
 
 
 _shown: tuple[tuple[tuple[Value, Value], ...], str] = ((), "")
@@ -151,10 +149,8 @@ def squares(p: fmpq_mat) -> list[tuple[fmpq, list[fmpq]]]:
 
 def quadratic(p: fmpq_mat, w: Sequence[Value]) -> Value:
     """wᵀPw (P ≻ 0) enclosed as the sum of squares Σ dₖ(Uw)ₖ² (:func:`squares`): never below 0."""
-    v: Value = fmpq(0)
-    for d, row in squares(p):
-        v = nb.add(v, nb.mul(d, nb.power(dot(row, w), fmpq(2))))
-    return v
+    terms = squares(p)
+    return dot([d for d, _ in terms], [nb.power(dot(row, w), fmpq(2)) for _, row in terms])
 
 
 def dot(u: Sequence[Value], v: Sequence[Value]) -> Value:

@@ -29,12 +29,6 @@ from certify.kernel.obligations import undecided
 Enclosure = tuple[Value, bool]  # the value on the box, and whether it is known to be ≥ 0 there
 
 
-def _clip(v: Value) -> tuple[fmpq, fmpq]:
-    """Exact bounds of a quantity known to be ≥ 0, the lower one clipped at 0."""
-    lo, hi = nb.bounds(v)
-    return max(lo, fmpq(0)), max(hi, fmpq(0))
-
-
 def _hull(lo: Value, hi: Value) -> Value:
     return lo if lo == hi else nb.to_arb(lo).union(nb.to_arb(hi))
 
@@ -42,8 +36,8 @@ def _hull(lo: Value, hi: Value) -> Value:
 def nonnegative_power(v: Value, e: fmpq) -> Value:
     """v^e for a quantity v ≥ 0 (e > 0) from its bounds, the lower one clipped at 0: x ↦ x^e increases on
     [0, ∞)."""
-    lo, hi = _clip(v)
-    return _hull(nb.power(lo, e), nb.power(hi, e))
+    lo, hi = nb.bounds(v)
+    return _hull(nb.power(max(lo, fmpq(0)), e), nb.power(max(hi, fmpq(0)), e))
 
 
 def _enclose(node: Expr, env: Mapping[str, Value]) -> Enclosure:

@@ -47,17 +47,13 @@ def sturm_chain(p: fmpq_poly) -> list[fmpq_poly]:
     return [q for q in chain if q.degree() >= 0]
 
 
-def _sign(x: fmpq) -> int:
-    return (x > 0) - (x < 0)
-
-
-def _signs_at(chain: list[fmpq_poly], t: fmpq | None, upper: bool) -> list[int]:
+def _signs_at(chain: list[fmpq_poly], t: fmpq | None, upper: bool) -> list[int | None]:
     if t is None:  # ±∞: the sign of the leading coefficient, times (−1)^degree at −∞
-        return [_sign(q.coeffs()[-1]) * (1 if upper or q.degree() % 2 == 0 else -1) for q in chain]
-    return [_sign(q(t)) for q in chain]
+        return [nb.sign(q.coeffs()[-1] * (1 if upper or q.degree() % 2 == 0 else -1)) for q in chain]
+    return [nb.sign(q(t)) for q in chain]
 
 
-def _variations(signs: list[int]) -> int:
+def _variations(signs: list[int | None]) -> int:
     nonzero = [s for s in signs if s != 0]
     return sum(1 for a, b in zip(nonzero, nonzero[1:], strict=False) if a != b)
 
@@ -103,14 +99,9 @@ def interpolate(points: Sequence[tuple[fmpq, fmpq]]) -> fmpq_poly:
 def hurwitz_determinants(coeffs: Sequence[fmpq]) -> list[fmpq]:
     """Δ₁, …, Δ_N of a₀sᴺ + … + a_N given as ``[a₀, …, a_N]``: the leading principal minors of the
     Hurwitz matrix H_ij = a_{2j−i} (1-based; a_k = 0 outside 0 ≤ k ≤ N)."""
-    n = len(coeffs) - 1
-
-    def a(k: int) -> fmpq:
-        return coeffs[k] if 0 <= k <= n else fmpq(0)
-
-    out = []
-    for k in range(1, n + 1):
-        h = fmpq_mat(k, k, [a(2 * j - i) for i in range(1, k + 1) for j in range(1, k + 1)])
+    a, out = dict(enumerate(coeffs)), []
+    for k in range(1, len(coeffs)):
+        h = fmpq_mat(k, k, [a.get(2 * j - i, fmpq(0)) for i in range(1, k + 1) for j in range(1, k + 1)])
         charge_elimination(h)
         out.append(h.det())
     return out

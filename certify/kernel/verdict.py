@@ -16,10 +16,8 @@ _SEAL = object()
 
 def combine(verdicts: Iterable[str]) -> str:
     """Rejected if any part is; verified only if there are parts and all are verified; else inconclusive."""
-    vs = list(verdicts)
-    if REJECTED in vs:
-        return REJECTED
-    return VERIFIED if vs and all(v == VERIFIED for v in vs) else INCONCLUSIVE
+    vs = set(verdicts)
+    return REJECTED if REJECTED in vs else VERIFIED if vs == {VERIFIED} else INCONCLUSIVE
 
 
 class _Verdict:
@@ -34,13 +32,9 @@ class _Verdict:
 
     def to_dict(self) -> dict[str, object]:
         """JSON form (docs/formats.md, summary; without ``evidence``)."""
-        out: dict[str, object] = {}
-        for f in _fields(self):  # type: ignore[arg-type]
-            x = getattr(self, f.name)
-            if f.name != "_seal":
-                out[f.name] = [y.to_dict() if isinstance(y, _Verdict) else y for y in x] \
-                    if isinstance(x, list) else dict(x) if isinstance(x, dict) else x
-        return out
+        values = {f.name: getattr(self, f.name) for f in _fields(self)}  # type: ignore[arg-type]
+        return {k: [y.to_dict() if isinstance(y, _Verdict) else y for y in x] if isinstance(x, list)
+                else dict(x) if isinstance(x, dict) else x for k, x in values.items() if k != "_seal"}
 
 
 @dataclass(frozen=True)
