@@ -3,9 +3,8 @@
 The exact algebra reduces quotients, so ``e2/e2`` is 1 there and an identity can hold although the written
 right-hand side is undefined on the surface e2 = 0; an exogenous rate ``1/(2e1 − 1)`` is never met by an
 identity at all. A kind whose claim is about a set therefore encloses each written expression (the rates
-with the feedback laws substituted, Δ, the sliding variable, the outputs) on every box of its cover:
-:func:`defined_on` raises an inconclusive outcome, naming the expression and the box, unless each one is
-proved defined at every point of the box.
+with the feedback laws substituted, Δ, the sliding variable, the outputs) on every box of its cover, and
+is inconclusive (:func:`defined_on`) unless each one is proved defined at every point of the box.
 
 The enclosure is the natural interval extension with the total functions read on the whole box: ``sign`` of
 a ball around 0 is [−1, 1] (Filippov's convexification, as the theorems read it) and ``abs`` is

@@ -53,12 +53,10 @@ def exactly(alg: Algebra, at: Sequence[Value], v: Value, q: Callable[[], Quo]) -
 
 def at_rest(system: System, equilibrium: str | None, rates: Sequence[Expr],
             labels: Sequence[str] | None = None, affine: Sequence[str] = ()) -> tuple[str, str]:
-    """Raise unless every rate (the system's, as written; with its feedback laws substituted where it has
-    them; ``labels`` names them, f_x by default) is (syntactically) affine in the names ``affine`` (when the
-    claim is about the system itself, not its linearization) and exactly 0 at the equilibrium, the inputs
-    without a law at their declared values (a ball is made exact by :func:`exactly` where the atoms cancel);
-    the method and the words. The one check of f(x*) = 0 (closedloop.check_equilibrium, kalman,
-    delay_margin and the Lie kinds use it)."""
+    """The one check of f(x*) = 0: raise unless every rate (as written, with its feedback laws substituted if
+    it has any; ``labels`` names them, f_x by default) is (syntactically) affine in the names ``affine``
+    (for a claim about the system itself) and exactly 0 at the equilibrium, the inputs without a law at their
+    declared values (a ball made exact by :func:`exactly` where atoms cancel); the method and the words."""
     labels = labels or [f"f_{x}" for x in system.states]
     for label, f in zip(labels, rates, strict=True):
         if affine and degree(f, frozenset(affine)) > 1:

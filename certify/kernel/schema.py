@@ -62,10 +62,8 @@ def _fail(path: str, message: str) -> FormatError:
 
 def reject_floats(doc: object) -> None:
     """Raise at the first float (or non-JSON value) in ``doc``, in document order, naming its path; or when
-    ``doc`` has more than MAX_VALUES values or is nested deeper than MAX_NESTING.
-
-    A fast pass counts and checks; only a document that fails it is walked again, in order, for the path.
-    """
+    ``doc`` has more than MAX_VALUES values or is nested deeper than MAX_NESTING. A fast pass counts and
+    checks; only a document that fails it is walked again, in order, for the path."""
     stack, count, clean = [(doc, 0)], 1, True
     while stack:
         x, depth = stack.pop()
@@ -343,9 +341,8 @@ def read_system(x: object, path: str = "system") -> System:
         name = identifier(reg["name"], join(p, "name"))
         if name in regions or not set(names) <= set(states) or len(set(names)) < len(names):
             raise _fail(p, f"region '{name}' is declared twice, or bounds a state twice or a non-state")
-        regions[name] = tuple((v, expression(b[1], join(join(bp, j), 1), params),
-                               expression(b[2], join(join(bp, j), 2), params))
-                              for j, (v, b) in enumerate(zip(names, bounds, strict=True)))
+        regions[name] = tuple((names[j], expression(b[1], join(join(bp, j), 1), params),
+                               expression(b[2], join(join(bp, j), 2), params)) for j, b in enumerate(bounds))
     words = tuple(" ".join(str(v).split()) for _, v in d["dynamics"])  # type: ignore[attr-defined]
     return System(identifier(d["name"], join(path, "name")), tuple(parameters), states, inputs, dynamics,
                   equilibria, laws, regions, words, texts, fast, perturbation)
