@@ -2,18 +2,17 @@
 
 An expression becomes a quotient (numerator, denominator) of ``fmpq_mpoly`` in the generators
 cos₀, sin₀, cos₁, sin₁, …, the states, π: one pair per distinct argument of sin/cos (keyed by the
-argument's own reduced quotient, so ``sin(x*2)`` and ``sin(2*x)`` are one atom). In lex order with cosᵢ
-before sinᵢ the leading terms cosᵢ² of cosᵢ² + sinᵢ² − 1 are pairwise coprime, so these polynomials are
-a Gröbner basis and the remainder by each in turn is the unique normal form: an identity holds iff the
-residual's numerator reduces to 0 (modulo atoms that are related in other ways, see :meth:`zero`).
-
-Every product is charged to the work budget (:func:`~certify.kernel.numbers.charge`) before it is
-computed, and refused when it could have more than ``MAX_TERMS`` terms: polynomial arithmetic can grow
-exponentially in the size of its input (``(x1 + … + x9 + 1)^40``).
+argument's reduced quotient, so ``sin(x*2)`` and ``sin(2*x)`` are one atom). In lex order with cosᵢ
+before sinᵢ the leading terms cosᵢ² of cosᵢ² + sinᵢ² − 1 are pairwise coprime: a Gröbner basis, whose
+successive remainders are the unique normal form, so an identity holds iff the residual's numerator
+reduces to 0 (modulo atoms related in other ways, see :meth:`zero`). Every product is charged to the work
+budget before it is computed, and refused when it could have more than ``MAX_TERMS`` terms (polynomial
+arithmetic can grow exponentially in its input's size: ``(x1 + … + x9 + 1)^40``).
 """
 
 from __future__ import annotations
 
+import functools
 import itertools
 from collections.abc import Iterable, Mapping, Sequence
 
@@ -71,14 +70,10 @@ class Algebra:
         return self.q(self.const(v))
 
     def sum(self, terms: Iterable[Quo]) -> Quo:
-        acc = self.num(fmpq(0))
-        for t in terms:
-            acc = self.add(acc, t)
-        return acc
+        return functools.reduce(self.add, terms, self.num(fmpq(0)))
 
     def charge(self, p: fmpq_mpoly, q: fmpq_mpoly) -> None:
-        """Charge an operation whose cost is that of p·q (len(p)·len(q) products of monomials and of
-        coefficients); Undecidable when p·q could have more than MAX_TERMS terms."""
+        """Charge the cost of p·q (len(p)·len(q) products); Undecidable when it may exceed MAX_TERMS terms."""
         if len(p) * len(q) > MAX_TERMS:
             raise Undecidable(f"a polynomial product that may have more than {MAX_TERMS} terms")
         nb.charge(len(p) * len(q) * (self.words + (self.bits(p) + self.bits(q)) // 64))
@@ -205,10 +200,9 @@ class Algebra:
         nb.charge(nb.STEP * len(basis) ** 2)
         terms: dict[tuple[int, ...], fmpq] = {}
         pad = (0,) * (2 * self.k)
-        for i, a in enumerate(basis):
-            for j, b in enumerate(basis):
-                m = pad + tuple(x + y for x, y in zip(a, b, strict=True)) + (0,)
-                terms[m] = terms.get(m, fmpq(0)) + gram[i, j]
+        for (i, a), (j, b) in itertools.product(enumerate(basis), repeat=2):
+            m = pad + tuple(x + y for x, y in zip(a, b, strict=True)) + (0,)
+            terms[m] = terms.get(m, fmpq(0)) + gram[i, j]
         return self.ctx.from_dict({m: c for m, c in terms.items() if c != 0})
 
     def value(self, p: fmpq_mpoly, point: Sequence[Value]) -> Value:

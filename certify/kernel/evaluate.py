@@ -60,10 +60,8 @@ def _name(name: str, env: Mapping[str, Value]) -> Value:
 
 
 def _value(node: Expr, env: Mapping[str, Value]) -> Value:
-    """``_eval(node, env, {}).value`` without the dual numbers: the same operations on the values in the same
-    order, so the same value, error and work charged (where ``_eval`` multiplies a quotient by the divisor's
-    inverse for its derivative term, an exact product is charged even when there is no derivative: so it
-    is here)."""
+    """``_eval(node, env, {}).value`` without dual numbers: the same operations in the same order, so the
+    same value, error and work (the exact product ``_eval`` makes for a quotient's derivative is made too)."""
     nb.charge(nb.STEP)
     if isinstance(node, Name):
         return _name(node.id, env)
@@ -168,10 +166,8 @@ def evaluate_parameters(parameters: Sequence[tuple[str, Expr | str]]) -> dict[st
 
 def jacobian_at(exprs: Sequence[Expr | str], env: Mapping[str, Value],
                 variables: Sequence[str]) -> list[list[Value]]:
-    """∂exprᵢ/∂variablesⱼ at the point ``env`` (which binds every name, ``variables`` included).
-
-    Forward mode: one evaluation per expression carries all the partial derivatives along.
-    """
+    """∂exprᵢ/∂variablesⱼ at the point ``env`` (binding every name, ``variables`` included), in forward
+    mode: one evaluation per expression carries all the partial derivatives along."""
     units = [fmpq(0), fmpq(1)]
     seeds = {name: Dual(env[name], tuple(units[i == j] for i in range(len(variables))))
              for j, name in enumerate(variables)}

@@ -82,9 +82,9 @@ class _Parser:
         self.i += 1
         return self.tokens[self.i - 1]
 
-    def error(self, tok: Token, what: str | None = None) -> FormatError:
+    def error(self, tok: Token, what: str = "unexpected {}") -> FormatError:  # {} is the token found
         found = "end of expression" if tok[0] == "end" else f"'{tok[1]}'"
-        return FormatError(f"{what or 'unexpected ' + found} at column {tok[2] + 1}")
+        return FormatError(f"{what.replace('{}', found)} at column {tok[2] + 1}")
 
     def nested(self, depth: int) -> int:
         if depth > MAX_DEPTH:
@@ -136,8 +136,7 @@ class _Parser:
     def parenthesised(self, depth: int) -> Expr:
         node = self.expr(depth + 1)
         if self.peek() != ")":
-            raise self.error(self.tokens[self.i], "expected ')', found " + (
-                "end of expression" if self.tokens[self.i][0] == "end" else f"'{self.peek()}'"))
+            raise self.error(self.tokens[self.i], "expected ')', found {}")
         self.next()
         return node
 
@@ -185,9 +184,8 @@ def names(node: Expr) -> set[str]:
 def substitute(node: Expr, values: Mapping[str, Expr], sizes: dict[str, int] | None = None) -> Expr:
     """``node`` with every name in ``values`` replaced by its expression (shared, not copied).
 
-    Raises FormatError when the result, read as a tree (as the kernel reads it), has more than
-    ``MAX_NODES`` nodes; its size is charged to the work budget, since every later pass reads it whole.
-    ``sizes`` caches the node counts of the ``values`` across calls.
+    Raises FormatError when the result, read as a tree, has more than ``MAX_NODES`` nodes; its size is
+    charged (every later pass reads it whole). ``sizes`` caches the node counts of ``values`` across calls.
     """
     sizes = {} if sizes is None else sizes
     total = 0

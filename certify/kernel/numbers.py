@@ -5,13 +5,11 @@ ball enclosing the real number. Operations stay exact whenever the result is pro
 rational multiple of π). A question a ball cannot settle raises :class:`Undecidable`; a provably
 undefined value raises :class:`DomainError`.
 
-Work is counted: inside :func:`budget` (one per document), every costly step of the kernel calls
-:func:`charge` before doing it, and the step is refused (Undecidable) once the document has spent
-``MAX_WORK`` units, so no input, however it is built, makes a check run for long or exhaust memory; an
-exact rational above ``MAX_BITS`` bits is refused too. The charges depend on the input only, never on the
-machine or the code's speed (the fast paths below charge what the general ones do). How long the budget
-lasts depends on how much uncharged interpretation a unit carries: 20–45 ns a unit for the leaf checks of
-covers on the development container, about 90 for host's (docs/formats.md, Limits; bench/large_covers.py).
+Work is counted: inside :func:`budget` (one per document) every costly step calls :func:`charge` first, and is
+refused (Undecidable) once the document has spent ``MAX_WORK`` units, so no input makes a check run long or
+exhaust memory; an exact rational above ``MAX_BITS`` bits is refused too. Charges depend on the input only,
+never on the machine (fast paths charge what general ones do); on the development container a unit lasts
+20–45 ns in covers' leaf checks, about 90 in host's (docs/formats.md, Limits; bench/large_covers.py).
 """
 
 from __future__ import annotations
@@ -46,8 +44,7 @@ Value: TypeAlias = "fmpq | PiMultiple | arb"
 
 
 class working_precision:  # a class, not a @contextmanager generator: it enters and leaves ten times faster
-    """``with working_precision():`` sets ``flint.ctx.prec`` to :data:`PREC` for the block, restoring the
-    caller's precision after."""
+    """``with working_precision():`` sets ``flint.ctx.prec`` to :data:`PREC` for the block, then resets it."""
 
     def __enter__(self) -> None:
         self.old, ctx.prec = ctx.prec, PREC
@@ -57,8 +54,7 @@ class working_precision:  # a class, not a @contextmanager generator: it enters 
 
 
 class _Budget:
-    left: int | None = None  # None: outside a document check, nothing is counted (process-global, as
-    # flint's precision is: one check at a time per process)
+    left: int | None = None  # None: not in a document check; process-global, as flint's precision is
 
 
 @contextmanager
@@ -72,8 +68,7 @@ def budget(units: int = MAX_WORK) -> Iterator[None]:
 
 
 def charge(units: int) -> None:
-    """Spend ``units`` of work; Undecidable once the budget of the current :func:`budget` block is spent
-    (every later charge fails too, so the verdict does not depend on the machine)."""
+    """Spend ``units`` of work; Undecidable once the current :func:`budget` is spent (and ever after)."""
     if _Budget.left is not None:
         _Budget.left -= int(units)
         if _Budget.left < 0:
@@ -102,9 +97,7 @@ def to_arb(v: Value) -> arb:
     """A ball enclosing ``v`` at the current precision."""
     if type(v) is arb:
         return v
-    if isinstance(v, fmpq):
-        return arb(v)
-    return arb.pi() * arb(v.coef) if isinstance(v, PiMultiple) else v
+    return arb(v) if isinstance(v, fmpq) else arb.pi() * arb(v.coef) if isinstance(v, PiMultiple) else v
 
 
 def show(v: Value) -> str:
@@ -116,11 +109,8 @@ def sign(v: Value) -> int | None:
     """-1, 0 or 1; ``None`` when a ball contains 0 but is not exactly 0."""
     if type(v) is arb:
         return 0 if v.is_zero() else 1 if v > _ZERO else -1 if v < _ZERO else None
-    if isinstance(v, PiMultiple):
-        v = v.coef
-    if isinstance(v, fmpq):
-        return (v > 0) - (v < 0)
-    return 0 if v.is_zero() else 1 if v > 0 else -1 if v < 0 else None
+    v = v.coef if isinstance(v, PiMultiple) else v
+    return (v > 0) - (v < 0)
 
 
 def is_zero(v: Value) -> bool | None:
@@ -167,13 +157,9 @@ def mul(a: Value, b: Value) -> Value:
         return _finite(to_arb(a) * to_arb(b))
     x, y = a.coef if isinstance(a, PiMultiple) else a, b.coef if isinstance(b, PiMultiple) else b
     _exact(x, y)
-    if isinstance(a, fmpq) and isinstance(b, fmpq):
-        return a * b
-    if isinstance(a, PiMultiple) and isinstance(b, fmpq):
-        return PiMultiple(a.coef * b)
-    if isinstance(a, fmpq) and isinstance(b, PiMultiple):
-        return PiMultiple(a * b.coef)
-    return _finite(to_arb(a) * to_arb(b))
+    if isinstance(a, PiMultiple) and isinstance(b, PiMultiple):
+        return _finite(to_arb(a) * to_arb(b))
+    return x * y if isinstance(a, fmpq) and isinstance(b, fmpq) else PiMultiple(x * y)
 
 
 def div(a: Value, b: Value) -> Value:
@@ -205,8 +191,7 @@ def power(b: Value, e: Value) -> Value:
         x = to_arb(b)
         if k < 0 and x.contains(_ZERO):
             raise Undecidable("a negative power of a ball containing 0")
-        ends = x.lower() ** abs(k), x.upper() ** abs(k)  # x^k is monotone, or |x|^k is for even k
-        hull = ends[0].union(ends[1])
+        hull = (x.lower() ** abs(k)).union(x.upper() ** abs(k))  # x^k is monotone, or |x|^k for even k
         hull = hull.union(_ZERO) if k % 2 == 0 and x.contains(_ZERO) else hull
         return _finite(hull if k > 0 else 1 / hull)
     if _is(e, fmpq(1, 2)):
