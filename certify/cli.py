@@ -39,11 +39,12 @@ from certify.version import __version__
 
 EXIT_OK, EXIT_NOT_VERIFIED, EXIT_BAD_INPUT = 0, 1, 2
 EXIT_CODES = ("Exit codes: 0 everything verified (reproduced) and the evidence agrees; 1 something "
-              "not verified (rejected, inconclusive, contradicted by simulation, about another system "
+              "not verified (rejected, inconclusive, contradicted by simulation, a scenario that collides, "
+              "about another system "
               "than its system file, a number that differs), an --expect-failure system that verified, or a "
               "report not written; 2 bad input or usage (one line on stderr).")
 VERDICT_STYLE = {"verified": "green", "reproduced": "green", "rejected": "red", "differs": "red",
-                 "inconclusive": "yellow", "not_reproduced": "yellow"}
+                 "collision": "red", "inconclusive": "yellow", "not_reproduced": "yellow"}
 
 
 def printable(text: object) -> str:

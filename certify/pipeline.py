@@ -146,8 +146,10 @@ def check(system: System, samples: int = 48,
     scenarios = scenario_plots(system) if samples > 0 else []
     simulate_time = time.perf_counter() - start
     timings = {"generate": generate_time, "kernel": kernel_time, "simulate": simulate_time}
+    collisions = [p["evidence"]["clearance"]["summary"] for p in scenarios
+                  if p.get("evidence", {}).get("clearance", {}).get("verdict", "clear") != "clear"]
     result = CheckResult(name=system.name, file=system.file, document=document, certificates=results,
-                         timings=timings)
+                         timings=timings, collisions=collisions)
     result.report = report_data(system, result)
     result.report["scenarios"] = scenarios
     return result

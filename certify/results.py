@@ -10,6 +10,8 @@ from fractions import Fraction
 from typing import Any, NamedTuple
 
 VERIFIED, REJECTED, INCONCLUSIVE = "verified", "rejected", "inconclusive"
+#: A system whose simulated scenario hits an obstacle (certify.simulate.clearance): not verified.
+COLLISION = "collision"
 
 
 class Interval(NamedTuple):
@@ -178,6 +180,9 @@ class CheckResult:
         Seconds spent parsing, generating and in the kernel.
     report : dict
         The data the HTML and PDF reports are rendered from.
+    collisions : list of str
+        One line per ``simulate`` scenario whose bodies were not proved clear of the obstacles (a contact,
+        or a grazing interval left unresolved): simulation evidence, but it makes the check not verified.
     """
 
     name: str
@@ -186,11 +191,15 @@ class CheckResult:
     certificates: list[CertificateResult]
     timings: dict[str, float]
     report: dict[str, Any] = field(default_factory=dict)
+    collisions: list[str] = field(default_factory=list)
 
     @property
     def verdict(self) -> str:
-        """``verified`` when every certificate is, ``rejected`` when one is, else ``inconclusive``."""
-        return combine([c.verdict for c in self.certificates])
+        """``verified`` when every certificate is, ``rejected`` when one is, else ``inconclusive``; a
+        scenario whose bodies touch an obstacle (``collisions``) makes it ``collision`` unless a
+        certificate is rejected."""
+        verdict = combine([c.verdict for c in self.certificates])
+        return COLLISION if self.collisions and verdict != REJECTED else verdict
 
     @property
     def contradicted(self) -> bool:
@@ -209,7 +218,8 @@ class CheckResult:
             f"{len(proved)} of {n} certificates verified" + "".join(
                 f", {k} {v}" for v in (REJECTED, INCONCLUSIVE)
                 for k in [sum(c.verdict == v for c in self.certificates)] if k)
-        return count + (f"; proved: {', '.join(proved)}" if proved else "; nothing proved")
+        return count + (f"; proved: {', '.join(proved)}" if proved else "; nothing proved") + "".join(
+            f"; {line}" for line in self.collisions)
 
     @property
     def warnings(self) -> list[str]:

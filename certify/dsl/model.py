@@ -96,6 +96,26 @@ class Scenario:
 
 
 @dataclass(frozen=True)
+class Shape:
+    """A ``body`` or ``obstacle`` line: a sphere, capsule or box for the scenarios' clearance.
+
+    ``points`` are 3-vectors (tuples of three sympy expressions, lets inlined, parameters symbolic): the
+    centre of a sphere or box, the two ends of a capsule's segment. A body's may use states and
+    parameters (its forward kinematics), an obstacle's only parameters. ``size`` is the radius of a sphere
+    or capsule, the side lengths ``(sx, sy, sz)`` of a box (axis-aligned: a body box translates, it does
+    not turn); exact positive numbers. ``moving``: a body (else an obstacle). Simulation only: shapes are
+    not part of :meth:`System.canonical`, so no proof depends on them.
+    """
+
+    name: str
+    kind: str
+    points: tuple[tuple[sympy.Expr, sympy.Expr, sympy.Expr], ...]
+    size: tuple[sympy.Expr, ...]
+    moving: bool
+    loc: Location
+
+
+@dataclass(frozen=True)
 class NewtonBlock:
     """A ``newton`` line: fast states z computed by the Newton flow ε ż = −(∂h/∂z)⁻¹ h(x, z).
 
@@ -163,6 +183,9 @@ class System:
     ``text`` is the system file's text; ``plants`` holds ``(path, text)`` of every plant file it uses
     (``use``), in the order they were read. Their statements are part of the system as if written at
     the ``use`` line, so :meth:`canonical` needs none of these files.
+
+    ``bodies`` and ``obstacles`` (:class:`Shape`, in file order) are the geometry the scenarios' clearance
+    is checked on (:mod:`certify.simulate.clearance`); they are not part of :meth:`canonical`.
     """
 
     name: str
@@ -186,6 +209,8 @@ class System:
     perturbation: sympy.Symbol | None = None
     newton: tuple[NewtonBlock, ...] = ()
     plants: list[tuple[str, str]] = field(default_factory=list)
+    bodies: tuple[Shape, ...] = ()
+    obstacles: tuple[Shape, ...] = ()
 
     def source_sha256(self) -> str:
         """``"sha256:"`` + the hex sha256 of the UTF-8 text of the system file followed by the texts of

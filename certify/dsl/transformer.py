@@ -31,6 +31,7 @@ from certify.dsl.model import (
     Parameter,
     Region,
     Scenario,
+    Shape,
     System,
     Written,
     is_system_name,
@@ -60,7 +61,7 @@ Include: TypeAlias = "Callable[[str], tuple[str, Tree]]"
 KEYWORDS = frozenset({
     "system", "use", "title", "source", "parameter", "state", "fast", "perturbation", "input", "output",
     "let", "der", "newton", "feedback", "equilibrium", "region", "certificate", "simulate", "at", "with",
-    "as", "from", "for", "in",
+    "as", "from", "for", "in", "body", "obstacle",
 })
 RESERVED = KEYWORDS | set(SCALAR_FUNCTIONS) | set(MATRIX_FUNCTIONS) | set(CONSTANTS)
 #: The determinant a ``newton`` block records is passed through trigsimp up to this many operations (the
@@ -108,6 +109,7 @@ class Builder(ExpressionBuilder):
         self.regions: dict[str, Region] = {}
         self.certificates: list[CertificateRequest] = []
         self.scenarios: dict[str, Scenario] = {}
+        self.shapes: dict[str, Shape] = {}
 
     # ----------------------------------------------------------------- helpers
 
@@ -199,6 +201,8 @@ class Builder(ExpressionBuilder):
             lets=dict(self.lets), fast=self.fast, plants=self.plants,
             perturbation=None if self.perturbation is None else self.perturbation[0],
             newton=tuple(self.newton_blocks),
+            bodies=tuple(s for s in self.shapes.values() if s.moving),
+            obstacles=tuple(s for s in self.shapes.values() if not s.moving),
         )
 
     def check_perturbation(self) -> None:
@@ -574,3 +578,51 @@ class Builder(ExpressionBuilder):
                           str(eps_token), eps_token)
         self.scenarios[name] = Scenario(name, {k: v for k, (v, _) in start.items()}, horizon,
                                         {k: v for k, (v, _) in given.items()}, self.loc(token), epsilon)
+
+    def body_stmt(self, tree: Tree) -> None:
+        """``body NAME: SHAPE``: a shape that moves with the states (positions of states and parameters)."""
+        self.shape(tree, moving=True)
+
+    def obstacle_stmt(self, tree: Tree) -> None:
+        """``obstacle NAME: SHAPE``: a fixed shape (positions of parameters only)."""
+        self.shape(tree, moving=False)
+
+    def shape(self, tree: Tree, moving: bool) -> None:
+        """``sphere at P radius R``, ``capsule from P to Q radius R`` or ``box at P size S``: points are
+        3-vectors, radius and sizes positive constants; the name is new among bodies and obstacles."""
+        token, node = tree.children
+        name, what = str(token), "body" if moving else "obstacle"
+        if name in self.shapes:
+            first = self.shapes[name]
+            self.fail(f"duplicate name '{name}': already {'a body' if first.moving else 'an obstacle'} "
+                      f"{self.at(first.loc)}", token)
+        scope = STATE_FEEDBACK if moving else PARAMETERS_ONLY
+        *ends, size_node = node.children
+        words = {"sphere": ("the centre",), "box": ("the centre",), "capsule": ("the start", "the end")}
+        points = tuple(self.point(end, f"{word} of {what} '{name}'", scope)
+                       for end, word in zip(ends, words[node.data], strict=True))
+        if node.data == "box":
+            size = self.point(size_node, f"the size of {what} '{name}'", PARAMETERS_ONLY)
+            for k, side in enumerate(size):
+                self.positive(side, size_node, f"side {'xyz'[k]} of the size of {what} '{name}'")
+        else:
+            radius = self.scalar(size_node, f"the radius of {what} '{name}'", PARAMETERS_ONLY)
+            self.positive(radius, size_node, f"the radius of {what} '{name}'")
+            size = (radius,)
+        self.shapes[name] = Shape(name, str(node.data), points, size, moving, self.loc(token))
+
+    def point(self, node: Node, where: str, scope: frozenset[str]
+              ) -> tuple[sympy.Expr, sympy.Expr, sympy.Expr]:
+        """A 3-vector ``[x, y, z]`` of expressions in ``scope``, finite at the parameter values."""
+        value = self.expression(node, where, scope)
+        if not is_matrix(value) or value.shape != (3, 1):
+            self.fail(f"{where} must be a vector [x, y, z] of 3 coordinates, not {shape_of(value)}", node)
+        self.defined(value, node, where)
+        x, y, z = value
+        return (x, y, z)
+
+    def positive(self, value: sympy.Expr, node: Node, where: str) -> None:
+        """Fail at ``node`` unless ``value`` is a positive number at the parameter values."""
+        number = value.xreplace(self.values)
+        if not number.is_positive:
+            self.fail(f"{where} must be positive, not {number}", node)

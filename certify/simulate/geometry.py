@@ -50,9 +50,13 @@ ROUNDING = 1e-12
 #: distance and collision tests agree only to their tolerances near touching.
 CONSISTENCY = 1e-6
 
+#: How much a capsule's length may change before :meth:`Scene.set_lengths` rebuilds its fcl object.
+LENGTH_RTOL = 1e-9
+
 #: A motion: times ``(m,)`` → rotations ``(m, M, 3, 3)`` and translations ``(m, M, 3)`` of the M moving
-#: bodies (local to world).
-Motion = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
+#: bodies (local to world), and optionally their lengths ``(m, M)`` (a capsule's segment; ignored for the
+#: other bodies), for capsules whose length follows the state.
+Motion = Callable[[np.ndarray], "tuple[np.ndarray, np.ndarray] | tuple[np.ndarray, np.ndarray, np.ndarray]"]
 
 
 def _fcl() -> Any:
@@ -322,6 +326,8 @@ class Scene:
         self._directions = [[_unit([q - p for p, q in zip(self._c[i], c, strict=True)])
                              for c in self._obstacle_c] for i in range(len(moving))]
         self._last = (0, 0)
+        #: How many times :meth:`set_lengths` rebuilt a capsule's fcl object.
+        self.rebuilt = 0
 
     def set_poses(self, rotations: np.ndarray, translations: np.ndarray) -> None:
         """Move the moving bodies: ``rotations`` ``(M, 3, 3)`` and ``translations`` ``(M, 3)``."""
@@ -339,6 +345,20 @@ class Scene:
         self.translations = translations
         self._r = rotations.tolist()
         self._c = translations.tolist()
+
+    def set_lengths(self, lengths: Sequence[float]) -> None:
+        """Give each moving capsule the segment length in ``lengths`` (one entry per moving body, the others'
+        ignored): its fcl object is rebuilt only when the length changed by more than ``LENGTH_RTOL``."""
+        for i, (body, length) in enumerate(zip(self.moving, lengths, strict=True)):
+            if not isinstance(body, Capsule) or abs(float(length) - body.length) <= LENGTH_RTOL * body.length:
+                continue
+            new = Capsule(body.radius, float(length), body.name, rotation=self.rotations[i],
+                          translation=self.translations[i])
+            self.moving = (*self.moving[:i], new, *self.moving[i + 1:])
+            self._objects[i] = self._fcl.CollisionObject(new._shape(self._fcl), self._tf[i])
+            self._support[i] = _support(new)
+            self._reach[i] = new.reach
+            self.rebuilt += 1
 
     def _sphere_bound(self, i: int, j: int) -> float:
         """Pair (i, j)'s bounding-sphere lower bound."""
@@ -414,16 +434,23 @@ class Scene:
         assert best is not None
         return Clearance(best.value, float(lower), best.body, best.obstacle, best.nearest)
 
+    def along(self, motion: Motion, times: Sequence[float] | np.ndarray) -> list[Clearance]:
+        """The scene's clearance at each of ``times`` along ``motion`` (one call of it)."""
+        return self._along(motion, np.asarray(times, dtype=float))
+
     def _along(self, motion: Motion, times: np.ndarray, stop: float | None = None) -> list[Clearance]:
         """The clearances at ``times`` (one call of ``motion``); with ``stop``, up to the first at most it."""
-        rotations, translations = motion(times)
+        rotations, translations, *lengths = motion(times)
         rotations, translations = np.asarray(rotations, dtype=float), np.asarray(translations, dtype=float)
         m, n = len(self.moving), times.size
         if rotations.shape != (n, m, 3, 3) or translations.shape != (n, m, 3):
             raise ValueError(f"motion on {n} times must give rotations ({n}, {m}, 3, 3) and translations "
                              f"({n}, {m}, 3), got {rotations.shape} and {translations.shape}")
+        sizes = np.asarray(lengths[0], dtype=float).reshape(n, m) if lengths else None
         out = []
-        for rot, vec in zip(rotations, translations, strict=True):
+        for k, (rot, vec) in enumerate(zip(rotations, translations, strict=True)):
+            if sizes is not None:
+                self.set_lengths(sizes[k])
             self.set_poses(rot, vec)
             out.append(self.clearance())
             if stop is not None and out[-1].value <= stop:

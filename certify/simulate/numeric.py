@@ -200,7 +200,8 @@ class Integration:
     when it reached the horizon, else why not; ``singular`` is the text of the denominator that
     reached 0 at ``t_end`` (``""`` if none); ``nfev`` and ``njev`` count right-hand-side and
     Jacobian evaluations; ``method`` names the scheme and ``step`` is its fixed step (``None``:
-    LSODA, adaptive).
+    LSODA, adaptive); ``dense`` maps times ``(m,)`` in ``[0, t_end]`` to states ``(n, m)`` (LSODA's
+    dense output, or the fixed steps interpolated linearly; ``None`` when nothing was integrated).
     """
 
     t: np.ndarray
@@ -212,6 +213,7 @@ class Integration:
     njev: int
     method: str = SMOOTH_METHOD
     step: float | None = None
+    dense: Callable[[np.ndarray], np.ndarray] | None = None
 
 
 def _pointwise(fn: Callable[..., Any]) -> Callable[[np.ndarray], float]:
@@ -298,7 +300,8 @@ def integrate(dyn: Dynamics, x0: np.ndarray, horizon: float, points: int = 601) 
     if not pieces or t_end <= 0:
         return Integration(np.zeros(1), x0[:, None], note, 0.0, singular, solver.nfev, solver.njev)
     ts = np.linspace(0.0, t_end, points)
-    return Integration(ts, OdeSolution(times, pieces)(ts), note, t_end, singular, solver.nfev, solver.njev)
+    dense = OdeSolution(times, pieces)
+    return Integration(ts, dense(ts), note, t_end, singular, solver.nfev, solver.njev, dense=dense)
 
 
 def rk4_step(f: Callable[[float, np.ndarray], np.ndarray], t: float, x: np.ndarray, h: float) -> np.ndarray:
@@ -370,4 +373,10 @@ def integrate_fixed(dyn: Dynamics, x0: np.ndarray, horizon: float, points: int =
     grid[-1] = t_end
     ts = np.linspace(0.0, t_end, points) if t_end > 0 else np.zeros(1)
     samples = np.array([np.interp(ts, grid, row) for row in X[:, :done + 1]])
-    return Integration(ts, samples, note, t_end, singular, 4 * done, 0, method, h)
+    steps_x = X[:, :done + 1]
+
+    def dense(times: np.ndarray) -> np.ndarray:
+        return np.array([np.interp(np.asarray(times, dtype=float), grid, row) for row in steps_x])
+
+    return Integration(ts, samples, note, t_end, singular, 4 * done, 0, method, h,
+                       dense=dense if done > 0 else None)

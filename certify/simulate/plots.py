@@ -284,6 +284,29 @@ def scenario_plot(title: str, names: Sequence[str], t: np.ndarray, X: np.ndarray
     return {"title": full, "svg": to_svg(fig)}
 
 
+def clearance_plot(title: str, t: np.ndarray, clearance: np.ndarray, minimum: tuple[float, float],
+                   contact: tuple[float, Sequence[float]] | None) -> dict[str, Any]:
+    """The clearance (signed distance) over time, 0 drawn, its smallest value marked, and the first contact
+    (time and place) when there is one."""
+    fig = _figure((6.0, 3.2))
+    ax = fig.add_subplot()
+    ax.plot(t, clearance, color=GOOD, lw=1.3, label="clearance")
+    ax.axhline(0.0, color="black", lw=0.7)
+    if contact is None:
+        ax.plot([minimum[0]], [minimum[1]], "o", color=GOOD, ms=4,
+                label=_plain(f"minimum {minimum[1]:.4g} at t = {minimum[0]:.4g}"))
+    else:
+        time, place = contact
+        where = ", ".join(f"{v:.3g}" for v in place)
+        ax.axvline(time, color=BAD, lw=0.9, ls="--", label=_plain(f"contact: t = {time:.4g} at ({where})"))
+        ax.plot([time], [0.0], "x", color=BAD, ms=7)
+    ax.set_xlabel("t")
+    ax.set_ylabel("signed distance")
+    ax.grid(True, lw=0.4, alpha=0.5)
+    ax.legend(loc="best")
+    return {"title": title, "svg": to_svg(fig)}
+
+
 def bound_plot(title: str, x_label: str, y_label: str, xs: np.ndarray, ys: np.ndarray,
                point: tuple[float, float], point_label: str) -> dict[str, Any]:
     """A bound as a function of one constant (e.g. ε*(α2)), with the certificate's own point marked."""

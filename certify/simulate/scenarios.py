@@ -33,6 +33,10 @@ def scenario_plots(system: System) -> list[dict[str, Any]]:
         :func:`certify.simulate.sweep.epsilon_sweep`, run once per start, horizon and inputs; on a system
         with ``newton`` lines also ``newton``, where each estimator ended,
         :func:`certify.simulate.newton.final`).
+
+    A system with ``body`` and ``obstacle`` lines gets, after each scenario's plot, the plot of its
+    clearance along the trajectory, whose ``evidence`` is ``{"clearance": ...}``
+    (:func:`certify.simulate.clearance.scenario_clearance`): a contact makes the check not verified.
     """
     values = system.parameter_values()
     names = [s.name for s in system.states]
@@ -64,4 +68,8 @@ def scenario_plots(system: System) -> list[dict[str, Any]]:
                 sweeps[key] = sweep.epsilon_sweep(system, x0, T, sc.inputs)
             plot["evidence"]["epsilon_sweep"] = sweeps[key]
         out.append(plot)
+        if system.bodies and system.obstacles:
+            from certify.simulate.clearance import scenario_clearance  # noqa: PLC0415 - geometry only here
+
+            out.append(scenario_clearance(system, sc.name, dyn, run))
     return out

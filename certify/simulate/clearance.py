@@ -1,0 +1,239 @@
+"""The clearance of a scenario: the system's ``body`` shapes along its trajectory against its ``obstacle``
+shapes (evidence, never proof).
+
+The bodies' positions are expressions of the states (the model's forward kinematics, docs/dsl.md), made
+code once (:mod:`certify.simulate.codegen`); a sphere or box body translates (its centre), a capsule body
+is posed from its two ends: centre (a + b)/2, axis (b - a)/|b - a|, segment length |b - a|, its fcl
+object rebuilt only when that length changes (:meth:`certify.simulate.geometry.Scene.set_lengths`). The
+motion is the integrator's dense output (:attr:`certify.simulate.numeric.Integration.dense`), checked by
+:meth:`certify.simulate.geometry.Scene.sweep`: conservative advancement with a speed bound.
+
+**The speed bound.** The clearance of a sphere or box body changes at most as fast as its centre moves,
+and a capsule's at most as fast as the faster of its two ends (each point of its segment is
+(1 - s) a + s b, and the distance to an obstacle is 1-Lipschitz). So ``v_max`` bounds the speed of the
+bodies' points ``|J(x) f(x)|`` (J the Jacobian of the points by the states, f the closed loop):
+``SPEED_FACTOR`` times its largest value at ``SPEED_SAMPLES`` evenly spaced times of the dense output. The
+sweep then places its samples at most ``(clearance - 0)/v_max`` apart, so no contact, however thin the
+obstacle, passes between two samples unseen, given that bound; clearances that contradict it make the
+sweep refuse it, and the bound is doubled (the evidence says so). The bound is sampled, not proved: this
+is simulation evidence.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import sympy
+
+from certify.dsl.model import Shape, System
+from certify.simulate import codegen, plots
+from certify.simulate.geometry import Body, Box, Capsule, Scene, Sphere, Sweep
+from certify.simulate.numeric import Integration
+
+#: ``v_max`` is this times the largest sampled speed of a body's points.
+SPEED_FACTOR = 1.5
+#: Times of the dense output at which the speed is sampled.
+SPEED_SAMPLES = 2001
+#: Times the sweep starts from (its bisection places the rest) and the plot's times.
+GRID = 33
+PLOT_POINTS = 241
+#: How often a speed bound the clearances contradict is doubled before the check gives up.
+RETRIES = 6
+#: A capsule shorter than this (its ends together) is posed as one of this length along z.
+MIN_LENGTH = 1e-12
+
+
+def _frame(axes: np.ndarray) -> np.ndarray:
+    """Rotations ``(m, 3, 3)`` whose third column is each unit axis of ``axes`` ``(m, 3)``."""
+    helper = np.where(np.abs(axes[:, :1]) < 0.9, [[1.0, 0.0, 0.0]], [[0.0, 1.0, 0.0]])
+    x = helper - np.sum(helper * axes, axis=1, keepdims=True) * axes
+    x /= np.linalg.norm(x, axis=1, keepdims=True)
+    return np.stack([x, np.cross(axes, x), axes], axis=2)
+
+
+def _segment(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A capsule's rotations ``(m, 3, 3)``, centres ``(m, 3)`` and lengths ``(m,)`` from its ends."""
+    gap = b - a
+    length = np.linalg.norm(gap, axis=1)
+    axes = np.where(length[:, None] > MIN_LENGTH, gap / np.maximum(length, MIN_LENGTH)[:, None],
+                    [[0.0, 0.0, 1.0]])
+    return _frame(axes), (a + b) / 2, np.maximum(length, MIN_LENGTH)
+
+
+def _numbers(values: tuple[sympy.Expr, ...], parameters: dict[sympy.Symbol, sympy.Expr]) -> list[float]:
+    return [float(v.xreplace(parameters)) for v in values]
+
+
+def _obstacle(shape: Shape, parameters: dict[sympy.Symbol, sympy.Expr]) -> Body:
+    """A fixed shape as a posed body."""
+    points = [np.array(_numbers(p, parameters)) for p in shape.points]
+    size = _numbers(shape.size, parameters)
+    if shape.kind == "sphere":
+        return Sphere(size[0], shape.name, translation=points[0])
+    if shape.kind == "box":
+        return Box([s / 2 for s in size], shape.name, translation=points[0])
+    rotation, centre, length = _segment(points[0][None], points[1][None])
+    return Capsule(size[0], float(length[0]), shape.name, rotation=rotation[0], translation=centre[0])
+
+
+@dataclass(frozen=True)
+class Kinematics:
+    """The bodies of a system as code: their points' coordinates and Jacobian by the states."""
+
+    shapes: tuple[Shape, ...]
+    sizes: tuple[list[float], ...]
+    points: codegen.Code
+    jacobian: codegen.Code
+    count: int
+    n: int
+
+    def positions(self, X: np.ndarray) -> np.ndarray:
+        """The points ``(P, 3, m)`` at states ``(n, m)``."""
+        return codegen.vector_field(self.points, 3 * self.count)(X).reshape(self.count, 3, -1)
+
+    def speeds(self, X: np.ndarray, F: np.ndarray) -> np.ndarray:
+        """The points' speeds ``(P, m)`` at states ``(n, m)`` moving at ``F = ẋ`` ``(n, m)``."""
+        rows = 3 * self.count
+        J = codegen.vector_field(self.jacobian, rows * self.n)(X).reshape(rows, self.n, -1)
+        return np.linalg.norm(np.einsum("pnm,nm->pm", J, F).reshape(self.count, 3, -1), axis=1)
+
+    def poses(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The bodies' rotations ``(m, M, 3, 3)``, translations ``(m, M, 3)`` and lengths ``(m, M)``."""
+        P = np.moveaxis(self.positions(X), 2, 0)  # (m, P, 3)
+        m, k = P.shape[0], 0
+        rotations, translations, lengths = [], [], []
+        for shape in self.shapes:
+            if shape.kind == "capsule":
+                rot, centre, length = _segment(P[:, k], P[:, k + 1])
+                k += 2
+            else:
+                rot, centre, length = np.broadcast_to(np.eye(3), (m, 3, 3)), P[:, k], np.zeros(m)
+                k += 1
+            rotations.append(rot)
+            translations.append(centre)
+            lengths.append(length)
+        return np.stack(rotations, axis=1), np.stack(translations, axis=1), np.stack(lengths, axis=1)
+
+    def bodies(self, x0: np.ndarray) -> list[Body]:
+        """The bodies posed at the state ``x0``."""
+        rotations, translations, lengths = self.poses(np.asarray(x0, dtype=float)[:, None])
+        out: list[Body] = []
+        for i, (shape, size) in enumerate(zip(self.shapes, self.sizes, strict=True)):
+            pose = {"rotation": rotations[0, i], "translation": translations[0, i]}
+            if shape.kind == "sphere":
+                out.append(Sphere(size[0], shape.name, **pose))
+            elif shape.kind == "box":
+                out.append(Box([s / 2 for s in size], shape.name, **pose))
+            else:
+                out.append(Capsule(size[0], float(lengths[0, i]), shape.name, **pose))
+        return out
+
+
+def kinematics(system: System) -> Kinematics:
+    """The bodies' points and their Jacobian as code (parameters substituted)."""
+    values = system.parameter_values()
+    exprs = [c.xreplace(values) for shape in system.bodies for p in shape.points for c in p]
+    jac = sympy.Matrix(exprs).jacobian(system.states) if exprs else sympy.zeros(0, len(system.states))
+    return Kinematics(tuple(system.bodies), tuple(_numbers(s.size, values) for s in system.bodies),
+                      codegen.generate(system.states, exprs), codegen.generate(system.states, list(jac)),
+                      len(exprs) // 3, len(system.states))
+
+
+def _point(p: np.ndarray) -> list[float]:
+    return [float(v) for v in p]
+
+
+def _speed_bound(kin: Kinematics, dyn: codegen.Dynamics, run: Integration) -> tuple[float, str]:
+    """``v_max`` and how it was chosen (module docstring)."""
+    assert run.dense is not None
+    ts = np.linspace(0.0, run.t_end, SPEED_SAMPLES)
+    X = np.asarray(run.dense(ts)).reshape(kin.n, -1)
+    F = codegen.vector_field(dyn.f, kin.n)(X)
+    peak = float(np.max(kin.speeds(X, F))) if kin.count else 0.0
+    rule = (f"v_max = {SPEED_FACTOR:g} x the largest speed of a body's points |J(x) f(x)|, {peak:.6g}, at "
+            f"{SPEED_SAMPLES} evenly spaced times of the dense output; the sweep's samples are then at most "
+            "clearance/v_max apart, so no contact passes between two unseen, given v_max")
+    return SPEED_FACTOR * peak, rule
+
+
+def _sweep(scene: Scene, motion: Any, t_end: float, v_max: float) -> tuple[Sweep, float, int]:
+    """The sweep, doubling a speed bound the clearances contradict (at most ``RETRIES`` times)."""
+    for doubled in range(RETRIES + 1):
+        try:
+            return scene.sweep(motion, np.linspace(0.0, t_end, GRID), v_max), v_max, doubled
+        except ValueError as error:
+            if "not a speed bound" not in str(error) or doubled == RETRIES:
+                raise
+            v_max = 2 * v_max if v_max > 0 else 1e-6
+    raise AssertionError("unreachable")
+
+
+def scenario_clearance(system: System, name: str, dyn: codegen.Dynamics, run: Integration
+                       ) -> dict[str, Any]:
+    """The clearance of one integrated scenario, with its plot.
+
+    Returns
+    -------
+    dict
+        ``title``, ``svg`` and ``evidence`` ``{"clearance": ...}``: ``verdict`` (``clear``, ``collision``, or
+        ``unresolved``: grazing within the sweep's time tolerance, neither proved clear nor found in
+        contact), ``summary`` (one line), ``clearance`` (the smallest signed distance sampled, up to the
+        contact), ``lower_bound`` (given v_max), ``time``, ``body``, ``obstacle`` and ``place`` (the
+        midpoint of the nearest points) where it is attained; ``contact`` (``time``, ``clear_before``,
+        ``body``, ``obstacle``, ``place``, ``depth``) or ``None``; ``v_max``, ``speed_rule`` (how the
+        bound and so the step were chosen), ``speed_doublings``, ``evaluations``, ``t_end``,
+        ``rebuilt`` (capsule objects rebuilt for a changed length).
+    """
+    kin = kinematics(system)
+    values = system.parameter_values()
+    x0 = run.X[:, 0]
+    scene = Scene(kin.bodies(x0), [_obstacle(s, values) for s in system.obstacles])
+
+    def motion(ts: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        if run.dense is None:
+            return kin.poses(np.repeat(x0[:, None], len(ts), axis=1))
+        return kin.poses(np.asarray(run.dense(np.asarray(ts, dtype=float))).reshape(kin.n, -1))
+
+    if run.dense is None or run.t_end <= 0:
+        at_start = scene.along(motion, [0.0])[0]
+        v_max, rule, doubled = 0.0, "not integrated: the start alone is checked", 0
+        sweep = Sweep(at_start, 0.0, at_start.lower, None, 0.0, 0.0, 0.0, 1)
+        contact = at_start if at_start.in_contact else None
+        contact_ev = None if contact is None else {
+            "time": 0.0, "clear_before": 0.0, "body": contact.body, "obstacle": contact.obstacle,
+            "place": _point(contact.place), "depth": -contact.value}
+    else:
+        v_max, rule = _speed_bound(kin, dyn, run)
+        sweep, v_max, doubled = _sweep(scene, motion, run.t_end, v_max)
+        c = sweep.contact
+        contact_ev = None if c is None else {
+            "time": c.time, "clear_before": c.clear_before, "body": c.body, "obstacle": c.obstacle,
+            "place": _point(c.place), "depth": -c.clearance}
+    best = sweep.minimum
+    verdict = "collision" if contact_ev else "clear" if not sweep.unresolved else "unresolved"
+    if contact_ev:
+        x, y, z = contact_ev["place"]
+        summary = (f"scenario {name}: collision at t = {contact_ev['time']:.6g}: body '{contact_ev['body']}' "
+                   f"touches obstacle '{contact_ev['obstacle']}' at ({x:.4g}, {y:.4g}, {z:.4g})")
+    elif sweep.unresolved:
+        a, b, _ = sweep.unresolved[0]
+        summary = (f"scenario {name}: unresolved: the clearance could not be proved positive on "
+                   f"[{a:.9g}, {b:.9g}] (grazing)")
+    else:
+        summary = (f"scenario {name}: clear: clearance {best.value:.6g} at t = {sweep.time:.6g} between "
+                   f"body '{best.body}' and obstacle '{best.obstacle}'")
+    evidence = {
+        "verdict": verdict, "summary": summary, "clearance": best.value, "lower_bound": sweep.lower_bound,
+        "time": sweep.time, "body": best.body, "obstacle": best.obstacle, "place": _point(best.place),
+        "contact": contact_ev, "v_max": v_max, "speed_rule": rule, "speed_doublings": doubled,
+        "evaluations": sweep.evaluations, "t_end": run.t_end, "rebuilt": scene.rebuilt,
+    }
+    ts = np.linspace(0.0, run.t_end, PLOT_POINTS) if run.t_end > 0 else np.zeros(1)
+    curve = np.array([c.value for c in scene.along(motion, ts)]) if run.t_end > 0 else np.array([best.value])
+    plot = plots.clearance_plot(f"scenario {name}: clearance of the bodies to the obstacles", ts, curve,
+                                (sweep.time, best.value),
+                                None if contact_ev is None else (contact_ev["time"], contact_ev["place"]))
+    plot["evidence"] = {"clearance": evidence}
+    return plot
