@@ -36,16 +36,27 @@ def newton_note(evidence: Any) -> str:
     return "; ".join(str(b["note"]) for b in blocks if isinstance(b, dict) and isinstance(b.get("note"), str))
 
 
+def clearance_note(evidence: Any) -> str:
+    """One line on a scenario's clearance (bodies and obstacles), or ``""`` when there is none."""
+    found = evidence.get("clearance") if isinstance(evidence, dict) else None
+    if not isinstance(found, dict) or not isinstance(found.get("summary"), str):
+        return ""
+    rule = found.get("speed_rule")
+    return found["summary"] + (f" (evidence, not proof; {rule})" if isinstance(rule, str) and rule else "")
+
+
 def plots_view(plots: Any, prefix: str) -> list[dict[str, Any]]:
     """``[{"title", "svg", "ok", "note"}, ...]``: ``svg`` is the cleaned image, or ``""`` if rejected;
-    ``note`` a line of evidence under the plot (an ε sweep, where Newton estimators ended), or ``""``."""
+    ``note`` a line of evidence under the plot (an ε sweep, where Newton estimators ended, a clearance),
+    or ``""``."""
     out = []
     for k, plot in enumerate(plots or []):
         plot = plot if isinstance(plot, dict) else {}
         svg = clean_svg(plot.get("svg"), f"{prefix}{k}-")
         out.append({"title": str(plot.get("title") or ""), "svg": svg or "", "ok": svg is not None,
                     "note": ". ".join(n for n in (sweep_note(plot.get("evidence")),
-                                                  newton_note(plot.get("evidence"))) if n)})
+                                                  newton_note(plot.get("evidence")),
+                                                  clearance_note(plot.get("evidence"))) if n)})
     return out
 
 
