@@ -4,7 +4,9 @@ The one module of certify that uses python-fcl (imported when a :class:`Scene` i
 module is). Bodies are the convex primitives :class:`Box`, :class:`Sphere` and :class:`Capsule` (fcl's,
 centred on their local origin; a capsule's axis is its local z), each with a pose: a rotation matrix and
 a translation, local to world. A :class:`Scene` builds one fcl ``CollisionObject`` per body once; a
-moving body's pose is updated in place (``setTransform``) at every step, obstacles never move.
+moving body's pose is updated in place (``setTransform``) at every step, obstacles never move. A moving
+capsule whose length follows the motion (a motion may give lengths too) gets a new fcl object only when
+its length changes (:meth:`Scene.set_lengths`).
 
 **Clearance of a pair** (:meth:`Scene.clearance`): the signed distance. Apart: fcl's distance request
 (GJK), whose value and nearest points are points of the two bodies, so the value is an *upper* bound
