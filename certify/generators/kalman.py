@@ -88,7 +88,7 @@ def _evidence(c: sympy.Matrix, rank: int) -> dict[str, Any]:
     sv = np.linalg.svd(numeric, compute_uv=False)
     n = c.rows
     float_rank = int(np.linalg.matrix_rank(numeric))
-    nonzero = float(sv[0] / sv[rank - 1]) if rank else None
+    nonzero = float(sv[0] / sv[rank - 1]) if rank and sv[rank - 1] > 0 else None  # None: σ_r is 0 in floats
     evidence: dict[str, Any] = {"float_rank": float_rank, "singular_values": [float(s) for s in sv]}
     warnings = []
     if float_rank != rank:
