@@ -140,6 +140,14 @@ def test_certify_check_exits_1_on_a_collision(tmp_path) -> None:
     assert "not verified, as expected" in expected.stdout
 
 
+def test_a_clearance_that_cannot_be_checked_is_not_clear(monkeypatch) -> None:
+    def refuse(*args, **kwargs):
+        raise ValueError("v_max = 1 is not a speed bound of the motion")
+    monkeypatch.setattr(clearance, "_sweep", refuse)
+    (ev,) = evidence(parse(FAST, "fast.sys"))
+    assert ev["verdict"] == "unresolved" and "not a speed bound" in ev["summary"]
+
+
 def test_geometry_is_not_part_of_the_canonical_system() -> None:
     text = ARM.read_text()
     kept = "\n".join(line for line in text.splitlines()

@@ -36,7 +36,8 @@ def scenario_plots(system: System) -> list[dict[str, Any]]:
 
     A system with ``body`` and ``obstacle`` lines gets, after each scenario's plot, the plot of its
     clearance along the trajectory, whose ``evidence`` is ``{"clearance": ...}``
-    (:func:`certify.simulate.clearance.scenario_clearance`): a contact makes the check not verified.
+    (:func:`certify.simulate.clearance.scenario_clearance`): a contact makes the check not verified, and
+    so does a clearance that could not be checked (verdict ``unresolved``, no plot).
     """
     values = system.parameter_values()
     names = [s.name for s in system.states]
@@ -71,5 +72,10 @@ def scenario_plots(system: System) -> list[dict[str, Any]]:
         if system.bodies and system.obstacles:
             from certify.simulate.clearance import scenario_clearance  # noqa: PLC0415 - geometry only here
 
-            out.append(scenario_clearance(system, sc.name, dyn, run))
+            try:
+                out.append(scenario_clearance(system, sc.name, dyn, run))
+            except ValueError as error:  # e.g. no speed bound the clearances agree with: not proved clear
+                summary = f"scenario {sc.name}: clearance not checked ({error})"
+                out.append({"title": f"scenario {sc.name}: clearance not checked", "svg": "",
+                            "evidence": {"clearance": {"verdict": "unresolved", "summary": summary}}})
     return out
