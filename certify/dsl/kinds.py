@@ -111,6 +111,21 @@ KINDS: dict[str, Kind] = {
          "R": Option(Number(Fraction(1, 10**6), _HUGE, "the LQR input weight"), default=Fraction(1)),
          "high_gain": Option(Number(Fraction(0), Fraction(1), "the high-gain design K·diag(ε^−r, …, ε^−1)",
                                     low_open=True, high_open=True, symbol="ε", floor=Fraction(1, 1000)))}),
+    "model_following": Kind(
+        "model-following control of the chains the linearizing law gives: the time-scaled high gain's ε*, "
+        "decay rate and ultimate bound under a bounded perturbation, and the peaking bounds of model "
+        "following against high gain (seed 002 §3.2)", "model_following", "ordinary", False,
+        {**_expressions("outputs"), "extend": Option(STRING),
+         "Q": Option(Number(Fraction(1, 10**6), _HUGE, "the LQR weights", entries=True, symbol="q")),
+         "R": Option(Number(Fraction(1, 10**6), _HUGE, "the LQR input weight"), default=Fraction(1)),
+         "epsilon": Option(Number(Fraction(0), Fraction(1), "the time scaling ε of the process loop's gain "
+                                  "K·diag(ε^−r, …, ε^−1)", low_open=True, symbol="ε", floor=Fraction(1, 1000)),
+                           required=True),
+         "delta": Option(Number(Fraction(0), _HUGE, "δ in ‖Δ‖ ≤ δ + L·‖e‖", symbol="δ"), default=Fraction(0)),
+         "lipschitz": Option(Number(Fraction(0), _HUGE, "L in ‖Δ‖ ≤ δ + L·‖e‖", symbol="L"),
+                             default=Fraction(0)),
+         "initial_error": Option(Number(Fraction(0), _HUGE, "the half-widths of the initial error box",
+                                        entries=True, symbol="w"), required=True)}),
     "feedback_linearizable": Kind(
         "full-state feedback linearizability of a single-input control-affine system: the rank of "
         "[g, ad_f g, …] and the involutivity of span{g, …, ad_f^(n−2) g}, with a linearizing output or a "
@@ -227,6 +242,14 @@ TRUSTED: dict[str, tuple[str, str]] = {
         "exactly and D non-zero at the point, the law's identities y_i^(r_i) ≡ v_i (or ≡ −K(ξ − ξ*) under "
         "the system's feedback), Σ r_i = n with the Jacobian of ξ non-singular at the point (ball), and, "
         "per design, P ≻ 0 and −((A − BK)ᵀP + P(A − BK) + 2λP) ≻ 0 by exact LDLᵀ."),
+    "model_following": (
+        "that the plant in closed loop with the linearizing law is the chains of integrators plus a "
+        "perturbation with ‖Δ‖ ≤ δ + L·‖e‖ (a hypothesis: the linearizing_law certificate proves the chains "
+        "for the nominal model; δ and L are declared), Lyapunov's direct method, the comparison lemma and "
+        "Cauchy–Schwarz, as cited.",
+        "the scaling identity ε·D⁻¹(A − BK_ε)D = A − BK, p_min·I ⪯ P ⪯ p_max·I, (A − BK)ᵀP + P(A − BK) ⪯ −q·I "
+        "and ‖PB‖ ≤ β by exact LDLᵀ, ε < ε* = q/(2Lβ), the decay rate, the ultimate bound and κ exactly, "
+        "and the peaking bounds with ball arithmetic."),
     "delay_margin": (
         "the crossing theorem for retarded delay equations (stable at T = 0, roots reach Re s ≥ 0 only "
         "through the imaginary axis, where |p(jω)| = |q(jω)|), as cited.",

@@ -61,6 +61,20 @@ def scaled_identity(n: int, k: fmpq | int = 1) -> fmpq_mat:
     return fmpq_mat(n, n, [k if i == j else 0 for i in range(n) for j in range(n)])
 
 
+def chains(r: Sequence[int]) -> tuple[fmpq_mat, fmpq_mat]:
+    """(A, B) of the chains of integrators of lengths r: ξ̇_{i,k} = ξ_{i,k+1}, ξ̇_{i,r_i−1} = v_i."""
+    n = sum(r)
+    a, b, row = fmpq_mat(n, n), fmpq_mat(n, len(r)), 0
+    for i, ri in enumerate(r):
+        for k in range(ri):
+            if k + 1 < ri:
+                a[row, row + 1] = 1
+            else:
+                b[row, i] = 1
+            row += 1
+    return a, b
+
+
 def minor(m: Matrix, rows: Sequence[int], cols: Sequence[int]) -> Value:
     """det of ``m`` restricted to ``rows`` × ``cols`` (1 for the empty minor): exact or an enclosure."""
     if not rows:

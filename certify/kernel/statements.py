@@ -41,6 +41,7 @@ HOST = "Higher-order super-twisting with a homogeneous Lyapunov function"
 RELATIVE_DEGREE = "Vector relative degree by Lie derivatives"
 FEEDBACK_LINEARIZATION = "Full-state feedback linearization by the rank and involutivity test"
 LINEARIZING_LAW = "Exact linearization by feedback, then a quadratic Lyapunov function"
+MODEL_FOLLOWING = "Model-following control with a time-scaled high gain"
 
 
 class Scope(NamedTuple):
@@ -190,6 +191,21 @@ THEOREMS: dict[str, dict[str, tuple[str, str]]] = {
             "G = [g, ad_f0 g, …, ad_f0^(n−1) g] where ad_f0 v = [f0, v] = (∂v/∂x)·f0 − (∂f0/∂x)·v: "
             "{property} (Khalil, Nonlinear Systems, 3rd ed., Theorem 13.2; Isidori, Nonlinear Control "
             "Systems, Theorem 4.2.3)"),
+    },
+    "model_following": {
+        MODEL_FOLLOWING: (
+            "error of the chains ({r}) toward {eq} ≤ {kappa}·e^(−{sigma}·t)·‖D⁻¹e(0)‖ + {bound} at "
+            "ε = {eps}; from the box, model following |v| ≤ ({mfc}), high gain |v(0)| up to ({start})",
+            "for the chains of integrators ({r}) ξ̇ = Aξ + B(v + Δ) of the outputs toward {at} with "
+            "‖Δ‖ ≤ {delta} + {L}·‖e‖ along the error e that the loop acts on (a hypothesis), and the process "
+            "loop's gain K_ε at ε = {eps}: ε·D⁻¹(A − BK_ε)D = A − BK exactly (D = diag(ε^(r_i−1), …, ε, 1) "
+            "per chain), so ζ = D⁻¹e obeys ε·ζ̇ = (A − BK)ζ + ε·BΔ; for {eps_star}, K_ε = K·D⁻¹/ε "
+            "makes e exponentially stable when δ = 0 and ultimately bounded otherwise, and at ε = {eps}, "
+            "‖e(t)‖ ≤ {kappa}·e^(−{sigma}·t)·‖D⁻¹e(0)‖ + {bound} for all t ≥ 0. From every initial error in "
+            "the box |e_i(0)| ≤ ({box}), the model-following input (the model started at the plant's state, "
+            "its error ξ* − ξ_d obeying ė = (A − BK)e) obeys |v_j(t)| ≤ ({mfc}) for all t ≥ 0, the high-gain "
+            "input (v = −K_ε(ξ − ξ_d)) obeys |v_j(t)| ≤ ({hg}), and |v_j(0)| reaches ({start}) at a "
+            "vertex of the box: {peaking}"),
     },
     "delay_margin": {
         DELAY: ("linearization at {eq} exponentially stable {delay.short}",

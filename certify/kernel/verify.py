@@ -18,6 +18,7 @@ from certify.kernel import (
     lie,
     linearization,
     lyapunov,
+    model_following,
     singular,
     sliding,
 )
@@ -47,7 +48,8 @@ KINDS: dict[str, Kind] = {
     "sliding_mode": Kind(sliding.check, sliding.LAWS["super_twisting"][3]),  # the first-order law's, and more
     "host": Kind(host.check, host.ORDER), "relative_degree": Kind(lie.check, lie.ORDER),
     "linearizing_law": Kind(linearization.check, linearization.ORDER),
-    "feedback_linearizable": Kind(involutive.check, involutive.ORDER)}
+    "feedback_linearizable": Kind(involutive.check, involutive.ORDER),
+    "model_following": Kind(model_following.check, model_following.ORDER)}
 
 
 def _envelope(doc: object) -> tuple[sc.System, list[dict[str, object]]]:

@@ -59,3 +59,41 @@ def max_decay_rate(a: np.ndarray, p: np.ndarray) -> float:
     p = np.asarray(p, dtype=float)
     m = -(a.T @ p + p @ a)
     return float(scipy.linalg.eigh(0.5 * (m + m.T), 0.5 * (p + p.T), eigvals_only=True)[0]) / 2
+
+
+def robust_lyapunov(a: np.ndarray, b: np.ndarray, rate: float, backend: str = "clarabel") -> np.ndarray | None:
+    """P ≻ 0 with AᵀP + PA ⪯ −2·rate·P and ‖PB‖ ≤ 1 that maximises q in AᵀP + PA ⪯ −q·I: the largest
+    q/(2‖PB‖), the ε* of a perturbation entering through B (``None`` when the solver finds none)."""
+    n, m = a.shape[0], b.shape[1]
+    p, q = cp.Variable((n, n), symmetric=True), cp.Variable()
+    lyap = a.T @ p + p @ a
+    sym = 0.5 * (lyap + lyap.T)
+    coupling = cp.bmat([[np.eye(n), p @ b], [b.T @ p, np.eye(m)]])
+    constraints = [p >> 1e-9 * np.eye(n), sym << -q * np.eye(n), sym << -2 * rate * p,
+                   0.5 * (coupling + coupling.T) >> 0]
+    problem = cp.Problem(cp.Maximize(q), constraints)
+    if not solve_problem(problem, backend).usable or p.value is None:
+        return None
+    value: np.ndarray = 0.5 * (p.value + p.value.T)
+    return value
+
+
+def peak_lyapunov(a: np.ndarray, k: np.ndarray, corner: np.ndarray, backend: str = "clarabel") -> np.ndarray | None:
+    """P ≻ 0 with AᵀP + PA ⪯ −10⁻³·P (a margin that survives rounding) and Σ|P_ij|·c_i·c_j ≤ 1
+    (c = ``corner``) that minimises max_j K_j·P⁻¹·K_jᵀ: the ellipsoid holding the box |x_i| ≤ c_i
+    (invariant for ẋ = Ax) on which |K_j x| is smallest (``None`` when none is found)."""
+    n, m = a.shape[0], k.shape[0]
+    p, t = cp.Variable((n, n), symmetric=True), cp.Variable()
+    lyap = a.T @ p + p @ a
+    floor = 1e-4 / max(float(corner @ corner), 1.0)  # keeps P away from singular, so that it can be rounded
+    box = cp.sum(cp.multiply(np.outer(corner, corner), cp.abs(p)))  # ≥ eᵀPe on the box |e_i| ≤ corner_i
+    constraints = [p >> floor * np.eye(n), 0.5 * (lyap + lyap.T) << -1e-3 * p, box <= 1]
+    for j in range(m):
+        row = k[j:j + 1, :]
+        block = cp.bmat([[p, row.T], [row, cp.reshape(t, (1, 1), order="C")]])
+        constraints.append(0.5 * (block + block.T) >> 0)
+    problem = cp.Problem(cp.Minimize(t), constraints)
+    if not solve_problem(problem, backend).usable or p.value is None:
+        return None
+    value: np.ndarray = 0.5 * (p.value + p.value.T)
+    return value

@@ -1,0 +1,232 @@
+"""Model-following certificates (``model_following``): the process loop's time-scaled high gain against a
+bounded perturbation, and the peaking bounds of model following against high gain (seed 002 §3.2).
+
+The chains, the LQR gain K and the time-scaled gain K_ε = K·D⁻¹/ε come from the linearizing law of the same
+outputs (``certify.generators.linearizing_law``, with the request's ``extend``, ``Q``, ``R`` and
+``high_gain = epsilon``), and so do P and λ: the LQR design's, with (A − BK)ᵀP + P(A − BK) ⪯ −2λP. p_min,
+p_max, b, ε*, σ, r and κ are the float values rounded to 6 digits, outwards, until the kernel's exact test
+holds; the peaking bounds M_j and H_j are rounded up from floats (the kernel checks them with balls).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Callable
+from fractions import Fraction
+from typing import Any
+
+import numpy as np
+import scipy.linalg
+
+from certify.dsl import CertificateRequest, System
+from certify.dsl.requests import number, numbers, request_error
+from certify.generators import linearizing_law
+from certify.generators.base import Generated, GenerationFailed, certificate_id
+from certify.generators.exact import rational_string, rounded
+from certify.generators.lmi import DENOMINATORS
+from certify.kernel import model_following
+from certify.kernel.linalg import chains
+from certify.kernel.statements import MODEL_FOLLOWING
+from certify.solvers.lmi import max_decay_rate, peak_lyapunov, robust_lyapunov
+from certify.solvers.rounding import is_psd_exact, round_matrix
+
+CITATION = ("seed 002 §3.2 (model-following control, (3.14)-(3.18)); H. K. Khalil, Nonlinear Systems, 3rd "
+            "ed., Lemma 3.4 (comparison lemma) and §9.2 (ultimate boundedness of perturbed systems)")
+_LAW_OPTIONS = ("outputs", "extend", "Q", "R")
+FRACTIONS = (0.1, 0.25, 0.5)  # of A − BK's decay rate, required of P in the LMI (σ is the best of them)
+
+Matrix = list[list[Fraction]]
+
+
+def _linearizing_request(request: CertificateRequest) -> CertificateRequest:
+    """The ``linearizing_law`` request whose designs are this one's K and K_ε."""
+    options = {k: v for k, v in request.options.items() if k in _LAW_OPTIONS}
+    options["high_gain"] = request.options["epsilon"]
+    locs = {k: v for k, v in request.option_locs.items() if k in options or k == "epsilon"}
+    if "epsilon" in locs:
+        locs["high_gain"] = locs.pop("epsilon")
+    return dataclasses.replace(request, kind="linearizing_law", options=options, option_locs=locs, name=None)
+
+
+def check_request(system: System, request: CertificateRequest) -> None:
+    """Refuse, before any work, a request that cannot be answered as written (an InputError on its line)."""
+    if system.feedback:
+        raise request_error(request, "'model_following' designs both loops itself: the system must have no "
+                                     "feedback laws")
+    if request.at is None:
+        raise request_error(request, "'model_following' needs 'at EQUILIBRIUM': the set point of the chains")
+    linearizing_law.check_request(system, _linearizing_request(request))
+
+
+def _matrix(rows: list[list[str]]) -> Matrix:
+    return [[Fraction(x) for x in row] for row in rows]
+
+
+def _floats(m: Matrix) -> np.ndarray:
+    return np.array([[float(x) for x in row] for row in m])
+
+
+def _proved(x: float, up: bool, holds: Callable[[Fraction], bool]) -> Fraction:
+    """The 6-digit rational next to ``x`` (above it when ``up``) that ``holds``, moving outwards by a
+    millionth until it does (the float is a guess, the exact test decides)."""
+    q = rounded(x, up)
+    for _ in range(60):
+        if holds(q):
+            return q
+        q = rounded(float(q) * (1 + 1e-6) ** (1 if up else -1) + (1e-300 if up else 0), up)
+    raise GenerationFailed(f"no rational near {x:.6g} passes the kernel's exact test")
+
+
+def _psd(m: Matrix, k: Fraction, sign: int) -> bool:
+    """sign·(m − k·I) ⪰ 0, exactly."""
+    return is_psd_exact([[sign * (x - (k if i == j else 0)) for j, x in enumerate(row)]
+                         for i, row in enumerate(m)])
+
+
+def _widths(system: System, request: CertificateRequest, r: list[int]) -> list[Fraction]:
+    """The initial error box: one half-width per coordinate of the chains, or one per derivative order of
+    a chain (the same for every chain)."""
+    w = numbers(system, request, "initial_error") or []
+    if len(w) == sum(r):
+        return w
+    if all(len(w) == ri for ri in r):
+        return [x for _ in r for x in w]
+    raise GenerationFailed(f"initial_error has {len(w)} half-widths: it needs {sum(r)}, or one per derivative "
+                           f"of each chain (the relative degrees are {r})")
+
+
+def _minus_q(a: Matrix, b: Matrix, k: Matrix, p: Matrix) -> Matrix:
+    """−((A − BK)ᵀP + P(A − BK)), exactly."""
+    closed = [[a[i][j] - sum((b[i][t] * k[t][j] for t in range(len(k))), Fraction(0)) for j in range(len(a))]
+              for i in range(len(a))]
+    m = [[sum((closed[t][i] * p[t][j] for t in range(len(p))), Fraction(0)) for j in range(len(p))]
+         for i in range(len(p))]  # (A − BK)ᵀP, so that the sum is m + mᵀ
+    return [[-(m[i][j] + m[j][i]) for j in range(len(p))] for i in range(len(p))]
+
+
+def _gains(k: Matrix, p: Matrix) -> list[float]:
+    """√(K_j·P⁻¹·K_jᵀ) in floats."""
+    inv = np.linalg.inv(_floats(p))
+    return [math.sqrt(float(row @ inv @ row)) for row in _floats(k)]
+
+
+def _model_matrix(a: Matrix, b: Matrix, k: Matrix, widths: list[Fraction]) -> Matrix:
+    """P_M ≻ 0 with (A − BK)ᵀP_M + P_M(A − BK) ⪯ 0 exactly, from the LMI whose ellipsoid through the box's
+    corner keeps |K_j x| smallest (the model loop's peak), rounded."""
+    closed = _floats(a) - _floats(b) @ _floats(k)
+    p_float = peak_lyapunov(closed, _floats(k), np.array([float(w) for w in widths]))
+    if p_float is not None:  # + μ·P0 (A_clᵀP0 + P0·A_cl = −I) lifts the solver's slightly violated decrease
+        p0 = scipy.linalg.solve_continuous_lyapunov(closed.T, -np.eye(len(closed)))
+        worst = np.linalg.eigvalsh(-(closed.T @ p_float + p_float @ closed))[0]
+        p_float = p_float + (10 * max(0.0, -worst) + 1e-6 * np.abs(p_float).max() / np.abs(p0).max()) * p0
+        for denominator in DENOMINATORS:
+            p = round_matrix(p_float / np.abs(p_float).max(), denominator)
+            if is_psd_exact(p, strict=True) and is_psd_exact(_minus_q(a, b, k, p)):
+                return p
+    raise GenerationFailed("no Lyapunov matrix P_M of A − BK for the model loop's peak was found and proved")
+
+
+def _level(p: Matrix, widths: list[Fraction]) -> float:
+    """Σ|P_ij|·w_i·w_j, the kernel's bound of eᵀPe on the box."""
+    return float(sum(abs(p[i][j]) * wi * wj for i, wi in enumerate(widths) for j, wj in enumerate(widths)))
+
+
+def _rate(c: dict[str, Fraction], lipschitz: Fraction, eps: Fraction) -> Fraction:
+    """σ = (1 − 2Lβε/q)·λ/ε, the kernel's decay rate (≤ 0: ε is not below ε*)."""
+    return (1 - 2 * lipschitz * c["beta"] * eps / c["q"]) * c["lambda"] / eps
+
+
+def _constants(a: Matrix, b: Matrix, k: Matrix, lipschitz: Fraction, eps: Fraction,
+               fraction: float) -> tuple[Matrix, dict[str, Fraction]] | None:
+    """P from the robust Lyapunov LMI at ``fraction`` of A − BK's float decay rate, rounded, with λ, q,
+    p_min, p_max and β proved exactly; ``None`` when the LMI or a rounding fails."""
+    af, bf = _floats(a), _floats(b)
+    closed = af - bf @ _floats(k)
+    rate = -max(np.linalg.eigvals(closed).real)
+    p_float = robust_lyapunov(closed, bf, fraction * rate) if rate > 0 else None
+    if p_float is None:
+        return None
+    for denominator in DENOMINATORS:
+        p = round_matrix(p_float / np.abs(p_float).max(), denominator)
+        minus_q = _minus_q(a, b, k, p)
+        pf = _floats(p)
+        eig = np.linalg.eigvalsh(pf)
+        if eig[0] <= 0 or np.linalg.eigvalsh(_floats(minus_q))[0] <= 0:
+            continue
+        pb = [[sum((p[i][t] * b[t][j] for t in range(len(p))), Fraction(0)) for j in range(len(b[0]))]
+              for i in range(len(p))]
+        pbpb = [[sum((pb[t][i] * pb[t][j] for t in range(len(p))), Fraction(0)) for j in range(len(b[0]))]
+                for i in range(len(b[0]))]
+        try:
+            c = {"lambda": _proved(max_decay_rate(closed, pf) * (1 - 1e-6), False,
+                                   lambda x: x > 0 and is_psd_exact([[mq - 2 * x * pv for mq, pv in
+                                                                      zip(r1, r2, strict=True)]
+                                                                     for r1, r2 in zip(minus_q, p, strict=True)])),
+                 "q": _proved(np.linalg.eigvalsh(_floats(minus_q))[0] * (1 - 1e-6), False,
+                              lambda x: x > 0 and _psd(minus_q, x, 1)),
+                 "p_min": _proved(eig[0] * (1 - 1e-6), False, lambda x: x > 0 and _psd(p, x, 1)),
+                 "p_max": _proved(eig[-1] * (1 + 1e-6), True, lambda x: _psd(p, x, -1)),
+                 "beta": _proved(float(np.linalg.norm(_floats(pb), 2)) * (1 + 1e-6), True,
+                                 lambda x: _psd(pbpb, x ** 2, -1))}
+        except GenerationFailed:
+            continue
+        return p, c
+    return None
+
+
+def generate(system: System, request: CertificateRequest) -> Generated:
+    """The ``model_following`` certificate of the system's outputs (or the option ``outputs``)."""
+    check_request(system, request)
+    law = linearizing_law.generate(system, _linearizing_request(request)).certificate["instantiation"]
+    r = list(law["relative_degree"])
+    designs = {d["name"]: d for d in law["designs"]}
+    k, k_eps = _matrix(designs["lqr"]["gain"]), _matrix(designs["high_gain"]["gain"])
+    eps, delta, lipschitz = (number(system, request, key) for key in ("epsilon", "delta", "lipschitz"))
+    assert eps is not None and delta is not None and lipschitz is not None  # required, or defaults
+    widths = _widths(system, request, r)
+    a, b = (_matrix([[str(x) for x in row] for row in m.tolist()]) for m in chains(r))
+    found = [x for x in (_constants(a, b, k, lipschitz, eps, f) for f in FRACTIONS) if x is not None]
+    if not found:
+        raise GenerationFailed("no Lyapunov matrix P of A − BK with ‖PB‖ bounded was found and proved")
+    p, c = max(found, key=lambda pc: _rate(pc[1], lipschitz, eps))
+    lb = lipschitz * c["beta"]
+    if lb and not 2 * lb * eps < c["q"]:
+        raise GenerationFailed(f"ε = {float(eps):.6g} is not below ε* = q/(2Lβ) = {float(c['q'] / (2 * lb)):.6g}: "
+                               "the theorem gives no bound at this ε")
+    sigma = _rate(c, lipschitz, eps)
+    kappa = _proved(math.sqrt(c["p_max"] / c["p_min"]) * (1 + 1e-9), True,
+                    lambda x: x ** 2 * c["p_min"] >= c["p_max"])
+    scaling = [eps ** (ri - 1 - j) for ri in r for j in range(ri)]
+    w = float(c["beta"] * delta / sigma) / math.sqrt(c["p_min"])
+    scaled = [x / d for x, d in zip(widths, scaling, strict=True)]
+    p_model = _model_matrix(a, b, k, widths)
+    c0, c_eps = math.sqrt(_level(p_model, widths)), math.sqrt(_level(p, scaled))
+    g, g_model = (_gains(k, m) for m in (p, p_model))
+    peaks = {"model_following": [rounded((gm * c0 + gj * w / float(eps)) * (1 + 1e-6), up=True)
+                                 for gm, gj in zip(g_model, g, strict=True)],
+             "high_gain": [rounded(gj * (c_eps + w) / float(eps) * (1 + 1e-6), up=True) for gj in g]}
+    start = [sum((abs(x) * wi for x, wi in zip(row, widths, strict=True)), Fraction(0)) for row in k_eps]
+    bounds = {"eps_star": c["q"] / (2 * lb) if lb else None, "decay_rate": sigma,
+              "ultimate_bound": c["beta"] * delta / (sigma * c["p_min"]), "overshoot": kappa}
+    inst: dict[str, Any] = {
+        "equilibrium": request.at, "relative_degree": r, "gain": designs["lqr"]["gain"],
+        "epsilon": rational_string(eps), "high_gain": designs["high_gain"]["gain"],
+        "perturbation": {"delta": rational_string(delta), "lipschitz": rational_string(lipschitz)},
+        "P": [[rational_string(x) for x in row] for row in p],
+        "P_model": [[rational_string(x) for x in row] for row in p_model], "constants": {key: rational_string(v) for key, v in c.items()},
+        "overshoot": rational_string(kappa),
+        "initial_error": [rational_string(x) for x in widths],
+        "peaks": {key: [rational_string(x) for x in v] for key, v in peaks.items()}}
+    claims = {**{key: None if v is None else rational_string(v) for key, v in bounds.items()},
+              "peak_model_following": inst["peaks"]["model_following"],
+              "peak_high_gain": inst["peaks"]["high_gain"],
+              "peak_high_gain_start": [rational_string(x) for x in start]}
+    cert = {"id": certificate_id(request), "kind": "model_following", "name": request.name,
+            "theorem": {"name": MODEL_FOLLOWING, "citation": CITATION}, "instantiation": inst,
+            "claims": claims,
+            "obligations": [{"name": o, "method": "rigorous" if o == "peaking" else "exact", "hint": {}}
+                            for o in model_following.ORDER]}
+    closed = _floats(a) - _floats(b) @ _floats(k)
+    evidence = {"closed_loop_eigenvalues": sorted(float(z.real) for z in np.linalg.eigvals(closed))}
+    return Generated(cert, evidence)

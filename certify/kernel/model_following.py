@@ -1,0 +1,295 @@
+"""Model-following control certificates (docs/formats.md, ``model_following``): the time-scaled high gain
+of the process loop against a bounded perturbation, and the peaking bounds.
+
+Setting (seed 002 §3.2): m chains of integrators of lengths r_1, …, r_m (N = Σ r_i), ξ̇ = Aξ + B(v + Δ) with
+(A, B) their Brunovsky form, built by the kernel; a nominal gain K, and for ε in (0, 1] the scaling
+D = diag(ε^(r_i−1), …, ε, 1) per chain and the process loop's gain K_ε. The perturbation is a hypothesis:
+‖Δ(t)‖ ≤ δ + L·‖e(t)‖ along the error e the loop acts on. Obligations (exact unless said):
+
+- ``scaling``: ε·D⁻¹(A − B·K_ε)·D = A − B·K, so ζ = D⁻¹e obeys ζ̇ = (A − BK)ζ/ε + BΔ (D⁻¹B = B).
+- ``P_bounds``: 0 < p_min, p_min·I ⪯ P ⪯ p_max·I (LDLᵀ).
+- ``decrease``: λ > 0, q > 0, and Q = −((A − BK)ᵀP + P(A − BK)) has Q ⪰ 2λ·P and Q ⪰ q·I; the model's
+  P_M ≻ 0 has (A − BK)ᵀP_M + P_M(A − BK) ⪯ 0.
+- ``coupling``: β ≥ 0 and BᵀP²B ⪯ β²·I, i.e. ‖PB‖ ≤ β.
+- ``eps_star``: ε ≤ 1 and ε < ε* = q/(2Lβ) (ε* = 1 when Lβ = 0), exactly.
+- ``bounds``: σ = (1 − 2Lβε/q)·λ/ε, r = β·δ/(σ·p_min), and κ ≥ 0 with κ²·p_min ≥ p_max.
+- ``peaking`` (balls): for the initial error box |e_i(0)| ≤ w_i, c(P, w) = Σ|P_ij|·w_i·w_j ≥ max eᵀPe on
+  it, g_j(P) = K_j·P⁻¹·K_jᵀ, W = β·δ/(σ·√p_min): M_j ≥ √(c(P_M, w)·g_j(P_M)) + √g_j(P)·W/ε and
+  H_j ≥ √g_j(P)·(√c(P, D⁻¹w) + W)/ε; and, exactly, h_j = Σ_i |K_ε,ji|·w_i.
+
+Conclusion. With V = ζᵀPζ, θ = 1 − 2Lβε/q and Q ⪰ 2θλ·P + (1 − θ)q·I: V̇ ≤ −(2θλ/ε)·V + 2β‖ζ‖·δ, as
+‖Δ‖ ≤ δ + L‖ζ‖ (‖e‖ ≤ ‖ζ‖ when ε ≤ 1); so w = √V has ẇ ≤ −σ·w + β·δ/√p_min, w(t) ≤ e^(−σt)·w(0) +
+W·(1 − e^(−σt)) (comparison lemma), and ‖e(t)‖ ≤ κ·e^(−σt)·‖D⁻¹e(0)‖ + r for all t ≥ 0: exponentially
+stable when δ = 0, else ultimately bounded by r, and ‖e(t)‖ ≤ r for all t when e(0) = 0. The same P, λ, q,
+β hold for every ε' in (0, 1] below ε*, so K_ε' = K·D_ε'⁻¹/ε' gives the same conclusions (σ, r for ε').
+Model following (the simpler design: v = −Kξ̃* − K_ε·ξ̃ with the model ξ* started at
+the plant's state, so ξ̃ = ξ − ξ* starts at 0, and the model's error ξ̃* = ξ* − ξ_d obeys ξ̃̇* = (A − BK)ξ̃*
+from e(0), so ξ̃*ᵀP_Mξ̃* never grows): |v_j(t)| ≤ M_j for all t ≥ 0, by |K_j x| ≤ √(xᵀPx·g_j(P)) and
+K_ε·ξ̃ = K·ζ/ε. High gain (v =
+−K_ε(ξ − ξ_d)): |v_j(t)| ≤ H_j for all t ≥ 0, and |v_j(0)| = h_j at a vertex of the box; where h_j > M_j,
+the high gain peaks above every value the model-following input takes.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from functools import cached_property
+
+from flint import arb, fmpq, fmpq_mat
+
+from certify.kernel import obligations as ob
+from certify.kernel import schema as sc
+from certify.kernel.controlaffine import MAX_OUTPUTS, orders
+from certify.kernel.covers import at_most, definite
+from certify.kernel.errors import FormatError
+from certify.kernel.linalg import chains, charge_elimination, charge_product, scaled_identity
+from certify.kernel.obligations import reject
+from certify.kernel.schema import System, join
+from certify.kernel.statements import MODEL_FOLLOWING, equilibrium, fill, number
+from certify.kernel.verdict import CertificateVerdict
+
+KEYS = ("equilibrium", "relative_degree", "gain", "epsilon", "high_gain", "perturbation", "P", "P_model",
+        "constants", "overshoot", "initial_error", "peaks")
+CONSTANTS = ("lambda", "q", "p_min", "p_max", "beta")
+PEAKS = ("model_following", "high_gain")
+BOUNDS = ("eps_star", "decay_rate", "ultimate_bound", "overshoot")
+CLAIMS = (*BOUNDS, "peak_model_following", "peak_high_gain", "peak_high_gain_start")
+ORDER = ("scaling", "P_bounds", "decrease", "coupling", "eps_star", "bounds", "peaking")
+
+
+@dataclass(frozen=True)
+class Instance:
+    """What a ``model_following`` certificate says (the module docstring names each part)."""
+
+    eq: dict[str, str]  # {at} and {eq}: the set point's words
+    r: list[int]
+    gain: fmpq_mat
+    epsilon: fmpq
+    high_gain: fmpq_mat
+    delta: fmpq
+    lipschitz: fmpq
+    p: fmpq_mat
+    p_model: fmpq_mat
+    constants: dict[str, fmpq]
+    overshoot: fmpq
+    widths: list[fmpq]
+    peaks: dict[str, list[fmpq]]
+
+    @cached_property
+    def brunovsky(self) -> tuple[fmpq_mat, fmpq_mat]:
+        return chains(self.r)
+
+    @cached_property
+    def scaling(self) -> list[fmpq]:
+        """The diagonal of D."""
+        return [self.epsilon ** (ri - 1 - k) for ri in self.r for k in range(ri)]
+
+    @cached_property
+    def eps_star(self) -> fmpq | None:
+        """q/(2Lβ); none when Lβ = 0."""
+        c = self.constants
+        lb = self.lipschitz * c["beta"]
+        return None if lb == 0 else c["q"] / (2 * lb)
+
+    @cached_property
+    def decay_rate(self) -> fmpq:
+        c = self.constants
+        return (1 - 2 * self.lipschitz * c["beta"] * self.epsilon / c["q"]) * c["lambda"] / self.epsilon
+
+    @cached_property
+    def ultimate_bound(self) -> fmpq:
+        c = self.constants
+        return c["beta"] * self.delta / (self.decay_rate * c["p_min"])
+
+    @cached_property
+    def start(self) -> list[fmpq]:
+        """h_j = Σ_i |K_ε,ji|·w_i: the high-gain input at t = 0 from the worst vertex of the box."""
+        k = self.high_gain.table()
+        return [sum((abs(x) * w for x, w in zip(row, self.widths, strict=True)), fmpq(0)) for row in k]
+
+
+
+def _level(p: fmpq_mat, widths: list[fmpq]) -> arb:
+    """√(Σ|P_ij|·w_i·w_j), at least √(eᵀPe) for every |e_i| ≤ w_i."""
+    t = p.table()
+    return arb(sum((abs(t[i][j]) * wi * wj for i, wi in enumerate(widths) for j, wj in enumerate(widths)),
+                   fmpq(0))).sqrt()
+
+
+def _gains(k: fmpq_mat, p: fmpq_mat) -> list[arb]:
+    """√(K_j·P⁻¹·K_jᵀ) for each row K_j: the largest |K_j x| on {xᵀPx ≤ 1}."""
+    charge_elimination(p)
+    if p.det() == 0:
+        raise reject("P or P_M is singular")
+    inv = p.inv()
+    return [arb(sum((row[i] * inv[i, t] * row[t] for i in range(len(row)) for t in range(len(row))),
+                    fmpq(0))).sqrt() for row in k.table()]
+
+
+def _scaling(st: Instance) -> tuple[str, str]:
+    a, b = st.brunovsky
+    n = a.nrows()
+    d, d_inv = fmpq_mat(n, n), fmpq_mat(n, n)
+    for i, x in enumerate(st.scaling):
+        d[i, i], d_inv[i, i] = x, 1 / x
+    charge_product(st.high_gain, d)
+    residual = st.epsilon * d_inv * (a - b * st.high_gain) * d - (a - b * st.gain)
+    for i in range(n):
+        for j in range(n):
+            if residual[i, j] != 0:
+                raise reject(f"entry [{i}][{j}] of ε·D⁻¹(A − B·K_ε)·D − (A − B·K) is "
+                             f"{number(residual[i, j])}, not 0: K_ε is not the time-scaled K·D⁻¹/ε")
+    return "exact", (f"ε·D⁻¹(A − B·K_ε)·D = A − B·K exactly, D = diag(ε^(r_i−1), …, 1) per chain, "
+                     f"ε = {number(st.epsilon)}")
+
+
+def _semidefinite(m: fmpq_mat, what: str) -> None:
+    definite(m, f"{what} is not positive semidefinite", semidefinite=True, after=" < 0")
+
+
+def _p_bounds(st: Instance) -> tuple[str, str]:
+    c, n = st.constants, st.p.nrows()
+    if not c["p_min"] > 0:
+        raise reject(f"p_min = {number(c['p_min'])} is not > 0")
+    _semidefinite(st.p - scaled_identity(n, c["p_min"]), "P − p_min·I")
+    _semidefinite(scaled_identity(n, c["p_max"]) - st.p, "p_max·I − P")
+    return "exact", f"p_min·I ⪯ P ⪯ p_max·I with p_min = {number(c['p_min'])}, p_max = {number(c['p_max'])}"
+
+
+def _decrease(st: Instance) -> tuple[str, str]:
+    a, b = st.brunovsky
+    closed, lam, q = a - b * st.gain, st.constants["lambda"], st.constants["q"]
+    if not (lam > 0 and q > 0):
+        raise reject(f"λ = {number(lam)} and q = {number(q)} are not both > 0")
+    charge_product(st.p, closed)
+    minus_q = -(closed.transpose() * st.p + st.p * closed)
+    _semidefinite(minus_q - 2 * lam * st.p, "Q − 2λ·P, Q = −((A − BK)ᵀP + P(A − BK)),")
+    _semidefinite(minus_q - scaled_identity(closed.nrows(), q), "Q − q·I")
+    definite(st.p_model, "P_M is not positive definite", after=" ≤ 0")
+    charge_product(st.p_model, closed)
+    _semidefinite(-(closed.transpose() * st.p_model + st.p_model * closed), "−((A − BK)ᵀP_M + P_M(A − BK))")
+    return "exact", (f"(A − BK)ᵀP + P(A − BK) ⪯ −2λ·P and ⪯ −q·I with λ = {number(lam)}, q = {number(q)}; "
+                     "(A − BK)ᵀP_M + P_M(A − BK) ⪯ 0 with P_M ≻ 0")
+
+
+def _coupling(st: Instance) -> tuple[str, str]:
+    _, b = st.brunovsky
+    beta = st.constants["beta"]
+    if not beta >= 0:
+        raise reject(f"β = {number(beta)} is not ≥ 0")
+    charge_product(st.p, b)
+    pb = st.p * b
+    _semidefinite(scaled_identity(b.ncols(), beta ** 2) - pb.transpose() * pb, "β²·I − BᵀP²B")
+    return "exact", f"‖PB‖ ≤ β = {number(beta)}"
+
+
+def _eps_star(st: Instance) -> tuple[str, str]:
+    eps, star = st.epsilon, st.eps_star
+    if not 0 < eps <= 1:
+        raise reject(f"ε = {number(eps)} is not in (0, 1]")
+    if star is None:
+        return "exact", f"ε = {number(eps)} ≤ 1, and Lβ = 0: no bound on ε"
+    if not eps < star:
+        raise reject(f"ε = {number(eps)} is not below ε* = q/(2Lβ) = {number(star)}")
+    return "exact", f"ε = {number(eps)} ≤ 1 and < ε* = q/(2Lβ) = {number(star)}"
+
+
+def _bounds(st: Instance) -> tuple[str, str]:
+    c, kappa = st.constants, st.overshoot
+    if not (kappa >= 0 and kappa ** 2 * c["p_min"] >= c["p_max"]):
+        raise reject(f"the overshoot κ = {number(kappa)} is not ≥ √(p_max/p_min)")
+    return "exact", (f"σ = (1 − 2Lβε/q)·λ/ε = {number(st.decay_rate)}, r = β·δ/(σ·p_min) = "
+                     f"{number(st.ultimate_bound)}, κ = {number(kappa)} ≥ √(p_max/p_min)")
+
+
+def _peaking(st: Instance) -> tuple[str, str]:
+    eps = arb(st.epsilon)
+    w = arb(st.constants["beta"] * st.delta / st.decay_rate) / arb(st.constants["p_min"]).sqrt()
+    model = _level(st.p_model, st.widths)
+    scaled = _level(st.p, [x / d for x, d in zip(st.widths, st.scaling, strict=True)])
+    for j, (g_model, g) in enumerate(zip(_gains(st.gain, st.p_model), _gains(st.gain, st.p), strict=True)):
+        at_most(g_model * model + g * w / eps, st.peaks["model_following"][j],
+                f"M_{j + 1} ≥ √(c(P_M, w)·g(P_M)) + √g(P)·W/ε")
+        at_most(g * (scaled + w) / eps, st.peaks["high_gain"][j], f"H_{j + 1} ≥ √g(P)·(√c(P, D⁻¹w) + W)/ε")
+    shown = {key: ", ".join(number(x) for x in v) for key, v in st.peaks.items()}
+    starts = ", ".join(number(x) for x in st.start)
+    return "rigorous", (f"|v_j| ≤ ({shown['model_following']}) under model following and ≤ "
+                        f"({shown['high_gain']}) under high gain; h = ({starts})")
+
+
+_CHECKS = {"scaling": _scaling, "P_bounds": _p_bounds, "decrease": _decrease, "coupling": _coupling,
+           "eps_star": _eps_star, "bounds": _bounds, "peaking": _peaking}
+
+
+def _list(x: object, path: str) -> list[fmpq]:
+    return [sc.rational(v, join(path, i)) for i, v in enumerate(sc.array(x, path, MAX_OUTPUTS))]
+
+
+def _shown(v: object) -> str:
+    if isinstance(v, list):
+        return "[" + ", ".join(number(x) for x in v) + "]"
+    if v is None:
+        return "null"
+    assert isinstance(v, fmpq)
+    return number(v)
+
+
+_CLAIMS = ob.Claims(
+    lambda st: {"eps_star": st.eps_star, "decay_rate": st.decay_rate, "ultimate_bound": st.ultimate_bound,
+                "overshoot": st.overshoot, "peak_model_following": st.peaks["model_following"],
+                "peak_high_gain": st.peaks["high_gain"], "peak_high_gain_start": st.start},
+    {"eps_star": lambda x, path: None if x is None else sc.rational(x, path),
+     **dict.fromkeys(BOUNDS[1:], sc.rational), "peak_model_following": _list, "peak_high_gain": _list,
+     "peak_high_gain_start": _list},
+    "the claims are ε*, σ, r and h as the kernel computed them, and the overshoot and the peaks it checked",
+    show=_shown)
+
+
+def _statement(st: Instance) -> tuple[str, str]:
+    starts, mfc = st.start, st.peaks["model_following"]
+    peaking = [str(j + 1) for j in range(len(starts)) if starts[j] > mfc[j]]
+    listed = {key: ", ".join(number(x) for x in v) for key, v in
+              {"box": st.widths, "mfc": mfc, "hg": st.peaks["high_gain"], "start": starts}.items()}
+    values: dict[str, str | tuple[str, str]] = {
+        **st.eq, **listed, "r": ", ".join(map(str, st.r)), "eps": number(st.epsilon),
+        "delta": number(st.delta), "L": number(st.lipschitz), "sigma": number(st.decay_rate),
+        "bound": number(st.ultimate_bound), "kappa": number(st.overshoot),
+        "eps_star": "every ε in (0, 1]" if st.eps_star is None or st.eps_star > 1 else
+        f"every ε in (0, {number(st.eps_star)})",
+        "peaking": (f"high-gain input(s) {', '.join(peaking)} exceed at t = 0 every value the "
+                    "model-following input takes" if peaking else
+                    "no high-gain input is proved to exceed the model-following bound")}
+    return fill("model_following", MODEL_FOLLOWING, values)
+
+
+def instantiate(cert: Mapping[str, object], system: System, path: str) -> Instance:
+    ip = join(path, "instantiation")
+    inst = sc.fields(cert["instantiation"], ip, KEYS)
+    eq = sc.string(inst["equilibrium"], join(ip, "equilibrium"))
+    if eq not in system.equilibria:
+        raise FormatError(f"{join(ip, 'equilibrium')}: the system declares no equilibrium '{eq}'")
+    r = orders(inst["relative_degree"], join(ip, "relative_degree"))
+    m, n = len(r), sum(r)
+    pp = join(ip, "perturbation")
+    pert = sc.rational_fields(inst["perturbation"], pp, ("delta", "lipschitz"))
+    wp = join(ip, "initial_error")
+    widths = [sc.rational(v, join(wp, i)) for i, v in enumerate(sc.array(inst["initial_error"], wp, n, n))]
+    if min(widths + list(pert.values())) < 0:
+        raise FormatError(f"{ip}: δ, L and the initial error's half-widths must be ≥ 0")
+    kp = join(ip, "peaks")
+    peaks = {key: [sc.rational(v, join(join(kp, key), j))
+                   for j, v in enumerate(sc.array(x, join(kp, key), m, m))]
+             for key, x in sc.fields(inst["peaks"], kp, PEAKS).items()}
+    p, p_model = (sc.symmetric(inst[key], join(ip, key), n) for key in ("P", "P_model"))
+    gain, high_gain = (sc.rationals(inst[key], join(ip, key), m, n) for key in ("gain", "high_gain"))
+    constants = sc.rational_fields(inst["constants"], join(ip, "constants"), CONSTANTS)
+    return Instance(equilibrium(system, eq), r, gain, sc.rational(inst["epsilon"], join(ip, "epsilon")),
+                    high_gain, pert["delta"], pert["lipschitz"], p, p_model, constants,
+                    sc.rational(inst["overshoot"], join(ip, "overshoot")), widths, peaks)
+
+
+def check(cert: Mapping[str, object], system: System, path: str) -> CertificateVerdict:
+    """Check one ``model_following`` certificate found at JSON ``path``."""
+    return ob.check_kind(cert, path, (KEYS, CLAIMS, ORDER), lambda *_: instantiate(cert, system, path),
+                         _CHECKS, _CLAIMS, _statement)
