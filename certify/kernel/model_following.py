@@ -94,12 +94,19 @@ class Instance:
 
     @cached_property
     def decay_rate(self) -> fmpq:
+        """σ = (1 − 2Lβε/q)·λ/ε, rejected unless q > 0 and σ > 0."""
         c = self.constants
-        return (1 - 2 * self.lipschitz * c["beta"] * self.epsilon / c["q"]) * c["lambda"] / self.epsilon
+        sigma = (1 - 2 * self.lipschitz * c["beta"] * self.epsilon / c["q"]) * c["lambda"] / self.epsilon \
+            if c["q"] > 0 else fmpq(0)
+        if not sigma > 0:
+            raise reject(f"σ = (1 − 2Lβε/q)·λ/ε is not > 0 (q = {number(c['q'])}, λ = {number(c['lambda'])})")
+        return sigma
 
     @cached_property
     def ultimate_bound(self) -> fmpq:
         c = self.constants
+        if not c["p_min"] > 0:
+            raise reject(f"p_min = {number(c['p_min'])} is not > 0")
         return c["beta"] * self.delta / (self.decay_rate * c["p_min"])
 
     @cached_property
@@ -186,13 +193,11 @@ def _coupling(st: Instance) -> tuple[str, str]:
 
 def _eps_star(st: Instance) -> tuple[str, str]:
     eps, star = st.epsilon, st.eps_star
-    if not 0 < eps <= 1:
-        raise reject(f"ε = {number(eps)} is not in (0, 1]")
     if star is None:
         return "exact", f"ε = {number(eps)} ≤ 1, and Lβ = 0: no bound on ε"
     if not eps < star:
         raise reject(f"ε = {number(eps)} is not below ε* = q/(2Lβ) = {number(star)}")
-    return "exact", f"ε = {number(eps)} ≤ 1 and < ε* = q/(2Lβ) = {number(star)}"
+    return "exact", f"ε = {number(eps)} < ε* = q/(2Lβ) = {number(star)}"
 
 
 def _bounds(st: Instance) -> tuple[str, str]:
@@ -282,9 +287,12 @@ def instantiate(cert: Mapping[str, object], system: System, path: str) -> Instan
                    for j, v in enumerate(sc.array(x, join(kp, key), m, m))]
              for key, x in sc.fields(inst["peaks"], kp, PEAKS).items()}
     p, p_model = (sc.symmetric(inst[key], join(ip, key), n) for key in ("P", "P_model"))
+    eps = sc.rational(inst["epsilon"], join(ip, "epsilon"))
+    if not 0 < eps <= 1:
+        raise FormatError(f"{join(ip, 'epsilon')}: ε = {eps} is not in (0, 1]")
     gain, high_gain = (sc.rationals(inst[key], join(ip, key), m, n) for key in ("gain", "high_gain"))
     constants = sc.rational_fields(inst["constants"], join(ip, "constants"), CONSTANTS)
-    return Instance(equilibrium(system, eq), r, gain, sc.rational(inst["epsilon"], join(ip, "epsilon")),
+    return Instance(equilibrium(system, eq), r, gain, eps,
                     high_gain, pert["delta"], pert["lipschitz"], p, p_model, constants,
                     sc.rational(inst["overshoot"], join(ip, "overshoot")), widths, peaks)
 
