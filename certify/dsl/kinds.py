@@ -119,8 +119,8 @@ KINDS: dict[str, Kind] = {
          "Q": Option(Number(Fraction(1, 10**6), _HUGE, "the LQR weights", entries=True, symbol="q")),
          "R": Option(Number(Fraction(1, 10**6), _HUGE, "the LQR input weight"), default=Fraction(1)),
          "epsilon": Option(Number(Fraction(0), Fraction(1), "the time scaling ε of the process loop's gain "
-                                  "K·diag(ε^−r, …, ε^−1)", low_open=True, symbol="ε", floor=Fraction(1, 1000)),
-                           required=True),
+                                  "K·diag(ε^−r, …, ε^−1)", low_open=True, symbol="ε",
+                                  floor=Fraction(1, 1000)), required=True),
          "delta": Option(Number(Fraction(0), _HUGE, "δ in ‖Δ‖ ≤ δ + L·‖e‖", symbol="δ"), default=Fraction(0)),
          "lipschitz": Option(Number(Fraction(0), _HUGE, "L in ‖Δ‖ ≤ δ + L·‖e‖", symbol="L"),
                              default=Fraction(0)),
@@ -247,9 +247,9 @@ TRUSTED: dict[str, tuple[str, str]] = {
         "perturbation with ‖Δ‖ ≤ δ + L·‖e‖ (a hypothesis: the linearizing_law certificate proves the chains "
         "for the nominal model; δ and L are declared), Lyapunov's direct method, the comparison lemma and "
         "Cauchy–Schwarz, as cited.",
-        "the scaling identity ε·D⁻¹(A − BK_ε)D = A − BK, p_min·I ⪯ P ⪯ p_max·I, (A − BK)ᵀP + P(A − BK) ⪯ −q·I "
-        "and ‖PB‖ ≤ β by exact LDLᵀ, ε < ε* = q/(2Lβ), the decay rate, the ultimate bound and κ exactly, "
-        "and the peaking bounds with ball arithmetic."),
+        "the scaling identity ε·D⁻¹(A − BK_ε)D = A − BK, p_min·I ⪯ P ⪯ p_max·I, (A − BK)ᵀP + P(A − BK) ⪯ "
+        "−q·I and ‖PB‖ ≤ β by exact LDLᵀ, ε < ε* = q/(2Lβ), the decay rate, the ultimate bound and κ "
+        "exactly, and the peaking bounds with ball arithmetic."),
     "delay_margin": (
         "the crossing theorem for retarded delay equations (stable at T = 0, roots reach Re s ≥ 0 only "
         "through the imaginary axis, where |p(jω)| = |q(jω)|), as cited.",

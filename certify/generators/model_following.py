@@ -3,16 +3,19 @@ bounded perturbation, and the peaking bounds of model following against high gai
 
 The chains, the LQR gain K and the time-scaled gain K_ε = K·D⁻¹/ε come from the linearizing law of the same
 outputs (``certify.generators.linearizing_law``, with the request's ``extend``, ``Q``, ``R`` and
-``high_gain = epsilon``), and so do P and λ: the LQR design's, with (A − BK)ᵀP + P(A − BK) ⪯ −2λP. p_min,
-p_max, b, ε*, σ, r and κ are the float values rounded to 6 digits, outwards, until the kernel's exact test
-holds; the peaking bounds M_j and H_j are rounded up from floats (the kernel checks them with balls).
+``high_gain = epsilon``). P is the robust Lyapunov LMI's (``certify.solvers.lmi.robust_lyapunov``: the
+largest q/(2‖PB‖) at a fraction of A − BK's decay rate, the fraction of :data:`FRACTIONS` with the largest
+σ), rounded; λ, q, p_min, p_max, β and κ are the float values rounded to 6 digits, outwards, until the
+kernel's exact test holds, and ε*, σ and r follow from them exactly. P_M is the peak LMI's
+(``peak_lyapunov``), rounded; the peaking bounds M_j and H_j are rounded up from floats (the kernel checks
+them with balls).
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from fractions import Fraction
 from typing import Any
 
@@ -60,11 +63,29 @@ def check_request(system: System, request: CertificateRequest) -> None:
 
 
 def _matrix(rows: list[list[str]]) -> Matrix:
+    """A certificate's matrix of rational strings as Fractions."""
     return [[Fraction(x) for x in row] for row in rows]
 
 
+def _strings(m: Matrix) -> list[list[str]]:
+    """A matrix of Fractions as the certificate's rational strings."""
+    return [[rational_string(x) for x in row] for row in m]
+
+
 def _floats(m: Matrix) -> np.ndarray:
+    """A matrix of Fractions in floats."""
     return np.array([[float(x) for x in row] for row in m])
+
+
+def _product(x: Matrix, y: Matrix) -> Matrix:
+    """x·y, exactly."""
+    return [[sum((x[i][t] * y[t][j] for t in range(len(y))), Fraction(0)) for j in range(len(y[0]))]
+            for i in range(len(x))]
+
+
+def _transpose(x: Matrix) -> Matrix:
+    """xᵀ."""
+    return [list(col) for col in zip(*x, strict=True)]
 
 
 def _proved(x: float, up: bool, holds: Callable[[Fraction], bool]) -> Fraction:
@@ -78,10 +99,10 @@ def _proved(x: float, up: bool, holds: Callable[[Fraction], bool]) -> Fraction:
     raise GenerationFailed(f"no rational near {x:.6g} passes the kernel's exact test")
 
 
-def _psd(m: Matrix, k: Fraction, sign: int) -> bool:
-    """sign·(m − k·I) ⪰ 0, exactly."""
-    return is_psd_exact([[sign * (x - (k if i == j else 0)) for j, x in enumerate(row)]
-                         for i, row in enumerate(m)])
+def _psd(m: Matrix, k: Fraction, sign: int, by: Matrix | None = None) -> bool:
+    """sign·(m − k·I) ⪰ 0 exactly, or sign·(m − k·``by``) ⪰ 0."""
+    return is_psd_exact([[sign * (x - k * (by[i][j] if by is not None else int(i == j))) for j, x in
+                          enumerate(row)] for i, row in enumerate(m)])
 
 
 def _widths(system: System, request: CertificateRequest, r: list[int]) -> list[Fraction]:
@@ -92,16 +113,19 @@ def _widths(system: System, request: CertificateRequest, r: list[int]) -> list[F
         return w
     if all(len(w) == ri for ri in r):
         return [x for _ in r for x in w]
-    raise GenerationFailed(f"initial_error has {len(w)} half-widths: it needs {sum(r)}, or one per derivative "
-                           f"of each chain (the relative degrees are {r})")
+    raise GenerationFailed(f"initial_error has {len(w)} half-widths: it needs {sum(r)}, or one per "
+                           f"derivative of each chain (the relative degrees are {r})")
+
+
+def _closed(a: Matrix, b: Matrix, k: Matrix) -> Matrix:
+    """A − BK, exactly."""
+    bk = _product(b, k)
+    return [[x - y for x, y in zip(ra, rb, strict=True)] for ra, rb in zip(a, bk, strict=True)]
 
 
 def _minus_q(a: Matrix, b: Matrix, k: Matrix, p: Matrix) -> Matrix:
     """−((A − BK)ᵀP + P(A − BK)), exactly."""
-    closed = [[a[i][j] - sum((b[i][t] * k[t][j] for t in range(len(k))), Fraction(0)) for j in range(len(a))]
-              for i in range(len(a))]
-    m = [[sum((closed[t][i] * p[t][j] for t in range(len(p))), Fraction(0)) for j in range(len(p))]
-         for i in range(len(p))]  # (A − BK)ᵀP, so that the sum is m + mᵀ
+    m = _product(_transpose(_closed(a, b, k)), p)  # (A − BK)ᵀP, so that the sum is m + mᵀ
     return [[-(m[i][j] + m[j][i]) for j in range(len(p))] for i in range(len(p))]
 
 
@@ -109,6 +133,12 @@ def _gains(k: Matrix, p: Matrix) -> list[float]:
     """√(K_j·P⁻¹·K_jᵀ) in floats."""
     inv = np.linalg.inv(_floats(p))
     return [math.sqrt(float(row @ inv @ row)) for row in _floats(k)]
+
+
+def _normalised(p_float: np.ndarray) -> Iterator[Matrix]:
+    """P scaled to entries ≤ 1 and rounded, on the denominators of :data:`DENOMINATORS` in turn."""
+    for denominator in DENOMINATORS:
+        yield round_matrix(p_float / np.abs(p_float).max(), denominator)
 
 
 def _model_matrix(a: Matrix, b: Matrix, k: Matrix, widths: list[Fraction]) -> Matrix:
@@ -120,8 +150,7 @@ def _model_matrix(a: Matrix, b: Matrix, k: Matrix, widths: list[Fraction]) -> Ma
         p0 = scipy.linalg.solve_continuous_lyapunov(closed.T, -np.eye(len(closed)))
         worst = np.linalg.eigvalsh(-(closed.T @ p_float + p_float @ closed))[0]
         p_float = p_float + (10 * max(0.0, -worst) + 1e-6 * np.abs(p_float).max() / np.abs(p0).max()) * p0
-        for denominator in DENOMINATORS:
-            p = round_matrix(p_float / np.abs(p_float).max(), denominator)
+        for p in _normalised(p_float):
             if is_psd_exact(p, strict=True) and is_psd_exact(_minus_q(a, b, k, p)):
                 return p
     raise GenerationFailed("no Lyapunov matrix P_M of A − BK for the model loop's peak was found and proved")
@@ -137,42 +166,82 @@ def _rate(c: dict[str, Fraction], lipschitz: Fraction, eps: Fraction) -> Fractio
     return (1 - 2 * lipschitz * c["beta"] * eps / c["q"]) * c["lambda"] / eps
 
 
-def _constants(a: Matrix, b: Matrix, k: Matrix, lipschitz: Fraction, eps: Fraction,
-               fraction: float) -> tuple[Matrix, dict[str, Fraction]] | None:
+def _proved_constants(closed: np.ndarray, b: Matrix, p: Matrix,
+                      minus_q: Matrix) -> dict[str, Fraction] | None:
+    """λ, q, p_min, p_max and β of the rounded P (and Q = ``minus_q``) from their float values, each
+    proved exactly as the kernel will; ``None`` when P or Q is not definite in floats or a proof fails."""
+    pf = _floats(p)
+    eig, q_low = np.linalg.eigvalsh(pf), np.linalg.eigvalsh(_floats(minus_q))[0]
+    if eig[0] <= 0 or q_low <= 0:
+        return None
+    pb = _product(p, b)
+    pbpb = _product(_transpose(pb), pb)  # BᵀP²B
+    low, high = 1 - 1e-6, 1 + 1e-6
+    try:
+        return {"lambda": _proved(max_decay_rate(closed, pf) * low, False,
+                                  lambda x: x > 0 and _psd(minus_q, 2 * x, 1, by=p)),
+                "q": _proved(q_low * low, False, lambda x: x > 0 and _psd(minus_q, x, 1)),
+                "p_min": _proved(eig[0] * low, False, lambda x: x > 0 and _psd(p, x, 1)),
+                "p_max": _proved(eig[-1] * high, True, lambda x: _psd(p, x, -1)),
+                "beta": _proved(float(np.linalg.norm(_floats(pb), 2)) * high, True,
+                                lambda x: _psd(pbpb, x ** 2, -1))}
+    except GenerationFailed:
+        return None
+
+
+def _constants(a: Matrix, b: Matrix, k: Matrix, fraction: float) -> tuple[Matrix, dict[str, Fraction]] | None:
     """P from the robust Lyapunov LMI at ``fraction`` of A − BK's float decay rate, rounded, with λ, q,
     p_min, p_max and β proved exactly; ``None`` when the LMI or a rounding fails."""
-    af, bf = _floats(a), _floats(b)
-    closed = af - bf @ _floats(k)
+    closed = _floats(a) - _floats(b) @ _floats(k)
     rate = -max(np.linalg.eigvals(closed).real)
-    p_float = robust_lyapunov(closed, bf, fraction * rate) if rate > 0 else None
+    p_float = robust_lyapunov(closed, _floats(b), fraction * rate) if rate > 0 else None
     if p_float is None:
         return None
-    for denominator in DENOMINATORS:
-        p = round_matrix(p_float / np.abs(p_float).max(), denominator)
-        minus_q = _minus_q(a, b, k, p)
-        pf = _floats(p)
-        eig = np.linalg.eigvalsh(pf)
-        if eig[0] <= 0 or np.linalg.eigvalsh(_floats(minus_q))[0] <= 0:
-            continue
-        pb = [[sum((p[i][t] * b[t][j] for t in range(len(p))), Fraction(0)) for j in range(len(b[0]))]
-              for i in range(len(p))]
-        pbpb = [[sum((pb[t][i] * pb[t][j] for t in range(len(p))), Fraction(0)) for j in range(len(b[0]))]
-                for i in range(len(b[0]))]
-        try:
-            c = {"lambda": _proved(max_decay_rate(closed, pf) * (1 - 1e-6), False,
-                                   lambda x: x > 0 and is_psd_exact([[mq - 2 * x * pv for mq, pv in
-                                                                      zip(r1, r2, strict=True)]
-                                                                     for r1, r2 in zip(minus_q, p, strict=True)])),
-                 "q": _proved(np.linalg.eigvalsh(_floats(minus_q))[0] * (1 - 1e-6), False,
-                              lambda x: x > 0 and _psd(minus_q, x, 1)),
-                 "p_min": _proved(eig[0] * (1 - 1e-6), False, lambda x: x > 0 and _psd(p, x, 1)),
-                 "p_max": _proved(eig[-1] * (1 + 1e-6), True, lambda x: _psd(p, x, -1)),
-                 "beta": _proved(float(np.linalg.norm(_floats(pb), 2)) * (1 + 1e-6), True,
-                                 lambda x: _psd(pbpb, x ** 2, -1))}
-        except GenerationFailed:
-            continue
-        return p, c
+    for p in _normalised(p_float):
+        c = _proved_constants(closed, b, p, _minus_q(a, b, k, p))
+        if c is not None:
+            return p, c
     return None
+
+
+def _best_constants(a: Matrix, b: Matrix, k: Matrix, lipschitz: Fraction,
+                    eps: Fraction) -> tuple[Matrix, dict[str, Fraction]]:
+    """The P and constants of :data:`FRACTIONS` with the largest σ at ``eps``, which must be below ε*."""
+    found = [x for x in (_constants(a, b, k, f) for f in FRACTIONS) if x is not None]
+    if not found:
+        raise GenerationFailed("no Lyapunov matrix P of A − BK with ‖PB‖ bounded was found and proved")
+    p, c = max(found, key=lambda pc: _rate(pc[1], lipschitz, eps))
+    lb = lipschitz * c["beta"]
+    if lb and not 2 * lb * eps < c["q"]:
+        raise GenerationFailed(f"ε = {float(eps):.6g} is not below ε* = q/(2Lβ) = "
+                               f"{float(c['q'] / (2 * lb)):.6g}: the theorem gives no bound at this ε")
+    return p, c
+
+
+def _bounds(c: dict[str, Fraction], delta: Fraction, lipschitz: Fraction,
+            eps: Fraction) -> dict[str, str | None]:
+    """The claims ε*, σ, r and κ as the kernel computes them (κ: the 6-digit rational ≥ √(p_max/p_min))."""
+    lb = lipschitz * c["beta"]
+    sigma = _rate(c, lipschitz, eps)
+    kappa = _proved(math.sqrt(c["p_max"] / c["p_min"]) * (1 + 1e-9), True,
+                    lambda x: x ** 2 * c["p_min"] >= c["p_max"])
+    return {"eps_star": rational_string(c["q"] / (2 * lb)) if lb else None,
+            "decay_rate": rational_string(sigma),
+            "ultimate_bound": rational_string(c["beta"] * delta / (sigma * c["p_min"])),
+            "overshoot": rational_string(kappa)}
+
+
+def _peaks(k: Matrix, p: Matrix, p_model: Matrix, c: dict[str, Fraction], delta: Fraction, sigma: Fraction,
+           eps: Fraction, widths: list[Fraction], r: list[int]) -> dict[str, list[Fraction]]:
+    """M_j = √(c(P_M, w)·g_j(P_M)) + √g_j(P)·W/ε and H_j = √g_j(P)·(√c(P, D⁻¹w) + W)/ε, rounded up."""
+    scaling = [eps ** (ri - 1 - j) for ri in r for j in range(ri)]
+    w = float(c["beta"] * delta / sigma) / math.sqrt(c["p_min"])
+    scaled = [x / d for x, d in zip(widths, scaling, strict=True)]
+    c0, c_eps = math.sqrt(_level(p_model, widths)), math.sqrt(_level(p, scaled))
+    g, g_model = (_gains(k, m) for m in (p, p_model))
+    return {"model_following": [rounded((gm * c0 + gj * w / float(eps)) * (1 + 1e-6), up=True)
+                                for gm, gj in zip(g_model, g, strict=True)],
+            "high_gain": [rounded(gj * (c_eps + w) / float(eps) * (1 + 1e-6), up=True) for gj in g]}
 
 
 def generate(system: System, request: CertificateRequest) -> Generated:
@@ -186,41 +255,22 @@ def generate(system: System, request: CertificateRequest) -> Generated:
     assert eps is not None and delta is not None and lipschitz is not None  # required, or defaults
     widths = _widths(system, request, r)
     a, b = (_matrix([[str(x) for x in row] for row in m.tolist()]) for m in chains(r))
-    found = [x for x in (_constants(a, b, k, lipschitz, eps, f) for f in FRACTIONS) if x is not None]
-    if not found:
-        raise GenerationFailed("no Lyapunov matrix P of A − BK with ‖PB‖ bounded was found and proved")
-    p, c = max(found, key=lambda pc: _rate(pc[1], lipschitz, eps))
-    lb = lipschitz * c["beta"]
-    if lb and not 2 * lb * eps < c["q"]:
-        raise GenerationFailed(f"ε = {float(eps):.6g} is not below ε* = q/(2Lβ) = {float(c['q'] / (2 * lb)):.6g}: "
-                               "the theorem gives no bound at this ε")
-    sigma = _rate(c, lipschitz, eps)
-    kappa = _proved(math.sqrt(c["p_max"] / c["p_min"]) * (1 + 1e-9), True,
-                    lambda x: x ** 2 * c["p_min"] >= c["p_max"])
-    scaling = [eps ** (ri - 1 - j) for ri in r for j in range(ri)]
-    w = float(c["beta"] * delta / sigma) / math.sqrt(c["p_min"])
-    scaled = [x / d for x, d in zip(widths, scaling, strict=True)]
+    p, c = _best_constants(a, b, k, lipschitz, eps)
+    bounds = _bounds(c, delta, lipschitz, eps)
     p_model = _model_matrix(a, b, k, widths)
-    c0, c_eps = math.sqrt(_level(p_model, widths)), math.sqrt(_level(p, scaled))
-    g, g_model = (_gains(k, m) for m in (p, p_model))
-    peaks = {"model_following": [rounded((gm * c0 + gj * w / float(eps)) * (1 + 1e-6), up=True)
-                                 for gm, gj in zip(g_model, g, strict=True)],
-             "high_gain": [rounded(gj * (c_eps + w) / float(eps) * (1 + 1e-6), up=True) for gj in g]}
+    peaks = {key: [rational_string(x) for x in v]
+             for key, v in _peaks(k, p, p_model, c, delta, _rate(c, lipschitz, eps), eps, widths, r).items()}
     start = [sum((abs(x) * wi for x, wi in zip(row, widths, strict=True)), Fraction(0)) for row in k_eps]
-    bounds = {"eps_star": c["q"] / (2 * lb) if lb else None, "decay_rate": sigma,
-              "ultimate_bound": c["beta"] * delta / (sigma * c["p_min"]), "overshoot": kappa}
     inst: dict[str, Any] = {
         "equilibrium": request.at, "relative_degree": r, "gain": designs["lqr"]["gain"],
         "epsilon": rational_string(eps), "high_gain": designs["high_gain"]["gain"],
         "perturbation": {"delta": rational_string(delta), "lipschitz": rational_string(lipschitz)},
-        "P": [[rational_string(x) for x in row] for row in p],
-        "P_model": [[rational_string(x) for x in row] for row in p_model], "constants": {key: rational_string(v) for key, v in c.items()},
-        "overshoot": rational_string(kappa),
-        "initial_error": [rational_string(x) for x in widths],
-        "peaks": {key: [rational_string(x) for x in v] for key, v in peaks.items()}}
-    claims = {**{key: None if v is None else rational_string(v) for key, v in bounds.items()},
-              "peak_model_following": inst["peaks"]["model_following"],
-              "peak_high_gain": inst["peaks"]["high_gain"],
+        "P": _strings(p), "P_model": _strings(p_model),
+        "constants": {key: rational_string(v) for key, v in c.items()},
+        "overshoot": bounds["overshoot"],
+        "initial_error": [rational_string(x) for x in widths], "peaks": peaks}
+    claims = {**bounds,
+              "peak_model_following": peaks["model_following"], "peak_high_gain": peaks["high_gain"],
               "peak_high_gain_start": [rational_string(x) for x in start]}
     cert = {"id": certificate_id(request), "kind": "model_following", "name": request.name,
             "theorem": {"name": MODEL_FOLLOWING, "citation": CITATION}, "instantiation": inst,

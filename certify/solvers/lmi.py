@@ -61,7 +61,8 @@ def max_decay_rate(a: np.ndarray, p: np.ndarray) -> float:
     return float(scipy.linalg.eigh(0.5 * (m + m.T), 0.5 * (p + p.T), eigvals_only=True)[0]) / 2
 
 
-def robust_lyapunov(a: np.ndarray, b: np.ndarray, rate: float, backend: str = "clarabel") -> np.ndarray | None:
+def robust_lyapunov(a: np.ndarray, b: np.ndarray, rate: float,
+                    backend: str = "clarabel") -> np.ndarray | None:
     """P ≻ 0 with AᵀP + PA ⪯ −2·rate·P and ‖PB‖ ≤ 1 that maximises q in AᵀP + PA ⪯ −q·I: the largest
     q/(2‖PB‖), the ε* of a perturbation entering through B (``None`` when the solver finds none)."""
     n, m = a.shape[0], b.shape[1]
@@ -78,7 +79,8 @@ def robust_lyapunov(a: np.ndarray, b: np.ndarray, rate: float, backend: str = "c
     return value
 
 
-def peak_lyapunov(a: np.ndarray, k: np.ndarray, corner: np.ndarray, backend: str = "clarabel") -> np.ndarray | None:
+def peak_lyapunov(a: np.ndarray, k: np.ndarray, corner: np.ndarray,
+                  backend: str = "clarabel") -> np.ndarray | None:
     """P ≻ 0 with AᵀP + PA ⪯ −10⁻³·P (a margin that survives rounding) and Σ|P_ij|·c_i·c_j ≤ 1
     (c = ``corner``) that minimises max_j K_j·P⁻¹·K_jᵀ: the ellipsoid holding the box |x_i| ≤ c_i
     (invariant for ẋ = Ax) on which |K_j x| is smallest (``None`` when none is found)."""
