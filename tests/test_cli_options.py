@@ -49,21 +49,34 @@ region box: x in [-1, 1], z in [-1, 1]
 SINGULAR_KINDS = {"singular_perturbation", "singular_perturbation_lyapunov"}
 
 
+def _text(q: Fraction) -> str:
+    return str(q.numerator) if q.denominator == 1 else f"{q.numerator}/{q.denominator}"
+
+
+def _inside(spec: Number) -> str:
+    """A number inside the range: its high end when closed, else the middle."""
+    return _text(spec.high if not spec.high_open else spec.low + (spec.high - spec.low) / 2)
+
+
+def _required(kind: str, name: str) -> str:
+    """A value of the required option ``name`` of its type (a number inside its range for a number)."""
+    spec = NUMBERS.get(kind, {}).get(name)
+    if spec is not None:
+        return f"{name} = [{_inside(spec)}]" if spec.entries else f"{name} = {_inside(spec)}"
+    return f'{name} = "box"' if name in STRING_OPTIONS else f"{name} = x1"
+
+
 def _system(kind: str, option: str, value: str) -> tuple[str, str]:
     """The text of a system asking ``kind`` with ``option = value`` last (the required options before it,
-    each of its type: only their type is checked before the ranges), and ``option = value`` as written."""
-    others = [f'{n} = "box"' if n in STRING_OPTIONS else f"{n} = x1"
-              for n in sorted(REQUIRED.get(kind, frozenset()) - {option})]
+    each of its type, a number inside its range: only their type and range are checked before the
+    option's), and ``option = value`` as written."""
+    others = [_required(kind, n) for n in sorted(REQUIRED.get(kind, frozenset()) - {option})]
     written = f"{option} = {value}"
     text = ORDINARY + f"certificate {kind} at origin with {', '.join([*others, written])}\n"
     if kind in SINGULAR_KINDS:
         body = text.removeprefix(ORDINARY).replace("x1", "x")
         return SINGULAR + body, written.replace("x1", "x")
     return text, written
-
-
-def _text(q: Fraction) -> str:
-    return str(q.numerator) if q.denominator == 1 else f"{q.numerator}/{q.denominator}"
 
 
 def _outside(spec: Number) -> list[str]:
@@ -78,7 +91,7 @@ def _outside(spec: Number) -> list[str]:
 def _wrong_type(spec: Number) -> list[str]:
     """Values of another type than the option's: a quoted string, a vector for a number (a number for a
     vector), a state, a fraction for a whole number and an odd number for an even one."""
-    inside = _text(spec.high if not spec.high_open else spec.low + (spec.high - spec.low) / 2)
+    inside = _inside(spec)
     values = [f'"{inside}"', inside if spec.entries else f"[{inside}, {inside}]", "x1"]
     if spec.kind in ("whole", "even"):
         values.append(_text(spec.low + Fraction(1, 2)))
@@ -138,7 +151,7 @@ def test_the_inside_values_pass_the_table() -> None:
 
     for kind, options in NUMBERS.items():
         for name, spec in options.items():
-            inside = _text(spec.high if not spec.high_open else spec.low + (spec.high - spec.low) / 2)
+            inside = _inside(spec)
             text, _ = _system(kind, name, f"[{inside}, 1]" if spec.entries else inside)
             check_requests(parse(text, "opt.sys"))
 
