@@ -319,6 +319,7 @@ def test_bad_format_is_one_schema_rejection(change: Any, words: str) -> None:
 
 def test_the_statement_is_empty_only_when_the_schema_fails() -> None:
     good, bad = verdict(scalar()), verdict(tamper(scalar(), drop("P")))
-    assert good.statement and good.conclusion.startswith("error of the chains (1)")
+    assert good.statement and good.conclusion.startswith("for the chains (1) toward 'origin', along")
+    assert "for every ε in (0, 0.5) the error is ultimately bounded" in good.conclusion
     assert (bad.statement, bad.conclusion) == ("", "")
     assert copy.deepcopy(scalar()) == scalar()  # the builder is pure: each test gets a fresh document

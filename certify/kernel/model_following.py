@@ -260,6 +260,7 @@ def _statement(st: Instance) -> tuple[str, str]:
         **st.eq, **listed, "r": ", ".join(map(str, st.r)), "eps": number(st.epsilon),
         "delta": number(st.delta), "L": number(st.lipschitz), "sigma": number(st.decay_rate),
         "bound": number(st.ultimate_bound), "kappa": number(st.overshoot),
+        "stability": "exponentially stable" if st.delta == 0 else "ultimately bounded",
         "eps_star": "every ε in (0, 1]" if st.eps_star is None or st.eps_star > 1 else
         f"every ε in (0, {number(st.eps_star)})",
         "peaking": (f"high-gain input(s) {', '.join(peaking)} exceed at t = 0 every value the "
