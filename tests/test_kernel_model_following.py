@@ -18,12 +18,12 @@ from certify.kernel import system_hash, verify_document
 from certify.kernel.schema import read_system
 
 Doc = dict[str, Any]
-ORDER = ["scaling", "P_bounds", "decrease", "coupling", "eps_star", "bounds", "peaking"]
+ORDER = ["equilibrium", "scaling", "P_bounds", "decrease", "coupling", "eps_star", "bounds", "peaking"]
 THEOREM = "Model-following control with a time-scaled high gain"
 
 
 def system(states: list[str]) -> Doc:
-    """ẋ = u per state (the kind reads only the equilibrium's name and words from the system)."""
+    """ẋ = u per state, at rest at the origin (the kind checks only that its equilibrium is one)."""
     return {"name": "s", "parameters": [], "states": states, "inputs": ["u"], "outputs": [],
             "dynamics": [[x, "u"] for x in states], "fast": [], "perturbation": None, "feedback": [],
             "regions": [], "equilibria": [{"name": "origin", "state": [[x, "0"] for x in states],
@@ -215,7 +215,14 @@ def claim(**changes: Any) -> Any:
     return lambda d: d["certificates"][0]["claims"].update(changes)
 
 
+def dynamics(rate: str) -> Any:
+    return lambda d: d["system"]["dynamics"][0].__setitem__(1, rate)
+
+
 TAMPERED = [
+    # the set point is not at rest: ẋ = u + 1 at x = 0, u = 0; ẋ = u·x/x is undefined there
+    ("equilibrium", dynamics("u + 1"), ["f_x = 1", "equilibrium 'origin'"]),
+    ("equilibrium", dynamics("u*x/x"), ["division by zero"]),
     # K_ε = 5 is not k/ε = 8
     ("scaling", instantiation(high_gain=[["5"]]), ["entry [0][0] of ε·D⁻¹(A − B·K_ε)·D − (A − B·K) is 0.75",
                                                    "K_ε is not the time-scaled K·D⁻¹/ε"]),
@@ -306,6 +313,7 @@ SCHEMA = [
     (lambda d: d["certificates"][0]["obligations"].pop(), "obligations"),
     (lambda d: d["certificates"][0]["claims"].pop("decay_rate"), "decay_rate"),
     (lambda d: d["certificates"][0]["theorem"].update(name="Lyapunov direct method"), "instantiates"),
+    (lambda d: d["system"].update(fast=["x"], perturbation="eps"), "model_following is about ẋ = f(x, u)"),
 ]
 
 

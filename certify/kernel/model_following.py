@@ -6,6 +6,9 @@ Setting (seed 002 §3.2): m chains of integrators of lengths r_1, …, r_m (N = 
 D = diag(ε^(r_i−1), …, ε, 1) per chain and the process loop's gain K_ε. The perturbation is a hypothesis:
 ‖Δ(t)‖ ≤ δ + L·‖e(t)‖ along the error e the loop acts on. Obligations (exact unless said):
 
+- ``equilibrium``: the named equilibrium (the set point) is one of the plant as written, f(x*, u*) = 0
+  exactly (each input given by the system's feedback law where it has one): the one fact about the plant
+  the kind checks; the chains are a hypothesis (a ``linearizing_law`` certificate proves them).
 - ``scaling``: ε·D⁻¹(A − B·K_ε)·D = A − B·K, so ζ = D⁻¹e obeys ζ̇ = (A − BK)ζ/ε + BΔ (D⁻¹B = B).
 - ``P_bounds``: 0 < p_min, p_min·I ⪯ P ⪯ p_max·I (LDLᵀ).
 - ``decrease``: λ > 0, q > 0, and Q = −((A − BK)ᵀP + P(A − BK)) has Q ⪰ 2λ·P and Q ⪰ q·I; the model's
@@ -40,8 +43,10 @@ from flint import arb, fmpq, fmpq_mat
 
 from certify.kernel import obligations as ob
 from certify.kernel import schema as sc
+from certify.kernel.closedloop import closed_loop, require_ordinary
 from certify.kernel.controlaffine import MAX_OUTPUTS, orders
 from certify.kernel.covers import at_most, definite
+from certify.kernel.equilibrium import at_rest
 from certify.kernel.errors import FormatError
 from certify.kernel.linalg import chains, charge_elimination, charge_product, scaled_identity
 from certify.kernel.obligations import reject
@@ -55,13 +60,15 @@ CONSTANTS = ("lambda", "q", "p_min", "p_max", "beta")
 PEAKS = ("model_following", "high_gain")
 BOUNDS = ("eps_star", "decay_rate", "ultimate_bound", "overshoot")
 CLAIMS = (*BOUNDS, "peak_model_following", "peak_high_gain", "peak_high_gain_start")
-ORDER = ("scaling", "P_bounds", "decrease", "coupling", "eps_star", "bounds", "peaking")
+ORDER = ("equilibrium", "scaling", "P_bounds", "decrease", "coupling", "eps_star", "bounds", "peaking")
 
 
 @dataclass(frozen=True)
 class Instance:
     """What a ``model_following`` certificate says (the module docstring names each part)."""
 
+    system: System
+    equilibrium: str
     eq: dict[str, str]  # {at} and {eq}: the set point's words
     r: list[int]
     gain: fmpq_mat
@@ -132,6 +139,11 @@ def _gains(k: fmpq_mat, p: fmpq_mat) -> list[arb]:
     inv = p.inv()
     return [arb(sum((row[i] * inv[i, t] * row[t] for i in range(len(row)) for t in range(len(row))),
                     fmpq(0))).sqrt() for row in k.table()]
+
+
+def _equilibrium(st: Instance) -> tuple[str, str]:
+    """The set point is an equilibrium of the plant as written: f(x*, u*) = 0 exactly."""
+    return at_rest(st.system, st.equilibrium, closed_loop(st.system))
 
 
 def _scaling(st: Instance) -> tuple[str, str]:
@@ -223,8 +235,8 @@ def _peaking(st: Instance) -> tuple[str, str]:
                         f"({shown['high_gain']}) under high gain; h = ({starts})")
 
 
-_CHECKS = {"scaling": _scaling, "P_bounds": _p_bounds, "decrease": _decrease, "coupling": _coupling,
-           "eps_star": _eps_star, "bounds": _bounds, "peaking": _peaking}
+_CHECKS = {"equilibrium": _equilibrium, "scaling": _scaling, "P_bounds": _p_bounds, "decrease": _decrease,
+           "coupling": _coupling, "eps_star": _eps_star, "bounds": _bounds, "peaking": _peaking}
 
 
 def _list(x: object, path: str) -> list[fmpq]:
@@ -270,6 +282,7 @@ def _statement(st: Instance) -> tuple[str, str]:
 
 
 def instantiate(cert: Mapping[str, object], system: System, path: str) -> Instance:
+    require_ordinary(system, "model_following")
     ip = join(path, "instantiation")
     inst = sc.fields(cert["instantiation"], ip, KEYS)
     eq = sc.string(inst["equilibrium"], join(ip, "equilibrium"))
@@ -293,7 +306,7 @@ def instantiate(cert: Mapping[str, object], system: System, path: str) -> Instan
         raise FormatError(f"{join(ip, 'epsilon')}: ε = {eps} is not in (0, 1]")
     gain, high_gain = (sc.rationals(inst[key], join(ip, key), m, n) for key in ("gain", "high_gain"))
     constants = sc.rational_fields(inst["constants"], join(ip, "constants"), CONSTANTS)
-    return Instance(equilibrium(system, eq), r, gain, eps,
+    return Instance(system, eq, equilibrium(system, eq), r, gain, eps,
                     high_gain, pert["delta"], pert["lipschitz"], p, p_model, constants,
                     sc.rational(inst["overshoot"], join(ip, "overshoot")), widths, peaks)
 
