@@ -48,7 +48,8 @@ DEGENERATE = {
 
 #: The options each kind needs to get past its own input checks.
 REQUIRED = {"lyapunov_identity": " with V = {V}", "lasalle": " with V = {V}, L = [[1]], K = [[1]]",
-            "interval_lyapunov": ' with region = "box"'}
+            "interval_lyapunov": ' with region = "box"',
+            "model_following": " with outputs = [x], epsilon = 1/2, initial_error = [1]"}
 
 
 def system_file(name: str, kinds: list[str]) -> str:

@@ -119,7 +119,7 @@ KINDS: dict[str, Kind] = {
          "Q": Option(Number(Fraction(1, 10**6), _HUGE, "the LQR weights", entries=True, symbol="q")),
          "R": Option(Number(Fraction(1, 10**6), _HUGE, "the LQR input weight"), default=Fraction(1)),
          "epsilon": Option(Number(Fraction(0), Fraction(1), "the time scaling ε of the process loop's gain "
-                                  "K·diag(ε^−r, …, ε^−1)", low_open=True, symbol="ε",
+                                  "K·diag(ε^−r, …, ε^−1)", low_open=True, high_open=True, symbol="ε",
                                   floor=Fraction(1, 1000)), required=True),
          "delta": Option(Number(Fraction(0), _HUGE, "δ in ‖Δ‖ ≤ δ + L·‖e‖", symbol="δ"), default=Fraction(0)),
          "lipschitz": Option(Number(Fraction(0), _HUGE, "L in ‖Δ‖ ≤ δ + L·‖e‖", symbol="L"),

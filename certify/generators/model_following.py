@@ -54,6 +54,8 @@ def _linearizing_request(request: CertificateRequest) -> CertificateRequest:
 
 def check_request(system: System, request: CertificateRequest) -> None:
     """Refuse, before any work, a request that cannot be answered as written (an InputError on its line)."""
+    if not system.inputs:
+        raise request_error(request, "'model_following' needs at least one input")
     if system.feedback:
         raise request_error(request, "'model_following' designs both loops itself: the system must have no "
                                      "feedback laws")
