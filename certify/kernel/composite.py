@@ -38,13 +38,13 @@ region of attraction, for every ε in (0, ε_d).
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from functools import cached_property, partial
 from typing import Any
 
 from flint import arb, arb_mat, fmpq, fmpq_mat
 
-from certify.kernel import covers, domain
+from certify.kernel import covers, domain, linalg
 from certify.kernel import numbers as nb
 from certify.kernel import obligations as ob
 from certify.kernel import schema as sc
@@ -53,19 +53,11 @@ from certify.kernel.closedloop import ClosedLoop, check_equilibrium, closed_loop
 from certify.kernel.errors import DomainError, FormatError, Undecidable
 from certify.kernel.evaluate import evaluate, jacobian_at
 from certify.kernel.expr import Expr, substitute
-from certify.kernel.linalg import (
-    Matrix,
-    charge_elimination,
-    charge_product,
-    ldlt_failing_pivot,
-    matrices,
-    scaled_identity,
-)
+from certify.kernel.linalg import Matrix, charge_elimination, charge_product, matrices, scaled_identity
 from certify.kernel.numbers import Value
 from certify.kernel.obligations import reject, undecided
 from certify.kernel.schema import System, join
 from certify.kernel.statements import COMPOSITE, equilibrium, fill, number
-from certify.kernel.verdict import CertificateVerdict
 
 CONSTANTS = ("alpha1", "alpha2", "beta1", "beta2", "gamma")
 KEYS = ("equilibrium", "region", "error", "manifold", "P", "F", "R", "S", "constants", "weight", "level",
@@ -83,7 +75,6 @@ class Instance:
     slow: list[int]
     fast: list[int]
     d: dict[str, Any]
-    cache: dict[str, Any] = field(default_factory=dict)
 
     @property
     def states(self) -> tuple[str, ...]:
@@ -98,14 +89,12 @@ class Instance:
 
     def on_manifold(self, e: Expr) -> Expr:
         """``e`` with each fast state z_k replaced by h_k(x) of the declared manifold."""
-        h = dict(zip(self.names(self.fast), self.d["manifold"], strict=True))
-        return substitute(e, h, self.cache.setdefault("sizes", {}))
+        return substitute(e, dict(zip(self.names(self.fast), self.d["manifold"], strict=True)))
 
-    def factor(self, key: str) -> list[list[Expr]]:
-        """F, R or S as expressions; F on the manifold when R is enclosed."""
-        rows: list[list[Expr]] = self.d[key]
-        return [[self.on_manifold(e) for e in row] for row in rows] if self.mean_value("R") and key == "F" \
-            else rows
+    def factor(self) -> list[list[Expr]]:
+        """F as expressions, on the manifold when R is enclosed."""
+        rows: list[list[Expr]] = self.d["F"]
+        return [[self.on_manifold(e) for e in row] for row in rows] if self.mean_value("R") else rows
 
     @cached_property
     def algebra(self) -> Algebra:
@@ -121,8 +110,7 @@ class Instance:
 
 def _equilibrium(st: Instance) -> tuple[str, str]:
     method, detail = check_equilibrium(st.c)
-    box, xs = st.box(), st.c.xstar()
-    for x, v, (lo, hi) in zip(st.states, xs, box, strict=True):
+    for x, v, (lo, hi) in zip(st.states, st.c.xstar(), st.box(), strict=True):
         covers.at_most(lo, v, f"lo ≤ {x}*")
         covers.at_most(v, hi, f"{x}* ≤ hi")
     return method, detail + f"; x* is in region '{st.d['region']}'"
@@ -144,19 +132,16 @@ def _p_positive_definite(st: Instance) -> tuple[str, str]:
     return covers.positive_definite(st.d["P"], "P"), "exact LDLᵀ of P: every pivot > 0, so P ≻ 0"
 
 
-def _quos(st: Instance, rows: list[list[Expr]]) -> list[list[Quo]]:
-    alg = st.algebra
-    return [[alg.convert(e) for e in row] for row in rows]
-
-
-def _combination(alg: Algebra, m: list[list[Quo]], v: list[Quo]) -> list[Quo]:
+def _combination(alg: Algebra, rows: list[list[Expr]], v: list[Quo]) -> list[Quo]:
+    """M·v in the algebra, M given as expressions."""
+    m = [[alg.convert(e) for e in row] for row in rows]
     return [alg.sum(alg.mul(a, b) for a, b in zip(row, v, strict=True)) for row in m]
 
 
 def _slow_identity(st: Instance) -> tuple[str, str]:
     alg, xs = st.algebra, st.c.xstar()
     p = [alg.q(alg.x(j) - alg.const(xs[j])) for j in st.slow]
-    fp = _combination(alg, _quos(st, st.factor("F")), p)
+    fp = _combination(alg, st.factor(), p)
     if st.mean_value("R"):
         for i, j in enumerate(st.slow):
             residual = alg.add(alg.convert(st.on_manifold(st.c.f[j])), alg.neg(fp[i]))
@@ -164,7 +149,7 @@ def _slow_identity(st: Instance) -> tuple[str, str]:
         return "exact", ("f(x, h(x)) ≡ F·(x − x*) on the declared manifold, as rational-trigonometric "
                          "functions (exact normal forms)")
     q = [alg.convert(e) for e in st.d["error"]]
-    rq = _combination(alg, _quos(st, st.d["R"]), q)
+    rq = _combination(alg, st.d["R"], q)
     for i, j in enumerate(st.slow):
         residual = alg.add(alg.convert(st.c.f[j]), alg.neg(alg.add(fp[i], rq[i])))
         identity(alg, residual, f"f_{st.states[j]} ≡ (F·p + R·q)_{i + 1}")
@@ -179,17 +164,15 @@ def _fast_identity(st: Instance) -> tuple[str, str]:
             identity(alg, alg.convert(st.on_manifold(st.c.f[j])), f"g_{st.states[j]}(x, h(x)) ≡ 0")
         return "exact", "g(x, h(x)) ≡ 0 on the declared manifold (exact normal forms)"
     g = [alg.convert(st.c.f[j]) for j in st.fast]
-    sq = _combination(alg, _quos(st, st.d["S"]), q)
+    sq = _combination(alg, st.d["S"], q)
     for k, qk in enumerate(q):
-        dq = [alg.derivative(qk, j) for j in st.fast]
-        lhs = alg.sum(alg.mul(a, b) for a, b in zip(dq, g, strict=True))
+        lhs = alg.sum(alg.mul(alg.derivative(qk, j), gj) for j, gj in zip(st.fast, g, strict=True))
         identity(alg, alg.add(lhs, alg.neg(sq[k])), f"(∇_z q·g)_{k + 1} ≡ (S·q)_{k + 1}")
     return "exact", "∇_z q·g ≡ S·q as rational-trigonometric functions (exact normal forms)"
 
 
 def _root_unique(st: Instance) -> tuple[str, str]:
-    box, env = st.box(), st.c.env()
-    balls = covers.balls(box)
+    balls, env = covers.balls(st.box()), st.c.env()
     env.update({st.states[j]: balls[j] for j in st.fast})
     jz = matrices(jacobian_at(st.d["error"], env, st.names(st.fast)))[0]
     charge_elimination(jz)
@@ -217,9 +200,7 @@ def _root_unique(st: Instance) -> tuple[str, str]:
 
 def _same(a: Matrix, b: Matrix) -> tuple[Matrix, Matrix]:
     """Both exact, or both balls."""
-    if isinstance(a, fmpq_mat) and isinstance(b, fmpq_mat):
-        return a, b
-    return (a if isinstance(a, arb_mat) else arb_mat(a)), (b if isinstance(b, arb_mat) else arb_mat(b))
+    return (a, b) if isinstance(a, fmpq_mat) and isinstance(b, fmpq_mat) else (arb_mat(a), arb_mat(b))
 
 
 def _product(a: Matrix, b: Matrix) -> Matrix:
@@ -229,8 +210,7 @@ def _product(a: Matrix, b: Matrix) -> Matrix:
 
 
 def _inverse(m: Matrix) -> Matrix:
-    """m⁻¹, exact, or enclosing the inverse of every matrix in the balls (Undecidable if one may be
-    singular)."""
+    """m⁻¹, exact, or holding the inverse of each matrix in the balls (Undecidable if one may be singular)."""
     charge_elimination(m)
     try:
         inverse: Matrix = m.inv()
@@ -246,12 +226,10 @@ def _sym(a: Matrix) -> Matrix:
 
 
 def _slow_factor(st: Instance, box: covers.Box, env: dict[str, Value]) -> Matrix:
-    """F on the box. With R enclosed, where F is not defined on a box holding x* (a removable singularity
-    at x*, as in F = 1 − 2·sin(x)/x), the enclosure of ∇_x f(x, h(x)) over the box instead: with f(x*, h(x*))
-    = 0, for x in the box the segment from x* to x is in it, so f(x, h(x)) = J·p row by row with J in that
-    enclosure (mean value), and the checks use F only through F·p = f(x, h(x))."""
+    """F on the box; with R enclosed, on a box holding x* where F is not defined (F = 1 − 2·sin(x)/x), the
+    enclosure of ∇_x f(x, h(x)) there instead (the module docstring: F is used only through F·p)."""
     try:
-        return matrices([[evaluate(e, env) for e in row] for row in st.factor("F")])[0]
+        return matrices([[evaluate(e, env) for e in row] for row in st.factor()])[0]
     except (Undecidable, DomainError):
         xs = st.c.xstar()
         if not st.mean_value("R") or any(nb.sign(nb.sub(xs[j], box[j][0])) not in (0, 1) or
@@ -269,8 +247,7 @@ def _slow_factor(st: Instance, box: covers.Box, env: dict[str, Value]) -> Matrix
 def leaf_matrices(st: Instance, box: covers.Box) -> dict[str, Matrix]:
     """On one box: −(PF + FᵀP), 2PR, −(S + Sᵀ), 2∇_x q·F and U + Uᵀ (U = ∇_x q·R), exact or balls that
     hold every value on the box (f and g are evaluated there first: no singular manifold meets it)."""
-    xs, env = covers.balls(box), dict(st.c.params())
-    env.update(zip(st.states, xs, strict=True))
+    env = {**st.c.params(), **dict(zip(st.states, covers.balls(box), strict=True))}
     domain.defined_on({f"the rate of {x}": f for x, f in zip(st.states, st.c.f, strict=True)}, env,
                       f"the box {covers.show_box(box)}")
     fm = _slow_factor(st, box, env)
@@ -286,8 +263,7 @@ def leaf_matrices(st: Instance, box: covers.Box) -> dict[str, Matrix]:
         if sm is None:
             gbar = matrices(jacobian_at([st.c.f[j] for j in st.fast], hull, fast))[0]
             sm = _product(_product(matrices(jacobian_at(st.d["error"], env, fast))[0], gbar), qbar)
-    jqx = matrices(jacobian_at(st.d["error"], env, st.names(st.slow)))[0]
-    p = st.d["P"]
+    jqx, p = matrices(jacobian_at(st.d["error"], env, st.names(st.slow)))[0], st.d["P"]
     u = _product(jqx, rm)
     return {"alpha1": -_sym(_product(p, fm)), "beta1": _product(p * 2, rm), "alpha2": -_sym(sm),
             "beta2": _product(jqx * 2, fm), "gamma": _sym(u)}
@@ -296,7 +272,6 @@ def leaf_matrices(st: Instance, box: covers.Box) -> dict[str, Matrix]:
 def bounds_leaf(st: Instance, label: str, box: covers.Box, path: str) -> None:
     """The check of one leaf of the ``constants`` cover (label ``bounds``)."""
     k, mats = st.d["constants"], leaf_matrices(st, box)
-    where = f"{path}: on the box {covers.show_box(box)}"
     n, m = len(st.slow), len(st.fast)
     b1, b2 = mats["beta1"], mats["beta2"]
     checks: list[tuple[Matrix, Matrix, str]] = [
@@ -308,7 +283,7 @@ def bounds_leaf(st: Instance, label: str, box: covers.Box, path: str) -> None:
         (scaled_identity(m, k["gamma"]), mats["gamma"], "U + Uᵀ ⪯ γ·I (U = ∇_x q·R)")]
     for big, small, what in checks:
         a, b = _same(big, small)
-        covers.definite(a - b, f"{where}: {what} fails", semidefinite=True)
+        covers.definite(a - b, f"{path}: on the box {covers.show_box(box)}: {what} fails", semidefinite=True)
 
 
 def _constants(st: Instance) -> tuple[str, str]:
@@ -319,7 +294,6 @@ def _constants(st: Instance) -> tuple[str, str]:
                         "φ = |q|")
 
 
-@ob.once
 def bounds_of(st: Instance) -> dict[str, fmpq]:
     """The exact ε bounds of the constants: p*, ε*, ε_d at the weight d (rejected if out of range)."""
     k, d = st.d["constants"], st.d["weight"]
@@ -352,19 +326,16 @@ def _nu(st: Instance, xs: Sequence[Value]) -> Value:
 
 
 def nu_enclosures(st: Instance, box: covers.Box) -> tuple[Value, Value]:
-    """Two enclosures of ν on a box: direct, and the centered (mean-value) form ν(m) + ∇ν(box)·(box − m),
-    m the midpoint, with ∇ν = (2(1 − d)·Pp, 0) + 2d·∇qᵀq (tight where θ and θ̂ of q = A(θ̂) − A(θ) vary
-    together)."""
-    xs, d = covers.balls(box), st.d["weight"]
+    """Two enclosures of ν on a box: direct, and the centred form (:func:`covers.centred`) with
+    ∇ν = (2(1 − d)·Pp, 0) + 2d·∇qᵀq (tight where θ and θ̂ of q = A(θ̂) − A(θ) vary together)."""
+    xs, d, p = covers.balls(box), st.d["weight"], st.d["P"]
     env = {**st.c.params(), **dict(zip(st.states, xs, strict=True))}
     q = [evaluate(e, env) for e in st.d["error"]]
     jq = jacobian_at(st.d["error"], env, st.states)
-    p, xstar = st.d["P"], st.c.xstar()
-    w = [nb.sub(xs[j], xstar[j]) for j in st.slow]
+    w = [nb.sub(xs[j], st.c.xstar()[j]) for j in st.slow]
     grad = [nb.mul(2 * d, covers.dot([row[k] for row in jq], q)) for k in range(len(xs))]
     for i, j in enumerate(st.slow):
-        pw = covers.dot([p[i, c] for c in range(p.ncols())], w)
-        grad[j] = nb.add(grad[j], nb.mul(2 * (1 - d), pw))
+        grad[j] = nb.add(grad[j], nb.mul(2 * (1 - d), covers.dot([p[i, c] for c in range(p.ncols())], w)))
     return _nu(st, xs), covers.centred(partial(_nu, st), grad, xs)
 
 
@@ -383,7 +354,7 @@ def level_box(st: Instance) -> covers.Box:
     """The box around {ν ≤ c}: each slow coordinate its range on E = {(1 − d)·V ≤ c}, x*_i ± √(c·(P⁻¹)ᵢᵢ/
     (1 − d)), which must lie strictly inside the region's; each fast coordinate the region's range."""
     box, xstar, p = st.box(), st.c.xstar(), st.d["P"]
-    if ldlt_failing_pivot(p) is not None or not 0 < st.d["weight"] < 1:
+    if linalg.ldlt_failing_pivot(p) is not None or not 0 < st.d["weight"] < 1:
         raise undecided("not checked: P is not positive definite, or the weight is not in (0, 1)", "exact")
     squares = covers.extents(p, st.d["level"] / (1 - st.d["weight"]))
     for i, j in enumerate(st.slow):
@@ -434,15 +405,13 @@ _CLAIMS = ob.Claims(lambda st: {**st.d["constants"], **bounds_of(st), "weight": 
 
 
 def _statement(st: Instance) -> tuple[str, str]:
-    system, b = st.c.system, bounds_of(st)
+    system, b, p = st.c.system, bounds_of(st), st.d["P"]
     fast = ", ".join(st.names(st.fast))
-    p = st.d["P"]
     rows = "; ".join(", ".join(str(p[i, j]) for j in range(p.ncols())) for i in range(p.nrows()))
     values = {**equilibrium(system, st.d["equilibrium"]), "fast": f"{system.perturbation}·der {fast} = g",
-              "eps_d": number(b["eps_d"]), "weight": number(st.d["weight"]), "level": number(st.d["level"]),
-              "region": st.d["region"], "slow": ", ".join(st.names(st.slow)), "P": f"[{rows}]",
-              "error": ", ".join(st.d["error_text"]), "eps_star": number(b["eps_star"]),
-              "p_star": number(b["p_star"]),
+              "eps_d": number(b["eps_d"]), "eps_star": number(b["eps_star"]), "p_star": number(b["p_star"]),
+              "weight": number(st.d["weight"]), "level": number(st.d["level"]), "region": st.d["region"],
+              "slow": ", ".join(st.names(st.slow)), "P": f"[{rows}]", "error": ", ".join(st.d["error_text"]),
               "constants": ", ".join(f"{c} = {number(st.d['constants'][c])}" for c in CONSTANTS)}
     return fill("singular_perturbation_lyapunov", COMPOSITE, values)
 
@@ -454,11 +423,10 @@ def instantiate(cert: Mapping[str, object], system: System, path: str) -> Instan
     ip = join(path, "instantiation")
     eq = sc.identifier(inst["equilibrium"], join(ip, "equilibrium"))
     c = ClosedLoop("singular_perturbation_lyapunov", system, False, {"equilibrium": eq}, closed_loop(system))
-    n, m = len(slow), len(fast)
-    allowed = [name for name, _ in system.parameters] + list(system.states)
+    n, m, params = len(slow), len(fast), [name for name, _ in system.parameters]
+    allowed, slow_names = params + list(system.states), params + [system.states[j] for j in slow]
 
     mp = join(ip, "manifold")
-    slow_names = [name for name, _ in system.parameters] + [system.states[j] for j in slow]
     manifold = None if inst["manifold"] is None else [
         sc.expression(e, join(mp, i), slow_names) for i, e in enumerate(sc.array(inst["manifold"], mp, m, m))]
 
@@ -476,15 +444,10 @@ def instantiate(cert: Mapping[str, object], system: System, path: str) -> Instan
     d = {"equilibrium": eq, "region": sc.identifier(inst["region"], join(ip, "region")), "P": pm,
          "error": [sc.expression(e, join(ep, i), allowed) for i, e in enumerate(error_text)],
          "error_text": error_text, "manifold": manifold, "F": exprs("F", n, n), "R": exprs("R", n, m),
-         "S": exprs("S", m, m),
-         "constants": {k: constants[k] for k in CONSTANTS},
-         "weight": sc.rational(inst["weight"], join(ip, "weight")),
-         "level": sc.rational(inst["level"], join(ip, "level")), "cover": inst["cover"],
-         "faces": inst["faces"]}
+         "S": exprs("S", m, m), "constants": {k: constants[k] for k in CONSTANTS},
+         "weight": sc.rational(inst["weight"], join(ip, "weight")), "cover": inst["cover"],
+         "level": sc.rational(inst["level"], join(ip, "level")), "faces": inst["faces"]}
     return Instance(c, slow, fast, d)
 
 
-def check(cert: Mapping[str, object], system: System, path: str) -> CertificateVerdict:
-    """Check one ``singular_perturbation_lyapunov`` certificate found at JSON ``path``."""
-    return ob.check_kind(cert, path, (KEYS, CLAIMS, ORDER), lambda *_: instantiate(cert, system, path),
-                         _CHECKS, _CLAIMS, _statement)
+KIND = ob.Kind((KEYS, CLAIMS, ORDER), instantiate, _CHECKS, _CLAIMS, _statement)

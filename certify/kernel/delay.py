@@ -31,7 +31,6 @@ from certify.kernel.obligations import Outcome, reject, undecided
 from certify.kernel.roots import count_roots, hurwitz_failure, positive_part
 from certify.kernel.schema import System, join
 from certify.kernel.statements import DELAY, equilibrium, fill, number
-from certify.kernel.verdict import CertificateVerdict
 
 KEYS = ("equilibrium", "A", "B", "K", "crossings", "delay_margin")
 ORDER = ("equilibrium", "linearization", "stable_without_delay", "crossings", "delay_margin")
@@ -111,11 +110,9 @@ class Instance:
 
     def polynomials(self) -> tuple[fmpq_poly, fmpq_poly]:
         """p and q (inconclusive when A, B or K is irrational)."""
-        mats = matrices(*self.linear.values())
-        if not all(isinstance(m, fmpq_mat) for m in mats):
+        a, b, k = matrices(*self.linear.values())
+        if not (isinstance(a, fmpq_mat) and isinstance(b, fmpq_mat) and isinstance(k, fmpq_mat)):
             raise undecided("needs rational A, B and K, but the linearization has irrational entries")
-        a, b, k = mats
-        assert isinstance(a, fmpq_mat) and isinstance(b, fmpq_mat) and isinstance(k, fmpq_mat)
         return quasi_polynomial(a, b, k)
 
     @cached_property
@@ -129,9 +126,8 @@ class Instance:
 
 
 def _equilibrium(st: Instance) -> tuple[str, str]:
-    s = st.system
-    u, law = s.inputs[0], s.feedback[s.inputs[0]]
-    method, _ = at_rest(s, st.eq, (*s.dynamics, Sum((("+", law), ("-", Name(u))))),
+    s, u = st.system, st.system.inputs[0]
+    method, _ = at_rest(s, st.eq, (*s.dynamics, Sum((("+", s.feedback[u]), ("-", Name(u))))),
                         [f"f_{x}" for x in s.states] + [f"k(x*) − {u}*"], s.states + s.inputs if st.eq is None
                         else ())
     where = "the origin" if st.eq is None else f"equilibrium '{st.eq}'"
@@ -178,18 +174,14 @@ def _crossings(st: Instance) -> tuple[str, str]:
                      f"{len(st.crossings)} root(s) w = ω² > 0, one in each interval (Sturm)")
 
 
-def _enclosure(st: Instance) -> tuple[fmpq, fmpq]:
-    ends = [nb.bounds(t) for _, t in st.times]
-    return min(lo for lo, _ in ends), min(hi for _, hi in ends)
-
-
 def _delay_margin(st: Instance) -> tuple[str, str]:
     if not st.crossings or st.margin is None:
         if st.crossings or st.margin is not None:
             raise reject("delay_margin is null (+∞) exactly when there is no crossing")
         _ = st.times  # inconclusive unless the (no) crossings are located
         return "exact", "no root reaches the imaginary axis for any delay: T* = +∞"
-    (lo, hi), (mlo, mhi) = _enclosure(st), st.margin
+    ends, (mlo, mhi) = [nb.bounds(t) for _, t in st.times], st.margin
+    lo, hi = min(a for a, _ in ends), min(b for _, b in ends)
     found = f"T* ∈ [{float(lo):.10g}, {float(hi):.10g}] (the least θ/ω over the crossings, in arb)"
     if mhi < lo or mlo > hi:
         raise reject(f"{found} is outside the claimed [{mlo}, {mhi}]", "rigorous")
@@ -203,10 +195,12 @@ _CHECKS: dict[str, Callable[[Instance], tuple[str, str]]] = {
     "stable_without_delay": _stable_without_delay, "crossings": _crossings, "delay_margin": _delay_margin}
 
 
-def _interval(x: object, path: str) -> tuple[fmpq, fmpq]:
+def _interval(x: object, path: str, crossing: bool = False) -> tuple[fmpq, fmpq]:
+    """A delay enclosure, 0 < lo ≤ hi, or with ``crossing`` an interval (lo, hi] of ω², 0 ≤ lo < hi."""
     lo, hi = sc.pair(x, path)
-    if not 0 < lo <= hi:
-        raise FormatError(f"{path}: expected 0 < lo ≤ hi, found [{lo}, {hi}]")
+    if not (0 <= lo < hi if crossing else 0 < lo <= hi):
+        raise FormatError(f"{path}: expected {'0 ≤ lo < hi' if crossing else '0 < lo ≤ hi'}, "
+                          f"found [{lo}, {hi}]")
     return lo, hi
 
 
@@ -223,8 +217,7 @@ def _statement(st: Instance) -> tuple[str, str]:
         values.update(delays="every delay T ≥ 0", crossing=": no root ever reaches the imaginary axis")
     else:
         lo, hi = st.margin
-        times = st.times
-        first = min(times, key=lambda wt: nb.bounds(wt[1])[1])[0] if times else None
+        first = min(st.times, key=lambda wt: nb.bounds(wt[1])[1])[0] if st.times else None
         at = "" if first is None else f" at ω ≈ {first.mid().str(6, radius=False)}"
         values.update(delays=f"every delay T in [0, {number(lo)})", crossing=f"; at T* ∈ [{number(lo)}, "
                       f"{number(hi)}] a root reaches the imaginary axis{at}")
@@ -242,18 +235,10 @@ def instantiate(cert: Mapping[str, object], system: System, path: str) -> Instan
     given = {"A": sc.matrix(inst["A"], join(ip, "A"), n, n), "B": sc.matrix(inst["B"], join(ip, "B"), n, 1),
              "K": sc.matrix(inst["K"], join(ip, "K"), 1, n)}
     cp = join(ip, "crossings")
-    crossings = []
-    for i, x in enumerate(sc.array(inst["crossings"], cp, 2 * sc.MAX_STATES)):
-        lo, hi = sc.pair(x, join(cp, i))
-        if not 0 <= lo < hi:
-            raise FormatError(f"{join(cp, i)}: expected 0 ≤ lo < hi, found [{lo}, {hi}]")
-        crossings.append((lo, hi))
+    crossings = [_interval(x, join(cp, i), crossing=True)
+                 for i, x in enumerate(sc.array(inst["crossings"], cp, 2 * sc.MAX_STATES))]
     raw, mp = inst["delay_margin"], join(ip, "delay_margin")
-    margin = None if raw is None else _interval(raw, mp)
-    return Instance(system, eq, given, crossings, margin)
+    return Instance(system, eq, given, crossings, None if raw is None else _interval(raw, mp))
 
 
-def check(cert: Mapping[str, object], system: System, path: str) -> CertificateVerdict:
-    """Check one ``delay_margin`` certificate found at JSON ``path``."""
-    return ob.check_kind(cert, path, (KEYS, ("delay_margin",), ORDER),
-                         lambda *_: instantiate(cert, system, path), _CHECKS, _CLAIMS, _statement)
+KIND = ob.Kind((KEYS, ("delay_margin",), ORDER), instantiate, _CHECKS, _CLAIMS, _statement)

@@ -38,7 +38,6 @@ from certify.kernel.evaluate import evaluate, evaluate_parameters
 from certify.kernel.obligations import Outcome, reject, undecided
 from certify.kernel.schema import System, join
 from certify.kernel.statements import FEEDBACK_LINEARIZATION, fill, number
-from certify.kernel.verdict import CertificateVerdict
 
 KEYS = ("equilibrium", "linearizable", "point", "determinant", "output", "witness")
 CLAIMS = ("linearizable",)
@@ -110,8 +109,7 @@ def _non_zero(st: Instance, q: Quo, what: str) -> tuple[str, str]:
 def _determinant(st: Instance) -> tuple[str, str]:
     alg = st.algebra()
     columns = [st.ad(k) for k in range(st.n)]  # det Gᵀ = det G: the fields as rows
-    residual = alg.add(det(alg, columns), alg.neg(alg.convert(st.d["determinant"])))
-    identity(alg, residual, "det G(x) ≡ D(x)")
+    identity(alg, alg.add(det(alg, columns), alg.neg(alg.convert(st.d["determinant"]))), "det G(x) ≡ D(x)")
     return "exact", (f"det G(x) ≡ D(x) = {st.d['determinant_text']}, G = [{_fields_text(st.n)}] "
                      "(exact identity)")
 
@@ -186,8 +184,7 @@ def _statement(st: Instance) -> tuple[str, str]:
     span, det = _span_text(n), f"det G(x) ≡ D(x) = {d['determinant_text']}"
     defined = ca.where_defined(st, " and")[1]
     if st.yes:
-        short = "feedback linearizable near x°"
-        law = ""
+        short, law = "feedback linearizable near x°", ""
         if d["outputs"]:
             law = (f"; y = {d['outputs_text'][0]} has relative degree {n} at x°, so z = (h, L_f0 h, …, "
                    f"L_f0^{n - 1} h) are linearizing coordinates and u = (v − L_f0^{n} h)/L_g L_f0^{n - 1} h "
@@ -251,7 +248,4 @@ def instantiate(cert: Mapping[str, object], system: System, path: str) -> Instan
     return Instance(system, d)
 
 
-def check(cert: Mapping[str, object], system: System, path: str) -> CertificateVerdict:
-    """Check one ``feedback_linearizable`` certificate found at JSON ``path``."""
-    return ob.check_kind(cert, path, (KEYS, CLAIMS, ORDER), lambda *_: instantiate(cert, system, path),
-                         CHECKS, _CLAIMS, _statement)
+KIND = ob.Kind((KEYS, CLAIMS, ORDER), instantiate, CHECKS, _CLAIMS, _statement)

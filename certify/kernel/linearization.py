@@ -25,7 +25,7 @@ derivatives, e = ξ − ξ* obeys ė = (A − BK)e, so eᵀPe ≤ e^(−2λt)·e
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from typing import Any
 
 from flint import fmpq, fmpq_mat
@@ -43,7 +43,6 @@ from certify.kernel.expr import Name, substitute
 from certify.kernel.obligations import reject, undecided
 from certify.kernel.schema import System, join
 from certify.kernel.statements import LINEARIZING_LAW, equilibrium, fill, number
-from certify.kernel.verdict import CertificateVerdict
 
 KEYS = ("outputs", "relative_degree", "extension", "law", "point", "determinant", "equilibrium", "designs")
 CLAIMS = ("relative_degree", "decay_rates")
@@ -52,20 +51,6 @@ ORDER = ("equilibrium", "extension", "control_affine", "lower_orders", "determin
 EXTENSION = ("input", "law", "states", "input_name", "output", "order")
 DESIGN = ("name", "gain", "P", "decay_rate")
 MAX_CHAIN, MAX_DESIGNS, MAX_STATES = 4, 4, 16
-
-
-def brunovsky(r: Sequence[int]) -> tuple[fmpq_mat, fmpq_mat]:
-    """(A, B) of the chains of integrators of lengths r: ξ̇_{i,k} = ξ_{i,k+1}, ξ̇_{i,r_i−1} = v_i."""
-    n = sum(r)
-    a, b, row = fmpq_mat(n, n), fmpq_mat(n, len(r)), 0
-    for i, ri in enumerate(r):
-        for k in range(ri):
-            if k + 1 < ri:
-                a[row, row + 1] = 1
-            else:
-                b[row, i] = 1
-            row += 1
-    return a, b
 
 
 class Instance(ca.Instance):
@@ -86,8 +71,7 @@ class Instance(ca.Instance):
 def _equilibrium(st: Instance) -> tuple[str, str]:
     """The named equilibrium is one of the plant as written (before any extension): f(x*, u*) = 0, each
     input given by the system's feedback law where it has one."""
-    plant = st.d["plant"]
-    return at_rest(plant, st.d["equilibrium"], closed_loop(plant))
+    return at_rest(st.d["plant"], st.d["equilibrium"], closed_loop(st.d["plant"]))
 
 
 def _extension(st: Instance) -> tuple[str, str]:
@@ -109,8 +93,7 @@ def _extension(st: Instance) -> tuple[str, str]:
 
 
 def _law(st: Instance) -> tuple[str, str]:
-    alg, a, r = st.algebra(), st.decoupling(), st.d["relative_degree"]
-    law = st.d["law"]
+    alg, a, r, law = st.algebra(), st.decoupling(), st.d["relative_degree"], st.d["law"]
     if law is None:
         (k,) = [_gain(st, d) for d in st.d["designs"]]
         u = [alg.convert(st.system.feedback[x]) for x in st.system.inputs]
@@ -134,8 +117,7 @@ def _chart(st: Instance) -> tuple[str, str]:
     if len(coords) != st.n:
         raise reject(f"Σ r_i = {len(coords)} ≠ n = {st.n}: the outputs leave internal dynamics")
     point = st.point()
-    rows = [[st.value(alg.derivative(st.lie_f0(i, k), s), point) for s in range(st.n)]
-            for i, k in coords]
+    rows = [[st.value(alg.derivative(st.lie_f0(i, k), s), point) for s in range(st.n)] for i, k in coords]
     (jac,) = linalg.matrices(rows)
     det = linalg.minor(jac, range(st.n), range(st.n))
     if nb.sign(det) in (0, None):
@@ -154,10 +136,10 @@ def _gain(st: Instance, d: Mapping[str, Any]) -> fmpq_mat:
 
 
 def _designs(st: Instance) -> tuple[str, str]:
-    a, b = brunovsky(st.d["relative_degree"])
+    a, b = linalg.chains(st.d["relative_degree"])
     out = []
     for d in st.d["designs"]:
-        k, p, rate = _gain(st, d), fmpq_mat(d["P"]), d["decay_rate"]
+        k, p, rate = _gain(st, d), d["P"], d["decay_rate"]
         if rate < 0:
             raise reject(f"design {d['name']}: decay_rate = {rate} is not ≥ 0")
         acl = a - b * k
@@ -171,9 +153,8 @@ def _designs(st: Instance) -> tuple[str, str]:
 
 
 _CHECKS = {"equilibrium": _equilibrium, "extension": _extension, "control_affine": ca.control_affine,
-           "lower_orders": ca.lower_orders,
-           "determinant": ca.determinant, "rank_at_point": ca.rank_at_point, "law": _law, "chart": _chart,
-           "designs": _designs}
+           "lower_orders": ca.lower_orders, "determinant": ca.determinant, "rank_at_point": ca.rank_at_point,
+           "law": _law, "chart": _chart, "designs": _designs}
 
 
 _CLAIMS = ob.Claims(lambda st: {"relative_degree": st.d["relative_degree"],
@@ -236,7 +217,7 @@ def _read_extension(x: object, path: str, system: System, params: list[str]) -> 
         raise FormatError(f"{sp}: the extension needs at least one state")
     allowed = [*params, *system.states, *states, *(v for v in system.inputs if v != u)]
     text = sc.string(e["law"], join(path, "law"))
-    return {"input": u, "states": states, "input_name": new, "law_text": text,
+    return {"input": u, "states": states, "input_name": new,
             "law": sc.expression(text, join(path, "law"), allowed),
             "output": sc.integer(e["output"], join(path, "output"), 1, ca.MAX_OUTPUTS) - 1,
             "order": sc.integer(e["order"], join(path, "order"), 1, ca.MAX_ORDER)}
@@ -246,9 +227,7 @@ def _read_design(x: object, path: str, m: int) -> dict[str, Any]:
     """A design; its size N (P is N × N, K is m × N) is checked against the chains by ``designs``."""
     d = sc.fields(x, path, DESIGN)
     n = len(sc.array(d["P"], join(path, "P"), MAX_STATES))
-    p = sc.grid(d["P"], join(path, "P"), n, n, sc.rational)
-    if any(p[i][j] != p[j][i] for i in range(n) for j in range(n)):
-        raise FormatError(f"{join(path, 'P')}: the matrix is not symmetric")
+    p = sc.symmetric(d["P"], join(path, "P"), n)
     return {"name": sc.identifier(d["name"], join(path, "name")), "P": p,
             "gain": sc.grid(d["gain"], join(path, "gain"), m, n, sc.rational),
             "decay_rate": sc.rational(d["decay_rate"], join(path, "decay_rate"))}
@@ -274,13 +253,11 @@ def instantiate(cert: Mapping[str, object], system: System, path: str) -> Instan
     if len(system.states) > MAX_STATES:
         raise FormatError(f"{ip}: more than {MAX_STATES} states")
     r = ca.orders(inst["relative_degree"], join(ip, "relative_degree"), len(texts))
-    pp = join(ip, "point")
-    point = sc.rational_fields(inst["point"], pp, system.states)
+    point = sc.rational_fields(inst["point"], join(ip, "point"), system.states)
     eq = sc.identifier(inst["equilibrium"], join(ip, "equilibrium"))
     if eq not in system.equilibria:
         raise FormatError(f"{join(ip, 'equilibrium')}: no equilibrium '{eq}'")
-    m = len(texts)
-    dp = join(ip, "designs")
+    m, dp = len(texts), join(ip, "designs")
     designs = [_read_design(x, join(dp, i), m)
                for i, x in enumerate(sc.array(inst["designs"], dp, MAX_DESIGNS))]
     if len({d["name"] for d in designs}) != len(designs):
@@ -301,18 +278,13 @@ def instantiate(cert: Mapping[str, object], system: System, path: str) -> Instan
             raise FormatError(f"{vp}: the law's new inputs must be fresh, distinct names")
         law_texts = [sc.string(e, join(up, i)) for i, e in enumerate(sc.array(g["u"], up, m, m))]
         expressions = [sc.expression(t, join(up, i), [*allowed, *variables]) for i, t in enumerate(law_texts)]
-        law = {"inputs": variables, "u": expressions, "u_text": law_texts}
+        law = {"inputs": variables, "u": expressions}
     det_text = sc.string(inst["determinant"], join(ip, "determinant"))
-    d: dict[str, Any] = {
+    return Instance(system, {
         "outputs": [sc.expression(t, join(op, i), names) for i, t in enumerate(texts)], "plant": plant,
-        "outputs_text": texts, "relative_degree": r, "point": point, "rank": m, "determinant_text": det_text,
+        "outputs_text": texts, "relative_degree": r, "point": point, "determinant_text": det_text, "law": law,
         "determinant": sc.expression(det_text, join(ip, "determinant"), allowed), "extension": ext,
-        "law": law, "equilibrium": eq, "designs": designs, "variables": variables, "expressions": expressions}
-    return Instance(system, d)
+        "rank": m, "equilibrium": eq, "designs": designs, "variables": variables, "expressions": expressions})
 
 
-def check(cert: Mapping[str, object], system: System, path: str) -> CertificateVerdict:
-    """Check one ``linearizing_law`` certificate found at JSON ``path``."""
-    return ob.check_kind(cert, path, (KEYS, CLAIMS, ORDER), lambda *_: instantiate(cert, system, path),
-                         _CHECKS, _CLAIMS, _statement)
-
+KIND = ob.Kind((KEYS, CLAIMS, ORDER), instantiate, _CHECKS, _CLAIMS, _statement)

@@ -19,13 +19,7 @@ from certify.kernel import numbers as nb
 from certify.kernel import obligations as ob
 from certify.kernel import schema as sc
 from certify.kernel.algebra import MAX_DEGREE, Quo
-from certify.kernel.closedloop import (
-    ClosedLoop,
-    check_equilibrium,
-    closed_loop,
-    identity,
-    require_ordinary,
-)
+from certify.kernel.closedloop import ClosedLoop, check_equilibrium, closed_loop, identity, require_ordinary
 from certify.kernel.errors import FormatError
 from certify.kernel.evaluate import evaluate, jacobian_at
 from certify.kernel.expr import Call, Expr
@@ -34,7 +28,6 @@ from certify.kernel.numbers import Value, show
 from certify.kernel.obligations import reject, undecided
 from certify.kernel.schema import System, join
 from certify.kernel.statements import GLOBAL_SOS, THEOREMS, equilibrium, fill, number
-from certify.kernel.verdict import CertificateVerdict
 
 _IDENTITY = ("equilibrium", "V_form", "S_positive_definite", "derivative_identity", "D_definite")
 SPEC: dict[str, tuple[tuple[str, ...], tuple[str, ...], tuple[str, ...]]] = {
@@ -95,8 +88,7 @@ def _polynomials(c: ClosedLoop) -> tuple[fmpq_mpoly, list[fmpq_mpoly]]:
 
 
 def _polynomial(c: ClosedLoop) -> tuple[str, str]:
-    v, _ = _polynomials(c)
-    v0 = c.algebra.value(v, [fmpq(0)] * len(c.algebra.gens))
+    v0 = c.algebra.value(_polynomials(c)[0], [fmpq(0)] * len(c.algebra.gens))
     if v0 != 0:
         raise reject(f"V(0) = {show(v0)} ≠ 0")
     for key in ("epsilon", "level"):
@@ -125,10 +117,8 @@ def _norm(c: ClosedLoop) -> fmpq_mpoly:
 
 
 def _vdot(c: ClosedLoop) -> fmpq_mpoly:
-    v, fs = _polynomials(c)
-    alg = c.algebra
-    vdot: fmpq_mpoly = alg.lie(alg.q(v), [alg.q(f) for f in fs])[0]
-    return vdot
+    (v, fs), alg = _polynomials(c), c.algebra
+    return alg.lie(alg.q(v), [alg.q(f) for f in fs])[0]
 
 
 def _v_positive(c: ClosedLoop) -> tuple[str, str]:
@@ -144,8 +134,7 @@ def _multiplier_sos(c: ClosedLoop) -> tuple[str, str]:
 
 
 def _level_decrease(c: ClosedLoop) -> tuple[str, str]:
-    alg = c.algebra
-    sigma = alg.gram(*c.d["multiplier"])
+    alg, sigma = c.algebra, c.algebra.gram(*c.d["multiplier"])
     target = -_vdot(c) - _norm(c) - alg.times(sigma, c.d["level"] - _polynomials(c)[0])
     return "exact", _sos(c, "decrease", target, "−∇V·f_cl − ε‖x‖² − σ·(c − V)")
 
@@ -170,19 +159,16 @@ def _s_positive_definite(c: ClosedLoop) -> tuple[str, str]:
         raise reject("S_atoms must list distinct sin/cos atoms of expressions in the states")
     if used - set(atoms) - {len(alg.gens) - 1}:
         raise reject("S has an atom that S_atoms does not list")
+    methods: set[str] = set()
 
     def leaf(label: str, box: covers.Box, path: str) -> None:
-        vals: list[Value] = [fmpq(0)] * len(alg.gens)
-        vals[-1] = nb.PiMultiple(fmpq(1))
-        for g, ball in zip(atoms, covers.balls(box), strict=True):
-            vals[g] = ball
-        entries = [nb.div(alg.value(q[0], vals), alg.value(q[1], vals)) for row in s for q in row]
-        m = matrices([entries[i * c.n:(i + 1) * c.n] for i in range(c.n)])[0]
-        c.cache.setdefault("S_methods", set()).add(covers.positive_definite(m, f"{path}: S on the box "
-                                                                                  f"{covers.show_box(box)}"))
+        at = dict(zip(atoms, covers.balls(box), strict=True))
+        vals: list[Value] = [at.get(g, fmpq(0)) for g in range(len(alg.gens) - 1)] + [nb.PiMultiple(fmpq(1))]
+        m = matrices([[nb.div(alg.value(q[0], vals), alg.value(q[1], vals)) for q in row] for row in s])[0]
+        methods.add(covers.positive_definite(m, f"{path}: S on the box {covers.show_box(box)}"))
 
     leaves = covers.walk(c.d["S_cover"], "S_cover", [(fmpq(-1), fmpq(1))] * len(atoms), ("positive",), leaf)
-    method = "rigorous" if "rigorous" in c.cache.get("S_methods", ()) else "exact"
+    method = "rigorous" if "rigorous" in methods else "exact"
     return method, (f"S(x) ≻ 0 by LDLᵀ on each of the {leaves} boxes of S_cover over the {len(atoms)} atoms "
                     "of S_atoms (each in [−1, 1]), so m‖x − x*‖² ≤ V ≤ M‖x − x*‖²")
 
@@ -322,9 +308,8 @@ def _claims(c: ClosedLoop, claims: dict[str, object], path: str) -> tuple[str, s
         p = join(path, key)
         if key in fixed and (type(raw) is not type(fixed[key]) or raw != fixed[key]):
             raise reject(f"claims.{key}: claimed {sc.describe(raw)}, but the obligations show {fixed[key]!r}")
-        if key in ("P", "decay_rate", "level", "V", "region"):
-            if _reader(c, key)(raw, p) != c.d[key]:
-                raise reject(f"claims.{key} differs from the instantiation's {key}")
+        if key in ("P", "decay_rate", "level", "V", "region") and _reader(c, key)(raw, p) != c.d[key]:
+            raise reject(f"claims.{key} differs from the instantiation's {key}")
         if key == "degree":
             claimed, actual = sc.integer(raw, p, 0, 10**6), _polynomials(c)[0].total_degree()
             if claimed != actual:
@@ -391,13 +376,11 @@ def _reader(c: ClosedLoop, key: str) -> Callable[[object, str], Any]:
 def _statement(c: ClosedLoop) -> tuple[str, str]:
     """The conclusion and statement of the certificate, from its instantiation as the kernel read it."""
     values = {**equilibrium(c.system, c.d["equilibrium"]), "V": str(c.texts.get("V", "")),
-              "region": str(c.d.get("region", ""))}
+              "region": str(c.d.get("region", "")), "defined": ""}
     values.update((k, number(c.d[k])) for k in ("level", "decay_rate") if k in c.d)
     values["alpha"] = values.pop("decay_rate", "")
-    values["defined"] = ""
     if c.kind in ("lyapunov_identity", "lasalle"):  # global: say that f_cl has no pole (derivative_identity)
-        alg = c.algebra
-        start = len(alg.dens)
+        alg, start = c.algebra, len(c.algebra.dens)
         for e in (c.d["V"], *c.f):
             alg.convert(e)
         if len(alg.dens) > start:
@@ -430,10 +413,7 @@ def _make(cert: Mapping[str, object], system: System, path: str, theorem: str,
     return c
 
 
-def check(cert: Mapping[str, object], system: System, path: str) -> CertificateVerdict:
-    """Check one certificate of a Lyapunov kind (``SPEC``) found at JSON ``path``."""
-    return ob.check_kind(cert, path, partial(_spec, cert, system, path), partial(_make, cert, system, path),
-                         CHECKS, _claims, _statement)
+KIND = ob.Kind(_spec, _make, CHECKS, _claims, _statement, theorem=True)  # every kind of SPEC
 
 
 def lie_derivative(system: Mapping[str, object], v: str) -> Quo:

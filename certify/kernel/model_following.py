@@ -52,7 +52,6 @@ from certify.kernel.linalg import chains, charge_elimination, charge_product, sc
 from certify.kernel.obligations import reject
 from certify.kernel.schema import System, join
 from certify.kernel.statements import MODEL_FOLLOWING, equilibrium, fill, number
-from certify.kernel.verdict import CertificateVerdict
 
 KEYS = ("equilibrium", "relative_degree", "gain", "epsilon", "high_gain", "perturbation", "P", "P_model",
         "constants", "overshoot", "initial_error", "peaks")
@@ -311,7 +310,4 @@ def instantiate(cert: Mapping[str, object], system: System, path: str) -> Instan
                     sc.rational(inst["overshoot"], join(ip, "overshoot")), widths, peaks)
 
 
-def check(cert: Mapping[str, object], system: System, path: str) -> CertificateVerdict:
-    """Check one ``model_following`` certificate found at JSON ``path``."""
-    return ob.check_kind(cert, path, (KEYS, CLAIMS, ORDER), lambda *_: instantiate(cert, system, path),
-                         _CHECKS, _CLAIMS, _statement)
+KIND = ob.Kind((KEYS, CLAIMS, ORDER), instantiate, _CHECKS, _CLAIMS, _statement)

@@ -34,7 +34,7 @@ convexification.
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import cached_property, partial
 from typing import Any
 
@@ -54,7 +54,6 @@ from certify.kernel.numbers import Value
 from certify.kernel.obligations import reject
 from certify.kernel.schema import System, join
 from certify.kernel.statements import FIRST_ORDER, SUPER_TWISTING, fill, number
-from certify.kernel.verdict import CertificateVerdict
 
 KEYS = ("law", "sliding", "state", "integral", "perturbation", "gains", "level", "exogenous", "iss",
         "constants", "P_s", "lambda_max", "zeta_bound", "eta", "mu_max", "cover")
@@ -125,6 +124,10 @@ class Instance:
     def quo(self, e: Expr) -> Quo:
         return self.algebra.convert(e)
 
+    def var(self, x: str) -> Quo:
+        """A state, or an atom of :meth:`atoms`, in the algebra."""
+        return self.quo(Name(x))
+
     @cached_property
     def coefficients(self) -> list[fmpq]:
         """aⱼ = ∂σ/∂xⱼ, exact (σ is checked linear by ``partition``)."""
@@ -134,23 +137,22 @@ class Instance:
             raise Undecidable("the coefficients of the sliding variable are not rational")
         return [a for a in row if isinstance(a, fmpq)]
 
-    def same_as_sliding(self, e: Expr) -> bool:
-        alg = self.algebra
-        return alg.zero(alg.add(alg.convert(e), alg.neg(self.quo(self.d["sliding"])))) is True
-
     def rewritten(self, e: Expr) -> Expr:
         """``e`` with sign(σ) and sqrt(abs(σ)) replaced by the atoms of :meth:`atoms` (any argument equal
         to σ in the exact algebra): they are then free generators, so an identity proved is an identity
         for every value they take."""
-        sg, rt = self.atoms()
+        alg, (sg, rt) = self.algebra, self.atoms()
+
+        def sliding(arg: Expr) -> bool:
+            return alg.zero(alg.add(alg.convert(arg), alg.neg(self.quo(self.d["sliding"])))) is True
 
         def walk(node: Expr) -> Expr:
             if isinstance(node, Call) and names(node.arg) & set(self.system.states):
                 inner = node.arg
-                if node.func == "sign" and self.same_as_sliding(inner):
+                if node.func == "sign" and sliding(inner):
                     return Name(sg)
                 if node.func == "sqrt" and isinstance(inner, Call) and inner.func == "abs" \
-                        and self.same_as_sliding(inner.arg):
+                        and sliding(inner.arg):
                     return Name(rt)
             return map_children(node, walk)
         return walk(e)
@@ -184,30 +186,25 @@ def _partition(st: Instance) -> tuple[str, str]:
                      f"every state is the sliding state, {integral}or in one block (read at schema)")
 
 
-def _law(st: Instance) -> Quo:
-    """The right-hand side the law must give ṡ: −ρ·sign(s) + Δ, or −(α1/μ)·|s|^{1/2}sign(s) + βv + Δ."""
-    alg, g = st.algebra, st.d["gains"]
-    sg, rt = (alg.q(alg.x(len(st.system.states) + i)) for i in range(2))
+def _sliding_identity(st: Instance) -> tuple[str, str]:
+    """ṡ = Σ aⱼfⱼ is the law's right-hand side: −ρ·sign(s) + Δ, or −(α1/μ)·|s|^{1/2}sign(s) + βv + Δ."""
+    alg, a, g = st.algebra, st.coefficients, st.d["gains"]
+    sdot = alg.sum(alg.mul(alg.num(aj), st.rate(x)) for x, aj in zip(st.system.states, a, strict=True) if aj)
+    sg, rt = (st.var(x) for x in st.atoms())
     delta = st.quo(st.d["perturbation"])
     if not st.sta:
-        return alg.add(alg.mul(alg.num(-g["rho"]), sg), delta)
-    v = alg.q(alg.x(st.system.states.index(st.d["integral"])))
-    law = alg.mul(alg.num(-g["alpha1"] / g["mu"]), alg.mul(rt, sg))
-    return alg.sum([law, alg.mul(alg.num(g["beta"]), v), delta])
-
-
-def _sliding_identity(st: Instance) -> tuple[str, str]:
-    alg, a = st.algebra, st.coefficients
-    sdot = alg.sum(alg.mul(alg.num(aj), st.rate(x)) for x, aj in zip(st.system.states, a, strict=True) if aj)
-    what = "ṡ ≡ −ρ·sign(s) + Δ" if not st.sta else "ṡ ≡ −(α1/μ)·|s|^{1/2}·sign(s) + β·v + Δ"
-    identity(alg, alg.add(sdot, alg.neg(_law(st))), what)
+        what, law = "ṡ ≡ −ρ·sign(s) + Δ", alg.add(alg.mul(alg.num(-g["rho"]), sg), delta)
+    else:
+        what, v = "ṡ ≡ −(α1/μ)·|s|^{1/2}·sign(s) + β·v + Δ", st.var(st.d["integral"])
+        law = alg.mul(alg.num(-g["alpha1"] / g["mu"]), alg.mul(rt, sg))
+        law = alg.sum([law, alg.mul(alg.num(g["beta"]), v), delta])
+    identity(alg, alg.add(sdot, alg.neg(law)), what)
     return "exact", f"{what} (exact, sign(s) and |s|^{{1/2}} as free generators)"
 
 
 def _integral_identity(st: Instance) -> tuple[str, str]:
     alg, g = st.algebra, st.d["gains"]
-    sg = alg.q(alg.x(len(st.system.states)))
-    target = alg.mul(alg.num(-g["alpha2"] / (2 * g["mu"] ** 2 * g["beta"])), sg)
+    target = alg.mul(alg.num(-g["alpha2"] / (2 * g["mu"] ** 2 * g["beta"])), st.var(st.atoms()[0]))
     identity(alg, alg.add(st.rate(st.d["integral"]), alg.neg(target)), "v̇ ≡ −(α2/(2μ²β))·sign(s)")
     return "exact", "v̇ ≡ −(α2/(2μ²β))·sign(s) (exact)"
 
@@ -223,20 +220,14 @@ def _block_set(st: Instance, b: Block, label: str) -> None:
                          f"({square})^(1/2) on {{V ≤ {b.level}}}")
 
 
-def _quadratic_rate(st: Instance, b: Block) -> Quo:
-    """∇(yᵀPy)·f = 2·yᵀP·f_y in the algebra."""
-    alg, n = st.algebra, len(b.states)
-    ys = [alg.q(alg.x(st.system.states.index(x))) for x in b.states]
-    rates = [st.rate(x) for x in b.states]
-    return alg.sum(alg.mul(alg.num(2 * b.P[i, j]), alg.mul(ys[i], rates[j]))
-                   for i in range(n) for j in range(n))
-
-
 def _exogenous(st: Instance) -> tuple[str, str]:
-    for i, b in enumerate(st.d["exogenous"]):
-        label = f"exogenous block {i} ({', '.join(b.states)})"
+    for k, b in enumerate(st.d["exogenous"]):
+        label, n = f"exogenous block {k} ({', '.join(b.states)})", len(b.states)
         _block_set(st, b, label)
-        identity(st.algebra, _quadratic_rate(st, b), f"{label}: d/dt (eᵀPe) ≡ 0")
+        alg, ys, rates = st.algebra, [st.var(x) for x in b.states], [st.rate(x) for x in b.states]
+        rate = alg.sum(alg.mul(alg.num(2 * b.P[i, j]), alg.mul(ys[i], rates[j]))
+                       for i in range(n) for j in range(n))
+        identity(alg, rate, f"{label}: d/dt (eᵀPe) ≡ 0")  # ∇(eᵀPe)·f = 2·eᵀP·f_e
     return "exact", f"{len(st.d['exogenous'])} exogenous block(s): eᵀPe is conserved exactly, its set boxed"
 
 
@@ -248,8 +239,8 @@ def _iss(st: Instance) -> tuple[str, str]:
         assert b.A is not None and b.B is not None and b.q is not None and b.lambda_max is not None
         n = len(b.states)
         for r, x in enumerate(b.states):
-            target = alg.sum([*(alg.mul(alg.num(b.A[r, j]), alg.q(alg.x(st.system.states.index(y))))
-                                for j, y in enumerate(b.states)), alg.mul(alg.num(b.B[r]), sigma)])
+            target = alg.sum([*(alg.mul(alg.num(b.A[r, j]), st.var(y)) for j, y in enumerate(b.states)),
+                              alg.mul(alg.num(b.B[r]), sigma)])
             identity(alg, alg.add(st.rate(x), alg.neg(target)), f"{label}: ḟ_{x} ≡ (A·y + B·s)_{r}")
         _block_set(st, b, label)
         if b.q <= 0:
@@ -258,18 +249,12 @@ def _iss(st: Instance) -> tuple[str, str]:
                         f"{label}: −(AᵀP + PA) ⪰ q·I fails", semidefinite=True)
         covers.definite(b.lambda_max * scaled_identity(n) - b.P, f"{label}: λmax(P) ≤ λ̄ fails",
                         semidefinite=True)
-        pb = b.P * fmpq_mat(n, 1, b.B)
-        pb2 = sum((pb[j, 0] ** 2 for j in range(n)), fmpq(0))
+        pb2 = sum((y ** 2 for y in (b.P * fmpq_mat(n, 1, b.B)).entries()), fmpq(0))
         if not b.level * b.q ** 2 > 4 * b.lambda_max * pb2 * c ** 2:
             raise reject(f"{label}: r·q² = {b.level * b.q ** 2} is not above 4·λ̄·|PB|²·c² = "
                          f"{4 * b.lambda_max * pb2 * c ** 2}: yᵀPy may grow on its boundary while |s| ≤ {c}")
     return "exact", (f"{len(st.d['iss'])} ISS block(s): ẏ ≡ A·y + B·s exactly, and yᵀPy decreases on "
                      f"{{yᵀPy = r}} while |s| ≤ {number(c)} (r·q² > 4·λ̄·|PB|²·c²)")
-
-
-def _a_s(st: Instance) -> fmpq_mat:
-    g = st.d["gains"]
-    return fmpq_mat(2, 2, [-g["alpha1"] / 2, fmpq(1, 2), -g["alpha2"] / 2, 0])
 
 
 def _k(st: Instance) -> fmpq:
@@ -281,7 +266,8 @@ def _k(st: Instance) -> fmpq:
 
 
 def _p_s(st: Instance) -> tuple[str, str]:
-    p, a = st.d["P_s"], _a_s(st)
+    g, p = st.d["gains"], st.d["P_s"]
+    a = fmpq_mat(2, 2, [-g["alpha1"] / 2, fmpq(1, 2), -g["alpha2"] / 2, 0])  # A_s
     if a.transpose() * p + p * a != -scaled_identity(2):
         raise reject(f"A_sᵀP_s + P_sA_s = {a.transpose() * p + p * a}, not −I")
     covers.definite(p, "P_s is not positive definite")
@@ -295,13 +281,9 @@ def _p_s(st: Instance) -> tuple[str, str]:
 
 def box(st: Instance) -> covers.Box:
     """The box the cover covers: each block state's bounds, then s ∈ [−c, c] (then ζ2 ∈ [−W̄, W̄])."""
-    out: covers.Box = []
     bounds = {x: bd for b in st.blocks() for x, bd in zip(b.states, b.bounds, strict=True)}
-    out += [(-bounds[x], bounds[x]) for x in st.block_states()]
-    out.append((-st.d["level"], st.d["level"]))
-    if st.sta:
-        out.append((-st.d["zeta_bound"], st.d["zeta_bound"]))
-    return out
+    ends = [bounds[x] for x in st.block_states()] + [st.d["level"]] + ([st.d["zeta_bound"]] if st.sta else [])
+    return [(-e, e) for e in ends]
 
 
 def _root(s: Value) -> Value:
@@ -321,33 +303,27 @@ def leaf_env(st: Instance, box: covers.Box) -> dict[str, Value]:
     return env
 
 
-def _written(st: Instance) -> dict[str, Expr]:
-    """Every expression of the closed loop as written (the laws substituted), keyed by its words."""
-    rates = {f"the rate of {x}": f for x, f in zip(st.system.states, st.f, strict=True)}
-    return {**rates, "Δ": st.d["perturbation"], "the sliding variable": st.d["sliding"]}
-
-
 def _defined(st: Instance, box: covers.Box) -> None:
-    """Inconclusive unless every written expression is defined on the whole box (see
-    :mod:`~certify.kernel.domain`): the identities were checked on reduced quotients, the bounds on Δ alone.
-    For the super-twisting law the integral state is v = (ζ2/μ − Δ)/β there."""
+    """Inconclusive unless every expression of the closed loop as written (the laws substituted) is defined
+    on the whole box (see :mod:`~certify.kernel.domain`): the identities were checked on reduced quotients,
+    the bounds on Δ alone. For the super-twisting law the integral state is v = (ζ2/μ − Δ)/β there."""
     env = leaf_env(st, box)
     if st.sta:
         g, zeta2 = st.d["gains"], covers.balls(box[-1:])[0]
         delta = domain.enclosure(st.d["perturbation"], env)
         env[st.d["integral"]] = nb.div(nb.sub(nb.div(zeta2, g["mu"]), delta), g["beta"])
-    domain.defined_on(_written(st), env, f"the box {covers.show_box(box)}")
+    rates = {f"the rate of {x}": f for x, f in zip(st.system.states, st.f, strict=True)}
+    written = {**rates, "Δ": st.d["perturbation"], "the sliding variable": st.d["sliding"]}
+    domain.defined_on(written, env, f"the box {covers.show_box(box)}")
 
 
 def leaf_values(st: Instance, box: covers.Box) -> dict[str, Value]:
     """The enclosures on one box of the cover of what the constants bound: Δ, and for the super-twisting
     law R0, R1, the exogenous part of Δ̇ (``delta_t``) and each plant partial derivative of Δ
     (``delta_z <x>``)."""
-    s, d = st.system, st.d
-    inside, a = st.block_states(), st.coefficients
+    s, d, a = st.system, st.d, st.coefficients
     env = leaf_env(st, box)
     zs, v = d["state"], d["integral"]
-    j_s = s.states.index(zs)
     out = {"delta": evaluate(d["perturbation"], env)}
     if not st.sta:
         return out
@@ -356,33 +332,33 @@ def leaf_values(st: Instance, box: covers.Box) -> dict[str, Value]:
     others = [x for x in variables if x != zs]
     rates = {x: evaluate(st.f[s.states.index(x)], env) for x in others}
     exo = [x for b in d["exogenous"] for x in b.states]
-    weights = [nb.sub(grad[x], nb.mul(grad[zs], a[s.states.index(x)] / a[j_s])) for x in others]
+    a_s = a[s.states.index(zs)]
+    weights = [nb.sub(grad[x], nb.mul(grad[zs], a[s.states.index(x)] / a_s)) for x in others]
     out["drift"] = covers.dot(weights, [rates[x] for x in others])
-    lo, hi = box[len(inside)]
+    (lo, hi), zeta2 = box[-2], covers.balls(box[-1:])[0]  # s, then ζ2: the last two coordinates
     root = covers.balls([(_root(lo), _root(hi))])[0]
-    zeta2 = covers.balls(box[-1:])[0]
-    out["loop"] = nb.mul(nb.div(grad[zs], a[j_s]), nb.add(nb.mul(-d["gains"]["alpha1"], root), zeta2))
+    out["loop"] = nb.mul(nb.div(grad[zs], a_s), nb.add(nb.mul(-d["gains"]["alpha1"], root), zeta2))
     out["delta_t"] = covers.dot([grad[x] for x in exo], [rates[x] for x in exo])
     out.update({f"delta_z {x}": grad[x] for x in variables if x not in exo})
     return out
-
-
-def _leaf(st: Instance, label: str, box: covers.Box, path: str) -> None:
-    """The check of one leaf: the written expressions are defined on it, and each enclosure of
-    :func:`leaf_values` is at most its constant in size."""
-    _defined(st, box)
-    for key, value in leaf_values(st, box).items():
-        name = key.split(" ")[0]
-        what = f"|∂Δ/∂{key.split(' ')[1]}| ≤ δ_z" if " " in key else f"|{_NAMES[name]}| ≤ {name}"
-        covers.at_most(nb.apply("abs", value), st.d["constants"][name], f"{what} on {covers.show_box(box)}")
 
 
 _NAMES = {"delta": "Δ", "drift": "R0", "loop": "R1", "delta_t": "∇_eΔ·f_e"}
 
 
 def _bounds(st: Instance) -> tuple[str, str]:
-    leaves = covers.walk(st.d["cover"], "cover", box(st), ("bounds",),
-                         lambda label, box, path: _leaf(st, label, box, path))
+    constants = st.d["constants"]
+
+    def leaf(label: str, box: covers.Box, path: str) -> None:
+        """The written expressions are defined on the leaf, and each enclosure of :func:`leaf_values` is at
+        most its constant in size."""
+        _defined(st, box)
+        for key, value in leaf_values(st, box).items():
+            name, _, x = key.partition(" ")
+            what = f"|∂Δ/∂{x}| ≤ δ_z" if x else f"|{_NAMES[name]}| ≤ {name}"
+            covers.at_most(nb.apply("abs", value), constants[name], f"{what} on {covers.show_box(box)}")
+
+    leaves = covers.walk(st.d["cover"], "cover", box(st), ("bounds",), leaf)
     what = "|Δ| ≤ δ" if not st.sta else "|Δ| ≤ δ, |R0| ≤ R̄0, |R1| ≤ R̄1, δ_t and δ_z"
     return "rigorous", (f"every written expression is defined and {what} on every one of {leaves} leaf boxes "
                         "covering Λ's box (arb)")
@@ -414,28 +390,23 @@ def _gain(st: Instance) -> tuple[str, str]:
                      f"(1 − η)·I ± Θ̄·M ⪰ 0 with η = {number(d['eta'])}: V̇_μ ≤ −η|ζ|²/(μ|ζ1|)")
 
 
-def reaching_time(st: Instance) -> fmpq | None:
-    """The exact reaching-time bound of the first-order law, c/(ρ − δ); None for the super-twisting law
-    (whose bound 2μ(λ̄_s·k)^{1/2}/η is irrational: the claim is checked as an upper bound) and when
-    ρ ≤ δ."""
-    margin = None if st.sta else st.d["gains"]["rho"] - st.d["constants"]["delta"]
-    return None if margin is None or margin <= 0 else st.d["level"] / margin
-
-
 def _claims(st: Instance, claims: dict[str, object], path: str) -> tuple[str, str]:
-    d = st.d
-    mine: dict[str, object] = {"s_max": d["level"], **d["constants"], "reaching_time": reaching_time(st)}
-    if st.sta:
-        mine.update({"k": _k(st), "v_max": d["zeta_bound"] / d["gains"]["mu"], "mu_max": d["mu_max"],
+    d, g = st.d, st.d["gains"]
+    mine: dict[str, object] = {"s_max": d["level"], **d["constants"]}
+    if not st.sta:  # the exact reaching-time bound c/(ρ − δ) (none when ρ ≤ δ)
+        margin = g["rho"] - d["constants"]["delta"]
+        mine["reaching_time"] = None if margin <= 0 else d["level"] / margin
+    else:
+        mine.update({"P_s": d["P_s"], "k": _k(st), "v_max": d["zeta_bound"] / g["mu"], "mu_max": d["mu_max"],
                      "eta": d["eta"]})
-        p = sc.grid(claims["P_s"], join(path, "P_s"), 2, 2, sc.rational)
-        if fmpq_mat(2, 2, [x for row in p for x in row]) != d["P_s"]:
-            raise reject("claims.P_s: not the instantiation's P_s")
-    exact = [k for k in LAWS[d["law"]][4] if k != "P_s" and not (st.sta and k == "reaching_time")]
-    ob.claims_match(ob.Claims(lambda _: mine, dict.fromkeys(exact, sc.rational), ""), st, claims, path)
+    readers: dict[str, Callable[[object, str], object]] = {
+        k: partial(sc.rationals, nrows=2, ncols=2) if k == "P_s" else sc.rational
+        for k in LAWS[d["law"]][4] if not (st.sta and k == "reaching_time")}
+    table = ob.Claims(lambda _: mine, readers, "", {"P_s": "claims.P_s: not the instantiation's P_s"})
+    ob.claims_match(table, st, claims, path)
     if st.sta:  # reaching_time, last: an upper bound of the irrational 2μ(λ̄_s·k)^(1/2)/η
-        claimed, t2 = sc.rational(claims["reaching_time"], join(path, "reaching_time")), \
-            4 * d["gains"]["mu"] ** 2 * d["lambda_max"] * _k(st)
+        claimed = sc.rational(claims["reaching_time"], join(path, "reaching_time"))
+        t2 = 4 * g["mu"] ** 2 * d["lambda_max"] * _k(st)
         if claimed < 0 or claimed ** 2 * d["eta"] ** 2 < t2:
             raise reject(f"claims.reaching_time: {claimed} is below 2μ(λ̄_s·k)^(1/2)/η = ({t2})^(1/2)/η")
     return "exact", f"the claims {list(LAWS[d['law']][4])} follow exactly from the instantiation"
@@ -445,21 +416,19 @@ def _set_text(st: Instance, first: str) -> str:
     """Λ in words: ``first`` (the set of s, or of V_μ), then each block's {yᵀPy ≤ r}."""
     parts = [first]
     for b in st.blocks():
-        n = b.P.nrows()
-        rows = "; ".join(", ".join(str(b.P[i, j]) for j in range(n)) for i in range(n))
+        rows = "; ".join(", ".join(str(x) for x in row) for row in b.P.tolist())
         parts.append(f"{{yᵀPy ≤ {number(b.level)} for y = ({', '.join(b.states)}), P = [{rows}]}}")
     return " ∩ ".join(parts)
 
 
 def _statement(st: Instance) -> tuple[str, str]:
-    d, g, claims = st.d, st.d["gains"], st.claims
+    d, g = st.d, st.d["gains"]
     converging = [x for b in d["iss"] for x in b.states]
     tend = (", ".join(converging) + (" tends" if len(converging) == 1 else " tend") + " to 0") if converging \
         else "no other state is claimed to converge"
     values = {"s": d["sliding_text"], "c": number(d["level"]), "delta": number(d["constants"]["delta"]),
-              "Delta": d["perturbation_text"],
-              "converging": tend,
-              "T": number(sc.rational(claims["reaching_time"], "claims.reaching_time"))}
+              "Delta": d["perturbation_text"], "converging": tend,
+              "T": number(sc.rational(st.claims["reaching_time"], "claims.reaching_time"))}
     if not st.sta:
         values.update(rho=number(g["rho"]), set=_set_text(st, f"{{|s| ≤ {number(d['level'])}}}"))
         return fill("sliding_mode", FIRST_ORDER, values)
@@ -476,23 +445,22 @@ def _statement(st: Instance) -> tuple[str, str]:
 
 def _block(x: object, path: str, states: Sequence[str], iss: bool) -> Block:
     keys = ("states", "P", "level", "bounds") + (("A", "B", "q", "lambda_max") if iss else ())
-    f = sc.fields(x, path, keys)
-    names_ = [sc.identifier(y, join(join(path, "states"), i))
-              for i, y in enumerate(sc.array(f["states"], join(path, "states"), len(states)))]
+    f, sp = sc.fields(x, path, keys), join(path, "states")
+    names_ = [sc.identifier(y, join(sp, i)) for i, y in enumerate(sc.array(f["states"], sp, len(states)))]
     unknown = [y for y in names_ if y not in states]
     if not names_ or unknown:
-        raise FormatError(f"{join(path, 'states')}: expected states of the system, found {unknown or 'none'}")
+        raise FormatError(f"{sp}: expected states of the system, found {unknown or 'none'}")
     n = len(names_)
-    p = sc.symmetric(f["P"], join(path, "P"), n)
-    bounds = [sc.rational(b, join(join(path, "bounds"), i))
-              for i, b in enumerate(sc.array(f["bounds"], join(path, "bounds"), n, n))]
+
+    def vector(key: str) -> list[fmpq]:
+        vp = join(path, key)
+        return [sc.rational(v, join(vp, i)) for i, v in enumerate(sc.array(f[key], vp, n, n))]
+
+    p, bounds = sc.symmetric(f["P"], join(path, "P"), n), vector("bounds")
     block = Block(names_, p, sc.rational(f["level"], join(path, "level")), bounds)
     if iss:
-        block.A = sc.rationals(f["A"], join(path, "A"), n, n)
-        bp = join(path, "B")
-        block.B = [sc.rational(b, join(bp, i)) for i, b in enumerate(sc.array(f["B"], bp, n, n))]
-        block.q = sc.rational(f["q"], join(path, "q"))
-        block.lambda_max = sc.rational(f["lambda_max"], join(path, "lambda_max"))
+        block.A, block.B = sc.rationals(f["A"], join(path, "A"), n, n), vector("B")
+        block.q, block.lambda_max = (sc.rational(f[k], join(path, k)) for k in ("q", "lambda_max"))
     return block
 
 
@@ -500,10 +468,7 @@ def instantiate(cert: Mapping[str, object], system: System, path: str) -> Instan
     """The certificate's instantiation as read (FormatError names the first problem)."""
     ip = join(path, "instantiation")
     inst = sc.fields(cert["instantiation"], ip, KEYS)
-    law = sc.string(inst["law"], join(ip, "law"))
-    if law not in LAWS:
-        raise FormatError(f"{join(ip, 'law')}: expected one of {list(LAWS)}, found {sc.describe(law)}")
-    _, gain_keys, constant_keys, _, _ = LAWS[law]
+    law = _law_name(cert, path)
     if system.fast:
         raise FormatError("sliding_mode is about an ordinary system, not a singularly perturbed one")
     allowed = [name for name, _ in system.parameters] + list(system.states)
@@ -515,11 +480,10 @@ def instantiate(cert: Mapping[str, object], system: System, path: str) -> Instan
             raise FormatError(f"{join(ip, key)}: '{x}' is not a state of the system")
         return x
 
-    gp, kp = join(ip, "gains"), join(ip, "constants")
-    gains = sc.rational_fields(inst["gains"], gp, gain_keys)
-    constants = sc.rational_fields(inst["constants"], kp, constant_keys)
-    bad = [k for k, v in gains.items() if v <= 0] + ([] if sc.rational(inst["level"], join(ip, "level")) > 0
-                                                      else ["level"])
+    gains = sc.rational_fields(inst["gains"], join(ip, "gains"), LAWS[law][1])
+    constants = sc.rational_fields(inst["constants"], join(ip, "constants"), LAWS[law][2])
+    level = sc.rational(inst["level"], join(ip, "level"))
+    bad = [k for k, v in {**gains, "level": level}.items() if v <= 0]
     if bad:
         raise FormatError(f"{ip}: {bad} must be positive")
     d: dict[str, Any] = {
@@ -527,8 +491,7 @@ def instantiate(cert: Mapping[str, object], system: System, path: str) -> Instan
         "sliding_text": texts["sliding"], "perturbation_text": texts["perturbation"],
         "perturbation": sc.expression(texts["perturbation"], join(ip, "perturbation"), allowed),
         "state": state("state"), "integral": state("integral") if law == "super_twisting" else None,
-        "gains": gains, "constants": constants, "level": sc.rational(inst["level"], join(ip, "level")),
-        "cover": inst["cover"]}
+        "gains": gains, "constants": constants, "level": level, "cover": inst["cover"]}
     if law == "first_order" and inst["integral"] is not None:
         raise FormatError(f"{join(ip, 'integral')}: the first-order law has no integral state (null)")
     for key, iss in (("exogenous", False), ("iss", True)):
@@ -536,12 +499,11 @@ def instantiate(cert: Mapping[str, object], system: System, path: str) -> Instan
         d[key] = [_block(b, join(bp, i), system.states, iss)
                   for i, b in enumerate(sc.array(inst[key], bp, len(system.states)))]
     for key in _STA_ONLY:
-        if law == "first_order":
-            if inst[key] is not None:
-                raise FormatError(f"{join(ip, key)}: the first-order law has none (null)")
-            continue
         kp = join(ip, key)
-        d[key] = sc.rationals(inst[key], kp, 2, 2) if key == "P_s" else sc.rational(inst[key], kp)
+        if law == "first_order" and inst[key] is not None:
+            raise FormatError(f"{kp}: the first-order law has none (null)")
+        if law == "super_twisting":
+            d[key] = sc.rationals(inst[key], kp, 2, 2) if key == "P_s" else sc.rational(inst[key], kp)
     if law == "super_twisting" and d["P_s"].transpose() != d["P_s"]:
         raise FormatError(f"{join(ip, 'P_s')}: the matrix is not symmetric")
     seen = [d["state"], *([d["integral"]] if d["integral"] is not None else []),
@@ -569,19 +531,18 @@ def _law_name(cert: Mapping[str, object], path: str) -> str:
     return law
 
 
+def _spec(cert: Mapping[str, object], system: System, path: str) -> ob.Spec:
+    """The shape of the certificate: its law's obligations and claims."""
+    _, _, _, order, claim_keys = LAWS[_law_name(cert, path)]
+    return KEYS, claim_keys, order
+
+
 def _make(cert: Mapping[str, object], system: System, path: str, theorem: str,
           claims: dict[str, object]) -> Instance:
     law = _law_name(cert, path)
     if theorem != LAWS[law][0]:
         raise FormatError(f"{join(path, 'theorem.name')}: the {law} law instantiates '{LAWS[law][0]}'")
-    st = instantiate(cert, system, path)
-    st.claims = claims
-    return st
+    return replace(instantiate(cert, system, path), claims=claims)
 
 
-def check(cert: Mapping[str, object], system: System, path: str) -> CertificateVerdict:
-    """Check one ``sliding_mode`` certificate found at JSON ``path`` (its law's obligations)."""
-    def spec() -> ob.Spec:
-        _, _, _, order, claim_keys = LAWS[_law_name(cert, path)]
-        return KEYS, claim_keys, order
-    return ob.check_kind(cert, path, spec, partial(_make, cert, system, path), _CHECKS, _claims, _statement)
+KIND = ob.Kind(_spec, _make, _CHECKS, _claims, _statement, theorem=True)
