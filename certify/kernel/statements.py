@@ -209,8 +209,8 @@ THEOREMS: dict[str, dict[str, tuple[str, str]]] = {
             "the box |e_i(0)| ≤ ({box}), the model-following input (the model started at the plant's state, "
             "its error ξ* − ξ_d obeying ė = (A − BK)e) obeys |v_j(t)| ≤ ({mfc}) for all t ≥ 0, the high-gain "
             "input (v = −K_ε(ξ − ξ_d)) obeys |v_j(t)| ≤ ({hg}), and |v_j(0)| reaches ({start}) at a "
-            "vertex of the box: {peaking} (each loop under its own hypothesis on Δ; both hold for the nominal "
-            "plant, Δ ≡ 0)"),
+            "vertex of the box: {peaking} (each loop under its own hypothesis on Δ; both hold for the "
+            "nominal plant, Δ ≡ 0)"),
     },
     "delay_margin": {
         DELAY: ("linearization at {eq} exponentially stable {delay.short}",
