@@ -4,6 +4,7 @@ derivation, and the exact checks shown to fail on a model or a formula that is w
 from __future__ import annotations
 
 import json
+from fractions import Fraction
 
 import sympy
 from helpers import PROOFS, SYSTEMS
@@ -65,3 +66,23 @@ def test_psi_depends_on_u1_and_u2_as_the_script_s_own_function_does():
 def test_high_gain_rates_scale_by_one_over_epsilon():
     shown, verdict, _ = crane.high_gain_row()
     assert verdict == "reproduced" and "ratio 2.5" in shown
+
+
+def test_the_printed_scaling_matrix_differs_and_the_kernel_s_holds():
+    shown, verdict, note = crane.scaling_row()
+    assert verdict == "differs" and "5 entries for a chain of 4" in note
+    # Hand: with D' = diag(ε^n, …, ε) = ε·D (D the kernel's), D'⁻¹AD' = A/ε, K̃D' = K/ε and D'⁻¹B = B/ε, so
+    # ε·D'⁻¹(A − BK̃)D' − (A − BK) = BK·(1 − 1/ε): zero but in the last row, which is k_j·(1 − 1/ε).
+    eps, k = Fraction(2, 5), [Fraction(1, 10), Fraction(3), Fraction(1, 7), Fraction(2)]
+    residual = crane._printed_scaling(eps, 4, k)
+    assert residual[:3] == [[0] * 4] * 3 and residual[3] == [kj * (1 - 1 / eps) for kj in k]
+
+
+def test_the_time_scaled_loop_and_the_peaking_follow_from_the_certificate():
+    assert crane.time_scaled_row()[1] == "reproduced"
+    shown, verdict, _ = crane.peaking_row()
+    cert = next(c for c in json.loads(PROOF.read_text())["certificates"] if c["kind"] == "model_following")
+    gain, eps = cert["instantiation"]["gain"][0], sympy.Rational(cert["instantiation"]["epsilon"])
+    # Hand: the worst vertex of |e_1(0)| ≤ 10 gives the high-gain input 10·k_1/ε⁴ at t = 0
+    start = 10 * sympy.Rational(gain[0]) / eps ** 4
+    assert verdict == "reproduced" and f"{float(start):.4g}" in shown

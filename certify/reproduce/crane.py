@@ -146,6 +146,61 @@ def high_gain_row() -> Outcome:
     return shown, "reproduced" if abs(ratio - Fraction(5, 2)) < Fraction(1, 100) else "differs", note
 
 
+def _printed_scaling(eps: Fraction, n: int, k: list[Fraction]) -> list[list[Fraction]]:
+    """ε·D⁻¹(A − BK̃)D − (A − BK) for one chain of n integrators with (3.14)'s D read as diag(ε^n, …, ε)
+    (n entries: the printed diag(ε^n, …, 1) has n + 1) and K̃ = K·D⁻¹·ε⁻¹ (exact)."""
+    d = [eps ** (n - i) for i in range(n)]
+    a = [[Fraction(int(j == i + 1)) for j in range(n)] for i in range(n)]
+    k_tilde = [k[j] / (d[j] * eps) for j in range(n)]
+    closed = [[a[i][j] - (k_tilde[j] if i == n - 1 else 0) for j in range(n)] for i in range(n)]
+    nominal = [[a[i][j] - (k[j] if i == n - 1 else 0) for j in range(n)] for i in range(n)]
+    return [[eps * closed[i][j] * d[j] / d[i] - nominal[i][j] for j in range(n)] for i in range(n)]
+
+
+def scaling_row() -> Outcome:
+    """(3.14)–(3.15): D = diag(ε^n, ε^(n−1), …, 1) and K̃ = K·D⁻¹·ε⁻¹ as printed."""
+    cert, origin = _proof("model_following")
+    if cert is None:
+        return _missing(origin)
+    inst = cert["instantiation"]
+    eps, n = Fraction(inst["epsilon"]), inst["relative_degree"][0]
+    k = [Fraction(x) for x in inst["gain"][0][:n]]
+    residual = _printed_scaling(eps, n, k)
+    off = next((r[j] for r in residual for j in range(n) if r[j]), Fraction(0))
+    note = (f"{origin}: as printed, D = diag(ε^{n}, …, 1) has {n + 1} entries for a chain of {n}; with "
+            f"D = diag(ε^{n - 1}, …, ε, 1) the identity ε·D⁻¹(A − BK̃)D = A − BK holds exactly (the kernel's "
+            f"scaling obligation), while D = diag(ε^{n}, …, ε) gives A − BK/ε instead (an entry of the "
+            f"difference is {float(off):.6g} at ε = {eps})")
+    return f"D = diag(ε^{n - 1}, …, ε, 1) ({n} entries)", "differs", note
+
+
+def time_scaled_row() -> Outcome:
+    """(3.17): ε·ζ̇ = (A + BK)ζ + ε·B·Δ for ζ = D⁻¹ξ̃ (the seed's K is the negative of certify's)."""
+    cert, origin = _proof("model_following")
+    if cert is None:
+        return _missing(origin)
+    star = cert["claims"]["eps_star"]
+    note = (f"{origin}: the kernel checks ε·D⁻¹(A − BK_ε)D = A − BK exactly and D⁻¹B = B holds for the "
+            "chains' B, so ζ = D⁻¹ξ̃ obeys ε·ζ̇ = (A − BK)ζ + ε·BΔ (the seed's A + BK with K = −[α_0, …]); "
+            + ("no bound on ε from the declared perturbation" if star is None else
+               f"the certified ε* = q/(2Lβ) = {float(Fraction(star)):.6g} for the declared ‖Δ‖ ≤ δ + L‖ξ̃‖"))
+    return "ε·ζ̇ = (A − BK)ζ + ε·BΔ", "reproduced", note
+
+
+def peaking_row() -> Outcome:
+    """§3.2.7, Figures 3.9–3.10: the high-gain input peaks at t = 0, model following's does not."""
+    cert, origin = _proof("model_following")
+    if cert is None:
+        return _missing(origin)
+    claims = cert["claims"]
+    high = max(Fraction(x) for x in claims["peak_high_gain_start"])
+    mfc = max(Fraction(x) for x in claims["peak_model_following"])
+    shown = f"high gain |v(0)| up to {float(high):.4g}; model following |v(t)| ≤ {float(mfc):.4g} for all t"
+    note = (f"{origin}: from the declared box of initial errors, with the model started at the plant's "
+            "state; a theorem of the kernel, not a plot (the figures show the same for particular runs)")
+    return shown, "reproduced" if high > mfc else "differs", note
+
+
 def _crane_instance(path: Path) -> tuple[Instance, list[Any]]:
     """The crane's kernel Lie-derivative instance (outputs y) and its full dynamics f(x, u) as quotients."""
     system = load(path)
@@ -211,4 +266,11 @@ CLAIMS = [
           row(extended_row)),
     Claim(SEED_002, "§3.2.6, script (HIGH GAIN), crane.sys", "error dynamics under K̃ = K·D⁻¹ε⁻¹, ε = 0.4",
           "eigenvalues × 1/ε", row(high_gain_row)),
+    Claim(SEED_002, "(3.14)–(3.15), crane.sys", "the time-scaling matrix of K̃ = K·D⁻¹ε⁻¹",
+          "D = diag(ε^n, ε^(n−1), …, 1)", row(scaling_row)),
+    Claim(SEED_002, "(3.16)–(3.17), crane.sys", "the process loop in ζ = D⁻¹ξ̃", "ε·ζ̇ = (A + BK)ζ + ε·BΔ",
+          row(time_scaled_row)),
+    Claim(SEED_002, "§3.2.7, Figures 3.9–3.10, crane.sys", "peaking: high gain peaks at t = 0, model "
+          "following (model started at the plant's state) does not", "peaks only under high gain",
+          row(peaking_row)),
 ]
