@@ -10,7 +10,9 @@ the second with sympy from the model's load position. `CLAIMS` lists the rows.
 from __future__ import annotations
 
 import json
+from collections.abc import Callable
 from fractions import Fraction
+from functools import wraps
 from pathlib import Path
 from typing import Any
 
@@ -31,35 +33,40 @@ def _proof(kind: str) -> tuple[dict[str, Any] | None, str]:
     return verified(Path(CRANE_PROOF), kind)
 
 
-def _missing(origin: str) -> Outcome:
-    return "(not computed)", "not_reproduced", f"{origin}: the crane's verified certificate is needed"
+def _from_proof(kind: str) -> Callable[[Callable[[dict[str, Any], str], Outcome]], Callable[[], Outcome]]:
+    """A row computed from the crane's first verified certificate of ``kind`` and where it came from;
+    ``not_reproduced`` when there is none."""
+    def wrap(evaluate: Callable[[dict[str, Any], str], Outcome]) -> Callable[[], Outcome]:
+        @wraps(evaluate)
+        def row() -> Outcome:
+            cert, origin = _proof(kind)
+            if cert is None:
+                return "(not computed)", "not_reproduced", f"{origin}: the crane's verified certificate is "\
+                                                           "needed"
+            return evaluate(cert, origin)
+        return row
+    return wrap
 
 
-def relative_degree_row() -> Outcome:
+@_from_proof("relative_degree")
+def relative_degree_row(cert: dict[str, Any], origin: str) -> Outcome:
     """(3.2): the load position's vector relative degree."""
-    cert, origin = _proof("relative_degree")
-    if cert is None:
-        return _missing(origin)
     r = cert["claims"]["relative_degree"]
     return f"[{', '.join(map(str, r))}]", "reproduced" if r == [2, 2, 2] else "differs", origin
 
 
-def singular_row() -> Outcome:
+@_from_proof("relative_degree")
+def singular_row(cert: dict[str, Any], origin: str) -> Outcome:
     """(3.2): the decoupling matrix α(x) = L_g L_f h is singular at every x."""
-    cert, origin = _proof("relative_degree")
-    if cert is None:
-        return _missing(origin)
     rank = cert["claims"]["rank"]
     note = (f"{origin}: every 2×2 minor of α(x) is identically 0 and one entry is not, so α(x) has rank 1 "
             "at every state: the trolley and rope accelerations move the load only along the rope at first")
     return f"rank {rank} at every x", "reproduced" if rank < 3 else "differs", note
 
 
-def one_integrator_row() -> Outcome:
+@_from_proof("linearizing_law")
+def one_integrator_row(cert: dict[str, Any], origin: str) -> Outcome:
     """(3.3), first step: u3 from ÿ3 = ν with ν̇ = w3 does not give full relative degree."""
-    cert, origin = _proof("linearizing_law")
-    if cert is None:
-        return _missing(origin)
     inst = json.loads(json.dumps(cert["instantiation"]))
     inst["extension"]["states"] = inst["extension"]["states"][:1]
     inst["point"].pop(cert["instantiation"]["extension"]["states"][1])
@@ -80,11 +87,9 @@ def one_integrator_row() -> Outcome:
     return shown, "reproduced" if singular and sum(r) < st.n else "differs", note
 
 
-def extended_row() -> Outcome:
+@_from_proof("linearizing_law")
+def extended_row(cert: dict[str, Any], origin: str) -> Outcome:
     """(3.3)–(3.4): after the second integrator the relative degree is (4, 4, 4)."""
-    cert, origin = _proof("linearizing_law")
-    if cert is None:
-        return _missing(origin)
     r = cert["claims"]["relative_degree"]
     det = cert["instantiation"]["determinant"]
     note = (f"{origin}: det of the decoupling matrix ≡ {det}, zero only where "
@@ -92,11 +97,9 @@ def extended_row() -> Outcome:
     return f"[{', '.join(map(str, r))}]", "reproduced" if r == [4, 4, 4] else "differs", note
 
 
-def psi_row() -> Outcome:
+@_from_proof("linearizing_law")
+def psi_row(cert: dict[str, Any], origin: str) -> Outcome:
     """(3.37): u3 = ψ(x, ν)."""
-    cert, origin = _proof("linearizing_law")
-    if cert is None:
-        return _missing(origin)
     law = cert["instantiation"]["extension"]["law"]
     uses = [u for u in ("u1", "u2") if u in law]
     if not uses:
@@ -130,11 +133,9 @@ def rope_direction_row() -> Outcome:
     return shown, "differs", note
 
 
-def high_gain_row() -> Outcome:
+@_from_proof("linearizing_law")
+def high_gain_row(cert: dict[str, Any], origin: str) -> Outcome:
     """§3.2.6 and the script's high gain: K̃ = K·D⁻¹ε⁻¹ moves the error dynamics' eigenvalues by 1/ε."""
-    cert, origin = _proof("linearizing_law")
-    if cert is None:
-        return _missing(origin)
     rates = {k: Fraction(v) for k, v in cert["claims"]["decay_rates"].items()}
     lqr, high = rates["lqr"], rates["high_gain"]
     ratio = high / lqr
@@ -157,11 +158,9 @@ def _printed_scaling(eps: Fraction, n: int, k: list[Fraction]) -> list[list[Frac
     return [[eps * closed[i][j] * d[j] / d[i] - nominal[i][j] for j in range(n)] for i in range(n)]
 
 
-def scaling_row() -> Outcome:
+@_from_proof("model_following")
+def scaling_row(cert: dict[str, Any], origin: str) -> Outcome:
     """(3.14)–(3.15): D = diag(ε^n, ε^(n−1), …, 1) and K̃ = K·D⁻¹·ε⁻¹ as printed."""
-    cert, origin = _proof("model_following")
-    if cert is None:
-        return _missing(origin)
     inst = cert["instantiation"]
     eps, n = Fraction(inst["epsilon"]), inst["relative_degree"][0]
     k = [Fraction(x) for x in inst["gain"][0][:n]]
@@ -174,11 +173,9 @@ def scaling_row() -> Outcome:
     return f"D = diag(ε^{n - 1}, …, ε, 1) ({n} entries)", "differs", note
 
 
-def time_scaled_row() -> Outcome:
+@_from_proof("model_following")
+def time_scaled_row(cert: dict[str, Any], origin: str) -> Outcome:
     """(3.17): ε·ζ̇ = (A + BK)ζ + ε·B·Δ for ζ = D⁻¹ξ̃ (the seed's K is the negative of certify's)."""
-    cert, origin = _proof("model_following")
-    if cert is None:
-        return _missing(origin)
     star = cert["claims"]["eps_star"]
     note = (f"{origin}: the kernel checks ε·D⁻¹(A − BK_ε)D = A − BK exactly and D⁻¹B = B holds for the "
             "chains' B, so ζ = D⁻¹ξ̃ obeys ε·ζ̇ = (A − BK)ζ + ε·BΔ (the seed's A + BK with K = −[α_0, …]); "
@@ -187,11 +184,9 @@ def time_scaled_row() -> Outcome:
     return "ε·ζ̇ = (A − BK)ζ + ε·BΔ", "reproduced", note
 
 
-def peaking_row() -> Outcome:
+@_from_proof("model_following")
+def peaking_row(cert: dict[str, Any], origin: str) -> Outcome:
     """§3.2.7, Figures 3.9–3.10: the high-gain input peaks at t = 0, model following's does not."""
-    cert, origin = _proof("model_following")
-    if cert is None:
-        return _missing(origin)
     claims = cert["claims"]
     high = max(Fraction(x) for x in claims["peak_high_gain_start"])
     mfc = max(Fraction(x) for x in claims["peak_model_following"])
