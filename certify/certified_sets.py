@@ -1,7 +1,8 @@
 """What a certificate claims about a set, for the simulation to test, and what a simulation observed.
 
 Generators describe the set a verified certificate speaks about as a :class:`CertifiedSet` (with a
-:class:`SlidingClaim` for a sliding-mode certificate); :mod:`certify.simulate` tests it and returns
+:class:`SlidingClaim` for a sliding-mode certificate), and a model-following certificate's bounds on the
+plant as a :class:`TrackingClaim`; :mod:`certify.simulate` tests them and returns
 :class:`SimulationEvidence`. These types sit below both, so that the generators never import the
 simulation. `RULES` says what a campaign may test of each kind of claim (the table of
 :mod:`certify.simulate.campaign`).
@@ -16,7 +17,7 @@ if TYPE_CHECKING:
     import sympy
 
 __all__ = ["LEVEL_CLAIMS", "MAX_OBSERVATIONS", "RULES", "CertifiedSet", "Claim", "Rule", "SimulationEvidence",
-           "SlidingClaim"]
+           "SlidingClaim", "TrackingClaim"]
 
 #: At most this many observations are listed (a warning gives the count).
 MAX_OBSERVATIONS = 8
@@ -82,6 +83,73 @@ class SlidingClaim:
     reaching_time: sympy.Rational
     control: sympy.Expr
     converging: tuple[sympy.Symbol, ...]
+
+
+@dataclass(frozen=True)
+class TrackingClaim:
+    """What a ``model_following`` certificate claims, set on the plant its chains come from.
+
+    The certificate speaks about the chains ξ̇ = Aξ + B(v + Δ) that the linearizing law gives (a
+    hypothesis); this is the plant and the law that give them, for :mod:`certify.simulate.tracking` to
+    integrate. Matrices are tuples of rows; numbers are sympy Rationals.
+
+    Attributes
+    ----------
+    states : tuple of sympy.Symbol
+        The extended plant's states: the system's, then the extension's (ν, dν, …).
+    inputs : tuple of sympy.Symbol
+        The extended plant's inputs (the system's, the extended one replaced by the chain's new input).
+    rhs : tuple of sympy.Expr
+        The extended plant's right-hand side in ``states``, ``inputs`` and the system's parameter symbols
+        (the extended input given by the extension's law ψ, which uses the nominal parameter values).
+    law_inputs : tuple of sympy.Symbol
+        The chains' inputs v_1, …, v_m.
+    law : tuple of sympy.Expr
+        The linearizing law: each of ``inputs`` in ``states`` and ``law_inputs`` (nominal parameters).
+    chart : tuple of sympy.Expr
+        ξ(x): each output and its derivatives up to r_i − 1, Lie derivatives along the extended drift
+        (nominal parameters), in ``states``.
+    set_point : tuple of sympy.Expr
+        ξ*: the outputs at the equilibrium, their derivatives 0.
+    equilibrium : dict
+        The extended equilibrium state, state symbol to value.
+    relative_degree : tuple of int
+        r_1, …, r_m (the chains' lengths).
+    gain, high_gain : tuple of tuple of sympy.Rational
+        K and K_ε = K·D⁻¹/ε (m × N).
+    scaling : tuple of sympy.Rational
+        D's diagonal, diag(ε^(r_i−1), …, ε, 1) per chain.
+    overshoot, decay_rate, ultimate_bound : sympy.Rational
+        κ, σ and r of ‖e(t)‖ ≤ κ·e^(−σt)·‖D⁻¹e(0)‖ + r.
+    widths : tuple of sympy.Rational
+        The initial error box |e_i(0)| ≤ w_i.
+    peak_model_following, peak_high_gain, peak_high_gain_start : tuple of sympy.Rational
+        M_j, H_j (|v_j(t)| for all t) and h_j (|v_j(0)| at a vertex).
+    mismatch : dict
+        Parameter name to value: the plant simulated beside the nominal one (the hypothesis on Δ is not
+        checked there, so it is observed only); empty for none.
+    """
+
+    states: tuple[sympy.Symbol, ...]
+    inputs: tuple[sympy.Symbol, ...]
+    rhs: tuple[sympy.Expr, ...]
+    law_inputs: tuple[sympy.Symbol, ...]
+    law: tuple[sympy.Expr, ...]
+    chart: tuple[sympy.Expr, ...]
+    set_point: tuple[sympy.Expr, ...]
+    equilibrium: dict[sympy.Symbol, sympy.Expr]
+    relative_degree: tuple[int, ...]
+    gain: tuple[tuple[sympy.Rational, ...], ...]
+    high_gain: tuple[tuple[sympy.Rational, ...], ...]
+    scaling: tuple[sympy.Rational, ...]
+    overshoot: sympy.Rational
+    decay_rate: sympy.Rational
+    ultimate_bound: sympy.Rational
+    widths: tuple[sympy.Rational, ...]
+    peak_model_following: tuple[sympy.Rational, ...]
+    peak_high_gain: tuple[sympy.Rational, ...]
+    peak_high_gain_start: tuple[sympy.Rational, ...]
+    mismatch: dict[str, sympy.Expr]
 
 
 @dataclass

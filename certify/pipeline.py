@@ -19,7 +19,7 @@ from certify.kernel import verify_document
 from certify.kernel.verdict import CertificateVerdict
 from certify.report.data import report_data
 from certify.results import INCONCLUSIVE, VERIFIED, CertificateResult, CheckResult
-from certify.simulate import double_check, scenario_plots
+from certify.simulate import double_check, scenario_plots, tracking_check
 
 
 def _not_generated(request: CertificateRequest, detail: str) -> CertificateResult:
@@ -52,13 +52,18 @@ def _generate(system: System, request: CertificateRequest) -> Generated | Certif
 
 
 def _double_check(system: System, g: Generated, result: CertificateResult, samples: int) -> None:
-    """Simulate the certified set; record the evidence, and flag a contradiction of a verified claim."""
-    if g.certified_set is None:
+    """Simulate the certified set (or, for a model-following certificate, the plant under its loops); record
+    the evidence, and flag a contradiction of a verified claim."""
+    if g.certified_set is None and g.tracking is None:
         return
     if samples <= 0:
         result.evidence["simulation"] = {"skipped": "simulation turned off (samples = 0)"}
         return
-    sim = double_check(system, g.certified_set, samples=samples)
+    if g.certified_set is not None:
+        sim = double_check(system, g.certified_set, samples=samples)
+    else:
+        assert g.tracking is not None
+        sim = tracking_check(system, g.tracking, samples=samples)
     result.evidence["simulation"] = sim.evidence
     result.plots = sim.plots
     if sim.contradicts:

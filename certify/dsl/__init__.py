@@ -24,7 +24,7 @@ _MODULES = {
     "certify.dsl.model": ("CertificateRequest", "Equilibrium", "Location", "Parameter",
                           "Region", "Scenario", "System", "Written"),
     "certify.dsl.parser": ("load", "load_all", "parse"),
-    "certify.dsl.printer": ("to_kernel",),
+    "certify.dsl.printer": ("from_kernel", "to_kernel"),
 }
 _HOMES = {name: module for module, names in _MODULES.items() for name in names}
 
@@ -42,6 +42,7 @@ __all__ = [
     "Scenario",
     "System",
     "Written",
+    "from_kernel",
     "load",
     "load_all",
     "parse",

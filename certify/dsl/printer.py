@@ -13,6 +13,8 @@ import re
 import sympy
 from sympy.core.sorting import default_sort_key
 
+from certify.kernel import expr as ke
+
 #: Precedence levels of printed forms: a form may stand where its level is at least the level needed.
 ADD, MUL, UNARY, POW, ATOM = range(1, 6)
 
@@ -133,3 +135,44 @@ def _print_pow(expr: sympy.Pow) -> tuple[str, int]:
 def _power(base: sympy.Basic, power: sympy.Rational) -> sympy.Basic:
     """``base^power`` for a positive rational power, unevaluated so that printing keeps its shape."""
     return base if power == 1 else sympy.Pow(base, power, evaluate=False)
+
+
+def from_kernel(text: str, symbols: dict[str, sympy.Symbol]) -> sympy.Expr:
+    """The sympy expression of a kernel expression text (the inverse of :func:`to_kernel`), read by the
+    kernel's own parser (:func:`certify.kernel.expr.parse_expression`), never by ``sympify``.
+
+    Parameters
+    ----------
+    text : str
+        An expression of the kernel grammar.
+    symbols : dict
+        Name to symbol for every name in ``text`` but ``pi``.
+
+    Raises
+    ------
+    ValueError
+        For a name ``symbols`` does not give (the kernel's FormatError for a malformed text).
+    """
+    functions = {"sin": sympy.sin, "cos": sympy.cos, "tan": sympy.tan, "exp": sympy.exp, "log": sympy.log,
+                 "sqrt": sympy.sqrt, "abs": sympy.Abs, "sign": sympy.sign}
+
+    def convert(node: ke.Expr) -> sympy.Expr:
+        if isinstance(node, ke.Num):
+            return sympy.Integer(node.value)
+        if isinstance(node, ke.Name):
+            if node.id == "pi":
+                return sympy.pi
+            if node.id not in symbols:
+                raise ValueError(f"from_kernel: unknown name {node.id!r} in {text[:60]!r}")
+            return symbols[node.id]
+        if isinstance(node, ke.Neg):
+            return -convert(node.operand)
+        if isinstance(node, ke.Sum):
+            return sympy.Add(*(convert(t) if op == "+" else -convert(t) for op, t in node.terms))
+        if isinstance(node, ke.Prod):
+            return sympy.Mul(*(convert(f) if op == "*" else 1 / convert(f) for op, f in node.factors))
+        if isinstance(node, ke.Pow):
+            return sympy.Pow(convert(node.base), convert(node.exponent))
+        return functions[node.func](convert(node.arg))
+
+    return convert(ke.parse_expression(text))

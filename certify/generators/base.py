@@ -6,7 +6,7 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any, TypeVar
 
-from certify.certified_sets import CertifiedSet
+from certify.certified_sets import CertifiedSet, TrackingClaim
 from certify.dsl import CertificateRequest
 from certify.kernel.errors import FormatError
 from certify.kernel.obligations import certificate_id as kernel_certificate_id
@@ -36,11 +36,15 @@ class Generated:
         Floating-point observations (solver status, float rank, …): evidence, never proof.
     certified_set : CertifiedSet, optional
         The set whose trajectories the simulation double-check samples.
+    tracking : TrackingClaim, optional
+        A model-following certificate's bounds set on the plant, for the simulation double-check of
+        :mod:`certify.simulate.tracking` (which integrates the plant under both loops).
     """
 
     certificate: dict[str, Any]
     evidence: dict[str, Any] = field(default_factory=dict)
     certified_set: CertifiedSet | None = None
+    tracking: TrackingClaim | None = None
 
 
 T = TypeVar("T")

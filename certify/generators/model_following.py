@@ -21,8 +21,10 @@ from typing import Any
 
 import numpy as np
 import scipy.linalg
+import sympy
 
-from certify.dsl import CertificateRequest, System
+from certify.certified_sets import TrackingClaim
+from certify.dsl import CertificateRequest, System, from_kernel
 from certify.dsl.requests import number, numbers, request_error
 from certify.generators import linearizing_law
 from certify.generators.base import Generated, GenerationFailed, certificate_id
@@ -281,4 +283,63 @@ def generate(system: System, request: CertificateRequest) -> Generated:
                             for o in model_following.ORDER]}
     closed = _floats(a) - _floats(b) @ _floats(k)
     evidence = {"closed_loop_eigenvalues": sorted(float(z.real) for z in np.linalg.eigvals(closed))}
-    return Generated(cert, evidence)
+    return Generated(cert, evidence, tracking=_tracking(system, request, law, inst, claims))
+
+
+def _rationals(rows: list[list[str]]) -> tuple[tuple[sympy.Rational, ...], ...]:
+    return tuple(tuple(sympy.Rational(x) for x in row) for row in rows)
+
+
+def _tracking(system: System, request: CertificateRequest, law: dict[str, Any], inst: dict[str, Any],
+              claims: dict[str, Any]) -> TrackingClaim:
+    """The certificate's bounds set on the plant: the extended plant, the linearizing law and the chart ξ(x)
+    (read from the linearizing_law instantiation's kernel texts), for the simulation double-check."""
+    values = system.parameter_values()
+    ext = law["extension"]
+    chain = [sympy.Symbol(name, real=True) for name in (ext["states"] if ext else [])]
+    states = [*system.states, *chain]
+    symbols = {s.name: s for s in states} | {u.name: u for u in system.inputs}
+    symbols |= {p.name: p.symbol for p in system.parameters}
+    rates = list(system.dynamics)
+    inputs = list(system.inputs)
+    if ext is not None:
+        new_input = sympy.Symbol(ext["input_name"], real=True)
+        symbols[new_input.name] = new_input
+        extended = symbols[ext["input"]]
+        psi = from_kernel(ext["law"], symbols).xreplace(values)
+        rates = [rate.xreplace({extended: psi}) for rate in rates]
+        rates += [*chain[1:], new_input]
+        inputs = [new_input if u == extended else u for u in inputs]
+    law_inputs = [sympy.Symbol(name, real=True) for name in law["law"]["inputs"]]
+    symbols |= {v.name: v for v in law_inputs}
+    drift = sympy.Matrix([rate.xreplace(values).xreplace({u: 0 for u in inputs}) for rate in rates])
+    chart = []
+    for text, ri in zip(law["outputs"], law["relative_degree"], strict=True):
+        h = from_kernel(text, symbols).xreplace(values)
+        for _ in range(ri):
+            chart.append(h)
+            h = (sympy.Matrix([h]).jacobian(states) * drift)[0, 0]
+    state, _ = system.equilibrium_point(request.at)
+    equilibrium = {**state, **{x: sympy.Integer(0) for x in chain}}
+    r = law["relative_degree"]
+    set_point = []
+    for i, ri in enumerate(r):
+        output = sympy.nsimplify(chart[sum(r[:i])].xreplace(equilibrium))
+        set_point += [output] + [sympy.Integer(0)] * (ri - 1)
+    eps = sympy.Rational(inst["epsilon"])
+    mismatch = {p.name: p.value * sympy.Rational(102, 100) for p in system.parameters if p.name == "g0"}
+
+    def row(key: str) -> tuple[sympy.Rational, ...]:
+        return tuple(sympy.Rational(x) for x in claims[key])
+
+    return TrackingClaim(
+        states=tuple(states), inputs=tuple(inputs), rhs=tuple(rates), law_inputs=tuple(law_inputs),
+        law=tuple(from_kernel(u, symbols).xreplace(values) for u in law["law"]["u"]), chart=tuple(chart),
+        set_point=tuple(set_point), equilibrium=equilibrium, relative_degree=tuple(r),
+        gain=_rationals(inst["gain"]), high_gain=_rationals(inst["high_gain"]),
+        scaling=tuple(eps ** (ri - 1 - j) for ri in r for j in range(ri)),
+        overshoot=sympy.Rational(claims["overshoot"]), decay_rate=sympy.Rational(claims["decay_rate"]),
+        ultimate_bound=sympy.Rational(claims["ultimate_bound"]),
+        widths=tuple(sympy.Rational(x) for x in inst["initial_error"]),
+        peak_model_following=row("peak_model_following"), peak_high_gain=row("peak_high_gain"),
+        peak_high_gain_start=row("peak_high_gain_start"), mismatch=mismatch)

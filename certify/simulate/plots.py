@@ -459,3 +459,58 @@ def _control_plot(traces: SlidingTraces, status: Sequence[str], order: list[int]
              f"states every {step:.3g} (once s = 0 it chatters; RK4 evaluates sign at each stage, so what "
              f"acts within a step is not this sample){_note(status)}")
     return {"title": title, "svg": to_svg(fig)}
+
+
+_LOOP_COLOURS = ("#2f6db5", "#cf222e", "#1a7f37", "#8250df", "#bf8700", "#59636e")
+
+
+def peaking_plot(t_model: np.ndarray, v_model: np.ndarray, t_high: np.ndarray, v_high: np.ndarray,
+                 M: np.ndarray, h: np.ndarray, start: int) -> dict[str, str]:
+    """|v_j(t)| of model following (solid) and high gain (dashed) from one start, log scale, with the
+    certified model-following bounds M_j and the high-gain start values h_j marked."""
+    fig = _figure((6.0, 3.6))
+    ax = fig.add_subplot()
+    floor = 1e-6 * max(float(np.max(np.abs(v_high), initial=0.0)), float(np.max(M, initial=0.0)), 1e-12)
+    for j in range(len(v_model)):
+        colour = _LOOP_COLOURS[j % len(_LOOP_COLOURS)]
+        ax.plot(t_model, np.clip(np.abs(v_model[j]), floor, None), color=colour, lw=1.1,
+                label=_plain(f"|v_{j + 1}| model following"))
+        ax.plot(t_high, np.clip(np.abs(v_high[j]), floor, None), color=colour, lw=1.1, ls="--",
+                label=_plain(f"|v_{j + 1}| high gain"))
+    for value in sorted(set(float(m) for m in M)):
+        ax.axhline(value, color="#1f2328", ls=":", lw=1, label=_plain(f"M = {value:.6g} (certified)"))
+    for value in sorted(set(float(x) for x in h)):
+        ax.axhline(value, color=BAD, ls=":", lw=1, label=_plain(f"h = {value:.6g} (|v(0)| at a vertex)"))
+    ax.set_yscale("log")
+    ax.set_xlabel("t")
+    ax.set_ylabel("|v_j(t)|")
+    ax.legend(loc="upper right", framealpha=0.85, fontsize=6.5, ncol=2)
+    title = (f"the peaking phenomenon on the plant, start {start} (nominal plant): |v_j(t)| of model "
+             "following (solid) and of high gain (dashed), log scale; the certificate says |v_j| ≤ M_j under "
+             "model following for all t, and |v_j(0)| = h_j under high gain at a vertex of the initial error "
+             "box")
+    return {"title": title, "svg": to_svg(fig)}
+
+
+def envelope_plot(t_high: np.ndarray, e_high: np.ndarray, envelope: np.ndarray, t_model: np.ndarray,
+                  e_model: np.ndarray, tracking_model: np.ndarray, r: float, start: int) -> dict[str, str]:
+    """‖e(t)‖ against the certified envelope κ·e^(−σt)·‖D⁻¹e(0)‖ + r, log scale."""
+    fig = _figure((6.0, 3.6))
+    ax = fig.add_subplot()
+    floor = 1e-12 * max(float(np.max(envelope, initial=0.0)), 1.0)
+    ax.plot(t_high, np.clip(envelope, floor, None), color="#1f2328", ls="--", lw=1,
+            label="certified envelope (high gain)")
+    ax.plot(t_high, np.clip(e_high, floor, None), color=BAD, lw=1.1, label=_plain("high gain: |xi - xi_set|"))
+    ax.plot(t_model, np.clip(tracking_model, floor, None), color=GOOD, lw=1.1,
+            label=_plain("model following: |xi - xi_set|"))
+    ax.plot(t_model, np.clip(e_model, floor, None), color=GOOD, lw=0.9, ls=":",
+            label=_plain(f"model following: |xi - xi_model| (certified <= r = {r:.3g})"))
+    ax.set_yscale("log")
+    ax.set_xlabel("t")
+    ax.set_ylabel("error norm")
+    ax.legend(loc="lower left", framealpha=0.85, fontsize=6.5)
+    title = (f"the error on the plant, start {start} (nominal plant), log scale: the high-gain error "
+             "‖ξ − ξ_set‖ under the certified envelope κ·e^(−σt)·‖D⁻¹e(0)‖ + r, and under model following "
+             "the plant's distance to the model ‖ξ − ξ*‖ (certified ≤ r, as e(0) = 0) and to the set point "
+             f"(values below {floor:.1g} drawn at it)")
+    return {"title": title, "svg": to_svg(fig)}
