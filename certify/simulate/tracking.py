@@ -166,7 +166,7 @@ def _model(system: System, claim: TrackingClaim) -> _Model:
                   r=float(claim.ultimate_bound), widths=floats(claim.widths),
                   M=floats(claim.peak_model_following), H=floats(claim.peak_high_gain),
                   h=floats(claim.peak_high_gain_start),
-                  horizon=min(HORIZON_DECAYS / slowest, HORIZON_CAP))
+                  horizon=float(min(HORIZON_DECAYS / slowest, HORIZON_CAP)))
 
 
 def _errors(model: _Model, count: int, seed: int) -> tuple[np.ndarray, int]:
