@@ -12,11 +12,12 @@ the extension's law ψ, the law α, the chart ξ(x)) under both loops of the cer
 on the nominal plant, where the chains hold with Δ = 0, and on a mismatched one (``claim.mismatch``, e.g.
 gravity off by 2 %; the law keeps the nominal values), where Δ ≠ 0 is not bounded by anything checked.
 
-Starts: the initial error box |e_i(0)| ≤ w_i, its vertices first (the coordinates of width 0 at 0), then
-uniform points of a seeded generator; each is the plant state x0 with ξ(x0) = ξ_set + e0, solved by
-``scipy.optimize.root`` from the equilibrium. A start is skipped (and counted, with its reason) when the
-solve fails, or when a denominator of the plant, the law or the chart has a different sign at x0 than at
-the equilibrium (x0 is then not in the part of the domain the equilibrium is in: for the crane, a rope
+Starts: the initial error box |e_i(0)| ≤ w_i, its vertices first (the coordinates of width 0 at 0),
+then uniform points of a seeded generator (the evidence's ``samples`` counts those run, ``skipped`` the
+others); each is the plant state x0 with ξ(x0) = ξ_set + e0, solved by ``scipy.optimize.root`` from the
+equilibrium. A start is skipped (and counted, with its reason) when the solve fails, or when a
+denominator (in the state) of the plant, the law or the chart has a different sign at x0 than at the
+equilibrium (x0 is then not in the part of the domain the equilibrium is in: for the crane, a rope
 length ≤ 0). A run stops where such a denominator changes sign or the right-hand side is not finite (an
 observation: the law is undefined there, so the chains' hypothesis ends).
 
@@ -75,7 +76,8 @@ TESTED = ("counterexample (nominal plant, where the chains hold with Δ = 0): ma
 
 def _function(args: list[sympy.Symbol], exprs: list[sympy.Expr]) -> Callable[..., Any]:
     """Scalar code for ``exprs`` (math module: one state at a time is much faster than numpy)."""
-    return sympy.lambdify(args, exprs, modules="math", cse=True)  # type: ignore[no-any-return]
+    return sympy.lambdify(args, exprs, modules=[{"sign": np.sign}, "math"],  # type: ignore[no-any-return]
+                          cse=True)
 
 
 def _vector(args: list[sympy.Symbol], exprs: list[sympy.Expr]) -> Callable[[np.ndarray], np.ndarray]:
@@ -135,11 +137,11 @@ def _model(system: System, claim: TrackingClaim) -> _Model:
     code = {name: _function([*states, *inputs], [rate.xreplace(values) for rate in claim.rhs])
             for name, values in plants.items()}
     rates = [rate.xreplace(nominal) for rate in claim.rhs]
-    guards = codegen.denominators(states, [*rates, *claim.chart])
-    guards += [d for d in codegen.denominators([*states, *laws], list(claim.law)) if d not in guards]
+    guards = codegen.denominators(states, [*rates, *claim.chart, *claim.law])  # those in the state alone
+    guards = [d for d in guards if not d.free_symbols - set(states)]
     xstar = np.array([float(claim.equilibrium[x]) for x in states])
-    guard = _function([*states, *laws], guards) if guards else (lambda *a: [])
-    sign = np.sign(np.array(guard(*xstar, *np.zeros(len(laws))), dtype=float))
+    guard = _function(states, guards) if guards else (lambda *a: [])
+    sign = np.sign(np.array(guard(*xstar), dtype=float))
     if np.any(sign == 0):
         raise ValueError("simulate: a denominator of the plant, the law or the chart is 0 at the equilibrium")
     K = np.array(claim.gain, dtype=float)
@@ -198,7 +200,7 @@ def _start(model: _Model, e0: np.ndarray) -> tuple[np.ndarray | None, str]:
     if not (sol.success and np.all(np.isfinite(res))
             and np.max(np.abs(res)) <= SOLVE_RTOL * (1 + np.max(np.abs(target)))):
         return None, f"ξ(x) = ξ_set + e0 not solved from the equilibrium ({sol.message.strip()})"
-    signs = np.sign(np.array(model.guards(*sol.x, *np.zeros(len(model.last))), dtype=float))
+    signs = np.sign(np.array(model.guards(*sol.x), dtype=float))
     flipped = np.flatnonzero(signs != model.guard_sign)
     if flipped.size:
         return None, (f"the solution of ξ(x) = ξ_set + e0 has {model.guard_text[flipped[0]]} of the other "
@@ -262,7 +264,7 @@ def _integrate(model: _Model, plant: str, loop: str, x0: np.ndarray) -> _Run:
             break
         if solver.t <= t_old:
             continue
-        signs = np.sign(np.array(model.guards(*solver.y[:model.n], *np.zeros(len(model.last))), dtype=float))
+        signs = np.sign(np.array(model.guards(*solver.y[:model.n]), dtype=float))
         if np.any(signs != model.guard_sign) or not np.all(np.isfinite(solver.y)):
             k = int(np.flatnonzero(signs != model.guard_sign)[0]) if np.any(signs != model.guard_sign) else -1
             what = model.guard_text[k] if k >= 0 else "the state"
@@ -347,10 +349,11 @@ def tracking_check(system: System, claim: TrackingClaim, *, samples: int = 48, s
     counterexamples: list[dict[str, Any]] = []
     observations: list[dict[str, Any]] = []
     skipped: list[dict[str, Any]] = []
-    table = {(p, loop): {"plant": p, "loop": loop, "runs": 0, "max_abs_v": np.zeros(len(model.last)),
-                         "max_tracking_error": 0.0, "max_end_tracking_error": 0.0, "max_loop_error": 0.0,
-                         "max_input_energy": 0.0, "stopped": 0}
-             for p in model.plants for loop in LOOPS}
+    table: dict[tuple[str, str], dict[str, Any]] = {
+        (p, loop): {"plant": p, "loop": loop, "runs": 0, "max_abs_v": np.zeros(len(model.last)),
+                    "max_tracking_error": 0.0, "max_end_tracking_error": 0.0, "max_loop_error": 0.0,
+                    "max_input_energy": 0.0, "stopped": 0}
+        for p in model.plants for loop in LOOPS}
     vertex_start = np.zeros(len(model.last))
     runs: dict[int, dict[tuple[str, str], _Run]] = {}
     for index, e0 in enumerate(errors):
