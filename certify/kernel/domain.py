@@ -3,9 +3,8 @@
 The exact algebra reduces quotients, so ``e2/e2`` is 1 there and an identity can hold although the written
 right-hand side is undefined on the surface e2 = 0; an exogenous rate ``1/(2e1 − 1)`` is never met by an
 identity at all. A kind whose claim is about a set therefore encloses each written expression (the rates
-with the feedback laws substituted, Δ, the sliding variable, the outputs) on every box of its cover:
-:func:`defined_on` raises an inconclusive outcome, naming the expression and the box, unless each one is
-proved defined at every point of the box.
+with the feedback laws substituted, Δ, the sliding variable, the outputs) on every box of its cover, and
+is inconclusive (:func:`defined_on`) unless each one is proved defined at every point of the box.
 
 The enclosure is the natural interval extension with the total functions read on the whole box: ``sign`` of
 a ball around 0 is [−1, 1] (Filippov's convexification, as the theorems read it) and ``abs`` is
@@ -29,12 +28,6 @@ from certify.kernel.obligations import undecided
 Enclosure = tuple[Value, bool]  # the value on the box, and whether it is known to be ≥ 0 there
 
 
-def _clip(v: Value) -> tuple[fmpq, fmpq]:
-    """Exact bounds of a quantity known to be ≥ 0, the lower one clipped at 0."""
-    lo, hi = nb.bounds(v)
-    return max(lo, fmpq(0)), max(hi, fmpq(0))
-
-
 def _hull(lo: Value, hi: Value) -> Value:
     return lo if lo == hi else nb.to_arb(lo).union(nb.to_arb(hi))
 
@@ -42,8 +35,8 @@ def _hull(lo: Value, hi: Value) -> Value:
 def nonnegative_power(v: Value, e: fmpq) -> Value:
     """v^e for a quantity v ≥ 0 (e > 0) from its bounds, the lower one clipped at 0: x ↦ x^e increases on
     [0, ∞)."""
-    lo, hi = _clip(v)
-    return _hull(nb.power(lo, e), nb.power(hi, e))
+    lo, hi = nb.bounds(v)
+    return _hull(nb.power(max(lo, fmpq(0)), e), nb.power(max(hi, fmpq(0)), e))
 
 
 def _enclose(node: Expr, env: Mapping[str, Value]) -> Enclosure:
