@@ -40,6 +40,7 @@ from certify.kernel import numbers as nb
 from certify.kernel import schema as sc
 from certify.kernel.algebra import Quo
 from certify.kernel.errors import DomainError, FormatError, Undecidable
+from certify.kernel.linalg import chains
 from certify.kernel.statements import LINEARIZING_LAW
 from certify.solvers.rounding import is_psd_exact, round_matrix
 
@@ -107,7 +108,7 @@ def _linearized(canonical: sc.System, inst: dict[str, Any]) -> linearization.Ins
 
 def _chains(r: list[int]) -> tuple[np.ndarray, np.ndarray]:
     """The kernel's (A, B) of the chains, in floats."""
-    a, b = linearization.brunovsky(r)
+    a, b = chains(r)
     return np.array(a.tolist(), dtype=float), np.array(b.tolist(), dtype=float)
 
 

@@ -25,7 +25,7 @@ derivatives, e = ξ − ξ* obeys ė = (A − BK)e, so eᵀPe ≤ e^(−2λt)·e
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from typing import Any
 
 from flint import fmpq, fmpq_mat
@@ -51,20 +51,6 @@ ORDER = ("equilibrium", "extension", "control_affine", "lower_orders", "determin
 EXTENSION = ("input", "law", "states", "input_name", "output", "order")
 DESIGN = ("name", "gain", "P", "decay_rate")
 MAX_CHAIN, MAX_DESIGNS, MAX_STATES = 4, 4, 16
-
-
-def brunovsky(r: Sequence[int]) -> tuple[fmpq_mat, fmpq_mat]:
-    """(A, B) of the chains of integrators of lengths r: ξ̇_{i,k} = ξ_{i,k+1}, ξ̇_{i,r_i−1} = v_i."""
-    n = sum(r)
-    a, b, row = fmpq_mat(n, n), fmpq_mat(n, len(r)), 0
-    for i, ri in enumerate(r):
-        for k in range(ri):
-            if k + 1 < ri:
-                a[row, row + 1] = 1
-            else:
-                b[row, i] = 1
-            row += 1
-    return a, b
 
 
 class Instance(ca.Instance):
@@ -150,7 +136,7 @@ def _gain(st: Instance, d: Mapping[str, Any]) -> fmpq_mat:
 
 
 def _designs(st: Instance) -> tuple[str, str]:
-    a, b = brunovsky(st.d["relative_degree"])
+    a, b = linalg.chains(st.d["relative_degree"])
     out = []
     for d in st.d["designs"]:
         k, p, rate = _gain(st, d), d["P"], d["decay_rate"]

@@ -16,6 +16,7 @@ from certify.kernel import (
     lie,
     linearization,
     lyapunov,
+    model_following,
     singular,
     sliding,
 )
@@ -35,7 +36,7 @@ KINDS: dict[str, Kind] = {
     "singular_perturbation": singular.KIND, "delay_margin": delay.KIND,
     "singular_perturbation_lyapunov": composite.KIND, "sliding_mode": sliding.KIND, "host": host.KIND,
     "relative_degree": lie.KIND, "linearizing_law": linearization.KIND,
-    "feedback_linearizable": involutive.KIND}
+    "feedback_linearizable": involutive.KIND, "model_following": model_following.KIND}
 
 
 def _envelope(doc: object) -> tuple[sc.System, list[dict[str, object]]]:
