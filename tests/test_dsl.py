@@ -108,7 +108,8 @@ def test_crane_matches_the_matlab_dyn():
     assert at_rest == sympy.zeros(10, 1)
     assert not system.is_linear()
     assert [(c.kind, c.at) for c in system.certificates] == [("kalman", "hanging"), ("relative_degree", None),
-                                                             ("linearizing_law", "hanging")]
+                                                             ("linearizing_law", "hanging"),
+                                                             ("model_following", "hanging")]
 
 
 def _arm_symbols():
