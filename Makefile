@@ -31,12 +31,13 @@ test: $(DEVSTAMP)
 	$(BIN)/mypy certify/kernel
 	$(BIN)/python -m pytest -q
 
-## bench: certify against SumOfSquares.py on the same SOS problems, its stiff integration against RK45, the clearance check against the integration (see bench/README.md)
+## bench: certify against SumOfSquares.py on the same SOS problems, its stiff integration against RK45, the clearance check against the integration, the plant scenarios against RK45 with the clearance check's cost (see bench/README.md)
 bench: $(STAMP)
 	$(BIN)/pip install --quiet --disable-pip-version-check -r bench/requirements.lock
 	$(BIN)/python bench/sos_vs_sumofsquares.py
 	$(BIN)/python bench/stiff_sim.py
 	$(BIN)/python bench/geometry.py
+	$(BIN)/python bench/plant_sim.py
 
 clean:
 	rm -rf $(VENV) build *.egg-info

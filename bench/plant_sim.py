@@ -1,0 +1,302 @@
+"""Simulated seconds per wall second of every plant scenario, certify against scipy RK45, and the clearance
+check's cost beside the integration's, side by side in one run.
+
+The scenarios are found in the repository's systems (systems/*.sys and systems/expected_failures/*.sys):
+
+- **scenarios with geometry**: every ``simulate`` line of a system that declares ``body`` and ``obstacle``
+  shapes (the two-link arm today; any other such system is picked up the same way). certify's side is
+  ``certify.simulate.numeric.integrate``, the path every ``simulate`` scenario takes (LSODA with the
+  analytic Jacobian, the singular-manifold check at every step, dense output), timed over the horizon;
+- **tracking runs**: for every system with a ``model_following`` certificate request (the crane), the
+  claim its generator builds (generated once, not timed) and, from the first start ``tracking_check``
+  tries (the first vertex of the initial error box, mapped to the plant), each loop (model following,
+  high gain) on each plant (nominal, mismatched): ``certify.simulate.tracking._integrate``, the one-start
+  step of ``tracking_check`` (LSODA, finite-difference Jacobian, v and the errors on its grid). These
+  helpers are private; if they are gone the whole ``tracking_check`` is timed instead (the script says so).
+
+Each row runs scipy's ``solve_ivp(method="RK45", dense_output=True)`` on the same right-hand side with
+the same rtol and atol over the same simulated span (to where certify stopped, if it stopped early). For
+scenarios with geometry the row also times the clearance check along certify's trajectory
+(:mod:`certify.simulate.clearance`): **check** is what decides the verdict (the bodies' kinematics made
+code, the scene, the sampled speed bound and the sweep, the steps of ``scenario_clearance``), **with
+plot** is ``scenario_clearance`` as ``scenario_plots`` calls it (also the 241-point clearance curve and
+its SVG), and **contact only** is the same sweep with ``accuracy = inf`` (it proves no contact and does not
+seek the minimum clearance: not what certify runs, what the check would cost without the minimum). The
+target is check / integration ≤ ``TARGET`` (PASS/FAIL per row).
+
+Timings are medians of ``--repeats`` rounds (not the best run of ``stiff_sim.best``: these runs take
+milliseconds on a shared machine, where the median is the typical run and the best a lucky one); in each
+round every method of a row runs once, in turn, so a change of the machine's load touches all of them
+alike. Code generation and compilation are done before and not timed. The script exits 0 (the numbers
+are the result), or 1 with ``--strict`` if a row FAILs the target.
+
+    .venv/bin/python bench/plant_sim.py [--repeats 5] [--strict]
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import sympy
+from scipy.integrate import solve_ivp
+
+import certify
+from certify.simulate import clearance, codegen, numeric, tracking
+from certify.simulate.geometry import Scene
+
+ROOT = Path(__file__).resolve().parents[1]
+SYSTEMS = [*sorted((ROOT / "systems").glob("*.sys")),
+           *sorted((ROOT / "systems" / "expected_failures").glob("*.sys"))]
+#: The issue's target: the clearance check adds at most this fraction to a scenario's integration.
+TARGET = 0.30
+
+
+@dataclass
+class Row:
+    """One scenario's measurements (seconds are medians)."""
+
+    name: str
+    span: float
+    certify: float
+    rk45: float
+    rk45_note: str = ""
+    final_diff: float | None = None
+    check: float | None = None
+    with_plot: float | None = None
+    verdict: str = ""
+    note: str = ""
+    kinematics: float | None = None
+    sweep: float | None = None
+    evaluations: int = 0
+    contact: float | None = None
+    contact_evaluations: int = 0
+
+
+def rounds(fns: dict[str, Callable[[], Any]], repeats: int) -> tuple[dict[str, float], dict[str, Any]]:
+    """Median wall time of each function over ``repeats`` rounds (each round calls every function once, in
+    turn), and each one's last result."""
+    times: dict[str, list[float]] = {k: [] for k in fns}
+    out: dict[str, Any] = {}
+    for _ in range(repeats):
+        for key, fn in fns.items():
+            start = time.perf_counter()
+            out[key] = fn()
+            times[key].append(time.perf_counter() - start)
+    return {k: statistics.median(v) for k, v in times.items()}, out
+
+
+def rk45(rhs: Callable[[float, np.ndarray], np.ndarray], y0: np.ndarray, span: float) -> Any:
+    """scipy RK45 with certify's tolerances and dense output (as certify's integration has)."""
+    return solve_ivp(rhs, (0.0, span), y0, method="RK45", rtol=numeric.RTOL, atol=numeric.ATOL,
+                     dense_output=True)
+
+
+def _number(expr: Any, values: dict[sympy.Symbol, sympy.Expr]) -> float:
+    return float(sympy.sympify(expr).xreplace(values))
+
+
+def scenario_row(system: Any, sc: Any, repeats: int) -> Row:
+    """The row of one ``simulate`` scenario of a system with bodies and obstacles."""
+    values = system.parameter_values()
+    dyn = codegen.dynamics(system, sc.inputs, sc.epsilon)
+    x0 = np.array([_number(sc.initial[s.name], values) for s in system.states])
+    horizon = _number(sc.horizon, values)
+    numeric.integrate(dyn, x0, 1e-9)  # compiles the generated code once (not timed)
+    run = numeric.integrate(dyn, x0, horizon)
+    name = f"{system.name} {sc.name}"
+    if dyn.discontinuous or run.dense is None or run.t_end <= 0:
+        return Row(name, run.t_end, float("nan"), float("nan"),
+                   note="not integrated by LSODA (fixed-step RK4 or nothing to integrate): skipped")
+    rhs, _ = dyn.functions()
+    clearance.kinematics(system)  # imports sympy's code printers once (not timed)
+    checks: list[tuple[str, float, float, int]] = []
+
+    def check() -> str:
+        """The steps of scenario_clearance that decide the verdict, without its plot; records the verdict,
+        the seconds of the kinematics' code generation and of the sweep, and the sweep's evaluations."""
+        start = time.perf_counter()
+        kin = clearance.kinematics(system)
+        t_kin = time.perf_counter() - start
+        scene = Scene(kin.bodies(x0), [clearance._obstacle(s, values) for s in system.obstacles])
+
+        def motion(ts: np.ndarray) -> Any:
+            return kin.poses(np.asarray(run.dense(np.asarray(ts, dtype=float))).reshape(kin.n, -1))
+
+        v_max, _ = clearance._speed_bound(kin, dyn, run)
+        start = time.perf_counter()
+        try:
+            sweep, _, _ = clearance._sweep(scene, motion, run.t_end, v_max)
+        except ValueError:
+            checks.append(("unresolved", t_kin, time.perf_counter() - start, 0))
+            return "unresolved"
+        verdict = "collision" if sweep.contact else "unresolved" if sweep.unresolved else "clear"
+        checks.append((verdict, t_kin, time.perf_counter() - start, sweep.evaluations))
+        return verdict
+
+    kin = clearance.kinematics(system)
+    scene = Scene(kin.bodies(x0), [clearance._obstacle(s, values) for s in system.obstacles])
+    v_max, _ = clearance._speed_bound(kin, dyn, run)
+
+    def contact_only() -> int:
+        """The sweep alone, proving no contact only (accuracy = inf: no minimum clearance), from the same
+        grid and speed bound; its evaluations."""
+        def motion(ts: np.ndarray) -> Any:
+            return kin.poses(np.asarray(run.dense(np.asarray(ts, dtype=float))).reshape(kin.n, -1))
+
+        try:
+            return scene.sweep(motion, np.linspace(0.0, run.t_end, clearance.GRID), v_max,
+                               accuracy=np.inf).evaluations
+        except ValueError:
+            return 0
+
+    def with_plot() -> str:
+        try:
+            plot = clearance.scenario_clearance(system, sc.name, dyn, run)
+        except ValueError:
+            return "unresolved"
+        return str(plot["evidence"]["clearance"]["verdict"])
+
+    med, out = rounds({"certify": lambda: numeric.integrate(dyn, x0, horizon),
+                       "rk45": lambda: rk45(rhs, x0, run.t_end), "check": check, "contact": contact_only,
+                       "with_plot": with_plot},
+                      repeats)
+    sol = out["rk45"]
+    diff = float(np.max(np.abs(sol.y[:, -1] - out["certify"].X[:, -1]))) if sol.status == 0 else None
+    note = "" if out["check"] == out["with_plot"] else (
+        f"check says {out['check']}, scenario_clearance {out['with_plot']}: the bench's copy of its steps "
+        "is stale")
+    if run.note:
+        note = f"certify stopped: {run.note}" + (f"; {note}" if note else "")
+    return Row(name, run.t_end, med["certify"], med["rk45"], "" if sol.status == 0 else sol.message, diff,
+               med["check"], med["with_plot"], out["with_plot"], note,
+               statistics.median(c[1] for c in checks), statistics.median(c[2] for c in checks),
+               checks[-1][3], med["contact"], out["contact"])
+
+
+def tracking_row(system: Any, model: Any, plant: str, loop: str, x0: np.ndarray, index: int,
+                 repeats: int) -> Row:
+    """The row of one loop on one plant of ``tracking_check`` from one start."""
+    rhs = tracking._field(model, plant, loop)
+    y0 = x0 if loop == "high_gain" else np.concatenate([x0, np.array(model.chart(*x0))])
+    first = tracking._integrate(model, plant, loop, x0)
+    span = float(first.t[-1])
+
+    def rk() -> Any:
+        try:
+            return rk45(rhs, y0, span)
+        except Exception as error:  # noqa: BLE001 - tracking._Undefined: the law left its domain
+            return error
+
+    med, out = rounds({"certify": lambda: tracking._integrate(model, plant, loop, x0), "rk45": rk}, repeats)
+    sol = out["rk45"]
+    bad = sol if isinstance(sol, Exception) else None if sol.status == 0 else sol.message
+    return Row(f"{system.name} {loop} {plant} (start {index})", span, med["certify"], med["rk45"],
+               str(bad) if bad else "", note=f"certify stopped: {first.note}" if first.note else "")
+
+
+def tracking_rows(system: Any, request: Any, repeats: int) -> list[Row]:
+    """One row per plant and loop of ``tracking_check``, from its first start that maps to the plant."""
+    from certify.generators import GENERATORS  # noqa: PLC0415 - only systems with a model_following request
+
+    claim = GENERATORS[request.kind](system, request).tracking
+    helpers = ("_model", "_errors", "_start", "_integrate", "_field", "LOOPS")
+    if not all(hasattr(tracking, h) for h in helpers):
+        med, out = rounds({"check": lambda: tracking.tracking_check(system, claim, samples=1)}, repeats)
+        return [Row(f"{system.name} tracking_check (whole, samples=1)",
+                    float(out["check"].evidence["horizon"]), med["check"], float("nan"),
+                    note="tracking.py no longer has the one-start helpers: the whole check (1 start, "
+                         "every plant and loop, plots) is timed, without RK45")]
+    model = tracking._model(system, claim)
+    errors, _ = tracking._errors(model, 48, 0)
+    for index, e0 in enumerate(errors):
+        x0, _ = tracking._start(model, e0)
+        if x0 is not None:
+            return [tracking_row(system, model, plant, loop, x0, index, repeats)
+                    for plant in model.plants for loop in tracking.LOOPS]
+    return [Row(f"{system.name} tracking", 0.0, float("nan"), float("nan"),
+                note="no start maps to the plant")]
+
+
+def _seconds(s: float | None) -> str:
+    return "" if s is None or not np.isfinite(s) else f"{s * 1e3:.2f} ms" if s < 1 else f"{s:.3f} s"
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeats", type=int, default=5,
+                    help="timed rounds of each row (the median is reported)")
+    ap.add_argument("--strict", action="store_true", help="exit 1 if a row fails the clearance target")
+    args = ap.parse_args(argv)
+
+    rows: list[Row] = []
+    skipped = []
+    for path in SYSTEMS:
+        label = path.relative_to(ROOT)
+        try:
+            system = certify.load(path)
+        except Exception as error:  # noqa: BLE001 - a system being edited: named, not fatal
+            skipped.append(f"{label}: not loaded ({type(error).__name__}: {error})")
+            continue
+        try:
+            if system.bodies and system.obstacles and system.scenarios:
+                rows += [scenario_row(system, sc, args.repeats) for sc in system.scenarios]
+            for request in system.certificates:
+                if request.kind == "model_following":
+                    rows += tracking_rows(system, request, args.repeats)
+        except Exception as error:  # noqa: BLE001
+            skipped.append(f"{label}: failed ({type(error).__name__}: {error})")
+
+    print(f"plant scenarios of systems/ (bodies and obstacles: simulate lines; model_following: "
+          f"tracking_check runs); rtol = {numeric.RTOL:g}, atol = {numeric.ATOL:g}; median of "
+          f"{args.repeats} rounds\n")
+    table = [("scenario", "sim s", "certify wall", "sim s/wall s", "RK45 wall", "sim s/wall s",
+              "certify/RK45", "max|dx(T)|", "check", "kin. code", "sweep (evals)", "check/int",
+              f"<= {TARGET:.2f}", "contact only", "/int", "with plot", "/int", "verdict")]
+    failed = False
+    for r in rows:
+        speed = r.span / r.certify if r.certify > 0 else float("nan")
+        rk_speed = r.span / r.rk45 if r.rk45 > 0 else float("nan")
+        if r.check is not None:
+            frac = r.check / r.certify
+            target = "PASS" if frac <= TARGET else "FAIL"
+            failed |= target == "FAIL"
+            geometry = (_seconds(r.check), _seconds(r.kinematics), f"{_seconds(r.sweep)} ({r.evaluations})",
+                        f"{frac:.2f}", target, f"{_seconds(r.contact)} ({r.contact_evaluations})",
+                        f"{r.contact / r.certify:.2f}" if r.contact is not None else "",
+                        _seconds(r.with_plot),
+                        f"{r.with_plot / r.certify:.1f}" if r.with_plot is not None else "", r.verdict)
+        else:
+            geometry = ("", "", "", "", "n/a", "", "", "", "", "")
+        table.append((r.name, f"{r.span:.4g}", _seconds(r.certify),
+                      f"{speed:.0f}" if np.isfinite(speed) else "",
+                      _seconds(r.rk45), f"{rk_speed:.0f}" if np.isfinite(rk_speed) else "",
+                      f"{r.rk45 / r.certify:.2f}" if np.isfinite(speed) and np.isfinite(rk_speed) else "",
+                      f"{r.final_diff:.1e}" if r.final_diff is not None else "", *geometry))
+    widths = [max(len(t[k]) for t in table) for k in range(len(table[0]))]
+    for t in table:
+        print("  ".join(c.ljust(w) for c, w in zip(t, widths, strict=True)).rstrip())
+    print("\ncertify/RK45: RK45's wall time over certify's for the same simulated span (> 1: certify is "
+          "faster). check: the clearance check (kin. code: its kinematics made code by sympy, redone per "
+          "scenario; sweep: its fcl evaluations; the rest: scene and speed bound); check/int: its time over "
+          "the integration's; contact only: the sweep alone with accuracy = inf (it proves no contact and "
+          "does not seek the minimum clearance); with plot: scenario_clearance as scenario_plots calls it "
+          "(also the clearance curve and its SVG)")
+    for r in rows:
+        for text in (r.rk45_note and f"RK45 did not finish: {r.rk45_note}", r.note):
+            if text:
+                print(f"{r.name}: {text}")
+    for line in skipped:
+        print(f"skipped {line}")
+    return 1 if args.strict and failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
