@@ -29,7 +29,7 @@ from certify.dsl.requests import number, numbers, request_error
 from certify.generators import linearizing_law
 from certify.generators.base import Generated, GenerationFailed, certificate_id
 from certify.generators.exact import rational_string, rounded
-from certify.generators.lmi import DENOMINATORS
+from certify.generators.lmi import DENOMINATORS, decrease
 from certify.kernel import model_following
 from certify.kernel.linalg import chains
 from certify.kernel.statements import MODEL_FOLLOWING
@@ -87,11 +87,6 @@ def _product(x: Matrix, y: Matrix) -> Matrix:
             for i in range(len(x))]
 
 
-def _transpose(x: Matrix) -> Matrix:
-    """xᵀ."""
-    return [list(col) for col in zip(*x, strict=True)]
-
-
 def _proved(x: float, up: bool, holds: Callable[[Fraction], bool]) -> Fraction:
     """The 6-digit rational next to ``x`` (above it when ``up``) that ``holds``, moving outwards by a
     millionth until it does (the float is a guess, the exact test decides)."""
@@ -103,10 +98,10 @@ def _proved(x: float, up: bool, holds: Callable[[Fraction], bool]) -> Fraction:
     raise GenerationFailed(f"no rational near {x:.6g} passes the kernel's exact test")
 
 
-def _psd(m: Matrix, k: Fraction, sign: int, by: Matrix | None = None) -> bool:
-    """sign·(m − k·I) ⪰ 0 exactly, or sign·(m − k·``by``) ⪰ 0."""
-    return is_psd_exact([[sign * (x - k * (by[i][j] if by is not None else int(i == j))) for j, x in
-                          enumerate(row)] for i, row in enumerate(m)])
+def _psd(m: Matrix, k: Fraction, sign: int) -> bool:
+    """sign·(m − k·I) ⪰ 0, exactly."""
+    return is_psd_exact([[sign * (x - k * int(i == j)) for j, x in enumerate(row)]
+                         for i, row in enumerate(m)])
 
 
 def _widths(system: System, request: CertificateRequest, r: list[int]) -> list[Fraction]:
@@ -127,12 +122,6 @@ def _closed(a: Matrix, b: Matrix, k: Matrix) -> Matrix:
     return [[x - y for x, y in zip(ra, rb, strict=True)] for ra, rb in zip(a, bk, strict=True)]
 
 
-def _minus_q(a: Matrix, b: Matrix, k: Matrix, p: Matrix) -> Matrix:
-    """−((A − BK)ᵀP + P(A − BK)), exactly."""
-    m = _product(_transpose(_closed(a, b, k)), p)  # (A − BK)ᵀP, so that the sum is m + mᵀ
-    return [[-(m[i][j] + m[j][i]) for j in range(len(p))] for i in range(len(p))]
-
-
 def _gains(k: Matrix, p: Matrix) -> list[float]:
     """√(K_j·P⁻¹·K_jᵀ) in floats."""
     inv = np.linalg.inv(_floats(p))
@@ -148,14 +137,15 @@ def _normalised(p_float: np.ndarray) -> Iterator[Matrix]:
 def _model_matrix(a: Matrix, b: Matrix, k: Matrix, widths: list[Fraction]) -> Matrix:
     """P_M ≻ 0 with (A − BK)ᵀP_M + P_M(A − BK) ⪯ 0 exactly, from the LMI whose ellipsoid through the box's
     corner keeps |K_j x| smallest (the model loop's peak), rounded."""
-    closed = _floats(a) - _floats(b) @ _floats(k)
+    exact = _closed(a, b, k)
+    closed = _floats(exact)
     p_float = peak_lyapunov(closed, _floats(k), np.array([float(w) for w in widths]))
     if p_float is not None:  # + μ·P0 (A_clᵀP0 + P0·A_cl = −I) lifts the solver's slightly violated decrease
         p0 = scipy.linalg.solve_continuous_lyapunov(closed.T, -np.eye(len(closed)))
         worst = np.linalg.eigvalsh(-(closed.T @ p_float + p_float @ closed))[0]
         p_float = p_float + (10 * max(0.0, -worst) + 1e-6 * np.abs(p_float).max() / np.abs(p0).max()) * p0
         for p in _normalised(p_float):
-            if is_psd_exact(p, strict=True) and is_psd_exact(_minus_q(a, b, k, p)):
+            if is_psd_exact(p, strict=True) and is_psd_exact(decrease(exact, p, Fraction(0))):
                 return p
     raise GenerationFailed("no Lyapunov matrix P_M of A − BK for the model loop's peak was found and proved")
 
@@ -170,20 +160,21 @@ def _rate(c: dict[str, Fraction], lipschitz: Fraction, eps: Fraction) -> Fractio
     return (1 - 2 * lipschitz * c["beta"] * eps / c["q"]) * c["lambda"] / eps
 
 
-def _proved_constants(closed: np.ndarray, b: Matrix, p: Matrix,
-                      minus_q: Matrix) -> dict[str, Fraction] | None:
-    """λ, q, p_min, p_max and β of the rounded P (and Q = ``minus_q``) from their float values, each
-    proved exactly as the kernel will; ``None`` when P or Q is not definite in floats or a proof fails."""
-    pf = _floats(p)
+def _proved_constants(exact: Matrix, b: Matrix, p: Matrix) -> dict[str, Fraction] | None:
+    """λ, q, p_min, p_max and β of the rounded P for the closed loop ``exact`` = A − BK, from their float
+    values, each proved exactly as the kernel will; ``None`` when P or Q = −((A − BK)ᵀP + P(A − BK)) is not
+    definite in floats or a proof fails."""
+    closed, pf, minus_q = _floats(exact), _floats(p), decrease(exact, p, Fraction(0))
     eig, q_low = np.linalg.eigvalsh(pf), np.linalg.eigvalsh(_floats(minus_q))[0]
     if eig[0] <= 0 or q_low <= 0:
         return None
     pb = _product(p, b)
-    pbpb = _product(_transpose(pb), pb)  # BᵀP²B
+    pbpb = [[sum((row[i] * row[j] for row in pb), Fraction(0)) for j in range(len(b[0]))]
+            for i in range(len(b[0]))]  # BᵀP²B
     low, high = 1 - 1e-6, 1 + 1e-6
     try:
         return {"lambda": _proved(max_decay_rate(closed, pf) * low, False,
-                                  lambda x: x > 0 and _psd(minus_q, 2 * x, 1, by=p)),
+                                  lambda x: x > 0 and is_psd_exact(decrease(exact, p, x))),
                 "q": _proved(q_low * low, False, lambda x: x > 0 and _psd(minus_q, x, 1)),
                 "p_min": _proved(eig[0] * low, False, lambda x: x > 0 and _psd(p, x, 1)),
                 "p_max": _proved(eig[-1] * high, True, lambda x: _psd(p, x, -1)),
@@ -196,13 +187,14 @@ def _proved_constants(closed: np.ndarray, b: Matrix, p: Matrix,
 def _constants(a: Matrix, b: Matrix, k: Matrix, fraction: float) -> tuple[Matrix, dict[str, Fraction]] | None:
     """P from the robust Lyapunov LMI at ``fraction`` of A − BK's float decay rate, rounded, with λ, q,
     p_min, p_max and β proved exactly; ``None`` when the LMI or a rounding fails."""
-    closed = _floats(a) - _floats(b) @ _floats(k)
+    exact = _closed(a, b, k)
+    closed = _floats(exact)
     rate = -max(np.linalg.eigvals(closed).real)
     p_float = robust_lyapunov(closed, _floats(b), fraction * rate) if rate > 0 else None
     if p_float is None:
         return None
     for p in _normalised(p_float):
-        c = _proved_constants(closed, b, p, _minus_q(a, b, k, p))
+        c = _proved_constants(exact, b, p)
         if c is not None:
             return p, c
     return None
