@@ -80,18 +80,6 @@ def _function(args: list[sympy.Symbol], exprs: list[sympy.Expr]) -> Callable[...
                           cse=True)
 
 
-def _vector(args: list[sympy.Symbol], exprs: list[sympy.Expr]) -> Callable[[np.ndarray], np.ndarray]:
-    """Vectorised code: ``(len(args), m)`` points to ``(len(exprs), m)`` values."""
-    fn = codegen.load(codegen.generate(args, exprs))
-
-    def field(points: np.ndarray) -> np.ndarray:
-        with np.errstate(all="ignore"):
-            values = fn(*points)
-        return np.stack([np.broadcast_to(np.asarray(v, dtype=float), points.shape[1:]) for v in values])
-
-    return field
-
-
 class _Undefined(Exception):
     """The right-hand side is not finite (a math domain error or an overflow)."""
 
@@ -158,8 +146,9 @@ def _model(system: System, claim: TrackingClaim) -> _Model:
     if not slowest > 0:
         raise ValueError("simulate: A − BK is not Hurwitz")
     floats = (lambda xs: np.array([float(x) for x in xs]))  # noqa: E731
+    chart = list(claim.chart)
     return _Model(n=len(states), plants=code, chart=_function(states, list(claim.chart)),
-                  chart_grid=_vector(states, list(claim.chart)),
+                  chart_grid=codegen.vector_field(codegen.generate(states, chart), len(chart)),
                   law=_function([*states, *laws], list(claim.law)),
                   guards=guard, guard_text=[codegen.expression_text(g) for g in guards], guard_sign=sign,
                   xstar=xstar, set_point=floats(claim.set_point), K=K,
@@ -275,7 +264,8 @@ def _integrate(model: _Model, plant: str, loop: str, x0: np.ndarray) -> _Run:
     grid = np.linspace(0.0, times[-1], GRID) if pieces else np.zeros(1)
     grid = np.unique(np.concatenate([grid, times]))
     Y = OdeSolution(times, pieces)(grid) if pieces else y0[:, None]
-    xi = model.chart_grid(Y[:model.n])
+    with np.errstate(all="ignore"):  # no warning where the chart is not finite
+        xi = model.chart_grid(Y[:model.n])
     tracking_error = xi - model.set_point[:, None]
     if loop == "high_gain":
         v, process = -model.K_eps @ tracking_error, tracking_error
