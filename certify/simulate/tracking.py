@@ -52,6 +52,7 @@ from scipy.integrate import LSODA, OdeSolution
 
 from certify.certified_sets import MAX_OBSERVATIONS, SimulationEvidence, TrackingClaim
 from certify.dsl.model import System
+from certify.kernel.linalg import chains
 from certify.simulate import codegen, plots
 from certify.simulate.numeric import ATOL, RTOL
 
@@ -133,21 +134,14 @@ def _model(system: System, claim: TrackingClaim) -> _Model:
     if np.any(sign == 0):
         raise ValueError("simulate: a denominator of the plant, the law or the chart is 0 at the equilibrium")
     K = np.array(claim.gain, dtype=float)
-    a = np.zeros((len(states), len(states)))
-    last, offset = [], 0
-    for ri in claim.relative_degree:
-        for k in range(ri - 1):
-            a[offset + k, offset + k + 1] = 1.0
-        offset += ri
-        last.append(offset - 1)
-    b = np.zeros((len(states), len(last)))
-    b[last, range(len(last))] = 1.0
+    a, b = (np.array(m.tolist(), dtype=float) for m in chains(list(claim.relative_degree)))
+    last = [int(np.argmax(b[:, j])) for j in range(b.shape[1])]  # each chain's last coordinate
     slowest = -max(np.linalg.eigvals(a - b @ K).real)
     if not slowest > 0:
         raise ValueError("simulate: A − BK is not Hurwitz")
     floats = (lambda xs: np.array([float(x) for x in xs]))  # noqa: E731
     chart = list(claim.chart)
-    return _Model(n=len(states), plants=code, chart=_function(states, list(claim.chart)),
+    return _Model(n=len(states), plants=code, chart=_function(states, chart),
                   chart_grid=codegen.vector_field(codegen.generate(states, chart), len(chart)),
                   law=_function([*states, *laws], list(claim.law)),
                   guards=guard, guard_text=[codegen.expression_text(g) for g in guards], guard_sign=sign,
