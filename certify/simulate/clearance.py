@@ -29,7 +29,7 @@ import sympy
 
 from certify.dsl.model import Shape, System
 from certify.simulate import codegen, plots
-from certify.simulate.geometry import Body, Box, Capsule, Scene, Sphere, Sweep
+from certify.simulate.geometry import Body, Box, Capsule, Scene, Sphere, Sweep, dense_motion
 from certify.simulate.numeric import Integration
 
 #: ``v_max`` is this times the largest sampled speed of a body's points.
@@ -191,10 +191,10 @@ def scenario_clearance(system: System, name: str, dyn: codegen.Dynamics, run: In
     x0 = run.X[:, 0]
     scene = Scene(kin.bodies(x0), [_obstacle(s, values) for s in system.obstacles])
 
-    def motion(ts: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        if run.dense is None:
-            return kin.poses(np.repeat(x0[:, None], len(ts), axis=1))
-        return kin.poses(np.asarray(run.dense(np.asarray(ts, dtype=float))).reshape(kin.n, -1))
+    def still(ts: np.ndarray) -> np.ndarray:
+        return np.repeat(x0[:, None], len(ts), axis=1)
+
+    motion = dense_motion(still if run.dense is None else run.dense, kin.poses)
 
     if run.dense is None or run.t_end <= 0:
         at_start = scene.along(motion, [0.0])[0]

@@ -557,15 +557,15 @@ class Scene:
                      tuple(unresolved))
 
 
-def dense_motion(dense: Callable[[np.ndarray], np.ndarray],
-                 kinematics: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]) -> Motion:
+def dense_motion(dense: Callable[[np.ndarray], np.ndarray], kinematics: Motion) -> Motion:
     """A :data:`Motion` from an integrator's dense output and the bodies' kinematics.
 
     ``dense`` maps times ``(m,)`` to states ``(n, m)`` (scipy's ``OdeSolution``, ``sol.sol`` of
     ``solve_ivp(..., dense_output=True)``); ``kinematics`` maps states ``(n, m)`` to the moving bodies'
-    rotations ``(m, M, 3, 3)`` and translations ``(m, M, 3)``.
+    rotations ``(m, M, 3, 3)`` and translations ``(m, M, 3)`` (and, for capsules whose length follows
+    the state, their lengths ``(m, M)``).
     """
-    def motion(ts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def motion(ts: np.ndarray) -> tuple[np.ndarray, np.ndarray] | tuple[np.ndarray, np.ndarray, np.ndarray]:
         return kinematics(np.asarray(dense(np.asarray(ts, dtype=float))).reshape(-1, len(ts)))
 
     return motion
