@@ -209,7 +209,8 @@ class CheckResult:
     @property
     def headline(self) -> str:
         """The system at a glance: how many certificates the kernel verified, and what they proved in the
-        kernel's short words, e.g. ``1 certificate verified; proved: not controllable``."""
+        kernel's short words, e.g. ``1 certificate verified; proved: not controllable``; a colliding
+        scenario follows as ``simulated (evidence, not proof): scenario …``."""
         n = len(self.certificates)
         proved = [c.conclusion or c.statement for c in self.certificates if c.verdict == VERIFIED]
         if n == 0:
@@ -219,7 +220,7 @@ class CheckResult:
                 f", {k} {v}" for v in (REJECTED, INCONCLUSIVE)
                 for k in [sum(c.verdict == v for c in self.certificates)] if k)
         return count + (f"; proved: {', '.join(proved)}" if proved else "; nothing proved") + "".join(
-            f"; {line}" for line in self.collisions)
+            f"; simulated (evidence, not proof): {line}" for line in self.collisions)
 
     @property
     def warnings(self) -> list[str]:
