@@ -122,7 +122,6 @@ class Instance:
         return [sum((abs(x) * w for x, w in zip(row, self.widths, strict=True)), fmpq(0)) for row in k]
 
 
-
 def _level(p: fmpq_mat, widths: list[fmpq]) -> arb:
     """√(Σ|P_ij|·w_i·w_j), at least √(eᵀPe) for every |e_i| ≤ w_i."""
     t = p.table()
