@@ -351,7 +351,7 @@ def kalman_system(name: str, dynamics: list[list[str]], states: list[str], input
 
 def kalman(a: list[list[Any]], b: list[list[Any]], rows: list[int], cols: list[int], n: int,
            equilibrium: str | None = None, null: list[list[str]] | None = None,
-           modes: list[Doc] | None = None) -> Doc:
+           quotient: list[list[str]] | None = None, modes: tuple[str, ...] = ()) -> Doc:
     obligations: list[Doc] = [
         {"name": "equilibrium", "method": "exact", "hint": {}},
         {"name": "linearization", "method": "exact", "hint": {}},
@@ -359,15 +359,15 @@ def kalman(a: list[list[Any]], b: list[list[Any]], rows: list[int], cols: list[i
     if null is not None:
         obligations.append({"name": "rank_upper_bound", "method": "exact",
                             "hint": {"left_null_vectors": null}})
-    if modes is not None:
-        obligations.append({"name": "uncontrollable_modes", "method": "exact", "hint": {"modes": modes}})
+    if quotient is not None:
+        obligations.append({"name": "uncontrollable_modes", "method": "exact",
+                            "hint": {"quotient": quotient}})
     theorem = "Kalman rank condition" + (" for the linearization at an equilibrium" if equilibrium else "")
     return {"id": f"kalman@{equilibrium}" if equilibrium else "kalman", "kind": "kalman", "name": None,
             "theorem": {"name": theorem, "citation": "Kalman, Ho, Narendra 1963"},
             "instantiation": {"equilibrium": equilibrium, "A": a, "B": b},
             "claims": {"n": n, "rank": len(rows), "controllable": len(rows) == n,
-                       "uncontrollable_modes": [m["eigenvalue"] for m in modes or []],
-                       "modes_complete": len(modes or []) == n - len(rows)},
+                       "uncontrollable_modes": list(modes), "modes_complete": len(modes) == n - len(rows)},
             "obligations": obligations}
 
 
@@ -389,7 +389,7 @@ def ex211() -> Doc:
     sys = kalman_system("ex211", [["x1", "x1 + u"], ["x2", "2*x2"]], ["x1", "x2"], ["u"])
     return kalman_document(sys, kalman([["1", "0"], ["0", "2"]], [["1"], ["0"]], [0], [0], 2,
                                        null=[["0", "1"]],
-                                       modes=[{"eigenvalue": "2", "left_eigenvector": ["0", "1"]}]))
+                                       quotient=[["2"]], modes=("2",)))
 
 
 def kalman_pendulum() -> Doc:

@@ -74,3 +74,32 @@ def test_condition_number_of_a_controllable_pair():
     [cert] = check(parse(text, "di.sys"), samples=0).certificates
     assert cert.claims["rank"] == 2 and cert.evidence["condition_number"] == 1.0
     assert "condition_number_over_nonzero_singular_values" not in cert.evidence
+
+
+def _modes(text: str) -> list[str]:
+    [cert] = check(parse(text, "modes.sys"), samples=0).certificates
+    assert cert.verdict == "verified" and cert.claims["modes_complete"] is True, cert.obligations
+    return list(cert.claims["uncontrollable_modes"])
+
+
+def test_irrational_and_complex_modes_are_named_exactly():
+    # x1' = −x1 + u; (x2, x3, x4) is the chain x2''' = 2·x2, untouched by u: its modes are the roots of
+    # s³ − 2, one real (2^(1/3) = 1.2599210…) and two complex (2^(1/3)·e^(±2πi/3) = −0.6299605 ± 1.0911236i)
+    modes = _modes("system cube\nstate x1, x2, x3, x4\ninput u\nder x1 = -x1 + u\nder x2 = x3\nder x3 = x4\n"
+                   "der x4 = 2*x2\ncertificate kalman\n")
+    assert sorted(modes) == sorted(["root of s^3 - 2 ≈ 1.259921", "root of s^3 - 2 ≈ -0.6299605 + 1.091124i",
+                                    "root of s^3 - 2 ≈ -0.6299605 - 1.091124i"])
+    # x2'' = a·x2 + b·x2', untouched by u, has the modes s² − b·s − a = 0: s² + s − 2 = (s − 1)(s + 2),
+    # s² − 2 (±√2), s² + 2s + 5 (−1 ± 2i, by the quadratic formula)
+    for rhs, expected in (("2*x2 - x3", ["1", "-2"]), ("2*x2", ["sqrt(2)", "-sqrt(2)"]),
+                          ("-5*x2 - 2*x3", ["-1 + 2*i", "-1 - 2*i"])):
+        text = (f"system q\nstate x1, x2, x3\ninput u\nder x1 = u\nder x2 = x3\nder x3 = {rhs}\n"
+                "certificate kalman\n")
+        assert sorted(_modes(text)) == sorted(expected), rhs
+
+
+def test_a_defective_mode_is_counted_twice():
+    # x1' = 2·x1 + x2, x2' = 2·x2, x3' = u: a 2×2 Jordan block at 2 with one eigenvector, both uncontrollable
+    text = ("system j\nstate x1, x2, x3\ninput u\nder x1 = 2*x1 + x2\nder x2 = 2*x2\nder x3 = u\n"
+            "certificate kalman\n")
+    assert _modes(text) == ["2", "2"]

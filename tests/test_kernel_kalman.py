@@ -9,7 +9,16 @@ from collections.abc import Callable
 from typing import Any
 
 import pytest
-from helpers import SQRT2, double_integrator, ex211, failing, irrational
+from helpers import (
+    SQRT2,
+    double_integrator,
+    ex211,
+    failing,
+    irrational,
+    kalman,
+    kalman_document,
+    kalman_system,
+)
 from helpers import kalman_pendulum as pendulum
 
 from certify.kernel import (
@@ -142,8 +151,13 @@ def test_claim_rank_two_on_ex211() -> None:
 
 
 def test_rank_below_n_needs_the_upper_bound() -> None:
+    # without rank_upper_bound: rank ≤ 2 only, and the modes have no W to be computed on
     doc = tamper(ex211(), lambda d: cert(d)["obligations"].pop(3))
-    assert_rejected(doc, "claims.rank", "1 ≤ rank ≤ 2")
+    verdict, bad = failing(doc)
+    assert verdict == "rejected"
+    assert [o.verdict for o in bad] == ["inconclusive", "rejected"]
+    assert "left null vectors" in bad[0].detail and bad[1].detail.startswith("claims.rank: "), bad
+    assert "1 ≤ rank ≤ 2" in bad[1].detail
 
 
 def test_fake_left_null_vector() -> None:
@@ -154,25 +168,52 @@ def test_fake_left_null_vector() -> None:
     assert_rejected(doc, "rank_upper_bound", "linearly dependent")
 
 
-def test_wrong_eigenvalue() -> None:
+def test_wrong_quotient() -> None:
+    # W = [0, 1] and A = diag(1, 2): WA = [0, 2] = 2·W, so Ā = [2]; Ā = [1] would name the controllable mode 1
     def change(d: Doc) -> None:
-        cert(d)["obligations"][4]["hint"]["modes"][0]["eigenvalue"] = "1"
+        cert(d)["obligations"][4]["hint"]["quotient"] = [["1"]]
         cert(d)["claims"]["uncontrollable_modes"] = ["1"]
-    assert_rejected(tamper(ex211(), change), "uncontrollable_modes", "λ = 1")
+    assert_rejected(tamper(ex211(), change), "uncontrollable_modes", "WA ≠ ĀW")
 
 
-def test_zero_eigenvector() -> None:
-    doc = tamper(ex211(), lambda d: cert(d)["obligations"][4]["hint"]["modes"][0].update(
-        left_eigenvector=["0", "0"]))
-    assert_rejected(doc, "uncontrollable_modes", "left eigenvector is 0")
+def test_quotient_of_the_wrong_size_is_a_schema_error() -> None:
+    doc = tamper(ex211(), lambda d: cert(d)["obligations"][4]["hint"].update(
+        quotient=[["2", "0"], ["0", "2"]]))
+    verdict, bad = failing(doc)
+    assert verdict == "rejected" and "quotient" in bad[0].detail
 
 
-def test_controllable_eigenvector_is_rejected() -> None:
-    # A = diag(1, 2), w = [1, 0]: a left eigenvector for 1, but wᵀB ≠ 0
-    def change(d: Doc) -> None:
-        cert(d)["obligations"][4]["hint"]["modes"][0].update(eigenvalue="1", left_eigenvector=["1", "0"])
-        cert(d)["claims"]["uncontrollable_modes"] = ["1"]
-    assert_rejected(tamper(ex211(), change), "uncontrollable_modes", "wᵀB ≠ 0")
+def two_oscillators(second: str = "-x2 + u") -> Doc:
+    """x1'' = −x1 + u, x2'' = −x2 + u: the difference x1 − x2 is an undamped oscillator u cannot reach."""
+    sys = kalman_system("oscillators", [["x1", "v1"], ["v1", "-x1 + u"], ["x2", "v2"], ["v2", second]],
+                        ["x1", "v1", "x2", "v2"], ["u"])
+    a = [["0", "1", "0", "0"], ["-1", "0", "0", "0"], ["0", "0", "0", "1"], ["0", "0", "-1", "0"]]
+    # C = [B AB A²B A³B] has columns (0,1,0,1), (1,0,1,0), …: rank 2 (rows 0, 1); W = rows of x1 − x2, v1 − v2
+    return kalman_document(sys, kalman(a, [["0"], ["1"], ["0"], ["1"]], [0, 1], [0, 1], 4,
+                                       null=[["1", "0", "-1", "0"], ["0", "1", "0", "-1"]],
+                                       quotient=[["0", "1"], ["-1", "0"]], modes=("i", "-i")))
+
+
+def test_complex_modes_are_named_and_complete() -> None:
+    # by hand: (x1 − x2)'' = −(x1 − x2), eigenvalues ±i, and n − rank = 2 of them: the list is complete
+    c = verify_document(two_oscillators()).certificates[0]
+    assert c.verdict == "verified"
+    assert c.claims["modes_complete"] is True and sorted(c.claims["uncontrollable_modes"]) == ["-i", "i"]
+    assert "its uncontrollable modes are λ = i, λ = -i" in c.statement
+    doc = tamper(two_oscillators(), lambda d: cert(d)["claims"].update(uncontrollable_modes=["i", "i"]))
+    assert_rejected(doc, "claims.uncontrollable_modes", "shows ['i', '-i']")
+
+
+def test_defective_mode_counts_twice() -> None:
+    # A = [[2, 1], [0, 2]], B = 0: a Jordan block, one eigenvector only, but both modes are uncontrollable
+    sys = kalman_system("jordan", [["x1", "2*x1 + x2 + 0*u"], ["x2", "2*x2"]], ["x1", "x2"], ["u"])
+    doc = kalman_document(sys, kalman([["2", "1"], ["0", "2"]], [["0"], ["0"]], [], [], 2,
+                                      null=[["1", "0"], ["0", "1"]], quotient=[["2", "1"], ["0", "2"]],
+                                      modes=("2", "2")))
+    c = verify_document(doc).certificates[0]
+    assert c.verdict == "verified" and c.claims["modes_complete"] is True, c.obligations
+    doc = tamper(doc, lambda d: cert(d)["claims"].update(uncontrollable_modes=["2"]))
+    assert_rejected(doc, "claims.uncontrollable_modes")
 
 
 def test_non_equilibrium_point() -> None:
@@ -229,7 +270,8 @@ def test_upper_bound_needs_exact_matrices() -> None:
     c["obligations"][2]["hint"] = {"rows": [], "cols": []}
     c["obligations"] += [{"name": "rank_upper_bound", "method": "exact",
                           "hint": {"left_null_vectors": [["1", "0"], ["0", "1"]]}},
-                         {"name": "uncontrollable_modes", "method": "exact", "hint": {"modes": []}}]
+                         {"name": "uncontrollable_modes", "method": "exact",
+                          "hint": {"quotient": [["0", "1"], [SQRT2, "0"]]}}]
     verdict, bad = failing(doc)
     assert verdict == "inconclusive" and bad[0].name == "rank_upper_bound" and "irrational" in bad[0].detail
 

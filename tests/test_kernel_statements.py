@@ -94,25 +94,22 @@ def test_unicycle_linearization_not_controllable_says_nothing_about_the_plant() 
     assert c.statement.endswith("this says nothing about the plant's controllability")
 
 
-def test_incomplete_mode_lists_are_not_shown_as_complete() -> None:
-    # A = diag(1, 2), B = [1, 0]: x2' = 2·x2 is uncontrollable and unstable; dropping the mode from the
-    # list is allowed only as an incomplete list, and the statement must say so
+def test_mode_lists_are_complete_or_rejected() -> None:
+    # A = diag(1, 2), B = [1, 0]: x2' = 2·x2 is uncontrollable and unstable; the quotient on the left null
+    # space names every uncontrollable mode, so a list that drops it, or calls itself incomplete, is rejected
     doc = json.loads(json.dumps(PROOFS["uncontrollable"]))
     c = verdict_of(doc)
     assert c.verdict == "verified" and c.claims["modes_complete"] is True
     assert "not controllable (rank 1 of 2); its uncontrollable modes are λ = 2" in c.statement
-    cert = doc["certificates"][0]
-    cert["obligations"] = [o for o in cert["obligations"] if o["name"] != "uncontrollable_modes"] + [
-        {"name": "uncontrollable_modes", "method": "exact", "hint": {"modes": []}}]
-    cert["claims"]["uncontrollable_modes"] = []
-    c = verdict_of(doc)  # still claims modes_complete = true: rejected
-    assert c.verdict == "rejected"
-    failed = next(o for o in c.obligations if o.verdict == "rejected")
-    assert failed.detail.startswith("claims.modes_complete")
-    cert["claims"]["modes_complete"] = False
-    c = verdict_of(doc)
-    assert c.verdict == "verified"
-    assert "uncontrollable modes were not identified" in c.statement
+    claims = doc["certificates"][0]["claims"]
+    for change, step in (({"uncontrollable_modes": []}, "claims.uncontrollable_modes"),
+                         ({"modes_complete": False}, "claims.modes_complete")):
+        tampered = json.loads(json.dumps(doc))
+        tampered["certificates"][0]["claims"] = {**claims, **change}
+        c = verdict_of(tampered)
+        assert c.verdict == "rejected"
+        failed = next(o for o in c.obligations if o.verdict == "rejected")
+        assert failed.detail.startswith(step), failed.detail
 
 
 PENDULUM_UP = """system pendulum

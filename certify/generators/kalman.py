@@ -1,6 +1,6 @@
 """Kalman controllability certificates for linear systems and linearizations at an equilibrium.
 
-Untrusted: this module finds the hints (a non-zero minor, left null vectors, PBH eigenvectors) with
+Untrusted: this module finds the hints (a non-zero minor, left null vectors W, the map Ā with WA = ĀW) with
 sympy's exact arithmetic and measures the floating-point picture with numpy; the kernel
 (:mod:`certify.kernel.kalman`) checks every obligation.
 """
@@ -11,11 +11,13 @@ from typing import Any
 
 import numpy as np
 import sympy
+from flint import fmpq, fmpq_poly
 
 from certify.dsl import CertificateRequest, System
 from certify.generators.base import Generated, certificate_id
 from certify.generators.closed_loop import request_error
-from certify.generators.exact import integer_vector, matrix_entries, rational_string
+from certify.generators.exact import integer_vector, matrix_entries
+from certify.kernel.roots import algebraic_names
 
 THEOREM_LINEAR = {
     "name": "Kalman rank condition",
@@ -65,16 +67,15 @@ def _pivots(matrix: sympy.Matrix) -> list[int]:
     return list(matrix.rref(simplify=True)[1])
 
 
-def _modes(a: sympy.Matrix, b: sympy.Matrix) -> list[dict[str, Any]]:
-    """Rational eigenvalues λ of A with left eigenvectors w, wᵀ(A − λI) = 0 and wᵀB = 0 (PBH)."""
-    n = a.rows
-    modes = []
-    for lam in sorted((ev for ev in a.eigenvals() if ev.is_Rational), key=sympy.default_sort_key):
-        stacked = sympy.Matrix.hstack(a - lam * sympy.eye(n), b)
-        for w in stacked.T.nullspace():
-            modes.append({"eigenvalue": rational_string(lam),
-                          "left_eigenvector": [rational_string(x) for x in integer_vector(w)]})
-    return modes
+def _quotient(a: sympy.Matrix, w: sympy.Matrix) -> sympy.Matrix:
+    """Ā with WA = ĀW: the map A induces on the row span of W (A-invariant when WC = 0), (WAWᵀ)(WWᵀ)⁻¹."""
+    return (w * a * w.T) * (w * w.T).inv()
+
+
+def _mode_names(quotient: sympy.Matrix) -> list[str]:
+    """The eigenvalues of Ā as the kernel names them (:func:`certify.kernel.roots.algebraic_names`)."""
+    coeffs = quotient.charpoly().all_coeffs()[::-1]
+    return algebraic_names(fmpq_poly([fmpq(int(c.p), int(c.q)) for c in coeffs]))
 
 
 def _evidence(c: sympy.Matrix, rank: int) -> dict[str, Any]:
@@ -138,13 +139,15 @@ def generate(system: System, request: CertificateRequest) -> Generated:
         {"name": "rank_lower_bound", "method": "exact" if all(e.is_Rational for e in c) else "rigorous",
          "hint": {"rows": rows, "cols": cols}},
     ]
-    modes: list[dict[str, Any]] = []
+    modes: list[str] = []
     if rank < n:
-        null = [[rational_string(x) for x in integer_vector(w)] for w in c.T.nullspace()]
-        modes = _modes(a, b)
+        null = sympy.Matrix([list(integer_vector(w)) for w in c.T.nullspace()])
+        quotient = _quotient(a, null)
+        modes = _mode_names(quotient)
         obligations.append({"name": "rank_upper_bound", "method": "exact",
-                            "hint": {"left_null_vectors": null}})
-        obligations.append({"name": "uncontrollable_modes", "method": "exact", "hint": {"modes": modes}})
+                            "hint": {"left_null_vectors": matrix_entries(null)}})
+        obligations.append({"name": "uncontrollable_modes", "method": "exact",
+                            "hint": {"quotient": matrix_entries(quotient)}})
     at = request.at
     certificate = {
         "id": certificate_id(request),
@@ -152,7 +155,7 @@ def generate(system: System, request: CertificateRequest) -> Generated:
         "theorem": THEOREM_LINEARIZED if at else THEOREM_LINEAR,
         "instantiation": {"equilibrium": at, "A": matrix_entries(a), "B": matrix_entries(b)},
         "claims": {"n": n, "rank": rank, "controllable": rank == n,
-                   "uncontrollable_modes": [m["eigenvalue"] for m in modes],
+                   "uncontrollable_modes": modes,
                    "modes_complete": len(modes) == n - rank},
         "obligations": obligations,
     }

@@ -20,13 +20,14 @@ from certify.kernel.evaluate import jacobian_at
 from certify.kernel.linalg import Matrix, charge_product, controllability, matrices, minor, rank
 from certify.kernel.numbers import Value, is_zero, show
 from certify.kernel.obligations import reject, undecided
+from certify.kernel.roots import algebraic_names, written
 from certify.kernel.schema import Number, System, array, fields, integer, join, rational
 from certify.kernel.statements import THEOREMS, equilibrium, fill, modes
 
 LINEAR, LINEARIZED = THEOREMS["kalman"]  # equilibrium null: the system itself; named: its linearization
 ORDER = ("equilibrium", "linearization", "rank_lower_bound", "rank_upper_bound", "uncontrollable_modes")
 HINTS = {"equilibrium": (), "linearization": (), "rank_lower_bound": ("rows", "cols"),
-         "rank_upper_bound": ("left_null_vectors",), "uncontrollable_modes": ("modes",)}
+         "rank_upper_bound": ("left_null_vectors",), "uncontrollable_modes": ("quotient",)}
 KEYS = ("equilibrium", "A", "B")
 CLAIMS = ("n", "rank", "controllable", "uncontrollable_modes", "modes_complete")
 
@@ -48,7 +49,8 @@ class _State:
     b: Matrix | None = None
     r_lo: int | None = None
     r_hi: int | None = None
-    modes: list[fmpq] | None = None
+    left_null: fmpq_mat | None = None
+    modes: list[str] | None = None
 
     @property
     def n(self) -> int:
@@ -141,36 +143,28 @@ def _rank_upper_bound(st: _State, hint: dict[str, object], path: str) -> tuple[s
         block = block * a
     if rank(ws) < k:
         raise reject("the left null vectors are linearly dependent")
-    st.r_hi = n - k
+    st.r_hi, st.left_null = n - k, ws
     return "exact", f"{k} independent rational vectors w with wᵀC = 0 exactly, so rank C ≤ {n} − {k}"
 
 
 def _uncontrollable_modes(st: _State, hint: dict[str, object], path: str) -> tuple[str, str]:
-    n, p = st.n, join(path, "modes")
-    eigenvalues, vectors = [], []
-    for i, x in enumerate(array(hint["modes"], p, n)):
-        f = fields(x, join(p, i), ("eigenvalue", "left_eigenvector"))
-        eigenvalues.append(rational(f["eigenvalue"], join(join(p, i), "eigenvalue")))
-        vectors.append(_vector(f["left_eigenvector"], join(join(p, i), "left_eigenvector"), n))
-    a, b = _exact_ab(st)
-    for i, lam in enumerate(eigenvalues):
-        w = _stack([vectors[i]], n)
-        charge_product(w, a)
-        if w == fmpq_mat(1, n):
-            raise reject(f"mode {i}: the left eigenvector is 0")
-        if w * a != w * lam:
-            raise reject(f"mode {i}: wᵀ(A − λI) ≠ 0 for λ = {lam}")
-        if w * b != fmpq_mat(1, b.ncols()):
-            raise reject(f"mode {i}: wᵀB ≠ 0, so λ = {lam} is not shown uncontrollable")
-    if rank(_stack(vectors, n)) < len(eigenvalues):
-        raise reject("the left eigenvectors are linearly dependent")
-    st.modes = sorted(eigenvalues)
-    detail = (f"PBH: each λ in {[str(x) for x in eigenvalues]} has a left eigenvector w ≠ 0 with "
-              "wᵀ(A − λI) = 0 and wᵀB = 0")
-    if st.r_lo is not None and len(eigenvalues) == n - st.r_lo:
-        return "exact", detail + (f"; these {len(eigenvalues)} = n − rank independent eigenvectors span the "
-                                  "left null space of C, so these are all the uncontrollable modes")
-    return "exact", detail + "; fewer than n − rank independent eigenvectors, so the list may be incomplete"
+    if st.left_null is None:
+        raise undecided("not checked: needs the left null vectors W of rank_upper_bound", "exact")
+    w, k = st.left_null, st.left_null.nrows()
+    quotient = sc.rationals(hint["quotient"], join(path, "quotient"), k, k)
+    a, _ = _exact_ab(st)
+    charge_product(w, a)
+    if w * a != quotient * w:
+        raise reject("WA ≠ ĀW: Ā is not the map A induces on the span of the left null vectors W")
+    chi = quotient.charpoly()
+    st.modes = algebraic_names(chi)
+    detail = (f"WA = ĀW exactly for the {k} left null vectors W of C: each eigenvalue of Ā (a left "
+              "eigenvector z gives (zᵀW)A = λzᵀW, zᵀW ≠ 0, zᵀWB = 0) is an uncontrollable mode (PBH); "
+              f"χ_Ā(s) = {written(chi)}, roots {st.modes}")
+    if st.r_lo is not None and k == st.n - st.r_lo:
+        return "exact", detail + (f"; W has n − rank = {k} rows, so it spans the left null space of C and "
+                                  "these are all the uncontrollable modes, with multiplicity")
+    return "exact", detail + "; W has fewer than n − rank rows, so the list may be incomplete"
 
 
 _CHECKS: dict[str, Callable[[_State, dict[str, object], str], tuple[str, str]]] = {  # by obligation name
@@ -184,8 +178,8 @@ def _claims(st: _State, c: dict[str, object], path: str) -> tuple[str, str]:
     controllable = sc.boolean(c["controllable"], join(path, "controllable"))
     complete = sc.boolean(c["modes_complete"], join(path, "modes_complete"))
     p = join(path, "uncontrollable_modes")
-    modes = [rational(x, join(p, i)) for i, x in enumerate(array(c["uncontrollable_modes"], p, n))]
-    shown = [str(x) for x in modes]
+    modes = [sc.string(x, join(p, i)) for i, x in enumerate(array(c["uncontrollable_modes"], p, n))]
+    shown = modes
     if claimed_n != n:
         raise reject(f"claims.n: claimed {claimed_n}, but the system has {n} states")
     r_hi = st.r_hi if "rank_upper_bound" in st.present else n
@@ -203,12 +197,11 @@ def _claims(st: _State, c: dict[str, object], path: str) -> tuple[str, str]:
     if r < n and st.modes is None:
         raise undecided("claims.uncontrollable_modes: not established (its obligation is not verified)",
                          "exact")
-    if r < n and sorted(modes) != st.modes:
-        raise reject(f"claims.uncontrollable_modes: claimed {shown}, but the obligation shows "
-                      f"{[str(x) for x in st.modes or []]}")
-    if complete != (r == n or len(st.modes or []) == n - r):  # n − rank independent PBH vectors: all modes
-        raise reject(f"claims.modes_complete: claimed {str(complete).lower()}, but the obligations show "
-                      f"{len(st.modes or [])} independent PBH vectors for n − rank = {n - r} modes")
+    if r < n and sorted(modes) != sorted(st.modes or []):
+        raise reject(f"claims.uncontrollable_modes: claimed {shown}, but the obligation shows {st.modes}")
+    if complete != (r == n or len(st.modes or []) == n - r):  # W spans the left null space of C: all modes
+        raise reject(f"claims.modes_complete: claimed {str(complete).lower()}, but the obligations name "
+                      f"{len(st.modes or [])} modes for n − rank = {n - r}")
     return "exact", (f"n = {n}, rank = {r}, controllable = {str(controllable).lower()}, "
                      f"uncontrollable_modes = {shown} and modes_complete = {str(complete).lower()} follow "
                      "from the obligations")
@@ -219,15 +212,14 @@ def _statement(st: _State) -> tuple[str, str]:
     c, theorem, path = st.claims, st.theorem, st.path
     n, r = st.n, integer(c["rank"], join(path, "rank"), 0, sc.MAX_STATES)
     p = join(path, "uncontrollable_modes")
-    listed = [rational(x, join(p, i)) for i, x in enumerate(array(c["uncontrollable_modes"], p, n))]
+    listed = [sc.string(x, join(p, i)) for i, x in enumerate(array(c["uncontrollable_modes"], p, n))]
     linearized = theorem == LINEARIZED
     if r == n:
         prop = f"is controllable (rank {r} of {n})" + (", so the plant is locally controllable there"
                                                         if linearized else "")
         short = "locally controllable" if linearized else "controllable"
     else:
-        prop = f"is not controllable (rank {r} of {n}); " + modes(
-            listed, sc.boolean(c["modes_complete"], join(path, "modes_complete")))
+        prop = f"is not controllable (rank {r} of {n}); " + modes(listed)
         prop += ": this says nothing about the plant's controllability" if linearized else ""
         short = "linearization not controllable" if linearized else "not controllable"
     return fill("kalman", theorem, {**equilibrium(st.system, st.equilibrium), "property": prop,

@@ -13,14 +13,16 @@ a₀sᴺ + a₁sᴺ⁻¹ + … + a_N with a₀ > 0 has all its roots in Re s < 0
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import cast
 
-from flint import fmpq, fmpq_mat, fmpq_poly
+from flint import acb, fmpq, fmpq_mat, fmpq_poly, fmpz, fmpz_poly
 
 from certify.kernel import numbers as nb
 from certify.kernel.errors import FormatError, Undecidable
 from certify.kernel.linalg import charge_elimination
 
 MAX_DEGREE = 64  # Sturm chains of larger degree grow coefficients beyond what a check should build
+MAX_RADICAL_BITS = 128  # √n is simplified (square factors taken out) only for n up to this size
 
 
 def _charge(p: fmpq_poly) -> None:
@@ -116,3 +118,77 @@ def hurwitz_failure(p: fmpq_poly) -> tuple[int, fmpq] | None:
         if not d > 0:
             return k, d
     return None
+
+
+def _integral(p: fmpq_poly) -> fmpz_poly:
+    """``p`` times its coefficients' common denominator."""
+    return fmpz_poly([int(c * p.denom()) for c in p.coeffs()])
+
+
+def written(p: fmpq_poly) -> str:
+    """``p`` in s, scaled to integer coefficients, highest power first: ``s^3 - 2``, ``2*s^2 - s + 1``."""
+    q, out = _integral(p), ""
+    for k in range(q.degree(), -1, -1):
+        c = int(q[k])
+        if c:
+            power = "" if k == 0 else "s" if k == 1 else f"s^{k}"
+            size = str(abs(c)) if abs(c) != 1 or not power else ""
+            term = f"{size}*{power}" if size and power else size or power
+            out += (" - " if c < 0 else " + ") + term if out else ("-" if c < 0 else "") + term
+    return out
+
+
+def _radical(r: fmpq) -> str:
+    """√r for a rational r > 0, exactly: ``2``, ``sqrt(2)``, ``3*sqrt(5)/7`` (√(p/q) = √(pq)/q)."""
+    n, c, f = r.p * r.q, fmpz(1), fmpz(1)
+    if n.bit_length() <= MAX_RADICAL_BITS:
+        for prime, e in n.factor():
+            c, f = c * prime ** (e // 2), f * prime ** (e % 2)
+    else:
+        f = n
+    scale = fmpq(c, r.q)
+    if f == 1:
+        return str(scale)
+    root = f"sqrt({f})" if scale.p == 1 else f"{scale.p}*sqrt({f})"
+    return root if scale.q == 1 else f"{root}/{scale.q}"
+
+
+def _quadratic(q: fmpz_poly) -> list[str]:
+    """The two roots of an irreducible a·s² + b·s + c in closed form: −b/2a ± √Δ/2a, Δ = b² − 4ac."""
+    a, b, c = (fmpq(q[k]) for k in (2, 1, 0))
+    centre, disc = -b / (2 * a), (b * b - 4 * a * c) / (4 * a * a)
+    part = _radical(abs(disc))
+    if disc < 0:
+        part = "i" if part == "1" else f"i*{part}" if "sqrt" in part else f"{part}*i"
+    if centre == 0:
+        return [part, f"-{part}"]
+    return [f"{centre} + {part}", f"{centre} - {part}"]
+
+
+def _approximately(z: acb) -> str:
+    """A root's label for a reader: 7 significant digits of its enclosure, ``-0.6299605 + 1.091124i``."""
+    re, im = z.real.str(7, radius=False), z.imag.str(7, radius=False)
+    if im == "0":
+        return re
+    return f"{re} {'-' if im.startswith('-') else '+'} {im.lstrip('-')}i"
+
+
+def algebraic_names(p: fmpq_poly) -> list[str]:
+    """The roots of ``p`` (degree ≥ 1), each once per multiplicity, named exactly: rationals as ``-2/3``, the
+    roots of an irreducible quadratic in closed form (``i``, ``-1/2 + i*sqrt(3)/2``, ``sqrt(2)``), others as
+    ``root of s^3 - 2 ≈ 1.259921``: the irreducible factor, exact, and 7 digits of flint's isolating enclosure
+    of the root, to tell its roots apart for a reader."""
+    _charge(p)
+    names = []
+    for factor, multiplicity in p.factor()[1]:
+        q = _integral(factor)
+        if q.degree() == 1:
+            roots = [str(fmpq(-q[0], q[1]))]
+        elif q.degree() == 2:
+            roots = _quadratic(q)
+        else:
+            with nb.working_precision():
+                enclosures = cast("list[tuple[acb, int]]", q.complex_roots())  # flint's stub: list[acb]
+            roots = [f"root of {written(factor)} ≈ {_approximately(z)}" for z, _ in enclosures]
+        names += roots * multiplicity
+    return names

@@ -247,13 +247,11 @@ def number(q: fmpq) -> str:
     return f"{p}/{d}" + (f" (≈ {p / d:.6g})" if abs(p) < 10 ** 300 and d < 10 ** 300 else "")
 
 
-def modes(values: Sequence[fmpq], complete: bool) -> str:
-    """The uncontrollable modes as proved: all of them, or a sub-list."""
-    shown = ", ".join(f"λ = {number(v)}" for v in values)
-    if complete:
-        return f"its uncontrollable modes are {shown}" if values else "it has no uncontrollable mode"
-    return f"its uncontrollable modes include {shown} (the list may be incomplete)" if values else \
-        "its uncontrollable modes were not identified"
+def modes(values: Sequence[str]) -> str:
+    """The uncontrollable modes as proved, all of them (exact names,
+    :func:`certify.kernel.roots.algebraic_names`)."""
+    shown = ", ".join(f"λ = {v}" for v in values)
+    return f"its uncontrollable modes are {shown}" if values else "it has no uncontrollable mode"
 
 
 def fields(template: str) -> list[str]:
