@@ -50,7 +50,6 @@ from scipy.integrate import solve_ivp
 
 import certify
 from certify.simulate import clearance, codegen, numeric, tracking
-from certify.simulate.geometry import Scene
 
 ROOT = Path(__file__).resolve().parents[1]
 SYSTEMS = [*sorted((ROOT / "systems").glob("*.sys")),
@@ -74,10 +73,11 @@ class Row:
     verdict: str = ""
     note: str = ""
     kinematics: float | None = None
-    sweep: float | None = None
     evaluations: int = 0
+    fcl_evaluations: int = 0
     contact: float | None = None
     contact_evaluations: int = 0
+    contact_fcl: int = 0
 
 
 def rounds(fns: dict[str, Callable[[], Any]], repeats: int) -> tuple[dict[str, float], dict[str, Any]]:
@@ -116,46 +116,15 @@ def scenario_row(system: Any, sc: Any, repeats: int) -> Row:
         return Row(name, run.t_end, float("nan"), float("nan"),
                    note="not integrated by LSODA (fixed-step RK4 or nothing to integrate): skipped")
     rhs, _ = dyn.functions()
-    clearance.kinematics(system)  # imports sympy's code printers once (not timed)
-    checks: list[tuple[str, float, float, int]] = []
+    start = time.perf_counter()
+    clearance.kinematics(system)  # made code once per system (as the dynamics are), so not in the check
+    kin_code = time.perf_counter() - start
 
-    def check() -> str:
-        """The steps of scenario_clearance that decide the verdict, without its plot; records the verdict,
-        the seconds of the kinematics' code generation and of the sweep, and the sweep's evaluations."""
-        start = time.perf_counter()
-        kin = clearance.kinematics(system)
-        t_kin = time.perf_counter() - start
-        scene = Scene(kin.bodies(x0), [clearance._obstacle(s, values) for s in system.obstacles])
-
-        def motion(ts: np.ndarray) -> Any:
-            return kin.poses(np.asarray(run.dense(np.asarray(ts, dtype=float))).reshape(kin.n, -1))
-
-        v_max, _ = clearance._speed_bound(kin, dyn, run)
-        start = time.perf_counter()
+    def check(accuracy: float = clearance.ACCURACY) -> dict[str, Any]:
         try:
-            sweep, _, _ = clearance._sweep(scene, motion, run.t_end, v_max)
+            return clearance.check(system, sc.name, dyn, run, accuracy=accuracy)[0]
         except ValueError:
-            checks.append(("unresolved", t_kin, time.perf_counter() - start, 0))
-            return "unresolved"
-        verdict = "collision" if sweep.contact else "unresolved" if sweep.unresolved else "clear"
-        checks.append((verdict, t_kin, time.perf_counter() - start, sweep.evaluations))
-        return verdict
-
-    kin = clearance.kinematics(system)
-    scene = Scene(kin.bodies(x0), [clearance._obstacle(s, values) for s in system.obstacles])
-    v_max, _ = clearance._speed_bound(kin, dyn, run)
-
-    def contact_only() -> int:
-        """The sweep alone, proving no contact only (accuracy = inf: no minimum clearance), from the same
-        grid and speed bound; its evaluations."""
-        def motion(ts: np.ndarray) -> Any:
-            return kin.poses(np.asarray(run.dense(np.asarray(ts, dtype=float))).reshape(kin.n, -1))
-
-        try:
-            return scene.sweep(motion, np.linspace(0.0, run.t_end, clearance.GRID), v_max,
-                               accuracy=np.inf).evaluations
-        except ValueError:
-            return 0
+            return {"verdict": "unresolved", "evaluations": 0, "fcl_evaluations": 0}
 
     def with_plot() -> str:
         try:
@@ -165,64 +134,32 @@ def scenario_row(system: Any, sc: Any, repeats: int) -> Row:
         return str(plot["evidence"]["clearance"]["verdict"])
 
     med, out = rounds({"certify": lambda: numeric.integrate(dyn, x0, horizon),
-                       "rk45": lambda: rk45(rhs, x0, run.t_end), "check": check, "contact": contact_only,
-                       "with_plot": with_plot},
+                       "rk45": lambda: rk45(rhs, x0, run.t_end), "check": check,
+                       "contact": lambda: check(np.inf), "with_plot": with_plot},
                       repeats)
     sol = out["rk45"]
     diff = float(np.max(np.abs(sol.y[:, -1] - out["certify"].X[:, -1]))) if sol.status == 0 else None
-    note = "" if out["check"] == out["with_plot"] else (
-        f"check says {out['check']}, scenario_clearance {out['with_plot']}: the bench's copy of its steps "
-        "is stale")
+    note = "" if out["check"]["verdict"] == out["with_plot"] else (
+        f"check says {out['check']['verdict']}, scenario_clearance {out['with_plot']}")
     if run.note:
         note = f"certify stopped: {run.note}" + (f"; {note}" if note else "")
     return Row(name, run.t_end, med["certify"], med["rk45"], "" if sol.status == 0 else sol.message, diff,
-               med["check"], med["with_plot"], out["with_plot"], note,
-               statistics.median(c[1] for c in checks), statistics.median(c[2] for c in checks),
-               checks[-1][3], med["contact"], out["contact"])
-
-
-def tracking_row(system: Any, model: Any, plant: str, loop: str, x0: np.ndarray, index: int,
-                 repeats: int) -> Row:
-    """The row of one loop on one plant of ``tracking_check`` from one start."""
-    rhs = tracking._field(model, plant, loop)
-    y0 = x0 if loop == "high_gain" else np.concatenate([x0, np.array(model.chart(*x0))])
-    first = tracking._integrate(model, plant, loop, x0)
-    span = float(first.t[-1])
-
-    def rk() -> Any:
-        try:
-            return rk45(rhs, y0, span)
-        except Exception as error:  # noqa: BLE001 - tracking._Undefined: the law left its domain
-            return error
-
-    med, out = rounds({"certify": lambda: tracking._integrate(model, plant, loop, x0), "rk45": rk}, repeats)
-    sol = out["rk45"]
-    bad = sol if isinstance(sol, Exception) else None if sol.status == 0 else sol.message
-    return Row(f"{system.name} {loop} {plant} (start {index})", span, med["certify"], med["rk45"],
-               str(bad) if bad else "", note=f"certify stopped: {first.note}" if first.note else "")
+               med["check"], med["with_plot"], out["with_plot"], note, kin_code,
+               out["check"]["evaluations"], out["check"]["fcl_evaluations"], med["contact"],
+               out["contact"]["evaluations"], out["contact"]["fcl_evaluations"])
 
 
 def tracking_rows(system: Any, request: Any, repeats: int) -> list[Row]:
-    """One row per plant and loop of ``tracking_check``, from its first start that maps to the plant."""
+    """One row: ``tracking_check`` from one start (every plant and loop, and its plots), timed whole."""
     from certify.generators import GENERATORS  # noqa: PLC0415 - only systems with a model_following request
 
     claim = GENERATORS[request.kind](system, request).tracking
-    helpers = ("_model", "_errors", "_start", "_integrate", "_field", "LOOPS")
-    if not all(hasattr(tracking, h) for h in helpers):
-        med, out = rounds({"check": lambda: tracking.tracking_check(system, claim, samples=1)}, repeats)
-        return [Row(f"{system.name} tracking_check (whole, samples=1)",
-                    float(out["check"].evidence["horizon"]), med["check"], float("nan"),
-                    note="tracking.py no longer has the one-start helpers: the whole check (1 start, "
-                         "every plant and loop, plots) is timed, without RK45")]
-    model = tracking._model(system, claim)
-    errors, _ = tracking._errors(model, 48, 0)
-    for index, e0 in enumerate(errors):
-        x0, _ = tracking._start(model, e0)
-        if x0 is not None:
-            return [tracking_row(system, model, plant, loop, x0, index, repeats)
-                    for plant in model.plants for loop in tracking.LOOPS]
-    return [Row(f"{system.name} tracking", 0.0, float("nan"), float("nan"),
-                note="no start maps to the plant")]
+    med, out = rounds({"check": lambda: tracking.tracking_check(system, claim, samples=1)}, repeats)
+    return [Row(f"{system.name} tracking_check (samples=1)", float(out["check"].evidence["horizon"]),
+                med["check"], float("nan"),
+                note="tracking_check from one start: each loop (model following, high gain) on each plant "
+                     "(nominal, mismatched), their checks and plots, timed whole (tracking.py has no public "
+                     "one-run function, so no RK45 row)")]
 
 
 def _seconds(s: float | None) -> str:
@@ -258,8 +195,8 @@ def main(argv: list[str] | None = None) -> int:
           f"tracking_check runs); rtol = {numeric.RTOL:g}, atol = {numeric.ATOL:g}; median of "
           f"{args.repeats} rounds\n")
     table = [("scenario", "sim s", "certify wall", "sim s/wall s", "RK45 wall", "sim s/wall s",
-              "certify/RK45", "max|dx(T)|", "check", "kin. code", "sweep (evals)", "check/int",
-              f"<= {TARGET:.2f}", "contact only", "/int", "with plot", "/int", "verdict")]
+              "certify/RK45", "max|dx(T)|", "check", "samples (fcl)", "check/int", f"<= {TARGET:.2f}",
+              "contact only", "samples (fcl)", "/int", "with plot", "/int", "kin. code (once)", "verdict")]
     failed = False
     for r in rows:
         speed = r.span / r.certify if r.certify > 0 else float("nan")
@@ -268,13 +205,14 @@ def main(argv: list[str] | None = None) -> int:
             frac = r.check / r.certify
             target = "PASS" if frac <= TARGET else "FAIL"
             failed |= target == "FAIL"
-            geometry = (_seconds(r.check), _seconds(r.kinematics), f"{_seconds(r.sweep)} ({r.evaluations})",
-                        f"{frac:.2f}", target, f"{_seconds(r.contact)} ({r.contact_evaluations})",
+            geometry = (_seconds(r.check), f"{r.evaluations} ({r.fcl_evaluations})", f"{frac:.2f}", target,
+                        _seconds(r.contact), f"{r.contact_evaluations} ({r.contact_fcl})",
                         f"{r.contact / r.certify:.2f}" if r.contact is not None else "",
                         _seconds(r.with_plot),
-                        f"{r.with_plot / r.certify:.1f}" if r.with_plot is not None else "", r.verdict)
+                        f"{r.with_plot / r.certify:.1f}" if r.with_plot is not None else "",
+                        _seconds(r.kinematics), r.verdict)
         else:
-            geometry = ("", "", "", "", "n/a", "", "", "", "", "")
+            geometry = ("", "", "", "n/a", "", "", "", "", "", "", "")
         table.append((r.name, f"{r.span:.4g}", _seconds(r.certify),
                       f"{speed:.0f}" if np.isfinite(speed) else "",
                       _seconds(r.rk45), f"{rk_speed:.0f}" if np.isfinite(rk_speed) else "",
@@ -284,11 +222,12 @@ def main(argv: list[str] | None = None) -> int:
     for t in table:
         print("  ".join(c.ljust(w) for c, w in zip(t, widths, strict=True)).rstrip())
     print("\ncertify/RK45: RK45's wall time over certify's for the same simulated span (> 1: certify is "
-          "faster). check: the clearance check (kin. code: its kinematics made code by sympy, redone per "
-          "scenario; sweep: its fcl evaluations; the rest: scene and speed bound); check/int: its time over "
-          "the integration's; contact only: the sweep alone with accuracy = inf (it proves no contact and "
-          "does not seek the minimum clearance); with plot: scenario_clearance as scenario_plots calls it "
-          "(also the clearance curve and its SVG)")
+          "faster). check: clearance.check, what decides the verdict (scene, sampled speed bound, sweep); "
+          "samples (fcl): the sweep's samples, and how many of them fcl evaluated (the closed forms settled "
+          "the rest); check/int: its time over the integration's; contact only: the same with accuracy = "
+          "inf (it proves no contact and does not seek the minimum clearance); with plot: "
+          "scenario_clearance as scenario_plots calls it (also the clearance curve and its SVG); kin. code: "
+          "the bodies' kinematics made code by sympy, once per system (as the dynamics are), not in check")
     for r in rows:
         for text in (r.rk45_note and f"RK45 did not finish: {r.rk45_note}", r.note):
             if text:

@@ -18,7 +18,16 @@ import pytest
 from scipy.integrate import solve_ivp
 from scipy.spatial.transform import Rotation
 
-from certify.simulate.geometry import Box, Capsule, Clearance, Scene, Sphere, dense_motion
+from certify.simulate.geometry import (
+    Box,
+    Capsule,
+    Clearance,
+    Scene,
+    Sphere,
+    dense_motion,
+    dense_states,
+    segment_box,
+)
 
 PACKAGE = Path(__file__).resolve().parents[1] / "certify"
 #: fcl's GJK stops at a tolerance: how far its value may be above the true distance here.
@@ -287,6 +296,89 @@ def test_a_rotating_link_from_an_integrators_dense_output() -> None:
     # the post's distance to the link's segment is post_at cos θ (its foot lies on the segment)
     exact = np.arccos((radius + post_r) / post_at)
     assert sweep.contact is not None and sweep.contact.time == pytest.approx(exact, abs=1e-6)
+
+
+# --- the closed-form pass against fcl and brute force ----------------------------------------------------
+
+def random_body(rng: np.random.Generator, kind: str, name: str, turn: bool) -> object:
+    pose = {"translation": rng.uniform(-2, 2, 3),
+            "rotation": Rotation.random(random_state=rng).as_matrix() if turn else None}
+    if kind == "sphere":
+        return Sphere(rng.uniform(0.05, 0.5), name, **pose)
+    if kind == "capsule":
+        return Capsule(rng.uniform(0.05, 0.3), rng.uniform(0.1, 2), name, **pose)
+    return Box(rng.uniform(0.05, 0.8, 3), name, **pose)
+
+
+def test_segment_box_matches_a_brute_force_search_along_the_segment() -> None:
+    rng = np.random.default_rng(7)
+    A, B = rng.uniform(-3, 3, (400, 3)), rng.uniform(-3, 3, (400, 3))
+    B[:50] = A[:50]                               # points
+    B[50:100, 1:] = A[50:100, 1:]                 # segments along x, parallel to two faces
+    H = rng.uniform(0, 1, (400, 3))
+    H[:40] = 0                                    # a point obstacle
+    p, q = segment_box(A, B, H)
+    s = np.linspace(0, 1, 20001)[None, :, None]
+    points = A[:, None] + s * (B - A)[:, None]
+    brute = np.linalg.norm(points - np.clip(points, -H[:, None], H[:, None]), axis=-1).min(axis=1)
+    found = np.linalg.norm(q - p, axis=-1)
+    assert np.all(found <= brute + 1e-12)          # never above the sampled minimum ...
+    step = np.linalg.norm(B - A, axis=-1) / 20000
+    assert np.all(brute - found <= step + 1e-12)     # ... nor below it by more than the search's step
+    assert np.all(np.abs(q) <= H + 1e-15)          # q is a point of the box
+
+
+@pytest.mark.parametrize("turn", [False, True])
+def test_the_closed_form_pass_agrees_with_fcl_on_random_static_pairs(turn: bool) -> None:
+    # every kind of moving body against every kind of obstacle, posed at random (turned or not) and apart
+    # (fcl's penetration test aborts the process on some turned pairs, so overlapping draws are skipped):
+    # the pass's lower bound is never above fcl's distance, and where it has a closed form its value is
+    # fcl's and its lower bound as tight
+    rng = np.random.default_rng(11 + turn)
+    kinds = ("sphere", "capsule", "box")
+    checked = 0
+    for _ in range(60):
+        for mk in kinds:
+            for ok in kinds:
+                moving, obstacle = random_body(rng, mk, "m", turn), random_body(rng, ok, "o", turn)
+                apart = np.linalg.norm(moving.translation - obstacle.translation)  # type: ignore[attr-defined]
+                if apart <= moving.reach + obstacle.reach:  # type: ignore[attr-defined]
+                    continue
+                scene = Scene([moving], [obstacle])  # type: ignore[list-item]
+                lower, value, unknown = scene.bounds(scene.rotations[None], scene.translations[None])
+                c = scene.clearance()
+                assert lower[0] <= c.value + ROUND
+                if not unknown[0]:
+                    assert value[0] == pytest.approx(c.value, abs=GJK)
+                    assert lower[0] >= c.value - GJK - 1e-9    # the separating axis along the nearest points
+                    checked += 1
+                assert unknown[0] == (turn and mk == ok == "box")  # only turned box pairs have no closed form
+    assert checked >= 100
+
+
+def test_a_box_through_a_thin_foil_is_caught_with_fcl_called_only_near_it() -> None:
+    # a box (half extents h) moving along x at speed v through a foil of thickness w at x = d: first contact
+    # at t = (d - h)/v; from [0, T] alone, the closed forms place the samples and fcl is called only where
+    # the pass cannot rule a contact out
+    h, d, w, v = 0.01, 1.0, 1e-4, 1.0
+    scene = Scene([Box((h, 0.2, 0.2), "crate")], [Box((w / 2, 1, 1), "foil", translation=(d + w / 2, 0, 0))])
+    sweep = scene.sweep(straight(np.array([v, 0, 0]), np.zeros(3)), [0.0, 3.0], v_max=v)
+    assert sweep.contact is not None and sweep.contact.obstacle == "foil"
+    assert sweep.contact.time == pytest.approx((d - h) / v, abs=2e-9)
+    assert sweep.contact.time - sweep.contact.clear_before <= 1e-9
+    assert sweep.fcl_evaluations <= 10 < sweep.evaluations
+
+
+def test_dense_states_is_scipys_dense_output_in_one_call() -> None:
+    # LSODA's pieces stacked and evaluated at once give scipy's values; another method's output is kept as is
+    f = lambda t, y: [y[1], -np.sin(y[0]) - 0.1 * y[1]]  # noqa: E731
+    lsoda = solve_ivp(f, (0, 20), [1.0, 0.0], method="LSODA", dense_output=True, rtol=1e-10, atol=1e-12).sol
+    ts = np.concatenate([np.linspace(0, 20, 3001), lsoda.ts])
+    fast = dense_states(lsoda)
+    assert fast is not lsoda
+    np.testing.assert_allclose(fast(ts), lsoda(ts), rtol=1e-12, atol=1e-14)
+    rk = solve_ivp(f, (0, 20), [1.0, 0.0], method="RK45", dense_output=True).sol
+    assert dense_states(rk) is rk
 
 
 # --- fcl behind one module ------------------------------------------------------------------------------

@@ -29,14 +29,26 @@ import sympy
 
 from certify.dsl.model import Shape, System
 from certify.simulate import codegen, plots
-from certify.simulate.geometry import Body, Box, Capsule, Scene, Sphere, Sweep, dense_motion
+from certify.simulate.geometry import (
+    Body,
+    Box,
+    Capsule,
+    Motion,
+    Scene,
+    Sphere,
+    Sweep,
+    dense_motion,
+    dense_states,
+)
 from certify.simulate.numeric import Integration
 
 #: ``v_max`` is this times the largest sampled speed of a body's points.
 SPEED_FACTOR = 1.5
 #: Times of the dense output at which the speed is sampled.
 SPEED_SAMPLES = 2001
-#: Times the sweep starts from (its bisection places the rest) and the plot's times.
+#: How far the sweep's lower bound may stay below the minimum clearance it reports.
+ACCURACY = 1e-4
+#: Times the sweep starts from (its rounds place the rest) and the plot's times.
 GRID = 33
 PLOT_POINTS = 241
 #: How often a speed bound the clearances contradict is doubled before the check gives up.
@@ -66,8 +78,8 @@ def _numbers(values: tuple[sympy.Expr, ...], parameters: dict[sympy.Symbol, symp
     return [float(v.xreplace(parameters)) for v in values]
 
 
-def _obstacle(shape: Shape, parameters: dict[sympy.Symbol, sympy.Expr]) -> Body:
-    """A fixed shape as a posed body."""
+def obstacle(shape: Shape, parameters: dict[sympy.Symbol, sympy.Expr]) -> Body:
+    """An ``obstacle`` line as a posed body (``parameters``: the system's values)."""
     points = [np.array(_numbers(p, parameters)) for p in shape.points]
     size = _numbers(shape.size, parameters)
     if shape.kind == "sphere":
@@ -131,25 +143,33 @@ class Kinematics:
         return out
 
 
+#: Each system's kinematics (its shapes, states and parameter values as the key), made code once.
+_KINEMATICS: dict[tuple[Any, ...], Kinematics] = {}
+
+
 def kinematics(system: System) -> Kinematics:
-    """The bodies' points and their Jacobian as code (parameters substituted)."""
+    """The bodies' points and their Jacobian as code (parameters substituted), made once per system."""
     values = system.parameter_values()
-    exprs = [c.xreplace(values) for shape in system.bodies for p in shape.points for c in p]
-    jac = sympy.Matrix(exprs).jacobian(system.states) if exprs else sympy.zeros(0, len(system.states))
-    return Kinematics(tuple(system.bodies), tuple(_numbers(s.size, values) for s in system.bodies),
-                      codegen.generate(system.states, exprs), codegen.generate(system.states, list(jac)),
-                      len(exprs) // 3, len(system.states))
+    key = (system.bodies, tuple(system.states), tuple(values.items()))
+    if key not in _KINEMATICS:
+        exprs = [c.xreplace(values) for shape in system.bodies for p in shape.points for c in p]
+        jac = sympy.Matrix(exprs).jacobian(system.states) if exprs else sympy.zeros(0, len(system.states))
+        _KINEMATICS[key] = Kinematics(
+            tuple(system.bodies), tuple(_numbers(s.size, values) for s in system.bodies),
+            codegen.generate(system.states, exprs), codegen.generate(system.states, list(jac)),
+            len(exprs) // 3, len(system.states))
+    return _KINEMATICS[key]
 
 
 def _point(p: np.ndarray) -> list[float]:
     return [float(v) for v in p]
 
 
-def _speed_bound(kin: Kinematics, dyn: codegen.Dynamics, run: Integration) -> tuple[float, str]:
-    """``v_max`` and how it was chosen (module docstring)."""
+def speed_bound(kin: Kinematics, dyn: codegen.Dynamics, run: Integration) -> tuple[float, str]:
+    """``v_max`` along an integrated scenario and how it was chosen (module docstring)."""
     assert run.dense is not None
     ts = np.linspace(0.0, run.t_end, SPEED_SAMPLES)
-    X = np.asarray(run.dense(ts)).reshape(kin.n, -1)
+    X = np.asarray(dense_states(run.dense)(ts)).reshape(kin.n, -1)
     F = codegen.vector_field(dyn.f, kin.n)(X)
     peak = float(np.max(kin.speeds(X, F))) if kin.count else 0.0
     rule = (f"v_max = {SPEED_FACTOR:g} x the largest speed of a body's points |J(x) f(x)|, {peak:.6g}, at "
@@ -158,11 +178,13 @@ def _speed_bound(kin: Kinematics, dyn: codegen.Dynamics, run: Integration) -> tu
     return SPEED_FACTOR * peak, rule
 
 
-def _sweep(scene: Scene, motion: Any, t_end: float, v_max: float) -> tuple[Sweep, float, int]:
+def _sweep(scene: Scene, motion: Motion, t_end: float, v_max: float, accuracy: float
+           ) -> tuple[Sweep, float, int]:
     """The sweep, doubling a speed bound the clearances contradict (at most ``RETRIES`` times)."""
     for doubled in range(RETRIES + 1):
         try:
-            return scene.sweep(motion, np.linspace(0.0, t_end, GRID), v_max), v_max, doubled
+            grid = np.linspace(0.0, t_end, GRID)
+            return scene.sweep(motion, grid, v_max, accuracy=accuracy), v_max, doubled
         except ValueError as error:
             if "not a speed bound" not in str(error) or doubled == RETRIES:
                 raise
@@ -170,26 +192,18 @@ def _sweep(scene: Scene, motion: Any, t_end: float, v_max: float) -> tuple[Sweep
     raise AssertionError("unreachable")
 
 
-def scenario_clearance(system: System, name: str, dyn: codegen.Dynamics, run: Integration
-                       ) -> dict[str, Any]:
-    """The clearance of one integrated scenario, with its plot.
+def check(system: System, name: str, dyn: codegen.Dynamics, run: Integration, *, accuracy: float = ACCURACY
+          ) -> tuple[dict[str, Any], Scene, Motion]:
+    """The clearance of one integrated scenario: its evidence (see :func:`scenario_clearance`), and the
+    scene and motion it was swept on.
 
-    Returns
-    -------
-    dict
-        ``title``, ``svg`` and ``evidence`` ``{"clearance": ...}``: ``verdict`` (``clear``, ``collision``, or
-        ``unresolved``: grazing within the sweep's time tolerance, neither proved clear nor found in
-        contact), ``summary`` (one line), ``clearance`` (the smallest signed distance sampled, up to the
-        contact), ``lower_bound`` (given v_max), ``time``, ``body``, ``obstacle`` and ``place`` (the
-        midpoint of the nearest points) where it is attained; ``contact`` (``time``, ``clear_before``,
-        ``body``, ``obstacle``, ``place``, ``depth``) or ``None``; ``v_max``, ``speed_rule`` (how the
-        bound and so the step were chosen), ``speed_doublings``, ``evaluations``, ``t_end``,
-        ``rebuilt`` (capsule objects rebuilt for a changed length).
+    ``accuracy``: how far the sweep's lower bound may stay below the minimum clearance
+    (:meth:`certify.simulate.geometry.Scene.sweep`; ``inf``: only prove no contact).
     """
     kin = kinematics(system)
     values = system.parameter_values()
     x0 = run.X[:, 0]
-    scene = Scene(kin.bodies(x0), [_obstacle(s, values) for s in system.obstacles])
+    scene = Scene(kin.bodies(x0), [obstacle(s, values) for s in system.obstacles])
 
     def still(ts: np.ndarray) -> np.ndarray:
         return np.repeat(x0[:, None], len(ts), axis=1)
@@ -199,14 +213,14 @@ def scenario_clearance(system: System, name: str, dyn: codegen.Dynamics, run: In
     if run.dense is None or run.t_end <= 0:
         at_start = scene.along(motion, [0.0])[0]
         v_max, rule, doubled = 0.0, "not integrated: the start alone is checked", 0
-        sweep = Sweep(at_start, 0.0, at_start.lower, None, 0.0, 0.0, 0.0, 1)
+        sweep = Sweep(at_start, 0.0, at_start.lower, None, 0.0, 0.0, 0.0, 1, fcl_evaluations=1)
         contact = at_start if at_start.in_contact else None
         contact_ev = None if contact is None else {
             "time": 0.0, "clear_before": 0.0, "body": contact.body, "obstacle": contact.obstacle,
             "place": _point(contact.place), "depth": -contact.value}
     else:
-        v_max, rule = _speed_bound(kin, dyn, run)
-        sweep, v_max, doubled = _sweep(scene, motion, run.t_end, v_max)
+        v_max, rule = speed_bound(kin, dyn, run)
+        sweep, v_max, doubled = _sweep(scene, motion, run.t_end, v_max, accuracy)
         c = sweep.contact
         contact_ev = None if c is None else {
             "time": c.time, "clear_before": c.clear_before, "body": c.body, "obstacle": c.obstacle,
@@ -228,12 +242,36 @@ def scenario_clearance(system: System, name: str, dyn: codegen.Dynamics, run: In
         "verdict": verdict, "summary": summary, "clearance": best.value, "lower_bound": sweep.lower_bound,
         "time": sweep.time, "body": best.body, "obstacle": best.obstacle, "place": _point(best.place),
         "contact": contact_ev, "v_max": v_max, "speed_rule": rule, "speed_doublings": doubled,
-        "evaluations": sweep.evaluations, "t_end": run.t_end, "rebuilt": scene.rebuilt,
+        "evaluations": sweep.evaluations, "fcl_evaluations": sweep.fcl_evaluations, "t_end": run.t_end,
+        "rebuilt": scene.rebuilt,
     }
+    return evidence, scene, motion
+
+
+def scenario_clearance(system: System, name: str, dyn: codegen.Dynamics, run: Integration
+                       ) -> dict[str, Any]:
+    """The clearance of one integrated scenario, with its plot.
+
+    Returns
+    -------
+    dict
+        ``title``, ``svg`` and ``evidence`` ``{"clearance": ...}``: ``verdict`` (``clear``, ``collision``, or
+        ``unresolved``: grazing within the sweep's time tolerance, neither proved clear nor found in
+        contact), ``summary`` (one line), ``clearance`` (the smallest signed distance sampled, up to the
+        contact: fcl's), ``lower_bound`` (given v_max), ``time``, ``body``, ``obstacle`` and ``place`` (the
+        midpoint of the nearest points) where it is attained; ``contact`` (``time``, ``clear_before``,
+        ``body``, ``obstacle``, ``place``, ``depth``) or ``None``; ``v_max``, ``speed_rule`` (how the
+        bound and so the step were chosen), ``speed_doublings``, ``evaluations`` (the sweep's samples),
+        ``fcl_evaluations`` (those fcl evaluated: the rest the closed forms settled), ``t_end``,
+        ``rebuilt`` (capsule objects rebuilt for a changed length).
+    """
+    evidence, scene, motion = check(system, name, dyn, run)
+    best_value, best_time = evidence["clearance"], evidence["time"]
     ts = np.linspace(0.0, run.t_end, PLOT_POINTS) if run.t_end > 0 else np.zeros(1)
-    curve = np.array([c.value for c in scene.along(motion, ts)]) if run.t_end > 0 else np.array([best.value])
+    curve = np.array([c.value for c in scene.along(motion, ts)]) if run.t_end > 0 else np.array([best_value])
+    contact = evidence["contact"]
     plot = plots.clearance_plot(f"scenario {name}: clearance of the bodies to the obstacles", ts, curve,
-                                (sweep.time, best.value),
-                                None if contact_ev is None else (contact_ev["time"], contact_ev["place"]))
+                                (best_time, best_value),
+                                None if contact is None else (contact["time"], contact["place"]))
     plot["evidence"] = {"clearance": evidence}
     return plot

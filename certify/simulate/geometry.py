@@ -43,7 +43,6 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from scipy.optimize import minimize_scalar
 
 #: Relative slack on the separating-axis bound, far above its floating-point error (a few ulps).
 ROUNDING = 1e-12
@@ -51,6 +50,14 @@ ROUNDING = 1e-12
 #: How far the clearances may contradict the speed bound before :meth:`Scene.sweep` refuses it: fcl's
 #: distance and collision tests agree only to their tolerances near touching.
 CONSISTENCY = 1e-6
+
+#: At most how many pieces the sweep cuts an interval into in one round (module docstring).
+PIECES = 256
+#: The sweep cuts an interval into this times the pieces its end clearances ask for.
+SAFETY = 1.25
+#: Rounds of the polish of the minimum, and its even grid of the bracket per round.
+POLISH = 2
+POLISH_POINTS = 33
 
 #: How much a capsule's length may change before :meth:`Scene.set_lengths` rebuilds its fcl object.
 LENGTH_RTOL = 1e-9
@@ -241,6 +248,7 @@ class Sweep:
     margin: float
     evaluations: int
     unresolved: tuple[tuple[float, float, float], ...] = ()
+    fcl_evaluations: int = 0
 
     @property
     def clear(self) -> bool:
@@ -273,16 +281,50 @@ def _unit(v: list[float]) -> list[float]:
     return [x / norm for x in v] if norm > 0 else [1.0, 0.0, 0.0]
 
 
-def _consistent(a: float, ca: Clearance, b: float, cb: Clearance, v_max: float) -> None:
-    """Refuse a speed bound that the clearances at a and b contradict: the true clearance at one end is
-    at least the other's lower bound minus ``v_max (b - a)``, and at most its value (at most 0 in
-    contact, whatever fcl's depth estimate)."""
-    span = v_max * (b - a)
-    for (t, lo), (s, c) in (((a, ca.lower), (b, cb)), ((b, cb.lower), (a, ca))):
-        top = max(c.value, 0.0)
-        if lo - span > top + CONSISTENCY * (1.0 + abs(lo) + abs(top)):
+def _consistent(ta: np.ndarray, la: np.ndarray, va: np.ndarray, tb: np.ndarray, lb: np.ndarray,
+                vb: np.ndarray, span: np.ndarray, v_max: float) -> None:
+    """Refuse a speed bound that the clearances at the ends of intervals [ta, tb] contradict: the true
+    clearance at one end is at least the other's lower bound minus ``v_max (tb - ta)``, and at most its
+    value (at most 0 in contact, whatever fcl's depth estimate)."""
+    for t, lo, s, value in ((ta, la, tb, vb), (tb, lb, ta, va)):
+        top = np.maximum(value, 0.0)
+        bad = lo - span > top + CONSISTENCY * (1.0 + np.abs(lo) + np.abs(top))
+        if bad.any():
+            k = int(np.argmax(bad))
             raise ValueError(f"v_max = {v_max:.6g} is not a speed bound of the motion: the clearance is at "
-                             f"least {lo:.6g} at t = {t:.9g} and at most {top:.6g} at t = {s:.9g}")
+                             f"least {lo[k]:.6g} at t = {t[k]:.9g} and at most {top[k]:.6g} at "
+                             f"t = {s[k]:.9g}")
+
+
+def segment_box(A: np.ndarray, B: np.ndarray, H: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The nearest points of segments [A, B] and boxes ``|x_i| <= H_i`` (the box's frame; ``H_i = 0``
+    allowed: a box of zero sides is a point or a segment), over arrays ``(..., 3)``: ``p`` on the segment,
+    ``q`` on the box.
+
+    ``d(s)² = Σ_i max(|A_i + s D_i| - H_i, 0)²`` (D = B - A) is convex and quadratic between the at most
+    six s in [0, 1] where a coordinate crosses a face: on each of those pieces its minimiser is a linear
+    least-squares step, clipped to the piece, and the smallest of the seven is the segment's nearest
+    point (exact up to rounding; a lower bound is the separating axis along q - p, :meth:`Scene.bounds`).
+    """
+    D = B - A
+    with np.errstate(divide="ignore", invalid="ignore"):
+        crossings = np.concatenate([(H - A) / D, (-H - A) / D], axis=-1)
+    crossings = np.where(np.isfinite(crossings), np.clip(crossings, 0.0, 1.0), 0.0)
+    ends = np.zeros((*A.shape[:-1], 1))
+    knots = np.sort(np.concatenate([ends, ends + 1.0, crossings], axis=-1), axis=-1)
+    left, right = knots[..., :-1], knots[..., 1:]
+    A_, D_, H_ = A[..., None, :], D[..., None, :], H[..., None, :]
+    mid = A_ + ((left + right) / 2)[..., None] * D_
+    sign = np.sign(mid)
+    active = np.abs(mid) > H_
+    alpha = np.where(active, sign * A_ - H_, 0.0)
+    beta = np.where(active, sign * D_, 0.0)
+    den = np.sum(beta * beta, axis=-1)
+    s = np.clip(-np.sum(alpha * beta, axis=-1) / np.where(den > 0, den, 1.0), left, right)
+    p = A_ + s[..., None] * D_
+    q = np.clip(p, -H_, H_)
+    k = np.argmin(np.sum((q - p) ** 2, axis=-1), axis=-1)[..., None, None]
+    return np.take_along_axis(p, k, axis=-2)[..., 0, :], np.take_along_axis(q, k, axis=-2)[..., 0, :]
 
 
 class Scene:
@@ -320,6 +362,7 @@ class Scene:
         self._obstacle_support = [_support(b) for b in obstacles]
         self._obstacle_r = [b.rotation.tolist() for b in obstacles]
         self._obstacle_c = [b.translation.tolist() for b in obstacles]
+        self._frames = [(b.rotation, b.translation) for b in obstacles]
         self._reach = [b.reach for b in moving]
         self._obstacle_reach = [b.reach for b in obstacles]
         self._r = [b.rotation.tolist() for b in moving]
@@ -437,27 +480,107 @@ class Scene:
         return Clearance(best.value, float(lower), best.body, best.obstacle, best.nearest)
 
     def along(self, motion: Motion, times: Sequence[float] | np.ndarray) -> list[Clearance]:
-        """The scene's clearance at each of ``times`` along ``motion`` (one call of it)."""
-        return self._along(motion, np.asarray(times, dtype=float))
+        """The scene's clearance at each of ``times`` along ``motion`` (one call of it), by fcl."""
+        times = np.asarray(times, dtype=float)
+        rotations, translations, lengths = self._posed(motion, times)
+        return [self._at(rotations, translations, lengths, k) for k in range(times.size)]
 
-    def _along(self, motion: Motion, times: np.ndarray, stop: float | None = None) -> list[Clearance]:
-        """The clearances at ``times`` (one call of ``motion``); with ``stop``, up to the first at most it."""
+    def _posed(self, motion: Motion, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+        """The motion's poses at ``times``, checked: rotations, translations and lengths (or ``None``)."""
         rotations, translations, *lengths = motion(times)
         rotations, translations = np.asarray(rotations, dtype=float), np.asarray(translations, dtype=float)
         m, n = len(self.moving), times.size
         if rotations.shape != (n, m, 3, 3) or translations.shape != (n, m, 3):
             raise ValueError(f"motion on {n} times must give rotations ({n}, {m}, 3, 3) and translations "
                              f"({n}, {m}, 3), got {rotations.shape} and {translations.shape}")
-        sizes = np.asarray(lengths[0], dtype=float).reshape(n, m) if lengths else None
-        out = []
-        for k, (rot, vec) in enumerate(zip(rotations, translations, strict=True)):
-            if sizes is not None:
-                self.set_lengths(sizes[k])
-            self.set_poses(rot, vec)
-            out.append(self.clearance())
-            if stop is not None and out[-1].value <= stop:
-                break
-        return out
+        return rotations, translations, np.asarray(lengths[0], dtype=float).reshape(n, m) if lengths else None
+
+    def _at(self, rotations: np.ndarray, translations: np.ndarray, lengths: np.ndarray | None, k: int
+            ) -> Clearance:
+        """fcl's clearance at the k-th of a motion's poses."""
+        if lengths is not None:
+            self.set_lengths(lengths[k])
+        self.set_poses(rotations[k], translations[k])
+        return self.clearance()
+
+    def bounds(self, rotations: np.ndarray, translations: np.ndarray, lengths: np.ndarray | None = None
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The closed-form bounds of the scene's clearance at ``m`` poses of the moving bodies, no fcl.
+
+        ``rotations`` ``(m, M, 3, 3)``, ``translations`` ``(m, M, 3)``, ``lengths`` ``(m, M)`` (moving
+        capsules' segments; ``None``: their own). Returns ``lower`` ``(m,)``, a lower bound of every pair's
+        distance (module docstring, "The closed-form pass"), ``value`` ``(m,)``, the smallest distance
+        between two points of a body and an obstacle (an upper bound of the scene's clearance; ``inf`` where
+        a pair has no closed form), and ``open`` ``(m,)``: where a pair without a closed form may be the
+        nearest (its lower bound below ``value``), so that only fcl tells the clearance.
+        """
+        rotations = np.asarray(rotations, dtype=float)
+        translations = np.asarray(translations, dtype=float)
+        m = translations.shape[0]
+        cores, frames, halves, radii, exact = [], [], [], [], []
+        for i, body in enumerate(self.moving):
+            R, c = rotations[:, i], translations[:, i]
+            half = (body.h[2] if lengths is None else lengths[:, i, None] / 2) * R[:, :, 2] if isinstance(
+                body, Capsule) else np.zeros((m, 3))
+            for ob, (Ro, co) in zip(self.obstacles, self._frames, strict=True):
+                if isinstance(body, Box) and not isinstance(ob, Box):  # the obstacle's core, box frame
+                    centre = np.einsum("mk,mkj->mj", co - c, R)
+                    axis = np.einsum("k,mkj->mj", ob.h[2] * Ro[:, 2], R)
+                    cores.append((centre - axis, centre + axis))
+                    frames.append(c)
+                    halves.append(np.broadcast_to(body.h, (m, 3)))
+                    radii.append(ob.rho)
+                    exact.append(np.ones(m, dtype=bool))
+                    continue
+                a, b = (c - half - co) @ Ro, (c + half - co) @ Ro
+                cores.append((a, b))
+                frames.append(np.broadcast_to(co, (m, 3)))
+                if isinstance(body, Box):  # its bounding box in the obstacle's frame: exact if aligned
+                    turn = np.abs(np.einsum("kj,mkl->mjl", Ro, R))
+                    halves.append(ob.h + turn @ body.h)
+                    exact.append(np.all((turn == 0) | (turn == 1), axis=(1, 2)))
+                else:
+                    halves.append(np.broadcast_to(ob.h, (m, 3)))
+                    exact.append(np.ones(m, dtype=bool))
+                radii.append(body.rho + ob.rho)
+        A = np.stack([a for a, _ in cores], axis=1)
+        B = np.stack([b for _, b in cores], axis=1)
+        H = np.stack(halves, axis=1)
+        rho = np.array(radii)
+        p, q = segment_box(A, B, H)
+        gap = q - p
+        norm = np.sqrt(np.sum(gap * gap, axis=-1))
+        n = gap / np.where(norm > 0, norm, 1.0)[..., None]
+        scale = (np.abs(A).sum(-1) + np.abs(B).sum(-1) + H.sum(-1) + rho + 1.0
+                 + np.abs(np.stack(frames, axis=1)).sum(-1) + np.abs(translations).sum(-1).sum(-1)[:, None])
+        separation = (-np.sum(H * np.abs(n), axis=-1) - np.maximum(np.sum(n * A, -1), np.sum(n * B, -1))
+                      - rho - ROUNDING * scale)
+        value = norm - rho
+        lower = np.where(norm > 0, np.minimum(separation, value), -np.inf)
+        closed = np.stack(exact, axis=1)
+        value = np.where(closed, value, np.inf).min(axis=1)
+        return lower.min(axis=1), value, np.any(~closed & (lower < value[:, None]), axis=1)
+
+    def _evaluate(self, motion: Motion, times: np.ndarray, margin: float, first: float
+                  ) -> tuple[np.ndarray, np.ndarray, dict[int, Clearance], int]:
+        """Lower bounds and values of the clearance at ``times`` (one call of ``motion``): the closed forms,
+        and fcl's clearance (kept by index) where they leave a contact (lower bound at most ``margin``)
+        or the nearest pair open, in time order up to the first contact and before ``first``; a time
+        after that contact gets ``(-inf, inf)`` (no interval that starts after a contact is looked at).
+        Also how many fcl evaluations that took."""
+        rotations, translations, lengths = self._posed(motion, times)
+        lower, value, unknown = self.bounds(rotations, translations, lengths)
+        found: dict[int, Clearance] = {}
+        for k in np.flatnonzero((lower <= margin) | unknown)[np.argsort(times[(lower <= margin) | unknown],
+                                                                         kind="stable")]:
+            if times[k] >= first:
+                lower[k], value[k] = -np.inf, np.inf
+                continue
+            c = found[int(k)] = self._at(rotations, translations, lengths, int(k))
+            lower[k], value[k] = c.lower, c.value
+            if c.value <= margin:
+                first = float(times[k])
+        return lower, value, found, len(found)
 
     def sweep(self, motion: Motion, times: Sequence[float] | np.ndarray, v_max: float, *, margin: float = 0.0,
               tol: float = 1e-9, accuracy: float = 1e-4, max_evaluations: int = 100_000) -> Sweep:
@@ -465,20 +588,20 @@ class Scene:
 
         ``motion`` maps times ``(m,)`` to the moving bodies' rotations ``(m, M, 3, 3)`` and translations
         ``(m, M, 3)`` (see :func:`dense_motion` for an integrator's dense output); it is called on the
-        grid ``times``, then once per round of bisection on all the round's midpoints, then on single
-        times by the polish. ``v_max`` bounds the speed of every point of every moving body over the
-        span: the sweep is conservative advancement with that bound (module docstring), sound only if
-        the bound holds; clearances that contradict it raise ``ValueError``. ``margin``: the clearance
-        to keep (a sample at or below it is a contact); ``tol``: the width at which bisection stops;
-        ``accuracy``: how far ``lower_bound`` may stay below the smallest sampled clearance (``inf``:
-        only prove no contact: ``minimum`` is then the smallest sample, not polished);
-        ``max_evaluations`` caps the bisection (intervals left when it runs out are ``unresolved``).
+        grid ``times``, then once per round on all the round's new times. ``v_max`` bounds the speed of
+        every point of every moving body over the span: the sweep is conservative advancement with that
+        bound (module docstring), sound only if the bound holds; clearances that contradict it raise
+        ``ValueError``. ``margin``: the clearance to keep (a sample at or below it is a contact);
+        ``tol``: the width below which an interval is not cut again; ``accuracy``: how far
+        ``lower_bound`` may stay below the smallest sampled clearance (``inf``: only prove no contact:
+        ``minimum`` is then fcl's at the smallest sample, not polished); ``max_evaluations`` caps the
+        samples (intervals left when it runs out are ``unresolved``).
 
-        The grid need not resolve anything: ``[t0, T]`` alone is enough, the bisection places the samples
-        (at most about ``(clearance - margin)/v_max`` apart), and a coarse grid is usually cheaper than
-        the integrator's steps. Bisection is breadth first: every interval not yet proved is halved in
-        the same round, and an interval after a sample already at or below the margin is dropped (it
-        cannot hold the first contact), so the first contact is the earliest contact leaf.
+        The grid need not resolve anything: ``[t0, T]`` alone is enough. Each round cuts every interval
+        not yet proved at once, into at most ``PIECES`` pieces (module docstring: the pieces' count and
+        the advancement from each end come from the clearance and ``v_max``), and an interval after a
+        sample already at or below the margin is dropped (it cannot hold the first contact), so the
+        first contact is the earliest contact leaf.
         """
         grid = np.asarray(times, dtype=float)
         if grid.ndim != 1 or grid.size < 2 or not np.all(np.diff(grid) > 0) or not np.isfinite(grid).all():
@@ -486,86 +609,146 @@ class Scene:
         v_max = float(v_max)
         if not (np.isfinite(v_max) and v_max >= 0):
             raise ValueError(f"v_max must be a finite speed bound >= 0, got {v_max!r}")
-        samples = self._along(motion, grid, stop=margin)
-        evaluations = len(samples)
-        k_best = min(range(len(samples)), key=lambda k: samples[k].value)
-        best, t_best = samples[k_best], float(grid[k_best])
-        bracket = (float(grid[max(k_best - 1, 0)]), float(grid[min(k_best + 1, grid.size - 1)]))
-        start = float(grid[0])
-        if samples[0].value <= margin:
-            c = samples[0]
+        lo, va, found, calls = self._evaluate(motion, grid, margin, np.inf)
+        T, evaluations, start = grid, grid.size, float(grid[0])
+        if va[0] <= margin:
+            c = found[0]
             at_start = Contact(start, start, c.body, c.obstacle, c.place, c.value)
-            return Sweep(c, start, c.value, at_start, start, start, margin, evaluations)
-        first = float(grid[len(samples) - 1]) if samples[-1].value <= margin else np.inf
-        pending = [(float(grid[k]), samples[k], float(grid[k + 1]), samples[k + 1])
-                   for k in range(len(samples) - 1)]
+            return Sweep(c, start, c.value, at_start, start, start, margin, evaluations,
+                         fcl_evaluations=calls)
+        contacts = np.flatnonzero(va <= margin)
+        first = float(grid[contacts[0]]) if contacts.size else np.inf
+        ia, ib = np.arange(grid.size - 1), np.arange(1, grid.size)
         lower_bound = np.inf
         unresolved: list[tuple[float, float, float]] = []
-        hits: list[tuple[float, float, Clearance]] = []
-        while pending:
-            split = []
-            for a, ca, b, cb in pending:
-                if a >= first:
-                    continue
-                _consistent(a, ca, b, cb, v_max)
-                bound = _bound(ca.lower, cb.lower, v_max * (b - a))
-                if bound > margin and bound >= best.value - accuracy:
-                    lower_bound = min(lower_bound, bound)
-                elif b - a <= tol or evaluations + len(split) >= max_evaluations:
-                    if cb.value <= margin:
-                        hits.append((b, a, cb))
-                    else:
-                        lower_bound = min(lower_bound, bound)
-                        if bound <= margin:
-                            unresolved.append((a, b, bound))
+        hits: list[tuple[float, float, int]] = []
+        while ia.size:
+            keep = T[ia] < first
+            ia, ib = ia[keep], ib[keep]
+            ta, tb, la, lb = T[ia], T[ib], lo[ia], lo[ib]
+            span = v_max * (tb - ta)
+            _consistent(ta, la, va[ia], tb, lb, va[ib], span, v_max)
+            bound = np.maximum((la + lb - span) / 2, np.maximum(la, lb) - span)
+            best = float(va[T <= first].min())
+            level = max(margin, best - accuracy)
+            proved = (bound > margin) & (bound >= best - accuracy)
+            lower_bound = min(lower_bound, float(bound[proved].min(initial=np.inf)))
+            gap = la + lb - 2 * level
+            ahead = np.ceil(SAFETY * span / np.where(gap > 0, gap, 1.0))
+            pieces = np.where((la > level) & (lb > level) & (gap > 0), np.clip(ahead, 2, PIECES), PIECES
+                              ).astype(int)
+            cut = ~proved & (tb - ta > tol)
+            cut &= evaluations + np.cumsum(np.where(cut, pieces - 1, 0)) <= max_evaluations
+            for k in np.flatnonzero(~proved & ~cut):
+                if va[ib[k]] <= margin:
+                    hits.append((float(tb[k]), float(ta[k]), int(ib[k])))
                 else:
-                    split.append((a, ca, b, cb))
-            if not split:
+                    lower_bound = min(lower_bound, float(bound[k]))
+                    if bound[k] <= margin:
+                        unresolved.append((float(ta[k]), float(tb[k]), float(bound[k])))
+            if not cut.any():
                 break
-            mids = np.array([a + (b - a) / 2 for a, _, b, _ in split])
-            found = self._along(motion, mids)
-            evaluations += len(found)
-            pending = []
-            for (a, ca, b, cb), mid, cm in zip(split, mids, found, strict=True):
-                mid = float(mid)
-                if cm.value < best.value:
-                    best, t_best, bracket = cm, mid, (a, b)
-                if cm.value <= margin:
-                    first = min(first, mid)
-                pending += [(a, ca, mid, cm), (mid, cm, b, cb)]
+            ia, ib, ta, tb, la, lb, pieces = ia[cut], ib[cut], ta[cut], tb[cut], la[cut], lb[cut], pieces[cut]
+            # advance from each end as far as its cone proves the level, then cut what is left evenly
+            reach = 0.999 / v_max if v_max > 0 else 0.0
+            a = np.minimum(ta + reach * np.maximum(la - level, 0), tb)
+            b = np.maximum(tb - reach * np.maximum(lb - level, 0), ta)
+            a, b = np.where(a < b, a, ta), np.where(a < b, b, tb)
+            counts = pieces - 1
+            offsets = np.cumsum(counts) - counts
+            j = np.arange(int(counts.sum())) - np.repeat(offsets, counts)
+            new = np.repeat(a, counts) + np.repeat(b - a, counts) * (j + 0.5) / np.repeat(counts, counts)
+            nlo, nva, nfound, ncalls = self._evaluate(motion, new, margin, first)
+            base = T.size
+            found.update({base + k: c for k, c in nfound.items()})
+            calls += ncalls
+            evaluations += new.size
+            T, lo, va = np.concatenate([T, new]), np.concatenate([lo, nlo]), np.concatenate([va, nva])
+            if np.any(nva <= margin):
+                first = min(first, float(new[nva <= margin].min()))
+            # each cut interval [ta, tb] becomes the chain ta, its new times, tb
+            heads = offsets + np.arange(counts.size)
+            tails = heads + counts
+            starts = np.empty(counts.sum() + counts.size, dtype=int)
+            ends = np.empty_like(starts)
+            inner = np.ones(starts.size, dtype=bool)
+            inner[heads] = False
+            starts[heads], starts[inner] = ia, base + np.arange(new.size)
+            inner[heads], inner[tails] = True, False
+            ends[tails], ends[inner] = ib, base + np.arange(new.size)
+            ia, ib = starts, ends
         if hits:
-            t, before, c = min(hits, key=lambda h: h[0])
+            t, before, k = min(hits)
+            c = found[k]
             unresolved = [u for u in unresolved if u[0] < t]
             return Sweep(c, t, float(lower_bound) if np.isfinite(lower_bound) else c.value,
                          Contact(t, before, c.body, c.obstacle, c.place, c.value), start, t, margin,
-                         evaluations, tuple(unresolved))
-        if np.isfinite(accuracy) and bracket[1] > bracket[0] and evaluations < max_evaluations:
-            polish: list[tuple[float, Clearance]] = []
+                         evaluations, tuple(unresolved), calls)
+        order = np.argsort(T, kind="stable")
+        k = int(np.argmin(va[order]))
+        t_best, best_value = float(T[order][k]), float(va[order][k])
+        if np.isfinite(accuracy) and v_max > 0 and evaluations < max_evaluations:
+            left, right = float(T[order][max(k - 1, 0)]), float(T[order][min(k + 1, T.size - 1)])
+            for _ in range(POLISH):  # the closed form on an even grid of the bracket, narrowed each round
+                ts = np.linspace(left, right, POLISH_POINTS)
+                _, pva, _, pcalls = self._evaluate(motion, ts, margin, np.inf)
+                evaluations += ts.size
+                calls += pcalls
+                j = int(np.argmin(pva))
+                if pva[j] < best_value:
+                    t_best, best_value = float(ts[j]), float(pva[j])
+                left, right = float(ts[max(j - 1, 0)]), float(ts[min(j + 1, ts.size - 1)])
+        best_c = self.along(motion, [t_best])[0]
+        lower_bound = float(min(lower_bound, best_c.lower, lo[order][k]))
+        return Sweep(best_c, t_best, lower_bound, None, start, float(grid[-1]), margin, evaluations + 1,
+                     tuple(unresolved), calls + 1)
 
-            def value(t: float) -> float:
-                polish.append((t, self._along(motion, np.array([t]))[0]))
-                return polish[-1][1].value
 
-            xatol = max(tol, 1e-12 * max(abs(bracket[0]), abs(bracket[1])))
-            minimize_scalar(value, bounds=bracket, method="bounded", options={"xatol": xatol})
-            evaluations += len(polish)
-            for t, c in polish:
-                if c.value < best.value:
-                    best, t_best = c, t
-        lower_bound = float(min(lower_bound, best.lower))
-        return Sweep(best, t_best, lower_bound, None, start, float(grid[-1]), margin, evaluations,
-                     tuple(unresolved))
+def dense_states(dense: Callable[[np.ndarray], np.ndarray]) -> Callable[[np.ndarray], np.ndarray]:
+    """An integrator's dense output as one vectorised function of times ``(m,)`` to states ``(n, m)``.
+
+    scipy's ``OdeSolution`` calls its pieces one by one (about 10 µs each: a long scenario's few hundred
+    steps cost milliseconds per call, whatever the number of times). When every piece is LSODA's
+    (``LsodaDenseOutput``: the Nordsieck array ``yh``, the step ``h``, its end ``t``; the piece is
+    ``yh @ ((t' - t)/h)^(0, 1, ..., order)``), the pieces are stacked once and evaluated together (by
+    Horner's rule), the same polynomials as scipy's up to rounding; any other dense output is returned as
+    it is.
+    """
+    pieces = getattr(dense, "interpolants", None)
+    if not pieces or not getattr(dense, "ascending", False) or not all(
+            hasattr(p, "yh") and hasattr(p, "h") and hasattr(p, "t") for p in pieces):
+        return dense
+    width = max(p.yh.shape[1] for p in pieces)
+    stacked = np.zeros((len(pieces), pieces[0].yh.shape[0], width))
+    for k, piece in enumerate(pieces):
+        stacked[k, :, :piece.yh.shape[1]] = piece.yh
+    ends = np.array([float(p.t) for p in pieces])
+    steps = np.array([float(p.h) for p in pieces])
+    knots, side, count = np.asarray(dense.ts_sorted), dense.side, len(pieces)  # type: ignore[attr-defined]
+
+    def states(times: np.ndarray) -> np.ndarray:
+        t = np.asarray(times, dtype=float).reshape(-1)
+        k = np.clip(np.searchsorted(knots, t, side=side) - 1, 0, count - 1)
+        x, coefficients = ((t - ends[k]) / steps[k])[:, None], stacked[k]
+        y = coefficients[:, :, -1]
+        for j in range(width - 2, -1, -1):  # Horner
+            y = y * x + coefficients[:, :, j]
+        return np.asarray(y.T)
+
+    return states
 
 
 def dense_motion(dense: Callable[[np.ndarray], np.ndarray], kinematics: Motion) -> Motion:
     """A :data:`Motion` from an integrator's dense output and the bodies' kinematics.
 
     ``dense`` maps times ``(m,)`` to states ``(n, m)`` (scipy's ``OdeSolution``, ``sol.sol`` of
-    ``solve_ivp(..., dense_output=True)``); ``kinematics`` maps states ``(n, m)`` to the moving bodies'
-    rotations ``(m, M, 3, 3)`` and translations ``(m, M, 3)`` (and, for capsules whose length follows
-    the state, their lengths ``(m, M)``).
+    ``solve_ivp(..., dense_output=True)``; evaluated through :func:`dense_states`); ``kinematics`` maps
+    states ``(n, m)`` to the moving bodies' rotations ``(m, M, 3, 3)`` and translations ``(m, M, 3)``
+    (and, for capsules whose length follows the state, their lengths ``(m, M)``).
     """
+    states = dense_states(dense)
+
     def motion(ts: np.ndarray) -> tuple[np.ndarray, np.ndarray] | tuple[np.ndarray, np.ndarray, np.ndarray]:
-        return kinematics(np.asarray(dense(np.asarray(ts, dtype=float))).reshape(-1, len(ts)))
+        return kinematics(np.asarray(states(np.asarray(ts, dtype=float))).reshape(-1, len(ts)))
 
     return motion
