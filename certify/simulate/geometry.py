@@ -19,20 +19,37 @@ any unit n, so ``lower ≤ distance ≤ value``. In contact: fcl's collision req
 scene's pairs, a pair whose bounding spheres, or whose separating axis along its last fcl direction,
 already put it farther than the best value found is not evaluated: it cannot attain the minimum.
 
+**The closed-form pass** (:meth:`Scene.bounds`, numpy over many poses at once, no fcl). Every body is a
+core (a point, a segment, or a box) grown by a radius (sphere, capsule; 0 for a box), so a pair's distance
+is the distance of the two cores less the radii, computed in a box's frame: a body's point or segment
+against the obstacle's core (its box, or its point or segment as a box with zero sides), a body box's
+bounding box in the obstacle's frame (exact when the boxes are aligned, as every box of a system file
+is), or an obstacle's point or segment in a body box's frame. :func:`segment_box` gives the nearest
+points p, q of a segment and a box; ``|q - p|`` less the radii is a distance between two points of the
+bodies (an upper bound), and the separating-axis bound along ``(q - p)/|q - p|``, less the rounding
+slack, is a lower bound whatever the error in p and q. fcl is called only where that lower bound is at
+most the sweep's margin (a possible contact: fcl's distance and penetration decide), where a pair has no
+closed form (two turned boxes) and may be the nearest, and at the minimum the sweep reports.
+
 **Along a motion** (:meth:`Scene.sweep`): conservative advancement with a speed bound. ``v_max`` bounds
 the speed of every point of every moving body (obstacles are static), so the clearance d(t) is
 ``v_max``-Lipschitz. Between samples a < b with lower bounds l_a, l_b it is at least
 ``max((l_a + l_b - v_max (b - a))/2, max(l_a, l_b) - v_max (b - a))`` (the better of the two cones
 from the ends); in particular ``l_a > v_max (b - a) + margin`` proves the clearance stays above
-``margin`` on [a, b], whatever the thickness of an obstacle. An interval that is not proved is
-bisected (breadth first, all of a round's midpoints in one call of the motion) until it is or its
-width is at most ``tol``; a sample whose clearance is at most ``margin`` (0: touching or penetrating)
+``margin`` on [a, b], whatever the thickness of an obstacle. The level an interval must be proved at is
+the margin, and also (for the minimum) the smallest sampled clearance less ``accuracy``. Each round takes
+every interval not yet proved at once (all the round's new times in one call of the motion and one
+closed-form pass): from each end it advances as far as that end's cone proves the level
+(``0.999 (l - level)/v_max``, the step of conservative advancement), and cuts what is left into even
+pieces, ``SAFETY`` times as many as the two ends' clearances ask for (``v_max (b - a)/(l_a + l_b - 2
+level)``), at least 2 and at most ``PIECES`` (``PIECES`` next to a contact). An interval narrower than
+``tol`` is not cut again; a sample whose clearance is at most ``margin`` (0: touching or penetrating)
 ends the sweep at the first such time. So no contact between samples can be missed, given ``v_max``;
 a grazing interval narrower than ``tol`` that is neither proved nor in contact is reported in
-``unresolved``. Intervals whose bound is below the smallest sampled clearance by more than
-``accuracy`` are bisected too, so ``lower_bound`` is within ``accuracy`` of ``minimum``, which a
-bounded Brent search around the best sample then polishes. The bound is rigorous given ``v_max``
-(the lower bounds are, up to the rounding slack); ``minimum`` is fcl's value at a sampled time.
+``unresolved``. ``lower_bound`` is then within ``accuracy`` of ``minimum``, which ``POLISH`` rounds of the
+closed form on an even grid around the best sample polish, and fcl evaluates at the time found. The bound
+is rigorous given ``v_max`` (the lower bounds are, up to the rounding slack); ``minimum`` is fcl's value at
+a sampled time.
 """
 
 from __future__ import annotations
@@ -236,7 +253,8 @@ class Sweep:
     contact's ``clear_before``), given ``v_max``; ``contact``: the first contact or ``None``; ``end``: the
     contact time or the last time; ``unresolved``: intervals ``(a, b, bound)`` narrower than ``tol``
     where the clearance could neither be proved above the margin nor found at or below it;
-    ``evaluations``: clearance evaluations (the grid's, the bisection's and the polish's).
+    ``evaluations``: the samples (the grid's, the rounds' and the polish's), closed-form or fcl's;
+    ``fcl_evaluations``: how many of them fcl evaluated.
     """
 
     minimum: Clearance
