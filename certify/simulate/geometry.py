@@ -70,6 +70,8 @@ CONSISTENCY = 1e-6
 
 #: At most how many pieces the sweep cuts an interval into in one round (module docstring).
 PIECES = 256
+#: The pieces of an interval with an end at or below the level (next to a contact, or a dip).
+CONTACT_PIECES = 64
 #: The sweep cuts an interval into this times the pieces its end clearances ask for.
 SAFETY = 1.25
 #: Rounds of the polish of the minimum, and its even grid of the bracket per round.
@@ -380,7 +382,28 @@ class Scene:
         self._obstacle_support = [_support(b) for b in obstacles]
         self._obstacle_r = [b.rotation.tolist() for b in obstacles]
         self._obstacle_c = [b.translation.tolist() for b in obstacles]
-        self._frames = [(b.rotation, b.translation) for b in obstacles]
+        # the closed-form pass's pairs (module docstring), body by body: body index, the obstacle's frame
+        # (for a body box against a point or segment, the box's own, per pose), the box's half sides, the
+        # radii, and which pairs are a body box against an obstacle box ("boxes") or against a point or
+        # segment ("flipped"), and which have a segment (a capsule on either side)
+        rows = [(i, j, b, o) for i, b in enumerate(moving) for j, o in enumerate(obstacles)]
+        flipped = np.array([isinstance(b, Box) and not isinstance(o, Box) for _, _, b, o in rows])
+        self._pairs = {
+            "body": np.array([i for i, _, _, _ in rows]),
+            "rotation": np.array([o.rotation for _, _, _, o in rows]),
+            "centre": np.array([o.translation for _, _, _, o in rows]),
+            "half": np.array([np.zeros(3) if isinstance(b, Box) and not isinstance(o, Box) else o.h
+                              for _, _, b, o in rows]),
+            "box_half": np.array([b.h for _, _, b, _ in rows]),
+            "obstacle_axis": np.array([o.h[2] * o.rotation[:, 2] for _, _, _, o in rows]),
+            "radius": np.array([b.rho + o.rho for _, _, b, o in rows]),
+            "boxes": np.array([isinstance(b, Box) and isinstance(o, Box) for _, _, b, o in rows]),
+            "flipped": flipped,
+            "segment": np.array([isinstance(b, Capsule) or (isinstance(o, Capsule) and isinstance(b, Box))
+                                 for _, _, b, o in rows]),
+        }
+        self._capsule = np.array([isinstance(b, Capsule) for b in moving])
+        self._half = np.where(self._capsule, [b.h[2] for b in moving], 0.0)
         self._reach = [b.reach for b in moving]
         self._obstacle_reach = [b.reach for b in obstacles]
         self._r = [b.rotation.tolist() for b in moving]
@@ -532,50 +555,45 @@ class Scene:
         a pair has no closed form), and ``open`` ``(m,)``: where a pair without a closed form may be the
         nearest (its lower bound below ``value``), so that only fcl tells the clearance.
         """
-        rotations = np.asarray(rotations, dtype=float)
-        translations = np.asarray(translations, dtype=float)
-        m = translations.shape[0]
-        cores, frames, halves, radii, exact = [], [], [], [], []
-        for i, body in enumerate(self.moving):
-            R, c = rotations[:, i], translations[:, i]
-            half = (body.h[2] if lengths is None else lengths[:, i, None] / 2) * R[:, :, 2] if isinstance(
-                body, Capsule) else np.zeros((m, 3))
-            for ob, (Ro, co) in zip(self.obstacles, self._frames, strict=True):
-                if isinstance(body, Box) and not isinstance(ob, Box):  # the obstacle's core, box frame
-                    centre = np.einsum("mk,mkj->mj", co - c, R)
-                    axis = np.einsum("k,mkj->mj", ob.h[2] * Ro[:, 2], R)
-                    cores.append((centre - axis, centre + axis))
-                    frames.append(c)
-                    halves.append(np.broadcast_to(body.h, (m, 3)))
-                    radii.append(ob.rho)
-                    exact.append(np.ones(m, dtype=bool))
-                    continue
-                a, b = (c - half - co) @ Ro, (c + half - co) @ Ro
-                cores.append((a, b))
-                frames.append(np.broadcast_to(co, (m, 3)))
-                if isinstance(body, Box):  # its bounding box in the obstacle's frame: exact if aligned
-                    turn = np.abs(np.einsum("kj,mkl->mjl", Ro, R))
-                    halves.append(ob.h + turn @ body.h)
-                    exact.append(np.all((turn == 0) | (turn == 1), axis=(1, 2)))
-                else:
-                    halves.append(np.broadcast_to(ob.h, (m, 3)))
-                    exact.append(np.ones(m, dtype=bool))
-                radii.append(body.rho + ob.rho)
-        A = np.stack([a for a, _ in cores], axis=1)
-        B = np.stack([b for _, b in cores], axis=1)
-        H = np.stack(halves, axis=1)
-        rho = np.array(radii)
-        p, q = segment_box(A, B, H)
+        R, c = np.asarray(rotations, dtype=float), np.asarray(translations, dtype=float)
+        m = c.shape[0]
+        half = self._half if lengths is None else np.where(self._capsule, np.asarray(lengths) / 2, 0.0)
+        axis = np.broadcast_to(half, (m, len(self.moving)))[..., None] * R[..., :, 2]
+        pair = self._pairs
+        i, Ro, co = pair["body"], pair["rotation"], pair["centre"]
+        A = np.einsum("mpk,pkl->mpl", (c - axis)[:, i] - co, Ro)
+        B = np.einsum("mpk,pkl->mpl", (c + axis)[:, i] - co, Ro)
+        H = np.repeat(pair["half"][None], m, axis=0)
+        frames = np.broadcast_to(co, A.shape)
+        closed = np.ones(A.shape[:2], dtype=bool)
+        boxes = pair["boxes"]
+        if boxes.any():  # a body box's bounding box in the obstacle's frame: exact when they are aligned
+            turn = np.abs(np.einsum("pkj,mpkl->mpjl", Ro[boxes], R[:, i[boxes]]))
+            H[:, boxes] += (turn @ pair["box_half"][boxes][..., None])[..., 0]
+            closed[:, boxes] = np.all((turn == 0) | (turn == 1), axis=(2, 3))
+        flipped = pair["flipped"]
+        if flipped.any():  # a body box against an obstacle's point or segment: the latter in the box's frame
+            k = i[flipped]
+            Rb, cb = R[:, k], c[:, k]
+            mid = np.einsum("mpk,mpkj->mpj", co[flipped] - cb, Rb)
+            ends = np.einsum("pk,mpkj->mpj", pair["obstacle_axis"][flipped], Rb)
+            A[:, flipped], B[:, flipped] = mid - ends, mid + ends
+            H[:, flipped] = pair["box_half"][flipped]
+            frames = np.where(flipped[None, :, None], c[:, i], frames)
+        rho = pair["radius"]
+        p, q = A.copy(), np.clip(A, -H, H)
+        segments = pair["segment"]
+        if segments.any():
+            p[:, segments], q[:, segments] = segment_box(A[:, segments], B[:, segments], H[:, segments])
         gap = q - p
         norm = np.sqrt(np.sum(gap * gap, axis=-1))
         n = gap / np.where(norm > 0, norm, 1.0)[..., None]
-        scale = (np.abs(A).sum(-1) + np.abs(B).sum(-1) + H.sum(-1) + rho + 1.0
-                 + np.abs(np.stack(frames, axis=1)).sum(-1) + np.abs(translations).sum(-1).sum(-1)[:, None])
+        scale = (np.abs(A).sum(-1) + np.abs(B).sum(-1) + H.sum(-1) + rho + 1.0 + np.abs(frames).sum(-1)
+                 + np.abs(c).sum(-1).sum(-1)[:, None])
         separation = (-np.sum(H * np.abs(n), axis=-1) - np.maximum(np.sum(n * A, -1), np.sum(n * B, -1))
                       - rho - ROUNDING * scale)
         value = norm - rho
         lower = np.where(norm > 0, np.minimum(separation, value), -np.inf)
-        closed = np.stack(exact, axis=1)
         value = np.where(closed, value, np.inf).min(axis=1)
         return lower.min(axis=1), value, np.any(~closed & (lower < value[:, None]), axis=1)
 
@@ -653,8 +671,8 @@ class Scene:
             lower_bound = min(lower_bound, float(bound[proved].min(initial=np.inf)))
             gap = la + lb - 2 * level
             ahead = np.ceil(SAFETY * span / np.where(gap > 0, gap, 1.0))
-            pieces = np.where((la > level) & (lb > level) & (gap > 0), np.clip(ahead, 2, PIECES), PIECES
-                              ).astype(int)
+            pieces = np.where((la > level) & (lb > level) & (gap > 0), np.clip(ahead, 2, PIECES),
+                              CONTACT_PIECES).astype(int)
             cut = ~proved & (tb - ta > tol)
             cut &= evaluations + np.cumsum(np.where(cut, pieces - 1, 0)) <= max_evaluations
             for k in np.flatnonzero(~proved & ~cut):
