@@ -92,12 +92,13 @@ def obstacle(shape: Shape, parameters: dict[sympy.Symbol, sympy.Expr]) -> Body:
 
 @dataclass(frozen=True)
 class Kinematics:
-    """The bodies of a system as code: their points' coordinates and Jacobian by the states."""
+    """The bodies of a system as code: their points' coordinates, and their velocities ``J(x) F`` (J the
+    Jacobian of the points by the states) as a function of the states and ``F = ẋ``."""
 
     shapes: tuple[Shape, ...]
     sizes: tuple[list[float], ...]
     points: codegen.Code
-    jacobian: codegen.Code
+    velocity: codegen.Code
     count: int
     n: int
 
@@ -107,26 +108,19 @@ class Kinematics:
 
     def speeds(self, X: np.ndarray, F: np.ndarray) -> np.ndarray:
         """The points' speeds ``(P, m)`` at states ``(n, m)`` moving at ``F = ẋ`` ``(n, m)``."""
-        rows = 3 * self.count
-        J = codegen.vector_field(self.jacobian, rows * self.n)(X).reshape(rows, self.n, -1)
-        return np.linalg.norm(np.einsum("pnm,nm->pm", J, F).reshape(self.count, 3, -1), axis=1)
+        V = codegen.vector_field(self.velocity, 3 * self.count)(np.vstack([X, F]))
+        return np.linalg.norm(V.reshape(self.count, 3, -1), axis=1)
 
     def poses(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The bodies' rotations ``(m, M, 3, 3)``, translations ``(m, M, 3)`` and lengths ``(m, M)``."""
         P = np.moveaxis(self.positions(X), 2, 0)  # (m, P, 3)
-        m, k = P.shape[0], 0
-        rotations, translations, lengths = [], [], []
-        for shape in self.shapes:
-            if shape.kind == "capsule":
-                rot, centre, length = _segment(P[:, k], P[:, k + 1])
-                k += 2
-            else:
-                rot, centre, length = np.broadcast_to(np.eye(3), (m, 3, 3)), P[:, k], np.zeros(m)
-                k += 1
-            rotations.append(rot)
-            translations.append(centre)
-            lengths.append(length)
-        return np.stack(rotations, axis=1), np.stack(translations, axis=1), np.stack(lengths, axis=1)
+        capsule = np.array([shape.kind == "capsule" for shape in self.shapes])
+        first = np.cumsum([0, *(len(shape.points) for shape in self.shapes)])[:-1]
+        a, b = P[:, first], P[:, first + capsule]  # a body's two ends (a sphere's or box's centre twice)
+        m, M = P.shape[0], capsule.size
+        rotations, centres, lengths = _segment(a.reshape(-1, 3), b.reshape(-1, 3))
+        rotations = np.where(capsule[None, :, None, None], rotations.reshape(m, M, 3, 3), np.eye(3))
+        return rotations, centres.reshape(m, M, 3), np.where(capsule, lengths.reshape(m, M), 0.0)
 
     def bodies(self, x0: np.ndarray) -> list[Body]:
         """The bodies posed at the state ``x0``."""
@@ -148,15 +142,18 @@ _KINEMATICS: dict[tuple[Any, ...], Kinematics] = {}
 
 
 def kinematics(system: System) -> Kinematics:
-    """The bodies' points and their Jacobian as code (parameters substituted), made once per system."""
+    """The bodies' points and velocities as code (parameters substituted), made once per system."""
     values = system.parameter_values()
     key = (system.bodies, tuple(system.states), tuple(values.items()))
     if key not in _KINEMATICS:
         exprs = [c.xreplace(values) for shape in system.bodies for p in shape.points for c in p]
-        jac = sympy.Matrix(exprs).jacobian(system.states) if exprs else sympy.zeros(0, len(system.states))
+        rates = [sympy.Dummy(f"rate_{s}", real=True) for s in system.states]
+        velocity = (sympy.Matrix(exprs).jacobian(system.states) * sympy.Matrix(rates) if exprs
+                    else sympy.zeros(0, 1))
         _KINEMATICS[key] = Kinematics(
             tuple(system.bodies), tuple(_numbers(s.size, values) for s in system.bodies),
-            codegen.generate(system.states, exprs), codegen.generate(system.states, list(jac)),
+            codegen.generate(system.states, exprs),
+            codegen.generate([*system.states, *rates], list(velocity)),
             len(exprs) // 3, len(system.states))
     return _KINEMATICS[key]
 

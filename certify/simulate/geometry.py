@@ -412,6 +412,8 @@ class Scene:
         self._directions = [[_unit([q - p for p, q in zip(self._c[i], c, strict=True)])
                              for c in self._obstacle_c] for i in range(len(moving))]
         self._last = (0, 0)
+        #: The smallest closed-form value a sweep has seen, its time and its pose (see :meth:`_evaluate`).
+        self._nearest: tuple[float, float, Any, Any, Any] = (np.inf, np.nan, None, None, None)
         #: How many times :meth:`set_lengths` rebuilt a capsule's fcl object.
         self.rebuilt = 0
 
@@ -603,7 +605,8 @@ class Scene:
         and fcl's clearance (kept by index) where they leave a contact (lower bound at most ``margin``)
         or the nearest pair open, in time order up to the first contact and before ``first``; a time
         after that contact gets ``(-inf, inf)`` (no interval that starts after a contact is looked at).
-        Also how many fcl evaluations that took."""
+        Also how many fcl evaluations that took. The pose of the smallest value so far is kept for the
+        sweep's last fcl evaluation."""
         rotations, translations, lengths = self._posed(motion, times)
         lower, value, unknown = self.bounds(rotations, translations, lengths)
         found: dict[int, Clearance] = {}
@@ -616,6 +619,10 @@ class Scene:
             lower[k], value[k] = c.lower, c.value
             if c.value <= margin:
                 first = float(times[k])
+        k = int(np.argmin(value))
+        if value[k] < self._nearest[0]:
+            self._nearest = (float(value[k]), float(times[k]), rotations[k:k + 1], translations[k:k + 1],
+                             None if lengths is None else lengths[k:k + 1])
         return lower, value, found, len(found)
 
     def sweep(self, motion: Motion, times: Sequence[float] | np.ndarray, v_max: float, *, margin: float = 0.0,
@@ -645,6 +652,7 @@ class Scene:
         v_max = float(v_max)
         if not (np.isfinite(v_max) and v_max >= 0):
             raise ValueError(f"v_max must be a finite speed bound >= 0, got {v_max!r}")
+        self._nearest = (np.inf, np.nan, None, None, None)
         lo, va, found, calls = self._evaluate(motion, grid, margin, np.inf)
         T, evaluations, start = grid, grid.size, float(grid[0])
         if va[0] <= margin:
@@ -734,7 +742,8 @@ class Scene:
                 if pva[j] < best_value:
                     t_best, best_value = float(ts[j]), float(pva[j])
                 left, right = float(ts[max(j - 1, 0)]), float(ts[min(j + 1, ts.size - 1)])
-        best_c = self.along(motion, [t_best])[0]
+        _, t_kept, *pose = self._nearest
+        best_c = self._at(*pose, 0) if t_kept == t_best else self.along(motion, [t_best])[0]
         lower_bound = float(min(lower_bound, best_c.lower, lo[order][k]))
         return Sweep(best_c, t_best, lower_bound, None, start, float(grid[-1]), margin, evaluations + 1,
                      tuple(unresolved), calls + 1)
