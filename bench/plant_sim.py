@@ -4,25 +4,27 @@ check's cost beside the integration's, side by side in one run.
 The scenarios are found in the repository's systems (systems/*.sys and systems/expected_failures/*.sys):
 
 - **scenarios with geometry**: every ``simulate`` line of a system that declares ``body`` and ``obstacle``
-  shapes (the two-link arm today; any other such system is picked up the same way). certify's side is
-  ``certify.simulate.numeric.integrate``, the path every ``simulate`` scenario takes (LSODA with the
-  analytic Jacobian, the singular-manifold check at every step, dense output), timed over the horizon;
+  shapes (the two-link arm and the crane today; any other such system is picked up the same way).
+  certify's side is ``certify.simulate.numeric.integrate``, the path every ``simulate`` scenario takes
+  (LSODA with the analytic Jacobian, the singular-manifold check at every step, dense output), timed over
+  the horizon;
 - **tracking runs**: for every system with a ``model_following`` certificate request (the crane), the
-  claim its generator builds (generated once, not timed) and, from the first start ``tracking_check``
-  tries (the first vertex of the initial error box, mapped to the plant), each loop (model following,
-  high gain) on each plant (nominal, mismatched): ``certify.simulate.tracking._integrate``, the one-start
-  step of ``tracking_check`` (LSODA, finite-difference Jacobian, v and the errors on its grid). These
-  helpers are private; if they are gone the whole ``tracking_check`` is timed instead (the script says so).
+  claim its generator builds (generated once, not timed) and ``certify.simulate.tracking.tracking_check``
+  from one start (``samples=1``: each loop, model following and high gain, on each plant, nominal and
+  mismatched, with its checks and plots), timed whole: tracking.py has no public one-run function, so
+  this row has no RK45 side.
 
-Each row runs scipy's ``solve_ivp(method="RK45", dense_output=True)`` on the same right-hand side with
-the same rtol and atol over the same simulated span (to where certify stopped, if it stopped early). For
-scenarios with geometry the row also times the clearance check along certify's trajectory
-(:mod:`certify.simulate.clearance`): **check** is what decides the verdict (the bodies' kinematics made
-code, the scene, the sampled speed bound and the sweep, the steps of ``scenario_clearance``), **with
-plot** is ``scenario_clearance`` as ``scenario_plots`` calls it (also the 241-point clearance curve and
-its SVG), and **contact only** is the same sweep with ``accuracy = inf`` (it proves no contact and does not
-seek the minimum clearance: not what certify runs, what the check would cost without the minimum). The
-target is check / integration ≤ ``TARGET`` (PASS/FAIL per row).
+Each scenario row runs scipy's ``solve_ivp(method="RK45", dense_output=True)`` on the same right-hand
+side with the same rtol and atol over the same simulated span (to where certify stopped, if it stopped
+early), and times the clearance check along certify's trajectory through
+:mod:`certify.simulate.clearance`'s public functions: **check** is ``clearance.check``, what decides the
+verdict (the scene, the sampled speed bound and the sweep: the steps of ``scenario_clearance`` without
+its plot), with its samples and how many of them fcl evaluated; **with plot** is ``scenario_clearance``
+as ``scenario_plots`` calls it (also the 241-point clearance curve and its SVG); **contact only** is
+``clearance.check`` with ``accuracy = inf`` (it proves no contact and does not seek the minimum clearance:
+not what certify runs, what the check would cost without the minimum). **kin. code** is the bodies'
+kinematics made code by sympy, once per system (as the dynamics are), timed on its first call and not
+part of the check. The target is check / integration ≤ ``TARGET`` (PASS/FAIL per row).
 
 Timings are medians of ``--repeats`` rounds (not the best run of ``stiff_sim.best``: these runs take
 milliseconds on a shared machine, where the median is the typical run and the best a lucky one); in each

@@ -2,18 +2,21 @@
 shapes (evidence, never proof).
 
 The bodies' positions are expressions of the states (the model's forward kinematics, docs/dsl.md), made
-code once (:mod:`certify.simulate.codegen`); a sphere or box body translates (its centre), a capsule body
+code once per system (:mod:`certify.simulate.codegen`, with their velocities); a sphere or box body translates (its centre), a capsule body
 is posed from its two ends: centre (a + b)/2, axis (b - a)/|b - a|, segment length |b - a|, its fcl
 object rebuilt only when that length changes (:meth:`certify.simulate.geometry.Scene.set_lengths`). The
-motion is the integrator's dense output (:attr:`certify.simulate.numeric.Integration.dense`), checked by
-:meth:`certify.simulate.geometry.Scene.sweep`: conservative advancement with a speed bound.
+motion is the integrator's dense output (:attr:`certify.simulate.numeric.Integration.dense`, evaluated
+many times at once by :func:`certify.simulate.geometry.dense_states`), checked by
+:meth:`certify.simulate.geometry.Scene.sweep`: conservative advancement with a speed bound, its samples
+settled by closed-form distances where they are far from contact and by fcl near it.
 
 **The speed bound.** The clearance of a sphere or box body changes at most as fast as its centre moves,
 and a capsule's at most as fast as the faster of its two ends (each point of its segment is
 (1 - s) a + s b, and the distance to an obstacle is 1-Lipschitz). So ``v_max`` bounds the speed of the
 bodies' points ``|J(x) f(x)|`` (J the Jacobian of the points by the states, f the closed loop):
 ``SPEED_FACTOR`` times its largest value at ``SPEED_SAMPLES`` evenly spaced times of the dense output. The
-sweep then places its samples at most ``(clearance - 0)/v_max`` apart, so no contact, however thin the
+sweep then places its samples at most ``(clearance - 0)/v_max`` apart (the clearance's lower bound at a
+sample, from the closed form or fcl), so no contact, however thin the
 obstacle, passes between two samples unseen, given that bound; clearances that contradict it make the
 sweep refuse it, and the bound is doubled (the evidence says so). The bound is sampled, not proved: this
 is simulation evidence.
