@@ -2,13 +2,14 @@
 shapes (evidence, never proof).
 
 The bodies' positions are expressions of the states (the model's forward kinematics, docs/dsl.md), made
-code once per system (:mod:`certify.simulate.codegen`, with their velocities); a sphere or box body translates (its centre), a capsule body
-is posed from its two ends: centre (a + b)/2, axis (b - a)/|b - a|, segment length |b - a|, its fcl
-object rebuilt only when that length changes (:meth:`certify.simulate.geometry.Scene.set_lengths`). The
-motion is the integrator's dense output (:attr:`certify.simulate.numeric.Integration.dense`, evaluated
-many times at once by :func:`certify.simulate.geometry.dense_states`), checked by
-:meth:`certify.simulate.geometry.Scene.sweep`: conservative advancement with a speed bound, its samples
-settled by closed-form distances where they are far from contact and by fcl near it.
+code once per system (:mod:`certify.simulate.codegen`, with their velocities); a sphere or box body
+translates (its centre), a capsule body is posed from its two ends: centre (a + b)/2, axis
+(b - a)/|b - a|, segment length |b - a|, its fcl object rebuilt only when that length changes
+(:meth:`certify.simulate.geometry.Scene.set_lengths`). The motion is the integrator's dense output
+(:attr:`certify.simulate.numeric.Integration.dense`, evaluated at many times at once by
+:func:`certify.simulate.geometry.dense_states`), checked by :meth:`certify.simulate.geometry.Scene.sweep`:
+conservative advancement with a speed bound, its samples settled by closed-form distances away from
+contact and by fcl near it.
 
 **The speed bound.** The clearance of a sphere or box body changes at most as fast as its centre moves,
 and a capsule's at most as fast as the faster of its two ends (each point of its segment is
