@@ -66,7 +66,7 @@ def test_ranks(name):
 
 @pytest.mark.parametrize("name", sorted(n for n, text in ROWS.items() if "uncontrollable mode" in text))
 def test_uncontrollable_modes(name):
-    stated = re.search(r"uncontrollable modes? ([-\d/, ]+)", ROWS[name]).group(1)
+    stated = re.search(r"uncontrollable modes? ([^;(]+)", ROWS[name]).group(1)
     assert [m.strip() for m in stated.split(",")] == _claims(name, "uncontrollable_modes")[0]
 
 

@@ -59,6 +59,8 @@ def _expressions(*names: str, required: bool = False) -> dict[str, Option]:
 
 KINDS: dict[str, Kind] = {
     "kalman": Kind("Kalman rank condition on the linearization (A, B)", "kalman", "ordinary", False),
+    "observability": Kind("Kalman rank condition for observability of the linearization (A, C)", "kalman",
+                          "ordinary", False, {"outputs": Option(EXPRESSION)}),
     "lyapunov_lmi": Kind(
         "quadratic Lyapunov function from a linear matrix inequality", "lmi", "ordinary", True,
         {"delta": Option(Number(_TINY, Fraction(1), "the margin of P ⪰ δI and AᵀP + PA ⪯ −δI with "
@@ -157,6 +159,11 @@ TRUSTED: dict[str, tuple[str, str]] = {
         "the Kalman rank theorem (and, at an equilibrium, the linearization principle), as cited.",
         "the equilibrium, the Jacobians, and the rank of the controllability matrix, exactly or with "
         "rigorous intervals."),
+    "observability": (
+        "the Kalman rank theorem for observability (duality: (A, C) observable iff (Aᵀ, Cᵀ) controllable), "
+        "as cited.",
+        "the equilibrium, the Jacobians ∂f/∂x and ∂h/∂x, and the rank of the observability matrix, exactly "
+        "or with rigorous intervals."),
     "lyapunov_lmi": (
         "Lyapunov's theorem for linear systems (and, at an equilibrium of a nonlinear system, the "
         "indirect method), as cited.",

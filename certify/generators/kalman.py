@@ -14,9 +14,11 @@ import sympy
 from flint import fmpq, fmpq_poly
 
 from certify.dsl import CertificateRequest, System
+from certify.dsl.printer import to_kernel
 from certify.generators.base import Generated, certificate_id
 from certify.generators.closed_loop import request_error
 from certify.generators.exact import integer_vector, matrix_entries
+from certify.generators.relative_degree import outputs
 from certify.kernel.roots import algebraic_names
 
 THEOREM_LINEAR = {
@@ -31,22 +33,42 @@ THEOREM_LINEARIZED = {
     "(E. D. Sontag, Mathematical Control Theory, 2nd ed., Springer 1998, linearization principle)",
 }
 
+THEOREM_OBSERVABLE = {
+    "name": "Kalman rank condition for observability",
+    "citation": "R. E. Kalman, On the general theory of control systems, Proc. 1st IFAC Congress (1960): "
+    "(A, C) is observable iff rank [C; CA; …; CA^(n−1)] = n, i.e. (Aᵀ, Cᵀ) is controllable (duality); PBH "
+    "test for the unobservable modes",
+}
+THEOREM_OBSERVABLE_LINEARIZED = {
+    "name": "Kalman rank condition for observability of the linearization at an equilibrium",
+    "citation": "Kalman rank condition for observability (duality with seed 000, Theorem 2.5) applied to the "
+    "Jacobian linearization (A, C) = (∂f/∂x, ∂h/∂x) at the equilibrium",
+}
+
 #: Floating-point condition number above which the evidence carries a warning.
 ILL_CONDITIONED = 1e8
+
+
+def _point(system: System, equilibrium: str | None) -> dict[sympy.Symbol, sympy.Expr]:
+    if equilibrium is None:
+        return {s: sympy.Integer(0) for s in [*system.states, *system.inputs]}
+    state, inputs = system.equilibrium_point(equilibrium)
+    return {**state, **inputs}
+
+
+def _jacobian(exprs: sympy.Matrix, variables: list[sympy.Symbol], system: System,
+              equilibrium: str | None) -> sympy.Matrix:
+    """∂exprs/∂variables at the equilibrium (the origin when ``None``), exact."""
+    if not variables:  # a system without inputs: B is n × 0
+        return sympy.zeros(exprs.rows, 0)
+    at = exprs.jacobian(variables).subs(system.parameter_values()).subs(_point(system, equilibrium))
+    return at.applyfunc(_exact)
 
 
 def linearization(system: System, equilibrium: str | None) -> tuple[sympy.Matrix, sympy.Matrix]:
     """Exact Jacobians A = ∂f/∂x and B = ∂f/∂u at the equilibrium (the origin when ``None``)."""
     f = system.f()
-    values = system.parameter_values()
-    if equilibrium is None:
-        point = {s: sympy.Integer(0) for s in [*system.states, *system.inputs]}
-    else:
-        state, inputs = system.equilibrium_point(equilibrium)
-        point = {**state, **inputs}
-    a = f.jacobian(system.states).subs(values).subs(point)
-    b = f.jacobian(system.inputs).subs(values).subs(point)
-    return a.applyfunc(_exact), b.applyfunc(_exact)
+    return _jacobian(f, system.states, system, equilibrium), _jacobian(f, system.inputs, system, equilibrium)
 
 
 def _exact(value: sympy.Expr) -> sympy.Expr:
@@ -101,7 +123,7 @@ def _evidence(c: sympy.Matrix, rank: int) -> dict[str, Any]:
         if rank:
             evidence["condition_number_over_nonzero_singular_values"] = nonzero
     if nonzero is not None and nonzero > ILL_CONDITIONED:
-        warnings.append(f"controllability matrix is ill-conditioned (σ₁/σ_{rank} = {nonzero:.3g})")
+        warnings.append(f"the rank test's matrix is ill-conditioned (σ₁/σ_{rank} = {nonzero:.3g})")
     evidence["warnings"] = warnings
     return evidence
 
@@ -115,21 +137,42 @@ def check_request(system: System, request: CertificateRequest) -> None:
         Pointing at the ``certificate`` line: the system has no input, the request names an unknown
         equilibrium, or it asks for the origin of a nonlinear system.
     """
-    if not system.inputs:
+    if request.kind == "observability":
+        hs = outputs(system, request)
+        variables = [*system.states, *system.inputs]
+        linear = all(h.is_polynomial(*variables) and sympy.Poly(h, *variables).total_degree() <= 1
+                     for h in hs)
+        if request.at is None and not linear:
+            raise request_error(request, "'certificate observability' with nonlinear outputs needs "
+                                         "'at EQUILIBRIUM'")
+    elif not system.inputs:
         raise request_error(request, "kalman needs at least one input (declare it with 'input u'): "
                                      "controllability is about what the inputs can steer")
     if request.at is not None and request.at not in system.equilibria:
         raise request_error(request, f"unknown equilibrium '{request.at}'")
     if request.at is None and not system.is_linear():
-        raise request_error(request, "'certificate kalman' on a nonlinear system needs 'at EQUILIBRIUM'")
+        raise request_error(request, f"'certificate {request.kind}' on a nonlinear system needs "
+                                     "'at EQUILIBRIUM'")
 
 
 def generate(system: System, request: CertificateRequest) -> Generated:
-    """Build the Kalman certificate requested for ``system`` (see :func:`check_request`)."""
+    """Build the Kalman certificate requested for ``system`` (see :func:`check_request`): controllability of
+    (A, B), or for ``observability`` that of (Aᵀ, Cᵀ) with C = ∂h/∂x of the outputs."""
     check_request(system, request)
     a, b = linearization(system, request.at)
-    n = a.rows
-    c = controllability_matrix(a, b)
+    n, at, observe = a.rows, request.at, request.kind == "observability"
+    if observe:
+        hs = outputs(system, request)
+        out = _jacobian(sympy.Matrix(hs), system.states, system, at)
+        c = controllability_matrix(a.T, out.T)
+        word, theorems = "observable", (THEOREM_OBSERVABLE, THEOREM_OBSERVABLE_LINEARIZED)
+        instantiation = {"equilibrium": at, "outputs": [to_kernel(h) for h in hs], "A": matrix_entries(a),
+                         "C": matrix_entries(out)}
+        a = a.T
+    else:
+        c = controllability_matrix(a, b)
+        word, theorems = "controllable", (THEOREM_LINEAR, THEOREM_LINEARIZED)
+        instantiation = {"equilibrium": at, "A": matrix_entries(a), "B": matrix_entries(b)}
     cols = _pivots(c)
     rows = _pivots(c.T)
     rank = len(cols)
@@ -146,16 +189,14 @@ def generate(system: System, request: CertificateRequest) -> Generated:
         modes = _mode_names(quotient)
         obligations.append({"name": "rank_upper_bound", "method": "exact",
                             "hint": {"left_null_vectors": matrix_entries(null)}})
-        obligations.append({"name": "uncontrollable_modes", "method": "exact",
+        obligations.append({"name": f"un{word}_modes", "method": "exact",
                             "hint": {"quotient": matrix_entries(quotient)}})
-    at = request.at
     certificate = {
         "id": certificate_id(request),
-        "kind": "kalman",
-        "theorem": THEOREM_LINEARIZED if at else THEOREM_LINEAR,
-        "instantiation": {"equilibrium": at, "A": matrix_entries(a), "B": matrix_entries(b)},
-        "claims": {"n": n, "rank": rank, "controllable": rank == n,
-                   "uncontrollable_modes": modes,
+        "kind": request.kind,
+        "theorem": theorems[at is not None],
+        "instantiation": instantiation,
+        "claims": {"n": n, "rank": rank, word: rank == n, f"un{word}_modes": modes,
                    "modes_complete": len(modes) == n - rank},
         "obligations": obligations,
     }

@@ -37,7 +37,7 @@ def outputs(system: System, request: CertificateRequest) -> list[sympy.Expr]:
     value = request.options.get("outputs")
     if value is None:
         if not system.outputs:
-            raise request_error(request, "'relative_degree' needs outputs: declare 'output y = ...' or give "
+            raise request_error(request, f"'{request.kind}' needs outputs: declare 'output y = ...' or give "
                                          "outputs = [...]")
         return [e for _, e in system.outputs]
     if isinstance(value, sympy.MatrixBase):

@@ -91,6 +91,12 @@ THEOREMS: dict[str, dict[str, tuple[str, str]]] = {
         "Kalman rank condition for the linearization at an equilibrium":
             ("{short} at {eq}", "the linearization at {at} {property}"),
     },
+    "observability": {
+        "Kalman rank condition for observability": (
+            "{short} from {outputs}", "the linear system with outputs {outputs} {property}"),
+        "Kalman rank condition for observability of the linearization at an equilibrium": (
+            "{short} from {outputs} at {eq}", "the linearization at {at} with outputs {outputs} {property}"),
+    },
     "lyapunov_lmi": {
         "Lyapunov theorem for linear systems": (
             "{eq} globally exponentially stable",
@@ -247,11 +253,11 @@ def number(q: fmpq) -> str:
     return f"{p}/{d}" + (f" (≈ {p / d:.6g})" if abs(p) < 10 ** 300 and d < 10 ** 300 else "")
 
 
-def modes(values: Sequence[str]) -> str:
-    """The uncontrollable modes as proved, all of them (exact names,
+def modes(values: Sequence[str], word: str) -> str:
+    """The ``word`` (uncontrollable, unobservable) modes as proved, all of them (exact names,
     :func:`certify.kernel.roots.algebraic_names`)."""
     shown = ", ".join(f"λ = {v}" for v in values)
-    return f"its uncontrollable modes are {shown}" if values else "it has no uncontrollable mode"
+    return f"its {word} modes are {shown}" if values else f"it has no {word} mode"
 
 
 def fields(template: str) -> list[str]:

@@ -32,7 +32,8 @@ FORMAT, VERSION, MAX_FILE_BYTES = "certify-certificate", 2, 64 << 20
 #: The kinds this kernel checks, each a row of its kind module (docs/kinds.md: adding a kind is a row here and
 #: one in statements.THEOREMS).
 KINDS: dict[str, Kind] = {
-    "kalman": kalman.KIND, **dict.fromkeys(lyapunov.SPEC, lyapunov.KIND),
+    "kalman": kalman.KIND, "observability": kalman.OBSERVABILITY,
+    **dict.fromkeys(lyapunov.SPEC, lyapunov.KIND),
     "singular_perturbation": singular.KIND, "delay_margin": delay.KIND,
     "singular_perturbation_lyapunov": composite.KIND, "sliding_mode": sliding.KIND, "host": host.KIND,
     "relative_degree": lie.KIND, "linearizing_law": linearization.KIND,

@@ -28,6 +28,7 @@ from certify.version import __version__
 #: Why a certificate of a kind without a certified set was not simulated.
 NOT_SIMULATED = {
     "kalman": "a rank condition certifies no set of states to sample trajectories from",
+    "observability": "a rank condition certifies no set of states to sample trajectories from",
     "relative_degree": "a relative degree is an identity between Lie derivatives: no set of states to "
                        "sample trajectories from",
     "linearizing_law": "the closed loop of a generated law (new inputs v and, after an extension, new "
