@@ -321,10 +321,11 @@ def segment_box(A: np.ndarray, B: np.ndarray, H: np.ndarray) -> tuple[np.ndarray
     allowed: a box of zero sides is a point or a segment), over arrays ``(..., 3)``: ``p`` on the segment,
     ``q`` on the box.
 
-    ``d(s)² = Σ_i max(|A_i + s D_i| - H_i, 0)²`` (D = B - A) is convex and quadratic between the at most
-    six s in [0, 1] where a coordinate crosses a face: on each of those pieces its minimiser is a linear
-    least-squares step, clipped to the piece, and the smallest of the seven is the segment's nearest
-    point (exact up to rounding; a lower bound is the separating axis along q - p, :meth:`Scene.bounds`).
+    ``d(s)² = Σ_i e_i(s)²``, ``e_i = x_i - clip(x_i, -H_i, H_i)`` at ``x = A + s D`` (D = B - A), is convex,
+    and quadratic between the at most six s in [0, 1] where a coordinate crosses a face, so its slope
+    ``Σ_i e_i D_i`` is nondecreasing and linear between them: its zero, found between the first two of
+    those knots (and 0, 1) where it changes sign, is the segment's nearest point (exact up to rounding; a
+    lower bound is the separating axis along q - p, :meth:`Scene.bounds`).
     """
     D = B - A
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -332,19 +333,15 @@ def segment_box(A: np.ndarray, B: np.ndarray, H: np.ndarray) -> tuple[np.ndarray
     crossings = np.where(np.isfinite(crossings), np.clip(crossings, 0.0, 1.0), 0.0)
     ends = np.zeros((*A.shape[:-1], 1))
     knots = np.sort(np.concatenate([ends, ends + 1.0, crossings], axis=-1), axis=-1)
-    left, right = knots[..., :-1], knots[..., 1:]
-    A_, D_, H_ = A[..., None, :], D[..., None, :], H[..., None, :]
-    mid = A_ + ((left + right) / 2)[..., None] * D_
-    sign = np.sign(mid)
-    active = np.abs(mid) > H_
-    alpha = np.where(active, sign * A_ - H_, 0.0)
-    beta = np.where(active, sign * D_, 0.0)
-    den = np.sum(beta * beta, axis=-1)
-    s = np.clip(-np.sum(alpha * beta, axis=-1) / np.where(den > 0, den, 1.0), left, right)
-    p = A_ + s[..., None] * D_
-    q = np.clip(p, -H_, H_)
-    k = np.argmin(np.sum((q - p) ** 2, axis=-1), axis=-1)[..., None, None]
-    return np.take_along_axis(p, k, axis=-2)[..., 0, :], np.take_along_axis(q, k, axis=-2)[..., 0, :]
+    x = A[..., None, :] + knots[..., None] * D[..., None, :]
+    slope = np.sum((x - np.clip(x, -H[..., None, :], H[..., None, :])) * D[..., None, :], axis=-1)
+    j = np.clip(np.sum(slope < 0, axis=-1, keepdims=True), 1, knots.shape[-1] - 1)
+    k0, k1 = np.take_along_axis(knots, j - 1, -1), np.take_along_axis(knots, j, -1)
+    s0, s1 = np.take_along_axis(slope, j - 1, -1), np.take_along_axis(slope, j, -1)
+    rise = s1 - s0
+    s = np.where(s0 >= 0, k0, np.where(s1 <= 0, k1, k0 - s0 * (k1 - k0) / np.where(rise > 0, rise, 1.0)))
+    p = A + np.clip(s, k0, k1) * D
+    return p, np.clip(p, -H, H)
 
 
 class Scene:
@@ -402,6 +399,7 @@ class Scene:
             "segment": np.array([isinstance(b, Capsule) or (isinstance(o, Capsule) and isinstance(b, Box))
                                  for _, _, b, o in rows]),
         }
+        self._turned = bool(np.any(self._pairs["rotation"] != np.eye(3)))
         self._capsule = np.array([isinstance(b, Capsule) for b in moving])
         self._half = np.where(self._capsule, [b.h[2] for b in moving], 0.0)
         self._reach = [b.reach for b in moving]
@@ -563,8 +561,9 @@ class Scene:
         axis = np.broadcast_to(half, (m, len(self.moving)))[..., None] * R[..., :, 2]
         pair = self._pairs
         i, Ro, co = pair["body"], pair["rotation"], pair["centre"]
-        A = np.einsum("mpk,pkl->mpl", (c - axis)[:, i] - co, Ro)
-        B = np.einsum("mpk,pkl->mpl", (c + axis)[:, i] - co, Ro)
+        A, B = (c - axis)[:, i] - co, (c + axis)[:, i] - co
+        if self._turned:  # into the obstacles' frames (a system file's obstacles are not turned)
+            A, B = (A[..., None, :] @ Ro)[..., 0, :], (B[..., None, :] @ Ro)[..., 0, :]
         H = np.repeat(pair["half"][None], m, axis=0)
         frames = np.broadcast_to(co, A.shape)
         closed = np.ones(A.shape[:2], dtype=bool)
