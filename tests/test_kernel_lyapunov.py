@@ -125,7 +125,7 @@ def test_sos_tampered() -> None:
     assert_rejected(doc, "V_decreasing", "not positive semidefinite", "pivot 3")
     doc = tamper(sos(), lambda d: inst(d)["decrease"].update(gram=diag("1", "1", "2", "0", "3")))
     assert_rejected(doc, "V_decreasing", "-1*y^4")
-    assert_rejected(sos("x^2 + y^2 + 1"), "polynomial", "V(0) = 1")
+    assert_rejected(sos("x^2 + y^2 + 1"), "polynomial", "V(x*) = 1")
     assert_rejected(sos("x^2 + sin(y)^2"), "polynomial", "not a polynomial")
     assert_rejected(sos("x^2 + y^2 + pi*x^4"), "polynomial", "not a polynomial")
     # equal to x² + y² wherever it is defined, but undefined at x = 1
@@ -156,10 +156,12 @@ def test_sos_unstable_rejected() -> None:
     assert_rejected(doc, "equilibrium", "no equilibrium")
 
 
-def test_sos_needs_the_origin() -> None:
+def test_sos_at_a_point_that_is_not_an_equilibrium() -> None:
+    # x* may be away from the origin (the identities are then in x − x*), but it must be an equilibrium:
+    # ẋ = −x + … is −1 + … ≠ 0 at x = 1
     eq = {"name": "one", "state": [["x", "1"], ["y", "0"]], "input": []}
     doc = tamper(sos(), lambda d: (d["system"].update(equilibria=[eq]), inst(d).update(equilibrium="one")))
-    assert_rejected(doc, "equilibrium", "origin")
+    assert_rejected(doc, "equilibrium", "≠ 0 at equilibrium 'one'")
 
 
 # ---- region_of_attraction: x' = -x + x³, V = x², ε = 1/10 ---------------------------------------------

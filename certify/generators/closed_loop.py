@@ -5,6 +5,7 @@ Untrusted like every generator: the kernel recomputes the closed loop and every 
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from fractions import Fraction
 
 import numpy as np
@@ -44,6 +45,46 @@ def equilibrium_state(system: System, request: CertificateRequest) -> dict[sympy
         return {s: sympy.Integer(0) for s in system.states}
     state, _ = system.equilibrium_point(request.at)
     return dict(state)
+
+
+@dataclass(frozen=True)
+class Shifted:
+    """A polynomial closed loop in the coordinates z = x − x* (the same symbols), x* rational: what the
+    sum-of-squares kinds search in, and the kernel checks in (docs/formats.md)."""
+
+    states: list[sympy.Symbol]
+    x_star: dict[sympy.Symbol, sympy.Expr]
+    f: sympy.Matrix  # f_cl(z + x*)
+
+    def to_z(self, expr: sympy.Expr) -> sympy.Expr:
+        """An expression in x, written in z."""
+        return sympy.expand(expr.xreplace({s: s + v for s, v in self.x_star.items()}))
+
+    def to_x(self, p: ExactPoly) -> ExactPoly:
+        """A polynomial in z, written in the user's x."""
+        return to_poly(sympy.expand(poly_expr(p, self.states).xreplace(
+            {s: s - v for s, v in self.x_star.items()})), self.states)
+
+
+def check_rational_equilibrium(system: System, request: CertificateRequest) -> None:
+    """Reject (before any work) a sum-of-squares request at an equilibrium with an irrational state: the
+    identities are written in z = x − x* with rational coefficients."""
+    if request.at is not None and request.at not in system.equilibria:
+        raise request_error(request, f"unknown equilibrium '{request.at}'")
+    state = equilibrium_state(system, request)
+    bad = [f"{s} = {to_kernel(v)}" for s, v in state.items() if not v.is_Rational]
+    if bad:
+        raise request_error(request, f"'{request.kind}' needs a rational equilibrium (its identities are "
+                                     f"written in x − x*), but {where(request)} has {', '.join(bad)}")
+
+
+def shifted(system: System, request: CertificateRequest) -> Shifted:
+    """The closed loop of ``request`` in z = x − x* (:class:`Shifted`)."""
+    check_rational_equilibrium(system, request)
+    x_star = equilibrium_state(system, request)
+    states = list(system.states)
+    f = closed_loop(system, request).xreplace({s: s + v for s, v in x_star.items()}).applyfunc(sympy.expand)
+    return Shifted(states, x_star, f)
 
 
 def exact_jacobian(f: sympy.Matrix, states: list[sympy.Symbol], point: dict[sympy.Symbol, sympy.Expr]

@@ -25,8 +25,8 @@ from certify.dsl.requests import number, string_option
 from certify.generators.base import Generated, GenerationFailed, certificate_id
 from certify.generators.closed_loop import (
     ExactPoly,
-    closed_loop,
-    equilibrium_state,
+    Shifted,
+    check_rational_equilibrium,
     exact_jacobian,
     fraction_matrix,
     lyapunov_matrix,
@@ -35,12 +35,16 @@ from certify.generators.closed_loop import (
     polys_of,
     request_error,
     require_origin_equilibrium,
+    shifted,
     to_poly,
 )
 from certify.generators.sos_lyapunov import global_certificate
 from certify.solvers.polynomials import gram_poly, lie_derivative, monomials, poly_add, poly_mul, squared_norm
 from certify.solvers.rounding import is_psd_exact, rational_gram, round_matrix
 from certify.solvers.sos import SOSProgram
+
+#: Before any work: the equilibrium must be rational (the identities are written in x − x*).
+check_request = check_rational_equilibrium
 
 THEOREM = {
     "name": "Lyapunov sublevel-set estimate of the region of attraction",
@@ -61,12 +65,13 @@ MIN_LEVEL, MAX_LEVEL = 1e-9, 1e12
 MULTIPLIER_DEGREES = (2, 4)
 
 
-def lyapunov_candidate(system: System, request: CertificateRequest, f: sympy.Matrix) -> ExactPoly:
-    """V from the ``V`` option, else xᵀPx with AᵀP + PA = −I for the linearization A at the origin."""
-    states = list(system.states)
+def lyapunov_candidate(system: System, request: CertificateRequest, loop: Shifted) -> ExactPoly:
+    """V in z = x − x*: from the ``V`` option (written in x), else zᵀPz with AᵀP + PA = −I for the
+    linearization A at x*."""
+    states, f = list(system.states), loop.f
     given = request.options.get("V")  # an expression: validate() refused a quoted string
     if given is not None:
-        v = given.xreplace(system.parameter_values())
+        v = loop.to_z(given.xreplace(system.parameter_values()))
         try:
             return to_poly(v, states)
         except (ValueError, sympy.PolynomialError):
@@ -240,21 +245,18 @@ def _search(v: ExactPoly, vdot: ExactPoly, eps: Fraction, multiplier_degree: int
 
 
 def generate(system: System, request: CertificateRequest) -> Generated:
-    """The largest certified level set of V for the closed loop at the origin.
+    """The largest certified level set of V for the closed loop at x* (searched in z = x − x*).
 
     Without ``multiplier_degree``, the degrees of :data:`MULTIPLIER_DEGREES` are tried in turn until
     one gives a certificate.
     """
     states = list(system.states)
     n = len(states)
-    x_star = equilibrium_state(system, request)
-    if any(v != 0 for v in x_star.values()):
-        raise request_error(request, "'region_of_attraction' needs its equilibrium at the origin "
-                                     "(shift the coordinates)")
-    f = closed_loop(system, request)
+    loop = shifted(system, request)
+    x_star, f = loop.x_star, loop.f
     fpolys = polys_of(f, states, request)
     require_origin_equilibrium(fpolys)
-    v = lyapunov_candidate(system, request, f)
+    v = lyapunov_candidate(system, request, loop)
     vdot = lie_derivative(v, fpolys)
     eps = number(system, request, "epsilon")
     backend = string_option(request, "solver")
@@ -266,7 +268,7 @@ def generate(system: System, request: CertificateRequest) -> Generated:
     # V̇ ≤ −ε‖x‖² everywhere: the region of attraction is the whole state space, and no level says more.
     decrease = _exact_sos(poly_add({m: -c for m, c in vdot.items()}, _minus_norm(n, eps)), n, backend)
     if decrease is not None:
-        return global_certificate(request, states, x_star, v, eps, positivity, decrease,
+        return global_certificate(request, states, x_star, loop.to_x(v), eps, positivity, decrease,
                                   {"solver": backend, "global": "V̇ ≤ −ε‖x‖² on the whole state space"})
 
     start = time.perf_counter()
@@ -292,7 +294,7 @@ def generate(system: System, request: CertificateRequest) -> Generated:
     def gram(basis, matrix):
         return {"basis": [list(m) for m in basis], "gram": fraction_matrix(matrix)}
 
-    v_string = poly_string(v, states)
+    v_string = poly_string(loop.to_x(v), states)
     at = request.at
     certificate = {
         "id": certificate_id(request),
@@ -310,7 +312,7 @@ def generate(system: System, request: CertificateRequest) -> Generated:
                 "sdp_solves": found.solves,
                 "search_seconds": round(seconds, 3), "multiplier_degree": multiplier_degree,
                 "multiplier_degrees_failed": failures}
-    v_expr = poly_expr(v, states)
+    v_expr = poly_expr(loop.to_x(v), states)
     return Generated(certificate, evidence,
                      CertifiedSet(V=v_expr, equilibrium=x_star, claim="sublevel",
                                   level=sympy.Rational(c.numerator, c.denominator)))

@@ -13,22 +13,22 @@ import time
 from fractions import Fraction
 
 import numpy as np
+import sympy
 
 from certify.certified_sets import CertifiedSet
 from certify.dsl import CertificateRequest, System
 from certify.dsl.requests import number, string_option
 from certify.generators.base import Generated, GenerationFailed, certificate_id
 from certify.generators.closed_loop import (
-    closed_loop,
-    equilibrium_state,
+    check_rational_equilibrium,
     exact_jacobian,
     fraction_matrix,
     lyapunov_matrix,
     poly_expr,
     poly_string,
     polys_of,
-    request_error,
     require_origin_equilibrium,
+    shifted,
 )
 from certify.solvers.newton import reduce_basis
 from certify.solvers.polynomials import (
@@ -47,6 +47,9 @@ from certify.solvers.sos import SOSProgram, lie_derivative_map
 MARGINS = (1e-3, 1e-5, 1e-7)
 #: Relative sizes below which a float coefficient is taken for one forced to vanish.
 THRESHOLDS = (1e-2, 1e-3, 1e-5)
+
+#: Before any work: the equilibrium must be rational (the identities are written in x − x*).
+check_request = check_rational_equilibrium
 
 THEOREM = {
     "name": "Lyapunov direct method (global)",
@@ -105,19 +108,17 @@ def _exact(solved: Solved, fpolys: list, eps: Fraction, v_monomials: list):
 
 
 def generate(system: System, request: CertificateRequest) -> Generated:
-    """A global SOS Lyapunov certificate for the polynomial closed loop at the origin."""
+    """A global SOS Lyapunov certificate for the polynomial closed loop at x* (searched in z = x − x*)."""
     states = list(system.states)
     n = len(states)
-    x_star = equilibrium_state(system, request)
-    if any(v != 0 for v in x_star.values()):
-        raise request_error(request, "'sos_lyapunov' needs its equilibrium at the origin")
+    loop = shifted(system, request)
     degree = int(number(system, request, "degree"))
-    f = closed_loop(system, request)
+    f = loop.f
     fpolys = polys_of(f, states, request)
     require_origin_equilibrium(fpolys)
-    # V − ε‖x‖² and −V̇ − ε‖x‖² SOS make V's quadratic part a strict Lyapunov function of the
+    # V − ε‖z‖² and −V̇ − ε‖z‖² SOS make V's quadratic part a strict Lyapunov function of the
     # linearization: without a Hurwitz linearization no SDP is worth solving.
-    lyapunov_matrix(exact_jacobian(f, states, x_star), request)
+    lyapunov_matrix(exact_jacobian(f, states, {s: sympy.Integer(0) for s in states}), request)
     eps = number(system, request, "epsilon")
     backend = string_option(request, "solver")
     f_degree = max(sum(m) for p in fpolys for m in p) if any(fpolys) else 1
@@ -155,8 +156,8 @@ def generate(system: System, request: CertificateRequest) -> Generated:
     evidence = {"solver": backend, "search_seconds": round(seconds, 3), "rounding_bits": bits,
                 "gram_min_eigenvalues": [float(np.linalg.eigvalsh(np.array(q, dtype=float)).min())
                                          for q in (q1, q2)]}
-    return global_certificate(request, states, x_star, v_exact, eps, (pos_basis, q1), (dec_basis, q2),
-                              evidence)
+    return global_certificate(request, states, loop.x_star, loop.to_x(v_exact), eps, (pos_basis, q1),
+                              (dec_basis, q2), evidence)
 
 
 def global_certificate(request: CertificateRequest, states: list, x_star: dict,
@@ -164,7 +165,7 @@ def global_certificate(request: CertificateRequest, states: list, x_star: dict,
                        decrease: tuple[list, list], evidence: dict) -> Generated:
     """The certificate of :data:`THEOREM` for the request's kind (``sos_lyapunov``, or a
     ``region_of_attraction`` whose level set is the whole state space): V − ε‖x‖² and −V̇ − ε‖x‖² given
-    as exact ``(basis, Gram)`` pairs."""
+    as exact ``(basis, Gram)`` pairs in z = x − x*, V in the user's x."""
     v_string = poly_string(v, states)
 
     def gram(basis: list, matrix: list) -> dict:
@@ -180,6 +181,6 @@ def global_certificate(request: CertificateRequest, states: list, x_star: dict,
         "obligations": [{"name": name, "method": "exact", "hint": {}}
                         for name in ("equilibrium", "polynomial", "V_positive", "V_decreasing")],
     }
-    box = {s: (-2.0, 2.0) for s in states}
+    box = {s: (float(x_star[s]) - 2.0, float(x_star[s]) + 2.0) for s in states}
     return Generated(certificate, evidence,
                      CertifiedSet(V=poly_expr(v, states), equilibrium=x_star, box=box, claim="global"))

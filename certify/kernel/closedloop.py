@@ -9,8 +9,6 @@ from dataclasses import dataclass, field
 from functools import cached_property, partial
 from typing import Any
 
-from flint import fmpq
-
 from certify.kernel.algebra import Algebra, Quo
 from certify.kernel.equilibrium import at_rest, exactly, point
 from certify.kernel.errors import FormatError
@@ -141,9 +139,6 @@ def check_equilibrium(c: ClosedLoop) -> tuple[str, str]:
         raise reject(f"input(s) {missing} have no feedback law, so there is no closed loop")
     eq, xs = c.d["equilibrium"], c.xstar()
     where = "the origin" if eq is None else f"equilibrium '{eq}'"
-    at_origin = all(isinstance(v, fmpq) and v == 0 for v in xs)
-    if c.kind in ("sos_lyapunov", "region_of_attraction") and not at_origin:
-        raise reject(f"{c.kind} needs x* at the origin, but {where} is not")
     method, _ = at_rest(s, eq, c.f, [f"f_cl,{x}" for x in s.states], s.states if c.linear else ())
     at = ", ".join(f"{x} = {show(v)}" for x, v in zip(s.states, xs, strict=True))
     linear = "; f_cl is affine, so f_cl(x) = A(x − x*) exactly: the claim is about the closed loop itself"

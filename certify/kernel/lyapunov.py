@@ -75,26 +75,36 @@ def _lyapunov_decrease(c: ClosedLoop) -> tuple[str, str]:
 
 @ob.once
 def _polynomials(c: ClosedLoop) -> tuple[fmpq_mpoly, list[fmpq_mpoly]]:
-    """V and f_cl as polynomials with rational coefficients in the states."""
+    """V and f_cl as polynomials with rational coefficients in z = x − x* (x* rational: ``_polynomial``),
+    the coordinates every identity and Gram matrix of the sum-of-squares kinds is written in."""
     alg, polys = c.algebra, []
+    images = list(alg.gens)
+    for j, v in enumerate(c.xstar()):
+        images[2 * alg.k + j] = alg.x(j) + alg.const(v)
     labels = ["V"] + [f"f_cl,{s}" for s in c.system.states]
     for label, x in zip(labels, (c.d["V"],) + c.f, strict=True):
         start = len(alg.dens)
         num, den = alg.convert(x)
         if len(alg.dens) > start or alg.uses(num, slice(0, 2 * alg.k)) or alg.uses(num, slice(-1, None)):
             raise reject(f"{label} is not a polynomial with rational coefficients in the states")
-        polys.append(num)
+        polys.append(num.compose(*images))
     return polys[0], polys[1:]
 
 
 def _polynomial(c: ClosedLoop) -> tuple[str, str]:
+    xs = c.xstar()
+    if not all(isinstance(v, fmpq) for v in xs):
+        raise undecided(f"x* = ({', '.join(show(v) for v in xs)}) is not rational: the sum-of-squares "
+                        "identities are written in z = x − x* with rational coefficients", "exact")
     v0 = c.algebra.value(_polynomials(c)[0], [fmpq(0)] * len(c.algebra.gens))
     if v0 != 0:
-        raise reject(f"V(0) = {show(v0)} ≠ 0")
+        raise reject(f"V(x*) = {show(v0)} ≠ 0")
     for key in ("epsilon", "level"):
         if key in c.d and c.d[key] <= 0:
             raise reject(f"{key} = {c.d[key]} is not > 0")
-    return "exact", "f_cl and V are polynomials with rational coefficients, V(0) = 0, and ε (and c) > 0"
+    at = "" if all(v == 0 for v in xs) else "; the identities below are in z = x − x*, ‖·‖ = ‖x − x*‖"
+    return "exact", ("f_cl and V are polynomials with rational coefficients, V(x*) = 0, and ε (and c) > 0"
+                     + at)
 
 
 def _sos(c: ClosedLoop, key: str, target: fmpq_mpoly, what: str) -> str:
