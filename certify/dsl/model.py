@@ -95,6 +95,49 @@ class Scenario:
     epsilon: sympy.Expr | None = None
 
 
+#: The time of a reference trajectory and of a track's disturbance (a name nowhere else).
+TIME = sympy.Symbol("t", real=True)
+
+
+@dataclass(frozen=True)
+class Reference:
+    """A ``reference`` line: a desired trajectory y_d(t) of one declared output.
+
+    ``value`` has one sympy expression per component of the output (``components``: the flattened names
+    ``y1``, ``y2``, ... of a vector output, or the scalar output's name), in :data:`TIME` and the
+    parameters (symbolic). Its derivatives are taken by sympy from these parsed expressions. Simulation
+    only: not part of :meth:`System.canonical`.
+    """
+
+    name: str
+    output: str
+    components: tuple[str, ...]
+    value: tuple[sympy.Expr, ...]
+    loc: Location
+
+
+@dataclass(frozen=True)
+class Track:
+    """A ``track`` line: the plant from ``initial`` following ``reference`` for ``horizon``, under the loops
+    of a ``model_following`` certificate (``certificate``: its ``as`` name, ``None`` for the unnamed one).
+
+    ``mismatch`` gives the plant other values of some parameters (the laws keep the nominal ones);
+    ``disturbance`` adds a signal in :data:`TIME` and the parameters to some inputs; ``watching`` names the
+    states whose largest magnitude is reported (the swing angles), empty for the default (module
+    :mod:`certify.simulate.tracking`). Simulation only: not part of :meth:`System.canonical`.
+    """
+
+    name: str
+    reference: str
+    certificate: str | None
+    initial: dict[str, sympy.Expr]
+    horizon: sympy.Expr
+    mismatch: dict[str, sympy.Expr]
+    disturbance: dict[str, sympy.Expr]
+    watching: tuple[str, ...]
+    loc: Location
+
+
 @dataclass(frozen=True)
 class Shape:
     """A ``body`` or ``obstacle`` line: a sphere, capsule or box for the scenarios' clearance.
@@ -185,7 +228,8 @@ class System:
     the ``use`` line, so :meth:`canonical` needs none of these files.
 
     ``bodies`` and ``obstacles`` (:class:`Shape`, in file order) are the geometry the scenarios' clearance
-    is checked on (:mod:`certify.simulate.clearance`); they are not part of :meth:`canonical`.
+    is checked on (:mod:`certify.simulate.clearance`); they are not part of :meth:`canonical`, and nor are
+    ``references`` (:class:`Reference`, by name) and ``tracks`` (:class:`Track`, in file order).
     """
 
     name: str
@@ -211,6 +255,8 @@ class System:
     plants: list[tuple[str, str]] = field(default_factory=list)
     bodies: tuple[Shape, ...] = ()
     obstacles: tuple[Shape, ...] = ()
+    references: dict[str, Reference] = field(default_factory=dict)
+    tracks: tuple[Track, ...] = ()
 
     def source_sha256(self) -> str:
         """``"sha256:"`` + the hex sha256 of the UTF-8 text of the system file followed by the texts of

@@ -24,15 +24,18 @@ from certify.dsl.model import (
     MAX_INPUTS,
     MAX_STATES,
     MAX_SYSTEM_NAME,
+    TIME,
     CertificateRequest,
     Equilibrium,
     Location,
     NewtonBlock,
     Parameter,
+    Reference,
     Region,
     Scenario,
     Shape,
     System,
+    Track,
     Written,
     is_system_name,
 )
@@ -61,7 +64,8 @@ Include: TypeAlias = "Callable[[str], tuple[str, Tree]]"
 KEYWORDS = frozenset({
     "system", "use", "title", "source", "parameter", "state", "fast", "perturbation", "input", "output",
     "let", "der", "newton", "feedback", "equilibrium", "region", "certificate", "simulate", "at", "with",
-    "as", "from", "for", "in", "body", "obstacle",
+    "as", "from", "for", "in", "body", "obstacle", "reference", "track", "follow", "using", "mismatch",
+    "disturbance", "watching",
 })
 RESERVED = KEYWORDS | set(SCALAR_FUNCTIONS) | set(MATRIX_FUNCTIONS) | set(CONSTANTS)
 #: The determinant a ``newton`` block records is passed through trigsimp up to this many operations (the
@@ -72,6 +76,8 @@ PLANT_STATEMENTS = frozenset({"use_stmt", "parameter_stmt", "state_stmt", "input
                               "der_one", "der_many", "output_stmt"})
 #: How deeply plants may use plants.
 MAX_PLANT_DEPTH = 16
+#: The names a reference trajectory and a track's disturbance may use: parameters and the time.
+IN_TIME = frozenset({"parameter", "time"})
 
 
 def build_system(tree: Tree, text: str, filename: str, include: Include) -> System:
@@ -110,6 +116,9 @@ class Builder(ExpressionBuilder):
         self.certificates: list[CertificateRequest] = []
         self.scenarios: dict[str, Scenario] = {}
         self.shapes: dict[str, Shape] = {}
+        self.output_parts: dict[str, tuple[str, ...]] = {}
+        self.references: dict[str, Reference] = {}
+        self.tracks: dict[str, Track] = {}
 
     # ----------------------------------------------------------------- helpers
 
@@ -203,6 +212,7 @@ class Builder(ExpressionBuilder):
             newton=tuple(self.newton_blocks),
             bodies=tuple(s for s in self.shapes.values() if s.moving),
             obstacles=tuple(s for s in self.shapes.values() if not s.moving),
+            references=self.references, tracks=tuple(self.tracks.values()),
         )
 
     def check_perturbation(self) -> None:
@@ -347,12 +357,14 @@ class Builder(ExpressionBuilder):
         if not is_matrix(value):
             self.outputs.append((name, value))
             self.written.outputs[name] = texts[0]
+            self.output_parts[name] = (name,)
         else:
             for k, (entry, text) in enumerate(zip(value, texts, strict=True), start=1):
                 component = Token.new_borrow_pos("NAME", f"{name}{k}", token)
                 self.declare(component, "output")
                 self.outputs.append((str(component), entry))
                 self.written.outputs[str(component)] = text
+            self.output_parts[name] = tuple(f"{name}{k}" for k in range(1, len(value) + 1))
         self.declare(token, "output")
 
     def let_stmt(self, tree: Tree) -> None:
@@ -578,6 +590,114 @@ class Builder(ExpressionBuilder):
                           str(eps_token), eps_token)
         self.scenarios[name] = Scenario(name, {k: v for k, (v, _) in start.items()}, horizon,
                                         {k: v for k, (v, _) in given.items()}, self.loc(token), epsilon)
+
+    def name(self, tree: Tree) -> sympy.Expr | sympy.MatrixBase:
+        """A name in an expression; the time ``t`` only where the scope has it (a reference, a
+        disturbance), and only when the file declares no ``t`` itself."""
+        token = tree.children[0]
+        if str(token) == TIME.name and TIME.name not in self.names:
+            if "time" not in self.scope:
+                self.fail(f"'{TIME.name}' is the time of a reference trajectory: it may appear only in a "
+                          "'reference' line or a track's disturbance", token)
+            return TIME
+        return super().name(tree)
+
+    def reference_stmt(self, tree: Tree) -> None:
+        """``reference NAME: OUTPUT = expr``: y_d(t) of a declared output, of that output's dimension."""
+        token, output, node = tree.children
+        name = str(token)
+        if name in self.references:
+            self.fail(f"duplicate reference '{name}' (first {self.at(self.references[name].loc)})", token)
+        if str(output) not in self.output_parts:
+            hint = did_you_mean(str(output), self.output_parts) or " (declare it with 'output y = ...' first)"
+            self.fail(f"unknown output '{output}'{hint}", output)
+        if TIME.name in self.names:
+            kind, first = self.names[TIME.name]
+            self.fail(f"a reference is a function of the time '{TIME.name}', but the file declares "
+                      f"'{TIME.name}' as {ARTICLE[kind]} {self.at(first)}: rename it", token)
+        parts = self.output_parts[str(output)]
+        where = f"reference '{name}'"
+        value = self.expression(node, where, IN_TIME)
+        entries = [value] if not is_matrix(value) else list(value) if value.cols == 1 else []
+        if len(entries) != len(parts):
+            wanted = "a scalar" if len(parts) == 1 else f"a vector of {len(parts)} components"
+            plural = "s" * (len(parts) > 1)
+            self.fail(f"output '{output}' has {len(parts)} component{plural}: {where} must be {wanted}, not "
+                      f"{shape_of(value)}", node)
+        self.defined(value, node, where)
+        self.references[name] = Reference(name, str(output), parts, tuple(entries), self.loc(token))
+
+    def track_stmt(self, tree: Tree) -> None:
+        """``track NAME: follow REFERENCE [using CERTIFICATE] from x = v, ... for T`` then any of ``with
+        mismatch p = v, ...``, ``with disturbance u = d(t), ...`` and ``watching x, ...``."""
+        token, ref, using, initial, horizon_node, *options = tree.children
+        name = str(token)
+        if name in self.tracks:
+            self.fail(f"duplicate track '{name}' (first {self.at(self.tracks[name].loc)})", token)
+        if str(ref) not in self.references:
+            hint = (did_you_mean(str(ref), self.references)
+                    or " (declare it with 'reference NAME: y = ...' first)")
+            self.fail(f"unknown reference '{ref}'{hint}", ref)
+        reference = self.references[str(ref)]
+        request = self.track_certificate(using, token)
+        chained = [n for n, _ in self.outputs]
+        if "outputs" in request.options or list(reference.components) != chained:
+            what = ("its option 'outputs'" if "outputs" in request.options else
+                    f"the outputs {', '.join(chained)}")
+            self.fail(f"reference '{ref}' gives output '{reference.output}' "
+                      f"({', '.join(reference.components)}), but the model_following certificate at line "
+                      f"{request.loc.line} chains {what}: a track needs a reference of every chained output",
+                      ref)
+        where = f"track '{name}'"
+        start = self.assignments(initial, ("state",), where)
+        self.require_all(start, "state", self.states, where, token)
+        horizon = self.scalar(horizon_node, "the horizon", PARAMETERS_ONLY)
+        self.in_range(horizon, SCENARIO["horizon"], "the horizon", "T", horizon_node)
+        given: dict[str, dict[str, sympy.Expr]] = {"track_mismatch": {}, "track_disturbance": {}}
+        watching: list[str] = []
+        for option in options:
+            if option.data == "track_watching":
+                if watching:
+                    self.fail("'watching' is given twice", option)
+                watching = [self.variable(t, ("state",)) for t in option.children[0].children]
+                continue
+            if given[option.data]:
+                self.fail(f"'with {option.data.split('_')[1]}' is given twice", option)
+            given[option.data] = self.track_values(option, where)
+        self.tracks[name] = Track(name, reference.name, request.name, {k: v for k, (v, _) in start.items()},
+                                  horizon, given["track_mismatch"], given["track_disturbance"],
+                                  tuple(watching), self.loc(token))
+
+    def track_certificate(self, using: Token | None, token: Token) -> CertificateRequest:
+        """The ``model_following`` request a track takes its gains from: the one named ``using``, else the
+        unnamed one (declared above the track)."""
+        requests = [r for r in self.certificates if r.kind == "model_following"]
+        if not requests:
+            self.fail("a track needs a 'certificate model_following' line above it, to take its gains from",
+                      token)
+        wanted = None if using is None else str(using)
+        for request in requests:
+            if request.name == wanted:
+                return request
+        names = [r.name for r in requests if r.name is not None]
+        if using is None:
+            self.fail(f"every model_following certificate is named ({', '.join(names)}): say which with "
+                      f"'using NAME'", token)
+        self.fail(f"no model_following certificate named '{using}'{did_you_mean(wanted, names)}", using)
+
+    def track_values(self, option: Tree, where: str) -> dict[str, sympy.Expr]:
+        """A track's mismatch (parameters given other values, in parameters) or disturbance (inputs given
+        added signals, in parameters and the time)."""
+        mismatch = option.data == "track_mismatch"
+        result: dict[str, sympy.Expr] = {}
+        for assignment in option.children[0].children:
+            token, node = assignment.children
+            name = self.variable(token, ("parameter",) if mismatch else ("input",))
+            if name in result:
+                self.fail(f"'{name}' is given twice", token)
+            what = f"the {'mismatched value' if mismatch else 'disturbance'} of '{name}' in {where}"
+            result[name] = self.scalar(node, what, PARAMETERS_ONLY if mismatch else IN_TIME)
+        return result
 
     def body_stmt(self, tree: Tree) -> None:
         """``body NAME: SHAPE``: a shape that moves with the states (positions of states and parameters)."""
