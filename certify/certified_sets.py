@@ -128,6 +128,14 @@ class TrackingClaim:
     mismatch : dict
         Parameter name to value: the plant simulated beside the nominal one (the hypothesis on Δ is not
         checked there, so it is observed only); empty for none.
+    extension : tuple of (sympy.Symbol, sympy.Expr), or None
+        The system's input that the dynamic extension replaces, and its law ψ in ``states`` and
+        ``inputs`` (nominal parameters): ``rhs`` is the system's dynamics with that input set to ψ, then
+        the extension's chain. ``None`` without an extension. A track
+        (:mod:`certify.simulate.tracks`) rebuilds the plant from the system's dynamics with it, so that a
+        disturbance acts on the input the plant receives, not on what ψ reads.
+    delta, lipschitz : sympy.Rational
+        δ and L of the certificate's hypothesis ‖Δ‖ ≤ δ + L·‖e‖ (what a track measures Δ against).
     """
 
     states: tuple[sympy.Symbol, ...]
@@ -150,6 +158,9 @@ class TrackingClaim:
     peak_high_gain: tuple[sympy.Rational, ...]
     peak_high_gain_start: tuple[sympy.Rational, ...]
     mismatch: dict[str, sympy.Expr]
+    extension: tuple[sympy.Symbol, sympy.Expr] | None = None
+    delta: sympy.Rational | int = 0
+    lipschitz: sympy.Rational | int = 0
 
 
 @dataclass

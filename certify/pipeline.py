@@ -9,6 +9,7 @@ from pathlib import Path
 from typing import Any
 
 from certify.atomic import write_atomic
+from certify.certified_sets import SimulationEvidence
 from certify.document import build_document, serialize
 from certify.dsl import CertificateRequest, System
 from certify.dsl.model import MAX_SYSTEM_NAME, is_system_name
@@ -20,6 +21,7 @@ from certify.kernel.verdict import CertificateVerdict
 from certify.report.data import report_data
 from certify.results import INCONCLUSIVE, VERIFIED, CertificateResult, CheckResult
 from certify.simulate import double_check, scenario_plots, tracking_check
+from certify.simulate.tracks import track_check
 
 
 def _not_generated(request: CertificateRequest, detail: str) -> CertificateResult:
@@ -64,6 +66,7 @@ def _double_check(system: System, g: Generated, result: CertificateResult, sampl
     else:
         assert g.tracking is not None
         sim = tracking_check(system, g.tracking, samples=samples)
+        _tracks(system, g, sim)
     result.evidence["simulation"] = sim.evidence
     result.plots = sim.plots
     if sim.contradicts:
@@ -75,6 +78,22 @@ def _double_check(system: System, g: Generated, result: CertificateResult, sampl
         else:
             result.evidence.setdefault("warnings", []).append(
                 "simulation found counterexamples to this (unverified) claim")
+
+
+def _tracks(system: System, g: Generated, sim: SimulationEvidence) -> None:
+    """Run the system's tracks that take their gains from this model-following certificate: each adds its
+    table of metrics (``track NAME``), its plot and its counterexamples to the certificate's evidence."""
+    assert g.tracking is not None
+    for track in (t for t in system.tracks if t.certificate == g.certificate.get("name")):
+        try:
+            found = track_check(system, g.tracking, track)
+        except (ValueError, ArithmeticError) as error:
+            sim.evidence.setdefault("warnings", []).append(f"track {track.name} not simulated: {error}")
+            continue
+        sim.evidence[f"track {track.name}"] = found["rows"]
+        sim.evidence["counterexamples"] += found["counterexamples"]
+        sim.plots.append(found["plot"])
+        sim.contradicts = sim.contradicts or bool(found["counterexamples"])
 
 
 def _source(system: System) -> dict[str, str] | None:

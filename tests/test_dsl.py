@@ -109,6 +109,7 @@ def test_crane_matches_the_matlab_dyn():
     assert not system.is_linear()
     assert [(c.kind, c.at) for c in system.certificates] == [("kalman", "hanging"), ("relative_degree", None),
                                                              ("linearizing_law", "hanging"),
+                                                             ("model_following", "hanging"),
                                                              ("model_following", "hanging")]
 
 

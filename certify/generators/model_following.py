@@ -294,12 +294,14 @@ def _tracking(system: System, request: CertificateRequest, law: dict[str, Any], 
     symbols |= {p.name: p.symbol for p in system.parameters}
     rates = list(system.dynamics)
     inputs = list(system.inputs)
+    extension = None
     if ext is not None:
         new_input = sympy.Symbol(ext["input_name"], real=True)
         symbols[new_input.name] = new_input
         extended = symbols[ext["input"]]
         psi = from_kernel(ext["law"], symbols).xreplace(values)
         rates = [rate.xreplace({extended: psi}) for rate in rates]
+        extension = (extended, psi)
         rates += [*chain[1:], new_input]
         inputs = [new_input if u == extended else u for u in inputs]
     law_inputs = [sympy.Symbol(name, real=True) for name in law["law"]["inputs"]]
@@ -334,4 +336,6 @@ def _tracking(system: System, request: CertificateRequest, law: dict[str, Any], 
         ultimate_bound=sympy.Rational(claims["ultimate_bound"]),
         widths=tuple(sympy.Rational(x) for x in inst["initial_error"]),
         peak_model_following=row("peak_model_following"), peak_high_gain=row("peak_high_gain"),
-        peak_high_gain_start=row("peak_high_gain_start"), mismatch=mismatch)
+        peak_high_gain_start=row("peak_high_gain_start"), mismatch=mismatch, extension=extension,
+        delta=sympy.Rational(inst["perturbation"]["delta"]),
+        lipschitz=sympy.Rational(inst["perturbation"]["lipschitz"]))

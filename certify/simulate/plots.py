@@ -537,3 +537,94 @@ def envelope_plot(t_high: np.ndarray, e_high: np.ndarray, envelope: np.ndarray, 
              "the plant's distance to the model ‖ξ − ξ*‖ (certified ≤ r, as e(0) = 0) and to the set point "
              f"(values below {floor:.1g} drawn at it)")
     return {"title": title, "svg": to_svg(fig)}
+
+
+#: A track's series are drawn at most this many points each (every point is in the metrics).
+TRACK_POINTS = 400
+_CONTROLLER_STYLES = (("#2f6db5", "-"), ("#1a7f37", ":"), ("#cf222e", "--"))
+
+
+def _thin(t: np.ndarray) -> np.ndarray:
+    """Indices of at most `TRACK_POINTS` evenly spread points of ``t`` (its ends kept)."""
+    return np.unique(np.linspace(0, len(t) - 1, min(len(t), TRACK_POINTS)).astype(int))
+
+
+def track_plot(title: str, series: dict[str, tuple[np.ndarray, ...]], t_ref: np.ndarray, y_ref: np.ndarray,
+               watched: Sequence[str]) -> dict[str, str]:
+    """One tracked scenario in a fixed 2 × 3 layout: the output's path in 3-D (or its components over time)
+    and its top view against the reference, the applied inputs |u_j| of each controller on one log axis
+    (peaking), the watched states, the loop error against the certified bound, and ‖y − y_d‖.
+
+    ``series`` maps a controller's label to ``(t, y, u, watched, error, bound, tracking)`` on its grid (y:
+    outputs × time, u: inputs × time, watched: states × time, tracking: ‖y − y_d‖). Loop errors below
+    10⁻¹² are drawn at it.
+    """
+    fig = _figure((12.0, 6.6))
+    grid = fig.add_gridspec(2, 3)
+    m = y_ref.shape[0]
+    keep = _thin(t_ref)
+    styled = list(zip(series.items(), _CONTROLLER_STYLES, strict=False))
+    if m == 3:
+        ax3 = fig.add_subplot(grid[0, 0], projection="3d")
+        ax3.plot(*y_ref[:, keep], color="#1f2328", lw=1.6, alpha=0.5, label="reference")
+        for (label, (t, y, *_)), (colour, ls) in styled:
+            k = _thin(t)
+            ax3.plot(*y[:, k], color=colour, ls=ls, lw=1.0, label=_plain(label))
+        ax3.set_xlabel("y1")
+        ax3.set_ylabel("y2")
+        ax3.set_zlabel("y3")
+        ax3.set_title("path in 3-D")
+    else:
+        ax = fig.add_subplot(grid[0, 0])
+        for i in range(m):
+            ax.plot(t_ref[keep], y_ref[i, keep], color="#1f2328", lw=1.6, alpha=0.5)
+        for (label, (t, y, *_)), (colour, ls) in styled:
+            k = _thin(t)
+            for i in range(m):
+                ax.plot(t[k], y[i, k], color=colour, ls=ls, lw=1.0, label=_plain(label) if i == 0 else None)
+        ax.set_xlabel("t")
+        ax.set_title("outputs over time (grey: reference)")
+    top = fig.add_subplot(grid[0, 1])
+    if m >= 2:
+        top.plot(y_ref[0, keep], y_ref[1, keep], color="#1f2328", lw=1.6, alpha=0.5, label="reference")
+        for (label, (t, y, *_)), (colour, ls) in styled:
+            k = _thin(t)
+            top.plot(y[0, k], y[1, k], color=colour, ls=ls, lw=1.0, label=_plain(label))
+        top.set_xlabel("y1")
+        top.set_ylabel("y2")
+        top.set_aspect("equal", adjustable="datalim")
+        top.set_title("top view")
+        top.legend(loc="best", fontsize=6, framealpha=0.85)
+    else:
+        top.set_axis_off()
+    inputs = fig.add_subplot(grid[0, 2])
+    for (label, (t, _, u, *_)), (colour, ls) in styled:
+        k = _thin(t)
+        peak = np.max(np.abs(u), axis=0)
+        inputs.plot(t[k], np.clip(peak[k], 1e-9, None), color=colour, ls=ls, lw=1.0, label=_plain(label))
+    inputs.set_yscale("log")
+    inputs.set_xlabel("t")
+    inputs.set_title("max_j |u_j(t)| (peaking)")
+    inputs.legend(loc="upper right", fontsize=6, framealpha=0.85)
+    angles = fig.add_subplot(grid[1, 0])
+    for (label, (t, _, _, w, *_)), (colour, _) in styled:
+        k = _thin(t)
+        for i, (name, ls) in enumerate(zip(watched, ("-", "--", ":", "-."), strict=False)):
+            angles.plot(t[k], w[i, k], color=colour, ls=ls, lw=0.9, label=_plain(f"{name}, {label}"))
+    angles.set_xlabel("t")
+    angles.set_title(_plain("watched states: " + ", ".join(watched)))
+    angles.legend(loc="upper right", fontsize=5.5, framealpha=0.85)
+    loop = fig.add_subplot(grid[1, 1])
+    error = fig.add_subplot(grid[1, 2])
+    for (label, (t, _, _, _, e, bound, tracking)), (colour, ls) in styled:
+        k = _thin(t)
+        loop.plot(t[k], np.clip(e[k], 1e-12, None), color=colour, ls=ls, lw=1.2, label=_plain(f"‖e‖ {label}"))
+        loop.plot(t[k], np.clip(bound[k], 1e-12, None), color=colour, ls=ls, lw=0.6, alpha=0.7)
+        error.plot(t[k], tracking[k], color=colour, ls=ls, lw=1.0, label=_plain(label))
+    loop.set_yscale("log")
+    loop.set_xlabel("t")
+    loop.set_title("loop error ‖e‖ (thick), certified bound (thin)")
+    loop.legend(loc="lower left", fontsize=6, framealpha=0.85)
+    error.set_xlabel("t")
+    error.set_title("tracking error ‖y − y_d‖")
+    return {"title": title, "svg": to_svg(fig)}

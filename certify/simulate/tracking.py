@@ -56,7 +56,7 @@ from certify.kernel.linalg import chains
 from certify.simulate import codegen, plots
 from certify.simulate.numeric import ATOL, RTOL
 
-__all__ = ["tracking_check"]
+__all__ = ["Model", "Undefined", "build_model", "envelope", "function", "steps", "tracking_check"]
 
 HORIZON_DECAYS = 5.0
 HORIZON_CAP = 100.0
@@ -75,18 +75,18 @@ TESTED = ("counterexample (nominal plant, where the chains hold with Δ = 0): ma
           "tracking error, input energy ∫|v|² dt")
 
 
-def _function(args: list[sympy.Symbol], exprs: list[sympy.Expr]) -> Callable[..., Any]:
+def function(args: list[sympy.Symbol], exprs: list[sympy.Expr]) -> Callable[..., Any]:
     """Scalar code for ``exprs`` (math module: one state at a time is much faster than numpy)."""
     return sympy.lambdify(args, exprs, modules=[{"sign": np.sign}, "math"],  # type: ignore[no-any-return]
                           cse=True)
 
 
-class _Undefined(Exception):
+class Undefined(Exception):
     """The right-hand side is not finite (a math domain error or an overflow)."""
 
 
 @dataclass
-class _Model:
+class Model:
     """The claim's expressions as code, per plant, and its numbers in floats."""
 
     n: int
@@ -113,7 +113,7 @@ class _Model:
     horizon: float
 
 
-def _model(system: System, claim: TrackingClaim) -> _Model:
+def build_model(system: System, claim: TrackingClaim) -> Model:
     states, inputs, laws = list(claim.states), list(claim.inputs), list(claim.law_inputs)
     nominal = system.parameter_values()
     by_name = {p.name: p.symbol for p in system.parameters}
@@ -123,13 +123,13 @@ def _model(system: System, claim: TrackingClaim) -> _Model:
     plants = {"nominal": nominal}
     if claim.mismatch:
         plants["mismatch"] = {**nominal, **{by_name[k]: sympy.sympify(v) for k, v in claim.mismatch.items()}}
-    code = {name: _function([*states, *inputs], [rate.xreplace(values) for rate in claim.rhs])
+    code = {name: function([*states, *inputs], [rate.xreplace(values) for rate in claim.rhs])
             for name, values in plants.items()}
     rates = [rate.xreplace(nominal) for rate in claim.rhs]
     guards = codegen.denominators(states, [*rates, *claim.chart, *claim.law])  # those in the state alone
     guards = [d for d in guards if not d.free_symbols - set(states)]
     xstar = np.array([float(claim.equilibrium[x]) for x in states])
-    guard = _function(states, guards) if guards else (lambda *a: [])
+    guard = function(states, guards) if guards else (lambda *a: [])
     sign = np.sign(np.array(guard(*xstar), dtype=float))
     if np.any(sign == 0):
         raise ValueError("simulate: a denominator of the plant, the law or the chart is 0 at the equilibrium")
@@ -141,9 +141,9 @@ def _model(system: System, claim: TrackingClaim) -> _Model:
         raise ValueError("simulate: A − BK is not Hurwitz")
     floats = (lambda xs: np.array([float(x) for x in xs]))  # noqa: E731
     chart = list(claim.chart)
-    return _Model(n=len(states), plants=code, chart=_function(states, chart),
+    return Model(n=len(states), plants=code, chart=function(states, chart),
                   chart_grid=codegen.vector_field(codegen.generate(states, chart), len(chart)),
-                  law=_function([*states, *laws], list(claim.law)),
+                  law=function([*states, *laws], list(claim.law)),
                   guards=guard, guard_text=[codegen.expression_text(g) for g in guards], guard_sign=sign,
                   xstar=xstar, set_point=floats(claim.set_point), K=K,
                   K_eps=np.array(claim.high_gain, dtype=float), scaling=floats(claim.scaling),
@@ -154,7 +154,7 @@ def _model(system: System, claim: TrackingClaim) -> _Model:
                   horizon=float(min(HORIZON_DECAYS / slowest, HORIZON_CAP)))
 
 
-def _errors(model: _Model, count: int, seed: int) -> tuple[np.ndarray, int]:
+def _errors(model: Model, count: int, seed: int) -> tuple[np.ndarray, int]:
     """``count`` initial errors: the box's vertices first, then uniform points; and the number of vertices."""
     free = np.flatnonzero(model.widths > 0)
     vertices = []
@@ -168,7 +168,7 @@ def _errors(model: _Model, count: int, seed: int) -> tuple[np.ndarray, int]:
     return np.concatenate([np.array(vertices).reshape(-1, model.n), rest]), len(vertices)
 
 
-def _start(model: _Model, e0: np.ndarray) -> tuple[np.ndarray | None, str]:
+def _start(model: Model, e0: np.ndarray) -> tuple[np.ndarray | None, str]:
     """The plant state with ξ(x0) = ξ_set + e0, or None and why not."""
     target = model.set_point + e0
 
@@ -191,7 +191,7 @@ def _start(model: _Model, e0: np.ndarray) -> tuple[np.ndarray | None, str]:
     return sol.x, ""
 
 
-def _field(model: _Model, plant: str, loop: str) -> Callable[[float, np.ndarray], np.ndarray]:
+def _field(model: Model, plant: str, loop: str) -> Callable[[float, np.ndarray], np.ndarray]:
     f, chart, law, n = model.plants[plant], model.chart, model.law, model.n
     K, K_eps, xs, last = model.K, model.K_eps, model.set_point, model.last
 
@@ -207,7 +207,7 @@ def _field(model: _Model, plant: str, loop: str) -> Callable[[float, np.ndarray]
                 v = v_star - K_eps @ (xi - z)
             dx = np.array(f(*x, *law(*x, *v)), dtype=float)
         except (ValueError, OverflowError, ZeroDivisionError) as error:
-            raise _Undefined(str(error)) from None
+            raise Undefined(str(error)) from None
         if loop == "high_gain":
             return dx
         dz = np.empty(n)
@@ -230,16 +230,18 @@ class _Run:
     note: str
 
 
-def _integrate(model: _Model, plant: str, loop: str, x0: np.ndarray) -> _Run:
-    rhs = _field(model, plant, loop)
-    y0 = x0 if loop == "high_gain" else np.concatenate([x0, np.array(model.chart(*x0))])
-    solver = LSODA(rhs, 0.0, y0, model.horizon, rtol=RTOL, atol=ATOL)
+def steps(model: Model, rhs: Callable[[float, np.ndarray], np.ndarray], y0: np.ndarray, horizon: float
+          ) -> tuple[list[float], list[Any], str]:
+    """LSODA from ``y0`` to ``horizon``: the step times, their dense outputs, and why it stopped early
+    (``""`` if not): the right-hand side undefined, the solver failing, or the plant's state (its first
+    ``model.n`` coordinates) leaving the equilibrium's part of the law's domain."""
+    solver = LSODA(rhs, 0.0, y0, horizon, rtol=RTOL, atol=ATOL)
     times, pieces, note = [0.0], [], ""
     while solver.status == "running":
         t_old = solver.t
         try:
             message = solver.step()
-        except _Undefined as error:
+        except Undefined as error:
             note = f"the right-hand side is undefined after t = {t_old:.6g} ({error})"
             break
         if solver.status == "failed":
@@ -255,6 +257,12 @@ def _integrate(model: _Model, plant: str, loop: str, x0: np.ndarray) -> _Run:
             break
         times.append(solver.t)
         pieces.append(solver.dense_output())
+    return times, pieces, note
+
+
+def _integrate(model: Model, plant: str, loop: str, x0: np.ndarray) -> _Run:
+    y0 = x0 if loop == "high_gain" else np.concatenate([x0, np.array(model.chart(*x0))])
+    times, pieces, note = steps(model, _field(model, plant, loop), y0, model.horizon)
     grid = np.linspace(0.0, times[-1], GRID) if pieces else np.zeros(1)
     grid = np.unique(np.concatenate([grid, times]))
     Y = OdeSolution(times, pieces)(grid) if pieces else y0[:, None]
@@ -271,12 +279,12 @@ def _integrate(model: _Model, plant: str, loop: str, x0: np.ndarray) -> _Run:
                 tracking=np.linalg.norm(tracking_error, axis=0), xi_max=float(np.max(np.abs(xi))), note=note)
 
 
-def _envelope(model: _Model, e0: np.ndarray, t: np.ndarray) -> np.ndarray:
+def envelope(model: Model, e0: np.ndarray, t: np.ndarray) -> np.ndarray:
     """κ·e^(−σt)·‖D⁻¹e(0)‖ + r."""
     return model.kappa * np.exp(-model.sigma * t) * float(np.linalg.norm(e0 / model.scaling)) + model.r
 
 
-def _violations(model: _Model, loop: str, run: _Run, e0: np.ndarray) -> list[list[Any]]:
+def _violations(model: Model, loop: str, run: _Run, e0: np.ndarray) -> list[list[Any]]:
     """``[[reason, t], ...]`` of one nominal run."""
     out: list[list[Any]] = []
     bound, name = (model.M, "M") if loop == "model_following" else (model.H, "H")
@@ -289,7 +297,7 @@ def _violations(model: _Model, loop: str, run: _Run, e0: np.ndarray) -> list[lis
             out.append([f"high_gain: |v_{j + 1}(0)| = {abs(run.v[j, 0]):.9g} > h_{j + 1} = {model.h[j]:.9g}",
                         0.0])
     e_start = np.zeros(model.n) if loop == "model_following" else e0
-    allowed = (_envelope(model, e_start, run.t) * (1 + E_RTOL) + E_FACTOR * (ATOL + RTOL * run.xi_max))
+    allowed = (envelope(model, e_start, run.t) * (1 + E_RTOL) + E_FACTOR * (ATOL + RTOL * run.xi_max))
     above = np.flatnonzero(run.process > allowed)
     if above.size:
         k = int(above[0])
@@ -328,7 +336,7 @@ def tracking_check(system: System, claim: TrackingClaim, *, samples: int = 48, s
         ``contradicts`` when a counterexample was found on the nominal plant.
     """
     began = time.perf_counter()
-    model = _model(system, claim)
+    model = build_model(system, claim)
     errors, n_vertices = _errors(model, samples, seed)
     counterexamples: list[dict[str, Any]] = []
     observations: list[dict[str, Any]] = []
@@ -402,7 +410,7 @@ def tracking_check(system: System, claim: TrackingClaim, *, samples: int = 48, s
     return SimulationEvidence(evidence=evidence, plots=figures, contradicts=bool(counterexamples))
 
 
-def _plots(model: _Model, errors: np.ndarray, runs: dict[int, dict[tuple[str, str], _Run]],
+def _plots(model: Model, errors: np.ndarray, runs: dict[int, dict[tuple[str, str], _Run]],
            counterexamples: list[dict[str, Any]]) -> list[dict[str, str]]:
     """The peaking plot and the error against its envelope, for the worst start (a counterexample's, else
     the one whose high-gain peak is largest)."""
@@ -413,5 +421,5 @@ def _plots(model: _Model, errors: np.ndarray, runs: dict[int, dict[tuple[str, st
     mf, hg = runs[worst]["nominal", "model_following"], runs[worst]["nominal", "high_gain"]
     e0 = errors[worst]
     return [plots.peaking_plot(mf.t, mf.v, hg.t, hg.v, model.M, model.h, worst),
-            plots.envelope_plot(hg.t, hg.process, _envelope(model, e0, hg.t), mf.t, mf.process, mf.tracking,
+            plots.envelope_plot(hg.t, hg.process, envelope(model, e0, hg.t), mf.t, mf.process, mf.tracking,
                                 model.r, worst)]

@@ -1,0 +1,287 @@
+"""Tracked scenarios (``track`` lines): the plant following a reference trajectory under the loops of a
+``model_following`` certificate; evidence, never proof.
+
+A track gives the plant's initial state (the extension's states, if any, start at 0), a horizon, a
+reference y_d(t) of the chained outputs (its derivatives taken by sympy from the parsed expression, ξ_d(t)
+= (y_d, ẏ_d, …, y_d^(r_i−1)) per chain) and optionally a parameter mismatch (the plant's values; the laws
+keep the nominal ones) and input disturbances d(t) (added to what the plant receives; ψ of a dynamic
+extension reads the commanded inputs). Three controllers, with K, K_ε of the certificate:
+
+- ``mfc_plant``: model following, the model ξ* started at the plant's ξ(x(0)): v* = y_d^(r) − K(ξ* − ξ_d),
+  ξ̇* = Aξ* + Bv*, v = v* − K_ε(ξ(x) − ξ*), u = α(x, v);
+- ``mfc_desired``: the same with ξ*(0) = ξ_d(0) (then ξ* ≡ ξ_d, and the loop is high gain's);
+- ``high_gain``: v = y_d^(r) − K_ε(ξ(x) − ξ_d).
+
+Each loop's error e (ξ − ξ* for model following, ξ − ξ_d for high gain) obeys ė = (A − BK_ε)e + BΔ
+whatever the reference, so the certificate's bound ‖e(t)‖ ≤ κ·e^(−σt)·‖D⁻¹e(0)‖ + r applies while
+‖Δ‖ ≤ δ + L·‖e‖. On the nominal plant Δ = 0 wherever the law is defined (the chains, proved by a
+``linearizing_law`` certificate). Otherwise Δ is measured along the run: ρ = ξ̇ − Aξ − Bv = ∂ξ/∂x·(f(x, u)
+− f_nominal(x, u)) by a central difference, Δ = ρ at the chains' last coordinates; the hypothesis held when
+the rest of ρ (a perturbation the theorem does not cover) is below ``UNMATCHED_RTOL`` and ‖Δ‖ ≤ δ + L‖e‖ at
+every grid time. Where it held, an error above the bound (beyond the tolerances of
+:mod:`certify.simulate.tracking`) is a counterexample; where it did not, the error is observed only.
+
+Per controller: max and final ‖y − y_d‖, max |u_j| (applied) and |v_j|, the input energy ∫‖u‖² dt (the
+peaking metric), max |x_i| of the watched states (the track's ``watching``, default every state of the
+system), the loop error's maximum and its largest ratio to the bound.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import sympy
+from scipy.integrate import OdeSolution
+
+from certify.certified_sets import TrackingClaim
+from certify.dsl.model import TIME, System, Track
+from certify.simulate import plots
+from certify.simulate.numeric import ATOL, RTOL
+from certify.simulate.tracking import (
+    E_FACTOR,
+    E_RTOL,
+    GRID,
+    Model,
+    Undefined,
+    build_model,
+    envelope,
+    function,
+    steps,
+)
+
+__all__ = ["CONTROLLERS", "track_check"]
+
+CONTROLLERS = {"mfc_plant": "MFC, model at the plant's state",
+               "mfc_desired": "MFC, model at the desired state",
+               "high_gain": "high gain"}
+#: The part of ρ = ξ̇ − Aξ − Bv off the chains' last coordinates counts as 0 below this, times 1 + ‖ξ‖.
+UNMATCHED_RTOL = 1e-6
+#: The central difference's step, relative to (1 + ‖x‖)/‖f − f_nominal‖.
+DIFFERENCE_STEP = 1e-6
+
+
+@dataclass
+class _Track:
+    """A track's code: the plant, the reference's ξ_d and y_d^(r), the applied inputs and the outputs."""
+
+    model: Model
+    plant: Callable[..., Any]
+    applied: Callable[..., Any]
+    outputs: Callable[..., Any]
+    reference: Callable[..., Any]
+    nominal: bool
+    x0: np.ndarray
+    horizon: float
+    watched: list[int]
+    watched_names: list[str]
+    delta: float
+    lipschitz: float
+
+
+def _setup(system: System, claim: TrackingClaim, track: Track) -> _Track:
+    model = build_model(system, claim)
+    nominal = system.parameter_values()
+    by_name = {p.name: p.symbol for p in system.parameters}
+    values = {**nominal, **{by_name[k]: v.xreplace(nominal) for k, v in track.mismatch.items()}}
+    added = {sympy.Symbol(u, real=True): d.xreplace(nominal) for u, d in track.disturbance.items()}
+    subs = {u: u + added.get(u, 0) for u in system.inputs}
+    if claim.extension is not None:
+        extended, psi = claim.extension
+        subs[extended] = psi + added.get(extended, 0)
+    states, inputs, k = list(claim.states), list(claim.inputs), len(system.states)
+    rates = [rate.xreplace(subs).xreplace(values) for rate in system.dynamics] + list(claim.rhs[k:])
+    reference = system.references[track.reference]
+    derivatives: list[sympy.Expr] = []
+    tops: list[sympy.Expr] = []
+    for y, r in zip(reference.value, claim.relative_degree, strict=True):
+        y = y.xreplace(nominal)
+        orders = [sympy.diff(y, TIME, j) for j in range(r + 1)]
+        derivatives += orders[:-1]
+        tops.append(orders[-1])
+    watched = list(track.watching) or [s.name for s in system.states]
+    names = [s.name for s in states]
+    x0 = np.zeros(len(states))
+    for j, s in enumerate(system.states):
+        x0[j] = float(track.initial[s.name].xreplace(nominal))
+    return _Track(model=model, plant=function([TIME, *states, *inputs], rates),
+                  applied=function([TIME, *states, *inputs],
+                                   [subs[u].xreplace(values) for u in system.inputs]),
+                  outputs=function(states, [e.xreplace(values) for _, e in system.outputs]),
+                  reference=function([TIME], [*derivatives, *tops]),
+                  nominal=not track.mismatch and not track.disturbance, x0=x0,
+                  horizon=float(track.horizon.xreplace(nominal)),
+                  watched=[names.index(w) for w in watched], watched_names=watched,
+                  delta=float(claim.delta), lipschitz=float(claim.lipschitz))
+
+
+def _reference(tr: _Track, t: float) -> tuple[np.ndarray, np.ndarray]:
+    """ξ_d(t) and y_d^(r)(t)."""
+    values = np.array(tr.reference(t), dtype=float)
+    N = len(tr.model.set_point)
+    return values[:N], values[N:]
+
+
+def _field(tr: _Track, loop: str) -> Callable[[float, np.ndarray], np.ndarray]:
+    m = tr.model
+    n, K, K_eps, last = m.n, m.K, m.K_eps, m.last
+
+    def rhs(t: float, y: np.ndarray) -> np.ndarray:
+        x = y[:n]
+        try:
+            xi = np.array(m.chart(*x))
+            xd, top = _reference(tr, t)
+            if loop == "high_gain":
+                v = top - K_eps @ (xi - xd)
+            else:
+                z = y[n:]
+                v_star = top - K @ (z - xd)
+                v = v_star - K_eps @ (xi - z)
+            dx = np.array(tr.plant(t, *x, *m.law(*x, *v)), dtype=float)
+        except (ValueError, OverflowError, ZeroDivisionError) as error:
+            raise Undefined(str(error)) from None
+        if loop == "high_gain":
+            return dx
+        dz = np.empty(len(z))
+        dz[:-1] = z[1:]
+        dz[last] = v_star
+        return np.concatenate([dx, dz])
+
+    return rhs
+
+
+@dataclass
+class _Run:
+    """One controller's run on the grid."""
+
+    t: np.ndarray
+    x: np.ndarray  # the plant's states (n × G)
+    y: np.ndarray  # outputs
+    yd: np.ndarray  # the reference's outputs
+    v: np.ndarray
+    u: np.ndarray  # applied inputs
+    error: np.ndarray  # ‖e‖ of the loop's error
+    bound: np.ndarray  # κ·e^(−σt)·‖D⁻¹e(0)‖ + r
+    allowed: np.ndarray  # the bound with the integration's tolerance
+    delta: np.ndarray | None  # ‖Δ‖ (None: nominal, Δ = 0)
+    unmatched: float
+    note: str
+
+
+def _integrate(tr: _Track, loop: str) -> _Run:
+    m = tr.model
+    x0 = tr.x0
+    xi0 = np.array(m.chart(*x0), dtype=float)
+    xd0, _ = _reference(tr, 0.0)
+    y0 = (x0 if loop == "high_gain" else
+          np.concatenate([x0, xi0 if loop == "mfc_plant" else xd0]))
+    times, pieces, note = steps(m, _field(tr, loop), y0, tr.horizon)
+    grid = np.linspace(0.0, times[-1], GRID) if pieces else np.zeros(1)
+    Y = OdeSolution(times, pieces)(grid) if pieces else y0[:, None]
+    X = Y[:m.n]
+    with np.errstate(all="ignore"):
+        xi = m.chart_grid(X)
+    ref = np.array([_reference(tr, float(t))[0] for t in grid]).T
+    top = np.array([_reference(tr, float(t))[1] for t in grid]).T
+    if loop == "high_gain":
+        v = top - m.K_eps @ (xi - ref)
+        e = xi - ref
+    else:
+        z = Y[m.n:]
+        v = top - m.K @ (z - ref) - m.K_eps @ (xi - z)
+        e = xi - z
+    commanded = np.array([m.law(*X[:, k], *v[:, k]) for k in range(grid.size)], dtype=float).T
+    u = np.array([tr.applied(grid[k], *X[:, k], *commanded[:, k]) for k in range(grid.size)], dtype=float).T
+    y = np.array([tr.outputs(*X[:, k]) for k in range(grid.size)], dtype=float).T
+    firsts = [0, *(int(i) + 1 for i in m.last[:-1])]
+    error = np.linalg.norm(e, axis=0)
+    bound = envelope(m, e[:, 0], grid)
+    allowed = bound * (1 + E_RTOL) + E_FACTOR * (ATOL + RTOL * float(np.max(np.abs(xi))))
+    delta, unmatched = (None, 0.0) if tr.nominal else _perturbation(tr, grid, X, commanded, xi)
+    return _Run(t=grid, x=X, y=y, yd=ref[firsts], v=v, u=u, error=error, bound=bound, allowed=allowed,
+                delta=delta, unmatched=unmatched, note=note)
+
+
+def _perturbation(tr: _Track, t: np.ndarray, X: np.ndarray, commanded: np.ndarray,
+                  xi: np.ndarray) -> tuple[np.ndarray, float]:
+    """‖Δ(t)‖ on the grid and the largest unmatched part of ρ relative to 1 + ‖ξ‖ (module docstring)."""
+    m = tr.model
+    W = np.array([np.subtract(tr.plant(t[k], *X[:, k], *commanded[:, k]),
+                              m.plants["nominal"](*X[:, k], *commanded[:, k])) for k in range(t.size)],
+                 dtype=float).T
+    size = np.linalg.norm(W, axis=0)
+    h = DIFFERENCE_STEP * (1 + np.linalg.norm(X, axis=0)) / np.where(size > 0, size, 1.0)
+    with np.errstate(all="ignore"):
+        rho = (m.chart_grid(X + h * W) - m.chart_grid(X - h * W)) / (2 * h)
+    rest = np.delete(rho, m.last, axis=0)
+    unmatched = float(np.max(np.linalg.norm(rest, axis=0) / (1 + np.linalg.norm(xi, axis=0))))
+    return np.linalg.norm(rho[m.last], axis=0), unmatched
+
+
+def _g(x: float) -> float:
+    return float(f"{x:.6g}")
+
+
+def _row(tr: _Track, loop: str, run: _Run, counterexamples: list[dict[str, Any]], name: str
+         ) -> dict[str, Any]:
+    """The metrics of one controller (module docstring), and its counterexample if any."""
+    tracking = np.linalg.norm(run.y - run.yd, axis=0)
+    energy = float(np.trapezoid(np.sum(run.u ** 2, axis=0), run.t)) if run.t.size > 1 else 0.0
+    if run.delta is None:
+        held, hypothesis = True, "Δ = 0 (nominal plant)"
+    else:
+        room = tr.delta + tr.lipschitz * run.error
+        matched = bool(np.all(run.delta <= room))
+        held = matched and run.unmatched <= UNMATCHED_RTOL
+        hypothesis = (f"{'held' if held else 'did not hold'}: max ‖Δ‖ = {np.max(run.delta):.3g}"
+                      f"{' ≤' if matched else ', not ≤'} δ + L‖e‖ (δ = {tr.delta:g}, L = {tr.lipschitz:g}); "
+                      f"unmatched part {run.unmatched:.2g}"
+                      f"{' (≈ 0)' if run.unmatched <= UNMATCHED_RTOL else ''}")
+    above = np.flatnonzero(run.error > run.allowed)
+    inside = "yes" if not above.size else "no"
+    if above.size and held:
+        k = int(above[0])
+        counterexamples.append({"index": name, "x0": [float(x) for x in tr.x0], "t": float(run.t[k]),
+                                "reason": f"track {name}, {CONTROLLERS[loop]}: ‖e‖ = {run.error[k]:.6g} "
+                                          f"above the certified bound {run.bound[k]:.6g} while the "
+                                          "hypothesis held"})
+    ratio = run.error / np.maximum(run.allowed, 1e-300)
+    row = {"controller": CONTROLLERS[loop], "max ‖y − y_d‖": _g(float(np.max(tracking))),
+           "final ‖y − y_d‖": _g(float(tracking[-1])),
+           "max |u_j|": [_g(x) for x in np.max(np.abs(run.u), axis=1)],
+           "max |v_j|": [_g(x) for x in np.max(np.abs(run.v), axis=1)], "∫‖u‖² dt": _g(energy)}
+    for name_w, i in zip(tr.watched_names, tr.watched, strict=True):
+        row[f"max |{name_w}|"] = _g(float(np.max(np.abs(run.x[i]))))
+    row |= {"max loop error ‖e‖": _g(float(np.max(run.error))), "bound at t = 0": _g(float(run.bound[0])),
+            "max ‖e‖/bound": _g(float(np.max(ratio))), "inside the bound": inside,
+            "hypothesis on Δ": hypothesis, "stopped": run.note}
+    return row
+
+
+def track_check(system: System, claim: TrackingClaim, track: Track) -> dict[str, Any]:
+    """Simulate one track under the three controllers (module docstring).
+
+    Returns
+    -------
+    dict
+        ``rows`` (one metrics dict per controller), ``counterexamples`` (``[{"index", "x0", "t",
+        "reason"}]``: the error above the bound where the hypothesis held), ``plot`` (``{"title", "svg"}``)
+        and ``seconds``.
+    """
+    began = time.perf_counter()
+    tr = _setup(system, claim, track)
+    runs = {loop: _integrate(tr, loop) for loop in CONTROLLERS}
+    counterexamples: list[dict[str, Any]] = []
+    rows = [_row(tr, loop, run, counterexamples, track.name) for loop, run in runs.items()]
+    plant = ", ".join([*(f"{k} = {v}" for k, v in track.mismatch.items()),
+                       *(f"{k} += {v}" for k, v in track.disturbance.items())]) or "nominal plant"
+    plot = plots.track_plot(
+        f"track {track.name}: following {track.reference} for {tr.horizon:g} ({plant})",
+        {CONTROLLERS[k]: (r.t, r.y, r.u, r.x[tr.watched], r.error, r.bound,
+                          np.linalg.norm(r.y - r.yd, axis=0)) for k, r in runs.items()},
+        runs["high_gain"].t, runs["high_gain"].yd, tr.watched_names)
+    return {"rows": rows, "counterexamples": counterexamples, "plot": plot,
+            "seconds": round(time.perf_counter() - began, 3)}

@@ -1,0 +1,177 @@
+"""Reference trajectories and tracked scenarios (``reference`` and ``track`` lines, certify.simulate.tracks).
+
+Facts asserted, each known without the code: on chains that are exact (double integrators, y'' = u), the
+model-following loop started at the plant's state has ξ ≡ ξ* (loop error 0 up to the integration), the
+model started on the reference gives the high-gain loop exactly (ξ* ≡ ξ_d), and the high-gain loop's
+error decays like the certified envelope, which it can only do with the reference's derivatives right
+(checked against the closed form of a circle's); on the crane, every controller's loop error stays under
+the certificate's bound and high gain's input peaks above model following's.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from helpers import run
+
+from certify.dsl import parse
+from certify.errors import InputError
+from certify.generators import GENERATORS
+from certify.simulate import tracks
+
+ROOT = Path(__file__).resolve().parent.parent
+
+PLANAR = """system planar
+state q1, v1, q2, v2
+input u1, u2
+der q1 = v1
+der v1 = u1
+der q2 = v2
+der v2 = u2
+output y = [q1, q2]
+equilibrium rest: q1 = 0, v1 = 0, q2 = 0, v2 = 0, u1 = 0, u2 = 0
+certificate model_following at rest with Q = [1, 1], R = 1, epsilon = 1/2, delta = 0, lipschitz = 1/100,
+    initial_error = [1, 0]
+reference circle: y = [2*cos(t/4), 2*sin(t/4)]
+track round: follow circle from q1 = 1, v1 = 0, q2 = -1, v2 = 0 for 12 watching v1
+"""
+
+
+@pytest.fixture(scope="module")
+def planar():
+    system = parse(PLANAR, "planar.sys")
+    claim = GENERATORS["model_following"](system, system.certificates[0]).tracking
+    return system, claim, tracks.track_check(system, claim, system.tracks[0])
+
+
+def test_reference_and_track_are_parsed():
+    system = parse(PLANAR, "planar.sys")
+    ref = system.references["circle"]
+    assert ref.output == "y" and ref.components == ("y1", "y2")
+    (track,) = system.tracks
+    assert (track.reference, track.certificate, track.watching) == ("circle", None, ("v1",))
+    assert "circle" not in str(system.canonical())  # simulation only: no proof depends on it
+
+
+def test_circle_derivatives_match_the_closed_form(planar):
+    system, claim, _ = planar
+    tr = tracks._setup(system, claim, system.tracks[0])
+    for t in (0.0, 1.3, 7.0):
+        xi_d, top = tracks._reference(tr, t)
+        w = 1 / 4
+        np.testing.assert_allclose(xi_d, [2 * np.cos(w * t), -2 * w * np.sin(w * t),
+                                          2 * np.sin(w * t), 2 * w * np.cos(w * t)], rtol=1e-12, atol=1e-15)
+        np.testing.assert_allclose(top, [-2 * w * w * np.cos(w * t), -2 * w * w * np.sin(w * t)], rtol=1e-12)
+
+
+def test_exact_chains_model_at_the_plant_has_no_loop_error(planar):
+    _, _, found = planar
+    rows = {r["controller"]: r for r in found["rows"]}
+    plant, desired, high = (rows[tracks.CONTROLLERS[k]] for k in ("mfc_plant", "mfc_desired", "high_gain"))
+    assert plant["max loop error ‖e‖"] < 1e-6  # ξ − ξ* starts at 0 and obeys ė = (A − BK_ε)e
+    # the model on the reference is the reference: the same loop as high gain
+    for key in ("max ‖y − y_d‖", "final ‖y − y_d‖", "∫‖u‖² dt", "max loop error ‖e‖"):
+        assert desired[key] == pytest.approx(high[key], rel=1e-5, abs=1e-7)
+    # the start is ‖(1, -1) − (2, 0)‖ = √2 from the reference; high gain's error decays (only with the
+    # right feedforward y_d'' does it reach 0)
+    assert high["max ‖y − y_d‖"] >= np.sqrt(2) * (1 - 1e-6)
+    assert high["final ‖y − y_d‖"] < 1e-3
+    assert all(r["inside the bound"] == "yes" and r["hypothesis on Δ"] == "Δ = 0 (nominal plant)"
+               for r in found["rows"])
+    assert found["counterexamples"] == [] and found["plot"]["svg"].startswith("<?xml")
+
+
+def test_a_disturbance_on_the_chains_input_is_measured_as_matched():
+    # y'' = u + d: Δ = d exactly, in the range of B; |d| ≤ 1/10 ≤ δ = 1/5
+    text = PLANAR.replace("delta = 0", "delta = 1/5").replace(
+        "watching v1", "with disturbance u1 = 1/10*sin(3*t)")
+    system = parse(text, "planar.sys")
+    claim = GENERATORS["model_following"](system, system.certificates[0]).tracking
+    found = tracks.track_check(system, claim, system.tracks[0])
+    for row in found["rows"]:
+        assert row["hypothesis on Δ"].startswith("held: max ‖Δ‖ = 0.1 ")
+        assert row["inside the bound"] == "yes"
+    assert found["counterexamples"] == []
+
+
+@pytest.fixture(scope="module")
+def crane():
+    from certify.dsl import load
+
+    system = load(ROOT / "systems" / "crane.sys")
+    out = {}
+    for request in (r for r in system.certificates if r.kind == "model_following"):
+        claim = GENERATORS["model_following"](system, request).tracking
+        for track in (t for t in system.tracks if t.certificate == request.name):
+            out[track.name] = tracks.track_check(system, claim, track)
+    return system, out
+
+
+def test_crane_scenarios_stay_inside_the_certified_bound_and_high_gain_peaks(crane):
+    system, found = crane
+    assert set(found) == {"set_point", "polynomial", "circle_run", "figure_eight", "figure_eight_3d",
+                          "gravity_off", "pushed"}
+    for name, result in found.items():
+        rows = {r["controller"]: r for r in result["rows"]}
+        assert result["counterexamples"] == [], name
+        for row in rows.values():
+            assert row["max ‖e‖/bound"] <= 1 and row["inside the bound"] == "yes", (name, row)
+            assert row["stopped"] == "", (name, row)
+        plant, high = rows[tracks.CONTROLLERS["mfc_plant"]], rows[tracks.CONTROLLERS["high_gain"]]
+        assert max(high["max |u_j|"]) > 3 * max(plant["max |u_j|"]), name  # peaking
+        nominal = next(t for t in system.tracks if t.name == name)
+        if not nominal.mismatch and not nominal.disturbance:
+            assert plant["max loop error ‖e‖"] < 1e-6, name
+
+
+def test_crane_mismatch_is_observed_not_certified(crane):
+    _, found = crane
+    for name in ("gravity_off", "pushed"):
+        for row in found[name]["rows"]:
+            # ψ reads the commanded inputs and the chart the nominal g0: part of Δ is off the chains' ends
+            assert row["hypothesis on Δ"].startswith("did not hold"), (name, row)
+
+
+def _error(text: str) -> InputError:
+    with pytest.raises(InputError) as info:
+        parse(text, "bad.sys")
+    return info.value
+
+
+CERTIFICATE = ("certificate model_following at rest with Q = [1, 1], R = 1, epsilon = 1/2, delta = 0, "
+               "lipschitz = 1/100,\n    initial_error = [1, 0]")
+#: case: (text replaced, by, message, line, column); PLANAR's reference is line 12, its track line 13.
+BAD = {
+    "unknown reference": ("follow circle", "follow circl",
+                          "unknown reference 'circl'; did you mean 'circle'?", 13, 21),
+    "wrong dimension": ("2*sin(t/4)]", "2*sin(t/4), 0]", "must be a vector of 2 components", 12, 23),
+    "t outside a reference": ("der v2 = u2", "der v2 = u2 + t",
+                              "'t' is the time of a reference trajectory", 7, 15),
+    "no certificate": (CERTIFICATE, "certificate kalman at rest\n# none",
+                       "needs a 'certificate model_following' line above it", 13, 7),
+    "unknown certificate": ("follow circle", "follow circle using mfc",
+                            "no model_following certificate named 'mfc'", 13, 34),
+    "state in a reference": ("2*cos(t/4),", "2*cos(t/4)*q1,", "may use only parameters", 12, 35),
+    "unknown output": ("circle: y =", "circle: z =", "unknown output 'z'", 12, 19),
+    "mismatch of a state": ("watching v1", "with mismatch q1 = 2", "'q1' is a state, not a parameter", 13,
+                            86),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD))
+def test_dsl_errors_name_the_place(case):
+    old, new, message, line, column = BAD[case]
+    assert old in PLANAR
+    exc = _error(PLANAR.replace(old, new))
+    assert message in exc.message and (exc.line, exc.column) == (line, column), (exc.message, exc.line,
+                                                                                   exc.column)
+
+
+def test_cli_bad_track_is_one_line_exit_2(tmp_path):
+    (tmp_path / "bad.sys").write_text(PLANAR.replace("follow circle", "follow square"))
+    proc = run("check", "bad.sys", "--no-reports", cwd=tmp_path)
+    assert proc.returncode == 2
+    assert proc.stderr.strip() == ("bad.sys:13:21: unknown reference 'square' (declare it with "
+                                   "'reference NAME: y = ...' first)")
