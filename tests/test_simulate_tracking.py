@@ -165,5 +165,6 @@ def test_pipeline_double_check(crane: tuple[Any, Any]) -> None:
     # the set point's two plots, then one per track of the unnamed certificate (the nominal five)
     assert on.evidence["simulation"]["claim"] == "model_following" and len(on.plots) == 2 + 5
     assert [k for k in on.evidence["simulation"] if k.startswith("track ")] == [
-        "track set_point", "track polynomial", "track circle_run", "track figure_eight", "track figure_eight_3d"]
+        "track set_point", "track polynomial", "track circle_run", "track figure_eight",
+        "track figure_eight_3d"]
     assert not on.contradicted

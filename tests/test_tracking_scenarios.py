@@ -10,10 +10,12 @@ the certificate's bound and high gain's input peaks above model following's.
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import numpy as np
 import pytest
+import sympy
 from helpers import run
 
 from certify.dsl import parse
@@ -81,6 +83,17 @@ def test_exact_chains_model_at_the_plant_has_no_loop_error(planar):
     assert all(r["inside the bound"] == "yes" and r["hypothesis on Δ"] == "Δ = 0 (nominal plant)"
                for r in found["rows"])
     assert found["counterexamples"] == [] and found["plot"]["svg"].startswith("<?xml")
+
+
+def test_an_error_above_a_tampered_bound_is_a_counterexample(planar):
+    # κ = 1/1000 is no bound of the planar loops (‖e(0)‖ = √2 > κ·‖D⁻¹e(0)‖ for ε = 1/2): both loops that
+    # start with an error cross it at once; the model at the plant's state starts at 0 and stays (r = 0)
+    system, claim, _ = planar
+    found = tracks.track_check(system, dataclasses.replace(claim, overshoot=sympy.Rational(1, 1000)),
+                               system.tracks[0])
+    crossed = {c["reason"].split(":")[0] for c in found["counterexamples"]}
+    assert crossed == {"track round, MFC, model at the desired state", "track round, high gain"}
+    assert all(c["t"] == 0.0 and "above the certified bound" in c["reason"] for c in found["counterexamples"])
 
 
 def test_a_disturbance_on_the_chains_input_is_measured_as_matched():

@@ -559,8 +559,9 @@ def track_plot(title: str, series: dict[str, tuple[np.ndarray, ...]], t_ref: np.
     outputs × time, u: inputs × time, watched: states × time, tracking: ‖y − y_d‖). Loop errors below
     10⁻¹² are drawn at it.
     """
-    fig = _figure((12.0, 6.6))
-    grid = fig.add_gridspec(2, 3)
+    with matplotlib.rc_context(RC):
+        fig = Figure(figsize=(12.0, 6.6))  # a fixed layout: constrained layout would double the time
+    grid = fig.add_gridspec(2, 3, left=0.05, right=0.985, bottom=0.07, top=0.95, wspace=0.22, hspace=0.3)
     m = y_ref.shape[0]
     keep = _thin(t_ref)
     styled = list(zip(series.items(), _CONTROLLER_STYLES, strict=False))
@@ -570,6 +571,9 @@ def track_plot(title: str, series: dict[str, tuple[np.ndarray, ...]], t_ref: np.
         for (label, (t, y, *_)), (colour, ls) in styled:
             k = _thin(t)
             ax3.plot(*y[:, k], color=colour, ls=ls, lw=1.0, label=_plain(label))
+        heights = np.concatenate([y_ref[2], *(y[2] for _, (_, y, *_) in series.items())])
+        middle, half = (np.max(heights) + np.min(heights)) / 2, max(np.ptp(heights) / 2, 0.5)
+        ax3.set_zlim(middle - 1.05 * half, middle + 1.05 * half)  # a flat path is not drawn at 10⁻⁹ scale
         ax3.set_xlabel("y1")
         ax3.set_ylabel("y2")
         ax3.set_zlabel("y3")

@@ -279,7 +279,10 @@ def track_check(system: System, claim: TrackingClaim, track: Track) -> dict[str,
     plant = ", ".join([*(f"{k} = {v}" for k, v in track.mismatch.items()),
                        *(f"{k} += {v}" for k, v in track.disturbance.items())]) or "nominal plant"
     plot = plots.track_plot(
-        f"track {track.name}: following {track.reference} for {tr.horizon:g} ({plant})",
+        f"track {track.name}: following {track.reference} for {tr.horizon:g} ({plant}), evidence, not proof: "
+        "the path against the reference, the largest applied input of each controller (high gain peaks), the "
+        "watched states, each loop's error under the certificate's bound κ·e^(−σt)·‖D⁻¹e(0)‖ + r (values "
+        "below 10⁻¹² drawn at it), and the tracking error",
         {CONTROLLERS[k]: (r.t, r.y, r.u, r.x[tr.watched], r.error, r.bound,
                           np.linalg.norm(r.y - r.yd, axis=0)) for k, r in runs.items()},
         runs["high_gain"].t, runs["high_gain"].yd, tr.watched_names)
