@@ -11,6 +11,8 @@ the certificate's bound and high gain's input peaks above model following's.
 from __future__ import annotations
 
 import dataclasses
+import json
+from fractions import Fraction
 from pathlib import Path
 
 import numpy as np
@@ -130,13 +132,39 @@ def test_crane_scenarios_stay_inside_the_certified_bound_and_high_gain_peaks(cra
         rows = {r["controller"]: r for r in result["rows"]}
         assert result["counterexamples"] == [], name
         for row in rows.values():
-            assert row["max ‖e‖/bound"] <= 1 and row["inside the bound"] == "yes", (name, row)
+            assert row["max ‖e‖/(bound + tol.)"] <= 1 and row["inside the bound"] == "yes", (name, row)
             assert row["stopped"] == "", (name, row)
         plant, high = rows[tracks.CONTROLLERS["mfc_plant"]], rows[tracks.CONTROLLERS["high_gain"]]
         assert max(high["max |u_j|"]) > 3 * max(plant["max |u_j|"]), name  # peaking
         nominal = next(t for t in system.tracks if t.name == name)
         if not nominal.mismatch and not nominal.disturbance:
             assert plant["max loop error ‖e‖"] < 1e-6, name
+
+
+#: ‖D⁻¹(ξ(x0) − ξ_d(0))‖ by hand, D = diag(ε³, ε², ε, 1) per chain at ε = 2/5, from the hanging state
+#: (ξ(x0) = (0, 0, 0, 0; 0, 0, 0, 0; −5, 0, 0, 0)): the set point (2, 1, −4) is off by (2, 1, 1) in
+#: position; the circle 2·(cos, sin)(t/2) starts at ξ_d(0) = (2, 0, −1/2, 0; 0, 1, 0, −1/4; −5, 0, 0, 0).
+SCALED_START = {"set_point": np.sqrt(6) / 0.4 ** 3,
+                "circle_run": np.hypot.reduce([2 / 0.4 ** 3, 0.5 / 0.4, 1 / 0.4 ** 2, 0.25])}
+
+
+def test_crane_loop_errors_under_the_bound_from_the_proof(crane):
+    # κ, σ, r as the kernel verified them (proofs/crane.cert.json); the envelope decreases, so an error
+    # below its value at the horizon T is below it at every time
+    system, found = crane
+    proof = json.loads((ROOT / "proofs" / "crane.cert.json").read_text())
+    (claims,) = [c["claims"] for c in proof["certificates"] if c["kind"] == "model_following"
+                 and c["name"] is None]
+    kappa, sigma, r = (float(Fraction(claims[k])) for k in ("overshoot", "decay_rate", "ultimate_bound"))
+    assert r == 0
+    for name, scaled in SCALED_START.items():
+        horizon = float(next(t for t in system.tracks if t.name == name).horizon)
+        rows = {row["controller"]: row for row in found[name]["rows"]}
+        for loop in ("mfc_desired", "high_gain"):
+            row = rows[tracks.CONTROLLERS[loop]]
+            assert row["bound at t = 0"] == pytest.approx(kappa * scaled, rel=1e-5)
+            assert row["max loop error ‖e‖"] <= kappa * np.exp(-sigma * horizon) * scaled + r
+        assert rows[tracks.CONTROLLERS["mfc_plant"]]["max loop error ‖e‖"] <= r + 1e-6  # e(0) = 0
 
 
 def test_crane_mismatch_is_observed_not_certified(crane):

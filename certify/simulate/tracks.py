@@ -23,7 +23,8 @@ every grid time. Where it held, an error above the bound (beyond the tolerances 
 
 Per controller: max and final ‖y − y_d‖, max |u_j| (applied) and |v_j|, the input energy ∫‖u‖² dt (the
 peaking metric), max |x_i| of the watched states (the track's ``watching``, default every state of the
-system), the loop error's maximum and its largest ratio to the bound.
+system), the loop error's maximum, the bound at t = 0, and the largest ratio of the error to the bound
+with its tolerance (below 1: inside).
 """
 
 from __future__ import annotations
@@ -256,7 +257,7 @@ def _row(tr: _Track, loop: str, run: _Run, counterexamples: list[dict[str, Any]]
     for name_w, i in zip(tr.watched_names, tr.watched, strict=True):
         row[f"max |{name_w}|"] = _g(float(np.max(np.abs(run.x[i]))))
     row |= {"max loop error ‖e‖": _g(float(np.max(run.error))), "bound at t = 0": _g(float(run.bound[0])),
-            "max ‖e‖/bound": _g(float(np.max(ratio))), "inside the bound": inside,
+            "max ‖e‖/(bound + tol.)": _g(float(np.max(ratio))), "inside the bound": inside,
             "hypothesis on Δ": hypothesis, "stopped": run.note}
     return row
 
