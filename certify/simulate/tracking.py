@@ -56,7 +56,7 @@ from certify.kernel.linalg import chains
 from certify.simulate import codegen, plots
 from certify.simulate.numeric import ATOL, RTOL
 
-__all__ = ["Model", "Undefined", "build_model", "envelope", "function", "steps", "tracking_check"]
+__all__ = ["Model", "build_model", "envelope", "field", "function", "steps", "tracking_check"]
 
 HORIZON_DECAYS = 5.0
 HORIZON_CAP = 100.0
@@ -81,7 +81,7 @@ def function(args: list[sympy.Symbol], exprs: list[sympy.Expr]) -> Callable[...,
                           cse=True)
 
 
-class Undefined(Exception):
+class _Undefined(Exception):
     """The right-hand side is not finite (a math domain error or an overflow)."""
 
 
@@ -191,26 +191,33 @@ def _start(model: Model, e0: np.ndarray) -> tuple[np.ndarray | None, str]:
     return sol.x, ""
 
 
-def _field(model: Model, plant: str, loop: str) -> Callable[[float, np.ndarray], np.ndarray]:
-    f, chart, law, n = model.plants[plant], model.chart, model.law, model.n
-    K, K_eps, xs, last = model.K, model.K_eps, model.set_point, model.last
+def field(model: Model, plant: Callable[..., Any], loop: str,
+          reference: Callable[[float], tuple[np.ndarray, np.ndarray]]
+          ) -> Callable[[float, np.ndarray], np.ndarray]:
+    """The closed loop's right-hand side: the plant ``plant(t, *x, *u)`` under high gain (``loop ==
+    "high_gain"``) or model following (any other loop: the model's N states follow the plant's), toward
+    ``reference(t) = (ξ_d(t), y_d^(r)(t))``; :class:`_Undefined` where the plant, the law or the chart is
+    not finite."""
+    chart, law, n = model.chart, model.law, model.n
+    K, K_eps, last = model.K, model.K_eps, model.last
 
     def rhs(t: float, y: np.ndarray) -> np.ndarray:
         x = y[:n]
         try:
             xi = np.array(chart(*x))
+            xd, top = reference(t)
             if loop == "high_gain":
-                v = -K_eps @ (xi - xs)
+                v = top - K_eps @ (xi - xd)
             else:
                 z = y[n:]
-                v_star = -K @ (z - xs)
+                v_star = top - K @ (z - xd)
                 v = v_star - K_eps @ (xi - z)
-            dx = np.array(f(*x, *law(*x, *v)), dtype=float)
+            dx = np.array(plant(t, *x, *law(*x, *v)), dtype=float)
         except (ValueError, OverflowError, ZeroDivisionError) as error:
-            raise Undefined(str(error)) from None
+            raise _Undefined(str(error)) from None
         if loop == "high_gain":
             return dx
-        dz = np.empty(n)
+        dz = np.empty(len(z))
         dz[:-1] = z[1:]
         dz[last] = v_star
         return np.concatenate([dx, dz])
@@ -241,7 +248,7 @@ def steps(model: Model, rhs: Callable[[float, np.ndarray], np.ndarray], y0: np.n
         t_old = solver.t
         try:
             message = solver.step()
-        except Undefined as error:
+        except _Undefined as error:
             note = f"the right-hand side is undefined after t = {t_old:.6g} ({error})"
             break
         if solver.status == "failed":
@@ -262,7 +269,9 @@ def steps(model: Model, rhs: Callable[[float, np.ndarray], np.ndarray], y0: np.n
 
 def _integrate(model: Model, plant: str, loop: str, x0: np.ndarray) -> _Run:
     y0 = x0 if loop == "high_gain" else np.concatenate([x0, np.array(model.chart(*x0))])
-    times, pieces, note = steps(model, _field(model, plant, loop), y0, model.horizon)
+    f, fixed = model.plants[plant], (model.set_point, np.zeros(len(model.last)))
+    rhs = field(model, lambda t, *args: f(*args), loop, lambda t: fixed)
+    times, pieces, note = steps(model, rhs, y0, model.horizon)
     grid = np.linspace(0.0, times[-1], GRID) if pieces else np.zeros(1)
     grid = np.unique(np.concatenate([grid, times]))
     Y = OdeSolution(times, pieces)(grid) if pieces else y0[:, None]

@@ -47,9 +47,9 @@ from certify.simulate.tracking import (
     E_RTOL,
     GRID,
     Model,
-    Undefined,
     build_model,
     envelope,
+    field,
     function,
     steps,
 )
@@ -126,34 +126,6 @@ def _reference(tr: _Track, t: float) -> tuple[np.ndarray, np.ndarray]:
     return values[:N], values[N:]
 
 
-def _field(tr: _Track, loop: str) -> Callable[[float, np.ndarray], np.ndarray]:
-    m = tr.model
-    n, K, K_eps, last = m.n, m.K, m.K_eps, m.last
-
-    def rhs(t: float, y: np.ndarray) -> np.ndarray:
-        x = y[:n]
-        try:
-            xi = np.array(m.chart(*x))
-            xd, top = _reference(tr, t)
-            if loop == "high_gain":
-                v = top - K_eps @ (xi - xd)
-            else:
-                z = y[n:]
-                v_star = top - K @ (z - xd)
-                v = v_star - K_eps @ (xi - z)
-            dx = np.array(tr.plant(t, *x, *m.law(*x, *v)), dtype=float)
-        except (ValueError, OverflowError, ZeroDivisionError) as error:
-            raise Undefined(str(error)) from None
-        if loop == "high_gain":
-            return dx
-        dz = np.empty(len(z))
-        dz[:-1] = z[1:]
-        dz[last] = v_star
-        return np.concatenate([dx, dz])
-
-    return rhs
-
-
 @dataclass
 class _Run:
     """One controller's run on the grid."""
@@ -179,7 +151,7 @@ def _integrate(tr: _Track, loop: str) -> _Run:
     xd0, _ = _reference(tr, 0.0)
     y0 = (x0 if loop == "high_gain" else
           np.concatenate([x0, xi0 if loop == "mfc_plant" else xd0]))
-    times, pieces, note = steps(m, _field(tr, loop), y0, tr.horizon)
+    times, pieces, note = steps(m, field(m, tr.plant, loop, lambda t: _reference(tr, t)), y0, tr.horizon)
     grid = np.linspace(0.0, times[-1], GRID) if pieces else np.zeros(1)
     Y = OdeSolution(times, pieces)(grid) if pieces else y0[:, None]
     X = Y[:m.n]
