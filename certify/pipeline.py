@@ -90,7 +90,7 @@ def _tracks(system: System, g: Generated, sim: SimulationEvidence) -> None:
         except (ValueError, ArithmeticError) as error:
             sim.evidence.setdefault("warnings", []).append(f"track {track.name} not simulated: {error}")
             continue
-        sim.evidence[f"track {track.name}"] = found["rows"]
+        sim.evidence[f"track {track.name}"] = found["table"]
         sim.evidence["counterexamples"] += found["counterexamples"]
         sim.plots.append(found["plot"])
         sim.contradicts = sim.contradicts or bool(found["counterexamples"])

@@ -94,7 +94,7 @@ def test_an_error_above_a_tampered_bound_is_a_counterexample(planar):
     found = tracks.track_check(system, dataclasses.replace(claim, overshoot=sympy.Rational(1, 1000)),
                                system.tracks[0])
     crossed = {c["reason"].split(":")[0] for c in found["counterexamples"]}
-    assert crossed == {"track round, MFC, model at the desired state", "track round, high gain"}
+    assert crossed == {"track round, MFC, model on reference", "track round, high gain"}
     assert all(c["t"] == 0.0 and "above the certified bound" in c["reason"] for c in found["counterexamples"])
 
 

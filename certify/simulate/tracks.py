@@ -56,8 +56,7 @@ from certify.simulate.tracking import (
 
 __all__ = ["CONTROLLERS", "track_check"]
 
-CONTROLLERS = {"mfc_plant": "MFC, model at the plant's state",
-               "mfc_desired": "MFC, model at the desired state",
+CONTROLLERS = {"mfc_plant": "MFC, model at plant", "mfc_desired": "MFC, model on reference",
                "high_gain": "high gain"}
 #: The part of ρ = ξ̇ − Aξ − Bv off the chains' last coordinates counts as 0 below this, times 1 + ‖ξ‖.
 UNMATCHED_RTOL = 1e-6
@@ -240,7 +239,8 @@ def track_check(system: System, claim: TrackingClaim, track: Track) -> dict[str,
     Returns
     -------
     dict
-        ``rows`` (one metrics dict per controller), ``counterexamples`` (``[{"index", "x0", "t",
+        ``rows`` (one metrics dict per controller), ``table`` (the same transposed: one dict per metric,
+        a column per controller, as the report shows it), ``counterexamples`` (``[{"index", "x0", "t",
         "reason"}]``: the error above the bound where the hypothesis held), ``plot`` (``{"title", "svg"}``)
         and ``seconds``.
     """
@@ -259,5 +259,7 @@ def track_check(system: System, claim: TrackingClaim, track: Track) -> dict[str,
         {CONTROLLERS[k]: (r.t, r.y, r.u, r.x[tr.watched], r.error, r.bound,
                           np.linalg.norm(r.y - r.yd, axis=0)) for k, r in runs.items()},
         runs["high_gain"].t, runs["high_gain"].yd, tr.watched_names)
-    return {"rows": rows, "counterexamples": counterexamples, "plot": plot,
+    table = [{"metric": key, **{row["controller"]: row[key] for row in rows}}
+             for key in rows[0] if key != "controller"]
+    return {"rows": rows, "table": table, "counterexamples": counterexamples, "plot": plot,
             "seconds": round(time.perf_counter() - began, 3)}

@@ -366,9 +366,14 @@
                   + "One of them is wrong: this is a bug to report.")
               }
               if sim.rows.len() > 0 {
-                let half = calc.ceil(sim.rows.len() / 2)
+                // tables (a track's metrics, the controllers) at the full width, below the two columns
+                let narrow = sim.rows.filter(((k, x)) => x.type != "records")
+                let half = calc.ceil(narrow.len() / 2)
                 grid(columns: (1fr, 1fr), column-gutter: 10pt,
-                  kv-table(sim.rows.slice(0, half)), kv-table(sim.rows.slice(half)))
+                  kv-table(narrow.slice(0, half)), kv-table(narrow.slice(half)))
+                for (k, x) in sim.rows.filter(((k, x)) => x.type == "records") {
+                  block(breakable: true, above: 6pt, [#text(fill: muted, k) #value(x)])
+                }
               }
               if sim.counterexamples.len() > 0 {
                 v(4pt)
