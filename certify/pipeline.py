@@ -84,7 +84,7 @@ def _tracks(system: System, g: Generated, sim: SimulationEvidence) -> None:
     """Run the system's tracks that take their gains from this model-following certificate: each adds its
     table of metrics (``track NAME``), its plot and its counterexamples to the certificate's evidence."""
     assert g.tracking is not None
-    for track in (t for t in system.tracks if t.certificate == g.certificate.get("name")):
+    for track in (t for t in system.tracks if t.certificate == g.certificate.get("id")):
         try:
             found = track_check(system, g.tracking, track)
         except (ValueError, ArithmeticError) as error:

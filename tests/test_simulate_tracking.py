@@ -161,7 +161,7 @@ def test_pipeline_double_check(crane: tuple[Any, Any]) -> None:
     _double_check(system, Generated({}, tracking=claim), off, 0)
     assert off.evidence["simulation"] == {"skipped": "simulation turned off (samples = 0)"}
     on = result()
-    _double_check(system, Generated({}, tracking=claim), on, 1)
+    _double_check(system, Generated({"id": "model_following@hanging"}, tracking=claim), on, 1)
     # the set point's two plots, then one per track of the unnamed certificate (the nominal five)
     assert on.evidence["simulation"]["claim"] == "model_following" and len(on.plots) == 2 + 5
     assert [k for k in on.evidence["simulation"] if k.startswith("track ")] == [

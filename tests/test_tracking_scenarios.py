@@ -55,7 +55,7 @@ def test_reference_and_track_are_parsed():
     ref = system.references["circle"]
     assert ref.output == "y" and ref.components == ("y1", "y2")
     (track,) = system.tracks
-    assert (track.reference, track.certificate, track.watching) == ("circle", None, ("v1",))
+    assert (track.reference, track.certificate, track.watching) == ("circle", "model_following@rest", ("v1",))
     assert "circle" not in str(system.canonical())  # simulation only: no proof depends on it
 
 
@@ -119,7 +119,8 @@ def crane():
     out = {}
     for request in (r for r in system.certificates if r.kind == "model_following"):
         claim = GENERATORS["model_following"](system, request).tracking
-        for track in (t for t in system.tracks if t.certificate == request.name):
+        name = "model_following@hanging" + (f":{request.name}" if request.name else "")
+        for track in (t for t in system.tracks if t.certificate == name):
             out[track.name] = tracks.track_check(system, claim, track)
     return system, out
 
@@ -196,6 +197,10 @@ BAD = {
                             "no model_following certificate named 'mfc'", 13, 34),
     "state in a reference": ("2*cos(t/4),", "2*cos(t/4)*q1,", "may use only parameters", 12, 35),
     "unknown output": ("circle: y =", "circle: z =", "unknown output 'z'", 12, 19),
+    "t declared": ("system planar\n", "system planar\nparameter t = 1\n",
+                   "the file declares 't' as a parameter at line 2: rename it", 13, 11),
+    "disturbance of a state": ("watching v1", "with disturbance q1 = sin(t)", "'q1' is a state, not an input",
+                               13, 89),
     "mismatch of a state": ("watching v1", "with mismatch q1 = 2", "'q1' is a state, not a parameter", 13,
                             86),
 }

@@ -119,7 +119,7 @@ class Reference:
 @dataclass(frozen=True)
 class Track:
     """A ``track`` line: the plant from ``initial`` following ``reference`` for ``horizon``, under the loops
-    of a ``model_following`` certificate (``certificate``: its ``as`` name, ``None`` for the unnamed one).
+    of a ``model_following`` certificate (``certificate``: its id, ``model_following@EQUILIBRIUM[:NAME]``).
 
     ``mismatch`` gives the plant other values of some parameters (the laws keep the nominal ones);
     ``disturbance`` adds a signal in :data:`TIME` and the parameters to some inputs; ``watching`` names the
@@ -129,7 +129,7 @@ class Track:
 
     name: str
     reference: str
-    certificate: str | None
+    certificate: str
     initial: dict[str, sympy.Expr]
     horizon: sympy.Expr
     mismatch: dict[str, sympy.Expr]

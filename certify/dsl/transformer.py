@@ -56,6 +56,7 @@ from certify.dsl.values import (
     vanishes,
 )
 from certify.errors import InputError
+from certify.kernel.obligations import certificate_id
 
 Assigned: TypeAlias = "tuple[sympy.Expr, Token]"
 #: Reads a plant file: its text and parse tree (:func:`certify.dsl.parser._plant`).
@@ -664,7 +665,8 @@ class Builder(ExpressionBuilder):
             if given[option.data]:
                 self.fail(f"'with {option.data.split('_')[1]}' is given twice", option)
             given[option.data] = self.track_values(option, where)
-        self.tracks[name] = Track(name, reference.name, request.name, {k: v for k, (v, _) in start.items()},
+        certificate = certificate_id(request.kind, request.at, request.name)
+        self.tracks[name] = Track(name, reference.name, certificate, {k: v for k, (v, _) in start.items()},
                                   horizon, given["track_mismatch"], given["track_disturbance"],
                                   tuple(watching), self.loc(token))
 
