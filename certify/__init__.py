@@ -11,7 +11,8 @@
 >>> str(written.proof)
 'proofs/double_integrator.cert.json'
 
-The public API is ``load``, ``check`` and ``write``, the result types ``CheckResult`` and
+The public API is ``load``, ``check`` and ``write``, ``from_control`` and ``to_control`` (python-control
+``StateSpace`` in and out, :mod:`certify.interop`), the result types ``CheckResult`` and
 ``CertificateResult`` (claims as the certificate's text in ``.claims``, as Python values —
 ``Fraction``, ``int``, ``bool``, :class:`Interval` — in ``.values``), and ``__version__``.
 Heavy modules (sympy, numpy) are imported on first use, so that ``import certify``, ``certify
@@ -28,11 +29,13 @@ if _typing.TYPE_CHECKING:  # for type checkers only: at run time the names below
     import os
 
     from certify.dsl import System
+    from certify.interop import from_control, to_control
     from certify.pipeline import Written
     from certify.results import CertificateResult, CheckResult, Interval
 
-#: Names imported from ``certify.results`` (standard library only) when first asked for.
+#: Names imported from ``certify.results`` (standard library only) and ``certify.interop`` on first use.
 _RESULTS = ("CheckResult", "CertificateResult", "Interval")
+_INTEROP = ("from_control", "to_control")
 
 
 def load(path: str | os.PathLike[str]) -> System:
@@ -99,6 +102,10 @@ def __getattr__(name: str) -> _typing.Any:
         from certify import results
 
         return getattr(results, name)
+    if name in _INTEROP:
+        from certify import interop
+
+        return getattr(interop, name)
     raise AttributeError(f"module 'certify' has no attribute {name!r}")
 
 
@@ -107,4 +114,5 @@ def __dir__() -> list[str]:
     return sorted(__all__)
 
 
-__all__ = ["CertificateResult", "CheckResult", "Interval", "__version__", "check", "load", "write"]
+__all__ = ["CertificateResult", "CheckResult", "Interval", "__version__", "check", "from_control", "load",
+           "to_control", "write"]

@@ -29,7 +29,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("certify.generators",),
     ("certify.simulate",),
     ("certify.report",),
-    ("certify.pipeline",),
+    ("certify.pipeline", "certify.interop"),  # interop: python-control in and out, over dsl and generators
     ("certify.reproduce",),
     ("certify.cli",),
     ("certify",),                            # the package root: load, check, write
