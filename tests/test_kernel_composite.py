@@ -7,6 +7,7 @@ from __future__ import annotations
 import json
 import math
 from fractions import Fraction
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -56,15 +57,15 @@ def boxed(sys: Doc, bounds: list[list[str]]) -> Doc:
     return {**sys, "regions": [{"name": "box", "bounds": bounds}]}
 
 
-def adaptive(doc: Doc, label: str, box: list[tuple[Any, Any]], depth: int = 0) -> Any:
+def adaptive(doc: Doc, label: str, box: list[tuple[Any, Any]], depth: int = 0, k: int = 0) -> Any:
     """A cover of ``box`` built by asking the kernel's own leaf check (composite.bounds_leaf for the label
-    ``bounds``, composite.face_leaf for ``above``), bisecting the relatively widest side, as a generator
-    would; the test's assertions never depend on its shape."""
+    ``bounds``, composite.face_leaf for ``above`` on a face of the k-th fast state), bisecting the
+    relatively widest side, as a generator would; the test's assertions never depend on its shape."""
     st = composite.instantiate(doc["certificates"][0], read_system(doc["system"]), "certificate")
     region = st.box()
-    leaf = composite.bounds_leaf if label == "bounds" else composite.face_leaf
+    leaf = partial(composite.bounds_leaf, st) if label == "bounds" else partial(composite.face_leaf, st, k)
     try:
-        leaf(st, label, box, "")
+        leaf(label, box, "")
         return label
     except (Outcome, Undecidable):
         assert depth < 24, box
@@ -72,14 +73,15 @@ def adaptive(doc: Doc, label: str, box: list[tuple[Any, Any]], depth: int = 0) -
     d = rel.index(max(rel))
     lo, hi = box[d]
     halves = [box[:d] + [half] + box[d + 1:] for half in ((lo, (lo + hi) / 2), ((lo + hi) / 2, hi))]
-    return [d, adaptive(doc, label, halves[0], depth + 1), adaptive(doc, label, halves[1], depth + 1)]
+    return [d, adaptive(doc, label, halves[0], depth + 1, k), adaptive(doc, label, halves[1], depth + 1, k)]
 
 
 def face_covers(doc: Doc) -> list[Any]:
     """Covers, by ``adaptive``, of the 2m faces the kernel checks (a fast state at its lower, then upper
     bound; the slow states over the range of {(1 − d)V ≤ c})."""
     st = composite.instantiate(doc["certificates"][0], read_system(doc["system"]), "certificate")
-    return [adaptive(doc, "above", face) for face in composite.fast_faces(st, composite.level_box(st))]
+    return [adaptive(doc, "above", face, k=i // 2)
+            for i, face in enumerate(composite.fast_faces(st, composite.level_box(st)))]
 
 
 # ---- Example 1 of seed 001 at the origin, by hand ------------------------------------------------------

@@ -15,8 +15,10 @@ partition, is tried. Sampled point values (as the seed's local nonlinear program
 are kept as evidence beside them. When F depends on the state (a nonlinear reduced system, such as
 F = 1 − 2·sin(x)/x), its enclosures lose most on a coarse partition, and the constants are then tightened
 to within 10⁻⁴ (else 10⁻³, 10⁻²) of the sampled ones, each no worse than the uniform partition's, on a
-cover refined where the kernel's leaf test fails. The level c starts at the sampled minimum of ν on the
-region's faces and shrinks until covers of the faces close (:func:`~certify.kernel.composite.nu_enclosure`).
+cover refined where the kernel's leaf test fails. The level c: first the sampled best (the largest c with
+ν > c sampled on the kernel's faces, by bisection), then fractions of it, from 0.8 up while the kernel's
+adaptive face covers close (:func:`~certify.kernel.composite.nu_enclosures`,
+:func:`~certify.kernel.composite.manifold_bound`), else down; the sampled best is kept as evidence beside it.
 """
 
 from __future__ import annotations
@@ -42,7 +44,7 @@ from certify.generators.closed_loop import (
     requested_region,
 )
 from certify.generators.exact import rational_string, rounded
-from certify.kernel import composite
+from certify.kernel import composite, covers
 from certify.kernel import numbers as nb
 from certify.kernel import schema as sc
 from certify.kernel.errors import DomainError, Undecidable
@@ -63,13 +65,18 @@ MARGINS = (0.0, 1e-4, 1e-3, 1e-2, 1e-1)
 #: Partition levels tried (each halves every box once more), and the limits of a face cover.
 #: The most cuts of the region's partition (the range of the option bisections, in the request table).
 MAX_LEVELS = int(NUMBERS["singular_perturbation_lyapunov"]["bisections"].high)
-MAX_FACE_DEPTH, MAX_FACE_LEAVES = 40, 200
+MAX_FACE_DEPTH, MAX_FACE_LEAVES, MAX_FACE_EVALUATIONS = 40, 200, 600
 #: For a factor F that depends on the state (a nonlinear reduced system): the relative distances from the
 #: sampled constants tried in turn on an adaptive cover, and the most leaves it may have.
 TOLERANCES, MAX_REFINED_LEAVES = (1e-4, 1e-3, 1e-2), 2000
-#: The levels tried, as fractions of the largest the region and the sampled faces allow: from the first,
-#: up while the face covers close, else down (a cover closes faster with a wider margin).
-LEVELS_UP, LEVELS_DOWN = (0.25, 0.6, 0.9, 0.999), (0.1, 0.01, 0.001)
+#: Halvings of each constant's bisection from the proved value towards the sampled one, on the same cover.
+CONSTANT_HALVINGS = 12
+#: The levels tried, as fractions of the sampled best (:func:`_sampled_level`): from the first, up while
+#: the face covers close, else down (a cover closes faster with a wider margin).
+LEVELS_UP, LEVELS_DOWN = (0.8, 0.9, 0.99, 0.999), (0.6, 0.4, 0.2, 0.1, 0.01, 0.001)
+#: Halvings of the sampled best's bisection, the sampled points that start a local search for ν's minimum
+#: on a face, and that search's steps and points per step.
+LEVEL_HALVINGS, LOCAL_STARTS, POLISH_STEPS, POLISH_POINTS = 16, 2, 60, 300
 DIGITS = 6
 TRANSCENDENTAL = (sympy.sin, sympy.cos, sympy.tan, sympy.exp, sympy.log)
 
@@ -295,56 +302,105 @@ def _passes(check: Any) -> bool:
         return False
 
 
-def _face_cover(st: composite.Instance, face: list[tuple[Any, Any]], depth: int = 0,
+def _face_cover(st: composite.Instance, face: list[tuple[Any, Any]], k: int, depth: int = 0,
                 count: list[int] | None = None) -> Any:
-    """A cover of one face with ν > c on every leaf, cutting where the worse half gains most; None when
-    it gives up."""
-    count = [0] if count is None else count
+    """A cover of one face (the k-th fast state at a bound) with ν > c on every leaf, cutting where the
+    worse half gains most (when no cut gains, the side widest relative to the region); None when it
+    gives up (beyond ``MAX_FACE_LEAVES`` leaves, ``MAX_FACE_DEPTH`` cuts or ``MAX_FACE_EVALUATIONS``
+    enclosures)."""
+    count = [0, 0] if count is None else count  # leaves, and enclosures evaluated
     level = st.d["level"]
 
     def lower(b: list[tuple[Any, Any]]) -> float:
+        count[1] += 1
         try:
             with nb.working_precision():
-                return max(float(nb.to_arb(nb.sub(e, level)).lower()) for e in composite.nu_enclosures(st, b))
+                bounds = [*composite.nu_enclosures(st, b), composite.manifold_bound(st, k, b)]
+                return max(float(nb.to_arb(nb.sub(e, level)).lower()) for e in bounds if e is not None)
         except (Undecidable, DomainError):
             return -math.inf
 
-    if lower(face) > 0:
+    here = lower(face)
+    if here > 0:
         count[0] += 1
         return "above" if count[0] <= MAX_FACE_LEAVES else None
-    if depth >= MAX_FACE_DEPTH:
+    if depth >= MAX_FACE_DEPTH or count[1] > MAX_FACE_EVALUATIONS:
         return None
-    best, chosen = -math.inf, None
+    region, best, chosen = st.box(), (-math.inf, -math.inf), None
     for d, (lo, hi) in enumerate(face):
         if nb.sign(nb.sub(hi, lo)) != 1:
             continue
         mid = nb.div(nb.add(lo, hi), fmpq(2))
         halves = (face[:d] + [(lo, mid)] + face[d + 1:], face[:d] + [(mid, hi)] + face[d + 1:])
         worst = min(lower(h) for h in halves)
-        if worst > best:
-            best, chosen = worst, (d, halves)
+        score = (worst, 0.0) if worst > here else (  # no gain: the side widest relative to the region
+            -math.inf, float(nb.to_arb(nb.div(nb.sub(hi, lo), nb.sub(region[d][1], region[d][0]))).mid()))
+        if chosen is None or score > best:
+            best, chosen = score, (d, halves)
     if chosen is None:
         return None
     d, (left, right) = chosen
-    first = _face_cover(st, left, depth + 1, count)
-    second = None if first is None else _face_cover(st, right, depth + 1, count)
+    first = _face_cover(st, left, k, depth + 1, count)
+    second = None if first is None else _face_cover(st, right, k, depth + 1, count)
     return None if second is None else [d, first, second]
 
 
-def _level(st: composite.Instance, states: list[Any], nu: sympy.Expr) -> tuple[Fraction, list[Any]]:
-    """The level c and the covers of the fast faces: c starts below both the largest level whose
-    {(1 − d)V ≤ c} fits in the region and the sampled minimum of ν where a fast state is at a bound, and
-    shrinks until the kernel's checks pass."""
+def _polished(f: Any, box: list[tuple[float, float]], start: np.ndarray) -> float:
+    """The least value of the vectorised ``f`` found from ``start`` by a seeded random search in ``box``
+    whose steps shrink geometrically (from half the box to 10⁻⁶ of it), keeping the best point."""
+    rng, lows, highs = np.random.default_rng(0), *np.array(box).T
+    best, value = start, float(f(*start))
+    for scale in np.geomspace(0.5, 1e-6, POLISH_STEPS):
+        trial = np.clip(best + scale * (highs - lows) * rng.standard_normal((POLISH_POINTS, len(box))),
+                        lows, highs)
+        values = np.broadcast_to(f(*trial.T), len(trial))
+        if values.min() < value:
+            best, value = trial[values.argmin()], float(values.min())
+    return value
+
+
+def _sampled_level(st: composite.Instance, states: list[Any], nu: sympy.Expr) -> float:
+    """The sampled best level (floating point, evidence): the largest c whose {(1 − d)V ≤ c} fits in the
+    region with ν > c sampled on the faces where a fast state is at a bound and the slow states in that
+    set's range (the kernel's faces, :func:`~certify.kernel.composite.fast_faces`), by bisection from the
+    least sampled on the whole faces (a level that the faces allow for any slow range) upwards; ν's
+    minimum on a face is the least of seeded samples, the lowest polished (:func:`_polished`)."""
     box, n = st.box(), len(st.slow)
     p = np.array([[float(st.d["P"][i, j]) for j in range(n)] for i in range(n)])
     fbox = [(float(nb.to_arb(lo).mid()), float(nb.to_arb(hi).mid())) for lo, hi in box]
     xstar = [float(nb.to_arb(v).mid()) for v in st.c.xstar()]
-    pinv, d = np.linalg.inv(p), float(Fraction(str(st.d["weight"])))
-    fits = min(min(xstar[j] - fbox[j][0], fbox[j][1] - xstar[j]) ** 2 / pinv[i, i]
+    pinv, d = np.diag(np.linalg.inv(p)), float(Fraction(str(st.d["weight"])))
+    fits = min(min(xstar[j] - fbox[j][0], fbox[j][1] - xstar[j]) ** 2 / pinv[i]
                for i, j in enumerate(st.slow)) * (1 - d)
     nu_f = sympy.lambdify(list(states), nu, "numpy")
-    faces_f = [fbox[:j] + [(fbox[j][end], fbox[j][end])] + fbox[j + 1:] for j in st.fast for end in (0, 1)]
-    lowest = min([fits] + [float(np.min(nu_f(*_samples(face, 2000).T))) for face in faces_f])
+    unit = _samples([(0.0, 1.0)] * len(states), 2000)
+
+    def below(c: float) -> bool:  # ν ≤ c found on a face of E(c)'s box
+        for j, r in zip(st.slow, np.sqrt(c * pinv / (1 - d)), strict=True):
+            fbox[j] = (xstar[j] - r, xstar[j] + r)
+        for k, end in itertools.product(st.fast, (0, 1)):
+            face = fbox[:k] + [(fbox[k][end], fbox[k][end])] + fbox[k + 1:]
+            lows = np.array([lo for lo, _ in face])
+            points = lows + unit * np.array([hi - lo for lo, hi in face])
+            values = np.broadcast_to(nu_f(*points.T), len(points))
+            if values.min() <= c or any(_polished(nu_f, face, x0) <= c
+                                       for x0 in points[np.argsort(values)[:LOCAL_STARTS]]):
+                return True
+        return False
+
+    faces = [fbox[:k] + [(fbox[k][end], fbox[k][end])] + fbox[k + 1:] for k in st.fast for end in (0, 1)]
+    low = min([fits] + [float(np.min(nu_f(*_samples(face, 2000).T))) for face in faces])  # whole faces
+    low, high = (0.0, low) if below(low) else (low, fits)
+    for _ in range(LEVEL_HALVINGS):
+        mid = (low + high) / 2
+        low, high = (low, mid) if below(mid) else (mid, high)
+    return low
+
+
+def _level(st: composite.Instance, lowest: float) -> tuple[Fraction, list[Any]]:
+    """The level c and the covers of the fast faces: fractions of the sampled best ``lowest``, up from the
+    first while the kernel's adaptive covers close, else down until they do; then bisected up towards the
+    fraction that failed, on the covers found (so that c is tight for its covers)."""
 
     def attempt(fraction: float) -> tuple[Fraction, list[Any]] | None:
         level = rounded(lowest * fraction, up=False)
@@ -355,26 +411,46 @@ def _level(st: composite.Instance, states: list[Any], nu: sympy.Expr) -> tuple[F
         except (Outcome, Undecidable):
             return None
         trees = []
-        for face in faces:
-            tree = _face_cover(st, face)
+        for i, face in enumerate(faces):
+            tree = _face_cover(st, face, i // 2)
             if tree is None:
                 return None
             trees.append(tree)
         return level, trees
 
-    best = None
+    def holds(level: Fraction, trees: list[Any]) -> bool:  # the same covers at another level
+        st.d["level"] = fmpq(level.numerator, level.denominator)
+        try:
+            with nb.working_precision():
+                faces = composite.fast_faces(st, composite.level_box(st))
+                for i, (tree, face) in enumerate(zip(trees, faces, strict=True)):
+                    covers.walk(tree, "", face, ("above",), partial(composite.face_leaf, st, i // 2))
+        except (Outcome, Undecidable, DomainError):
+            return False
+        return True
+
+    best, above = None, 1.0
     for fraction in LEVELS_UP:
         found = attempt(fraction)
         if found is None:
+            above = fraction
             break
         best = found
     for fraction in () if best is not None else LEVELS_DOWN:
         best = attempt(fraction)
         if best is not None:
             break
-    if best is not None:
-        st.d["level"] = fmpq(best[0].numerator, best[0].denominator)
-        return best
+        above = fraction
+    if best is not None:  # then up towards the fraction that failed, on the covers found
+        level, trees = best
+        goal = lowest * above
+        for _ in range(LEVEL_HALVINGS):
+            mid = rounded((float(level) + goal) / 2, up=False)
+            if mid == level:
+                break
+            level, goal = (mid, goal) if holds(mid, trees) else (level, float(mid))
+        st.d["level"] = fmpq(level.numerator, level.denominator)
+        return level, trees
     raise GenerationFailed("no level c could be proved: {(1 − d)V ≤ c} inside the region and ν > c where a "
                            "fast state is at a bound of the region")
 
@@ -477,6 +553,39 @@ def _refined(cert: dict[str, Any], canonical: sc.System, st: composite.Instance,
     return None
 
 
+def _tightened(cert: dict[str, Any], canonical: sc.System, st: composite.Instance, sampled: dict[str, float],
+               weight: Any) -> composite.Instance:
+    """Each constant bisected on rationals from the proved value towards the sampled one (the α's up, the
+    β's and γ down) while the kernel's bound (:func:`~certify.kernel.composite.bounds_hold`) holds on every
+    leaf of the instance's cover, the leaf matrices computed once; then the weight d = β1/(β1 + β2)."""
+    boxes: list[Any] = []
+    covers.walk(st.d["cover"], "cover", st.box(), ("bounds",), lambda label, box, path: boxes.append(box))
+    with nb.working_precision():
+        mats = [composite.leaf_matrices(st, box) for box in boxes]
+    k = dict(st.d["constants"])
+
+    def holds(key: str, value: Fraction) -> bool:
+        trial = {**k, key: fmpq(value.numerator, value.denominator)}
+        return all(_passes(partial(composite.bounds_hold, trial, m, "", (key,))) for m in mats)
+
+    for key in composite.CONSTANTS:
+        up = not key.startswith("alpha")  # the side a constant is rounded to
+        good, goal = float(Fraction(int(k[key].p), int(k[key].q))), sampled[key]
+        for _ in range(CONSTANT_HALVINGS):
+            mid = rounded((good + goal) / 2, up=up)
+            if float(mid) == good or (up and mid <= 0):
+                break
+            if holds(key, mid):
+                good, k[key] = float(mid), fmpq(mid.numerator, mid.denominator)
+            else:
+                goal = float(mid)
+    inst = cert["instantiation"]
+    values = {c: Fraction(int(v.p), int(v.q)) for c, v in k.items()}
+    d = values["beta1"] / (values["beta1"] + values["beta2"]) if weight is None else Fraction(str(weight))
+    inst.update(constants={c: rational_string(v) for c, v in values.items()}, weight=rational_string(d))
+    return read_back(composite.instantiate, cert, canonical)
+
+
 def _leaf_count(tree: Any) -> int:
     return 1 if isinstance(tree, str) else _leaf_count(tree[1]) + _leaf_count(tree[2])
 
@@ -549,16 +658,18 @@ def generate(system: System, request: CertificateRequest) -> Generated:
         refined = _refined(cert, canonical, st, sampled, weight)
         if refined is not None:
             st = refined[0]
+    st = _tightened(cert, canonical, st, sampled, weight)
     d = Fraction(inst["weight"])
     nu = (1 - d) * (p_shift.T * p_mat * p_shift)[0, 0] + d * sum(e**2 for e in q)
-    level, faces = _level(st, states, nu)
+    sampled_level = _sampled_level(st, states, nu)
+    level, faces = _level(st, sampled_level)
     inst.update(level=rational_string(level), faces=faces)
     exact = composite.bounds_of(read_back(composite.instantiate, cert, canonical))
     claims = {k: inst["constants"][k] for k in composite.CONSTANTS}
     claims.update({k: str(exact[k]) for k in ("p_star", "eps_star", "eps_d")}, weight=inst["weight"],
                   level=inst["level"])
     cert["claims"] = claims
-    evidence = {"sampled_constants": sampled, "enclosed_constants": enclosed,
+    evidence = {"sampled_constants": sampled, "sampled_level": sampled_level, "enclosed_constants": enclosed,
                 "partition_boxes": 2**levels if refined is None else _leaf_count(inst["cover"]),
                 "margin": margin, "mode": "mean_value" if mean_value else "identity"}
     if refined is not None:

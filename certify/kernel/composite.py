@@ -32,7 +32,9 @@ box's z-range, q(x*, z) = 0 only at z*, so ν > 0 and ν̇ < 0 on B except at (x
 states lie in E = {(1 − d)V ≤ c}; with E strictly inside B's x-range (exact bounds of the ellipsoid) and
 ν > c where a fast state is at a bound of B and x in E's range (covers of those faces), the connected
 component of {ν ≤ c} that holds (x*, z*) does not meet ∂B: it is compact, positively invariant and in the
-region of attraction, for every ε in (0, ε_d).
+region of attraction, for every ε in (0, ε_d). On a face z_k = b, with a declared manifold whose h_k is
+affine, q = Q̄·(z − h) also bounds ν below by a quadratic in x alone, minimised exactly
+(:func:`manifold_bound`): the fast coordinates then need no cuts.
 """
 
 from __future__ import annotations
@@ -244,6 +246,14 @@ def _slow_factor(st: Instance, box: covers.Box, env: dict[str, Value]) -> Matrix
         raise Undecidable(f"F is not defined on a box holding x*, nor ∇_x f(x, h(x)): {e}") from e
 
 
+def _hull(st: Instance, env: dict[str, Value]) -> dict[str, Value]:
+    """``env`` with each fast state's ball widened to hold h(x) too: X × hull(Z ∪ h(X))."""
+    hull = dict(env)
+    for z, h in zip(st.names(st.fast), st.d["manifold"], strict=True):
+        hull[z] = nb.to_arb(env[z]).union(nb.to_arb(evaluate(h, env)))
+    return hull
+
+
 def leaf_matrices(st: Instance, box: covers.Box) -> dict[str, Matrix]:
     """On one box: −(PF + FᵀP), 2PR, −(S + Sᵀ), 2∇_x q·F and U + Uᵀ (U = ∇_x q·R), exact or balls that
     hold every value on the box (f and g are evaluated there first: no singular manifold meets it)."""
@@ -254,9 +264,7 @@ def leaf_matrices(st: Instance, box: covers.Box) -> dict[str, Matrix]:
     rm, sm = (None if st.mean_value(key) else
               matrices([[evaluate(e, env) for e in row] for row in st.d[key]])[0] for key in "RS")
     if rm is None or sm is None:  # the mean-value enclosures over X × hull(Z ∪ h(X))
-        hull, fast = dict(env), st.names(st.fast)
-        for z, h in zip(fast, st.d["manifold"], strict=True):
-            hull[z] = nb.to_arb(env[z]).union(nb.to_arb(evaluate(h, env)))
+        hull, fast = _hull(st, env), st.names(st.fast)
         qbar = _inverse(matrices(jacobian_at(st.d["error"], hull, fast))[0])
         if rm is None:
             rm = _product(matrices(jacobian_at([st.c.f[j] for j in st.slow], hull, fast))[0], qbar)
@@ -269,21 +277,29 @@ def leaf_matrices(st: Instance, box: covers.Box) -> dict[str, Matrix]:
             "beta2": _product(jqx * 2, fm), "gamma": _sym(u)}
 
 
+def bounds_hold(k: Mapping[str, fmpq], mats: Mapping[str, Matrix], where: str,
+                keys: Sequence[str] = CONSTANTS) -> None:
+    """The bounds ``keys`` of the constants ``k`` on one box's :func:`leaf_matrices` (rejected or undecided
+    naming the first that fails, after ``where``)."""
+    n, m = mats["alpha1"].nrows(), mats["alpha2"].nrows()
+    b1, b2 = mats["beta1"], mats["beta2"]
+    checks: dict[str, Callable[[], tuple[Matrix, Matrix, str]]] = {
+        "alpha1": lambda: (mats["alpha1"], scaled_identity(n, k["alpha1"]), "−(PF + FᵀP) ⪰ α1·I"),
+        "beta1": lambda: (scaled_identity(m, k["beta1"] ** 2), _product(b1.transpose(), b1),
+                          "(2PR)ᵀ(2PR) ⪯ β1²·I"),
+        "alpha2": lambda: (mats["alpha2"], scaled_identity(m, k["alpha2"]), "−(S + Sᵀ) ⪰ α2·I"),
+        "beta2": lambda: (scaled_identity(n, k["beta2"] ** 2), _product(b2.transpose(), b2),
+                          "(2∇_x q·F)ᵀ(2∇_x q·F) ⪯ β2²·I"),
+        "gamma": lambda: (scaled_identity(m, k["gamma"]), mats["gamma"], "U + Uᵀ ⪯ γ·I (U = ∇_x q·R)")}
+    for key in keys:
+        big, small, what = checks[key]()
+        a, b = _same(big, small)
+        covers.definite(a - b, f"{where}: {what} fails", semidefinite=True)
+
+
 def bounds_leaf(st: Instance, label: str, box: covers.Box, path: str) -> None:
     """The check of one leaf of the ``constants`` cover (label ``bounds``)."""
-    k, mats = st.d["constants"], leaf_matrices(st, box)
-    n, m = len(st.slow), len(st.fast)
-    b1, b2 = mats["beta1"], mats["beta2"]
-    checks: list[tuple[Matrix, Matrix, str]] = [
-        (mats["alpha1"], scaled_identity(n, k["alpha1"]), "−(PF + FᵀP) ⪰ α1·I"),
-        (scaled_identity(m, k["beta1"] ** 2), _product(b1.transpose(), b1), "(2PR)ᵀ(2PR) ⪯ β1²·I"),
-        (mats["alpha2"], scaled_identity(m, k["alpha2"]), "−(S + Sᵀ) ⪰ α2·I"),
-        (scaled_identity(n, k["beta2"] ** 2), _product(b2.transpose(), b2),
-         "(2∇_x q·F)ᵀ(2∇_x q·F) ⪯ β2²·I"),
-        (scaled_identity(m, k["gamma"]), mats["gamma"], "U + Uᵀ ⪯ γ·I (U = ∇_x q·R)")]
-    for big, small, what in checks:
-        a, b = _same(big, small)
-        covers.definite(a - b, f"{path}: on the box {covers.show_box(box)}: {what} fails", semidefinite=True)
+    bounds_hold(st.d["constants"], leaf_matrices(st, box), f"{path}: on the box {covers.show_box(box)}")
 
 
 def _constants(st: Instance) -> tuple[str, str]:
@@ -339,14 +355,44 @@ def nu_enclosures(st: Instance, box: covers.Box) -> tuple[Value, Value]:
     return _nu(st, xs), covers.centred(partial(_nu, st), grad, xs)
 
 
-def face_leaf(st: Instance, label: str, box: covers.Box, path: str) -> None:
-    """The check of one leaf of a face cover (label ``above``): ν > c on the box, by either enclosure."""
+def manifold_bound(st: Instance, k: int, box: covers.Box) -> Value | None:
+    """A lower bound of ν on a box of a face where the k-th fast state is at its bound b, from the declared
+    manifold when h_k is affine (∇_x h_k = g exact over the hull of the box and x*): q = Q̄·(z − h) (module
+    docstring) gives |b − h_k(x)| ≤ r·|q| with r² ≥ |row k of Q̄⁻¹|², and b − h_k(x) = w − gᵀp with
+    w = b − h_k(x*), so ν ≥ (1 − d)pᵀPp + d(w − gᵀp)²/r², at least w²/(gᵀP⁻¹g/(1 − d) + r²/d) for every p.
+    None without a manifold, or for an h_k that is not affine."""
+    if st.d["manifold"] is None:
+        return None
+    xs, xstar, d, j = covers.balls(box), st.c.xstar(), st.d["weight"], st.fast[k]
+    env = {**st.c.params(), **dict(zip(st.states, xs, strict=True))}
+    around = {**env, **{st.states[i]: nb.to_arb(xstar[i]).union(xs[i]) for i in st.slow}}
+    h = st.d["manifold"][k]
+    try:
+        g = jacobian_at([h], around, st.names(st.slow))[0]
+        w = nb.sub(box[j][0], evaluate(h, st.c.env()))
+        inverse = _inverse(matrices(jacobian_at(st.d["error"], _hull(st, env), st.names(st.fast)))[0])
+    except DomainError:
+        return None
+    if not all(isinstance(v, fmpq) for v in g):
+        return None
+    row = [inverse[k, i] for i in range(inverse.ncols())]
+    spread = nb.div(covers.quadratic(st.d["P"].inv(), g), 1 - d)
+    return nb.div(nb.power(w, fmpq(2)), nb.add(spread, nb.div(covers.dot(row, row), d)))
+
+
+def face_leaf(st: Instance, k: int, label: str, box: covers.Box, path: str) -> None:
+    """The check of one leaf of a cover of a face where the k-th fast state is at a bound (label
+    ``above``): ν > c on the box, by either enclosure or by the manifold's lower bound
+    (:func:`manifold_bound`)."""
     enclosures = nu_enclosures(st, box)
     signs = [nb.sign(nb.sub(nu, st.d["level"])) for nu in enclosures]
     where = f"{path}: on the box {covers.show_box(box)}"
     if any(s is not None and s <= 0 for s in signs):
         raise reject(f"{where} ν ≤ {st.d['level']} everywhere", "rigorous")
-    if 1 not in signs:
+    if 1 in signs:
+        return
+    bound = manifold_bound(st, k, box)
+    if bound is None or nb.sign(nb.sub(bound, st.d["level"])) != 1:
         raise undecided(f"{where} ν ∈ {nb.show(enclosures[0])} is not proved > {st.d['level']}")
 
 
@@ -384,7 +430,7 @@ def _level_in_region(st: Instance) -> tuple[str, str]:
     faces = fast_faces(st, level_box(st))
     trees, total = sc.array(st.d["faces"], "faces", len(faces), len(faces)), 0
     for i, (tree, face) in enumerate(zip(trees, faces, strict=True)):
-        total += covers.walk(tree, f"faces[{i}]", face, ("above",), partial(face_leaf, st))
+        total += covers.walk(tree, f"faces[{i}]", face, ("above",), partial(face_leaf, st, i // 2))
     return "rigorous", (
         f"on {{ν ≤ {number(c)}}} the slow states lie in {{(1 − d)·V ≤ {number(c)}}}, strictly inside region "
         f"'{st.d['region']}', and ν > {number(c)} on the {len(faces)} faces where a fast state is at a bound "
