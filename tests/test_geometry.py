@@ -369,6 +369,35 @@ def test_a_box_through_a_thin_foil_is_caught_with_fcl_called_only_near_it() -> N
     assert sweep.fcl_evaluations <= 10 < sweep.evaluations
 
 
+def test_speed_bounds_along_the_axes_prove_a_flat_clearance_with_few_samples() -> None:
+    # a ball (radius 0.1) sliding along x at speed 1 at height 0.5 over a floor whose top is y = 0: the
+    # clearance is 0.4 throughout; with only v_max = 1 the 1e-4 minimum needs samples every 2e-4, with the
+    # ball's speed bound along y (0) its clearance to the floor is proved flat between any two samples
+    scene = Scene([Sphere(0.1, "ball")], [Box((10, 0.5, 1), "floor", translation=(0, -0.5, 0))])
+    motion = straight(np.array([1.0, 0, 0]), np.array([-1.0, 0.5, 0]))
+    iso = scene.sweep(motion, [0.0, 2.0], v_max=1.0)
+    axes = scene.sweep(motion, [0.0, 2.0], v_max=1.0, axis_speeds=[[1.0, 0.0, 0.0]])
+    for sweep in (iso, axes):
+        assert sweep.clear and sweep.minimum.value == pytest.approx(0.4, abs=1e-9)
+        assert 0.4 - 1e-4 - ROUND <= sweep.lower_bound <= 0.4 + ROUND
+    assert axes.evaluations <= 2 + 2 * 33 + 5 < 1000 < iso.evaluations   # the grid, the polish, a few more
+
+
+def test_speed_bounds_along_the_axes_still_catch_a_thin_foil_and_are_refused_when_broken() -> None:
+    r, d, w = 0.02, 1.0, 1e-3
+    foil = Scene([Sphere(r, "ball")], [Box((w / 2, 1, 1), "foil", translation=(d + w / 2, 0, 0))])
+    sweep = foil.sweep(straight(np.array([1.0, 0, 0]), np.zeros(3)), [0.0, 3.0], v_max=1.0,
+                       axis_speeds=[[1.0, 0.0, 0.0]])
+    assert sweep.contact is not None and sweep.contact.time == pytest.approx(d - r, abs=2e-9)
+    # the ball falls at speed 1 towards the floor, but the bound along y says 0.01: the samples contradict it
+    floor = Scene([Sphere(0.1, "ball")], [Box((10, 0.5, 1), "floor", translation=(0, -0.5, 0))])
+    with pytest.raises(ValueError, match="not a speed bound"):
+        floor.sweep(straight(np.array([0.0, -1.0, 0]), np.array([0, 1.0, 0])), np.linspace(0, 0.5, 3),
+                    v_max=1.0, axis_speeds=[[0.0, 0.01, 0.0]])
+    with pytest.raises(ValueError, match="axis_speeds"):
+        floor.sweep(straight(np.array([1.0, 0, 0]), np.zeros(3)), [0.0, 1.0], v_max=1.0, axis_speeds=[[1.0]])
+
+
 def test_dense_states_is_scipys_dense_output_in_one_call() -> None:
     # LSODA's pieces stacked and evaluated at once give scipy's values; another method's output is kept as is
     f = lambda t, y: [y[1], -np.sin(y[0]) - 0.1 * y[1]]  # noqa: E731

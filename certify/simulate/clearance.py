@@ -15,11 +15,14 @@ contact and by fcl near it.
 and a capsule's at most as fast as the faster of its two ends (each point of its segment is
 (1 - s) a + s b, and the distance to an obstacle is 1-Lipschitz). So ``v_max`` bounds the speed of the
 bodies' points ``|J(x) f(x)|`` (J the Jacobian of the points by the states, f the closed loop):
-``SPEED_FACTOR`` times its largest value at ``SPEED_SAMPLES`` evenly spaced times of the dense output. The
-sweep then places its samples at most ``(clearance - 0)/v_max`` apart (the clearance's lower bound at a
-sample, from the closed form or fcl), so no contact, however thin the
-obstacle, passes between two samples unseen, given that bound; clearances that contradict it make the
-sweep refuse it, and the bound is doubled (the evidence says so). The bound is sampled, not proved: this
+``SPEED_FACTOR`` times its largest value at ``SPEED_SAMPLES`` evenly spaced times of the dense output, and
+each body's bound along each world axis is ``SPEED_FACTOR`` times the largest |component| of its points'
+velocities there (a point of a capsule moves along an axis at most as fast as one of its ends). The
+sweep then places its samples at most ``(clearance - 0)/v`` apart (the clearance's lower bound at a
+sample, from the closed form or fcl; v the speed bound along the nearest points' direction, at most
+``v_max``), so no contact, however thin the
+obstacle, passes between two samples unseen, given those bounds; clearances that contradict them make the
+sweep refuse them, and the bounds are doubled (the evidence says so). They are sampled, not proved: this
 is simulation evidence.
 """
 
@@ -110,10 +113,10 @@ class Kinematics:
         """The points ``(P, 3, m)`` at states ``(n, m)``."""
         return codegen.vector_field(self.points, 3 * self.count)(X).reshape(self.count, 3, -1)
 
-    def speeds(self, X: np.ndarray, F: np.ndarray) -> np.ndarray:
-        """The points' speeds ``(P, m)`` at states ``(n, m)`` moving at ``F = ẋ`` ``(n, m)``."""
+    def velocities(self, X: np.ndarray, F: np.ndarray) -> np.ndarray:
+        """The points' velocities ``(P, 3, m)`` at states ``(n, m)`` moving at ``F = ẋ`` ``(n, m)``."""
         V = codegen.vector_field(self.velocity, 3 * self.count)(np.vstack([X, F]))
-        return np.linalg.norm(V.reshape(self.count, 3, -1), axis=1)
+        return V.reshape(self.count, 3, -1)
 
     def poses(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The bodies' rotations ``(m, M, 3, 3)``, translations ``(m, M, 3)`` and lengths ``(m, M)``."""
@@ -166,30 +169,35 @@ def _point(p: np.ndarray) -> list[float]:
     return [float(v) for v in p]
 
 
-def speed_bound(kin: Kinematics, dyn: codegen.Dynamics, run: Integration) -> tuple[float, str]:
-    """``v_max`` along an integrated scenario and how it was chosen (module docstring)."""
+def speed_bound(kin: Kinematics, dyn: codegen.Dynamics, run: Integration) -> tuple[float, str, np.ndarray]:
+    """``v_max`` along an integrated scenario, how it was chosen, and the bodies' speed bounds along each
+    world axis ``(M, 3)`` (module docstring)."""
     assert run.dense is not None
     ts = np.linspace(0.0, run.t_end, SPEED_SAMPLES)
     X = np.asarray(dense_states(run.dense)(ts)).reshape(kin.n, -1)
-    F = codegen.vector_field(dyn.f, kin.n)(X)
-    peak = float(np.max(kin.speeds(X, F))) if kin.count else 0.0
-    rule = (f"v_max = {SPEED_FACTOR:g} x the largest speed of a body's points |J(x) f(x)|, {peak:.6g}, at "
-            f"{SPEED_SAMPLES} evenly spaced times of the dense output; the sweep's samples are then at most "
-            "clearance/v_max apart, so no contact passes between two unseen, given v_max")
-    return SPEED_FACTOR * peak, rule
+    V = kin.velocities(X, codegen.vector_field(dyn.f, kin.n)(X))  # (P, 3, m)
+    peak = float(np.max(np.linalg.norm(V, axis=1))) if kin.count else 0.0
+    first = np.cumsum([0, *(len(shape.points) for shape in kin.shapes)])
+    axes = np.array([np.max(np.abs(V[a:b]), axis=(0, 2)) for a, b in zip(first[:-1], first[1:], strict=True)])
+    rule = (f"v_max = {SPEED_FACTOR:g} x the largest speed of a body's points |J(x) f(x)|, {peak:.6g}, and "
+            f"each body's bound along each axis {SPEED_FACTOR:g} x the largest |component| of its points' "
+            f"velocities, at {SPEED_SAMPLES} evenly spaced times of the dense output; the sweep's samples "
+            "are then at most clearance/(the speed bound along the nearest points' direction) apart, so no "
+            "contact passes between two unseen, given these bounds")
+    return SPEED_FACTOR * peak, rule, SPEED_FACTOR * axes.reshape(len(kin.shapes), 3)
 
 
-def _sweep(scene: Scene, motion: Motion, t_end: float, v_max: float, accuracy: float
+def _sweep(scene: Scene, motion: Motion, t_end: float, v_max: float, axes: np.ndarray, accuracy: float
            ) -> tuple[Sweep, float, int]:
-    """The sweep, doubling a speed bound the clearances contradict (at most ``RETRIES`` times)."""
+    """The sweep, doubling speed bounds the clearances contradict (at most ``RETRIES`` times)."""
     for doubled in range(RETRIES + 1):
         try:
             grid = np.linspace(0.0, t_end, GRID)
-            return scene.sweep(motion, grid, v_max, accuracy=accuracy), v_max, doubled
+            return scene.sweep(motion, grid, v_max, accuracy=accuracy, axis_speeds=axes), v_max, doubled
         except ValueError as error:
             if "not a speed bound" not in str(error) or doubled == RETRIES:
                 raise
-            v_max = 2 * v_max if v_max > 0 else 1e-6
+            v_max, axes = (2 * v_max, 2 * axes) if v_max > 0 else (1e-6, np.full_like(axes, 1e-6))
     raise AssertionError("unreachable")
 
 
@@ -220,8 +228,8 @@ def check(system: System, name: str, dyn: codegen.Dynamics, run: Integration, *,
             "time": 0.0, "clear_before": 0.0, "body": contact.body, "obstacle": contact.obstacle,
             "place": _point(contact.place), "depth": -contact.value}
     else:
-        v_max, rule = speed_bound(kin, dyn, run)
-        sweep, v_max, doubled = _sweep(scene, motion, run.t_end, v_max, accuracy)
+        v_max, rule, axes = speed_bound(kin, dyn, run)
+        sweep, v_max, doubled = _sweep(scene, motion, run.t_end, v_max, axes, accuracy)
         c = sweep.contact
         contact_ev = None if c is None else {
             "time": c.time, "clear_before": c.clear_before, "body": c.body, "obstacle": c.obstacle,

@@ -36,13 +36,19 @@ the speed of every point of every moving body (obstacles are static), so the cle
 ``v_max``-Lipschitz. Between samples a < b with lower bounds l_a, l_b it is at least
 ``max((l_a + l_b - v_max (b - a))/2, max(l_a, l_b) - v_max (b - a))`` (the better of the two cones
 from the ends); in particular ``l_a > v_max (b - a) + margin`` proves the clearance stays above
-``margin`` on [a, b], whatever the thickness of an obstacle. The level an interval must be proved at is
+``margin`` on [a, b], whatever the thickness of an obstacle. With ``axis_speeds`` (each moving body's
+speed bound along each world axis) the cones are drawn pair by pair, with the slope
+``min(v_max, Σ_k |n_k| V_k)`` at each end, n the pair's separating axis there: the separation along a
+fixed n is a lower bound of the pair's distance and changes at most as fast as the body's points move
+along n, so a clearance that stays flat while the body moves across n (a load carried over a floor) is
+proved with few samples. The level an interval must be proved at is
 the margin, and also (for the minimum) the smallest sampled clearance less ``accuracy``. Each round takes
 every interval not yet proved at once (all the round's new times in one call of the motion and one
-closed-form pass): from each end it advances as far as that end's cone proves the level
-(``0.999 (l - level)/v_max``, the step of conservative advancement), and cuts what is left into even
-pieces, ``SAFETY`` times as many as the two ends' clearances ask for (``v_max (b - a)/(l_a + l_b - 2
-level)``), at least 2 and at most ``PIECES`` (``PIECES`` next to a contact). An interval narrower than
+closed-form pass): from each end it advances as far as that end's cones prove the level
+(``0.999 (l - level)/slope``, the step of conservative advancement), and cuts what is left into even
+pieces, ``SAFETY`` times as many as the two ends' clearances ask for (``slope (b - a)/(l_a + l_b - 2
+level)``, the most over the pairs), at least 2 and at most ``PIECES`` (``CONTACT_PIECES`` next to a
+contact). An interval narrower than
 ``tol`` is not cut again; a sample whose clearance is at most ``margin`` (0: touching or penetrating)
 ends the sweep at the first such time. So no contact between samples can be missed, given ``v_max``;
 a grazing interval narrower than ``tol`` that is neither proved nor in contact is reported in
@@ -301,16 +307,36 @@ def _unit(v: list[float]) -> list[float]:
     return [x / norm for x in v] if norm > 0 else [1.0, 0.0, 0.0]
 
 
+def _cones(la: np.ndarray, sa: np.ndarray, lb: np.ndarray, sb: np.ndarray, width: np.ndarray) -> np.ndarray:
+    """The smallest value on intervals of ``width`` of a function at least ``la`` and ``lb`` at their ends
+    that falls at most at rates ``sa`` from the left end and ``sb`` towards the right one: the lowest point
+    of the larger of the two cones ``la - sa (t - a)`` and ``lb - sb (b - t)``."""
+    rates = sa + sb
+    x = np.clip((la - lb + sb * width) / np.where(rates > 0, rates, 1.0), 0.0, width)
+    return np.maximum(la - sa * x, lb - sb * (width - x))
+
+
+def _reach(excess: np.ndarray, rate: np.ndarray) -> np.ndarray:
+    """How far past an end its cones keep every pair above the level: ``min_p excess_p / rate_p`` over the
+    pairs (``excess`` clipped at 0, ``inf`` at rate 0)."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.min(np.where(rate > 0, np.maximum(excess, 0) / rate, np.inf), axis=1)
+
+
 def _consistent(ta: np.ndarray, la: np.ndarray, va: np.ndarray, tb: np.ndarray, lb: np.ndarray,
-                vb: np.ndarray, span: np.ndarray, v_max: float) -> None:
+                vb: np.ndarray, span: np.ndarray, v_max: float, span_b: np.ndarray | None = None) -> None:
     """Refuse a speed bound that the clearances at the ends of intervals [ta, tb] contradict: the true
-    clearance at one end is at least the other's lower bound minus ``v_max (tb - ta)``, and at most its
-    value (at most 0 in contact, whatever fcl's depth estimate)."""
-    for t, lo, s, value in ((ta, la, tb, vb), (tb, lb, ta, va)):
+    clearance at one end is at least the other's lower bound minus its speed bound times ``tb - ta``
+    (``span``, and ``span_b`` from the right end, ``span`` if not given), and at most its value (at most 0
+    in contact, whatever fcl's depth estimate). Arrays may have a column per pair."""
+    for t, lo, s, value, sp in ((ta, la, tb, vb, span), (tb, lb, ta, va, span if span_b is None else span_b)):
         top = np.maximum(value, 0.0)
-        bad = lo - span > top + CONSISTENCY * (1.0 + np.abs(lo) + np.abs(top))
+        bad = lo - sp > top + CONSISTENCY * (1.0 + np.abs(lo) + np.abs(top))
+        if bad.ndim > 1:
+            bad = bad.any(axis=1)
         if bad.any():
             k = int(np.argmax(bad))
+            lo, top = (lo.min(axis=1), top.min(axis=1)) if lo.ndim > 1 else (lo, top)
             raise ValueError(f"v_max = {v_max:.6g} is not a speed bound of the motion: the clearance is at "
                              f"least {lo[k]:.6g} at t = {t[k]:.9g} and at most {top[k]:.6g} at "
                              f"t = {s[k]:.9g}")
@@ -555,6 +581,15 @@ class Scene:
         a pair has no closed form), and ``open`` ``(m,)``: where a pair without a closed form may be the
         nearest (its lower bound below ``value``), so that only fcl tells the clearance.
         """
+        lower, value, _, closed = self._pairwise(rotations, translations, lengths)
+        least = value.min(axis=1)
+        return lower.min(axis=1), least, np.any(~closed & (lower < least[:, None]), axis=1)
+
+    def _pairwise(self, rotations: np.ndarray, translations: np.ndarray, lengths: np.ndarray | None
+                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`bounds` pair by pair: lower bounds and values ``(m, P)`` (``inf`` where no closed form),
+        the unit directions ``(m, P, 3)`` of the separating axes, in the frames of the pairs (see
+        ``_pairs``), and which pairs have a closed form."""
         R, c = np.asarray(rotations, dtype=float), np.asarray(translations, dtype=float)
         m = c.shape[0]
         half = self._half if lengths is None else np.where(self._capsule, np.asarray(lengths) / 2, 0.0)
@@ -595,37 +630,50 @@ class Scene:
                       - rho - ROUNDING * scale)
         value = norm - rho
         lower = np.where(norm > 0, np.minimum(separation, value), -np.inf)
-        value = np.where(closed, value, np.inf).min(axis=1)
-        return lower.min(axis=1), value, np.any(~closed & (lower < value[:, None]), axis=1)
+        return lower, np.where(closed, value, np.inf), n, closed
 
-    def _evaluate(self, motion: Motion, times: np.ndarray, margin: float, first: float
-                  ) -> tuple[np.ndarray, np.ndarray, dict[int, Clearance], int]:
-        """Lower bounds and values of the clearance at ``times`` (one call of ``motion``): the closed forms,
-        and fcl's clearance (kept by index) where they leave a contact (lower bound at most ``margin``)
-        or the nearest pair open, in time order up to the first contact and before ``first``; a time
-        after that contact gets ``(-inf, inf)`` (no interval that starts after a contact is looked at).
-        Also how many fcl evaluations that took. The pose of the smallest value so far is kept for the
-        sweep's last fcl evaluation."""
+    def _evaluate(self, motion: Motion, times: np.ndarray, margin: float, first: float, v_max: float,
+                  axis_speeds: np.ndarray | None) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray,
+                                                           np.ndarray, dict[int, Clearance], int]:
+        """The clearance at ``times`` (one call of ``motion``): the scene's lower bounds and values, and per
+        pair the lower bounds, values and speed bounds along their separating axes (``(m, P)``: the
+        smaller of ``v_max`` and ``Σ_k |n_k| V_k``, V the pair's body's ``axis_speeds``; ``v_max`` without
+        them); by the closed forms, and by fcl (kept by index, every pair given its lower bound and
+        ``v_max``) where they leave a contact (lower bound at most ``margin``) or the nearest pair open,
+        in time order up to the first contact and before ``first``; a time after that contact gets
+        ``(-inf, inf)`` (no interval that starts after a contact is looked at). Also how many fcl
+        evaluations that took. The pose of the smallest value so far is kept for the sweep's last fcl
+        evaluation."""
         rotations, translations, lengths = self._posed(motion, times)
-        lower, value, unknown = self.bounds(rotations, translations, lengths)
+        pl, pv, n, closed = self._pairwise(rotations, translations, lengths)
+        lower, value = pl.min(axis=1), pv.min(axis=1)
+        unknown = np.any(~closed & (pl < value[:, None]), axis=1)
+        slope = np.full(pl.shape, v_max)
+        if axis_speeds is not None:  # n from the pairs' frames (an obstacle's, a body box's) to the world's
+            body = self._pairs["body"]
+            frame = np.where(self._pairs["flipped"][None, :, None, None], rotations[:, body],
+                             self._pairs["rotation"][None])
+            world = (frame @ n[..., None])[..., 0]
+            slope = np.minimum(slope, np.sum(np.abs(world) * axis_speeds[body], axis=-1))
         found: dict[int, Clearance] = {}
         for k in np.flatnonzero((lower <= margin) | unknown)[np.argsort(times[(lower <= margin) | unknown],
                                                                          kind="stable")]:
             if times[k] >= first:
-                lower[k], value[k] = -np.inf, np.inf
+                lower[k], value[k], pl[k], pv[k] = -np.inf, np.inf, -np.inf, np.inf
                 continue
             c = found[int(k)] = self._at(rotations, translations, lengths, int(k))
-            lower[k], value[k] = c.lower, c.value
+            lower[k], value[k], pl[k], pv[k], slope[k] = c.lower, c.value, c.lower, np.inf, v_max
             if c.value <= margin:
                 first = float(times[k])
         k = int(np.argmin(value))
         if value[k] < self._nearest[0]:
             self._nearest = (float(value[k]), float(times[k]), rotations[k:k + 1], translations[k:k + 1],
                              None if lengths is None else lengths[k:k + 1])
-        return lower, value, found, len(found)
+        return lower, value, pl, pv, slope, found, len(found)
 
     def sweep(self, motion: Motion, times: Sequence[float] | np.ndarray, v_max: float, *, margin: float = 0.0,
-              tol: float = 1e-9, accuracy: float = 1e-4, max_evaluations: int = 100_000) -> Sweep:
+              tol: float = 1e-9, accuracy: float = 1e-4, max_evaluations: int = 100_000,
+              axis_speeds: np.ndarray | Sequence[Sequence[float]] | None = None) -> Sweep:
         """Check a motion over ``[times[0], times[-1]]``: its smallest clearance and its first contact.
 
         ``motion`` maps times ``(m,)`` to the moving bodies' rotations ``(m, M, 3, 3)`` and translations
@@ -652,7 +700,13 @@ class Scene:
         if not (np.isfinite(v_max) and v_max >= 0):
             raise ValueError(f"v_max must be a finite speed bound >= 0, got {v_max!r}")
         self._nearest = (np.inf, np.nan, None, None, None)
-        lo, va, found, calls = self._evaluate(motion, grid, margin, np.inf)
+        if axis_speeds is not None:
+            axis_speeds = np.asarray(axis_speeds, dtype=float)
+            if axis_speeds.shape != (len(self.moving), 3) or not np.all(np.isfinite(axis_speeds)
+                                                                          & (axis_speeds >= 0)):
+                raise ValueError(f"axis_speeds must be ({len(self.moving)}, 3) finite speed bounds >= 0")
+        lo, va, plo, pva, slo, found, calls = self._evaluate(motion, grid, margin, np.inf, v_max,
+                                                             axis_speeds)
         T, evaluations, start = grid, grid.size, float(grid[0])
         if va[0] <= margin:
             c = found[0]
@@ -669,16 +723,19 @@ class Scene:
             keep = T[ia] < first
             ia, ib = ia[keep], ib[keep]
             ta, tb, la, lb = T[ia], T[ib], lo[ia], lo[ib]
-            span = v_max * (tb - ta)
-            _consistent(ta, la, va[ia], tb, lb, va[ib], span, v_max)
-            bound = np.maximum((la + lb - span) / 2, np.maximum(la, lb) - span)
+            width = (tb - ta)[:, None]
+            pa, pb, sa, sb = plo[ia], plo[ib], slo[ia], slo[ib]
+            _consistent(ta, la, va[ia], tb, lb, va[ib], v_max * (tb - ta), v_max)
+            _consistent(ta, pa, pva[ia], tb, pb, pva[ib], sa * width, v_max, sb * width)
+            bound = _cones(pa, sa, pb, sb, width).min(axis=1)
             best = float(va[T <= first].min())
             level = max(margin, best - accuracy)
             proved = (bound > margin) & (bound >= best - accuracy)
             lower_bound = min(lower_bound, float(bound[proved].min(initial=np.inf)))
-            gap = la + lb - 2 * level
-            ahead = np.ceil(SAFETY * span / np.where(gap > 0, gap, 1.0))
-            pieces = np.where((la > level) & (lb > level) & (gap > 0), np.clip(ahead, 2, PIECES),
+            gap = pa + pb - 2 * level
+            need = SAFETY * width * np.maximum(sa, sb) / np.where(gap > 0, gap, 1.0)
+            ahead = np.max(np.where(gap > 0, need, PIECES), axis=1)
+            pieces = np.where((la > level) & (lb > level), np.clip(np.ceil(ahead), 2, PIECES),
                               CONTACT_PIECES).astype(int)
             cut = ~proved & (tb - ta > tol)
             cut &= evaluations + np.cumsum(np.where(cut, pieces - 1, 0)) <= max_evaluations
@@ -691,22 +748,23 @@ class Scene:
                         unresolved.append((float(ta[k]), float(tb[k]), float(bound[k])))
             if not cut.any():
                 break
-            ia, ib, ta, tb, la, lb, pieces = ia[cut], ib[cut], ta[cut], tb[cut], la[cut], lb[cut], pieces[cut]
-            # advance from each end as far as its cone proves the level, then cut what is left evenly
-            reach = 0.999 / v_max if v_max > 0 else 0.0
-            a = np.minimum(ta + reach * np.maximum(la - level, 0), tb)
-            b = np.maximum(tb - reach * np.maximum(lb - level, 0), ta)
+            ia, ib, ta, tb, pieces = ia[cut], ib[cut], ta[cut], tb[cut], pieces[cut]
+            # advance from each end as far as its cones prove the level, then cut what is left evenly
+            a = np.minimum(ta + 0.999 * _reach(plo[ia] - level, slo[ia]), tb)
+            b = np.maximum(tb - 0.999 * _reach(plo[ib] - level, slo[ib]), ta)
             a, b = np.where(a < b, a, ta), np.where(a < b, b, tb)
             counts = pieces - 1
             offsets = np.cumsum(counts) - counts
             j = np.arange(int(counts.sum())) - np.repeat(offsets, counts)
             new = np.repeat(a, counts) + np.repeat(b - a, counts) * (j + 0.5) / np.repeat(counts, counts)
-            nlo, nva, nfound, ncalls = self._evaluate(motion, new, margin, first)
+            nlo, nva, nplo, npva, nslo, nfound, ncalls = self._evaluate(motion, new, margin, first, v_max,
+                                                                        axis_speeds)
             base = T.size
             found.update({base + k: c for k, c in nfound.items()})
             calls += ncalls
             evaluations += new.size
             T, lo, va = np.concatenate([T, new]), np.concatenate([lo, nlo]), np.concatenate([va, nva])
+            plo, pva, slo = np.vstack([plo, nplo]), np.vstack([pva, npva]), np.vstack([slo, nslo])
             if np.any(nva <= margin):
                 first = min(first, float(new[nva <= margin].min()))
             # each cut interval [ta, tb] becomes the chain ta, its new times, tb
@@ -734,12 +792,12 @@ class Scene:
             left, right = float(T[order][max(k - 1, 0)]), float(T[order][min(k + 1, T.size - 1)])
             for _ in range(POLISH):  # the closed form on an even grid of the bracket, narrowed each round
                 ts = np.linspace(left, right, POLISH_POINTS)
-                _, pva, _, pcalls = self._evaluate(motion, ts, margin, np.inf)
+                _, polished, *_, pcalls = self._evaluate(motion, ts, margin, np.inf, v_max, None)
                 evaluations += ts.size
                 calls += pcalls
-                j = int(np.argmin(pva))
-                if pva[j] < best_value:
-                    t_best, best_value = float(ts[j]), float(pva[j])
+                j = int(np.argmin(polished))
+                if polished[j] < best_value:
+                    t_best, best_value = float(ts[j]), float(polished[j])
                 left, right = float(ts[max(j - 1, 0)]), float(ts[min(j + 1, ts.size - 1)])
         _, t_kept, *pose = self._nearest
         best_c = self._at(*pose, 0) if t_kept == t_best else self.along(motion, [t_best])[0]
