@@ -20,8 +20,6 @@ from certify.kernel import verify_document
 from certify.kernel.verdict import CertificateVerdict
 from certify.report.data import report_data
 from certify.results import INCONCLUSIVE, VERIFIED, CertificateResult, CheckResult
-from certify.simulate import double_check, scenario_plots, tracking_check
-from certify.simulate.tracks import track_check
 
 
 def _not_generated(request: CertificateRequest, detail: str) -> CertificateResult:
@@ -61,6 +59,8 @@ def _double_check(system: System, g: Generated, result: CertificateResult, sampl
     if samples <= 0:
         result.evidence["simulation"] = {"skipped": "simulation turned off (samples = 0)"}
         return
+    from certify.simulate import double_check, tracking_check  # scipy and matplotlib: only to simulate
+
     if g.certified_set is not None:
         sim = double_check(system, g.certified_set, samples=samples)
     else:
@@ -83,6 +83,8 @@ def _double_check(system: System, g: Generated, result: CertificateResult, sampl
 def _tracks(system: System, g: Generated, sim: SimulationEvidence) -> None:
     """Run the system's tracks that take their gains from this model-following certificate: each adds its
     table of metrics (``track NAME``), its plot and its counterexamples to the certificate's evidence."""
+    from certify.simulate.tracks import track_check
+
     assert g.tracking is not None
     for track in (t for t in system.tracks if t.certificate == g.certificate.get("id")):
         try:
@@ -167,7 +169,11 @@ def check(system: System, samples: int = 48,
                                    statement=cv.statement, conclusion=cv.conclusion)
         _double_check(system, g, result, samples)
         results.append(result)
-    scenarios = scenario_plots(system) if samples > 0 else []
+    scenarios = []
+    if samples > 0 and system.scenarios:
+        from certify.simulate import scenario_plots
+
+        scenarios = scenario_plots(system)
     simulate_time = time.perf_counter() - start
     timings = {"generate": generate_time, "kernel": kernel_time, "simulate": simulate_time}
     collisions = [p["evidence"]["clearance"]["summary"] for p in scenarios

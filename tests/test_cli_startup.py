@@ -3,6 +3,10 @@
 lark parses every file given before the front end builds a system with sympy, and the solvers, numpy
 and matplotlib load only after every file is valid; so ``certify check bad.sys`` with a syntax error
 answers in a fraction of a second (it took about 3 s when sympy, numpy and cvxpy loaded first).
+
+Imports on demand (issue 22): ``certify --version``, ``verify`` and a ``check`` whose only certificate is
+``kalman`` load no cvxpy, scipy or matplotlib (each generator module is imported when its kind is first
+used, and simulation and plotting only when something is simulated or plotted).
 """
 
 from __future__ import annotations
@@ -13,11 +17,13 @@ import time
 from pathlib import Path
 
 import pytest
-from helpers import SYSTEMS, run
+from helpers import PROOFS, ROOT, SYSTEMS, run
 
 #: The issue's demand: a syntax error is reported in under a second, Python's start-up included.
 LIMIT = 1.0
 HEAVY = ("sympy", "numpy", "scipy", "cvxpy", "matplotlib")
+#: What issue 22 keeps out of the commands that need no solver, simulation or plot.
+SOLVERS_AND_PLOTS = {"scipy", "cvxpy", "matplotlib"}
 #: ``der x = -x +``: the expression ends at the end of line 3, column 13.
 BAD = "system bad\nstate x\nder x = -x +\n"
 
@@ -26,11 +32,11 @@ def _loaded_after(args: list[str], cwd: Path) -> tuple[int, str, list[str]]:
     """Run ``certify.cli.main(args)`` in a fresh interpreter: its exit code, its stderr and the heavy
     modules it imported."""
     code = ("import sys\nfrom certify.cli import main\n"
-            f"rc = main({args!r})\n"
+            f"try:\n    rc = main({args!r})\nexcept SystemExit as stop:\n    rc = stop.code\n"
             f"print(','.join(m for m in {HEAVY!r} if m in sys.modules))\n"
             "sys.exit(rc)\n")
     proc = subprocess.run([sys.executable, "-c", code], cwd=cwd, capture_output=True, text=True, timeout=120)
-    return proc.returncode, proc.stderr, [m for m in proc.stdout.strip().split(",") if m]
+    return proc.returncode, proc.stderr, [m for m in proc.stdout.splitlines()[-1].split(",") if m]
 
 
 @pytest.fixture
@@ -69,3 +75,25 @@ def test_a_syntax_error_answers_within_a_second(bad: Path) -> None:
         assert proc.returncode == 2 and proc.stderr.startswith("bad.sys:3:13: "), proc.stderr
     assert sorted(p.name for p in bad.iterdir()) == ["bad.sys"]
     assert min(times) < LIMIT, ", ".join(f"{t:.2f} s" for t in times)
+
+
+def test_version_loads_nothing_heavy(tmp_path: Path) -> None:
+    code, _, loaded = _loaded_after(["--version"], tmp_path)
+    assert code == 0 and loaded == []
+
+
+def test_verify_loads_no_solver_and_no_plotting() -> None:
+    """The certificate is compared with systems/double_integrator.sys, so the front end (sympy) loads."""
+    code, err, loaded = _loaded_after(["verify", "proofs/double_integrator.cert.json"], ROOT)
+    assert code == 0, err
+    assert loaded == ["sympy"]
+
+
+def test_a_kalman_only_check_loads_no_solver_and_no_plotting(tmp_path: Path) -> None:
+    """The proof written is still the committed one, byte for byte."""
+    code, err, loaded = _loaded_after(["check", str(SYSTEMS / "double_integrator.sys"), "--no-reports",
+                                       "--proofs", "p"], tmp_path)
+    assert code == 0, err
+    assert not SOLVERS_AND_PLOTS & set(loaded), loaded
+    assert (tmp_path / "p" / "double_integrator.cert.json").read_bytes() == \
+        (PROOFS / "double_integrator.cert.json").read_bytes()

@@ -2,13 +2,14 @@
 
 Each module exposes ``generate(system, request) -> Generated`` (and may expose ``check_request``);
 :data:`GENERATORS` maps a certificate kind, as written after ``certificate`` in a system file, to the
-generator of the module its row in :data:`certify.dsl.kinds.KINDS` names.
+generator of the module its row in :data:`certify.dsl.kinds.KINDS` names, imported on first use.
 """
 
 from __future__ import annotations
 
 import importlib
-from collections.abc import Callable
+from collections.abc import Callable, Iterator, Mapping
+from types import ModuleType
 
 from certify.dsl import CertificateRequest, System
 from certify.dsl.kinds import KINDS
@@ -18,14 +19,32 @@ from certify.generators.closed_loop import requested_region
 
 Generator = Callable[[System, CertificateRequest], Generated]
 
-_MODULES = {name: importlib.import_module(f"certify.generators.{kind.generator}")
-            for name, kind in KINDS.items()}
-#: Each kind's generator: ``generate`` of the module its row in :data:`~certify.dsl.kinds.KINDS` names.
-GENERATORS: dict[str, Generator] = {name: module.generate for name, module in _MODULES.items()}
-#: Per-kind checks of a request before any work (an InputError on the certificate line): the module's
-#: ``check_request``, where it has one.
-CHECK_REQUEST: dict[str, Callable[[System, CertificateRequest], object]] = {
-    name: module.check_request for name, module in _MODULES.items() if hasattr(module, "check_request")}
+
+def _module(kind: str) -> ModuleType:
+    """The generator module of ``kind``, imported on first use: a run imports only the solvers its
+    certificates need (a ``kalman`` check loads no cvxpy, scipy or matplotlib)."""
+    return importlib.import_module(f"certify.generators.{KINDS[kind].generator}")
+
+
+class _Generators(Mapping[str, Generator]):
+    """Each kind's generator: ``generate`` of the module its row in :data:`~certify.dsl.kinds.KINDS`
+    names, the module imported when the kind is first looked up."""
+
+    def __getitem__(self, kind: str) -> Generator:
+        if kind not in KINDS:
+            raise KeyError(kind)
+        generate: Generator = _module(kind).generate
+        return generate
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(KINDS)
+
+    def __len__(self) -> int:
+        return len(KINDS)
+
+
+#: Each kind's generator, its module imported on first lookup.
+GENERATORS: Mapping[str, Generator] = _Generators()
 
 
 def validate(system: System) -> None:
@@ -33,9 +52,9 @@ def validate(system: System) -> None:
 
     First the request table (:func:`certify.dsl.requests.check_request`: the kind fits the system, every
     option is known, of its type, in its range, and the required ones are there, and a kind about the
-    closed loop has a law for every input), then the kind's own ``CHECK_REQUEST`` (``kalman`` has an
-    input to control with and a known equilibrium, …), then, for a kind that needs a region, that it
-    names a declared region bounding every state.
+    closed loop has a law for every input), then the kind's own ``check_request``, where its module has
+    one (``kalman`` has an input to control with and a known equilibrium, …), then, for a kind that
+    needs a region, that it names a declared region bounding every state.
 
     Raises
     ------
@@ -45,8 +64,9 @@ def validate(system: System) -> None:
     """
     for request in system.certificates:
         check_request(system, request)
-        if request.kind in CHECK_REQUEST:
-            CHECK_REQUEST[request.kind](system, request)
+        own_check = getattr(_module(request.kind), "check_request", None)
+        if own_check is not None:
+            own_check(system, request)
         if "region" in REQUIRED.get(request.kind, frozenset()):
             requested_region(system, request)
 

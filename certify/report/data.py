@@ -22,7 +22,6 @@ from certify.dsl import System
 from certify.dsl.kinds import TRUSTED
 from certify.report.source import statements
 from certify.results import CertificateResult, CheckResult
-from certify.simulate.plots import bound_plot
 from certify.version import __version__
 
 #: Why a certificate of a kind without a certified set was not simulated.
@@ -207,6 +206,8 @@ def _plots(c: CertificateResult) -> list[dict[str, str]]:
     simulation's."""
     if c.kind != "singular_perturbation_lyapunov" or c.verdict != "verified":
         return c.plots
+    from certify.simulate.plots import bound_plot  # matplotlib: only for this plot
+
     k = {key: _rational(c.claims[key]) for key in ("alpha1", "alpha2", "beta1", "beta2", "gamma")}
     alpha2 = np.linspace(0.0, k["alpha2"], 101)
     eps = k["alpha1"] * alpha2 / (k["alpha1"] * k["gamma"] + k["beta1"] * k["beta2"])

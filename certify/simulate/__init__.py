@@ -10,8 +10,20 @@ a campaign observed are the types of :mod:`certify.certified_sets`. Code is gene
 
 from __future__ import annotations
 
-from certify.simulate.campaign import double_check, sample_set
-from certify.simulate.scenarios import scenario_plots
-from certify.simulate.tracking import tracking_check
+import importlib
+from typing import Any
+
+#: The module of each function the package exports: imported on first use, so that a run (or a module
+#: such as :mod:`certify.report.data`) that simulates nothing loads neither scipy nor matplotlib.
+_MODULES = {"double_check": "campaign", "sample_set": "campaign", "scenario_plots": "scenarios",
+            "tracking_check": "tracking"}
+
+
+def __getattr__(name: str) -> Any:
+    """``double_check`` and the others, from their module (imported now); submodules import as usual."""
+    if name not in _MODULES:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    return getattr(importlib.import_module(f"{__name__}.{_MODULES[name]}"), name)
+
 
 __all__ = ["double_check", "sample_set", "scenario_plots", "tracking_check"]
