@@ -685,7 +685,9 @@ class Scene:
         ``tol``: the width below which an interval is not cut again; ``accuracy``: how far
         ``lower_bound`` may stay below the smallest sampled clearance (``inf``: only prove no contact:
         ``minimum`` is then fcl's at the smallest sample, not polished); ``max_evaluations`` caps the
-        samples (intervals left when it runs out are ``unresolved``).
+        samples (intervals left when it runs out are ``unresolved``); ``axis_speeds`` ``(M, 3)``: each
+        moving body's speed bound along the world's x, y and z (each at most ``v_max``; module
+        docstring), sound only if they hold too; ``None``: ``v_max`` in every direction.
 
         The grid need not resolve anything: ``[t0, T]`` alone is enough. Each round cuts every interval
         not yet proved at once, into at most ``PIECES`` pieces (module docstring: the pieces' count and
