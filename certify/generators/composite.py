@@ -394,7 +394,7 @@ def _sampled_level(st: composite.Instance, states: list[Any], nu: sympy.Expr) ->
     for _ in range(LEVEL_HALVINGS):
         mid = (low + high) / 2
         low, high = (low, mid) if below(mid) else (mid, high)
-    return low
+    return float(low)
 
 
 def _level(st: composite.Instance, lowest: float) -> tuple[Fraction, list[Any]]:
@@ -674,6 +674,9 @@ def generate(system: System, request: CertificateRequest) -> Generated:
                 "margin": margin, "mode": "mean_value" if mean_value else "identity"}
     if refined is not None:
         evidence["refined"] = {"tolerance": refined[1], "uniform_boxes": 2**levels}
+    ratios = {k: float(Fraction(inst["constants"][k])) / sampled[k]
+              for k in composite.CONSTANTS if sampled[k] > 0}
+    evidence["certified_over_sampled"] = {"level": float(level) / sampled_level, **ratios}
     eps_d = Fraction(int(exact["eps_d"].p), int(exact["eps_d"].q))
     certified = CertifiedSet(V=nu, equilibrium=star, claim="sublevel",
                              level=sympy.Rational(level.numerator, level.denominator),

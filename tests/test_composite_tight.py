@@ -1,0 +1,140 @@
+"""Tight singular-perturbation levels (issue 21): the certified level against the best that the same ν allows,
+computed here by another route (a closed form on a linear system; numpy samples and scipy's L-BFGS-B on the
+arm's faces, with A(θ) written out by hand), and the kernel's rejection of a level or a constant pushed past
+what its covers prove."""
+
+from __future__ import annotations
+
+import json
+import math
+from fractions import Fraction
+
+import numpy as np
+import pytest
+from flint import fmpq
+from helpers import PROOFS, assert_not_verified, assert_verified, claims, inst, tamper
+from scipy.optimize import minimize
+
+from certify.dsl import parse
+from certify.kernel import composite
+from certify.kernel.schema import read_system
+from certify.pipeline import check
+
+# ẋ = −2x + z, εż = −(z − x): the slow manifold z = h(x) = x, q = z − x, V = x², d = 1/2. On the face z = 1,
+# ν = x²/2 + (1 − x)²/2 is least at x = 1/2, where it is 1/4 (by hand); {x²/2 ≤ c} lies inside |x| < 1 for
+# c < 1/2, so the best level is 1/4, and the manifold's bound w²/(g²P⁻¹/(1 − d) + r²/d) with w = 1, g = 1,
+# r = |(∇_z q)⁻¹| = 1 is 1/(2 + 2) = 1/4 exactly: no cover of the face proves ν > 1/4.
+LINEAR = """system lin
+perturbation eps
+state x
+fast z
+der x = -2*x + z
+der z = -(z - x)
+equilibrium origin: x = 0, z = 0
+region box: x in [-1, 1], z in [-1, 1]
+certificate singular_perturbation_lyapunov at origin with region = "box", V = x^2, manifold = [x],
+    weight = 1/2
+"""
+BEST_LINEAR = Fraction(1, 4)
+
+
+@pytest.fixture(scope="module")
+def linear():
+    """The singular_perturbation_lyapunov certificate of LINEAR, alone in its document."""
+    doc = json.loads(json.dumps(check(parse(LINEAR), samples=0).document))
+    cert = next(c for c in doc["certificates"] if c["kind"] == "singular_perturbation_lyapunov")
+    return {**doc, "certificates": [cert]}
+
+
+def test_the_linear_level_is_within_one_percent_of_the_hand_best(linear) -> None:
+    assert_verified(linear)
+    level = Fraction(linear["certificates"][0]["claims"]["level"])
+    assert Fraction(99, 100) * BEST_LINEAR <= level < BEST_LINEAR
+
+
+def test_the_manifold_bound_is_the_hand_minimum_and_never_proves_the_minimum_itself(linear) -> None:
+    st = composite.instantiate(linear["certificates"][0], read_system(linear["system"]), "certificate")
+    face = [(fmpq(-1, 2), fmpq(7, 10)), (fmpq(1), fmpq(1))]  # any x-range: the bound is the least over all x
+    assert composite.manifold_bound(st, 0, face) == fmpq(1, 4)
+    # the level raised to the minimum (1/4) or 1 % above the certified one: not verified, by the faces
+    certified = Fraction(linear["certificates"][0]["claims"]["level"])
+    doc = linear
+    for level in ("1/4", str(certified * Fraction(101, 100))):
+        bad = tamper(doc, lambda d, v=level: (inst(d).update(level=v), claims(d).update(level=v)))
+        assert assert_not_verified(bad, "level_in_region") in ("rejected", "inconclusive")
+
+
+# ---- the arm (systems/arm_ik.sys, l1 = l2 = 1): its committed certificates ---------------------------
+P0 = np.array([[1.5, 0.5], [0.5, 0.5]])
+P = np.block([[P0, np.zeros((2, 2))], [np.zeros((2, 2)), P0]])
+STAR = np.array([0.0, 0.0, math.pi / 2, 0.0])
+#: The regions' half-widths around the reference (angles, rates): core and core2.
+HALF = {"core": np.array([0.1, 0.1, 0.1, 0.1]), "core2": np.array([0.1, 0.2, 0.1, 0.2])}
+
+
+def measurement(t: np.ndarray) -> np.ndarray:
+    """A(θ) = (end-effector position and velocity) for l1 = l2 = 1, θ as rows (4, n)."""
+    t1, t2, t3, t4 = t
+    return np.array([np.cos(t1) + np.cos(t1 + t3), -t2 * np.sin(t1) - (t2 + t4) * np.sin(t1 + t3),
+                     np.sin(t1) + np.sin(t1 + t3), t2 * np.cos(t1) + (t2 + t4) * np.cos(t1 + t3)])
+
+
+def nu(x: np.ndarray, d: float) -> np.ndarray:
+    """ν = (1 − d)V(θ) + d|A(θ̂) − A(θ)|² for points (8, n): θ then θ̂."""
+    p = x[:4] - STAR[:, None]
+    q = measurement(x[4:]) - measurement(x[:4])
+    return (1 - d) * np.einsum("in,ij,jn->n", p, P, p) + d * np.sum(q**2, axis=0)
+
+
+def face_minima(c: float, d: float, half: np.ndarray, stop_below: bool) -> float:
+    """The least ν found (seeded samples, then L-BFGS-B from the three lowest) on the faces θ̂_k = bound,
+    with θ in the range of {(1 − d)V ≤ c} and θ̂ in the region; with ``stop_below``, as soon as one ≤ c."""
+    reach = np.sqrt(c * np.diag(np.linalg.inv(P)) / (1 - d))
+    lows, highs = np.concatenate([STAR - reach, STAR - half]), np.concatenate([STAR + reach, STAR + half])
+    rng, least = np.random.default_rng(1), math.inf
+    for k in range(4, 8):
+        for end in (lows[k], highs[k]):
+            lo, hi = lows.copy(), highs.copy()
+            lo[k] = hi[k] = end
+            pts = lo[:, None] + rng.random((8, 4000)) * (hi - lo)[:, None]
+            values = nu(pts, d)
+            for start in pts[:, np.argsort(values)[:3]].T:
+                found = minimize(lambda v: float(nu(v[:, None], d)[0]), start, method="L-BFGS-B",
+                                 bounds=list(zip(lo, hi, strict=True)))
+                least = min(least, found.fun, float(values.min()))
+            if stop_below and least <= c:
+                return least
+    return least
+
+
+def fits(c: float, d: float, half: np.ndarray) -> bool:
+    return bool(np.all(np.sqrt(c * np.diag(np.linalg.inv(P)) / (1 - d)) < half))
+
+
+@pytest.fixture(scope="module")
+def arm():
+    doc = json.loads((PROOFS / "arm_ik.cert.json").read_text(encoding="utf-8"))
+    return doc, {c["instantiation"]["region"]: c for c in doc["certificates"]
+                 if c["kind"] == "singular_perturbation_lyapunov"}
+
+
+@pytest.mark.parametrize("region", ["core", "core2"])
+def test_arm_levels_are_at_least_0_8_of_the_sampled_best(arm, region: str) -> None:
+    cert = arm[1][region]
+    c, d = float(Fraction(cert["claims"]["level"])), float(Fraction(cert["claims"]["weight"]))
+    # sound: at the certified level the set fits and ν > c on every face, as far as sampling finds
+    assert fits(c, d, HALF[region]) and face_minima(c, d, HALF[region], stop_below=False) > c
+    # tight: at c/0.8 the set leaves the region or ν ≤ c/0.8 is found on a face, so the best is below it
+    high = c / 0.8
+    assert not fits(high, d, HALF[region]) or face_minima(high, d, HALF[region], stop_below=True) <= high
+
+
+def test_arm_level_one_percent_above_and_beta1_one_percent_below_are_not_verified(arm) -> None:
+    doc = {**arm[0], "certificates": [arm[1]["core"]]}
+    assert_verified(doc)
+    level = str(Fraction(arm[1]["core"]["claims"]["level"]) * Fraction(101, 100))
+    raised = tamper(doc, lambda d: (inst(d).update(level=level), claims(d).update(level=level)))
+    assert assert_not_verified(raised, "level_in_region") in ("rejected", "inconclusive")
+    beta1 = str(Fraction(arm[1]["core"]["claims"]["beta1"]) * Fraction(99, 100))
+    lowered = tamper(doc, lambda d: (inst(d)["constants"].update(beta1=beta1), claims(d).update(beta1=beta1)))
+    assert assert_not_verified(lowered, "constants") in ("rejected", "inconclusive")
