@@ -4,9 +4,11 @@ appendix C re-derived) for the homogeneous pair (u0, V1) named by the options, a
 
 The gains k_P, k_I are read off ż_r = k_P·u0 + k_I·ξ; the constants c, Z1, Z2, Zm and Zξ are the extreme
 values of the kernel's own enclosures (:func:`certify.kernel.host.z_enclosures`,
-:func:`~certify.kernel.host.zxi_enclosures`) over uniform covers of the homogeneous unit sphere's faces,
-rounded outwards, with finer covers tried until c > 0; then A = min(c/(2(k_P²Z2/(2k_I) + k_I·Z1)),
-1/(2Zm)), d = min(c, A·k_I)·(2/3)^(2/3) and δ* = d/(2^(5/3)·Zξ), each rounded down.
+:func:`~certify.kernel.host.zxi_enclosures`) over covers of the homogeneous unit sphere's faces, rounded
+outwards: uniform covers, finer until c > 0, then split where each constant's bound is attained
+(``ROUNDS`` rounds), so that the constants come close to their sampled extremes; then
+A = min(c/(2(k_P²Z2/(2k_I) + k_I·Z1)), 1/(2Zm)), d = min(c, A·k_I)·(2/3)^(2/3) and δ* = d/(2^(5/3)·Zξ),
+each rounded down.
 """
 
 from __future__ import annotations
@@ -14,6 +16,7 @@ from __future__ import annotations
 import math
 import random
 from fractions import Fraction
+from functools import partial
 from typing import Any
 
 import sympy
@@ -35,8 +38,8 @@ CITATION = ("S. Laghrouche, M. Harmouche, Y. Chitour, 'Higher order super-twisti
             "integrators', IEEE TAC 62(7), 2017, Theorem 1 (seed 002, §4.2.1 and appendix C): with "
             "V = V1 + ξ²/2 and W = V^(3/2) − A·z_r·ξ, Ẇ ≤ −d·W^(2/3); the constants A and d re-derived here "
             "from bounds on the homogeneous unit sphere (appendix C's (C.14)–(C.52) do not hold as printed)")
-#: Cuts of each face's uniform cover tried in turn.
-LEVELS = (4, 6, 8, 10)
+#: Cuts of each face's uniform cover tried in turn, then rounds of splits where a constant is attained.
+LEVELS, ROUNDS = (4, 6, 8, 10), 200
 
 
 def check_request(system: System, request: CertificateRequest) -> tuple[Any, ...]:
@@ -104,26 +107,98 @@ def _ratio(a: sympy.Expr, b: sympy.Expr, chain: list[sympy.Symbol]) -> sympy.Rat
     return sympy.nsimplify(ratios[0], tolerance=1e-12, rational=True)
 
 
-def _extremes(st: host.Instance, with_xi: bool, levels: int, a: fmpq) -> tuple[list[Any], dict[str, float]]:
-    """Uniform covers of every face and, per constant, the value the kernel's leaf comparison allows:
-    the least −V̇1/V1^(1/2) for c, the largest left/right ratio for the Z's."""
-    trees, out = [], {}
-    for face in host.faces(st, with_xi):
-        tree, boxes = uniform_cover(host.face_box(face[1], face[3], with_xi), levels)
-        trees.append(tree)
-        for box in boxes:
-            with nb.working_precision():
-                pairs = host.zxi_enclosures(st, face, box, a) if with_xi else host.z_enclosures(st, face, box)
-            for key, (left, right) in pairs.items():
-                lo_r, hi_r = nb.bounds(right)
-                lo_l, hi_l = nb.bounds(left)
-                if key == "c":  # left + c·right ≤ 0 needs c ≤ −hi(left)/hi(right)
-                    value = float(-hi_l / hi_r) if hi_r > 0 else -math.inf
-                    out[key] = min(out.get(key, math.inf), value)
-                else:  # left ≤ Z·right needs Z ≥ hi(left)/lo(right)
-                    value = float(hi_l / lo_r) if lo_r > 0 else math.inf
-                    out[key] = max(out.get(key, 0.0), value)
-    return trees, out
+def _allowed(st: host.Instance, face: host.Face, box: Any, with_xi: bool, a: fmpq) -> dict[str, float]:
+    """Per constant, the value the kernel's leaf comparison allows on one box: the least −V̇1/V1^(1/2) for c,
+    the largest left/right ratio for the Z's."""
+    with nb.working_precision():
+        pairs = host.zxi_enclosures(st, face, box, a) if with_xi else host.z_enclosures(st, face, box)
+    out = {}
+    for key, (left, right) in pairs.items():
+        lo_r, hi_r = nb.bounds(right)
+        lo_l, hi_l = nb.bounds(left)
+        if key == "c":  # left + c·right ≤ 0 needs c ≤ −hi(left)/hi(right)
+            out[key] = float(-hi_l / hi_r) if hi_r > 0 else -math.inf
+        else:  # left ≤ Z·right needs Z ≥ hi(left)/lo(right)
+            out[key] = float(hi_l / lo_r) if lo_r > 0 else math.inf
+    return out
+
+
+def _worst(values: list[float], key: str) -> float:
+    return min(values) if key == "c" else max(values)
+
+
+class _Cover:
+    """Covers of every face of a sphere, refined where a constant's bound is attained: each round splits,
+    for each constant, the leaf whose allowed value is the worst, across its widest side."""
+
+    def __init__(self, st: host.Instance, with_xi: bool, levels: int) -> None:
+        self.st, self.with_xi, self.faces = st, with_xi, host.faces(st, with_xi)
+        self.splits: dict[tuple[int, tuple[int, ...]], int] = {}
+        self.leaves: dict[tuple[int, tuple[int, ...]], Any] = {}  # (face, path) → box
+        self.values: dict[tuple[int, tuple[int, ...]], dict[str, float]] = {}
+        self.a = fmpq(0)
+        for i, face in enumerate(self.faces):
+            tree, _ = uniform_cover(host.face_box(face[1], face[3], with_xi), levels)
+            self._grow(i, host.face_box(face[1], face[3], with_xi), (), tree)
+
+    def _grow(self, i: int, box: Any, path: tuple[int, ...], tree: Any) -> None:
+        if isinstance(tree, str):
+            self.leaves[i, path] = box
+            return
+        self.splits[i, path] = tree[0]
+        for side, half in zip((1, 2), self._halves(box, tree[0]), strict=True):
+            self._grow(i, half, (*path, side), tree[side])
+
+    @staticmethod
+    def _halves(box: Any, d: int) -> tuple[Any, Any]:
+        lo, hi = box[d]
+        mid = nb.div(nb.add(lo, hi), fmpq(2))
+        return box[:d] + [(lo, mid)] + box[d + 1:], box[:d] + [(mid, hi)] + box[d + 1:]
+
+    def value(self, leaf: tuple[int, tuple[int, ...]]) -> dict[str, float]:
+        if leaf not in self.values:
+            try:
+                face, box = self.faces[leaf[0]], self.leaves[leaf]
+                self.values[leaf] = _allowed(self.st, face, box, self.with_xi, self.a)
+            except (Undecidable, DomainError):
+                self.values[leaf] = {}
+        return self.values[leaf]
+
+    def _badness(self, leaf: tuple[int, tuple[int, ...]], key: str) -> float:
+        """How bad a leaf's allowed value of ``key`` is (a box that cannot be evaluated is the worst)."""
+        v = self.value(leaf)
+        return -v.get(key, -math.inf) if key == "c" else v.get(key, math.inf)
+
+    def extremes(self, a: fmpq) -> dict[str, float]:
+        """The worst allowed value of each constant over the leaves (the A of Zξ set to ``a``)."""
+        if a != self.a:
+            self.a, self.values = a, {}
+        keys = ("Zm", "Zxi") if self.with_xi else ("c", "Z2", "Z1")
+        worst = {k: max(self._badness(leaf, k) for leaf in self.leaves) for k in keys}
+        return {k: -v if k == "c" else v for k, v in worst.items()}
+
+    def refine(self, keys: tuple[str, ...], a: fmpq, rounds: int) -> None:
+        """``rounds`` rounds of splits of the leaves where the ``keys`` are worst (the A of Zξ ``a``)."""
+        self.extremes(a)
+        for _ in range(rounds):
+            for leaf in {max(self.leaves, key=partial(self._badness, key=k)) for k in keys}:
+                if not self.leaves[leaf]:  # a point (a face of a 1-D sphere): nothing to cut
+                    continue
+                box = self.leaves.pop(leaf)
+                self.values.pop(leaf, None)
+                widths = [float(nb.to_arb(nb.sub(hi, lo)).mid()) for lo, hi in box]
+                d = widths.index(max(widths))
+                self.splits[leaf] = d
+                for side, half in zip((1, 2), self._halves(box, d), strict=True):
+                    self.leaves[leaf[0], (*leaf[1], side)] = half
+
+    def trees(self) -> list[Any]:
+        def build(i: int, path: tuple[int, ...]) -> Any:
+            if (i, path) not in self.splits:
+                return "bounds"
+            return [self.splits[i, path], build(i, (*path, 1)), build(i, (*path, 2))]
+
+        return [build(i, ()) for i in range(len(self.faces))]
 
 
 def generate(system: System, request: CertificateRequest) -> Generated:
@@ -144,7 +219,8 @@ def generate(system: System, request: CertificateRequest) -> Generated:
     evidence: dict[str, Any] = {}
     for levels in [lv for lv in LEVELS if lv >= start] or [start]:
         try:
-            z_trees, z = _extremes(st, False, levels, fmpq(0))
+            z_cover = _Cover(st, False, levels)
+            z = z_cover.extremes(fmpq(0))
         except (Undecidable, DomainError) as e:
             raise GenerationFailed(f"the pair cannot be enclosed on the z-sphere: {e}") from None
         if z["c"] > 0:
@@ -152,19 +228,25 @@ def generate(system: System, request: CertificateRequest) -> Generated:
     else:
         raise GenerationFailed(f"V̇1 ≤ −c·V1^(1/2) with c > 0 is not proved on the z-sphere (least "
                                f"−V̇1/V1^(1/2) found: {z['c']:.6g}): u0 does not make V1 decrease fast enough")
+    z_cover.refine(("c", "Z2", "Z1"), fmpq(0), ROUNDS)
+    z = z_cover.extremes(fmpq(0))
     c = rounded(z["c"] * (1 - 1e-6), up=False)
     z1, z2 = (rounded(z[k] * (1 + 1e-6), up=True) for k in ("Z1", "Z2"))
     for zxi_levels in [lv for lv in LEVELS if lv >= levels] or [levels]:
-        zxi_trees, zm_only = _extremes(st, True, zxi_levels, fmpq(0))
+        zxi_cover = _Cover(st, True, zxi_levels)
+        zm_only = zxi_cover.extremes(fmpq(0))
         if math.isfinite(zm_only["Zm"]) and math.isfinite(zm_only["Zxi"]):
             break
     else:
         raise GenerationFailed("V = V1 + ξ²/2 is not bounded away from 0 on the (z, ξ)-sphere's covers")
-    zm = rounded(zm_only["Zm"] * (1 + 1e-6), up=True)
+    zxi_cover.refine(("Zm",), fmpq(0), ROUNDS)
+    zm = rounded(zxi_cover.extremes(fmpq(0))["Zm"] * (1 + 1e-6), up=True)
     a = rounded(min(float(c) / (2 * float(k_p ** 2 * z2 / (2 * k_i) + k_i * z1)), 1 / (2 * float(zm)))
                 * (1 - 1e-6), up=False)
-    _, zx = _extremes(st, True, zxi_levels, fmpq(a.numerator, a.denominator))
-    zeta = rounded(zx["Zxi"] * (1 + 1e-6), up=True)
+    zxi_cover.refine(("Zxi",), fmpq(a.numerator, a.denominator), ROUNDS)
+    zx = zxi_cover.extremes(fmpq(a.numerator, a.denominator))  # Zm too: its cover is finer, no worse
+    zeta, zm = rounded(zx["Zxi"] * (1 + 1e-6), up=True), max(zm, rounded(zx["Zm"] * (1 + 1e-6), up=True))
+    z_trees, zxi_trees = z_cover.trees(), zxi_cover.trees()
     d = rounded(float(min(c, a * k_i)) * (2 / 3) ** (2 / 3) * (1 - 1e-6), up=False)
     delta_star = rounded(float(d) / (2 ** (5 / 3) * float(zeta)) * (1 - 1e-6), up=False)
     constants = {"c": c, "Z1": z1, "Z2": z2, "Zm": zm, "Zxi": zeta, "A": a, "d": d, "delta_star": delta_star}
