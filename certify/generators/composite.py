@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import itertools
 import math
+from collections.abc import Callable, Sequence
 from fractions import Fraction
 from functools import partial
 from typing import Any
@@ -283,13 +284,80 @@ def uniform_cover(box: list[tuple[Any, Any]], levels: int) -> tuple[Any, list[An
         if level == len(cuts):
             return "bounds", [b]
         d = cuts[level]
-        lo, hi = b[d]
-        mid = nb.div(nb.add(lo, hi), fmpq(2))
-        left, right = build(b[:d] + [(lo, mid)] + b[d + 1:], level + 1), \
-            build(b[:d] + [(mid, hi)] + b[d + 1:], level + 1)
+        left, right = (build(half, level + 1) for half in _halves(b, d))
         return [d, left[0], right[0]], left[1] + right[1]
 
     return build(box, 0)
+
+
+class WorstFirst:
+    """Covers of several boxes refined where a bound is attained: each round splits, for each key, the leaf
+    whose value of it is the worst, across its widest side. ``values(i, box)`` gives a leaf's values (None
+    where the box cannot be evaluated: the worst); for the keys in ``lower`` a smaller value is worse."""
+
+    def __init__(self, boxes: list[Any], levels: int, values: Callable[[int, Any], dict[str, float] | None],
+                 lower: tuple[str, ...] = ()) -> None:
+        self.values, self.lower = values, lower
+        self.splits: dict[tuple[int, tuple[int, ...]], int] = {}
+        self.leaves: dict[tuple[int, tuple[int, ...]], Any] = {}  # (box index, path) → box
+        self.known: dict[tuple[int, tuple[int, ...]], dict[str, float] | None] = {}
+        for i, box in enumerate(boxes):
+            self._grow(i, box, (), uniform_cover(box, levels)[0])
+
+    def _grow(self, i: int, box: Any, path: tuple[int, ...], tree: Any) -> None:
+        if isinstance(tree, str):
+            self.leaves[i, path] = box
+            return
+        self.splits[i, path] = tree[0]
+        for side, half in zip((1, 2), _halves(box, tree[0]), strict=True):
+            self._grow(i, half, (*path, side), tree[side])
+
+    def forget(self) -> None:
+        """Drop the values computed (what they depend on changed)."""
+        self.known = {}
+
+    def _badness(self, leaf: tuple[int, tuple[int, ...]], key: str) -> float:
+        if leaf not in self.known:
+            self.known[leaf] = self.values(leaf[0], self.leaves[leaf])
+        v = self.known[leaf]
+        if v is None:
+            return math.inf
+        return -v.get(key, -math.inf) if key in self.lower else v.get(key, math.inf)
+
+    def extremes(self, keys: Sequence[str]) -> dict[str, float]:
+        """The worst value of each key over the leaves."""
+        worst = {k: max(self._badness(leaf, k) for leaf in self.leaves) for k in keys}
+        return {k: -v if k in self.lower else v for k, v in worst.items()}
+
+    def refine(self, keys: Sequence[str], rounds: int) -> None:
+        """``rounds`` rounds of splits of the leaves where the ``keys`` are worst (a point is not cut)."""
+        for _ in range(rounds):
+            for leaf in {max(self.leaves, key=partial(self._badness, key=k)) for k in keys}:
+                if not self.leaves[leaf]:
+                    continue
+                box = self.leaves.pop(leaf)
+                self.known.pop(leaf, None)
+                widths = [float(nb.to_arb(nb.sub(hi, lo)).mid()) for lo, hi in box]
+                d = widths.index(max(widths))
+                self.splits[leaf] = d
+                for side, half in zip((1, 2), _halves(box, d), strict=True):
+                    self.leaves[leaf[0], (*leaf[1], side)] = half
+
+    def trees(self) -> list[Any]:
+        """The covers, one per box, in the kernel's format."""
+        def build(i: int, path: tuple[int, ...]) -> Any:
+            if (i, path) not in self.splits:
+                return "bounds"
+            return [self.splits[i, path], build(i, (*path, 1)), build(i, (*path, 2))]
+
+        return [build(i, ()) for i in sorted({i for i, _ in self.leaves})]
+
+
+def _halves(box: list[tuple[Any, Any]], d: int) -> tuple[list[tuple[Any, Any]], list[tuple[Any, Any]]]:
+    """``box`` cut in two at the midpoint of side ``d`` (as the kernel's walk cuts it)."""
+    lo, hi = box[d]
+    mid = nb.div(nb.add(lo, hi), fmpq(2))
+    return box[:d] + [(lo, mid)] + box[d + 1:], box[:d] + [(mid, hi)] + box[d + 1:]
 
 
 def _passes(check: Any) -> bool:
@@ -330,8 +398,7 @@ def _face_cover(st: composite.Instance, face: list[tuple[Any, Any]], k: int, dep
     for d, (lo, hi) in enumerate(face):
         if nb.sign(nb.sub(hi, lo)) != 1:
             continue
-        mid = nb.div(nb.add(lo, hi), fmpq(2))
-        halves = (face[:d] + [(lo, mid)] + face[d + 1:], face[:d] + [(mid, hi)] + face[d + 1:])
+        halves = _halves(face, d)
         worst = min(lower(h) for h in halves)
         score = (worst, 0.0) if worst > here else (  # no gain: the side widest relative to the region
             -math.inf, float(nb.to_arb(nb.div(nb.sub(hi, lo), nb.sub(region[d][1], region[d][0]))).mid()))
@@ -511,8 +578,7 @@ def _adaptive_cover(st: composite.Instance, box: list[Any], count: list[int], de
     for d, (lo, hi) in enumerate(box):
         if nb.sign(nb.sub(hi, lo)) != 1:
             continue
-        mid = nb.div(nb.add(lo, hi), fmpq(2))
-        halves = (box[:d] + [(lo, mid)] + box[d + 1:], box[:d] + [(mid, hi)] + box[d + 1:])
+        halves = _halves(box, d)
         slacks = [_slack(st, h) for h in halves]
         score = (max(slacks), min(slacks))
         if score[0] <= here:  # no gain: the coordinate least cut so far, relative to the region

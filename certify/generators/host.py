@@ -26,7 +26,7 @@ from certify.dsl import CertificateRequest, System, to_kernel
 from certify.dsl.requests import number
 from certify.generators.base import Generated, GenerationFailed, certificate_id, read_back
 from certify.generators.closed_loop import closed_loop, request_error
-from certify.generators.composite import uniform_cover
+from certify.generators.composite import WorstFirst
 from certify.generators.exact import rational_string, rounded
 from certify.kernel import host
 from certify.kernel import numbers as nb
@@ -123,84 +123,6 @@ def _allowed(st: host.Instance, face: host.Face, box: Any, with_xi: bool, a: fmp
     return out
 
 
-def _worst(values: list[float], key: str) -> float:
-    return min(values) if key == "c" else max(values)
-
-
-class _Cover:
-    """Covers of every face of a sphere, refined where a constant's bound is attained: each round splits,
-    for each constant, the leaf whose allowed value is the worst, across its widest side."""
-
-    def __init__(self, st: host.Instance, with_xi: bool, levels: int) -> None:
-        self.st, self.with_xi, self.faces = st, with_xi, host.faces(st, with_xi)
-        self.splits: dict[tuple[int, tuple[int, ...]], int] = {}
-        self.leaves: dict[tuple[int, tuple[int, ...]], Any] = {}  # (face, path) → box
-        self.values: dict[tuple[int, tuple[int, ...]], dict[str, float]] = {}
-        self.a = fmpq(0)
-        for i, face in enumerate(self.faces):
-            tree, _ = uniform_cover(host.face_box(face[1], face[3], with_xi), levels)
-            self._grow(i, host.face_box(face[1], face[3], with_xi), (), tree)
-
-    def _grow(self, i: int, box: Any, path: tuple[int, ...], tree: Any) -> None:
-        if isinstance(tree, str):
-            self.leaves[i, path] = box
-            return
-        self.splits[i, path] = tree[0]
-        for side, half in zip((1, 2), self._halves(box, tree[0]), strict=True):
-            self._grow(i, half, (*path, side), tree[side])
-
-    @staticmethod
-    def _halves(box: Any, d: int) -> tuple[Any, Any]:
-        lo, hi = box[d]
-        mid = nb.div(nb.add(lo, hi), fmpq(2))
-        return box[:d] + [(lo, mid)] + box[d + 1:], box[:d] + [(mid, hi)] + box[d + 1:]
-
-    def value(self, leaf: tuple[int, tuple[int, ...]]) -> dict[str, float]:
-        if leaf not in self.values:
-            try:
-                face, box = self.faces[leaf[0]], self.leaves[leaf]
-                self.values[leaf] = _allowed(self.st, face, box, self.with_xi, self.a)
-            except (Undecidable, DomainError):
-                self.values[leaf] = {}
-        return self.values[leaf]
-
-    def _badness(self, leaf: tuple[int, tuple[int, ...]], key: str) -> float:
-        """How bad a leaf's allowed value of ``key`` is (a box that cannot be evaluated is the worst)."""
-        v = self.value(leaf)
-        return -v.get(key, -math.inf) if key == "c" else v.get(key, math.inf)
-
-    def extremes(self, a: fmpq) -> dict[str, float]:
-        """The worst allowed value of each constant over the leaves (the A of Zξ set to ``a``)."""
-        if a != self.a:
-            self.a, self.values = a, {}
-        keys = ("Zm", "Zxi") if self.with_xi else ("c", "Z2", "Z1")
-        worst = {k: max(self._badness(leaf, k) for leaf in self.leaves) for k in keys}
-        return {k: -v if k == "c" else v for k, v in worst.items()}
-
-    def refine(self, keys: tuple[str, ...], a: fmpq, rounds: int) -> None:
-        """``rounds`` rounds of splits of the leaves where the ``keys`` are worst (the A of Zξ ``a``)."""
-        self.extremes(a)
-        for _ in range(rounds):
-            for leaf in {max(self.leaves, key=partial(self._badness, key=k)) for k in keys}:
-                if not self.leaves[leaf]:  # a point (a face of a 1-D sphere): nothing to cut
-                    continue
-                box = self.leaves.pop(leaf)
-                self.values.pop(leaf, None)
-                widths = [float(nb.to_arb(nb.sub(hi, lo)).mid()) for lo, hi in box]
-                d = widths.index(max(widths))
-                self.splits[leaf] = d
-                for side, half in zip((1, 2), self._halves(box, d), strict=True):
-                    self.leaves[leaf[0], (*leaf[1], side)] = half
-
-    def trees(self) -> list[Any]:
-        def build(i: int, path: tuple[int, ...]) -> Any:
-            if (i, path) not in self.splits:
-                return "bounds"
-            return [self.splits[i, path], build(i, (*path, 1)), build(i, (*path, 2))]
-
-        return [build(i, ()) for i in range(len(self.faces))]
-
-
 def generate(system: System, request: CertificateRequest) -> Generated:
     """The ``host`` certificate of Theorem 1 for the pair (u0, V1 = I^e) of the options."""
     chain, xi, weights, inner, root, u0, k_p, k_i = check_request(system, request)
@@ -217,34 +139,45 @@ def generate(system: System, request: CertificateRequest) -> Generated:
     st = read_back(host.instantiate, cert, canonical)
     start = int(number(system, request, "bisections"))
     evidence: dict[str, Any] = {}
-    for levels in [lv for lv in LEVELS if lv >= start] or [start]:
+    def allowed(with_xi: bool, a: list[fmpq], i: int, box: Any) -> dict[str, float] | None:
         try:
-            z_cover = _Cover(st, False, levels)
-            z = z_cover.extremes(fmpq(0))
-        except (Undecidable, DomainError) as e:
-            raise GenerationFailed(f"the pair cannot be enclosed on the z-sphere: {e}") from None
+            return _allowed(st, host.faces(st, with_xi)[i], box, with_xi, a[0])
+        except (Undecidable, DomainError):
+            return None
+
+    def cover(with_xi: bool, levels: int, a: list[fmpq]) -> WorstFirst:
+        boxes = [host.face_box(face[1], face[3], with_xi) for face in host.faces(st, with_xi)]
+        return WorstFirst(boxes, levels, partial(allowed, with_xi, a), lower=("c",))
+
+    no_a: list[fmpq] = [fmpq(0)]
+    for levels in [lv for lv in LEVELS if lv >= start] or [start]:
+        z_cover = cover(False, levels, no_a)
+        z = z_cover.extremes(("c", "Z2", "Z1"))
         if z["c"] > 0:
             break
     else:
         raise GenerationFailed(f"V̇1 ≤ −c·V1^(1/2) with c > 0 is not proved on the z-sphere (least "
                                f"−V̇1/V1^(1/2) found: {z['c']:.6g}): u0 does not make V1 decrease fast enough")
-    z_cover.refine(("c", "Z2", "Z1"), fmpq(0), ROUNDS)
-    z = z_cover.extremes(fmpq(0))
+    z_cover.refine(("c", "Z2", "Z1"), ROUNDS)
+    z = z_cover.extremes(("c", "Z2", "Z1"))
     c = rounded(z["c"] * (1 - 1e-6), up=False)
     z1, z2 = (rounded(z[k] * (1 + 1e-6), up=True) for k in ("Z1", "Z2"))
+    a_now = [fmpq(0)]
     for zxi_levels in [lv for lv in LEVELS if lv >= levels] or [levels]:
-        zxi_cover = _Cover(st, True, zxi_levels)
-        zm_only = zxi_cover.extremes(fmpq(0))
+        zxi_cover = cover(True, zxi_levels, a_now)
+        zm_only = zxi_cover.extremes(("Zm", "Zxi"))
         if math.isfinite(zm_only["Zm"]) and math.isfinite(zm_only["Zxi"]):
             break
     else:
         raise GenerationFailed("V = V1 + ξ²/2 is not bounded away from 0 on the (z, ξ)-sphere's covers")
-    zxi_cover.refine(("Zm",), fmpq(0), ROUNDS)
-    zm = rounded(zxi_cover.extremes(fmpq(0))["Zm"] * (1 + 1e-6), up=True)
+    zxi_cover.refine(("Zm",), ROUNDS)
+    zm = rounded(zxi_cover.extremes(("Zm",))["Zm"] * (1 + 1e-6), up=True)
     a = rounded(min(float(c) / (2 * float(k_p ** 2 * z2 / (2 * k_i) + k_i * z1)), 1 / (2 * float(zm)))
                 * (1 - 1e-6), up=False)
-    zxi_cover.refine(("Zxi",), fmpq(a.numerator, a.denominator), ROUNDS)
-    zx = zxi_cover.extremes(fmpq(a.numerator, a.denominator))  # Zm too: its cover is finer, no worse
+    a_now[0] = fmpq(a.numerator, a.denominator)
+    zxi_cover.forget()  # Zξ's values depend on A
+    zxi_cover.refine(("Zxi",), ROUNDS)
+    zx = zxi_cover.extremes(("Zm", "Zxi"))  # Zm too: its cover is finer, no worse
     zeta, zm = rounded(zx["Zxi"] * (1 + 1e-6), up=True), max(zm, rounded(zx["Zm"] * (1 + 1e-6), up=True))
     z_trees, zxi_trees = z_cover.trees(), zxi_cover.trees()
     d = rounded(float(min(c, a * k_i)) * (2 / 3) ** (2 / 3) * (1 - 1e-6), up=False)
