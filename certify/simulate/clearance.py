@@ -259,7 +259,7 @@ def check(system: System, name: str, dyn: codegen.Dynamics, run: Integration, *,
 
 def scenario_clearance(system: System, name: str, dyn: codegen.Dynamics, run: Integration
                        ) -> dict[str, Any]:
-    """The clearance of one integrated scenario, with its plot.
+    """The clearance of one integrated scenario, with its plot (up to the contact, when there is one).
 
     Returns
     -------
@@ -276,9 +276,11 @@ def scenario_clearance(system: System, name: str, dyn: codegen.Dynamics, run: In
     """
     evidence, scene, motion = check(system, name, dyn, run)
     best_value, best_time = evidence["clearance"], evidence["time"]
-    ts = np.linspace(0.0, run.t_end, PLOT_POINTS) if run.t_end > 0 else np.zeros(1)
-    curve = np.array([c.value for c in scene.along(motion, ts)]) if run.t_end > 0 else np.array([best_value])
     contact = evidence["contact"]
+    # drawn up to the contact: fcl can abort the process on a query deep inside an obstacle
+    end = run.t_end if contact is None else contact["time"]
+    ts = np.linspace(0.0, end, PLOT_POINTS) if end > 0 else np.zeros(1)
+    curve = np.array([c.value for c in scene.along(motion, ts)]) if end > 0 else np.array([best_value])
     plot = plots.clearance_plot(f"scenario {name}: clearance of the bodies to the obstacles", ts, curve,
                                 (best_time, best_value),
                                 None if contact is None else (contact["time"], contact["place"]))
