@@ -138,3 +138,12 @@ def test_arm_level_one_percent_above_and_beta1_one_percent_below_are_not_verifie
     beta1 = str(Fraction(arm[1]["core"]["claims"]["beta1"]) * Fraction(99, 100))
     lowered = tamper(doc, lambda d: (inst(d)["constants"].update(beta1=beta1), claims(d).update(beta1=beta1)))
     assert assert_not_verified(lowered, "constants") in ("rejected", "inconclusive")
+
+
+def test_the_manifold_bound_needs_an_affine_manifold() -> None:
+    # slow_manifold_trig.sys declares z = h(x) = 2·sin(x): ∇h = 2·cos(x) is not constant, so no bound (None)
+    doc = json.loads((PROOFS / "slow_manifold_trig.cert.json").read_text(encoding="utf-8"))
+    cert = next(c for c in doc["certificates"] if c["kind"] == "singular_perturbation_lyapunov")
+    assert cert["instantiation"]["manifold"] == ["2*sin(x)"]
+    st = composite.instantiate(cert, read_system(doc["system"]), "certificate")
+    assert composite.manifold_bound(st, 0, [(fmpq(-1, 10), fmpq(1, 10)), (fmpq(2), fmpq(2))]) is None
