@@ -22,11 +22,14 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import re
 import sys
 from collections.abc import Callable, Sequence
+from concurrent.futures import BrokenExecutor
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, NoReturn
+from typing import TYPE_CHECKING, Any, NoReturn
 
 from rich.console import Console
 from rich.progress import BarColumn, Progress, TaskID, TextColumn, TimeElapsedColumn
@@ -36,6 +39,9 @@ from rich.text import Text
 from certify.errors import InputError
 from certify.results import VERIFIED
 from certify.version import __version__
+
+if TYPE_CHECKING:  # the front end (sympy) is imported only when a system file is read
+    from certify.dsl import System
 
 EXIT_OK, EXIT_NOT_VERIFIED, EXIT_BAD_INPUT = 0, 1, 2
 EXIT_CODES = ("Exit codes: 0 everything verified (reproduced) and the evidence agrees; 1 something "
@@ -89,6 +95,23 @@ def _count(text: str) -> int:
     if not 0 <= value <= MAX_SAMPLES:
         raise argparse.ArgumentTypeError(f"must be from 0 to {MAX_SAMPLES}, got {value}")
     return value
+
+
+def _workers(text: str) -> int:
+    """A number of worker processes given on the command line: a whole number, at least 1."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got '{text}'") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {value}")
+    return value
+
+
+def default_workers() -> int:
+    """``check --workers``'s default: the cores this process may run on."""
+    count = getattr(os, "process_cpu_count", os.cpu_count)()  # process_cpu_count: Python 3.13
+    return count or 1
 
 
 def _system_files(paths: Sequence[str]) -> list[Path]:
@@ -257,6 +280,80 @@ def _expected_failure(summary: dict[str, Any]) -> dict[str, Any]:
             "headline": f"expected failure, {verdict}: {summary['headline']}"}
 
 
+@dataclass(frozen=True)
+class _SystemTask:
+    """One system to certify and write: a task of ``check``, run here or in a worker process."""
+
+    system: System
+    expected_failure: bool
+    samples: int
+    proofs: Path
+    reports: Path | None
+
+
+@dataclass(frozen=True)
+class _Checked:
+    """What a :class:`_SystemTask` gives back: the system's summary, its lines for stderr, and whether
+    it makes the run exit 1."""
+
+    summary: dict[str, Any]
+    messages: list[str]
+    failed: bool
+
+
+def _check_system(task: _SystemTask, on_step: Callable[[str], None] | None = None) -> _Checked:
+    """Certify one system and write its proof (and reports): the same files, whichever process runs it.
+
+    ``on_step`` is called with each certificate's id as its generation starts, then with ``writing``.
+    """
+    from certify.pipeline import check, write_outputs
+
+    system = task.system
+    result = check(system, samples=task.samples, on_certificate=on_step)
+    if on_step is not None:
+        on_step("writing")
+    outputs = write_outputs(result, task.proofs, task.reports)
+    messages = [f"warning: {w}" for w in _unsaid_warnings(result)]
+    messages.append(_written([outputs.proof, *outputs.reports]))
+    if outputs.report_error is not None:
+        messages.append(f"{system.name}: report not written: {outputs.report_error}")
+    summary = {**result.summary(), "report_error": outputs.report_error}
+    if task.expected_failure:
+        summary = _expected_failure(summary)
+        unexpected = result.verdict == VERIFIED
+        if unexpected:
+            messages.append(f"{system.file}: verified, but it is an expected failure")
+    else:
+        unexpected = result.verdict != VERIFIED
+    return _Checked(summary, messages,
+                    unexpected or result.contradicted or outputs.report_error is not None)
+
+
+def _run(tasks: list[_SystemTask], workers: int, err: Console) -> list[_Checked]:
+    """Every task, in this process one after another (one worker, or one task), else on a pool of
+    ``workers`` processes (:func:`certify.pipeline.run_tasks`); the outcomes in the order of ``tasks``.
+
+    The progress bar counts certificates: here it names each as it starts; with a pool it moves by a
+    system's certificates as that system is written, and names it.
+    """
+    total = [len(task.system.certificates) for task in tasks]
+    with _progress(err) as progress:
+        bar = progress.add_task("certifying", total=sum(total))
+        if workers == 1 or len(tasks) <= 1:
+            checked = []
+            for index, task in enumerate(tasks):
+                ticker = _CertificateTicker(progress, bar, task.system.name, sum(total[:index]))
+                checked.append(_check_system(task, ticker))
+            return checked
+        from certify.pipeline import run_tasks
+
+        def done(index: int) -> None:
+            progress.update(bar, advance=total[index],
+                            description=printable(f"{tasks[index].system.name}: written"))
+
+        return run_tasks(_check_system, tasks, workers, done)
+
+
 def cmd_check(args: argparse.Namespace, err: Console) -> int:
     """Parse every system first (bad input writes nothing), then certify and write each.
 
@@ -273,7 +370,6 @@ def cmd_check(args: argparse.Namespace, err: Console) -> int:
     for system in systems:  # the request table (options, their types and ranges) before the solvers load
         check_requests(system)
     from certify.generators import validate  # after parsing: a bad file is told before the solvers load
-    from certify.pipeline import check, write_outputs
 
     for system in systems:
         validate(system)
@@ -282,31 +378,13 @@ def cmd_check(args: argparse.Namespace, err: Console) -> int:
     if duplicate is not None:
         raise InputError(f"two system files declare the system '{duplicate}'")
     reports_dir = None if args.no_reports else Path(args.reports)
-    summaries, messages, failed = [], [], False
-    with _progress(err) as progress:
-        done = 0
-        task = progress.add_task("certifying", total=sum(len(s.certificates) for s in systems))
-        for system in systems:
-            ticker = _CertificateTicker(progress, task, system.name, done)
-            result = check(system, samples=args.samples, on_certificate=ticker)
-            done += len(system.certificates)
-            progress.update(task, completed=done, description=printable(f"{system.name}: writing"))
-            proofs = Path(args.proofs) / ("expected_failures" if system.name in expected_names else "")
-            outputs = write_outputs(result, proofs, reports_dir)
-            messages.extend(f"warning: {w}" for w in _unsaid_warnings(result))
-            messages.append(_written([outputs.proof, *outputs.reports]))
-            if outputs.report_error is not None:
-                messages.append(f"{system.name}: report not written: {outputs.report_error}")
-            summary = {**result.summary(), "report_error": outputs.report_error}
-            if system.name in expected_names:
-                summary = _expected_failure(summary)
-                unexpected = result.verdict == VERIFIED
-                if unexpected:
-                    messages.append(f"{system.file}: verified, but it is an expected failure")
-            else:
-                unexpected = result.verdict != VERIFIED
-            failed = failed or unexpected or result.contradicted or outputs.report_error is not None
-            summaries.append(summary)
+    tasks = [_SystemTask(system, system.name in expected_names, args.samples,
+                         Path(args.proofs) / ("expected_failures" if system.name in expected_names else ""),
+                         reports_dir) for system in systems]
+    checked = _run(tasks, args.workers, err)
+    summaries = [c.summary for c in checked]
+    messages = [m for c in checked for m in c.messages]
+    failed = any(c.failed for c in checked)
     if reports_dir is not None and len(summaries) > 1:
         index_error = _write_index(summaries, reports_dir)
         failed = failed or index_error is not None
@@ -588,6 +666,10 @@ def build_parser() -> argparse.ArgumentParser:
     check.add_argument("--samples", type=_count, default=48, metavar="N",
                        help=f"initial conditions simulated per certified set (0: no simulation; at most "
                             f"{MAX_SAMPLES}; default 48)")
+    check.add_argument("--workers", type=_workers, default=default_workers(), metavar="N",
+                       help="systems certified at once, each in its own process (default: the cores this "
+                            "process may use, here %(default)s; 1: one after another in this process); the "
+                            "files written are the same")
     check.set_defaults(run=cmd_check)
 
     verify = sub.add_parser("verify", help="re-check certificate files with the kernel alone",
@@ -642,6 +724,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     except InputError as error:
         sys.stderr.write(f"{printable(error)}\n")
         return EXIT_BAD_INPUT
+    except BrokenExecutor as error:  # a worker process killed (out of memory, a signal) or crashed
+        sys.stderr.write(f"certify: a worker process stopped ({printable(error)}); files written so far "
+                         "are complete, none is partial\n")
+        return EXIT_NOT_VERIFIED
+    except OSError as error:  # a proof or report that cannot be written (--proofs naming a file, a full disk)
+        sys.stderr.write(f"certify: {printable(error)}\n")
+        return EXIT_NOT_VERIFIED
     except KeyboardInterrupt:
         sys.stderr.write("certify: interrupted; files written so far are complete, none is partial\n")
         return 130

@@ -27,6 +27,10 @@ class InputError(Exception):
         self.line = line
         self.column = column
 
+    def __reduce__(self) -> tuple[type[InputError], tuple[str, str | None, int | None, int | None]]:
+        """Pickled whole (a worker process's error reaches the command with its file and position)."""
+        return type(self), (self.message, self.file, self.line, self.column)
+
     def __str__(self) -> str:
         where = [str(p) for p in (self.file, self.line, self.column) if p is not None]
         return ":".join(where) + ": " + self.message if where else self.message

@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import os
+import signal
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 from certify.atomic import write_atomic
 from certify.certified_sets import SimulationEvidence
@@ -222,3 +224,67 @@ def write_outputs(result: CheckResult, proofs_dir: Path, reports_dir: Path | Non
             first = str(error).strip().splitlines()[0] if str(error).strip() else ""
             written.report_error = f"the report of {result.name} failed ({type(error).__name__}: {first})"
     return written
+
+
+#: The variables that set how many threads BLAS and OpenMP start in a process.
+THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+
+
+def _start_worker() -> None:
+    """A worker ignores Ctrl-C (the command stops it), and its BLAS and OpenMP run one thread (unless set
+    in the environment): the pool's processes already keep the cores busy, and threads spinning beside
+    them cost CPU for nothing."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    for name in THREAD_VARIABLES:
+        os.environ.setdefault(name, "1")
+
+
+Task = TypeVar("Task")
+Outcome = TypeVar("Outcome")
+
+
+def run_tasks(function: Callable[[Task], Outcome], tasks: Sequence[Task], workers: int,
+              on_done: Callable[[int], None]) -> list[Outcome]:
+    """``function`` of every task, each in a process of a pool of ``workers`` (started by *spawn*).
+
+    Parameters
+    ----------
+    function : callable
+        A module-level function (the pool pickles it by name); it and the tasks are pickled to the workers,
+        the outcomes back.
+    tasks : sequence
+        Independent tasks (systems), started in this order.
+    workers : int
+        The most processes run at once (at least 1; no more than there are tasks are started). Each runs
+        BLAS and OpenMP on one thread, unless :data:`THREAD_VARIABLES` say otherwise.
+    on_done : callable
+        Called here with a task's index as it finishes, in whatever order they finish (progress bars).
+
+    Returns
+    -------
+    list
+        The outcomes in the order of ``tasks``, whatever order they finished in.
+
+    The first exception raised by a task (or a ``KeyboardInterrupt`` here, or a worker that died,
+    ``BrokenProcessPool``) is raised here once no worker is left running: the tasks not started are
+    cancelled and the running ones stopped (workers ignore SIGINT: Ctrl-C reaches this process, which
+    terminates them). What a task writes, it writes atomically, so a stopped task leaves the files of the
+    others as they were.
+    """
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+
+    pool = ProcessPoolExecutor(min(workers, len(tasks)), mp_context=multiprocessing.get_context("spawn"),
+                               initializer=_start_worker)
+    try:
+        futures = {pool.submit(function, task): index for index, task in enumerate(tasks)}
+        for future in as_completed(futures):
+            future.result()
+            on_done(futures[future])
+        return [future.result() for future in futures]
+    except BaseException:
+        for process in list(pool._processes.values()):  # no public way before Python 3.14
+            process.terminate()
+        raise
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)

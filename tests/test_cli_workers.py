@@ -1,0 +1,174 @@
+"""``certify check --workers N`` (issue 22): systems certified by a pool of processes, the same files.
+
+With one worker everything runs in the command's process, as before the option existed; with more, each
+system is a task of a process pool and writes its own proof and reports atomically. What is written and
+printed must not depend on it: the same certificate and report bytes, the same lines in the order the
+systems were given, the same exit code. A bad count is one line and exit 2; Ctrl-C stops the workers and
+leaves the files already written whole.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from helpers import PROOFS, ROOT, SYSTEMS, run
+
+#: Small systems of several kinds, the slowest first (so that with two workers a later one finishes
+#: first), and an expected failure (its proof goes to proofs/expected_failures/).
+ORDINARY = ("vanderpol", "double_integrator", "duffing")
+EXPECTED = "saddle"
+
+
+def _files(folder: Path) -> dict[str, bytes]:
+    """Every file under ``folder``, by its path relative to it."""
+    return {str(p.relative_to(folder)): p.read_bytes() for p in sorted(folder.rglob("*")) if p.is_file()}
+
+
+def _check(tmp: Path, workers: str, *extra: str) -> subprocess.CompletedProcess[str]:
+    """``certify check`` of :data:`ORDINARY` and :data:`EXPECTED` in the empty folder ``tmp``."""
+    tmp.mkdir()
+    return run("check", *(str(SYSTEMS / f"{name}.sys") for name in ORDINARY), "--expect-failure",
+               str(SYSTEMS / "expected_failures" / f"{EXPECTED}.sys"), "--workers", workers, *extra, cwd=tmp)
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, tuple[subprocess.CompletedProcess, Path]]:
+    """The same check with 1 and with 2 workers, reports included, each in a folder of its own."""
+    base = tmp_path_factory.mktemp("workers")
+    return {workers: (_check(base / workers, workers), base / workers) for workers in ("1", "2")}
+
+
+def test_one_and_two_workers_write_the_same_bytes(runs: dict) -> None:
+    (one, first), (two, second) = runs["1"], runs["2"]
+    assert one.returncode == two.returncode == 0, one.stderr + two.stderr
+    written = _files(first)
+    assert written == _files(second)
+    proofs = {f"proofs/{n}.cert.json" for n in ORDINARY} | {f"proofs/expected_failures/{EXPECTED}.cert.json"}
+    reports = {f"reports/{n}.{ext}" for n in (*ORDINARY, EXPECTED) for ext in ("html", "pdf")}
+    assert set(written) == proofs | reports | {"reports/index.html"}
+
+
+def test_the_proofs_are_the_committed_ones(runs: dict) -> None:
+    """Whatever the pool did, each proof is byte for byte the one the repository holds."""
+    _, folder = runs["2"]
+    for proof in [f"{n}.cert.json" for n in ORDINARY] + [f"expected_failures/{EXPECTED}.cert.json"]:
+        assert (folder / "proofs" / proof).read_bytes() == (PROOFS / proof).read_bytes(), proof
+
+
+def test_one_and_two_workers_print_the_same_lines_in_the_order_given(runs: dict) -> None:
+    (one, _), (two, _) = runs["1"], runs["2"]
+    assert one.stdout == two.stdout and one.stderr == two.stderr
+    names = [line.split(" ", 1)[0] for line in two.stdout.splitlines()[:-1] if not line.startswith(" ")]
+    assert names == [*ORDINARY, EXPECTED]
+    wrote = [line.split("/")[-1].split(".")[0] for line in two.stderr.splitlines()
+             if line.startswith("wrote proofs")]
+    assert wrote == [*ORDINARY, EXPECTED]
+    assert "Traceback" not in two.stderr
+
+
+def test_an_expected_failure_that_fails_and_one_that_does_not_exit_alike(tmp_path: Path) -> None:
+    """A system that verifies given as an expected failure exits 1 with its line, with either executor."""
+    for workers in ("1", "2"):
+        proc = run("check", str(SYSTEMS / "double_integrator.sys"), "--expect-failure",
+                   str(SYSTEMS / "duffing.sys"), "--no-reports", "--samples", "0", "--workers", workers,
+                   cwd=tmp_path)
+        assert proc.returncode == 1, proc.stderr
+        assert f"{SYSTEMS / 'duffing.sys'}: verified, but it is an expected failure" in proc.stderr
+        assert "Traceback" not in proc.stderr
+
+
+def test_a_task_that_cannot_write_is_one_line(tmp_path: Path) -> None:
+    """``--proofs`` naming a file: each worker's error reaches the command and is told in one line."""
+    (tmp_path / "proofs").write_text("not a folder", encoding="utf-8")
+    for workers in ("1", "2"):
+        proc = run("check", str(SYSTEMS / "double_integrator.sys"), str(SYSTEMS / "duffing.sys"),
+                   "--no-reports", "--samples", "0", "--workers", workers, cwd=tmp_path)
+        assert proc.returncode == 1
+        assert proc.stderr.splitlines() == ["certify: [Errno 17] File exists: 'proofs'"], proc.stderr
+
+
+@pytest.mark.parametrize("count", ["0", "-1", "two", "1.5"])
+def test_a_bad_worker_count_is_one_line_and_exit_2(tmp_path: Path, count: str) -> None:
+    proc = run("check", str(SYSTEMS / "double_integrator.sys"), "--workers", count, cwd=tmp_path)
+    assert proc.returncode == 2
+    (line,) = proc.stderr.splitlines()
+    assert line.startswith("certify check: error: argument --workers: "), line
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_the_default_is_the_cores_this_process_may_use() -> None:
+    from certify.cli import build_parser, default_workers
+
+    cores = os.process_cpu_count() if hasattr(os, "process_cpu_count") else os.cpu_count()
+    assert default_workers() == cores
+    assert build_parser().parse_args(["check"]).workers == cores
+
+
+def _alive(group: int) -> list[int]:
+    """The processes of the process group ``group`` that are still running (zombies are not)."""
+    alive = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[2]) == group and fields[0] != "Z":
+            alive.append(int(stat.parent.name))
+    return alive
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads process groups from /proc")
+def test_ctrl_c_stops_the_workers_and_leaves_the_files_written(tmp_path: Path) -> None:
+    """A real SIGINT to the whole process group (as a terminal sends it) once the first proof is written."""
+    names = ("double_integrator", "cubic_roa", "pendulum", "vanderpol", "duffing")
+    proc = subprocess.Popen([sys.executable, "-m", "certify.cli", "check",
+                             *(str(SYSTEMS / f"{n}.sys") for n in names), "--no-reports", "--workers", "2"],
+                            cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)
+    first = tmp_path / "proofs" / "double_integrator.cert.json"
+    deadline = time.monotonic() + 300
+    while not first.exists() and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert first.exists() and proc.poll() is None
+    os.killpg(proc.pid, signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130
+    assert err.splitlines() == ["certify: interrupted; files written so far are complete, none is partial"]
+    for _ in range(50):
+        if not _alive(proc.pid):
+            break
+        time.sleep(0.1)
+    assert _alive(proc.pid) == []
+    written = sorted(p.name for p in (tmp_path / "proofs").glob("*.cert.json"))
+    assert "double_integrator.cert.json" in written and len(written) < len(names)
+    for name in written:  # each one whole: the committed proof, byte for byte
+        assert (tmp_path / "proofs" / name).read_bytes() == (PROOFS / name).read_bytes()
+
+
+@pytest.mark.parametrize("workers", ["1", "2"])
+def test_one_worker_or_one_system_runs_in_this_process(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+                                                       workers: str) -> None:
+    """No pool is started for one worker, nor for a single system whatever the count."""
+    import certify.pipeline
+    from certify.cli import main
+
+    def no_pool(*args: object) -> None:
+        raise AssertionError("a process pool was started")
+
+    monkeypatch.setattr(certify.pipeline, "run_tasks", no_pool)
+    paths = [str(SYSTEMS / "double_integrator.sys")] + [str(SYSTEMS / "duffing.sys")] * (workers == "1")
+    assert main(["check", *paths, "--no-reports", "--samples", "0", "--workers", workers,
+                 "--proofs", str(tmp_path)]) == 0
+    assert len(list(tmp_path.iterdir())) == len(paths)
+
+
+def test_the_help_documents_the_option() -> None:
+    proc = run("check", "--help", cwd=ROOT)
+    assert "--workers N" in proc.stdout
+    assert "one after another in this process" in " ".join(proc.stdout.split())
