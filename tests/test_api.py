@@ -24,8 +24,8 @@ from certify.results import INTERVAL_CLAIMS, CertificateResult, Interval, claim_
 
 PROOFS = sorted(PROOF_DIR.glob("*.cert.json")) + sorted((PROOF_DIR / "expected_failures").glob("*.cert.json"))
 HEAVY = ("numpy", "scipy", "sympy", "cvxpy", "matplotlib", "jinja2")
-PUBLIC = {"load", "check", "write", "__version__", "CheckResult", "CertificateResult", "Interval", "from_control",
-          "to_control"}
+PUBLIC = {"load", "check", "write", "__version__", "CheckResult", "CertificateResult", "Interval",
+          "from_control", "to_control"}
 
 
 def _fresh(code: str) -> str:
