@@ -126,6 +126,15 @@ KINDS: dict[str, Kind] = {
                              default=Fraction(0)),
          "initial_error": Option(Number(Fraction(0), _HUGE, "the half-widths of the initial error box",
                                         entries=True, symbol="w"), required=True)}),
+    "clearance_tube": Kind(
+        "every solution of an exactly linear closed loop from a start box keeps every body at least d from "
+        "every obstacle for all t ≥ 0, by a cover of time × segment × start in ball arithmetic",
+        "clearance_tube", "ordinary", True,
+        {"start": Option(STRING, required=True),
+         "width": Option(Number(Fraction(0), _HUGE, "the half-widths of the start box around the scenario's "
+                                "start", entries=True, symbol="w"), required=True),
+         "horizon": Option(Number(_TINY, _HUGE, "the time T covered cell by cell (after it, the sublevel set "
+                                  "of V); default the scenario's duration", symbol="T"))}),
     "feedback_linearizable": Kind(
         "full-state feedback linearizability of a single-input control-affine system: the rank of "
         "[g, ad_f g, …] and the involutivity of span{g, …, ad_f^(n−2) g}, with a linearizing output or a "
@@ -250,6 +259,13 @@ TRUSTED: dict[str, tuple[str, str]] = {
         "the scaling identity ε·D⁻¹(A − BK_ε)D = A − BK, p_min·I ⪯ P ⪯ p_max·I, (A − BK)ᵀP + P(A − BK) ⪯ "
         "−q·I and ‖PB‖ ≤ β by exact LDLᵀ, ε < ε* = q/(2Lβ), the decay rate, the ultimate bound and κ "
         "exactly, and the peaking bounds with ball arithmetic."),
+    "clearance_tube": (
+        "the solution formula x(t) = x* + e^(At)(x(0) − x*) of ẋ = A(x − x*) with uniqueness of solutions, "
+        "Lyapunov's theorem for linear systems, the distance of axis-aligned boxes, and that the bodies and "
+        "obstacles are the certificate's (the geometry is quoted in the statement), as cited.",
+        "f_cl ≡ A(x − x*) exactly, P ≻ 0 and AᵀP + PA ⪯ 0 by exact LDLᵀ, and on every leaf of the covers "
+        "of [0, T] × segment × X0 and of the box of {V ≤ c} the bodies' enclosures (arb_mat exponentials, "
+        "forward kinematics in balls) at least d from every obstacle."),
     "delay_margin": (
         "the crossing theorem for retarded delay equations (stable at T = 0, roots reach Re s ≥ 0 only "
         "through the imaginary axis, where |p(jω)| = |q(jω)|), as cited.",

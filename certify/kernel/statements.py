@@ -42,6 +42,7 @@ RELATIVE_DEGREE = "Vector relative degree by Lie derivatives"
 FEEDBACK_LINEARIZATION = "Full-state feedback linearization by the rank and involutivity test"
 LINEARIZING_LAW = "Exact linearization by feedback, then a quadratic Lyapunov function"
 MODEL_FOLLOWING = "Model-following control with a time-scaled high gain"
+CLEARANCE_TUBE = "Clearance tube of an exactly linear closed loop"
 
 
 class Scope(NamedTuple):
@@ -211,6 +212,17 @@ THEOREMS: dict[str, dict[str, tuple[str, str]]] = {
             "input (v = −K_ε(ξ − ξ_d)) obeys |v_j(t)| ≤ ({hg}), and |v_j(0)| reaches ({start}) at a "
             "vertex of the box: {peaking} (each loop under its own hypothesis on Δ; both hold for the "
             "nominal plant, Δ ≡ 0)"),
+    },
+    "clearance_tube": {
+        CLEARANCE_TUBE: (
+            "from every start in X0, every body at least {d} from every obstacle for all t ≥ 0{along.short} "
+            "(toward {eq})",
+            "from every start in X0 = {start}, the solution of the closed loop toward {at} (f_cl(x) ≡ "
+            "A(x − x*) exactly, so x(t) = x* + e^(At)(x(0) − x*)){along.long} keeps every body at a distance "
+            "of at least {d} from every obstacle for all t ≥ 0: on [0, {T}] by a cover of time × segment × "
+            "start in ball arithmetic, and for t ≥ {T} inside the sublevel set V ≤ {level} of "
+            "V = (x − x*)ᵀP(x − x*), which never increases (P ≻ 0, AᵀP + PA ⪯ 0). The shapes are the "
+            "certificate's (the system document holds no geometry): bodies {bodies}; obstacles {obstacles}"),
     },
     "delay_margin": {
         DELAY: ("linearization at {eq} exponentially stable {delay.short}",

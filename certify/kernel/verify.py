@@ -8,6 +8,7 @@ from decimal import Decimal
 from pathlib import Path
 
 from certify.kernel import (
+    clearance_tube,
     composite,
     delay,
     host,
@@ -36,7 +37,8 @@ KINDS: dict[str, Kind] = {
     "singular_perturbation": singular.KIND, "delay_margin": delay.KIND,
     "singular_perturbation_lyapunov": composite.KIND, "sliding_mode": sliding.KIND, "host": host.KIND,
     "relative_degree": lie.KIND, "linearizing_law": linearization.KIND,
-    "feedback_linearizable": involutive.KIND, "model_following": model_following.KIND}
+    "feedback_linearizable": involutive.KIND, "model_following": model_following.KIND,
+    "clearance_tube": clearance_tube.KIND}
 
 
 def _envelope(doc: object) -> tuple[sc.System, list[dict[str, object]]]:
