@@ -39,6 +39,7 @@ CITATION = ("the solution x(t) = x* + e^(At)(x(0) − x*) of ẋ = A(x − x*); 
             "axis-aligned boxes")
 TOLERANCE, DIGITS, MAX_SPLITS = 1 / 1000, 4, 6000
 GRID, MAX_VERTICES = 2001, 64
+SLACK = Fraction(1, 10**(DIGITS + 2))  # below a float bound, so that d is below its ball
 
 
 def check_request(system: System, request: CertificateRequest) -> None:
@@ -200,8 +201,10 @@ def generate(system: System, request: CertificateRequest) -> Generated:
         box = [(fmpq(0), st.d["horizon"]), (fmpq(0), fmpq(1)), *st.d["start"]]
         axes = [0, *([1] if segments else []), *(2 + i for i, (lo, hi) in enumerate(start) if hi > lo)]
         cover = _Refiner(on_tube, box, axes)
-        cover.refine(math.floor((hint - TOLERANCE) * 10**DIGITS) / 10**DIGITS)  # rounded: the same cover
-        # on a machine whose fcl and expm differ in the last digits
+        # the target rounded to DIGITS decimals (the same cover on a machine whose fcl and expm differ in the
+        # last digits), and a little above it, so that d rounded down from the weakest bound is the target
+        target = Fraction(math.floor((hint - TOLERANCE) * 10**DIGITS), 10**DIGITS)
+        cover.refine(float(target + 2 * SLACK))
         low = cover.worst()
         at_t = st.tube([(st.d["horizon"], st.d["horizon"]), *box[1:]])
         v = covers.quadratic(st.d["P"], [nb.sub(x, c) for x, c in zip(at_t, st.xstar, strict=True)])
@@ -214,7 +217,8 @@ def generate(system: System, request: CertificateRequest) -> Generated:
     if low <= 0:
         raise GenerationFailed(f"no positive clearance is proved: the weakest cell's bound is {low:.4g} (a "
                                "body meets an obstacle, or nearly, somewhere in the tube)")
-    d = Fraction(math.floor(Fraction(low) * 10**DIGITS), 10**DIGITS)
+    # strictly below the bound: a float is its ball's nearest, and d equal to a bound's ball decides nothing
+    d = Fraction(math.floor((Fraction(low) - SLACK) * 10**DIGITS), 10**DIGITS)
     if d <= 0:
         raise GenerationFailed(f"the clearance proved, {low:.3g}, rounds to 0 at {DIGITS} decimals")
     inst.update(level=rational_string(level), clearance=rational_string(d), cover=cover.tree(),
