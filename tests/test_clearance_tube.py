@@ -111,3 +111,26 @@ def test_bad_options_are_one_error_line(options: str, message: str) -> None:
     with pytest.raises(InputError) as e:
         validate(system)
     assert message in str(e.value) and e.value.line == 7
+
+
+def test_the_cranes_load_tube_is_just_below_the_sampled_clearance() -> None:
+    # each coordinate's chain y'''' = −K(y − y_ref) integrated by scipy from the 8 vertices of the start box
+    # (the derivatives start at 0); the load (radius 1/4) is nearest the wall's face x = 3 or the floor's
+    # top z = −6, whose boxes span its other coordinates
+    from scipy.integrate import solve_ivp
+
+    c = _tube(ROOT / "proofs" / "crane_tube.cert.json")
+    d = float(Fraction(c["claims"]["clearance"]))
+    k = [0.1, 0.793301, 33083 / 12500, 3.91067]
+
+    def chain(_t: float, e: np.ndarray) -> np.ndarray:
+        return np.array([e[1], e[2], e[3], -float(np.dot(k, e))])
+
+    least = np.inf
+    for x0, z0 in itertools.product((-0.1, 0.1), (-5.1, -4.9)):
+        t = np.linspace(0, 40, 8001)
+        ex = solve_ivp(chain, (0, 40), [x0 - 2.5, 0, 0, 0], t_eval=t, rtol=1e-10, atol=1e-12).y[0]
+        ez = solve_ivp(chain, (0, 40), [z0 + 5, 0, 0, 0], t_eval=t, rtol=1e-10, atol=1e-12).y[0]
+        least = min(least, float(np.min(np.minimum(3 - (2.5 + ex), (-5 + ez) + 6))) - 0.25)
+    assert 0.21 < least < 0.215  # 3 − 2.5 − 1/4 less the overshoot, 0.035 m at t = 20 from x0 = 0
+    assert d <= least < d + 0.002, (d, least)

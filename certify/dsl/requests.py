@@ -239,7 +239,7 @@ STRING_CHOICES: dict[str, tuple[str, ...]] = {"solver": ("clarabel", "scs")}
 STRING_MEANINGS = {"solver": "the solver, one of " + ", ".join(f'"{c}"' for c in STRING_CHOICES["solver"]),
                    "region": 'a declared region, as in region = "box"',
                    "extend": 'the input to extend by an integrator, as in extend = "u1"',
-                   "start": 'a scenario (a simulate line) whose start is the centre of X0, as in start = "step"'}
+                   "start": 'a scenario whose start is the centre of X0, as in start = "step"'}
 
 
 def type_error(kind: str, name: str, value: object) -> str:

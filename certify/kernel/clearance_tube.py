@@ -210,8 +210,8 @@ def _statement(st: Instance) -> tuple[str, str]:
     d, states = st.d, st.system.states
     start = " × ".join(f"{x} ∈ [{number(lo)}, {number(hi)}]" for x, (lo, hi) in zip(states, d["start"],
                                                                                     strict=True))
-    along = ((" while defined", ", while it stays where f_cl is defined,") if st.loop.algebra.dens else
-             ("", ","))
+    along = ((" while defined", ", while it stays where the expressions are defined,")
+             if st.loop.algebra.dens else ("", ","))
     values: dict[str, str | tuple[str, str]] = {
         **equilibrium(st.system, d["equilibrium"]), "d": number(d["clearance"]), "start": start,
         "T": number(d["horizon"]), "level": number(d["level"]), "along": along,

@@ -217,10 +217,10 @@ THEOREMS: dict[str, dict[str, tuple[str, str]]] = {
         CLEARANCE_TUBE: (
             "from every start in X0, every body at least {d} from every obstacle for all t ≥ 0{along.short} "
             "(toward {eq})",
-            "from every start in X0 = {start}, the solution of the closed loop toward {at} (f_cl(x) ≡ "
-            "A(x − x*) exactly, so x(t) = x* + e^(At)(x(0) − x*)){along.long} keeps every body at a distance "
-            "of at least {d} from every obstacle for all t ≥ 0: on [0, {T}] by a cover of time × segment × "
-            "start in ball arithmetic, and for t ≥ {T} inside the sublevel set V ≤ {level} of "
+            "from every start in X0 = {start}, along every solution of the closed loop toward {at} (f_cl(x) "
+            "≡ A(x − x*) exactly, so x(t) = x* + e^(At)(x(0) − x*)){along.long} every body stays at a "
+            "distance of at least {d} from every obstacle for all t ≥ 0: on [0, {T}] by a cover of time × "
+            "segment × start in ball arithmetic, and for t ≥ {T} inside the sublevel set V ≤ {level} of "
             "V = (x − x*)ᵀP(x − x*), which never increases (P ≻ 0, AᵀP + PA ⪯ 0). The shapes are the "
             "certificate's (the system document holds no geometry): bodies {bodies}; obstacles {obstacles}"),
     },
