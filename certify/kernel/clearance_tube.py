@@ -22,7 +22,7 @@ canonical system holds no geometry: the statement quotes them)."""
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property, partial
 from typing import Any
@@ -65,13 +65,12 @@ class Shape:
         in ``s`` (in the centred form, which keeps the width near |s|·|b − a|), the whole segment's hull
         when ``s`` is None — when the names take the values of ``env`` (balls), and the radius to add."""
         pts = [[nb.to_arb(evaluate(c, env)) for c in p] for p in self.points]
-        if self.kind == "capsule":
-            a, b = pts
-            m = None if s is None else arb(s.mid())
-            core = [x.union(y) if s is None or m is None else (1 - m) * x + m * y + (s - m) * (y - x)
-                    for x, y in zip(a, b, strict=True)]
-        else:
-            core = pts[0]
+        core, ends = pts[0], zip(*pts, strict=True)
+        if self.kind == "capsule" and s is None:
+            core = [x.union(y) for x, y in ends]
+        elif self.kind == "capsule" and s is not None:
+            m = arb(s.mid())
+            core = [(1 - m) * x + m * y + (s - m) * (y - x) for x, y in ends]
         half = [arb(h) / 2 for h in self.size] if self.kind == "box" else [arb(0)] * 3
         box = [((c - w).lower(), (c + w).upper()) for c, w in zip(core, half, strict=True)]
         return box, arb(0) if self.kind == "box" else arb(self.size[0])
@@ -107,13 +106,11 @@ class Instance:
     def flow(self, t0: fmpq, h: fmpq) -> arb_mat:
         """e^(A·t0)·e^(A·[0, h]): every e^(At) for t in [t0, t0 + h]."""
         a, n = self.d["A"], self.loop.n
-        if t0 not in self.cache:
-            nb.charge(nb.STEP * n**3)
-            self.cache[t0] = (arb_mat(a) * arb(t0)).exp()
-        if ("h", h) not in self.cache:
-            nb.charge(nb.STEP * n**3)
-            self.cache["h", h] = (arb_mat(a) * arb(0).union(arb(h))).exp()
-        out: arb_mat = self.cache[t0] * self.cache["h", h]
+        for key, t in ((("at", t0), arb(t0)), (("over", h), arb(0).union(arb(h)))):
+            if key not in self.cache:
+                nb.charge(nb.STEP * n**3)
+                self.cache[key] = (arb_mat(a) * t).exp()
+        out: arb_mat = self.cache["at", t0] * self.cache["over", h]
         return out
 
     def bounds(self, states: Sequence[arb], s: arb) -> list[tuple[str, str, arb]]:
@@ -162,7 +159,10 @@ def _lyapunov(st: Instance) -> tuple[str, str]:
     return "exact", "exact LDLᵀ: P ≻ 0 and AᵀP + PA ⪯ 0, so V = (x − x*)ᵀP(x − x*) never increases"
 
 
-def _leaf(st: Instance, states_of: Any, s_axis: int, found: list[arb], label: str, box: covers.Box,
+States = Callable[[covers.Box], list[arb]]  # a leaf's box → the states on it, as balls
+
+
+def _leaf(st: Instance, states_of: States, s_axis: int, found: list[arb], label: str, box: covers.Box,
           path: str) -> None:
     """Every body at least d from every obstacle on one leaf; ``found`` keeps the smallest bound."""
     key = box[:s_axis] + box[s_axis + 1:]
@@ -176,7 +176,9 @@ def _leaf(st: Instance, states_of: Any, s_axis: int, found: list[arb], label: st
             found[:] = [lb]
 
 
-def _walk(st: Instance, key: str, box: covers.Box, states_of: Any, s_axis: int) -> tuple[int, arb]:
+def _walk(st: Instance, key: str, box: covers.Box, states_of: States, s_axis: int) -> tuple[int, arb]:
+    """Walk the cover ``key`` of ``box`` (s, the segment parameter, at ``s_axis``): its leaves and the
+    smallest bound."""
     found: list[arb] = []
     leaves = covers.walk(st.d[key], f"instantiation.{key}", box, (LEAF,),
                          partial(_leaf, st, states_of, s_axis, found))
