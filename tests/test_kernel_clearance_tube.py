@@ -24,14 +24,14 @@ def tube(dynamics: str = "-x", a: str = "-1", p: str = "1", start: tuple[str, st
          obstacles: list[Doc] | None = None, cover: object = "clear", tail: object = "clear") -> Doc:
     """ẋ = −x from x ∈ [1/2, 1] on [0, 1]: the sphere at (x, 0, 0) of radius 1/10 is nearest the box
     [2, 4] × [−1, 1]² at t = 0 from x = 1, at 2 − 1 − 1/10 = 9/10; V(x(1)) = x(1)² ≤ e^(−2) < 14/100."""
-    system = lyapunov_system(["x"], [dynamics])
+    system, bodies, obstacles = lyapunov_system(["x"], [dynamics]), bodies or [BALL], obstacles or [BLOCK]
+    pairs = {b["name"]: {o["name"]: d for o in obstacles} for b in bodies}
     cert = {"id": "clearance_tube", "kind": "clearance_tube", "name": None,
             "theorem": {"name": CLEARANCE_TUBE, "citation": "by hand"},
             "instantiation": {"equilibrium": None, "A": [[a]], "P": [[p]], "start": {"x": list(start)},
-                              "horizon": "1", "level": level, "clearance": d,
-                              "bodies": bodies or [BALL], "obstacles": obstacles or [BLOCK], "cover": cover,
-                              "tail": tail},
-            "claims": {"clearance": d},
+                              "horizon": "1", "level": level, "clearances": pairs, "bodies": bodies,
+                              "obstacles": obstacles, "cover": cover, "tail": tail},
+            "claims": {"clearance": d, "clearances": {b: dict(row) for b, row in pairs.items()}},
             "obligations": [{"name": o, "method": "exact", "hint": {}} for o in clearance_tube.ORDER]}
     return tamper({"format": "certify-certificate", "version": 2, "source": None, "system_hash": "",
                    "system": system, "certificates": [cert]}, lambda doc: None)
@@ -56,7 +56,8 @@ def test_the_distance_of_two_boxes_is_the_norm_of_the_gaps() -> None:
 def test_the_decaying_scalar_clears_by_its_hand_distance() -> None:
     assert_verified(tube())
     # 9/10 itself is the exact least distance: a ball bound containing it decides nothing either way
-    assert_rejected(tube(d="91/100"), "cover: instantiation.cover: the distance of ball to block ≥ d fails")
+    assert_rejected(tube(d="91/100"),
+                    "cover: instantiation.cover: the distance of ball to block ≥ 0.91 fails")
 
 
 def test_sphere_to_sphere_is_the_centres_distance_minus_both_radii() -> None:
@@ -80,9 +81,9 @@ def test_a_segment_and_a_box_by_hand_within_the_covers_width() -> None:
     # 64 cells are too coarse (the cell at s ∈ [47/64, 3/4] bounds 0.684), and one cell's hull [0, 2]² meets
     # the box: each is a cell whose bound is below d, rejected where the cover names it
     assert_rejected(tube(d="69/100", bodies=[rod], cover=_uniform(1, 6), tail=_uniform(0, 9)),
-                    "cover: instantiation.cover[2][1][2][2][1][2]: the distance of rod to block ≥ d fails")
+                    "cover: instantiation.cover[2][1][2][2][1][2]: the distance of rod to block ≥ 0.69 fails")
     assert_rejected(tube(d="69/100", bodies=[rod], tail=_uniform(0, 9)), "cover: instantiation.cover:",
-                    "rod to block ≥ d fails")
+                    "rod to block ≥ 0.69 fails")
 
 
 def test_a_tampered_A_is_rejected_at_the_identity() -> None:
@@ -111,13 +112,29 @@ def test_a_removed_cell_is_rejected_at_the_cover() -> None:
 def test_the_tail_level_is_checked_both_ways() -> None:
     # below V(x(1)) = e^(−2)·x0² (at most 0.135): rejected; far above, the box of {V ≤ c} reaches the block
     assert_rejected(tube(level="1/100"), "tail: V(x(T)) ≤ c over the enclosure of x(T) fails")
-    assert_rejected(tube(level="100"), "tail: instantiation.tail:", "ball to block ≥ d fails")
+    assert_rejected(tube(level="100"), "tail: instantiation.tail:", "ball to block ≥ 0.89 fails")
 
 
 def test_a_claim_that_differs_from_the_instantiation_is_rejected() -> None:
     doc = tube()
     doc["certificates"][0]["claims"]["clearance"] = "1"
     assert_rejected(doc, "claims.clearance: claimed 1, but the instantiation gives 89/100")
+    doc = tube()
+    doc["certificates"][0]["claims"]["clearances"]["ball"]["block"] = "1"
+    assert_rejected(doc, "claims.clearances: claimed")
+
+
+def test_each_pair_is_held_to_its_own_clearance() -> None:
+    # a second obstacle, a sphere of radius 1/10 at (0, 2, 0): the ball's centre (x, 0, 0) is √(x² + 4) > 2
+    # from it, so the pair's distances have the infimum 2 − 1/5 = 9/5 (as x → 0), each pair its own bound
+    post = {"name": "post", "shape": "sphere", "points": [["0", "2", "0"]], "size": ["1/10"]}
+    doc = tube(obstacles=[BLOCK, post])
+    assert_verified(doc)
+
+    def more(d: Doc) -> None:  # 1.81 > 1.8: no cover proves it
+        for where in (d["certificates"][0]["instantiation"], d["certificates"][0]["claims"]):
+            where["clearances"]["ball"]["post"] = "181/100"
+    assert_rejected(tamper(doc, more), "cover:", "ball to post ≥ 1.81 fails")
 
 
 def test_a_shape_that_uses_the_states_as_an_obstacle_is_rejected_at_schema() -> None:
@@ -131,6 +148,7 @@ def test_the_statement_names_the_start_box_and_the_shapes() -> None:
 
     (c,) = verify_document(tube()).certificates
     assert "X0 = x ∈ [0.5, 1]" in c.statement and "at least 0.89" in c.statement
+    assert "(ball to block ≥ 0.89)" in c.statement
     assert "ball: sphere at [x, 0, 0] radius 0.1" in c.statement and "block: box at [3, 0, 0]" in c.statement
     assert c.conclusion.startswith("from every start in X0, every body at least 0.89")
 

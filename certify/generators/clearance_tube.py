@@ -85,32 +85,35 @@ def _shape(shape: Any) -> dict[str, Any]:
             "size": [rational_string(sympy.Rational(v)) for v in shape.size]}
 
 
-class _Refiner:
-    """Best-first refinement of one cover: leaves in a heap by their lower bound."""
+Pairs = dict[tuple[str, str], float]  # (body, obstacle) → a lower bound of their distance on a leaf
 
-    def __init__(self, bound: Callable[[covers.Box], float], box: covers.Box, axes: list[int]) -> None:
+
+class _Refiner:
+    """Best-first refinement of one cover: leaves in a heap by their least bound, with every pair's."""
+
+    def __init__(self, bound: Callable[[covers.Box], Pairs], box: covers.Box, axes: list[int]) -> None:
         self.bound, self.axes, self.count = bound, axes, itertools.count()
         self.root: list[Any] = [None]
-        self.heap: list[tuple[float, int, covers.Box, list[Any]]] = []
+        self.heap: list[tuple[float, int, covers.Box, list[Any], Pairs]] = []
         self.splits = 0
         self._push(bound(box), box, self.root)
 
-    def _push(self, value: float, box: covers.Box, node: list[Any]) -> None:
-        heapq.heappush(self.heap, (value, next(self.count), box, node))
+    def _push(self, pairs: Pairs, box: covers.Box, node: list[Any]) -> None:
+        heapq.heappush(self.heap, (min(pairs.values()), next(self.count), box, node, pairs))
 
     def worst(self) -> float:
         return self.heap[0][0]
 
     def split(self) -> None:
         """Split the weakest leaf along the axis whose halves' smaller bound is the largest."""
-        _, _, box, node = heapq.heappop(self.heap)
+        _, _, box, node, _ = heapq.heappop(self.heap)
         best = None
         for axis in self.axes:
             lo, hi = box[axis]
             mid = nb.div(nb.add(lo, hi), fmpq(2))
             halves = (box[:axis] + [(lo, mid)] + box[axis + 1:], box[:axis] + [(mid, hi)] + box[axis + 1:])
             values = tuple(self.bound(h) for h in halves)
-            if best is None or min(values) > min(best[1]):
+            if best is None or min(min(v.values()) for v in values) > min(min(v.values()) for v in best[1]):
                 best = (axis, values, halves)
         assert best is not None
         axis, values, halves = best
@@ -123,6 +126,10 @@ class _Refiner:
         """Split until the weakest bound reaches ``enough``, or MAX_SPLITS."""
         while self.splits < MAX_SPLITS and self.worst() < enough:
             self.split()
+
+    def least(self) -> Pairs:
+        """Every pair's least bound over the leaves."""
+        return {k: min(leaf[4][k] for leaf in self.heap) for k in self.heap[0][4]}
 
     def tree(self, node: list[Any] | None = None) -> object:
         node = self.root if node is None else node
@@ -156,8 +163,14 @@ def _hint(system: System, a: sympy.Matrix, x_star: dict[sympy.Symbol, sympy.Expr
     return least
 
 
-def _least(bounds: list[tuple[str, str, arb]]) -> float:
-    return min(float(lb.lower()) for _, _, lb in bounds)
+def _pairs(bounds: list[tuple[str, str, arb]]) -> Pairs:
+    return {(body, obstacle): float(lb.lower()) for body, obstacle, lb in bounds}
+
+
+def _below(bound: float) -> Fraction:
+    """Rounded down to DIGITS decimals, strictly below the bound: a float is its ball's nearest, and a
+    clearance equal to a bound's ball decides nothing."""
+    return Fraction(math.floor((Fraction(bound) - SLACK) * 10**DIGITS), 10**DIGITS)
 
 
 def generate(system: System, request: CertificateRequest) -> Generated:
@@ -177,12 +190,13 @@ def generate(system: System, request: CertificateRequest) -> Generated:
         "P": [[rational_string(p[i, j]) for j in range(n)] for i in range(n)],
         "start": {x.name: [rational_string(lo), rational_string(hi)]
                   for x, (lo, hi) in zip(system.states, start, strict=True)},
-        "horizon": rational_string(horizon), "level": "0", "clearance": "0",
+        "horizon": rational_string(horizon), "level": "0",
+        "clearances": {b.name: {o.name: "0" for o in system.obstacles} for b in system.bodies},
         "bodies": [_shape(b) for b in system.bodies], "obstacles": [_shape(o) for o in system.obstacles],
         "cover": clearance_tube.LEAF, "tail": clearance_tube.LEAF}
     cert = {"id": certificate_id(request), "kind": "clearance_tube", "name": request.name,
             "theorem": {"name": CLEARANCE_TUBE, "citation": CITATION}, "instantiation": inst,
-            "claims": {"clearance": "0"},
+            "claims": {},
             "obligations": [{"name": o, "method": "exact" if i < 2 else "rigorous", "hint": {}}
                             for i, o in enumerate(clearance_tube.ORDER)]}
     st = read_back(clearance_tube.instantiate, cert, sc.read_system(system.canonical()))
@@ -192,11 +206,11 @@ def generate(system: System, request: CertificateRequest) -> Generated:
                                f"{hint:.4g}): no clearance to certify")
     segments = any(b.kind == "capsule" for b in system.bodies)
     with nb.working_precision():
-        def on_tube(box: covers.Box) -> float:
-            return _least(st.bounds(st.tube(box), covers.balls([box[1]])[0]))
+        def on_tube(box: covers.Box) -> Pairs:
+            return _pairs(st.bounds(st.tube(box), covers.balls([box[1]])[0]))
 
-        def on_tail(box: covers.Box) -> float:
-            return _least(st.bounds(covers.balls(box[1:]), covers.balls([box[0]])[0]))
+        def on_tail(box: covers.Box) -> Pairs:
+            return _pairs(st.bounds(covers.balls(box[1:]), covers.balls([box[0]])[0]))
 
         box = [(fmpq(0), st.d["horizon"]), (fmpq(0), fmpq(1)), *st.d["start"]]
         axes = [0, *([1] if segments else []), *(2 + i for i, (lo, hi) in enumerate(start) if hi > lo)]
@@ -213,17 +227,18 @@ def generate(system: System, request: CertificateRequest) -> Generated:
         tail = _Refiner(on_tail, [(fmpq(0), fmpq(1)), *st.tail_box], [*([0] if segments else []),
                                                                       *range(1, n + 1)])
         tail.refine(low)
-        low = min(low, tail.worst())
+        least = {k: min(v, tail.least()[k]) for k, v in cover.least().items()}
+        low = min(least.values())
     if low <= 0:
         raise GenerationFailed(f"no positive clearance is proved: the weakest cell's bound is {low:.4g} (a "
                                "body meets an obstacle, or nearly, somewhere in the tube)")
-    # strictly below the bound: a float is its ball's nearest, and d equal to a bound's ball decides nothing
-    d = Fraction(math.floor((Fraction(low) - SLACK) * 10**DIGITS), 10**DIGITS)
-    if d <= 0:
+    pairs = {k: _below(v) for k, v in least.items()}
+    if min(pairs.values()) <= 0:
         raise GenerationFailed(f"the clearance proved, {low:.3g}, rounds to 0 at {DIGITS} decimals")
-    inst.update(level=rational_string(level), clearance=rational_string(d), cover=cover.tree(),
-                tail=tail.tree())
-    cert["claims"] = {"clearance": rational_string(d)}
+    clearances = {b.name: {o.name: rational_string(pairs[b.name, o.name]) for o in system.obstacles}
+                  for b in system.bodies}
+    inst.update(level=rational_string(level), clearances=clearances, cover=cover.tree(), tail=tail.tree())
+    cert["claims"] = {"clearance": rational_string(min(pairs.values())), "clearances": clearances}
     evidence = {"cover_leaves": cover.splits + 1, "tail_leaves": tail.splits + 1, "weakest_bound": low,
                 "fcl_least_clearance_at_vertices": hint, "refined_to_tolerance": cover.splits < MAX_SPLITS,
                 "seconds": round(time.perf_counter() - began, 2)}

@@ -41,9 +41,9 @@ from certify.kernel.numbers import Value
 from certify.kernel.schema import System, join
 from certify.kernel.statements import CLEARANCE_TUBE, equilibrium, fill, number
 
-KEYS = ("equilibrium", "A", "P", "start", "horizon", "level", "clearance", "bodies", "obstacles", "cover",
+KEYS = ("equilibrium", "A", "P", "start", "horizon", "level", "clearances", "bodies", "obstacles", "cover",
         "tail")
-CLAIMS = ("clearance",)
+CLAIMS = ("clearance", "clearances")
 ORDER = ("closed_loop", "lyapunov", "cover", "tail")
 SHAPES = {"sphere": (1, 1), "capsule": (2, 1), "box": (1, 3)}  # shape → (points, sizes)
 MAX_SHAPES, LEAF = 32, "clear"
@@ -171,7 +171,8 @@ def _leaf(st: Instance, states_of: States, s_axis: int, found: list[arb], label:
         st.cache["leaf"] = last = (key, states_of(box))
     (s,) = covers.balls([box[s_axis]])
     for body, obstacle, lb in st.bounds(last[1], s):
-        covers.at_most(st.d["clearance"], lb, f"{path}: the distance of {body} to {obstacle} ≥ d")
+        d = st.d["clearances"][body][obstacle]
+        covers.at_most(d, lb, f"{path}: the distance of {body} to {obstacle} ≥ {number(d)}")
         if not found or lb < found[0]:
             found[:] = [lb]
 
@@ -189,7 +190,7 @@ def _cover(st: Instance) -> tuple[str, str]:
     box = [(fmpq(0), st.d["horizon"]), (fmpq(0), fmpq(1)), *st.d["start"]]
     leaves, low = _walk(st, "cover", box, st.tube, 1)
     return "rigorous", (f"{leaves} leaves of [0, {number(st.d['horizon'])}] × [0, 1] × X0, each with every "
-                        f"body at least d from every obstacle (the smallest bound "
+                        f"body at least its clearance from every obstacle (the smallest bound "
                         f"{low.str(6, radius=False)})")
 
 
@@ -199,13 +200,24 @@ def _tail(st: Instance) -> tuple[str, str]:
     covers.at_most(v, st.d["level"], "V(x(T)) ≤ c over the enclosure of x(T)")
     leaves, low = _walk(st, "tail", [(fmpq(0), fmpq(1)), *st.tail_box], lambda b: covers.balls(b[1:]), 0)
     return "rigorous", (f"V(x(T)) ≤ c = {number(st.d['level'])}, and {leaves} leaves of [0, 1] × the box of "
-                        f"{{V ≤ c}} clear by d (the smallest bound {low.str(6, radius=False)})")
+                        f"{{V ≤ c}} clear by the clearances (the smallest bound {low.str(6, radius=False)})")
 
 
 _CHECKS = {"closed_loop": _closed_loop, "lyapunov": _lyapunov, "cover": _cover, "tail": _tail}
 
-_CLAIMS = ob.Claims(lambda st: {"clearance": st.d["clearance"]}, {"clearance": sc.rational},
-                    "the claim is the instantiation's clearance d")
+def _pairs(x: object, path: str, bodies: Sequence[str] | None = None,
+           obstacles: Sequence[str] | None = None) -> dict[str, dict[str, fmpq]]:
+    """``{body: {obstacle: "d"}}``: every pair's clearance (the names as given when they are not)."""
+    def names(v: object) -> Sequence[str]:
+        return list(v) if isinstance(v, dict) else []
+    rows = sc.fields(x, path, names(x) if bodies is None else bodies)
+    return {b: sc.rational_fields(v, join(path, b), names(v) if obstacles is None else obstacles)
+            for b, v in rows.items()}
+
+
+_CLAIMS = ob.Claims(lambda st: {"clearance": st.d["clearance"], "clearances": st.d["clearances"]},
+                    {"clearance": sc.rational, "clearances": _pairs},
+                    "the claims are the least of the instantiation's clearances, d, and the clearances")
 
 
 def _statement(st: Instance) -> tuple[str, str]:
@@ -218,6 +230,8 @@ def _statement(st: Instance) -> tuple[str, str]:
         **equilibrium(st.system, d["equilibrium"]), "d": number(d["clearance"]), "start": start,
         "T": number(d["horizon"]), "level": number(d["level"]), "along": along,
         "bodies": "; ".join(b.text for b in d["bodies"]),
+        "pairs": ", ".join(f"{b} to {o} ≥ {number(v)}" for b, row in d["clearances"].items()
+                           for o, v in row.items()),
         "obstacles": "; ".join(o.text for o in d["obstacles"])}
     return fill("clearance_tube", CLEARANCE_TUBE, values)
 
@@ -268,10 +282,11 @@ def instantiate(cert: Mapping[str, object], system: System, path: str) -> Instan
     names = [s.name for group in shapes for s in group]
     if len(set(names)) < len(names) or not all(shapes):
         raise FormatError(f"{ip}: needs at least one body and one obstacle, with distinct names")
+    pairs = _pairs(inst["clearances"], join(ip, "clearances"), *([s.name for s in group] for group in shapes))
     d = {"equilibrium": eq, "A": sc.rationals(inst["A"], join(ip, "A"), n, n),
          "P": sc.symmetric(inst["P"], join(ip, "P"), n), "start": box, "horizon": horizon,
-         "level": sc.rational(inst["level"], join(ip, "level")),
-         "clearance": sc.rational(inst["clearance"], join(ip, "clearance")),
+         "level": sc.rational(inst["level"], join(ip, "level")), "clearances": pairs,
+         "clearance": min(v for row in pairs.values() for v in row.values()),
          "bodies": shapes[0], "obstacles": shapes[1], "cover": inst["cover"], "tail": inst["tail"]}
     return Instance(system, ClosedLoop("clearance_tube", system, False, {"equilibrium": eq},
                                        closed_loop(system)), d)
