@@ -1,6 +1,6 @@
 """Kalman controllability certificates for linear systems and linearizations at an equilibrium.
 
-Untrusted: this module finds the hints (a non-zero minor, left null vectors, PBH eigenvectors) with
+Untrusted: this module finds the hints (a non-zero minor, left null vectors W, the map Ā with WA = ĀW) with
 sympy's exact arithmetic and measures the floating-point picture with numpy; the kernel
 (:mod:`certify.kernel.kalman`) checks every obligation.
 """
@@ -11,11 +11,15 @@ from typing import Any
 
 import numpy as np
 import sympy
+from flint import fmpq, fmpq_poly
 
 from certify.dsl import CertificateRequest, System
+from certify.dsl.printer import to_kernel
 from certify.generators.base import Generated, certificate_id
 from certify.generators.closed_loop import request_error
-from certify.generators.exact import integer_vector, matrix_entries, rational_string
+from certify.generators.exact import integer_vector, matrix_entries
+from certify.generators.relative_degree import outputs
+from certify.kernel.roots import algebraic_names
 
 THEOREM_LINEAR = {
     "name": "Kalman rank condition",
@@ -29,22 +33,42 @@ THEOREM_LINEARIZED = {
     "(E. D. Sontag, Mathematical Control Theory, 2nd ed., Springer 1998, linearization principle)",
 }
 
+THEOREM_OBSERVABLE = {
+    "name": "Kalman rank condition for observability",
+    "citation": "R. E. Kalman, On the general theory of control systems, Proc. 1st IFAC Congress (1960): "
+    "(A, C) is observable iff rank [C; CA; …; CA^(n−1)] = n, i.e. (Aᵀ, Cᵀ) is controllable (duality); PBH "
+    "test for the unobservable modes",
+}
+THEOREM_OBSERVABLE_LINEARIZED = {
+    "name": "Kalman rank condition for observability of the linearization at an equilibrium",
+    "citation": "Kalman rank condition for observability (duality with seed 000, Theorem 2.5) applied to the "
+    "Jacobian linearization (A, C) = (∂f/∂x, ∂h/∂x) at the equilibrium",
+}
+
 #: Floating-point condition number above which the evidence carries a warning.
 ILL_CONDITIONED = 1e8
+
+
+def _point(system: System, equilibrium: str | None) -> dict[sympy.Symbol, sympy.Expr]:
+    if equilibrium is None:
+        return {s: sympy.Integer(0) for s in [*system.states, *system.inputs]}
+    state, inputs = system.equilibrium_point(equilibrium)
+    return {**state, **inputs}
+
+
+def _jacobian(exprs: sympy.Matrix, variables: list[sympy.Symbol], system: System,
+              equilibrium: str | None) -> sympy.Matrix:
+    """∂exprs/∂variables at the equilibrium (the origin when ``None``), exact."""
+    if not variables:  # a system without inputs: B is n × 0
+        return sympy.zeros(exprs.rows, 0)
+    at = exprs.jacobian(variables).subs(system.parameter_values()).subs(_point(system, equilibrium))
+    return at.applyfunc(_exact)
 
 
 def linearization(system: System, equilibrium: str | None) -> tuple[sympy.Matrix, sympy.Matrix]:
     """Exact Jacobians A = ∂f/∂x and B = ∂f/∂u at the equilibrium (the origin when ``None``)."""
     f = system.f()
-    values = system.parameter_values()
-    if equilibrium is None:
-        point = {s: sympy.Integer(0) for s in [*system.states, *system.inputs]}
-    else:
-        state, inputs = system.equilibrium_point(equilibrium)
-        point = {**state, **inputs}
-    a = f.jacobian(system.states).subs(values).subs(point)
-    b = f.jacobian(system.inputs).subs(values).subs(point)
-    return a.applyfunc(_exact), b.applyfunc(_exact)
+    return _jacobian(f, system.states, system, equilibrium), _jacobian(f, system.inputs, system, equilibrium)
 
 
 def _exact(value: sympy.Expr) -> sympy.Expr:
@@ -65,16 +89,15 @@ def _pivots(matrix: sympy.Matrix) -> list[int]:
     return list(matrix.rref(simplify=True)[1])
 
 
-def _modes(a: sympy.Matrix, b: sympy.Matrix) -> list[dict[str, Any]]:
-    """Rational eigenvalues λ of A with left eigenvectors w, wᵀ(A − λI) = 0 and wᵀB = 0 (PBH)."""
-    n = a.rows
-    modes = []
-    for lam in sorted((ev for ev in a.eigenvals() if ev.is_Rational), key=sympy.default_sort_key):
-        stacked = sympy.Matrix.hstack(a - lam * sympy.eye(n), b)
-        for w in stacked.T.nullspace():
-            modes.append({"eigenvalue": rational_string(lam),
-                          "left_eigenvector": [rational_string(x) for x in integer_vector(w)]})
-    return modes
+def _quotient(a: sympy.Matrix, w: sympy.Matrix) -> sympy.Matrix:
+    """Ā with WA = ĀW: the map A induces on the row span of W (A-invariant when WC = 0), (WAWᵀ)(WWᵀ)⁻¹."""
+    return (w * a * w.T) * (w * w.T).inv()
+
+
+def _mode_names(quotient: sympy.Matrix) -> list[str]:
+    """The eigenvalues of Ā as the kernel names them (:func:`certify.kernel.roots.algebraic_names`)."""
+    coeffs = quotient.charpoly().all_coeffs()[::-1]
+    return algebraic_names(fmpq_poly([fmpq(int(c.p), int(c.q)) for c in coeffs]))
 
 
 def _evidence(c: sympy.Matrix, rank: int) -> dict[str, Any]:
@@ -100,7 +123,7 @@ def _evidence(c: sympy.Matrix, rank: int) -> dict[str, Any]:
         if rank:
             evidence["condition_number_over_nonzero_singular_values"] = nonzero
     if nonzero is not None and nonzero > ILL_CONDITIONED:
-        warnings.append(f"controllability matrix is ill-conditioned (σ₁/σ_{rank} = {nonzero:.3g})")
+        warnings.append(f"the rank test's matrix is ill-conditioned (σ₁/σ_{rank} = {nonzero:.3g})")
     evidence["warnings"] = warnings
     return evidence
 
@@ -114,21 +137,42 @@ def check_request(system: System, request: CertificateRequest) -> None:
         Pointing at the ``certificate`` line: the system has no input, the request names an unknown
         equilibrium, or it asks for the origin of a nonlinear system.
     """
-    if not system.inputs:
+    if request.kind == "observability":
+        hs = outputs(system, request)
+        variables = [*system.states, *system.inputs]
+        linear = all(h.is_polynomial(*variables) and sympy.Poly(h, *variables).total_degree() <= 1
+                     for h in hs)
+        if request.at is None and not linear:
+            raise request_error(request, "'certificate observability' with nonlinear outputs needs "
+                                         "'at EQUILIBRIUM'")
+    elif not system.inputs:
         raise request_error(request, "kalman needs at least one input (declare it with 'input u'): "
                                      "controllability is about what the inputs can steer")
     if request.at is not None and request.at not in system.equilibria:
         raise request_error(request, f"unknown equilibrium '{request.at}'")
     if request.at is None and not system.is_linear():
-        raise request_error(request, "'certificate kalman' on a nonlinear system needs 'at EQUILIBRIUM'")
+        raise request_error(request, f"'certificate {request.kind}' on a nonlinear system needs "
+                                     "'at EQUILIBRIUM'")
 
 
 def generate(system: System, request: CertificateRequest) -> Generated:
-    """Build the Kalman certificate requested for ``system`` (see :func:`check_request`)."""
+    """Build the Kalman certificate requested for ``system`` (see :func:`check_request`): controllability of
+    (A, B), or for ``observability`` that of (Aᵀ, Cᵀ) with C = ∂h/∂x of the outputs."""
     check_request(system, request)
     a, b = linearization(system, request.at)
-    n = a.rows
-    c = controllability_matrix(a, b)
+    n, at, observe = a.rows, request.at, request.kind == "observability"
+    if observe:
+        hs = outputs(system, request)
+        out = _jacobian(sympy.Matrix(hs), system.states, system, at)
+        c = controllability_matrix(a.T, out.T)
+        word, theorems = "observable", (THEOREM_OBSERVABLE, THEOREM_OBSERVABLE_LINEARIZED)
+        instantiation = {"equilibrium": at, "outputs": [to_kernel(h) for h in hs], "A": matrix_entries(a),
+                         "C": matrix_entries(out)}
+        a = a.T
+    else:
+        c = controllability_matrix(a, b)
+        word, theorems = "controllable", (THEOREM_LINEAR, THEOREM_LINEARIZED)
+        instantiation = {"equilibrium": at, "A": matrix_entries(a), "B": matrix_entries(b)}
     cols = _pivots(c)
     rows = _pivots(c.T)
     rank = len(cols)
@@ -138,21 +182,21 @@ def generate(system: System, request: CertificateRequest) -> Generated:
         {"name": "rank_lower_bound", "method": "exact" if all(e.is_Rational for e in c) else "rigorous",
          "hint": {"rows": rows, "cols": cols}},
     ]
-    modes: list[dict[str, Any]] = []
+    modes: list[str] = []
     if rank < n:
-        null = [[rational_string(x) for x in integer_vector(w)] for w in c.T.nullspace()]
-        modes = _modes(a, b)
+        null = sympy.Matrix([list(integer_vector(w)) for w in c.T.nullspace()])
+        quotient = _quotient(a, null)
+        modes = _mode_names(quotient)
         obligations.append({"name": "rank_upper_bound", "method": "exact",
-                            "hint": {"left_null_vectors": null}})
-        obligations.append({"name": "uncontrollable_modes", "method": "exact", "hint": {"modes": modes}})
-    at = request.at
+                            "hint": {"left_null_vectors": matrix_entries(null)}})
+        obligations.append({"name": f"un{word}_modes", "method": "exact",
+                            "hint": {"quotient": matrix_entries(quotient)}})
     certificate = {
         "id": certificate_id(request),
-        "kind": "kalman",
-        "theorem": THEOREM_LINEARIZED if at else THEOREM_LINEAR,
-        "instantiation": {"equilibrium": at, "A": matrix_entries(a), "B": matrix_entries(b)},
-        "claims": {"n": n, "rank": rank, "controllable": rank == n,
-                   "uncontrollable_modes": [m["eigenvalue"] for m in modes],
+        "kind": request.kind,
+        "theorem": theorems[at is not None],
+        "instantiation": instantiation,
+        "claims": {"n": n, "rank": rank, word: rank == n, f"un{word}_modes": modes,
                    "modes_complete": len(modes) == n - rank},
         "obligations": obligations,
     }

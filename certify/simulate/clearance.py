@@ -2,20 +2,27 @@
 shapes (evidence, never proof).
 
 The bodies' positions are expressions of the states (the model's forward kinematics, docs/dsl.md), made
-code once (:mod:`certify.simulate.codegen`); a sphere or box body translates (its centre), a capsule body
-is posed from its two ends: centre (a + b)/2, axis (b - a)/|b - a|, segment length |b - a|, its fcl
-object rebuilt only when that length changes (:meth:`certify.simulate.geometry.Scene.set_lengths`). The
-motion is the integrator's dense output (:attr:`certify.simulate.numeric.Integration.dense`), checked by
-:meth:`certify.simulate.geometry.Scene.sweep`: conservative advancement with a speed bound.
+code once per system (:mod:`certify.simulate.codegen`, with their velocities); a sphere or box body
+translates (its centre), a capsule body is posed from its two ends: centre (a + b)/2, axis
+(b - a)/|b - a|, segment length |b - a|, its fcl object rebuilt only when that length changes
+(:meth:`certify.simulate.geometry.Scene.set_lengths`). The motion is the integrator's dense output
+(:attr:`certify.simulate.numeric.Integration.dense`, evaluated at many times at once by
+:func:`certify.simulate.geometry.dense_states`), checked by :meth:`certify.simulate.geometry.Scene.sweep`:
+conservative advancement with a speed bound, its samples settled by closed-form distances away from
+contact and by fcl near it.
 
 **The speed bound.** The clearance of a sphere or box body changes at most as fast as its centre moves,
 and a capsule's at most as fast as the faster of its two ends (each point of its segment is
 (1 - s) a + s b, and the distance to an obstacle is 1-Lipschitz). So ``v_max`` bounds the speed of the
 bodies' points ``|J(x) f(x)|`` (J the Jacobian of the points by the states, f the closed loop):
-``SPEED_FACTOR`` times its largest value at ``SPEED_SAMPLES`` evenly spaced times of the dense output. The
-sweep then places its samples at most ``(clearance - 0)/v_max`` apart, so no contact, however thin the
-obstacle, passes between two samples unseen, given that bound; clearances that contradict it make the
-sweep refuse it, and the bound is doubled (the evidence says so). The bound is sampled, not proved: this
+``SPEED_FACTOR`` times its largest value at ``SPEED_SAMPLES`` evenly spaced times of the dense output, and
+each body's bound along each world axis is ``SPEED_FACTOR`` times the largest |component| of its points'
+velocities there (a point of a capsule moves along an axis at most as fast as one of its ends). The
+sweep then places its samples at most ``(clearance - 0)/v`` apart (the clearance's lower bound at a
+sample, from the closed form or fcl; v the speed bound along the nearest points' direction, at most
+``v_max``), so no contact, however thin the
+obstacle, passes between two samples unseen, given those bounds; clearances that contradict them make the
+sweep refuse them, and the bounds are doubled (the evidence says so). They are sampled, not proved: this
 is simulation evidence.
 """
 
@@ -29,14 +36,26 @@ import sympy
 
 from certify.dsl.model import Shape, System
 from certify.simulate import codegen, plots
-from certify.simulate.geometry import Body, Box, Capsule, Scene, Sphere, Sweep, dense_motion
+from certify.simulate.geometry import (
+    Body,
+    Box,
+    Capsule,
+    Motion,
+    Scene,
+    Sphere,
+    Sweep,
+    dense_motion,
+    dense_states,
+)
 from certify.simulate.numeric import Integration
 
 #: ``v_max`` is this times the largest sampled speed of a body's points.
 SPEED_FACTOR = 1.5
 #: Times of the dense output at which the speed is sampled.
 SPEED_SAMPLES = 2001
-#: Times the sweep starts from (its bisection places the rest) and the plot's times.
+#: How far the sweep's lower bound may stay below the minimum clearance it reports.
+ACCURACY = 1e-4
+#: Times the sweep starts from (its rounds place the rest) and the plot's times.
 GRID = 33
 PLOT_POINTS = 241
 #: How often a speed bound the clearances contradict is doubled before the check gives up.
@@ -66,8 +85,8 @@ def _numbers(values: tuple[sympy.Expr, ...], parameters: dict[sympy.Symbol, symp
     return [float(v.xreplace(parameters)) for v in values]
 
 
-def _obstacle(shape: Shape, parameters: dict[sympy.Symbol, sympy.Expr]) -> Body:
-    """A fixed shape as a posed body."""
+def obstacle(shape: Shape, parameters: dict[sympy.Symbol, sympy.Expr]) -> Body:
+    """An ``obstacle`` line as a posed body (``parameters``: the system's values)."""
     points = [np.array(_numbers(p, parameters)) for p in shape.points]
     size = _numbers(shape.size, parameters)
     if shape.kind == "sphere":
@@ -80,12 +99,13 @@ def _obstacle(shape: Shape, parameters: dict[sympy.Symbol, sympy.Expr]) -> Body:
 
 @dataclass(frozen=True)
 class Kinematics:
-    """The bodies of a system as code: their points' coordinates and Jacobian by the states."""
+    """The bodies of a system as code: their points' coordinates, and their velocities ``J(x) F`` (J the
+    Jacobian of the points by the states) as a function of the states and ``F = ẋ``."""
 
     shapes: tuple[Shape, ...]
     sizes: tuple[list[float], ...]
     points: codegen.Code
-    jacobian: codegen.Code
+    velocity: codegen.Code
     count: int
     n: int
 
@@ -93,28 +113,21 @@ class Kinematics:
         """The points ``(P, 3, m)`` at states ``(n, m)``."""
         return codegen.vector_field(self.points, 3 * self.count)(X).reshape(self.count, 3, -1)
 
-    def speeds(self, X: np.ndarray, F: np.ndarray) -> np.ndarray:
-        """The points' speeds ``(P, m)`` at states ``(n, m)`` moving at ``F = ẋ`` ``(n, m)``."""
-        rows = 3 * self.count
-        J = codegen.vector_field(self.jacobian, rows * self.n)(X).reshape(rows, self.n, -1)
-        return np.linalg.norm(np.einsum("pnm,nm->pm", J, F).reshape(self.count, 3, -1), axis=1)
+    def velocities(self, X: np.ndarray, F: np.ndarray) -> np.ndarray:
+        """The points' velocities ``(P, 3, m)`` at states ``(n, m)`` moving at ``F = ẋ`` ``(n, m)``."""
+        V = codegen.vector_field(self.velocity, 3 * self.count)(np.vstack([X, F]))
+        return V.reshape(self.count, 3, -1)
 
     def poses(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The bodies' rotations ``(m, M, 3, 3)``, translations ``(m, M, 3)`` and lengths ``(m, M)``."""
         P = np.moveaxis(self.positions(X), 2, 0)  # (m, P, 3)
-        m, k = P.shape[0], 0
-        rotations, translations, lengths = [], [], []
-        for shape in self.shapes:
-            if shape.kind == "capsule":
-                rot, centre, length = _segment(P[:, k], P[:, k + 1])
-                k += 2
-            else:
-                rot, centre, length = np.broadcast_to(np.eye(3), (m, 3, 3)), P[:, k], np.zeros(m)
-                k += 1
-            rotations.append(rot)
-            translations.append(centre)
-            lengths.append(length)
-        return np.stack(rotations, axis=1), np.stack(translations, axis=1), np.stack(lengths, axis=1)
+        capsule = np.array([shape.kind == "capsule" for shape in self.shapes])
+        first = np.cumsum([0, *(len(shape.points) for shape in self.shapes)])[:-1]
+        a, b = P[:, first], P[:, first + capsule]  # a body's two ends (a sphere's or box's centre twice)
+        m, M = P.shape[0], capsule.size
+        rotations, centres, lengths = _segment(a.reshape(-1, 3), b.reshape(-1, 3))
+        rotations = np.where(capsule[None, :, None, None], rotations.reshape(m, M, 3, 3), np.eye(3))
+        return rotations, centres.reshape(m, M, 3), np.where(capsule, lengths.reshape(m, M), 0.0)
 
     def bodies(self, x0: np.ndarray) -> list[Body]:
         """The bodies posed at the state ``x0``."""
@@ -131,65 +144,75 @@ class Kinematics:
         return out
 
 
+#: Each system's kinematics (its shapes, states and parameter values as the key), made code once.
+_KINEMATICS: dict[tuple[Any, ...], Kinematics] = {}
+
+
 def kinematics(system: System) -> Kinematics:
-    """The bodies' points and their Jacobian as code (parameters substituted)."""
+    """The bodies' points and velocities as code (parameters substituted), made once per system."""
     values = system.parameter_values()
-    exprs = [c.xreplace(values) for shape in system.bodies for p in shape.points for c in p]
-    jac = sympy.Matrix(exprs).jacobian(system.states) if exprs else sympy.zeros(0, len(system.states))
-    return Kinematics(tuple(system.bodies), tuple(_numbers(s.size, values) for s in system.bodies),
-                      codegen.generate(system.states, exprs), codegen.generate(system.states, list(jac)),
-                      len(exprs) // 3, len(system.states))
+    key = (system.bodies, tuple(system.states), tuple(values.items()))
+    if key not in _KINEMATICS:
+        exprs = [c.xreplace(values) for shape in system.bodies for p in shape.points for c in p]
+        rates = [sympy.Dummy(f"rate_{s}", real=True) for s in system.states]
+        velocity = (sympy.Matrix(exprs).jacobian(system.states) * sympy.Matrix(rates) if exprs
+                    else sympy.zeros(0, 1))
+        _KINEMATICS[key] = Kinematics(
+            tuple(system.bodies), tuple(_numbers(s.size, values) for s in system.bodies),
+            codegen.generate(system.states, exprs),
+            codegen.generate([*system.states, *rates], list(velocity)),
+            len(exprs) // 3, len(system.states))
+    return _KINEMATICS[key]
 
 
 def _point(p: np.ndarray) -> list[float]:
     return [float(v) for v in p]
 
 
-def _speed_bound(kin: Kinematics, dyn: codegen.Dynamics, run: Integration) -> tuple[float, str]:
-    """``v_max`` and how it was chosen (module docstring)."""
+def speed_bound(kin: Kinematics, dyn: codegen.Dynamics, run: Integration) -> tuple[float, str, np.ndarray]:
+    """``v_max`` along an integrated scenario, how it was chosen, and the bodies' speed bounds along each
+    world axis ``(M, 3)`` (module docstring)."""
     assert run.dense is not None
     ts = np.linspace(0.0, run.t_end, SPEED_SAMPLES)
-    X = np.asarray(run.dense(ts)).reshape(kin.n, -1)
-    F = codegen.vector_field(dyn.f, kin.n)(X)
-    peak = float(np.max(kin.speeds(X, F))) if kin.count else 0.0
-    rule = (f"v_max = {SPEED_FACTOR:g} x the largest speed of a body's points |J(x) f(x)|, {peak:.6g}, at "
-            f"{SPEED_SAMPLES} evenly spaced times of the dense output; the sweep's samples are then at most "
-            "clearance/v_max apart, so no contact passes between two unseen, given v_max")
-    return SPEED_FACTOR * peak, rule
+    X = np.asarray(dense_states(run.dense)(ts)).reshape(kin.n, -1)
+    V = kin.velocities(X, codegen.vector_field(dyn.f, kin.n)(X))  # (P, 3, m)
+    peak = float(np.max(np.linalg.norm(V, axis=1))) if kin.count else 0.0
+    first = np.cumsum([0, *(len(shape.points) for shape in kin.shapes)])
+    axes = np.array([np.max(np.abs(V[a:b]), axis=(0, 2)) for a, b in zip(first[:-1], first[1:], strict=True)])
+    rule = (f"v_max = {SPEED_FACTOR:g} x the largest speed of a body's points |J(x) f(x)|, {peak:.6g}, and "
+            f"each body's bound along each axis {SPEED_FACTOR:g} x the largest |component| of its points' "
+            f"velocities, at {SPEED_SAMPLES} evenly spaced times of the dense output; the sweep's samples "
+            "are then at most clearance/(the speed bound along the nearest points' direction) apart, so no "
+            "contact passes between two unseen, given these bounds")
+    return SPEED_FACTOR * peak, rule, SPEED_FACTOR * axes.reshape(len(kin.shapes), 3)
 
 
-def _sweep(scene: Scene, motion: Any, t_end: float, v_max: float) -> tuple[Sweep, float, int]:
-    """The sweep, doubling a speed bound the clearances contradict (at most ``RETRIES`` times)."""
+def _sweep(scene: Scene, motion: Motion, t_end: float, v_max: float, axes: np.ndarray, accuracy: float
+           ) -> tuple[Sweep, float, int]:
+    """The sweep, doubling speed bounds the clearances contradict (at most ``RETRIES`` times)."""
     for doubled in range(RETRIES + 1):
         try:
-            return scene.sweep(motion, np.linspace(0.0, t_end, GRID), v_max), v_max, doubled
+            grid = np.linspace(0.0, t_end, GRID)
+            return scene.sweep(motion, grid, v_max, accuracy=accuracy, axis_speeds=axes), v_max, doubled
         except ValueError as error:
             if "not a speed bound" not in str(error) or doubled == RETRIES:
                 raise
-            v_max = 2 * v_max if v_max > 0 else 1e-6
+            v_max, axes = (2 * v_max, 2 * axes) if v_max > 0 else (1e-6, np.full_like(axes, 1e-6))
     raise AssertionError("unreachable")
 
 
-def scenario_clearance(system: System, name: str, dyn: codegen.Dynamics, run: Integration
-                       ) -> dict[str, Any]:
-    """The clearance of one integrated scenario, with its plot.
+def check(system: System, name: str, dyn: codegen.Dynamics, run: Integration, *, accuracy: float = ACCURACY
+          ) -> tuple[dict[str, Any], Scene, Motion]:
+    """The clearance of one integrated scenario: its evidence (see :func:`scenario_clearance`), and the
+    scene and motion it was swept on.
 
-    Returns
-    -------
-    dict
-        ``title``, ``svg`` and ``evidence`` ``{"clearance": ...}``: ``verdict`` (``clear``, ``collision``, or
-        ``unresolved``: grazing within the sweep's time tolerance, neither proved clear nor found in
-        contact), ``summary`` (one line), ``clearance`` (the smallest signed distance sampled, up to the
-        contact), ``lower_bound`` (given v_max), ``time``, ``body``, ``obstacle`` and ``place`` (the
-        midpoint of the nearest points) where it is attained; ``contact`` (``time``, ``clear_before``,
-        ``body``, ``obstacle``, ``place``, ``depth``) or ``None``; ``v_max``, ``speed_rule`` (how the
-        bound and so the step were chosen), ``speed_doublings``, ``evaluations``, ``t_end``,
-        ``rebuilt`` (capsule objects rebuilt for a changed length).
+    ``accuracy``: how far the sweep's lower bound may stay below the minimum clearance
+    (:meth:`certify.simulate.geometry.Scene.sweep`; ``inf``: only prove no contact).
     """
     kin = kinematics(system)
     values = system.parameter_values()
     x0 = run.X[:, 0]
-    scene = Scene(kin.bodies(x0), [_obstacle(s, values) for s in system.obstacles])
+    scene = Scene(kin.bodies(x0), [obstacle(s, values) for s in system.obstacles])
 
     def still(ts: np.ndarray) -> np.ndarray:
         return np.repeat(x0[:, None], len(ts), axis=1)
@@ -199,14 +222,14 @@ def scenario_clearance(system: System, name: str, dyn: codegen.Dynamics, run: In
     if run.dense is None or run.t_end <= 0:
         at_start = scene.along(motion, [0.0])[0]
         v_max, rule, doubled = 0.0, "not integrated: the start alone is checked", 0
-        sweep = Sweep(at_start, 0.0, at_start.lower, None, 0.0, 0.0, 0.0, 1)
+        sweep = Sweep(at_start, 0.0, at_start.lower, None, 0.0, 0.0, 0.0, 1, fcl_evaluations=1)
         contact = at_start if at_start.in_contact else None
         contact_ev = None if contact is None else {
             "time": 0.0, "clear_before": 0.0, "body": contact.body, "obstacle": contact.obstacle,
             "place": _point(contact.place), "depth": -contact.value}
     else:
-        v_max, rule = _speed_bound(kin, dyn, run)
-        sweep, v_max, doubled = _sweep(scene, motion, run.t_end, v_max)
+        v_max, rule, axes = speed_bound(kin, dyn, run)
+        sweep, v_max, doubled = _sweep(scene, motion, run.t_end, v_max, axes, accuracy)
         c = sweep.contact
         contact_ev = None if c is None else {
             "time": c.time, "clear_before": c.clear_before, "body": c.body, "obstacle": c.obstacle,
@@ -228,12 +251,36 @@ def scenario_clearance(system: System, name: str, dyn: codegen.Dynamics, run: In
         "verdict": verdict, "summary": summary, "clearance": best.value, "lower_bound": sweep.lower_bound,
         "time": sweep.time, "body": best.body, "obstacle": best.obstacle, "place": _point(best.place),
         "contact": contact_ev, "v_max": v_max, "speed_rule": rule, "speed_doublings": doubled,
-        "evaluations": sweep.evaluations, "t_end": run.t_end, "rebuilt": scene.rebuilt,
+        "evaluations": sweep.evaluations, "fcl_evaluations": sweep.fcl_evaluations, "t_end": run.t_end,
+        "rebuilt": scene.rebuilt,
     }
+    return evidence, scene, motion
+
+
+def scenario_clearance(system: System, name: str, dyn: codegen.Dynamics, run: Integration
+                       ) -> dict[str, Any]:
+    """The clearance of one integrated scenario, with its plot.
+
+    Returns
+    -------
+    dict
+        ``title``, ``svg`` and ``evidence`` ``{"clearance": ...}``: ``verdict`` (``clear``, ``collision``, or
+        ``unresolved``: grazing within the sweep's time tolerance, neither proved clear nor found in
+        contact), ``summary`` (one line), ``clearance`` (the smallest signed distance sampled, up to the
+        contact: fcl's), ``lower_bound`` (given v_max), ``time``, ``body``, ``obstacle`` and ``place`` (the
+        midpoint of the nearest points) where it is attained; ``contact`` (``time``, ``clear_before``,
+        ``body``, ``obstacle``, ``place``, ``depth``) or ``None``; ``v_max``, ``speed_rule`` (how the
+        bound and so the step were chosen), ``speed_doublings``, ``evaluations`` (the sweep's samples),
+        ``fcl_evaluations`` (those fcl evaluated: the rest the closed forms settled), ``t_end``,
+        ``rebuilt`` (capsule objects rebuilt for a changed length).
+    """
+    evidence, scene, motion = check(system, name, dyn, run)
+    best_value, best_time = evidence["clearance"], evidence["time"]
     ts = np.linspace(0.0, run.t_end, PLOT_POINTS) if run.t_end > 0 else np.zeros(1)
-    curve = np.array([c.value for c in scene.along(motion, ts)]) if run.t_end > 0 else np.array([best.value])
+    curve = np.array([c.value for c in scene.along(motion, ts)]) if run.t_end > 0 else np.array([best_value])
+    contact = evidence["contact"]
     plot = plots.clearance_plot(f"scenario {name}: clearance of the bodies to the obstacles", ts, curve,
-                                (sweep.time, best.value),
-                                None if contact_ev is None else (contact_ev["time"], contact_ev["place"]))
+                                (best_time, best_value),
+                                None if contact is None else (contact["time"], contact["place"]))
     plot["evidence"] = {"clearance": evidence}
     return plot
