@@ -143,7 +143,7 @@ def _hint(system: System, a: sympy.Matrix, x_star: dict[sympy.Symbol, sympy.Expr
     import numpy as np
     import scipy.linalg
 
-    from certify.simulate.clearance import _obstacle, kinematics
+    from certify.simulate.clearance import kinematics, obstacle
     from certify.simulate.geometry import Scene, dense_motion
 
     kin, values = kinematics(system), system.parameter_values()
@@ -157,7 +157,7 @@ def _hint(system: System, a: sympy.Matrix, x_star: dict[sympy.Symbol, sympy.Expr
     least = math.inf
     for x0 in vertices:
         x = xs[None, :] + flows @ (np.array(x0) - xs)
-        scene = Scene(kin.bodies(x[0]), [_obstacle(o, values) for o in system.obstacles])
+        scene = Scene(kin.bodies(x[0]), [obstacle(o, values) for o in system.obstacles])
         motion = dense_motion(lambda t, x=x: x.T[:, np.searchsorted(ts, t)], kin.poses)
         least = min(least, min(c.value for c in scene.along(motion, ts)))
     return least
