@@ -7,8 +7,9 @@ cover of [0, T] × [0, 1] × X0 is refined where it is weakest: the leaf with th
 kernel's own :meth:`~certify.kernel.clearance_tube.Instance.bounds`) is split along the axis whose halves
 have the larger smaller bound, until every leaf's bound is within ``TOLERANCE`` of the hint. The
 certified d is the weakest bound rounded down to ``DIGITS`` decimals, so d is within TOLERANCE (and the
-rounding) of the sampled clearance, which is at least the true least clearance over X0 × [0, T]. The
-tail's cover (of [0, 1] × the box of {V ≤ c}) is refined the same way until it clears d.
+rounding) of the sampled clearance, which is at least the true least clearance over X0 × [0, T]; each
+body/obstacle pair's clearance is its least bound over the leaves, rounded down the same way. The tail's
+cover (of [0, 1] × the box of {V ≤ c}) is refined the same way until it clears d.
 """
 
 from __future__ import annotations
@@ -94,19 +95,19 @@ class _Refiner:
     def __init__(self, bound: Callable[[covers.Box], Pairs], box: covers.Box, axes: list[int]) -> None:
         self.bound, self.axes, self.count = bound, axes, itertools.count()
         self.root: list[Any] = [None]
-        self.heap: list[tuple[float, int, covers.Box, list[Any], Pairs]] = []
+        self.heap: list[tuple[float, int, covers.Box, list[Any], Pairs, int]] = []
         self.splits = 0
-        self._push(bound(box), box, self.root)
+        self._push(bound(box), box, self.root, 0)
 
-    def _push(self, pairs: Pairs, box: covers.Box, node: list[Any]) -> None:
-        heapq.heappush(self.heap, (min(pairs.values()), next(self.count), box, node, pairs))
+    def _push(self, pairs: Pairs, box: covers.Box, node: list[Any], depth: int) -> None:
+        heapq.heappush(self.heap, (min(pairs.values()), next(self.count), box, node, pairs, depth))
 
     def worst(self) -> float:
         return self.heap[0][0]
 
     def split(self) -> None:
         """Split the weakest leaf along the axis whose halves' smaller bound is the largest."""
-        _, _, box, node, _ = heapq.heappop(self.heap)
+        _, _, box, node, _, depth = heapq.heappop(self.heap)
         best = None
         for axis in self.axes:
             lo, hi = box[axis]
@@ -119,12 +120,13 @@ class _Refiner:
         axis, values, halves = best
         node[:] = [axis, [None], [None]]
         for child, value, half in zip(node[1:], values, halves, strict=True):
-            self._push(value, half, child)
+            self._push(value, half, child, depth + 1)
         self.splits += 1
 
     def refine(self, enough: float) -> None:
-        """Split until the weakest bound reaches ``enough``, or MAX_SPLITS."""
-        while self.splits < MAX_SPLITS and self.worst() < enough:
+        """Split until the weakest bound reaches ``enough``, or MAX_SPLITS, or the weakest leaf is as deep as
+        the kernel reads a cover."""
+        while self.splits < MAX_SPLITS and self.worst() < enough and self.heap[0][5] < covers.MAX_DEPTH:
             self.split()
 
     def least(self) -> Pairs:
