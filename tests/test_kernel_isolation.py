@@ -41,7 +41,7 @@ def test_kernel_sources_import_only_stdlib_and_flint() -> None:
 
 
 KIND_MODULES = {"kalman", "lyapunov", "delay", "singular", "composite", "sliding", "host", "lie",
-                "involutive", "linearization", "model_following"}
+                "involutive", "linearization", "model_following", "nonnegative"}
 REGISTRY = {"__init__", "verify"}  # the modules that dispatch to the kinds
 
 

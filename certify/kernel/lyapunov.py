@@ -14,11 +14,11 @@ from typing import Any
 
 from flint import arb_mat, fmpq, fmpq_mat, fmpq_mpoly
 
-from certify.kernel import covers
+from certify.kernel import covers, gram
 from certify.kernel import numbers as nb
 from certify.kernel import obligations as ob
 from certify.kernel import schema as sc
-from certify.kernel.algebra import MAX_DEGREE, Quo
+from certify.kernel.algebra import Quo
 from certify.kernel.closedloop import ClosedLoop, check_equilibrium, closed_loop, identity, require_ordinary
 from certify.kernel.errors import FormatError
 from certify.kernel.evaluate import evaluate, jacobian_at
@@ -108,17 +108,11 @@ def _polynomial(c: ClosedLoop) -> tuple[str, str]:
 
 
 def _sos(c: ClosedLoop, key: str, target: fmpq_mpoly, what: str) -> str:
-    """Raise unless target = zᵀQz for the basis and Gram matrix of ``key``, with Q ⪰ 0."""
-    alg, (basis, q) = c.algebra, c.d[key]
-    residual = target - alg.gram(basis, q)
-    if not residual.is_zero():
-        raise reject(f"{key}: {what} − zᵀQz = {alg.show(residual)} ≠ 0 (compared coefficient by coefficient)")
-    return f"{what} = zᵀQz exactly over {len(basis)} monomials and {_psd(c, key)}"
+    return gram.sos(c.algebra, key, target, c.d[key], what)
 
 
 def _psd(c: ClosedLoop, key: str) -> str:
-    covers.definite(c.d[key][1], f"{key}.gram is not positive semidefinite", semidefinite=True)
-    return "its Gram matrix is ⪰ 0 (exact LDLᵀ, zero-pivot rule)"
+    return gram.psd(c.d[key][1], key)
 
 
 def _norm(c: ClosedLoop) -> fmpq_mpoly:
@@ -332,12 +326,6 @@ def _claims(c: ClosedLoop, claims: dict[str, object], path: str) -> tuple[str, s
     return "exact", f"the claims {sorted(claims)} follow from the instantiation and the obligations"
 
 
-def _gram(x: object, path: str, n: int) -> tuple[list[tuple[int, ...]], fmpq_mat]:
-    g, bp = sc.fields(x, path, ("basis", "gram")), join(path, "basis")
-    basis = [tuple(m) for m in sc.grid(g["basis"], bp, None, n, lambda e, p: sc.integer(e, p, 0, MAX_DEGREE))]
-    return basis, sc.symmetric(g["gram"], join(path, "gram"), len(basis))
-
-
 def _expressions(x: object, path: str, rows: int, cols: int, allowed: list[str]) -> list[list[Expr]]:
     return sc.grid(x, path, rows, cols, lambda v, p: sc.expression(v, p, allowed))
 
@@ -349,7 +337,7 @@ def _reader(c: ClosedLoop, key: str) -> Callable[[object, str], Any]:
 
     def decrease(x: object, p: str) -> tuple[tuple[str, ...], fmpq_mat]:
         if c.kind not in ("lyapunov_identity", "lasalle"):
-            return _gram(x, p, n)  # type: ignore[return-value]
+            return gram.read(x, p, n)  # type: ignore[return-value]
         d, sp = sc.fields(x, p, ("states", "D")), join(p, "states")
         listed = tuple(sc.string(s, join(sp, i)) for i, s in enumerate(sc.array(d["states"], sp, n)))
         if not listed or not set(listed) <= set(states) or len(set(listed)) < len(listed):
@@ -377,7 +365,7 @@ def _reader(c: ClosedLoop, key: str) -> Callable[[object, str], Any]:
         "A": lambda x, p: sc.matrix(x, p, n, n), "P": lambda x, p: sc.symmetric(x, p, n),
         "decay_rate": sc.rational, "epsilon": sc.rational, "level": sc.rational, "region": sc.string,
         "V": lambda x, p: sc.expression(x, p, allowed), "Vdot": lambda x, p: sc.expression(x, p, allowed),
-        "positivity": lambda x, p: _gram(x, p, n), "multiplier": lambda x, p: _gram(x, p, n),
+        "positivity": lambda x, p: gram.read(x, p, n), "multiplier": lambda x, p: gram.read(x, p, n),
         "decrease": decrease, "invariance": invariance, "V_form": v_form,
         "S_atoms": atoms, "S_cover": lambda x, p: x, "cover": lambda x, p: x}
     return readers[key]

@@ -199,7 +199,8 @@ class Kind:
     (``(instance, hint, hint path)`` when the kind has ``hints``), the claims (a :class:`Claims` table, or a
     check ``(instance, claims, path)``) and ``statement(instance)`` do the rest. The first ``required``
     obligations (all when ``None``) must be there, in order; the others may follow; with ``present``, the
-    instance's ``present`` is set to the names of those listed."""
+    instance's ``present`` is set to the names of those listed. Only a kind with ``variables`` reads a system
+    without states (docs/dsl.md, ``variable``)."""
 
     spec: Spec | Callable[[Mapping[str, object], System, str], Spec]
     read: Callable[..., Any]
@@ -210,6 +211,7 @@ class Kind:
     required: int | None = None
     present: bool = False
     theorem: bool = False
+    variables: bool = False  # about the system's variables (a polynomial), not its dynamics
 
     def check(self, cert: Mapping[str, object], system: System, path: str) -> CertificateVerdict:
         """Run one certificate of this kind found at JSON ``path``: one verdict per obligation listed (named
@@ -222,6 +224,9 @@ class Kind:
         name = name if isinstance(name, str) else ""
         cid, kind = str(cert["id"]), str(cert["kind"])
         try:
+            if not system.states and not self.variables:
+                raise FormatError(f"{kind} is about the dynamics, but the system has no states (only "
+                                  "variables)")
             keys, claim_keys, order = self.spec(cert, system, path) if callable(self.spec) else self.spec
             _, read_claims, theorem_name = read(cert, path, keys, claim_keys)
             st = self.read(cert, system, path, *((theorem_name, read_claims) if self.theorem else ()))

@@ -228,7 +228,9 @@ class System:
     the document's own words for statements: the right-hand sides in state order, and an equilibrium's
     name → ``"x = 0, y = 1"``. A singularly perturbed system (ẋ = f, ε ż = g) lists its fast states z in
     ``fast`` (in state order; their dynamics are g) and names ε in ``perturbation``; an ordinary one has
-    ``fast == ()`` and ``perturbation is None``."""
+    ``fast == ()`` and ``perturbation is None``. ``variables`` are names with no dynamics (a polynomial
+    question, the ``sos`` kind): no expression of the system uses them, and a system may have variables
+    and no states."""
 
     name: str
     parameters: tuple[tuple[str, Expr], ...]
@@ -242,11 +244,12 @@ class System:
     equilibrium_text: Mapping[str, str]
     fast: tuple[str, ...] = ()
     perturbation: str | None = None
+    variables: tuple[str, ...] = ()
 
     def fresh(self, name: str) -> str:
         """``name`` with ``_`` appended until it is neither a state nor a parameter: a variable the kernel
         adds to the system's (an orthant coordinate, an atom)."""
-        taken = {*self.states, *(p for p, _ in self.parameters)}
+        taken = {*self.states, *self.variables, *(p for p, _ in self.parameters)}
         while name in taken:
             name += "_"
         return name
@@ -290,7 +293,7 @@ def _fast(d: Mapping[str, object], path: str, states: tuple[str, ...],
 def read_system(x: object, path: str = "system") -> System:
     """Validate and parse a canonical system (docs/formats.md); FormatError names the first problem."""
     d = fields(x, path, ("name", "parameters", "states", "inputs", "outputs", "dynamics", "fast",
-                         "perturbation", "equilibria", "feedback", "regions"))
+                         "perturbation", "equilibria", "feedback", "regions"), ("variables",))
     declared: list[str] = []
 
     def declare(name: str, p: str) -> str:
@@ -305,14 +308,18 @@ def read_system(x: object, path: str = "system") -> System:
         parameters.append((declare(name, p[:-3] + "[0]"), node))
     params = list(declared)
     variables = []
-    for key, limit in (("states", MAX_STATES), ("inputs", MAX_INPUTS)):
+    for key, limit in (("states", MAX_STATES), ("inputs", MAX_INPUTS), ("variables", MAX_STATES)):
         p = join(path, key)
         variables.append(tuple(declare(identifier(s, join(p, i)), join(p, i))
-                               for i, s in enumerate(array(d[key], p, limit))))
-    states, inputs = variables
-    if not states:
-        raise _fail(join(path, "states"), "a system needs at least one state")
+                               for i, s in enumerate(array(d.get(key, []), p, limit))))
+    states, inputs, free = variables
+    if "variables" in d and not free:  # one canonical form: a system without variables has no such key
+        raise _fail(join(path, "variables"), "expected at least one variable (omit the key when there are "
+                    "none)")
+    if not states and not free:
+        raise _fail(join(path, "states"), "a system needs at least one state or variable")
     fast, perturbation = _fast(d, path, states, declared)  # expressions never use it: it is not declared
+    declared = [name for name in declared if name not in free]  # variables appear only in a kind's own data
     for _, v, p in _pairs(d["outputs"], join(path, "outputs"), MAX_ITEMS):
         expression(v, p, declared)
     equilibria: dict[str, tuple[tuple[Expr, ...], tuple[Expr, ...]]] = {}
@@ -336,13 +343,15 @@ def read_system(x: object, path: str = "system") -> System:
     for i, r in enumerate(array(d["regions"], join(path, "regions"), MAX_ITEMS)):
         p = join(join(path, "regions"), i)
         reg, bp = fields(r, p, ("name", "bounds")), join(p, "bounds")
-        bounds = [array(b, join(bp, j), 3, 3) for j, b in enumerate(array(reg["bounds"], bp, len(states)))]
+        bounds = [array(b, join(bp, j), 3, 3)
+                  for j, b in enumerate(array(reg["bounds"], bp, len(states) + len(free)))]
         names = [string(b[0], join(join(bp, j), 0)) for j, b in enumerate(bounds)]
         name = identifier(reg["name"], join(p, "name"))
-        if name in regions or not set(names) <= set(states) or len(set(names)) < len(names):
-            raise _fail(p, f"region '{name}' is declared twice, or bounds a state twice or a non-state")
+        if name in regions or not set(names) <= {*states, *free} or len(set(names)) < len(names):
+            raise _fail(p, f"region '{name}' is declared twice, or bounds a state twice or a non-state (a "
+                        "name neither a state nor a variable)")
         regions[name] = tuple((names[j], expression(b[1], join(join(bp, j), 1), params),
                                expression(b[2], join(join(bp, j), 2), params)) for j, b in enumerate(bounds))
     words = tuple(" ".join(str(v).split()) for _, v in d["dynamics"])  # type: ignore[attr-defined]
     return System(identifier(d["name"], join(path, "name")), tuple(parameters), states, inputs, dynamics,
-                  equilibria, laws, regions, words, texts, fast, perturbation)
+                  equilibria, laws, regions, words, texts, fast, perturbation, free)

@@ -42,6 +42,8 @@ RELATIVE_DEGREE = "Vector relative degree by Lie derivatives"
 FEEDBACK_LINEARIZATION = "Full-state feedback linearization by the rank and involutivity test"
 LINEARIZING_LAW = "Exact linearization by feedback, then a quadratic Lyapunov function"
 MODEL_FOLLOWING = "Model-following control with a time-scaled high gain"
+SOS = "Sum of squares"
+SOS_BOX = "Sum of squares with S-procedure multipliers on a box"
 
 
 class Scope(NamedTuple):
@@ -221,6 +223,14 @@ THEOREMS: dict[str, dict[str, tuple[str, str]]] = {
     "delay_margin": {
         DELAY: ("linearization at {eq} exponentially stable {delay.short}",
                 "{delay.long} the linearization at {at} is exponentially stable{crossing}"),
+    },
+    "sos": {
+        SOS: ("p ≥ 0 for every ({variables})",
+              "p({variables}) = {p} ≥ 0 for every ({variables}) in ℝ^{n}: p = zᵀQz with Q ⪰ 0 exactly (a "
+              "sum of squares)"),
+        SOS_BOX: ("p ≥ 0 for every ({variables}) in region '{region}'",
+                  "p({variables}) = {p} ≥ 0 for every ({variables}) with {box} (region '{region}'): "
+                  "p − Σᵢ σᵢ·(xᵢ − loᵢ)(hiᵢ − xᵢ) and every multiplier σᵢ are sums of squares exactly"),
     },
 }
 

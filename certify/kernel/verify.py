@@ -17,6 +17,7 @@ from certify.kernel import (
     linearization,
     lyapunov,
     model_following,
+    nonnegative,
     singular,
     sliding,
 )
@@ -37,7 +38,8 @@ KINDS: dict[str, Kind] = {
     "singular_perturbation": singular.KIND, "delay_margin": delay.KIND,
     "singular_perturbation_lyapunov": composite.KIND, "sliding_mode": sliding.KIND, "host": host.KIND,
     "relative_degree": lie.KIND, "linearizing_law": linearization.KIND,
-    "feedback_linearizable": involutive.KIND, "model_following": model_following.KIND}
+    "feedback_linearizable": involutive.KIND, "model_following": model_following.KIND,
+    "sos": nonnegative.KIND}
 
 
 def _envelope(doc: object) -> tuple[sc.System, list[dict[str, object]]]:
