@@ -57,7 +57,7 @@ def test_global_sum_of_squares_is_verified_with_its_statement() -> None:
     assert_verified(global_doc())
     cert = verify_document(global_doc()).certificates[0]
     assert cert.conclusion == "p ≥ 0 for every (x, y)"
-    assert cert.statement.startswith(f"P(x, y) = {P_GLOBAL} ≥ 0 for every (x, y) in ℝ^2")
+    assert cert.statement.startswith(f"The polynomial p(x, y) = {P_GLOBAL} is ≥ 0 for every (x, y) in ℝ^2")
 
 
 def test_box_by_the_s_procedure_is_verified_and_says_the_box() -> None:

@@ -31,7 +31,7 @@ def test_reports_are_build_outputs() -> None:
 
 
 SOLVED = ["vanderpol", "duffing", "linear8", "cubic_roa", "pendulum", "pendulum_upright", "implicit_scalar",
-          "crane"]  # crane: the model_following SDPs (robust_lyapunov, peak_lyapunov)
+          "crane", "sos_examples"]  # crane: the model_following SDPs (robust_lyapunov, peak_lyapunov)
 
 
 def test_proofs_do_not_depend_on_the_floating_point_path(monkeypatch: pytest.MonkeyPatch,

@@ -179,7 +179,7 @@ class ExpressionBuilder:
                               f"'{symbol.name}'", token)
             return value
         if kind not in self.scope:
-            kinds = [k + "s" for k in ("parameter", "state", "input") if k in self.scope]
+            kinds = [k + "s" for k in ("parameter", "state", "input", "variable") if k in self.scope]
             allowed = kinds[0] if len(kinds) == 1 else ", ".join(kinds[:-1]) + " and " + kinds[-1]
             self.fail(f"{self.where} may use only {allowed}; '{name}' is {ARTICLE[kind]}", token)
         return sympy.Symbol(name, real=True)

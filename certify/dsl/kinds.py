@@ -2,10 +2,11 @@
 
 A row says what the kind is (its one-line description), which generator module answers it
 (``certify.generators.<module>``, with ``generate`` and optionally ``check_request``), what system it is
-about (ẋ = f(x, u), or ẋ = f(x, z), ε·ż = g(x, z)), whether it is about the closed loop (every input
-needs a feedback law), and its options: for each, its type (a quoted string, an expression, or a number
-with its range, :class:`~certify.dsl.ranges.Number`), whether it is required, and its default. The kernel
-has its own table of what it checks (``certify.kernel.verify``); docs/kinds.md says how to add a kind.
+about (ẋ = f(x, u), or ẋ = f(x, z), ε·ż = g(x, z), or a polynomial in the variables), whether it is
+about the closed loop (every input needs a feedback law), and its options: for each, its type (a quoted
+string, an expression, or a number with its range, :class:`~certify.dsl.ranges.Number`), whether it is
+required, and its default. The kernel has its own table of what it checks (``certify.kernel.verify``);
+docs/kinds.md says how to add a kind.
 
 This module needs no numerics: the parser reads it before anything else is loaded.
 """
@@ -40,7 +41,7 @@ class Kind:
 
     description: str
     generator: str
-    about: Literal["ordinary", "singular"]
+    about: Literal["ordinary", "singular", "polynomial"]
     closed_loop: bool
     options: Mapping[str, Option] = field(default_factory=dict)
 
@@ -150,6 +151,10 @@ KINDS: dict[str, Kind] = {
          "exogenous_level": Option(Number(Fraction(1, 10**6), _HUGE, "the r of {eᵀPe ≤ r}")),
          "bisections": Option(Number(Fraction(0), _CUTS, "cuts of the cover of Λ's box", "whole"),
                               default=Fraction(10))}),
+    "sos": Kind(
+        "nonnegativity of a polynomial in the variables, everywhere or on a box (S-procedure), by exact "
+        "sums of squares", "nonnegative", "polynomial", False,
+        {**_expressions("p", required=True), "region": Option(STRING), "solver": _SOLVER}),
 }
 
 #: Per certificate kind: what the reports say is trusted rather than checked, and what the kernel
@@ -257,6 +262,11 @@ TRUSTED: dict[str, tuple[str, str]] = {
         "the scaling identity ε·D⁻¹(A − BK_ε)D = A − BK, p_min·I ⪯ P ⪯ p_max·I, (A − BK)ᵀP + P(A − BK) ⪯ "
         "−q·I and ‖PB‖ ≤ β by exact LDLᵀ, ε < ε* = q/(2Lβ), the decay rate, the ultimate bound and κ "
         "exactly, and the peaking bounds with ball arithmetic."),
+    "sos": (
+        "that a sum of squares is ≥ 0 everywhere and, on a box, that each (xᵢ − loᵢ)(hiᵢ − xᵢ) is ≥ 0 there "
+        "(the S-procedure), as cited.",
+        "p a polynomial with rational coefficients, p − Σ σᵢ·(xᵢ − loᵢ)(hiᵢ − xᵢ) = zᵀQz coefficient by "
+        "coefficient, and Q and every multiplier's Gram matrix ⪰ 0 by exact LDLᵀ."),
     "delay_margin": (
         "the crossing theorem for retarded delay equations (stable at T = 0, roots reach Re s ≥ 0 only "
         "through the imaginary axis, where |p(jω)| = |q(jω)|), as cited.",

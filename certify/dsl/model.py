@@ -227,6 +227,9 @@ class System:
     (``use``), in the order they were read. Their statements are part of the system as if written at
     the ``use`` line, so :meth:`canonical` needs none of these files.
 
+    ``variables`` are names without dynamics (``variable x``), for a polynomial question (``sos``): a
+    system may have variables and no states; they appear in certificate options and regions only.
+
     ``bodies`` and ``obstacles`` (:class:`Shape`, in file order) are the geometry the scenarios' clearance
     is checked on (:mod:`certify.simulate.clearance`); they are not part of :meth:`canonical`, and nor are
     ``references`` (:class:`Reference`, by name) and ``tracks`` (:class:`Track`, in file order).
@@ -257,6 +260,7 @@ class System:
     obstacles: tuple[Shape, ...] = ()
     references: dict[str, Reference] = field(default_factory=dict)
     tracks: tuple[Track, ...] = ()
+    variables: list[sympy.Symbol] = field(default_factory=list)
 
     def source_sha256(self) -> str:
         """``"sha256:"`` + the hex sha256 of the UTF-8 text of the system file followed by the texts of
@@ -294,6 +298,7 @@ class System:
     def canonical(self) -> dict:
         """The canonical system of ``docs/formats.md``: every expression as the file wrote it."""
         w = self.written
+        bounded = [*self.states, *self.variables]
         return {
             "name": self.name,
             "parameters": [[p.name, w.parameters[p.name]] for p in self.parameters],
@@ -312,10 +317,10 @@ class System:
             "feedback": [[u.name, w.feedback[u.name]] for u in self.inputs if u.name in self.feedback],
             "regions": [
                 {"name": r.name,
-                 "bounds": [[s.name, *w.regions[r.name][s.name]] for s in self.states if s.name in r.bounds]}
+                 "bounds": [[s.name, *w.regions[r.name][s.name]] for s in bounded if s.name in r.bounds]}
                 for r in self.regions.values()
             ],
-        }
+        } | ({"variables": [v.name for v in self.variables]} if self.variables else {})
 
     def is_linear(self) -> bool:
         """Whether every right-hand side is linear in states and inputs with zero constant term.

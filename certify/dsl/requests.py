@@ -35,6 +35,7 @@ REQUIRED: dict[str, frozenset[str]] = {name: frozenset(o for o, spec in kind.opt
                                        for name, kind in KINDS.items()}
 ORDINARY_KINDS = frozenset(name for name, kind in KINDS.items() if kind.about == "ordinary")
 SINGULAR_KINDS = frozenset(name for name, kind in KINDS.items() if kind.about == "singular")
+POLYNOMIAL_KINDS = frozenset(name for name, kind in KINDS.items() if kind.about == "polynomial")
 CLOSED_LOOP_KINDS = frozenset(name for name, kind in KINDS.items() if kind.closed_loop)
 #: Options whose value is a quoted string; every other option's value is an expression or a number.
 STRING_OPTIONS = frozenset(o for kind in KINDS.values() for o, spec in kind.options.items()
@@ -262,6 +263,12 @@ def check_request(system: System, request: CertificateRequest) -> None:
     InputError
         At the certificate line, or at the offending option's value.
     """
+    if request.kind in POLYNOMIAL_KINDS and not system.variables:
+        raise request_error(request, f"{request.kind} is about a polynomial in the system's variables, but "
+                                     "it declares none (declare them with 'variable x, y')")
+    if request.kind not in POLYNOMIAL_KINDS and not system.states:
+        raise request_error(request, f"{request.kind} is about the dynamics, but the system has no states "
+                                     "(only variables, which 'sos' is about)")
     if system.fast and request.kind in ORDINARY_KINDS:
         raise request_error(request, singular_refusal(request.kind, [z.name for z in system.fast],
                                                       str(system.perturbation)))
@@ -282,9 +289,15 @@ def check_request(system: System, request: CertificateRequest) -> None:
     if request.kind in CLOSED_LOOP_KINDS and open_inputs:
         raise request_error(request, f"'{request.kind}' is about the closed loop: give input(s) "
                                      f"{', '.join(open_inputs)} a law (feedback {open_inputs[0]} = ...)")
+    variables = set(system.variables)
     for name, value in request.options.items():
         if (name in STRING_OPTIONS) != isinstance(value, str):
             raise request_error(request, type_error(request.kind, name, value), name)
+        used = sorted(s.name for s in value.free_symbols & variables) if isinstance(value, sympy.Basic) \
+            else []
+        if used and request.kind not in POLYNOMIAL_KINDS:
+            raise request_error(request, f"option {name} uses the variable '{used[0]}': variables have no "
+                                         "dynamics, and only 'sos' reads them", name)
         choices = STRING_CHOICES.get(name)
         if choices is not None and value not in choices:
             raise request_error(request, f"option {name} must name {STRING_MEANINGS[name]}, not \"{value}\"",

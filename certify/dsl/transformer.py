@@ -45,6 +45,7 @@ from certify.dsl.values import (
     ARTICLE,
     CONSTANTS,
     MATRIX_FUNCTIONS,
+    OPTION_NAMES,
     PARAMETERS_ONLY,
     SCALAR_FUNCTIONS,
     STATE_FEEDBACK,
@@ -63,10 +64,10 @@ Assigned: TypeAlias = "tuple[sympy.Expr, Token]"
 Include: TypeAlias = "Callable[[str], tuple[str, Tree]]"
 
 KEYWORDS = frozenset({
-    "system", "use", "title", "source", "parameter", "state", "fast", "perturbation", "input", "output",
-    "let", "der", "newton", "feedback", "equilibrium", "region", "certificate", "simulate", "at", "with",
-    "as", "from", "for", "in", "body", "obstacle", "reference", "track", "follow", "using", "mismatch",
-    "disturbance", "watching",
+    "system", "use", "title", "source", "parameter", "state", "variable", "fast", "perturbation", "input",
+    "output", "let", "der", "newton", "feedback", "equilibrium", "region", "certificate", "simulate", "at",
+    "with", "as", "from", "for", "in", "body", "obstacle", "reference", "track", "follow", "using",
+    "mismatch", "disturbance", "watching",
 })
 RESERVED = KEYWORDS | set(SCALAR_FUNCTIONS) | set(MATRIX_FUNCTIONS) | set(CONSTANTS)
 #: The determinant a ``newton`` block records is passed through trigsimp up to this many operations (the
@@ -104,6 +105,7 @@ class Builder(ExpressionBuilder):
         self.parameters: list[Parameter] = []
         self.states: list[sympy.Symbol] = []
         self.state_locs: dict[str, Location] = {}
+        self.variables: list[sympy.Symbol] = []
         self.fast: list[sympy.Symbol] = []
         self.perturbation: tuple[sympy.Symbol, Token] | None = None
         self.inputs: list[sympy.Symbol] = []
@@ -194,8 +196,9 @@ class Builder(ExpressionBuilder):
         if self.system_name is None:
             plant = "; a .plant file is not a system: 'use' it in one" if self.file.endswith(".plant") else ""
             self.fail(f"missing 'system NAME' line{plant}", Location(self.file, 1, 1))
-        if not self.states:
-            self.fail("no states: declare them with 'state x, y'", self.header["system"])
+        if not self.states and not self.variables:
+            self.fail("no states: declare them with 'state x, y' (or 'variable x, y' for a polynomial "
+                      "question)", self.header["system"])
         for state in self.states:
             if state.name not in self.dynamics:
                 newton = f" or 'newton {state.name}: h'" if state in self.fast else ""
@@ -204,7 +207,8 @@ class Builder(ExpressionBuilder):
         self.check_perturbation()
         return System(
             name=self.system_name, title=self.title or "", source=self.source or "", file=self.file,
-            text=self.text, parameters=self.parameters, states=self.states, inputs=self.inputs,
+            text=self.text, parameters=self.parameters, states=self.states, variables=self.variables,
+            inputs=self.inputs,
             outputs=self.outputs, dynamics=[self.dynamics[s.name][0] for s in self.states],
             feedback=self.feedback, equilibria=self.equilibria, regions=self.regions,
             certificates=self.certificates, scenarios=list(self.scenarios.values()), written=self.written,
@@ -325,6 +329,13 @@ class Builder(ExpressionBuilder):
             self.state_locs[str(token)] = self.loc(token)
         self.states.extend(added)
         return added
+
+    def variable_stmt(self, tree: Tree) -> None:
+        """``variable x, y, ...``: names without dynamics (a polynomial question, ``certificate sos``)."""
+        for token in tree.children[0].children:
+            if len(self.variables) >= MAX_STATES:
+                self.fail(f"too many variables: at most {MAX_STATES} are allowed", token)
+            self.variables.append(self.declare(token, "variable"))
 
     def fast_stmt(self, tree: Tree) -> None:
         """``fast z, ...``: states whose ``der z = g`` means ε·ż = g (ε: the ``perturbation``)."""
@@ -498,7 +509,7 @@ class Builder(ExpressionBuilder):
                                          for var, node in (a.children for a in assignments.children)}
 
     def region_stmt(self, tree: Tree) -> None:
-        """``region NAME: x in [lo, hi], ...``: a box over some states and inputs."""
+        """``region NAME: x in [lo, hi], ...``: a box over some states, inputs and variables."""
         token, *bounds = tree.children
         name = str(token)
         if name in self.regions:
@@ -506,7 +517,7 @@ class Builder(ExpressionBuilder):
         result: dict[str, tuple[sympy.Expr, sympy.Expr]] = {}
         for bound in bounds:
             var, lo_node, hi_node = bound.children
-            var_name = self.variable(var, ("state", "input"))
+            var_name = self.variable(var, ("state", "input", "variable"))
             if var_name in result:
                 self.fail(f"'{var_name}' is bounded twice in region '{name}'", var)
             lo = self.scalar(lo_node, f"the lower bound of '{var_name}'", PARAMETERS_ONLY)
@@ -541,7 +552,7 @@ class Builder(ExpressionBuilder):
                 # said before its words are read as names (solver = clarabel: not "unknown name")
                 self.fail(type_error(str(kind), str(key), None), node)
             else:
-                value = self.expression(node, f"option '{key}'", ANY_VARIABLE)
+                value = self.expression(node, f"option '{key}'", OPTION_NAMES)
                 self.defined(value, node, f"option '{key}'")
                 values[str(key)] = value
         request = CertificateRequest(str(kind), None if at is None else str(at), values, self.loc(kind),

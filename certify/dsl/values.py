@@ -27,12 +27,15 @@ CONSTANTS: dict[str, sympy.Expr] = {"pi": sympy.pi}
 PARAMETERS_ONLY = frozenset({"parameter"})
 STATE_FEEDBACK = frozenset({"parameter", "state"})
 ANY_VARIABLE = frozenset({"parameter", "state", "input"})
+#: A certificate's options may also use the variables (names without dynamics, ``variable x``).
+OPTION_NAMES = ANY_VARIABLE | {"variable"}
 
 _NOT_FINITE = (sympy.zoo, sympy.nan, sympy.oo, -sympy.oo)
 #: Points at which an expression is evaluated to show that it is not identically 0.
 _PROBES = 5
 #: How messages name a name of each kind.
 ARTICLE = {"parameter": "a parameter", "state": "a state", "input": "an input", "let": "a let",
+           "variable": "a variable",
            "output": "an output", "perturbation": "the perturbation"}
 
 

@@ -226,11 +226,12 @@ THEOREMS: dict[str, dict[str, tuple[str, str]]] = {
     },
     "sos": {
         SOS: ("p ≥ 0 for every ({variables})",
-              "p({variables}) = {p} ≥ 0 for every ({variables}) in ℝ^{n}: p = zᵀQz with Q ⪰ 0 exactly (a "
-              "sum of squares)"),
+              "the polynomial p({variables}) = {p} is ≥ 0 for every ({variables}) in ℝ^{n}: p = zᵀQz with "
+              "Q ⪰ 0 exactly (a sum of squares)"),
         SOS_BOX: ("p ≥ 0 for every ({variables}) in region '{region}'",
-                  "p({variables}) = {p} ≥ 0 for every ({variables}) with {box} (region '{region}'): "
-                  "p − Σᵢ σᵢ·(xᵢ − loᵢ)(hiᵢ − xᵢ) and every multiplier σᵢ are sums of squares exactly"),
+                  "the polynomial p({variables}) = {p} is ≥ 0 for every ({variables}) with {box} (region "
+                  "'{region}'): p − Σᵢ σᵢ·(xᵢ − loᵢ)(hiᵢ − xᵢ) and every multiplier σᵢ are sums of squares "
+                  "exactly"),
     },
 }
 
