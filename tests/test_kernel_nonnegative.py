@@ -152,3 +152,25 @@ def test_sos_needs_variables() -> None:
     doc = {**global_doc(), "system": system, "system_hash": system_hash(system)}
     verdict, bad = failing(doc)
     assert verdict == "rejected" and "declares none" in bad[0].detail
+
+
+def test_the_region_is_read_from_the_system_not_from_the_certificate() -> None:
+    """Widened to [−2, 2], g = (x + 2)(2 − x) = 4 − x²: p − σ·g = 1 − x² − (4 − x²) = −3, no zᵀ0z."""
+    def widen(d: Doc) -> None:
+        d["system"]["regions"][0]["bounds"] = [["x", "-2", "2"]]
+    assert_rejected(tamper(box_doc(), widen), "sos", "p − Σᵢ σᵢ·(xᵢ − loᵢ)(hiᵢ − xᵢ) − zᵀQz = -3 ≠ 0")
+
+
+def test_a_tampered_multiplier_basis_breaks_the_identity() -> None:
+    """σ = x² over the basis [x]: p − σ·g = 1 − x² − x²(1 − x²) = 1 − 2x² + x⁴ ≠ 0 = zᵀ0z."""
+    def change(d: Doc) -> None:
+        _inst(d)["multipliers"][0]["basis"] = [[1]]
+    assert_rejected(tamper(box_doc(), change), "sos", "1*x^4 + -2*x^2 + 1 ≠ 0")
+
+
+def test_a_region_over_a_state_is_refused() -> None:
+    system = {**lyapunov_system(["s"], ["-s"], regions=[{"name": "unit", "bounds": [["s", "-1", "1"]]}]),
+              "variables": ["x"]}
+    doc = {**box_doc(), "system": system, "system_hash": system_hash(system)}
+    verdict, bad = failing(doc)
+    assert verdict == "rejected" and "bounds a name that is not a variable" in bad[0].detail

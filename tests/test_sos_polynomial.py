@@ -16,7 +16,7 @@ from certify.dsl import parse
 from certify.errors import InputError
 
 x, y = sympy.symbols("x y", real=True)
-HEAD = "system s\nvariable x, y\nregion unit: x in [-1, 1]\n"
+HEAD = "system s\nvariable x, y\nregion unit: x in [-1, 1]\nregion square: x in [-1, 1], y in [-1, 1]\n"
 
 
 def _sympy(text: str) -> sympy.Expr:
@@ -38,7 +38,8 @@ def _second_method(line: str) -> None:
         assert np.linalg.eigvalsh(np.array(q, dtype=float)).min() > -1e-12
         return (z.T * q * z)[0]
 
-    boxes = [(x + 1) * (1 - x)] if inst["region"] == "unit" else []
+    boxes = {"unit": [(x + 1) * (1 - x)], "square": [(x + 1) * (1 - x), (y + 1) * (1 - y)]}
+    boxes = boxes.get(inst["region"], [])
     total = form(inst["sos"]) + sum(form(s) * g for s, g in zip(inst["multipliers"], boxes, strict=True))
     assert sympy.expand(total - _sympy(inst["p"])) == 0
 
@@ -85,6 +86,18 @@ def test_one_minus_x_squared_is_nonnegative_on_the_box_and_not_proved_globally()
     assert _check("certificate sos with p = 1 - x^2").verdict == "inconclusive"  # type: ignore[attr-defined]
 
 
+def test_xy_plus_one_on_the_square_and_a_false_claim_below_it() -> None:
+    """xy + 1 = (x + y)²/2 + (1 − x²)/2 + (1 − y²)/2 ≥ 0 on [−1, 1]², with equality at (1, −1); so
+    xy + 9/10 is −1/10 there: false, and not verified."""
+    closed = (x + y) ** 2 / 2 + (1 - x**2) / 2 + (1 - y**2) / 2
+    assert sympy.expand(closed - (x * y + 1)) == 0
+    line = 'certificate sos with p = x*y + 1, region = "square"'
+    assert _check(line).verdict == "verified"  # type: ignore[attr-defined]
+    _second_method(line)
+    false = _check('certificate sos with p = x*y + 9/10, region = "square"')
+    assert false.verdict == "inconclusive"  # type: ignore[attr-defined]
+
+
 def test_odd_degree_is_inconclusive_before_any_sdp() -> None:
     cert = _check("certificate sos with p = x^3 + 1")
     assert cert.verdict == "inconclusive" and "odd degree 3" in str(cert.obligations)  # type: ignore
@@ -124,7 +137,7 @@ def test_cli_bad_input_is_one_line_and_exit_2(tmp_path: Path) -> None:
     out = run("check", str(path), "--no-reports", "--proofs", str(tmp_path), cwd=tmp_path)
     assert out.returncode == 2, out.stdout + out.stderr
     lines = out.stderr.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith(f"{path}:4:13: "), lines
+    assert len(lines) == 1 and lines[0].startswith(f"{path}:5:13: "), lines
 
 
 def test_systems_without_variables_keep_their_canonical_form() -> None:
