@@ -111,6 +111,8 @@ def test_odd_degree_is_inconclusive_before_any_sdp() -> None:
     (HEAD + "state s\nder s = -s\ncertificate lyapunov_identity with V = s^2 + x^2\n",
      "option V uses the variable 'x'"),
     (HEAD + 'certificate sos with p = x^2, region = "wide"\n', "unknown region 'wide'"),
+    ("system s\nvariable x\nstate s\nder s = -s\nequilibrium o: s = 0\ncertificate sos at o with p = x^2\n",
+     "without 'at'"),
     (HEAD + "state s\nder s = -s\nregion r: s in [0, 1]\ncertificate sos with p = x^2, region = \"r\"\n",
      "must bound variables only"),
 ])

@@ -2,10 +2,11 @@
 
 Search, in one SDP, Gram matrices Q ⪰ 0 and (on a box) Sᵢ ⪰ 0 with p = zᵀQz + Σᵢ (wᵀSᵢw)·gᵢ,
 gᵢ = (xᵢ − loᵢ)(hiᵢ − xᵢ); globally z is cut to half the Newton polytope of p. Then round: each Sᵢ to an
-exact PSD matrix, and Q by the Peyrl–Parrilo projection onto p − Σᵢ σᵢ·gᵢ exactly. Monomials whose
-diagonal entry the solver leaves near 0 are dropped and the SDP solved again (a Gram matrix on the
-boundary of the cone rounds only on its face). No exact decomposition found: the verdict is inconclusive
-(the Motzkin polynomial is ≥ 0 and no sum of squares), never a float answer.
+exact PSD matrix, and Q by the Peyrl–Parrilo projection onto p − Σᵢ σᵢ·gᵢ exactly. No exact
+decomposition found: the verdict is inconclusive, never a float answer — for a p that is ≥ 0 and no sum
+of squares (the Motzkin polynomial), and also for some sums of squares whose Gram matrices are all
+singular in an irrational direction (real zeros of p at irrational points): the projection of a rounded
+float Gram matrix then misses the cone's face.
 """
 
 from __future__ import annotations
@@ -29,9 +30,6 @@ from certify.solvers.sos import SOSProgram
 
 CITATION = ("a sum of squares is ≥ 0; on a box each (xᵢ − loᵢ)(hiᵢ − xᵢ) ≥ 0 (the S-procedure); SOS "
             "relaxation (P. A. Parrilo 2000); exact rounding (H. Peyrl, P. A. Parrilo 2008)")
-#: Relative sizes of a diagonal entry below which its monomial is dropped before solving again.
-THRESHOLDS = (1e-7, 1e-5, 1e-3)
-
 Exact = dict[Monomial, Fraction]
 Bound = tuple[int, Fraction, Fraction]
 
@@ -69,7 +67,9 @@ def _bounds(system: System, request: CertificateRequest) -> list[Bound]:
 
 
 def check_request(system: System, request: CertificateRequest) -> None:
-    """Before any work: p is a polynomial in the variables and the region bounds variables."""
+    """Before any work: no equilibrium, p is a polynomial in the variables, the region bounds variables."""
+    if request.at is not None:
+        raise request_error(request, "sos is about a polynomial, not an equilibrium: write it without 'at'")
     _polynomial(system, request)
     _bounds(system, request)
 
@@ -108,13 +108,6 @@ def _exact(p: Exact, gs: list[Exact], basis: list, sigma_basis: list, floats: li
     return None
 
 
-def _kept(basis: list, q: np.ndarray, threshold: float) -> list:
-    """The monomials whose diagonal entry of Q is not negligible (relative to the largest)."""
-    diagonal = np.diag(q)
-    scale = max(float(diagonal.max()), 0.0)
-    return [m for m, d in zip(basis, diagonal, strict=True) if d > threshold * scale] or basis[:1]
-
-
 def generate(system: System, request: CertificateRequest) -> Generated:
     """A ``sos`` certificate of p ≥ 0 everywhere, or on the region's box."""
     n, p, bounds = len(system.variables), _polynomial(system, request), _bounds(system, request)
@@ -133,14 +126,6 @@ def generate(system: System, request: CertificateRequest) -> Generated:
                                "certificate of this degree (which does not show p < 0 anywhere: the Motzkin "
                                "polynomial is ≥ 0 and no sum of squares)")
     found = _exact(p, gs, basis, sigma_basis, floats)
-    for threshold in THRESHOLDS:
-        if found is not None:
-            break
-        reduced = _kept(basis, floats[0], threshold)
-        trial = _solve(n, backend, p, gs, reduced, sigma_basis) if len(reduced) < len(basis) else None
-        if trial is not None:
-            basis, floats = reduced, trial
-            found = _exact(p, gs, basis, sigma_basis, floats)
     if found is None:
         raise GenerationFailed("the SOS solution did not round to exact PSD Gram matrices")
     q, sigmas, bits = found
