@@ -22,6 +22,7 @@ from pathlib import Path
 import pytest
 
 from certify.cli import main
+from certify.dsl.kinds import KINDS
 from certify.dsl.requests import NUMBERS, OPTIONS, REQUIRED, STRING_OPTIONS, Number
 
 #: A closed loop with two states, a parameter, an equilibrium and a region: every kind about ẋ = f(x, u)
@@ -47,6 +48,11 @@ equilibrium origin: x = 0, z = 0
 region box: x in [-1, 1], z in [-1, 1]
 """
 SINGULAR_KINDS = {"singular_perturbation", "singular_perturbation_lyapunov"}
+#: Variables without dynamics, for the kinds about a polynomial (no equilibrium: no 'at').
+POLYNOMIAL = """system opt
+variable x1, x2
+region box: x1 in [-1, 1], x2 in [-1, 1]
+"""
 
 
 def _text(q: Fraction) -> str:
@@ -76,6 +82,8 @@ def _system(kind: str, option: str, value: str) -> tuple[str, str]:
     if kind in SINGULAR_KINDS:
         body = text.removeprefix(ORDINARY).replace("x1", "x")
         return SINGULAR + body, written.replace("x1", "x")
+    if KINDS[kind].about == "polynomial":
+        return POLYNOMIAL + text.removeprefix(ORDINARY).replace(" at origin", ""), written
     return text, written
 
 
