@@ -100,7 +100,8 @@ def test_every_shipped_canonical_expression_is_read_by_the_kernel_as_the_same_fu
         for text in strings:
             parse_expression(text)
         header = "system r\n" + "".join(f"parameter {p} = {e}\n" for p, e in canonical["parameters"])
-        header += f"state {', '.join(canonical['states'])}\n"
+        header += f"state {', '.join(canonical['states'])}\n" if canonical["states"] else ""
+        header += f"variable {', '.join(canonical['variables'])}\n" if "variables" in canonical else ""
         header += f"input {', '.join(canonical['inputs'])}\n" if canonical["inputs"] else ""
         again = parse(header + "".join(f"der {s} = {e}\n" for s, e in canonical["dynamics"]), "r.sys")
         for old, new in zip(system.dynamics, again.dynamics, strict=True):
