@@ -174,3 +174,9 @@ def test_a_region_over_a_state_is_refused() -> None:
     doc = {**box_doc(), "system": system, "system_hash": system_hash(system)}
     verdict, bad = failing(doc)
     assert verdict == "rejected" and "bounds a name that is not a variable" in bad[0].detail
+
+
+def test_a_variable_named_like_a_state_is_declared_twice() -> None:
+    system = {**lyapunov_system(["x"], ["-x"]), "variables": ["x"]}
+    doc = {**global_doc(), "system": system, "system_hash": system_hash(system)}
+    assert "'x' is declared twice" in str(verify_document(doc).error)
