@@ -18,6 +18,7 @@ from certify.kernel import (
     linearization,
     lyapunov,
     model_following,
+    nonnegative,
     singular,
     sliding,
 )
@@ -39,7 +40,7 @@ KINDS: dict[str, Kind] = {
     "singular_perturbation_lyapunov": composite.KIND, "sliding_mode": sliding.KIND, "host": host.KIND,
     "relative_degree": lie.KIND, "linearizing_law": linearization.KIND,
     "feedback_linearizable": involutive.KIND, "model_following": model_following.KIND,
-    "clearance_tube": clearance_tube.KIND}
+    "clearance_tube": clearance_tube.KIND, "sos": nonnegative.KIND}
 
 
 def _envelope(doc: object) -> tuple[sc.System, list[dict[str, object]]]:
