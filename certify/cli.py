@@ -268,6 +268,11 @@ class _CertificateTicker:
                              description=printable(f"{self.system}: {cert_id}"))
         self.started += 1
 
+    def writing(self) -> None:
+        """Every certificate of the system made: its files are being written."""
+        self.progress.update(self.task, completed=self.done + self.started,
+                             description=printable(f"{self.system}: writing"))
+
 
 def _written(paths: Sequence[Path]) -> str:
     return "wrote " + ", ".join(str(p) for p in paths)
@@ -301,17 +306,18 @@ class _Checked:
     failed: bool
 
 
-def _check_system(task: _SystemTask, on_step: Callable[[str], None] | None = None) -> _Checked:
+def _check_system(task: _SystemTask, ticker: _CertificateTicker | None = None) -> _Checked:
     """Certify one system and write its proof (and reports): the same files, whichever process runs it.
 
-    ``on_step`` is called with each certificate's id as its generation starts, then with ``writing``.
+    ``ticker`` (in this process only) moves the progress bar as each certificate starts, then as the
+    files are written.
     """
     from certify.pipeline import check, write_outputs
 
     system = task.system
-    result = check(system, samples=task.samples, on_certificate=on_step)
-    if on_step is not None:
-        on_step("writing")
+    result = check(system, samples=task.samples, on_certificate=ticker)
+    if ticker is not None:
+        ticker.writing()
     outputs = write_outputs(result, task.proofs, task.reports)
     messages = [f"warning: {w}" for w in _unsaid_warnings(result)]
     messages.append(_written([outputs.proof, *outputs.reports]))

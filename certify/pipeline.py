@@ -171,7 +171,7 @@ def check(system: System, samples: int = 48,
                                    statement=cv.statement, conclusion=cv.conclusion)
         _double_check(system, g, result, samples)
         results.append(result)
-    scenarios = []
+    scenarios: list[dict[str, Any]] = []
     if samples > 0 and system.scenarios:
         from certify.simulate import scenario_plots
 

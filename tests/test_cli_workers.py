@@ -110,32 +110,45 @@ def test_the_default_is_the_cores_this_process_may_use() -> None:
     assert build_parser().parse_args(["check"]).workers == cores
 
 
-def _alive(group: int) -> list[int]:
-    """The processes of the process group ``group`` that are still running (zombies are not)."""
-    alive = []
+def _start(tmp: Path, names: tuple[str, ...]) -> subprocess.Popen[str]:
+    """``certify check`` of the systems ``names`` with two workers, in a process group of its own."""
+    return subprocess.Popen([sys.executable, "-m", "certify.cli", "check",
+                             *(str(SYSTEMS / f"{n}.sys") for n in names), "--no-reports", "--workers", "2"],
+                            cwd=tmp, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)
+
+
+def _wait_for(path: Path, proc: subprocess.Popen[str]) -> None:
+    """Until ``path`` exists (the command still running)."""
+    deadline = time.monotonic() + 300
+    while not path.exists() and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert path.exists() and proc.poll() is None
+
+
+def _processes() -> list[tuple[int, str, int, int]]:
+    """Every process: its id, state, parent and process group (from /proc)."""
+    found = []
     for stat in Path("/proc").glob("[0-9]*/stat"):
         try:
             fields = stat.read_text().rsplit(")", 1)[1].split()
         except OSError:
             continue
-        if int(fields[2]) == group and fields[0] != "Z":
-            alive.append(int(stat.parent.name))
-    return alive
+        found.append((int(stat.parent.name), fields[0], int(fields[1]), int(fields[2])))
+    return found
+
+
+def _alive(group: int) -> list[int]:
+    """The processes of the process group ``group`` that are still running (zombies are not)."""
+    return [pid for pid, state, _, pgrp in _processes() if pgrp == group and state != "Z"]
 
 
 @pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads process groups from /proc")
 def test_ctrl_c_stops_the_workers_and_leaves_the_files_written(tmp_path: Path) -> None:
     """A real SIGINT to the whole process group (as a terminal sends it) once the first proof is written."""
     names = ("double_integrator", "cubic_roa", "pendulum", "vanderpol", "duffing")
-    proc = subprocess.Popen([sys.executable, "-m", "certify.cli", "check",
-                             *(str(SYSTEMS / f"{n}.sys") for n in names), "--no-reports", "--workers", "2"],
-                            cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            start_new_session=True)
-    first = tmp_path / "proofs" / "double_integrator.cert.json"
-    deadline = time.monotonic() + 300
-    while not first.exists() and proc.poll() is None and time.monotonic() < deadline:
-        time.sleep(0.05)
-    assert first.exists() and proc.poll() is None
+    proc = _start(tmp_path, names)
+    _wait_for(tmp_path / "proofs" / "double_integrator.cert.json", proc)
     os.killpg(proc.pid, signal.SIGINT)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130
@@ -166,6 +179,26 @@ def test_one_worker_or_one_system_runs_in_this_process(tmp_path: Path, monkeypat
     assert main(["check", *paths, "--no-reports", "--samples", "0", "--workers", workers,
                  "--proofs", str(tmp_path)]) == 0
     assert len(list(tmp_path.iterdir())) == len(paths)
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads process groups from /proc")
+def test_a_worker_killed_is_one_line_and_exit_1(tmp_path: Path) -> None:
+    """SIGKILL to the workers once the first proof is written: no traceback, the proof written stays whole."""
+    names = ("double_integrator", "cubic_roa", "pendulum", "vanderpol")
+    proc = _start(tmp_path, names)
+    _wait_for(tmp_path / "proofs" / "double_integrator.cert.json", proc)
+    workers = [pid for pid, _, parent, _ in _processes() if parent == proc.pid and
+               b"spawn_main" in Path(f"/proc/{pid}/cmdline").read_bytes()]
+    assert workers
+    for pid in workers:
+        os.kill(pid, signal.SIGKILL)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 1
+    (line,) = err.splitlines()
+    assert line.startswith("certify: a worker process stopped (") and \
+        line.endswith("); files written so far are complete, none is partial"), line
+    assert (tmp_path / "proofs" / "double_integrator.cert.json").read_bytes() == \
+        (PROOFS / "double_integrator.cert.json").read_bytes()
 
 
 def test_the_help_documents_the_option() -> None:
