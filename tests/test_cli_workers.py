@@ -205,3 +205,13 @@ def test_the_help_documents_the_option() -> None:
     proc = run("check", "--help", cwd=ROOT)
     assert "--workers N" in proc.stdout
     assert "one after another in this process" in " ".join(proc.stdout.split())
+
+
+def test_a_workers_input_error_keeps_its_file_and_position() -> None:
+    """What a worker raises reaches the command pickled: the one line it prints must be the same."""
+    import pickle
+
+    from certify.errors import InputError
+
+    error = pickle.loads(pickle.dumps(InputError("expected an expression", "s.sys", 3, 13)))
+    assert isinstance(error, InputError) and str(error) == "s.sys:3:13: expected an expression"
