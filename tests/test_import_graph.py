@@ -26,8 +26,8 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("certify.errors", "certify.atomic", "certify.version", "certify.results", "certify.document"),
     ("certify.dsl",),                        # parses with the kernel's expression grammar
     ("certify.solvers", "certify.certified_sets"),
+    ("certify.simulate",),                   # float evidence; a generator may search with it (fcl hints)
     ("certify.generators",),
-    ("certify.simulate",),
     ("certify.report",),
     ("certify.pipeline", "certify.interop"),  # interop: python-control in and out, over dsl and generators
     ("certify.reproduce",),
@@ -133,14 +133,14 @@ def test_no_import_cycle():
 
 def test_the_checks_name_an_upward_import_a_sideways_one_and_a_cycle():
     graph: Graph = {
-        "certify.generators.roa": [("certify.simulate", 12), ("certify.solvers.sos", 13)],
+        "certify.simulate.tracking": [("certify.generators", 12), ("certify.solvers.sos", 13)],
         "certify.solvers.sos": [("certify.certified_sets", 4)],
         "certify.simulate": [("certify.simulate.sliding", 3)],
         "certify.simulate.sliding": [("certify.simulate", 9)],
     }
     assert _layer_errors(graph) == [
-        "certify.generators.roa:12: imports certify.simulate, a higher layer (certify.simulate is above "
-        "certify.generators in LAYERS)",
+        "certify.simulate.tracking:12: imports certify.generators, a higher layer (certify.generators is "
+        "above certify.simulate in LAYERS)",
         "certify.solvers.sos:4: imports certify.certified_sets, in the same layer (certify.solvers and "
         "certify.certified_sets are to be independent)"]
     assert _cycles(graph) == ["certify.simulate:3 imports certify.simulate.sliding; "
