@@ -201,3 +201,23 @@ def test_geometry_without_a_scenario_is_fine_and_a_bad_line_exits_2(tmp_path, ca
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith(f"{bad}:6:23: ")
     assert not (tmp_path / "proofs").exists()
+
+
+def test_a_frame_strip_shows_the_bodies_up_to_the_contact():
+    # the arm of systems/expected_failures/arm_hits_wall.sys moves in its plane z = 0: the strip is drawn
+    # on (x, y), its 8 frames end at the contact the clearance check found
+    system = load(ROOT / "systems" / "expected_failures" / "arm_hits_wall.sys")
+    clearance, strip = scenario_plots(system)[1:3]
+    contact = clearance["evidence"]["clearance"]["contact"]["time"]
+    times = strip["evidence"]["frame_times"]
+    assert "the bodies at 8 times" in strip["title"] and strip["svg"].startswith("<?xml")
+    assert len(times) == 8 and times[0] == 0 and times[-1] == contact
+
+
+def test_the_strip_is_drawn_on_the_plane_of_the_motion():
+    from certify.simulate.plots import Drawn, plane
+
+    swing = [[Drawn("sphere", [[np.sin(a), 0.0, -np.cos(a)]], [0.25])] for a in np.linspace(0, 1, 5)]
+    assert plane(swing) == (0, 2)  # a pendulum in the x–z plane
+    arm = [[Drawn("capsule", [[0, 0, 0], [np.cos(a), np.sin(a), 0]], [0.05])] for a in np.linspace(0, 2, 5)]
+    assert plane(arm) == (0, 1)

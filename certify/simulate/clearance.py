@@ -58,6 +58,8 @@ ACCURACY = 1e-4
 #: Times the sweep starts from (its rounds place the rest) and the plot's times.
 GRID = 33
 PLOT_POINTS = 241
+#: Snapshots of the bodies in a scenario's frame strip.
+FRAMES = 8
 #: How often a speed bound the clearances contradict is doubled before the check gives up.
 RETRIES = 6
 #: A capsule shorter than this (its ends together) is posed as one of this length along z.
@@ -286,3 +288,21 @@ def scenario_clearance(system: System, name: str, dyn: codegen.Dynamics, run: In
                                 None if contact is None else (contact["time"], contact["place"]))
     plot["evidence"] = {"clearance": evidence}
     return plot
+
+
+def scenario_frames(system: System, name: str, run: Integration, until: float | None) -> dict[str, Any]:
+    """A frame strip of one integrated scenario: the bodies at ``FRAMES`` times of [0, end] over the
+    obstacles (end: ``until``, the first contact, else the run's end), for a person to look at."""
+    assert run.dense is not None
+    kin, values = kinematics(system), system.parameter_values()
+    end = run.t_end if until is None else until
+    ts = np.linspace(0.0, end, FRAMES) if end > 0 else np.zeros(1)
+    P = kin.positions(np.asarray(dense_states(run.dense)(ts)).reshape(kin.n, -1))  # (points, 3, times)
+    first = np.cumsum([0, *(len(shape.points) for shape in kin.shapes)])
+    frames = [[plots.Drawn(shape.kind, P[a:b, :, k].tolist(), size)
+               for shape, size, a, b in zip(kin.shapes, kin.sizes, first[:-1], first[1:], strict=True)]
+              for k in range(ts.size)]
+    fixed = [plots.Drawn(o.kind, [_numbers(p, values) for p in o.points], _numbers(o.size, values))
+             for o in system.obstacles]
+    return plots.frames_plot(f"scenario {name}: the bodies at {ts.size} times, over the obstacles",
+                             [float(t) for t in ts], frames, fixed, until)

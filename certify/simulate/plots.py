@@ -18,7 +18,7 @@ import matplotlib
 import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
-from matplotlib.patches import Circle
+from matplotlib.patches import Circle, Rectangle
 from matplotlib.ticker import MaxNLocator, ScalarFormatter
 
 RC: Any = {
@@ -305,6 +305,64 @@ def clearance_plot(title: str, t: np.ndarray, clearance: np.ndarray, minimum: tu
     ax.grid(True, lw=0.4, alpha=0.5)
     ax.legend(loc="best")
     return {"title": title, "svg": to_svg(fig)}
+
+
+@dataclass(frozen=True)
+class Drawn:
+    """A shape as a frame strip draws it, in world coordinates: ``kind`` (sphere, capsule, box), its
+    ``points`` (a centre, or a capsule's two ends; 3-vectors), and its ``size`` (a radius, or a box's
+    three sides)."""
+
+    kind: str
+    points: Sequence[Sequence[float]]
+    size: Sequence[float]
+
+
+def _draw(ax: Any, shape: Drawn, axes: tuple[int, int], color: str, alpha: float) -> None:
+    i, j = axes
+    pts = [(p[i], p[j]) for p in shape.points]
+    if shape.kind == "box":
+        w, h = shape.size[i], shape.size[j]
+        ax.add_patch(Rectangle((pts[0][0] - w / 2, pts[0][1] - h / 2), w, h, color=color, alpha=alpha, lw=0))
+    elif shape.kind == "sphere":
+        ax.add_patch(Circle(pts[0], shape.size[0], color=color, alpha=alpha, lw=0))
+    else:  # a capsule: its segment, and its radius as circles at the ends
+        (x0, y0), (x1, y1) = pts
+        ax.plot([x0, x1], [y0, y1], color=color, alpha=alpha, lw=2.0, solid_capstyle="round")
+        for p in pts:
+            ax.add_patch(Circle(p, shape.size[0], color=color, alpha=alpha * 0.5, lw=0))
+
+
+def plane(frames: Sequence[Sequence[Drawn]]) -> tuple[int, int]:
+    """The two world axes (0 = x, 1 = y, 2 = z, in order) along which the frames' points spread most."""
+    every = np.array([p for frame in frames for shape in frame for p in shape.points], dtype=float)
+    spread = every.max(axis=0) - every.min(axis=0) if every.size else np.ones(3)
+    i, j = sorted(int(k) for k in np.argsort(-spread, kind="stable")[:2])
+    return i, j
+
+
+def frames_plot(title: str, times: Sequence[float], frames: Sequence[Sequence[Drawn]],
+                obstacles: Sequence[Drawn], contact: float | None) -> dict[str, Any]:
+    """A frame strip: the bodies at each of ``times`` (later ones darker; the frame at the contact in red)
+    over the obstacles, projected on the two world axes along which the bodies move most."""
+    names, axes = "xyz", plane(frames)
+    fig = _figure((5.6, 4.2))
+    ax = fig.add_subplot()
+    for shape in obstacles:
+        _draw(ax, shape, axes, "#888888", 0.55)
+    for k, frame in enumerate(frames):
+        hit = contact is not None and k == len(times) - 1
+        for shape in frame:
+            _draw(ax, shape, axes, BAD if hit else GOOD, 0.25 + 0.75 * (k + 1) / len(times))
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.autoscale_view()
+    ax.set_xlabel(names[axes[0]])
+    ax.set_ylabel(names[axes[1]])
+    ax.grid(True, lw=0.4, alpha=0.5)
+    shown = ", ".join(f"{t:.3g}" for t in times)
+    ax.set_title(_plain(f"t = {shown}" + ("" if contact is None else f" (contact at {contact:.4g})")),
+                 fontsize=8)
+    return {"title": title, "svg": to_svg(fig), "evidence": {"frame_times": [float(t) for t in times]}}
 
 
 def bound_plot(title: str, x_label: str, y_label: str, xs: np.ndarray, ys: np.ndarray,

@@ -70,10 +70,17 @@ def scenario_plots(system: System) -> list[dict[str, Any]]:
             plot["evidence"]["epsilon_sweep"] = sweeps[key]
         out.append(plot)
         if system.bodies and system.obstacles:
-            from certify.simulate.clearance import scenario_clearance  # noqa: PLC0415 - geometry only here
+            from certify.simulate.clearance import (  # noqa: PLC0415 - geometry only here
+                scenario_clearance,
+                scenario_frames,
+            )
 
             try:
-                out.append(scenario_clearance(system, sc.name, dyn, run))
+                checked = scenario_clearance(system, sc.name, dyn, run)
+                out.append(checked)
+                contact = checked["evidence"]["clearance"]["contact"]
+                until = None if contact is None else contact["time"]
+                out.append(scenario_frames(system, sc.name, run, until))
             except ValueError as error:  # e.g. no speed bound the clearances agree with: not proved clear
                 summary = f"scenario {sc.name}: clearance not checked ({error})"
                 out.append({"title": f"scenario {sc.name}: clearance not checked", "svg": "",
