@@ -68,7 +68,7 @@ def test_check_verifies_the_arms_tube(tmp_path: Path) -> None:
     verdict = verify_document(json.loads((tmp_path / "arm_computed_torque.cert.json").read_text()))
     (tube,) = [c for c in verdict.certificates if c.kind == "clearance_tube"]
     assert tube.verdict == "verified" and [o.name for o in tube.obligations] == [
-        "closed_loop", "lyapunov", "cover", "tail", "claims"]
+        "equilibrium", "closed_loop", "lyapunov", "cover", "tail", "claims"]
     assert "from every start in X0" in tube.conclusion
 
 

@@ -259,7 +259,7 @@ def test_a_verified_lyapunov_certificate_is_refused_once_the_system_is_singularl
 def test_validate_refuses_the_same_before_any_work(kind):
     assert ORDINARY_KINDS == {"kalman", "observability", "delay_margin", "sliding_mode", "host",
                              "relative_degree", "feedback_linearizable", "linearizing_law", "model_following",
-                             *SPEC}
+                             "clearance_tube", *SPEC}
     system = parse(LINEAR + f"certificate {kind} at origin\n", "bad.sys")
     with pytest.raises(InputError) as info:
         validate(system)  # before the options: lasalle without V, L, K is refused for being singular

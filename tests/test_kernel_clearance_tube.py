@@ -158,3 +158,10 @@ def _precision() -> Any:
     old = ctx.prec
     yield
     ctx.prec = old
+
+
+def test_an_equilibrium_where_the_closed_loop_is_undefined_is_rejected() -> None:
+    # −x·(x/x) is A(x − x*) as a rational function, but undefined at x* = 0 itself: the tube would be about
+    # a point where the system is not defined
+    verdict, bad = failing(tube(dynamics="-x*(x/x)"))
+    assert verdict == "rejected" and bad[0].name == "equilibrium", bad

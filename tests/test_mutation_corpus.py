@@ -125,13 +125,17 @@ def _singular(doc: Doc, at: dict[str, str], j: str, rng: random.Random) -> Doc:
     return _factor(doc, None, f"1 + 1/({j} - ({at[j]}))")
 
 
-def cancelled(doc: Doc, cert: Doc, rng: random.Random) -> Mutant:
+def cancelled(doc: Doc, cert: Doc, rng: random.Random) -> Mutant | None:
     at = point_texts(doc, cert)
+    if not at:  # no states, no rates (a polynomial question over variables)
+        return None
     return _singular(doc, at, rng.choice(list(at)), rng), at
 
 
-def control(doc: Doc, cert: Doc, rng: random.Random) -> Mutant:
+def control(doc: Doc, cert: Doc, rng: random.Random) -> Mutant | None:
     at = point_texts(doc, cert)
+    if not at:
+        return None
     j = rng.choice(list(at))
     square = f"({j} - ({at[j]}))^2 + 1"
     return _factor(doc, rng.randrange(len(doc["system"]["dynamics"])), f"({square})/({square})"), at
@@ -166,6 +170,8 @@ def inside(doc: Doc, cert: Doc, rng: random.Random) -> Mutant | None:
     """A cancelled or sped-up mutant whose singular surface x_j = a crosses the set off the certificate's
     point: a = x_j ± 2^-k, the largest such offset the judge finds in the set."""
     at, eq = point_texts(doc, cert), cert["instantiation"].get("equilibrium")
+    if not at:
+        return None
     j, side = rng.choice(list(at)), rng.choice((1, -1))
     for k in range(1, 12):
         offset = dict(at, **{j: f"({at[j]}) + ({side}/{2 ** k})"})

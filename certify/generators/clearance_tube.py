@@ -199,7 +199,7 @@ def generate(system: System, request: CertificateRequest) -> Generated:
     cert = {"id": certificate_id(request), "kind": "clearance_tube", "name": request.name,
             "theorem": {"name": CLEARANCE_TUBE, "citation": CITATION}, "instantiation": inst,
             "claims": {},
-            "obligations": [{"name": o, "method": "exact" if i < 2 else "rigorous", "hint": {}}
+            "obligations": [{"name": o, "method": "exact" if i < 3 else "rigorous", "hint": {}}
                             for i, o in enumerate(clearance_tube.ORDER)]}
     st = read_back(clearance_tube.instantiate, cert, sc.read_system(system.canonical()))
     hint = _hint(system, a, x_star, start, horizon)

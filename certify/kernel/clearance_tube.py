@@ -1,7 +1,8 @@
 """Certified clearance tubes (docs/formats.md, ``clearance_tube``): every solution of a closed loop that is
 exactly linear, from every start in a box X0, keeps every body at least d from every obstacle for all t ≥ 0.
 
-The theorem. If f_cl(x) ≡ A(x − x*) exactly (``closed_loop``), the solution from x0 is
+The theorem. If f_cl is defined at x* and 0 there (``equilibrium``) and f_cl(x) ≡ A(x − x*) exactly
+(``closed_loop``), the solution from x0 is
 x(t) = x* + e^(At)(x0 − x*) while it stays where f_cl is defined. If P ≻ 0 and AᵀP + PA ⪯ 0 (``lyapunov``),
 V = (x − x*)ᵀP(x − x*) never increases. On [0, T] (``cover``): a bisection cover of [0, T] × [0, 1] × X0
 (time, the parameter s along a capsule's segment, the start) whose every leaf [t0, t1] × S × B has
@@ -33,7 +34,7 @@ from certify.kernel import covers, linalg
 from certify.kernel import numbers as nb
 from certify.kernel import obligations as ob
 from certify.kernel import schema as sc
-from certify.kernel.closedloop import ClosedLoop, closed_loop, identity, require_ordinary
+from certify.kernel.closedloop import ClosedLoop, check_equilibrium, closed_loop, identity, require_ordinary
 from certify.kernel.errors import FormatError
 from certify.kernel.evaluate import evaluate
 from certify.kernel.expr import Expr
@@ -44,7 +45,7 @@ from certify.kernel.statements import CLEARANCE_TUBE, equilibrium, fill, number
 KEYS = ("equilibrium", "A", "P", "start", "horizon", "level", "clearances", "bodies", "obstacles", "cover",
         "tail")
 CLAIMS = ("clearance", "clearances")
-ORDER = ("closed_loop", "lyapunov", "cover", "tail")
+ORDER = ("equilibrium", "closed_loop", "lyapunov", "cover", "tail")
 SHAPES = {"sphere": (1, 1), "capsule": (2, 1), "box": (1, 3)}  # shape → (points, sizes)
 MAX_SHAPES, LEAF = 32, "clear"
 Interval = list[tuple[arb, arb]]  # per coordinate, exact lower and upper ends
@@ -203,7 +204,8 @@ def _tail(st: Instance) -> tuple[str, str]:
                         f"{{V ≤ c}} clear by the clearances (the smallest bound {low.str(6, radius=False)})")
 
 
-_CHECKS = {"closed_loop": _closed_loop, "lyapunov": _lyapunov, "cover": _cover, "tail": _tail}
+_CHECKS = {"equilibrium": lambda st: check_equilibrium(st.loop), "closed_loop": _closed_loop,
+           "lyapunov": _lyapunov, "cover": _cover, "tail": _tail}
 
 def _pairs(x: object, path: str, bodies: Sequence[str] | None = None,
            obstacles: Sequence[str] | None = None) -> dict[str, dict[str, fmpq]]:
