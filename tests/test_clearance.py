@@ -148,13 +148,20 @@ def test_a_clearance_that_cannot_be_checked_is_not_clear(monkeypatch) -> None:
     assert ev["verdict"] == "unresolved" and "not a speed bound" in ev["summary"]
 
 
-def test_geometry_is_not_part_of_the_canonical_system() -> None:
+def test_geometry_is_in_the_canonical_system_only_when_declared() -> None:
+    # without body and obstacle lines the canonical system is as before (no key: no other hash changes);
+    # with them, "geometry" holds them, so a clearance certificate's hash covers the file's geometry
     text = ARM.read_text()
-    kept = "\n".join(line for line in text.splitlines()
-                     if not line.startswith(("body ", "obstacle ", "let elbow")))
+    dropped = ("body ", "obstacle ", "let elbow", "certificate clearance_tube")
+    kept = "\n".join(line for line in text.splitlines() if not line.startswith(dropped))
     plain, with_geometry = parse(kept, str(ARM)), load(str(ARM))
     assert with_geometry.bodies and with_geometry.obstacles and not plain.bodies
-    assert plain.canonical() == with_geometry.canonical()
+    full = with_geometry.canonical()
+    assert "geometry" not in plain.canonical() and {k: v for k, v in full.items() if k != "geometry"} == \
+        plain.canonical()
+    assert [b["name"] for b in full["geometry"]["bodies"]] == ["link1", "link2"]
+    wall = {"name": "wall", "shape": "box", "points": [["21/10", "0", "0"]], "size": ["1/5", "4", "1"]}
+    assert full["geometry"]["obstacles"][0] == wall
 
 
 # --- errors -----------------------------------------------------------------------------------------------

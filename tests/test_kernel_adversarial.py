@@ -422,8 +422,7 @@ def _still_true(original: Doc, p: tuple[Any, ...], mutated: Doc) -> bool:
     can be as good),
     without a change of meaning (``"10/8"`` for ``"5/4"``), an equilibrium named for the origin
     replaced by null (the same point), or the components of a composite certificate's error permuted (W,
-    ψ and φ are the same), or a clearance tube's geometry changed (the bodies and obstacles are the
-    certificate's, quoted in its statement: a verified change is a true claim about the geometry quoted)."""
+    ψ and φ are the same)."""
     if p[0] != "certificates" or len(p) < 3 or p[2] not in ("claims", "instantiation") or set(p) & set(HINTS):
         return True
     if _meaning(_at(original, p)) == _meaning(_at(mutated, p)):
@@ -431,8 +430,6 @@ def _still_true(original: Doc, p: tuple[Any, ...], mutated: Doc) -> bool:
     if p[2:] == ("instantiation", "error") and isinstance(_at(mutated, p), list) and \
             sorted(map(str, _at(mutated, p))) == sorted(map(str, _at(original, p))):
         return True  # W = |q|² and ψ, φ do not change when the error's components are permuted
-    if p[2:4] in (("instantiation", "bodies"), ("instantiation", "obstacles")):
-        return True
     if p[2:] == ("instantiation", "equilibrium") and _at(mutated, p) is None:
         eq = next(e for e in original["system"]["equilibria"] if e["name"] == _at(original, p))
         return all(x == "0" for _, x in eq["state"])

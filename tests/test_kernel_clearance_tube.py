@@ -4,6 +4,7 @@ tampered certificates rejected at the obligation that fails, with its message.""
 
 from __future__ import annotations
 
+import copy
 import math
 from typing import Any
 
@@ -11,7 +12,7 @@ import pytest
 from flint import arb, ctx
 from helpers import assert_rejected, assert_verified, failing, lyapunov_system, tamper
 
-from certify.kernel import clearance_tube
+from certify.kernel import clearance_tube, verify_document
 from certify.kernel.statements import CLEARANCE_TUBE
 
 Doc = dict[str, Any]
@@ -25,12 +26,13 @@ def tube(dynamics: str = "-x", a: str = "-1", p: str = "1", start: tuple[str, st
     """ẋ = −x from x ∈ [1/2, 1] on [0, 1]: the sphere at (x, 0, 0) of radius 1/10 is nearest the box
     [2, 4] × [−1, 1]² at t = 0 from x = 1, at 2 − 1 − 1/10 = 9/10; V(x(1)) = x(1)² ≤ e^(−2) < 14/100."""
     system, bodies, obstacles = lyapunov_system(["x"], [dynamics]), bodies or [BALL], obstacles or [BLOCK]
+    system["geometry"] = {"bodies": bodies, "obstacles": obstacles}  # the system's, which its hash covers
     pairs = {b["name"]: {o["name"]: d for o in obstacles} for b in bodies}
     cert = {"id": "clearance_tube", "kind": "clearance_tube", "name": None,
             "theorem": {"name": CLEARANCE_TUBE, "citation": "by hand"},
             "instantiation": {"equilibrium": None, "A": [[a]], "P": [[p]], "start": {"x": list(start)},
-                              "horizon": "1", "level": level, "clearances": pairs, "bodies": bodies,
-                              "obstacles": obstacles, "cover": cover, "tail": tail},
+                              "horizon": "1", "level": level, "clearances": pairs, "cover": cover,
+                              "tail": tail},
             "claims": {"clearance": d, "clearances": {b: dict(row) for b, row in pairs.items()}},
             "obligations": [{"name": o, "method": "exact", "hint": {}} for o in clearance_tube.ORDER]}
     return tamper({"format": "certify-certificate", "version": 2, "source": None, "system_hash": "",
@@ -165,3 +167,16 @@ def test_an_equilibrium_where_the_closed_loop_is_undefined_is_rejected() -> None
     # a point where the system is not defined
     verdict, bad = failing(tube(dynamics="-x*(x/x)"))
     assert verdict == "rejected" and bad[0].name == "equilibrium", bad
+
+
+def test_the_geometry_is_the_systems_so_a_moved_obstacle_changes_the_hash() -> None:
+    # the bodies and obstacles live in the canonical system: an attacker who moves the block and keeps the
+    # hash is rejected as a different system; one who rehashes has a certificate about another system
+    doc = tube()
+
+    kept = copy.deepcopy(doc)
+    kept["system"]["geometry"]["obstacles"][0]["points"] = [["30", "0", "0"]]
+    verdict = verify_document(kept)
+    assert verdict.verdict == "rejected" and "system_hash" in verdict.error, verdict.error
+    verdict, bad = failing(tamper(doc, lambda d: d["system"].pop("geometry")))
+    assert verdict == "rejected" and "declares no bodies and obstacles" in bad[0].detail, bad

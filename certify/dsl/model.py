@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import hashlib
 from dataclasses import dataclass, field
+from typing import Any
 
 import sympy
 
@@ -19,6 +20,7 @@ from certify.dsl.limits import MAX_INPUTS as MAX_INPUTS
 from certify.dsl.limits import MAX_STATES as MAX_STATES
 from certify.dsl.limits import MAX_SYSTEM_NAME as MAX_SYSTEM_NAME
 from certify.dsl.limits import is_system_name as is_system_name
+from certify.dsl.printer import to_kernel
 from certify.kernel.expr import degree, parse_expression
 
 
@@ -146,8 +148,9 @@ class Shape:
     centre of a sphere or box, the two ends of a capsule's segment. A body's may use states and
     parameters (its forward kinematics), an obstacle's only parameters. ``size`` is the radius of a sphere
     or capsule, the side lengths ``(sx, sy, sz)`` of a box (axis-aligned: a body box translates, it does
-    not turn); exact positive numbers. ``moving``: a body (else an obstacle). Simulation only: shapes are
-    not part of :meth:`System.canonical`, so no proof depends on them.
+    not turn); exact positive numbers. ``moving``: a body (else an obstacle). :meth:`System.canonical` holds
+    them under ``geometry`` when the file declares any (so a clearance certificate is about the file's
+    geometry, and its hash covers it); a system without bodies and obstacles has no such key.
     """
 
     name: str
@@ -156,6 +159,11 @@ class Shape:
     size: tuple[sympy.Expr, ...]
     moving: bool
     loc: Location
+
+    def canonical(self) -> dict[str, Any]:
+        """The shape as the canonical system holds it (docs/formats.md), in the kernel's grammar."""
+        points, size = [[to_kernel(c) for c in p] for p in self.points], [to_kernel(v) for v in self.size]
+        return {"name": self.name, "shape": self.kind, "points": points, "size": size}
 
 
 @dataclass(frozen=True)
@@ -320,7 +328,10 @@ class System:
                  "bounds": [[s.name, *w.regions[r.name][s.name]] for s in bounded if s.name in r.bounds]}
                 for r in self.regions.values()
             ],
-        } | ({"variables": [v.name for v in self.variables]} if self.variables else {})
+        } | ({"variables": [v.name for v in self.variables]} if self.variables else {}) | (
+            {"geometry": {"bodies": [s.canonical() for s in self.bodies],
+                          "obstacles": [s.canonical() for s in self.obstacles]}}
+            if self.bodies or self.obstacles else {})
 
     def is_linear(self) -> bool:
         """Whether every right-hand side is linear in states and inputs with zero constant term.

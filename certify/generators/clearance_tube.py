@@ -25,7 +25,7 @@ from typing import Any
 import sympy
 from flint import arb, fmpq
 
-from certify.dsl import CertificateRequest, System, to_kernel
+from certify.dsl import CertificateRequest, System
 from certify.dsl.requests import number, numbers, request_error, string_option
 from certify.generators.base import Generated, GenerationFailed, certificate_id, read_back
 from certify.generators.closed_loop import closed_loop, equilibrium_state, exact_jacobian, lyapunov_matrix
@@ -78,12 +78,6 @@ def _start(system: System, request: CertificateRequest) -> list[tuple[Fraction, 
         c = Fraction(int(c.p), int(c.q))
         box.append((c - w, c + w))
     return box
-
-
-def _shape(shape: Any) -> dict[str, Any]:
-    points = [[to_kernel(c) for c in p] for p in shape.points]
-    return {"name": shape.name, "shape": shape.kind, "points": points,
-            "size": [rational_string(sympy.Rational(v)) for v in shape.size]}
 
 
 Pairs = dict[tuple[str, str], float]  # (body, obstacle) → a lower bound of their distance on a leaf
@@ -194,7 +188,6 @@ def generate(system: System, request: CertificateRequest) -> Generated:
                   for x, (lo, hi) in zip(system.states, start, strict=True)},
         "horizon": rational_string(horizon), "level": "0",
         "clearances": {b.name: {o.name: "0" for o in system.obstacles} for b in system.bodies},
-        "bodies": [_shape(b) for b in system.bodies], "obstacles": [_shape(o) for o in system.obstacles],
         "cover": clearance_tube.LEAF, "tail": clearance_tube.LEAF}
     cert = {"id": certificate_id(request), "kind": "clearance_tube", "name": request.name,
             "theorem": {"name": CLEARANCE_TUBE, "citation": CITATION}, "instantiation": inst,

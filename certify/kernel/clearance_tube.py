@@ -18,8 +18,8 @@ capsule). The distance of two axis-aligned boxes is sqrt(Σᵢ max(0, gapᵢ)²)
 least that minus both radii.
 
 Trusted: the solution formula of a linear ODE and uniqueness of solutions, arb's enclosures (exponential
-of a ball matrix included), and that the bodies and obstacles are the ones the certificate lists (the
-canonical system holds no geometry: the statement quotes them)."""
+of a ball matrix included). The bodies and obstacles are the system's (its ``geometry``, which its hash
+covers), and the statement quotes them."""
 
 from __future__ import annotations
 
@@ -42,8 +42,7 @@ from certify.kernel.numbers import Value
 from certify.kernel.schema import System, join
 from certify.kernel.statements import CLEARANCE_TUBE, equilibrium, fill, number
 
-KEYS = ("equilibrium", "A", "P", "start", "horizon", "level", "clearances", "bodies", "obstacles", "cover",
-        "tail")
+KEYS = ("equilibrium", "A", "P", "start", "horizon", "level", "clearances", "cover", "tail")
 CLAIMS = ("clearance", "clearances")
 ORDER = ("equilibrium", "closed_loop", "lyapunov", "cover", "tail")
 SHAPES = {"sphere": (1, 1), "capsule": (2, 1), "box": (1, 3)}  # shape → (points, sizes)
@@ -276,14 +275,17 @@ def instantiate(cert: Mapping[str, object], system: System, path: str) -> Instan
     horizon = sc.rational(inst["horizon"], join(ip, "horizon"))
     if horizon <= 0:
         raise FormatError(f"{join(ip, 'horizon')}: T must be > 0")
-    shapes = []
+    if system.geometry is None:
+        raise FormatError(f"{ip}: the system declares no bodies and obstacles (system.geometry)")
+    gp, shapes = "system.geometry", []
+    geometry = sc.fields(system.geometry, gp, ("bodies", "obstacles"))
     for key, allowed in (("bodies", [*params, *system.states]), ("obstacles", params)):
-        kp = join(ip, key)
+        kp = join(gp, key)
         shapes.append([_shape(x, join(kp, i), allowed)
-                       for i, x in enumerate(sc.array(inst[key], kp, MAX_SHAPES))])
+                       for i, x in enumerate(sc.array(geometry[key], kp, MAX_SHAPES))])
     names = [s.name for group in shapes for s in group]
     if len(set(names)) < len(names) or not all(shapes):
-        raise FormatError(f"{ip}: needs at least one body and one obstacle, with distinct names")
+        raise FormatError(f"{gp}: needs at least one body and one obstacle, with distinct names")
     pairs = _pairs(inst["clearances"], join(ip, "clearances"), *([s.name for s in group] for group in shapes))
     d = {"equilibrium": eq, "A": sc.rationals(inst["A"], join(ip, "A"), n, n),
          "P": sc.symmetric(inst["P"], join(ip, "P"), n), "start": box, "horizon": horizon,

@@ -245,6 +245,7 @@ class System:
     fast: tuple[str, ...] = ()
     perturbation: str | None = None
     variables: tuple[str, ...] = ()
+    geometry: object = None  # bodies and obstacles as written, read by the kind that reasons about them
 
     def fresh(self, name: str) -> str:
         """``name`` with ``_`` appended until it is neither a state nor a parameter: a variable the kernel
@@ -293,7 +294,7 @@ def _fast(d: Mapping[str, object], path: str, states: tuple[str, ...],
 def read_system(x: object, path: str = "system") -> System:
     """Validate and parse a canonical system (docs/formats.md); FormatError names the first problem."""
     d = fields(x, path, ("name", "parameters", "states", "inputs", "outputs", "dynamics", "fast",
-                         "perturbation", "equilibria", "feedback", "regions"), ("variables",))
+                         "perturbation", "equilibria", "feedback", "regions"), ("variables", "geometry"))
     declared: list[str] = []
 
     def declare(name: str, p: str) -> str:
@@ -354,4 +355,4 @@ def read_system(x: object, path: str = "system") -> System:
                                expression(b[2], join(join(bp, j), 2), params)) for j, b in enumerate(bounds))
     words = tuple(" ".join(str(v).split()) for _, v in d["dynamics"])  # type: ignore[attr-defined]
     return System(identifier(d["name"], join(path, "name")), tuple(parameters), states, inputs, dynamics,
-                  equilibria, laws, regions, words, texts, fast, perturbation, free)
+                  equilibria, laws, regions, words, texts, fast, perturbation, free, d.get("geometry"))
