@@ -273,8 +273,8 @@ TRUSTED: dict[str, tuple[str, str]] = {
         "exactly, and the peaking bounds with ball arithmetic."),
     "clearance_tube": (
         "the solution formula x(t) = x* + e^(At)(x(0) − x*) of ẋ = A(x − x*) with uniqueness of solutions, "
-        "Lyapunov's theorem for linear systems, the distance of axis-aligned boxes, and that the bodies and "
-        "obstacles are the certificate's (the geometry is quoted in the statement), as cited.",
+        "Lyapunov's theorem for linear systems, the distance of axis-aligned boxes, as cited (the bodies and "
+        "obstacles are the system file's, which its hash covers).",
         "f_cl ≡ A(x − x*) exactly, P ≻ 0 and AᵀP + PA ⪯ 0 by exact LDLᵀ, and on every leaf of the covers "
         "of [0, T] × segment × X0 and of the box of {V ≤ c} the bodies' enclosures (arb_mat exponentials, "
         "forward kinematics in balls) at least d from every obstacle."),

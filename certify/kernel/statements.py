@@ -230,8 +230,7 @@ THEOREMS: dict[str, dict[str, tuple[str, str]]] = {
             "distance of at least {d} from every obstacle for all t ≥ 0 ({pairs}): on [0, {T}] by a cover "
             "of time × segment × start in ball arithmetic, and for t ≥ {T} inside the sublevel set "
             "V ≤ {level} of V = (x − x*)ᵀP(x − x*), which never increases (P ≻ 0, AᵀP + PA ⪯ 0). The shapes "
-            "are the certificate's (the system document holds no geometry): bodies {bodies}; obstacles "
-            "{obstacles}"),
+            "are the system's (its geometry): bodies {bodies}; obstacles {obstacles}"),
     },
     "delay_margin": {
         DELAY: ("linearization at {eq} exponentially stable {delay.short}",
