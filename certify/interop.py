@@ -122,20 +122,15 @@ def to_control(system: System, at: str | None = None) -> Any:
     import numpy as np
     import sympy
 
-    from certify.generators.kalman import linearization
+    from certify.generators.kalman import jacobian_at, linearization
 
     a, b = linearization(system, at)
     h = sympy.Matrix([e for _, e in system.outputs]) if system.outputs else sympy.zeros(0, 1)
-    state, inputs = system.equilibrium_point(at) if at is not None else ({}, {})
-    point = {s: 0 for s in [*system.states, *system.inputs]} | state | inputs
-    values = system.parameter_values()
+    c, d = (jacobian_at(h, list(v), system, at) for v in (system.states, system.inputs))
 
-    def jac(variables: list[Any]) -> Any:
-        if not variables or not h.rows:
-            return np.zeros((h.rows, len(variables)))
-        return np.array(h.jacobian(variables).xreplace(values).xreplace(point).evalf(), dtype=float)
+    def floats(m: sympy.Matrix) -> Any:
+        return np.array(m.evalf(), dtype=float).reshape(m.rows, m.cols)
 
-    return control.ss(np.array(a.evalf(), dtype=float), np.array(b.evalf(), dtype=float).reshape(a.rows, -1),
-                      jac(list(system.states)), jac(list(system.inputs)),
+    return control.ss(floats(a), floats(b), floats(c), floats(d),
                       states=[s.name for s in system.states], inputs=[u.name for u in system.inputs] or None,
                       outputs=[name for name, _ in system.outputs] or None)

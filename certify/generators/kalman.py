@@ -56,11 +56,11 @@ def _point(system: System, equilibrium: str | None) -> dict[sympy.Symbol, sympy.
     return {**state, **inputs}
 
 
-def _jacobian(exprs: sympy.Matrix, variables: list[sympy.Symbol], system: System,
+def jacobian_at(exprs: sympy.Matrix, variables: list[sympy.Symbol], system: System,
               equilibrium: str | None) -> sympy.Matrix:
     """∂exprs/∂variables at the equilibrium (the origin when ``None``), exact."""
-    if not variables:  # a system without inputs: B is n × 0
-        return sympy.zeros(exprs.rows, 0)
+    if not variables or not exprs.rows:  # no inputs (B is n × 0), or no outputs
+        return sympy.zeros(exprs.rows, len(variables))
     at = exprs.jacobian(variables).subs(system.parameter_values()).subs(_point(system, equilibrium))
     return at.applyfunc(_exact)
 
@@ -68,7 +68,8 @@ def _jacobian(exprs: sympy.Matrix, variables: list[sympy.Symbol], system: System
 def linearization(system: System, equilibrium: str | None) -> tuple[sympy.Matrix, sympy.Matrix]:
     """Exact Jacobians A = ∂f/∂x and B = ∂f/∂u at the equilibrium (the origin when ``None``)."""
     f = system.f()
-    return _jacobian(f, system.states, system, equilibrium), _jacobian(f, system.inputs, system, equilibrium)
+    a, b = (jacobian_at(f, v, system, equilibrium) for v in (system.states, system.inputs))
+    return a, b
 
 
 def _exact(value: sympy.Expr) -> sympy.Expr:
@@ -163,7 +164,7 @@ def generate(system: System, request: CertificateRequest) -> Generated:
     n, at, observe = a.rows, request.at, request.kind == "observability"
     if observe:
         hs = outputs(system, request)
-        out = _jacobian(sympy.Matrix(hs), system.states, system, at)
+        out = jacobian_at(sympy.Matrix(hs), system.states, system, at)
         c = controllability_matrix(a.T, out.T)
         word, theorems = "observable", (THEOREM_OBSERVABLE, THEOREM_OBSERVABLE_LINEARIZED)
         instantiation = {"equilibrium": at, "outputs": [to_kernel(h) for h in hs], "A": matrix_entries(a),
