@@ -221,6 +221,12 @@ def fraction_matrix(rows: list[list[Fraction]]) -> list[list[str]]:
             for row in rows]
 
 
+def gram_entry(basis: list, matrix: list[list[Fraction]]) -> dict[str, list]:
+    """A ``{basis, gram}`` pair of a certificate (docs/formats.md): the monomials' exponents and the exact
+    Gram matrix as strings."""
+    return {"basis": [list(m) for m in basis], "gram": fraction_matrix(matrix)}
+
+
 def balls_positive_definite(m: list[list[arb]], margin: float = 0.0) -> bool:
     """Whether an LDLᵀ in ball arithmetic proves every matrix in the balls positive definite.
 

@@ -20,7 +20,7 @@ import sympy
 from certify.dsl import CertificateRequest, System, to_kernel
 from certify.dsl.requests import request_error, string_option
 from certify.generators.base import Generated, GenerationFailed, certificate_id
-from certify.generators.closed_loop import fraction_matrix, to_poly
+from certify.generators.closed_loop import gram_entry, to_poly
 from certify.kernel import nonnegative
 from certify.kernel.statements import SOS, SOS_BOX
 from certify.solvers.newton import reduce_basis
@@ -131,15 +131,13 @@ def generate(system: System, request: CertificateRequest) -> Generated:
     q, sigmas, bits = found
     seconds = time.perf_counter() - start
 
-    def gram(b: list, m: list) -> dict:
-        return {"basis": [list(x) for x in b], "gram": fraction_matrix(m)}
-
     region, p_text = request.options.get("region"), to_kernel(request.options["p"])
     certificate = {
         "id": certificate_id(request), "kind": request.kind,
         "theorem": {"name": SOS if region is None else SOS_BOX, "citation": CITATION},
         "instantiation": {"p": p_text, "region": region,
-                          "multipliers": [gram(sigma_basis, s) for s in sigmas], "sos": gram(basis, q)},
+                          "multipliers": [gram_entry(sigma_basis, s) for s in sigmas],
+                          "sos": gram_entry(basis, q)},
         "claims": {"p": p_text, "degree": degree, "nonnegative": True, "region": region},
         "obligations": [{"name": o, "method": "exact", "hint": {}} for o in nonnegative.ORDER],
     }

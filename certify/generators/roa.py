@@ -28,7 +28,7 @@ from certify.generators.closed_loop import (
     Shifted,
     check_rational_equilibrium,
     exact_jacobian,
-    fraction_matrix,
+    gram_entry,
     lyapunov_matrix,
     poly_expr,
     poly_string,
@@ -291,9 +291,6 @@ def generate(system: System, request: CertificateRequest) -> Generated:
     seconds = time.perf_counter() - start
     c = found.level
 
-    def gram(basis, matrix):
-        return {"basis": [list(m) for m in basis], "gram": fraction_matrix(matrix)}
-
     v_string = poly_string(loop.to_x(v), states)
     at = request.at
     certificate = {
@@ -301,9 +298,9 @@ def generate(system: System, request: CertificateRequest) -> Generated:
         "kind": "region_of_attraction",
         "theorem": THEOREM,
         "instantiation": {"equilibrium": at, "V": v_string, "level": str(c), "epsilon": str(eps),
-                          "positivity": gram(*positivity),
-                          "multiplier": gram(found.sigma_basis, found.sigma_gram),
-                          "decrease": gram(found.q_basis, found.q_gram)},
+                          "positivity": gram_entry(*positivity),
+                          "multiplier": gram_entry(found.sigma_basis, found.sigma_gram),
+                          "decrease": gram_entry(found.q_basis, found.q_gram)},
         "claims": {"V": v_string, "level": str(c), "degree": _degree(v)},
         "obligations": [{"name": name, "method": "exact", "hint": {}} for name in
                         ("equilibrium", "polynomial", "V_positive", "multiplier_sos", "level_decrease")],

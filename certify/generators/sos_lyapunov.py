@@ -22,7 +22,7 @@ from certify.generators.base import Generated, GenerationFailed, certificate_id
 from certify.generators.closed_loop import (
     check_rational_equilibrium,
     exact_jacobian,
-    fraction_matrix,
+    gram_entry,
     lyapunov_matrix,
     poly_expr,
     poly_string,
@@ -168,15 +168,12 @@ def global_certificate(request: CertificateRequest, states: list, x_star: dict,
     as exact ``(basis, Gram)`` pairs in z = x − x*, V in the user's x."""
     v_string = poly_string(v, states)
 
-    def gram(basis: list, matrix: list) -> dict:
-        return {"basis": [list(m) for m in basis], "gram": fraction_matrix(matrix)}
-
     certificate = {
         "id": certificate_id(request),
         "kind": request.kind,
         "theorem": THEOREM,
         "instantiation": {"equilibrium": request.at, "V": v_string, "epsilon": str(eps),
-                          "positivity": gram(*positivity), "decrease": gram(*decrease)},
+                          "positivity": gram_entry(*positivity), "decrease": gram_entry(*decrease)},
         "claims": {"V": v_string, "degree": max(sum(m) for m in v), "globally_asymptotically_stable": True},
         "obligations": [{"name": name, "method": "exact", "hint": {}}
                         for name in ("equilibrium", "polynomial", "V_positive", "V_decreasing")],
