@@ -117,9 +117,9 @@ def _linearization(st: _State, hint: dict[str, object], path: str) -> tuple[str,
         raise undecided("not checked: the point of the equilibrium obligation is undefined", "exact")
     jac = jacobian_at(s.dynamics, st.env, s.states + s.inputs)
     a, b = [row[:n] for row in jac], [row[n:] for row in jac]
-    if st.pair is OBSERVE:
+    if st.pair is OBSERVE:  # the dual pair (Aᵀ, Cᵀ)
         b = jacobian_at(st.outputs, st.env, s.states)
-        st.a, st.b = matrices(_transposed(a), _transposed(b))
+        st.a, st.b = (m.transpose() for m in matrices(a, b))
     else:
         st.a, st.b = matrices(a, b)
     ob.compare("A", a, st.a_cert)
@@ -130,9 +130,6 @@ def _linearization(st: _State, hint: dict[str, object], path: str) -> tuple[str,
                     f"{st.pair.matrix} (exact entries equal; interval entries contain the kernel's "
                     "enclosure)")
 
-
-def _transposed(rows: list[list[Value]]) -> list[list[Value]]:
-    return [list(column) for column in zip(*rows, strict=True)]
 
 
 def _indices(x: object, path: str, bound: int) -> list[int]:
