@@ -27,7 +27,7 @@ import re
 import sys
 from collections.abc import Callable, Sequence
 from concurrent.futures import BrokenExecutor
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, NoReturn
 
@@ -294,6 +294,9 @@ class _SystemTask:
     samples: int
     proofs: Path
     reports: Path | None
+    #: The folder relative ``proofs`` and ``reports`` are in: the command's working folder, given to dask
+    #: workers (whose own folder may be another) as a path.
+    root: Path = Path()
 
 
 @dataclass(frozen=True)
@@ -318,7 +321,7 @@ def _check_system(task: _SystemTask, ticker: _CertificateTicker | None = None) -
     result = check(system, samples=task.samples, on_certificate=ticker)
     if ticker is not None:
         ticker.writing()
-    outputs = write_outputs(result, task.proofs, task.reports)
+    outputs = write_outputs(result, task.proofs, task.reports, task.root)
     messages = [f"warning: {w}" for w in _unsaid_warnings(result)]
     messages.append(_written([outputs.proof, *outputs.reports]))
     if outputs.report_error is not None:
@@ -335,9 +338,10 @@ def _check_system(task: _SystemTask, ticker: _CertificateTicker | None = None) -
                     unexpected or result.contradicted or outputs.report_error is not None)
 
 
-def _run(tasks: list[_SystemTask], workers: int, err: Console) -> list[_Checked]:
-    """Every task, in this process one after another (one worker, or one task), else on a pool of
-    ``workers`` processes (:func:`certify.pipeline.run_tasks`); the outcomes in the order of ``tasks``.
+def _run(tasks: list[_SystemTask], workers: int, dask: str | None, err: Console) -> list[_Checked]:
+    """Every task on the dask cluster at ``dask`` (:func:`certify.pipeline.run_on_dask`), else in this
+    process one after another (one worker, or one task), else on a pool of ``workers`` processes
+    (:func:`certify.pipeline.run_tasks`); the outcomes in the order of ``tasks``.
 
     The progress bar counts certificates: here it names each as it starts; with a pool it moves by a
     system's certificates as that system is written, and names it.
@@ -345,18 +349,21 @@ def _run(tasks: list[_SystemTask], workers: int, err: Console) -> list[_Checked]
     total = [len(task.system.certificates) for task in tasks]
     with _progress(err) as progress:
         bar = progress.add_task("certifying", total=sum(total))
-        if workers == 1 or len(tasks) <= 1:
+        if dask is None and (workers == 1 or len(tasks) <= 1):
             checked = []
             for index, task in enumerate(tasks):
                 ticker = _CertificateTicker(progress, bar, task.system.name, sum(total[:index]))
                 checked.append(_check_system(task, ticker))
             return checked
-        from certify.pipeline import run_tasks
+        from certify.pipeline import run_on_dask, run_tasks
 
         def done(index: int) -> None:
             progress.update(bar, advance=total[index],
                             description=printable(f"{tasks[index].system.name}: written"))
 
+        if dask is not None:
+            here = Path.cwd()
+            return run_on_dask(_check_system, [replace(task, root=here) for task in tasks], dask, done)
         return run_tasks(_check_system, tasks, workers, done)
 
 
@@ -387,7 +394,7 @@ def cmd_check(args: argparse.Namespace, err: Console) -> int:
     tasks = [_SystemTask(system, system.name in expected_names, args.samples,
                          Path(args.proofs) / ("expected_failures" if system.name in expected_names else ""),
                          reports_dir) for system in systems]
-    checked = _run(tasks, args.workers, err)
+    checked = _run(tasks, args.workers or default_workers(), args.dask, err)
     summaries = [c.summary for c in checked]
     messages = [m for c in checked for m in c.messages]
     failed = any(c.failed for c in checked)
@@ -672,10 +679,16 @@ def build_parser() -> argparse.ArgumentParser:
     check.add_argument("--samples", type=_count, default=48, metavar="N",
                        help=f"initial conditions simulated per certified set (0: no simulation; at most "
                             f"{MAX_SAMPLES}; default 48)")
-    check.add_argument("--workers", type=_workers, default=default_workers(), metavar="N",
-                       help="systems certified at once, each in its own process (default: the cores this "
-                            "process may use, here %(default)s; 1: one after another in this process); the "
-                            "files written are the same")
+    executor = check.add_mutually_exclusive_group()
+    # No default here: argparse lets an option given at its default value pass beside the other one.
+    executor.add_argument("--workers", type=_workers, metavar="N",
+                          help="systems certified at once, each in its own process (default: the cores "
+                               f"this process may use, here {default_workers()}; 1: one after another in "
+                               "this process); the files written are the same")
+    executor.add_argument("--dask", metavar="ADDRESS",
+                          help="certify the systems on the workers of the dask.distributed scheduler at "
+                               "ADDRESS (e.g. tcp://127.0.0.1:8786; one thread per worker, the same "
+                               "certify, a shared file system); the files written are the same")
     check.set_defaults(run=cmd_check)
 
     verify = sub.add_parser("verify", help="re-check certificate files with the kernel alone",

@@ -196,9 +196,20 @@ class Written:
     report_error: str | None = None
 
 
-def write_outputs(result: CheckResult, proofs_dir: Path, reports_dir: Path | None) -> Written:
+def _first_line(error: BaseException) -> str:
+    """The first line of an error's message ("" when it has none)."""
+    text = str(error).strip()
+    return text.splitlines()[0] if text else ""
+
+
+def write_outputs(result: CheckResult, proofs_dir: Path, reports_dir: Path | None,
+                  root: Path = Path()) -> Written:
     """Write ``proofs_dir/NAME.cert.json`` first, then (unless ``reports_dir`` is None) the HTML and PDF
     reports.
+
+    Relative folders are in ``root`` (default: this process's working folder; a dask worker is given the
+    command's). The paths returned, and the certificate named in the reports, are as the folders were
+    given, wherever this process runs.
 
     Every file is written atomically. A report that cannot be rendered never costs the proof: the error
     is returned in ``report_error`` (one line) and the earlier reports are left as they were.
@@ -214,14 +225,15 @@ def write_outputs(result: CheckResult, proofs_dir: Path, reports_dir: Path | Non
     if not is_system_name(result.name):
         raise InputError(f"the system name '{result.name}' cannot name its files: at most {MAX_SYSTEM_NAME} "
                          "ASCII letters, digits and '_', not starting with a digit")
-    proof = write_atomic(Path(proofs_dir) / f"{result.name}.cert.json", serialize(result.document))
+    proof = Path(proofs_dir) / f"{result.name}.cert.json"
+    write_atomic(root / proof, serialize(result.document))
     written = Written(proof)
     if reports_dir is not None:
         try:
-            reports = write_reports(result.report, Path(reports_dir), certificate_file=str(proof))
-            written.reports = list(reports)
+            reports = write_reports(result.report, Path(reports_dir), str(proof), root)
+            written.reports = [Path(reports_dir) / report.name for report in reports]
         except Exception as error:  # noqa: BLE001 — reported as one line; the proof is already safe
-            first = str(error).strip().splitlines()[0] if str(error).strip() else ""
+            first = _first_line(error)
             written.report_error = f"the report of {result.name} failed ({type(error).__name__}: {first})"
     return written
 
@@ -288,3 +300,82 @@ def run_tasks(function: Callable[[Task], Outcome], tasks: Sequence[Task], worker
         raise
     finally:
         pool.shutdown(wait=True, cancel_futures=True)
+
+
+#: Seconds to wait for a dask scheduler to answer, and for its first worker.
+DASK_TIMEOUT = 10
+
+
+def certify_version() -> str:
+    """The version of certify this process runs (asked of each dask worker: all must run the same)."""
+    from certify.version import __version__
+
+    return __version__
+
+
+def run_on_dask(function: Callable[[Task], Outcome], tasks: Sequence[Task], address: str,
+                on_done: Callable[[int], None]) -> list[Outcome]:
+    """``function`` of every task, on the workers of the dask.distributed cluster at ``address``.
+
+    Parameters
+    ----------
+    function, tasks, on_done
+        As for :func:`run_tasks`. The workers must see the files the tasks name (one machine, or a shared
+        file system: a ``LocalCluster``, a SLURM cluster's shared home) and run this version of certify.
+    address : str
+        The scheduler's address, e.g. ``tcp://127.0.0.1:8786``.
+
+    Returns
+    -------
+    list
+        The outcomes in the order of ``tasks``.
+
+    Raises
+    ------
+    InputError
+        Before any task is sent: no scheduler answers at ``address`` within :data:`DASK_TIMEOUT` s, it
+        has no worker, a worker runs more than one thread (a task is a process's work: matplotlib and the
+        solvers are not thread-safe), or a worker runs another version of certify.
+
+    The first exception raised by a task (or a ``KeyboardInterrupt`` here) cancels the tasks not finished
+    and is raised here; what a task wrote, it wrote atomically.
+    """
+    from distributed import Client, as_completed
+    from distributed.comm import get_address_host, parse_address
+    from distributed.comm.registry import get_backend
+
+    try:  # a malformed address before any connection (a Client that failed to start hangs as it is freed)
+        get_backend(parse_address(address)[0])
+        get_address_host(address)
+    except (ValueError, TypeError) as error:
+        raise InputError(f"--dask {address}: not a dask scheduler address ({_first_line(error)})") from None
+    try:
+        client = Client(address, timeout=DASK_TIMEOUT, set_as_default=False)
+    except (OSError, TimeoutError, ValueError) as error:
+        reason = _first_line(error) or type(error).__name__
+        raise InputError(f"--dask {address}: no dask scheduler answers there ({reason})") from None
+    with client:
+        try:
+            client.wait_for_workers(1, timeout=DASK_TIMEOUT)
+        except TimeoutError:
+            raise InputError(f"--dask {address}: no worker joined in {DASK_TIMEOUT} s") from None
+        threaded = sorted(w for w, n in client.nthreads().items() if n != 1)
+        if threaded:
+            raise InputError(f"--dask {address}: worker {threaded[0]} runs {client.nthreads()[threaded[0]]} "
+                             "threads; start the workers with one thread each (dask worker ADDRESS "
+                             "--nthreads 1 --nworkers N)")
+        ours = certify_version()
+        other = next(((w, v) for w, v in sorted(client.run(certify_version).items()) if v != ours), None)
+        if other is not None:
+            raise InputError(f"--dask {address}: worker {other[0]} runs certify {other[1]}, this command "
+                             f"{ours}: install the same version on every worker")
+        futures = client.map(function, list(tasks), pure=False)
+        index = {future.key: i for i, future in enumerate(futures)}
+        try:
+            for future in as_completed(futures, loop=client.loop):
+                future.result()
+                on_done(index[future.key])
+            return [future.result() for future in futures]
+        except BaseException:
+            client.cancel(futures)
+            raise

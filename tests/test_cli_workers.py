@@ -1,4 +1,5 @@
-"""``certify check --workers N`` (issue 22): systems certified by a pool of processes, the same files.
+"""``certify check --workers N`` and ``--dask ADDRESS`` (issue 22): systems certified by a pool of
+processes, or on a dask.distributed cluster (a ``LocalCluster`` here), the same files.
 
 With one worker everything runs in the command's process, as before the option existed; with more, each
 system is a task of a process pool and writes its own proof and reports atomically. What is written and
@@ -14,7 +15,9 @@ import signal
 import subprocess
 import sys
 import time
+from collections.abc import Iterator
 from pathlib import Path
+from typing import Any
 
 import pytest
 from helpers import PROOFS, ROOT, SYSTEMS, run
@@ -30,22 +33,37 @@ def _files(folder: Path) -> dict[str, bytes]:
     return {str(p.relative_to(folder)): p.read_bytes() for p in sorted(folder.rglob("*")) if p.is_file()}
 
 
-def _check(tmp: Path, workers: str, *extra: str) -> subprocess.CompletedProcess[str]:
+def _check(tmp: Path, *executor: str) -> subprocess.CompletedProcess[str]:
     """``certify check`` of :data:`ORDINARY` and :data:`EXPECTED` in the empty folder ``tmp``."""
     tmp.mkdir()
     return run("check", *(str(SYSTEMS / f"{name}.sys") for name in ORDINARY), "--expect-failure",
-               str(SYSTEMS / "expected_failures" / f"{EXPECTED}.sys"), "--workers", workers, *extra, cwd=tmp)
+               str(SYSTEMS / "expected_failures" / f"{EXPECTED}.sys"), *executor, cwd=tmp)
 
 
 @pytest.fixture(scope="module")
-def runs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, tuple[subprocess.CompletedProcess, Path]]:
-    """The same check with 1 and with 2 workers, reports included, each in a folder of its own."""
+def cluster() -> Iterator[Any]:
+    """A dask.distributed LocalCluster of two one-thread worker processes (their folder is not the
+    command's: they write where the command was told to)."""
+    from distributed import LocalCluster
+
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as local:
+        yield local
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory: pytest.TempPathFactory,
+         cluster: Any) -> dict[str, tuple[subprocess.CompletedProcess, Path]]:
+    """The same check with 1 and with 2 workers and on the cluster, reports included, each in a folder of
+    its own."""
     base = tmp_path_factory.mktemp("workers")
-    return {workers: (_check(base / workers, workers), base / workers) for workers in ("1", "2")}
+    executors = {"1": ("--workers", "1"), "2": ("--workers", "2"),
+                 "dask": ("--dask", cluster.scheduler_address)}
+    return {name: (_check(base / name, *args), base / name) for name, args in executors.items()}
 
 
-def test_one_and_two_workers_write_the_same_bytes(runs: dict) -> None:
-    (one, first), (two, second) = runs["1"], runs["2"]
+@pytest.mark.parametrize("other", ["2", "dask"])
+def test_one_worker_two_and_a_dask_cluster_write_the_same_bytes(runs: dict, other: str) -> None:
+    (one, first), (two, second) = runs["1"], runs[other]
     assert one.returncode == two.returncode == 0, one.stderr + two.stderr
     written = _files(first)
     assert written == _files(second)
@@ -54,15 +72,17 @@ def test_one_and_two_workers_write_the_same_bytes(runs: dict) -> None:
     assert set(written) == proofs | reports | {"reports/index.html"}
 
 
-def test_the_proofs_are_the_committed_ones(runs: dict) -> None:
-    """Whatever the pool did, each proof is byte for byte the one the repository holds."""
-    _, folder = runs["2"]
+@pytest.mark.parametrize("executor", ["2", "dask"])
+def test_the_proofs_are_the_committed_ones(runs: dict, executor: str) -> None:
+    """Whatever the pool or the cluster did, each proof is byte for byte the one the repository holds."""
+    _, folder = runs[executor]
     for proof in [f"{n}.cert.json" for n in ORDINARY] + [f"expected_failures/{EXPECTED}.cert.json"]:
         assert (folder / "proofs" / proof).read_bytes() == (PROOFS / proof).read_bytes(), proof
 
 
-def test_one_and_two_workers_print_the_same_lines_in_the_order_given(runs: dict) -> None:
-    (one, _), (two, _) = runs["1"], runs["2"]
+@pytest.mark.parametrize("other", ["2", "dask"])
+def test_every_executor_prints_the_same_lines_in_the_order_given(runs: dict, other: str) -> None:
+    (one, _), (two, _) = runs["1"], runs[other]
     assert one.stdout == two.stdout and one.stderr == two.stderr
     names = [line.split(" ", 1)[0] for line in two.stdout.splitlines()[:-1] if not line.startswith(" ")]
     assert names == [*ORDINARY, EXPECTED]
@@ -102,12 +122,17 @@ def test_a_bad_worker_count_is_one_line_and_exit_2(tmp_path: Path, count: str) -
     assert list(tmp_path.iterdir()) == []
 
 
-def test_the_default_is_the_cores_this_process_may_use() -> None:
-    from certify.cli import build_parser, default_workers
+def test_the_default_is_the_cores_this_process_may_use(tmp_path: Path,
+                                                       monkeypatch: pytest.MonkeyPatch) -> None:
+    import certify.cli
 
     cores = os.process_cpu_count() if hasattr(os, "process_cpu_count") else os.cpu_count()
-    assert default_workers() == cores
-    assert build_parser().parse_args(["check"]).workers == cores
+    assert certify.cli.default_workers() == cores
+    asked: list[object] = []
+    monkeypatch.setattr(certify.cli, "_run",
+                        lambda tasks, workers, dask, err: asked.append((workers, dask)) or [])
+    certify.cli.main(["check", str(SYSTEMS / "double_integrator.sys"), "--proofs", str(tmp_path)])
+    assert asked == [(cores, None)]
 
 
 def _start(tmp: Path, names: tuple[str, ...]) -> subprocess.Popen[str]:
@@ -215,3 +240,50 @@ def test_a_workers_input_error_keeps_its_file_and_position() -> None:
 
     error = pickle.loads(pickle.dumps(InputError("expected an expression", "s.sys", 3, 13)))
     assert isinstance(error, InputError) and str(error) == "s.sys:3:13: expected an expression"
+
+
+def test_dask_workers_with_threads_are_refused_before_any_work(tmp_path: Path) -> None:
+    """A task is a process's work (matplotlib and the solvers are not thread-safe): exit 2, no file."""
+    from distributed import LocalCluster
+
+    with LocalCluster(n_workers=1, threads_per_worker=2, processes=True, dashboard_address=None) as local:
+        proc = run("check", str(SYSTEMS / "double_integrator.sys"), "--dask", local.scheduler_address,
+                   cwd=tmp_path)
+    assert proc.returncode == 2
+    (line,) = proc.stderr.splitlines()
+    assert line.startswith(f"--dask {local.scheduler_address}: worker ") and "runs 2 threads" in line, line
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize(("address", "says"), [
+    ("nothing://here", "not a dask scheduler address (unknown address scheme 'nothing'"),
+    ("tcp://", "not a dask scheduler address (missing port number"),
+    ("tcp://127.0.0.1:1", "no dask scheduler answers there (Timed out trying to connect"),
+])
+def test_a_bad_dask_address_is_one_line_and_exit_2(tmp_path: Path, address: str, says: str) -> None:
+    proc = run("check", str(SYSTEMS / "double_integrator.sys"), "--dask", address, cwd=tmp_path)
+    assert proc.returncode == 2
+    (line,) = proc.stderr.splitlines()
+    assert line.startswith(f"--dask {address}: {says}"), line
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_dask_and_workers_together_are_a_usage_error(tmp_path: Path) -> None:
+    proc = run("check", "--workers", "2", "--dask", "tcp://127.0.0.1:8786", cwd=tmp_path)
+    assert proc.returncode == 2
+    assert "argument --dask: not allowed with argument --workers" in proc.stderr
+
+
+def test_a_worker_of_another_version_is_refused(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+                                                cluster: Any) -> None:
+    """The command's certify and the workers' must be the same version: here the command claims another."""
+    import certify.pipeline
+    import certify.version
+    from certify.cli import main
+
+    monkeypatch.setattr(certify.version, "__version__", "0.0.0-other")  # here only: the workers import theirs
+    with pytest.raises(certify.errors.InputError, match="runs certify .*, this command 0.0.0-other"):
+        certify.pipeline.run_on_dask(print, [1], cluster.scheduler_address, print)
+    assert main(["check", str(SYSTEMS / "double_integrator.sys"), "--proofs", str(tmp_path),
+                 "--dask", cluster.scheduler_address]) == 2
+    assert list(tmp_path.iterdir()) == []

@@ -22,7 +22,8 @@ from certify.report.pdf import render_pdf
 __all__ = ["render_html", "render_index", "render_pdf", "write_index", "write_reports"]
 
 
-def write_reports(report: dict[str, Any], out_dir: Path, certificate_file: str) -> tuple[Path, Path]:
+def write_reports(report: dict[str, Any], out_dir: Path, certificate_file: str,
+                  root: Path = Path()) -> tuple[Path, Path]:
     """Write ``out_dir/NAME.html`` and ``out_dir/NAME.pdf`` for one system.
 
     Both documents are rendered in memory before either file is touched, so a rendering failure
@@ -38,11 +39,13 @@ def write_reports(report: dict[str, Any], out_dir: Path, certificate_file: str) 
     certificate_file : str
         The certificate file the reports stand for, as written (e.g. ``proofs/NAME.cert.json``):
         shown in the provenance, and linked from the HTML by its path relative to ``out_dir``.
+    root : Path
+        The folder a relative ``out_dir`` and ``certificate_file`` are in (default: the working folder).
 
     Returns
     -------
     tuple of Path
-        The HTML and PDF paths.
+        The HTML and PDF paths, in ``root``.
 
     Raises
     ------
@@ -56,4 +59,4 @@ def write_reports(report: dict[str, Any], out_dir: Path, certificate_file: str) 
               "certificate_href": Path(os.path.relpath(certificate_file, out)).as_posix()}
     html = render_html(report)
     pdf = render_pdf(report)
-    return write_atomic(out / f"{name}.html", html), write_atomic(out / f"{name}.pdf", pdf)
+    return write_atomic(root / out / f"{name}.html", html), write_atomic(root / out / f"{name}.pdf", pdf)
