@@ -27,7 +27,7 @@ import re
 import sys
 from collections.abc import Callable, Sequence
 from concurrent.futures import BrokenExecutor
-from dataclasses import dataclass, replace
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, NoReturn
 
@@ -294,9 +294,19 @@ class _SystemTask:
     samples: int
     proofs: Path
     reports: Path | None
+    #: Whether to use and fill the check cache (:mod:`certify.cache`) in ``root``.
+    cache: bool = True
     #: The folder relative ``proofs`` and ``reports`` are in: the command's working folder, given to dask
     #: workers (whose own folder may be another) as a path.
     root: Path = Path()
+
+    def cache_key(self) -> str:
+        """What makes this task's outputs, hashed (:func:`certify.cache.key`)."""
+        from certify.cache import key
+
+        return key(self.system.source_sha256(), {
+            "file": self.system.file, "expected_failure": self.expected_failure, "samples": self.samples,
+            "proofs": str(self.proofs), "reports": None if self.reports is None else str(self.reports)})
 
 
 @dataclass(frozen=True)
@@ -315,9 +325,15 @@ def _check_system(task: _SystemTask, ticker: _CertificateTicker | None = None) -
     ``ticker`` (in this process only) moves the progress bar as each certificate starts, then as the
     files are written.
     """
+    from certify import cache
     from certify.pipeline import check, write_outputs
 
     system = task.system
+    entry_key = task.cache_key() if task.cache else None
+    if entry_key is not None:
+        cached = _from_cache(task, entry_key, ticker)
+        if cached is not None:
+            return cached
     result = check(system, samples=task.samples, on_certificate=ticker)
     if ticker is not None:
         ticker.writing()
@@ -334,8 +350,43 @@ def _check_system(task: _SystemTask, ticker: _CertificateTicker | None = None) -
             messages.append(f"{system.file}: verified, but it is an expected failure")
     else:
         unexpected = result.verdict != VERIFIED
-    return _Checked(summary, messages,
-                    unexpected or result.contradicted or outputs.report_error is not None)
+    failed = unexpected or result.contradicted or outputs.report_error is not None
+    checked = _Checked(summary, messages, failed)
+    if entry_key is not None and outputs.report_error is None:
+        cache.store(task.root, entry_key, asdict(checked), [outputs.proof, *outputs.reports])
+    return checked
+
+
+def _from_cache(task: _SystemTask, entry_key: str, ticker: _CertificateTicker | None) -> _Checked | None:
+    """The cached check of ``task`` (:mod:`certify.cache`), its files written again, once the kernel has
+    re-checked the cached proof and given every certificate the verdict, statement and conclusion the
+    cached summary records; else None (a miss: the system is checked afresh)."""
+    from certify.atomic import write_atomic
+    from certify.cache import load
+    from certify.kernel import verify_file
+
+    entry = load(task.root, entry_key)
+    if entry is None:
+        return None
+    try:
+        checked = _Checked(**{k: entry.summary[k] for k in ("summary", "messages", "failed")})
+        recorded = {c["id"]: (c["verdict"], c["statement"], c["conclusion"])
+                    for c in checked.summary["certificates"]}
+    except (KeyError, TypeError):
+        return None
+    if ticker is not None:
+        ticker.progress.update(ticker.task, description=printable(f"{task.system.name}: cached, re-checking"))
+    verdict = verify_file(entry.file(0))
+    again = {c.id: (c.verdict, c.statement, c.conclusion) for c in verdict.certificates}
+    if verdict.error is not None or any(recorded.get(i) != v for i, v in again.items()) or any(
+            v[0] == VERIFIED and i not in again for i, v in recorded.items()):
+        return None
+    for index, path in enumerate(entry.summary["files"]):
+        write_atomic(task.root / path, entry.file(index).read_bytes())
+    if ticker is not None:
+        ticker.started = len(task.system.certificates)
+        ticker.writing()
+    return checked
 
 
 def _run(tasks: list[_SystemTask], workers: int, dask: str | None, err: Console) -> list[_Checked]:
@@ -393,7 +444,7 @@ def cmd_check(args: argparse.Namespace, err: Console) -> int:
     reports_dir = None if args.no_reports else Path(args.reports)
     tasks = [_SystemTask(system, system.name in expected_names, args.samples,
                          Path(args.proofs) / ("expected_failures" if system.name in expected_names else ""),
-                         reports_dir) for system in systems]
+                         reports_dir, not args.no_cache) for system in systems]
     checked = _run(tasks, args.workers or default_workers(), args.dask, err)
     summaries = [c.summary for c in checked]
     messages = [m for c in checked for m in c.messages]
@@ -676,6 +727,10 @@ def build_parser() -> argparse.ArgumentParser:
     check.add_argument("--proofs", default="proofs", help="folder for certificates (default: proofs)")
     check.add_argument("--reports", default="reports", help="folder for reports (default: reports)")
     check.add_argument("--no-reports", action="store_true", help="write certificates only")
+    check.add_argument("--no-cache", action="store_true",
+                       help="check every system afresh, neither reading nor filling .certify-cache/ (an "
+                            "unchanged system is otherwise taken from it once the kernel has re-checked "
+                            "its cached proof)")
     check.add_argument("--samples", type=_count, default=48, metavar="N",
                        help=f"initial conditions simulated per certified set (0: no simulation; at most "
                             f"{MAX_SAMPLES}; default 48)")
