@@ -97,3 +97,14 @@ def test_a_kalman_only_check_loads_no_solver_and_no_plotting(tmp_path: Path) -> 
     assert not SOLVERS_AND_PLOTS & set(loaded), loaded
     assert (tmp_path / "p" / "double_integrator.cert.json").read_bytes() == \
         (PROOFS / "double_integrator.cert.json").read_bytes()
+
+
+def test_python_dash_m_certify_is_the_command() -> None:
+    """``python -m certify`` (as ``python -X importtime -m certify verify …`` profiles it) runs the CLI."""
+    proc = subprocess.run([sys.executable, "-m", "certify", "verify", "proofs/double_integrator.cert.json",
+                           "--no-system-check"], cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.splitlines()[-1] == "1 certificate file: 1 verified"
+    bad = subprocess.run([sys.executable, "-m", "certify", "verify"], cwd=ROOT, capture_output=True,
+                         text=True, timeout=120)
+    assert bad.returncode == 2 and "the following arguments are required: CERT" in bad.stderr
