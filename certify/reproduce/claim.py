@@ -12,6 +12,7 @@ recompute it (not certified, not computed yet, or not defined by the text); ever
 
 from __future__ import annotations
 
+import functools
 import itertools
 import json
 import math
@@ -27,6 +28,7 @@ from certify.results import VERIFIED, CertificateResult
 
 SEED_000, SEED_001, SEED_002 = "seed 000", "seed 001", "seed 002"
 SYSTEMS_DIR = Path(__file__).resolve().parents[2] / "systems"
+PROOFS_DIR = SYSTEMS_DIR.parent / "proofs"
 
 
 #: What a claim's evaluation returns: the recomputed value as text, the verdict, and why (empty when
@@ -65,6 +67,12 @@ def equal(recompute: Callable[[CertificateResult], str], published: str) -> Eval
         value = recompute(_certified(cert))
         return value, "reproduced" if value == published else "differs", ""
     return evaluate
+
+
+def computed(evaluate: Callable[[CertificateResult], Outcome]) -> Evaluate:
+    """A claim evaluated on its example's verified certificate by ``evaluate``, which gives the whole
+    outcome (an exact computation on what the certificate holds, with its own reason)."""
+    return lambda cert: evaluate(_certified(cert))
 
 
 def within(key: str, published: Fraction, slack: Fraction, why: str) -> Evaluate:
@@ -173,14 +181,22 @@ def row(evaluate: Callable[[], Outcome]) -> Evaluate:
     return run
 
 
-def verified(path: Path, kind: str = "sliding_mode") -> tuple[dict[str, Any] | None, str]:
-    """The first kernel-verified certificate of ``kind`` in the proof file ``path``, or why there is none."""
+@functools.lru_cache(maxsize=64)
+def _verify(path: Path, stamp: tuple[int, int]) -> Any:
+    """The kernel's verdict on the proof file ``path``, once per version of the file (``stamp``: its
+    modification time and size), since several rows read the same proof."""
     from certify.kernel.verify import verify_file  # the kernel only, as certify verify
 
+    return verify_file(path)
+
+
+def verified(path: Path, kind: str = "sliding_mode") -> tuple[dict[str, Any] | None, str]:
+    """The first kernel-verified certificate of ``kind`` in the proof file ``path``, or why there is none."""
     if not path.is_file():
         return None, f"{path.name} is not generated yet"
+    stat = path.stat()
     try:
-        verdict = verify_file(path)
+        verdict = _verify(path, (stat.st_mtime_ns, stat.st_size))
     except FormatError as e:
         return None, f"{path.name}: {e}"
     certificates = json.loads(path.read_text()).get("certificates", [])
@@ -188,3 +204,21 @@ def verified(path: Path, kind: str = "sliding_mode") -> tuple[dict[str, Any] | N
         if raw.get("kind") == kind and checked.verdict == VERIFIED:
             return raw, f"{path.name}, verified by the kernel"
     return None, f"{path.name} has no verified {kind} certificate"
+
+
+#: A row's evaluation from a verified certificate (its JSON) and where the certificate came from.
+FromProof = Callable[[dict[str, Any], str], Outcome]
+
+
+def from_proof(name: str, kind: str) -> Callable[[FromProof], Callable[[], Outcome]]:
+    """A row computed from the first verified certificate of ``kind`` in ``proofs/NAME.cert.json`` (read
+    when the row is evaluated) and where it came from; ``not_reproduced`` when there is none."""
+    def wrap(evaluate: FromProof) -> Callable[[], Outcome]:
+        @functools.wraps(evaluate)
+        def run() -> Outcome:
+            cert, origin = verified(PROOFS_DIR / f"{name}.cert.json", kind)
+            if cert is None:
+                return "(not computed)", "not_reproduced", f"{origin}: its verified certificate is needed"
+            return evaluate(cert, origin)
+        return run
+    return wrap

@@ -10,9 +10,7 @@ the second with sympy from the model's load position. `CLAIMS` lists the rows.
 from __future__ import annotations
 
 import json
-from collections.abc import Callable
 from fractions import Fraction
-from functools import wraps
 from pathlib import Path
 from typing import Any
 
@@ -24,38 +22,17 @@ from certify.generators.relative_degree import orders, output_instance
 from certify.kernel import algebra, linearization
 from certify.kernel import schema as sc
 from certify.kernel.controlaffine import Instance
-from certify.reproduce.claim import SEED_002, SYSTEMS_DIR, Claim, Outcome, row, verified
-
-CRANE_PROOF = SYSTEMS_DIR.parent / "proofs" / "crane.cert.json"
+from certify.reproduce.claim import SEED_002, SYSTEMS_DIR, Claim, Outcome, from_proof, row
 
 
-def _proof(kind: str) -> tuple[dict[str, Any] | None, str]:
-    return verified(Path(CRANE_PROOF), kind)
-
-
-def _from_proof(kind: str) -> Callable[[Callable[[dict[str, Any], str], Outcome]], Callable[[], Outcome]]:
-    """A row computed from the crane's first verified certificate of ``kind`` and where it came from;
-    ``not_reproduced`` when there is none."""
-    def wrap(evaluate: Callable[[dict[str, Any], str], Outcome]) -> Callable[[], Outcome]:
-        @wraps(evaluate)
-        def row() -> Outcome:
-            cert, origin = _proof(kind)
-            if cert is None:
-                return "(not computed)", "not_reproduced", f"{origin}: the crane's verified certificate is "\
-                                                           "needed"
-            return evaluate(cert, origin)
-        return row
-    return wrap
-
-
-@_from_proof("relative_degree")
+@from_proof("crane", "relative_degree")
 def relative_degree_row(cert: dict[str, Any], origin: str) -> Outcome:
     """(3.2): the load position's vector relative degree."""
     r = cert["claims"]["relative_degree"]
     return f"[{', '.join(map(str, r))}]", "reproduced" if r == [2, 2, 2] else "differs", origin
 
 
-@_from_proof("relative_degree")
+@from_proof("crane", "relative_degree")
 def singular_row(cert: dict[str, Any], origin: str) -> Outcome:
     """(3.2): the decoupling matrix α(x) = L_g L_f h is singular at every x."""
     rank = cert["claims"]["rank"]
@@ -64,7 +41,7 @@ def singular_row(cert: dict[str, Any], origin: str) -> Outcome:
     return f"rank {rank} at every x", "reproduced" if rank < 3 else "differs", note
 
 
-@_from_proof("linearizing_law")
+@from_proof("crane", "linearizing_law")
 def one_integrator_row(cert: dict[str, Any], origin: str) -> Outcome:
     """(3.3), first step: u3 from ÿ3 = ν with ν̇ = w3 does not give full relative degree."""
     inst = json.loads(json.dumps(cert["instantiation"]))
@@ -87,7 +64,7 @@ def one_integrator_row(cert: dict[str, Any], origin: str) -> Outcome:
     return shown, "reproduced" if singular and sum(r) < st.n else "differs", note
 
 
-@_from_proof("linearizing_law")
+@from_proof("crane", "linearizing_law")
 def extended_row(cert: dict[str, Any], origin: str) -> Outcome:
     """(3.3)–(3.4): after the second integrator the relative degree is (4, 4, 4)."""
     r = cert["claims"]["relative_degree"]
@@ -97,7 +74,7 @@ def extended_row(cert: dict[str, Any], origin: str) -> Outcome:
     return f"[{', '.join(map(str, r))}]", "reproduced" if r == [4, 4, 4] else "differs", note
 
 
-@_from_proof("linearizing_law")
+@from_proof("crane", "linearizing_law")
 def psi_row(cert: dict[str, Any], origin: str) -> Outcome:
     """(3.37): u3 = ψ(x, ν)."""
     law = cert["instantiation"]["extension"]["law"]
@@ -133,7 +110,7 @@ def rope_direction_row() -> Outcome:
     return shown, "differs", note
 
 
-@_from_proof("linearizing_law")
+@from_proof("crane", "linearizing_law")
 def high_gain_row(cert: dict[str, Any], origin: str) -> Outcome:
     """§3.2.6 and the script's high gain: K̃ = K·D⁻¹ε⁻¹ moves the error dynamics' eigenvalues by 1/ε."""
     rates = {k: Fraction(v) for k, v in cert["claims"]["decay_rates"].items()}
@@ -158,7 +135,7 @@ def _printed_scaling(eps: Fraction, n: int, k: list[Fraction]) -> list[list[Frac
     return [[eps * closed[i][j] * d[j] / d[i] - nominal[i][j] for j in range(n)] for i in range(n)]
 
 
-@_from_proof("model_following")
+@from_proof("crane", "model_following")
 def scaling_row(cert: dict[str, Any], origin: str) -> Outcome:
     """(3.14)–(3.15): D = diag(ε^n, ε^(n−1), …, 1) and K̃ = K·D⁻¹·ε⁻¹ as printed."""
     inst = cert["instantiation"]
@@ -173,7 +150,7 @@ def scaling_row(cert: dict[str, Any], origin: str) -> Outcome:
     return f"D = diag(ε^{n - 1}, …, ε, 1) ({n} entries)", "differs", note
 
 
-@_from_proof("model_following")
+@from_proof("crane", "model_following")
 def time_scaled_row(cert: dict[str, Any], origin: str) -> Outcome:
     """(3.17): ε·ζ̇ = (A + BK)ζ + ε·B·Δ for ζ = D⁻¹ξ̃ (the seed's K is the negative of certify's)."""
     star = cert["claims"]["eps_star"]
@@ -184,7 +161,7 @@ def time_scaled_row(cert: dict[str, Any], origin: str) -> Outcome:
     return "ε·ζ̇ = (A − BK)ζ + ε·BΔ", "reproduced", note
 
 
-@_from_proof("model_following")
+@from_proof("crane", "model_following")
 def peaking_row(cert: dict[str, Any], origin: str) -> Outcome:
     """§3.2.7, Figures 3.9–3.10: the high-gain input peaks at t = 0, model following's does not."""
     claims = cert["claims"]
