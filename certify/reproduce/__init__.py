@@ -1,9 +1,11 @@
 """``certify reproduce``: recompute the published results of the source documents, number by number.
 
 :mod:`certify.reproduce.claim` says what a claim is and how each kind of claim is evaluated; one module
-per seed section lists its claims (:mod:`~certify.reproduce.seed_000`, :mod:`~certify.reproduce.seed_001`,
-:mod:`~certify.reproduce.crane` and :mod:`~certify.reproduce.sliding` for seed 002), and the systems the
-first two recompute them on. :func:`reproduce_all` checks those systems and evaluates every claim.
+per seed section lists its claims (:mod:`~certify.reproduce.seed_000` and
+:mod:`~certify.reproduce.seed_000_nonlinear`, :mod:`~certify.reproduce.seed_001`,
+:mod:`~certify.reproduce.crane` and :mod:`~certify.reproduce.sliding` for seed 002), and the systems some
+of them recompute their claims on (``SYSTEMS``). :func:`reproduce_all` checks those systems and evaluates
+every claim.
 """
 
 from __future__ import annotations
@@ -12,12 +14,12 @@ from typing import Any
 
 from certify.dsl import parse
 from certify.pipeline import check
-from certify.reproduce import crane, seed_000, seed_001, sliding
+from certify.reproduce import crane, seed_000, seed_000_nonlinear, seed_001, sliding
 from certify.results import VERIFIED, CertificateResult
 
 #: The systems the claims are recomputed on, by the claims' ``example``.
-SYSTEMS = {**seed_000.SYSTEMS, **seed_001.SYSTEMS}
-CLAIMS = [*seed_000.CLAIMS, *seed_001.CLAIMS, *crane.CLAIMS, *sliding.CLAIMS]
+SYSTEMS = {**seed_000.SYSTEMS, **seed_000_nonlinear.SYSTEMS, **seed_001.SYSTEMS}
+CLAIMS = [*seed_000.CLAIMS, *seed_000_nonlinear.CLAIMS, *seed_001.CLAIMS, *crane.CLAIMS, *sliding.CLAIMS]
 
 
 def reproduce_all(progress: Any = None) -> list[dict[str, str]]:
