@@ -23,7 +23,6 @@ from pathlib import Path
 from typing import Any
 
 from certify.errors import InputError
-from certify.kernel.errors import FormatError
 from certify.results import VERIFIED, CertificateResult
 
 SEED_000, SEED_001, SEED_002 = "seed 000", "seed 001", "seed 002"
@@ -182,12 +181,24 @@ def row(evaluate: Callable[[], Outcome]) -> Evaluate:
 
 
 @functools.lru_cache(maxsize=64)
-def _verify(path: Path, stamp: tuple[int, int]) -> Any:
-    """The kernel's verdict on the proof file ``path``, once per version of the file (``stamp``: its
-    modification time and size), since several rows read the same proof."""
-    from certify.kernel.verify import verify_file  # the kernel only, as certify verify
+def _verified(path: Path, kind: str, stamp: tuple[int, int]) -> tuple[dict[str, Any] | None, str]:
+    """:func:`verified`, once per version of the file (``stamp``: its modification time and size), since
+    several rows read the same proof. Only the certificates of ``kind`` are given to the kernel (each is
+    checked on its own against the document's system), so a proof's other, costlier ones are not redone."""
+    from certify.kernel.verify import verify_document  # the kernel only, as certify verify
 
-    return verify_file(path)
+    try:
+        doc = json.loads(path.read_text(encoding="utf-8"))
+        certificates = [c for c in doc["certificates"] if c.get("kind") == kind]
+    except (ValueError, TypeError, KeyError, AttributeError) as e:
+        return None, f"{path.name}: not a certificate document ({type(e).__name__}: {e})"
+    verdict = verify_document({**doc, "certificates": certificates})
+    if verdict.error:
+        return None, f"{path.name}: {verdict.error}"
+    for raw, checked in zip(certificates, verdict.certificates, strict=True):
+        if checked.verdict == VERIFIED:
+            return raw, f"{path.name}, verified by the kernel"
+    return None, f"{path.name} has no verified {kind} certificate"
 
 
 def verified(path: Path, kind: str = "sliding_mode") -> tuple[dict[str, Any] | None, str]:
@@ -195,15 +206,7 @@ def verified(path: Path, kind: str = "sliding_mode") -> tuple[dict[str, Any] | N
     if not path.is_file():
         return None, f"{path.name} is not generated yet"
     stat = path.stat()
-    try:
-        verdict = _verify(path, (stat.st_mtime_ns, stat.st_size))
-    except FormatError as e:
-        return None, f"{path.name}: {e}"
-    certificates = json.loads(path.read_text()).get("certificates", [])
-    for raw, checked in zip(certificates, verdict.certificates, strict=False):
-        if raw.get("kind") == kind and checked.verdict == VERIFIED:
-            return raw, f"{path.name}, verified by the kernel"
-    return None, f"{path.name} has no verified {kind} certificate"
+    return _verified(path, kind, (stat.st_mtime_ns, stat.st_size))
 
 
 #: A row's evaluation from a verified certificate (its JSON) and where the certificate came from.

@@ -6,6 +6,7 @@ the solution formula (Theorem 1.4), Cayley–Hamilton (Lemma 2.6), the reachable
 
 from __future__ import annotations
 
+import functools
 from fractions import Fraction
 from typing import Any
 
@@ -86,6 +87,16 @@ def _pair(cert: CertificateResult) -> tuple[sympy.Matrix, sympy.Matrix]:
                  for key in ("A", "B"))
 
 
+def _exp(a: sympy.Matrix, at: sympy.Expr) -> sympy.Matrix:
+    """e^{A·at}, from e^{At} computed once per A (sympy's matrix exponential is the slow step)."""
+    return _exp_t(sympy.ImmutableMatrix(a)).subs(t, at)
+
+
+@functools.cache
+def _exp_t(a: sympy.ImmutableMatrix) -> sympy.Matrix:
+    return (a * t).exp()
+
+
 def _integral(m: sympy.Matrix, lower: sympy.Expr, upper: sympy.Expr, var: sympy.Symbol) -> sympy.Matrix:
     return m.applyfunc(lambda e: sympy.integrate(e, (var, lower, upper)))
 
@@ -96,12 +107,12 @@ def solution_formula(cert: CertificateResult) -> Outcome:
     a, b = _pair(cert)
     x0 = sympy.Matrix(sympy.symbols(f"x0_1:{a.rows + 1}"))
     u = sympy.Matrix([sympy.Function(f"u{j + 1}")(tau) for j in range(b.cols)])
-    forced = ((a * (t - tau)).exp() * b * u).applyfunc(lambda e: sympy.Integral(e, (tau, 0, t)))
-    x = (a * t).exp() * x0 + forced
+    forced = (_exp(a, t - tau) * b * u).applyfunc(lambda e: sympy.Integral(e, (tau, 0, t)))
+    x = _exp(a, t) * x0 + forced
     residual = (x.diff(t) - a * x - b * u.subs(tau, t)).applyfunc(sympy.simplify)
     start = (x.subs(t, 0).doit() - x0).applyfunc(sympy.simplify)
     ok = residual.is_zero_matrix and start.is_zero_matrix
-    shown = (f"e^(At) = {_show((a * t).exp())}; ẋ − Ax − Bu ≡ {_show(residual.T)}ᵀ, "
+    shown = (f"e^(At) = {_show(_exp(a, t))}; ẋ − Ax − Bu ≡ {_show(residual.T)}ᵀ, "
              f"x(0) − x0 = {_show(start.T)}ᵀ")
     return shown, "reproduced" if ok else "differs", (
         "exact (sympy) for a symbolic input u, the integral differentiated by Leibniz's rule" if ok else
@@ -122,7 +133,8 @@ def cayley_hamilton(cert: CertificateResult) -> Outcome:
 
 def _gramian(a: sympy.Matrix, b: sympy.Matrix) -> sympy.Matrix:
     """W(T) = ∫₀ᵀ e^{Aτ}BBᵀe^{Aᵀτ}dτ (exact), whose range is R(T) of (11)."""
-    return _integral((a * tau).exp() * b * b.T * (a.T * tau).exp(), 0, T, tau)
+    e = _exp(a, tau)
+    return _integral(e * b * b.T * e.T, 0, T, tau)
 
 
 def _positive(e: sympy.Expr) -> bool:
@@ -139,7 +151,7 @@ def reachable_set(cert: CertificateResult) -> Outcome:
     inside = all((v.T * w).applyfunc(sympy.simplify).is_zero_matrix for v in c.T.nullspace())
     minors = sympy.simplify(w.charpoly(lam).all_coeffs()[r] * (-1) ** r)
     ok = inside and _positive(minors)
-    shown = f"W(T) = {_show(w.applyfunc(sympy.factor))}, rank C = {r}: range W(T) = range C for T > 0"
+    shown = f"W(T) = {_show(w)}, rank C = {r}: range W(T) = range C for T > 0"
     return (shown if ok else f"W(T) = {_show(w)}", "reproduced" if ok else "differs",
             f"exact (sympy): every left null vector of C annihilates W(T), and W's principal {r}×{r} minors "
             f"sum to {sympy.factor(minors)} > 0" if ok else "range W(T) ≠ range C")
@@ -150,8 +162,8 @@ def steering(cert: CertificateResult) -> Outcome:
     and T > 0."""
     a, b = _pair(cert)
     x0, xf = (sympy.Matrix(sympy.symbols(f"{name}_1:{a.rows + 1}")) for name in ("x0", "xf"))
-    u = b.T * (a.T * (T - t)).exp() * _gramian(a, b).inv() * (xf - (a * T).exp() * x0)
-    end = (a * T).exp() * x0 + _integral((a * (T - t)).exp() * b * u, 0, T, t)
+    u = b.T * _exp(a, T - t).T * _gramian(a, b).inv() * (xf - _exp(a, T) * x0)
+    end = _exp(a, T) * x0 + _integral((_exp(a, T - t) * b * u).applyfunc(sympy.expand), 0, T, t)
     miss = (end - xf).applyfunc(sympy.simplify)
     example = u.subs({T: 1, **dict.fromkeys(x0, 0), xf[0]: 1, **dict.fromkeys(xf[1:], 0)}).applyfunc(
         sympy.simplify)

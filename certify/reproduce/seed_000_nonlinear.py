@@ -192,6 +192,23 @@ def _energy(a: Arm, kp: sympy.Matrix) -> sympy.Expr:
     return ((a.rates.T * a.mass * a.rates + a.error.T * kp * a.error) / 2)[0]
 
 
+@functools.cache
+def _pd_vdot() -> sympy.Expr:
+    """V̇ of V (88) along the closed loop of (75), for symbolic symmetric Kp, Kd (:func:`_gains`)."""
+    a = arm()
+    kp, kd = _gains()
+    return a.lie(_energy(a, kp), a.closed(_pd_law(a, kp, kd)))
+
+
+@functools.cache
+def _potential() -> sympy.Expr:
+    """U with ∇U = G, by integrating G1 in θ1 and the rest of G3 in θ3."""
+    a = arm()
+    q1, q3 = a.states[0], a.states[2]
+    u = sympy.integrate(a.gravity[0], q1)
+    return sympy.simplify(u + sympy.integrate(sympy.simplify(a.gravity[1] - sympy.diff(u, q3)), q3))
+
+
 @from_proof("arm_pd_gravity", "lasalle")
 def vdot_row(cert: dict[str, Any], origin: str) -> Outcome:
     """(94): V̇ = −ėᵀKd ė, with the certificate's D against the file's Kd."""
@@ -279,10 +296,9 @@ def potential_row() -> Outcome:
     q1, q3 = a.states[0], a.states[2]
     g1, g3 = a.gravity
     closed = sympy.simplify(sympy.diff(g1, q3) - sympy.diff(g3, q1))
-    u = sympy.integrate(g1, q1)
-    u += sympy.integrate(sympy.simplify(g3 - sympy.diff(u, q3)), q3)
+    u = _potential()
     ok = closed == 0 and all(sympy.simplify(sympy.diff(u, x) - gx) == 0 for x, gx in ((q1, g1), (q3, g3)))
-    return (f"U = {sympy.simplify(u)}", "reproduced" if ok else "differs",
+    return (f"U = {u}", "reproduced" if ok else "differs",
             "exact (sympy): ∂G1/∂θ3 ≡ ∂G3/∂θ1, and ∇U = G; the proof with V of (88) does not use it (G "
             "cancels in (77), the row on qd's minimality)")
 
@@ -309,8 +325,8 @@ def minimum_row(cert: dict[str, Any], origin: str) -> Outcome:
 def gains_row() -> Outcome:
     """Proposition 4.4's diagonal Kp, Kd: V̇ = −ėᵀKd ė for every symmetric Kp, Kd, and a kernel check."""
     a = arm()
-    kp, kd = _gains()
-    residual = a.lie(_energy(a, kp), a.closed(_pd_law(a, kp, kd))) + (a.rates.T * kd * a.rates)[0]
+    _, kd = _gains()
+    residual = _pd_vdot() + (a.rates.T * kd * a.rates)[0]
     cert = check(parse(FULL_GAINS, str(SYSTEMS_DIR / "seed000_arm_pd_gravity_full_gains.sys")),
                  samples=0).certificates[0]
     ok = sympy.cancel(residual) == 0 and cert.verdict == VERIFIED
@@ -323,9 +339,8 @@ def gains_row() -> Outcome:
 
 def damping_row() -> Outcome:
     """Kd ≻ 0: with Kd = 0, V̇ ≡ 0, so V is conserved and no solution from x0 ≠ x* converges."""
-    a = arm()
-    kp, _ = _gains()
-    vdot = a.lie(_energy(a, kp), a.closed(_pd_law(a, kp, sympy.zeros(2))))
+    _, kd = _gains()
+    vdot = sympy.cancel(_pd_vdot().subs(dict.fromkeys(kd, 0)))
     return (f"Kd = 0: V̇ = {vdot}", "reproduced" if vdot == 0 else "differs",
             "exact (sympy): with Kd = 0, V(x(t)) = V(x0) > 0 for every t, so no solution from x0 ≠ x* "
             "tends to x*: Kd ≻ 0 is needed, as (94) uses")
@@ -345,13 +360,8 @@ def stiffness_row() -> Outcome:
 def gravity_potential_row() -> Outcome:
     """(78) and (85): V with U(q) − U(qd) has V̇ = −ėᵀKd ė + G(q)ᵀė, positive arbitrarily near x*."""
     a = arm()
-    kp, kd = _gains()
-    law = a.closed(_pd_law(a, kp, kd))
-    potential = sympy.Function("U")(a.states[0], a.states[2])  # any U with ∇U = G (the row on (3))
-    extra = sum(sympy.diff(potential, x) * fx for x, fx in zip(a.states, law, strict=True))
-    extra = extra.subs({sympy.Derivative(potential, a.states[0]): a.gravity[0],
-                        sympy.Derivative(potential, a.states[2]): a.gravity[1]})
-    vdot = sympy.cancel(a.lie(_energy(a, kp), law) + extra)
+    _, kd = _gains()
+    vdot = sympy.cancel(_pd_vdot() + a.lie(_potential(), a.f))  # U(q) depends on no input
     printed = -(a.rates.T * kd * a.rates)[0] + (a.gravity.T * a.rates)[0]
     same = sympy.cancel(vdot - printed) == 0
     # the minimum of U, where the arm hangs at rest (two_link_arm.sys), nudged by 1/10 in θ1
@@ -366,9 +376,10 @@ def gravity_potential_row() -> Outcome:
     ok = same and at_rest.xreplace(a.values).is_zero_matrix and rise > 0
     return (f"V̇ = −ėᵀKd ė + G(q)ᵀė; at q = ({near[a.states[0]]}, {near[a.states[2]]}), ė = G(q)/100: "
             f"V̇ ≈ {float(rise):.4f} > 0", "reproduced" if ok else "differs",
-            "exact (sympy, gains symbolic), as the seed's (85); with ė = s·G(q), V̇ = s|G|² − s²GᵀKd G > 0 "
-            "for small s wherever G(q) ≠ 0, so also near the minimum of U (the arm hanging at rest, G = 0): "
-            "(78) is not a Lyapunov function, as the seed concludes when it restarts with (88)")
+            "exact (sympy, gains symbolic, U of the row on Assumption 4.2(3)), as the seed's (85); with "
+            "ė = s·G(q), V̇ = s|G|² − s²GᵀKd G > 0 for small s wherever G(q) ≠ 0, so also near the minimum "
+            "of U (the arm hanging at rest, G = 0): (78) is not a Lyapunov function, as the seed concludes "
+            "when it restarts with (88)")
 
 
 # --- §5: Example 5.8, Theorem 5.7, Remark 5.9 ---------------------------------------------------------------
