@@ -252,3 +252,15 @@ def test_a_missing_or_tampered_proof_makes_its_rows_not_reproduced(tmp_path, mon
     for evaluate in (nonlinear.vdot_row, nonlinear.conclusion_row, nonlinear.minimum_row):
         outcome = evaluate()
         assert outcome[1] == "not_reproduced" and "no verified lasalle certificate" in outcome[2], outcome
+
+
+def test_a_row_reads_a_verified_certificate_beside_a_tampered_one(tmp_path):
+    from certify.reproduce.claim import PROOFS_DIR, verified
+
+    doc = json.loads((PROOFS_DIR / "arm_computed_torque.cert.json").read_text())
+    tube = next(c for c in doc["certificates"] if c["kind"] == "clearance_tube")
+    tube["claims"]["clearance"] = "1"  # more than the kernel can check
+    (tmp_path / "arm.cert.json").write_text(json.dumps(doc))
+    assert verified(tmp_path / "arm.cert.json", "relative_degree")[0]["claims"]["relative_degree"] == [2, 2]
+    assert verified(tmp_path / "arm.cert.json", "clearance_tube") == (
+        None, "arm.cert.json has no verified clearance_tube certificate")

@@ -7,6 +7,7 @@ the solution formula (Theorem 1.4), Cayley–Hamilton (Lemma 2.6), the reachable
 from __future__ import annotations
 
 import functools
+from collections.abc import Sequence
 from fractions import Fraction
 from typing import Any
 
@@ -56,9 +57,13 @@ def controllability(cert: CertificateResult) -> fmpq_mat:
     return fmpq_mat([[blk[i, j] for blk in blocks for j in range(blk.ncols())] for i in range(a.nrows())])
 
 
+def show(rows: Sequence[Sequence[object]]) -> str:
+    """A matrix, given by its rows, as ``[[a, b], [c, d]]``."""
+    return "[" + ", ".join("[" + ", ".join(map(str, row)) + "]" for row in rows) + "]"
+
+
 def _show(matrix: fmpq_mat | sympy.Matrix) -> str:
-    """An exact matrix as ``[[a, b], [c, d]]``."""
-    return "[" + ", ".join("[" + ", ".join(map(str, row)) + "]" for row in matrix.tolist()) + "]"
+    return show(matrix.tolist())
 
 
 def _rank(c: CertificateResult) -> str:
@@ -76,15 +81,20 @@ T = sympy.Symbol("T", positive=True)
 s, lam = sympy.symbols("s lambda")
 
 
-def _rational(text: str) -> sympy.Rational:
+def rational(text: str) -> sympy.Rational:
+    """A certificate's rational number (``"-3/4"``) as a sympy Rational, read as a Fraction."""
     value = Fraction(text)
     return sympy.Rational(value.numerator, value.denominator)
 
 
+def exact_matrix(entries: Sequence[Sequence[str]]) -> sympy.Matrix:
+    """A certificate's matrix of rationals as an exact sympy matrix."""
+    return sympy.Matrix([[rational(e) for e in row] for row in entries])
+
+
 def _pair(cert: CertificateResult) -> tuple[sympy.Matrix, sympy.Matrix]:
     """The certificate's (A, B) as exact sympy matrices."""
-    return tuple(sympy.Matrix([[_rational(e) for e in row] for row in cert.instantiation[key]])
-                 for key in ("A", "B"))
+    return exact_matrix(cert.instantiation["A"]), exact_matrix(cert.instantiation["B"])
 
 
 def _exp(a: sympy.Matrix, at: sympy.Expr) -> sympy.Matrix:
@@ -197,7 +207,7 @@ def fixed_mode(cert: CertificateResult) -> Outcome:
     """Ex. 2.11: the uncontrollable mode stays an eigenvalue of A − BK for every K."""
     p, _ = _closed_loop_polynomial(cert)
     fixed = [str(m) for m in cert.claims["uncontrollable_modes"]]
-    stays = all(sympy.expand(p.as_expr().subs(s, _rational(m))) == 0 for m in fixed)
+    stays = all(sympy.expand(p.as_expr().subs(s, rational(m))) == 0 for m in fixed)
     return (f"det(sI − A + BK) = {sympy.factor(p.as_expr())}", "reproduced" if stays and fixed else "differs",
             f"K symbolic: s = {', '.join(fixed)} is a root for every K, so no feedback moves x2's mode")
 

@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import functools
 from dataclasses import dataclass
-from fractions import Fraction
 from typing import Any
 
 import sympy
@@ -25,6 +24,7 @@ from certify.dsl import from_kernel, load, parse
 from certify.kernel.roots import hurwitz_failure
 from certify.pipeline import check
 from certify.reproduce.claim import SEED_000, SYSTEMS_DIR, Claim, Outcome, computed, from_proof, row
+from certify.reproduce.seed_000 import exact_matrix, show
 from certify.results import VERIFIED, CertificateResult
 
 #: Theorem 5.7 as printed, on a system whose fields g, ad_f g, ad_f² g are independent everywhere.
@@ -61,20 +61,6 @@ certificate lasalle at target with V = energy, L = M, K = [[10, 3], [3, 10]]
 """
 
 
-def _exact(text: str) -> sympy.Rational:
-    value = Fraction(text)
-    return sympy.Rational(value.numerator, value.denominator)
-
-
-def _matrix(entries: list[list[str]]) -> sympy.Matrix:
-    return sympy.Matrix([[_exact(e) for e in r] for r in entries])
-
-
-def _text(entries: list[list[str]]) -> str:
-    """A certificate's matrix of texts as ``[[a, b], [c, d]]``."""
-    return "[" + ", ".join("[" + ", ".join(r) + "]" for r in entries) + "]"
-
-
 # --- §3: Lyapunov's theorems on Example 5.8's tracking error -----------------------------------------------
 
 @from_proof("single_link", "lyapunov_identity")
@@ -82,7 +68,7 @@ def asymptotic_row(cert: dict[str, Any], origin: str) -> Outcome:
     """Theorem 3.11: V ≻ 0 and V̇ ≺ 0 give asymptotic stability."""
     inst, claims = cert["instantiation"], cert["claims"]
     every = len(inst["decrease"]["states"]) == len(inst["V_form"])
-    shown = f"V = eᵀPe, P = {_text(inst['V_form'])}, V̇ = {claims['Vdot']}"
+    shown = f"V = eᵀPe, P = {show(inst['V_form'])}, V̇ = {claims['Vdot']}"
     note = (f"{origin}: V̇ = −wᵀDw with D ≻ 0 over every state, so V̇ ≺ 0 away from the reference; the "
             f"kernel's theorem: {cert['theorem']['citation']}")
     return shown, "reproduced" if every else "differs", note
@@ -92,13 +78,12 @@ def asymptotic_row(cert: dict[str, Any], origin: str) -> Outcome:
 def exponential_constants_row(cert: dict[str, Any], origin: str) -> Outcome:
     """Theorem 3.12, (68): rate λ = c3/2 and constant √(c2/c1) from c1|e|² ≤ V ≤ c2|e|², V̇ ≤ −c3·V."""
     inst = cert["instantiation"]
-    p, d = _matrix(inst["V_form"]), _matrix(inst["decrease"]["D"])
+    p, d = exact_matrix(inst["V_form"]), exact_matrix(inst["decrease"]["D"])
     t = sympy.Symbol("t", positive=True)
     eig = sorted(p.eigenvals(), key=float)
     c1, c2 = eig[0], eig[-1]
     c3 = min((p.inv() * d).eigenvals(), key=float)  # the largest c3 with eᵀDe ≥ c3·eᵀPe
-    rate, constant = sympy.simplify(c3 / 2), sympy.sqrt(sympy.simplify(c2 / c1))
-    constant = sympy.nsimplify(sympy.radsimp(constant))
+    rate, constant = sympy.simplify(c3 / 2), sympy.sqrtdenest(sympy.sqrt(sympy.simplify(c2 / c1)))
     squared = sympy.simplify((constant * sympy.exp(-rate * t)) ** 2 - c2 / c1 * sympy.exp(-c3 * t))
     shown = (f"c1 = {c1}, c2 = {c2}, c3 = {sympy.radsimp(c3)}: λ = {rate} ≈ {float(rate):.4f}, "
              f"c = {constant} ≈ {float(constant):.4f}")
@@ -163,6 +148,7 @@ class Arm:
 
 @functools.cache
 def arm() -> Arm:
+    """The arm of ``systems/arm_pd_gravity.sys`` (plants/two_link_arm.plant), read once."""
     system = load(SYSTEMS_DIR / "arm_pd_gravity.sys")
     lets, names = system.lets, {p.name: p.symbol for p in system.parameters}
     target, _ = system.equilibrium_point("target")
@@ -214,10 +200,10 @@ def vdot_row(cert: dict[str, Any], origin: str) -> Outcome:
     """(94): V̇ = −ėᵀKd ė, with the certificate's D against the file's Kd."""
     decrease, values = cert["instantiation"]["decrease"], _values()
     kd = sympy.diag(values["kd1"], values["kd2"])
-    ok = _matrix(decrease["D"]) == kd and decrease["states"] == ["theta2", "theta4"]
+    ok = exact_matrix(decrease["D"]) == kd and decrease["states"] == ["theta2", "theta4"]
     return (f"V̇ = {cert['claims']['Vdot']} = −ėᵀKd ė, Kd = {kd.tolist()}", "reproduced" if ok else "differs",
             f"{origin}: V̇ = −wᵀDw exactly, w = ({', '.join(decrease['states'])}) = ė, "
-            f"D = {_text(decrease['D'])}")
+            f"D = {show(decrease['D'])}")
 
 
 @from_proof("arm_pd_gravity", "lasalle")
@@ -236,10 +222,10 @@ def semidefinite_row(cert: dict[str, Any], origin: str) -> Outcome:
 def invariance_row(cert: dict[str, Any], origin: str) -> Outcome:
     """(95)–(97): on E = {ė = 0}, M ë = −Kp e, so the largest invariant set in E is the origin."""
     invariance, values = cert["instantiation"]["invariance"], _values()
-    k = _matrix(invariance["K"])
+    k = exact_matrix(invariance["K"])
     definite = all(m > 0 for m in (k[:i, :i].det() for i in range(1, k.rows + 1)))
     ok = definite and k == sympy.diag(values["kp1"], values["kp2"])
-    return (f"on {{ė = 0}}: M(q)·ë = −Kp·e with Kp = {_text(invariance['K'])} ≻ 0: only e = 0 stays",
+    return (f"on {{ė = 0}}: M(q)·ë = −Kp·e with Kp = {show(invariance['K'])} ≻ 0: only e = 0 stays",
             "reproduced" if ok else "differs",
             f"{origin}: the invariance identity L·ë = −K·e on {{V̇ = 0}} is exact, with L = M(q) and K the "
             "file's Kp, ≻ 0 by its leading minors")
@@ -259,7 +245,7 @@ def inertia_row(cert: dict[str, Any], origin: str) -> Outcome:
     m = a.mass.xreplace(a.values)
     c = sympy.Symbol("c")
     det = sympy.expand(m.det().subs(sympy.cos(a.states[2]), c))
-    critical = [r for r in sympy.solve(sympy.diff(det, c), c) if abs(r) <= 1]
+    critical = [r for r in sympy.solve(sympy.diff(det, c), c) if r.is_real and abs(r) <= 1]
     points = [sympy.Integer(-1), sympy.Integer(1), *critical]
     least = min(det.subs(c, p) for p in points)
     ok = m == m.T and least > 0 and m[1, 1] > 0
@@ -314,7 +300,9 @@ def minimum_row(cert: dict[str, Any], origin: str) -> Outcome:
     shown = (f"not needed: ∂f_cl/∂g ≡ 0, and at the certified qd = ({a.target[a.states[0]]}, "
              f"{a.target[a.states[2]]}), ∇U(qd) = G(qd) ≈ ({float(at[0]):.4f}, {float(at[1]):.4f}) ≠ 0")
     if not free or at.is_zero_matrix:
-        return shown, "reproduced", ""
+        return shown.removeprefix("not needed: "), "not_reproduced", (
+            "undecided by this test: the closed loop depends on gravity, or the certified qd is a critical "
+            "point of U")
     return shown, "differs", (
         f"{origin} at qd, which is not a minimum, nor even a critical point, of U; exact (sympy, parameters "
         "symbolic): under (75) the closed loop (77) does not depend on gravity at all, so U plays no part. "
@@ -412,9 +400,14 @@ def link_law_row() -> Outcome:
             "reproduced" if ok else "differs", "exact (sympy) on single_link.sys's plant, g and l symbolic")
 
 
+def _gain(cert: dict[str, Any]) -> sympy.Matrix:
+    """The gain K of a linearizing_law certificate's first design (v = −K(ξ − ξ*))."""
+    return exact_matrix(cert["instantiation"]["designs"][0]["gain"])
+
+
 def _error_polynomial(cert: dict[str, Any]) -> sympy.Poly:
     """det(sI − (A − BK)) of the chains of integrators y_i^(r_i) = v_i under the certificate's v = −Kξ."""
-    r, gain = cert["instantiation"]["relative_degree"], _matrix(cert["instantiation"]["designs"][0]["gain"])
+    r, gain = cert["instantiation"]["relative_degree"], _gain(cert)
     n, s = sum(r), sympy.Symbol("s")
     a, b = sympy.zeros(n), sympy.zeros(n, len(r))
     start = 0
@@ -435,7 +428,7 @@ def _hurwitz(p: sympy.Poly) -> bool:
 def link_error_row(cert: dict[str, Any], origin: str) -> Outcome:
     """(130): under (131) the error obeys ë + k2ė + k1e = 0, k1, k2 of single_link.sys."""
     values = {p.name: p.value for p in load(SYSTEMS_DIR / "single_link.sys").parameters}
-    gain = _matrix(cert["instantiation"]["designs"][0]["gain"])
+    gain = _gain(cert)
     k1, k2 = values["k1"], values["k2"]
     ok = gain == sympy.Matrix([[k1, k2]])
     return (f"ë + {k2}·ė + {k1}·e = 0 (K = {gain.tolist()[0]})", "reproduced" if ok else "differs",
@@ -489,9 +482,9 @@ def torque_relative_degree_row(cert: dict[str, Any], origin: str) -> Outcome:
     """Remark 5.9: y = q has relative degree (2, 2) with decoupling matrix M(q)⁻¹."""
     a = arm()
     det = cert["instantiation"]["determinant"]
-    names = {x.name: x for x in a.states}
+    names = {x.name: x for x in a.states} | a.parameters
     inverse = 1 / a.mass.xreplace(a.values).det()
-    same = sympy.cancel(sympy.together(from_kernel(det, names) - inverse)) == 0
+    same = sympy.cancel(sympy.together(from_kernel(det, names).xreplace(a.values) - inverse)) == 0
     r = cert["claims"]["relative_degree"]
     return (f"r = {tuple(r)}, det(L_g L_f h) = {sympy.simplify(inverse)} = 1/det M(q)",
             "reproduced" if same and r == [2, 2] else "differs",
@@ -503,7 +496,7 @@ def torque_relative_degree_row(cert: dict[str, Any], origin: str) -> Outcome:
 def torque_decoupled_row(cert: dict[str, Any], origin: str) -> Outcome:
     """(133): τ = M(q)v + C(q, q̇)q̇ + G(q) gives q̈ = v, decoupled double integrators."""
     inst = cert["instantiation"]
-    gain = _matrix(inst["designs"][0]["gain"])
+    gain = _gain(cert)
     decoupled = all(gain[i, j] == 0 for i in range(gain.rows) for j in range(gain.cols) if j // 2 != i)
     return (f"y = q, r = {tuple(inst['relative_degree'])}: y'' ≡ −K(ξ − ξ*), K = {gain.tolist()}",
             "reproduced" if decoupled and inst["relative_degree"] == [2, 2] else "differs",
