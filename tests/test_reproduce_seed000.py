@@ -100,6 +100,13 @@ def test_theorem_3_12_constants_by_numpy():
     assert _row("Thm 3.11, Ex. 5.8", "V ≻ 0")["verdict"] == "reproduced"
 
 
+def test_theorem_3_10_step_56_by_hand():
+    # V = x²/(1 + x⁴): V(±1) = 1/2 = α for ε = 1, V(2) = 4/17 ≤ 1/4 < α although |2| > ε
+    row = _row("Thm 3.10, proof", "(56)")
+    assert row["verdict"] == "differs" and "α = 1/2" in row["recomputed"] and "V = 4/17" in row["recomputed"]
+    assert 4 / 17 <= 1 / 4 < 1 / 2
+
+
 def test_table_1_exponential_row_by_simulation():
     # ẋ = −x³ from 1: x(t) = 1/√(1 + 2t), so x(100) ≈ 0.0705, far above e^{−λ·100} for λ = 0.05
     sol = solve_ivp(lambda t, x: -x**3, (0, 100), [1.0], rtol=1e-10, atol=1e-12)
@@ -107,7 +114,7 @@ def test_table_1_exponential_row_by_simulation():
     x = sympy.Symbol("x", positive=True)
     v = sympy.exp(-1 / x**2)
     assert sympy.simplify(sympy.diff(v, x) * (-x**3) + 2 * v) == 0
-    assert _row("§6.1, Table 1", "V̇ ≤ −αV")["verdict"] == "differs"
+    assert _row("§6.1 Table 1, §6.2(2)", "V̇ ≤ −αV")["verdict"] == "differs"
 
 
 # --- §4: the two-link arm, written out independently
@@ -210,6 +217,14 @@ def test_example_5_8_by_hand():
     assert _row("Ex. 5.8, single_link.sys", "(120)–(124)")["recomputed"] == "r = 2, L_g L_f h = 1"
     law = _row("Ex. 5.8, single_link.sys", "(120)–(128)")["recomputed"]
     assert "L_f²h = -g*sin(q)/l" in law and "q̈ = v" in law
+    # a moving reference: ë = q̈ − q̈d = −(g/l) sin q + u − q̈d = −k1 e − k2 ė under (131); by scipy, a
+    # sine reference qd = sin t is tracked from an error of 1 with e(t) = (1 + t)e^{−t} (k1 = 1, k2 = 2)
+    assert _row("Ex. 5.8, single_link.sys", "(129)–(131)")["verdict"] == "reproduced"
+    def plant(t, x):
+        u = -math.sin(t) - (x[0] - math.sin(t)) - 2 * (x[1] - math.cos(t)) + G * math.sin(x[0])
+        return [x[1], -G * math.sin(x[0]) + u]
+    sol = solve_ivp(plant, (0, 5), [1.0, 1.0], rtol=1e-11, atol=1e-12)
+    assert sol.y[0, -1] - math.sin(5) == pytest.approx(6 * math.exp(-5), abs=1e-8)
     # k1 = 1, k2 = 2 (single_link.sys): s² + 2s + 1 has the double root −1
     assert np.allclose(np.roots([1, 2, 1]), -1)
     assert "(s + 1)**2" in _row("Ex. 5.8, single_link.sys", "(130) with")["recomputed"]

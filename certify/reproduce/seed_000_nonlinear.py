@@ -1,7 +1,8 @@
 """Seed 000 §3–§6 on its nonlinear examples, recomputed from kernel-verified certificates and exact sympy.
 
 - Theorems 3.11 and 3.12 (with (68)'s constants) on Example 5.8's tracking error: the verified
-  ``lyapunov_identity`` of ``proofs/single_link.cert.json``; §6.1's "V̇ ≤ −αV" row on a counterexample.
+  ``lyapunov_identity`` of ``proofs/single_link.cert.json``; a step of Theorem 3.10's proof and §6.1's
+  "V̇ ≤ −αV" row, each on an exact counterexample.
 - Theorem 4.5 and Remark 4.6 on the two-link arm: the verified ``lasalle`` certificate of
   ``proofs/arm_pd_gravity.cert.json`` ((94), the invariant set (95)–(97), the conclusion), and each hypothesis
   tested for whether the conclusion needs it, in exact sympy on the arm's model with its parameters and gains
@@ -90,6 +91,24 @@ def exponential_constants_row(cert: dict[str, Any], origin: str) -> Outcome:
     note = (f"{origin}: c1, c2 the extreme eigenvalues of P and c3 the least of P⁻¹D (V̇ = −eᵀDe ≤ −c3·V), "
             "exact (sympy); (68) is (67) divided by c1, square-rooted: (c·e^(−λt))² = (c2/c1)·e^(−c3·t)")
     return shown, "reproduced" if squared == 0 else "differs", note
+
+
+def stability_proof_row() -> Outcome:
+    """Theorem 3.10's proof, (56): x ∈ Ω_c = {V ≤ c} ⟹ V(x) < α ⟹ ‖x − xe‖ < ε, α = min V on ‖x − xe‖ = ε."""
+    x = sympy.Symbol("x", real=True)
+    v, eps = x**2 / (1 + x**4), sympy.Integer(1)
+    alpha = min(v.subs(x, p) for p in (-eps, eps))
+    c, far = alpha / 2, 2 * eps
+    inside = v.subs(x, far) <= c < alpha
+    shown = (f"V = x²/(1 + x⁴) ≻ 0, ε = {eps}: α = {alpha}; c = {c} < α, yet x = {far} ∈ Ω_c "
+             f"(V = {v.subs(x, far)}) with |x| = {far} > ε")
+    if not inside:
+        return shown, "reproduced", ""
+    return shown, "differs", (
+        "exact: for a V that is not radially unbounded, {V ≤ c} has points far from xe (here with ẋ = 0, "
+        "so V̇ ≡ 0 ≤ 0 on ℝ), so V(x) < α does not give ‖x − xe‖ < ε. The conclusion holds, but the step "
+        "needs Ω_c inside the ball (Khalil's Ω_β = {x ∈ B_r : V(x) ≤ β}, Theorem 4.1), which a solution from "
+        "the δ-ball cannot leave by continuity")
 
 
 def exponential_rate_row() -> Outcome:
@@ -400,6 +419,25 @@ def link_law_row() -> Outcome:
             "reproduced" if ok else "differs", "exact (sympy) on single_link.sys's plant, g and l symbolic")
 
 
+def tracking_law_row() -> Outcome:
+    """(129)–(131) for a reference qd(t) that moves: the error obeys ë + k2ė + k1e = 0 exactly."""
+    system = load(SYSTEMS_DIR / "single_link.sys")
+    q, w = system.states
+    (u,), names = system.inputs, {p.name: p.symbol for p in system.parameters}
+    t = sympy.Symbol("t", real=True)
+    qt, qd = sympy.Function("q")(t), sympy.Function("qd")(t)
+    k1, k2 = names["k1"], names["k2"]
+    printed = (qd.diff(t, 2) - k1 * (qt - qd) - k2 * (qt.diff(t) - qd.diff(t))
+               + names["g"] / names["l"] * sympy.sin(qt))  # (131) as printed
+    accel = system.f()[1].subs(u, printed).subs({q: qt, w: qt.diff(t)})
+    e = qt - qd
+    residual = sympy.simplify(accel - qd.diff(t, 2) + k2 * e.diff(t) + k1 * e)
+    return (f"ë + k2·ė + k1·e = {residual} for a symbolic qd(t)",
+            "reproduced" if residual == 0 else "differs",
+            "exact (sympy) on single_link.sys's plant, g, l, k1, k2 symbolic; the certificates take qd "
+            "constant")
+
+
 def _gain(cert: dict[str, Any]) -> sympy.Matrix:
     """The gain K of a linearizing_law certificate's first design (v = −K(ξ − ξ*))."""
     return exact_matrix(cert["instantiation"]["designs"][0]["gain"])
@@ -509,7 +547,9 @@ CLAIMS = [
           "asymptotically stable", row(asymptotic_row)),
     Claim(SEED_000, "Thm 3.12, Ex. 5.8", "(68): rate λ = c3/2 and constant c = √(c2/c1), V = eᵀPe",
           "λ = c3/2, c = √(c2/c1)", row(exponential_constants_row)),
-    Claim(SEED_000, "§6.1, Table 1", "V̇ ≤ −αV ⟹ exponential convergence (without (61))",
+    Claim(SEED_000, "Thm 3.10, proof", "(56): x ∈ Ω_c ⟹ V(x) < α ⟹ ‖x − xe‖ < ε", "‖x − xe‖ < ε",
+          row(stability_proof_row)),
+    Claim(SEED_000, "§6.1 Table 1, §6.2(2)", "V̇ ≤ −αV ⟹ exponential convergence (without (61))",
           "exponential stability", row(exponential_rate_row)),
     Claim(SEED_000, "Thm 4.5, arm_pd_gravity.sys", "(94): V̇ of V (88) under (75)", "−ėᵀKd ė",
           row(vdot_row)),
@@ -540,6 +580,8 @@ CLAIMS = [
           "u = v + (g/l) sin(x1), q̈ = v", row(link_law_row)),
     Claim(SEED_000, "Ex. 5.8, single_link.sys", "(130): error dynamics under (131)", "ë + k2ė + k1e = 0",
           row(link_error_row)),
+    Claim(SEED_000, "Ex. 5.8, single_link.sys", "(129)–(131) for a moving reference qd(t)",
+          "ë + k2ė + k1e = 0", row(tracking_law_row)),
     Claim(SEED_000, "Ex. 5.8, single_link.sys", "(130) with k1, k2 > 0: the tracking error's roots",
           "exponentially stable", row(link_tracking_row)),
     Claim(SEED_000, "Thm 5.7, Ex. 5.8, single_link.sys", "full-state linearizable (n = 2, relative degree n)",
