@@ -1,5 +1,7 @@
 """python-control interoperability: a ``StateSpace`` as a certify system, and a system's linearization as a
-``StateSpace`` (python-control is optional: ``pip install control``; it is imported only here).
+``StateSpace`` (python-control is optional: ``pip install control``; it is imported only here). A
+discrete-time ``StateSpace`` (``dt > 0``, or ``dt = True``: a sampling time left unspecified) is a system of
+``next`` lines, and a discrete-time system's linearization a discrete-time ``StateSpace``.
 
 >>> import control, certify
 >>> plant = control.ss([[0, 1], [-2, -3]], [[0], [1]], [[1, 0]], [[0]])
@@ -53,12 +55,14 @@ def _linear(coefficients: list[Fraction], names: list[str]) -> str:
 
 def system_text(plant: Any, name: str = "plant", gain: Any = None,
                 certificates: Sequence[str] | None = None) -> str:
-    """The system file (docs/dsl.md) of a continuous-time python-control ``StateSpace``.
+    """The system file (docs/dsl.md) of a python-control ``StateSpace``.
 
     Parameters
     ----------
     plant : control.StateSpace
-        ẋ = Ax + Bu, y = Cx + Du with ``dt = 0`` (continuous time).
+        ẋ = Ax + Bu, y = Cx + Du with ``dt = 0`` (continuous time), or x⁺ = Ax + Bu with ``dt > 0`` or
+        ``dt = True`` (discrete time: ``next`` lines; the sampling time is a comment of the file, since
+        the certificates do not depend on it).
     name : str
         The system's name.
     gain : array_like, optional
@@ -71,13 +75,11 @@ def system_text(plant: Any, name: str = "plant", gain: Any = None,
     Raises
     ------
     ValueError
-        For a discrete-time plant, complex entries, or a gain of the wrong shape.
+        For complex entries, or a gain of the wrong shape.
     """
     import numpy as np
 
-    if plant.dt not in (0, None):
-        raise ValueError(f"a discrete-time StateSpace (dt = {plant.dt}) is not supported yet: certify's "
-                         "systems are continuous-time (der x = ...)")
+    discrete = plant.dt not in (0, None)
     if not _NAME.match(name):
         raise ValueError(f"system name {name!r} is not an identifier")
     a, b, c, d = (_rows(np.atleast_2d(np.asarray(m)), w) for m, w in
@@ -86,8 +88,12 @@ def system_text(plant: Any, name: str = "plant", gain: Any = None,
     xs, us = _names(plant.state_labels, "x", n), _names(plant.input_labels, "u", m)
     lines = [f"# from python-control: {n} states, {m} inputs, {p} outputs (entries read as the shortest "
              "decimal of each double)", f"system {name}", f"state {', '.join(xs)}"]
+    if discrete:
+        lines.insert(1, "# discrete time, sampling time " + ("unspecified" if plant.dt is True else
+                                                             repr(float(plant.dt))))
     lines += [f"input {', '.join(us)}"] if m else []
-    lines += [f"der {x} = " + _linear(a[i] + (b[i] if m else []), xs + us) for i, x in enumerate(xs)]
+    word = "next" if discrete else "der"
+    lines += [f"{word} {x} = " + _linear(a[i] + (b[i] if m else []), xs + us) for i, x in enumerate(xs)]
     if p:
         ys = [_linear(c[i] + (d[i] if m else []), xs + us) for i in range(p)]
         lines.append(f"output y = [{', '.join(ys)}]")
@@ -106,7 +112,8 @@ def system_text(plant: Any, name: str = "plant", gain: Any = None,
 
 def from_control(plant: Any, name: str = "plant", gain: Any = None,
                  certificates: Sequence[str] | None = None) -> System:
-    """A continuous-time python-control ``StateSpace`` as a certify system, for :func:`certify.check`.
+    """A python-control ``StateSpace`` (continuous or discrete time) as a certify system, for
+    :func:`certify.check`.
 
     The parameters are :func:`system_text`'s; the system is that text, parsed by certify's grammar (its
     file name is ``<from_control NAME>``).
@@ -114,10 +121,12 @@ def from_control(plant: Any, name: str = "plant", gain: Any = None,
     return parse(system_text(plant, name, gain, certificates), f"<from_control {name}>")
 
 
-def to_control(system: System, at: str | None = None) -> Any:
+def to_control(system: System, at: str | None = None, dt: float | bool = True) -> Any:
     """The linearization of ``system`` at the equilibrium ``at`` (the origin when None) as a python-control
     ``StateSpace``: A = ∂f/∂x, B = ∂f/∂u, C = ∂h/∂x, D = ∂h/∂u of the declared outputs (C is 0 × n without
-    them), in floats; the system's state, input and output names become its labels."""
+    them), in floats; the system's state, input and output names become its labels. A discrete-time system
+    (``next`` lines) gives a discrete-time ``StateSpace`` with sampling time ``dt`` (``True``: unspecified,
+    python-control's convention); ``dt`` is ignored for a continuous-time system."""
     import control
     import numpy as np
     import sympy
@@ -131,6 +140,6 @@ def to_control(system: System, at: str | None = None) -> Any:
     def floats(m: sympy.Matrix) -> Any:
         return np.array(m.evalf(), dtype=float).reshape(m.rows, m.cols)
 
-    return control.ss(floats(a), floats(b), floats(c), floats(d),
+    return control.ss(floats(a), floats(b), floats(c), floats(d), *([dt] if system.discrete else []),
                       states=[s.name for s in system.states], inputs=[u.name for u in system.inputs] or None,
                       outputs=[name for name, _ in system.outputs] or None)

@@ -153,8 +153,8 @@ def test_a_plant_holds_only_the_model(tmp_path, monkeypatch, statement):
     monkeypatch.chdir(tmp_path)
     keyword = statement.split()[0]
     assert error("s.sys") == (f"a.plant:4:1: a plant file cannot hold a '{keyword}' line (only parameter, "
-                              "state, input, let, der, output and use): write it in the system file that "
-                              "uses the plant")
+                              "state, input, let, der, next, output and use): write it in the system file "
+                              "that uses the plant")
 
 
 def test_check_reports_a_missing_plant_in_one_line(tmp_path):

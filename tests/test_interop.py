@@ -62,8 +62,6 @@ def test_the_module_example_runs() -> None:
     assert doctest.testmod(certify.interop).failed == 0
 
 
-def test_discrete_time_and_complex_entries_are_refused() -> None:
-    with pytest.raises(ValueError, match="discrete-time StateSpace"):
-        certify.from_control(control.ss([[0.5]], [[1]], [[1]], [[0]], dt=0.1))
+def test_a_gain_of_the_wrong_shape_is_refused() -> None:
     with pytest.raises(ValueError, match="gain must be 1 × 2"):
         certify.from_control(control.ss([[0, 1], [0, 0]], [[0], [1]], [[1, 0]], [[0]]), gain=[[1, 2, 3]])

@@ -235,6 +235,10 @@ class System:
     (``use``), in the order they were read. Their statements are part of the system as if written at
     the ``use`` line, so :meth:`canonical` needs none of these files.
 
+    A discrete-time system (``next x = ...`` lines, ``discrete``) has x⁺ = f(x, u) in ``dynamics``: the
+    next state, not the rate; its equilibria are fixed points f(x*, u*) = x*, and :meth:`canonical` holds
+    ``"time": "discrete"`` (a continuous-time system has no such key).
+
     ``variables`` are names without dynamics (``variable x``), for a polynomial question (``sos``): a
     system may have variables and no states; they appear in certificate options and regions only.
 
@@ -269,6 +273,7 @@ class System:
     references: dict[str, Reference] = field(default_factory=dict)
     tracks: tuple[Track, ...] = ()
     variables: list[sympy.Symbol] = field(default_factory=list)
+    discrete: bool = False
 
     def source_sha256(self) -> str:
         """``"sha256:"`` + the hex sha256 of the UTF-8 text of the system file followed by the texts of
@@ -329,6 +334,7 @@ class System:
                 for r in self.regions.values()
             ],
         } | ({"variables": [v.name for v in self.variables]} if self.variables else {}) | (
+            {"time": "discrete"} if self.discrete else {}) | (
             {"geometry": {"bodies": [s.canonical() for s in self.bodies],
                           "obstacles": [s.canonical() for s in self.obstacles]}}
             if self.bodies or self.obstacles else {})

@@ -55,6 +55,8 @@ SCENARIO: dict[str, Number] = {
                       lead="positive, "),
     "perturbation": Number(_TINY, Fraction(1000), "the value of the small parameter simulated", "real",
                            lead="positive, "),
+    "steps": Number(Fraction(1), Fraction(1000), "the number of steps x_(k+1) = f(x_k, u_k) iterated, on a "
+                    "discrete-time system", "whole", symbol="N"),
 }
 
 

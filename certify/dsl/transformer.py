@@ -65,8 +65,8 @@ Include: TypeAlias = "Callable[[str], tuple[str, Tree]]"
 
 KEYWORDS = frozenset({
     "system", "use", "title", "source", "parameter", "state", "variable", "fast", "perturbation", "input",
-    "output", "let", "der", "newton", "feedback", "equilibrium", "region", "certificate", "simulate", "at",
-    "with", "as", "from", "for", "in", "body", "obstacle", "reference", "track", "follow", "using",
+    "output", "let", "der", "next", "newton", "feedback", "equilibrium", "region", "certificate", "simulate",
+    "at", "with", "as", "from", "for", "in", "body", "obstacle", "reference", "track", "follow", "using",
     "mismatch", "disturbance", "watching",
 })
 RESERVED = KEYWORDS | set(SCALAR_FUNCTIONS) | set(MATRIX_FUNCTIONS) | set(CONSTANTS)
@@ -75,9 +75,11 @@ RESERVED = KEYWORDS | set(SCALAR_FUNCTIONS) | set(MATRIX_FUNCTIONS) | set(CONSTA
 _SIMPLIFY_OPS = 100
 #: The statements a plant file may hold (rules of grammar.lark): the model, not what is asked of it.
 PLANT_STATEMENTS = frozenset({"use_stmt", "parameter_stmt", "state_stmt", "input_stmt", "let_stmt",
-                              "der_one", "der_many", "output_stmt"})
+                              "der_one", "der_many", "next_one", "next_many", "output_stmt"})
 #: How deeply plants may use plants.
 MAX_PLANT_DEPTH = 16
+#: The kinds a discrete-time system (``next x = ...``) may be asked for; any other is refused before any work.
+DISCRETE_KINDS = ("kalman", "observability", "lyapunov_lmi")
 #: The names a reference trajectory and a track's disturbance may use: parameters and the time.
 IN_TIME = frozenset({"parameter", "time"})
 
@@ -183,7 +185,8 @@ class Builder(ExpressionBuilder):
             if plant and statement.data not in PLANT_STATEMENTS:
                 keyword = statement.data.split("_")[0]
                 self.fail(f"a plant file cannot hold a '{keyword}' line (only parameter, state, input, let, "
-                          "der, output and use): write it in the system file that uses the plant", statement)
+                          "der, next, output and use): write it in the system file that uses the plant",
+                          statement)
             try:
                 getattr(self, statement.data)(statement)
             except RecursionError:
@@ -199,12 +202,15 @@ class Builder(ExpressionBuilder):
         if not self.states and not self.variables:
             self.fail("no states: declare them with 'state x, y' (or 'variable x, y' for a polynomial "
                       "question)", self.header["system"])
+        discrete = any(statement == "next" for _, _, statement in self.dynamics.values())
         for state in self.states:
             if state.name not in self.dynamics:
                 newton = f" or 'newton {state.name}: h'" if state in self.fast else ""
-                self.fail(f"state '{state.name}' has no 'der {state.name} = ...' equation{newton}",
-                          self.state_locs[state.name])
+                self.fail(f"state '{state.name}' has no '{'next' if discrete else 'der'} {state.name} = ...' "
+                          f"equation{newton}", self.state_locs[state.name])
         self.check_perturbation()
+        if discrete:
+            self.check_discrete()
         return System(
             name=self.system_name, title=self.title or "", source=self.source or "", file=self.file,
             text=self.text, parameters=self.parameters, states=self.states, variables=self.variables,
@@ -217,8 +223,28 @@ class Builder(ExpressionBuilder):
             newton=tuple(self.newton_blocks),
             bodies=tuple(s for s in self.shapes.values() if s.moving),
             obstacles=tuple(s for s in self.shapes.values() if not s.moving),
-            references=self.references, tracks=tuple(self.tracks.values()),
+            references=self.references, tracks=tuple(self.tracks.values()), discrete=discrete,
         )
+
+    def check_discrete(self) -> None:
+        """A discrete-time system: no fast states, only the kinds of ``DISCRETE_KINDS``, and scenarios
+        whose horizon is a whole number of steps."""
+        if self.fast:
+            self.fail("a discrete-time system (next x = ...) has no fast states: 'fast' is for "
+                      "eps*der z = g", self.state_locs[self.fast[0].name])
+        for request in self.certificates:
+            if request.kind not in DISCRETE_KINDS:
+                self.fail(f"'certificate {request.kind}' is about continuous time (der x = ...), and this "
+                          f"system is discrete-time (next x = ...): ask for {', '.join(DISCRETE_KINDS)}",
+                          request.loc)
+        for track in self.tracks.values():
+            self.fail("a track is about continuous time (der x = ...), and this system is discrete-time",
+                      track.loc)
+        for scenario in self.scenarios.values():
+            problem = SCENARIO["steps"].problem(scenario.horizon.xreplace(self.values),
+                                                f"the horizon of scenario '{scenario.name}'", "N")
+            if problem is not None:
+                self.fail(problem, scenario.loc)
 
     def check_perturbation(self) -> None:
         """A singularly perturbed system: fast states and one perturbation, each needing the other, and
@@ -391,26 +417,34 @@ class Builder(ExpressionBuilder):
 
     def set_dynamics(self, token: Token, rhs: sympy.Expr, text: str, statement: str = "der") -> None:
         """Record the right-hand side ``rhs`` (written ``text``) of a state once (``token`` is a state),
-        from a ``der`` or a ``newton`` line (``statement``)."""
+        from a ``der``, ``next`` or ``newton`` line (``statement``); a system's lines are all ``next``
+        (discrete time) or none is."""
         name = str(token)
         if name in self.dynamics:
             _, first, earlier = self.dynamics[name]
             if earlier != statement:
-                self.fail(f"state '{name}' has both a 'der' and a 'newton' line ('{earlier}' "
-                          f"{self.at(first)}): give its dynamics once", token)
+                both = "' and a '".join(sorted((earlier, statement)))
+                self.fail(f"state '{name}' has both a '{both}' line ('{earlier}' {self.at(first)}): give its "
+                          "dynamics once", token)
             self.fail(f"duplicate '{statement}' for state '{name}' (first {self.at(first)})", token)
+        other = next(((x, loc, kind) for x, (_, loc, kind) in self.dynamics.items()
+                      if (kind == "next") != (statement == "next")), None)
+        if other is not None:
+            x, loc, kind = other
+            self.fail(f"a system is either continuous-time (der) or discrete-time (next), not both: state "
+                      f"'{x}' has a '{kind}' line {self.at(loc)}, and '{name}' a '{statement}' line", token)
         self.dynamics[name] = (rhs, self.loc(token), statement)
         self.written.dynamics[name] = text
 
-    def der_one(self, tree: Tree) -> None:
-        """``der x = expr``."""
+    def der_one(self, tree: Tree, statement: str = "der") -> None:
+        """``der x = expr`` (``next x = expr`` with ``statement="next"``)."""
         token, node = tree.children
         self.variable(token, ("state",))
-        rhs = self.scalar(node, f"der {token}", ANY_VARIABLE)
-        self.set_dynamics(token, rhs, self.writer.text(node, f"der {token}"))
+        rhs = self.scalar(node, f"{statement} {token}", ANY_VARIABLE)
+        self.set_dynamics(token, rhs, self.writer.text(node, f"{statement} {token}"), statement)
 
-    def der_many(self, tree: Tree) -> None:
-        """``der [x, y] = vector``: one state per entry."""
+    def der_many(self, tree: Tree, statement: str = "der") -> None:
+        """``der [x, y] = vector`` (or ``next [x, y] = vector``): one state per entry."""
         names, node = tree.children
         tokens = names.children
         for token in tokens:
@@ -418,12 +452,20 @@ class Builder(ExpressionBuilder):
         value = self.expression(node, "the right-hand side", ANY_VARIABLE)
         entries = [value] if not is_matrix(value) else list(value) if value.cols == 1 else []
         if len(entries) != len(tokens):
-            self.fail(f"der of {len(tokens)} states needs a vector of length {len(tokens)}, "
+            self.fail(f"{statement} of {len(tokens)} states needs a vector of length {len(tokens)}, "
                       f"not {shape_of(value)}", node)
         self.defined(value, node, "the right-hand side")
         texts = self.writer.texts(node, "the right-hand side")
         for token, entry, text in zip(tokens, entries, texts, strict=True):
-            self.set_dynamics(token, entry, text)
+            self.set_dynamics(token, entry, text, statement)
+
+    def next_one(self, tree: Tree) -> None:
+        """``next x = expr``: x⁺ = expr, a discrete-time system."""
+        self.der_one(tree, "next")
+
+    def next_many(self, tree: Tree) -> None:
+        """``next [x, y] = vector``: one state per entry, a discrete-time system."""
+        self.der_many(tree, "next")
 
     def newton_one(self, tree: Tree) -> None:
         """``newton z: h``."""

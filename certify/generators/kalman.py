@@ -45,6 +45,38 @@ THEOREM_OBSERVABLE_LINEARIZED = {
     "Jacobian linearization (A, C) = (∂f/∂x, ∂h/∂x) at the equilibrium",
 }
 
+THEOREM_DISCRETE = {
+    "name": "Kalman rank condition for discrete-time systems",
+    "citation": "R. E. Kalman, Y. C. Ho, K. S. Narendra, Controllability of linear dynamical systems, "
+    "Contrib. Differential Equations 1 (1963); R. E. Kalman, J. E. Bertram, Control system analysis and "
+    "design via the second method of Lyapunov II: discrete-time systems, J. Basic Eng. 82 (1960): "
+    "x⁺ = Ax + Bu reaches every state from every state within n steps iff rank [B AB … A^(n−1)B] = n; "
+    "PBH test for the unreachable modes",
+}
+THEOREM_DISCRETE_LINEARIZED = {
+    "name": "Kalman rank condition for the linearization of a discrete-time system at a fixed point",
+    "citation": "Kalman rank condition for discrete-time systems applied to the Jacobian linearization at a "
+    "fixed point f(x*, u*) = x*; a reachable linearization implies local controllability of the nonlinear "
+    "map (E. D. Sontag, Mathematical Control Theory, 2nd ed., Springer 1998, linearization principle)",
+}
+THEOREM_OBSERVABLE_DISCRETE = {
+    "name": "Kalman rank condition for observability of discrete-time systems",
+    "citation": "R. E. Kalman, On the general theory of control systems, Proc. 1st IFAC Congress (1960): "
+    "x⁺ = Ax + Bu, y = Cx determines x_0 from y_0, …, y_(n−1) iff rank [C; CA; …; CA^(n−1)] = n (duality "
+    "with reachability); PBH test for the unobservable modes",
+}
+THEOREM_OBSERVABLE_DISCRETE_LINEARIZED = {
+    "name": "Kalman rank condition for observability of the linearization of a discrete-time system at a "
+    "fixed point",
+    "citation": "Kalman rank condition for observability of discrete-time systems applied to the Jacobian "
+    "linearization (A, C) = (∂f/∂x, ∂h/∂x) at the fixed point f(x*, u*) = x*",
+}
+#: The theorems of each kind, (linear system, linearization), by time domain (discrete: True).
+THEOREMS = {("kalman", False): (THEOREM_LINEAR, THEOREM_LINEARIZED),
+            ("kalman", True): (THEOREM_DISCRETE, THEOREM_DISCRETE_LINEARIZED),
+            ("observability", False): (THEOREM_OBSERVABLE, THEOREM_OBSERVABLE_LINEARIZED),
+            ("observability", True): (THEOREM_OBSERVABLE_DISCRETE, THEOREM_OBSERVABLE_DISCRETE_LINEARIZED)}
+
 #: Floating-point condition number above which the evidence carries a warning.
 ILL_CONDITIONED = 1e8
 
@@ -166,13 +198,13 @@ def generate(system: System, request: CertificateRequest) -> Generated:
         hs = outputs(system, request)
         out = jacobian_at(sympy.Matrix(hs), system.states, system, at)
         c = controllability_matrix(a.T, out.T)
-        word, theorems = "observable", (THEOREM_OBSERVABLE, THEOREM_OBSERVABLE_LINEARIZED)
+        word = "observable"
         instantiation = {"equilibrium": at, "outputs": [to_kernel(h) for h in hs], "A": matrix_entries(a),
                          "C": matrix_entries(out)}
         a = a.T
     else:
         c = controllability_matrix(a, b)
-        word, theorems = "controllable", (THEOREM_LINEAR, THEOREM_LINEARIZED)
+        word = "controllable"
         instantiation = {"equilibrium": at, "A": matrix_entries(a), "B": matrix_entries(b)}
     cols = _pivots(c)
     rows = _pivots(c.T)
@@ -195,7 +227,7 @@ def generate(system: System, request: CertificateRequest) -> Generated:
     certificate = {
         "id": certificate_id(request),
         "kind": request.kind,
-        "theorem": theorems[at is not None],
+        "theorem": THEOREMS[request.kind, system.discrete][at is not None],
         "instantiation": instantiation,
         "claims": {"n": n, "rank": rank, word: rank == n, f"un{word}_modes": modes,
                    "modes_complete": len(modes) == n - rank},

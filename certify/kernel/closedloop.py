@@ -132,7 +132,8 @@ def identity(alg: Algebra, residual: Quo, what: str) -> None:
 
 
 def check_equilibrium(c: ClosedLoop) -> tuple[str, str]:
-    """The ``equilibrium`` obligation of a closed-loop kind: every input has a law and f_cl(x*) = 0."""
+    """The ``equilibrium`` obligation of a closed-loop kind: every input has a law and f_cl(x*) = 0 (a fixed
+    point f_cl(x*) = x* of a discrete-time system)."""
     s = c.system
     missing = [u for u in s.inputs if u not in s.feedback]
     if missing:
@@ -141,5 +142,7 @@ def check_equilibrium(c: ClosedLoop) -> tuple[str, str]:
     where = "the origin" if eq is None else f"equilibrium '{eq}'"
     method, _ = at_rest(s, eq, c.f, [f"f_cl,{x}" for x in s.states], s.states if c.linear else ())
     at = ", ".join(f"{x} = {show(v)}" for x, v in zip(s.states, xs, strict=True))
-    linear = "; f_cl is affine, so f_cl(x) = A(x − x*) exactly: the claim is about the closed loop itself"
-    return method, f"f_cl(x*) = 0 at {where} ({at})" + (linear if c.linear else "")
+    star = "x*" if s.discrete else "0"
+    linear = (f"; f_cl is affine, so f_cl(x) = {'x* + ' if s.discrete else ''}A(x − x*) exactly: the claim "
+              "is about the closed loop itself")
+    return method, f"f_cl(x*) = {star} at {where} ({at})" + (linear if c.linear else "")

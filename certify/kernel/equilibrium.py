@@ -1,4 +1,5 @@
-"""The point a certificate names, and the obligation that it is an equilibrium: f(x*, u*) = 0 exactly.
+"""The point a certificate names, and the obligation that it is an equilibrium: f(x*, u*) = 0 exactly, or
+for a discrete-time system x⁺ = f(x, u) a fixed point, f(x*, u*) = x* exactly.
 
 Shared by every kind whose statement says "equilibrium": the word is a claim, so the kernel checks it on the
 system as written (a rate undefined at the point is rejected, not read as 0).
@@ -15,7 +16,7 @@ from certify.kernel import numbers as nb
 from certify.kernel.algebra import Algebra, Quo
 from certify.kernel.errors import FormatError, Undecidable
 from certify.kernel.evaluate import evaluate, evaluate_parameters
-from certify.kernel.expr import Expr, degree, names
+from certify.kernel.expr import Expr, Name, Sum, degree, names
 from certify.kernel.numbers import Value, show
 from certify.kernel.obligations import reject, vanish
 from certify.kernel.schema import System
@@ -56,8 +57,15 @@ def at_rest(system: System, equilibrium: str | None, rates: Sequence[Expr],
     """The one check of f(x*) = 0: raise unless every rate (as written, with its feedback laws substituted if
     it has any; ``labels`` names them, f_x by default) is (syntactically) affine in the names ``affine``
     (for a claim about the system itself) and exactly 0 at the equilibrium, the inputs without a law at their
-    declared values (a ball made exact by :func:`exactly` where atoms cancel); the method and the words."""
+    declared values (a ball made exact by :func:`exactly` where atoms cancel); the method and the words. On a
+    discrete-time system the first n rates are next states, and f − x is what must be 0 (a fixed point)."""
     labels = labels or [f"f_{x}" for x in system.states]
+    n, fixed = len(system.states), " − x*" if system.discrete else ""
+    if system.discrete:
+        rates = [*(Sum((("+", f), ("-", Name(x)))) for f, x in zip(rates[:n], system.states, strict=True)),
+                 *rates[n:]]
+        labels = [*(f"{label} − {x}" for label, x in zip(labels[:n], system.states, strict=True)),
+                  *labels[n:]]
     for label, f in zip(labels, rates, strict=True):
         if affine and degree(f, frozenset(affine)) > 1:
             raise reject(f"{label} is not (syntactically) affine in {', '.join(affine)}, as a claim about "
@@ -77,4 +85,4 @@ def at_rest(system: System, equilibrium: str | None, rates: Sequence[Expr],
             pass
     method = vanish(labels, values, where)
     at = ", ".join(f"{x} = {show(env[x])}" for x in system.states + system.inputs if x in env)
-    return method, f"f(x*, u*) = 0 at {where} ({at})"
+    return method, f"f(x*, u*){fixed} = 0 at {where} ({at})"

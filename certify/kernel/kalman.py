@@ -25,7 +25,7 @@ from certify.kernel.numbers import Value, is_zero, show
 from certify.kernel.obligations import reject, undecided
 from certify.kernel.roots import algebraic_names, written
 from certify.kernel.schema import Number, System, array, fields, integer, join, rational
-from certify.kernel.statements import THEOREMS, equilibrium, fill, modes
+from certify.kernel.statements import DISCRETE_TIME, THEOREMS, equilibrium, fill, modes
 
 
 @dataclass(frozen=True)
@@ -44,10 +44,10 @@ class _Pair:
     def modes(self) -> str:
         return f"un{self.word}_modes"
 
-    @property
-    def theorems(self) -> tuple[str, str]:
-        """The theorem with ``equilibrium: null`` (the system itself), then at a named equilibrium."""
-        linear, linearized = THEOREMS[self.kind]
+    def theorems(self, discrete: bool) -> tuple[str, str]:
+        """The theorem with ``equilibrium: null`` (the system itself), then at a named equilibrium, of the
+        time domain (continuous or ``discrete``)."""
+        linear, linearized = (t for t in THEOREMS[self.kind] if (t in DISCRETE_TIME) == discrete)
         return linear, linearized
 
     @property
@@ -265,16 +265,21 @@ def _claims(st: _State, c: dict[str, object], path: str) -> tuple[str, str]:
 
 def _statement(st: _State) -> tuple[str, str]:
     """What the certificate says, from its claims (checked by ``_claims``) and its equilibrium."""
-    pr, theorem = st.pair, st.theorem
+    pr, theorem, discrete = st.pair, st.theorem, st.system.discrete
     n, r = st.n, integer(st.claims["rank"], join(st.path, "rank"), 0, sc.MAX_STATES)
-    linearized = theorem == pr.theorems[1]
-    word = pr.word
+    linearized = theorem == pr.theorems(discrete)[1]
+    word = "reachable" if discrete and pr is CONTROL else pr.word  # discrete time: the test is reachability
+    steps = {CONTROL: ": every state is reached from every state within n steps, so it is controllable",
+             OBSERVE: ": x_0 is determined by y_0, …, y_(n−1)"}[pr] if discrete else ""
     if r == n:
-        prop = f"is {word} (rank {r} of {n})" + (f", so the plant is locally {word} there"
-                                                 if linearized and pr is CONTROL else "")
-        short = f"locally {word}" if linearized and pr is CONTROL else word
+        prop = f"is {word} (rank {r} of {n}{steps})" + (f", so the plant is locally {pr.word} there"
+                                                        if linearized and pr is CONTROL else "")
+        short = f"locally {pr.word}" if linearized and pr is CONTROL else word
     else:
-        prop = f"is not {word} (rank {r} of {n}); " + modes(_listed(st), f"un{word}")
+        listed = _listed(st)
+        prop = f"is not {word} (rank {r} of {n}); " + modes(listed, f"un{word}")
+        if discrete and pr is CONTROL and listed and set(listed) == {"0"} and len(listed) == n - r:
+            prop += "; every unreachable mode is λ = 0, so it is still controllable to the origin in n steps"
         prop += f": this says nothing about the plant's {pr.kind if pr is OBSERVE else 'controllability'}" \
             if linearized else ""
         short = f"linearization not {word}" if linearized else f"not {word}"
@@ -294,7 +299,7 @@ def _instantiate(pair: _Pair) -> Reader:
         ip = join(path, "instantiation")
         inst = fields(cert["instantiation"], ip, _keys(pair))
         eq = None if inst["equilibrium"] is None else sc.string(inst["equilibrium"], join(ip, "equilibrium"))
-        expected = pair.theorems[eq is not None]
+        expected = pair.theorems(system.discrete)[eq is not None]
         if theorem != expected:
             where = "null" if eq is None else repr(eq)
             raise FormatError(f"{join(path, 'theorem.name')}: with equilibrium {where} the theorem is "
@@ -327,4 +332,4 @@ HINTS = {"equilibrium": (), "linearization": (), "rank_lower_bound": ("rows", "c
          OBSERVE.modes: ("quotient",)}
 KIND, OBSERVABILITY = (
     ob.Kind((_keys(pair), pair.claims, pair.order), _instantiate(pair), _CHECKS, _claims, _statement, HINTS,
-            3, present=True, theorem=True) for pair in (CONTROL, OBSERVE))
+            3, present=True, theorem=True, discrete=(pair.kind,)) for pair in (CONTROL, OBSERVE))

@@ -27,7 +27,7 @@ from certify.kernel.linalg import charge_product, ldlt_failing_pivot, matrices, 
 from certify.kernel.numbers import Value, show
 from certify.kernel.obligations import reject, undecided
 from certify.kernel.schema import System, join
-from certify.kernel.statements import GLOBAL_SOS, THEOREMS, equilibrium, fill, number
+from certify.kernel.statements import GLOBAL_SOS, STEIN, STEIN_INDIRECT, THEOREMS, equilibrium, fill, number
 
 _IDENTITY = ("equilibrium", "V_form", "S_positive_definite", "derivative_identity", "D_definite")
 SPEC: dict[str, tuple[tuple[str, ...], tuple[str, ...], tuple[str, ...]]] = {
@@ -49,8 +49,13 @@ SPEC: dict[str, tuple[tuple[str, ...], tuple[str, ...], tuple[str, ...]]] = {
 }
 #: A region_of_attraction certificate whose theorem is the global direct method has sos_lyapunov's shape:
 #: the level set it was asked for is the whole state space.
-THEOREM_SPEC = {("region_of_attraction", GLOBAL_SOS): SPEC["sos_lyapunov"]}
-LMI_LINEAR, LMI_INDIRECT = THEOREMS["lyapunov_lmi"]
+#: A discrete-time lyapunov_lmi certificate (x⁺ = f(x)) claims a contraction ρ of V = (x − x*)ᵀP(x − x*) per
+#: step, checked by the Stein inequality ρ²P − AᵀPA ≻ 0, where a continuous-time one claims a decay rate α.
+STEIN_SPEC = (("equilibrium", "A", "P", "contraction"), ("P", "contraction", "exponentially_stable"),
+              ("equilibrium", "linearization", "P_positive_definite", "stein_decrease"))
+THEOREM_SPEC = {("region_of_attraction", GLOBAL_SOS): SPEC["sos_lyapunov"],
+                ("lyapunov_lmi", STEIN): STEIN_SPEC, ("lyapunov_lmi", STEIN_INDIRECT): STEIN_SPEC}
+LMI_LINEAR = next(iter(THEOREMS["lyapunov_lmi"]))
 
 
 def _linearization(c: ClosedLoop) -> tuple[str, str]:
@@ -71,6 +76,17 @@ def _lyapunov_decrease(c: ClosedLoop) -> tuple[str, str]:
     method = covers.positive_definite(-(a.transpose() * p + p * a + q), "−(AᵀP + PA + 2αP)")
     return method, (f"LDLᵀ of −(AᵀP + PA + 2αP) for the kernel's A and α = {alpha}: every pivot > 0, so "
                     f"V = (x − x*)ᵀP(x − x*) obeys V̇ ≤ −2αV along ẋ = A(x − x*)")
+
+
+def _stein_decrease(c: ClosedLoop) -> tuple[str, str]:
+    a, p, rho = matrices(c.jacobian)[0], c.d["P"], c.d["contraction"]
+    if not 0 <= rho <= 1:  # ρ > 1 allows growth: exponential stability needs ρ ≤ 1
+        raise reject(f"contraction = {rho} is not in [0, 1]")
+    p, q = (p, p * rho**2) if isinstance(a, fmpq_mat) else (arb_mat(p), arb_mat(p * rho**2))
+    charge_product(a, a)
+    method = covers.positive_definite(q - a.transpose() * p * a, "ρ²P − AᵀPA")
+    return method, (f"LDLᵀ of ρ²P − AᵀPA for the kernel's A and ρ = {rho}: every pivot > 0, so "
+                    f"V = (x − x*)ᵀP(x − x*) obeys V(x⁺) < ρ²V(x) for x ≠ x* along x⁺ − x* = A(x − x*)")
 
 
 @ob.once
@@ -298,6 +314,7 @@ def interval_leaf(label: str, box: covers.Box, path: str, f: Sequence[Expr], sta
 CHECKS: dict[str, Callable[[ClosedLoop], tuple[str, str]]] = {
     "equilibrium": check_equilibrium, "linearization": _linearization,
     "P_positive_definite": _p_positive_definite, "lyapunov_decrease": _lyapunov_decrease,
+    "stein_decrease": _stein_decrease,
     "polynomial": _polynomial, "V_positive": _v_positive,
     "V_decreasing": _v_decreasing, "multiplier_sos": _multiplier_sos, "level_decrease": _level_decrease,
     "V_form": _v_form, "S_positive_definite": _s_positive_definite,
@@ -312,7 +329,8 @@ def _claims(c: ClosedLoop, claims: dict[str, object], path: str) -> tuple[str, s
         p = join(path, key)
         if key in fixed and (type(raw) is not type(fixed[key]) or raw != fixed[key]):
             raise reject(f"claims.{key}: claimed {sc.describe(raw)}, but the obligations show {fixed[key]!r}")
-        if key in ("P", "decay_rate", "level", "V", "region") and _reader(c, key)(raw, p) != c.d[key]:
+        read = key in ("P", "decay_rate", "contraction", "level", "V", "region")
+        if read and _reader(c, key)(raw, p) != c.d[key]:
             raise reject(f"claims.{key} differs from the instantiation's {key}")
         if key == "degree":
             claimed, actual = sc.integer(raw, p, 0, 10**6), _polynomials(c)[0].total_degree()
@@ -363,7 +381,8 @@ def _reader(c: ClosedLoop, key: str) -> Callable[[object, str], Any]:
     readers: dict[str, Callable[[object, str], Any]] = {
         "equilibrium": lambda x, p: None if x is None else sc.string(x, p),
         "A": lambda x, p: sc.matrix(x, p, n, n), "P": lambda x, p: sc.symmetric(x, p, n),
-        "decay_rate": sc.rational, "epsilon": sc.rational, "level": sc.rational, "region": sc.string,
+        "decay_rate": sc.rational, "contraction": sc.rational, "epsilon": sc.rational, "level": sc.rational,
+        "region": sc.string,
         "V": lambda x, p: sc.expression(x, p, allowed), "Vdot": lambda x, p: sc.expression(x, p, allowed),
         "positivity": lambda x, p: gram.read(x, p, n), "multiplier": lambda x, p: gram.read(x, p, n),
         "decrease": decrease, "invariance": invariance, "V_form": v_form,
@@ -375,8 +394,8 @@ def _statement(c: ClosedLoop) -> tuple[str, str]:
     """The conclusion and statement of the certificate, from its instantiation as the kernel read it."""
     values = {**equilibrium(c.system, c.d["equilibrium"]), "V": str(c.texts.get("V", "")),
               "region": str(c.d.get("region", "")), "defined": ""}
-    values.update((k, number(c.d[k])) for k in ("level", "decay_rate") if k in c.d)
-    values["alpha"] = values.pop("decay_rate", "")
+    values.update((k, number(c.d[k])) for k in ("level", "decay_rate", "contraction") if k in c.d)
+    values["alpha"], values["rho"] = values.pop("decay_rate", ""), values.pop("contraction", "")
     if c.kind in ("lyapunov_identity", "lasalle"):  # global: say that f_cl has no pole (derivative_identity)
         alg, start = c.algebra, len(c.algebra.dens)
         for e in (c.d["V"], *c.f):
@@ -399,10 +418,10 @@ def _make(cert: Mapping[str, object], system: System, path: str, theorem: str,
     kind, (keys, _, _) = str(cert["kind"]), _spec(cert, system, path)
     ip = join(path, "instantiation")
     inst = sc.fields(cert["instantiation"], ip, keys)
-    if kind == "lyapunov_lmi" and inst["equilibrium"] is None and theorem != LMI_LINEAR:
-        raise FormatError(f"{join(path, 'theorem.name')}: with equilibrium null the theorem is "
-                          f"'{LMI_LINEAR}'")
-    c = ClosedLoop(kind, system, kind == "lyapunov_lmi" and theorem == LMI_LINEAR, {}, closed_loop(system),
+    linear = STEIN if system.discrete else LMI_LINEAR
+    if kind == "lyapunov_lmi" and inst["equilibrium"] is None and theorem != linear:
+        raise FormatError(f"{join(path, 'theorem.name')}: with equilibrium null the theorem is '{linear}'")
+    c = ClosedLoop(kind, system, kind == "lyapunov_lmi" and theorem == linear, {}, closed_loop(system),
                    theorem=theorem, texts=inst)
     for key in keys:
         c.d[key] = _reader(c, key)(inst[key], join(ip, key))
@@ -411,7 +430,8 @@ def _make(cert: Mapping[str, object], system: System, path: str, theorem: str,
     return c
 
 
-KIND = ob.Kind(_spec, _make, CHECKS, _claims, _statement, theorem=True)  # every kind of SPEC
+KIND = ob.Kind(_spec, _make, CHECKS, _claims, _statement, theorem=True,  # every kind of SPEC
+               discrete=("lyapunov_lmi",))
 
 
 def lie_derivative(system: Mapping[str, object], v: str) -> Quo:

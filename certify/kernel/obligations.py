@@ -13,7 +13,7 @@ from flint import fmpq
 from certify.kernel.errors import DomainError, FormatError, Undecidable
 from certify.kernel.numbers import PiMultiple, Value, contained_in, is_zero, show, sub
 from certify.kernel.schema import Number, System, array, describe, fields, join, string
-from certify.kernel.statements import THEOREMS
+from certify.kernel.statements import DISCRETE_TIME, THEOREMS
 from certify.kernel.verdict import VERIFIED, CertificateVerdict, ObligationVerdict, certificate, obligation
 
 _LABEL = re.compile(r"[A-Za-z0-9_]{1,64}")  # a request's name: 'wide', or '2' for a second unnamed one
@@ -200,7 +200,9 @@ class Kind:
     check ``(instance, claims, path)``) and ``statement(instance)`` do the rest. The first ``required``
     obligations (all when ``None``) must be there, in order; the others may follow; with ``present``, the
     instance's ``present`` is set to the names of those listed. Only a kind with ``variables`` reads a system
-    without states (docs/dsl.md, ``variable``)."""
+    without states (docs/dsl.md, ``variable``); only the kinds in ``discrete`` read a discrete-time system,
+    and then only with a discrete-time theorem (``statements.DISCRETE_TIME``), a continuous-time system only
+    with a continuous-time one."""
 
     spec: Spec | Callable[[Mapping[str, object], System, str], Spec]
     read: Callable[..., Any]
@@ -212,6 +214,7 @@ class Kind:
     present: bool = False
     theorem: bool = False
     variables: bool = False  # about the system's variables (a polynomial), not its dynamics
+    discrete: Collection[str] = ()  # the kinds of this row that read a discrete-time system x⁺ = f(x, u)
 
     def check(self, cert: Mapping[str, object], system: System, path: str) -> CertificateVerdict:
         """Run one certificate of this kind found at JSON ``path``: one verdict per obligation listed (named
@@ -227,6 +230,13 @@ class Kind:
             if not system.states and not self.variables:
                 raise FormatError(f"{kind} is about the dynamics, but the system has no states (only "
                                   "variables)")
+            if system.discrete and kind not in self.discrete:
+                raise FormatError(f"{kind} is about continuous time (ẋ = f), but the system is discrete-time "
+                                  "(x⁺ = f(x, u))")
+            if name in THEOREMS.get(kind, {}) and (name in DISCRETE_TIME) != system.discrete:
+                domains = ("continuous", "discrete") if system.discrete else ("discrete", "continuous")
+                raise FormatError(f"{join(path, 'theorem.name')}: '{name}' is a {domains[0]}-time theorem, "
+                                  f"but the system is {domains[1]}-time")
             keys, claim_keys, order = self.spec(cert, system, path) if callable(self.spec) else self.spec
             _, read_claims, theorem_name = read(cert, path, keys, claim_keys)
             st = self.read(cert, system, path, *((theorem_name, read_claims) if self.theorem else ()))

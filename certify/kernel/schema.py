@@ -230,7 +230,8 @@ class System:
     ``fast`` (in state order; their dynamics are g) and names ε in ``perturbation``; an ordinary one has
     ``fast == ()`` and ``perturbation is None``. ``variables`` are names with no dynamics (a polynomial
     question, the ``sos`` kind): no expression of the system uses them, and a system may have variables
-    and no states."""
+    and no states. A ``discrete`` system is x⁺ = f(x, u): its dynamics are the next state, its equilibria
+    fixed points f(x*, u*) = x*."""
 
     name: str
     parameters: tuple[tuple[str, Expr], ...]
@@ -246,6 +247,7 @@ class System:
     perturbation: str | None = None
     variables: tuple[str, ...] = ()
     geometry: object = None  # bodies and obstacles as written, read by the kind that reasons about them
+    discrete: bool = False
 
     def fresh(self, name: str) -> str:
         """``name`` with ``_`` appended until it is neither a state nor a parameter: a variable the kernel
@@ -294,7 +296,11 @@ def _fast(d: Mapping[str, object], path: str, states: tuple[str, ...],
 def read_system(x: object, path: str = "system") -> System:
     """Validate and parse a canonical system (docs/formats.md); FormatError names the first problem."""
     d = fields(x, path, ("name", "parameters", "states", "inputs", "outputs", "dynamics", "fast",
-                         "perturbation", "equilibria", "feedback", "regions"), ("variables", "geometry"))
+                         "perturbation", "equilibria", "feedback", "regions"),
+               ("variables", "geometry", "time"))
+    if "time" in d and d["time"] != "discrete":  # one canonical form: continuous time has no such key
+        raise _fail(join(path, "time"), f"expected 'discrete' (omit the key for continuous time), found "
+                    f"{describe(d['time'])}")
     declared: list[str] = []
 
     def declare(name: str, p: str) -> str:
@@ -354,5 +360,8 @@ def read_system(x: object, path: str = "system") -> System:
         regions[name] = tuple((names[j], expression(b[1], join(join(bp, j), 1), params),
                                expression(b[2], join(join(bp, j), 2), params)) for j, b in enumerate(bounds))
     words = tuple(" ".join(str(v).split()) for _, v in d["dynamics"])  # type: ignore[attr-defined]
+    if "time" in d and fast:
+        raise _fail(join(path, "fast"), "a discrete-time system has no fast states")
     return System(identifier(d["name"], join(path, "name")), tuple(parameters), states, inputs, dynamics,
-                  equilibria, laws, regions, words, texts, fast, perturbation, free, d.get("geometry"))
+                  equilibria, laws, regions, words, texts, fast, perturbation, free, d.get("geometry"),
+                  "time" in d)

@@ -45,6 +45,20 @@ MODEL_FOLLOWING = "Model-following control with a time-scaled high gain"
 CLEARANCE_TUBE = "Clearance tube of an exactly linear closed loop"
 SOS = "Sum of squares"
 SOS_BOX = "Sum of squares with S-procedure multipliers on a box"
+KALMAN_DISCRETE = "Kalman rank condition for discrete-time systems"
+KALMAN_DISCRETE_LINEARIZED = ("Kalman rank condition for the linearization of a discrete-time system at a "
+                              "fixed point")
+OBSERVABILITY_DISCRETE = "Kalman rank condition for observability of discrete-time systems"
+OBSERVABILITY_DISCRETE_LINEARIZED = ("Kalman rank condition for observability of the linearization of a "
+                                     "discrete-time system at a fixed point")
+STEIN = "Discrete-time Lyapunov theorem for linear systems"
+STEIN_INDIRECT = "Discrete-time Lyapunov indirect method"
+#: The theorems about a discrete-time system x⁺ = f(x, u): only these are about one, and no other is.
+DISCRETE_TIME = frozenset({KALMAN_DISCRETE, KALMAN_DISCRETE_LINEARIZED, OBSERVABILITY_DISCRETE,
+                           OBSERVABILITY_DISCRETE_LINEARIZED, STEIN, STEIN_INDIRECT})
+#: What a discrete-time lyapunov_lmi statement adds: the geometric decay its ρ gives.
+DECAY = ("V = (x − x*)ᵀP(x − x*) obeys V(x_(k+1)) ≤ ρ²V(x_k), so ‖x_k − x*‖ ≤ κ·ρ^k·‖x_0 − x*‖ with "
+         "κ = √(λ_max(P)/λ_min(P))")
 
 
 class Scope(NamedTuple):
@@ -85,6 +99,7 @@ SCOPES: dict[str, dict[str, tuple[str, str]]] = {
 #: origin" or "equilibrium 'down' (th = 0, w = 0)"), {eq} its short form ("the origin", "'down'"), {V},
 #: {level}, {alpha}, {region}, {defined} ("", or that f_cl is defined at every state); for Kalman
 #: {property} (controllable or not, with rank and modes) and {short} ("controllable", "not controllable");
+#: for a discrete-time lyapunov_lmi {rho}, the contraction ρ;
 #: for singular_perturbation {range} ("every ε in (0, 1/3]"), {fast}, {stability}, {bound}; for
 #: delay_margin {delays} ("every delay T in [0, 0.6)"), {input}, {crossing}. ``{NAME.short}`` and
 #: ``{NAME.long}`` are the two forms of a scope (``SCOPES``, or a pair the kind passes: {extent}, by cases).
@@ -93,12 +108,23 @@ THEOREMS: dict[str, dict[str, tuple[str, str]]] = {
         "Kalman rank condition": ("{short}", "the linear system {property}"),
         "Kalman rank condition for the linearization at an equilibrium":
             ("{short} at {eq}", "the linearization at {at} {property}"),
+        KALMAN_DISCRETE: ("{short}", "the discrete-time linear system x⁺ = Ax + Bu {property}"),
+        KALMAN_DISCRETE_LINEARIZED: (
+            "{short} at {eq}",
+            "the linearization x⁺ − x* = A(x − x*) + B(u − u*) of the discrete-time system at the fixed "
+            "point {at} {property}"),
     },
     "observability": {
         "Kalman rank condition for observability": (
             "{short} from {outputs}", "the linear system with outputs {outputs} {property}"),
         "Kalman rank condition for observability of the linearization at an equilibrium": (
             "{short} from {outputs} at {eq}", "the linearization at {at} with outputs {outputs} {property}"),
+        OBSERVABILITY_DISCRETE: (
+            "{short} from {outputs}", "the discrete-time linear system x⁺ = Ax + Bu with outputs {outputs} "
+            "{property}"),
+        OBSERVABILITY_DISCRETE_LINEARIZED: (
+            "{short} from {outputs} at {eq}", "the linearization of the discrete-time system at the fixed "
+            "point {at} with outputs {outputs} {property}"),
     },
     "lyapunov_lmi": {
         "Lyapunov theorem for linear systems": (
@@ -109,6 +135,15 @@ THEOREMS: dict[str, dict[str, tuple[str, str]]] = {
             "{eq} locally exponentially stable",
             "{at} of the closed loop is locally exponentially stable (its linearization A has P ≻ 0 with "
             "AᵀP + PA + 2αP ≺ 0, α = {alpha}); the size of its region of attraction is not estimated"),
+        STEIN: (
+            "{eq} globally exponentially stable",
+            "{at} of the discrete-time closed loop x⁺ = f_cl(x) is globally exponentially stable (f_cl is "
+            "affine; P ≻ 0 and AᵀPA ≺ ρ²P with ρ = {rho} ≤ 1: " + DECAY + ")"),
+        STEIN_INDIRECT: (
+            "{eq} locally exponentially stable",
+            "the fixed point {at} of the discrete-time closed loop x⁺ = f_cl(x) is locally exponentially "
+            "stable (its linearization A has P ≻ 0 with AᵀPA ≺ ρ²P, ρ = {rho} ≤ 1, so every eigenvalue of A "
+            "has modulus < ρ); the size of its region of attraction is not estimated"),
     },
     "sos_lyapunov": {
         GLOBAL_SOS: (

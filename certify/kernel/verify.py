@@ -107,7 +107,8 @@ def verify_document(doc: object) -> DocumentVerdict:
                 detail = f"kind: unknown certificate kind '{kind}' (this kernel checks {', '.join(KINDS)})"
                 verdicts.append(certificate(cid, kind, "", ("", ""), {},
                                             [obligation("kind", "exact", "rejected", detail)]))
-    dynamics = [f"{system.perturbation}*der {x} = {f}" if x in system.fast else f"der {x} = {f}"
+    word = "next" if system.discrete else "der"
+    dynamics = [f"{system.perturbation}*der {x} = {f}" if x in system.fast else f"{word} {x} = {f}"
                 for x, f in zip(system.states, system.dynamics_text, strict=True)]
     return document(system.name, verdicts, None, str(doc["system_hash"]), dynamics)  # type: ignore[index]
 

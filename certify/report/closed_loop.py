@@ -85,7 +85,7 @@ def dynamics_view(system: dict[str, Any]) -> dict[str, Any]:
     """
     statements = _statements(system)
     lets = {s.names[0]: s for s in statements if s.keyword == "let" and s.names}
-    der = {s.names[0]: s for s in statements if s.keyword == "der" and len(s.names) == 1}
+    der = {s.names[0]: s for s in statements if s.keyword in ("der", "next") and len(s.names) == 1}
     newton = [s for s in statements if s.keyword == "newton"]
     eps = str(system.get("perturbation") or "ε")
     shown: list[str] = []

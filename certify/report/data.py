@@ -218,9 +218,11 @@ def _plots(c: CertificateResult) -> list[dict[str, str]]:
 
 
 def _equations(canonical: dict[str, Any]) -> list[list[str]]:
-    """``[left-hand side, right-hand side]`` per state: ``d/dt x``, or ``eps·d/dt z`` for a fast state."""
+    """``[left-hand side, right-hand side]`` per state: ``d/dt x``, or ``eps·d/dt z`` for a fast state, or
+    ``next x`` (x⁺) on a discrete-time system."""
     fast, eps = set(canonical["fast"]), canonical["perturbation"]
-    return [[f"{eps}·d/dt {x}" if x in fast else f"d/dt {x}", rhs] for x, rhs in canonical["dynamics"]]
+    plain = "next" if canonical.get("time") == "discrete" else "d/dt"
+    return [[f"{eps}·d/dt {x}" if x in fast else f"{plain} {x}", rhs] for x, rhs in canonical["dynamics"]]
 
 
 def system_data(system: System, canonical: dict[str, Any], system_hash: str = "") -> dict[str, Any]:

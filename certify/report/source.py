@@ -14,7 +14,8 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass
 
-_HEAD = re.compile(r"(der|newton|feedback|output|let)\s+(\[[^\]]*\]|[A-Za-z_]\w*)\s*([=:])\s*(.*)\Z", re.S)
+_HEAD = re.compile(r"(der|next|newton|feedback|output|let)\s+(\[[^\]]*\]|[A-Za-z_]\w*)\s*([=:])\s*(.*)\Z",
+                   re.S)
 _NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
 
 
@@ -58,7 +59,8 @@ def _depth(code: str, depth: int) -> int:
 
 
 def statements(file: str, text: str) -> list[Statement]:
-    """The ``der``, ``newton``, ``feedback``, ``output`` and ``let`` statements of one file, in order.
+    """The ``der`` (or ``next``), ``newton``, ``feedback``, ``output`` and ``let`` statements of one file, in
+    order.
 
     Parameters
     ----------

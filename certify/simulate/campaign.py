@@ -20,6 +20,9 @@ claim         initial states                   counterexample                  o
               its boundary                     s leaves the sliding band
 ============  ===============================  ==============================  ===================
 
+A discrete-time system (x⁺ = f(x, u)) is iterated instead, for N steps (by default until the slowest
+linearized mode has shrunk by 10⁻⁶), and V is checked at every iterate (:mod:`certify.simulate.iteration`).
+
 A ``sliding`` claim (a sliding-mode certificate) is integrated by fixed-step RK4 and tested by
 :mod:`certify.simulate.sliding`, whose docstring derives its allowances from the step and the gains
 (and says which constants are measured).
@@ -59,7 +62,7 @@ import sympy
 
 from certify.certified_sets import MAX_OBSERVATIONS, RULES, CertifiedSet, SimulationEvidence
 from certify.dsl.model import System
-from certify.simulate import codegen, numeric, plots, sliding
+from certify.simulate import codegen, iteration, numeric, plots, sliding
 from certify.simulate.numeric import ATOL, METHOD, RTOL, Check
 from certify.simulate.sampling import Quadratic, Samples, ball, quadratic, sample
 
@@ -173,9 +176,10 @@ def _prepare(system: System, cset: CertifiedSet, samples: int, seed: int,
             where += (" within " if cset.level is not None else " ") + _box_text(system, box)
     warnings = list(drawn.warnings)
     rhs, _ = dyn.functions()
-    residual = float(np.linalg.norm(rhs(0.0, xstar)))
+    residual = float(np.linalg.norm(rhs(0.0, xstar) - (xstar if system.discrete else 0.0)))
     if residual > 1e-8 * (1 + float(np.linalg.norm(xstar))):
-        warnings.append(f"x* is not an equilibrium of the simulated closed loop: |f(x*)| = {residual:.6g}")
+        at = "|f(x*) − x*|" if system.discrete else "|f(x*)|"
+        warnings.append(f"x* is not an equilibrium of the simulated closed loop: {at} = {residual:.6g}")
     return _Campaign(dyn=dyn, v_code=v_code, grad_code=grad_code, V=V, xstar=xstar, v_star=v_star,
                      level=level, samples=drawn, where=where, warnings=warnings)
 
@@ -224,7 +228,8 @@ def double_check(system: System, cset: CertifiedSet, *, samples: int = 48, horiz
         Number of initial states; a quarter of them near the boundary (V = 0.99 c), on the faces
         of the box or on the sphere of a local claim's ball.
     horizon : float or None
-        Integration time; default 20 time constants of the linearisation at x*, at most 200.
+        Integration time; default 20 time constants of the linearisation at x*, at most 200. On a
+        discrete-time system, the number of steps (default :func:`certify.simulate.iteration.default_steps`).
     seed : int
         Seed of the sampler; equal seeds give equal evidence (``seconds`` aside).
     workers : int
@@ -254,7 +259,11 @@ def double_check(system: System, cset: CertifiedSet, *, samples: int = 48, horiz
     start = time.perf_counter()
     rule = RULES[str(cset.claim)]
     camp = _prepare(system, cset, samples, seed, inputs, epsilon)
-    T = float(horizon) if horizon is not None else _default_horizon(camp)
+    if system.discrete:
+        steps = int(horizon) if horizon is not None else iteration.default_steps(camp.dyn, camp.xstar)
+        T = float(steps)
+    else:
+        T = float(horizon) if horizon is not None else _default_horizon(camp)
     x0s = camp.samples.x0
     radius = float(np.max(np.linalg.norm(x0s - camp.xstar, axis=1), initial=0.0))
     check = Check(horizon=T, xstar=tuple(float(v) for v in camp.xstar),
@@ -263,11 +272,12 @@ def double_check(system: System, cset: CertifiedSet, *, samples: int = 48, horiz
     chunk = max(1, -(-len(x0s) // (4 * max(workers, 1))))
     tasks = [(camp.dyn, camp.v_code, camp.grad_code, check, x0s[i:i + chunk])
              for i in range(0, len(x0s), chunk)]
+    run = iteration.run_chunk if system.discrete else numeric.run_chunk
     if workers > 1 and len(tasks) > 1:
         with ProcessPoolExecutor(max_workers=workers) as pool:
-            chunks = list(pool.map(numeric.run_chunk, tasks))
+            chunks = list(pool.map(run, tasks))
     else:
-        chunks = [numeric.run_chunk(task) for task in tasks]
+        chunks = [run(task) for task in tasks]
     results = [r for part in chunks for r in part]
 
     def entries(key: str) -> list[dict[str, Any]]:
@@ -282,10 +292,8 @@ def double_check(system: System, cset: CertifiedSet, *, samples: int = 48, horiz
         "tested": rule.tested,
         "samples": len(results),
         "boundary_samples": camp.samples.boundary,
-        "method": f"{METHOD}, analytic Jacobian",
-        "rtol": RTOL,
-        "atol": ATOL,
-        "horizon": T,
+        **({"method": iteration.METHOD, "steps": int(T)} if system.discrete else
+           {"method": f"{METHOD}, analytic Jacobian", "rtol": RTOL, "atol": ATOL, "horizon": T}),
         "seed": seed,
         "max_initial_V_fraction": max((r["v0_fraction"] for r in results), default=0.0),
         "max_V_ratio": max((r["max_V_ratio"] for r in results), default=0.0),
@@ -306,6 +314,6 @@ def double_check(system: System, cset: CertifiedSet, *, samples: int = 48, horiz
     if warnings:
         evidence["warnings"] = warnings
     figures = plots.campaign_plots([s.name for s in system.states], camp.V, camp.xstar, _region(camp, cset),
-                                   results)
+                                   results, discrete=system.discrete)
     evidence["seconds"] = round(time.perf_counter() - start, 3)
     return SimulationEvidence(evidence=evidence, plots=figures, contradicts=bool(counterexamples))

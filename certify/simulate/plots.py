@@ -133,7 +133,8 @@ def _note(status: Sequence[str]) -> str:
 
 
 def campaign_plots(names: Sequence[str], V: Callable[[np.ndarray], np.ndarray], xstar: np.ndarray,
-                   region: Region, results: Sequence[dict[str, Any]]) -> list[dict[str, str]]:
+                   region: Region, results: Sequence[dict[str, Any]], discrete: bool = False
+                   ) -> list[dict[str, str]]:
     """Phase plots (or slices through x*) with the sampled region, and V(t)/V(0) over time.
 
     Parameters
@@ -150,6 +151,9 @@ def campaign_plots(names: Sequence[str], V: Callable[[np.ndarray], np.ndarray], 
         Per trajectory: ``x0``, ``violations``, ``observations`` and ``plot`` (``t``, ``x``,
         ``ratio``), as from :func:`certify.simulate.numeric.trajectory`. Counterexamples are drawn
         in red, observations in amber.
+    discrete : bool
+        The results are iterates x_k of a discrete-time system (``t`` is the step k): drawn as steps with a
+        marker per iterate, over k.
 
     Returns
     -------
@@ -161,17 +165,22 @@ def campaign_plots(names: Sequence[str], V: Callable[[np.ndarray], np.ndarray], 
     order = _draw_order(status)
     plots = []
     if n == 1:
-        plots.append(_time_plot(names[0], xstar[0], region, results, status, order))
+        plots.append(_time_plot(names[0], xstar[0], region, results, status, order, discrete))
     else:
         for i, j in _pairs(n):
-            plots.append(_phase_plot(names, i, j, V, xstar, region, results, status, order))
-    plots.append(_ratio_plot(results, status, order))
+            plots.append(_phase_plot(names, i, j, V, xstar, region, results, status, order, discrete))
+    plots.append(_ratio_plot(results, status, order, discrete))
     return plots
+
+
+def _over(discrete: bool) -> tuple[str, dict[str, Any]]:
+    """The time axis's label and the line style: a discrete-time system's iterates are steps, a dot each."""
+    return ("k (step)", {"drawstyle": "steps-post", "marker": ".", "ms": 2.5}) if discrete else ("t", {})
 
 
 def _phase_plot(names: Sequence[str], i: int, j: int, V: Callable[[np.ndarray], np.ndarray],
                 xstar: np.ndarray, region: Region, results: Sequence[dict[str, Any]], status: Sequence[str],
-                order: list[int]) -> dict[str, str]:
+                order: list[int], discrete: bool = False) -> dict[str, str]:
     x0 = np.array([r["x0"] for r in results]).reshape(len(results), -1)
     bounds = region.bounds
     xlim = _window(bounds[i], [x0[:, i]])
@@ -200,7 +209,8 @@ def _phase_plot(names: Sequence[str], i: int, j: int, V: Callable[[np.ndarray], 
     for k in reversed(order):
         xs = results[k]["plot"]["x"]
         colour, width, alpha = _STYLE[status[k]]
-        ax.plot(xs[i], xs[j], color=colour, lw=width, alpha=alpha)
+        dots = {"marker": ".", "ms": 2.5} if discrete else {}
+        ax.plot(xs[i], xs[j], color=colour, lw=width, alpha=alpha, **dots)
         ax.plot([x0[k, i]], [x0[k, j]], marker="o" if status[k] == "good" else "x",
                 ms=2.2 if status[k] == "good" else 4, color=colour, ls="none")
     ax.plot([xstar[i]], [xstar[j]], marker="+", ms=11, mew=1.6, color="#1f2328", ls="none")
@@ -224,7 +234,8 @@ _EDGES = {"level": "set {V <= c}", "box": "sampling box", "ball": "interval of s
 
 
 def _time_plot(name: str, xstar: float, region: Region, results: Sequence[dict[str, Any]],
-               status: Sequence[str], order: list[int]) -> dict[str, str]:
+               status: Sequence[str], order: list[int], discrete: bool = False) -> dict[str, str]:
+    axis, style = _over(discrete)
     fig = _figure()
     ax = fig.add_subplot()
     for edge in region.bounds[0]:
@@ -232,47 +243,53 @@ def _time_plot(name: str, xstar: float, region: Region, results: Sequence[dict[s
     for k in reversed(order):
         plot = results[k]["plot"]
         colour, width, alpha = _STYLE[status[k]]
-        ax.plot(plot["t"], plot["x"][0], color=colour, lw=width, alpha=alpha)
+        ax.plot(plot["t"], plot["x"][0], color=colour, lw=width, alpha=alpha, **style)
     ax.axhline(xstar, color="#1f2328", lw=0.6)
     x0 = np.array([r["x0"][0] for r in results])
     ax.set_ylim(*_window(region.bounds[0], [x0]))
-    ax.set_xlabel("t")
+    ax.set_xlabel(axis)
     ax.set_ylabel(_plain(name))
     title = (f"{name} over time, {len(results)} trajectories; dashed: edges of the {_EDGES[region.kind]}"
              + _note(status))
     return {"title": title, "svg": to_svg(fig)}
 
 
-def _ratio_plot(results: Sequence[dict[str, Any]], status: Sequence[str], order: list[int]) -> dict[str, str]:
+def _ratio_plot(results: Sequence[dict[str, Any]], status: Sequence[str], order: list[int],
+                discrete: bool = False) -> dict[str, str]:
+    axis, style = _over(discrete)
     fig = _figure()
     ax = fig.add_subplot()
     for k in reversed(order):
         plot = results[k]["plot"]
         ratio = np.clip(np.nan_to_num(plot["ratio"], nan=1e-16, posinf=1e16), 1e-16, 1e16)
         colour, width, alpha = _STYLE[status[k]]
-        ax.plot(plot["t"], ratio, color=colour, lw=width, alpha=alpha)
+        ax.plot(plot["t"], ratio, color=colour, lw=width, alpha=alpha, **style)
     ax.axhline(1.0, color="#1f2328", ls="--", lw=0.9)
     ax.set_yscale("log")
-    ax.set_xlabel("t")
-    ax.set_ylabel("V(x(t)) / V(x(0))")
-    title = f"V(x(t))/V(x(0)) along {len(results)} sampled trajectories, log scale{_note(status)}"
+    ax.set_xlabel(axis)
+    along = "x_k" if discrete else "x(t)"
+    ax.set_ylabel(f"V({along}) / V(x(0))".replace("x(0)", "x_0" if discrete else "x(0)"))
+    title = (f"V({along})/V({'x_0' if discrete else 'x(0)'}) along {len(results)} sampled trajectories, log "
+             f"scale{_note(status)}")
     return {"title": title, "svg": to_svg(fig)}
 
 
 def scenario_plot(title: str, names: Sequence[str], t: np.ndarray, X: np.ndarray,
-                  note: str = "", stop: float | None = None) -> dict[str, Any]:
+                  note: str = "", stop: float | None = None, discrete: bool = False) -> dict[str, Any]:
     """States over time for one scenario (at most 10 states drawn, the rest listed as omitted).
 
     ``stop``: the time the integration stopped early (``note`` says why), marked by a dashed line.
+    ``discrete``: ``t`` are the steps k of a discrete-time system's iterates, drawn as steps with a dot each.
     """
+    axis, style = _over(discrete)
     fig = _figure((6.0, 3.6))
     ax = fig.add_subplot()
     shown = min(len(names), 10)
     for k in range(shown):
-        ax.plot(t, X[k], lw=1.2, label=_plain(names[k]))
+        ax.plot(t, X[k], lw=1.2, label=_plain(names[k]), **style)
     if stop is not None:
-        ax.axvline(stop, color=BAD, lw=0.9, ls="--", label=_plain(f"stopped: t = {stop:.6g}"))
-    ax.set_xlabel("t")
+        ax.axvline(stop, color=BAD, lw=0.9, ls="--", label=_plain(f"stopped: {axis[0]} = {stop:.6g}"))
+    ax.set_xlabel(axis)
     ax.set_ylabel("state")
     ax.grid(True, lw=0.4, alpha=0.5)
     if shown > 5:  # many states: the legend beside the axes, where it hides no curve

@@ -9,7 +9,7 @@ import numpy as np
 import sympy
 
 from certify.dsl.model import System
-from certify.simulate import codegen, newton, numeric, plots, sweep
+from certify.simulate import codegen, iteration, newton, numeric, plots, sweep
 from certify.simulate.numeric import ATOL, RTOL
 
 
@@ -47,10 +47,13 @@ def scenario_plots(system: System) -> list[dict[str, Any]]:
         dyn = codegen.dynamics(system, sc.inputs, sc.epsilon)
         x0 = np.array([float(sympy.sympify(sc.initial[n]).xreplace(values)) for n in names])
         T = float(sympy.sympify(sc.horizon).xreplace(values))
-        run = numeric.integrate(dyn, x0, T)
         start = ", ".join(f"{n} = {v:.6g}" for n, v in zip(names, x0, strict=True))
+        if system.discrete:
+            out.append(_iterated(sc.name, names, dyn, x0, int(T), start, values, sc.inputs))
+            continue
+        run = numeric.integrate(dyn, x0, T)
         given = {**sc.inputs, **({str(system.perturbation): sc.epsilon} if sc.epsilon is not None else {})}
-        held = ", ".join(f"{u} = {float(sympy.sympify(v).xreplace(values)):.6g}" for u, v in given.items())
+        held = _held(given, values)
         title = f"scenario {sc.name}: from {start} for {T:.6g}" + (f" with {held}" if held else "")
         plot = plots.scenario_plot(title, names, run.t, run.X, run.note,
                                    stop=run.t_end if run.note else None)
@@ -86,3 +89,22 @@ def scenario_plots(system: System) -> list[dict[str, Any]]:
                 out.append({"title": f"scenario {sc.name}: clearance not checked", "svg": "",
                             "evidence": {"clearance": {"verdict": "unresolved", "summary": summary}}})
     return out
+
+
+def _held(given: dict[str, Any], values: dict[sympy.Symbol, sympy.Expr]) -> str:
+    """``u = 0.5, eps = 0.01``: the inputs (and ε) a scenario holds, for its title."""
+    return ", ".join(f"{u} = {float(sympy.sympify(v).xreplace(values)):.6g}" for u, v in given.items())
+
+
+def _iterated(name: str, names: list[str], dyn: codegen.Dynamics, x0: np.ndarray, steps: int, start: str,
+              values: dict[sympy.Symbol, sympy.Expr], inputs: dict[str, Any]) -> dict[str, Any]:
+    """The plot and evidence of one scenario of a discrete-time system: its N iterates."""
+    X, note = iteration.iterate(dyn, x0, steps)
+    held = _held(inputs, values)
+    title = f"scenario {name}: from {start} for {steps} steps" + (f" with {held}" if held else "")
+    k = np.arange(X.shape[1], dtype=float)
+    plot = plots.scenario_plot(title, names, k, X, note, stop=k[-1] if note else None, discrete=True)
+    plot["evidence"] = {"method": iteration.METHOD, "steps": X.shape[1] - 1,
+                        "final_state": dict(zip(names, (float(v) for v in X[:, -1]), strict=True)),
+                        "stopped": note, "rhs_evaluations": X.shape[1] - 1}
+    return plot
