@@ -17,7 +17,7 @@ from certify.dsl import parse
 from certify.errors import InputError
 from certify.interop import system_text
 from certify.kernel import system_hash, verify_document
-from certify.kernel.statements import STEIN, STEIN_INDIRECT
+from certify.kernel.statements import DISCRETE_SOS, STEIN, STEIN_INDIRECT
 
 Doc = dict[str, Any]
 STEIN_OBLIGATIONS = ["equilibrium", "linearization", "P_positive_definite", "stein_decrease"]
@@ -35,10 +35,10 @@ BASE = "system s\nstate x, y\n"
     (BASE + "next x = y\nnext x = -y\nnext y = 0\n", 4, 6, "duplicate 'next' for state 'x'"),
     (BASE + "next [x, y] = [y, x, 1]\n", 3, 15, "next of 2 states needs a vector of length 2"),
     (BASE + "next x = y\n", 2, 10, "state 'y' has no 'next y = ...' equation"),
-    (BASE + "next [x, y] = [y/2, 0]\ncertificate sos_lyapunov\n", 4, 13,
-     "'certificate sos_lyapunov' is about continuous time (der x = ...), and this system is discrete-time"),
+    (BASE + "next [x, y] = [y/2, 0]\ncertificate lasalle\n", 4, 13,
+     "'certificate lasalle' is about continuous time (der x = ...), and this system is discrete-time"),
     (BASE + "next [x, y] = [y/2, 0]\ncertificate region_of_attraction with level = 1\n", 4, 13,
-     "ask for kalman, observability, lyapunov_lmi"),
+     "ask for kalman, observability, lyapunov_lmi, sos_lyapunov"),
     (BASE + "next [x, y] = [y/2, 0]\nsimulate a: from x = 1, y = 0 for 5/2\n", 4, 10,
      "the horizon of scenario 'a' must be a positive whole number N with 1 ≤ N ≤ 1000"),
     ("system s\nstate x\nfast z\nperturbation eps\nnext [x, z] = [x, z]\nsimulate a: from x = 1, z = 0 "
@@ -145,9 +145,9 @@ def test_a_continuous_certificate_is_not_read_for_a_discrete_system_nor_the_reve
     # Only 'discrete' is a time domain, and a kind about continuous time is refused on a discrete system.
     doc = tamper(stein_document(), lambda d: d["system"].update(time="continuous"))
     assert verify_document(doc).error.startswith("schema: system.time: expected 'discrete'")
-    sos = tamper(stein_document(), lambda d: d["certificates"][0].update(kind="sos_lyapunov"))
-    assert_rejected(sos, "schema", "sos_lyapunov is about continuous time (ẋ = f), but the system is "
-                                   "discrete-time")
+    other = tamper(stein_document(), lambda d: d["certificates"][0].update(kind="lasalle"))
+    assert_rejected(other, "schema", "lasalle is about continuous time (ẋ = f), but the system is "
+                                     "discrete-time")
 
 
 def test_the_equilibrium_of_a_discrete_system_is_a_fixed_point() -> None:
@@ -166,6 +166,54 @@ def test_the_equilibrium_of_a_discrete_system_is_a_fixed_point() -> None:
     # The same system read as continuous time (ẋ = x/2 − 1): now 'root' is its equilibrium and 'fixed' not.
     cont = tamper(root, lambda d: d["system"].pop("time"))
     assert_rejected(cont, "schema", "discrete-time theorem")
+
+
+# x⁺ = x/2, y⁺ = y/2 + x² (x → 0 geometrically, and y with it), V = x² + y² + 2x⁴:
+# V(x⁺) − V = (x²/4 − x²) + (y²/4 + x²y + x⁴ − y²) + 2(x⁴/16 − x⁴) = −3x²/4 − 3y²/4 + x²y − 7x⁴/8, so with
+# ε = 1/4: V − V(x⁺) − ε‖x‖² = x²/2 + y²/2 − x²y + 7x⁴/8 = zᵀQz over z = [x, y, x²] with
+# Q = [[1/2, 0, 0], [0, 1/2, −1/2], [0, −1/2, 7/8]] (pivots 1/2, 1/2, 7/8 − 1/2 = 3/8), and
+# V − ε‖x‖² = 3x²/4 + 3y²/4 + 2x⁴ = zᵀ diag(3/4, 3/4, 2) z.
+DECREASE = [["1/2", "0", "0"], ["0", "1/2", "-1/2"], ["0", "-1/2", "7/8"]]
+
+
+def discrete_sos(decrease: list[list[str]] | None = None, dynamics: tuple[str, str] = ("x/2", "y/2 + x^2"),
+                 theorem: str = DISCRETE_SOS) -> Doc:
+    sys = discrete_system(list(dynamics), (), ("x", "y"), ())
+    basis, v = [[1, 0], [0, 1], [2, 0]], "x^2 + y^2 + 2*x^4"
+    cert = {"id": "sos_lyapunov", "kind": "sos_lyapunov", "name": None,
+            "theorem": {"name": theorem, "citation": "Kalman–Bertram 1960"},
+            "instantiation": {"equilibrium": None, "V": v, "epsilon": "1/4",
+                              "positivity": {"basis": basis, "gram": [["3/4", "0", "0"], ["0", "3/4", "0"],
+                                                                      ["0", "0", "2"]]},
+                              "decrease": {"basis": basis, "gram": decrease or DECREASE}},
+            "claims": {"V": v, "degree": 4, "globally_asymptotically_stable": True},
+            "obligations": [{"name": o, "method": "exact", "hint": {}}
+                            for o in ("equilibrium", "polynomial", "V_positive", "V_decreasing")]}
+    return {"format": "certify-certificate", "version": 2, "source": None, "system_hash": system_hash(sys),
+            "system": sys, "certificates": [cert]}
+
+
+def test_discrete_sos_certificate_verified_and_tampered() -> None:
+    doc = discrete_sos()
+    assert_verified(doc)
+    assert "V(x_(k+1)) − V(x_k) ≤ −0.25·‖x_k − x*‖²" in verify_document(doc).certificates[0].statement
+    # the continuous reading of the same Gram matrices: V̇ = 2x·x/2 + 2y(y/2 + x²) + 8x³·x/2 is not it
+    assert_rejected(tamper(doc, lambda d: d["system"].pop("time")), "schema", "discrete-time theorem")
+    # 7/8 → 7/8 − 10⁻⁶: the identity fails by that tiny rational in the x⁴ coefficient
+    tiny = [row[:] for row in DECREASE]
+    tiny[2][2] = "874999/1000000"
+    assert_rejected(discrete_sos(tiny), "V_decreasing", "≠ 0")
+    # y⁺ = 2y: a map that grows; the identity is not V − V(x⁺) − ε‖x‖² any more
+    assert_rejected(discrete_sos(dynamics=("x/2", "2*y + x^2")), "V_decreasing", "≠ 0")
+    # a Gram matrix that is not PSD but matches the identity is impossible here; one that is not PSD:
+    bad = [["1/2", "0", "0"], ["0", "1/2", "-1"], ["0", "-1", "7/8"]]
+    assert_not_verified_at(discrete_sos(bad), "V_decreasing")
+
+
+def assert_not_verified_at(doc: Doc, step: str) -> None:
+    verdict = verify_document(doc)
+    bad = [o for o in verdict.certificates[0].obligations if o.verdict != "verified"]
+    assert verdict.verdict != "verified" and bad[0].name == step, [o.detail for o in bad]
 
 
 # ---------------------------------------------------------------- generators, against python-control
@@ -237,6 +285,34 @@ def test_a_nonlinear_map_is_stable_at_one_fixed_point_and_not_at_the_other() -> 
     assert zero.verdict == "verified" and zero.theorem == STEIN_INDIRECT
     assert zero.conclusion == "'zero' locally exponentially stable"
     assert half.verdict == "inconclusive" and "1.5" in str(half.evidence)
+
+
+def test_polynomial_maps_get_discrete_sos_certificates_or_are_refused() -> None:
+    import sympy
+
+    x, y = sympy.symbols("x y", real=True)
+    result = check_text("system m\nstate x, y\nnext x = x/2\nnext y = y/2 + x^2\n"
+                        "certificate sos_lyapunov with degree = 4\n")
+    (cert,) = result.certificates
+    assert cert.verdict == "verified" and cert.theorem == DISCRETE_SOS, cert.obligations
+    # A second route: V(f(x)) − V(x) + ε‖x‖² ≤ 0 and V − ε‖x‖² ≥ 0 on a grid, with sympy's V ∘ f.
+    v = sympy.sympify(cert.claims["V"].replace("^", "**"), locals={"x": x, "y": y})
+    eps = Fraction(cert.instantiation["epsilon"])
+    drop = sympy.lambdify((x, y), v.subs({x: x / 2, y: y / 2 + x**2}, simultaneous=True) - v
+                          + eps * (x**2 + y**2))
+    positive = sympy.lambdify((x, y), v - eps * (x**2 + y**2))
+    grid = np.linspace(-5, 5, 41)
+    assert max(drop(a, b) for a in grid for b in grid) <= 1e-12
+    assert min(positive(a, b) for a in grid for b in grid) >= -1e-12
+    # x⁺ = x/2 + 1 has the fixed point 2 (1 + 1), where V vanishes in the user's coordinates.
+    (shifted,) = check_text("system s\nstate x\nnext x = x/2 + 1\nequilibrium two: x = 2\n"
+                            "certificate sos_lyapunov at two with degree = 2\n").certificates
+    assert shifted.verdict == "verified"
+    assert sympy.sympify(shifted.claims["V"].replace("^", "**"), locals={"x": x}).subs(x, 2) == 0
+    # [[0, 1], [1/2, 1]] has λ² − λ − 1/2 = 0, λ = (1 ± √3)/2, and (1 + √3)/2 ≈ 1.366 > 1.
+    (unstable,) = check_text("system g\nstate x, y\nnext x = y\nnext y = x/2 + y + y^3\n"
+                             "certificate sos_lyapunov\n").certificates
+    assert unstable.verdict == "inconclusive" and "spectral radius 1.36603" in str(unstable.evidence)
 
 
 def test_discrete_controllability_rank_is_python_controls() -> None:

@@ -145,7 +145,26 @@ def _v_positive(c: ClosedLoop) -> tuple[str, str]:
     return "exact", _sos(c, "positivity", _polynomials(c)[0] - _norm(c), "V − ε‖x‖²")
 
 
+def _v_next(c: ClosedLoop) -> fmpq_mpoly:
+    """V(x⁺) in z = x − x* on a discrete-time system: V composed with z⁺ = f_cl(z + x*) − x*, every product
+    charged (powers of each z⁺ⱼ computed once)."""
+    (v, fs), alg, k = _polynomials(c), c.algebra, 2 * c.algebra.k
+    step = [f - alg.const(x) for f, x in zip(fs, c.xstar(), strict=True)]
+    powers: dict[tuple[int, int], fmpq_mpoly] = {}
+    total = alg.ctx.constant(0)
+    for exponents, coefficient in zip(v.monoms(), v.coeffs(), strict=True):
+        term = alg.ctx.constant(coefficient)
+        for j, e in enumerate(exponents[k:k + c.n]):
+            if e and (j, e) not in powers:
+                powers[j, e] = alg.power(step[j], e)
+            term = alg.times(term, powers[j, e]) if e else term
+        total += term
+    return total
+
+
 def _v_decreasing(c: ClosedLoop) -> tuple[str, str]:
+    if c.system.discrete:
+        return "exact", _sos(c, "decrease", _polynomials(c)[0] - _v_next(c) - _norm(c), "V − V(f_cl) − ε‖x‖²")
     return "exact", _sos(c, "decrease", -_vdot(c) - _norm(c), "−∇V·f_cl − ε‖x‖²")
 
 
@@ -394,7 +413,7 @@ def _statement(c: ClosedLoop) -> tuple[str, str]:
     """The conclusion and statement of the certificate, from its instantiation as the kernel read it."""
     values = {**equilibrium(c.system, c.d["equilibrium"]), "V": str(c.texts.get("V", "")),
               "region": str(c.d.get("region", "")), "defined": ""}
-    values.update((k, number(c.d[k])) for k in ("level", "decay_rate", "contraction") if k in c.d)
+    values.update((k, number(c.d[k])) for k in ("level", "decay_rate", "contraction", "epsilon") if k in c.d)
     values["alpha"], values["rho"] = values.pop("decay_rate", ""), values.pop("contraction", "")
     if c.kind in ("lyapunov_identity", "lasalle"):  # global: say that f_cl has no pole (derivative_identity)
         alg, start = c.algebra, len(c.algebra.dens)
@@ -431,7 +450,7 @@ def _make(cert: Mapping[str, object], system: System, path: str, theorem: str,
 
 
 KIND = ob.Kind(_spec, _make, CHECKS, _claims, _statement, theorem=True,  # every kind of SPEC
-               discrete=("lyapunov_lmi",))
+               discrete=("lyapunov_lmi", "sos_lyapunov"))
 
 
 def lie_derivative(system: Mapping[str, object], v: str) -> Quo:

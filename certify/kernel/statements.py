@@ -53,9 +53,10 @@ OBSERVABILITY_DISCRETE_LINEARIZED = ("Kalman rank condition for observability of
                                      "discrete-time system at a fixed point")
 STEIN = "Discrete-time Lyapunov theorem for linear systems"
 STEIN_INDIRECT = "Discrete-time Lyapunov indirect method"
+DISCRETE_SOS = "Discrete-time Lyapunov direct method (global)"
 #: The theorems about a discrete-time system x⁺ = f(x, u): only these are about one, and no other is.
 DISCRETE_TIME = frozenset({KALMAN_DISCRETE, KALMAN_DISCRETE_LINEARIZED, OBSERVABILITY_DISCRETE,
-                           OBSERVABILITY_DISCRETE_LINEARIZED, STEIN, STEIN_INDIRECT})
+                           OBSERVABILITY_DISCRETE_LINEARIZED, STEIN, STEIN_INDIRECT, DISCRETE_SOS})
 #: What a discrete-time lyapunov_lmi statement adds: the geometric decay its ρ gives.
 DECAY = ("V = (x − x*)ᵀP(x − x*) obeys V(x_(k+1)) ≤ ρ²V(x_k), so ‖x_k − x*‖ ≤ κ·ρ^k·‖x_0 − x*‖ with "
          "κ = √(λ_max(P)/λ_min(P))")
@@ -111,8 +112,8 @@ THEOREMS: dict[str, dict[str, tuple[str, str]]] = {
         KALMAN_DISCRETE: ("{short}", "the discrete-time linear system x⁺ = Ax + Bu {property}"),
         KALMAN_DISCRETE_LINEARIZED: (
             "{short} at {eq}",
-            "the linearization x⁺ − x* = A(x − x*) + B(u − u*) of the discrete-time system at the fixed "
-            "point {at} {property}"),
+            "the linearization x⁺ − x* = A(x − x*) + B(u − u*) of the discrete-time system at {at}, a fixed "
+            "point, {property}"),
     },
     "observability": {
         "Kalman rank condition for observability": (
@@ -123,8 +124,8 @@ THEOREMS: dict[str, dict[str, tuple[str, str]]] = {
             "{short} from {outputs}", "the discrete-time linear system x⁺ = Ax + Bu with outputs {outputs} "
             "{property}"),
         OBSERVABILITY_DISCRETE_LINEARIZED: (
-            "{short} from {outputs} at {eq}", "the linearization of the discrete-time system at the fixed "
-            "point {at} with outputs {outputs} {property}"),
+            "{short} from {outputs} at {eq}", "the linearization of the discrete-time system at {at}, a "
+            "fixed point, with outputs {outputs} {property}"),
     },
     "lyapunov_lmi": {
         "Lyapunov theorem for linear systems": (
@@ -141,7 +142,7 @@ THEOREMS: dict[str, dict[str, tuple[str, str]]] = {
             "affine; P ≻ 0 and AᵀPA ≺ ρ²P with ρ = {rho} ≤ 1: " + DECAY + ")"),
         STEIN_INDIRECT: (
             "{eq} locally exponentially stable",
-            "the fixed point {at} of the discrete-time closed loop x⁺ = f_cl(x) is locally exponentially "
+            "{at}, a fixed point of the discrete-time closed loop x⁺ = f_cl(x), is locally exponentially "
             "stable (its linearization A has P ≻ 0 with AᵀPA ≺ ρ²P, ρ = {rho} ≤ 1, so every eigenvalue of A "
             "has modulus < ρ); the size of its region of attraction is not estimated"),
     },
@@ -150,6 +151,10 @@ THEOREMS: dict[str, dict[str, tuple[str, str]]] = {
             "{eq} globally asymptotically stable",
             "{at} of the closed loop is globally asymptotically stable, with the polynomial Lyapunov "
             "function V = {V}"),
+        DISCRETE_SOS: (
+            "{eq} globally asymptotically stable",
+            "{at} of the discrete-time closed loop x⁺ = f_cl(x) is globally asymptotically stable, with the "
+            "polynomial Lyapunov function V = {V}: V(x_(k+1)) − V(x_k) ≤ −{epsilon}·‖x_k − x*‖²"),
     },
     "region_of_attraction": {
         ROA: ("{{V ≤ {level}}} in the region of attraction of {eq}",

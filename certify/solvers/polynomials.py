@@ -70,6 +70,27 @@ def poly_mul(p: Polynomial, q: Polynomial) -> dict[Monomial, Coefficient]:
     return {m: c for m, c in out.items() if c != 0}
 
 
+def compose(p: Polynomial, f: Sequence[Polynomial], nvars: int) -> dict[Monomial, Coefficient]:
+    """p(f_1(x), …, f_k(x)) in ``nvars`` variables: ``p``'s variable i replaced by ``f[i]`` (exact when both
+    are), each power of an ``f[i]`` computed once."""
+    powers: dict[tuple[int, int], dict[Monomial, Coefficient]] = {}
+
+    def power(i: int, e: int) -> dict[Monomial, Coefficient]:
+        if e == 0:
+            return {(0,) * nvars: 1}
+        if (i, e) not in powers:
+            powers[i, e] = poly_mul(power(i, e - 1), f[i])
+        return powers[i, e]
+
+    terms = []
+    for m, c in p.items():
+        term: dict[Monomial, Coefficient] = {(0,) * nvars: c}
+        for i, e in enumerate(m):
+            term = poly_mul(term, power(i, e)) if e else term
+        terms.append(term)
+    return poly_add(*terms)
+
+
 def derivative(p: Polynomial, var: int) -> dict[Monomial, Coefficient]:
     """The partial derivative ∂p/∂x_var."""
     out: dict[Monomial, Coefficient] = {}

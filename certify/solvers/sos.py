@@ -89,6 +89,18 @@ def lie_derivative_map(v_monomials: Sequence[Monomial], f: Sequence[Polynomial])
     return PolyMap(matrix, tuple(v_monomials), outputs)
 
 
+def image_map(v_monomials: Sequence[Monomial], images: Sequence[Polynomial]) -> PolyMap:
+    """The linear map from V's coefficients (over ``v_monomials``) to those of Σₖ cₖ·images[k]: images[k] is
+    what the k-th monomial becomes (x^α ↦ f(x)^α − x^α for the decrease of V along x⁺ = f(x))."""
+    outputs = tuple(sorted(set().union(*images), key=grlex_key)) if images else ()
+    index = {m: r for r, m in enumerate(outputs)}
+    entries = [(index[m], k, float(c)) for k, image in enumerate(images) for m, c in image.items()]
+    rows, cols, vals = (np.array([e[i] for e in entries], dtype=t) for i, t in enumerate((np.int64, np.int64,
+                                                                                          float)))
+    matrix = sp.csr_array((vals, (rows, cols)), shape=(len(outputs), len(v_monomials)))
+    return PolyMap(matrix, tuple(v_monomials), outputs)
+
+
 def _poly_arrays(p: Polynomial | Coefficient, nvars: int) -> tuple[np.ndarray, np.ndarray]:
     """Exponents (m, k) and float coefficients (m,) of a polynomial or a constant."""
     if not isinstance(p, Mapping):
