@@ -227,8 +227,8 @@ class Builder(ExpressionBuilder):
         )
 
     def check_discrete(self) -> None:
-        """A discrete-time system: no fast states, only the kinds of ``DISCRETE_KINDS``, and scenarios
-        whose horizon is a whole number of steps."""
+        """A discrete-time system: no fast states, only the kinds of ``DISCRETE_KINDS`` (so no track, which
+        needs a model_following certificate), and scenarios whose horizon is a whole number of steps."""
         if self.fast:
             self.fail("a discrete-time system (next x = ...) has no fast states: 'fast' is for "
                       "eps*der z = g", self.state_locs[self.fast[0].name])
@@ -237,9 +237,6 @@ class Builder(ExpressionBuilder):
                 self.fail(f"'certificate {request.kind}' is about continuous time (der x = ...), and this "
                           f"system is discrete-time (next x = ...): ask for {', '.join(DISCRETE_KINDS)}",
                           request.loc)
-        for track in self.tracks.values():
-            self.fail("a track is about continuous time (der x = ...), and this system is discrete-time",
-                      track.loc)
         for scenario in self.scenarios.values():
             problem = SCENARIO["steps"].problem(scenario.horizon.xreplace(self.values),
                                                 f"the horizon of scenario '{scenario.name}'", "N")
