@@ -332,6 +332,27 @@ def test_discrete_controllability_rank_is_python_controls() -> None:
         assert ("still controllable to the origin in n steps" in cert.statement) == (modes == ["0"])
 
 
+def test_discrete_observability_rank_is_python_controls() -> None:
+    control = pytest.importorskip("control")
+    a, c = [[1, 1], [0, 0.5]], [[0, 1]]  # y = x1 never sees x0: obsv = [[0, 1], [0, 1/2]], mode λ = 1
+    plant = control.ss(a, [[1], [0]], c, [[0]], dt=True)
+    cert = by_id(certify.check(certify.from_control(plant, certificates=["observability"]), samples=0))[
+        "observability"]
+    assert cert.claims["rank"] == int(np.linalg.matrix_rank(control.obsv(a, c))) == 1
+    assert cert.claims["unobservable_modes"] == ["1"] and cert.verdict == "verified"
+    assert cert.theorem == "Kalman rank condition for observability of discrete-time systems"
+
+
+def test_an_irrational_discrete_linearization_is_checked_in_ball_arithmetic() -> None:
+    # A = [[c, 1/10], [0, −c]] with c = √2/4 ≈ 0.354: irrational, so the Stein inequality is checked with
+    # arb balls (rigorous), and the contraction lies above the spectral radius c.
+    (cert,) = check_text("system s\nparameter c = sqrt(2)/4\nstate x, y\nnext x = c*x + y/10\n"
+                         "next y = -c*y\ncertificate lyapunov_lmi\n").certificates
+    assert cert.verdict == "verified", cert.obligations
+    assert {o["name"]: o["method"] for o in cert.obligations}["stein_decrease"] == "rigorous"
+    assert 2**0.5 / 4 < float(Fraction(cert.claims["contraction"])) < 1
+
+
 def test_a_kalman_certificate_keeps_its_time_domain() -> None:
     doc = check_text(BASE + "input u\nnext [x, y] = [y, u]\ncertificate kalman\n").document
     assert_verified(doc)
