@@ -14,6 +14,8 @@ from helpers import assert_rejected, assert_verified, lyapunov_system, run, tamp
 
 import certify
 from certify.dsl import parse
+from certify.dsl.kinds import TRUSTED_DISCRETE
+from certify.dsl.transformer import DISCRETE_KINDS
 from certify.errors import InputError
 from certify.interop import system_text
 from certify.kernel import system_hash, verify_document
@@ -391,3 +393,7 @@ def test_the_campaign_iterates_the_map_and_the_scenario_draws_its_iterates() -> 
     assert scenario["evidence"]["steps"] == 120
     assert np.allclose(list(scenario["evidence"]["final_state"].values()), final, atol=1e-12)
     assert "for 120 steps" in scenario["title"] and "k (step)" in scenario["svg"]
+    # the report says what was checked in discrete-time words, for every kind a discrete system may ask
+    checked = {c["id"]: c["checked"] for c in result.report["certificates"]}
+    assert "ρ²P − AᵀPA ≻ 0" in checked["lyapunov_lmi"] and "AᵀP + PA" not in checked["lyapunov_lmi"]
+    assert set(TRUSTED_DISCRETE) == set(DISCRETE_KINDS)

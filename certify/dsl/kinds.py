@@ -289,6 +289,27 @@ TRUSTED: dict[str, tuple[str, str]] = {
         "the equilibrium, A, B and K recomputed by the kernel, p + q Hurwitz by exact Routh–Hurwitz, "
         "every crossing isolated by exact Sturm counts, and T* = min θ/ω in ball arithmetic."),
 }
+#: The same words for the kinds a discrete-time system x⁺ = f(x, u) may be asked for, where they differ.
+TRUSTED_DISCRETE: dict[str, tuple[str, str]] = {
+    "kalman": (
+        "the Kalman rank theorem for x⁺ = Ax + Bu (reachability; at a fixed point, the linearization "
+        "principle), as cited.",
+        "the fixed point f(x*, u*) = x*, the Jacobians, and the rank of the controllability matrix, exactly "
+        "or with rigorous intervals."),
+    "observability": (
+        "the Kalman rank theorem for the observability of x⁺ = Ax + Bu, y = Cx (x_0 from y_0, …, y_(n−1)), "
+        "as cited.",
+        "the fixed point f(x*, u*) = x*, the Jacobians ∂f/∂x and ∂h/∂x, and the rank of the observability "
+        "matrix, exactly or with rigorous intervals."),
+    "lyapunov_lmi": (
+        "the discrete-time Lyapunov theorem for linear systems (Kalman–Bertram; at a fixed point of a "
+        "nonlinear map, the indirect method), as cited.",
+        "the fixed point f_cl(x*) = x*, the Jacobian A, P ≻ 0 and ρ²P − AᵀPA ≻ 0 (ρ ≤ 1) by exact LDLᵀ."),
+    "sos_lyapunov": (
+        "the discrete-time Lyapunov direct method, as cited.",
+        "V(0) = 0, V − ε‖x‖² and V − V(f(x)) − ε‖x‖² coefficient by coefficient (V ∘ f composed by the "
+        "kernel), and both Gram matrices ⪰ 0 exactly."),
+}
 
 #: Each kind's one-line description, in the table's order (what ``certificate`` lines may ask for).
 CERTIFICATE_KINDS: dict[str, str] = {name: kind.description for name, kind in KINDS.items()}
