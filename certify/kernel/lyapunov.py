@@ -27,7 +27,15 @@ from certify.kernel.linalg import charge_product, ldlt_failing_pivot, matrices, 
 from certify.kernel.numbers import Value, show
 from certify.kernel.obligations import reject, undecided
 from certify.kernel.schema import System, join
-from certify.kernel.statements import GLOBAL_SOS, STEIN, STEIN_INDIRECT, THEOREMS, equilibrium, fill, number
+from certify.kernel.statements import (
+    GLOBAL_SOS,
+    LYAPUNOV_LINEAR,
+    STEIN,
+    STEIN_INDIRECT,
+    equilibrium,
+    fill,
+    number,
+)
 
 _IDENTITY = ("equilibrium", "V_form", "S_positive_definite", "derivative_identity", "D_definite")
 SPEC: dict[str, tuple[tuple[str, ...], tuple[str, ...], tuple[str, ...]]] = {
@@ -55,7 +63,6 @@ STEIN_SPEC = (("equilibrium", "A", "P", "contraction"), ("P", "contraction", "ex
               ("equilibrium", "linearization", "P_positive_definite", "stein_decrease"))
 THEOREM_SPEC = {("region_of_attraction", GLOBAL_SOS): SPEC["sos_lyapunov"],
                 ("lyapunov_lmi", STEIN): STEIN_SPEC, ("lyapunov_lmi", STEIN_INDIRECT): STEIN_SPEC}
-LMI_LINEAR = next(iter(THEOREMS["lyapunov_lmi"]))
 
 
 def _linearization(c: ClosedLoop) -> tuple[str, str]:
@@ -155,9 +162,10 @@ def _v_next(c: ClosedLoop) -> fmpq_mpoly:
     for exponents, coefficient in zip(v.monoms(), v.coeffs(), strict=True):
         term = alg.ctx.constant(coefficient)
         for j, e in enumerate(exponents[k:k + c.n]):
-            if e and (j, e) not in powers:
-                powers[j, e] = alg.power(step[j], e)
-            term = alg.times(term, powers[j, e]) if e else term
+            if e:
+                if (j, e) not in powers:
+                    powers[j, e] = alg.power(step[j], e)
+                term = alg.times(term, powers[j, e])
         total += term
     return total
 
@@ -437,7 +445,7 @@ def _make(cert: Mapping[str, object], system: System, path: str, theorem: str,
     kind, (keys, _, _) = str(cert["kind"]), _spec(cert, system, path)
     ip = join(path, "instantiation")
     inst = sc.fields(cert["instantiation"], ip, keys)
-    linear = STEIN if system.discrete else LMI_LINEAR
+    linear = STEIN if system.discrete else LYAPUNOV_LINEAR
     if kind == "lyapunov_lmi" and inst["equilibrium"] is None and theorem != linear:
         raise FormatError(f"{join(path, 'theorem.name')}: with equilibrium null the theorem is '{linear}'")
     c = ClosedLoop(kind, system, kind == "lyapunov_lmi" and theorem == linear, {}, closed_loop(system),

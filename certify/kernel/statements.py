@@ -45,6 +45,7 @@ MODEL_FOLLOWING = "Model-following control with a time-scaled high gain"
 CLEARANCE_TUBE = "Clearance tube of an exactly linear closed loop"
 SOS = "Sum of squares"
 SOS_BOX = "Sum of squares with S-procedure multipliers on a box"
+LYAPUNOV_LINEAR = "Lyapunov theorem for linear systems"
 KALMAN_DISCRETE = "Kalman rank condition for discrete-time systems"
 KALMAN_DISCRETE_LINEARIZED = ("Kalman rank condition for the linearization of a discrete-time system at a "
                               "fixed point")
@@ -128,7 +129,7 @@ THEOREMS: dict[str, dict[str, tuple[str, str]]] = {
             "fixed point, with outputs {outputs} {property}"),
     },
     "lyapunov_lmi": {
-        "Lyapunov theorem for linear systems": (
+        LYAPUNOV_LINEAR: (
             "{eq} globally exponentially stable",
             "{at} of the closed loop is globally exponentially stable (f_cl is affine; P ≻ 0 and "
             "AᵀP + PA + 2αP ≺ 0 with α = {alpha})"),
