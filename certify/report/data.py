@@ -19,7 +19,7 @@ import sympy
 
 from certify.document import serialize
 from certify.dsl import System
-from certify.dsl.kinds import TRUSTED
+from certify.dsl.kinds import TRUSTED, TRUSTED_DISCRETE
 from certify.report.source import statements
 from certify.results import CertificateResult, CheckResult
 from certify.version import __version__
@@ -218,9 +218,11 @@ def _plots(c: CertificateResult) -> list[dict[str, str]]:
 
 
 def _equations(canonical: dict[str, Any]) -> list[list[str]]:
-    """``[left-hand side, right-hand side]`` per state: ``d/dt x``, or ``eps·d/dt z`` for a fast state."""
+    """``[left-hand side, right-hand side]`` per state: ``d/dt x``, or ``eps·d/dt z`` for a fast state, or
+    ``next x`` (x⁺) on a discrete-time system."""
     fast, eps = set(canonical["fast"]), canonical["perturbation"]
-    return [[f"{eps}·d/dt {x}" if x in fast else f"d/dt {x}", rhs] for x, rhs in canonical["dynamics"]]
+    plain = "next" if canonical.get("time") == "discrete" else "d/dt"
+    return [[f"{eps}·d/dt {x}" if x in fast else f"{plain} {x}", rhs] for x, rhs in canonical["dynamics"]]
 
 
 def system_data(system: System, canonical: dict[str, Any], system_hash: str = "") -> dict[str, Any]:
@@ -239,14 +241,15 @@ def report_data(system: System, result: CheckResult) -> dict[str, Any]:
     """The data the HTML and PDF reports are rendered from (see certify.report)."""
     canonical = result.document["system"]
     text = serialize(result.document)
+    trusted = TRUSTED_DISCRETE if system.discrete else TRUSTED
     return {
         "system": system_data(system, canonical, result.document["system_hash"]),
         "verdict": result.verdict,
         "headline": result.summary().get("headline", ""),
         "certificates": [{**c.summary(), "citation": c.citation, "instantiation": c.instantiation,
                           "evidence": _untimed({k: v for k, v in c.evidence.items() if k != "simulation"}),
-                          "trusted": TRUSTED.get(c.kind, ("", ""))[0],
-                          "checked": TRUSTED.get(c.kind, ("", ""))[1],
+                          "trusted": trusted.get(c.kind, ("", ""))[0],
+                          "checked": trusted.get(c.kind, ("", ""))[1],
                           "cover_frames": _cover_frames(system, c), "plots": _plots(c),
                           "simulation": _simulation(c)} for c in result.certificates],
         "provenance": {
