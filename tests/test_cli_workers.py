@@ -29,8 +29,10 @@ EXPECTED = "saddle"
 
 
 def _files(folder: Path) -> dict[str, bytes]:
-    """Every file under ``folder``, by its path relative to it."""
-    return {str(p.relative_to(folder)): p.read_bytes() for p in sorted(folder.rglob("*")) if p.is_file()}
+    """Every file under ``folder`` but the check cache's (whose entries record timings), by its path
+    relative to it."""
+    return {str(p.relative_to(folder)): p.read_bytes() for p in sorted(folder.rglob("*"))
+            if p.is_file() and ".certify-cache" not in p.parts}
 
 
 def _check(tmp: Path, *executor: str) -> subprocess.CompletedProcess[str]:
