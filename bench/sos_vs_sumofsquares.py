@@ -41,7 +41,7 @@ import sympy
 from rich.console import Console
 from rich.table import Table
 
-from certify.generators.roa import BISECTION_RTOL
+from certify.generators.roa_search import BISECTION_RTOL
 from certify.solvers.polynomials import (
     gram_poly,
     lie_derivative,

@@ -38,13 +38,44 @@ from certify.generators.closed_loop import (
     shifted,
     to_poly,
 )
+from certify.generators.roa_search import (
+    MIN_LEVEL,
+    RAYS,
+    LevelProgram,
+    alternate,
+    degree,
+    supremum,
+    vanishing_basis,
+)
 from certify.generators.sos_lyapunov import global_certificate
-from certify.solvers.polynomials import gram_poly, lie_derivative, monomials, poly_add, poly_mul, squared_norm
+from certify.solvers.polynomials import (
+    Polynomial,
+    gram_poly,
+    lie_derivative,
+    monomials,
+    poly_add,
+    poly_mul,
+    squared_norm,
+)
 from certify.solvers.rounding import is_psd_exact, rational_gram, round_matrix
 from certify.solvers.sos import SOSProgram
 
-#: Before any work: the equilibrium must be rational (the identities are written in x − x*).
-check_request = check_rational_equilibrium
+
+def check_request(system: System, request: CertificateRequest) -> None:
+    """Before any work: the equilibrium must be rational (the identities are written in x − x*), and a
+    searched V's ``degree`` at least that of a given V (the search starts from it)."""
+    check_rational_equilibrium(system, request)
+    given = request.options.get("V")
+    if "degree" not in request.options or given is None:
+        return
+    target = int(number(system, request, "degree"))
+    try:
+        start = sympy.Poly(given.xreplace(system.parameter_values()), *system.states).total_degree()
+    except sympy.PolynomialError:
+        return  # generate() says that V must be a polynomial
+    if target < start:
+        raise request_error(request, f"option degree = {target} is below the degree {start} of the given V "
+                                     "the search starts from")
 
 THEOREM = {
     "name": "Lyapunov sublevel-set estimate of the region of attraction",
@@ -56,10 +87,6 @@ THEOREM = {
 
 #: Relative back-off steps below the float supremum tried for an exact certificate.
 BACKOFF = (1e-4, 1e-3, 3e-3, 1e-2, 3e-2, 1e-1, 3e-1)
-#: Relative width at which the bisection stops: a tenth of the first back-off, finer is wasted.
-BISECTION_RTOL = 1e-5
-#: Levels searched: below MIN_LEVEL a level is solver noise, above MAX_LEVEL the search stops doubling.
-MIN_LEVEL, MAX_LEVEL = 1e-9, 1e12
 #: Multiplier degrees tried in turn when the request does not fix ``multiplier_degree``: a degree-2
 #: σ cannot balance a V̇ of degree above deg V + 2 (quintic dynamics and a quadratic V), degree 4 can.
 MULTIPLIER_DEGREES = (2, 4)
@@ -92,15 +119,6 @@ def _round_down(x: float) -> Fraction:
     return Fraction(math.floor(x * scale), scale)
 
 
-def _degree(p: ExactPoly) -> int:
-    return max((sum(m) for m in p), default=0)
-
-
-def _homogeneous_basis(n: int, degree: int) -> list[tuple[int, ...]]:
-    """Monomials of degree 1 … ⌈degree/2⌉: a basis for an SOS polynomial vanishing at the origin."""
-    return monomials(n, 1, max(1, math.ceil(degree / 2)))
-
-
 def _quadratic_gram(p: ExactPoly, n: int) -> list[list[Fraction]]:
     """The symmetric matrix of the quadratic part of p (in the basis x₁, …, xₙ)."""
     basis = monomials(n, 1, 1)
@@ -111,11 +129,11 @@ def _quadratic_gram(p: ExactPoly, n: int) -> list[list[Fraction]]:
 def _exact_sos(target: ExactPoly, n: int, backend: str) -> tuple[list, list[list[Fraction]]] | None:
     """An exact (basis, Gram matrix) of ``target`` (vanishing at the origin), or ``None``: the quadratic
     case exactly, else one SOS solve and a Peyrl–Parrilo projection."""
-    degree = _degree(target)
-    if degree % 2:
+    deg = degree(target)
+    if deg % 2:
         return None
-    basis = _homogeneous_basis(n, degree)
-    if degree == 2:
+    basis = vanishing_basis(n, deg)
+    if deg == 2:
         gram = _quadratic_gram(target, n)
         return (basis, gram) if is_psd_exact(gram) else None
     prog = SOSProgram(n, backend)
@@ -134,7 +152,7 @@ def _positivity(v: ExactPoly, n: int, eps: Fraction, backend: str) -> tuple[list
     """An exact Gram matrix of V − ε‖x‖²."""
     found = _exact_sos(poly_add(v, _minus_norm(n, eps)), n, backend)
     if found is None:
-        raise GenerationFailed("V − ε‖x‖² is not positive semidefinite: lower epsilon" if _degree(v) == 2
+        raise GenerationFailed("V − ε‖x‖² is not positive semidefinite: lower epsilon" if degree(v) == 2
                                else "no exact SOS decomposition of V − ε‖x‖² was found")
     return found
 
@@ -161,15 +179,15 @@ def _top_degree_obstruction(v: ExactPoly, vdot: ExactPoly, multiplier_degree: in
     When deg V̇ > deg σ + deg V, the top-degree part of −V̇ must be a sum of squares on its own: it
     cannot be if its degree is odd or if it is negative along a coordinate axis.
     """
-    top = _degree(vdot)
-    if top <= multiplier_degree + _degree(v):
+    top = degree(vdot)
+    if top <= multiplier_degree + degree(v):
         return None
     axis = next((x for i, x in enumerate(states)
                  if vdot.get(tuple(top if j == i else 0 for j in range(len(states))), 0) > 0), None)
     if top % 2 == 0 and axis is None:
         return None
     why = f"has odd degree {top}" if top % 2 else f"is negative along {axis}"
-    return (f"with multiplier degree {multiplier_degree}, σ·V has degree {multiplier_degree + _degree(v)} "
+    return (f"with multiplier degree {multiplier_degree}, σ·V has degree {multiplier_degree + degree(v)} "
             f"< {top} = deg V̇, so the degree-{top} part of −V̇ would have to be a sum of squares by itself, "
             f"and it {why}")
 
@@ -196,59 +214,92 @@ def _search(v: ExactPoly, vdot: ExactPoly, eps: Fraction, multiplier_degree: int
         With the reason: no positive level, or no exact certificate below the float supremum.
     """
     n = len(next(iter(v)))
-    sigma_basis = _homogeneous_basis(n, multiplier_degree)
-    q_degree = max(_degree(vdot), multiplier_degree + _degree(v))
-    q_basis = _homogeneous_basis(n, q_degree)
-    prog = SOSProgram(n, backend)
-    s_gram = prog.sos(sigma_basis)
-    q_gram = prog.sos(q_basis)
-    level = prog.parameter(1.0)
-    rhs = {m: float(c) for m, c in poly_add(vdot, {m: eps * c for m, c in squared_norm(n).items()}).items()}
-    v_float = {m: float(c) for m, c in v.items()}
-    prog.equal([(s_gram, v_float), (s_gram, -1, level), (q_gram, -1)], rhs)
-
-    solves = 0
-
-    def feasible(c: float):
-        nonlocal solves
-        solves += 1
-        level.value = c
-        return prog.solve()
-
-    lo, hi = 0.0, 1.0
-    while feasible(hi) is not None and hi < MAX_LEVEL:
-        lo, hi = hi, 2 * hi
-    while hi - lo > BISECTION_RTOL * hi and hi > MIN_LEVEL:
-        mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if feasible(mid) is not None else (lo, mid)
+    level = LevelProgram(v, vdot, float(eps), multiplier_degree, backend)
+    lo = supremum(level.feasible)
     if lo == 0.0:
         raise GenerationFailed(f"no level c > {MIN_LEVEL:g} is feasible with multiplier degree "
-                               f"{multiplier_degree} ({solves} SDP solves on {backend})")
-
+                               f"{multiplier_degree} ({level.solves} SDP solves on {backend})")
     target_base = poly_add({m: -c for m, c in vdot.items()}, _minus_norm(n, eps))
     for backoff in BACKOFF:
         c = _round_down(lo * (1 - backoff))
-        sol = feasible(float(c))
+        sol = level.feasible(float(c))
         if sol is None:
             continue
-        s_exact = round_matrix(sol[s_gram], 2**24)
+        s_exact = round_matrix(sol[level.sigma], 2**24)
         if not is_psd_exact(s_exact):
             continue
-        sigma = gram_poly(s_exact, sigma_basis)
+        sigma = gram_poly(s_exact, level.sigma.basis)
         target = poly_add(target_base, poly_mul(sigma, poly_add(v, {(0,) * n: -c})))
-        q_exact = rational_gram(sol[q_gram], q_basis, target, min_bits=8)
+        q_exact = rational_gram(sol[level.decrease], level.decrease.basis, target, min_bits=8)
         if q_exact is not None:
-            return _Found(c, sigma_basis, s_exact, q_basis, q_exact, lo, solves)
+            return _Found(c, list(level.sigma.basis), s_exact, list(level.decrease.basis), q_exact, lo,
+                          level.solves)
     raise GenerationFailed(f"the float search reached level {lo:.6g} with multiplier degree "
                            f"{multiplier_degree}, but no exact certificate was found below it (every "
                            f"back-off down to {BACKOFF[-1]:.0%} failed to round)")
+
+
+def _sized(v: ExactPoly, vdot: ExactPoly, eps: Fraction, degrees: tuple[int, ...], fixed: bool,
+           states: list[sympy.Symbol], backend: str) -> tuple[_Found, int, list[str]]:
+    """The first multiplier degree of ``degrees`` that certifies a level of V: the exact certificate, the
+    degree, and why the degrees before it failed."""
+    failures = []
+    for multiplier_degree in degrees:
+        obstruction = _top_degree_obstruction(v, vdot, multiplier_degree, states)
+        if obstruction is not None:
+            failures.append(obstruction)
+            continue
+        try:
+            return _search(v, vdot, eps, multiplier_degree, backend), multiplier_degree, failures
+        except GenerationFailed as failure:
+            failures.append(str(failure))
+    hint = ("; a higher multiplier_degree may work (omit it to let certify try "
+            f"{', '.join(map(str, MULTIPLIER_DEGREES))})" if fixed else
+            f" (multiplier degrees {', '.join(map(str, degrees))} tried)")
+    raise GenerationFailed("; ".join(failures) + hint)
+
+
+def _rounded(v: Polynomial, digits: int = 9) -> ExactPoly:
+    """V with each coefficient rounded to a multiple of 10^(e − digits), 10^e the largest coefficient's
+    order of magnitude: short decimals, and the solver's noise (odd terms of an even V, say) dropped."""
+    quantum = Fraction(10) ** (math.floor(math.log10(max(abs(float(x)) for x in v.values()))) - digits)
+    return {m: c for m, x in v.items() if (c := round(Fraction(x) / quantum) * quantum)}
+
+
+def _searched(v0: ExactPoly, fpolys: list[ExactPoly], target: int, multiplier_degree: int, eps: Fraction,
+              states: list[sympy.Symbol], backend: str) -> tuple[ExactPoly, _Found, tuple, dict]:
+    """The V–σ alternation from V₀ (:func:`certify.generators.roa_search.alternate`), then the largest
+    iterate that rounds to an exact certificate: V, its level certificate, the Gram matrix of V − ε‖x‖²
+    and the search's evidence. V₀ itself is the last resort, never a float answer."""
+    n = len(states)
+    iterates, seconds = alternate(v0, fpolys, v0, target, float(eps), multiplier_degree, backend)
+    failures = []
+    for i in sorted(range(len(iterates)), key=lambda i: -iterates[i].volume):
+        v = v0 if i == 0 else _rounded(iterates[i].v)
+        try:
+            positivity = _positivity(v, n, eps, backend)
+            vdot = lie_derivative(v, fpolys)
+            _check_near_equilibrium(vdot, n, eps, True)
+            found, _, _ = _sized(v, vdot, eps, (multiplier_degree,), True, states, backend)
+        except GenerationFailed as failure:
+            failures.append(f"iterate {i}: {failure}")
+            continue
+        measure = "area" if n == 2 else "volume_estimate"
+        evidence = {"degree": target, "shape": "{V₀ ≤ β} ⊂ {V ≤ c}, V₀ the warm start", "rays": RAYS,
+                    "iterates": [{"beta": round(it.beta, 6), "level": round(it.level, 6),
+                                  measure: round(it.volume, 6)} for it in iterates],
+                    "certified_iterate": i, "failed_iterates": failures, "search_seconds": round(seconds, 3)}
+        return v, found, positivity, evidence
+    raise GenerationFailed(f"no iterate of the degree-{target} search rounds to an exact certificate: "
+                           + "; ".join(failures))
 
 
 def generate(system: System, request: CertificateRequest) -> Generated:
     """The largest certified level set of V for the closed loop at x* (searched in z = x − x*).
 
     Without ``multiplier_degree``, the degrees of :data:`MULTIPLIER_DEGREES` are tried in turn until
-    one gives a certificate.
+    one gives a certificate. With ``degree``, V itself is searched (:func:`_searched`), warm-started
+    from the given or linearization's V, with a multiplier of that degree unless one is fixed.
     """
     states = list(system.states)
     n = len(states)
@@ -257,12 +308,13 @@ def generate(system: System, request: CertificateRequest) -> Generated:
     fpolys = polys_of(f, states, request)
     require_origin_equilibrium(fpolys)
     v = lyapunov_candidate(system, request, loop)
+    target = int(number(system, request, "degree")) if "degree" in request.options else None
     vdot = lie_derivative(v, fpolys)
     eps = number(system, request, "epsilon")
     backend = string_option(request, "solver")
     fixed = request.options.get("multiplier_degree")
     degrees = (int(number(system, request, "multiplier_degree")),) if fixed is not None else \
-        MULTIPLIER_DEGREES
+        MULTIPLIER_DEGREES if target is None else (target,)
     positivity = _positivity(v, n, eps, backend)
     _check_near_equilibrium(vdot, n, eps, "V" in request.options)
     # V̇ ≤ −ε‖x‖² everywhere: the region of attraction is the whole state space, and no level says more.
@@ -272,22 +324,12 @@ def generate(system: System, request: CertificateRequest) -> Generated:
                                   {"solver": backend, "global": "V̇ ≤ −ε‖x‖² on the whole state space"})
 
     start = time.perf_counter()
-    failures = []
-    for multiplier_degree in degrees:
-        obstruction = _top_degree_obstruction(v, vdot, multiplier_degree, states)
-        if obstruction is not None:
-            failures.append(obstruction)
-            continue
-        try:
-            found = _search(v, vdot, eps, multiplier_degree, backend)
-            break
-        except GenerationFailed as failure:
-            failures.append(str(failure))
+    search: dict = {}
+    if target is None:
+        found, multiplier_degree, failures = _sized(v, vdot, eps, degrees, fixed is not None, states, backend)
     else:
-        hint = ("; a higher multiplier_degree may work (omit it to let certify try "
-                f"{', '.join(map(str, MULTIPLIER_DEGREES))})" if fixed is not None else
-                f" (multiplier degrees {', '.join(map(str, degrees))} tried)")
-        raise GenerationFailed("; ".join(failures) + hint)
+        multiplier_degree, failures = degrees[0], []
+        v, found, positivity, search = _searched(v, fpolys, target, multiplier_degree, eps, states, backend)
     seconds = time.perf_counter() - start
     c = found.level
 
@@ -301,14 +343,14 @@ def generate(system: System, request: CertificateRequest) -> Generated:
                           "positivity": gram_entry(*positivity),
                           "multiplier": gram_entry(found.sigma_basis, found.sigma_gram),
                           "decrease": gram_entry(found.q_basis, found.q_gram)},
-        "claims": {"V": v_string, "level": str(c), "degree": _degree(v)},
+        "claims": {"V": v_string, "level": str(c), "degree": degree(v)},
         "obligations": [{"name": name, "method": "exact", "hint": {}} for name in
                         ("equilibrium", "polynomial", "V_positive", "multiplier_sos", "level_decrease")],
     }
     evidence = {"solver": backend, "float_level": found.float_level, "certified_level": float(c),
                 "sdp_solves": found.solves,
                 "search_seconds": round(seconds, 3), "multiplier_degree": multiplier_degree,
-                "multiplier_degrees_failed": failures}
+                "multiplier_degrees_failed": failures, **({"search": search} if search else {})}
     v_expr = poly_expr(loop.to_x(v), states)
     return Generated(certificate, evidence,
                      CertifiedSet(V=v_expr, equilibrium=x_star, claim="sublevel",
