@@ -259,7 +259,7 @@ def _sized(v: ExactPoly, vdot: ExactPoly, eps: Fraction, degrees: tuple[int, ...
     raise GenerationFailed("; ".join(failures) + hint)
 
 
-def _rounded(v: Polynomial, digits: int = 9) -> ExactPoly:
+def _rounded(v: Polynomial, digits: int = 7) -> ExactPoly:
     """V with each coefficient rounded to a multiple of 10^(e − digits), 10^e the largest coefficient's
     order of magnitude: short decimals, and the solver's noise (odd terms of an even V, say) dropped."""
     quantum = Fraction(10) ** (math.floor(math.log10(max(abs(float(x)) for x in v.values()))) - digits)

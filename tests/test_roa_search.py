@@ -1,0 +1,161 @@
+"""Searched Lyapunov functions for the region of attraction (``region_of_attraction`` with ``degree``).
+
+The reference is independent of certify: the time-reversed Van der Pol oscillator's region of attraction
+is the inside of its unstable limit cycle, computed here by integrating backwards in time with scipy (the
+cycle is stable in reverse time) and measured with the shoelace formula. The certified areas are computed
+here too, from each proof's V and c alone, by scanning every ray outward for the first sign change of
+V − c and refining it with Brent's method.
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+import time
+from fractions import Fraction
+
+import numpy as np
+import pytest
+import sympy
+from helpers import PROOFS, SYSTEMS, assert_rejected, document, run
+from matplotlib.path import Path as Polygon
+from scipy.integrate import solve_ivp
+from scipy.optimize import brentq
+
+import certify
+from certify.generators import roa
+from certify.kernel import verify_document
+
+DOC = json.loads((PROOFS / "vanderpol_deg6.cert.json").read_text())
+X1, X2 = sympy.symbols("x1 x2")
+
+
+def vanderpol(t: float, x: np.ndarray) -> list[float]:
+    """The system of the file: der x1 = −x2, der x2 = x1 + (x1² − 1)·x2 (written out by hand)."""
+    return [-x[1], x[0] + (x[0] ** 2 - 1) * x[1]]
+
+
+@pytest.fixture(scope="module")
+def cycle() -> np.ndarray:
+    """One period of the limit cycle, from (1, 1) integrated backwards for 60 time units, as a closed
+    polygon (rows (x1, x2))."""
+    sol = solve_ivp(vanderpol, (0, -60), [1.0, 1.0], rtol=1e-11, atol=1e-12, dense_output=True)
+    t = np.linspace(-40, -60, 200_001)
+    x = sol.sol(t)
+    up = np.nonzero((x[1][:-1] < 0) & (x[1][1:] >= 0) & (x[0][:-1] < 0))[0]  # x2 crosses 0 upwards, x1 < 0
+    return sol.sol(np.linspace(t[up[0]], t[up[1]], 20_001)).T
+
+
+def shoelace(points: np.ndarray) -> float:
+    x, y = points[:, 0], points[:, 1]
+    return 0.5 * abs(float(np.dot(x[:-1], y[1:]) - np.dot(x[1:], y[:-1])))
+
+
+def certificate(name: str) -> dict:
+    return next(c for c in DOC["certificates"] if c["name"] == name)
+
+
+def boundary(name: str, rays: int = 1440) -> np.ndarray:
+    """Points of {V = c} on equally spaced rays: the first r with V(r·u) = c, bracketed by a scan."""
+    inst = certificate(name)["instantiation"]
+    v = sympy.lambdify((X1, X2), sympy.sympify(inst["V"].replace("^", "**")))
+    c = float(Fraction(inst["level"]))
+    out = []
+    for theta in np.linspace(0, 2 * np.pi, rays, endpoint=False):
+        u = np.array([np.cos(theta), np.sin(theta)])
+        g = lambda r, u=u: v(*(r * u)) - c  # noqa: E731
+        r = 0.01
+        while g(r) < 0:
+            r += 0.01
+        out.append(brentq(g, r - 0.01, r, xtol=1e-12) * u)
+    return np.array(out)
+
+
+def area(name: str) -> float:
+    points = boundary(name)
+    return shoelace(np.vstack([points, points[:1]]))
+
+
+def test_the_limit_cycle_encloses_the_published_area(cycle):
+    # ≈ 13.7 for the Van der Pol limit cycle with μ = 1 (its period ≈ 6.663, checked here too)
+    assert abs(shoelace(cycle) - 13.72) < 0.01
+
+
+def test_every_degree_verifies_and_claims_its_degree():
+    verdict = verify_document(DOC)
+    assert verdict.verdict == "verified", verdict.to_dict()
+    assert [certificate(n)["claims"]["degree"] for n in ("deg2", "deg4", "deg6")] == [2, 4, 6]
+
+
+def test_areas_grow_with_the_degree_and_degree_6_covers_90_percent_of_the_basin(cycle):
+    areas = [area(n) for n in ("deg2", "deg4", "deg6")]
+    basin = shoelace(cycle)
+    assert areas[0] < areas[1] < areas[2]
+    assert areas[2] >= 0.9 * basin, (areas, basin)
+    # the quadratic V of the linearization certifies an ellipse of area ≈ 6.5 (systems/vanderpol.sys);
+    # searching among quadratics does no worse
+    assert areas[0] > 6.4
+
+
+@pytest.mark.parametrize("name", ["deg2", "deg4", "deg6"])
+def test_each_certified_set_lies_inside_the_limit_cycle(cycle, name):
+    assert Polygon(cycle).contains_points(boundary(name, 360)).all()
+
+
+@pytest.mark.parametrize("name", ["deg2", "deg4", "deg6"])
+def test_each_certificate_rechecks_from_the_proof_alone_in_under_5_s(name):
+    doc = {**DOC, "certificates": [certificate(name)]}
+    start = time.perf_counter()
+    assert verify_document(doc).verdict == "verified"
+    assert time.perf_counter() - start < 5
+
+
+def test_the_degree_6_level_raised_by_1_percent_is_rejected_at_level_decrease():
+    doc = copy.deepcopy({**DOC, "certificates": [certificate("deg6")]})
+    cert = doc["certificates"][0]
+    raised = str(Fraction(cert["instantiation"]["level"]) * Fraction(101, 100))
+    cert["instantiation"]["level"] = cert["claims"]["level"] = raised
+    assert_rejected(doc, "level_decrease", "−∇V·f_cl − ε‖x‖² − σ·(c − V)")
+
+
+@pytest.mark.parametrize(("option", "message"), [
+    ("degree = 3", "option degree must be a positive even whole number degree with 2 ≤ degree ≤ 8"),
+    ("degree = 100", "option degree must be a positive even whole number degree with 2 ≤ degree ≤ 8"),
+    ("V = x1^4 + x2^4 + x1^2 + x2^2, degree = 2", "option degree = 2 is below the degree 4 of the given V"),
+])
+def test_a_bad_degree_is_one_line_at_its_position_and_exit_2(tmp_path, option, message):
+    text = (SYSTEMS / "vanderpol_deg6.sys").read_text().replace("degree = 2 as deg2", f"{option} as deg2")
+    path = tmp_path / "bad.sys"
+    path.write_text(text)
+    line = next(i for i, s in enumerate(text.splitlines(), 1) if "as deg2" in s)
+    proc = run("check", str(path), "--proofs", str(tmp_path / "p"), "--no-reports", cwd=tmp_path)
+    lines = proc.stderr.strip().splitlines()
+    assert proc.returncode == 2 and len(lines) == 1 and "Traceback" not in proc.stderr
+    assert lines[0].startswith(f"{path}:{line}:") and message in lines[0], lines[0]
+    assert not (tmp_path / "p").exists()
+
+
+def degree_4_request() -> tuple[certify.dsl.System, certify.dsl.CertificateRequest]:
+    text = (SYSTEMS / "vanderpol_deg6.sys").read_text()
+    system = certify.dsl.parse(text, "vanderpol_deg6")
+    return system, next(r for r in system.certificates if r.name == "deg4")
+
+
+def test_the_search_records_its_history_and_certifies_its_best_iterate():
+    system, request = degree_4_request()
+    g = roa.generate(system, request)
+    search = g.evidence["search"]
+    areas = [it["area"] for it in search["iterates"]]
+    assert len(areas) >= 3 and areas[search["certified_iterate"]] == max(areas) > 1.5 * areas[0]
+    assert all(a < b for a, b in zip(areas[:-2], areas[1:-1], strict=True))  # grows until it stagnates
+
+
+def test_iterates_that_do_not_round_fall_back_to_the_warm_start(monkeypatch):
+    # every rounded iterate made indefinite (−V): none passes, and the exact quadratic warm start is used
+    monkeypatch.setattr(roa, "_rounded", lambda v: {m: -Fraction(x) for m, x in v.items()})
+    system, request = degree_4_request()
+    g = roa.generate(system, request)
+    search = g.evidence["search"]
+    assert search["certified_iterate"] == 0 and len(search["failed_iterates"]) == len(search["iterates"]) - 1
+    assert g.certificate["claims"]["degree"] == 2
+    assert verify_document(document(system, {**g.certificate, "name": "deg4"})).verdict == "verified"
