@@ -13,6 +13,7 @@ import copy
 import json
 import time
 from fractions import Fraction
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -25,6 +26,7 @@ from scipy.optimize import brentq
 import certify
 from certify.generators import roa
 from certify.kernel import verify_document
+from certify.report.basin import annotate
 
 DOC = json.loads((PROOFS / "vanderpol_deg6.cert.json").read_text())
 X1, X2 = sympy.symbols("x1 x2")
@@ -159,3 +161,18 @@ def test_iterates_that_do_not_round_fall_back_to_the_warm_start(monkeypatch):
     assert search["certified_iterate"] == 0 and len(search["failed_iterates"]) == len(search["iterates"]) - 1
     assert g.certificate["claims"]["degree"] == 2
     assert verify_document(document(system, {**g.certificate, "name": "deg4"})).verdict == "verified"
+
+
+def test_the_report_states_both_areas_and_plots_every_level_set(cycle):
+    system = certify.load(str(SYSTEMS / "vanderpol_deg6.sys"))
+    certs = [SimpleNamespace(id=c["id"], kind=c["kind"], verdict="verified", instantiation=c["instantiation"],
+                             claims=c["claims"]) for c in DOC["certificates"]]
+    evidence, plots = annotate(system, certs)  # type: ignore[arg-type]
+    for name in ("deg2", "deg4", "deg6"):
+        entry = evidence[f"region_of_attraction@origin:{name}"]
+        assert abs(entry["certified_area"] - area(name)) < 1e-3
+        assert abs(entry["basin_area"] - shoelace(cycle)) < 1e-3
+        assert "simulation evidence" in entry["basin_area_method"]
+    assert list(plots) == ["region_of_attraction@origin:deg6"]
+    svg = plots["region_of_attraction@origin:deg6"][0]["svg"]
+    assert svg.count("V of degree") == 3 and "basin boundary (simulated)" in svg

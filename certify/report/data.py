@@ -20,6 +20,7 @@ import sympy
 from certify.document import serialize
 from certify.dsl import System
 from certify.dsl.kinds import TRUSTED
+from certify.report.basin import annotate
 from certify.report.source import statements
 from certify.results import CertificateResult, CheckResult
 from certify.version import __version__
@@ -239,15 +240,18 @@ def report_data(system: System, result: CheckResult) -> dict[str, Any]:
     """The data the HTML and PDF reports are rendered from (see certify.report)."""
     canonical = result.document["system"]
     text = serialize(result.document)
+    areas, basin_plots = annotate(system, result.certificates)
     return {
         "system": system_data(system, canonical, result.document["system_hash"]),
         "verdict": result.verdict,
         "headline": result.summary().get("headline", ""),
         "certificates": [{**c.summary(), "citation": c.citation, "instantiation": c.instantiation,
-                          "evidence": _untimed({k: v for k, v in c.evidence.items() if k != "simulation"}),
+                          "evidence": {**_untimed({k: v for k, v in c.evidence.items() if k != "simulation"}),
+                                       **areas.get(c.id, {})},
                           "trusted": TRUSTED.get(c.kind, ("", ""))[0],
                           "checked": TRUSTED.get(c.kind, ("", ""))[1],
-                          "cover_frames": _cover_frames(system, c), "plots": _plots(c),
+                          "cover_frames": _cover_frames(system, c),
+                          "plots": basin_plots.get(c.id, []) + _plots(c),
                           "simulation": _simulation(c)} for c in result.certificates],
         "provenance": {
             "certify_version": __version__,
