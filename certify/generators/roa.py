@@ -8,6 +8,10 @@ linearization's Lyapunov equation AᵀP + PA = −I exactly), bisect on c with o
 
 Then back off c to a rational just below the float supremum, round S and project Q (Peyrl–Parrilo) to
 exact rationals, and let the kernel check both identities and both Gram matrices exactly.
+
+With ``degree = 2|4|6|8`` V itself is searched from that V (:mod:`certify.generators.roa_search`), and
+the largest iterate whose rounding passes the same exact steps is the certificate (the warm start is the
+last resort): the kernel's obligations are the same for a V of any degree.
 """
 
 from __future__ import annotations

@@ -2,16 +2,21 @@
 
 The expanding-interior iteration of Jarvis-Wloszek, Topcu, Packard and Seiler (Z. Jarvis-Wloszek et
 al., CDC 2003; U. Topcu, A. Packard, P. Seiler, Automatica 44 (2008) 2669–2675; SOSTOOLS' demos): with
-a fixed positive definite shape p, find V of degree 2d, a level c and SOS multipliers σ, s with
+a fixed positive definite shape p (here the warm start V₀), find V of degree 2d, a level c and SOS
+multipliers σ, s with
 
     V − ε‖x‖²                    SOS   (V positive definite)
     −V̇ − ε‖x‖² − σ·(c − V)       SOS   (V̇ < 0 on {V ≤ c} minus the origin)
     c − V − s·(β − p)             SOS   ({p ≤ β} ⊂ {V ≤ c})
 
-maximising β. The conditions are bilinear (σ·V, s·β), so the search alternates between two convex
-problems: fix V, maximise c (bisection, σ found) and then β (bisection, s found); fix σ, s and c,
-maximise β over V. β never decreases; the iteration stops when it stagnates. Every iterate is only a
-candidate: :mod:`certify.generators.roa` rounds one to an exact certificate for the kernel.
+The conditions are bilinear (σ·V, s·β), so the search alternates between convex problems: fix V and
+bisect for the largest c (σ found), then for the largest β (s found); fix σ, s, c and β and solve for V,
+minimising ∫V over a region a little larger than the current {V ≤ c} (a volume proxy: pushing V down just
+outside the set grows it; maximising β alone stalls as soon as {p ≤ β} touches the basin's boundary, far
+from filling it). The multiplier σ has the degree of V: a degree-2 σ holds a degree-4 or 6 V at the
+quadratic's level. The iteration stops when the area (volume) of {V ≤ c}, measured on rays, grows by less
+than STAGNATION. Every iterate is only a candidate: :mod:`certify.generators.roa` rounds them, largest
+first, to an exact certificate for the kernel.
 """
 
 from __future__ import annotations
@@ -42,13 +47,14 @@ BISECTION_RTOL, SEARCH_RTOL = 1e-5, 1e-2
 MIN_LEVEL, MAX_LEVEL = 1e-9, 1e12
 #: The multipliers of the V step are taken this far below the suprema, so the fixed-σ problem has room.
 MARGIN = 1e-2
-#: β is taken this far below its supremum: the V step keeps {p ≤ β} inside, so this is all β may lose.
+#: β is taken this far below its supremum for the V step, which keeps {p ≤ β} inside {V ≤ c}.
 SHAPE_MARGIN = 1e-3
 #: δ of the V step's V − ε‖x‖² = zᵀQz, Q ⪰ δI: V strictly inside the SOS cone, so that it rounds.
 POSITIVITY_MARGIN = 1e-6
 #: Relative step up from the last V step's c and β (feasible by construction) before bisecting.
 GROWTH = 0.05
-#: The alternation stops when β grows by less than this fraction in one iteration, or after MAX_ITERATIONS.
+#: The alternation stops when the area (volume) of {V ≤ c} grows by less than this fraction in one
+#: iteration, or after MAX_ITERATIONS.
 STAGNATION, MAX_ITERATIONS = 5e-3, 30
 #: Rays along which the level set is measured, and how far outside it the V step pushes V down.
 RAYS, OUTSIDE = 64, 1.2
