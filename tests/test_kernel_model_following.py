@@ -14,6 +14,7 @@ import pytest
 from helpers import assert_rejected, assert_verified, failing_obligation, tamper
 
 from certify.kernel import model_following as mf
+from certify.kernel import obligations as ob
 from certify.kernel import system_hash, verify_document
 from certify.kernel.schema import read_system
 
@@ -331,3 +332,118 @@ def test_the_statement_is_empty_only_when_the_schema_fails() -> None:
     assert "for every ε in (0, 0.5) the error is ultimately bounded" in good.conclusion
     assert (bad.statement, bad.conclusion) == ("", "")
     assert copy.deepcopy(scalar()) == scalar()  # the builder is pure: each test gets a fresh document
+
+
+# ---- a declared model mismatch, bounded by the kernel on a region -----------------------------------------
+# One chain of length 1 from a plant with a parameter: ẋ = u − g·x, g = 2 in the laws and g_p = 5/2 in the
+# plant, output y = x (no extension). Δ = ∂x/∂x·(f_plant − f) = −(g_p − g)·x, so on X = [−9/10, 9/10] the
+# exact sup of |Δ| is |g_p − g|·9/10 = 9/20, below the declared m = 1/2. With K = [2], ε = 1/4, L = δ = 0
+# and P = [1/4]: λ = k = 2, σ = k/ε = 8;
+# γ ≥ √c(P, D⁻¹m) = √(p·m²) = m/2 = 1/4 and s² ≤ p (P ⪰ s²·D², D = [1]): s = 1/2; r = γ/(σ·s) = m·ε/k =
+# 1/16, the rest point of ė = −(k/ε)e + m. κ = 1 (κ²s² = p_max). Peaks (W = γ/σ = √p·r, as in the
+# closed forms above): M = k·w + (k/ε)·r = 4 + 1/2, H = (k/ε)·(w + r) = 8·(2 + 1/16) = 33/2, h = 16.
+MISMATCH_R = Fraction(1, 16)
+MISMATCH_ORDER = [*ORDER[:5], "mismatch", *ORDER[5:]]
+
+
+def mismatched(rate: str = "u - g*x", actual: str = "5/2", region: list[str] | None = None,
+               bounds: str = "1/2", gamma: str = "1/4", root: str = "1/2") -> Doc:
+    """The scalar certificate of the comment above, its system with the parameter g and the rate ``rate``."""
+    doc = scalar(k="2", eps="1/4", lipschitz="0", delta="0", w="2", p="1/4", m="1")
+    sys = system(["x"])
+    sys["parameters"], sys["dynamics"] = [["g", "2"]], [["x", rate]]
+    cert = doc["certificates"][0]
+    inst_of(doc)["mismatch"] = {"parameter": "g", "actual": actual, "outputs": ["x"], "extension": None,
+                                "region": {"x": region or ["-9/10", "9/10"]}, "bounds": [bounds],
+                                "gamma": gamma, "sqrt_p_e": root}
+    hand = {"ultimate_bound": s(MISMATCH_R), "peak_model_following": ["9/2"], "peak_high_gain": ["33/2"]}
+    cert["claims"].update(hand)
+    inst_of(doc)["peaks"] = {"model_following": ["9/2"], "high_gain": ["33/2"]}
+    cert["obligations"] = [{"name": o, "method": "rigorous" if o in ("peaking", "mismatch") else "exact",
+                            "hint": {}} for o in MISMATCH_ORDER]
+    return {**doc, "system": sys, "system_hash": system_hash(sys)}
+
+
+def test_mismatch_bound_is_the_closed_form() -> None:
+    doc = mismatched()
+    assert_verified(doc)
+    st = instance(doc)
+    assert (fr(st.decay_rate), fr(st.ultimate_bound), fr(st.eps_star)) == (8, MISMATCH_R, None)
+    c = verdict(doc)
+    obs = {o.name: o.detail for o in c.obligations}
+    assert "|Δ_c| ≤ m = (0.5) on X" in obs["mismatch"] and "r = γ/(σ·s) = 0.0625" in obs["bounds"]
+    assert "with g = 2.5 in the plant (2 in the laws), while the state stays in X" in c.conclusion
+    assert "ultimately bounded" in c.conclusion and "X = {x ∈ [-0.9, 0.9]}" in c.statement
+
+
+def test_a_chain_of_length_2_perturbed_below_its_end() -> None:
+    # q̇ = w + (g − 2)·q, ẇ = u with g = 2 in the laws: the chart is (q, w + (g − 2)·q) = (q, w), and the
+    # plant's g_p = 9/4 adds Δ = ((g_p − g)·q, 0): off the chain's end. On X = [−9/10, 9/10] × [−1, 1],
+    # |Δ_1| ≤ 9/40 < 1/4 and |Δ_1| reaches 9/40 > 22/100. With the
+    # double integrator's P, K of chain2 and ε = 1/2 (D = diag(1/2, 1)): D⁻¹m = (1/2, 0), c(P, D⁻¹m) =
+    # 5/4·1/4 = 5/16 ≤ γ² = (3/5)²; σ = λ/ε = 2/3; P ⪰ s²·D² fails at s = 1/2 (P − D²/4 = [[19/16, 1/4],
+    # [1/4, 0]] has determinant −1/16 < 0) and holds at s = 2/5 (P − 4D²/25 = [[124/100, 1/4], [1/4, 9/100]]
+    # has determinant 0.1116 − 0.0625 > 0 and a positive diagonal); r = γ/(σ·s) = (3/5)/((2/3)·(2/5)) = 9/4.
+    doc = chain2()
+    sys = system(["q", "w"])
+    sys["parameters"], sys["dynamics"] = [["g", "2"]], [["q", "w + (g - 2)*q"], ["w", "u"]]
+    inst = inst_of(doc)
+    inst["perturbation"] = {"delta": "0", "lipschitz": "0"}
+    inst["mismatch"] = {"parameter": "g", "actual": "9/4", "outputs": ["q"], "extension": None,
+                        "region": {"q": ["-9/10", "9/10"], "w": ["-1", "1"]}, "bounds": ["1/4", "0"],
+                        "gamma": "3/5", "sqrt_p_e": "2/5"}
+    st = instance({**doc, "system": sys})
+    assert fr(st.decay_rate) == Fraction(2, 3) and fr(st.ultimate_bound) == Fraction(9, 4)
+    assert mf._mismatch(st)[0] == "rigorous"
+    inst["mismatch"]["bounds"] = ["22/100", "0"]
+    with pytest.raises(ob.Outcome, match="|Δ_1| ≤ m_1 on X fails"):
+        mf._mismatch(instance({**doc, "system": sys}))
+    inst["mismatch"] |= {"bounds": ["1/4", "0"], "sqrt_p_e": "1/2"}
+    with pytest.raises(ob.Outcome, match="P − s²·D² is not positive semidefinite"):
+        mf._mismatch(instance({**doc, "system": sys}))
+
+
+def mismatch(**changes: Any) -> Any:
+    return lambda d: inst_of(d)["mismatch"].update(changes)
+
+
+MISMATCHED = [
+    # a bound below the sup |Δ| = 9/20 on X; the plant's g tampered: sup |Δ| = |3 − 2|·9/10 > 1/2
+    (mismatch(bounds=["44/100"]), "mismatch", ["|Δ_1| ≤ m_1 on X fails"]),
+    (mismatch(actual="3"), "mismatch", ["|Δ_1| ≤ m_1 on X fails"]),
+    (mismatch(region={"x": ["1/2", "1"]}), "mismatch",
+     ["the region X does not contain the equilibrium: x = 0 is not in [0.5, 1]"]),
+    (mismatch(gamma="249/1000"), "mismatch", ["γ = 0.249 is not ≥ √c(P, D⁻¹m) = √0.0625"]),
+    (mismatch(sqrt_p_e="51/100"), "mismatch", ["P − s²·D² is not positive semidefinite"]),
+    # the plant's rate not affine in g, or its ∂f/∂g through the input
+    (lambda d: d["system"].update(dynamics=[["x", "u - g^2*x/2"]]), "mismatch", ["∂²f_1/∂g² ≡ 0 fails"]),
+    (lambda d: d["system"].update(dynamics=[["x", "u - g*x - (g - 2)*u"]]), "mismatch",
+     ["∂²f_1/∂g∂u ≡ 0 fails"]),
+    (claim(ultimate_bound="1/17"), "claims", ["claimed 1/17, but the instantiation gives 0.0625"]),
+    # κ ≥ √(p_max/s²) = 1
+    (instantiation(overshoot="99/100"), "bounds", ["κ = 0.99 is not ≥ √(p_max/s²)"]),
+]
+
+
+@pytest.mark.parametrize("change, step, words", MISMATCHED)
+def test_a_tampered_mismatch_is_rejected_at_its_obligation(change: Any, step: str, words: list[str]) -> None:
+    doc = tamper(mismatched(), change)
+    doc["system_hash"] = system_hash(doc["system"])
+    assert_rejected(doc, step, *words)
+    name, _ = failing_obligation(doc)
+    assert name == step
+
+
+@pytest.mark.parametrize("change, words", [
+    (mismatch(parameter="h"), "'h' is not a parameter of the system"),
+    (instantiation(perturbation={"delta": "1", "lipschitz": "0"}), "with a mismatch δ must be 0"),
+    (mismatch(bounds=["-1"]), "its bounds ≥ 0"),
+    (mismatch(sqrt_p_e="0"), "s = 0 is not > 0"),
+    (mismatch(region={"x": ["1", "-1"]}), "the lower bound is above the upper"),
+    (mismatch(region={}), "missing key 'x'"),
+    (lambda d: d["certificates"][0]["obligations"].pop(5), "obligations"),
+])
+def test_a_malformed_mismatch_is_one_schema_rejection(change: Any, words: str) -> None:
+    c = verdict(tamper(mismatched(), change))
+    assert [(o.name, o.verdict) for o in c.obligations] == [("schema", "rejected")], c.obligations
+    assert words in c.obligations[0].detail, c.obligations[0].detail

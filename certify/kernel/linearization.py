@@ -187,7 +187,7 @@ def _statement(st: Instance) -> tuple[str, str]:
     return fill("linearizing_law", LINEARIZING_LAW, values)
 
 
-def _extended(system: System, ext: Mapping[str, Any]) -> System:
+def extended(system: System, ext: Mapping[str, Any]) -> System:
     """The system with ``ext['input']`` replaced by ψ and the chain ν' = ν1, …, ν_{q−1}' = w."""
     k = system.inputs.index(ext["input"])
     dynamics = [substitute(e, {ext["input"]: ext["law"]}) for e in system.dynamics]
@@ -198,7 +198,7 @@ def _extended(system: System, ext: Mapping[str, Any]) -> System:
         dynamics_text=(*system.dynamics_text, *ext["states"][1:], ext["input_name"]))
 
 
-def _read_extension(x: object, path: str, system: System, params: list[str]) -> dict[str, Any] | None:
+def read_extension(x: object, path: str, system: System, params: list[str]) -> dict[str, Any] | None:
     if x is None:
         return None
     e = sc.fields(x, path, EXTENSION)
@@ -238,9 +238,9 @@ def instantiate(cert: Mapping[str, object], system: System, path: str) -> Instan
     inst = sc.fields(cert["instantiation"], ip, KEYS)
     require_ordinary(system, "linearizing_law")
     params = [name for name, _ in system.parameters]
-    ext = _read_extension(inst["extension"], join(ip, "extension"), system, params)
+    ext = read_extension(inst["extension"], join(ip, "extension"), system, params)
     plant, names = system, [*params, *system.states]  # the outputs' names: not the extension's (ξ* constant)
-    system = system if ext is None else _extended(system, ext)
+    system = system if ext is None else extended(system, ext)
     op = join(ip, "outputs")
     texts = [sc.string(e, join(op, i)) for i, e in enumerate(sc.array(inst["outputs"], op, ca.MAX_OUTPUTS))]
     if not texts:

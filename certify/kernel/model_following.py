@@ -35,21 +35,29 @@ the high gain peaks above every value the model-following input takes.
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Mapping
 from dataclasses import dataclass
 from functools import cached_property
 
-from flint import arb, fmpq, fmpq_mat
+from flint import arb, fmpq, fmpq_mat, fmpq_mpoly
 
+from certify.kernel import controlaffine as ca
+from certify.kernel import numbers as nb
 from certify.kernel import obligations as ob
 from certify.kernel import schema as sc
-from certify.kernel.closedloop import closed_loop, require_ordinary
+from certify.kernel.algebra import Quo
+from certify.kernel.closedloop import closed_loop, identity, require_ordinary
 from certify.kernel.controlaffine import MAX_OUTPUTS, orders
-from certify.kernel.covers import at_most, definite
+from certify.kernel.covers import Box, at_most, balls, definite
 from certify.kernel.equilibrium import at_rest
 from certify.kernel.errors import FormatError
+from certify.kernel.evaluate import evaluate, evaluate_parameters
+from certify.kernel.expr import Name, substitute
 from certify.kernel.linalg import chains, charge_elimination, charge_product, scaled_identity
-from certify.kernel.obligations import reject
+from certify.kernel.linearization import extended, read_extension
+from certify.kernel.numbers import Value
+from certify.kernel.obligations import reject, undecided
 from certify.kernel.schema import System, join
 from certify.kernel.statements import MODEL_FOLLOWING, equilibrium, fill, number
 
@@ -60,6 +68,25 @@ PEAKS = ("model_following", "high_gain")
 BOUNDS = ("eps_star", "decay_rate", "ultimate_bound", "overshoot")
 CLAIMS = (*BOUNDS, "peak_model_following", "peak_high_gain", "peak_high_gain_start")
 ORDER = ("equilibrium", "scaling", "P_bounds", "decrease", "coupling", "eps_star", "bounds", "peaking")
+ORDER_MISMATCH = (*ORDER[:5], "mismatch", *ORDER[5:])
+MISMATCH = ("parameter", "actual", "outputs", "extension", "region", "bounds", "gamma", "sqrt_p_e")
+THETA = "θ"  # the plant's value of the mismatched parameter, a variable of the algebra (no name of a system)
+
+
+@dataclass(frozen=True)
+class Mismatch:
+    """A declared model mismatch (the module docstring): the plant's parameter ``parameter`` is ``actual``
+    where the laws use ``nominal``; ``lie`` is the extended system with the plant's parameter the variable
+    θ, the outputs and the chains' orders; |Δ_c| ≤ bounds[c] on the box ``region`` of its states."""
+
+    parameter: str
+    nominal: fmpq
+    actual: fmpq
+    lie: ca.Instance
+    region: list[tuple[fmpq, fmpq]]
+    bounds: list[fmpq]
+    gamma: fmpq
+    root: fmpq  # s, with P ⪰ s²·D²
 
 
 @dataclass(frozen=True)
@@ -81,6 +108,7 @@ class Instance:
     overshoot: fmpq
     widths: list[fmpq]
     peaks: dict[str, list[fmpq]]
+    mismatch: Mismatch | None
 
     @cached_property
     def brunovsky(self) -> tuple[fmpq_mat, fmpq_mat]:
@@ -109,11 +137,26 @@ class Instance:
         return sigma
 
     @cached_property
-    def ultimate_bound(self) -> fmpq:
+    def p_e(self) -> fmpq:
+        """p_e with ‖e‖² ≤ V/p_e: s² under a mismatch (P ⪰ s²·D²), else p_min (P ⪰ p_min·I ⪰ p_min·D²)."""
         c = self.constants
         if not c["p_min"] > 0:
             raise reject(f"p_min = {number(c['p_min'])} is not > 0")
-        return c["beta"] * self.delta / (self.decay_rate * c["p_min"])
+        return c["p_min"] if self.mismatch is None else self.mismatch.root ** 2
+
+    @cached_property
+    def ultimate_bound(self) -> fmpq:
+        """r = β·δ/(σ·p_min), or γ/(σ·s) under a mismatch (where δ = 0)."""
+        if self.mismatch is not None:
+            return self.mismatch.gamma / (self.decay_rate * self.mismatch.root)
+        return self.constants["beta"] * self.delta / (self.decay_rate * self.p_e)
+
+    def level(self) -> arb:
+        """W ≥ lim sup √V: β·δ/(σ·√p_min), or γ/σ under a mismatch."""
+        if self.mismatch is not None:
+            return arb(self.mismatch.gamma / self.decay_rate)
+        c = self.constants
+        return arb(c["beta"] * self.delta / self.decay_rate) / arb(c["p_min"]).sqrt()
 
     @cached_property
     def start(self) -> list[fmpq]:
@@ -201,6 +244,89 @@ def _coupling(st: Instance) -> tuple[str, str]:
     return "exact", f"‖PB‖ ≤ β = {number(beta)}"
 
 
+def _quotients(mm: Mismatch, r: list[int]) -> list[Quo]:
+    """Δ_c/(actual − nominal) = ∂ξ_c/∂x·∂f/∂θ for each coordinate c of the chains, rejected unless f is
+    affine in θ and ∂f/∂θ is free of the inputs (exact identities): then Δ = ∂ξ/∂x·(f_plant − f) exactly."""
+    lie = mm.lie
+    alg, n, m = lie.algebra(), lie.n, len(lie.system.inputs)
+    rate = [alg.derivative(alg.convert(e), n + m) for e in lie.system.dynamics]  # ∂f/∂θ
+    for i, d in enumerate(rate):
+        identity(alg, alg.derivative(d, n + m), f"∂²f_{i + 1}/∂{mm.parameter}² ≡ 0")
+        for j, u in enumerate(lie.system.inputs):
+            identity(alg, alg.derivative(d, n + j), f"∂²f_{i + 1}/∂{mm.parameter}∂{u} ≡ 0")
+    return [alg.lie(lie.lie_f0(i, k), rate) for i, ri in enumerate(r) for k in range(ri)]
+
+
+def _values(mm: Mismatch, quotients: list[Quo], box: list[tuple[fmpq, fmpq]]) -> list[Value]:
+    """Δ_c on the box (exact or balls), θ set to the nominal value exactly before the balls ((θ − 2)·x at
+    θ = 2 is 0, not a ball); undecided unless every denominator is proved non-zero there."""
+    alg, n, m = mm.lie.algebra(), mm.lie.n, len(mm.lie.system.inputs)
+    pairs: Box = [(lo, hi) for lo, hi in box]
+    point = alg.point([*balls(pairs), *[fmpq(0)] * m, mm.nominal])
+    at: dict[str | int, int | fmpq] = {str(alg.x(n + m)): mm.nominal}
+
+    def value(p: fmpq_mpoly) -> Value:
+        return alg.value(p.subs(at), point)
+    for den in alg.dens:
+        if nb.sign(value(den)) in (0, None):
+            raise undecided(f"the denominator {alg.show(den)} is not proved non-zero on X")
+    return [nb.mul(nb.div(value(q[0]), value(q[1])), mm.actual - mm.nominal) for q in quotients]
+
+
+def enclosures(mm: Mismatch, r: list[int]) -> list[Value]:
+    """Δ_c on X for each coordinate c of the chains, exact or a ball (:func:`_quotients`, :func:`_values`)."""
+    return _values(mm, _quotients(mm, r), mm.region)
+
+
+def _witness(mm: Mismatch, quotients: list[Quo], c: int) -> str | None:
+    """A point of X (its centre, the centres of its faces) where |Δ_c| > m_c is proved, described."""
+    centre = [(lo + hi) / 2 for lo, hi in mm.region]
+    faces = (centre[:i] + [end] + centre[i + 1:] for i, pair in enumerate(mm.region) for end in pair)
+    for x in [centre, *faces]:
+        v = _values(mm, quotients, [(xi, xi) for xi in x])[c]
+        if 1 in (nb.sign(nb.sub(v, mm.bounds[c])), nb.sign(nb.sub(nb.neg(v), mm.bounds[c]))):
+            at = ", ".join(f"{name} = {number(xi)}" for name, xi in zip(mm.lie.system.states, x, strict=True))
+            return f"|Δ_{c + 1}| = |{nb.show(v)}| > m_{c + 1} = {number(mm.bounds[c])} at {at}"
+    return None
+
+
+def _mismatch(st: Instance) -> tuple[str, str]:
+    """X holds the equilibrium; |Δ_c| ≤ m_c on X (:func:`enclosures`); γ² ≥ c(P, D⁻¹m); P ⪰ s²·D²."""
+    mm = st.mismatch
+    assert mm is not None
+    state, _ = st.system.equilibria[st.equilibrium]
+    params = evaluate_parameters(st.system.parameters)
+    at_eq = [evaluate(e, params) for e in state] + [fmpq(0)] * (len(mm.region) - len(state))
+    for x, (lo, hi), at in zip(mm.lie.system.states, mm.region, at_eq, strict=True):
+        if not (isinstance(at, fmpq) and lo <= at <= hi):
+            raise reject(f"the region X does not contain the equilibrium: {x} = {nb.show(at)} is not in "
+                         f"[{number(lo)}, {number(hi)}]")
+    quotients = _quotients(mm, st.r)
+    for c, v in enumerate(_values(mm, quotients, mm.region)):
+        what = f"|Δ_{c + 1}| ≤ m_{c + 1} on X"
+        try:
+            at_most(v, mm.bounds[c], what)
+            at_most(nb.neg(v), mm.bounds[c], what)
+        except ob.Outcome as o:
+            witness = None if o.verdict == "rejected" else _witness(mm, quotients, c)
+            if witness is not None:
+                raise reject(f"{what} fails: {witness}", "rigorous") from None
+            raise
+    t = st.p.table()
+    w = [b / d for b, d in zip(mm.bounds, st.scaling, strict=True)]
+    level = sum((abs(t[i][j]) * wi * wj for i, wi in enumerate(w) for j, wj in enumerate(w)), fmpq(0))
+    if not (mm.gamma >= 0 and mm.gamma ** 2 >= level):
+        raise reject(f"γ = {number(mm.gamma)} is not ≥ √c(P, D⁻¹m) = √{number(level)}")
+    d2 = fmpq_mat(len(w), len(w))
+    for i, di in enumerate(st.scaling):
+        d2[i, i] = di ** 2
+    _semidefinite(st.p - d2 * mm.root ** 2, "P − s²·D²")
+    return "rigorous", (f"with {mm.parameter} = {number(mm.actual)} in the plant and {number(mm.nominal)} in "
+                        f"the laws, |Δ_c| ≤ m = ({', '.join(number(b) for b in mm.bounds)}) on X (ball "
+                        f"arithmetic; f affine in {mm.parameter}, exactly), γ = {number(mm.gamma)} ≥ "
+                        f"√c(P, D⁻¹m), P ⪰ s²·D² with s = {number(mm.root)}")
+
+
 def _eps_star(st: Instance) -> tuple[str, str]:
     eps, star = st.epsilon, st.eps_star
     if star is None:
@@ -212,15 +338,15 @@ def _eps_star(st: Instance) -> tuple[str, str]:
 
 def _bounds(st: Instance) -> tuple[str, str]:
     c, kappa = st.constants, st.overshoot
-    if not (kappa >= 0 and kappa ** 2 * c["p_min"] >= c["p_max"]):
-        raise reject(f"the overshoot κ = {number(kappa)} is not ≥ √(p_max/p_min)")
-    return "exact", (f"σ = (1 − 2Lβε/q)·λ/ε = {number(st.decay_rate)}, r = β·δ/(σ·p_min) = "
-                     f"{number(st.ultimate_bound)}, κ = {number(kappa)} ≥ √(p_max/p_min)")
+    p_e = ("p_min", "β·δ/(σ·p_min)") if st.mismatch is None else ("s²", "γ/(σ·s)")
+    if not (kappa >= 0 and kappa ** 2 * st.p_e >= c["p_max"]):
+        raise reject(f"the overshoot κ = {number(kappa)} is not ≥ √(p_max/{p_e[0]})")
+    return "exact", (f"σ = (1 − 2Lβε/q)·λ/ε = {number(st.decay_rate)}, r = {p_e[1]} = "
+                     f"{number(st.ultimate_bound)}, κ = {number(kappa)} ≥ √(p_max/{p_e[0]})")
 
 
 def _peaking(st: Instance) -> tuple[str, str]:
-    eps = arb(st.epsilon)
-    w = arb(st.constants["beta"] * st.delta / st.decay_rate) / arb(st.constants["p_min"]).sqrt()
+    eps, w = arb(st.epsilon), st.level()
     model = _level(st.p_model, st.widths)
     scaled = _level(st.p, [x / d for x, d in zip(st.widths, st.scaling, strict=True)])
     for j, (g_model, g) in enumerate(zip(_gains(st.gain, st.p_model), _gains(st.gain, st.p), strict=True)):
@@ -234,7 +360,8 @@ def _peaking(st: Instance) -> tuple[str, str]:
 
 
 _CHECKS = {"equilibrium": _equilibrium, "scaling": _scaling, "P_bounds": _p_bounds, "decrease": _decrease,
-           "coupling": _coupling, "eps_star": _eps_star, "bounds": _bounds, "peaking": _peaking}
+           "coupling": _coupling, "mismatch": _mismatch, "eps_star": _eps_star, "bounds": _bounds,
+           "peaking": _peaking}
 
 
 def _list(x: object, path: str) -> list[fmpq]:
@@ -261,8 +388,26 @@ _CLAIMS = ob.Claims(
     show=_shown)
 
 
+def _mismatch_words(st: Instance) -> tuple[str, str]:
+    """The mismatch as a scope (short, long): empty without one."""
+    mm = st.mismatch
+    if mm is None:
+        return "", ""
+    p, a, nominal = mm.parameter, number(mm.actual), number(mm.nominal)
+    box = ", ".join(f"{x} ∈ [{number(lo)}, {number(hi)}]"
+                    for x, (lo, hi) in zip(mm.lie.system.states, mm.region, strict=True))
+    return (f", with {p} = {a} in the plant ({nominal} in the laws), while the state stays in X",
+            f"; the plant's {p} is {a} where the laws use {nominal}, which adds Δ_m = ∂ξ/∂x·(f_plant − f) to "
+            "every coordinate of the chains (ė = (A − BK_ε)e + BΔ + Δ_m, ξ the outputs' chart h_i, L_f h_i, "
+            f"… of the extended system): f is affine in {p} and ∂f/∂{p} is free of the inputs (exact "
+            f"identities), and |Δ_m| ≤ m = ({', '.join(number(b) for b in mm.bounds)}) per coordinate on the "
+            f"box X = {{{box}}} of the extended states, which holds the equilibrium (ball arithmetic); with "
+            f"γ = {number(mm.gamma)} ≥ √c(P, D⁻¹m) and P ⪰ s²·D², s = {number(mm.root)}, the bounds below "
+            "hold on every interval of time on which the state stays in X")
+
+
 def _statement(st: Instance) -> tuple[str, str]:
-    starts, mfc = st.start, st.peaks["model_following"]
+    starts, mfc, mm = st.start, st.peaks["model_following"], st.mismatch
     peaking = [str(j + 1) for j in range(len(starts)) if starts[j] > mfc[j]]
     listed = {key: ", ".join(number(x) for x in v) for key, v in
               {"box": st.widths, "mfc": mfc, "hg": st.peaks["high_gain"], "start": starts}.items()}
@@ -270,7 +415,9 @@ def _statement(st: Instance) -> tuple[str, str]:
         **st.eq, **listed, "r": ", ".join(map(str, st.r)), "eps": number(st.epsilon),
         "delta": number(st.delta), "L": number(st.lipschitz), "sigma": number(st.decay_rate),
         "bound": number(st.ultimate_bound), "kappa": number(st.overshoot),
-        "stability": "exponentially stable" if st.delta == 0 else "ultimately bounded",
+        "stability": "exponentially stable" if st.delta == 0 and mm is None else "ultimately bounded",
+        "which": "exponentially stable when δ = 0 and ultimately bounded otherwise" if mm is None else
+        "ultimately bounded while the state stays in X", "mismatch": _mismatch_words(st),
         "eps_star": "every ε in (0, 1]" if st.eps_star is None or st.eps_star > 1 else
         f"every ε in (0, {number(st.eps_star)})",
         "peaking": (f"high-gain input(s) {', '.join(peaking)} exceed at t = 0 every value the "
@@ -279,10 +426,59 @@ def _statement(st: Instance) -> tuple[str, str]:
     return fill("model_following", MODEL_FOLLOWING, values)
 
 
+def read_mismatch(x: object, path: str, system: System, r: list[int]) -> Mismatch:
+    """The ``mismatch`` block: the extended system with the plant's parameter the variable θ (ψ keeps the
+    nominal value), the region over its states, the bounds m and γ, s."""
+    d = sc.fields(x, path, MISMATCH)
+    params = [name for name, _ in system.parameters]
+    name = sc.identifier(d["parameter"], join(path, "parameter"))
+    if name not in params:
+        raise FormatError(f"{join(path, 'parameter')}: '{name}' is not a parameter of the system")
+    nominal = evaluate_parameters(system.parameters)[name]
+    if not isinstance(nominal, fmpq):
+        raise FormatError(f"{join(path, 'parameter')}: '{name}' is not a rational parameter")
+    ext = read_extension(d["extension"], join(path, "extension"), system, params)
+    plant = dataclasses.replace(system, dynamics=tuple(substitute(e, {name: Name(THETA)})
+                                                       for e in system.dynamics))
+    lifted = plant if ext is None else extended(plant, ext)
+    op = join(path, "outputs")
+    outputs = [sc.expression(sc.string(e, join(op, i)), join(op, i), [*params, *system.states])
+               for i, e in enumerate(sc.array(d["outputs"], op, MAX_OUTPUTS, len(r)))]
+    rp, n = join(path, "region"), sum(r)
+    if len(lifted.states) != n:
+        raise FormatError(f"{rp}: the chains have {n} coordinates, the extended system {len(lifted.states)} "
+                          "states")
+    box = sc.fields(d["region"], rp, lifted.states)
+    region = []
+    for x in lifted.states:
+        xp = join(rp, x)
+        lo, hi = (sc.rational(v, join(xp, i)) for i, v in enumerate(sc.array(box[x], xp, 2, 2)))
+        if not lo <= hi:
+            raise FormatError(f"{join(rp, x)}: the lower bound is above the upper")
+        region.append((lo, hi))
+    bp = join(path, "bounds")
+    bounds = [sc.rational(v, join(bp, i)) for i, v in enumerate(sc.array(d["bounds"], bp, n, n))]
+    lie = ca.Instance(lifted, {"outputs": outputs, "relative_degree": r, "determinant": None,
+                               "variables": [THETA]})
+    gamma, root = (sc.rational(d[k], join(path, k)) for k in ("gamma", "sqrt_p_e"))
+    if not root > 0:
+        raise FormatError(f"{join(path, 'sqrt_p_e')}: s = {number(root)} is not > 0")
+    return Mismatch(name, nominal, sc.rational(d["actual"], join(path, "actual")), lie, region, bounds, gamma,
+                    root)
+
+
+def _spec(cert: Mapping[str, object], system: System, path: str) -> ob.Spec:
+    """The shape of a certificate: with a ``mismatch`` block, its key and obligation too."""
+    inst = cert.get("instantiation")
+    if isinstance(inst, dict) and "mismatch" in inst:
+        return (*KEYS, "mismatch"), CLAIMS, ORDER_MISMATCH
+    return KEYS, CLAIMS, ORDER
+
+
 def instantiate(cert: Mapping[str, object], system: System, path: str) -> Instance:
     require_ordinary(system, "model_following")
     ip = join(path, "instantiation")
-    inst = sc.fields(cert["instantiation"], ip, KEYS)
+    inst = sc.fields(cert["instantiation"], ip, KEYS, ("mismatch",))
     eq = sc.string(inst["equilibrium"], join(ip, "equilibrium"))
     if eq not in system.equilibria:
         raise FormatError(f"{join(ip, 'equilibrium')}: the system declares no equilibrium '{eq}'")
@@ -304,9 +500,15 @@ def instantiate(cert: Mapping[str, object], system: System, path: str) -> Instan
         raise FormatError(f"{join(ip, 'epsilon')}: ε = {eps} is not in (0, 1]")
     gain, high_gain = (sc.rationals(inst[key], join(ip, key), m, n) for key in ("gain", "high_gain"))
     constants = sc.rational_fields(inst["constants"], join(ip, "constants"), CONSTANTS)
+    mismatch = None
+    if "mismatch" in inst:
+        mismatch = read_mismatch(inst["mismatch"], join(ip, "mismatch"), system, r)
+        if pert["delta"] != 0 or min(mismatch.bounds) < 0:
+            raise FormatError(f"{join(ip, 'mismatch')}: with a mismatch δ must be 0 (the mismatch is the "
+                              "perturbation's constant part) and its bounds ≥ 0")
     return Instance(system, eq, equilibrium(system, eq), r, gain, eps,
                     high_gain, pert["delta"], pert["lipschitz"], p, p_model, constants,
-                    sc.rational(inst["overshoot"], join(ip, "overshoot")), widths, peaks)
+                    sc.rational(inst["overshoot"], join(ip, "overshoot")), widths, peaks, mismatch)
 
 
-KIND = ob.Kind((KEYS, CLAIMS, ORDER), instantiate, _CHECKS, _CLAIMS, _statement)
+KIND = ob.Kind(_spec, instantiate, _CHECKS, _CLAIMS, _statement)

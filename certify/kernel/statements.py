@@ -205,15 +205,17 @@ THEOREMS: dict[str, dict[str, tuple[str, str]]] = {
     },
     "model_following": {
         MODEL_FOLLOWING: (
-            "for the chains ({r}) toward {eq}, {along.short} (a hypothesis): for {eps_star} the error is "
-            "{stability}; at ε = {eps}, ‖e(t)‖ ≤ {kappa}·e^(−{sigma}·t)·‖D⁻¹e(0)‖ + {bound}; from every "
-            "initial error in the box, model following |v| ≤ ({mfc}), high gain |v(0)| up to ({start})",
+            "for the chains ({r}) toward {eq}, {along.short} (a hypothesis){mismatch.short}: for {eps_star} "
+            "the error is {stability}; at ε = {eps}, ‖e(t)‖ ≤ {kappa}·e^(−{sigma}·t)·‖D⁻¹e(0)‖ + {bound}; "
+            "from every initial error in the box, model following |v| ≤ ({mfc}), high gain |v(0)| up to "
+            "({start})",
             "for the chains of integrators ({r}) ξ̇ = Aξ + B(v + Δ) that the outputs obey toward {at} under a "
             "linearizing law, {along.long} (a hypothesis), with ‖Δ‖ ≤ {delta} + {L}·‖e‖ along the error e "
-            "that the loop acts on (a hypothesis), and the process loop's gain K_ε at ε = {eps}: "
+            "that the loop acts on (a hypothesis){mismatch.long}, and the process loop's gain K_ε at "
+            "ε = {eps}: "
             "ε·D⁻¹(A − BK_ε)D = A − BK exactly (D = diag(ε^(r_i−1), …, ε, 1) per chain), so ζ = D⁻¹e obeys "
-            "ε·ζ̇ = (A − BK)ζ + ε·BΔ; for {eps_star}, K_ε = K·D⁻¹/ε makes e exponentially stable when δ = 0 "
-            "and ultimately bounded otherwise, and at ε = {eps}, ‖e(t)‖ ≤ {kappa}·e^(−{sigma}·t)·‖D⁻¹e(0)‖ + "
+            "ε·ζ̇ = (A − BK)ζ + ε·BΔ; for {eps_star}, K_ε = K·D⁻¹/ε makes e {which}, and at ε = {eps}, "
+            "‖e(t)‖ ≤ {kappa}·e^(−{sigma}·t)·‖D⁻¹e(0)‖ + "
             "{bound} for all t ≥ 0. From every initial error in "
             "the box |e_i(0)| ≤ ({box}), the model-following input (the model started at the plant's state, "
             "its error ξ* − ξ_d obeying ė = (A − BK)e) obeys |v_j(t)| ≤ ({mfc}) for all t ≥ 0, the high-gain "
