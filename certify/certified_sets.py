@@ -136,6 +136,9 @@ class TrackingClaim:
         disturbance acts on the input the plant receives, not on what ψ reads.
     delta, lipschitz : sympy.Rational
         δ and L of the certificate's hypothesis ‖Δ‖ ≤ δ + L·‖e‖ (what a track measures Δ against).
+    region : dict or None
+        The box X of a certified mismatch, extended state symbol to (lower, upper): ``mismatch`` is then
+        the certificate's (the plant's values), whose Δ the kernel bounds on X; ``None`` for none.
     """
 
     states: tuple[sympy.Symbol, ...]
@@ -161,6 +164,7 @@ class TrackingClaim:
     extension: tuple[sympy.Symbol, sympy.Expr] | None = None
     delta: sympy.Rational | int = 0
     lipschitz: sympy.Rational | int = 0
+    region: dict[sympy.Symbol, tuple[sympy.Rational, sympy.Rational]] | None = None
 
 
 @dataclass

@@ -173,3 +173,85 @@ def test_epsilon_above_eps_star_is_inconclusive_naming_it() -> None:
     assert result.verdict == "inconclusive", reason(result)
     assert "ε = 0.5 is not below ε* = q/(2Lβ) = " in reason(result)
     assert "the theorem gives no bound at this ε" in reason(result)
+
+
+# ---- a gravity mismatch bounded by the kernel: the pendulum ẍ = u − g·sin x, g = 2 in the law, 11/5 in
+# the plant. The law u = v + g·sin x gives ẍ = v exactly in the model; in the plant ẍ = v − (11/5 − 2)·sin x:
+# Δ = (0, −sin(x)/5), matched (the chart is (x, ẋ): ∂x/∂x·f-change = 0), and on |x| ≤ 1/2 its exact sup is
+# sin(1/2)/5 ≈ 0.0959; |sin x| ≤ |x| bounds it by 1/10.
+PENDULUM = """system pendulum
+parameter g = 2
+state x, v
+input u
+der x = v
+der v = u - g*sin(x)
+output y = x
+equilibrium origin: x = 0, v = 0, u = 0
+region near: x in [-1/2, 1/2], v in [-1, 1]
+"""
+MISMATCH = ("certificate model_following at origin with Q = [1, 1], epsilon = 1/2, delta = 0, lipschitz = 0, "
+            "initial_error = [1/10, 0], mismatch = \"g\", actual = 11/5, region = \"near\"\n")
+
+
+@pytest.fixture(scope="module")
+def pendulum() -> Doc:
+    from certify.dsl import parse
+    from certify.generators import GENERATORS, validate
+
+    system = parse(PENDULUM + MISMATCH, "pendulum.sys")
+    validate(system)
+    (request,) = system.certificates
+    return document(system, GENERATORS["model_following"](system, request).certificate)
+
+
+def test_pendulum_mismatch_is_bounded_by_the_sup_of_its_delta(pendulum: Doc) -> None:
+    assert_verified(pendulum)
+    block = cert(pendulum)["instantiation"]["mismatch"]
+    assert block["region"] == {"x": ["-1/2", "1/2"], "v": ["-1", "1"]}
+    bound = [q(b) for b in block["bounds"]]
+    assert bound[0] == 0 and np.sin(0.5) / 5 <= bound[1] <= Fraction(1, 10) * (1 + Fraction(1, 10**5))
+
+
+def test_pendulum_under_the_mismatch_stays_within_the_certified_bound(pendulum: Doc) -> None:
+    # a second method: the plant ẍ = u − (11/5)·sin x under u = v + 2·sin x, v = −K_ε(x, ẋ), integrated
+    # by scipy from e(0) = (1/10, 0); while it stays in X (checked here), ‖e(t)‖ ≤ κe^(−σt)‖D⁻¹e(0)‖ + r
+    c = cert(pendulum)
+    claims, inst = c["claims"], c["instantiation"]
+    k_eps = matrix(inst["high_gain"])[0]
+    kappa, sigma, r = (float(q(claims[key])) for key in ("overshoot", "decay_rate", "ultimate_bound"))
+    assert claims["eps_star"] is None and r > 0
+
+    def rhs(_: float, e: np.ndarray) -> np.ndarray:
+        u = -k_eps @ e + 2 * np.sin(e[0])
+        return np.array([e[1], u - 2.2 * np.sin(e[0])])
+    t = np.linspace(0.0, 20.0, 4001)
+    sol = scipy.integrate.solve_ivp(rhs, (0.0, 20.0), [0.1, 0.0], t_eval=t, method="DOP853", rtol=1e-10,
+                                    atol=1e-12)
+    assert np.all(np.abs(sol.y[0]) <= 0.5) and np.all(np.abs(sol.y[1]) <= 1)  # in X
+    envelope = kappa * np.exp(-sigma * t) * np.linalg.norm([0.1 / 0.5, 0]) + r
+    assert np.all(np.linalg.norm(sol.y, axis=0) <= envelope)
+    # the error settles at the rest point of ẍ = −K_ε(x, ẋ) − sin(x)/5 (x ≈ 0), inside r
+    assert np.linalg.norm(sol.y[:, -1]) <= r
+
+
+@pytest.mark.parametrize("option, message", [
+    ('mismatch = "g", actual = 11/5, region = "near"', None),
+    ('mismatch = "h", actual = 11/5, region = "near"', 'mismatch = "h" names no parameter of the system'),
+    ('mismatch = "g", region = "near"', "a mismatch needs 'actual'"),
+    ('mismatch = "g", actual = 11/5, region = "far"', "no region 'far' is declared"),
+    ('actual = 11/5, region = "near"', "'actual' describes a model mismatch: give 'mismatch' too"),
+    ('mismatch = "g", actual = 11/5, region = "near"', "with a mismatch, delta must be 0"),
+])
+def test_a_bad_mismatch_request_is_input_error(option: str, message: str | None) -> None:
+    from certify.dsl import parse
+    from certify.errors import InputError
+    from certify.generators.model_following import check_request
+
+    text = MISMATCH.replace('mismatch = "g", actual = 11/5, region = "near"', option)
+    text = text.replace("delta = 0", "delta = 1/10") if message and "delta" in message else text
+    system = parse(PENDULUM + text, "pendulum.sys")
+    if message is None:
+        check_request(system, system.certificates[0])
+        return
+    with pytest.raises(InputError, match=message):
+        check_request(system, system.certificates[0])

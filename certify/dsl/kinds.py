@@ -128,7 +128,12 @@ KINDS: dict[str, Kind] = {
          "lipschitz": Option(Number(Fraction(0), _HUGE, "L in ‖Δ‖ ≤ δ + L·‖e‖", symbol="L"),
                              default=Fraction(0)),
          "initial_error": Option(Number(Fraction(0), _HUGE, "the half-widths of the initial error box",
-                                        entries=True, symbol="w"), required=True)}),
+                                        entries=True, symbol="w"), required=True),
+         "mismatch": Option(STRING), "actual": Option(Number(-_HUGE, _HUGE, "the plant's value of the "
+                                                             "mismatched parameter")),
+         "region": Option(STRING),
+         "extension_box": Option(Number(Fraction(0), _HUGE, "the half-width of the region's box of the "
+                                        "extension's states"), default=Fraction(0))}),
     "clearance_tube": Kind(
         "every solution of an exactly linear closed loop from a start box keeps every body at least d from "
         "every obstacle for all t ≥ 0, by a cover of time × segment × start in ball arithmetic",

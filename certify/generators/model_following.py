@@ -14,11 +14,13 @@ them with balls).
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import math
 from collections.abc import Callable, Iterator
 from fractions import Fraction
 from typing import Any
 
+import cvxpy as cp
 import numpy as np
 import scipy.linalg
 import sympy
@@ -31,14 +33,22 @@ from certify.generators.base import Generated, GenerationFailed, certificate_id
 from certify.generators.exact import rational_string, rounded
 from certify.generators.lmi import DENOMINATORS, decrease
 from certify.kernel import model_following
+from certify.kernel import numbers as nb
+from certify.kernel import schema as sc
+from certify.kernel.errors import FormatError, Undecidable
 from certify.kernel.linalg import chains
+from certify.kernel.obligations import Outcome
 from certify.kernel.statements import MODEL_FOLLOWING
+from certify.solvers.backends import solve_problem
 from certify.solvers.lmi import max_decay_rate, peak_lyapunov, robust_lyapunov
 from certify.solvers.rounding import is_psd_exact, round_matrix
 
 CITATION = ("seed 002 §3.2 (model-following control, (3.14)-(3.18)); H. K. Khalil, Nonlinear Systems, 3rd "
             "ed., Lemma 3.4 (comparison lemma) and §9.2 (ultimate boundedness of perturbed systems)")
 _LAW_OPTIONS = ("outputs", "extend", "Q", "R")
+_MISMATCH_OPTIONS = ("mismatch", "actual", "region", "extension_box")
+MISMATCH_FRACTIONS = (0.25, 0.5, 0.75)  # of A − BK's decay rate, required of P under a mismatch
+MISMATCH_ROUNDINGS = 8  # the first denominators of DENOMINATORS tried for it (the smallest r is kept)
 FRACTIONS = (0.1, 0.25, 0.5)  # of A − BK's decay rate, required of P in the LMI (σ is the best of them)
 
 Matrix = list[list[Fraction]]
@@ -64,6 +74,24 @@ def check_request(system: System, request: CertificateRequest) -> None:
     if request.at is None:
         raise request_error(request, "'model_following' needs 'at EQUILIBRIUM': the set point of the chains")
     linearizing_law.check_request(system, _linearizing_request(request))
+    given = [k for k in _MISMATCH_OPTIONS if k in request.options]
+    if given and "mismatch" not in given:
+        raise request_error(request, f"'{given[0]}' describes a model mismatch: give 'mismatch' too")
+    if "mismatch" in given:
+        name, region = request.options["mismatch"], request.options.get("region")
+        if name not in {p.name for p in system.parameters}:
+            raise request_error(request, f"mismatch = \"{name}\" names no parameter of the system")
+        if "actual" not in given or not isinstance(region, str):
+            raise request_error(request, "a mismatch needs 'actual' (the plant's value) and 'region' (the "
+                                         "box X of the states, a declared region)")
+        if region not in system.regions:
+            raise request_error(request, f"no region '{region}' is declared")
+        missing = [s.name for s in system.states if s.name not in system.regions[region].bounds]
+        if missing:
+            raise request_error(request, f"region '{region}' must bound every state, not only some: "
+                                         f"{', '.join(missing)} unbounded")
+        if number(system, request, "delta"):
+            raise request_error(request, "with a mismatch, delta must be 0: the kernel bounds the mismatch")
 
 
 def _matrix(rows: list[list[str]]) -> Matrix:
@@ -214,30 +242,120 @@ def _best_constants(a: Matrix, b: Matrix, k: Matrix, lipschitz: Fraction,
     return p, c
 
 
-def _bounds(c: dict[str, Fraction], delta: Fraction, lipschitz: Fraction,
-            eps: Fraction) -> dict[str, str | None]:
-    """The claims ε*, σ, r and κ as the kernel computes them (κ: the 6-digit rational ≥ √(p_max/p_min))."""
+def _bounds(c: dict[str, Fraction], delta: Fraction, lipschitz: Fraction, eps: Fraction,
+            mismatch: dict[str, Any] | None) -> dict[str, str | None]:
+    """The claims ε*, σ, r and κ as the kernel computes them (κ: the 6-digit rational ≥ √(p_max/p_e), p_e
+    = p_min, or s² under a mismatch, where r = γ/(σ·s))."""
     lb = lipschitz * c["beta"]
     sigma = _rate(c, lipschitz, eps)
-    kappa = _proved(math.sqrt(c["p_max"] / c["p_min"]) * (1 + 1e-9), True,
-                    lambda x: x ** 2 * c["p_min"] >= c["p_max"])
+    p_e = c["p_min"] if mismatch is None else Fraction(mismatch["sqrt_p_e"]) ** 2
+    kappa = _proved(math.sqrt(c["p_max"] / p_e) * (1 + 1e-9), True, lambda x: x ** 2 * p_e >= c["p_max"])
+    bound = c["beta"] * delta / (sigma * c["p_min"]) if mismatch is None else \
+        Fraction(mismatch["gamma"]) / (sigma * Fraction(mismatch["sqrt_p_e"]))
     return {"eps_star": rational_string(c["q"] / (2 * lb)) if lb else None,
-            "decay_rate": rational_string(sigma),
-            "ultimate_bound": rational_string(c["beta"] * delta / (sigma * c["p_min"])),
+            "decay_rate": rational_string(sigma), "ultimate_bound": rational_string(bound),
             "overshoot": rational_string(kappa)}
 
 
-def _peaks(k: Matrix, p: Matrix, p_model: Matrix, c: dict[str, Fraction], delta: Fraction, sigma: Fraction,
-           eps: Fraction, widths: list[Fraction], r: list[int]) -> dict[str, list[Fraction]]:
+def _peaks(k: Matrix, p: Matrix, p_model: Matrix, w: float, eps: Fraction, widths: list[Fraction],
+           r: list[int]) -> dict[str, list[Fraction]]:
     """M_j = √(c(P_M, w)·g_j(P_M)) + √g_j(P)·W/ε and H_j = √g_j(P)·(√c(P, D⁻¹w) + W)/ε, rounded up."""
     scaling = [eps ** (ri - 1 - j) for ri in r for j in range(ri)]
-    w = float(c["beta"] * delta / sigma) / math.sqrt(c["p_min"])
     scaled = [x / d for x, d in zip(widths, scaling, strict=True)]
     c0, c_eps = math.sqrt(_level(p_model, widths)), math.sqrt(_level(p, scaled))
     g, g_model = (_gains(k, m) for m in (p, p_model))
     return {"model_following": [rounded((gm * c0 + gj * w / float(eps)) * (1 + 1e-6), up=True)
                                 for gm, gj in zip(g_model, g, strict=True)],
             "high_gain": [rounded(gj * (c_eps + w) / float(eps) * (1 + 1e-6), up=True) for gj in g]}
+
+
+def _region(system: System, request: CertificateRequest, law: dict[str, Any]) -> dict[str, list[str]]:
+    """X: the declared region's box of the plant's states, and [−b, b] for each extension state (b =
+    ``extension_box``)."""
+    values = system.parameter_values()
+    bounds = system.regions[str(request.options["region"])].bounds
+    box = {s.name: [rational_string(Fraction(str(sympy.nsimplify(e.xreplace(values)))))
+                    for e in bounds[s.name]] for s in system.states}
+    half = number(system, request, "extension_box")
+    assert half is not None
+    ext = law["extension"]
+    return box | {x: [rational_string(-half), rational_string(half)] for x in (ext["states"] if ext else [])}
+
+
+def _mismatch_lyapunov(closed: np.ndarray, scaling: list[Fraction], w: np.ndarray, rate: float
+                       ) -> np.ndarray | None:
+    """P ⪰ D² with AᵀP + PA ⪯ −2·rate·P (A = A − BK) minimising Σ|P_ij|·w_i·w_j, the γ² of the mismatch
+    (w = D⁻¹m): the smallest ultimate bound γ/(σ·s) at this rate (``None`` when the solver finds none)."""
+    n = len(closed)
+    p = cp.Variable((n, n), symmetric=True)
+    lyap = closed.T @ p + p @ closed
+    d2 = np.diag([float(x) ** 2 for x in scaling])
+    problem = cp.Problem(cp.Minimize(cp.sum(cp.multiply(np.outer(w, w), cp.abs(p)))),
+                         [p >> d2, 0.5 * (lyap + lyap.T) << -2 * rate * p])
+    if not solve_problem(problem, "clarabel").usable or p.value is None:
+        return None
+    value: np.ndarray = 0.5 * (p.value + p.value.T)
+    return value
+
+
+def _mismatch_constants(p: Matrix, exact: Matrix, b: Matrix, w: list[Fraction], scaling: list[Fraction]
+                        ) -> tuple[Matrix, dict[str, Fraction], Fraction, Fraction] | None:
+    """P with λ, q, p_min, p_max, β, γ ≥ √c(P, w) and s with P ⪰ s²·D², each proved exactly; ``None`` when
+    a proof fails."""
+    c = _proved_constants(exact, b, p)
+    level = sum((abs(p[i][j]) * wi * wj for i, wi in enumerate(w) for j, wj in enumerate(w)), Fraction(0))
+    d_inv = np.diag([1 / float(x) for x in scaling])
+    low = float(np.linalg.eigvalsh(d_inv @ _floats(p) @ d_inv)[0])
+    if c is None or low <= 0:
+        return None
+
+    def scaled(x: Fraction) -> bool:
+        return x > 0 and is_psd_exact([[pij - (x * scaling[i]) ** 2 * (i == j) for j, pij in enumerate(row)]
+                                       for i, row in enumerate(p)])
+    try:
+        return (p, c, _proved(math.sqrt(level) * (1 + 1e-9), True, lambda x: x ** 2 >= level),
+                _proved(math.sqrt(low) * (1 - 1e-6), False, scaled))
+    except GenerationFailed:
+        return None
+
+
+def _mismatched(system: System, request: CertificateRequest, law: dict[str, Any], a: Matrix, b: Matrix,
+                k: Matrix, eps: Fraction, lipschitz: Fraction
+                ) -> tuple[Matrix, dict[str, Fraction], dict[str, Any]]:
+    """P, its constants and the ``mismatch`` block: the bounds m ≥ |Δ_c| on X from the kernel's own
+    enclosures (:func:`certify.kernel.model_following.enclosures`), rounded up; P of
+    :func:`_mismatch_lyapunov` at the fraction of :data:`MISMATCH_FRACTIONS` and the rounding with the
+    smallest r; γ ≥ √c(P, D⁻¹m) and s with P ⪰ s²·D², each proved exactly as the kernel will."""
+    r = list(law["relative_degree"])
+    block: dict[str, Any] = {
+        "parameter": request.options["mismatch"],
+        "actual": rational_string(Fraction(number(system, request, "actual") or 0)),
+        "outputs": law["outputs"], "extension": law["extension"], "region": _region(system, request, law),
+        "bounds": ["0"] * sum(r), "gamma": "0", "sqrt_p_e": "1"}
+    try:
+        mm = model_following.read_mismatch(block, "mismatch", sc.read_system(system.canonical()), r)
+        enclosed = model_following.enclosures(mm, r)
+    except (FormatError, Undecidable, Outcome) as e:
+        raise GenerationFailed(f"the mismatch is not bounded on the region: {e}") from None
+    bounds = [Fraction(0) if nb.sign(v) == 0 else rounded(float(nb.to_arb(v).abs_upper()) * (1 + 1e-6), True)
+              for v in enclosed]
+    scaling = [eps ** (ri - 1 - j) for ri in r for j in range(ri)]
+    w = [x / d for x, d in zip(bounds, scaling, strict=True)]
+    exact = _closed(a, b, k)
+    closed = _floats(exact)
+    rate = -max(np.linalg.eigvals(closed).real)
+    found = []
+    for fraction in MISMATCH_FRACTIONS:
+        p_float = _mismatch_lyapunov(closed, scaling, np.array([float(x) for x in w]), fraction * rate)
+        proved = (_mismatch_constants(p, exact, b, w, scaling) for p in
+                  ([] if p_float is None else itertools.islice(_normalised(p_float), MISMATCH_ROUNDINGS)))
+        found += [x for x in proved if x is not None and _rate(x[1], lipschitz, eps) > 0]
+    best = min(found, key=lambda x: x[2] / (_rate(x[1], lipschitz, eps) * x[3]), default=None)
+    if best is None:
+        raise GenerationFailed("no Lyapunov matrix P for the mismatch's ultimate bound was found and proved")
+    p, c, gamma, root = best
+    return p, c, block | {"bounds": [rational_string(x) for x in bounds], "gamma": rational_string(gamma),
+                          "sqrt_p_e": rational_string(root)}
 
 
 def generate(system: System, request: CertificateRequest) -> Generated:
@@ -251,11 +369,17 @@ def generate(system: System, request: CertificateRequest) -> Generated:
     assert eps is not None and delta is not None and lipschitz is not None  # required, or defaults
     widths = _widths(system, request, r)
     a, b = (_matrix([[str(x) for x in row] for row in m.tolist()]) for m in chains(r))
-    p, c = _best_constants(a, b, k, lipschitz, eps)
-    bounds = _bounds(c, delta, lipschitz, eps)
+    mismatch = None
+    if "mismatch" in request.options:
+        p, c, mismatch = _mismatched(system, request, law, a, b, k, eps, lipschitz)
+        w = float(Fraction(mismatch["gamma"]) / _rate(c, lipschitz, eps))
+    else:
+        p, c = _best_constants(a, b, k, lipschitz, eps)
+        w = float(c["beta"] * delta / _rate(c, lipschitz, eps)) / math.sqrt(c["p_min"])
+    bounds = _bounds(c, delta, lipschitz, eps, mismatch)
     p_model = _model_matrix(a, b, k, widths)
     peaks = {key: [rational_string(x) for x in v]
-             for key, v in _peaks(k, p, p_model, c, delta, _rate(c, lipschitz, eps), eps, widths, r).items()}
+             for key, v in _peaks(k, p, p_model, w, eps, widths, r).items()}
     start = [sum((abs(x) * wi for x, wi in zip(row, widths, strict=True)), Fraction(0)) for row in k_eps]
     inst: dict[str, Any] = {
         "equilibrium": request.at, "relative_degree": r, "gain": designs["lqr"]["gain"],
@@ -264,7 +388,8 @@ def generate(system: System, request: CertificateRequest) -> Generated:
         "P": _strings(p), "P_model": _strings(p_model),
         "constants": {key: rational_string(v) for key, v in c.items()},
         "overshoot": bounds["overshoot"],
-        "initial_error": [rational_string(x) for x in widths], "peaks": peaks}
+        "initial_error": [rational_string(x) for x in widths], "peaks": peaks,
+        **({} if mismatch is None else {"mismatch": mismatch})}
     claims = {**bounds,
               "peak_model_following": peaks["model_following"], "peak_high_gain": peaks["high_gain"],
               "peak_high_gain_start": [rational_string(x) for x in start]}
@@ -272,7 +397,8 @@ def generate(system: System, request: CertificateRequest) -> Generated:
             "theorem": {"name": MODEL_FOLLOWING, "citation": CITATION}, "instantiation": inst,
             "claims": claims,
             "obligations": [{"name": o, "method": "rigorous" if o == "peaking" else "exact", "hint": {}}
-                            for o in model_following.ORDER]}
+                            for o in (model_following.ORDER if mismatch is None else
+                                      model_following.ORDER_MISMATCH)]}
     closed = _floats(a) - _floats(b) @ _floats(k)
     evidence = {"closed_loop_eigenvalues": sorted(float(z.real) for z in np.linalg.eigvals(closed))}
     return Generated(cert, evidence, tracking=_tracking(system, request, law, inst, claims))
@@ -321,7 +447,12 @@ def _tracking(system: System, request: CertificateRequest, law: dict[str, Any], 
         output = sympy.nsimplify(chart[sum(r[:i])].xreplace(equilibrium))
         set_point += [output] + [sympy.Integer(0)] * (ri - 1)
     eps = sympy.Rational(inst["epsilon"])
-    mismatch = {p.name: p.value * sympy.Rational(102, 100) for p in system.parameters if p.name == "g0"}
+    certified = inst.get("mismatch")
+    mismatch = ({p.name: p.value * sympy.Rational(102, 100) for p in system.parameters if p.name == "g0"}
+                if certified is None else {certified["parameter"]: sympy.Rational(certified["actual"])})
+    by_name = {s.name: s for s in states}
+    region = None if certified is None else {
+        by_name[x]: (sympy.Rational(lo), sympy.Rational(hi)) for x, (lo, hi) in certified["region"].items()}
 
     def row(key: str) -> tuple[sympy.Rational, ...]:
         return tuple(sympy.Rational(x) for x in claims[key])
@@ -338,4 +469,4 @@ def _tracking(system: System, request: CertificateRequest, law: dict[str, Any], 
         peak_model_following=row("peak_model_following"), peak_high_gain=row("peak_high_gain"),
         peak_high_gain_start=row("peak_high_gain_start"), mismatch=mismatch, extension=extension,
         delta=sympy.Rational(inst["perturbation"]["delta"]),
-        lipschitz=sympy.Rational(inst["perturbation"]["lipschitz"]))
+        lipschitz=sympy.Rational(inst["perturbation"]["lipschitz"]), region=region)

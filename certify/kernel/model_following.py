@@ -31,6 +31,31 @@ from e(0), so ξ̃*ᵀP_Mξ̃* never grows): |v_j(t)| ≤ M_j for all t ≥ 0, b
 K_ε·ξ̃ = K·ζ/ε. High gain (v =
 −K_ε(ξ − ξ_d)): |v_j(t)| ≤ H_j for all t ≥ 0, and |v_j(0)| = h_j at a vertex of the box; where h_j > M_j,
 the high gain peaks above every value the model-following input takes.
+
+A declared model mismatch (the optional ``mismatch`` block: a parameter p of the system is ``actual`` in
+the plant where the laws use its value, the outputs and the extension ψ of the linearizing law, a box X of
+the extended states, bounds m, γ and s; then δ = 0). In the nominal chart ξ = φ(x) = (h_i, L_f0 h_i, …)
+of the extended system (ψ keeps the nominal p), the plant gives ξ̇ = ∂φ/∂x·f_plant = Aξ + Bv + Δ_m with
+Δ_m = ∂φ/∂x·(f_plant − f) on *every* coordinate of the chains, so ė = (A − BK_ε)e + BΔ + Δ_m and ζ = D⁻¹e
+obeys ζ̇ = (A − BK)ζ/ε + BΔ + D⁻¹Δ_m: a lower coordinate k of a chain of length r_i enters with the factor
+ε^−(r_i−1−k). The obligation ``mismatch`` (balls, after ``coupling``):
+
+- X holds the equilibrium (its extension states at 0), exactly;
+- f is affine in p and ∂f/∂p free of the inputs (exact identities: ∂²f/∂p² ≡ 0, ∂²f/∂p∂u_j ≡ 0), so
+  Δ_m = (actual − nominal)·∂φ/∂x·∂f/∂p at the laws' p, whatever the inputs;
+- |Δ_m,c| ≤ m_c on X for every coordinate c: one ball evaluation on X with p set exactly first, every
+  denominator proved non-zero on X (rejected when a point of X, its centre or a face centre, has
+  |Δ_m,c| > m_c);
+- γ² ≥ c(P, D⁻¹m) = Σ|P_ij|·(m_i/d_i)·(m_j/d_j), and P ⪰ s²·D² (LDLᵀ) with s > 0.
+
+Then, while x(t) ∈ X: 2ζᵀP·D⁻¹Δ_m ≤ 2√V·√((D⁻¹Δ_m)ᵀP(D⁻¹Δ_m)) ≤ 2√V·γ (Cauchy–Schwarz in the P inner
+product; the quadratic form's maximum on the box |w_c| ≤ m_c/d_c is at most c(P, D⁻¹m)), so ẇ ≤ −σw + γ,
+w(t) ≤ e^(−σt)·w(0) + (γ/σ)(1 − e^(−σt)); and ‖e‖² = ζᵀD²ζ ≤ V/s². Hence on every interval [0, T) on which
+the state stays in X, ‖e(t)‖ ≤ κ·e^(−σt)·‖D⁻¹e(0)‖ + r with r = γ/(σ·s), κ² s² ≥ p_max (``bounds``), and
+the peaking bounds hold with W = γ/σ. Without a mismatch the constants are today's: p_e = p_min in place
+of s² (P ⪰ p_min·I ⪰ p_min·D² as ε ≤ 1), W = β·δ/(σ·√p_min), r = β·δ/(σ·p_min), the same checks and
+words (certificates without the block read and verify as before). Whether the state stays in X is not
+proved: a track checks it along its run (evidence).
 """
 
 from __future__ import annotations
