@@ -168,12 +168,70 @@ def test_crane_loop_errors_under_the_bound_from_the_proof(crane):
         assert rows[tracks.CONTROLLERS["mfc_plant"]]["max loop error ‖e‖"] <= r + 1e-6  # e(0) = 0
 
 
-def test_crane_mismatch_is_observed_not_certified(crane):
+def test_crane_push_is_observed_not_certified(crane):
     _, found = crane
-    for name in ("gravity_off", "pushed"):
-        for row in found[name]["rows"]:
-            # ψ reads the commanded inputs and the chart the nominal g0: part of Δ is off the chains' ends
-            assert row["hypothesis on Δ"].startswith("did not hold"), (name, row)
+    for row in found["pushed"]["rows"]:
+        # ψ reads the commanded inputs: the push is no mismatch the certificate bounds, δ = L = 0
+        assert row["hypothesis on Δ"].startswith("did not hold"), row
+
+
+def _mismatch_bound() -> tuple[float, float, float, dict]:
+    """κ, σ and r of the mfc_mismatch certificate recomputed from its constants in the proof (not read from
+    its claims): with L = 0, σ = λ/ε; r = γ/(σ·s); κ, checked here to be ≥ √(p_max/s²)."""
+    proof = json.loads((ROOT / "proofs" / "crane.cert.json").read_text())
+    (cert,) = [c for c in proof["certificates"] if c["name"] == "mfc_mismatch"]
+    inst = cert["instantiation"]
+    c = {k: Fraction(v) for k, v in inst["constants"].items()}
+    m = {k: Fraction(inst["mismatch"][k]) for k in ("gamma", "sqrt_p_e")}
+    assert Fraction(inst["perturbation"]["lipschitz"]) == 0 == Fraction(inst["perturbation"]["delta"])
+    sigma = c["lambda"] / Fraction(inst["epsilon"])
+    r = m["gamma"] / (sigma * m["sqrt_p_e"])
+    kappa = Fraction(inst["overshoot"])
+    assert kappa ** 2 * m["sqrt_p_e"] ** 2 >= c["p_max"]
+    assert (Fraction(cert["claims"]["decay_rate"]), Fraction(cert["claims"]["ultimate_bound"])) == (sigma, r)
+    return float(kappa), float(sigma), float(r), inst["mismatch"]
+
+
+def test_crane_gravity_mismatch_stays_inside_its_certified_bound(crane):
+    # must-show 4: under the plant's 3 % higher gravity, the model-following loop's error (ξ − ξ*, from 0)
+    # stays below r, and high gain's (from the circle's start, SCALED_START) below its envelope; the
+    # certificate covers the run because the state stayed in X, checked here too from the run's own numbers
+    system, found = crane
+    kappa, sigma, r, block = _mismatch_bound()
+    assert 0.5 < r < 1  # a meaningful bound on the load: under a metre (the loop error is ≥ ‖y − y*‖)
+    rows = {row["controller"]: row for row in found["gravity_off"]["rows"]}
+    for row in rows.values():
+        assert row["hypothesis on Δ"].startswith("held: the certified mismatch"), row
+        assert row["inside the bound"] == "yes" and row["max |alpha|"] < 0.1 and row["max |beta|"] < 0.1
+    plant, high = rows[tracks.CONTROLLERS["mfc_plant"]], rows[tracks.CONTROLLERS["high_gain"]]
+    assert plant["bound at t = 0"] == pytest.approx(r, rel=1e-5)
+    assert 0 < plant["max loop error ‖e‖"] <= r
+    assert high["bound at t = 0"] == pytest.approx(kappa * SCALED_START["circle_run"] + r, rel=1e-5)
+    assert high["max loop error ‖e‖"] <= kappa * SCALED_START["circle_run"] + r
+    assert max(high["max |u_j|"]) > 3 * max(plant["max |u_j|"])  # and high gain peaks
+    region = block["region"]
+    assert float(Fraction(region["alpha"][1])) == 0.1 and block["parameter"] == "g0"
+    assert Fraction(block["actual"]) == Fraction(10107, 1000)
+
+
+def test_crane_mismatch_deltas_along_the_run_are_below_the_kernel_bounds(crane):
+    # a second method for the kernel's bounds m: Δ = ∂ξ/∂x·(f_plant − f) by a central difference of the
+    # chart along the simulated run (tracks._perturbation's ρ), per coordinate, below m_c
+    system, _ = crane
+    request = next(r for r in system.certificates if r.name == "mfc_mismatch")
+    claim = GENERATORS["model_following"](system, request).tracking
+    tr = tracks._setup(system, claim, next(t for t in system.tracks if t.name == "gravity_off"))
+    run = tracks._integrate(tr, "mfc_plant")
+    law = np.array([tr.model.law(*run.x[:, k], *run.v[:, k]) for k in range(run.t.size)], dtype=float).T
+    step = 1e-6
+    W = np.array([np.subtract(tr.plant(run.t[k], *run.x[:, k], *law[:, k]),
+                              tr.model.plants["nominal"](*run.x[:, k], *law[:, k]))
+                  for k in range(run.t.size)]).T
+    rho = (tr.model.chart_grid(run.x + step * W) - tr.model.chart_grid(run.x - step * W)) / (2 * step)
+    _, _, _, block = _mismatch_bound()
+    m = np.array([float(Fraction(x)) for x in block["bounds"]])
+    assert np.all(np.max(np.abs(rho), axis=1) <= m + 1e-9)
+    assert np.max(np.abs(rho[1])) > 0.2 * m[1]  # the lower rows are perturbed, and m is not vacuous
 
 
 def _error(text: str) -> InputError:

@@ -5,8 +5,9 @@ obligations about them that the relative-degree, linearizing-law and feedback-li
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -17,14 +18,16 @@ from certify.kernel import obligations as ob
 from certify.kernel import schema as sc
 from certify.kernel.algebra import Algebra, Quo, det, minors, submatrix
 from certify.kernel.closedloop import identity
+from certify.kernel.errors import FormatError
 from certify.kernel.evaluate import evaluate_parameters
-from certify.kernel.expr import Expr
+from certify.kernel.expr import Expr, Name, substitute
 from certify.kernel.numbers import Value
 from certify.kernel.obligations import reject, undecided
-from certify.kernel.schema import System
+from certify.kernel.schema import System, join
 from certify.kernel.statements import DEFINED, number
 
-MAX_OUTPUTS, MAX_ORDER = 6, 8
+MAX_OUTPUTS, MAX_ORDER, MAX_CHAIN = 6, 8, 4
+EXTENSION = ("input", "law", "states", "input_name", "output", "order")  # a dynamic extension's keys
 
 
 def orders(x: object, path: str, count: int | None = None) -> list[int]:
@@ -202,3 +205,41 @@ def regular_set(st: Instance) -> tuple[str, str]:
         return f"at every state{short}", f"at every state{long} (det A(x) ≡ {text})"
     short, long = where_defined(st, " and")
     return f"where det A(x) ≠ 0{short}", f"at every state where det A(x) = {text} is not 0{long}"
+
+
+def extended(system: System, ext: Mapping[str, Any]) -> System:
+    """The system with ``ext['input']`` replaced by ψ and the chain ν' = ν1, …, ν_{q−1}' = w."""
+    k = system.inputs.index(ext["input"])
+    dynamics = [substitute(e, {ext["input"]: ext["law"]}) for e in system.dynamics]
+    chain = [Name(s) for s in ext["states"][1:]] + [Name(ext["input_name"])]
+    return dataclasses.replace(
+        system, states=(*system.states, *ext["states"]), dynamics=(*dynamics, *chain),
+        inputs=(*system.inputs[:k], ext["input_name"], *system.inputs[k + 1:]), feedback={},
+        dynamics_text=(*system.dynamics_text, *ext["states"][1:], ext["input_name"]))
+
+
+def read_extension(x: object, path: str, system: System, params: list[str]) -> dict[str, Any] | None:
+    """A dynamic extension (docs/formats.md, ``linearizing_law``; ``None`` for none): the input ψ replaces,
+    its law, the chain's fresh states and new input, the output whose derivative it solves and its order."""
+    if x is None:
+        return None
+    e = sc.fields(x, path, EXTENSION)
+    u = sc.identifier(e["input"], join(path, "input"))
+    if u not in system.inputs:
+        raise FormatError(f"{join(path, 'input')}: '{u}' is not an input of the system")
+    sp = join(path, "states")
+    states = [sc.identifier(s, join(sp, i)) for i, s in enumerate(sc.array(e["states"], sp, MAX_CHAIN))]
+    new = sc.identifier(e["input_name"], join(path, "input_name"))
+    taken = {*params, *system.states, *system.inputs}
+    for name, p in [*[(s, join(sp, i)) for i, s in enumerate(states)], (new, join(path, "input_name"))]:
+        if name in taken or name == "pi":
+            raise FormatError(f"{p}: '{name}' is already a name of the system")
+        taken.add(name)
+    if not states:
+        raise FormatError(f"{sp}: the extension needs at least one state")
+    allowed = [*params, *system.states, *states, *(v for v in system.inputs if v != u)]
+    text = sc.string(e["law"], join(path, "law"))
+    return {"input": u, "states": states, "input_name": new,
+            "law": sc.expression(text, join(path, "law"), allowed),
+            "output": sc.integer(e["output"], join(path, "output"), 1, MAX_OUTPUTS) - 1,
+            "order": sc.integer(e["order"], join(path, "order"), 1, MAX_ORDER)}

@@ -24,7 +24,6 @@ derivatives, e = ξ − ξ* obeys ė = (A − BK)e, so eᵀPe ≤ e^(−2λt)·e
 
 from __future__ import annotations
 
-import dataclasses
 from collections.abc import Mapping
 from typing import Any
 
@@ -39,7 +38,7 @@ from certify.kernel.algebra import Quo
 from certify.kernel.closedloop import closed_loop, identity, require_ordinary
 from certify.kernel.equilibrium import at_rest
 from certify.kernel.errors import FormatError
-from certify.kernel.expr import Name, substitute
+from certify.kernel.expr import substitute
 from certify.kernel.obligations import reject, undecided
 from certify.kernel.schema import System, join
 from certify.kernel.statements import LINEARIZING_LAW, equilibrium, fill, number
@@ -48,9 +47,8 @@ KEYS = ("outputs", "relative_degree", "extension", "law", "point", "determinant"
 CLAIMS = ("relative_degree", "decay_rates")
 ORDER = ("equilibrium", "extension", "control_affine", "lower_orders", "determinant", "rank_at_point", "law",
          "chart", "designs")
-EXTENSION = ("input", "law", "states", "input_name", "output", "order")
 DESIGN = ("name", "gain", "P", "decay_rate")
-MAX_CHAIN, MAX_DESIGNS, MAX_STATES = 4, 4, 16
+MAX_DESIGNS, MAX_STATES = 4, 16
 
 
 class Instance(ca.Instance):
@@ -187,42 +185,6 @@ def _statement(st: Instance) -> tuple[str, str]:
     return fill("linearizing_law", LINEARIZING_LAW, values)
 
 
-def extended(system: System, ext: Mapping[str, Any]) -> System:
-    """The system with ``ext['input']`` replaced by ψ and the chain ν' = ν1, …, ν_{q−1}' = w."""
-    k = system.inputs.index(ext["input"])
-    dynamics = [substitute(e, {ext["input"]: ext["law"]}) for e in system.dynamics]
-    chain = [Name(s) for s in ext["states"][1:]] + [Name(ext["input_name"])]
-    return dataclasses.replace(
-        system, states=(*system.states, *ext["states"]), dynamics=(*dynamics, *chain),
-        inputs=(*system.inputs[:k], ext["input_name"], *system.inputs[k + 1:]), feedback={},
-        dynamics_text=(*system.dynamics_text, *ext["states"][1:], ext["input_name"]))
-
-
-def read_extension(x: object, path: str, system: System, params: list[str]) -> dict[str, Any] | None:
-    if x is None:
-        return None
-    e = sc.fields(x, path, EXTENSION)
-    u = sc.identifier(e["input"], join(path, "input"))
-    if u not in system.inputs:
-        raise FormatError(f"{join(path, 'input')}: '{u}' is not an input of the system")
-    sp = join(path, "states")
-    states = [sc.identifier(s, join(sp, i)) for i, s in enumerate(sc.array(e["states"], sp, MAX_CHAIN))]
-    new = sc.identifier(e["input_name"], join(path, "input_name"))
-    taken = {*params, *system.states, *system.inputs}
-    for name, p in [*[(s, join(sp, i)) for i, s in enumerate(states)], (new, join(path, "input_name"))]:
-        if name in taken or name == "pi":
-            raise FormatError(f"{p}: '{name}' is already a name of the system")
-        taken.add(name)
-    if not states:
-        raise FormatError(f"{sp}: the extension needs at least one state")
-    allowed = [*params, *system.states, *states, *(v for v in system.inputs if v != u)]
-    text = sc.string(e["law"], join(path, "law"))
-    return {"input": u, "states": states, "input_name": new,
-            "law": sc.expression(text, join(path, "law"), allowed),
-            "output": sc.integer(e["output"], join(path, "output"), 1, ca.MAX_OUTPUTS) - 1,
-            "order": sc.integer(e["order"], join(path, "order"), 1, ca.MAX_ORDER)}
-
-
 def _read_design(x: object, path: str, m: int) -> dict[str, Any]:
     """A design; its size N (P is N × N, K is m × N) is checked against the chains by ``designs``."""
     d = sc.fields(x, path, DESIGN)
@@ -238,9 +200,9 @@ def instantiate(cert: Mapping[str, object], system: System, path: str) -> Instan
     inst = sc.fields(cert["instantiation"], ip, KEYS)
     require_ordinary(system, "linearizing_law")
     params = [name for name, _ in system.parameters]
-    ext = read_extension(inst["extension"], join(ip, "extension"), system, params)
+    ext = ca.read_extension(inst["extension"], join(ip, "extension"), system, params)
     plant, names = system, [*params, *system.states]  # the outputs' names: not the extension's (ξ* constant)
-    system = system if ext is None else extended(system, ext)
+    system = system if ext is None else ca.extended(system, ext)
     op = join(ip, "outputs")
     texts = [sc.string(e, join(op, i)) for i, e in enumerate(sc.array(inst["outputs"], op, ca.MAX_OUTPUTS))]
     if not texts:

@@ -80,7 +80,6 @@ from certify.kernel.errors import FormatError
 from certify.kernel.evaluate import evaluate, evaluate_parameters
 from certify.kernel.expr import Name, substitute
 from certify.kernel.linalg import chains, charge_elimination, charge_product, scaled_identity
-from certify.kernel.linearization import extended, read_extension
 from certify.kernel.numbers import Value
 from certify.kernel.obligations import reject, undecided
 from certify.kernel.schema import System, join
@@ -462,10 +461,10 @@ def read_mismatch(x: object, path: str, system: System, r: list[int]) -> Mismatc
     nominal = evaluate_parameters(system.parameters)[name]
     if not isinstance(nominal, fmpq):
         raise FormatError(f"{join(path, 'parameter')}: '{name}' is not a rational parameter")
-    ext = read_extension(d["extension"], join(path, "extension"), system, params)
+    ext = ca.read_extension(d["extension"], join(path, "extension"), system, params)
     plant = dataclasses.replace(system, dynamics=tuple(substitute(e, {name: Name(THETA)})
                                                        for e in system.dynamics))
-    lifted = plant if ext is None else extended(plant, ext)
+    lifted = plant if ext is None else ca.extended(plant, ext)
     op = join(path, "outputs")
     outputs = [sc.expression(sc.string(e, join(op, i)), join(op, i), [*params, *system.states])
                for i, e in enumerate(sc.array(d["outputs"], op, MAX_OUTPUTS, len(r)))]

@@ -18,8 +18,11 @@ whatever the reference, so the certificate's bound ‖e(t)‖ ≤ κ·e^(−σt)
 ``linearizing_law`` certificate). Otherwise Δ is measured along the run: ρ = ξ̇ − Aξ − Bv = ∂ξ/∂x·(f(x, u)
 − f_nominal(x, u)) by a central difference, Δ = ρ at the chains' last coordinates; the hypothesis held when
 the rest of ρ (a perturbation the theorem does not cover) is below ``UNMATCHED_RTOL`` and ‖Δ‖ ≤ δ + L‖e‖ at
-every grid time. Where it held, an error above the bound (beyond the tolerances of
-:mod:`certify.simulate.tracking`) is a counterexample; where it did not, the error is observed only.
+every grid time. A certificate with a certified mismatch (its ``mismatch`` block: the kernel bounds Δ on
+every coordinate of the chains on a box X) covers a track whose plant is that mismatch, with no disturbance:
+there the hypothesis held when the state is in X at every grid time. Where it held, an error above the
+bound (beyond the tolerances of :mod:`certify.simulate.tracking`) is a counterexample; where it did not,
+the error is observed only.
 
 Per controller: max and final ‖y − y_d‖, max |u_j| (applied) and |v_j|, the input energy ∫‖u‖² dt (the
 peaking metric), max |x_i| of the watched states (the track's ``watching``, default every state of the
@@ -80,6 +83,7 @@ class _Track:
     watched_names: list[str]
     delta: float
     lipschitz: float
+    region: np.ndarray | None  # X (lower and upper rows) when the track's plant is the certified mismatch
 
 
 def _setup(system: System, claim: TrackingClaim, track: Track) -> _Track:
@@ -107,6 +111,10 @@ def _setup(system: System, claim: TrackingClaim, track: Track) -> _Track:
     x0 = np.zeros(len(states))
     for j, s in enumerate(system.states):
         x0[j] = float(track.initial[s.name].xreplace(nominal))
+    plant = {k: v.xreplace(nominal) for k, v in track.mismatch.items()}
+    certified = claim.region is not None and not track.disturbance and plant == claim.mismatch
+    region = np.array([[float(claim.region[x][i]) for x in states] for i in (0, 1)]) \
+        if certified and claim.region is not None else None
     return _Track(model=model, plant=function([TIME, *states, *inputs], rates),
                   applied=function([TIME, *states, *inputs],
                                    [subs[u].xreplace(values) for u in system.inputs]),
@@ -115,7 +123,7 @@ def _setup(system: System, claim: TrackingClaim, track: Track) -> _Track:
                   nominal=not track.mismatch and not track.disturbance, x0=x0,
                   horizon=float(track.horizon.xreplace(nominal)),
                   watched=[names.index(w) for w in watched], watched_names=watched,
-                  delta=float(claim.delta), lipschitz=float(claim.lipschitz))
+                  delta=float(claim.delta), lipschitz=float(claim.lipschitz), region=region)
 
 
 def _reference(tr: _Track, t: float) -> tuple[np.ndarray, np.ndarray]:
@@ -141,6 +149,7 @@ class _Run:
     delta: np.ndarray | None  # ‖Δ‖ (None: nominal, Δ = 0)
     unmatched: float
     note: str
+    left: float | None  # the first grid time the state is outside the certified mismatch's X (None: never)
 
 
 def _integrate(tr: _Track, loop: str) -> _Run:
@@ -173,8 +182,12 @@ def _integrate(tr: _Track, loop: str) -> _Run:
     bound = envelope(m, e[:, 0], grid)
     allowed = bound * (1 + E_RTOL) + E_FACTOR * (ATOL + RTOL * float(np.max(np.abs(xi))))
     delta, unmatched = (None, 0.0) if tr.nominal else _perturbation(tr, grid, X, commanded, xi)
+    left = None
+    if tr.region is not None:
+        outside = np.flatnonzero(np.any((X < tr.region[0][:, None]) | (X > tr.region[1][:, None]), axis=0))
+        left = float(grid[outside[0]]) if outside.size else None
     return _Run(t=grid, x=X, y=y, yd=ref[firsts], v=v, u=u, error=error, bound=bound, allowed=allowed,
-                delta=delta, unmatched=unmatched, note=note)
+                delta=delta, unmatched=unmatched, note=note, left=left)
 
 
 def _perturbation(tr: _Track, t: np.ndarray, X: np.ndarray, commanded: np.ndarray,
@@ -204,6 +217,11 @@ def _row(tr: _Track, loop: str, run: _Run, counterexamples: list[dict[str, Any]]
     energy = float(np.trapezoid(np.sum(run.u ** 2, axis=0), run.t)) if run.t.size > 1 else 0.0
     if run.delta is None:
         held, hypothesis = True, "Δ = 0 (nominal plant)"
+    elif tr.region is not None:
+        held = run.left is None and not run.note
+        hypothesis = ("held: the certified mismatch, whose Δ the kernel bounds on X, and the state in X at "
+                      "every grid time" if held else "did not hold: the state left X" +
+                      (f" at t = {run.left:.6g}" if run.left is not None else " (the run stopped)"))
     else:
         room = tr.delta + tr.lipschitz * run.error
         matched = bool(np.all(run.delta <= room))
