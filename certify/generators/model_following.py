@@ -20,7 +20,6 @@ from collections.abc import Callable, Iterator
 from fractions import Fraction
 from typing import Any
 
-import cvxpy as cp
 import numpy as np
 import scipy.linalg
 import sympy
@@ -39,8 +38,7 @@ from certify.kernel.errors import FormatError, Undecidable
 from certify.kernel.linalg import chains
 from certify.kernel.obligations import Outcome
 from certify.kernel.statements import MODEL_FOLLOWING
-from certify.solvers.backends import solve_problem
-from certify.solvers.lmi import max_decay_rate, peak_lyapunov, robust_lyapunov
+from certify.solvers.lmi import max_decay_rate, mismatch_lyapunov, peak_lyapunov, robust_lyapunov
 from certify.solvers.rounding import is_psd_exact, round_matrix
 
 CITATION = ("seed 002 §3.2 (model-following control, (3.14)-(3.18)); H. K. Khalil, Nonlinear Systems, 3rd "
@@ -282,22 +280,6 @@ def _region(system: System, request: CertificateRequest, law: dict[str, Any]) ->
     return box | {x: [rational_string(-half), rational_string(half)] for x in (ext["states"] if ext else [])}
 
 
-def _mismatch_lyapunov(closed: np.ndarray, scaling: list[Fraction], w: np.ndarray, rate: float
-                       ) -> np.ndarray | None:
-    """P ⪰ D² with AᵀP + PA ⪯ −2·rate·P (A = A − BK) minimising Σ|P_ij|·w_i·w_j, the γ² of the mismatch
-    (w = D⁻¹m): the smallest ultimate bound γ/(σ·s) at this rate (``None`` when the solver finds none)."""
-    n = len(closed)
-    p = cp.Variable((n, n), symmetric=True)
-    lyap = closed.T @ p + p @ closed
-    d2 = np.diag([float(x) ** 2 for x in scaling])
-    problem = cp.Problem(cp.Minimize(cp.sum(cp.multiply(np.outer(w, w), cp.abs(p)))),
-                         [p >> d2, 0.5 * (lyap + lyap.T) << -2 * rate * p])
-    if not solve_problem(problem, "clarabel").usable or p.value is None:
-        return None
-    value: np.ndarray = 0.5 * (p.value + p.value.T)
-    return value
-
-
 def _mismatch_constants(p: Matrix, exact: Matrix, b: Matrix, w: list[Fraction], scaling: list[Fraction]
                         ) -> tuple[Matrix, dict[str, Fraction], Fraction, Fraction] | None:
     """P with λ, q, p_min, p_max, β, γ ≥ √c(P, w) and s with P ⪰ s²·D², each proved exactly; ``None`` when
@@ -324,8 +306,9 @@ def _mismatched(system: System, request: CertificateRequest, law: dict[str, Any]
                 ) -> tuple[Matrix, dict[str, Fraction], dict[str, Any]]:
     """P, its constants and the ``mismatch`` block: the bounds m ≥ |Δ_c| on X from the kernel's own
     enclosures (:func:`certify.kernel.model_following.enclosures`), rounded up; P of
-    :func:`_mismatch_lyapunov` at the fraction of :data:`MISMATCH_FRACTIONS` and the rounding with the
-    smallest r; γ ≥ √c(P, D⁻¹m) and s with P ⪰ s²·D², each proved exactly as the kernel will."""
+    :func:`certify.solvers.lmi.mismatch_lyapunov` at the fraction of :data:`MISMATCH_FRACTIONS` and the
+    rounding with the smallest r; γ ≥ √c(P, D⁻¹m) and s with P ⪰ s²·D², each proved exactly as the
+    kernel will."""
     r = list(law["relative_degree"])
     block: dict[str, Any] = {
         "parameter": request.options["mismatch"],
@@ -346,7 +329,8 @@ def _mismatched(system: System, request: CertificateRequest, law: dict[str, Any]
     rate = -max(np.linalg.eigvals(closed).real)
     found = []
     for fraction in MISMATCH_FRACTIONS:
-        p_float = _mismatch_lyapunov(closed, scaling, np.array([float(x) for x in w]), fraction * rate)
+        p_float = mismatch_lyapunov(closed, np.array([float(x) ** 2 for x in scaling]),
+                                    np.array([float(x) for x in w]), fraction * rate)
         proved = (_mismatch_constants(p, exact, b, w, scaling) for p in
                   ([] if p_float is None else itertools.islice(_normalised(p_float), MISMATCH_ROUNDINGS)))
         found += [x for x in proved if x is not None and _rate(x[1], lipschitz, eps) > 0]

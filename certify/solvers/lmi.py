@@ -79,6 +79,21 @@ def robust_lyapunov(a: np.ndarray, b: np.ndarray, rate: float,
     return value
 
 
+def mismatch_lyapunov(a: np.ndarray, floor: np.ndarray, w: np.ndarray, rate: float,
+                      backend: str = "clarabel") -> np.ndarray | None:
+    """P ⪰ diag(``floor``) with AᵀP + PA ⪯ −2·rate·P that minimises Σ|P_ij|·w_i·w_j (≥ max uᵀPu on the box
+    |u_i| ≤ w_i): for the model_following mismatch, floor = D² and w = D⁻¹m, the smallest γ² at this rate
+    (``None`` when the solver finds none)."""
+    p = cp.Variable(a.shape, symmetric=True)
+    lyap = a.T @ p + p @ a
+    problem = cp.Problem(cp.Minimize(cp.sum(cp.multiply(np.outer(w, w), cp.abs(p)))),
+                         [p >> np.diag(floor), 0.5 * (lyap + lyap.T) << -2 * rate * p])
+    if not solve_problem(problem, backend).usable or p.value is None:
+        return None
+    value: np.ndarray = 0.5 * (p.value + p.value.T)
+    return value
+
+
 def peak_lyapunov(a: np.ndarray, k: np.ndarray, corner: np.ndarray,
                   backend: str = "clarabel") -> np.ndarray | None:
     """P ≻ 0 with AᵀP + PA ⪯ −10⁻³·P (a margin that survives rounding) and Σ|P_ij|·c_i·c_j ≤ 1
