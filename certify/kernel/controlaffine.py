@@ -1,7 +1,8 @@
 """Control-affine systems ẋ = f0(x) + Σ_j g_j(x)·u_j with outputs h_i: the Lie derivatives L_{f0}^k h_i and
 L_{g_j}L_{f0}^k h_i and the decoupling matrix A_ij = L_{g_j}L_{f0}^{r_i−1}h_i in the exact algebra, and the
 obligations about them that the relative-degree, linearizing-law and feedback-linearizability kinds share
-(docs/formats.md, ``relative_degree``)."""
+(docs/formats.md, ``relative_degree``); and a dynamic extension, read and applied, that the linearizing-law
+and model-following kinds share."""
 
 from __future__ import annotations
 
