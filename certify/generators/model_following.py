@@ -8,7 +8,10 @@ largest q/(2‖PB‖) at a fraction of A − BK's decay rate, the fraction of :d
 σ), rounded; λ, q, p_min, p_max, β and κ are the float values rounded to 6 digits, outwards, until the
 kernel's exact test holds, and ε*, σ and r follow from them exactly. P_M is the peak LMI's
 (``peak_lyapunov``), rounded; the peaking bounds M_j and H_j are rounded up from floats (the kernel checks
-them with balls).
+them with balls). With the option ``mismatch`` (a parameter, its plant value ``actual``, the ``region`` X
+and ``extension_box``), the certificate gets a ``mismatch`` block: the bounds m of Δ on X are the kernel's
+own enclosures rounded up, and P is the mismatch LMI's (``mismatch_lyapunov``: the smallest r = γ/(σ·s),
+not the largest ε*), see :func:`_mismatched`.
 """
 
 from __future__ import annotations
