@@ -209,6 +209,10 @@ def test_crane_gravity_mismatch_stays_inside_its_certified_bound(crane):
     assert high["bound at t = 0"] == pytest.approx(kappa * SCALED_START["circle_run"] + r, rel=1e-5)
     assert high["max loop error ‖e‖"] <= kappa * SCALED_START["circle_run"] + r
     assert max(high["max |u_j|"]) > 3 * max(plant["max |u_j|"])  # and high gain peaks
+    # the report's table sets the loops side by side: each metric a row, a column per controller
+    table = {row["metric"]: row for row in found["gravity_off"]["table"]}
+    assert set(table["max loop error ‖e‖"]) == {"metric", *tracks.CONTROLLERS.values()}
+    assert table["max loop error ‖e‖"][tracks.CONTROLLERS["high_gain"]] == high["max loop error ‖e‖"]
     region = block["region"]
     assert float(Fraction(region["alpha"][1])) == 0.1 and block["parameter"] == "g0"
     assert Fraction(block["actual"]) == Fraction(10107, 1000)
