@@ -119,6 +119,14 @@ def _instantiation_entry(key: str, value: Any, frames: dict[str, Any], kind: str
                 f"{states[0]}, with the chain {', '.join(states)} → {value.get('input_name')} (a new input): "
                 "shown under Closed loop")
         return {"type": "link", "text": text, "href": f"#law-{index + 1}-psi"}
+    if kind == "model_following" and key == "mismatch" and isinstance(value, dict):
+        region = value.get("region") if isinstance(value.get("region"), dict) else {}
+        ext = value.get("extension")
+        return value_view({
+            **{k: value[k] for k in ("parameter", "actual", "bounds", "gamma", "sqrt_p_e") if k in value},
+            "region": ", ".join(f"{x} ∈ [{', '.join(map(str, b))}]" for x, b in region.items()),
+            "outputs, extension": f"{len(value.get('outputs') or [])} outputs"
+            + (f", {ext.get('input')} = ψ" if isinstance(ext, dict) else "") + " (the linearizing law's)"})
     if isinstance(value, dict) and set(value) == {"basis", "gram"} and isinstance(value["basis"], list):
         monomials = [expression_segments(_monomial(e, states)) for e in value["basis"][:MAX_INLINE_ITEMS]]
         left = max(len(value["basis"]) - MAX_INLINE_ITEMS, 0)
