@@ -420,10 +420,13 @@ def _mismatch_words(st: Instance) -> tuple[str, str]:
     p, a, nominal = mm.parameter, number(mm.actual), number(mm.nominal)
     box = ", ".join(f"{x} ∈ [{number(lo)}, {number(hi)}]"
                     for x, (lo, hi) in zip(mm.lie.system.states, mm.region, strict=True))
+    ext = mm.lie.d["extension"]
+    chart = (f"ξ = (h_i, L_f h_i, …) of the outputs h = ({', '.join(mm.lie.d['outputs_text'])})"
+             + ("" if ext is None else f" of the system extended by {ext['input']} = ψ, the certificate's"))
     return (f", with {p} = {a} in the plant ({nominal} in the laws), while the state stays in X",
             f"; the plant's {p} is {a} where the laws use {nominal}, which adds Δ_m = ∂ξ/∂x·(f_plant − f) to "
-            "every coordinate of the chains (ė = (A − BK_ε)e + BΔ + Δ_m, ξ the outputs' chart h_i, L_f h_i, "
-            f"… of the extended system): f is affine in {p} and ∂f/∂{p} is free of the inputs (exact "
+            f"every coordinate of the chains (ė = (A − BK_ε)e + BΔ + Δ_m, {chart}): f is affine in {p} and "
+            f"∂f/∂{p} is free of the inputs (exact "
             f"identities), and |Δ_m| ≤ m = ({', '.join(number(b) for b in mm.bounds)}) per coordinate on the "
             f"box X = {{{box}}} of the extended states, which holds the equilibrium (ball arithmetic); with "
             f"γ = {number(mm.gamma)} ≥ √c(P, D⁻¹m) and P ⪰ s²·D², s = {number(mm.root)}, the bounds below "
@@ -466,8 +469,8 @@ def read_mismatch(x: object, path: str, system: System, r: list[int]) -> Mismatc
                                                        for e in system.dynamics))
     lifted = plant if ext is None else ca.extended(plant, ext)
     op = join(path, "outputs")
-    outputs = [sc.expression(sc.string(e, join(op, i)), join(op, i), [*params, *system.states])
-               for i, e in enumerate(sc.array(d["outputs"], op, MAX_OUTPUTS, len(r)))]
+    texts = [sc.string(e, join(op, i)) for i, e in enumerate(sc.array(d["outputs"], op, MAX_OUTPUTS, len(r)))]
+    outputs = [sc.expression(t, join(op, i), [*params, *system.states]) for i, t in enumerate(texts)]
     rp, n = join(path, "region"), sum(r)
     if len(lifted.states) != n:
         raise FormatError(f"{rp}: the chains have {n} coordinates, the extended system {len(lifted.states)} "
@@ -483,7 +486,7 @@ def read_mismatch(x: object, path: str, system: System, r: list[int]) -> Mismatc
     bp = join(path, "bounds")
     bounds = [sc.rational(v, join(bp, i)) for i, v in enumerate(sc.array(d["bounds"], bp, n, n))]
     lie = ca.Instance(lifted, {"outputs": outputs, "relative_degree": r, "determinant": None,
-                               "variables": [THETA]})
+                               "variables": [THETA], "outputs_text": texts, "extension": ext})
     gamma, root = (sc.rational(d[k], join(path, k)) for k in ("gamma", "sqrt_p_e"))
     if not root > 0:
         raise FormatError(f"{join(path, 'sqrt_p_e')}: s = {number(root)} is not > 0")
