@@ -188,6 +188,7 @@ der v = u - g*sin(x)
 output y = x
 equilibrium origin: x = 0, v = 0, u = 0
 region near: x in [-1/2, 1/2], v in [-1, 1]
+region part: x in [-1/2, 1/2]
 """
 MISMATCH = ("certificate model_following at origin with Q = [1, 1], epsilon = 1/2, delta = 0, lipschitz = 0, "
             "initial_error = [1/10, 0], mismatch = \"g\", actual = 11/5, region = \"near\"\n")
@@ -239,6 +240,7 @@ def test_pendulum_under_the_mismatch_stays_within_the_certified_bound(pendulum: 
     ('mismatch = "h", actual = 11/5, region = "near"', 'mismatch = "h" names no parameter of the system'),
     ('mismatch = "g", region = "near"', "a mismatch needs 'actual'"),
     ('mismatch = "g", actual = 11/5, region = "far"', "no region 'far' is declared"),
+    ('mismatch = "g", actual = 11/5, region = "part"', "region 'part' must bound every state"),
     ('actual = 11/5, region = "near"', "'actual' describes a model mismatch: give 'mismatch' too"),
     ('mismatch = "g", actual = 11/5, region = "near"', "with a mismatch, delta must be 0"),
 ])
@@ -255,3 +257,11 @@ def test_a_bad_mismatch_request_is_input_error(option: str, message: str | None)
         return
     with pytest.raises(InputError, match=message):
         check_request(system, system.certificates[0])
+
+
+def test_an_unquoted_mismatch_is_one_line_of_input_error() -> None:
+    from certify.dsl import parse
+    from certify.errors import InputError
+
+    with pytest.raises(InputError, match='option mismatch must be a quoted string naming the parameter'):
+        parse(PENDULUM + MISMATCH.replace('mismatch = "g"', "mismatch = g"), "pendulum.sys")

@@ -240,6 +240,7 @@ STRING_CHOICES: dict[str, tuple[str, ...]] = {"solver": ("clarabel", "scs")}
 STRING_MEANINGS = {"solver": "the solver, one of " + ", ".join(f'"{c}"' for c in STRING_CHOICES["solver"]),
                    "region": 'a declared region, as in region = "box"',
                    "extend": 'the input to extend by an integrator, as in extend = "u1"',
+                   "mismatch": 'the parameter whose value in the plant differs, as in mismatch = "g0"',
                    "start": 'a scenario whose start is the centre of X0, as in start = "step"'}
 
 
