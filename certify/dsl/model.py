@@ -269,6 +269,7 @@ class System:
     references: dict[str, Reference] = field(default_factory=dict)
     tracks: tuple[Track, ...] = ()
     variables: list[sympy.Symbol] = field(default_factory=list)
+    angles: list[sympy.Symbol] = field(default_factory=list)
 
     def source_sha256(self) -> str:
         """``"sha256:"`` + the hex sha256 of the UTF-8 text of the system file followed by the texts of
@@ -329,6 +330,7 @@ class System:
                 for r in self.regions.values()
             ],
         } | ({"variables": [v.name for v in self.variables]} if self.variables else {}) | (
+            {"angles": [s.name for s in self.states if s in self.angles]} if self.angles else {}) | (
             {"geometry": {"bodies": [s.canonical() for s in self.bodies],
                           "obstacles": [s.canonical() for s in self.obstacles]}}
             if self.bodies or self.obstacles else {})

@@ -156,6 +156,30 @@ def _error_defines_the_manifold(system: System, request: CertificateRequest) -> 
     return None if off is None else f"option error must vanish on the declared manifold z = h(x), but {off}"
 
 
+def _periodic_in_fast_angles(system: System, request: CertificateRequest) -> str | None:
+    """``singular_perturbation_lyapunov`` on a fast state declared an angle: q and every rate must be
+    2π-periodic in it, each occurrence inside sin or cos of an integer multiple of it plus other terms (the
+    kernel's ``constants`` checks the same on the canonical expressions); else the first use outside."""
+    value = request.options.get("error")
+    if not isinstance(value, sympy.Basic):  # the generator's error: a Newton block's residual, or z − h(x)
+        manifold = request.options.get("manifold", [])
+        value = sympy.Matrix([e for b in system.newton for e in b.residual] or
+                             [z - h for z, h in zip(system.fast, manifold, strict=False)])
+    laws = {u: system.feedback[u.name] for u in system.inputs if u.name in system.feedback}
+    rates = [(f"the rate of {s.name}", e.xreplace(laws)) for s, e in zip(system.states, system.dynamics,
+                                                                           strict=True)]
+    q = list(value) if isinstance(value, sympy.MatrixBase) else [value]
+    for z in (s for s in system.fast if s in system.angles):
+        def turns(n: sympy.Basic, z: sympy.Symbol = z) -> bool:
+            a = n.args[0] if isinstance(n, sympy.sin | sympy.cos) else None
+            return a is not None and sympy.diff(a, z, 2) == 0 and sympy.diff(a, z).is_integer is True
+        for what, e in [*rates, *((f"q_{i + 1} of option error", e) for i, e in enumerate(q))]:
+            if z in e.replace(turns, lambda n: sympy.Integer(0)).free_symbols:
+                return (f"{what} is not 2π-periodic in {z.name}, declared an angle: {z.name} occurs outside "
+                        "sin and cos of integer multiples of it (drop 'angle', or make the model periodic)")
+    return None
+
+
 def _manifold_of_the_slow_states(system: System, request: CertificateRequest) -> str | None:
     """``singular_perturbation_lyapunov``'s ``manifold = [h_1, …]``: the slow manifold z = h(x), one
     expression per fast state, of the slow states and parameters only, where the fast rates g vanish."""
@@ -308,6 +332,10 @@ def check_request(system: System, request: CertificateRequest) -> None:
         problem = check(system, request) if name in request.options else None
         if problem is not None:
             raise request_error(request, problem, name)
+    problem = _periodic_in_fast_angles(system, request) if request.kind == "singular_perturbation_lyapunov" \
+        else None
+    if problem is not None:
+        raise request_error(request, problem)
 
 
 def check_requests(system: System) -> None:

@@ -67,7 +67,7 @@ KEYWORDS = frozenset({
     "system", "use", "title", "source", "parameter", "state", "variable", "fast", "perturbation", "input",
     "output", "let", "der", "newton", "feedback", "equilibrium", "region", "certificate", "simulate", "at",
     "with", "as", "from", "for", "in", "body", "obstacle", "reference", "track", "follow", "using",
-    "mismatch", "disturbance", "watching",
+    "mismatch", "disturbance", "watching", "angle",
 })
 RESERVED = KEYWORDS | set(SCALAR_FUNCTIONS) | set(MATRIX_FUNCTIONS) | set(CONSTANTS)
 #: The determinant a ``newton`` block records is passed through trigsimp up to this many operations (the
@@ -107,6 +107,7 @@ class Builder(ExpressionBuilder):
         self.state_locs: dict[str, Location] = {}
         self.variables: list[sympy.Symbol] = []
         self.fast: list[sympy.Symbol] = []
+        self.angles: list[sympy.Symbol] = []
         self.perturbation: tuple[sympy.Symbol, Token] | None = None
         self.inputs: list[sympy.Symbol] = []
         self.outputs: list[tuple[str, sympy.Expr]] = []
@@ -212,7 +213,7 @@ class Builder(ExpressionBuilder):
             outputs=self.outputs, dynamics=[self.dynamics[s.name][0] for s in self.states],
             feedback=self.feedback, equilibria=self.equilibria, regions=self.regions,
             certificates=self.certificates, scenarios=list(self.scenarios.values()), written=self.written,
-            lets=dict(self.lets), fast=self.fast, plants=self.plants,
+            lets=dict(self.lets), fast=self.fast, plants=self.plants, angles=self.angles,
             perturbation=None if self.perturbation is None else self.perturbation[0],
             newton=tuple(self.newton_blocks),
             bodies=tuple(s for s in self.shapes.values() if s.moving),
@@ -340,6 +341,14 @@ class Builder(ExpressionBuilder):
     def fast_stmt(self, tree: Tree) -> None:
         """``fast z, ...``: states whose ``der z = g`` means ε·ż = g (ε: the ``perturbation``)."""
         self.fast.extend(self.state_stmt(tree))
+
+    def angle_stmt(self, tree: Tree) -> None:
+        """``angle x, ...``: declared states that are angles, periodic with period 2π."""
+        for token in tree.children[0].children:
+            symbol = sympy.Symbol(self.variable(token, ("state",)), real=True)
+            if symbol in self.angles:
+                self.fail(f"'{token}' is declared an angle twice", token)
+            self.angles.append(symbol)
 
     def perturbation_stmt(self, tree: Tree) -> None:
         """``perturbation eps``: the name of the small parameter ε > 0 of the fast states (no value)."""

@@ -35,6 +35,11 @@ component of {ν ≤ c} that holds (x*, z*) does not meet ∂B: it is compact, p
 region of attraction, for every ε in (0, ε_d). On a face z_k = b, with a declared manifold whose h_k is
 affine, q = Q̄·(z − h) also bounds ν below by a quadratic in x alone, minimised exactly
 (:func:`manifold_bound`): the fast coordinates then need no cuts.
+
+A fast state the system declares an angle (``angle z``) must enter q and every rate through sin and cos of
+integer multiples only (checked on the syntax, else ``constants`` is rejected): then q, f and g do not change
+when z moves by a whole turn, and the mean-value step above runs from h(x) to the representative of z
+nearest it, so a box may span the circle without the hull of Z ∪ h(X) spanning it too.
 """
 
 from __future__ import annotations
@@ -246,12 +251,27 @@ def _slow_factor(st: Instance, box: covers.Box, env: dict[str, Value]) -> Matrix
         raise Undecidable(f"F is not defined on a box holding x*, nor ∇_x f(x, h(x)): {e}") from e
 
 
-def _hull(st: Instance, env: dict[str, Value]) -> dict[str, Value]:
-    """``env`` with each fast state's ball widened to hold h(x) too: X × hull(Z ∪ h(X))."""
+def _hull(st: Instance, env: dict[str, Value], circle: bool = True) -> dict[str, Value]:
+    """``env`` with each fast state's ball widened to hold h(x) too: X × hull(Z ∪ h(X)); with ``circle``, an
+    angle's ball Z is first moved by a whole turn towards h(X) (:func:`covers.nearest_turn`), which q, f and
+    g, 2π-periodic in it (:func:`_constants`), do not see: the mean-value step runs along the circle."""
     hull = dict(env)
     for z, h in zip(st.names(st.fast), st.d["manifold"], strict=True):
-        hull[z] = nb.to_arb(env[z]).union(nb.to_arb(evaluate(h, env)))
+        hz = evaluate(h, env)
+        ball = covers.nearest_turn(env[z], hz) if circle and z in st.c.system.angles else env[z]
+        hull[z] = nb.to_arb(ball).union(nb.to_arb(hz))
     return hull
+
+
+def _periodic(st: Instance) -> None:
+    """Reject unless q and every rate are 2π-periodic (:func:`covers.periodic`) in each fast angle."""
+    exprs = {**{f"the rate of {x}": f for x, f in zip(st.states, st.c.f, strict=True)},
+             **{f"q_{i + 1}": e for i, e in enumerate(st.d["error"])}}
+    for z in (z for z in st.names(st.fast) if z in st.c.system.angles):
+        for label, e in exprs.items():
+            if not covers.periodic(e, z):
+                raise reject(f"{label} is not 2π-periodic in the angle {z}: {z} occurs outside sin and cos "
+                             f"of sums of its integer multiples")
 
 
 def leaf_matrices(st: Instance, box: covers.Box) -> dict[str, Matrix]:
@@ -303,6 +323,7 @@ def bounds_leaf(st: Instance, label: str, box: covers.Box, path: str) -> None:
 
 
 def _constants(st: Instance) -> tuple[str, str]:
+    _periodic(st)
     leaves = covers.walk(st.d["cover"], "cover", st.box(), ("bounds",), partial(bounds_leaf, st))
     return "rigorous", (f"on each of the {leaves} leaf boxes of region '{st.d['region']}' f and g are "
                         "defined and −(PF + FᵀP) ⪰ α1·I, ‖2PR‖ ≤ β1, −(S + Sᵀ) ⪰ α2·I, ‖2∇_x q·F‖ ≤ β2, "
@@ -370,7 +391,7 @@ def manifold_bound(st: Instance, k: int, box: covers.Box) -> Value | None:
     try:
         g = jacobian_at([h], around, st.names(st.slow))[0]
         w = nb.sub(box[j][0], evaluate(h, st.c.env()))
-        inverse = _inverse(matrices(jacobian_at(st.d["error"], _hull(st, env), st.names(st.fast)))[0])
+        inverse = _inverse(matrices(jacobian_at(st.d["error"], _hull(st, env, False), st.names(st.fast)))[0])
     except DomainError:
         return None
     if not all(isinstance(v, fmpq) for v in g):

@@ -10,6 +10,7 @@ from flint import arb, arb_mat, ctx, fmpq, fmpq_mat
 from certify.kernel import numbers as nb
 from certify.kernel.errors import FormatError, Undecidable
 from certify.kernel.evaluate import evaluate
+from certify.kernel.expr import Call, Expr, Name, Neg, Num, Prod, Sum, map_children, names
 from certify.kernel.linalg import charge_elimination, ldlt_failing_pivot
 from certify.kernel.numbers import Value
 from certify.kernel.obligations import Outcome, reject, undecided
@@ -183,3 +184,40 @@ def extents(p: fmpq_mat, level: fmpq) -> list[fmpq]:
     charge_elimination(p)
     inverse = p.inv()
     return [level * inverse[i, i] for i in range(p.nrows())]
+
+
+def _shifts(node: Expr, name: str) -> bool:
+    """Whether replacing ``name`` by name + 2π adds 2π times an integer to ``node``, syntactically: a sum
+    whose terms hold ``name`` alone, negated or times integers."""
+    if name not in names(node) or isinstance(node, Name):
+        return True
+    if isinstance(node, Neg):
+        return _shifts(node.operand, name)
+    if isinstance(node, Sum):
+        return all(_shifts(e, name) for _, e in node.terms)
+    if isinstance(node, Prod):
+        held = [e for _, e in node.factors if name in names(e)]
+        return (all(op == "*" and (isinstance(e, Num) or e in held) for op, e in node.factors)
+                and len(held) == 1 and _shifts(held[0], name))
+    return False
+
+
+def _outside_trig(node: Expr, name: str) -> Expr:
+    """``node`` with every sin or cos whose argument :func:`_shifts` in ``name`` replaced by 0."""
+    if isinstance(node, Call) and node.func in ("sin", "cos") and _shifts(node.arg, name):
+        return Num(0)
+    return map_children(node, lambda child: _outside_trig(child, name))
+
+
+def periodic(node: Expr, name: str) -> bool:
+    """Whether ``node`` is 2π-periodic in ``name`` by its syntax: every occurrence of ``name`` lies in the
+    argument a of a sin or cos with a(name + 2π) = a + 2πk, k an integer (sufficient, not necessary)."""
+    return name not in names(_outside_trig(node, name))
+
+
+def nearest_turn(ball: Value, target: Value) -> Value:
+    """``ball`` − 2πm with m the integer nearest (mid(ball) − mid(target))/2π: a representative of the same
+    angles, moved to the turn of ``target`` (any integer m is sound; this one keeps the hull small)."""
+    two_pi = 2 * arb.pi()
+    turns = round(float((nb.to_arb(ball).mid() - nb.to_arb(target).mid()) / two_pi))
+    return nb.sub(ball, two_pi * turns) if turns else ball

@@ -246,6 +246,7 @@ class System:
     perturbation: str | None = None
     variables: tuple[str, ...] = ()
     geometry: object = None  # bodies and obstacles as written, read by the kind that reasons about them
+    angles: tuple[str, ...] = ()  # states declared angles (period 2π): a kind that relies on it checks it
 
     def fresh(self, name: str) -> str:
         """``name`` with ``_`` appended until it is neither a state nor a parameter: a variable the kernel
@@ -294,7 +295,8 @@ def _fast(d: Mapping[str, object], path: str, states: tuple[str, ...],
 def read_system(x: object, path: str = "system") -> System:
     """Validate and parse a canonical system (docs/formats.md); FormatError names the first problem."""
     d = fields(x, path, ("name", "parameters", "states", "inputs", "outputs", "dynamics", "fast",
-                         "perturbation", "equilibria", "feedback", "regions"), ("variables", "geometry"))
+                         "perturbation", "equilibria", "feedback", "regions"),
+               ("variables", "geometry", "angles"))
     declared: list[str] = []
 
     def declare(name: str, p: str) -> str:
@@ -320,6 +322,11 @@ def read_system(x: object, path: str = "system") -> System:
     if not states and not free:
         raise _fail(join(path, "states"), "a system needs at least one state or variable")
     fast, perturbation = _fast(d, path, states, declared)  # expressions never use it: it is not declared
+    ap = join(path, "angles")
+    angles = tuple(string(a, join(ap, i)) for i, a in enumerate(array(d.get("angles", []), ap, len(states))))
+    if list(angles) != [s for s in states if s in angles] or ("angles" in d and not angles):
+        raise _fail(ap, f"expected some of the states {list(states)}, once each and in this order (omit the "
+                    "key when there are none)")
     declared = [name for name in declared if name not in free]  # variables appear only in a kind's own data
     for _, v, p in _pairs(d["outputs"], join(path, "outputs"), MAX_ITEMS):
         expression(v, p, declared)
@@ -355,4 +362,5 @@ def read_system(x: object, path: str = "system") -> System:
                                expression(b[2], join(join(bp, j), 2), params)) for j, b in enumerate(bounds))
     words = tuple(" ".join(str(v).split()) for _, v in d["dynamics"])  # type: ignore[attr-defined]
     return System(identifier(d["name"], join(path, "name")), tuple(parameters), states, inputs, dynamics,
-                  equilibria, laws, regions, words, texts, fast, perturbation, free, d.get("geometry"))
+                  equilibria, laws, regions, words, texts, fast, perturbation, free, d.get("geometry"),
+                  angles)

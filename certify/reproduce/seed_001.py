@@ -4,21 +4,29 @@ Example 2's Tables 1 and 2, recomputed from the numbers printed beside them."""
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from fractions import Fraction
 
-from flint import arb
+from flint import acb_mat, arb, arb_mat
 
+from certify.dsl.parser import parse
 from certify.kernel import numbers as nb
+from certify.kernel.closedloop import closed_loop
+from certify.kernel.evaluate import evaluate, evaluate_parameters
+from certify.kernel.schema import read_system
 from certify.reproduce.claim import (
     SEED_001,
+    SYSTEMS_DIR,
     Claim,
     Evaluate,
     Outcome,
     Printed,
     follows,
+    from_proof,
     outward,
     pending,
     printed_range,
+    row,
     within,
 )
 from certify.results import CertificateResult
@@ -70,15 +78,19 @@ SYMBOLS = {"alpha1": "α1", "alpha2": "α2", "beta1": "β1", "beta2": "β2", "ga
            "eps_star": "ε*"}
 
 NOT_CERTIFIED_YET = ("not recomputed: Theorem 2's conditions as the seed states them, (37)–(39) with "
-                     "φ = |θ̂ − θ|, fail on this region (the row 'α2 in condition (37)' gives a point), so no "
-                     "constants of them can be certified there; systems/arm_ik.sys certifies Theorem 2 for "
-                     "the arm on smaller regions around the reference, with W = |A(θ̂) − A(θ)|² and "
-                     "φ = |A(θ̂) − A(θ)|, whose constants are not comparable with these")
-FROM_CERTIFIED = ("not recomputed yet: it needs this region's certified α1 … γ (those rows); its consistency "
-                  "with the published constants is the row 'of the printed …'")
+                     "φ = |θ̂ − θ|, fail on this region for the law as written, with θ1 a line ((37): the row "
+                     "'α2 in condition (37)') and with θ1 an angle ((39): the row 'β1 with θ1 an angle'), "
+                     "so no constants of them can be certified there; systems/arm_ik.sys "
+                     "certifies Theorem 2 for the arm on smaller regions around the reference, with "
+                     "W = |A(θ̂) − A(θ)|² and φ = |A(θ̂) − A(θ)|, whose constants are not comparable with "
+                     "these")
+FROM_CERTIFIED = ("not recomputed: it needs this region's certified α1 … γ, which Theorem 2 admits there for "
+                  "this law with θ1 neither a line nor an angle (the rows 'α2 in condition (37)', 'β1 with "
+                  "θ1 an angle'); its consistency with the published constants is the row 'of the printed …'")
 LEVEL_NOT_YET = ("not recomputed: the level is the minimum of ν = (1 − p*)V + p*W on the boundary of the "
                  "region, over the tracking references, and rests on Table 1's constants, which do not hold "
-                 "on the region (the row 'α2 in condition (37)')")
+                 "on the region with θ1 a line (the row 'α2 in condition (37)') nor with θ1 an angle (the "
+                 "row 'β1 with θ1 an angle')")
 
 
 def p_star(beta1: Fraction, beta2: Fraction) -> Fraction:
@@ -141,6 +153,116 @@ def _alpha2_bound(published: str) -> Evaluate:
     return evaluate
 
 
+#: Each region's bound r on |θ2|, |θ4| and θ3's bounds as fractions of π.
+BOUNDS = {REGION_1: (Fraction(1, 2), Fraction(3, 10), Fraction(7, 10)),
+          REGION_2: (Fraction(1), Fraction(1, 5), Fraction(4, 5))}
+#: The distance (37)–(39) use with θ1 an angle (``angle theta1, theta1h``): θ̂1 − θ1 taken on the circle.
+ANGLE = "with θ1 an angle (θ̂1 − θ1 on the circle)"
+
+
+def jacobian(t: list[arb]) -> arb_mat:
+    """∇A(θ) of seed 001 (51), l1 = l2 = 1: rows A's components, columns θ1 … θ4 (the velocity rows are
+    ∂/∂θ of the position rows times the rates, so their rate columns repeat the position rows' angles)."""
+    s1, c1, s13, c13 = t[0].sin(), t[0].cos(), (t[0] + t[2]).sin(), (t[0] + t[2]).cos()
+    w = t[1] + t[3]
+    return arb_mat([[-s1 - s13, 0, -s13, 0],
+                    [-t[1] * c1 - w * c13, -s1 - s13, -w * c13, -s13],
+                    [c1 + c13, 0, c13, 0],
+                    [-t[1] * s1 - w * s13, c1 + c13, -w * s13, c13]])
+
+
+def _alpha2_on_the_circle(region: str, published: str) -> Evaluate:
+    """(37) with θ1 an angle: 2|A(θ̂) − A(θ)|² ≥ α2|θ̂ − θ|² with θ̂1 − θ1 on the circle. As θ̂ → θ along
+    the least right singular vector of ∇A(θ) the ratio tends to 2σ²_min(∇A(θ)), so every valid α2 is at most
+    that; it is computed, in ball arithmetic (Rump's eigenvalue enclosures of ∇AᵀA), at the corner
+    θ2 = θ4 = −r, θ3 at its lower bound, where sampling puts the least value over the region."""
+    r, lo, _ = BOUNDS[region]
+
+    def evaluate(_: CertificateResult | None) -> Outcome:
+        with nb.working_precision():
+            j = jacobian([arb(0), -arb(r.numerator) / r.denominator,
+                          arb.pi() * lo.numerator / lo.denominator, -arb(r.numerator) / r.denominator])
+            eigenvalues = acb_mat(j.transpose() * j).eig(algorithm="rump")
+            least = 2 * min((e.real for e in eigenvalues), key=lambda x: float(x.mid()))
+            low, high = nb.bounds(least)
+        value = (Fraction(int(low.p), int(low.q)), Fraction(int(high.p), int(high.q)))
+        shown = f"2σ²_min(∇A) = {outward(*value, 9)} at θ2 = θ4 = −{r}, θ3 = {lo}π"
+        p_lo, p_hi = Printed(published).interval
+        caveat = ("; that no point of the region has a smaller 2σ²_min(∇A), nor a pair apart a smaller "
+                  "ratio, is sampled (tests/test_periodic.py), not certified")
+        if p_lo <= value[0] and value[1] <= p_hi:
+            return shown, "reproduced", (f"{ANGLE}, the published α2 is the limit of (37)'s ratio at "
+                                         f"this corner, to its digits: α2 = 2·min σ²_min(∇A) over the "
+                                         f"region{caveat}")
+        digits = len(published.split(".")[1])
+        cut = math.floor(value[0] * 10**digits) == math.floor(value[1] * 10**digits) == \
+            Fraction(published) * 10**digits
+        how = (f": the printed {published} is this value truncated, not rounded, to {digits} decimals"
+               if cut else "")
+        return shown, "differs", f"{ANGLE}, (37)'s ratio tends to this value at the corner{how}{caveat}"
+    return evaluate
+
+
+#: The witness of :func:`_beta1_on_the_circle`: θ1 = −π + δ, θ̂1 = π − δ, 2δ apart on the circle.
+CIRCLE_DELTA = Fraction(1, 1000)
+
+
+def _rates(point: dict[str, arb]) -> list[arb]:
+    """The slow rates θ1' … θ4' of systems/arm_ik.sys (its closed loop as the kernel reads it) at
+    ``point``."""
+    path = SYSTEMS_DIR / "arm_ik.sys"
+    system = read_system(parse(path.read_text(encoding="utf-8"), str(path)).canonical())
+    env = {**evaluate_parameters(system.parameters), **point}
+    f = closed_loop(system)
+    return [nb.to_arb(evaluate(f[system.states.index(x)], env)) for x in ("theta1", "theta2", "theta3",
+                                                                           "theta4")]
+
+
+def _beta1_on_the_circle(published: str) -> Callable[[], Outcome]:
+    """(39) with θ1 an angle, (∇V)·[f(θ, u(θ̂)) − f(θ, u(θ))] ≤ β1|θ − θR|·|θ̂ − θ|, at θ = (−π + δ, 0, π/2,
+    0), θ̂ = (π − δ, 0, π/2, 0) (θR = (0, π/2), the seed's V of systems/arm_ik.sys): the estimate is 2δ from θ
+    on the circle, but the law u(θ̂) uses θ̂1 − θ1R as a number, so the torque differs by ≈ 2π·|k1|·H."""
+    def evaluate() -> Outcome:
+        with nb.working_precision():
+            d = arb(CIRCLE_DELTA.numerator) / CIRCLE_DELTA.denominator
+            t = [-arb.pi() + d, arb(0), arb.pi() / 2, arb(0)]
+            names = ("theta1", "theta2", "theta3", "theta4")
+            true = {x: v for x, v in zip(names, t, strict=True)}
+            at = _rates({**true, **{x + "h": v for x, v in true.items()}})
+            moved = [arb.pi() - d, *t[1:]]
+            off = _rates({**true, **{x + "h": v for x, v in zip(names, moved, strict=True)}})
+            p1, p3 = t[0], t[2] - arb.pi() / 2  # θ − θR; the rates are 0
+            grad = [3 * p1 + t[1], p1 + t[1], 3 * p3 + t[3], p3 + t[3]]  # ∇V, V = pᵀ(P0 ⊕ P0)p
+            lhs = sum((g * (a - b) for g, a, b in zip(grad, off, at, strict=True)), arb(0))
+            ratio = lhs / ((p1 * p1 + p3 * p3).sqrt() * 2 * d)
+            low = nb.bounds(ratio)[0]
+        bound = Fraction(int(low.p), int(low.q))
+        shown = f"β1 ≥ {float(bound):.4g} at δ = {CIRCLE_DELTA}"
+        if Fraction(published) >= bound:
+            return shown, "reproduced", ""
+        return shown, "differs", (
+            f"{ANGLE}, at θ = (−π + {CIRCLE_DELTA}, 0, π/2, 0), θ̂ = (π − {CIRCLE_DELTA}, 0, π/2, 0) the "
+            "estimate is 2δ from θ, yet the computed-torque law uses θ̂1 − θ1R as a number (not through sin, "
+            "cos), so f(θ, u(θ̂)) − f(θ, u(θ)) stays ≈ (0, 2π·|k1|, 0, 0) as δ → 0: (39) needs β1 ≳ π/δ for "
+            "every δ, no finite β1 and no continuous comparison functions. With θ1 a line, (37) fails "
+            "instead (the row 'α2 in condition (37)'): on Table 1's regions Theorem 2 holds for this law "
+            "either way for no constants (certify check of arm_ik with 'angle theta1h' stops at 'the rate of "
+            "theta2 is not 2π-periodic in theta1h')")
+    return evaluate
+
+
+@from_proof("arm_ik", "singular_perturbation_lyapunov")
+def _alpha1_certified(cert: dict[str, object], origin: str) -> Outcome:
+    """α1 of arm_ik's kernel-verified certificate: −(PF + FᵀP) ⪰ α1·I with F the reduced loop's, exact."""
+    claims = cert["claims"]
+    assert isinstance(claims, dict)
+    alpha1 = Fraction(claims["alpha1"])
+    return f"α1 = {alpha1} ({origin})", "differs", (
+        "with the seed's V and ψ = |θ − θR| the reduced loop (θ̂ = θ) is linear, θ'' = k·(θ − θR) + k'·θ', "
+        f"so F is constant and the kernel's exact check gives α1 = {alpha1} on every region, Table 1's too "
+        "(A0ᵀP0 + P0A0 = −I); the printed α1 is a valid, smaller one, for a ψ the seed does not state")
+
+
 def _table_1(region: str, table: dict[str, str]) -> list[Claim]:
     """Table 1's rows for one region: p* and ε* from the printed constants, then every printed number as
     the claim a certificate of the region is to recompute."""
@@ -154,10 +276,18 @@ def _table_1(region: str, table: dict[str, str]) -> list[Claim]:
         Claim(SEED_001, example, "α2 in condition (37), −2|A(θ̂) − A(θ)|² ≤ −α2|θ̂ − θ|², on the region",
               table["alpha2"], _alpha2_bound(table["alpha2"])),
     ]
+    circle = [
+        Claim(SEED_001, example, f"α2 {ANGLE}, in condition (37)", table["alpha2"],
+              _alpha2_on_the_circle(region, table["alpha2"])),
+        Claim(SEED_001, example, f"β1 {ANGLE}, in condition (39), the seed's V", table["beta1"],
+              row(_beta1_on_the_circle(table["beta1"]))),
+        Claim(SEED_001, example, "α1 with the seed's V, ψ = |θ − θR| (kernel-verified)", table["alpha1"],
+              row(_alpha1_certified)),
+    ]
     why = {k: NOT_CERTIFIED_YET for k in constants} | {"p_star": FROM_CERTIFIED, "eps_star": FROM_CERTIFIED}
     why["gamma"] += _gamma_against_product(printed)
-    return consistency + [Claim(SEED_001, example, f"{SYMBOLS[k]}, certified over the region", value,
-                                pending(why[k])) for k, value in table.items()]
+    return consistency + circle + [Claim(SEED_001, example, f"{SYMBOLS[k]}, certified over the region", value,
+                                         pending(why[k])) for k, value in table.items()]
 
 
 def _table_2(region: str, levels: dict[str, str]) -> list[Claim]:
