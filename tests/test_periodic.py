@@ -221,3 +221,16 @@ def test_alpha1_from_the_kernel_verified_certificate():
     for region in REGIONS:
         row = _row(region, "α1 with the seed's V")
         assert row["recomputed"].startswith("α1 = 1 (") and row["verdict"] == "differs"
+
+
+def test_only_fast_angles_need_periodic_rates():
+    # V and the reduced loop are not periodic in θ1 (V = 3/2·θ1² + …), but the kind never moves a slow state
+    # by a turn: declaring the slow θ1 an angle is accepted, the fast θ̂1 is refused at the certificate line
+    from certify.dsl.requests import check_requests
+
+    path = ROOT / "systems" / "arm_ik.sys"
+    slow = ARM.replace("fast theta1h, theta2h, theta3h, theta4h\n",
+                       "fast theta1h, theta2h, theta3h, theta4h\nangle theta1\n")
+    check_requests(parse(slow, str(path)))
+    with pytest.raises(InputError, match="the rate of theta2 is not 2π-periodic in theta1h"):
+        check_requests(parse(slow.replace("angle theta1\n", "angle theta1h\n"), str(path)))
