@@ -234,3 +234,15 @@ def test_only_fast_angles_need_periodic_rates():
     check_requests(parse(slow, str(path)))
     with pytest.raises(InputError, match="the rate of theta2 is not 2π-periodic in theta1h"):
         check_requests(parse(slow.replace("angle theta1\n", "angle theta1h\n"), str(path)))
+
+
+def test_an_error_that_is_not_periodic_in_a_fast_angle_is_refused():
+    # manifold = [x] makes the error z − x, which a turn of z changes by 2π; sin(z − x) does not change
+    from certify.dsl.requests import check_requests
+
+    ask = ("region box: x in [-1, 1], z in [-4, 4]\n"
+           'certificate singular_perturbation_lyapunov at origin with region = "box", manifold = [x]{}\n')
+    with pytest.raises(InputError) as e:
+        check_requests(parse(TOY + ask.format(""), "toy.sys"))
+    assert str(e.value).startswith("toy.sys:10:13: q_1 (the error) is not 2π-periodic in z"), str(e.value)
+    check_requests(parse(TOY + ask.format(", error = sin(z - x)"), "toy.sys"))

@@ -160,6 +160,9 @@ def _periodic_in_fast_angles(system: System, request: CertificateRequest) -> str
     """``singular_perturbation_lyapunov`` on a fast state declared an angle: q and every rate must be
     2π-periodic in it, each occurrence inside sin or cos of an integer multiple of it plus other terms (the
     kernel's ``constants`` checks the same on the canonical expressions); else the first use outside."""
+    angles = [s for s in system.fast if s in system.angles]
+    if not angles:
+        return None
     value = request.options.get("error")
     if not isinstance(value, sympy.Basic):  # the generator's error: a Newton block's residual, or z − h(x)
         manifold = request.options.get("manifold", [])
@@ -169,11 +172,11 @@ def _periodic_in_fast_angles(system: System, request: CertificateRequest) -> str
     rates = [(f"the rate of {s.name}", e.xreplace(laws)) for s, e in zip(system.states, system.dynamics,
                                                                            strict=True)]
     q = list(value) if isinstance(value, sympy.MatrixBase) else [value]
-    for z in (s for s in system.fast if s in system.angles):
+    for z in angles:
         def turns(n: sympy.Basic, z: sympy.Symbol = z) -> bool:
             a = n.args[0] if isinstance(n, sympy.sin | sympy.cos) else None
             return a is not None and sympy.diff(a, z, 2) == 0 and sympy.diff(a, z).is_integer is True
-        for what, e in [*rates, *((f"q_{i + 1} of option error", e) for i, e in enumerate(q))]:
+        for what, e in [*rates, *((f"q_{i + 1} (the error)", e) for i, e in enumerate(q))]:
             if z in e.replace(turns, lambda n: sympy.Integer(0)).free_symbols:
                 return (f"{what} is not 2π-periodic in {z.name}, declared an angle: {z.name} occurs outside "
                         "sin and cos of integer multiples of it (drop 'angle', or make the model periodic)")
