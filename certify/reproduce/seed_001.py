@@ -1,5 +1,6 @@
 """Seed 001: Example 1's ε* and critical delay from kernel-verified certificates, the constants of §4.3.2, and
-Example 2's Tables 1 and 2, recomputed from the numbers printed beside them."""
+Example 2's Tables 1 and 2, recomputed from the numbers printed beside them, with conditions (37) and (39)
+at points of Table 1's regions for θ1 a line and θ1 an angle."""
 
 from __future__ import annotations
 
