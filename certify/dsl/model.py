@@ -274,6 +274,7 @@ class System:
     tracks: tuple[Track, ...] = ()
     variables: list[sympy.Symbol] = field(default_factory=list)
     discrete: bool = False
+    angles: list[sympy.Symbol] = field(default_factory=list)
 
     def source_sha256(self) -> str:
         """``"sha256:"`` + the hex sha256 of the UTF-8 text of the system file followed by the texts of
@@ -335,6 +336,7 @@ class System:
             ],
         } | ({"variables": [v.name for v in self.variables]} if self.variables else {}) | (
             {"time": "discrete"} if self.discrete else {}) | (
+            {"angles": [s.name for s in self.states if s in self.angles]} if self.angles else {}) | (
             {"geometry": {"bodies": [s.canonical() for s in self.bodies],
                           "obstacles": [s.canonical() for s in self.obstacles]}}
             if self.bodies or self.obstacles else {})

@@ -248,6 +248,7 @@ class System:
     variables: tuple[str, ...] = ()
     geometry: object = None  # bodies and obstacles as written, read by the kind that reasons about them
     discrete: bool = False
+    angles: tuple[str, ...] = ()  # states declared angles (period 2π): a kind that relies on it checks it
 
     def fresh(self, name: str) -> str:
         """``name`` with ``_`` appended until it is neither a state nor a parameter: a variable the kernel
@@ -297,7 +298,7 @@ def read_system(x: object, path: str = "system") -> System:
     """Validate and parse a canonical system (docs/formats.md); FormatError names the first problem."""
     d = fields(x, path, ("name", "parameters", "states", "inputs", "outputs", "dynamics", "fast",
                          "perturbation", "equilibria", "feedback", "regions"),
-               ("variables", "geometry", "time"))
+               ("variables", "geometry", "time", "angles"))
     if "time" in d and d["time"] != "discrete":  # one canonical form: continuous time has no such key
         raise _fail(join(path, "time"), f"expected 'discrete' (omit the key for continuous time), found "
                     f"{describe(d['time'])}")
@@ -326,6 +327,11 @@ def read_system(x: object, path: str = "system") -> System:
     if not states and not free:
         raise _fail(join(path, "states"), "a system needs at least one state or variable")
     fast, perturbation = _fast(d, path, states, declared)  # expressions never use it: it is not declared
+    ap = join(path, "angles")
+    angles = tuple(string(a, join(ap, i)) for i, a in enumerate(array(d.get("angles", []), ap, len(states))))
+    if list(angles) != [s for s in states if s in angles] or ("angles" in d and not angles):
+        raise _fail(ap, f"expected some of the states {list(states)}, once each and in this order (omit the "
+                    "key when there are none)")
     declared = [name for name in declared if name not in free]  # variables appear only in a kind's own data
     for _, v, p in _pairs(d["outputs"], join(path, "outputs"), MAX_ITEMS):
         expression(v, p, declared)
@@ -364,4 +370,4 @@ def read_system(x: object, path: str = "system") -> System:
         raise _fail(join(path, "fast"), "a discrete-time system has no fast states")
     return System(identifier(d["name"], join(path, "name")), tuple(parameters), states, inputs, dynamics,
                   equilibria, laws, regions, words, texts, fast, perturbation, free, d.get("geometry"),
-                  "time" in d)
+                  "time" in d, angles)
