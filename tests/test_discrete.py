@@ -39,8 +39,8 @@ BASE = "system s\nstate x, y\n"
     (BASE + "next x = y\n", 2, 10, "state 'y' has no 'next y = ...' equation"),
     (BASE + "next [x, y] = [y/2, 0]\ncertificate lasalle\n", 4, 13,
      "'certificate lasalle' is about continuous time (der x = ...), and this system is discrete-time"),
-    (BASE + "next [x, y] = [y/2, 0]\ncertificate region_of_attraction with level = 1\n", 4, 13,
-     "ask for kalman, observability, lyapunov_lmi, sos_lyapunov"),
+    (BASE + "next [x, y] = [y/2, 0]\ncertificate delay_margin\n", 4, 13,
+     "ask for kalman, observability, lyapunov_lmi, sos_lyapunov, region_of_attraction"),
     (BASE + "next [x, y] = [y/2, 0]\nsimulate a: from x = 1, y = 0 for 5/2\n", 4, 10,
      "the horizon of scenario 'a' must be a positive whole number N with 1 ≤ N ≤ 1000"),
     ("system s\nstate x\nfast z\nperturbation eps\nnext [x, z] = [x, z]\nsimulate a: from x = 1, z = 0 "

@@ -309,6 +309,12 @@ TRUSTED_DISCRETE: dict[str, tuple[str, str]] = {
         "the discrete-time Lyapunov direct method, as cited.",
         "V(0) = 0, V − ε‖x‖² and V − V(f(x)) − ε‖x‖² coefficient by coefficient (V ∘ f composed by the "
         "kernel), and both Gram matrices ⪰ 0 exactly."),
+    "region_of_attraction": (
+        "the discrete-time sublevel-set estimate of the region of attraction (V(f(x)) ≤ V(x) − ε‖x‖² on "
+        "{V ≤ c} makes the set forward invariant and Σ‖x_k − x*‖² finite; for a global certificate, the "
+        "discrete-time direct method), as cited.",
+        "V(0) = 0, V − ε‖x‖², the multiplier σ and V − V(f(x)) − ε‖x‖² − σ·(c − V) coefficient by "
+        "coefficient (V ∘ f composed by the kernel), and every Gram matrix ⪰ 0 exactly."),
 }
 
 #: Each kind's one-line description, in the table's order (what ``certificate`` lines may ask for).

@@ -79,7 +79,7 @@ PLANT_STATEMENTS = frozenset({"use_stmt", "parameter_stmt", "state_stmt", "input
 #: How deeply plants may use plants.
 MAX_PLANT_DEPTH = 16
 #: The kinds a discrete-time system (``next x = ...``) may be asked for; any other is refused before any work.
-DISCRETE_KINDS = ("kalman", "observability", "lyapunov_lmi", "sos_lyapunov")
+DISCRETE_KINDS = ("kalman", "observability", "lyapunov_lmi", "sos_lyapunov", "region_of_attraction")
 #: The names a reference trajectory and a track's disturbance may use: parameters and the time.
 IN_TIME = frozenset({"parameter", "time"})
 

@@ -28,6 +28,7 @@ from certify.kernel.numbers import Value, show
 from certify.kernel.obligations import reject, undecided
 from certify.kernel.schema import System, join
 from certify.kernel.statements import (
+    DISCRETE_SOS,
     GLOBAL_SOS,
     LYAPUNOV_LINEAR,
     STEIN,
@@ -62,6 +63,7 @@ SPEC: dict[str, tuple[tuple[str, ...], tuple[str, ...], tuple[str, ...]]] = {
 STEIN_SPEC = (("equilibrium", "A", "P", "contraction"), ("P", "contraction", "exponentially_stable"),
               ("equilibrium", "linearization", "P_positive_definite", "stein_decrease"))
 THEOREM_SPEC = {("region_of_attraction", GLOBAL_SOS): SPEC["sos_lyapunov"],
+                ("region_of_attraction", DISCRETE_SOS): SPEC["sos_lyapunov"],
                 ("lyapunov_lmi", STEIN): STEIN_SPEC, ("lyapunov_lmi", STEIN_INDIRECT): STEIN_SPEC}
 
 
@@ -170,10 +172,17 @@ def _v_next(c: ClosedLoop) -> fmpq_mpoly:
     return total
 
 
-def _v_decreasing(c: ClosedLoop) -> tuple[str, str]:
+def _drop(c: ClosedLoop) -> tuple[fmpq_mpoly, str]:
+    """How much V falls along the closed loop, and its words: −V̇ = −∇V·f_cl, or on a discrete-time system
+    the one-step drop V − V(f_cl) (so V(x⁺) ≤ V(x) − ε‖x‖² wherever the drop is ≥ ε‖x‖²)."""
     if c.system.discrete:
-        return "exact", _sos(c, "decrease", _polynomials(c)[0] - _v_next(c) - _norm(c), "V − V(f_cl) − ε‖x‖²")
-    return "exact", _sos(c, "decrease", -_vdot(c) - _norm(c), "−∇V·f_cl − ε‖x‖²")
+        return _polynomials(c)[0] - _v_next(c), "V − V(f_cl)"
+    return -_vdot(c), "−∇V·f_cl"
+
+
+def _v_decreasing(c: ClosedLoop) -> tuple[str, str]:
+    drop, words = _drop(c)
+    return "exact", _sos(c, "decrease", drop - _norm(c), f"{words} − ε‖x‖²")
 
 
 def _multiplier_sos(c: ClosedLoop) -> tuple[str, str]:
@@ -181,9 +190,12 @@ def _multiplier_sos(c: ClosedLoop) -> tuple[str, str]:
 
 
 def _level_decrease(c: ClosedLoop) -> tuple[str, str]:
-    alg, sigma = c.algebra, c.algebra.gram(*c.d["multiplier"])
-    target = -_vdot(c) - _norm(c) - alg.times(sigma, c.d["level"] - _polynomials(c)[0])
-    return "exact", _sos(c, "decrease", target, "−∇V·f_cl − ε‖x‖² − σ·(c − V)")
+    """The drop − ε‖x‖² − σ·(c − V) a sum of squares, so the drop is ≥ ε‖x‖² on {V ≤ c} (where σ·(c − V) ≥ 0).
+    In discrete time that makes {V ≤ c} forward invariant (V(x⁺) ≤ V(x) − ε‖x‖² ≤ c) and gives
+    ε·Σ_k ‖x_k − x*‖² ≤ V(x_0), so x_k → x* from every x_0 in it."""
+    (drop, words), alg, sigma = _drop(c), c.algebra, c.algebra.gram(*c.d["multiplier"])
+    target = drop - _norm(c) - alg.times(sigma, c.d["level"] - _polynomials(c)[0])
+    return "exact", _sos(c, "decrease", target, f"{words} − ε‖x‖² − σ·(c − V)")
 
 
 def _v_form(c: ClosedLoop) -> tuple[str, str]:
@@ -458,7 +470,7 @@ def _make(cert: Mapping[str, object], system: System, path: str, theorem: str,
 
 
 KIND = ob.Kind(_spec, _make, CHECKS, _claims, _statement, theorem=True,  # every kind of SPEC
-               discrete=("lyapunov_lmi", "sos_lyapunov"))
+               discrete=("lyapunov_lmi", "sos_lyapunov", "region_of_attraction"))
 
 
 def lie_derivative(system: Mapping[str, object], v: str) -> Quo:

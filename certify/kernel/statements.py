@@ -55,9 +55,11 @@ OBSERVABILITY_DISCRETE_LINEARIZED = ("Kalman rank condition for observability of
 STEIN = "Discrete-time Lyapunov theorem for linear systems"
 STEIN_INDIRECT = "Discrete-time Lyapunov indirect method"
 DISCRETE_SOS = "Discrete-time Lyapunov direct method (global)"
+DISCRETE_ROA = "Discrete-time Lyapunov sublevel-set estimate of the region of attraction"
 #: The theorems about a discrete-time system x⁺ = f(x, u): only these are about one, and no other is.
 DISCRETE_TIME = frozenset({KALMAN_DISCRETE, KALMAN_DISCRETE_LINEARIZED, OBSERVABILITY_DISCRETE,
-                           OBSERVABILITY_DISCRETE_LINEARIZED, STEIN, STEIN_INDIRECT, DISCRETE_SOS})
+                           OBSERVABILITY_DISCRETE_LINEARIZED, STEIN, STEIN_INDIRECT, DISCRETE_SOS,
+                           DISCRETE_ROA})
 #: What a discrete-time lyapunov_lmi statement adds: the geometric decay its ρ gives.
 DECAY = ("V = (x − x*)ᵀP(x − x*) obeys V(x_(k+1)) ≤ ρ²V(x_k), so ‖x_k − x*‖ ≤ κ·ρ^k·‖x_0 − x*‖ with "
          "κ = √(λ_max(P)/λ_min(P))")
@@ -164,6 +166,16 @@ THEOREMS: dict[str, dict[str, tuple[str, str]]] = {
         GLOBAL_SOS: ("{eq} globally asymptotically stable: its region of attraction is the whole state space",
                      "{at} of the closed loop is globally asymptotically stable, so its region of attraction "
                      "is the whole state space, with the polynomial Lyapunov function V = {V}"),
+        DISCRETE_ROA: (
+            "{{V ≤ {level}}} in the region of attraction of {eq}",
+            "{{V ≤ {level}}} is forward invariant under the discrete-time closed loop x⁺ = f_cl(x) and lies "
+            "in the region of attraction of {at}, a fixed point, for V = {V}: on {{V ≤ {level}}}, "
+            "V(x_(k+1)) ≤ V(x_k) − {epsilon}·‖x_k − x*‖², so Σ_k ‖x_k − x*‖² ≤ V(x_0)/{epsilon}"),
+        DISCRETE_SOS: (
+            "{eq} globally asymptotically stable: its region of attraction is the whole state space",
+            "{at} of the discrete-time closed loop x⁺ = f_cl(x) is globally asymptotically stable, so its "
+            "region of attraction is the whole state space, with the polynomial Lyapunov function V = {V}: "
+            "V(x_(k+1)) − V(x_k) ≤ −{epsilon}·‖x_k − x*‖²"),
     },
     "lyapunov_identity": {
         "Lyapunov direct method (exact identity)": (
