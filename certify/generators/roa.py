@@ -22,6 +22,7 @@ import sympy
 from certify.certified_sets import CertifiedSet
 from certify.dsl import CertificateRequest, System, to_kernel
 from certify.dsl.requests import number, string_option
+from certify.generators import roa_discrete, sos_lyapunov
 from certify.generators.base import Generated, GenerationFailed, certificate_id
 from certify.generators.closed_loop import (
     ExactPoly,
@@ -79,7 +80,7 @@ def lyapunov_candidate(system: System, request: CertificateRequest, loop: Shifte
                                          f"coefficients, not {to_kernel(v)}") from None
     a = exact_jacobian(f, states, {s: sympy.Integer(0) for s in states})
     try:
-        p = lyapunov_matrix(a, request)
+        p = (roa_discrete.lyapunov_matrix if system.discrete else lyapunov_matrix)(a, request)
     except GenerationFailed as failure:
         raise GenerationFailed(f"{failure}; pass a V with 'with V = …'") from None
     x = sympy.Matrix(states)
@@ -255,9 +256,11 @@ def generate(system: System, request: CertificateRequest) -> Generated:
     loop = shifted(system, request)
     x_star, f = loop.x_star, loop.f
     fpolys = polys_of(f, states, request)
+    if system.discrete:  # V(z⁺) − V(z) in the place of V̇ (roa_discrete)
+        fpolys = roa_discrete.step(loop, fpolys)
     require_origin_equilibrium(fpolys)
     v = lyapunov_candidate(system, request, loop)
-    vdot = lie_derivative(v, fpolys)
+    vdot = sos_lyapunov._difference(v, fpolys) if system.discrete else lie_derivative(v, fpolys)
     eps = number(system, request, "epsilon")
     backend = string_option(request, "solver")
     fixed = request.options.get("multiplier_degree")
@@ -268,8 +271,10 @@ def generate(system: System, request: CertificateRequest) -> Generated:
     # V̇ ≤ −ε‖x‖² everywhere: the region of attraction is the whole state space, and no level says more.
     decrease = _exact_sos(poly_add({m: -c for m, c in vdot.items()}, _minus_norm(n, eps)), n, backend)
     if decrease is not None:
+        drop = "V(x⁺) − V(x)" if system.discrete else "V̇"
         return global_certificate(request, states, x_star, loop.to_x(v), eps, positivity, decrease,
-                                  {"solver": backend, "global": "V̇ ≤ −ε‖x‖² on the whole state space"})
+                                  {"solver": backend, "global": f"{drop} ≤ −ε‖x‖² on the whole state space"},
+                                  sos_lyapunov.THEOREM_DISCRETE if system.discrete else sos_lyapunov.THEOREM)
 
     start = time.perf_counter()
     failures = []
@@ -296,7 +301,7 @@ def generate(system: System, request: CertificateRequest) -> Generated:
     certificate = {
         "id": certificate_id(request),
         "kind": "region_of_attraction",
-        "theorem": THEOREM,
+        "theorem": roa_discrete.THEOREM if system.discrete else THEOREM,
         "instantiation": {"equilibrium": at, "V": v_string, "level": str(c), "epsilon": str(eps),
                           "positivity": gram_entry(*positivity),
                           "multiplier": gram_entry(found.sigma_basis, found.sigma_gram),
