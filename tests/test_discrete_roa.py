@@ -172,3 +172,12 @@ def test_a_globally_attracted_map_gets_the_global_theorem() -> None:
     assert cert.verdict == "verified", reason(cert)
     assert cert.theorem == DISCRETE_SOS
     assert cert.conclusion.endswith("its region of attraction is the whole state space")
+
+
+def test_a_given_v_is_sized_in_discrete_time() -> None:
+    # V = x² on x⁺ = x/2 + x³: V − V(x⁺) = x²(1 − (1/2 + x²)²) ≥ εx² while x² ≤ √(1 − ε) − 1/2, just below the
+    # basin's 1/2 (hand; ε = 1/10⁴, the kind's default).
+    cert = only("system s\nstate x\nnext x = x/2 + x^3\ncertificate region_of_attraction with V = x^2\n")
+    assert cert.verdict == "verified", reason(cert)
+    level = Fraction(cert.claims["level"])
+    assert 0.999 * (math.sqrt(1 - 1e-4) - 1 / 2) < level < Fraction(1, 2)
