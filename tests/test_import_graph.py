@@ -30,8 +30,9 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("certify.generators",),
     ("certify.report",),
     ("certify.pipeline", "certify.interop"),  # interop: python-control in and out, over dsl and generators
-    ("certify.reproduce",),
+    ("certify.reproduce", "certify.cache"),  # cache: the check cache, standard library only
     ("certify.cli",),
+    ("certify.__main__",),                   # python -m certify
     ("certify",),                            # the package root: load, check, write
 )
 LAYER = {unit: rank for rank, units in enumerate(LAYERS) for unit in units}

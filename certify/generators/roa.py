@@ -26,6 +26,7 @@ import sympy
 from certify.certified_sets import CertifiedSet
 from certify.dsl import CertificateRequest, System, to_kernel
 from certify.dsl.requests import number, string_option
+from certify.generators import roa_discrete, sos_lyapunov
 from certify.generators.base import Generated, GenerationFailed, certificate_id
 from certify.generators.closed_loop import (
     ExactPoly,
@@ -69,6 +70,9 @@ def check_request(system: System, request: CertificateRequest) -> None:
     """Before any work: the equilibrium must be rational (the identities are written in x − x*), and a
     searched V's ``degree`` at least that of a given V (the search starts from it)."""
     check_rational_equilibrium(system, request)
+    if "degree" in request.options and system.discrete:
+        raise request_error(request, "option degree (a searched V) is for continuous-time systems: the "
+                                     "search alternates on V̇; give V, or omit degree for the quadratic V")
     given = request.options.get("V")
     if "degree" not in request.options or given is None:
         return
@@ -110,7 +114,7 @@ def lyapunov_candidate(system: System, request: CertificateRequest, loop: Shifte
                                          f"coefficients, not {to_kernel(v)}") from None
     a = exact_jacobian(f, states, {s: sympy.Integer(0) for s in states})
     try:
-        p = lyapunov_matrix(a, request)
+        p = (roa_discrete.lyapunov_matrix if system.discrete else lyapunov_matrix)(a, request)
     except GenerationFailed as failure:
         raise GenerationFailed(f"{failure}; pass a V with 'with V = …'") from None
     x = sympy.Matrix(states)
@@ -310,10 +314,12 @@ def generate(system: System, request: CertificateRequest) -> Generated:
     loop = shifted(system, request)
     x_star, f = loop.x_star, loop.f
     fpolys = polys_of(f, states, request)
+    if system.discrete:  # V(z⁺) − V(z) in the place of V̇ (roa_discrete)
+        fpolys = roa_discrete.step(loop, fpolys)
     require_origin_equilibrium(fpolys)
     v = lyapunov_candidate(system, request, loop)
     target = int(number(system, request, "degree")) if "degree" in request.options else None
-    vdot = lie_derivative(v, fpolys)
+    vdot = sos_lyapunov._difference(v, fpolys) if system.discrete else lie_derivative(v, fpolys)
     eps = number(system, request, "epsilon")
     backend = string_option(request, "solver")
     fixed = request.options.get("multiplier_degree")
@@ -324,8 +330,10 @@ def generate(system: System, request: CertificateRequest) -> Generated:
     # V̇ ≤ −ε‖x‖² everywhere: the region of attraction is the whole state space, and no level says more.
     decrease = _exact_sos(poly_add({m: -c for m, c in vdot.items()}, _minus_norm(n, eps)), n, backend)
     if decrease is not None:
+        drop = "V(x⁺) − V(x)" if system.discrete else "V̇"
         return global_certificate(request, states, x_star, loop.to_x(v), eps, positivity, decrease,
-                                  {"solver": backend, "global": "V̇ ≤ −ε‖x‖² on the whole state space"})
+                                  {"solver": backend, "global": f"{drop} ≤ −ε‖x‖² on the whole state space"},
+                                  sos_lyapunov.THEOREM_DISCRETE if system.discrete else sos_lyapunov.THEOREM)
 
     start = time.perf_counter()
     search: dict = {}
@@ -342,7 +350,7 @@ def generate(system: System, request: CertificateRequest) -> Generated:
     certificate = {
         "id": certificate_id(request),
         "kind": "region_of_attraction",
-        "theorem": THEOREM,
+        "theorem": roa_discrete.THEOREM if system.discrete else THEOREM,
         "instantiation": {"equilibrium": at, "V": v_string, "level": str(c), "epsilon": str(eps),
                           "positivity": gram_entry(*positivity),
                           "multiplier": gram_entry(found.sigma_basis, found.sigma_gram),
