@@ -69,7 +69,8 @@ KINDS: dict[str, Kind] = {
          "solver": _SOLVER}),
     "sos_lyapunov": Kind(
         "polynomial Lyapunov function by sum-of-squares decomposition", "sos_lyapunov", "ordinary", True,
-        {"degree": Option(Number(Fraction(2), Fraction(10), "the degree of V", "even"), default=Fraction(2)),
+        {**_expressions("V"),
+         "degree": Option(Number(Fraction(2), Fraction(10), "the degree of V", "even"), default=Fraction(2)),
          "epsilon": Option(_EPSILON, default=Fraction(1, 10**3)), "solver": _SOLVER}),
     "region_of_attraction": Kind(
         "Lyapunov sublevel set inside a region, estimating the domain of attraction", "roa", "ordinary", True,

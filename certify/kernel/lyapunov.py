@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
 from functools import partial
-from typing import Any
+from typing import Any, cast
 
 from flint import arb_mat, fmpq, fmpq_mat, fmpq_mpoly
 
@@ -18,7 +18,7 @@ from certify.kernel import covers, gram
 from certify.kernel import numbers as nb
 from certify.kernel import obligations as ob
 from certify.kernel import schema as sc
-from certify.kernel.algebra import Quo
+from certify.kernel.algebra import MAX_DEGREE, Algebra, Quo
 from certify.kernel.closedloop import ClosedLoop, check_equilibrium, closed_loop, identity, require_ordinary
 from certify.kernel.errors import FormatError
 from certify.kernel.evaluate import evaluate, jacobian_at
@@ -27,7 +27,7 @@ from certify.kernel.linalg import charge_product, ldlt_failing_pivot, matrices, 
 from certify.kernel.numbers import Value, show
 from certify.kernel.obligations import reject, undecided
 from certify.kernel.schema import System, join
-from certify.kernel.statements import GLOBAL_SOS, THEOREMS, equilibrium, fill, number
+from certify.kernel.statements import GLOBAL_BOUNDS, GLOBAL_SOS, THEOREMS, equilibrium, fill, number
 
 _IDENTITY = ("equilibrium", "V_form", "S_positive_definite", "derivative_identity", "D_definite")
 SPEC: dict[str, tuple[tuple[str, ...], tuple[str, ...], tuple[str, ...]]] = {
@@ -47,9 +47,15 @@ SPEC: dict[str, tuple[tuple[str, ...], tuple[str, ...], tuple[str, ...]]] = {
     "interval_lyapunov": (("equilibrium", "P", "level", "region", "cover"), ("P", "level", "region"),
                           ("equilibrium", "P_positive_definite", "level_in_region", "cover")),
 }
+#: The global direct method with V ≥ ε·φ_m and V̇ ≤ −ε·φ_k, φ_k(z) = Σᵢ zᵢ^(2kᵢ) (``exponents``: m and k per
+#: state), f_cl's denominators cleared by a d proved ≥ δ > 0 (``denominator``, null when f_cl is polynomial).
+_BOUNDS = (("equilibrium", "V", "epsilon", "exponents", "denominator", "positivity", "decrease"),
+           SPEC["sos_lyapunov"][1],
+           ("equilibrium", "polynomial", "denominator_positive", "V_positive", "V_decreasing"))
 #: A region_of_attraction certificate whose theorem is the global direct method has sos_lyapunov's shape:
 #: the level set it was asked for is the whole state space.
-THEOREM_SPEC = {("region_of_attraction", GLOBAL_SOS): SPEC["sos_lyapunov"]}
+THEOREM_SPEC = {("region_of_attraction", GLOBAL_SOS): SPEC["sos_lyapunov"],
+                ("sos_lyapunov", GLOBAL_BOUNDS): _BOUNDS, ("region_of_attraction", GLOBAL_BOUNDS): _BOUNDS}
 LMI_LINEAR, LMI_INDIRECT = THEOREMS["lyapunov_lmi"]
 
 
@@ -73,22 +79,39 @@ def _lyapunov_decrease(c: ClosedLoop) -> tuple[str, str]:
                     f"V = (x − x*)ᵀP(x − x*) obeys V̇ ≤ −2αV along ẋ = A(x − x*)")
 
 
+def _divides_power(alg: Algebra, p: fmpq_mpoly, d: fmpq_mpoly) -> bool:
+    """Whether p divides a power of d, so that p vanishes only where d does."""
+    while not p.is_constant():
+        alg.charge(p, d)
+        g = p.gcd(d)
+        if g.is_constant():
+            return False
+        p = p / g
+    return True
+
+
 @ob.once
-def _polynomials(c: ClosedLoop) -> tuple[fmpq_mpoly, list[fmpq_mpoly]]:
-    """V and f_cl as polynomials with rational coefficients in z = x − x* (x* rational: ``_polynomial``),
-    the coordinates every identity and Gram matrix of the sum-of-squares kinds is written in."""
-    alg, polys = c.algebra, []
+def _polynomials(c: ClosedLoop) -> tuple[fmpq_mpoly, list[fmpq_mpoly], fmpq_mpoly]:
+    """V, d·f_cl and d as polynomials with rational coefficients in z = x − x* (x* rational:
+    ``_polynomial``), the coordinates every identity and Gram matrix of the sum-of-squares kinds is written
+    in; d is the certificate's denominator (1 when it clears none), and every denominator f_cl divides by
+    divides a power of d."""
+    alg, polys, d = c.algebra, [], c.algebra.one
     images = list(alg.gens)
     for j, v in enumerate(c.xstar()):
         images[2 * alg.k + j] = alg.x(j) + alg.const(v)
-    labels = ["V"] + [f"f_cl,{s}" for s in c.system.states]
-    for label, x in zip(labels, (c.d["V"],) + c.f, strict=True):
+    cleared = [] if c.d.get("denominator") is None else [("d", c.d["denominator"][0])]
+    fs = [(f"f_cl,{s}", f) for s, f in zip(c.system.states, c.f, strict=True)]
+    for label, x in cleared + [("V", c.d["V"])] + fs:
         start = len(alg.dens)
-        num, den = alg.convert(x)
-        if len(alg.dens) > start or alg.uses(num, slice(0, 2 * alg.k)) or alg.uses(num, slice(-1, None)):
-            raise reject(f"{label} is not a polynomial with rational coefficients in the states")
+        num, den = alg.convert(x) if label[0] != "f" else alg.mul(alg.convert(x), alg.q(d))
+        if not den.is_one() or not all(_divides_power(alg, p, d) for p in alg.dens[start:]) or \
+                alg.uses(num, slice(0, 2 * alg.k)) or alg.uses(num, slice(-1, None)):
+            times = f" once multiplied by d = {alg.show(d)}" if label[0] == "f" and not d.is_one() else ""
+            raise reject(f"{label} is not a polynomial with rational coefficients in the states{times}")
+        d = num if label == "d" else d
         polys.append(num.compose(*images))
-    return polys[0], polys[1:]
+    return polys[-c.n - 1], polys[-c.n:], polys[0] if cleared else alg.one
 
 
 def _polynomial(c: ClosedLoop) -> tuple[str, str]:
@@ -103,8 +126,8 @@ def _polynomial(c: ClosedLoop) -> tuple[str, str]:
         if key in c.d and c.d[key] <= 0:
             raise reject(f"{key} = {c.d[key]} is not > 0")
     at = "" if all(v == 0 for v in xs) else "; the identities below are in z = x − x*, ‖·‖ = ‖x − x*‖"
-    return "exact", ("f_cl and V are polynomials with rational coefficients, V(x*) = 0, and ε (and c) > 0"
-                     + at)
+    what = "f_cl and V are" if c.d.get("denominator") is None else "d, d·f_cl and V are"
+    return "exact", f"{what} polynomials with rational coefficients, V(x*) = 0, and ε (and c) > 0{at}"
 
 
 def _sos(c: ClosedLoop, key: str, target: fmpq_mpoly, what: str) -> str:
@@ -115,22 +138,49 @@ def _psd(c: ClosedLoop, key: str) -> str:
     return gram.psd(c.d[key][1], key)
 
 
-def _norm(c: ClosedLoop) -> fmpq_mpoly:
-    alg, eps = c.algebra, fmpq(c.d["epsilon"])
-    return sum((alg.x(j) ** 2 * eps for j in range(c.n)), alg.ctx.constant(0))
+def _norm(c: ClosedLoop, bound: str) -> tuple[fmpq_mpoly, str]:
+    """ε·φ(z) = ε·Σᵢ zᵢ^(2kᵢ) for the certificate's exponents of ``bound`` (ε‖z‖² without exponents), and
+    its words."""
+    alg, eps, exponents = c.algebra, fmpq(c.d["epsilon"]), c.d.get("exponents")
+    ks = [1] * c.n if exponents is None else exponents[bound]
+    words = "ε‖x‖²" if exponents is None else f"ε·Σᵢ zᵢ^(2kᵢ) (k = {_show_exponents(ks)})"
+    return sum((alg.x(j) ** (2 * k) * eps for j, k in enumerate(ks)), alg.ctx.constant(0)), words
 
 
-def _vdot(c: ClosedLoop) -> fmpq_mpoly:
-    (v, fs), alg = _polynomials(c), c.algebra
-    return alg.lie(alg.q(v), [alg.q(f) for f in fs])[0]
+def _show_exponents(ks: Sequence[int]) -> str:
+    return f"({', '.join(map(str, ks))})"
+
+
+def _vdot(c: ClosedLoop) -> tuple[fmpq_mpoly, str]:
+    """d·V̇ = ∇V·(d·f_cl) in z (V̇ when f_cl is polynomial), and its words."""
+    (v, fs, d), alg = _polynomials(c), c.algebra
+    return alg.lie(alg.q(v), [alg.q(f) for f in fs])[0], "∇V·f_cl" if d.is_one() else "d·∇V·f_cl"
+
+
+def _decrease_target(c: ClosedLoop) -> tuple[fmpq_mpoly, str]:
+    """−d·V̇ − ε·φ_k·d, and its words (−∇V·f_cl − ε‖x‖² for a certificate of ``SPEC``)."""
+    (vdot, vdot_words), (phi, phi_words), d = _vdot(c), _norm(c, "decrease"), _polynomials(c)[2]
+    return -vdot - c.algebra.times(phi, d), f"−{vdot_words} − {phi_words}" + ("" if d.is_one() else "·d")
+
+
+def _denominator_positive(c: ClosedLoop) -> tuple[str, str]:
+    if c.d["denominator"] is None:
+        return "exact", "f_cl is a polynomial: there is no denominator to clear (d = 1)"
+    _, delta, sos = c.d["denominator"]
+    if delta <= 0:
+        raise reject(f"denominator.delta = {delta} is not > 0")
+    words = gram.sos(c.algebra, "denominator", _polynomials(c)[2] - delta, sos, "d − δ")
+    return "exact", (f"{words}, so d ≥ δ = {delta} > 0 at every state: each denominator of f_cl divides a "
+                     "power of d, so f_cl is defined everywhere, and V̇ = d·V̇/d has the sign of d·V̇")
 
 
 def _v_positive(c: ClosedLoop) -> tuple[str, str]:
-    return "exact", _sos(c, "positivity", _polynomials(c)[0] - _norm(c), "V − ε‖x‖²")
+    phi, words = _norm(c, "positivity")
+    return "exact", _sos(c, "positivity", _polynomials(c)[0] - phi, f"V − {words}")
 
 
 def _v_decreasing(c: ClosedLoop) -> tuple[str, str]:
-    return "exact", _sos(c, "decrease", -_vdot(c) - _norm(c), "−∇V·f_cl − ε‖x‖²")
+    return "exact", _sos(c, "decrease", *_decrease_target(c))
 
 
 def _multiplier_sos(c: ClosedLoop) -> tuple[str, str]:
@@ -138,9 +188,9 @@ def _multiplier_sos(c: ClosedLoop) -> tuple[str, str]:
 
 
 def _level_decrease(c: ClosedLoop) -> tuple[str, str]:
-    alg, sigma = c.algebra, c.algebra.gram(*c.d["multiplier"])
-    target = -_vdot(c) - _norm(c) - alg.times(sigma, c.d["level"] - _polynomials(c)[0])
-    return "exact", _sos(c, "decrease", target, "−∇V·f_cl − ε‖x‖² − σ·(c − V)")
+    alg, sigma, (target, words) = c.algebra, c.algebra.gram(*c.d["multiplier"]), _decrease_target(c)
+    target -= alg.times(sigma, c.d["level"] - _polynomials(c)[0])
+    return "exact", _sos(c, "decrease", target, f"{words} − σ·(c − V)")
 
 
 def _v_form(c: ClosedLoop) -> tuple[str, str]:
@@ -298,7 +348,7 @@ def interval_leaf(label: str, box: covers.Box, path: str, f: Sequence[Expr], sta
 CHECKS: dict[str, Callable[[ClosedLoop], tuple[str, str]]] = {
     "equilibrium": check_equilibrium, "linearization": _linearization,
     "P_positive_definite": _p_positive_definite, "lyapunov_decrease": _lyapunov_decrease,
-    "polynomial": _polynomial, "V_positive": _v_positive,
+    "polynomial": _polynomial, "denominator_positive": _denominator_positive, "V_positive": _v_positive,
     "V_decreasing": _v_decreasing, "multiplier_sos": _multiplier_sos, "level_decrease": _level_decrease,
     "V_form": _v_form, "S_positive_definite": _s_positive_definite,
     "derivative_identity": _derivative_identity, "D_definite": _d_definite, "invariance": _invariance,
@@ -348,6 +398,18 @@ def _reader(c: ClosedLoop, key: str) -> Callable[[object, str], Any]:
         d, k = sc.fields(x, p, ("L", "K")), len(c.d["decrease"][0])
         return _expressions(d["L"], join(p, "L"), k, k, allowed), sc.rationals(d["K"], join(p, "K"), k, n - k)
 
+    def exponents(x: object, p: str) -> dict[str, list[int]]:
+        ks = sc.fields(x, p, ("positivity", "decrease"))
+        return {b: [sc.integer(k, join(join(p, b), i), 1, MAX_DEGREE // 2)
+                    for i, k in enumerate(sc.array(ks[b], join(p, b), n, n))] for b in ks}
+
+    def denominator(x: object, p: str) -> tuple[Expr, fmpq, gram.Gram] | None:
+        if x is None:
+            return None
+        d = sc.fields(x, p, ("d", "delta", "sos"))
+        return (sc.expression(d["d"], join(p, "d"), allowed), sc.rational(d["delta"], join(p, "delta")),
+                gram.read(d["sos"], join(p, "sos"), n))
+
     def atoms(x: object, p: str) -> list[Expr]:
         out = [sc.expression(e, join(p, i), allowed) for i, e in enumerate(sc.array(x, p, sc.MAX_ITEMS))]
         if any(not (isinstance(e, Call) and e.func in ("sin", "cos")) for e in out):
@@ -366,7 +428,8 @@ def _reader(c: ClosedLoop, key: str) -> Callable[[object, str], Any]:
         "decay_rate": sc.rational, "epsilon": sc.rational, "level": sc.rational, "region": sc.string,
         "V": lambda x, p: sc.expression(x, p, allowed), "Vdot": lambda x, p: sc.expression(x, p, allowed),
         "positivity": lambda x, p: gram.read(x, p, n), "multiplier": lambda x, p: gram.read(x, p, n),
-        "decrease": decrease, "invariance": invariance, "V_form": v_form,
+        "decrease": decrease, "invariance": invariance, "V_form": v_form, "exponents": exponents,
+        "denominator": denominator,
         "S_atoms": atoms, "S_cover": lambda x, p: x, "cover": lambda x, p: x}
     return readers[key]
 
@@ -377,6 +440,13 @@ def _statement(c: ClosedLoop) -> tuple[str, str]:
               "region": str(c.d.get("region", "")), "defined": ""}
     values.update((k, number(c.d[k])) for k in ("level", "decay_rate") if k in c.d)
     values["alpha"] = values.pop("decay_rate", "")
+    if "exponents" in c.d:
+        ms, ks = (_show_exponents(c.d["exponents"][b]) for b in ("positivity", "decrease"))
+        values["bounds"] = f"m = {ms}, k = {ks}, ε = {number(c.d['epsilon'])}"
+        if c.d["denominator"] is not None:
+            d = cast(Mapping[str, object], c.texts["denominator"])["d"]
+            values["defined"] = (f"; f_cl is defined at every state (each of its denominators divides a "
+                                 f"power of d = {d}, and d ≥ {number(c.d['denominator'][1])})")
     if c.kind in ("lyapunov_identity", "lasalle"):  # global: say that f_cl has no pole (derivative_identity)
         alg, start = c.algebra, len(c.algebra.dens)
         for e in (c.d["V"], *c.f):

@@ -32,6 +32,7 @@ from certify.kernel.schema import System
 
 ROA = "Lyapunov sublevel-set estimate of the region of attraction"
 GLOBAL_SOS = "Lyapunov direct method (global)"
+GLOBAL_BOUNDS = "Lyapunov direct method (global, polynomial bounds)"
 SINGULAR = "Linear singular perturbation theorem"
 DELAY = "Delay margin by imaginary-axis crossings"
 COMPOSITE = "Singular perturbation theorem with a composite Lyapunov function"
@@ -83,8 +84,9 @@ SCOPES: dict[str, dict[str, tuple[str, str]]] = {
 #: kind → exact theorem name → (conclusion, statement) templates: the conclusion is the few words of a
 #: summary line, the statement says in full what was proved. Placeholders: {at} the equilibrium ("the
 #: origin" or "equilibrium 'down' (th = 0, w = 0)"), {eq} its short form ("the origin", "'down'"), {V},
-#: {level}, {alpha}, {region}, {defined} ("", or that f_cl is defined at every state); for Kalman
-#: {property} (controllable or not, with rank and modes) and {short} ("controllable", "not controllable");
+#: {level}, {alpha}, {region}, {bounds} (the exponents m, k of φ), {defined} ("", or that f_cl is defined at
+#: every state); for Kalman {property} (controllable or not, with rank and modes) and {short}
+#: ("controllable", "not controllable");
 #: for singular_perturbation {range} ("every ε in (0, 1/3]"), {fast}, {stability}, {bound}; for
 #: delay_margin {delays} ("every delay T in [0, 0.6)"), {input}, {crossing}. ``{NAME.short}`` and
 #: ``{NAME.long}`` are the two forms of a scope (``SCOPES``, or a pair the kind passes: {extent}, by cases).
@@ -115,6 +117,12 @@ THEOREMS: dict[str, dict[str, tuple[str, str]]] = {
             "{eq} globally asymptotically stable",
             "{at} of the closed loop is globally asymptotically stable, with the polynomial Lyapunov "
             "function V = {V}"),
+        GLOBAL_BOUNDS: (
+            "{eq} globally asymptotically stable",
+            "{at} of the closed loop is globally asymptotically stable, with the polynomial Lyapunov "
+            "function V = {V}: on the whole state space V ≥ ε·φ_m (positive definite and radially "
+            "unbounded) and V̇ ≤ −ε·φ_k (negative definite), where φ_k(z) = Σᵢ zᵢ^(2kᵢ) for z = x − x* "
+            "and {bounds}{defined}"),
     },
     "region_of_attraction": {
         ROA: ("{{V ≤ {level}}} in the region of attraction of {eq}",
@@ -123,6 +131,12 @@ THEOREMS: dict[str, dict[str, tuple[str, str]]] = {
         GLOBAL_SOS: ("{eq} globally asymptotically stable: its region of attraction is the whole state space",
                      "{at} of the closed loop is globally asymptotically stable, so its region of attraction "
                      "is the whole state space, with the polynomial Lyapunov function V = {V}"),
+        GLOBAL_BOUNDS: (
+            "{eq} globally asymptotically stable: its region of attraction is the whole state space",
+            "{at} of the closed loop is globally asymptotically stable, so its region of attraction is the "
+            "whole state space, with the polynomial Lyapunov function V = {V}: on the whole state space "
+            "V ≥ ε·φ_m (positive definite and radially unbounded) and V̇ ≤ −ε·φ_k (negative definite), "
+            "where φ_k(z) = Σᵢ zᵢ^(2kᵢ) for z = x − x* and {bounds}{defined}"),
     },
     "lyapunov_identity": {
         "Lyapunov direct method (exact identity)": (

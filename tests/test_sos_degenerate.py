@@ -1,0 +1,169 @@
+"""Zero-eigenvalue linearizations and a rational right-hand side in ``sos_lyapunov`` (issue 23, must-show 2).
+
+With an eigenvalue 0 no V has V̇ ≤ −ε‖z‖² (V̇ is at least quartic along its eigenvector), so the
+certificates bound V̇ ≤ −ε·Σᵢ zᵢ^(2kᵢ). Every V̇ below is derived by hand and recomputed here with sympy
+alone; every committed proof is re-checked by the kernel; the tampered ones are rejected at the obligation
+that fails, and an unstable system with a zero linearization never verifies.
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+from typing import Any
+
+import pytest
+import sympy
+from helpers import PROOFS, assert_rejected, assert_verified, inst, only, reason, tamper
+
+x, y, x1, x2, x3 = sympy.symbols("x y x1 x2 x3")
+#: SOSTOOLS' published V for sosdemo2 (User's Guide, Section 4.2): 5.5489 x1² + 4.1068 x2² + 1.7945 x3².
+A, B, C = sympy.Rational("5.5489"), sympy.Rational("4.1068"), sympy.Rational("1.7945")
+V_PUBLISHED = A * x1**2 + B * x2**2 + C * x3**2
+#: sosdemo2s (the guide's system (4.2)), and sosdemo2 (sosdemo2.m): the same field multiplied by x3² + 1.
+F_RATIONAL = [-x1**3 - x1 * x3**2, -x2 - x1**2 * x2, -x3 + 3 * x1**2 * x3 - 3 * x3 / (x3**2 + 1)]
+F_POLY = [(-x1**3 - x1 * x3**2) * (x3**2 + 1), (-x2 - x1**2 * x2) * (x3**2 + 1),
+          (-x3 + 3 * x1**2 * x3) * (x3**2 + 1) - 3 * x3]
+
+
+def _vdot(v: sympy.Expr, f: list[sympy.Expr], xs: list[sympy.Symbol]) -> sympy.Expr:
+    return sympy.expand(sum(sympy.diff(v, s) * fi for s, fi in zip(xs, f, strict=True)))
+
+
+def _doc(system: str, name: str) -> dict[str, Any]:
+    """The committed proof of ``system`` with its one certificate ``name``."""
+    doc = json.loads((PROOFS / f"{system}.cert.json").read_text())
+    doc["certificates"] = [c for c in doc["certificates"] if c["name"] == name]
+    assert len(doc["certificates"]) == 1
+    return doc  # type: ignore[no-any-return]
+
+
+def test_hand_derivations() -> None:
+    # x' = −x³ − y², y' = xy − y³: V = x² + y² has V̇ = −2x⁴ − 2xy² + 2xy² − 2y⁴, the Jacobian at 0 is 0.
+    f1 = [-x**3 - y**2, x * y - y**3]
+    assert _vdot(x**2 + y**2, f1, [x, y]) == -2 * x**4 - 2 * y**4
+    assert sympy.Matrix(f1).jacobian([x, y]).subs({x: 0, y: 0}) == sympy.zeros(2, 2)
+    # x' = −x − 1.5x²y³, y' = −y³ + 0.5x³y²: V = x² + 3y² has V̇ = −2x² − 3x³y³ − 6y⁴ + 3x³y³.
+    f2 = [-x - sympy.Rational(3, 2) * x**2 * y**3, -y**3 + sympy.Rational(1, 2) * x**3 * y**2]
+    assert _vdot(x**2 + 3 * y**2, f2, [x, y]) == -2 * x**2 - 6 * y**4
+    assert sympy.Matrix(f2).jacobian([x, y]).subs({x: 0, y: 0}) == sympy.diag(-1, 0)
+    # sosdemo2 with the published V: −V̇ = (x3² + 1)(2A x1⁴ + (2A − 6C) x1²x3² + 2B x2²(1 + x1²) + 2C x3²)
+    # + 6C x3², every term ≥ 0 since 2A − 6C = 0.3308 > 0; along x1 alone it is 2A x1⁴ (quartic), along
+    # x2 alone 2B x2² (quadratic): so k = (2, 1, 1), and no single power bounds it on the whole space.
+    minus = (x3**2 + 1) * (2 * A * x1**4 + (2 * A - 6 * C) * x1**2 * x3**2 + 2 * B * x2**2 * (1 + x1**2)
+                           + 2 * C * x3**2) + 6 * C * x3**2
+    assert sympy.expand(-_vdot(V_PUBLISHED, F_POLY, [x1, x2, x3]) - minus) == 0 and 2 * A - 6 * C > 0
+    assert sympy.Matrix(F_POLY).jacobian([x1, x2, x3]).subs({x1: 0, x2: 0, x3: 0}) == sympy.diag(0, -1, -4)
+    # sosdemo2s: (x3² + 1)·f is sosdemo2's f, so (x3² + 1)·V̇ is sosdemo2's V̇.
+    assert all(sympy.cancel((x3**2 + 1) * r - p) == 0 for r, p in zip(F_RATIONAL, F_POLY, strict=True))
+    rational = _vdot(V_PUBLISHED, F_RATIONAL, [x1, x2, x3])
+    assert sympy.simplify((x3**2 + 1) * rational - _vdot(V_PUBLISHED, F_POLY, [x1, x2, x3])) == 0
+
+
+@pytest.mark.parametrize(("system", "name", "v", "ks"), [
+    ("sos_degenerate", "searched", None, [2, 2]),
+    ("sos_degenerate", "given", x**2 + y**2, [2, 2]),
+    ("sos_degenerate_mixed", "searched", None, [1, 2]),
+    ("sos_degenerate_mixed", "given", x**2 + 3 * y**2, [1, 2]),
+    ("sosdemo2", "searched", None, [2, 1, 1]),
+    ("sosdemo2", "published", V_PUBLISHED, [2, 1, 1]),
+    ("sosdemo2s", "searched", None, [2, 1, 1]),
+    ("sosdemo2s", "published", V_PUBLISHED, [2, 1, 1]),
+])
+def test_committed_proofs_verify(system: str, name: str, v: sympy.Expr | None, ks: list[int]) -> None:
+    doc = _doc(system, name)
+    assert_verified(doc)
+    cert = doc["certificates"][0]
+    assert cert["theorem"]["name"] == "Lyapunov direct method (global, polynomial bounds)"
+    # the exponents the hand derivations above need: quartic along the zero-eigenvalue direction
+    assert inst(doc)["exponents"]["decrease"] == ks
+    if v is not None:
+        assert sympy.expand(sympy.sympify(inst(doc)["V"].replace("^", "**")) - v) == 0
+    if system == "sos_degenerate_mixed" and v is None:  # V̇'s x³y³ terms cancel only for V ∝ x² + 3y²
+        searched = sympy.Poly(sympy.sympify(inst(doc)["V"].replace("^", "**")), x, y)
+        assert searched.coeff_monomial(y**2) == 3 * searched.coeff_monomial(x**2)
+    denominator = inst(doc)["denominator"]
+    assert (denominator is None) == (system != "sosdemo2s")
+    if denominator is not None:  # d = x3² + 1 and d − δ a sum of squares with δ > 0
+        assert sympy.expand(sympy.sympify(denominator["d"].replace("^", "**")) - (x3**2 + 1)) == 0
+        assert 0 < sympy.Rational(denominator["delta"]) <= 1
+
+
+def test_statement_names_the_bounds_and_the_cleared_denominator() -> None:
+    from certify.kernel import verify_document
+
+    (cert,) = verify_document(_doc("sosdemo2s", "published")).certificates
+    assert "k = (2, 1, 1)" in cert.statement and "V̇ ≤ −ε·φ_k" in cert.statement, cert.statement
+    assert "defined at every state" in cert.statement and "d = 1 + x3^2" in cert.statement, cert.statement
+
+
+def test_a_tampered_exponent_is_rejected() -> None:
+    # k = (1, 1): −V̇ − ε(x² + y²) is not −V̇ − ε(x⁴ + y⁴), so the Gram identity fails.
+    doc = tamper(_doc("sos_degenerate", "given"),
+                 lambda d: inst(d)["exponents"].update(decrease=[1, 1]))
+    assert_rejected(doc, "V_decreasing", "ε·Σᵢ zᵢ^(2kᵢ) (k = (1, 1))", "≠ 0")
+    # an honest k = 1 with V̇ = −2x⁴ − 2y⁴ exactly would need 2x⁴ + 2y⁴ − ε(x² + y²) = zᵀQz, whose
+    # coefficient of x² is −ε: over a basis holding x (the only monomial whose square is x²) it is Q's
+    # diagonal entry there, < 0, so Q is not ⪰ 0; the certificate written so is rejected
+    eps = sympy.Rational(1, 1000)
+    honest = tamper(doc, lambda d: inst(d).update(decrease={
+        "basis": [[1, 0], [0, 1], [2, 0], [0, 2]],
+        "gram": [[str(-eps), "0", "0", "0"], ["0", str(-eps), "0", "0"], ["0", "0", "2", "0"],
+                 ["0", "0", "0", "2"]]}))
+    assert_rejected(honest, "V_decreasing", "not positive semidefinite")
+
+
+def test_a_tampered_denominator_certificate_is_rejected() -> None:
+    doc = _doc("sosdemo2s", "published")
+    # δ = 2: d − δ = x3² − 1 is no sum of squares (its Gram identity over {1, x3} fails as written)
+    bad = tamper(doc, lambda d: inst(d)["denominator"].update(delta="2"))
+    assert_rejected(bad, "denominator_positive", "denominator", "d − δ", "≠ 0")
+    # the identity kept, but a Gram matrix that is not ⪰ 0: x3² − 1 = [1, x3]ᵀ diag(−1, 1) [1, x3]
+    bad = tamper(doc, lambda d: inst(d)["denominator"].update(delta="2", sos={
+        "basis": [[0, 0, 0], [0, 0, 1]], "gram": [["-1", "0"], ["0", "1"]]}))
+    assert_rejected(bad, "denominator_positive", "not positive semidefinite")
+    bad = tamper(doc, lambda d: inst(d)["denominator"].update(delta="0"))
+    assert_rejected(bad, "denominator_positive", "delta = 0 is not > 0")
+    # no denominator cleared: the rational f_cl is refused, as before
+    bad = tamper(doc, lambda d: inst(d).update(denominator=None))
+    assert_rejected(bad, "polynomial", "f_cl,x3 is not a polynomial")
+    # a d that does not clear 1/(x3² + 1): (x3² + 2)·f_cl,x3 is no polynomial
+    bad = tamper(doc, lambda d: inst(d)["denominator"].update(d="x3^2 + 2"))
+    assert_rejected(bad, "polynomial", "f_cl,x3 is not a polynomial", "once multiplied by d")
+
+
+def test_a_denominator_that_vanishes_is_not_cleared() -> None:
+    # x' = −x³(y − 1)/(y − 1) − y² is undefined on y = 1, though the quotient cancels to a polynomial:
+    # d = y² + 1 does not vanish there, and y − 1 divides no power of it
+    doc = copy.deepcopy(_doc("sos_degenerate", "given"))
+    doc["system"]["dynamics"][0] = ["x", "-x^3*(y - 1)/(y - 1) - y^2"]
+    bad = tamper(doc, lambda d: inst(d).update(denominator={
+        "d": "y^2 + 1", "delta": "1", "sos": {"basis": [[0, 1]], "gram": [["1"]]}}))
+    assert_rejected(bad, "polynomial", "f_cl,x is not a polynomial")
+
+
+UNSTABLE = """system cubic_unstable
+state x, y
+der x = x^3
+der y = -y^3
+equilibrium origin: x = 0, y = 0
+"""
+
+
+def test_unstable_with_a_zero_linearization_never_verifies() -> None:
+    # x' = x³ leaves every neighbourhood of 0 (x(t) = x0/√(1 − 2x0²t) blows up): not stable
+    t, x0 = sympy.symbols("t x0", positive=True)
+    sol = x0 / sympy.sqrt(1 - 2 * x0**2 * t)
+    assert sympy.simplify(sympy.diff(sol, t) - sol**3) == 0
+    for line in ("certificate sos_lyapunov at origin",
+                 "certificate sos_lyapunov at origin with V = x^2 + y^2",
+                 "certificate sos_lyapunov at origin with degree = 4"):
+        cert = only(UNSTABLE + line + "\n")
+        assert cert.verdict != "verified", reason(cert)
+    # a forged certificate: V = x² + y² has V̇ = 2x⁴ − 2y⁴; −V̇ − ε(x⁴ + y⁴) = −(2 + ε)x⁴ + (2 − ε)y⁴
+    # equals zᵀQz for z = (x², y²) and Q = diag(−(2 + ε), 2 − ε), which is not ⪰ 0
+    doc = tamper(_doc("sos_degenerate", "given"), lambda d: d["system"].update(
+        dynamics=[["x", "x^3"], ["y", "-y^3"]]))
+    bad = tamper(doc, lambda d: inst(d).update(decrease={
+        "basis": [[2, 0], [0, 2]], "gram": [["-2001/1000", "0"], ["0", "1999/1000"]]}))
+    assert_rejected(bad, "V_decreasing", "not positive semidefinite")
