@@ -167,3 +167,42 @@ def test_unstable_with_a_zero_linearization_never_verifies() -> None:
     bad = tamper(doc, lambda d: inst(d).update(decrease={
         "basis": [[2, 0], [0, 2]], "gram": [["-2001/1000", "0"], ["0", "1999/1000"]]}))
     assert_rejected(bad, "V_decreasing", "not positive semidefinite")
+
+
+# ---- region_of_attraction with the same bounds, written by hand --------------------------------------
+# x' = −x³ + x⁵, y' = −y³: the Jacobian is 0 and x = ±1 are equilibria, so the region of attraction is
+# |x| < 1 (x' = −x³(1 − x²)). V = x² + y²: V̇ = −2x⁴ + 2x⁶ − 2y⁴. With σ = 2x⁴ and c = 1/2,
+# −V̇ − ε(x⁴ + y⁴) − σ(c − V) = (2 − ε − 2c)x⁴ + (2 − ε)y⁴ + 2x⁴y², a diagonal Gram matrix over
+# (x², y², x²y); V − ε(x² + y²) = (1 − ε)(x² + y²). At c = 1 the x⁴ entry is −ε < 0: {V ≤ 1} holds x = ±1.
+EPS = sympy.Rational(1, 1000)
+
+
+def _roa(level: str, x4: sympy.Rational) -> dict[str, Any]:
+    def diag(*entries: sympy.Rational) -> list[list[str]]:
+        return [[str(e) if i == j else "0" for j in range(len(entries))] for i, e in enumerate(entries)]
+
+    doc = copy.deepcopy(_doc("sos_degenerate", "given"))
+    doc["system"]["dynamics"] = [["x", "-x^3 + x^5"], ["y", "-y^3"]]
+    doc["certificates"][0].update(kind="region_of_attraction", theorem={
+        "name": "Lyapunov sublevel-set estimate of the region of attraction (polynomial bounds)",
+        "citation": "Khalil, Nonlinear Systems, §8.2"},
+        claims={"V": "x^2 + y^2", "level": level, "degree": 2},
+        obligations=[{"name": o, "method": "exact", "hint": {}} for o in (
+            "equilibrium", "polynomial", "denominator_positive", "V_positive", "multiplier_sos",
+            "level_decrease")])
+    inst(doc).update(level=level, multiplier={"basis": [[2, 0]], "gram": [["2"]]},
+                     positivity={"basis": [[1, 0], [0, 1]], "gram": diag(1 - EPS, 1 - EPS)},
+                     decrease={"basis": [[2, 0], [0, 2], [2, 1]], "gram": diag(x4, 2 - EPS, 2)})
+    return tamper(doc, lambda d: None)
+
+
+def test_region_of_attraction_with_quartic_bounds() -> None:
+    vdot = _vdot(x**2 + y**2, [-x**3 + x**5, -y**3], [x, y])
+    c = sympy.Rational(1, 2)
+    target = -vdot - EPS * (x**4 + y**4) - 2 * x**4 * (c - x**2 - y**2)
+    assert sympy.expand(target - ((2 - EPS - 2 * c) * x**4 + (2 - EPS) * y**4 + 2 * x**4 * y**2)) == 0
+    assert_verified(_roa("1/2", 1 - EPS))
+    # c = 1: the identity holds with x⁴ entry −ε, which is no Gram matrix; {V ≤ 1} contains x = 1
+    assert all(-s**3 + s**5 == 0 for s in (1, -1))  # x = ±1 are equilibria, at V = 1
+    assert_rejected(_roa("1", -EPS), "level_decrease", "not positive semidefinite")
+    assert_rejected(_roa("1", 1 - EPS), "level_decrease", "≠ 0")

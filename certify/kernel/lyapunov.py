@@ -27,7 +27,15 @@ from certify.kernel.linalg import charge_product, ldlt_failing_pivot, matrices, 
 from certify.kernel.numbers import Value, show
 from certify.kernel.obligations import reject, undecided
 from certify.kernel.schema import System, join
-from certify.kernel.statements import GLOBAL_BOUNDS, GLOBAL_SOS, THEOREMS, equilibrium, fill, number
+from certify.kernel.statements import (
+    GLOBAL_BOUNDS,
+    GLOBAL_SOS,
+    ROA_BOUNDS,
+    THEOREMS,
+    equilibrium,
+    fill,
+    number,
+)
 
 _IDENTITY = ("equilibrium", "V_form", "S_positive_definite", "derivative_identity", "D_definite")
 SPEC: dict[str, tuple[tuple[str, ...], tuple[str, ...], tuple[str, ...]]] = {
@@ -55,7 +63,12 @@ _BOUNDS = (("equilibrium", "V", "epsilon", "exponents", "denominator", "positivi
 #: A region_of_attraction certificate whose theorem is the global direct method has sos_lyapunov's shape:
 #: the level set it was asked for is the whole state space.
 THEOREM_SPEC = {("region_of_attraction", GLOBAL_SOS): SPEC["sos_lyapunov"],
-                ("sos_lyapunov", GLOBAL_BOUNDS): _BOUNDS, ("region_of_attraction", GLOBAL_BOUNDS): _BOUNDS}
+                ("sos_lyapunov", GLOBAL_BOUNDS): _BOUNDS, ("region_of_attraction", GLOBAL_BOUNDS): _BOUNDS,
+                ("region_of_attraction", ROA_BOUNDS): (
+                    ("equilibrium", "V", "level", "epsilon", "exponents", "denominator", "positivity",
+                     "multiplier", "decrease"), SPEC["region_of_attraction"][1],
+                    ("equilibrium", "polynomial", "denominator_positive", "V_positive", "multiplier_sos",
+                     "level_decrease"))}
 LMI_LINEAR, LMI_INDIRECT = THEOREMS["lyapunov_lmi"]
 
 
@@ -445,8 +458,8 @@ def _statement(c: ClosedLoop) -> tuple[str, str]:
         values["bounds"] = f"m = {ms}, k = {ks}, ε = {number(c.d['epsilon'])}"
         if c.d["denominator"] is not None:
             d = cast(Mapping[str, object], c.texts["denominator"])["d"]
-            values["defined"] = (f"; f_cl is defined at every state (each of its denominators divides a "
-                                 f"power of d = {d}, and d ≥ {number(c.d['denominator'][1])})")
+            values["defined"] = (f"; f_cl and V are defined at every state (each denominator of f_cl divides "
+                                 f"a power of d = {d}, and d ≥ {number(c.d['denominator'][1])})")
     if c.kind in ("lyapunov_identity", "lasalle"):  # global: say that f_cl has no pole (derivative_identity)
         alg, start = c.algebra, len(c.algebra.dens)
         for e in (c.d["V"], *c.f):

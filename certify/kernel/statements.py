@@ -33,6 +33,7 @@ from certify.kernel.schema import System
 ROA = "Lyapunov sublevel-set estimate of the region of attraction"
 GLOBAL_SOS = "Lyapunov direct method (global)"
 GLOBAL_BOUNDS = "Lyapunov direct method (global, polynomial bounds)"
+ROA_BOUNDS = "Lyapunov sublevel-set estimate of the region of attraction (polynomial bounds)"
 SINGULAR = "Linear singular perturbation theorem"
 DELAY = "Delay margin by imaginary-axis crossings"
 COMPOSITE = "Singular perturbation theorem with a composite Lyapunov function"
@@ -128,6 +129,11 @@ THEOREMS: dict[str, dict[str, tuple[str, str]]] = {
         ROA: ("{{V ≤ {level}}} in the region of attraction of {eq}",
               "{{V ≤ {level}}} is positively invariant and lies in the region of attraction of {at}, for "
               "V = {V}"),
+        ROA_BOUNDS: (
+            "{{V ≤ {level}}} in the region of attraction of {eq}",
+            "{{V ≤ {level}}} is positively invariant and lies in the region of attraction of {at}, for "
+            "V = {V}: V ≥ ε·φ_m on the whole state space (so {{V ≤ {level}}} is bounded) and V̇ ≤ −ε·φ_k on "
+            "{{V ≤ {level}}}, where φ_k(z) = Σᵢ zᵢ^(2kᵢ) for z = x − x* and {bounds}{defined}"),
         GLOBAL_SOS: ("{eq} globally asymptotically stable: its region of attraction is the whole state space",
                      "{at} of the closed loop is globally asymptotically stable, so its region of attraction "
                      "is the whole state space, with the polynomial Lyapunov function V = {V}"),
