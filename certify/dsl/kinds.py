@@ -185,7 +185,8 @@ TRUSTED: dict[str, tuple[str, str]] = {
         "the equilibrium, the Jacobian A, P ≻ 0 and −(AᵀP + PA + 2αP) ≻ 0 by exact LDLᵀ."),
     "sos_lyapunov": (
         "Lyapunov's direct method, as cited.",
-        "V(0) = 0, both polynomial identities coefficient by coefficient, and both Gram matrices ⪰ 0 "
+        "V(0) = 0, both polynomial identities coefficient by coefficient (with the bounds ε·Σᵢ zᵢ^(2kᵢ) "
+        "and a cleared denominator d − δ when the certificate declares them), and every Gram matrix ⪰ 0 "
         "exactly."),
     "region_of_attraction": (
         "the sublevel-set estimate of the region of attraction (for a global certificate, Lyapunov's direct "
