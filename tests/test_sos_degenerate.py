@@ -206,3 +206,67 @@ def test_region_of_attraction_with_quartic_bounds() -> None:
     assert all(-s**3 + s**5 == 0 for s in (1, -1))  # x = ±1 are equilibria, at V = 1
     assert_rejected(_roa("1", -EPS), "level_decrease", "not positive semidefinite")
     assert_rejected(_roa("1", 1 - EPS), "level_decrease", "≠ 0")
+
+
+# ---- the non-strict route: −V̇ ≥ ε·φ over some states only, and an invariance identity -----------------
+# The damped Duffing oscillator x' = y, y' = −x − x³ − y with its energy V = x²/2 + x⁴/4 + y²/2:
+# V̇ = xy + x³y − xy − x³y − y² = −y², so V̇ ≤ −εy² (k = (0, 1)) but not negative definite. On {y = 0},
+# y' = −x − x³, and with the multiplier p = −x: p·y' = x² + x⁴, so x² + x⁴ − εx² = (1 − ε)x² + x⁴ is
+# a sum of squares: a solution staying in {V̇ = 0} has y' = 0, hence x = 0 (LaSalle).
+LASALLE = "LaSalle invariance principle (sums of squares)"
+
+
+def _lasalle(dynamics: list[list[str]], v: str, positivity: dict, decrease: dict, multipliers: list[str],
+             invariance: dict) -> dict[str, Any]:
+    doc = copy.deepcopy(_doc("sos_degenerate", "given"))
+    doc["system"]["dynamics"] = dynamics
+    cert = doc["certificates"][0]
+    cert.update(theorem={"name": LASALLE, "citation": "Khalil, Nonlinear Systems, Corollary 4.2"},
+                claims={"V": v, "degree": 4, "globally_asymptotically_stable": True})
+    cert["obligations"].append({"name": "invariant_set", "method": "exact", "hint": {}})
+    inst(doc).update(V=v, exponents={"positivity": [1, 1], "decrease": [0, 1]}, denominator=None,
+                     positivity=positivity, decrease=decrease,
+                     invariant_set={"multipliers": multipliers, "sos": invariance})
+    return tamper(doc, lambda d: None)
+
+
+def _diag(basis: list[list[int]], *entries: sympy.Rational) -> dict[str, Any]:
+    return {"basis": basis, "gram": [[str(e) if i == j else "0" for j in range(len(entries))]
+                                     for i, e in enumerate(entries)]}
+
+
+def test_lasalle_with_sums_of_squares() -> None:
+    v = x**2 / 2 + x**4 / 4 + y**2 / 2
+    f = [y, -x - x**3 - y]
+    assert _vdot(v, f, [x, y]) == -(y**2)
+    assert sympy.expand(-x * f[1].subs(y, 0)) == x**2 + x**4
+    doc = _lasalle([["x", "y"], ["y", "-x - x^3 - y"]], "x^2/2 + x^4/4 + y^2/2",
+                   _diag([[1, 0], [0, 1], [2, 0]], sympy.Rational(1, 2) - EPS, sympy.Rational(1, 2) - EPS,
+                         sympy.Rational(1, 4)),
+                   _diag([[0, 1]], 1 - EPS), ["-x"], _diag([[1, 0], [2, 0]], 1 - EPS, 1))
+    assert_verified(doc)
+    # the strict theorem does not allow k = 0 (V̇ would not be negative definite)
+    def strict_theorem(d: dict[str, Any]) -> None:
+        cert = d["certificates"][0]
+        cert["theorem"]["name"] = "Lyapunov direct method (global, polynomial bounds)"
+        cert["obligations"].pop()
+        del cert["instantiation"]["invariant_set"]
+
+    strict = tamper(doc, strict_theorem)
+    from certify.kernel import verify_document
+
+    verdict = verify_document(strict)
+    assert verdict.verdict != "verified" and "not in [1, 500]" in json.dumps(verdict.to_dict(),
+                                                                            ensure_ascii=False)
+
+
+def test_lasalle_refuses_a_line_of_equilibria() -> None:
+    # x' = 0, y' = −y: every (x, 0) is an equilibrium, so the origin is not asymptotically stable, though
+    # V = x² + y² has V̇ = −2y² ≤ 0. On {y = 0} every f_cl,y vanishes: p·0 − εx² = −εx² is no SOS.
+    assert _vdot(x**2 + y**2, [sympy.Integer(0), -y], [x, y]) == -2 * y**2
+    doc = _lasalle([["x", "0"], ["y", "-y"]], "x^2 + y^2",
+                   _diag([[1, 0], [0, 1]], 1 - EPS, 1 - EPS), _diag([[0, 1]], 2 - EPS), ["1"],
+                   _diag([[1, 0]], -EPS))
+    assert_rejected(doc, "invariant_set", "not positive semidefinite")
+    doc = tamper(doc, lambda d: inst(d)["invariant_set"].update(sos=_diag([[1, 0]], 0)))
+    assert_rejected(doc, "invariant_set", "invariant_set", "≠ 0")

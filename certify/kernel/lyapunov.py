@@ -30,6 +30,7 @@ from certify.kernel.schema import System, join
 from certify.kernel.statements import (
     GLOBAL_BOUNDS,
     GLOBAL_SOS,
+    LASALLE_SOS,
     ROA_BOUNDS,
     THEOREMS,
     equilibrium,
@@ -64,6 +65,8 @@ _BOUNDS = (("equilibrium", "V", "epsilon", "exponents", "denominator", "positivi
 #: the level set it was asked for is the whole state space.
 THEOREM_SPEC = {("region_of_attraction", GLOBAL_SOS): SPEC["sos_lyapunov"],
                 ("sos_lyapunov", GLOBAL_BOUNDS): _BOUNDS, ("region_of_attraction", GLOBAL_BOUNDS): _BOUNDS,
+                ("sos_lyapunov", LASALLE_SOS): (_BOUNDS[0] + ("invariant_set",), _BOUNDS[1],
+                                                _BOUNDS[2] + ("invariant_set",)),
                 ("region_of_attraction", ROA_BOUNDS): (
                     ("equilibrium", "V", "level", "epsilon", "exponents", "denominator", "positivity",
                      "multiplier", "decrease"), SPEC["region_of_attraction"][1],
@@ -104,18 +107,19 @@ def _divides_power(alg: Algebra, p: fmpq_mpoly, d: fmpq_mpoly) -> bool:
 
 
 @ob.once
-def _polynomials(c: ClosedLoop) -> tuple[fmpq_mpoly, list[fmpq_mpoly], fmpq_mpoly]:
-    """V, d·f_cl and d as polynomials with rational coefficients in z = x − x* (x* rational:
-    ``_polynomial``), the coordinates every identity and Gram matrix of the sum-of-squares kinds is written
-    in; d is the certificate's denominator (1 when it clears none), and every denominator f_cl divides by
-    divides a power of d."""
+def _polynomials(c: ClosedLoop) -> tuple[fmpq_mpoly, list[fmpq_mpoly], fmpq_mpoly, list[fmpq_mpoly]]:
+    """V, d·f_cl, d and the invariance multipliers p as polynomials with rational coefficients in z = x − x*
+    (x* rational: ``_polynomial``), the coordinates every identity and Gram matrix of the sum-of-squares
+    kinds is written in; d is the certificate's denominator (1 when it clears none), and every denominator
+    f_cl divides by divides a power of d."""
     alg, polys, d = c.algebra, [], c.algebra.one
     images = list(alg.gens)
     for j, v in enumerate(c.xstar()):
         images[2 * alg.k + j] = alg.x(j) + alg.const(v)
     cleared = [] if c.d.get("denominator") is None else [("d", c.d["denominator"][0])]
     fs = [(f"f_cl,{s}", f) for s, f in zip(c.system.states, c.f, strict=True)]
-    for label, x in cleared + [("V", c.d["V"])] + fs:
+    ps = [(f"invariant_set.multipliers[{i}]", p) for i, p in enumerate(c.d.get("invariant_set", ([], 0))[0])]
+    for label, x in cleared + [("V", c.d["V"])] + fs + ps:
         start = len(alg.dens)
         num, den = alg.convert(x) if label[0] != "f" else alg.mul(alg.convert(x), alg.q(d))
         if not den.is_one() or not all(_divides_power(alg, p, d) for p in alg.dens[start:]) or \
@@ -124,7 +128,8 @@ def _polynomials(c: ClosedLoop) -> tuple[fmpq_mpoly, list[fmpq_mpoly], fmpq_mpol
             raise reject(f"{label} is not a polynomial with rational coefficients in the states{times}")
         d = num if label == "d" else d
         polys.append(num.compose(*images))
-    return polys[-c.n - 1], polys[-c.n:], polys[0] if cleared else alg.one
+    i = len(cleared)  # V's place
+    return polys[i], polys[i + 1:i + 1 + c.n], polys[0] if cleared else alg.one, polys[i + 1 + c.n:]
 
 
 def _polynomial(c: ClosedLoop) -> tuple[str, str]:
@@ -156,8 +161,9 @@ def _norm(c: ClosedLoop, bound: str) -> tuple[fmpq_mpoly, str]:
     its words."""
     alg, eps, exponents = c.algebra, fmpq(c.d["epsilon"]), c.d.get("exponents")
     ks = [1] * c.n if exponents is None else exponents[bound]
-    words = "ε‖x‖²" if exponents is None else f"ε·Σᵢ zᵢ^(2kᵢ) (k = {_show_exponents(ks)})"
-    return sum((alg.x(j) ** (2 * k) * eps for j, k in enumerate(ks)), alg.ctx.constant(0)), words
+    k = "m" if bound == "positivity" else "k"
+    words = "ε‖x‖²" if exponents is None else f"ε·Σᵢ zᵢ^(2{k}ᵢ) ({k} = {_show_exponents(ks)})"
+    return sum((alg.x(j) ** (2 * k) * eps for j, k in enumerate(ks) if k), alg.ctx.constant(0)), words
 
 
 def _show_exponents(ks: Sequence[int]) -> str:
@@ -166,7 +172,7 @@ def _show_exponents(ks: Sequence[int]) -> str:
 
 def _vdot(c: ClosedLoop) -> tuple[fmpq_mpoly, str]:
     """d·V̇ = ∇V·(d·f_cl) in z (V̇ when f_cl is polynomial), and its words."""
-    (v, fs, d), alg = _polynomials(c), c.algebra
+    (v, fs, d, _), alg = _polynomials(c), c.algebra
     return alg.lie(alg.q(v), [alg.q(f) for f in fs])[0], "∇V·f_cl" if d.is_one() else "d·∇V·f_cl"
 
 
@@ -185,6 +191,24 @@ def _denominator_positive(c: ClosedLoop) -> tuple[str, str]:
     words = gram.sos(c.algebra, "denominator", _polynomials(c)[2] - delta, sos, "d − δ")
     return "exact", (f"{words}, so d ≥ δ = {delta} > 0 at every state: each denominator of f_cl divides a "
                      "power of d, so f_cl is defined everywhere, and V̇ = d·V̇/d has the sign of d·V̇")
+
+
+def _invariant_set(c: ClosedLoop) -> tuple[str, str]:
+    alg, (_, fs, _, ps), exponents = c.algebra, _polynomials(c), c.d["exponents"]
+    ms, ks = exponents["positivity"], exponents["decrease"]
+    w = [i for i, k in enumerate(ks) if k]
+    if len(ps) != len(w):
+        raise reject(f"{len(ps)} multipliers for the {len(w)} states with kᵢ ≥ 1")
+    images = list(alg.gens)
+    for i in w:
+        images[2 * alg.k + i] = alg.ctx.constant(0)
+    eps = fmpq(c.d["epsilon"])
+    phi = sum((alg.x(j) ** (2 * m) * eps for j, m in enumerate(ms) if not ks[j]), alg.ctx.constant(0))
+    products = sum((alg.times(p, fs[i]) for p, i in zip(ps, w, strict=True)), alg.ctx.constant(0))
+    words = gram.sos(alg, "invariant_set", products.compose(*images) - phi, c.d["invariant_set"][1],
+                     "Σᵢ pᵢ·d·f_cl,ᵢ − ε·Σⱼ zⱼ^(2mⱼ) on {zᵢ = 0 where kᵢ ≥ 1}")
+    return "exact", (f"{words}: a solution staying in {{V̇ = 0}} ⊂ {{zᵢ = 0 where kᵢ ≥ 1}} has żᵢ = f_cl,ᵢ "
+                     "= 0 for those i, so ε·Σⱼ zⱼ^(2mⱼ) ≤ 0 over the other states j: it is x*")
 
 
 def _v_positive(c: ClosedLoop) -> tuple[str, str]:
@@ -362,6 +386,7 @@ CHECKS: dict[str, Callable[[ClosedLoop], tuple[str, str]]] = {
     "equilibrium": check_equilibrium, "linearization": _linearization,
     "P_positive_definite": _p_positive_definite, "lyapunov_decrease": _lyapunov_decrease,
     "polynomial": _polynomial, "denominator_positive": _denominator_positive, "V_positive": _v_positive,
+    "invariant_set": _invariant_set,
     "V_decreasing": _v_decreasing, "multiplier_sos": _multiplier_sos, "level_decrease": _level_decrease,
     "V_form": _v_form, "S_positive_definite": _s_positive_definite,
     "derivative_identity": _derivative_identity, "D_definite": _d_definite, "invariance": _invariance,
@@ -413,7 +438,8 @@ def _reader(c: ClosedLoop, key: str) -> Callable[[object, str], Any]:
 
     def exponents(x: object, p: str) -> dict[str, list[int]]:
         ks = sc.fields(x, p, ("positivity", "decrease"))
-        return {b: [sc.integer(k, join(join(p, b), i), 1, MAX_DEGREE // 2)
+        lo = {b: int(b == "positivity" or c.theorem != LASALLE_SOS) for b in ks}  # LaSalle: kᵢ = 0 allowed
+        return {b: [sc.integer(k, join(join(p, b), i), lo[b], MAX_DEGREE // 2)
                     for i, k in enumerate(sc.array(ks[b], join(p, b), n, n))] for b in ks}
 
     def denominator(x: object, p: str) -> tuple[Expr, fmpq, gram.Gram] | None:
@@ -422,6 +448,11 @@ def _reader(c: ClosedLoop, key: str) -> Callable[[object, str], Any]:
         d = sc.fields(x, p, ("d", "delta", "sos"))
         return (sc.expression(d["d"], join(p, "d"), allowed), sc.rational(d["delta"], join(p, "delta")),
                 gram.read(d["sos"], join(p, "sos"), n))
+
+    def invariant_set(x: object, p: str) -> tuple[list[Expr], gram.Gram]:
+        d, mp = sc.fields(x, p, ("multipliers", "sos")), join(p, "multipliers")
+        ps = [sc.expression(e, join(mp, i), allowed) for i, e in enumerate(sc.array(d["multipliers"], mp, n))]
+        return ps, gram.read(d["sos"], join(p, "sos"), n)
 
     def atoms(x: object, p: str) -> list[Expr]:
         out = [sc.expression(e, join(p, i), allowed) for i, e in enumerate(sc.array(x, p, sc.MAX_ITEMS))]
@@ -442,6 +473,7 @@ def _reader(c: ClosedLoop, key: str) -> Callable[[object, str], Any]:
         "V": lambda x, p: sc.expression(x, p, allowed), "Vdot": lambda x, p: sc.expression(x, p, allowed),
         "positivity": lambda x, p: gram.read(x, p, n), "multiplier": lambda x, p: gram.read(x, p, n),
         "decrease": decrease, "invariance": invariance, "V_form": v_form, "exponents": exponents,
+        "invariant_set": invariant_set,
         "denominator": denominator,
         "S_atoms": atoms, "S_cover": lambda x, p: x, "cover": lambda x, p: x}
     return readers[key]

@@ -34,6 +34,7 @@ ROA = "Lyapunov sublevel-set estimate of the region of attraction"
 GLOBAL_SOS = "Lyapunov direct method (global)"
 GLOBAL_BOUNDS = "Lyapunov direct method (global, polynomial bounds)"
 ROA_BOUNDS = "Lyapunov sublevel-set estimate of the region of attraction (polynomial bounds)"
+LASALLE_SOS = "LaSalle invariance principle (sums of squares)"
 SINGULAR = "Linear singular perturbation theorem"
 DELAY = "Delay margin by imaginary-axis crossings"
 COMPOSITE = "Singular perturbation theorem with a composite Lyapunov function"
@@ -124,6 +125,11 @@ THEOREMS: dict[str, dict[str, tuple[str, str]]] = {
             "function V = {V}: on the whole state space V ≥ ε·φ_m (positive definite and radially "
             "unbounded) and V̇ ≤ −ε·φ_k (negative definite), where φ_k(z) = Σᵢ zᵢ^(2kᵢ) for z = x − x* "
             "and {bounds}{defined}"),
+        LASALLE_SOS: (
+            "{eq} globally asymptotically stable",
+            "{at} of the closed loop is globally asymptotically stable (LaSalle: V = {V} ≥ ε·φ_m is radially "
+            "unbounded, V̇ ≤ −ε·φ_k ≤ 0, and no solution but x* stays in {{V̇ = 0}}), where φ_k(z) = "
+            "Σᵢ zᵢ^(2kᵢ) for z = x − x* over the states with kᵢ ≥ 1 and {bounds}{defined}"),
     },
     "region_of_attraction": {
         ROA: ("{{V ≤ {level}}} in the region of attraction of {eq}",
