@@ -39,12 +39,13 @@ def test_region_missing_a_state_points_at_the_region_line():
         validate(parse(text, "s.sys"))
 
 
-def test_rational_right_hand_side_is_rejected_in_the_files_notation():
-    system = parse("system s\nstate x\nder x = -x/(1 + x^2)\ncertificate sos_lyapunov\n", "s.sys")
+def test_non_polynomial_right_hand_side_is_rejected_in_the_files_notation():
+    # (a rational one is cleared by its denominator: tests/test_sos_degenerate.py)
+    system = parse("system s\nstate x\nder x = -x^3*sin(x)\ncertificate sos_lyapunov\n", "s.sys")
     with pytest.raises(InputError) as error:
         GENERATORS["sos_lyapunov"](system, system.certificates[0])
     message = str(error.value)
-    assert message.startswith("s.sys:4:") and "der x = -x/(1 + x^2)" in message and "**" not in message
+    assert message.startswith("s.sys:4:") and "der x = -x^3*sin(x)" in message and "**" not in message
 
 
 STIFF = """
