@@ -270,3 +270,25 @@ def test_lasalle_refuses_a_line_of_equilibria() -> None:
     assert_rejected(doc, "invariant_set", "not positive semidefinite")
     doc = tamper(doc, lambda d: inst(d)["invariant_set"].update(sos=_diag([[1, 0]], 0)))
     assert_rejected(doc, "invariant_set", "invariant_set", "≠ 0")
+
+
+DUFFING = """system duffing_energy
+state x, y
+der x = y
+der y = -x - x^3 - y
+equilibrium origin: x = 0, y = 0
+"""
+
+
+def test_the_generator_takes_the_non_strict_route_when_the_strict_one_fails() -> None:
+    # the energy has V̇ = −y² (above): no k with every kᵢ ≥ 1 works (V̇ = 0 on the x axis), k = (0, 1) does
+    cert = only(DUFFING + "certificate sos_lyapunov at origin with V = x^2/2 + x^4/4 + y^2/2\n")
+    assert cert.verdict == "verified", reason(cert)
+    assert cert.theorem == LASALLE and "no solution but x* stays in {V̇ = 0}" in cert.statement
+    assert "k = (0, 1)" in cert.statement, cert.statement
+    # x' = 0, y' = −y: a line of equilibria, never asymptotically stable, whatever V
+    line = UNSTABLE.replace("der x = x^3", "der x = 0").replace("der y = -y^3", "der y = -y")
+    for request in ("certificate sos_lyapunov at origin with V = x^2 + y^2",
+                    "certificate sos_lyapunov at origin"):
+        cert = only(line + request + "\n")
+        assert cert.verdict != "verified", reason(cert)

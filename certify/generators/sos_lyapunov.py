@@ -6,8 +6,10 @@ request gives) with V − ε·φ_m = z₁ᵀQ₁z₁ and −d·∇V·f − ε·�
 d − δ = z₀ᵀQ₀z₀ too); round V's coefficients to rationals, compute the exact V̇, and project every Gram
 matrix to an exact one (Peyrl–Parrilo). k = 1 (φ = ‖z‖²) is tried first when the linearization is
 Hurwitz; with an eigenvalue on the imaginary axis V̇ is at least quartic along its eigenvectors, so kᵢ = 2,
-3 on the states they involve (then on every state) are tried next. If no rounding gives exact PSD Gram
-matrices the generator reports failure: never a verified certificate.
+3 on the states they involve (then on every state) are tried next; last, the non-strict route (LaSalle):
+kᵢ = 0 on one state, so V̇ ≤ −ε·φ_k ≤ 0, with multipliers p such that Σᵢ pᵢ·(d·fᵢ) − ε·Σⱼ zⱼ^(2mⱼ) is a
+sum of squares where zᵢ = 0 for kᵢ ≥ 1 (no other solution stays in {V̇ = 0}). If no rounding gives exact
+PSD Gram matrices the generator reports failure: never a verified certificate.
 """
 
 from __future__ import annotations
@@ -72,6 +74,17 @@ THEOREM_BOUNDS = {
     "SOSTOOLS User's Guide, Section 4.2); SOS relaxation (P. A. Parrilo 2000); exact rounding (H. Peyrl, "
     "P. A. Parrilo 2008)",
 }
+#: The theorem of a certificate whose V̇ ≤ −ε·φ_k leaves some states out (kᵢ = 0), with an invariance identity.
+THEOREM_LASALLE = {
+    "name": "LaSalle invariance principle (sums of squares)",
+    "citation": "V ≥ ε·Σᵢ zᵢ^(2mᵢ) radially unbounded, V̇ ≤ −ε·Σᵢ zᵢ^(2kᵢ) ≤ 0, and no solution but the "
+    "origin staying in {V̇ = 0} (Σᵢ pᵢ·fᵢ − ε·Σⱼ zⱼ^(2mⱼ) a sum of squares where zᵢ = 0 for kᵢ ≥ 1) make it "
+    "globally asymptotically stable (H. K. Khalil, Nonlinear Systems, 3rd ed., Corollary 4.2, "
+    "Barbashin–Krasovskii); SOS relaxation (P. A. Parrilo 2000); exact rounding (H. Peyrl, P. A. Parrilo "
+    "2008)",
+}
+#: The largest degree of an invariance multiplier pᵢ.
+MAX_MULTIPLIER_DEGREE = 3
 #: The largest kᵢ tried in φ_k (V̇ of a degree-2 V for cubic dynamics is quartic: k = 2).
 MAX_EXPONENT = 3
 #: Real parts within this of 0 count as on the imaginary axis.
@@ -93,9 +106,9 @@ def _floats(p: dict) -> dict:
 
 
 def _phi(exponents: tuple[int, ...], eps: Fraction) -> dict[tuple[int, ...], Fraction]:
-    """ε·φ(z) = ε·Σᵢ zᵢ^(2kᵢ)."""
+    """ε·φ(z) = ε·Σᵢ zᵢ^(2kᵢ) over the states with kᵢ ≥ 1."""
     n = len(exponents)
-    return {tuple(2 * k if j == i else 0 for j in range(n)): eps for i, k in enumerate(exponents)}
+    return {tuple(2 * k if j == i else 0 for j in range(n)): eps for i, k in enumerate(exponents) if k}
 
 
 def _solve(n: int, backend: str, fpolys: list, rhs: Bounds, v_monomials: list, pos_basis: list,
@@ -229,6 +242,31 @@ def _exponent_candidates(jacobian: np.ndarray, top: int) -> list[tuple[int, ...]
     return out
 
 
+def _invariance(fpolys: list, ks: tuple[int, ...], ms: tuple[int, ...], eps: Fraction, backend: str):
+    """Multipliers p (one per state i with kᵢ ≥ 1, in the other states) and an exact Gram matrix of
+    Σᵢ pᵢ·(d·fᵢ) − ε·Σⱼ zⱼ^(2mⱼ) (j with kⱼ = 0) where zᵢ = 0 for kᵢ ≥ 1, or None."""
+    n, w = len(ks), [i for i, k in enumerate(ks) if k]
+    restricted = [{m: c for m, c in fpolys[i].items() if not any(m[j] for j in w)} for i in w]
+    phi = _phi(tuple(0 if k else m for k, m in zip(ks, ms, strict=True)), eps)
+    top = max((sum(m) for g in restricted for m in g), default=0)
+    if not w or not phi or not top:
+        return None
+    others = [m for m in monomials(n, 0, MAX_MULTIPLIER_DEGREE) if not any(m[j] for j in w)]
+    basis = [m for m in monomials(n, 1, (MAX_MULTIPLIER_DEGREE + top + 1) // 2) if not any(m[j] for j in w)]
+    prog = SOSProgram(n, backend)
+    ps, q = [prog.free_poly(others) for _ in w], prog.sos(basis)
+    prog.equal([(p, _floats(g)) for p, g in zip(ps, restricted, strict=True)] + [(q, -1)], _floats(phi))
+    sol = prog.solve()
+    for bits in range(8, 41, 8) if sol is not None else ():
+        exact = [{m: c for m, c in round_poly(sol[p], 2**bits).items() if c} for p in ps]
+        products = (poly_mul(p, g) for p, g in zip(exact, restricted, strict=True))
+        target = poly_add(*products, poly_scale(phi, -1))
+        gram = rational_gram(sol[q], basis, target, min_bits=bits, max_bits=bits + 8)
+        if gram is not None:
+            return exact, (basis, gram)
+    return None
+
+
 def _positivity_exponents(v: dict, n: int) -> tuple[int, ...]:
     """m for V ≥ ε·φ_m: half the lowest power of zᵢ alone in V (1 when there is none)."""
     return tuple(min((m[i] // 2 for m in v if m[i] and sum(m) == m[i]), default=1) or 1 for i in range(n))
@@ -254,13 +292,19 @@ def generate(system: System, request: CertificateRequest) -> Generated:
     ms = _positivity_exponents(given, n) if given else (1,) * n
     candidates = _exponent_candidates(a, min(MAX_EXPONENT, (degree - 1 + f_degree) // 2))
 
+    # then the non-strict route: V̇ ≤ −ε·φ_k ≤ 0 leaving one state out, and LaSalle's invariance identity
+    candidates += [tuple(int(j != i) for j in range(n)) for i in range(n)] if n > 1 else []
+
     start = time.perf_counter()
-    found, tried = None, []
+    found, invariance, tried = None, None, []
     for ks in candidates:
         tried.append(list(ks))
         rhs = (_phi(ms, eps), poly_mul(_phi(ks, eps), d))
         found = _given(given, n, backend, fpolys, rhs) if given else \
             _search(n, backend, fpolys, rhs, degree, f_degree)
+        if found is not None and 0 in ks:
+            invariance = _invariance(fpolys, ks, ms, eps, backend)
+            found = found if invariance is not None else None
         if found is not None:
             break
     if found is None:
@@ -278,6 +322,10 @@ def generate(system: System, request: CertificateRequest) -> Generated:
     if d != {(0,) * n: 1} or set(ms) != {1} or set(ks) != {1}:
         cleared = None if d == {(0,) * n: 1} else _denominator(d, n, backend, loop)
         bounds = {"exponents": {"positivity": list(ms), "decrease": list(ks)}, "denominator": cleared}
+    if invariance is not None:
+        ps, gram = invariance
+        bounds["invariant_set"] = {"multipliers": [poly_string(loop.to_x(p), states) for p in ps],
+                                   "sos": gram_entry(*gram)}
     return global_certificate(request, states, loop.x_star, loop.to_x(v_exact), eps, (pos_basis, q1),
                               (dec_basis, q2), evidence, bounds)
 
@@ -305,15 +353,17 @@ def global_certificate(request: CertificateRequest, states: list, x_star: dict,
     """The certificate of :data:`THEOREM` for the request's kind (``sos_lyapunov``, or a
     ``region_of_attraction`` whose level set is the whole state space): V − ε‖x‖² and −V̇ − ε‖x‖² given
     as exact ``(basis, Gram)`` pairs in z = x − x*, V in the user's x; with ``bounds`` (its ``exponents``
-    and ``denominator`` entries) the certificate of :data:`THEOREM_BOUNDS`."""
+    and ``denominator`` entries) the certificate of :data:`THEOREM_BOUNDS`, and with an ``invariant_set``
+    entry too (``sos_lyapunov`` only) that of :data:`THEOREM_LASALLE`."""
     v_string = poly_string(v, states)
     extra = {} if bounds is None else bounds
+    lasalle = "invariant_set" in extra
     obligations = ("equilibrium", "polynomial") + ("denominator_positive",) * (bounds is not None) + \
-        ("V_positive", "V_decreasing")
+        ("V_positive", "V_decreasing") + ("invariant_set",) * lasalle
     certificate = {
         "id": certificate_id(request),
         "kind": request.kind,
-        "theorem": THEOREM if bounds is None else THEOREM_BOUNDS,
+        "theorem": THEOREM if bounds is None else THEOREM_LASALLE if lasalle else THEOREM_BOUNDS,
         "instantiation": {"equilibrium": request.at, "V": v_string, "epsilon": str(eps), **extra,
                           "positivity": gram_entry(*positivity), "decrease": gram_entry(*decrease)},
         "claims": {"V": v_string, "degree": max(sum(m) for m in v), "globally_asymptotically_stable": True},

@@ -161,8 +161,8 @@ def _norm(c: ClosedLoop, bound: str) -> tuple[fmpq_mpoly, str]:
     its words."""
     alg, eps, exponents = c.algebra, fmpq(c.d["epsilon"]), c.d.get("exponents")
     ks = [1] * c.n if exponents is None else exponents[bound]
-    k = "m" if bound == "positivity" else "k"
-    words = "ε‖x‖²" if exponents is None else f"ε·Σᵢ zᵢ^(2{k}ᵢ) ({k} = {_show_exponents(ks)})"
+    name = "m" if bound == "positivity" else "k"
+    words = "ε‖x‖²" if exponents is None else f"ε·Σᵢ zᵢ^(2{name}ᵢ) ({name} = {_show_exponents(ks)})"
     return sum((alg.x(j) ** (2 * k) * eps for j, k in enumerate(ks) if k), alg.ctx.constant(0)), words
 
 
