@@ -69,7 +69,8 @@ KINDS: dict[str, Kind] = {
          "solver": _SOLVER}),
     "sos_lyapunov": Kind(
         "polynomial Lyapunov function by sum-of-squares decomposition", "sos_lyapunov", "ordinary", True,
-        {"degree": Option(Number(Fraction(2), Fraction(10), "the degree of V", "even"), default=Fraction(2)),
+        {**_expressions("V"),
+         "degree": Option(Number(Fraction(2), Fraction(10), "the degree of V", "even"), default=Fraction(2)),
          "epsilon": Option(_EPSILON, default=Fraction(1, 10**3)), "solver": _SOLVER}),
     "region_of_attraction": Kind(
         "Lyapunov sublevel set inside a region, estimating the domain of attraction", "roa", "ordinary", True,
@@ -190,7 +191,8 @@ TRUSTED: dict[str, tuple[str, str]] = {
         "the equilibrium, the Jacobian A, P ≻ 0 and −(AᵀP + PA + 2αP) ≻ 0 by exact LDLᵀ."),
     "sos_lyapunov": (
         "Lyapunov's direct method, as cited.",
-        "V(0) = 0, both polynomial identities coefficient by coefficient, and both Gram matrices ⪰ 0 "
+        "V(0) = 0, both polynomial identities coefficient by coefficient (with the bounds ε·Σᵢ zᵢ^(2kᵢ) "
+        "and a cleared denominator d − δ when the certificate declares them), and every Gram matrix ⪰ 0 "
         "exactly."),
     "region_of_attraction": (
         "the sublevel-set estimate of the region of attraction (for a global certificate, Lyapunov's direct "

@@ -333,7 +333,8 @@ def generate(system: System, request: CertificateRequest) -> Generated:
         drop = "V(x⁺) − V(x)" if system.discrete else "V̇"
         return global_certificate(request, states, x_star, loop.to_x(v), eps, positivity, decrease,
                                   {"solver": backend, "global": f"{drop} ≤ −ε‖x‖² on the whole state space"},
-                                  sos_lyapunov.THEOREM_DISCRETE if system.discrete else sos_lyapunov.THEOREM)
+                                  theorem=sos_lyapunov.THEOREM_DISCRETE if system.discrete else
+                                  sos_lyapunov.THEOREM)
 
     start = time.perf_counter()
     search: dict = {}

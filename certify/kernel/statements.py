@@ -32,6 +32,9 @@ from certify.kernel.schema import System
 
 ROA = "Lyapunov sublevel-set estimate of the region of attraction"
 GLOBAL_SOS = "Lyapunov direct method (global)"
+GLOBAL_BOUNDS = "Lyapunov direct method (global, polynomial bounds)"
+ROA_BOUNDS = "Lyapunov sublevel-set estimate of the region of attraction (polynomial bounds)"
+LASALLE_SOS = "LaSalle invariance principle (sums of squares)"
 SINGULAR = "Linear singular perturbation theorem"
 DELAY = "Delay margin by imaginary-axis crossings"
 COMPOSITE = "Singular perturbation theorem with a composite Lyapunov function"
@@ -101,9 +104,9 @@ SCOPES: dict[str, dict[str, tuple[str, str]]] = {
 #: kind → exact theorem name → (conclusion, statement) templates: the conclusion is the few words of a
 #: summary line, the statement says in full what was proved. Placeholders: {at} the equilibrium ("the
 #: origin" or "equilibrium 'down' (th = 0, w = 0)"), {eq} its short form ("the origin", "'down'"), {V},
-#: {level}, {alpha}, {region}, {defined} ("", or that f_cl is defined at every state); for Kalman
-#: {property} (controllable or not, with rank and modes) and {short} ("controllable", "not controllable");
-#: for a discrete-time lyapunov_lmi {rho}, the contraction ρ;
+#: {level}, {alpha}, {region}, {bounds} (the exponents m, k of φ), {defined} ("", or that f_cl is defined at
+#: every state); for Kalman {property} (controllable or not, with rank and modes) and {short}
+#: ("controllable", "not controllable"); for a discrete-time lyapunov_lmi {rho}, the contraction ρ;
 #: for singular_perturbation {range} ("every ε in (0, 1/3]"), {fast}, {stability}, {bound}; for
 #: delay_margin {delays} ("every delay T in [0, 0.6)"), {input}, {crossing}. ``{NAME.short}`` and
 #: ``{NAME.long}`` are the two forms of a scope (``SCOPES``, or a pair the kind passes: {extent}, by cases).
@@ -158,11 +161,27 @@ THEOREMS: dict[str, dict[str, tuple[str, str]]] = {
             "{eq} globally asymptotically stable",
             "{at} of the discrete-time closed loop x⁺ = f_cl(x) is globally asymptotically stable, with the "
             "polynomial Lyapunov function V = {V}: V(x_(k+1)) − V(x_k) ≤ −{epsilon}·‖x_k − x*‖²"),
+        GLOBAL_BOUNDS: (
+            "{eq} globally asymptotically stable",
+            "{at} of the closed loop is globally asymptotically stable, with the polynomial Lyapunov "
+            "function V = {V}: on the whole state space V ≥ ε·φ_m (positive definite and radially "
+            "unbounded) and V̇ ≤ −ε·φ_k (negative definite), where φ_k(z) = Σᵢ zᵢ^(2kᵢ) for z = x − x* "
+            "and {bounds}{defined}"),
+        LASALLE_SOS: (
+            "{eq} globally asymptotically stable",
+            "{at} of the closed loop is globally asymptotically stable (LaSalle: V = {V} ≥ ε·φ_m is radially "
+            "unbounded, V̇ ≤ −ε·φ_k ≤ 0, and no solution but x* stays in {{V̇ = 0}}), where φ_k(z) = "
+            "Σᵢ zᵢ^(2kᵢ) for z = x − x* over the states with kᵢ ≥ 1 and {bounds}{defined}"),
     },
     "region_of_attraction": {
         ROA: ("{{V ≤ {level}}} in the region of attraction of {eq}",
               "{{V ≤ {level}}} is positively invariant and lies in the region of attraction of {at}, for "
               "V = {V}"),
+        ROA_BOUNDS: (
+            "{{V ≤ {level}}} in the region of attraction of {eq}",
+            "{{V ≤ {level}}} is positively invariant and lies in the region of attraction of {at}, for "
+            "V = {V}: V ≥ ε·φ_m on the whole state space (so {{V ≤ {level}}} is bounded) and V̇ ≤ −ε·φ_k on "
+            "{{V ≤ {level}}}, where φ_k(z) = Σᵢ zᵢ^(2kᵢ) for z = x − x* and {bounds}{defined}"),
         GLOBAL_SOS: ("{eq} globally asymptotically stable: its region of attraction is the whole state space",
                      "{at} of the closed loop is globally asymptotically stable, so its region of attraction "
                      "is the whole state space, with the polynomial Lyapunov function V = {V}"),
@@ -176,6 +195,12 @@ THEOREMS: dict[str, dict[str, tuple[str, str]]] = {
             "{at} of the discrete-time closed loop x⁺ = f_cl(x) is globally asymptotically stable, so its "
             "region of attraction is the whole state space, with the polynomial Lyapunov function V = {V}: "
             "V(x_(k+1)) − V(x_k) ≤ −{epsilon}·‖x_k − x*‖²"),
+        GLOBAL_BOUNDS: (
+            "{eq} globally asymptotically stable: its region of attraction is the whole state space",
+            "{at} of the closed loop is globally asymptotically stable, so its region of attraction is the "
+            "whole state space, with the polynomial Lyapunov function V = {V}: on the whole state space "
+            "V ≥ ε·φ_m (positive definite and radially unbounded) and V̇ ≤ −ε·φ_k (negative definite), "
+            "where φ_k(z) = Σᵢ zᵢ^(2kᵢ) for z = x − x* and {bounds}{defined}"),
     },
     "lyapunov_identity": {
         "Lyapunov direct method (exact identity)": (
