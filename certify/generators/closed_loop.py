@@ -177,6 +177,25 @@ def to_poly(expr: sympy.Expr, states: list[sympy.Symbol]) -> ExactPoly:
     return out
 
 
+def given_v(system: System, request: CertificateRequest, loop: Shifted) -> ExactPoly | None:
+    """The request's ``V`` option (written in x) as an exact polynomial in z = x − x*, or None without one.
+
+    Raises
+    ------
+    InputError
+        When V is not a polynomial in the states with rational coefficients.
+    """
+    given = request.options.get("V")  # an expression: validate() refused a quoted string
+    if given is None:
+        return None
+    v = loop.to_z(given.xreplace(system.parameter_values()))
+    try:
+        return to_poly(v, list(system.states))
+    except (ValueError, sympy.PolynomialError):
+        raise request_error(request, f"option V must be a polynomial in the states with rational "
+                                     f"coefficients, not {to_kernel(v)}") from None
+
+
 def polys_of(f: sympy.Matrix, states: list[sympy.Symbol], request: CertificateRequest) -> list[ExactPoly]:
     """The closed loop as exact polynomials, or an input error naming the certificate line."""
     polys = []

@@ -24,7 +24,7 @@ from fractions import Fraction
 import sympy
 
 from certify.certified_sets import CertifiedSet
-from certify.dsl import CertificateRequest, System, to_kernel
+from certify.dsl import CertificateRequest, System
 from certify.dsl.requests import number, string_option
 from certify.generators import roa_discrete, sos_lyapunov
 from certify.generators.base import Generated, GenerationFailed, certificate_id
@@ -33,6 +33,7 @@ from certify.generators.closed_loop import (
     Shifted,
     check_rational_equilibrium,
     exact_jacobian,
+    given_v,
     gram_entry,
     lyapunov_matrix,
     poly_expr,
@@ -104,14 +105,9 @@ def lyapunov_candidate(system: System, request: CertificateRequest, loop: Shifte
     """V in z = x − x*: from the ``V`` option (written in x), else zᵀPz with AᵀP + PA = −I for the
     linearization A at x*."""
     states, f = list(system.states), loop.f
-    given = request.options.get("V")  # an expression: validate() refused a quoted string
+    given = given_v(system, request, loop)
     if given is not None:
-        v = loop.to_z(given.xreplace(system.parameter_values()))
-        try:
-            return to_poly(v, states)
-        except (ValueError, sympy.PolynomialError):
-            raise request_error(request, f"option V must be a polynomial in the states with rational "
-                                         f"coefficients, not {to_kernel(v)}") from None
+        return given
     a = exact_jacobian(f, states, {s: sympy.Integer(0) for s in states})
     try:
         p = (roa_discrete.lyapunov_matrix if system.discrete else lyapunov_matrix)(a, request)

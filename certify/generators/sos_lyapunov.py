@@ -34,6 +34,7 @@ from certify.generators.closed_loop import (
     Shifted,
     check_rational_equilibrium,
     exact_jacobian,
+    given_v,
     gram_entry,
     lyapunov_matrix,
     poly_expr,
@@ -316,7 +317,7 @@ def generate(system: System, request: CertificateRequest) -> Generated:
         lyapunov_matrix(jacobian, request)  # fails, naming the eigenvalue: x* is unstable
     eps = number(system, request, "epsilon")
     backend = string_option(request, "solver")
-    given = _given_v(system, request, loop) if "V" in request.options else None
+    given = given_v(system, request, loop)
     degree = max(sum(m) for m in given) if given else int(number(system, request, "degree"))
     f_degree = max(sum(m) for p in fpolys for m in p) if any(fpolys) else 1
     ms = _positivity_exponents(given, n) if given and not system.discrete else (1,) * n
@@ -392,13 +393,6 @@ def schur_stable(a: sympy.Matrix, request: CertificateRequest) -> None:
         raise GenerationFailed(f"the linearization at {where(request)} is not Schur stable (spectral radius "
                                f"{radius:.6g} ≥ 1, in floating point): no V decreases along x⁺ = f(x) near "
                                "x*")
-
-
-def _given_v(system: System, request: CertificateRequest, loop: Shifted) -> dict:
-    """The request's V in z (``region_of_attraction``'s reading of the option)."""
-    from certify.generators.roa import lyapunov_candidate  # roa imports this module
-
-    return lyapunov_candidate(system, request, loop)
 
 
 def _denominator(d: dict, n: int, backend: str, loop: Shifted) -> dict:

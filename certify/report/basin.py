@@ -17,11 +17,9 @@ from typing import Any
 
 import numpy as np
 import sympy
-from scipy.integrate import solve_ivp
 
 from certify.dsl import System
 from certify.generators.closed_loop import closed_loop, equilibrium_state
-from certify.generators.roa_search import directions, radii
 from certify.results import CertificateResult
 
 #: Rays for the certified area and the drawn level curves.
@@ -52,6 +50,8 @@ def level_curve(system: System, c: CertificateResult) -> np.ndarray:
     x_star = equilibrium_state(system, _request(system, c))
     shifted = {s: s + x_star[s] for s in states}
     v = sympy.Poly(sympy.expand(_expression(c.instantiation["V"], system).xreplace(shifted)), *states)
+    from certify.generators.roa_search import directions, radii  # cvxpy: only for a planar level set
+
     units = directions(2, RAYS)
     r = radii({m: float(k) for m, k in v.terms()}, float(Fraction(c.instantiation["level"])), units)
     return r[:, None] * units + np.array([float(x_star[s]) for s in states])
@@ -72,6 +72,8 @@ def shoelace(points: np.ndarray) -> float:
 def reverse_cycle(system: System, c: CertificateResult, start: np.ndarray) -> np.ndarray | None:
     """One closed revolution of the backward trajectory from ``start`` around x*, or ``None`` when it
     escapes or does not close (then the basin has no boundary simulation can find this way)."""
+    from scipy.integrate import solve_ivp  # only to simulate
+
     request = _request(system, c)
     states = list(system.states)
     x_star = np.array([float(v) for v in equilibrium_state(system, request).values()])
