@@ -313,18 +313,22 @@ def test_r1_a_chain_not_of_the_systems_states_is_a_schema_error(host_r1, change)
     assert_rejected(tamper(host_r1, change), "schema", "expected distinct states of the system")
 
 
-# ---- constants and claims (r = 1: A ≤ (c/2)/(kP²Z2/(2kI) + kI·Z1) ≤ 1/3 with c ≤ 2, Z1, Z2 ≥ 1) ------------
+# ---- constants and claims (r = 1: A = 1/3 − ε, Zm ≥ (2/3)^(3/2); at z = 0, |ξ| = 1, −Ẇ/W^(2/3) = 2·A·kI) ---
 
 @pytest.mark.parametrize(("values", "words"), [
-    # A above 1/3 fails for every valid c, Z1, Z2 (Zξ raised, which stays valid, so that A's new Zξ holds).
-    ({"A": Fraction(1, 3) + Fraction(1, 100), "Zxi": 3}, "A·(k_P²·Z2/(2k_I) + k_I·Z1) ≤ c/2 fails"),
     ({"Zm": 2}, "A·Zm ≤ 1/2 fails"),  # a valid (larger) Zm; A = 1/3 − ε: A·Zm > 1/2
-    ({"d": Fraction(51, 100)}, "is above min(c, A·k_I)·(2/3)^(2/3)"),  # d ≤ (2/3)^(5/3) ≈ 0.50876
-    ({"delta_star": Fraction(8, 100)}, "is above d/(2^(5/3)·Zξ)"),  # ≤ (2/3)^(5/3)/(2^(5/3)·3/√2) ≈ 0.0755
-    ({"c": 0}, "must be positive"),
+    ({"delta_star": 0}, "must be positive"),  # δ* = 0 holds on the leaves (a weaker claim)
 ])
 def test_r1_constants_that_break_an_inequality_are_rejected(host_r1, values, words: str):
     assert_rejected(tamper(host_r1, set_constants(**values)), "constants", words)
+
+
+@pytest.mark.parametrize(("values", "words"), [
+    ({"d": Fraction(134, 100)}, "Ẇ ≤ −d·W^(2/3) at σ = (1,), ξ = 1"),  # above 2·A·kI = 4/3 − ε, at z = 0
+    ({"delta_star": Fraction(33, 100)}, "Ẇ + δ*·Zξ·V ≤ −(d/2)·W^(2/3)"),  # ≤ (A·kI − d/4)·2/Zξ ≈ 0.314
+])
+def test_r1_a_rate_above_what_w_allows_is_rejected_on_the_zxi_sphere(host_r1, values, words: str):
+    assert_rejected(tamper(host_r1, set_constants(**values)), "zxi_sphere", words, "fails")
 
 
 @pytest.mark.parametrize("key", CLAIMS)

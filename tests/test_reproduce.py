@@ -588,7 +588,7 @@ def test_seed_002_host_theorem_1_row_reads_the_verified_r2_certificate():
     proof = Path(__file__).parent.parent / "proofs" / "host_r2.cert.json"
     claims = json.loads(proof.read_text())["certificates"][0]["claims"]
     a, d, c = (Fraction(claims[k]) for k in ("A", "d", "c"))
-    # the re-derived rate: d ≤ min(c, A·k_I)·(2/3)^(2/3) with k_I = 1 (host_r2.sys), compared through cubes
-    assert 9 * d ** 3 <= 4 * min(c, a) ** 3
+    # at z = 0, |ξ| = 1 (k_I = 1, host_r2.sys): Ẇ = −A·k_I·ξ², W^(2/3) = 1/2, so d ≤ 2·A·k_I; c ≤ 2/3 by hand
+    assert 0 < d <= 2 * a and c <= Fraction(2, 3) and f"2·A·k_I = {float(2 * a):.6g}" in row["note"]
     assert row["verdict"] == "reproduced" and f"A = {float(a):.6g}" in row["recomputed"]
     assert f"A·k_I/4 = {float(a / 4):.6g}" in row["note"]

@@ -239,8 +239,8 @@ TRUSTED: dict[str, tuple[str, str]] = {
         "the rate of ξ is not written, at isolated times, as cited.",
         "the chain, ż_r ≡ k_P·u0 + k_I·ξ and ξ̇ ≡ −k_I·∂_rV1 exactly in every orthant (|z_j| and sign(z_j) "
         "as t_j^D_j and ±1, non-integer powers as generators), the weights and every degree, I C¹, the "
-        "decrease of V1 and the bounds Z1, Z2 on covers of the z-sphere, Zm and Zξ on covers of the "
-        "(z, ξ)-sphere (ball arithmetic), and A, d, δ* exactly from them."),
+        "decrease of V1 and the bounds Z1, Z2 on covers of the z-sphere, Zm, Zξ, Ẇ ≤ −d·W^(2/3) and the "
+        "margin for δ* on covers of the (z, ξ)-sphere (ball arithmetic), and A·Zm ≤ 1/2 exactly."),
     "relative_degree": (
         "the definition of the vector relative degree (y_i^(r_i) = L_f0^(r_i) h_i + Σ_j A_ij(x)·u_j), as "
         "cited.",

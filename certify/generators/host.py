@@ -7,8 +7,10 @@ values of the kernel's own enclosures (:func:`certify.kernel.host.z_enclosures`,
 :func:`~certify.kernel.host.zxi_enclosures`) over covers of the homogeneous unit sphere's faces, rounded
 outwards: uniform covers, finer until c > 0, then split where each constant's bound is attained
 (``ROUNDS`` rounds), so that the constants come close to their sampled extremes; then
-A = min(c/(2(k_P²Z2/(2k_I) + k_I·Z1)), 1/(2Zm)), d = min(c, A·k_I)·(2/3)^(2/3) and δ* = d/(2^(5/3)·Zξ),
-each rounded down.
+A = min(c/(2(k_P²Z2/(2k_I) + k_I·Z1)), 1/(2Zm)) (the former chain's choice; the kernel needs A·Zm ≤ 1/2
+only). d and δ*, which the kernel checks leaf by leaf (Ẇ ≤ −d·W^(2/3), and its margin for δ*), are searched
+down from the least value at the leaves' midpoints: the (z, ξ) cover is split where each is worst until every
+leaf allows ``TARGET`` of that value (at most ``SPLITS`` splits), and the least allowed value is rounded down.
 """
 
 from __future__ import annotations
@@ -40,6 +42,11 @@ CITATION = ("S. Laghrouche, M. Harmouche, Y. Chitour, 'Higher order super-twisti
             "from bounds on the homogeneous unit sphere (appendix C's (C.14)–(C.52) do not hold as printed)")
 #: Cuts of each face's uniform cover tried in turn, then rounds of splits where a constant is attained.
 LEVELS, ROUNDS = (4, 6, 8, 10), 200
+#: On the (z, ξ)-sphere, rounds in steps of STEP until a constant moves by less than SETTLED (relative), or a
+#: leaf is DEPTH cuts deep (the kernel reads covers up to 40).
+STEP, SETTLED, DEPTH = 10, 1e-5, 32
+#: d and δ*: at most SPLITS splits, until every leaf allows TARGET of the least value at a leaf's midpoint.
+TARGET, SPLITS = 0.98, 3000
 
 
 def check_request(system: System, request: CertificateRequest) -> tuple[Any, ...]:
@@ -107,20 +114,36 @@ def _ratio(a: sympy.Expr, b: sympy.Expr, chain: list[sympy.Symbol]) -> sympy.Rat
     return sympy.nsimplify(ratios[0], tolerance=1e-12, rational=True)
 
 
-def _allowed(st: host.Instance, face: host.Face, box: Any, with_xi: bool, a: fmpq) -> dict[str, float]:
-    """Per constant, the value the kernel's leaf comparison allows on one box: the least −V̇1/V1^(1/2) for c,
-    the largest left/right ratio for the Z's."""
+def _allowed(st: host.Instance, face: host.Face, box: Any, with_xi: bool,
+             k: dict[str, fmpq]) -> dict[str, float]:
+    """Per constant, the value the kernel's leaf comparison allows on one box: the least −left/right for c, d
+    and δ* (−V̇1/V1^(1/2), −Ẇ⁺/W^(2/3), …), the largest left/right ratio for the Z's."""
     with nb.working_precision():
-        pairs = host.zxi_enclosures(st, face, box, a) if with_xi else host.z_enclosures(st, face, box)
+        pairs = host.zxi_enclosures(st, face, box, k) if with_xi else host.z_enclosures(st, face, box)
     out = {}
     for key, (left, right) in pairs.items():
         lo_r, hi_r = nb.bounds(right)
         lo_l, hi_l = nb.bounds(left)
-        if key == "c":  # left + c·right ≤ 0 needs c ≤ −hi(left)/hi(right)
+        if key in host.RATES:  # left + k·right ≤ 0 needs k ≤ −hi(left)/hi(right)
             out[key] = float(-hi_l / hi_r) if hi_r > 0 else -math.inf
         else:  # left ≤ Z·right needs Z ≥ hi(left)/lo(right)
             out[key] = float(hi_l / lo_r) if lo_r > 0 else math.inf
     return out
+
+
+def _depth(cover: WorstFirst) -> int:
+    return max(len(path) for _, path in cover.leaves)
+
+
+def _midpoint(cover: WorstFirst, i: int, box: Any, key: str) -> float:
+    """``key``'s value at the midpoint of the box (as a degenerate box), +inf where it is not evaluated."""
+    mid = [(nb.div(nb.add(lo, hi), fmpq(2)),) * 2 for lo, hi in box]
+    values = cover.values(i, mid)
+    return math.inf if values is None else values[key]
+
+
+def _fmpq(x: Fraction) -> fmpq:
+    return fmpq(x.numerator, x.denominator)
 
 
 def generate(system: System, request: CertificateRequest) -> Generated:
@@ -139,19 +162,18 @@ def generate(system: System, request: CertificateRequest) -> Generated:
     st = read_back(host.instantiate, cert, canonical)
     start = int(number(system, request, "bisections"))
     evidence: dict[str, Any] = {}
-    def allowed(with_xi: bool, a: list[fmpq], i: int, box: Any) -> dict[str, float] | None:
+    def allowed(with_xi: bool, k: dict[str, fmpq], i: int, box: Any) -> dict[str, float] | None:
         try:
-            return _allowed(st, host.faces(st, with_xi)[i], box, with_xi, a[0])
+            return _allowed(st, host.faces(st, with_xi)[i], box, with_xi, k)
         except (Undecidable, DomainError):
             return None
 
-    def cover(with_xi: bool, levels: int, a: list[fmpq]) -> WorstFirst:
+    def cover(with_xi: bool, levels: int, k: dict[str, fmpq]) -> WorstFirst:
         boxes = [host.face_box(face[1], face[3], with_xi) for face in host.faces(st, with_xi)]
-        return WorstFirst(boxes, levels, partial(allowed, with_xi, a), lower=("c",))
+        return WorstFirst(boxes, levels, partial(allowed, with_xi, k), lower=host.RATES)
 
-    no_a: list[fmpq] = [fmpq(0)]
     for levels in [lv for lv in LEVELS if lv >= start] or [start]:
-        z_cover = cover(False, levels, no_a)
+        z_cover = cover(False, levels, {})
         z = z_cover.extremes(("c", "Z2", "Z1"))
         if z["c"] > 0:
             break
@@ -162,26 +184,57 @@ def generate(system: System, request: CertificateRequest) -> Generated:
     z = z_cover.extremes(("c", "Z2", "Z1"))
     c = rounded(z["c"] * (1 - 1e-6), up=False)
     z1, z2 = (rounded(z[k] * (1 + 1e-6), up=True) for k in ("Z1", "Z2"))
-    a_now = [fmpq(0)]
+    known = {"c": _fmpq(c), "Z1": _fmpq(z1), "Z2": _fmpq(z2), "A": fmpq(0), "d": fmpq(0), "Zxi": fmpq(0)}
     for zxi_levels in [lv for lv in LEVELS if lv >= levels] or [levels]:
-        zxi_cover = cover(True, zxi_levels, a_now)
+        zxi_cover = cover(True, zxi_levels, known)
         zm_only = zxi_cover.extremes(("Zm", "Zxi"))
         if math.isfinite(zm_only["Zm"]) and math.isfinite(zm_only["Zxi"]):
             break
     else:
         raise GenerationFailed("V = V1 + ξ²/2 is not bounded away from 0 on the (z, ξ)-sphere's covers")
-    zxi_cover.refine(("Zm",), ROUNDS)
-    zm = rounded(zxi_cover.extremes(("Zm",))["Zm"] * (1 + 1e-6), up=True)
+
+    def settle(key: str) -> float:
+        """The extreme of ``key`` once the cover is refined where it is attained (its values depend on the
+        constants settled before it): up to ``ROUNDS`` rounds, in steps of ``STEP``, until a step changes it
+        by less than ``SETTLED`` (relative) or the cover nears the kernel's depth limit."""
+        zxi_cover.forget()
+        best = zxi_cover.extremes((key,))[key]
+        for _ in range(ROUNDS // STEP):
+            zxi_cover.refine((key,), STEP)
+            now = zxi_cover.extremes((key,))[key]
+            if abs(now - best) <= SETTLED * abs(now) or _depth(zxi_cover) >= DEPTH:
+                return now
+            best = now
+        return best
+
+    def reach(key: str) -> float:
+        """For a rate (d, δ*): the least value at the leaves' midpoints (what sampling suggests is possible),
+        then the cover split where the rate is worst until every leaf allows ``TARGET`` of it (or ``SPLITS``
+        splits, or the depth limit): the extreme then."""
+        zxi_cover.forget()
+        best = min(_midpoint(zxi_cover, i, box, key) for (i, _), box in zxi_cover.leaves.items())
+        for _ in range(SPLITS):
+            if zxi_cover.extremes((key,))[key] >= TARGET * best or _depth(zxi_cover) >= DEPTH:
+                break
+            zxi_cover.refine((key,), 1)
+        return zxi_cover.extremes((key,))[key]
+
+    zm = rounded(settle("Zm") * (1 + 1e-6), up=True)
     a = rounded(min(float(c) / (2 * float(k_p ** 2 * z2 / (2 * k_i) + k_i * z1)), 1 / (2 * float(zm)))
                 * (1 - 1e-6), up=False)
-    a_now[0] = fmpq(a.numerator, a.denominator)
-    zxi_cover.forget()  # Zξ's values depend on A
-    zxi_cover.refine(("Zxi",), ROUNDS)
-    zx = zxi_cover.extremes(("Zm", "Zxi"))  # Zm too: its cover is finer, no worse
-    zeta, zm = rounded(zx["Zxi"] * (1 + 1e-6), up=True), max(zm, rounded(zx["Zm"] * (1 + 1e-6), up=True))
+    known["A"] = _fmpq(a)
+    zeta = rounded(settle("Zxi") * (1 + 1e-6), up=True)
+    known["Zxi"] = _fmpq(zeta)
+    d = rounded(reach("d") * (1 - 1e-6), up=False)
+    if d <= 0:
+        raise GenerationFailed(f"Ẇ ≤ −d·W^(2/3) with d > 0 is not proved on the (z, ξ)-sphere (A = {a})")
+    known["d"] = _fmpq(d)
+    delta_star = rounded(reach("delta_star") * (1 - 1e-6), up=False)
+    if delta_star <= 0:
+        raise GenerationFailed(f"no δ* > 0 is proved on the (z, ξ)-sphere (d = {d})")
+    zx = zxi_cover.extremes(("Zm",))  # its cover is finer, no worse
+    zm = max(zm, rounded(zx["Zm"] * (1 + 1e-6), up=True))
     z_trees, zxi_trees = z_cover.trees(), zxi_cover.trees()
-    d = rounded(float(min(c, a * k_i)) * (2 / 3) ** (2 / 3) * (1 - 1e-6), up=False)
-    delta_star = rounded(float(d) / (2 ** (5 / 3) * float(zeta)) * (1 - 1e-6), up=False)
     constants = {"c": c, "Z1": z1, "Z2": z2, "Zm": zm, "Zxi": zeta, "A": a, "d": d, "delta_star": delta_star}
     inst.update(constants={k: rational_string(v) for k, v in constants.items()}, z_covers=z_trees,
                 zxi_covers=zxi_trees)

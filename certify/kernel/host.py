@@ -21,13 +21,15 @@ N = max_i |x_i|^{1/p_i} to every point but the origin), on covers of the faces |
 |z_j| = 1 or |ξ| = 1 ((z, ξ)-sphere), orthant by orthant:
 
     I > 0,   L = Σ_{i<r} ∂_iV1·z_{i+1} + k_P·∂_rV1·u0 ≤ −c·V1^{1/2},   u0² ≤ Z2·V1,   |z_r·∂_rV1| ≤ Z1·V1,
-    |z_r·ξ| ≤ Zm·V^{3/2},   |(3/2)V^{1/2}ξ − A·z_r| ≤ Zξ·V        (V = V1 + ξ²/2).
+    |z_r·ξ| ≤ Zm·V^{3/2},   |(3/2)V^{1/2}ξ − A·z_r| ≤ Zξ·V,   Ẇ⁺ ≤ −d·W^{2/3},   Ẇ⁺ + δ*·Zξ·V ≤ −(d/2)W^{2/3}
 
-Then, exactly: A·(k_P²Z2/(2k_I) + k_I·Z1) ≤ c/2, A·Zm ≤ 1/2, d ≤ min(c, A·k_I)·(2/3)^{2/3} and
-δ* ≤ d/(2^{5/3}·Zξ). Why (the kernel trusts this argument, docs/formats.md): V̇ = L, so with W = V^{3/2} −
-A·z_r·ξ, Ẇ = (3/2)V^{1/2}L − A(k_P·u0·ξ + k_I·ξ²) + A·k_I·z_r·∂_rV1 ≤ −cV1 − (A·k_I/2)ξ² ≤ −min(c, A·k_I)·V
-(Young on A·k_P·u0·ξ), ½V^{3/2} ≤ W ≤ (3/2)V^{3/2}, so Ẇ ≤ −d·W^{2/3} and W reaches 0 within 3W(0)^{1/3}/d;
-with ξ̇ perturbed by |ρ(t)| ≤ δ ≤ δ*, Ẇ ≤ −(d/2)W^{2/3}. W is continuous, C¹ off S = {z = 0}, and
+(V = V1 + ξ²/2, W = V^{3/2} − A·z_r·ξ), and exactly c, A, d, δ* > 0 and A·Zm ≤ 1/2. Why (the kernel trusts
+this argument, docs/formats.md): V̇ = L, and Ẇ = (3/2)V^{1/2}L − A(k_P·u0·ξ + k_I·ξ²) + A·k_I·z_r·∂_rV1 ≤ Ẇ⁺
+off S = {z = 0}, where Ẇ⁺ = V1^{1/2}(−(3/2)c·V^{1/2} + A·k_P·Z2^{1/2}|ξ| + A·k_I·Z1·V1^{1/2}) − A·k_I·ξ² (the
+bounds above, at every z ≠ 0 by homogeneity) or, on a box where I > 0, Ẇ's own enclosure; Ẇ⁺ and W^{2/3} have
+the degree 2p_{r+1}, so Ẇ ≤ −d·W^{2/3} everywhere off S, ½V^{3/2} ≤ W ≤ (3/2)V^{3/2} (A·Zm ≤ 1/2), and W
+reaches 0 within 3W(0)^{1/3}/d; with ξ̇ perturbed by |ρ(t)| ≤ δ ≤ δ*, Ẇ gains ∂_ξW·ρ ≤ Zξ·V·δ, so
+Ẇ ≤ −(d/2)W^{2/3}. W is continuous, C¹ off S, and
 trajectories meet S ∖ {0} only at isolated times (there ż_r = k_I·ξ ≠ 0).
 """
 
@@ -37,7 +39,7 @@ import itertools
 import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
-from functools import cached_property, partial
+from functools import cached_property, partial, reduce
 from typing import Any
 
 from flint import fmpq, fmpq_mpoly
@@ -61,6 +63,7 @@ KEYS = ("chain", "integral", "weights", "gains", "inner", "root", "u0", "constan
 CONSTANTS = ("c", "Z1", "Z2", "Zm", "Zxi", "A", "d", "delta_star")
 ORDER = ("weights", "structure", "homogeneity", "smooth", "z_sphere", "zxi_sphere", "constants")
 CLAIMS = CONSTANTS
+RATES = ("c", "d", "delta_star")  # the constants the leaves bound from above (left + k·right ≤ 0)
 MAX_CHAIN = 4
 
 
@@ -162,6 +165,13 @@ class Orthant:
         q = self.st.root - 1
         exponent: Expr = Prod((("*", Num(abs(int(q.p)))), ("/", Num(int(q.q)))))
         return self.rewrite(Pow(self.st.inner, Neg(exponent) if q < 0 else exponent))
+
+    @ob.once
+    def rate_algebra(self) -> tuple[Algebra, list[Quo]]:
+        """The algebra of the forms and of I^(e−1) (its atoms registered), and ∂_jI in it: what every leaf of
+        the covers evaluates."""
+        alg = self.algebra([*(self.form(k) for k in self.st.written), self.inner_power()])
+        return alg, [self.d_inner(alg, j) for j in range(self.st.r)]
 
     def algebra(self, exprs: Sequence[Expr]) -> Algebra:
         variables = [*self.st.t, self.st.xi, *(f"atom{i}_" for i in range(len(self.atoms)))]
@@ -462,13 +472,11 @@ def _point(st: Instance, free: list[int], box: covers.Box) -> tuple[list[Value],
     return t, {**st.params, **dict(zip(st.t, t, strict=True)), st.xi: fmpq(0)}
 
 
-def z_enclosures(st: Instance, face: Face, box: covers.Box) -> dict[str, tuple[Value, Value]]:
-    """On one box of a z-sphere face (I > 0 there), the pairs (left, right) that ``z_sphere`` compares: V̇1
-    against −c·V1^(1/2) (as (V̇1, V1^(1/2))), u0² against Z2·V1, |z_r·∂_rV1| against Z1·V1."""
-    o, (t, env) = face[0], _point(st, face[3], box)
-    rw, power = {k: o.form(k) for k in st.written}, o.inner_power()
-    alg = o.algebra([*rw.values(), power])
-    inner = evaluate(rw["inner"], env)
+def _rates(st: Instance, o: Orthant, t: list[Value], env: dict[str, Value]) -> dict[str, Value]:
+    """At the t balls of a box of the orthant ``o`` (``env`` as ``_point`` gives it; I > 0 there, else
+    Undecidable): V1, V̇1 = L, u0, ∂_rV1 and z_r."""
+    alg, grads = o.rate_algebra()
+    inner = evaluate(o.form("inner"), env)
     if nb.sign(inner) != 1:
         raise Undecidable("I is not proved positive on this box")
     for i, a in enumerate(o.atoms):
@@ -483,40 +491,73 @@ def z_enclosures(st: Instance, face: Face, box: covers.Box) -> dict[str, tuple[V
             env[f"atom{i}_"] = nb.power(b, a.q)
     full = alg.point([*t, fmpq(0), *(env[f"atom{i}_"] for i in range(len(o.atoms)))])
     ie1 = nb.mul(st.root, nb.power(inner, st.root - 1))
-    v1, u0 = nb.power(inner, st.root), evaluate(rw["u0"], env)
-    g = [nb.mul(ie1, nb.div(alg.value(n, full), alg.value(d, full)))
-         for n, d in (o.d_inner(alg, j) for j in range(st.r))]
+    u0 = evaluate(o.form("u0"), env)
+    g = [nb.mul(ie1, nb.div(alg.value(n, full), alg.value(d, full))) for n, d in grads]
     z = [nb.mul(fmpq(s), nb.power(x, fmpq(d))) for s, x, d in zip(o.sigma, t, st.powers, strict=True)]
     lie = nb.add(covers.dot(g[:-1], z[1:]), nb.mul(st.gains["kP"], nb.mul(g[-1], u0)))
-    return {"c": (lie, nonnegative_power(v1, fmpq(1, 2))), "Z2": (nb.mul(u0, u0), v1),
-            "Z1": (nb.apply("abs", nb.mul(z[-1], g[-1])), v1)}
+    return {"v1": nb.power(inner, st.root), "lie": lie, "u0": u0, "g": g[-1], "zr": z[-1]}
 
 
-def zxi_enclosures(st: Instance, face: Face, box: covers.Box, a: fmpq) -> dict[str, tuple[Value, Value]]:
-    """On one box of a (z, ξ)-sphere face: (|z_r·ξ|, V^(3/2)) for Zm, (|(3/2)V^(1/2)ξ − A·z_r|, V) for Zξ."""
+def z_enclosures(st: Instance, face: Face, box: covers.Box) -> dict[str, tuple[Value, Value]]:
+    """On one box of a z-sphere face (I > 0 there), the pairs (left, right) that ``z_sphere`` compares: V̇1
+    against −c·V1^(1/2) (as (V̇1, V1^(1/2))), u0² against Z2·V1, |z_r·∂_rV1| against Z1·V1."""
+    p = _rates(st, face[0], *_point(st, face[3], box))
+    v1 = p["v1"]
+    return {"c": (p["lie"], nonnegative_power(v1, fmpq(1, 2))), "Z2": (nb.mul(p["u0"], p["u0"]), v1),
+            "Z1": (nb.apply("abs", nb.mul(p["zr"], p["g"])), v1)}
+
+
+def zxi_enclosures(st: Instance, face: Face, box: covers.Box,
+                   k: Mapping[str, fmpq]) -> dict[str, tuple[Value, Value]]:
+    """On one box of a (z, ξ)-sphere face, the pairs that ``zxi_sphere`` compares: (|z_r·ξ|, V^(3/2)) for Zm,
+    (|(3/2)V^(1/2)ξ − A·z_r|, V) for Zξ, (Ẇ⁺, W^(2/3)) for d and (Ẇ⁺ + (d/2)W^(2/3), Zξ·V) for δ*, where Ẇ⁺ is
+    the least upper bound on the box of Ẇ from c, Z1, Z2 (at every z ≠ 0) and, where I > 0 on the box, of Ẇ
+    itself."""
     o, fixed, side, free = face
     xi = covers.balls(box[-1:])[0] if fixed is not None else fmpq(side)
     t, env = _point(st, free, box[:len(free)])
     # V1 = I^e where z may be 0: I ≥ 0 everywhere (> 0 on the z-sphere, as z_sphere checks, and homogeneous)
     v1 = nonnegative_power(evaluate(o.form("inner"), env), st.root)
-    big_v = nb.add(v1, nb.div(nonnegative_power(nb.apply("abs", xi), fmpq(2)), fmpq(2)))
+    xi2 = nonnegative_power(nb.apply("abs", xi), fmpq(2))
+    big_v = nb.add(v1, nb.div(xi2, fmpq(2)))
     zr = nb.mul(fmpq(o.sigma[-1]), nb.power(t[-1], fmpq(st.powers[-1])))
-    dxi = nb.sub(nb.mul(fmpq(3, 2), nb.mul(nonnegative_power(big_v, fmpq(1, 2)), xi)), nb.mul(a, zr))
-    return {"Zm": (nb.apply("abs", nb.mul(zr, xi)), nonnegative_power(big_v, fmpq(3, 2))),
-            "Zxi": (nb.apply("abs", dxi), big_v)}
+    a, kp, ki, root_v = k["A"], st.gains["kP"], st.gains["kI"], nonnegative_power(big_v, fmpq(1, 2))
+    dxi = nb.sub(nb.mul(fmpq(3, 2), nb.mul(root_v, xi)), nb.mul(a, zr))
+    v32 = nonnegative_power(big_v, fmpq(3, 2))
+    w23 = nonnegative_power(nb.sub(v32, nb.mul(a, nb.mul(zr, xi))), fmpq(2, 3))  # W > 0: A·Zm ≤ 1/2
+    # Ẇ = (3/2)V^(1/2)·V̇1 − A(k_P·u0·ξ + k_I·ξ²) + A·k_I·z_r·∂_rV1 ≤ s·(−(3/2)c·V^(1/2) + A·k_P·Z2^(1/2)·|ξ| +
+    # A·k_I·Z1·s) − A·k_I·ξ² with s = V1^(1/2) (s once outside: the bracket is < 0 near z = 0)
+    s = nonnegative_power(v1, fmpq(1, 2))
+    root_z2 = nonnegative_power(k["Z2"], fmpq(1, 2))
+    bracket = reduce(nb.add, [nb.mul(fmpq(-3, 2) * k["c"], root_v), nb.mul(a * ki * k["Z1"], s),
+                              nb.mul(nb.mul(a * kp, root_z2), nb.apply("abs", xi))])
+    bound = nb.sub(nb.mul(s, bracket), nb.mul(a * ki, xi2))
+    upper = nb.bounds(bound)[1]
+    try:
+        p = _rates(st, o, t, env)
+        exact = reduce(nb.add, [nb.mul(fmpq(3, 2), nb.mul(root_v, p["lie"])), nb.mul(-a * ki, xi2),
+                        nb.mul(-a * kp, nb.mul(p["u0"], xi)), nb.mul(a * ki, nb.mul(p["zr"], p["g"]))])
+        upper = min(upper, nb.bounds(exact)[1])
+    except Undecidable:
+        pass  # z may be 0 on the box: the bounds alone
+    return {"Zm": (nb.apply("abs", nb.mul(zr, xi)), v32),
+            "Zxi": (nb.apply("abs", dxi), big_v), "d": (upper, w23),
+            "delta_star": (nb.add(upper, nb.mul(k["d"] / 2, w23)), nb.mul(k["Zxi"], big_v))}
 
 
 _WHAT = {"c": "V̇1 ≤ −c·V1^(1/2)", "Z2": "u0² ≤ Z2·V1", "Z1": "|z_r·∂_rV1| ≤ Z1·V1",
-         "Zm": "|z_r·ξ| ≤ Zm·V^(3/2)", "Zxi": "|(3/2)V^(1/2)ξ − A·z_r| ≤ Zξ·V"}
+         "Zm": "|z_r·ξ| ≤ Zm·V^(3/2)", "Zxi": "|(3/2)V^(1/2)ξ − A·z_r| ≤ Zξ·V", "d": "Ẇ ≤ −d·W^(2/3)",
+         "delta_star": "Ẇ + δ*·Zξ·V ≤ −(d/2)·W^(2/3)"}
 
 
 def _leaf(st: Instance, face: Face, with_xi: bool, label: str, box: covers.Box, path: str) -> None:
     k, (o, fixed, side, _) = st.constants, face
     where = f"σ = {o.sigma}, " + (f"|{st.chain[fixed]}| = 1" if fixed is not None else f"ξ = {side}") + \
         f", box {covers.show_box(box)}"
-    pairs = zxi_enclosures(st, face, box, k["A"]) if with_xi else z_enclosures(st, face, box)
-    for key, (left, right) in pairs.items():  # left + c·right ≤ 0 for c, left ≤ Z·right for a Z
-        a, b = (nb.add(left, nb.mul(k[key], right)), fmpq(0)) if key == "c" else (left, nb.mul(k[key], right))
+    pairs = zxi_enclosures(st, face, box, k) if with_xi else z_enclosures(st, face, box)
+    for key, (left, right) in pairs.items():  # left + k·right ≤ 0 for c, d, δ*; left ≤ Z·right for a Z
+        a, b = (nb.add(left, nb.mul(k[key], right)), fmpq(0)) if key in RATES else \
+            (left, nb.mul(k[key], right))
         covers.at_most(a, b, f"{_WHAT[key]} at {where}")
 
 
@@ -529,7 +570,8 @@ def face_box(fixed: int | None, free: list[int], with_xi: bool) -> covers.Box:
 _SPHERES = {"z_sphere": ("z_covers", False, "on the z-sphere (every face |z_j| = 1, every orthant; {n} leaf "
                          "boxes, arb): I > 0, V̇1 ≤ −c·V1^(1/2), u0² ≤ Z2·V1, |z_r·∂_rV1| ≤ Z1·V1"),
             "zxi_sphere": ("zxi_covers", True, "on the (z, ξ)-sphere ({n} leaf boxes, arb): |z_r·ξ| ≤ "
-                           "Zm·V^(3/2) and |(3/2)V^(1/2)ξ − A·z_r| ≤ Zξ·V")}
+                           "Zm·V^(3/2), |(3/2)V^(1/2)ξ − A·z_r| ≤ Zξ·V, Ẇ ≤ −d·W^(2/3) and Ẇ + δ*·Zξ·V ≤ "
+                           "−(d/2)·W^(2/3) (Ẇ bounded through c, Z1, Z2, and where I > 0 as itself)")}
 
 
 def _sphere(name: str, st: Instance) -> tuple[str, str]:
@@ -544,19 +586,12 @@ def _sphere(name: str, st: Instance) -> tuple[str, str]:
 
 
 def _constants(st: Instance) -> tuple[str, str]:
-    k, g = st.constants, st.gains
+    k = st.constants
     if not all(k[x] > 0 for x in ("c", "A", "d", "delta_star")) or min(k.values()) < 0:
         raise reject("c, A, d and δ* must be positive and the bounds non-negative")
-    if k["A"] * (g["kP"] ** 2 * k["Z2"] / (2 * g["kI"]) + g["kI"] * k["Z1"]) > k["c"] / 2:
-        raise reject("A·(k_P²·Z2/(2k_I) + k_I·Z1) ≤ c/2 fails")
     if k["A"] * k["Zm"] > fmpq(1, 2):
         raise reject("A·Zm ≤ 1/2 fails: W may not lie between V^(3/2)/2 and 3V^(3/2)/2")
-    if 9 * k["d"] ** 3 > 4 * min(k["c"], k["A"] * g["kI"]) ** 3:
-        raise reject(f"d = {k['d']} is above min(c, A·k_I)·(2/3)^(2/3)")
-    if 32 * k["delta_star"] ** 3 * k["Zxi"] ** 3 > k["d"] ** 3:
-        raise reject(f"δ* = {k['delta_star']} is above d/(2^(5/3)·Zξ)")
-    return "exact", (f"A·(k_P²Z2/(2k_I) + k_I·Z1) ≤ c/2, A·Zm ≤ 1/2, d = {number(k['d'])} ≤ "
-                     f"min(c, A·k_I)·(2/3)^(2/3), δ* = {number(k['delta_star'])} ≤ d/(2^(5/3)·Zξ)")
+    return "exact", "c, A, d, δ* > 0, the bounds ≥ 0 and A·Zm ≤ 1/2 (V^(3/2)/2 ≤ W ≤ 3V^(3/2)/2)"
 
 
 _CHECKS: dict[str, Callable[[Instance], tuple[str, str]]] = {

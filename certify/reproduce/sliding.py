@@ -332,13 +332,16 @@ def rate(published: Fraction, name: str) -> Outcome:
     """
     best_cubed = Fraction(4, 9)
     with nb.working_precision():
-        shown = f"best d = (2/3)^(2/3)·A·k_I ∈ {_enclose(_ball(best_cubed).root(3), 4)}·A·k_I"
+        shown = (f"best d of the two inequalities = (2/3)^(2/3)·A·k_I ∈ "
+                 f"{_enclose(_ball(best_cubed).root(3), 4)}·A·k_I")
     if published**3 > best_cubed:
         return shown, "differs", f"{name} is larger than the two inequalities give"
     with nb.working_precision():
         factor = _enclose(_ball(best_cubed).root(3) / _ball(published), 3)
-    return shown, "reproduced", (f"valid, not tight: {name} = {published}·A·k_I is below the best d, "
-                                 f"which is {factor} times larger")
+    return shown, "reproduced", (f"valid, not tight: {name} = {published}·A·k_I is below the best d of the "
+                                 f"two inequalities, which is {factor} times larger (for the W of "
+                                 "host_r1.sys and host_r2.sys the kernel checks Ẇ ≤ −d·W^(2/3) directly, up "
+                                 "to 2·A·k_I: Ẇ = −A·k_I·ξ² and W^(2/3) = ξ²/2 at z = 0)")
 
 
 def _u_max(level: arb, c: Fraction, a: sympy.Matrix, p: sympy.Matrix) -> arb:
@@ -576,7 +579,8 @@ def host_row() -> Outcome:
             "V1 = I^(1/3), u0 = −3⌈∂I/∂z2⌋^(1/4) has V1's decrease of Proposition 1 (item 2 holds by "
             "construction, ∂_2V1·u0 = −I^(−2/3)|∂I/∂z2|^(5/4) ≤ 0, and the re-derived proof does not need "
             "it), "
-            "and Theorem 1 holds with these A and d (d = min(c, A·k_I)·(2/3)^(2/3), appendix C re-derived); "
+            "and Theorem 1 holds with these A and d (Ẇ ≤ −d·W^(2/3) checked on the (z, ξ)-sphere, appendix C "
+            f"re-derived; no d above 2·A·k_I = {float(2 * k['A'] * k_i):.6g} holds for this W, at z = 0); "
             "(C.52)'s A·k_I/4 = "
             f"{float(k['A'] * k_i / 4):.6g} is valid too, but smaller")
     return shown, "reproduced", note
