@@ -122,7 +122,7 @@ def test_host_r2_d_and_delta_star_against_their_sampled_best(host_r2) -> None:
     k = {key: float(Fraction(v)) for key, v in host_r2["certificates"][0]["claims"].items()}
     d_best, delta_best = r2_sampled(k["A"], k["d"])
     assert d_best <= 2 * k["A"] * K_I * (1 + 1e-9)  # z = 0 is on the grid
-    # δ* is 0.68 of its sampled best, short of issue 21's 0.8: the kernel bounds |∂_ξW| by Zξ·V, and Zξ is
+    # δ* is 0.65 of its sampled best, short of issue 21's 0.8: the kernel bounds |∂_ξW| by Zξ·V, and Zξ is
     # 3.09 against a sampled 2.10 (V's enclosure is loose where I nearly vanishes)
     assert 0.8 * d_best <= k["d"] <= d_best and 0.5 * delta_best <= k["delta_star"] <= delta_best
 

@@ -46,7 +46,7 @@ LEVELS, ROUNDS = (4, 6, 8, 10), 200
 #: leaf is DEPTH cuts deep (the kernel reads covers up to 40).
 STEP, SETTLED, DEPTH = 10, 1e-5, 32
 #: d and δ*: at most SPLITS splits, until every leaf allows TARGET of the least value at a leaf's midpoint.
-TARGET, SPLITS = 0.98, 3000
+TARGET, SPLITS = 0.98, 2000
 
 
 def check_request(system: System, request: CertificateRequest) -> tuple[Any, ...]:
