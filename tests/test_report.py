@@ -446,3 +446,20 @@ def test_pdf_without_counterexample_and_rejected_plot() -> None:
     text = squeeze(pdf_text(render_pdf(report)))
     assert squeeze("No counterexample in 48 sampled trajectories.") in text
     assert squeeze("plot omitted") in text and "alert" not in text
+
+
+def test_a_long_family_of_covers_lists_the_most_refined_ones_in_order() -> None:
+    """Ten covers, cover k split k times along coordinate 0 (k + 1 leaves): the report lists the eight with
+    the most leaves in their order and says how many more there are."""
+    from certify.report.cover import MAX_FAMILY_ROWS, family_view
+
+    def split(times: int) -> object:
+        return "ok" if times == 0 else [0, "ok", split(times - 1)]
+
+    trees = [split(k) for k in range(10)]
+    frames = [{"label": f"face {k}", "names": ["x"], "box": [[0.0, 1.0]]} for k in range(10)]
+    view = family_view(trees, frames, "")
+    assert MAX_FAMILY_ROWS == 8
+    assert [row[0] for row in view["rows"]] == [f"face {k}" for k in range(2, 10)]
+    assert [row[1] for row in view["rows"]] == [str(k + 1) for k in range(2, 10)]
+    assert (view["count"], view["more"], view["leaves"]) == ("10", "2", str(sum(k + 1 for k in range(10))))

@@ -20,6 +20,8 @@ from xml.sax.saxutils import escape
 
 import numpy as np
 
+#: The most covers of a family a report lists (one screen); the others are in the certificate file.
+MAX_FAMILY_ROWS = 8
 #: Fill colour of each leaf label; any other label is drawn in `OTHER_COLOUR`.
 LEAF_COLOURS = {
     "outside": "#d0d7de",
@@ -219,7 +221,8 @@ def _read(tree: Any, frame: dict[str, Any] | None, where: str) -> Read | dict[st
 
 
 def family_view(trees: Any, frames: list[dict[str, Any]] | None, what: str) -> dict[str, Any]:
-    """Summarise a list of covers (one per face, orthant, ...) as one table row each.
+    """Summarise a list of covers (one per face, orthant, ...) as one table row each: at most
+    :data:`MAX_FAMILY_ROWS`, those with the most leaves (where the cover had to refine), in their order.
 
     Parameters
     ----------
@@ -235,7 +238,8 @@ def family_view(trees: Any, frames: list[dict[str, Any]] | None, what: str) -> d
     -------
     dict
         ``{"type": "cover_family", "rows": [[label, leaves, depth, kinds, smallest], ...], "count",
-        "leaves", "kinds", "note"}``, or a scalar view naming the first malformed cover.
+        "leaves", "more" (the rows not shown), "kinds", "note"}``, or a scalar view naming the first
+        malformed cover.
     """
     if not isinstance(trees, list):
         return {"type": "scalar", "text": "malformed list of covers (the kernel rejects it): not a list"}
@@ -250,7 +254,9 @@ def family_view(trees: Any, frames: list[dict[str, Any]] | None, what: str) -> d
         kinds = ", ".join(f"{n} {kind}" for kind, n, _ in stats["kinds"])
         rows.append([str(frame.get("label") or f"cover {k + 1}"), stats["leaves"], stats["depth"], kinds,
                      stats["smallest"]])
-    return {"type": "cover_family", "rows": rows, "count": str(len(rows)), "leaves": str(sum(total.values())),
+    shown = sorted(sorted(range(len(rows)), key=lambda k: -int(rows[k][1]))[:MAX_FAMILY_ROWS])
+    return {"type": "cover_family", "rows": [rows[k] for k in shown], "count": str(len(rows)),
+            "leaves": str(sum(total.values())), "more": str(len(rows) - len(shown)),
             "kinds": ", ".join(f"{n} {kind}" for kind, n in sorted(total.items())), "note": what}
 
 

@@ -107,6 +107,7 @@
 #let cover-family(cf) = {
   if cf.note != "" { note(cf.note); v(2pt) }
   small-table(("face", "leaves", "depth", "smallest box"), cf.rows.map(((l, n, d, k, sm)) => (l, n, d, sm)))
+  more(cf.more, what: "covers (those with fewer leaves)")
   note(cf.count + " covers, " + cf.leaves + " leaves (" + cf.kinds + "). Every box is in the certificate file; "
     + "the kernel checked each one.")
 }
