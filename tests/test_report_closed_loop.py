@@ -213,8 +213,13 @@ def test_host_covers_are_one_row_per_face_and_orthant() -> None:
     assert z_rows[0] == "|z1| = 1; z1 ≥ 0, z2 ≥ 0" and z_rows[1] == "|z1| = 1; z1 ≥ 0, z2 ≤ 0"
     assert z_rows[4].startswith("|z2| = 1") and len(z_rows) == 8
     zxi_rows = [tr.find_all("td")[0].text() for tr in zxi.find("tbody").find_all("tr")]
-    assert len(zxi_rows) == 16 and zxi_rows[8] == "xi = 1; z1 ≥ 0, z2 ≥ 0"
-    assert zxi_rows[9].startswith("xi = -1")
+    # 16 covers (|z1| = 1 and |z2| = 1, then xi = 1, -1, per orthant): the report lists the eight that needed
+    # the most leaves (the xi faces here: 421 to 1158 leaves against 256), in their order, and counts all 16.
+    assert len(zxi_rows) == 8 and zxi_rows[0] == "xi = 1; z1 ≥ 0, z2 ≥ 0"
+    assert zxi_rows[1].startswith("xi = -1")
+    field = " ".join(card.find("div", "field", data_key="zxi_covers").text().split())
+    assert "… and 8 more covers (those with fewer leaves) in the certificate file" in field
+    assert "16 covers, " in field
     assert not card.find_all("ul", "values")  # no tree of bullets
     assert "nested" not in card.text()
 
