@@ -31,7 +31,7 @@ _SUMMARY = "summary.json"
 
 
 @functools.cache
-def _fingerprint() -> str:
+def fingerprint() -> str:
     """The sha256 of certify's own files (every file of the package but bytecode), of the Python version and
     of the versions of the packages certify depends on: what the outputs depend on besides their inputs."""
     digest = hashlib.sha256(f"{FORMAT}\n{sys.version}\n".encode())
@@ -51,8 +51,8 @@ def _fingerprint() -> str:
 def key(source_sha256: str, options: dict[str, Any]) -> str:
     """The cache key of one system's check: its source (the system file followed by the plants it uses,
     :meth:`certify.dsl.System.source_sha256`), the run's ``options`` (JSON values: the file names, the
-    folders written, the samples…) and :func:`_fingerprint`."""
-    text = json.dumps({"source": source_sha256, "options": options, "certify": _fingerprint()},
+    folders written, the samples…) and :func:`fingerprint`."""
+    text = json.dumps({"source": source_sha256, "options": options, "certify": fingerprint()},
                       sort_keys=True)
     return hashlib.sha256(text.encode()).hexdigest()
 

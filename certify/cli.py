@@ -440,6 +440,11 @@ def cmd_check(args: argparse.Namespace, err: Console) -> int:
 
     for system in systems:
         validate(system)
+    if not args.no_cache:  # so that `certify verify` compares its proofs with these files without sympy
+        from certify import system_memo
+
+        for system in systems:
+            system_memo.remember(system)
     names = [s.name for s in systems]
     duplicate = next((n for n in names if names.count(n) > 1), None)
     if duplicate is not None:
@@ -495,10 +500,18 @@ def _write_index(summaries: list[dict[str, Any]], reports_dir: Path) -> str | No
 
 
 def _canonical(path: str | Path) -> dict[str, Any]:
-    """The canonical system of a system file, read by the DSL front end (imported only now)."""
-    from certify.dsl import load
+    """The canonical system of a system file: remembered (:mod:`certify.system_memo`), else read by the DSL
+    front end (imported only now) and remembered."""
+    from certify import system_memo
 
-    return load(path).canonical()
+    canonical = system_memo.recall(path)
+    if canonical is None:
+        from certify.dsl import load
+
+        system = load(path)
+        system_memo.remember(system)
+        canonical = system.canonical()
+    return canonical
 
 
 def _source_systems(paths: Sequence[str]) -> dict[str, tuple[str, dict[str, Any]]]:

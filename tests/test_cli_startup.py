@@ -11,6 +11,7 @@ used, and simulation and plotting only when something is simulated or plotted).
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 import time
@@ -28,14 +29,16 @@ SOLVERS_AND_PLOTS = {"scipy", "cvxpy", "matplotlib"}
 BAD = "system bad\nstate x\nder x = -x +\n"
 
 
-def _loaded_after(args: list[str], cwd: Path) -> tuple[int, str, list[str]]:
-    """Run ``certify.cli.main(args)`` in a fresh interpreter: its exit code, its stderr and the heavy
-    modules it imported."""
+def _loaded_after(args: list[str], cwd: Path,
+                  env: dict[str, str] | None = None) -> tuple[int, str, list[str]]:
+    """Run ``certify.cli.main(args)`` in a fresh interpreter (``env``: extra variables): its exit code, its
+    stderr and the heavy modules it imported."""
     code = ("import sys\nfrom certify.cli import main\n"
             f"try:\n    rc = main({args!r})\nexcept SystemExit as stop:\n    rc = stop.code\n"
             f"print(','.join(m for m in {HEAVY!r} if m in sys.modules))\n"
             "sys.exit(rc)\n")
-    proc = subprocess.run([sys.executable, "-c", code], cwd=cwd, capture_output=True, text=True, timeout=120)
+    proc = subprocess.run([sys.executable, "-c", code], cwd=cwd, capture_output=True, text=True, timeout=120,
+                          env={**os.environ, **(env or {})})
     return proc.returncode, proc.stderr, [m for m in proc.stdout.splitlines()[-1].split(",") if m]
 
 
@@ -82,9 +85,12 @@ def test_version_loads_nothing_heavy(tmp_path: Path) -> None:
     assert code == 0 and loaded == []
 
 
-def test_verify_loads_no_solver_and_no_plotting() -> None:
-    """The certificate is compared with systems/double_integrator.sys, so the front end (sympy) loads."""
-    code, err, loaded = _loaded_after(["verify", "proofs/double_integrator.cert.json"], ROOT)
+def test_verify_loads_no_solver_and_no_plotting(tmp_path: Path) -> None:
+    """The certificate is compared with systems/double_integrator.sys, not yet remembered (an empty memo,
+    :mod:`certify.system_memo`), so the front end (sympy) loads; once remembered it does not
+    (tests/test_system_memo.py)."""
+    code, err, loaded = _loaded_after(["verify", "proofs/double_integrator.cert.json"], ROOT,
+                                      {"XDG_CACHE_HOME": str(tmp_path)})
     assert code == 0, err
     assert loaded == ["sympy"]
 
