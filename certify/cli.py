@@ -7,7 +7,8 @@ one line on stderr. ``check --expect-failure PATH`` turns the first two around f
 
 ``verify`` imports the kernel alone: numpy, scipy and cvxpy are never loaded by it, and sympy only
 with the DSL front end, when a system file is compared (``--system FILE.sys``, or by default the
-project's ``systems/NAME.sys``, see :func:`project_system_files`; ``--no-system-check`` compares none).
+project's ``systems/NAME.sys``, see :func:`project_system_files`; ``--no-system-check`` compares none)
+whose canonical system is not remembered (:mod:`certify.system_memo`).
 
 By default every command prints one unbroken line per system (or certificate file, or claim), a line
 per certificate that is not verified, and a summary line counting them by verdict (:func:`tally`);
