@@ -31,6 +31,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("certify.report",),
     ("certify.pipeline", "certify.interop"),  # interop: python-control in and out, over dsl and generators
     ("certify.reproduce", "certify.cache"),  # cache: the check cache, standard library only
+    ("certify.system_memo",),                # canonical systems by content, over dsl and the cache's key
     ("certify.cli",),
     ("certify.__main__",),                   # python -m certify
     ("certify",),                            # the package root: load, check, write
