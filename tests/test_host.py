@@ -262,3 +262,29 @@ def test_a_system_with_only_the_integral_state_is_one_located_line():
 
 def test_an_irrational_gain_is_one_located_line():
     assert "rational kP" in located(R1.format(rate=RATE.replace("-kP*", "-pi*"), options=OPTIONS))
+
+
+def test_the_ranked_cover_splits_the_leaves_the_plain_worst_first_cover_splits():
+    """host's heap-ranked cover against composite's WorstFirst (a pass over every leaf per split): the same
+    trees, extremes and depth after single and multi-key rounds, with many ties (values rounded to tenths)
+    and leaves that cannot be evaluated (None: the worst)."""
+    from flint import fmpq
+
+    from certify.generators.composite import WorstFirst
+    from certify.generators.host import _Ranked
+
+    def values(i: int, box: Any) -> dict[str, float] | None:
+        lo = [float(a) for a, _ in box]
+        if lo[0] > 0.8 and lo[1] > 0.8:
+            return None
+        return {"c": round(np.sin(7 * lo[0] + i) + lo[1], 1), "Z": round(np.cos(5 * lo[1]) * lo[0], 1)}
+
+    boxes = [[(fmpq(0), fmpq(1)), (fmpq(-1), fmpq(1))], [(fmpq(0), fmpq(1))] * 2]
+    plain, ranked = (kind(boxes, 2, values, lower=("c",)) for kind in (WorstFirst, _Ranked))
+    for keys, rounds in [(("c",), 40), (("c", "Z"), 30), (("Z",), 25)]:
+        for cover in (plain, ranked):
+            cover.forget()
+            cover.refine(keys, rounds)
+        assert ranked.trees() == plain.trees()
+        assert ranked.extremes(("c", "Z")) == plain.extremes(("c", "Z"))
+        assert ranked.depth == max(len(path) for _, path in plain.leaves)

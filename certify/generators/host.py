@@ -18,6 +18,7 @@ final cover.
 
 from __future__ import annotations
 
+import heapq
 import math
 import random
 from fractions import Fraction
@@ -31,7 +32,7 @@ from certify.dsl import CertificateRequest, System, to_kernel
 from certify.dsl.requests import number
 from certify.generators.base import Generated, GenerationFailed, certificate_id, read_back
 from certify.generators.closed_loop import closed_loop, request_error
-from certify.generators.composite import WorstFirst
+from certify.generators.composite import WorstFirst, _halves
 from certify.generators.exact import rational_string, rounded
 from certify.kernel import host
 from certify.kernel import numbers as nb
@@ -134,8 +135,54 @@ def _allowed(st: host.Instance, face: host.Face, box: Any, with_xi: bool,
     return out
 
 
-def _depth(cover: WorstFirst) -> int:
-    return max(len(path) for _, path in cover.leaves)
+class _Ranked(WorstFirst):
+    """A :class:`WorstFirst` cover that keeps, per key, a heap of its leaves by value: ``extremes`` and
+    ``refine`` find the worst leaf without a pass over every leaf (the same leaf ``max`` over the cover picks:
+    of the worst, the first in the cover's order), so a search of thousands of single splits is not
+    quadratic. ``depth`` is the deepest leaf's number of cuts."""
+
+    def __init__(self, boxes: list[Any], levels: int, values: Any, lower: tuple[str, ...] = ()) -> None:
+        super().__init__(boxes, levels, values, lower)
+        self.order = {leaf: n for n, leaf in enumerate(self.leaves)}  # the cover's (insertion) order
+        self.heaps: dict[str, list[tuple[float, int, tuple[int, tuple[int, ...]]]]] = {}
+        self.depth = max(len(path) for _, path in self.leaves)
+
+    def forget(self) -> None:
+        super().forget()
+        self.heaps = {}
+
+    def _entry(self, leaf: tuple[int, tuple[int, ...]], key: str) -> tuple[float, int, Any]:
+        return -self._badness(leaf, key), self.order[leaf], leaf
+
+    def _worst(self, key: str) -> tuple[int, tuple[int, ...]]:
+        if key not in self.heaps:
+            self.heaps[key] = [self._entry(leaf, key) for leaf in self.leaves]
+            heapq.heapify(self.heaps[key])
+        heap = self.heaps[key]
+        while heap[0][2] not in self.leaves:  # split since it was pushed
+            heapq.heappop(heap)
+        return heap[0][2]
+
+    def extremes(self, keys: Any) -> dict[str, float]:
+        worst = {k: self._badness(self._worst(k), k) for k in keys}
+        return {k: -v if k in self.lower else v for k, v in worst.items()}
+
+    def refine(self, keys: Any, rounds: int) -> None:
+        for _ in range(rounds):
+            for leaf in {self._worst(k) for k in keys}:
+                if not self.leaves[leaf]:
+                    continue
+                box = self.leaves.pop(leaf)
+                self.known.pop(leaf, None)
+                widths = [float(nb.to_arb(nb.sub(hi, lo)).mid()) for lo, hi in box]
+                d = widths.index(max(widths))
+                self.splits[leaf] = d
+                for side, half in zip((1, 2), _halves(box, d), strict=True):
+                    new = (leaf[0], (*leaf[1], side))
+                    self.leaves[new], self.order[new] = half, len(self.order)
+                    for key, heap in self.heaps.items():
+                        heapq.heappush(heap, self._entry(new, key))
+                self.depth = max(self.depth, len(leaf[1]) + 1)
 
 
 def _midpoint(cover: WorstFirst, i: int, box: Any, key: str) -> float:
@@ -171,9 +218,9 @@ def generate(system: System, request: CertificateRequest) -> Generated:
         except (Undecidable, DomainError):
             return None
 
-    def cover(with_xi: bool, levels: int, k: dict[str, fmpq]) -> WorstFirst:
+    def cover(with_xi: bool, levels: int, k: dict[str, fmpq]) -> _Ranked:
         boxes = [host.face_box(face[1], face[3], with_xi) for face in host.faces(st, with_xi)]
-        return WorstFirst(boxes, levels, partial(allowed, with_xi, k), lower=host.RATES)
+        return _Ranked(boxes, levels, partial(allowed, with_xi, k), lower=host.RATES)
 
     for levels in [lv for lv in LEVELS if lv >= start] or [start]:
         z_cover = cover(False, levels, {})
@@ -196,16 +243,24 @@ def generate(system: System, request: CertificateRequest) -> Generated:
     else:
         raise GenerationFailed("V = V1 + ξ²/2 is not bounded away from 0 on the (z, ξ)-sphere's covers")
 
+    valued_with = dict(known)  # the constants the (z, ξ) cover's values were computed with
+
+    def revalue() -> None:
+        """Drop the (z, ξ) cover's values if a constant they depend on was settled since."""
+        if valued_with != known:
+            zxi_cover.forget()
+            valued_with.update(known)
+
     def settle(key: str) -> float:
         """The extreme of ``key`` once the cover is refined where it is attained (its values depend on the
         constants settled before it): up to ``ROUNDS`` rounds, in steps of ``STEP``, until a step changes it
         by less than ``SETTLED`` (relative) or the cover nears the kernel's depth limit."""
-        zxi_cover.forget()
+        revalue()
         best = zxi_cover.extremes((key,))[key]
         for _ in range(ROUNDS // STEP):
             zxi_cover.refine((key,), STEP)
             now = zxi_cover.extremes((key,))[key]
-            if abs(now - best) <= SETTLED * abs(now) or _depth(zxi_cover) >= DEPTH:
+            if abs(now - best) <= SETTLED * abs(now) or zxi_cover.depth >= DEPTH:
                 return now
             best = now
         return best
@@ -214,10 +269,10 @@ def generate(system: System, request: CertificateRequest) -> Generated:
         """For a rate (d, δ*): the least value at the leaves' midpoints (what sampling suggests is possible),
         then the cover split where the rate is worst until every leaf allows ``TARGET`` of it (or ``SPLITS``
         splits, or the depth limit): the extreme then."""
-        zxi_cover.forget()
+        revalue()
         best = min(_midpoint(zxi_cover, i, box, key) for (i, _), box in zxi_cover.leaves.items())
         for _ in range(SPLITS):
-            if zxi_cover.extremes((key,))[key] >= TARGET * best or _depth(zxi_cover) >= DEPTH:
+            if zxi_cover.extremes((key,))[key] >= TARGET * best or zxi_cover.depth >= DEPTH:
                 break
             zxi_cover.refine((key,), 1)
         return zxi_cover.extremes((key,))[key]
