@@ -118,12 +118,10 @@ def _ratio(a: sympy.Expr, b: sympy.Expr, chain: list[sympy.Symbol]) -> sympy.Rat
     return sympy.nsimplify(ratios[0], tolerance=1e-12, rational=True)
 
 
-def _allowed(st: host.Instance, face: host.Face, box: Any, with_xi: bool,
-             k: dict[str, fmpq]) -> dict[str, float]:
-    """Per constant, the value the kernel's leaf comparison allows on one box: the least −left/right for c, d
-    and δ* (−V̇1/V1^(1/2), −Ẇ⁺/W^(2/3), …), the largest left/right ratio for the Z's."""
-    with nb.working_precision():
-        pairs = host.zxi_enclosures(st, face, box, k) if with_xi else host.z_enclosures(st, face, box)
+def _allowed(pairs: dict[str, tuple[Any, Any]]) -> dict[str, float]:
+    """Per constant, the value the kernel's leaf comparison of the enclosures ``pairs`` of one box allows: the
+    least −left/right for c, d and δ* (−V̇1/V1^(1/2), −Ẇ⁺/W^(2/3), …), the largest left/right ratio for the
+    Z's."""
     out = {}
     for key, (left, right) in pairs.items():
         lo_r, hi_r = nb.bounds(right)
@@ -212,14 +210,29 @@ def generate(system: System, request: CertificateRequest) -> Generated:
     st = read_back(host.instantiate, cert, canonical)
     start = int(number(system, request, "bisections"))
     evidence: dict[str, Any] = {}
+    faces = {with_xi: host.faces(st, with_xi) for with_xi in (False, True)}
+    parts: dict[tuple[int, tuple[Any, ...]], Any] = {}  # a (z, ξ) box's zxi_parts (None: not evaluable)
+
     def allowed(with_xi: bool, k: dict[str, fmpq], i: int, box: Any) -> dict[str, float] | None:
+        """The values ``_allowed`` on the i-th face's ``box``, its parts on the (z, ξ)-sphere computed once
+        for every value of the constants."""
+        face, key = faces[with_xi][i], (i, tuple(box))
         try:
-            return _allowed(st, host.faces(st, with_xi)[i], box, with_xi, k)
+            with nb.working_precision():
+                if not with_xi:
+                    return _allowed(host.z_enclosures(st, face, box))
+                if key not in parts:
+                    try:
+                        parts[key] = host.zxi_parts(st, face, box)
+                    except (Undecidable, DomainError):
+                        parts[key] = None
+                q = parts[key]
+                return None if q is None else _allowed(host.zxi_enclosures(st, face, box, k, q))
         except (Undecidable, DomainError):
             return None
 
     def cover(with_xi: bool, levels: int, k: dict[str, fmpq]) -> _Ranked:
-        boxes = [host.face_box(face[1], face[3], with_xi) for face in host.faces(st, with_xi)]
+        boxes = [host.face_box(face[1], face[3], with_xi) for face in faces[with_xi]]
         return _Ranked(boxes, levels, partial(allowed, with_xi, k), lower=host.RATES)
 
     for levels in [lv for lv in LEVELS if lv >= start] or [start]:

@@ -508,12 +508,9 @@ def z_enclosures(st: Instance, face: Face, box: covers.Box) -> dict[str, tuple[V
             "Z1": (nb.apply("abs", nb.mul(p["zr"], p["g"])), v1)}
 
 
-def zxi_enclosures(st: Instance, face: Face, box: covers.Box,
-                   k: Mapping[str, fmpq]) -> dict[str, tuple[Value, Value]]:
-    """On one box of a (z, ξ)-sphere face, the pairs that ``zxi_sphere`` compares: (|z_r·ξ|, V^(3/2)) for Zm,
-    (|∂_ξW|, V) for Zξ, (Ẇ⁺, W^(2/3)) for d and (Ẇ⁺ + (d/2)W^(2/3), |∂_ξW|) for δ*, with
-    ∂_ξW = (3/2)V^(1/2)ξ − A·z_r and Ẇ⁺ the least upper bound on the box of Ẇ from c, Z1, Z2 (at every z ≠ 0)
-    and, where I > 0 on the box, of Ẇ itself."""
+def zxi_parts(st: Instance, face: Face, box: covers.Box) -> dict[str, Any]:
+    """On one box of a (z, ξ)-sphere face, what ``zxi_enclosures`` combines with the constants: ξ, ξ², V,
+    V^(1/2), V^(3/2), V1^(1/2), z_r and ``_rates`` (None where I > 0 is not proved on the box)."""
     o, fixed, side, free = face
     xi = covers.balls(box[-1:])[0] if fixed is not None else fmpq(side)
     t, env = _point(st, free, box[:len(free)])
@@ -522,25 +519,41 @@ def zxi_enclosures(st: Instance, face: Face, box: covers.Box,
     xi2 = nonnegative_power(nb.apply("abs", xi), fmpq(2))
     big_v = nb.add(v1, nb.div(xi2, fmpq(2)))
     zr = nb.mul(fmpq(o.sigma[-1]), nb.power(t[-1], fmpq(st.powers[-1])))
-    a, kp, ki, root_v = k["A"], st.gains["kP"], st.gains["kI"], nonnegative_power(big_v, fmpq(1, 2))
+    try:
+        rates: dict[str, Value] | None = _rates(st, o, t, env)
+    except Undecidable:
+        rates = None  # z may be 0 on the box: the bounds alone
+    return {"xi": xi, "xi2": xi2, "V": big_v, "root_v": nonnegative_power(big_v, fmpq(1, 2)),
+            "v32": nonnegative_power(big_v, fmpq(3, 2)), "s": nonnegative_power(v1, fmpq(1, 2)), "zr": zr,
+            "rates": rates}
+
+
+def zxi_enclosures(st: Instance, face: Face, box: covers.Box, k: Mapping[str, fmpq],
+                   parts: Mapping[str, Any] | None = None) -> dict[str, tuple[Value, Value]]:
+    """On one box of a (z, ξ)-sphere face, the pairs that ``zxi_sphere`` compares: (|z_r·ξ|, V^(3/2)) for Zm,
+    (|∂_ξW|, V) for Zξ, (Ẇ⁺, W^(2/3)) for d and (Ẇ⁺ + (d/2)W^(2/3), |∂_ξW|) for δ*, with
+    ∂_ξW = (3/2)V^(1/2)ξ − A·z_r and Ẇ⁺ the least upper bound on the box of Ẇ from c, Z1, Z2 (at every z ≠ 0)
+    and, where I > 0 on the box, of Ẇ itself; from the box's ``zxi_parts`` (computed when not given)."""
+    q = zxi_parts(st, face, box) if parts is None else parts
+    xi, xi2, big_v, root_v, v32, s, zr, p = (q[x] for x in ("xi", "xi2", "V", "root_v", "v32", "s", "zr",
+                                                             "rates"))
+    a, kp, ki = k["A"], st.gains["kP"], st.gains["kI"]
     dxi = nb.apply("abs", nb.sub(nb.mul(fmpq(3, 2), nb.mul(root_v, xi)), nb.mul(a, zr)))  # |∂_ξW|
-    v32 = nonnegative_power(big_v, fmpq(3, 2))
     w23 = nonnegative_power(nb.sub(v32, nb.mul(a, nb.mul(zr, xi))), fmpq(2, 3))  # W > 0: A·Zm ≤ 1/2
     # Ẇ = (3/2)V^(1/2)·V̇1 − A(k_P·u0·ξ + k_I·ξ²) + A·k_I·z_r·∂_rV1 ≤ s·(−(3/2)c·V^(1/2) + A·k_P·Z2^(1/2)·|ξ| +
     # A·k_I·Z1·s) − A·k_I·ξ² with s = V1^(1/2) (s once outside: the bracket is < 0 near z = 0)
-    s = nonnegative_power(v1, fmpq(1, 2))
     root_z2 = nonnegative_power(k["Z2"], fmpq(1, 2))
     bracket = reduce(nb.add, [nb.mul(fmpq(-3, 2) * k["c"], root_v), nb.mul(a * ki * k["Z1"], s),
                               nb.mul(nb.mul(a * kp, root_z2), nb.apply("abs", xi))])
     bound = nb.sub(nb.mul(s, bracket), nb.mul(a * ki, xi2))
     upper = nb.bounds(bound)[1]
     try:
-        p = _rates(st, o, t, env)
-        exact = reduce(nb.add, [nb.mul(fmpq(3, 2), nb.mul(root_v, p["lie"])), nb.mul(-a * ki, xi2),
-                        nb.mul(-a * kp, nb.mul(p["u0"], xi)), nb.mul(a * ki, nb.mul(p["zr"], p["g"]))])
-        upper = min(upper, nb.bounds(exact)[1])
+        if p is not None:
+            exact = reduce(nb.add, [nb.mul(fmpq(3, 2), nb.mul(root_v, p["lie"])), nb.mul(-a * ki, xi2),
+                            nb.mul(-a * kp, nb.mul(p["u0"], xi)), nb.mul(a * ki, nb.mul(p["zr"], p["g"]))])
+            upper = min(upper, nb.bounds(exact)[1])
     except Undecidable:
-        pass  # z may be 0 on the box: the bounds alone
+        pass  # an enclosure too large to bound: the bounds alone
     return {"Zm": (nb.apply("abs", nb.mul(zr, xi)), v32),
             "Zxi": (dxi, big_v), "d": (upper, w23),
             "delta_star": (nb.add(upper, nb.mul(k["d"] / 2, w23)), dxi)}
