@@ -288,3 +288,29 @@ def test_the_ranked_cover_splits_the_leaves_the_plain_worst_first_cover_splits()
         assert ranked.trees() == plain.trees()
         assert ranked.extremes(("c", "Z")) == plain.extremes(("c", "Z"))
         assert ranked.depth == max(len(path) for _, path in plain.leaves)
+
+
+def test_the_least_midpoint_value_is_the_least_over_every_leaf():
+    """The pruned search for the least value at the leaves' midpoints (boxes in the order of their lower
+    bounds, stopped at one whose bound reaches the least found) against the minimum over every leaf, on
+    f = min((x − 0.26)², (x − 0.9)² + 0.001) + (face index), whose box values are lower bounds (each branch's
+    least value on the interval): the box of the least bound, about x = 0.26, is not the one of the least
+    midpoint value, about x = 0.9."""
+    from flint import fmpq
+
+    from certify.generators.host import _least_midpoint, _midpoint, _Ranked
+
+    def least(a: float, b: float, c: float) -> float:
+        return 0.0 if a <= c <= b else min((a - c) ** 2, (b - c) ** 2)
+
+    def values(i: int, box: Any) -> dict[str, float]:
+        a, b = float(box[0][0]), float(box[0][1])
+        return {"c": min(least(a, b, 0.26), least(a, b, 0.9) + 0.001) + i}
+
+    cover = _Ranked([[(fmpq(0), fmpq(1))] * 2, [(fmpq(-1), fmpq(0))] * 2], 4, values, lower=("c",))
+    def every() -> float:
+        return min(_midpoint(cover, i, box, "c") for (i, _), box in cover.leaves.items())
+
+    assert _least_midpoint(cover, "c") == every() == pytest.approx(0.025 ** 2 + 0.001)  # x = 0.875
+    cover.refine(("c",), 30)
+    assert _least_midpoint(cover, "c") == every()

@@ -161,9 +161,13 @@ class _Ranked(WorstFirst):
             heapq.heappop(heap)
         return heap[0][2]
 
+    def value(self, leaf: tuple[int, tuple[int, ...]], key: str) -> float:
+        """``key``'s value on ``leaf`` (-inf or +inf, the worst, where it is not evaluated)."""
+        badness = self._badness(leaf, key)
+        return -badness if key in self.lower else badness
+
     def extremes(self, keys: Any) -> dict[str, float]:
-        worst = {k: self._badness(self._worst(k), k) for k in keys}
-        return {k: -v if k in self.lower else v for k, v in worst.items()}
+        return {k: self.value(self._worst(k), k) for k in keys}
 
     def refine(self, keys: Any, rounds: int) -> None:
         for _ in range(rounds):
@@ -188,6 +192,18 @@ def _midpoint(cover: WorstFirst, i: int, box: Any, key: str) -> float:
     mid = [(nb.div(nb.add(lo, hi), fmpq(2)),) * 2 for lo, hi in box]
     values = cover.values(i, mid)
     return math.inf if values is None else values[key]
+
+
+def _least_midpoint(cover: _Ranked, key: str) -> float:
+    """The least value of the rate ``key`` at the leaves' midpoints: the leaves taken in the order of their
+    boxes' values, up to one whose box allows as much as the least found already (a box's value bounds its
+    midpoint's from below)."""
+    best = math.inf
+    for leaf in sorted(cover.leaves, key=partial(cover.value, key=key)):
+        if cover.value(leaf, key) >= best:
+            break
+        best = min(best, _midpoint(cover, leaf[0], cover.leaves[leaf], key))
+    return best
 
 
 def _fmpq(x: Fraction) -> fmpq:
@@ -283,7 +299,7 @@ def generate(system: System, request: CertificateRequest) -> Generated:
         then the cover split where the rate is worst until every leaf allows ``TARGET`` of it (or ``SPLITS``
         splits, or the depth limit): the extreme then."""
         revalue()
-        best = min(_midpoint(zxi_cover, i, box, key) for (i, _), box in zxi_cover.leaves.items())
+        best = _least_midpoint(zxi_cover, key)
         for _ in range(SPLITS):
             if zxi_cover.extremes((key,))[key] >= TARGET * best or zxi_cover.depth >= DEPTH:
                 break
