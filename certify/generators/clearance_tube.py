@@ -146,7 +146,7 @@ def _hint(system: System, a: sympy.Matrix, x_star: dict[sympy.Symbol, sympy.Expr
     am = np.array(a.evalf(), dtype=float)
     xs = np.array([float(x_star[x]) for x in system.states])
     ts = np.linspace(0, float(horizon), GRID)
-    flows = np.array([scipy.linalg.expm(am * t) for t in ts])
+    flows = scipy.linalg.expm(am[None] * ts[:, None, None])  # e^(At) at every t, stacked: one call
     vertices = list(itertools.product(*[sorted({float(lo), float(hi)}) for lo, hi in start]))
     if len(vertices) > MAX_VERTICES:
         vertices = [vertices[i] for i in np.random.default_rng(0).choice(len(vertices), MAX_VERTICES, False)]
