@@ -18,6 +18,7 @@ final cover.
 
 from __future__ import annotations
 
+import heapq
 import math
 import random
 from fractions import Fraction
@@ -31,7 +32,7 @@ from certify.dsl import CertificateRequest, System, to_kernel
 from certify.dsl.requests import number
 from certify.generators.base import Generated, GenerationFailed, certificate_id, read_back
 from certify.generators.closed_loop import closed_loop, request_error
-from certify.generators.composite import WorstFirst
+from certify.generators.composite import WorstFirst, _halves
 from certify.generators.exact import rational_string, rounded
 from certify.kernel import host
 from certify.kernel import numbers as nb
@@ -117,12 +118,10 @@ def _ratio(a: sympy.Expr, b: sympy.Expr, chain: list[sympy.Symbol]) -> sympy.Rat
     return sympy.nsimplify(ratios[0], tolerance=1e-12, rational=True)
 
 
-def _allowed(st: host.Instance, face: host.Face, box: Any, with_xi: bool,
-             k: dict[str, fmpq]) -> dict[str, float]:
-    """Per constant, the value the kernel's leaf comparison allows on one box: the least −left/right for c, d
-    and δ* (−V̇1/V1^(1/2), −Ẇ⁺/W^(2/3), …), the largest left/right ratio for the Z's."""
-    with nb.working_precision():
-        pairs = host.zxi_enclosures(st, face, box, k) if with_xi else host.z_enclosures(st, face, box)
+def _allowed(pairs: dict[str, tuple[Any, Any]]) -> dict[str, float]:
+    """Per constant, the value the kernel's leaf comparison of the enclosures ``pairs`` of one box allows: the
+    least −left/right for c, d and δ* (−V̇1/V1^(1/2), −Ẇ⁺/W^(2/3), …), the largest left/right ratio for the
+    Z's."""
     out = {}
     for key, (left, right) in pairs.items():
         lo_r, hi_r = nb.bounds(right)
@@ -134,8 +133,58 @@ def _allowed(st: host.Instance, face: host.Face, box: Any, with_xi: bool,
     return out
 
 
-def _depth(cover: WorstFirst) -> int:
-    return max(len(path) for _, path in cover.leaves)
+class _Ranked(WorstFirst):
+    """A :class:`WorstFirst` cover that keeps, per key, a heap of its leaves by value: ``extremes`` and
+    ``refine`` find the worst leaf without a pass over every leaf (the same leaf ``max`` over the cover picks:
+    of the worst, the first in the cover's order), so a search of thousands of single splits is not
+    quadratic. ``depth`` is the deepest leaf's number of cuts."""
+
+    def __init__(self, boxes: list[Any], levels: int, values: Any, lower: tuple[str, ...] = ()) -> None:
+        super().__init__(boxes, levels, values, lower)
+        self.order = {leaf: n for n, leaf in enumerate(self.leaves)}  # the cover's (insertion) order
+        self.heaps: dict[str, list[tuple[float, int, tuple[int, tuple[int, ...]]]]] = {}
+        self.depth = max(len(path) for _, path in self.leaves)
+
+    def forget(self) -> None:
+        super().forget()
+        self.heaps = {}
+
+    def _entry(self, leaf: tuple[int, tuple[int, ...]], key: str) -> tuple[float, int, Any]:
+        return -self._badness(leaf, key), self.order[leaf], leaf
+
+    def _worst(self, key: str) -> tuple[int, tuple[int, ...]]:
+        if key not in self.heaps:
+            self.heaps[key] = [self._entry(leaf, key) for leaf in self.leaves]
+            heapq.heapify(self.heaps[key])
+        heap = self.heaps[key]
+        while heap[0][2] not in self.leaves:  # split since it was pushed
+            heapq.heappop(heap)
+        return heap[0][2]
+
+    def value(self, leaf: tuple[int, tuple[int, ...]], key: str) -> float:
+        """``key``'s value on ``leaf`` (-inf or +inf, the worst, where it is not evaluated)."""
+        badness = self._badness(leaf, key)
+        return -badness if key in self.lower else badness
+
+    def extremes(self, keys: Any) -> dict[str, float]:
+        return {k: self.value(self._worst(k), k) for k in keys}
+
+    def refine(self, keys: Any, rounds: int) -> None:
+        for _ in range(rounds):
+            for leaf in {self._worst(k) for k in keys}:
+                if not self.leaves[leaf]:
+                    continue
+                box = self.leaves.pop(leaf)
+                self.known.pop(leaf, None)
+                widths = [float(nb.to_arb(nb.sub(hi, lo)).mid()) for lo, hi in box]
+                d = widths.index(max(widths))
+                self.splits[leaf] = d
+                for side, half in zip((1, 2), _halves(box, d), strict=True):
+                    new = (leaf[0], (*leaf[1], side))
+                    self.leaves[new], self.order[new] = half, len(self.order)
+                    for key, heap in self.heaps.items():
+                        heapq.heappush(heap, self._entry(new, key))
+                self.depth = max(self.depth, len(leaf[1]) + 1)
 
 
 def _midpoint(cover: WorstFirst, i: int, box: Any, key: str) -> float:
@@ -143,6 +192,18 @@ def _midpoint(cover: WorstFirst, i: int, box: Any, key: str) -> float:
     mid = [(nb.div(nb.add(lo, hi), fmpq(2)),) * 2 for lo, hi in box]
     values = cover.values(i, mid)
     return math.inf if values is None else values[key]
+
+
+def _least_midpoint(cover: _Ranked, key: str) -> float:
+    """The least value of the rate ``key`` at the leaves' midpoints: the leaves taken in the order of their
+    boxes' values, up to one whose box allows as much as the least found already (a box's value bounds its
+    midpoint's from below)."""
+    best = math.inf
+    for leaf in sorted(cover.leaves, key=partial(cover.value, key=key)):
+        if cover.value(leaf, key) >= best:
+            break
+        best = min(best, _midpoint(cover, leaf[0], cover.leaves[leaf], key))
+    return best
 
 
 def _fmpq(x: Fraction) -> fmpq:
@@ -165,15 +226,30 @@ def generate(system: System, request: CertificateRequest) -> Generated:
     st = read_back(host.instantiate, cert, canonical)
     start = int(number(system, request, "bisections"))
     evidence: dict[str, Any] = {}
+    faces = {with_xi: host.faces(st, with_xi) for with_xi in (False, True)}
+    parts: dict[tuple[int, tuple[Any, ...]], Any] = {}  # a (z, ξ) box's zxi_parts (None: not evaluable)
+
     def allowed(with_xi: bool, k: dict[str, fmpq], i: int, box: Any) -> dict[str, float] | None:
+        """The values ``_allowed`` on the i-th face's ``box``, its parts on the (z, ξ)-sphere computed once
+        for every value of the constants."""
+        face, key = faces[with_xi][i], (i, tuple(box))
         try:
-            return _allowed(st, host.faces(st, with_xi)[i], box, with_xi, k)
+            with nb.working_precision():
+                if not with_xi:
+                    return _allowed(host.z_enclosures(st, face, box))
+                if key not in parts:
+                    try:
+                        parts[key] = host.zxi_parts(st, face, box)
+                    except (Undecidable, DomainError):
+                        parts[key] = None
+                q = parts[key]
+                return None if q is None else _allowed(host.zxi_enclosures(st, face, box, k, q))
         except (Undecidable, DomainError):
             return None
 
-    def cover(with_xi: bool, levels: int, k: dict[str, fmpq]) -> WorstFirst:
-        boxes = [host.face_box(face[1], face[3], with_xi) for face in host.faces(st, with_xi)]
-        return WorstFirst(boxes, levels, partial(allowed, with_xi, k), lower=host.RATES)
+    def cover(with_xi: bool, levels: int, k: dict[str, fmpq]) -> _Ranked:
+        boxes = [host.face_box(face[1], face[3], with_xi) for face in faces[with_xi]]
+        return _Ranked(boxes, levels, partial(allowed, with_xi, k), lower=host.RATES)
 
     for levels in [lv for lv in LEVELS if lv >= start] or [start]:
         z_cover = cover(False, levels, {})
@@ -196,16 +272,24 @@ def generate(system: System, request: CertificateRequest) -> Generated:
     else:
         raise GenerationFailed("V = V1 + ξ²/2 is not bounded away from 0 on the (z, ξ)-sphere's covers")
 
+    valued_with = dict(known)  # the constants the (z, ξ) cover's values were computed with
+
+    def revalue() -> None:
+        """Drop the (z, ξ) cover's values if a constant they depend on was settled since."""
+        if valued_with != known:
+            zxi_cover.forget()
+            valued_with.update(known)
+
     def settle(key: str) -> float:
         """The extreme of ``key`` once the cover is refined where it is attained (its values depend on the
         constants settled before it): up to ``ROUNDS`` rounds, in steps of ``STEP``, until a step changes it
         by less than ``SETTLED`` (relative) or the cover nears the kernel's depth limit."""
-        zxi_cover.forget()
+        revalue()
         best = zxi_cover.extremes((key,))[key]
         for _ in range(ROUNDS // STEP):
             zxi_cover.refine((key,), STEP)
             now = zxi_cover.extremes((key,))[key]
-            if abs(now - best) <= SETTLED * abs(now) or _depth(zxi_cover) >= DEPTH:
+            if abs(now - best) <= SETTLED * abs(now) or zxi_cover.depth >= DEPTH:
                 return now
             best = now
         return best
@@ -214,10 +298,10 @@ def generate(system: System, request: CertificateRequest) -> Generated:
         """For a rate (d, δ*): the least value at the leaves' midpoints (what sampling suggests is possible),
         then the cover split where the rate is worst until every leaf allows ``TARGET`` of it (or ``SPLITS``
         splits, or the depth limit): the extreme then."""
-        zxi_cover.forget()
-        best = min(_midpoint(zxi_cover, i, box, key) for (i, _), box in zxi_cover.leaves.items())
+        revalue()
+        best = _least_midpoint(zxi_cover, key)
         for _ in range(SPLITS):
-            if zxi_cover.extremes((key,))[key] >= TARGET * best or _depth(zxi_cover) >= DEPTH:
+            if zxi_cover.extremes((key,))[key] >= TARGET * best or zxi_cover.depth >= DEPTH:
                 break
             zxi_cover.refine((key,), 1)
         return zxi_cover.extremes((key,))[key]
