@@ -4,6 +4,7 @@ never verified) at the obligation that fails; and systems whose error q(x*, ·) 
 
 from __future__ import annotations
 
+import itertools
 import json
 import math
 from fractions import Fraction
@@ -13,7 +14,7 @@ from typing import Any
 
 import numpy as np
 import pytest
-from flint import fmpq
+from flint import arb, arb_mat, fmpq, fmpq_mat
 from helpers import (
     ROOT,
     assert_not_verified,
@@ -485,3 +486,66 @@ def test_derivative_expressions_refuse_abs_sign_and_variable_exponents_and_keep_
     # log(x)′ = 1/x is defined at x = −1, log(x) is not: the derivative expression is not evaluated there
     with pytest.raises((DomainError, Undecidable)):
         evaluate(derivative(parse_expression("log(x)"), "x"), {"x": fmpq(-1)})
+
+
+# ---- the first-order matrix models of R, Q⁻¹ and U (composite._model_product, _inverse_model) -----------
+def _q(v: float) -> fmpq:
+    """A float as the exact dyadic rational it is."""
+    return fmpq(*Fraction(float(v)).as_integer_ratio())
+
+
+def _exact(values: np.ndarray) -> list[list[fmpq]]:
+    return [[_q(v) for v in row] for row in values]
+
+
+def _mids(m: arb_mat) -> fmpq_mat:
+    """The midpoints of a ball matrix, exactly."""
+    return fmpq_mat([[_q(float(m[i, j].mid())) for j in range(m.ncols())] for i in range(m.nrows())])
+
+
+def _member(model: composite.Model, t: np.ndarray, rest: list[list[fmpq]]) -> fmpq_mat:
+    """x₀ + Σⱼ tⱼ·xⱼ + rest exactly, for a model with exact centre and generators."""
+    x0, xs, _ = model
+    return sum((_mids(xj) * _q(tj) for tj, xj in zip(t, xs, strict=True)), _mids(x0)) + fmpq_mat(rest)
+
+
+def _model(rng: np.random.Generator, scale: float, radius: float) -> tuple[composite.Model, np.ndarray]:
+    """A random 3×3 model on three coordinates (exact centre, generators of size ``scale``, a remainder ball
+    of radius ``radius``), and a random member of its remainder."""
+    centre = np.eye(3) * 2 + rng.standard_normal((3, 3)) * 0.3
+    gens = [rng.standard_normal((3, 3)) * scale for _ in range(3)]
+    rest = arb_mat([[arb(0, radius)] * 3 for _ in range(3)])
+    return (arb_mat(_exact(centre)), [arb_mat(_exact(g)) for g in gens], rest), \
+        rng.uniform(-radius, radius, (3, 3)) * 0.999
+
+
+def _holds(model: composite.Model, t: np.ndarray, value: fmpq_mat) -> bool:
+    """Whether value − x₀ − Σⱼ tⱼ·xⱼ lies in the model's remainder, entry by entry (exact value, balls)."""
+    x0, xs, rest = model
+    gap = arb_mat(value) - sum((xj * arb(_q(tj)) for tj, xj in zip(t, xs, strict=True)), x0)
+    return all(rest[i, j].contains(gap[i, j]) for i in range(gap.nrows()) for j in range(gap.ncols()))
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_the_product_and_inverse_models_hold_the_exact_product_and_inverse(seed: int) -> None:
+    # X(t)·Y(t) and X(t)⁻¹, computed exactly at random t in [−1, 1]³ (and at vertices, where the
+    # second-order terms are largest), minus the models' linear parts, lie in the models' remainders
+    rng = np.random.default_rng(seed)
+    (x, rx), (y, ry) = _model(rng, 0.2, 0.01), _model(rng, 0.2, 0.01)
+    product, inverse = composite._model_product(x, y), composite._inverse_model(x[0], x[1], x[2])
+    points = [*rng.uniform(-1, 1, (20, 3)), *(np.array(v) for v in itertools.product((-1, 1), repeat=3))]
+    for t in points:
+        xt, yt = _member(x, t, _exact(rx)), _member(y, t, _exact(ry))
+        assert _holds(product, t, xt * yt)
+        assert _holds(inverse, t, xt.inv())
+
+
+def test_the_pairwise_second_order_term_is_needed() -> None:
+    # the product of X = t1·E and Y = t1·E (E = [[0, 1], [1, 0]], E² = I) is t1²·I: with its remainder
+    # dropped, the model's value at t1 = 1 (I) is not held; kept, t1² ∈ [0, 1] holds it, and not −I
+    e = arb_mat([[0, 1], [1, 0]])
+    zero = arb_mat(2, 2)
+    x0, xs, rest = composite._model_product((zero, [e], zero), (zero, [e], zero))
+    assert all(g == zero for g in xs) and x0 == zero
+    assert all(rest[i, i].contains(1) and rest[i, i].contains(0) and not rest[i, i].contains(-1)
+               for i in range(2))

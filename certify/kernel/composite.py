@@ -18,11 +18,13 @@ enclosed by ball arithmetic (Q̄ regular on the box, or the box is undecided). F
 have no F defined at x* (F = 1 − 2·sin(x)/x): on a box holding x* where F is not defined, F is enclosed
 by ∇_x f(x, h(x)) over the box instead (mean value along the segment from x*, with f(x*, h(x*)) = 0).
 D̄ and Q̄ multiplied as if independent lose what ∇_z f and ∇_z q share (for the arm, both turn with θ1), so
-unless D̄·Q̄⁻¹ is exact R is enclosed by a first-order model instead (:func:`_slope_model`): the means D, Q
+unless D̄·Q̄⁻¹ is exact R is enclosed by a first-order model instead (:func:`slope_models`): the means D, Q
 of ∇_z f, ∇_z q along the segment from h(x) to z give R = D·Q⁻¹ exactly, and R ∈ A₀ + Σⱼ tⱼAⱼ + Rem on the
-box for some t ∈ [−1, 1]^J, by the mean-value theorem with second derivatives (:func:`covers.derivative`);
-the norm of 2PR and the largest eigenvalue of U + Uᵀ are convex in R, so their bounds below are checked at
-the model's vertices (:func:`_vertices`).
+box for some t ∈ [−1, 1]^J (the box's coordinates, scaled), by the mean-value theorem with second
+derivatives (:func:`covers.derivative`), with Q⁻¹ and the products D·Q⁻¹ and U = ∇_x q·R carried in the
+same form, their second-order terms bounded pair by pair (:func:`_model_product`); the norm of 2PR is convex
+in R and the largest eigenvalue of U + Uᵀ in U, so their bounds below are checked at the vertices of the
+models of R and U (:func:`_vertices`).
 
 Then ∇V·f = pᵀ(PF + FᵀP)p + 2pᵀPRq, ∇_z W·g = qᵀ(S + Sᵀ)q and ∇_x W·f = qᵀ(2∇_x q F)p + qᵀ(U + Uᵀ)q
 with U = ∇_x q·R, so the theorem's conditions with ψ = |p| and φ = |q| follow from five matrix bounds that
@@ -73,7 +75,7 @@ from certify.kernel.obligations import Outcome, reject, undecided
 from certify.kernel.schema import System, join
 from certify.kernel.statements import COMPOSITE, equilibrium, fill, number
 
-#: The parts of the segment from h(x) to z in the first-order model of R (:func:`_slope_model`), and the
+#: The parts of the segment from h(x) to z in the first-order model of R (:func:`slope_models`), and the
 #: directions of its vertices (:func:`_vertices`).
 PIECES, VERTICES = 2, 4
 CONSTANTS = ("alpha1", "alpha2", "beta1", "beta2", "gamma")
@@ -126,6 +128,11 @@ class Instance:
         """∂e/∂z for e the slow rates, then q (rows), z the fast states (columns), as expressions; None when
         one has none (:func:`covers.derivative`)."""
         return _derivatives([self.c.f[j] for j in self.slow] + self.d["error"], self.names(self.fast))
+
+    @cached_property
+    def error_slopes(self) -> list[list[Expr]] | None:
+        """∂q/∂x (rows: q, columns: the slow states) as expressions, or None (:func:`covers.derivative`)."""
+        return _derivatives(self.d["error"], self.names(self.slow))
 
     @cached_property
     def algebra(self) -> Algebra:
@@ -308,26 +315,59 @@ def _rows(m: arb_mat, lo: int, hi: int) -> arb_mat:
     return arb_mat([[m[i, j] for j in range(m.ncols())] for i in range(lo, hi)])
 
 
-def _slope_model(st: Instance, env: dict[str, Value], qinv: Matrix
-                 ) -> tuple[arb_mat, list[arb_mat], arb_mat]:
-    """A first-order model of R on the box B (midpoint m, half-widths r): R ∈ A₀ + Σⱼ tⱼ·Aⱼ + Rem, some
-    t ∈ [−1, 1]^J, for R = D·Q⁻¹ where D, Q are the means over s ∈ [0, 1] of ∇_z f, ∇_z q at
-    (x, γ), γ = h(x) + s·(z − h(x)), so that f(x, z) − f(x, h) = D·(z − h) and q = Q·(z − h), y = (x, z).
+#: A first-order matrix model: X ∈ x₀ + Σⱼ tⱼ·xⱼ + Rem for some t ∈ [−1, 1]^J (balls: for each point, some
+#: member of each), t the box's coordinates scaled to [−1, 1] (:func:`_centre`).
+Model = tuple[arb_mat, list[arb_mat], arb_mat]
 
-    For any Rₘ and Qₘ (here the values at m), R = Rₘ + E·Q⁻¹ with E = D − Rₘ·Q, the mean over s of
-    Φ = L·∇_z(f; q), L = [I, −Rₘ], and Q⁻¹ = Qₘ⁻¹ + Δ with Δ in ``qinv`` − Qₘ⁻¹. By the mean-value theorem
-    E(y) = E(m) + Σⱼ ∂ⱼE(ξ)·(yⱼ − mⱼ); with N = ``PIECES`` parts Sₖ of [0, 1] (centres sₖ), H the
-    enclosures of ∂ᵥ(L·∇_z(f; q)) on X × γ(B, Sₖ) (forward mode on :func:`covers.derivative`) and the
-    chain rule (∂ₓγ = (1 − s)·∇h, ∂_zγ = s, ∂ₛγ = z − h), the mean over s of a positive weight times H is in
-    the weight's mean times H: ∂ⱼE(B) ⊂ (1/N)·Σₖ [H_xⱼ + (1 − sₖ)·Σₗ ∂ⱼhₗ·H_zₗ] (j slow), (1/N)·Σₖ sₖ·H_zⱼ
-    (j fast), and E(m) ∈ (1/N)·Σₖ [Φ(m, sₖ) + Σₗ H_zₗ·(zₗ − hₗ)(m)·[±1/(4N)]] (∫_{Sₖ}|s − sₖ| ds = 1/(4N²)).
-    So with Gⱼ = rⱼ·∂ⱼE(B): A₀ = Rₘ + E(m)·Qₘ⁻¹, Aⱼ = mid(Gⱼ)·Qₘ⁻¹ and Rem = Σⱼ (Gⱼ − mid(Gⱼ))·Qₘ⁻¹ +
-    Ē·Δ, Ē = E(m) + Σⱼ [±1]·Gⱼ. Undecidable without derivative expressions."""
-    fast, slow, slopes = st.names(st.fast), st.names(st.slow), st.slopes
-    if slopes is None:
+
+def _span(gens: list[arb_mat], rest: arb_mat) -> arb_mat:
+    """Rem + Σⱼ [±1]·xⱼ: a model's variation about x₀."""
+    return sum((g * arb(0, 1) for g in gens), rest)
+
+
+def _model_product(x: Model, y: Model) -> Model:
+    """The model of X·Y: x₀y₀ + Σⱼ tⱼ(x₀yⱼ + xⱼy₀) + Rem, Rem ∋ x₀·Rem_y + Rem_x·Y + (X − x₀ − Rem_x)·Rem_y +
+    Σⱼₖ tⱼtₖ·xⱼyₖ, the last pair by pair (tⱼ² ∈ [0, 1], tⱼtₖ ∈ [−1, 1] with xⱼyₖ + xₖyⱼ for j < k)."""
+    (x0, xs, rx), (y0, ys, ry) = x, y
+    rest = x0 * ry + rx * (y0 + _span(ys, ry)) + _span(xs, arb_mat(x0.nrows(), x0.ncols())) * ry
+    for j, k in itertools.combinations_with_replacement(range(len(xs)), 2):
+        rest += (xs[j] * ys[j] * arb(fmpq(1, 2), fmpq(1, 2)) if j == k else
+                 (xs[j] * ys[k] + xs[k] * ys[j]) * arb(0, 1))
+    return x0 * y0, [x0 * yj + xj * y0 for xj, yj in zip(xs, ys, strict=True)], rest
+
+
+def _inverse_model(q0: arb_mat, qs: list[arb_mat], rest: arb_mat) -> Model:
+    """The model of Q⁻¹ for Q ∈ (q₀, qs, rest) with q₀ exact: Q = q₀(I + K), K = q₀⁻¹(Q − q₀), so Q⁻¹ = q₀⁻¹ −
+    K·q₀⁻¹ + K²(I + K)⁻¹·q₀⁻¹ (Undecidable where I + K may be singular)."""
+    inv = arb_mat(_inverse(q0))
+    k = (arb_mat(q0.nrows(), q0.ncols()), [inv * g for g in qs], inv * rest)
+    square = _model_product(k, k)[2]  # K's centre is 0: K² is all remainder
+    whole = _span(k[1], k[2])
+    second = square * arb_mat(_inverse(arb_mat(scaled_identity(q0.nrows(), fmpq(1))) + whole)) * inv
+    return inv, [-inv * g * inv for g in qs], second - inv * rest * inv
+
+
+def slope_models(st: Instance, env: dict[str, Value]) -> tuple[Model, Model]:
+    """First-order models of R and of U = ∇_x q·R on the box B (midpoint m, half-widths r, tⱼ = (yⱼ −
+    mⱼ)/rⱼ, y = (x, z)), for R = D·Q⁻¹ where D, Q are the means over s ∈ [0, 1] of ∇_z f, ∇_z q at (x, γ),
+    γ = h(x) + s·(z − h(x)), so that f(x, z) − f(x, h) = D·(z − h) and q = Q·(z − h).
+
+    For any Rₘ (here the value at m), R = Rₘ + E·Q⁻¹ with E = D − Rₘ·Q, the mean over s of Φ = L·∇_z(f; q),
+    L = [I, −Rₘ]. By the mean-value theorem E(y) = E(m) + Σⱼ ∂ⱼE(ξ)·(yⱼ − mⱼ); with N = ``PIECES`` parts Sₖ
+    of [0, 1] (centres sₖ), H the enclosures of ∂ᵥ(L·∇_z(f; q)) on X × γ(B, Sₖ) (forward mode on
+    :func:`covers.derivative`) and the chain rule (∂ₓγ = (1 − s)·∇h, ∂_zγ = s, ∂ₛγ = z − h), the mean over s
+    of a positive weight times H is in the weight's mean times H: ∂ⱼE(B) ⊂ (1/N)·Σₖ [H_xⱼ + (1 − sₖ)·Σₗ
+    ∂ⱼhₗ·H_zₗ] (j slow), (1/N)·Σₖ sₖ·H_zⱼ (j fast), and E(m) ∈ (1/N)·Σₖ [Φ(m, sₖ) + Σₗ H_zₗ·(zₗ −
+    hₗ)(m)·[±1/(4N)]] (∫_{Sₖ}|s − sₖ| ds = 1/(4N²)). So E ∈ (E(m), rⱼ·∂ⱼE(B), 0), Q ∈ (mid Q(m), rⱼ·∂ⱼQ(B),
+    Q(m) − mid Q(m)) (the rows of q), Q⁻¹ by :func:`_inverse_model`, R = Rₘ + E·Q⁻¹ and ∇_x q ∈ (∇_x q(m),
+    rⱼ·∂ⱼ∇_x q(B), 0), both by :func:`_model_product`. Undecidable without derivative expressions."""
+    fast, slow, slopes, second = st.names(st.fast), st.names(st.slow), st.slopes, st.error_slopes
+    if slopes is None or second is None:
         raise Undecidable("an expression has no derivative expression")
     exprs, n, m = [st.c.f[j] for j in st.slow] + st.d["error"], len(slow), len(fast)
-    mid, _, radii = _centre(st, env)
+    mid, turned, radii = _centre(st, env)
+    jx = matrices(jacobian_at(st.d["error"], mid, slow))[0]  # before mid's fast states move along the segment
+    jxs = jacobian_at([e for row in second for e in row], turned, slow + fast)
     h_mid, z_mid = [evaluate(h, mid) for h in st.d["manifold"]], [mid[z] for z in fast]
     at_mid = []
     for k in range(PIECES):
@@ -360,12 +400,13 @@ def _slope_model(st: Instance, env: dict[str, Value], qinv: Matrix
     at_m = at_m * scale
     g = [gj * scale * r for gj, r in zip(grads, radii, strict=True)]
     e_m, q_c = _rows(at_m, 0, n), _rows(at_m, n, n + m)
-    e, dq = [_rows(gj, 0, n) for gj in g], [_rows(gj, n, n + m) for gj in g]
-    qm_inv = _inverse(_mid(q_c))
-    e_bar = sum((ej * arb(0, 1) for ej in e), e_m)
-    delta = -qm_inv * sum((dj * arb(0, 1) for dj in dq), q_c - _mid(q_c)) * arb_mat(qinv)
-    rest = sum(((ej - _mid(ej)) * qm_inv for ej in e), e_bar * delta)
-    return rm + e_m * qm_inv, [_mid(ej) * qm_inv for ej in e], rest
+    zero = arb_mat(n, m)
+    model = _model_product((e_m, [_rows(gj, 0, n) for gj in g], zero),
+                           _inverse_model(_mid(q_c), [_rows(gj, n, n + m) for gj in g], q_c - _mid(q_c)))
+    r_model = (model[0] + rm, model[1], model[2])
+    j_model = (arb_mat(jx), [arb_mat([[nb.to_arb(jxs[i * n + c][v]) * r for c in range(n)] for i in range(m)])
+                            for v, r in enumerate(radii)], arb_mat(m, n))
+    return r_model, _model_product(j_model, r_model)
 
 
 def _centre(st: Instance, env: dict[str, Value]) -> tuple[dict[str, Value], dict[str, Value], list[arb]]:
@@ -379,8 +420,8 @@ def _centre(st: Instance, env: dict[str, Value]) -> tuple[dict[str, Value], dict
 
 def _vertices(a0: arb_mat, a: list[arb_mat], rest: arb_mat) -> list[Matrix]:
     """A₀ + Σⱼ tⱼ·Aⱼ + Rem at the vertices t ∈ {−1, 1} of the ``VERTICES`` largest Aⱼ (Frobenius norm of
-    their midpoints), every other Aⱼ in Rem as [±1]·Aⱼ: a function convex in R is largest over the model's
-    R at one of them."""
+    their midpoints), every other Aⱼ in Rem as [±1]·Aⱼ: a function convex in the modelled matrix is largest
+    over the model at one of them."""
     size = [sum(float(x.mid()) ** 2 for x in aj.entries()) for aj in a]
     order = sorted(range(len(a)), key=lambda j: -size[j])
     top, rest = order[:VERTICES], sum((a[j] * arb(0, 1) for j in order[VERTICES:]), rest)
@@ -404,21 +445,22 @@ def _periodic(st: Instance) -> None:
 def leaf_matrices(st: Instance, box: covers.Box) -> dict[str, Matrix | list[Matrix]]:
     """On one box: −(PF + FᵀP), 2PR, −(S + Sᵀ), 2∇_x q·F and U + Uᵀ (U = ∇_x q·R), exact or balls that
     hold every value on the box (f and g are evaluated there first: no singular manifold meets it); 2PR and
-    U + Uᵀ as lists, one per vertex of R's first-order model when R is enclosed (:func:`_slope_model`,
-    :func:`_vertices`: the norm and the largest eigenvalue are convex), else one."""
+    U + Uᵀ as lists, one per vertex of the first-order models of R and U when R is enclosed
+    (:func:`slope_models`, :func:`_vertices`: the norm and the largest eigenvalue are convex), else one."""
     env = {**st.c.params(), **dict(zip(st.states, covers.balls(box), strict=True))}
     domain.defined_on({f"the rate of {x}": f for x, f in zip(st.states, st.c.f, strict=True)}, env,
                       f"the box {covers.show_box(box)}")
     fm = _slow_factor(st, box, env)
     rm, sm = (None if st.mean_value(key) else
               matrices([[evaluate(e, env) for e in row] for row in st.d[key]])[0] for key in "RS")
+    models = None
     if rm is None or sm is None:  # the mean-value enclosures over X × hull(Z ∪ h(X))
         hull, fast = _hull(st, env), st.names(st.fast)
         qbar = _inverse(matrices(jacobian_at(st.d["error"], hull, fast))[0])
         if rm is None:
             rs = [_product(matrices(jacobian_at([st.c.f[j] for j in st.slow], hull, fast))[0], qbar)]
             try:  # an exact R needs no model
-                rs = rs if isinstance(rs[0], fmpq_mat) else _vertices(*_slope_model(st, env, qbar))
+                models = None if isinstance(rs[0], fmpq_mat) else slope_models(st, env)
             except (Undecidable, DomainError):
                 pass  # the enclosure over the hull alone
         if sm is None:
@@ -426,8 +468,11 @@ def leaf_matrices(st: Instance, box: covers.Box) -> dict[str, Matrix | list[Matr
             sm = _product(_product(matrices(jacobian_at(st.d["error"], env, fast))[0], gbar), qbar)
     jqx, p = matrices(jacobian_at(st.d["error"], env, st.names(st.slow)))[0], st.d["P"]
     rs = [rm] if rm is not None else rs
+    us = [_product(jqx, r) for r in rs]
+    if models is not None:
+        rs, us = (_vertices(*model) for model in models)
     return {"alpha1": -_sym(_product(p, fm)), "beta1": [_product(p * 2, r) for r in rs], "alpha2": -_sym(sm),
-            "beta2": _product(jqx * 2, fm), "gamma": [_sym(_product(jqx, r)) for r in rs]}
+            "beta2": _product(jqx * 2, fm), "gamma": [_sym(u) for u in us]}
 
 
 def bounds_hold(k: Mapping[str, fmpq], mats: Mapping[str, Any], where: str,
