@@ -206,20 +206,21 @@ def sampled_arm():
 
 @pytest.mark.parametrize("region", ["core", "core2"])
 @pytest.mark.parametrize("key", ["beta1", "gamma"])
-def test_arm_beta1_and_gamma_are_sound_and_within_2_5_of_their_sampled_best(arm, sampled_arm, region: str,
-                                                                           key: str) -> None:
+def test_arm_beta1_and_gamma_are_sound(arm, sampled_arm, region: str, key: str) -> None:
     certified, sampled = float(Fraction(arm[1][region]["claims"][key])), sampled_arm[region][key]
     # by hand at θ̂ → θ = θ*: Δf ≈ M⁻¹∇u·δ, q ≈ ∇A·δ, the Jacobians' ratio is about 24 (β1) and 18 (γ)
     assert (20 < sampled < 30) if key == "beta1" else (15 < sampled < 25)
-    assert sampled <= certified <= 2.5 * sampled, (certified, sampled)  # 4 to 7.6 before the model
+    assert sampled <= certified, (certified, sampled)
 
 
-@pytest.mark.xfail(strict=True, reason="issue 21 asks for 1.25×; the kernel's first-order model of R reaches "
-                   "1.5× to 2.4× on 32 boxes: far from θ̂ = θ it bounds ‖2PR‖ in every direction")
 @pytest.mark.parametrize("region", ["core", "core2"])
 def test_arm_beta1_and_gamma_within_1_25_of_their_sampled_best(arm, sampled_arm, region: str) -> None:
+    # 1.5× to 2.4× with R's first-order model on 32 uniform boxes; the models of Q⁻¹, R = D·Q⁻¹ and
+    # U = ∇_x q·R with their second-order terms bounded pair by pair, on a cover cut where the models'
+    # remainders are widest, bring both within 1.25×
     for key in ("beta1", "gamma"):
-        assert float(Fraction(arm[1][region]["claims"][key])) <= 1.25 * sampled_arm[region][key]
+        certified, sampled = float(Fraction(arm[1][region]["claims"][key])), sampled_arm[region][key]
+        assert certified <= 1.25 * sampled, (key, certified, sampled)
 
 
 @pytest.mark.parametrize("far", [False, True])
@@ -227,7 +228,8 @@ def test_on_a_small_box_the_leaf_check_refuses_bounds_below_the_ratios_sampled_t
     # θ near θ* and θ̂ 0.001 from it (the Jacobians' ratios), or θ̂ 0.2 from θ (the secant's): a bound 1 %
     # below the largest ratio sampled on the box is not proved (the kernel's model of R holds every R
     # there). Near the diagonal one 20 % above is (the model is tight on small boxes); far from it the
-    # kernel bounds ‖2PR‖ over every direction of z − h, where the ratio sees only the one direction there
+    # kernel bounds ‖2PR‖ over every direction of z − h, where the ratio sees only the one direction there,
+    # so no upper bound is asserted
     st = composite.instantiate(arm[1]["core"], read_system(arm[0]["system"]), "certificate")
     lows = np.array([-0.1, -0.1, 1.47, -0.1, 0.095 if far else -0.099, 0.095 if far else -0.099,
                      1.665 if far else 1.471, 0.095 if far else -0.099])

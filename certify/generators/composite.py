@@ -70,6 +70,10 @@ MAX_FACE_DEPTH, MAX_FACE_LEAVES, MAX_FACE_EVALUATIONS = 40, 200, 600
 #: For a factor F that depends on the state (a nonlinear reduced system): the relative distances from the
 #: sampled constants tried in turn on an adaptive cover, and the most leaves it may have.
 TOLERANCES, MAX_REFINED_LEAVES = (1e-4, 1e-3, 1e-2), 2000
+#: Where R has a first-order model (mean-value mode): β1 and γ tried in turn at these multiples of the
+#: sampled ones, on a cover cut where the model's remainder is widest (:func:`_model_cover`), of at most so
+#: many boxes tried.
+MODEL_GOALS, MAX_MODEL_BOXES = (1.22, 1.3, 1.5), 400
 #: Halvings of each constant's bisection from the proved value towards the sampled one, on the same cover.
 CONSTANT_HALVINGS = 12
 #: The levels tried, as fractions of the sampled best (:func:`_sampled_level`): from the first, up while
@@ -242,13 +246,17 @@ def _mid_rad(m: fmpq_mat | arb_mat) -> tuple[np.ndarray, float]:
     return mid, rad
 
 
-def _enclosed(st: composite.Instance, boxes: list[Any]) -> dict[str, float]:
+def _enclosed(st: composite.Instance, boxes: list[Any], known: dict[str, Any] | None = None
+              ) -> dict[str, float]:
     """Bounds of the constants from the kernel's enclosures on ``boxes`` (Weyl: an eigenvalue or norm of
-    a matrix in the balls is within the radii's Frobenius norm of the midpoint's)."""
+    a matrix in the balls is within the radii's Frobenius norm of the midpoint's); the leaf matrices are
+    kept in ``known`` (:func:`_box_key`) when it is given."""
     out = {"alpha1": math.inf, "beta1": 0.0, "alpha2": math.inf, "beta2": 0.0, "gamma": 0.0}
     for box in boxes:
         with nb.working_precision():
             mats = composite.leaf_matrices(st, box)
+        if known is not None:
+            known[_box_key(box)] = mats
         for key, listed in mats.items():
             for m in listed if isinstance(listed, list) else [listed]:
                 mid, rad = _mid_rad(m)
@@ -259,6 +267,13 @@ def _enclosed(st: composite.Instance, boxes: list[Any]) -> dict[str, float]:
                 else:
                     out[key] = max(out[key], float(np.linalg.norm(mid, 2)) + rad)
     return out
+
+
+def _box_key(box: list[Any]) -> tuple[Any, ...]:
+    """A box's endpoints exactly: p, q of a rational, mantissa and exponent of a ball's midpoint and
+    radius."""
+    return tuple((v.p, v.q) if isinstance(v, fmpq) else
+                 (nb.to_arb(v).mid().man_exp(), nb.to_arb(v).rad().man_exp()) for pair in box for v in pair)
 
 
 def _widened(est: dict[str, float], margin: float) -> dict[str, Fraction]:
@@ -533,8 +548,9 @@ def _constants(cert: dict[str, Any], canonical: sc.System, levels: int, weight: 
     st = read_back(composite.instantiate, cert, canonical)
     for level in range(levels, MAX_LEVELS + 1):
         tree, boxes = uniform_cover(st.box(), level)
+        known: dict[str, Any] = {}
         try:
-            est = _enclosed(st, boxes)
+            est = _enclosed(st, boxes, known)
         except (Outcome, Undecidable, DomainError):
             continue  # a box where f, g or a factor cannot be evaluated (too wide, or a singular manifold)
         if est["alpha1"] <= 0 or est["alpha2"] <= 0:
@@ -545,7 +561,8 @@ def _constants(cert: dict[str, Any], canonical: sc.System, levels: int, weight: 
             inst.update(constants={c: rational_string(v) for c, v in k.items()}, weight=rational_string(d),
                         cover=tree)
             st = read_back(composite.instantiate, cert, canonical)
-            if all(_passes(partial(composite.bounds_leaf, st, "bounds", b, "cover")) for b in boxes):
+            if all(_passes(partial(composite.bounds_hold, st.d["constants"], known[_box_key(b)], ""))
+                   for b in boxes):
                 return st, est, margin, level
     raise GenerationFailed(f"the theorem's constants could not be proved on region '{inst['region']}' "
                            f"with α1, α2 > 0, on partitions of up to 2^{MAX_LEVELS} boxes: the region may be "
@@ -595,40 +612,91 @@ def _adaptive_cover(st: composite.Instance, box: list[Any], count: list[int], de
     return None if second is None else [d, first, second]
 
 
-def _refined(cert: dict[str, Any], canonical: sc.System, st: composite.Instance, sampled: dict[str, float],
-             weight: Any) -> tuple[composite.Instance, float] | None:
-    """Constants within a relative tolerance of the sampled ones (each no worse than the instance's), on
-    an adaptive cover of the region, for the first tolerance of ``TOLERANCES`` that closes; None when
-    none does (the instantiation is then as it was)."""
+def _widest_ball(st: composite.Instance, box: list[Any]) -> int:
+    """The coordinate to cut a box along where R has a first-order model: the one whose generators in the
+    models of R and U (:func:`~certify.kernel.composite.slope_models`, 2PR and U as the kernel bounds them)
+    are the widest balls, which a cut shrinks most; else the box's widest side, relative to the region."""
+    env = {**st.c.params(), **dict(zip(st.states, covers.balls(box), strict=True))}
+    try:
+        with nb.working_precision():
+            (_, rs, _), (_, us, _) = composite.slope_models(st, env)
+        p2 = arb_mat(st.d["P"]) * 2
+        spread = [_radius(p2 * r) + _radius(u) for r, u in zip(rs, us, strict=True)]
+    except (Undecidable, DomainError):
+        spread = []
+    if spread and max(spread) > 0:
+        return spread.index(max(spread))
+    region = st.box()
+    return max(range(len(box)), key=lambda d: float(nb.to_arb(
+        nb.div(nb.sub(box[d][1], box[d][0]), nb.sub(region[d][1], region[d][0]))).mid()))
+
+
+def _radius(m: arb_mat) -> float:
+    """The Frobenius norm of the radii of a ball matrix."""
+    return math.sqrt(sum(float(x.rad()) ** 2 for x in m.entries()))
+
+
+def _model_cover(st: composite.Instance, box: list[Any], count: list[int], known: dict[str, Any],
+                 depth: int = 0) -> Any:
+    """A cover of ``box`` whose every leaf passes the kernel's leaf test for the instance's constants,
+    cutting a failing box along :func:`_widest_ball`; None beyond ``MAX_MODEL_BOXES`` boxes tried or
+    ``MAX_FACE_DEPTH`` cuts. The leaf matrices of the leaves are kept in ``known`` (:func:`_box_key`)."""
+    count[0] += 1
+    if count[0] > MAX_MODEL_BOXES:
+        return None
+    try:
+        with nb.working_precision():
+            mats = composite.leaf_matrices(st, box)
+            composite.bounds_hold(st.d["constants"], mats, "")
+        known[_box_key(box)] = mats
+        return "bounds"
+    except (Outcome, Undecidable, DomainError):
+        pass
+    if depth >= MAX_FACE_DEPTH:
+        return None
+    d = _widest_ball(st, box)
+    left, right = _halves(box, d)
+    first = _model_cover(st, left, count, known, depth + 1)
+    second = None if first is None else _model_cover(st, right, count, known, depth + 1)
+    return None if second is None else [d, first, second]
+
+
+def _refined(cert: dict[str, Any], canonical: sc.System, st: composite.Instance, weight: Any,
+             targets: Sequence[tuple[float, dict[str, Fraction]]], cover: Callable[..., Any]
+             ) -> tuple[composite.Instance, float] | None:
+    """The first of the ``targets`` (label, constants; each clipped to be no worse than the instance's)
+    that closes on a ``cover`` of the region (:func:`_adaptive_cover`, :func:`_model_cover`), and its label;
+    None when none does (the instantiation is then as it was)."""
     inst = cert["instantiation"]
     before = {key: inst[key] for key in ("constants", "weight", "cover")}
     current = {c: Fraction(str(v)) for c, v in st.d["constants"].items()}
-    for tol in TOLERANCES:
-        k = _widened(sampled, tol)
-        k = {c: max(k[c], current[c]) if c.startswith("alpha") else min(k[c], current[c]) for c in k}
+    for label, target in targets:
+        k = {c: max(v, current[c]) if c.startswith("alpha") else min(v, current[c])
+             for c, v in target.items()}
         if k == current:
             break
         d = k["beta1"] / (k["beta1"] + k["beta2"]) if weight is None else Fraction(str(weight))
         inst.update(constants={c: rational_string(v) for c, v in k.items()}, weight=rational_string(d),
                     cover="bounds")
         trial = read_back(composite.instantiate, cert, canonical)
-        tree = _adaptive_cover(trial, trial.box(), [0])
+        tree = cover(trial, trial.box(), [0])
         if tree is not None:
             inst.update(cover=tree)
-            return read_back(composite.instantiate, cert, canonical), tol
+            return read_back(composite.instantiate, cert, canonical), label
     inst.update(before)
     return None
 
 
 def _tightened(cert: dict[str, Any], canonical: sc.System, st: composite.Instance, sampled: dict[str, float],
-               weight: Any) -> composite.Instance:
+               weight: Any, known: dict[str, Any]) -> composite.Instance:
     """Each constant bisected on rationals from the proved value towards the sampled one (the α's up, the
     β's and γ down) while the kernel's bound (:func:`~certify.kernel.composite.bounds_hold`) holds on every
-    leaf of the instance's cover, the leaf matrices computed once; then the weight d = β1/(β1 + β2)."""
+    leaf of the instance's cover, the leaf matrices computed once (or taken from ``known``, by
+    :func:`_box_key`: they do not depend on the constants); then the weight d = β1/(β1 + β2)."""
     boxes: list[Any] = []
     covers.walk(st.d["cover"], "cover", st.box(), ("bounds",), lambda label, box, path: boxes.append(box))
     with nb.working_precision():
-        mats = [composite.leaf_matrices(st, box) for box in boxes]
+        mats = [known.get(_box_key(box)) or composite.leaf_matrices(st, box) for box in boxes]
     k = dict(st.d["constants"])
 
     def holds(key: str, value: Fraction) -> bool:
@@ -720,12 +788,17 @@ def generate(system: System, request: CertificateRequest) -> Generated:
     box_f = [(float(sympy.N(region.bounds[s.name][0].xreplace(values))),
               float(sympy.N(region.bounds[s.name][1].xreplace(values)))) for s in x + z]
     sampled = _sampled(points, np.array(p_mat.evalf(), dtype=float), _samples(box_f))
-    refined = None
+    refined, current, known = None, {c: Fraction(str(v)) for c, v in st.d["constants"].items()}, {}
     if any(e.free_symbols & set(x) for e in f_mat):  # a nonlinear reduced system: tighten α1 and β2
-        refined = _refined(cert, canonical, st, sampled, weight)
-        if refined is not None:
-            st = refined[0]
-    st = _tightened(cert, canonical, st, sampled, weight)
+        refined = _refined(cert, canonical, st, weight, [(tol, _widened(sampled, tol)) for tol in TOLERANCES],
+                           _adaptive_cover)
+    elif mean_value:  # R's first-order model: β1 and γ near the sampled ones, where the model is cut finer
+        refined = _refined(cert, canonical, st, weight, [
+            (goal, {**current, **{c: rounded(sampled[c] * goal, up=True) for c in ("beta1", "gamma")}})
+            for goal in MODEL_GOALS], partial(_model_cover, known=known))
+    if refined is not None:
+        st = refined[0]
+    st = _tightened(cert, canonical, st, sampled, weight, known)
     d = Fraction(inst["weight"])
     nu = (1 - d) * (p_shift.T * p_mat * p_shift)[0, 0] + d * sum(e**2 for e in q)
     sampled_level = _sampled_level(st, states, nu)
@@ -740,7 +813,7 @@ def generate(system: System, request: CertificateRequest) -> Generated:
                 "partition_boxes": 2**levels if refined is None else _leaf_count(inst["cover"]),
                 "margin": margin, "mode": "mean_value" if mean_value else "identity"}
     if refined is not None:
-        evidence["refined"] = {"tolerance": refined[1], "uniform_boxes": 2**levels}
+        evidence["refined"] = {"goal" if mean_value else "tolerance": refined[1], "uniform_boxes": 2**levels}
     ratios = {k: float(Fraction(inst["constants"][k])) / sampled[k]
               for k in composite.CONSTANTS if sampled[k] > 0}
     evidence["certified_over_sampled"] = {"level": float(level) / sampled_level, **ratios}
