@@ -15,7 +15,11 @@ box; else a margin, then a finer partition, is tried. Sampled point values (as t
 programming gave its constants) are kept as evidence beside them. When F depends on the state (a nonlinear
 reduced system, such as F = 1 − 2·sin(x)/x), its enclosures lose most on a coarse partition, and the constants
 are then tightened to within 10⁻⁴ (else 10⁻³, 10⁻²) of the sampled ones, each no worse than the uniform
-partition's, on a cover refined where the kernel's leaf test fails. The level c: first the sampled best (the
+partition's, on a cover refined where the kernel's leaf test fails. Otherwise, in mean-value mode, β1 and γ
+are set to 1.22 (else 1.3, 1.5) times the sampled ones, on a cover that cuts each box failing the leaf test
+along the coordinate whose generators in the kernel's models of R and U are the widest balls
+(:func:`_model_cover`). Each constant is then bisected towards its sampled value on the cover found
+(:func:`_tightened`). The level c: first the sampled best (the
 largest c with ν > c sampled on the kernel's faces, by bisection), then fractions of it, from 0.8 up while the
 kernel's adaptive face covers close (:func:`~certify.kernel.composite.nu_enclosures`,
 :func:`~certify.kernel.composite.manifold_bound`), else down; the sampled best is kept as evidence beside it.
@@ -246,7 +250,7 @@ def _mid_rad(m: fmpq_mat | arb_mat) -> tuple[np.ndarray, float]:
     return mid, rad
 
 
-def _enclosed(st: composite.Instance, boxes: list[Any], known: dict[str, Any] | None = None
+def _enclosed(st: composite.Instance, boxes: list[Any], known: dict[tuple[Any, ...], Any] | None = None
               ) -> dict[str, float]:
     """Bounds of the constants from the kernel's enclosures on ``boxes`` (Weyl: an eigenvalue or norm of
     a matrix in the balls is within the radii's Frobenius norm of the midpoint's); the leaf matrices are
@@ -548,7 +552,7 @@ def _constants(cert: dict[str, Any], canonical: sc.System, levels: int, weight: 
     st = read_back(composite.instantiate, cert, canonical)
     for level in range(levels, MAX_LEVELS + 1):
         tree, boxes = uniform_cover(st.box(), level)
-        known: dict[str, Any] = {}
+        known: dict[tuple[Any, ...], Any] = {}
         try:
             est = _enclosed(st, boxes, known)
         except (Outcome, Undecidable, DomainError):
@@ -636,7 +640,7 @@ def _radius(m: arb_mat) -> float:
     return math.sqrt(sum(float(x.rad()) ** 2 for x in m.entries()))
 
 
-def _model_cover(st: composite.Instance, box: list[Any], count: list[int], known: dict[str, Any],
+def _model_cover(st: composite.Instance, box: list[Any], count: list[int], known: dict[tuple[Any, ...], Any],
                  depth: int = 0) -> Any:
     """A cover of ``box`` whose every leaf passes the kernel's leaf test for the instance's constants,
     cutting a failing box along :func:`_widest_ball`; None beyond ``MAX_MODEL_BOXES`` boxes tried or
@@ -688,7 +692,7 @@ def _refined(cert: dict[str, Any], canonical: sc.System, st: composite.Instance,
 
 
 def _tightened(cert: dict[str, Any], canonical: sc.System, st: composite.Instance, sampled: dict[str, float],
-               weight: Any, known: dict[str, Any]) -> composite.Instance:
+               weight: Any, known: dict[tuple[Any, ...], Any]) -> composite.Instance:
     """Each constant bisected on rationals from the proved value towards the sampled one (the α's up, the
     β's and γ down) while the kernel's bound (:func:`~certify.kernel.composite.bounds_hold`) holds on every
     leaf of the instance's cover, the leaf matrices computed once (or taken from ``known``, by
@@ -788,7 +792,8 @@ def generate(system: System, request: CertificateRequest) -> Generated:
     box_f = [(float(sympy.N(region.bounds[s.name][0].xreplace(values))),
               float(sympy.N(region.bounds[s.name][1].xreplace(values)))) for s in x + z]
     sampled = _sampled(points, np.array(p_mat.evalf(), dtype=float), _samples(box_f))
-    refined, current, known = None, {c: Fraction(str(v)) for c, v in st.d["constants"].items()}, {}
+    refined, current = None, {c: Fraction(str(v)) for c, v in st.d["constants"].items()}
+    known: dict[tuple[Any, ...], Any] = {}  # the leaf matrices of the model's cover, by box
     if any(e.free_symbols & set(x) for e in f_mat):  # a nonlinear reduced system: tighten α1 and β2
         refined = _refined(cert, canonical, st, weight, [(tol, _widened(sampled, tol)) for tol in TOLERANCES],
                            _adaptive_cover)
