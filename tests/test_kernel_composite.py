@@ -549,3 +549,26 @@ def test_the_pairwise_second_order_term_is_needed() -> None:
     assert all(g == zero for g in xs) and x0 == zero
     assert all(rest[i, i].contains(1) and rest[i, i].contains(0) and not rest[i, i].contains(-1)
                for i in range(2))
+
+
+# ---- arm_ik's tight constants (proofs/arm_ik.cert.json, region core2: β1 and γ within 1.25× of sampled) --
+@pytest.mark.parametrize(("key", "factor", "step"), [("beta1", Fraction(99, 100), "constants"),
+                                                     ("gamma", Fraction(99, 100), "constants"),
+                                                     ("level", Fraction(101, 100), "level_in_region")])
+def test_the_arm_tight_constants_and_level_nudged_past_their_proofs_are_not_verified(
+        key: str, factor: Fraction, step: str) -> None:
+    # the committed cover proves β1 and γ within 1.25 of their sampled best: 1 % below them is beyond what
+    # its leaves prove (a leaf not proved: inconclusive at constants), as is the level 1 % above
+    doc = json.loads((ROOT / "proofs" / "arm_ik.cert.json").read_text(encoding="utf-8"))
+    cert = next(c for c in doc["certificates"] if c["kind"] == "singular_perturbation_lyapunov"
+                and c["instantiation"]["region"] == "core2")
+    doc = {**doc, "certificates": [cert]}
+    if key == "beta1":  # once: as committed, it verifies
+        assert_verified(doc)
+    value = str(Fraction(cert["claims"][key]) * factor)
+
+    def change(d: Doc) -> None:
+        (inst(d) if key == "level" else inst(d)["constants"]).update({key: value})
+        claims(d).update({key: value})
+
+    assert assert_not_verified(tamper(doc, change), step) in ("rejected", "inconclusive")
