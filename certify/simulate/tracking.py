@@ -244,6 +244,7 @@ def steps(model: Model, rhs: Callable[[float, np.ndarray], np.ndarray], y0: np.n
     ``model.n`` coordinates) leaving the equilibrium's part of the law's domain."""
     solver = LSODA(rhs, 0.0, y0, horizon, rtol=RTOL, atol=ATOL)
     times, pieces, note = [0.0], [], ""
+    signs = [float(s) for s in model.guard_sign]
     while solver.status == "running":
         t_old = solver.t
         try:
@@ -256,9 +257,11 @@ def steps(model: Model, rhs: Callable[[float, np.ndarray], np.ndarray], y0: np.n
             break
         if solver.t <= t_old:
             continue
-        signs = np.sign(np.array(model.guards(*solver.y[:model.n]), dtype=float))
-        if np.any(signs != model.guard_sign) or not np.all(np.isfinite(solver.y)):
-            k = int(np.flatnonzero(signs != model.guard_sign)[0]) if np.any(signs != model.guard_sign) else -1
+        y = solver.y
+        kept = all(g * s > 0 for g, s in zip(model.guards(*y[:model.n]), signs, strict=True))
+        if not (kept and np.isfinite(y).all()):  # a guard 0, NaN or of the other sign; or y not finite
+            flipped = np.sign(np.array(model.guards(*y[:model.n]), dtype=float)) != model.guard_sign
+            k = int(np.flatnonzero(flipped)[0]) if np.any(flipped) else -1
             what = model.guard_text[k] if k >= 0 else "the state"
             note = f"left the law's domain ({what} changed sign) in ({t_old:.6g}, {solver.t:.6g}]"
             break

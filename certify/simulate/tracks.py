@@ -180,8 +180,9 @@ def _integrate(tr: _Track, loop: str) -> _Run:
     X = Y[:m.n]
     with np.errstate(all="ignore"):
         xi = m.chart_grid(X)
-    ref = np.array([_reference(tr, float(t))[0] for t in grid]).T
-    top = np.array([_reference(tr, float(t))[1] for t in grid]).T
+    N = len(m.set_point)
+    references = np.array([tr.reference(float(t)) for t in grid], dtype=float).T  # as _reference's
+    ref, top = references[:N], references[N:]
     if loop == "high_gain":
         v = top - m.K_eps @ (xi - ref)
         e = xi - ref
