@@ -127,6 +127,11 @@ def _proved(x: float, up: bool, holds: Callable[[Fraction], bool]) -> Fraction:
     raise GenerationFailed(f"no rational near {x:.6g} passes the kernel's exact test")
 
 
+def _shifted(m: Matrix, k: Fraction, p: Matrix) -> Matrix:
+    """m − k·p, exactly (with m = −(AᵀP + PA): −(AᵀP + PA + k·P), :func:`decrease` at α = k/2)."""
+    return [[x - k * y for x, y in zip(row, prow, strict=True)] for row, prow in zip(m, p, strict=True)]
+
+
 def _psd(m: Matrix, k: Fraction, sign: int) -> bool:
     """sign·(m − k·I) ⪰ 0, exactly."""
     return is_psd_exact([[sign * (x - k * int(i == j)) for j, x in enumerate(row)]
@@ -203,7 +208,7 @@ def _proved_constants(exact: Matrix, b: Matrix, p: Matrix) -> dict[str, Fraction
     low, high = 1 - 1e-6, 1 + 1e-6
     try:
         return {"lambda": _proved(max_decay_rate(closed, pf) * low, False,
-                                  lambda x: x > 0 and is_psd_exact(decrease(exact, p, x))),
+                                  lambda x: x > 0 and is_psd_exact(_shifted(minus_q, 2 * x, p))),
                 "q": _proved(q_low * low, False, lambda x: x > 0 and _psd(minus_q, x, 1)),
                 "p_min": _proved(eig[0] * low, False, lambda x: x > 0 and _psd(p, x, 1)),
                 "p_max": _proved(eig[-1] * high, True, lambda x: _psd(p, x, -1)),
