@@ -168,3 +168,23 @@ def test_pipeline_double_check(crane: tuple[Any, Any]) -> None:
         "track set_point", "track polynomial", "track circle_run", "track figure_eight",
         "track figure_eight_3d"]
     assert not on.contradicted
+
+
+@pytest.mark.parametrize(("start", "sign", "crosses"), [(1.0, 1.0, True), (-1.0, -1.0, False)])
+def test_steps_stop_where_a_guard_changes_sign(start: float, sign: float, crosses: bool) -> None:
+    """ẋ = −1 from x(0) = 1 crosses the guard x = 0 at t = 1 (hand solution x = 1 − t): the run stops in
+    the step that contains t = 1 and names the guard; from x(0) = −1 (guard negative at the start, as at
+    its equilibrium) x only moves away from 0, and the run reaches the horizon."""
+    from types import SimpleNamespace
+
+    from certify.simulate.tracking import steps
+
+    model = SimpleNamespace(n=1, guards=lambda x: [x], guard_sign=np.array([sign]), guard_text=["x"])
+    times, pieces, note = steps(model, lambda t, y: -np.ones(1), np.array([start]), 2.0)  # type: ignore[arg-type]
+    assert len(pieces) == len(times) - 1
+    if crosses:
+        assert note.startswith("left the law's domain (x changed sign) in (")
+        t_old, t_new = (float(s) for s in note.split("in (")[-1].rstrip("]").split(", "))
+        assert t_old < 1.0 <= t_new and times[-1] == pytest.approx(t_old, rel=1e-5)  # printed to 6 digits
+    else:
+        assert note == "" and times[-1] == 2.0
