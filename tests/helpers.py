@@ -23,6 +23,7 @@ from typing import TYPE_CHECKING, Any
 if TYPE_CHECKING:  # numpy, sympy and the generators are imported where they are used: a module that needs
     # only ROOT or run does not load them
     import numpy as np
+    import pytest
     import sympy
 
     from certify.dsl import System
@@ -40,6 +41,35 @@ def run(*args: str, cwd: Path, env: dict[str, str] | None = None) -> subprocess.
     return subprocess.run([sys.executable, "-m", "certify.cli", *args], cwd=cwd, capture_output=True,
                           text=True, errors="backslashreplace", timeout=600,
                           env={**os.environ, **(env or {})})
+
+
+def run_here(capfd: pytest.CaptureFixture[str], *args: str, cwd: Path = ROOT,
+             env: dict[str, str] | None = None) -> subprocess.CompletedProcess[str]:
+    """:func:`run` in this process, through ``certify.cli.main``, for the tests a subprocess proves
+    nothing more for (no interpreter startup, import, signal or terminal encoding under test): the same
+    exit code, and what the command wrote to the standard output and error (file descriptors, as a
+    subprocess's pipes would see them), without starting Python and importing certify again."""
+    from certify.cli import main
+
+    saved = {name: os.environ.get(name) for name in env or {}}
+    here = Path.cwd()
+    capfd.readouterr()
+    try:
+        os.environ.update(env or {})
+        os.chdir(cwd)
+        try:
+            code = main(list(args))
+        except SystemExit as stop:  # argparse: a usage error, --help, --version
+            code = stop.code if isinstance(stop.code, int) else int(stop.code is not None)
+    finally:
+        os.chdir(here)
+        for name, value in saved.items():
+            if value is None:
+                del os.environ[name]
+            else:
+                os.environ[name] = value
+    out, err = capfd.readouterr()
+    return subprocess.CompletedProcess(["certify", *args], code, out, err)
 
 
 def sha256_of_system(system: dict) -> str:
@@ -82,6 +112,21 @@ def generated_document(name: str, kind: str = "host") -> Doc:
     validate(system)
     request = next(r for r in system.certificates if r.kind == kind)
     return document(system, GENERATORS[kind](system, request).certificate)
+
+
+@functools.cache
+def reproduced() -> tuple[Doc, ...]:
+    """The rows of ``certify.reproduce.reproduce_all()``; computed once per process, on first use (not
+    when pytest collects the modules that read them: every xdist worker collects every module)."""
+    from certify.reproduce import reproduce_all
+
+    return tuple(reproduce_all())
+
+
+def reproduced_rows(source: str) -> list[Doc]:
+    """The rows of :func:`reproduced` whose source begins ``seed SOURCE`` (``"001"``,
+    ``"001, Example 2"``)."""
+    return [r for r in reproduced() if r["source"].startswith(f"seed {source}")]
 
 
 def q(x: Any) -> Fraction:

@@ -4,27 +4,24 @@ from __future__ import annotations
 
 import json
 import math
-import subprocess
-import sys
 from fractions import Fraction
 from pathlib import Path
 
 import pytest
+from helpers import reproduced, reproduced_rows, run_here
 
-from certify.reproduce import CLAIMS, reproduce_all
+from certify.reproduce import CLAIMS
 from certify.reproduce.claim import Printed, follows
-
-SEED_001_ROWS = [r for r in reproduce_all() if r["source"].startswith("seed 001")]
 
 
 def test_every_claim_gets_a_verdict():
-    rows = reproduce_all()
+    rows = reproduced()
     assert len(rows) == len(CLAIMS)
     assert {r["verdict"] for r in rows} <= {"reproduced", "differs", "not_reproduced"}
 
 
 def test_seed_000_values_match_hand_derivations():
-    rows = {(r["source"].rsplit(", ", 1)[1], r["quantity"]): r for r in reproduce_all()}
+    rows = {(r["source"].rsplit(", ", 1)[1], r["quantity"]): r for r in reproduced()}
     # Hand derivations: Ex. 2.10, C = [B, AB] with B = e2, AB = e1; Ex. 2.11, B = AB = e1.
     assert rows["Ex. 2.10", "controllability matrix C = [B AB]"]["recomputed"] == "[[0, 1], [1, 0]]"
     assert rows["Ex. 2.10", "det(C)"]["recomputed"] == "-1"
@@ -42,9 +39,8 @@ def test_a_wrong_published_number_is_reported_as_differing(monkeypatch):
     assert reproduce.reproduce_all()[0]["verdict"] == "differs"
 
 
-def test_cli_json_is_only_json():
-    proc = subprocess.run([sys.executable, "-m", "certify.cli", "reproduce", "--json"],
-                          capture_output=True, text=True, timeout=300)
+def test_cli_json_is_only_json(capfd):
+    proc = run_here(capfd, "reproduce", "--json")
     assert proc.returncode == 1, proc.stderr  # seed 001 publishes a critical delay that differs
     claims = json.loads(proc.stdout)["claims"]
     assert all(set(c) == {"source", "quantity", "published", "recomputed", "verdict", "note"} for c in claims)
@@ -54,7 +50,7 @@ def test_cli_json_is_only_json():
 
 def test_seed_001_example_1_against_hand_derivations():
     sources = {"seed 001, Example 1", "seed 001, Example 1, delay model (28)"}
-    rows = {r["quantity"]: r for r in SEED_001_ROWS if r["source"] in sources}
+    rows = {r["quantity"]: r for r in reproduced_rows("001") if r["source"] in sources}
     # ε*: the linearization ẋ = x + u, εu̇ = −2x − u has trace 1 − 1/ε and determinant 1/ε > 0, so it is
     # Hurwitz exactly for ε < 1: the published bound holds
     eps = next(r for q, r in rows.items() if q.startswith("ε*"))
@@ -67,7 +63,7 @@ def test_seed_001_example_1_against_hand_derivations():
 
 
 def _row(source: str, quantity_starts: str) -> dict[str, str]:
-    (row,) = [r for r in SEED_001_ROWS if r["source"].startswith(f"seed 001, {source}")
+    (row,) = [r for r in reproduced_rows("001") if r["source"].startswith(f"seed 001, {source}")
               and r["quantity"].startswith(quantity_starts)]
     return row
 
@@ -172,12 +168,12 @@ def test_table_1_gamma_beside_beta1_beta2(region):
 
 def test_every_published_number_of_tables_1_and_2_is_listed():
     for region, values in TABLE_1.items():
-        rows = [r for r in SEED_001_ROWS if r["source"].startswith(f"seed 001, Example 2, Table 1, {region}")
-                and "certified" in r["quantity"]]
+        rows = [r for r in reproduced_rows(f"001, Example 2, Table 1, {region}")
+                if "certified" in r["quantity"]]
         assert [r["published"] for r in rows] == list(values)
         assert all(r["verdict"] == "not_reproduced" and r["note"] for r in rows)
     for region, values in TABLE_2.items():
-        rows = [r for r in SEED_001_ROWS if r["source"].startswith(f"seed 001, Example 2, Table 2, {region}")]
+        rows = reproduced_rows(f"001, Example 2, Table 2, {region}")
         assert [r["published"] for r in rows] == list(values)
         assert all(r["verdict"] == "not_reproduced" and r["note"] for r in rows)
 
@@ -225,11 +221,8 @@ def test_table_1_alpha2_fails_condition_37_where_theta1_wraps_around() -> None:
 
 # Seed 002 §4 and appendices C–D. Hand facts for sta.sys's gains α1 = 3, α2 = 2 and smc_dynamic.sys's
 # (z1, ω) block A = [[−1, −1], [1, −2]], B = (1, 0).
-SEED_002_ROWS = [r for r in reproduce_all() if r["source"].startswith("seed 002")]
-
-
 def _row_002(source: str, quantity_starts: str = "") -> dict[str, str]:
-    (row,) = [r for r in SEED_002_ROWS if r["source"] == f"seed 002, {source}"
+    (row,) = [r for r in reproduced_rows("002") if r["source"] == f"seed 002, {source}"
               and r["quantity"].startswith(quantity_starts)]
     return row
 
@@ -286,7 +279,8 @@ def test_seed_002_printed_v_bound_against_the_ellipse(c, mu):
         assert abs(z1 * z1 - 2 * z1 * z2 + 2 * z2 * z2 - 1) < 1e-12
         sampled = max(sampled, math.sqrt(k) * abs(z2) / float(mu))
     assert abs(sampled - true) < 1e-6 * true
-    (row,) = [r for r in SEED_002_ROWS if r["quantity"] == f"|v| over Γ_{{c,μ}} at c = {c}, μ = {mu}"]
+    (row,) = [r for r in reproduced_rows("002")
+              if r["quantity"] == f"|v| over Γ_{{c,μ}} at c = {c}, μ = {mu}"]
     lo, hi = _enclosure(row["recomputed"].split(" ∈ ")[1].split(";")[0])
     assert lo <= true <= hi
     if c < 1:
@@ -549,13 +543,11 @@ def _hand_gains_from(constants: dict[str, float], level: float) -> tuple[float, 
     return mu0, 1 / (2 * gamma * math.sqrt(5))
 
 
-def test_seed_002_theorem_4_with_sta_s_verified_certificate(tmp_path, monkeypatch):
+def test_seed_002_theorem_4_with_sta_s_verified_certificate(tmp_path, monkeypatch, capfd):
     import certify.reproduce.sliding as sliding
 
-    root = Path(__file__).resolve().parents[1]
-    proc = subprocess.run([sys.executable, "-m", "certify.cli", "check", str(root / "systems" / "sta.sys"),
-                           "--proofs", str(tmp_path), "--no-reports", "--samples", "0", "--json"],
-                          capture_output=True, text=True, timeout=300, cwd=root)
+    proc = run_here(capfd, "check", "systems/sta.sys", "--proofs", str(tmp_path), "--no-reports", "--samples",
+                    "0", "--json")
     assert proc.returncode == 0, proc.stderr
     proof = tmp_path / "sta.cert.json"
     (cert,) = json.loads(proof.read_text())["certificates"]

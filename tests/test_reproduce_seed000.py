@@ -10,21 +10,18 @@ from __future__ import annotations
 import json
 import math
 import re
-import subprocess
-import sys
 
 import numpy as np
 import pytest
 import sympy
+from helpers import reproduced_rows, run_here
 from scipy.integrate import solve_ivp
 
-from certify.reproduce import CLAIMS, SYSTEMS, reproduce_all
-
-ROWS = [r for r in reproduce_all() if r["source"].startswith("seed 000")]
+from certify.reproduce import CLAIMS, SYSTEMS
 
 
 def _row(source: str, quantity_starts: str) -> dict[str, str]:
-    (found,) = [r for r in ROWS
+    (found,) = [r for r in reproduced_rows("000")
                 if r["source"] == f"seed 000, {source}" and r["quantity"].startswith(quantity_starts)]
     return found
 
@@ -36,10 +33,9 @@ def _approx(text: str) -> list[float]:
 
 # --- the command
 
-def test_reproduce_json_has_seed_000_rows_each_backed_by_a_certificate_or_an_exact_computation():
-    proc = subprocess.run([sys.executable, "-m", "certify.cli", "reproduce", "--json"],
-                          capture_output=True, text=True, timeout=600)
-    claims = [c for c in json.loads(proc.stdout)["claims"] if c["source"].startswith("seed 000")]
+def test_reproduce_json_has_seed_000_rows_each_backed_by_a_certificate_or_an_exact_computation(capfd):
+    claims = [c for c in json.loads(run_here(capfd, "reproduce", "--json").stdout)["claims"]
+              if c["source"].startswith("seed 000")]
     assert len(claims) >= 10
     examples = {f"seed 000, {c.example}" for c in CLAIMS if c.example in SYSTEMS}
     for c in claims:
@@ -229,7 +225,7 @@ def test_example_5_8_by_hand():
     assert np.allclose(np.roots([1, 2, 1]), -1)
     assert "(s + 1)**2" in _row("Ex. 5.8, single_link.sys", "(130) with")["recomputed"]
     assert "(s + 1)**4" in _row("Remark 5.9, arm_computed_torque.sys", "e''")["recomputed"]
-    assert all(r["verdict"] == "reproduced" for r in ROWS
+    assert all(r["verdict"] == "reproduced" for r in reproduced_rows("000")
                if "single_link" in r["source"] or "torque" in r["source"])
 
 
