@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from helpers import PLANAR_CHAINS, ROOT, run
+from helpers import PLANAR_CHAINS, ROOT, run_here
 
 from certify.dsl import load, parse
 from certify.errors import InputError
@@ -102,14 +102,16 @@ def test_a_discrete_run_is_caught_at_the_first_iterate_outside():
     assert (limits["time"], limits["extreme"]) == (4.0, 32.0) and "at step 4" in limits["summary"]
 
 
-def test_cli_exits_1_on_a_limit_violation_and_says_so_in_json(tmp_path: Path):
+def test_cli_exits_1_on_a_limit_violation_and_says_so_in_json(tmp_path: Path, capfd):
     (tmp_path / "oscillator.sys").write_text(OSCILLATOR)
-    proc = run("check", "oscillator.sys", "--no-reports", "--json", "--samples", "8", cwd=tmp_path)
+    proc = run_here(capfd, "check", "oscillator.sys", "--no-reports", "--json", "--samples", "8",
+                    cwd=tmp_path)
     assert proc.returncode == 1, proc.stderr
     (summary,) = json.loads(proc.stdout)["systems"]
     assert summary["verdict"] == "out_of_limits" and "x crosses its upper limit 0.5" in summary["headline"]
     (tmp_path / "oscillator.sys").write_text(OSCILLATOR.replace("for 3", "for 1/2"))
-    assert run("check", "oscillator.sys", "--no-reports", "--samples", "8", cwd=tmp_path).returncode == 0
+    assert run_here(capfd, "check", "oscillator.sys", "--no-reports", "--samples", "8",
+                    cwd=tmp_path).returncode == 0
 
 
 def test_a_scenario_gives_a_parameter_its_value_for_that_run():

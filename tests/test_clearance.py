@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from helpers import ROOT, run
+from helpers import ROOT, run_here
 from scipy.optimize import brentq
 
 from certify.cli import main
@@ -130,12 +130,12 @@ def test_the_expected_failure_arm_collides_at_the_closed_form_time() -> None:
     np.testing.assert_allclose(contact["place"], [1.7, arm_tip(t)[1], 0.0], atol=1e-3)
 
 
-def test_certify_check_exits_1_on_a_collision(tmp_path) -> None:
-    proc = run("check", str(HITS), "--proofs", str(tmp_path), "--no-reports", cwd=ROOT)
+def test_certify_check_exits_1_on_a_collision(tmp_path, capfd) -> None:
+    proc = run_here(capfd, "check", str(HITS), "--proofs", str(tmp_path), "--no-reports", cwd=ROOT)
     assert proc.returncode == 1, proc.stderr
     assert "collision at t = 0.5677" in proc.stdout and "1 system: 1 collision" in proc.stdout
-    expected = run("check", "--expect-failure", str(HITS), "--proofs", str(tmp_path), "--no-reports",
-                   cwd=ROOT)
+    expected = run_here(capfd, "check", "--expect-failure", str(HITS), "--proofs", str(tmp_path),
+                        "--no-reports", cwd=ROOT)
     assert expected.returncode == 0, expected.stderr
     assert "not verified, as expected" in expected.stdout
 

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from helpers import ROOT, SYSTEMS, document, run
+from helpers import ROOT, SYSTEMS, document, run_here
 
 from certify.dsl import parse
 from certify.errors import InputError
@@ -61,9 +61,9 @@ def test_the_arms_committed_tube_is_just_below_the_sampled_clearance() -> None:
     assert d <= sampled < d + 0.002, (d, sampled)
 
 
-def test_check_verifies_the_arms_tube(tmp_path: Path) -> None:
-    out = run("check", str(ARM), "--proofs", str(tmp_path), "--no-reports", "--samples", "0", "--json",
-              cwd=tmp_path)
+def test_check_verifies_the_arms_tube(tmp_path: Path, capfd: pytest.CaptureFixture[str]) -> None:
+    out = run_here(capfd, "check", str(ARM), "--proofs", str(tmp_path), "--no-reports", "--samples", "0",
+                   "--json", cwd=tmp_path)
     assert out.returncode == 0, out.stderr
     verdict = verify_document(json.loads((tmp_path / "arm_computed_torque.cert.json").read_text()))
     (tube,) = [c for c in verdict.certificates if c.kind == "clearance_tube"]
@@ -72,8 +72,10 @@ def test_check_verifies_the_arms_tube(tmp_path: Path) -> None:
     assert "from every start in X0" in tube.conclusion
 
 
-def test_a_reference_in_the_table_is_not_verified_and_collides(tmp_path: Path) -> None:
-    out = run("check", "--expect-failure", str(BAD), "--proofs", str(tmp_path), "--no-reports", cwd=tmp_path)
+def test_a_reference_in_the_table_is_not_verified_and_collides(tmp_path: Path,
+                                                               capfd: pytest.CaptureFixture[str]) -> None:
+    out = run_here(capfd, "check", "--expect-failure", str(BAD), "--proofs", str(tmp_path), "--no-reports",
+                   cwd=tmp_path)
     assert out.returncode == 0, out.stdout + out.stderr  # not verified, as expected
     assert "not verified (as expected)" in out.stdout
     assert "collision" in out.stdout and "'link2' touches obstacle 'table'" in out.stdout

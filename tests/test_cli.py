@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import sympy
-from helpers import ROOT, SYSTEMS, run
+from helpers import ROOT, SYSTEMS, run, run_here
 
 import certify
 
@@ -236,15 +236,15 @@ def test_wrong_system_hash_rejected(checked):
     assert "system_hash" in proc.stdout + proc.stderr
 
 
-def test_verify_missing_file_is_bad_input(tmp_path):
-    proc = run("verify", "nope.cert.json", cwd=tmp_path)
+def test_verify_missing_file_is_bad_input(tmp_path, capfd):
+    proc = run_here(capfd, "verify", "nope.cert.json", cwd=tmp_path)
     assert proc.returncode == 2
     assert proc.stderr.strip() == "nope.cert.json: no such file"
 
 
-def test_verify_not_json_is_bad_input(tmp_path):
+def test_verify_not_json_is_bad_input(tmp_path, capfd):
     (tmp_path / "bad.cert.json").write_text("{not json")
-    proc = run("verify", "bad.cert.json", cwd=tmp_path)
+    proc = run_here(capfd, "verify", "bad.cert.json", cwd=tmp_path)
     assert proc.returncode == 2
     assert len(proc.stderr.strip().splitlines()) == 1 and "Traceback" not in proc.stderr
 
@@ -260,11 +260,11 @@ MALFORMED = {
 
 
 @pytest.mark.parametrize("kind", sorted(MALFORMED))
-def test_malformed_system_one_line_exit_2_nothing_written(tmp_path, kind):
+def test_malformed_system_one_line_exit_2_nothing_written(tmp_path, kind, capfd):
     (tmp_path / "systems").mkdir()
     shutil.copy(SYSTEMS / "double_integrator.sys", tmp_path / "systems")
     (tmp_path / "systems" / "zz_bad.sys").write_text(MALFORMED[kind])
-    proc = run("check", "systems", cwd=tmp_path)
+    proc = run_here(capfd, "check", "systems", cwd=tmp_path)
     assert proc.returncode == 2
     line = proc.stderr.strip()
     assert len(line.splitlines()) == 1 and "Traceback" not in line
@@ -273,19 +273,19 @@ def test_malformed_system_one_line_exit_2_nothing_written(tmp_path, kind):
     assert not (tmp_path / "proofs").exists() and not (tmp_path / "reports").exists()
 
 
-def test_missing_path_is_bad_input(tmp_path):
-    proc = run("check", "does/not/exist.sys", cwd=tmp_path)
+def test_missing_path_is_bad_input(tmp_path, capfd):
+    proc = run_here(capfd, "check", "does/not/exist.sys", cwd=tmp_path)
     assert proc.returncode == 2
     assert proc.stderr.strip() == "does/not/exist.sys: no such file or folder"
 
 
-def test_usage_error_exit_2(tmp_path):
-    proc = run("frobnicate", cwd=tmp_path)
+def test_usage_error_exit_2(tmp_path, capfd):
+    proc = run_here(capfd, "frobnicate", cwd=tmp_path)
     assert proc.returncode == 2 and len(proc.stderr.strip().splitlines()) == 1
 
 
-def test_version():
-    proc = run("--version", cwd=ROOT)
+def test_version(capfd):
+    proc = run_here(capfd, "--version", cwd=ROOT)
     assert proc.returncode == 0 and proc.stdout.strip() == f"certify {certify.__version__}"
 
 

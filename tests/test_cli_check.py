@@ -6,7 +6,7 @@ import json
 import shutil
 
 import pytest
-from helpers import ROOT, SYSTEMS, run
+from helpers import ROOT, SYSTEMS, run_here
 from rich.console import Console
 from rich.progress import Progress
 
@@ -15,8 +15,8 @@ from certify import cli
 from certify.kernel import verify_file
 
 
-def test_negative_samples_is_bad_input(tmp_path):
-    proc = run("check", str(SYSTEMS / "double_integrator.sys"), "--samples", "-1", cwd=tmp_path)
+def test_negative_samples_is_bad_input(tmp_path, capfd):
+    proc = run_here(capfd, "check", str(SYSTEMS / "double_integrator.sys"), "--samples", "-1", cwd=tmp_path)
     assert proc.returncode == 2
     line, = proc.stderr.strip().splitlines()
     assert "--samples" in line and "-1" in line
@@ -24,13 +24,13 @@ def test_negative_samples_is_bad_input(tmp_path):
 
 
 @pytest.mark.parametrize("value", ["x", "1.5", ""])
-def test_non_integer_samples_is_bad_input(tmp_path, value):
-    proc = run("check", str(SYSTEMS / "double_integrator.sys"), "--samples", value, cwd=tmp_path)
+def test_non_integer_samples_is_bad_input(tmp_path, value, capfd):
+    proc = run_here(capfd, "check", str(SYSTEMS / "double_integrator.sys"), "--samples", value, cwd=tmp_path)
     assert proc.returncode == 2 and len(proc.stderr.strip().splitlines()) == 1
 
 
-def test_says_what_it_wrote(tmp_path):
-    proc = run("check", str(SYSTEMS / "uncontrollable.sys"), "--samples", "0", cwd=tmp_path)
+def test_says_what_it_wrote(tmp_path, capfd):
+    proc = run_here(capfd, "check", str(SYSTEMS / "uncontrollable.sys"), "--samples", "0", cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
     written = ["proofs/uncontrollable.cert.json", "reports/uncontrollable.html", "reports/uncontrollable.pdf"]
     assert f"wrote {', '.join(written)}" in proc.stderr.splitlines()
@@ -39,36 +39,37 @@ def test_says_what_it_wrote(tmp_path):
     assert not (tmp_path / "reports" / "index.html").exists()  # one system: no index to link
 
 
-def test_no_empty_line_on_stderr(tmp_path):
-    proc = run("check", str(SYSTEMS / "double_integrator.sys"), "--no-reports", "--samples", "0",
-               cwd=tmp_path)
+def test_no_empty_line_on_stderr(tmp_path, capfd):
+    proc = run_here(capfd, "check", str(SYSTEMS / "double_integrator.sys"), "--no-reports", "--samples", "0",
+                    cwd=tmp_path)
     assert proc.returncode == 0
     assert proc.stderr.splitlines() == ["wrote proofs/double_integrator.cert.json"]
 
 
-def test_report_error_is_one_line_and_exit_1_and_the_proof_is_kept(tmp_path):
+def test_report_error_is_one_line_and_exit_1_and_the_proof_is_kept(tmp_path, capfd):
     (tmp_path / "reports").write_text("a file where the reports folder should be\n")
-    proc = run("check", str(SYSTEMS / "double_integrator.sys"), "--samples", "0", cwd=tmp_path)
+    proc = run_here(capfd, "check", str(SYSTEMS / "double_integrator.sys"), "--samples", "0", cwd=tmp_path)
     assert proc.returncode == 1 and "Traceback" not in proc.stderr
     error, = [line for line in proc.stderr.splitlines() if "report not written" in line]
     assert error.startswith("double_integrator: report not written: ")
     assert verify_file(tmp_path / "proofs" / "double_integrator.cert.json").verdict == "verified"
 
 
-def test_index_links_every_report(tmp_path):
+def test_index_links_every_report(tmp_path, capfd):
     (tmp_path / "systems").mkdir()
     for name in ("double_integrator", "uncontrollable"):
         shutil.copy(SYSTEMS / f"{name}.sys", tmp_path / "systems")
-    proc = run("check", "--samples", "0", cwd=tmp_path)
+    proc = run_here(capfd, "check", "--samples", "0", cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
     assert "wrote reports/index.html" in proc.stderr.splitlines()
     index = (tmp_path / "reports" / "index.html").read_text()
     assert "double_integrator.html" in index and "uncontrollable.html" in index
 
 
-def test_json_summary_says_what_was_proved(tmp_path):
-    proc = run("check", str(SYSTEMS / "uncontrollable.sys"), str(SYSTEMS / "double_integrator.sys"),
-               "--no-reports", "--samples", "0", "--json", cwd=tmp_path)
+def test_json_summary_says_what_was_proved(tmp_path, capfd):
+    proc = run_here(capfd, "check", str(SYSTEMS / "uncontrollable.sys"),
+                    str(SYSTEMS / "double_integrator.sys"), "--no-reports", "--samples", "0", "--json",
+                    cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
     systems = {s["name"]: s for s in json.loads(proc.stdout)["systems"]}
     for system in systems.values():
@@ -80,9 +81,9 @@ def test_json_summary_says_what_was_proved(tmp_path):
     assert "not controllable" not in systems["double_integrator"]["headline"]
 
 
-def test_table_wraps_long_claims_instead_of_cutting_them(tmp_path):
-    proc = run("check", str(SYSTEMS / "duffing.sys"), "--verbose", "--no-reports", "--samples", "0",
-               cwd=tmp_path, env={"COLUMNS": "80"})
+def test_table_wraps_long_claims_instead_of_cutting_them(tmp_path, capfd):
+    proc = run_here(capfd, "check", str(SYSTEMS / "duffing.sys"), "--verbose", "--no-reports", "--samples",
+                    "0", cwd=tmp_path, env={"COLUMNS": "80"})
     assert proc.returncode == 0, proc.stderr
     assert "…" not in proc.stdout
     lines = proc.stdout.splitlines()  # the system's line, the table, the summary line

@@ -11,7 +11,7 @@ import os
 from pathlib import Path
 
 import pytest
-from helpers import ROOT, run
+from helpers import ROOT, run_here
 
 GOLDEN = Path(__file__).parent / "golden"
 #: ``check`` writes only a certificate, to a scratch folder, and simulates nothing.
@@ -32,8 +32,8 @@ CASES = {
 
 
 @pytest.mark.parametrize("name", sorted(CASES))
-def test_output_matches_golden_file(name, tmp_path):
-    proc = run(*(a.format(tmp=tmp_path) for a in CASES[name]), cwd=ROOT, env={"COLUMNS": "80"})
+def test_output_matches_golden_file(name, tmp_path, capfd):
+    proc = run_here(capfd, *(a.format(tmp=tmp_path) for a in CASES[name]), cwd=ROOT, env={"COLUMNS": "80"})
     assert proc.returncode == 0, proc.stderr
     golden = GOLDEN / name
     if os.environ.get("CERTIFY_UPDATE_GOLDEN"):

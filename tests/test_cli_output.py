@@ -11,7 +11,7 @@ import json
 import re
 
 import pytest
-from helpers import ROOT, run
+from helpers import ROOT, run_here
 
 from certify import cli
 
@@ -55,11 +55,11 @@ def test_reproduce_json_is_unchanged_by_the_lines(claims, capsys):
     assert json.loads(capsys.readouterr().out) == {"claims": CLAIMS}
 
 
-def test_the_check_table_is_named_by_the_json_keys(tmp_path):
+def test_the_check_table_is_named_by_the_json_keys(tmp_path, capfd):
     options = ("--verbose", "--no-reports", "--samples", "0", "--proofs", str(tmp_path))
-    proc = run("check", "systems/double_integrator.sys", *options, "--json", cwd=ROOT)
+    proc = run_here(capfd, "check", "systems/double_integrator.sys", *options, "--json", cwd=ROOT)
     certificate, = json.loads(proc.stdout)["systems"][0]["certificates"]  # --json wins over --verbose
-    proc = run("check", "systems/double_integrator.sys", *options, cwd=ROOT)
+    proc = run_here(capfd, "check", "systems/double_integrator.sys", *options, cwd=ROOT)
     header = next(line for line in proc.stdout.splitlines() if "headline" in line)
     columns = re.findall(r"[a-z]+", header)
     assert columns == ["id", "headline", "verdict", "claims"] and set(columns) <= set(certificate)
@@ -80,8 +80,8 @@ def test_the_summary_says_what_else_went_wrong():
         "1 system: 1 verified, 1 contradicted by simulation"
 
 
-def test_reproduce_for_real_ends_with_its_counts():
-    proc = run("reproduce", cwd=ROOT)
+def test_reproduce_for_real_ends_with_its_counts(capfd):
+    proc = run_here(capfd, "reproduce", cwd=ROOT)
     lines = proc.stdout.splitlines()
     counts = re.fullmatch(r"(\d+) claims: (\d+) reproduced, (\d+) differs, (\d+) not_reproduced", lines[-1])
     assert counts, lines[-1]

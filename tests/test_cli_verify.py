@@ -6,7 +6,7 @@ import json
 from pathlib import Path
 
 import pytest
-from helpers import ROOT, run, sha256_of_system
+from helpers import ROOT, run, run_here, sha256_of_system
 
 from certify.cli import printable
 
@@ -40,36 +40,36 @@ def swapped(proofs: Path) -> tuple[str, dict, dict]:
     return _write(doc, proofs.parent / "swapped.cert.json"), original, doc
 
 
-def test_swap_is_visible_without_system(swapped):
+def test_swap_is_visible_without_system(swapped, capfd):
     path, _, doc = swapped
-    proc = run("verify", path, "--no-system-check", cwd=ROOT)
+    proc = run_here(capfd, "verify", path, "--no-system-check", cwd=ROOT)
     assert "Traceback" not in proc.stderr and proc.returncode == 0
     assert "system not compared with a system file" in proc.stdout
     assert doc["system_hash"] in proc.stdout
     assert "der w = -th - w" in proc.stdout
 
 
-def test_swap_rejected_by_default_against_systems_of_the_current_folder(swapped):
+def test_swap_rejected_by_default_against_systems_of_the_current_folder(swapped, capfd):
     path, original, doc = swapped  # systems/pendulum.sys of ROOT, without --system
-    proc = run("verify", path, cwd=ROOT)
+    proc = run_here(capfd, "verify", path, cwd=ROOT)
     assert proc.returncode == 1
     line, = [x for x in proc.stderr.splitlines() if "rejected" in x]
     assert doc["system_hash"] in line and sha256_of_system(original["system"]) in line
     assert "system checked against systems/pendulum.sys" in proc.stdout
 
 
-def test_swap_rejected_against_the_source_file(swapped):
+def test_swap_rejected_against_the_source_file(swapped, capfd):
     path, original, doc = swapped
-    proc = run("verify", path, "--system", "systems/pendulum.sys", cwd=ROOT)
+    proc = run_here(capfd, "verify", path, "--system", "systems/pendulum.sys", cwd=ROOT)
     assert proc.returncode == 1
     line, = [x for x in proc.stderr.splitlines() if "rejected" in x]
     assert doc["system_hash"] in line and sha256_of_system(original["system"]) in line
     assert "dynamics (w)" in line  # the one part that differs, by state
 
 
-def test_swap_rejected_in_json(swapped):
+def test_swap_rejected_in_json(swapped, capfd):
     path, _, _ = swapped
-    proc = run("verify", path, "--system", "systems/pendulum.sys", "--json", cwd=ROOT)
+    proc = run_here(capfd, "verify", path, "--system", "systems/pendulum.sys", "--json", cwd=ROOT)
     assert proc.returncode == 1
     system, = json.loads(proc.stdout)["systems"]
     assert system["verdict"] == "rejected" and "another system" in system["error"]
@@ -77,40 +77,40 @@ def test_swap_rejected_in_json(swapped):
     assert all(not c["headline"].startswith("proved") for c in system["certificates"])
 
 
-def test_unmodified_certificates_bound_to_their_files(proofs):
+def test_unmodified_certificates_bound_to_their_files(proofs, capfd):
     certs = [str(proofs / "pendulum.cert.json"), str(proofs / "uncontrollable.cert.json")]
-    proc = run("verify", *certs, "--system", "systems/pendulum.sys", "--system", "systems/uncontrollable.sys",
-               cwd=ROOT)
+    proc = run_here(capfd, "verify", *certs, "--system", "systems/pendulum.sys", "--system",
+                    "systems/uncontrollable.sys", cwd=ROOT)
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert "rejected" not in proc.stdout + proc.stderr
 
 
-def test_certificate_of_another_system_rejected(proofs):
-    proc = run("verify", str(proofs / "pendulum.cert.json"), "--system", "systems/uncontrollable.sys",
-               cwd=ROOT)
+def test_certificate_of_another_system_rejected(proofs, capfd):
+    proc = run_here(capfd, "verify", str(proofs / "pendulum.cert.json"), "--system",
+                    "systems/uncontrollable.sys", cwd=ROOT)
     assert proc.returncode == 1
     assert "name" in proc.stderr and "dynamics" in proc.stderr
 
 
-def test_no_system_file_of_that_name(proofs):
-    proc = run("verify", str(proofs / "pendulum.cert.json"), "--system", "systems/uncontrollable.sys",
-               "--system", "systems/double_integrator.sys", cwd=ROOT)
+def test_no_system_file_of_that_name(proofs, capfd):
+    proc = run_here(capfd, "verify", str(proofs / "pendulum.cert.json"), "--system",
+                    "systems/uncontrollable.sys", "--system", "systems/double_integrator.sys", cwd=ROOT)
     assert proc.returncode == 1
     assert "no --system file declares the system 'pendulum'" in proc.stderr
 
 
-def test_bad_system_files_are_bad_input(proofs, tmp_path):
+def test_bad_system_files_are_bad_input(proofs, tmp_path, capfd):
     cert = str(proofs / "pendulum.cert.json")
-    proc = run("verify", cert, "--system", "systems/pendulum.sys", "--system", "systems/pendulum.sys",
-               cwd=ROOT)
+    proc = run_here(capfd, "verify", cert, "--system", "systems/pendulum.sys", "--system",
+                    "systems/pendulum.sys", cwd=ROOT)
     assert proc.returncode == 2 and len(proc.stderr.strip().splitlines()) == 1
     (tmp_path / "bad.sys").write_text("system s\nstate x\nder x = y\n")
-    proc = run("verify", cert, "--system", str(tmp_path / "bad.sys"), cwd=ROOT)
+    proc = run_here(capfd, "verify", cert, "--system", str(tmp_path / "bad.sys"), cwd=ROOT)
     assert proc.returncode == 2 and proc.stderr.strip().startswith(f"{tmp_path / 'bad.sys'}:3:")
 
 
-def test_json_has_statement_and_headline(proofs):
-    proc = run("verify", str(proofs / "uncontrollable.cert.json"), "--json", cwd=ROOT)
+def test_json_has_statement_and_headline(proofs, capfd):
+    proc = run_here(capfd, "verify", str(proofs / "uncontrollable.cert.json"), "--json", cwd=ROOT)
     assert proc.returncode == 0, proc.stderr
     system, = json.loads(proc.stdout)["systems"]
     cert, = system["certificates"]
@@ -120,8 +120,8 @@ def test_json_has_statement_and_headline(proofs):
     assert "not controllable" in system["headline"]
 
 
-def test_help_describes_cert():
-    proc = run("verify", "--help", cwd=ROOT)
+def test_help_describes_cert(capfd):
+    proc = run_here(capfd, "verify", "--help", cwd=ROOT)
     assert proc.returncode == 0
     assert "CERT" in proc.stdout and "certificate file" in proc.stdout and "--system" in proc.stdout
     assert "Exit codes" in proc.stdout

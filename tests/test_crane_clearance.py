@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from helpers import ROOT, run
+from helpers import ROOT, run_here
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
@@ -92,13 +92,13 @@ def test_the_swinging_load_hits_the_wall_at_the_independently_integrated_time() 
     assert rope_at_top > t + 0.05
 
 
-def test_certify_check_reports_the_collision_and_exits_1(tmp_path) -> None:
-    proc = run("check", str(SWING), "--proofs", str(tmp_path), "--no-reports", cwd=ROOT)
+def test_certify_check_reports_the_collision_and_exits_1(tmp_path, capfd) -> None:
+    proc = run_here(capfd, "check", str(SWING), "--proofs", str(tmp_path), "--no-reports", cwd=ROOT)
     assert proc.returncode == 1, proc.stderr
     assert ("scenario accelerate: collision at t = 2.3464" in proc.stdout
             and "body 'load' touches obstacle 'wall' at (2, 0, -4.898)" in proc.stdout)
     assert "1 system: 1 collision" in proc.stdout
-    expected = run("check", "--expect-failure", str(SWING), "--proofs", str(tmp_path), "--no-reports",
-                   cwd=ROOT)
+    expected = run_here(capfd, "check", "--expect-failure", str(SWING), "--proofs", str(tmp_path),
+                        "--no-reports", cwd=ROOT)
     assert expected.returncode == 0, expected.stderr
     assert "not verified, as expected" in expected.stdout

@@ -10,7 +10,7 @@ from typing import Any
 
 import numpy as np
 import pytest
-from helpers import assert_rejected, assert_verified, lyapunov_system, run, tamper
+from helpers import assert_rejected, assert_verified, lyapunov_system, run_here, tamper
 
 import certify
 from certify.dsl import parse
@@ -53,9 +53,9 @@ def test_dsl_mistakes_point_at_their_token(text: str, line: int, column: int, wo
     assert words in info.value.message, str(info.value)
 
 
-def test_the_cli_refuses_an_unsupported_kind_in_one_line_before_any_work(tmp_path) -> None:
+def test_the_cli_refuses_an_unsupported_kind_in_one_line_before_any_work(tmp_path, capfd) -> None:
     (tmp_path / "s.sys").write_text(BASE + "next [x, y] = [y/2, 0]\ncertificate lasalle\n")
-    proc = run("check", "s.sys", cwd=tmp_path)
+    proc = run_here(capfd, "check", "s.sys", cwd=tmp_path)
     assert proc.returncode == 2
     assert proc.stderr.startswith("s.sys:4:13: 'certificate lasalle' is about continuous time"), proc.stderr
     assert len(proc.stderr.strip().splitlines()) == 1 and not (tmp_path / "proofs").exists()

@@ -183,16 +183,16 @@ def test_a_given_v_is_sized_in_discrete_time() -> None:
     assert 0.999 * (math.sqrt(1 - 1e-4) - 1 / 2) < level < Fraction(1, 2)
 
 
-def test_a_searched_v_on_a_discrete_system_is_one_line_and_exit_2(tmp_path) -> None:
+def test_a_searched_v_on_a_discrete_system_is_one_line_and_exit_2(tmp_path, capfd) -> None:
     """``degree`` searches V by alternating on V̇, a continuous-time quantity: refused before any work."""
-    from helpers import run
+    from helpers import run_here
 
     request = "certificate region_of_attraction at origin"
     text = (SYSTEMS / "discrete_roa.sys").read_text().replace(request, f"{request} with degree = 4")
     path = tmp_path / "bad.sys"
     path.write_text(text)
     line = next(i for i, s in enumerate(text.splitlines(), 1) if "degree = 4" in s)
-    proc = run("check", str(path), "--proofs", str(tmp_path / "p"), "--no-reports", cwd=tmp_path)
+    proc = run_here(capfd, "check", str(path), "--proofs", str(tmp_path / "p"), "--no-reports", cwd=tmp_path)
     (message,) = proc.stderr.strip().splitlines()
     assert proc.returncode == 2 and message.startswith(f"{path}:{line}:")
     assert "option degree (a searched V) is for continuous-time systems" in message

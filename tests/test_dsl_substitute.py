@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import pytest
 import sympy
-from helpers import ROOT, run
+from helpers import ROOT, run_here
 
 from certify.dsl import parse
 from certify.errors import InputError
@@ -134,10 +134,10 @@ def test_errors_point_at_the_fault(line, column, message):
     assert info.value.message == message or info.value.message.startswith(message + ";")
 
 
-def test_an_error_in_a_substitution_in_a_plant_is_at_the_plants_line(tmp_path):
+def test_an_error_in_a_substitution_in_a_plant_is_at_the_plants_line(tmp_path, capfd):
     (tmp_path / "p.plant").write_text("state x\nlet f = x^2\nlet g = f with x = zz\nder x = -x\n",
                                       encoding="utf-8")
     (tmp_path / "s.sys").write_text('system s\nuse "p.plant"\n', encoding="utf-8")
-    proc = run("check", "s.sys", cwd=tmp_path)
+    proc = run_here(capfd, "check", "s.sys", cwd=tmp_path)
     assert proc.returncode == 2
     assert proc.stderr.strip().endswith("p.plant:3:20: unknown name 'zz'")

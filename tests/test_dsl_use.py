@@ -13,7 +13,7 @@ import subprocess
 from pathlib import Path
 
 import pytest
-from helpers import ROOT, run
+from helpers import ROOT, run_here
 
 from certify import cli
 from certify.dsl import load, parse
@@ -157,9 +157,9 @@ def test_a_plant_holds_only_the_model(tmp_path, monkeypatch, statement):
                               "write it in the system file that uses the plant")
 
 
-def test_check_reports_a_missing_plant_in_one_line(tmp_path):
+def test_check_reports_a_missing_plant_in_one_line(tmp_path, capfd):
     files(tmp_path, {"s.sys": 'system s\n\nuse "plants/gone.plant"\n'})
-    proc = run("check", "s.sys", cwd=tmp_path)
+    proc = run_here(capfd, "check", "s.sys", cwd=tmp_path)
     assert proc.returncode == 2
     assert proc.stderr.strip() == "s.sys:3:5: cannot use 'plants/gone.plant': no such file"
     assert not (tmp_path / "proofs").exists()

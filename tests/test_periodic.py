@@ -11,7 +11,7 @@ from fractions import Fraction
 import numpy as np
 import pytest
 from flint import fmpq
-from helpers import ROOT, failing, run, tamper
+from helpers import ROOT, failing, run_here, tamper
 from helpers import singular_system as system
 
 from certify.dsl.parser import parse
@@ -73,15 +73,15 @@ def test_syntactic_periodicity(text, expected):
     assert periodic(parse_expression(text), "z") is expected
 
 
-def test_the_arm_with_its_estimate_an_angle_exits_2_naming_the_rate(tmp_path):
+def test_the_arm_with_its_estimate_an_angle_exits_2_naming_the_rate(tmp_path, capfd):
     (tmp_path / "plants").mkdir()
     plant = ROOT / "systems" / "plants" / "two_link_arm.plant"
     (tmp_path / "plants" / plant.name).write_text(plant.read_text(encoding="utf-8"), encoding="utf-8")
     text = ARM.replace("fast theta1h, theta2h, theta3h, theta4h\n",
                        "fast theta1h, theta2h, theta3h, theta4h\nangle theta1, theta1h\n")
     (tmp_path / "arm.sys").write_text(text, encoding="utf-8")
-    proc = run("check", "arm.sys", "--no-reports", "--no-cache", "--samples", "0", "--workers", "1",
-               cwd=tmp_path)
+    proc = run_here(capfd, "check", "arm.sys", "--no-reports", "--no-cache", "--samples", "0", "--workers",
+                    "1", cwd=tmp_path)
     line = next(i for i, t in enumerate(text.splitlines(), 1) if t.startswith("certificate "
                                                                              "singular_perturbation_lyapunov"))
     assert proc.returncode == 2 and proc.stderr.count("\n") == 1, proc.stderr

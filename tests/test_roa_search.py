@@ -19,7 +19,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 import sympy
-from helpers import PROOFS, SYSTEMS, assert_rejected, document, run
+from helpers import PROOFS, SYSTEMS, assert_rejected, document, run_here
 from matplotlib.path import Path as Polygon
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
@@ -126,12 +126,12 @@ def test_the_degree_6_level_raised_by_1_percent_is_rejected_at_level_decrease():
     ("degree = 100", "option degree must be a positive even whole number degree with 2 ≤ degree ≤ 8"),
     ("V = x1^4 + x2^4 + x1^2 + x2^2, degree = 2", "option degree = 2 is below the degree 4 of the given V"),
 ])
-def test_a_bad_degree_is_one_line_at_its_position_and_exit_2(tmp_path, option, message):
+def test_a_bad_degree_is_one_line_at_its_position_and_exit_2(tmp_path, option, message, capfd):
     text = (SYSTEMS / "vanderpol_deg6.sys").read_text().replace("degree = 2 as deg2", f"{option} as deg2")
     path = tmp_path / "bad.sys"
     path.write_text(text)
     line = next(i for i, s in enumerate(text.splitlines(), 1) if "as deg2" in s)
-    proc = run("check", str(path), "--proofs", str(tmp_path / "p"), "--no-reports", cwd=tmp_path)
+    proc = run_here(capfd, "check", str(path), "--proofs", str(tmp_path / "p"), "--no-reports", cwd=tmp_path)
     lines = proc.stderr.strip().splitlines()
     assert proc.returncode == 2 and len(lines) == 1 and "Traceback" not in proc.stderr
     assert lines[0].startswith(f"{path}:{line}:") and message in lines[0], lines[0]

@@ -17,7 +17,7 @@ import time
 from pathlib import Path
 
 import pytest
-from helpers import ROOT, SYSTEMS, run, sha256_of_system
+from helpers import ROOT, SYSTEMS, run_here, sha256_of_system
 
 from certify.cli import main
 from certify.dsl import parse
@@ -113,18 +113,19 @@ def test_refused_fast_as_one_located_line(case: str, tmp_path: Path,
 
 
 @pytest.mark.parametrize("case", ["long_name", "host_bisections", "tiny_eps"])
-def test_the_command_says_one_line_without_a_traceback(case: str, tmp_path: Path) -> None:
+def test_the_command_says_one_line_without_a_traceback(case: str, tmp_path: Path,
+                                                       capfd: pytest.CaptureFixture[str]) -> None:
     text, *_ = INPUTS[case]
     (tmp_path / "bad.sys").write_text(text, encoding="utf-8")
-    proc = run("check", "bad.sys", cwd=tmp_path)
+    proc = run_here(capfd, "check", "bad.sys", cwd=tmp_path)
     assert proc.returncode == 2 and proc.stdout == ""
     assert len(proc.stderr.splitlines()) == 1 and proc.stderr.startswith("bad.sys:")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.sys"]
 
 
-def test_samples_has_a_range(tmp_path: Path) -> None:
+def test_samples_has_a_range(tmp_path: Path, capfd: pytest.CaptureFixture[str]) -> None:
     (tmp_path / "ok.sys").write_text("system ok\nstate x\nder x = -x\n", encoding="utf-8")
-    proc = run("check", "ok.sys", "--samples", "1000000000", cwd=tmp_path)
+    proc = run_here(capfd, "check", "ok.sys", "--samples", "1000000000", cwd=tmp_path)
     assert proc.returncode == 2 and len(proc.stderr.splitlines()) == 1
     assert "must be from 0 to 10000" in proc.stderr and "Traceback" not in proc.stderr
 
@@ -175,18 +176,19 @@ def _hashes(project: Path) -> tuple[str, str]:
     return sha256_of_system(swapped["system"]), sha256_of_system(own["system"])
 
 
-def test_a_rehashed_swap_is_rejected_by_default(project: Path) -> None:
+def test_a_rehashed_swap_is_rejected_by_default(project: Path, capfd: pytest.CaptureFixture[str]) -> None:
     swapped, own = _hashes(project)
-    proc = run("verify", "proofs/swapped.cert.json", cwd=project)
+    proc = run_here(capfd, "verify", "proofs/swapped.cert.json", cwd=project)
     assert proc.returncode == 1, proc.stdout + proc.stderr
     line, = [x for x in proc.stderr.splitlines() if "rejected" in x]
     assert swapped in line and own in line and "systems/pendulum.sys" in line
     assert "system checked against systems/pendulum.sys" in proc.stdout
 
 
-def test_the_certificate_s_own_project_is_found_from_elsewhere(project: Path, tmp_path_factory) -> None:
+def test_the_certificate_s_own_project_is_found_from_elsewhere(project: Path, tmp_path_factory,
+                                                               capfd: pytest.CaptureFixture[str]) -> None:
     elsewhere = tmp_path_factory.mktemp("elsewhere")  # no systems/ here: the proofs' sibling is used
-    proc = run("verify", str(project / "proofs" / "swapped.cert.json"), "--json", cwd=elsewhere)
+    proc = run_here(capfd, "verify", str(project / "proofs" / "swapped.cert.json"), "--json", cwd=elsewhere)
     assert proc.returncode == 1
     system, = json.loads(proc.stdout)["systems"]
     assert system["verdict"] == "rejected" and "another system" in system["error"]
@@ -205,29 +207,32 @@ def test_no_system_check_accepts_with_a_note_and_loads_no_front_end(project: Pat
     assert "LOADED=\n" in proc.stderr
 
 
-def test_without_a_system_file_the_kernel_alone_runs_and_says_so(project: Path, tmp_path_factory) -> None:
+def test_without_a_system_file_the_kernel_alone_runs_and_says_so(project: Path, tmp_path_factory,
+                                                                 capfd: pytest.CaptureFixture[str]) -> None:
     alone = tmp_path_factory.mktemp("alone")
     (alone / "pendulum.cert.json").write_text((project / "proofs" / "swapped.cert.json").read_text())
-    proc = run("verify", "pendulum.cert.json", cwd=alone)
+    proc = run_here(capfd, "verify", "pendulum.cert.json", cwd=alone)
     assert proc.returncode == 0
     assert "system not compared: no systems/pendulum.sys" in proc.stdout
 
 
-def test_the_unmodified_certificate_is_bound_to_its_file(project: Path) -> None:
-    proc = run("verify", "proofs/pendulum.cert.json", cwd=project)
+def test_the_unmodified_certificate_is_bound_to_its_file(project: Path,
+                                                         capfd: pytest.CaptureFixture[str]) -> None:
+    proc = run_here(capfd, "verify", "proofs/pendulum.cert.json", cwd=project)
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert "system checked against systems/pendulum.sys" in proc.stdout
 
 
-def test_system_and_no_system_check_exclude_each_other(project: Path) -> None:
-    proc = run("verify", "proofs/pendulum.cert.json", "--no-system-check", "--system", "systems/pendulum.sys",
-               cwd=project)
+def test_system_and_no_system_check_exclude_each_other(project: Path,
+                                                       capfd: pytest.CaptureFixture[str]) -> None:
+    proc = run_here(capfd, "verify", "proofs/pendulum.cert.json", "--no-system-check", "--system",
+                    "systems/pendulum.sys", cwd=project)
     assert proc.returncode == 2 and len(proc.stderr.splitlines()) == 1
 
 
-def test_the_committed_proofs_verify_against_their_files() -> None:
+def test_the_committed_proofs_verify_against_their_files(capfd: pytest.CaptureFixture[str]) -> None:
     proofs = sorted(str(p.relative_to(ROOT)) for p in (ROOT / "proofs").glob("*.cert.json"))
-    proc = run("verify", *proofs, "--json", cwd=ROOT)
+    proc = run_here(capfd, "verify", *proofs, "--json", cwd=ROOT)
     assert proc.returncode == 0, proc.stderr
     systems = json.loads(proc.stdout)["systems"]
     assert len(systems) == len(proofs)

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import sympy
-from helpers import ROOT, only, run
+from helpers import ROOT, only, run_here
 
 from certify.dsl import parse
 from certify.errors import InputError
@@ -133,10 +133,10 @@ def test_a_variable_has_no_dynamics() -> None:
     assert "variable x, y" in str(info.value)
 
 
-def test_cli_bad_input_is_one_line_and_exit_2(tmp_path: Path) -> None:
+def test_cli_bad_input_is_one_line_and_exit_2(tmp_path: Path, capfd: pytest.CaptureFixture[str]) -> None:
     path = tmp_path / "bad.sys"
     path.write_text(HEAD + "certificate kalman\n")
-    out = run("check", str(path), "--no-reports", "--proofs", str(tmp_path), cwd=tmp_path)
+    out = run_here(capfd, "check", str(path), "--no-reports", "--proofs", str(tmp_path), cwd=tmp_path)
     assert out.returncode == 2, out.stdout + out.stderr
     lines = out.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith(f"{path}:5:13: "), lines

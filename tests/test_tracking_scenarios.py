@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import sympy
-from helpers import PLANAR_CHAINS, run
+from helpers import PLANAR_CHAINS, run_here
 
 from certify.dsl import parse
 from certify.errors import InputError
@@ -267,9 +267,9 @@ def test_dsl_errors_name_the_place(case):
                                                                                    exc.column)
 
 
-def test_cli_bad_track_is_one_line_exit_2(tmp_path):
+def test_cli_bad_track_is_one_line_exit_2(tmp_path, capfd):
     (tmp_path / "bad.sys").write_text(PLANAR.replace("follow circle", "follow square"))
-    proc = run("check", "bad.sys", "--no-reports", cwd=tmp_path)
+    proc = run_here(capfd, "check", "bad.sys", "--no-reports", cwd=tmp_path)
     assert proc.returncode == 2
     assert proc.stderr.strip() == ("bad.sys:13:21: unknown reference 'square' (declare it with "
                                    "'reference NAME: y = ...' first)")
