@@ -114,6 +114,15 @@ def generated_document(name: str, kind: str = "host") -> Doc:
     return document(system, GENERATORS[kind](system, request).certificate)
 
 
+def committed_document(name: str, kind: str = "host") -> Doc:
+    """What :func:`generated_document` returns, read from the committed proofs/NAME.cert.json instead of
+    generated afresh (its ``kind`` certificate, no source file): test_cli.py's
+    ``test_outputs_written_and_deterministic`` (slow) checks that the generators write these proofs byte
+    for byte, and test_host.py's ``test_the_committed_host_r2_is_what_the_generator_writes`` this reading."""
+    doc = json.loads((PROOFS / f"{name}.cert.json").read_text(encoding="utf-8"))
+    return {**doc, "source": None, "certificates": [c for c in doc["certificates"] if c["kind"] == kind]}
+
+
 @functools.cache
 def reproduced() -> tuple[Doc, ...]:
     """The rows of ``certify.reproduce.reproduce_all()``; computed once per process, on first use (not

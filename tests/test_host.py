@@ -262,3 +262,9 @@ def test_a_system_with_only_the_integral_state_is_one_located_line():
 
 def test_an_irrational_gain_is_one_located_line():
     assert "rational kP" in located(R1.format(rate=RATE.replace("-kP*", "-pi*"), options=OPTIONS))
+
+
+@pytest.mark.slow
+def test_the_committed_host_r2_is_what_the_generator_writes(host_r2):
+    """The fixture ``host_r2`` is read from the committed proof (conftest.py): the generator writes it."""
+    assert generated_document("host_r2") == host_r2
