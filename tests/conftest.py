@@ -46,10 +46,12 @@ SLOW_TESTS = {
     "test_mutation_corpus.py": {f"test_no_mutant_the_float_judge_calls_false_verifies[{system}]"
                                 for system in ("arm_ik", "host_r2", "crane", "arm_computed_torque")},
     "test_periodic.py": {"test_alpha2_on_the_circle_against_dense_sampling"},
+    "test_reproducible.py": {"test_proofs_do_not_depend_on_the_floating_point_path"},
     "test_readme.py": {"test_reproduce_counts_are_what_reproduce_finds",
                        "test_walkthrough_commands_print_what_the_readme_shows"},
     "test_roa_search.py": {"test_on_the_3_state_example_degree_4_certifies_no_less_than_degree_2"},
     "test_robustness.py": {"test_the_committed_proofs_verify_against_their_files"},
+    "test_simulate_tracking.py": {"test_pipeline_double_check"},
     "test_statements_golden.py": {"test_words_match_golden_file[documents]"},
     "test_tracking_scenarios.py": {
         "test_crane_scenarios_stay_inside_the_certified_bound_and_high_gain_peaks"},
