@@ -132,6 +132,13 @@ def test_readme_opens_with_the_two_commands():
     assert commands == ["make demo", "make test"]
 
 
+def test_ci_runs_both_tiers_and_make_test_the_fast_one():
+    makefile = (ROOT / "Makefile").read_text()
+    assert '$(PYTEST) -m "not slow"' in makefile and "$(PYTEST) -m slow\n" in makefile
+    assert "test-all: test test-slow\n" in makefile and "`make test-all`" in README
+    assert (ROOT / ".ci" / "run").read_text().rstrip().endswith("\nmake test-all")
+
+
 # --- the README's short tables ---------------------------------------------------------------------
 
 def _short_rows(folder: str) -> dict[str, tuple[str, list[str]]]:
@@ -386,5 +393,5 @@ def test_speed_summary_is_the_tables():
     assert f"({duffing}× on the global Duffing problem" in README
     rk45 = re.search(r"RK45 is about \*\*(\d+)× slower\*\*", speed).group(1)
     assert f"about {rk45}× faster than RK45" in README
-    for timing in ("about 3 minutes", "about 16 minutes"):
+    for timing in ("about 3 minutes", "about 3½ minutes", "about 11 minutes"):  # demo, test, test-all
         assert timing in " ".join(README.split()) and timing in " ".join(speed.split())
