@@ -314,3 +314,9 @@ def test_the_least_midpoint_value_is_the_least_over_every_leaf():
     assert _least_midpoint(cover, "c") == every() == pytest.approx(0.025 ** 2 + 0.001)  # x = 0.875
     cover.refine(("c",), 30)
     assert _least_midpoint(cover, "c") == every()
+
+
+@pytest.mark.slow
+def test_the_committed_host_r2_is_what_the_generator_writes(host_r2):
+    """The fixture ``host_r2`` is read from the committed proof (conftest.py): the generator writes it."""
+    assert generated_document("host_r2") == host_r2
