@@ -252,11 +252,18 @@ def write_outputs(result: CheckResult, proofs_dir: Path, reports_dir: Path | Non
 THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
 
 
+#: Whether SIGINT can be blocked while the pool starts its workers (POSIX; not on Windows).
+_CAN_BLOCK = hasattr(signal, "pthread_sigmask")
+
+
 def _start_worker() -> None:
     """A worker ignores Ctrl-C (the command stops it), and its BLAS and OpenMP run one thread (unless set
     in the environment): the pool's processes already keep the cores busy, and threads spinning beside
-    them cost CPU for nothing."""
+    them cost CPU for nothing. A worker is started with SIGINT blocked (:func:`run_tasks`), so that a
+    Ctrl-C while it imports is not a traceback; ignored from here on, one already pending is dropped."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if _CAN_BLOCK:
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
     for name in THREAD_VARIABLES:
         os.environ.setdefault(name, "1")
 
@@ -299,7 +306,13 @@ def run_tasks(function: Callable[[Task], Outcome], tasks: Sequence[Task], worker
     pool = ProcessPoolExecutor(min(workers, len(tasks)), mp_context=multiprocessing.get_context("spawn"),
                                initializer=_start_worker)
     try:
-        futures = {pool.submit(function, task): index for index, task in enumerate(tasks)}
+        if _CAN_BLOCK:  # the workers start (on submit) with SIGINT blocked, as this process is for a moment
+            signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+        try:
+            futures = {pool.submit(function, task): index for index, task in enumerate(tasks)}
+        finally:  # a Ctrl-C pressed meanwhile is raised here, once unblocked
+            if _CAN_BLOCK:
+                signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
         for future in as_completed(futures):
             future.result()
             on_done(futures[future])

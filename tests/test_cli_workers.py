@@ -196,6 +196,24 @@ def test_ctrl_c_stops_the_workers_and_leaves_the_files_written(tmp_path: Path) -
         assert (tmp_path / "proofs" / name).read_bytes() == (PROOFS / name).read_bytes()
 
 
+@pytest.mark.slow
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads process groups from /proc")
+def test_ctrl_c_while_the_workers_start_is_one_line(tmp_path: Path) -> None:
+    """SIGINT to the process group at times up to the first proofs, while the spawned workers may still be
+    importing: each run stops with the one line, never a worker's traceback (workers start with SIGINT
+    blocked; before, one run in about eight of a sweep like this printed one), and exit code 130 or death by
+    SIGINT, which a shell shows as 130 too (it happens when the signal comes while the pool starts)."""
+    for tenths in range(3, 33, 3):
+        proc = _start(tmp_path, ("double_integrator", "cubic_roa", "pendulum"))
+        time.sleep(tenths / 10)
+        os.killpg(proc.pid, signal.SIGINT)
+        _, err = proc.communicate(timeout=60)
+        if proc.returncode == 0:  # finished first: nothing to interrupt
+            continue
+        assert proc.returncode in (130, -signal.SIGINT) and err.splitlines() == [
+            "certify: interrupted; files written so far are complete, none is partial"], (tenths, err)
+
+
 @pytest.mark.parametrize("workers", ["1", "2"])
 def test_one_worker_or_one_system_runs_in_this_process(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
                                                        workers: str) -> None:
