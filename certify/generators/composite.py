@@ -344,15 +344,26 @@ class WorstFirst:
             return math.inf
         return -v.get(key, -math.inf) if key in self.lower else v.get(key, math.inf)
 
+    def _worst(self, key: str) -> tuple[int, tuple[int, ...]]:
+        """The leaf where ``key`` is worst (of several, the first in the cover's order)."""
+        return max(self.leaves, key=partial(self._badness, key=key))
+
+    def _added(self, leaf: tuple[int, tuple[int, ...]]) -> None:
+        """Called for each leaf a split adds (for covers that index their leaves)."""
+
+    def value(self, leaf: tuple[int, tuple[int, ...]], key: str) -> float:
+        """``key``'s value on ``leaf`` (-inf or +inf, the worst, where it is not evaluated)."""
+        badness = self._badness(leaf, key)
+        return -badness if key in self.lower else badness
+
     def extremes(self, keys: Sequence[str]) -> dict[str, float]:
         """The worst value of each key over the leaves."""
-        worst = {k: max(self._badness(leaf, k) for leaf in self.leaves) for k in keys}
-        return {k: -v if k in self.lower else v for k, v in worst.items()}
+        return {k: self.value(self._worst(k), k) for k in keys}
 
     def refine(self, keys: Sequence[str], rounds: int) -> None:
         """``rounds`` rounds of splits of the leaves where the ``keys`` are worst (a point is not cut)."""
         for _ in range(rounds):
-            for leaf in {max(self.leaves, key=partial(self._badness, key=k)) for k in keys}:
+            for leaf in {self._worst(k) for k in keys}:
                 if not self.leaves[leaf]:
                     continue
                 box = self.leaves.pop(leaf)
@@ -362,6 +373,7 @@ class WorstFirst:
                 self.splits[leaf] = d
                 for side, half in zip((1, 2), _halves(box, d), strict=True):
                     self.leaves[leaf[0], (*leaf[1], side)] = half
+                    self._added((leaf[0], (*leaf[1], side)))
 
     def trees(self) -> list[Any]:
         """The covers, one per box, in the kernel's format."""

@@ -32,7 +32,7 @@ from certify.dsl import CertificateRequest, System, to_kernel
 from certify.dsl.requests import number
 from certify.generators.base import Generated, GenerationFailed, certificate_id, read_back
 from certify.generators.closed_loop import closed_loop, request_error
-from certify.generators.composite import WorstFirst, _halves
+from certify.generators.composite import WorstFirst
 from certify.generators.exact import rational_string, rounded
 from certify.kernel import host
 from certify.kernel import numbers as nb
@@ -161,30 +161,11 @@ class _Ranked(WorstFirst):
             heapq.heappop(heap)
         return heap[0][2]
 
-    def value(self, leaf: tuple[int, tuple[int, ...]], key: str) -> float:
-        """``key``'s value on ``leaf`` (-inf or +inf, the worst, where it is not evaluated)."""
-        badness = self._badness(leaf, key)
-        return -badness if key in self.lower else badness
-
-    def extremes(self, keys: Any) -> dict[str, float]:
-        return {k: self.value(self._worst(k), k) for k in keys}
-
-    def refine(self, keys: Any, rounds: int) -> None:
-        for _ in range(rounds):
-            for leaf in {self._worst(k) for k in keys}:
-                if not self.leaves[leaf]:
-                    continue
-                box = self.leaves.pop(leaf)
-                self.known.pop(leaf, None)
-                widths = [float(nb.to_arb(nb.sub(hi, lo)).mid()) for lo, hi in box]
-                d = widths.index(max(widths))
-                self.splits[leaf] = d
-                for side, half in zip((1, 2), _halves(box, d), strict=True):
-                    new = (leaf[0], (*leaf[1], side))
-                    self.leaves[new], self.order[new] = half, len(self.order)
-                    for key, heap in self.heaps.items():
-                        heapq.heappush(heap, self._entry(new, key))
-                self.depth = max(self.depth, len(leaf[1]) + 1)
+    def _added(self, leaf: tuple[int, tuple[int, ...]]) -> None:
+        self.order[leaf] = len(self.order)
+        for key, heap in self.heaps.items():
+            heapq.heappush(heap, self._entry(leaf, key))
+        self.depth = max(self.depth, len(leaf[1]))
 
 
 def _midpoint(cover: WorstFirst, i: int, box: Any, key: str) -> float:
