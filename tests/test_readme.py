@@ -393,5 +393,5 @@ def test_speed_summary_is_the_tables():
     assert f"({duffing}× on the global Duffing problem" in README
     rk45 = re.search(r"RK45 is about \*\*(\d+)× slower\*\*", speed).group(1)
     assert f"about {rk45}× faster than RK45" in README
-    for timing in ("about 3 minutes", "about 3½ minutes", "about 13 minutes"):  # demo, test, test-all
+    for timing in ("about 3 minutes", "3 min 8 s", "about 15 minutes"):  # demo and test, test, test-all
         assert timing in " ".join(README.split()) and timing in " ".join(speed.split())
