@@ -509,9 +509,7 @@ def _canonical(path: str | Path) -> dict[str, Any]:
     if canonical is None:
         from certify.dsl import load
 
-        system = load(path)
-        system_memo.remember(system)
-        canonical = system.canonical()
+        canonical = system_memo.remember(load(path))
     return canonical
 
 

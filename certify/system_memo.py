@@ -39,13 +39,17 @@ def memo_dir() -> Path:
     return (Path(base) if os.path.isabs(base) else Path.home() / ".cache") / "certify" / "systems"
 
 
+def _sha256(text: str) -> str:
+    """The hex sha256 of ``text`` in UTF-8."""
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()
+
+
 def _text_sha256(path: str) -> str | None:
     """The sha256 of a file's text as the front end reads it (UTF-8, without a byte order mark), or None."""
     try:
-        text = Path(path).read_bytes().decode("utf-8").removeprefix("\ufeff")
+        return _sha256(Path(path).read_bytes().decode("utf-8").removeprefix("\ufeff"))
     except (OSError, UnicodeDecodeError):
         return None
-    return hashlib.sha256(text.encode("utf-8")).hexdigest()
 
 
 def _key(path: str, text_sha256: str) -> str:
@@ -69,15 +73,16 @@ def recall(path: str | os.PathLike[str]) -> dict[str, Any] | None:
     return canonical if unchanged and isinstance(canonical, dict) else None
 
 
-def remember(system: System) -> None:
-    """Remember ``system``'s canonical system under its file's path and text (and its plants')."""
-    plants = [[os.path.abspath(plant), hashlib.sha256(text.encode("utf-8")).hexdigest()]
-              for plant, text in system.plants]
-    entry = {"plants": plants, "canonical": system.canonical()}
+def remember(system: System) -> dict[str, Any]:
+    """Remember ``system``'s canonical system under its file's path and text (and its plants'); returns it."""
+    canonical = system.canonical()
+    entry = {"plants": [[os.path.abspath(plant), _sha256(text)] for plant, text in system.plants],
+             "canonical": canonical}
     folder = memo_dir()
     try:
         folder.mkdir(mode=0o700, parents=True, exist_ok=True)
-        write_atomic(folder / f"{_key(system.file, hashlib.sha256(system.text.encode()).hexdigest())}.json",
+        write_atomic(folder / f"{_key(system.file, _sha256(system.text))}.json",
                      json.dumps(entry, sort_keys=True))
     except OSError:
-        return
+        pass
+    return canonical
