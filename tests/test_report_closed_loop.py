@@ -17,7 +17,7 @@ from types import SimpleNamespace
 from typing import Any
 
 import pytest
-from flint import fmpq
+from flint import arb, fmpq
 from helpers import ROOT, parse_html, pdf_text, squeeze
 
 from certify.dsl import load
@@ -126,10 +126,12 @@ def test_crane_law_factored_form_is_the_certified_law() -> None:
         form, parts = skeleton(f, tag, variables)
         assert len(form) < 80 and all(re.fullmatch(rf"[cbd]{tag}\d*", p) for p, _ in parts)
         for _ in range(3):
-            env = {n: fmpq(rng.randint(-9, 9), rng.randint(1, 7)) for n in names}
+            # sorted: the same points in every process (a set's order follows the hash seed)
+            env = {n: fmpq(rng.randint(-9, 9), rng.randint(1, 7)) for n in sorted(names)}
             env["l"] = fmpq(rng.randint(1, 9), 2)
             ours, theirs = _value(_recombined(form, parts), env), _value(text, env)
-            assert abs(float((ours - theirs).mid())) < 1e-9 * (1 + abs(float(theirs.mid()))), (tag, form)
+            gap, size = arb(ours - theirs), arb(theirs)  # exact (fmpq) where no ball enters: sin(0), cos(0)
+            assert abs(float(gap.mid())) < 1e-9 * (1 + abs(float(size.mid()))), (tag, form)
     assert factored == 3
 
 
